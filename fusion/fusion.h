@@ -1,0 +1,158 @@
+/*
+ * fusion.h — the attitude fusion core: one public step API.
+ *
+ * What it does
+ *   Turns one IMU sample per call (gyroscope, accelerometer, optional
+ *   magnetometer) at a fixed rate into an attitude quaternion, Euler angles
+ *   and the gyro drift estimate. The gyro propagates the attitude by 4th-order
+ *   Runge-Kutta; a Kalman filter with a 6-element error state (3 attitude
+ *   errors in the earth frame, 3 gyro drift terms) corrects it with the
+ *   accelerometer (roll, pitch) and the magnetometer (heading only). The drift
+ *   terms follow the discretised first-order drift model
+ *       eps(k+1) = T/(T+Ts) eps(k) + Ts/(T+Ts) (C1 + C2)
+ *   per axis. Measurement noise adapts to the data: the accelerometer counts
+ *   less while the vehicle accelerates, the magnetometer while the field is
+ *   disturbed, and a magnetometer update never changes roll or pitch.
+ *
+ * Conventions (fixed)
+ *   Quaternion: Hamilton, scalar first (w, x, y, z), body-to-earth:
+ *   v_earth = q (x) (0, v_body) (x) q*.  Earth frame ENU (x East, y North,
+ *   z Up). Kinematics q_dot = 1/2 q (x) (0, w_body).
+ *   Euler angles ZYX: yaw about z (0 = body y axis points magnetic North,
+ *   positive counter-clockwise seen from above), pitch about the rotated y,
+ *   roll about the rotated x.
+ *
+ * Units and ranges
+ *   gyro rad/s, accelerometer m/s^2 (specific force: +9.81 on the up axis at
+ *   rest), magnetometer uT (any consistent unit works: only direction and the
+ *   norm relative to the learned reference are used), time microseconds in a
+ *   wrapping uint32_t. Over-range limits are settings.
+ *
+ * Properties
+ *   C11, single precision, no heap, no OS calls, no libm (see fusion_math.h),
+ *   deterministic: the same inputs give the same bits on host and MCU when
+ *   built with -ffp-contract=off. All state lives in fusion_t.
+ */
+#ifndef UPRIGHT_FUSION_H
+#define UPRIGHT_FUSION_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Status flags, returned by fusion_step() and fusion_flags(). */
+#define FUSION_FLAG_INITIALISING   (1u << 0) /* no attitude yet: waiting for a still period */
+#define FUSION_FLAG_ACC_REJECTED   (1u << 1) /* accelerometer not used this step (acceleration) */
+#define FUSION_FLAG_MAG_REJECTED   (1u << 2) /* magnetometer not used this step (disturbed / missing / 6D) */
+#define FUSION_FLAG_SAMPLE_REJECTED (1u << 3) /* whole sample discarded (NaN, inf, over-range, time) */
+#define FUSION_FLAG_FAULT          (1u << 4) /* attitude not trustworthy: do not control on it */
+#define FUSION_FLAG_AT_REST        (1u << 5) /* rest detected: gyro drift observed directly */
+#define FUSION_FLAG_GAP            (1u << 6) /* timestamp gap or missing samples before this one */
+#define FUSION_FLAG_STUCK          (1u << 7) /* a sensor repeats bit-identical values for too long */
+
+/* Error codes of fusion_init(). */
+#define FUSION_OK          0
+#define FUSION_E_SETTINGS (-1)
+
+typedef struct fusion_sample {
+    uint32_t t_us;     /* sample time, microseconds, wraps (only differences are used) */
+    float gyr[3];      /* rad/s, body frame */
+    float acc[3];      /* m/s^2, body frame, specific force */
+    float mag[3];      /* uT, body frame; ignored unless mag_valid */
+    uint8_t mag_valid; /* 1 when mag[] holds a measurement */
+} fusion_sample_t;
+
+typedef struct fusion_settings {
+    float rate_hz;            /* nominal sample rate [Hz], 20..4000 */
+    uint8_t use_mag;          /* 1 = 9D (heading from magnetometer), 0 = 6D */
+
+    /* Process noise */
+    float gyr_noise;          /* gyro white noise [rad/s per sqrt(Hz)] */
+    float drift_c1[3];        /* drift model C1 [rad/s] per axis (eq. 17) */
+    float drift_c2[3];        /* drift model C2 [rad/s] per axis (eq. 17) */
+    float drift_tau_s[3];     /* drift model time constant T [s] per axis, > 0 */
+    float drift_noise;        /* drift random-walk intensity [rad/s per sqrt(s)] */
+    float drift_init_sigma;   /* 1-sigma of the drift at start [rad/s] */
+    float drift_max;          /* |drift| clamp [rad/s] */
+
+    /* Accelerometer measurement */
+    float acc_sigma;          /* inclination noise at rest [rad] */
+    float acc_dyn_gain;       /* extra variance per (m/s^2)^2 of |a|-g and of low-passed change */
+    float acc_reject;         /* reject when | |a| - g | exceeds this [m/s^2] */
+    float acc_tau_s;          /* low-pass time constant of the accelerometer in the earth frame [s] */
+
+    /* Magnetometer measurement */
+    float mag_sigma;          /* heading noise [rad] */
+    float mag_norm_tol;       /* reject when |m| deviates from the reference by this fraction */
+    float mag_dip_tol;        /* reject when the dip angle deviates by this [rad] */
+    float mag_declination;    /* magnetic declination added to heading [rad] (0: yaw to magnetic north) */
+
+    /* Rest detection */
+    float rest_gyr_th;        /* |w - lowpass(w)| threshold [rad/s] */
+    float rest_acc_th;        /* |a - lowpass(a)| threshold [m/s^2] */
+    float rest_time_s;        /* still this long => at rest */
+    float rest_bias_sigma;    /* noise of the at-rest drift observation [rad/s] */
+
+    /* Initialisation */
+    float init_time_s;        /* length of the still period that initialises [s] */
+    float init_timeout_s;     /* initialise anyway (accelerometer only) after this [s] */
+
+    /* Sample validation */
+    float gyr_range;          /* |component| above this => over-range [rad/s] */
+    float acc_range;          /* [m/s^2] */
+    float mag_range;          /* [uT] */
+    float stuck_time_s;       /* identical samples this long => stuck sensor [s] */
+    float max_gap_periods;    /* a gap longer than this many periods => re-initialise */
+} fusion_settings_t;
+
+typedef struct fusion_euler {
+    float roll, pitch, yaw;   /* rad; roll, yaw in (-pi, pi], pitch in [-pi/2, pi/2] */
+} fusion_euler_t;
+
+/* The filter. Opaque in spirit: read it through the getters below. */
+typedef struct fusion {
+    fusion_settings_t s;
+    float q[4];          /* attitude, body-to-earth */
+    float b[3];          /* gyro drift estimate [rad/s] */
+    float P[21];         /* error covariance, packed upper triangle of 6x6 */
+    float w[3];          /* last drift-corrected rate [rad/s] */
+    float gyr_prev[3];   /* previous raw gyro sample (RK4 midpoint) */
+    float acc_lp[3];     /* low-passed acceleration, earth frame */
+    float rest_gyr[3], rest_acc[3];
+    float mag_ref_norm, mag_ref_dip_sin;
+    float init_acc[3], init_mag[3], init_gyr[3];
+    float dt;            /* nominal period [s] */
+    float k_acc_lp, k_rest; /* low-pass coefficients */
+    float a_drift[3], u_drift[3]; /* eq. 18 coefficients per axis */
+    float q_theta, q_drift;       /* per-step process noise variances */
+    uint32_t t_prev_us;
+    uint32_t flags;
+    uint32_t n_init, n_rest, n_stuck_gyr, n_stuck_acc, n_since_init;
+    uint8_t has_prev, mag_ref_valid, init_has_mag;
+} fusion_t;
+
+/* Defaults that work on any MEMS gyro at 100..1000 Hz. */
+void fusion_settings_default(fusion_settings_t *s);
+
+/* Checks the settings and resets the filter to "initialising". */
+int fusion_init(fusion_t *f, const fusion_settings_t *s);
+
+/* Forget the attitude and start initialising again (settings kept). */
+void fusion_reset(fusion_t *f);
+
+/* One sample. Call once per sample at the configured rate. Returns the flags. */
+uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x);
+
+uint32_t fusion_flags(const fusion_t *f);
+void fusion_get_quat(const fusion_t *f, float q[4]);
+void fusion_get_euler(const fusion_t *f, fusion_euler_t *e);
+void fusion_get_bias(const fusion_t *f, float b[3]);
+/* Drift-corrected body rate of the last accepted sample [rad/s]. */
+void fusion_get_rate(const fusion_t *f, float w[3]);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
