@@ -1,0 +1,38 @@
+# host_tests/vm: real-kernel tests (ctest label vm). Each test boots the
+# Debian kernel under qemu-system-x86_64 (TCG) with an initramfs holding
+# statically linked test binaries (tools/vm/), runs them against real
+# SocketCAN (vcan), GPIO character devices (gpio-sim) and i2c-dev (i2c-stub)
+# and reports on a second serial port. Skipped (77) only without QEMU.
+# Not built in sanitizer builds: the guest binaries are static.
+if(CMAKE_C_FLAGS MATCHES "sanitize")
+  message(STATUS "host_tests/vm: sanitizer build, vm tests not registered (static guest binaries)")
+  return()
+endif()
+
+set(VM_RUN ${CMAKE_CURRENT_SOURCE_DIR}/vm-run-test)
+set(VM_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
+
+# Guest binaries: static, plain C, firmware warning flags.
+add_executable(vm_selftest vm_selftest.c)
+target_link_libraries(vm_selftest PRIVATE upright_warnings)
+target_link_options(vm_selftest PRIVATE -static)
+
+function(upright_vm_test name guest)
+  cmake_parse_arguments(V "" "TIMEOUT" "BINS;DATA" ${ARGN})
+  if(NOT V_TIMEOUT)
+    set(V_TIMEOUT 60)
+  endif()
+  set(cmd ${VM_RUN} --work ${VM_WORK}/${name} --guest ${CMAKE_CURRENT_SOURCE_DIR}/${guest} --timeout ${V_TIMEOUT})
+  foreach(b ${V_BINS})
+    list(APPEND cmd --bin ${b})
+  endforeach()
+  foreach(d ${V_DATA})
+    list(APPEND cmd --data ${d})
+  endforeach()
+  add_test(NAME ${name} COMMAND ${cmd})
+  # One VM at a time: the machine has 2 cores shared by everyone.
+  set_tests_properties(${name} PROPERTIES LABELS vm SKIP_RETURN_CODE 77
+    TIMEOUT ${V_TIMEOUT} RESOURCE_LOCK upright_vm)
+endfunction()
+
+upright_vm_test(vm_smoke guest-smoke.sh TIMEOUT 40 BINS $<TARGET_FILE:vm_selftest>)
