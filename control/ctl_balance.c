@@ -1,0 +1,184 @@
+/* ctl_balance.c — see ctl_balance.h. */
+#include "ctl_balance.h"
+
+#include <string.h>
+
+int ctl_finite(float x)
+{
+    uint32_t u;
+    memcpy(&u, &x, sizeof u);
+    return (u & 0x7F800000u) != 0x7F800000u;
+}
+
+static float clampf(float x, float lo, float hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+static int in_range(float x, float lo, float hi)
+{
+    return ctl_finite(x) && x >= lo && x <= hi;
+}
+
+void ctl_balance_settings_default(ctl_balance_settings_t *s)
+{
+    /* Linearised model of the default sim vehicle (85 kg body, COM 0.92 m
+     * above the axle, r = 0.24 m): pitch'' = 24.6 pitch - 0.143 tau.
+     * kp, kd place the pitch poles at ~10 rad/s, zeta ~0.8. */
+    s->kp = 900.0f;
+    s->kd = 115.0f;
+    s->kff = 172.0f;
+    s->speed_kp = 0.04f;
+    s->speed_ki = 0.004f;
+    s->trim_max = 0.12f;
+    s->lean_max = 0.20f;
+    s->yaw_kp = 20.0f;
+    s->yaw_rate_max = 2.0f;
+    s->torque_per_duty = 60.0f;
+    s->duty_max = 0.95f;
+    s->slew_per_s = 40.0f;
+    s->wheel_radius = 0.24f;
+    s->mass_eff = 94.0f;
+    s->body_ml = 78.0f;
+    s->speed_leak_s = 3.0f;
+    s->speed_max = 12.0f;
+}
+
+int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
+{
+    if (!c || !s) {
+        return CTL_E_SETTINGS;
+    }
+    if (!in_range(dt, 1.0f / 4000.0f, 1.0f / 20.0f) ||
+        !in_range(s->kp, 0.0f, 1e4f) || !in_range(s->kd, 0.0f, 2e3f) ||
+        !in_range(s->kff, 0.0f, 1e4f) || !in_range(s->speed_kp, 0.0f, 1.0f) ||
+        !in_range(s->speed_ki, 0.0f, 1.0f) || !in_range(s->trim_max, 0.0f, 0.35f) ||
+        !in_range(s->lean_max, 0.0f, 0.35f) || !in_range(s->yaw_kp, 0.0f, 500.0f) ||
+        !in_range(s->yaw_rate_max, 0.0f, 6.0f) ||
+        !in_range(s->torque_per_duty, 0.01f, 1e4f) || !in_range(s->duty_max, 0.05f, 1.0f) ||
+        !in_range(s->slew_per_s, 0.01f, 1e6f) || !in_range(s->wheel_radius, 0.02f, 1.0f) ||
+        !in_range(s->mass_eff, 0.1f, 1e4f) || !in_range(s->body_ml, 0.0f, 1e4f) ||
+        !in_range(s->speed_leak_s, 0.01f, 1e4f) || !in_range(s->speed_max, 0.1f, 100.0f)) {
+        return CTL_E_SETTINGS;
+    }
+    c->s = *s;
+    c->dt = dt;
+    c->k_leak = 1.0f - dt / s->speed_leak_s;
+    c->inv_r = 1.0f / s->wheel_radius;
+    c->inv_meff = 1.0f / s->mass_eff;
+    c->inv_tpd = 1.0f / s->torque_per_duty;
+    c->slew_step = s->slew_per_s * dt;
+    ctl_balance_reset(c);
+    return CTL_OK;
+}
+
+void ctl_balance_reset(ctl_balance_t *c)
+{
+    c->momentum = 0.0f;
+    c->speed_int = 0.0f;
+    c->duty_prev[0] = 0.0f;
+    c->duty_prev[1] = 0.0f;
+}
+
+static float slew(float target, float prev, float step, uint32_t *flags)
+{
+    float d = target - prev;
+    if (d > step) {
+        *flags |= CTL_OUT_SLEW;
+        return prev + step;
+    }
+    if (d < -step) {
+        *flags |= CTL_OUT_SLEW;
+        return prev - step;
+    }
+    return target;
+}
+
+uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_balance_output_t *out)
+{
+    const ctl_balance_settings_t *s = &c->s;
+    uint32_t flags = 0;
+
+    if (!ctl_finite(in->pitch) || !ctl_finite(in->pitch_rate) || !ctl_finite(in->yaw_rate) ||
+        !ctl_finite(in->lean_cmd) || !ctl_finite(in->yaw_rate_cmd)) {
+        goto nonfinite;
+    }
+
+    /* Speed from the momentum balance (before this step's torque). */
+    float v = (c->momentum - s->body_ml * in->pitch_rate) * c->inv_meff;
+    v = clampf(v, -s->speed_max, s->speed_max);
+
+    /* Outer speed loop -> set-point trim, with conditional integration. */
+    float lean = clampf(in->lean_cmd, -s->lean_max, s->lean_max);
+    float int_new = c->speed_int + v * c->dt;
+    float trim = -(s->speed_kp * v + s->speed_ki * int_new);
+    int trim_sat = 0;
+    if (trim > s->trim_max) {
+        trim = s->trim_max;
+        trim_sat = 1;
+    } else if (trim < -s->trim_max) {
+        trim = -s->trim_max;
+        trim_sat = 1;
+    }
+    float sp = lean + trim;
+
+    /* Inner PD on pitch, D from the gyro rate. */
+    float tau = s->kp * (in->pitch - sp) + s->kd * in->pitch_rate + s->kff * sp;
+    float base = 0.5f * tau * c->inv_tpd; /* duty per wheel */
+    int out_sat = 0;
+    if (base > s->duty_max) {
+        base = s->duty_max;
+        out_sat = 1;
+    } else if (base < -s->duty_max) {
+        base = -s->duty_max;
+        out_sat = 1;
+    }
+    /* Anti-windup: integrate only while neither the trim nor the output is saturated. */
+    if (!trim_sat && !out_sat) {
+        c->speed_int = int_new;
+    } else {
+        flags |= trim_sat ? CTL_OUT_TRIM_LIMIT : 0u;
+        flags |= out_sat ? CTL_OUT_SATURATED : 0u;
+    }
+
+    /* Steering: differential, limited to the headroom left by balance. */
+    float yaw_cmd = clampf(in->yaw_rate_cmd, -s->yaw_rate_max, s->yaw_rate_max);
+    float diff = s->yaw_kp * (yaw_cmd - in->yaw_rate) * c->inv_tpd;
+    float room = s->duty_max - (base < 0.0f ? -base : base);
+    diff = clampf(diff, -room, room);
+
+    float dl = slew(base - diff, c->duty_prev[0], c->slew_step, &flags);
+    float dr = slew(base + diff, c->duty_prev[1], c->slew_step, &flags);
+    dl = clampf(dl, -s->duty_max, s->duty_max);
+    dr = clampf(dr, -s->duty_max, s->duty_max);
+
+    /* Last-stage check: nothing non-finite leaves this function. */
+    if (!ctl_finite(dl) || !ctl_finite(dr) || !ctl_finite(tau) || !ctl_finite(v) ||
+        !ctl_finite(c->speed_int) || !ctl_finite(c->momentum)) {
+        goto nonfinite;
+    }
+
+    /* Integrate the applied axle force into the momentum (leaky). */
+    float tau_applied = (dl + dr) * s->torque_per_duty;
+    c->momentum = c->momentum * c->k_leak + tau_applied * c->inv_r * c->dt;
+
+    c->duty_prev[0] = dl;
+    c->duty_prev[1] = dr;
+    out->duty[0] = dl;
+    out->duty[1] = dr;
+    out->torque = tau;
+    out->pitch_setpoint = sp;
+    out->speed_est = v;
+    out->flags = flags;
+    return flags;
+
+nonfinite:
+    ctl_balance_reset(c);
+    out->duty[0] = 0.0f;
+    out->duty[1] = 0.0f;
+    out->torque = 0.0f;
+    out->pitch_setpoint = 0.0f;
+    out->speed_est = 0.0f;
+    out->flags = CTL_OUT_NONFINITE;
+    return CTL_OUT_NONFINITE;
+}

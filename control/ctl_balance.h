@@ -1,0 +1,108 @@
+/*
+ * ctl_balance.h — the balance law of a two-wheeled inverted pendulum.
+ *
+ * What it does
+ *   Turns the estimated pitch (rotation about the wheel axle, positive =
+ *   leaning forward), the drift-corrected pitch rate from the gyro and the
+ *   yaw rate into a signed duty per wheel (-1..1, positive drives forward):
+ *     - PD on pitch: tau = kp (pitch - sp) + kd pitch_rate + kff sp.
+ *       The D term uses the gyro rate, never a differentiated angle. kff is
+ *       the axle torque that holds a steady lean sp (the vehicle then
+ *       accelerates at g tan(sp)).
+ *     - outer speed loop: the set-point is sp = lean + trim with
+ *       trim = -(speed_kp v + speed_ki integral(v)), clamped to trim_max with
+ *       anti-windup (the integral is frozen while the trim or the output is
+ *       saturated), so the vehicle does not run away.
+ *     - speed estimate without wheel sensors (hal_motor has none): momentum
+ *       balance of the vehicle, mass_eff v + body_ml pitch_rate = integral of
+ *       the applied axle force tau / r, with a leak (speed_leak_s).
+ *     - steering: differential torque yaw_kp (yaw_rate_cmd - yaw_rate).
+ *     - output: torque -> duty via torque_per_duty, saturation to duty_max
+ *       (balance has priority over steering), slew limit slew_per_s.
+ *     - any NaN/inf input, setting or result gives a zero output and the
+ *       CTL_OUT_NONFINITE flag: a non-finite value never reaches a motor.
+ *
+ * Units: rad, rad/s, N*m, m, m/s, kg, s. Torques: kp, kd, kff act on the total
+ * axle torque (both wheels); yaw_kp and torque_per_duty are per wheel.
+ * C11, single precision, no heap, no libm.
+ */
+#ifndef UPRIGHT_CTL_BALANCE_H
+#define UPRIGHT_CTL_BALANCE_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define CTL_OK 0
+#define CTL_E_SETTINGS (-1)
+
+/* Output flags */
+#define CTL_OUT_SATURATED  (1u << 0) /* the balance torque demand exceeded duty_max */
+#define CTL_OUT_TRIM_LIMIT (1u << 1) /* the speed-loop trim is at trim_max */
+#define CTL_OUT_NONFINITE  (1u << 2) /* a non-finite value was seen: output forced to 0 */
+#define CTL_OUT_SLEW       (1u << 3) /* the slew limit acted on a wheel */
+
+typedef struct ctl_balance_settings {
+    float kp;              /* N*m/rad (total axle torque), 0..1e4 */
+    float kd;              /* N*m*s/rad, 0..2e3 */
+    float kff;             /* N*m/rad of set-point, 0..1e4 */
+    float speed_kp;        /* rad per m/s, 0..1 */
+    float speed_ki;        /* rad per m, 0..1 */
+    float trim_max;        /* rad, 0..0.35 */
+    float lean_max;        /* |operator lean| clamp, rad, 0..0.35 */
+    float yaw_kp;          /* N*m per wheel per rad/s, 0..500 */
+    float yaw_rate_max;    /* |yaw-rate command| clamp, rad/s, 0..6 */
+    float torque_per_duty; /* N*m per wheel at duty 1, > 0 */
+    float duty_max;        /* 0.05..1 */
+    float slew_per_s;      /* max |d duty/dt| per wheel, 1/s, > 0 */
+    float wheel_radius;    /* m, 0.02..1 */
+    float mass_eff;        /* kg: all mass + wheel inertia / r^2, > 0 */
+    float body_ml;         /* kg*m: body mass x COM height above the axle, >= 0 */
+    float speed_leak_s;    /* s, leak time constant of the speed estimate, > 0 */
+    float speed_max;       /* m/s, clamp of the speed estimate, > 0 */
+} ctl_balance_settings_t;
+
+typedef struct ctl_balance_input {
+    float pitch;        /* rad, + = leaning forward */
+    float pitch_rate;   /* rad/s, drift-corrected gyro */
+    float yaw_rate;     /* rad/s, + = counter-clockwise seen from above */
+    float lean_cmd;     /* operator lean added to the set-point, rad */
+    float yaw_rate_cmd; /* rad/s */
+} ctl_balance_input_t;
+
+typedef struct ctl_balance_output {
+    float duty[2];        /* left, right: -duty_max..duty_max */
+    float torque;         /* total axle torque demanded (before saturation), N*m */
+    float pitch_setpoint; /* rad */
+    float speed_est;      /* m/s */
+    uint32_t flags;       /* CTL_OUT_* */
+} ctl_balance_output_t;
+
+typedef struct ctl_balance {
+    ctl_balance_settings_t s;
+    float dt;            /* s */
+    float momentum;      /* integral of the axle force (leaky), N*s */
+    float speed_int;     /* integral of the speed, m */
+    float duty_prev[2];
+    float k_leak;        /* 1 - dt / speed_leak_s */
+    float inv_r, inv_meff, inv_tpd, slew_step;
+} ctl_balance_t;
+
+/* Defaults for an adult on a ~90 kg-class vehicle (see the sim model). */
+void ctl_balance_settings_default(ctl_balance_settings_t *s);
+/* CTL_OK, or CTL_E_SETTINGS for an out-of-range or non-finite setting or dt
+ * outside 1/4000..1/20 s. Also resets the state. */
+int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt);
+/* Zero the integrators and the output memory (call when motors get enabled). */
+void ctl_balance_reset(ctl_balance_t *c);
+/* One step. Always fills out; returns out->flags. */
+uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_balance_output_t *out);
+/* 1 when x is neither NaN nor inf (bit test, no libm). */
+int ctl_finite(float x);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,222 @@
+/* ctl_supervisor.c — see ctl_supervisor.h. */
+#include "ctl_supervisor.h"
+#include "ctl_balance.h" /* ctl_finite */
+
+static float absf(float x) { return x < 0.0f ? -x : x; }
+
+static int ok_range(float x, float lo, float hi)
+{
+    return ctl_finite(x) && x >= lo && x <= hi;
+}
+
+/* Steps needed for a condition lasting t seconds (at least 1). */
+static uint32_t steps_for(float t, float dt)
+{
+    float n = t / dt + 0.5f;
+    return n < 1.0f ? 1u : (uint32_t)n;
+}
+
+void ctl_sup_settings_default(ctl_sup_settings_t *s)
+{
+    s->tilt_pitch_limit = 0.35f; /* 20 deg */
+    s->tilt_roll_limit = 0.52f;  /* 30 deg */
+    s->tilt_time_s = 0.10f;
+    s->arm_pitch_max = 0.087f;   /* 5 deg */
+    s->arm_rate_max = 0.20f;
+    s->arm_time_s = 0.50f;
+    s->stale_time_s = 0.020f;
+    s->fusion_time_s = 0.0f;     /* a fusion fault stops at once */
+    s->deadline_miss_max = 3u;
+    s->supply_min_v = 30.0f;
+    s->supply_max_v = 60.0f;
+    s->supply_time_s = 0.050f;
+    s->sat_time_s = 0.50f;
+}
+
+int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
+{
+    if (!sup || !s || !ok_range(dt, 1.0f / 4000.0f, 1.0f / 20.0f) ||
+        !ok_range(s->tilt_pitch_limit, 0.05f, 1.2f) || !ok_range(s->tilt_roll_limit, 0.05f, 1.2f) ||
+        !ok_range(s->tilt_time_s, 0.0f, 2.0f) || !ok_range(s->arm_pitch_max, 0.0f, 0.5f) ||
+        !ok_range(s->arm_rate_max, 0.0f, 2.0f) || !ok_range(s->arm_time_s, 0.0f, 5.0f) ||
+        !ok_range(s->stale_time_s, 0.001f, 1.0f) || !ok_range(s->fusion_time_s, 0.0f, 1.0f) ||
+        s->deadline_miss_max < 1u || s->deadline_miss_max > 1000u ||
+        !ok_range(s->supply_min_v, 0.0f, 1000.0f) || !ok_range(s->supply_max_v, 0.0f, 1000.0f) ||
+        s->supply_max_v <= s->supply_min_v || !ok_range(s->supply_time_s, 0.0f, 2.0f) ||
+        !ok_range(s->sat_time_s, 0.01f, 10.0f)) {
+        return -1;
+    }
+    sup->s = *s;
+    sup->dt = dt;
+    sup->state = CTL_SUP_DISARMED;
+    sup->reason = CTL_STOP_NONE;
+    sup->arm_requested = 0;
+    sup->n_tilt = sup->n_arm = sup->n_stale = sup->n_bad = 0;
+    sup->n_fusion = sup->n_supply = sup->n_sat = sup->n_late = 0;
+    sup->lim_tilt = steps_for(s->tilt_time_s, dt);
+    sup->lim_arm = steps_for(s->arm_time_s, dt);
+    sup->lim_stale = steps_for(s->stale_time_s, dt);
+    sup->lim_fusion = steps_for(s->fusion_time_s, dt);
+    sup->lim_supply = steps_for(s->supply_time_s, dt);
+    sup->lim_sat = steps_for(s->sat_time_s, dt);
+    sup->fault_present = 0;
+    return 0;
+}
+
+void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
+{
+    sup->state = CTL_SUP_FAULT;
+    sup->reason = (uint8_t)reason;
+    sup->arm_requested = 0;
+}
+
+void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
+{
+    if (sup->state != CTL_SUP_FAULT) {
+        sup->state = CTL_SUP_STOPPED;
+        sup->reason = (uint8_t)reason;
+    }
+    sup->arm_requested = 0;
+}
+
+void ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
+{
+    switch (cmd) {
+    case CTL_SUP_CMD_ARM:
+        if (sup->state == CTL_SUP_DISARMED) {
+            sup->arm_requested = 1;
+        }
+        break;
+    case CTL_SUP_CMD_DISARM:
+        if (sup->state == CTL_SUP_ARMING || sup->state == CTL_SUP_BALANCING) {
+            sup->state = CTL_SUP_DISARMED;
+            sup->reason = CTL_STOP_DISARM;
+        }
+        sup->arm_requested = 0;
+        break;
+    case CTL_SUP_CMD_OPERATOR_STOP:
+        ctl_sup_force_stop(sup, CTL_STOP_OPERATOR);
+        break;
+    case CTL_SUP_CMD_CLEAR_FAULT:
+        if ((sup->state == CTL_SUP_FAULT || sup->state == CTL_SUP_STOPPED) && !sup->fault_present) {
+            sup->state = CTL_SUP_DISARMED;
+            sup->reason = CTL_STOP_NONE;
+        }
+        break;
+    default:
+        break;
+    }
+}
+
+int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
+{
+    const ctl_sup_settings_t *s = &sup->s;
+    uint8_t fault = CTL_STOP_NONE; /* hard fault detected this step */
+
+    /* Counters of conditions that must persist. */
+    int est_finite = ctl_finite(in->pitch) && ctl_finite(in->roll) && ctl_finite(in->pitch_rate);
+    int tilted = est_finite && (absf(in->pitch) > s->tilt_pitch_limit || absf(in->roll) > s->tilt_roll_limit);
+    sup->n_tilt = tilted ? sup->n_tilt + 1u : 0u;
+    sup->n_stale = in->sample_valid ? 0u : sup->n_stale + 1u;
+    if (in->sample_nonfinite) {
+        sup->n_bad++;
+    } else if (in->sample_valid) {
+        sup->n_bad = 0;
+    }
+    sup->n_fusion = in->fusion_fault ? sup->n_fusion + 1u : 0u;
+    sup->n_late = in->missed_ticks > 0u ? sup->n_late + 1u : 0u;
+    int supply_bad = 0, supply_nonfinite = 0;
+    if (in->supply_present) {
+        if (!ctl_finite(in->supply_v)) {
+            supply_nonfinite = 1;
+        } else if (in->supply_v < s->supply_min_v || in->supply_v > s->supply_max_v) {
+            supply_bad = 1;
+        }
+    }
+    sup->n_supply = supply_bad ? sup->n_supply + 1u : 0u;
+    sup->n_sat = (in->ctl_saturated && sup->state == CTL_SUP_BALANCING) ? sup->n_sat + 1u : 0u;
+
+    /* Hard faults, most specific first. */
+    if (in->estimate_nonfinite || !est_finite || supply_nonfinite || sup->n_bad >= sup->lim_stale) {
+        fault = CTL_STOP_NONFINITE;
+    } else if (in->motor_fault) {
+        fault = CTL_STOP_MOTOR_FAULT;
+    } else if (in->missed_ticks >= s->deadline_miss_max || sup->n_late >= s->deadline_miss_max) {
+        fault = CTL_STOP_DEADLINE;
+    } else if (sup->n_stale >= sup->lim_stale) {
+        fault = CTL_STOP_IMU_STALE;
+    } else if (sup->n_supply >= sup->lim_supply) {
+        fault = CTL_STOP_SUPPLY;
+    }
+    /* Conditions that only stop a running vehicle. */
+    uint8_t run_fault = fault;
+    if (run_fault == CTL_STOP_NONE) {
+        if (sup->n_tilt >= sup->lim_tilt) {
+            run_fault = CTL_STOP_TILT;
+        } else if (sup->n_fusion >= sup->lim_fusion || !in->fusion_ready) {
+            run_fault = CTL_STOP_FUSION;
+        } else if (sup->n_sat >= sup->lim_sat) {
+            run_fault = CTL_STOP_SATURATION;
+        }
+    }
+    sup->fault_present = (uint8_t)(fault != CTL_STOP_NONE || tilted || in->stop_button ||
+                                   supply_bad || in->fusion_fault);
+
+    switch (sup->state) {
+    case CTL_SUP_DISARMED:
+        if (in->stop_button) {
+            ctl_sup_force_stop(sup, CTL_STOP_OPERATOR);
+        } else if (sup->arm_requested) {
+            sup->arm_requested = 0;
+            if (fault == CTL_STOP_NONE) {
+                sup->state = CTL_SUP_ARMING;
+                sup->reason = CTL_STOP_NONE;
+                sup->n_arm = 0;
+            }
+        }
+        break;
+    case CTL_SUP_ARMING:
+        if (fault != CTL_STOP_NONE) {
+            ctl_sup_force_fault(sup, (ctl_sup_reason_t)fault);
+        } else if (in->stop_button) {
+            ctl_sup_force_stop(sup, CTL_STOP_OPERATOR);
+        } else {
+            int ready = in->fusion_ready && !in->fusion_fault && in->sample_valid &&
+                        absf(in->pitch) <= s->arm_pitch_max && absf(in->roll) <= s->tilt_roll_limit &&
+                        absf(in->pitch_rate) <= s->arm_rate_max;
+            sup->n_arm = ready ? sup->n_arm + 1u : 0u;
+            if (sup->n_arm >= sup->lim_arm) {
+                sup->state = CTL_SUP_BALANCING;
+                sup->n_sat = 0;
+            }
+        }
+        break;
+    case CTL_SUP_BALANCING:
+        if (run_fault != CTL_STOP_NONE) {
+            ctl_sup_force_fault(sup, (ctl_sup_reason_t)run_fault);
+        } else if (in->stop_button) {
+            ctl_sup_force_stop(sup, CTL_STOP_OPERATOR);
+        }
+        break;
+    default: /* STOPPED, FAULT: latched */
+        break;
+    }
+    return sup->state == CTL_SUP_BALANCING;
+}
+
+ctl_sup_state_t ctl_sup_state(const ctl_supervisor_t *sup) { return (ctl_sup_state_t)sup->state; }
+ctl_sup_reason_t ctl_sup_reason(const ctl_supervisor_t *sup) { return (ctl_sup_reason_t)sup->reason; }
+
+const char *ctl_sup_state_name(unsigned code)
+{
+    static const char *const names[] = {"DISARMED", "ARMING", "BALANCING", "STOPPED", "FAULT"};
+    return code < 5u ? names[code] : "?";
+}
+
+const char *ctl_sup_reason_name(unsigned code)
+{
+    static const char *const names[CTL_STOP_NUM_REASONS] = {
+        "none", "tilt", "fusion", "imu_stale", "deadline", "motor_fault", "supply",
+        "watchdog", "operator", "nonfinite", "saturation", "disarm", "eof"};
+    return code < (unsigned)CTL_STOP_NUM_REASONS ? names[code] : "?";
+}
