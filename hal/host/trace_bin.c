@@ -1,0 +1,330 @@
+/*
+ * trace_bin.c — binary trace files of hal_trace.h (see trace_bin.h).
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include "trace_bin.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <string.h>
+
+static void set_err(trace_bin_t *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+static void set_err(trace_bin_t *b, const char *fmt, ...)
+{
+    char what[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(what, sizeof what, fmt, ap);
+    va_end(ap);
+    snprintf(b->err, sizeof b->err, "%s: %s", b->path, what);
+}
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+static uint32_t get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static void put_f32(uint8_t *p, float f)
+{
+    uint32_t v;
+    memcpy(&v, &f, 4);
+    put_u32(p, v);
+}
+
+static float get_f32(const uint8_t *p)
+{
+    uint32_t v = get_u32(p);
+    float f;
+    memcpy(&f, &v, 4);
+    return f;
+}
+
+static size_t rec_bytes(int kind)
+{
+    return kind == TRACE_BIN_KIND_IN ? HAL_TRACE_IN_RECORD_BYTES : HAL_TRACE_OUT_RECORD_BYTES;
+}
+
+static int write_header(trace_bin_t *b)
+{
+    uint8_t h[HAL_TRACE_HEADER_BYTES];
+    memcpy(h, b->kind == TRACE_BIN_KIND_IN ? HAL_TRACE_MAGIC_IN : HAL_TRACE_MAGIC_OUT, 4);
+    put_u32(h + 4, HAL_TRACE_VERSION);
+    put_u32(h + 8, b->count);
+    put_u32(h + 12, b->crc);
+    if (fwrite(h, 1, sizeof h, b->fp) != sizeof h) {
+        set_err(b, "write error: %s", strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+int trace_bin_create(trace_bin_t *b, const char *path, int kind)
+{
+    memset(b, 0, sizeof *b);
+    snprintf(b->path, sizeof b->path, "%s", path);
+    if (kind != TRACE_BIN_KIND_IN && kind != TRACE_BIN_KIND_OUT) {
+        set_err(b, "unknown record kind %d", kind);
+        return -1;
+    }
+    b->kind = kind;
+    b->writing = 1;
+    b->fp = fopen(path, "wb");
+    if (b->fp == NULL) {
+        set_err(b, "cannot create: %s", strerror(errno));
+        return -1;
+    }
+    return write_header(b);
+}
+
+static int write_rec(trace_bin_t *b, const uint8_t *rec, size_t n)
+{
+    if (b->fp == NULL || !b->writing) {
+        set_err(b, "not open for writing");
+        return -1;
+    }
+    if (b->count == UINT32_MAX) {
+        set_err(b, "too many records");
+        return -1;
+    }
+    if (fwrite(rec, 1, n, b->fp) != n) {
+        set_err(b, "write error: %s", strerror(errno));
+        return -1;
+    }
+    b->crc = hal_trace_crc32(b->crc, rec, n);
+    b->count++;
+    return 0;
+}
+
+int trace_bin_write_in(trace_bin_t *b, const hal_imu_sample_t *x)
+{
+    uint8_t r[HAL_TRACE_IN_RECORD_BYTES];
+    if (b->kind != TRACE_BIN_KIND_IN) {
+        set_err(b, "writing an IMU record into a result file");
+        return -1;
+    }
+    put_u32(r, x->t_us);
+    for (int k = 0; k < 3; k++) {
+        put_f32(r + 4 + 4 * k, x->gyr[k]);
+        put_f32(r + 16 + 4 * k, x->acc[k]);
+        put_f32(r + 28 + 4 * k, x->mag[k]);
+    }
+    put_u32(r + 40, x->flags);
+    return write_rec(b, r, sizeof r);
+}
+
+int trace_bin_write_out(trace_bin_t *b, const trace_bin_result_t *x)
+{
+    uint8_t r[HAL_TRACE_OUT_RECORD_BYTES];
+    if (b->kind != TRACE_BIN_KIND_OUT) {
+        set_err(b, "writing a result record into an IMU file");
+        return -1;
+    }
+    put_u32(r, x->t_us);
+    for (int k = 0; k < 4; k++) {
+        put_f32(r + 4 + 4 * k, x->q[k]);
+    }
+    put_f32(r + 20, x->roll);
+    put_f32(r + 24, x->pitch);
+    put_f32(r + 28, x->yaw);
+    for (int k = 0; k < 3; k++) {
+        put_f32(r + 32 + 4 * k, x->bias[k]);
+    }
+    put_u32(r + 44, x->flags);
+    return write_rec(b, r, sizeof r);
+}
+
+int trace_bin_finish(trace_bin_t *b)
+{
+    int rc = 0;
+    if (b->fp == NULL) {
+        return -1;
+    }
+    if (fseek(b->fp, 0, SEEK_SET) != 0) {
+        set_err(b, "cannot seek back to the header (not a regular file?): %s", strerror(errno));
+        rc = -1;
+    } else if (write_header(b) != 0) {
+        rc = -1;
+    }
+    if (fclose(b->fp) != 0 && rc == 0) {
+        set_err(b, "write error: %s", strerror(errno));
+        rc = -1;
+    }
+    b->fp = NULL;
+    return rc;
+}
+
+int trace_bin_open(trace_bin_t *b, const char *path)
+{
+    memset(b, 0, sizeof *b);
+    snprintf(b->path, sizeof b->path, "%s", path);
+    b->fp = fopen(path, "rb");
+    if (b->fp == NULL) {
+        set_err(b, "cannot open: %s", strerror(errno));
+        return -1;
+    }
+    uint8_t h[HAL_TRACE_HEADER_BYTES];
+    if (fread(h, 1, sizeof h, b->fp) != sizeof h) {
+        set_err(b, "shorter than the %u-byte header", HAL_TRACE_HEADER_BYTES);
+        goto fail;
+    }
+    if (memcmp(h, HAL_TRACE_MAGIC_IN, 4) == 0) {
+        b->kind = TRACE_BIN_KIND_IN;
+    } else if (memcmp(h, HAL_TRACE_MAGIC_OUT, 4) == 0) {
+        b->kind = TRACE_BIN_KIND_OUT;
+    } else {
+        set_err(b, "bad magic (expected \"%s\" or \"%s\")", HAL_TRACE_MAGIC_IN, HAL_TRACE_MAGIC_OUT);
+        goto fail;
+    }
+    uint32_t version = get_u32(h + 4);
+    if (version != HAL_TRACE_VERSION) {
+        set_err(b, "unsupported version %u (expected %u)", version, HAL_TRACE_VERSION);
+        goto fail;
+    }
+    b->count = get_u32(h + 8);
+    uint32_t crc_hdr = get_u32(h + 12);
+    size_t rb = rec_bytes(b->kind);
+    uint64_t expect = (uint64_t)b->count * rb;
+    uint64_t got = 0;
+    uint32_t crc = 0;
+    uint8_t chunk[4096];
+    size_t n;
+    while ((n = fread(chunk, 1, sizeof chunk, b->fp)) > 0) {
+        crc = hal_trace_crc32(crc, chunk, n);
+        got += n;
+    }
+    if (ferror(b->fp)) {
+        set_err(b, "read error: %s", strerror(errno));
+        goto fail;
+    }
+    if (got != expect) {
+        set_err(b, "header says %u records (%llu bytes) but the file has %llu record bytes", b->count,
+                (unsigned long long)expect, (unsigned long long)got);
+        goto fail;
+    }
+    if (crc != crc_hdr) {
+        set_err(b, "CRC mismatch (header 0x%08x, records 0x%08x): corrupted", crc_hdr, crc);
+        goto fail;
+    }
+    if (fseek(b->fp, (long)HAL_TRACE_HEADER_BYTES, SEEK_SET) != 0) {
+        set_err(b, "cannot seek: %s", strerror(errno));
+        goto fail;
+    }
+    return 0;
+fail:
+    fclose(b->fp);
+    b->fp = NULL;
+    return -1;
+}
+
+static int read_rec(trace_bin_t *b, int kind, uint8_t *r)
+{
+    if (b->fp == NULL || b->writing) {
+        set_err(b, "not open for reading");
+        return -1;
+    }
+    if (b->kind != kind) {
+        set_err(b, "holds %s records, not %s", b->kind == TRACE_BIN_KIND_IN ? "IMU (UPTI)" : "result (UPTO)",
+                kind == TRACE_BIN_KIND_IN ? "IMU (UPTI)" : "result (UPTO)");
+        return -1;
+    }
+    if (b->index >= b->count) {
+        return 0;
+    }
+    size_t rb = rec_bytes(kind);
+    if (fread(r, 1, rb, b->fp) != rb) {
+        set_err(b, "record %u: read error (file changed while reading?)", b->index);
+        return -1;
+    }
+    b->index++;
+    return 1;
+}
+
+int trace_bin_read_in(trace_bin_t *b, hal_imu_sample_t *x)
+{
+    uint8_t r[HAL_TRACE_IN_RECORD_BYTES];
+    int rc = read_rec(b, TRACE_BIN_KIND_IN, r);
+    if (rc != 1) {
+        return rc;
+    }
+    x->t_us = get_u32(r);
+    for (int k = 0; k < 3; k++) {
+        x->gyr[k] = get_f32(r + 4 + 4 * k);
+        x->acc[k] = get_f32(r + 16 + 4 * k);
+        x->mag[k] = get_f32(r + 28 + 4 * k);
+    }
+    x->flags = get_u32(r + 40);
+    return 1;
+}
+
+int trace_bin_read_out(trace_bin_t *b, trace_bin_result_t *x)
+{
+    uint8_t r[HAL_TRACE_OUT_RECORD_BYTES];
+    int rc = read_rec(b, TRACE_BIN_KIND_OUT, r);
+    if (rc != 1) {
+        return rc;
+    }
+    x->t_us = get_u32(r);
+    for (int k = 0; k < 4; k++) {
+        x->q[k] = get_f32(r + 4 + 4 * k);
+    }
+    x->roll = get_f32(r + 20);
+    x->pitch = get_f32(r + 24);
+    x->yaw = get_f32(r + 28);
+    for (int k = 0; k < 3; k++) {
+        x->bias[k] = get_f32(r + 32 + 4 * k);
+    }
+    x->flags = get_u32(r + 44);
+    return 1;
+}
+
+void trace_bin_close(trace_bin_t *b)
+{
+    if (b->fp != NULL) {
+        fclose(b->fp);
+        b->fp = NULL;
+    }
+}
+
+const char *trace_bin_error(const trace_bin_t *b)
+{
+    return b->err;
+}
+
+#define RAD2DEG 57.2957795130823208768f
+
+int trace_bin_format_result(char *buf, size_t n, const trace_bin_result_t *x)
+{
+    int len = snprintf(buf, n, "%u.%06u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u\n",
+                       (unsigned)(x->t_us / 1000000u), (unsigned)(x->t_us % 1000000u),
+                       (double)x->q[0], (double)x->q[1], (double)x->q[2], (double)x->q[3],
+                       (double)(x->roll * RAD2DEG), (double)(x->pitch * RAD2DEG),
+                       (double)(x->yaw * RAD2DEG), (double)x->bias[0], (double)x->bias[1],
+                       (double)x->bias[2], (unsigned)x->flags);
+    return len;
+}
+
+int trace_bin_format_input(char *buf, size_t n, const hal_imu_sample_t *x)
+{
+    int mv = (x->flags & HAL_IMU_MAG_VALID) != 0;
+    if (mv) {
+        return snprintf(buf, n, "%u.%06u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
+                        (unsigned)(x->t_us / 1000000u), (unsigned)(x->t_us % 1000000u),
+                        (double)x->gyr[0], (double)x->gyr[1], (double)x->gyr[2], (double)x->acc[0],
+                        (double)x->acc[1], (double)x->acc[2], (double)x->mag[0], (double)x->mag[1],
+                        (double)x->mag[2]);
+    }
+    return snprintf(buf, n, "%u.%06u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,nan,nan,nan\n",
+                    (unsigned)(x->t_us / 1000000u), (unsigned)(x->t_us % 1000000u),
+                    (double)x->gyr[0], (double)x->gyr[1], (double)x->gyr[2], (double)x->acc[0],
+                    (double)x->acc[1], (double)x->acc[2]);
+}
