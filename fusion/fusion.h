@@ -38,6 +38,8 @@
 
 #include <stdint.h>
 
+#include "fusion_kf.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -67,6 +69,11 @@ typedef struct fusion_sample {
 typedef struct fusion_settings {
     float rate_hz;            /* nominal sample rate [Hz], 20..4000 */
     uint8_t use_mag;          /* 1 = 9D (heading from magnetometer), 0 = 6D */
+    uint8_t gyr_hold;         /* 1: a gyro sample is the mean rate over the period ending at
+                                 its timestamp (MEMS output after on-chip decimation), so the
+                                 rate is constant across the RK4 step; 0: samples are
+                                 instantaneous rates, RK4 uses w(t), the mean of the two
+                                 samples at t+T/2, and w(t+T) */
 
     /* Process noise */
     float gyr_noise;          /* gyro white noise [rad/s per sqrt(Hz)] */
@@ -114,23 +121,30 @@ typedef struct fusion_euler {
 /* The filter. Opaque in spirit: read it through the getters below. */
 typedef struct fusion {
     fusion_settings_t s;
-    float q[4];          /* attitude, body-to-earth */
-    float b[3];          /* gyro drift estimate [rad/s] */
-    float P[21];         /* error covariance, packed upper triangle of 6x6 */
-    float w[3];          /* last drift-corrected rate [rad/s] */
-    float gyr_prev[3];   /* previous raw gyro sample (RK4 midpoint) */
-    float acc_lp[3];     /* low-passed acceleration, earth frame */
-    float rest_gyr[3], rest_acc[3];
-    float mag_ref_norm, mag_ref_dip_sin;
-    float init_acc[3], init_mag[3], init_gyr[3];
-    float dt;            /* nominal period [s] */
-    float k_acc_lp, k_rest; /* low-pass coefficients */
-    float a_drift[3], u_drift[3]; /* eq. 18 coefficients per axis */
-    float q_theta, q_drift;       /* per-step process noise variances */
+    /* estimate */
+    float q[4];              /* attitude, body-to-earth */
+    float b[3];              /* gyro drift estimate [rad/s] */
+    fusion_cov_t P;          /* error covariance */
+    float w[3];              /* last drift-corrected rate [rad/s] */
+    /* derived constants (from settings) */
+    float dt;                /* nominal period [s] */
+    float a_drift[3], u_drift[3]; /* eq. 18: eps <- a eps + u */
+    float qa, qb[3];         /* process noise per step */
+    float k_acc, k_rest;     /* low-pass coefficients */
+    uint32_t period_us, rest_n, init_n, init_timeout_n, stuck_n, max_bad_n;
+    /* signal history */
+    float gyr_prev[3];       /* previous accepted raw gyro (RK4) */
+    float acc_lp[3];         /* low-passed specific force, earth frame */
+    float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
+    float raw_gyr_last[3], raw_acc_last[3], raw_mag_last[3];
+    float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
+    float mag_ref_norm, mag_ref_dip; /* learned field norm and sin(dip) */
+    float init_acc[3], init_mag[3], init_gyr[3], init_acc0[3], init_gyr0[3];
     uint32_t t_prev_us;
     uint32_t flags;
-    uint32_t n_init, n_rest, n_stuck_gyr, n_stuck_acc, n_since_init;
-    uint8_t has_prev, mag_ref_valid, init_has_mag;
+    uint32_t n_init, n_init_mag, n_total, n_rest, n_bad;
+    uint32_t n_same_gyr, n_same_acc, n_same_mag;
+    uint8_t has_prev, initialised;
 } fusion_t;
 
 /* Defaults that work on any MEMS gyro at 100..1000 Hz. */

@@ -1,0 +1,141 @@
+/* fusion_math.c — portable single-precision elementary functions (see header). */
+#include "fusion_math.h"
+
+#include <stdint.h>
+#include <string.h>
+
+float fusion_sqrtf(float x)
+{
+    return __builtin_sqrtf(x); /* vsqrt.f32 / sqrtss: correctly rounded */
+}
+
+int fusion_isfinitef(float x)
+{
+    uint32_t u;
+    memcpy(&u, &x, sizeof u);
+    return (u & 0x7f800000u) != 0x7f800000u;
+}
+
+/* atan on [0, inf) by Cephes range reduction, then odd polynomial. */
+static float atan_pos(float x)
+{
+    float y = 0.0f;
+    if (x > 2.414213562373095f) {        /* tan(3pi/8) */
+        y = FUSION_PI_2;
+        x = -1.0f / x;
+    } else if (x > 0.4142135623730950f) { /* tan(pi/8) */
+        y = FUSION_PI_4;
+        x = (x - 1.0f) / (x + 1.0f);
+    }
+    float z = x * x;
+    float p = (((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z
+               - 3.33329491539e-1f) * z * x + x;
+    return y + p;
+}
+
+float fusion_atanf(float x)
+{
+    return x < 0.0f ? -atan_pos(-x) : atan_pos(x);
+}
+
+float fusion_atan2f(float y, float x)
+{
+    if (x == 0.0f) {
+        if (y > 0.0f) return FUSION_PI_2;
+        if (y < 0.0f) return -FUSION_PI_2;
+        return (y == y) ? 0.0f : y; /* NaN passes through */
+    }
+    float a = fusion_atanf(y / x);
+    if (x < 0.0f) {
+        a = (y < 0.0f) ? a - FUSION_PI : a + FUSION_PI;
+    }
+    return a;
+}
+
+float fusion_asinf(float x)
+{
+    if (!(x == x)) return x;
+    float s = 1.0f;
+    if (x < 0.0f) {
+        s = -1.0f;
+        x = -x;
+    }
+    if (x > 1.0f) x = 1.0f;
+    float z, r, flag = 0.0f;
+    if (x > 0.5f) {
+        z = 0.5f * (1.0f - x);
+        x = fusion_sqrtf(z);
+        flag = 1.0f;
+    } else {
+        z = x * x;
+    }
+    r = ((((4.2163199048e-2f * z + 2.4181311049e-2f) * z + 4.5470025998e-2f) * z + 7.4953002686e-2f) * z
+         + 1.6666752422e-1f) * z * x + x;
+    if (flag != 0.0f) {
+        r = FUSION_PI_2 - (r + r);
+    }
+    return s * r;
+}
+
+/* Cephes sinf/cosf: reduce by pi/4 in three parts, then the polynomials. */
+static float sincos_reduce(float x, int *octant)
+{
+    int j = (int)(x * 1.27323954473516f); /* 4/pi */
+    if (j & 1) j++;
+    float y = (float)j;
+    *octant = j & 7;
+    return ((x - y * 0.78515625f) - y * 2.4187564849853515625e-4f) - y * 3.77489497744594108e-8f;
+}
+
+static float sin_poly(float x)
+{
+    float z = x * x;
+    return ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f) * z * x + x;
+}
+
+static float cos_poly(float x)
+{
+    float z = x * x;
+    return ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f) * z * z
+           - 0.5f * z + 1.0f;
+}
+
+float fusion_sinf(float x)
+{
+    float sign = 1.0f;
+    if (x < 0.0f) {
+        x = -x;
+        sign = -1.0f;
+    }
+    int j;
+    float r = sincos_reduce(x, &j);
+    if (j > 3) {
+        sign = -sign;
+        j -= 4;
+    }
+    float v = (j == 2) ? cos_poly(r) : sin_poly(r);
+    return sign * v;
+}
+
+float fusion_cosf(float x)
+{
+    if (x < 0.0f) x = -x;
+    int j;
+    float r = sincos_reduce(x, &j);
+    float sign = 1.0f;
+    if (j > 3) {
+        j -= 4;
+        sign = -sign;
+    }
+    if (j > 1) sign = -sign;
+    float v = (j == 2) ? sin_poly(r) : cos_poly(r);
+    return sign * v;
+}
+
+float fusion_wrap_pi(float a)
+{
+    if (!fusion_isfinitef(a)) return a;
+    while (a > FUSION_PI) a -= 2.0f * FUSION_PI;
+    while (a < -FUSION_PI) a += 2.0f * FUSION_PI;
+    return a;
+}

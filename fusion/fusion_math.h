@@ -1,0 +1,42 @@
+/*
+ * fusion_math.h — single-precision elementary functions with the same bits on
+ * every target.
+ *
+ * glibc's and newlib's atan2f/asinf/sinf differ by ulps, which would make the
+ * host replay and the MCU image disagree. These versions use only + - * /
+ * and sqrtf (IEEE-754 correctly rounded everywhere, a single instruction with
+ * -fno-math-errno), so with -ffp-contract=off they are bit-identical on x86-64
+ * and Cortex-M4F. Polynomials after Cephes (S. Moshier); accuracy is a few
+ * ulp (max error measured against double libm in host_tests/fusion).
+ *
+ * Ranges: fusion_sinf/fusion_cosf accurate for |x| <= 8192 rad; fusion_asinf
+ * clamps its argument to [-1, 1]; fusion_atan2f(0, 0) = 0. NaN in gives NaN
+ * out (except atan2f(0,0)).
+ */
+#ifndef UPRIGHT_FUSION_MATH_H
+#define UPRIGHT_FUSION_MATH_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define FUSION_PI 3.14159265358979323846f
+#define FUSION_PI_2 1.57079632679489661923f
+#define FUSION_PI_4 0.785398163397448309616f
+#define FUSION_DEG (FUSION_PI / 180.0f)
+
+float fusion_sqrtf(float x);
+float fusion_atanf(float x);
+float fusion_atan2f(float y, float x);
+float fusion_asinf(float x);
+float fusion_sinf(float x);
+float fusion_cosf(float x);
+/* Wraps an angle into [-pi, pi]. */
+float fusion_wrap_pi(float a);
+/* 1 when x is neither NaN nor infinite. */
+int fusion_isfinitef(float x);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
