@@ -1,0 +1,10 @@
+# Telemetry tests: the C table against tools/upright.dbc (canmatrix), and the
+# runtime (scheduler, counters, packing, command decoding, error frames).
+add_executable(tlm_dump tlm_dump.c)
+target_link_libraries(tlm_dump PRIVATE upright_telemetry upright_warnings)
+
+
+add_test(NAME telemetry_dbc_match
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_dbc.py $<TARGET_FILE:tlm_dump>
+          ${PROJECT_SOURCE_DIR}/tools/upright.dbc --mutations)
+set_tests_properties(telemetry_dbc_match PROPERTIES LABELS unit)
