@@ -72,6 +72,20 @@ int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt
     return CTL_OK;
 }
 
+int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s)
+{
+    ctl_balance_t tmp;
+    if (!c || ctl_balance_init(&tmp, s, c->dt) != CTL_OK) {
+        return CTL_E_SETTINGS;
+    }
+    tmp.momentum = c->momentum;
+    tmp.speed_int = c->speed_int;
+    tmp.duty_prev[0] = c->duty_prev[0];
+    tmp.duty_prev[1] = c->duty_prev[1];
+    *c = tmp;
+    return CTL_OK;
+}
+
 void ctl_balance_reset(ctl_balance_t *c)
 {
     c->momentum = 0.0f;

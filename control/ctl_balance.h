@@ -95,6 +95,9 @@ void ctl_balance_settings_default(ctl_balance_settings_t *s);
 /* CTL_OK, or CTL_E_SETTINGS for an out-of-range or non-finite setting or dt
  * outside 1/4000..1/20 s. Also resets the state. */
 int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt);
+/* Change settings while running, keeping the state: CTL_OK or CTL_E_SETTINGS
+ * (then nothing changes). */
+int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s);
 /* Zero the integrators and the output memory (call when motors get enabled). */
 void ctl_balance_reset(ctl_balance_t *c);
 /* One step. Always fills out; returns out->flags. */

@@ -63,6 +63,22 @@ int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
     return 0;
 }
 
+int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s)
+{
+    ctl_supervisor_t tmp;
+    if (!sup || ctl_sup_init(&tmp, s, sup->dt) != 0) {
+        return -1;
+    }
+    sup->s = tmp.s;
+    sup->lim_tilt = tmp.lim_tilt;
+    sup->lim_arm = tmp.lim_arm;
+    sup->lim_stale = tmp.lim_stale;
+    sup->lim_fusion = tmp.lim_fusion;
+    sup->lim_supply = tmp.lim_supply;
+    sup->lim_sat = tmp.lim_sat;
+    return 0;
+}
+
 void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
 {
     sup->state = CTL_SUP_FAULT;

@@ -102,6 +102,8 @@ typedef struct ctl_supervisor {
 void ctl_sup_settings_default(ctl_sup_settings_t *s);
 /* 0, or -1 for a bad setting or dt. Starts DISARMED. */
 int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt);
+/* Change settings while running, keeping state and counters: 0 or -1. */
+int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s);
 /* Start latched in FAULT with a reason (e.g. CTL_STOP_WATCHDOG at boot). */
 void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason);
 /* Orderly stop (STOPPED) with a reason, from any running state. */

@@ -17,6 +17,8 @@
 #include <stdint.h>
 #include "fusion.h"
 #include "hal.h"
+#include "ctl_balance.h"
+#include "ctl_supervisor.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -62,6 +64,55 @@ typedef void (*fw_telemetry_hook_t)(void *ctx, const fw_snapshot_t *snap);
  * below by the step's implementer. The functions are the fixed contract: */
 typedef struct fw_config fw_config_t;
 typedef struct fw_app fw_app_t;
+
+/* Vehicle frame (what the fusion and the controller see, after the mounting
+ * rotation): x forward, y left along the wheel axle, z up. Pitch = rotation
+ * about y, positive when the vehicle leans forward; yaw rate positive
+ * counter-clockwise seen from above. */
+
+/* Pitch source. NULL (the default and the only setting for a vehicle) = the
+ * fusion's pitch and drift-corrected rate. A non-NULL function replaces
+ * pitch and pitch rate fed to supervisor and controller: the simulation uses
+ * it to put the true pitch or the paper's baselines (gyro-only,
+ * accelerometer-only) in the loop. It gets the vehicle-frame sample and the
+ * fusion's estimate and returns 0, or non-zero for "no estimate" (treated as
+ * a non-finite estimate: the supervisor stops). */
+typedef int (*fw_pitch_source_fn)(void *ctx, const fusion_sample_t *x, float fused_pitch,
+                                  float fused_rate, float *pitch, float *pitch_rate);
+
+struct fw_config {
+    float rate_hz;                 /* step rate [Hz], 50..2000, default 500 */
+    float mount[9];                /* IMU-to-vehicle rotation, row-major; identity default */
+    uint32_t watchdog_ms;          /* watchdog timeout, 5..10000 [ms], default 50 */
+    uint8_t require_power;         /* 1: a missing/failed supply reading is a fault */
+    uint8_t require_fault_line;    /* 1: a failed MOTOR_FAULT/STOP_BUTTON read is a fault (default 1) */
+    fusion_settings_t fusion;      /* rate_hz is overwritten with rate_hz above */
+    ctl_balance_settings_t ctl;
+    ctl_sup_settings_t sup;
+    fw_pitch_source_fn pitch_source; /* NULL = fused (see above) */
+    void *pitch_source_ctx;
+};
+
+struct fw_app {
+    fw_config_t cfg;
+    const hal_board_t *hal;
+    fusion_t fusion;
+    ctl_balance_t ctl;
+    ctl_supervisor_t sup;
+    fw_snapshot_t snap;
+    fw_telemetry_hook_t hook;
+    void *hook_ctx;
+    float lean_cmd, yaw_rate_cmd;  /* operator inputs (fw_app_set_drive) */
+    float pitch, roll, pitch_rate, yaw_rate; /* last estimate fed to the controller */
+    float dt;
+    uint32_t ctl_flags;            /* CTL_OUT_* of the last control step */
+    uint8_t mount_identity, motors_on, initialised, eof;
+};
+
+/* Operator drive inputs: lean added to the pitch set-point [rad] (clamped to
+ * ctl.lean_max) and yaw-rate command [rad/s] (clamped to ctl.yaw_rate_max).
+ * Non-finite values are ignored (the previous values stay). */
+void fw_app_set_drive(fw_app_t *app, float lean_rad, float yaw_rate_cmd);
 
 void fw_config_default(fw_config_t *c);
 /* 0 on success, negative on bad configuration. Motors stay disabled. */

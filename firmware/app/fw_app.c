@@ -1,0 +1,374 @@
+/* fw_app.c — the fixed-rate firmware step. See fw_app.h. */
+#include "fw_app.h"
+#include "fw_params.h"
+
+#include <stddef.h>
+
+static const float k_identity[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
+
+static float absf(float x) { return x < 0.0f ? -x : x; }
+
+void fw_config_default(fw_config_t *c)
+{
+    c->rate_hz = 500.0f;
+    for (int i = 0; i < 9; i++) {
+        c->mount[i] = k_identity[i];
+    }
+    c->watchdog_ms = 50u;
+    c->require_power = 0;
+    c->require_fault_line = 1;
+    fusion_settings_default(&c->fusion);
+    c->fusion.rate_hz = c->rate_hz;
+    ctl_balance_settings_default(&c->ctl);
+    ctl_sup_settings_default(&c->sup);
+    c->pitch_source = NULL;
+    c->pitch_source_ctx = NULL;
+}
+
+/* 1 when m is a proper rotation (orthonormal, det +1) to 1e-3. */
+static int is_rotation(const float m[9])
+{
+    for (int i = 0; i < 9; i++) {
+        if (!ctl_finite(m[i])) {
+            return 0;
+        }
+    }
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            float d = m[3 * i] * m[3 * j] + m[3 * i + 1] * m[3 * j + 1] + m[3 * i + 2] * m[3 * j + 2];
+            if (absf(d - (i == j ? 1.0f : 0.0f)) > 1e-3f) {
+                return 0;
+            }
+        }
+    }
+    float det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+                m[2] * (m[3] * m[7] - m[4] * m[6]);
+    return det > 0.0f;
+}
+
+static void motors_off(fw_app_t *app)
+{
+    const hal_board_t *h = app->hal;
+    static const float zero[2] = {0.0f, 0.0f};
+    (void)h->motor->set(h->motor->ctx, zero);
+    (void)h->motor->enable(h->motor->ctx, 0);
+    (void)h->gpio->write(h->gpio->ctx, HAL_GPIO_MOTOR_ENABLE, 0);
+    app->motors_on = 0;
+    app->snap.cmd[0] = 0.0f;
+    app->snap.cmd[1] = 0.0f;
+}
+
+int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
+{
+    if (!app || !c || !hal || !hal->imu || !hal->imu->read || !hal->motor || !hal->motor->set ||
+        !hal->motor->enable || !hal->clock || !hal->clock->wait_tick || !hal->watchdog ||
+        !hal->watchdog->kick || !hal->gpio || !hal->gpio->write || !hal->gpio->read) {
+        return -1;
+    }
+    if (!ctl_finite(c->rate_hz) || c->rate_hz < 50.0f || c->rate_hz > 2000.0f) {
+        return -2;
+    }
+    if (!is_rotation(c->mount)) {
+        return -3;
+    }
+    if (c->watchdog_ms < 5u || c->watchdog_ms > 10000u) {
+        return -4;
+    }
+    if (c->require_power && (!hal->power || !hal->power->supply_v)) {
+        return -5;
+    }
+    app->cfg = *c;
+    app->cfg.fusion.rate_hz = c->rate_hz;
+    app->hal = hal;
+    app->dt = 1.0f / c->rate_hz;
+    if (fusion_init(&app->fusion, &app->cfg.fusion) != FUSION_OK) {
+        return -6;
+    }
+    if (ctl_balance_init(&app->ctl, &app->cfg.ctl, app->dt) != CTL_OK) {
+        return -7;
+    }
+    if (ctl_sup_init(&app->sup, &app->cfg.sup, app->dt) != 0) {
+        return -8;
+    }
+    app->mount_identity = 1;
+    for (int i = 0; i < 9; i++) {
+        if (c->mount[i] != k_identity[i]) {
+            app->mount_identity = 0;
+        }
+    }
+    app->hook = NULL;
+    app->hook_ctx = NULL;
+    app->lean_cmd = 0.0f;
+    app->yaw_rate_cmd = 0.0f;
+    app->pitch = app->roll = app->pitch_rate = app->yaw_rate = 0.0f;
+    app->ctl_flags = 0;
+    app->eof = 0;
+    fw_snapshot_t zero_snap = {0};
+    app->snap = zero_snap;
+    app->snap.q[0] = 1.0f;
+    app->snap.fusion_flags = FUSION_FLAG_INITIALISING;
+    motors_off(app);
+    if (hal->watchdog->caused_reset && hal->watchdog->caused_reset(hal->watchdog->ctx)) {
+        ctl_sup_force_fault(&app->sup, CTL_STOP_WATCHDOG);
+    }
+    if (hal->watchdog->start && hal->watchdog->start(hal->watchdog->ctx, c->watchdog_ms) != HAL_OK) {
+        ctl_sup_force_fault(&app->sup, CTL_STOP_WATCHDOG);
+    }
+    app->snap.sup_state = app->sup.state;
+    app->snap.stop_reason = app->sup.reason;
+    app->initialised = 1;
+    return 0;
+}
+
+static void rotate(const float m[9], const float v[3], float out[3])
+{
+    out[0] = m[0] * v[0] + m[1] * v[1] + m[2] * v[2];
+    out[1] = m[3] * v[0] + m[4] * v[1] + m[5] * v[2];
+    out[2] = m[6] * v[0] + m[7] * v[1] + m[8] * v[2];
+}
+
+static int sample_finite(const hal_imu_sample_t *s)
+{
+    int ok = 1;
+    for (int i = 0; i < 3; i++) {
+        ok &= ctl_finite(s->gyr[i]) & ctl_finite(s->acc[i]);
+    }
+    if (s->flags & HAL_IMU_MAG_VALID) {
+        for (int i = 0; i < 3; i++) {
+            ok &= ctl_finite(s->mag[i]);
+        }
+    }
+    return ok;
+}
+
+static void finish(fw_app_t *app, uint32_t c0)
+{
+    const hal_board_t *h = app->hal;
+    fw_snapshot_t *sn = &app->snap;
+    sn->sup_state = app->sup.state;
+    sn->stop_reason = app->sup.reason;
+    sn->motors_enabled = app->motors_on;
+    if (h->clock->cycles) {
+        uint32_t c = h->clock->cycles(h->clock->ctx) - c0;
+        sn->step_cycles = c;
+        if (c > sn->step_cycles_max) {
+            sn->step_cycles_max = c;
+        }
+    }
+    if (app->hook) {
+        app->hook(app->hook_ctx, sn);
+    }
+    h->watchdog->kick(h->watchdog->ctx);
+}
+
+hal_status_t fw_app_step(fw_app_t *app)
+{
+    if (!app || !app->initialised) {
+        return HAL_E_PARAM;
+    }
+    const hal_board_t *h = app->hal;
+    fw_snapshot_t *sn = &app->snap;
+
+    /* 1. Tick. A failing tick source counts as a full deadline miss. */
+    uint32_t missed = 0;
+    if (h->clock->wait_tick(h->clock->ctx, &missed) != HAL_OK) {
+        missed = app->cfg.sup.deadline_miss_max;
+    }
+    uint32_t c0 = h->clock->cycles ? h->clock->cycles(h->clock->ctx) : 0u;
+    sn->overruns += missed;
+    sn->sample_counter++;
+
+    ctl_sup_input_t si = {0};
+    si.missed_ticks = missed;
+
+    /* 2. IMU. */
+    hal_imu_sample_t raw;
+    hal_status_t rs = app->eof ? HAL_E_EOF : h->imu->read(h->imu->ctx, &raw);
+    if (rs == HAL_E_EOF) {
+        app->eof = 1;
+        ctl_sup_force_stop(&app->sup, CTL_STOP_EOF);
+        motors_off(app);
+        finish(app, c0);
+        return HAL_E_EOF;
+    }
+    if (rs == HAL_OK) {
+        /* 3. Mounting rotation (skipped for identity: the fusion sees the raw bits). */
+        fusion_sample_t fs;
+        fs.t_us = raw.t_us;
+        fs.mag_valid = (raw.flags & HAL_IMU_MAG_VALID) ? 1u : 0u;
+        if (app->mount_identity) {
+            for (int i = 0; i < 3; i++) {
+                fs.gyr[i] = raw.gyr[i];
+                fs.acc[i] = raw.acc[i];
+                fs.mag[i] = raw.mag[i];
+            }
+        } else {
+            rotate(app->cfg.mount, raw.gyr, fs.gyr);
+            rotate(app->cfg.mount, raw.acc, fs.acc);
+            rotate(app->cfg.mount, raw.mag, fs.mag);
+        }
+        int finite = sample_finite(&raw);
+        /* 4. Fusion (it rejects non-finite and over-range samples itself). */
+        uint32_t ff = fusion_step(&app->fusion, &fs);
+        sn->fusion_flags = ff;
+        fusion_euler_t e;
+        float w[3];
+        fusion_get_euler(&app->fusion, &e);
+        fusion_get_rate(&app->fusion, w);
+        si.sample_nonfinite = (uint8_t)!finite;
+        si.sample_valid = (uint8_t)(finite && !(ff & FUSION_FLAG_SAMPLE_REJECTED));
+        if (si.sample_valid) {
+            float p = e.pitch, pr = w[1];
+            if (app->cfg.pitch_source &&
+                app->cfg.pitch_source(app->cfg.pitch_source_ctx, &fs, e.pitch, w[1], &p, &pr) != 0) {
+                p = pr = 0.0f;
+                si.estimate_nonfinite = 1;
+            }
+            app->pitch = p;
+            app->pitch_rate = pr;
+            app->roll = e.roll;
+            app->yaw_rate = w[2];
+            sn->t_us = raw.t_us;
+            sn->roll = e.roll;
+            sn->pitch = p;
+            sn->yaw = e.yaw;
+            sn->pitch_rate = pr;
+            sn->yaw_rate = w[2];
+            fusion_get_quat(&app->fusion, sn->q);
+            fusion_get_bias(&app->fusion, sn->bias);
+        }
+    } else {
+        sn->fusion_flags = fusion_flags(&app->fusion);
+    }
+    uint32_t ff = sn->fusion_flags;
+    si.fusion_ready = (uint8_t)!(ff & FUSION_FLAG_INITIALISING);
+    si.fusion_fault = (uint8_t)((ff & (FUSION_FLAG_FAULT | FUSION_FLAG_STUCK)) != 0u);
+    si.pitch = app->pitch;
+    si.roll = app->roll;
+    si.pitch_rate = app->pitch_rate;
+    si.estimate_nonfinite |= (uint8_t)!(ctl_finite(app->yaw_rate) && ctl_finite(app->pitch) &&
+                                         ctl_finite(app->pitch_rate) && ctl_finite(app->roll));
+
+    /* 5. Safety inputs. */
+    int v = 0;
+    if (h->gpio->read(h->gpio->ctx, HAL_GPIO_MOTOR_FAULT, &v) == HAL_OK) {
+        si.motor_fault = (uint8_t)(v != 0);
+    } else {
+        si.motor_fault = app->cfg.require_fault_line;
+    }
+    v = 0;
+    if (h->gpio->read(h->gpio->ctx, HAL_GPIO_STOP_BUTTON, &v) == HAL_OK) {
+        si.stop_button = (uint8_t)(v != 0);
+    } else {
+        si.stop_button = app->cfg.require_fault_line;
+    }
+    if (h->power && h->power->supply_v) {
+        float volts = 0.0f;
+        if (h->power->supply_v(h->power->ctx, &volts) == HAL_OK) {
+            si.supply_present = 1;
+            si.supply_v = volts;
+        } else if (app->cfg.require_power) {
+            si.supply_present = 1;
+            si.supply_v = -1.0f; /* out of range: counts toward a supply stop */
+        }
+    }
+    si.ctl_saturated = (uint8_t)((app->ctl_flags & CTL_OUT_SATURATED) != 0u);
+
+    /* 6. Supervisor: a stop takes effect in this step. */
+    int allowed = ctl_sup_step(&app->sup, &si);
+
+    /* 7. Control and motors. */
+    if (allowed) {
+        if (!app->motors_on) {
+            ctl_balance_reset(&app->ctl);
+        }
+        ctl_balance_input_t ci = {app->pitch, app->pitch_rate, app->yaw_rate, app->lean_cmd,
+                                  app->yaw_rate_cmd};
+        ctl_balance_output_t co;
+        app->ctl_flags = ctl_balance_step(&app->ctl, &ci, &co);
+        sn->pitch_setpoint = co.pitch_setpoint;
+        sn->speed_est = co.speed_est;
+        /* Last stage: a non-finite command never reaches a motor. */
+        if ((app->ctl_flags & CTL_OUT_NONFINITE) || !ctl_finite(co.duty[0]) || !ctl_finite(co.duty[1])) {
+            ctl_sup_force_fault(&app->sup, CTL_STOP_NONFINITE);
+            allowed = 0;
+        } else {
+            if (!app->motors_on) {
+                if (h->gpio->write(h->gpio->ctx, HAL_GPIO_MOTOR_ENABLE, 1) != HAL_OK ||
+                    h->motor->enable(h->motor->ctx, 1) != HAL_OK) {
+                    ctl_sup_force_fault(&app->sup, CTL_STOP_MOTOR_FAULT);
+                    allowed = 0;
+                } else {
+                    app->motors_on = 1;
+                }
+            }
+            if (allowed && h->motor->set(h->motor->ctx, co.duty) != HAL_OK) {
+                ctl_sup_force_fault(&app->sup, CTL_STOP_MOTOR_FAULT);
+                allowed = 0;
+            }
+            if (allowed) {
+                sn->cmd[0] = co.duty[0];
+                sn->cmd[1] = co.duty[1];
+            }
+        }
+    }
+    if (!allowed) {
+        app->ctl_flags = 0;
+        motors_off(app);
+    }
+
+    /* 8. Telemetry hook, watchdog. */
+    finish(app, c0);
+    return HAL_OK;
+}
+
+void fw_app_command(fw_app_t *app, fw_command_t cmd)
+{
+    if (!app || !app->initialised) {
+        return;
+    }
+    switch (cmd) {
+    case FW_CMD_OPERATOR_STOP:
+        ctl_sup_command(&app->sup, CTL_SUP_CMD_OPERATOR_STOP);
+        break;
+    case FW_CMD_ARM_REQUEST:
+        ctl_sup_command(&app->sup, CTL_SUP_CMD_ARM);
+        break;
+    case FW_CMD_DISARM:
+        ctl_sup_command(&app->sup, CTL_SUP_CMD_DISARM);
+        break;
+    case FW_CMD_CLEAR_FAULT:
+        if (!app->eof) {
+            ctl_sup_command(&app->sup, CTL_SUP_CMD_CLEAR_FAULT);
+        }
+        break;
+    default:
+        break;
+    }
+    app->snap.sup_state = app->sup.state;
+    app->snap.stop_reason = app->sup.reason;
+}
+
+void fw_app_set_drive(fw_app_t *app, float lean_rad, float yaw_rate_cmd)
+{
+    if (!app) {
+        return;
+    }
+    if (ctl_finite(lean_rad)) {
+        app->lean_cmd = lean_rad;
+    }
+    if (ctl_finite(yaw_rate_cmd)) {
+        app->yaw_rate_cmd = yaw_rate_cmd;
+    }
+}
+
+const fw_snapshot_t *fw_app_snapshot(const fw_app_t *app)
+{
+    return &app->snap;
+}
+
+void fw_app_set_telemetry(fw_app_t *app, fw_telemetry_hook_t hook, void *ctx)
+{
+    app->hook = hook;
+    app->hook_ctx = ctx;
+}
