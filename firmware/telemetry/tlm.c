@@ -204,8 +204,9 @@ int tlm_sig_put(const tlm_sig_desc_t *s, float phys, uint8_t data[8])
     if (rawf <= (float)lo) raw = lo;
     else if (rawf >= (float)hi) raw = hi;
     else raw = (int64_t)rawf;
-    while (raw > lo && (float)raw * s->factor + s->offset > s->max) raw--;
-    while (raw < hi && (float)raw * s->factor + s->offset < s->min) raw++;
+    float tol = 0.01f * s->factor;
+    while (raw > lo && (float)raw * s->factor + s->offset > s->max + tol) raw--;
+    while (raw < hi && (float)raw * s->factor + s->offset < s->min - tol) raw++;
     tlm_sig_put_raw(s, (uint32_t)(raw & (int64_t)0xFFFFFFFF), data);
     return clamped;
 }

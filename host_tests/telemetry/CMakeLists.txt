@@ -8,3 +8,8 @@ add_test(NAME telemetry_dbc_match
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_dbc.py $<TARGET_FILE:tlm_dump>
           ${PROJECT_SOURCE_DIR}/tools/upright.dbc --mutations)
 set_tests_properties(telemetry_dbc_match PROPERTIES LABELS unit)
+
+add_executable(test_tlm test_tlm.c)
+target_link_libraries(test_tlm PRIVATE upright_telemetry upright_warnings m)
+add_test(NAME telemetry_runtime COMMAND test_tlm)
+set_tests_properties(telemetry_runtime PROPERTIES LABELS unit)
