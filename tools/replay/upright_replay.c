@@ -1,0 +1,323 @@
+/*
+ * upright-replay — runs the fusion core over a recorded IMU trace.
+ *
+ *   upright-replay [options] TRACE|- [-o OUT|-]
+ *
+ * Reads a CSV trace (trace_csv.h: plain or gzip, file or stdin), calls
+ * fusion_step() once per row and writes one result row per input row:
+ *   t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags
+ * (format: trace_bin_format_result(), bit-reproducible).
+ * Exit status: 0 done; 2 bad input (malformed trace, bad option or
+ * configuration), with "FILE:LINE: what is wrong" on stderr; 1 output write
+ * failure. With -o FILE the output goes to FILE.tmp and is renamed to FILE
+ * only on success (removed on error); on stdout every row written is
+ * complete and flushed before exiting on an error.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "fusion.h"
+#include "replay_config.h"
+#include "trace_bin.h"
+#include "trace_csv.h"
+
+#define PRE_ROWS 64 /* rows read ahead to derive the rate */
+#define PROGRESS_MIN_ROWS 20000ul
+
+static trace_csv_t g_rd;
+static hal_imu_sample_t g_pre[PRE_ROWS];
+static char g_outbuf[1 << 16];
+
+static void usage(FILE *fp)
+{
+    fputs("usage: upright-replay [options] TRACE|- [-o OUT|-]\n"
+          "Runs the Upright fusion core over an IMU trace CSV (plain or .gz, '-' = stdin)\n"
+          "with columns t_s, gyr_x..z [rad/s], acc_x..z [m/s^2], optional mag_x..z [uT]\n"
+          "in any order, and writes one row per sample:\n"
+          "  t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags\n"
+          "options:\n"
+          "  -o OUT         output file (default '-' = stdout); written as OUT.tmp,\n"
+          "                 renamed on success, removed on error\n"
+          "  --6d           no magnetometer (use_mag = 0); automatic without mag columns\n"
+          "  --rate HZ      sample rate (default: config rate_hz, else derived from the\n"
+          "                 median of the first timestamp differences, else the default)\n"
+          "  --config FILE  settings file: 'name = value' lines, '#' comments, names of\n"
+          "                 fusion_settings_t, arrays as 'drift_tau_s = a b c'\n"
+          "  --print-config print the default settings in that format and exit\n"
+          "  --quiet        no progress bar, no notes\n"
+          "  --help         this text\n"
+          "flags column: FUSION_FLAG_* bits (1 initialising, 2 acc rejected, 4 mag\n"
+          "rejected, 8 sample rejected, 16 fault, 32 at rest, 64 gap, 128 stuck).\n"
+          "exit status: 0 ok, 2 bad input/options/config (FILE:LINE: message), 1 write error\n",
+          fp);
+}
+
+static const char *g_tmp_path = NULL;
+static FILE *g_out = NULL;
+
+/* Stops on an input error: keeps the complete rows written so far on
+ * stdout, removes a temporary output file. */
+static void fail(int status, const char *msg)
+{
+    if (g_out != NULL) {
+        fflush(g_out);
+        if (g_tmp_path != NULL) {
+            fclose(g_out);
+            unlink(g_tmp_path);
+        }
+        g_out = NULL;
+    }
+    fprintf(stderr, "upright-replay: %s\n", msg);
+    trace_csv_close(&g_rd);
+    exit(status);
+}
+
+static int cmp_u32(const void *a, const void *b)
+{
+    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+    return (x > y) - (x < y);
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void draw_progress(unsigned long rows, double frac)
+{
+    if (frac >= 0.0) {
+        char bar[41];
+        int n = (int)(frac * 40.0);
+        for (int i = 0; i < 40; i++) {
+            bar[i] = i < n ? '#' : '.';
+        }
+        bar[40] = '\0';
+        fprintf(stderr, "\r[%s] %3d%%  %lu rows", bar, (int)(frac * 100.0), rows);
+    } else {
+        fprintf(stderr, "\r%lu rows", rows);
+    }
+    fflush(stderr);
+}
+
+int main(int argc, char **argv)
+{
+    const char *in_path = NULL, *out_path = "-", *cfg_path = NULL;
+    int six_d = 0, quiet = 0, print_cfg = 0;
+    double rate = 0.0;
+    char msg[2400];
+
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *val = NULL;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return 0;
+        } else if (strcmp(a, "--6d") == 0) {
+            six_d = 1;
+        } else if (strcmp(a, "--quiet") == 0 || strcmp(a, "-q") == 0) {
+            quiet = 1;
+        } else if (strcmp(a, "--print-config") == 0) {
+            print_cfg = 1;
+        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--rate") == 0 || strcmp(a, "--config") == 0) {
+            if (i + 1 >= argc) {
+                fprintf(stderr, "upright-replay: %s needs a value\n", a);
+                usage(stderr);
+                return 2;
+            }
+            val = argv[++i];
+        } else if (strncmp(a, "--rate=", 7) == 0 || strncmp(a, "--config=", 9) == 0) {
+            val = strchr(a, '=') + 1;
+        } else if (a[0] == '-' && a[1] != '\0') {
+            fprintf(stderr, "upright-replay: unknown option '%s'\n", a);
+            usage(stderr);
+            return 2;
+        } else if (in_path == NULL) {
+            in_path = a;
+        } else {
+            fprintf(stderr, "upright-replay: more than one TRACE given ('%s', '%s')\n", in_path, a);
+            return 2;
+        }
+        if (val != NULL) {
+            if (a[1] == 'o') {
+                out_path = val;
+            } else if (strncmp(a, "--rate", 6) == 0) {
+                char *end = NULL;
+                rate = strtod(val, &end);
+                if (end == val || *end != '\0' || !(rate > 0.0) || !isfinite(rate)) {
+                    fprintf(stderr, "upright-replay: --rate: bad value '%s' (Hz, > 0)\n", val);
+                    return 2;
+                }
+            } else {
+                cfg_path = val;
+            }
+        }
+    }
+
+    fusion_settings_t s;
+    fusion_settings_default(&s);
+    unsigned cfg_mask = 0;
+    if (cfg_path != NULL && replay_config_load(cfg_path, &s, &cfg_mask, msg, sizeof msg) != 0) {
+        fprintf(stderr, "upright-replay: %s\n", msg);
+        return 2;
+    }
+    if (print_cfg) {
+        replay_config_print(&s, stdout);
+        return 0;
+    }
+    if (in_path == NULL) {
+        fprintf(stderr, "upright-replay: no TRACE given\n");
+        usage(stderr);
+        return 2;
+    }
+
+    trace_csv_t *rd = &g_rd;
+    if (trace_csv_open(rd, in_path) != 0) {
+        fail(2, trace_csv_error(rd));
+    }
+    int npre = 0;
+    int rc = TRACE_CSV_ROW;
+    while (npre < PRE_ROWS && (rc = trace_csv_next(rd)) == TRACE_CSV_ROW) {
+        g_pre[npre++] = *trace_csv_sample(rd);
+    }
+    if (rc == TRACE_CSV_ERR && npre == 0) {
+        fail(2, trace_csv_error(rd));
+    }
+    /* rows read ahead are processed before a later read error is reported */
+
+    if (six_d || !trace_csv_has_mag(rd)) {
+        s.use_mag = 0;
+    }
+    if (rate > 0.0) {
+        s.rate_hz = (float)rate;
+    } else if (!(cfg_mask & REPLAY_CONFIG_SET_RATE) && npre >= 2) {
+        uint32_t d[PRE_ROWS];
+        int nd = 0;
+        for (int i = 1; i < npre; i++) {
+            d[nd++] = g_pre[i].t_us - g_pre[i - 1].t_us;
+        }
+        qsort(d, (size_t)nd, sizeof d[0], cmp_u32);
+        uint32_t med = d[nd / 2];
+        double r = med > 0 ? 1e6 / (double)med : 0.0;
+        if (r >= 20.0 && r <= 4000.0) {
+            s.rate_hz = (float)r;
+        } else if (!quiet) {
+            fprintf(stderr, "upright-replay: note: rate derived from timestamps (%.6g Hz) outside "
+                            "20..4000 Hz, using %.6g Hz (give --rate)\n", r, (double)s.rate_hz);
+        }
+    }
+    static fusion_t f;
+    if (fusion_init(&f, &s) != FUSION_OK) {
+        snprintf(msg, sizeof msg, "%s: settings rejected by fusion_init (rate %.6g Hz; check ranges "
+                 "in fusion.h)", cfg_path != NULL ? cfg_path : "settings", (double)s.rate_hz);
+        fail(2, msg);
+    }
+
+    char tmp[1100];
+    if (strcmp(out_path, "-") == 0) {
+        g_out = stdout;
+    } else {
+        snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
+        g_out = fopen(tmp, "w");
+        if (g_out == NULL) {
+            snprintf(msg, sizeof msg, "%s: cannot create: %s", tmp, strerror(errno));
+            fprintf(stderr, "upright-replay: %s\n", msg);
+            trace_csv_close(rd);
+            return 1;
+        }
+        g_tmp_path = tmp;
+    }
+    setvbuf(g_out, g_outbuf, _IOFBF, sizeof g_outbuf);
+    fputs(TRACE_BIN_RESULT_CSV_HEADER, g_out);
+
+    int progress = !quiet && isatty(2);
+    int drawn = 0;
+    double t_last = now_s();
+    unsigned long rows = 0;
+    int pi = 0;
+    for (;;) {
+        const hal_imu_sample_t *h;
+        if (pi < npre) {
+            h = &g_pre[pi++];
+        } else {
+            if (rc != TRACE_CSV_ROW) {
+                break;
+            }
+            rc = trace_csv_next(rd);
+            if (rc != TRACE_CSV_ROW) {
+                break;
+            }
+            h = trace_csv_sample(rd);
+        }
+        fusion_sample_t x;
+        x.t_us = h->t_us;
+        memcpy(x.gyr, h->gyr, sizeof x.gyr);
+        memcpy(x.acc, h->acc, sizeof x.acc);
+        memcpy(x.mag, h->mag, sizeof x.mag);
+        x.mag_valid = (h->flags & HAL_IMU_MAG_VALID) ? 1 : 0;
+        trace_bin_result_t res;
+        res.flags = fusion_step(&f, &x);
+        res.t_us = x.t_us;
+        fusion_get_quat(&f, res.q);
+        fusion_euler_t e;
+        fusion_get_euler(&f, &e);
+        res.roll = e.roll;
+        res.pitch = e.pitch;
+        res.yaw = e.yaw;
+        fusion_get_bias(&f, res.bias);
+        char line[512];
+        int len = trace_bin_format_result(line, sizeof line, &res);
+        if (fwrite(line, 1, (size_t)len, g_out) != (size_t)len) {
+            snprintf(msg, sizeof msg, "%s: write error: %s", g_tmp_path ? g_tmp_path : "<stdout>",
+                     strerror(errno));
+            fail(1, msg);
+        }
+        rows++;
+        if (progress && rows > PROGRESS_MIN_ROWS && (rows & 255u) == 0) {
+            double t = now_s();
+            if (t - t_last >= 0.1) {
+                t_last = t;
+                draw_progress(rows, trace_csv_progress(rd));
+                drawn = 1;
+            }
+        }
+    }
+    if (drawn) {
+        fputs("\r\033[K", stderr);
+        fflush(stderr);
+    }
+    if (rc == TRACE_CSV_ERR) {
+        fail(2, trace_csv_error(rd));
+    }
+    if (trace_csv_close(rd) != 0) {
+        fail(2, trace_csv_error(rd));
+    }
+    if (g_tmp_path != NULL) {
+        int bad = ferror(g_out);
+        if (fclose(g_out) != 0 || bad) {
+            g_out = NULL;
+            unlink(tmp);
+            fprintf(stderr, "upright-replay: %s: write error\n", tmp);
+            return 1;
+        }
+        g_out = NULL;
+        if (rename(tmp, out_path) != 0) {
+            fprintf(stderr, "upright-replay: rename %s -> %s: %s\n", tmp, out_path, strerror(errno));
+            unlink(tmp);
+            return 1;
+        }
+    } else if (fflush(stdout) != 0 || ferror(stdout)) {
+        fprintf(stderr, "upright-replay: <stdout>: write error\n");
+        return 1;
+    }
+    return 0;
+}
