@@ -1,0 +1,43 @@
+// fusion_math: the portable float functions against double-precision libm.
+#include <cmath>
+#include <random>
+
+#include "check.h"
+extern "C" {
+#include "fusion_math.h"
+}
+
+int main()
+{
+    std::mt19937 rng(42);
+    double e_atan2 = 0, e_asin = 0, e_sin = 0, e_cos = 0;
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    for (int i = 0; i < 200000; i++) {
+        float y = u(rng) * 100.0f, x = u(rng) * 100.0f;
+        if (i % 3 == 0) { y *= 1e-4f; }
+        e_atan2 = std::fmax(e_atan2, std::fabs(fusion_atan2f(y, x) - std::atan2((double)y, (double)x)));
+        float a = u(rng);
+        e_asin = std::fmax(e_asin, std::fabs(fusion_asinf(a) - std::asin((double)a)));
+        float t = u(rng) * 50.0f;
+        e_sin = std::fmax(e_sin, std::fabs(fusion_sinf(t) - std::sin((double)t)));
+        e_cos = std::fmax(e_cos, std::fabs(fusion_cosf(t) - std::cos((double)t)));
+    }
+    std::printf("max abs error: atan2 %.3g asin %.3g sin %.3g cos %.3g rad\n", e_atan2, e_asin, e_sin, e_cos);
+    CHECK(e_atan2 < 1e-6);
+    CHECK(e_asin < 1e-6);
+    CHECK(e_sin < 1e-6);
+    CHECK(e_cos < 1e-6);
+    // Quadrants and special values.
+    CHECK_NEAR(fusion_atan2f(1.0f, -1.0f), 3 * M_PI / 4, 1e-6);
+    CHECK_NEAR(fusion_atan2f(-1.0f, -1.0f), -3 * M_PI / 4, 1e-6);
+    CHECK_NEAR(fusion_atan2f(0.0f, -1.0f), M_PI, 1e-6);
+    CHECK_NEAR(fusion_atan2f(2.0f, 0.0f), M_PI / 2, 1e-7);
+    CHECK(fusion_atan2f(0.0f, 0.0f) == 0.0f);
+    CHECK_NEAR(fusion_asinf(1.0f), M_PI / 2, 1e-6);
+    CHECK_NEAR(fusion_asinf(-1.5f), -M_PI / 2, 1e-6); // clamped
+    CHECK(std::isnan(fusion_asinf(NAN)));
+    CHECK(!fusion_isfinitef(NAN) && !fusion_isfinitef(INFINITY) && fusion_isfinitef(3.0f));
+    CHECK_NEAR(fusion_wrap_pi(3.5f * (float)M_PI), -0.5 * M_PI, 1e-5);
+    CHECK(fusion_sqrtf(2.0f) == std::sqrt(2.0f));
+    return check_report("test_math");
+}
