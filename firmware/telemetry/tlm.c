@@ -471,7 +471,7 @@ static void handle_param(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_
             if (t->ops.param_get(t->ops.ctx, id, &cur) == HAL_OK) v = cur;
         }
         status = (r == HAL_OK) ? TLM_PST_OK : (r == HAL_E_PARAM) ? TLM_PST_UNKNOWN
-               : (r == HAL_E_RANGE) ? TLM_PST_RANGE : TLM_PST_FAILED;
+               : (r == HAL_E_RANGE) ? TLM_PST_RANGE : (r == HAL_E_AGAIN) ? TLM_PST_BUSY : TLM_PST_FAILED;
     }
     if (status == TLM_PST_OK) t->st.cmds_accepted++;
     else refuse(t, status == TLM_PST_UNKNOWN ? TLM_ERR_UNKNOWN_PARAM

@@ -96,6 +96,7 @@ extern "C" {
 #define TLM_PST_RANGE     2u
 #define TLM_PST_MALFORMED 3u
 #define TLM_PST_FAILED    4u
+#define TLM_PST_BUSY      5u   /* HAL_E_AGAIN: not settable now (e.g. while balancing) */
 
 /* UPR_Error.ErrReason */
 #define TLM_ERR_WRONG_LENGTH  1u
