@@ -9,13 +9,23 @@ if(CMAKE_C_FLAGS MATCHES "sanitize")
   return()
 endif()
 
+find_package(Threads REQUIRED)
 set(VM_RUN ${CMAKE_CURRENT_SOURCE_DIR}/vm-run-test)
 set(VM_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
+
+# The Linux HAL backend, built here too (static) for the guest binaries.
+if(NOT TARGET upright_hal_linux)
+  set(UPRIGHT_LINUX_STATIC ON)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/hal/linux ${CMAKE_CURRENT_BINARY_DIR}/hal_linux)
+endif()
 
 # Guest binaries: static, plain C, firmware warning flags.
 add_executable(vm_selftest vm_selftest.c)
 target_link_libraries(vm_selftest PRIVATE upright_warnings)
 target_link_options(vm_selftest PRIVATE -static)
+add_executable(test_hal_linux test_hal_linux.c)
+target_link_libraries(test_hal_linux PRIVATE upright_hal_linux upright_warnings Threads::Threads)
+target_link_options(test_hal_linux PRIVATE -static)
 
 function(upright_vm_test name guest)
   cmake_parse_arguments(V "" "TIMEOUT" "BINS;DATA" ${ARGN})
@@ -36,3 +46,8 @@ function(upright_vm_test name guest)
 endfunction()
 
 upright_vm_test(vm_smoke guest-smoke.sh TIMEOUT 40 BINS $<TARGET_FILE:vm_selftest>)
+upright_vm_test(vm_hal_linux guest-hal.sh TIMEOUT 60 BINS $<TARGET_FILE:test_hal_linux>)
+
+# The sysfs PWM backend on a folder needs no kernel: a plain unit test.
+add_test(NAME hal_linux_pwm_folder COMMAND test_hal_linux pwm ${CMAKE_CURRENT_BINARY_DIR}/pwmroot)
+set_tests_properties(hal_linux_pwm_folder PROPERTIES LABELS unit)

@@ -1,0 +1,247 @@
+/* can_socket.c — hal_can_t on a SocketCAN raw socket (see hal_linux.h). */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <linux/sock_diag.h>
+#include <net/if.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/uio.h>
+#include <unistd.h>
+
+#include "hal_linux.h"
+
+#ifndef SO_RXQ_OVFL
+#define SO_RXQ_OVFL 40
+#endif
+
+/* Bounded work per recv(): error frames are consumed, at most this many. */
+#define CAN_RECV_MAX_SKIP 64
+
+hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvbuf_bytes, int recv_own)
+{
+    if (c == NULL || ifname == NULL || ifname[0] == '\0' || strlen(ifname) >= IFNAMSIZ || rcvbuf_bytes < 0) {
+        fprintf(stderr, "hal_linux_can_open: bad argument (interface name '%s')\n", ifname ? ifname : "(null)");
+        return HAL_E_PARAM;
+    }
+    memset(c, 0, sizeof *c);
+    c->fd = -1;
+    unsigned int idx = if_nametoindex(ifname);
+    if (idx == 0) {
+        fprintf(stderr, "hal_linux_can_open: no CAN interface '%s': %s\n", ifname, strerror(errno));
+        return HAL_E_NODEV;
+    }
+    int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+    if (fd < 0) {
+        fprintf(stderr, "hal_linux_can_open: socket(PF_CAN): %s\n", strerror(errno));
+        return errno == EAFNOSUPPORT || errno == EPROTONOSUPPORT ? HAL_E_NODEV : HAL_E_IO;
+    }
+    can_err_mask_t err_mask = CAN_ERR_MASK; /* every error class */
+    int one = 1;
+    int own = recv_own ? 1 : 0;
+    int want = rcvbuf_bytes > 0 ? rcvbuf_bytes : HAL_LINUX_CAN_RCVBUF_DEFAULT;
+    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0 ||
+        setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0 ||
+        setsockopt(fd, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &own, sizeof own) != 0) {
+        fprintf(stderr, "hal_linux_can_open: setsockopt: %s\n", strerror(errno));
+        close(fd);
+        return HAL_E_IO;
+    }
+    /* SO_RCVBUFFORCE ignores rmem_max but needs CAP_NET_ADMIN; SO_RCVBUF is
+     * capped at rmem_max. The kernel doubles the value for bookkeeping. */
+    if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0) {
+        if (setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) != 0) {
+            fprintf(stderr, "hal_linux_can_open: SO_RCVBUF: %s\n", strerror(errno));
+        }
+    }
+    socklen_t sl = sizeof c->rcvbuf;
+    if (getsockopt(fd, SOL_SOCKET, SO_RCVBUF, &c->rcvbuf, &sl) != 0) {
+        c->rcvbuf = 0;
+    }
+    if (c->rcvbuf < want) {
+        fprintf(stderr, "hal_linux_can_open: warning: receive buffer %d bytes, %d requested "
+                        "(not root: raise net.core.rmem_max)\n", c->rcvbuf, want);
+    }
+    struct sockaddr_can addr;
+    memset(&addr, 0, sizeof addr);
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = (int)idx;
+    if (bind(fd, (struct sockaddr *)&addr, sizeof addr) != 0) {
+        fprintf(stderr, "hal_linux_can_open: bind %s: %s\n", ifname, strerror(errno));
+        close(fd);
+        return HAL_E_IO;
+    }
+    c->fd = fd;
+    return HAL_OK;
+}
+
+void hal_linux_can_hal(hal_linux_can_t *c, hal_can_t *out)
+{
+    out->send = hal_linux_can_send;
+    out->recv = hal_linux_can_recv;
+    out->status = hal_linux_can_status;
+    out->ctx = c;
+}
+
+void hal_linux_can_close(hal_linux_can_t *c)
+{
+    if (c != NULL && c->fd >= 0) {
+        close(c->fd);
+        c->fd = -1;
+    }
+}
+
+hal_status_t hal_linux_can_send(void *ctx, const hal_can_frame_t *f)
+{
+    hal_linux_can_t *c = ctx;
+    if (c == NULL || f == NULL || c->fd < 0 || f->len > 8) {
+        return HAL_E_PARAM;
+    }
+    struct can_frame fr;
+    memset(&fr, 0, sizeof fr);
+    if (f->id & HAL_CAN_EFF) {
+        uint32_t id = f->id & ~HAL_CAN_EFF;
+        if (id > CAN_EFF_MASK) {
+            return HAL_E_PARAM;
+        }
+        fr.can_id = id | CAN_EFF_FLAG;
+    } else {
+        if (f->id > CAN_SFF_MASK) {
+            return HAL_E_PARAM;
+        }
+        fr.can_id = f->id;
+    }
+    fr.len = f->len;
+    memcpy(fr.data, f->data, f->len);
+    ssize_t n = send(c->fd, &fr, sizeof fr, MSG_DONTWAIT);
+    if (n == (ssize_t)sizeof fr) {
+        return HAL_OK;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)) {
+        c->tx_dropped++;
+        return HAL_E_AGAIN;
+    }
+    if (n < 0 && (errno == ENETDOWN || errno == ENXIO)) {
+        return HAL_E_BUS;
+    }
+    return HAL_E_IO;
+}
+
+/* Bus state from an error frame (linux/can/error.h). */
+static void can_error_frame(hal_linux_can_t *c, const struct can_frame *fr)
+{
+    c->error_frames++;
+    canid_t cls = fr->can_id & CAN_ERR_MASK;
+    if (cls & CAN_ERR_BUSOFF) {
+        c->bus_off = 1;
+    }
+    if (cls & CAN_ERR_RESTARTED) {
+        c->bus_off = 0;
+        c->error_passive = 0;
+    }
+    if (cls & CAN_ERR_CRTL) {
+        uint8_t s = fr->data[1];
+        if (s & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) {
+            c->error_passive = 1;
+        }
+#ifdef CAN_ERR_CRTL_ACTIVE
+        if (s == CAN_ERR_CRTL_ACTIVE) {
+            c->error_passive = 0;
+        }
+#endif
+    }
+#ifdef CAN_ERR_CNT
+    if (cls & CAN_ERR_CNT) {
+        c->tec = fr->data[6];
+        c->rec = fr->data[7];
+    }
+#else
+    c->tec = fr->data[6];
+    c->rec = fr->data[7];
+#endif
+}
+
+hal_status_t hal_linux_can_recv(void *ctx, hal_can_frame_t *f)
+{
+    hal_linux_can_t *c = ctx;
+    if (c == NULL || f == NULL || c->fd < 0) {
+        return HAL_E_PARAM;
+    }
+    for (int k = 0; k < CAN_RECV_MAX_SKIP; k++) {
+        struct can_frame fr;
+        char cbuf[CMSG_SPACE(sizeof(uint32_t)) + CMSG_SPACE(sizeof(struct timeval))];
+        struct iovec iov = { .iov_base = &fr, .iov_len = sizeof fr };
+        struct msghdr msg;
+        memset(&msg, 0, sizeof msg);
+        msg.msg_iov = &iov;
+        msg.msg_iovlen = 1;
+        msg.msg_control = cbuf;
+        msg.msg_controllen = sizeof cbuf;
+        ssize_t n = recvmsg(c->fd, &msg, MSG_DONTWAIT);
+        if (n < 0) {
+            if (errno == EAGAIN || errno == EWOULDBLOCK) {
+                return HAL_E_AGAIN;
+            }
+            if (errno == EINTR) {
+                continue;
+            }
+            return errno == ENETDOWN ? HAL_E_BUS : HAL_E_IO;
+        }
+        for (struct cmsghdr *cm = CMSG_FIRSTHDR(&msg); cm != NULL; cm = CMSG_NXTHDR(&msg, cm)) {
+            if (cm->cmsg_level == SOL_SOCKET && cm->cmsg_type == SO_RXQ_OVFL &&
+                cm->cmsg_len >= CMSG_LEN(sizeof(uint32_t))) {
+                uint32_t drops;
+                memcpy(&drops, CMSG_DATA(cm), sizeof drops);
+                c->rx_overflows = drops; /* the socket's cumulative drop count */
+            }
+        }
+        if ((size_t)n != sizeof fr) {
+            continue; /* not a classic CAN frame (CAN FD is not enabled): skip */
+        }
+        if (fr.can_id & CAN_ERR_FLAG) {
+            can_error_frame(c, &fr);
+            continue;
+        }
+        if (fr.can_id & CAN_RTR_FLAG) {
+            continue; /* remote frames carry no data for us */
+        }
+        f->id = (fr.can_id & CAN_EFF_FLAG) ? ((fr.can_id & CAN_EFF_MASK) | HAL_CAN_EFF) : (fr.can_id & CAN_SFF_MASK);
+        f->len = fr.len > 8 ? 8 : fr.len;
+        memset(f->data, 0, sizeof f->data);
+        memcpy(f->data, fr.data, f->len);
+        c->rx_frames++;
+        return HAL_OK;
+    }
+    return HAL_E_AGAIN;
+}
+
+hal_status_t hal_linux_can_status(void *ctx, hal_can_status_t *st)
+{
+    hal_linux_can_t *c = ctx;
+    if (c == NULL || st == NULL) {
+        return HAL_E_PARAM;
+    }
+    /* SO_RXQ_OVFL tells the drops before each received frame; drops after
+     * the last one are read now from the socket's counter (SO_MEMINFO). */
+    if (c->fd >= 0) {
+        uint32_t mi[SK_MEMINFO_VARS];
+        socklen_t len = sizeof mi;
+        memset(mi, 0, sizeof mi);
+        if (getsockopt(c->fd, SOL_SOCKET, SO_MEMINFO, mi, &len) == 0 && len > SK_MEMINFO_DROPS * sizeof(uint32_t) &&
+            mi[SK_MEMINFO_DROPS] > c->rx_overflows) {
+            c->rx_overflows = mi[SK_MEMINFO_DROPS];
+        }
+    }
+    st->bus_off = c->bus_off;
+    st->error_passive = c->error_passive;
+    st->tec = c->tec;
+    st->rec = c->rec;
+    st->rx_overflows = c->rx_overflows;
+    st->tx_dropped = c->tx_dropped;
+    st->error_frames = c->error_frames;
+    return HAL_OK;
+}
