@@ -1,0 +1,188 @@
+#!/usr/bin/python3
+"""budget.py - memory budget of the STM32F405 image, from its map file, the
+size output and GCC's -fcallgraph-info=su call graphs (.ci files).
+
+Prints: flash (whole image: vectors + code + rodata + .data load), static RAM
+(.data + .bss, and with the reserved stack), fusion + control flash (input
+sections of libupright_fusion.a / libupright_control.a placed in flash) and
+the worst-case stack of fw_app_step: its own frame plus the deepest call
+chain; an indirect call (the HAL callbacks) counts as the deepest of every
+function defined in the HAL backends / IMU driver / firmware main (a safe
+upper bound). Functions without call-graph info (newlib memcpy/strlen) count
+0 bytes and are listed.
+
+  budget.py --map X.map --elf X.elf --build BUILD_DIR [--size arm-none-eabi-size]
+            [--report-only] [--flash-max 49152] [--core-max 8192] [--ram-max 16384]
+Exit 0 when within the budgets (or --report-only), 1 over budget, 2 bad input.
+"""
+import argparse
+import glob
+import os
+import re
+import subprocess
+import sys
+
+
+def section_sizes(size_tool, elf):
+    out = subprocess.run([size_tool, "-A", elf], check=True, capture_output=True, text=True).stdout
+    sizes = {}
+    for line in out.splitlines():
+        m = re.match(r"^(\.\S+)\s+(\d+)\s+(\d+)", line)
+        if m:
+            sizes[m.group(1)] = int(m.group(2))
+    return sizes
+
+
+FLASH_OUT = (".isr_vector", ".text", ".ARM.exidx", ".data")
+
+
+def core_flash(map_path):
+    """Bytes of fusion and control input sections placed in flash sections."""
+    text = open(map_path, encoding="utf-8", errors="replace").read()
+    start = text.find("Linker script and memory map")
+    if start < 0:
+        raise ValueError("no memory map in " + map_path)
+    lines = text[start:].splitlines()
+    per_lib = {"fusion": 0, "control": 0}
+    out_sec = None
+    pending = None
+    for line in lines:
+        m = re.match(r"^(\.\S+)\s", line) or re.match(r"^(\.\S+)$", line)
+        if m and not line.startswith(" "):
+            out_sec = m.group(1)
+            continue
+        m = re.match(r"^ (\.\S+)\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$", line)
+        if m:
+            name, size, obj = m.group(1), int(m.group(3), 16), m.group(4)
+        else:
+            m1 = re.match(r"^ (\.\S+)$", line)
+            if m1:
+                pending = m1.group(1)
+                continue
+            m2 = re.match(r"^\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$", line)
+            if not (m2 and pending):
+                pending = None
+                continue
+            name, size, obj = pending, int(m2.group(2), 16), m2.group(3)
+            pending = None
+        if out_sec not in FLASH_OUT:
+            continue
+        for lib in per_lib:
+            if "libupright_%s.a(" % lib in obj:
+                per_lib[lib] += size
+    return per_lib
+
+
+NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
+EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+
+
+def load_callgraph(build):
+    frames, edges, files = {}, {}, {}
+    for ci in glob.glob(os.path.join(build, "**", "*.ci"), recursive=True):
+        if "CompilerId" in ci:
+            continue
+        txt = open(ci, encoding="utf-8", errors="replace").read()
+        for title, label in NODE.findall(txt):
+            m = re.search(r"\\n(\d+) bytes \(([a-z, ]+)\)", label)
+            if not m:
+                continue
+            frames[title] = (int(m.group(1)), m.group(2))
+            parts = label.split("\\n")
+            files[title] = parts[1].split(":")[0] if len(parts) > 1 else ""
+        for src, dst in EDGE.findall(txt):
+            edges.setdefault(src, []).append(dst)
+    return frames, edges, files
+
+
+def worst_stack(root, frames, edges, files):
+    indirect = [t for t, f in files.items()
+                if re.search(r"/(hal/stm32f405|hal/icm20948|firmware/stm32f405)/", f)
+                and "init" not in t and "Reset_Handler" not in t and t != "main"]
+    unknown, dynamic = set(), set()
+
+    def resolve(name):
+        if name in frames:
+            return name
+        return name  # external symbol without info
+
+    def walk(fn, path):
+        if fn == "__indirect_call":
+            best, chain = 0, ["<indirect>"]
+            for t in indirect:
+                if t in path:
+                    continue
+                s, c = walk(t, path | {t})
+                if s > best:
+                    best, chain = s, ["<indirect>"] + c
+            return best, chain
+        fn = resolve(fn)
+        if fn not in frames:
+            unknown.add(fn)
+            return 0, [fn + "(?)"]
+        own, kind = frames[fn]
+        if "dynamic" in kind and "bounded" not in kind:
+            dynamic.add(fn)
+        best, chain = 0, []
+        for d in edges.get(fn, []):
+            if d in path:
+                continue
+            s, c = walk(d, path | {d})
+            if s > best:
+                best, chain = s, c
+        return own + best, [fn.split(":")[-1] + "(%d)" % own] + chain
+
+    total, chain = walk(root, {root})
+    return total, chain, sorted(unknown), sorted(dynamic)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--map", required=True)
+    ap.add_argument("--elf", required=True)
+    ap.add_argument("--build", required=True)
+    ap.add_argument("--size", default="arm-none-eabi-size")
+    ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--flash-max", type=int, default=48 * 1024)
+    ap.add_argument("--core-max", type=int, default=8 * 1024)
+    ap.add_argument("--ram-max", type=int, default=16 * 1024)
+    a = ap.parse_args()
+    try:
+        sz = section_sizes(a.size, a.elf)
+        core = core_flash(a.map)
+        frames, edges, files = load_callgraph(a.build)
+    except (OSError, ValueError, subprocess.CalledProcessError) as e:
+        print("budget: %s" % e, file=sys.stderr)
+        return 2
+    flash = sum(sz.get(s, 0) for s in FLASH_OUT)
+    ram = sz.get(".data", 0) + sz.get(".bss", 0)
+    stack_res = sz.get(".stack", 0)
+    core_sum = core["fusion"] + core["control"]
+    ok = True
+    print("budget: flash %d B (%.1f KB) of %d B max" % (flash, flash / 1024, a.flash_max))
+    ok &= flash <= a.flash_max
+    print("budget: fusion + control flash %d B (fusion %d, control %d) of %d B max"
+          % (core_sum, core["fusion"], core["control"], a.core_max))
+    ok &= 0 < core_sum <= a.core_max
+    print("budget: static RAM %d B (.data %d + .bss %d) of %d B max; + reserved stack %d = %d B"
+          % (ram, sz.get(".data", 0), sz.get(".bss", 0), a.ram_max, stack_res, ram + stack_res))
+    ok &= ram <= a.ram_max
+    if "fw_app_step" in frames:
+        total, chain, unknown, dynamic = worst_stack("fw_app_step", frames, edges, files)
+        print("budget: worst-case stack of fw_app_step %d B: %s" % (total, " -> ".join(chain)))
+        if unknown:
+            print("budget:   counted as 0 B (no call-graph info): %s" % ", ".join(unknown))
+        if dynamic:
+            print("budget:   unbounded dynamic frames: %s" % ", ".join(dynamic))
+            ok = False
+        ok &= total <= stack_res or stack_res == 0
+    else:
+        print("budget: no call graph for fw_app_step (build without -fcallgraph-info?)")
+        ok = False
+    if not ok:
+        print("budget: OVER BUDGET" if not a.report_only else "budget: over budget (report only)")
+    return 0 if ok or a.report_only else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,328 @@
+/*
+ * main.c — the STM32F405 image's main: board bring-up, then fw_app_step()
+ * at the fixed rate, forever (real board) or over a recorded trace (QEMU
+ * emulation build, UPRIGHT_EMU=1).
+ *
+ * Emulation build. Arguments come from semihosting SYS_GET_CMDLINE
+ * (QEMU -semihosting-config arg=...):
+ *     upright IN.upti OUT.upto [--rate HZ | --rate-bits 0xXXXXXXXX] [--6d]
+ * --rate takes whole Hz; --rate-bits the IEEE-754 bits of the float rate,
+ * which tools/run-qemu computes as (float)strtod(R), the conversion
+ * upright-replay applies to its --rate R (no strtod here: newlib's needs a
+ * heap).
+ * IN is a UPTI trace (hal_trace.h, made by upright-trace2bin), OUT receives
+ * one UPTO record per step (the step's fused attitude, Euler angles, drift
+ * and fusion flags), which upright-bin2csv turns into upright-replay's CSV.
+ * The fusion settings are fusion_settings_default() with the rate and 6D
+ * switch applied, exactly as upright-replay does, so both give the same bits.
+ * At exit it prints on semihosting stderr the instruction counts measured
+ * with TIM2 (one count per instruction under -icount shift=0; a known loop
+ * checks that): per whole firmware step (fw_app_step), per firmware step
+ * without the IMU source read, and per fusion step (the same samples through
+ * a second fusion_t, timed around fusion_step alone): min/mean/max.
+ * Exit status: 0 done, 1 output error, 2 bad input / arguments, 3 fault
+ * handler, 4 configuration rejected.
+ *
+ * Real board: ICM-20948 on I2C1, motors on TIM1, CAN telemetry when the
+ * telemetry module is built; any start-up failure leaves the motors off and
+ * blinks the LED.
+ */
+#include <stdint.h>
+#include <string.h>
+#include "fw_app.h"
+#include "fusion.h"
+#include "hal_stm32f405.h"
+#if !UPRIGHT_EMU
+#include "icm20948.h"
+#endif
+
+static fw_app_t s_app;
+static fw_config_t s_cfg;
+static hal_board_t s_board;
+
+#if UPRIGHT_EMU
+
+typedef struct {
+    uint32_t n, min, max;
+    uint64_t sum;
+} stat_t;
+
+static void stat_add(stat_t *s, uint32_t v)
+{
+    if (s->n == 0u || v < s->min) s->min = v;
+    if (v > s->max) s->max = v;
+    s->sum += v;
+    s->n++;
+}
+
+static void put_u32(uint32_t v)
+{
+    char b[12];
+    int k = 11;
+    b[k] = '\0';
+    do {
+        b[--k] = (char)('0' + (v % 10u));
+        v /= 10u;
+    } while (v && k > 0);
+    stm32_sh_puts(&b[k]);
+}
+
+static void put_stat(const char *name, const stat_t *s)
+{
+    stm32_sh_puts(name);
+    if (s->n == 0u) {
+        stm32_sh_puts(" n/a\n");
+        return;
+    }
+    const uint64_t mean10 = (s->sum * 10u + s->n / 2u) / s->n;
+    stm32_sh_puts(" min ");
+    put_u32(s->min);
+    stm32_sh_puts(" mean ");
+    put_u32((uint32_t)(mean10 / 10u));
+    stm32_sh_puts(".");
+    put_u32((uint32_t)(mean10 % 10u));
+    stm32_sh_puts(" max ");
+    put_u32(s->max);
+    stm32_sh_puts("\n");
+}
+
+/* TIM2 check: 1000 iterations of a 2-instruction loop (subs + bne). */
+static uint32_t known_loop_counts(void)
+{
+    const uint32_t t0 = stm32_cycles();
+    __asm volatile(
+        "movw r0, #1000\n"
+        "1: subs r0, r0, #1\n"
+        "bne 1b\n"
+        ::: "r0", "cc");
+    return stm32_cycles() - t0;
+}
+
+/* IMU proxy: keeps the sample the step read and the cost of the read. */
+static struct {
+    const hal_imu_t *src;
+    hal_imu_sample_t last;
+    hal_status_t st;
+    uint32_t read_cyc;
+    uint32_t overhead;
+} s_px;
+
+static hal_status_t proxy_read(void *ctx, hal_imu_sample_t *out)
+{
+    (void)ctx;
+    const uint32_t t0 = stm32_cycles();
+    s_px.st = s_px.src->read(s_px.src->ctx, out);
+    if (s_px.st == HAL_OK) s_px.last = *out;
+    s_px.read_cyc = stm32_cycles() - t0;
+    return s_px.st;
+}
+
+static const hal_imu_t s_proxy = { proxy_read, 0 };
+static hal_status_t s_out_st = HAL_OK;
+static uint32_t s_hook_calls;
+
+/* One UPTO record per IMU sample the step consumed (not for the final EOF
+ * step), read from the step's own fusion as upright-replay reads its own. */
+static void result_hook(void *ctx, const fw_snapshot_t *sn)
+{
+    (void)ctx;
+    if (s_px.st != HAL_OK) return;
+    s_hook_calls++;
+    const fusion_t *f = &s_app.fusion;
+    float q[4], b[3];
+    fusion_euler_t e;
+    fusion_get_quat(f, q);
+    fusion_get_euler(f, &e);
+    fusion_get_bias(f, b);
+    const hal_status_t st = stm32_emu_out_write(s_px.last.t_us, q, e.roll, e.pitch, e.yaw, b,
+                                                sn->fusion_flags);
+    if (st != HAL_OK) s_out_st = st;
+}
+
+static void fail(const char *msg, uint32_t code)
+{
+    stm32_motor_kill();
+    stm32_sh_puts("upright-emu: ");
+    stm32_sh_puts(msg);
+    stm32_sh_puts("\n");
+    stm32_sh_exit(code);
+}
+
+/* Digits only, base 10 or 16 (optional 0x), no overflow. */
+static int parse_u32(const char *p, uint32_t base, uint32_t *out)
+{
+    if (base == 16u && p[0] == '0' && (p[1] == 'x' || p[1] == 'X')) p += 2;
+    uint32_t v = 0u;
+    int n = 0;
+    for (; *p; p++, n++) {
+        uint32_t d;
+        if (*p >= '0' && *p <= '9') d = (uint32_t)(*p - '0');
+        else if (base == 16u && *p >= 'a' && *p <= 'f') d = (uint32_t)(*p - 'a' + 10);
+        else if (base == 16u && *p >= 'A' && *p <= 'F') d = (uint32_t)(*p - 'A' + 10);
+        else return 0;
+        if (v > (0xFFFFFFFFu - d) / base) return 0;
+        v = v * base + d;
+    }
+    *out = v;
+    return n > 0 && n <= 10;
+}
+
+static fusion_t s_shadow;
+static char s_cmd[512];
+
+int main(void)
+{
+    stm32_board_info_t info;
+    if (stm32_board_init(&s_board, 0, 500u, &info) != HAL_OK) fail("board init failed", 3u);
+    s_board.motor = stm32_emu_motor();
+
+    /* arguments */
+    if (stm32_sh_cmdline(s_cmd, sizeof s_cmd - 1u) != 0) fail("no semihosting command line", 2u);
+    s_cmd[sizeof s_cmd - 1u] = '\0';
+    const char *argv[8];
+    int argc = 0;
+    for (char *p = s_cmd; *p && argc < 8;) {
+        while (*p == ' ') *p++ = '\0';
+        if (!*p) break;
+        argv[argc++] = p;
+        while (*p && *p != ' ') p++;
+    }
+    const char *in = 0, *out = 0;
+    float rate = 0.0f;
+    uint32_t u = 0u;
+    int six_d = 0;
+    for (int k = 1; k < argc; k++) {
+        if ((strcmp(argv[k], "--rate") == 0 || strcmp(argv[k], "--rate-bits") == 0) && k + 1 < argc) {
+            const int bits = argv[k][6] == '-';
+            if (!parse_u32(argv[++k], bits ? 16u : 10u, &u)) fail("--rate: bad number", 2u);
+            if (bits) {
+                memcpy(&rate, &u, sizeof rate);   /* IEEE-754 binary32 pattern */
+            } else {
+                rate = (float)u;                   /* whole Hz: exact */
+            }
+            if (!(rate >= 50.0f && rate <= 2000.0f)) fail("--rate: want 50..2000 Hz", 2u);
+        } else if (strcmp(argv[k], "--6d") == 0) {
+            six_d = 1;
+        } else if (!in) {
+            in = argv[k];
+        } else if (!out) {
+            out = argv[k];
+        } else {
+            fail("usage: upright IN.upti OUT.upto [--rate HZ] [--6d]", 2u);
+        }
+    }
+    if (!in || !out) fail("usage: upright IN.upti OUT.upto [--rate HZ] [--6d]", 2u);
+
+    uint32_t count = 0u;
+    if (stm32_emu_imu_open(in, &s_px.src, &count) != HAL_OK) stm32_sh_exit(2u);
+    s_board.imu = &s_proxy;
+    if (stm32_emu_out_open(out) != HAL_OK) stm32_sh_exit(1u);
+
+    fw_config_default(&s_cfg);
+    fusion_settings_default(&s_cfg.fusion);
+    if (rate > 0.0f) s_cfg.rate_hz = rate;
+    s_cfg.fusion.rate_hz = s_cfg.rate_hz;
+    if (six_d) s_cfg.fusion.use_mag = 0u;
+    if (fw_app_init(&s_app, &s_cfg, &s_board) != 0) fail("fw_app_init rejected the configuration", 4u);
+    fw_app_set_telemetry(&s_app, result_hook, 0);
+    fusion_settings_t fs = s_cfg.fusion;
+    if (fusion_init(&s_shadow, &fs) != FUSION_OK) fail("fusion_init rejected the settings", 4u);
+
+    /* cost of reading the counter itself (two back-to-back reads) */
+    uint32_t ovh = 0xFFFFFFFFu;
+    for (int k = 0; k < 8; k++) {
+        const uint32_t a = stm32_cycles();
+        const uint32_t b = stm32_cycles();
+        if (b - a < ovh) ovh = b - a;
+    }
+    const uint32_t loop = known_loop_counts();
+
+    stat_t st_step = { 0u, 0u, 0u, 0u }, st_core = { 0u, 0u, 0u, 0u }, st_fus = { 0u, 0u, 0u, 0u };
+    stat_t st_snap = { 0u, 0u, 0u, 0u };
+    hal_status_t st;
+    for (;;) {
+        const uint32_t t0 = stm32_cycles();
+        st = fw_app_step(&s_app);
+        const uint32_t d = stm32_cycles() - t0 - ovh;
+        if (st == HAL_E_EOF) break;
+        stat_add(&st_step, d);
+        stat_add(&st_core, d - s_px.read_cyc);
+        stat_add(&st_snap, fw_app_snapshot(&s_app)->step_cycles);
+        if (s_px.st == HAL_OK) {
+            fusion_sample_t x;
+            x.t_us = s_px.last.t_us;
+            memcpy(x.gyr, s_px.last.gyr, sizeof x.gyr);
+            memcpy(x.acc, s_px.last.acc, sizeof x.acc);
+            memcpy(x.mag, s_px.last.mag, sizeof x.mag);
+            x.mag_valid = (s_px.last.flags & HAL_IMU_MAG_VALID) ? 1u : 0u;
+            const uint32_t f0 = stm32_cycles();
+            (void)fusion_step(&s_shadow, &x);
+            stat_add(&st_fus, stm32_cycles() - f0 - ovh);
+        }
+        if (s_out_st != HAL_OK) break;
+    }
+    float duty[2];
+    int en;
+    stm32_emu_motor_state(duty, &en, 0);
+    if (en || duty[0] != 0.0f || duty[1] != 0.0f) fail("motors still enabled after the end of the trace", 3u);
+    if (stm32_emu_out_close() != HAL_OK || s_out_st != HAL_OK) stm32_sh_exit(1u);
+
+    stm32_sh_puts("upright-emu: samples ");
+    put_u32(count);
+    stm32_sh_puts(", results ");
+    put_u32(s_hook_calls);
+    stm32_sh_puts("\nupright-emu: TIM2 check: a 2000-instruction loop counted ");
+    put_u32(loop);
+    stm32_sh_puts(" (counter read overhead ");
+    put_u32(ovh);
+    stm32_sh_puts(" subtracted below)\n");
+    put_stat("upright-emu: instructions per fusion step           ", &st_fus);
+    put_stat("upright-emu: instructions per firmware step         ", &st_step);
+    put_stat("upright-emu: instructions per firmware step, no I/O ", &st_core);
+    put_stat("upright-emu: step_cycles reported by fw_app_step    ", &st_snap);
+    stm32_sh_exit(0u);
+}
+
+#else /* real board */
+
+static icm20948_t s_imu_dev;
+static hal_imu_t s_imu;
+
+static void halt_blink(uint32_t code)
+{
+    stm32_motor_kill();
+    for (;;) {                         /* code = number of blinks, then a pause */
+        for (uint32_t k = 0; k < code; k++) {
+            stm32_hal_gpio.write(0, HAL_GPIO_LED, 1);
+            stm32_delay_us(150000u);
+            stm32_hal_gpio.write(0, HAL_GPIO_LED, 0);
+            stm32_delay_us(250000u);
+        }
+        stm32_delay_us(1000000u);
+        stm32_motor_kill();
+    }
+}
+
+int main(void)
+{
+    stm32_board_info_t info;
+    const hal_bus_t *bus = 0;
+    fw_config_default(&s_cfg);
+    if (stm32_board_init(&s_board, &bus, (uint32_t)(s_cfg.rate_hz + 0.5f), &info) != HAL_OK) halt_blink(2u);
+    icm20948_config_t ic;
+    icm20948_config_default(&ic);
+    hal_status_t st = HAL_E_NODEV;
+    for (int attempt = 0; attempt < 3 && st != HAL_OK; attempt++) {
+        st = icm20948_init(&s_imu_dev, bus, &ic, &stm32_hal_clock);
+        if (st != HAL_OK) (void)stm32_i2c_recover();
+    }
+    if (st != HAL_OK) halt_blink(3u);
+    icm20948_bind_imu(&s_imu_dev, &s_imu);
+    s_board.imu = &s_imu;
+    if (fw_app_init(&s_app, &s_cfg, &s_board) != 0) halt_blink(4u);
+    for (;;) {
+        (void)fw_app_step(&s_app);     /* faults are the supervisor's: it disables the motors */
+    }
+}
+
+#endif

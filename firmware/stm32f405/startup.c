@@ -1,0 +1,105 @@
+/*
+ * startup.c — reset handler and vector table of the STM32F405 image
+ * (RM0090 table 61: 16 core exceptions + 82 interrupts).
+ * Reset: FPU on (CPACR CP10/CP11 full access) before any float instruction,
+ * .data copied from flash, .bss zeroed, main(). Every fault and unexpected
+ * interrupt turns the motors off in hardware first; the emulation build then
+ * reports on semihosting stderr and exits with status 3, the board spins
+ * until the watchdog resets it (pins back to reset state = motors off).
+ */
+#include <stdint.h>
+#include "hal_stm32f405.h"
+#include "stm32f405_regs.h"
+
+extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
+int main(void);
+void Reset_Handler(void);
+void Default_Handler(void);
+void HardFault_Handler(void);
+
+void Reset_Handler(void)
+{
+    STM32_SCB_CPACR |= (0xFu << 20);
+    __asm volatile("dsb\n\tisb" ::: "memory");
+    const uint32_t *src = &_sidata;
+    for (uint32_t *dst = &_sdata; dst < &_edata;) *dst++ = *src++;
+    for (uint32_t *dst = &_sbss; dst < &_ebss;) *dst++ = 0u;
+    (void)main();
+    stm32_motor_kill();
+    for (;;) {
+    }
+}
+
+static void fault(const char *what)
+{
+    stm32_motor_kill();
+#if UPRIGHT_EMU
+    stm32_sh_puts("upright-emu: ");
+    stm32_sh_puts(what);
+    stm32_sh_puts(": motors off\n");
+    stm32_sh_exit(3u);
+#else
+    (void)what;
+    for (;;) {
+        /* motors are off; the IWDG (if started) resets the MCU */
+    }
+#endif
+}
+
+void Default_Handler(void)
+{
+    fault("unexpected interrupt");
+}
+
+void HardFault_Handler(void)
+{
+    fault("hard fault");
+}
+
+static void nmi_handler(void)
+{
+    fault("NMI (clock security: HSE failed)");
+}
+
+static void memmanage_handler(void)
+{
+    fault("memory management fault");
+}
+
+static void busfault_handler(void)
+{
+    fault("bus fault");
+}
+
+static void usagefault_handler(void)
+{
+    fault("usage fault");
+}
+
+typedef void (*vector_t)(void);
+
+#define NUM_IRQ 82
+#define D Default_Handler
+#define D8 D, D, D, D, D, D, D, D
+__attribute__((section(".isr_vector"), used)) static const vector_t s_vectors[16 + NUM_IRQ] = {
+    (vector_t)(uintptr_t)&_estack,
+    Reset_Handler,
+    nmi_handler,
+    HardFault_Handler,
+    memmanage_handler,
+    busfault_handler,
+    usagefault_handler,
+    D, D, D, D,
+    D, /* SVCall */
+    D, /* debug monitor */
+    D,
+    D, /* PendSV */
+    SysTick_Handler,
+    /* IRQ 0..23 */
+    D8, D8, D8,
+    /* IRQ 24: TIM1 break / TIM9 */
+    TIM1_BRK_TIM9_IRQHandler,
+    /* IRQ 25..81 */
+    D8, D8, D8, D8, D8, D8, D8, D,
+};
+_Static_assert(STM32_IRQ_TIM1_BRK_TIM9 == 24u, "vector table layout");

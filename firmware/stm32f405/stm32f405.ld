@@ -1,0 +1,58 @@
+/* stm32f405.ld — STM32F405RG/VG memory map (RM0090 2.3): 1 MB flash at
+ * 0x0800 0000, 128 KB SRAM (SRAM1 112 KB + SRAM2 16 KB) at 0x2000 0000,
+ * 64 KB CCM at 0x1000 0000 (unused). The stack follows .bss as its own
+ * section so the map and --print-memory-usage show it; static RAM is
+ * .data + .bss (+ this reserved stack). */
+ENTRY(Reset_Handler)
+
+MEMORY
+{
+  FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 1024K
+  RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
+}
+
+_stack_size = 0x1000; /* 4 KB: the step's worst case from -fstack-usage plus ISR frames */
+
+SECTIONS
+{
+  .isr_vector : ALIGN(4)
+  {
+    KEEP(*(.isr_vector))
+  } > FLASH
+
+  .text : ALIGN(4)
+  {
+    *(.text .text.*)
+    *(.rodata .rodata.*)
+    . = ALIGN(4);
+  } > FLASH
+
+  .ARM.exidx : { *(.ARM.exidx* .gnu.linkonce.armexidx.*) } > FLASH
+
+  _sidata = LOADADDR(.data);
+  .data : ALIGN(4)
+  {
+    _sdata = .;
+    *(.data .data.*)
+    . = ALIGN(4);
+    _edata = .;
+  } > RAM AT > FLASH
+
+  .bss (NOLOAD) : ALIGN(4)
+  {
+    _sbss = .;
+    *(.bss .bss.*)
+    *(COMMON)
+    . = ALIGN(4);
+    _ebss = .;
+  } > RAM
+
+  .stack (NOLOAD) : ALIGN(8)
+  {
+    _sstack = .;
+    . = . + _stack_size;
+    _estack = .;
+  } > RAM
+
+  /DISCARD/ : { *(.ARM.attributes) *(.comment) *(.note*) }
+}
