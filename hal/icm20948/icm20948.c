@@ -120,6 +120,13 @@ static hal_status_t aux_xfer(icm20948_t *dev, int is_read, uint8_t reg, uint8_t 
 
 /* ---- configuration ---------------------------------------------------- */
 
+/* USER_CTRL bits that every write keeps: I2C_IF_DIS on an SPI bus (so the
+ * chip never falls back to its I2C slave interface). */
+static uint8_t user_ctrl_base(const icm20948_t *dev)
+{
+    return dev->cfg.spi ? ICM20948_USER_CTRL_I2C_IF_DIS : 0u;
+}
+
 void icm20948_config_default(icm20948_config_t *c)
 {
     if (c == NULL) {
@@ -132,6 +139,7 @@ void icm20948_config_default(icm20948_config_t *c)
     c->odr_hz = 500u; /* divider round(1125/500)-1 = 1: 562.5 Hz */
     c->use_mag = 1u;
     c->poll_drdy = 0u;
+    c->spi = 0u;
     c->timeout_us = ICM20948_DEFAULT_TIMEOUT_US;
 }
 
@@ -161,9 +169,9 @@ static hal_status_t setup_mag(icm20948_t *dev)
 {
     hal_status_t st;
     /* I2C master: reset it, enable it, 345.6 kHz, stop between reads. */
-    if ((st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, ICM20948_USER_CTRL_I2C_MST_RST)) != HAL_OK) return st;
+    if ((st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, (uint8_t)(user_ctrl_base(dev) | ICM20948_USER_CTRL_I2C_MST_RST))) != HAL_OK) return st;
     dev_delay(dev, 1000u);
-    if ((st = reg_write_verify(dev, 0u, ICM20948_B0_USER_CTRL, ICM20948_USER_CTRL_I2C_MST_EN)) != HAL_OK) return st;
+    if ((st = reg_write_verify(dev, 0u, ICM20948_B0_USER_CTRL, (uint8_t)(user_ctrl_base(dev) | ICM20948_USER_CTRL_I2C_MST_EN))) != HAL_OK) return st;
     if ((st = reg_write(dev, 3u, ICM20948_B3_I2C_MST_CTRL, (uint8_t)(0x10u | ICM20948_I2C_MST_CLK_345KHZ))) != HAL_OK) return st;
     if ((st = reg_write(dev, 3u, ICM20948_B3_I2C_SLV0_CTRL, 0x00u)) != HAL_OK) return st;
 
@@ -187,7 +195,7 @@ static hal_status_t setup_mag(icm20948_t *dev)
         /* No (or a foreign, or a misbehaving) magnetometer on the aux bus:
          * I2C master off, run 6-axis. */
         dev->mag_present = 0u;
-        return reg_write(dev, 0u, ICM20948_B0_USER_CTRL, 0x00u);
+        return reg_write(dev, 0u, ICM20948_B0_USER_CTRL, user_ctrl_base(dev));
     }
 
     /* Slave 0 copies ST1..ST2 into EXT_SLV_SENS_DATA_00..08 every sample;
@@ -245,6 +253,8 @@ hal_status_t icm20948_init(icm20948_t *dev, const hal_bus_t *bus, const icm20948
     if ((st = reg_read(dev, 0u, ICM20948_B0_WHO_AM_I, &v, 1u)) != HAL_OK) return st;
     if (v != ICM20948_WHO_AM_I_VALUE) return HAL_E_NODEV;
 
+    if (dev->cfg.spi && (st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, user_ctrl_base(dev))) != HAL_OK) return st;
+
     /* Wake, auto-select the PLL clock, accel + gyro on. */
     if ((st = reg_write_verify(dev, 0u, ICM20948_B0_PWR_MGMT_1, ICM20948_PWR1_CLKSEL_AUTO)) != HAL_OK) return st;
     if ((st = reg_write(dev, 0u, ICM20948_B0_PWR_MGMT_2, 0x00u)) != HAL_OK) return st;
@@ -254,11 +264,11 @@ hal_status_t icm20948_init(icm20948_t *dev, const hal_bus_t *bus, const icm20948
     /* Ranges, low-pass, data rate (bank 2). */
     if ((st = reg_write(dev, 2u, ICM20948_B2_GYRO_SMPLRT_DIV, (uint8_t)div)) != HAL_OK) return st;
     if ((st = reg_write_verify(dev, 2u, ICM20948_B2_GYRO_CONFIG_1,
-                               (uint8_t)((cfg->gyro_dlpf << 3) | ((unsigned)gfs << 1) | 1u))) != HAL_OK) return st;
+                               (uint8_t)(((unsigned)cfg->gyro_dlpf << 3) | ((unsigned)gfs << 1) | 1u))) != HAL_OK) return st;
     if ((st = reg_write(dev, 2u, ICM20948_B2_ACCEL_SMPLRT_DIV_1, (uint8_t)((div >> 8) & 0x0Fu))) != HAL_OK) return st;
     if ((st = reg_write(dev, 2u, ICM20948_B2_ACCEL_SMPLRT_DIV_2, (uint8_t)(div & 0xFFu))) != HAL_OK) return st;
     if ((st = reg_write_verify(dev, 2u, ICM20948_B2_ACCEL_CONFIG,
-                               (uint8_t)((cfg->accel_dlpf << 3) | ((unsigned)afs << 1) | 1u))) != HAL_OK) return st;
+                               (uint8_t)(((unsigned)cfg->accel_dlpf << 3) | ((unsigned)afs << 1) | 1u))) != HAL_OK) return st;
     if ((st = reg_write(dev, 2u, ICM20948_B2_ODR_ALIGN_EN, 0x01u)) != HAL_OK) return st;
 
     /* Data-ready: INT1 active high, push-pull, 50 us pulse; status cleared by
@@ -269,7 +279,7 @@ hal_status_t icm20948_init(icm20948_t *dev, const hal_bus_t *bus, const icm20948
     if (cfg->use_mag) {
         if ((st = setup_mag(dev)) != HAL_OK) return st;
     } else {
-        if ((st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, 0x00u)) != HAL_OK) return st;
+        if ((st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, user_ctrl_base(dev))) != HAL_OK) return st;
     }
     /* Leave bank 0 selected: every read after this is one transfer. */
     return select_bank(dev, 0u);

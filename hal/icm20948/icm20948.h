@@ -32,7 +32,9 @@
  *   gyro_fs_dps 250|500|1000|2000, accel_fs_g 2|4|8|16, gyro_dlpf and
  *   accel_dlpf 0..7 (DLPFCFG; 3 dB bandwidths below), odr_hz 5..1125 (the
  *   divider is round(1125 / odr_hz) - 1, icm20948_odr_hz() gives the actual
- *   rate), timeout_us 1..100000 per bus transfer.
+ *   rate; DS-000189 gives 1.125 kHz / (1 + ACCEL_SMPLRT_DIV) for the accel and
+ *   1.1 kHz / (1 + GYRO_SMPLRT_DIV) for the gyro, the same divider is
+ *   written to both), timeout_us 1..100000 per bus transfer.
  *     gyro  DLPFCFG 0..7: 196.6 151.8 119.5 51.2 23.9 11.6 5.7 361.4 Hz
  *     accel DLPFCFG 0..7: 246.0 246.0 111.4 50.4 23.9 11.5 5.7 473.0 Hz
  *   The DLPF is always on (FCHOICE = 1): the sample-rate dividers only act
@@ -125,6 +127,7 @@ extern "C" {
 #define ICM20948_PWR1_CLKSEL_AUTO    0x01u
 #define ICM20948_USER_CTRL_I2C_MST_EN  0x20u
 #define ICM20948_USER_CTRL_I2C_MST_RST 0x02u
+#define ICM20948_USER_CTRL_I2C_IF_DIS  0x10u
 #define ICM20948_INT1_RAW_DATA_RDY   0x01u /* INT_ENABLE_1 / INT_STATUS_1 bit 0 */
 #define ICM20948_I2C_SLV_RNW         0x80u /* SLVx_ADDR bit 7: read */
 #define ICM20948_I2C_SLV_EN          0x80u /* SLVx_CTRL bit 7 */
@@ -165,6 +168,8 @@ typedef struct icm20948_config {
     uint16_t odr_hz;       /* wanted output data rate, 5..1125 Hz (gyro and accel) */
     uint8_t use_mag;       /* 1: set up the AK09916 (missing one is not an error) */
     uint8_t poll_drdy;     /* 1: hal_imu read checks INT_STATUS_1 first (HAL_E_AGAIN if no new data) */
+    uint8_t spi;           /* 1: the bus is SPI (USER_CTRL.I2C_IF_DIS is set and kept); the
+                              bus backend adds the SPI read bit (0x80) to the address itself */
     uint32_t timeout_us;   /* per bus transfer, 1..100000 */
 } icm20948_config_t;
 
@@ -209,7 +214,7 @@ typedef struct icm20948 {
 
 /* Defaults: +-2000 dps, +-16 g (a vehicle sees shocks), DLPF 3 (51 / 50 Hz),
  * 562.5 Hz ODR (divider 1, next above 500 Hz), magnetometer on, data-ready
- * polling off (the fixed-rate tick paces the reads), 1 ms bus timeout. */
+ * polling off (the fixed-rate tick paces the reads), I2C bus, 1 ms bus timeout. */
 void icm20948_config_default(icm20948_config_t *c);
 
 /* Probe, reset and configure. HAL_OK (check icm20948_mag_present()),

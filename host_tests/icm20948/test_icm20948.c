@@ -121,8 +121,10 @@ static void t_config_matrix(void)
             c.accel_dlpf = (uint8_t)(7u - dl);
             c.odr_hz = odr[(i + dl) % 5u];
             c.use_mag = (uint8_t)(dl & 1u);
+            c.spi = (uint8_t)(i & 1u);
             CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
-            CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x01), (dl << 3) | (i << 1) | 1u);
+            CHECK_EQ_INT((icm20948_model_peek(&g_model, 0, 0x03) & 0x10) != 0, i & 1u); /* I2C_IF_DIS on SPI */
+            CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x01), ((unsigned)dl << 3) | (i << 1) | 1u);
             CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x14), ((7u - dl) << 3) | ((3u - i) << 1) | 1u);
             CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x00), divs[(i + dl) % 5u]);
             CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x11), divs[(i + dl) % 5u]);
