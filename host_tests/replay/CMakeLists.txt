@@ -10,3 +10,20 @@ foreach(c parse permuted no_mag missing_column malformed time gzip binary format
   add_test(NAME trace_csv.${c} COMMAND test_trace_csv ${c} ${_tmp}/${c})
   set_tests_properties(trace_csv.${c} PROPERTIES LABELS unit TIMEOUT 60)
 endforeach()
+
+# upright-replay / trace2bin / bin2csv command lines (label replay).
+set(_bin ${CMAKE_BINARY_DIR}/bin)
+set(_data ${CMAKE_CURRENT_SOURCE_DIR}/../data)
+foreach(c bad_token field_count missing_column empty_file header_only nan_overrange
+          time_backwards gzip_stdin permuted config binary)
+  add_test(NAME replay_cli.${c}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_cli.py ${_bin} ${_data} ${_tmp}/cli_${c} ${c})
+  set_tests_properties(replay_cli.${c} PROPERTIES LABELS replay TIMEOUT 120)
+endforeach()
+
+# Real data: RMSE limits on the BROAD excerpts and the bit-for-bit golden output.
+foreach(c rmse_02 rmse_21 golden_02)
+  add_test(NAME replay.${c}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_data.py ${_bin} ${_data} ${c})
+  set_tests_properties(replay.${c} PROPERTIES LABELS replay TIMEOUT 120)
+endforeach()

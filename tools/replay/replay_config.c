@@ -24,6 +24,7 @@ typedef struct field {
 static const field_t k_fields[] = {
     F(rate_hz, 1),
     {"use_mag", offsetof(fusion_settings_t, use_mag), T_U8, 1},
+    {"gyr_hold", offsetof(fusion_settings_t, gyr_hold), T_U8, 1},
     F(gyr_noise, 1),
     F(drift_c1, 3),
     F(drift_c2, 3),
@@ -178,6 +179,9 @@ void replay_config_print(const fusion_settings_t *s, void *fpv)
     for (size_t i = 0; i < NFIELDS; i++) {
         const field_t *fd = &k_fields[i];
         const unsigned char *base = (const unsigned char *)s + fd->off;
+        if (strcmp(fd->name, "rate_hz") == 0) {
+            fputs("# rate_hz: when not set, upright-replay derives it from the timestamps\n# ", fp);
+        }
         fprintf(fp, "%s =", fd->name);
         if (fd->type == T_U8) {
             fprintf(fp, " %u", (unsigned)*base);

@@ -5,7 +5,7 @@
  * ignored. Names are the field names of fusion_settings_t (fusion.h), values
  * in the units stated there. Array fields (drift_c1, drift_c2, drift_tau_s)
  * take three space-separated values "a b c" (one value = the same for all
- * three axes). use_mag takes 0 or 1. Every value must be a finite number.
+ * three axes). use_mag and gyr_hold take 0 or 1. Every value must be a finite number.
  * The file only changes the fields it names; fusion_init() later checks the
  * ranges. Errors: "FILE:LINE: what is wrong" (unknown name, bad value,
  * wrong number of values, missing '=').
@@ -24,7 +24,8 @@
 int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mask, char *err,
                        size_t err_len);
 
-/* Writes every field as "name = value" lines (a template config). */
+/* Writes every field as "name = value" lines (a template config; rate_hz
+ * commented out so that a replay still derives the rate from the trace). */
 void replay_config_print(const fusion_settings_t *s, void *fp /* FILE * */);
 
 #endif

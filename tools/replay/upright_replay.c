@@ -51,6 +51,9 @@ static void usage(FILE *fp)
           "                 median of the first timestamp differences, else the default)\n"
           "  --config FILE  settings file: 'name = value' lines, '#' comments, names of\n"
           "                 fusion_settings_t, arrays as 'drift_tau_s = a b c'\n"
+          "  --out-bin FILE also write the results as a hal_trace.h \"UPTO\" binary file\n"
+          "                 (what the emulated MCU writes; upright-bin2csv prints it as\n"
+          "                 this CSV, byte for byte)\n"
           "  --print-config print the default settings in that format and exit\n"
           "  --quiet        no progress bar, no notes\n"
           "  --help         this text\n"
@@ -62,6 +65,9 @@ static void usage(FILE *fp)
 
 static const char *g_tmp_path = NULL;
 static FILE *g_out = NULL;
+static trace_bin_t g_bin;
+static char g_bin_tmp[1100];
+static int g_bin_open = 0;
 
 /* Stops on an input error: keeps the complete rows written so far on
  * stdout, removes a temporary output file. */
@@ -74,6 +80,11 @@ static void fail(int status, const char *msg)
             unlink(g_tmp_path);
         }
         g_out = NULL;
+    }
+    if (g_bin_open) {
+        trace_bin_finish(&g_bin);
+        unlink(g_bin_tmp);
+        g_bin_open = 0;
     }
     fprintf(stderr, "upright-replay: %s\n", msg);
     trace_csv_close(&g_rd);
@@ -111,7 +122,7 @@ static void draw_progress(unsigned long rows, double frac)
 
 int main(int argc, char **argv)
 {
-    const char *in_path = NULL, *out_path = "-", *cfg_path = NULL;
+    const char *in_path = NULL, *out_path = "-", *cfg_path = NULL, *bin_path = NULL;
     int six_d = 0, quiet = 0, print_cfg = 0;
     double rate = 0.0;
     char msg[2400];
@@ -128,14 +139,16 @@ int main(int argc, char **argv)
             quiet = 1;
         } else if (strcmp(a, "--print-config") == 0) {
             print_cfg = 1;
-        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--rate") == 0 || strcmp(a, "--config") == 0) {
+        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--rate") == 0 || strcmp(a, "--config") == 0 ||
+                   strcmp(a, "--out-bin") == 0) {
             if (i + 1 >= argc) {
                 fprintf(stderr, "upright-replay: %s needs a value\n", a);
                 usage(stderr);
                 return 2;
             }
             val = argv[++i];
-        } else if (strncmp(a, "--rate=", 7) == 0 || strncmp(a, "--config=", 9) == 0) {
+        } else if (strncmp(a, "--rate=", 7) == 0 || strncmp(a, "--config=", 9) == 0 ||
+                   strncmp(a, "--out-bin=", 10) == 0) {
             val = strchr(a, '=') + 1;
         } else if (a[0] == '-' && a[1] != '\0') {
             fprintf(stderr, "upright-replay: unknown option '%s'\n", a);
@@ -157,6 +170,8 @@ int main(int argc, char **argv)
                     fprintf(stderr, "upright-replay: --rate: bad value '%s' (Hz, > 0)\n", val);
                     return 2;
                 }
+            } else if (strncmp(a, "--out-bin", 9) == 0) {
+                bin_path = val;
             } else {
                 cfg_path = val;
             }
@@ -237,6 +252,14 @@ int main(int argc, char **argv)
         g_tmp_path = tmp;
     }
     setvbuf(g_out, g_outbuf, _IOFBF, sizeof g_outbuf);
+    if (bin_path != NULL) {
+        snprintf(g_bin_tmp, sizeof g_bin_tmp, "%s.tmp", bin_path);
+        if (trace_bin_create(&g_bin, g_bin_tmp, TRACE_BIN_KIND_OUT) != 0) {
+            snprintf(msg, sizeof msg, "%s", trace_bin_error(&g_bin));
+            fail(1, msg);
+        }
+        g_bin_open = 1;
+    }
     fputs(TRACE_BIN_RESULT_CSV_HEADER, g_out);
 
     int progress = !quiet && isatty(2);
@@ -281,6 +304,10 @@ int main(int argc, char **argv)
                      strerror(errno));
             fail(1, msg);
         }
+        if (g_bin_open && trace_bin_write_out(&g_bin, &res) != 0) {
+            snprintf(msg, sizeof msg, "%s", trace_bin_error(&g_bin));
+            fail(1, msg);
+        }
         rows++;
         if (progress && rows > PROGRESS_MIN_ROWS && (rows & 255u) == 0) {
             double t = now_s();
@@ -300,6 +327,18 @@ int main(int argc, char **argv)
     }
     if (trace_csv_close(rd) != 0) {
         fail(2, trace_csv_error(rd));
+    }
+    if (g_bin_open) {
+        g_bin_open = 0;
+        if (trace_bin_finish(&g_bin) != 0 || rename(g_bin_tmp, bin_path) != 0) {
+            fprintf(stderr, "upright-replay: %s: write error\n", g_bin_tmp);
+            unlink(g_bin_tmp);
+            if (g_tmp_path != NULL) {
+                fclose(g_out);
+                unlink(tmp);
+            }
+            return 1;
+        }
     }
     if (g_tmp_path != NULL) {
         int bad = ferror(g_out);

@@ -1,0 +1,305 @@
+#!/usr/bin/python3
+"""Command-line tests of upright-replay, upright-trace2bin and upright-bin2csv.
+
+usage: test_replay_cli.py BIN_DIR DATA_DIR TMP_DIR CASE
+
+Each CASE is one ctest test (label replay). They check bad input (exit 2,
+"file:line: message", complete rows only, no output file left behind), NaN /
+over-range samples and time going backwards (row kept, SAMPLE_REJECTED in
+flags), gzip and stdin input, permuted columns, the configuration file, and
+the binary trace converters. Inputs are built from the committed BROAD
+excerpt, so the fusion is initialised when the damage is done.
+"""
+import gzip
+import os
+import subprocess
+import sys
+
+BIN, DATA, TMP, CASE = sys.argv[1:5]
+REPLAY = os.path.join(BIN, "upright-replay")
+T2B = os.path.join(BIN, "upright-trace2bin")
+B2C = os.path.join(BIN, "upright-bin2csv")
+EXCERPT = os.path.join(DATA, "broad_02_slow_rotation_excerpt.csv.gz")
+HEADER = "t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags"
+F_SAMPLE_REJECTED = 8
+F_INITIALISING = 1
+
+failures = []
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAIL:", what)
+
+
+def tmp(name):
+    return os.path.join(TMP, name)
+
+
+def run(args, stdin=None):
+    p = subprocess.run(args, input=stdin, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    return p.returncode, p.stdout.decode(), p.stderr.decode()
+
+
+def excerpt_lines(n=None):
+    with gzip.open(EXCERPT, "rt") as f:
+        lines = f.read().splitlines()
+    return lines if n is None else lines[: n + 1]
+
+
+def write(name, lines):
+    p = tmp(name)
+    with open(p, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    return p
+
+
+def rows_of(out):
+    """Output text -> list of field lists (header checked)."""
+    lines = out.split("\n")
+    check(lines[0] == HEADER, "output header")
+    check(out.endswith("\n"), "output ends with a complete line")
+    body = [l for l in lines[1:] if l]
+    for l in body:
+        if len(l.split(",")) != 12:
+            check(False, f"complete 12-field row: {l!r}")
+            break
+    return [l.split(",") for l in body]
+
+
+def expect_bad(path, n_good, msg_part, lineno):
+    """Replay of PATH stops with exit 2 and FILE:LINE: msg, stdout keeps the
+    n_good complete rows before; with -o nothing is left behind."""
+    rc, out, err = run([REPLAY, "--quiet", path])
+    check(rc == 2, f"exit status 2 (got {rc}) for {path}")
+    check(f"{path}:{lineno}: " in err, f"'{path}:{lineno}:' in message {err!r}")
+    check(msg_part in err, f"'{msg_part}' in message {err!r}")
+    rows = rows_of(out) if out else []
+    check(len(rows) == n_good, f"{n_good} complete rows written before the error (got {len(rows)})")
+    o = tmp("out.csv")
+    with open(o, "w") as f:
+        f.write("previous content\n")
+    rc2, out2, err2 = run([REPLAY, "--quiet", path, "-o", o])
+    check(rc2 == 2, f"exit 2 with -o (got {rc2})")
+    check(open(o).read() == "previous content\n", "existing output file untouched on error")
+    check(not os.path.exists(o + ".tmp"), "no temporary file left on error")
+    os.unlink(o)
+    rc3, _, _ = run([REPLAY, "--quiet", path, "-o", o])
+    check(rc3 == 2 and not os.path.exists(o), "no output file created on error")
+
+
+def case_bad_token():
+    L = excerpt_lines(3000)
+    f = L[2500].split(",")
+    f[5] = "9.8e"  # acc_y
+    L[2500] = ",".join(f)
+    expect_bad(write("bad_token.csv", L), 2499, "bad number '9.8e' in column 'acc_y'", 2501)
+
+
+def case_field_count():
+    L = excerpt_lines(3000)
+    L[2000] = L[2000].rsplit(",", 1)[0]
+    expect_bad(write("field_count.csv", L), 1999, "wrong field count: 14 fields, the header has 15", 2001)
+
+
+def case_missing_column():
+    L = excerpt_lines(100)
+    for col in ("t_s", "gyr_z", "acc_x"):
+        hdr = L[0].split(",")
+        i = hdr.index(col)
+        M = [",".join(r.split(",")[:i] + r.split(",")[i + 1:]) for r in L]
+        expect_bad(write(f"missing_{col}.csv", M), 0, f"missing required column '{col}'", 1)
+
+
+def case_empty_file():
+    expect_bad(write_raw("empty.csv", ""), 0, "empty file", 1)
+
+
+def write_raw(name, text):
+    p = tmp(name)
+    with open(p, "w") as f:
+        f.write(text)
+    return p
+
+
+def case_header_only():
+    expect_bad(write("header_only.csv", excerpt_lines(0)), 0, "no data rows", 2)
+
+
+def replay_rows(path, *opts):
+    rc, out, err = run([REPLAY, "--quiet", *opts, path])
+    check(rc == 0, f"replay {path} exit 0 (got {rc}: {err.strip()})")
+    return out
+
+
+def case_nan_overrange():
+    L = excerpt_lines(4000)
+    bad = {}
+    hdr = L[0].split(",")
+
+    def damage(row, col, val):
+        f = L[row].split(",")
+        f[hdr.index(col)] = val
+        L[row] = ",".join(f)
+        bad[row] = col
+
+    damage(2500, "gyr_x", "nan")
+    damage(2600, "acc_z", "inf")
+    damage(2700, "gyr_y", "-nan")
+    damage(2800, "acc_x", "1e6")    # over-range accelerometer
+    damage(2900, "gyr_z", "1000")   # over-range gyro
+    out = replay_rows(write("nan.csv", L))
+    rows = rows_of(out)
+    check(len(rows) == 4000, f"every row kept ({len(rows)} of 4000)")
+    for r, col in bad.items():
+        fl = int(rows[r - 1][11])
+        check(fl & F_SAMPLE_REJECTED, f"row {r} ({col} damaged) flagged SAMPLE_REJECTED (flags {fl})")
+        check(not fl & F_INITIALISING, f"filter initialised at row {r}")
+        prev = int(rows[r - 2][11])
+        check(not prev & F_SAMPLE_REJECTED, f"row {r - 1} (good) not rejected (flags {prev})")
+    for i, r in enumerate(rows):
+        if any(v in ("nan", "-nan", "inf", "-inf") for v in r[1:11]):
+            check(False, f"output row {i + 1} finite: {r}")
+            break
+    clean = rows_of(replay_rows(write("clean.csv", excerpt_lines(4000))))
+    check(clean[2400] == rows[2400], "rows before the damage identical to the clean run")
+
+
+def case_time_backwards():
+    L = excerpt_lines(3000)
+    f = L[2500].split(",")
+    f[0] = "1.0"  # far in the past
+    L[2500] = ",".join(f)
+    f = L[2600].split(",")
+    f[0] = L[2599].split(",")[0]  # duplicate timestamp
+    L[2600] = ",".join(f)
+    rows = rows_of(replay_rows(write("back.csv", L)))
+    check(len(rows) == 3000, "every row kept")
+    check(rows[2499][0] == "1.000000", f"t_s passed on as given ({rows[2499][0]})")
+    check(int(rows[2499][11]) & F_SAMPLE_REJECTED, f"time going backwards flagged ({rows[2499][11]})")
+    check(int(rows[2599][11]) & F_SAMPLE_REJECTED, f"repeated timestamp flagged ({rows[2599][11]})")
+    check(not int(rows[2500][11]) & (F_SAMPLE_REJECTED | F_INITIALISING),
+          f"next good row accepted ({rows[2500][11]})")
+
+
+def case_gzip_stdin():
+    plain = write("plain.csv", excerpt_lines())
+    ref = replay_rows(EXCERPT)
+    check(len(rows_of(ref)) == len(excerpt_lines()) - 1, "one output row per input row")
+    check(replay_rows(plain) == ref, "plain file == gz file")
+    with open(EXCERPT, "rb") as f:
+        gz = f.read()
+    with open(plain, "rb") as f:
+        txt = f.read()
+    for name, data in (("gz on stdin", gz), ("plain on stdin", txt)):
+        rc, out, err = run([REPLAY, "--quiet", "-"], stdin=data)
+        check(rc == 0 and out == ref, f"{name} gives the same output ({rc} {err.strip()})")
+    rc, out, err = run([REPLAY, "--quiet", "-", "-o", "-"], stdin=b"t_s,gyr_x\n")
+    check(rc == 2 and "<stdin>:1: missing required column 'gyr_y'" in err, f"stdin named in errors: {err!r}")
+    o = tmp("o.csv")
+    rc, out, err = run([REPLAY, "--quiet", EXCERPT, "-o", o])
+    check(rc == 0 and out == "" and open(o).read() == ref, "-o FILE holds the output")
+    check(not os.path.exists(o + ".tmp"), "no .tmp left after success")
+    # truncated gzip: an error, not a shorter trace
+    cut = tmp("cut.csv.gz")
+    with open(cut, "wb") as f:
+        f.write(gz[: len(gz) // 2])
+    rc, out, err = run([REPLAY, "--quiet", cut, "-o", tmp("cut.out")])
+    check(rc == 2 and "gzip" in err and not os.path.exists(tmp("cut.out")), f"truncated gz refused: {err!r}")
+
+
+def case_permuted():
+    L = excerpt_lines()
+    hdr = L[0].split(",")
+    order = [14, 9, 3, 0, 12, 6, 1, 8, 4, 11, 2, 7, 5, 13, 10]
+    assert sorted(order) == list(range(15))
+    P = [",".join(r.split(",")[i] for i in order) for r in L]
+    check(P[0].split(",")[3] == "t_s", "t_s moved")
+    perm = write("perm.csv", P)
+    # also drop the ground-truth columns (ignored anyway) and add a text column
+    keep = [i for i, n in enumerate(hdr) if not n.startswith("gt_")]
+    Q = [",".join([r.split(",")[i] for i in keep] + ["note" if k == 0 else "x y"]) for k, r in enumerate(L)]
+    nogt = write("nogt.csv", Q)
+    ref = replay_rows(EXCERPT)
+    check(replay_rows(perm) == ref, "permuted columns: identical output")
+    check(replay_rows(nogt) == ref, "extra/missing optional columns: identical output")
+    ref6 = replay_rows(EXCERPT, "--6d")
+    check(ref6 != ref, "--6d changes the output")
+    nomag = write("nomag.csv", [",".join(r.split(",")[:7]) for r in L])
+    check(replay_rows(nomag) == ref6, "a trace without mag columns runs 6D")
+
+
+def case_config():
+    ref = replay_rows(EXCERPT)
+    rc, tmpl, _ = run([REPLAY, "--print-config"])
+    check(rc == 0 and "acc_sigma =" in tmpl and "drift_tau_s =" in tmpl, "--print-config")
+    c = write_raw("defaults.cfg", "# all defaults\n" + tmpl)
+    check(replay_rows(EXCERPT, "--config", c) == ref, "config with the defaults: identical output")
+    c = write_raw("changed.cfg", "acc_sigma = 0.05   # trust the accelerometer more\ndrift_tau_s = 100 200 300\n")
+    check(replay_rows(EXCERPT, "--config", c) != ref, "a changed setting changes the output")
+    c = write_raw("rate.cfg", "rate_hz = 285.714286\n")
+    check(replay_rows(EXCERPT, "--config", c) == ref, "rate_hz from config == derived rate")
+    check(replay_rows(EXCERPT, "--rate", "285.714286") == ref, "--rate == derived rate")
+    check(replay_rows(EXCERPT, "--rate", "200") != ref, "--rate changes the output")
+    bad = [("unknown.cfg", "acc_sigma = 0.1\n\nacc_sigmaa = 1\n", ":3: unknown setting 'acc_sigmaa'"),
+           ("badval.cfg", "# c\nacc_sigma = 0.1x\n", ":2: acc_sigma: bad value '0.1x'"),
+           ("nanval.cfg", "acc_sigma = nan\n", ":1: acc_sigma: bad value"),
+           ("count.cfg", "drift_c1 = 1 2\n", ":1: drift_c1 takes three values"),
+           ("noeq.cfg", "acc_sigma 0.1\n", ":1: expected 'name = value'"),
+           ("u8.cfg", "use_mag = 2\n", ":1: use_mag must be 0 or 1"),
+           ("range.cfg", "rate_hz = 1\n", "settings rejected by fusion_init")]
+    for name, text, msg in bad:
+        p = write_raw(name, text)
+        o = tmp("cfg_out.csv")
+        rc, out, err = run([REPLAY, "--quiet", "--config", p, EXCERPT, "-o", o])
+        check(rc == 2, f"{name}: exit 2 (got {rc})")
+        check(msg in err and p in err, f"{name}: message {err!r} has {p}{msg}")
+        check(not os.path.exists(o), f"{name}: no output file")
+    rc, out, err = run([REPLAY, "--bogus", EXCERPT])
+    check(rc == 2 and "unknown option" in err, "unknown option: exit 2")
+    rc, out, err = run([REPLAY, "--help"])
+    check(rc == 0 and "usage: upright-replay" in out, "--help")
+    rc, out, err = run([REPLAY, "--rate", "abc", EXCERPT])
+    check(rc == 2 and "--rate" in err, "bad --rate: exit 2")
+
+
+def case_binary():
+    ref = replay_rows(EXCERPT)
+    bi = tmp("in.bin")
+    rc, _, err = run([T2B, EXCERPT, bi])
+    n = len(excerpt_lines()) - 1
+    check(rc == 0 and os.path.getsize(bi) == 16 + 44 * n, f"trace2bin: {n} UPTI records ({err.strip()})")
+    back = tmp("back.csv")
+    rc, _, err = run([B2C, bi, back])
+    check(rc == 0, f"bin2csv UPTI ({err.strip()})")
+    check(replay_rows(back) == ref, "trace -> UPTI -> CSV -> replay gives the same output")
+    bo = tmp("out.bin")
+    rc, out, err = run([REPLAY, "--quiet", EXCERPT, "--out-bin", bo])
+    check(rc == 0 and out == ref and os.path.getsize(bo) == 16 + 52 * n, "replay --out-bin writes UPTO")
+    rc, out, err = run([B2C, bo, "-"])
+    check(rc == 0 and out == ref, "bin2csv of UPTO == replay CSV, byte for byte")
+    data = bytearray(open(bo, "rb").read())
+    data[100] ^= 0x40
+    cor = tmp("corrupt.bin")
+    open(cor, "wb").write(data)
+    rc, out, err = run([B2C, cor, tmp("corrupt.csv")])
+    check(rc == 2 and "CRC mismatch" in err and not os.path.exists(tmp("corrupt.csv")), f"corrupt bin refused {err!r}")
+    L = excerpt_lines(100)
+    L[50] = L[50].replace(",", ";", 1)
+    rc, out, err = run([T2B, write("t2b_bad.csv", L), tmp("t2b.bin")])
+    check(rc == 2 and "t2b_bad.csv:51:" in err and not os.path.exists(tmp("t2b.bin")), f"trace2bin bad input {err!r}")
+
+
+CASES = {k[5:]: v for k, v in dict(globals()).items() if k.startswith("case_")}
+
+if __name__ == "__main__":
+    if CASE not in CASES:
+        print("unknown case", CASE, "of", sorted(CASES))
+        sys.exit(2)
+    os.makedirs(TMP, exist_ok=True)
+    CASES[CASE]()
+    if failures:
+        print(f"{CASE}: {len(failures)} check(s) failed")
+        sys.exit(1)
+    print(f"{CASE}: ok")
