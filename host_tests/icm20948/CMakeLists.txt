@@ -7,3 +7,7 @@ foreach(c probe_config config_matrix bad_config scaling mag_axes convert_raw wro
   add_test(NAME icm20948.${c} COMMAND test_icm20948 ${c})
   set_tests_properties(icm20948.${c} PROPERTIES LABELS unit TIMEOUT 30)
 endforeach()
+
+# Figures (not a test): init transfers/delays, bytes per sample, host ns per read, RAM.
+add_executable(bench_icm20948 bench_icm20948.c)
+target_link_libraries(bench_icm20948 PRIVATE upright_icm20948 upright_hal_host upright_warnings)

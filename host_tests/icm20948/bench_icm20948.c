@@ -1,0 +1,85 @@
+/*
+ * bench_icm20948.c — figures for the ICM-20948 driver (not a test: prints
+ * numbers, asserts nothing). Run: build/<dir>/host_tests/icm20948/bench_icm20948
+ *   - bus transfers and start-up delay of icm20948_init
+ *   - transfers / bytes per sample, and the I2C time they cost at 400 kHz
+ *     (estimate: (address+register+address+data bytes + 1) x 9 bit clocks)
+ *   - host time per icm20948_read (driver + register model) and per
+ *     icm20948_convert (driver scaling only)
+ *   - RAM of the driver / model / host backend state
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "hal_host.h"
+#include "icm20948.h"
+#include "icm20948_model.h"
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+static double i2c_read_us(unsigned data_bytes, double bus_hz)
+{
+    /* START, addr+W, reg, RESTART, addr+R, data..., STOP: 3 + n bytes of 9 clocks */
+    return (double)((3u + data_bytes) * 9u + 2u) / bus_hz * 1e6;
+}
+
+int main(void)
+{
+    static icm20948_model_t m;
+    static icm20948_t dev;
+    hal_bus_t bus;
+    icm20948_config_t c;
+
+    icm20948_model_init(&m);
+    icm20948_model_bus(&m, &bus);
+    icm20948_config_default(&c);
+    if (icm20948_init(&dev, &bus, &c, NULL) != HAL_OK) {
+        fprintf(stderr, "init failed\n");
+        return 1;
+    }
+    printf("init: %u bus transfers (bound %u), %.1f ms of start-up delays, %u aux (slave 4) transactions\n",
+           (unsigned)m.bus_calls, (unsigned)ICM20948_INIT_MAX_BUS_CALLS, (double)m.delay_us_total / 1000.0,
+           (unsigned)m.slv4_transactions);
+    printf("odr: %.1f Hz (config %u Hz)\n", (double)icm20948_odr_hz(&dev), (unsigned)c.odr_hz);
+
+    const float gyr[3] = {0.1f, -0.2f, 0.3f}, acc[3] = {0.5f, -0.4f, 9.7f}, mag[3] = {20.0f, 3.0f, -40.0f};
+    icm20948_model_set_mag(&m, mag);
+    icm20948_model_set_imu(&m, gyr, acc, 30.0f);
+    uint32_t calls = m.bus_calls;
+    icm20948_sample_t s;
+    (void)icm20948_read(&dev, &s);
+    printf("per sample: %u transfer, %u bytes; I2C 400 kHz ~%.0f us, 1 MHz ~%.0f us "
+           "(with data-ready polling: +1 transfer of 1 byte, ~%.0f us at 400 kHz)\n",
+           (unsigned)(m.bus_calls - calls), (unsigned)ICM20948_BURST_LEN,
+           i2c_read_us(ICM20948_BURST_LEN, 400e3), i2c_read_us(ICM20948_BURST_LEN, 1e6), i2c_read_us(1u, 400e3));
+
+    const int n = 2000000;
+    volatile float sink = 0.0f;
+    double t0 = now_s();
+    for (int i = 0; i < n; i++) {
+        (void)icm20948_read(&dev, &s);
+        sink += s.gyr[0];
+    }
+    double t1 = now_s();
+    uint8_t raw[ICM20948_BURST_LEN];
+    memcpy(raw, &m.regs[0][0x2D], sizeof raw);
+    for (int i = 0; i < n; i++) {
+        raw[1] = (uint8_t)i;
+        icm20948_convert(&dev, raw, &s);
+        sink += s.acc[0];
+    }
+    double t2 = now_s();
+    printf("host: icm20948_read (driver + model) %.1f ns, icm20948_convert %.1f ns (mean of %d)\n",
+           (t1 - t0) / n * 1e9, (t2 - t1) / n * 1e9, n);
+    printf("ram: icm20948_t %zu B, icm20948_model_t %zu B, hal_host_t %zu B\n", sizeof(icm20948_t),
+           sizeof(icm20948_model_t), sizeof(hal_host_t));
+    (void)sink;
+    return 0;
+}
