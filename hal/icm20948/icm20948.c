@@ -388,18 +388,21 @@ hal_status_t icm20948_read(icm20948_t *dev, icm20948_sample_t *out)
     if (out->flags & HAL_IMU_ACC_OVERRANGE) s->acc_overrange++;
     if (dev->mag_present) {
         const uint8_t *m = &raw[14];
-        if (out->flags & HAL_IMU_MAG_OVERRANGE) s->mag_overflows++;
-        if ((m[0] & AK09916_ST1_DOR) && (m[0] & AK09916_ST1_DRDY)) s->mag_overruns++;
-        if (out->flags & HAL_IMU_MAG_VALID) {
-            /* A silent magnetometer leaves its last bytes (with DRDY) in
-             * EXT_SLV_SENS_DATA: identical bytes are not a new measurement. */
-            if (dev->have_last_mag && memcmp(&m[1], dev->last_mag, sizeof dev->last_mag) == 0) {
-                out->flags &= ~HAL_IMU_MAG_VALID;
-            } else {
-                memcpy(dev->last_mag, &m[1], sizeof dev->last_mag);
-                dev->have_last_mag = 1u;
-                s->mag_new++;
-            }
+        /* With the AK09916 answering, reading ST2 clears DRDY, so at an ODR
+         * above the 100 Hz mag rate two reads in a row never both carry DRDY
+         * for the same bytes. A magnetometer that stopped answering leaves
+         * its last block (with DRDY) in EXT_SLV_SENS_DATA: that is stale. */
+        int stale = dev->have_last_mag && (dev->last_mag[0] & AK09916_ST1_DRDY) &&
+                    memcmp(m, dev->last_mag, sizeof dev->last_mag) == 0;
+        memcpy(dev->last_mag, m, sizeof dev->last_mag);
+        dev->have_last_mag = 1u;
+        if (stale) {
+            out->flags &= ~HAL_IMU_MAG_VALID;
+            s->mag_stale++;
+        } else if (m[0] & AK09916_ST1_DRDY) {
+            if (out->flags & HAL_IMU_MAG_OVERRANGE) s->mag_overflows++;
+            if (m[0] & AK09916_ST1_DOR) s->mag_overruns++;
+            if (out->flags & HAL_IMU_MAG_VALID) s->mag_new++;
         }
     }
     dev->n_samples++;

@@ -44,9 +44,12 @@
  *   HAL_IMU_GYR_OVERRANGE / HAL_IMU_ACC_OVERRANGE when a raw axis sits at
  *   +32767 or -32768 (saturated), HAL_IMU_MAG_OVERRANGE on AK09916 ST2.HOFL
  *   (that mag sample is then not valid), HAL_IMU_MAG_VALID only for a new
- *   (ST1.DRDY), non-overflowed magnetometer measurement whose bytes differ
- *   from the last accepted one (a magnetometer that stops answering leaves
- *   stale bytes in EXT_SLV_SENS_DATA; they are never reported as new).
+ *   (ST1.DRDY), non-overflowed magnetometer measurement. A magnetometer that
+ *   stops answering leaves its last block, DRDY included, in
+ *   EXT_SLV_SENS_DATA: a block with DRDY identical to the previous read's is
+ *   stale and never reported as new. (With the AK answering, the read of ST2
+ *   clears DRDY, so this needs odr_hz above the 100 Hz magnetometer rate:
+ *   below it, a constant noise-free field would be taken for stale.)
  *   Stuck data is the fusion's job; the driver only counts how many times
  *   in a row the accel+gyro+temp bytes came back bit-identical
  *   (icm20948_stats_t.same_raw_run).
@@ -192,6 +195,7 @@ typedef struct icm20948_stats {
     uint32_t mag_new;        /* magnetometer samples accepted */
     uint32_t mag_overflows;  /* ST2.HOFL seen */
     uint32_t mag_overruns;   /* ST1.DOR seen (a mag sample was skipped) */
+    uint32_t mag_stale;      /* reads whose mag block was a stale repeat (magnetometer silent) */
     uint32_t drdy_not_ready; /* hal_imu reads answered HAL_E_AGAIN */
 } icm20948_stats_t;
 
@@ -206,7 +210,7 @@ typedef struct icm20948 {
     uint8_t mag_present;
     uint8_t have_last;
     uint8_t last_raw[14];
-    uint8_t last_mag[AK09916_READ_LEN - 2]; /* HXL..TMPS of the last accepted mag sample */
+    uint8_t last_mag[AK09916_READ_LEN]; /* ST1..ST2 block of the previous read */
     uint8_t have_last_mag;
     uint32_t n_samples;
     icm20948_stats_t stats;

@@ -498,6 +498,33 @@ static void t_mag_lost_running(void)
     }
     CHECK(icm20948_model_peek(&g_model, 0, 0x17) & 0x01); /* SLV0 NACK seen by the chip */
     CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_new, 1);
+    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_stale, 5);
+    /* it answers again: new measurements are accepted at once */
+    g_model.fault = 0;
+    icm20948_model_set_mag(&g_model, mag);
+    icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
+    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK(s.flags & HAL_IMU_MAG_VALID);
+}
+
+/* A constant, noise-free field from a working magnetometer is not "stale":
+ * every one of its measurements is a new sample. */
+static void t_mag_constant_field(void)
+{
+    fresh();
+    CHECK_EQ_INT(init_default(), HAL_OK);
+    icm20948_sample_t s;
+    const float mag[3] = {20.0f, 5.0f, -40.0f};
+    int valid = 0;
+    for (int k = 0; k < 50; k++) {
+        if (k % 5 == 0) icm20948_model_set_mag(&g_model, mag);
+        icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
+        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ_INT((s.flags & HAL_IMU_MAG_VALID) != 0, k % 5 == 0);
+        valid += (s.flags & HAL_IMU_MAG_VALID) != 0;
+    }
+    CHECK_EQ_INT(valid, 10);
+    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_stale, 0);
 }
 
 static void t_mag_drdy(void)
@@ -624,6 +651,7 @@ static const struct tcase k_cases[] = {
     {"stuck", t_stuck},                 {"saturation", t_saturation},
     {"mag_overflow", t_mag_overflow},   {"mag_missing", t_mag_missing},
     {"mag_lost_running", t_mag_lost_running}, {"mag_drdy", t_mag_drdy},
+    {"mag_constant_field", t_mag_constant_field},
     {"data_ready", t_data_ready},       {"hal_imu", t_hal_imu},
     {"one_burst", t_one_burst},
 };
