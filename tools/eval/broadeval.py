@@ -22,7 +22,22 @@ import sys
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-REPO = os.path.dirname(os.path.dirname(HERE))
+
+
+def _find_repo(start):
+    """The source tree: the first parent folder holding fusion/fusion.h (works
+    from tools/eval and from a copy in build/<preset>/bin)."""
+    d = start
+    while True:
+        if os.path.isfile(os.path.join(d, "fusion", "fusion.h")):
+            return d
+        up = os.path.dirname(d)
+        if up == d:
+            return os.path.dirname(os.path.dirname(start))
+        d = up
+
+
+REPO = _find_repo(HERE)
 
 
 def default_broad_dir():
