@@ -190,11 +190,17 @@ void icm20948_model_set_mag(icm20948_model_t *m, const float mag[3])
 
 /* ---- ICM data path ------------------------------------------------------ */
 
+static int awake(const icm20948_model_t *m);
+static void slv4_transaction(icm20948_model_t *m);
+
 void icm20948_model_set_imu(icm20948_model_t *m, const float gyr[3], const float acc[3], float temp_c)
 {
     m->samples++;
-    if (m->regs[0][B0_PWR_MGMT_1] & (PWR1_SLEEP | PWR1_RESET)) {
+    if (!awake(m)) {
         return; /* asleep (or stuck in reset): nothing is sampled */
+    }
+    if (m->slv4_pending) {
+        slv4_transaction(m); /* a sample tick: the aux master runs it */
     }
     if (m->fault & ICM20948_MODEL_F_STUCK) {
         return; /* frozen output registers */
@@ -230,8 +236,19 @@ void icm20948_model_set_imu(icm20948_model_t *m, const float gyr[3], const float
     }
 }
 
+static int awake(const icm20948_model_t *m)
+{
+    return (m->regs[0][B0_PWR_MGMT_1] & (PWR1_SLEEP | PWR1_RESET)) == 0u;
+}
+
+static uint32_t sample_period_us(const icm20948_model_t *m)
+{
+    return (1000000u * (1u + (uint32_t)m->regs[2][0x00]) + 562u) / 1125u;
+}
+
 static void slv4_transaction(icm20948_model_t *m)
 {
+    m->slv4_pending = 0;
     m->slv4_transactions++;
     uint8_t addr = m->regs[3][B3_SLV4_ADDR];
     uint8_t reg = m->regs[3][B3_SLV4_REG];
@@ -293,7 +310,8 @@ static void reg_write(icm20948_model_t *m, uint8_t r, uint8_t v)
     }
     m->regs[m->bank][r] = v;
     if (m->bank == 3u && r == B3_SLV4_CTRL && (v & 0x80u) && (m->regs[0][B0_USER_CTRL] & USER_I2C_MST_EN)) {
-        slv4_transaction(m);
+        m->slv4_pending = 1;
+        m->slv4_due_us = m->time_us + sample_period_us(m);
     }
 }
 
@@ -348,4 +366,8 @@ void icm20948_model_delay_us(void *ctx, uint32_t us)
 {
     icm20948_model_t *m = (icm20948_model_t *)ctx;
     m->delay_us_total += us;
+    m->time_us += us;
+    if (m->slv4_pending && m->time_us >= m->slv4_due_us && awake(m)) {
+        slv4_transaction(m);
+    }
 }

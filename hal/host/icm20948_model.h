@@ -22,9 +22,12 @@
  *     AK09916 registers SLV0_REG.. (LENG bytes) are copied to
  *     EXT_SLV_SENS_DATA_00.., as the chip's aux master does at every sample;
  *     a NACK sets I2C_MST_STATUS.I2C_SLV0_NACK and leaves the old bytes.
- *   - Slave 4 single-byte transactions (write SLV4_CTRL.EN) run at once:
- *     I2C_MST_STATUS.SLV4_DONE (+ SLV4_NACK when the AK is missing), EN
- *     clears, read data in SLV4_DI. I2C_MST_STATUS clears when read.
+ *   - Slave 4 single-byte transactions (write SLV4_CTRL.EN) run at the
+ *     chip's next internal sample: after one sample period of delay_us()
+ *     time, or at the next set_imu(), whichever comes first (nothing runs
+ *     while asleep). Then I2C_MST_STATUS.SLV4_DONE (+ SLV4_NACK when the AK
+ *     is missing), EN clears, read data in SLV4_DI. I2C_MST_STATUS clears
+ *     when read.
  *   - AK09916: WIA1 0x48 / WIA2 0x09, CNTL2 modes (power-down, single,
  *     continuous 10/20/50/100 Hz), CNTL3.SRST. icm20948_model_set_mag()
  *     gives a new field (uT, chip accel/gyro frame): it is turned into the
@@ -86,6 +89,14 @@ typedef struct icm20948_model {
     uint64_t elapsed_us;
     uint32_t samples, mag_samples;
     uint32_t slv4_transactions;
+
+    /* virtual time, advanced by delay_us(): an aux (slave 4) transaction
+     * completes at the next internal sample, one sample period
+     * (1125 Hz / (1 + GYRO_SMPLRT_DIV)) after it was started, or at the
+     * next set_imu() */
+    uint64_t time_us;
+    uint8_t slv4_pending;
+    uint64_t slv4_due_us;
 } icm20948_model_t;
 
 /* Power-on state, no faults, counters zero. */

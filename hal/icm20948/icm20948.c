@@ -261,6 +261,16 @@ hal_status_t icm20948_init(icm20948_t *dev, const hal_bus_t *bus, const icm20948
     if ((st = reg_write(dev, 0u, ICM20948_B0_LP_CONFIG, 0x00u)) != HAL_OK) return st; /* no duty cycling */
     dev_delay(dev, WAKE_SETTLE_US);
 
+    /* Magnetometer first, while the dividers still hold their reset value
+     * (1.1 kHz): the aux I2C master runs its slave-4 transactions at the
+     * sample rate, so a low configured ODR would make each one take up to a
+     * sample period and outlast the bounded poll. */
+    if (cfg->use_mag) {
+        if ((st = setup_mag(dev)) != HAL_OK) return st;
+    } else {
+        if ((st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, user_ctrl_base(dev))) != HAL_OK) return st;
+    }
+
     /* Ranges, low-pass, data rate (bank 2). */
     if ((st = reg_write(dev, 2u, ICM20948_B2_GYRO_SMPLRT_DIV, (uint8_t)div)) != HAL_OK) return st;
     if ((st = reg_write_verify(dev, 2u, ICM20948_B2_GYRO_CONFIG_1,
@@ -276,11 +286,6 @@ hal_status_t icm20948_init(icm20948_t *dev, const hal_bus_t *bus, const icm20948
     if ((st = reg_write(dev, 0u, ICM20948_B0_INT_PIN_CFG, 0x00u)) != HAL_OK) return st;
     if ((st = reg_write_verify(dev, 0u, ICM20948_B0_INT_ENABLE_1, ICM20948_INT1_RAW_DATA_RDY)) != HAL_OK) return st;
 
-    if (cfg->use_mag) {
-        if ((st = setup_mag(dev)) != HAL_OK) return st;
-    } else {
-        if ((st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, user_ctrl_base(dev))) != HAL_OK) return st;
-    }
     /* Leave bank 0 selected: every read after this is one transfer. */
     return select_bank(dev, 0u);
 }
