@@ -1,0 +1,19 @@
+# upright-canmon tests (label unit): replay path on generated candump logs,
+# CSV -> trace through upright-replay's reader, base id, robustness, encoder;
+# busload and DBC shift scripts.
+add_executable(canmon_gen_log gen_log.c)
+target_link_libraries(canmon_gen_log PRIVATE upright_telemetry upright_warnings m)
+add_executable(canmon_trace_read trace_read.c)
+target_link_libraries(canmon_trace_read PRIVATE upright_hal_host upright_warnings)
+
+foreach(c decode trace baseid robust encode)
+  add_test(NAME canmon_replay_${c}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_replay.py $<TARGET_FILE:upright-canmon>
+            $<TARGET_FILE:canmon_gen_log> $<TARGET_FILE:canmon_trace_read> ${CMAKE_CURRENT_BINARY_DIR}/work_${c} ${c})
+  set_tests_properties(canmon_replay_${c} PROPERTIES LABELS unit)
+endforeach()
+add_test(NAME canmon_busload
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_dbc_tools.py ${PROJECT_SOURCE_DIR}/tools busload)
+add_test(NAME canmon_dbc_shift
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_dbc_tools.py ${PROJECT_SOURCE_DIR}/tools shift)
+set_tests_properties(canmon_busload canmon_dbc_shift PROPERTIES LABELS unit)
