@@ -223,7 +223,8 @@ void icm20948_model_set_imu(icm20948_model_t *m, const float gyr[3], const float
     /* aux I2C master, slave 0 read */
     uint8_t addr = m->regs[3][B3_SLV0_ADDR];
     uint8_t ctrl = m->regs[3][B3_SLV0_CTRL];
-    if ((m->regs[0][B0_USER_CTRL] & USER_I2C_MST_EN) && (ctrl & 0x80u) && (addr & 0x80u)) {
+    if ((m->regs[0][B0_USER_CTRL] & USER_I2C_MST_EN) && (ctrl & 0x80u) && (addr & 0x80u) &&
+        !(m->fault & ICM20948_MODEL_F_AUX_HANG)) {
         if (ak_missing(m, (uint8_t)(addr & 0x7Fu))) {
             m->regs[0][B0_I2C_MST_STATUS] |= MST_SLV0_NACK;
         } else {
@@ -278,6 +279,10 @@ static uint8_t reg_read(icm20948_model_t *m, uint8_t r)
             v = m->wrong_id;
         } else if (r == B0_INT_STATUS_1 || r == B0_I2C_MST_STATUS) {
             m->regs[0][r] = 0; /* clear on read */
+        } else if (r == B0_PWR_MGMT_1 && m->reset_busy_left > 0u) {
+            if (--m->reset_busy_left == 0u) {
+                m->regs[0][B0_PWR_MGMT_1] &= (uint8_t)~PWR1_RESET; /* reset finished */
+            }
         }
     }
     return v;
@@ -298,6 +303,10 @@ static void reg_write(icm20948_model_t *m, uint8_t r, uint8_t v)
                 m->regs[0][B0_PWR_MGMT_1] = (uint8_t)(PWR1_RESET | 0x41u);
             } else {
                 chip_reset(m);
+                if (m->reset_busy_reads > 0u) {
+                    m->regs[0][B0_PWR_MGMT_1] |= PWR1_RESET;
+                    m->reset_busy_left = m->reset_busy_reads;
+                }
             }
             return;
         }
@@ -309,7 +318,8 @@ static void reg_write(icm20948_model_t *m, uint8_t r, uint8_t v)
         }
     }
     m->regs[m->bank][r] = v;
-    if (m->bank == 3u && r == B3_SLV4_CTRL && (v & 0x80u) && (m->regs[0][B0_USER_CTRL] & USER_I2C_MST_EN)) {
+    if (m->bank == 3u && r == B3_SLV4_CTRL && (v & 0x80u) && (m->regs[0][B0_USER_CTRL] & USER_I2C_MST_EN) &&
+        !(m->fault & ICM20948_MODEL_F_AUX_HANG)) {
         m->slv4_pending = 1;
         m->slv4_due_us = m->time_us + sample_period_us(m);
     }

@@ -46,7 +46,11 @@
  *   STUCK        set_imu() no longer changes the data registers.
  *   SATURATE     set_imu() writes +32767 to every accel and gyro axis.
  *   MAG_MISSING  the AK09916 does not acknowledge (slave 0 and slave 4).
- *   RESET_STUCK  PWR_MGMT_1.DEVICE_RESET never clears.
+ *   RESET_STUCK  PWR_MGMT_1.DEVICE_RESET never clears. Without it, the bit
+ *                reads back set for reset_busy_reads reads after a reset
+ *                (default 0: done at once).
+ *   AUX_HANG     the aux I2C master never completes a transaction (no
+ *                SLV4_DONE, no slave-0 copies).
  *
  * Counters: bus_calls (every read/write), reads, writes, delay_us_total
  * (sum of delay_us requests), elapsed_us (timeouts), samples, mag_samples.
@@ -69,6 +73,7 @@ extern "C" {
 #define ICM20948_MODEL_F_SATURATE    (1u << 3)
 #define ICM20948_MODEL_F_MAG_MISSING (1u << 4)
 #define ICM20948_MODEL_F_RESET_STUCK (1u << 5)
+#define ICM20948_MODEL_F_AUX_HANG    (1u << 6)
 
 #define ICM20948_MODEL_AK_REGS 0x33u /* AK09916 register space modelled: 0x00..0x32 */
 
@@ -82,6 +87,8 @@ typedef struct icm20948_model {
     uint8_t wrong_id;               /* WHO_AM_I under F_WRONG_ID */
     uint32_t fail_after;            /* transfers that still succeed under F_FAIL */
     hal_status_t fail_status;       /* what a failing transfer returns */
+    uint32_t reset_busy_reads;      /* PWR_MGMT_1 reads that still show DEVICE_RESET after a reset */
+    uint32_t reset_busy_left;
 
     /* counters */
     uint32_t bus_calls, reads, writes;

@@ -333,6 +333,43 @@ static void t_reset_timeout(void)
     CHECK(g_model.delay_us_total <= 50000u);
 }
 
+/* Reset that takes a while: up to the poll bound it is waited for, one
+ * more and init gives up with HAL_E_TIMEOUT. */
+static void t_reset_slow(void)
+{
+    fresh();
+    g_model.reset_busy_reads = 9;
+    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK(icm20948_mag_present(&g_dev));
+    fresh();
+    g_model.reset_busy_reads = 10;
+    CHECK_EQ_INT(init_default(), HAL_E_TIMEOUT);
+}
+
+/* Aux I2C master that never completes: magnetometer given up, the ICM part
+ * still configured; and the worst case of both slow paths stays within the
+ * documented bound on transfers. */
+static void t_aux_hang(void)
+{
+    fresh();
+    g_model.fault = ICM20948_MODEL_F_AUX_HANG;
+    g_model.reset_busy_reads = 9;
+    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK(!icm20948_mag_present(&g_dev));
+    CHECK_EQ_INT(icm20948_model_peek(&g_model, 0, 0x03) & 0x20, 0);
+    CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x01), (3 << 3) | (3 << 1) | 1);
+    CHECK(g_model.bus_calls <= ICM20948_INIT_MAX_BUS_CALLS);
+    CHECK(g_model.delay_us_total <= 200000u);
+    printf("worst-case init: %u bus calls (bound %u), %llu us of delays\n", (unsigned)g_model.bus_calls,
+           (unsigned)ICM20948_INIT_MAX_BUS_CALLS, (unsigned long long)g_model.delay_us_total);
+    icm20948_sample_t s;
+    const float gyr[3] = {0.3f, 0.0f, 0.0f};
+    icm20948_model_set_imu(&g_model, gyr, k_zero3, 25.0f);
+    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_NEAR(s.gyr[0], 0.3f, 0.0011f);
+    CHECK(!(s.flags & HAL_IMU_MAG_VALID));
+}
+
 static void t_read_errors(void)
 {
     fresh();
@@ -648,6 +685,7 @@ static const struct tcase k_cases[] = {
     {"mag_axes", t_mag_axes},           {"convert_raw", t_convert_raw},
     {"wrong_whoami", t_wrong_whoami},   {"bus_fail_every_step", t_bus_fail_every_step},
     {"reset_timeout", t_reset_timeout}, {"read_errors", t_read_errors},
+    {"reset_slow", t_reset_slow},       {"aux_hang", t_aux_hang},
     {"stuck", t_stuck},                 {"saturation", t_saturation},
     {"mag_overflow", t_mag_overflow},   {"mag_missing", t_mag_missing},
     {"mag_lost_running", t_mag_lost_running}, {"mag_drdy", t_mag_drdy},
