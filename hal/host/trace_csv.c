@@ -280,8 +280,13 @@ int trace_csv_open(trace_csv_t *r, const char *path)
     for (int k = 0; k < 3; k++) {
         r->col_gyr[k] = r->col_acc[k] = r->col_mag[k] = -1;
     }
+    if (path == NULL) {
+        snprintf(r->err, sizeof r->err, "trace_csv_open: no path");
+        return TRACE_CSV_ERR;
+    }
     int is_stdin = strcmp(path, "-") == 0;
-    snprintf(r->path, sizeof r->path, "%s", is_stdin ? "<stdin>" : path);
+    const char *shown = is_stdin ? "<stdin>" : path;
+    snprintf(r->path, sizeof r->path, "%s", shown);
     if (is_stdin) {
         r->fd = 0;
     } else {
