@@ -67,7 +67,7 @@ static const char *g_tmp_path = NULL;
 static FILE *g_out = NULL;
 static trace_bin_t g_bin;
 static char g_bin_tmp[1100];
-static int g_bin_open = 0;
+static volatile sig_atomic_t g_bin_open = 0;
 
 /* Stops on an input error: keeps the complete rows written so far on
  * stdout, removes a temporary output file. */
@@ -89,6 +89,22 @@ static void fail(int status, const char *msg)
     fprintf(stderr, "upright-replay: %s\n", msg);
     trace_csv_close(&g_rd);
     exit(status);
+}
+
+/* Ctrl-C / kill: no temporary file is left behind. */
+static volatile sig_atomic_t g_sig_tmp_set = 0;
+static char g_sig_tmp[1100];
+
+static void on_signal(int sig)
+{
+    if (g_sig_tmp_set) {
+        unlink(g_sig_tmp);
+    }
+    if (g_bin_open) {
+        unlink(g_bin_tmp);
+    }
+    signal(sig, SIG_DFL);
+    raise(sig);
 }
 
 static int cmp_u32(const void *a, const void *b)
@@ -250,7 +266,12 @@ int main(int argc, char **argv)
             return 1;
         }
         g_tmp_path = tmp;
+        memcpy(g_sig_tmp, tmp, sizeof g_sig_tmp);
+        g_sig_tmp_set = 1;
     }
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    signal(SIGHUP, on_signal);
     setvbuf(g_out, g_outbuf, _IOFBF, sizeof g_outbuf);
     if (bin_path != NULL) {
         snprintf(g_bin_tmp, sizeof g_bin_tmp, "%s.tmp", bin_path);
