@@ -6,6 +6,7 @@
  *   upright-canmon --replay LOG [options]  candump -L log file, no hardware
  *   upright-canmon --from-csv CSV --to-trace TRACE   CSV -> IMU trace
  *   upright-canmon --encode MSG SIG=VALUE ...        print a cansend frame
+ *   upright-canmon IFACE --play LOG [--fast]         send a candump -L log to IFACE
  *
  * Options: --base-id ID, --csv FILE (decoded signals), --log FILE (raw
  * frames in candump -L format), --to-trace FILE (IMU trace for
@@ -486,25 +487,88 @@ static int run_replay(mon_t *mo, const char *path, int table)
 }
 
 /* --------------------------------------------------------------- live */
-static int run_live(mon_t *mo, const char *ifname, double duration, int table)
+static int open_can(const char *ifname, int quiet_info);
+
+/* Sends the frames of a candump -L log to IFACE, paced by the log's
+ * timestamps (or as fast as the socket takes them with fast). Bad lines are
+ * skipped and counted. */
+static int run_play(mon_t *mo, const char *ifname, const char *path, int fast)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "upright-canmon: %s: %s\n", path, strerror(errno));
+        return 1;
+    }
+    int s = open_can(ifname, 1);
+    if (s < 0) {
+        fclose(f);
+        return 1;
+    }
+    char line[512];
+    double t_first = -1.0, wall0 = now_s();
+    uint64_t sent = 0, failed = 0;
+    while (!g_stop && fgets(line, sizeof line, f)) {
+        double t;
+        uint32_t id;
+        uint8_t len, d[8] = {0};
+        int r = parse_log_line(line, &t, &id, &len, d);
+        if (r != 0 || (id & CAN_ERR_FLAG)) {
+            mo->bad++;
+            mo->bad_line += (r != 0);
+            continue;
+        }
+        if (t_first < 0.0) t_first = t;
+        if (!fast) {
+            double wait = (t - t_first) - (now_s() - wall0);
+            if (wait > 0.0) {
+                struct timespec ts = { (time_t)wait, (long)((wait - floor(wait)) * 1e9) };
+                nanosleep(&ts, NULL);
+            }
+        }
+        struct can_frame cf;
+        memset(&cf, 0, sizeof cf);
+        cf.can_id = id;
+        cf.can_dlc = len;
+        memcpy(cf.data, d, len);
+        int tries = 0;
+        for (;;) {
+            if (write(s, &cf, sizeof cf) == (ssize_t)sizeof cf) {
+                sent++;
+                break;
+            }
+            if ((errno != ENOBUFS && errno != EAGAIN && errno != EINTR) || ++tries > 1000) {
+                failed++;
+                break;
+            }
+            struct timespec ts = { 0, 200000 };
+            nanosleep(&ts, NULL);
+        }
+    }
+    fclose(f);
+    close(s);
+    printf("canmon: played=%" PRIu64 " send_failed=%" PRIu64 " skipped=%" PRIu64 "\n", sent, failed, mo->bad);
+    return failed ? 1 : 0;
+}
+
+static int open_can(const char *ifname, int quiet_info)
 {
     int s = socket(PF_CAN, SOCK_RAW, CAN_RAW);
     if (s < 0) {
         fprintf(stderr, "upright-canmon: CAN socket: %s\n", strerror(errno));
-        return 1;
+        return -1;
     }
     struct ifreq ifr;
     memset(&ifr, 0, sizeof ifr);
     if (strlen(ifname) >= sizeof ifr.ifr_name) {
         fprintf(stderr, "upright-canmon: interface name too long\n");
         close(s);
-        return 2;
+        return -1;
     }
     strcpy(ifr.ifr_name, ifname);
     if (ioctl(s, SIOCGIFINDEX, &ifr) < 0) {
         fprintf(stderr, "upright-canmon: %s: %s\n", ifname, strerror(errno));
         close(s);
-        return 1;
+        return -1;
     }
     can_err_mask_t em = CAN_ERR_MASK;
     setsockopt(s, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &em, sizeof em);
@@ -527,9 +591,16 @@ static int run_live(mon_t *mo, const char *ifname, double duration, int table)
     if (bind(s, (struct sockaddr *)&addr, sizeof addr) < 0) {
         fprintf(stderr, "upright-canmon: bind %s: %s\n", ifname, strerror(errno));
         close(s);
-        return 1;
+        return -1;
     }
-    if (!table) fprintf(stderr, "upright-canmon: listening on %s (receive buffer %d bytes)\n", ifname, got);
+    if (!quiet_info) fprintf(stderr, "upright-canmon: listening on %s (receive buffer %d bytes)\n", ifname, got);
+    return s;
+}
+
+static int run_live(mon_t *mo, const char *ifname, double duration, int table)
+{
+    int s = open_can(ifname, table);
+    if (s < 0) return 1;
     double start = now_s(), last_draw = 0.0;
     uint32_t ovfl_base = 0;
     int ovfl_init = 0;
@@ -739,6 +810,8 @@ int main(int argc, char **argv)
 {
     static mon_t mo;
     const char *iface = NULL, *replay = NULL, *from_csv = NULL, *csv = NULL, *log = NULL, *trace = NULL;
+    const char *play = NULL;
+    int fast = 0;
     double duration = 0.0;
     int table = -1, quiet = 0;
     mo.base = TLM_BASE_ID_DEFAULT;
@@ -748,6 +821,8 @@ int main(int argc, char **argv)
 #define NEXT() (i + 1 < argc ? argv[++i] : (die_usage("%s needs a value", a), (char *)NULL))
         if (strcmp(a, "--replay") == 0) replay = NEXT();
         else if (strcmp(a, "--from-csv") == 0) from_csv = NEXT();
+        else if (strcmp(a, "--play") == 0) play = NEXT();
+        else if (strcmp(a, "--fast") == 0) fast = 1;
         else if (strcmp(a, "--csv") == 0) csv = NEXT();
         else if (strcmp(a, "--log") == 0) log = NEXT();
         else if (strcmp(a, "--to-trace") == 0) trace = NEXT();
@@ -773,6 +848,12 @@ int main(int argc, char **argv)
         else if (!iface) iface = a;
         else die_usage("more than one interface");
 #undef NEXT
+    }
+    if (play) {
+        if (!iface) die_usage("--play needs an interface");
+        signal(SIGINT, on_signal);
+        signal(SIGTERM, on_signal);
+        return run_play(&mo, iface, play, fast);
     }
     int sources = (iface != NULL) + (replay != NULL) + (from_csv != NULL);
     if (sources != 1) die_usage("give exactly one of IFACE, --replay LOG, --from-csv CSV");
