@@ -380,6 +380,47 @@ void hal_host_power_set(hal_host_power_t *p, float volts)
     p->volts = volts;
 }
 
+/* ---- IMU push source ------------------------------------------------------ */
+
+static hal_status_t imu_read(void *ctx, hal_imu_sample_t *out)
+{
+    hal_host_imu_t *s = (hal_host_imu_t *)ctx;
+    if (out == NULL) {
+        return HAL_E_PARAM;
+    }
+    if (s->status != HAL_OK) {
+        return s->status;
+    }
+    if (!s->pending) {
+        s->reads_again++;
+        return HAL_E_AGAIN;
+    }
+    *out = s->sample;
+    s->pending = 0;
+    s->reads_ok++;
+    return HAL_OK;
+}
+
+void hal_host_imu_init(hal_host_imu_t *s, hal_imu_t *ops)
+{
+    memset(s, 0, sizeof(*s));
+    s->status = HAL_OK;
+    if (ops != NULL) {
+        ops->read = imu_read;
+        ops->ctx = s;
+    }
+}
+
+void hal_host_imu_push(hal_host_imu_t *s, const hal_imu_sample_t *sample)
+{
+    if (s->pending) {
+        s->overwritten++;
+    }
+    s->sample = *sample;
+    s->pending = 1;
+    s->pushes++;
+}
+
 /* ---- board ---------------------------------------------------------------- */
 
 hal_status_t hal_host_board(hal_host_t *h, uint32_t start_us, uint32_t period_us, float supply_v,
@@ -398,7 +439,8 @@ hal_status_t hal_host_board(hal_host_t *h, uint32_t start_us, uint32_t period_us
     hal_host_watchdog_init(&h->watchdog, &h->clock, &h->watchdog_ops);
     hal_host_can_init(&h->can, &h->can_ops);
     hal_host_power_init(&h->power, supply_v, &h->power_ops);
-    board->imu = imu;
+    hal_host_imu_init(&h->imu, &h->imu_ops);
+    board->imu = imu != NULL ? imu : &h->imu_ops;
     board->motor = &h->motor_ops;
     board->clock = &h->clock_ops;
     board->watchdog = &h->watchdog_ops;

@@ -46,9 +46,17 @@
  *             hal_host_power_set(); status (default HAL_OK) lets a test make
  *             the measurement fail (e.g. HAL_E_IO).
  *
+ *   IMU       (hal_imu_t)     a push source for the simulation: the caller
+ *             hal_host_imu_push()es a scaled sample, read() hands it out once
+ *             (HAL_E_AGAIN until the next push). status (default HAL_OK) is
+ *             returned instead when set (e.g. HAL_E_TIMEOUT to fake a bus
+ *             error, HAL_E_EOF for the end of a recording). A push over a
+ *             sample nobody read counts in overwritten. (For raw-register
+ *             realism run the ICM-20948 driver on icm20948_model.h instead.)
+ *
  * hal_host_board() gathers the parts into a hal_board_t (imu from the
- * caller: a trace reader, the simulation's IMU, or the ICM-20948 driver on
- * icm20948_model.h).
+ * caller: a trace reader, the ICM-20948 driver on icm20948_model.h, or, when
+ * NULL, the built-in push source).
  */
 #ifndef UPRIGHT_HAL_HOST_H
 #define UPRIGHT_HAL_HOST_H
@@ -150,6 +158,17 @@ typedef struct hal_host_power {
 void hal_host_power_init(hal_host_power_t *p, float volts, hal_power_t *ops);
 void hal_host_power_set(hal_host_power_t *p, float volts);
 
+/* ---- IMU push source ---- */
+typedef struct hal_host_imu {
+    hal_imu_sample_t sample;
+    int pending;
+    hal_status_t status;
+    uint32_t pushes, reads_ok, reads_again, overwritten;
+} hal_host_imu_t;
+
+void hal_host_imu_init(hal_host_imu_t *s, hal_imu_t *ops);
+void hal_host_imu_push(hal_host_imu_t *s, const hal_imu_sample_t *sample);
+
 /* ---- all together ---- */
 typedef struct hal_host {
     hal_host_clock_t clock;
@@ -158,16 +177,19 @@ typedef struct hal_host {
     hal_host_watchdog_t watchdog;
     hal_host_can_t can;
     hal_host_power_t power;
+    hal_host_imu_t imu;
     hal_clock_t clock_ops;
     hal_motor_t motor_ops;
     hal_gpio_t gpio_ops;
     hal_watchdog_t watchdog_ops;
     hal_can_t can_ops;
     hal_power_t power_ops;
+    hal_imu_t imu_ops;
 } hal_host_t;
 
 /* Initialise every part (clock from start_us with period_us, supply volts)
- * and fill board (imu may be NULL and set later). HAL_E_PARAM on bad args. */
+ * and fill board. imu NULL: the board uses the built-in push source h->imu
+ * (feed it with hal_host_imu_push(&h->imu, ...)). HAL_E_PARAM on bad args. */
 hal_status_t hal_host_board(hal_host_t *h, uint32_t start_us, uint32_t period_us, float supply_v,
                             const hal_imu_t *imu, hal_board_t *board);
 

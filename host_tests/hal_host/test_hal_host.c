@@ -339,7 +339,18 @@ static void t_board(void)
     CHECK_EQ(hal_host_board(&h, 0u, 0u, 36.0f, NULL, &b), HAL_E_PARAM);
     CHECK_EQ(hal_host_board(&h, 0u, 2000u, 36.0f, NULL, &b), HAL_OK);
     CHECK(b.clock && b.motor && b.watchdog && b.gpio && b.power && b.can);
-    CHECK(b.imu == NULL);
+    CHECK(b.imu == &h.imu_ops); /* built-in push source */
+    hal_imu_sample_t smp, got;
+    memset(&smp, 0, sizeof smp);
+    smp.acc[2] = 9.81f;
+    hal_host_imu_push(&h.imu, &smp);
+    CHECK_EQ(b.imu->read(b.imu->ctx, &got), HAL_OK);
+    CHECK(got.acc[2] == 9.81f);
+    hal_imu_t other = {0, 0};
+    hal_board_t b2;
+    static hal_host_t h2;
+    CHECK_EQ(hal_host_board(&h2, 0u, 2000u, 36.0f, &other, &b2), HAL_OK);
+    CHECK(b2.imu == &other);
     /* the parts are wired to each other: the watchdog sees the board clock */
     CHECK_EQ(b.watchdog->start(b.watchdog->ctx, 5u), HAL_OK);
     uint32_t missed;
@@ -353,6 +364,38 @@ static void t_board(void)
     CHECK(h.motor.duty[1] == 0.5f);
 }
 
+static void t_imu_push(void)
+{
+    hal_host_imu_t s;
+    hal_imu_t ops;
+    hal_host_imu_init(&s, &ops);
+    hal_imu_sample_t in, out;
+    memset(&in, 0, sizeof in);
+    CHECK_EQ(ops.read(ops.ctx, &out), HAL_E_AGAIN);
+    in.t_us = 2000u;
+    in.gyr[1] = 0.25f;
+    in.flags = HAL_IMU_MAG_VALID;
+    hal_host_imu_push(&s, &in);
+    CHECK_EQ(ops.read(ops.ctx, &out), HAL_OK);
+    CHECK_EQ(out.t_us, 2000);
+    CHECK(out.gyr[1] == 0.25f);
+    CHECK_EQ(out.flags, HAL_IMU_MAG_VALID);
+    CHECK_EQ(ops.read(ops.ctx, &out), HAL_E_AGAIN); /* handed out once */
+    in.t_us = 4000u;
+    hal_host_imu_push(&s, &in);
+    in.t_us = 6000u;
+    hal_host_imu_push(&s, &in); /* the 4000 one was never read */
+    CHECK_EQ(s.overwritten, 1);
+    CHECK_EQ(ops.read(ops.ctx, &out), HAL_OK);
+    CHECK_EQ(out.t_us, 6000);
+    s.status = HAL_E_EOF;
+    hal_host_imu_push(&s, &in);
+    CHECK_EQ(ops.read(ops.ctx, &out), HAL_E_EOF);
+    CHECK_EQ(ops.read(ops.ctx, NULL), HAL_E_PARAM);
+    CHECK_EQ(s.reads_ok, 2);
+    CHECK_EQ(s.reads_again, 2);
+}
+
 struct tcase { const char *name; void (*fn)(void); };
 static const struct tcase k_cases[] = {
     {"clock_ticks", t_clock_ticks}, {"clock_wrap", t_clock_wrap},
@@ -360,6 +403,7 @@ static const struct tcase k_cases[] = {
     {"can_overflow", t_can_overflow}, {"can_params", t_can_params},
     {"motor", t_motor},             {"gpio", t_gpio},
     {"power", t_power},             {"board", t_board},
+    {"imu_push", t_imu_push},
 };
 
 int main(int argc, char **argv)
