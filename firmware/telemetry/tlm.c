@@ -259,7 +259,40 @@ int tlm_init(tlm_t *t, const tlm_config_t *c, const tlm_ops_t *ops, const hal_ca
     return TLM_OK;
 }
 
-void tlm_set_imu_source(tlm_t *t, const hal_imu_sample_t *imu) { t->imu_src = imu; }
+static hal_status_t tap_read(void *ctx, hal_imu_sample_t *out)
+{
+    tlm_imu_tap_t *tap = (tlm_imu_tap_t *)ctx;
+    if (!tap->inner || !tap->inner->read) return HAL_E_NODEV;
+    hal_status_t r = tap->inner->read(tap->inner->ctx, out);
+    if (r == HAL_OK) {
+        tap->last = *out;
+        tap->reads++;
+    }
+    return r;
+}
+
+void tlm_imu_tap_init(tlm_imu_tap_t *tap, const hal_imu_t *inner)
+{
+    memset(tap, 0, sizeof *tap);
+    tap->inner = inner;
+    tap->imu.read = tap_read;
+    tap->imu.ctx = tap;
+}
+
+const hal_imu_sample_t *tlm_imu_tap_sample(const tlm_imu_tap_t *tap) { return &tap->last; }
+
+void tlm_set_imu_source(tlm_t *t, const hal_imu_sample_t *imu)
+{
+    t->imu_src = imu;
+    t->imu_reads = NULL;
+}
+
+void tlm_set_imu_tap(tlm_t *t, const tlm_imu_tap_t *tap)
+{
+    t->imu_src = &tap->last;
+    t->imu_reads = &tap->reads;
+    t->imu_reads_seen = tap->reads;
+}
 const tlm_stats_t *tlm_stats(const tlm_t *t) { return &t->st; }
 
 void tlm_setpoint(const tlm_t *t, float *lean_rad, float *yaw_rate_rps)
@@ -660,5 +693,10 @@ void tlm_step(tlm_t *t, const fw_snapshot_t *s, const hal_imu_sample_t *imu)
 void tlm_fw_hook(void *ctx, const fw_snapshot_t *snap)
 {
     tlm_t *t = (tlm_t *)ctx;
-    tlm_step(t, snap, t->imu_src);
+    const hal_imu_sample_t *imu = t->imu_src;
+    if (t->imu_reads) {
+        if (*t->imu_reads == t->imu_reads_seen) imu = NULL; /* no new sample this step */
+        t->imu_reads_seen = *t->imu_reads;
+    }
+    tlm_step(t, snap, imu);
 }

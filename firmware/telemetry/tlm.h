@@ -219,6 +219,8 @@ typedef struct tlm {
     uint32_t acc[TLM_ID_BLOCK];       /* scheduler accumulators per offset */
     uint8_t counter[TLM_ID_BLOCK];    /* rolling counters per offset */
     uint32_t imu_step, imu_seq;
+    const uint32_t *imu_reads;        /* set by tlm_set_imu_source with a tap */
+    uint32_t imu_reads_seen;
     uint8_t sup_sent_valid, sup_state, sup_reason, sup_motors, sup_lost;
     /* command stream */
     uint8_t stream_active, stream_lost, latched;
@@ -251,6 +253,23 @@ void tlm_setpoint(const tlm_t *t, float *lean_rad, float *yaw_rate_rps);
  * telemetry. Used by tests and host tools; tlm_step uses the same code. */
 int tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *snap,
              const hal_imu_sample_t *imu, uint8_t counter, hal_can_frame_t *f);
+
+/* IMU tap: a hal_imu_t that forwards to another one and keeps a copy of
+ * the last sample read, so the raw-IMU frames can carry exactly what the
+ * step read (IMU frame, before the mounting rotation):
+ *   tlm_imu_tap_init(&tap, board.imu); board.imu = &tap.imu;
+ *   tlm_set_imu_tap(&tlm, &tap);
+ * The copy is only made on HAL_OK; tlm_fw_hook then sends raw-IMU frames
+ * only for steps with a new sample (the decimation counts samples). */
+typedef struct tlm_imu_tap {
+    hal_imu_t imu;            /* give this to the firmware */
+    const hal_imu_t *inner;
+    hal_imu_sample_t last;
+    uint32_t reads;           /* successful reads */
+} tlm_imu_tap_t;
+void tlm_imu_tap_init(tlm_imu_tap_t *tap, const hal_imu_t *inner);
+const hal_imu_sample_t *tlm_imu_tap_sample(const tlm_imu_tap_t *tap);
+void tlm_set_imu_tap(tlm_t *t, const tlm_imu_tap_t *tap);
 
 /* Binding to the firmware application (header-only so that tlm.c does not
  * depend on the step's library). */

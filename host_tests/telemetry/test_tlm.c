@@ -469,6 +469,44 @@ static void test_stream_loss(uint8_t action)
     }
 }
 
+/* a source that has a new sample every other read */
+static uint32_t src_n;
+static hal_status_t src_read(void *ctx, hal_imu_sample_t *out)
+{
+    (void)ctx;
+    src_n++;
+    if (src_n % 2u) return HAL_E_AGAIN;
+    memset(out, 0, sizeof *out);
+    out->t_us = src_n * 1000u;
+    out->gyr[2] = 0.001f * (float)src_n;
+    return HAL_OK;
+}
+
+static void test_imu_tap_hook(void)
+{
+    setup(500, 0x100);
+    hal_imu_t src = { src_read, NULL };
+    tlm_imu_tap_t tap;
+    tlm_imu_tap_init(&tap, &src);
+    tlm_set_imu_tap(&T, &tap);
+    T.cfg.imu_decim = 1;
+    fw_snapshot_t s = snap0();
+    hal_imu_sample_t x;
+    for (int i = 0; i < 100; i++) {
+        (void)tap.imu.read(tap.imu.ctx, &x);  /* what the step does */
+        tlm_fw_hook(&T, &s);                    /* then the hook */
+    }
+    CHECK(tap.reads == 50u);
+    CHECK(count_off(0x100, TLM_OFF_IMU_TIME, 0) == 50u && count_off(0x100, TLM_OFF_IMU_GYRO, 0) == 50u);
+    const hal_can_frame_t *tm = last_off(0x100, TLM_OFF_IMU_TIME), *g = last_off(0x100, TLM_OFF_IMU_GYRO);
+    CHECK(tm && tlm_sig_get_raw(tlm_msg_sig(tlm_msg_by_offset(TLM_OFF_IMU_TIME), 0), tm->data) == 100000u);
+    CHECK(g && fabsf(sig(g, "GyrZ") - 0.1f) < 0.0006f);
+    CHECK(count_off(0x100, TLM_OFF_ATTITUDE, 0) == 20u); /* the hook is a full tlm_step */
+    hal_imu_t none = { NULL, NULL };
+    tlm_imu_tap_init(&tap, &none);
+    CHECK(tap.imu.read(tap.imu.ctx, &x) == HAL_E_NODEV);
+}
+
 static void test_burst_and_txfull(void)
 {
     setup(500, 0x100);
@@ -501,6 +539,7 @@ int main(void)
     test_stream_loss(TLM_LOSS_KEEP_BALANCING);
     test_stream_loss(TLM_LOSS_STOP);
     test_burst_and_txfull();
+    test_imu_tap_hook();
     printf("%s: %d checks, %d failed\n", fails ? "FAIL" : "OK", checks, fails);
     return fails ? 1 : 0;
 }
