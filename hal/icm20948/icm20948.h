@@ -63,6 +63,10 @@
  *   after a bounded poll. A register that reads back different from what
  *   was written: HAL_E_IO.
  *
+ * Start-up time: icm20948_init waits through bus->delay_us (about 47 ms in
+ * total: reset 10 ms, gyro start-up 35 ms, aux bus 2 ms); on real hardware
+ * delay_us must be provided (NULL skips the waits: fine for a model only).
+ *
  * Properties: C11, single precision, no heap, no libm, all state in
  * icm20948_t (statically allocated by the caller).
  *

@@ -7,9 +7,12 @@
  *   - host time per icm20948_read (driver + register model) and per
  *     icm20948_convert (driver scaling only)
  *   - RAM of the driver / model / host backend state
+ * Instruction counts: valgrind --tool=callgrind --toggle-collect=icm20948_convert
+ *   bench_icm20948 10000   (then callgrind_annotate; divide by 10000)
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -30,7 +33,7 @@ static double i2c_read_us(unsigned data_bytes, double bus_hz)
     return (double)((3u + data_bytes) * 9u + 2u) / bus_hz * 1e6;
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
     static icm20948_model_t m;
     static icm20948_t dev;
@@ -60,7 +63,11 @@ int main(void)
            (unsigned)(m.bus_calls - calls), (unsigned)ICM20948_BURST_LEN,
            i2c_read_us(ICM20948_BURST_LEN, 400e3), i2c_read_us(ICM20948_BURST_LEN, 1e6), i2c_read_us(1u, 400e3));
 
-    const int n = 2000000;
+    const int n = argc > 1 ? atoi(argv[1]) : 2000000; /* small n for callgrind */
+    if (n <= 0) {
+        fprintf(stderr, "usage: bench_icm20948 [iterations > 0]\n");
+        return 2;
+    }
     volatile float sink = 0.0f;
     double t0 = now_s();
     for (int i = 0; i < n; i++) {
