@@ -8,6 +8,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -552,12 +553,15 @@ int trace_csv_close(trace_csv_t *r)
         if (pids[i] <= 0) {
             continue;
         }
+        if (!reached_eof) {
+            kill(pids[i], SIGTERM); /* stopped early: our own children, don't wait on their input */
+        }
         int st = 0;
         pid_t p;
         do {
             p = waitpid(pids[i], &st, 0);
         } while (p < 0 && errno == EINTR);
-        /* A child killed by SIGPIPE because we stopped early is fine. */
+        /* A child killed because we stopped early is fine. */
         if (reached_eof && i == 0 && (p < 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0) &&
             r->err[0] == '\0') {
             set_err(r, 0, "gzip -dc failed");
