@@ -10,7 +10,7 @@ add_executable(upright_fw main.c startup.c)
 set_target_properties(upright_fw PROPERTIES OUTPUT_NAME ${_img} SUFFIX .elf)
 set(_libs upright_app upright_fusion upright_control upright_hal_stm32f405)
 if(NOT UPRIGHT_EMU)
-  list(APPEND _libs upright_icm20948)
+  list(APPEND _libs upright_icm20948 upright_telemetry)
 endif()
 target_link_libraries(upright_fw PRIVATE ${_libs} upright_warnings)
 target_link_options(upright_fw PRIVATE

@@ -7,12 +7,12 @@ Prints: flash (whole image: vectors + code + rodata + .data load), static RAM
 sections of libupright_fusion.a / libupright_control.a placed in flash) and
 the worst-case stack of fw_app_step: its own frame plus the deepest call
 chain; an indirect call (the HAL callbacks) counts as the deepest of every
-function defined in the HAL backends / IMU driver / firmware main (a safe
+function defined in the HAL backend, IMU driver, telemetry, firmware main (a safe
 upper bound). Functions without call-graph info (newlib memcpy/strlen) count
 0 bytes and are listed.
 
   budget.py --map X.map --elf X.elf --build BUILD_DIR [--size arm-none-eabi-size]
-            [--report-only] [--flash-max 49152] [--core-max 8192] [--ram-max 16384]
+            [--report-only] [--check all|image|core] [--flash-max 49152] [--core-max 8192] [--ram-max 16384]
 Exit 0 when within the budgets (or --report-only), 1 over budget, 2 bad input.
 """
 import argparse
@@ -97,7 +97,7 @@ def load_callgraph(build):
 
 def worst_stack(root, frames, edges, files):
     indirect = [t for t, f in files.items()
-                if re.search(r"/(hal/stm32f405|hal/icm20948|firmware/stm32f405)/", f)
+                if re.search(r"/(hal/stm32f405|hal/icm20948|firmware/stm32f405|firmware/telemetry)/", f)
                 and "init" not in t and "Reset_Handler" not in t and t != "main"]
     unknown, dynamic = set(), set()
 
@@ -143,6 +143,8 @@ def main():
     ap.add_argument("--build", required=True)
     ap.add_argument("--size", default="arm-none-eabi-size")
     ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--check", choices=["all", "image", "core"], default="all",
+                    help="image: flash, RAM, stack; core: fusion + control flash")
     ap.add_argument("--flash-max", type=int, default=48 * 1024)
     ap.add_argument("--core-max", type=int, default=8 * 1024)
     ap.add_argument("--ram-max", type=int, default=16 * 1024)
@@ -158,15 +160,15 @@ def main():
     ram = sz.get(".data", 0) + sz.get(".bss", 0)
     stack_res = sz.get(".stack", 0)
     core_sum = core["fusion"] + core["control"]
-    ok = True
+    ok_img, ok_core = True, True
     print("budget: flash %d B (%.1f KB) of %d B max" % (flash, flash / 1024, a.flash_max))
-    ok &= flash <= a.flash_max
+    ok_img &= flash <= a.flash_max
     print("budget: fusion + control flash %d B (fusion %d, control %d) of %d B max"
           % (core_sum, core["fusion"], core["control"], a.core_max))
-    ok &= 0 < core_sum <= a.core_max
+    ok_core &= 0 < core_sum <= a.core_max
     print("budget: static RAM %d B (.data %d + .bss %d) of %d B max; + reserved stack %d = %d B"
           % (ram, sz.get(".data", 0), sz.get(".bss", 0), a.ram_max, stack_res, ram + stack_res))
-    ok &= ram <= a.ram_max
+    ok_img &= ram <= a.ram_max
     if "fw_app_step" in frames:
         total, chain, unknown, dynamic = worst_stack("fw_app_step", frames, edges, files)
         print("budget: worst-case stack of fw_app_step %d B: %s" % (total, " -> ".join(chain)))
@@ -174,11 +176,12 @@ def main():
             print("budget:   counted as 0 B (no call-graph info): %s" % ", ".join(unknown))
         if dynamic:
             print("budget:   unbounded dynamic frames: %s" % ", ".join(dynamic))
-            ok = False
-        ok &= total <= stack_res or stack_res == 0
+            ok_img = False
+        ok_img &= total <= stack_res or stack_res == 0
     else:
         print("budget: no call graph for fw_app_step (build without -fcallgraph-info?)")
-        ok = False
+        ok_img = False
+    ok = {"all": ok_img and ok_core, "image": ok_img, "core": ok_core}[a.check]
     if not ok:
         print("budget: OVER BUDGET" if not a.report_only else "budget: over budget (report only)")
     return 0 if ok or a.report_only else 1

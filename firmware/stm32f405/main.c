@@ -17,15 +17,17 @@
  * switch applied, exactly as upright-replay does, so both give the same bits.
  * At exit it prints on semihosting stderr the instruction counts measured
  * with TIM2 (one count per instruction under -icount shift=0; a known loop
- * checks that): per whole firmware step (fw_app_step), per firmware step
- * without the IMU source read, and per fusion step (the same samples through
+ * checks that): per whole firmware step (fw_app_step, including the
+ * semihosting IMU read and the result sink with its CRC), per firmware step
+ * without those two (what the board runs: fusion, supervisor, control,
+ * motors, watchdog), and per fusion step (the same samples through
  * a second fusion_t, timed around fusion_step alone): min/mean/max.
  * Exit status: 0 done, 1 output error, 2 bad input / arguments, 3 fault
  * handler, 4 configuration rejected.
  *
- * Real board: ICM-20948 on I2C1, motors on TIM1, CAN telemetry when the
- * telemetry module is built; any start-up failure leaves the motors off and
- * blinks the LED.
+ * Real board: ICM-20948 on I2C1, motors on TIM1, CAN telemetry and commands
+ * (firmware/telemetry, tlm_fw_hook) on bxCAN1; any start-up failure leaves
+ * the motors off and blinks the LED (2 clock, 3 IMU, 4 configuration).
  */
 #include <stdint.h>
 #include <string.h>
@@ -34,6 +36,7 @@
 #include "hal_stm32f405.h"
 #if !UPRIGHT_EMU
 #include "icm20948.h"
+#include "tlm.h"
 #endif
 
 static fw_app_t s_app;
@@ -123,10 +126,13 @@ static uint32_t s_hook_calls;
 
 /* One UPTO record per IMU sample the step consumed (not for the final EOF
  * step), read from the step's own fusion as upright-replay reads its own. */
+static uint32_t s_hook_cyc;
+
 static void result_hook(void *ctx, const fw_snapshot_t *sn)
 {
     (void)ctx;
     if (s_px.st != HAL_OK) return;
+    const uint32_t t0 = stm32_cycles();
     s_hook_calls++;
     const fusion_t *f = &s_app.fusion;
     float q[4], b[3];
@@ -137,6 +143,7 @@ static void result_hook(void *ctx, const fw_snapshot_t *sn)
     const hal_status_t st = stm32_emu_out_write(s_px.last.t_us, q, e.roll, e.pitch, e.yaw, b,
                                                 sn->fusion_flags);
     if (st != HAL_OK) s_out_st = st;
+    s_hook_cyc = stm32_cycles() - t0;
 }
 
 static void fail(const char *msg, uint32_t code)
@@ -241,12 +248,14 @@ int main(void)
     stat_t st_snap = { 0u, 0u, 0u, 0u };
     hal_status_t st;
     for (;;) {
+        s_hook_cyc = 0u;
+        s_px.read_cyc = 0u;
         const uint32_t t0 = stm32_cycles();
         st = fw_app_step(&s_app);
         const uint32_t d = stm32_cycles() - t0 - ovh;
         if (st == HAL_E_EOF) break;
         stat_add(&st_step, d);
-        stat_add(&st_core, d - s_px.read_cyc);
+        stat_add(&st_core, d - s_px.read_cyc - s_hook_cyc);
         stat_add(&st_snap, fw_app_snapshot(&s_app)->step_cycles);
         if (s_px.st == HAL_OK) {
             fusion_sample_t x;
@@ -277,7 +286,7 @@ int main(void)
     put_u32(ovh);
     stm32_sh_puts(" subtracted below)\n");
     put_stat("upright-emu: instructions per fusion step           ", &st_fus);
-    put_stat("upright-emu: instructions per firmware step         ", &st_step);
+    put_stat("upright-emu: instructions per firmware step (all)   ", &st_step);
     put_stat("upright-emu: instructions per firmware step, no I/O ", &st_core);
     put_stat("upright-emu: step_cycles reported by fw_app_step    ", &st_snap);
     stm32_sh_exit(0u);
@@ -287,6 +296,8 @@ int main(void)
 
 static icm20948_t s_imu_dev;
 static hal_imu_t s_imu;
+static tlm_t s_tlm;
+static tlm_imu_tap_t s_tap;
 
 static void halt_blink(uint32_t code)
 {
@@ -318,8 +329,17 @@ int main(void)
     }
     if (st != HAL_OK) halt_blink(3u);
     icm20948_bind_imu(&s_imu_dev, &s_imu);
-    s_board.imu = &s_imu;
+    tlm_imu_tap_init(&s_tap, &s_imu);           /* raw-IMU telemetry sees what the step read */
+    s_board.imu = &s_tap.imu;
     if (fw_app_init(&s_app, &s_cfg, &s_board) != 0) halt_blink(4u);
+    /* CAN telemetry and commands (tools/upright.dbc); without CAN it only counts */
+    tlm_config_t tc;
+    tlm_config_default(&tc);
+    tlm_ops_t ops;
+    tlm_ops_for_fw_app(&ops, &s_app);
+    if (tlm_init(&s_tlm, &tc, &ops, s_board.can) != 0) halt_blink(4u);
+    tlm_set_imu_tap(&s_tlm, &s_tap);
+    fw_app_set_telemetry(&s_app, tlm_fw_hook, &s_tlm);
     for (;;) {
         (void)fw_app_step(&s_app);     /* faults are the supervisor's: it disables the motors */
     }

@@ -1,0 +1,42 @@
+# Label qemu: the STM32F405 image on QEMU netduinoplus2 against the host.
+# The images are built in build/stm32f405-qemu and build/stm32f405 (the
+# fixture qemu_build_images); each replay then takes well under 5 s.
+find_program(UPRIGHT_QEMU_ARM qemu-system-arm)
+find_program(UPRIGHT_ARM_GCC arm-none-eabi-gcc)
+if(NOT UPRIGHT_QEMU_ARM OR NOT UPRIGHT_ARM_GCC)
+  message(WARNING "qemu tests not registered: need qemu-system-arm and gcc-arm-none-eabi (tools/setup-deps)")
+  return()
+endif()
+if(NOT TARGET upright-replay OR NOT TARGET upright-trace2bin OR NOT TARGET upright-bin2csv)
+  message(WARNING "qemu tests not registered: upright-replay / upright-trace2bin / upright-bin2csv missing")
+  return()
+endif()
+
+set(_py /usr/bin/python3)
+set(_t ${CMAKE_CURRENT_SOURCE_DIR}/qemu_test.py)
+set(_emu ${PROJECT_SOURCE_DIR}/build/stm32f405-qemu)
+set(_board ${PROJECT_SOURCE_DIR}/build/stm32f405)
+set(_common --root ${PROJECT_SOURCE_DIR} --host-bin $<TARGET_FILE_DIR:upright-replay>
+            --emu-build ${_emu} --board-build ${_board})
+set(_data ${PROJECT_SOURCE_DIR}/host_tests/data)
+
+add_test(NAME qemu_build_images COMMAND ${_py} ${_t} build ${_common})
+set_tests_properties(qemu_build_images PROPERTIES LABELS qemu FIXTURES_SETUP qemu_images TIMEOUT 900
+                     RESOURCE_LOCK stm32_build_dirs)
+
+set(_rate 285.714286)
+add_test(NAME qemu_broad02_9d_bitexact COMMAND ${_py} ${_t} replay ${_common}
+         ${_data}/broad_02_slow_rotation_excerpt.csv.gz ${_rate})
+add_test(NAME qemu_broad21_9d_bitexact COMMAND ${_py} ${_t} replay ${_common}
+         ${_data}/broad_21_fast_combined_excerpt.csv.gz ${_rate})
+add_test(NAME qemu_broad21_6d_bitexact COMMAND ${_py} ${_t} replay ${_common} --6d
+         ${_data}/broad_21_fast_combined_excerpt.csv.gz ${_rate})
+add_test(NAME qemu_vehicle_sim_bitexact COMMAND ${_py} ${_t} vehicle ${_common})
+add_test(NAME qemu_corrupt_input_rejected COMMAND ${_py} ${_t} corrupt ${_common}
+         ${_data}/broad_02_slow_rotation_excerpt.csv.gz)
+add_test(NAME qemu_budget_image COMMAND ${_py} ${_t} budget ${_common} image)
+add_test(NAME qemu_budget_fusion_control COMMAND ${_py} ${_t} budget ${_common} core)
+set_tests_properties(qemu_broad02_9d_bitexact qemu_broad21_9d_bitexact qemu_broad21_6d_bitexact
+                     qemu_vehicle_sim_bitexact qemu_corrupt_input_rejected
+                     qemu_budget_image qemu_budget_fusion_control
+                     PROPERTIES LABELS qemu FIXTURES_REQUIRED qemu_images TIMEOUT 60)

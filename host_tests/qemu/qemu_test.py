@@ -1,0 +1,196 @@
+#!/usr/bin/python3
+"""qemu_test.py - the ctest cases of label `qemu` (host_tests/qemu/CMakeLists.txt).
+
+  qemu_test.py build   --root R --emu-build D --board-build D
+  qemu_test.py replay  --root R --host-bin B --emu-build D TRACE RATE [--6d]
+  qemu_test.py vehicle --root R --host-bin B --emu-build D
+  qemu_test.py corrupt --root R --host-bin B --emu-build D TRACE
+  qemu_test.py budget  --root R --board-build D [image|core]
+
+build    configures (if needed) and builds the emulation image and the
+         real-board image (the fixture every other case needs).
+replay   tools/run-qemu --compare: the emulated MCU's CSV must be byte-for-byte
+         upright-replay's for the same --rate, and every input row must have
+         produced a result row with the fusion initialised at the end.
+vehicle  same on a simulated vehicle trace (make_vehicle_trace.py: balancing
+         sway, lean step, turns, vibration, motor-current field, one NaN gyro
+         sample and one saturated accelerometer sample).
+corrupt  an intact UPTI file runs (exit 0); the same file with one flipped
+         record byte, a wrong magic, a wrong count, or truncated makes the
+         image exit non-zero with its message on semihosting stderr and no
+         output file.
+budget   the real-board image (firmware/stm32f405/budget.py): "image" =
+         flash <= 48 KB, static RAM <= 16 KB, worst-case step stack within the
+         reserved stack; "core" = fusion + control flash <= 8 KB.
+"""
+import argparse
+import os
+import struct
+import subprocess
+import sys
+import tempfile
+
+
+def fail(msg):
+    print("FAIL: " + msg)
+    sys.exit(1)
+
+
+def run(cmd, **kw):
+    print("+ " + " ".join(cmd), flush=True)
+    return subprocess.run(cmd, capture_output=True, text=True, **kw)
+
+
+def elf_of(build):
+    return os.path.join(build, "firmware/stm32f405/upright-stm32f405.elf")
+
+
+def cmd_build(a):
+    tc = os.path.join(a.root, "firmware/stm32f405/toolchain.cmake")
+    for build, emu in ((a.emu_build, "ON"), (a.board_build, "OFF")):
+        if not os.path.exists(os.path.join(build, "CMakeCache.txt")):
+            r = run(["cmake", "-S", a.root, "-B", build, "-DCMAKE_TOOLCHAIN_FILE=" + tc,
+                     "-DUPRIGHT_TARGET=stm32f405", "-DUPRIGHT_EMU=" + emu, "-DCMAKE_BUILD_TYPE=MinSizeRel"])
+            if r.returncode != 0:
+                print(r.stdout + r.stderr)
+                fail("configure " + build)
+        r = run(["cmake", "--build", build, "-j2", "--target", "upright_fw"])
+        print(r.stdout[-3000:] + r.stderr[-3000:])
+        if r.returncode != 0 or not os.path.exists(elf_of(build)):
+            fail("build " + build)
+    print("PASS: both images built")
+
+
+def run_qemu(a, trace, out, rate, six_d=False):
+    cmd = [os.path.join(a.root, "tools/run-qemu"), trace, out, "--rate", rate, "--compare",
+           "--host-bin", a.host_bin, "--elf", elf_of(a.emu_build)] + (["--6d"] if six_d else [])
+    r = run(cmd)
+    print(r.stdout + r.stderr)
+    return r
+
+
+def check_replay(a, trace, rate, six_d):
+    with tempfile.TemporaryDirectory(prefix="upright-qt-") as tmp:
+        out = os.path.join(tmp, "emu.csv")
+        r = run_qemu(a, trace, out, rate, six_d)
+        if r.returncode != 0 or "bit-for-bit identical" not in r.stdout:
+            fail("emulated output differs from upright-replay (or the run failed, status %d)" % r.returncode)
+        rows = open(out).read().splitlines()
+        import gzip
+        opener = gzip.open if trace.endswith(".gz") else open
+        with opener(trace, "rt") as f:
+            n_in = sum(1 for _ in f) - 1
+        if len(rows) - 1 != n_in:
+            fail("%d input rows but %d result rows" % (n_in, len(rows) - 1))
+        last_flags = int(rows[-1].split(",")[-1])
+        if last_flags & 1:
+            fail("fusion still initialising at the end of the trace (flags %d)" % last_flags)
+        if "instructions per fusion step" not in r.stdout:
+            fail("the image printed no instruction figures")
+    print("PASS: %d rows bit-for-bit identical to upright-replay --rate %s%s"
+          % (n_in, rate, " --6d" if six_d else ""))
+
+
+def cmd_replay(a):
+    check_replay(a, a.args[0], a.args[1], a.six_d)
+
+
+def cmd_vehicle(a):
+    with tempfile.TemporaryDirectory(prefix="upright-veh-") as tmp:
+        trace = os.path.join(tmp, "vehicle.csv")
+        r = run(["/usr/bin/python3", os.path.join(os.path.dirname(__file__), "make_vehicle_trace.py"), trace])
+        if r.returncode != 0:
+            print(r.stderr)
+            fail("make_vehicle_trace.py")
+        check_replay(a, trace, "500", False)
+
+
+def qemu_image(a, upti, upto):
+    rate = "0x%08x" % struct.unpack("<I", struct.pack("<f", 285.714286))[0]
+    semi = "enable=on,target=native,arg=upright,arg=%s,arg=%s,arg=--rate-bits,arg=%s" % (upti, upto, rate)
+    return run(["timeout", "30", "qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-monitor", "none",
+                "-serial", "none", "-icount", "shift=0", "-semihosting-config", semi,
+                "-kernel", elf_of(a.emu_build)])
+
+
+def cmd_corrupt(a):
+    with tempfile.TemporaryDirectory(prefix="upright-bad-") as tmp:
+        good = os.path.join(tmp, "good.upti")
+        # a short prefix of the trace keeps each run fast
+        import gzip
+        src = a.args[0]
+        opener = gzip.open if src.endswith(".gz") else open
+        short = os.path.join(tmp, "short.csv")
+        with opener(src, "rt") as f, open(short, "w") as g:
+            for k, line in enumerate(f):
+                if k > 600:
+                    break
+                g.write(line)
+        r = run([os.path.join(a.host_bin, "upright-trace2bin"), short, good])
+        if r.returncode != 0:
+            fail("upright-trace2bin: " + r.stderr)
+        data = bytearray(open(good, "rb").read())
+        out = os.path.join(tmp, "good.upto")
+        r = qemu_image(a, good, out)
+        if r.returncode != 0 or not os.path.exists(out):
+            print(r.stdout + r.stderr)
+            fail("the intact file did not run (status %d)" % r.returncode)
+        cases = []
+        flip = bytearray(data)
+        flip[16 + 44 * 300 + 9] ^= 0x10             # one bit of a gyro value in record 300
+        cases.append(("flipped record bit", flip, "CRC"))
+        magic = bytearray(data)
+        magic[0:4] = b"UPTX"
+        cases.append(("wrong magic", magic, "magic"))
+        cnt = bytearray(data)
+        cnt[8:12] = struct.pack("<I", struct.unpack("<I", bytes(data[8:12]))[0] + 1)
+        cases.append(("count one too high", cnt, "count"))
+        cases.append(("truncated by 10 bytes", data[:-10], "count"))
+        ver = bytearray(data)
+        ver[4:8] = struct.pack("<I", 2)
+        cases.append(("version 2", ver, "version"))
+        for name, blob, word in cases:
+            bad = os.path.join(tmp, "bad.upti")
+            bad_out = os.path.join(tmp, "bad.upto")
+            if os.path.exists(bad_out):
+                os.unlink(bad_out)
+            open(bad, "wb").write(bytes(blob))
+            r = qemu_image(a, bad, bad_out)
+            msg = (r.stdout + r.stderr).strip()
+            print("  %s: status %d, message: %s" % (name, r.returncode, msg))
+            if r.returncode in (0, 124):
+                fail("%s: the image exited with status %d" % (name, r.returncode))
+            if word.lower() not in msg.lower() or "upright-emu" not in msg:
+                fail("%s: no clear message (want '%s')" % (name, word))
+            if os.path.exists(bad_out):
+                fail("%s: an output file was written from a corrupted input" % name)
+    print("PASS: intact file runs; %d corruptions rejected with a message and non-zero exit" % len(cases))
+
+
+def cmd_budget(a):
+    b = a.board_build
+    r = run(["/usr/bin/python3", os.path.join(a.root, "firmware/stm32f405/budget.py"),
+             "--map", os.path.join(b, "firmware/stm32f405/upright-stm32f405.map"),
+             "--elf", elf_of(b), "--build", b, "--check", a.args[0] if a.args else "all"])
+    print(r.stdout + r.stderr)
+    if r.returncode != 0:
+        fail("the real-board image is over budget")
+    print("PASS: within the budgets")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("mode", choices=["build", "replay", "vehicle", "corrupt", "budget"])
+    ap.add_argument("args", nargs="*")
+    ap.add_argument("--root", required=True)
+    ap.add_argument("--host-bin")
+    ap.add_argument("--emu-build")
+    ap.add_argument("--board-build")
+    ap.add_argument("--6d", dest="six_d", action="store_true")
+    a = ap.parse_intermixed_args()
+    {"build": cmd_build, "replay": cmd_replay, "vehicle": cmd_vehicle, "corrupt": cmd_corrupt,
+     "budget": cmd_budget}[a.mode](a)
+
+
+if __name__ == "__main__":
+    main()
