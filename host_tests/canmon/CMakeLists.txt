@@ -17,3 +17,13 @@ add_test(NAME canmon_busload
 add_test(NAME canmon_dbc_shift
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_dbc_tools.py ${PROJECT_SOURCE_DIR}/tools shift)
 set_tests_properties(canmon_busload canmon_dbc_shift PROPERTIES LABELS unit)
+
+# A ride recorded over CAN (raw-IMU frames) replays through the core.
+if(TARGET upright-replay)
+  add_executable(canmon_ride_to_can ride_to_can.c)
+  target_link_libraries(canmon_ride_to_can PRIVATE upright_telemetry upright_hal_host upright_warnings)
+  add_test(NAME canmon_ride_replays_through_core
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_ride.py $<TARGET_FILE:upright-canmon>
+            $<TARGET_FILE:canmon_ride_to_can> $<TARGET_FILE:upright-replay> ${CMAKE_CURRENT_BINARY_DIR}/work_ride)
+  set_tests_properties(canmon_ride_replays_through_core PROPERTIES LABELS "unit;replay")
+endif()
