@@ -15,7 +15,7 @@ endforeach()
 set(_bin ${CMAKE_BINARY_DIR}/bin)
 set(_data ${CMAKE_CURRENT_SOURCE_DIR}/../data)
 foreach(c bad_token field_count missing_column empty_file header_only nan_overrange
-          time_backwards gzip_stdin permuted config binary)
+          time_backwards gzip_stdin permuted config binary progress)
   add_test(NAME replay_cli.${c}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_cli.py ${_bin} ${_data} ${_tmp}/cli_${c} ${c})
   set_tests_properties(replay_cli.${c} PROPERTIES LABELS replay TIMEOUT 120)
@@ -27,3 +27,7 @@ foreach(c rmse_02 rmse_21 golden_02)
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_data.py ${_bin} ${_data} ${c})
   set_tests_properties(replay.${c} PROPERTIES LABELS replay TIMEOUT 120)
 endforeach()
+
+# The BROAD error metric of tools/eval against closed-form cases (label unit).
+add_test(NAME broad_metric COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_broad_metric.py)
+set_tests_properties(broad_metric PROPERTIES LABELS unit TIMEOUT 60)

@@ -291,6 +291,54 @@ def case_binary():
     check(rc == 2 and "t2b_bad.csv:51:" in err and not os.path.exists(tmp("t2b.bin")), f"trace2bin bad input {err!r}")
 
 
+def run_tty_stderr(args):
+    """Runs ARGS with stderr on a pseudo-terminal; returns (rc, stderr text)."""
+    import pty
+    import select
+    master, slave = pty.openpty()
+    p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    chunks = []
+    while True:
+        r, _, _ = select.select([master], [], [], 30)
+        if not r:
+            break
+        try:
+            b = os.read(master, 4096)
+        except OSError:
+            break
+        if not b:
+            break
+        chunks.append(b)
+    rc = p.wait()
+    os.close(master)
+    return rc, b"".join(chunks).decode(errors="replace")
+
+
+def case_progress():
+    big = tmp("big.csv")
+    L = excerpt_lines()
+    rows = L[1:]
+    # 3 x the excerpt (~31000 rows), t_s continued so the trace stays uniform
+    out = [L[0]]
+    for k in range(3):
+        for r in rows:
+            f = r.split(",")
+            f[0] = "%.6f" % ((len(out) - 1) / 285.714286)
+            out.append(",".join(f))
+    write("big.csv", out)
+    rc, err = run_tty_stderr([REPLAY, big, "-o", tmp("big.out")])
+    check(rc == 0, f"long replay with a terminal: exit 0 ({rc})")
+    check("rows" in err and "%" in err and "\r" in err, f"progress bar drawn on a terminal: {err[:200]!r}")
+    check(err.endswith("\r\033[K"), "progress bar erased at the end")
+    rc, err = run_tty_stderr([REPLAY, "--quiet", big, "-o", tmp("big.out")])
+    check(rc == 0 and err == "", f"--quiet: no progress bar ({err[:100]!r})")
+    rc, err = run_tty_stderr([REPLAY, EXCERPT, "-o", tmp("small.out")])
+    check(rc == 0 and err == "", f"short trace (<= 20000 rows): no progress bar ({err[:100]!r})")
+    rc, out, err = run([REPLAY, big, "-o", tmp("big.out")])
+    check(rc == 0 and err == "", f"stderr not a terminal: no progress bar ({err[:100]!r})")
+
+
 CASES = {k[5:]: v for k, v in dict(globals()).items() if k.startswith("case_")}
 
 if __name__ == "__main__":

@@ -285,7 +285,7 @@ int main(int argc, char **argv)
 
     int progress = !quiet && isatty(2);
     int drawn = 0;
-    double t_last = now_s();
+    double t_last = -1.0; /* first draw as soon as the trace is known to be long */
     unsigned long rows = 0;
     int pi = 0;
     for (;;) {
