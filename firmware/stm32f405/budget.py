@@ -136,6 +136,30 @@ def worst_stack(root, frames, edges, files):
     return total, chain, sorted(unknown), sorted(dynamic)
 
 
+SOFT = re.compile(r"<(__aeabi_d\w+|__aeabi_f2d|__aeabi_[iu]i2d|__aeabi_[ul]*2d|__aeabi_f2u?lz|"
+                  r"sqrtf?|sinf?|cosf?|atan2f?|asinf?|expf?|logf?|powf?)>")
+
+
+def soft_float_calls(elf):
+    """{callee: set(callers)} of software double helpers and libm calls."""
+    out = subprocess.run(["arm-none-eabi-objdump", "-d", elf], check=True, capture_output=True,
+                         text=True).stdout
+    calls, fn, vsqrt = {}, None, 0
+    for line in out.splitlines():
+        m = re.match(r"^[0-9a-f]+ <([^>]+)>:$", line)
+        if m:
+            fn = m.group(1)
+            continue
+        if "vsqrt.f32" in line:
+            vsqrt += 1
+        if "\tbl" not in line and "\tb.w" not in line and "\tb\t" not in line:
+            continue
+        m = SOFT.search(line)
+        if m and fn and not SOFT.fullmatch("<%s>" % fn):
+            calls.setdefault(m.group(1), set()).add(fn)
+    return calls, vsqrt
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--map", required=True)
@@ -180,6 +204,14 @@ def main():
         ok_img &= total <= stack_res or stack_res == 0
     else:
         print("budget: no call graph for fw_app_step (build without -fcallgraph-info?)")
+        ok_img = False
+    calls, vsqrt = soft_float_calls(a.elf)
+    core_soft = sorted({c for cs in calls.values() for c in cs if re.match(r"(fusion|ctl)_", c)})
+    print("budget: vsqrt.f32 instructions %d; software double / libm calls: %s"
+          % (vsqrt, "; ".join("%s from %s" % (k, ", ".join(sorted(v))) for k, v in sorted(calls.items()))
+             or "none"))
+    if core_soft or any(k.startswith("sqrt") for k in calls):
+        print("budget:   fusion/control must not use software double or libm: %s" % ", ".join(core_soft))
         ok_img = False
     ok = {"all": ok_img and ok_core, "image": ok_img, "core": ok_core}[a.check]
     if not ok:
