@@ -234,6 +234,18 @@ def case_config():
     ref = replay_rows(EXCERPT)
     rc, tmpl, _ = run([REPLAY, "--print-config"])
     check(rc == 0 and "acc_sigma =" in tmpl and "drift_tau_s =" in tmpl, "--print-config")
+    # every field of fusion_settings_t (parsed from fusion.h) can be set in a config file
+    import re
+    hdr = open(os.path.join(os.path.dirname(os.path.realpath(__file__)), "..", "..", "fusion", "fusion.h")).read()
+    body = re.search(r"typedef struct fusion_settings \{(.*?)\} fusion_settings_t;", hdr, re.S).group(1)
+    body = re.sub(r"/\*.*?\*/", "", body, flags=re.S)
+    fields = re.findall(r"\b(?:float|uint8_t|uint16_t|uint32_t|int)\s+([^;]+);", body)
+    names = [n.strip().split("[")[0] for decl in fields for n in decl.split(",")]
+    check(len(names) >= 20, f"parsed fusion_settings_t fields: {names}")
+    cfg_names = [l.lstrip("# ").split(" =")[0] for l in tmpl.splitlines() if " = " in l]
+    for n in names:
+        check(n in cfg_names, f"setting '{n}' of fusion_settings_t known to the config reader")
+    check(set(cfg_names) <= set(names), f"config names all exist in fusion.h: {set(cfg_names) - set(names)}")
     c = write_raw("defaults.cfg", "# all defaults\n" + tmpl)
     check(replay_rows(EXCERPT, "--config", c) == ref, "config with the defaults: identical output")
     c = write_raw("changed.cfg", "acc_sigma = 0.05   # trust the accelerometer more\ndrift_tau_s = 100 200 300\n")

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { T_F32, T_U8 };
+enum { T_F32, T_BOOL, T_U8 };
 
 typedef struct field {
     const char *name;
@@ -23,8 +23,8 @@ typedef struct field {
 
 static const field_t k_fields[] = {
     F(rate_hz, 1),
-    {"use_mag", offsetof(fusion_settings_t, use_mag), T_U8, 1},
-    {"gyr_hold", offsetof(fusion_settings_t, gyr_hold), T_U8, 1},
+    {"use_mag", offsetof(fusion_settings_t, use_mag), T_BOOL, 1},
+    {"gyr_hold", offsetof(fusion_settings_t, gyr_hold), T_BOOL, 1},
     F(gyr_noise, 1),
     F(drift_c1, 3),
     F(drift_c2, 3),
@@ -148,13 +148,20 @@ int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mas
             break;
         }
         unsigned char *base = (unsigned char *)s + fd->off;
-        if (fd->type == T_U8) {
+        if (fd->type == T_BOOL) {
             if (v[0] != 0.0f && v[0] != 1.0f) {
                 snprintf(err, err_len, "%s:%lu: %s must be 0 or 1", path, line, name);
                 rc = -1;
                 break;
             }
             *base = (unsigned char)(v[0] != 0.0f);
+        } else if (fd->type == T_U8) {
+            if (!(v[0] >= 0.0f && v[0] <= 255.0f) || v[0] != (float)(int)v[0]) {
+                snprintf(err, err_len, "%s:%lu: %s must be an integer 0..255", path, line, name);
+                rc = -1;
+                break;
+            }
+            *base = (unsigned char)(int)v[0];
         } else {
             for (int k = 0; k < fd->count; k++) {
                 float x = n == 1 ? v[0] : v[k];
@@ -183,7 +190,7 @@ void replay_config_print(const fusion_settings_t *s, void *fpv)
             fputs("# rate_hz: when not set, upright-replay derives it from the timestamps\n# ", fp);
         }
         fprintf(fp, "%s =", fd->name);
-        if (fd->type == T_U8) {
+        if (fd->type != T_F32) {
             fprintf(fp, " %u", (unsigned)*base);
         } else {
             for (int k = 0; k < fd->count; k++) {

@@ -5,7 +5,8 @@
  * ignored. Names are the field names of fusion_settings_t (fusion.h), values
  * in the units stated there. Array fields (drift_c1, drift_c2, drift_tau_s)
  * take three space-separated values "a b c" (one value = the same for all
- * three axes). use_mag and gyr_hold take 0 or 1. Every value must be a finite number.
+ * three axes). use_mag and gyr_hold take 0 or 1, other uint8_t fields an
+ * integer 0..255. Every value must be a finite number.
  * The file only changes the fields it names; fusion_init() later checks the
  * ranges. Errors: "FILE:LINE: what is wrong" (unknown name, bad value,
  * wrong number of values, missing '=').
