@@ -292,7 +292,7 @@ static void test_commands(void)
     CHECK(T.st.refused == 0 && count_off(0x100, TLM_OFF_ERROR, 0) == 0);
 
     /* wrong key */
-    uint8_t bad_key[2] = { 0x5A, 0 };
+    uint8_t bad_key[8] = { 0x5A, 0 };
     push_rx(&can_ctx, 0x100, 2, bad_key);
     run(1, &s, NULL);
     CHECK(app.ncmd == 1 && T.st.refused == 1 && T.st.refused_by_reason[TLM_ERR_MALFORMED] == 1);
