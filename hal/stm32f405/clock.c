@@ -26,23 +26,33 @@ uint32_t stm32_cycles(void)
 #endif
 }
 
+/* Second bound, independent of the counter: a poll takes at least 4 cycles,
+ * so this many iterations exceed the time bound even if the counter were
+ * stuck (e.g. DWT not running). */
+static uint32_t max_polls(uint32_t us)
+{
+    return us * (CYC_PER_US / 4u) + 16u;
+}
+
 void stm32_delay_us(uint32_t us)
 {
     if (us > 1000000u) us = 1000000u;
     const uint32_t t0 = stm32_cycles();
     const uint32_t n = us * CYC_PER_US;
-    while ((uint32_t)(stm32_cycles() - t0) < n) {
+    for (uint32_t k = max_polls(us); k > 0u && (uint32_t)(stm32_cycles() - t0) < n; k--) {
     }
 }
 
 int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us)
 {
+    if (timeout_us > 1000000u) timeout_us = 1000000u;
     const uint32_t t0 = stm32_cycles();
     const uint32_t n = timeout_us * CYC_PER_US;
-    for (;;) {
+    for (uint32_t k = max_polls(timeout_us); k > 0u; k--) {
         if ((*reg & mask) == want) return 1;
-        if ((uint32_t)(stm32_cycles() - t0) >= n) return (*reg & mask) == want;
+        if ((uint32_t)(stm32_cycles() - t0) >= n) break;
     }
+    return (*reg & mask) == want;
 }
 
 /* Cycle counter first: every bounded wait below depends on it. */
@@ -95,7 +105,10 @@ int stm32_clock_init(void)
     }
     /* VCO 336 MHz, PLLP /2 = 168 MHz SYSCLK, PLLQ /7 = 48 MHz (USB/SDIO) */
     STM32_RCC->CR &= ~STM32_RCC_CR_PLLON;
-    STM32_RCC->PLLCFGR = pllm | (336u << 6) | (0u << 16) | src | (7u << 24);
+    (void)stm32_wait_set(&STM32_RCC->CR, STM32_RCC_CR_PLLRDY, 0u, 1000u);
+    /* fields PLLM[5:0] PLLN[14:6] PLLP[17:16] PLLSRC[22] PLLQ[27:24]; reserved bits kept */
+    STM32_RCC->PLLCFGR = (STM32_RCC->PLLCFGR & ~0x0F437FFFu) |
+                         pllm | (336u << 6) | (0u << 16) | src | (7u << 24);
     STM32_RCC->CR |= STM32_RCC_CR_PLLON;
     if (!stm32_wait_set(&STM32_RCC->CR, STM32_RCC_CR_PLLRDY, STM32_RCC_CR_PLLRDY, 5000u)) {
         return -1;                         /* stay on HSI 16 MHz: caller reports it */
@@ -103,6 +116,9 @@ int stm32_clock_init(void)
     STM32_FLASH->ACR = STM32_FLASH_ACR_LATENCY_5WS | STM32_FLASH_ACR_PRFTEN |
                        STM32_FLASH_ACR_ICEN | STM32_FLASH_ACR_DCEN;
     (void)STM32_FLASH->ACR;
+    if ((STM32_FLASH->ACR & STM32_FLASH_ACR_LATENCY_MASK) != STM32_FLASH_ACR_LATENCY_5WS) return -1;
+    /* bus prescalers first (AHB /1, APB1 /4 = 42 MHz, APB2 /2 = 84 MHz), then the switch */
+    STM32_RCC->CFGR = STM32_RCC_CFGR_PPRE1_DIV4 | STM32_RCC_CFGR_PPRE2_DIV2;
     STM32_RCC->CFGR = STM32_RCC_CFGR_PPRE1_DIV4 | STM32_RCC_CFGR_PPRE2_DIV2 | STM32_RCC_CFGR_SW_PLL;
     if (!stm32_wait_set(&STM32_RCC->CFGR, STM32_RCC_CFGR_SWS_MASK, STM32_RCC_CFGR_SWS_PLL, 5000u)) {
         return -1;
@@ -153,14 +169,20 @@ static hal_status_t clk_wait_tick(void *ctx, uint32_t *missed)
     return HAL_OK;
 #else
     const uint32_t t0 = stm32_cycles();
-    while (s_ticks == s_ticks_seen) {
-        __asm volatile("wfi");
-        if ((uint32_t)(stm32_cycles() - t0) > 2u * s_tick_period_cyc) {
+    /* Interrupts masked around the check: a tick arriving between the check
+     * and WFI still wakes the core (pending), so no tick is slept through. */
+    __asm volatile("cpsid i" ::: "memory");
+    for (uint32_t k = 0u; s_ticks == s_ticks_seen; k++) {
+        __asm volatile("wfi" ::: "memory");
+        __asm volatile("cpsie i\n\tisb\n\tcpsid i" ::: "memory");   /* let the ISR run */
+        if ((uint32_t)(stm32_cycles() - t0) > 2u * s_tick_period_cyc || k > 64u) {
+            __asm volatile("cpsie i" ::: "memory");
             if (missed) *missed = 0u;
             return HAL_E_TIMEOUT;
         }
     }
     const uint32_t now = s_ticks;
+    __asm volatile("cpsie i" ::: "memory");
     if (missed) *missed = now - s_ticks_seen - 1u;
     s_ticks_seen = now;
     return HAL_OK;

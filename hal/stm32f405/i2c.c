@@ -82,7 +82,7 @@ hal_status_t stm32_i2c_init(void)
 static hal_status_t wait_sr1(uint32_t flag, const deadline_t *d)
 {
     stm32_i2c_t *i = STM32_I2C1;
-    for (;;) {
+    for (uint32_t k = d->budget / 4u + 16u; k > 0u; k--) {  /* poll cap: >= 4 cycles each */
         const uint32_t sr1 = i->SR1;
         if (sr1 & SR1_ERR) {
             i->SR1 = ~SR1_ERR;
@@ -91,6 +91,7 @@ static hal_status_t wait_sr1(uint32_t flag, const deadline_t *d)
         if (sr1 & flag) return HAL_OK;
         if ((uint32_t)(stm32_cycles() - d->t0) >= d->budget) return HAL_E_TIMEOUT;
     }
+    return HAL_E_TIMEOUT;
 }
 
 static hal_status_t finish(hal_status_t st)
