@@ -266,6 +266,47 @@ static void slv4_transaction(icm20948_model_t *m)
     m->regs[3][B3_SLV4_CTRL] &= 0x7Fu; /* EN clears after the transfer */
 }
 
+static uint32_t mag_period_us(uint8_t mode)
+{
+    switch (mode) {
+    case 0x02u: return 100000u;
+    case 0x04u: return 50000u;
+    case 0x06u: return 20000u;
+    case 0x08u: return 10000u;
+    default: return 0u; /* not continuous */
+    }
+}
+
+uint32_t icm20948_model_run(icm20948_model_t *m, uint32_t dt_us, const icm20948_model_input_t *in)
+{
+    const uint64_t end = m->time_us + dt_us;
+    uint32_t n = 0;
+    if (m->next_sample_us < m->time_us) {
+        /* first run, or chip time moved on through delay_us(): resync */
+        m->next_sample_us = m->time_us + sample_period_us(m);
+    }
+    while (m->next_sample_us <= end) {
+        m->time_us = m->next_sample_us;
+        m->next_sample_us += sample_period_us(m);
+        uint32_t mp = mag_period_us(m->ak[AK_CNTL2]);
+        if (mp == 0u) {
+            m->next_mag_us = m->time_us; /* not measuring: start at once when switched on */
+        } else if (m->next_mag_us <= m->time_us) {
+            /* the AK09916 runs on its own clock: measurements every mp us
+             * exactly, picked up at the next ICM sample */
+            icm20948_model_set_mag(m, in->mag);
+            m->next_mag_us += mp;
+            if (m->next_mag_us <= m->time_us) {
+                m->next_mag_us = m->time_us + mp; /* far behind (long pause): resync */
+            }
+        }
+        icm20948_model_set_imu(m, in->gyr, in->acc, in->temp_c);
+        n++;
+    }
+    m->time_us = end;
+    return n;
+}
+
 /* ---- register file ------------------------------------------------------ */
 
 static uint8_t reg_read(icm20948_model_t *m, uint8_t r)

@@ -104,6 +104,7 @@ typedef struct icm20948_model {
     uint64_t time_us;
     uint8_t slv4_pending;
     uint64_t slv4_due_us;
+    uint64_t next_sample_us, next_mag_us; /* icm20948_model_run() schedule: next sample / mag times */
 } icm20948_model_t;
 
 /* Power-on state, no faults, counters zero. */
@@ -118,6 +119,19 @@ void icm20948_model_set_imu(icm20948_model_t *m, const float gyr[3], const float
 
 /* New magnetic field measurement (uT, chip accel/gyro frame). */
 void icm20948_model_set_mag(icm20948_model_t *m, const float mag[3]);
+
+/* Free-running use (the simulation): hold the physical input for dt_us of
+ * chip time; the model produces its own samples on the way, accel/gyro at
+ * 1125 Hz / (1 + GYRO_SMPLRT_DIV) and, in continuous mode, the magnetometer
+ * at its CNTL2 rate (10/20/50/100 Hz), each through set_mag()/set_imu().
+ * Returns the number of accel/gyro samples produced. */
+typedef struct icm20948_model_input {
+    float gyr[3];   /* rad/s */
+    float acc[3];   /* m/s^2 */
+    float mag[3];   /* uT */
+    float temp_c;
+} icm20948_model_input_t;
+uint32_t icm20948_model_run(icm20948_model_t *m, uint32_t dt_us, const icm20948_model_input_t *in);
 
 /* Raw value the model stores for a physical value and a sensitivity
  * (LSB per unit): round to nearest, saturate to int16. */

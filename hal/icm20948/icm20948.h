@@ -50,6 +50,11 @@
  *   stale and never reported as new. (With the AK answering, the read of ST2
  *   clears DRDY, so this needs odr_hz above the 100 Hz magnetometer rate:
  *   below it, a constant noise-free field would be taken for stale.)
+ *   The aux master copies the AK block at every accel/gyro sample, so a
+ *   caller reading slower than the ODR loses the magnetometer samples whose
+ *   copy was overwritten before it was read: at the default 562.5 Hz ODR read
+ *   by a 500 Hz loop, about 1 in 9 (~89 of the 100 per second reach the
+ *   caller; bench_icm20948 / test free_run measure it).
  *   Stuck data is the fusion's job; the driver only counts how many times
  *   in a row the accel+gyro+temp bytes came back bit-identical
  *   (icm20948_stats_t.same_raw_run).
@@ -63,8 +68,8 @@
  *   after a bounded poll. A register that reads back different from what
  *   was written: HAL_E_IO.
  *
- * Start-up time: icm20948_init waits through bus->delay_us (about 47 ms in
- * total: reset 10 ms, gyro start-up 35 ms, aux bus 2 ms); on real hardware
+ * Start-up time: icm20948_init waits through bus->delay_us (about 51 ms in
+ * total: reset 10 ms, gyro start-up 35 ms, aux bus ~6 ms); on real hardware
  * delay_us must be provided (NULL skips the waits: fine for a model only).
  *
  * Properties: C11, single precision, no heap, no libm, all state in

@@ -85,6 +85,31 @@ int main(int argc, char **argv)
     double t2 = now_s();
     printf("host: icm20948_read (driver + model) %.1f ns, icm20948_convert %.1f ns (mean of %d)\n",
            (t1 - t0) / n * 1e9, (t2 - t1) / n * 1e9, n);
+    /* free-running chip read by a fixed-rate loop: how many samples get through */
+    static const unsigned loops[3] = {250u, 500u, 1000u};
+    for (int li = 0; li < 3; li++) {
+        icm20948_model_init(&m);
+        icm20948_model_bus(&m, &bus);
+        if (icm20948_init(&dev, &bus, &c, NULL) != HAL_OK) return 1;
+        icm20948_model_input_t in;
+        memset(&in, 0, sizeof in);
+        in.acc[2] = 9.8f;
+        in.temp_c = 30.0f;
+        unsigned produced = 0, got_mag = 0, same = 0;
+        const unsigned period = 1000000u / loops[li];
+        for (unsigned k = 0; k < loops[li] * 10u; k++) { /* 10 s */
+            in.gyr[0] = 0.01f * (float)(k % 97u);  /* changing input, > 1 LSB per step */
+            in.mag[1] = 0.2f * (float)(k % 89u);
+            produced += icm20948_model_run(&m, period, &in);
+            (void)icm20948_read(&dev, &s);
+            got_mag += (s.flags & HAL_IMU_MAG_VALID) != 0;
+            same += icm20948_stats(&dev)->same_raw_run > 0;
+        }
+        printf("loop %4u Hz, ODR %.1f Hz: %.1f accel/gyro samples/s produced, %.1f mag samples/s reach the loop (of 100), "
+               "%.1f %% of reads repeat the previous sample\n",
+               loops[li], (double)icm20948_odr_hz(&dev), produced / 10.0, got_mag / 10.0,
+               100.0 * same / (loops[li] * 10.0));
+    }
     printf("ram: icm20948_t %zu B, icm20948_model_t %zu B, hal_host_t %zu B\n", sizeof(icm20948_t),
            sizeof(icm20948_model_t), sizeof(hal_host_t));
     (void)sink;

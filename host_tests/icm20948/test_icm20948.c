@@ -661,6 +661,44 @@ static void t_hal_imu(void)
     CHECK_EQ_INT(b.t_us - a.t_us, 1778);
 }
 
+/* Free-running model, driver read at a 500 Hz tick: samples arrive at
+ * 562.5 Hz, the magnetometer at 100 Hz, values follow the input. */
+static void t_free_run(void)
+{
+    fresh();
+    CHECK_EQ_INT(init_default(), HAL_OK);
+    icm20948_model_input_t in;
+    memset(&in, 0, sizeof in);
+    in.temp_c = 30.0f;
+    in.mag[0] = 20.0f;
+    in.mag[2] = -40.0f;
+    uint32_t produced = 0;
+    int mag_valid = 0;
+    icm20948_sample_t s;
+    for (int k = 0; k < 500; k++) { /* 1 s */
+        float t = (float)k * 0.002f;
+        in.gyr[1] = 0.5f * sinf(6.0f * t);
+        in.acc[0] = 1.0f + t;
+        in.acc[2] = G_F;
+        in.mag[1] = 5.0f + 10.0f * t;
+        produced += icm20948_model_run(&g_model, 2000u, &in);
+        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_NEAR(s.gyr[1], in.gyr[1], 0.0011f);
+        CHECK_NEAR(s.acc[0], in.acc[0], 0.005f);
+        if (s.flags & HAL_IMU_MAG_VALID) {
+            mag_valid++;
+            CHECK_NEAR(s.mag[1], in.mag[1], 0.151f);
+        }
+    }
+    CHECK(produced >= 561u && produced <= 563u);
+    /* 100 mag measurements; reading at 500 Hz an ODR of 562.5 Hz, the copy
+     * of about 1 in 9 is overwritten by the next sample before it is read */
+    CHECK(mag_valid >= 85 && mag_valid <= 92);
+    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_stale, 0);
+    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_overruns, 0);
+    printf("free run 1 s: %u accel/gyro samples, %d new mag samples\n", (unsigned)produced, mag_valid);
+}
+
 static void t_one_burst(void)
 {
     fresh();
@@ -691,7 +729,7 @@ static const struct tcase k_cases[] = {
     {"mag_lost_running", t_mag_lost_running}, {"mag_drdy", t_mag_drdy},
     {"mag_constant_field", t_mag_constant_field},
     {"data_ready", t_data_ready},       {"hal_imu", t_hal_imu},
-    {"one_burst", t_one_burst},
+    {"one_burst", t_one_burst},         {"free_run", t_free_run},
 };
 
 int main(int argc, char **argv)
