@@ -79,6 +79,8 @@ def case_decode():
     for m, n in e["lost_per"].items():
         check(int(per[m]["lost"]) == n, f"{m} lost: monitor {per[m]['lost']} expected {n}")
     check(int(tot["duplicates"]) == 0, "no duplicates")
+    check(tot["sup_state"] == "4" and tot["sup_state_name"] == "FAULT" and tot["stop_reason_name"] == "imu_stale",
+          f"last supervisor state FAULT / imu_stale: {tot.get('sup_state_name')} {tot.get('stop_reason_name')}")
     check(int(tot["stale_events"]) == 1 and int(per[e["stale_msg"]]["stale_events"]) == 1,
           f"exactly one stale event, on {e['stale_msg']}")
     check(abs(float(per["UPR_Attitude"]["hz"]) - 100.0) < 1.0, "attitude at 100 Hz")

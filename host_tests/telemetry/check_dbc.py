@@ -96,6 +96,18 @@ def compare(table, db):
             dv = float(dec[cs_["name"]].phys_value)
             if not close(dv, cv, rel=1e-6, abs_=float(cs_["factor"]) * 1e-3):
                 errs.append(f"{name}.{cs_['name']}: test frame decodes to {dv} with the DBC, {cv} in C")
+    # value tables (VAL_): supervisor codes must match the control module's names
+    for key, want in table.get("value_tables", {}).items():
+        mname, sname = key.split(".")
+        f = dbc_frames.get(mname)
+        s = f.signal_by_name(sname) if f else None
+        got = {str(int(k)): v for k, v in (s.values.items() if s else [])}
+        if got != want:
+            errs.append(f"{key}: value table DBC {got} C {want}")
+    for f in db.frames:
+        for s in f.signals:
+            if s.values and f"{f.name}.{s.name}" not in table.get("value_tables", {}):
+                errs.append(f"{f.name}.{s.name}: value table in the DBC only")
     return errs
 
 
@@ -117,6 +129,8 @@ MUTATIONS = [  # (description, regex, replacement) applied once to the DBC text
     ("added signal", r"( SG_ MagValid [^\n]*\n)", r'\1 SG_ Extra : 49|2@1+ (1,0) [0|3] "" Host\n'),
     ("renamed message", r"UPR_LoopHealth", "UPR_Loop"),
     ("base id", r'BA_ "UprBaseId" 256;', 'BA_ "UprBaseId" 288;'),
+    ("value table", r'3 "STOPPED" 4 "FAULT"', '3 "FAULT" 4 "STOPPED"'),
+    ("value removed", r'11 "disarm" 12 "eof" ;', '11 "disarm" ;'),
 ]
 
 

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "tlm.h"
+#include "ctl_supervisor.h"
 
 static uint32_t rng = 12345u;
 static uint32_t next(void)
@@ -48,6 +49,24 @@ int main(void)
         for (size_t k = 0; k < m[i].n_sigs; k++) printf("%.12g%s", val[k], k + 1 < m[i].n_sigs ? ", " : "");
         printf("]}%s\n", i + 1 < nm ? "," : "");
     }
-    printf(" ]\n}\n");
+    printf(" ],\n \"value_tables\": {\n");
+    /* supervisor codes: from the control module itself */
+    printf("  \"UPR_Supervisor.SupState\": {");
+    for (unsigned c = 0; c < 256u && ctl_sup_state_name(c)[0] != '?'; c++) printf("%s\"%u\": \"%s\"", c ? ", " : "", c, ctl_sup_state_name(c));
+    printf("},\n  \"UPR_Supervisor.StopReason\": {");
+    for (unsigned c = 0; c < (unsigned)CTL_STOP_NUM_REASONS; c++) printf("%s\"%u\": \"%s\"", c ? ", " : "", c, ctl_sup_reason_name(c));
+    /* telemetry codes (tlm.h) */
+    printf("},\n  \"UPR_CmdArm.ArmAction\": {\"%u\": \"ArmRequest\", \"%u\": \"Disarm\", \"%u\": \"ClearFault\"},\n",
+           TLM_ARM_REQUEST, TLM_ARM_DISARM, TLM_ARM_CLEAR);
+    printf("  \"UPR_ParamReq.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET);
+    printf("  \"UPR_ParamResp.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET);
+    printf("  \"UPR_ParamResp.ParamStatus\": {\"%u\": \"Ok\", \"%u\": \"UnknownParam\", \"%u\": \"OutOfRange\", \"%u\": \"Malformed\","
+           " \"%u\": \"Failed\", \"%u\": \"Busy\"},\n", TLM_PST_OK, TLM_PST_UNKNOWN, TLM_PST_RANGE, TLM_PST_MALFORMED,
+           TLM_PST_FAILED, TLM_PST_BUSY);
+    printf("  \"UPR_Error.ErrReason\": {\"%u\": \"WrongLength\", \"%u\": \"OutOfRange\", \"%u\": \"UnknownParam\","
+           " \"%u\": \"Malformed\", \"%u\": \"UnknownId\", \"%u\": \"ParamFailed\"}\n",
+           TLM_ERR_WRONG_LENGTH, TLM_ERR_OUT_OF_RANGE, TLM_ERR_UNKNOWN_PARAM, TLM_ERR_MALFORMED, TLM_ERR_UNKNOWN_ID,
+           TLM_ERR_PARAM_FAILED);
+    printf(" }\n}\n");
     return 0;
 }

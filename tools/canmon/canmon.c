@@ -41,6 +41,7 @@
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 
+#include "ctl_supervisor.h"
 #include "tlm.h"
 
 #ifndef SO_RXQ_OVFL
@@ -332,10 +333,11 @@ static void draw_table(mon_t *mo, int first)
            total_lost(mo) ? RED : "", total_lost(mo), R, mo->bad ? RED : "", mo->bad, R,
            mo->bus_errors ? RED : "", mo->bus_errors, R, mo->rx_overflow ? RED : "", mo->rx_overflow, R);
     const char *hl = (mo->stop_reason || mo->fault) ? RED : "";
-    printf("%ssupervisor state %u  stop reason %u  motors %s  fusion fault %d  state changes %" PRIu64
+    printf("%ssupervisor %s (%u)  stop reason %s (%u)  motors %s  fusion fault %d  state changes %" PRIu64
            "  vehicle refusals %u%s\033[K\n\033[K\n",
-           hl, mo->sup_state, mo->stop_reason, mo->motors ? "ON" : "off", mo->fault, mo->state_changes,
-           mo->vehicle_error_count, R);
+           hl, mo->have_sup ? ctl_sup_state_name(mo->sup_state) : "-", mo->sup_state,
+           ctl_sup_reason_name(mo->stop_reason), mo->stop_reason, mo->motors ? "ON" : "off", mo->fault,
+           mo->state_changes, mo->vehicle_error_count, R);
     printf("%-17s %5s %8s %7s %6s %5s  signals\033[K\n", "message", "id", "frames", "Hz", "lost", "stale");
     size_t n;
     const tlm_msg_desc_t *m = tlm_msgs(&n);
@@ -376,6 +378,9 @@ static void summary(const mon_t *mo)
            " state_changes=%" PRIu64 " fault_changes=%" PRIu64 " trace_rows=%" PRIu64 "\n",
            mo->vehicle_errors, mo->vehicle_error_count, mo->last_err_reason, mo->last_err_id, mo->state_changes,
            mo->fault_changes, mo->trace_rows);
+    printf("canmon: sup_state=%d sup_state_name=%s stop_reason=%u stop_reason_name=%s motors=%u\n",
+           mo->have_sup ? (int)mo->sup_state : -1, mo->have_sup ? ctl_sup_state_name(mo->sup_state) : "-",
+           mo->stop_reason, ctl_sup_reason_name(mo->stop_reason), mo->motors);
     size_t n;
     const tlm_msg_desc_t *m = tlm_msgs(&n);
     for (size_t i = 0; i < n; i++) {
