@@ -192,6 +192,7 @@ void icm20948_model_set_mag(icm20948_model_t *m, const float mag[3])
 
 static int awake(const icm20948_model_t *m);
 static void slv4_transaction(icm20948_model_t *m);
+static uint32_t sample_period_us(const icm20948_model_t *m);
 
 void icm20948_model_set_imu(icm20948_model_t *m, const float gyr[3], const float acc[3], float temp_c)
 {
@@ -199,7 +200,7 @@ void icm20948_model_set_imu(icm20948_model_t *m, const float gyr[3], const float
     if (!awake(m)) {
         return; /* asleep (or stuck in reset): nothing is sampled */
     }
-    if (m->slv4_pending) {
+    if (m->slv4_pending && m->time_us + sample_period_us(m) >= m->slv4_due_us) {
         slv4_transaction(m); /* a sample tick: the aux master runs it */
     }
     if (m->fault & ICM20948_MODEL_F_STUCK) {
@@ -362,7 +363,7 @@ static void reg_write(icm20948_model_t *m, uint8_t r, uint8_t v)
     if (m->bank == 3u && r == B3_SLV4_CTRL && (v & 0x80u) && (m->regs[0][B0_USER_CTRL] & USER_I2C_MST_EN) &&
         !(m->fault & ICM20948_MODEL_F_AUX_HANG)) {
         m->slv4_pending = 1;
-        m->slv4_due_us = m->time_us + sample_period_us(m);
+        m->slv4_due_us = m->time_us + sample_period_us(m) + m->aux_latency_us;
     }
 }
 

@@ -88,6 +88,7 @@ typedef struct icm20948_model {
     uint32_t fail_after;            /* transfers that still succeed under F_FAIL */
     hal_status_t fail_status;       /* what a failing transfer returns */
     uint32_t reset_busy_reads;      /* PWR_MGMT_1 reads that still show DEVICE_RESET after a reset */
+    uint32_t aux_latency_us;        /* extra delay_us() time before a slave-4 transaction completes */
     uint32_t reset_busy_left;
 
     /* counters */

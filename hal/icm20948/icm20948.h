@@ -169,7 +169,12 @@ extern "C" {
 /* The one burst read: ACCEL_XOUT_H .. EXT_SLV_SENS_DATA_08 */
 #define ICM20948_BURST_LEN           (14u + AK09916_READ_LEN)
 
-#define ICM20948_INIT_MAX_BUS_CALLS  96u /* upper bound on transfers icm20948_init makes */
+/* Upper bound on the transfers icm20948_init makes. Worst path (counted):
+ * identity 2 + reset 12 (10 polls) + SPI 1 + wake 4 + aux master set-up 6
+ * + 4 slave-4 transactions x 18 (10 status polls each) + slave 0 5
+ * + bank 2 config 9 + interrupt 4 + bank 0 1 = 116. So init takes at most
+ * 116 x timeout_us of bus time plus ~100 ms of delays. */
+#define ICM20948_INIT_MAX_BUS_CALLS  116u
 #define ICM20948_DEFAULT_TIMEOUT_US  1000u
 
 typedef struct icm20948_config {

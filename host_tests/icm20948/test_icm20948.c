@@ -370,6 +370,30 @@ static void t_aux_hang(void)
     CHECK(!(s.flags & HAL_IMU_MAG_VALID));
 }
 
+/* Every slow path at its limit: reset done at the last poll, each aux
+ * transaction done at (about) the last status poll. Still succeeds, within
+ * the documented transfer bound. One poll too slow: magnetometer dropped. */
+static void t_init_worst_case(void)
+{
+    fresh();
+    g_model.reset_busy_reads = 9;
+    g_model.aux_latency_us = 8000; /* + one sample period (889 us): done just before the 10th poll */
+    icm20948_config_t c;
+    icm20948_config_default(&c);
+    c.spi = 1;
+    CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
+    CHECK(icm20948_mag_present(&g_dev));
+    CHECK(g_model.bus_calls <= ICM20948_INIT_MAX_BUS_CALLS);
+    CHECK(g_model.bus_calls >= ICM20948_INIT_MAX_BUS_CALLS - 12u); /* the bound is close, not a guess */
+    printf("slowest successful init: %u bus calls (bound %u), %llu us of delays\n", (unsigned)g_model.bus_calls,
+           (unsigned)ICM20948_INIT_MAX_BUS_CALLS, (unsigned long long)g_model.delay_us_total);
+    fresh();
+    g_model.aux_latency_us = 9200;
+    CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
+    CHECK(!icm20948_mag_present(&g_dev));
+    CHECK(g_model.bus_calls <= ICM20948_INIT_MAX_BUS_CALLS);
+}
+
 static void t_read_errors(void)
 {
     fresh();
@@ -724,6 +748,7 @@ static const struct tcase k_cases[] = {
     {"wrong_whoami", t_wrong_whoami},   {"bus_fail_every_step", t_bus_fail_every_step},
     {"reset_timeout", t_reset_timeout}, {"read_errors", t_read_errors},
     {"reset_slow", t_reset_slow},       {"aux_hang", t_aux_hang},
+    {"init_worst_case", t_init_worst_case},
     {"stuck", t_stuck},                 {"saturation", t_saturation},
     {"mag_overflow", t_mag_overflow},   {"mag_missing", t_mag_missing},
     {"mag_lost_running", t_mag_lost_running}, {"mag_drdy", t_mag_drdy},
