@@ -349,9 +349,18 @@ static void draw_table(mon_t *mo, int first)
         const char *c = st->stale ? RED : (st->change_t > mo->now) ? YEL : (!st->seen ? DIM : "");
         printf("%s%-17s 0x%03X %8" PRIu64 " %7.1f %6" PRIu64 " %5s ", c, m[i].name, mo->base + m[i].offset,
                st->frames, hz, st->lost, st->stale ? "STALE" : (st->seen ? "" : "none"));
+        int flags_shown = 0;
         for (size_t k = 0; st->seen && k < m[i].n_sigs; k++) {
+            const tlm_sig_desc_t *sd = tlm_msg_sig(&m[i], k);
             if (k == m[i].counter_sig) continue;
-            printf(" %s=%.4g", tlm_msg_sig(&m[i], k)->name, st->val[k]);
+            if (strncmp(sd->name, "Flag", 4) == 0) { /* fusion flags: list the set ones */
+                if (!flags_shown) printf(" Flags=");
+                if (st->val[k] != 0.0) printf("%s%s", flags_shown == 2 ? "," : "", sd->name + 4), flags_shown = 2;
+                else if (!flags_shown) flags_shown = 1;
+                continue;
+            }
+            if (!sd->is_float && sd->factor == 1.0f && sd->offset == 0.0f) printf(" %s=%.0f", sd->name, st->val[k]);
+            else printf(" %s=%.4g", sd->name, st->val[k]);
         }
         printf("%s\033[K\n", R);
     }
