@@ -5,7 +5,12 @@
  *
  * Emulation build. Arguments come from semihosting SYS_GET_CMDLINE
  * (QEMU -semihosting-config arg=...):
- *     upright IN.upti OUT.upto [--rate HZ | --rate-bits 0xXXXXXXXX] [--6d]
+ *     upright IN.upti OUT.upto [--rate HZ | --rate-bits 0xXXXXXXXX] [--6d] [--arm]
+ *     upright --selftest-fault
+ * --arm sends FW_CMD_ARM_REQUEST whenever the supervisor is disarmed, so
+ * the balance control runs (and is measured) once the supervisor's own
+ * arming conditions hold; --selftest-fault enables the motors and loads
+ * from unmapped memory: the HardFault handler must turn them off and exit 3.
  * --rate takes whole Hz; --rate-bits the IEEE-754 bits of the float rate,
  * which tools/run-qemu computes as (float)strtod(R), the conversion
  * upright-replay applies to its --rate R (no strtod here: newlib's needs a
@@ -197,7 +202,7 @@ int main(void)
     const char *in = 0, *out = 0;
     float rate = 0.0f;
     uint32_t u = 0u;
-    int six_d = 0;
+    int six_d = 0, arm = 0;
     for (int k = 1; k < argc; k++) {
         if ((strcmp(argv[k], "--rate") == 0 || strcmp(argv[k], "--rate-bits") == 0) && k + 1 < argc) {
             const int bits = argv[k][6] == '-';
@@ -210,15 +215,22 @@ int main(void)
             if (!(rate >= 50.0f && rate <= 2000.0f)) fail("--rate: want 50..2000 Hz", 2u);
         } else if (strcmp(argv[k], "--6d") == 0) {
             six_d = 1;
+        } else if (strcmp(argv[k], "--arm") == 0) {
+            arm = 1;
+        } else if (strcmp(argv[k], "--selftest-fault") == 0) {
+            /* fault path check: a load from unmapped memory -> HardFault
+             * handler -> motors off, message, exit status 3 */
+            s_board.motor->enable(s_board.motor->ctx, 1);
+            (void)*(volatile uint32_t *)0xFFFFFFF0u;
         } else if (!in) {
             in = argv[k];
         } else if (!out) {
             out = argv[k];
         } else {
-            fail("usage: upright IN.upti OUT.upto [--rate HZ] [--6d]", 2u);
+            fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm]", 2u);
         }
     }
-    if (!in || !out) fail("usage: upright IN.upti OUT.upto [--rate HZ] [--6d]", 2u);
+    if (!in || !out) fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm]", 2u);
 
     uint32_t count = 0u;
     if (stm32_emu_imu_open(in, &s_px.src, &count) != HAL_OK) stm32_sh_exit(2u);
@@ -246,6 +258,7 @@ int main(void)
 
     stat_t st_step = { 0u, 0u, 0u, 0u }, st_core = { 0u, 0u, 0u, 0u }, st_fus = { 0u, 0u, 0u, 0u };
     stat_t st_snap = { 0u, 0u, 0u, 0u };
+    uint32_t armed_steps = 0u, arm_requests = 0u;
     hal_status_t st;
     for (;;) {
         s_hook_cyc = 0u;
@@ -269,6 +282,14 @@ int main(void)
             stat_add(&st_fus, stm32_cycles() - f0 - ovh);
         }
         if (s_out_st != HAL_OK) break;
+        const fw_snapshot_t *sn = fw_app_snapshot(&s_app);
+        if (sn->motors_enabled) armed_steps++;
+        /* --arm: an operator asking to arm whenever the supervisor is disarmed;
+         * it arms only when its own conditions hold, so control runs too */
+        if (arm && sn->sup_state == CTL_SUP_DISARMED) {
+            fw_app_command(&s_app, FW_CMD_ARM_REQUEST);
+            arm_requests++;
+        }
     }
     float duty[2];
     int en;
@@ -280,6 +301,17 @@ int main(void)
     put_u32(count);
     stm32_sh_puts(", results ");
     put_u32(s_hook_calls);
+    stm32_sh_puts(", steps with motors enabled ");
+    put_u32(armed_steps);
+    if (arm) {
+        stm32_sh_puts(" (arm requests ");
+        put_u32(arm_requests);
+        stm32_sh_puts(", final supervisor state ");
+        put_u32(fw_app_snapshot(&s_app)->sup_state);
+        stm32_sh_puts(" reason ");
+        put_u32(fw_app_snapshot(&s_app)->stop_reason);
+        stm32_sh_puts(")");
+    }
     stm32_sh_puts("\nupright-emu: TIM2 check: a 2000-instruction loop counted ");
     put_u32(loop);
     stm32_sh_puts(" (counter read overhead ");

@@ -34,8 +34,15 @@ static void fault(const char *what)
 {
     stm32_motor_kill();
 #if UPRIGHT_EMU
+    int on = 1;
+    float duty[2] = { 1.0f, 1.0f };
+    stm32_emu_motor_state(duty, &on, 0);
     stm32_sh_puts("upright-emu: ");
     stm32_sh_puts(what);
+    if (on || duty[0] != 0.0f || duty[1] != 0.0f) {
+        stm32_sh_puts(": MOTORS STILL ENABLED\n");
+        stm32_sh_exit(5u);
+    }
     stm32_sh_puts(": motors off\n");
     stm32_sh_exit(3u);
 #else

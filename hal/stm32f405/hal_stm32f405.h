@@ -93,6 +93,7 @@ hal_status_t stm32_emu_imu_open(const char *path, const hal_imu_t **imu, uint32_
  * calls; nothing leaves the MCU (there is no plant in a replay). */
 const hal_motor_t *stm32_emu_motor(void);
 void stm32_emu_motor_state(float duty[2], int *enabled, uint32_t *n_set);
+void stm32_emu_motor_off(void);   /* what stm32_motor_kill does to the sink */
 /* Result sink: UPTO file; write() appends one record, close() writes the
  * header with count and CRC. HAL_E_IO on any failure. */
 hal_status_t stm32_emu_out_open(const char *path);

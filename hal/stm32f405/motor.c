@@ -24,6 +24,9 @@ void stm32_motor_kill(void)
     STM32_TIM1->BDTR &= ~STM32_TIM_BDTR_MOE;
     STM32_GPIOB->BSRR = 1u << (0u + 16u);   /* gate-driver enable low */
     s_enabled = 0u;
+#if UPRIGHT_EMU
+    stm32_emu_motor_off();
+#endif
 }
 
 /* Break input fired (hardware already cleared MOE): record it, drop enable. */

@@ -229,6 +229,12 @@ static hal_status_t mot_enable(void *ctx, int on)
 
 static const hal_motor_t s_motor = { mot_set, mot_enable, 0 };
 
+void stm32_emu_motor_off(void)
+{
+    s_mot.enabled = 0;
+    s_mot.duty[0] = s_mot.duty[1] = 0.0f;
+}
+
 const hal_motor_t *stm32_emu_motor(void)
 {
     return &s_motor;

@@ -34,9 +34,10 @@ add_test(NAME qemu_broad21_6d_bitexact COMMAND ${_py} ${_t} replay ${_common} --
 add_test(NAME qemu_vehicle_sim_bitexact COMMAND ${_py} ${_t} vehicle ${_common})
 add_test(NAME qemu_corrupt_input_rejected COMMAND ${_py} ${_t} corrupt ${_common}
          ${_data}/broad_02_slow_rotation_excerpt.csv.gz)
+add_test(NAME qemu_hardfault_motors_off COMMAND ${_py} ${_t} fault ${_common})
 add_test(NAME qemu_budget_image COMMAND ${_py} ${_t} budget ${_common} image)
 add_test(NAME qemu_budget_fusion_control COMMAND ${_py} ${_t} budget ${_common} core)
 set_tests_properties(qemu_broad02_9d_bitexact qemu_broad21_9d_bitexact qemu_broad21_6d_bitexact
-                     qemu_vehicle_sim_bitexact qemu_corrupt_input_rejected
+                     qemu_vehicle_sim_bitexact qemu_corrupt_input_rejected qemu_hardfault_motors_off
                      qemu_budget_image qemu_budget_fusion_control
                      PROPERTIES LABELS qemu FIXTURES_REQUIRED qemu_images TIMEOUT 60)

@@ -5,6 +5,7 @@
   qemu_test.py replay  --root R --host-bin B --emu-build D TRACE RATE [--6d]
   qemu_test.py vehicle --root R --host-bin B --emu-build D
   qemu_test.py corrupt --root R --host-bin B --emu-build D TRACE
+  qemu_test.py fault   --root R --emu-build D
   qemu_test.py budget  --root R --board-build D [image|core]
 
 build    configures (if needed) and builds the emulation image and the
@@ -14,7 +15,11 @@ replay   tools/run-qemu --compare: the emulated MCU's CSV must be byte-for-byte
          produced a result row with the fusion initialised at the end.
 vehicle  same on a simulated vehicle trace (make_vehicle_trace.py: balancing
          sway, lean step, turns, vibration, motor-current field, one NaN gyro
-         sample and one saturated accelerometer sample).
+         sample and one saturated accelerometer sample), with --arm: the
+         supervisor must arm and run the balance control for most of the ride
+         and the motors must be off at the end.
+fault    --selftest-fault: motors enabled, then a load from unmapped memory;
+         the HardFault handler must turn the motors off and exit with 3.
 corrupt  an intact UPTI file runs (exit 0); the same file with one flipped
          record byte, a wrong magic, a wrong count, or truncated makes the
          image exit non-zero with its message on semihosting stderr and no
@@ -61,18 +66,19 @@ def cmd_build(a):
     print("PASS: both images built")
 
 
-def run_qemu(a, trace, out, rate, six_d=False):
+def run_qemu(a, trace, out, rate, six_d=False, arm=False):
     cmd = [os.path.join(a.root, "tools/run-qemu"), trace, out, "--rate", rate, "--compare",
-           "--host-bin", a.host_bin, "--elf", elf_of(a.emu_build)] + (["--6d"] if six_d else [])
+           "--host-bin", a.host_bin, "--elf", elf_of(a.emu_build)] + (["--6d"] if six_d else []) + \
+          (["--arm"] if arm else [])
     r = run(cmd)
     print(r.stdout + r.stderr)
     return r
 
 
-def check_replay(a, trace, rate, six_d):
+def check_replay(a, trace, rate, six_d, arm=False):
     with tempfile.TemporaryDirectory(prefix="upright-qt-") as tmp:
         out = os.path.join(tmp, "emu.csv")
-        r = run_qemu(a, trace, out, rate, six_d)
+        r = run_qemu(a, trace, out, rate, six_d, arm)
         if r.returncode != 0 or "bit-for-bit identical" not in r.stdout:
             fail("emulated output differs from upright-replay (or the run failed, status %d)" % r.returncode)
         rows = open(out).read().splitlines()
@@ -87,6 +93,11 @@ def check_replay(a, trace, rate, six_d):
             fail("fusion still initialising at the end of the trace (flags %d)" % last_flags)
         if "instructions per fusion step" not in r.stdout:
             fail("the image printed no instruction figures")
+        if arm:
+            import re
+            m = re.search(r"steps with motors enabled (\d+)", r.stdout)
+            if not m or int(m.group(1)) < n_in // 2:
+                fail("the supervisor did not arm and balance for most of the simulated ride")
     print("PASS: %d rows bit-for-bit identical to upright-replay --rate %s%s"
           % (n_in, rate, " --6d" if six_d else ""))
 
@@ -102,7 +113,7 @@ def cmd_vehicle(a):
         if r.returncode != 0:
             print(r.stderr)
             fail("make_vehicle_trace.py")
-        check_replay(a, trace, "500", False)
+        check_replay(a, trace, "500", False, arm=True)
 
 
 def qemu_image(a, upti, upto):
@@ -167,6 +178,17 @@ def cmd_corrupt(a):
     print("PASS: intact file runs; %d corruptions rejected with a message and non-zero exit" % len(cases))
 
 
+def cmd_fault(a):
+    r = run(["timeout", "30", "qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-monitor", "none",
+             "-serial", "none", "-icount", "shift=0", "-semihosting-config",
+             "enable=on,target=native,arg=upright,arg=--selftest-fault", "-kernel", elf_of(a.emu_build)])
+    msg = (r.stdout + r.stderr).strip()
+    print("status %d, message: %s" % (r.returncode, msg))
+    if r.returncode != 3 or "hard fault: motors off" not in msg:
+        fail("a hard fault with the motors enabled must end motors-off with status 3")
+    print("PASS: hard fault -> motors off, status 3")
+
+
 def cmd_budget(a):
     b = a.board_build
     r = run(["/usr/bin/python3", os.path.join(a.root, "firmware/stm32f405/budget.py"),
@@ -180,7 +202,7 @@ def cmd_budget(a):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("mode", choices=["build", "replay", "vehicle", "corrupt", "budget"])
+    ap.add_argument("mode", choices=["build", "replay", "vehicle", "corrupt", "fault", "budget"])
     ap.add_argument("args", nargs="*")
     ap.add_argument("--root", required=True)
     ap.add_argument("--host-bin")
@@ -188,7 +210,7 @@ def main():
     ap.add_argument("--board-build")
     ap.add_argument("--6d", dest="six_d", action="store_true")
     a = ap.parse_intermixed_args()
-    {"build": cmd_build, "replay": cmd_replay, "vehicle": cmd_vehicle, "corrupt": cmd_corrupt,
+    {"build": cmd_build, "replay": cmd_replay, "vehicle": cmd_vehicle, "corrupt": cmd_corrupt, "fault": cmd_fault,
      "budget": cmd_budget}[a.mode](a)
 
 
