@@ -13,3 +13,7 @@ add_executable(test_tlm test_tlm.c)
 target_link_libraries(test_tlm PRIVATE upright_telemetry upright_warnings m)
 add_test(NAME telemetry_runtime COMMAND test_tlm)
 set_tests_properties(telemetry_runtime PROPERTIES LABELS unit)
+
+# Benchmark (prints figures; not a test): bench_tlm
+add_executable(bench_tlm bench_tlm.c)
+target_link_libraries(bench_tlm PRIVATE upright_telemetry upright_warnings)
