@@ -3,6 +3,8 @@
 
 #include <string.h>
 
+#define CTL_G 9.80665f /* m/s^2 */
+
 int ctl_finite(float x)
 {
     uint32_t u;
@@ -39,9 +41,12 @@ void ctl_balance_settings_default(ctl_balance_settings_t *s)
     s->slew_per_s = 40.0f;
     s->wheel_radius = 0.24f;
     s->mass_eff = 94.0f;
+    s->body_j = 95.9f;
     s->body_ml = 78.0f;
-    s->speed_leak_s = 3.0f;
+    s->speed_leak_s = 10.0f;
     s->speed_max = 12.0f;
+    s->speed_model = CTL_SPEED_FORCE;
+    s->blend_s = 3.0f;
 }
 
 int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
@@ -57,15 +62,20 @@ int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt
         !in_range(s->yaw_rate_max, 0.0f, 6.0f) ||
         !in_range(s->torque_per_duty, 0.01f, 1e4f) || !in_range(s->duty_max, 0.05f, 1.0f) ||
         !in_range(s->slew_per_s, 0.01f, 1e6f) || !in_range(s->wheel_radius, 0.02f, 1.0f) ||
-        !in_range(s->mass_eff, 0.1f, 1e4f) || !in_range(s->body_ml, 0.0f, 1e4f) ||
+        !in_range(s->mass_eff, 0.1f, 1e4f) || !in_range(s->body_j, 0.01f, 1e4f) || s->speed_model > 2u ||
+        !in_range(s->blend_s, 0.1f, 100.0f) || !in_range(s->body_ml, 0.01f, 1e4f) ||
         !in_range(s->speed_leak_s, 0.01f, 1e4f) || !in_range(s->speed_max, 0.1f, 100.0f)) {
         return CTL_E_SETTINGS;
     }
     c->s = *s;
     c->dt = dt;
     c->k_leak = 1.0f - dt / s->speed_leak_s;
-    c->inv_r = 1.0f / s->wheel_radius;
-    c->inv_meff = 1.0f / s->mass_eff;
+    c->inv_ml = 1.0f / s->body_ml;
+    c->j_over_ml = s->body_j / s->body_ml;
+    c->ml_over_meff = s->body_ml / s->mass_eff;
+    c->inv_r_meff = 1.0f / (s->wheel_radius * s->mass_eff);
+    c->k_b1 = 2.0f / s->blend_s;
+    c->k_b2 = 1.0f / (s->blend_s * s->blend_s);
     c->inv_tpd = 1.0f / s->torque_per_duty;
     c->slew_step = s->slew_per_s * dt;
     ctl_balance_reset(c);
@@ -78,7 +88,9 @@ int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s)
     if (!c || ctl_balance_init(&tmp, s, c->dt) != CTL_OK) {
         return CTL_E_SETTINGS;
     }
-    tmp.momentum = c->momentum;
+    tmp.vint = c->vint;
+    tmp.vint_b = c->vint_b;
+    tmp.acc_ext = c->acc_ext;
     tmp.speed_int = c->speed_int;
     tmp.duty_prev[0] = c->duty_prev[0];
     tmp.duty_prev[1] = c->duty_prev[1];
@@ -88,7 +100,9 @@ int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s)
 
 void ctl_balance_reset(ctl_balance_t *c)
 {
-    c->momentum = 0.0f;
+    c->vint = 0.0f;
+    c->vint_b = 0.0f;
+    c->acc_ext = 0.0f;
     c->speed_int = 0.0f;
     c->duty_prev[0] = 0.0f;
     c->duty_prev[1] = 0.0f;
@@ -118,8 +132,8 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         goto nonfinite;
     }
 
-    /* Speed from the momentum balance (before this step's torque). */
-    float v = (c->momentum - s->body_ml * in->pitch_rate) * c->inv_meff;
+    /* Speed from the model (before this step's torque). */
+    float v = c->vint - (s->speed_model == CTL_SPEED_BODY ? c->j_over_ml : c->ml_over_meff) * in->pitch_rate;
     v = clampf(v, -s->speed_max, s->speed_max);
 
     /* Outer speed loop -> set-point trim, with conditional integration. */
@@ -168,13 +182,26 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Last-stage check: nothing non-finite leaves this function. */
     if (!ctl_finite(dl) || !ctl_finite(dr) || !ctl_finite(tau) || !ctl_finite(v) ||
-        !ctl_finite(c->speed_int) || !ctl_finite(c->momentum)) {
+        !ctl_finite(c->speed_int) || !ctl_finite(c->vint) || !ctl_finite(c->vint_b) ||
+        !ctl_finite(c->acc_ext)) {
         goto nonfinite;
     }
 
-    /* Integrate the applied axle force into the momentum (leaky). */
+    /* Integrate the model acceleration with the applied torque (leaky). */
     float tau_applied = (dl + dr) * s->torque_per_duty;
-    c->momentum = c->momentum * c->k_leak + tau_applied * c->inv_r * c->dt;
+    float acc_body = CTL_G * in->pitch - tau_applied * c->inv_ml;
+    float acc_force = tau_applied * c->inv_r_meff;
+    if (s->speed_model == CTL_SPEED_BODY) {
+        c->vint = c->vint * c->k_leak + acc_body * c->dt;
+    } else if (s->speed_model == CTL_SPEED_FORCE) {
+        c->vint = c->vint * c->k_leak + acc_force * c->dt;
+    } else {
+        float vb = c->vint_b - c->j_over_ml * in->pitch_rate;
+        float e = vb - v;
+        c->vint = c->vint + (acc_force + c->acc_ext + c->k_b1 * e) * c->dt;
+        c->acc_ext = clampf(c->acc_ext + c->k_b2 * e * c->dt, -3.0f, 3.0f);
+        c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
+    }
 
     c->duty_prev[0] = dl;
     c->duty_prev[1] = dr;

@@ -13,9 +13,27 @@
  *       trim = -(speed_kp v + speed_ki integral(v)), clamped to trim_max with
  *       anti-windup (the integral is frozen while the trim or the output is
  *       saturated), so the vehicle does not run away.
- *     - speed estimate without wheel sensors (hal_motor has none): momentum
- *       balance of the vehicle, mass_eff v + body_ml pitch_rate = integral of
- *       the applied axle force tau / r, with a leak (speed_leak_s).
+ *     - speed estimate without wheel sensors (hal_motor has none), by
+ *       speed_model:
+ *       CTL_SPEED_FORCE (0, default): momentum of the whole vehicle,
+ *         mass_eff v + body_ml pitch_rate = integral of tau / r dt,
+ *         independent of the pitch estimate; blind to external forces (a
+ *         slope, a push), which it sees as speed.
+ *       CTL_SPEED_BODY (1): angular momentum of the body about the axle,
+ *         v = integral(g pitch - tau / body_ml) dt - (body_j / body_ml) pitch_rate,
+ *         independent of external forces; drifts with a pitch-estimate
+ *         offset (g x offset) and with unmodelled rider torques.
+ *       CTL_SPEED_BLEND (2): the FORCE model, corrected towards the
+ *         BODY model by a second-order complementary filter with time
+ *         constant blend_s, which also learns a constant external
+ *         acceleration (a slope): fast motion from the force balance, no
+ *         runaway on a slope, and the pitch estimate enters only slowly.
+ *       In the closed-loop sim FORCE gives the fused pitch the least
+ *       influence (BODY/BLEND feed a pitch-estimate offset back into the
+ *       speed loop); but FORCE rolls down a slope. A wheel-speed input in
+ *       hal_motor would remove the trade-off.
+ *       The BODY integral leaks with speed_leak_s (the FORCE one too, when
+ *       used alone).
  *     - steering: differential torque yaw_kp (yaw_rate_cmd - yaw_rate).
  *     - output: torque -> duty via torque_per_duty, saturation to duty_max
  *       (balance has priority over steering), slew limit slew_per_s.
@@ -58,11 +76,18 @@ typedef struct ctl_balance_settings {
     float duty_max;        /* 0.05..1 */
     float slew_per_s;      /* max |d duty/dt| per wheel, 1/s, > 0 */
     float wheel_radius;    /* m, 0.02..1 */
-    float mass_eff;        /* kg: all mass + wheel inertia / r^2, > 0 */
-    float body_ml;         /* kg*m: body mass x COM height above the axle, >= 0 */
+    float mass_eff;        /* kg: all mass + wheel inertia / r^2 (FORCE model), > 0 */
+    float body_j;          /* kg*m^2: body (frame + rider) inertia about the axle (BODY model), > 0 */
+    float body_ml;         /* kg*m: body mass x COM height above the axle, > 0 */
     float speed_leak_s;    /* s, leak time constant of the speed estimate, > 0 */
     float speed_max;       /* m/s, clamp of the speed estimate, > 0 */
+    uint32_t speed_model;  /* CTL_SPEED_FORCE, CTL_SPEED_BODY or CTL_SPEED_BLEND */
+    float blend_s;         /* s, BLEND time constant, 0.1..100 */
 } ctl_balance_settings_t;
+
+#define CTL_SPEED_FORCE 0u
+#define CTL_SPEED_BODY 1u
+#define CTL_SPEED_BLEND 2u
 
 typedef struct ctl_balance_input {
     float pitch;        /* rad, + = leaning forward */
@@ -83,11 +108,14 @@ typedef struct ctl_balance_output {
 typedef struct ctl_balance {
     ctl_balance_settings_t s;
     float dt;            /* s */
-    float momentum;      /* integral of the axle force (leaky), N*s */
+    float vint;          /* integral of the model acceleration (FORCE or BODY), m/s */
+    float vint_b;        /* BLEND: the BODY integral, m/s */
+    float acc_ext;       /* BLEND: learnt external acceleration (slope), m/s^2 */
+    float k_b1, k_b2;    /* BLEND gains 2/blend_s, 1/blend_s^2 */
     float speed_int;     /* integral of the speed, m */
     float duty_prev[2];
     float k_leak;        /* 1 - dt / speed_leak_s */
-    float inv_r, inv_meff, inv_tpd, slew_step;
+    float inv_ml, j_over_ml, ml_over_meff, inv_r_meff, inv_tpd, slew_step;
 } ctl_balance_t;
 
 /* Defaults for an adult on a ~90 kg-class vehicle (see the sim model). */

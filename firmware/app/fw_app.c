@@ -19,6 +19,16 @@ void fw_config_default(fw_config_t *c)
     c->require_fault_line = 1;
     fusion_settings_default(&c->fusion);
     c->fusion.rate_hz = c->rate_hz;
+    /* Tuning for a balancing vehicle (closed-loop sim, tools/sim):
+     * - the vehicle accelerates for seconds at a time, and every such
+     *   acceleration tilts the apparent vertical: the accelerometer must
+     *   count little against the (drift-modelled) gyro;
+     * - a balancing vehicle is never at rest, yet its micro-motion passes
+     *   the rest test, and the rest update then kicks pitch by ~0.8 deg:
+     *   rest detection off (the start-up still period still measures the
+     *   drift). */
+    c->fusion.acc_sigma = 3.0f;
+    c->fusion.rest_time_s = 0.0f;
     ctl_balance_settings_default(&c->ctl);
     ctl_sup_settings_default(&c->sup);
     c->pitch_source = NULL;

@@ -1,0 +1,229 @@
+/*
+ * upright-sim — closed-loop simulation of the balancing vehicle driving the
+ * real firmware step. See sim_run.h for the scenarios and metrics.
+ *
+ *   upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all]
+ *               [--seed N] [--csv-dir DIR] [--png DIR] [--list]
+ *   upright-sim --bench [--steps N]   instructions per fw_app_step (callgrind)
+ *
+ * Exit status: 0 when every target holds, 1 when one does not, 2 on usage.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "ctl_supervisor.h"
+#include "fw_app.h"
+#include "sim_board.h"
+#include "sim_model.h"
+#include "sim_run.h"
+
+static void usage(void)
+{
+    fprintf(stderr,
+            "usage: upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all] [--seed N]\n"
+            "                   [--csv-dir DIR] [--png DIR] [--list]\n"
+            "       upright-sim --bench [--steps N]\n");
+}
+
+static int find_scenario(const char *s)
+{
+    for (int i = 0; i < SIM_SC_COUNT; i++) {
+        if (strcmp(s, sim_scenario_name(i)) == 0) return i;
+    }
+    return -1;
+}
+
+static int find_source(const char *s)
+{
+    for (int i = 0; i < SIM_SRC_COUNT; i++) {
+        if (strcmp(s, sim_source_name(i)) == 0) return i;
+    }
+    return -1;
+}
+
+/* Inner benchmark: run the standing-still scenario (fused pitch). Only
+ * fw_app_step is collected by callgrind (--toggle-collect). */
+static int bench_inner(long steps)
+{
+    sim_options_t o;
+    sim_options_default(&o);
+    o.duration_s = (double)steps / 500.0;
+    sim_metrics_t m;
+    if (sim_run(SIM_SC_STILL, SIM_SRC_FUSED, &o, &m) != 0) {
+        fprintf(stderr, "upright-sim: bench run failed\n");
+        return 1;
+    }
+    printf("bench-inner: %ld steps, state %s\n", steps, ctl_sup_state_name((unsigned)m.final_state));
+    return 0;
+}
+
+static int bench(const char *self, long steps)
+{
+    char out[256], cmd[1024];
+    snprintf(out, sizeof out, "/tmp/upright-sim-callgrind.%d.out", (int)getpid());
+    snprintf(cmd, sizeof cmd,
+             "valgrind --tool=callgrind --toggle-collect=fw_app_step --callgrind-out-file=%s "
+             "'%s' --bench-inner %ld >/dev/null 2>&1", out, self, steps);
+    if (system(cmd) != 0) {
+        fprintf(stderr, "upright-sim: valgrind failed (is valgrind installed?): %s\n", cmd);
+        return 1;
+    }
+    FILE *f = fopen(out, "r");
+    if (!f) {
+        fprintf(stderr, "upright-sim: no callgrind output %s\n", out);
+        return 1;
+    }
+    char line[512];
+    double total = -1.0;
+    while (fgets(line, sizeof line, f)) {
+        if (strncmp(line, "totals:", 7) == 0 || strncmp(line, "summary:", 8) == 0) {
+            total = strtod(strchr(line, ':') + 1, NULL);
+        }
+    }
+    fclose(f);
+    remove(out);
+    if (total < 0.0) {
+        fprintf(stderr, "upright-sim: no totals in callgrind output\n");
+        return 1;
+    }
+    double per = total / (double)steps;
+    printf("bench: fw_app_step (fusion + supervisor + control + HAL calls), host x86-64, callgrind\n");
+    printf("bench: %ld steps, %.0f instructions total, %.1f instructions/step (target <= 2000): %s\n",
+           steps, total, per, per <= 2000.0 ? "PASS" : "FAIL");
+    return per <= 2000.0 ? 0 : 1;
+}
+
+static void print_header(void)
+{
+    printf("%-14s %-6s %9s %9s %9s %11s %8s %8s %7s %-11s %-9s\n", "scenario", "pitch", "max|p|deg",
+           "settle_s", "oversh_%", "ISE_rad2s", "ISE/true", "dist_m", "vmax", "stop", "state");
+}
+
+static void fmt_opt(char *buf, size_t n, double v, const char *f)
+{
+    if (v < 0.0) snprintf(buf, n, "-");
+    else if (v >= 1e8) snprintf(buf, n, "never");
+    else snprintf(buf, n, f, v);
+}
+
+int main(int argc, char **argv)
+{
+    int sc_sel = -1, src_sel = -1;
+    const char *csv_dir = NULL, *png_dir = NULL;
+    uint64_t seed = 1;
+    long steps = 5000;
+    int do_bench = 0;
+    double duration = 0.0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--scenario") && v) {
+            i++;
+            if (strcmp(v, "all") != 0 && (sc_sel = find_scenario(v)) < 0) {
+                fprintf(stderr, "upright-sim: unknown scenario '%s' (see --list)\n", v);
+                return 2;
+            }
+        } else if (!strcmp(a, "--source") && v) {
+            i++;
+            if (strcmp(v, "all") != 0 && (src_sel = find_source(v)) < 0) {
+                fprintf(stderr, "upright-sim: unknown source '%s'\n", v);
+                return 2;
+            }
+        } else if (!strcmp(a, "--seed") && v) {
+            seed = strtoull(argv[++i], NULL, 10);
+        } else if (!strcmp(a, "--csv-dir") && v) {
+            csv_dir = argv[++i];
+        } else if (!strcmp(a, "--png") && v) {
+            png_dir = argv[++i];
+            csv_dir = png_dir;
+        } else if (!strcmp(a, "--steps") && v) {
+            steps = strtol(argv[++i], NULL, 10);
+            if (steps < 100) steps = 100;
+        } else if (!strcmp(a, "--duration") && v) {
+            duration = strtod(argv[++i], NULL);
+        } else if (!strcmp(a, "--bench")) {
+            do_bench = 1;
+        } else if (!strcmp(a, "--bench-inner")) {
+            return bench_inner(v ? strtol(v, NULL, 10) : steps);
+        } else if (!strcmp(a, "--list")) {
+            for (int s = 0; s < SIM_SC_COUNT; s++) printf("%-14s %s\n", sim_scenario_name(s), sim_scenario_what(s));
+            return 0;
+        } else {
+            usage();
+            return 2;
+        }
+    }
+    if (do_bench) {
+        return bench(argv[0], steps);
+    }
+
+    int fails = 0;
+    print_header();
+    for (int s = 0; s < SIM_SC_COUNT; s++) {
+        if (sc_sel >= 0 && s != sc_sel) continue;
+        sim_metrics_t mm[SIM_SRC_COUNT];
+        int have[SIM_SRC_COUNT] = {0};
+        for (int src = 0; src < SIM_SRC_COUNT; src++) {
+            /* The ratio needs the true-pitch run too. */
+            if (src_sel >= 0 && src != src_sel && !(src == SIM_SRC_TRUE && src_sel == SIM_SRC_FUSED)) continue;
+            sim_options_t o;
+            sim_options_default(&o);
+            o.seed = seed;
+            o.duration_s = duration;
+            char path[512];
+            if (csv_dir) {
+                snprintf(path, sizeof path, "%s/%s_%s.csv", csv_dir, sim_scenario_name(s), sim_source_name(src));
+                o.csv_path = path;
+            }
+            int rc = sim_run(s, (sim_source_t)src, &o, &mm[src]);
+            if (rc != 0) {
+                fprintf(stderr, "upright-sim: %s/%s: run failed (%d)\n", sim_scenario_name(s), sim_source_name(src), rc);
+                fails++;
+                continue;
+            }
+            have[src] = 1;
+        }
+        for (int src = 0; src < SIM_SRC_COUNT; src++) {
+            if (!have[src]) continue;
+            const sim_metrics_t *m = &mm[src];
+            char st[16], ov[16], ratio[16];
+            fmt_opt(st, sizeof st, m->settle_s, "%.3f");
+            fmt_opt(ov, sizeof ov, m->overshoot_pct, "%.1f");
+            if (have[SIM_SRC_TRUE] && mm[SIM_SRC_TRUE].ise > 0.0) {
+                snprintf(ratio, sizeof ratio, "%.3f", m->ise / mm[SIM_SRC_TRUE].ise);
+            } else {
+                snprintf(ratio, sizeof ratio, "-");
+            }
+            printf("%-14s %-6s %9.2f %9s %9s %11.3e %8s %8.2f %7.2f %-11s %-9s\n", sim_scenario_name(s),
+                   sim_source_name(src), m->max_pitch_deg, st, ov, m->ise, ratio, m->distance_m, m->max_speed,
+                   ctl_sup_reason_name((unsigned)m->stop_reason), ctl_sup_state_name((unsigned)m->final_state));
+        }
+        /* Targets with the fused pitch in the loop. */
+        if (have[SIM_SRC_FUSED]) {
+            const sim_metrics_t *m = &mm[SIM_SRC_FUSED];
+            int ok = m->nonfinite_cmds == 0 && m->enabled_not_balancing == 0 && m->steps_to_off == 0;
+            if (m->expect_stop) {
+                ok = ok && m->t_stop >= 0.0 && m->final_state != CTL_SUP_BALANCING;
+            } else {
+                ok = ok && m->t_stop < 0.0 && m->final_state == CTL_SUP_BALANCING && !m->fallen;
+                if (have[SIM_SRC_TRUE]) ok = ok && m->ise <= 1.10 * mm[SIM_SRC_TRUE].ise;
+            }
+            if (s == SIM_SC_LEAN) ok = ok && m->settle_s <= 1.0 && m->overshoot_pct <= 30.0;
+            if (s == SIM_SC_PUSH) ok = ok && m->max_pitch_deg <= 10.0 && m->settle_s <= 1.5;
+            printf("  -> %s: %s\n", sim_scenario_name(s), ok ? "targets met" : "TARGET MISSED");
+            fails += !ok;
+        }
+    }
+    if (png_dir) {
+        char cmd[1024];
+        snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/plot_sim.py' '%s'", UPRIGHT_SIM_SRC_DIR, png_dir);
+        if (system(cmd) != 0) {
+            fprintf(stderr, "upright-sim: plotting failed: %s\n", cmd);
+            fails++;
+        }
+    }
+    return fails ? 1 : 0;
+}

@@ -1,0 +1,92 @@
+/*
+ * sim_run.h — closed-loop scenarios: the vehicle + IMU model (sim_model.h)
+ * driving the real fw_app_step() through sim_board, with per-scenario
+ * metrics. Used by upright-sim and the sim tests.
+ *
+ * Pitch in the loop (sim_source_t): the firmware's fused pitch (default),
+ * or, through fw_config_t.pitch_source, the true pitch and rate, gyro-only
+ * (integrated raw gyro, from the fused pitch at arming time) or
+ * accelerometer-only (atan2 of the accelerometer; D term from the raw gyro)
+ * — the paper's baselines.
+ *
+ * Timeline of every scenario: the rider holds the vehicle upright from t=0,
+ * the firmware gets ARM at t=0, the fusion initialises, the supervisor arms
+ * and releases (BALANCING, ~1 s); events start at 2 s or later. The rider
+ * sways (filtered random torque, same seed for every pitch source).
+ *
+ * Metrics (true pitch, evaluation window from t_eval to the end or the stop):
+ *   max |pitch| [deg]; ISE = integral (pitch - lean)^2 dt [rad^2 s] with
+ *   lean the operator's lean command; settling [s] and overshoot [%] for
+ *   the lean steps (tracking the firmware's pitch set-point, 10 % band) and
+ *   the push (time until |pitch| stays within 1 deg); distance = |x_end -
+ *   x_release| [m]; stop reason/state codes (ctl_supervisor.h).
+ */
+#ifndef UPRIGHT_SIM_RUN_H
+#define UPRIGHT_SIM_RUN_H
+
+#include <stdint.h>
+#include "sim_model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum sim_source {
+    SIM_SRC_FUSED = 0,
+    SIM_SRC_TRUE = 1,
+    SIM_SRC_GYRO = 2,
+    SIM_SRC_ACCEL = 3,
+    SIM_SRC_COUNT = 4
+} sim_source_t;
+
+typedef enum sim_scenario_id {
+    SIM_SC_STILL = 0,
+    SIM_SC_LEAN,
+    SIM_SC_PUSH,
+    SIM_SC_SLOPE,
+    SIM_SC_ROUGH,
+    SIM_SC_SENSOR_FAULTS,
+    SIM_SC_PICKUP,
+    SIM_SC_SENSOR_DEAD,
+    SIM_SC_COUNT
+} sim_scenario_id_t;
+
+typedef struct sim_metrics {
+    double max_pitch_deg;
+    double settle_s;        /* -1 when not applicable; 1e9 when it never settled */
+    double overshoot_pct;   /* -1 when not applicable */
+    double ise;
+    double distance_m;
+    double max_speed;       /* m/s */
+    double t_release;       /* BALANCING began [s], -1 never */
+    double t_stop;          /* motors stopped after balancing [s], -1 never */
+    double t_event;         /* scenario event (push, lift, fault) [s], -1 none */
+    int stop_reason, final_state, fallen;
+    uint32_t nonfinite_cmds;     /* motor set() calls with NaN/inf */
+    uint32_t enabled_not_balancing; /* steps with motors enabled while the supervisor was not BALANCING */
+    uint32_t steps_to_off;       /* steps from detection (state left BALANCING) to motors disabled */
+    double max_abs_duty;
+    int expect_stop;             /* the scenario must end stopped (pick-up, dead sensor) */
+} sim_metrics_t;
+
+typedef struct sim_options {
+    uint64_t seed;
+    const char *csv_path;   /* NULL: no CSV */
+    double duration_s;      /* 0: the scenario's own */
+    double lean_deg;        /* lean step size (SIM_SC_LEAN) */
+    double push_ns;         /* push impulse [N s] (SIM_SC_PUSH) */
+    double slope_deg;       /* (SIM_SC_SLOPE) */
+} sim_options_t;
+
+void sim_options_default(sim_options_t *o);
+const char *sim_scenario_name(int sc);
+const char *sim_scenario_what(int sc);
+const char *sim_source_name(int src);
+int sim_scenario_expect_stop(int sc);
+/* Runs one scenario; 0 on success, negative on a setup error. */
+int sim_run(int scenario, sim_source_t src, const sim_options_t *o, sim_metrics_t *m);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
