@@ -30,18 +30,27 @@ add_custom_command(TARGET upright_fw POST_BUILD
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/${_img}.bin ${CMAKE_CURRENT_BINARY_DIR}/${_img}.hex
   VERBATIM)
 
-# flash / debug: OpenOCD with an ST-Link (board.md lists st-flash / dfu-util)
+# flash / debug: OpenOCD with an ST-Link; without OpenOCD, flash uses
+# st-flash (stlink-tools, what tools/setup-deps installs: Debian 12's openocd
+# cannot be installed next to libgpiod-dev 2.x). board.md lists dfu-util too.
 find_program(UPRIGHT_OPENOCD openocd)
+find_program(UPRIGHT_STFLASH st-flash)
 find_program(UPRIGHT_GDB NAMES gdb-multiarch arm-none-eabi-gdb)
 set(_ocd_cfg ${CMAKE_CURRENT_SOURCE_DIR}/openocd.cfg)
+set(_bin ${CMAKE_CURRENT_BINARY_DIR}/${_img}.bin)
 if(UPRIGHT_OPENOCD)
   add_custom_target(flash
     COMMAND ${UPRIGHT_OPENOCD} -f ${_ocd_cfg} -c "program $<TARGET_FILE:upright_fw> verify reset exit"
     DEPENDS upright_fw USES_TERMINAL VERBATIM
     COMMENT "Flashing ${_img}.elf through OpenOCD / ST-Link")
+elseif(UPRIGHT_STFLASH)
+  add_custom_target(flash
+    COMMAND ${UPRIGHT_STFLASH} --reset write ${_bin} 0x08000000
+    DEPENDS upright_fw USES_TERMINAL VERBATIM
+    COMMENT "Flashing ${_img}.bin through st-flash / ST-Link (openocd not found)")
 else()
   add_custom_target(flash
-    COMMAND ${CMAKE_COMMAND} -E echo "flash: openocd not found (apt-get install openocd), or see firmware/stm32f405/board.md for st-flash / dfu-util"
+    COMMAND ${CMAKE_COMMAND} -E echo "flash: neither openocd nor st-flash found (apt-get install stlink-tools), see firmware/stm32f405/board.md"
     COMMAND ${CMAKE_COMMAND} -E false
     DEPENDS upright_fw VERBATIM)
 endif()
@@ -54,7 +63,7 @@ if(UPRIGHT_OPENOCD AND UPRIGHT_GDB)
     COMMENT "Debugging ${_img}.elf: gdb over an OpenOCD pipe")
 else()
   add_custom_target(debug
-    COMMAND ${CMAKE_COMMAND} -E echo "debug: needs openocd and gdb-multiarch (apt-get install openocd gdb-multiarch)"
+    COMMAND ${CMAKE_COMMAND} -E echo "debug: needs openocd and gdb-multiarch (board.md: st-util from stlink-tools is the gdb server alternative)"
     COMMAND ${CMAKE_COMMAND} -E false
     DEPENDS upright_fw VERBATIM)
 endif()
