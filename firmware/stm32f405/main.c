@@ -372,6 +372,7 @@ int main(void)
     if (tlm_init(&s_tlm, &tc, &ops, s_board.can) != 0) halt_blink(4u);
     tlm_set_imu_tap(&s_tlm, &s_tap);
     fw_app_set_telemetry(&s_app, tlm_fw_hook, &s_tlm);
+    stm32_tick_sync();                 /* start-up time is not a deadline miss */
     for (;;) {
         (void)fw_app_step(&s_app);     /* faults are the supervisor's: it disables the motors */
     }

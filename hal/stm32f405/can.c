@@ -11,6 +11,9 @@
 #define CAN_BRP 6u
 #define CAN_BS1 11u
 #define CAN_BS2 2u
+_Static_assert(STM32_APB1_HZ / (CAN_BRP * (1u + CAN_BS1 + CAN_BS2)) == STM32_CAN_BITRATE &&
+               STM32_APB1_HZ % (CAN_BRP * (1u + CAN_BS1 + CAN_BS2)) == 0u, "CAN bit rate not exact");
+_Static_assert(CAN_BS1 >= 1u && CAN_BS1 <= 16u && CAN_BS2 >= 1u && CAN_BS2 <= 8u, "CAN segments");
 
 static uint32_t s_tx_dropped, s_rx_overflows, s_error_frames, s_last_esr;
 

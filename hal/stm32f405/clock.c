@@ -149,6 +149,11 @@ hal_status_t stm32_tick_init(uint32_t tick_hz)
     return HAL_OK;
 }
 
+void stm32_tick_sync(void)
+{
+    s_ticks_seen = s_ticks;
+}
+
 static uint32_t clk_now_us(void *ctx)
 {
     (void)ctx;

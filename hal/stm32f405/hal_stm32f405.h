@@ -62,6 +62,10 @@ void stm32_motor_kill(void);
  * -icount shift=0, TIM2). Wraps at 2^32. */
 uint32_t stm32_cycles(void);
 
+/* Forget ticks that elapsed before the fixed-rate loop starts (start-up
+ * takes many tick periods; they are not deadline misses). */
+void stm32_tick_sync(void);
+
 /* Bounded busy wait. */
 void stm32_delay_us(uint32_t us);
 

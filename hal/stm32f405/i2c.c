@@ -20,6 +20,11 @@ typedef struct {
     uint32_t t0, budget;
 } deadline_t;
 
+/* fast mode, DUTY = 0: Thigh = CCR Tpclk, Tlow = 2 CCR Tpclk */
+_Static_assert(STM32_APB1_HZ / (3u * STM32_I2C_HZ) >= 1u &&
+               STM32_APB1_HZ / (3u * (STM32_APB1_HZ / (3u * STM32_I2C_HZ))) <= STM32_I2C_HZ,
+               "I2C clock must not exceed 400 kHz");
+
 static void i2c_regs_init(void)
 {
     stm32_i2c_t *i = STM32_I2C1;

@@ -16,6 +16,9 @@
 
 #define PWM_ARR (STM32_SYSCLK_HZ / (2u * STM32_PWM_HZ)) /* TIM1 at 168 MHz, centre-aligned */
 #define PWM_MID (PWM_ARR / 2u)
+#define PWM_DTG ((STM32_DEADTIME_NS * (STM32_SYSCLK_HZ / 1000000u)) / 1000u)
+_Static_assert(PWM_ARR == 4200u && PWM_ARR <= 0xFFFFu, "TIM1 period");
+_Static_assert(PWM_DTG >= 1u && PWM_DTG <= 127u, "dead time must fit DTG[6:0] (DT = DTG x tDTS)");
 
 static uint8_t s_enabled;
 
@@ -52,8 +55,7 @@ hal_status_t stm32_motor_init(void)
     STM32_TIM1->CCER = STM32_TIM_CCER_CC1E | STM32_TIM_CCER_CC1NE |
                        STM32_TIM_CCER_CC2E | STM32_TIM_CCER_CC2NE;
     /* dead time: tDTS = 1/168 MHz = 5.95 ns; DTG[7] = 0 -> DT = DTG * tDTS */
-    const uint32_t dtg = (STM32_DEADTIME_NS * (STM32_SYSCLK_HZ / 1000000u)) / 1000u; /* 84 */
-    STM32_TIM1->BDTR = (dtg & STM32_TIM_BDTR_DTG_MASK) | STM32_TIM_BDTR_OSSI | STM32_TIM_BDTR_OSSR |
+    STM32_TIM1->BDTR = (PWM_DTG & STM32_TIM_BDTR_DTG_MASK)  /* 84 x 5.95 ns = 500 ns */ | STM32_TIM_BDTR_OSSI | STM32_TIM_BDTR_OSSR |
                        STM32_TIM_BDTR_BKE;   /* BKP = 0: break active low; MOE = 0 */
     STM32_TIM1->EGR = STM32_TIM_EGR_UG;
     STM32_TIM1->SR = 0u;
