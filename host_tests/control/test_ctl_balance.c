@@ -1,0 +1,215 @@
+/* Unit tests of the balance law (control/ctl_balance.h). */
+#include <math.h>
+#include <string.h>
+
+#include "check.h"
+#include "ctl_balance.h"
+
+static const float DT = 0.002f;
+
+static ctl_balance_input_t inp(float pitch, float rate)
+{
+    ctl_balance_input_t in = {pitch, rate, 0.0f, 0.0f, 0.0f};
+    return in;
+}
+
+static void test_settings(void)
+{
+    ctl_balance_settings_t s;
+    ctl_balance_t c;
+    ctl_balance_settings_default(&s);
+    CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+    CHECK(ctl_balance_init(&c, &s, 1.0f) == CTL_E_SETTINGS);      /* dt too long */
+    CHECK(ctl_balance_init(&c, &s, NAN) == CTL_E_SETTINGS);
+    ctl_balance_settings_t b = s;
+    b.kp = NAN;
+    CHECK(ctl_balance_init(&c, &b, DT) == CTL_E_SETTINGS);
+    b = s;
+    b.duty_max = 0.0f;
+    CHECK(ctl_balance_init(&c, &b, DT) == CTL_E_SETTINGS);
+    b = s;
+    b.torque_per_duty = -1.0f;
+    CHECK(ctl_balance_init(&c, &b, DT) == CTL_E_SETTINGS);
+    b = s;
+    b.speed_model = 7u;
+    CHECK(ctl_balance_init(&c, &b, DT) == CTL_E_SETTINGS);
+    /* ctl_balance_set keeps the old settings on a bad value */
+    b = s;
+    b.kd = INFINITY;
+    CHECK(ctl_balance_set(&c, &b) == CTL_E_SETTINGS);
+    CHECK(c.s.kd == s.kd);
+}
+
+/* PD: sign and magnitude from kp, kd; the D term is the rate input, not a
+ * differentiated pitch (a pitch step with zero rate gives kp only). */
+static void test_pd(void)
+{
+    ctl_balance_settings_t s;
+    ctl_balance_t c;
+    ctl_balance_output_t o;
+    ctl_balance_settings_default(&s);
+    s.speed_kp = s.speed_ki = 0.0f;
+    s.slew_per_s = 1e6f;
+    CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+
+    ctl_balance_input_t in = inp(0.01f, 0.0f);
+    ctl_balance_step(&c, &in, &o);
+    float expect = 0.5f * s.kp * 0.01f / s.torque_per_duty;
+    CHECK_MSG(fabsf(o.duty[0] - expect) < 1e-5f && fabsf(o.duty[1] - expect) < 1e-5f, "duty %g expect %g",
+              (double)o.duty[0], (double)expect);
+    CHECK(o.duty[0] > 0.0f); /* leaning forward -> drive forward */
+
+    /* pitch jumps, rate stays 0: no derivative kick */
+    in = inp(0.03f, 0.0f);
+    ctl_balance_step(&c, &in, &o);
+    expect = 0.5f * s.kp * 0.03f / s.torque_per_duty;
+    CHECK_MSG(fabsf(o.duty[0] - expect) < 1e-5f, "duty %g expect %g", (double)o.duty[0], (double)expect);
+
+    /* rate alone: kd */
+    ctl_balance_reset(&c);
+    in = inp(0.0f, 0.2f);
+    ctl_balance_step(&c, &in, &o);
+    expect = 0.5f * s.kd * 0.2f / s.torque_per_duty;
+    CHECK_MSG(fabsf(o.duty[0] - expect) < 1e-5f, "duty %g expect %g", (double)o.duty[0], (double)expect);
+
+    /* lean set-point: tau = kp (pitch - sp) + kff sp; at pitch = sp only kff acts */
+    ctl_balance_reset(&c);
+    in = inp(0.05f, 0.0f);
+    in.lean_cmd = 0.05f;
+    ctl_balance_step(&c, &in, &o);
+    expect = 0.5f * s.kff * 0.05f / s.torque_per_duty;
+    CHECK_MSG(fabsf(o.duty[0] - expect) < 1e-5f, "duty %g expect %g", (double)o.duty[0], (double)expect);
+    CHECK(fabsf(o.pitch_setpoint - 0.05f) < 1e-6f);
+    /* lean is clamped to lean_max */
+    in.lean_cmd = 1.0f;
+    ctl_balance_step(&c, &in, &o);
+    CHECK(fabsf(o.pitch_setpoint - s.lean_max) < 1e-6f);
+}
+
+static void test_saturation_slew(void)
+{
+    ctl_balance_settings_t s;
+    ctl_balance_t c;
+    ctl_balance_output_t o;
+    ctl_balance_settings_default(&s);
+    s.slew_per_s = 10.0f; /* 0.02 per step */
+    CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+    ctl_balance_input_t in = inp(0.5f, 0.0f); /* demand far beyond duty_max */
+    float prev = 0.0f;
+    int sat_seen = 0, slew_seen = 0;
+    for (int k = 0; k < 200; k++) {
+        uint32_t f = ctl_balance_step(&c, &in, &o);
+        CHECK(o.duty[0] - prev <= 0.02f + 1e-6f);
+        CHECK(fabsf(o.duty[0]) <= s.duty_max + 1e-6f && fabsf(o.duty[1]) <= s.duty_max + 1e-6f);
+        sat_seen |= (f & CTL_OUT_SATURATED) != 0u;
+        slew_seen |= (f & CTL_OUT_SLEW) != 0u;
+        prev = o.duty[0];
+    }
+    CHECK(sat_seen && slew_seen);
+    CHECK(fabsf(o.duty[0] - s.duty_max) < 1e-6f); /* reached the limit, not beyond */
+    /* negative side */
+    in = inp(-0.5f, 0.0f);
+    for (int k = 0; k < 400; k++) ctl_balance_step(&c, &in, &o);
+    CHECK(fabsf(o.duty[0] + s.duty_max) < 1e-6f);
+}
+
+static void test_steering(void)
+{
+    ctl_balance_settings_t s;
+    ctl_balance_t c;
+    ctl_balance_output_t o;
+    ctl_balance_settings_default(&s);
+    s.slew_per_s = 1e6f;
+    s.speed_kp = s.speed_ki = 0.0f;
+    CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+    ctl_balance_input_t in = inp(0.0f, 0.0f);
+    in.yaw_rate_cmd = 0.5f; /* turn left (CCW): right wheel faster */
+    ctl_balance_step(&c, &in, &o);
+    CHECK(o.duty[1] > 0.0f && o.duty[0] < 0.0f);
+    CHECK(fabsf(o.duty[1] - s.yaw_kp * 0.5f / s.torque_per_duty) < 1e-5f);
+    /* measured yaw rate equal to the command: no differential */
+    in.yaw_rate = 0.5f;
+    ctl_balance_step(&c, &in, &o);
+    CHECK(fabsf(o.duty[1] - o.duty[0]) < 1e-6f);
+    /* balance has priority: at saturation there is no room for steering */
+    in = inp(0.5f, 0.0f);
+    in.yaw_rate_cmd = 2.0f;
+    ctl_balance_step(&c, &in, &o);
+    CHECK(fabsf(o.duty[0] - s.duty_max) < 1e-6f && fabsf(o.duty[1] - s.duty_max) < 1e-6f);
+}
+
+/* Speed loop: a sustained forward torque means forward speed; the trim
+ * leans back (negative), bounded by trim_max; anti-windup freezes the
+ * integral while saturated. */
+static void test_speed_loop(void)
+{
+    ctl_balance_settings_t s;
+    ctl_balance_t c;
+    ctl_balance_output_t o;
+    ctl_balance_settings_default(&s);
+    CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+    ctl_balance_input_t in = inp(0.01f, 0.0f); /* forward lean held: forward torque */
+    for (int k = 0; k < 500; k++) ctl_balance_step(&c, &in, &o);
+    CHECK(o.speed_est > 0.05f);
+    CHECK(o.pitch_setpoint < 0.0f);
+    for (int k = 0; k < 20000; k++) ctl_balance_step(&c, &in, &o);
+    CHECK(o.pitch_setpoint >= -s.trim_max - 1e-6f);
+    CHECK(fabsf(o.speed_est) <= s.speed_max + 1e-6f);
+    /* saturated output: integral frozen */
+    ctl_balance_reset(&c);
+    in = inp(0.6f, 0.0f);
+    for (int k = 0; k < 100; k++) ctl_balance_step(&c, &in, &o);
+    float i1 = c.speed_int;
+    for (int k = 0; k < 100; k++) ctl_balance_step(&c, &in, &o);
+    CHECK(o.flags & CTL_OUT_SATURATED);
+    CHECK(c.speed_int == i1);
+    /* every speed model gives the same sign */
+    for (uint32_t m = 0; m <= 2u; m++) {
+        s.speed_model = m;
+        CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+        in = inp(0.01f, 0.0f);
+        for (int k = 0; k < 500; k++) ctl_balance_step(&c, &in, &o);
+        CHECK_MSG(o.speed_est != 0.0f, "model %u", (unsigned)m);
+    }
+}
+
+static void test_nonfinite(void)
+{
+    ctl_balance_settings_t s;
+    ctl_balance_t c;
+    ctl_balance_output_t o;
+    ctl_balance_settings_default(&s);
+    CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+    ctl_balance_input_t in = inp(0.05f, 0.1f);
+    for (int k = 0; k < 50; k++) ctl_balance_step(&c, &in, &o);
+    CHECK(o.duty[0] != 0.0f);
+    const float bad[] = {NAN, INFINITY, -INFINITY};
+    for (int b = 0; b < 3; b++) {
+        for (int field = 0; field < 5; field++) {
+            ctl_balance_input_t x = inp(0.05f, 0.1f);
+            float *p = field == 0 ? &x.pitch : field == 1 ? &x.pitch_rate : field == 2 ? &x.yaw_rate
+                     : field == 3 ? &x.lean_cmd : &x.yaw_rate_cmd;
+            *p = bad[b];
+            uint32_t f = ctl_balance_step(&c, &x, &o);
+            CHECK(f & CTL_OUT_NONFINITE);
+            CHECK(o.duty[0] == 0.0f && o.duty[1] == 0.0f);
+            CHECK(ctl_finite(o.speed_est) && ctl_finite(o.pitch_setpoint));
+        }
+    }
+    /* huge-but-finite inputs never overflow into a non-finite duty */
+    in = inp(3e38f, 3e38f);
+    ctl_balance_step(&c, &in, &o);
+    CHECK(ctl_finite(o.duty[0]) && ctl_finite(o.duty[1]));
+    CHECK(!ctl_finite(NAN) && !ctl_finite(INFINITY) && ctl_finite(0.0f) && ctl_finite(-3e38f));
+}
+
+int main(void)
+{
+    test_settings();
+    test_pd();
+    test_saturation_slew();
+    test_steering();
+    test_speed_loop();
+    test_nonfinite();
+    CHECK_DONE();
+}
