@@ -27,3 +27,11 @@ if(TARGET upright-replay)
             $<TARGET_FILE:canmon_ride_to_can> $<TARGET_FILE:upright-replay> ${CMAKE_CURRENT_BINARY_DIR}/work_ride)
   set_tests_properties(canmon_ride_replays_through_core PROPERTIES LABELS "unit;replay")
 endif()
+
+# Real kernel (label vm): the live SocketCAN path under a 6300-frame burst.
+if(TARGET upright-canmon-static AND EXISTS ${PROJECT_SOURCE_DIR}/host_tests/vm/vm-run-test)
+  add_test(NAME canmon_vm_burst
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm-canmon-burst $<TARGET_FILE:canmon_gen_log> $<TARGET_FILE:upright-canmon>
+            $<TARGET_FILE:upright-canmon-static> ${CMAKE_CURRENT_BINARY_DIR}/work_vm_burst)
+  set_tests_properties(canmon_vm_burst PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 60 RESOURCE_LOCK upright_vm)
+endif()

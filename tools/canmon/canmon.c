@@ -11,7 +11,8 @@
  * Options: --base-id ID, --csv FILE (decoded signals), --log FILE (raw
  * frames in candump -L format), --to-trace FILE (IMU trace for
  * upright-replay from the raw-IMU frames), --duration S (live: stop after S
- * seconds), --table / --no-table, --quiet (no summary).
+ * seconds), --idle-exit S (live: stop when no frame came for S seconds
+ * after the first one), --rcvbuf BYTES (default 8 MB, 0 = kernel default), --table / --no-table, --quiet (no summary).
  *
  * It counts lost frames (rolling-counter gaps), duplicated counters, bad
  * frames (wrong length, unknown id in the block, RTR, malformed log lines,
@@ -96,6 +97,7 @@ static void die_usage(const char *fmt, ...)
     vfprintf(stderr, fmt, ap);
     fprintf(stderr, "\nusage: upright-canmon IFACE | --replay LOG | --from-csv CSV | --encode MSG SIG=V...\n"
                     "       [--base-id ID] [--csv FILE] [--log FILE] [--to-trace FILE] [--duration S]\n"
+                    "       [--idle-exit S]"
                     "       [--table|--no-table] [--quiet]   (see tools/canmon/README.md)\n");
     va_end(ap);
     exit(2);
@@ -501,6 +503,7 @@ static int run_replay(mon_t *mo, const char *path, int table)
 }
 
 /* --------------------------------------------------------------- live */
+static int g_rcvbuf = 8 * 1024 * 1024; /* --rcvbuf; 0 = kernel default */
 static int open_can(const char *ifname, int quiet_info);
 
 /* Sends the frames of a candump -L log to IFACE, paced by the log's
@@ -586,9 +589,11 @@ static int open_can(const char *ifname, int quiet_info)
     }
     can_err_mask_t em = CAN_ERR_MASK;
     setsockopt(s, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &em, sizeof em);
-    int rcv = 8 * 1024 * 1024;
-    if (setsockopt(s, SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) < 0) {
-        setsockopt(s, SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
+    int rcv = g_rcvbuf;
+    if (rcv > 0 && setsockopt(s, SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) < 0) {
+        if (setsockopt(s, SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv) < 0) {
+            fprintf(stderr, "upright-canmon: warning: SO_RCVBUF: %s\n", strerror(errno));
+        }
     }
     int got = 0;
     socklen_t gl = sizeof got;
@@ -611,17 +616,16 @@ static int open_can(const char *ifname, int quiet_info)
     return s;
 }
 
-static int run_live(mon_t *mo, const char *ifname, double duration, int table)
+static int run_live(mon_t *mo, const char *ifname, double duration, double idle_exit, int table)
 {
     int s = open_can(ifname, table);
     if (s < 0) return 1;
-    double start = now_s(), last_draw = 0.0;
-    uint32_t ovfl_base = 0;
-    int ovfl_init = 0;
+    double start = now_s(), last_draw = 0.0, last_rx = start;
     if (table) draw_table(mo, 1);
     while (!g_stop) {
         double t_now = now_s();
         if (duration > 0.0 && t_now - start >= duration) break;
+        if (idle_exit > 0.0 && mo->frames > 0 && t_now - last_rx >= idle_exit) break;
         struct pollfd pfd = { s, POLLIN, 0 };
         int pr = poll(&pfd, 1, 100);
         if (pr < 0 && errno != EINTR) {
@@ -656,8 +660,8 @@ static int run_live(mon_t *mo, const char *ifname, double duration, int table)
                 } else if (c->cmsg_type == SO_RXQ_OVFL) {
                     uint32_t dropped;
                     memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
-                    if (!ovfl_init) { ovfl_base = dropped; ovfl_init = 1; }
-                    mo->rx_overflow = (uint64_t)(dropped - ovfl_base);
+                    /* the socket's drop counter since it was opened (sk_drops), as of this frame */
+                    mo->rx_overflow = dropped;
                 }
             }
             if ((size_t)nr != sizeof cf || cf.can_dlc > 8) { /* CAN FD or short read */
@@ -666,6 +670,7 @@ static int run_live(mon_t *mo, const char *ifname, double duration, int table)
                 continue;
             }
             on_frame(mo, t, cf.can_id, cf.can_dlc, cf.data);
+            last_rx = now_s();
         }
         t_now = now_s();
         mo->now = t_now;
@@ -826,7 +831,7 @@ int main(int argc, char **argv)
     const char *iface = NULL, *replay = NULL, *from_csv = NULL, *csv = NULL, *log = NULL, *trace = NULL;
     const char *play = NULL;
     int fast = 0;
-    double duration = 0.0;
+    double duration = 0.0, idle_exit = 0.0;
     int table = -1, quiet = 0;
     mo.base = TLM_BASE_ID_DEFAULT;
     mo.last_trace_seq = -1;
@@ -845,6 +850,17 @@ int main(int argc, char **argv)
             const char *v = NEXT();
             duration = strtod(v, &e);
             if (*e || !(duration > 0.0)) die_usage("bad --duration '%s'", v);
+        } else if (strcmp(a, "--rcvbuf") == 0) {
+            char *e;
+            const char *v = NEXT();
+            long b = strtol(v, &e, 0);
+            if (*e || b < 0 || b > 256L * 1024 * 1024) die_usage("bad --rcvbuf '%s'", v);
+            g_rcvbuf = (int)b;
+        } else if (strcmp(a, "--idle-exit") == 0) {
+            char *e;
+            const char *v = NEXT();
+            idle_exit = strtod(v, &e);
+            if (*e || !(idle_exit > 0.0)) die_usage("bad --idle-exit '%s'", v);
         } else if (strcmp(a, "--base-id") == 0) {
             char *e;
             const char *v = NEXT();
@@ -884,7 +900,7 @@ int main(int argc, char **argv)
     int rc;
     if (from_csv) rc = run_from_csv(&mo, from_csv);
     else if (replay) rc = run_replay(&mo, replay, table == 1);
-    else rc = run_live(&mo, iface, duration, table < 0 ? isatty(1) : table);
+    else rc = run_live(&mo, iface, duration, idle_exit, table < 0 ? isatty(1) : table);
     if (table == 1 || (table < 0 && iface && isatty(1))) printf("\n");
     if (mo.csv && fclose(mo.csv) != 0) rc = 1;
     if (mo.log && fclose(mo.log) != 0) rc = 1;
