@@ -267,6 +267,7 @@ int main(void)
         st = fw_app_step(&s_app);
         const uint32_t d = stm32_cycles() - t0 - ovh;
         if (st == HAL_E_EOF) break;
+        if (st != HAL_OK) fail("fw_app_step failed", 3u);
         stat_add(&st_step, d);
         stat_add(&st_core, d - s_px.read_cyc - s_hook_cyc);
         stat_add(&st_snap, fw_app_snapshot(&s_app)->step_cycles);
