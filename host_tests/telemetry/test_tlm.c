@@ -525,6 +525,67 @@ static void test_burst_and_txfull(void)
     CHECK(T.st.tx_frames == 10 && T.st.tx_dropped > 200);
 }
 
+/* Random frames: every frame is accounted for exactly once (accepted,
+ * refused, ignored or conflict), and only well-formed command frames reach
+ * the application: an arm request only from 0x101, length 2, ArmAction 1. */
+static void test_random_frames(void)
+{
+    setup(500, 0x100);
+    fw_snapshot_t s = snap0();
+    uint32_t rng = 99u;
+    int want_arm = 0, want_stop = 0;
+    for (int i = 0; i < 20000; i++) {
+        uint8_t d[8];
+        for (int b = 0; b < 8; b++) { rng = rng * 1103515245u + 12345u; d[b] = (uint8_t)(rng >> 16); }
+        rng = rng * 1103515245u + 12345u;
+        uint32_t id = 0x0F0u + ((rng >> 16) % 0x50u);     /* around our block */
+        if ((rng >> 8) % 7u == 0u) id |= HAL_CAN_EFF;
+        uint8_t len = (uint8_t)((rng >> 4) % 10u);         /* 0..9 */
+        if (i % 3 == 0) d[0] = (uint8_t)(i % 4);            /* some plausible ArmAction / ParamOp values */
+        if (i % 5 == 0) d[0] = TLM_STOP_KEY;
+        if (id == 0x101u && len == 2u && d[0] == 1u) want_arm++;
+        if (id == 0x100u && len == 2u && d[0] == TLM_STOP_KEY) want_stop++;
+        push_rx(&can_ctx, id, len, d);
+        if (i % 8 == 7) run(1, &s, NULL);
+        if (can_ctx.ntx > QN - 100) can_ctx.ntx = 0;
+    }
+    run(10, &s, NULL);
+    const tlm_stats_t *st = tlm_stats(&T);
+    printf("random frames: %u read, %u accepted, %u refused, %u ignored, %u conflicts, %d commands (%d arm requests expected)\n",
+           st->rx_frames, st->cmds_accepted, st->refused, st->rx_ignored, st->rx_conflict, app.ncmd, want_arm);
+    CHECK(st->rx_frames == 20000u);
+    CHECK(st->rx_frames == st->cmds_accepted + st->refused + st->rx_ignored + st->rx_conflict);
+    CHECK(want_arm > 0 && want_stop > 0);
+    CHECK(app.ncmd >= want_arm + want_stop);
+}
+
+static int arm_count;
+static void m_cmd_count(void *ctx, fw_command_t c) { (void)ctx; if (c == FW_CMD_ARM_REQUEST) arm_count++; }
+
+static void test_only_valid_arm(void)
+{
+    setup(500, 0x100);
+    T.ops.command = m_cmd_count;
+    arm_count = 0;
+    fw_snapshot_t s = snap0();
+    uint32_t rng = 7u;
+    int want = 0;
+    for (int i = 0; i < 20000; i++) {
+        uint8_t d[8];
+        for (int b = 0; b < 8; b++) { rng = rng * 1103515245u + 12345u; d[b] = (uint8_t)(rng >> 16); }
+        rng = rng * 1103515245u + 12345u;
+        uint32_t id = 0x100u + ((rng >> 16) % 4u);
+        uint8_t len = (uint8_t)((rng >> 4) % 9u);
+        d[0] = (uint8_t)((rng >> 9) % 4u);
+        if (id == 0x101u && len == 2u && d[0] == 1u) want++;
+        push_rx(&can_ctx, id, len, d);
+        run(1, &s, NULL);
+        if (can_ctx.ntx > QN - 100) can_ctx.ntx = 0;
+    }
+    printf("arm requests: %d passed on, %d valid frames\n", arm_count, want);
+    CHECK(want > 100 && arm_count == want);
+}
+
 int main(void)
 {
     test_config();
@@ -540,6 +601,8 @@ int main(void)
     test_stream_loss(TLM_LOSS_STOP);
     test_burst_and_txfull();
     test_imu_tap_hook();
+    test_random_frames();
+    test_only_valid_arm();
     printf("%s: %d checks, %d failed\n", fails ? "FAIL" : "OK", checks, fails);
     return fails ? 1 : 0;
 }
