@@ -53,18 +53,22 @@ static const tlm_sig_desc_t k_sigs[] = {
     /* 52 UPR_Heartbeat */
     U("FwMajor", 0, 8, 0.0f, 255.0f, ""), U("FwMinor", 8, 8, 0.0f, 255.0f, ""), U("FwPatch", 16, 8, 0.0f, 255.0f, ""),
     CNT(24), US("Uptime", 32, 32, 0.01f, 0.0f, 42949672.95f, "s"),
-    /* 57 UPR_ImuTime */
+    /* 57 UPR_CanHealth */
+    U("TxDropped", 0, 16, 0.0f, 65535.0f, ""), U("RxOverflows", 16, 16, 0.0f, 65535.0f, ""),
+    U("Tec", 32, 8, 0.0f, 255.0f, ""), U("Rec", 40, 8, 0.0f, 255.0f, ""), FLAG("BusOff", 48),
+    FLAG("ErrorPassive", 49), CNT(52), U("ErrorFrames", 56, 8, 0.0f, 255.0f, ""),
+    /* 65 UPR_ImuTime */
     U("TimeUs", 0, 32, 0.0f, 4294967295.0f, "us"), U("Seq", 32, 12, 0.0f, 4095.0f, ""), CNT(44), FLAG("MagValid", 48),
-    /* 61 UPR_ImuGyro */
+    /* 69 UPR_ImuGyro */
     S("GyrX", 0, 16, 0.001f, -32.768f, 32.767f, "rad/s"), S("GyrY", 16, 16, 0.001f, -32.768f, 32.767f, "rad/s"),
     S("GyrZ", 32, 16, 0.001f, -32.768f, 32.767f, "rad/s"), U("Seq", 48, 12, 0.0f, 4095.0f, ""), CNT(60),
-    /* 66 UPR_ImuAcc */
+    /* 74 UPR_ImuAcc */
     S("AccX", 0, 16, 0.005f, -163.84f, 163.835f, "m/s^2"), S("AccY", 16, 16, 0.005f, -163.84f, 163.835f, "m/s^2"),
     S("AccZ", 32, 16, 0.005f, -163.84f, 163.835f, "m/s^2"), U("Seq", 48, 12, 0.0f, 4095.0f, ""), CNT(60),
-    /* 71 UPR_ImuMag */
+    /* 79 UPR_ImuMag */
     S("MagX", 0, 16, 0.02f, -655.36f, 655.34f, "uT"), S("MagY", 16, 16, 0.02f, -655.36f, 655.34f, "uT"),
     S("MagZ", 32, 16, 0.02f, -655.36f, 655.34f, "uT"), U("Seq", 48, 12, 0.0f, 4095.0f, ""), CNT(60),
-    /* 76 */
+    /* 84 */
 };
 
 #define TO TLM_DIR_TO_VEHICLE
@@ -83,10 +87,11 @@ static const tlm_msg_desc_t k_msgs[] = {
     { "UPR_FusionStatus", TLM_OFF_FUSION, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 36, 12, 8 },
     { "UPR_LoopHealth", TLM_OFF_LOOP, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 48, 4, 3 },
     { "UPR_Heartbeat", TLM_OFF_HEARTBEAT, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 52, 5, 3 },
-    { "UPR_ImuTime", TLM_OFF_IMU_TIME, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 57, 4, 2 },
-    { "UPR_ImuGyro", TLM_OFF_IMU_GYRO, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 61, 5, 4 },
-    { "UPR_ImuAcc", TLM_OFF_IMU_ACC, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 66, 5, 4 },
-    { "UPR_ImuMag", TLM_OFF_IMU_MAG, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 71, 5, 4 },
+    { "UPR_CanHealth", TLM_OFF_CAN_HEALTH, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 57, 8, 6 },
+    { "UPR_ImuTime", TLM_OFF_IMU_TIME, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 65, 4, 2 },
+    { "UPR_ImuGyro", TLM_OFF_IMU_GYRO, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 69, 5, 4 },
+    { "UPR_ImuAcc", TLM_OFF_IMU_ACC, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 74, 5, 4 },
+    { "UPR_ImuMag", TLM_OFF_IMU_MAG, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 79, 5, 4 },
 };
 #define N_MSGS (sizeof k_msgs / sizeof k_msgs[0])
 #define N_SIGS (sizeof k_sigs / sizeof k_sigs[0])
@@ -360,6 +365,19 @@ int tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s,
         sig_put_r(m, 1, FW_VERSION_MINOR, d);
         sig_put_r(m, 2, FW_VERSION_PATCH, d);
         sig_put_r(m, 4, (uint32_t)(centi > 0xFFFFFFFFu ? 0xFFFFFFFFu : centi), d);
+        break;
+    }
+    case TLM_OFF_CAN_HEALTH: {
+        hal_can_status_t cs;
+        memset(&cs, 0, sizeof cs);
+        if (t->can && t->can->status) (void)t->can->status(t->can->ctx, &cs);
+        sig_put_r(m, 0, sat(t->st.tx_dropped, 0xFFFFu), d);
+        sig_put_r(m, 1, sat(cs.rx_overflows, 0xFFFFu), d);
+        sig_put_r(m, 2, cs.tec, d);
+        sig_put_r(m, 3, cs.rec, d);
+        sig_put_r(m, 4, cs.bus_off ? 1u : 0u, d);
+        sig_put_r(m, 5, cs.error_passive ? 1u : 0u, d);
+        sig_put_r(m, 7, sat(cs.error_frames, 0xFFu), d);
         break;
     }
     case TLM_OFF_IMU_TIME:

@@ -74,6 +74,7 @@ extern "C" {
 #define TLM_OFF_FUSION      0x13u
 #define TLM_OFF_LOOP        0x14u
 #define TLM_OFF_HEARTBEAT   0x15u
+#define TLM_OFF_CAN_HEALTH  0x16u
 #define TLM_OFF_IMU_TIME    0x18u
 #define TLM_OFF_IMU_GYRO    0x19u
 #define TLM_OFF_IMU_ACC     0x1Au

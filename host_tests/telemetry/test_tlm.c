@@ -33,7 +33,8 @@ static hal_status_t f_recv(void *ctx, hal_can_frame_t *f)
     *f = c->rx[c->rx_head++ % QN];
     return HAL_OK;
 }
-static hal_status_t f_status(void *ctx, hal_can_status_t *st) { (void)ctx; memset(st, 0, sizeof *st); return HAL_OK; }
+static hal_can_status_t fake_status;
+static hal_status_t f_status(void *ctx, hal_can_status_t *st) { (void)ctx; *st = fake_status; return HAL_OK; }
 static void push_rx(fake_can_t *c, uint32_t id, uint8_t len, const uint8_t *d)
 {
     hal_can_frame_t f;
@@ -175,6 +176,7 @@ static void test_schedule(uint32_t rate)
     CHECK(count_off(0x100, TLM_OFF_LOOP, 0) == 100u);
     CHECK(count_off(0x100, TLM_OFF_SUPERVISOR, 0) == 100u);
     CHECK(count_off(0x100, TLM_OFF_HEARTBEAT, 0) == 10u);
+    CHECK(count_off(0x100, TLM_OFF_CAN_HEALTH, 0) == 10u);
     CHECK(count_off(0x100, TLM_OFF_IMU_GYRO, 0) == 0u); /* off by default */
     CHECK(count_off(0x100, TLM_OFF_ERROR, 0) == 0u);
     if (rate >= 500) CHECK(max_per_step <= 2u); /* staggered */
@@ -231,6 +233,15 @@ static void test_pack_roundtrip(void)
     CHECK(fabsf(sig(&f, "Uptime") - 123456.0f / 500.0f) < 0.011f);
     CHECK(tlm_pack(&T, TLM_OFF_SUPERVISOR, &s, NULL, 0, &f) == 0);
     CHECK(f.len == 3 && sig(&f, "SupState") == 2.0f && sig(&f, "MotorsEnabled") == 1.0f);
+    fake_status.tec = 97; fake_status.rec = 3; fake_status.bus_off = 1; fake_status.rx_overflows = 70000;
+    fake_status.error_frames = 12;
+    T.st.tx_dropped = 5;
+    CHECK(tlm_pack(&T, TLM_OFF_CAN_HEALTH, &s, NULL, 2, &f) == 0);
+    CHECK(sig(&f, "Tec") == 97.0f && sig(&f, "Rec") == 3.0f && sig(&f, "BusOff") == 1.0f && sig(&f, "ErrorPassive") == 0.0f);
+    CHECK(sig(&f, "RxOverflows") == 65535.0f && sig(&f, "ErrorFrames") == 12.0f && sig(&f, "TxDropped") == 5.0f);
+    CHECK(sig(&f, "Counter") == 2.0f);
+    memset(&fake_status, 0, sizeof fake_status);
+    T.st.tx_dropped = 0;
     CHECK(tlm_pack(&T, TLM_OFF_CMD_STOP, &s, NULL, 0, &f) == -1);  /* not telemetry */
     CHECK(tlm_pack(&T, TLM_OFF_IMU_GYRO, &s, NULL, 0, &f) == -1);  /* no sample */
     /* saturation and NaN */
