@@ -86,6 +86,16 @@ def compare(table, db):
                     errs.append(f"{sn}: {what}: DBC {dv} C {cv}")
             if s.start_bit + s.size > 8 * f.size:
                 errs.append(f"{sn}: outside the {f.size}-byte frame")
+        # no two signals share a bit, in the DBC or in C (cantools refuses overlaps)
+        for side, sigs in (("DBC", [(s.name, s.start_bit, s.size) for s in f.signals]),
+                           ("C", [(c["name"], c["start"], c["len"]) for c in m["signals"]])):
+            used = {}
+            for sn_, st_, ln_ in sigs:
+                for b in range(st_, st_ + ln_):
+                    if b in used:
+                        errs.append(f"{name}: {side}: {sn_} overlaps {used[b]} at bit {b}")
+                        break
+                    used[b] = sn_
         # cross-decode the C test frame with canmatrix
         data = bytes.fromhex(m["test_frame"])
         if len(data) != f.size:
@@ -129,6 +139,7 @@ MUTATIONS = [  # (description, regex, replacement) applied once to the DBC text
     ("added signal", r"( SG_ MagValid [^\n]*\n)", r'\1 SG_ Extra : 49|2@1+ (1,0) [0|3] "" Host\n'),
     ("renamed message", r"UPR_LoopHealth", "UPR_Loop"),
     ("base id", r'BA_ "UprBaseId" 256;', 'BA_ "UprBaseId" 288;'),
+    ("start bit into a neighbour", r"SG_ Counter : 52\|4", "SG_ Counter : 50|4"),
     ("value table", r'3 "STOPPED" 4 "FAULT"', '3 "FAULT" 4 "STOPPED"'),
     ("value removed", r'11 "disarm" 12 "eof" ;', '11 "disarm" ;'),
 ]
