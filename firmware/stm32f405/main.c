@@ -6,11 +6,15 @@
  * Emulation build. Arguments come from semihosting SYS_GET_CMDLINE
  * (QEMU -semihosting-config arg=...):
  *     upright IN.upti OUT.upto [--rate HZ | --rate-bits 0xXXXXXXXX] [--6d] [--arm]
+ *             [--snap-out FILE]
  *     upright --selftest-fault
  * --arm sends FW_CMD_ARM_REQUEST whenever the supervisor is disarmed, so
  * the balance control runs (and is measured) once the supervisor's own
  * arming conditions hold; --selftest-fault enables the motors and loads
  * from unmapped memory: the HardFault handler must turn them off and exit 3.
+ * --snap-out writes per step the supervisor state, stop reason, motor
+ * enable and commanded duties (16-byte records, see snap_put), to compare
+ * the whole step, not only the fusion, with a host run.
  * --rate takes whole Hz; --rate-bits the IEEE-754 bits of the float rate,
  * which tools/run-qemu computes as (float)strtod(R), the conversion
  * upright-replay applies to its --rate R (no strtod here: newlib's needs a
@@ -160,6 +164,36 @@ static void fail(const char *msg, uint32_t code)
     stm32_sh_exit(code);
 }
 
+/* --snap-out: per step the step's decisions, 16-byte little-endian records
+ * (uint32 t_us, uint8 supervisor state, stop reason, motors enabled, 0,
+ * float duty[2] as commanded); no header. */
+static struct {
+    int32_t h;
+    uint8_t on;
+    uint32_t n;
+    uint8_t buf[64 * 16];
+} s_snap;
+
+static int snap_flush(void)
+{
+    const uint32_t len = s_snap.n * 16u;
+    s_snap.n = 0u;
+    return len == 0u || stm32_sh_write(s_snap.h, s_snap.buf, len) == 0;
+}
+
+static int snap_put(uint32_t t_us, const fw_snapshot_t *sn)
+{
+    uint8_t *p = s_snap.buf + s_snap.n * 16u;
+    memcpy(p, &t_us, 4);
+    p[4] = sn->sup_state;
+    p[5] = sn->stop_reason;
+    p[6] = sn->motors_enabled;
+    p[7] = 0u;
+    memcpy(p + 8, &sn->cmd[0], 4);
+    memcpy(p + 12, &sn->cmd[1], 4);
+    return ++s_snap.n < 64u || snap_flush();
+}
+
 /* Digits only, base 10 or 16 (optional 0x), no overflow. */
 static int parse_u32(const char *p, uint32_t base, uint32_t *out)
 {
@@ -217,6 +251,10 @@ int main(void)
             six_d = 1;
         } else if (strcmp(argv[k], "--arm") == 0) {
             arm = 1;
+        } else if (strcmp(argv[k], "--snap-out") == 0 && k + 1 < argc) {
+            s_snap.h = stm32_sh_open(argv[++k], STM32_SH_OPEN_W);
+            if (s_snap.h < 0) fail("--snap-out: cannot create the file", 1u);
+            s_snap.on = 1u;
         } else if (strcmp(argv[k], "--selftest-fault") == 0) {
             /* fault path check: a load from unmapped memory -> HardFault
              * handler -> motors off, message, exit status 3 */
@@ -227,10 +265,10 @@ int main(void)
         } else if (!out) {
             out = argv[k];
         } else {
-            fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm]", 2u);
+            fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm] [--snap-out F]", 2u);
         }
     }
-    if (!in || !out) fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm]", 2u);
+    if (!in || !out) fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm] [--snap-out F]", 2u);
 
     uint32_t count = 0u;
     if (stm32_emu_imu_open(in, &s_px.src, &count) != HAL_OK) stm32_sh_exit(2u);
@@ -285,6 +323,7 @@ int main(void)
         if (s_out_st != HAL_OK) break;
         const fw_snapshot_t *sn = fw_app_snapshot(&s_app);
         if (sn->motors_enabled) armed_steps++;
+        if (s_snap.on && !snap_put(s_px.last.t_us, sn)) fail("--snap-out: write failed", 1u);
         /* --arm: an operator asking to arm whenever the supervisor is disarmed;
          * it arms only when its own conditions hold, so control runs too */
         if (arm && sn->sup_state == CTL_SUP_DISARMED) {
@@ -297,6 +336,7 @@ int main(void)
     stm32_emu_motor_state(duty, &en, 0);
     if (en || duty[0] != 0.0f || duty[1] != 0.0f) fail("motors still enabled after the end of the trace", 3u);
     if (stm32_emu_out_close() != HAL_OK || s_out_st != HAL_OK) stm32_sh_exit(1u);
+    if (s_snap.on && (!snap_flush() || stm32_sh_close(s_snap.h) != 0)) fail("--snap-out: write failed", 1u);
 
     stm32_sh_puts("upright-emu: samples ");
     put_u32(count);

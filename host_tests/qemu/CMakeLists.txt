@@ -12,6 +12,12 @@ if(NOT TARGET upright-replay OR NOT TARGET upright-trace2bin OR NOT TARGET uprig
   return()
 endif()
 
+# closed-loop simulated ride (vehicle + IMU model driving fw_app_step)
+if(TARGET upright_sim)
+  add_executable(upright-qemu-simtrace qemu_simtrace.c)
+  target_link_libraries(upright-qemu-simtrace PRIVATE upright_sim upright_warnings)
+endif()
+
 set(_py /usr/bin/python3)
 set(_t ${CMAKE_CURRENT_SOURCE_DIR}/qemu_test.py)
 set(_emu ${PROJECT_SOURCE_DIR}/build/stm32f405-qemu)
@@ -34,6 +40,12 @@ add_test(NAME qemu_broad21_6d_bitexact COMMAND ${_py} ${_t} replay ${_common} --
 add_test(NAME qemu_vehicle_sim_bitexact COMMAND ${_py} ${_t} vehicle ${_common})
 add_test(NAME qemu_corrupt_input_rejected COMMAND ${_py} ${_t} corrupt ${_common}
          ${_data}/broad_02_slow_rotation_excerpt.csv.gz)
+if(TARGET upright-qemu-simtrace)
+  add_test(NAME qemu_sim_closed_loop_bitexact COMMAND ${_py} ${_t} simloop ${_common}
+           $<TARGET_FILE:upright-qemu-simtrace>)
+  set_tests_properties(qemu_sim_closed_loop_bitexact PROPERTIES LABELS qemu FIXTURES_REQUIRED qemu_images
+                       TIMEOUT 60)
+endif()
 add_test(NAME qemu_hardfault_motors_off COMMAND ${_py} ${_t} fault ${_common})
 add_test(NAME qemu_budget_image COMMAND ${_py} ${_t} budget ${_common} image)
 add_test(NAME qemu_budget_fusion_control COMMAND ${_py} ${_t} budget ${_common} core)

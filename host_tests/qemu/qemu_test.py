@@ -4,6 +4,7 @@
   qemu_test.py build   --root R --emu-build D --board-build D
   qemu_test.py replay  --root R --host-bin B --emu-build D TRACE RATE [--6d]
   qemu_test.py vehicle --root R --host-bin B --emu-build D
+  qemu_test.py simloop --root R --host-bin B --emu-build D SIMTRACE_TOOL
   qemu_test.py corrupt --root R --host-bin B --emu-build D TRACE
   qemu_test.py fault   --root R --emu-build D
   qemu_test.py budget  --root R --board-build D [image|core]
@@ -20,6 +21,11 @@ vehicle  same on a simulated vehicle trace (make_vehicle_trace.py: balancing
          and the motors must be off at the end.
 fault    --selftest-fault: motors enabled, then a load from unmapped memory;
          the HardFault handler must turn the motors off and exit with 3.
+simloop  a closed-loop ride from the project's vehicle + IMU model driving
+         fw_app_step on the host (upright-qemu-simtrace) replayed on the
+         emulated MCU with --arm: fusion output equal to upright-replay, and
+         per step the supervisor state, stop reason, motor enable and the
+         commanded duties bit-for-bit equal to the host's.
 corrupt  an intact UPTI file runs (exit 0); the same file with one flipped
          record byte, a wrong magic, a wrong count, or truncated makes the
          image exit non-zero with its message on semihosting stderr and no
@@ -178,6 +184,41 @@ def cmd_corrupt(a):
     print("PASS: intact file runs; %d corruptions rejected with a message and non-zero exit" % len(cases))
 
 
+def cmd_simloop(a):
+    tool = a.args[0]
+    with tempfile.TemporaryDirectory(prefix="upright-sim-") as tmp:
+        trace, host_snap = os.path.join(tmp, "ride.csv"), os.path.join(tmp, "host_snap.csv")
+        r = run([tool, trace, host_snap])
+        print(r.stdout + r.stderr)
+        if r.returncode != 0:
+            fail("upright-qemu-simtrace failed")
+        emu_snap = os.path.join(tmp, "emu.snap")
+        out = os.path.join(tmp, "emu.csv")
+        cmd = [os.path.join(a.root, "tools/run-qemu"), trace, out, "--rate", "500", "--arm", "--compare",
+               "--snap-out", emu_snap, "--host-bin", a.host_bin, "--elf", elf_of(a.emu_build)]
+        r = run(cmd)
+        print(r.stdout + r.stderr)
+        if r.returncode != 0 or "bit-for-bit identical" not in r.stdout:
+            fail("fusion output of the emulated MCU differs from upright-replay on the simulated ride")
+        host = [l.split(",") for l in open(host_snap).read().splitlines()[1:]]
+        blob = open(emu_snap, "rb").read()
+        if len(blob) != 16 * len(host):
+            fail("%d host steps, %d emulated steps" % (len(host), len(blob) // 16))
+        balancing = 0
+        for i, h in enumerate(host):
+            t_us, state, reason, en, d0, d1 = struct.unpack_from("<IBBBxff", blob, 16 * i)
+            hb = [struct.unpack("<I", struct.pack("<f", float.fromhex(x)))[0] for x in h[4:6]]
+            eb = [struct.unpack("<I", struct.pack("<f", x))[0] for x in (d0, d1)]
+            if [t_us, state, reason, en] != [int(x) for x in h[:4]] or hb != eb:
+                fail("step %d differs: host %s, emulated t_us %d state %d reason %d enabled %d duty %r %r"
+                     % (i, h, t_us, state, reason, en, d0, d1))
+            balancing += state == 2
+        if balancing < len(host) // 2:
+            fail("the simulated vehicle balanced for only %d of %d steps" % (balancing, len(host)))
+    print("PASS: closed-loop ride, %d steps (%d balancing): supervisor state, stop reason, motor enable and "
+          "duties bit-for-bit equal on the emulated MCU and the host" % (len(host), balancing))
+
+
 def cmd_fault(a):
     r = run(["timeout", "30", "qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-monitor", "none",
              "-serial", "none", "-icount", "shift=0", "-semihosting-config",
@@ -202,7 +243,8 @@ def cmd_budget(a):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("mode", choices=["build", "replay", "vehicle", "corrupt", "fault", "budget"])
+    ap.add_argument("mode", choices=["build", "replay", "vehicle", "simloop", "corrupt", "fault",
+                                         "budget"])
     ap.add_argument("args", nargs="*")
     ap.add_argument("--root", required=True)
     ap.add_argument("--host-bin")
@@ -210,7 +252,7 @@ def main():
     ap.add_argument("--board-build")
     ap.add_argument("--6d", dest="six_d", action="store_true")
     a = ap.parse_intermixed_args()
-    {"build": cmd_build, "replay": cmd_replay, "vehicle": cmd_vehicle, "corrupt": cmd_corrupt, "fault": cmd_fault,
+    {"build": cmd_build, "replay": cmd_replay, "vehicle": cmd_vehicle, "corrupt": cmd_corrupt, "fault": cmd_fault, "simloop": cmd_simloop,
      "budget": cmd_budget}[a.mode](a)
 
 
