@@ -202,6 +202,8 @@ typedef struct hal_linux_wdog {
 
 void hal_linux_wdog_hal(hal_linux_wdog_t *w, const hal_linux_pwm_t *pwm, const hal_linux_gpio_t *gpio,
                         hal_watchdog_t *out);
+/* Orderly process exit only, after the motors were disabled: disarms it. */
+void hal_linux_wdog_shutdown(hal_linux_wdog_t *w);
 
 #ifdef __cplusplus
 }

@@ -214,3 +214,14 @@ void hal_linux_wdog_hal(hal_linux_wdog_t *w, const hal_linux_pwm_t *pwm, const h
     out->caused_reset = wdog_caused_reset;
     out->ctx = w;
 }
+
+void hal_linux_wdog_shutdown(hal_linux_wdog_t *w)
+{
+    if (w != NULL && w->started) {
+        struct itimerspec its;
+        memset(&its, 0, sizeof its);
+        timer_settime(wdog_timer, 0, &its, NULL);
+        w->started = 0;
+        wdog_active = NULL;
+    }
+}

@@ -18,6 +18,11 @@ if(NOT TARGET upright_hal_linux)
   set(UPRIGHT_LINUX_STATIC ON)
   add_subdirectory(${PROJECT_SOURCE_DIR}/hal/linux ${CMAKE_CURRENT_BINARY_DIR}/hal_linux)
 endif()
+# upright-linux itself (static) when this is not the linux build.
+if(NOT TARGET upright-linux AND TARGET upright_app AND TARGET upright_telemetry)
+  set(UPRIGHT_LINUX_STATIC ON)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/firmware/linux ${CMAKE_CURRENT_BINARY_DIR}/upright_linux)
+endif()
 
 # Guest binaries: static, plain C, firmware warning flags.
 add_executable(vm_selftest vm_selftest.c)
@@ -45,9 +50,33 @@ function(upright_vm_test name guest)
     TIMEOUT ${V_TIMEOUT} RESOURCE_LOCK upright_vm)
 endfunction()
 
+add_executable(vm_drdy_drive vm_drdy_drive.c)
+target_link_libraries(vm_drdy_drive PRIVATE upright_warnings)
+target_link_options(vm_drdy_drive PRIVATE -static)
+if(TARGET upright_telemetry)
+  add_executable(vm_compare vm_compare.c)
+  target_link_libraries(vm_compare PRIVATE upright_telemetry upright_warnings m)
+  target_link_options(vm_compare PRIVATE -static)
+endif()
+
 upright_vm_test(vm_smoke guest-smoke.sh TIMEOUT 40 BINS $<TARGET_FILE:vm_selftest>)
 upright_vm_test(vm_hal_linux guest-hal.sh TIMEOUT 60 BINS $<TARGET_FILE:test_hal_linux>)
 
 # The sysfs PWM backend on a folder needs no kernel: a plain unit test.
 add_test(NAME hal_linux_pwm_folder COMMAND test_hal_linux pwm ${CMAKE_CURRENT_BINARY_DIR}/pwmroot)
 set_tests_properties(hal_linux_pwm_folder PROPERTIES LABELS unit)
+
+# upright-linux --sim in the VM with upright-canmon, candump/cansend/cangen
+# and gpio-sim (needs H3's step + simulation and H5's telemetry + monitor).
+if(TARGET upright-linux AND TARGET upright-canmon AND TARGET vm_compare)
+  find_program(CANDUMP candump)
+  find_program(CANSEND cansend)
+  find_program(CANGEN cangen)
+  if(CANDUMP AND CANSEND AND CANGEN)
+    upright_vm_test(vm_linux_sim guest-linux.sh TIMEOUT 60 BINS $<TARGET_FILE:upright-linux>
+      $<TARGET_FILE:upright-canmon> $<TARGET_FILE:vm_compare> $<TARGET_FILE:vm_drdy_drive>
+      ${CANDUMP} ${CANSEND} ${CANGEN})
+  else()
+    message(WARNING "host_tests/vm: can-utils (candump, cansend, cangen) missing: vm_linux_sim not registered (tools/setup-deps)")
+  endif()
+endif()

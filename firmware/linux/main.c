@@ -1,0 +1,517 @@
+/*
+ * main.c — upright-linux: the Upright firmware on an embedded Linux board.
+ *
+ * Runs the same fw_app_step() as the MCU, once per tick of the real-time
+ * loop (hal/linux: SCHED_FIFO + mlockall when permitted, clock_nanosleep
+ * absolute deadlines, or the IMU data-ready GPIO edge), with CAN telemetry
+ * and commands (firmware/telemetry) on a SocketCAN interface, the GPIO lines
+ * through libgpiod v2, the ICM-20948 on i2c-dev and the motors on sysfs PWM
+ * — or, with --sim, the IMU and motors from the vehicle simulation
+ * (fw_linux_sim.h) while GPIO and CAN stay real.
+ *
+ * Everything is allocated statically; after start-up the loop makes no heap
+ * allocation. A fault, a signal (SIGINT/SIGTERM) or the end of --duration
+ * ends with the motors disabled. Exit status: 0 ok, 1 run-time failure
+ * (setup of a device), 2 bad command line.
+ * Figures at the end on stdout as key=value lines (steps, overruns, CAN...).
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "ctl_supervisor.h"
+#include "fw_app.h"
+#include "hal_linux.h"
+#include "icm20948.h"
+#include "tlm.h"
+#ifdef UPRIGHT_LINUX_SIM
+#include "fw_linux_sim.h"
+#endif
+
+typedef struct fw_linux_opts {
+    float rate_hz, duration_s, time_scale;
+    const char *can_if;
+    uint32_t can_base;
+    const char *gpio_chip;
+    int lines[HAL_GPIO_NUM_LINES];
+    uint8_t active_low[HAL_GPIO_NUM_LINES];
+    int drdy;
+    uint8_t drdy_falling;
+    uint32_t drdy_timeout_ms;
+    const char *i2c_dev;
+    uint16_t i2c_addr;
+    const char *pwm_root;
+    int pwm_chip, pwm_ch[4];
+    uint32_t pwm_period_ns;
+    int sim, arm, priority, mlock;
+    uint64_t seed;
+    const char *log_path;
+    uint32_t log_every;
+    uint32_t watchdog_ms;
+    int quiet;
+    int n_params;
+    uint16_t param_id[16];
+    float param_val[16];
+} fw_linux_opts_t;
+
+static fw_app_t app;
+static fw_config_t cfg;
+static tlm_t tlm;
+static hal_linux_can_t can;
+static hal_can_t can_if;
+static hal_linux_gpio_t gpio;
+static hal_gpio_t gpio_if;
+static hal_linux_i2c_t i2c;
+static hal_bus_t i2c_bus;
+static icm20948_t icm;
+static hal_imu_t imu_if;
+static hal_linux_pwm_t pwm;
+static hal_motor_t motor_if;
+static hal_linux_rt_t rt;
+static hal_clock_t rt_clock;
+static hal_linux_wdog_t wdog;
+static hal_watchdog_t wdog_if;
+static hal_board_t board;
+#ifdef UPRIGHT_LINUX_SIM
+static fw_linux_sim_t sim;
+#endif
+static FILE *log_file;
+static char log_buf[1 << 16];
+static uint32_t log_every = 1, log_rows;
+static volatile sig_atomic_t stop_requested;
+
+/* GPIO stand-in when --sim runs without a chip: outputs stored, inputs 0. */
+static int mem_lines[HAL_GPIO_NUM_LINES];
+static hal_status_t mem_gpio_write(void *ctx, hal_gpio_line_t l, int v)
+{
+    (void)ctx;
+    if ((int)l < 0 || l >= HAL_GPIO_NUM_LINES) return HAL_E_PARAM;
+    mem_lines[l] = v != 0;
+    return HAL_OK;
+}
+static hal_status_t mem_gpio_read(void *ctx, hal_gpio_line_t l, int *v)
+{
+    (void)ctx;
+    if ((int)l < 0 || l >= HAL_GPIO_NUM_LINES || v == NULL) return HAL_E_PARAM;
+    *v = (l == HAL_GPIO_MOTOR_FAULT || l == HAL_GPIO_STOP_BUTTON) ? 0 : mem_lines[l];
+    return HAL_OK;
+}
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop_requested = 1;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "usage: upright-linux [options]\n"
+        "  --rate HZ              step rate (default 500)\n"
+        "  --duration S           run S seconds of loop time, then stop (default: until SIGINT/SIGTERM)\n"
+        "  --can IFNAME           SocketCAN interface for telemetry and commands (e.g. can0, vcan0)\n"
+        "  --can-base ID          telemetry base id (default 0x100, multiple of 0x20)\n"
+        "  --gpio-chip PATH       GPIO character device (e.g. /dev/gpiochip0)\n"
+        "  --gpio-lines E,L,F,S   line offsets: motor enable, LED, motor fault, stop button ('-' = none)\n"
+        "  --gpio-active-low LIST comma list of enable,led,fault,stop that are active low\n"
+        "  --drdy OFFSET          IMU data-ready line: its rising edge paces the loop\n"
+        "  --drdy-falling         pace on the falling edge instead\n"
+        "  --drdy-timeout-ms MS   no edge for this long is a deadline fault (default 3 periods)\n"
+        "  --i2c DEV              i2c-dev bus of the ICM-20948 (e.g. /dev/i2c-1)\n"
+        "  --i2c-addr A           its address (default 0x68)\n"
+        "  --pwm-root DIR         sysfs PWM root (default /sys/class/pwm)\n"
+        "  --pwm-chip N           pwmchipN (default 0)\n"
+        "  --pwm-channels A,B,C,D left fwd, left rev, right fwd, right rev (default 0,1,2,3)\n"
+        "  --pwm-period NS        PWM period (default 50000)\n"
+        "  --sim                  IMU and motors from the vehicle simulation (GPIO, CAN stay real)\n"
+        "  --seed N               simulation seed (default 1)\n"
+        "  --time-scale K         --sim only: run the paced loop K times faster than real time (default 1)\n"
+        "  --arm / --no-arm       send an arm request at start (default: --arm with --sim, else --no-arm)\n"
+        "  --log FILE             CSV of the firmware's snapshots\n"
+        "  --log-every N          one row every N steps (default 1)\n"
+        "  --watchdog-ms MS       watchdog timeout (default from the firmware configuration)\n"
+        "  --param ID=VALUE       set a firmware parameter (fw_params ids, as over CAN) before the start\n"
+        "  --priority P           SCHED_FIFO priority, 0 = normal scheduling (default 80)\n"
+        "  --no-mlock             do not lock memory\n"
+        "  --quiet                no progress messages\n");
+}
+
+static int bad(const char *opt, const char *val, const char *what)
+{
+    fprintf(stderr, "upright-linux: %s '%s': %s\n", opt, val ? val : "", what);
+    return -1;
+}
+
+static int parse_long(const char *s, long lo, long hi, long *out)
+{
+    char *e = NULL;
+    errno = 0;
+    long v = strtol(s, &e, 0);
+    if (errno || e == s || *e != '\0' || v < lo || v > hi) return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse_float(const char *s, float lo, float hi, float *out)
+{
+    char *e = NULL;
+    errno = 0;
+    float v = strtof(s, &e);
+    if (errno || e == s || *e != '\0' || !(v >= lo && v <= hi)) return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse_list(const char *s, int *out, int n, int allow_none)
+{
+    char buf[128];
+    if (strlen(s) >= sizeof buf) return -1;
+    strcpy(buf, s);
+    char *save = NULL, *tok = strtok_r(buf, ",", &save);
+    for (int i = 0; i < n; i++, tok = strtok_r(NULL, ",", &save)) {
+        long v;
+        if (tok == NULL) return -1;
+        if (allow_none && strcmp(tok, "-") == 0) {
+            out[i] = HAL_LINUX_GPIO_NONE;
+        } else if (parse_long(tok, 0, 511, &v) == 0) {
+            out[i] = (int)v;
+        } else {
+            return -1;
+        }
+    }
+    return tok == NULL ? 0 : -1;
+}
+
+static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
+{
+    memset(o, 0, sizeof *o);
+    o->rate_hz = 500.0f;
+    o->time_scale = 1.0f;
+    o->can_base = TLM_BASE_ID_DEFAULT;
+    for (int i = 0; i < HAL_GPIO_NUM_LINES; i++) o->lines[i] = HAL_LINUX_GPIO_NONE;
+    o->drdy = HAL_LINUX_GPIO_NONE;
+    o->i2c_addr = 0x68;
+    o->pwm_root = HAL_LINUX_PWM_ROOT_DEFAULT;
+    for (int i = 0; i < 4; i++) o->pwm_ch[i] = i;
+    o->pwm_period_ns = 50000;
+    o->arm = -1;
+    o->priority = 80;
+    o->mlock = 1;
+    o->seed = 1;
+    o->log_every = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        long n;
+        int takes = 1;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            exit(0);
+        } else if (strcmp(a, "--sim") == 0) { o->sim = 1; takes = 0; }
+        else if (strcmp(a, "--arm") == 0) { o->arm = 1; takes = 0; }
+        else if (strcmp(a, "--no-arm") == 0) { o->arm = 0; takes = 0; }
+        else if (strcmp(a, "--no-mlock") == 0) { o->mlock = 0; takes = 0; }
+        else if (strcmp(a, "--drdy-falling") == 0) { o->drdy_falling = 1; takes = 0; }
+        else if (strcmp(a, "--quiet") == 0) { o->quiet = 1; takes = 0; }
+        if (!takes) continue;
+        if (v == NULL) return bad(a, "", "unknown option, or it needs a value (see --help)");
+        i++;
+        if (strcmp(a, "--rate") == 0) { if (parse_float(v, 50.0f, 2000.0f, &o->rate_hz)) return bad(a, v, "50..2000 Hz"); }
+        else if (strcmp(a, "--duration") == 0) { if (parse_float(v, 0.0f, 1e6f, &o->duration_s)) return bad(a, v, "0..1e6 s"); }
+        else if (strcmp(a, "--time-scale") == 0) { if (parse_float(v, 0.01f, 100.0f, &o->time_scale)) return bad(a, v, "0.01..100"); }
+        else if (strcmp(a, "--can") == 0) o->can_if = v;
+        else if (strcmp(a, "--can-base") == 0) {
+            if (parse_long(v, 0, 0x7E0, &n) || (n % 0x20) != 0) return bad(a, v, "0..0x7E0, multiple of 0x20");
+            o->can_base = (uint32_t)n;
+        }
+        else if (strcmp(a, "--gpio-chip") == 0) o->gpio_chip = v;
+        else if (strcmp(a, "--gpio-lines") == 0) { if (parse_list(v, o->lines, 4, 1)) return bad(a, v, "4 offsets E,L,F,S (0..511 or -)"); }
+        else if (strcmp(a, "--gpio-active-low") == 0) {
+            static const char *const names[HAL_GPIO_NUM_LINES] = { "enable", "led", "fault", "stop" };
+            char buf[64];
+            if (strlen(v) >= sizeof buf) return bad(a, v, "too long");
+            strcpy(buf, v);
+            char *save = NULL;
+            for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+                int k = -1;
+                for (int j = 0; j < HAL_GPIO_NUM_LINES; j++) if (strcmp(t, names[j]) == 0) k = j;
+                if (k < 0) return bad(a, t, "not one of enable, led, fault, stop");
+                o->active_low[k] = 1;
+            }
+        }
+        else if (strcmp(a, "--drdy") == 0) { if (parse_long(v, 0, 511, &n)) return bad(a, v, "0..511"); o->drdy = (int)n; }
+        else if (strcmp(a, "--drdy-timeout-ms") == 0) { if (parse_long(v, 1, 10000, &n)) return bad(a, v, "1..10000 ms"); o->drdy_timeout_ms = (uint32_t)n; }
+        else if (strcmp(a, "--i2c") == 0) o->i2c_dev = v;
+        else if (strcmp(a, "--i2c-addr") == 0) { if (parse_long(v, 3, 0x77, &n)) return bad(a, v, "0x03..0x77"); o->i2c_addr = (uint16_t)n; }
+        else if (strcmp(a, "--pwm-root") == 0) o->pwm_root = v;
+        else if (strcmp(a, "--pwm-chip") == 0) { if (parse_long(v, 0, 9999, &n)) return bad(a, v, "0..9999"); o->pwm_chip = (int)n; }
+        else if (strcmp(a, "--pwm-channels") == 0) { if (parse_list(v, o->pwm_ch, 4, 0)) return bad(a, v, "4 channel numbers"); }
+        else if (strcmp(a, "--pwm-period") == 0) { if (parse_long(v, 1000, 100000000, &n)) return bad(a, v, "1000..100000000 ns"); o->pwm_period_ns = (uint32_t)n; }
+        else if (strcmp(a, "--seed") == 0) { if (parse_long(v, 0, 0x7fffffff, &n)) return bad(a, v, "0..2^31-1"); o->seed = (uint64_t)n; }
+        else if (strcmp(a, "--log") == 0) o->log_path = v;
+        else if (strcmp(a, "--log-every") == 0) { if (parse_long(v, 1, 1000000, &n)) return bad(a, v, "1..1000000"); o->log_every = (uint32_t)n; }
+        else if (strcmp(a, "--watchdog-ms") == 0) { if (parse_long(v, 5, 10000, &n)) return bad(a, v, "5..10000 ms"); o->watchdog_ms = (uint32_t)n; }
+        else if (strcmp(a, "--param") == 0) {
+            char *e = NULL;
+            long id = strtol(v, &e, 0);
+            float pv = 0.0f;
+            if (o->n_params >= 16 || e == v || *e != '=' || id < 0 || id > 0xFFFF || parse_float(e + 1, -1e30f, 1e30f, &pv)) {
+                return bad(a, v, "ID=VALUE (at most 16)");
+            }
+            o->param_id[o->n_params] = (uint16_t)id;
+            o->param_val[o->n_params++] = pv;
+        }
+        else if (strcmp(a, "--priority") == 0) { if (parse_long(v, 0, 99, &n)) return bad(a, v, "0..99"); o->priority = (int)n; }
+        else return bad(a, v, "unknown option (see --help)");
+    }
+    if (o->arm < 0) o->arm = o->sim;
+    if (o->time_scale != 1.0f && !o->sim) return bad("--time-scale", "", "only with --sim (a real vehicle runs in real time)");
+    if (o->time_scale != 1.0f && o->drdy >= 0) return bad("--time-scale", "", "the data-ready edge sets the pace: not with --drdy");
+    if (o->drdy >= 0 && o->gpio_chip == NULL) return bad("--drdy", "", "needs --gpio-chip");
+#ifndef UPRIGHT_LINUX_SIM
+    if (o->sim) return bad("--sim", "", "this build has no simulation model (upright_sim_model)");
+#endif
+    if (!o->sim && (o->gpio_chip == NULL || o->i2c_dev == NULL)) {
+        return bad("hardware mode", "", "needs --gpio-chip and --i2c (or use --sim)");
+    }
+    return 0;
+}
+
+static void log_header(int with_sim)
+{
+    fprintf(log_file, "t_us,sample_counter,q_w,q_x,q_y,q_z,roll,pitch,yaw,pitch_rate,yaw_rate,bias_x,bias_y,bias_z,"
+                      "fusion_flags,cmd_l,cmd_r,pitch_setpoint,speed_est,sup_state,stop_reason,motors_enabled,"
+                      "overruns,step_cycles,step_cycles_max%s\n", with_sim ? ",true_pitch" : "");
+}
+
+static int log_with_sim;
+
+static void telemetry_hook(void *ctx, const fw_snapshot_t *s)
+{
+    tlm_fw_hook(ctx, s);
+    if (log_file == NULL || (s->sample_counter % log_every) != 0u) {
+        return;
+    }
+    fprintf(log_file, "%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.9g,%.9g,%.9g,%.9g,%u,%u,%u,%u,%u,%u",
+            s->t_us, s->sample_counter, (double)s->q[0], (double)s->q[1], (double)s->q[2], (double)s->q[3],
+            (double)s->roll, (double)s->pitch, (double)s->yaw, (double)s->pitch_rate, (double)s->yaw_rate,
+            (double)s->bias[0], (double)s->bias[1], (double)s->bias[2], s->fusion_flags, (double)s->cmd[0],
+            (double)s->cmd[1], (double)s->pitch_setpoint, (double)s->speed_est, s->sup_state, s->stop_reason,
+            s->motors_enabled, s->overruns, s->step_cycles, s->step_cycles_max);
+#ifdef UPRIGHT_LINUX_SIM
+    if (log_with_sim) {
+        fprintf(log_file, ",%.9g", (double)fw_linux_sim_pitch(&sim));
+    }
+#endif
+    fputc('\n', log_file);
+    log_rows++;
+}
+
+static int setup(const fw_linux_opts_t *o)
+{
+    /* GPIO */
+    if (o->gpio_chip) {
+        hal_linux_gpio_config_t gc;
+        hal_linux_gpio_config_default(&gc);
+        gc.chip = o->gpio_chip;
+        for (int i = 0; i < HAL_GPIO_NUM_LINES; i++) {
+            gc.offset[i] = o->lines[i];
+            gc.active_low[i] = o->active_low[i];
+        }
+        gc.drdy_offset = o->drdy;
+        gc.drdy_falling = o->drdy_falling;
+        if (hal_linux_gpio_open(&gpio, &gc) != HAL_OK) return -1;
+        hal_linux_gpio_hal(&gpio, &gpio_if);
+    } else {
+        gpio_if.write = mem_gpio_write;
+        gpio_if.read = mem_gpio_read;
+        gpio_if.ctx = NULL;
+    }
+    /* Loop clock */
+    hal_linux_rt_config_t rc;
+    hal_linux_rt_config_default(&rc);
+    rc.rate_hz = o->rate_hz * o->time_scale;
+    rc.priority = o->priority;
+    rc.lock_memory = (uint8_t)o->mlock;
+    rc.drdy = o->drdy >= 0 ? &gpio : NULL;
+    rc.drdy_timeout_us = o->drdy_timeout_ms * 1000u;
+    if (hal_linux_rt_start(&rt, &rc, &rt_clock) != HAL_OK) return -1;
+    /* CAN */
+    const hal_can_t *canp = NULL;
+    if (o->can_if) {
+        if (hal_linux_can_open(&can, o->can_if, 0, 0) != HAL_OK) return -1;
+        hal_linux_can_hal(&can, &can_if);
+        canp = &can_if;
+    }
+    /* IMU and motors */
+    board.gpio = &gpio_if;
+    board.can = canp;
+    board.power = NULL;
+    if (o->sim) {
+#ifdef UPRIGHT_LINUX_SIM
+        if (fw_linux_sim_init(&sim, o->rate_hz, o->seed, &rt_clock) != 0) return -1;
+        board.imu = &sim.imu_if;
+        board.motor = &sim.motor_if;
+        board.clock = &sim.clock_if;
+        log_with_sim = 1;
+#endif
+    } else {
+        if (hal_linux_i2c_open(&i2c, o->i2c_dev, o->i2c_addr) != HAL_OK) return -1;
+        hal_linux_i2c_hal(&i2c, &i2c_bus);
+        icm20948_config_t ic;
+        icm20948_config_default(&ic);
+        hal_status_t st = icm20948_init(&icm, &i2c_bus, &ic, &rt_clock);
+        if (st != HAL_OK) {
+            fprintf(stderr, "upright-linux: ICM-20948 on %s at 0x%02x: init failed (%d)\n", o->i2c_dev, o->i2c_addr, st);
+            return -1;
+        }
+        icm20948_bind_imu(&icm, &imu_if);
+        hal_linux_pwm_config_t pc;
+        hal_linux_pwm_config_default(&pc);
+        pc.root = o->pwm_root;
+        pc.chip = o->pwm_chip;
+        for (int i = 0; i < 4; i++) pc.channel[i] = o->pwm_ch[i];
+        pc.period_ns = o->pwm_period_ns;
+        pc.gate = &gpio_if;
+        if (hal_linux_pwm_open(&pwm, &pc) != HAL_OK) return -1;
+        hal_linux_pwm_hal(&pwm, &motor_if);
+        board.imu = &imu_if;
+        board.motor = &motor_if;
+        board.clock = &rt_clock;
+    }
+    hal_linux_wdog_hal(&wdog, o->sim ? NULL : &pwm, o->gpio_chip ? &gpio : NULL, &wdog_if);
+    board.watchdog = &wdog_if;
+
+    fw_config_default(&cfg);
+    cfg.rate_hz = o->rate_hz;
+    if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms;
+    if (fw_app_init(&app, &cfg, &board) != 0) {
+        fprintf(stderr, "upright-linux: fw_app_init refused the configuration\n");
+        return -1;
+    }
+    for (int i = 0; i < o->n_params; i++) {
+        hal_status_t ps = fw_param_set(&app, o->param_id[i], o->param_val[i]);
+        if (ps != HAL_OK) {
+            fprintf(stderr, "upright-linux: --param %u=%g refused (%s)\n", o->param_id[i], (double)o->param_val[i],
+                    ps == HAL_E_PARAM ? "unknown id" : ps == HAL_E_RANGE ? "out of range" : "not settable now");
+            return -1;
+        }
+    }
+    tlm_config_t tc;
+    tlm_config_default(&tc);
+    tc.base_id = o->can_base;
+    tc.rate_hz = (uint32_t)(o->rate_hz + 0.5f);
+    tc.cycles_per_us = 1000u; /* hal_linux_cycles counts nanoseconds */
+    tlm_ops_t ops;
+    tlm_ops_for_fw_app(&ops, &app);
+    if (tlm_init(&tlm, &tc, &ops, canp) != TLM_OK) {
+        fprintf(stderr, "upright-linux: telemetry configuration refused\n");
+        return -1;
+    }
+    fw_app_set_telemetry(&app, telemetry_hook, &tlm);
+    if (o->log_path) {
+        log_file = fopen(o->log_path, "w");
+        if (log_file == NULL) {
+            fprintf(stderr, "upright-linux: --log %s: %s\n", o->log_path, strerror(errno));
+            return -1;
+        }
+        setvbuf(log_file, log_buf, _IOFBF, sizeof log_buf);
+        log_every = o->log_every;
+        log_header(o->sim);
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    fw_linux_opts_t o;
+    if (parse_args(argc, argv, &o) != 0) {
+        return 2;
+    }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    if (setup(&o) != 0) {
+        if (o.gpio_chip) hal_linux_gpio_close(&gpio);
+        return 1;
+    }
+    /* The arm request goes in once the tick source works (the first
+     * data-ready edge may come later than the start). */
+    int arm_pending = o.arm;
+    uint64_t steps_max = o.duration_s > 0.0f ? (uint64_t)(o.duration_s * o.rate_hz + 0.5f) : UINT64_MAX;
+    if (!o.quiet) {
+        fprintf(stderr, "upright-linux: %s, %.0f Hz%s, SCHED_FIFO %s, mlockall %s, CAN %s, paced by %s\n",
+                o.sim ? "simulated vehicle" : "hardware", (double)o.rate_hz,
+                o.time_scale != 1.0f ? " (time-scaled)" : "", rt.fifo_active ? "on" : "off",
+                rt.memory_locked ? "on" : "off", o.can_if ? o.can_if : "off",
+                o.drdy >= 0 ? "data-ready edges" : "absolute deadlines");
+    }
+    int64_t t0 = hal_linux_monotonic_ns();
+    uint64_t steps = 0;
+    float max_abs_pitch = 0.0f;
+    uint8_t last_state = 0xFF, last_reason = 0xFF;
+    hal_status_t st = HAL_OK;
+    while (!stop_requested && steps < steps_max) {
+        st = fw_app_step(&app);
+        steps++;
+        if (arm_pending && rt.ticks > 0) {
+            fw_app_command(&app, FW_CMD_ARM_REQUEST);
+            arm_pending = 0;
+        }
+        const fw_snapshot_t *s = fw_app_snapshot(&app);
+#ifdef UPRIGHT_LINUX_SIM
+        if (o.sim) {
+            fw_linux_sim_after_step(&sim, s->sup_state);
+            float p = fabsf(fw_linux_sim_pitch(&sim));
+            if (s->sup_state == CTL_SUP_BALANCING && p > max_abs_pitch) max_abs_pitch = p;
+        }
+#endif
+        if (!o.quiet && (s->sup_state != last_state || s->stop_reason != last_reason)) {
+            fprintf(stderr, "upright-linux: step %u: %s%s%s\n", s->sample_counter, ctl_sup_state_name(s->sup_state),
+                    s->stop_reason ? ", " : "", s->stop_reason ? ctl_sup_reason_name(s->stop_reason) : "");
+            last_state = s->sup_state;
+            last_reason = s->stop_reason;
+        }
+        if (st != HAL_OK) {
+            break;
+        }
+    }
+    /* Motors off whatever ended the loop. */
+    board.motor->enable(board.motor->ctx, 0);
+    board.gpio->write(board.gpio->ctx, HAL_GPIO_MOTOR_ENABLE, 0);
+    hal_linux_wdog_shutdown(&wdog);
+    double wall = (double)(hal_linux_monotonic_ns() - t0) * 1e-9;
+    if (log_file) fclose(log_file);
+    const fw_snapshot_t *s = fw_app_snapshot(&app);
+    const tlm_stats_t *ts = tlm_stats(&tlm);
+    hal_can_status_t cs;
+    memset(&cs, 0, sizeof cs);
+    if (o.can_if) hal_linux_can_status(&can, &cs);
+    printf("steps=%llu\nloop_s=%.3f\nwall_s=%.3f\n", (unsigned long long)steps, (double)steps / (double)o.rate_hz, wall);
+    printf("overruns=%u\nrt_ticks=%u\nsched_fifo=%u\nmlockall=%u\n", s->overruns, rt.ticks, rt.fifo_active, rt.memory_locked);
+    printf("step_ns_last=%u\nstep_ns_max=%u\n", s->step_cycles, s->step_cycles_max);
+    printf("state=%s\nstop_reason=%s\nmotors_enabled=%u\n", ctl_sup_state_name(s->sup_state),
+           ctl_sup_reason_name(s->stop_reason), s->motors_enabled);
+    printf("tlm_rx_errors=%u\ntlm_rx_ignored=%u\n", ts->rx_errors, ts->rx_ignored);
+    printf("tlm_tx_frames=%u\ntlm_tx_dropped=%u\ntlm_rx_frames=%u\ntlm_cmds_accepted=%u\ntlm_refused=%u\ntlm_errors_sent=%u\n",
+           ts->tx_frames, ts->tx_dropped, ts->rx_frames, ts->cmds_accepted, ts->refused, ts->errors_sent);
+    printf("can_rx_overflows=%u\ncan_error_frames=%u\ncan_bus_off=%u\n", cs.rx_overflows, cs.error_frames, cs.bus_off);
+    printf("log_rows=%u\n", log_rows);
+#ifdef UPRIGHT_LINUX_SIM
+    if (o.sim) {
+        printf("sim_max_abs_pitch_deg=%.3f\nsim_fallen=%d\n", (double)max_abs_pitch * 57.29578, fw_linux_sim_fallen(&sim));
+    }
+#endif
+    if (o.gpio_chip) hal_linux_gpio_close(&gpio);
+    if (o.can_if) hal_linux_can_close(&can);
+    return st == HAL_OK || st == HAL_E_EOF ? 0 : 1;
+}

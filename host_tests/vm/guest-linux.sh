@@ -1,0 +1,90 @@
+# guest-linux.sh — runs inside the VM: upright-linux --sim (the real
+# firmware step, simulated vehicle) with telemetry on vcan0, decoded live by
+# upright-canmon and recorded by candump; commands sent with cansend (frames
+# built from the DBC by upright-canmon --encode) and cangen; then a
+# data-ready-paced run in which a fault raised through gpio-sim must drop
+# the motor enable line within one step.
+set -u
+rc=0
+ok() { echo "ok   $*"; }
+fail() { echo "FAIL $*"; rc=1; }
+kv() { sed -n "s/^$2=//p" "$1" | tail -n1; }   # kv FILE KEY
+waitfor() { # waitfor FILE PATTERN TENTHS
+    i=0
+    while ! grep -q "$2" "$1" 2>/dev/null; do
+        i=$((i + 1)); [ $i -gt $3 ] && return 1; sleep 0.1
+    done
+    return 0
+}
+cd /tmp
+# The TCG VM on a shared host is no real-time machine: deadline supervision
+# relaxed to 100 missed ticks (sup.deadline_miss_max, id 208), watchdog 1 s.
+# Overruns are still counted and printed.
+VMRT="--param 208=100 --watchdog-ms 1000"
+
+echo "== 1. balance, telemetry, canmon, commands, malformed burst"
+candump -L vcan0 > candump.log & CD=$!
+upright-canmon vcan0 --no-table --csv mon.csv --duration 30 > mon.out 2>&1 & MON=$!
+sleep 0.3
+upright-linux --sim --can vcan0 --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --log fw.csv \
+    --duration 20 $VMRT > fw.out 2> fw.err & FW=$!
+if waitfor fw.err BALANCING 60; then ok "upright-linux balancing: $(grep BALANCING fw.err)"; else fail "never balancing"; cat fw.err; fi
+[ "$(cat $GPIO_SIM/sim_gpio0/value)" = 1 ] && ok "motor enable line high while balancing" || fail "enable line not high"
+set_ok=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=110 ParamValue=0.8)
+get=$(upright-canmon --encode UPR_ParamReq ParamOp=1 ParamId=110)
+set_bad=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=110 ParamValue=5)
+echo "cansend frames from the DBC: set $set_ok, get $get, out-of-range $set_bad"
+cansend vcan0 "$set_ok"; sleep 0.1
+cansend vcan0 "$get"; sleep 0.1
+cansend vcan0 "$set_bad"; sleep 0.1
+# Burst of malformed frames: operator-stop id with a wrong length (1 byte, DLC 2 expected).
+cangen vcan0 -I 100 -L 1 -D A5 -n 200 -g 0
+sleep 0.5
+grep -q "step .*STOPPED\|step .*FAULT" fw.err && fail "malformed frames stopped the vehicle" || ok "200 malformed stop frames did not stop it"
+cansend vcan0 "$(upright-canmon --encode UPR_CmdStop)"
+waitfor fw.err STOPPED 20 || fail "no stop after the operator stop command"
+kill -TERM $FW
+wait $FW; fwrc=$?
+kill $CD 2>/dev/null
+wait $MON
+sed 's/^/  fw: /' fw.err fw.out
+grep -E 'canmon: (frames|bad_length|vehicle_errors)' mon.out | sed 's/^/  /'
+[ $fwrc = 0 ] && ok "upright-linux exited 0" || fail "upright-linux exit $fwrc"
+[ "$(kv fw.out state)" = STOPPED ] && [ "$(kv fw.out stop_reason)" = operator ] && ok "operator stop over CAN: state STOPPED, reason operator" || fail "not stopped by the operator command"
+[ "$(kv fw.out sim_max_abs_pitch_deg | cut -d. -f1)" -lt 5 ] && ok "balanced: max |pitch| $(kv fw.out sim_max_abs_pitch_deg) deg" || fail "pitch too large"
+ref=$(kv fw.out tlm_refused)
+[ "$ref" -ge 201 ] && ok "refused frames counted by the firmware: $ref (200 malformed + 1 out of range)" || fail "refused $ref < 201"
+[ "$(cat $GPIO_SIM/sim_gpio0/value)" = 0 ] && ok "motor enable line low after the stop" || fail "enable line still high"
+# Parameter protocol answers (UPR_ParamResp = base + 9 = 0x109): byte0 op|counter<<4, id LE, status, value LE float.
+grep -qiE '109#[0-9A-F]26E0000' candump.log && ok "ParamResp: set ctl.duty_max=0.8 accepted" || fail "no OK answer to the set"
+grep -qiE '109#[0-9A-F]16E0000CDCC4C3F' candump.log && ok "ParamResp: get ctl.duty_max = 0.8 (0x3F4CCCCD)" || fail "get did not return 0.8"
+grep -qiE '109#[0-9A-F]26E0002' candump.log && ok "ParamResp: set 5 refused with status RANGE" || fail "out-of-range set not refused"
+grep -qiE '108#01' candump.log && ok "UPR_Error frames with reason wrong-length on the bus" || fail "no UPR_Error wrong-length frame"
+lost=$(sed -n 's/^canmon: frames=.* lost=\([0-9]*\) .*/\1/p' mon.out)
+[ "$lost" = 0 ] && ok "canmon: no lost frames (counter gaps)" || fail "canmon lost=$lost"
+vm_compare mon.csv fw.csv 100 && ok "canmon decoded values match the firmware's own log" || fail "decoded values differ from the log"
+# candump's log replays through canmon with the same frame count as live.
+upright-canmon --replay candump.log --no-table > replay.out 2>&1
+live=$(sed -n 's/^canmon: frames=\([0-9]*\) ours=\([0-9]*\).*/\2/p' mon.out)
+rep=$(sed -n 's/^canmon: frames=\([0-9]*\) ours=\([0-9]*\).*/\2/p' replay.out)
+[ -n "$live" ] && [ "$live" = "$rep" ] && ok "candump -L log replays: $rep frames of ours, as live" || fail "replay $rep vs live $live"
+
+echo "== 2. data-ready pacing and the fault line (200 Hz, edges from gpio-sim)"
+upright-linux --sim --rate 200 --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --drdy 4 --drdy-timeout-ms 100 $VMRT \
+    > fw2.out 2> fw2.err & FW=$!
+sleep 0.3
+vm_drdy_drive $GPIO_SIM 4 200 400 0 2 > drive.out; drc=$?
+sleep 0.1
+kill -TERM $FW; wait $FW
+sed 's/^/  drive: /' drive.out
+sed 's/^/  fw: /' fw2.err
+grep -E '^(steps|rt_ticks|overruns|state|stop_reason)=' fw2.out | sed 's/^/  fw: /'
+[ $drc = 0 ] && ok "fault raised through gpio-sim while balancing" || fail "drive tool failed"
+s2o=$(kv drive.out steps_to_off)
+[ -n "$s2o" ] && [ "$s2o" -ge 0 ] && [ "$s2o" -le 1 ] && ok "motor enable low within one step of the fault ($s2o step, $(kv drive.out off_after_us) us after the edge)" || fail "steps_to_off=$s2o"
+[ "$(kv fw2.out stop_reason)" = motor_fault ] && ok "stop reason motor_fault" || fail "stop reason $(kv fw2.out stop_reason)"
+edges=$(kv drive.out edges); ticks=$(kv fw2.out rt_ticks)
+d=$((edges - ticks)); [ $d -lt 0 ] && d=$((-d))
+[ $d -le 1 ] && ok "one step per data-ready edge: $edges edges, $ticks ticks" || fail "edges $edges vs ticks $ticks"
+echo 0 > /dev/null; echo pull-down > $GPIO_SIM/sim_gpio2/pull
+exit $rc
