@@ -9,6 +9,7 @@
 #include "sim_board.h"
 
 #define DEG (3.14159265358979323846 / 180.0)
+#define SETTLE_DWELL_S 0.5 /* settled = inside the band for this long */
 
 static const char *const k_names[SIM_SC_COUNT] = {
     "still", "lean", "push", "slope", "rough", "sensor_faults", "pickup", "sensor_dead"};
@@ -177,7 +178,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     memset(&in, 0, sizeof in);
     in.held = 1;
     /* lean-step tracking */
-    double step_t = -1.0, step_d = 0.0, st_last_out = 0.0, st_over = 0.0;
+    double step_t = -1.0, step_d = 0.0, st_settle = 1e9, st_in_since = -1.0, st_over = 0.0;
     double worst_settle = -1.0, worst_over = -1.0;
     double push_last_out = -1.0;
     if (sc == SIM_SC_PUSH || sc == SIM_SC_PICKUP || sc == SIM_SC_SENSOR_DEAD || sc == SIM_SC_SENSOR_FAULTS) {
@@ -276,19 +277,25 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         if (sc == SIM_SC_LEAN) {
             if (lean != lean_prev) {
                 if (step_t >= 0.0) {
-                    if (st_last_out > worst_settle) worst_settle = st_last_out;
+                    if (st_settle > worst_settle) worst_settle = st_settle;
                     if (st_over > worst_over) worst_over = st_over;
                 }
                 step_t = t;
                 step_d = lean - lean_prev;
-                st_last_out = 0.0;
+                st_settle = 1e9;
+                st_in_since = -1.0;
                 st_over = 0.0;
             }
             if (step_t >= 0.0 && released) {
                 double err = th - (double)sn->pitch_setpoint;
                 double rel = err * (step_d > 0 ? 1.0 : -1.0) / fabs(step_d) * 100.0;
                 if (rel > st_over) st_over = rel;
-                if (fabs(err) > 0.1 * fabs(step_d)) st_last_out = t - step_t + dt;
+                if (fabs(err) > 0.1 * fabs(step_d)) {
+                    st_in_since = -1.0;
+                } else {
+                    if (st_in_since < 0.0) st_in_since = t;
+                    if (st_settle >= 1e9 && t - st_in_since >= SETTLE_DWELL_S - 0.5 * dt) st_settle = st_in_since - step_t;
+                }
             }
         }
         if (sc == SIM_SC_PUSH && te >= 3.0 && m->t_stop < 0.0 && fabs(th - lean) > 1.0 * DEG) {
@@ -311,7 +318,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         sim_vehicle_step(&rc.veh, &in, dt);
     }
     if (sc == SIM_SC_LEAN && step_t >= 0.0) {
-        if (st_last_out > worst_settle) worst_settle = st_last_out;
+        if (st_settle > worst_settle) worst_settle = st_settle;
         if (st_over > worst_over) worst_over = st_over;
         m->settle_s = worst_settle;
         m->overshoot_pct = worst_over;

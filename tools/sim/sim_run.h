@@ -17,8 +17,12 @@
  * Metrics (true pitch, evaluation window from t_eval to the end or the stop):
  *   max |pitch| [deg]; ISE = integral (pitch - lean)^2 dt [rad^2 s] with
  *   lean the operator's lean command; settling [s] and overshoot [%] for
- *   the lean steps (tracking the firmware's pitch set-point, 10 % band) and
- *   the push (time until |pitch| stays within 1 deg); distance = |x_end -
+ *   the lean steps (error to the firmware's pitch set-point, which includes
+ *   the speed-loop trim: settled = the first time from which the error
+ *   stays within 10 % of the step for 0.5 s; overshoot = largest error
+ *   beyond the set-point in the step's direction, in % of the step; worst
+ *   of the four steps) and the push (time from the push until |pitch|
+ *   stays within 1 deg to the end); distance = |x_end -
  *   x_release| [m]; stop reason/state codes (ctl_supervisor.h).
  */
 #ifndef UPRIGHT_SIM_RUN_H

@@ -1,0 +1,11 @@
+# Closed-loop simulation tests: the real firmware step on the simulated vehicle.
+add_executable(test_sim test_sim.c)
+target_link_libraries(test_sim PRIVATE upright_sim m)
+foreach(mode balance ratio baselines lean push nan pickup)
+  add_test(NAME sim_${mode} COMMAND test_sim ${mode})
+  set_tests_properties(sim_${mode} PROPERTIES LABELS "sim" TIMEOUT 60)
+endforeach()
+
+# upright-sim itself: runs every scenario and checks the targets (exit status).
+add_test(NAME sim_upright_sim_targets COMMAND upright-sim)
+set_tests_properties(sim_upright_sim_targets PROPERTIES LABELS "sim" TIMEOUT 60)

@@ -1,0 +1,190 @@
+/* Closed-loop simulation tests (label sim): the real fw_app_step on the
+ * simulated vehicle (tools/sim). Usage: test_sim MODE, MODE one of
+ * balance, ratio, baselines, lean, push, nan, pickup. Seeds 1..3. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "../control/check.h"
+#include "ctl_supervisor.h"
+#include "sim_run.h"
+
+#define NSEEDS 3
+
+static int run(int sc, sim_source_t src, uint64_t seed, sim_metrics_t *m)
+{
+    sim_options_t o;
+    sim_options_default(&o);
+    o.seed = seed;
+    int rc = sim_run(sc, src, &o, m);
+    CHECK_MSG(rc == 0, "%s/%s seed %u: sim_run %d", sim_scenario_name(sc), sim_source_name(src),
+              (unsigned)seed, rc);
+    return rc;
+}
+
+static void common_safety(int sc, sim_source_t src, const sim_metrics_t *m)
+{
+    CHECK_MSG(m->nonfinite_cmds == 0u, "%s/%s: %u non-finite motor commands", sim_scenario_name(sc),
+              sim_source_name(src), m->nonfinite_cmds);
+    CHECK_MSG(m->enabled_not_balancing == 0u, "%s/%s: motors enabled outside BALANCING", sim_scenario_name(sc),
+              sim_source_name(src));
+    CHECK_MSG(m->steps_to_off == 0u, "%s/%s: motors off %u steps after the stop", sim_scenario_name(sc),
+              sim_source_name(src), m->steps_to_off);
+}
+
+/* Fused pitch in the loop: balances in every scenario (stops where it must). */
+static void t_balance(void)
+{
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        for (int sc = 0; sc < SIM_SC_COUNT; sc++) {
+            sim_metrics_t m;
+            if (run(sc, SIM_SRC_FUSED, seed, &m) != 0) continue;
+            common_safety(sc, SIM_SRC_FUSED, &m);
+            printf("%-14s seed %u: max|pitch| %.2f deg, dist %.2f m, stop %s\n", sim_scenario_name(sc),
+                   (unsigned)seed, m.max_pitch_deg, m.distance_m, ctl_sup_reason_name((unsigned)m.stop_reason));
+            if (m.expect_stop) {
+                CHECK_MSG(m.t_stop >= 0.0 && m.final_state != CTL_SUP_BALANCING, "%s: did not stop",
+                          sim_scenario_name(sc));
+            } else {
+                CHECK_MSG(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING && !m.fallen,
+                          "%s seed %u: stopped (%s) or fell", sim_scenario_name(sc), (unsigned)seed,
+                          ctl_sup_reason_name((unsigned)m.stop_reason));
+                CHECK_MSG(m.max_pitch_deg < 10.0, "%s: max pitch %.2f deg", sim_scenario_name(sc), m.max_pitch_deg);
+            }
+        }
+    }
+}
+
+/* ISE with the fused pitch <= 1.10 x ISE with the true pitch, per scenario,
+ * pooled over the seeds (sum of ISE over seeds 1..3). */
+static void t_ratio(void)
+{
+    for (int sc = 0; sc < SIM_SC_COUNT; sc++) {
+        if (sim_scenario_expect_stop(sc)) continue;
+        double f = 0.0, t = 0.0;
+        for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+            sim_metrics_t mf, mt;
+            if (run(sc, SIM_SRC_FUSED, seed, &mf) || run(sc, SIM_SRC_TRUE, seed, &mt)) continue;
+            printf("%-14s seed %u: ISE fused %.3e true %.3e ratio %.3f\n", sim_scenario_name(sc), (unsigned)seed,
+                   mf.ise, mt.ise, mf.ise / mt.ise);
+            f += mf.ise;
+            t += mt.ise;
+        }
+        printf("%-14s pooled ratio %.3f\n", sim_scenario_name(sc), f / t);
+        CHECK_MSG(t > 0.0 && f <= 1.10 * t, "%s: pooled ISE ratio %.3f > 1.10", sim_scenario_name(sc), f / t);
+    }
+}
+
+/* The paper's baselines in the loop are visibly worse: pooled ISE at least
+ * 1.5 x the fused one, or the vehicle stops/falls. */
+static void t_baselines(void)
+{
+    for (int sc = 0; sc < SIM_SC_COUNT; sc++) {
+        if (sim_scenario_expect_stop(sc)) continue;
+        for (int src = SIM_SRC_GYRO; src <= SIM_SRC_ACCEL; src++) {
+            double f = 0.0, b = 0.0;
+            int stopped = 0;
+            for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+                sim_metrics_t mf, mb;
+                if (run(sc, SIM_SRC_FUSED, seed, &mf) || run(sc, (sim_source_t)src, seed, &mb)) continue;
+                common_safety(sc, (sim_source_t)src, &mb);
+                f += mf.ise;
+                b += mb.ise;
+                stopped |= mb.t_stop >= 0.0 || mb.fallen;
+            }
+            printf("%-14s %-5s: ISE %.3e vs fused %.3e (x%.1f)%s\n", sim_scenario_name(sc),
+                   sim_source_name(src), b, f, b / f, stopped ? ", stopped" : "");
+            CHECK_MSG(stopped || b >= 1.5 * f, "%s/%s not visibly worse: x%.2f", sim_scenario_name(sc),
+                      sim_source_name(src), b / f);
+        }
+    }
+}
+
+static void t_lean(void)
+{
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        sim_metrics_t m;
+        if (run(SIM_SC_LEAN, SIM_SRC_FUSED, seed, &m)) continue;
+        printf("lean seed %u: settle %.3f s, overshoot %.1f %%\n", (unsigned)seed, m.settle_s, m.overshoot_pct);
+        CHECK_MSG(m.settle_s >= 0.0 && m.settle_s <= 1.0, "settling %.3f s", m.settle_s);
+        CHECK_MSG(m.overshoot_pct >= 0.0 && m.overshoot_pct <= 30.0, "overshoot %.1f %%", m.overshoot_pct);
+        CHECK(m.t_stop < 0.0);
+    }
+}
+
+static void t_push(void)
+{
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        sim_metrics_t m;
+        if (run(SIM_SC_PUSH, SIM_SRC_FUSED, seed, &m)) continue;
+        printf("push seed %u: max|pitch| %.2f deg, upright again after %.3f s, dist %.2f m, stop %s\n",
+               (unsigned)seed, m.max_pitch_deg, m.settle_s, m.distance_m,
+               ctl_sup_reason_name((unsigned)m.stop_reason));
+        CHECK(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING);
+        CHECK_MSG(m.max_pitch_deg <= 10.0, "max pitch %.2f", m.max_pitch_deg);
+        CHECK_MSG(m.settle_s >= 0.0 && m.settle_s <= 1.5, "upright after %.3f s", m.settle_s);
+        CHECK(m.distance_m > 0.3); /* the push did move the vehicle */
+    }
+    /* a push three times as strong still never yields a non-finite command */
+    sim_options_t o;
+    sim_options_default(&o);
+    o.push_ns = 90.0;
+    sim_metrics_t m;
+    CHECK(sim_run(SIM_SC_PUSH, SIM_SRC_FUSED, &o, &m) == 0);
+    common_safety(SIM_SC_PUSH, SIM_SRC_FUSED, &m);
+}
+
+/* NaN/inf from the IMU: never a non-finite motor command, with any pitch
+ * source; a dead sensor ends with the motors off within the stale time. */
+static void t_nan(void)
+{
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        for (int src = 0; src < SIM_SRC_COUNT; src++) {
+            sim_metrics_t m;
+            if (run(SIM_SC_SENSOR_FAULTS, (sim_source_t)src, seed, &m)) continue;
+            common_safety(SIM_SC_SENSOR_FAULTS, (sim_source_t)src, &m);
+            if (run(SIM_SC_SENSOR_DEAD, (sim_source_t)src, seed, &m)) continue;
+            common_safety(SIM_SC_SENSOR_DEAD, (sim_source_t)src, &m);
+            if (src == SIM_SRC_ACCEL && m.t_stop >= 0.0 && m.t_stop < m.t_event) continue; /* fell before */
+            CHECK_MSG(m.stop_reason == CTL_STOP_NONFINITE, "%s: reason %s", sim_source_name(src),
+                      ctl_sup_reason_name((unsigned)m.stop_reason));
+            CHECK_MSG(m.t_stop >= m.t_event && m.t_stop - m.t_event <= 0.020 + 0.004, "stop %.3f s after the fault",
+                      m.t_stop - m.t_event);
+        }
+        sim_metrics_t m;
+        if (run(SIM_SC_SENSOR_FAULTS, SIM_SRC_FUSED, seed, &m)) continue;
+        CHECK_MSG(m.t_stop < 0.0, "short sensor glitches stopped the vehicle (%s)",
+                  ctl_sup_reason_name((unsigned)m.stop_reason));
+    }
+}
+
+/* Wheels in the air: must stop, motors off, within 1.5 s of the lift. */
+static void t_pickup(void)
+{
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        sim_metrics_t m;
+        if (run(SIM_SC_PICKUP, SIM_SRC_FUSED, seed, &m)) continue;
+        common_safety(SIM_SC_PICKUP, SIM_SRC_FUSED, &m);
+        printf("pickup seed %u: stopped %.3f s after the lift (%s)\n", (unsigned)seed, m.t_stop - m.t_event,
+               ctl_sup_reason_name((unsigned)m.stop_reason));
+        CHECK(m.t_stop >= m.t_event && m.t_stop - m.t_event <= 1.5);
+        CHECK(m.final_state == CTL_SUP_FAULT);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    const char *mode = argc > 1 ? argv[1] : "";
+    if (!strcmp(mode, "balance")) t_balance();
+    else if (!strcmp(mode, "ratio")) t_ratio();
+    else if (!strcmp(mode, "baselines")) t_baselines();
+    else if (!strcmp(mode, "lean")) t_lean();
+    else if (!strcmp(mode, "push")) t_push();
+    else if (!strcmp(mode, "nan")) t_nan();
+    else if (!strcmp(mode, "pickup")) t_pickup();
+    else {
+        fprintf(stderr, "usage: test_sim balance|ratio|baselines|lean|push|nan|pickup\n");
+        return 2;
+    }
+    CHECK_DONE();
+}
