@@ -17,10 +17,12 @@
  *              (9 SCL pulses + STOP + peripheral reset) after a timeout
  *     can      bxCAN1 on PB8/PB9, 500 kbit/s, accept-all filter, ABOM
  *     watchdog IWDG (LSI 32 kHz), frozen while the core is halted by a debugger
+ *     power    supply voltage on ADC1 channel 0 (PA0, 1:21 divider), non-blocking
  *   Emulation build: the IMU source and motor sink are ARM semihosting file
  *   I/O (see stm32_semihost_*); RCC/PLL set-up, GPIO pads, I2C, CAN and IWDG
  *   are not modelled by QEMU 7.2, so the clock is taken as configured,
- *   inputs read deasserted and CAN is absent.
+ *   inputs read deasserted, CAN and the supply monitor are absent (as in
+ *   host replay).
  *
  * Units: microseconds, Hz, duty -1..1. Every wait is bounded by DWT cycles
  * (emulation: TIM2 instructions). Motors start disabled; any fault handler
@@ -117,6 +119,7 @@ hal_status_t stm32_gpio_init(void);
 hal_status_t stm32_motor_init(void);
 hal_status_t stm32_i2c_init(void);
 hal_status_t stm32_can_init(void);
+hal_status_t stm32_power_init(void);
 int stm32_iwdg_caused_reset(void);
 /* mode/pull: STM32_GPIO_MODE_* / STM32_GPIO_PULL_*, af 0..15 (stm32f405_regs.h) */
 void stm32_pin_config(volatile void *port, uint32_t pin, uint32_t mode, uint32_t pull, uint32_t af);
@@ -128,5 +131,6 @@ extern const hal_motor_t stm32_hal_motor;
 extern const hal_bus_t stm32_hal_i2c_bus;
 extern const hal_can_t stm32_hal_can;
 extern const hal_watchdog_t stm32_hal_watchdog;
+extern const hal_power_t stm32_hal_power;
 
 #endif

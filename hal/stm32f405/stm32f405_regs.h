@@ -172,6 +172,19 @@ typedef struct {
 #define STM32_CAN_TIR_IDE (1u << 2)
 #define STM32_CAN_FMR_FINIT (1u << 0)
 
+/* ---- ADC1 (RM0090 13.13), 0x4001 2000; common registers 0x4001 2300 ---- */
+typedef struct {
+    STM32_REG SR, CR1, CR2, SMPR1, SMPR2, JOFR[4], HTR, LTR, SQR1, SQR2, SQR3, JSQR, JDR[4], DR;
+} stm32_adc_t;
+#define STM32_ADC1 ((stm32_adc_t *)0x40012000u)
+#define STM32_ADC_CCR (*(STM32_REG *)0x40012304u)
+#define STM32_ADC_CCR_ADCPRE_DIV4 (1u << 16)
+#define STM32_ADC_SR_EOC (1u << 1)
+#define STM32_ADC_CR2_ADON (1u << 0)
+#define STM32_ADC_CR2_SWSTART (1u << 30)
+#define STM32_RCC_APB2ENR_ADC1 (1u << 8)
+#define STM32_GPIO_MODE_ANALOG 3u
+
 /* ---- IWDG (RM0090 21.4), 0x4000 3000 ---- */
 typedef struct {
     STM32_REG KR, PR, RLR, SR;
