@@ -17,3 +17,11 @@ set_tests_properties(telemetry_runtime PROPERTIES LABELS unit)
 # Benchmark (prints figures; not a test): bench_tlm
 add_executable(bench_tlm bench_tlm.c)
 target_link_libraries(bench_tlm PRIVATE upright_telemetry upright_warnings)
+
+# Telemetry on the real firmware step and host HAL (commands only request).
+if(TARGET upright_app AND TARGET upright_hal_host)
+  add_executable(test_tlm_fw test_tlm_fw.c)
+  target_link_libraries(test_tlm_fw PRIVATE upright_telemetry upright_app upright_hal_host upright_warnings m)
+  add_test(NAME telemetry_on_firmware COMMAND test_tlm_fw)
+  set_tests_properties(telemetry_on_firmware PROPERTIES LABELS unit)
+endif()
