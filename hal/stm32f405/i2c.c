@@ -102,6 +102,9 @@ static hal_status_t wait_sr1(uint32_t flag, const deadline_t *d)
 static hal_status_t finish(hal_status_t st)
 {
     stm32_i2c_t *i = STM32_I2C1;
+    /* let the STOP complete first: a read-modify-write of CR1 while STOP is
+     * still set could request a second STOP after the first one ended */
+    if (st == HAL_OK && !stm32_wait_set(&i->CR1, STM32_I2C_CR1_STOP, 0u, 100u)) st = HAL_E_TIMEOUT;
     i->CR1 &= ~(STM32_I2C_CR1_POS | STM32_I2C_CR1_ACK);
     if (st == HAL_OK) return st;
     i->CR1 |= STM32_I2C_CR1_STOP;
@@ -169,8 +172,8 @@ static hal_status_t i2c_read(void *ctx, uint8_t reg, uint8_t *data, size_t len, 
         return finish(HAL_OK);
     }
     if (len == 2u) {
+        i->CR1 &= ~STM32_I2C_CR1_ACK;              /* RM0090: ACK low (POS high) before ADDR is cleared */
         (void)i->SR2;
-        i->CR1 &= ~STM32_I2C_CR1_ACK;
         st = wait_sr1(STM32_I2C_SR1_BTF, &d);
         if (st != HAL_OK) return finish(st);
         i->CR1 |= STM32_I2C_CR1_STOP;
