@@ -3,12 +3,16 @@
  * See fusion.h for what it does and the conventions. */
 #include "fusion.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #include "fusion_kf.h"
 #include "fusion_math.h"
 #include "fusion_quat.h"
 
+/* Defaults: one parameter set, tuned on the BROAD DEV trials (see
+ * README.md, "Fusion accuracy") and kept physically plausible: rest means
+ * < 3.4 deg/s and < 0.6 m/s^2 of deviation from the 0.5 s low-pass. */
 void fusion_settings_default(fusion_settings_t *s)
 {
     memset(s, 0, sizeof *s);
@@ -16,30 +20,31 @@ void fusion_settings_default(fusion_settings_t *s)
     s->use_mag = 1;
     s->gyr_hold = 1;
 
-    s->gyr_noise = 0.004f;
+    s->gyr_noise = 0.0036f;
     for (int i = 0; i < 3; i++) {
         s->drift_c1[i] = 0.0f;
         s->drift_c2[i] = 0.0f;
-        s->drift_tau_s[i] = 600.0f;
+        s->drift_tau_s[i] = 30000.0f;
     }
-    s->drift_noise = 2.0e-4f;
-    s->drift_init_sigma = 0.02f;
+    s->drift_noise = 6.0e-5f;
+    s->drift_init_sigma = 0.03f;
     s->drift_max = 0.2f;
 
-    s->acc_sigma = 0.2f;
-    s->acc_dyn_gain = 0.0f;
+    s->acc_sigma = 0.044f;
+    s->acc_dyn_gain = 0.001f;
     s->acc_reject = 150.0f;
     s->acc_tau_s = 2.0f;
 
-    s->mag_sigma = 0.5f;
-    s->mag_norm_tol = 0.15f;
-    s->mag_dip_tol = 10.0f * FUSION_DEG;
+    s->mag_sigma = 0.45f;
+    s->mag_norm_tol = 0.4f;
+    s->mag_dip_tol = 3.2f * FUSION_DEG;
     s->mag_declination = 0.0f;
 
-    s->rest_gyr_th = 2.0f * FUSION_DEG;
-    s->rest_acc_th = 0.5f;
-    s->rest_time_s = 1.5f;
-    s->rest_bias_sigma = 0.01f;
+    s->rest_gyr_th = 0.06f;
+    s->rest_acc_th = 0.6f;
+    s->rest_time_s = 0.7f;
+    s->rest_bias_sigma = 0.02f;
+    s->kf_decimation = 4;
 
     s->init_time_s = 0.5f;
     s->init_timeout_s = 3.0f;
@@ -56,40 +61,78 @@ static int in_range(float v, float lo, float hi)
     return v >= lo && v <= hi; /* false for NaN */
 }
 
+/* Accepted range of every float setting (arrays: each element). */
+typedef struct {
+    uint16_t offset;
+    uint8_t count;
+    float lo, hi;
+} setting_range_t;
+
+#define RANGE(field, n, lo, hi) {(uint16_t)offsetof(fusion_settings_t, field), n, lo, hi}
+static const setting_range_t k_ranges[] = {
+    RANGE(rate_hz, 1, 20.0f, 4000.0f),
+    RANGE(gyr_noise, 1, 0.0f, 1.0f),
+    RANGE(drift_c1, 3, -2.0f, 2.0f),
+    RANGE(drift_c2, 3, -2.0f, 2.0f),
+    RANGE(drift_tau_s, 3, 1e-3f, 1e7f),
+    RANGE(drift_noise, 1, 0.0f, 1.0f),
+    RANGE(drift_init_sigma, 1, 0.0f, 1.0f),
+    RANGE(drift_max, 1, 0.0f, 2.0f),
+    RANGE(acc_sigma, 1, 1e-4f, 10.0f),
+    RANGE(acc_dyn_gain, 1, 0.0f, 1e4f),
+    RANGE(acc_reject, 1, 0.0f, 200.0f),
+    RANGE(acc_tau_s, 1, 0.0f, 100.0f),
+    RANGE(mag_sigma, 1, 1e-4f, 10.0f),
+    RANGE(mag_norm_tol, 1, 0.0f, 10.0f),
+    RANGE(mag_dip_tol, 1, 0.0f, FUSION_PI),
+    RANGE(mag_declination, 1, -FUSION_PI, FUSION_PI),
+    RANGE(rest_gyr_th, 1, 0.0f, 10.0f),
+    RANGE(rest_acc_th, 1, 0.0f, 100.0f),
+    RANGE(rest_time_s, 1, 0.0f, 100.0f),
+    RANGE(rest_bias_sigma, 1, 1e-6f, 1.0f),
+    RANGE(init_time_s, 1, 0.0f, 60.0f),
+    RANGE(init_timeout_s, 1, 0.0f, 600.0f),
+    RANGE(gyr_range, 1, 0.1f, 1000.0f),
+    RANGE(acc_range, 1, 1.0f, 10000.0f),
+    RANGE(mag_range, 1, 1.0f, 1e6f),
+    RANGE(stuck_time_s, 1, 0.0f, 60.0f),
+    RANGE(max_gap_periods, 1, 1.5f, 1e6f),
+};
+
+int fusion_settings_check(const fusion_settings_t *s)
+{
+    if (!s || s->use_mag > 1u || s->gyr_hold > 1u || s->kf_decimation < 1u || s->kf_decimation > 16u) {
+        return FUSION_E_SETTINGS;
+    }
+    const unsigned char *base = (const unsigned char *)s;
+    for (size_t k = 0; k < sizeof k_ranges / sizeof k_ranges[0]; k++) {
+        for (unsigned e = 0; e < k_ranges[k].count; e++) {
+            float v;
+            memcpy(&v, base + k_ranges[k].offset + e * sizeof(float), sizeof v);
+            if (!in_range(v, k_ranges[k].lo, k_ranges[k].hi)) return FUSION_E_SETTINGS;
+        }
+    }
+    return FUSION_OK;
+}
+
 int fusion_init(fusion_t *f, const fusion_settings_t *s)
 {
-    if (!f || !s) return FUSION_E_SETTINGS;
-    int ok = in_range(s->rate_hz, 20.0f, 4000.0f) && in_range(s->gyr_noise, 0.0f, 1.0f)
-             && in_range(s->drift_noise, 0.0f, 1.0f) && in_range(s->drift_init_sigma, 0.0f, 1.0f)
-             && in_range(s->drift_max, 0.0f, 2.0f) && in_range(s->acc_sigma, 1e-4f, 10.0f)
-             && in_range(s->acc_dyn_gain, 0.0f, 1e4f) && in_range(s->acc_reject, 0.0f, 200.0f)
-             && in_range(s->acc_tau_s, 0.0f, 100.0f) && in_range(s->mag_sigma, 1e-4f, 10.0f)
-             && in_range(s->mag_norm_tol, 0.0f, 10.0f) && in_range(s->mag_dip_tol, 0.0f, FUSION_PI)
-             && in_range(s->mag_declination, -FUSION_PI, FUSION_PI)
-             && in_range(s->rest_gyr_th, 0.0f, 10.0f) && in_range(s->rest_acc_th, 0.0f, 100.0f)
-             && in_range(s->rest_time_s, 0.0f, 100.0f) && in_range(s->rest_bias_sigma, 1e-6f, 1.0f)
-             && in_range(s->init_time_s, 0.0f, 60.0f) && in_range(s->init_timeout_s, 0.0f, 600.0f)
-             && in_range(s->gyr_range, 0.1f, 1000.0f) && in_range(s->acc_range, 1.0f, 10000.0f)
-             && in_range(s->mag_range, 1.0f, 1e6f) && in_range(s->stuck_time_s, 0.0f, 60.0f)
-             && in_range(s->max_gap_periods, 1.5f, 1e6f) && s->use_mag <= 1 && s->gyr_hold <= 1;
-    for (int i = 0; i < 3; i++) {
-        ok = ok && in_range(s->drift_tau_s[i], 1e-3f, 1e7f) && in_range(s->drift_c1[i], -2.0f, 2.0f)
-             && in_range(s->drift_c2[i], -2.0f, 2.0f);
-    }
-    if (!ok) return FUSION_E_SETTINGS;
+    if (!f || fusion_settings_check(s) != FUSION_OK) return FUSION_E_SETTINGS;
 
     memset(f, 0, sizeof *f);
     f->s = *s;
     f->dt = 1.0f / s->rate_hz;
     f->period_us = (uint32_t)(1e6f / s->rate_hz + 0.5f);
-    for (int i = 0; i < 3; i++) {
-        float tau = s->drift_tau_s[i];
-        f->a_drift[i] = tau / (tau + f->dt);
-        f->u_drift[i] = f->dt / (tau + f->dt) * (s->drift_c1[i] + s->drift_c2[i]);
-        f->qb[i] = s->drift_noise * s->drift_noise * f->dt;
-    }
-    f->qa = s->gyr_noise * s->gyr_noise * f->dt;
+    for (int i = 0; i < 3; i++) f->c_drift[i] = s->drift_c1[i] + s->drift_c2[i];
+    f->qb_rate = s->drift_noise * s->drift_noise;
+    f->qa_rate = s->gyr_noise * s->gyr_noise;
+    f->var_b_max = 4.0f * s->drift_init_sigma * s->drift_init_sigma;
     f->k_acc = s->acc_tau_s > 0.0f ? f->dt / (s->acc_tau_s + f->dt) : 1.0f;
+    f->r_acc = s->acc_sigma * s->acc_sigma;
+    f->r_mag = s->mag_sigma * s->mag_sigma;
+    f->r_rest = s->rest_bias_sigma * s->rest_bias_sigma;
+    f->rest_gyr_th2 = s->rest_gyr_th * s->rest_gyr_th;
+    f->rest_acc_th2 = s->rest_acc_th * s->rest_acc_th;
     f->k_rest = f->dt / (0.5f + f->dt);
     f->rest_n = (uint32_t)(s->rest_time_s * s->rate_hz + 0.5f);
     f->init_n = (uint32_t)(s->init_time_s * s->rate_hz + 0.5f);
@@ -119,6 +162,10 @@ void fusion_reset(fusion_t *f)
     f->n_total = 0;
     f->n_rest = 0;
     f->n_bad = 0;
+    f->n_kf = 0;
+    f->kf_count = 0;
+    f->kf_dt = 0.0f;
+    f->acc_dev = 0.0f;
     f->flags = FUSION_FLAG_INITIALISING;
     start_init_window(f);
 }
@@ -128,29 +175,27 @@ static float norm3(const float v[3])
     return fusion_sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-static void mat_vec(const float R[9], const float v[3], float o[3])
+static inline void mat_vec(const float R[9], const float v[3], float o[3])
 {
     o[0] = R[0] * v[0] + R[1] * v[1] + R[2] * v[2];
     o[1] = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
     o[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
 }
 
-static int all_finite(const float v[3])
+/* |v_i| <= lim for all i; false for NaN and infinities too. */
+static inline int within(const float v[3], float lim)
 {
-    return fusion_isfinitef(v[0]) && fusion_isfinitef(v[1]) && fusion_isfinitef(v[2]);
-}
-
-static int within(const float v[3], float lim)
-{
-    return v[0] <= lim && v[0] >= -lim && v[1] <= lim && v[1] >= -lim && v[2] <= lim && v[2] >= -lim;
+    return __builtin_fabsf(v[0]) <= lim && __builtin_fabsf(v[1]) <= lim && __builtin_fabsf(v[2]) <= lim;
 }
 
 /* Counts consecutive bit-identical vectors. */
 static uint32_t same_count(uint32_t n, float last[3], const float v[3])
 {
-    n = (memcmp(last, v, 3 * sizeof(float)) == 0) ? n + 1u : 0u;
-    memcpy(last, v, 3 * sizeof(float));
-    return n;
+    int same = last[0] == v[0] && last[1] == v[1] && last[2] == v[2];
+    last[0] = v[0];
+    last[1] = v[1];
+    last[2] = v[2];
+    return same ? n + 1u : 0u;
 }
 
 /* Heading of the horizontal part of an earth-frame field vector, measured
@@ -158,6 +203,16 @@ static uint32_t same_count(uint32_t n, float last[3], const float v[3])
 static float field_heading(const float me[3])
 {
     return fusion_atan2f(-me[0], me[1]);
+}
+
+/* Learns the field reference: norm and the band of sin(dip) accepted. */
+static void set_mag_ref(fusion_t *f, const float me[3], float nm)
+{
+    float dip = fusion_asinf(-me[2] / nm);
+    float lo = dip - f->s.mag_dip_tol, hi = dip + f->s.mag_dip_tol;
+    f->mag_ref_norm = nm;
+    f->mag_dip_lo = lo <= -FUSION_PI_2 ? -2.0f : fusion_sinf(lo);
+    f->mag_dip_hi = hi >= FUSION_PI_2 ? 2.0f : fusion_sinf(hi);
 }
 
 /* Attitude from averaged accelerometer (roll, pitch: eqs. 2-3 done right)
@@ -180,17 +235,20 @@ static void initialise(fusion_t *f, int still)
 
     float var_a[3] = {0.02f * 0.02f, 0.02f * 0.02f, 0.1f * 0.1f};
     f->mag_ref_norm = 0.0f;
+    f->last_flags = 0u;
     if (s->use_mag && f->n_init_mag > 0u) {
+        /* Tilt-compensated heading: the field seen through roll and pitch
+         * alone, then yaw so that its horizontal part points North (eq. 5
+         * done right); the quaternion from the three angles (eq. 6). */
         float m[3], me[3], R[9];
         for (int i = 0; i < 3; i++) m[i] = f->init_mag[i] / (float)f->n_init_mag;
         fusion_quat_to_matrix(f->q, R);
         mat_vec(R, m, me);
         float nm = norm3(me);
         if (nm > 0.0f && me[0] * me[0] + me[1] * me[1] > 0.01f * nm * nm) {
-            float th[3] = {0.0f, 0.0f, fusion_wrap_pi(-s->mag_declination - field_heading(me))};
-            fusion_quat_apply_earth_rotation(f->q, th);
-            f->mag_ref_norm = nm;
-            f->mag_ref_dip = -me[2] / nm;
+            e.yaw = fusion_wrap_pi(-s->mag_declination - field_heading(me));
+            fusion_quat_from_euler(&e, f->q);
+            set_mag_ref(f, me, nm);
         }
     } else {
         var_a[2] = 1e-4f; /* 6D: heading is arbitrary but starts known (0) */
@@ -246,31 +304,24 @@ static void init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
     }
 }
 
-/* Accelerometer: roll/pitch correction. r = horizontal part of the measured
- * up direction in the (estimated) earth frame: (-dtheta_y, dtheta_x). */
-static void acc_update(fusion_t *f, const float R[9], const float acc[3], float x[6], int rest)
+/* Accelerometer: roll/pitch correction from the low-passed earth-frame
+ * specific force v: its horizontal part is (-dtheta_y, dtheta_x) |v|. */
+static void acc_update(fusion_t *f, float x[6], int rest)
 {
     const fusion_settings_t *s = &f->s;
-    float ae[3];
-    mat_vec(R, acc, ae);
-    float na = norm3(ae);
-    float dn = na - f->g_ref;
-    const float *v = ae;
-    if (f->k_acc < 1.0f) {
-        for (int i = 0; i < 3; i++) f->acc_lp[i] += f->k_acc * (ae[i] - f->acc_lp[i]);
-        v = f->acc_lp;
-    }
-    if (!(dn < s->acc_reject && dn > -s->acc_reject)) {
+    const float *v = f->acc_lp;
+    float dn = f->acc_dev;
+    if (!(dn < s->acc_reject)) {
         f->flags |= FUSION_FLAG_ACC_REJECTED;
         return;
     }
-    float nv = norm3(v);
-    if (!(nv > 0.5f * f->g_ref)) {
+    float n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    if (!(n2 > 0.25f * f->g_ref * f->g_ref)) {
         f->flags |= FUSION_FLAG_ACC_REJECTED;
         return;
     }
-    float inv = 1.0f / nv;
-    float r = s->acc_sigma * s->acc_sigma * (1.0f + s->acc_dyn_gain * dn * dn);
+    float inv = 1.0f / fusion_sqrtf(n2);
+    float r = f->r_acc * (1.0f + s->acc_dyn_gain * dn * dn);
     if (rest) r *= 0.25f;
     fusion_kf_update(&f->P, x, 1, -1.0f, v[0] * inv, r);
     fusion_kf_update(&f->P, x, 0, 1.0f, v[1] * inv, r);
@@ -282,36 +333,85 @@ static void mag_update(fusion_t *f, const float R[9], const float mag[3], float 
     const fusion_settings_t *s = &f->s;
     float me[3];
     mat_vec(R, mag, me);
-    float nm = norm3(me);
+    float n2 = me[0] * me[0] + me[1] * me[1] + me[2] * me[2];
     float h2 = me[0] * me[0] + me[1] * me[1];
-    if (!(f->mag_ref_norm > 0.0f)) {
-        /* No reference yet (no field at initialisation): learn it now. */
-        if (nm > 0.0f && h2 > 0.01f * nm * nm) {
-            f->mag_ref_norm = nm;
-            f->mag_ref_dip = -me[2] / nm;
-        }
+    if (!(h2 > 0.01f * n2)) {
         f->flags |= FUSION_FLAG_MAG_REJECTED;
         return;
     }
-    float rel = nm / f->mag_ref_norm - 1.0f;
-    float dip = -me[2] / nm;
-    float ddip = fusion_asinf(dip) - fusion_asinf(f->mag_ref_dip);
-    if (!(rel < s->mag_norm_tol && rel > -s->mag_norm_tol) || !(ddip < s->mag_dip_tol && ddip > -s->mag_dip_tol)
-        || !(h2 > 0.01f * nm * nm)) {
+    float nm = fusion_sqrtf(n2);
+    if (!(f->mag_ref_norm > 0.0f)) {
+        /* No reference yet (no field at initialisation): learn it now. */
+        set_mag_ref(f, me, nm);
+        f->flags |= FUSION_FLAG_MAG_REJECTED;
+        return;
+    }
+    float rel = nm - f->mag_ref_norm;
+    float tol = s->mag_norm_tol * f->mag_ref_norm;
+    float sdip = -me[2] / nm;
+    if (!(rel < tol && rel > -tol) || !(sdip > f->mag_dip_lo && sdip < f->mag_dip_hi)) {
         f->flags |= FUSION_FLAG_MAG_REJECTED;
         return;
     }
     float innov = fusion_wrap_pi(field_heading(me) + s->mag_declination);
-    fusion_kf_update_no_tilt(&f->P, x, 2, -1.0f, innov, s->mag_sigma * s->mag_sigma);
+    fusion_kf_update_no_tilt(&f->P, x, 2, -1.0f, innov, f->r_mag);
+}
+
+/* The Kalman filter's step, every kf_decimation samples: covariance time
+ * update over the elapsed time T, drift model (eq. 18 with Ts = T), the
+ * measurement updates, and the injection of the error estimate. */
+static void kf_step(fusion_t *f, const float R[9], const fusion_sample_t *x, int mag_ok, int rest)
+{
+    const fusion_settings_t *s = &f->s;
+    float T = f->kf_dt;
+    float a[3], qb[3];
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        float tau = s->drift_tau_s[i];
+        a[i] = tau / (tau + T);
+        qb[i] = f->qb_rate * T;
+        f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * f->c_drift[i];
+    }
+    fusion_kf_predict(&f->P, R, T, a, f->qa_rate * T, qb);
+
+    float ex[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    acc_update(f, ex, rest);
+    if (mag_ok) {
+        mag_update(f, R, x->mag, ex);
+    } else {
+        f->flags |= FUSION_FLAG_MAG_REJECTED;
+    }
+    if (rest) {
+        /* At rest the low-passed gyro is the drift: one axis per KF step. */
+        uint32_t ax = f->n_kf % 3u;
+        fusion_kf_update(&f->P, ex, (int)(3u + ax), 1.0f, f->rest_gyr[ax] - f->b[ax], f->r_rest);
+    }
+
+    /* Inject the error estimate into the nominal state; keep the low-passed
+     * specific force in the corrected earth frame. */
+    fusion_quat_apply_earth_rotation(f->q, ex);
+    float *v = f->acc_lp;
+    float c[3] = {ex[1] * v[2] - ex[2] * v[1], ex[2] * v[0] - ex[0] * v[2], ex[0] * v[1] - ex[1] * v[0]};
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        v[i] += c[i];
+        float b = f->b[i] + ex[3 + i];
+        if (b > s->drift_max) b = s->drift_max;
+        if (b < -s->drift_max) b = -s->drift_max;
+        f->b[i] = b;
+    }
+    if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 1e-12f, f->var_b_max);
+    f->n_kf++;
+    f->kf_dt = 0.0f;
+    f->kf_count = 0;
 }
 
 uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
 {
     const fusion_settings_t *s = &f->s;
     uint32_t fl = f->flags & FUSION_FLAG_INITIALISING;
-    int ok = all_finite(x->gyr) && all_finite(x->acc) && within(x->gyr, s->gyr_range)
-             && within(x->acc, s->acc_range);
-    int mag_ok = s->use_mag && x->mag_valid && all_finite(x->mag) && within(x->mag, s->mag_range);
+    int ok = within(x->gyr, s->gyr_range) && within(x->acc, s->acc_range);
+    int mag_ok = s->use_mag && x->mag_valid && within(x->mag, s->mag_range);
 
     /* Time: reject duplicates and time going backwards; flag gaps. */
     float dt = f->dt;
@@ -345,12 +445,14 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
         fl |= FUSION_FLAG_SAMPLE_REJECTED;
         f->n_bad++;
         if (time_ok && f->initialised) {
-            /* Keep time with the last good rate; never use the bad data. */
+            /* Keep time with the last good rate; never use the bad data.
+             * The covariance grows as if the gyro were 10x noisier. */
             float hw[3] = {f->w[0], f->w[1], f->w[2]};
             float R[9];
             fusion_quat_rk4(f->q, hw, hw, dt);
             fusion_quat_to_matrix(f->q, R);
-            fusion_kf_predict(&f->P, R, dt, f->a_drift, f->qa * 100.0f, f->qb);
+            float a[3] = {1.0f, 1.0f, 1.0f}, qb[3] = {0.0f, 0.0f, 0.0f};
+            fusion_kf_predict(&f->P, R, dt, a, 100.0f * f->qa_rate * dt, qb);
         }
         if (time_ok) f->t_prev_us = x->t_us;
         if (f->n_bad > f->max_bad_n) fl |= FUSION_FLAG_FAULT;
@@ -369,71 +471,67 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
             f->flags = fl | FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED | FUSION_FLAG_MAG_REJECTED;
             return f->flags;
         }
-        f->flags = fl & ~FUSION_FLAG_INITIALISING;
         for (int i = 0; i < 3; i++) f->w[i] = x->gyr[i] - f->b[i];
+        f->flags = fl & ~FUSION_FLAG_INITIALISING;
         return f->flags;
     }
     fl &= ~FUSION_FLAG_INITIALISING;
-    f->flags = fl;
 
-    /* Drift model (eq. 18) and RK4 propagation with the corrected rates. */
+    /* RK4 propagation with the drift-corrected rates. */
     float w0[3], w1[3];
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        f->b[i] = f->a_drift[i] * f->b[i] + f->u_drift[i];
-        w0[i] = (s->gyr_hold ? x->gyr[i] : f->gyr_prev[i]) - f->b[i];
+        w0[i] = f->gyr_prev[i] - f->b[i];
         w1[i] = x->gyr[i] - f->b[i];
+        f->gyr_prev[i] = x->gyr[i];
     }
-    memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
-    fusion_quat_rk4(f->q, w0, w1, dt);
+    if (s->gyr_hold) {
+        fusion_quat_rk4_const(f->q, w1, dt);
+    } else {
+        fusion_quat_rk4(f->q, w0, w1, dt);
+    }
     float R[9];
     fusion_quat_to_matrix(f->q, R);
-    fusion_kf_predict(&f->P, R, dt, f->a_drift, f->qa, f->qb);
 
-    /* Rest detection on low-passed raw signals (body frame). */
-    float dg = 0.0f, da = 0.0f;
+    /* Rest detection on low-passed raw signals (body frame), and the
+     * specific force in the earth frame, low-passed: translational
+     * accelerations average out, gravity stays. */
+    float dg = 0.0f, da = 0.0f, ae[3];
+    mat_vec(R, x->acc, ae);
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         f->rest_gyr[i] += f->k_rest * (x->gyr[i] - f->rest_gyr[i]);
         f->rest_acc[i] += f->k_rest * (x->acc[i] - f->rest_acc[i]);
         float e1 = x->gyr[i] - f->rest_gyr[i], e2 = x->acc[i] - f->rest_acc[i];
         dg += e1 * e1;
         da += e2 * e2;
+        f->acc_lp[i] += f->k_acc * (ae[i] - f->acc_lp[i]);
     }
-    if (dg < s->rest_gyr_th * s->rest_gyr_th && da < s->rest_acc_th * s->rest_acc_th) {
+    if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
         if (f->n_rest < 0xffffffffu) f->n_rest++;
     } else {
         f->n_rest = 0;
     }
     int rest = f->rest_n > 0u && f->n_rest >= f->rest_n;
+    /* Largest deviation of |a| from g since the last KF step. */
+    float dn = fusion_sqrtf(ae[0] * ae[0] + ae[1] * ae[1] + ae[2] * ae[2]) - f->g_ref;
+    if (dn < 0.0f) dn = -dn;
+    if (dn > f->acc_dev) f->acc_dev = dn;
 
-    float ex[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-    acc_update(f, R, x->acc, ex, rest);
-    if (mag_ok) {
-        mag_update(f, R, x->mag, ex);
+    f->kf_dt += dt;
+    f->kf_count++;
+    if (f->kf_count >= s->kf_decimation) {
+        f->flags = fl;
+        kf_step(f, R, x, mag_ok, rest);
+        f->acc_dev = 0.0f;
+        f->last_flags = f->flags & (FUSION_FLAG_ACC_REJECTED | FUSION_FLAG_MAG_REJECTED);
     } else {
-        f->flags |= FUSION_FLAG_MAG_REJECTED;
+        f->flags = fl | f->last_flags;
+        if (!mag_ok) f->flags |= FUSION_FLAG_MAG_REJECTED;
     }
-    if (rest) {
-        f->flags |= FUSION_FLAG_AT_REST;
-        float rv = s->rest_bias_sigma * s->rest_bias_sigma;
-        for (int i = 0; i < 3; i++) fusion_kf_update(&f->P, ex, 3 + i, 1.0f, f->rest_gyr[i] - f->b[i], rv);
-    }
-
-    /* Inject the error estimate into the nominal state. */
-    fusion_quat_apply_earth_rotation(f->q, ex);
-    if (f->k_acc < 1.0f) {
-        /* keep the low-passed vector in the corrected earth frame */
-        float c[3] = {ex[1] * f->acc_lp[2] - ex[2] * f->acc_lp[1], ex[2] * f->acc_lp[0] - ex[0] * f->acc_lp[2],
-                      ex[0] * f->acc_lp[1] - ex[1] * f->acc_lp[0]};
-        for (int i = 0; i < 3; i++) f->acc_lp[i] += c[i];
-    }
-    for (int i = 0; i < 3; i++) {
-        float b = f->b[i] + ex[3 + i];
-        if (b > s->drift_max) b = s->drift_max;
-        if (b < -s->drift_max) b = -s->drift_max;
-        f->b[i] = b;
-        f->w[i] = x->gyr[i] - b;
-    }
-    fusion_cov_limit(&f->P, 4.0f, 1e-12f, s->drift_init_sigma * s->drift_init_sigma * 4.0f);
+    if (rest) f->flags |= FUSION_FLAG_AT_REST;
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) f->w[i] = x->gyr[i] - f->b[i];
     return f->flags;
 }
 

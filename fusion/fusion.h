@@ -46,8 +46,11 @@ extern "C" {
 
 /* Status flags, returned by fusion_step() and fusion_flags(). */
 #define FUSION_FLAG_INITIALISING   (1u << 0) /* no attitude yet: waiting for a still period */
-#define FUSION_FLAG_ACC_REJECTED   (1u << 1) /* accelerometer not used this step (acceleration) */
-#define FUSION_FLAG_MAG_REJECTED   (1u << 2) /* magnetometer not used this step (disturbed / missing / 6D) */
+/* ACC/MAG_REJECTED give the verdict of the latest Kalman step (it runs every
+ * kf_decimation samples); MAG_REJECTED is also set at once for a sample
+ * without a valid magnetometer reading and always in 6D. */
+#define FUSION_FLAG_ACC_REJECTED   (1u << 1) /* accelerometer not used (acceleration too large) */
+#define FUSION_FLAG_MAG_REJECTED   (1u << 2) /* magnetometer not used (disturbed / missing / 6D) */
 #define FUSION_FLAG_SAMPLE_REJECTED (1u << 3) /* whole sample discarded (NaN, inf, over-range, time) */
 #define FUSION_FLAG_FAULT          (1u << 4) /* attitude not trustworthy: do not control on it */
 #define FUSION_FLAG_AT_REST        (1u << 5) /* rest detected: gyro drift observed directly */
@@ -102,6 +105,10 @@ typedef struct fusion_settings {
     float rest_time_s;        /* still this long => at rest */
     float rest_bias_sigma;    /* noise of the at-rest drift observation [rad/s] */
 
+    /* Kalman filter rate: the covariance update and the corrections run
+     * every kf_decimation samples (1..16); RK4 runs on every sample. */
+    uint8_t kf_decimation;
+
     /* Initialisation */
     float init_time_s;        /* length of the still period that initialises [s] */
     float init_timeout_s;     /* initialise anyway (accelerometer only) after this [s] */
@@ -128,8 +135,11 @@ typedef struct fusion {
     float w[3];              /* last drift-corrected rate [rad/s] */
     /* derived constants (from settings) */
     float dt;                /* nominal period [s] */
-    float a_drift[3], u_drift[3]; /* eq. 18: eps <- a eps + u */
-    float qa, qb[3];         /* process noise per step */
+    float c_drift[3];        /* C1 + C2 per axis (eq. 18's fixed point) */
+    float qa_rate, qb_rate;  /* process noise per second */
+    float var_b_max;         /* drift variance bound */
+    float kf_dt;             /* time since the last Kalman step [s] */
+    float acc_dev;           /* max | |a| - g | since the last Kalman step */
     float k_acc, k_rest;     /* low-pass coefficients */
     uint32_t period_us, rest_n, init_n, init_timeout_n, stuck_n, max_bad_n;
     /* signal history */
@@ -138,7 +148,11 @@ typedef struct fusion {
     float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
     float raw_gyr_last[3], raw_acc_last[3], raw_mag_last[3];
     float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
-    float mag_ref_norm, mag_ref_dip; /* learned field norm and sin(dip) */
+    float mag_ref_norm;      /* learned field norm */
+    float mag_dip_lo, mag_dip_hi; /* accepted band of sin(dip) */
+    float r_acc, r_mag, r_rest, rest_gyr_th2, rest_acc_th2; /* squared settings */
+    uint32_t last_flags;     /* accelerometer/magnetometer verdicts of the last Kalman step */
+    uint32_t n_kf, kf_count;
     float init_acc[3], init_mag[3], init_gyr[3], init_acc0[3], init_gyr0[3];
     uint32_t t_prev_us;
     uint32_t flags;
@@ -149,6 +163,10 @@ typedef struct fusion {
 
 /* Defaults that work on any MEMS gyro at 100..1000 Hz. */
 void fusion_settings_default(fusion_settings_t *s);
+
+/* FUSION_OK when every setting is inside its documented range (NaN never
+ * is), FUSION_E_SETTINGS otherwise. */
+int fusion_settings_check(const fusion_settings_t *s);
 
 /* Checks the settings and resets the filter to "initialising". */
 int fusion_init(fusion_t *f, const fusion_settings_t *s);

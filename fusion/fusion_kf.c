@@ -1,161 +1,151 @@
-/* fusion_kf.c — block-structured covariance steps of the 6-state filter. */
+/* fusion_kf.c — covariance steps of the 6-state filter (see header). */
 #include "fusion_kf.h"
 
 #include "fusion_math.h"
 
-/* Index of (i, j) in a packed symmetric 3x3 block. */
-static int sidx(int i, int j)
-{
-    static const unsigned char map[9] = {0, 1, 2, 1, 3, 4, 2, 4, 5};
-    return map[3 * i + j];
-}
+#define P_(i, j) P->p[6 * (i) + (j)]
 
 float fusion_cov_get(const fusion_cov_t *P, int i, int j)
 {
-    if (i < 3 && j < 3) return P->A[sidx(i, j)];
-    if (i < 3) return P->B[3 * i + (j - 3)];
-    if (j < 3) return P->B[3 * j + (i - 3)];
-    return P->C[sidx(i - 3, j - 3)];
+    return P_(i, j);
 }
 
 void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3])
 {
-    for (int k = 0; k < 6; k++) P->A[k] = P->C[k] = 0.0f;
-    for (int k = 0; k < 9; k++) P->B[k] = 0.0f;
-    P->A[0] = var_a[0];
-    P->A[3] = var_a[1];
-    P->A[5] = var_a[2];
-    P->C[0] = var_b[0];
-    P->C[3] = var_b[1];
-    P->C[5] = var_b[2];
+    FUSION_UNROLL
+    for (int k = 0; k < 36; k++) P->p[k] = 0.0f;
+    FUSION_UNROLL
+    for (int k = 0; k < 3; k++) {
+        P_(k, k) = var_a[k];
+        P_(3 + k, 3 + k) = var_b[k];
+    }
 }
 
 void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa,
                        const float qb[3])
 {
-    float G[9], M[9], N[9];
-    for (int k = 0; k < 9; k++) G[k] = -T * R[k];
-    /* M = G C, N = B G' */
+    float p[36], r[9], RC[9], BR[9];
+    FUSION_UNROLL
+    for (int k = 0; k < 36; k++) p[k] = P->p[k];
+    FUSION_UNROLL
+    for (int k = 0; k < 9; k++) r[k] = R[k];
+    /* RC = R C, BR = B R' */
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
+        FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
-            M[3 * i + j] = G[3 * i] * P->C[sidx(0, j)] + G[3 * i + 1] * P->C[sidx(1, j)]
-                           + G[3 * i + 2] * P->C[sidx(2, j)];
-            N[3 * i + j] = P->B[3 * i] * G[3 * j] + P->B[3 * i + 1] * G[3 * j + 1]
-                           + P->B[3 * i + 2] * G[3 * j + 2];
+            RC[3 * i + j] = r[3 * i] * p[21 + j] + r[3 * i + 1] * p[27 + j] + r[3 * i + 2] * p[33 + j];
+            BR[3 * i + j] = p[6 * i + 3] * r[3 * j] + p[6 * i + 4] * r[3 * j + 1] + p[6 * i + 5] * r[3 * j + 2];
         }
     }
-    /* A' = A + N + N' + M G' + qa I  (upper triangle) */
-    static const unsigned char ii[6] = {0, 0, 0, 1, 1, 2}, jj[6] = {0, 1, 2, 1, 2, 2};
-    for (int k = 0; k < 6; k++) {
-        int i = ii[k], j = jj[k];
-        float mg = M[3 * i] * G[3 * j] + M[3 * i + 1] * G[3 * j + 1] + M[3 * i + 2] * G[3 * j + 2];
-        P->A[k] += N[3 * i + j] + N[3 * j + i] + mg;
-    }
-    P->A[0] += qa;
-    P->A[3] += qa;
-    P->A[5] += qa;
-    /* B' = (B + M) D */
+    /* A' = A - T (B R' + R B') + T^2 R C R' + qa I */
+    float T2 = T * T;
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        for (int j = 0; j < 3; j++) P->B[3 * i + j] = (P->B[3 * i + j] + M[3 * i + j]) * a[j];
+        FUSION_UNROLL
+        for (int j = i; j < 3; j++) {
+            float rcr = RC[3 * i] * r[3 * j] + RC[3 * i + 1] * r[3 * j + 1] + RC[3 * i + 2] * r[3 * j + 2];
+            float v = p[6 * i + j] - T * (BR[3 * i + j] + BR[3 * j + i]) + T2 * rcr;
+            if (i == j) v += qa;
+            P->p[6 * i + j] = v;
+            P->p[6 * j + i] = v;
+        }
+    }
+    /* B' = (B - T R C) D */
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        FUSION_UNROLL
+        for (int j = 0; j < 3; j++) {
+            float v = (p[6 * i + 3 + j] - T * RC[3 * i + j]) * a[j];
+            P->p[6 * i + 3 + j] = v;
+            P->p[6 * (3 + j) + i] = v;
+        }
     }
     /* C' = D C D + diag(qb) */
-    for (int k = 0; k < 6; k++) P->C[k] *= a[ii[k]] * a[jj[k]];
-    P->C[0] += qb[0];
-    P->C[3] += qb[1];
-    P->C[5] += qb[2];
-}
-
-/* u = s * column j of P */
-static void column(const fusion_cov_t *P, int j, float s, float u[6])
-{
-    if (j < 3) {
-        for (int k = 0; k < 3; k++) u[k] = s * P->A[sidx(k, j)];
-        for (int k = 0; k < 3; k++) u[3 + k] = s * P->B[3 * j + k];
-    } else {
-        for (int k = 0; k < 3; k++) u[k] = s * P->B[3 * k + (j - 3)];
-        for (int k = 0; k < 3; k++) u[3 + k] = s * P->C[sidx(k, j - 3)];
-    }
-}
-
-/* P_kl += S K_k K_l - K_k u_l - u_k K_l  (Joseph form for a scalar measurement). */
-static void joseph(fusion_cov_t *P, const float K[6], const float u[6], float S)
-{
-    static const unsigned char ii[6] = {0, 0, 0, 1, 1, 2}, jj[6] = {0, 1, 2, 1, 2, 2};
-    for (int k = 0; k < 6; k++) {
-        int i = ii[k], j = jj[k];
-        P->A[k] += S * K[i] * K[j] - K[i] * u[j] - u[i] * K[j];
-        P->C[k] += S * K[3 + i] * K[3 + j] - K[3 + i] * u[3 + j] - u[3 + i] * K[3 + j];
-    }
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        for (int j = 0; j < 3; j++) {
-            P->B[3 * i + j] += S * K[i] * K[3 + j] - K[i] * u[3 + j] - u[i] * K[3 + j];
+        FUSION_UNROLL
+        for (int j = i; j < 3; j++) {
+            float v = p[6 * (3 + i) + 3 + j] * (a[i] * a[j]);
+            if (i == j) v += qb[i];
+            P->p[6 * (3 + i) + 3 + j] = v;
+            P->p[6 * (3 + j) + 3 + i] = v;
         }
     }
 }
 
+/* The upper triangle is updated and mirrored: P stays exactly symmetric. */
 int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
 {
-    float u[6];
-    column(P, j, s, u);
-    float S = s * u[j] + r_var; /* s^2 P_jj + r */
+    float S = P->p[7 * j] + r_var;
     if (!(S > 0.0f)) return 0;
-    float e = innov - s * x[j];
-    float inv = 1.0f / S;
-    float K[6];
+    float g = 1.0f / fusion_sqrtf(S); /* v = P h' / sqrt(S), K = v / sqrt(S) */
+    float e = (innov - s * x[j]) * g;
+    float v[6];
+    FUSION_UNROLL
     for (int k = 0; k < 6; k++) {
-        K[k] = u[k] * inv;
-        x[k] += K[k] * e;
+        v[k] = s * P->p[6 * j + k] * g;
+        x[k] += v[k] * e;
     }
-    /* Optimal gain: P <- P - K u' (symmetric) */
-    static const unsigned char ii[6] = {0, 0, 0, 1, 1, 2}, jj[6] = {0, 1, 2, 1, 2, 2};
-    for (int k = 0; k < 6; k++) {
-        P->A[k] -= K[ii[k]] * u[jj[k]];
-        P->C[k] -= K[3 + ii[k]] * u[3 + jj[k]];
-    }
-    for (int a = 0; a < 3; a++) {
-        for (int b = 0; b < 3; b++) P->B[3 * a + b] -= K[a] * u[3 + b];
+    /* P <- P - K (P h')' = P - v v' (upper triangle, mirrored) */
+    FUSION_UNROLL
+    for (int r = 0; r < 6; r++) {
+        FUSION_UNROLL
+        for (int c = r; c < 6; c++) {
+            float n = P->p[6 * r + c] - v[r] * v[c];
+            P->p[6 * r + c] = n;
+            P->p[6 * c + r] = n;
+        }
     }
     return 1;
 }
 
 int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
 {
-    float u[6];
-    column(P, j, s, u);
-    float S = s * u[j] + r_var;
+    float S = P->p[7 * j] + r_var;
     if (!(S > 0.0f)) return 0;
-    float e = innov - s * x[j];
-    float inv = 1.0f / S;
-    float K[6];
-    for (int k = 0; k < 6; k++) K[k] = u[k] * inv;
-    K[0] = K[1] = 0.0f;
-    for (int k = 0; k < 6; k++) x[k] += K[k] * e;
-    joseph(P, K, u, S);
+    float g = 1.0f / fusion_sqrtf(S);
+    float e = (innov - s * x[j]) * g;
+    float v[6];
+    FUSION_UNROLL
+    for (int k = 0; k < 6; k++) v[k] = s * P->p[6 * j + k] * g;
+    FUSION_UNROLL
+    for (int k = 2; k < 6; k++) x[k] += v[k] * e;
+    /* Joseph form P' = (I - K h) P (I - K h)' + K r K' with the optimal gain
+     * u/S on states 2..5 and 0 on states 0, 1 (u = P h'). Expanded, it is the
+     * optimal update P - u u'/S everywhere except the roll/pitch block
+     * P[0:2, 0:2], which is left unchanged. */
+    FUSION_UNROLL
+    for (int r = 0; r < 6; r++) {
+        FUSION_UNROLL
+        for (int c = (r < 2 ? 2 : r); c < 6; c++) {
+            float n = P->p[6 * r + c] - v[r] * v[c];
+            P->p[6 * r + c] = n;
+            P->p[6 * c + r] = n;
+        }
+    }
     return 1;
 }
 
-/* Scales row and column i of P by f (P <- D P D, D = diag(..f..)): keeps P
- * positive semi-definite, unlike clipping one diagonal element. */
+/* P <- D P D with D = diag(1, .., f at i, .., 1): keeps P positive
+ * semi-definite, unlike clipping one diagonal element. */
 static void scale_state(fusion_cov_t *P, int i, float f)
 {
-    for (int k = 0; k < 3; k++) {
-        if (i < 3) {
-            P->A[sidx(i, k)] *= (k == i) ? f * f : f;
-            P->B[3 * i + k] *= f;
-        } else {
-            P->C[sidx(i - 3, k)] *= (k == i - 3) ? f * f : f;
-            P->B[3 * k + (i - 3)] *= f;
-        }
+    FUSION_UNROLL
+    for (int k = 0; k < 6; k++) {
+        P_(i, k) *= f;
+        P_(k, i) = P_(i, k);
     }
+    P_(i, i) *= f;
 }
 
 void fusion_cov_limit(fusion_cov_t *P, float a_max, float b_min, float b_max)
 {
-    static const unsigned char d[3] = {0, 3, 5};
+    FUSION_UNROLL
     for (int k = 0; k < 3; k++) {
-        if (P->A[d[k]] > a_max) scale_state(P, k, fusion_sqrtf(a_max / P->A[d[k]]));
-        if (P->C[d[k]] > b_max) scale_state(P, 3 + k, fusion_sqrtf(b_max / P->C[d[k]]));
-        if (!(P->A[d[k]] > 1e-12f)) P->A[d[k]] = 1e-12f;
-        if (!(P->C[d[k]] > b_min)) P->C[d[k]] = b_min;
+        if (P_(k, k) > a_max) scale_state(P, k, fusion_sqrtf(a_max / P_(k, k)));
+        if (P_(3 + k, 3 + k) > b_max) scale_state(P, 3 + k, fusion_sqrtf(b_max / P_(3 + k, 3 + k)));
+        if (!(P_(k, k) > 1e-12f)) P_(k, k) = 1e-12f;
+        if (!(P_(3 + k, 3 + k) > b_min)) P_(3 + k, 3 + k) = b_min;
     }
 }

@@ -3,14 +3,16 @@
  * x = (dtheta_e[3], db[3]): attitude error as a rotation vector in the earth
  * frame (rad) and gyro drift error in the body frame (rad/s).
  *
- * The 6x6 covariance is kept as its three blocks (fixed sizes, no loops over
- * zeros): A = cov(dtheta) symmetric, B = cov(dtheta, db) full, C = cov(db)
- * symmetric. Symmetric 3x3 blocks are packed [00 01 02 11 12 22]; full 3x3
- * row-major. The state transition over one period T is
+ * P is the 6x6 covariance, row-major, kept exactly symmetric (the upper
+ * triangle is computed, then mirrored). Blocks: A = P[0:3,0:3] attitude,
+ * B = P[0:3,3:6] attitude-drift, C = P[3:6,3:6] drift. The state transition
+ * over one period T is
  *     F = [ I  -T R ]      R = body-to-earth rotation,
  *         [ 0   D   ]      D = diag(a_i), a_i = tau_i / (tau_i + T) (eq. 18)
- * so  P' = F P F' + diag(qa, qa, qa, qb_0, qb_1, qb_2).
- * Measurements are scalar and pick one state with a sign: z = s * x_j + v.
+ * so  P' = F P F' + diag(qa, qa, qa, qb_0, qb_1, qb_2); the code works on the
+ * blocks and never multiplies the identity or the zero block.
+ * Measurements are scalar and pick one state with a sign: z = s x_j + v, so
+ * H P H' = P_jj and P H' = s P[:, j] need no multiplication at all.
  */
 #ifndef UPRIGHT_FUSION_KF_H
 #define UPRIGHT_FUSION_KF_H
@@ -20,12 +22,10 @@ extern "C" {
 #endif
 
 typedef struct fusion_cov {
-    float A[6]; /* cov(dtheta), packed symmetric */
-    float B[9]; /* cov(dtheta, db), row-major */
-    float C[6]; /* cov(db), packed symmetric */
+    float p[36]; /* row-major 6x6, symmetric */
 } fusion_cov_t;
 
-/* Element (i, j) of the full 6x6 matrix, 0 <= i, j < 6 (tests, debugging). */
+/* Element (i, j), 0 <= i, j < 6. */
 float fusion_cov_get(const fusion_cov_t *P, int i, int j);
 /* Diagonal initialisation: var_a for the attitude (per axis), var_b for drift. */
 void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]);
@@ -34,10 +34,10 @@ void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]
 void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa,
                        const float qb[3]);
 
-/* Scalar measurement z = s x_j + v, var(v) = r_var, innovation `innov`
- * (measured minus predicted, before x was changed by earlier updates of this
- * step: x accumulates them). Updates x (6) and P. Returns 0 when skipped
- * because the innovation variance was not positive. */
+/* Scalar measurement z = s x_j + v, var(v) = r_var, s = +1 or -1, innovation
+ * `innov` measured minus predicted at x = 0; x accumulates the updates of
+ * one step (sequential processing). Updates x (6) and P. Returns 0 when
+ * skipped because the innovation variance was not positive. */
 int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var);
 
 /* Same, but the gain on the first two states (roll/pitch attitude errors) is
@@ -47,8 +47,8 @@ int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float 
 
 /* Bounds the diagonal: attitude variances <= a_max, drift variances in
  * [b_min, b_max]; an upper bound scales the whole row and column (P stays
- * positive semi-definite). Keeps P sane in
- * single precision over hours: heading in 6D is unobservable). */
+ * positive semi-definite). Keeps P sane in single precision over hours:
+ * heading in 6D is unobservable. */
 void fusion_cov_limit(fusion_cov_t *P, float a_max, float b_min, float b_max);
 
 #ifdef __cplusplus

@@ -1,20 +1,6 @@
 /* fusion_math.c — portable single-precision elementary functions (see header). */
 #include "fusion_math.h"
 
-#include <stdint.h>
-#include <string.h>
-
-float fusion_sqrtf(float x)
-{
-    return __builtin_sqrtf(x); /* vsqrt.f32 / sqrtss: correctly rounded */
-}
-
-int fusion_isfinitef(float x)
-{
-    uint32_t u;
-    memcpy(&u, &x, sizeof u);
-    return (u & 0x7f800000u) != 0x7f800000u;
-}
 
 /* atan on [0, inf) by Cephes range reduction, then odd polynomial. */
 static float atan_pos(float x)

@@ -25,7 +25,19 @@ extern "C" {
 #define FUSION_PI_4 0.785398163397448309616f
 #define FUSION_DEG (FUSION_PI / 180.0f)
 
-float fusion_sqrtf(float x);
+/* Fully unrolls the small fixed-size loops of the hot path (GCC and clang)
+ * unless the build optimises for size (-Os) or defines FUSION_NO_UNROLL. */
+#if defined(__GNUC__) && !defined(__OPTIMIZE_SIZE__) && !defined(FUSION_NO_UNROLL)
+#define FUSION_UNROLL _Pragma("GCC unroll 36")
+#else
+#define FUSION_UNROLL
+#endif
+
+/* Correctly rounded everywhere: one vsqrt.f32 / sqrtss with -fno-math-errno. */
+static inline float fusion_sqrtf(float x)
+{
+    return __builtin_sqrtf(x);
+}
 float fusion_atanf(float x);
 float fusion_atan2f(float y, float x);
 float fusion_asinf(float x);
@@ -33,8 +45,11 @@ float fusion_sinf(float x);
 float fusion_cosf(float x);
 /* Wraps an angle into [-pi, pi]. */
 float fusion_wrap_pi(float a);
-/* 1 when x is neither NaN nor infinite. */
-int fusion_isfinitef(float x);
+/* 1 when x is neither NaN nor infinite (x - x is 0 only for finite x). */
+static inline int fusion_isfinitef(float x)
+{
+    return (x - x) == 0.0f;
+}
 
 #ifdef __cplusplus
 }

@@ -32,6 +32,7 @@ int fusion_quat_normalise(float q[4])
         return 0;
     }
     float k = 1.0f / fusion_sqrtf(n2);
+    FUSION_UNROLL
     for (int i = 0; i < 4; i++) q[i] *= k;
     return 1;
 }
@@ -56,6 +57,7 @@ void fusion_quat_rotate(const float q[4], const float v[3], float out[3])
 {
     float R[9];
     fusion_quat_to_matrix(q, R);
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         out[i] = R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
     }
@@ -104,7 +106,7 @@ void fusion_quat_apply_earth_rotation(float q[4], const float theta[3])
     fusion_quat_normalise(q);
 }
 
-void fusion_quat_derivative(const float q[4], const float w[3], float dq[4])
+static inline void deriv(const float q[4], const float w[3], float dq[4])
 {
     dq[0] = 0.5f * (-q[1] * w[0] - q[2] * w[1] - q[3] * w[2]);
     dq[1] = 0.5f * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1]);
@@ -112,19 +114,42 @@ void fusion_quat_derivative(const float q[4], const float w[3], float dq[4])
     dq[3] = 0.5f * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0]);
 }
 
+void fusion_quat_derivative(const float q[4], const float w[3], float dq[4])
+{
+    deriv(q, w, dq);
+}
+
 void fusion_quat_rk4(float q[4], const float w0[3], const float w1[3], float T)
 {
     float wm[3] = {0.5f * (w0[0] + w1[0]), 0.5f * (w0[1] + w1[1]), 0.5f * (w0[2] + w1[2])};
     float k1[4], k2[4], k3[4], k4[4], t[4];
     float h = 0.5f * T;
-    fusion_quat_derivative(q, w0, k1);
+    deriv(q, w0, k1);
+    FUSION_UNROLL
     for (int i = 0; i < 4; i++) t[i] = q[i] + k1[i] * h;
-    fusion_quat_derivative(t, wm, k2);
+    deriv(t, wm, k2);
+    FUSION_UNROLL
     for (int i = 0; i < 4; i++) t[i] = q[i] + k2[i] * h;
-    fusion_quat_derivative(t, wm, k3);
+    deriv(t, wm, k3);
+    FUSION_UNROLL
     for (int i = 0; i < 4; i++) t[i] = q[i] + k3[i] * T;
-    fusion_quat_derivative(t, w1, k4);
+    deriv(t, w1, k4);
     float s = T / 6.0f;
+    FUSION_UNROLL
     for (int i = 0; i < 4; i++) q[i] += s * (k1[i] + 2.0f * (k2[i] + k3[i]) + k4[i]);
+    fusion_quat_normalise(q);
+}
+
+void fusion_quat_rk4_const(float q[4], const float w[3], float T)
+{
+    float h = 0.5f * T;
+    float v[3] = {w[0] * h, w[1] * h, w[2] * h};
+    float t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    float k = 1.0f - t2 * (1.0f / 6.0f);
+    float dq[4] = {1.0f - 0.5f * t2 + t2 * t2 * (1.0f / 24.0f), k * v[0], k * v[1], k * v[2]};
+    float r[4];
+    fusion_quat_mul(q, dq, r);
+    FUSION_UNROLL
+    for (int i = 0; i < 4; i++) q[i] = r[i];
     fusion_quat_normalise(q);
 }

@@ -42,6 +42,13 @@ void fusion_quat_derivative(const float q[4], const float w[3], float dq[4]);
  * Result is renormalised. */
 void fusion_quat_rk4(float q[4], const float w0[3], const float w1[3], float T);
 
+/* The same RK4 step for a rate w constant over the step, evaluated in
+ * closed form: for q_dot = 1/2 q (x) w, RK4 gives exactly
+ * q <- q (x) (1 - th^2/2 + th^4/24, (1 - th^2/6) w T/2), th = |w| T/2
+ * (the 4th-order Taylor polynomial of the exact exp), at about a third of
+ * the cost of four derivative evaluations. Renormalised. */
+void fusion_quat_rk4_const(float q[4], const float w[3], float T);
+
 #ifdef __cplusplus
 }
 #endif

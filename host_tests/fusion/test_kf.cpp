@@ -23,13 +23,16 @@ static M6 full(const fusion_cov_t &P)
 
 static void from_full(const M6 &m, fusion_cov_t &P)
 {
-    const int ii[6] = {0, 0, 0, 1, 1, 2}, jj[6] = {0, 1, 2, 1, 2, 2};
-    for (int k = 0; k < 6; k++) {
-        P.A[k] = (float)m(ii[k], jj[k]);
-        P.C[k] = (float)m(3 + ii[k], 3 + jj[k]);
-    }
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) P.B[3 * i + j] = (float)m(i, 3 + j);
+    for (int i = 0; i < 6; i++)
+        for (int j = 0; j < 6; j++) P.p[6 * i + j] = (float)(i <= j ? m(i, j) : m(j, i));
+}
+
+static bool symmetric(const fusion_cov_t &P)
+{
+    for (int i = 0; i < 6; i++)
+        for (int j = 0; j < 6; j++)
+            if (P.p[6 * i + j] != P.p[6 * j + i]) return false;
+    return true;
 }
 
 static double rel_err(const M6 &a, const M6 &b) { return (a - b).norm() / b.norm(); }
@@ -68,6 +71,7 @@ int main()
         M6 expect = F * Pf * F.transpose() + Q;
         fusion_kf_predict(&P, R, T, a, qa, qb);
         CHECK(rel_err(full(P), expect) < 1e-5);
+        CHECK(symmetric(P));
 
         // Scalar update z = s x_j + v against the textbook update.
         Pf = full(P);
@@ -85,6 +89,7 @@ int main()
         fusion_cov_t Pu = P;
         CHECK(fusion_kf_update(&Pu, x, j, s, innov, r) == 1);
         CHECK(rel_err(full(Pu), Pexp) < 1e-4);
+        CHECK(symmetric(Pu));
         for (int k = 0; k < 6; k++) CHECK_NEAR(x[k], xexp(k), 1e-6 + 1e-4 * std::fabs(xexp(k)));
 
         // No-tilt update: gain on states 0 and 1 forced to zero, Joseph form.
@@ -97,6 +102,7 @@ int main()
         fusion_cov_t Pn = P;
         CHECK(fusion_kf_update_no_tilt(&Pn, x2, j, s, innov, r) == 1);
         CHECK(rel_err(full(Pn), Pj) < 1e-4);
+        CHECK(symmetric(Pn));
         CHECK(x2[0] == 0.001f && x2[1] == -0.002f); // never tilts
         for (int k = 2; k < 6; k++) CHECK_NEAR(x2[k], x2exp(k), 1e-6 + 1e-4 * std::fabs(x2exp(k)));
         // Result stays symmetric positive definite.

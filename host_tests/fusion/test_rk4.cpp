@@ -62,6 +62,20 @@ int main()
         }
         prev = e;
     }
+    // The closed form for a rate constant over the step is the same RK4.
+    prev = 0;
+    for (int n : {4, 8, 16, 32}) {
+        float q[4] = {1, 0, 0, 0}, qr[4] = {1, 0, 0, 0}, wf[3] = {(float)w.x(), (float)w.y(), (float)w.z()};
+        for (int i = 0; i < n; i++) {
+            fusion_quat_rk4_const(q, wf, (float)(T / n));
+            fusion_quat_rk4(qr, wf, wf, (float)(T / n));
+        }
+        for (int i = 0; i < 4; i++) CHECK_NEAR(q[i], qr[i], 2e-6);
+        double e = angle(q, exact);
+        // order checked while the error is well above single-precision rounding
+        if (prev > 0 && e > 1e-6) CHECK(std::log2(prev / e) > 3.6 && std::log2(prev / e) < 4.6);
+        prev = e;
+    }
     // Linearly varying rate about a moving axis: samples at the step ends, the
     // mean of the two samples is then exactly the midpoint rate.
     Qd ref = reference(T, 20000);

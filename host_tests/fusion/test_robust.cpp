@@ -148,7 +148,7 @@ int main()
             x.mag[0] += 30.0f;
             rejected += (fusion_step(&f, &x) & FUSION_FLAG_MAG_REJECTED) ? 1 : 0;
         }
-        CHECK(rejected == 500);
+        CHECK(rejected >= 500 - s.kf_decimation); // verdicts come with each Kalman step
         fusion_euler_t e1;
         fusion_get_euler(&f, &e1);
         CHECK(std::fabs(e1.yaw - e0.yaw) < 0.5 * M_PI / 180);
@@ -192,6 +192,23 @@ int main()
             fl = fusion_step(&g, &x);
         }
         CHECK(!(fl & FUSION_FLAG_INITIALISING));
+    }
+    // Initial heading from the tilt-compensated magnetometer, any yaw, tilted.
+    for (double yd : {-170.0, -45.0, 100.0, 179.0}) {
+        fusion_t g;
+        fusion_init(&g, &s);
+        ImuSim sim5;
+        Eigen::Quaterniond qy = euler_q(0.3, -0.2, yd * M_PI / 180);
+        for (int i = 0; i < 300; i++) {
+            fusion_sample_t x = sim5.sample(i, qy, Eigen::Vector3d::Zero());
+            fusion_step(&g, &x);
+        }
+        fusion_euler_t e;
+        fusion_get_euler(&g, &e);
+        double dy = std::remainder(e.yaw - yd * M_PI / 180, 2 * M_PI) * 180 / M_PI;
+        std::printf("initial yaw %.0f deg: estimate off by %.3f deg\n", yd, dy);
+        CHECK(!(fusion_flags(&g) & FUSION_FLAG_INITIALISING));
+        CHECK(std::fabs(dy) < 1.0);
     }
     // Deterministic: the same input gives the same bits.
     {
