@@ -1,16 +1,8 @@
 /* ctl_balance.c — see ctl_balance.h. */
 #include "ctl_balance.h"
 
-#include <string.h>
 
 #define CTL_G 9.80665f /* m/s^2 */
-
-int ctl_finite(float x)
-{
-    uint32_t u;
-    memcpy(&u, &x, sizeof u);
-    return (u & 0x7F800000u) != 0x7F800000u;
-}
 
 static float clampf(float x, float lo, float hi)
 {

@@ -131,7 +131,15 @@ void ctl_balance_reset(ctl_balance_t *c);
 /* One step. Always fills out; returns out->flags. */
 uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_balance_output_t *out);
 /* 1 when x is neither NaN nor inf (bit test, no libm). */
-int ctl_finite(float x);
+static inline int ctl_finite(float x)
+{
+    union {
+        float f;
+        uint32_t u;
+    } v;
+    v.f = x;
+    return (v.u & 0x7F800000u) != 0x7F800000u;
+}
 
 #ifdef __cplusplus
 }

@@ -9,3 +9,11 @@ endforeach()
 # upright-sim itself: runs every scenario and checks the targets (exit status).
 add_test(NAME sim_upright_sim_targets COMMAND upright-sim)
 set_tests_properties(sim_upright_sim_targets PROPERTIES LABELS "sim" TIMEOUT 60)
+
+# Benchmark (prints the figure): x86-64 instructions per fw_app_step under
+# callgrind. Deterministic instruction count, not a timing.
+find_program(VALGRIND_EXE valgrind)
+if(VALGRIND_EXE)
+  add_test(NAME sim_bench_step_instructions COMMAND upright-sim --bench)
+  set_tests_properties(sim_bench_step_instructions PROPERTIES LABELS "bench" TIMEOUT 120)
+endif()

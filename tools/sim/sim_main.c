@@ -60,21 +60,22 @@ static int bench_inner(long steps)
     return 0;
 }
 
-static int bench(const char *self, long steps)
+/* Runs the inner benchmark under callgrind; total instructions in fw_app_step. */
+static double callgrind_total(const char *self, long steps)
 {
     char out[256], cmd[1024];
-    snprintf(out, sizeof out, "/tmp/upright-sim-callgrind.%d.out", (int)getpid());
+    snprintf(out, sizeof out, "/tmp/upright-sim-callgrind.%d.%ld.out", (int)getpid(), steps);
     snprintf(cmd, sizeof cmd,
              "valgrind --tool=callgrind --toggle-collect=fw_app_step --callgrind-out-file=%s "
              "'%s' --bench-inner %ld >/dev/null 2>&1", out, self, steps);
     if (system(cmd) != 0) {
         fprintf(stderr, "upright-sim: valgrind failed (is valgrind installed?): %s\n", cmd);
-        return 1;
+        return -1.0;
     }
     FILE *f = fopen(out, "r");
     if (!f) {
         fprintf(stderr, "upright-sim: no callgrind output %s\n", out);
-        return 1;
+        return -1.0;
     }
     char line[512];
     double total = -1.0;
@@ -85,15 +86,27 @@ static int bench(const char *self, long steps)
     }
     fclose(f);
     remove(out);
-    if (total < 0.0) {
-        fprintf(stderr, "upright-sim: no totals in callgrind output\n");
-        return 1;
-    }
-    double per = total / (double)steps;
-    printf("bench: fw_app_step (fusion + supervisor + control + HAL calls), host x86-64, callgrind\n");
-    printf("bench: %ld steps, %.0f instructions total, %.1f instructions/step (target <= 2000): %s\n",
-           steps, total, per, per <= 2000.0 ? "PASS" : "FAIL");
-    return per <= 2000.0 ? 0 : 1;
+    if (total < 0.0) fprintf(stderr, "upright-sim: no totals in callgrind output\n");
+    return total;
+}
+
+/* Instructions per fw_app_step: the average over a run (start-up, fusion
+ * initialisation and arming included) and the marginal cost of a
+ * balancing step (difference of two run lengths). */
+static int bench(const char *self, long steps)
+{
+    long short_steps = 1000; /* 2 s: initialised and balancing by then */
+    if (steps < 2 * short_steps) steps = 2 * short_steps;
+    double a = callgrind_total(self, short_steps), b = callgrind_total(self, steps);
+    if (a < 0.0 || b < 0.0) return 1;
+    double avg = b / (double)steps, bal = (b - a) / (double)(steps - short_steps);
+    printf("bench: fw_app_step incl. fusion + supervisor + control + HAL calls, host x86-64, "
+           "valgrind --tool=callgrind --toggle-collect=fw_app_step\n");
+    printf("bench: %ld steps (still scenario, fused pitch): %.0f instructions, %.1f instructions/step average\n",
+           steps, b, avg);
+    printf("bench: balancing steps (%ld..%ld): %.1f instructions/step (target <= 2000): %s\n", short_steps, steps,
+           bal, bal <= 2000.0 && avg <= 2000.0 ? "PASS" : "FAIL");
+    return bal <= 2000.0 && avg <= 2000.0 ? 0 : 1;
 }
 
 static void print_header(void)
