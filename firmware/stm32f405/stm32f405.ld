@@ -1,8 +1,8 @@
 /* stm32f405.ld — STM32F405RG/VG memory map (RM0090 2.3): 1 MB flash at
  * 0x0800 0000, 128 KB SRAM (SRAM1 112 KB + SRAM2 16 KB) at 0x2000 0000,
- * 64 KB CCM at 0x1000 0000 (unused). The stack follows .bss as its own
- * section so the map and --print-memory-usage show it; static RAM is
- * .data + .bss (+ this reserved stack). */
+ * 64 KB CCM at 0x1000 0000 (unused). The stack is its own section at the
+ * bottom of SRAM (overflow faults, see below), so the map and
+ * --print-memory-usage show it; static RAM is .data + .bss (+ this stack). */
 ENTRY(Reset_Handler)
 
 MEMORY
@@ -29,6 +29,16 @@ SECTIONS
 
   .ARM.exidx : { *(.ARM.exidx* .gnu.linkonce.armexidx.*) } > FLASH
 
+  /* Stack first, at the bottom of SRAM: an overflow runs into the reserved
+   * hole below 0x2000 0000 and faults (fault handler -> motors off, or a
+   * lock-up that the watchdog resets) instead of corrupting .data/.bss. */
+  .stack (NOLOAD) : ALIGN(8)
+  {
+    _sstack = .;
+    . = . + _stack_size;
+    _estack = .;
+  } > RAM
+
   _sidata = LOADADDR(.data);
   .data : ALIGN(4)
   {
@@ -45,13 +55,6 @@ SECTIONS
     *(COMMON)
     . = ALIGN(4);
     _ebss = .;
-  } > RAM
-
-  .stack (NOLOAD) : ALIGN(8)
-  {
-    _sstack = .;
-    . = . + _stack_size;
-    _estack = .;
   } > RAM
 
   /DISCARD/ : { *(.ARM.attributes) *(.comment) *(.note*) }
