@@ -186,6 +186,28 @@ def case_robust():
     tot, _ = summary(p.stdout)
     check(int(tot.get("bad", 0)) > 1000, f"junk counted as bad: {tot}")
     print("junk:", tot)
+    # --from-csv on things that are not canmon CSVs: an error message, never a crash
+    bad_csv = os.path.join(WORK, "bad.csv")
+    for content in (b"", b"a,b,c\n1,2,3\n", bytes(rnd.randrange(256) for _ in range(5000))):
+        open(bad_csv, "wb").write(content)
+        p = subprocess.run([CANMON, "--from-csv", bad_csv, "--to-trace", os.path.join(WORK, "bad_trace.csv")],
+                           capture_output=True, text=True, errors="replace")
+        check(p.returncode == 1 and "upright-canmon:" in p.stderr, f"--from-csv on junk: exit {p.returncode} {p.stderr[:200]}")
+    # a real CSV with a damaged row
+    log, _, _ = gen("small", "--seconds", "1")
+    good = os.path.join(WORK, "small.csv")
+    run([CANMON, "--replay", log, "--csv", good])
+    lines = open(good).read().splitlines()
+    imu_rows = [i for i, l in enumerate(lines) if ",UPR_ImuTime," in l]
+    col = lines[0].split(",").index("UPR_ImuGyro.GyrX")
+    fields = lines[imu_rows[3]].split(",")
+    fields[col] = "1.5abc"
+    lines[imu_rows[3]] = ",".join(fields)
+    open(bad_csv, "w").write("\n".join(lines) + "\n")
+    p = subprocess.run([CANMON, "--from-csv", bad_csv, "--to-trace", os.path.join(WORK, "bad_trace.csv")],
+                       capture_output=True, text=True)
+    check(p.returncode == 1 and f":{imu_rows[3] + 1}:" in p.stderr, f"damaged CSV row reported with its line: {p.stderr[:200]}")
+    check(not os.path.exists(os.path.join(WORK, "bad_trace.csv")), "no partial trace left after an error")
     run([CANMON, "--replay", os.path.join(WORK, "does-not-exist.log")], expect_rc=1)
     run([CANMON], expect_rc=2)
     run([CANMON, "--replay", path, "--bogus"], expect_rc=2)

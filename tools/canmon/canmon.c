@@ -906,6 +906,10 @@ int main(int argc, char **argv)
     if (mo.log && fclose(mo.log) != 0) rc = 1;
     if (mo.trace && fclose(mo.trace) != 0) rc = 1;
     if (!quiet && !from_csv) summary(&mo);
-    if (from_csv) printf("canmon: trace_rows=%" PRIu64 " incomplete=%" PRIu64 "\n", mo.trace_rows, mo.trace_incomplete);
+    if (from_csv && rc != 0) {
+        remove(trace); /* no partial trace from a bad CSV */
+    } else if (from_csv) {
+        printf("canmon: trace_rows=%" PRIu64 " incomplete=%" PRIu64 "\n", mo.trace_rows, mo.trace_incomplete);
+    }
     return rc;
 }
