@@ -675,8 +675,12 @@ static int run_live(mon_t *mo, const char *ifname, double duration, double idle_
         t_now = now_s();
         mo->now = t_now;
         check_stale(mo, t_now);
-        if (table && t_now - last_draw >= 0.1) {
-            draw_table(mo, 0);
+        if (t_now - last_draw >= 0.1) {
+            if (table) draw_table(mo, 0);
+            /* keep the files current: a killed monitor loses at most 0.1 s */
+            if (mo->csv) fflush(mo->csv);
+            if (mo->log) fflush(mo->log);
+            if (mo->trace) fflush(mo->trace);
             last_draw = t_now;
         }
     }
