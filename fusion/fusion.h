@@ -4,15 +4,26 @@
  * What it does
  *   Turns one IMU sample per call (gyroscope, accelerometer, optional
  *   magnetometer) at a fixed rate into an attitude quaternion, Euler angles
- *   and the gyro drift estimate. The gyro propagates the attitude by 4th-order
- *   Runge-Kutta; a Kalman filter with a 6-element error state (3 attitude
- *   errors in the earth frame, 3 gyro drift terms) corrects it with the
- *   accelerometer (roll, pitch) and the magnetometer (heading only). The drift
- *   terms follow the discretised first-order drift model
- *       eps(k+1) = T/(T+Ts) eps(k) + Ts/(T+Ts) (C1 + C2)
- *   per axis. Measurement noise adapts to the data: the accelerometer counts
- *   less while the vehicle accelerates, the magnetometer while the field is
- *   disturbed, and a magnetometer update never changes roll or pitch.
+ *   and the gyro drift estimate.
+ *   - Every sample: validation (NaN, inf, over-range, time, stuck sensors),
+ *     RK4 propagation of the attitude with the drift-corrected gyro,
+ *     rest detection, and a low-pass (acc_tau_s) of the specific force
+ *     rotated into the earth frame, in which translational accelerations
+ *     average out and gravity stays.
+ *   - Every kf_decimation samples, the Kalman step: a 6-element error state
+ *     (3 attitude errors in the earth frame, 3 gyro drift terms, fusion_kf.h)
+ *     is predicted with the drift model of the paper, eq. 18,
+ *         eps(k+1) = T/(T+Ts) eps(k) + Ts/(T+Ts) (C1 + C2)   per axis,
+ *     then corrected by the low-passed accelerometer (roll, pitch), the
+ *     tilt-compensated magnetometer heading (heading only: its gain on roll
+ *     and pitch is zero) and, at rest, the low-passed gyro as a direct
+ *     observation of the drift. The accelerometer's noise grows with
+ *     | |a| - g |; the magnetometer is rejected while its norm or dip angle
+ *     leaves the reference learned at initialisation.
+ *   - Initialisation from a still period (init_time_s): roll and pitch from
+ *     the mean accelerometer, yaw from the tilt-compensated mean field, the
+ *     drift from the mean gyro. Without a still period it initialises after
+ *     init_timeout_s from the accelerometer alone, with zero drift.
  *
  * Conventions (fixed)
  *   Quaternion: Hamilton, scalar first (w, x, y, z), body-to-earth:
