@@ -13,8 +13,8 @@
  *     TLM_PARAM_IMU_DECIM turns them on);
  *   - decoding of command frames (operator stop, arm/disarm/clear-fault
  *     request, drive set-points, parameter get/set) into calls of tlm_ops_t
- *     (bound to fw_app_command / fw_param_set / fw_param_get by
- *     tlm_ops_for_fw_app()); every refused frame (wrong length, out of range,
+ *     (bound to fw_app_command / fw_param_set / fw_param_get /
+ *     fw_app_set_drive by tlm_ops_for_fw_app()); every refused frame (wrong length, out of range,
  *     malformed, unknown id or parameter) is counted and answered with a
  *     UPR_Error frame;
  *   - the command-stream watchdog: when drive set-points stop arriving for
@@ -22,6 +22,10 @@
  *     host sends a drive frame with both set-points 0; with
  *     cmd_loss_action = TLM_LOSS_STOP an operator stop is requested as well
  *     (only while the motors are enabled).
+ *   Telemetry: supervisor (10 Hz + on change), attitude and control
+ *   (100 Hz), fusion status, loop health (10 Hz), heartbeat and the CAN
+ *   port's own health (1 Hz), raw IMU (off by default); answers to
+ *   parameter requests and error frames on demand.
  *   CAN never arms anything by itself: an arm request is passed to the
  *   application as FW_CMD_ARM_REQUEST, and the supervisor decides.
  *
