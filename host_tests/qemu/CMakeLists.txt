@@ -26,7 +26,11 @@ set(_common --root ${PROJECT_SOURCE_DIR} --host-bin $<TARGET_FILE_DIR:upright-re
             --emu-build ${_emu} --board-build ${_board})
 set(_data ${PROJECT_SOURCE_DIR}/host_tests/data)
 
-add_test(NAME qemu_build_images COMMAND ${_py} ${_t} build ${_common})
+set(_simflag)
+if(TARGET upright-qemu-simtrace)
+  set(_simflag --simtrace)
+endif()
+add_test(NAME qemu_build_images COMMAND ${_py} ${_t} build ${_common} --host-build ${CMAKE_BINARY_DIR} ${_simflag})
 set_tests_properties(qemu_build_images PROPERTIES LABELS qemu FIXTURES_SETUP qemu_images TIMEOUT 900
                      RESOURCE_LOCK stm32_build_dirs)
 

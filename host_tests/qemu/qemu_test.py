@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """qemu_test.py - the ctest cases of label `qemu` (host_tests/qemu/CMakeLists.txt).
 
-  qemu_test.py build   --root R --emu-build D --board-build D
+  qemu_test.py build   --root R --emu-build D --board-build D [--host-build D [--simtrace]]
   qemu_test.py replay  --root R --host-bin B --emu-build D TRACE RATE [--6d]
   qemu_test.py vehicle --root R --host-bin B --emu-build D
   qemu_test.py simloop --root R --host-bin B --emu-build D SIMTRACE_TOOL
@@ -10,7 +10,8 @@
   qemu_test.py budget  --root R --board-build D [image|core]
 
 build    configures (if needed) and builds the emulation image and the
-         real-board image (the fixture every other case needs).
+         real-board image (the fixture every other case needs), and brings
+         the host tools of this build up to date with the same sources.
 replay   tools/run-qemu --compare: the emulated MCU's CSV must be byte-for-byte
          upright-replay's for the same --rate, and every input row must have
          produced a result row with the fusion initialised at the end.
@@ -69,6 +70,14 @@ def cmd_build(a):
         print(r.stdout[-3000:] + r.stderr[-3000:])
         if r.returncode != 0 or not os.path.exists(elf_of(build)):
             fail("build " + build)
+    if a.host_build:
+        # the host tools the comparison uses must come from the same sources
+        # as the image just built (a no-op right after a normal build)
+        r = run(["cmake", "--build", a.host_build, "-j2", "--target", "upright-replay", "upright-trace2bin",
+                 "upright-bin2csv"] + (["upright-qemu-simtrace"] if a.simtrace else []))
+        if r.returncode != 0:
+            print(r.stdout[-3000:] + r.stderr[-3000:])
+            fail("build the host tools in " + a.host_build)
     print("PASS: both images built")
 
 
@@ -250,6 +259,8 @@ def main():
     ap.add_argument("--host-bin")
     ap.add_argument("--emu-build")
     ap.add_argument("--board-build")
+    ap.add_argument("--host-build", help="host build dir whose tools are rebuilt by 'build'")
+    ap.add_argument("--simtrace", action="store_true", help="'build' also builds upright-qemu-simtrace")
     ap.add_argument("--6d", dest="six_d", action="store_true")
     a = ap.parse_intermixed_args()
     {"build": cmd_build, "replay": cmd_replay, "vehicle": cmd_vehicle, "corrupt": cmd_corrupt, "fault": cmd_fault, "simloop": cmd_simloop,
