@@ -216,8 +216,28 @@ static int parse_u32(const char *p, uint32_t base, uint32_t *out)
 static fusion_t s_shadow;
 static char s_cmd[512];
 
+/* Stack high-water mark: paint the free stack, later find the deepest
+ * word that changed (cross-check of budget.py's -fstack-usage bound). */
+extern uint32_t _sstack, _estack;
+#define STACK_PAINT 0xC0FFEE11u
+
+static void stack_paint(void)
+{
+    uint32_t here;
+    __asm volatile("mov %0, sp" : "=r"(here));
+    for (uint32_t *p = &_sstack; (uintptr_t)p < here - 64u; p++) *p = STACK_PAINT;
+}
+
+static uint32_t stack_used(void)
+{
+    const uint32_t *p = &_sstack;
+    while (p < &_estack && *p == STACK_PAINT) p++;
+    return (uint32_t)((uintptr_t)&_estack - (uintptr_t)p);
+}
+
 int main(void)
 {
+    stack_paint();
     stm32_board_info_t info;
     if (stm32_board_init(&s_board, 0, 500u, &info) != HAL_OK) fail("board init failed", 3u);
     s_board.motor = stm32_emu_motor();
@@ -362,6 +382,11 @@ int main(void)
     put_stat("upright-emu: instructions per firmware step (all)   ", &st_step);
     put_stat("upright-emu: instructions per firmware step, no I/O ", &st_core);
     put_stat("upright-emu: step_cycles reported by fw_app_step    ", &st_snap);
+    stm32_sh_puts("upright-emu: stack high-water mark ");
+    put_u32(stack_used());
+    stm32_sh_puts(" bytes of ");
+    put_u32((uint32_t)((uintptr_t)&_estack - (uintptr_t)&_sstack));
+    stm32_sh_puts(" (whole run incl. main and semihosting)\n");
     stm32_sh_exit(0u);
 }
 
