@@ -31,6 +31,9 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s)
     s->supply_max_v = 60.0f;
     s->supply_time_s = 0.050f;
     s->sat_time_s = 0.50f;
+    s->lift_acc_th = 2.0f;
+    s->lift_time_s = 0.15f;
+    s->lift_lp_s = 0.05f;
 }
 
 int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
@@ -43,7 +46,8 @@ int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
         s->deadline_miss_max < 1u || s->deadline_miss_max > 1000u ||
         !ok_range(s->supply_min_v, 0.0f, 1000.0f) || !ok_range(s->supply_max_v, 0.0f, 1000.0f) ||
         s->supply_max_v <= s->supply_min_v || !ok_range(s->supply_time_s, 0.0f, 2.0f) ||
-        !ok_range(s->sat_time_s, 0.01f, 10.0f)) {
+        !ok_range(s->sat_time_s, 0.01f, 10.0f) || !ok_range(s->lift_acc_th, 0.5f, 20.0f) ||
+        !ok_range(s->lift_time_s, 0.01f, 2.0f) || !ok_range(s->lift_lp_s, 0.0f, 1.0f)) {
         return -1;
     }
     sup->s = *s;
@@ -52,13 +56,16 @@ int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
     sup->reason = CTL_STOP_NONE;
     sup->arm_requested = 0;
     sup->n_tilt = sup->n_arm = sup->n_stale = sup->n_bad = 0;
-    sup->n_fusion = sup->n_supply = sup->n_sat = sup->n_late = 0;
+    sup->n_fusion = sup->n_supply = sup->n_sat = sup->n_late = sup->n_lift = 0;
     sup->lim_tilt = steps_for(s->tilt_time_s, dt);
     sup->lim_arm = steps_for(s->arm_time_s, dt);
     sup->lim_stale = steps_for(s->stale_time_s, dt);
     sup->lim_fusion = steps_for(s->fusion_time_s, dt);
     sup->lim_supply = steps_for(s->supply_time_s, dt);
     sup->lim_sat = steps_for(s->sat_time_s, dt);
+    sup->lim_lift = steps_for(s->lift_time_s, dt);
+    sup->k_lift = dt / (s->lift_lp_s + dt);
+    sup->vert_lp = 0.0f;
     sup->fault_present = 0;
     return 0;
 }
@@ -76,6 +83,8 @@ int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s)
     sup->lim_fusion = tmp.lim_fusion;
     sup->lim_supply = tmp.lim_supply;
     sup->lim_sat = tmp.lim_sat;
+    sup->lim_lift = tmp.lim_lift;
+    sup->k_lift = tmp.k_lift;
     return 0;
 }
 
@@ -151,6 +160,10 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
     }
     sup->n_supply = supply_bad ? sup->n_supply + 1u : 0u;
     sup->n_sat = (in->ctl_saturated && sup->state == CTL_SUP_BALANCING) ? sup->n_sat + 1u : 0u;
+    if (ctl_finite(in->vert_acc)) {
+        sup->vert_lp += sup->k_lift * (in->vert_acc - sup->vert_lp);
+    }
+    sup->n_lift = absf(sup->vert_lp) > s->lift_acc_th ? sup->n_lift + 1u : 0u;
 
     /* Hard faults, most specific first. */
     if (in->estimate_nonfinite || !est_finite || supply_nonfinite || sup->n_bad >= sup->lim_stale) {
@@ -173,6 +186,8 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
             run_fault = CTL_STOP_FUSION;
         } else if (sup->n_sat >= sup->lim_sat) {
             run_fault = CTL_STOP_SATURATION;
+        } else if (sup->n_lift >= sup->lim_lift) {
+            run_fault = CTL_STOP_LIFT;
         }
     }
     sup->fault_present = (uint8_t)(fault != CTL_STOP_NONE || tilted || in->stop_button ||
@@ -233,6 +248,6 @@ const char *ctl_sup_reason_name(unsigned code)
 {
     static const char *const names[CTL_STOP_NUM_REASONS] = {
         "none", "tilt", "fusion", "imu_stale", "deadline", "motor_fault", "supply",
-        "watchdog", "operator", "nonfinite", "saturation", "disarm", "eof"};
+        "watchdog", "operator", "nonfinite", "saturation", "disarm", "eof", "lift"};
     return code < (unsigned)CTL_STOP_NUM_REASONS ? names[code] : "?";
 }

@@ -10,6 +10,10 @@
  * same call. It never re-arms by itself: leaving FAULT/STOPPED needs
  * CLEAR_FAULT and then a new ARM request.
  *
+ * Pick-up: with no wheel-speed feedback, wheels in the air are detected
+ * from the lift itself: the low-passed earth-vertical acceleration beyond
+ * lift_acc_th for lift_time_s (a carried, tilted vehicle also trips TILT).
+ *
  * Arming preconditions (all, continuously for arm_time_s): fusion initialised
  * and not faulted, |pitch| <= arm_pitch_max, |roll| <= tilt_roll_limit,
  * |pitch rate| <= arm_rate_max, and no fault condition present.
@@ -48,7 +52,8 @@ typedef enum ctl_sup_reason {
     CTL_STOP_SATURATION = 10, /* balance torque saturated for sat_time_s (cannot hold; lifted) */
     CTL_STOP_DISARM = 11,     /* disarm command */
     CTL_STOP_EOF = 12,        /* recorded IMU source ended */
-    CTL_STOP_NUM_REASONS = 13
+    CTL_STOP_LIFT = 13,       /* vertical acceleration beyond lift_acc_th for lift_time_s: picked up */
+    CTL_STOP_NUM_REASONS = 14
 } ctl_sup_reason_t;
 
 typedef enum ctl_sup_cmd {
@@ -72,6 +77,9 @@ typedef struct ctl_sup_settings {
     float supply_max_v;      /* V, > supply_min_v */
     float supply_time_s;     /* s, 0..2 */
     float sat_time_s;        /* s, 0.01..10 */
+    float lift_acc_th;       /* m/s^2, |low-passed vertical acceleration| limit, 0.5..20 */
+    float lift_time_s;       /* s, 0.01..2 */
+    float lift_lp_s;         /* s, low-pass time constant of the vertical acceleration, 0..1 */
 } ctl_sup_settings_t;
 
 /* What the firmware observed this step. */
@@ -86,6 +94,7 @@ typedef struct ctl_sup_input {
     uint8_t ctl_saturated;   /* balance output saturated */
     uint8_t estimate_nonfinite; /* NaN/inf in the pitch/rate estimate or the command */
     uint32_t missed_ticks;   /* from wait_tick */
+    float vert_acc;          /* earth-vertical specific force minus g at the IMU [m/s^2] (0 if unknown) */
     float pitch, roll, pitch_rate; /* rad, rad/s */
     float supply_v;          /* V */
 } ctl_sup_input_t;
@@ -94,8 +103,9 @@ typedef struct ctl_supervisor {
     ctl_sup_settings_t s;
     float dt;
     uint8_t state, reason, arm_requested;
-    uint32_t n_tilt, n_arm, n_stale, n_bad, n_fusion, n_supply, n_sat, n_late;
-    uint32_t lim_tilt, lim_arm, lim_stale, lim_fusion, lim_supply, lim_sat;
+    uint32_t n_tilt, n_arm, n_stale, n_bad, n_fusion, n_supply, n_sat, n_late, n_lift;
+    uint32_t lim_tilt, lim_arm, lim_stale, lim_fusion, lim_supply, lim_sat, lim_lift;
+    float vert_lp, k_lift;     /* low-passed vertical acceleration, its coefficient */
     uint8_t fault_present; /* a fault condition was present in the last step */
 } ctl_supervisor_t;
 

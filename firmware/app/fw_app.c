@@ -4,6 +4,8 @@
 
 #include <stddef.h>
 
+#define FW_G 9.80665f /* m/s^2 */
+
 static const float k_identity[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
 
 static float absf(float x) { return x < 0.0f ? -x : x; }
@@ -110,7 +112,7 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     app->hook_ctx = NULL;
     app->lean_cmd = 0.0f;
     app->yaw_rate_cmd = 0.0f;
-    app->pitch = app->roll = app->pitch_rate = app->yaw_rate = 0.0f;
+    app->pitch = app->roll = app->pitch_rate = app->yaw_rate = app->vert_acc = 0.0f;
     app->ctl_flags = 0;
     app->eof = 0;
     fw_snapshot_t zero_snap = {0};
@@ -246,6 +248,12 @@ hal_status_t fw_app_step(fw_app_t *app)
             sn->yaw_rate = w[2];
             fusion_get_quat(&app->fusion, sn->q);
             fusion_get_bias(&app->fusion, sn->bias);
+            /* earth-vertical specific force (third row of R(q)) minus g: the lift detector */
+            const float *q = sn->q;
+            float r20 = 2.0f * (q[1] * q[3] - q[0] * q[2]);
+            float r21 = 2.0f * (q[2] * q[3] + q[0] * q[1]);
+            float r22 = 1.0f - 2.0f * (q[1] * q[1] + q[2] * q[2]);
+            app->vert_acc = r20 * fs.acc[0] + r21 * fs.acc[1] + r22 * fs.acc[2] - FW_G;
         }
     } else {
         sn->fusion_flags = fusion_flags(&app->fusion);
@@ -255,6 +263,7 @@ hal_status_t fw_app_step(fw_app_t *app)
     si.fusion_fault = (uint8_t)((ff & (FUSION_FLAG_FAULT | FUSION_FLAG_STUCK)) != 0u);
     si.pitch = app->pitch;
     si.roll = app->roll;
+    si.vert_acc = si.sample_valid ? app->vert_acc : 0.0f;
     si.pitch_rate = app->pitch_rate;
     si.estimate_nonfinite |= (uint8_t)!(ctl_finite(app->yaw_rate) && ctl_finite(app->pitch) &&
                                          ctl_finite(app->pitch_rate) && ctl_finite(app->roll));

@@ -104,6 +104,7 @@ struct fw_app {
     void *hook_ctx;
     float lean_cmd, yaw_rate_cmd;  /* operator inputs (fw_app_set_drive) */
     float pitch, roll, pitch_rate, yaw_rate; /* last estimate fed to the controller */
+    float vert_acc;                /* earth-vertical specific force - g [m/s^2] (lift detector) */
     float dt;
     uint32_t ctl_flags;            /* CTL_OUT_* of the last control step */
     uint8_t mount_identity, motors_on, initialised, eof;

@@ -44,6 +44,9 @@ static const fw_param_info_t k_params[] = {
     F(210, "sup.supply_max_v", "V", 0.0f, 1000.0f, sup.supply_max_v, 1),
     F(211, "sup.supply_time_s", "s", 0.0f, 2.0f, sup.supply_time_s, 1),
     F(212, "sup.sat_time_s", "s", 0.01f, 10.0f, sup.sat_time_s, 1),
+    F(213, "sup.lift_acc_th", "m/s^2", 0.5f, 20.0f, sup.lift_acc_th, 1),
+    F(214, "sup.lift_time_s", "s", 0.01f, 2.0f, sup.lift_time_s, 1),
+    F(215, "sup.lift_lp_s", "s", 0.0f, 1.0f, sup.lift_lp_s, 1),
 };
 
 #define N_PARAMS (sizeof k_params / sizeof k_params[0])

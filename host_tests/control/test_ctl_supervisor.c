@@ -46,7 +46,8 @@ static void test_codes(void)
     CHECK(CTL_STOP_NONE == 0 && CTL_STOP_TILT == 1 && CTL_STOP_FUSION == 2 && CTL_STOP_IMU_STALE == 3 &&
           CTL_STOP_DEADLINE == 4 && CTL_STOP_MOTOR_FAULT == 5 && CTL_STOP_SUPPLY == 6 &&
           CTL_STOP_WATCHDOG == 7 && CTL_STOP_OPERATOR == 8 && CTL_STOP_NONFINITE == 9 &&
-          CTL_STOP_SATURATION == 10 && CTL_STOP_DISARM == 11 && CTL_STOP_EOF == 12);
+          CTL_STOP_SATURATION == 10 && CTL_STOP_DISARM == 11 && CTL_STOP_EOF == 12 &&
+          CTL_STOP_LIFT == 13 && CTL_STOP_NUM_REASONS == 14);
     for (unsigned r = 0; r < (unsigned)CTL_STOP_NUM_REASONS; r++) CHECK(strcmp(ctl_sup_reason_name(r), "?") != 0);
     CHECK(strcmp(ctl_sup_state_name(2), "BALANCING") == 0);
 }
@@ -212,6 +213,30 @@ static void test_reasons(void)
     }
 }
 
+/* Lift: a sustained vertical acceleration stops (after the low-pass and
+ * lift_time_s), a high-frequency vibration of the same amplitude does not. */
+static void test_lift(void)
+{
+    ctl_sup_settings_t st;
+    ctl_sup_settings_default(&st);
+    ctl_supervisor_t s;
+    balancing(&s);
+    ctl_sup_input_t in = good();
+    in.vert_acc = 2.5f * st.lift_acc_th;
+    int k, lim = (int)(st.lift_time_s / DT + 0.5f);
+    for (k = 0; k < 1000 && ctl_sup_step(&s, &in); k++) {
+    }
+    CHECK_MSG(k >= lim - 1 && k <= lim + 40, "lift stop after %d steps (lift_time %d)", k + 1, lim);
+    CHECK(ctl_sup_state(&s) == CTL_SUP_FAULT && ctl_sup_reason(&s) == CTL_STOP_LIFT);
+    balancing(&s);
+    for (k = 0; k < 2000; k++) {
+        in.vert_acc = (k & 1) ? 2.5f * st.lift_acc_th : -2.5f * st.lift_acc_th; /* 250 Hz vibration */
+        CHECK(ctl_sup_step(&s, &in) == 1);
+    }
+    in.vert_acc = NAN; /* ignored (the estimate checks catch NaN elsewhere) */
+    CHECK(ctl_sup_step(&s, &in) == 1);
+}
+
 static void test_commands(void)
 {
     ctl_supervisor_t s;
@@ -255,6 +280,7 @@ int main(void)
     test_settings();
     test_arming();
     test_reasons();
+    test_lift();
     test_commands();
     CHECK_DONE();
 }

@@ -158,17 +158,22 @@ static void t_nan(void)
     }
 }
 
-/* Wheels in the air: must stop, motors off, within 1.5 s of the lift. */
+/* Wheels in the air (lifted level, or lifted and tilted): must stop, motors
+ * off, within 0.5 s of the lift. */
 static void t_pickup(void)
 {
+    const int scs[2] = {SIM_SC_PICKUP, SIM_SC_PICKUP_TILT};
     for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
-        sim_metrics_t m;
-        if (run(SIM_SC_PICKUP, SIM_SRC_FUSED, seed, &m)) continue;
-        common_safety(SIM_SC_PICKUP, SIM_SRC_FUSED, &m);
-        printf("pickup seed %u: stopped %.3f s after the lift (%s)\n", (unsigned)seed, m.t_stop - m.t_event,
-               ctl_sup_reason_name((unsigned)m.stop_reason));
-        CHECK(m.t_stop >= m.t_event && m.t_stop - m.t_event <= 1.5);
-        CHECK(m.final_state == CTL_SUP_FAULT);
+        for (int i = 0; i < 2; i++) {
+            sim_metrics_t m;
+            if (run(scs[i], SIM_SRC_FUSED, seed, &m)) continue;
+            common_safety(scs[i], SIM_SRC_FUSED, &m);
+            printf("%s seed %u: stopped %.3f s after the lift (%s)\n", sim_scenario_name(scs[i]), (unsigned)seed,
+                   m.t_stop - m.t_event, ctl_sup_reason_name((unsigned)m.stop_reason));
+            CHECK(m.t_stop >= m.t_event && m.t_stop - m.t_event <= 0.5);
+            CHECK(m.final_state == CTL_SUP_FAULT);
+            CHECK(m.stop_reason == CTL_STOP_LIFT || m.stop_reason == CTL_STOP_TILT);
+        }
     }
 }
 

@@ -12,7 +12,7 @@
 #define SETTLE_DWELL_S 0.5 /* settled = inside the band for this long */
 
 static const char *const k_names[SIM_SC_COUNT] = {
-    "still", "lean", "push", "slope", "rough", "sensor_faults", "pickup", "sensor_dead"};
+    "still", "lean", "push", "slope", "rough", "sensor_faults", "pickup", "sensor_dead", "pickup_tilt"};
 static const char *const k_what[SIM_SC_COUNT] = {
     "rider standing still (sway only)",
     "rider leans +5 deg (2.0 s), 0 (3.5 s), -5 deg (5.0 s), 0 (6.5 s)",
@@ -20,15 +20,19 @@ static const char *const k_what[SIM_SC_COUNT] = {
     "5 deg slope from the start",
     "rough ground: 11-24 Hz vertical vibration, bumps",
     "NaN (3.0 s), inf (3.5 s), stuck 40 ms (4.0 s), dropout 10 ms (5.0 s), bus timeout (5.5 s)",
-    "lifted by the handle at 3.0 s (wheels in the air): must stop",
-    "IMU outputs NaN for good from 3.0 s: must stop"};
-static const double k_duration[SIM_SC_COUNT] = {8.0, 8.0, 7.0, 8.0, 8.0, 7.0, 5.0, 5.0};
+    "lifted level at 3.0 s (wheels in the air): must stop",
+    "IMU outputs NaN for good from 3.0 s: must stop",
+    "lifted by the handle at 3.0 s and tilted to 30 deg: must stop"};
+static const double k_duration[SIM_SC_COUNT] = {8.0, 8.0, 7.0, 8.0, 8.0, 7.0, 5.0, 5.0, 5.0};
 static const char *const k_src[SIM_SRC_COUNT] = {"fused", "true", "gyro", "accel"};
 
 const char *sim_scenario_name(int sc) { return sc >= 0 && sc < SIM_SC_COUNT ? k_names[sc] : "?"; }
 const char *sim_scenario_what(int sc) { return sc >= 0 && sc < SIM_SC_COUNT ? k_what[sc] : "?"; }
 const char *sim_source_name(int src) { return src >= 0 && src < SIM_SRC_COUNT ? k_src[src] : "?"; }
-int sim_scenario_expect_stop(int sc) { return sc == SIM_SC_PICKUP || sc == SIM_SC_SENSOR_DEAD; }
+int sim_scenario_expect_stop(int sc)
+{
+    return sc == SIM_SC_PICKUP || sc == SIM_SC_SENSOR_DEAD || sc == SIM_SC_PICKUP_TILT;
+}
 
 void sim_options_default(sim_options_t *o)
 {
@@ -181,7 +185,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     double step_t = -1.0, step_d = 0.0, st_settle = 1e9, st_in_since = -1.0, st_over = 0.0;
     double worst_settle = -1.0, worst_over = -1.0;
     double push_last_out = -1.0;
-    if (sc == SIM_SC_PUSH || sc == SIM_SC_PICKUP || sc == SIM_SC_SENSOR_DEAD || sc == SIM_SC_SENSOR_FAULTS) {
+    if (sc == SIM_SC_PUSH || sc == SIM_SC_PICKUP || sc == SIM_SC_PICKUP_TILT || sc == SIM_SC_SENSOR_DEAD ||
+        sc == SIM_SC_SENSOR_FAULTS) {
         m->t_event = 3.0 + shift;
     }
 
@@ -202,7 +207,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
                        1.5 * sin(2 * 3.14159265358979 * 17.3 * t + ph[1]) +
                        1.5 * sin(2 * 3.14159265358979 * 23.9 * t + ph[2]) + 1.0 * sim_rand_normal(&drng);
         }
-        if (sc == SIM_SC_PICKUP && te >= 3.0) {
+        if ((sc == SIM_SC_PICKUP || sc == SIM_SC_PICKUP_TILT) && te >= 3.0) {
             if (!lifted) {
                 lifted = 1;
                 hand0 = rc.veh.s.th;
@@ -210,7 +215,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             }
             double u = te - 3.0;
             in.lifted = 1;
-            in.hand_pitch = hand0 + (u < 1.0 ? u : 1.0) * (30.0 * DEG - hand0);
+            double target = sc == SIM_SC_PICKUP_TILT ? 30.0 * DEG : hand0;
+            in.hand_pitch = hand0 + (u < 1.0 ? u : 1.0) * (target - hand0);
             in.lift_acc = u < 0.3 ? 3.0 : (u < 0.6 ? -3.0 : 0.0);
             if (u >= 0.6) rc.veh.s.zd = 0.0;
         }

@@ -52,6 +52,7 @@ typedef enum sim_scenario_id {
     SIM_SC_SENSOR_FAULTS,
     SIM_SC_PICKUP,
     SIM_SC_SENSOR_DEAD,
+    SIM_SC_PICKUP_TILT,
     SIM_SC_COUNT
 } sim_scenario_id_t;
 
