@@ -228,7 +228,9 @@ hal_status_t fw_app_step(fw_app_t *app)
         fusion_get_euler(&app->fusion, &e);
         fusion_get_rate(&app->fusion, w);
         si.sample_nonfinite = (uint8_t)!finite;
-        si.sample_valid = (uint8_t)(finite && !(ff & FUSION_FLAG_SAMPLE_REJECTED));
+        /* A sensor at full scale (HAL over-range flags) is not a measurement. */
+        int clipped = (raw.flags & (HAL_IMU_GYR_OVERRANGE | HAL_IMU_ACC_OVERRANGE)) != 0u;
+        si.sample_valid = (uint8_t)(finite && !clipped && !(ff & FUSION_FLAG_SAMPLE_REJECTED));
         if (si.sample_valid) {
             float p = e.pitch, pr = w[1];
             if (app->cfg.pitch_source &&

@@ -80,6 +80,12 @@ typedef struct fw_app fw_app_t;
 typedef int (*fw_pitch_source_fn)(void *ctx, const fusion_sample_t *x, float fused_pitch,
                                   float fused_rate, float *pitch, float *pitch_rate);
 
+/* Configuration. fw_config_default() gives: 500 Hz, identity mounting,
+ * 50 ms watchdog, fault/stop lines required, supply optional, the fusion
+ * defaults tuned for a balancing vehicle (accelerometer weighted low,
+ * in-motion rest detection off; see fw_app.c), ctl_balance and supervisor
+ * defaults (ctl_balance.h, ctl_supervisor.h). All tunables are also in the
+ * parameter table (fw_params.h). */
 struct fw_config {
     float rate_hz;                 /* step rate [Hz], 50..2000, default 500 */
     float mount[9];                /* IMU-to-vehicle rotation, row-major; identity default */
@@ -122,6 +128,9 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal);
  * Returns HAL_OK, or HAL_E_EOF when a recorded IMU source has ended (the
  * motors are then disabled). */
 hal_status_t fw_app_step(fw_app_t *app);
+/* Call from the step's own context (between steps), not from an interrupt
+ * that can preempt fw_app_step(). An operator stop takes effect at the
+ * latest in the next step. */
 void fw_app_command(fw_app_t *app, fw_command_t cmd);
 /* Tunable parameters by numeric id (the CAN parameter protocol and the
  * parameter block use the same ids). HAL_E_RANGE when out of range,

@@ -164,6 +164,7 @@ static void c_tilt(hal_imu_sample_t *s, int k) { (void)k; s->gyr[1] = 2.0f; }
 static void c_nan(hal_imu_sample_t *s, int k) { (void)k; s->gyr[0] = NAN; }
 static void c_inf(hal_imu_sample_t *s, int k) { (void)k; s->acc[2] = INFINITY; }
 static hal_imu_sample_t stuck_sample;
+static void c_clip(hal_imu_sample_t *s, int k) { (void)k; s->flags |= HAL_IMU_GYR_OVERRANGE; }
 static void c_lift(hal_imu_sample_t *s, int k) { (void)k; s->acc[2] += 4.0f; }
 static void c_stuck(hal_imu_sample_t *s, int k)
 {
@@ -233,6 +234,10 @@ static void test_stop_reasons(void)
     start(1);
     expect_t e9 = {"stuck sensor", CTL_STOP_FUSION, CTL_SUP_FAULT};
     expect_stop(&e9, c_stuck, (int)(c->fusion.stuck_time_s * c->rate_hz) + 20);
+
+    start(1);
+    expect_t e11 = {"gyro at full scale", CTL_STOP_IMU_STALE, CTL_SUP_FAULT};
+    expect_stop(&e11, c_clip, (int)(c->sup.stale_time_s * c->rate_hz) + 2);
 
     start(1);
     expect_t e10 = {"lift", CTL_STOP_LIFT, CTL_SUP_FAULT};

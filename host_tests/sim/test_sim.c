@@ -10,6 +10,7 @@
 #include "sim_run.h"
 
 #define NSEEDS 3
+#define NSEEDS_RATIO 15 /* ISE of a few 0.1 deg is a noisy statistic: pool many runs */
 
 static int run(int sc, sim_source_t src, uint64_t seed, sim_metrics_t *m)
 {
@@ -56,13 +57,13 @@ static void t_balance(void)
 }
 
 /* ISE with the fused pitch <= 1.10 x ISE with the true pitch, per scenario,
- * pooled over the seeds (sum of ISE over seeds 1..3). */
+ * pooled over the seeds (sum of ISE over seeds 1..NSEEDS_RATIO). */
 static void t_ratio(void)
 {
     for (int sc = 0; sc < SIM_SC_COUNT; sc++) {
         if (sim_scenario_expect_stop(sc)) continue;
         double f = 0.0, t = 0.0;
-        for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        for (uint64_t seed = 1; seed <= NSEEDS_RATIO; seed++) {
             sim_metrics_t mf, mt;
             if (run(sc, SIM_SRC_FUSED, seed, &mf) || run(sc, SIM_SRC_TRUE, seed, &mt)) continue;
             printf("%-14s seed %u: ISE fused %.3e true %.3e ratio %.3f\n", sim_scenario_name(sc), (unsigned)seed,

@@ -3,7 +3,10 @@
  * real firmware step. See sim_run.h for the scenarios and metrics.
  *
  *   upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all]
- *               [--seed N] [--csv-dir DIR] [--png DIR] [--list]
+ *               [--seed N] [--seeds N] [--csv-dir DIR] [--png DIR]
+ *               [--duration S] [--list]
+ *   The table is for --seed (default 1); the fused/true ISE ratio target is
+ *   checked on the ISE pooled over --seeds seeds (default 15) from --seed.
  *   upright-sim --bench [--steps N]   instructions per fw_app_step (callgrind)
  *
  * Exit status: 0 when every target holds, 1 when one does not, 2 on usage.
@@ -130,6 +133,7 @@ int main(int argc, char **argv)
     long steps = 5000;
     int do_bench = 0;
     double duration = 0.0;
+    int nseeds = 15;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -155,6 +159,9 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--steps") && v) {
             steps = strtol(argv[++i], NULL, 10);
             if (steps < 100) steps = 100;
+        } else if (!strcmp(a, "--seeds") && v) {
+            nseeds = atoi(argv[++i]);
+            if (nseeds < 1) nseeds = 1;
         } else if (!strcmp(a, "--duration") && v) {
             duration = strtod(argv[++i], NULL);
         } else if (!strcmp(a, "--bench")) {
@@ -214,6 +221,25 @@ int main(int argc, char **argv)
                    sim_source_name(src), m->max_pitch_deg, st, ov, m->ise, ratio, m->distance_m, m->max_speed,
                    ctl_sup_reason_name((unsigned)m->stop_reason), ctl_sup_state_name((unsigned)m->final_state));
         }
+        /* ISE ratio pooled over seeds seed..seed+nseeds-1 (one seed's ISE of
+         * a few 0.1 deg is a noisy statistic). */
+        double pooled = -1.0;
+        if (have[SIM_SRC_FUSED] && have[SIM_SRC_TRUE] && !sim_scenario_expect_stop(s)) {
+            double f = mm[SIM_SRC_FUSED].ise, t = mm[SIM_SRC_TRUE].ise;
+            for (int k = 1; k < nseeds; k++) {
+                sim_options_t o;
+                sim_options_default(&o);
+                o.seed = seed + (uint64_t)k;
+                o.duration_s = duration;
+                sim_metrics_t a, b;
+                if (sim_run(s, SIM_SRC_FUSED, &o, &a) == 0 && sim_run(s, SIM_SRC_TRUE, &o, &b) == 0) {
+                    f += a.ise;
+                    t += b.ise;
+                }
+            }
+            pooled = t > 0.0 ? f / t : -1.0;
+            printf("  ISE fused/true pooled over %d seed(s): %.3f\n", nseeds, pooled);
+        }
         /* Targets with the fused pitch in the loop. */
         if (have[SIM_SRC_FUSED]) {
             const sim_metrics_t *m = &mm[SIM_SRC_FUSED];
@@ -222,7 +248,7 @@ int main(int argc, char **argv)
                 ok = ok && m->t_stop >= 0.0 && m->final_state != CTL_SUP_BALANCING;
             } else {
                 ok = ok && m->t_stop < 0.0 && m->final_state == CTL_SUP_BALANCING && !m->fallen;
-                if (have[SIM_SRC_TRUE]) ok = ok && m->ise <= 1.10 * mm[SIM_SRC_TRUE].ise;
+                if (pooled >= 0.0) ok = ok && pooled <= 1.10;
             }
             if (s == SIM_SC_LEAN) ok = ok && m->settle_s <= 1.0 && m->overshoot_pct <= 30.0;
             if (s == SIM_SC_PUSH) ok = ok && m->max_pitch_deg <= 10.0 && m->settle_s <= 1.5;

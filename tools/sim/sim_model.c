@@ -44,9 +44,10 @@ void sim_imu_params_default(sim_imu_params_t *p)
     p->drift_c1[0] = 0.004;  p->drift_c2[0] = 0.003;
     p->drift_c1[1] = -0.006; p->drift_c2[1] = 0.005;
     p->drift_c1[2] = 0.003;  p->drift_c2[2] = -0.004;
-    p->gyr_fs = 1000.0 * 0.017453292519943295; /* +-1000 dps */
+    /* Full scale as the fusion's default over-range limits: +-2000 dps, +-16 g. */
+    p->gyr_fs = 2000.0 * 0.017453292519943295;
     p->gyr_lsb = p->gyr_fs / 32768.0;
-    p->acc_fs = 8.0 * 9.80665;                 /* +-8 g */
+    p->acc_fs = 16.0 * 9.80665;
     p->acc_lsb = p->acc_fs / 32768.0;
     p->mag_fs = 4912.0;
     p->mag_lsb = 0.15;
