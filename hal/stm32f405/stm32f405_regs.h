@@ -15,6 +15,16 @@
 
 #define STM32_REG volatile uint32_t
 
+/* Address of a register block. A host unit test (host_tests/qemu/
+ * stm32_regs_test.c) builds the drivers with STM32_REGS_HOST_TEST, which
+ * maps every block into RAM so register values can be checked. */
+#ifdef STM32_REGS_HOST_TEST
+volatile void *stm32_test_block(uint32_t addr);
+#define STM32_ADDR(a) stm32_test_block(a)
+#else
+#define STM32_ADDR(a) ((volatile void *)(a))
+#endif
+
 /* ---- RCC (RM0090 7.3), 0x4002 3800 ---- */
 typedef struct {
     STM32_REG CR, PLLCFGR, CFGR, CIR, AHB1RSTR, AHB2RSTR, AHB3RSTR, RES0;
@@ -22,7 +32,7 @@ typedef struct {
     STM32_REG APB1ENR, APB2ENR, RES3[2], AHB1LPENR, AHB2LPENR, AHB3LPENR, RES4;
     STM32_REG APB1LPENR, APB2LPENR, RES5[2], BDCR, CSR, RES6[2], SSCGR, PLLI2SCFGR;
 } stm32_rcc_t;
-#define STM32_RCC ((stm32_rcc_t *)0x40023800u)
+#define STM32_RCC ((stm32_rcc_t *)STM32_ADDR(0x40023800u))
 #define STM32_RCC_CR_HSION (1u << 0)
 #define STM32_RCC_CR_HSIRDY (1u << 1)
 #define STM32_RCC_CR_HSEON (1u << 16)
@@ -54,7 +64,7 @@ typedef struct {
 typedef struct {
     STM32_REG ACR, KEYR, OPTKEYR, SR, CR, OPTCR;
 } stm32_flash_t;
-#define STM32_FLASH ((stm32_flash_t *)0x40023C00u)
+#define STM32_FLASH ((stm32_flash_t *)STM32_ADDR(0x40023C00u))
 #define STM32_FLASH_ACR_LATENCY_5WS 5u
 #define STM32_FLASH_ACR_LATENCY_MASK 7u
 #define STM32_FLASH_ACR_PRFTEN (1u << 8)
@@ -65,16 +75,16 @@ typedef struct {
 typedef struct {
     STM32_REG CR, CSR;
 } stm32_pwr_t;
-#define STM32_PWR ((stm32_pwr_t *)0x40007000u)
+#define STM32_PWR ((stm32_pwr_t *)STM32_ADDR(0x40007000u))
 #define STM32_PWR_CR_VOS (1u << 14) /* regulator scale 1: needed for 168 MHz */
 
 /* ---- GPIO (RM0090 8.4), port A 0x4002 0000, +0x400 per port ---- */
 typedef struct {
     STM32_REG MODER, OTYPER, OSPEEDR, PUPDR, IDR, ODR, BSRR, LCKR, AFR[2];
 } stm32_gpio_t;
-#define STM32_GPIOA ((stm32_gpio_t *)0x40020000u)
-#define STM32_GPIOB ((stm32_gpio_t *)0x40020400u)
-#define STM32_GPIOC ((stm32_gpio_t *)0x40020800u)
+#define STM32_GPIOA ((stm32_gpio_t *)STM32_ADDR(0x40020000u))
+#define STM32_GPIOB ((stm32_gpio_t *)STM32_ADDR(0x40020400u))
+#define STM32_GPIOC ((stm32_gpio_t *)STM32_ADDR(0x40020800u))
 #define STM32_GPIO_MODE_IN 0u
 #define STM32_GPIO_MODE_OUT 1u
 #define STM32_GPIO_MODE_AF 2u
@@ -87,8 +97,8 @@ typedef struct {
     STM32_REG CR1, CR2, SMCR, DIER, SR, EGR, CCMR1, CCMR2, CCER, CNT, PSC, ARR, RCR;
     STM32_REG CCR1, CCR2, CCR3, CCR4, BDTR, DCR, DMAR, OR;
 } stm32_tim_t;
-#define STM32_TIM1 ((stm32_tim_t *)0x40010000u)
-#define STM32_TIM2 ((stm32_tim_t *)0x40000000u)
+#define STM32_TIM1 ((stm32_tim_t *)STM32_ADDR(0x40010000u))
+#define STM32_TIM2 ((stm32_tim_t *)STM32_ADDR(0x40000000u))
 #define STM32_TIM_CR1_CEN (1u << 0)
 #define STM32_TIM_CR1_ARPE (1u << 7)
 #define STM32_TIM_CR1_CMS_CENTER1 (1u << 5)
@@ -115,7 +125,7 @@ typedef struct {
 typedef struct {
     STM32_REG CR1, CR2, OAR1, OAR2, DR, SR1, SR2, CCR, TRISE, FLTR;
 } stm32_i2c_t;
-#define STM32_I2C1 ((stm32_i2c_t *)0x40005400u)
+#define STM32_I2C1 ((stm32_i2c_t *)STM32_ADDR(0x40005400u))
 #define STM32_I2C_CR1_PE (1u << 0)
 #define STM32_I2C_CR1_START (1u << 8)
 #define STM32_I2C_CR1_STOP (1u << 9)
@@ -154,7 +164,7 @@ typedef struct {
     STM32_REG RES5[8];
     stm32_can_filter_t FB[28];
 } stm32_can_t;
-#define STM32_CAN1 ((stm32_can_t *)0x40006400u)
+#define STM32_CAN1 ((stm32_can_t *)STM32_ADDR(0x40006400u))
 #define STM32_CAN_MCR_INRQ (1u << 0)
 #define STM32_CAN_MCR_SLEEP (1u << 1)
 #define STM32_CAN_MCR_TXFP (1u << 2)
@@ -176,8 +186,8 @@ typedef struct {
 typedef struct {
     STM32_REG SR, CR1, CR2, SMPR1, SMPR2, JOFR[4], HTR, LTR, SQR1, SQR2, SQR3, JSQR, JDR[4], DR;
 } stm32_adc_t;
-#define STM32_ADC1 ((stm32_adc_t *)0x40012000u)
-#define STM32_ADC_CCR (*(STM32_REG *)0x40012304u)
+#define STM32_ADC1 ((stm32_adc_t *)STM32_ADDR(0x40012000u))
+#define STM32_ADC_CCR (*(STM32_REG *)STM32_ADDR(0x40012304u))
 #define STM32_ADC_CCR_ADCPRE_DIV4 (1u << 16)
 #define STM32_ADC_SR_EOC (1u << 1)
 #define STM32_ADC_CR2_ADON (1u << 0)
@@ -189,7 +199,7 @@ typedef struct {
 typedef struct {
     STM32_REG KR, PR, RLR, SR;
 } stm32_iwdg_t;
-#define STM32_IWDG ((stm32_iwdg_t *)0x40003000u)
+#define STM32_IWDG ((stm32_iwdg_t *)STM32_ADDR(0x40003000u))
 #define STM32_IWDG_KEY_RELOAD 0xAAAAu
 #define STM32_IWDG_KEY_UNLOCK 0x5555u
 #define STM32_IWDG_KEY_START 0xCCCCu
@@ -198,33 +208,33 @@ typedef struct {
 typedef struct {
     STM32_REG IDCODE, CR, APB1_FZ, APB2_FZ;
 } stm32_dbgmcu_t;
-#define STM32_DBGMCU ((stm32_dbgmcu_t *)0xE0042000u)
+#define STM32_DBGMCU ((stm32_dbgmcu_t *)STM32_ADDR(0xE0042000u))
 #define STM32_DBGMCU_APB1_FZ_IWDG (1u << 12)
 
 /* ---- Cortex-M4 core: DWT, CoreDebug, SysTick, NVIC, SCB (ARMv7-M ARM) ---- */
 typedef struct {
     STM32_REG CTRL, CYCCNT;
 } stm32_dwt_t;
-#define STM32_DWT ((stm32_dwt_t *)0xE0001000u)
+#define STM32_DWT ((stm32_dwt_t *)STM32_ADDR(0xE0001000u))
 #define STM32_DWT_CTRL_CYCCNTENA (1u << 0)
-#define STM32_COREDEBUG_DEMCR (*(STM32_REG *)0xE000EDFCu)
+#define STM32_COREDEBUG_DEMCR (*(STM32_REG *)STM32_ADDR(0xE000EDFCu))
 #define STM32_DEMCR_TRCENA (1u << 24)
 
 typedef struct {
     STM32_REG CTRL, LOAD, VAL, CALIB;
 } stm32_systick_t;
-#define STM32_SYSTICK ((stm32_systick_t *)0xE000E010u)
+#define STM32_SYSTICK ((stm32_systick_t *)STM32_ADDR(0xE000E010u))
 #define STM32_SYSTICK_CTRL_ENABLE (1u << 0)
 #define STM32_SYSTICK_CTRL_TICKINT (1u << 1)
 #define STM32_SYSTICK_CTRL_CLKSOURCE (1u << 2) /* processor clock */
 
-#define STM32_NVIC_ISER ((STM32_REG *)0xE000E100u)
-#define STM32_NVIC_IPR ((volatile uint8_t *)0xE000E400u)
-#define STM32_SCB_VTOR (*(STM32_REG *)0xE000ED08u)
-#define STM32_SCB_AIRCR (*(STM32_REG *)0xE000ED0Cu)
-#define STM32_SCB_SHPR3 (*(STM32_REG *)0xE000ED20u)
-#define STM32_SCB_CPACR (*(STM32_REG *)0xE000ED88u)
-#define STM32_SCB_CFSR (*(STM32_REG *)0xE000ED28u)
+#define STM32_NVIC_ISER ((STM32_REG *)STM32_ADDR(0xE000E100u))
+#define STM32_NVIC_IPR ((volatile uint8_t *)STM32_ADDR(0xE000E400u))
+#define STM32_SCB_VTOR (*(STM32_REG *)STM32_ADDR(0xE000ED08u))
+#define STM32_SCB_AIRCR (*(STM32_REG *)STM32_ADDR(0xE000ED0Cu))
+#define STM32_SCB_SHPR3 (*(STM32_REG *)STM32_ADDR(0xE000ED20u))
+#define STM32_SCB_CPACR (*(STM32_REG *)STM32_ADDR(0xE000ED88u))
+#define STM32_SCB_CFSR (*(STM32_REG *)STM32_ADDR(0xE000ED28u))
 #define STM32_AIRCR_SYSRESETREQ (0x05FA0000u | (1u << 2))
 #define STM32_IRQ_TIM1_BRK_TIM9 24u
 

@@ -1,3 +1,14 @@
+# Register-level host test of the STM32F405 HAL backend (label unit): the
+# drivers QEMU does not model, built with their register blocks in RAM.
+set(_st ${PROJECT_SOURCE_DIR}/hal/stm32f405)
+add_executable(stm32_regs_test stm32_regs_test.c ${_st}/motor.c ${_st}/can.c ${_st}/iwdg.c ${_st}/i2c.c
+               ${_st}/gpio.c ${_st}/power.c)
+target_include_directories(stm32_regs_test PRIVATE ${_st})
+target_compile_definitions(stm32_regs_test PRIVATE STM32_REGS_HOST_TEST UPRIGHT_EMU=0)
+target_link_libraries(stm32_regs_test PRIVATE upright_hal upright_warnings m)
+add_test(NAME stm32_hal_registers COMMAND stm32_regs_test)
+set_tests_properties(stm32_hal_registers PROPERTIES LABELS "unit;stm32" TIMEOUT 30)
+
 # Label qemu: the STM32F405 image on QEMU netduinoplus2 against the host.
 # The images are built in build/stm32f405-qemu and build/stm32f405 (the
 # fixture qemu_build_images); each replay then takes well under 5 s.

@@ -1,0 +1,357 @@
+/*
+ * stm32_regs_test.c — host unit test of the STM32F405 HAL backend at the
+ * register level (the parts QEMU does not model: TIM1 PWM/dead time/break,
+ * bxCAN, IWDG, I2C, GPIO, ADC supply monitor).
+ *
+ * hal/stm32f405/{motor,can,iwdg,i2c,gpio,power}.c are compiled with
+ * STM32_REGS_HOST_TEST, which maps every register block into RAM
+ * (stm32_test_block). The test provides the time base (a counter that
+ * advances per read) and a tiny hardware model in stm32_wait_set for the
+ * acknowledge bits the drivers wait for, then checks the values the drivers
+ * write against RM0090: timer period, dead-time code, break and idle
+ * configuration, duty to compare mapping, motors-off on every fault path,
+ * CAN bit timing, mailbox encoding/decoding, error counters, watchdog
+ * prescaler/reload, I2C clock registers, NACK and timeout with bounded
+ * waits and recovery, GPIO polarity, ADC scaling.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hal_stm32f405.h"
+#include "stm32f405_regs.h"
+
+/* ---- RAM register blocks ---- */
+#define NBLK 64
+static struct {
+    uint32_t addr;
+    uint32_t mem[256];
+} s_blk[NBLK];
+static int s_nblk;
+
+volatile void *stm32_test_block(uint32_t addr)
+{
+    for (int i = 0; i < s_nblk; i++) {
+        if (s_blk[i].addr == addr) return s_blk[i].mem;
+    }
+    if (s_nblk == NBLK) abort();
+    s_blk[s_nblk].addr = addr;
+    return s_blk[s_nblk++].mem;
+}
+
+static void regs_reset(void)
+{
+    for (int i = 0; i < s_nblk; i++) memset(s_blk[i].mem, 0, sizeof s_blk[i].mem);
+}
+
+/* ---- time base and hardware acknowledges ---- */
+static uint32_t s_cyc;
+static uint32_t s_polls;
+
+uint32_t stm32_cycles(void)
+{
+    s_cyc += 7u;
+    return s_cyc;
+}
+
+void stm32_delay_us(uint32_t us)
+{
+    s_cyc += us * 168u;
+}
+
+static int s_can_leaves_init = 1;
+
+int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us)
+{
+    /* bxCAN: INAK follows INRQ (when the bus lets it) */
+    if (reg == &STM32_CAN1->MSR) {
+        if (STM32_CAN1->MCR & STM32_CAN_MCR_INRQ) {
+            STM32_CAN1->MSR = STM32_CAN_MSR_INAK;
+        } else if (s_can_leaves_init) {
+            STM32_CAN1->MSR = 0u;
+        }
+    }
+    if (reg == &STM32_IWDG->SR) STM32_IWDG->SR = 0u;     /* PVU/RVU done */
+    for (uint32_t k = 0; k < timeout_us * 42u + 16u; k++) {
+        s_polls++;
+        if ((*reg & mask) == want) return 1;
+        s_cyc += 4u;
+    }
+    return (*reg & mask) == want;
+}
+
+static int s_fail;
+#define CHECK(c)                                                                                        \
+    do {                                                                                                \
+        if (!(c)) {                                                                                     \
+            printf("FAIL %s:%d: %s\n", __FILE__, __LINE__, #c);                                         \
+            s_fail++;                                                                                   \
+        }                                                                                               \
+    } while (0)
+
+static uint32_t af_of(stm32_gpio_t *g, uint32_t pin)
+{
+    return (g->AFR[pin >> 3] >> ((pin & 7u) * 4u)) & 0xFu;
+}
+
+static uint32_t mode_of(stm32_gpio_t *g, uint32_t pin)
+{
+    return (g->MODER >> (pin * 2u)) & 3u;
+}
+
+static void test_motor(void)
+{
+    regs_reset();
+    stm32_tim_t *t = STM32_TIM1;
+    CHECK(stm32_motor_init() == HAL_OK);
+    CHECK(t->ARR == 4200u);                                 /* 168 MHz / (2 x 20 kHz) */
+    CHECK((t->CR1 & (3u << 5)) == STM32_TIM_CR1_CMS_CENTER1 && (t->CR1 & STM32_TIM_CR1_CEN));
+    const uint32_t dtg = t->BDTR & 0xFFu;
+    CHECK(dtg == 84u);                                      /* DTG[7] = 0: 84 x 5.95 ns */
+    CHECK(fabs((double)dtg * 1e9 / 168e6 - 500.0) < 6.0);
+    CHECK(t->BDTR & STM32_TIM_BDTR_BKE);
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_BKP));                 /* break active low */
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_AOE));                 /* only software re-enables */
+    CHECK((t->BDTR & (STM32_TIM_BDTR_OSSI | STM32_TIM_BDTR_OSSR)) == (STM32_TIM_BDTR_OSSI | STM32_TIM_BDTR_OSSR));
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE));                 /* motors start disabled */
+    CHECK((t->CR2 & 0x3F00u) == 0u);                        /* OISx = OISxN = 0: idle low */
+    CHECK(t->CCER == (STM32_TIM_CCER_CC1E | STM32_TIM_CCER_CC1NE | STM32_TIM_CCER_CC2E | STM32_TIM_CCER_CC2NE));
+    CHECK(((t->CCMR1 >> 4) & 7u) == 6u && ((t->CCMR1 >> 12) & 7u) == 6u);
+    CHECK(t->CCR1 == 2100u && t->CCR2 == 2100u);
+    CHECK(t->DIER & STM32_TIM_DIER_BIE);
+    CHECK(STM32_NVIC_ISER[0] & (1u << 24));
+    CHECK(af_of(STM32_GPIOA, 8) == 1u && af_of(STM32_GPIOA, 9) == 1u && af_of(STM32_GPIOB, 12) == 1u &&
+          af_of(STM32_GPIOB, 13) == 1u && af_of(STM32_GPIOB, 14) == 1u);
+    CHECK(mode_of(STM32_GPIOA, 8) == 2u && mode_of(STM32_GPIOB, 14) == 2u);
+    CHECK(STM32_GPIOB->BSRR == (1u << 16));                 /* gate-driver enable driven low */
+
+    const hal_motor_t *m = &stm32_hal_motor;
+    float d[2] = { 0.5f, -1.0f };
+    CHECK(m->set(m->ctx, d) == HAL_OK);
+    CHECK(t->CCR1 == 2100u && t->CCR2 == 2100u);             /* disabled: 50 % = no torque */
+    STM32_GPIOB->IDR = 0u;                                  /* break input low (asserted) */
+    CHECK(m->enable(m->ctx, 1) == HAL_E_BUS);
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE));
+    STM32_GPIOB->IDR = 1u << 12;                            /* released */
+    CHECK(m->enable(m->ctx, 1) == HAL_OK);
+    CHECK(t->BDTR & STM32_TIM_BDTR_MOE);
+    CHECK(STM32_GPIOB->BSRR == 1u);                         /* enable high */
+    CHECK(m->set(m->ctx, d) == HAL_OK);
+    CHECK(t->CCR1 == 3150u && t->CCR2 == 0u);               /* (1 + d) / 2 of 4200 */
+    float big[2] = { 3.0f, -7.0f };
+    CHECK(m->set(m->ctx, big) == HAL_OK);
+    CHECK(t->CCR1 == 4200u && t->CCR2 == 0u);               /* clamped */
+    float nan2[2] = { NAN, 0.0f };
+    CHECK(m->set(m->ctx, nan2) == HAL_E_PARAM);
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE) && t->CCR1 == 2100u && STM32_GPIOB->BSRR == (1u << 16));
+    /* a set after the NaN does not bring the drive back */
+    CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 2100u);
+    CHECK(m->enable(m->ctx, 1) == HAL_OK);
+    TIM1_BRK_TIM9_IRQHandler();                             /* hardware break fired */
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE) && STM32_GPIOB->BSRR == (1u << 16));
+    CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 2100u);
+    CHECK(m->enable(m->ctx, 1) == HAL_OK);
+    stm32_motor_kill();                                     /* what every fault handler calls */
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE) && STM32_GPIOB->BSRR == (1u << 16));
+    CHECK(m->enable(m->ctx, 1) == HAL_OK);
+    CHECK(m->enable(m->ctx, 0) == HAL_OK);
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE) && t->CCR1 == 2100u && t->CCR2 == 2100u);
+    CHECK(m->set(m->ctx, 0) == HAL_E_PARAM);
+}
+
+static void test_can(void)
+{
+    regs_reset();
+    stm32_can_t *c = STM32_CAN1;
+    s_can_leaves_init = 1;
+    CHECK(stm32_can_init() == HAL_OK);
+    const uint32_t btr = c->BTR;
+    const uint32_t brp = (btr & 0x3FFu) + 1u, ts1 = ((btr >> 16) & 0xFu) + 1u, ts2 = ((btr >> 20) & 7u) + 1u;
+    CHECK(STM32_APB1_HZ % (brp * (1u + ts1 + ts2)) == 0u);
+    CHECK(STM32_APB1_HZ / (brp * (1u + ts1 + ts2)) == 500000u);
+    const double sp = (1.0 + ts1) / (1.0 + ts1 + ts2);
+    CHECK(sp > 0.80 && sp < 0.90);                          /* CiA: 87.5 % nominal */
+    CHECK((btr & (3u << 30)) == 0u);                        /* not loop-back / silent */
+    CHECK(c->MCR & STM32_CAN_MCR_ABOM);
+    CHECK(!(c->MCR & STM32_CAN_MCR_INRQ));
+    CHECK((c->FA1R & 1u) && (c->FS1R & 1u) && !(c->FM1R & 1u) && c->FB[0].FR2 == 0u);
+    CHECK(!(c->FMR & STM32_CAN_FMR_FINIT));
+    CHECK(af_of(STM32_GPIOB, 8) == 9u && af_of(STM32_GPIOB, 9) == 9u);
+
+    const hal_can_t *h = &stm32_hal_can;
+    hal_can_frame_t f = { 0x123u, 3u, { 1, 2, 3, 0, 0, 0, 0, 0 } };
+    c->TSR = STM32_CAN_TSR_TME0 << 1;                       /* only mailbox 1 free */
+    CHECK(h->send(h->ctx, &f) == HAL_OK);
+    CHECK(c->TX[1].TIR == ((0x123u << 21) | STM32_CAN_TIR_TXRQ) && c->TX[1].TDTR == 3u &&
+          c->TX[1].TDLR == 0x030201u && c->TX[1].TDHR == 0u);
+    hal_can_frame_t e = { 0x1ABCDEu | HAL_CAN_EFF, 8u, { 1, 2, 3, 4, 5, 6, 7, 8 } };
+    c->TSR = STM32_CAN_TSR_TME0;
+    CHECK(h->send(h->ctx, &e) == HAL_OK);
+    CHECK(c->TX[0].TIR == ((0x1ABCDEu << 3) | STM32_CAN_TIR_IDE | STM32_CAN_TIR_TXRQ) &&
+          c->TX[0].TDLR == 0x04030201u && c->TX[0].TDHR == 0x08070605u);
+    c->TSR = 0u;                                            /* all three busy */
+    CHECK(h->send(h->ctx, &f) == HAL_E_AGAIN);
+    hal_can_frame_t bad = { 0x800u, 1u, { 0 } };
+    c->TSR = STM32_CAN_TSR_TME0;
+    CHECK(h->send(h->ctx, &bad) == HAL_E_PARAM);
+    bad.id = 0x10u;
+    bad.len = 9u;
+    CHECK(h->send(h->ctx, &bad) == HAL_E_PARAM);
+
+    hal_can_frame_t r;
+    c->RF0R = 0u;
+    CHECK(h->recv(h->ctx, &r) == HAL_E_AGAIN);
+    c->RF0R = 1u | STM32_CAN_RF0R_FOVR0;
+    c->RX[0].RIR = 0x456u << 21;
+    c->RX[0].RDTR = 2u;
+    c->RX[0].RDLR = 0xBBAAu;
+    c->RX[0].RDHR = 0u;
+    CHECK(h->recv(h->ctx, &r) == HAL_OK);
+    CHECK(r.id == 0x456u && r.len == 2u && r.data[0] == 0xAAu && r.data[1] == 0xBBu);
+    CHECK(c->RF0R & STM32_CAN_RF0R_RFOM0);                  /* slot released */
+    c->RF0R = 1u;
+    c->RX[0].RIR = (0x1234567u << 3) | STM32_CAN_TIR_IDE;
+    c->RX[0].RDTR = 15u;                                    /* DLC > 8 is reported as 8 */
+    CHECK(h->recv(h->ctx, &r) == HAL_OK && r.id == (0x1234567u | HAL_CAN_EFF) && r.len == 8u);
+
+    c->ESR = STM32_CAN_ESR_BOFF | STM32_CAN_ESR_EPVF | (200u << 16) | (5u << 24) | (3u << 4);
+    hal_can_status_t st;
+    CHECK(h->status(h->ctx, &st) == HAL_OK);
+    CHECK(st.bus_off == 1u && st.error_passive == 1u && st.tec == 200u && st.rec == 5u);
+    CHECK(st.tx_dropped == 1u && st.rx_overflows == 1u && st.error_frames == 1u);
+    CHECK((c->ESR & STM32_CAN_ESR_LEC_MASK) == STM32_CAN_ESR_LEC_MASK);
+
+    regs_reset();
+    s_can_leaves_init = 0;                                  /* RX stuck dominant: never leaves init */
+    CHECK(stm32_can_init() == HAL_E_TIMEOUT);
+    s_can_leaves_init = 1;
+}
+
+static void test_iwdg(void)
+{
+    regs_reset();
+    const hal_watchdog_t *w = &stm32_hal_watchdog;
+    STM32_RCC->CSR = STM32_RCC_CSR_IWDGRSTF;
+    CHECK(w->caused_reset(w->ctx) == 1);
+    CHECK(STM32_RCC->CSR & STM32_RCC_CSR_RMVF);
+    static const struct { uint32_t ms, pr, rl; } k[] = {
+        { 50u, 0u, 399u }, { 1000u, 1u, 3999u }, { 32000u, 6u, 3999u }, { 1u, 0u, 7u } };
+    for (size_t i = 0; i < sizeof k / sizeof k[0]; i++) {
+        CHECK(w->start(w->ctx, k[i].ms) == HAL_OK);
+        CHECK(STM32_IWDG->PR == k[i].pr && STM32_IWDG->RLR == k[i].rl);
+        const double t_ms = (double)(STM32_IWDG->RLR + 1u) * (double)(4u << STM32_IWDG->PR) / 32.0;
+        CHECK(fabs(t_ms - (double)k[i].ms) <= 0.01 * (double)k[i].ms + 0.2);
+        CHECK(STM32_IWDG->KR == STM32_IWDG_KEY_RELOAD);
+    }
+    CHECK(w->start(w->ctx, 0u) == HAL_E_RANGE);
+    CHECK(w->start(w->ctx, 40000u) == HAL_E_RANGE);
+    CHECK(STM32_DBGMCU->APB1_FZ & STM32_DBGMCU_APB1_FZ_IWDG);
+    STM32_IWDG->KR = 0u;
+    w->kick(w->ctx);
+    CHECK(STM32_IWDG->KR == STM32_IWDG_KEY_RELOAD);
+}
+
+static void test_i2c(void)
+{
+    regs_reset();
+    stm32_i2c_t *i = STM32_I2C1;
+    STM32_GPIOB->IDR = 1u << 7;                             /* SDA released */
+    CHECK(stm32_i2c_init() == HAL_OK);
+    CHECK(i->CR2 == 42u);
+    CHECK(i->CCR == (STM32_I2C_CCR_FS | 35u));              /* 42 MHz / (3 x 35) = 400 kHz */
+    CHECK(42000000u / (3u * (i->CCR & 0xFFFu)) <= 400000u);
+    CHECK(i->TRISE == 13u);                                 /* 300 ns x 42 MHz + 1 */
+    CHECK(i->CR1 & STM32_I2C_CR1_PE);
+    CHECK(af_of(STM32_GPIOB, 6) == 4u && af_of(STM32_GPIOB, 7) == 4u);
+    CHECK((STM32_GPIOB->OTYPER & ((1u << 6) | (1u << 7))) == ((1u << 6) | (1u << 7)));
+
+    const hal_bus_t *b = &stm32_hal_i2c_bus;
+    uint8_t buf[4];
+    CHECK(b->read(b->ctx, 0u, buf, 0u, 1000u) == HAL_E_PARAM);
+    CHECK(b->read(b->ctx, 0u, buf, 4u, 0u) == HAL_E_PARAM);
+    CHECK(b->write(b->ctx, 0u, 0, 2u, 1000u) == HAL_E_PARAM);
+    /* nothing ever answers (SB never set): bounded, then the bus is recovered */
+    i->SR1 = 0u;
+    i->CR1 = 0u;
+    const uint32_t t0 = s_cyc;
+    CHECK(b->read(b->ctx, 0x2Du, buf, 4u, 1000u) == HAL_E_TIMEOUT);
+    CHECK(s_cyc - t0 < 400000u);                            /* ~1000 us at 168 MHz plus recovery */
+    CHECK((i->CR1 & STM32_I2C_CR1_PE) && i->CCR == (STM32_I2C_CCR_FS | 35u));   /* re-initialised */
+    CHECK(af_of(STM32_GPIOB, 6) == 4u && mode_of(STM32_GPIOB, 6) == 2u);         /* pins back on I2C */
+    /* the device does not acknowledge */
+    i->SR1 = STM32_I2C_SR1_SB | STM32_I2C_SR1_AF;
+    CHECK(b->read(b->ctx, 0x00u, buf, 1u, 1000u) == HAL_E_NACK);
+    CHECK(i->CR1 & STM32_I2C_CR1_STOP);
+    /* bus error (arbitration lost) */
+    i->CR1 = STM32_I2C_CR1_PE;
+    i->SR1 = STM32_I2C_SR1_SB | STM32_I2C_SR1_ARLO;
+    CHECK(b->write(b->ctx, 0x06u, buf, 1u, 1000u) == HAL_E_BUS);
+    /* busy bus that never frees: timeout */
+    i->SR1 = 0u;
+    i->SR2 = STM32_I2C_SR2_BUSY;
+    CHECK(b->read(b->ctx, 0x00u, buf, 1u, 500u) == HAL_E_TIMEOUT);
+    i->SR2 = 0u;
+    /* SDA held low by a slave even after 9 clocks: recovery reports it */
+    STM32_GPIOB->IDR = 0u;
+    CHECK(stm32_i2c_recover() == HAL_E_BUS);
+}
+
+static void test_gpio(void)
+{
+    regs_reset();
+    CHECK(stm32_gpio_init() == HAL_OK);
+    CHECK(mode_of(STM32_GPIOB, 0) == 1u && mode_of(STM32_GPIOB, 1) == 1u);
+    CHECK(mode_of(STM32_GPIOC, 0) == 0u && ((STM32_GPIOC->PUPDR >> 0) & 3u) == 1u);
+    const hal_gpio_t *g = &stm32_hal_gpio;
+    CHECK(g->write(g->ctx, HAL_GPIO_MOTOR_ENABLE, 1) == HAL_OK && STM32_GPIOB->BSRR == 1u);
+    CHECK(g->write(g->ctx, HAL_GPIO_LED, 0) == HAL_OK && STM32_GPIOB->BSRR == (1u << 17));
+    CHECK(g->write(g->ctx, HAL_GPIO_MOTOR_FAULT, 1) == HAL_E_PARAM);
+    int v = -1;
+    STM32_GPIOC->IDR = 0u;                                  /* both lines pulled low: asserted */
+    CHECK(g->read(g->ctx, HAL_GPIO_MOTOR_FAULT, &v) == HAL_OK && v == 1);
+    CHECK(g->read(g->ctx, HAL_GPIO_STOP_BUTTON, &v) == HAL_OK && v == 1);
+    STM32_GPIOC->IDR = 3u;                                  /* idle high (pull-ups) */
+    CHECK(g->read(g->ctx, HAL_GPIO_MOTOR_FAULT, &v) == HAL_OK && v == 0);
+    CHECK(g->read(g->ctx, HAL_GPIO_STOP_BUTTON, &v) == HAL_OK && v == 0);
+    CHECK(g->read(g->ctx, HAL_GPIO_NUM_LINES, &v) == HAL_E_PARAM);
+    CHECK(g->read(g->ctx, HAL_GPIO_LED, 0) == HAL_E_PARAM);
+}
+
+static void test_power(void)
+{
+    regs_reset();
+    CHECK(stm32_power_init() == HAL_OK);
+    CHECK(mode_of(STM32_GPIOA, 0) == 3u);
+    CHECK((STM32_ADC1->SMPR2 & 7u) == 7u && (STM32_ADC_CCR & (3u << 16)) == STM32_ADC_CCR_ADCPRE_DIV4);
+    const hal_power_t *p = &stm32_hal_power;
+    float v = -1.0f;
+    STM32_ADC1->SR = 0u;                                    /* conversion never ends */
+    CHECK(p->supply_v(p->ctx, &v) == HAL_E_TIMEOUT);
+    STM32_ADC1->SR = STM32_ADC_SR_EOC;
+    STM32_ADC1->DR = 2048u;
+    CHECK(p->supply_v(p->ctx, &v) == HAL_OK);
+    CHECK(fabsf(v - 2048.0f * 3.3f * 21.0f / 4095.0f) < 1e-3f);
+    CHECK(STM32_ADC1->CR2 & STM32_ADC_CR2_SWSTART);         /* next conversion started */
+    STM32_ADC1->SR = 0u;                                    /* not finished yet: last value, no wait */
+    STM32_ADC1->DR = 0u;
+    const uint32_t polls = s_polls;
+    CHECK(p->supply_v(p->ctx, &v) == HAL_OK && v > 34.0f && s_polls == polls);
+    CHECK(p->supply_v(p->ctx, 0) == HAL_E_PARAM);
+}
+
+int main(void)
+{
+    test_motor();
+    test_can();
+    test_iwdg();
+    test_i2c();
+    test_gpio();
+    test_power();
+    if (s_fail) {
+        printf("stm32_regs_test: %d check(s) failed\n", s_fail);
+        return 1;
+    }
+    printf("stm32_regs_test: all register checks passed\n");
+    return 0;
+}
