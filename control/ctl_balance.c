@@ -27,6 +27,7 @@ void ctl_balance_settings_default(ctl_balance_settings_t *s)
     s->trim_max = 0.12f;
     s->lean_max = 0.20f;
     s->yaw_kp = 20.0f;
+    s->yaw_ki = 40.0f;
     s->yaw_rate_max = 2.0f;
     s->torque_per_duty = 60.0f;
     s->duty_max = 0.95f;
@@ -51,6 +52,7 @@ int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt
         !in_range(s->kff, 0.0f, 1e4f) || !in_range(s->speed_kp, 0.0f, 1.0f) ||
         !in_range(s->speed_ki, 0.0f, 1.0f) || !in_range(s->trim_max, 0.0f, 0.35f) ||
         !in_range(s->lean_max, 0.0f, 0.35f) || !in_range(s->yaw_kp, 0.0f, 500.0f) ||
+        !in_range(s->yaw_ki, 0.0f, 2000.0f) ||
         !in_range(s->yaw_rate_max, 0.0f, 6.0f) ||
         !in_range(s->torque_per_duty, 0.01f, 1e4f) || !in_range(s->duty_max, 0.05f, 1.0f) ||
         !in_range(s->slew_per_s, 0.01f, 1e6f) || !in_range(s->wheel_radius, 0.02f, 1.0f) ||
@@ -84,6 +86,7 @@ int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s)
     tmp.vint_b = c->vint_b;
     tmp.acc_ext = c->acc_ext;
     tmp.speed_int = c->speed_int;
+    tmp.yaw_int = c->yaw_int;
     tmp.duty_prev[0] = c->duty_prev[0];
     tmp.duty_prev[1] = c->duty_prev[1];
     *c = tmp;
@@ -96,6 +99,7 @@ void ctl_balance_reset(ctl_balance_t *c)
     c->vint_b = 0.0f;
     c->acc_ext = 0.0f;
     c->speed_int = 0.0f;
+    c->yaw_int = 0.0f;
     c->duty_prev[0] = 0.0f;
     c->duty_prev[1] = 0.0f;
 }
@@ -163,9 +167,15 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Steering: differential, limited to the headroom left by balance. */
     float yaw_cmd = clampf(in->yaw_rate_cmd, -s->yaw_rate_max, s->yaw_rate_max);
-    float diff = s->yaw_kp * (yaw_cmd - in->yaw_rate) * c->inv_tpd;
+    float yaw_err = yaw_cmd - in->yaw_rate;
+    float yaw_int_new = c->yaw_int + yaw_err * c->dt;
+    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * c->inv_tpd;
     float room = s->duty_max - (base < 0.0f ? -base : base);
-    diff = clampf(diff, -room, room);
+    if (diff > room || diff < -room) {
+        diff = clampf(diff, -room, room); /* anti-windup: keep the old integral */
+    } else {
+        c->yaw_int = yaw_int_new;
+    }
 
     float dl = slew(base - diff, c->duty_prev[0], c->slew_step, &flags);
     float dr = slew(base + diff, c->duty_prev[1], c->slew_step, &flags);
@@ -174,7 +184,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Last-stage check: nothing non-finite leaves this function. */
     if (!ctl_finite(dl) || !ctl_finite(dr) || !ctl_finite(tau) || !ctl_finite(v) ||
-        !ctl_finite(c->speed_int) || !ctl_finite(c->vint) || !ctl_finite(c->vint_b) ||
+        !ctl_finite(c->speed_int) || !ctl_finite(c->yaw_int) || !ctl_finite(c->vint) || !ctl_finite(c->vint_b) ||
         !ctl_finite(c->acc_ext)) {
         goto nonfinite;
     }

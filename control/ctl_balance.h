@@ -34,7 +34,9 @@
  *       hal_motor would remove the trade-off.
  *       The BODY integral leaks with speed_leak_s (the FORCE one too, when
  *       used alone).
- *     - steering: differential torque yaw_kp (yaw_rate_cmd - yaw_rate).
+ *     - steering: differential torque yaw_kp e + yaw_ki integral(e),
+ *       e = yaw_rate_cmd - yaw_rate (the integral overcomes tyre scrub; it
+ *       is frozen while the differential is limited by the balance headroom).
  *     - output: torque -> duty via torque_per_duty, saturation to duty_max
  *       (balance has priority over steering), slew limit slew_per_s.
  *     - any NaN/inf input, setting or result gives a zero output and the
@@ -71,6 +73,7 @@ typedef struct ctl_balance_settings {
     float trim_max;        /* rad, 0..0.35 */
     float lean_max;        /* |operator lean| clamp, rad, 0..0.35 */
     float yaw_kp;          /* N*m per wheel per rad/s, 0..500 */
+    float yaw_ki;          /* N*m per wheel per rad (integral of the yaw-rate error), 0..2000 */
     float yaw_rate_max;    /* |yaw-rate command| clamp, rad/s, 0..6 */
     float torque_per_duty; /* N*m per wheel at duty 1, > 0 */
     float duty_max;        /* 0.05..1 */
@@ -113,6 +116,7 @@ typedef struct ctl_balance {
     float acc_ext;       /* BLEND: learnt external acceleration (slope), m/s^2 */
     float k_b1, k_b2;    /* BLEND gains 2/blend_s, 1/blend_s^2 */
     float speed_int;     /* integral of the speed, m */
+    float yaw_int;       /* integral of the yaw-rate error, rad */
     float duty_prev[2];
     float k_leak;        /* 1 - dt / speed_leak_s */
     float inv_ml, j_over_ml, ml_over_meff, inv_r_meff, inv_tpd, slew_step;

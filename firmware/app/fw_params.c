@@ -31,6 +31,7 @@ static const fw_param_info_t k_params[] = {
     F(117, "ctl.body_j", "kg*m^2", 0.01f, 1e4f, ctl.body_j, 0),
     U(118, "ctl.speed_model", "", 0.0f, 2.0f, ctl.speed_model, 0),
     F(119, "ctl.blend_s", "s", 0.1f, 100.0f, ctl.blend_s, 1),
+    F(120, "ctl.yaw_ki", "N*m/rad", 0.0f, 2000.0f, ctl.yaw_ki, 1),
     F(200, "sup.tilt_pitch_limit", "rad", 0.05f, 1.2f, sup.tilt_pitch_limit, 1),
     F(201, "sup.tilt_roll_limit", "rad", 0.05f, 1.2f, sup.tilt_roll_limit, 1),
     F(202, "sup.tilt_time_s", "s", 0.0f, 2.0f, sup.tilt_time_s, 1),

@@ -126,7 +126,13 @@ static void test_steering(void)
     in.yaw_rate_cmd = 0.5f; /* turn left (CCW): right wheel faster */
     ctl_balance_step(&c, &in, &o);
     CHECK(o.duty[1] > 0.0f && o.duty[0] < 0.0f);
-    CHECK(fabsf(o.duty[1] - s.yaw_kp * 0.5f / s.torque_per_duty) < 1e-5f);
+    float expect = (s.yaw_kp * 0.5f + s.yaw_ki * 0.5f * DT) / s.torque_per_duty;
+    CHECK(fabsf(o.duty[1] - expect) < 1e-5f);
+    /* the integral grows while the error persists */
+    for (int k = 0; k < 99; k++) ctl_balance_step(&c, &in, &o);
+    expect = (s.yaw_kp * 0.5f + s.yaw_ki * 0.5f * 100.0f * DT) / s.torque_per_duty;
+    CHECK_MSG(fabsf(o.duty[1] - expect) < 1e-4f, "duty %g expect %g", (double)o.duty[1], (double)expect);
+    ctl_balance_reset(&c);
     /* measured yaw rate equal to the command: no differential */
     in.yaw_rate = 0.5f;
     ctl_balance_step(&c, &in, &o);
@@ -134,8 +140,10 @@ static void test_steering(void)
     /* balance has priority: at saturation there is no room for steering */
     in = inp(0.5f, 0.0f);
     in.yaw_rate_cmd = 2.0f;
+    float yi = c.yaw_int;
     ctl_balance_step(&c, &in, &o);
     CHECK(fabsf(o.duty[0] - s.duty_max) < 1e-6f && fabsf(o.duty[1] - s.duty_max) < 1e-6f);
+    CHECK(c.yaw_int == yi); /* no wind-up while there is no room */
 }
 
 /* Speed loop: a sustained forward torque means forward speed; the trim

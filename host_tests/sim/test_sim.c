@@ -178,6 +178,20 @@ static void t_pickup(void)
     }
 }
 
+/* Steering: a yaw-rate command is followed while balancing. */
+static void t_turn(void)
+{
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        sim_metrics_t m;
+        if (run(SIM_SC_TURN, SIM_SRC_FUSED, seed, &m)) continue;
+        common_safety(SIM_SC_TURN, SIM_SRC_FUSED, &m);
+        printf("turn seed %u: mean yaw rate %.3f rad/s (command 1.0), max|pitch| %.2f deg\n", (unsigned)seed,
+               m.yaw_rate_mean, m.max_pitch_deg);
+        CHECK(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING);
+        CHECK_MSG(fabs(m.yaw_rate_mean - 1.0) <= 0.15, "yaw rate %.3f", m.yaw_rate_mean);
+    }
+}
+
 int main(int argc, char **argv)
 {
     const char *mode = argc > 1 ? argv[1] : "";
@@ -188,8 +202,9 @@ int main(int argc, char **argv)
     else if (!strcmp(mode, "push")) t_push();
     else if (!strcmp(mode, "nan")) t_nan();
     else if (!strcmp(mode, "pickup")) t_pickup();
+    else if (!strcmp(mode, "turn")) t_turn();
     else {
-        fprintf(stderr, "usage: test_sim balance|ratio|baselines|lean|push|nan|pickup\n");
+        fprintf(stderr, "usage: test_sim balance|ratio|baselines|lean|push|nan|pickup|turn\n");
         return 2;
     }
     CHECK_DONE();

@@ -252,6 +252,10 @@ int main(int argc, char **argv)
             }
             if (s == SIM_SC_LEAN) ok = ok && m->settle_s <= 1.0 && m->overshoot_pct <= 30.0;
             if (s == SIM_SC_PUSH) ok = ok && m->max_pitch_deg <= 10.0 && m->settle_s <= 1.5;
+            if (s == SIM_SC_TURN) {
+                printf("  turn: mean yaw rate %.3f rad/s for a 1.000 rad/s command\n", m->yaw_rate_mean);
+                ok = ok && fabs(m->yaw_rate_mean - 1.0) <= 0.15;
+            }
             printf("  -> %s: %s\n", sim_scenario_name(s), ok ? "targets met" : "TARGET MISSED");
             fails += !ok;
         }

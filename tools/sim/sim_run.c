@@ -12,7 +12,7 @@
 #define SETTLE_DWELL_S 0.5 /* settled = inside the band for this long */
 
 static const char *const k_names[SIM_SC_COUNT] = {
-    "still", "lean", "push", "slope", "rough", "sensor_faults", "pickup", "sensor_dead", "pickup_tilt"};
+    "still", "lean", "push", "slope", "rough", "sensor_faults", "pickup", "sensor_dead", "pickup_tilt", "turn"};
 static const char *const k_what[SIM_SC_COUNT] = {
     "rider standing still (sway only)",
     "rider leans +5 deg (2.0 s), 0 (3.5 s), -5 deg (5.0 s), 0 (6.5 s)",
@@ -22,8 +22,9 @@ static const char *const k_what[SIM_SC_COUNT] = {
     "NaN (3.0 s), inf (3.5 s), stuck 40 ms (4.0 s), dropout 10 ms (5.0 s), bus timeout (5.5 s)",
     "lifted level at 3.0 s (wheels in the air): must stop",
     "IMU outputs NaN for good from 3.0 s: must stop",
-    "lifted by the handle at 3.0 s and tilted to 30 deg: must stop"};
-static const double k_duration[SIM_SC_COUNT] = {8.0, 8.0, 7.0, 8.0, 8.0, 7.0, 5.0, 5.0, 5.0};
+    "lifted by the handle at 3.0 s and tilted to 30 deg: must stop",
+    "turn: yaw-rate command 1 rad/s with a 3 deg lean, 2.0 .. 5.0 s"};
+static const double k_duration[SIM_SC_COUNT] = {8.0, 8.0, 7.0, 8.0, 8.0, 7.0, 5.0, 5.0, 5.0, 7.0};
 static const char *const k_src[SIM_SRC_COUNT] = {"fused", "true", "gyro", "accel"};
 
 const char *sim_scenario_name(int sc) { return sc >= 0 && sc < SIM_SC_COUNT ? k_names[sc] : "?"; }
@@ -105,6 +106,7 @@ static int fault_at(int sc, double t)
 
 static double lean_at(int sc, double t, double lean)
 {
+    if (sc == SIM_SC_TURN) return (t >= 2.0 && t < 5.0) ? 3.0 * DEG : 0.0;
     if (sc != SIM_SC_LEAN) return 0.0;
     if (t >= 2.0 && t < 3.5) return lean;
     if (t >= 5.0 && t < 6.5) return -lean;
@@ -185,6 +187,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     double step_t = -1.0, step_d = 0.0, st_settle = 1e9, st_in_since = -1.0, st_over = 0.0;
     double worst_settle = -1.0, worst_over = -1.0;
     double push_last_out = -1.0;
+    double yaw_sum = 0.0;
+    long yaw_n = 0;
     if (sc == SIM_SC_PUSH || sc == SIM_SC_PICKUP || sc == SIM_SC_PICKUP_TILT || sc == SIM_SC_SENSOR_DEAD ||
         sc == SIM_SC_SENSOR_FAULTS) {
         m->t_event = 3.0 + shift;
@@ -195,7 +199,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         double te = t - shift; /* event clock */
         uint32_t t_us = (uint32_t)k * (uint32_t)(1e6 * dt + 0.5);
         double lean = lean_at(sc, te, o->lean_deg * DEG);
-        fw_app_set_drive(&app, (float)lean, 0.0f);
+        double yaw_cmd = (sc == SIM_SC_TURN && te >= 2.0 && te < 5.0) ? 1.0 : 0.0;
+        fw_app_set_drive(&app, (float)lean, (float)yaw_cmd);
 
         /* Disturbances. */
         sway = a_sway * sway + sqrt(1.0 - a_sway * a_sway) * sway_sigma * sim_rand_normal(&drng);
@@ -307,6 +312,10 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         if (sc == SIM_SC_PUSH && te >= 3.0 && m->t_stop < 0.0 && fabs(th - lean) > 1.0 * DEG) {
             push_last_out = te - 3.0 + dt;
         }
+        if (sc == SIM_SC_TURN && te >= 3.5 && te < 5.0) {
+            yaw_sum += rc.veh.s.psid;
+            yaw_n++;
+        }
         lean_prev = lean;
 
         if (csv) {
@@ -333,6 +342,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         m->settle_s = m->t_stop >= 0.0 ? 1e9 : (push_last_out < 0.0 ? 0.0 : push_last_out);
     }
     if (off_pending) m->steps_to_off = 1000000u;
+    if (yaw_n > 0) m->yaw_rate_mean = yaw_sum / (double)yaw_n;
     const fw_snapshot_t *sn = fw_app_snapshot(&app);
     m->stop_reason = sn->stop_reason;
     m->final_state = sn->sup_state;

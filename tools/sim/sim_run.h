@@ -53,6 +53,7 @@ typedef enum sim_scenario_id {
     SIM_SC_PICKUP,
     SIM_SC_SENSOR_DEAD,
     SIM_SC_PICKUP_TILT,
+    SIM_SC_TURN,
     SIM_SC_COUNT
 } sim_scenario_id_t;
 
@@ -71,6 +72,7 @@ typedef struct sim_metrics {
     uint32_t enabled_not_balancing; /* steps with motors enabled while the supervisor was not BALANCING */
     uint32_t steps_to_off;       /* steps from detection (state left BALANCING) to motors disabled */
     double max_abs_duty;
+    double yaw_rate_mean;        /* SIM_SC_TURN: mean yaw rate over the turn's second half [rad/s] */
     int expect_stop;             /* the scenario must end stopped (pick-up, dead sensor) */
 } sim_metrics_t;
 
