@@ -23,6 +23,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
 #include <unistd.h>
 
 #include "ctl_supervisor.h"
@@ -81,6 +84,18 @@ static hal_board_t board;
 #ifdef UPRIGHT_LINUX_SIM
 static fw_linux_sim_t sim;
 #endif
+/* --log: the loop puts snapshots in a static ring; a normal-priority
+ * writer thread formats them to CSV, so no file I/O happens in the loop. */
+#define LOG_RING 16384u
+typedef struct log_entry {
+    fw_snapshot_t s;
+    float true_pitch;
+} log_entry_t;
+static log_entry_t log_ring[LOG_RING];
+static _Atomic uint32_t log_head, log_tail; /* written by loop / writer */
+static _Atomic int log_stop;
+static uint32_t log_dropped;
+static pthread_t log_thread;
 static FILE *log_file;
 static char log_buf[1 << 16];
 static uint32_t log_every = 1, log_rows;
@@ -292,25 +307,62 @@ static void log_header(int with_sim)
 
 static int log_with_sim;
 
-static void telemetry_hook(void *ctx, const fw_snapshot_t *s)
+static void log_write_row(const log_entry_t *e)
 {
-    tlm_fw_hook(ctx, s);
-    if (log_file == NULL || (s->sample_counter % log_every) != 0u) {
-        return;
-    }
+    const fw_snapshot_t *s = &e->s;
     fprintf(log_file, "%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.9g,%.9g,%.9g,%.9g,%u,%u,%u,%u,%u,%u",
             s->t_us, s->sample_counter, (double)s->q[0], (double)s->q[1], (double)s->q[2], (double)s->q[3],
             (double)s->roll, (double)s->pitch, (double)s->yaw, (double)s->pitch_rate, (double)s->yaw_rate,
             (double)s->bias[0], (double)s->bias[1], (double)s->bias[2], s->fusion_flags, (double)s->cmd[0],
             (double)s->cmd[1], (double)s->pitch_setpoint, (double)s->speed_est, s->sup_state, s->stop_reason,
             s->motors_enabled, s->overruns, s->step_cycles, s->step_cycles_max);
-#ifdef UPRIGHT_LINUX_SIM
     if (log_with_sim) {
-        fprintf(log_file, ",%.9g", (double)fw_linux_sim_pitch(&sim));
+        fprintf(log_file, ",%.9g", (double)e->true_pitch);
     }
-#endif
     fputc('\n', log_file);
     log_rows++;
+}
+
+static void *log_writer(void *arg)
+{
+    (void)arg;
+    for (;;) {
+        uint32_t tail = atomic_load_explicit(&log_tail, memory_order_relaxed);
+        uint32_t head = atomic_load_explicit(&log_head, memory_order_acquire);
+        if (tail == head) {
+            if (atomic_load(&log_stop)) {
+                break;
+            }
+            struct timespec ts = { 0, 5000000L };
+            nanosleep(&ts, NULL);
+            continue;
+        }
+        log_write_row(&log_ring[tail % LOG_RING]);
+        atomic_store_explicit(&log_tail, tail + 1u, memory_order_release);
+    }
+    return NULL;
+}
+
+static void telemetry_hook(void *ctx, const fw_snapshot_t *s)
+{
+    tlm_fw_hook(ctx, s);
+    if (log_file == NULL || (s->sample_counter % log_every) != 0u) {
+        return;
+    }
+    uint32_t head = atomic_load_explicit(&log_head, memory_order_relaxed);
+    if (head - atomic_load_explicit(&log_tail, memory_order_acquire) >= LOG_RING) {
+        log_dropped++; /* writer behind: counted, reported */
+        return;
+    }
+    log_entry_t *e = &log_ring[head % LOG_RING];
+    e->s = *s;
+    e->true_pitch = 0.0f;
+#ifdef UPRIGHT_LINUX_SIM
+    if (log_with_sim) {
+        e->true_pitch = fw_linux_sim_pitch(&sim);
+    }
+#endif
+    atomic_store_explicit(&log_head, head + 1u, memory_order_release);
 }
 
 static int setup(const fw_linux_opts_t *o)
@@ -424,6 +476,20 @@ static int setup(const fw_linux_opts_t *o)
         setvbuf(log_file, log_buf, _IOFBF, sizeof log_buf);
         log_every = o->log_every;
         log_header(o->sim);
+        /* Before mlockall's real-time loop starts: the writer runs at normal priority. */
+        pthread_attr_t at;
+        pthread_attr_init(&at);
+        pthread_attr_setinheritsched(&at, PTHREAD_EXPLICIT_SCHED);
+        pthread_attr_setschedpolicy(&at, SCHED_OTHER);
+        struct sched_param sp0 = { .sched_priority = 0 };
+        pthread_attr_setschedparam(&at, &sp0);
+        pthread_attr_setstacksize(&at, 256u * 1024u);
+        int e = pthread_create(&log_thread, &at, log_writer, NULL);
+        if (e != 0) {
+            fprintf(stderr, "upright-linux: cannot start the log writer: %s\n", strerror(e));
+            return -1;
+        }
+        pthread_attr_destroy(&at);
     }
     return 0;
 }
@@ -490,7 +556,11 @@ int main(int argc, char **argv)
     board.gpio->write(board.gpio->ctx, HAL_GPIO_MOTOR_ENABLE, 0);
     hal_linux_wdog_shutdown(&wdog);
     double wall = (double)(hal_linux_monotonic_ns() - t0) * 1e-9;
-    if (log_file) fclose(log_file);
+    if (log_file) {
+        atomic_store(&log_stop, 1);
+        pthread_join(log_thread, NULL);
+        fclose(log_file);
+    }
     const fw_snapshot_t *s = fw_app_snapshot(&app);
     const tlm_stats_t *ts = tlm_stats(&tlm);
     hal_can_status_t cs;
@@ -505,7 +575,7 @@ int main(int argc, char **argv)
     printf("tlm_tx_frames=%u\ntlm_tx_dropped=%u\ntlm_rx_frames=%u\ntlm_cmds_accepted=%u\ntlm_refused=%u\ntlm_errors_sent=%u\n",
            ts->tx_frames, ts->tx_dropped, ts->rx_frames, ts->cmds_accepted, ts->refused, ts->errors_sent);
     printf("can_rx_overflows=%u\ncan_error_frames=%u\ncan_bus_off=%u\n", cs.rx_overflows, cs.error_frames, cs.bus_off);
-    printf("log_rows=%u\n", log_rows);
+    printf("log_rows=%u\nlog_dropped=%u\n", log_rows, log_dropped);
 #ifdef UPRIGHT_LINUX_SIM
     if (o.sim) {
         printf("sim_max_abs_pitch_deg=%.3f\nsim_fallen=%d\n", (double)max_abs_pitch * 57.29578, fw_linux_sim_fallen(&sim));

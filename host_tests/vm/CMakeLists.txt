@@ -76,6 +76,8 @@ if(TARGET upright-linux AND TARGET upright-canmon AND TARGET vm_compare)
     upright_vm_test(vm_linux_sim guest-linux.sh TIMEOUT 60 BINS $<TARGET_FILE:upright-linux>
       $<TARGET_FILE:upright-canmon> $<TARGET_FILE:vm_compare> $<TARGET_FILE:vm_drdy_drive>
       ${CANDUMP} ${CANSEND} ${CANGEN})
+    upright_vm_test(vm_lossless_60s guest-lossless.sh TIMEOUT 60 BINS $<TARGET_FILE:upright-linux>
+      $<TARGET_FILE:upright-canmon> $<TARGET_FILE:vm_compare>)
   else()
     message(WARNING "host_tests/vm: can-utils (candump, cansend, cangen) missing: vm_linux_sim not registered (tools/setup-deps)")
   endif()

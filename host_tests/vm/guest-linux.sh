@@ -17,6 +17,8 @@ waitfor() { # waitfor FILE PATTERN TENTHS
     return 0
 }
 cd /tmp
+t() { echo "t=$(cut -d' ' -f1 /proc/uptime) s: $*"; }
+t start
 # The TCG VM on a shared host is no real-time machine: deadline supervision
 # relaxed to 100 missed ticks (sup.deadline_miss_max, id 208), watchdog 1 s.
 # Overruns are still counted and printed.
@@ -34,6 +36,7 @@ set_ok=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=110 ParamValue=0
 get=$(upright-canmon --encode UPR_ParamReq ParamOp=1 ParamId=110)
 set_bad=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=110 ParamValue=5)
 echo "cansend frames from the DBC: set $set_ok, get $get, out-of-range $set_bad"
+t "cansend"
 cansend vcan0 "$set_ok"; sleep 0.1
 cansend vcan0 "$get"; sleep 0.1
 cansend vcan0 "$set_bad"; sleep 0.1
@@ -44,11 +47,13 @@ grep -q "step .*STOPPED\|step .*FAULT" fw.err && fail "malformed frames stopped 
 cansend vcan0 "$(upright-canmon --encode UPR_CmdStop)"
 waitfor fw.err STOPPED 20 || fail "no stop after the operator stop command"
 kill -TERM $FW
+t "wait"
 wait $FW; fwrc=$?
 kill $CD 2>/dev/null
-wait $MON
+sleep 0.2; kill -INT $MON; wait $MON
 sed 's/^/  fw: /' fw.err fw.out
 grep -E 'canmon: (frames|bad_length|vehicle_errors)' mon.out | sed 's/^/  /'
+echo "  ids on the bus (candump):"; sed 's/.* \([0-9A-F]*\)#.*/\1/' candump.log | sort | uniq -c | sed 's/^/   /'
 [ $fwrc = 0 ] && ok "upright-linux exited 0" || fail "upright-linux exit $fwrc"
 [ "$(kv fw.out state)" = STOPPED ] && [ "$(kv fw.out stop_reason)" = operator ] && ok "operator stop over CAN: state STOPPED, reason operator" || fail "not stopped by the operator command"
 [ "$(kv fw.out sim_max_abs_pitch_deg | cut -d. -f1)" -lt 5 ] && ok "balanced: max |pitch| $(kv fw.out sim_max_abs_pitch_deg) deg" || fail "pitch too large"
@@ -62,13 +67,16 @@ grep -qiE '109#[0-9A-F]26E0002' candump.log && ok "ParamResp: set 5 refused with
 grep -qiE '108#01' candump.log && ok "UPR_Error frames with reason wrong-length on the bus" || fail "no UPR_Error wrong-length frame"
 lost=$(sed -n 's/^canmon: frames=.* lost=\([0-9]*\) .*/\1/p' mon.out)
 [ "$lost" = 0 ] && ok "canmon: no lost frames (counter gaps)" || fail "canmon lost=$lost"
+t "vm_compare"
 vm_compare mon.csv fw.csv 100 && ok "canmon decoded values match the firmware's own log" || fail "decoded values differ from the log"
 # candump's log replays through canmon with the same frame count as live.
+t "upright-canmon"
 upright-canmon --replay candump.log --no-table > replay.out 2>&1
 live=$(sed -n 's/^canmon: frames=\([0-9]*\) ours=\([0-9]*\).*/\2/p' mon.out)
 rep=$(sed -n 's/^canmon: frames=\([0-9]*\) ours=\([0-9]*\).*/\2/p' replay.out)
 [ -n "$live" ] && [ "$live" = "$rep" ] && ok "candump -L log replays: $rep frames of ours, as live" || fail "replay $rep vs live $live"
 
+t "echo"
 echo "== 2. data-ready pacing and the fault line (200 Hz, edges from gpio-sim)"
 upright-linux --sim --rate 200 --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --drdy 4 --drdy-timeout-ms 100 $VMRT \
     > fw2.out 2> fw2.err & FW=$!
@@ -76,6 +84,7 @@ sleep 0.3
 vm_drdy_drive $GPIO_SIM 4 200 400 0 2 > drive.out; drc=$?
 sleep 0.1
 kill -TERM $FW; wait $FW
+t "sed"
 sed 's/^/  drive: /' drive.out
 sed 's/^/  fw: /' fw2.err
 grep -E '^(steps|rt_ticks|overruns|state|stop_reason)=' fw2.out | sed 's/^/  fw: /'
@@ -87,4 +96,5 @@ edges=$(kv drive.out edges); ticks=$(kv fw2.out rt_ticks)
 d=$((edges - ticks)); [ $d -lt 0 ] && d=$((-d))
 [ $d -le 1 ] && ok "one step per data-ready edge: $edges edges, $ticks ticks" || fail "edges $edges vs ticks $ticks"
 echo 0 > /dev/null; echo pull-down > $GPIO_SIM/sim_gpio2/pull
+t end
 exit $rc
