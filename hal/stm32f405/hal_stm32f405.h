@@ -19,13 +19,14 @@
  *     watchdog IWDG (LSI 32 kHz), frozen while the core is halted by a debugger
  *     power    supply voltage on ADC1 channel 0 (PA0, 1:21 divider), non-blocking
  *   Emulation build: the IMU source and motor sink are ARM semihosting file
- *   I/O (see stm32_semihost_*); RCC/PLL set-up, GPIO pads, I2C, CAN and IWDG
+ *   I/O (stm32_sh_*, stm32_emu_*); RCC/PLL set-up, GPIO pads, I2C, CAN and IWDG
  *   are not modelled by QEMU 7.2, so the clock is taken as configured,
  *   inputs read deasserted, CAN and the supply monitor are absent (as in
  *   host replay).
  *
- * Units: microseconds, Hz, duty -1..1. Every wait is bounded by DWT cycles
- * (emulation: TIM2 instructions). Motors start disabled; any fault handler
+ * Units: microseconds, Hz, duty -1..1, volts. Every wait is bounded twice:
+ * by DWT cycles (emulation: TIM2 instructions) and by an iteration count,
+ * so a stuck counter cannot turn it into a hang. Motors start disabled; any fault handler
  * disables them in hardware (stm32_motor_kill).
  */
 #ifndef UPRIGHT_HAL_STM32F405_H
