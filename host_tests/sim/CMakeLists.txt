@@ -1,3 +1,9 @@
+# Unit tests of the vehicle + IMU model.
+add_executable(test_sim_model test_sim_model.c)
+target_link_libraries(test_sim_model PRIVATE upright_sim_model m)
+add_test(NAME test_sim_model COMMAND test_sim_model)
+set_tests_properties(test_sim_model PROPERTIES LABELS "unit" TIMEOUT 30)
+
 # Closed-loop simulation tests: the real firmware step on the simulated vehicle.
 add_executable(test_sim test_sim.c)
 target_link_libraries(test_sim PRIVATE upright_sim m)
