@@ -20,20 +20,43 @@ typedef struct {
     uint32_t t0, budget;
 } deadline_t;
 
+/* Register access. The host unit test (STM32_REGS_HOST_TEST) routes the
+ * I2C1 registers through a bus model that reacts to reads and writes. */
+#ifdef STM32_REGS_HOST_TEST
+#define RD(r) stm32_test_i2c_rd(offsetof(stm32_i2c_t, r))
+#define WR(r, v) stm32_test_i2c_wr(offsetof(stm32_i2c_t, r), (v))
+#else
+#define RD(r) (STM32_I2C1->r)
+#define WR(r, v) (STM32_I2C1->r = (v))
+#endif
+#define SET(r, m) WR(r, RD(r) | (m))
+#define CLR(r, m) WR(r, RD(r) & ~(m))
+
 /* fast mode, DUTY = 0: Thigh = CCR Tpclk, Tlow = 2 CCR Tpclk */
 _Static_assert(STM32_APB1_HZ / (3u * STM32_I2C_HZ) >= 1u &&
                STM32_APB1_HZ / (3u * (STM32_APB1_HZ / (3u * STM32_I2C_HZ))) <= STM32_I2C_HZ,
                "I2C clock must not exceed 400 kHz");
 
+/* 1 when (reg & mask) == 0 within timeout_us: deadline plus poll cap */
+#define WAIT_CLEAR(r, mask, timeout_us, ok)                                                     \
+    do {                                                                                        \
+        const uint32_t t0_ = stm32_cycles(), n_ = (timeout_us) * CYC_PER_US;                    \
+        (ok) = 0;                                                                               \
+        for (uint32_t k_ = n_ / 4u + 16u; k_ > 0u; k_--) {                                      \
+            if ((RD(r) & (mask)) == 0u) { (ok) = 1; break; }                                    \
+            if ((uint32_t)(stm32_cycles() - t0_) >= n_) break;                                  \
+        }                                                                                       \
+        if (!(ok)) (ok) = (RD(r) & (mask)) == 0u;                                               \
+    } while (0)
+
 static void i2c_regs_init(void)
 {
-    stm32_i2c_t *i = STM32_I2C1;
-    i->CR1 = STM32_I2C_CR1_SWRST;
-    i->CR1 = 0u;
-    i->CR2 = STM32_APB1_HZ / 1000000u;                      /* FREQ = 42 */
-    i->CCR = STM32_I2C_CCR_FS | (STM32_APB1_HZ / (3u * STM32_I2C_HZ)); /* Tlow/Thigh = 2 */
-    i->TRISE = (STM32_APB1_HZ / 1000000u) * 300u / 1000u + 1u; /* 300 ns max rise */
-    i->CR1 = STM32_I2C_CR1_PE;
+    WR(CR1, STM32_I2C_CR1_SWRST);
+    WR(CR1, 0u);
+    WR(CR2, STM32_APB1_HZ / 1000000u);                      /* FREQ = 42 */
+    WR(CCR, STM32_I2C_CCR_FS | (STM32_APB1_HZ / (3u * STM32_I2C_HZ))); /* Tlow/Thigh = 2 */
+    WR(TRISE, (STM32_APB1_HZ / 1000000u) * 300u / 1000u + 1u); /* 300 ns max rise */
+    WR(CR1, STM32_I2C_CR1_PE);
 }
 
 static void pins_af(void)
@@ -45,9 +68,8 @@ static void pins_af(void)
 
 hal_status_t stm32_i2c_recover(void)
 {
-    stm32_i2c_t *i = STM32_I2C1;
     stm32_gpio_t *b = STM32_GPIOB;
-    i->CR1 = 0u;
+    WR(CR1, 0u);
     b->BSRR = (1u << 6) | (1u << 7);                         /* released (open drain) */
     b->OTYPER |= (1u << 6) | (1u << 7);
     stm32_pin_config(b, 6u, STM32_GPIO_MODE_OUT, STM32_GPIO_PULL_UP, 0u);
@@ -86,11 +108,10 @@ hal_status_t stm32_i2c_init(void)
 /* Wait for SR1 & flag. HAL_OK, HAL_E_NACK, HAL_E_BUS or HAL_E_TIMEOUT. */
 static hal_status_t wait_sr1(uint32_t flag, const deadline_t *d)
 {
-    stm32_i2c_t *i = STM32_I2C1;
     for (uint32_t k = d->budget / 4u + 16u; k > 0u; k--) {  /* poll cap: >= 4 cycles each */
-        const uint32_t sr1 = i->SR1;
+        const uint32_t sr1 = RD(SR1);
         if (sr1 & SR1_ERR) {
-            i->SR1 = ~SR1_ERR;
+            WR(SR1, ~SR1_ERR);
             return (sr1 & STM32_I2C_SR1_AF) ? HAL_E_NACK : HAL_E_BUS;
         }
         if (sr1 & flag) return HAL_OK;
@@ -101,24 +122,26 @@ static hal_status_t wait_sr1(uint32_t flag, const deadline_t *d)
 
 static hal_status_t finish(hal_status_t st)
 {
-    stm32_i2c_t *i = STM32_I2C1;
     /* let the STOP complete first: a read-modify-write of CR1 while STOP is
      * still set could request a second STOP after the first one ended */
-    if (st == HAL_OK && !stm32_wait_set(&i->CR1, STM32_I2C_CR1_STOP, 0u, 100u)) st = HAL_E_TIMEOUT;
-    i->CR1 &= ~(STM32_I2C_CR1_POS | STM32_I2C_CR1_ACK);
+    if (st == HAL_OK) {
+        int ok;
+        WAIT_CLEAR(CR1, STM32_I2C_CR1_STOP, 100u, ok);
+        if (!ok) st = HAL_E_TIMEOUT;
+    }
+    CLR(CR1, (STM32_I2C_CR1_POS | STM32_I2C_CR1_ACK));
     if (st == HAL_OK) return st;
-    i->CR1 |= STM32_I2C_CR1_STOP;
+    SET(CR1, STM32_I2C_CR1_STOP);
     if (st != HAL_E_NACK) (void)stm32_i2c_recover();
     return st;
 }
 
 static hal_status_t start_addr(uint8_t addr_rw, const deadline_t *d)
 {
-    stm32_i2c_t *i = STM32_I2C1;
-    i->CR1 |= STM32_I2C_CR1_START;
+    SET(CR1, STM32_I2C_CR1_START);
     hal_status_t st = wait_sr1(STM32_I2C_SR1_SB, d);
     if (st != HAL_OK) return st;
-    i->DR = addr_rw;
+    WR(DR, addr_rw);
     return wait_sr1(STM32_I2C_SR1_ADDR, d);
 }
 
@@ -126,21 +149,22 @@ static hal_status_t i2c_write(void *ctx, uint8_t reg, const uint8_t *data, size_
 {
     (void)ctx;
     if ((!data && len) || timeout_us == 0u || timeout_us > 100000u) return HAL_E_PARAM;
-    stm32_i2c_t *i = STM32_I2C1;
     const deadline_t d = { stm32_cycles(), timeout_us * CYC_PER_US };
-    if (!stm32_wait_set(&i->SR2, STM32_I2C_SR2_BUSY, 0u, timeout_us)) return finish(HAL_E_TIMEOUT);
+    int idle;
+    WAIT_CLEAR(SR2, STM32_I2C_SR2_BUSY, timeout_us, idle);
+    if (!idle) return finish(HAL_E_TIMEOUT);
     hal_status_t st = start_addr((uint8_t)(I2C_IMU_ADDR << 1), &d);
     if (st != HAL_OK) return finish(st);
-    (void)i->SR2;                                  /* clears ADDR */
-    i->DR = reg;
+    (void)RD(SR2);                                  /* clears ADDR */
+    WR(DR, reg);
     for (size_t k = 0; k < len; k++) {
         st = wait_sr1(STM32_I2C_SR1_TXE, &d);
         if (st != HAL_OK) return finish(st);
-        i->DR = data[k];
+        WR(DR, data[k]);
     }
     st = wait_sr1(STM32_I2C_SR1_BTF, &d);
     if (st != HAL_OK) return finish(st);
-    i->CR1 |= STM32_I2C_CR1_STOP;
+    SET(CR1, STM32_I2C_CR1_STOP);
     return finish(HAL_OK);
 }
 
@@ -148,57 +172,58 @@ static hal_status_t i2c_read(void *ctx, uint8_t reg, uint8_t *data, size_t len, 
 {
     (void)ctx;
     if (!data || len == 0u || len > 255u || timeout_us == 0u || timeout_us > 100000u) return HAL_E_PARAM;
-    stm32_i2c_t *i = STM32_I2C1;
     const deadline_t d = { stm32_cycles(), timeout_us * CYC_PER_US };
-    if (!stm32_wait_set(&i->SR2, STM32_I2C_SR2_BUSY, 0u, timeout_us)) return finish(HAL_E_TIMEOUT);
+    int idle;
+    WAIT_CLEAR(SR2, STM32_I2C_SR2_BUSY, timeout_us, idle);
+    if (!idle) return finish(HAL_E_TIMEOUT);
     hal_status_t st = start_addr((uint8_t)(I2C_IMU_ADDR << 1), &d);
     if (st != HAL_OK) return finish(st);
-    (void)i->SR2;
-    i->DR = reg;
+    (void)RD(SR2);
+    WR(DR, reg);
     st = wait_sr1(STM32_I2C_SR1_BTF, &d);
     if (st != HAL_OK) return finish(st);
     /* repeated START, address + read */
-    if (len == 2u) i->CR1 |= STM32_I2C_CR1_POS | STM32_I2C_CR1_ACK;
-    else if (len > 2u) i->CR1 |= STM32_I2C_CR1_ACK;
+    if (len == 2u) SET(CR1, STM32_I2C_CR1_POS | STM32_I2C_CR1_ACK);
+    else if (len > 2u) SET(CR1, STM32_I2C_CR1_ACK);
     st = start_addr((uint8_t)((I2C_IMU_ADDR << 1) | 1u), &d);
     if (st != HAL_OK) return finish(st);
     if (len == 1u) {
-        i->CR1 &= ~STM32_I2C_CR1_ACK;
-        (void)i->SR2;
-        i->CR1 |= STM32_I2C_CR1_STOP;
+        CLR(CR1, STM32_I2C_CR1_ACK);
+        (void)RD(SR2);
+        SET(CR1, STM32_I2C_CR1_STOP);
         st = wait_sr1(STM32_I2C_SR1_RXNE, &d);
         if (st != HAL_OK) return finish(st);
-        data[0] = (uint8_t)i->DR;
+        data[0] = (uint8_t)RD(DR);
         return finish(HAL_OK);
     }
     if (len == 2u) {
-        i->CR1 &= ~STM32_I2C_CR1_ACK;              /* RM0090: ACK low (POS high) before ADDR is cleared */
-        (void)i->SR2;
+        CLR(CR1, STM32_I2C_CR1_ACK);              /* RM0090: ACK low (POS high) before ADDR is cleared */
+        (void)RD(SR2);
         st = wait_sr1(STM32_I2C_SR1_BTF, &d);
         if (st != HAL_OK) return finish(st);
-        i->CR1 |= STM32_I2C_CR1_STOP;
-        data[0] = (uint8_t)i->DR;
-        data[1] = (uint8_t)i->DR;
+        SET(CR1, STM32_I2C_CR1_STOP);
+        data[0] = (uint8_t)RD(DR);
+        data[1] = (uint8_t)RD(DR);
         return finish(HAL_OK);
     }
-    (void)i->SR2;
+    (void)RD(SR2);
     size_t k = 0;
     while (len - k > 3u) {
         st = wait_sr1(STM32_I2C_SR1_RXNE, &d);
         if (st != HAL_OK) return finish(st);
-        data[k++] = (uint8_t)i->DR;
+        data[k++] = (uint8_t)RD(DR);
     }
     st = wait_sr1(STM32_I2C_SR1_BTF, &d);          /* N-2 in DR, N-1 in shift register */
     if (st != HAL_OK) return finish(st);
-    i->CR1 &= ~STM32_I2C_CR1_ACK;
-    data[k++] = (uint8_t)i->DR;
+    CLR(CR1, STM32_I2C_CR1_ACK);
+    data[k++] = (uint8_t)RD(DR);
     st = wait_sr1(STM32_I2C_SR1_BTF, &d);
     if (st != HAL_OK) return finish(st);
-    i->CR1 |= STM32_I2C_CR1_STOP;
-    data[k++] = (uint8_t)i->DR;
+    SET(CR1, STM32_I2C_CR1_STOP);
+    data[k++] = (uint8_t)RD(DR);
     st = wait_sr1(STM32_I2C_SR1_RXNE, &d);
     if (st != HAL_OK) return finish(st);
-    data[k] = (uint8_t)i->DR;
+    data[k] = (uint8_t)RD(DR);
     return finish(HAL_OK);
 }
 

@@ -19,7 +19,11 @@
  * stm32_regs_test.c) builds the drivers with STM32_REGS_HOST_TEST, which
  * maps every block into RAM so register values can be checked. */
 #ifdef STM32_REGS_HOST_TEST
+#include <stddef.h>
 volatile void *stm32_test_block(uint32_t addr);
+/* I2C1 registers go through a bus model in the test (i2c.c RD/WR) */
+uint32_t stm32_test_i2c_rd(size_t off);
+void stm32_test_i2c_wr(size_t off, uint32_t v);
 #define STM32_ADDR(a) stm32_test_block(a)
 #else
 #define STM32_ADDR(a) ((volatile void *)(a))

@@ -15,6 +15,7 @@
  * waits and recovery, GPIO polarity, ADC scaling.
  */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -252,46 +253,177 @@ static void test_iwdg(void)
     CHECK(STM32_IWDG->KR == STM32_IWDG_KEY_RELOAD);
 }
 
+/* ---- I2C1 bus model: master peripheral + an ICM-like slave at 0x68 ----
+ * Reacts to register reads/writes the way RM0090 27.6 describes them: START
+ * -> SB, address in DR -> ADDR (or AF), SR1 then SR2 read clears ADDR,
+ * transmitted bytes -> TXE/BTF, received bytes in DR (RXNE) and the shift
+ * register (BTF), STOP ends the slave's transmission. The slave has an
+ * auto-incrementing register pointer (first written byte). */
+enum { M_IDLE, M_START, M_TXADDR, M_TX, M_RXADDR, M_RX };
+static struct {
+    uint32_t r[10];
+    int mode, fail;           /* fail: 0 none, 1 no START ever, 2 NACK, 3 arbitration lost */
+    int first_tx, stopped, dr_full, sh_full;
+    uint8_t regs[256], ptr, dr, sh;
+    int starts, stops;
+} M;
+#define I2C_R(reg) M.r[offsetof(stm32_i2c_t, reg) / 4u]
+
+static void m_rx_flags(void)
+{
+    if (!M.stopped) {
+        if (!M.dr_full) {
+            M.dr = M.regs[M.ptr++];
+            M.dr_full = 1;
+        }
+        if (!M.sh_full) {
+            M.sh = M.regs[M.ptr++];
+            M.sh_full = 1;
+        }
+    }
+    I2C_R(SR1) &= ~(STM32_I2C_SR1_RXNE | STM32_I2C_SR1_BTF);
+    if (M.dr_full) I2C_R(SR1) |= STM32_I2C_SR1_RXNE;
+    if (M.dr_full && M.sh_full) I2C_R(SR1) |= STM32_I2C_SR1_BTF;
+}
+
+uint32_t stm32_test_i2c_rd(size_t off)
+{
+    s_cyc += 3u;
+    if (off == offsetof(stm32_i2c_t, SR2) && (I2C_R(SR1) & STM32_I2C_SR1_ADDR)) {
+        I2C_R(SR1) &= ~STM32_I2C_SR1_ADDR;
+        if (M.mode == M_TXADDR) {
+            M.mode = M_TX;
+            I2C_R(SR1) |= STM32_I2C_SR1_TXE;
+        } else if (M.mode == M_RXADDR) {
+            M.mode = M_RX;
+            M.dr_full = M.sh_full = 0;
+            m_rx_flags();
+        }
+    }
+    if (off == offsetof(stm32_i2c_t, DR) && M.mode == M_RX) {
+        const uint8_t v = M.dr;
+        if (M.sh_full) {
+            M.dr = M.sh;
+            M.sh_full = 0;
+        } else {
+            M.dr_full = 0;
+        }
+        m_rx_flags();
+        return v;
+    }
+    return M.r[off / 4u];
+}
+
+void stm32_test_i2c_wr(size_t off, uint32_t v)
+{
+    if (off == offsetof(stm32_i2c_t, SR1)) {        /* rc_w0 */
+        I2C_R(SR1) &= v;
+        return;
+    }
+    M.r[off / 4u] = v;
+    if (off == offsetof(stm32_i2c_t, CR1)) {
+        if (v & STM32_I2C_CR1_START) {
+            if (M.fail == 1) return;                 /* START never generated */
+            I2C_R(CR1) &= ~STM32_I2C_CR1_START;
+            M.starts++;
+            M.stopped = 0;
+            M.mode = M_START;
+            I2C_R(SR1) = M.fail == 3 ? STM32_I2C_SR1_ARLO : STM32_I2C_SR1_SB;
+        }
+        if (v & STM32_I2C_CR1_STOP) {
+            I2C_R(CR1) &= ~STM32_I2C_CR1_STOP;
+            M.stops++;
+            M.stopped = 1;
+            if (M.mode != M_RX) M.mode = M_IDLE;
+        }
+    } else if (off == offsetof(stm32_i2c_t, DR)) {
+        if (M.mode == M_START) {
+            I2C_R(SR1) &= ~STM32_I2C_SR1_SB;
+            if ((v >> 1) != 0x68u || M.fail == 2) {
+                I2C_R(SR1) |= STM32_I2C_SR1_AF;
+                M.mode = M_IDLE;
+            } else {
+                I2C_R(SR1) |= STM32_I2C_SR1_ADDR;
+                M.mode = (v & 1u) ? M_RXADDR : M_TXADDR;
+                M.first_tx = 1;
+            }
+        } else if (M.mode == M_TX) {
+            if (M.first_tx) {
+                M.ptr = (uint8_t)v;
+                M.first_tx = 0;
+            } else {
+                M.regs[M.ptr++] = (uint8_t)v;
+            }
+            I2C_R(SR1) |= STM32_I2C_SR1_TXE | STM32_I2C_SR1_BTF;
+        }
+    }
+}
+
 static void test_i2c(void)
 {
     regs_reset();
-    stm32_i2c_t *i = STM32_I2C1;
+    memset(&M, 0, sizeof M);
     STM32_GPIOB->IDR = 1u << 7;                             /* SDA released */
     CHECK(stm32_i2c_init() == HAL_OK);
-    CHECK(i->CR2 == 42u);
-    CHECK(i->CCR == (STM32_I2C_CCR_FS | 35u));              /* 42 MHz / (3 x 35) = 400 kHz */
-    CHECK(42000000u / (3u * (i->CCR & 0xFFFu)) <= 400000u);
-    CHECK(i->TRISE == 13u);                                 /* 300 ns x 42 MHz + 1 */
-    CHECK(i->CR1 & STM32_I2C_CR1_PE);
+    CHECK(I2C_R(CR2) == 42u);
+    CHECK(I2C_R(CCR) == (STM32_I2C_CCR_FS | 35u));          /* 42 MHz / (3 x 35) = 400 kHz */
+    CHECK(42000000u / (3u * (I2C_R(CCR) & 0xFFFu)) <= 400000u);
+    CHECK(I2C_R(TRISE) == 13u);                             /* 300 ns x 42 MHz + 1 */
+    CHECK(I2C_R(CR1) & STM32_I2C_CR1_PE);
     CHECK(af_of(STM32_GPIOB, 6) == 4u && af_of(STM32_GPIOB, 7) == 4u);
     CHECK((STM32_GPIOB->OTYPER & ((1u << 6) | (1u << 7))) == ((1u << 6) | (1u << 7)));
 
     const hal_bus_t *b = &stm32_hal_i2c_bus;
-    uint8_t buf[4];
+    uint8_t buf[32];
     CHECK(b->read(b->ctx, 0u, buf, 0u, 1000u) == HAL_E_PARAM);
     CHECK(b->read(b->ctx, 0u, buf, 4u, 0u) == HAL_E_PARAM);
     CHECK(b->write(b->ctx, 0u, 0, 2u, 1000u) == HAL_E_PARAM);
-    /* nothing ever answers (SB never set): bounded, then the bus is recovered */
-    i->SR1 = 0u;
-    i->CR1 = 0u;
+
+    /* register write: START, address+W, register, data, STOP */
+    const uint8_t w[3] = { 0x11, 0x22, 0x33 };
+    M.starts = M.stops = 0;
+    CHECK(b->write(b->ctx, 0x10u, w, 3u, 1000u) == HAL_OK);
+    CHECK(M.regs[0x10] == 0x11 && M.regs[0x11] == 0x22 && M.regs[0x12] == 0x33);
+    CHECK(M.starts == 1 && M.stops == 1);
+    /* register reads of every length path (1, 2, 3, >3): START, address+W,
+     * register, repeated START, address+R, bytes, one STOP */
+    for (int i = 0; i < 256; i++) M.regs[i] = (uint8_t)(i * 7 + 3);
+    static const size_t lens[] = { 1, 2, 3, 4, 6, 23 };
+    for (size_t j = 0; j < sizeof lens / sizeof lens[0]; j++) {
+        memset(buf, 0, sizeof buf);
+        M.starts = M.stops = 0;
+        CHECK(b->read(b->ctx, 0x2Du, buf, lens[j], 1000u) == HAL_OK);
+        int same = 1;
+        for (size_t k = 0; k < lens[j]; k++) same &= buf[k] == (uint8_t)((0x2D + k) * 7 + 3);
+        CHECK(same);
+        CHECK(M.starts == 2 && M.stops == 1);
+        CHECK((I2C_R(CR1) & (STM32_I2C_CR1_ACK | STM32_I2C_CR1_POS)) == 0u);
+    }
+    /* the device does not acknowledge its address */
+    M.fail = 2;
+    M.stops = 0;
+    CHECK(b->read(b->ctx, 0x00u, buf, 1u, 1000u) == HAL_E_NACK);
+    CHECK(M.stops == 1);                                    /* the bus is released */
+    CHECK(b->write(b->ctx, 0x06u, buf, 1u, 1000u) == HAL_E_NACK);
+    /* arbitration lost */
+    M.fail = 3;
+    CHECK(b->write(b->ctx, 0x06u, buf, 1u, 1000u) == HAL_E_BUS);
+    CHECK(I2C_R(CR1) & STM32_I2C_CR1_PE);                   /* recovered and re-initialised */
+    /* nothing ever answers (START never completes): bounded, then recovery */
+    M.fail = 1;
+    I2C_R(SR1) = 0u;
     const uint32_t t0 = s_cyc;
     CHECK(b->read(b->ctx, 0x2Du, buf, 4u, 1000u) == HAL_E_TIMEOUT);
     CHECK(s_cyc - t0 < 400000u);                            /* ~1000 us at 168 MHz plus recovery */
-    CHECK((i->CR1 & STM32_I2C_CR1_PE) && i->CCR == (STM32_I2C_CCR_FS | 35u));   /* re-initialised */
-    CHECK(af_of(STM32_GPIOB, 6) == 4u && mode_of(STM32_GPIOB, 6) == 2u);         /* pins back on I2C */
-    /* the device does not acknowledge */
-    i->SR1 = STM32_I2C_SR1_SB | STM32_I2C_SR1_AF;
-    CHECK(b->read(b->ctx, 0x00u, buf, 1u, 1000u) == HAL_E_NACK);
-    CHECK(i->CR1 & STM32_I2C_CR1_STOP);
-    /* bus error (arbitration lost) */
-    i->CR1 = STM32_I2C_CR1_PE;
-    i->SR1 = STM32_I2C_SR1_SB | STM32_I2C_SR1_ARLO;
-    CHECK(b->write(b->ctx, 0x06u, buf, 1u, 1000u) == HAL_E_BUS);
-    /* busy bus that never frees: timeout */
-    i->SR1 = 0u;
-    i->SR2 = STM32_I2C_SR2_BUSY;
+    CHECK(I2C_R(CCR) == (STM32_I2C_CCR_FS | 35u) && (I2C_R(CR1) & STM32_I2C_CR1_PE));
+    CHECK(af_of(STM32_GPIOB, 6) == 4u && mode_of(STM32_GPIOB, 6) == 2u);  /* pins back on I2C */
+    /* and the bus works again afterwards */
+    M.fail = 0;
+    CHECK(b->read(b->ctx, 0x2Du, buf, 2u, 1000u) == HAL_OK && buf[0] == (uint8_t)(0x2D * 7 + 3));
+    /* a bus that stays busy: timeout */
+    I2C_R(SR2) = STM32_I2C_SR2_BUSY;
     CHECK(b->read(b->ctx, 0x00u, buf, 1u, 500u) == HAL_E_TIMEOUT);
-    i->SR2 = 0u;
+    I2C_R(SR2) = 0u;
     /* SDA held low by a slave even after 9 clocks: recovery reports it */
     STM32_GPIOB->IDR = 0u;
     CHECK(stm32_i2c_recover() == HAL_E_BUS);
