@@ -40,6 +40,8 @@ void ctl_balance_settings_default(ctl_balance_settings_t *s)
     s->speed_max = 12.0f;
     s->speed_model = CTL_SPEED_FORCE;
     s->blend_s = 3.0f;
+    s->slope_gain = 1.8f;
+    s->slope_deadband = 0.15f;
 }
 
 int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
@@ -56,7 +58,8 @@ int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt
         !in_range(s->yaw_rate_max, 0.0f, 6.0f) ||
         !in_range(s->torque_per_duty, 0.01f, 1e4f) || !in_range(s->duty_max, 0.05f, 1.0f) ||
         !in_range(s->slew_per_s, 0.01f, 1e6f) || !in_range(s->wheel_radius, 0.02f, 1.0f) ||
-        !in_range(s->mass_eff, 0.1f, 1e4f) || !in_range(s->body_j, 0.01f, 1e4f) || s->speed_model > 2u ||
+        !in_range(s->mass_eff, 0.1f, 1e4f) || !in_range(s->body_j, 0.01f, 1e4f) || s->speed_model > 3u ||
+        !in_range(s->slope_gain, 0.0f, 100.0f) || !in_range(s->slope_deadband, 0.0f, 10.0f) ||
         !in_range(s->blend_s, 0.1f, 100.0f) || !in_range(s->body_ml, 0.01f, 1e4f) ||
         !in_range(s->speed_leak_s, 0.01f, 1e4f) || !in_range(s->speed_max, 0.1f, 100.0f)) {
         return CTL_E_SETTINGS;
@@ -197,6 +200,16 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         c->vint = c->vint * c->k_leak + acc_body * c->dt;
     } else if (s->speed_model == CTL_SPEED_FORCE) {
         c->vint = c->vint * c->k_leak + acc_force * c->dt;
+    } else if (s->speed_model == CTL_SPEED_FORCE_SLOPE) {
+        /* FORCE + slope: the BODY/FORCE speed difference, beyond a deadband,
+         * teaches a constant external acceleration. */
+        float vb = c->vint_b - c->j_over_ml * in->pitch_rate;
+        float d = vb - v;
+        float th = s->slope_deadband;
+        float dz = d > th ? d - th : (d < -th ? d + th : 0.0f);
+        c->acc_ext = clampf(c->acc_ext + s->slope_gain * dz * c->dt, -3.0f, 3.0f);
+        c->vint = c->vint * c->k_leak + (acc_force + c->acc_ext) * c->dt;
+        c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
     } else {
         float vb = c->vint_b - c->j_over_ml * in->pitch_rate;
         float e = vb - v;

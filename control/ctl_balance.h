@@ -28,6 +28,11 @@
  *         constant blend_s, which also learns a constant external
  *         acceleration (a slope): fast motion from the force balance, no
  *         runaway on a slope, and the pitch estimate enters only slowly.
+ *       CTL_SPEED_FORCE_SLOPE (3): FORCE, plus a constant external
+ *         acceleration (slope) learnt from the BODY-FORCE speed difference
+ *         beyond slope_deadband, with gain slope_gain: holds on a slope
+ *         (sim: 0.5 m instead of rolling away), but a growing fusion pitch
+ *         offset beyond the deadband is learnt as a slope too.
  *       In the closed-loop sim FORCE gives the fused pitch the least
  *       influence (BODY/BLEND feed a pitch-estimate offset back into the
  *       speed loop); but FORCE rolls down a slope. A wheel-speed input in
@@ -84,13 +89,16 @@ typedef struct ctl_balance_settings {
     float body_ml;         /* kg*m: body mass x COM height above the axle, > 0 */
     float speed_leak_s;    /* s, leak time constant of the speed estimate, > 0 */
     float speed_max;       /* m/s, clamp of the speed estimate, > 0 */
-    uint32_t speed_model;  /* CTL_SPEED_FORCE, CTL_SPEED_BODY or CTL_SPEED_BLEND */
+    uint32_t speed_model;  /* CTL_SPEED_FORCE, _BODY, _BLEND or _FORCE_SLOPE */
     float blend_s;         /* s, BLEND time constant, 0.1..100 */
+    float slope_gain;      /* 1/s^2, FORCE_SLOPE learning gain, 0..100 */
+    float slope_deadband;  /* m/s, FORCE_SLOPE deadband on the BODY-FORCE speed difference, 0..10 */
 } ctl_balance_settings_t;
 
 #define CTL_SPEED_FORCE 0u
 #define CTL_SPEED_BODY 1u
 #define CTL_SPEED_BLEND 2u
+#define CTL_SPEED_FORCE_SLOPE 3u
 
 typedef struct ctl_balance_input {
     float pitch;        /* rad, + = leaning forward */
@@ -112,8 +120,8 @@ typedef struct ctl_balance {
     ctl_balance_settings_t s;
     float dt;            /* s */
     float vint;          /* integral of the model acceleration (FORCE or BODY), m/s */
-    float vint_b;        /* BLEND: the BODY integral, m/s */
-    float acc_ext;       /* BLEND: learnt external acceleration (slope), m/s^2 */
+    float vint_b;        /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
+    float acc_ext;       /* BLEND, FORCE_SLOPE: learnt external acceleration (slope), m/s^2 */
     float k_b1, k_b2;    /* BLEND gains 2/blend_s, 1/blend_s^2 */
     float speed_int;     /* integral of the speed, m */
     float yaw_int;       /* integral of the yaw-rate error, rad */

@@ -178,6 +178,28 @@ static void t_pickup(void)
     }
 }
 
+/* Slope with the slope-learning speed model (CTL_SPEED_FORCE_SLOPE): holds
+ * its ground within 1.5 m, where the default FORCE model rolls away
+ * (documented limitation: no wheel-speed input). */
+static void t_slope_hold(void)
+{
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        sim_options_t o;
+        sim_options_default(&o);
+        o.seed = seed;
+        o.speed_model = 3;
+        sim_metrics_t m, d;
+        CHECK(sim_run(SIM_SC_SLOPE, SIM_SRC_FUSED, &o, &m) == 0);
+        o.speed_model = -1;
+        CHECK(sim_run(SIM_SC_SLOPE, SIM_SRC_FUSED, &o, &d) == 0);
+        common_safety(SIM_SC_SLOPE, SIM_SRC_FUSED, &m);
+        printf("slope seed %u: FORCE_SLOPE %.2f m (vmax %.2f m/s), default FORCE %.2f m (vmax %.2f m/s)\n",
+               (unsigned)seed, m.distance_m, m.max_speed, d.distance_m, d.max_speed);
+        CHECK(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING);
+        CHECK_MSG(m.distance_m <= 1.5, "rolled %.2f m", m.distance_m);
+    }
+}
+
 /* Steering: a yaw-rate command is followed while balancing. */
 static void t_turn(void)
 {
@@ -203,8 +225,9 @@ int main(int argc, char **argv)
     else if (!strcmp(mode, "nan")) t_nan();
     else if (!strcmp(mode, "pickup")) t_pickup();
     else if (!strcmp(mode, "turn")) t_turn();
+    else if (!strcmp(mode, "slope_hold")) t_slope_hold();
     else {
-        fprintf(stderr, "usage: test_sim balance|ratio|baselines|lean|push|nan|pickup|turn\n");
+        fprintf(stderr, "usage: test_sim balance|ratio|baselines|lean|push|nan|pickup|turn|slope_hold\n");
         return 2;
     }
     CHECK_DONE();

@@ -134,6 +134,7 @@ int main(int argc, char **argv)
     int do_bench = 0;
     double duration = 0.0;
     int nseeds = 15;
+    int speed_model = -1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -159,6 +160,12 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--steps") && v) {
             steps = strtol(argv[++i], NULL, 10);
             if (steps < 100) steps = 100;
+        } else if (!strcmp(a, "--speed-model") && v) {
+            speed_model = atoi(argv[++i]);
+            if (speed_model < 0 || speed_model > 3) {
+                fprintf(stderr, "upright-sim: --speed-model 0..3 (ctl_balance.h CTL_SPEED_*)\n");
+                return 2;
+            }
         } else if (!strcmp(a, "--seeds") && v) {
             nseeds = atoi(argv[++i]);
             if (nseeds < 1) nseeds = 1;
@@ -193,6 +200,7 @@ int main(int argc, char **argv)
             sim_options_default(&o);
             o.seed = seed;
             o.duration_s = duration;
+            o.speed_model = speed_model;
             char path[512];
             if (csv_dir) {
                 snprintf(path, sizeof path, "%s/%s_%s.csv", csv_dir, sim_scenario_name(s), sim_source_name(src));
@@ -231,6 +239,7 @@ int main(int argc, char **argv)
                 sim_options_default(&o);
                 o.seed = seed + (uint64_t)k;
                 o.duration_s = duration;
+            o.speed_model = speed_model;
                 sim_metrics_t a, b;
                 if (sim_run(s, SIM_SRC_FUSED, &o, &a) == 0 && sim_run(s, SIM_SRC_TRUE, &o, &b) == 0) {
                     f += a.ise;

@@ -42,6 +42,7 @@ void sim_options_default(sim_options_t *o)
     o->lean_deg = 5.0;
     o->push_ns = 30.0;
     o->slope_deg = 5.0;
+    o->speed_model = -1;
 }
 
 typedef struct run_ctx {
@@ -149,6 +150,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         cfg.fusion.drift_c2[i] = (float)ip.drift_c2[i];
         cfg.fusion.drift_tau_s[i] = (float)ip.drift_tau[i];
     }
+    if (o->speed_model >= 0) cfg.ctl.speed_model = (uint32_t)o->speed_model;
     sim_board_init(&bd, 1);
     if (fw_app_init(&app, &cfg, &bd.board) != 0) {
         return -2;

@@ -83,6 +83,7 @@ typedef struct sim_options {
     double lean_deg;        /* lean step size (SIM_SC_LEAN) */
     double push_ns;         /* push impulse [N s] (SIM_SC_PUSH) */
     double slope_deg;       /* (SIM_SC_SLOPE) */
+    int speed_model;        /* ctl.speed_model for the firmware, -1 = its default */
 } sim_options_t;
 
 void sim_options_default(sim_options_t *o);
