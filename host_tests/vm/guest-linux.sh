@@ -20,9 +20,10 @@ cd /tmp
 t() { echo "t=$(cut -d' ' -f1 /proc/uptime) s: $*"; }
 t start
 # The TCG VM on a shared host is no real-time machine: deadline supervision
-# relaxed to 100 missed ticks (sup.deadline_miss_max, id 208), watchdog 1 s.
+# at its most tolerant (sup.deadline_miss_max = 1000, id 208), watchdog 2 s,
+# data-ready timeout 1 s.
 # Overruns are still counted and printed.
-VMRT="--param 208=100 --watchdog-ms 1000"
+VMRT="--param 208=1000 --watchdog-ms 2000"
 
 echo "== 1. balance, telemetry, canmon, commands, malformed burst"
 candump -L vcan0 > candump.log & CD=$!
@@ -78,7 +79,7 @@ rep=$(sed -n 's/^canmon: frames=\([0-9]*\) ours=\([0-9]*\).*/\2/p' replay.out)
 
 t "echo"
 echo "== 2. data-ready pacing and the fault line (200 Hz, edges from gpio-sim)"
-upright-linux --sim --rate 200 --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --drdy 4 --drdy-timeout-ms 100 $VMRT \
+upright-linux --sim --rate 200 --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --drdy 4 --drdy-timeout-ms 1000 $VMRT \
     > fw2.out 2> fw2.err & FW=$!
 sleep 0.3
 vm_drdy_drive $GPIO_SIM 4 200 400 0 2 > drive.out; drc=$?

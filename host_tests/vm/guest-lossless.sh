@@ -4,12 +4,13 @@
 # overflow, every frame the firmware sent was received and decoded, and the
 # decoded values match the firmware's log.
 # The loop is paced for real (clock_nanosleep absolute deadlines) but
-# time-scaled: SCALE times faster than real time (default 2.5) at a step rate
-# of RATE (default 200 Hz: the telemetry rates of the DBC are per loop
+# time-scaled: SCALE times faster than real time (default 5) at a step rate
+# of RATE (default 100 Hz: the telemetry rates of the DBC are per loop
 # second and the same at any step rate >= 100 Hz), so the bus carries SCALE
 # times the nominal frame rate — harder for "no frame lost" than real time —
 # in 60/SCALE s of wall time, with RATE*SCALE = 500 real ticks per second
-# (what this TCG VM sustains on a shared host). The deadline supervision is
+# (what this TCG VM sustains on a shared host, with 100 Hz attitude and
+# control frames = one per step). The deadline supervision is
 # at its most tolerant (sup.deadline_miss_max = 1000): the VM stalls when
 # the host is busy; overruns are counted and printed, not hidden.
 set -u
@@ -17,8 +18,8 @@ rc=0
 ok() { echo "ok   $*"; }
 fail() { echo "FAIL $*"; rc=1; }
 kv() { sed -n "s/^$2=//p" "$1" | tail -n1; }
-SCALE=${SCALE:-2.5}
-RATE=${RATE:-200}
+SCALE=${SCALE:-5}
+RATE=${RATE:-100}
 LOOP_S=60
 cd /tmp
 upright-canmon vcan0 --no-table --csv mon.csv > mon.out 2>&1 & MON=$!
