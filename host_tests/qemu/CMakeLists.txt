@@ -5,7 +5,7 @@ add_executable(stm32_regs_test stm32_regs_test.c ${_st}/motor.c ${_st}/can.c ${_
                ${_st}/gpio.c ${_st}/power.c)
 target_include_directories(stm32_regs_test PRIVATE ${_st})
 target_compile_definitions(stm32_regs_test PRIVATE STM32_REGS_HOST_TEST UPRIGHT_EMU=0)
-target_link_libraries(stm32_regs_test PRIVATE upright_hal upright_warnings m)
+target_link_libraries(stm32_regs_test PRIVATE upright_icm20948 upright_hal_host upright_hal upright_warnings m)
 add_test(NAME stm32_hal_registers COMMAND stm32_regs_test)
 set_tests_properties(stm32_hal_registers PROPERTIES LABELS "unit;stm32" TIMEOUT 30)
 

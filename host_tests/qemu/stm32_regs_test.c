@@ -12,7 +12,10 @@
  * configuration, duty to compare mapping, motors-off on every fault path,
  * CAN bit timing, mailbox encoding/decoding, error counters, watchdog
  * prescaler/reload, I2C clock registers, NACK and timeout with bounded
- * waits and recovery, GPIO polarity, ADC scaling.
+ * waits and recovery, GPIO polarity, ADC scaling. The I2C master runs
+ * against a bus model (ACK/NACK per byte, exact byte counts) and, at the
+ * end, carries the real ICM-20948 driver against the chip model
+ * (hal/host/icm20948_model.h).
  */
 #include <math.h>
 #include <stddef.h>
@@ -21,6 +24,8 @@
 #include <string.h>
 
 #include "hal_stm32f405.h"
+#include "icm20948.h"
+#include "icm20948_model.h"
 #include "stm32f405_regs.h"
 
 /* ---- RAM register blocks ---- */
@@ -56,9 +61,12 @@ uint32_t stm32_cycles(void)
     return s_cyc;
 }
 
+static icm20948_model_t *s_icm;   /* chip model on the bus: delays are its time too */
+
 void stm32_delay_us(uint32_t us)
 {
     s_cyc += us * 168u;
+    if (s_icm) icm20948_model_delay_us(s_icm, us);
 }
 
 static int s_can_leaves_init = 1;
@@ -263,21 +271,57 @@ enum { M_IDLE, M_START, M_TXADDR, M_TX, M_RXADDR, M_RX };
 static struct {
     uint32_t r[10];
     int mode, fail;           /* fail: 0 none, 1 no START ever, 2 NACK, 3 arbitration lost */
-    int first_tx, stopped, dr_full, sh_full;
+    int first_tx, dr_full, sh_full, rx_more;
     uint8_t regs[256], ptr, dr, sh;
     int starts, stops;
+    int fetched, nacks, nack_at; /* bytes the slave sent in this read, NACKs the master gave, where */
+    icm20948_model_t *icm;    /* slave: this chip model, or regs[] when NULL */
 } M;
 #define I2C_R(reg) M.r[offsetof(stm32_i2c_t, reg) / 4u]
 
+static uint8_t slave_fetch(void)
+{
+    uint8_t b = 0;
+    if (M.icm) {
+        (void)icm20948_model_read(M.icm, M.ptr, &b, 1u, 1000u);
+    } else {
+        b = M.regs[M.ptr];
+    }
+    M.ptr++;
+    return b;
+}
+
+static void slave_store(uint8_t v)
+{
+    if (M.icm) {
+        (void)icm20948_model_write(M.icm, M.ptr, &v, 1u, 1000u);
+    } else {
+        M.regs[M.ptr] = v;
+    }
+    M.ptr++;
+}
+
+/* The slave sends the next byte only after the master ACKed the previous
+ * one. A byte's (N)ACK is the CR1.ACK bit when it is received, except with
+ * POS = 1, where ACK applies to the byte after the one in the shift
+ * register: the first byte is then ACKed (RM0090 27.3.3, 2-byte read). */
 static void m_rx_flags(void)
 {
-    if (!M.stopped) {
-        if (!M.dr_full) {
-            M.dr = M.regs[M.ptr++];
-            M.dr_full = 1;
+    while (M.rx_more && !(M.dr_full && M.sh_full)) {
+        const uint8_t b = slave_fetch();
+        const int ack = (M.fetched == 0 && (I2C_R(CR1) & STM32_I2C_CR1_POS)) ? 1
+                                                                              : (I2C_R(CR1) & STM32_I2C_CR1_ACK) != 0u;
+        M.fetched++;
+        if (!ack) {
+            M.rx_more = 0;
+            M.nacks++;
+            M.nack_at = M.fetched - 1;
         }
-        if (!M.sh_full) {
-            M.sh = M.regs[M.ptr++];
+        if (!M.dr_full) {
+            M.dr = b;
+            M.dr_full = 1;
+        } else {
+            M.sh = b;
             M.sh_full = 1;
         }
     }
@@ -297,6 +341,9 @@ uint32_t stm32_test_i2c_rd(size_t off)
         } else if (M.mode == M_RXADDR) {
             M.mode = M_RX;
             M.dr_full = M.sh_full = 0;
+            M.rx_more = 1;
+            M.fetched = M.nacks = 0;
+            M.nack_at = -1;
             m_rx_flags();
         }
     }
@@ -326,14 +373,12 @@ void stm32_test_i2c_wr(size_t off, uint32_t v)
             if (M.fail == 1) return;                 /* START never generated */
             I2C_R(CR1) &= ~STM32_I2C_CR1_START;
             M.starts++;
-            M.stopped = 0;
             M.mode = M_START;
             I2C_R(SR1) = M.fail == 3 ? STM32_I2C_SR1_ARLO : STM32_I2C_SR1_SB;
         }
         if (v & STM32_I2C_CR1_STOP) {
             I2C_R(CR1) &= ~STM32_I2C_CR1_STOP;
             M.stops++;
-            M.stopped = 1;
             if (M.mode != M_RX) M.mode = M_IDLE;
         }
     } else if (off == offsetof(stm32_i2c_t, DR)) {
@@ -352,7 +397,7 @@ void stm32_test_i2c_wr(size_t off, uint32_t v)
                 M.ptr = (uint8_t)v;
                 M.first_tx = 0;
             } else {
-                M.regs[M.ptr++] = (uint8_t)v;
+                slave_store((uint8_t)v);
             }
             I2C_R(SR1) |= STM32_I2C_SR1_TXE | STM32_I2C_SR1_BTF;
         }
@@ -398,6 +443,9 @@ static void test_i2c(void)
         CHECK(same);
         CHECK(M.starts == 2 && M.stops == 1);
         CHECK((I2C_R(CR1) & (STM32_I2C_CR1_ACK | STM32_I2C_CR1_POS)) == 0u);
+        /* exactly len bytes left the slave (no over-read of clear-on-read
+         * registers), every one ACKed but the last, which is NACKed */
+        CHECK(M.fetched == (int)lens[j] && M.nacks == 1 && M.nack_at == (int)lens[j] - 1);
     }
     /* the device does not acknowledge its address */
     M.fail = 2;
@@ -427,6 +475,35 @@ static void test_i2c(void)
     /* SDA held low by a slave even after 9 clocks: recovery reports it */
     STM32_GPIOB->IDR = 0u;
     CHECK(stm32_i2c_recover() == HAL_E_BUS);
+    STM32_GPIOB->IDR = 1u << 7;
+    CHECK(stm32_i2c_recover() == HAL_OK);
+
+    /* the real ICM-20948 driver over this I2C master, against the chip model */
+    static icm20948_model_t im;
+    icm20948_model_init(&im);
+    M.icm = &im;
+    s_icm = &im;
+    static icm20948_t dev;
+    icm20948_config_t cfg;
+    icm20948_config_default(&cfg);
+    CHECK(icm20948_init(&dev, b, &cfg, 0) == HAL_OK);
+    CHECK(icm20948_mag_present(&dev) == 1);
+    const float gyr[3] = { 0.25f, -0.5f, 1.0f }, acc[3] = { 0.5f, -1.0f, 9.81f }, mag[3] = { 20.0f, -5.0f, -40.0f };
+    icm20948_model_set_mag(&im, mag);
+    icm20948_model_set_imu(&im, gyr, acc, 25.0f);
+    icm20948_sample_t smp;
+    CHECK(icm20948_read(&dev, &smp) == HAL_OK);
+    int close = 1;
+    for (int k = 0; k < 3; k++) {
+        close &= fabsf(smp.gyr[k] - gyr[k]) < 2e-3f && fabsf(smp.acc[k] - acc[k]) < 1e-2f;
+        close &= fabsf(smp.mag[k] - mag[k]) < 0.2f;
+    }
+    CHECK(close);
+    CHECK(smp.flags & HAL_IMU_MAG_VALID);
+    im.fault = ICM20948_MODEL_F_WRONG_ID;
+    CHECK(icm20948_init(&dev, b, &cfg, 0) == HAL_E_NODEV);
+    M.icm = 0;
+    s_icm = 0;
 }
 
 static void test_gpio(void)
