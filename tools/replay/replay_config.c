@@ -44,6 +44,7 @@ static const field_t k_fields[] = {
     F(rest_acc_th, 1),
     F(rest_time_s, 1),
     F(rest_bias_sigma, 1),
+    {"kf_decimation", offsetof(fusion_settings_t, kf_decimation), T_U8, 1},
     F(init_time_s, 1),
     F(init_timeout_s, 1),
     F(gyr_range, 1),
