@@ -23,15 +23,16 @@ BIN, DATA, CASE = sys.argv[1:4]
 REPLAY = os.path.join(BIN, "upright-replay")
 
 # RMSE limits in degrees over the moving samples of each excerpt.
-# Measured with the fusion of commit e306332 (05:20 UTC): 02: 9D incl 0.42,
-# heading 1.10, 6D incl 0.42; 21: 9D incl 2.13, heading 2.59, 6D incl 2.14.
-# LOOSE for now (about 1.5-2x the measured values): to be tightened once the
-# filter is declared final, to catch any regression.
+# Measured with the fusion of commit 86a8229 (multi-rate filter, 05:40 UTC):
+#   02: 9D incl 0.371, heading 0.840, 6D incl 0.372
+#   21: 9D incl 1.887, heading 0.911, 6D incl 1.922
+# Limits are INTERMEDIATE (about 1.3-1.8x the measured values) while the
+# filter is being tuned; to be tightened to ~1.15x once it is declared final.
 THRESHOLDS = {
     "02": {"file": "broad_02_slow_rotation_excerpt.csv.gz",
-           "9d": {"inclination": 0.8, "heading": 2.5}, "6d": {"inclination": 0.8}},
+           "9d": {"inclination": 0.6, "heading": 1.5}, "6d": {"inclination": 0.6}},
     "21": {"file": "broad_21_fast_combined_excerpt.csv.gz",
-           "9d": {"inclination": 3.5, "heading": 5.0}, "6d": {"inclination": 3.5}},
+           "9d": {"inclination": 2.5, "heading": 1.6}, "6d": {"inclination": 2.5}},
 }
 GOLDEN = {"02": ("broad_02_slow_rotation_excerpt.csv.gz", "broad_02_slow_rotation_9d.csv.gz", [])}
 
