@@ -32,7 +32,9 @@
  * motors, watchdog), and per fusion step (the same samples through
  * a second fusion_t, timed around fusion_step alone): min/mean/max.
  * Exit status: 0 done, 1 output error, 2 bad input / arguments, 3 fault
- * handler, 4 configuration rejected.
+ * (fault handler with the motors off, step error, motors still on at the
+ * end), 4 configuration rejected, 5 a fault handler found the motors still
+ * enabled after turning them off.
  *
  * Real board: ICM-20948 on I2C1, motors on TIM1, CAN telemetry and commands
  * (firmware/telemetry, tlm_fw_hook) on bxCAN1; any start-up failure leaves
