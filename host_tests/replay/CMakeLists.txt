@@ -18,7 +18,7 @@ foreach(c bad_token field_count missing_column empty_file header_only nan_overra
           time_backwards gzip_stdin permuted config binary progress)
   add_test(NAME replay_cli.${c}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_cli.py ${_bin} ${_data} ${_tmp}/cli_${c} ${c})
-  set_tests_properties(replay_cli.${c} PROPERTIES LABELS replay TIMEOUT 120)
+  set_tests_properties(replay_cli.${c} PROPERTIES LABELS replay TIMEOUT 120 SKIP_RETURN_CODE 77)
 endforeach()
 
 # Real data: RMSE limits on the BROAD excerpts and the bit-for-bit golden output.

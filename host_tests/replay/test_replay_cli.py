@@ -307,7 +307,11 @@ def run_tty_stderr(args):
     """Runs ARGS with stderr on a pseudo-terminal; returns (rc, stderr text)."""
     import pty
     import select
-    master, slave = pty.openpty()
+    try:
+        master, slave = pty.openpty()
+    except OSError as e:
+        print(f"skipped: no pseudo-terminal available ({e})")
+        sys.exit(77)
     p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=slave)
     os.close(slave)
     chunks = []
