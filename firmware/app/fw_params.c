@@ -109,24 +109,26 @@ hal_status_t fw_param_set(fw_app_t *app, uint16_t id, float value)
     fw_config_t c = app->cfg;
     write_value(&c, p, value);
     if (id == 1u) {
-        /* Rate: everything that depends on the period starts again. */
-        fw_app_t tmp;
-        tmp.cfg = c;
-        tmp.cfg.fusion.rate_hz = value;
+        /* Rate (only when not running): everything that depends on the
+         * period starts again; small temporaries (this may run on a CAN
+         * handler's stack). */
         float dt = 1.0f / value;
-        if (fusion_init(&tmp.fusion, &tmp.cfg.fusion) != FUSION_OK ||
-            ctl_balance_init(&tmp.ctl, &c.ctl, dt) != CTL_OK ||
-            ctl_sup_init(&tmp.sup, &c.sup, dt) != 0) {
+        ctl_balance_t ctl;
+        ctl_supervisor_t sup;
+        c.fusion.rate_hz = value;
+        if (ctl_balance_init(&ctl, &c.ctl, dt) != CTL_OK || ctl_sup_init(&sup, &c.sup, dt) != 0) {
             return HAL_E_RANGE;
         }
-        uint8_t reason = app->sup.reason;
-        app->cfg = tmp.cfg;
+        if (fusion_init(&app->fusion, &c.fusion) != FUSION_OK) {
+            (void)fusion_init(&app->fusion, &app->cfg.fusion); /* back to the old, valid settings */
+            return HAL_E_RANGE;
+        }
+        sup.state = st; /* keep DISARMED / STOPPED / FAULT and the reason */
+        sup.reason = app->sup.reason;
+        app->cfg = c;
         app->dt = dt;
-        app->fusion = tmp.fusion;
-        app->ctl = tmp.ctl;
-        tmp.sup.state = st; /* keep DISARMED / STOPPED / FAULT and the reason */
-        tmp.sup.reason = reason;
-        app->sup = tmp.sup;
+        app->ctl = ctl;
+        app->sup = sup;
         return HAL_OK;
     }
     if (p->offset >= offsetof(fw_config_t, ctl) &&
