@@ -82,3 +82,9 @@ if(TARGET upright-linux AND TARGET upright-canmon AND TARGET vm_compare)
     message(WARNING "host_tests/vm: can-utils (candump, cansend, cangen) missing: vm_linux_sim not registered (tools/setup-deps)")
   endif()
 endif()
+
+# upright-linux's command line (no hardware: --sim without GPIO/CAN).
+if(TARGET upright-linux)
+  add_test(NAME upright_linux_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:upright-linux>)
+  set_tests_properties(upright_linux_cli PROPERTIES LABELS unit TIMEOUT 30)
+endif()

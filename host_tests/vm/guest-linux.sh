@@ -51,7 +51,10 @@ kill -TERM $FW
 t "wait"
 wait $FW; fwrc=$?
 kill $CD 2>/dev/null
-sleep 0.2; kill -INT $MON; wait $MON
+# Let the monitor drain its socket: stop it once its CSV stops growing.
+n0=-1; i=0
+while [ $i -lt 30 ]; do n=$(wc -l < mon.csv); [ "$n" = "$n0" ] && break; n0=$n; sleep 0.3; i=$((i + 1)); done
+kill -INT $MON; wait $MON
 sed 's/^/  fw: /' fw.err fw.out
 grep -E 'canmon: (frames|bad_length|vehicle_errors)' mon.out | sed 's/^/  /'
 echo "  ids on the bus (candump):"; sed 's/.* \([0-9A-F]*\)#.*/\1/' candump.log | sort | uniq -c | sed 's/^/   /'
@@ -97,5 +100,13 @@ edges=$(kv drive.out edges); ticks=$(kv fw2.out rt_ticks)
 d=$((edges - ticks)); [ $d -lt 0 ] && d=$((-d))
 [ $d -le 1 ] && ok "one step per data-ready edge: $edges edges, $ticks ticks" || fail "edges $edges vs ticks $ticks"
 echo 0 > /dev/null; echo pull-down > $GPIO_SIM/sim_gpio2/pull
+echo "== 3. hardware mode against i2c-stub (no ICM-20948 behind it): refuses to start"
+i2c=""
+for d in /sys/class/i2c-dev/*; do grep -q 'SMBus stub' $d/device/name 2>/dev/null && i2c=/dev/$(basename $d); done
+upright-linux --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --i2c "$i2c" --i2c-addr 0x68 --pwm-root /tmp/nopwm \
+    --duration 1 > hw.out 2> hw.err; hwrc=$?
+sed 's/^/  hw: /' hw.err
+[ $hwrc = 1 ] && grep -q 'ICM-20948' hw.err && ok "no IMU: clear error, exit 1" || fail "hardware mode without IMU: exit $hwrc"
+[ "$(cat $GPIO_SIM/sim_gpio0/value)" = 0 ] && ok "motor enable stayed low" || fail "enable line high"
 t end
 exit $rc

@@ -29,7 +29,10 @@ upright-linux --sim --can vcan0 --rate $RATE --duration $LOOP_S --time-scale $SC
     --param 208=1000 --watchdog-ms 1000 > fw.out 2> fw.err
 fwrc=$?
 t1=$(cut -d' ' -f1 /proc/uptime)
-sleep 0.2; kill -INT $MON; wait $MON
+# Let the monitor drain its socket: stop it once its CSV stops growing.
+n0=-1; i=0
+while [ $i -lt 30 ]; do n=$(wc -l < mon.csv); [ "$n" = "$n0" ] && break; n0=$n; sleep 0.3; i=$((i + 1)); done
+kill -INT $MON; wait $MON
 sed 's/^/  fw: /' fw.err fw.out
 sed 's/^/  /' mon.out
 echo "figure lossless_overruns: $(kv fw.out overruns) missed ticks of $(kv fw.out steps)"

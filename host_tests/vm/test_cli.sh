@@ -1,0 +1,29 @@
+#!/bin/sh
+# test_cli.sh — upright-linux refuses bad command lines with exit 2 and a
+# message naming the option (no hardware needed).
+# usage: test_cli.sh PATH/upright-linux
+B=$1
+rc=0
+expect() { # expect STATUS PATTERN ARGS...
+    want=$1; pat=$2; shift 2
+    out=$("$B" "$@" 2>&1); got=$?
+    if [ "$got" = "$want" ] && echo "$out" | grep -q -- "$pat"; then echo "ok   $* -> $got"; else
+        echo "FAIL $* -> $got ($out)"; rc=1; fi
+}
+expect 2 "50..2000" --sim --rate 5
+expect 2 "50..2000" --sim --rate 20000
+expect 2 "unknown option" --sim --bogus 1
+expect 2 "needs a value" --sim --rate
+expect 2 "multiple of 0x20" --sim --can-base 0x101
+expect 2 "only with --sim" --time-scale 2 --gpio-chip /dev/x --i2c /dev/y
+expect 2 "needs --gpio-chip" --sim --drdy 4
+expect 2 "needs --gpio-chip and --i2c" --duration 1
+expect 2 "4 offsets" --sim --gpio-lines 1,2,3
+expect 2 "ID=VALUE" --sim --param 110
+expect 2 "not one of" --sim --gpio-active-low enable,bogus
+expect 1 "refused" --sim --priority 0 --duration 0.1 --param 110=5
+expect 1 "No such file" --sim --priority 0 --gpio-chip /dev/nosuchchip --gpio-lines 0,1,2,3
+# This shared build host stalls processes for > 50 ms at times: tolerant watchdog and deadline.
+expect 0 "state=BALANCING" --sim --priority 0 --no-mlock --duration 1.5 --quiet --watchdog-ms 2000 --param 208=1000
+expect 0 "usage" --help
+exit $rc
