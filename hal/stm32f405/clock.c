@@ -5,6 +5,22 @@
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
 
+/* Core instructions; the host unit test (STM32_REGS_HOST_TEST) replaces
+ * them with hooks that play the hardware (tick interrupts, RCC flags). */
+#ifdef STM32_REGS_HOST_TEST
+#define IRQ_OFF() ((void)0)
+#define IRQ_ON() ((void)0)
+#define WFI() stm32_test_wfi()
+#define IRQ_WINDOW() ((void)0)
+#define HW_POLL() stm32_test_hw_poll()
+#else
+#define IRQ_OFF() __asm volatile("cpsid i" ::: "memory")
+#define IRQ_ON() __asm volatile("cpsie i" ::: "memory")
+#define WFI() __asm volatile("wfi" ::: "memory")
+#define IRQ_WINDOW() __asm volatile("cpsie i\n\tisb\n\tcpsid i" ::: "memory")   /* let the ISR run */
+#define HW_POLL() ((void)0)
+#endif
+
 static volatile uint32_t s_ticks;   /* SysTick interrupts since start */
 static uint32_t s_ticks_seen;       /* last tick consumed by wait_tick */
 static uint32_t s_tick_period_cyc;
@@ -19,6 +35,7 @@ static uint32_t s_tick_period_cyc;
 
 uint32_t stm32_cycles(void)
 {
+    HW_POLL();
 #if UPRIGHT_EMU
     return STM32_TIM2->CNT;
 #else
@@ -136,8 +153,9 @@ void SysTick_Handler(void)
 
 hal_status_t stm32_tick_init(uint32_t tick_hz)
 {
-    if (tick_hz < 10u || tick_hz > 8000u) return HAL_E_PARAM;
-    s_tick_period_cyc = STM32_SYSCLK_HZ / tick_hz;   /* <= 16.8 M < 2^24 */
+    /* SysTick reload is 24 bits: 168 MHz / 2^24 = 10.01 Hz is the slowest */
+    if (tick_hz < 11u || tick_hz > 8000u) return HAL_E_PARAM;
+    s_tick_period_cyc = STM32_SYSCLK_HZ / tick_hz;   /* <= 15.3 M < 2^24 */
     STM32_SYSTICK->CTRL = 0u;
     STM32_SYSTICK->LOAD = s_tick_period_cyc - 1u;
     STM32_SYSTICK->VAL = 0u;
@@ -176,18 +194,18 @@ static hal_status_t clk_wait_tick(void *ctx, uint32_t *missed)
     const uint32_t t0 = stm32_cycles();
     /* Interrupts masked around the check: a tick arriving between the check
      * and WFI still wakes the core (pending), so no tick is slept through. */
-    __asm volatile("cpsid i" ::: "memory");
+    IRQ_OFF();
     for (uint32_t k = 0u; s_ticks == s_ticks_seen; k++) {
-        __asm volatile("wfi" ::: "memory");
-        __asm volatile("cpsie i\n\tisb\n\tcpsid i" ::: "memory");   /* let the ISR run */
+        WFI();
+        IRQ_WINDOW();
         if ((uint32_t)(stm32_cycles() - t0) > 2u * s_tick_period_cyc || k > 64u) {
-            __asm volatile("cpsie i" ::: "memory");
+            IRQ_ON();
             if (missed) *missed = 0u;
             return HAL_E_TIMEOUT;
         }
     }
     const uint32_t now = s_ticks;
-    __asm volatile("cpsie i" ::: "memory");
+    IRQ_ON();
     if (missed) *missed = now - s_ticks_seen - 1u;
     s_ticks_seen = now;
     return HAL_OK;

@@ -53,7 +53,8 @@ typedef struct stm32_board_info {
 
 /* Clock, GPIO, TIM1 (motors disabled), TIM2, DWT, I2C1, CAN1, IWDG handle;
  * fills *b (imu left NULL: the caller puts the IMU driver there) and
- * returns the I2C bus for the IMU driver. tick_hz: fixed-rate tick 10..8000. */
+ * returns the I2C bus for the IMU driver. tick_hz: fixed-rate tick 11..8000
+ * (SysTick's 24-bit reload at 168 MHz). */
 hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_t tick_hz,
                               stm32_board_info_t *info);
 

@@ -24,6 +24,9 @@ volatile void *stm32_test_block(uint32_t addr);
 /* I2C1 registers go through a bus model in the test (i2c.c RD/WR) */
 uint32_t stm32_test_i2c_rd(size_t off);
 void stm32_test_i2c_wr(size_t off, uint32_t v);
+/* clock.c: WFI and every counter read call these (tick interrupts, RCC) */
+void stm32_test_wfi(void);
+void stm32_test_hw_poll(void);
 #define STM32_ADDR(a) stm32_test_block(a)
 #else
 #define STM32_ADDR(a) ((volatile void *)(a))

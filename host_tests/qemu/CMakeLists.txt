@@ -8,6 +8,12 @@ target_compile_definitions(stm32_regs_test PRIVATE STM32_REGS_HOST_TEST UPRIGHT_
 target_link_libraries(stm32_regs_test PRIVATE upright_icm20948 upright_hal_host upright_hal upright_warnings m)
 add_test(NAME stm32_hal_registers COMMAND stm32_regs_test)
 set_tests_properties(stm32_hal_registers PROPERTIES LABELS "unit;stm32" TIMEOUT 30)
+add_executable(stm32_clock_test stm32_clock_test.c ${_st}/clock.c)
+target_include_directories(stm32_clock_test PRIVATE ${_st})
+target_compile_definitions(stm32_clock_test PRIVATE STM32_REGS_HOST_TEST UPRIGHT_EMU=0)
+target_link_libraries(stm32_clock_test PRIVATE upright_hal upright_warnings)
+add_test(NAME stm32_hal_clock COMMAND stm32_clock_test)
+set_tests_properties(stm32_hal_clock PROPERTIES LABELS "unit;stm32" TIMEOUT 30)
 
 # Label qemu: the STM32F405 image on QEMU netduinoplus2 against the host.
 # The images are built in build/stm32f405-qemu and build/stm32f405 (the
