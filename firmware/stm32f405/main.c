@@ -56,9 +56,13 @@ static hal_board_t s_board;
 
 #if UPRIGHT_EMU
 
+#define HIST_W 50u   /* histogram bucket width [instructions] for the percentiles */
+#define HIST_N 200u
+
 typedef struct {
     uint32_t n, min, max;
     uint64_t sum;
+    uint32_t hist[HIST_N];
 } stat_t;
 
 static void stat_add(stat_t *s, uint32_t v)
@@ -67,6 +71,20 @@ static void stat_add(stat_t *s, uint32_t v)
     if (v > s->max) s->max = v;
     s->sum += v;
     s->n++;
+    const uint32_t b = v / HIST_W;
+    s->hist[b < HIST_N ? b : HIST_N - 1u]++;
+}
+
+/* upper edge of the bucket holding the pct-th percentile */
+static uint32_t stat_pct(const stat_t *s, uint32_t pct)
+{
+    const uint64_t want = ((uint64_t)s->n * pct + 99u) / 100u;
+    uint64_t acc = 0u;
+    for (uint32_t b = 0u; b < HIST_N; b++) {
+        acc += s->hist[b];
+        if (acc >= want) return (b + 1u) * HIST_W;
+    }
+    return s->max;
 }
 
 static void put_u32(uint32_t v)
@@ -97,7 +115,13 @@ static void put_stat(const char *name, const stat_t *s)
     put_u32((uint32_t)(mean10 % 10u));
     stm32_sh_puts(" max ");
     put_u32(s->max);
-    stm32_sh_puts("\n");
+    stm32_sh_puts(" (p50/p90/p99 <= ");
+    put_u32(stat_pct(s, 50u));
+    stm32_sh_puts("/");
+    put_u32(stat_pct(s, 90u));
+    stm32_sh_puts("/");
+    put_u32(stat_pct(s, 99u));
+    stm32_sh_puts(")\n");
 }
 
 /* TIM2 check: 1000 iterations of a 2-instruction loop (subs + bne). */
@@ -316,8 +340,7 @@ int main(void)
     }
     const uint32_t loop = known_loop_counts();
 
-    stat_t st_step = { 0u, 0u, 0u, 0u }, st_core = { 0u, 0u, 0u, 0u }, st_fus = { 0u, 0u, 0u, 0u };
-    stat_t st_snap = { 0u, 0u, 0u, 0u };
+    static stat_t st_step, st_core, st_fus, st_snap;
     uint32_t armed_steps = 0u, arm_requests = 0u;
     hal_status_t st;
     for (;;) {
