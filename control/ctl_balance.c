@@ -137,8 +137,12 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Outer speed loop -> set-point trim, with conditional integration. */
     float lean = clampf(in->lean_cmd, -s->lean_max, s->lean_max);
-    float int_new = c->speed_int + v * c->dt;
-    float trim = -(s->speed_kp * v + s->speed_ki * int_new);
+    /* The loop regulates the momentum speed (vint: the mass-weighted speed
+     * of wheels and body, without the backward dip of the wheels when the
+     * body tips forward), except for the BODY model which has none. */
+    float vl = s->speed_model == CTL_SPEED_BODY ? v : clampf(c->vint, -s->speed_max, s->speed_max);
+    float int_new = c->speed_int + vl * c->dt;
+    float trim = -(s->speed_kp * vl + s->speed_ki * int_new);
     int trim_sat = 0;
     if (trim > s->trim_max) {
         trim = s->trim_max;

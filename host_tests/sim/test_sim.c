@@ -106,7 +106,10 @@ static void t_lean(void)
     for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
         sim_metrics_t m;
         if (run(SIM_SC_LEAN, SIM_SRC_FUSED, seed, &m)) continue;
-        printf("lean seed %u: settle %.3f s, overshoot %.1f %%\n", (unsigned)seed, m.settle_s, m.overshoot_pct);
+        printf("lean seed %u: settle %.3f s, overshoot %.1f %% (set-point), %.1f %% (commanded lean)\n",
+               (unsigned)seed, m.settle_s, m.overshoot_pct, m.overshoot_cmd_pct);
+        CHECK_MSG(m.overshoot_cmd_pct >= 0.0 && m.overshoot_cmd_pct <= 30.0, "overshoot beyond the lean %.1f %%",
+                  m.overshoot_cmd_pct);
         CHECK_MSG(m.settle_s >= 0.0 && m.settle_s <= 1.0, "settling %.3f s", m.settle_s);
         CHECK_MSG(m.overshoot_pct >= 0.0 && m.overshoot_pct <= 30.0, "overshoot %.1f %%", m.overshoot_pct);
         CHECK(m.t_stop < 0.0);

@@ -259,7 +259,10 @@ int main(int argc, char **argv)
                 ok = ok && m->t_stop < 0.0 && m->final_state == CTL_SUP_BALANCING && !m->fallen;
                 if (pooled >= 0.0) ok = ok && pooled <= 1.10;
             }
-            if (s == SIM_SC_LEAN) ok = ok && m->settle_s <= 1.0 && m->overshoot_pct <= 30.0;
+            if (s == SIM_SC_LEAN) {
+                printf("  lean: overshoot beyond the commanded lean %.1f %%\n", m->overshoot_cmd_pct);
+                ok = ok && m->settle_s <= 1.0 && m->overshoot_pct <= 30.0 && m->overshoot_cmd_pct <= 30.0;
+            }
             if (s == SIM_SC_PUSH) ok = ok && m->max_pitch_deg <= 10.0 && m->settle_s <= 1.5;
             if (s == SIM_SC_TURN) {
                 printf("  turn: mean yaw rate %.3f rad/s for a 1.000 rad/s command\n", m->yaw_rate_mean);

@@ -187,7 +187,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     in.held = 1;
     /* lean-step tracking */
     double step_t = -1.0, step_d = 0.0, st_settle = 1e9, st_in_since = -1.0, st_over = 0.0;
-    double worst_settle = -1.0, worst_over = -1.0;
+    double worst_settle = -1.0, worst_over = -1.0, st_over_cmd = 0.0, worst_over_cmd = -1.0;
+    int step_from_neutral = 0;
     double push_last_out = -1.0;
     double yaw_sum = 0.0;
     long yaw_n = 0;
@@ -290,19 +291,26 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         if (sc == SIM_SC_LEAN) {
             if (lean != lean_prev) {
                 if (step_t >= 0.0) {
+                    if (st_over_cmd > worst_over_cmd) worst_over_cmd = st_over_cmd;
                     if (st_settle > worst_settle) worst_settle = st_settle;
                     if (st_over > worst_over) worst_over = st_over;
                 }
                 step_t = t;
                 step_d = lean - lean_prev;
+                step_from_neutral = lean_prev == 0.0;
                 st_settle = 1e9;
                 st_in_since = -1.0;
                 st_over = 0.0;
+                st_over_cmd = 0.0;
             }
             if (step_t >= 0.0 && released) {
                 double err = th - (double)sn->pitch_setpoint;
                 double rel = err * (step_d > 0 ? 1.0 : -1.0) / fabs(step_d) * 100.0;
                 if (rel > st_over) st_over = rel;
+                /* vs the command: only the steps out of neutral (the steps back to
+                 * neutral brake from speed: the speed loop leans back on purpose) */
+                double rel_cmd = (th - lean) * (step_d > 0 ? 1.0 : -1.0) / fabs(step_d) * 100.0;
+                if (step_from_neutral && rel_cmd > st_over_cmd) st_over_cmd = rel_cmd;
                 if (fabs(err) > 0.1 * fabs(step_d)) {
                     st_in_since = -1.0;
                 } else {
@@ -334,7 +342,10 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         in.duty[1] = bd.enabled ? (double)bd.duty[1] : 0.0;
         sim_vehicle_step(&rc.veh, &in, dt);
     }
+    m->overshoot_cmd_pct = -1.0;
     if (sc == SIM_SC_LEAN && step_t >= 0.0) {
+        if (st_over_cmd > worst_over_cmd) worst_over_cmd = st_over_cmd;
+        m->overshoot_cmd_pct = worst_over_cmd;
         if (st_settle > worst_settle) worst_settle = st_settle;
         if (st_over > worst_over) worst_over = st_over;
         m->settle_s = worst_settle;

@@ -20,8 +20,10 @@
  *   the lean steps (error to the firmware's pitch set-point, which includes
  *   the speed-loop trim: settled = the first time from which the error
  *   stays within 10 % of the step for 0.5 s; overshoot = largest error
- *   beyond the set-point in the step's direction, in % of the step; worst
- *   of the four steps) and the push (time from the push until |pitch|
+ *   beyond the set-point in the step's direction, in % of the step;
+ *   overshoot_cmd the same beyond the commanded lean, for the two steps
+ *   out of neutral (on the way back the speed loop brakes by leaning back,
+ *   on purpose); worst of the steps) and the push (time from the push until |pitch|
  *   stays within 1 deg to the end); distance = |x_end -
  *   x_release| [m]; stop reason/state codes (ctl_supervisor.h).
  */
@@ -61,6 +63,7 @@ typedef struct sim_metrics {
     double max_pitch_deg;
     double settle_s;        /* -1 when not applicable; 1e9 when it never settled */
     double overshoot_pct;   /* -1 when not applicable */
+    double overshoot_cmd_pct; /* lean steps out of neutral: peak beyond the commanded lean, % of the step; -1 n/a */
     double ise;
     double distance_m;
     double max_speed;       /* m/s */
