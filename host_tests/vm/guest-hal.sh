@@ -14,5 +14,6 @@ done
 [ -n "$i2c" ] && run i2c $i2c 0x68 || { echo "FAIL no i2c-stub adapter"; rc=1; }
 run rt 500 1
 run rt 200 1 $GPIO_CHIP $GPIO_SIM
+run rt-nopriv 200 0.5
 run pwm /tmp/pwmroot
 exit $rc

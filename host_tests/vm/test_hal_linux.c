@@ -7,6 +7,7 @@
  *        test_hal_linux can-errors IFNAME
  *        test_hal_linux gpio /dev/gpiochipN SIM_SYSFS_DIR
  *        test_hal_linux rt RATE_HZ SECONDS [/dev/gpiochipN SIM_SYSFS_DIR]   (deadlines, or data-ready edges)
+ *        test_hal_linux rt-nopriv RATE_HZ SECONDS   (as uid 65534: SCHED_FIFO refused, loop still runs)
  *        test_hal_linux i2c /dev/i2c-N ADDR
  *        test_hal_linux pwm SCRATCH_DIR
  * Prints one line per check ("ok" / "FAIL") and figures; exit 0 = all passed.
@@ -278,6 +279,7 @@ static int rt_test(float rate, float seconds, const char *chip)
         CHECK(hal_linux_gpio_open(&g, &gc) == HAL_OK, "gpio open");
         cfg.drdy = &g;
         cfg.priority = 0; /* the driver thread must not be starved on one CPU */
+        cfg.drdy_timeout_us = 200000; /* the TCG VM stalls for tens of ms at times */
         drive_period_us = (long)(1e6f / rate);
         drive_run = 1;
         pthread_create(&th, NULL, drive_thread, NULL);
@@ -454,6 +456,30 @@ int main(int argc, char **argv)
     if (argc >= 4 && strcmp(argv[1], "rt") == 0) {
         if (argc >= 6) snprintf(simdir, sizeof simdir, "%s", argv[5]);
         return rt_test(strtof(argv[2], NULL), strtof(argv[3], NULL), argc >= 6 ? argv[4] : NULL);
+    }
+    if (argc >= 4 && strcmp(argv[1], "rt-nopriv") == 0) {
+        if (setresgid(65534, 65534, 65534) != 0 || setresuid(65534, 65534, 65534) != 0) {
+            perror("dropping privileges");
+            return 1;
+        }
+        hal_linux_rt_config_t cfg;
+        hal_linux_rt_t rt;
+        hal_clock_t clk;
+        hal_linux_rt_config_default(&cfg);
+        cfg.rate_hz = strtof(argv[2], NULL);
+        CHECK(hal_linux_rt_start(&rt, &cfg, &clk) == HAL_OK && rt.fifo_active == 0,
+              "unprivileged: SCHED_FIFO refused, falls back with a warning (fifo %u)", rt.fifo_active);
+        long n = (long)(cfg.rate_hz * strtof(argv[3], NULL));
+        uint32_t m, missed = 0;
+        double t0 = now_s();
+        for (long i = 0; i < n; i++) {
+            if (clk.wait_tick(clk.ctx, &m) != HAL_OK) { CHECK(0, "wait_tick failed"); break; }
+            missed += m;
+        }
+        double dt = now_s() - t0;
+        CHECK(dt > 0.9 * (double)(n + (long)missed) / (double)cfg.rate_hz && dt < 1.5 * (double)(n + (long)missed) / (double)cfg.rate_hz,
+              "loop still paced: %ld ticks + %u missed in %.3f s", n, missed, dt);
+        return failures ? 1 : 0;
     }
     if (argc >= 4 && strcmp(argv[1], "i2c") == 0) return i2c_test(argv[2], (unsigned)strtoul(argv[3], NULL, 0));
     if (argc >= 3 && strcmp(argv[1], "pwm") == 0) return pwm_test(argv[2]);
