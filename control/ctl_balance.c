@@ -1,6 +1,9 @@
 /* ctl_balance.c — see ctl_balance.h. */
 #include "ctl_balance.h"
 
+#include <stddef.h>
+#include <string.h>
+
 
 #define CTL_G 9.80665f /* m/s^2 */
 
@@ -14,55 +17,68 @@ static int in_range(float x, float lo, float hi)
     return ctl_finite(x) && x >= lo && x <= hi;
 }
 
+/* Linearised model of the default sim vehicle (85 kg body, COM 0.92 m
+ * above the axle, r = 0.24 m): pitch'' = 24.6 pitch - 0.143 tau.
+ * kp, kd place the pitch poles at ~10 rad/s, zeta ~0.8. */
+static const ctl_balance_settings_t k_default = {
+    .kp = 900.0f,
+    .kd = 115.0f,
+    .kff = 172.0f,
+    .speed_kp = 0.04f,
+    .speed_ki = 0.004f,
+    .trim_max = 0.12f,
+    .lean_max = 0.20f,
+    .yaw_kp = 20.0f,
+    .yaw_ki = 40.0f,
+    .yaw_rate_max = 2.0f,
+    .torque_per_duty = 60.0f,
+    .duty_max = 0.95f,
+    .slew_per_s = 40.0f,
+    .wheel_radius = 0.24f,
+    .mass_eff = 94.0f,
+    .body_j = 95.9f,
+    .body_ml = 78.0f,
+    .speed_leak_s = 10.0f,
+    .speed_max = 12.0f,
+    .speed_model = CTL_SPEED_FORCE,
+    .blend_s = 3.0f,
+    .slope_gain = 1.8f,
+    .slope_deadband = 0.15f,
+};
+
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
 {
-    /* Linearised model of the default sim vehicle (85 kg body, COM 0.92 m
-     * above the axle, r = 0.24 m): pitch'' = 24.6 pitch - 0.143 tau.
-     * kp, kd place the pitch poles at ~10 rad/s, zeta ~0.8. */
-    s->kp = 900.0f;
-    s->kd = 115.0f;
-    s->kff = 172.0f;
-    s->speed_kp = 0.04f;
-    s->speed_ki = 0.004f;
-    s->trim_max = 0.12f;
-    s->lean_max = 0.20f;
-    s->yaw_kp = 20.0f;
-    s->yaw_ki = 40.0f;
-    s->yaw_rate_max = 2.0f;
-    s->torque_per_duty = 60.0f;
-    s->duty_max = 0.95f;
-    s->slew_per_s = 40.0f;
-    s->wheel_radius = 0.24f;
-    s->mass_eff = 94.0f;
-    s->body_j = 95.9f;
-    s->body_ml = 78.0f;
-    s->speed_leak_s = 10.0f;
-    s->speed_max = 12.0f;
-    s->speed_model = CTL_SPEED_FORCE;
-    s->blend_s = 3.0f;
-    s->slope_gain = 1.8f;
-    s->slope_deadband = 0.15f;
+    *s = k_default;
 }
+
+/* Ranges of the float settings (table: smaller than a chain of checks). */
+#define R(f, lo, hi) {(uint8_t)offsetof(ctl_balance_settings_t, f), lo, hi}
+static const struct {
+    uint8_t off;
+    float lo, hi;
+} k_ranges[] = {
+    R(kp, 0.0f, 1e4f),          R(kd, 0.0f, 2e3f),           R(kff, 0.0f, 1e4f),
+    R(speed_kp, 0.0f, 1.0f),    R(speed_ki, 0.0f, 1.0f),     R(trim_max, 0.0f, 0.35f),
+    R(lean_max, 0.0f, 0.35f),   R(yaw_kp, 0.0f, 500.0f),     R(yaw_ki, 0.0f, 2000.0f),
+    R(yaw_rate_max, 0.0f, 6.0f), R(torque_per_duty, 0.01f, 1e4f), R(duty_max, 0.05f, 1.0f),
+    R(slew_per_s, 0.01f, 1e6f), R(wheel_radius, 0.02f, 1.0f), R(mass_eff, 0.1f, 1e4f),
+    R(body_j, 0.01f, 1e4f),     R(body_ml, 0.01f, 1e4f),     R(speed_leak_s, 0.01f, 1e4f),
+    R(speed_max, 0.1f, 100.0f), R(blend_s, 0.1f, 100.0f),    R(slope_gain, 0.0f, 100.0f),
+    R(slope_deadband, 0.0f, 10.0f),
+};
+#undef R
 
 int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
 {
-    if (!c || !s) {
+    if (!c || !s || !in_range(dt, 1.0f / 4000.0f, 1.0f / 20.0f) || s->speed_model > 3u) {
         return CTL_E_SETTINGS;
     }
-    if (!in_range(dt, 1.0f / 4000.0f, 1.0f / 20.0f) ||
-        !in_range(s->kp, 0.0f, 1e4f) || !in_range(s->kd, 0.0f, 2e3f) ||
-        !in_range(s->kff, 0.0f, 1e4f) || !in_range(s->speed_kp, 0.0f, 1.0f) ||
-        !in_range(s->speed_ki, 0.0f, 1.0f) || !in_range(s->trim_max, 0.0f, 0.35f) ||
-        !in_range(s->lean_max, 0.0f, 0.35f) || !in_range(s->yaw_kp, 0.0f, 500.0f) ||
-        !in_range(s->yaw_ki, 0.0f, 2000.0f) ||
-        !in_range(s->yaw_rate_max, 0.0f, 6.0f) ||
-        !in_range(s->torque_per_duty, 0.01f, 1e4f) || !in_range(s->duty_max, 0.05f, 1.0f) ||
-        !in_range(s->slew_per_s, 0.01f, 1e6f) || !in_range(s->wheel_radius, 0.02f, 1.0f) ||
-        !in_range(s->mass_eff, 0.1f, 1e4f) || !in_range(s->body_j, 0.01f, 1e4f) || s->speed_model > 3u ||
-        !in_range(s->slope_gain, 0.0f, 100.0f) || !in_range(s->slope_deadband, 0.0f, 10.0f) ||
-        !in_range(s->blend_s, 0.1f, 100.0f) || !in_range(s->body_ml, 0.01f, 1e4f) ||
-        !in_range(s->speed_leak_s, 0.01f, 1e4f) || !in_range(s->speed_max, 0.1f, 100.0f)) {
-        return CTL_E_SETTINGS;
+    for (unsigned i = 0; i < sizeof k_ranges / sizeof k_ranges[0]; i++) {
+        float v;
+        memcpy(&v, (const unsigned char *)s + k_ranges[i].off, sizeof v);
+        if (!in_range(v, k_ranges[i].lo, k_ranges[i].hi)) {
+            return CTL_E_SETTINGS;
+        }
     }
     c->s = *s;
     c->dt = dt;

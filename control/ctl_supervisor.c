@@ -2,6 +2,9 @@
 #include "ctl_supervisor.h"
 #include "ctl_balance.h" /* ctl_finite */
 
+#include <stddef.h>
+#include <string.h>
+
 static float absf(float x) { return x < 0.0f ? -x : x; }
 
 static int ok_range(float x, float lo, float hi)
@@ -16,38 +19,57 @@ static uint32_t steps_for(float t, float dt)
     return n < 1.0f ? 1u : (uint32_t)n;
 }
 
+static const ctl_sup_settings_t k_default = {
+    .tilt_pitch_limit = 0.35f, /* 20 deg */
+    .tilt_roll_limit = 0.52f,  /* 30 deg */
+    .tilt_time_s = 0.10f,
+    .arm_pitch_max = 0.087f,   /* 5 deg */
+    .arm_rate_max = 0.20f,
+    .arm_time_s = 0.50f,
+    .stale_time_s = 0.020f,
+    .fusion_time_s = 0.0f,     /* a fusion fault stops at once */
+    .deadline_miss_max = 3u,
+    .supply_min_v = 30.0f,
+    .supply_max_v = 60.0f,
+    .supply_time_s = 0.050f,
+    .sat_time_s = 0.50f,
+    .lift_acc_th = 2.0f,
+    .lift_time_s = 0.15f,
+    .lift_lp_s = 0.05f,
+};
+
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
 {
-    s->tilt_pitch_limit = 0.35f; /* 20 deg */
-    s->tilt_roll_limit = 0.52f;  /* 30 deg */
-    s->tilt_time_s = 0.10f;
-    s->arm_pitch_max = 0.087f;   /* 5 deg */
-    s->arm_rate_max = 0.20f;
-    s->arm_time_s = 0.50f;
-    s->stale_time_s = 0.020f;
-    s->fusion_time_s = 0.0f;     /* a fusion fault stops at once */
-    s->deadline_miss_max = 3u;
-    s->supply_min_v = 30.0f;
-    s->supply_max_v = 60.0f;
-    s->supply_time_s = 0.050f;
-    s->sat_time_s = 0.50f;
-    s->lift_acc_th = 2.0f;
-    s->lift_time_s = 0.15f;
-    s->lift_lp_s = 0.05f;
+    *s = k_default;
 }
+
+#define R(f, lo, hi) {(uint8_t)offsetof(ctl_sup_settings_t, f), lo, hi}
+static const struct {
+    uint8_t off;
+    float lo, hi;
+} k_ranges[] = {
+    R(tilt_pitch_limit, 0.05f, 1.2f), R(tilt_roll_limit, 0.05f, 1.2f), R(tilt_time_s, 0.0f, 2.0f),
+    R(arm_pitch_max, 0.0f, 0.5f),     R(arm_rate_max, 0.0f, 2.0f),     R(arm_time_s, 0.0f, 5.0f),
+    R(stale_time_s, 0.001f, 1.0f),    R(fusion_time_s, 0.0f, 1.0f),    R(supply_min_v, 0.0f, 1000.0f),
+    R(supply_max_v, 0.0f, 1000.0f),   R(supply_time_s, 0.0f, 2.0f),    R(sat_time_s, 0.01f, 10.0f),
+    R(lift_acc_th, 0.5f, 20.0f),      R(lift_time_s, 0.01f, 2.0f),     R(lift_lp_s, 0.0f, 1.0f),
+};
+#undef R
 
 int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
 {
-    if (!sup || !s || !ok_range(dt, 1.0f / 4000.0f, 1.0f / 20.0f) ||
-        !ok_range(s->tilt_pitch_limit, 0.05f, 1.2f) || !ok_range(s->tilt_roll_limit, 0.05f, 1.2f) ||
-        !ok_range(s->tilt_time_s, 0.0f, 2.0f) || !ok_range(s->arm_pitch_max, 0.0f, 0.5f) ||
-        !ok_range(s->arm_rate_max, 0.0f, 2.0f) || !ok_range(s->arm_time_s, 0.0f, 5.0f) ||
-        !ok_range(s->stale_time_s, 0.001f, 1.0f) || !ok_range(s->fusion_time_s, 0.0f, 1.0f) ||
-        s->deadline_miss_max < 1u || s->deadline_miss_max > 1000u ||
-        !ok_range(s->supply_min_v, 0.0f, 1000.0f) || !ok_range(s->supply_max_v, 0.0f, 1000.0f) ||
-        s->supply_max_v <= s->supply_min_v || !ok_range(s->supply_time_s, 0.0f, 2.0f) ||
-        !ok_range(s->sat_time_s, 0.01f, 10.0f) || !ok_range(s->lift_acc_th, 0.5f, 20.0f) ||
-        !ok_range(s->lift_time_s, 0.01f, 2.0f) || !ok_range(s->lift_lp_s, 0.0f, 1.0f)) {
+    if (!sup || !s || !ok_range(dt, 1.0f / 4000.0f, 1.0f / 20.0f) || s->deadline_miss_max < 1u ||
+        s->deadline_miss_max > 1000u) {
+        return -1;
+    }
+    for (unsigned i = 0; i < sizeof k_ranges / sizeof k_ranges[0]; i++) {
+        float v;
+        memcpy(&v, (const unsigned char *)s + k_ranges[i].off, sizeof v);
+        if (!ok_range(v, k_ranges[i].lo, k_ranges[i].hi)) {
+            return -1;
+        }
+    }
+    if (s->supply_max_v <= s->supply_min_v) {
         return -1;
     }
     sup->s = *s;
