@@ -12,7 +12,9 @@
  *     - outer speed loop: the set-point is sp = lean + trim with
  *       trim = -(speed_kp v + speed_ki integral(v)), clamped to trim_max with
  *       anti-windup (the integral is frozen while the trim or the output is
- *       saturated), so the vehicle does not run away.
+ *       saturated), so the vehicle does not run away. v is the momentum
+ *       speed (the model integral below, without the wheels' backward dip
+ *       when the body tips forward; the base speed for the BODY model).
  *     - speed estimate without wheel sensors (hal_motor has none), by
  *       speed_model:
  *       CTL_SPEED_FORCE (0, default): momentum of the whole vehicle,
@@ -26,8 +28,8 @@
  *       CTL_SPEED_BLEND (2): the FORCE model, corrected towards the
  *         BODY model by a second-order complementary filter with time
  *         constant blend_s, which also learns a constant external
- *         acceleration (a slope): fast motion from the force balance, no
- *         runaway on a slope, and the pitch estimate enters only slowly.
+ *         acceleration (a slope): fast motion from the force balance, a
+ *         slower roll down a slope, the pitch estimate entering slowly.
  *       CTL_SPEED_FORCE_SLOPE (3): FORCE, plus a constant external
  *         acceleration (slope) learnt from the BODY-FORCE speed difference
  *         beyond slope_deadband, with gain slope_gain: holds on a slope
@@ -42,7 +44,9 @@
  *     - steering: differential torque yaw_kp e + yaw_ki integral(e),
  *       e = yaw_rate_cmd - yaw_rate (the integral overcomes tyre scrub; it
  *       is frozen while the differential is limited by the balance headroom).
- *     - output: torque -> duty via torque_per_duty, saturation to duty_max
+ *     - output: torque -> duty via torque_per_duty (the duty is a torque
+ *       demand: current-mode motor drivers; a voltage-mode bridge would need
+ *       back-EMF compensation), saturation to duty_max
  *       (balance has priority over steering), slew limit slew_per_s.
  *     - any NaN/inf input, setting or result gives a zero output and the
  *       CTL_OUT_NONFINITE flag: a non-finite value never reaches a motor.
