@@ -418,9 +418,19 @@ static int setup(const fw_linux_opts_t *o)
         hal_linux_i2c_hal(&i2c, &i2c_bus);
         icm20948_config_t ic;
         icm20948_config_default(&ic);
+        /* Output data rate at least the step rate; paced by its data-ready
+         * pin, exactly the step rate (1125/(1+n) Hz). */
+        float want = o->rate_hz > 1125.0f ? 1125.0f : o->rate_hz;
+        ic.odr_hz = (uint16_t)ceilf(want);
         hal_status_t st = icm20948_init(&icm, &i2c_bus, &ic, &rt_clock);
         if (st != HAL_OK) {
             fprintf(stderr, "upright-linux: ICM-20948 on %s at 0x%02x: init failed (%d)\n", o->i2c_dev, o->i2c_addr, st);
+            return -1;
+        }
+        float odr = icm20948_odr_hz(&icm);
+        if (o->drdy >= 0 && fabsf(odr - o->rate_hz) > 0.001f * o->rate_hz) {
+            fprintf(stderr, "upright-linux: --drdy paces the loop at the IMU's %.2f Hz: use --rate %.2f "
+                            "(the ICM-20948 runs at 1125/(1+n) Hz)\n", (double)odr, (double)odr);
             return -1;
         }
         icm20948_bind_imu(&icm, &imu_if);
