@@ -27,8 +27,9 @@ static void usage(void)
 {
     fprintf(stderr,
             "usage: upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all] [--seed N]\n"
-            "                   [--csv-dir DIR] [--png DIR] [--list]\n"
-            "       upright-sim --bench [--steps N]\n");
+            "                   [--seeds N] [--speed-model 0..3] [--duration S] [--csv-dir DIR] [--png DIR]\n"
+            "                   [--list]\n"
+"       upright-sim --bench [--steps N]\n");
 }
 
 static int find_scenario(const char *s)

@@ -18,7 +18,7 @@ static const char *const k_what[SIM_SC_COUNT] = {
     "rider leans +5 deg (2.0 s), 0 (3.5 s), -5 deg (5.0 s), 0 (6.5 s)",
     "30 N*s push at the hips, 3.0 s",
     "5 deg slope from the start",
-    "rough ground: 11-24 Hz vertical vibration, bumps",
+    "rough ground: 11-24 Hz vertical vibration (~3 m/s^2) and a restless rider (10 N*m sway)",
     "NaN (3.0 s), inf (3.5 s), stuck 40 ms (4.0 s), dropout 10 ms (5.0 s), bus timeout (5.5 s)",
     "lifted level at 3.0 s (wheels in the air): must stop",
     "IMU outputs NaN for good from 3.0 s: must stop",

@@ -81,7 +81,11 @@ typedef struct sim_metrics {
 
 typedef struct sim_options {
     uint64_t seed;
-    const char *csv_path;   /* NULL: no CSV */
+    const char *csv_path;   /* NULL: no CSV. Columns, one row per step: t [s], pitch_true_deg,
+                             * pitch_est_deg (what the controller got), setpoint_deg, lean_deg,
+                             * duty_l, duty_r, state, reason (codes of ctl_supervisor.h), x [m],
+                             * v_true, v_est [m/s], motors (enabled), fused_deg (the fusion's
+                             * pitch), fusion_flags (FUSION_FLAG_*) */
     double duration_s;      /* 0: the scenario's own */
     double lean_deg;        /* lean step size (SIM_SC_LEAN) */
     double push_ns;         /* push impulse [N s] (SIM_SC_PUSH) */
