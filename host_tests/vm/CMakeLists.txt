@@ -14,6 +14,16 @@ set(VM_RUN ${CMAKE_CURRENT_SOURCE_DIR}/vm-run-test)
 set(VM_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
 
 # The Linux HAL backend, built here too (static) for the guest binaries.
+# Without libgpiod v2 the host build still configures; the vm label fails
+# with the reason instead.
+find_path(VM_GPIOD_H gpiod.h)
+find_library(VM_GPIOD_A NAMES libgpiod.a)
+if(NOT TARGET upright_hal_linux AND (NOT VM_GPIOD_H OR NOT VM_GPIOD_A))
+  message(WARNING "host_tests/vm: libgpiod-dev 2.x (static library) missing: vm tests cannot be built (run tools/setup-deps)")
+  add_test(NAME vm_prerequisites COMMAND sh -c "echo 'libgpiod-dev 2.x (libgpiod.a, gpiod.h) is missing: run tools/setup-deps'; exit 1")
+  set_tests_properties(vm_prerequisites PROPERTIES LABELS vm)
+  return()
+endif()
 if(NOT TARGET upright_hal_linux)
   set(UPRIGHT_LINUX_STATIC ON)
   add_subdirectory(${PROJECT_SOURCE_DIR}/hal/linux ${CMAKE_CURRENT_BINARY_DIR}/hal_linux)

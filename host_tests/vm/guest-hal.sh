@@ -15,5 +15,6 @@ done
 run rt 500 1
 run rt 200 1 $GPIO_CHIP $GPIO_SIM
 run rt-nopriv 200 0.5
+run wdog $GPIO_CHIP $GPIO_SIM
 run pwm /tmp/pwmroot
 exit $rc

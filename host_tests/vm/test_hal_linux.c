@@ -8,6 +8,7 @@
  *        test_hal_linux gpio /dev/gpiochipN SIM_SYSFS_DIR
  *        test_hal_linux rt RATE_HZ SECONDS [/dev/gpiochipN SIM_SYSFS_DIR]   (deadlines, or data-ready edges)
  *        test_hal_linux rt-nopriv RATE_HZ SECONDS   (as uid 65534: SCHED_FIFO refused, loop still runs)
+ *        test_hal_linux wdog /dev/gpiochipN SIM_SYSFS_DIR   (a stalled loop: watchdog forces the enable line low)
  *        test_hal_linux i2c /dev/i2c-N ADDR
  *        test_hal_linux pwm SCRATCH_DIR
  * Prints one line per check ("ok" / "FAIL") and figures; exit 0 = all passed.
@@ -25,6 +26,7 @@
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -318,6 +320,60 @@ static int rt_test(float rate, float seconds, const char *chip)
     return failures ? 1 : 0;
 }
 
+static void make_pwm_dir(const char *dir);
+static long readnum(const char *dir, int ch, const char *attr);
+
+/* ---- software watchdog ---------------------------------------------- */
+
+static int wdog_test(const char *chip, const char *pwmdir)
+{
+    hal_linux_gpio_config_t gc;
+    gpio_cfg(&gc, chip, 0);
+    make_pwm_dir(pwmdir);
+    pid_t pid = fork();
+    if (pid == 0) {
+        hal_linux_gpio_t g;
+        hal_gpio_t h;
+        hal_linux_wdog_t w;
+        hal_watchdog_t wd;
+        hal_linux_pwm_config_t pc;
+        hal_linux_pwm_t pw;
+        if (hal_linux_gpio_open(&g, &gc) != HAL_OK) _exit(10);
+        hal_linux_gpio_hal(&g, &h);
+        hal_linux_pwm_config_default(&pc);
+        pc.root = pwmdir;
+        pc.gate = &h;
+        if (hal_linux_pwm_open(&pw, &pc) != HAL_OK) _exit(14);
+        hal_motor_t m;
+        hal_linux_pwm_hal(&pw, &m);
+        const float d[2] = { 0.5f, -0.5f };
+        if (m.enable(m.ctx, 1) != HAL_OK || m.set(m.ctx, d) != HAL_OK) _exit(15);
+        hal_linux_wdog_hal(&w, &pw, &g, &wd);
+        if (wd.start(wd.ctx, 0) != HAL_E_PARAM) _exit(11);
+        if (wd.start(wd.ctx, 100) != HAL_OK) _exit(12);
+        for (int i = 0; i < 10; i++) { /* kicked: survives 0.5 s */
+            struct timespec ts = { 0, 50000000L };
+            nanosleep(&ts, NULL);
+            wd.kick(wd.ctx);
+        }
+        if (sim_read(0) != 1 || readnum(pwmdir, 0, "duty_cycle") != 25000 || readnum(pwmdir, 0, "enable") != 1) _exit(13);
+        for (;;) { /* the loop stalls: no more kicks */
+            pause();
+        }
+    }
+    double t0 = now_s();
+    int status = 0;
+    waitpid(pid, &status, 0);
+    double dt = now_s() - t0;
+    CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 3, "stalled loop ended by the watchdog (exit %d)",
+          WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+    CHECK(dt >= 0.55 && dt < 2.0, "after the last kick + 100 ms (%.3f s in all, 0.5 s of kicks)", dt);
+    CHECK(readnum(pwmdir, 0, "enable") == 0 && readnum(pwmdir, 3, "enable") == 0 && readnum(pwmdir, 0, "duty_cycle") == 0 &&
+          readnum(pwmdir, 3, "duty_cycle") == 0, "the handler forced every PWM channel to duty 0 and disabled "
+          "(the enable line's force-off is checked in the gpio test)");
+    return failures ? 1 : 0;
+}
+
 /* ---- I2C ------------------------------------------------------------- */
 
 static int i2c_test(const char *dev, unsigned addr)
@@ -377,7 +433,7 @@ static hal_status_t fake_gate_write(void *ctx, hal_gpio_line_t l, int v)
     return HAL_OK;
 }
 
-static int pwm_test(const char *dir)
+static void make_pwm_dir(const char *dir)
 {
     char p[600];
     snprintf(p, sizeof p, "%s/pwmchip0", dir);
@@ -393,6 +449,11 @@ static int pwm_test(const char *dir)
             mkfile(p, init[a]);
         }
     }
+}
+
+static int pwm_test(const char *dir)
+{
+    make_pwm_dir(dir);
     hal_linux_pwm_config_t cfg;
     hal_linux_pwm_t pw;
     hal_gpio_t gate = { .write = fake_gate_write };
@@ -456,6 +517,10 @@ int main(int argc, char **argv)
     if (argc >= 4 && strcmp(argv[1], "rt") == 0) {
         if (argc >= 6) snprintf(simdir, sizeof simdir, "%s", argv[5]);
         return rt_test(strtof(argv[2], NULL), strtof(argv[3], NULL), argc >= 6 ? argv[4] : NULL);
+    }
+    if (argc >= 4 && strcmp(argv[1], "wdog") == 0) {
+        snprintf(simdir, sizeof simdir, "%s", argv[3]);
+        return wdog_test(argv[2], "/tmp/pwmwd");
     }
     if (argc >= 4 && strcmp(argv[1], "rt-nopriv") == 0) {
         if (setresgid(65534, 65534, 65534) != 0 || setresuid(65534, 65534, 65534) != 0) {
