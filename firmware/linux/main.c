@@ -450,21 +450,6 @@ static int setup(const fw_linux_opts_t *o)
     hal_linux_wdog_hal(&wdog, o->sim ? NULL : &pwm, o->gpio_chip ? &gpio : NULL, &wdog_if);
     board.watchdog = &wdog_if;
 
-    fw_config_default(&cfg);
-    cfg.rate_hz = o->rate_hz;
-    if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms;
-    if (fw_app_init(&app, &cfg, &board) != 0) {
-        fprintf(stderr, "upright-linux: fw_app_init refused the configuration\n");
-        return -1;
-    }
-    for (int i = 0; i < o->n_params; i++) {
-        hal_status_t ps = fw_param_set(&app, o->param_id[i], o->param_val[i]);
-        if (ps != HAL_OK) {
-            fprintf(stderr, "upright-linux: --param %u=%g refused (%s)\n", o->param_id[i], (double)o->param_val[i],
-                    ps == HAL_E_PARAM ? "unknown id" : ps == HAL_E_RANGE ? "out of range" : "not settable now");
-            return -1;
-        }
-    }
     tlm_config_t tc;
     tlm_config_default(&tc);
     tc.base_id = o->can_base;
@@ -476,7 +461,6 @@ static int setup(const fw_linux_opts_t *o)
         fprintf(stderr, "upright-linux: telemetry configuration refused\n");
         return -1;
     }
-    fw_app_set_telemetry(&app, telemetry_hook, &tlm);
     if (o->log_path) {
         log_file = fopen(o->log_path, "w");
         if (log_file == NULL) {
@@ -501,6 +485,23 @@ static int setup(const fw_linux_opts_t *o)
         }
         pthread_attr_destroy(&at);
     }
+    /* Last: fw_app_init starts the watchdog, the loop must follow at once. */
+    fw_config_default(&cfg);
+    cfg.rate_hz = o->rate_hz;
+    if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms;
+    if (fw_app_init(&app, &cfg, &board) != 0) {
+        fprintf(stderr, "upright-linux: fw_app_init refused the configuration\n");
+        return -1;
+    }
+    for (int i = 0; i < o->n_params; i++) {
+        hal_status_t ps = fw_param_set(&app, o->param_id[i], o->param_val[i]);
+        if (ps != HAL_OK) {
+            fprintf(stderr, "upright-linux: --param %u=%g refused (%s)\n", o->param_id[i], (double)o->param_val[i],
+                    ps == HAL_E_PARAM ? "unknown id" : ps == HAL_E_RANGE ? "out of range" : "not settable now");
+            return -1;
+        }
+    }
+    fw_app_set_telemetry(&app, telemetry_hook, &tlm);
     return 0;
 }
 
@@ -579,6 +580,7 @@ int main(int argc, char **argv)
     printf("steps=%llu\nloop_s=%.3f\nwall_s=%.3f\n", (unsigned long long)steps, (double)steps / (double)o.rate_hz, wall);
     printf("overruns=%u\nrt_ticks=%u\nsched_fifo=%u\nmlockall=%u\n", s->overruns, rt.ticks, rt.fifo_active, rt.memory_locked);
     printf("step_ns_last=%u\nstep_ns_max=%u\n", s->step_cycles, s->step_cycles_max);
+    printf("watchdog_max_kick_gap_ms=%.3f\n", (double)wdog.max_gap_ns * 1e-6);
     printf("state=%s\nstop_reason=%s\nmotors_enabled=%u\n", ctl_sup_state_name(s->sup_state),
            ctl_sup_reason_name(s->stop_reason), s->motors_enabled);
     printf("tlm_rx_errors=%u\ntlm_rx_ignored=%u\n", ts->rx_errors, ts->rx_ignored);

@@ -198,6 +198,8 @@ typedef struct hal_linux_wdog {
     const hal_linux_gpio_t *gpio;  /* may be NULL */
     uint32_t timeout_ms;
     uint8_t started;
+    int64_t last_kick_ns;          /* CLOCK_MONOTONIC of the last kick (or start) */
+    int64_t max_gap_ns;            /* longest time between kicks seen */
 } hal_linux_wdog_t;
 
 void hal_linux_wdog_hal(hal_linux_wdog_t *w, const hal_linux_pwm_t *pwm, const hal_linux_gpio_t *gpio,

@@ -185,6 +185,7 @@ static hal_status_t wdog_start(void *ctx, uint32_t timeout_ms)
     w->timeout_ms = timeout_ms;
     wdog_active = w;
     w->started = 1;
+    w->last_kick_ns = hal_linux_monotonic_ns();
     wdog_arm(w);
     return HAL_OK;
 }
@@ -194,6 +195,11 @@ static void wdog_kick(void *ctx)
     hal_linux_wdog_t *w = ctx;
     if (w != NULL && w->started) {
         wdog_arm(w);
+        int64_t now = hal_linux_monotonic_ns();
+        if (now - w->last_kick_ns > w->max_gap_ns) {
+            w->max_gap_ns = now - w->last_kick_ns;
+        }
+        w->last_kick_ns = now;
     }
 }
 
