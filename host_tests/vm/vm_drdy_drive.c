@@ -99,13 +99,15 @@ int main(int argc, char **argv)
                 }
             }
         } else {
-            while (now_ns() < t + period - period / 10) {
+            /* Poll until shortly before the next edge; at least once, even
+             * when this process runs late (the VM stalls at times). */
+            do {
                 if (!value(fd_en)) {
                     off_edge = k;
                     off_ns = now_ns();
                     break;
                 }
-            }
+            } while (now_ns() < t + period - period / 10);
             if (off_edge < 0 && k > fault_edge + 10) break;
         }
     }
