@@ -84,7 +84,7 @@ static const setting_range_t k_ranges[] = {
     RANGE(acc_tau_s, 1, 0.0f, 100.0f),
     RANGE(mag_sigma, 1, 1e-4f, 10.0f),
     RANGE(mag_norm_tol, 1, 0.0f, 10.0f),
-    RANGE(mag_dip_tol, 1, 0.0f, FUSION_PI),
+    RANGE(mag_dip_tol, 1, 0.0f, 0.5f),
     RANGE(mag_declination, 1, -FUSION_PI, FUSION_PI),
     RANGE(rest_gyr_th, 1, 0.0f, 10.0f),
     RANGE(rest_acc_th, 1, 0.0f, 100.0f),
@@ -205,14 +205,26 @@ static float field_heading(const float me[3])
     return fusion_atan2f(-me[0], me[1]);
 }
 
-/* Learns the field reference: norm and the band of sin(dip) accepted. */
+/* sin and cos of |x| <= pi/2 by their Taylor polynomials (cold path:
+ * settings only; keeps the trigonometric library out of the image). */
+static void sincos_small(float x, float *sn, float *cs)
+{
+    float z = x * x;
+    *sn = x * (1.0f - z / 6.0f * (1.0f - z / 20.0f * (1.0f - z / 42.0f * (1.0f - z / 72.0f * (1.0f - z / 110.0f)))));
+    *cs = 1.0f - z / 2.0f * (1.0f - z / 12.0f * (1.0f - z / 30.0f * (1.0f - z / 56.0f * (1.0f - z / 90.0f))));
+}
+
+/* Learns the field reference: its norm and the band of sin(dip) accepted,
+ * sin(dip -+ tol) = sin(dip) cos(tol) -+ cos(dip) sin(tol). */
 static void set_mag_ref(fusion_t *f, const float me[3], float nm)
 {
-    float dip = fusion_asinf(-me[2] / nm);
-    float lo = dip - f->s.mag_dip_tol, hi = dip + f->s.mag_dip_tol;
+    float sd = -me[2] / nm, cd = fusion_sqrtf(me[0] * me[0] + me[1] * me[1]) / nm;
+    float st, ct;
+    sincos_small(f->s.mag_dip_tol, &st, &ct);
     f->mag_ref_norm = nm;
-    f->mag_dip_lo = lo <= -FUSION_PI_2 ? -2.0f : fusion_sinf(lo);
-    f->mag_dip_hi = hi >= FUSION_PI_2 ? 2.0f : fusion_sinf(hi);
+    /* an edge beyond +-90 deg of dip is no bound */
+    f->mag_dip_lo = (cd * ct + sd * st < 0.0f) ? -2.0f : sd * ct - cd * st;
+    f->mag_dip_hi = (cd * ct - sd * st < 0.0f) ? 2.0f : sd * ct + cd * st;
 }
 
 /* Attitude from averaged accelerometer (roll, pitch: eqs. 2-3 done right)
@@ -226,28 +238,50 @@ static void initialise(fusion_t *f, int still)
         a[i] = f->init_acc[i] / n;
         g[i] = f->init_gyr[i] / n;
     }
-    fusion_euler_t e = {0.0f, 0.0f, 0.0f};
-    e.roll = fusion_atan2f(a[1], a[2]);
-    e.pitch = fusion_atan2f(-a[0], fusion_sqrtf(a[1] * a[1] + a[2] * a[2]));
-    fusion_quat_from_euler(&e, f->q);
-    f->g_ref = norm3(a);
+    /* Roll and pitch: the shortest rotation taking the measured up
+     * direction to earth z (eqs. 2-3 done right, without their singularity). */
+    float na = norm3(a);
+    float u[3] = {a[0] / na, a[1] / na, a[2] / na};
+    f->q[0] = 1.0f + u[2];
+    f->q[1] = u[1];
+    f->q[2] = -u[0];
+    f->q[3] = 0.0f;
+    if (!(f->q[0] > 1e-6f)) { /* upside down: half a turn about x */
+        f->q[0] = 0.0f;
+        f->q[1] = 1.0f;
+        f->q[2] = 0.0f;
+    }
+    fusion_quat_normalise(f->q);
+    f->g_ref = na;
     if (!(f->g_ref > 5.0f && f->g_ref < 15.0f)) f->g_ref = 9.81f;
 
     float var_a[3] = {0.02f * 0.02f, 0.02f * 0.02f, 0.1f * 0.1f};
     f->mag_ref_norm = 0.0f;
     f->last_flags = 0u;
     if (s->use_mag && f->n_init_mag > 0u) {
-        /* Tilt-compensated heading: the field seen through roll and pitch
-         * alone, then yaw so that its horizontal part points North (eq. 5
-         * done right); the quaternion from the three angles (eq. 6). */
+        /* Heading: the field seen through roll and pitch only (eq. 5 with
+         * tilt compensation), turned about earth z so that its horizontal
+         * part points to magnetic North rotated by the declination. */
         float m[3], me[3], R[9];
         for (int i = 0; i < 3; i++) m[i] = f->init_mag[i] / (float)f->n_init_mag;
         fusion_quat_to_matrix(f->q, R);
         mat_vec(R, m, me);
-        float nm = norm3(me);
-        if (nm > 0.0f && me[0] * me[0] + me[1] * me[1] > 0.01f * nm * nm) {
-            e.yaw = fusion_wrap_pi(-s->mag_declination - field_heading(me));
-            fusion_quat_from_euler(&e, f->q);
+        float nm = norm3(me), nh = fusion_sqrtf(me[0] * me[0] + me[1] * me[1]);
+        if (nm > 0.0f && nh > 0.1f * nm) {
+            float sh, ch, tx, ty;
+            sincos_small(0.5f * s->mag_declination, &sh, &ch);
+            tx = 2.0f * sh * ch; /* target: magnetic North, (sin D, cos D) */
+            ty = ch * ch - sh * sh;
+            float hx = me[0] / nh, hy = me[1] / nh;
+            float c = hx * tx + hy * ty, sn = hx * ty - hy * tx;
+            float qz[4] = {1.0f + c, 0.0f, 0.0f, sn}, r[4];
+            if (!(qz[0] > 1e-6f)) {
+                qz[0] = 0.0f;
+                qz[3] = 1.0f;
+            }
+            fusion_quat_normalise(qz);
+            fusion_quat_mul(qz, f->q, r);
+            memcpy(f->q, r, sizeof r);
             set_mag_ref(f, me, nm);
         }
     } else {

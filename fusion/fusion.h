@@ -107,8 +107,9 @@ typedef struct fusion_settings {
     /* Magnetometer measurement */
     float mag_sigma;          /* heading noise [rad] */
     float mag_norm_tol;       /* reject when |m| deviates from the reference by this fraction */
-    float mag_dip_tol;        /* reject when the dip angle deviates by this [rad] */
-    float mag_declination;    /* magnetic declination added to heading [rad] (0: yaw to magnetic north) */
+    float mag_dip_tol;        /* reject when the dip angle deviates by this [rad], 0..0.5 */
+    float mag_declination;    /* magnetic declination, east positive [rad]: yaw is then to true
+                                 North (0: yaw to magnetic North) */
 
     /* Rest detection */
     float rest_gyr_th;        /* |w - lowpass(w)| threshold [rad/s] */

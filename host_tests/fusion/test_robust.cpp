@@ -210,6 +210,30 @@ int main()
         CHECK(!(fusion_flags(&g) & FUSION_FLAG_INITIALISING));
         CHECK(std::fabs(dy) < 1.0);
     }
+    // Declination (east positive): magnetic North 0.3 rad east of true
+    // North; yaw comes out against true North, at start and while running.
+    {
+        fusion_settings_t sd = s;
+        sd.mag_declination = 0.3f;
+        fusion_t g;
+        fusion_init(&g, &sd);
+        ImuSim sim6;
+        sim6.mag_e = Eigen::AngleAxisd(-0.3, Eigen::Vector3d::UnitZ()) * sim6.mag_e;
+        Eigen::Quaterniond qd = euler_q(0.1, 0.2, 1.0);
+        for (int i = 0; i < 300; i++) {
+            fusion_sample_t x = sim6.sample(i, qd, Eigen::Vector3d::Zero());
+            fusion_step(&g, &x);
+        }
+        fusion_euler_t e;
+        fusion_get_euler(&g, &e);
+        CHECK_NEAR(e.yaw, 1.0, 1.0 * M_PI / 180);
+        for (int i = 300; i < 3000; i++) {
+            fusion_sample_t x = sim6.sample(i, qd, Eigen::Vector3d::Zero());
+            fusion_step(&g, &x);
+        }
+        fusion_get_euler(&g, &e);
+        CHECK_NEAR(e.yaw, 1.0, 1.0 * M_PI / 180);
+    }
     // Deterministic: the same input gives the same bits.
     {
         fusion_t a, b;
