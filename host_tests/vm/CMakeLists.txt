@@ -42,6 +42,12 @@ add_executable(test_hal_linux test_hal_linux.c)
 target_link_libraries(test_hal_linux PRIVATE upright_hal_linux upright_warnings Threads::Threads)
 target_link_options(test_hal_linux PRIVATE -static)
 
+# Fixture: downloads/prepares the kernel once (cold cache: ~230 MB, ~20 s)
+# so that no single test's timeout pays for it; a warm cache costs ~0 s.
+add_test(NAME vm_kernel COMMAND sh -c "command -v qemu-system-x86_64 >/dev/null || { echo 'SKIP: qemu-system-x86_64 missing'; exit 77; }; exec ${PROJECT_SOURCE_DIR}/tools/vm/fetch-kernel")
+set_tests_properties(vm_kernel PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900
+  FIXTURES_SETUP upright_vm_kernel RESOURCE_LOCK upright_vm)
+
 function(upright_vm_test name guest)
   cmake_parse_arguments(V "" "TIMEOUT" "BINS;DATA" ${ARGN})
   if(NOT V_TIMEOUT)
@@ -57,7 +63,7 @@ function(upright_vm_test name guest)
   add_test(NAME ${name} COMMAND ${cmd})
   # One VM at a time: the machine has 2 cores shared by everyone.
   set_tests_properties(${name} PROPERTIES LABELS vm SKIP_RETURN_CODE 77
-    TIMEOUT ${V_TIMEOUT} RESOURCE_LOCK upright_vm)
+    TIMEOUT ${V_TIMEOUT} RESOURCE_LOCK upright_vm FIXTURES_REQUIRED upright_vm_kernel)
 endfunction()
 
 add_executable(vm_drdy_drive vm_drdy_drive.c)
