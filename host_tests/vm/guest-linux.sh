@@ -37,6 +37,10 @@ set_ok=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=110 ParamValue=0
 get=$(upright-canmon --encode UPR_ParamReq ParamOp=1 ParamId=110)
 set_bad=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=110 ParamValue=5)
 echo "cansend frames from the DBC: set $set_ok, get $get, out-of-range $set_bad"
+# The same frames worked out by hand from tools/upright.dbc (UPR_ParamReq 0x103:
+# ParamOp 0|4, Counter 4|4, ParamId 8|16, ParamValue 32|32 IEEE float, Intel).
+[ "$set_ok" = 103#026E0000CDCC4C3F ] && [ "$get" = 103#016E000000000000 ] && [ "$set_bad" = 103#026E00000000A040 ] \
+    && ok "encoder output = the DBC layout worked out by hand" || fail "encoder output differs from the DBC layout"
 t "cansend"
 cansend vcan0 "$set_ok"; sleep 0.1
 cansend vcan0 "$get"; sleep 0.1
@@ -45,7 +49,8 @@ cansend vcan0 "$set_bad"; sleep 0.1
 cangen vcan0 -I 100 -L 1 -D A5 -n 200 -g 0
 sleep 0.5
 grep -q "step .*STOPPED\|step .*FAULT" fw.err && fail "malformed frames stopped the vehicle" || ok "200 malformed stop frames did not stop it"
-cansend vcan0 "$(upright-canmon --encode UPR_CmdStop)"
+# Operator stop written by hand from the DBC: UPR_CmdStop 0x100, StopKey 0xA5, Counter 0.
+cansend vcan0 100#A500
 waitfor fw.err STOPPED 20 || fail "no stop after the operator stop command"
 kill -TERM $FW
 t "wait"
@@ -68,6 +73,7 @@ ref=$(kv fw.out tlm_refused)
 grep -qiE '109#[0-9A-F]26E0000' candump.log && ok "ParamResp: set ctl.duty_max=0.8 accepted" || fail "no OK answer to the set"
 grep -qiE '109#[0-9A-F]16E0000CDCC4C3F' candump.log && ok "ParamResp: get ctl.duty_max = 0.8 (0x3F4CCCCD)" || fail "get did not return 0.8"
 grep -qiE '109#[0-9A-F]26E0002' candump.log && ok "ParamResp: set 5 refused with status RANGE" || fail "out-of-range set not refused"
+grep -qiE '115#000100' candump.log && ok "candump: UPR_Heartbeat carries firmware 0.1.0 (bytes 00 01 00)" || fail "no heartbeat 0.1.0 in candump"
 grep -qiE '108#01' candump.log && ok "UPR_Error frames with reason wrong-length on the bus" || fail "no UPR_Error wrong-length frame"
 lost=$(sed -n 's/^canmon: frames=.* lost=\([0-9]*\) .*/\1/p' mon.out)
 [ "$lost" = 0 ] && ok "canmon: no lost frames (counter gaps)" || fail "canmon lost=$lost"
