@@ -216,11 +216,19 @@ hal_status_t hal_linux_gpio_wait_edge(hal_linux_gpio_t *g, uint32_t timeout_us, 
         return HAL_E_NODEV;
     }
     int64_t timeout_ns = (int64_t)timeout_us * 1000;
-    /* Bounded: one wait, then drain what is queued (at most 4 buffers). */
+    int64_t deadline = hal_linux_monotonic_ns() + timeout_ns;
+    int eintr = 0;
+    /* Bounded: one wait (retried on signals until the deadline), then
+     * drain what is queued (at most 4 buffers). */
     for (int round = 0; round < 4; round++) {
-        int r = gpiod_line_request_wait_edge_events(g->req, round == 0 ? timeout_ns : 0);
+        int64_t left = round == 0 ? deadline - hal_linux_monotonic_ns() : 0;
+        int r = gpiod_line_request_wait_edge_events(g->req, left > 0 ? left : 0);
+        if (r < 0 && errno == EINTR && round == 0 && ++eintr < 100) {
+            round--; /* a signal interrupted the wait: wait the rest */
+            continue;
+        }
         if (r < 0) {
-            return errno == EINTR ? (*n ? HAL_OK : HAL_E_AGAIN) : HAL_E_IO;
+            return errno == EINTR ? (*n ? HAL_OK : HAL_E_TIMEOUT) : HAL_E_IO;
         }
         if (r == 0) {
             break;
