@@ -49,6 +49,9 @@ cansend vcan0 "$set_bad"; sleep 0.1
 cangen vcan0 -I 100 -L 1 -D A5 -n 200 -g 0
 sleep 0.5
 grep -q "step .*STOPPED\|step .*FAULT" fw.err && fail "malformed frames stopped the vehicle" || ok "200 malformed stop frames did not stop it"
+# A controller error frame as a CAN driver reports bus-off (CAN_ERR_FLAG | CAN_ERR_BUSOFF).
+cansend vcan0 20000040#0000000000000000
+sleep 0.2
 # Operator stop written by hand from the DBC: UPR_CmdStop 0x100, StopKey 0xA5, Counter 0.
 cansend vcan0 100#A500
 waitfor fw.err STOPPED 20 || fail "no stop after the operator stop command"
@@ -73,6 +76,7 @@ ref=$(kv fw.out tlm_refused)
 grep -qiE '109#[0-9A-F]26E0000' candump.log && ok "ParamResp: set ctl.duty_max=0.8 accepted" || fail "no OK answer to the set"
 grep -qiE '109#[0-9A-F]16E0000CDCC4C3F' candump.log && ok "ParamResp: get ctl.duty_max = 0.8 (0x3F4CCCCD)" || fail "get did not return 0.8"
 grep -qiE '109#[0-9A-F]26E0002' candump.log && ok "ParamResp: set 5 refused with status RANGE" || fail "out-of-range set not refused"
+[ "$(kv fw.out can_bus_off)" = 1 ] && [ "$(kv fw.out can_error_frames)" -ge 1 ] && ok "bus-off error frame reported by the HAL (bus_off 1, error frames $(kv fw.out can_error_frames))" || fail "bus-off not reported"
 grep -qiE '115#000100' candump.log && ok "candump: UPR_Heartbeat carries firmware 0.1.0 (bytes 00 01 00)" || fail "no heartbeat 0.1.0 in candump"
 grep -qiE '108#01' candump.log && ok "UPR_Error frames with reason wrong-length on the bus" || fail "no UPR_Error wrong-length frame"
 lost=$(sed -n 's/^canmon: frames=.* lost=\([0-9]*\) .*/\1/p' mon.out)
