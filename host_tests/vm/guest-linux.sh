@@ -110,7 +110,20 @@ edges=$(kv drive.out edges); ticks=$(kv fw2.out rt_ticks)
 d=$((edges - ticks)); [ $d -lt 0 ] && d=$((-d))
 [ $d -le 1 ] && ok "one step per data-ready edge: $edges edges, $ticks ticks" || fail "edges $edges vs ticks $ticks"
 echo 0 > /dev/null; echo pull-down > $GPIO_SIM/sim_gpio2/pull
-echo "== 3. hardware mode against i2c-stub (no ICM-20948 behind it): refuses to start"
+echo "== 3. operator stop button (active-low input through libgpiod)"
+echo pull-up > $GPIO_SIM/sim_gpio3/pull   # released: line high
+upright-linux --sim --rate 200 --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --gpio-active-low stop $VMRT \
+    --duration 10 > fw3.out 2> fw3.err & FW=$!
+if waitfor fw3.err BALANCING 60; then
+    echo pull-down > $GPIO_SIM/sim_gpio3/pull   # pressed
+    waitfor fw3.err STOPPED 20
+fi
+kill -TERM $FW 2>/dev/null; wait $FW
+sed 's/^/  fw: /' fw3.err
+[ "$(kv fw3.out state)" = STOPPED ] && [ "$(kv fw3.out stop_reason)" = operator ] && ok "stop button pressed: STOPPED, reason operator" || fail "stop button: $(kv fw3.out state) $(kv fw3.out stop_reason)"
+[ "$(cat $GPIO_SIM/sim_gpio0/value)" = 0 ] && ok "motor enable line low" || fail "enable line high"
+
+echo "== 4. hardware mode against i2c-stub (no ICM-20948 behind it): refuses to start"
 i2c=""
 for d in /sys/class/i2c-dev/*; do grep -q 'SMBus stub' $d/device/name 2>/dev/null && i2c=/dev/$(basename $d); done
 upright-linux --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --i2c "$i2c" --i2c-addr 0x68 --pwm-root /tmp/nopwm \
