@@ -166,6 +166,8 @@ void fusion_reset(fusion_t *f)
     f->kf_count = 0;
     f->kf_dt = 0.0f;
     f->acc_dev = 0.0f;
+    f->mag_fresh = 0;
+    for (int i = 0; i < 6; i++) f->ex[i] = 0.0f;
     f->flags = FUSION_FLAG_INITIALISING;
     start_init_window(f);
 }
@@ -346,12 +348,12 @@ static void acc_update(fusion_t *f, float x[6], int rest)
     const float *v = f->acc_lp;
     float dn = f->acc_dev;
     if (!(dn < s->acc_reject)) {
-        f->flags |= FUSION_FLAG_ACC_REJECTED;
+        f->last_flags |= FUSION_FLAG_ACC_REJECTED;
         return;
     }
     float n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     if (!(n2 > 0.25f * f->g_ref * f->g_ref)) {
-        f->flags |= FUSION_FLAG_ACC_REJECTED;
+        f->last_flags |= FUSION_FLAG_ACC_REJECTED;
         return;
     }
     float inv = 1.0f / fusion_sqrtf(n2);
@@ -370,74 +372,94 @@ static void mag_update(fusion_t *f, const float R[9], const float mag[3], float 
     float n2 = me[0] * me[0] + me[1] * me[1] + me[2] * me[2];
     float h2 = me[0] * me[0] + me[1] * me[1];
     if (!(h2 > 0.01f * n2)) {
-        f->flags |= FUSION_FLAG_MAG_REJECTED;
+        f->last_flags |= FUSION_FLAG_MAG_REJECTED;
         return;
     }
     float nm = fusion_sqrtf(n2);
     if (!(f->mag_ref_norm > 0.0f)) {
         /* No reference yet (no field at initialisation): learn it now. */
         set_mag_ref(f, me, nm);
-        f->flags |= FUSION_FLAG_MAG_REJECTED;
+        f->last_flags |= FUSION_FLAG_MAG_REJECTED;
         return;
     }
     float rel = nm - f->mag_ref_norm;
     float tol = s->mag_norm_tol * f->mag_ref_norm;
     float sdip = -me[2] / nm;
     if (!(rel < tol && rel > -tol) || !(sdip > f->mag_dip_lo && sdip < f->mag_dip_hi)) {
-        f->flags |= FUSION_FLAG_MAG_REJECTED;
+        f->last_flags |= FUSION_FLAG_MAG_REJECTED;
         return;
     }
     float innov = fusion_wrap_pi(field_heading(me) + s->mag_declination);
     fusion_kf_update_no_tilt(&f->P, x, 2, -1.0f, innov, f->r_mag);
 }
 
-/* The Kalman filter's step, every kf_decimation samples: covariance time
- * update over the elapsed time T, drift model (eq. 18 with Ts = T), the
- * measurement updates, and the injection of the error estimate. */
-static void kf_step(fusion_t *f, const float R[9], const fusion_sample_t *x, int mag_ok, int rest)
+/* The Kalman filter's work, spread over the kf_decimation samples of one
+ * Kalman period so that every sample costs about the same. Four parts, part
+ * i done at phase floor(i N / 4) of the period (N = kf_decimation):
+ *   0 time update over the elapsed time T with the drift model (eq. 18 with
+ *     Ts = T);
+ *   1 accelerometer update;
+ *   2 magnetometer update (with the latest valid field sample);
+ *   3 at rest, the drift observation (one axis per period), then the
+ *     injection of the error estimate into the nominal state.
+ * The error state f->ex holds the pending corrections between the parts
+ * (sequential updates: each innovation is taken relative to it). */
+static void kf_phase(fusion_t *f, const float R[9], int rest)
 {
     const fusion_settings_t *s = &f->s;
-    float T = f->kf_dt;
-    float a[3], qb[3];
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        float tau = s->drift_tau_s[i];
-        a[i] = tau / (tau + T);
-        qb[i] = f->qb_rate * T;
-        f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * f->c_drift[i];
+    uint32_t n = s->kf_decimation, p = f->kf_count;
+    float *ex = f->ex;
+    if (p == 0u) {
+        float T = f->kf_dt;
+        float a[3], qb[3];
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) {
+            float tau = s->drift_tau_s[i];
+            a[i] = tau / (tau + T);
+            qb[i] = f->qb_rate * T;
+            f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * f->c_drift[i];
+        }
+        fusion_kf_predict(&f->P, R, T, a, f->qa_rate * T, qb);
+        f->kf_dt = 0.0f;
     }
-    fusion_kf_predict(&f->P, R, T, a, f->qa_rate * T, qb);
-
-    float ex[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-    acc_update(f, ex, rest);
-    if (mag_ok) {
-        mag_update(f, R, x->mag, ex);
-    } else {
-        f->flags |= FUSION_FLAG_MAG_REJECTED;
+    if (p == n / 4u) {
+        f->last_flags &= ~FUSION_FLAG_ACC_REJECTED;
+        acc_update(f, ex, rest);
+        f->acc_dev = 0.0f;
     }
-    if (rest) {
-        /* At rest the low-passed gyro is the drift: one axis per KF step. */
-        uint32_t ax = f->n_kf % 3u;
-        fusion_kf_update(&f->P, ex, (int)(3u + ax), 1.0f, f->rest_gyr[ax] - f->b[ax], f->r_rest);
+    if (p == (2u * n) / 4u) {
+        f->last_flags &= ~FUSION_FLAG_MAG_REJECTED;
+        if (f->mag_fresh) {
+            mag_update(f, R, f->mag_last, ex);
+            f->mag_fresh = 0;
+        } else {
+            f->last_flags |= FUSION_FLAG_MAG_REJECTED;
+        }
     }
-
-    /* Inject the error estimate into the nominal state; keep the low-passed
-     * specific force in the corrected earth frame. */
-    fusion_quat_apply_earth_rotation(f->q, ex);
-    float *v = f->acc_lp;
-    float c[3] = {ex[1] * v[2] - ex[2] * v[1], ex[2] * v[0] - ex[0] * v[2], ex[0] * v[1] - ex[1] * v[0]};
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        v[i] += c[i];
-        float b = f->b[i] + ex[3 + i];
-        if (b > s->drift_max) b = s->drift_max;
-        if (b < -s->drift_max) b = -s->drift_max;
-        f->b[i] = b;
+    if (p == (3u * n) / 4u) {
+        if (rest) {
+            /* At rest the low-passed gyro is the drift: one axis per period. */
+            uint32_t ax = f->n_kf % 3u;
+            fusion_kf_update(&f->P, ex, (int)(3u + ax), 1.0f, f->rest_gyr[ax] - f->b[ax], f->r_rest);
+        }
+        /* Inject; keep the low-passed specific force in the corrected frame. */
+        fusion_quat_apply_earth_rotation(f->q, ex);
+        float *v = f->acc_lp;
+        float c[3] = {ex[1] * v[2] - ex[2] * v[1], ex[2] * v[0] - ex[0] * v[2], ex[0] * v[1] - ex[1] * v[0]};
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) {
+            v[i] += c[i];
+            float b = f->b[i] + ex[3 + i];
+            if (b > s->drift_max) b = s->drift_max;
+            if (b < -s->drift_max) b = -s->drift_max;
+            f->b[i] = b;
+        }
+        FUSION_UNROLL
+        for (int i = 0; i < 6; i++) ex[i] = 0.0f;
+        if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 1e-12f, f->var_b_max);
+        f->n_kf++;
     }
-    if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 1e-12f, f->var_b_max);
-    f->n_kf++;
-    f->kf_dt = 0.0f;
-    f->kf_count = 0;
+    f->kf_count = (p + 1u >= n) ? 0u : p + 1u;
 }
 
 uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
@@ -552,17 +574,14 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
     if (dn < 0.0f) dn = -dn;
     if (dn > f->acc_dev) f->acc_dev = dn;
 
-    f->kf_dt += dt;
-    f->kf_count++;
-    if (f->kf_count >= s->kf_decimation) {
-        f->flags = fl;
-        kf_step(f, R, x, mag_ok, rest);
-        f->acc_dev = 0.0f;
-        f->last_flags = f->flags & (FUSION_FLAG_ACC_REJECTED | FUSION_FLAG_MAG_REJECTED);
-    } else {
-        f->flags = fl | f->last_flags;
-        if (!mag_ok) f->flags |= FUSION_FLAG_MAG_REJECTED;
+    if (mag_ok) {
+        memcpy(f->mag_last, x->mag, sizeof f->mag_last);
+        f->mag_fresh = 1;
     }
+    f->kf_dt += dt;
+    kf_phase(f, R, rest);
+    f->flags = fl | f->last_flags;
+    if (!mag_ok) f->flags |= FUSION_FLAG_MAG_REJECTED;
     if (rest) f->flags |= FUSION_FLAG_AT_REST;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) f->w[i] = x->gyr[i] - f->b[i];

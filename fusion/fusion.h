@@ -57,9 +57,9 @@ extern "C" {
 
 /* Status flags, returned by fusion_step() and fusion_flags(). */
 #define FUSION_FLAG_INITIALISING   (1u << 0) /* no attitude yet: waiting for a still period */
-/* ACC/MAG_REJECTED give the verdict of the latest Kalman step (it runs every
- * kf_decimation samples); MAG_REJECTED is also set at once for a sample
- * without a valid magnetometer reading and always in 6D. */
+/* ACC/MAG_REJECTED give the latest verdict of the Kalman filter's update of
+ * that sensor (once per kf_decimation samples); MAG_REJECTED is also set at
+ * once for a sample without a valid magnetometer reading, and always in 6D. */
 #define FUSION_FLAG_ACC_REJECTED   (1u << 1) /* accelerometer not used (acceleration too large) */
 #define FUSION_FLAG_MAG_REJECTED   (1u << 2) /* magnetometer not used (disturbed / missing / 6D) */
 #define FUSION_FLAG_SAMPLE_REJECTED (1u << 3) /* whole sample discarded (NaN, inf, over-range, time) */
@@ -118,7 +118,8 @@ typedef struct fusion_settings {
     float rest_bias_sigma;    /* noise of the at-rest drift observation [rad/s] */
 
     /* Kalman filter rate: the covariance update and the corrections run
-     * every kf_decimation samples (1..16); RK4 runs on every sample. */
+     * once every kf_decimation samples (1..16), their work spread over the
+     * samples of the period; RK4 runs on every sample. */
     uint8_t kf_decimation;
 
     /* Initialisation */
@@ -164,7 +165,10 @@ typedef struct fusion {
     float mag_dip_lo, mag_dip_hi; /* accepted band of sin(dip) */
     float r_acc, r_mag, r_rest, rest_gyr_th2, rest_acc_th2; /* squared settings */
     uint32_t last_flags;     /* accelerometer/magnetometer verdicts of the last Kalman step */
-    uint32_t n_kf, kf_count;
+    uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
+    float ex[6];             /* pending error-state corrections of this period */
+    float mag_last[3];       /* latest valid magnetometer sample */
+    uint8_t mag_fresh;       /* mag_last not yet used by an update */
     float init_acc[3], init_mag[3], init_gyr[3], init_acc0[3], init_gyr0[3];
     uint32_t t_prev_us;
     uint32_t flags;
