@@ -33,5 +33,6 @@ if(TARGET upright-canmon-static AND EXISTS ${PROJECT_SOURCE_DIR}/host_tests/vm/v
   add_test(NAME canmon_vm_burst
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm-canmon-burst $<TARGET_FILE:canmon_gen_log> $<TARGET_FILE:upright-canmon>
             $<TARGET_FILE:upright-canmon-static> ${CMAKE_CURRENT_BINARY_DIR}/work_vm_burst)
-  set_tests_properties(canmon_vm_burst PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 60 RESOURCE_LOCK upright_vm)
+  set_tests_properties(canmon_vm_burst PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 60 RESOURCE_LOCK upright_vm
+    FIXTURES_REQUIRED upright_vm_kernel)
 endif()
