@@ -51,12 +51,21 @@ void ctl_balance_settings_default(ctl_balance_settings_t *s)
     *s = k_default;
 }
 
+int ctl_ranges_ok(const void *s, const ctl_range_t *t, unsigned n)
+{
+    for (unsigned i = 0; i < n; i++) {
+        float v;
+        memcpy(&v, (const unsigned char *)s + t[i].off, sizeof v);
+        if (!in_range(v, t[i].lo, t[i].hi)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* Ranges of the float settings (table: smaller than a chain of checks). */
 #define R(f, lo, hi) {(uint8_t)offsetof(ctl_balance_settings_t, f), lo, hi}
-static const struct {
-    uint8_t off;
-    float lo, hi;
-} k_ranges[] = {
+static const ctl_range_t k_ranges[] = {
     R(kp, 0.0f, 1e4f),          R(kd, 0.0f, 2e3f),           R(kff, 0.0f, 1e4f),
     R(speed_kp, 0.0f, 1.0f),    R(speed_ki, 0.0f, 1.0f),     R(trim_max, 0.0f, 0.35f),
     R(lean_max, 0.0f, 0.35f),   R(yaw_kp, 0.0f, 500.0f),     R(yaw_ki, 0.0f, 2000.0f),
@@ -73,12 +82,8 @@ int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt
     if (!c || !s || !in_range(dt, 1.0f / 4000.0f, 1.0f / 20.0f) || s->speed_model > 3u) {
         return CTL_E_SETTINGS;
     }
-    for (unsigned i = 0; i < sizeof k_ranges / sizeof k_ranges[0]; i++) {
-        float v;
-        memcpy(&v, (const unsigned char *)s + k_ranges[i].off, sizeof v);
-        if (!in_range(v, k_ranges[i].lo, k_ranges[i].hi)) {
-            return CTL_E_SETTINGS;
-        }
+    if (!ctl_ranges_ok(s, k_ranges, (unsigned)(sizeof k_ranges / sizeof k_ranges[0]))) {
+        return CTL_E_SETTINGS;
     }
     c->s = *s;
     c->dt = dt;

@@ -157,6 +157,16 @@ static inline int ctl_finite(float x)
     return (v.u & 0x7F800000u) != 0x7F800000u;
 }
 
+/* Range of one float field of a settings struct (byte offset, bounds). */
+typedef struct ctl_range {
+    uint8_t off;
+    float lo, hi;
+} ctl_range_t;
+
+/* 1 when every listed float field of the struct at s is finite and inside
+ * its bounds (shared by the balance law's and the supervisor's settings). */
+int ctl_ranges_ok(const void *s, const ctl_range_t *t, unsigned n);
+
 #ifdef __cplusplus
 }
 #endif

@@ -44,10 +44,7 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s)
 }
 
 #define R(f, lo, hi) {(uint8_t)offsetof(ctl_sup_settings_t, f), lo, hi}
-static const struct {
-    uint8_t off;
-    float lo, hi;
-} k_ranges[] = {
+static const ctl_range_t k_ranges[] = {
     R(tilt_pitch_limit, 0.05f, 1.2f), R(tilt_roll_limit, 0.05f, 1.2f), R(tilt_time_s, 0.0f, 2.0f),
     R(arm_pitch_max, 0.0f, 0.5f),     R(arm_rate_max, 0.0f, 2.0f),     R(arm_time_s, 0.0f, 5.0f),
     R(stale_time_s, 0.001f, 1.0f),    R(fusion_time_s, 0.0f, 1.0f),    R(supply_min_v, 0.0f, 1000.0f),
@@ -62,12 +59,8 @@ int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
         s->deadline_miss_max > 1000u) {
         return -1;
     }
-    for (unsigned i = 0; i < sizeof k_ranges / sizeof k_ranges[0]; i++) {
-        float v;
-        memcpy(&v, (const unsigned char *)s + k_ranges[i].off, sizeof v);
-        if (!ok_range(v, k_ranges[i].lo, k_ranges[i].hi)) {
-            return -1;
-        }
+    if (!ctl_ranges_ok(s, k_ranges, (unsigned)(sizeof k_ranges / sizeof k_ranges[0]))) {
+        return -1;
     }
     if (s->supply_max_v <= s->supply_min_v) {
         return -1;
