@@ -12,9 +12,7 @@ float fusion_cov_get(const fusion_cov_t *P, int i, int j)
 
 void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3])
 {
-    FUSION_UNROLL
     for (int k = 0; k < 36; k++) P->p[k] = 0.0f;
-    FUSION_UNROLL
     for (int k = 0; k < 3; k++) {
         P_(k, k) = var_a[k];
         P_(3 + k, 3 + k) = var_b[k];
@@ -131,7 +129,6 @@ int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float 
  * semi-definite, unlike clipping one diagonal element. */
 static void scale_state(fusion_cov_t *P, int i, float f)
 {
-    FUSION_UNROLL
     for (int k = 0; k < 6; k++) {
         P_(i, k) *= f;
         P_(k, i) = P_(i, k);
