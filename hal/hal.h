@@ -14,6 +14,7 @@
 #include "hal_gpio.h"
 #include "hal_imu.h"
 #include "hal_motor.h"
+#include "hal_odometry.h"
 #include "hal_power.h"
 #include "hal_status.h"
 #include "hal_watchdog.h"
@@ -26,6 +27,7 @@ typedef struct hal_board {
     const hal_gpio_t *gpio;
     const hal_power_t *power;  /* may be NULL */
     const hal_can_t *can;      /* may be NULL */
+    const hal_odometry_t *odometry; /* wheel speed sensors; may be NULL (none) */
 } hal_board_t;
 
 #endif

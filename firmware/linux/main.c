@@ -405,6 +405,7 @@ static int setup(const fw_linux_opts_t *o)
     board.gpio = &gpio_if;
     board.can = canp;
     board.power = NULL;
+    board.odometry = NULL; /* no wheel sensors on this board (hal/linux has no driver) */
     if (o->sim) {
 #ifdef UPRIGHT_LINUX_SIM
         if (fw_linux_sim_init(&sim, o->rate_hz, o->seed, &rt_clock) != 0) return -1;

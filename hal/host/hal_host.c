@@ -447,5 +447,6 @@ hal_status_t hal_host_board(hal_host_t *h, uint32_t start_us, uint32_t period_us
     board->gpio = &h->gpio_ops;
     board->power = &h->power_ops;
     board->can = &h->can_ops;
+    board->odometry = NULL; /* no wheel sensors on the replay board */
     return HAL_OK;
 }

@@ -20,6 +20,8 @@
  *          TIMER_ABSTIME deadlines on CLOCK_MONOTONIC, or the data-ready edge;
  *          overrun counting. A software watchdog (POSIX timer) that forces
  *          the motor outputs off and ends the process when not kicked.
+ *   Wheel odometry (hal_odometry.h): no driver yet; hal_board_t.odometry
+ *          stays NULL (the firmware then uses its speed model).
  *
  * Units: time in microseconds (hal clock, wrapping uint32) and nanoseconds
  * (PWM period, edge timestamps); hal_clock_t.cycles counts nanoseconds of

@@ -37,6 +37,7 @@ hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_
     b->watchdog = &stm32_hal_watchdog;
     b->power = 0;
     b->imu = 0;
+    b->odometry = 0;                     /* no hall-capture driver yet: not present */
 #if !UPRIGHT_EMU
     if (stm32_power_init() == HAL_OK) b->power = &stm32_hal_power;
 #endif
