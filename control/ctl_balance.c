@@ -6,6 +6,8 @@
 
 
 #define CTL_G 9.80665f /* m/s^2 */
+#define CTL_LEAN_HOLD 0.002f /* rad: |operator lean| beyond which the position integral is held */
+#define CTL_HOLD_SPEED 0.2f  /* m/s: |speed| beyond which the position integral is held */
 
 static float clampf(float x, float lo, float hi)
 {
@@ -44,6 +46,8 @@ static const ctl_balance_settings_t k_default = {
     .blend_s = 3.0f,
     .slope_gain = 1.8f,
     .slope_deadband = 0.15f,
+    .wheel_speed_ki = 0.02f,
+    .wheel_blend_s = 0.3f,
 };
 
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
@@ -73,7 +77,8 @@ static const ctl_range_t k_ranges[] = {
     R(slew_per_s, 0.01f, 1e6f), R(wheel_radius, 0.02f, 1.0f), R(mass_eff, 0.1f, 1e4f),
     R(body_j, 0.01f, 1e4f),     R(body_ml, 0.01f, 1e4f),     R(speed_leak_s, 0.01f, 1e4f),
     R(speed_max, 0.1f, 100.0f), R(blend_s, 0.1f, 100.0f),    R(slope_gain, 0.0f, 100.0f),
-    R(slope_deadband, 0.0f, 10.0f),
+    R(slope_deadband, 0.0f, 10.0f), R(wheel_speed_ki, 0.0f, 1.0f),
+    R(wheel_blend_s, 0.02f, 10.0f),
 };
 #undef R
 
@@ -94,6 +99,17 @@ int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt
     c->inv_r_meff = 1.0f / (s->wheel_radius * s->mass_eff);
     c->k_b1 = 2.0f / s->blend_s;
     c->k_b2 = 1.0f / (s->blend_s * s->blend_s);
+    c->k_w1 = 2.0f / s->wheel_blend_s;
+    c->k_w2 = 1.0f / (s->wheel_blend_s * s->wheel_blend_s);
+    /* Set-point that holds the vehicle against an external acceleration a
+     * (slope, steady push), from the steady state of the PD law and the
+     * body's balance (tau = kp (p - sp) + kff sp, body_ml g p = tau, tau =
+     * -mass_eff r a): sp = -k_ext a. 0 when kp <= kff (no such steady state). */
+    c->k_ext = 0.0f;
+    if (s->kp > s->kff) {
+        float k = s->wheel_radius * s->mass_eff * (s->kp / (s->body_ml * CTL_G) - 1.0f) / (s->kp - s->kff);
+        c->k_ext = k > 0.0f ? k : 0.0f;
+    }
     c->inv_tpd = 1.0f / s->torque_per_duty;
     c->slew_step = s->slew_per_s * dt;
     ctl_balance_reset(c);
@@ -109,10 +125,12 @@ int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s)
     tmp.vint = c->vint;
     tmp.vint_b = c->vint_b;
     tmp.acc_ext = c->acc_ext;
+    tmp.acc_ff = c->acc_ff;
     tmp.speed_int = c->speed_int;
     tmp.yaw_int = c->yaw_int;
     tmp.duty_prev[0] = c->duty_prev[0];
     tmp.duty_prev[1] = c->duty_prev[1];
+    tmp.measured = c->measured;
     *c = tmp;
     return CTL_OK;
 }
@@ -122,10 +140,12 @@ void ctl_balance_reset(ctl_balance_t *c)
     c->vint = 0.0f;
     c->vint_b = 0.0f;
     c->acc_ext = 0.0f;
+    c->acc_ff = 0.0f;
     c->speed_int = 0.0f;
     c->yaw_int = 0.0f;
     c->duty_prev[0] = 0.0f;
     c->duty_prev[1] = 0.0f;
+    c->measured = 0;
 }
 
 static float slew(float target, float prev, float step, uint32_t *flags)
@@ -152,18 +172,49 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         goto nonfinite;
     }
 
-    /* Speed from the model (before this step's torque). */
-    float v = c->vint - (s->speed_model == CTL_SPEED_BODY ? c->j_over_ml : c->ml_over_meff) * in->pitch_rate;
-    v = clampf(v, -s->speed_max, s->speed_max);
+    /* Measured wheel speed when valid (a non-finite one is not valid). */
+    uint32_t meas = in->wheel_valid == 1u && ctl_finite(in->wheel_rate[0]) && ctl_finite(in->wheel_rate[1]);
+    float v, vl, ki;
+    float e_meas = 0.0f;
+    if (meas) {
+        /* wheel-centre speed: wheel relative to the frame + the frame's rotation;
+         * the momentum speed the FORCE model integrates */
+        float vm = s->wheel_radius * (0.5f * (in->wheel_rate[0] + in->wheel_rate[1]) + in->pitch_rate);
+        float vlm = clampf(vm + c->ml_over_meff * in->pitch_rate, -s->speed_max, s->speed_max);
+        if (!c->measured) {
+            c->vint = vlm; /* the observer starts from the measurement */
+        }
+        e_meas = vlm - c->vint;
+        vl = clampf(c->vint, -s->speed_max, s->speed_max);
+        v = clampf(c->vint - c->ml_over_meff * in->pitch_rate, -s->speed_max, s->speed_max);
+        ki = s->wheel_speed_ki;
+    } else {
+        /* Speed from the model (before this step's torque). */
+        v = c->vint - (s->speed_model == CTL_SPEED_BODY ? c->j_over_ml : c->ml_over_meff) * in->pitch_rate;
+        v = clampf(v, -s->speed_max, s->speed_max);
+        /* The loop regulates the momentum speed (vint: the mass-weighted speed
+         * of wheels and body, without the backward dip of the wheels when the
+         * body tips forward), except for the BODY model which has none. */
+        vl = s->speed_model == CTL_SPEED_BODY ? v : clampf(c->vint, -s->speed_max, s->speed_max);
+        ki = s->speed_ki;
+    }
+    if (meas != c->measured) {
+        /* bumpless switch: the integral term keeps its value */
+        float ki_old = meas ? s->speed_ki : s->wheel_speed_ki;
+        c->speed_int = ki > 0.0f ? c->speed_int * (ki_old / ki) : 0.0f;
+        c->measured = meas;
+    }
 
     /* Outer speed loop -> set-point trim, with conditional integration. */
     float lean = clampf(in->lean_cmd, -s->lean_max, s->lean_max);
-    /* The loop regulates the momentum speed (vint: the mass-weighted speed
-     * of wheels and body, without the backward dip of the wheels when the
-     * body tips forward), except for the BODY model which has none. */
-    float vl = s->speed_model == CTL_SPEED_BODY ? v : clampf(c->vint, -s->speed_max, s->speed_max);
-    float int_new = c->speed_int + vl * c->dt;
-    float trim = -(s->speed_kp * vl + s->speed_ki * int_new);
+    /* With measured speed the integral is position: it only counts while
+     * the vehicle is parked (no operator lean, slow); riding it is held (a
+     * lean asks for motion, not for the old position). */
+    int hold = !meas || (lean <= CTL_LEAN_HOLD && lean >= -CTL_LEAN_HOLD && vl <= CTL_HOLD_SPEED &&
+                         vl >= -CTL_HOLD_SPEED);
+    float int_new = hold ? c->speed_int + vl * c->dt : c->speed_int;
+    float trim = -(s->speed_kp * vl + ki * int_new);
+    trim -= c->k_ext * c->acc_ff; /* the lean that cancels the learnt external acceleration */
     int trim_sat = 0;
     if (trim > s->trim_max) {
         trim = s->trim_max;
@@ -213,7 +264,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     /* Last-stage check: nothing non-finite leaves this function. */
     if (!ctl_finite(dl) || !ctl_finite(dr) || !ctl_finite(tau) || !ctl_finite(v) ||
         !ctl_finite(c->speed_int) || !ctl_finite(c->yaw_int) || !ctl_finite(c->vint) || !ctl_finite(c->vint_b) ||
-        !ctl_finite(c->acc_ext)) {
+        !ctl_finite(c->acc_ext) || !ctl_finite(c->acc_ff)) {
         goto nonfinite;
     }
 
@@ -221,10 +272,21 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     float tau_applied = (dl + dr) * s->torque_per_duty;
     float acc_body = CTL_G * in->pitch - tau_applied * c->inv_ml;
     float acc_force = tau_applied * c->inv_r_meff;
-    if (s->speed_model == CTL_SPEED_BODY) {
+    if (meas) {
+        /* observer: FORCE model + external acceleration, corrected by the
+         * measured momentum speed (second order, time constant wheel_blend_s) */
+        flags |= CTL_OUT_MEASURED;
+        c->vint = c->vint + (acc_force + c->acc_ext + c->k_w1 * e_meas) * c->dt;
+        c->acc_ext = clampf(c->acc_ext + c->k_w2 * e_meas * c->dt, -3.0f, 3.0f);
+        c->acc_ff = c->acc_ext;
+        /* the BODY integral follows (bumpless fallback to BODY/BLEND/FORCE_SLOPE) */
+        c->vint_b = c->vint + (c->j_over_ml - c->ml_over_meff) * in->pitch_rate;
+    } else if (s->speed_model == CTL_SPEED_BODY) {
         c->vint = c->vint * c->k_leak + acc_body * c->dt;
     } else if (s->speed_model == CTL_SPEED_FORCE) {
-        c->vint = c->vint * c->k_leak + acc_force * c->dt;
+        /* after a measured stretch: the learnt external acceleration fades
+         * with the leak (in the model and in the feed-forward) */
+        c->vint = c->vint * c->k_leak + (acc_force + c->acc_ff) * c->dt;
     } else if (s->speed_model == CTL_SPEED_FORCE_SLOPE) {
         /* FORCE + slope: the BODY/FORCE speed difference, beyond a deadband,
          * teaches a constant external acceleration. */
@@ -243,6 +305,9 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
     }
 
+    if (!meas) {
+        c->acc_ff *= c->k_leak;
+    }
     c->duty_prev[0] = dl;
     c->duty_prev[1] = dr;
     out->duty[0] = dl;
@@ -250,6 +315,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     out->torque = tau;
     out->pitch_setpoint = sp;
     out->speed_est = v;
+    out->speed_source = meas ? CTL_SPEED_WHEELS : s->speed_model;
     out->flags = flags;
     return flags;
 
@@ -260,6 +326,7 @@ nonfinite:
     out->torque = 0.0f;
     out->pitch_setpoint = 0.0f;
     out->speed_est = 0.0f;
+    out->speed_source = s->speed_model;
     out->flags = CTL_OUT_NONFINITE;
     return CTL_OUT_NONFINITE;
 }

@@ -15,8 +15,8 @@
  *       saturated), so the vehicle does not run away. v is the momentum
  *       speed (the model integral below, without the wheels' backward dip
  *       when the body tips forward; the base speed for the BODY model).
- *     - speed estimate without wheel sensors (hal_motor has none), by
- *       speed_model:
+ *     - speed estimate without wheel sensors (no hal_board_t.odometry, or
+ *       its reading refused: in->wheel_valid 0), by speed_model:
  *       CTL_SPEED_FORCE (0, default): momentum of the whole vehicle,
  *         mass_eff v + body_ml pitch_rate = integral of tau / r dt,
  *         independent of the pitch estimate; blind to external forces (a
@@ -37,10 +37,38 @@
  *         offset beyond the deadband is learnt as a slope too.
  *       In the closed-loop sim FORCE gives the fused pitch the least
  *       influence (BODY/BLEND feed a pitch-estimate offset back into the
- *       speed loop); but FORCE rolls down a slope. A wheel-speed input in
- *       hal_motor would remove the trade-off.
+ *       speed loop); but FORCE rolls down a slope.
  *       The BODY integral leaks with speed_leak_s (the FORCE one too, when
  *       used alone).
+ *     - measured speed (CTL_SPEED_WHEELS, reported in out->speed_source
+ *       and by CTL_OUT_MEASURED): used automatically, whatever speed_model
+ *       says, in every step where in->wheel_valid is 1 and both wheel
+ *       rates are finite (hall sensors / encoders, hal_odometry.h).
+ *       Sign convention: wheel_rate is the wheel's speed RELATIVE TO THE
+ *       FRAME (+ = forward), so the wheel-centre ground speed is
+ *         v = wheel_radius * (mean(wheel_rate) + pitch_rate)
+ *       (the frame's own rotation added back; sim model: wrel = xd/r -
+ *       theta', independent of the IMU height). The measured momentum
+ *       speed v + (body_ml / mass_eff) pitch_rate (what the FORCE model
+ *       integrates) corrects the FORCE model in a second-order observer
+ *       with time constant wheel_blend_s, which also learns the external
+ *       acceleration a (slope, steady push): the hall speed's lag and
+ *       quantisation are filtered, fast motion still comes from the force
+ *       balance. The speed loop then uses the observer's momentum speed,
+ *       plus:
+ *         * a set-point feed-forward -k_ext a, k_ext = r mass_eff
+ *           (kp / (body_ml g) - 1) / (kp - kff) (the steady state of the
+ *           PD law and the body balance): holds on a slope at once;
+ *         * position hold: the integral of a measured speed is distance,
+ *           with gain wheel_speed_ki instead of speed_ki; it only counts
+ *           while the vehicle is parked (|lean| <= 0.002 rad and |speed|
+ *           <= 0.2 m/s), and is held while riding, so a ride does not
+ *           pull the vehicle back to where it started.
+ *       While measured the model integrators follow the observer, and the
+ *       speed integral is rescaled by the ratio of the integral gains at
+ *       each switch: a fallback to speed_model (wheel_valid 0) is bumpless;
+ *       after it the learnt external acceleration fades with speed_leak_s
+ *       (in the feed-forward, and in the FORCE model, which it enters).
  *     - steering: differential torque yaw_kp e + yaw_ki integral(e),
  *       e = yaw_rate_cmd - yaw_rate (the integral overcomes tyre scrub; it
  *       is frozen while the differential is limited by the balance headroom).
@@ -72,6 +100,7 @@ extern "C" {
 #define CTL_OUT_TRIM_LIMIT (1u << 1) /* the speed-loop trim is at trim_max */
 #define CTL_OUT_NONFINITE  (1u << 2) /* a non-finite value was seen: output forced to 0 */
 #define CTL_OUT_SLEW       (1u << 3) /* the slew limit acted on a wheel */
+#define CTL_OUT_MEASURED   (1u << 4) /* the speed came from the wheel sensors (CTL_SPEED_WHEELS) */
 
 typedef struct ctl_balance_settings {
     float kp;              /* N*m/rad (total axle torque), 0..1e4 */
@@ -97,12 +126,15 @@ typedef struct ctl_balance_settings {
     float blend_s;         /* s, BLEND time constant, 0.1..100 */
     float slope_gain;      /* 1/s^2, FORCE_SLOPE learning gain, 0..100 */
     float slope_deadband;  /* m/s, FORCE_SLOPE deadband on the BODY-FORCE speed difference, 0..10 */
+    float wheel_speed_ki;  /* rad per m: integral (position-hold) gain with measured wheel speed, 0..1 */
+    float wheel_blend_s;   /* s, time constant of the wheel-speed observer, 0.02..10 */
 } ctl_balance_settings_t;
 
 #define CTL_SPEED_FORCE 0u
 #define CTL_SPEED_BODY 1u
 #define CTL_SPEED_BLEND 2u
 #define CTL_SPEED_FORCE_SLOPE 3u
+#define CTL_SPEED_WHEELS 4u /* measured (in->wheel_valid): never a speed_model setting, only a speed_source */
 
 typedef struct ctl_balance_input {
     float pitch;        /* rad, + = leaning forward */
@@ -110,13 +142,16 @@ typedef struct ctl_balance_input {
     float yaw_rate;     /* rad/s, + = counter-clockwise seen from above */
     float lean_cmd;     /* operator lean added to the set-point, rad */
     float yaw_rate_cmd; /* rad/s */
+    float wheel_rate[2]; /* left, right wheel speed relative to the frame, rad/s, + = forward */
+    uint32_t wheel_valid; /* 1: wheel_rate is a fresh, plausible measurement; 0: use speed_model */
 } ctl_balance_input_t;
 
 typedef struct ctl_balance_output {
     float duty[2];        /* left, right: -duty_max..duty_max */
     float torque;         /* total axle torque demanded (before saturation), N*m */
     float pitch_setpoint; /* rad */
-    float speed_est;      /* m/s */
+    float speed_est;      /* m/s: wheel-centre ground speed (measured or model) */
+    uint32_t speed_source; /* CTL_SPEED_WHEELS when measured, else speed_model */
     uint32_t flags;       /* CTL_OUT_* */
 } ctl_balance_output_t;
 
@@ -127,9 +162,13 @@ typedef struct ctl_balance {
     float vint_b;        /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
     float acc_ext;       /* BLEND, FORCE_SLOPE: learnt external acceleration (slope), m/s^2 */
     float k_b1, k_b2;    /* BLEND gains 2/blend_s, 1/blend_s^2 */
+    float k_w1, k_w2;    /* wheel-speed observer gains 2/wheel_blend_s, 1/wheel_blend_s^2 */
+    float acc_ff;        /* external acceleration of the feed-forward: acc_ext while measured, then fading, m/s^2 */
+    float k_ext;         /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
     float speed_int;     /* integral of the speed, m */
     float yaw_int;       /* integral of the yaw-rate error, rad */
     float duty_prev[2];
+    uint32_t measured;   /* 1: the last step used the measured wheel speed */
     float k_leak;        /* 1 - dt / speed_leak_s */
     float inv_ml, j_over_ml, ml_over_meff, inv_r_meff, inv_tpd, slew_step;
 } ctl_balance_t;

@@ -304,7 +304,7 @@ hal_status_t fw_app_step(fw_app_t *app)
             ctl_balance_reset(&app->ctl);
         }
         ctl_balance_input_t ci = {app->pitch, app->pitch_rate, app->yaw_rate, app->lean_cmd,
-                                  app->yaw_rate_cmd};
+                                  app->yaw_rate_cmd, {0.0f, 0.0f}, 0u};
         ctl_balance_output_t co;
         app->ctl_flags = ctl_balance_step(&app->ctl, &ci, &co);
         sn->pitch_setpoint = co.pitch_setpoint;

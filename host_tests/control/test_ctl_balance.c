@@ -9,7 +9,7 @@ static const float DT = 0.002f;
 
 static ctl_balance_input_t inp(float pitch, float rate)
 {
-    ctl_balance_input_t in = {pitch, rate, 0.0f, 0.0f, 0.0f};
+    ctl_balance_input_t in = {pitch, rate, 0.0f, 0.0f, 0.0f, {0.0f, 0.0f}, 0u};
     return in;
 }
 
@@ -211,6 +211,140 @@ static void test_nonfinite(void)
     CHECK(!ctl_finite(NAN) && !ctl_finite(INFINITY) && ctl_finite(0.0f) && ctl_finite(-3e38f));
 }
 
+/* Measured input for a wheel-centre speed v [m/s] (pitch rate pr). */
+static ctl_balance_input_t meas_in(const ctl_balance_settings_t *s, float pitch, float pr, float v)
+{
+    ctl_balance_input_t in = inp(pitch, pr);
+    float w = v / s->wheel_radius - pr; /* the sensor sees the wheel relative to the frame */
+    in.wheel_rate[0] = w;
+    in.wheel_rate[1] = w;
+    in.wheel_valid = 1u;
+    return in;
+}
+
+/* Measured wheel speed (CTL_SPEED_WHEELS): formula and sign, observer,
+ * learnt external acceleration and its feed-forward, parked-only position
+ * hold, fallback to the model (bumpless), non-finite wheel rates. */
+static void test_wheel_speed(void)
+{
+    ctl_balance_settings_t s;
+    ctl_balance_t c;
+    ctl_balance_output_t o;
+    ctl_balance_settings_default(&s);
+    CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+
+    /* v = r (mean wheel rate + pitch rate); the wheels differ (a turn) */
+    ctl_balance_input_t in = inp(0.0f, 0.3f);
+    in.wheel_rate[0] = 1.0f;
+    in.wheel_rate[1] = 3.0f;
+    in.wheel_valid = 1u;
+    uint32_t f = ctl_balance_step(&c, &in, &o);
+    float v = s.wheel_radius * (2.0f + 0.3f);
+    CHECK_MSG(fabsf(o.speed_est - v) < 1e-5f, "speed %g expect %g", (double)o.speed_est, (double)v);
+    CHECK((f & CTL_OUT_MEASURED) && o.speed_source == CTL_SPEED_WHEELS);
+    /* first step: trim from the measured momentum speed, no feed-forward yet,
+     * no position integral (faster than parked) */
+    float vl = v + s.body_ml / s.mass_eff * 0.3f;
+    float sp = -(s.speed_kp * vl);
+    CHECK(c.speed_int == 0.0f);
+    CHECK_MSG(fabsf(o.pitch_setpoint - sp) < 1e-6f, "sp %g expect %g", (double)o.pitch_setpoint, (double)sp);
+    /* body tips forward, wheels still on the ground: the sensor reads -pitch_rate, speed 0 */
+    ctl_balance_reset(&c);
+    in = inp(0.0f, 0.5f);
+    in.wheel_rate[0] = in.wheel_rate[1] = -0.5f;
+    in.wheel_valid = 1u;
+    ctl_balance_step(&c, &in, &o);
+    CHECK(fabsf(o.speed_est) < 1e-6f);
+
+    /* observer: a steady measured 0.5 m/s is followed whatever torque the law applies */
+    ctl_balance_reset(&c);
+    for (int k = 0; k < 2000; k++) {
+        in = meas_in(&s, 0.0f, 0.0f, 0.5f);
+        ctl_balance_step(&c, &in, &o);
+    }
+    CHECK_MSG(fabsf(o.speed_est - 0.5f) < 0.01f, "observer %g", (double)o.speed_est);
+
+    /* external acceleration: no torque (all gains 0), measured speed ramps at -0.6 m/s^2 */
+    ctl_balance_settings_t z = s;
+    z.kp = z.kd = z.kff = z.speed_kp = z.speed_ki = z.wheel_speed_ki = 0.0f;
+    CHECK(ctl_balance_init(&c, &z, DT) == CTL_OK);
+    for (int k = 0; k < 2000; k++) {
+        in = meas_in(&z, 0.0f, 0.0f, -0.6f * (float)k * DT);
+        ctl_balance_step(&c, &in, &o);
+    }
+    CHECK_MSG(fabsf(c.acc_ext + 0.6f) < 0.02f, "acc_ext %g", (double)c.acc_ext);
+    CHECK_MSG(fabsf(o.speed_est + 0.6f * 1999.0f * DT) < 0.02f, "ramp speed %g", (double)o.speed_est);
+    /* the feed-forward leans into it: a backward external acceleration gives a forward set-point */
+    z = s;
+    z.speed_kp = z.speed_ki = z.wheel_speed_ki = 0.0f;
+    CHECK(ctl_balance_init(&c, &z, DT) == CTL_OK);
+    CHECK(c.k_ext > 0.0f);
+    float k_ext = s.wheel_radius * s.mass_eff * (s.kp / (s.body_ml * 9.80665f) - 1.0f) / (s.kp - s.kff);
+    CHECK(fabsf(c.k_ext - k_ext) < 1e-6f);
+    in = meas_in(&z, 0.0f, 0.0f, 0.0f);
+    ctl_balance_step(&c, &in, &o); /* starts the observer */
+    c.acc_ext = c.acc_ff = -0.8f;
+    ctl_balance_step(&c, &in, &o);
+    CHECK_MSG(fabsf(o.pitch_setpoint - 0.8f * c.k_ext) < 1e-3f * c.k_ext, "sp %g", (double)o.pitch_setpoint);
+
+    /* position hold counts only while parked */
+    CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+    in = meas_in(&s, 0.0f, 0.0f, 0.1f);
+    for (int k = 0; k < 500; k++) ctl_balance_step(&c, &in, &o);
+    CHECK(c.speed_int > 0.05f * 0.1f); /* 1 s at ~0.1 m/s: most of 0.1 m */
+    float i1 = c.speed_int;
+    in.lean_cmd = 0.05f; /* riding */
+    for (int k = 0; k < 100; k++) ctl_balance_step(&c, &in, &o);
+    CHECK(c.speed_int == i1);
+    in = meas_in(&s, 0.0f, 0.0f, 1.0f); /* fast (once the observer has got there) */
+    for (int k = 0; k < 500; k++) ctl_balance_step(&c, &in, &o);
+    i1 = c.speed_int;
+    for (int k = 0; k < 500; k++) ctl_balance_step(&c, &in, &o);
+    CHECK(c.speed_int == i1);
+
+    /* fallback: the model continues from the measured speed, the set-point does not jump */
+    CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
+    for (int k = 0; k < 1500; k++) {
+        in = meas_in(&s, 0.0f, 0.0f, 0.1f);
+        ctl_balance_step(&c, &in, &o);
+    }
+    float v1 = o.speed_est, sp1 = o.pitch_setpoint;
+    CHECK(c.speed_int != 0.0f);
+    in = inp(0.0f, 0.0f); /* wheel_valid 0 */
+    f = ctl_balance_step(&c, &in, &o);
+    CHECK(!(f & CTL_OUT_MEASURED) && o.speed_source == s.speed_model);
+    CHECK_MSG(fabsf(o.speed_est - v1) < 0.01f, "fallback speed %g vs %g", (double)o.speed_est, (double)v1);
+    CHECK_MSG(fabsf(o.pitch_setpoint - sp1) < 1e-3f, "fallback sp %g vs %g", (double)o.pitch_setpoint,
+              (double)sp1);
+    /* and back */
+    in = meas_in(&s, 0.0f, 0.0f, 0.1f);
+    sp1 = o.pitch_setpoint;
+    f = ctl_balance_step(&c, &in, &o);
+    CHECK(f & CTL_OUT_MEASURED);
+    CHECK_MSG(fabsf(o.pitch_setpoint - sp1) < 2e-3f, "back sp %g vs %g", (double)o.pitch_setpoint, (double)sp1);
+
+    /* a non-finite wheel rate marked valid: the model is used, the output stays finite */
+    const float bad[] = {NAN, INFINITY, -INFINITY};
+    for (int b = 0; b < 3; b++) {
+        in = meas_in(&s, 0.01f, 0.0f, 0.1f);
+        in.wheel_rate[b % 2] = bad[b];
+        f = ctl_balance_step(&c, &in, &o);
+        CHECK(!(f & (CTL_OUT_MEASURED | CTL_OUT_NONFINITE)));
+        CHECK(ctl_finite(o.duty[0]) && ctl_finite(o.duty[1]) && o.duty[0] != 0.0f);
+        CHECK(ctl_finite(o.speed_est) && ctl_finite(c.vint) && ctl_finite(c.acc_ext));
+    }
+    /* the new settings are range-checked */
+    ctl_balance_settings_t b = s;
+    b.wheel_blend_s = 0.0f;
+    CHECK(ctl_balance_init(&c, &b, DT) == CTL_E_SETTINGS);
+    b = s;
+    b.wheel_speed_ki = NAN;
+    CHECK(ctl_balance_init(&c, &b, DT) == CTL_E_SETTINGS);
+    b = s;
+    b.speed_model = CTL_SPEED_WHEELS; /* an output code, not a model to choose */
+    CHECK(ctl_balance_init(&c, &b, DT) == CTL_E_SETTINGS);
+}
+
 int main(void)
 {
     test_settings();
@@ -219,5 +353,6 @@ int main(void)
     test_steering();
     test_speed_loop();
     test_nonfinite();
+    test_wheel_speed();
     CHECK_DONE();
 }
