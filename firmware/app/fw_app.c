@@ -35,6 +35,8 @@ void fw_config_default(fw_config_t *c)
     ctl_sup_settings_default(&c->sup);
     c->pitch_source = NULL;
     c->pitch_source_ctx = NULL;
+    c->odo_rate_max = 80.0f;
+    c->odo_stale_steps = 10u;
 }
 
 /* 1 when m is a proper rotation (orthonormal, det +1) to 1e-3. */
@@ -89,6 +91,11 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     if (c->require_power && (!hal->power || !hal->power->supply_v)) {
         return -5;
     }
+    if (!ctl_finite(c->odo_rate_max) || c->odo_rate_max < 1.0f || c->odo_rate_max > HAL_ODOMETRY_SPEED_MAX ||
+        c->odo_stale_steps < 1u || c->odo_stale_steps > 1000u ||
+        (hal->odometry && (!hal->odometry->read || hal->odometry->counts_per_rev == 0u))) {
+        return -9;
+    }
     app->cfg = *c;
     app->cfg.fusion.rate_hz = c->rate_hz;
     app->hal = hal;
@@ -115,6 +122,8 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     app->pitch = app->roll = app->pitch_rate = app->yaw_rate = app->vert_acc = 0.0f;
     app->ctl_flags = 0;
     app->eof = 0;
+    app->odo_have = app->odo_ref = 0;
+    app->odo_age = 0;
     fw_snapshot_t zero_snap = {0};
     app->snap = zero_snap;
     app->snap.q[0] = 1.0f;
@@ -151,6 +160,55 @@ static int sample_finite(const hal_imu_sample_t *s)
         }
     }
     return ok;
+}
+
+/* Reads the wheel odometry (when present); 1 when the speed loop may use
+ * app->odo this step. */
+static int read_odometry(fw_app_t *app)
+{
+    const hal_odometry_t *od = app->hal->odometry;
+    if (!od) {
+        return 0;
+    }
+    hal_odometry_sample_t o;
+    hal_status_t st = od->read(od->ctx, &o);
+    if (app->odo_age < 0xFFFFFFFFu) {
+        app->odo_age++;
+    }
+    if (st == HAL_OK && app->odo_have && o.t_us == app->odo.t_us) {
+        st = HAL_E_AGAIN; /* the same reading again: not fresh */
+    }
+    if (st == HAL_OK) {
+        float rmax = app->cfg.odo_rate_max;
+        int ok = 1;
+        for (int i = 0; i < 2; i++) {
+            float w = o.wheel_speed[i];
+            ok &= ctl_finite(w) && w <= rmax && w >= -rmax;
+        }
+        if (app->odo_ref) {
+            /* counts the wheels can have turned since the last reading, at most */
+            float steps = app->odo_have && app->odo_age < 1000u ? (float)app->odo_age : 1000.0f;
+            float lim = rmax * app->dt * steps * (float)od->counts_per_rev * 0.15915494f + 2.0f;
+            for (int i = 0; i < 2; i++) {
+                int32_t d = (int32_t)(o.ticks[i] - app->odo_ticks[i]);
+                float df = (float)d;
+                ok &= df <= lim && df >= -lim;
+            }
+        }
+        app->odo_ticks[0] = o.ticks[0];
+        app->odo_ticks[1] = o.ticks[1];
+        app->odo_ref = 1;
+        if (ok) {
+            app->odo = o;
+            app->odo_have = 1;
+            app->odo_age = 0;
+        } else {
+            app->snap.odo_rejects++;
+        }
+    } else if (st != HAL_E_AGAIN) {
+        app->snap.odo_rejects++;
+    }
+    return app->odo_have && app->odo_age <= app->cfg.odo_stale_steps;
 }
 
 static void finish(fw_app_t *app, uint32_t c0)
@@ -294,6 +352,7 @@ hal_status_t fw_app_step(fw_app_t *app)
         }
     }
     si.ctl_saturated = (uint8_t)((app->ctl_flags & CTL_OUT_SATURATED) != 0u);
+    int odo_ok = read_odometry(app);
 
     /* 6. Supervisor: a stop takes effect in this step. */
     int allowed = ctl_sup_step(&app->sup, &si);
@@ -305,10 +364,23 @@ hal_status_t fw_app_step(fw_app_t *app)
         }
         ctl_balance_input_t ci = {app->pitch, app->pitch_rate, app->yaw_rate, app->lean_cmd,
                                   app->yaw_rate_cmd, {0.0f, 0.0f}, 0u};
+        if (odo_ok) {
+            ci.wheel_rate[0] = app->odo.wheel_speed[0];
+            ci.wheel_rate[1] = app->odo.wheel_speed[1];
+            ci.wheel_valid = 1u;
+        }
         ctl_balance_output_t co;
         app->ctl_flags = ctl_balance_step(&app->ctl, &ci, &co);
         sn->pitch_setpoint = co.pitch_setpoint;
         sn->speed_est = co.speed_est;
+        uint8_t measured = (uint8_t)((app->ctl_flags & CTL_OUT_MEASURED) != 0u);
+        if (sn->odo_valid && !measured && app->motors_on) {
+            sn->odo_fallbacks++;
+        }
+        sn->odo_valid = measured;
+        sn->speed_source = (uint8_t)co.speed_source;
+        sn->wheel_rate[0] = ci.wheel_rate[0];
+        sn->wheel_rate[1] = ci.wheel_rate[1];
         /* Last stage: a non-finite command never reaches a motor. */
         if ((app->ctl_flags & CTL_OUT_NONFINITE) || !ctl_finite(co.duty[0]) || !ctl_finite(co.duty[1])) {
             ctl_sup_force_fault(&app->sup, CTL_STOP_NONFINITE);
@@ -335,6 +407,7 @@ hal_status_t fw_app_step(fw_app_t *app)
     }
     if (!allowed) {
         app->ctl_flags = 0;
+        sn->odo_valid = 0;
         motors_off(app);
     }
 

@@ -47,6 +47,13 @@ typedef struct fw_snapshot {
     uint32_t overruns;        /* deadline misses since start */
     uint32_t step_cycles;     /* last step, hal clock cycles */
     uint32_t step_cycles_max;
+    /* wheel odometry (hal_odometry.h; all 0 without a sensor) */
+    float wheel_rate[2];      /* last accepted wheel speed rel. to the frame, rad/s */
+    uint8_t odo_valid;        /* 1: this step's speed loop used the measured wheel speed */
+    uint8_t speed_source;     /* CTL_SPEED_* used by the speed loop (CTL_SPEED_WHEELS = measured) */
+    uint32_t odo_rejects;     /* odometry reads refused since start: error codes, NaN/inf,
+                               * over-range speed, tick jumps beyond odo_rate_max */
+    uint32_t odo_fallbacks;   /* times the speed loop fell back from measured to the model */
 } fw_snapshot_t;
 
 /* Commands from outside (CAN, console, tests). */
@@ -97,6 +104,15 @@ struct fw_config {
     ctl_sup_settings_t sup;
     fw_pitch_source_fn pitch_source; /* NULL = fused (see above) */
     void *pitch_source_ctx;
+    /* Wheel odometry (hal_board_t.odometry; ignored when NULL). Read every
+     * step; a reading is accepted when finite, |wheel_speed| <= odo_rate_max
+     * and the ticks moved by no more than odo_rate_max allows (+2 counts)
+     * since the last accepted one. The speed loop uses it while the last
+     * accepted reading is at most odo_stale_steps steps old (a backend that
+     * returns HAL_E_AGAIN or repeats the same t_us does not refresh it),
+     * else the ctl.speed_model estimate (counted in odo_fallbacks). */
+    float odo_rate_max;            /* rad/s, 1..HAL_ODOMETRY_SPEED_MAX, default 80 */
+    uint32_t odo_stale_steps;      /* 1..1000, default 10 (20 ms at 500 Hz) */
 };
 
 struct fw_app {
@@ -113,6 +129,10 @@ struct fw_app {
     float vert_acc;                /* earth-vertical specific force - g [m/s^2] (lift detector) */
     float dt;
     uint32_t ctl_flags;            /* CTL_OUT_* of the last control step */
+    hal_odometry_sample_t odo;     /* last accepted odometry reading */
+    uint32_t odo_ticks[2];         /* tick reference for the jump check (last reading seen) */
+    uint32_t odo_age;              /* steps since odo was accepted */
+    uint8_t odo_have, odo_ref;     /* odo holds an accepted reading; odo_ticks holds a reference */
     uint8_t mount_identity, motors_on, initialised, eof;
 };
 

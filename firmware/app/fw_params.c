@@ -11,6 +11,8 @@
 
 static const fw_param_info_t k_params[] = {
     F(1, "sys.rate_hz", "Hz", 50.0f, 2000.0f, rate_hz, 0),
+    F(2, "sys.odo_rate_max", "rad/s", 1.0f, 200.0f, odo_rate_max, 1),
+    U(3, "sys.odo_stale_steps", "steps", 1.0f, 1000.0f, odo_stale_steps, 1),
     F(100, "ctl.kp", "N*m/rad", 0.0f, 1e4f, ctl.kp, 1),
     F(101, "ctl.kd", "N*m*s/rad", 0.0f, 2e3f, ctl.kd, 1),
     F(102, "ctl.kff", "N*m/rad", 0.0f, 1e4f, ctl.kff, 1),
@@ -34,6 +36,8 @@ static const fw_param_info_t k_params[] = {
     F(120, "ctl.yaw_ki", "N*m/rad", 0.0f, 2000.0f, ctl.yaw_ki, 1),
     F(121, "ctl.slope_gain", "1/s^2", 0.0f, 100.0f, ctl.slope_gain, 1),
     F(122, "ctl.slope_deadband", "m/s", 0.0f, 10.0f, ctl.slope_deadband, 1),
+    F(123, "ctl.wheel_speed_ki", "rad/m", 0.0f, 1.0f, ctl.wheel_speed_ki, 1),
+    F(124, "ctl.wheel_blend_s", "s", 0.02f, 10.0f, ctl.wheel_blend_s, 1),
     F(200, "sup.tilt_pitch_limit", "rad", 0.05f, 1.2f, sup.tilt_pitch_limit, 1),
     F(201, "sup.tilt_roll_limit", "rad", 0.05f, 1.2f, sup.tilt_roll_limit, 1),
     F(202, "sup.tilt_time_s", "s", 0.0f, 2.0f, sup.tilt_time_s, 1),

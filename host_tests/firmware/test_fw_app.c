@@ -436,6 +436,143 @@ static void test_params(void)
     CHECK(snap()->sup_state == CTL_SUP_BALANCING);
 }
 
+/* ---- wheel odometry ---- */
+
+static double odo_angle[2];
+
+/* One step with a fresh odometry reading: both wheels at w rad/s (relative
+ * to the frame), ticks following the angle (90 edges/rev). */
+static void odo_put(float w)
+{
+    hal_odometry_sample_t o;
+    memset(&o, 0, sizeof o);
+    o.t_us = t_us;
+    for (int i = 0; i < 2; i++) {
+        odo_angle[i] += (double)w * 0.002;
+        o.wheel_speed[i] = w;
+        o.ticks[i] = (uint32_t)(int32_t)floor(odo_angle[i] * 90.0 / 6.283185307179586);
+    }
+    sim_board_put_odometry(&bd, &o);
+}
+
+static void odo_steps(int n, float w)
+{
+    for (int k = 0; k < n; k++) {
+        odo_put(w);
+        hal_imu_sample_t s = level();
+        step_with(&s);
+        CHECK(isfinite(bd.duty[0]) && isfinite(bd.duty[1]));
+    }
+}
+
+static void start_odo(void)
+{
+    fw_config_t c;
+    fw_config_default(&c);
+    sim_board_init(&bd, 1);
+    sim_board_enable_odometry(&bd, 90u);
+    t_us = 0;
+    odo_angle[0] = odo_angle[1] = 0.0;
+    CHECK(fw_app_init(&app, &c, &bd.board) == 0);
+    fw_app_command(&app, FW_CMD_ARM_REQUEST);
+    odo_steps(600, 0.0f);
+    CHECK(snap()->sup_state == CTL_SUP_BALANCING);
+}
+
+/* The speed loop uses a plausible reading; a failed or implausible one
+ * (error code, NaN/inf, over range, tick jump, the same reading again, no
+ * reading) is refused and counted, the last good one serves for
+ * odo_stale_steps steps, then the model takes over (odo_fallbacks); never
+ * a non-finite motor command, never a stop. */
+static void test_odometry(void)
+{
+    fw_config_t c;
+    fw_config_default(&c);
+    CHECK(c.odo_stale_steps == 10u && c.odo_rate_max == 80.0f);
+    const uint32_t stale = c.odo_stale_steps;
+    /* configuration */
+    sim_board_init(&bd, 1);
+    sim_board_enable_odometry(&bd, 90u);
+    fw_config_t b = c;
+    b.odo_stale_steps = 0u;
+    CHECK(fw_app_init(&app, &b, &bd.board) < 0);
+    b = c;
+    b.odo_rate_max = NAN;
+    CHECK(fw_app_init(&app, &b, &bd.board) < 0);
+    hal_odometry_t no_read = {NULL, 90u, &bd};
+    hal_board_t nb = bd.board;
+    nb.odometry = &no_read;
+    CHECK(fw_app_init(&app, &c, &nb) < 0);
+    hal_odometry_t no_cpr = bd.odometry;
+    no_cpr.counts_per_rev = 0u;
+    nb.odometry = &no_cpr;
+    CHECK(fw_app_init(&app, &c, &nb) < 0);
+    /* without a sensor: the model, nothing counted */
+    start(1);
+    steps(100);
+    CHECK(!snap()->odo_valid && snap()->speed_source == c.ctl.speed_model && snap()->odo_rejects == 0u);
+
+    /* good readings: measured, speed = r * w (pitch rate ~0) */
+    start_odo();
+    CHECK(bd.odo_reads >= 600u);
+    odo_steps(1500, 2.0f); /* 10 observer time constants */
+    CHECK(snap()->odo_valid && snap()->speed_source == CTL_SPEED_WHEELS);
+    CHECK_MSG(fabsf(snap()->speed_est - 2.0f * c.ctl.wheel_radius) < 0.05f, "speed %g",
+              (double)snap()->speed_est);
+    CHECK(snap()->wheel_rate[0] == 2.0f && snap()->odo_rejects == 0u && snap()->odo_fallbacks == 0u);
+
+    /* each bad reading: refused and counted; the last good one serves for
+     * `stale` steps, then the model; good readings bring it back */
+    for (int kind = 0; kind < 6; kind++) {
+        uint32_t rej0 = snap()->odo_rejects, fb0 = snap()->odo_fallbacks;
+        for (uint32_t k = 0; k < stale + 5u; k++) {
+            if (kind == 0) {
+                odo_put(2.0f);
+                bd.odo.wheel_speed[1] = NAN;
+            } else if (kind == 1) {
+                odo_put(2.0f);
+                bd.odo.wheel_speed[0] = INFINITY;
+            } else if (kind == 2) {
+                odo_put(1000.0f); /* beyond odo_rate_max */
+            } else if (kind == 3) {
+                odo_put(2.0f);
+                bd.odo.ticks[0] += 5000u * (k + 1u); /* the count jumps */
+            } else if (kind == 4) {
+                bd.odo_fresh = 1; /* stuck driver: the same reading again */
+            } else {
+                bd.odo_status = HAL_E_IO;
+            }
+            hal_imu_sample_t s = level();
+            step_with(&s);
+            CHECK(isfinite(bd.duty[0]) && isfinite(bd.duty[1]));
+            if (k < stale) {
+                CHECK_MSG(snap()->odo_valid, "kind %d step %u: dropped before the stale limit", kind, (unsigned)k);
+            }
+        }
+        CHECK_MSG(!snap()->odo_valid && snap()->speed_source == c.ctl.speed_model, "kind %d: still measured",
+                  kind);
+        CHECK_MSG(snap()->odo_fallbacks == fb0 + 1u, "kind %d: fallbacks %u", kind, (unsigned)snap()->odo_fallbacks);
+        if (kind == 4) {
+            CHECK(snap()->odo_rejects == rej0); /* stale, not refused */
+        } else {
+            CHECK_MSG(snap()->odo_rejects == rej0 + stale + 5u, "kind %d: rejects %u", kind,
+                      (unsigned)(snap()->odo_rejects - rej0));
+        }
+        CHECK(snap()->sup_state == CTL_SUP_BALANCING && bd.enabled);
+        bd.odo_status = HAL_OK;
+        odo_steps(2, 2.0f);
+        CHECK_MSG(snap()->odo_valid, "kind %d: did not come back", kind);
+        odo_steps(200, 2.0f);
+    }
+    /* no new reading for a while (HAL_E_AGAIN): stale, then the model */
+    for (uint32_t k = 0; k <= stale; k++) steps(1);
+    CHECK(!snap()->odo_valid);
+    CHECK(bd.nonfinite_duty == 0u && snap()->sup_state == CTL_SUP_BALANCING);
+    /* the odometry parameters */
+    CHECK(fw_param_set(&app, 3u, 25.0f) == HAL_OK && app.cfg.odo_stale_steps == 25u);
+    CHECK(fw_param_set(&app, 2u, 0.5f) == HAL_E_RANGE);
+}
+
 int main(void)
 {
     test_init();
@@ -446,5 +583,6 @@ int main(void)
     test_mounting();
     test_hook_and_counters();
     test_params();
+    test_odometry();
     CHECK_DONE();
 }

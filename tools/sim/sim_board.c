@@ -116,6 +116,21 @@ static hal_status_t power_read(void *ctx, float *v)
     return b->supply_status;
 }
 
+static hal_status_t odo_read(void *ctx, hal_odometry_sample_t *out)
+{
+    sim_board_t *b = ctx;
+    b->odo_reads++;
+    if (b->odo_status != HAL_OK) {
+        return b->odo_status;
+    }
+    if (!b->odo_fresh) {
+        return HAL_E_AGAIN;
+    }
+    *out = b->odo;
+    b->odo_fresh = 0;
+    return HAL_OK;
+}
+
 void sim_board_init(sim_board_t *b, int with_power)
 {
     memset(b, 0, sizeof *b);
@@ -133,6 +148,20 @@ void sim_board_init(sim_board_t *b, int with_power)
     b->board.gpio = &b->gpio_if;
     b->board.power = with_power ? &b->power : NULL;
     b->board.can = NULL;
+    b->odometry = (hal_odometry_t){odo_read, 0u, b};
+    b->board.odometry = NULL;
+}
+
+void sim_board_enable_odometry(sim_board_t *b, uint32_t counts_per_rev)
+{
+    b->odometry.counts_per_rev = counts_per_rev;
+    b->board.odometry = counts_per_rev ? &b->odometry : NULL;
+}
+
+void sim_board_put_odometry(sim_board_t *b, const hal_odometry_sample_t *s)
+{
+    b->odo = *s;
+    b->odo_fresh = 1;
 }
 
 void sim_board_put_sample(sim_board_t *b, const hal_imu_sample_t *s)

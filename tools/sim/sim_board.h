@@ -5,6 +5,10 @@
  * watchdog. Virtual clock: wait_tick returns at once and reports
  * missed_next missed ticks (then 0). No counter: cycles() returns 0.
  * Records every motor call, incl. non-finite duties (which it clamps to 0).
+ * Wheel odometry: board.odometry is NULL (no sensor) until
+ * sim_board_enable_odometry(); then read returns the sample put by
+ * sim_board_put_odometry() once (HAL_E_AGAIN after), or odo_status when
+ * that is not HAL_OK.
  */
 #ifndef UPRIGHT_SIM_BOARD_H
 #define UPRIGHT_SIM_BOARD_H
@@ -40,6 +44,11 @@ typedef struct sim_board {
     /* supply */
     float supply_v;
     hal_status_t supply_status;
+    /* wheel odometry */
+    hal_odometry_sample_t odo;
+    int odo_fresh;
+    hal_status_t odo_status;
+    uint32_t odo_reads;
 
     hal_imu_t imu;
     hal_motor_t motor;
@@ -47,6 +56,7 @@ typedef struct sim_board {
     hal_watchdog_t watchdog;
     hal_gpio_t gpio_if;
     hal_power_t power;
+    hal_odometry_t odometry;
     hal_board_t board;
 } sim_board_t;
 
@@ -54,6 +64,11 @@ typedef struct sim_board {
 void sim_board_init(sim_board_t *b, int with_power);
 /* Queue a new IMU sample for the next step. */
 void sim_board_put_sample(sim_board_t *b, const hal_imu_sample_t *s);
+/* Fill board.odometry (counts_per_rev edges per wheel revolution), or
+ * leave it NULL again with counts_per_rev 0. */
+void sim_board_enable_odometry(sim_board_t *b, uint32_t counts_per_rev);
+/* Queue a new odometry reading for the next step. */
+void sim_board_put_odometry(sim_board_t *b, const hal_odometry_sample_t *s);
 
 #ifdef __cplusplus
 }
