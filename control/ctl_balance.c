@@ -14,6 +14,28 @@ static float clampf(float x, float lo, float hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
+/* |x| by clearing the sign bit (no branch; NaN stays NaN). */
+static float absf(float x)
+{
+    union {
+        float f;
+        uint32_t u;
+    } v;
+    v.f = x;
+    v.u &= 0x7FFFFFFFu;
+    return v.f;
+}
+
+/* 1 when all five are finite: x - x is +0 for a finite x and NaN for
+ * NaN/inf, so the sum is 0 exactly when every one is finite (one branch,
+ * no libm; the build never contracts or reassociates: -ffp-contract=off,
+ * no -ffast-math). */
+static int all_finite5(float a, float b, float c, float d, float e)
+{
+    float z = ((a - a) + (b - b)) + ((c - c) + (d - d)) + (e - e);
+    return z == 0.0f;
+}
+
 static int in_range(float x, float lo, float hi)
 {
     return ctl_finite(x) && x >= lo && x <= hi;
@@ -167,8 +189,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     const ctl_balance_settings_t *s = &c->s;
     uint32_t flags = 0;
 
-    if (!ctl_finite(in->pitch) || !ctl_finite(in->pitch_rate) || !ctl_finite(in->yaw_rate) ||
-        !ctl_finite(in->lean_cmd) || !ctl_finite(in->yaw_rate_cmd)) {
+    if (!all_finite5(in->pitch, in->pitch_rate, in->yaw_rate, in->lean_cmd, in->yaw_rate_cmd)) {
         goto nonfinite;
     }
 
@@ -180,9 +201,10 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         /* wheel-centre speed: wheel relative to the frame + the frame's rotation;
          * the momentum speed the FORCE model integrates */
         float vm = s->wheel_radius * (0.5f * (in->wheel_rate[0] + in->wheel_rate[1]) + in->pitch_rate);
-        float vlm = clampf(vm + c->ml_over_meff * in->pitch_rate, -s->speed_max, s->speed_max);
+        float vlm = vm + c->ml_over_meff * in->pitch_rate;
         if (!c->measured) {
             c->vint = vlm; /* the observer starts from the measurement */
+            c->measured = 2u; /* switching in: see below */
         }
         e_meas = vlm - c->vint;
         vl = clampf(c->vint, -s->speed_max, s->speed_max);
@@ -199,7 +221,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         ki = s->speed_ki;
     }
     if (meas != c->measured) {
-        /* bumpless switch: the integral term keeps its value */
+        /* bumpless switch (2: into measured): the integral term keeps its value */
         float ki_old = meas ? s->speed_ki : s->wheel_speed_ki;
         c->speed_int = ki > 0.0f ? c->speed_int * (ki_old / ki) : 0.0f;
         c->measured = meas;
@@ -210,9 +232,8 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     /* With measured speed the integral is position: it only counts while
      * the vehicle is parked (no operator lean, slow); riding it is held (a
      * lean asks for motion, not for the old position). */
-    int hold = !meas || (lean <= CTL_LEAN_HOLD && lean >= -CTL_LEAN_HOLD && vl <= CTL_HOLD_SPEED &&
-                         vl >= -CTL_HOLD_SPEED);
-    float int_new = hold ? c->speed_int + vl * c->dt : c->speed_int;
+    int count = !meas || ((absf(lean) <= CTL_LEAN_HOLD) & (absf(vl) <= CTL_HOLD_SPEED));
+    float int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
     float trim = -(s->speed_kp * vl + ki * int_new);
     trim -= c->k_ext * c->acc_ff; /* the lean that cancels the learnt external acceleration */
     int trim_sat = 0;
@@ -262,9 +283,8 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     dr = clampf(dr, -s->duty_max, s->duty_max);
 
     /* Last-stage check: nothing non-finite leaves this function. */
-    if (!ctl_finite(dl) || !ctl_finite(dr) || !ctl_finite(tau) || !ctl_finite(v) ||
-        !ctl_finite(c->speed_int) || !ctl_finite(c->yaw_int) || !ctl_finite(c->vint) || !ctl_finite(c->vint_b) ||
-        !ctl_finite(c->acc_ext) || !ctl_finite(c->acc_ff)) {
+    if (!all_finite5(dl, dr, tau, v, c->speed_int) ||
+        !all_finite5(c->yaw_int, c->vint, c->vint_b, c->acc_ext, c->acc_ff)) {
         goto nonfinite;
     }
 
@@ -280,34 +300,36 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         c->acc_ext = clampf(c->acc_ext + c->k_w2 * e_meas * c->dt, -3.0f, 3.0f);
         c->acc_ff = c->acc_ext;
         /* the BODY integral follows (bumpless fallback to BODY/BLEND/FORCE_SLOPE) */
-        c->vint_b = c->vint + (c->j_over_ml - c->ml_over_meff) * in->pitch_rate;
-    } else if (s->speed_model == CTL_SPEED_BODY) {
-        c->vint = c->vint * c->k_leak + acc_body * c->dt;
-    } else if (s->speed_model == CTL_SPEED_FORCE) {
-        /* after a measured stretch: the learnt external acceleration fades
-         * with the leak (in the model and in the feed-forward) */
-        c->vint = c->vint * c->k_leak + (acc_force + c->acc_ff) * c->dt;
-    } else if (s->speed_model == CTL_SPEED_FORCE_SLOPE) {
-        /* FORCE + slope: the BODY/FORCE speed difference, beyond a deadband,
-         * teaches a constant external acceleration. */
-        float vb = c->vint_b - c->j_over_ml * in->pitch_rate;
-        float d = vb - v;
-        float th = s->slope_deadband;
-        float dz = d > th ? d - th : (d < -th ? d + th : 0.0f);
-        c->acc_ext = clampf(c->acc_ext + s->slope_gain * dz * c->dt, -3.0f, 3.0f);
-        c->vint = c->vint * c->k_leak + (acc_force + c->acc_ext) * c->dt;
-        c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
+        if (s->speed_model != CTL_SPEED_FORCE) {
+            c->vint_b = c->vint + (c->j_over_ml - c->ml_over_meff) * in->pitch_rate;
+        }
     } else {
-        float vb = c->vint_b - c->j_over_ml * in->pitch_rate;
-        float e = vb - v;
-        c->vint = c->vint + (acc_force + c->acc_ext + c->k_b1 * e) * c->dt;
-        c->acc_ext = clampf(c->acc_ext + c->k_b2 * e * c->dt, -3.0f, 3.0f);
-        c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
+        c->acc_ff *= c->k_leak; /* the feed-forward fades after a measured stretch */
+        if (s->speed_model == CTL_SPEED_BODY) {
+            c->vint = c->vint * c->k_leak + acc_body * c->dt;
+        } else if (s->speed_model == CTL_SPEED_FORCE) {
+            /* after a measured stretch: the learnt external acceleration fades
+             * with the leak (in the model and in the feed-forward) */
+            c->vint = c->vint * c->k_leak + (acc_force + c->acc_ff) * c->dt;
+        } else if (s->speed_model == CTL_SPEED_FORCE_SLOPE) {
+            /* FORCE + slope: the BODY/FORCE speed difference, beyond a deadband,
+             * teaches a constant external acceleration. */
+            float vb = c->vint_b - c->j_over_ml * in->pitch_rate;
+            float d = vb - v;
+            float th = s->slope_deadband;
+            float dz = d > th ? d - th : (d < -th ? d + th : 0.0f);
+            c->acc_ext = clampf(c->acc_ext + s->slope_gain * dz * c->dt, -3.0f, 3.0f);
+            c->vint = c->vint * c->k_leak + (acc_force + c->acc_ext) * c->dt;
+            c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
+        } else {
+            float vb = c->vint_b - c->j_over_ml * in->pitch_rate;
+            float e = vb - v;
+            c->vint = c->vint + (acc_force + c->acc_ext + c->k_b1 * e) * c->dt;
+            c->acc_ext = clampf(c->acc_ext + c->k_b2 * e * c->dt, -3.0f, 3.0f);
+            c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
+        }
     }
 
-    if (!meas) {
-        c->acc_ff *= c->k_leak;
-    }
     c->duty_prev[0] = dl;
     c->duty_prev[1] = dr;
     out->duty[0] = dl;

@@ -8,7 +8,17 @@
 
 static const float k_identity[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
 
-static float absf(float x) { return x < 0.0f ? -x : x; }
+/* |x| by clearing the sign bit (no branch; NaN stays NaN). */
+static float absf(float x)
+{
+    union {
+        float f;
+        uint32_t u;
+    } v;
+    v.f = x;
+    v.u &= 0x7FFFFFFFu;
+    return v.f;
+}
 
 void fw_config_default(fw_config_t *c)
 {
@@ -124,6 +134,10 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     app->eof = 0;
     app->odo_have = app->odo_ref = 0;
     app->odo_age = 0;
+    app->odo_tick_lim = 0u; /* computed at the first reading */
+    app->odo.t_us = 0xFFFFFFFFu; /* "the same reading again" needs no odo_have test */
+    app->odo.wheel_speed[0] = app->odo.wheel_speed[1] = 0.0f;
+    app->odo.ticks[0] = app->odo.ticks[1] = 0u;
     fw_snapshot_t zero_snap = {0};
     app->snap = zero_snap;
     app->snap.q[0] = 1.0f;
@@ -148,18 +162,26 @@ static void rotate(const float m[9], const float v[3], float out[3])
     out[2] = m[6] * v[0] + m[7] * v[1] + m[8] * v[2];
 }
 
+/* x - x is +0 for a finite x, NaN for NaN/inf: the sum is 0 exactly when
+ * every term is finite (no FP contraction or reassociation in this build). */
 static int sample_finite(const hal_imu_sample_t *s)
 {
-    int ok = 1;
-    for (int i = 0; i < 3; i++) {
-        ok &= ctl_finite(s->gyr[i]) & ctl_finite(s->acc[i]);
-    }
+    float z = ((s->gyr[0] - s->gyr[0]) + (s->gyr[1] - s->gyr[1])) + ((s->gyr[2] - s->gyr[2]) +
+              (s->acc[0] - s->acc[0])) + ((s->acc[1] - s->acc[1]) + (s->acc[2] - s->acc[2]));
     if (s->flags & HAL_IMU_MAG_VALID) {
-        for (int i = 0; i < 3; i++) {
-            ok &= ctl_finite(s->mag[i]);
-        }
+        z += ((s->mag[0] - s->mag[0]) + (s->mag[1] - s->mag[1])) + (s->mag[2] - s->mag[2]);
     }
-    return ok;
+    return z == 0.0f;
+}
+
+/* Edges a wheel can pass in one step at odo_rate_max (rounded up); 0 =
+ * recompute (fw_app_init and every fw_param_set clear it). */
+static uint32_t fw_odo_tick_limit(fw_app_t *app, const hal_odometry_t *od)
+{
+    if (!app->odo_tick_lim) {
+        app->odo_tick_lim = (uint32_t)(app->cfg.odo_rate_max * app->dt * (float)od->counts_per_rev * 0.15915494f) + 1u;
+    }
+    return app->odo_tick_lim;
 }
 
 /* Reads the wheel odometry (when present); 1 when the speed loop may use
@@ -172,28 +194,20 @@ static int read_odometry(fw_app_t *app)
     }
     hal_odometry_sample_t o;
     hal_status_t st = od->read(od->ctx, &o);
-    if (app->odo_age < 0xFFFFFFFFu) {
-        app->odo_age++;
-    }
-    if (st == HAL_OK && app->odo_have && o.t_us == app->odo.t_us) {
-        st = HAL_E_AGAIN; /* the same reading again: not fresh */
-    }
+    uint32_t age = app->odo_age + (app->odo_age <= 1000u ? 1u : 0u); /* > any odo_stale_steps */
+    app->odo_age = age;
     if (st == HAL_OK) {
-        float rmax = app->cfg.odo_rate_max;
-        int ok = 1;
-        for (int i = 0; i < 2; i++) {
-            float w = o.wheel_speed[i];
-            ok &= ctl_finite(w) && w <= rmax && w >= -rmax;
+        if (o.t_us == app->odo.t_us) {
+            goto done; /* the same reading again: not fresh */
         }
+        float rmax = app->cfg.odo_rate_max;
+        /* false for NaN too */
+        int ok = (absf(o.wheel_speed[0]) <= rmax) & (absf(o.wheel_speed[1]) <= rmax);
         if (app->odo_ref) {
             /* counts the wheels can have turned since the last reading, at most */
-            float steps = app->odo_have && app->odo_age < 1000u ? (float)app->odo_age : 1000.0f;
-            float lim = rmax * app->dt * steps * (float)od->counts_per_rev * 0.15915494f + 2.0f;
-            for (int i = 0; i < 2; i++) {
-                int32_t d = (int32_t)(o.ticks[i] - app->odo_ticks[i]);
-                float df = (float)d;
-                ok &= df <= lim && df >= -lim;
-            }
+            uint32_t lim = fw_odo_tick_limit(app, od) * age + 2u;
+            ok &= ((o.ticks[0] - app->odo_ticks[0] + lim) <= 2u * lim) &
+                  ((o.ticks[1] - app->odo_ticks[1] + lim) <= 2u * lim);
         }
         app->odo_ticks[0] = o.ticks[0];
         app->odo_ticks[1] = o.ticks[1];
@@ -202,13 +216,20 @@ static int read_odometry(fw_app_t *app)
             app->odo = o;
             app->odo_have = 1;
             app->odo_age = 0;
-        } else {
-            app->snap.odo_rejects++;
+            app->snap.wheel_rate[0] = o.wheel_speed[0];
+            app->snap.wheel_rate[1] = o.wheel_speed[1];
+            app->snap.odo_valid = 1;
+            return 1;
         }
+        app->snap.odo_rejects++;
     } else if (st != HAL_E_AGAIN) {
         app->snap.odo_rejects++;
     }
-    return app->odo_have && app->odo_age <= app->cfg.odo_stale_steps;
+done:;
+    int valid = app->odo_have && app->odo_age <= app->cfg.odo_stale_steps;
+    app->snap.odo_fallbacks += (uint32_t)(app->snap.odo_valid & !valid);
+    app->snap.odo_valid = (uint8_t)valid;
+    return valid;
 }
 
 static void finish(fw_app_t *app, uint32_t c0)
@@ -325,8 +346,9 @@ hal_status_t fw_app_step(fw_app_t *app)
     si.roll = app->roll;
     si.vert_acc = si.sample_valid ? app->vert_acc : 0.0f;
     si.pitch_rate = app->pitch_rate;
-    si.estimate_nonfinite |= (uint8_t)!(ctl_finite(app->yaw_rate) && ctl_finite(app->pitch) &&
-                                         ctl_finite(app->pitch_rate) && ctl_finite(app->roll));
+    si.estimate_nonfinite |= (uint8_t)!(((app->yaw_rate - app->yaw_rate) + (app->pitch - app->pitch)) +
+                                             ((app->pitch_rate - app->pitch_rate) + (app->roll - app->roll)) ==
+                                         0.0f);
 
     /* 5. Safety inputs. */
     int v = 0;
@@ -363,24 +385,13 @@ hal_status_t fw_app_step(fw_app_t *app)
             ctl_balance_reset(&app->ctl);
         }
         ctl_balance_input_t ci = {app->pitch, app->pitch_rate, app->yaw_rate, app->lean_cmd,
-                                  app->yaw_rate_cmd, {0.0f, 0.0f}, 0u};
-        if (odo_ok) {
-            ci.wheel_rate[0] = app->odo.wheel_speed[0];
-            ci.wheel_rate[1] = app->odo.wheel_speed[1];
-            ci.wheel_valid = 1u;
-        }
+                                  app->yaw_rate_cmd, {app->odo.wheel_speed[0], app->odo.wheel_speed[1]},
+                                  (uint32_t)odo_ok};
         ctl_balance_output_t co;
         app->ctl_flags = ctl_balance_step(&app->ctl, &ci, &co);
         sn->pitch_setpoint = co.pitch_setpoint;
         sn->speed_est = co.speed_est;
-        uint8_t measured = (uint8_t)((app->ctl_flags & CTL_OUT_MEASURED) != 0u);
-        if (sn->odo_valid && !measured && app->motors_on) {
-            sn->odo_fallbacks++;
-        }
-        sn->odo_valid = measured;
         sn->speed_source = (uint8_t)co.speed_source;
-        sn->wheel_rate[0] = ci.wheel_rate[0];
-        sn->wheel_rate[1] = ci.wheel_rate[1];
         /* Last stage: a non-finite command never reaches a motor. */
         if ((app->ctl_flags & CTL_OUT_NONFINITE) || !ctl_finite(co.duty[0]) || !ctl_finite(co.duty[1])) {
             ctl_sup_force_fault(&app->sup, CTL_STOP_NONFINITE);
@@ -407,7 +418,6 @@ hal_status_t fw_app_step(fw_app_t *app)
     }
     if (!allowed) {
         app->ctl_flags = 0;
-        sn->odo_valid = 0;
         motors_off(app);
     }
 

@@ -49,11 +49,12 @@ typedef struct fw_snapshot {
     uint32_t step_cycles_max;
     /* wheel odometry (hal_odometry.h; all 0 without a sensor) */
     float wheel_rate[2];      /* last accepted wheel speed rel. to the frame, rad/s */
-    uint8_t odo_valid;        /* 1: this step's speed loop used the measured wheel speed */
-    uint8_t speed_source;     /* CTL_SPEED_* used by the speed loop (CTL_SPEED_WHEELS = measured) */
+    uint8_t odo_valid;        /* 1: a reading is usable this step (accepted, at most odo_stale_steps old):
+                               * the speed loop uses it when balancing */
+    uint8_t speed_source;     /* CTL_SPEED_* of the last control step (CTL_SPEED_WHEELS = measured) */
     uint32_t odo_rejects;     /* odometry reads refused since start: error codes, NaN/inf,
                                * over-range speed, tick jumps beyond odo_rate_max */
-    uint32_t odo_fallbacks;   /* times the speed loop fell back from measured to the model */
+    uint32_t odo_fallbacks;   /* times odo_valid went from 1 to 0 (speed model from then on) */
 } fw_snapshot_t;
 
 /* Commands from outside (CAN, console, tests). */
@@ -133,6 +134,7 @@ struct fw_app {
     uint32_t odo_ticks[2];         /* tick reference for the jump check (last reading seen) */
     uint32_t odo_age;              /* steps since odo was accepted */
     uint8_t odo_have, odo_ref;     /* odo holds an accepted reading; odo_ticks holds a reference */
+    uint32_t odo_tick_lim;         /* edges per step at odo_rate_max; 0 = to compute */
     uint8_t mount_identity, motors_on, initialised, eof;
 };
 

@@ -112,6 +112,7 @@ hal_status_t fw_param_set(fw_app_t *app, uint16_t id, float value)
     }
     fw_config_t c = app->cfg;
     write_value(&c, p, value);
+    app->odo_tick_lim = 0u; /* the odometry tick limit depends on the rate and odo_rate_max */
     if (id == 1u) {
         /* Rate (only when not running): everything that depends on the
          * period starts again; small temporaries (this may run on a CAN
