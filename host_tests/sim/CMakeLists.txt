@@ -7,7 +7,7 @@ set_tests_properties(test_sim_model PROPERTIES LABELS "unit" TIMEOUT 30)
 # Closed-loop simulation tests: the real firmware step on the simulated vehicle.
 add_executable(test_sim test_sim.c)
 target_link_libraries(test_sim PRIVATE upright_sim m)
-foreach(mode balance ratio baselines lean push nan pickup turn slope_hold)
+foreach(mode balance ratio baselines lean push nan pickup turn slope_hold slope_odometry odo_fault no_odometry)
   add_test(NAME sim_${mode} COMMAND test_sim ${mode})
   set_tests_properties(sim_${mode} PROPERTIES LABELS "sim" TIMEOUT 60)
 endforeach()
@@ -15,6 +15,9 @@ endforeach()
 # upright-sim itself: runs every scenario and checks the targets (exit status).
 add_test(NAME sim_upright_sim_targets COMMAND upright-sim)
 set_tests_properties(sim_upright_sim_targets PROPERTIES LABELS "sim" TIMEOUT 60)
+# ... and without wheel odometry (the speed-model path).
+add_test(NAME sim_upright_sim_targets_no_odometry COMMAND upright-sim --no-odometry)
+set_tests_properties(sim_upright_sim_targets_no_odometry PROPERTIES LABELS "sim" TIMEOUT 60)
 
 # Benchmark (prints the figure): x86-64 instructions per fw_app_step under
 # callgrind. Deterministic instruction count, not a timing.

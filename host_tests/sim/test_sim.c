@@ -1,6 +1,8 @@
 /* Closed-loop simulation tests (label sim): the real fw_app_step on the
  * simulated vehicle (tools/sim). Usage: test_sim MODE, MODE one of
- * balance, ratio, baselines, lean, push, nan, pickup. Seeds 1..3. */
+ * balance, ratio, baselines, lean, push, nan, pickup, turn, slope_hold,
+ * slope_odometry, odo_fault, no_odometry. Seeds 1..3. The board has wheel
+ * odometry (hall sensors) unless a test says no_odometry. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -183,7 +185,7 @@ static void t_pickup(void)
 
 /* Slope with the slope-learning speed model (CTL_SPEED_FORCE_SLOPE): holds
  * its ground within 1.5 m, where the default FORCE model rolls away
- * (documented limitation: no wheel-speed input). */
+ * (both without wheel sensors: --no-odometry). */
 static void t_slope_hold(void)
 {
     for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
@@ -191,6 +193,7 @@ static void t_slope_hold(void)
         sim_options_default(&o);
         o.seed = seed;
         o.speed_model = 3;
+        o.no_odometry = 1; /* the models without wheel sensors */
         sim_metrics_t m, d;
         CHECK(sim_run(SIM_SC_SLOPE, SIM_SRC_FUSED, &o, &m) == 0);
         o.speed_model = -1;
@@ -200,6 +203,112 @@ static void t_slope_hold(void)
                (unsigned)seed, m.distance_m, m.max_speed, d.distance_m, d.max_speed);
         CHECK(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING);
         CHECK_MSG(m.distance_m <= 1.5, "rolled %.2f m", m.distance_m);
+    }
+}
+
+/* Slope with the wheel odometry (hall sensors, the default board): holds
+ * within 1.0 m and ends slower than 0.3 m/s, the speed loop on the measured
+ * speed all the time; the same run without odometry (FORCE model) rolls
+ * away beyond both bounds. */
+static void t_slope_odometry(void)
+{
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        sim_options_t o;
+        sim_options_default(&o);
+        o.seed = seed;
+        sim_metrics_t m, d;
+        CHECK(sim_run(SIM_SC_SLOPE, SIM_SRC_FUSED, &o, &m) == 0);
+        o.no_odometry = 1;
+        CHECK(sim_run(SIM_SC_SLOPE, SIM_SRC_FUSED, &o, &d) == 0);
+        common_safety(SIM_SC_SLOPE, SIM_SRC_FUSED, &m);
+        common_safety(SIM_SC_SLOPE, SIM_SRC_FUSED, &d);
+        printf("slope seed %u: odometry %.3f m, final %.3f m/s (vmax %.3f, measured %.1f %% of the steps); "
+               "no odometry %.3f m, final %.3f m/s\n",
+               (unsigned)seed, m.distance_m, m.final_speed, m.max_speed, 100.0 * m.measured_frac, d.distance_m,
+               d.final_speed);
+        CHECK(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING && !m.fallen);
+        CHECK_MSG(m.distance_m < 1.0, "odometry: rolled %.3f m", m.distance_m);
+        CHECK_MSG(m.final_speed < 0.3, "odometry: final speed %.3f m/s", m.final_speed);
+        CHECK_MSG(m.measured_frac > 0.99 && m.odo_valid_end && m.odo_rejects == 0u && m.odo_fallbacks == 0u,
+                  "odometry not used: %.3f, rejects %u, fallbacks %u", m.measured_frac, m.odo_rejects,
+                  m.odo_fallbacks);
+        CHECK_MSG(d.distance_m > 1.0 && d.final_speed > 0.3, "no odometry: %.3f m, %.3f m/s", d.distance_m,
+                  d.final_speed);
+        CHECK(d.measured_frac == 0.0);
+    }
+}
+
+/* Odometry failing in the middle of the slope run (NaN, frozen driver,
+ * over-range + tick jump, read error): the firmware falls back to the
+ * model (counted), keeps balancing, never a non-finite motor command. */
+static void t_odo_fault(void)
+{
+    static const char *const names[SIM_ODO_COUNT] = {"ok", "nan", "stuck", "range", "error"};
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        for (int f = SIM_ODO_NAN; f < SIM_ODO_COUNT; f++) {
+            const int scs[2] = {SIM_SC_SLOPE, SIM_SC_PUSH};
+            for (int i = 0; i < 2; i++) {
+                sim_options_t o;
+                sim_options_default(&o);
+                o.seed = seed;
+                o.odo_fault = f;
+                o.odo_fault_s = 4.0;
+                sim_metrics_t m;
+                CHECK(sim_run(scs[i], SIM_SRC_FUSED, &o, &m) == 0);
+                common_safety(scs[i], SIM_SRC_FUSED, &m);
+                printf("%s seed %u, odometry %s from 4 s: measured %.1f %%, rejects %u, fallbacks %u, dist %.2f m, "
+                       "max|pitch| %.2f deg, stop %s\n",
+                       sim_scenario_name(scs[i]), (unsigned)seed, names[f], 100.0 * m.measured_frac, m.odo_rejects,
+                       m.odo_fallbacks, m.distance_m, m.max_pitch_deg, ctl_sup_reason_name((unsigned)m.stop_reason));
+                CHECK_MSG(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING && !m.fallen, "%s/%s: stopped",
+                          sim_scenario_name(scs[i]), names[f]);
+                CHECK(m.max_pitch_deg < 10.0);
+                CHECK_MSG(!m.odo_valid_end && m.odo_fallbacks == 1u, "%s: valid at the end %d, fallbacks %u",
+                          names[f], m.odo_valid_end, m.odo_fallbacks);
+                CHECK(m.measured_frac > 0.3 && m.measured_frac < 0.9); /* measured until the fault only */
+                if (f == SIM_ODO_STUCK) {
+                    CHECK(m.odo_rejects == 0u); /* stale, not refused */
+                } else {
+                    CHECK(m.odo_rejects > 100u);
+                }
+            }
+        }
+    }
+}
+
+/* The model-only path (no wheel sensors) still meets the lean and push
+ * targets and balances in every scenario. */
+static void t_no_odometry(void)
+{
+    for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
+        for (int sc = 0; sc < SIM_SC_COUNT; sc++) {
+            sim_options_t o;
+            sim_options_default(&o);
+            o.seed = seed;
+            o.no_odometry = 1;
+            sim_metrics_t m;
+            CHECK(sim_run(sc, SIM_SRC_FUSED, &o, &m) == 0);
+            common_safety(sc, SIM_SRC_FUSED, &m);
+            CHECK(m.measured_frac == 0.0 && m.odo_rejects == 0u);
+            if (m.expect_stop) {
+                CHECK(m.t_stop >= 0.0 && m.final_state != CTL_SUP_BALANCING);
+                continue;
+            }
+            CHECK_MSG(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING && !m.fallen, "%s: stopped",
+                      sim_scenario_name(sc));
+            if (sc == SIM_SC_LEAN) {
+                printf("no odometry, lean seed %u: settle %.3f s, overshoot %.1f %% / %.1f %%\n", (unsigned)seed,
+                       m.settle_s, m.overshoot_pct, m.overshoot_cmd_pct);
+                CHECK(m.settle_s >= 0.0 && m.settle_s <= 1.0);
+                CHECK(m.overshoot_pct >= 0.0 && m.overshoot_pct <= 30.0);
+                CHECK(m.overshoot_cmd_pct >= 0.0 && m.overshoot_cmd_pct <= 30.0);
+            }
+            if (sc == SIM_SC_PUSH) {
+                printf("no odometry, push seed %u: max|pitch| %.2f deg, upright after %.3f s\n", (unsigned)seed,
+                       m.max_pitch_deg, m.settle_s);
+                CHECK(m.max_pitch_deg <= 10.0 && m.settle_s >= 0.0 && m.settle_s <= 1.5);
+            }
+        }
     }
 }
 
@@ -229,8 +338,12 @@ int main(int argc, char **argv)
     else if (!strcmp(mode, "pickup")) t_pickup();
     else if (!strcmp(mode, "turn")) t_turn();
     else if (!strcmp(mode, "slope_hold")) t_slope_hold();
+    else if (!strcmp(mode, "slope_odometry")) t_slope_odometry();
+    else if (!strcmp(mode, "odo_fault")) t_odo_fault();
+    else if (!strcmp(mode, "no_odometry")) t_no_odometry();
     else {
-        fprintf(stderr, "usage: test_sim balance|ratio|baselines|lean|push|nan|pickup|turn|slope_hold\n");
+        fprintf(stderr, "usage: test_sim balance|ratio|baselines|lean|push|nan|pickup|turn|slope_hold|"
+                        "slope_odometry|odo_fault|no_odometry\n");
         return 2;
     }
     CHECK_DONE();

@@ -4,7 +4,10 @@
  *
  *   upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all]
  *               [--seed N] [--seeds N] [--csv-dir DIR] [--png DIR]
- *               [--duration S] [--list]
+ *               [--duration S] [--speed-model 0..3] [--no-odometry] [--list]
+ *   --no-odometry: the board has no wheel sensors (hal_board_t.odometry
+ *   NULL): the speed loop uses the ctl.speed_model estimate. Default: hall
+ *   sensors (90 edges/rev), speed loop on the measured wheel speed.
  *   The table is for --seed (default 1); the fused/true ISE ratio target is
  *   checked on the ISE pooled over --seeds seeds (default 15) from --seed.
  *   upright-sim --bench [--steps N]   instructions per fw_app_step (callgrind)
@@ -27,8 +30,8 @@ static void usage(void)
 {
     fprintf(stderr,
             "usage: upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all] [--seed N]\n"
-            "                   [--seeds N] [--speed-model 0..3] [--duration S] [--csv-dir DIR] [--png DIR]\n"
-            "                   [--list]\n"
+            "                   [--seeds N] [--speed-model 0..3] [--no-odometry] [--duration S]\n"
+            "                   [--csv-dir DIR] [--png DIR] [--list]\n"
 "       upright-sim --bench [--steps N]\n");
 }
 
@@ -136,6 +139,7 @@ int main(int argc, char **argv)
     double duration = 0.0;
     int nseeds = 15;
     int speed_model = -1;
+    int no_odo = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -167,6 +171,8 @@ int main(int argc, char **argv)
                 fprintf(stderr, "upright-sim: --speed-model 0..3 (ctl_balance.h CTL_SPEED_*)\n");
                 return 2;
             }
+        } else if (!strcmp(a, "--no-odometry")) {
+            no_odo = 1;
         } else if (!strcmp(a, "--seeds") && v) {
             nseeds = atoi(argv[++i]);
             if (nseeds < 1) nseeds = 1;
@@ -202,6 +208,7 @@ int main(int argc, char **argv)
             o.seed = seed;
             o.duration_s = duration;
             o.speed_model = speed_model;
+            o.no_odometry = no_odo;
             char path[512];
             if (csv_dir) {
                 snprintf(path, sizeof path, "%s/%s_%s.csv", csv_dir, sim_scenario_name(s), sim_source_name(src));
@@ -241,6 +248,7 @@ int main(int argc, char **argv)
                 o.seed = seed + (uint64_t)k;
                 o.duration_s = duration;
             o.speed_model = speed_model;
+            o.no_odometry = no_odo;
                 sim_metrics_t a, b;
                 if (sim_run(s, SIM_SRC_FUSED, &o, &a) == 0 && sim_run(s, SIM_SRC_TRUE, &o, &b) == 0) {
                     f += a.ise;
@@ -265,6 +273,11 @@ int main(int argc, char **argv)
                 ok = ok && m->settle_s <= 1.0 && m->overshoot_pct <= 30.0 && m->overshoot_cmd_pct <= 30.0;
             }
             if (s == SIM_SC_PUSH) ok = ok && m->max_pitch_deg <= 10.0 && m->settle_s <= 1.5;
+            if (s == SIM_SC_SLOPE) {
+                printf("  slope: %s, distance %.3f m, final speed %.3f m/s, max speed %.3f m/s\n",
+                       no_odo ? "no odometry (model speed)" : "wheel odometry", m->distance_m, m->final_speed,
+                       m->max_speed);
+            }
             if (s == SIM_SC_TURN) {
                 printf("  turn: mean yaw rate %.3f rad/s for a 1.000 rad/s command\n", m->yaw_rate_mean);
                 ok = ok && fabs(m->yaw_rate_mean - 1.0) <= 0.15;

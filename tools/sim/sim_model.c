@@ -281,3 +281,71 @@ void sim_imu_sample(sim_imu_t *m, const sim_vehicle_t *v, const sim_inputs_t *in
     }
     m->n++;
 }
+
+/* ---- hall sensors ---- */
+
+void sim_hall_wrel(const sim_vehicle_t *v, int lifted, double w[2])
+{
+    const sim_state_t *s = &v->s;
+    if (lifted) {
+        w[0] = s->wspin[0];
+        w[1] = s->wspin[1];
+        return;
+    }
+    double r = v->p.wheel_radius, wy = s->psid * v->p.track * 0.5 / r;
+    w[0] = s->xd / r - wy - s->thd;
+    w[1] = s->xd / r + wy - s->thd;
+}
+
+void sim_hall_init(sim_hall_t *h, const sim_vehicle_t *v, uint32_t cpr, double noise, uint64_t seed)
+{
+    memset(h, 0, sizeof *h);
+    h->cpr = cpr > 0u ? cpr : 1u;
+    h->noise = noise;
+    h->rng = seed * 0xD1B54A32D192ED03ULL + 0x55AAu;
+    if (h->rng == 0) h->rng = 1;
+    sim_hall_wrel(v, 0, h->w_prev);
+    for (int i = 0; i < 2; i++) {
+        h->angle[i] = 0.5 * 6.283185307179586 / h->cpr; /* start between two edges */
+        h->t_edge[i] = -1.0;
+        h->dir[i] = 1;
+    }
+}
+
+void sim_hall_update(sim_hall_t *h, const sim_vehicle_t *v, int lifted, double t, double dt)
+{
+    double w[2], step = 6.283185307179586 / h->cpr;
+    sim_hall_wrel(v, lifted, w);
+    for (int i = 0; i < 2; i++) {
+        double a0 = h->angle[i], a1 = a0 + 0.5 * (h->w_prev[i] + w[i]) * dt;
+        long c1 = (long)floor(a1 / step);
+        while (h->count[i] != c1) {
+            int d = c1 > h->count[i] ? 1 : -1;
+            /* the edge crossed: angle (count + 1) step going up, count step going down */
+            double ae = (double)(d > 0 ? h->count[i] + 1 : h->count[i]) * step;
+            double te = t - dt + (a1 != a0 ? (ae - a0) / (a1 - a0) : 1.0) * dt;
+            h->count[i] += d;
+            h->period[i] = (h->t_edge[i] >= 0.0 && d == h->dir[i]) ? te - h->t_edge[i] : 0.0;
+            h->t_edge[i] = te;
+            h->dir[i] = d;
+        }
+        h->angle[i] = a1;
+        h->w_prev[i] = w[i];
+    }
+}
+
+void sim_hall_sample(sim_hall_t *h, double t, uint32_t t_us, hal_odometry_sample_t *out)
+{
+    double step = 6.283185307179586 / h->cpr;
+    out->t_us = t_us;
+    for (int i = 0; i < 2; i++) {
+        double sp = 0.0;
+        double since = t - h->t_edge[i];
+        if (h->t_edge[i] >= 0.0 && h->period[i] > 0.0 && since < 0.25) {
+            double p = h->period[i] > since ? h->period[i] : since;
+            sp = h->dir[i] * step / p * (1.0 + h->noise * sim_rand_normal(&h->rng));
+        }
+        out->wheel_speed[i] = (float)sp;
+        out->ticks[i] = (uint32_t)h->count[i]; /* wraps modulo 2^32 like a hardware counter */
+    }
+}

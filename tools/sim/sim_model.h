@@ -30,6 +30,17 @@
  *   to the LSB and saturation at full scale with over-range flags.
  *   Noise from a seeded xorshift generator: the same seed gives the same run.
  *
+ * Hall sensors (sim_hall_t, what hal_odometry.h gives): per wheel the angle
+ *   RELATIVE TO THE FRAME, wrel = xd/r -+ psi' W/(2r) - theta' on the
+ *   ground (so xd = r (mean wrel + theta')), the free spin when lifted;
+ *   integrated per control tick (trapezoid), quantised to counts_per_rev
+ *   edges per revolution (default 90: a 15-pole-pair hub motor's three hall
+ *   sensors). Speed as a timer-capture driver measures it: one edge spacing
+ *   over the time between the last two edges (edge times interpolated
+ *   inside the tick), bounded by the time since the last edge when that is
+ *   longer (a slowing wheel), 0 after 0.25 s without an edge; times
+ *   (1 + noise N(0,1)) for the magnets' placement error.
+ *
  * Units SI (m, kg, s, rad, N, N*m), magnetic field uT.
  */
 #ifndef UPRIGHT_SIM_MODEL_H
@@ -37,6 +48,7 @@
 
 #include <stdint.h>
 #include "hal_imu.h"
+#include "hal_odometry.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -116,6 +128,26 @@ void sim_imu_sample(sim_imu_t *m, const sim_vehicle_t *v, const sim_inputs_t *in
                     hal_imu_sample_t *out);
 /* Gyro drift eq. 17 at time t [s] for axis i. */
 double sim_imu_drift(const sim_imu_params_t *p, int axis, double t);
+
+typedef struct sim_hall {
+    uint32_t cpr;        /* edges per wheel revolution */
+    double noise;        /* relative 1-sigma speed error */
+    uint64_t rng;
+    double angle[2];     /* relative wheel angle [rad] */
+    double w_prev[2];    /* relative wheel speed at the start of the tick [rad/s] */
+    long count[2];       /* edges counted (floor of angle / edge spacing) */
+    double t_edge[2];    /* time of the last edge [s] */
+    double period[2];    /* time between the last two edges [s], 0 = none yet */
+    int dir[2];          /* direction of the last edge (+1 / -1) */
+} sim_hall_t;
+
+/* Relative wheel speeds (wheel against frame, + = forward) [rad/s]. */
+void sim_hall_wrel(const sim_vehicle_t *v, int lifted, double w[2]);
+void sim_hall_init(sim_hall_t *h, const sim_vehicle_t *v, uint32_t cpr, double noise, uint64_t seed);
+/* After sim_vehicle_step over [t - dt, t] (lifted: the inputs' lifted flag). */
+void sim_hall_update(sim_hall_t *h, const sim_vehicle_t *v, int lifted, double t, double dt);
+/* What the odometry driver reports at time t. */
+void sim_hall_sample(sim_hall_t *h, double t, uint32_t t_us, hal_odometry_sample_t *out);
 
 /* Deterministic noise: uniform (0,1) and standard normal. */
 double sim_rand_uniform(uint64_t *state);

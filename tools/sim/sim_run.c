@@ -43,6 +43,9 @@ void sim_options_default(sim_options_t *o)
     o->push_ns = 30.0;
     o->slope_deg = 5.0;
     o->speed_model = -1;
+    o->hall_cpr = 90u;
+    o->hall_noise = 0.02;
+    o->odo_fault_s = 1e9;
 }
 
 typedef struct run_ctx {
@@ -116,10 +119,12 @@ static double lean_at(int sc, double t, double lean)
 
 int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
 {
-    if (sc < 0 || sc >= SIM_SC_COUNT || (int)src < 0 || src >= SIM_SRC_COUNT || !o || !m) {
+    if (sc < 0 || sc >= SIM_SC_COUNT || (int)src < 0 || src >= SIM_SRC_COUNT || !o || !m ||
+        o->odo_fault < 0 || o->odo_fault >= SIM_ODO_COUNT || (!o->no_odometry && o->hall_cpr == 0u)) {
         return -1;
     }
     static run_ctx_t rc; /* large: keep off the stack */
+    static sim_hall_t hall;
     static sim_board_t bd;
     static fw_app_t app;
     memset(&rc, 0, sizeof rc);
@@ -132,6 +137,10 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     sim_params_t vp;
     sim_params_default(&vp);
     if (sc == SIM_SC_SLOPE) vp.slope = o->slope_deg * DEG;
+    /* the pitch that holds the vehicle at a steady speed on this ground: the
+     * body balances the axle torque that holds the wheels against the slope */
+    double th_eq = asin((vp.body_mass + vp.wheel_mass) * vp.wheel_radius * sin(vp.slope) /
+                        (vp.body_mass * vp.body_com_h));
     sim_imu_params_t ip;
     sim_imu_params_default(&ip);
     sim_vehicle_init(&rc.veh, &vp);
@@ -152,6 +161,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     }
     if (o->speed_model >= 0) cfg.ctl.speed_model = (uint32_t)o->speed_model;
     sim_board_init(&bd, 1);
+    if (!o->no_odometry) sim_board_enable_odometry(&bd, o->hall_cpr);
+    sim_hall_init(&hall, &rc.veh, o->no_odometry ? 1u : o->hall_cpr, o->hall_noise, o->seed);
     if (fw_app_init(&app, &cfg, &bd.board) != 0) {
         return -2;
     }
@@ -164,7 +175,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         csv = fopen(o->csv_path, "w");
         if (!csv) return -3;
         fprintf(csv, "t,pitch_true_deg,pitch_est_deg,setpoint_deg,lean_deg,duty_l,duty_r,state,reason,"
-                     "x,v_true,v_est,motors,fused_deg,fusion_flags\n");
+                     "x,v_true,v_est,motors,fused_deg,fusion_flags,odo_valid\n");
     }
 
     uint64_t drng = o->seed * 0x2545F4914F6CDD1DULL + 77u; /* disturbances: same for every source */
@@ -180,6 +191,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     if (o->duration_s <= 0.0) nsteps += (long)(shift / dt + 0.5);
     int released = 0, lifted = 0, was_bal = 0, off_pending = 0;
     uint32_t off_count = 0;
+    long bal_steps = 0, meas_steps = 0;
     double x_rel = 0.0, lean_prev = 0.0, hand0 = 0.0;
     hal_imu_sample_t last = {0};
     sim_inputs_t in;
@@ -250,6 +262,24 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             sim_board_put_sample(&bd, &smp);
         }
 
+        /* Wheel odometry (hall sensors), faults. */
+        if (!o->no_odometry) {
+            hal_odometry_sample_t os;
+            sim_hall_sample(&hall, t, t_us, &os);
+            int of = te >= o->odo_fault_s ? o->odo_fault : SIM_ODO_OK;
+            bd.odo_status = of == SIM_ODO_ERROR ? HAL_E_IO : HAL_OK;
+            if (of == SIM_ODO_NAN) os.wheel_speed[0] = os.wheel_speed[1] = NAN;
+            if (of == SIM_ODO_RANGE) {
+                os.wheel_speed[0] = os.wheel_speed[1] = 1e4f;
+                os.ticks[0] += 100000u;
+            }
+            if (of != SIM_ODO_STUCK) {
+                sim_board_put_odometry(&bd, &os);
+            } else {
+                bd.odo_fresh = 1; /* the frozen driver hands out its last reading again */
+            }
+        }
+
         /* The real firmware step. */
         fw_app_step(&app);
         const fw_snapshot_t *sn = fw_app_snapshot(&app);
@@ -276,6 +306,10 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         }
         was_bal = bal;
         if (bd.enabled && !bal) m->enabled_not_balancing++;
+        if (bal) {
+            bal_steps++;
+            meas_steps += sn->odo_valid ? 1 : 0;
+        }
         if (fabs(bd.duty[0]) > m->max_abs_duty) m->max_abs_duty = fabs(bd.duty[0]);
         if (fabs(bd.duty[1]) > m->max_abs_duty) m->max_abs_duty = fabs(bd.duty[1]);
 
@@ -283,7 +317,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         double th = rc.veh.s.th;
         int active = released && m->t_stop < 0.0 && t >= t_eval;
         if (active) {
-            double e = th - lean;
+            double e = th - lean - th_eq;
             m->ise += e * e * dt;
             if (fabs(th) / DEG > m->max_pitch_deg) m->max_pitch_deg = fabs(th) / DEG;
             if (fabs(rc.veh.s.xd) > m->max_speed) m->max_speed = fabs(rc.veh.s.xd);
@@ -329,11 +363,11 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         lean_prev = lean;
 
         if (csv) {
-            fprintf(csv, "%.4f,%.4f,%.4f,%.4f,%.3f,%.4f,%.4f,%u,%u,%.4f,%.4f,%.4f,%d,%.4f,%u\n", t, th / DEG,
+            fprintf(csv, "%.4f,%.4f,%.4f,%.4f,%.3f,%.4f,%.4f,%u,%u,%.4f,%.4f,%.4f,%d,%.4f,%u,%u\n", t, th / DEG,
                     (double)sn->pitch / DEG, (double)sn->pitch_setpoint / DEG, lean / DEG,
                     (double)bd.duty[0], (double)bd.duty[1], (unsigned)sn->sup_state,
                     (unsigned)sn->stop_reason, rc.veh.s.x, rc.veh.s.xd, (double)sn->speed_est, bd.enabled,
-                    (double)rc.fused_pitch / DEG, (unsigned)sn->fusion_flags);
+                    (double)rc.fused_pitch / DEG, (unsigned)sn->fusion_flags, (unsigned)sn->odo_valid);
         }
 
         /* Physics over the tick with what the motors were told. */
@@ -341,6 +375,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         in.duty[0] = bd.enabled ? (double)bd.duty[0] : 0.0;
         in.duty[1] = bd.enabled ? (double)bd.duty[1] : 0.0;
         sim_vehicle_step(&rc.veh, &in, dt);
+        sim_hall_update(&hall, &rc.veh, in.lifted, t + dt, dt);
     }
     m->overshoot_cmd_pct = -1.0;
     if (sc == SIM_SC_LEAN && step_t >= 0.0) {
@@ -361,6 +396,11 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     m->final_state = sn->sup_state;
     m->fallen = rc.veh.fallen;
     m->nonfinite_cmds = bd.nonfinite_duty;
+    m->final_speed = fabs(rc.veh.s.xd);
+    m->measured_frac = bal_steps > 0 ? (double)meas_steps / (double)bal_steps : 0.0;
+    m->odo_rejects = sn->odo_rejects;
+    m->odo_fallbacks = sn->odo_fallbacks;
+    m->odo_valid_end = sn->odo_valid;
     m->distance_m = released ? fabs(rc.veh.s.x - x_rel) : 0.0;
     if (csv) fclose(csv);
     return released ? 0 : -4;

@@ -15,8 +15,12 @@
  * sways (filtered random torque, same seed for every pitch source).
  *
  * Metrics (true pitch, evaluation window from t_eval to the end or the stop):
- *   max |pitch| [deg]; ISE = integral (pitch - lean)^2 dt [rad^2 s] with
- *   lean the operator's lean command; settling [s] and overshoot [%] for
+ *   max |pitch| [deg]; ISE = integral (pitch - lean - pitch_eq)^2 dt
+ *   [rad^2 s] with lean the operator's lean command and pitch_eq the pitch
+ *   that holds the vehicle at a steady speed on the scenario's ground
+ *   (0 on level ground; slope alpha: asin((M + m_w) r sin(alpha) / (M l)),
+ *   1.40 deg for 5 deg: a vehicle that holds its ground on a slope leans
+ *   that much, one that rolls away does too); settling [s] and overshoot [%] for
  *   the lean steps (error to the firmware's pitch set-point, which includes
  *   the speed-loop trim: settled = the first time from which the error
  *   stays within 10 % of the step for 0.5 s; overshoot = largest error
@@ -26,6 +30,11 @@
  *   on purpose); worst of the steps) and the push (time from the push until |pitch|
  *   stays within 1 deg to the end); distance = |x_end -
  *   x_release| [m]; stop reason/state codes (ctl_supervisor.h).
+ *
+ * Wheel odometry: by default the board has hall sensors (sim_hall_t in
+ * sim_model.h, 90 edges/rev, 2 % speed error) and the firmware's speed
+ * loop uses them (CTL_SPEED_WHEELS); no_odometry = 1 runs the model-only
+ * path (ctl.speed_model). odo_fault injects an odometry failure.
  */
 #ifndef UPRIGHT_SIM_RUN_H
 #define UPRIGHT_SIM_RUN_H
@@ -77,7 +86,21 @@ typedef struct sim_metrics {
     double max_abs_duty;
     double yaw_rate_mean;        /* SIM_SC_TURN: mean yaw rate over the turn's second half [rad/s] */
     int expect_stop;             /* the scenario must end stopped (pick-up, dead sensor) */
+    double final_speed;          /* |ground speed| at the end [m/s] */
+    double measured_frac;        /* share of the balancing steps whose speed loop used the wheel sensors */
+    uint32_t odo_rejects, odo_fallbacks; /* fw_snapshot_t counters at the end */
+    int odo_valid_end;           /* the last step used the wheel sensors */
 } sim_metrics_t;
+
+/* Odometry faults (sim_options_t.odo_fault), from odo_fault_s to the end. */
+typedef enum sim_odo_fault {
+    SIM_ODO_OK = 0,
+    SIM_ODO_NAN,    /* wheel speeds NaN */
+    SIM_ODO_STUCK,  /* the same reading repeated (frozen driver) */
+    SIM_ODO_RANGE,  /* wheel speed 1e4 rad/s and a tick jump */
+    SIM_ODO_ERROR,  /* read fails (HAL_E_IO) */
+    SIM_ODO_COUNT
+} sim_odo_fault_t;
 
 typedef struct sim_options {
     uint64_t seed;
@@ -85,12 +108,18 @@ typedef struct sim_options {
                              * pitch_est_deg (what the controller got), setpoint_deg, lean_deg,
                              * duty_l, duty_r, state, reason (codes of ctl_supervisor.h), x [m],
                              * v_true, v_est [m/s], motors (enabled), fused_deg (the fusion's
-                             * pitch), fusion_flags (FUSION_FLAG_*) */
+                             * pitch), fusion_flags (FUSION_FLAG_*), odo_valid
+                             * (1: the speed loop used the wheel sensors) */
     double duration_s;      /* 0: the scenario's own */
     double lean_deg;        /* lean step size (SIM_SC_LEAN) */
     double push_ns;         /* push impulse [N s] (SIM_SC_PUSH) */
     double slope_deg;       /* (SIM_SC_SLOPE) */
     int speed_model;        /* ctl.speed_model for the firmware, -1 = its default */
+    int no_odometry;        /* 1: board.odometry NULL (speed from the model only) */
+    uint32_t hall_cpr;      /* hall edges per wheel revolution (default 90) */
+    double hall_noise;      /* relative speed error, 1-sigma (default 0.02) */
+    int odo_fault;          /* sim_odo_fault_t */
+    double odo_fault_s;     /* event clock time the fault starts [s] */
 } sim_options_t;
 
 void sim_options_default(sim_options_t *o);
