@@ -87,7 +87,7 @@ typedef struct sim_metrics {
     double yaw_rate_mean;        /* SIM_SC_TURN: mean yaw rate over the turn's second half [rad/s] */
     int expect_stop;             /* the scenario must end stopped (pick-up, dead sensor) */
     double final_speed;          /* |ground speed| at the end [m/s] */
-    double measured_frac;        /* share of the balancing steps whose speed loop used the wheel sensors */
+    double measured_frac;        /* share of the balancing steps with a usable odometry reading (speed loop on it) */
     uint32_t odo_rejects, odo_fallbacks; /* fw_snapshot_t counters at the end */
     int odo_valid_end;           /* the last step used the wheel sensors */
 } sim_metrics_t;
@@ -109,7 +109,7 @@ typedef struct sim_options {
                              * duty_l, duty_r, state, reason (codes of ctl_supervisor.h), x [m],
                              * v_true, v_est [m/s], motors (enabled), fused_deg (the fusion's
                              * pitch), fusion_flags (FUSION_FLAG_*), odo_valid
-                             * (1: the speed loop used the wheel sensors) */
+                             * (1: a usable wheel-odometry reading: the speed loop is on it) */
     double duration_s;      /* 0: the scenario's own */
     double lean_deg;        /* lean step size (SIM_SC_LEAN) */
     double push_ns;         /* push impulse [N s] (SIM_SC_PUSH) */
