@@ -132,7 +132,7 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     app->pitch = app->roll = app->pitch_rate = app->yaw_rate = app->vert_acc = 0.0f;
     app->ctl_flags = 0;
     app->eof = 0;
-    app->odo_have = app->odo_ref = 0;
+    app->odo_have = 0;
     app->odo_age = 0;
     app->odo_tick_lim = 0u; /* computed at the first reading */
     app->odo.t_us = 0xFFFFFFFFu; /* "the same reading again" needs no odo_have test */
@@ -203,15 +203,14 @@ static int read_odometry(fw_app_t *app)
         float rmax = app->cfg.odo_rate_max;
         /* false for NaN too */
         int ok = (absf(o.wheel_speed[0]) <= rmax) & (absf(o.wheel_speed[1]) <= rmax);
-        if (app->odo_ref) {
-            /* counts the wheels can have turned since the last reading, at most */
+        if (app->odo_have) {
+            /* counts the wheels can have turned since the last accepted
+             * reading, at most (a counter that jumps stays refused: the
+             * model takes over, counted) */
             uint32_t lim = fw_odo_tick_limit(app, od) * age + 2u;
-            ok &= ((o.ticks[0] - app->odo_ticks[0] + lim) <= 2u * lim) &
-                  ((o.ticks[1] - app->odo_ticks[1] + lim) <= 2u * lim);
+            ok &= ((o.ticks[0] - app->odo.ticks[0] + lim) <= 2u * lim) &
+                  ((o.ticks[1] - app->odo.ticks[1] + lim) <= 2u * lim);
         }
-        app->odo_ticks[0] = o.ticks[0];
-        app->odo_ticks[1] = o.ticks[1];
-        app->odo_ref = 1;
         if (ok) {
             app->odo = o;
             app->odo_have = 1;

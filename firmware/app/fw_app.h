@@ -108,10 +108,12 @@ struct fw_config {
     /* Wheel odometry (hal_board_t.odometry; ignored when NULL). Read every
      * step; a reading is accepted when finite, |wheel_speed| <= odo_rate_max
      * and the ticks moved by no more than odo_rate_max allows (+2 counts)
-     * since the last accepted one. The speed loop uses it while the last
-     * accepted reading is at most odo_stale_steps steps old (a backend that
-     * returns HAL_E_AGAIN or repeats the same t_us does not refresh it),
-     * else the ctl.speed_model estimate (counted in odo_fallbacks). */
+     * since the last accepted one (a counter that jumps stays refused until
+     * that bound, growing with the time since, covers the jump). The speed
+     * loop uses it while the last accepted reading is at most
+     * odo_stale_steps steps old (a backend that returns HAL_E_AGAIN or
+     * repeats the same t_us does not refresh it), else the ctl.speed_model
+     * estimate (counted in odo_fallbacks). */
     float odo_rate_max;            /* rad/s, 1..HAL_ODOMETRY_SPEED_MAX, default 80 */
     uint32_t odo_stale_steps;      /* 1..1000, default 10 (20 ms at 500 Hz) */
 };
@@ -131,9 +133,8 @@ struct fw_app {
     float dt;
     uint32_t ctl_flags;            /* CTL_OUT_* of the last control step */
     hal_odometry_sample_t odo;     /* last accepted odometry reading */
-    uint32_t odo_ticks[2];         /* tick reference for the jump check (last reading seen) */
     uint32_t odo_age;              /* steps since odo was accepted */
-    uint8_t odo_have, odo_ref;     /* odo holds an accepted reading; odo_ticks holds a reference */
+    uint8_t odo_have;              /* odo holds an accepted reading */
     uint32_t odo_tick_lim;         /* edges per step at odo_rate_max; 0 = to compute */
     uint8_t mount_identity, motors_on, initialised, eof;
 };

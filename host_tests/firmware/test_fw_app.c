@@ -533,7 +533,8 @@ static void test_odometry(void)
                 odo_put(2.0f);
                 bd.odo.wheel_speed[0] = INFINITY;
             } else if (kind == 2) {
-                odo_put(1000.0f); /* beyond odo_rate_max */
+                odo_put(2.0f);
+                bd.odo.wheel_speed[1] = -1000.0f; /* beyond odo_rate_max */
             } else if (kind == 3) {
                 odo_put(2.0f);
                 bd.odo.ticks[0] += 5000u * (k + 1u); /* the count jumps */
