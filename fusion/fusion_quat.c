@@ -65,18 +65,21 @@ void fusion_quat_rotate(const float q[4], const float v[3], float out[3])
 
 void fusion_quat_to_euler(const float q[4], fusion_euler_t *e)
 {
-    float R[9];
-    fusion_quat_to_matrix(q, R);
-    float c = fusion_sqrtf(R[7] * R[7] + R[8] * R[8]); /* |cos(pitch)| */
-    e->pitch = fusion_atan2f(-R[6], c);
+    /* Only the elements of R(q) that the angles use (fusion_quat_to_matrix
+     * has the same expressions): R11, R21, R31, R32, R33. */
+    float w = q[0], x = q[1], y = q[2], z = q[3];
+    float r00 = 1.0f - 2.0f * (y * y + z * z), r10 = 2.0f * (x * y + w * z);
+    float r20 = 2.0f * (x * z - w * y), r21 = 2.0f * (y * z + w * x), r22 = 1.0f - 2.0f * (x * x + y * y);
+    float c = fusion_sqrtf(r21 * r21 + r22 * r22); /* |cos(pitch)| */
+    e->pitch = fusion_atan2f(-r20, c);
     if (c > 1e-5f) {
-        e->roll = fusion_atan2f(R[7], R[8]);
-        e->yaw = fusion_atan2f(R[3], R[0]);
+        e->roll = fusion_atan2f(r21, r22);
+        e->yaw = fusion_atan2f(r10, r00);
     } else {
         /* Gimbal lock: only yaw - roll (pitch +90) or yaw + roll (-90) is
-         * defined; report it all as yaw. */
+         * defined; report it all as yaw (R12 = 2(xy - wz), R22). */
         e->roll = 0.0f;
-        e->yaw = fusion_atan2f(-R[1], R[4]);
+        e->yaw = fusion_atan2f(-2.0f * (x * y - w * z), 1.0f - 2.0f * (x * x + z * z));
     }
 }
 
