@@ -67,14 +67,24 @@ static int bench_inner(long steps)
     return 0;
 }
 
-/* Runs the inner benchmark under callgrind; total instructions in fw_app_step. */
-static double callgrind_total(const char *self, long steps)
+/* The simulated board's HAL callbacks (tools/sim/sim_board.c). Toggling
+ * collection on their entry and exit leaves them out of the count: they are
+ * the simulation's bookkeeping, not firmware, and differ on every target. */
+static const char k_board_toggles[] =
+    "--toggle-collect=imu_read --toggle-collect=motor_set --toggle-collect=motor_enable "
+    "--toggle-collect=clk_now --toggle-collect=clk_wait --toggle-collect=clk_cycles "
+    "--toggle-collect=wd_kick --toggle-collect=gpio_write --toggle-collect=gpio_read "
+    "--toggle-collect=power_read --toggle-collect=odo_read";
+
+/* Runs the inner benchmark under callgrind; total instructions in fw_app_step
+ * (without the board's HAL callbacks when exclude_board). */
+static double callgrind_total(const char *self, long steps, int exclude_board)
 {
-    char out[256], cmd[1024];
-    snprintf(out, sizeof out, "/tmp/upright-sim-callgrind.%d.%ld.out", (int)getpid(), steps);
+    char out[256], cmd[1536];
+    snprintf(out, sizeof out, "/tmp/upright-sim-callgrind.%d.%ld.%d.out", (int)getpid(), steps, exclude_board);
     snprintf(cmd, sizeof cmd,
-             "valgrind --tool=callgrind --toggle-collect=fw_app_step --callgrind-out-file=%s "
-             "'%s' --bench-inner %ld >/dev/null 2>&1", out, self, steps);
+             "valgrind --tool=callgrind --toggle-collect=fw_app_step %s --callgrind-out-file=%s "
+             "'%s' --bench-inner %ld >/dev/null 2>&1", exclude_board ? k_board_toggles : "", out, self, steps);
     if (system(cmd) != 0) {
         fprintf(stderr, "upright-sim: valgrind failed (is valgrind installed?): %s\n", cmd);
         return -1.0;
@@ -99,21 +109,33 @@ static double callgrind_total(const char *self, long steps)
 
 /* Instructions per fw_app_step: the average over a run (start-up, fusion
  * initialisation and arming included) and the marginal cost of a
- * balancing step (difference of two run lengths). */
+ * balancing step (difference of two run lengths), with and without the
+ * simulated board's HAL callbacks. The target (issue 3) is for the
+ * firmware's own work: step + fusion + supervisor + control. */
 static int bench(const char *self, long steps)
 {
     long short_steps = 1000; /* 2 s: initialised and balancing by then */
     if (steps < 2 * short_steps) steps = 2 * short_steps;
-    double a = callgrind_total(self, short_steps), b = callgrind_total(self, steps);
-    if (a < 0.0 || b < 0.0) return 1;
-    double avg = b / (double)steps, bal = (b - a) / (double)(steps - short_steps);
-    printf("bench: fw_app_step incl. fusion + supervisor + control + HAL calls, host x86-64, "
-           "valgrind --tool=callgrind --toggle-collect=fw_app_step\n");
-    printf("bench: %ld steps (still scenario, fused pitch): %.0f instructions, %.1f instructions/step average\n",
-           steps, b, avg);
-    printf("bench: balancing steps (%ld..%ld): %.1f instructions/step (target <= 2000): %s\n", short_steps, steps,
-           bal, bal <= 2000.0 && avg <= 2000.0 ? "PASS" : "FAIL");
-    return bal <= 2000.0 && avg <= 2000.0 ? 0 : 1;
+    double v[2][2]; /* [exclude_board][short, long] */
+    for (int x = 0; x < 2; x++) {
+        v[x][0] = callgrind_total(self, short_steps, x);
+        v[x][1] = callgrind_total(self, steps, x);
+        if (v[x][0] < 0.0 || v[x][1] < 0.0) return 1;
+    }
+    printf("bench: fw_app_step, host x86-64, valgrind --tool=callgrind --toggle-collect=fw_app_step, "
+           "%ld steps of the still scenario (fused pitch)\n", steps);
+    double avg[2], bal[2];
+    for (int x = 0; x < 2; x++) {
+        avg[x] = v[x][1] / (double)steps;
+        bal[x] = (v[x][1] - v[x][0]) / (double)(steps - short_steps);
+        printf("bench: %-58s average %.1f, balancing steps (%ld..%ld) %.1f instructions/step\n",
+               x ? "firmware only (step + fusion + supervisor + control):"
+                 : "with the simulated board's HAL callbacks:",
+               avg[x], short_steps, steps, bal[x]);
+    }
+    int ok = bal[1] <= 2000.0 && avg[1] <= 2000.0;
+    printf("bench: target firmware step <= 2000 instructions (issue 3): %s\n", ok ? "PASS" : "FAIL");
+    return ok ? 0 : 1;
 }
 
 static void print_header(void)
