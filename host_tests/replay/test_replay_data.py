@@ -22,17 +22,17 @@ import broadeval  # noqa: E402
 BIN, DATA, CASE = sys.argv[1:4]
 REPLAY = os.path.join(BIN, "upright-replay")
 
-# RMSE limits in degrees over the moving samples of each excerpt.
-# Measured with the fusion of commit 86a8229 (multi-rate filter, 05:40 UTC):
-#   02: 9D incl 0.371, heading 0.840, 6D incl 0.372
-#   21: 9D incl 1.887, heading 0.911, 6D incl 1.922
-# Limits are INTERMEDIATE (about 1.3-1.8x the measured values) while the
-# filter is being tuned; to be tightened to ~1.15x once it is declared final.
+# RMSE limits in degrees over the moving samples of each excerpt, about
+# 1.15x the values of the released defaults (phased Kalman period, b9a9389):
+#   02: 9D incl 0.372, heading 0.851, 6D incl 0.372
+#   21: 9D incl 1.888, heading 0.897, 6D incl 1.923
+# A regression of 15 % in any of them fails; an intended change updates
+# both the figures here and the golden (update-golden).
 THRESHOLDS = {
     "02": {"file": "broad_02_slow_rotation_excerpt.csv.gz",
-           "9d": {"inclination": 0.6, "heading": 1.5}, "6d": {"inclination": 0.6}},
+           "9d": {"inclination": 0.43, "heading": 0.98}, "6d": {"inclination": 0.43}},
     "21": {"file": "broad_21_fast_combined_excerpt.csv.gz",
-           "9d": {"inclination": 2.5, "heading": 1.6}, "6d": {"inclination": 2.5}},
+           "9d": {"inclination": 2.17, "heading": 1.03}, "6d": {"inclination": 2.21}},
 }
 GOLDEN = {"02": ("broad_02_slow_rotation_excerpt.csv.gz", "broad_02_slow_rotation_9d.csv.gz", [])}
 
