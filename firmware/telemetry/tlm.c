@@ -162,7 +162,8 @@ uint32_t tlm_sig_get_raw(const tlm_sig_desc_t *s, const uint8_t data[8])
 int64_t tlm_sig_get_int(const tlm_sig_desc_t *s, const uint8_t data[8])
 {
     uint32_t r = tlm_sig_get_raw(s, data);
-    if (s->is_signed && s->len < 64 && (r & ((uint32_t)1 << (s->len - 1u)))) {
+    /* len is 1..32 (raw values are 32-bit): the sign bit is bit len-1 */
+    if (s->is_signed && s->len >= 1u && s->len <= 32u && (r & ((uint32_t)1 << (s->len - 1u)))) {
         return (int64_t)r - ((int64_t)1 << s->len);
     }
     return (int64_t)r;
