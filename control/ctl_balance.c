@@ -14,18 +14,6 @@ static float clampf(float x, float lo, float hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
-/* |x| by clearing the sign bit (no branch; NaN stays NaN). */
-static float absf(float x)
-{
-    union {
-        float f;
-        uint32_t u;
-    } v;
-    v.f = x;
-    v.u &= 0x7FFFFFFFu;
-    return v.f;
-}
-
 /* 1 when all five are finite: x - x is +0 for a finite x and NaN for
  * NaN/inf, so the sum is 0 exactly when every one is finite (one branch,
  * no libm; the build never contracts or reassociates: -ffp-contract=off,
@@ -232,7 +220,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     /* With measured speed the integral is position: it only counts while
      * the vehicle is parked (no operator lean, slow); riding it is held (a
      * lean asks for motion, not for the old position). */
-    int count = !meas || ((absf(lean) <= CTL_LEAN_HOLD) & (absf(vl) <= CTL_HOLD_SPEED));
+    int count = !meas || ((ctl_absf(lean) <= CTL_LEAN_HOLD) & (ctl_absf(vl) <= CTL_HOLD_SPEED));
     float int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
     float trim = -(s->speed_kp * vl + ki * int_new);
     trim -= c->k_ext * c->acc_ff; /* the lean that cancels the learnt external acceleration */

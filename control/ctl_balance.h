@@ -196,6 +196,18 @@ static inline int ctl_finite(float x)
     return (v.u & 0x7F800000u) != 0x7F800000u;
 }
 
+/* |x| by clearing the sign bit (no branch; NaN stays NaN). */
+static inline float ctl_absf(float x)
+{
+    union {
+        float f;
+        uint32_t u;
+    } v;
+    v.f = x;
+    v.u &= 0x7FFFFFFFu;
+    return v.f;
+}
+
 /* Range of one float field of a settings struct (byte offset, bounds). */
 typedef struct ctl_range {
     uint8_t off;

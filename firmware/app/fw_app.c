@@ -8,18 +8,6 @@
 
 static const float k_identity[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
 
-/* |x| by clearing the sign bit (no branch; NaN stays NaN). */
-static float absf(float x)
-{
-    union {
-        float f;
-        uint32_t u;
-    } v;
-    v.f = x;
-    v.u &= 0x7FFFFFFFu;
-    return v.f;
-}
-
 void fw_config_default(fw_config_t *c)
 {
     c->rate_hz = 500.0f;
@@ -60,7 +48,7 @@ static int is_rotation(const float m[9])
     for (int i = 0; i < 3; i++) {
         for (int j = 0; j < 3; j++) {
             float d = m[3 * i] * m[3 * j] + m[3 * i + 1] * m[3 * j + 1] + m[3 * i + 2] * m[3 * j + 2];
-            if (absf(d - (i == j ? 1.0f : 0.0f)) > 1e-3f) {
+            if (ctl_absf(d - (i == j ? 1.0f : 0.0f)) > 1e-3f) {
                 return 0;
             }
         }
@@ -202,7 +190,7 @@ static int read_odometry(fw_app_t *app)
         }
         float rmax = app->cfg.odo_rate_max;
         /* false for NaN too */
-        int ok = (absf(o.wheel_speed[0]) <= rmax) & (absf(o.wheel_speed[1]) <= rmax);
+        int ok = (ctl_absf(o.wheel_speed[0]) <= rmax) & (ctl_absf(o.wheel_speed[1]) <= rmax);
         if (app->odo_have) {
             /* counts the wheels can have turned since the last accepted
              * reading, at most (a counter that jumps stays refused: the
