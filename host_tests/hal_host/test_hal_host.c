@@ -9,24 +9,7 @@
 
 #include "hal_host.h"
 
-static int g_fail;
-
-#define CHECK(cond)                                                              \
-    do {                                                                         \
-        if (!(cond)) {                                                           \
-            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
-            g_fail++;                                                            \
-        }                                                                        \
-    } while (0)
-
-#define CHECK_EQ(a, b)                                                                        \
-    do {                                                                                      \
-        long long _a = (long long)(a), _b = (long long)(b);                                   \
-        if (_a != _b) {                                                                       \
-            fprintf(stderr, "%s:%d: %s = %lld, expected %s = %lld\n", __FILE__, __LINE__, #a, _a, #b, _b); \
-            g_fail++;                                                                         \
-        }                                                                                     \
-    } while (0)
+#include "tcase.h"
 
 static void t_clock_ticks(void)
 {
@@ -396,7 +379,6 @@ static void t_imu_push(void)
     CHECK_EQ(s.reads_again, 2);
 }
 
-struct tcase { const char *name; void (*fn)(void); };
 static const struct tcase k_cases[] = {
     {"clock_ticks", t_clock_ticks}, {"clock_wrap", t_clock_wrap},
     {"watchdog", t_watchdog},       {"watchdog_wrap", t_watchdog_wrap},
@@ -408,18 +390,5 @@ static const struct tcase k_cases[] = {
 
 int main(int argc, char **argv)
 {
-    int ran = 0;
-    for (size_t i = 0; i < sizeof k_cases / sizeof k_cases[0]; i++) {
-        if (argc < 2 || strcmp(argv[1], k_cases[i].name) == 0) {
-            int before = g_fail;
-            k_cases[i].fn();
-            printf("%s: %s\n", k_cases[i].name, g_fail == before ? "ok" : "FAILED");
-            ran++;
-        }
-    }
-    if (ran == 0) {
-        fprintf(stderr, "unknown case %s\n", argv[1]);
-        return 2;
-    }
-    return g_fail ? 1 : 0;
+    return tcase_main(k_cases, sizeof k_cases / sizeof k_cases[0], argc, argv);
 }

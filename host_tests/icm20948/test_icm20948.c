@@ -11,24 +11,7 @@
 #include "icm20948.h"
 #include "icm20948_model.h"
 
-static int g_fail;
-
-#define CHECK(cond)                                                              \
-    do {                                                                         \
-        if (!(cond)) {                                                           \
-            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
-            g_fail++;                                                            \
-        }                                                                        \
-    } while (0)
-
-#define CHECK_EQ_INT(a, b)                                                                    \
-    do {                                                                                      \
-        long _a = (long)(a), _b = (long)(b);                                                  \
-        if (_a != _b) {                                                                       \
-            fprintf(stderr, "%s:%d: %s = %ld, expected %s = %ld\n", __FILE__, __LINE__, #a, _a, #b, _b); \
-            g_fail++;                                                                         \
-        }                                                                                     \
-    } while (0)
+#include "tcase.h"
 
 #define CHECK_NEAR(a, b, tol)                                                                  \
     do {                                                                                       \
@@ -71,32 +54,32 @@ static void t_probe_config(void)
     g_model.bank = 3;
     g_model.regs[2][0x01] = 0xFF;
     g_model.regs[2][0x00] = 0x77;
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     CHECK(icm20948_mag_present(&g_dev));
     CHECK(g_model.bus_calls <= ICM20948_INIT_MAX_BUS_CALLS);
     CHECK(g_model.bus_calls >= 20u);
     /* awake, auto clock */
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 0, 0x06), 0x01);
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 0, 0x07), 0x00);
+    CHECK_EQ(icm20948_model_peek(&g_model, 0, 0x06), 0x01);
+    CHECK_EQ(icm20948_model_peek(&g_model, 0, 0x07), 0x00);
     /* +-2000 dps, DLPF 3, FCHOICE 1 ; +-16 g DLPF 3 */
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x01), (3 << 3) | (3 << 1) | 1);
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x14), (3 << 3) | (3 << 1) | 1);
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x00), 1); /* gyro divider */
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x10), 0); /* accel divider MSB */
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x11), 1); /* accel divider LSB */
+    CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x01), (3 << 3) | (3 << 1) | 1);
+    CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x14), (3 << 3) | (3 << 1) | 1);
+    CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x00), 1); /* gyro divider */
+    CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x10), 0); /* accel divider MSB */
+    CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x11), 1); /* accel divider LSB */
     CHECK_NEAR(icm20948_odr_hz(&g_dev), 562.5f, 1e-3f);
     /* data-ready interrupt */
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 0, 0x11), 0x01);
+    CHECK_EQ(icm20948_model_peek(&g_model, 0, 0x11), 0x01);
     /* aux master on, slave 0 reads 9 bytes from AK09916 ST1 */
     CHECK(icm20948_model_peek(&g_model, 0, 0x03) & 0x20);
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 3, 0x03), 0x80 | 0x0C);
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 3, 0x04), 0x10);
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 3, 0x05), 0x80 | 9);
+    CHECK_EQ(icm20948_model_peek(&g_model, 3, 0x03), 0x80 | 0x0C);
+    CHECK_EQ(icm20948_model_peek(&g_model, 3, 0x04), 0x10);
+    CHECK_EQ(icm20948_model_peek(&g_model, 3, 0x05), 0x80 | 9);
     /* AK09916 in continuous mode 4 (100 Hz) */
-    CHECK_EQ_INT(g_model.ak[0x31], 0x08);
+    CHECK_EQ(g_model.ak[0x31], 0x08);
     CHECK(g_model.slv4_transactions >= 4u);
     /* bank 0 left selected */
-    CHECK_EQ_INT(g_model.bank, 0);
+    CHECK_EQ(g_model.bank, 0);
     /* the driver waited for the reset and the start-up (bounded delays) */
     CHECK(g_model.delay_us_total >= 10000u);
     CHECK(g_model.delay_us_total <= 200000u);
@@ -122,14 +105,14 @@ static void t_config_matrix(void)
             c.odr_hz = odr[(i + dl) % 5u];
             c.use_mag = (uint8_t)(dl & 1u);
             c.spi = (uint8_t)(i & 1u);
-            CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
-            CHECK_EQ_INT((icm20948_model_peek(&g_model, 0, 0x03) & 0x10) != 0, i & 1u); /* I2C_IF_DIS on SPI */
-            CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x01), ((unsigned)dl << 3) | (i << 1) | 1u);
-            CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x14), ((7u - dl) << 3) | ((3u - i) << 1) | 1u);
-            CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x00), divs[(i + dl) % 5u]);
-            CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x11), divs[(i + dl) % 5u]);
-            CHECK_EQ_INT(icm20948_mag_present(&g_dev), dl & 1u);
-            CHECK_EQ_INT((icm20948_model_peek(&g_model, 0, 0x03) & 0x20) != 0, dl & 1u);
+            CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
+            CHECK_EQ((icm20948_model_peek(&g_model, 0, 0x03) & 0x10) != 0, i & 1u); /* I2C_IF_DIS on SPI */
+            CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x01), ((unsigned)dl << 3) | (i << 1) | 1u);
+            CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x14), ((7u - dl) << 3) | ((3u - i) << 1) | 1u);
+            CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x00), divs[(i + dl) % 5u]);
+            CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x11), divs[(i + dl) % 5u]);
+            CHECK_EQ(icm20948_mag_present(&g_dev), dl & 1u);
+            CHECK_EQ((icm20948_model_peek(&g_model, 0, 0x03) & 0x20) != 0, dl & 1u);
         }
     }
 }
@@ -150,13 +133,13 @@ static void t_bad_config(void)
         case 5: c.odr_hz = 1126; break;
         default: c.timeout_us = 0; break;
         }
-        CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_E_PARAM);
-        CHECK_EQ_INT(g_model.bus_calls, 0); /* refused before touching the bus */
+        CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_E_PARAM);
+        CHECK_EQ(g_model.bus_calls, 0); /* refused before touching the bus */
     }
     fresh();
-    CHECK_EQ_INT(icm20948_init(&g_dev, NULL, &good, NULL), HAL_E_PARAM);
-    CHECK_EQ_INT(icm20948_init(NULL, &g_bus, &good, NULL), HAL_E_PARAM);
-    CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, NULL, NULL), HAL_E_PARAM);
+    CHECK_EQ(icm20948_init(&g_dev, NULL, &good, NULL), HAL_E_PARAM);
+    CHECK_EQ(icm20948_init(NULL, &g_bus, &good, NULL), HAL_E_PARAM);
+    CHECK_EQ(icm20948_init(&g_dev, &g_bus, NULL, NULL), HAL_E_PARAM);
 }
 
 /* Full-scale physical values per setting and the size of one LSB. */
@@ -174,7 +157,7 @@ static void t_scaling(void)
             icm20948_config_default(&c);
             c.gyro_fs_dps = gfs[gi];
             c.accel_fs_g = afs[ai];
-            CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
+            CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
             const float g_max = 32767.0f / glsb[gi] * (PI_F / 180.0f); /* rad/s */
             const float a_max = 32767.0f / alsb[ai] * G_F;               /* m/s^2 */
             const float g_step = (PI_F / 180.0f) / glsb[gi];
@@ -188,14 +171,14 @@ static void t_scaling(void)
                 icm20948_model_set_mag(&g_model, mag);
                 icm20948_model_set_imu(&g_model, gyr, acc, 20.0f + 10.0f * f);
                 icm20948_sample_t s;
-                CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+                CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
                 for (int i = 0; i < 3; i++) {
                     CHECK_NEAR(s.gyr[i], gyr[i], g_step * 1.0001f);
                     CHECK_NEAR(s.acc[i], acc[i], a_step * 1.0001f);
                     CHECK_NEAR(s.mag[i], mag[i], 0.15f * 1.0001f);
                 }
                 CHECK_NEAR(s.temp_c, 20.0f + 10.0f * f, 1.0f / 333.87f + 1e-4f);
-                CHECK_EQ_INT(s.flags & (HAL_IMU_GYR_OVERRANGE | HAL_IMU_ACC_OVERRANGE | HAL_IMU_MAG_OVERRANGE), 0);
+                CHECK_EQ(s.flags & (HAL_IMU_GYR_OVERRANGE | HAL_IMU_ACC_OVERRANGE | HAL_IMU_MAG_OVERRANGE), 0);
                 CHECK(s.flags & HAL_IMU_MAG_VALID);
                 checked++;
             }
@@ -208,21 +191,21 @@ static void t_scaling(void)
 static void t_mag_axes(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     const float mag[3] = {15.0f, 30.0f, -45.0f}; /* uT, accel/gyro frame */
     icm20948_model_set_mag(&g_model, mag);
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
     /* EXT_SLV_SENS_DATA_00.. = ST1, HXL, HXH, HYL, HYH, HZL, HZH, TMPS, ST2 */
     const uint8_t *e = &g_model.regs[0][0x3B];
-    CHECK_EQ_INT(e[0] & 1, 1);
-    CHECK_EQ_INT((int16_t)(uint16_t)(e[1] | (e[2] << 8)), 100);  /* X = +X */
-    CHECK_EQ_INT((int16_t)(uint16_t)(e[3] | (e[4] << 8)), -200); /* Y_ak = -Y */
-    CHECK_EQ_INT((int16_t)(uint16_t)(e[5] | (e[6] << 8)), 300);  /* Z_ak = -Z */
+    CHECK_EQ(e[0] & 1, 1);
+    CHECK_EQ((int16_t)(uint16_t)(e[1] | (e[2] << 8)), 100);  /* X = +X */
+    CHECK_EQ((int16_t)(uint16_t)(e[3] | (e[4] << 8)), -200); /* Y_ak = -Y */
+    CHECK_EQ((int16_t)(uint16_t)(e[5] | (e[6] << 8)), 300);  /* Z_ak = -Z */
     icm20948_sample_t s;
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
-    CHECK_EQ_INT(s.mag_raw[0], 100);
-    CHECK_EQ_INT(s.mag_raw[1], -200);
-    CHECK_EQ_INT(s.mag_raw[2], 300);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(s.mag_raw[0], 100);
+    CHECK_EQ(s.mag_raw[1], -200);
+    CHECK_EQ(s.mag_raw[2], 300);
     CHECK_NEAR(s.mag[0], 15.0f, 1e-4f);
     CHECK_NEAR(s.mag[1], 30.0f, 1e-4f);
     CHECK_NEAR(s.mag[2], -45.0f, 1e-4f);
@@ -232,7 +215,7 @@ static void t_mag_axes(void)
 static void t_convert_raw(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK); /* +-2000 dps, +-16 g */
+    CHECK_EQ(init_default(), HAL_OK); /* +-2000 dps, +-16 g */
     uint8_t raw[ICM20948_BURST_LEN] = {0};
     /* accel x = 2048 (1 g), y = -4096 (-2 g), z = 32767 (saturated) */
     raw[0] = 0x08; raw[1] = 0x00;
@@ -283,16 +266,16 @@ static void t_wrong_whoami(void)
 {
     fresh();
     g_model.fault = ICM20948_MODEL_F_WRONG_ID;
-    CHECK_EQ_INT(init_default(), HAL_E_NODEV);
+    CHECK_EQ(init_default(), HAL_E_NODEV);
     CHECK(g_model.bus_calls <= 2u); /* bank select + WHO_AM_I, nothing written after */
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 0, 0x06), 0x41); /* not reset, not woken */
+    CHECK_EQ(icm20948_model_peek(&g_model, 0, 0x06), 0x41); /* not reset, not woken */
     /* a few other wrong identities */
     static const uint8_t ids[4] = {0x00, 0xFF, 0xE1, 0xEB};
     for (int i = 0; i < 4; i++) {
         fresh();
         g_model.fault = ICM20948_MODEL_F_WRONG_ID;
         g_model.wrong_id = ids[i];
-        CHECK_EQ_INT(init_default(), HAL_E_NODEV);
+        CHECK_EQ(init_default(), HAL_E_NODEV);
     }
 }
 
@@ -301,7 +284,7 @@ static void t_wrong_whoami(void)
 static void t_bus_fail_every_step(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     const uint32_t n_good = g_model.bus_calls;
     static const hal_status_t codes[3] = {HAL_E_NACK, HAL_E_TIMEOUT, HAL_E_BUS};
     for (int ci = 0; ci < 3; ci++) {
@@ -328,7 +311,7 @@ static void t_reset_timeout(void)
 {
     fresh();
     g_model.fault = ICM20948_MODEL_F_RESET_STUCK;
-    CHECK_EQ_INT(init_default(), HAL_E_TIMEOUT);
+    CHECK_EQ(init_default(), HAL_E_TIMEOUT);
     CHECK(g_model.bus_calls <= 16u);
     CHECK(g_model.delay_us_total <= 50000u);
 }
@@ -339,11 +322,11 @@ static void t_reset_slow(void)
 {
     fresh();
     g_model.reset_busy_reads = 9;
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     CHECK(icm20948_mag_present(&g_dev));
     fresh();
     g_model.reset_busy_reads = 10;
-    CHECK_EQ_INT(init_default(), HAL_E_TIMEOUT);
+    CHECK_EQ(init_default(), HAL_E_TIMEOUT);
 }
 
 /* Aux I2C master that never completes: magnetometer given up, the ICM part
@@ -354,10 +337,10 @@ static void t_aux_hang(void)
     fresh();
     g_model.fault = ICM20948_MODEL_F_AUX_HANG;
     g_model.reset_busy_reads = 9;
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     CHECK(!icm20948_mag_present(&g_dev));
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 0, 0x03) & 0x20, 0);
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 2, 0x01), (3 << 3) | (3 << 1) | 1);
+    CHECK_EQ(icm20948_model_peek(&g_model, 0, 0x03) & 0x20, 0);
+    CHECK_EQ(icm20948_model_peek(&g_model, 2, 0x01), (3 << 3) | (3 << 1) | 1);
     CHECK(g_model.bus_calls <= ICM20948_INIT_MAX_BUS_CALLS);
     CHECK(g_model.delay_us_total <= 200000u);
     printf("worst-case init: %u bus calls (bound %u), %llu us of delays\n", (unsigned)g_model.bus_calls,
@@ -365,7 +348,7 @@ static void t_aux_hang(void)
     icm20948_sample_t s;
     const float gyr[3] = {0.3f, 0.0f, 0.0f};
     icm20948_model_set_imu(&g_model, gyr, k_zero3, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     CHECK_NEAR(s.gyr[0], 0.3f, 0.0011f);
     CHECK(!(s.flags & HAL_IMU_MAG_VALID));
 }
@@ -381,7 +364,7 @@ static void t_init_worst_case(void)
     icm20948_config_t c;
     icm20948_config_default(&c);
     c.spi = 1;
-    CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
+    CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
     CHECK(icm20948_mag_present(&g_dev));
     CHECK(g_model.bus_calls <= ICM20948_INIT_MAX_BUS_CALLS);
     CHECK(g_model.bus_calls >= ICM20948_INIT_MAX_BUS_CALLS - 12u); /* the bound is close, not a guess */
@@ -389,7 +372,7 @@ static void t_init_worst_case(void)
            (unsigned)ICM20948_INIT_MAX_BUS_CALLS, (unsigned long long)g_model.delay_us_total);
     fresh();
     g_model.aux_latency_us = 9200;
-    CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
+    CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
     CHECK(!icm20948_mag_present(&g_dev));
     CHECK(g_model.bus_calls <= ICM20948_INIT_MAX_BUS_CALLS);
 }
@@ -397,7 +380,7 @@ static void t_init_worst_case(void)
 static void t_read_errors(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     icm20948_sample_t s;
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
     static const hal_status_t codes[3] = {HAL_E_NACK, HAL_E_TIMEOUT, HAL_E_BUS};
@@ -406,18 +389,18 @@ static void t_read_errors(void)
         g_model.fail_after = 0;
         g_model.fail_status = codes[ci];
         uint32_t before = g_model.bus_calls;
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), codes[ci]);
-        CHECK_EQ_INT(g_model.bus_calls - before, 1);
+        CHECK_EQ(icm20948_read(&g_dev, &s), codes[ci]);
+        CHECK_EQ(g_model.bus_calls - before, 1);
         g_model.fault = 0;
         /* recovers: the bank is re-selected once, then one transfer per read */
         before = g_model.bus_calls;
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
-        CHECK_EQ_INT(g_model.bus_calls - before, 2);
+        CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ(g_model.bus_calls - before, 2);
         before = g_model.bus_calls;
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
-        CHECK_EQ_INT(g_model.bus_calls - before, 1);
+        CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ(g_model.bus_calls - before, 1);
     }
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->bus_errors, 3);
+    CHECK_EQ(icm20948_stats(&g_dev)->bus_errors, 3);
     /* hal_imu path propagates too */
     hal_imu_t imu;
     hal_imu_sample_t hs;
@@ -425,38 +408,38 @@ static void t_read_errors(void)
     g_model.fault = ICM20948_MODEL_F_FAIL;
     g_model.fail_after = 0;
     g_model.fail_status = HAL_E_TIMEOUT;
-    CHECK_EQ_INT(imu.read(imu.ctx, &hs), HAL_E_TIMEOUT);
+    CHECK_EQ(imu.read(imu.ctx, &hs), HAL_E_TIMEOUT);
 }
 
 static void t_stuck(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     icm20948_sample_t s;
     float gyr[3] = {0.1f, 0.2f, 0.3f}, acc[3] = {0.0f, 0.0f, G_F};
     icm20948_model_set_imu(&g_model, gyr, acc, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->same_raw_run, 0);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_stats(&g_dev)->same_raw_run, 0);
     g_model.fault = ICM20948_MODEL_F_STUCK;
     for (int i = 1; i <= 7; i++) {
         gyr[0] += 0.01f;
         icm20948_model_set_imu(&g_model, gyr, acc, 25.0f);
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
-        CHECK_EQ_INT(icm20948_stats(&g_dev)->same_raw_run, i);
+        CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ(icm20948_stats(&g_dev)->same_raw_run, i);
         CHECK_NEAR(s.gyr[0], 0.1f, 0.001f); /* frozen value keeps coming */
     }
     g_model.fault = 0;
     gyr[0] += 0.01f;
     icm20948_model_set_imu(&g_model, gyr, acc, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->same_raw_run, 0);
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->same_raw_max, 7);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_stats(&g_dev)->same_raw_run, 0);
+    CHECK_EQ(icm20948_stats(&g_dev)->same_raw_max, 7);
 }
 
 static void t_saturation(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK); /* +-2000 dps = 34.9 rad/s, +-16 g */
+    CHECK_EQ(init_default(), HAL_OK); /* +-2000 dps = 34.9 rad/s, +-16 g */
     icm20948_sample_t s;
     const float gsat = 32767.0f / 16.4f * PI_F / 180.0f;
     const float asat = 32767.0f / 2048.0f * G_F;
@@ -466,14 +449,14 @@ static void t_saturation(void)
             float gyr[3] = {0.1f, 0.1f, 0.1f}, acc[3] = {0.0f, 0.0f, G_F};
             gyr[ax] = (float)sg * 50.0f;
             icm20948_model_set_imu(&g_model, gyr, acc, 25.0f);
-            CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+            CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
             CHECK(s.flags & HAL_IMU_GYR_OVERRANGE);
             CHECK(!(s.flags & HAL_IMU_ACC_OVERRANGE));
             CHECK_NEAR(s.gyr[ax], (float)sg * gsat, 0.002f);
             gyr[ax] = 0.1f;
             acc[ax] = (float)sg * 200.0f;
             icm20948_model_set_imu(&g_model, gyr, acc, 25.0f);
-            CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+            CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
             CHECK(s.flags & HAL_IMU_ACC_OVERRANGE);
             CHECK(!(s.flags & HAL_IMU_GYR_OVERRANGE));
             CHECK_NEAR(s.acc[ax], (float)sg * asat, 0.01f);
@@ -482,12 +465,12 @@ static void t_saturation(void)
     /* just inside the range: no flag */
     float gyr[3] = {0.99f * gsat, -0.99f * gsat, 0.0f}, acc[3] = {0.99f * asat, -0.99f * asat, 0.0f};
     icm20948_model_set_imu(&g_model, gyr, acc, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     CHECK(!(s.flags & (HAL_IMU_GYR_OVERRANGE | HAL_IMU_ACC_OVERRANGE)));
     /* injected saturation fault */
     g_model.fault = ICM20948_MODEL_F_SATURATE;
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     CHECK(s.flags & HAL_IMU_GYR_OVERRANGE);
     CHECK(s.flags & HAL_IMU_ACC_OVERRANGE);
     CHECK(icm20948_stats(&g_dev)->gyr_overrange >= 7u);
@@ -497,20 +480,20 @@ static void t_saturation(void)
 static void t_mag_overflow(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     icm20948_sample_t s;
     const float big[3] = {10.0f, -6000.0f, 20.0f};
     icm20948_model_set_mag(&g_model, big);
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     CHECK(s.flags & HAL_IMU_MAG_OVERRANGE);
     CHECK(!(s.flags & HAL_IMU_MAG_VALID));
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_overflows, 1);
+    CHECK_EQ(icm20948_stats(&g_dev)->mag_overflows, 1);
     /* back in range: valid again */
     const float ok[3] = {10.0f, -60.0f, 20.0f};
     icm20948_model_set_mag(&g_model, ok);
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     CHECK(!(s.flags & HAL_IMU_MAG_OVERRANGE));
     CHECK(s.flags & HAL_IMU_MAG_VALID);
     CHECK_NEAR(s.mag[1], -60.0f, 0.15f);
@@ -520,9 +503,9 @@ static void t_mag_missing(void)
 {
     fresh();
     g_model.fault = ICM20948_MODEL_F_MAG_MISSING;
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     CHECK(!icm20948_mag_present(&g_dev));
-    CHECK_EQ_INT(icm20948_model_peek(&g_model, 0, 0x03) & 0x20, 0); /* aux master off */
+    CHECK_EQ(icm20948_model_peek(&g_model, 0, 0x03) & 0x20, 0); /* aux master off */
     CHECK(g_model.bus_calls <= ICM20948_INIT_MAX_BUS_CALLS);
     icm20948_sample_t s;
     for (int i = 0; i < 10; i++) {
@@ -530,7 +513,7 @@ static void t_mag_missing(void)
         const float mag[3] = {20.0f, 5.0f, -40.0f};
         icm20948_model_set_mag(&g_model, mag);
         icm20948_model_set_imu(&g_model, gyr, acc, 25.0f);
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
         CHECK(!(s.flags & HAL_IMU_MAG_VALID));
         CHECK_NEAR(s.gyr[0], gyr[0], 0.0011f);
         CHECK_NEAR(s.acc[2], G_F, 0.005f);
@@ -542,29 +525,29 @@ static void t_mag_missing(void)
 static void t_mag_lost_running(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     icm20948_sample_t s;
     const float mag[3] = {20.0f, 5.0f, -40.0f};
     icm20948_model_set_mag(&g_model, mag);
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     CHECK(s.flags & HAL_IMU_MAG_VALID);
     g_model.fault = ICM20948_MODEL_F_MAG_MISSING;
     for (int i = 0; i < 5; i++) {
         const float mag2[3] = {21.0f + (float)i, 5.0f, -40.0f};
         icm20948_model_set_mag(&g_model, mag2);
         icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
         CHECK(!(s.flags & HAL_IMU_MAG_VALID));
     }
     CHECK(icm20948_model_peek(&g_model, 0, 0x17) & 0x01); /* SLV0 NACK seen by the chip */
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_new, 1);
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_stale, 5);
+    CHECK_EQ(icm20948_stats(&g_dev)->mag_new, 1);
+    CHECK_EQ(icm20948_stats(&g_dev)->mag_stale, 5);
     /* it answers again: new measurements are accepted at once */
     g_model.fault = 0;
     icm20948_model_set_mag(&g_model, mag);
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     CHECK(s.flags & HAL_IMU_MAG_VALID);
 }
 
@@ -573,35 +556,35 @@ static void t_mag_lost_running(void)
 static void t_mag_constant_field(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     icm20948_sample_t s;
     const float mag[3] = {20.0f, 5.0f, -40.0f};
     int valid = 0;
     for (int k = 0; k < 50; k++) {
         if (k % 5 == 0) icm20948_model_set_mag(&g_model, mag);
         icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
-        CHECK_EQ_INT((s.flags & HAL_IMU_MAG_VALID) != 0, k % 5 == 0);
+        CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ((s.flags & HAL_IMU_MAG_VALID) != 0, k % 5 == 0);
         valid += (s.flags & HAL_IMU_MAG_VALID) != 0;
     }
-    CHECK_EQ_INT(valid, 10);
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_stale, 0);
+    CHECK_EQ(valid, 10);
+    CHECK_EQ(icm20948_stats(&g_dev)->mag_stale, 0);
 }
 
 static void t_mag_drdy(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     icm20948_sample_t s;
     const float mag[3] = {20.0f, 5.0f, -40.0f};
     icm20948_model_set_mag(&g_model, mag);
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     CHECK(s.flags & HAL_IMU_MAG_VALID);
     /* 562.5 Hz accel/gyro, 100 Hz mag: the next samples carry no new mag */
     for (int i = 0; i < 4; i++) {
         icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
         CHECK(!(s.flags & HAL_IMU_MAG_VALID));
     }
     /* two measurements without a read in between: overrun counted */
@@ -609,11 +592,11 @@ static void t_mag_drdy(void)
     icm20948_model_set_mag(&g_model, m2);
     icm20948_model_set_mag(&g_model, m3);
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
-    CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+    CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     CHECK(s.flags & HAL_IMU_MAG_VALID);
     CHECK_NEAR(s.mag[0], 22.0f, 0.15f);
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_overruns, 1);
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_new, 2);
+    CHECK_EQ(icm20948_stats(&g_dev)->mag_overruns, 1);
+    CHECK_EQ(icm20948_stats(&g_dev)->mag_new, 2);
 }
 
 static void t_data_ready(void)
@@ -622,23 +605,23 @@ static void t_data_ready(void)
     icm20948_config_t c;
     icm20948_config_default(&c);
     c.poll_drdy = 1;
-    CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
+    CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
     hal_imu_t imu;
     hal_imu_sample_t hs;
     icm20948_bind_imu(&g_dev, &imu);
-    CHECK_EQ_INT(imu.read(imu.ctx, &hs), HAL_E_AGAIN);
+    CHECK_EQ(imu.read(imu.ctx, &hs), HAL_E_AGAIN);
     const float gyr[3] = {0.5f, 0.0f, 0.0f}, acc[3] = {0.0f, 0.0f, G_F};
     icm20948_model_set_imu(&g_model, gyr, acc, 25.0f);
-    CHECK_EQ_INT(imu.read(imu.ctx, &hs), HAL_OK);
+    CHECK_EQ(imu.read(imu.ctx, &hs), HAL_OK);
     CHECK_NEAR(hs.gyr[0], 0.5f, 0.0011f);
-    CHECK_EQ_INT(imu.read(imu.ctx, &hs), HAL_E_AGAIN); /* INT_STATUS_1 cleared by the check */
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->drdy_not_ready, 2);
+    CHECK_EQ(imu.read(imu.ctx, &hs), HAL_E_AGAIN); /* INT_STATUS_1 cleared by the check */
+    CHECK_EQ(icm20948_stats(&g_dev)->drdy_not_ready, 2);
     int ready = -1;
-    CHECK_EQ_INT(icm20948_data_ready(&g_dev, &ready), HAL_OK);
-    CHECK_EQ_INT(ready, 0);
+    CHECK_EQ(icm20948_data_ready(&g_dev, &ready), HAL_OK);
+    CHECK_EQ(ready, 0);
     icm20948_model_set_imu(&g_model, gyr, acc, 25.0f);
-    CHECK_EQ_INT(icm20948_data_ready(&g_dev, &ready), HAL_OK);
-    CHECK_EQ_INT(ready, 1);
+    CHECK_EQ(icm20948_data_ready(&g_dev, &ready), HAL_OK);
+    CHECK_EQ(ready, 1);
 }
 
 static void t_hal_imu(void)
@@ -646,10 +629,10 @@ static void t_hal_imu(void)
     fresh();
     hal_host_clock_t clk;
     hal_clock_t clk_ops;
-    CHECK_EQ_INT(hal_host_clock_init(&clk, 1000u, 2000u, &clk_ops), HAL_OK);
+    CHECK_EQ(hal_host_clock_init(&clk, 1000u, 2000u, &clk_ops), HAL_OK);
     icm20948_config_t c;
     icm20948_config_default(&c);
-    CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, &clk_ops), HAL_OK);
+    CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, &clk_ops), HAL_OK);
     hal_imu_t imu;
     icm20948_bind_imu(&g_dev, &imu);
     for (int i = 0; i < 20; i++) {
@@ -662,27 +645,27 @@ static void t_hal_imu(void)
         if (newmag) icm20948_model_set_mag(&g_model, mag);
         icm20948_model_set_imu(&g_model, gyr, acc, 30.0f);
         hal_imu_sample_t hs;
-        CHECK_EQ_INT(imu.read(imu.ctx, &hs), HAL_OK);
-        CHECK_EQ_INT(hs.t_us, clk.now_us);
+        CHECK_EQ(imu.read(imu.ctx, &hs), HAL_OK);
+        CHECK_EQ(hs.t_us, clk.now_us);
         CHECK_NEAR(hs.gyr[0], gyr[0], 0.0011f);
         CHECK_NEAR(hs.acc[1], -0.2f, 0.005f);
-        CHECK_EQ_INT((hs.flags & HAL_IMU_MAG_VALID) != 0, newmag);
+        CHECK_EQ((hs.flags & HAL_IMU_MAG_VALID) != 0, newmag);
         if (newmag) {
             CHECK_NEAR(hs.mag[0], mag[0], 0.15f);
             CHECK_NEAR(hs.mag[2], mag[2], 0.15f);
         } else {
-            CHECK_EQ_INT(hs.mag[0] == 0.0f, 1);
+            CHECK_EQ(hs.mag[0] == 0.0f, 1);
         }
     }
     /* without a clock: nominal period, 1/562.5 Hz = 1778 us */
     fresh();
-    CHECK_EQ_INT(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
+    CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
     icm20948_bind_imu(&g_dev, &imu);
     hal_imu_sample_t a, b;
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 30.0f);
-    CHECK_EQ_INT(imu.read(imu.ctx, &a), HAL_OK);
-    CHECK_EQ_INT(imu.read(imu.ctx, &b), HAL_OK);
-    CHECK_EQ_INT(b.t_us - a.t_us, 1778);
+    CHECK_EQ(imu.read(imu.ctx, &a), HAL_OK);
+    CHECK_EQ(imu.read(imu.ctx, &b), HAL_OK);
+    CHECK_EQ(b.t_us - a.t_us, 1778);
 }
 
 /* Free-running model, driver read at a 500 Hz tick: samples arrive at
@@ -690,7 +673,7 @@ static void t_hal_imu(void)
 static void t_free_run(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     icm20948_model_input_t in;
     memset(&in, 0, sizeof in);
     in.temp_c = 30.0f;
@@ -706,7 +689,7 @@ static void t_free_run(void)
         in.acc[2] = G_F;
         in.mag[1] = 5.0f + 10.0f * t;
         produced += icm20948_model_run(&g_model, 2000u, &in);
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
         CHECK_NEAR(s.gyr[1], in.gyr[1], 0.0011f);
         CHECK_NEAR(s.acc[0], in.acc[0], 0.005f);
         if (s.flags & HAL_IMU_MAG_VALID) {
@@ -718,29 +701,28 @@ static void t_free_run(void)
     /* 100 mag measurements; reading at 500 Hz an ODR of 562.5 Hz, the copy
      * of about 1 in 9 is overwritten by the next sample before it is read */
     CHECK(mag_valid >= 85 && mag_valid <= 92);
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_stale, 0);
-    CHECK_EQ_INT(icm20948_stats(&g_dev)->mag_overruns, 0);
+    CHECK_EQ(icm20948_stats(&g_dev)->mag_stale, 0);
+    CHECK_EQ(icm20948_stats(&g_dev)->mag_overruns, 0);
     printf("free run 1 s: %u accel/gyro samples, %d new mag samples\n", (unsigned)produced, mag_valid);
 }
 
 static void t_one_burst(void)
 {
     fresh();
-    CHECK_EQ_INT(init_default(), HAL_OK);
+    CHECK_EQ(init_default(), HAL_OK);
     icm20948_sample_t s;
     icm20948_model_set_imu(&g_model, k_zero3, k_zero3, 25.0f);
     uint32_t calls = g_model.bus_calls, reads = g_model.reads;
     for (int i = 0; i < 100; i++) {
-        CHECK_EQ_INT(icm20948_read(&g_dev, &s), HAL_OK);
+        CHECK_EQ(icm20948_read(&g_dev, &s), HAL_OK);
     }
-    CHECK_EQ_INT(g_model.bus_calls - calls, 100);
-    CHECK_EQ_INT(g_model.reads - reads, 100);
-    CHECK_EQ_INT(ICM20948_BURST_LEN, 23);
+    CHECK_EQ(g_model.bus_calls - calls, 100);
+    CHECK_EQ(g_model.reads - reads, 100);
+    CHECK_EQ(ICM20948_BURST_LEN, 23);
 }
 
 /* ------------------------------------------------------------------------ */
 
-struct tcase { const char *name; void (*fn)(void); };
 static const struct tcase k_cases[] = {
     {"probe_config", t_probe_config},   {"config_matrix", t_config_matrix},
     {"bad_config", t_bad_config},       {"scaling", t_scaling},
@@ -759,18 +741,5 @@ static const struct tcase k_cases[] = {
 
 int main(int argc, char **argv)
 {
-    int ran = 0;
-    for (size_t i = 0; i < sizeof k_cases / sizeof k_cases[0]; i++) {
-        if (argc < 2 || strcmp(argv[1], k_cases[i].name) == 0) {
-            int before = g_fail;
-            k_cases[i].fn();
-            printf("%s: %s\n", k_cases[i].name, g_fail == before ? "ok" : "FAILED");
-            ran++;
-        }
-    }
-    if (ran == 0) {
-        fprintf(stderr, "unknown case %s\n", argv[1]);
-        return 2;
-    }
-    return g_fail ? 1 : 0;
+    return tcase_main(k_cases, sizeof k_cases / sizeof k_cases[0], argc, argv);
 }
