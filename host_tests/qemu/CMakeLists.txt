@@ -1,14 +1,14 @@
 # Register-level host test of the STM32F405 HAL backend (label unit): the
 # drivers QEMU does not model, built with their register blocks in RAM.
 set(_st ${PROJECT_SOURCE_DIR}/hal/stm32f405)
-add_executable(stm32_regs_test stm32_regs_test.c ${_st}/motor.c ${_st}/can.c ${_st}/iwdg.c ${_st}/i2c.c
+add_executable(stm32_regs_test stm32_regs_test.c stm32_test_blocks.c ${_st}/motor.c ${_st}/can.c ${_st}/iwdg.c ${_st}/i2c.c
                ${_st}/gpio.c ${_st}/power.c)
 target_include_directories(stm32_regs_test PRIVATE ${_st})
 target_compile_definitions(stm32_regs_test PRIVATE STM32_REGS_HOST_TEST UPRIGHT_EMU=0)
 target_link_libraries(stm32_regs_test PRIVATE upright_icm20948 upright_hal_host upright_hal upright_warnings m)
 add_test(NAME stm32_hal_registers COMMAND stm32_regs_test)
 set_tests_properties(stm32_hal_registers PROPERTIES LABELS "unit;stm32" TIMEOUT 30)
-add_executable(stm32_clock_test stm32_clock_test.c ${_st}/clock.c)
+add_executable(stm32_clock_test stm32_clock_test.c stm32_test_blocks.c ${_st}/clock.c)
 target_include_directories(stm32_clock_test PRIVATE ${_st})
 target_compile_definitions(stm32_clock_test PRIVATE STM32_REGS_HOST_TEST UPRIGHT_EMU=0)
 target_link_libraries(stm32_clock_test PRIVATE upright_hal upright_warnings)

@@ -20,22 +20,8 @@
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
 
-#define NBLK 64
-static struct {
-    uint32_t addr;
-    uint32_t mem[256];
-} s_blk[NBLK];
-static int s_nblk;
-
-volatile void *stm32_test_block(uint32_t addr)
-{
-    for (int i = 0; i < s_nblk; i++) {
-        if (s_blk[i].addr == addr) return s_blk[i].mem;
-    }
-    if (s_nblk == NBLK) abort();
-    s_blk[s_nblk].addr = addr;
-    return s_blk[s_nblk++].mem;
-}
+/* RAM register blocks: stm32_test_blocks.c */
+void stm32_test_blocks_clear(void);
 
 /* not used by clock.c, but declared with the hooks */
 uint32_t stm32_test_i2c_rd(size_t off)
@@ -91,7 +77,7 @@ static int s_fail;
 
 static void reset(int crystal, int pll, int stuck)
 {
-    for (int i = 0; i < s_nblk; i++) memset(s_blk[i].mem, 0, sizeof s_blk[i].mem);
+    stm32_test_blocks_clear();
     STM32_RCC->PLLCFGR = 0x24003010u;                 /* RM0090 reset value (bit 29 reserved, set) */
     STM32_RCC->CR = STM32_RCC_CR_HSION | STM32_RCC_CR_HSIRDY;
     s_crystal = crystal;

@@ -28,27 +28,12 @@
 #include "icm20948_model.h"
 #include "stm32f405_regs.h"
 
-/* ---- RAM register blocks ---- */
-#define NBLK 64
-static struct {
-    uint32_t addr;
-    uint32_t mem[256];
-} s_blk[NBLK];
-static int s_nblk;
-
-volatile void *stm32_test_block(uint32_t addr)
-{
-    for (int i = 0; i < s_nblk; i++) {
-        if (s_blk[i].addr == addr) return s_blk[i].mem;
-    }
-    if (s_nblk == NBLK) abort();
-    s_blk[s_nblk].addr = addr;
-    return s_blk[s_nblk++].mem;
-}
+/* RAM register blocks: stm32_test_blocks.c */
+void stm32_test_blocks_clear(void);
 
 static void regs_reset(void)
 {
-    for (int i = 0; i < s_nblk; i++) memset(s_blk[i].mem, 0, sizeof s_blk[i].mem);
+    stm32_test_blocks_clear();
 }
 
 /* ---- time base and hardware acknowledges ---- */
