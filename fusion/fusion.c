@@ -430,7 +430,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
     if (p == (2u * n) / 4u) {
         f->last_flags &= ~FUSION_FLAG_MAG_REJECTED;
         if (f->mag_fresh) {
-            mag_update(f, R, f->mag_last, ex);
+            mag_update(f, R, f->raw_mag_last, ex);
             f->mag_fresh = 0;
         } else {
             f->last_flags |= FUSION_FLAG_MAG_REJECTED;
@@ -574,10 +574,7 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
     if (dn < 0.0f) dn = -dn;
     if (dn > f->acc_dev) f->acc_dev = dn;
 
-    if (mag_ok) {
-        memcpy(f->mag_last, x->mag, sizeof f->mag_last);
-        f->mag_fresh = 1;
-    }
+    if (mag_ok) f->mag_fresh = 1; /* raw_mag_last holds it (stuck check) */
     f->kf_dt += dt;
     kf_phase(f, R, rest);
     f->flags = fl | f->last_flags;

@@ -159,16 +159,16 @@ typedef struct fusion {
     float gyr_prev[3];       /* previous accepted raw gyro (RK4) */
     float acc_lp[3];         /* low-passed specific force, earth frame */
     float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
-    float raw_gyr_last[3], raw_acc_last[3], raw_mag_last[3];
+    float raw_gyr_last[3], raw_acc_last[3]; /* last samples (stuck-sensor check) */
+    float raw_mag_last[3];   /* latest valid field sample (stuck check, magnetometer update) */
     float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
     float mag_ref_norm;      /* learned field norm */
     float mag_dip_lo, mag_dip_hi; /* accepted band of sin(dip) */
     float r_acc, r_mag, r_rest, rest_gyr_th2, rest_acc_th2; /* squared settings */
-    uint32_t last_flags;     /* accelerometer/magnetometer verdicts of the last Kalman step */
+    uint32_t last_flags;     /* latest accelerometer/magnetometer verdicts */
     uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
     float ex[6];             /* pending error-state corrections of this period */
-    float mag_last[3];       /* latest valid magnetometer sample */
-    uint8_t mag_fresh;       /* mag_last not yet used by an update */
+    uint8_t mag_fresh;       /* raw_mag_last not yet used by an update */
     float init_acc[3], init_mag[3], init_gyr[3], init_acc0[3], init_gyr0[3];
     uint32_t t_prev_us;
     uint32_t flags;
