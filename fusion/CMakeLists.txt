@@ -7,5 +7,6 @@ if(UPRIGHT_TARGET STREQUAL "stm32f405")
   # path: at -O2 with its small loops unrolled it runs in at most ~1000
   # Cortex-M4 instructions instead of ~1550, for ~4 KB more flash (the
   # STM32F405 has 1 MB). Same bits either way (-ffp-contract=off).
-  target_compile_options(upright_fusion PRIVATE -O2)
+  set(UPRIGHT_FUSION_OPT "-O2" CACHE STRING "optimisation flag of fusion/ on the MCU")
+  target_compile_options(upright_fusion PRIVATE ${UPRIGHT_FUSION_OPT})
 endif()

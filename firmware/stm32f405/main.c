@@ -341,6 +341,7 @@ int main(void)
     const uint32_t loop = known_loop_counts();
 
     static stat_t st_step, st_core, st_fus, st_snap;
+    static uint32_t ph_max[5];
     uint32_t armed_steps = 0u, arm_requests = 0u;
     hal_status_t st;
     for (;;) {
@@ -361,9 +362,12 @@ int main(void)
             memcpy(x.acc, s_px.last.acc, sizeof x.acc);
             memcpy(x.mag, s_px.last.mag, sizeof x.mag);
             x.mag_valid = (s_px.last.flags & HAL_IMU_MAG_VALID) ? 1u : 0u;
+            const uint32_t ph = s_shadow.initialised ? s_shadow.kf_count : 4u;
             const uint32_t f0 = stm32_cycles();
             (void)fusion_step(&s_shadow, &x);
-            stat_add(&st_fus, stm32_cycles() - f0 - ovh);
+            const uint32_t df = stm32_cycles() - f0 - ovh;
+            stat_add(&st_fus, df);
+            if (ph < 5u && df > ph_max[ph]) ph_max[ph] = df;
         }
         if (s_out_st != HAL_OK) break;
         const fw_snapshot_t *sn = fw_app_snapshot(&s_app);
@@ -404,6 +408,12 @@ int main(void)
     put_u32(ovh);
     stm32_sh_puts(" subtracted below)\n");
     put_stat("upright-emu: instructions per fusion step           ", &st_fus);
+    stm32_sh_puts("upright-emu: fusion step max by Kalman phase 0/1/2/3, not initialised:");
+    for (unsigned k = 0u; k < 5u; k++) {
+        stm32_sh_puts(" ");
+        put_u32(ph_max[k]);
+    }
+    stm32_sh_puts("\n");
     put_stat("upright-emu: instructions per firmware step (all)   ", &st_step);
     put_stat("upright-emu: instructions per firmware step, no I/O ", &st_core);
     put_stat("upright-emu: step_cycles reported by fw_app_step    ", &st_snap);
