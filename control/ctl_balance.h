@@ -155,22 +155,45 @@ typedef struct ctl_balance_output {
     uint32_t flags;       /* CTL_OUT_* */
 } ctl_balance_output_t;
 
+/* Coefficients of one speed estimator (chosen in ctl_balance_init: [0] for
+ * speed_model, [1] for the measured wheel speed). Every estimator is an
+ * integrator vint driven by the force acceleration tau / (r mass_eff) (BODY:
+ * the body's, g pitch - tau / body_ml), optionally (corr) corrected towards
+ * a reference speed (BLEND, FORCE_SLOPE: the BODY speed vint_b - (body_j /
+ * body_ml) pitch_rate against v; measured: the wheels' momentum speed
+ * against vint) with the error e:
+ *   v   = vint - kv pitch_rate        (reported speed)
+ *   vl  = vint - kvl pitch_rate       (the speed the loop regulates)
+ *   acc_ext' = acc_ext + k2 deadband(e, th) dt, |acc_ext'| <= 3 m/s^2
+ *   vint    <- leak vint + (acc + ext + k1 e) dt
+ *   ext = w_old acc_ext + w_new acc_ext' + w_ff acc_ff (0/1 weights:
+ *         which learnt external acceleration enters the model). */
+typedef struct ctl_speed_est {
+    float kv, kvl;   /* m/s per rad/s: pitch-rate terms of v and vl */
+    float leak;      /* vint factor per step (1 - dt / speed_leak_s, or 1) */
+    float k1, k2;    /* 1/s, 1/s^2: correction gains towards the reference */
+    float th;        /* m/s: deadband of the k2 correction */
+    float w_old, w_new, w_ff;
+    uint32_t body;   /* 1: vint integrates the BODY model's acceleration */
+    uint32_t corr;   /* 1: corrected towards a reference (BLEND, FORCE_SLOPE, measured) */
+} ctl_speed_est_t;
+
 typedef struct ctl_balance {
     ctl_balance_settings_t s;
     float dt;            /* s */
-    float vint;          /* integral of the model acceleration (FORCE or BODY), m/s */
-    float vint_b;        /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
-    float acc_ext;       /* BLEND, FORCE_SLOPE: learnt external acceleration (slope), m/s^2 */
-    float k_b1, k_b2;    /* BLEND gains 2/blend_s, 1/blend_s^2 */
-    float k_w1, k_w2;    /* wheel-speed observer gains 2/wheel_blend_s, 1/wheel_blend_s^2 */
-    float acc_ff;        /* external acceleration of the feed-forward: acc_ext while measured, then fading, m/s^2 */
+    ctl_speed_est_t est[2]; /* [0]: speed_model, [1]: measured wheel speed */
     float k_ext;         /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
+    float k_leak;        /* 1 - dt / speed_leak_s */
+    float inv_ml, j_over_ml, ml_over_meff, dj, inv_r_meff, inv_tpd, slew_step; /* dj = j_over_ml - ml_over_meff */
+    /* State, from vint to the end: zeroed by ctl_balance_reset, kept by ctl_balance_set. */
+    float vint;          /* integral of the model acceleration (FORCE or BODY; the observer while measured), m/s */
+    float vint_b;        /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
+    float acc_ext;       /* BLEND, FORCE_SLOPE, measured: learnt external acceleration (slope), m/s^2 */
+    float acc_ff;        /* external acceleration of the feed-forward: acc_ext while measured, then fading, m/s^2 */
     float speed_int;     /* integral of the speed, m */
     float yaw_int;       /* integral of the yaw-rate error, rad */
     float duty_prev[2];
     uint32_t measured;   /* 1: the last step used the measured wheel speed */
-    float k_leak;        /* 1 - dt / speed_leak_s */
-    float inv_ml, j_over_ml, ml_over_meff, inv_r_meff, inv_tpd, slew_step;
 } ctl_balance_t;
 
 /* Defaults for an adult on a ~90 kg-class vehicle (see the sim model). */
@@ -208,15 +231,20 @@ static inline float ctl_absf(float x)
     return v.f;
 }
 
-/* Range of one float field of a settings struct (byte offset, bounds). */
-typedef struct ctl_range {
-    uint8_t off;
-    float lo, hi;
-} ctl_range_t;
+/* One field of a settings struct made of 4-byte fields (float, or uint32_t
+ * where the caller's int_mask has the field's bit), in field order: the
+ * default and the accepted range [lo, hi] (finite bounds; a uint32_t field
+ * is compared as (float)value). One table per module gives its defaults and
+ * its range checks. */
+typedef struct ctl_setting {
+    float def, lo, hi;
+} ctl_setting_t;
 
-/* 1 when every listed float field of the struct at s is finite and inside
- * its bounds (shared by the balance law's and the supervisor's settings). */
-int ctl_ranges_ok(const void *s, const ctl_range_t *t, unsigned n);
+/* Writes the n defaults of table t into the struct at dst. */
+void ctl_settings_fill(void *dst, const ctl_setting_t *t, unsigned n, uint32_t int_mask);
+/* 1 when every one of the n fields of the struct at src is inside its range
+ * (so a float field is also finite), else 0. */
+int ctl_settings_ok(const void *src, const ctl_setting_t *t, unsigned n, uint32_t int_mask);
 
 #ifdef __cplusplus
 }

@@ -99,14 +99,28 @@ typedef struct ctl_sup_input {
     float supply_v;          /* V */
 } ctl_sup_input_t;
 
+/* Persistence limits in steps (from the *_time_s settings, in field order). */
+enum {
+    CTL_SUP_LIM_TILT,   /* tilt_time_s */
+    CTL_SUP_LIM_ARM,    /* arm_time_s */
+    CTL_SUP_LIM_STALE,  /* stale_time_s */
+    CTL_SUP_LIM_FUSION, /* fusion_time_s */
+    CTL_SUP_LIM_SUPPLY, /* supply_time_s */
+    CTL_SUP_LIM_SAT,    /* sat_time_s */
+    CTL_SUP_LIM_LIFT,   /* lift_time_s */
+    CTL_SUP_NUM_LIM
+};
+
 typedef struct ctl_supervisor {
     ctl_sup_settings_t s;
     float dt;
+    uint32_t lim[CTL_SUP_NUM_LIM]; /* steps a condition must last, >= 1 */
+    float k_lift;                  /* coefficient of the vertical-acceleration low-pass */
+    /* State, from `state` to the end: zeroed by ctl_sup_init, kept by ctl_sup_set. */
     uint8_t state, reason, arm_requested;
-    uint32_t n_tilt, n_arm, n_stale, n_bad, n_fusion, n_supply, n_sat, n_late, n_lift;
-    uint32_t lim_tilt, lim_arm, lim_stale, lim_fusion, lim_supply, lim_sat, lim_lift;
-    float vert_lp, k_lift;     /* low-passed vertical acceleration, its coefficient */
     uint8_t fault_present; /* a fault condition was present in the last step */
+    uint32_t n_tilt, n_arm, n_stale, n_bad, n_fusion, n_supply, n_sat, n_late, n_lift; /* persistence counters */
+    float vert_lp;         /* low-passed vertical acceleration, m/s^2 */
 } ctl_supervisor_t;
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s);
