@@ -1,148 +1,175 @@
-/* fusion_kf.c — covariance steps of the 6-state filter (see header). */
+/* fusion_kf.c — covariance steps of the 6-state filter (see header).
+ *
+ * Storage: the upper triangle, row by row (fusion_kf.h):
+ *   row 0: A00 A01 A02 B00 B01 B02     index  0..5
+ *   row 1:     A11 A12 B10 B11 B12            6..10
+ *   row 2:         A22 B20 B21 B22           11..14
+ *   row 3:             C00 C01 C02           15..17
+ *   row 4:                 C11 C12           18..19
+ *   row 5:                     C22           20
+ * so row i of A starts at k_a[i], row i of B (3 contiguous) at k_b[i], and
+ * C (symmetric) is read through k_c. Walking down column j: index(0, j) = j,
+ * then + (5 - k) from row k to k + 1 while k < j, then + 1 along row j. */
 #include "fusion_kf.h"
+
+#include <stdint.h>
 
 #include "fusion_math.h"
 
-#define P_(i, j) P->p[6 * (i) + (j)]
+static const uint8_t k_a[3] = {0, 6, 11};
+static const uint8_t k_b[3] = {3, 8, 12};
+static const uint8_t k_c[9] = {15, 16, 17, 16, 18, 19, 17, 19, 20};
+
+static int ix(int i, int j)
+{
+    if (i > j) {
+        int t = i;
+        i = j;
+        j = t;
+    }
+    return i * (11 - i) / 2 + j;
+}
+
+/* Index of (k + 1, j) from the index i of (k, j). */
+static int col_next(int i, int k, int j)
+{
+    return i + (k < j ? 5 - k : 1);
+}
 
 float fusion_cov_get(const fusion_cov_t *P, int i, int j)
 {
-    return P_(i, j);
+    return P->p[ix(i, j)];
+}
+
+void fusion_cov_set(fusion_cov_t *P, int i, int j, float v)
+{
+    P->p[ix(i, j)] = v;
 }
 
 void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3])
 {
-    for (int k = 0; k < 36; k++) P->p[k] = 0.0f;
+    for (int k = 0; k < 21; k++) P->p[k] = 0.0f;
     for (int k = 0; k < 3; k++) {
-        P_(k, k) = var_a[k];
-        P_(3 + k, 3 + k) = var_b[k];
+        P->p[k_a[k]] = var_a[k];
+        P->p[k_c[4 * k]] = var_b[k];
     }
 }
 
 void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa,
                        const float qb[3])
 {
-    float p[36], r[9], RC[9], BR[9];
-    FUSION_UNROLL
-    for (int k = 0; k < 36; k++) p[k] = P->p[k];
-    FUSION_UNROLL
-    for (int k = 0; k < 9; k++) r[k] = R[k];
-    /* RC = R C, BR = B R' */
-    FUSION_UNROLL
+    float *p = P->p;
+    float C[9], RC[9], BR[9];
+    for (int k = 0; k < 9; k++) C[k] = p[k_c[k]];
+    /* RC = R C, BR = B R' (from the old B) */
     for (int i = 0; i < 3; i++) {
-        FUSION_UNROLL
-        for (int j = 0; j < 3; j++) {
-            RC[3 * i + j] = r[3 * i] * p[21 + j] + r[3 * i + 1] * p[27 + j] + r[3 * i + 2] * p[33 + j];
-            BR[3 * i + j] = p[6 * i + 3] * r[3 * j] + p[6 * i + 4] * r[3 * j + 1] + p[6 * i + 5] * r[3 * j + 2];
+        const float *Ri = &R[3 * i], *Bi = &p[k_b[i]];
+            for (int j = 0; j < 3; j++) {
+            const float *Rj = &R[3 * j];
+            RC[3 * i + j] = Ri[0] * C[j] + Ri[1] * C[3 + j] + Ri[2] * C[6 + j];
+            BR[3 * i + j] = Bi[0] * Rj[0] + Bi[1] * Rj[1] + Bi[2] * Rj[2];
         }
     }
-    /* A' = A - T (B R' + R B') + T^2 R C R' + qa I */
     float T2 = T * T;
-    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        FUSION_UNROLL
-        for (int j = i; j < 3; j++) {
-            float rcr = RC[3 * i] * r[3 * j] + RC[3 * i + 1] * r[3 * j + 1] + RC[3 * i + 2] * r[3 * j + 2];
-            float v = p[6 * i + j] - T * (BR[3 * i + j] + BR[3 * j + i]) + T2 * rcr;
-            if (i == j) v += qa;
-            P->p[6 * i + j] = v;
-            P->p[6 * j + i] = v;
-        }
-    }
-    /* B' = (B - T R C) D */
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        FUSION_UNROLL
-        for (int j = 0; j < 3; j++) {
-            float v = (p[6 * i + 3 + j] - T * RC[3 * i + j]) * a[j];
-            P->p[6 * i + 3 + j] = v;
-            P->p[6 * (3 + j) + i] = v;
-        }
-    }
-    /* C' = D C D + diag(qb) */
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        FUSION_UNROLL
-        for (int j = i; j < 3; j++) {
-            float v = p[6 * (3 + i) + 3 + j] * (a[i] * a[j]);
-            if (i == j) v += qb[i];
-            P->p[6 * (3 + i) + 3 + j] = v;
-            P->p[6 * (3 + j) + 3 + i] = v;
+        float *Ai = &p[k_a[i]] - i, *Bi = &p[k_b[i]];
+        const float *RCi = &RC[3 * i];
+            for (int j = 0; j < 3; j++) {
+            /* B' = (B - T R C) D */
+            Bi[j] = (Bi[j] - T * RCi[j]) * a[j];
+            if (j < i) continue;
+            /* A' = A - T (B R' + R B') + T^2 R C R' + qa I;  C' = D C D + diag(qb) */
+            const float *Rj = &R[3 * j];
+            float rcr = RCi[0] * Rj[0] + RCi[1] * Rj[1] + RCi[2] * Rj[2];
+            float v = Ai[j] - T * (BR[3 * i + j] + BR[3 * j + i]) + T2 * rcr;
+            float c = C[3 * i + j] * (a[i] * a[j]);
+            if (i == j) {
+                v += qa;
+                c += qb[i];
+            }
+            Ai[j] = v;
+            p[k_c[3 * i + j]] = c;
         }
     }
 }
 
-/* The upper triangle is updated and mirrored: P stays exactly symmetric. */
-int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
+/* P <- P - v v' on the stored triangle (row by row, as stored). */
+__attribute__((noinline)) static void downdate(fusion_cov_t *restrict P, const float *restrict v)
 {
-    float S = P->p[7 * j] + r_var;
-    if (!(S > 0.0f)) return 0;
-    float g = 1.0f / fusion_sqrtf(S); /* v = P h' / sqrt(S), K = v / sqrt(S) */
-    float e = (innov - s * x[j]) * g;
-    float v[6];
+    float *p = P->p, w[6];
     FUSION_UNROLL
-    for (int k = 0; k < 6; k++) {
-        v[k] = s * P->p[6 * j + k] * g;
-        x[k] += v[k] * e;
-    }
-    /* P <- P - K (P h')' = P - v v' (upper triangle, mirrored) */
+    for (int k = 0; k < 6; k++) w[k] = v[k];
     FUSION_UNROLL
     for (int r = 0; r < 6; r++) {
         FUSION_UNROLL
-        for (int c = r; c < 6; c++) {
-            float n = P->p[6 * r + c] - v[r] * v[c];
-            P->p[6 * r + c] = n;
-            P->p[6 * c + r] = n;
-        }
+        for (int c = r; c < 6; c++) *p++ -= w[r] * w[c];
     }
+}
+
+/* Index of (i, j) in the stored triangle, for any i, j. */
+static const uint8_t k_ix[36] = {
+    0, 1,  2,  3,  4,  5,  /**/ 1, 6,  7,  8,  9,  10, /**/ 2, 7,  11, 12, 13, 14,
+    3, 8,  12, 15, 16, 17, /**/ 4, 9,  13, 16, 18, 19, /**/ 5, 10, 14, 17, 19, 20,
+};
+
+/* Shared part of the two updates: v = s P[:, j] / sqrt(S) and the
+ * normalised innovation; 0 when S <= 0. */
+__attribute__((noinline)) static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float innov,
+                                          float r_var, float v[6], float *e)
+{
+    const float *p = P->p;
+    const uint8_t *col = &k_ix[6 * j];
+    float S = p[col[j]] + r_var;
+    if (!(S > 0.0f)) return 0;
+    float g = 1.0f / fusion_sqrtf(S); /* v = P h' / sqrt(S), K = v / sqrt(S) */
+    *e = (innov - s * x[j]) * g;
+    FUSION_UNROLL
+    for (int k = 0; k < 6; k++) v[k] = s * p[col[k]] * g;
+    return 1;
+}
+
+int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
+{
+    float v[6], e;
+    if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
+    FUSION_UNROLL
+    for (int k = 0; k < 6; k++) x[k] += v[k] * e;
+    downdate(P, v); /* P <- P - K (P h')' = P - v v' */
     return 1;
 }
 
 int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
 {
-    float S = P->p[7 * j] + r_var;
-    if (!(S > 0.0f)) return 0;
-    float g = 1.0f / fusion_sqrtf(S);
-    float e = (innov - s * x[j]) * g;
-    float v[6];
-    FUSION_UNROLL
-    for (int k = 0; k < 6; k++) v[k] = s * P->p[6 * j + k] * g;
+    float v[6], e;
+    if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
     FUSION_UNROLL
     for (int k = 2; k < 6; k++) x[k] += v[k] * e;
     /* Joseph form P' = (I - K h) P (I - K h)' + K r K' with the optimal gain
      * u/S on states 2..5 and 0 on states 0, 1 (u = P h'). Expanded, it is the
      * optimal update P - u u'/S everywhere except the roll/pitch block
      * P[0:2, 0:2], which is left unchanged. */
-    FUSION_UNROLL
-    for (int r = 0; r < 6; r++) {
-        FUSION_UNROLL
-        for (int c = (r < 2 ? 2 : r); c < 6; c++) {
-            float n = P->p[6 * r + c] - v[r] * v[c];
-            P->p[6 * r + c] = n;
-            P->p[6 * c + r] = n;
-        }
-    }
+    float a00 = P->p[0], a01 = P->p[1], a11 = P->p[6];
+    downdate(P, v);
+    P->p[0] = a00;
+    P->p[1] = a01;
+    P->p[6] = a11;
     return 1;
 }
 
-/* P <- D P D with D = diag(1, .., f at i, .., 1): keeps P positive
+/* Bounds the diagonal; an upper bound scales row and column i:
+ * P <- D P D with D = diag(1, .., f at i, .., 1), which keeps P positive
  * semi-definite, unlike clipping one diagonal element. */
-static void scale_state(fusion_cov_t *P, int i, float f)
-{
-    for (int k = 0; k < 6; k++) {
-        P_(i, k) *= f;
-        P_(k, i) = P_(i, k);
-    }
-    P_(i, i) *= f;
-}
-
 void fusion_cov_limit(fusion_cov_t *P, float a_max, float b_min, float b_max)
 {
-    FUSION_UNROLL
-    for (int k = 0; k < 3; k++) {
-        if (P_(k, k) > a_max) scale_state(P, k, fusion_sqrtf(a_max / P_(k, k)));
-        if (P_(3 + k, 3 + k) > b_max) scale_state(P, 3 + k, fusion_sqrtf(b_max / P_(3 + k, 3 + k)));
-        if (!(P_(k, k) > 1e-12f)) P_(k, k) = 1e-12f;
-        if (!(P_(3 + k, 3 + k) > b_min)) P_(3 + k, 3 + k) = b_min;
+    float *p = P->p;
+    for (int j = 0; j < 6; j++) {
+        float *d = &p[ix(j, j)];
+        float hi = j < 3 ? a_max : b_max, lo = j < 3 ? 1e-12f : b_min;
+        if (*d > hi) {
+            float f = fusion_sqrtf(hi / *d);
+            for (int k = 0, i = j; k < 6; i = col_next(i, k, j), k++) p[i] *= f;
+            *d *= f;
+        }
+        if (!(*d > lo)) *d = lo;
     }
 }

@@ -3,8 +3,8 @@
  * x = (dtheta_e[3], db[3]): attitude error as a rotation vector in the earth
  * frame (rad) and gyro drift error in the body frame (rad/s).
  *
- * P is the 6x6 covariance, row-major, kept exactly symmetric (the upper
- * triangle is computed, then mirrored). Blocks: A = P[0:3,0:3] attitude,
+ * P is the 6x6 covariance, symmetric by construction: only its upper
+ * triangle is stored (21 floats, packed row by row). Blocks: A = P[0:3,0:3] attitude,
  * B = P[0:3,3:6] attitude-drift, C = P[3:6,3:6] drift. The state transition
  * over one period T is
  *     F = [ I  -T R ]      R = body-to-earth rotation,
@@ -22,11 +22,13 @@ extern "C" {
 #endif
 
 typedef struct fusion_cov {
-    float p[36]; /* row-major 6x6, symmetric */
+    float p[21]; /* upper triangle of the symmetric 6x6, row by row: (0,0..5), (1,1..5), .. (5,5) */
 } fusion_cov_t;
 
-/* Element (i, j), 0 <= i, j < 6. */
+/* Element (i, j) = (j, i), 0 <= i, j < 6. */
 float fusion_cov_get(const fusion_cov_t *P, int i, int j);
+/* Sets (i, j) and so (j, i). */
+void fusion_cov_set(fusion_cov_t *P, int i, int j, float v);
 /* Diagonal initialisation: var_a for the attitude (per axis), var_b for drift. */
 void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]);
 

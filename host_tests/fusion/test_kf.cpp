@@ -24,14 +24,20 @@ static M6 full(const fusion_cov_t &P)
 static void from_full(const M6 &m, fusion_cov_t &P)
 {
     for (int i = 0; i < 6; i++)
-        for (int j = 0; j < 6; j++) P.p[6 * i + j] = (float)(i <= j ? m(i, j) : m(j, i));
+        for (int j = i; j < 6; j++) fusion_cov_set(&P, i, j, (float)m(i, j));
 }
 
-static bool symmetric(const fusion_cov_t &P)
+// Storage: the packed upper triangle, each element in exactly one place.
+static bool storage_ok()
 {
+    fusion_cov_t P = {};
+    for (int i = 0; i < 6; i++)
+        for (int j = i; j < 6; j++) fusion_cov_set(&P, i, j, (float)(10 * i + j));
     for (int i = 0; i < 6; i++)
         for (int j = 0; j < 6; j++)
-            if (P.p[6 * i + j] != P.p[6 * j + i]) return false;
+            if (fusion_cov_get(&P, i, j) != (float)(10 * (i < j ? i : j) + (i < j ? j : i))) return false;
+    for (int k = 0; k < 21; k++)
+        if (P.p[k] == 0.0f && k != 0) return false; // every slot used once
     return true;
 }
 
@@ -39,6 +45,7 @@ static double rel_err(const M6 &a, const M6 &b) { return (a - b).norm() / b.norm
 
 int main()
 {
+    CHECK(storage_ok());
     std::mt19937 rng(3);
     std::normal_distribution<double> n(0.0, 1.0);
     for (int it = 0; it < 500; it++) {
@@ -71,7 +78,6 @@ int main()
         M6 expect = F * Pf * F.transpose() + Q;
         fusion_kf_predict(&P, R, T, a, qa, qb);
         CHECK(rel_err(full(P), expect) < 1e-5);
-        CHECK(symmetric(P));
 
         // Scalar update z = s x_j + v against the textbook update.
         Pf = full(P);
@@ -89,7 +95,6 @@ int main()
         fusion_cov_t Pu = P;
         CHECK(fusion_kf_update(&Pu, x, j, s, innov, r) == 1);
         CHECK(rel_err(full(Pu), Pexp) < 1e-4);
-        CHECK(symmetric(Pu));
         for (int k = 0; k < 6; k++) CHECK_NEAR(x[k], xexp(k), 1e-6 + 1e-4 * std::fabs(xexp(k)));
 
         // No-tilt update: gain on states 0 and 1 forced to zero, Joseph form.
@@ -102,7 +107,6 @@ int main()
         fusion_cov_t Pn = P;
         CHECK(fusion_kf_update_no_tilt(&Pn, x2, j, s, innov, r) == 1);
         CHECK(rel_err(full(Pn), Pj) < 1e-4);
-        CHECK(symmetric(Pn));
         CHECK(x2[0] == 0.001f && x2[1] == -0.002f); // never tilts
         for (int k = 2; k < 6; k++) CHECK_NEAR(x2[k], x2exp(k), 1e-6 + 1e-4 * std::fabs(x2exp(k)));
         // Result stays symmetric positive definite.
