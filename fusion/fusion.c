@@ -10,109 +10,58 @@
 #include "fusion_math.h"
 #include "fusion_quat.h"
 
-/* Defaults: one parameter set, tuned on the BROAD DEV trials (see
- * README.md, "Fusion accuracy") and kept physically plausible: rest means
- * < 3.4 deg/s and < 0.6 m/s^2 of deviation from the 0.5 s low-pass. */
+/* Default and range of each float setting, in struct order (fusion.h). */
+typedef struct {
+    float def, lo, hi;
+} setting_row_t;
+
+#define ROW_(name, def, lo, hi) {def, lo, hi},
+#define ROW3_(name, def, lo, hi) ROW_(name, def, lo, hi) ROW_(name, def, lo, hi) ROW_(name, def, lo, hi)
+static const setting_row_t k_settings[] = {FUSION_SETTINGS_FLOATS(ROW_, ROW3_)};
+#define N_FLOATS (sizeof k_settings / sizeof k_settings[0])
+_Static_assert(offsetof(fusion_settings_t, use_mag) == N_FLOATS * sizeof(float),
+               "fusion_settings_t: the float settings come first, without padding");
+
 void fusion_settings_default(fusion_settings_t *s)
 {
     memset(s, 0, sizeof *s);
-    s->rate_hz = 500.0f;
+    for (size_t k = 0; k < N_FLOATS; k++) memcpy((unsigned char *)s + k * sizeof(float), &k_settings[k].def, sizeof(float));
     s->use_mag = 1;
     s->gyr_hold = 1;
-
-    s->gyr_noise = 0.0036f;
-    for (int i = 0; i < 3; i++) {
-        s->drift_c1[i] = 0.0f;
-        s->drift_c2[i] = 0.0f;
-        s->drift_tau_s[i] = 30000.0f;
-    }
-    s->drift_noise = 6.0e-5f;
-    s->drift_init_sigma = 0.03f;
-    s->drift_max = 0.2f;
-
-    s->acc_sigma = 0.044f;
-    s->acc_dyn_gain = 0.001f;
-    s->acc_reject = 150.0f;
-    s->acc_tau_s = 2.0f;
-
-    s->mag_sigma = 0.45f;
-    s->mag_norm_tol = 0.4f;
-    s->mag_dip_tol = 3.2f * FUSION_DEG;
-    s->mag_declination = 0.0f;
-
-    s->rest_gyr_th = 0.06f;
-    s->rest_acc_th = 0.6f;
-    s->rest_time_s = 0.7f;
-    s->rest_bias_sigma = 0.02f;
     s->kf_decimation = 4;
-
-    s->init_time_s = 0.5f;
-    s->init_timeout_s = 3.0f;
-
-    s->gyr_range = 34.9f;  /* 2000 deg/s */
-    s->acc_range = 156.9f; /* 16 g */
-    s->mag_range = 4900.0f;
-    s->stuck_time_s = 0.2f;
-    s->max_gap_periods = 50.0f;
 }
-
-static int in_range(float v, float lo, float hi)
-{
-    return v >= lo && v <= hi; /* false for NaN */
-}
-
-/* Accepted range of every float setting (arrays: each element). */
-typedef struct {
-    uint16_t offset;
-    uint8_t count;
-    float lo, hi;
-} setting_range_t;
-
-#define RANGE(field, n, lo, hi) {(uint16_t)offsetof(fusion_settings_t, field), n, lo, hi}
-static const setting_range_t k_ranges[] = {
-    RANGE(rate_hz, 1, 20.0f, 4000.0f),
-    RANGE(gyr_noise, 1, 0.0f, 1.0f),
-    RANGE(drift_c1, 3, -2.0f, 2.0f),
-    RANGE(drift_c2, 3, -2.0f, 2.0f),
-    RANGE(drift_tau_s, 3, 1e-3f, 1e7f),
-    RANGE(drift_noise, 1, 0.0f, 1.0f),
-    RANGE(drift_init_sigma, 1, 0.0f, 1.0f),
-    RANGE(drift_max, 1, 0.0f, 2.0f),
-    RANGE(acc_sigma, 1, 1e-4f, 10.0f),
-    RANGE(acc_dyn_gain, 1, 0.0f, 1e4f),
-    RANGE(acc_reject, 1, 0.0f, 200.0f),
-    RANGE(acc_tau_s, 1, 0.0f, 100.0f),
-    RANGE(mag_sigma, 1, 1e-4f, 10.0f),
-    RANGE(mag_norm_tol, 1, 0.0f, 10.0f),
-    RANGE(mag_dip_tol, 1, 0.0f, 0.5f),
-    RANGE(mag_declination, 1, -FUSION_PI, FUSION_PI),
-    RANGE(rest_gyr_th, 1, 0.0f, 10.0f),
-    RANGE(rest_acc_th, 1, 0.0f, 100.0f),
-    RANGE(rest_time_s, 1, 0.0f, 100.0f),
-    RANGE(rest_bias_sigma, 1, 1e-6f, 1.0f),
-    RANGE(init_time_s, 1, 0.0f, 60.0f),
-    RANGE(init_timeout_s, 1, 0.0f, 600.0f),
-    RANGE(gyr_range, 1, 0.1f, 1000.0f),
-    RANGE(acc_range, 1, 1.0f, 10000.0f),
-    RANGE(mag_range, 1, 1.0f, 1e6f),
-    RANGE(stuck_time_s, 1, 0.0f, 60.0f),
-    RANGE(max_gap_periods, 1, 1.5f, 1e6f),
-};
 
 int fusion_settings_check(const fusion_settings_t *s)
 {
     if (!s || s->use_mag > 1u || s->gyr_hold > 1u || s->kf_decimation < 1u || s->kf_decimation > 16u) {
         return FUSION_E_SETTINGS;
     }
-    const unsigned char *base = (const unsigned char *)s;
-    for (size_t k = 0; k < sizeof k_ranges / sizeof k_ranges[0]; k++) {
-        for (unsigned e = 0; e < k_ranges[k].count; e++) {
-            float v;
-            memcpy(&v, base + k_ranges[k].offset + e * sizeof(float), sizeof v);
-            if (!in_range(v, k_ranges[k].lo, k_ranges[k].hi)) return FUSION_E_SETTINGS;
-        }
+    for (size_t k = 0; k < N_FLOATS; k++) {
+        float v;
+        memcpy(&v, (const unsigned char *)s + k * sizeof(float), sizeof v);
+        if (!(v >= k_settings[k].lo && v <= k_settings[k].hi)) return FUSION_E_SETTINGS; /* NaN fails */
     }
     return FUSION_OK;
+}
+
+/* sin and cos of |x| <= pi/2 by their Taylor polynomials to x^11 / x^10,
+ * in Horner form from the innermost term (cold path: initialisation only;
+ * keeps the trigonometric library out of the image). */
+static void sincos_small(float x, float *sn, float *cs)
+{
+    static const float k_sin[5] = {110.0f, 72.0f, 42.0f, 20.0f, 6.0f}, k_cos[5] = {90.0f, 56.0f, 30.0f, 12.0f, 2.0f};
+    float z = x * x, s = 1.0f, c = 1.0f;
+    for (int k = 0; k < 5; k++) {
+        s = 1.0f - z / k_sin[k] * s;
+        c = 1.0f - z / k_cos[k] * c;
+    }
+    *sn = x * s;
+    *cs = c;
+}
+
+__attribute__((noinline)) static uint32_t samples(float t_s, float rate_hz)
+{
+    return (uint32_t)(t_s * rate_hz + 0.5f);
 }
 
 int fusion_init(fusion_t *f, const fusion_settings_t *s)
@@ -133,14 +82,16 @@ int fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->r_rest = s->rest_bias_sigma * s->rest_bias_sigma;
     f->rest_gyr_th2 = s->rest_gyr_th * s->rest_gyr_th;
     f->rest_acc_th2 = s->rest_acc_th * s->rest_acc_th;
+    float c;
+    sincos_small(s->mag_dip_tol, &f->sin_dip_tol, &c);
     f->k_rest = f->dt / (0.5f + f->dt);
-    f->rest_n = (uint32_t)(s->rest_time_s * s->rate_hz + 0.5f);
-    f->init_n = (uint32_t)(s->init_time_s * s->rate_hz + 0.5f);
+    f->rest_n = samples(s->rest_time_s, s->rate_hz);
+    f->init_n = samples(s->init_time_s, s->rate_hz);
     if (f->init_n < 1u) f->init_n = 1u;
-    f->init_timeout_n = (uint32_t)(s->init_timeout_s * s->rate_hz + 0.5f);
-    f->stuck_n = (uint32_t)(s->stuck_time_s * s->rate_hz + 0.5f);
+    f->init_timeout_n = samples(s->init_timeout_s, s->rate_hz);
+    f->stuck_n = samples(s->stuck_time_s, s->rate_hz);
     if (f->stuck_n < 2u) f->stuck_n = 2u;
-    f->max_bad_n = (uint32_t)(0.05f * s->rate_hz + 0.5f) + 1u;
+    f->max_bad_n = samples(0.05f, s->rate_hz) + 1u;
     fusion_reset(f);
     return FUSION_OK;
 }
@@ -154,22 +105,9 @@ static void start_init_window(fusion_t *f)
 
 void fusion_reset(fusion_t *f)
 {
+    memset(&f->q, 0, sizeof *f - offsetof(fusion_t, q));
     f->q[0] = 1.0f;
-    f->q[1] = f->q[2] = f->q[3] = 0.0f;
-    for (int i = 0; i < 3; i++) f->b[i] = f->w[i] = 0.0f;
-    f->initialised = 0;
-    f->has_prev = 0;
-    f->n_total = 0;
-    f->n_rest = 0;
-    f->n_bad = 0;
-    f->n_kf = 0;
-    f->kf_count = 0;
-    f->kf_dt = 0.0f;
-    f->acc_dev = 0.0f;
-    f->mag_fresh = 0;
-    for (int i = 0; i < 6; i++) f->ex[i] = 0.0f;
     f->flags = FUSION_FLAG_INITIALISING;
-    start_init_window(f);
 }
 
 static float norm3(const float v[3])
@@ -190,7 +128,7 @@ static inline int within(const float v[3], float lim)
     return __builtin_fabsf(v[0]) <= lim && __builtin_fabsf(v[1]) <= lim && __builtin_fabsf(v[2]) <= lim;
 }
 
-/* Counts consecutive bit-identical vectors. */
+/* Counts consecutive identical vectors. */
 static uint32_t same_count(uint32_t n, float last[3], const float v[3])
 {
     int same = last[0] == v[0] && last[1] == v[1] && last[2] == v[2];
@@ -200,33 +138,20 @@ static uint32_t same_count(uint32_t n, float last[3], const float v[3])
     return same ? n + 1u : 0u;
 }
 
-/* Heading of the horizontal part of an earth-frame field vector, measured
- * counter-clockwise from +y (North). */
-static float field_heading(const float me[3])
-{
-    return fusion_atan2f(-me[0], me[1]);
-}
-
-/* sin and cos of |x| <= pi/2 by their Taylor polynomials (cold path:
- * settings only; keeps the trigonometric library out of the image). */
-static void sincos_small(float x, float *sn, float *cs)
-{
-    float z = x * x;
-    *sn = x * (1.0f - z / 6.0f * (1.0f - z / 20.0f * (1.0f - z / 42.0f * (1.0f - z / 72.0f * (1.0f - z / 110.0f)))));
-    *cs = 1.0f - z / 2.0f * (1.0f - z / 12.0f * (1.0f - z / 30.0f * (1.0f - z / 56.0f * (1.0f - z / 90.0f))));
-}
-
-/* Learns the field reference: its norm and the band of sin(dip) accepted,
- * sin(dip -+ tol) = sin(dip) cos(tol) -+ cos(dip) sin(tol). */
+/* Learns the field reference: its norm and the sine and cosine of its dip
+ * angle (the band accepted later is dip +- mag_dip_tol). */
 static void set_mag_ref(fusion_t *f, const float me[3], float nm)
 {
-    float sd = -me[2] / nm, cd = fusion_sqrtf(me[0] * me[0] + me[1] * me[1]) / nm;
-    float st, ct;
-    sincos_small(f->s.mag_dip_tol, &st, &ct);
     f->mag_ref_norm = nm;
-    /* an edge beyond +-90 deg of dip is no bound */
-    f->mag_dip_lo = (cd * ct + sd * st < 0.0f) ? -2.0f : sd * ct - cd * st;
-    f->mag_dip_hi = (cd * ct - sd * st < 0.0f) ? 2.0f : sd * ct + cd * st;
+    f->mag_ref_sd = -me[2] / nm;
+    f->mag_ref_cd = fusion_sqrtf(me[0] * me[0] + me[1] * me[1]) / nm;
+}
+
+/* Heading error the field shows: its heading (counter-clockwise from +y,
+ * North) plus the declination, in [-pi, pi]. */
+static float mag_heading(const fusion_t *f, const float me[3])
+{
+    return fusion_wrap_pi(fusion_atan2f(-me[0], me[1]) + f->s.mag_declination);
 }
 
 /* Attitude from averaged accelerometer (roll, pitch: eqs. 2-3 done right)
@@ -258,33 +183,24 @@ static void initialise(fusion_t *f, int still)
     if (!(f->g_ref > 5.0f && f->g_ref < 15.0f)) f->g_ref = 9.81f;
 
     float var_a[3] = {0.02f * 0.02f, 0.02f * 0.02f, 0.1f * 0.1f};
-    f->mag_ref_norm = 0.0f;
-    f->last_flags = 0u;
     if (s->use_mag && f->n_init_mag > 0u) {
         /* Heading: the field seen through roll and pitch only (eq. 5 with
-         * tilt compensation), turned about earth z so that its horizontal
-         * part points to magnetic North rotated by the declination. */
+         * tilt compensation); the attitude is turned about earth z by the
+         * heading error it shows, so that the field's horizontal part points
+         * to magnetic North rotated by the declination. */
         float m[3], me[3], R[9];
         for (int i = 0; i < 3; i++) m[i] = f->init_mag[i] / (float)f->n_init_mag;
         fusion_quat_to_matrix(f->q, R);
         mat_vec(R, m, me);
-        float nm = norm3(me), nh = fusion_sqrtf(me[0] * me[0] + me[1] * me[1]);
-        if (nm > 0.0f && nh > 0.1f * nm) {
-            float sh, ch, tx, ty;
-            sincos_small(0.5f * s->mag_declination, &sh, &ch);
-            tx = 2.0f * sh * ch; /* target: magnetic North, (sin D, cos D) */
-            ty = ch * ch - sh * sh;
-            float hx = me[0] / nh, hy = me[1] / nh;
-            float c = hx * tx + hy * ty, sn = hx * ty - hy * tx;
-            float qz[4] = {1.0f + c, 0.0f, 0.0f, sn}, r[4];
-            if (!(qz[0] > 1e-6f)) {
-                qz[0] = 0.0f;
-                qz[3] = 1.0f;
-            }
-            fusion_quat_normalise(qz);
+        float n2 = me[0] * me[0] + me[1] * me[1] + me[2] * me[2];
+        if (n2 > 0.0f && me[0] * me[0] + me[1] * me[1] > 0.01f * n2) {
+            float sh, ch, r[4];
+            sincos_small(-0.5f * mag_heading(f, me), &sh, &ch);
+            float qz[4] = {ch, 0.0f, 0.0f, sh};
             fusion_quat_mul(qz, f->q, r);
             memcpy(f->q, r, sizeof r);
-            set_mag_ref(f, me, nm);
+            fusion_quat_normalise(f->q);
+            set_mag_ref(f, me, fusion_sqrtf(n2));
         }
     } else {
         var_a[2] = 1e-4f; /* 6D: heading is arbitrary but starts known (0) */
@@ -382,14 +298,15 @@ static void mag_update(fusion_t *f, const float R[9], const float mag[3], float 
         f->last_flags |= FUSION_FLAG_MAG_REJECTED;
         return;
     }
-    float rel = nm - f->mag_ref_norm;
-    float tol = s->mag_norm_tol * f->mag_ref_norm;
-    float sdip = -me[2] / nm;
-    if (!(rel < tol && rel > -tol) || !(sdip > f->mag_dip_lo && sdip < f->mag_dip_hi)) {
+    /* dip within +-mag_dip_tol of the reference: |sin(d - d_ref)| < sin(tol), cos(d - d_ref) > 0 */
+    float rel = nm - f->mag_ref_norm, tol = s->mag_norm_tol * f->mag_ref_norm;
+    float inv = 1.0f / nm, sd = -me[2] * inv, cd = fusion_sqrtf(h2) * inv;
+    float sdd = sd * f->mag_ref_cd - cd * f->mag_ref_sd, cdd = cd * f->mag_ref_cd + sd * f->mag_ref_sd;
+    if (!(rel < tol && rel > -tol) || !(sdd < f->sin_dip_tol && sdd > -f->sin_dip_tol && cdd > 0.0f)) {
         f->last_flags |= FUSION_FLAG_MAG_REJECTED;
         return;
     }
-    float innov = fusion_wrap_pi(field_heading(me) + s->mag_declination);
+    float innov = mag_heading(f, me);
     fusion_kf_update_no_tilt(&f->P, x, 2, -1.0f, innov, f->r_mag);
 }
 
@@ -399,8 +316,9 @@ static void mag_update(fusion_t *f, const float R[9], const float mag[3], float 
  *   0 time update over the elapsed time T with the drift model (eq. 18 with
  *     Ts = T);
  *   1 accelerometer update;
- *   2 magnetometer update (with the latest valid field sample);
- *   3 at rest, the drift observation (one axis per period), then the
+ *   2 magnetometer update (with the latest valid field sample), and every
+ *     64th period the bounds on the covariance;
+ *   3 at rest the drift observation (one axis per period), then the
  *     injection of the error estimate into the nominal state.
  * The error state f->ex holds the pending corrections between the parts
  * (sequential updates: each innovation is taken relative to it). */
@@ -412,15 +330,15 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
     if (p == 0u) {
         float T = f->kf_dt;
         float a[3], qb[3];
-        FUSION_UNROLL
         for (int i = 0; i < 3; i++) {
             float tau = s->drift_tau_s[i];
             a[i] = tau / (tau + T);
             qb[i] = f->qb_rate * T;
             f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * f->c_drift[i];
         }
-        fusion_kf_predict(&f->P, R, T, a, f->qa_rate * T, qb);
+        fusion_kf_predict(&f->P, R, T, a, f->qa_rate * T + f->kf_qa_extra, qb);
         f->kf_dt = 0.0f;
+        f->kf_qa_extra = 0.0f;
     }
     if (p == n / 4u) {
         f->last_flags &= ~FUSION_FLAG_ACC_REJECTED;
@@ -435,6 +353,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
         } else {
             f->last_flags |= FUSION_FLAG_MAG_REJECTED;
         }
+        if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 1e-12f, f->var_b_max);
     }
     if (p == (3u * n) / 4u) {
         if (rest) {
@@ -446,7 +365,6 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
         fusion_quat_apply_earth_rotation(f->q, ex);
         float *v = f->acc_lp;
         float c[3] = {ex[1] * v[2] - ex[2] * v[1], ex[2] * v[0] - ex[0] * v[2], ex[0] * v[1] - ex[1] * v[0]};
-        FUSION_UNROLL
         for (int i = 0; i < 3; i++) {
             v[i] += c[i];
             float b = f->b[i] + ex[3 + i];
@@ -454,9 +372,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
             if (b < -s->drift_max) b = -s->drift_max;
             f->b[i] = b;
         }
-        FUSION_UNROLL
         for (int i = 0; i < 6; i++) ex[i] = 0.0f;
-        if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 1e-12f, f->var_b_max);
         f->n_kf++;
     }
     f->kf_count = (p + 1u >= n) ? 0u : p + 1u;
@@ -502,13 +418,11 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
         f->n_bad++;
         if (time_ok && f->initialised) {
             /* Keep time with the last good rate; never use the bad data.
-             * The covariance grows as if the gyro were 10x noisier. */
-            float hw[3] = {f->w[0], f->w[1], f->w[2]};
-            float R[9];
-            fusion_quat_rk4(f->q, hw, hw, dt);
-            fusion_quat_to_matrix(f->q, R);
-            float a[3] = {1.0f, 1.0f, 1.0f}, qb[3] = {0.0f, 0.0f, 0.0f};
-            fusion_kf_predict(&f->P, R, dt, a, 100.0f * f->qa_rate * dt, qb);
+             * The covariance grows as if the gyro were 10x noisier (at the
+             * next Kalman time update, which covers this period too). */
+            fusion_quat_rk4_const(f->q, f->w, dt);
+            f->kf_dt += dt;
+            f->kf_qa_extra += 99.0f * f->qa_rate * dt;
         }
         if (time_ok) f->t_prev_us = x->t_us;
         if (f->n_bad > f->max_bad_n) fl |= FUSION_FLAG_FAULT;

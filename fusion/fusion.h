@@ -80,58 +80,83 @@ typedef struct fusion_sample {
     uint8_t mag_valid; /* 1 when mag[] holds a measurement */
 } fusion_sample_t;
 
+/* The float settings, in struct order, with their default and accepted
+ * range [lo, hi] (NaN is never accepted): X(name, default, lo, hi) is one
+ * float, X3 an array of three (per axis, each element checked). This one
+ * list declares the fields, fills fusion_settings_default and drives
+ * fusion_settings_check. The defaults are one parameter set, tuned on the
+ * BROAD DEV trials (README.md, "Fusion accuracy") and kept physically
+ * plausible: rest means < 3.4 deg/s and < 0.6 m/s^2 of deviation from the
+ * 0.5 s low-pass.
+ *
+ *   gyr_noise     process noise of the attitude.
+ *   drift_*       the drift model, eqs. 17-18: C1, C2 and the time constant
+ *                 T per axis; its random-walk intensity, start-up 1-sigma
+ *                 and clamp.
+ *   acc_*         accelerometer measurement: acc_dyn_gain is the extra
+ *                 variance per (m/s^2)^2 of | |a| - g | (largest since the
+ *                 last Kalman step); above acc_reject it is not used;
+ *                 acc_tau_s the low-pass of the specific force in the earth
+ *                 frame (0: none).
+ *   mag_*         magnetometer: heading noise; rejected when |m| leaves the
+ *                 reference by mag_norm_tol (fraction) or the dip angle by
+ *                 mag_dip_tol; mag_declination east positive (yaw is then to
+ *                 true North; 0: to magnetic North).
+ *   rest_*        rest detection: |w - lowpass(w)|, |a - lowpass(a)| below
+ *                 the thresholds for rest_time_s (0: never at rest); then
+ *                 the low-passed gyro observes the drift with noise
+ *                 rest_bias_sigma.
+ *   init_*        a still period this long initialises; after the timeout
+ *                 it initialises anyway (accelerometer only, zero drift).
+ *   *_range       |component| above this => over-range sample.
+ *   stuck_time_s  bit-identical samples this long => stuck sensor (the
+ *                 magnetometer: 20x as long).
+ *   max_gap_periods  a gap longer than this many periods re-initialises. */
+#define FUSION_SETTINGS_FLOATS(X, X3)                                                             \
+    X(rate_hz, 500.0f, 20.0f, 4000.0f)          /* nominal sample rate [Hz] */                 \
+    X(gyr_noise, 0.0036f, 0.0f, 1.0f)           /* gyro white noise [rad/s per sqrt(Hz)] */    \
+    X3(drift_c1, 0.0f, -2.0f, 2.0f)             /* drift model C1 [rad/s] (eq. 17) */           \
+    X3(drift_c2, 0.0f, -2.0f, 2.0f)             /* drift model C2 [rad/s] (eq. 17) */           \
+    X3(drift_tau_s, 30000.0f, 1e-3f, 1e7f)      /* drift model time constant T [s] */           \
+    X(drift_noise, 6.0e-5f, 0.0f, 1.0f)         /* drift random walk [rad/s per sqrt(s)] */     \
+    X(drift_init_sigma, 0.03f, 0.0f, 1.0f)      /* 1-sigma of the drift at start [rad/s] */     \
+    X(drift_max, 0.2f, 0.0f, 2.0f)              /* |drift| clamp [rad/s] */                     \
+    X(acc_sigma, 0.044f, 1e-4f, 10.0f)          /* inclination noise at rest [rad] */           \
+    X(acc_dyn_gain, 0.001f, 0.0f, 1e4f)         /* extra variance per (m/s^2)^2 */              \
+    X(acc_reject, 150.0f, 0.0f, 200.0f)         /* [m/s^2] */                                   \
+    X(acc_tau_s, 2.0f, 0.0f, 100.0f)            /* earth-frame low-pass [s] */                  \
+    X(mag_sigma, 0.45f, 1e-4f, 10.0f)           /* heading noise [rad] */                       \
+    X(mag_norm_tol, 0.4f, 0.0f, 10.0f)          /* fraction of the reference norm */            \
+    X(mag_dip_tol, 3.2f * (FUSION_PI_F / 180.0f), 0.0f, 0.5f) /* [rad] (3.2 deg) */           \
+    X(mag_declination, 0.0f, -FUSION_PI_F, FUSION_PI_F) /* east positive [rad] */               \
+    X(rest_gyr_th, 0.06f, 0.0f, 10.0f)          /* [rad/s] */                                   \
+    X(rest_acc_th, 0.6f, 0.0f, 100.0f)          /* [m/s^2] */                                   \
+    X(rest_time_s, 0.7f, 0.0f, 100.0f)          /* [s] */                                       \
+    X(rest_bias_sigma, 0.02f, 1e-6f, 1.0f)      /* [rad/s] */                                   \
+    X(init_time_s, 0.5f, 0.0f, 60.0f)           /* [s] */                                       \
+    X(init_timeout_s, 3.0f, 0.0f, 600.0f)       /* [s] */                                       \
+    X(gyr_range, 34.9f, 0.1f, 1000.0f)          /* [rad/s] (2000 deg/s) */                      \
+    X(acc_range, 156.9f, 1.0f, 10000.0f)        /* [m/s^2] (16 g) */                            \
+    X(mag_range, 4900.0f, 1.0f, 1e6f)           /* [uT] */                                      \
+    X(stuck_time_s, 0.2f, 0.0f, 60.0f)          /* [s] */                                       \
+    X(max_gap_periods, 50.0f, 1.5f, 1e6f)       /* [periods] */
+
+#define FUSION_PI_F 3.14159265358979323846f
+#define FUSION_SETTING_FIELD_(name, def, lo, hi) float name;
+#define FUSION_SETTING_FIELD3_(name, def, lo, hi) float name[3];
+
 typedef struct fusion_settings {
-    float rate_hz;            /* nominal sample rate [Hz], 20..4000 */
-    uint8_t use_mag;          /* 1 = 9D (heading from magnetometer), 0 = 6D */
+    FUSION_SETTINGS_FLOATS(FUSION_SETTING_FIELD_, FUSION_SETTING_FIELD3_)
+    uint8_t use_mag;          /* 1 = 9D (heading from magnetometer), 0 = 6D; default 1 */
     uint8_t gyr_hold;         /* 1: a gyro sample is the mean rate over the period ending at
                                  its timestamp (MEMS output after on-chip decimation), so the
                                  rate is constant across the RK4 step; 0: samples are
                                  instantaneous rates, RK4 uses w(t), the mean of the two
-                                 samples at t+T/2, and w(t+T) */
-
-    /* Process noise */
-    float gyr_noise;          /* gyro white noise [rad/s per sqrt(Hz)] */
-    float drift_c1[3];        /* drift model C1 [rad/s] per axis (eq. 17) */
-    float drift_c2[3];        /* drift model C2 [rad/s] per axis (eq. 17) */
-    float drift_tau_s[3];     /* drift model time constant T [s] per axis, > 0 */
-    float drift_noise;        /* drift random-walk intensity [rad/s per sqrt(s)] */
-    float drift_init_sigma;   /* 1-sigma of the drift at start [rad/s] */
-    float drift_max;          /* |drift| clamp [rad/s] */
-
-    /* Accelerometer measurement */
-    float acc_sigma;          /* inclination noise at rest [rad] */
-    float acc_dyn_gain;       /* extra variance per (m/s^2)^2 of |a|-g and of low-passed change */
-    float acc_reject;         /* reject when | |a| - g | exceeds this [m/s^2] */
-    float acc_tau_s;          /* low-pass time constant of the accelerometer in the earth frame [s] */
-
-    /* Magnetometer measurement */
-    float mag_sigma;          /* heading noise [rad] */
-    float mag_norm_tol;       /* reject when |m| deviates from the reference by this fraction */
-    float mag_dip_tol;        /* reject when the dip angle deviates by this [rad], 0..0.5 */
-    float mag_declination;    /* magnetic declination, east positive [rad]: yaw is then to true
-                                 North (0: yaw to magnetic North) */
-
-    /* Rest detection */
-    float rest_gyr_th;        /* |w - lowpass(w)| threshold [rad/s] */
-    float rest_acc_th;        /* |a - lowpass(a)| threshold [m/s^2] */
-    float rest_time_s;        /* still this long => at rest */
-    float rest_bias_sigma;    /* noise of the at-rest drift observation [rad/s] */
-
+                                 samples at t+T/2, and w(t+T); default 1 */
     /* Kalman filter rate: the covariance update and the corrections run
-     * once every kf_decimation samples (1..16), their work spread over the
-     * samples of the period; RK4 runs on every sample. */
+     * once every kf_decimation samples (1..16, default 4), their work spread
+     * over the samples of the period; RK4 runs on every sample. */
     uint8_t kf_decimation;
-
-    /* Initialisation */
-    float init_time_s;        /* length of the still period that initialises [s] */
-    float init_timeout_s;     /* initialise anyway (accelerometer only) after this [s] */
-
-    /* Sample validation */
-    float gyr_range;          /* |component| above this => over-range [rad/s] */
-    float acc_range;          /* [m/s^2] */
-    float mag_range;          /* [uT] */
-    float stuck_time_s;       /* identical samples this long => stuck sensor [s] */
-    float max_gap_periods;    /* a gap longer than this many periods => re-initialise */
 } fusion_settings_t;
 
 typedef struct fusion_euler {
@@ -141,39 +166,41 @@ typedef struct fusion_euler {
 /* The filter. Opaque in spirit: read it through the getters below. */
 typedef struct fusion {
     fusion_settings_t s;
-    /* estimate */
-    float q[4];              /* attitude, body-to-earth */
-    float b[3];              /* gyro drift estimate [rad/s] */
-    fusion_cov_t P;          /* error covariance */
-    float w[3];              /* last drift-corrected rate [rad/s] */
     /* derived constants (from settings) */
     float dt;                /* nominal period [s] */
     float c_drift[3];        /* C1 + C2 per axis (eq. 18's fixed point) */
     float qa_rate, qb_rate;  /* process noise per second */
     float var_b_max;         /* drift variance bound */
-    float kf_dt;             /* time since the last Kalman step [s] */
-    float acc_dev;           /* max | |a| - g | since the last Kalman step */
     float k_acc, k_rest;     /* low-pass coefficients */
+    float r_acc, r_mag, r_rest, rest_gyr_th2, rest_acc_th2; /* squared settings */
+    float sin_dip_tol;       /* sin(mag_dip_tol) */
     uint32_t period_us, rest_n, init_n, init_timeout_n, stuck_n, max_bad_n;
-    /* signal history */
+    /* stuck-sensor check and time (kept across fusion_reset) */
+    float raw_gyr_last[3], raw_acc_last[3]; /* last samples */
+    float raw_mag_last[3];   /* latest valid field sample (also the magnetometer update's) */
+    uint32_t n_same_gyr, n_same_acc, n_same_mag;
+    uint32_t t_prev_us;
+    /* everything from here on is zeroed by fusion_reset */
+    float q[4];              /* attitude, body-to-earth */
+    float b[3];              /* gyro drift estimate [rad/s] */
+    fusion_cov_t P;          /* error covariance */
+    float w[3];              /* last drift-corrected rate [rad/s] */
+    float ex[6];             /* pending error-state corrections of this Kalman period */
+    float kf_dt;             /* time since the last Kalman time update [s] */
+    float kf_qa_extra;       /* extra attitude process noise of rejected samples since then */
+    float acc_dev;           /* max | |a| - g | since the last accelerometer update */
     float gyr_prev[3];       /* previous accepted raw gyro (RK4) */
     float acc_lp[3];         /* low-passed specific force, earth frame */
     float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
-    float raw_gyr_last[3], raw_acc_last[3]; /* last samples (stuck-sensor check) */
-    float raw_mag_last[3];   /* latest valid field sample (stuck check, magnetometer update) */
     float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
-    float mag_ref_norm;      /* learned field norm */
-    float mag_dip_lo, mag_dip_hi; /* accepted band of sin(dip) */
-    float r_acc, r_mag, r_rest, rest_gyr_th2, rest_acc_th2; /* squared settings */
+    float mag_ref_norm;      /* learned field norm (0: none yet) */
+    float mag_ref_sd, mag_ref_cd; /* sin and cos of the learned dip angle */
+    float init_acc[3], init_mag[3], init_gyr[3], init_acc0[3], init_gyr0[3];
     uint32_t last_flags;     /* latest accelerometer/magnetometer verdicts */
     uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
-    float ex[6];             /* pending error-state corrections of this period */
-    uint8_t mag_fresh;       /* raw_mag_last not yet used by an update */
-    float init_acc[3], init_mag[3], init_gyr[3], init_acc0[3], init_gyr0[3];
-    uint32_t t_prev_us;
     uint32_t flags;
     uint32_t n_init, n_init_mag, n_total, n_rest, n_bad;
-    uint32_t n_same_gyr, n_same_acc, n_same_mag;
+    uint8_t mag_fresh;       /* raw_mag_last not yet used by an update */
     uint8_t has_prev, initialised;
 } fusion_t;
 
