@@ -3,10 +3,14 @@ add_library(upright_fusion STATIC fusion.c fusion_kf.c fusion_math.c fusion_quat
 target_include_directories(upright_fusion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(upright_fusion PRIVATE upright_warnings)
 if(UPRIGHT_TARGET STREQUAL "stm32f405")
-  # The MCU image is built for size (-Os), but the fusion step is the hot
-  # path: at -O2 with its small loops unrolled it runs in at most ~1000
-  # Cortex-M4 instructions instead of ~1550, for ~4 KB more flash (the
-  # STM32F405 has 1 MB). Same bits either way (-ffp-contract=off).
-  set(UPRIGHT_FUSION_OPT "-O2" CACHE STRING "optimisation flag of fusion/ on the MCU")
-  target_compile_options(upright_fusion PRIVATE ${UPRIGHT_FUSION_OPT})
+  # The MCU image is built for size (-Os) like the rest of the image: the
+  # fusion step stays within its 1500-instruction budget because the Kalman
+  # work is spread over the samples of a Kalman period (fusion.c, kf_phase).
+  # UPRIGHT_FUSION_OPT overrides it for experiments (e.g. -O2: about 30 %
+  # fewer instructions per step for about 2x the flash). Same bits either
+  # way (-ffp-contract=off).
+  set(UPRIGHT_FUSION_OPT "" CACHE STRING "optimisation flag of fusion/ on the MCU (empty: the image's -Os)")
+  if(UPRIGHT_FUSION_OPT)
+    target_compile_options(upright_fusion PRIVATE ${UPRIGHT_FUSION_OPT})
+  endif()
 endif()
