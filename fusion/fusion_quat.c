@@ -94,27 +94,11 @@ void fusion_quat_from_euler(const fusion_euler_t *e, float q[4])
     q[3] = sy * cp * cr - cy * sp * sr;
 }
 
-void fusion_quat_apply_earth_rotation(float q[4], const float theta[3])
+/* dq = 1/2 q (x) (0, w) */
+static void deriv(const float q[4], const float w[3], float dq[4])
 {
-    /* Second-order exact enough for the small corrections of one step:
-     * dq = (1 - |t|^2/8, t/2), then renormalised. */
-    float h[3] = {0.5f * theta[0], 0.5f * theta[1], 0.5f * theta[2]};
-    float dq[4] = {1.0f - 0.5f * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]), h[0], h[1], h[2]};
-    float r[4];
-    fusion_quat_mul(dq, q, r);
-    q[0] = r[0];
-    q[1] = r[1];
-    q[2] = r[2];
-    q[3] = r[3];
-    fusion_quat_normalise(q);
-}
-
-static inline void deriv(const float q[4], const float w[3], float dq[4])
-{
-    dq[0] = 0.5f * (-q[1] * w[0] - q[2] * w[1] - q[3] * w[2]);
-    dq[1] = 0.5f * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1]);
-    dq[2] = 0.5f * (q[0] * w[1] - q[1] * w[2] + q[3] * w[0]);
-    dq[3] = 0.5f * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0]);
+    float h[4] = {0.0f, 0.5f * w[0], 0.5f * w[1], 0.5f * w[2]};
+    fusion_quat_mul(q, h, dq);
 }
 
 void fusion_quat_derivative(const float q[4], const float w[3], float dq[4])
@@ -143,16 +127,34 @@ void fusion_quat_rk4(float q[4], const float w0[3], const float w1[3], float T)
     fusion_quat_normalise(q);
 }
 
-void fusion_quat_rk4_const(float q[4], const float w[3], float T)
+/* q <- dq (x) q (left) or q (x) dq with dq = exp(v) for the half-angle
+ * rotation vector v, to 4th order: (1 - t2/2 + t2^2/24, (1 - t2/6) v),
+ * t2 = |v|^2; renormalised. */
+static void rotate_small(float q[4], const float v[3], int left)
 {
-    float h = 0.5f * T;
-    float v[3] = {w[0] * h, w[1] * h, w[2] * h};
     float t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     float k = 1.0f - t2 * (1.0f / 6.0f);
     float dq[4] = {1.0f - 0.5f * t2 + t2 * t2 * (1.0f / 24.0f), k * v[0], k * v[1], k * v[2]};
     float r[4];
-    fusion_quat_mul(q, dq, r);
+    if (left) {
+        fusion_quat_mul(dq, q, r);
+    } else {
+        fusion_quat_mul(q, dq, r);
+    }
     FUSION_UNROLL
     for (int i = 0; i < 4; i++) q[i] = r[i];
     fusion_quat_normalise(q);
+}
+
+void fusion_quat_rk4_const(float q[4], const float w[3], float T)
+{
+    float h = 0.5f * T;
+    float v[3] = {w[0] * h, w[1] * h, w[2] * h};
+    rotate_small(q, v, 0);
+}
+
+void fusion_quat_apply_earth_rotation(float q[4], const float theta[3])
+{
+    float h[3] = {0.5f * theta[0], 0.5f * theta[1], 0.5f * theta[2]};
+    rotate_small(q, h, 1);
 }

@@ -32,7 +32,8 @@ void fusion_quat_to_euler(const float q[4], fusion_euler_t *e);
 /* Inverse of the above (eq. 6 with the components in the order of eq. 13). */
 void fusion_quat_from_euler(const fusion_euler_t *e, float q[4]);
 /* Left-multiplies q by the small rotation exp(theta/2) with theta a rotation
- * vector in the earth frame: q <- dq(theta) (x) q, then normalises. */
+ * vector in the earth frame: q <- dq(theta) (x) q, dq to 4th order in
+ * |theta| (the series of fusion_quat_rk4_const), then normalises. */
 void fusion_quat_apply_earth_rotation(float q[4], const float theta[3]);
 
 /* dq/dt = 1/2 q (x) (0, w). */
