@@ -115,6 +115,12 @@ static float norm3(const float v[3])
     return fusion_sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
+/* x clamped to [-m, m] */
+static float clamp_abs(float x, float m)
+{
+    return x > m ? m : (x < -m ? -m : x);
+}
+
 static inline void mat_vec(const float R[9], const float v[3], float o[3])
 {
     o[0] = R[0] * v[0] + R[1] * v[1] + R[2] * v[2];
@@ -159,47 +165,48 @@ static float mag_heading(const fusion_t *f, const float me[3])
 static void initialise(fusion_t *f, int still)
 {
     const fusion_settings_t *s = &f->s;
-    float n = (float)f->n_init;
-    float a[3], g[3];
+    float k = 1.0f / (float)f->n_init, a[3], R[9];
     for (int i = 0; i < 3; i++) {
-        a[i] = f->init_acc[i] / n;
-        g[i] = f->init_gyr[i] / n;
+        float g = f->init_gyr[i] * k;
+        a[i] = f->init_acc[i] * k;
+        f->rest_gyr[i] = g;
+        f->rest_acc[i] = a[i];
+        f->b[i] = still ? clamp_abs(g, s->drift_max) : 0.0f;
     }
     /* Roll and pitch: the shortest rotation taking the measured up
-     * direction to earth z (eqs. 2-3 done right, without their singularity). */
+     * direction u = a / |a| to earth z, q ~ (1 + u_z, u_y, -u_x, 0) (eqs. 2-3
+     * done right, without their singularity). */
     float na = norm3(a);
-    float u[3] = {a[0] / na, a[1] / na, a[2] / na};
-    f->q[0] = 1.0f + u[2];
-    f->q[1] = u[1];
-    f->q[2] = -u[0];
-    f->q[3] = 0.0f;
-    if (!(f->q[0] > 1e-6f)) { /* upside down: half a turn about x */
-        f->q[0] = 0.0f;
-        f->q[1] = 1.0f;
-        f->q[2] = 0.0f;
+    float *q = f->q;
+    q[0] = na + a[2];
+    q[1] = a[1];
+    q[2] = -a[0];
+    if (!(q[0] > 1e-6f * na)) { /* upside down: half a turn about x */
+        q[0] = q[2] = 0.0f;
+        q[1] = 1.0f;
     }
-    fusion_quat_normalise(f->q);
-    f->g_ref = na;
-    if (!(f->g_ref > 5.0f && f->g_ref < 15.0f)) f->g_ref = 9.81f;
+    fusion_quat_normalise(q);
+    f->g_ref = (na > 5.0f && na < 15.0f) ? na : 9.81f;
 
-    float var_a[3] = {0.02f * 0.02f, 0.02f * 0.02f, 0.1f * 0.1f};
+    float va = still ? 0.02f * 0.02f : 0.1f * 0.1f;
+    float var_a[3] = {va, va, 0.1f * 0.1f};
     if (s->use_mag && f->n_init_mag > 0u) {
         /* Heading: the field seen through roll and pitch only (eq. 5 with
          * tilt compensation); the attitude is turned about earth z by the
          * heading error it shows, so that the field's horizontal part points
          * to magnetic North rotated by the declination. */
-        float m[3], me[3], R[9];
-        for (int i = 0; i < 3; i++) m[i] = f->init_mag[i] / (float)f->n_init_mag;
-        fusion_quat_to_matrix(f->q, R);
+        float m[3], me[3];
+        float km = 1.0f / (float)f->n_init_mag;
+        for (int i = 0; i < 3; i++) m[i] = f->init_mag[i] * km;
+        fusion_quat_to_matrix(q, R);
         mat_vec(R, m, me);
         float n2 = me[0] * me[0] + me[1] * me[1] + me[2] * me[2];
         if (n2 > 0.0f && me[0] * me[0] + me[1] * me[1] > 0.01f * n2) {
-            float sh, ch, r[4];
-            sincos_small(-0.5f * mag_heading(f, me), &sh, &ch);
-            float qz[4] = {ch, 0.0f, 0.0f, sh};
-            fusion_quat_mul(qz, f->q, r);
-            memcpy(f->q, r, sizeof r);
-            fusion_quat_normalise(f->q);
+            float qz[4] = {0.0f, 0.0f, 0.0f, 0.0f}, r[4];
+            sincos_small(-0.5f * mag_heading(f, me), &qz[3], &qz[0]);
+            fusion_quat_mul(qz, q, r);
+            memcpy(q, r, sizeof r);
+            fusion_quat_normalise(q);
             set_mag_ref(f, me, fusion_sqrtf(n2));
         }
     } else {
@@ -207,17 +214,8 @@ static void initialise(fusion_t *f, int still)
     }
     float sb = still ? s->drift_init_sigma * 0.25f : s->drift_init_sigma;
     float var_b[3] = {sb * sb, sb * sb, sb * sb};
-    if (!still) var_a[0] = var_a[1] = 0.1f * 0.1f;
     fusion_cov_init(&f->P, var_a, var_b);
-    for (int i = 0; i < 3; i++) {
-        f->b[i] = still ? g[i] : 0.0f;
-        if (f->b[i] > s->drift_max) f->b[i] = s->drift_max;
-        if (f->b[i] < -s->drift_max) f->b[i] = -s->drift_max;
-        f->rest_gyr[i] = g[i];
-        f->rest_acc[i] = a[i];
-    }
-    float R[9];
-    fusion_quat_to_matrix(f->q, R);
+    fusion_quat_to_matrix(q, R);
     mat_vec(R, a, f->acc_lp);
     f->initialised = 1;
     f->n_rest = 0;
@@ -367,15 +365,67 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
         float c[3] = {ex[1] * v[2] - ex[2] * v[1], ex[2] * v[0] - ex[0] * v[2], ex[0] * v[1] - ex[1] * v[0]};
         for (int i = 0; i < 3; i++) {
             v[i] += c[i];
-            float b = f->b[i] + ex[3 + i];
-            if (b > s->drift_max) b = s->drift_max;
-            if (b < -s->drift_max) b = -s->drift_max;
-            f->b[i] = b;
+            f->b[i] = clamp_abs(f->b[i] + ex[3 + i], s->drift_max);
         }
         for (int i = 0; i < 6; i++) ex[i] = 0.0f;
         f->n_kf++;
     }
     f->kf_count = (p + 1u >= n) ? 0u : p + 1u;
+}
+
+/* One sample once initialised: RK4 propagation, rest detection, the
+ * low-passed specific force, this sample's part of the Kalman period;
+ * sets f->flags from fl and the verdicts. */
+static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, int mag_ok)
+{
+    const fusion_settings_t *s = &f->s;
+    /* RK4 propagation with the drift-corrected rates. */
+    float w0[3], w1[3];
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        w0[i] = f->gyr_prev[i] - f->b[i];
+        w1[i] = x->gyr[i] - f->b[i];
+        f->gyr_prev[i] = x->gyr[i];
+    }
+    if (s->gyr_hold) {
+        fusion_quat_rk4_const(f->q, w1, dt);
+    } else {
+        fusion_quat_rk4(f->q, w0, w1, dt);
+    }
+    float R[9];
+    fusion_quat_to_matrix(f->q, R);
+
+    /* Rest detection on low-passed raw signals (body frame), and the
+     * specific force in the earth frame, low-passed: translational
+     * accelerations average out, gravity stays. */
+    float dg = 0.0f, da = 0.0f, ae[3];
+    mat_vec(R, x->acc, ae);
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        f->rest_gyr[i] += f->k_rest * (x->gyr[i] - f->rest_gyr[i]);
+        f->rest_acc[i] += f->k_rest * (x->acc[i] - f->rest_acc[i]);
+        float e1 = x->gyr[i] - f->rest_gyr[i], e2 = x->acc[i] - f->rest_acc[i];
+        dg += e1 * e1;
+        da += e2 * e2;
+        f->acc_lp[i] += f->k_acc * (ae[i] - f->acc_lp[i]);
+    }
+    if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
+        if (f->n_rest < 0xffffffffu) f->n_rest++;
+    } else {
+        f->n_rest = 0;
+    }
+    int rest = f->rest_n > 0u && f->n_rest >= f->rest_n;
+    /* Largest deviation of |a| from g since the last KF step. */
+    float dn = fusion_sqrtf(ae[0] * ae[0] + ae[1] * ae[1] + ae[2] * ae[2]) - f->g_ref;
+    if (dn < 0.0f) dn = -dn;
+    if (dn > f->acc_dev) f->acc_dev = dn;
+
+    if (mag_ok) f->mag_fresh = 1; /* raw_mag_last holds it (stuck check) */
+    f->kf_dt += dt;
+    kf_phase(f, R, rest);
+    f->flags = fl | f->last_flags;
+    if (!mag_ok) f->flags |= FUSION_FLAG_MAG_REJECTED;
+    if (rest) f->flags |= FUSION_FLAG_AT_REST;
 }
 
 uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
@@ -441,60 +491,10 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
             f->flags = fl | FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED | FUSION_FLAG_MAG_REJECTED;
             return f->flags;
         }
-        for (int i = 0; i < 3; i++) f->w[i] = x->gyr[i] - f->b[i];
         f->flags = fl & ~FUSION_FLAG_INITIALISING;
-        return f->flags;
-    }
-    fl &= ~FUSION_FLAG_INITIALISING;
-
-    /* RK4 propagation with the drift-corrected rates. */
-    float w0[3], w1[3];
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        w0[i] = f->gyr_prev[i] - f->b[i];
-        w1[i] = x->gyr[i] - f->b[i];
-        f->gyr_prev[i] = x->gyr[i];
-    }
-    if (s->gyr_hold) {
-        fusion_quat_rk4_const(f->q, w1, dt);
     } else {
-        fusion_quat_rk4(f->q, w0, w1, dt);
+        track(f, x, dt, fl & ~FUSION_FLAG_INITIALISING, mag_ok);
     }
-    float R[9];
-    fusion_quat_to_matrix(f->q, R);
-
-    /* Rest detection on low-passed raw signals (body frame), and the
-     * specific force in the earth frame, low-passed: translational
-     * accelerations average out, gravity stays. */
-    float dg = 0.0f, da = 0.0f, ae[3];
-    mat_vec(R, x->acc, ae);
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        f->rest_gyr[i] += f->k_rest * (x->gyr[i] - f->rest_gyr[i]);
-        f->rest_acc[i] += f->k_rest * (x->acc[i] - f->rest_acc[i]);
-        float e1 = x->gyr[i] - f->rest_gyr[i], e2 = x->acc[i] - f->rest_acc[i];
-        dg += e1 * e1;
-        da += e2 * e2;
-        f->acc_lp[i] += f->k_acc * (ae[i] - f->acc_lp[i]);
-    }
-    if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
-        if (f->n_rest < 0xffffffffu) f->n_rest++;
-    } else {
-        f->n_rest = 0;
-    }
-    int rest = f->rest_n > 0u && f->n_rest >= f->rest_n;
-    /* Largest deviation of |a| from g since the last KF step. */
-    float dn = fusion_sqrtf(ae[0] * ae[0] + ae[1] * ae[1] + ae[2] * ae[2]) - f->g_ref;
-    if (dn < 0.0f) dn = -dn;
-    if (dn > f->acc_dev) f->acc_dev = dn;
-
-    if (mag_ok) f->mag_fresh = 1; /* raw_mag_last holds it (stuck check) */
-    f->kf_dt += dt;
-    kf_phase(f, R, rest);
-    f->flags = fl | f->last_flags;
-    if (!mag_ok) f->flags |= FUSION_FLAG_MAG_REJECTED;
-    if (rest) f->flags |= FUSION_FLAG_AT_REST;
-    FUSION_UNROLL
     for (int i = 0; i < 3; i++) f->w[i] = x->gyr[i] - f->b[i];
     return f->flags;
 }
