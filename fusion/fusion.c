@@ -169,8 +169,6 @@ static void initialise(fusion_t *f, int still)
     for (int i = 0; i < 3; i++) {
         float g = f->init_gyr[i] * k;
         a[i] = f->init_acc[i] * k;
-        f->rest_gyr[i] = g;
-        f->rest_acc[i] = a[i];
         f->b[i] = still ? clamp_abs(g, s->drift_max) : 0.0f;
     }
     /* Roll and pitch: the shortest rotation taking the measured up
@@ -218,28 +216,14 @@ static void initialise(fusion_t *f, int still)
     fusion_quat_to_matrix(q, R);
     mat_vec(R, a, f->acc_lp);
     f->initialised = 1;
-    f->n_rest = 0;
 }
 
-/* Accumulates the still period; initialises when it is long enough, or
- * after the timeout from whatever the last window holds. */
+/* Accumulates the current still period (the rest detector's: it restarts
+ * whenever the detector sees motion); initialises when it is long enough,
+ * or after the timeout from whatever the last window holds. */
 static void init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
 {
-    const fusion_settings_t *s = &f->s;
-    if (f->n_init > 0u) {
-        float dg = 0.0f, da = 0.0f;
-        for (int i = 0; i < 3; i++) {
-            float e1 = x->gyr[i] - f->init_gyr0[i], e2 = x->acc[i] - f->init_acc0[i];
-            dg += e1 * e1;
-            da += e2 * e2;
-        }
-        float tg = 2.0f * s->rest_gyr_th, ta = 2.0f * s->rest_acc_th;
-        if (dg > tg * tg || da > ta * ta) start_init_window(f);
-    }
-    if (f->n_init == 0u) {
-        memcpy(f->init_gyr0, x->gyr, sizeof f->init_gyr0);
-        memcpy(f->init_acc0, x->acc, sizeof f->init_acc0);
-    }
+    if (f->n_rest == 0u) start_init_window(f);
     for (int i = 0; i < 3; i++) {
         f->init_acc[i] += x->acc[i];
         f->init_gyr[i] += x->gyr[i];
@@ -251,6 +235,31 @@ static void init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
         initialise(f, 1);
     } else if (f->n_total >= f->init_timeout_n) {
         initialise(f, 0);
+    }
+}
+
+/* Rest detection on low-passed raw signals (body frame), from the first
+ * sample on: counts the samples whose deviation from the low-pass (0.5 s)
+ * stays below the thresholds. */
+static void rest_detect(fusion_t *f, const fusion_sample_t *x)
+{
+    float dg = 0.0f, da = 0.0f;
+    if (f->n_total == 1u) { /* first sample: start the low-pass on it */
+        memcpy(f->rest_gyr, x->gyr, sizeof f->rest_gyr);
+        memcpy(f->rest_acc, x->acc, sizeof f->rest_acc);
+    }
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        f->rest_gyr[i] += f->k_rest * (x->gyr[i] - f->rest_gyr[i]);
+        f->rest_acc[i] += f->k_rest * (x->acc[i] - f->rest_acc[i]);
+        float e1 = x->gyr[i] - f->rest_gyr[i], e2 = x->acc[i] - f->rest_acc[i];
+        dg += e1 * e1;
+        da += e2 * e2;
+    }
+    if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
+        if (f->n_rest < 0xffffffffu) f->n_rest++;
+    } else {
+        f->n_rest = 0;
     }
 }
 
@@ -395,25 +404,12 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
     float R[9];
     fusion_quat_to_matrix(f->q, R);
 
-    /* Rest detection on low-passed raw signals (body frame), and the
-     * specific force in the earth frame, low-passed: translational
+    /* The specific force in the earth frame, low-passed: translational
      * accelerations average out, gravity stays. */
-    float dg = 0.0f, da = 0.0f, ae[3];
+    float ae[3];
     mat_vec(R, x->acc, ae);
     FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        f->rest_gyr[i] += f->k_rest * (x->gyr[i] - f->rest_gyr[i]);
-        f->rest_acc[i] += f->k_rest * (x->acc[i] - f->rest_acc[i]);
-        float e1 = x->gyr[i] - f->rest_gyr[i], e2 = x->acc[i] - f->rest_acc[i];
-        dg += e1 * e1;
-        da += e2 * e2;
-        f->acc_lp[i] += f->k_acc * (ae[i] - f->acc_lp[i]);
-    }
-    if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
-        if (f->n_rest < 0xffffffffu) f->n_rest++;
-    } else {
-        f->n_rest = 0;
-    }
+    for (int i = 0; i < 3; i++) f->acc_lp[i] += f->k_acc * (ae[i] - f->acc_lp[i]);
     int rest = f->rest_n > 0u && f->n_rest >= f->rest_n;
     /* Largest deviation of |a| from g since the last KF step. */
     float dn = fusion_sqrtf(ae[0] * ae[0] + ae[1] * ae[1] + ae[2] * ae[2]) - f->g_ref;
@@ -483,6 +479,7 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
     f->t_prev_us = x->t_us;
     f->n_total++;
 
+    rest_detect(f, x);
     if (!f->initialised) {
         init_step(f, x, mag_ok);
         memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
@@ -495,6 +492,7 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
     } else {
         track(f, x, dt, fl & ~FUSION_FLAG_INITIALISING, mag_ok);
     }
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) f->w[i] = x->gyr[i] - f->b[i];
     return f->flags;
 }

@@ -20,7 +20,8 @@
  *     observation of the drift. The accelerometer's noise grows with
  *     | |a| - g |; the magnetometer is rejected while its norm or dip angle
  *     leaves the reference learned at initialisation.
- *   - Initialisation from a still period (init_time_s): roll and pitch from
+ *   - Initialisation from a still period (init_time_s, still as the rest
+ *     detector judges it, rest_gyr_th / rest_acc_th): roll and pitch from
  *     the mean accelerometer, yaw from the tilt-compensated mean field, the
  *     drift from the mean gyro. Without a still period it initialises after
  *     init_timeout_s from the accelerometer alone, with zero drift.
@@ -106,8 +107,9 @@ typedef struct fusion_sample {
  *                 the thresholds for rest_time_s (0: never at rest); then
  *                 the low-passed gyro observes the drift with noise
  *                 rest_bias_sigma.
- *   init_*        a still period this long initialises; after the timeout
- *                 it initialises anyway (accelerometer only, zero drift).
+ *   init_*        a still period this long (rest_gyr_th, rest_acc_th)
+ *                 initialises; after the timeout it initialises anyway
+ *                 (accelerometer only, zero drift).
  *   *_range       |component| above this => over-range sample.
  *   stuck_time_s  bit-identical samples this long => stuck sensor (the
  *                 magnetometer: 20x as long).
@@ -195,7 +197,7 @@ typedef struct fusion {
     float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
     float mag_ref_norm;      /* learned field norm (0: none yet) */
     float mag_ref_sd, mag_ref_cd; /* sin and cos of the learned dip angle */
-    float init_acc[3], init_mag[3], init_gyr[3], init_acc0[3], init_gyr0[3];
+    float init_acc[3], init_mag[3], init_gyr[3]; /* sums over the still window */
     uint32_t last_flags;     /* latest accelerometer/magnetometer verdicts */
     uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
     uint32_t flags;
