@@ -31,82 +31,93 @@ static int all_finite5(float a, float b, float c, float d, float e)
     return a * z + b * z + c * z + d * z + e * z == 0.0f;
 }
 
-void ctl_settings_fill(void *dst, const ctl_setting_t *t, unsigned n, uint32_t int_mask)
+void ctl_settings_fill(void *dst, const ctl_settings_table_t *t)
 {
     unsigned char *p = dst;
-    for (unsigned i = 0; i < n; i++, p += 4) {
-        float v = t[i].def;
+    for (unsigned i = 0; i < t->n; i++, p += 4) {
+        float v = t->def[i];
         uint32_t u = (uint32_t)v;
-        if (!((int_mask >> i) & 1u)) {
+        if (!((t->int_mask >> i) & 1u)) {
             memcpy(&u, &v, sizeof u);
         }
         memcpy(p, &u, sizeof u);
     }
 }
 
-int ctl_settings_ok(const void *src, const ctl_setting_t *t, unsigned n, uint32_t int_mask)
+int ctl_settings_ok(const void *src, const ctl_settings_table_t *t)
 {
     const unsigned char *p = src;
-    for (unsigned i = 0; i < n; i++, p += 4) {
+    for (unsigned i = 0; i < t->n; i++, p += 4) {
         float v;
         uint32_t u;
         memcpy(&u, p, sizeof u);
         memcpy(&v, p, sizeof v);
-        if ((int_mask >> i) & 1u) {
+        if ((t->int_mask >> i) & 1u) {
             v = (float)u;
         }
         /* NaN fails both comparisons, +-inf one of them (finite bounds) */
-        if (!(v >= t[i].lo && v <= t[i].hi)) {
+        unsigned r = t->range[i];
+        if (!(v >= t->bound[r & 15u] && v <= t->bound[r >> 4])) {
             return 0;
         }
     }
     return 1;
 }
 
-/* Defaults and ranges, one entry per field of ctl_balance_settings_t in
+/* Defaults and ranges of ctl_balance_settings_t, one entry per field in
  * order. Defaults: linearised model of the default sim vehicle (85 kg body,
  * COM 0.92 m above the axle, r = 0.24 m): pitch'' = 24.6 pitch - 0.143 tau;
  * kp, kd place the pitch poles at ~10 rad/s, zeta ~0.8. */
-static const ctl_setting_t k_settings[] = {
-    {900.0f, 0.0f, 1e4f},      /* kp */
-    {115.0f, 0.0f, 2e3f},      /* kd */
-    {172.0f, 0.0f, 1e4f},      /* kff */
-    {0.04f, 0.0f, 1.0f},       /* speed_kp */
-    {0.004f, 0.0f, 1.0f},      /* speed_ki */
-    {0.12f, 0.0f, 0.35f},      /* trim_max */
-    {0.20f, 0.0f, 0.35f},      /* lean_max */
-    {20.0f, 0.0f, 500.0f},     /* yaw_kp */
-    {40.0f, 0.0f, 2000.0f},    /* yaw_ki */
-    {2.0f, 0.0f, 6.0f},        /* yaw_rate_max */
-    {60.0f, 0.01f, 1e4f},      /* torque_per_duty */
-    {0.95f, 0.05f, 1.0f},      /* duty_max */
-    {40.0f, 0.01f, 1e6f},      /* slew_per_s */
-    {0.24f, 0.02f, 1.0f},      /* wheel_radius */
-    {94.0f, 0.1f, 1e4f},       /* mass_eff */
-    {95.9f, 0.01f, 1e4f},      /* body_j */
-    {78.0f, 0.01f, 1e4f},      /* body_ml */
-    {10.0f, 0.01f, 1e4f},      /* speed_leak_s */
-    {12.0f, 0.1f, 100.0f},     /* speed_max */
-    {0.0f, 0.0f, 3.0f},        /* speed_model (uint32_t): CTL_SPEED_FORCE */
-    {3.0f, 0.1f, 100.0f},      /* blend_s */
-    {1.8f, 0.0f, 100.0f},      /* slope_gain */
-    {0.15f, 0.0f, 10.0f},      /* slope_deadband */
-    {0.02f, 0.0f, 1.0f},       /* wheel_speed_ki */
-    {0.3f, 0.02f, 10.0f},      /* wheel_blend_s */
+enum { B0, B001, B002, B005, B01, B035, B1, B3, B6, B10, B100, B500, B2000, B1E4, B1E6 };
+static const float k_bound[] = {0.0f, 0.01f, 0.02f, 0.05f, 0.1f, 0.35f, 1.0f, 3.0f,
+                                6.0f, 10.0f, 100.0f, 500.0f, 2000.0f, 1e4f, 1e6f};
+#define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
+static const float k_def[] = {
+    900.0f, 115.0f, 172.0f, 0.04f, 0.004f, 0.12f, 0.20f, 20.0f, 40.0f, 2.0f, 60.0f, 0.95f, 40.0f,
+    0.24f, 94.0f, 95.9f, 78.0f, 10.0f, 12.0f, 0.0f /* CTL_SPEED_FORCE */, 3.0f, 1.8f, 0.15f, 0.02f, 0.3f,
 };
-#define K_N ((unsigned)(sizeof k_settings / sizeof k_settings[0]))
-#define K_INT (1u << 19) /* speed_model */
-_Static_assert(sizeof(ctl_balance_settings_t) == sizeof k_settings / 3u, "one table entry per settings field");
-_Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "K_INT marks speed_model");
+static const uint8_t k_range[] = {
+    R(B0, B1E4),    /* kp */
+    R(B0, B2000),   /* kd */
+    R(B0, B1E4),    /* kff */
+    R(B0, B1),      /* speed_kp */
+    R(B0, B1),      /* speed_ki */
+    R(B0, B035),    /* trim_max */
+    R(B0, B035),    /* lean_max */
+    R(B0, B500),    /* yaw_kp */
+    R(B0, B2000),   /* yaw_ki */
+    R(B0, B6),      /* yaw_rate_max */
+    R(B001, B1E4),  /* torque_per_duty */
+    R(B005, B1),    /* duty_max */
+    R(B001, B1E6),  /* slew_per_s */
+    R(B002, B1),    /* wheel_radius */
+    R(B01, B1E4),   /* mass_eff */
+    R(B001, B1E4),  /* body_j */
+    R(B001, B1E4),  /* body_ml */
+    R(B001, B1E4),  /* speed_leak_s */
+    R(B01, B100),   /* speed_max */
+    R(B0, B3),      /* speed_model (uint32_t) */
+    R(B01, B100),   /* blend_s */
+    R(B0, B100),    /* slope_gain */
+    R(B0, B10),     /* slope_deadband */
+    R(B0, B1),      /* wheel_speed_ki */
+    R(B002, B10),   /* wheel_blend_s */
+};
+#undef R
+#define K_N (sizeof k_def / sizeof k_def[0])
+static const ctl_settings_table_t k_table = {k_def, k_range, k_bound, K_N, 1u << 19 /* speed_model */};
+_Static_assert(sizeof(ctl_balance_settings_t) == K_N * 4u && sizeof k_range == K_N, "one entry per settings field");
+_Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_mask marks speed_model");
+_Static_assert(sizeof k_bound / sizeof k_bound[0] == B1E6 + 1 && B1E6 < 16, "bounds");
 
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
 {
-    ctl_settings_fill(s, k_settings, K_N, K_INT);
+    ctl_settings_fill(s, &k_table);
 }
 
 int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
 {
-    if (!c || !s || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f) || !ctl_settings_ok(s, k_settings, K_N, K_INT)) {
+    if (!c || !s || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f) || !ctl_settings_ok(s, &k_table)) {
         return CTL_E_SETTINGS;
     }
     memset(c, 0, sizeof *c); /* also the state (ctl_balance_reset) and unused coefficients */

@@ -231,20 +231,24 @@ static inline float ctl_absf(float x)
     return v.f;
 }
 
-/* One field of a settings struct made of 4-byte fields (float, or uint32_t
- * where the caller's int_mask has the field's bit), in field order: the
- * default and the accepted range [lo, hi] (finite bounds; a uint32_t field
- * is compared as (float)value). One table per module gives its defaults and
- * its range checks. */
-typedef struct ctl_setting {
-    float def, lo, hi;
-} ctl_setting_t;
+/* Defaults and ranges of a settings struct made of n 4-byte fields (float,
+ * or uint32_t where int_mask has the field's bit), in field order: def[i]
+ * is field i's default, its accepted range is [bound[range[i] & 15],
+ * bound[range[i] >> 4]] (at most 16 distinct finite bounds per module; a
+ * uint32_t field is compared as (float)value). One table per module gives
+ * its defaults and its range checks. */
+typedef struct ctl_settings_table {
+    const float *def;
+    const uint8_t *range;
+    const float *bound;
+    uint32_t n, int_mask;
+} ctl_settings_table_t;
 
-/* Writes the n defaults of table t into the struct at dst. */
-void ctl_settings_fill(void *dst, const ctl_setting_t *t, unsigned n, uint32_t int_mask);
-/* 1 when every one of the n fields of the struct at src is inside its range
- * (so a float field is also finite), else 0. */
-int ctl_settings_ok(const void *src, const ctl_setting_t *t, unsigned n, uint32_t int_mask);
+/* Writes the defaults of table t into the struct at dst. */
+void ctl_settings_fill(void *dst, const ctl_settings_table_t *t);
+/* 1 when every field of the struct at src is inside its range (so a float
+ * field is also finite), else 0. */
+int ctl_settings_ok(const void *src, const ctl_settings_table_t *t);
 
 #ifdef __cplusplus
 }

@@ -10,42 +10,51 @@ static inline float absf(float x)
     return __builtin_fabsf(x);
 }
 
-/* Defaults and ranges, one entry per field of ctl_sup_settings_t in order. */
-static const ctl_setting_t k_settings[] = {
-    {0.35f, 0.05f, 1.2f},     /* tilt_pitch_limit: 20 deg */
-    {0.52f, 0.05f, 1.2f},     /* tilt_roll_limit: 30 deg */
-    {0.10f, 0.0f, 2.0f},      /* tilt_time_s */
-    {0.087f, 0.0f, 0.5f},     /* arm_pitch_max: 5 deg */
-    {0.20f, 0.0f, 2.0f},      /* arm_rate_max */
-    {0.50f, 0.0f, 5.0f},      /* arm_time_s */
-    {0.020f, 0.001f, 1.0f},   /* stale_time_s */
-    {0.0f, 0.0f, 1.0f},       /* fusion_time_s: a fusion fault stops at once */
-    {3.0f, 1.0f, 1000.0f},    /* deadline_miss_max (uint32_t) */
-    {30.0f, 0.0f, 1000.0f},   /* supply_min_v */
-    {60.0f, 0.0f, 1000.0f},   /* supply_max_v */
-    {0.050f, 0.0f, 2.0f},     /* supply_time_s */
-    {0.50f, 0.01f, 10.0f},    /* sat_time_s */
-    {2.0f, 0.5f, 20.0f},      /* lift_acc_th */
-    {0.15f, 0.01f, 2.0f},     /* lift_time_s */
-    {0.05f, 0.0f, 1.0f},      /* lift_lp_s */
+/* Defaults and ranges of ctl_sup_settings_t, one entry per field in order. */
+enum { B0, B0001, B001, B005, B05, B1, B12, B2, B5, B10, B20, B1000 };
+static const float k_bound[] = {0.0f, 0.001f, 0.01f, 0.05f, 0.5f, 1.0f, 1.2f, 2.0f, 5.0f, 10.0f, 20.0f, 1000.0f};
+#define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
+static const float k_def[] = {
+    0.35f /* 20 deg */, 0.52f /* 30 deg */, 0.10f, 0.087f /* 5 deg */, 0.20f, 0.50f, 0.020f,
+    0.0f /* a fusion fault stops at once */, 3.0f, 30.0f, 60.0f, 0.050f, 0.50f, 2.0f, 0.15f, 0.05f,
 };
-#define K_N ((unsigned)(sizeof k_settings / sizeof k_settings[0]))
-#define K_INT (1u << 8) /* deadline_miss_max */
+static const uint8_t k_range[] = {
+    R(B005, B12),   /* tilt_pitch_limit */
+    R(B005, B12),   /* tilt_roll_limit */
+    R(B0, B2),      /* tilt_time_s */
+    R(B0, B05),     /* arm_pitch_max */
+    R(B0, B2),      /* arm_rate_max */
+    R(B0, B5),      /* arm_time_s */
+    R(B0001, B1),   /* stale_time_s */
+    R(B0, B1),      /* fusion_time_s */
+    R(B1, B1000),   /* deadline_miss_max (uint32_t) */
+    R(B0, B1000),   /* supply_min_v */
+    R(B0, B1000),   /* supply_max_v */
+    R(B0, B2),      /* supply_time_s */
+    R(B001, B10),   /* sat_time_s */
+    R(B05, B20),    /* lift_acc_th */
+    R(B001, B2),    /* lift_time_s */
+    R(B0, B1),      /* lift_lp_s */
+};
+#undef R
+#define K_N (sizeof k_def / sizeof k_def[0])
+static const ctl_settings_table_t k_table = {k_def, k_range, k_bound, K_N, 1u << 8 /* deadline_miss_max */};
 /* the *_time_s fields, in the order of CTL_SUP_LIM_* */
 #define K_TIMES ((1u << 2) | (1u << 5) | (1u << 6) | (1u << 7) | (1u << 11) | (1u << 12) | (1u << 14))
-_Static_assert(sizeof(ctl_sup_settings_t) == sizeof k_settings / 3u, "one table entry per settings field");
-_Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "K_INT marks deadline_miss_max");
+_Static_assert(sizeof(ctl_sup_settings_t) == K_N * 4u && sizeof k_range == K_N, "one entry per settings field");
+_Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "int_mask marks deadline_miss_max");
 _Static_assert(offsetof(ctl_sup_settings_t, lift_time_s) == 14u * 4u, "K_TIMES");
+_Static_assert(sizeof k_bound / sizeof k_bound[0] == B1000 + 1 && B1000 < 16, "bounds");
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
 {
-    ctl_settings_fill(s, k_settings, K_N, K_INT);
+    ctl_settings_fill(s, &k_table);
 }
 
 int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
 {
     if (!sup || !s || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f) ||
-        !ctl_settings_ok(s, k_settings, K_N, K_INT) || s->supply_max_v <= s->supply_min_v) {
+        !ctl_settings_ok(s, &k_table) || s->supply_max_v <= s->supply_min_v) {
         return -1;
     }
     memset(sup, 0, sizeof *sup); /* DISARMED, no reason, counters 0 */
@@ -75,14 +84,14 @@ int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s)
     return 0;
 }
 
-void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
+__attribute__((noinline)) void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
 {
     sup->state = CTL_SUP_FAULT;
     sup->reason = (uint8_t)reason;
     sup->arm_requested = 0;
 }
 
-void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
+__attribute__((noinline)) void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
 {
     if (sup->state != CTL_SUP_FAULT) {
         sup->state = CTL_SUP_STOPPED;
@@ -130,7 +139,8 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
     const float ap = absf(in->pitch), ar = absf(in->roll);
 
     /* Counters of conditions that must persist. */
-    int est_finite = ctl_finite(in->pitch) && ctl_finite(in->roll) && ctl_finite(in->pitch_rate);
+    const float z = 0.0f; /* x * 0 is NaN for a NaN/inf x (see all_finite5 in ctl_balance.c) */
+    int est_finite = in->pitch * z + in->roll * z + in->pitch_rate * z == 0.0f;
     int tilted = est_finite && (ap > s->tilt_pitch_limit || ar > s->tilt_roll_limit);
     sup->n_tilt = PERSIST(sup->n_tilt, tilted);
     sup->n_stale = PERSIST(sup->n_stale, !in->sample_valid);
