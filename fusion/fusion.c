@@ -75,13 +75,7 @@ int fusion_init(fusion_t *f, const fusion_settings_t *s)
     for (int i = 0; i < 3; i++) f->c_drift[i] = s->drift_c1[i] + s->drift_c2[i];
     f->qb_rate = s->drift_noise * s->drift_noise;
     f->qa_rate = s->gyr_noise * s->gyr_noise;
-    f->var_b_max = 4.0f * s->drift_init_sigma * s->drift_init_sigma;
     f->k_acc = s->acc_tau_s > 0.0f ? f->dt / (s->acc_tau_s + f->dt) : 1.0f;
-    f->r_acc = s->acc_sigma * s->acc_sigma;
-    f->r_mag = s->mag_sigma * s->mag_sigma;
-    f->r_rest = s->rest_bias_sigma * s->rest_bias_sigma;
-    f->rest_gyr_th2 = s->rest_gyr_th * s->rest_gyr_th;
-    f->rest_acc_th2 = s->rest_acc_th * s->rest_acc_th;
     float c;
     sincos_small(s->mag_dip_tol, &f->sin_dip_tol, &c);
     f->k_rest = f->dt / (0.5f + f->dt);
@@ -100,7 +94,7 @@ static void start_init_window(fusion_t *f)
 {
     f->n_init = 0;
     f->n_init_mag = 0;
-    for (int i = 0; i < 3; i++) f->init_acc[i] = f->init_mag[i] = f->init_gyr[i] = 0.0f;
+    memset(f->init_sum, 0, sizeof f->init_sum);
 }
 
 void fusion_reset(fusion_t *f)
@@ -167,8 +161,8 @@ static void initialise(fusion_t *f, int still)
     const fusion_settings_t *s = &f->s;
     float k = 1.0f / (float)f->n_init, a[3], R[9];
     for (int i = 0; i < 3; i++) {
-        float g = f->init_gyr[i] * k;
-        a[i] = f->init_acc[i] * k;
+        float g = f->init_sum[2][i] * k;
+        a[i] = f->init_sum[0][i] * k;
         f->b[i] = still ? clamp_abs(g, s->drift_max) : 0.0f;
     }
     /* Roll and pitch: the shortest rotation taking the measured up
@@ -195,7 +189,7 @@ static void initialise(fusion_t *f, int still)
          * to magnetic North rotated by the declination. */
         float m[3], me[3];
         float km = 1.0f / (float)f->n_init_mag;
-        for (int i = 0; i < 3; i++) m[i] = f->init_mag[i] * km;
+        for (int i = 0; i < 3; i++) m[i] = f->init_sum[1][i] * km;
         fusion_quat_to_matrix(q, R);
         mat_vec(R, m, me);
         float n2 = me[0] * me[0] + me[1] * me[1] + me[2] * me[2];
@@ -225,9 +219,9 @@ static void init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
 {
     if (f->n_rest == 0u) start_init_window(f);
     for (int i = 0; i < 3; i++) {
-        f->init_acc[i] += x->acc[i];
-        f->init_gyr[i] += x->gyr[i];
-        if (mag_ok) f->init_mag[i] += x->mag[i];
+        f->init_sum[0][i] += x->acc[i];
+        f->init_sum[2][i] += x->gyr[i];
+        if (mag_ok) f->init_sum[1][i] += x->mag[i];
     }
     f->n_init++;
     if (mag_ok) f->n_init_mag++;
@@ -256,7 +250,8 @@ static void rest_detect(fusion_t *f, const fusion_sample_t *x)
         dg += e1 * e1;
         da += e2 * e2;
     }
-    if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
+    const fusion_settings_t *s = &f->s;
+    if (dg < s->rest_gyr_th * s->rest_gyr_th && da < s->rest_acc_th * s->rest_acc_th) {
         if (f->n_rest < 0xffffffffu) f->n_rest++;
     } else {
         f->n_rest = 0;
@@ -280,7 +275,7 @@ static void acc_update(fusion_t *f, float x[6], int rest)
         return;
     }
     float inv = 1.0f / fusion_sqrtf(n2);
-    float r = f->r_acc * (1.0f + s->acc_dyn_gain * dn * dn);
+    float r = s->acc_sigma * s->acc_sigma * (1.0f + s->acc_dyn_gain * dn * dn);
     if (rest) r *= 0.25f;
     fusion_kf_update(&f->P, x, 1, -1.0f, v[0] * inv, r);
     fusion_kf_update(&f->P, x, 0, 1.0f, v[1] * inv, r);
@@ -309,12 +304,12 @@ static void mag_update(fusion_t *f, const float R[9], const float mag[3], float 
     float rel = nm - f->mag_ref_norm, tol = s->mag_norm_tol * f->mag_ref_norm;
     float inv = 1.0f / nm, sd = -me[2] * inv, cd = fusion_sqrtf(h2) * inv;
     float sdd = sd * f->mag_ref_cd - cd * f->mag_ref_sd, cdd = cd * f->mag_ref_cd + sd * f->mag_ref_sd;
-    if (!(rel < tol && rel > -tol) || !(sdd < f->sin_dip_tol && sdd > -f->sin_dip_tol && cdd > 0.0f)) {
+    if (!(__builtin_fabsf(rel) < tol) || !(__builtin_fabsf(sdd) < f->sin_dip_tol && cdd > 0.0f)) {
         f->last_flags |= FUSION_FLAG_MAG_REJECTED;
         return;
     }
     float innov = mag_heading(f, me);
-    fusion_kf_update_no_tilt(&f->P, x, 2, -1.0f, innov, f->r_mag);
+    fusion_kf_update_no_tilt(&f->P, x, 2, -1.0f, innov, s->mag_sigma * s->mag_sigma);
 }
 
 /* The Kalman filter's work, spread over the kf_decimation samples of one
@@ -360,13 +355,14 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
         } else {
             f->last_flags |= FUSION_FLAG_MAG_REJECTED;
         }
-        if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 1e-12f, f->var_b_max);
+        if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 1e-12f, 4.0f * s->drift_init_sigma * s->drift_init_sigma);
     }
     if (p == (3u * n) / 4u) {
         if (rest) {
             /* At rest the low-passed gyro is the drift: one axis per period. */
             uint32_t ax = f->n_kf % 3u;
-            fusion_kf_update(&f->P, ex, (int)(3u + ax), 1.0f, f->rest_gyr[ax] - f->b[ax], f->r_rest);
+            fusion_kf_update(&f->P, ex, (int)(3u + ax), 1.0f, f->rest_gyr[ax] - f->b[ax],
+                             s->rest_bias_sigma * s->rest_bias_sigma);
         }
         /* Inject; keep the low-passed specific force in the corrected frame. */
         fusion_quat_apply_earth_rotation(f->q, ex);

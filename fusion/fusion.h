@@ -172,9 +172,7 @@ typedef struct fusion {
     float dt;                /* nominal period [s] */
     float c_drift[3];        /* C1 + C2 per axis (eq. 18's fixed point) */
     float qa_rate, qb_rate;  /* process noise per second */
-    float var_b_max;         /* drift variance bound */
     float k_acc, k_rest;     /* low-pass coefficients */
-    float r_acc, r_mag, r_rest, rest_gyr_th2, rest_acc_th2; /* squared settings */
     float sin_dip_tol;       /* sin(mag_dip_tol) */
     uint32_t period_us, rest_n, init_n, init_timeout_n, stuck_n, max_bad_n;
     /* stuck-sensor check and time (kept across fusion_reset) */
@@ -197,7 +195,7 @@ typedef struct fusion {
     float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
     float mag_ref_norm;      /* learned field norm (0: none yet) */
     float mag_ref_sd, mag_ref_cd; /* sin and cos of the learned dip angle */
-    float init_acc[3], init_mag[3], init_gyr[3]; /* sums over the still window */
+    float init_sum[3][3];    /* sums over the still window: accelerometer, field, gyro */
     uint32_t last_flags;     /* latest accelerometer/magnetometer verdicts */
     uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
     uint32_t flags;
