@@ -60,21 +60,26 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
 {
     float *p = P->p;
     float C[9], RC[9], BR[9];
+    FUSION_UNROLL
     for (int k = 0; k < 9; k++) C[k] = p[k_c[k]];
     /* RC = R C, BR = B R' (from the old B) */
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         const float *Ri = &R[3 * i], *Bi = &p[k_b[i]];
-            for (int j = 0; j < 3; j++) {
+            FUSION_UNROLL
+        for (int j = 0; j < 3; j++) {
             const float *Rj = &R[3 * j];
             RC[3 * i + j] = Ri[0] * C[j] + Ri[1] * C[3 + j] + Ri[2] * C[6 + j];
             BR[3 * i + j] = Bi[0] * Rj[0] + Bi[1] * Rj[1] + Bi[2] * Rj[2];
         }
     }
     float T2 = T * T;
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         float *Ai = &p[k_a[i]] - i, *Bi = &p[k_b[i]];
         const float *RCi = &RC[3 * i];
-            for (int j = 0; j < 3; j++) {
+            FUSION_UNROLL
+        for (int j = 0; j < 3; j++) {
             /* B' = (B - T R C) D */
             Bi[j] = (Bi[j] - T * RCi[j]) * a[j];
             if (j < i) continue;
