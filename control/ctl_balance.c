@@ -31,22 +31,12 @@ static int all_finite5(float a, float b, float c, float d, float e)
     return a * z + b * z + c * z + d * z + e * z == 0.0f;
 }
 
-void ctl_settings_fill(void *dst, const ctl_settings_table_t *t)
-{
-    unsigned char *p = dst;
-    for (unsigned i = 0; i < t->n; i++, p += 4) {
-        float v = t->def[i];
-        uint32_t u = (uint32_t)v;
-        if (!((t->int_mask >> i) & 1u)) {
-            memcpy(&u, &v, sizeof u);
-        }
-        memcpy(p, &u, sizeof u);
-    }
-}
-
-int ctl_settings_ok(const void *src, const ctl_settings_table_t *t)
+int ctl_settings_ok(const void *src, const ctl_settings_table_t *t, float dt)
 {
     const unsigned char *p = src;
+    if (!p || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f)) {
+        return 0;
+    }
     for (unsigned i = 0; i < t->n; i++, p += 4) {
         float v;
         uint32_t u;
@@ -64,18 +54,42 @@ int ctl_settings_ok(const void *src, const ctl_settings_table_t *t)
     return 1;
 }
 
-/* Defaults and ranges of ctl_balance_settings_t, one entry per field in
- * order. Defaults: linearised model of the default sim vehicle (85 kg body,
- * COM 0.92 m above the axle, r = 0.24 m): pitch'' = 24.6 pitch - 0.143 tau;
+/* Defaults: linearised model of the default sim vehicle (85 kg body, COM
+ * 0.92 m above the axle, r = 0.24 m): pitch'' = 24.6 pitch - 0.143 tau;
  * kp, kd place the pitch poles at ~10 rad/s, zeta ~0.8. */
+static const ctl_balance_settings_t k_default = {
+    .kp = 900.0f,
+    .kd = 115.0f,
+    .kff = 172.0f,
+    .speed_kp = 0.04f,
+    .speed_ki = 0.004f,
+    .trim_max = 0.12f,
+    .lean_max = 0.20f,
+    .yaw_kp = 20.0f,
+    .yaw_ki = 40.0f,
+    .yaw_rate_max = 2.0f,
+    .torque_per_duty = 60.0f,
+    .duty_max = 0.95f,
+    .slew_per_s = 40.0f,
+    .wheel_radius = 0.24f,
+    .mass_eff = 94.0f,
+    .body_j = 95.9f,
+    .body_ml = 78.0f,
+    .speed_leak_s = 10.0f,
+    .speed_max = 12.0f,
+    .speed_model = CTL_SPEED_FORCE,
+    .blend_s = 3.0f,
+    .slope_gain = 1.8f,
+    .slope_deadband = 0.15f,
+    .wheel_speed_ki = 0.02f,
+    .wheel_blend_s = 0.3f,
+};
+
+/* Ranges, one byte per field of ctl_balance_settings_t in order. */
 enum { B0, B001, B002, B005, B01, B035, B1, B3, B6, B10, B100, B500, B2000, B1E4, B1E6 };
 static const float k_bound[] = {0.0f, 0.01f, 0.02f, 0.05f, 0.1f, 0.35f, 1.0f, 3.0f,
                                 6.0f, 10.0f, 100.0f, 500.0f, 2000.0f, 1e4f, 1e6f};
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
-static const float k_def[] = {
-    900.0f, 115.0f, 172.0f, 0.04f, 0.004f, 0.12f, 0.20f, 20.0f, 40.0f, 2.0f, 60.0f, 0.95f, 40.0f,
-    0.24f, 94.0f, 95.9f, 78.0f, 10.0f, 12.0f, 0.0f /* CTL_SPEED_FORCE */, 3.0f, 1.8f, 0.15f, 0.02f, 0.3f,
-};
 static const uint8_t k_range[] = {
     R(B0, B1E4),    /* kp */
     R(B0, B2000),   /* kd */
@@ -104,20 +118,31 @@ static const uint8_t k_range[] = {
     R(B002, B10),   /* wheel_blend_s */
 };
 #undef R
-#define K_N (sizeof k_def / sizeof k_def[0])
-static const ctl_settings_table_t k_table = {k_def, k_range, k_bound, K_N, 1u << 19 /* speed_model */};
+#define K_N (sizeof k_range)
+static const ctl_settings_table_t k_table = {k_range, k_bound, K_N, 1u << 19 /* speed_model */};
 _Static_assert(sizeof(ctl_balance_settings_t) == K_N * 4u && sizeof k_range == K_N, "one entry per settings field");
 _Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_mask marks speed_model");
 _Static_assert(sizeof k_bound / sizeof k_bound[0] == B1E6 + 1 && B1E6 < 16, "bounds");
 
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
 {
-    ctl_settings_fill(s, &k_table);
+    *s = k_default;
+}
+
+/* x corrected in a second-order complementary filter with time constant t
+ * (gains 2/t, 1/t^2), learning the external acceleration; no leak. */
+__attribute__((noinline)) static void second_order(ctl_speed_est_t *x, float t)
+{
+    x->corr = 1u;
+    x->leak = 1.0f;
+    x->k1 = 2.0f / t;
+    x->k2 = 1.0f / (t * t);
+    x->w_old = 1.0f;
 }
 
 int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
 {
-    if (!c || !s || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f) || !ctl_settings_ok(s, &k_table)) {
+    if (!c || !ctl_settings_ok(s, &k_table, dt)) {
         return CTL_E_SETTINGS;
     }
     memset(c, 0, sizeof *c); /* also the state (ctl_balance_reset) and unused coefficients */
@@ -141,30 +166,29 @@ int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt
         c->k_ext = k > 0.0f ? k : 0.0f;
     }
 
-    /* The speed estimators (see ctl_speed_est_t). Measured: the FORCE model
-     * plus the external acceleration, corrected by the measured momentum
-     * speed (second order, time constant wheel_blend_s). */
-    ctl_speed_est_t *m = &c->est[1];
-    m->kv = c->ml_over_meff;
-    m->leak = 1.0f;
-    m->k1 = 2.0f / s->wheel_blend_s;
-    m->k2 = 1.0f / (s->wheel_blend_s * s->wheel_blend_s);
-    m->w_old = 1.0f;
-    m->corr = 1u;
+    /* The speed estimators (see ctl_speed_est_t): [0] speed_model, [1] the
+     * measured wheel speed: the FORCE model plus the external acceleration,
+     * corrected by the measured momentum speed (second order, time constant
+     * wheel_blend_s). */
+    const float ki[2] = {s->speed_ki, s->wheel_speed_ki};
+    for (unsigned i = 0; i < 2u; i++) {
+        ctl_speed_est_t *x = &c->est[i];
+        x->kv = c->ml_over_meff;
+        x->leak = leak;
+        x->ki = ki[i];
+        if (ki[i] > 0.0f) {
+            x->ki_switch = ki[i ^ 1u] / ki[i];
+        }
+    }
+    second_order(&c->est[1], s->wheel_blend_s);
     ctl_speed_est_t *e = &c->est[0];
-    e->kv = c->ml_over_meff;
-    e->leak = leak;
     switch (s->speed_model) {
     case CTL_SPEED_BODY: /* the body's angular momentum, leaky */
         e->kv = e->kvl = c->j_over_ml;
         e->body = 1u;
         break;
     case CTL_SPEED_BLEND: /* FORCE corrected towards BODY (second order, blend_s) */
-        e->corr = 1u;
-        e->leak = 1.0f;
-        e->k1 = 2.0f / s->blend_s;
-        e->k2 = 1.0f / (s->blend_s * s->blend_s);
-        e->w_old = 1.0f;
+        second_order(e, s->blend_s);
         break;
     case CTL_SPEED_FORCE_SLOPE: /* FORCE + a slope learnt from BODY-FORCE beyond the deadband */
         e->corr = 1u;
@@ -219,7 +243,6 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     /* Measured wheel speed when valid (a non-finite one is not valid). */
     uint32_t meas = in->wheel_valid == 1u && ctl_finite(in->wheel_rate[0]) && ctl_finite(in->wheel_rate[1]);
     const ctl_speed_est_t *k = &c->est[meas];
-    float ki = meas ? s->wheel_speed_ki : s->speed_ki;
     float ref = 0.0f; /* measured momentum speed */
     if (meas) {
         /* wheel-centre speed: wheel relative to the frame + the frame's rotation;
@@ -231,8 +254,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
             c->vint = ref; /* the observer starts from the measurement */
         }
         /* bumpless switch: the integral term keeps its value */
-        float ki_old = meas ? s->speed_ki : s->wheel_speed_ki;
-        c->speed_int = ki > 0.0f ? c->speed_int * (ki_old / ki) : 0.0f;
+        c->speed_int = k->ki > 0.0f ? c->speed_int * k->ki_switch : 0.0f;
         c->measured = meas;
     }
     /* Speed (before this step's torque). The loop regulates the momentum
@@ -249,7 +271,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * lean asks for motion, not for the old position). */
     int count = !meas || ((absf(lean) <= CTL_LEAN_HOLD) & (absf(vl) <= CTL_HOLD_SPEED));
     float int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
-    float trim = -(s->speed_kp * vl + ki * int_new);
+    float trim = -(s->speed_kp * vl + k->ki * int_new);
     trim -= c->k_ext * c->acc_ff; /* the lean that cancels the learnt external acceleration */
     if (absf(trim) > s->trim_max) {
         trim = trim < 0.0f ? -s->trim_max : s->trim_max;

@@ -174,8 +174,11 @@ typedef struct ctl_speed_est {
     float k1, k2;    /* 1/s, 1/s^2: correction gains towards the reference */
     float th;        /* m/s: deadband of the k2 correction */
     float w_old, w_new, w_ff;
+    float ki;        /* speed-loop integral gain (speed_ki, wheel_speed_ki) */
+    float ki_switch; /* speed integral factor when switching to this estimator: ki_other / ki, 0 if ki is 0 */
     uint32_t body;   /* 1: vint integrates the BODY model's acceleration */
     uint32_t corr;   /* 1: corrected towards a reference (BLEND, FORCE_SLOPE, measured) */
+    uint32_t pad[3]; /* 64 bytes: est[meas] is one shift-add */
 } ctl_speed_est_t;
 
 typedef struct ctl_balance {
@@ -231,24 +234,21 @@ static inline float ctl_absf(float x)
     return v.f;
 }
 
-/* Defaults and ranges of a settings struct made of n 4-byte fields (float,
- * or uint32_t where int_mask has the field's bit), in field order: def[i]
- * is field i's default, its accepted range is [bound[range[i] & 15],
- * bound[range[i] >> 4]] (at most 16 distinct finite bounds per module; a
- * uint32_t field is compared as (float)value). One table per module gives
- * its defaults and its range checks. */
+/* Ranges of a settings struct made of n 4-byte fields (float, or uint32_t
+ * where int_mask has the field's bit), in field order: field i's accepted
+ * range is [bound[range[i] & 15], bound[range[i] >> 4]] (at most 16
+ * distinct finite bounds per module; a uint32_t field is compared as
+ * (float)value). */
 typedef struct ctl_settings_table {
-    const float *def;
     const uint8_t *range;
     const float *bound;
     uint32_t n, int_mask;
 } ctl_settings_table_t;
 
-/* Writes the defaults of table t into the struct at dst. */
-void ctl_settings_fill(void *dst, const ctl_settings_table_t *t);
-/* 1 when every field of the struct at src is inside its range (so a float
- * field is also finite), else 0. */
-int ctl_settings_ok(const void *src, const ctl_settings_table_t *t);
+/* 1 when src is not NULL, every field of the struct at src is inside its
+ * range (so a float field is also finite) and the step dt is inside
+ * 1/4000..1/20 s (the range both modules accept), else 0. */
+int ctl_settings_ok(const void *src, const ctl_settings_table_t *t, float dt);
 
 #ifdef __cplusplus
 }

@@ -10,14 +10,29 @@ static inline float absf(float x)
     return __builtin_fabsf(x);
 }
 
-/* Defaults and ranges of ctl_sup_settings_t, one entry per field in order. */
+static const ctl_sup_settings_t k_default = {
+    .tilt_pitch_limit = 0.35f, /* 20 deg */
+    .tilt_roll_limit = 0.52f,  /* 30 deg */
+    .tilt_time_s = 0.10f,
+    .arm_pitch_max = 0.087f,   /* 5 deg */
+    .arm_rate_max = 0.20f,
+    .arm_time_s = 0.50f,
+    .stale_time_s = 0.020f,
+    .fusion_time_s = 0.0f,     /* a fusion fault stops at once */
+    .deadline_miss_max = 3u,
+    .supply_min_v = 30.0f,
+    .supply_max_v = 60.0f,
+    .supply_time_s = 0.050f,
+    .sat_time_s = 0.50f,
+    .lift_acc_th = 2.0f,
+    .lift_time_s = 0.15f,
+    .lift_lp_s = 0.05f,
+};
+
+/* Ranges, one byte per field of ctl_sup_settings_t in order. */
 enum { B0, B0001, B001, B005, B05, B1, B12, B2, B5, B10, B20, B1000 };
 static const float k_bound[] = {0.0f, 0.001f, 0.01f, 0.05f, 0.5f, 1.0f, 1.2f, 2.0f, 5.0f, 10.0f, 20.0f, 1000.0f};
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
-static const float k_def[] = {
-    0.35f /* 20 deg */, 0.52f /* 30 deg */, 0.10f, 0.087f /* 5 deg */, 0.20f, 0.50f, 0.020f,
-    0.0f /* a fusion fault stops at once */, 3.0f, 30.0f, 60.0f, 0.050f, 0.50f, 2.0f, 0.15f, 0.05f,
-};
 static const uint8_t k_range[] = {
     R(B005, B12),   /* tilt_pitch_limit */
     R(B005, B12),   /* tilt_roll_limit */
@@ -37,8 +52,8 @@ static const uint8_t k_range[] = {
     R(B0, B1),      /* lift_lp_s */
 };
 #undef R
-#define K_N (sizeof k_def / sizeof k_def[0])
-static const ctl_settings_table_t k_table = {k_def, k_range, k_bound, K_N, 1u << 8 /* deadline_miss_max */};
+#define K_N (sizeof k_range)
+static const ctl_settings_table_t k_table = {k_range, k_bound, K_N, 1u << 8 /* deadline_miss_max */};
 /* the *_time_s fields, in the order of CTL_SUP_LIM_* */
 #define K_TIMES ((1u << 2) | (1u << 5) | (1u << 6) | (1u << 7) | (1u << 11) | (1u << 12) | (1u << 14))
 _Static_assert(sizeof(ctl_sup_settings_t) == K_N * 4u && sizeof k_range == K_N, "one entry per settings field");
@@ -48,13 +63,12 @@ _Static_assert(sizeof k_bound / sizeof k_bound[0] == B1000 + 1 && B1000 < 16, "b
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
 {
-    ctl_settings_fill(s, &k_table);
+    *s = k_default;
 }
 
 int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
 {
-    if (!sup || !s || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f) ||
-        !ctl_settings_ok(s, &k_table) || s->supply_max_v <= s->supply_min_v) {
+    if (!sup || !ctl_settings_ok(s, &k_table, dt) || s->supply_max_v <= s->supply_min_v) {
         return -1;
     }
     memset(sup, 0, sizeof *sup); /* DISARMED, no reason, counters 0 */
