@@ -18,7 +18,10 @@ static inline float absf(float x)
 /* x limited to [-m, m] (m >= 0); NaN stays NaN. */
 static inline float clamp_abs(float x, float m)
 {
-    return absf(x) > m ? (x < 0.0f ? -m : m) : x;
+    if (!(absf(x) > m)) {
+        return x; /* inside, or NaN */
+    }
+    return x < 0.0f ? -m : m;
 }
 
 /* 1 when all five are finite: x * 0 is +-0 for a finite x and NaN for
@@ -306,8 +309,10 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     float dr = clamp_abs(slew(base + diff, c->duty_prev[1], c->slew_step, &flags), s->duty_max);
 
     /* Last-stage check: nothing non-finite leaves this function. */
-    if (!all_finite5(dl, dr, tau, v, c->speed_int) ||
-        !all_finite5(c->yaw_int, c->vint, c->vint_b, c->acc_ext, c->acc_ff)) {
+    const float z = 0.0f; /* as in all_finite5 */
+    if (c->vint * z + c->vint_b * z + c->acc_ext * z + c->acc_ff * z + c->speed_int * z + c->yaw_int * z +
+            tau * z + v * z + dl * z + dr * z !=
+        0.0f) {
         goto nonfinite;
     }
 
