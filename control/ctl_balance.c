@@ -34,7 +34,7 @@ static int all_finite5(float a, float b, float c, float d, float e)
     return a * z + b * z + c * z + d * z + e * z == 0.0f;
 }
 
-int ctl_settings_ok(const void *src, const ctl_settings_table_t *t, float dt)
+int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt)
 {
     const unsigned char *p = src;
     if (!p || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f)) {
@@ -54,6 +54,9 @@ int ctl_settings_ok(const void *src, const ctl_settings_table_t *t, float dt)
             return 0;
         }
     }
+    memset(obj, 0, size);
+    memcpy(obj, src, 4u * t->n);
+    memcpy((unsigned char *)obj + 4u * t->n, &dt, sizeof dt);
     return 1;
 }
 
@@ -125,6 +128,7 @@ static const uint8_t k_range[] = {
 static const ctl_settings_table_t k_table = {k_range, k_bound, K_N, 1u << 19 /* speed_model */};
 _Static_assert(sizeof(ctl_balance_settings_t) == K_N * 4u && sizeof k_range == K_N, "one entry per settings field");
 _Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_mask marks speed_model");
+_Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
 _Static_assert(sizeof k_bound / sizeof k_bound[0] == B1E6 + 1 && B1E6 < 16, "bounds");
 
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
@@ -145,12 +149,10 @@ __attribute__((noinline)) static void second_order(ctl_speed_est_t *x, float t)
 
 int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
 {
-    if (!c || !ctl_settings_ok(s, &k_table, dt)) {
+    /* zeroes the state (ctl_balance_reset) and the unused coefficients */
+    if (!c || !ctl_settings_load(c, sizeof *c, s, &k_table, dt)) {
         return CTL_E_SETTINGS;
     }
-    memset(c, 0, sizeof *c); /* also the state (ctl_balance_reset) and unused coefficients */
-    c->s = *s;
-    c->dt = dt;
     float leak = 1.0f - dt / s->speed_leak_s;
     c->k_leak = leak;
     c->inv_ml = 1.0f / s->body_ml;

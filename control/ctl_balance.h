@@ -86,6 +86,7 @@
 #ifndef UPRIGHT_CTL_BALANCE_H
 #define UPRIGHT_CTL_BALANCE_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #ifdef __cplusplus
@@ -245,10 +246,13 @@ typedef struct ctl_settings_table {
     uint32_t n, int_mask;
 } ctl_settings_table_t;
 
-/* 1 when src is not NULL, every field of the struct at src is inside its
- * range (so a float field is also finite) and the step dt is inside
- * 1/4000..1/20 s (the range both modules accept), else 0. */
-int ctl_settings_ok(const void *src, const ctl_settings_table_t *t, float dt);
+/* Init of a module object that starts with its settings struct followed by
+ * float dt: when src is not NULL, every field of the settings at src is
+ * inside its range (so a float field is also finite) and dt is inside
+ * 1/4000..1/20 s (the range both modules accept), zeroes the size bytes at
+ * obj, copies the settings and dt into it and returns 1; else returns 0
+ * and obj is untouched. */
+int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt);
 
 #ifdef __cplusplus
 }

@@ -59,6 +59,7 @@ static const ctl_settings_table_t k_table = {k_range, k_bound, K_N, 1u << 8 /* d
 _Static_assert(sizeof(ctl_sup_settings_t) == K_N * 4u && sizeof k_range == K_N, "one entry per settings field");
 _Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "int_mask marks deadline_miss_max");
 _Static_assert(offsetof(ctl_sup_settings_t, lift_time_s) == 14u * 4u, "K_TIMES");
+_Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
 _Static_assert(sizeof k_bound / sizeof k_bound[0] == B1000 + 1 && B1000 < 16, "bounds");
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
@@ -68,12 +69,10 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s)
 
 int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
 {
-    if (!sup || !ctl_settings_ok(s, &k_table, dt) || s->supply_max_v <= s->supply_min_v) {
+    /* DISARMED, no reason, counters 0 */
+    if (!sup || !s || s->supply_max_v <= s->supply_min_v || !ctl_settings_load(sup, sizeof *sup, s, &k_table, dt)) {
         return -1;
     }
-    memset(sup, 0, sizeof *sup); /* DISARMED, no reason, counters 0 */
-    sup->s = *s;
-    sup->dt = dt;
     /* steps needed for a condition lasting t seconds (at least 1) */
     uint32_t *lim = sup->lim;
     for (unsigned i = 0; i < K_N; i++) {
