@@ -246,7 +246,8 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     }
 
     /* Measured wheel speed when valid (a non-finite one is not valid). */
-    uint32_t meas = in->wheel_valid == 1u && ctl_finite(in->wheel_rate[0]) && ctl_finite(in->wheel_rate[1]);
+    const float z = 0.0f; /* x * 0 is NaN for a NaN/inf x (all_finite5) */
+    uint32_t meas = in->wheel_valid == 1u && in->wheel_rate[0] * z + in->wheel_rate[1] * z == 0.0f;
     const ctl_speed_est_t *k = &c->est[meas];
     float ref = 0.0f; /* measured momentum speed */
     if (meas) {
@@ -311,7 +312,6 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     float dr = clamp_abs(slew(base + diff, c->duty_prev[1], c->slew_step, &flags), s->duty_max);
 
     /* Last-stage check: nothing non-finite leaves this function. */
-    const float z = 0.0f; /* as in all_finite5 */
     if (c->vint * z + c->vint_b * z + c->acc_ext * z + c->acc_ff * z + c->speed_int * z + c->yaw_int * z +
             tau * z + v * z + dl * z + dr * z !=
         0.0f) {
