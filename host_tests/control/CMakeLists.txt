@@ -1,5 +1,5 @@
-# Unit tests of control/ (balance law, supervisor).
-foreach(t test_ctl_balance test_ctl_supervisor)
+# Unit tests of control/ (balance law, supervisor, settings tables).
+foreach(t test_ctl_balance test_ctl_supervisor test_ctl_settings)
   add_executable(${t} ${t}.c)
   target_link_libraries(${t} PRIVATE upright_control m)
   add_test(NAME ${t} COMMAND ${t})
