@@ -139,16 +139,18 @@ void ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 /* A condition that must persist: its counter counts the steps it held. */
 #define PERSIST(n, cond) ((cond) ? (n) + 1u : 0u)
 
-int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
+/* The counters of conditions that must persist, the vertical low-pass and
+ * fault_present of this step; returns the hard fault (CTL_STOP_NONE if
+ * none). Not inlined: the state machine then needs few registers. */
+__attribute__((noinline)) static uint8_t sup_conditions(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
 {
     const ctl_sup_settings_t *s = &sup->s;
     const uint32_t *lim = sup->lim;
-    const float ap = absf(in->pitch), ar = absf(in->roll);
 
     /* Counters of conditions that must persist. */
     const float z = 0.0f; /* x * 0 is NaN for a NaN/inf x (see all_finite5 in ctl_balance.c) */
     int est_finite = in->pitch * z + in->roll * z + in->pitch_rate * z == 0.0f;
-    int tilted = est_finite && (ap > s->tilt_pitch_limit || ar > s->tilt_roll_limit);
+    int tilted = est_finite && (absf(in->pitch) > s->tilt_pitch_limit || absf(in->roll) > s->tilt_roll_limit);
     sup->n_tilt = PERSIST(sup->n_tilt, tilted);
     sup->n_stale = PERSIST(sup->n_stale, !in->sample_valid);
     if (in->sample_nonfinite) {
@@ -183,10 +185,18 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
     } else if (sup->n_supply >= lim[CTL_SUP_LIM_SUPPLY]) {
         fault = CTL_STOP_SUPPLY;
     }
-    uint8_t hard = fault;
     sup->fault_present = (uint8_t)((fault != CTL_STOP_NONE) | tilted | (in->stop_button != 0u) | supply_bad |
                                    (in->fusion_fault != 0u));
 
+    return fault;
+}
+
+int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
+{
+    const ctl_sup_settings_t *s = &sup->s;
+    const uint32_t *lim = sup->lim;
+    const uint8_t hard = sup_conditions(sup, in);
+    uint8_t fault = hard;
     uint8_t st = sup->state;
     if (st <= CTL_SUP_BALANCING) { /* STOPPED, FAULT are latched */
         if (st == CTL_SUP_DISARMED) {
@@ -217,8 +227,8 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
                 }
             }
         } else if (st == CTL_SUP_ARMING) {
-            int ready = in->fusion_ready && !in->fusion_fault && in->sample_valid && ap <= s->arm_pitch_max &&
-                        ar <= s->tilt_roll_limit && absf(in->pitch_rate) <= s->arm_rate_max;
+            int ready = in->fusion_ready && !in->fusion_fault && in->sample_valid && absf(in->pitch) <= s->arm_pitch_max &&
+                        absf(in->roll) <= s->tilt_roll_limit && absf(in->pitch_rate) <= s->arm_rate_max;
             sup->n_arm = PERSIST(sup->n_arm, ready);
             if (sup->n_arm >= lim[CTL_SUP_LIM_ARM]) {
                 sup->state = CTL_SUP_BALANCING;
