@@ -33,7 +33,10 @@ corrupt  an intact UPTI file runs (exit 0); the same file with one flipped
          output file.
 budget   the real-board image (firmware/stm32f405/budget.py): "image" =
          flash <= 48 KB, static RAM <= 16 KB, worst-case step stack within the
-         reserved stack; "core" = fusion + control flash <= 8 KB.
+         reserved stack; "core" = fusion + control flash <= 8 KB (issue 4's
+         target, not met yet); "core-guard" = fusion + control flash <=
+         CORE_GUARD_BYTES, a regression guard just above today's size, so
+         that growth is seen while the 8 KB target is still open.
 """
 import argparse
 import os
@@ -239,11 +242,18 @@ def cmd_fault(a):
     print("PASS: hard fault -> motors off, status 3")
 
 
+# fusion + control measured 10162 B (fusion 6879, control 3283) at the last
+# change of this guard; 2 % headroom for the next small fix.
+CORE_GUARD_BYTES = 10368
+
+
 def cmd_budget(a):
     b = a.board_build
+    what = a.args[0] if a.args else "all"
+    extra = ["--check", "core", "--core-max", str(CORE_GUARD_BYTES)] if what == "core-guard" else ["--check", what]
     r = run(["/usr/bin/python3", os.path.join(a.root, "firmware/stm32f405/budget.py"),
              "--map", os.path.join(b, "firmware/stm32f405/upright-stm32f405.map"),
-             "--elf", elf_of(b), "--build", b, "--check", a.args[0] if a.args else "all"])
+             "--elf", elf_of(b), "--build", b] + extra)
     print(r.stdout + r.stderr)
     if r.returncode != 0:
         fail("the real-board image is over budget")
