@@ -194,10 +194,9 @@ static void initialise(fusion_t *f, int still)
         mat_vec(R, m, me);
         float n2 = me[0] * me[0] + me[1] * me[1] + me[2] * me[2];
         if (n2 > 0.0f && me[0] * me[0] + me[1] * me[1] > 0.01f * n2) {
-            float qz[4] = {0.0f, 0.0f, 0.0f, 0.0f}, r[4];
+            float qz[4] = {0.0f, 0.0f, 0.0f, 0.0f};
             sincos_small(-0.5f * mag_heading(f, me), &qz[3], &qz[0]);
-            fusion_quat_mul(qz, q, r);
-            memcpy(q, r, sizeof r);
+            fusion_quat_mul(qz, q, q);
             fusion_quat_normalise(q);
             set_mag_ref(f, me, fusion_sqrtf(n2));
         }

@@ -135,14 +135,11 @@ static void rotate_small(float q[4], const float v[3], int left)
     float t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     float k = 1.0f - t2 * (1.0f / 6.0f);
     float dq[4] = {1.0f - 0.5f * t2 + t2 * t2 * (1.0f / 24.0f), k * v[0], k * v[1], k * v[2]};
-    float r[4];
     if (left) {
-        fusion_quat_mul(dq, q, r);
+        fusion_quat_mul(dq, q, q);
     } else {
-        fusion_quat_mul(q, dq, r);
+        fusion_quat_mul(q, dq, q);
     }
-    FUSION_UNROLL
-    for (int i = 0; i < 4; i++) q[i] = r[i];
     fusion_quat_normalise(q);
 }
 

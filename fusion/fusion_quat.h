@@ -17,7 +17,7 @@
 extern "C" {
 #endif
 
-/* r = a (x) b */
+/* r = a (x) b; r may be a or b (all inputs are read before r is written). */
 void fusion_quat_mul(const float a[4], const float b[4], float r[4]);
 void fusion_quat_conj(const float q[4], float r[4]);
 /* Normalises in place; a zero or non-finite quaternion becomes identity (returns 0). */
