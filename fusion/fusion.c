@@ -331,10 +331,11 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
     if (p == 0u) {
         float T = f->kf_dt;
         float a[3], qb[3];
+        float qbT = f->qb_rate * T;
         for (int i = 0; i < 3; i++) {
             float tau = s->drift_tau_s[i];
             a[i] = tau / (tau + T);
-            qb[i] = f->qb_rate * T;
+            qb[i] = qbT;
             f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * f->c_drift[i];
         }
         fusion_kf_predict(&f->P, R, T, a, f->qa_rate * T + f->kf_qa_extra, qb);

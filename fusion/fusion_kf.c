@@ -128,8 +128,9 @@ __attribute__((noinline)) static int gain(const fusion_cov_t *P, const float x[6
     if (!(S > 0.0f)) return 0;
     float g = 1.0f / fusion_sqrtf(S); /* v = P h' / sqrt(S), K = v / sqrt(S) */
     *e = (innov - s * x[j]) * g;
+    float sg = s * g; /* s = +-1: p * (s g) has the bits of (s p) g */
     FUSION_UNROLL
-    for (int k = 0; k < 6; k++) v[k] = s * p[col[k]] * g;
+    for (int k = 0; k < 6; k++) v[k] = p[col[k]] * sg;
     return 1;
 }
 
