@@ -37,7 +37,7 @@ static int all_finite5(float a, float b, float c, float d, float e)
 int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt)
 {
     const unsigned char *p = src;
-    if (!p || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f)) {
+    if (!obj || !p || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f)) {
         return 0;
     }
     for (unsigned i = 0; i < t->n; i++, p += 4) {
@@ -54,9 +54,11 @@ int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_setting
             return 0;
         }
     }
-    memset(obj, 0, size);
-    memcpy(obj, src, 4u * t->n);
-    memcpy((unsigned char *)obj + 4u * t->n, &dt, sizeof dt);
+    unsigned char *o = obj;
+    const size_t n = 4u * t->n;
+    memmove(o, src, n); /* src may be the object's own settings */
+    memcpy(o + n, &dt, sizeof dt);
+    memset(o + n + sizeof dt, 0, size - n - sizeof dt);
     return 1;
 }
 
@@ -147,12 +149,16 @@ __attribute__((noinline)) static void second_order(ctl_speed_est_t *x, float t)
     x->w_old = 1.0f;
 }
 
-int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
+/* Init (zero = sizeof *c: the state is zeroed too) or set (zero = the
+ * offset of the state, which stays): the settings and dt checked and
+ * copied, the coefficients computed from them. */
+static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, size_t zero)
 {
-    /* zeroes the state (ctl_balance_reset) and the unused coefficients */
-    if (!c || !ctl_settings_load(c, sizeof *c, s, &k_table, dt)) {
+    /* zeroes the unused coefficients (and, for init, the state: ctl_balance_reset) */
+    if (!ctl_settings_load(c, zero, src, &k_table, dt)) {
         return CTL_E_SETTINGS;
     }
+    const ctl_balance_settings_t *s = &c->s;
     float leak = 1.0f - dt / s->speed_leak_s;
     c->k_leak = leak;
     c->inv_ml = 1.0f / s->body_ml;
@@ -209,14 +215,15 @@ int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt
     return CTL_OK;
 }
 
+int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
+{
+    return setup(c, s, dt, sizeof *c);
+}
+
 int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s)
 {
-    ctl_balance_t tmp;
-    if (!c || ctl_balance_init(&tmp, s, c->dt) != CTL_OK) {
-        return CTL_E_SETTINGS;
-    }
-    memcpy(c, &tmp, offsetof(ctl_balance_t, vint)); /* settings and coefficients; the state stays */
-    return CTL_OK;
+    /* settings and coefficients; the state stays (nothing changes on an error) */
+    return c ? setup(c, s, c->dt, offsetof(ctl_balance_t, vint)) : CTL_E_SETTINGS;
 }
 
 void ctl_balance_reset(ctl_balance_t *c)

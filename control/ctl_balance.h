@@ -249,9 +249,11 @@ typedef struct ctl_settings_table {
 /* Init of a module object that starts with its settings struct followed by
  * float dt: when src is not NULL, every field of the settings at src is
  * inside its range (so a float field is also finite) and dt is inside
- * 1/4000..1/20 s (the range both modules accept), zeroes the size bytes at
- * obj, copies the settings and dt into it and returns 1; else returns 0
- * and obj is untouched. */
+ * 1/4000..1/20 s (the range both modules accept) and obj is not NULL,
+ * copies the settings (src may be obj's own) and dt into obj, zeroes the
+ * rest of its first size bytes (size >= the settings + dt: an init zeroes
+ * the whole object, a set only the coefficients before the state) and
+ * returns 1; else returns 0 and obj is untouched. */
 int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt);
 
 #ifdef __cplusplus

@@ -67,12 +67,15 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s)
     *s = k_default;
 }
 
-int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
+/* Init (zero = sizeof *sup: DISARMED, no reason, counters 0) or set (zero
+ * = the offset of the state, which stays with the counters): the settings
+ * and dt checked and copied, the step limits computed from them. */
+static int setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, float dt, size_t zero)
 {
-    /* DISARMED, no reason, counters 0 */
-    if (!sup || !s || s->supply_max_v <= s->supply_min_v || !ctl_settings_load(sup, sizeof *sup, s, &k_table, dt)) {
+    if (!src || src->supply_max_v <= src->supply_min_v || !ctl_settings_load(sup, zero, src, &k_table, dt)) {
         return -1;
     }
+    const ctl_sup_settings_t *s = &sup->s;
     /* steps needed for a condition lasting t seconds (at least 1) */
     uint32_t *lim = sup->lim;
     for (unsigned i = 0; i < K_N; i++) {
@@ -87,14 +90,15 @@ int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
     return 0;
 }
 
+int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
+{
+    return setup(sup, s, dt, sizeof *sup);
+}
+
 int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s)
 {
-    ctl_supervisor_t tmp;
-    if (!sup || ctl_sup_init(&tmp, s, sup->dt) != 0) {
-        return -1;
-    }
-    memcpy(sup, &tmp, offsetof(ctl_supervisor_t, state)); /* settings and limits; state and counters stay */
-    return 0;
+    /* settings and limits; state and counters stay (nothing changes on an error) */
+    return sup ? setup(sup, s, sup->dt, offsetof(ctl_supervisor_t, state)) : -1;
 }
 
 __attribute__((noinline)) void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
