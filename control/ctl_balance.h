@@ -235,16 +235,26 @@ static inline float ctl_absf(float x)
     return v.f;
 }
 
-/* Ranges of a settings struct made of n 4-byte fields (float, or uint32_t
- * where int_mask has the field's bit), in field order: field i's accepted
- * range is [bound[range[i] & 15], bound[range[i] >> 4]] (at most 16
- * distinct finite bounds per module; a uint32_t field is compared as
- * (float)value). */
+/* Settings values (defaults, range bounds) in 16 bits: m * 10^e with the
+ * integer m = code & 0xFFF and e = (code >> 12) - 4 (-4..11). The decoded
+ * float is exactly the literal m * 10^e would give (10^|e| <= 10^10 is
+ * exact, so m / 10^-e or m * 10^e is one correctly rounded operation). */
+#define CTL_SET_VALUE(m, e) (uint16_t)((m) | ((e) + 4) << 12)
+
+/* The settings of a module, a struct of n 4-byte fields (float, or
+ * uint32_t where int_mask has the field's bit), in field order: field i's
+ * default is def[i] and its accepted range is [bound[range[i] & 15],
+ * bound[range[i] >> 4]] (CTL_SET_VALUE codes; at most 16 distinct finite
+ * bounds per module; a uint32_t field is compared as (float)value). */
 typedef struct ctl_settings_table {
+    const uint16_t *def;
+    const uint16_t *bound;
     const uint8_t *range;
-    const float *bound;
     uint32_t n, int_mask;
 } ctl_settings_table_t;
+
+/* Fills the settings struct at dst with the defaults of t. */
+void ctl_settings_default(void *dst, const ctl_settings_table_t *t);
 
 /* Init of a module object that starts with its settings struct followed by
  * float dt: when src is not NULL, every field of the settings at src is

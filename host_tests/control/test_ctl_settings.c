@@ -1,8 +1,9 @@
 /* Unit test of the settings tables of control/ (ctl_settings_load): every
  * field of ctl_balance_settings_t and ctl_sup_settings_t accepts exactly the
  * range its header documents (bounds inclusive, one ulp outside rejected,
- * NaN/inf rejected for floats), the defaults are accepted, dt is checked,
- * and a rejected init leaves the object untouched. The expected ranges
+ * NaN/inf rejected for floats), the defaults are accepted and are exactly
+ * the released values (the tables hold them as decimal codes), dt is
+ * checked, and a rejected init leaves the object untouched. The expected ranges
  * below are copied from the header comments (the specification), not from
  * the tables under test. */
 #include <math.h>
@@ -176,8 +177,37 @@ static void test_supervisor(void)
     CHECK(c.lim[CTL_SUP_LIM_TILT] == 100u && c.lim[CTL_SUP_LIM_ARM] == 250u && c.lim[CTL_SUP_LIM_FUSION] == 1u);
 }
 
+/* The defaults, bit for bit the float literals of the released values
+ * (copied here, not read from the tables). */
+static void test_defaults(void)
+{
+    static const ctl_balance_settings_t b = {
+        .kp = 900.0f, .kd = 115.0f, .kff = 172.0f, .speed_kp = 0.04f, .speed_ki = 0.004f,
+        .trim_max = 0.12f, .lean_max = 0.20f, .yaw_kp = 20.0f, .yaw_ki = 40.0f, .yaw_rate_max = 2.0f,
+        .torque_per_duty = 60.0f, .duty_max = 0.95f, .slew_per_s = 40.0f, .wheel_radius = 0.24f,
+        .mass_eff = 94.0f, .body_j = 95.9f, .body_ml = 78.0f, .speed_leak_s = 10.0f, .speed_max = 12.0f,
+        .speed_model = CTL_SPEED_FORCE, .blend_s = 3.0f, .slope_gain = 1.8f, .slope_deadband = 0.15f,
+        .wheel_speed_ki = 0.02f, .wheel_blend_s = 0.3f,
+    };
+    static const ctl_sup_settings_t s = {
+        .tilt_pitch_limit = 0.35f, .tilt_roll_limit = 0.52f, .tilt_time_s = 0.10f, .arm_pitch_max = 0.087f,
+        .arm_rate_max = 0.20f, .arm_time_s = 0.50f, .stale_time_s = 0.020f, .fusion_time_s = 0.0f,
+        .deadline_miss_max = 3u, .supply_min_v = 30.0f, .supply_max_v = 60.0f, .supply_time_s = 0.050f,
+        .sat_time_s = 0.50f, .lift_acc_th = 2.0f, .lift_time_s = 0.15f, .lift_lp_s = 0.05f,
+    };
+    ctl_balance_settings_t bd;
+    ctl_sup_settings_t sd;
+    memset(&bd, 0xA5, sizeof bd);
+    memset(&sd, 0xA5, sizeof sd);
+    ctl_balance_settings_default(&bd);
+    ctl_sup_settings_default(&sd);
+    CHECK(memcmp(&bd, &b, sizeof b) == 0);
+    CHECK(memcmp(&sd, &s, sizeof s) == 0);
+}
+
 int main(void)
 {
+    test_defaults();
     test_balance();
     test_supervisor();
     CHECK_DONE();
