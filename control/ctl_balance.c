@@ -344,8 +344,13 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         c->yaw_int = yaw_int_new;
     }
 
-    float dl = clamp_abs(slew(base - diff, c->duty_prev[0], c->slew_step, &flags), s->duty_max);
-    float dr = clamp_abs(slew(base + diff, c->duty_prev[1], c->slew_step, &flags), s->duty_max);
+    /* Per wheel (left, right): slew limit, then duty_max. Written to the
+     * output and duty_prev at once: a non-finite result below zeroes both. */
+    const float target[2] = {base - diff, base + diff};
+    for (unsigned i = 0; i < 2u; i++) {
+        c->duty_prev[i] = out->duty[i] = clamp_abs(slew(target[i], c->duty_prev[i], c->slew_step, &flags), s->duty_max);
+    }
+    const float dl = out->duty[0], dr = out->duty[1];
 
     /* Last-stage check: nothing non-finite leaves this function. */
     if (c->vint * z + c->vint_b * z + c->acc_ext * z + c->acc_ff * z + c->speed_int * z + c->yaw_int * z +
@@ -380,10 +385,6 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
     }
 
-    c->duty_prev[0] = dl;
-    c->duty_prev[1] = dr;
-    out->duty[0] = dl;
-    out->duty[1] = dr;
     out->torque = tau;
     out->pitch_setpoint = sp;
     out->speed_est = v;
