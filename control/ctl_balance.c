@@ -15,8 +15,10 @@ static inline float absf(float x)
     return __builtin_fabsf(x);
 }
 
-/* x limited to [-m, m] (m >= 0); NaN stays NaN. */
-static inline float clamp_abs(float x, float m)
+/* x limited to [-m, m] (m >= 0); NaN stays NaN. Not inlined (one copy
+ * for the ten limits of the step); a result != x tells that x was limited
+ * (or is NaN: then the step ends non-finite anyway). */
+__attribute__((noinline)) static float clamp_abs(float x, float m)
 {
     if (!(absf(x) > m)) {
         return x; /* inside, or NaN */
@@ -315,17 +317,17 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     float int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
     float trim = -(s->speed_kp * vl + k->ki * int_new);
     trim -= c->k_ext * c->acc_ff; /* the lean that cancels the learnt external acceleration */
-    if (absf(trim) > s->trim_max) {
-        trim = trim < 0.0f ? -s->trim_max : s->trim_max;
+    const float trim_l = clamp_abs(trim, s->trim_max);
+    if (trim_l != trim) {
         flags = CTL_OUT_TRIM_LIMIT;
     }
-    float sp = lean + trim;
+    float sp = lean + trim_l;
 
     /* Inner PD on pitch, D from the gyro rate. */
     float tau = s->kp * (in->pitch - sp) + s->kd * pr + s->kff * sp;
-    float base = 0.5f * tau * c->inv_tpd; /* duty per wheel */
-    if (absf(base) > s->duty_max) {
-        base = base < 0.0f ? -s->duty_max : s->duty_max;
+    const float base_d = 0.5f * tau * c->inv_tpd; /* duty per wheel */
+    const float base = clamp_abs(base_d, s->duty_max);
+    if (base != base_d) {
         flags |= CTL_OUT_SATURATED;
     }
     /* Anti-windup: integrate only while neither the trim nor the output is saturated. */
@@ -337,12 +339,11 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     float yaw_err = clamp_abs(in->yaw_rate_cmd, s->yaw_rate_max) - in->yaw_rate;
     float yaw_int_new = c->yaw_int + yaw_err * c->dt;
     float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * c->inv_tpd;
-    float room = s->duty_max - absf(base);
-    if (absf(diff) > room) {
-        diff = diff < 0.0f ? -room : room; /* anti-windup: keep the old integral */
-    } else {
-        c->yaw_int = yaw_int_new;
+    const float diff_l = clamp_abs(diff, s->duty_max - absf(base));
+    if (diff_l == diff) {
+        c->yaw_int = yaw_int_new; /* anti-windup: else the old integral stays */
     }
+    diff = diff_l;
 
     /* Per wheel (left, right): slew limit, then duty_max. Written to the
      * output and duty_prev at once: a non-finite result below zeroes both. */
