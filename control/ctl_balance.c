@@ -39,7 +39,7 @@ static int all_finite5(float a, float b, float c, float d, float e)
 /* The value of a CTL_SET_VALUE code. */
 static float set_value(uint32_t code)
 {
-    int e = (int)(code >> 12) - 4;
+    int e = (int)(code >> 12) - 5;
     float p = 1.0f;
     for (int k = e < 0 ? -e : e; k > 0; k--) {
         p *= 10.0f; /* exact up to 10^10 */
@@ -65,12 +65,15 @@ void ctl_settings_default(void *dst, const ctl_settings_table_t *t)
 int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt)
 {
     const unsigned char *p = src;
-    if (!obj || !p || !(dt >= 1.0f / 4000.0f && dt <= 1.0f / 20.0f)) {
+    if (!obj || !p) {
         return 0;
     }
-    for (unsigned i = 0; i < t->n; i++, p += 4) {
+    for (unsigned i = 0; i <= t->n; i++, p += 4) {
         float v;
         uint32_t u;
+        if (i == t->n) {
+            p = (const unsigned char *)&dt; /* dt last */
+        }
         memcpy(&u, p, sizeof u);
         memcpy(&v, p, sizeof v);
         if ((t->int_mask >> i) & 1u) {
@@ -123,9 +126,10 @@ static const uint16_t k_default[] = {
 };
 
 /* Ranges, one byte per field of ctl_balance_settings_t in order. */
-enum { B0, B001, B002, B005, B01, B035, B1, B3, B6, B10, B100, B500, B2000, B1E4, B1E6 };
-static const uint16_t k_bound[] = {V(0, 0), V(1, -2), V(2, -2), V(5, -2), V(1, -1), V(35, -2), V(1, 0), V(3, 0),
-                                   V(6, 0), V(10, 0), V(100, 0), V(500, 0), V(2000, 0), V(1, 4), V(1, 6)};
+enum { B0, B001, B002, B005, B01, B035, B1, B3, B6, B10, B100, B500, B2000, B1E4, B1E6, B00025 };
+static const uint16_t k_bound[] = {V(0, 0),   V(1, -2),   V(2, -2), V(5, -2), V(1, -1), V(35, -2),
+                                   V(1, 0),   V(3, 0),    V(6, 0),  V(10, 0), V(100, 0), V(500, 0),
+                                   V(2000, 0), V(1, 4),   V(1, 6),  V(25, -5)};
 #undef V
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
 static const uint8_t k_range[] = {
@@ -154,15 +158,16 @@ static const uint8_t k_range[] = {
     R(B0, B10),     /* slope_deadband */
     R(B0, B1),      /* wheel_speed_ki */
     R(B002, B10),   /* wheel_blend_s */
+    R(B00025, B005), /* dt: 1/4000..1/20 s */
 };
 #undef R
-#define K_N (sizeof k_range)
+#define K_N (sizeof k_default / 2u)
 static const ctl_settings_table_t k_table = {k_default, k_bound, k_range, K_N, 1u << 19 /* speed_model */};
-_Static_assert(sizeof(ctl_balance_settings_t) == K_N * 4u && sizeof k_range == K_N && sizeof k_default == 2u * K_N,
+_Static_assert(sizeof(ctl_balance_settings_t) == K_N * 4u && sizeof k_range == K_N + 1u,
                "one entry per settings field");
 _Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_mask marks speed_model");
 _Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
-_Static_assert(sizeof k_bound / sizeof k_bound[0] == B1E6 + 1 && B1E6 < 16, "bounds");
+_Static_assert(sizeof k_bound / sizeof k_bound[0] == B00025 + 1 && B00025 < 16, "bounds");
 
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
 {

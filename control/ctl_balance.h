@@ -236,16 +236,17 @@ static inline float ctl_absf(float x)
 }
 
 /* Settings values (defaults, range bounds) in 16 bits: m * 10^e with the
- * integer m = code & 0xFFF and e = (code >> 12) - 4 (-4..11). The decoded
+ * integer m = code & 0xFFF and e = (code >> 12) - 5 (-5..10). The decoded
  * float is exactly the literal m * 10^e would give (10^|e| <= 10^10 is
  * exact, so m / 10^-e or m * 10^e is one correctly rounded operation). */
-#define CTL_SET_VALUE(m, e) (uint16_t)((m) | ((e) + 4) << 12)
+#define CTL_SET_VALUE(m, e) (uint16_t)((m) | ((e) + 5) << 12)
 
 /* The settings of a module, a struct of n 4-byte fields (float, or
  * uint32_t where int_mask has the field's bit), in field order: field i's
  * default is def[i] and its accepted range is [bound[range[i] & 15],
  * bound[range[i] >> 4]] (CTL_SET_VALUE codes; at most 16 distinct finite
- * bounds per module; a uint32_t field is compared as (float)value). */
+ * bounds per module; a uint32_t field is compared as (float)value);
+ * range[n] is the range of dt (1/4000..1/20 s in both modules). */
 typedef struct ctl_settings_table {
     const uint16_t *def;
     const uint16_t *bound;
@@ -257,9 +258,8 @@ typedef struct ctl_settings_table {
 void ctl_settings_default(void *dst, const ctl_settings_table_t *t);
 
 /* Init of a module object that starts with its settings struct followed by
- * float dt: when src is not NULL, every field of the settings at src is
- * inside its range (so a float field is also finite) and dt is inside
- * 1/4000..1/20 s (the range both modules accept) and obj is not NULL,
+ * float dt: when src is not NULL, every field of the settings at src and
+ * dt are inside their ranges (so also finite) and obj is not NULL,
  * copies the settings (src may be obj's own) and dt into obj, zeroes the
  * rest of its first size bytes (size >= the settings + dt: an init zeroes
  * the whole object, a set only the coefficients before the state) and

@@ -32,9 +32,9 @@ static const uint16_t k_default[] = {
 };
 
 /* Ranges, one byte per field of ctl_sup_settings_t in order. */
-enum { B0, B0001, B001, B005, B05, B1, B12, B2, B5, B10, B20, B1000 };
-static const uint16_t k_bound[] = {V(0, 0), V(1, -3), V(1, -2), V(5, -2), V(5, -1), V(1, 0),
-                                   V(12, -1), V(2, 0), V(5, 0), V(10, 0), V(20, 0), V(1000, 0)};
+enum { B0, B0001, B001, B005, B05, B1, B12, B2, B5, B10, B20, B1000, B00025 };
+static const uint16_t k_bound[] = {V(0, 0),   V(1, -3), V(1, -2), V(5, -2), V(5, -1),   V(1, 0),  V(12, -1),
+                                   V(2, 0),   V(5, 0),  V(10, 0), V(20, 0), V(1000, 0), V(25, -5)};
 #undef V
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
 static const uint8_t k_range[] = {
@@ -54,18 +54,19 @@ static const uint8_t k_range[] = {
     R(B05, B20),    /* lift_acc_th */
     R(B001, B2),    /* lift_time_s */
     R(B0, B1),      /* lift_lp_s */
+    R(B00025, B005), /* dt: 1/4000..1/20 s */
 };
 #undef R
-#define K_N (sizeof k_range)
+#define K_N (sizeof k_default / 2u)
 static const ctl_settings_table_t k_table = {k_default, k_bound, k_range, K_N, 1u << 8 /* deadline_miss_max */};
 /* the *_time_s fields, in the order of CTL_SUP_LIM_* */
 #define K_TIMES ((1u << 2) | (1u << 5) | (1u << 6) | (1u << 7) | (1u << 11) | (1u << 12) | (1u << 14))
-_Static_assert(sizeof(ctl_sup_settings_t) == K_N * 4u && sizeof k_range == K_N && sizeof k_default == 2u * K_N,
+_Static_assert(sizeof(ctl_sup_settings_t) == K_N * 4u && sizeof k_range == K_N + 1u,
                "one entry per settings field");
 _Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "int_mask marks deadline_miss_max");
 _Static_assert(offsetof(ctl_sup_settings_t, lift_time_s) == 14u * 4u, "K_TIMES");
 _Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
-_Static_assert(sizeof k_bound / sizeof k_bound[0] == B1000 + 1 && B1000 < 16, "bounds");
+_Static_assert(sizeof k_bound / sizeof k_bound[0] == B00025 + 1 && B00025 < 16, "bounds");
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
 {
