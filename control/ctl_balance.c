@@ -39,13 +39,12 @@ static int all_finite5(float a, float b, float c, float d, float e)
 /* The value of a CTL_SET_VALUE code. */
 static float set_value(uint32_t code)
 {
-    int e = (int)(code >> 12) - 5;
     float p = 1.0f;
-    for (int k = e < 0 ? -e : e; k > 0; k--) {
+    for (uint32_t k = code >> 12; k > 0u; k--) {
         p *= 10.0f; /* exact up to 10^10 */
     }
-    float m = (float)(code & 0xFFFu);
-    return e < 0 ? m / p : m * p;
+    float m = (float)(code & 0x7FFu);
+    return code & 0x800u ? m / p : m * p;
 }
 
 void ctl_settings_default(void *dst, const ctl_settings_table_t *t)
@@ -210,7 +209,9 @@ static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, 
      * -mass_eff r a): sp = -k_ext a. 0 when kp <= kff (no such steady state). */
     if (s->kp > s->kff) {
         float k = s->wheel_radius * s->mass_eff * (s->kp / (s->body_ml * CTL_G) - 1.0f) / (s->kp - s->kff);
-        c->k_ext = k > 0.0f ? k : 0.0f;
+        if (k > 0.0f) {
+            c->k_ext = k; /* else it stays 0 */
+        }
     }
 
     /* The speed estimators (see ctl_speed_est_t): [0] speed_model, [1] the

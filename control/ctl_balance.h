@@ -236,10 +236,11 @@ static inline float ctl_absf(float x)
 }
 
 /* Settings values (defaults, range bounds) in 16 bits: m * 10^e with the
- * integer m = code & 0xFFF and e = (code >> 12) - 5 (-5..10). The decoded
- * float is exactly the literal m * 10^e would give (10^|e| <= 10^10 is
- * exact, so m / 10^-e or m * 10^e is one correctly rounded operation). */
-#define CTL_SET_VALUE(m, e) (uint16_t)((m) | ((e) + 5) << 12)
+ * integer m = code & 0x7FF (0..2047), |e| = code >> 12 (0..10) and bit 11
+ * set for a negative e. The decoded float is exactly the literal m * 10^e
+ * would give (10^|e| <= 10^10 is exact, so m / 10^|e| or m * 10^e is one
+ * correctly rounded operation). */
+#define CTL_SET_VALUE(m, e) (uint16_t)((m) | ((e) < 0 ? 0x800 | -(e) << 12 : (e) << 12))
 
 /* The settings of a module, a struct of n 4-byte fields (float, or
  * uint32_t where int_mask has the field's bit), in field order: field i's
