@@ -54,7 +54,7 @@ void ctl_settings_default(void *dst, const ctl_settings_table_t *t)
         float v = set_value(t->def[i]);
         uint32_t u;
         memcpy(&u, &v, sizeof u);
-        if ((t->int_mask >> i) & 1u) {
+        if (i == t->int_field) {
             u = (uint32_t)v;
         }
         memcpy(p, &u, sizeof u);
@@ -75,7 +75,7 @@ int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_setting
         }
         memcpy(&u, p, sizeof u);
         memcpy(&v, p, sizeof v);
-        if ((t->int_mask >> i) & 1u) {
+        if (i == t->int_field) {
             v = (float)u;
         }
         /* NaN fails both comparisons, +-inf one of them (finite bounds) */
@@ -161,10 +161,10 @@ static const uint8_t k_range[] = {
 };
 #undef R
 #define K_N (sizeof k_default / 2u)
-static const ctl_settings_table_t k_table = {k_default, k_bound, k_range, K_N, 1u << 19 /* speed_model */};
+static const ctl_settings_table_t k_table = {k_default, k_bound, k_range, K_N, 19u /* speed_model */};
 _Static_assert(sizeof(ctl_balance_settings_t) == K_N * 4u && sizeof k_range == K_N + 1u,
                "one entry per settings field");
-_Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_mask marks speed_model");
+_Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_field is speed_model");
 _Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
 _Static_assert(sizeof k_bound / sizeof k_bound[0] == B00025 + 1 && B00025 < 16, "bounds");
 

@@ -243,7 +243,7 @@ static inline float ctl_absf(float x)
 #define CTL_SET_VALUE(m, e) (uint16_t)((m) | ((e) < 0 ? 0x800 | -(e) << 12 : (e) << 12))
 
 /* The settings of a module, a struct of n 4-byte fields (float, or
- * uint32_t where int_mask has the field's bit), in field order: field i's
+ * the one uint32_t field int_field), in field order: field i's
  * default is def[i] and its accepted range is [bound[range[i] & 15],
  * bound[range[i] >> 4]] (CTL_SET_VALUE codes; at most 16 distinct finite
  * bounds per module; a uint32_t field is compared as (float)value);
@@ -252,7 +252,7 @@ typedef struct ctl_settings_table {
     const uint16_t *def;
     const uint16_t *bound;
     const uint8_t *range;
-    uint32_t n, int_mask;
+    uint8_t n, int_field;
 } ctl_settings_table_t;
 
 /* Fills the settings struct at dst with the defaults of t. */

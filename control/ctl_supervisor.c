@@ -58,12 +58,12 @@ static const uint8_t k_range[] = {
 };
 #undef R
 #define K_N (sizeof k_default / 2u)
-static const ctl_settings_table_t k_table = {k_default, k_bound, k_range, K_N, 1u << 8 /* deadline_miss_max */};
+static const ctl_settings_table_t k_table = {k_default, k_bound, k_range, K_N, 8u /* deadline_miss_max */};
 /* the *_time_s fields, in the order of CTL_SUP_LIM_* */
 #define K_TIMES ((1u << 2) | (1u << 5) | (1u << 6) | (1u << 7) | (1u << 11) | (1u << 12) | (1u << 14))
 _Static_assert(sizeof(ctl_sup_settings_t) == K_N * 4u && sizeof k_range == K_N + 1u,
                "one entry per settings field");
-_Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "int_mask marks deadline_miss_max");
+_Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "int_field is deadline_miss_max");
 _Static_assert(offsetof(ctl_sup_settings_t, lift_time_s) == 14u * 4u, "K_TIMES");
 _Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
 _Static_assert(sizeof k_bound / sizeof k_bound[0] == B00025 + 1 && B00025 < 16, "bounds");
