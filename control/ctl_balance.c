@@ -15,10 +15,18 @@ static inline float absf(float x)
     return __builtin_fabsf(x);
 }
 
-/* x limited to [-m, m] (m >= 0); NaN stays NaN. Not inlined (one copy
- * for the ten limits of the step); a result != x tells that x was limited
+/* A helper of the step: one out-of-line copy on the MCU (flash), inlined
+ * on the host (speed: issue 3's x86 step figure). */
+#if defined(__arm__)
+#define CTL_SHARED __attribute__((noinline))
+#else
+#define CTL_SHARED inline
+#endif
+
+/* x limited to [-m, m] (m >= 0); NaN stays NaN. One copy for the ten
+ * limits of the step (CTL_SHARED); a result != x tells that x was limited
  * (or is NaN: then the step ends non-finite anyway). */
-__attribute__((noinline)) static float clamp_abs(float x, float m)
+static CTL_SHARED float clamp_abs(float x, float m)
 {
     if (!(absf(x) > m)) {
         return x; /* inside, or NaN */
