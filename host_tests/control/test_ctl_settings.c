@@ -128,6 +128,21 @@ static void test_balance(void)
     x = d;
     x.kp = 800.0f;
     CHECK(ctl_balance_set(&c, &x) == CTL_OK && c.s.kp == 800.0f && c.vint == 1.5f && c.dt == DT);
+    /* set in place: settings and coefficients as a fresh init with them
+     * (for every speed model), the state untouched; its own settings too */
+    for (uint32_t m = CTL_SPEED_FORCE; m <= CTL_SPEED_FORCE_SLOPE; m++) {
+        ctl_balance_t fresh;
+        x.speed_model = m;
+        x.kff = m == CTL_SPEED_BODY ? 1000.0f : d.kff; /* kp <= kff: k_ext 0 after a positive one */
+        CHECK(ctl_balance_init(&fresh, &x, DT) == CTL_OK && ctl_balance_set(&c, &x) == CTL_OK);
+        CHECK(memcmp(&c, &fresh, offsetof(ctl_balance_t, vint)) == 0 && c.vint == 1.5f);
+        CHECK(ctl_balance_set(&c, &c.s) == CTL_OK && memcmp(&c, &fresh, offsetof(ctl_balance_t, vint)) == 0);
+    }
+    /* a rejected set changes nothing */
+    before = c;
+    x.wheel_radius = 0.0f;
+    CHECK(ctl_balance_set(&c, &x) == CTL_E_SETTINGS && memcmp(&c, &before, sizeof c) == 0);
+    CHECK(ctl_balance_set(&c, NULL) == CTL_E_SETTINGS && ctl_balance_set(NULL, &d) == CTL_E_SETTINGS);
 }
 
 static void test_supervisor(void)
@@ -175,6 +190,12 @@ static void test_supervisor(void)
           ctl_sup_reason(&c) == CTL_STOP_WATCHDOG);
     /* the step limits: t / dt rounded, at least 1 step */
     CHECK(c.lim[CTL_SUP_LIM_TILT] == 100u && c.lim[CTL_SUP_LIM_ARM] == 250u && c.lim[CTL_SUP_LIM_FUSION] == 1u);
+    /* set with its own settings; a rejected set (also max <= min supply) changes nothing */
+    before = c;
+    CHECK(ctl_sup_set(&c, &c.s) == 0 && memcmp(&c, &before, sizeof c) == 0);
+    x.supply_max_v = x.supply_min_v;
+    CHECK(ctl_sup_set(&c, &x) != 0 && memcmp(&c, &before, sizeof c) == 0);
+    CHECK(ctl_sup_set(&c, NULL) != 0 && ctl_sup_set(NULL, &d) != 0);
 }
 
 /* The defaults, bit for bit the float literals of the released values
