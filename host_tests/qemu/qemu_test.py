@@ -242,9 +242,9 @@ def cmd_fault(a):
     print("PASS: hard fault -> motors off, status 3")
 
 
-# fusion + control measured 10162 B (fusion 6879, control 3283) at the last
+# fusion + control measured 9828 B (fusion 6827, control 3001) at the last
 # change of this guard; 2 % headroom for the next small fix.
-CORE_GUARD_BYTES = 10368
+CORE_GUARD_BYTES = 10032
 
 
 def cmd_budget(a):
