@@ -7,34 +7,18 @@
  *   row 3:             C00 C01 C02           15..17
  *   row 4:                 C11 C12           18..19
  *   row 5:                     C22           20
- * so row i of A starts at k_a[i], row i of B (3 contiguous) at k_b[i], and
- * C (symmetric) is read through k_c. Walking down column j: index(0, j) = j,
- * then + (5 - k) from row k to k + 1 while k < j, then + 1 along row j. */
+ * One table, k_ix, gives the index of (i, j) for any i, j (both halves). */
 #include "fusion_kf.h"
 
 #include <stdint.h>
 
 #include "fusion_math.h"
 
-static const uint8_t k_a[3] = {0, 6, 11};
-static const uint8_t k_b[3] = {3, 8, 12};
-static const uint8_t k_c[9] = {15, 16, 17, 16, 18, 19, 17, 19, 20};
-
-static int ix(int i, int j)
-{
-    if (i > j) {
-        int t = i;
-        i = j;
-        j = t;
-    }
-    return i * (11 - i) / 2 + j;
-}
-
-/* Index of (k + 1, j) from the index i of (k, j). */
-static int col_next(int i, int k, int j)
-{
-    return i + (k < j ? 5 - k : 1);
-}
+static const uint8_t k_ix[36] = {
+    0, 1,  2,  3,  4,  5,  /**/ 1, 6,  7,  8,  9,  10, /**/ 2, 7,  11, 12, 13, 14,
+    3, 8,  12, 15, 16, 17, /**/ 4, 9,  13, 16, 18, 19, /**/ 5, 10, 14, 17, 19, 20,
+};
+#define ix(i, j) k_ix[6 * (i) + (j)]
 
 float fusion_cov_get(const fusion_cov_t *P, int i, int j)
 {
@@ -50,8 +34,8 @@ void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]
 {
     for (int k = 0; k < 21; k++) P->p[k] = 0.0f;
     for (int k = 0; k < 3; k++) {
-        P->p[k_a[k]] = var_a[k];
-        P->p[k_c[4 * k]] = var_b[k];
+        P->p[ix(k, k)] = var_a[k];
+        P->p[ix(3 + k, 3 + k)] = var_b[k];
     }
 }
 
@@ -61,11 +45,14 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
     float *p = P->p;
     float C[9], RC[9], BR[9];
     FUSION_UNROLL
-    for (int k = 0; k < 9; k++) C[k] = p[k_c[k]];
+    for (int i = 0; i < 3; i++) {
+        FUSION_UNROLL
+        for (int j = 0; j < 3; j++) C[3 * i + j] = p[ix(3 + i, 3 + j)];
+    }
     /* RC = R C, BR = B R' (from the old B) */
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        const float *Ri = &R[3 * i], *Bi = &p[k_b[i]];
+        const float *Ri = &R[3 * i], *Bi = &p[ix(i, 3)];
             FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
             const float *Rj = &R[3 * j];
@@ -76,7 +63,7 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
     float T2 = T * T;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        float *Ai = &p[k_a[i]] - i, *Bi = &p[k_b[i]];
+        float *Ai = &p[ix(i, i)] - i, *Bi = &p[ix(i, 3)];
         const float *RCi = &RC[3 * i];
             FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
@@ -93,7 +80,7 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
                 c += qb[i];
             }
             Ai[j] = v;
-            p[k_c[3 * i + j]] = c;
+            p[ix(3 + i, 3 + j)] = c;
         }
     }
 }
@@ -111,19 +98,13 @@ __attribute__((noinline)) static void downdate(fusion_cov_t *restrict P, const f
     }
 }
 
-/* Index of (i, j) in the stored triangle, for any i, j. */
-static const uint8_t k_ix[36] = {
-    0, 1,  2,  3,  4,  5,  /**/ 1, 6,  7,  8,  9,  10, /**/ 2, 7,  11, 12, 13, 14,
-    3, 8,  12, 15, 16, 17, /**/ 4, 9,  13, 16, 18, 19, /**/ 5, 10, 14, 17, 19, 20,
-};
-
 /* Shared part of the two updates: v = s P[:, j] / sqrt(S) and the
  * normalised innovation; 0 when S <= 0. */
 __attribute__((noinline)) static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float innov,
                                           float r_var, float v[6], float *e)
 {
     const float *p = P->p;
-    const uint8_t *col = &k_ix[6 * j];
+    const uint8_t *col = &ix(j, 0);
     float S = p[col[j]] + r_var;
     if (!(S > 0.0f)) return 0;
     float g = 1.0f / fusion_sqrtf(S); /* v = P h' / sqrt(S), K = v / sqrt(S) */
@@ -173,7 +154,7 @@ void fusion_cov_limit(fusion_cov_t *P, float a_max, float b_min, float b_max)
         float hi = j < 3 ? a_max : b_max, lo = j < 3 ? 1e-12f : b_min;
         if (*d > hi) {
             float f = fusion_sqrtf(hi / *d);
-            for (int k = 0, i = j; k < 6; i = col_next(i, k, j), k++) p[i] *= f;
+            for (int k = 0; k < 6; k++) p[ix(j, k)] *= f;
             *d *= f;
         }
         if (!(*d > lo)) *d = lo;
