@@ -79,6 +79,9 @@ int fusion_init(fusion_t *f, const fusion_settings_t *s)
     float c;
     sincos_small(s->mag_dip_tol, &f->sin_dip_tol, &c);
     f->k_rest = f->dt / (0.5f + f->dt);
+    f->rest_gyr_th2 = s->rest_gyr_th * s->rest_gyr_th;
+    f->rest_acc_th2 = s->rest_acc_th * s->rest_acc_th;
+    f->gap_max_us = s->max_gap_periods * (float)f->period_us;
     f->rest_n = samples(s->rest_time_s, s->rate_hz);
     f->init_n = samples(s->init_time_s, s->rate_hz);
     if (f->init_n < 1u) f->init_n = 1u;
@@ -138,13 +141,21 @@ static uint32_t same_count(uint32_t n, float last[3], const float v[3])
     return same ? n + 1u : 0u;
 }
 
+/* Sine and cosine of the dip angle of an earth-frame field vector of norm
+ * nm > 0 (dip positive downwards). */
+static void field_dip(const float me[3], float nm, float *sd, float *cd)
+{
+    float inv = 1.0f / nm;
+    *sd = -me[2] * inv;
+    *cd = fusion_sqrtf(me[0] * me[0] + me[1] * me[1]) * inv;
+}
+
 /* Learns the field reference: its norm and the sine and cosine of its dip
  * angle (the band accepted later is dip +- mag_dip_tol). */
 static void set_mag_ref(fusion_t *f, const float me[3], float nm)
 {
     f->mag_ref_norm = nm;
-    f->mag_ref_sd = -me[2] / nm;
-    f->mag_ref_cd = fusion_sqrtf(me[0] * me[0] + me[1] * me[1]) / nm;
+    field_dip(me, nm, &f->mag_ref_sd, &f->mag_ref_cd);
 }
 
 /* Heading error the field shows: its heading (counter-clockwise from +y,
@@ -249,8 +260,7 @@ static void rest_detect(fusion_t *f, const fusion_sample_t *x)
         dg += e1 * e1;
         da += e2 * e2;
     }
-    const fusion_settings_t *s = &f->s;
-    if (dg < s->rest_gyr_th * s->rest_gyr_th && da < s->rest_acc_th * s->rest_acc_th) {
+    if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
         if (f->n_rest < 0xffffffffu) f->n_rest++;
     } else {
         f->n_rest = 0;
@@ -300,8 +310,8 @@ static void mag_update(fusion_t *f, const float R[9], const float mag[3], float 
         return;
     }
     /* dip within +-mag_dip_tol of the reference: |sin(d - d_ref)| < sin(tol), cos(d - d_ref) > 0 */
-    float rel = nm - f->mag_ref_norm, tol = s->mag_norm_tol * f->mag_ref_norm;
-    float inv = 1.0f / nm, sd = -me[2] * inv, cd = fusion_sqrtf(h2) * inv;
+    float rel = nm - f->mag_ref_norm, tol = s->mag_norm_tol * f->mag_ref_norm, sd, cd;
+    field_dip(me, nm, &sd, &cd);
     float sdd = sd * f->mag_ref_cd - cd * f->mag_ref_sd, cdd = cd * f->mag_ref_cd + sd * f->mag_ref_sd;
     if (!(__builtin_fabsf(rel) < tol) || !(__builtin_fabsf(sdd) < f->sin_dip_tol && cdd > 0.0f)) {
         f->last_flags |= FUSION_FLAG_MAG_REJECTED;
@@ -378,8 +388,8 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
     f->kf_count = (p + 1u >= n) ? 0u : p + 1u;
 }
 
-/* One sample once initialised: RK4 propagation, rest detection, the
- * low-passed specific force, this sample's part of the Kalman period;
+/* One sample once initialised: RK4 propagation, the low-passed specific
+ * force, this sample's part of the Kalman period;
  * sets f->flags from fl and the verdicts. */
 static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, int mag_ok)
 {
@@ -434,7 +444,7 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
         uint32_t d = x->t_us - f->t_prev_us;
         if (d == 0u || d > 0x80000000u) {
             time_ok = 0;
-        } else if ((float)d > s->max_gap_periods * (float)f->period_us) {
+        } else if ((float)d > f->gap_max_us) {
             fusion_reset(f);
             fl = FUSION_FLAG_INITIALISING | FUSION_FLAG_GAP;
         } else if (2u * d > 3u * f->period_us) {

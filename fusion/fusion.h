@@ -174,6 +174,8 @@ typedef struct fusion {
     float qa_rate, qb_rate;  /* process noise per second */
     float k_acc, k_rest;     /* low-pass coefficients */
     float sin_dip_tol;       /* sin(mag_dip_tol) */
+    float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */
+    float gap_max_us;        /* max_gap_periods * period_us */
     uint32_t period_us, rest_n, init_n, init_timeout_n, stuck_n, max_bad_n;
     /* stuck-sensor check and time (kept across fusion_reset) */
     float raw_gyr_last[3], raw_acc_last[3]; /* last samples */
