@@ -44,31 +44,6 @@ static int all_finite5(float a, float b, float c, float d, float e)
     return a * z + b * z + c * z + d * z + e * z == 0.0f;
 }
 
-/* The value of a CTL_SET_VALUE code. */
-static float set_value(uint32_t code)
-{
-    float p = 1.0f;
-    for (uint32_t k = code >> 12; k > 0u; k--) {
-        p *= 10.0f; /* exact up to 10^10 */
-    }
-    float m = (float)(code & 0x7FFu);
-    return code & 0x800u ? m / p : m * p;
-}
-
-void ctl_settings_default(void *dst, const ctl_settings_table_t *t)
-{
-    unsigned char *p = dst;
-    for (unsigned i = 0; i < t->n; i++, p += 4) {
-        float v = set_value(t->def[i]);
-        uint32_t u;
-        memcpy(&u, &v, sizeof u);
-        if (i == t->int_field) {
-            u = (uint32_t)v;
-        }
-        memcpy(p, &u, sizeof u);
-    }
-}
-
 int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt)
 {
     const unsigned char *p = src;
@@ -88,7 +63,7 @@ int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_setting
         }
         /* NaN fails both comparisons, +-inf one of them (finite bounds) */
         unsigned r = t->range[i];
-        if (!(v >= set_value(t->bound[r & 15u]) && v <= set_value(t->bound[r >> 4]))) {
+        if (!(v >= t->bound[r & 15u] && v <= t->bound[r >> 4])) {
             return 0;
         }
     }
@@ -100,44 +75,41 @@ int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_setting
     return 1;
 }
 
-#define V CTL_SET_VALUE
 /* Defaults, in field order: linearised model of the default sim vehicle
  * (85 kg body, COM 0.92 m above the axle, r = 0.24 m): pitch'' = 24.6 pitch
  * - 0.143 tau; kp, kd place the pitch poles at ~10 rad/s, zeta ~0.8. */
-static const uint16_t k_default[] = {
-    V(900, 0),  /* kp = 900 */
-    V(115, 0),  /* kd = 115 */
-    V(172, 0),  /* kff = 172 */
-    V(4, -2),   /* speed_kp = 0.04 */
-    V(4, -3),   /* speed_ki = 0.004 */
-    V(12, -2),  /* trim_max = 0.12 */
-    V(2, -1),   /* lean_max = 0.20 */
-    V(20, 0),   /* yaw_kp = 20 */
-    V(40, 0),   /* yaw_ki = 40 */
-    V(2, 0),    /* yaw_rate_max = 2 */
-    V(60, 0),   /* torque_per_duty = 60 */
-    V(95, -2),  /* duty_max = 0.95 */
-    V(40, 0),   /* slew_per_s = 40 */
-    V(24, -2),  /* wheel_radius = 0.24 */
-    V(94, 0),   /* mass_eff = 94 */
-    V(959, -1), /* body_j = 95.9 */
-    V(78, 0),   /* body_ml = 78 */
-    V(10, 0),   /* speed_leak_s = 10 */
-    V(12, 0),   /* speed_max = 12 */
-    V(0, 0),    /* speed_model = CTL_SPEED_FORCE */
-    V(3, 0),    /* blend_s = 3 */
-    V(18, -1),  /* slope_gain = 1.8 */
-    V(15, -2),  /* slope_deadband = 0.15 */
-    V(2, -2),   /* wheel_speed_ki = 0.02 */
-    V(3, -1),   /* wheel_blend_s = 0.3 */
+static const ctl_balance_settings_t k_default = {
+    .kp = 900.0f,
+    .kd = 115.0f,
+    .kff = 172.0f,
+    .speed_kp = 0.04f,
+    .speed_ki = 0.004f,
+    .trim_max = 0.12f,
+    .lean_max = 0.2f,
+    .yaw_kp = 20.0f,
+    .yaw_ki = 40.0f,
+    .yaw_rate_max = 2.0f,
+    .torque_per_duty = 60.0f,
+    .duty_max = 0.95f,
+    .slew_per_s = 40.0f,
+    .wheel_radius = 0.24f,
+    .mass_eff = 94.0f,
+    .body_j = 95.9f,
+    .body_ml = 78.0f,
+    .speed_leak_s = 10.0f,
+    .speed_max = 12.0f,
+    .speed_model = CTL_SPEED_FORCE,
+    .blend_s = 3.0f,
+    .slope_gain = 1.8f,
+    .slope_deadband = 0.15f,
+    .wheel_speed_ki = 0.02f,
+    .wheel_blend_s = 0.3f,
 };
 
 /* Ranges, one byte per field of ctl_balance_settings_t in order. */
 enum { B0, B001, B002, B005, B01, B035, B1, B3, B6, B10, B100, B500, B2000, B1E4, B1E6, B00025 };
-static const uint16_t k_bound[] = {V(0, 0),   V(1, -2),   V(2, -2), V(5, -2), V(1, -1), V(35, -2),
-                                   V(1, 0),   V(3, 0),    V(6, 0),  V(10, 0), V(100, 0), V(500, 0),
-                                   V(2000, 0), V(1, 4),   V(1, 6),  V(25, -5)};
-#undef V
+static const float k_bound[] = {0.0f, 0.01f,  0.02f,  0.05f, 0.1f, 0.35f, 1.0f, 3.0f,
+                                6.0f, 10.0f, 100.0f, 500.0f, 2000.0f, 1e4f, 1e6f, 0.00025f};
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
 static const uint8_t k_range[] = {
     R(B0, B1E4),    /* kp */
@@ -168,17 +140,16 @@ static const uint8_t k_range[] = {
     R(B00025, B005), /* dt: 1/4000..1/20 s */
 };
 #undef R
-#define K_N (sizeof k_default / 2u)
-static const ctl_settings_table_t k_table = {k_default, k_bound, k_range, K_N, 19u /* speed_model */};
-_Static_assert(sizeof(ctl_balance_settings_t) == K_N * 4u && sizeof k_range == K_N + 1u,
-               "one entry per settings field");
+#define K_N (sizeof(ctl_balance_settings_t) / 4u)
+static const ctl_settings_table_t k_table = {k_bound, k_range, K_N, 19u /* speed_model */};
+_Static_assert(sizeof k_range == K_N + 1u, "one entry per settings field");
 _Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_field is speed_model");
 _Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
 _Static_assert(sizeof k_bound / sizeof k_bound[0] == B00025 + 1 && B00025 < 16, "bounds");
 
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
 {
-    ctl_settings_default(s, &k_table);
+    *s = k_default;
 }
 
 /* x corrected in a second-order complementary filter with time constant t

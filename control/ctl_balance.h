@@ -235,28 +235,16 @@ static inline float ctl_absf(float x)
     return v.f;
 }
 
-/* Settings values (defaults, range bounds) in 16 bits: m * 10^e with the
- * integer m = code & 0x7FF (0..2047), |e| = code >> 12 (0..10) and bit 11
- * set for a negative e. The decoded float is exactly the literal m * 10^e
- * would give (10^|e| <= 10^10 is exact, so m / 10^|e| or m * 10^e is one
- * correctly rounded operation). */
-#define CTL_SET_VALUE(m, e) (uint16_t)((m) | ((e) < 0 ? 0x800 | -(e) << 12 : (e) << 12))
-
-/* The settings of a module, a struct of n 4-byte fields (float, or
- * the one uint32_t field int_field), in field order: field i's
- * default is def[i] and its accepted range is [bound[range[i] & 15],
- * bound[range[i] >> 4]] (CTL_SET_VALUE codes; at most 16 distinct finite
- * bounds per module; a uint32_t field is compared as (float)value);
+/* The accepted ranges of a module's settings, a struct of n 4-byte fields
+ * (float, or the one uint32_t field int_field, compared as (float)value),
+ * in field order: field i's range is [bound[range[i] & 15],
+ * bound[range[i] >> 4]] (at most 16 distinct finite bounds per module);
  * range[n] is the range of dt (1/4000..1/20 s in both modules). */
 typedef struct ctl_settings_table {
-    const uint16_t *def;
-    const uint16_t *bound;
+    const float *bound;
     const uint8_t *range;
     uint8_t n, int_field;
 } ctl_settings_table_t;
-
-/* Fills the settings struct at dst with the defaults of t. */
-void ctl_settings_default(void *dst, const ctl_settings_table_t *t);
 
 /* Init of a module object that starts with its settings struct followed by
  * float dt: when src is not NULL, every field of the settings at src and

@@ -10,32 +10,30 @@ static inline float absf(float x)
     return __builtin_fabsf(x);
 }
 
-#define V CTL_SET_VALUE
 /* Defaults, in field order. */
-static const uint16_t k_default[] = {
-    V(35, -2), /* tilt_pitch_limit = 0.35 (20 deg) */
-    V(52, -2), /* tilt_roll_limit = 0.52 (30 deg) */
-    V(1, -1),  /* tilt_time_s = 0.10 */
-    V(87, -3), /* arm_pitch_max = 0.087 (5 deg) */
-    V(2, -1),  /* arm_rate_max = 0.20 */
-    V(5, -1),  /* arm_time_s = 0.50 */
-    V(2, -2),  /* stale_time_s = 0.020 */
-    V(0, 0),   /* fusion_time_s = 0: a fusion fault stops at once */
-    V(3, 0),   /* deadline_miss_max = 3 */
-    V(30, 0),  /* supply_min_v = 30 */
-    V(60, 0),  /* supply_max_v = 60 */
-    V(5, -2),  /* supply_time_s = 0.050 */
-    V(5, -1),  /* sat_time_s = 0.50 */
-    V(2, 0),   /* lift_acc_th = 2 */
-    V(15, -2), /* lift_time_s = 0.15 */
-    V(5, -2),  /* lift_lp_s = 0.05 */
+static const ctl_sup_settings_t k_default = {
+    .tilt_pitch_limit = 0.35f, /* 20 deg */
+    .tilt_roll_limit = 0.52f, /* 30 deg */
+    .tilt_time_s = 0.1f,
+    .arm_pitch_max = 0.087f, /* 5 deg */
+    .arm_rate_max = 0.2f,
+    .arm_time_s = 0.5f,
+    .stale_time_s = 0.02f,
+    .fusion_time_s = 0.0f, /* a fusion fault stops at once */
+    .deadline_miss_max = 3u,
+    .supply_min_v = 30.0f,
+    .supply_max_v = 60.0f,
+    .supply_time_s = 0.05f,
+    .sat_time_s = 0.5f,
+    .lift_acc_th = 2.0f,
+    .lift_time_s = 0.15f,
+    .lift_lp_s = 0.05f,
 };
 
 /* Ranges, one byte per field of ctl_sup_settings_t in order. */
 enum { B0, B0001, B001, B005, B05, B1, B12, B2, B5, B10, B20, B1000, B00025 };
-static const uint16_t k_bound[] = {V(0, 0),   V(1, -3), V(1, -2), V(5, -2), V(5, -1),   V(1, 0),  V(12, -1),
-                                   V(2, 0),   V(5, 0),  V(10, 0), V(20, 0), V(1000, 0), V(25, -5)};
-#undef V
+static const float k_bound[] = {0.0f, 0.001f, 0.01f, 0.05f, 0.5f,   1.0f,   1.2f,
+                                2.0f, 5.0f,   10.0f, 20.0f, 1000.0f, 0.00025f};
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
 static const uint8_t k_range[] = {
     R(B005, B12),   /* tilt_pitch_limit */
@@ -57,12 +55,11 @@ static const uint8_t k_range[] = {
     R(B00025, B005), /* dt: 1/4000..1/20 s */
 };
 #undef R
-#define K_N (sizeof k_default / 2u)
-static const ctl_settings_table_t k_table = {k_default, k_bound, k_range, K_N, 8u /* deadline_miss_max */};
+#define K_N (sizeof(ctl_sup_settings_t) / 4u)
+static const ctl_settings_table_t k_table = {k_bound, k_range, K_N, 8u /* deadline_miss_max */};
 /* the *_time_s fields, in the order of CTL_SUP_LIM_* */
 #define K_TIMES ((1u << 2) | (1u << 5) | (1u << 6) | (1u << 7) | (1u << 11) | (1u << 12) | (1u << 14))
-_Static_assert(sizeof(ctl_sup_settings_t) == K_N * 4u && sizeof k_range == K_N + 1u,
-               "one entry per settings field");
+_Static_assert(sizeof k_range == K_N + 1u, "one entry per settings field");
 _Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "int_field is deadline_miss_max");
 _Static_assert(offsetof(ctl_sup_settings_t, lift_time_s) == 14u * 4u, "K_TIMES");
 _Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
@@ -70,7 +67,7 @@ _Static_assert(sizeof k_bound / sizeof k_bound[0] == B00025 + 1 && B00025 < 16, 
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
 {
-    ctl_settings_default(s, &k_table);
+    *s = k_default;
 }
 
 /* Init (zero = sizeof *sup: DISARMED, no reason, counters 0) or set (zero

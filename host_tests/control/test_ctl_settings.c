@@ -2,7 +2,7 @@
  * field of ctl_balance_settings_t and ctl_sup_settings_t accepts exactly the
  * range its header documents (bounds inclusive, one ulp outside rejected,
  * NaN/inf rejected for floats), the defaults are accepted and are exactly
- * the released values (the tables hold them as decimal codes), dt is
+ * the released values, dt is
  * checked, and a rejected init leaves the object untouched. The expected ranges
  * below are copied from the header comments (the specification), not from
  * the tables under test. */
