@@ -95,15 +95,10 @@ void fusion_quat_from_euler(const fusion_euler_t *e, float q[4])
 }
 
 /* dq = 1/2 q (x) (0, w) */
-static void deriv(const float q[4], const float w[3], float dq[4])
+void fusion_quat_derivative(const float q[4], const float w[3], float dq[4])
 {
     float h[4] = {0.0f, 0.5f * w[0], 0.5f * w[1], 0.5f * w[2]};
     fusion_quat_mul(q, h, dq);
-}
-
-void fusion_quat_derivative(const float q[4], const float w[3], float dq[4])
-{
-    deriv(q, w, dq);
 }
 
 void fusion_quat_rk4(float q[4], const float w0[3], const float w1[3], float T)
@@ -111,16 +106,16 @@ void fusion_quat_rk4(float q[4], const float w0[3], const float w1[3], float T)
     float wm[3] = {0.5f * (w0[0] + w1[0]), 0.5f * (w0[1] + w1[1]), 0.5f * (w0[2] + w1[2])};
     float k1[4], k2[4], k3[4], k4[4], t[4];
     float h = 0.5f * T;
-    deriv(q, w0, k1);
+    fusion_quat_derivative(q, w0, k1);
     FUSION_UNROLL
     for (int i = 0; i < 4; i++) t[i] = q[i] + k1[i] * h;
-    deriv(t, wm, k2);
+    fusion_quat_derivative(t, wm, k2);
     FUSION_UNROLL
     for (int i = 0; i < 4; i++) t[i] = q[i] + k2[i] * h;
-    deriv(t, wm, k3);
+    fusion_quat_derivative(t, wm, k3);
     FUSION_UNROLL
     for (int i = 0; i < 4; i++) t[i] = q[i] + k3[i] * T;
-    deriv(t, w1, k4);
+    fusion_quat_derivative(t, w1, k4);
     float s = T / 6.0f;
     FUSION_UNROLL
     for (int i = 0; i < 4; i++) q[i] += s * (k1[i] + 2.0f * (k2[i] + k3[i]) + k4[i]);
