@@ -179,7 +179,6 @@ typedef struct ctl_speed_est {
     float ki_switch; /* speed integral factor when switching to this estimator: ki_other / ki, 0 if ki is 0 */
     uint32_t body;   /* 1: vint integrates the BODY model's acceleration */
     uint32_t corr;   /* 1: corrected towards a reference (BLEND, FORCE_SLOPE, measured) */
-    uint32_t pad[3]; /* 64 bytes: est[meas] is one shift-add */
 } ctl_speed_est_t;
 
 typedef struct ctl_balance {
