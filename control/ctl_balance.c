@@ -9,12 +9,6 @@
 #define CTL_HOLD_SPEED 0.2f  /* m/s: |speed| beyond which the position integral is held */
 #define CTL_ACC_EXT_MAX 3.0f /* m/s^2: |learnt external acceleration| limit */
 
-/* |x| (one instruction: no libm, never a call). */
-static inline float absf(float x)
-{
-    return __builtin_fabsf(x);
-}
-
 /* A helper of the step: one out-of-line copy on the MCU (flash), inlined
  * on the host (speed: issue 3's x86 step figure). */
 #if defined(__arm__)
@@ -28,20 +22,10 @@ static inline float absf(float x)
  * (or is NaN: then the step ends non-finite anyway). */
 static CTL_SHARED float clamp_abs(float x, float m)
 {
-    if (!(absf(x) > m)) {
+    if (!(ctl_absf(x) > m)) {
         return x; /* inside, or NaN */
     }
     return x < 0.0f ? -m : m;
-}
-
-/* 1 when all five are finite: x * 0 is +-0 for a finite x and NaN for
- * NaN/inf, so the sum is 0 exactly when every one is finite (one multiply-
- * add each, one branch, no libm; the build never contracts or
- * reassociates: -ffp-contract=off, no -ffast-math). */
-static int all_finite5(float a, float b, float c, float d, float e)
-{
-    const float z = 0.0f;
-    return a * z + b * z + c * z + d * z + e * z == 0.0f;
 }
 
 int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt)
@@ -251,7 +235,7 @@ void ctl_balance_reset(ctl_balance_t *c)
 static float slew(float target, float prev, float step, uint32_t *flags)
 {
     float d = target - prev;
-    if (absf(d) > step) {
+    if (ctl_absf(d) > step) {
         *flags |= CTL_OUT_SLEW;
         return d < 0.0f ? prev - step : prev + step;
     }
@@ -264,13 +248,12 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     const float pr = in->pitch_rate;
     uint32_t flags = 0;
 
-    if (!all_finite5(in->pitch, pr, in->yaw_rate, in->lean_cmd, in->yaw_rate_cmd)) {
+    if (!ctl_all_finite5(in->pitch, pr, in->yaw_rate, in->lean_cmd, in->yaw_rate_cmd)) {
         goto nonfinite;
     }
 
     /* Measured wheel speed when valid (a non-finite one is not valid). */
-    const float z = 0.0f; /* x * 0 is NaN for a NaN/inf x (all_finite5) */
-    uint32_t meas = in->wheel_valid == 1u && in->wheel_rate[0] * z + in->wheel_rate[1] * z == 0.0f;
+    uint32_t meas = in->wheel_valid == 1u && ctl_all_finite5(in->wheel_rate[0], in->wheel_rate[1], 0.0f, 0.0f, 0.0f);
     const ctl_speed_est_t *k = &c->est[meas];
     float ref = 0.0f; /* measured momentum speed */
     if (meas) {
@@ -298,7 +281,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     /* With measured speed the integral is position: it only counts while
      * the vehicle is parked (no operator lean, slow); riding it is held (a
      * lean asks for motion, not for the old position). */
-    int count = !meas || ((absf(lean) <= CTL_LEAN_HOLD) & (absf(vl) <= CTL_HOLD_SPEED));
+    int count = !meas || ((ctl_absf(lean) <= CTL_LEAN_HOLD) & (ctl_absf(vl) <= CTL_HOLD_SPEED));
     float int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
     float trim = -(s->speed_kp * vl + k->ki * int_new);
     trim -= c->k_ext * c->acc_ff; /* the lean that cancels the learnt external acceleration */
@@ -324,7 +307,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     float yaw_err = clamp_abs(in->yaw_rate_cmd, s->yaw_rate_max) - in->yaw_rate;
     float yaw_int_new = c->yaw_int + yaw_err * c->dt;
     float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * c->inv_tpd;
-    const float diff_l = clamp_abs(diff, s->duty_max - absf(base));
+    const float diff_l = clamp_abs(diff, s->duty_max - ctl_absf(base));
     if (diff_l == diff) {
         c->yaw_int = yaw_int_new; /* anti-windup: else the old integral stays */
     }
@@ -339,9 +322,8 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     const float dl = out->duty[0], dr = out->duty[1];
 
     /* Last-stage check: nothing non-finite leaves this function. */
-    if (c->vint * z + c->vint_b * z + c->acc_ext * z + c->acc_ff * z + c->speed_int * z + c->yaw_int * z +
-            tau * z + v * z + dl * z + dr * z !=
-        0.0f) {
+    if (!ctl_all_finite5(c->vint, c->vint_b, c->acc_ext, c->acc_ff, c->speed_int) ||
+        !ctl_all_finite5(c->yaw_int, tau, v, dl, dr)) {
         goto nonfinite;
     }
 

@@ -222,16 +222,20 @@ static inline int ctl_finite(float x)
     return (v.u & 0x7F800000u) != 0x7F800000u;
 }
 
-/* |x| by clearing the sign bit (no branch; NaN stays NaN). */
+/* |x| (one vabs/andps instruction, never a libm call; NaN stays NaN). */
 static inline float ctl_absf(float x)
 {
-    union {
-        float f;
-        uint32_t u;
-    } v;
-    v.f = x;
-    v.u &= 0x7FFFFFFFu;
-    return v.f;
+    return __builtin_fabsf(x);
+}
+
+/* 1 when all five are finite: x * 0 is +-0 for a finite x and NaN for
+ * NaN/inf, so the sum is 0 exactly when every one is finite (one multiply-
+ * add each, one branch, no libm; the build never contracts or
+ * reassociates: -ffp-contract=off, no -ffast-math). Pad with 0 for fewer. */
+static inline int ctl_all_finite5(float a, float b, float c, float d, float e)
+{
+    const float z = 0.0f;
+    return a * z + b * z + c * z + d * z + e * z == 0.0f;
 }
 
 /* The accepted ranges of a module's settings, a struct of n 4-byte fields

@@ -1,14 +1,9 @@
 /* ctl_supervisor.c — see ctl_supervisor.h. */
 #include "ctl_supervisor.h"
-#include "ctl_balance.h" /* ctl_finite */
+#include "ctl_balance.h" /* ctl_finite, ctl_absf, ctl_all_finite5 */
 
 #include <stddef.h>
 #include <string.h>
-
-static inline float absf(float x)
-{
-    return __builtin_fabsf(x);
-}
 
 /* Defaults, in field order. */
 static const ctl_sup_settings_t k_default = {
@@ -155,9 +150,8 @@ __attribute__((noinline)) static uint8_t sup_conditions(ctl_supervisor_t *sup, c
     const uint32_t *lim = sup->lim;
 
     /* Counters of conditions that must persist. */
-    const float z = 0.0f; /* x * 0 is NaN for a NaN/inf x (see all_finite5 in ctl_balance.c) */
-    int est_finite = in->pitch * z + in->roll * z + in->pitch_rate * z == 0.0f;
-    int tilted = est_finite && (absf(in->pitch) > s->tilt_pitch_limit || absf(in->roll) > s->tilt_roll_limit);
+    int est_finite = ctl_all_finite5(in->pitch, in->roll, in->pitch_rate, 0.0f, 0.0f);
+    int tilted = est_finite && (ctl_absf(in->pitch) > s->tilt_pitch_limit || ctl_absf(in->roll) > s->tilt_roll_limit);
     sup->n_tilt = PERSIST(sup->n_tilt, tilted);
     sup->n_stale = PERSIST(sup->n_stale, !in->sample_valid);
     if (in->sample_nonfinite) {
@@ -177,7 +171,7 @@ __attribute__((noinline)) static uint8_t sup_conditions(ctl_supervisor_t *sup, c
     if (ctl_finite(in->vert_acc)) {
         sup->vert_lp += sup->k_lift * (in->vert_acc - sup->vert_lp);
     }
-    sup->n_lift = PERSIST(sup->n_lift, absf(sup->vert_lp) > s->lift_acc_th);
+    sup->n_lift = PERSIST(sup->n_lift, ctl_absf(sup->vert_lp) > s->lift_acc_th);
 
     /* Hard faults, most specific first. */
     uint8_t fault = CTL_STOP_NONE;
@@ -234,8 +228,8 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
                 }
             }
         } else if (st == CTL_SUP_ARMING) {
-            int ready = in->fusion_ready && !in->fusion_fault && in->sample_valid && absf(in->pitch) <= s->arm_pitch_max &&
-                        absf(in->roll) <= s->tilt_roll_limit && absf(in->pitch_rate) <= s->arm_rate_max;
+            int ready = in->fusion_ready && !in->fusion_fault && in->sample_valid && ctl_absf(in->pitch) <= s->arm_pitch_max &&
+                        ctl_absf(in->roll) <= s->tilt_roll_limit && ctl_absf(in->pitch_rate) <= s->arm_rate_max;
             sup->n_arm = PERSIST(sup->n_arm, ready);
             if (sup->n_arm >= lim[CTL_SUP_LIM_ARM]) {
                 sup->state = CTL_SUP_BALANCING;
