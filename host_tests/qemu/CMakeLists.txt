@@ -69,7 +69,7 @@ if(TARGET upright-qemu-simtrace)
 endif()
 add_test(NAME qemu_hardfault_motors_off COMMAND ${_py} ${_t} fault ${_common})
 add_test(NAME qemu_budget_image COMMAND ${_py} ${_t} budget ${_common} image)
-# The issue's "fusion + control <= 8 KB" target is NOT met (9.6 KB, all at
+# The issue's "fusion + control <= 8 KB" target is NOT met (9.7 KB, all at
 # -Os; it was 15.5 KB with the fusion at -O2): it is reported by
 # tools/bench/qemu-bench and the image build's budget line. What is asserted
 # is a regression guard just above today's size (qemu_test.py,

@@ -242,8 +242,8 @@ def cmd_fault(a):
     print("PASS: hard fault -> motors off, status 3")
 
 
-# fusion + control measured 9828 B (fusion 6827, control 3001) at the last
-# change of this guard; 2 % headroom for the next small fix.
+# fusion + control measured 9963 B (fusion 6870, control 3093) at the last
+# review of this guard (set at 9828 B + 2 %); about 1 % headroom left.
 CORE_GUARD_BYTES = 10032
 
 
