@@ -102,7 +102,7 @@ static void start_init_window(fusion_t *f)
 
 void fusion_reset(fusion_t *f)
 {
-    memset(&f->q, 0, sizeof *f - offsetof(fusion_t, q));
+    memset(&f->mag_fresh, 0, offsetof(fusion_t, s) - offsetof(fusion_t, mag_fresh));
     f->q[0] = 1.0f;
     f->flags = FUSION_FLAG_INITIALISING;
 }

@@ -165,24 +165,21 @@ typedef struct fusion_euler {
     float roll, pitch, yaw;   /* rad; roll, yaw in (-pi, pi], pitch in [-pi/2, pi/2] */
 } fusion_euler_t;
 
-/* The filter. Opaque in spirit: read it through the getters below. */
+/* The filter. Opaque in spirit: read it through the getters below.
+ * Integer fields first: on Thumb-2 a word within 124 bytes (a byte within
+ * 31) of the object's start loads and stores with a 2-byte instruction. */
 typedef struct fusion {
-    fusion_settings_t s;
-    /* derived constants (from settings) */
-    float dt;                /* nominal period [s] */
-    float c_drift[3];        /* C1 + C2 per axis (eq. 18's fixed point) */
-    float qa_rate, qb_rate;  /* process noise per second */
-    float k_acc, k_rest;     /* low-pass coefficients */
-    float sin_dip_tol;       /* sin(mag_dip_tol) */
-    float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */
-    float gap_max_us;        /* max_gap_periods * period_us */
-    uint32_t period_us, rest_n, init_n, init_timeout_n, stuck_n, max_bad_n;
-    /* stuck-sensor check and time (kept across fusion_reset) */
-    float raw_gyr_last[3], raw_acc_last[3]; /* last samples */
-    float raw_mag_last[3];   /* latest valid field sample (also the magnetometer update's) */
+    /* stuck-sensor counts, time and step counts from the settings (kept across fusion_reset) */
     uint32_t n_same_gyr, n_same_acc, n_same_mag;
     uint32_t t_prev_us;
-    /* everything from here on is zeroed by fusion_reset */
+    uint32_t period_us, rest_n, init_n, init_timeout_n, stuck_n, max_bad_n;
+    /* everything from here up to s is zeroed by fusion_reset */
+    uint32_t mag_fresh;      /* raw_mag_last not yet used by an update */
+    uint32_t has_prev, initialised;
+    uint32_t last_flags;     /* latest accelerometer/magnetometer verdicts */
+    uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
+    uint32_t flags;
+    uint32_t n_init, n_init_mag, n_total, n_rest, n_bad;
     float q[4];              /* attitude, body-to-earth */
     float b[3];              /* gyro drift estimate [rad/s] */
     fusion_cov_t P;          /* error covariance */
@@ -198,12 +195,19 @@ typedef struct fusion {
     float mag_ref_norm;      /* learned field norm (0: none yet) */
     float mag_ref_sd, mag_ref_cd; /* sin and cos of the learned dip angle */
     float init_sum[3][3];    /* sums over the still window: accelerometer, field, gyro */
-    uint32_t last_flags;     /* latest accelerometer/magnetometer verdicts */
-    uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
-    uint32_t flags;
-    uint32_t n_init, n_init_mag, n_total, n_rest, n_bad;
-    uint8_t mag_fresh;       /* raw_mag_last not yet used by an update */
-    uint8_t has_prev, initialised;
+    /* zeroed up to here */
+    fusion_settings_t s;
+    /* derived constants (from settings) */
+    float dt;                /* nominal period [s] */
+    float c_drift[3];        /* C1 + C2 per axis (eq. 18's fixed point) */
+    float qa_rate, qb_rate;  /* process noise per second */
+    float k_acc, k_rest;     /* low-pass coefficients */
+    float sin_dip_tol;       /* sin(mag_dip_tol) */
+    float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */
+    float gap_max_us;        /* max_gap_periods * period_us */
+    /* last samples of the stuck-sensor check (kept across fusion_reset) */
+    float raw_gyr_last[3], raw_acc_last[3];
+    float raw_mag_last[3];   /* latest valid field sample (also the magnetometer update's) */
 } fusion_t;
 
 /* Defaults that work on any MEMS gyro at 100..1000 Hz. */
