@@ -96,13 +96,13 @@ int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
 int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s)
 {
     /* settings and limits; state and counters stay (nothing changes on an error) */
-    return sup ? setup(sup, s, sup->dt, offsetof(ctl_supervisor_t, state)) : -1;
+    return sup ? setup(sup, s, sup->dt, offsetof(ctl_supervisor_t, state)) : -1; /* lim, k_lift: all rewritten */
 }
 
 __attribute__((noinline)) void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
 {
     sup->state = CTL_SUP_FAULT;
-    sup->reason = (uint8_t)reason;
+    sup->reason = (uint32_t)reason;
     sup->arm_requested = 0;
 }
 
@@ -110,14 +110,14 @@ __attribute__((noinline)) void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup
 {
     if (sup->state != CTL_SUP_FAULT) {
         sup->state = CTL_SUP_STOPPED;
-        sup->reason = (uint8_t)reason;
+        sup->reason = (uint32_t)reason;
     }
     sup->arm_requested = 0;
 }
 
 void ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 {
-    const uint8_t st = sup->state;
+    const uint32_t st = sup->state;
     if (cmd == CTL_SUP_CMD_ARM) {
         if (st == CTL_SUP_DISARMED) {
             sup->arm_requested = 1;
@@ -144,7 +144,7 @@ void ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 /* The counters of conditions that must persist, the vertical low-pass and
  * fault_present of this step; returns the hard fault (CTL_STOP_NONE if
  * none). Not inlined: the state machine then needs few registers. */
-__attribute__((noinline)) static uint8_t sup_conditions(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
+__attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
 {
     const ctl_sup_settings_t *s = &sup->s;
     const uint32_t *lim = sup->lim;
@@ -174,7 +174,7 @@ __attribute__((noinline)) static uint8_t sup_conditions(ctl_supervisor_t *sup, c
     sup->n_lift = PERSIST(sup->n_lift, ctl_absf(sup->vert_lp) > s->lift_acc_th);
 
     /* Hard faults, most specific first. */
-    uint8_t fault = CTL_STOP_NONE;
+    uint32_t fault = CTL_STOP_NONE;
     if (in->estimate_nonfinite || !est_finite || supply_nonfinite || sup->n_bad >= lim[CTL_SUP_LIM_STALE]) {
         fault = CTL_STOP_NONFINITE;
     } else if (in->motor_fault) {
@@ -186,7 +186,7 @@ __attribute__((noinline)) static uint8_t sup_conditions(ctl_supervisor_t *sup, c
     } else if (sup->n_supply >= lim[CTL_SUP_LIM_SUPPLY]) {
         fault = CTL_STOP_SUPPLY;
     }
-    sup->fault_present = (uint8_t)((fault != CTL_STOP_NONE) | tilted | (in->stop_button != 0u) | supply_bad |
+    sup->fault_present = (uint32_t)((fault != CTL_STOP_NONE) | tilted | (in->stop_button != 0u) | supply_bad |
                                    (in->fusion_fault != 0u));
 
     return fault;
@@ -196,9 +196,9 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
 {
     const ctl_sup_settings_t *s = &sup->s;
     const uint32_t *lim = sup->lim;
-    const uint8_t hard = sup_conditions(sup, in);
-    uint8_t fault = hard;
-    uint8_t st = sup->state;
+    const uint32_t hard = sup_conditions(sup, in);
+    uint32_t fault = hard;
+    uint32_t st = sup->state;
     if (st <= CTL_SUP_BALANCING) { /* STOPPED, FAULT are latched */
         if (st == CTL_SUP_DISARMED) {
             fault = CTL_STOP_NONE;

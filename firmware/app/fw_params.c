@@ -105,7 +105,7 @@ hal_status_t fw_param_set(fw_app_t *app, uint16_t id, float value)
     if (!ctl_finite(value) || value < p->min || value > p->max) {
         return HAL_E_RANGE;
     }
-    uint8_t st = app->sup.state;
+    uint32_t st = app->sup.state;
     int running = st == CTL_SUP_ARMING || st == CTL_SUP_BALANCING;
     if (!p->live && running) {
         return HAL_E_AGAIN;
