@@ -131,13 +131,18 @@ static inline int within(const float v[3], float lim)
     return __builtin_fabsf(v[0]) <= lim && __builtin_fabsf(v[1]) <= lim && __builtin_fabsf(v[2]) <= lim;
 }
 
-/* Counts consecutive identical vectors. */
+/* Counts consecutive bit-identical vectors (compared as integers: -0 and
+ * +0 differ, the same NaN bits are equal). */
 static uint32_t same_count(uint32_t n, float last[3], const float v[3])
 {
-    int same = last[0] == v[0] && last[1] == v[1] && last[2] == v[2];
-    last[0] = v[0];
-    last[1] = v[1];
-    last[2] = v[2];
+    uint32_t same = 1u;
+    for (int i = 0; i < 3; i++) {
+        uint32_t a, b;
+        memcpy(&a, &last[i], sizeof a);
+        memcpy(&b, &v[i], sizeof b);
+        same &= a == b;
+        memcpy(&last[i], &b, sizeof b);
+    }
     return same ? n + 1u : 0u;
 }
 
@@ -248,14 +253,12 @@ static void init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
 static void rest_detect(fusion_t *f, const fusion_sample_t *x)
 {
     float dg = 0.0f, da = 0.0f;
-    if (f->n_total == 1u) { /* first sample: start the low-pass on it */
-        memcpy(f->rest_gyr, x->gyr, sizeof f->rest_gyr);
-        memcpy(f->rest_acc, x->acc, sizeof f->rest_acc);
-    }
+    /* first sample: the low-pass (zeroed by fusion_reset) starts on it, exactly */
+    float k = f->n_total == 1u ? 1.0f : f->k_rest;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        f->rest_gyr[i] += f->k_rest * (x->gyr[i] - f->rest_gyr[i]);
-        f->rest_acc[i] += f->k_rest * (x->acc[i] - f->rest_acc[i]);
+        f->rest_gyr[i] += k * (x->gyr[i] - f->rest_gyr[i]);
+        f->rest_acc[i] += k * (x->acc[i] - f->rest_acc[i]);
         float e1 = x->gyr[i] - f->rest_gyr[i], e2 = x->acc[i] - f->rest_acc[i];
         dg += e1 * e1;
         da += e2 * e2;
