@@ -2,7 +2,7 @@
  * board (tools/sim/sim_board.h): pipeline, every stop reason through the
  * step with motors off in the step of detection, NaN never reaching a
  * motor, EOF, deadline accounting, watchdog, mounting rotation, telemetry
- * hook, parameter table. */
+ * hook, parameter table (and its ranges equal to the modules' own). */
 #include <math.h>
 #include <string.h>
 
@@ -574,6 +574,79 @@ static void test_odometry(void)
     CHECK(fw_param_set(&app, 2u, 0.5f) == HAL_E_RANGE);
 }
 
+/* The published range of every ctl./sup. parameter (fw_params.c) is the
+ * range the module itself accepts (ctl_balance.c / ctl_supervisor.c tables):
+ * both ends accepted by the module's init, the next float (integer) beyond
+ * each end refused. Two tables of one range must not drift apart: a
+ * published range wider than the module's would make a CAN set fail, a
+ * narrower one would hide a valid setting. */
+static int module_accepts(const fw_config_t *c, int is_ctl)
+{
+    ctl_balance_t ctl;
+    ctl_supervisor_t sup;
+    const float dt = 1.0f / c->rate_hz;
+    return is_ctl ? ctl_balance_init(&ctl, &c->ctl, dt) == CTL_OK : ctl_sup_init(&sup, &c->sup, dt) == 0;
+}
+
+static void put(fw_config_t *c, const fw_param_info_t *p, float v)
+{
+    unsigned char *dst = (unsigned char *)c + p->offset;
+    if (p->type == FW_PARAM_U32) {
+        uint32_t u = (uint32_t)v;
+        memcpy(dst, &u, sizeof u);
+    } else {
+        memcpy(dst, &v, sizeof v);
+    }
+}
+
+static void test_param_ranges_match_modules(void)
+{
+    const size_t ctl0 = offsetof(fw_config_t, ctl), sup0 = offsetof(fw_config_t, sup);
+    const size_t ctl1 = ctl0 + sizeof(ctl_balance_settings_t), sup1 = sup0 + sizeof(ctl_sup_settings_t);
+    size_t checked = 0;
+    for (size_t i = 0; i < fw_param_count(); i++) {
+        const fw_param_info_t *p = fw_param_at(i);
+        int is_ctl = p->offset >= ctl0 && p->offset < ctl1;
+        if (!is_ctl && !(p->offset >= sup0 && p->offset < sup1)) {
+            continue; /* sys.*: checked by fw_param_set itself */
+        }
+        const int is_u32 = p->type == FW_PARAM_U32;
+        const float below = is_u32 ? p->min - 1.0f : nextafterf(p->min, -INFINITY);
+        const float above = is_u32 ? p->max + 1.0f : nextafterf(p->max, INFINITY);
+        /* the supervisor's one cross-field rule, supply_max_v > supply_min_v:
+         * the partner is moved out of the way (to its own other end) */
+        const int is_smax = strcmp(p->name, "sup.supply_max_v") == 0, is_smin = strcmp(p->name, "sup.supply_min_v") == 0;
+        const float ends[2] = {p->min, p->max};
+        for (int e = 0; e < 2; e++) {
+            fw_config_t c;
+            fw_config_default(&c);
+            if (is_smax) c.sup.supply_min_v = 0.0f;
+            if (is_smin) c.sup.supply_max_v = 1000.0f;
+            put(&c, p, ends[e]);
+            int skip = (is_smax && e == 0) || (is_smin && e == 1); /* max = min is never valid */
+            if (!skip) {
+                CHECK_MSG(module_accepts(&c, is_ctl), "%s = %g (published end) refused by the module", p->name,
+                          (double)ends[e]);
+            }
+        }
+        const float out[2] = {below, above};
+        for (int e = 0; e < 2; e++) {
+            if (is_u32 && out[e] < 0.0f) continue; /* an unsigned field has no value below 0 */
+            fw_config_t c;
+            fw_config_default(&c);
+            if (is_smax) c.sup.supply_min_v = 0.0f;
+            if (is_smin) c.sup.supply_max_v = 1000.0f;
+            put(&c, p, out[e]);
+            CHECK_MSG(!module_accepts(&c, is_ctl), "%s = %.9g (outside the published range) accepted by the module",
+                      p->name, (double)out[e]);
+        }
+        checked++;
+    }
+    /* every ctl_balance and ctl_sup settings field is published */
+    CHECK_MSG(checked == sizeof(ctl_balance_settings_t) / 4u + sizeof(ctl_sup_settings_t) / 4u,
+              "%zu ctl./sup. parameters published", checked);
+}
+
 int main(void)
 {
     test_init();
@@ -585,5 +658,6 @@ int main(void)
     test_hook_and_counters();
     test_params();
     test_odometry();
+    test_param_ranges_match_modules();
     CHECK_DONE();
 }
