@@ -133,16 +133,17 @@ static inline int within(const float v[3], float lim)
 
 /* Counts consecutive bit-identical vectors (compared as integers: -0 and
  * +0 differ, the same NaN bits are equal). */
+static uint32_t bits(const float *x)
+{
+    uint32_t u;
+    memcpy(&u, x, sizeof u);
+    return u;
+}
+
 static uint32_t same_count(uint32_t n, float last[3], const float v[3])
 {
-    uint32_t same = 1u;
-    for (int i = 0; i < 3; i++) {
-        uint32_t a, b;
-        memcpy(&a, &last[i], sizeof a);
-        memcpy(&b, &v[i], sizeof b);
-        same &= a == b;
-        memcpy(&last[i], &b, sizeof b);
-    }
+    int same = bits(&last[0]) == bits(&v[0]) && bits(&last[1]) == bits(&v[1]) && bits(&last[2]) == bits(&v[2]);
+    memcpy(last, v, 3 * sizeof(float));
     return same ? n + 1u : 0u;
 }
 
