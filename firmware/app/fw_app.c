@@ -137,8 +137,8 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     if (hal->watchdog->start && hal->watchdog->start(hal->watchdog->ctx, c->watchdog_ms) != HAL_OK) {
         ctl_sup_force_fault(&app->sup, CTL_STOP_WATCHDOG);
     }
-    app->snap.sup_state = (uint8_t)ctl_sup_state(&app->sup);
-    app->snap.stop_reason = (uint8_t)ctl_sup_reason(&app->sup);
+    app->snap.sup_state = (uint8_t)app->sup.state;
+    app->snap.stop_reason = (uint8_t)app->sup.reason;
     app->initialised = 1;
     return 0;
 }
@@ -223,8 +223,8 @@ static void finish(fw_app_t *app, uint32_t c0)
 {
     const hal_board_t *h = app->hal;
     fw_snapshot_t *sn = &app->snap;
-    sn->sup_state = (uint8_t)ctl_sup_state(&app->sup);
-    sn->stop_reason = (uint8_t)ctl_sup_reason(&app->sup);
+    sn->sup_state = (uint8_t)app->sup.state;
+    sn->stop_reason = (uint8_t)app->sup.reason;
     sn->motors_enabled = app->motors_on;
     if (h->clock->cycles) {
         uint32_t c = h->clock->cycles(h->clock->ctx) - c0;
@@ -436,8 +436,8 @@ void fw_app_command(fw_app_t *app, fw_command_t cmd)
     default:
         break;
     }
-    app->snap.sup_state = (uint8_t)ctl_sup_state(&app->sup);
-    app->snap.stop_reason = (uint8_t)ctl_sup_reason(&app->sup);
+    app->snap.sup_state = (uint8_t)app->sup.state;
+    app->snap.stop_reason = (uint8_t)app->sup.reason;
 }
 
 void fw_app_set_drive(fw_app_t *app, float lean_rad, float yaw_rate_cmd)
