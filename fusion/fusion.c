@@ -195,7 +195,7 @@ static void initialise(fusion_t *f, int still)
         q[1] = 1.0f;
     }
     fusion_quat_normalise(q);
-    f->g_ref = (na > 5.0f && na < 15.0f) ? na : 9.81f;
+    f->g_ref = __builtin_fabsf(na - 10.0f) < 5.0f ? na : 9.81f; /* 5 < |a| < 15 (na - 10 is exact there) */
 
     float va = still ? 0.02f * 0.02f : 0.1f * 0.1f;
     float var_a[3] = {va, va, 0.1f * 0.1f};
