@@ -223,8 +223,9 @@ static void initialise(fusion_t *f, int still)
     float sb = still ? s->drift_init_sigma * 0.25f : s->drift_init_sigma;
     float var_b[3] = {sb * sb, sb * sb, sb * sb};
     fusion_cov_init(&f->P, var_a, var_b);
-    fusion_quat_to_matrix(q, R);
-    mat_vec(R, a, f->acc_lp);
+    /* q turns the mean specific force a onto earth z: R a = (0, 0, |a|)
+     * (acc_lp[0], [1] are still 0 from fusion_reset: nothing runs track first) */
+    f->acc_lp[2] = na;
     f->initialised = 1;
 }
 
