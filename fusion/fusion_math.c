@@ -2,40 +2,32 @@
 #include "fusion_math.h"
 
 
-/* atan on [0, inf) by Cephes range reduction, then odd polynomial. */
-static float atan_pos(float x)
+/* atan2 in one pass: the octant by |y| <= |x| (or the swapped ratio), atan
+ * of the ratio t in [0, 1] by the Cephes reduction at tan(pi/8) and its odd
+ * polynomial, then the octant's symmetries. NaN in gives NaN out (no
+ * comparison holds for NaN); atan2(+-0, +-0) = 0. */
+float fusion_atan2f(float y, float x)
 {
-    float y = 0.0f;
-    if (x > 2.414213562373095f) {        /* tan(3pi/8) */
-        y = FUSION_PI_2;
-        x = -1.0f / x;
-    } else if (x > 0.4142135623730950f) { /* tan(pi/8) */
-        y = FUSION_PI_4;
-        x = (x - 1.0f) / (x + 1.0f);
+    float ax = __builtin_fabsf(x), ay = __builtin_fabsf(y);
+    int swap = ay > ax;
+    float n = swap ? ax : ay, d = swap ? ay : ax;
+    if (d == 0.0f) return n == n ? 0.0f : n; /* both zero, or y NaN with x zero */
+    float t = n / d, base = 0.0f; /* t in [0, 1], or NaN */
+    if (t > 0.4142135623730950f) { /* tan(pi/8) */
+        base = FUSION_PI_4;
+        t = (t - 1.0f) / (t + 1.0f);
     }
-    float z = x * x;
-    float p = (((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z
-               - 3.33329491539e-1f) * z * x + x;
-    return y + p;
+    float z = t * t;
+    float r = base + ((((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z
+                       - 3.33329491539e-1f) * z * t + t);
+    if (swap) r = FUSION_PI_2 - r;
+    if (x < 0.0f) r = FUSION_PI - r;
+    return y < 0.0f ? -r : r;
 }
 
 float fusion_atanf(float x)
 {
-    return x < 0.0f ? -atan_pos(-x) : atan_pos(x);
-}
-
-float fusion_atan2f(float y, float x)
-{
-    if (x == 0.0f) {
-        if (y > 0.0f) return FUSION_PI_2;
-        if (y < 0.0f) return -FUSION_PI_2;
-        return (y == y) ? 0.0f : y; /* NaN passes through */
-    }
-    float a = fusion_atanf(y / x);
-    if (x < 0.0f) {
-        a = (y < 0.0f) ? a - FUSION_PI : a + FUSION_PI;
-    }
-    return a;
+    return fusion_atan2f(x, 1.0f);
 }
 
 float fusion_asinf(float x)

@@ -33,6 +33,18 @@ int main()
     CHECK_NEAR(fusion_atan2f(0.0f, -1.0f), M_PI, 1e-6);
     CHECK_NEAR(fusion_atan2f(2.0f, 0.0f), M_PI / 2, 1e-7);
     CHECK(fusion_atan2f(0.0f, 0.0f) == 0.0f);
+    CHECK(fusion_atan2f(-0.0f, -0.0f) == 0.0f);
+    // NaN in, NaN out (a NaN must reach the finite checks downstream).
+    CHECK(std::isnan(fusion_atan2f(NAN, 1.0f)) && std::isnan(fusion_atan2f(1.0f, NAN)));
+    CHECK(std::isnan(fusion_atan2f(NAN, 0.0f)) && std::isnan(fusion_atan2f(0.0f, NAN)));
+    CHECK(std::isnan(fusion_atanf(NAN)));
+    // Every octant boundary and the reduction point tan(pi/8), against double.
+    for (int k = -8; k <= 8; k++) {
+        double a = k * M_PI / 8;
+        CHECK_NEAR(fusion_atan2f((float)std::sin(a), (float)std::cos(a)), std::atan2((float)std::sin(a), (float)std::cos(a)), 4e-7);
+    }
+    CHECK_NEAR(fusion_atanf(1e6f), M_PI / 2, 1e-6);
+    CHECK_NEAR(fusion_atanf(-0.5f), std::atan(-0.5), 2e-7);
     CHECK_NEAR(fusion_asinf(1.0f), M_PI / 2, 1e-6);
     CHECK_NEAR(fusion_asinf(-1.5f), -M_PI / 2, 1e-6); // clamped
     CHECK(std::isnan(fusion_asinf(NAN)));
