@@ -10,22 +10,40 @@
 #include "fusion_math.h"
 #include "fusion_quat.h"
 
-/* Default and range of each float setting, in struct order (fusion.h). */
-typedef struct {
-    float def, lo, hi;
-} setting_row_t;
-
-#define ROW_(name, def, lo, hi) {def, lo, hi},
-#define ROW3_(name, def, lo, hi) ROW_(name, def, lo, hi) ROW_(name, def, lo, hi) ROW_(name, def, lo, hi)
-static const setting_row_t k_settings[] = {FUSION_SETTINGS_FLOATS(ROW_, ROW3_)};
-#define N_FLOATS (sizeof k_settings / sizeof k_settings[0])
+/* The float settings' defaults in struct order, and their ranges (fusion.h's
+ * list) as one byte each: the index of the lower bound in k_lo (low nibble)
+ * and of the upper bound in k_hi (high nibble). The two bound lists hold the
+ * distinct bounds of fusion.h's list; a bound not in them maps to the NaN
+ * after the last entry, so the check then refuses every value of that
+ * setting (host_tests/fusion/test_settings fails at once). */
+#define LO_BOUNDS(B, v) \
+    B(v, 0, 0.0f) B(v, 1, 20.0f) B(v, 2, -2.0f) B(v, 3, 1e-3f) B(v, 4, 1e-4f) B(v, 5, -FUSION_PI_F) \
+    B(v, 6, 1e-6f) B(v, 7, 0.1f) B(v, 8, 1.0f) B(v, 9, 1.5f)
+#define HI_BOUNDS(B, v) \
+    B(v, 0, 1.0f) B(v, 1, 2.0f) B(v, 2, 10.0f) B(v, 3, 100.0f) B(v, 4, 4000.0f) B(v, 5, 1e7f) \
+    B(v, 6, 1e4f) B(v, 7, 200.0f) B(v, 8, 0.5f) B(v, 9, FUSION_PI_F) B(v, 10, 60.0f) B(v, 11, 600.0f) \
+    B(v, 12, 1000.0f) B(v, 13, 1e6f)
+#define N_LO 10
+#define N_HI 14
+#define BOUND_(v, i, b) [i] = b,
+#define MATCH_(v, i, b) (v) == (b) ? (i):
+static const float k_lo[N_LO + 1] = {LO_BOUNDS(BOUND_, ~)[N_LO] = __builtin_nanf("")};
+static const float k_hi[N_HI + 1] = {HI_BOUNDS(BOUND_, ~)[N_HI] = __builtin_nanf("")};
+#define DEF_(name, def, lo, hi) def,
+#define DEF3_(name, def, lo, hi) def, def, def,
+#define RANGE_(name, def, lo, hi) (uint8_t)((LO_BOUNDS(MATCH_, lo) N_LO) | (HI_BOUNDS(MATCH_, hi) N_HI) << 4),
+#define RANGE3_(name, def, lo, hi) RANGE_(name, def, lo, hi) RANGE_(name, def, lo, hi) RANGE_(name, def, lo, hi)
+static const float k_def[] = {FUSION_SETTINGS_FLOATS(DEF_, DEF3_)};
+static const uint8_t k_range[] = {FUSION_SETTINGS_FLOATS(RANGE_, RANGE3_)};
+#define N_FLOATS (sizeof k_def / sizeof k_def[0])
 _Static_assert(offsetof(fusion_settings_t, use_mag) == N_FLOATS * sizeof(float),
                "fusion_settings_t: the float settings come first, without padding");
+_Static_assert(N_LO < 16 && N_HI < 16, "a bound index fits a nibble");
 
 void fusion_settings_default(fusion_settings_t *s)
 {
     memset(s, 0, sizeof *s);
-    for (size_t k = 0; k < N_FLOATS; k++) memcpy((unsigned char *)s + k * sizeof(float), &k_settings[k].def, sizeof(float));
+    memcpy(s, k_def, sizeof k_def);
     s->use_mag = 1;
     s->gyr_hold = 1;
     s->kf_decimation = 4;
@@ -39,7 +57,8 @@ int fusion_settings_check(const fusion_settings_t *s)
     for (size_t k = 0; k < N_FLOATS; k++) {
         float v;
         memcpy(&v, (const unsigned char *)s + k * sizeof(float), sizeof v);
-        if (!(v >= k_settings[k].lo && v <= k_settings[k].hi)) return FUSION_E_SETTINGS; /* NaN fails */
+        unsigned r = k_range[k];
+        if (!(v >= k_lo[r & 15u] && v <= k_hi[r >> 4])) return FUSION_E_SETTINGS; /* NaN fails */
     }
     return FUSION_OK;
 }
