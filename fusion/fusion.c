@@ -418,8 +418,9 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
 static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, int mag_ok)
 {
     const fusion_settings_t *s = &f->s;
-    /* RK4 propagation with the drift-corrected rates. */
-    float w0[3], w1[3];
+    /* RK4 propagation with the drift-corrected rates (f->w: this sample's,
+     * also the published rate). */
+    float w0[3], *w1 = f->w;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         w0[i] = f->gyr_prev[i] - f->b[i];
@@ -522,8 +523,6 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
     } else {
         track(f, x, dt, fl & ~FUSION_FLAG_INITIALISING, mag_ok);
     }
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) f->w[i] = x->gyr[i] - f->b[i];
     return f->flags;
 }
 

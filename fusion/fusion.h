@@ -183,7 +183,7 @@ typedef struct fusion {
     float q[4];              /* attitude, body-to-earth */
     float b[3];              /* gyro drift estimate [rad/s] */
     fusion_cov_t P;          /* error covariance */
-    float w[3];              /* last drift-corrected rate [rad/s] */
+    float w[3];              /* drift-corrected rate RK4 used on the last tracked sample [rad/s] */
     float ex[6];             /* pending error-state corrections of this Kalman period */
     float kf_dt;             /* time since the last Kalman time update [s] */
     float kf_qa_extra;       /* extra attitude process noise of rejected samples since then */
@@ -230,7 +230,9 @@ uint32_t fusion_flags(const fusion_t *f);
 void fusion_get_quat(const fusion_t *f, float q[4]);
 void fusion_get_euler(const fusion_t *f, fusion_euler_t *e);
 void fusion_get_bias(const fusion_t *f, float b[3]);
-/* Drift-corrected body rate of the last accepted sample [rad/s]. */
+/* Drift-corrected body rate of the last accepted sample [rad/s]: the rate
+ * the attitude was propagated with (the drift estimate before that sample's
+ * Kalman correction). 0 until the first sample after initialisation. */
 void fusion_get_rate(const fusion_t *f, float w[3]);
 
 #ifdef __cplusplus
