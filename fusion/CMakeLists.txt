@@ -9,9 +9,10 @@ if(UPRIGHT_TARGET STREQUAL "stm32f405")
   # UPRIGHT_FUSION_OPT overrides it for experiments (e.g. -O2: about 30 %
   # fewer instructions per step for about 2x the flash). Same bits either
   # way (-ffp-contract=off).
-  # No instruction scheduling after register allocation: on this in-order
-  # core it bought nothing measurable and cost 44 B and 19 instructions per
-  # worst-case step (it splits IT blocks and narrow encodings). Same bits.
+  # No instruction scheduling after register allocation: it cost 44 B and
+  # 19 instructions per worst-case step (it splits IT blocks and narrow
+  # encodings). What it buys on the in-order Cortex-M4 (a hidden load-use
+  # stall here and there) needs the board to measure (DWT cycles). Same bits.
   target_compile_options(upright_fusion PRIVATE -fno-schedule-insns2)
   set(UPRIGHT_FUSION_OPT "" CACHE STRING "optimisation flag of fusion/ on the MCU (empty: the image's -Os)")
   if(UPRIGHT_FUSION_OPT)
