@@ -21,6 +21,7 @@ _Static_assert(PWM_ARR == 4200u && PWM_ARR <= 0xFFFFu, "TIM1 period");
 _Static_assert(PWM_DTG >= 1u && PWM_DTG <= 127u, "dead time must fit DTG[6:0] (DT = DTG x tDTS)");
 
 static uint8_t s_enabled;
+static volatile uint8_t s_tripped;   /* a break removed the drive while enabled */
 
 void stm32_motor_kill(void)
 {
@@ -32,11 +33,17 @@ void stm32_motor_kill(void)
 #endif
 }
 
-/* Break input fired (hardware already cleared MOE): record it, drop enable. */
+/* Break input fired (hardware already cleared MOE): record it, drop enable.
+ * BIF cannot be cleared while BKIN is still active (RM0090 17.4.5), so the
+ * interrupt is masked here (BIE off, back on in enable(1)); otherwise it
+ * would re-enter for as long as the stop chain is open and starve the step
+ * until the watchdog resets the MCU. */
 void TIM1_BRK_TIM9_IRQHandler(void)
 {
-    STM32_TIM1->SR = ~STM32_TIM_SR_BIF;
+    s_tripped = (uint8_t)(s_tripped | s_enabled);
     stm32_motor_kill();
+    STM32_TIM1->DIER &= ~STM32_TIM_DIER_BIE;
+    STM32_TIM1->SR = ~STM32_TIM_SR_BIF;
 }
 
 hal_status_t stm32_motor_init(void)
@@ -91,13 +98,15 @@ static hal_status_t motor_set(void *ctx, const float duty[2])
     }
     STM32_TIM1->CCR1 = s_enabled ? duty_to_ccr(duty[0]) : PWM_MID;
     STM32_TIM1->CCR2 = s_enabled ? duty_to_ccr(duty[1]) : PWM_MID;
-    return HAL_OK;
+    /* the break removed the drive behind the caller's back: say so */
+    return s_tripped ? HAL_E_BUS : HAL_OK;
 }
 
 static hal_status_t motor_enable(void *ctx, int on)
 {
     (void)ctx;
     if (!on) {
+        s_tripped = 0u;
         stm32_motor_kill();
         STM32_TIM1->CCR1 = PWM_MID;
         STM32_TIM1->CCR2 = PWM_MID;
@@ -112,10 +121,16 @@ static hal_status_t motor_enable(void *ctx, int on)
 #endif
     STM32_TIM1->CCR1 = PWM_MID;
     STM32_TIM1->CCR2 = PWM_MID;
+    s_tripped = 0u;
+    s_enabled = 1u;                 /* before MOE: a break from here on is recorded */
     STM32_TIM1->SR = ~STM32_TIM_SR_BIF;
+    STM32_TIM1->DIER |= STM32_TIM_DIER_BIE;
     STM32_TIM1->BDTR |= STM32_TIM_BDTR_MOE;
     STM32_GPIOB->BSRR = 1u << 0u;   /* gate-driver enable high */
-    s_enabled = 1u;
+    if (s_tripped) {                /* a break ran between the check and here */
+        stm32_motor_kill();
+        return HAL_E_BUS;
+    }
     return HAL_OK;
 }
 

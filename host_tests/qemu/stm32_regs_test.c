@@ -142,8 +142,23 @@ static void test_motor(void)
     /* a set after the NaN does not bring the drive back */
     CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 2100u);
     CHECK(m->enable(m->ctx, 1) == HAL_OK);
+    CHECK(t->DIER & STM32_TIM_DIER_BIE);
     TIM1_BRK_TIM9_IRQHandler();                             /* hardware break fired */
     CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE) && STM32_GPIOB->BSRR == (1u << 16));
+    /* BIF stays set while BKIN is low (RM0090 17.4.5): the interrupt masks
+     * itself, else it would re-enter until the watchdog reset */
+    CHECK(!(t->DIER & STM32_TIM_DIER_BIE));
+    /* the caller that still thinks the motors run is told, every time */
+    CHECK(m->set(m->ctx, d) == HAL_E_BUS && t->CCR1 == 2100u && !(t->BDTR & STM32_TIM_BDTR_MOE));
+    CHECK(m->set(m->ctx, d) == HAL_E_BUS && t->CCR1 == 2100u);
+    CHECK(m->enable(m->ctx, 1) == HAL_OK);                  /* BKIN high again: software re-enables */
+    CHECK((t->DIER & STM32_TIM_DIER_BIE) && (t->BDTR & STM32_TIM_BDTR_MOE));
+    CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 3150u);
+    TIM1_BRK_TIM9_IRQHandler();
+    CHECK(m->enable(m->ctx, 0) == HAL_OK);                  /* acknowledged by disabling */
+    CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 2100u);
+    t->DIER |= STM32_TIM_DIER_BIE;
+    TIM1_BRK_TIM9_IRQHandler();                             /* a break while disabled is no error */
     CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 2100u);
     CHECK(m->enable(m->ctx, 1) == HAL_OK);
     stm32_motor_kill();                                     /* what every fault handler calls */
