@@ -10,7 +10,8 @@
  *              DWT->CYCCNT cycles (emulation: TIM2 counts instructions)
  *     motor    TIM1 CH1/CH1N + CH2/CH2N complementary centre-aligned PWM,
  *              20 kHz, 500 ns dead time, break input BKIN (PB12, active low)
- *              that clears MOE in hardware; locked anti-phase H-bridge drive
+ *              that clears MOE in hardware, outputs off while a debugger
+ *              halts the core; locked anti-phase H-bridge drive
  *              (duty d in -1..1 -> compare (1+d)/2); gate-driver enable PB0
  *     gpio     enable PB0, LED PB1, driver nFAULT PC0, stop button PC1
  *     bus      I2C1 on PB6/PB7, 400 kHz, every wait bounded, bus recovery

@@ -51,6 +51,13 @@ hal_status_t stm32_motor_init(void)
     STM32_RCC->APB2ENR |= STM32_RCC_APB2ENR_TIM1;
     (void)STM32_RCC->APB2ENR;
     stm32_motor_kill();
+#if !UPRIGHT_EMU
+    /* A debugger halt stops the step and freezes the IWDG (iwdg.c): without
+     * this the PWM would go on at the last duty for as long as the core is
+     * halted. With it the outputs are disabled as if MOE were 0 (RM0090
+     * 38.16.2) and, OSSI = 1, driven to their idle level. */
+    STM32_DBGMCU->APB2_FZ |= STM32_DBGMCU_APB2_FZ_TIM1;
+#endif
     STM32_TIM1->CR1 = STM32_TIM_CR1_CMS_CENTER1 | STM32_TIM_CR1_ARPE;
     STM32_TIM1->PSC = 0u;
     STM32_TIM1->ARR = PWM_ARR;

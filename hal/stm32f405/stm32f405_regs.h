@@ -217,6 +217,9 @@ typedef struct {
 } stm32_dbgmcu_t;
 #define STM32_DBGMCU ((stm32_dbgmcu_t *)STM32_ADDR(0xE0042000u))
 #define STM32_DBGMCU_APB1_FZ_IWDG (1u << 12)
+/* 38.16.5: TIM1 counter stopped and its outputs disabled (as if MOE = 0)
+ * while the core is halted */
+#define STM32_DBGMCU_APB2_FZ_TIM1 (1u << 0)
 
 /* ---- Cortex-M4 core: DWT, CoreDebug, SysTick, NVIC, SCB (ARMv7-M ARM) ---- */
 typedef struct {

@@ -119,6 +119,7 @@ static void test_motor(void)
           af_of(STM32_GPIOB, 13) == 1u && af_of(STM32_GPIOB, 14) == 1u);
     CHECK(mode_of(STM32_GPIOA, 8) == 2u && mode_of(STM32_GPIOB, 14) == 2u);
     CHECK(STM32_GPIOB->BSRR == (1u << 16));                 /* gate-driver enable driven low */
+    CHECK(STM32_DBGMCU->APB2_FZ & 1u);                      /* debugger halt: TIM1 outputs off */
 
     const hal_motor_t *m = &stm32_hal_motor;
     float d[2] = { 0.5f, -1.0f };
