@@ -115,32 +115,43 @@ __attribute__((noinline)) static int gain(const fusion_cov_t *P, const float x[6
     return 1;
 }
 
-int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
+/* One out-of-line copy on the MCU (flash), inlined into both callers on the
+ * host (speed). */
+#if defined(__arm__)
+#define KF_SHARED __attribute__((noinline))
+#else
+#define KF_SHARED inline
+#endif
+
+/* The two scalar updates. no_tilt: the gain on states 0, 1 is forced to 0
+ * and P is updated in the Joseph form P' = (I - K h) P (I - K h)' + K r K'
+ * for that gain (optimal u/S on states 2..5, u = P h'). Expanded, it is the
+ * optimal update P - u u'/S everywhere except the roll/pitch block
+ * P[0:2, 0:2], which is left unchanged. */
+static KF_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, int no_tilt)
 {
     float v[6], e;
     if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
     FUSION_UNROLL
-    for (int k = 0; k < 6; k++) x[k] += v[k] * e;
+    for (int k = 2 * no_tilt; k < 6; k++) x[k] += v[k] * e;
+    float a00 = P->p[0], a01 = P->p[1], a11 = P->p[6];
     downdate(P, v); /* P <- P - K (P h')' = P - v v' */
+    if (no_tilt) {
+        P->p[0] = a00;
+        P->p[1] = a01;
+        P->p[6] = a11;
+    }
     return 1;
+}
+
+int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
+{
+    return update(P, x, j, s, innov, r_var, 0);
 }
 
 int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
 {
-    float v[6], e;
-    if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
-    FUSION_UNROLL
-    for (int k = 2; k < 6; k++) x[k] += v[k] * e;
-    /* Joseph form P' = (I - K h) P (I - K h)' + K r K' with the optimal gain
-     * u/S on states 2..5 and 0 on states 0, 1 (u = P h'). Expanded, it is the
-     * optimal update P - u u'/S everywhere except the roll/pitch block
-     * P[0:2, 0:2], which is left unchanged. */
-    float a00 = P->p[0], a01 = P->p[1], a11 = P->p[6];
-    downdate(P, v);
-    P->p[0] = a00;
-    P->p[1] = a01;
-    P->p[6] = a11;
-    return 1;
+    return update(P, x, j, s, innov, r_var, 1);
 }
 
 /* Bounds the diagonal; an upper bound scales row and column i:
