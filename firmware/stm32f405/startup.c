@@ -1,7 +1,7 @@
 /*
  * startup.c — reset handler and vector table of the STM32F405 image
  * (RM0090 table 61: 16 core exceptions + 82 interrupts).
- * Reset: FPU on (CPACR CP10/CP11 full access) before any float instruction,
+ * Reset: VTOR set to this table, FPU on (CPACR CP10/CP11 full access) before any float instruction,
  * .data copied from flash, .bss zeroed, main(). Every fault and unexpected
  * interrupt turns the motors off in hardware first; the emulation build then
  * reports on semihosting stderr and exits with status 3, the board spins
@@ -17,8 +17,16 @@ void Reset_Handler(void);
 void Default_Handler(void);
 void HardFault_Handler(void);
 
+typedef void (*vector_t)(void);
+#define NUM_IRQ 82
+static const vector_t s_vectors[16 + NUM_IRQ];
+
 void Reset_Handler(void)
 {
+    /* Our table, wherever we were started from: after dfu-util's :leave
+     * (BOOT0 still high) address 0 is the ST boot loader's table, and a
+     * fault or the break interrupt would run its handlers, not ours. */
+    STM32_SCB_VTOR = (uint32_t)(uintptr_t)s_vectors;
     STM32_SCB_CPACR |= (0xFu << 20);
     __asm volatile("dsb\n\tisb" ::: "memory");
     const uint32_t *src = &_sidata;
@@ -83,9 +91,6 @@ static void usagefault_handler(void)
     fault("usage fault");
 }
 
-typedef void (*vector_t)(void);
-
-#define NUM_IRQ 82
 #define D Default_Handler
 #define D8 D, D, D, D, D, D, D, D
 __attribute__((section(".isr_vector"), used)) static const vector_t s_vectors[16 + NUM_IRQ] = {
