@@ -123,13 +123,14 @@ void fusion_quat_rk4(float q[4], const float w0[3], const float w1[3], float T)
 }
 
 /* q <- dq (x) q (left) or q (x) dq with dq = exp(v) for the half-angle
- * rotation vector v, to 4th order: (1 - t2/2 + t2^2/24, (1 - t2/6) v),
+ * rotation vector v = k u, to 4th order: (1 - t2/2 + t2^2/24, (1 - t2/6) v),
  * t2 = |v|^2; renormalised. */
-static void rotate_small(float q[4], const float v[3], int left)
+static void rotate_small(float q[4], const float u[3], float k, int left)
 {
+    float v[3] = {u[0] * k, u[1] * k, u[2] * k};
     float t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    float k = 1.0f - t2 * (1.0f / 6.0f);
-    float dq[4] = {1.0f - 0.5f * t2 + t2 * t2 * (1.0f / 24.0f), k * v[0], k * v[1], k * v[2]};
+    float c = 1.0f - t2 * (1.0f / 6.0f);
+    float dq[4] = {1.0f - 0.5f * t2 + t2 * t2 * (1.0f / 24.0f), c * v[0], c * v[1], c * v[2]};
     if (left) {
         fusion_quat_mul(dq, q, q);
     } else {
@@ -140,13 +141,10 @@ static void rotate_small(float q[4], const float v[3], int left)
 
 void fusion_quat_rk4_const(float q[4], const float w[3], float T)
 {
-    float h = 0.5f * T;
-    float v[3] = {w[0] * h, w[1] * h, w[2] * h};
-    rotate_small(q, v, 0);
+    rotate_small(q, w, 0.5f * T, 0);
 }
 
 void fusion_quat_apply_earth_rotation(float q[4], const float theta[3])
 {
-    float h[3] = {0.5f * theta[0], 0.5f * theta[1], 0.5f * theta[2]};
-    rotate_small(q, h, 1);
+    rotate_small(q, theta, 0.5f, 1);
 }
