@@ -120,9 +120,15 @@ int stm32_clock_init(void)
         pllm = 16u;                        /* 16 MHz HSI / 16 */
         src = 0u;
     }
-    /* VCO 336 MHz, PLLP /2 = 168 MHz SYSCLK, PLLQ /7 = 48 MHz (USB/SDIO) */
+    /* VCO 336 MHz, PLLP /2 = 168 MHz SYSCLK, PLLQ /7 = 48 MHz (USB/SDIO).
+     * SYSCLK on HSI first: while the PLL drives SYSCLK, PLLON cannot be
+     * cleared and PLLCFGR writes are ignored (RM0090 7.3.1, 7.3.2), e.g.
+     * when started by the DFU boot loader's :leave; the PLL kept its old
+     * setting and every rate (PWM, tick, 1 MHz time base) was wrong. */
+    STM32_RCC->CFGR &= ~3u;                /* SW = HSI */
+    if (!stm32_wait_set(&STM32_RCC->CFGR, STM32_RCC_CFGR_SWS_MASK, 0u, 1000u)) return -1;
     STM32_RCC->CR &= ~STM32_RCC_CR_PLLON;
-    (void)stm32_wait_set(&STM32_RCC->CR, STM32_RCC_CR_PLLRDY, 0u, 1000u);
+    if (!stm32_wait_set(&STM32_RCC->CR, STM32_RCC_CR_PLLRDY, 0u, 1000u)) return -1;
     /* fields PLLM[5:0] PLLN[14:6] PLLP[17:16] PLLSRC[22] PLLQ[27:24]; reserved bits kept */
     STM32_RCC->PLLCFGR = (STM32_RCC->PLLCFGR & ~0x0F437FFFu) |
                          pllm | (336u << 6) | (0u << 16) | src | (7u << 24);

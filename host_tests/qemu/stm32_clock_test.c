@@ -38,6 +38,8 @@ void stm32_test_i2c_wr(size_t off, uint32_t v)
 
 static int s_crystal, s_pll_locks, s_counter_stuck, s_wfi_ticks;
 static uint32_t s_polls, s_wfis, s_flash_ws_at_switch = 99u;
+static int s_pll_was_on;             /* PLLCFGR as latched when PLLON rose */
+static uint32_t s_pll_latched;
 
 void stm32_test_hw_poll(void)
 {
@@ -46,9 +48,20 @@ void stm32_test_hw_poll(void)
     stm32_rcc_t *r = STM32_RCC;
     if ((r->CR & STM32_RCC_CR_HSEON) && s_crystal) r->CR |= STM32_RCC_CR_HSERDY;
     if (!(r->CR & STM32_RCC_CR_HSEON)) r->CR &= ~STM32_RCC_CR_HSERDY;
+    /* RM0090 7.3.1: PLLON cannot be cleared while the PLL is SYSCLK;
+     * 7.3.2: PLLCFGR is only taken while the PLL is off */
+    if ((r->CFGR & STM32_RCC_CFGR_SWS_MASK) == STM32_RCC_CFGR_SWS_PLL) r->CR |= STM32_RCC_CR_PLLON;
+    if (r->CR & STM32_RCC_CR_PLLON) {
+        if (!s_pll_was_on) s_pll_latched = r->PLLCFGR;
+        s_pll_was_on = 1;
+        r->PLLCFGR = s_pll_latched;
+    } else {
+        s_pll_was_on = 0;
+    }
     if ((r->CR & STM32_RCC_CR_PLLON) && s_pll_locks) r->CR |= STM32_RCC_CR_PLLRDY;
     if (!(r->CR & STM32_RCC_CR_PLLON)) r->CR &= ~STM32_RCC_CR_PLLRDY;
     const uint32_t sw = r->CFGR & 3u;
+    if (sw == 0u) r->CFGR &= ~STM32_RCC_CFGR_SWS_MASK;   /* HSI: always running here */
     if (sw == STM32_RCC_CFGR_SW_PLL && (r->CR & STM32_RCC_CR_PLLRDY) &&
         (r->CFGR & STM32_RCC_CFGR_SWS_MASK) != STM32_RCC_CFGR_SWS_PLL) {
         s_flash_ws_at_switch = STM32_FLASH->ACR & STM32_FLASH_ACR_LATENCY_MASK;
@@ -85,6 +98,7 @@ static void reset(int crystal, int pll, int stuck)
     s_counter_stuck = stuck;
     s_polls = 0u;
     s_flash_ws_at_switch = 99u;
+    s_pll_was_on = 0;
 }
 
 static void test_clock(void)
@@ -123,6 +137,20 @@ static void test_clock(void)
     reset(1, 0, 0);                                   /* PLL never locks */
     CHECK(stm32_clock_init() == -1);
     CHECK((STM32_RCC->CFGR & 3u) != STM32_RCC_CFGR_SW_PLL);
+
+    /* started with the PLL already driving SYSCLK at another setting (DFU
+     * boot loader's :leave: HSE 8 MHz, M 8, N 240, P 4 = 60 MHz, APB /1):
+     * it must end at 168 MHz, not keep the old PLL */
+    reset(1, 1, 0);
+    STM32_RCC->PLLCFGR = 0x24000000u | STM32_RCC_PLLCFGR_SRC_HSE | (5u << 24) | (1u << 16) | (240u << 6) | 8u;
+    STM32_RCC->CR |= STM32_RCC_CR_HSEON | STM32_RCC_CR_HSERDY | STM32_RCC_CR_PLLON | STM32_RCC_CR_PLLRDY;
+    STM32_RCC->CFGR = STM32_RCC_CFGR_SW_PLL | STM32_RCC_CFGR_SWS_PLL;
+    s_pll_was_on = 1;
+    s_pll_latched = STM32_RCC->PLLCFGR;
+    CHECK(stm32_clock_init() == 1);
+    const uint32_t p3 = STM32_RCC->PLLCFGR;
+    CHECK((p3 & 0x3Fu) == 8u && ((p3 >> 6) & 0x1FFu) == 336u && ((p3 >> 16) & 3u) == 0u && ((p3 >> 24) & 0xFu) == 7u);
+    CHECK((STM32_RCC->CFGR & STM32_RCC_CFGR_SWS_MASK) == STM32_RCC_CFGR_SWS_PLL && s_flash_ws_at_switch == 5u);
 
     reset(0, 0, 1);                                   /* nothing answers and the counter is stuck */
     CHECK(stm32_clock_init() == -1);                  /* ...and it still returns */
