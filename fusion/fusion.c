@@ -91,7 +91,6 @@ int fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->s = *s;
     f->dt = 1.0f / s->rate_hz;
     f->period_us = (uint32_t)(1e6f / s->rate_hz + 0.5f);
-    for (int i = 0; i < 3; i++) f->c_drift[i] = s->drift_c1[i] + s->drift_c2[i];
     f->qb_rate = s->drift_noise * s->drift_noise;
     f->qa_rate = s->gyr_noise * s->gyr_noise;
     f->k_acc = s->acc_tau_s > 0.0f ? f->dt / (s->acc_tau_s + f->dt) : 1.0f;
@@ -370,7 +369,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
             float tau = s->drift_tau_s[i];
             a[i] = tau / (tau + T);
             qb[i] = qbT;
-            f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * f->c_drift[i];
+            f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]); /* C1 + C2: eq. 18 fixed point */
         }
         fusion_kf_predict(&f->P, R, T, a, f->qa_rate * T + f->kf_qa_extra, qb);
         f->kf_dt = 0.0f;
