@@ -125,9 +125,10 @@ void fusion_reset(fusion_t *f)
     f->flags = FUSION_FLAG_INITIALISING;
 }
 
-static float norm3(const float v[3])
+/* |v|^2: one out-of-line copy on the MCU (flash), inlined on the host. */
+static FUSION_SHARED float dot3(const float v[3])
 {
-    return fusion_sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    return v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
 }
 
 /* x clamped to [-m, m] */
@@ -203,7 +204,7 @@ static void initialise(fusion_t *f, int still)
     /* Roll and pitch: the shortest rotation taking the measured up
      * direction u = a / |a| to earth z, q ~ (1 + u_z, u_y, -u_x, 0) (eqs. 2-3
      * done right, without their singularity). */
-    float na = norm3(a);
+    float na = fusion_sqrtf(dot3(a));
     float *q = f->q;
     q[0] = na + a[2];
     q[1] = a[1];
@@ -227,7 +228,7 @@ static void initialise(fusion_t *f, int still)
         for (int i = 0; i < 3; i++) m[i] = f->init_sum[1][i] * km;
         fusion_quat_to_matrix(q, R);
         mat_vec(R, m, me);
-        float n2 = me[0] * me[0] + me[1] * me[1] + me[2] * me[2];
+        float n2 = dot3(me);
         if (n2 > 0.0f && me[0] * me[0] + me[1] * me[1] > 0.01f * n2) {
             float qz[4] = {0.0f, 0.0f, 0.0f, 0.0f};
             sincos_small(-0.5f * mag_heading(f, me), &qz[3], &qz[0]);
@@ -301,7 +302,7 @@ static void acc_update(fusion_t *f, float x[6], int rest)
         f->last_flags |= FUSION_FLAG_ACC_REJECTED;
         return;
     }
-    float n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    float n2 = dot3(v);
     if (!(n2 > 0.25f * f->g_ref * f->g_ref)) {
         f->last_flags |= FUSION_FLAG_ACC_REJECTED;
         return;
@@ -319,7 +320,7 @@ static void mag_update(fusion_t *f, const float R[9], const float mag[3], float 
     const fusion_settings_t *s = &f->s;
     float me[3];
     mat_vec(R, mag, me);
-    float n2 = me[0] * me[0] + me[1] * me[1] + me[2] * me[2];
+    float n2 = dot3(me);
     float h2 = me[0] * me[0] + me[1] * me[1];
     if (!(h2 > 0.01f * n2)) {
         f->last_flags |= FUSION_FLAG_MAG_REJECTED;
@@ -442,7 +443,7 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
     for (int i = 0; i < 3; i++) f->acc_lp[i] += f->k_acc * (ae[i] - f->acc_lp[i]);
     int rest = f->rest_n > 0u && f->n_rest >= f->rest_n;
     /* Largest deviation of |a| from g since the last KF step. */
-    float dn = fusion_sqrtf(ae[0] * ae[0] + ae[1] * ae[1] + ae[2] * ae[2]) - f->g_ref;
+    float dn = fusion_sqrtf(dot3(ae)) - f->g_ref;
     if (dn < 0.0f) dn = -dn;
     if (dn > f->acc_dev) f->acc_dev = dn;
 
