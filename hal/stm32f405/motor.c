@@ -50,7 +50,10 @@ hal_status_t stm32_motor_init(void)
 {
     STM32_RCC->APB2ENR |= STM32_RCC_APB2ENR_TIM1;
     (void)STM32_RCC->APB2ENR;
-    stm32_motor_kill();
+    /* not stm32_motor_kill(): its BDTR write would freeze LOCK at 0 (LOCK
+     * is taken from the first BDTR write after reset, RM0090 17.4.18);
+     * MOE is 0 from reset anyway */
+    STM32_GPIOB->BSRR = 1u << (0u + 16u);   /* gate-driver enable low (s_enabled is 0 from reset) */
 #if !UPRIGHT_EMU
     /* A debugger halt stops the step and freezes the IWDG (iwdg.c): without
      * this the PWM would go on at the last duty for as long as the core is
@@ -68,9 +71,13 @@ hal_status_t stm32_motor_init(void)
     STM32_TIM1->CCR2 = PWM_MID;
     STM32_TIM1->CCER = STM32_TIM_CCER_CC1E | STM32_TIM_CCER_CC1NE |
                        STM32_TIM_CCER_CC2E | STM32_TIM_CCER_CC2NE;
-    /* dead time: tDTS = 1/168 MHz = 5.95 ns; DTG[7] = 0 -> DT = DTG * tDTS */
+    /* dead time: tDTS = 1/168 MHz = 5.95 ns; DTG[7] = 0 -> DT = DTG * tDTS.
+     * LOCK level 3 in the same (first) write: until the next reset no stray
+     * write can change the dead time, break enable/polarity, AOE, idle
+     * levels, OSSI/OSSR, output polarity or PWM mode; MOE stays writable. */
     STM32_TIM1->BDTR = (PWM_DTG & STM32_TIM_BDTR_DTG_MASK)  /* 84 x 5.95 ns = 500 ns */ | STM32_TIM_BDTR_OSSI | STM32_TIM_BDTR_OSSR |
-                       STM32_TIM_BDTR_BKE;   /* BKP = 0: break active low; MOE = 0 */
+                       STM32_TIM_BDTR_BKE |  /* BKP = 0: break active low; MOE = 0 */
+                       STM32_TIM_BDTR_LOCK3;
     STM32_TIM1->EGR = STM32_TIM_EGR_UG;
     STM32_TIM1->SR = 0u;
     STM32_TIM1->DIER = STM32_TIM_DIER_BIE;

@@ -121,6 +121,7 @@ typedef struct {
 #define STM32_TIM_CCER_CC2E (1u << 4)
 #define STM32_TIM_CCER_CC2NE (1u << 6)
 #define STM32_TIM_BDTR_DTG_MASK 0xFFu
+#define STM32_TIM_BDTR_LOCK3 (3u << 8)   /* LOCK level 3 (17.4.18) */
 #define STM32_TIM_BDTR_OSSI (1u << 10)
 #define STM32_TIM_BDTR_OSSR (1u << 11)
 #define STM32_TIM_BDTR_BKE (1u << 12)

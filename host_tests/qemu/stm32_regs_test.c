@@ -109,6 +109,7 @@ static void test_motor(void)
     CHECK(!(t->BDTR & STM32_TIM_BDTR_AOE));                 /* only software re-enables */
     CHECK((t->BDTR & (STM32_TIM_BDTR_OSSI | STM32_TIM_BDTR_OSSR)) == (STM32_TIM_BDTR_OSSI | STM32_TIM_BDTR_OSSR));
     CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE));                 /* motors start disabled */
+    CHECK(((t->BDTR >> 8) & 3u) == 3u);                     /* LOCK level 3: dead time, break, modes locked */
     CHECK((t->CR2 & 0x3F00u) == 0u);                        /* OISx = OISxN = 0: idle low */
     CHECK(t->CCER == (STM32_TIM_CCER_CC1E | STM32_TIM_CCER_CC1NE | STM32_TIM_CCER_CC2E | STM32_TIM_CCER_CC2NE));
     CHECK(((t->CCMR1 >> 4) & 7u) == 6u && ((t->CCMR1 >> 12) & 7u) == 6u);
