@@ -12,7 +12,9 @@
  *              20 kHz, 500 ns dead time, break input BKIN (PB12, active low)
  *              that clears MOE in hardware, outputs off while a debugger
  *              halts the core; locked anti-phase H-bridge drive
- *              (duty d in -1..1 -> compare (1+d)/2); gate-driver enable PB0
+ *              (duty d in -1..1 -> compare (1+d)/2); gate-driver enable PB0;
+ *              after a break while enabled, set() returns HAL_E_BUS until
+ *              enable() is called again; TIM1 set-up locked (LOCK level 3)
  *     gpio     enable PB0, LED PB1, driver nFAULT PC0, stop button PC1
  *     bus      I2C1 on PB6/PB7, 400 kHz, every wait bounded, bus recovery
  *              (9 SCL pulses + STOP + peripheral reset) after a timeout
