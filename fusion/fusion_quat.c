@@ -39,18 +39,21 @@ int fusion_quat_normalise(float q[4])
 
 void fusion_quat_to_matrix(const float q[4], float R[9])
 {
+    /* with doubled factors: x * (2 y) is 2 x y exactly, so the elements
+     * have the bits of 1 - 2 (yy + zz), 2 (xy - wz), ... */
     float w = q[0], x = q[1], y = q[2], z = q[3];
-    float xx = x * x, yy = y * y, zz = z * z;
-    float xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
-    R[0] = 1.0f - 2.0f * (yy + zz);
-    R[1] = 2.0f * (xy - wz);
-    R[2] = 2.0f * (xz + wy);
-    R[3] = 2.0f * (xy + wz);
-    R[4] = 1.0f - 2.0f * (xx + zz);
-    R[5] = 2.0f * (yz - wx);
-    R[6] = 2.0f * (xz - wy);
-    R[7] = 2.0f * (yz + wx);
-    R[8] = 1.0f - 2.0f * (xx + yy);
+    float x2 = x + x, y2 = y + y, z2 = z + z;
+    float xx = x * x2, yy = y * y2, zz = z * z2;
+    float xy = x * y2, xz = x * z2, yz = y * z2, wx = w * x2, wy = w * y2, wz = w * z2;
+    R[0] = 1.0f - (yy + zz);
+    R[1] = xy - wz;
+    R[2] = xz + wy;
+    R[3] = xy + wz;
+    R[4] = 1.0f - (xx + zz);
+    R[5] = yz - wx;
+    R[6] = xz - wy;
+    R[7] = yz + wx;
+    R[8] = 1.0f - (xx + yy);
 }
 
 void fusion_quat_rotate(const float q[4], const float v[3], float out[3])
@@ -68,8 +71,9 @@ void fusion_quat_to_euler(const float q[4], fusion_euler_t *e)
     /* Only the elements of R(q) that the angles use (fusion_quat_to_matrix
      * has the same expressions): R11, R21, R31, R32, R33. */
     float w = q[0], x = q[1], y = q[2], z = q[3];
-    float r00 = 1.0f - 2.0f * (y * y + z * z), r10 = 2.0f * (x * y + w * z);
-    float r20 = 2.0f * (x * z - w * y), r21 = 2.0f * (y * z + w * x), r22 = 1.0f - 2.0f * (x * x + y * y);
+    float x2 = x + x, y2 = y + y, z2 = z + z; /* doubled factors, as there */
+    float r00 = 1.0f - (y * y2 + z * z2), r10 = x * y2 + w * z2;
+    float r20 = x * z2 - w * y2, r21 = y * z2 + w * x2, r22 = 1.0f - (x * x2 + y * y2);
     float c = fusion_sqrtf(r21 * r21 + r22 * r22); /* |cos(pitch)| */
     e->pitch = fusion_atan2f(-r20, c);
     if (c > 1e-5f) {
@@ -79,7 +83,7 @@ void fusion_quat_to_euler(const float q[4], fusion_euler_t *e)
         /* Gimbal lock: only yaw - roll (pitch +90) or yaw + roll (-90) is
          * defined; report it all as yaw (R12 = 2(xy - wz), R22). */
         e->roll = 0.0f;
-        e->yaw = fusion_atan2f(-2.0f * (x * y - w * z), 1.0f - 2.0f * (x * x + z * z));
+        e->yaw = fusion_atan2f(w * z2 - x * y2, 1.0f - (x * x2 + z * z2));
     }
 }
 
