@@ -231,11 +231,9 @@ static void initialise(fusion_t *f, int still)
          * tilt compensation); the attitude is turned about earth z by the
          * heading error it shows, so that the field's horizontal part points
          * to magnetic North rotated by the declination. */
-        float m[3], me[3];
-        float km = 1.0f / (float)f->n_init_mag;
-        for (int i = 0; i < 3; i++) m[i] = f->init_sum[1][i] * km;
+        float me[3]; /* the field's sum in the earth frame: only its direction counts here */
         fusion_quat_to_matrix(q, R);
-        mat_vec(R, m, me);
+        mat_vec(R, f->init_sum[1], me);
         float n2 = dot3(me);
         if (n2 > 0.0f && me[0] * me[0] + me[1] * me[1] > 0.01f * n2) {
             float qz[4] = {0.0f, 0.0f, 0.0f, 0.0f};
@@ -243,6 +241,7 @@ static void initialise(fusion_t *f, int still)
             fusion_quat_mul(qz, q, q);
             fusion_quat_normalise(q);
             set_mag_ref(f, me, fusion_sqrtf(n2));
+            f->mag_ref_norm /= (float)f->n_init_mag; /* the mean field's norm */
         }
     } else {
         var_a[2] = 1e-4f; /* 6D: heading is arbitrary but starts known (0) */
