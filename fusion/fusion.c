@@ -300,29 +300,25 @@ static void rest_detect(fusion_t *f, const fusion_sample_t *x)
 
 /* Accelerometer: roll/pitch correction from the low-passed earth-frame
  * specific force v: its horizontal part is (-dtheta_y, dtheta_x) |v|. */
-static void acc_update(fusion_t *f, float x[6], int rest)
+static int acc_update(fusion_t *f, float x[6], int rest)
 {
     const fusion_settings_t *s = &f->s;
     const float *v = f->acc_lp;
     float dn = f->acc_dev;
-    if (!(dn < s->acc_reject)) {
-        f->last_flags |= FUSION_FLAG_ACC_REJECTED;
-        return;
-    }
     float n2 = dot3(v);
-    if (!(n2 > 0.25f * f->g_ref * f->g_ref)) {
-        f->last_flags |= FUSION_FLAG_ACC_REJECTED;
-        return;
+    if (!(dn < s->acc_reject) || !(n2 > 0.25f * f->g_ref * f->g_ref)) {
+        return 0;
     }
     float inv = 1.0f / fusion_sqrtf(n2);
     float r = s->acc_sigma * s->acc_sigma * (1.0f + s->acc_dyn_gain * dn * dn);
     if (rest) r *= 0.25f;
     fusion_kf_update(&f->P, x, 1, -1.0f, v[0] * inv, r);
     fusion_kf_update(&f->P, x, 0, 1.0f, v[1] * inv, r);
+    return 1;
 }
 
 /* Magnetometer: heading only (never tilts), rejected while disturbed. */
-static void mag_update(fusion_t *f, const float R[9], const float mag[3], float x[6])
+static int mag_update(fusion_t *f, const float R[9], const float mag[3], float x[6])
 {
     const fusion_settings_t *s = &f->s;
     float me[3];
@@ -330,26 +326,30 @@ static void mag_update(fusion_t *f, const float R[9], const float mag[3], float 
     float n2 = dot3(me);
     float h2 = me[0] * me[0] + me[1] * me[1];
     if (!(h2 > 0.01f * n2)) {
-        f->last_flags |= FUSION_FLAG_MAG_REJECTED;
-        return;
+        return 0;
     }
     float nm = fusion_sqrtf(n2);
     if (!(f->mag_ref_norm > 0.0f)) {
         /* No reference yet (no field at initialisation): learn it now. */
         set_mag_ref(f, me, nm);
-        f->last_flags |= FUSION_FLAG_MAG_REJECTED;
-        return;
+        return 0;
     }
     /* dip within +-mag_dip_tol of the reference: |sin(d - d_ref)| < sin(tol), cos(d - d_ref) > 0 */
     float rel = nm - f->mag_ref_norm, tol = s->mag_norm_tol * f->mag_ref_norm, sd, cd;
     field_dip(me, nm, &sd, &cd);
     float sdd = sd * f->mag_ref_cd - cd * f->mag_ref_sd, cdd = cd * f->mag_ref_cd + sd * f->mag_ref_sd;
     if (!(__builtin_fabsf(rel) < tol) || !(__builtin_fabsf(sdd) < f->sin_dip_tol && cdd > 0.0f)) {
-        f->last_flags |= FUSION_FLAG_MAG_REJECTED;
-        return;
+        return 0;
     }
     float innov = mag_heading(f, me);
     fusion_kf_update_no_tilt(&f->P, x, 2, -1.0f, innov, s->mag_sigma * s->mag_sigma);
+    return 1;
+}
+
+/* The latest verdict of an update: flag (..._REJECTED) cleared when used. */
+static void verdict(fusion_t *f, uint32_t flag, int used)
+{
+    f->last_flags = used ? f->last_flags & ~flag : f->last_flags | flag;
 }
 
 /* The Kalman filter's work, spread over the kf_decimation samples of one
@@ -384,18 +384,12 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
         f->kf_qa_extra = 0.0f;
     }
     if (p == n / 4u) {
-        f->last_flags &= ~FUSION_FLAG_ACC_REJECTED;
-        acc_update(f, ex, rest);
+        verdict(f, FUSION_FLAG_ACC_REJECTED, acc_update(f, ex, rest));
         f->acc_dev = 0.0f;
     }
     if (p == (2u * n) / 4u) {
-        f->last_flags &= ~FUSION_FLAG_MAG_REJECTED;
-        if (f->mag_fresh) {
-            mag_update(f, R, f->raw_mag_last, ex);
-            f->mag_fresh = 0;
-        } else {
-            f->last_flags |= FUSION_FLAG_MAG_REJECTED;
-        }
+        verdict(f, FUSION_FLAG_MAG_REJECTED, f->mag_fresh && mag_update(f, R, f->raw_mag_last, ex));
+        f->mag_fresh = 0;
         if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 1e-12f, 4.0f * s->drift_init_sigma * s->drift_init_sigma);
     }
     if (p == (3u * n) / 4u) {
