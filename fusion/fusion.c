@@ -91,8 +91,6 @@ int fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->s = *s;
     f->dt = 1.0f / s->rate_hz;
     f->period_us = (uint32_t)(1e6f / s->rate_hz + 0.5f);
-    f->qb_rate = s->drift_noise * s->drift_noise;
-    f->qa_rate = s->gyr_noise * s->gyr_noise;
     f->k_acc = s->acc_tau_s > 0.0f ? f->dt / (s->acc_tau_s + f->dt) : 1.0f;
     float c;
     sincos_small(s->mag_dip_tol, &f->sin_dip_tol, &c);
@@ -372,14 +370,14 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
     if (p == 0u) {
         float T = f->kf_dt;
         float a[3], qb[3];
-        float qbT = f->qb_rate * T;
+        float qbT = s->drift_noise * s->drift_noise * T; /* random walk of the drift */
         for (int i = 0; i < 3; i++) {
             float tau = s->drift_tau_s[i];
             a[i] = tau / (tau + T);
             qb[i] = qbT;
             f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]); /* C1 + C2: eq. 18 fixed point */
         }
-        fusion_kf_predict(&f->P, R, T, a, f->qa_rate * T + f->kf_qa_extra, qb);
+        fusion_kf_predict(&f->P, R, T, a, s->gyr_noise * s->gyr_noise * T + f->kf_qa_extra, qb);
         f->kf_dt = 0.0f;
         f->kf_qa_extra = 0.0f;
     }
@@ -500,7 +498,7 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
              * next Kalman time update, which covers this period too). */
             fusion_quat_rk4_const(f->q, f->w, dt);
             f->kf_dt += dt;
-            f->kf_qa_extra += 99.0f * f->qa_rate * dt;
+            f->kf_qa_extra += 99.0f * (s->gyr_noise * s->gyr_noise) * dt;
         }
         if (time_ok) f->t_prev_us = x->t_us;
         if (f->n_bad > f->max_bad_n) fl |= FUSION_FLAG_FAULT;

@@ -199,7 +199,6 @@ typedef struct fusion {
     fusion_settings_t s;
     /* derived constants (from settings) */
     float dt;                /* nominal period [s] */
-    float qa_rate, qb_rate;  /* process noise per second */
     float k_acc, k_rest;     /* low-pass coefficients */
     float sin_dip_tol;       /* sin(mag_dip_tol) */
     float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */
