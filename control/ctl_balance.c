@@ -254,7 +254,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Measured wheel speed when valid (a non-finite one is not valid). */
     uint32_t meas = in->wheel_valid == 1u && ctl_all_finite5(in->wheel_rate[0], in->wheel_rate[1], 0.0f, 0.0f, 0.0f);
-    const ctl_speed_est_t *k = &c->est[meas];
+    const ctl_speed_est_t *k = meas ? &c->est[1] : &c->est[0]; /* a select, kept in a register (an index is recomputed at each use on the MCU) */
     float ref = 0.0f; /* measured momentum speed */
     if (meas) {
         /* wheel-centre speed: wheel relative to the frame + the frame's rotation;
