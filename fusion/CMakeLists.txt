@@ -14,6 +14,9 @@ if(UPRIGHT_TARGET STREQUAL "stm32f405")
   # encodings). What it buys on the in-order Cortex-M4 (a hidden load-use
   # stall here and there) needs the board to measure (DWT cycles). Same bits.
   target_compile_options(upright_fusion PRIVATE -fno-schedule-insns2)
+  # Without the 3-point RK4 (fusion.h, FUSION_RK4_3POINT): the image's IMU
+  # delivers mean rates (gyr_hold = 1); gyr_hold = 0 is refused there.
+  target_compile_definitions(upright_fusion PUBLIC FUSION_RK4_3POINT=0)
   set(UPRIGHT_FUSION_OPT "" CACHE STRING "optimisation flag of fusion/ on the MCU (empty: the image's -Os)")
   if(UPRIGHT_FUSION_OPT)
     target_compile_options(upright_fusion PRIVATE ${UPRIGHT_FUSION_OPT})

@@ -51,7 +51,8 @@ void fusion_settings_default(fusion_settings_t *s)
 
 int fusion_settings_check(const fusion_settings_t *s)
 {
-    if (!s || s->use_mag > 1u || s->gyr_hold > 1u || s->kf_decimation < 1u || s->kf_decimation > 16u) {
+    if (!s || s->use_mag > 1u || s->gyr_hold > 1u || (!FUSION_RK4_3POINT && !s->gyr_hold) || s->kf_decimation < 1u ||
+        s->kf_decimation > 16u) {
         return FUSION_E_SETTINGS;
     }
     for (size_t k = 0; k < N_FLOATS; k++) {
@@ -424,12 +425,12 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
     for (int i = 0; i < 3; i++) {
         w0[i] = f->gyr_prev[i] - f->b[i];
         w1[i] = x->gyr[i] - f->b[i];
-        f->gyr_prev[i] = x->gyr[i];
+        if (FUSION_RK4_3POINT) f->gyr_prev[i] = x->gyr[i];
     }
-    if (s->gyr_hold) {
-        fusion_quat_rk4_const(f->q, w1, dt);
-    } else {
+    if (FUSION_RK4_3POINT && !s->gyr_hold) {
         fusion_quat_rk4(f->q, w0, w1, dt);
+    } else {
+        fusion_quat_rk4_const(f->q, w1, dt);
     }
     float R[9];
     fusion_quat_to_matrix(f->q, R);
@@ -512,7 +513,7 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
     rest_detect(f, x);
     if (!f->initialised) {
         init_step(f, x, mag_ok);
-        memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
+        if (FUSION_RK4_3POINT) memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
         f->has_prev = 1;
         if (!f->initialised) {
             f->flags = fl | FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED | FUSION_FLAG_MAG_REJECTED;

@@ -143,6 +143,15 @@ typedef struct fusion_sample {
     X(stuck_time_s, 0.2f, 0.0f, 60.0f)          /* [s] */                                       \
     X(max_gap_periods, 50.0f, 1.5f, 1e6f)       /* [periods] */
 
+/* Build option: 1 (default) includes the 3-point RK4 for instantaneous-rate
+ * gyro samples (gyr_hold = 0); 0 leaves it out, and fusion_settings_check
+ * then refuses gyr_hold = 0. The STM32F405 image builds with 0 (338 B of
+ * flash): its IMU delivers decimated mean rates, the gyr_hold = 1 model, and
+ * no parameter of the firmware selects 0. Same bits for gyr_hold = 1. */
+#ifndef FUSION_RK4_3POINT
+#define FUSION_RK4_3POINT 1
+#endif
+
 #define FUSION_PI_F 3.14159265358979323846f
 #define FUSION_SETTING_FIELD_(name, def, lo, hi) float name;
 #define FUSION_SETTING_FIELD3_(name, def, lo, hi) float name[3];
@@ -154,7 +163,8 @@ typedef struct fusion_settings {
                                  its timestamp (MEMS output after on-chip decimation), so the
                                  rate is constant across the RK4 step; 0: samples are
                                  instantaneous rates, RK4 uses w(t), the mean of the two
-                                 samples at t+T/2, and w(t+T); default 1 */
+                                 samples at t+T/2, and w(t+T) (needs FUSION_RK4_3POINT);
+                                 default 1 */
     /* Kalman filter rate: the covariance update and the corrections run
      * once every kf_decimation samples (1..16, default 4), their work spread
      * over the samples of the period; RK4 runs on every sample. */

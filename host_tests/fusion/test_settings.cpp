@@ -2,7 +2,8 @@
 // fusion.h, expanded here a second time: every float setting (each element of
 // the per-axis ones) has exactly its documented default, accepts both ends
 // of its range, refuses the next float beyond each end, NaN and infinities;
-// the integer settings accept exactly their ranges.
+// the integer settings accept exactly their ranges (gyr_hold = 0 only when
+// built with FUSION_RK4_3POINT: this test runs in both builds).
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -73,7 +74,7 @@ int main()
         unsigned lo, hi, def;
     };
     const irow ir[] = {{&fusion_settings_t::use_mag, 0, 1, 1},
-                       {&fusion_settings_t::gyr_hold, 0, 1, 1},
+                       {&fusion_settings_t::gyr_hold, FUSION_RK4_3POINT ? 0u : 1u, 1, 1}, /* fusion.h */
                        {&fusion_settings_t::kf_decimation, 1, 16, 4}};
     for (const irow &r : ir) {
         CHECK(d.*r.m == r.def);
