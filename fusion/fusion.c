@@ -389,7 +389,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
     if (p == (2u * n) / 4u) {
         verdict(f, FUSION_FLAG_MAG_REJECTED, f->mag_fresh && mag_update(f, R, f->raw_mag_last, ex));
         f->mag_fresh = 0;
-        if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 1e-12f, 4.0f * s->drift_init_sigma * s->drift_init_sigma);
+        if ((f->n_kf & 63u) == 0u) fusion_cov_limit(&f->P, 4.0f, 4.0f * s->drift_init_sigma * s->drift_init_sigma);
     }
     if (p == (3u * n) / 4u) {
         if (rest) {

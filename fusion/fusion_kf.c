@@ -157,17 +157,17 @@ int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float 
 /* Bounds the diagonal; an upper bound scales row and column i:
  * P <- D P D with D = diag(1, .., f at i, .., 1), which keeps P positive
  * semi-definite, unlike clipping one diagonal element. */
-void fusion_cov_limit(fusion_cov_t *P, float a_max, float b_min, float b_max)
+void fusion_cov_limit(fusion_cov_t *P, float a_max, float b_max)
 {
     float *p = P->p;
     for (int j = 0; j < 6; j++) {
         float *d = &p[ix(j, j)];
-        float hi = j < 3 ? a_max : b_max, lo = j < 3 ? 1e-12f : b_min;
+        float hi = j < 3 ? a_max : b_max;
         if (*d > hi) {
             float f = fusion_sqrtf(hi / *d);
             for (int k = 0; k < 6; k++) p[ix(j, k)] *= f;
             *d *= f;
         }
-        if (!(*d > lo)) *d = lo;
+        if (!(*d > 1e-12f)) *d = 1e-12f;
     }
 }

@@ -47,11 +47,11 @@ int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, f
  * Joseph form, valid for the suboptimal gain. */
 int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var);
 
-/* Bounds the diagonal: attitude variances <= a_max, drift variances in
- * [b_min, b_max]; an upper bound scales the whole row and column (P stays
+/* Bounds the diagonal: attitude variances <= a_max, drift variances <=
+ * b_max, every variance >= 1e-12; an upper bound scales the whole row and column (P stays
  * positive semi-definite). Keeps P sane in single precision over hours:
  * heading in 6D is unobservable. */
-void fusion_cov_limit(fusion_cov_t *P, float a_max, float b_min, float b_max);
+void fusion_cov_limit(fusion_cov_t *P, float a_max, float b_max);
 
 #ifdef __cplusplus
 }

@@ -123,9 +123,15 @@ int main()
     M6 Pbig = L * L.transpose() * 10.0;
     fusion_cov_t Pl;
     from_full(Pbig, Pl);
-    fusion_cov_limit(&Pl, 0.5f, 1e-12f, 0.1f);
+    fusion_cov_limit(&Pl, 0.5f, 0.1f);
     M6 Plf = full(Pl);
     for (int i = 0; i < 3; i++) CHECK(Plf(i, i) <= 0.5 * (1 + 1e-6));
+    for (int i = 3; i < 6; i++) CHECK(Plf(i, i) <= 0.1 * (1 + 1e-6));
+    // ... and a zero (or negative) variance is raised to the floor 1e-12.
+    fusion_cov_t P0 = {};
+    P0.p[0] = -1.0f;
+    fusion_cov_limit(&P0, 0.5f, 0.1f);
+    for (int i = 0; i < 6; i++) CHECK(fusion_cov_get(&P0, i, i) == 1e-12f);
     Eigen::SelfAdjointEigenSolver<M6> es(Plf);
     CHECK(es.eigenvalues().minCoeff() > -1e-6);
     return check_report("test_kf");
