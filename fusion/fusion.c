@@ -64,19 +64,15 @@ int fusion_settings_check(const fusion_settings_t *s)
     return FUSION_OK;
 }
 
-/* sin and cos of |x| <= pi/2 by their Taylor polynomials to x^11 / x^10,
- * in Horner form from the innermost term (cold path: initialisation only;
- * keeps the trigonometric library out of the image). */
-static void sincos_small(float x, float *sn, float *cs)
+/* sin of |x| <= pi/2 by its Taylor polynomial to x^11, in Horner form from
+ * the innermost term (cold path: initialisation only; keeps the
+ * trigonometric library out of the image). */
+static float sin_small(float x)
 {
-    static const float k_sin[5] = {110.0f, 72.0f, 42.0f, 20.0f, 6.0f}, k_cos[5] = {90.0f, 56.0f, 30.0f, 12.0f, 2.0f};
-    float z = x * x, s = 1.0f, c = 1.0f;
-    for (int k = 0; k < 5; k++) {
-        s = 1.0f - z / k_sin[k] * s;
-        c = 1.0f - z / k_cos[k] * c;
-    }
-    *sn = x * s;
-    *cs = c;
+    static const float k_sin[5] = {110.0f, 72.0f, 42.0f, 20.0f, 6.0f};
+    float z = x * x, s = 1.0f;
+    for (int k = 0; k < 5; k++) s = 1.0f - z / k_sin[k] * s;
+    return x * s;
 }
 
 __attribute__((noinline)) static uint32_t samples(float t_s, float rate_hz)
@@ -93,8 +89,7 @@ int fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->dt = 1.0f / s->rate_hz;
     f->period_us = (uint32_t)(1e6f / s->rate_hz + 0.5f);
     f->k_acc = s->acc_tau_s > 0.0f ? f->dt / (s->acc_tau_s + f->dt) : 1.0f;
-    float c;
-    sincos_small(s->mag_dip_tol, &f->sin_dip_tol, &c);
+    f->sin_dip_tol = sin_small(s->mag_dip_tol);
     f->k_rest = f->dt / (0.5f + f->dt);
     f->rest_gyr_th2 = s->rest_gyr_th * s->rest_gyr_th;
     f->rest_acc_th2 = s->rest_acc_th * s->rest_acc_th;
@@ -235,8 +230,8 @@ static void initialise(fusion_t *f, int still)
         mat_vec(R, f->init_sum[1], me);
         float n2 = dot3(me);
         if (n2 > 0.0f && me[0] * me[0] + me[1] * me[1] > 0.01f * n2) {
-            float qz[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-            sincos_small(-0.5f * mag_heading(f, me), &qz[3], &qz[0]);
+            float h = -0.5f * mag_heading(f, me); /* |h| <= pi/2: cos h = sin(pi/2 - |h|) */
+            float qz[4] = {sin_small(FUSION_PI_2 - __builtin_fabsf(h)), 0.0f, 0.0f, sin_small(h)};
             fusion_quat_mul(qz, q, q);
             fusion_quat_normalise(q);
             set_mag_ref(f, me, fusion_sqrtf(n2));
