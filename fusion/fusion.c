@@ -160,21 +160,29 @@ static uint32_t same_count(uint32_t n, float last[3], const float v[3])
     return same ? n + 1u : 0u;
 }
 
-/* Sine and cosine of the dip angle of an earth-frame field vector of norm
- * nm > 0 (dip positive downwards). */
-static void field_dip(const float me[3], float nm, float *sd, float *cd)
+/* An earth-frame field vector me: the square of its horizontal part (h2)
+ * and of its norm (returned). */
+static float field_norms(const float me[3], float *h2)
+{
+    *h2 = me[0] * me[0] + me[1] * me[1];
+    return *h2 + me[2] * me[2];
+}
+
+/* Sine and cosine of the dip angle of an earth-frame field vector me of
+ * norm nm > 0 and squared horizontal part h2 (dip positive downwards). */
+static void field_dip(const float me[3], float h2, float nm, float *sd, float *cd)
 {
     float inv = 1.0f / nm;
     *sd = -me[2] * inv;
-    *cd = fusion_sqrtf(me[0] * me[0] + me[1] * me[1]) * inv;
+    *cd = fusion_sqrtf(h2) * inv;
 }
 
 /* Learns the field reference: its norm and the sine and cosine of its dip
  * angle (the band accepted later is dip +- mag_dip_tol). */
-static void set_mag_ref(fusion_t *f, const float me[3], float nm)
+static void set_mag_ref(fusion_t *f, const float me[3], float h2, float nm)
 {
     f->mag_ref_norm = nm;
-    field_dip(me, nm, &f->mag_ref_sd, &f->mag_ref_cd);
+    field_dip(me, h2, nm, &f->mag_ref_sd, &f->mag_ref_cd);
 }
 
 /* Heading error the field shows: its heading (counter-clockwise from +y,
@@ -228,13 +236,13 @@ static void initialise(fusion_t *f, int still)
         float me[3]; /* the field's sum in the earth frame: only its direction counts here */
         fusion_quat_to_matrix(q, R);
         mat_vec(R, f->init_sum[1], me);
-        float n2 = dot3(me);
-        if (n2 > 0.0f && me[0] * me[0] + me[1] * me[1] > 0.01f * n2) {
+        float h2, n2 = field_norms(me, &h2);
+        if (n2 > 0.0f && h2 > 0.01f * n2) {
             float h = -0.5f * mag_heading(f, me); /* |h| <= pi/2: cos h = sin(pi/2 - |h|) */
             float qz[4] = {sin_small(FUSION_PI_2 - __builtin_fabsf(h)), 0.0f, 0.0f, sin_small(h)};
             fusion_quat_mul(qz, q, q);
             fusion_quat_normalise(q);
-            set_mag_ref(f, me, fusion_sqrtf(n2));
+            set_mag_ref(f, me, h2, fusion_sqrtf(n2));
             f->mag_ref_norm /= (float)f->n_init_mag; /* the mean field's norm */
         }
     } else {
@@ -317,20 +325,19 @@ static int mag_update(fusion_t *f, const float R[9], const float mag[3], float x
     const fusion_settings_t *s = &f->s;
     float me[3];
     mat_vec(R, mag, me);
-    float n2 = dot3(me);
-    float h2 = me[0] * me[0] + me[1] * me[1];
+    float h2, n2 = field_norms(me, &h2);
     if (!(h2 > 0.01f * n2)) {
         return 0;
     }
     float nm = fusion_sqrtf(n2);
     if (!(f->mag_ref_norm > 0.0f)) {
         /* No reference yet (no field at initialisation): learn it now. */
-        set_mag_ref(f, me, nm);
+        set_mag_ref(f, me, h2, nm);
         return 0;
     }
     /* dip within +-mag_dip_tol of the reference: |sin(d - d_ref)| < sin(tol), cos(d - d_ref) > 0 */
     float rel = nm - f->mag_ref_norm, tol = s->mag_norm_tol * f->mag_ref_norm, sd, cd;
-    field_dip(me, nm, &sd, &cd);
+    field_dip(me, h2, nm, &sd, &cd);
     float sdd = sd * f->mag_ref_cd - cd * f->mag_ref_sd, cdd = cd * f->mag_ref_cd + sd * f->mag_ref_sd;
     if (!(__builtin_fabsf(rel) < tol) || !(__builtin_fabsf(sdd) < f->sin_dip_tol && cdd > 0.0f)) {
         return 0;
