@@ -206,6 +206,7 @@ static void initialise(fusion_t *f, int still)
 {
     const fusion_settings_t *s = &f->s;
     float k = 1.0f / (float)f->n_init, a[3], R[9];
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         float g = f->init_sum[2][i] * k;
         a[i] = f->init_sum[0][i] * k;
@@ -263,6 +264,7 @@ static void initialise(fusion_t *f, int still)
 static void init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
 {
     if (f->n_rest == 0u) start_init_window(f);
+    FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         f->init_sum[0][i] += x->acc[i];
         f->init_sum[2][i] += x->gyr[i];
@@ -374,6 +376,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
         float T = f->kf_dt;
         float a[3], qb[3];
         float qbT = s->drift_noise * s->drift_noise * T; /* random walk of the drift */
+        FUSION_UNROLL
         for (int i = 0; i < 3; i++) {
             float tau = s->drift_tau_s[i];
             a[i] = tau / (tau + T);
@@ -404,6 +407,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
         fusion_quat_apply_earth_rotation(f->q, ex);
         float *v = f->acc_lp;
         float c[3] = {ex[1] * v[2] - ex[2] * v[1], ex[2] * v[0] - ex[0] * v[2], ex[0] * v[1] - ex[1] * v[0]};
+        FUSION_UNROLL
         for (int i = 0; i < 3; i++) {
             v[i] += c[i];
             f->b[i] = clamp_abs(f->b[i] + ex[3 + i], s->drift_max);

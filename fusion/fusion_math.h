@@ -29,6 +29,8 @@ extern "C" {
  * unless the build optimises for size (-Os) or defines FUSION_NO_UNROLL. */
 #if defined(__GNUC__) && !defined(__OPTIMIZE_SIZE__) && !defined(FUSION_NO_UNROLL)
 #define FUSION_UNROLL _Pragma("GCC unroll 36")
+#elif defined(__GNUC__) && !defined(__clang__)
+#define FUSION_UNROLL _Pragma("GCC unroll 1")
 #else
 #define FUSION_UNROLL
 #endif
