@@ -26,7 +26,8 @@ extern "C" {
 #define FUSION_DEG (FUSION_PI / 180.0f)
 
 /* Fully unrolls the small fixed-size loops of the hot path (GCC and clang)
- * unless the build optimises for size (-Os) or defines FUSION_NO_UNROLL. */
+ * unless the build optimises for size (-Os) or defines FUSION_NO_UNROLL; a
+ * size build with GCC keeps them rolled (its -Os would unroll some). */
 #if defined(__GNUC__) && !defined(__OPTIMIZE_SIZE__) && !defined(FUSION_NO_UNROLL)
 #define FUSION_UNROLL _Pragma("GCC unroll 36")
 #elif defined(__GNUC__) && !defined(__clang__)
