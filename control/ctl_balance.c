@@ -90,10 +90,26 @@ static const ctl_balance_settings_t k_default = {
     .wheel_blend_s = 0.3f,
 };
 
-/* Ranges, one byte per field of ctl_balance_settings_t in order. */
-enum { B0, B001, B002, B005, B01, B035, B1, B3, B6, B10, B100, B500, B2000, B1E4, B1E6, B00025 };
-static const float k_bound[] = {0.0f, 0.01f,  0.02f,  0.05f, 0.1f, 0.35f, 1.0f, 3.0f,
-                                6.0f, 10.0f, 100.0f, 500.0f, 2000.0f, 1e4f, 1e6f, 0.00025f};
+/* The range bounds of both modules (see ctl_settings_table_t), each once. */
+const float ctl_settings_bound[CTL_BD_N] = {
+    [CTL_BD_0001] = 0.001f, [CTL_BD_05] = 0.5f,  [CTL_BD_12] = 1.2f,   [CTL_BD_2] = 2.0f,
+    [CTL_BD_5] = 5.0f,      [CTL_BD_20] = 20.0f, [CTL_BD_1000] = 1000.0f,
+    [CTL_BD_0] = 0.0f,      [CTL_BD_001] = 0.01f, [CTL_BD_005] = 0.05f, [CTL_BD_1] = 1.0f,
+    [CTL_BD_10] = 10.0f,    [CTL_BD_00025] = 0.00025f,
+    [CTL_BD_002] = 0.02f,   [CTL_BD_01] = 0.1f,  [CTL_BD_035] = 0.35f, [CTL_BD_3] = 3.0f,
+    [CTL_BD_6] = 6.0f,      [CTL_BD_100] = 100.0f, [CTL_BD_500] = 500.0f, [CTL_BD_2000] = 2000.0f,
+    [CTL_BD_1E4] = 1e4f,    [CTL_BD_1E6] = 1e6f,
+};
+
+/* Ranges, one byte per field of ctl_balance_settings_t in order (indices
+ * into the last 16 bounds). */
+#define W(x) (CTL_BD_##x - CTL_BD_0)
+enum {
+    B0 = W(0), B001 = W(001), B005 = W(005), B1 = W(1), B10 = W(10), B00025 = W(00025), B002 = W(002), B01 = W(01),
+    B035 = W(035), B3 = W(3), B6 = W(6), B100 = W(100), B500 = W(500), B2000 = W(2000), B1E4 = W(1E4), B1E6 = W(1E6)
+};
+#undef W
+_Static_assert(CTL_BD_N - CTL_BD_0 == 16, "the balance law's window: 16 bounds");
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
 static const uint8_t k_range[] = {
     R(B0, B1E4),    /* kp */
@@ -125,15 +141,14 @@ static const uint8_t k_range[] = {
 };
 #undef R
 #define K_N (sizeof(ctl_balance_settings_t) / 4u)
-static const ctl_settings_table_t k_table = {k_bound, k_range, K_N, 19u /* speed_model */};
+static const ctl_settings_table_t k_table = {&ctl_settings_bound[CTL_BD_0], k_range, K_N, 19u /* speed_model */};
 _Static_assert(sizeof k_range == K_N + 1u, "one entry per settings field");
 _Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_field is speed_model");
 _Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
-_Static_assert(sizeof k_bound / sizeof k_bound[0] == B00025 + 1 && B00025 < 16, "bounds");
 
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
 {
-    *s = k_default;
+    memcpy(s, &k_default, sizeof k_default); /* a tail call */
 }
 
 /* x corrected in a second-order complementary filter with time constant t

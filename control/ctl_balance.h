@@ -228,13 +228,15 @@ static inline float ctl_absf(float x)
     return __builtin_fabsf(x);
 }
 
-/* 1 when all five are finite: x * 0 is +-0 for a finite x and NaN for
- * NaN/inf, so the sum is 0 exactly when every one is finite (one multiply-
+/* 1 when all five are finite: x * -0 is +-0 for a finite x and NaN for
+ * NaN/inf, so the sum is +-0 exactly when every one is finite (one multiply-
  * add each, one branch, no libm; the build never contracts or
- * reassociates: -ffp-contract=off, no -ffast-math). Pad with 0 for fewer. */
+ * reassociates: -ffp-contract=off, no -ffast-math). Pad with 0 for fewer:
+ * a padding term is 0 * -0 = -0, the additive identity, which the compiler
+ * drops. */
 static inline int ctl_all_finite5(float a, float b, float c, float d, float e)
 {
-    const float z = 0.0f;
+    const float z = -0.0f;
     return a * z + b * z + c * z + d * z + e * z == 0.0f;
 }
 
@@ -242,7 +244,18 @@ static inline int ctl_all_finite5(float a, float b, float c, float d, float e)
  * (float, or the one uint32_t field int_field, compared as (float)value),
  * in field order: field i's range is [bound[range[i] & 15],
  * bound[range[i] >> 4]] (at most 16 distinct finite bounds per module);
- * range[n] is the range of dt (1/4000..1/20 s in both modules). */
+ * range[n] is the range of dt (1/4000..1/20 s in both modules).
+ * Both modules' bounds are one list, ctl_settings_bound[CTL_BD_N], indexed
+ * by the names below: the supervisor's table (bound = the list) reaches the
+ * first 13, the balance law's (bound = &list[CTL_BD_0]) the last 16; the
+ * bounds both use sit in the overlap. */
+enum {
+    CTL_BD_0001, CTL_BD_05, CTL_BD_12, CTL_BD_2, CTL_BD_5, CTL_BD_20, CTL_BD_1000, /* supervisor only */
+    CTL_BD_0, CTL_BD_001, CTL_BD_005, CTL_BD_1, CTL_BD_10, CTL_BD_00025,           /* both */
+    CTL_BD_002, CTL_BD_01, CTL_BD_035, CTL_BD_3, CTL_BD_6, CTL_BD_100, CTL_BD_500, /* balance law only */
+    CTL_BD_2000, CTL_BD_1E4, CTL_BD_1E6, CTL_BD_N
+};
+extern const float ctl_settings_bound[CTL_BD_N];
 typedef struct ctl_settings_table {
     const float *bound;
     const uint8_t *range;

@@ -25,10 +25,22 @@ static const ctl_sup_settings_t k_default = {
     .lift_lp_s = 0.05f,
 };
 
-/* Ranges, one byte per field of ctl_sup_settings_t in order. */
-enum { B0, B0001, B001, B005, B05, B1, B12, B2, B5, B10, B20, B1000, B00025 };
-static const float k_bound[] = {0.0f, 0.001f, 0.01f, 0.05f, 0.5f,   1.0f,   1.2f,
-                                2.0f, 5.0f,   10.0f, 20.0f, 1000.0f, 0.00025f};
+/* Ranges, one byte per field of ctl_sup_settings_t in order (indices into
+ * the first 13 of ctl_settings_bound, ctl_balance.h). */
+#define B0 CTL_BD_0
+#define B0001 CTL_BD_0001
+#define B001 CTL_BD_001
+#define B005 CTL_BD_005
+#define B05 CTL_BD_05
+#define B1 CTL_BD_1
+#define B12 CTL_BD_12
+#define B2 CTL_BD_2
+#define B5 CTL_BD_5
+#define B10 CTL_BD_10
+#define B20 CTL_BD_20
+#define B1000 CTL_BD_1000
+#define B00025 CTL_BD_00025
+_Static_assert(CTL_BD_00025 < 16 && CTL_BD_10 < 16, "the supervisor's window");
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
 static const uint8_t k_range[] = {
     R(B005, B12),   /* tilt_pitch_limit */
@@ -51,14 +63,13 @@ static const uint8_t k_range[] = {
 };
 #undef R
 #define K_N (sizeof(ctl_sup_settings_t) / 4u)
-static const ctl_settings_table_t k_table = {k_bound, k_range, K_N, 8u /* deadline_miss_max */};
+static const ctl_settings_table_t k_table = {ctl_settings_bound, k_range, K_N, 8u /* deadline_miss_max */};
 /* the *_time_s fields, in the order of CTL_SUP_LIM_* */
 #define K_TIMES ((1u << 2) | (1u << 5) | (1u << 6) | (1u << 7) | (1u << 11) | (1u << 12) | (1u << 14))
 _Static_assert(sizeof k_range == K_N + 1u, "one entry per settings field");
 _Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "int_field is deadline_miss_max");
 _Static_assert(offsetof(ctl_sup_settings_t, lift_time_s) == 14u * 4u, "K_TIMES");
 _Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
-_Static_assert(sizeof k_bound / sizeof k_bound[0] == B00025 + 1 && B00025 < 16, "bounds");
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
 {
@@ -232,8 +243,7 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
                         ctl_absf(in->roll) <= s->tilt_roll_limit && ctl_absf(in->pitch_rate) <= s->arm_rate_max;
             sup->n_arm = PERSIST(sup->n_arm, ready);
             if (sup->n_arm >= lim[CTL_SUP_LIM_ARM]) {
-                sup->state = CTL_SUP_BALANCING;
-                sup->n_sat = 0;
+                sup->state = CTL_SUP_BALANCING; /* n_sat is 0: it only counts while BALANCING */
             }
         }
     }
