@@ -138,11 +138,6 @@ static inline void mat_vec(const float R[9], const float v[3], float o[3])
     o[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
 }
 
-/* |v_i| <= lim for all i; false for NaN and infinities too. */
-static inline int within(const float v[3], float lim)
-{
-    return __builtin_fabsf(v[0]) <= lim && __builtin_fabsf(v[1]) <= lim && __builtin_fabsf(v[2]) <= lim;
-}
 
 /* Counts consecutive bit-identical vectors (compared as integers: -0 and
  * +0 differ, the same NaN bits are equal). */
@@ -151,6 +146,16 @@ static uint32_t bits(const float *x)
     uint32_t u;
     memcpy(&u, x, sizeof u);
     return u;
+}
+
+/* |v_i| <= lim for all i, lim >= 0 finite (a setting); false for NaN and
+ * infinities too. On the bits: IEEE-754 orders non-negative floats as
+ * their bit patterns, and |x| is x without the sign bit (NaN and inf
+ * patterns lie above every finite one). */
+static int within(const float v[3], const float *lim)
+{
+    uint32_t l = bits(lim);
+    return (bits(&v[0]) & 0x7fffffffu) <= l && (bits(&v[1]) & 0x7fffffffu) <= l && (bits(&v[2]) & 0x7fffffffu) <= l;
 }
 
 static uint32_t same_count(uint32_t n, float last[3], const float v[3])
@@ -465,8 +470,8 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
 {
     const fusion_settings_t *s = &f->s;
     uint32_t fl = f->flags & FUSION_FLAG_INITIALISING;
-    int ok = within(x->gyr, s->gyr_range) && within(x->acc, s->acc_range);
-    int mag_ok = s->use_mag && x->mag_valid && within(x->mag, s->mag_range);
+    int ok = within(x->gyr, &s->gyr_range) && within(x->acc, &s->acc_range);
+    int mag_ok = s->use_mag && x->mag_valid && within(x->mag, &s->mag_range);
 
     /* Time: reject duplicates and time going backwards; flag gaps. */
     float dt = f->dt;

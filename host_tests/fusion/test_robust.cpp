@@ -68,6 +68,22 @@ int main()
             CHECK(tilt_err(f, roll, pitch) < 0.3);
         }
     }
+    // The over-range limit itself is accepted (|v| <= range), the next float
+    // beyond it is not, on every axis and with either sign (on a copy).
+    for (int field = 0; field < 2; field++) {
+        const float lim = field == 0 ? f.s.gyr_range : f.s.acc_range;
+        for (int i = 0; i < 3; i++) {
+            for (float sign : {1.0f, -1.0f}) {
+                fusion_t g = f, h = f;
+                fusion_sample_t x = sim.sample(k, q, Eigen::Vector3d::Zero());
+                fusion_sample_t y = x;
+                (field == 0 ? x.gyr : x.acc)[i] = sign * lim;
+                (field == 0 ? y.gyr : y.acc)[i] = sign * std::nextafter(lim, INFINITY);
+                CHECK(!(fusion_step(&g, &x) & FUSION_FLAG_SAMPLE_REJECTED));
+                CHECK(fusion_step(&h, &y) & FUSION_FLAG_SAMPLE_REJECTED);
+            }
+        }
+    }
     // A NaN magnetometer only rejects the magnetometer.
     {
         fusion_sample_t x = sim.sample(k++, q, Eigen::Vector3d::Zero());
