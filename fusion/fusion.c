@@ -88,7 +88,7 @@ int fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->s = *s;
     f->dt = 1.0f / s->rate_hz;
     f->period_us = (uint32_t)(1e6f / s->rate_hz + 0.5f);
-    f->k_acc = s->acc_tau_s > 0.0f ? f->dt / (s->acc_tau_s + f->dt) : 1.0f;
+    f->k_acc = f->dt / (s->acc_tau_s + f->dt); /* exactly 1 for acc_tau_s = 0 */
     f->sin_dip_tol = sin_small(s->mag_dip_tol);
     f->k_rest = f->dt / (0.5f + f->dt);
     f->rest_gyr_th2 = s->rest_gyr_th * s->rest_gyr_th;
