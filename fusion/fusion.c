@@ -454,8 +454,7 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
     for (int i = 0; i < 3; i++) f->acc_lp[i] += f->k_acc * (ae[i] - f->acc_lp[i]);
     int rest = f->rest_n > 0u && f->n_rest >= f->rest_n;
     /* Largest deviation of |a| from g since the last KF step. */
-    float dn = fusion_sqrtf(dot3(ae)) - f->g_ref;
-    if (dn < 0.0f) dn = -dn;
+    float dn = __builtin_fabsf(fusion_sqrtf(dot3(ae)) - f->g_ref);
     if (dn > f->acc_dev) f->acc_dev = dn;
 
     if (mag_ok) f->mag_fresh = 1; /* raw_mag_last holds it (stuck check) */
