@@ -86,7 +86,7 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
 }
 
 /* P <- P - v v' on the stored triangle (row by row, as stored). */
-__attribute__((noinline)) static void downdate(fusion_cov_t *restrict P, const float *restrict v)
+static void downdate(fusion_cov_t *restrict P, const float *restrict v)
 {
     float *p = P->p, w[6];
     FUSION_UNROLL
@@ -100,8 +100,8 @@ __attribute__((noinline)) static void downdate(fusion_cov_t *restrict P, const f
 
 /* Shared part of the two updates: v = s P[:, j] / sqrt(S) and the
  * normalised innovation; 0 when S <= 0. */
-__attribute__((noinline)) static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float innov,
-                                          float r_var, float v[6], float *e)
+static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float innov,
+                float r_var, float v[6], float *e)
 {
     const float *p = P->p;
     const uint8_t *col = &ix(j, 0);
