@@ -20,7 +20,7 @@
 _Static_assert(PWM_ARR == 4200u && PWM_ARR <= 0xFFFFu, "TIM1 period");
 _Static_assert(PWM_DTG >= 1u && PWM_DTG <= 127u, "dead time must fit DTG[6:0] (DT = DTG x tDTS)");
 
-static uint8_t s_enabled;
+static volatile uint8_t s_enabled; /* volatile: written and read by the break interrupt too */
 static volatile uint8_t s_tripped;   /* a break removed the drive while enabled */
 
 void stm32_motor_kill(void)
