@@ -10,8 +10,8 @@
 #include "fusion_math.h"
 #include "fusion_quat.h"
 
-/* The float settings' defaults in struct order, and their ranges (fusion.h's
- * list) as one byte each: the index of the lower bound in k_lo (low nibble)
+/* The defaults (fusion.h's list, and use_mag 1, gyr_hold 1, kf_decimation
+ * 4), and the float settings' ranges (fusion.h's list) as one byte each: the index of the lower bound in k_lo (low nibble)
  * and of the upper bound in k_hi (high nibble). The two bound lists hold the
  * distinct bounds of fusion.h's list; a bound not in them maps to the NaN
  * after the last entry, so the check then refuses every value of that
@@ -29,24 +29,24 @@
 #define MATCH_(v, i, b) (v) == (b) ? (i):
 static const float k_lo[N_LO + 1] = {LO_BOUNDS(BOUND_, ~)[N_LO] = __builtin_nanf("")};
 static const float k_hi[N_HI + 1] = {HI_BOUNDS(BOUND_, ~)[N_HI] = __builtin_nanf("")};
-#define DEF_(name, def, lo, hi) def,
-#define DEF3_(name, def, lo, hi) def, def, def,
+#define DEF_(name, def, lo, hi) .name = def,
+#define DEF3_(name, def, lo, hi) .name = {def, def, def},
+#define COUNT_(name, def, lo, hi) +1
+#define COUNT3_(name, def, lo, hi) +3
 #define RANGE_(name, def, lo, hi) (uint8_t)((LO_BOUNDS(MATCH_, lo) N_LO) | (HI_BOUNDS(MATCH_, hi) N_HI) << 4),
 #define RANGE3_(name, def, lo, hi) RANGE_(name, def, lo, hi) RANGE_(name, def, lo, hi) RANGE_(name, def, lo, hi)
-static const float k_def[] = {FUSION_SETTINGS_FLOATS(DEF_, DEF3_)};
+static const fusion_settings_t k_default = {
+    FUSION_SETTINGS_FLOATS(DEF_, DEF3_).use_mag = 1, .gyr_hold = 1, .kf_decimation = 4};
 static const uint8_t k_range[] = {FUSION_SETTINGS_FLOATS(RANGE_, RANGE3_)};
-#define N_FLOATS (sizeof k_def / sizeof k_def[0])
+#define N_FLOATS (0 FUSION_SETTINGS_FLOATS(COUNT_, COUNT3_))
+_Static_assert(sizeof k_range == N_FLOATS, "one range per float setting");
 _Static_assert(offsetof(fusion_settings_t, use_mag) == N_FLOATS * sizeof(float),
                "fusion_settings_t: the float settings come first, without padding");
 _Static_assert(N_LO < 16 && N_HI < 16, "a bound index fits a nibble");
 
 void fusion_settings_default(fusion_settings_t *s)
 {
-    memset(s, 0, sizeof *s);
-    memcpy(s, k_def, sizeof k_def);
-    s->use_mag = 1;
-    s->gyr_hold = 1;
-    s->kf_decimation = 4;
+    *s = k_default;
 }
 
 int fusion_settings_check(const fusion_settings_t *s)
