@@ -135,11 +135,7 @@ static void rotate_small(float q[4], const float u[3], float k, int left)
     float t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     float c = 1.0f - t2 * (1.0f / 6.0f);
     float dq[4] = {1.0f - 0.5f * t2 + t2 * t2 * (1.0f / 24.0f), c * v[0], c * v[1], c * v[2]};
-    if (left) {
-        fusion_quat_mul(dq, q, q);
-    } else {
-        fusion_quat_mul(q, dq, q);
-    }
+    fusion_quat_mul(left ? dq : q, left ? q : dq, q);
     fusion_quat_normalise(q);
 }
 
