@@ -181,13 +181,10 @@ static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, 
     const ctl_balance_settings_t *s = &c->s;
     float leak = 1.0f - dt / s->speed_leak_s;
     c->k_leak = leak;
-    c->inv_ml = 1.0f / s->body_ml;
     c->j_over_ml = s->body_j / s->body_ml;
     c->ml_over_meff = s->body_ml / s->mass_eff;
     c->dj = c->j_over_ml - c->ml_over_meff;
     c->inv_r_meff = 1.0f / (s->wheel_radius * s->mass_eff);
-    c->inv_tpd = 1.0f / s->torque_per_duty;
-    c->slew_step = s->slew_per_s * dt;
     /* Set-point that holds the vehicle against an external acceleration a
      * (slope, steady push), from the steady state of the PD law and the
      * body's balance (tau = kp (p - sp) + kff sp, body_ml g p = tau, tau =
@@ -209,9 +206,6 @@ static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, 
         x->kv = c->ml_over_meff;
         x->leak = leak;
         x->ki = ki[i];
-        if (ki[i] > 0.0f) {
-            x->ki_switch = ki[i ^ 1u] / ki[i];
-        }
     }
     second_order(&c->est[1], s->wheel_blend_s);
     ctl_speed_est_t *e = &c->est[0];
@@ -287,8 +281,10 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         if (meas) {
             c->vint = ref; /* the observer starts from the measurement */
         }
-        /* bumpless switch: the integral term keeps its value */
-        c->speed_int = k->ki > 0.0f ? c->speed_int * k->ki_switch : 0.0f;
+        /* bumpless switch: the integral term keeps its value (the ratio of
+         * the integral gains, computed here: switches are rare) */
+        const float ki_old = meas ? s->speed_ki : s->wheel_speed_ki;
+        c->speed_int = k->ki > 0.0f ? c->speed_int * (ki_old / k->ki) : 0.0f;
         c->measured = meas;
     }
     /* Speed (before this step's torque). The loop regulates the momentum
@@ -315,7 +311,8 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Inner PD on pitch, D from the gyro rate. */
     float tau = s->kp * (in->pitch - sp) + s->kd * pr + s->kff * sp;
-    const float base_d = 0.5f * tau * c->inv_tpd; /* duty per wheel */
+    const float inv_tpd = 1.0f / s->torque_per_duty; /* computed here: less flash than a stored coefficient */
+    const float base_d = 0.5f * tau * inv_tpd; /* duty per wheel */
     const float base = clamp_abs(base_d, s->duty_max);
     if (base != base_d) {
         flags |= CTL_OUT_SATURATED;
@@ -328,7 +325,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     /* Steering: differential, limited to the headroom left by balance. */
     float yaw_err = clamp_abs(in->yaw_rate_cmd, s->yaw_rate_max) - in->yaw_rate;
     float yaw_int_new = c->yaw_int + yaw_err * c->dt;
-    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * c->inv_tpd;
+    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * inv_tpd;
     const float diff_l = clamp_abs(diff, s->duty_max - ctl_absf(base));
     if (diff_l == diff) {
         c->yaw_int = yaw_int_new; /* anti-windup: else the old integral stays */
@@ -339,7 +336,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * output and duty_prev at once: a non-finite result below zeroes both. */
     const float target[2] = {base - diff, base + diff};
     for (unsigned i = 0; i < 2u; i++) {
-        c->duty_prev[i] = out->duty[i] = clamp_abs(slew(target[i], c->duty_prev[i], c->slew_step, &flags), s->duty_max);
+        c->duty_prev[i] = out->duty[i] = clamp_abs(slew(target[i], c->duty_prev[i], s->slew_per_s * c->dt, &flags), s->duty_max);
     }
     const float dl = out->duty[0], dr = out->duty[1];
 
@@ -354,7 +351,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Integrate the model acceleration with the applied torque. */
     float tau_applied = (dl + dr) * s->torque_per_duty;
-    float acc_body = CTL_G * in->pitch - tau_applied * c->inv_ml;
+    float acc_body = CTL_G * in->pitch - tau_applied * (1.0f / s->body_ml);
     float acc = k->body ? acc_body : tau_applied * c->inv_r_meff;
     float acc_old = c->acc_ext, acc_new = acc_old;
     float e = 0.0f; /* speed error towards the reference */

@@ -176,7 +176,6 @@ typedef struct ctl_speed_est {
     float th;        /* m/s: deadband of the k2 correction */
     float w_old, w_new, w_ff;
     float ki;        /* speed-loop integral gain (speed_ki, wheel_speed_ki) */
-    float ki_switch; /* speed integral factor when switching to this estimator: ki_other / ki, 0 if ki is 0 */
     uint32_t body;   /* 1: vint integrates the BODY model's acceleration */
     uint32_t corr;   /* 1: corrected towards a reference (BLEND, FORCE_SLOPE, measured) */
 } ctl_speed_est_t;
@@ -187,7 +186,7 @@ typedef struct ctl_balance {
     ctl_speed_est_t est[2]; /* [0]: speed_model, [1]: measured wheel speed */
     float k_ext;         /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
     float k_leak;        /* 1 - dt / speed_leak_s */
-    float inv_ml, j_over_ml, ml_over_meff, dj, inv_r_meff, inv_tpd, slew_step; /* dj = j_over_ml - ml_over_meff */
+    float j_over_ml, ml_over_meff, dj, inv_r_meff; /* dj = j_over_ml - ml_over_meff */
     /* State, from vint to the end: zeroed by ctl_balance_reset, kept by ctl_balance_set. */
     float vint;          /* integral of the model acceleration (FORCE or BODY; the observer while measured), m/s */
     float vint_b;        /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
