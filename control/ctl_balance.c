@@ -28,13 +28,6 @@ static CTL_SHARED float clamp_abs(float x, float m)
     return x < 0.0f ? -m : m;
 }
 
-#if defined(__arm__)
-int ctl_abs_exceeds(float x, float m)
-{
-    return ctl_absf(x) > m;
-}
-#endif
-
 int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt)
 {
     const unsigned char *p = src;
@@ -299,7 +292,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     /* With measured speed the integral is position: it only counts while
      * the vehicle is parked (no operator lean, slow); riding it is held (a
      * lean asks for motion, not for the old position). */
-    int count = !meas || !(ctl_abs_exceeds(lean, CTL_LEAN_HOLD) || ctl_abs_exceeds(vl, CTL_HOLD_SPEED)); /* a NaN vl ends non-finite anyway */
+    int count = !meas || ((ctl_absf(lean) <= CTL_LEAN_HOLD) & (ctl_absf(vl) <= CTL_HOLD_SPEED));
     float int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
     float trim = -(s->speed_kp * vl + k->ki * int_new);
     trim -= c->k_ext * c->acc_ff; /* the lean that cancels the learnt external acceleration */

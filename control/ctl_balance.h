@@ -227,18 +227,6 @@ static inline float ctl_absf(float x)
     return __builtin_fabsf(x);
 }
 
-/* |x| > m (0 for a NaN x). One out-of-line copy on the MCU (flash: a call
- * instead of a compare sequence at each of eight uses in control/),
- * inlined on the host (speed). */
-#if defined(__arm__)
-int ctl_abs_exceeds(float x, float m);
-#else
-static inline int ctl_abs_exceeds(float x, float m)
-{
-    return ctl_absf(x) > m;
-}
-#endif
-
 /* 1 when all five are finite: x * -0 is +-0 for a finite x and NaN for
  * NaN/inf, so the sum is +-0 exactly when every one is finite (one multiply-
  * add each, one branch, no libm; the build never contracts or

@@ -1,6 +1,6 @@
 /* ctl_supervisor.c — see ctl_supervisor.h. */
 #include "ctl_supervisor.h"
-#include "ctl_balance.h" /* ctl_finite, ctl_abs_exceeds, ctl_all_finite5 */
+#include "ctl_balance.h" /* ctl_finite, ctl_absf, ctl_all_finite5 */
 
 #include <stddef.h>
 #include <string.h>
@@ -162,7 +162,7 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
 
     /* Counters of conditions that must persist. */
     int est_finite = ctl_all_finite5(in->pitch, in->roll, in->pitch_rate, 0.0f, 0.0f);
-    int tilted = est_finite && (ctl_abs_exceeds(in->pitch, s->tilt_pitch_limit) || ctl_abs_exceeds(in->roll, s->tilt_roll_limit));
+    int tilted = est_finite && (ctl_absf(in->pitch) > s->tilt_pitch_limit || ctl_absf(in->roll) > s->tilt_roll_limit);
     sup->n_tilt = PERSIST(sup->n_tilt, tilted);
     sup->n_stale = PERSIST(sup->n_stale, !in->sample_valid);
     if (in->sample_nonfinite) {
@@ -182,7 +182,7 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
     if (ctl_finite(in->vert_acc)) {
         sup->vert_lp += sup->k_lift * (in->vert_acc - sup->vert_lp);
     }
-    sup->n_lift = PERSIST(sup->n_lift, ctl_abs_exceeds(sup->vert_lp, s->lift_acc_th));
+    sup->n_lift = PERSIST(sup->n_lift, ctl_absf(sup->vert_lp) > s->lift_acc_th);
 
     /* Hard faults, most specific first. */
     uint32_t fault = CTL_STOP_NONE;
@@ -239,10 +239,8 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
                 }
             }
         } else if (st == CTL_SUP_ARMING) {
-            /* the estimate is finite here (else a NONFINITE fault above) */
-            int ready = in->fusion_ready && !in->fusion_fault && in->sample_valid &&
-                        !ctl_abs_exceeds(in->pitch, s->arm_pitch_max) && !ctl_abs_exceeds(in->roll, s->tilt_roll_limit) &&
-                        !ctl_abs_exceeds(in->pitch_rate, s->arm_rate_max);
+            int ready = in->fusion_ready && !in->fusion_fault && in->sample_valid && ctl_absf(in->pitch) <= s->arm_pitch_max &&
+                        ctl_absf(in->roll) <= s->tilt_roll_limit && ctl_absf(in->pitch_rate) <= s->arm_rate_max;
             sup->n_arm = PERSIST(sup->n_arm, ready);
             if (sup->n_arm >= lim[CTL_SUP_LIM_ARM]) {
                 sup->state = CTL_SUP_BALANCING; /* n_sat is 0: it only counts while BALANCING */
