@@ -28,34 +28,36 @@ static CTL_SHARED float clamp_abs(float x, float m)
     return x < 0.0f ? -m : m;
 }
 
-int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt)
+int ctl_settings_load(void *obj, size_t size, const void *src, const uint8_t *t, float dt)
 {
     const unsigned char *p = src;
     if (!obj || !p) {
         return 0;
     }
-    for (unsigned i = 0; i <= t->n; i++, p += 4) {
+    const unsigned n = t[CTL_ST_N];
+    const float *bound = &ctl_settings_bound[t[CTL_ST_BOUND]];
+    for (unsigned i = 0; i <= n; i++, p += 4) {
         float v;
         uint32_t u;
-        if (i == t->n) {
+        if (i == n) {
             p = (const unsigned char *)&dt; /* dt last */
         }
         memcpy(&u, p, sizeof u);
         memcpy(&v, p, sizeof v);
-        if (i == t->int_field) {
+        if (i == t[CTL_ST_INT]) {
             v = (float)u;
         }
         /* NaN fails both comparisons, +-inf one of them (finite bounds) */
-        unsigned r = t->range[i];
-        if (!(v >= t->bound[r & 15u] && v <= t->bound[r >> 4])) {
+        unsigned r = t[CTL_ST_RANGE + i];
+        if (!(v >= bound[r & 15u] && v <= bound[r >> 4])) {
             return 0;
         }
     }
     unsigned char *o = obj;
-    const size_t n = 4u * t->n;
-    memmove(o, src, n); /* src may be the object's own settings */
-    memcpy(o + n, &dt, sizeof dt);
-    memset(o + n + sizeof dt, 0, size - n - sizeof dt);
+    const size_t nb = 4u * n;
+    memmove(o, src, nb); /* src may be the object's own settings */
+    memcpy(o + nb, &dt, sizeof dt);
+    memset(o + nb + sizeof dt, 0, size - nb - sizeof dt);
     return 1;
 }
 
@@ -90,7 +92,7 @@ static const ctl_balance_settings_t k_default = {
     .wheel_blend_s = 0.3f,
 };
 
-/* The range bounds of both modules (see ctl_settings_table_t), each once. */
+/* The range bounds of both modules (see ctl_settings_load), each once. */
 const float ctl_settings_bound[CTL_BD_N] = {
     [CTL_BD_0001] = 0.001f, [CTL_BD_05] = 0.5f,  [CTL_BD_12] = 1.2f,   [CTL_BD_2] = 2.0f,
     [CTL_BD_5] = 5.0f,      [CTL_BD_20] = 20.0f, [CTL_BD_1000] = 1000.0f,
@@ -101,8 +103,8 @@ const float ctl_settings_bound[CTL_BD_N] = {
     [CTL_BD_1E4] = 1e4f,    [CTL_BD_1E6] = 1e6f,
 };
 
-/* Ranges, one byte per field of ctl_balance_settings_t in order (indices
- * into the last 16 bounds). */
+/* The settings table (ctl_settings_load): ranges, one byte per field of
+ * ctl_balance_settings_t in order (indices into the last 16 bounds). */
 #define W(x) (CTL_BD_##x - CTL_BD_0)
 enum {
     B0 = W(0), B001 = W(001), B005 = W(005), B1 = W(1), B10 = W(10), B00025 = W(00025), B002 = W(002), B01 = W(01),
@@ -111,7 +113,9 @@ enum {
 #undef W
 _Static_assert(CTL_BD_N - CTL_BD_0 == 16, "the balance law's window: 16 bounds");
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
-static const uint8_t k_range[] = {
+#define K_N (sizeof(ctl_balance_settings_t) / 4u)
+static const uint8_t k_table[] = {
+    K_N, 19u /* speed_model */, CTL_BD_0,
     R(B0, B1E4),    /* kp */
     R(B0, B2000),   /* kd */
     R(B0, B1E4),    /* kff */
@@ -140,9 +144,7 @@ static const uint8_t k_range[] = {
     R(B00025, B005), /* dt: 1/4000..1/20 s */
 };
 #undef R
-#define K_N (sizeof(ctl_balance_settings_t) / 4u)
-static const ctl_settings_table_t k_table = {&ctl_settings_bound[CTL_BD_0], k_range, K_N, 19u /* speed_model */};
-_Static_assert(sizeof k_range == K_N + 1u, "one entry per settings field");
+_Static_assert(sizeof k_table == CTL_ST_RANGE + K_N + 1u, "one entry per settings field");
 _Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_field is speed_model");
 _Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
 
@@ -168,7 +170,7 @@ __attribute__((noinline)) static void second_order(ctl_speed_est_t *x, float t)
 static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, size_t zero)
 {
     /* zeroes the unused coefficients (and, for init, the state: ctl_balance_reset) */
-    if (!ctl_settings_load(c, zero, src, &k_table, dt)) {
+    if (!ctl_settings_load(c, zero, src, k_table, dt)) {
         return CTL_E_SETTINGS;
     }
     const ctl_balance_settings_t *s = &c->s;

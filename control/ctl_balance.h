@@ -240,14 +240,18 @@ static inline int ctl_all_finite5(float a, float b, float c, float d, float e)
 }
 
 /* The accepted ranges of a module's settings, a struct of n 4-byte fields
- * (float, or the one uint32_t field int_field, compared as (float)value),
- * in field order: field i's range is [bound[range[i] & 15],
- * bound[range[i] >> 4]] (at most 16 distinct finite bounds per module);
- * range[n] is the range of dt (1/4000..1/20 s in both modules).
+ * (float, or the one uint32_t field, compared as (float)value), as one
+ * byte table t: t[CTL_ST_N] = n, t[CTL_ST_INT] = the uint32_t field's
+ * index, t[CTL_ST_BOUND] = the index in ctl_settings_bound of the module's
+ * first bound; then, in field order, field i's range is [bound[r & 15],
+ * bound[r >> 4]] with r = t[CTL_ST_RANGE + i] (at most 16 distinct finite
+ * bounds per module, from its first); t[CTL_ST_RANGE + n] is the range of
+ * dt (1/4000..1/20 s in both modules).
  * Both modules' bounds are one list, ctl_settings_bound[CTL_BD_N], indexed
- * by the names below: the supervisor's table (bound = the list) reaches the
- * first 13, the balance law's (bound = &list[CTL_BD_0]) the last 16; the
- * bounds both use sit in the overlap. */
+ * by the names below: the supervisor's table reaches the first 13 (first
+ * bound CTL_BD_0001), the balance law's the last 16 (first bound
+ * CTL_BD_0); the bounds both use sit in the overlap. */
+enum { CTL_ST_N, CTL_ST_INT, CTL_ST_BOUND, CTL_ST_RANGE };
 enum {
     CTL_BD_0001, CTL_BD_05, CTL_BD_12, CTL_BD_2, CTL_BD_5, CTL_BD_20, CTL_BD_1000, /* supervisor only */
     CTL_BD_0, CTL_BD_001, CTL_BD_005, CTL_BD_1, CTL_BD_10, CTL_BD_00025,           /* both */
@@ -255,11 +259,6 @@ enum {
     CTL_BD_2000, CTL_BD_1E4, CTL_BD_1E6, CTL_BD_N
 };
 extern const float ctl_settings_bound[CTL_BD_N];
-typedef struct ctl_settings_table {
-    const float *bound;
-    const uint8_t *range;
-    uint8_t n, int_field;
-} ctl_settings_table_t;
 
 /* Init of a module object that starts with its settings struct followed by
  * float dt: when src is not NULL, every field of the settings at src and
@@ -268,7 +267,7 @@ typedef struct ctl_settings_table {
  * rest of its first size bytes (size >= the settings + dt: an init zeroes
  * the whole object, a set only the coefficients before the state) and
  * returns 1; else returns 0 and obj is untouched. */
-int ctl_settings_load(void *obj, size_t size, const void *src, const ctl_settings_table_t *t, float dt);
+int ctl_settings_load(void *obj, size_t size, const void *src, const uint8_t *t, float dt);
 
 #ifdef __cplusplus
 }

@@ -25,8 +25,9 @@ static const ctl_sup_settings_t k_default = {
     .lift_lp_s = 0.05f,
 };
 
-/* Ranges, one byte per field of ctl_sup_settings_t in order (indices into
- * the first 13 of ctl_settings_bound, ctl_balance.h). */
+/* The settings table (ctl_settings_load, ctl_balance.h): ranges, one byte
+ * per field of ctl_sup_settings_t in order (indices into the first 13 of
+ * ctl_settings_bound). */
 #define B0 CTL_BD_0
 #define B0001 CTL_BD_0001
 #define B001 CTL_BD_001
@@ -42,7 +43,9 @@ static const ctl_sup_settings_t k_default = {
 #define B00025 CTL_BD_00025
 _Static_assert(CTL_BD_00025 < 16 && CTL_BD_10 < 16, "the supervisor's window");
 #define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
-static const uint8_t k_range[] = {
+#define K_N (sizeof(ctl_sup_settings_t) / 4u)
+static const uint8_t k_table[] = {
+    K_N, 8u /* deadline_miss_max */, CTL_BD_0001,
     R(B005, B12),   /* tilt_pitch_limit */
     R(B005, B12),   /* tilt_roll_limit */
     R(B0, B2),      /* tilt_time_s */
@@ -62,11 +65,9 @@ static const uint8_t k_range[] = {
     R(B00025, B005), /* dt: 1/4000..1/20 s */
 };
 #undef R
-#define K_N (sizeof(ctl_sup_settings_t) / 4u)
-static const ctl_settings_table_t k_table = {ctl_settings_bound, k_range, K_N, 8u /* deadline_miss_max */};
 /* the *_time_s fields, in the order of CTL_SUP_LIM_* */
 #define K_TIMES ((1u << 2) | (1u << 5) | (1u << 6) | (1u << 7) | (1u << 11) | (1u << 12) | (1u << 14))
-_Static_assert(sizeof k_range == K_N + 1u, "one entry per settings field");
+_Static_assert(sizeof k_table == CTL_ST_RANGE + K_N + 1u, "one entry per settings field");
 _Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "int_field is deadline_miss_max");
 _Static_assert(offsetof(ctl_sup_settings_t, lift_time_s) == 14u * 4u, "K_TIMES");
 _Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
@@ -81,7 +82,7 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s)
  * and dt checked and copied, the step limits computed from them. */
 static int setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, float dt, size_t zero)
 {
-    if (!src || src->supply_max_v <= src->supply_min_v || !ctl_settings_load(sup, zero, src, &k_table, dt)) {
+    if (!src || src->supply_max_v <= src->supply_min_v || !ctl_settings_load(sup, zero, src, k_table, dt)) {
         return -1;
     }
     const ctl_sup_settings_t *s = &sup->s;
