@@ -195,12 +195,10 @@ static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, 
      * measured wheel speed: the FORCE model plus the external acceleration,
      * corrected by the measured momentum speed (second order, time constant
      * wheel_blend_s). */
-    const float ki[2] = {s->speed_ki, s->wheel_speed_ki};
     for (unsigned i = 0; i < 2u; i++) {
         ctl_speed_est_t *x = &c->est[i];
         x->kv = c->ml_over_meff;
         x->leak = leak;
-        x->ki = ki[i];
     }
     second_order(&c->est[1], s->wheel_blend_s);
     ctl_speed_est_t *e = &c->est[0];
@@ -267,6 +265,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     uint32_t meas = in->wheel_valid == 1u && ctl_all_finite5(in->wheel_rate[0], in->wheel_rate[1], 0.0f, 0.0f, 0.0f);
     const ctl_speed_est_t *k = meas ? &c->est[1] : &c->est[0]; /* a select, kept in a register (an index is recomputed at each use on the MCU) */
     float ref = 0.0f; /* measured momentum speed */
+    const float ki = meas ? s->wheel_speed_ki : s->speed_ki; /* the speed loop's integral gain */
     if (meas) {
         /* wheel-centre speed: wheel relative to the frame + the frame's rotation;
          * then the momentum speed the FORCE model integrates */
@@ -279,7 +278,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
         /* bumpless switch: the integral term keeps its value (the ratio of
          * the integral gains, computed here: switches are rare) */
         const float ki_old = meas ? s->speed_ki : s->wheel_speed_ki;
-        c->speed_int = k->ki > 0.0f ? c->speed_int * (ki_old / k->ki) : 0.0f;
+        c->speed_int = ki > 0.0f ? c->speed_int * (ki_old / ki) : 0.0f;
         c->measured = meas;
     }
     /* Speed (before this step's torque). The loop regulates the momentum
@@ -296,7 +295,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * lean asks for motion, not for the old position). */
     int count = !meas || ((ctl_absf(lean) <= CTL_LEAN_HOLD) & (ctl_absf(vl) <= CTL_HOLD_SPEED));
     float int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
-    float trim = -(s->speed_kp * vl + k->ki * int_new);
+    float trim = -(s->speed_kp * vl + ki * int_new);
     trim -= c->k_ext * c->acc_ff; /* the lean that cancels the learnt external acceleration */
     const float trim_l = clamp_abs(trim, s->trim_max);
     if (trim_l != trim) {

@@ -175,7 +175,6 @@ typedef struct ctl_speed_est {
     float k1, k2;    /* 1/s, 1/s^2: correction gains towards the reference */
     float th;        /* m/s: deadband of the k2 correction */
     float w_old, w_new, w_ff;
-    float ki;        /* speed-loop integral gain (speed_ki, wheel_speed_ki) */
     uint32_t body;   /* 1: vint integrates the BODY model's acceleration */
     uint32_t corr;   /* 1: corrected towards a reference (BLEND, FORCE_SLOPE, measured) */
 } ctl_speed_est_t;
