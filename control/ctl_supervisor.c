@@ -92,8 +92,8 @@ static int setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, float dt,
         if ((K_TIMES >> i) & 1u) {
             float t;
             memcpy(&t, (const unsigned char *)s + 4u * i, sizeof t);
-            float n = t / dt + 0.5f;
-            *lim++ = n < 1.0f ? 1u : (uint32_t)n;
+            uint32_t n = (uint32_t)(t / dt + 0.5f); /* t >= 0: rounded, no overflow */
+            *lim++ = n ? n : 1u;
         }
     }
     sup->k_lift = dt / (s->lift_lp_s + dt);
