@@ -130,23 +130,28 @@ __attribute__((noinline)) void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup
 void ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 {
     const uint32_t st = sup->state;
-    if (cmd == CTL_SUP_CMD_ARM) {
+    switch (cmd) {
+    case CTL_SUP_CMD_ARM:
         if (st == CTL_SUP_DISARMED) {
             sup->arm_requested = 1;
         }
-    } else if (cmd == CTL_SUP_CMD_DISARM) {
+        break;
+    case CTL_SUP_CMD_DISARM:
         if (st == CTL_SUP_ARMING || st == CTL_SUP_BALANCING) {
             sup->state = CTL_SUP_DISARMED;
             sup->reason = CTL_STOP_DISARM;
         }
         sup->arm_requested = 0;
-    } else if (cmd == CTL_SUP_CMD_OPERATOR_STOP) {
+        break;
+    case CTL_SUP_CMD_OPERATOR_STOP:
         ctl_sup_force_stop(sup, CTL_STOP_OPERATOR);
-    } else if (cmd == CTL_SUP_CMD_CLEAR_FAULT) {
+        break;
+    case CTL_SUP_CMD_CLEAR_FAULT:
         if (st >= CTL_SUP_STOPPED && !sup->fault_present) { /* STOPPED or FAULT */
             sup->state = CTL_SUP_DISARMED;
             sup->reason = CTL_STOP_NONE;
         }
+        break;
     }
 }
 
