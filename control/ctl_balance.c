@@ -257,7 +257,11 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     const float pr = in->pitch_rate;
     uint32_t flags = 0;
 
-    if (!ctl_all_finite5(in->pitch, pr, in->yaw_rate, in->lean_cmd, in->yaw_rate_cmd)) {
+    /* Non-finite inputs: the commands and the yaw rate here (the limits
+     * below would turn +-inf into finite values); a non-finite pitch or
+     * pitch rate makes tau non-finite (kp, kd >= 0: +-inf or NaN), which the
+     * last-stage check finds; the state written before it is reset there. */
+    if (!ctl_all_finite5(in->yaw_rate, in->lean_cmd, in->yaw_rate_cmd, 0.0f, 0.0f)) {
         goto nonfinite;
     }
 
