@@ -432,17 +432,21 @@ static hal_imu_t s_imu;
 static tlm_t s_tlm;
 static tlm_imu_tap_t s_tap;
 
+/* Motors off for good and the error code on the LED. The watchdog (if
+ * fw_app_init already started it) is kept fed in 50 ms slices: a halted
+ * start-up is a safe state to stay in, and a watchdog reset loop would
+ * never show the code. */
 static void halt_blink(uint32_t code)
 {
     stm32_motor_kill();
-    for (;;) {                         /* code = number of blinks, then a pause */
-        for (uint32_t k = 0; k < code; k++) {
-            stm32_hal_gpio.write(0, HAL_GPIO_LED, 1);
-            stm32_delay_us(150000u);
-            stm32_hal_gpio.write(0, HAL_GPIO_LED, 0);
-            stm32_delay_us(250000u);
+    for (;;) {                         /* code = number of blinks, then a pause (in 50 ms slices) */
+        for (uint32_t k = 0; k < 2u * code + 4u; k++) {
+            stm32_hal_gpio.write(0, HAL_GPIO_LED, k < 2u * code && !(k & 1u));
+            for (int n = 0; n < 5; n++) {
+                stm32_delay_us(50000u);
+                stm32_hal_watchdog.kick(stm32_hal_watchdog.ctx);
+            }
         }
-        stm32_delay_us(1000000u);
         stm32_motor_kill();
     }
 }
