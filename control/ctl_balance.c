@@ -240,6 +240,13 @@ void ctl_balance_reset(ctl_balance_t *c)
     memset(&c->vint, 0, sizeof *c - offsetof(ctl_balance_t, vint));
 }
 
+/* ctl_all_finite5 for eight values: one sum, one branch. */
+static inline int all_finite8(float a, float b, float c, float d, float e, float f, float g, float h)
+{
+    const float z = -0.0f;
+    return a * z + b * z + c * z + d * z + e * z + f * z + g * z + h * z == 0.0f;
+}
+
 /* target, or prev moved by at most step towards it (flags CTL_OUT_SLEW). */
 static float slew(float target, float prev, float step, uint32_t *flags)
 {
@@ -342,8 +349,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * finite when vint is (the clamp limits +-inf, kv pr cannot be NaN);
      * yaw_int is always finite (stored only when diff is not limited, i.e.
      * finite, which needs a finite yaw_int_new). */
-    if (!ctl_all_finite5(c->vint, c->vint_b, c->acc_ext, c->acc_ff, c->speed_int) ||
-        !ctl_all_finite5(tau, dl, dr, 0.0f, 0.0f)) {
+    if (!all_finite8(c->vint, c->vint_b, c->acc_ext, c->acc_ff, c->speed_int, tau, dl, dr)) {
         goto nonfinite;
     }
 
