@@ -7,13 +7,13 @@ if(UPRIGHT_TARGET STREQUAL "stm32f405")
   # block reordering for branch prediction, no extra scheduling passes.
   # Code layout only: the same operations, the same float results.
   target_compile_options(upright_control PRIVATE -fno-reorder-blocks -fno-expensive-optimizations -fno-schedule-insns2)
-  # Per file, the passes whose omission gives the smallest code with GCC 12
-  # (found by measuring each; control 2917 -> 2879 B). Also code layout
-  # only: no pass here reorders float operations (-ffp-contract=off, no
-  # -ffast-math), and -fno-strict-aliasing only makes the compiler assume
-  # more aliasing, never less.
+  # Per file, the pass settings that give the smallest code with GCC 12
+  # (found by measuring each; control -42 B). Also code layout only: no
+  # pass here reorders float operations (-ffp-contract=off, no
+  # -ffast-math), -frename-registers only renames, and -fno-strict-aliasing
+  # only makes the compiler assume more aliasing, never less.
   set_source_files_properties(ctl_balance.c PROPERTIES COMPILE_OPTIONS
-    "-fno-if-conversion;-fno-forward-propagate;-fno-ssa-phiopt")
+    "-fno-forward-propagate;-fno-ssa-phiopt;-frename-registers")
   set_source_files_properties(ctl_supervisor.c PROPERTIES COMPILE_OPTIONS
-    "-fno-strict-aliasing;-fno-move-loop-invariants;-fno-tree-dominator-opts;-fno-tree-coalesce-vars")
+    "-fno-strict-aliasing;-fno-tree-dominator-opts;-fno-tree-coalesce-vars")
 endif()
