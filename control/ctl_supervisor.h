@@ -114,17 +114,18 @@ enum {
 typedef struct ctl_supervisor {
     ctl_sup_settings_t s;
     float dt;
-    /* State, from `state` to lim: zeroed by ctl_sup_init, kept by ctl_sup_set.
-     * Words within 124 bytes of the object's start: 2-byte loads and stores
-     * on Thumb-2. */
+    /* State (state .. n_lift, and vert_lp): zeroed by ctl_sup_init, kept by
+     * ctl_sup_set. Integer words within 124 bytes of the object's start:
+     * 2-byte loads and stores on Thumb-2 (floats load with 4-byte
+     * instructions at any offset, so vert_lp comes last). */
     uint32_t state, reason;        /* ctl_sup_state_t, ctl_sup_reason_t */
     uint32_t arm_requested;
     uint32_t fault_present;        /* a fault condition was present in the last step */
     uint32_t n_tilt, n_arm, n_stale, n_bad, n_fusion, n_supply, n_sat, n_late, n_lift; /* persistence counters */
-    float vert_lp;                 /* low-passed vertical acceleration, m/s^2 */
     /* Derived from the settings (recomputed by ctl_sup_set). */
     uint32_t lim[CTL_SUP_NUM_LIM]; /* steps a condition must last, >= 1 */
     float k_lift;                  /* coefficient of the vertical-acceleration low-pass */
+    float vert_lp;                 /* state: low-passed vertical acceleration, m/s^2 */
 } ctl_supervisor_t;
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s);
