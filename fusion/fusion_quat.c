@@ -68,22 +68,18 @@ void fusion_quat_rotate(const float q[4], const float v[3], float out[3])
 
 void fusion_quat_to_euler(const float q[4], fusion_euler_t *e)
 {
-    /* Only the elements of R(q) that the angles use (fusion_quat_to_matrix
-     * has the same expressions): R11, R21, R31, R32, R33. */
-    float w = q[0], x = q[1], y = q[2], z = q[3];
-    float x2 = x + x, y2 = y + y, z2 = z + z; /* doubled factors, as there */
-    float r00 = 1.0f - (y * y2 + z * z2), r10 = x * y2 + w * z2;
-    float r20 = x * z2 - w * y2, r21 = y * z2 + w * x2, r22 = 1.0f - (x * x2 + y * y2);
-    float c = fusion_sqrtf(r21 * r21 + r22 * r22); /* |cos(pitch)| */
-    e->pitch = fusion_atan2f(-r20, c);
+    float R[9];
+    fusion_quat_to_matrix(q, R);
+    float c = fusion_sqrtf(R[7] * R[7] + R[8] * R[8]); /* |cos(pitch)| */
+    e->pitch = fusion_atan2f(-R[6], c);
     if (c > 1e-5f) {
-        e->roll = fusion_atan2f(r21, r22);
-        e->yaw = fusion_atan2f(r10, r00);
+        e->roll = fusion_atan2f(R[7], R[8]);
+        e->yaw = fusion_atan2f(R[3], R[0]);
     } else {
         /* Gimbal lock: only yaw - roll (pitch +90) or yaw + roll (-90) is
-         * defined; report it all as yaw (R12 = 2(xy - wz), R22). */
+         * defined; report it all as yaw (from R12, R22). */
         e->roll = 0.0f;
-        e->yaw = fusion_atan2f(w * z2 - x * y2, 1.0f - (x * x2 + z * z2));
+        e->yaw = fusion_atan2f(-R[1], R[4]);
     }
 }
 
