@@ -160,9 +160,9 @@ static int within(const float v[3], const float *lim)
 
 static uint32_t same_count(uint32_t n, float last[3], const float v[3])
 {
-    int same = bits(&last[0]) == bits(&v[0]) && bits(&last[1]) == bits(&v[1]) && bits(&last[2]) == bits(&v[2]);
+    uint32_t d = (bits(&last[0]) ^ bits(&v[0])) | (bits(&last[1]) ^ bits(&v[1])) | (bits(&last[2]) ^ bits(&v[2]));
     memcpy(last, v, 3 * sizeof(float));
-    return same ? n + 1u : 0u;
+    return d ? 0u : n + 1u;
 }
 
 /* An earth-frame field vector me: the square of its horizontal part (h2)
