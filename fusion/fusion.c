@@ -388,9 +388,10 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
             qb[i] = qbT;
             f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]); /* C1 + C2: eq. 18 fixed point */
         }
-        fusion_kf_predict(&f->P, R, T, a, s->gyr_noise * s->gyr_noise * T + f->kf_qa_extra, qb);
+        /* rejected samples' time counts 100x: as if the gyro were 10x noisier */
+        fusion_kf_predict(&f->P, R, T, a, s->gyr_noise * s->gyr_noise * (T + 99.0f * f->kf_rejected_dt), qb);
         f->kf_dt = 0.0f;
-        f->kf_qa_extra = 0.0f;
+        f->kf_rejected_dt = 0.0f;
     }
     if (p == n / 4u) {
         verdict(f, FUSION_FLAG_ACC_REJECTED, acc_update(f, ex, rest));
@@ -509,7 +510,7 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
              * next Kalman time update, which covers this period too). */
             fusion_quat_rk4_const(f->q, f->w, dt);
             f->kf_dt += dt;
-            f->kf_qa_extra += 99.0f * (s->gyr_noise * s->gyr_noise) * dt;
+            f->kf_rejected_dt += dt;
         }
         if (time_ok) f->t_prev_us = x->t_us;
         if (f->n_bad > f->max_bad_n) fl |= FUSION_FLAG_FAULT;

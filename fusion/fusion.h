@@ -196,7 +196,7 @@ typedef struct fusion {
     float w[3];              /* drift-corrected rate RK4 used on the last tracked sample [rad/s] */
     float ex[6];             /* pending error-state corrections of this Kalman period */
     float kf_dt;             /* time since the last Kalman time update [s] */
-    float kf_qa_extra;       /* extra attitude process noise of rejected samples since then */
+    float kf_rejected_dt;    /* the part of kf_dt covered by rejected samples [s] */
     float acc_dev;           /* max | |a| - g | since the last accelerometer update */
     float gyr_prev[3];       /* previous accepted raw gyro (RK4) */
     float acc_lp[3];         /* low-passed specific force, earth frame */
