@@ -133,9 +133,10 @@ static float clamp_abs(float x, float m)
 
 static inline void mat_vec(const float R[9], const float v[3], float o[3])
 {
-    o[0] = R[0] * v[0] + R[1] * v[1] + R[2] * v[2];
-    o[1] = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
-    o[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
+    const float x = v[0], y = v[1], z = v[2]; /* loaded once (o could alias v, for all the compiler knows) */
+    o[0] = R[0] * x + R[1] * y + R[2] * z;
+    o[1] = R[3] * x + R[4] * y + R[5] * z;
+    o[2] = R[6] * x + R[7] * y + R[8] * z;
 }
 
 
