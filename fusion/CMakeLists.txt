@@ -14,6 +14,14 @@ if(UPRIGHT_TARGET STREQUAL "stm32f405")
   # encodings). What it buys on the in-order Cortex-M4 (a hidden load-use
   # stall here and there) needs the board to measure (DWT cycles). Same bits.
   target_compile_options(upright_fusion PRIVATE -fno-schedule-insns2)
+  # Per file, the GCC 12 passes whose absence gives smaller code here (found
+  # by measuring each, as in control/: fusion -24 B, and the M4 fusion step
+  # mean 1113 -> 1100 instructions). None reorders float operations
+  # (-ffp-contract=off, no -ffast-math): the same bits. Re-measure after
+  # big changes or another compiler.
+  set_source_files_properties(fusion.c PROPERTIES COMPILE_OPTIONS "-fno-if-conversion")
+  set_source_files_properties(fusion_kf.c PROPERTIES COMPILE_OPTIONS "-fno-tree-scev-cprop")
+  set_source_files_properties(fusion_math.c PROPERTIES COMPILE_OPTIONS "-fno-gcse")
   # Without the 3-point RK4 (fusion.h, FUSION_RK4_3POINT): the image's IMU
   # delivers mean rates (gyr_hold = 1); gyr_hold = 0 is refused there.
   target_compile_definitions(upright_fusion PUBLIC FUSION_RK4_3POINT=0)
