@@ -295,11 +295,12 @@ static void rest_detect(fusion_t *f, const fusion_sample_t *x)
     float k = f->n_total == 1u ? 1.0f : f->k_rest;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        f->rest_gyr[i] += k * (x->gyr[i] - f->rest_gyr[i]);
-        f->rest_acc[i] += k * (x->acc[i] - f->rest_acc[i]);
-        float e1 = x->gyr[i] - f->rest_gyr[i], e2 = x->acc[i] - f->rest_acc[i];
-        dg += e1 * e1;
-        da += e2 * e2;
+        const float g = x->gyr[i], a = x->acc[i]; /* loaded once (x could alias f) */
+        const float lg = f->rest_gyr[i] + k * (g - f->rest_gyr[i]), la = f->rest_acc[i] + k * (a - f->rest_acc[i]);
+        f->rest_gyr[i] = lg;
+        f->rest_acc[i] = la;
+        dg += (g - lg) * (g - lg);
+        da += (a - la) * (a - la);
     }
     if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
         if (f->n_rest < 0xffffffffu) f->n_rest++;
