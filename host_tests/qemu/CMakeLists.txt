@@ -69,14 +69,9 @@ if(TARGET upright-qemu-simtrace)
 endif()
 add_test(NAME qemu_hardfault_motors_off COMMAND ${_py} ${_t} fault ${_common})
 add_test(NAME qemu_budget_image COMMAND ${_py} ${_t} budget ${_common} image)
-# The issue's "fusion + control <= 8 KB" target is NOT met (9.7 KB, all at
-# -Os; it was 15.5 KB with the fusion at -O2): it is reported by
-# tools/bench/qemu-bench and the image build's budget line. What is asserted
-# is a regression guard just above today's size (qemu_test.py,
-# CORE_GUARD_BYTES). Put the 8 KB check here when it passes:
-#   add_test(NAME qemu_budget_fusion_control COMMAND ${_py} ${_t} budget ${_common} core)
-add_test(NAME qemu_budget_core_guard COMMAND ${_py} ${_t} budget ${_common} core-guard)
+# fusion + control <= 8 KB of the real-board image (issue 4).
+add_test(NAME qemu_budget_fusion_control COMMAND ${_py} ${_t} budget ${_common} core)
 set_tests_properties(qemu_broad02_9d_bitexact qemu_broad21_9d_bitexact qemu_broad21_6d_bitexact
                      qemu_vehicle_sim_bitexact qemu_corrupt_input_rejected qemu_hardfault_motors_off
-                     qemu_budget_image qemu_budget_core_guard
+                     qemu_budget_image qemu_budget_fusion_control
                      PROPERTIES LABELS qemu FIXTURES_REQUIRED qemu_images TIMEOUT 60)

@@ -33,10 +33,7 @@ corrupt  an intact UPTI file runs (exit 0); the same file with one flipped
          output file.
 budget   the real-board image (firmware/stm32f405/budget.py): "image" =
          flash <= 48 KB, static RAM <= 16 KB, worst-case step stack within the
-         reserved stack; "core" = fusion + control flash <= 8 KB (issue 4's
-         target, not met yet); "core-guard" = fusion + control flash <=
-         CORE_GUARD_BYTES, a regression guard just above today's size, so
-         that growth is seen while the 8 KB target is still open.
+         reserved stack; "core" = fusion + control flash <= 8 KB (issue 4).
 """
 import argparse
 import os
@@ -242,15 +239,10 @@ def cmd_fault(a):
     print("PASS: hard fault -> motors off, status 3")
 
 
-# fusion + control measured 9963 B (fusion 6870, control 3093) at the last
-# review of this guard (set at 9828 B + 2 %); about 1 % headroom left.
-CORE_GUARD_BYTES = 10032
-
-
 def cmd_budget(a):
     b = a.board_build
     what = a.args[0] if a.args else "all"
-    extra = ["--check", "core", "--core-max", str(CORE_GUARD_BYTES)] if what == "core-guard" else ["--check", what]
+    extra = ["--check", what]
     r = run(["/usr/bin/python3", os.path.join(a.root, "firmware/stm32f405/budget.py"),
              "--map", os.path.join(b, "firmware/stm32f405/upright-stm32f405.map"),
              "--elf", elf_of(b), "--build", b] + extra)
