@@ -6,8 +6,8 @@ if(UPRIGHT_TARGET STREQUAL "stm32f405")
   # The MCU image is built for size (-Os) like the rest of the image: the
   # fusion step stays within its 1500-instruction budget because the Kalman
   # work is spread over the samples of a Kalman period (fusion.c, kf_phase).
-  # UPRIGHT_FUSION_OPT overrides it for experiments (e.g. -O2: about 30 %
-  # fewer instructions per step for about 2x the flash). Same bits either
+  # UPRIGHT_FUSION_OPT overrides it for experiments (e.g. -O2: about 25 %
+  # fewer instructions per step for 1.5x the flash). Same bits either
   # way (-ffp-contract=off).
   # No instruction scheduling after register allocation: it cost 44 B and
   # 19 instructions per worst-case step (it splits IT blocks and narrow
