@@ -182,7 +182,8 @@ def main():
         return 2
     flash = sum(sz.get(s, 0) for s in FLASH_OUT)
     ram = sz.get(".data", 0) + sz.get(".bss", 0)
-    stack_res = sz.get(".stack", 0)
+    stack_res = sz.get(".stack", 0)      # the thread stack (PSP): the step runs on it
+    hstack_res = sz.get(".hstack", 0)    # the handler stack (MSP)
     core_sum = core["fusion"] + core["control"]
     ok_img, ok_core = True, True
     print("budget: flash %d B (%.1f KB) of %d B max" % (flash, flash / 1024, a.flash_max))
@@ -190,8 +191,9 @@ def main():
     print("budget: fusion + control flash %d B (fusion %d, control %d) of %d B max"
           % (core_sum, core["fusion"], core["control"], a.core_max))
     ok_core &= 0 < core_sum <= a.core_max
-    print("budget: static RAM %d B (.data %d + .bss %d) of %d B max; + reserved stack %d = %d B"
-          % (ram, sz.get(".data", 0), sz.get(".bss", 0), a.ram_max, stack_res, ram + stack_res))
+    print("budget: static RAM %d B (.data %d + .bss %d) of %d B max; + reserved stacks %d + %d (handlers) = %d B"
+          % (ram, sz.get(".data", 0), sz.get(".bss", 0), a.ram_max, stack_res, hstack_res,
+             ram + stack_res + hstack_res))
     ok_img &= ram <= a.ram_max
     if "fw_app_step" in frames:
         total, chain, unknown, dynamic = worst_stack("fw_app_step", frames, edges, files)

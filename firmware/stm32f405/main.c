@@ -7,11 +7,13 @@
  * (QEMU -semihosting-config arg=...):
  *     upright IN.upti OUT.upto [--rate HZ | --rate-bits 0xXXXXXXXX] [--6d] [--arm]
  *             [--snap-out FILE]
- *     upright --selftest-fault
+ *     upright --selftest-fault | --selftest-stack
  * --arm sends FW_CMD_ARM_REQUEST whenever the supervisor is disarmed, so
  * the balance control runs (and is measured) once the supervisor's own
  * arming conditions hold; --selftest-fault enables the motors and loads
- * from unmapped memory: the HardFault handler must turn them off and exit 3.
+ * from unmapped memory: the HardFault handler must turn them off and exit 3;
+ * --selftest-stack enables them and recurses until the thread stack is
+ * exhausted: the fault handler runs on its own stack and must do the same.
  * --snap-out writes per step the supervisor state, stop reason, motor
  * enable and commanded duties (16-byte records, see snap_put), to compare
  * the whole step, not only the fusion, with a host run.
@@ -242,6 +244,17 @@ static int parse_u32(const char *p, uint32_t base, uint32_t *out)
 static fusion_t s_shadow;
 static char s_cmd[512];
 
+/* --selftest-stack: a recursion with no bound in practice (the volatile
+ * limit keeps it a finite function for the compiler). */
+static volatile uint32_t s_depth_limit = 0xFFFFFFFFu;
+__attribute__((noinline)) static uint32_t deep(uint32_t n)
+{
+    volatile uint32_t pad[16];
+    pad[0] = n;
+    if (n >= s_depth_limit) return pad[0];
+    return deep(n + 1u) + pad[0];
+}
+
 /* Stack high-water mark: paint the free stack, later find the deepest
  * word that changed (cross-check of budget.py's -fstack-usage bound). */
 extern uint32_t _sstack, _estack;
@@ -306,6 +319,12 @@ int main(void)
              * handler -> motors off, message, exit status 3 */
             s_board.motor->enable(s_board.motor->ctx, 1);
             (void)*(volatile uint32_t *)0xFFFFFFF0u;
+        } else if (strcmp(argv[k], "--selftest-stack") == 0) {
+            /* stack check: a recursion exhausts the thread stack, the push
+             * below SRAM faults; the handler (on its own stack) turns the
+             * motors off and exits 3 */
+            s_board.motor->enable(s_board.motor->ctx, 1);
+            (void)deep(1u);
         } else if (!in) {
             in = argv[k];
         } else if (!out) {

@@ -1,7 +1,8 @@
 /*
  * startup.c — reset handler and vector table of the STM32F405 image
  * (RM0090 table 61: 16 core exceptions + 82 interrupts).
- * Reset: VTOR set to this table, FPU on (CPACR CP10/CP11 full access) before any float instruction,
+ * Reset: thread on its own stack (PSP; handlers on MSP, see Reset_Handler),
+ * VTOR set to this table, FPU on (CPACR CP10/CP11 full access) before any float instruction,
  * .data copied from flash, .bss zeroed, main(). Every fault and unexpected
  * interrupt turns the motors off in hardware first; the emulation build then
  * reports on semihosting stderr and exits with status 3, the board spins
@@ -11,9 +12,10 @@
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
 
-extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
+extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack, _ehstack;
 int main(void);
 void Reset_Handler(void);
+static void reset_c(void);
 void Default_Handler(void);
 void HardFault_Handler(void);
 
@@ -21,7 +23,26 @@ typedef void (*vector_t)(void);
 #define NUM_IRQ 82
 static const vector_t s_vectors[16 + NUM_IRQ];
 
-void Reset_Handler(void)
+/* Two stacks (stm32f405.ld): the reset sets MSP to the handler stack (the
+ * table's first word); here the thread switches to the process stack
+ * (PSP = top of the 4 KB thread stack, CONTROL.SPSEL = 1) before any C
+ * code runs. A thread-stack overflow then faults into a handler that runs
+ * on the handler stack and turns the motors off, instead of locking the
+ * core up (a fault while stacking onto an exhausted MSP) with the last
+ * duty on the wheels until the watchdog fires. */
+__attribute__((naked)) void Reset_Handler(void)
+{
+    __asm volatile("ldr r0, =_estack\n\t"
+                   "msr psp, r0\n\t"
+                   "movs r0, #2\n\t"
+                   "msr control, r0\n\t"
+                   "isb\n\t"
+                   "b %0\n\t"
+                   ".ltorg" ::"i"(reset_c)
+                   : "r0");
+}
+
+static __attribute__((used)) void reset_c(void)
 {
     /* Our table, wherever we were started from: after dfu-util's :leave
      * (BOOT0 still high) address 0 is the ST boot loader's table, and a
@@ -94,7 +115,7 @@ static void usagefault_handler(void)
 #define D Default_Handler
 #define D8 D, D, D, D, D, D, D, D
 __attribute__((section(".isr_vector"), used)) static const vector_t s_vectors[16 + NUM_IRQ] = {
-    (vector_t)(uintptr_t)&_estack,
+    (vector_t)(uintptr_t)&_ehstack, /* MSP: the handler stack */
     Reset_Handler,
     nmi_handler,
     HardFault_Handler,

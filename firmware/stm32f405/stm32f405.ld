@@ -11,7 +11,8 @@ MEMORY
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
 }
 
-_stack_size = 0x1000; /* 4 KB: the step's worst case from -fstack-usage plus ISR frames */
+_stack_size = 0x1000;  /* 4 KB thread stack (PSP): the step's worst case from -fstack-usage */
+_hstack_size = 0x400;  /* 1 KB handler stack (MSP): interrupt and fault frames */
 
 SECTIONS
 {
@@ -29,14 +30,23 @@ SECTIONS
 
   .ARM.exidx : { *(.ARM.exidx* .gnu.linkonce.armexidx.*) } > FLASH
 
-  /* Stack first, at the bottom of SRAM: an overflow runs into the reserved
-   * hole below 0x2000 0000 and faults (fault handler -> motors off, or a
-   * lock-up that the watchdog resets) instead of corrupting .data/.bss. */
+  /* The thread stack first, at the bottom of SRAM: an overflow runs into
+   * the reserved hole below 0x2000 0000 and faults instead of corrupting
+   * .data/.bss. main runs on it (PSP); exceptions run on their own stack
+   * (MSP) right above it, so the fault handler still has a stack to turn
+   * the motors off with when the thread stack is exhausted. */
   .stack (NOLOAD) : ALIGN(8)
   {
     _sstack = .;
     . = . + _stack_size;
     _estack = .;
+  } > RAM
+
+  .hstack (NOLOAD) : ALIGN(8)
+  {
+    _shstack = .;
+    . = . + _hstack_size;
+    _ehstack = .;
   } > RAM
 
   _sidata = LOADADDR(.data);

@@ -22,6 +22,9 @@ vehicle  same on a simulated vehicle trace (make_vehicle_trace.py: balancing
          and the motors must be off at the end.
 fault    --selftest-fault: motors enabled, then a load from unmapped memory;
          the HardFault handler must turn the motors off and exit with 3.
+         --selftest-stack: the same after a recursion exhausts the thread
+         stack (the handler runs on its own stack; without it the core
+         locks up with the motors on).
 simloop  a closed-loop ride from the project's vehicle + IMU model driving
          fw_app_step on the host (upright-qemu-simtrace) replayed on the
          emulated MCU with --arm: fusion output equal to upright-replay, and
@@ -229,14 +232,17 @@ def cmd_simloop(a):
 
 
 def cmd_fault(a):
-    r = run(["timeout", "30", "qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-monitor", "none",
-             "-serial", "none", "-icount", "shift=0", "-semihosting-config",
-             "enable=on,target=native,arg=upright,arg=--selftest-fault", "-kernel", elf_of(a.emu_build)])
-    msg = (r.stdout + r.stderr).strip()
-    print("status %d, message: %s" % (r.returncode, msg))
-    if r.returncode != 3 or "hard fault: motors off" not in msg:
-        fail("a hard fault with the motors enabled must end motors-off with status 3")
-    print("PASS: hard fault -> motors off, status 3")
+    for test, what in (("--selftest-fault", "a load from unmapped memory"),
+                       ("--selftest-stack", "an exhausted thread stack")):
+        r = run(["timeout", "30", "qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-monitor", "none",
+                 "-serial", "none", "-icount", "shift=0", "-semihosting-config",
+                 "enable=on,target=native,arg=upright,arg=" + test, "-kernel", elf_of(a.emu_build)])
+        msg = (r.stdout + r.stderr).strip()
+        print("%s: status %d, message: %s" % (test, r.returncode, msg[:300]))
+        if r.returncode != 3 or "hard fault: motors off" not in msg:
+            fail("%s with the motors enabled must end in the fault handler, motors off, status 3 "
+                 "(QEMU's 'Lockup' means the handler had no stack)" % what)
+        print("PASS: %s -> hard fault handler, motors off, status 3" % what)
 
 
 def cmd_budget(a):
