@@ -198,7 +198,7 @@ typedef struct fusion {
     float kf_dt;             /* time since the last Kalman time update [s] */
     float kf_rejected_dt;    /* the part of kf_dt covered by rejected samples [s] */
     float acc_dev;           /* max | |a| - g | since the last accelerometer update */
-    float gyr_prev[3];       /* previous accepted raw gyro (RK4) */
+    float gyr_prev[3];       /* previous accepted raw gyro (the 3-point RK4) */
     float acc_lp[3];         /* low-passed specific force, earth frame */
     float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
     float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
