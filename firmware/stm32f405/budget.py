@@ -3,13 +3,16 @@
 size output and GCC's -fcallgraph-info=su call graphs (.ci files).
 
 Prints: flash (whole image: vectors + code + rodata + .data load), static RAM
-(.data + .bss, and with the reserved stack), fusion + control flash (input
-sections of libupright_fusion.a / libupright_control.a placed in flash) and
-the worst-case stack of fw_app_step: its own frame plus the deepest call
-chain; an indirect call (the HAL callbacks) counts as the deepest of every
-function defined in the HAL backend, IMU driver, telemetry, firmware main (a safe
-upper bound). Functions without call-graph info (newlib memcpy/strlen) count
-0 bytes and are listed.
+(.data + .bss, and with the reserved stacks), fusion + control flash (input
+sections of libupright_fusion.a / libupright_control.a placed in flash),
+the worst-case stack of fw_app_step (on the thread stack): its own frame plus
+the deepest call chain; an indirect call (the HAL callbacks) counts as the
+deepest of every function defined in the HAL backend, IMU driver, telemetry,
+firmware main (a safe upper bound), and the worst-case handler stack: every
+exception level that can nest (SysTick < priority-0 interrupts and faults <
+HardFault < NMI), each a 104-byte FPU exception frame plus its deepest
+handler. Functions without call-graph info (newlib memcpy/strlen) count 0
+bytes and are listed.
 
   budget.py --map X.map --elf X.elf --build BUILD_DIR [--size arm-none-eabi-size]
             [--report-only] [--check all|image|core] [--flash-max 49152] [--core-max 8192] [--ram-max 16384]
@@ -98,7 +101,7 @@ def load_callgraph(build):
 def worst_stack(root, frames, edges, files):
     indirect = [t for t, f in files.items()
                 if re.search(r"/(hal/stm32f405|hal/icm20948|firmware/stm32f405|firmware/telemetry)/", f)
-                and "init" not in t and "Reset_Handler" not in t and t != "main"]
+                and "init" not in t and "Reset_Handler" not in t and not t.endswith(":reset_c") and t != "main"]
     unknown, dynamic = set(), set()
 
     def resolve(name):
@@ -207,6 +210,37 @@ def main():
     else:
         print("budget: no call graph for fw_app_step (build without -fcallgraph-info?)")
         ok_img = False
+    if hstack_res:
+        # The handler stack (MSP): every exception level that can nest, each
+        # an exception frame with the FPU context (26 words) plus the deepest
+        # of its handlers: SysTick (priority 4) < the TIM1 break, any other
+        # interrupt and the configurable faults (priority 0) < HardFault < NMI.
+        def title(name):
+            hits = [t for t in frames if t == name or t.endswith(":" + name)]
+            return hits[0] if hits else None
+        levels = [["SysTick_Handler"],
+                  ["TIM1_BRK_TIM9_IRQHandler", "Default_Handler", "memmanage_handler", "busfault_handler",
+                   "usagefault_handler"],
+                  ["HardFault_Handler"], ["nmi_handler"]]
+        need, parts, missing = 0, [], []
+        for level in levels:
+            best, who = 0, None
+            for h in level:
+                t = title(h)
+                if t is None:
+                    missing.append(h)
+                    continue
+                s, _, _, dyn = worst_stack(t, frames, edges, files)
+                ok_img &= not dyn
+                if s >= best:
+                    best, who = s, h
+            need += 104 + best
+            parts.append("%s(104 + %d)" % (who, best))
+        print("budget: worst-case handler stack %d B of %d: %s" % (need, hstack_res, " < ".join(parts)))
+        if missing:
+            print("budget:   no call-graph info for handlers: %s" % ", ".join(missing))
+            ok_img = False
+        ok_img &= need <= hstack_res
     calls, vsqrt = soft_float_calls(a.elf)
     core_soft = sorted({c for cs in calls.values() for c in cs if re.match(r"(fusion|ctl)_", c)})
     print("budget: vsqrt.f32 instructions %d; software double / libm calls: %s"

@@ -36,7 +36,7 @@ corrupt  an intact UPTI file runs (exit 0); the same file with one flipped
          output file.
 budget   the real-board image (firmware/stm32f405/budget.py): "image" =
          flash <= 48 KB, static RAM <= 16 KB, worst-case step stack within the
-         reserved stack; "core" = fusion + control flash <= 8 KB (issue 4).
+         thread stack, nested handlers within the handler stack; "core" = fusion + control flash <= 8 KB (issue 4).
 """
 import argparse
 import os
