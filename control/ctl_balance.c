@@ -180,6 +180,9 @@ static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, 
     c->ml_over_meff = s->body_ml / s->mass_eff;
     c->dj = c->j_over_ml - c->ml_over_meff;
     c->inv_r_meff = 1.0f / (s->wheel_radius * s->mass_eff);
+    c->inv_ml = 1.0f / s->body_ml;
+    c->inv_tpd = 1.0f / s->torque_per_duty;
+    c->slew_step = s->slew_per_s * dt;
     /* Set-point that holds the vehicle against an external acceleration a
      * (slope, steady push), from the steady state of the PD law and the
      * body's balance (tau = kp (p - sp) + kff sp, body_ml g p = tau, tau =
@@ -316,8 +319,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Inner PD on pitch, D from the gyro rate. */
     float tau = s->kp * (in->pitch - sp) + s->kd * pr + s->kff * sp;
-    const float inv_tpd = 1.0f / s->torque_per_duty; /* computed here: less flash than a stored coefficient */
-    const float base_d = 0.5f * tau * inv_tpd; /* duty per wheel */
+    const float base_d = 0.5f * tau * c->inv_tpd; /* duty per wheel */
     const float base = clamp_abs(base_d, s->duty_max);
     if (base != base_d) {
         flags |= CTL_OUT_SATURATED;
@@ -330,7 +332,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     /* Steering: differential, limited to the headroom left by balance. */
     float yaw_err = clamp_abs(in->yaw_rate_cmd, s->yaw_rate_max) - in->yaw_rate;
     float yaw_int_new = c->yaw_int + yaw_err * c->dt;
-    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * inv_tpd;
+    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * c->inv_tpd;
     const float diff_l = clamp_abs(diff, s->duty_max - ctl_absf(base));
     if (diff_l == diff) {
         c->yaw_int = yaw_int_new; /* anti-windup: else the old integral stays */
@@ -341,7 +343,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * output and duty_prev at once: a non-finite result below zeroes both. */
     const float target[2] = {base - diff, base + diff};
     for (unsigned i = 0; i < 2u; i++) {
-        c->duty_prev[i] = out->duty[i] = clamp_abs(slew(target[i], c->duty_prev[i], s->slew_per_s * c->dt, &flags), s->duty_max);
+        c->duty_prev[i] = out->duty[i] = clamp_abs(slew(target[i], c->duty_prev[i], c->slew_step, &flags), s->duty_max);
     }
     const float dl = out->duty[0], dr = out->duty[1];
 
@@ -355,7 +357,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Integrate the model acceleration with the applied torque. */
     float tau_applied = (dl + dr) * s->torque_per_duty;
-    float acc_body = CTL_G * in->pitch - tau_applied * (1.0f / s->body_ml);
+    float acc_body = CTL_G * in->pitch - tau_applied * c->inv_ml;
     float acc = k->body ? acc_body : tau_applied * c->inv_r_meff;
     float acc_old = c->acc_ext, acc_new = acc_old;
     float e = 0.0f; /* speed error towards the reference */
