@@ -17,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../common/tcase.h"
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
 
@@ -79,14 +80,6 @@ void stm32_test_wfi(void)
     }
 }
 
-static int s_fail;
-#define CHECK(c)                                                                                        \
-    do {                                                                                                \
-        if (!(c)) {                                                                                     \
-            printf("FAIL %s:%d: %s\n", __FILE__, __LINE__, #c);                                         \
-            s_fail++;                                                                                   \
-        }                                                                                               \
-    } while (0)
 
 static void reset(int crystal, int pll, int stuck)
 {
@@ -209,8 +202,8 @@ int main(void)
 {
     test_clock();
     test_tick();
-    if (s_fail) {
-        printf("stm32_clock_test: %d check(s) failed\n", s_fail);
+    if (g_fail) {
+        printf("stm32_clock_test: %d check(s) failed\n", g_fail);
         return 1;
     }
     printf("stm32_clock_test: all clock checks passed\n");

@@ -23,6 +23,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../common/tcase.h"
 #include "hal_stm32f405.h"
 #include "icm20948.h"
 #include "icm20948_model.h"
@@ -75,14 +76,6 @@ int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_
     return (*reg & mask) == want;
 }
 
-static int s_fail;
-#define CHECK(c)                                                                                        \
-    do {                                                                                                \
-        if (!(c)) {                                                                                     \
-            printf("FAIL %s:%d: %s\n", __FILE__, __LINE__, #c);                                         \
-            s_fail++;                                                                                   \
-        }                                                                                               \
-    } while (0)
 
 static uint32_t af_of(stm32_gpio_t *g, uint32_t pin)
 {
@@ -559,8 +552,8 @@ int main(void)
     test_i2c();
     test_gpio();
     test_power();
-    if (s_fail) {
-        printf("stm32_regs_test: %d check(s) failed\n", s_fail);
+    if (g_fail) {
+        printf("stm32_regs_test: %d check(s) failed\n", g_fail);
         return 1;
     }
     printf("stm32_regs_test: all register checks passed\n");
