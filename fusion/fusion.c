@@ -195,8 +195,7 @@ static void set_mag_ref(fusion_t *f, const float me[3], float h2, float nm)
  * North) plus the declination, in [-pi, pi]. */
 static float mag_heading(const fusion_t *f, const float me[3])
 {
-    /* atan2 and the declination are both in [-pi, pi]: one turn at most
-     * (the same operations as fusion_wrap_pi) */
+    /* atan2 and the declination are both in [-pi, pi]: one turn at most */
     float h = fusion_atan2f(-me[0], me[1]) + f->s.mag_declination;
     if (h > FUSION_PI) {
         h -= 2.0f * FUSION_PI;

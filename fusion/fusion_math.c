@@ -109,11 +109,3 @@ float fusion_cosf(float x)
     float v = (j == 2) ? sin_poly(r) : cos_poly(r);
     return sign * v;
 }
-
-float fusion_wrap_pi(float a)
-{
-    if (!fusion_isfinitef(a)) return a;
-    while (a > FUSION_PI) a -= 2.0f * FUSION_PI;
-    while (a < -FUSION_PI) a += 2.0f * FUSION_PI;
-    return a;
-}

@@ -54,8 +54,6 @@ float fusion_atan2f(float y, float x);
 float fusion_asinf(float x);
 float fusion_sinf(float x);
 float fusion_cosf(float x);
-/* Wraps an angle into [-pi, pi]. */
-float fusion_wrap_pi(float a);
 /* 1 when x is neither NaN nor infinite (x - x is 0 only for finite x). */
 static inline int fusion_isfinitef(float x)
 {

@@ -49,7 +49,6 @@ int main()
     CHECK_NEAR(fusion_asinf(-1.5f), -M_PI / 2, 1e-6); // clamped
     CHECK(std::isnan(fusion_asinf(NAN)));
     CHECK(!fusion_isfinitef(NAN) && !fusion_isfinitef(INFINITY) && fusion_isfinitef(3.0f));
-    CHECK_NEAR(fusion_wrap_pi(3.5f * (float)M_PI), -0.5 * M_PI, 1e-5);
     CHECK(fusion_sqrtf(2.0f) == std::sqrt(2.0f));
     return check_report("test_math");
 }
