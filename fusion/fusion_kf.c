@@ -115,20 +115,13 @@ static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float i
     return 1;
 }
 
-/* One out-of-line copy on the MCU (flash), inlined into both callers on the
- * host (speed). */
-#if defined(__arm__)
-#define KF_SHARED __attribute__((noinline))
-#else
-#define KF_SHARED inline
-#endif
-
-/* The two scalar updates. no_tilt: the gain on states 0, 1 is forced to 0
+/* The two scalar updates (FUSION_SHARED: one copy on the MCU, inlined into
+ * both callers on the host). no_tilt: the gain on states 0, 1 is forced to 0
  * and P is updated in the Joseph form P' = (I - K h) P (I - K h)' + K r K'
  * for that gain (optimal u/S on states 2..5, u = P h'). Expanded, it is the
  * optimal update P - u u'/S everywhere except the roll/pitch block
  * P[0:2, 0:2], which is left unchanged. */
-static KF_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, int no_tilt)
+static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, int no_tilt)
 {
     float v[6], e;
     if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
