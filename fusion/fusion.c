@@ -140,8 +140,7 @@ static inline void mat_vec(const float R[9], const float v[3], float o[3])
 }
 
 
-/* Counts consecutive bit-identical vectors (compared as integers: -0 and
- * +0 differ, the same NaN bits are equal). */
+/* The bit pattern of a float. */
 static uint32_t bits(const float *x)
 {
     uint32_t u;
@@ -159,6 +158,8 @@ static int within(const float v[3], const float *lim)
     return (bits(&v[0]) & 0x7fffffffu) <= l && (bits(&v[1]) & 0x7fffffffu) <= l && (bits(&v[2]) & 0x7fffffffu) <= l;
 }
 
+/* Counts consecutive bit-identical vectors (compared as integers: -0 and
+ * +0 differ, the same NaN bits are equal). */
 static uint32_t same_count(uint32_t n, float last[3], const float v[3])
 {
     uint32_t d = (bits(&last[0]) ^ bits(&v[0])) | (bits(&last[1]) ^ bits(&v[1])) | (bits(&last[2]) ^ bits(&v[2]));
