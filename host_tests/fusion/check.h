@@ -27,6 +27,19 @@ static long g_checks = 0;
         }                                                                                        \
     } while (0)
 
+// CHECK with a printf-style explanation printed when it fails.
+#define CHECK_MSG(cond, ...)                          \
+    do {                                              \
+        const bool ok_ = (cond);                      \
+        ++g_checks;                                   \
+        if (!ok_) {                                   \
+            ++g_failures;                             \
+            std::fprintf(stderr, "%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond); \
+            std::fprintf(stderr, __VA_ARGS__);        \
+            std::fprintf(stderr, "\n");               \
+        }                                             \
+    } while (0)
+
 static inline int check_report(const char *name)
 {
     std::printf("%s: %ld checks, %d failed\n", name, g_checks, g_failures);

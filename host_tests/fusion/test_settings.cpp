@@ -10,15 +10,6 @@
 
 #include "check.h"
 
-#define CHECK_MSG(cond, ...)                                               \
-    do {                                                                   \
-        CHECK(cond);                                                       \
-        if (!(cond)) {                                                     \
-            std::fprintf(stderr, "  ");                                    \
-            std::fprintf(stderr, __VA_ARGS__);                             \
-            std::fprintf(stderr, "\n");                                    \
-        }                                                                  \
-    } while (0)
 extern "C" {
 #include "fusion.h"
 }
