@@ -1,6 +1,7 @@
 /* fw_app.c — the fixed-rate firmware step. See fw_app.h. */
 #include "fw_app.h"
 #include "fw_params.h"
+#include "fusion_quat.h"
 
 #include <stddef.h>
 
@@ -219,15 +220,213 @@ done:;
     return valid;
 }
 
-static void finish(fw_app_t *app, uint32_t c0)
+/* The step's stages, in the order fw_app_step() runs them (README.md,
+ * "Architecture"). Each reads and writes only what it names; the supervisor
+ * input si collects what the stages observe. */
+
+/* 0. Tick: waits for it and starts the cycle count. A failing tick source
+ * counts as a full deadline miss. Returns the cycle counter at the start. */
+static uint32_t stage_tick(fw_app_t *app, ctl_sup_input_t *si)
+{
+    const hal_clock_t *clk = app->hal->clock;
+    uint32_t missed = 0;
+    if (clk->wait_tick(clk->ctx, &missed) != HAL_OK) {
+        missed = app->cfg.sup.deadline_miss_max;
+    }
+    uint32_t c0 = clk->cycles ? clk->cycles(clk->ctx) : 0u;
+    app->snap.overruns += missed;
+    app->snap.sample_counter++;
+    si->missed_ticks = missed;
+    return c0;
+}
+
+/* 1. IMU: one raw sample, rotated into the vehicle frame (skipped for the
+ * identity mounting: the fusion sees the raw bits). Notes in si whether it
+ * is finite and not clipped (a sensor at full scale is not a measurement). */
+static hal_status_t stage_read_imu(fw_app_t *app, fusion_sample_t *fs, ctl_sup_input_t *si)
+{
+    const hal_imu_t *imu = app->hal->imu;
+    hal_imu_sample_t raw;
+    hal_status_t rs = app->eof ? HAL_E_EOF : imu->read(imu->ctx, &raw);
+    if (rs != HAL_OK) {
+        return rs;
+    }
+    fs->t_us = raw.t_us;
+    fs->mag_valid = (raw.flags & HAL_IMU_MAG_VALID) ? 1u : 0u;
+    if (app->mount_identity) {
+        for (int i = 0; i < 3; i++) {
+            fs->gyr[i] = raw.gyr[i];
+            fs->acc[i] = raw.acc[i];
+            fs->mag[i] = raw.mag[i];
+        }
+    } else {
+        rotate(app->cfg.mount, raw.gyr, fs->gyr);
+        rotate(app->cfg.mount, raw.acc, fs->acc);
+        rotate(app->cfg.mount, raw.mag, fs->mag);
+    }
+    int finite = sample_finite(&raw);
+    int clipped = (raw.flags & (HAL_IMU_GYR_OVERRANGE | HAL_IMU_ACC_OVERRANGE)) != 0u;
+    si->sample_nonfinite = (uint8_t)!finite;
+    si->sample_valid = (uint8_t)(finite && !clipped);
+    return HAL_OK;
+}
+
+/* The estimate the supervisor and the controller get from an accepted
+ * sample: pitch (from the pitch source when one is set), rates, roll, and
+ * the earth-vertical specific force minus g (the lift detector). */
+static void take_estimate(fw_app_t *app, const fusion_sample_t *fs, ctl_sup_input_t *si)
+{
+    fw_snapshot_t *sn = &app->snap;
+    fusion_euler_t e;
+    float w[3];
+    fusion_get_euler(&app->fusion, &e);
+    fusion_get_rate(&app->fusion, w);
+    float p = e.pitch, pr = w[1];
+    if (app->cfg.pitch_source &&
+        app->cfg.pitch_source(app->cfg.pitch_source_ctx, fs, e.pitch, w[1], &p, &pr) != 0) {
+        p = pr = 0.0f;
+        si->estimate_nonfinite = 1;
+    }
+    app->pitch = p;
+    app->pitch_rate = pr;
+    app->roll = e.roll;
+    app->yaw_rate = w[2];
+    sn->t_us = fs->t_us;
+    sn->roll = e.roll;
+    sn->pitch = p;
+    sn->yaw = e.yaw;
+    sn->pitch_rate = pr;
+    sn->yaw_rate = w[2];
+    fusion_get_quat(&app->fusion, sn->q);
+    fusion_get_bias(&app->fusion, sn->bias);
+    float up[3];
+    fusion_quat_rotate(sn->q, fs->acc, up);
+    app->vert_acc = up[2] - FW_G;
+}
+
+/* 2. Fusion (it rejects non-finite and over-range samples itself), then the
+ * estimate; fs is NULL when no sample came this tick. */
+static void stage_fusion(fw_app_t *app, const fusion_sample_t *fs, ctl_sup_input_t *si)
+{
+    fw_snapshot_t *sn = &app->snap;
+    if (fs) {
+        sn->fusion_flags = fusion_step(&app->fusion, fs);
+        si->sample_valid &= (uint8_t)!(sn->fusion_flags & FUSION_FLAG_SAMPLE_REJECTED);
+        if (si->sample_valid) {
+            take_estimate(app, fs, si);
+        }
+    } else {
+        sn->fusion_flags = fusion_flags(&app->fusion);
+    }
+    uint32_t ff = sn->fusion_flags;
+    si->fusion_ready = (uint8_t)!(ff & FUSION_FLAG_INITIALISING);
+    si->fusion_fault = (uint8_t)((ff & (FUSION_FLAG_FAULT | FUSION_FLAG_STUCK)) != 0u);
+    si->pitch = app->pitch;
+    si->roll = app->roll;
+    si->vert_acc = si->sample_valid ? app->vert_acc : 0.0f;
+    si->pitch_rate = app->pitch_rate;
+    si->estimate_nonfinite |= (uint8_t)!(((app->yaw_rate - app->yaw_rate) + (app->pitch - app->pitch)) +
+                                              ((app->pitch_rate - app->pitch_rate) + (app->roll - app->roll)) ==
+                                          0.0f);
+}
+
+/* A fault or stop input line: its level, or require_fault_line when it
+ * cannot be read (a broken line is a fault when the board has to have it). */
+static uint8_t read_line(const fw_app_t *app, hal_gpio_line_t line)
+{
+    const hal_gpio_t *g = app->hal->gpio;
+    int v = 0;
+    if (g->read(g->ctx, line, &v) == HAL_OK) {
+        return (uint8_t)(v != 0);
+    }
+    return app->cfg.require_fault_line;
+}
+
+/* 3a. The supervisor's other inputs: fault lines, supply, saturation. */
+static void read_safety_inputs(const fw_app_t *app, ctl_sup_input_t *si)
+{
+    const hal_power_t *pw = app->hal->power;
+    si->motor_fault = read_line(app, HAL_GPIO_MOTOR_FAULT);
+    si->stop_button = read_line(app, HAL_GPIO_STOP_BUTTON);
+    if (pw && pw->supply_v) {
+        float volts = 0.0f;
+        if (pw->supply_v(pw->ctx, &volts) == HAL_OK) {
+            si->supply_present = 1;
+            si->supply_v = volts;
+        } else if (app->cfg.require_power) {
+            si->supply_present = 1;
+            si->supply_v = -1.0f; /* out of range: counts toward a supply stop */
+        }
+    }
+    si->ctl_saturated = (uint8_t)((app->ctl_flags & CTL_OUT_SATURATED) != 0u);
+}
+
+/* 4. Control: the balance law's duties into co. 0 when the command must
+ * not reach the motors (a non-finite value: the supervisor faults). */
+static int stage_control(fw_app_t *app, int odo_ok, ctl_balance_output_t *co)
+{
+    fw_snapshot_t *sn = &app->snap;
+    if (!app->motors_on) {
+        ctl_balance_reset(&app->ctl);
+    }
+    ctl_balance_input_t ci = {app->pitch, app->pitch_rate, app->yaw_rate, app->lean_cmd,
+                              app->yaw_rate_cmd, {app->odo.wheel_speed[0], app->odo.wheel_speed[1]},
+                              (uint32_t)odo_ok};
+    app->ctl_flags = ctl_balance_step(&app->ctl, &ci, co);
+    sn->pitch_setpoint = co->pitch_setpoint;
+    sn->speed_est = co->speed_est;
+    sn->speed_source = (uint8_t)co->speed_source;
+    /* Last stage: a non-finite command never reaches a motor. */
+    if ((app->ctl_flags & CTL_OUT_NONFINITE) || !ctl_finite(co->duty[0]) || !ctl_finite(co->duty[1])) {
+        ctl_sup_force_fault(&app->sup, CTL_STOP_NONFINITE);
+        return 0;
+    }
+    return 1;
+}
+
+/* Driver enable line and the PWM enable, once on the way into BALANCING. */
+static int motors_enable(fw_app_t *app)
 {
     const hal_board_t *h = app->hal;
+    if (!app->motors_on) {
+        if (h->gpio->write(h->gpio->ctx, HAL_GPIO_MOTOR_ENABLE, 1) != HAL_OK ||
+            h->motor->enable(h->motor->ctx, 1) != HAL_OK) {
+            return 0;
+        }
+        app->motors_on = 1;
+    }
+    return 1;
+}
+
+/* 5. Motors: the duties when allowed, else off. A driver that refuses
+ * either is a motor fault, and the motors go off in this step. */
+static void stage_motors(fw_app_t *app, int allowed, const ctl_balance_output_t *co)
+{
+    const hal_motor_t *m = app->hal->motor;
+    if (allowed && (!motors_enable(app) || m->set(m->ctx, co->duty) != HAL_OK)) {
+        ctl_sup_force_fault(&app->sup, CTL_STOP_MOTOR_FAULT);
+        allowed = 0;
+    }
+    if (allowed) {
+        app->snap.cmd[0] = co->duty[0];
+        app->snap.cmd[1] = co->duty[1];
+    } else {
+        app->ctl_flags = 0;
+        motors_off(app);
+    }
+}
+
+/* 6. Telemetry: the snapshot completed and handed to the hook (a tap: it
+ * cannot change the step). */
+static void stage_telemetry(fw_app_t *app, uint32_t c0)
+{
+    const hal_clock_t *clk = app->hal->clock;
     fw_snapshot_t *sn = &app->snap;
     sn->sup_state = (uint8_t)app->sup.state;
     sn->stop_reason = (uint8_t)app->sup.reason;
     sn->motors_enabled = app->motors_on;
-    if (h->clock->cycles) {
-        uint32_t c = h->clock->cycles(h->clock->ctx) - c0;
+    if (clk->cycles) {
+        uint32_t c = clk->cycles(clk->ctx) - c0;
         sn->step_cycles = c;
         if (c > sn->step_cycles_max) {
             sn->step_cycles_max = c;
@@ -236,7 +435,13 @@ static void finish(fw_app_t *app, uint32_t c0)
     if (app->hook) {
         app->hook(app->hook_ctx, sn);
     }
-    h->watchdog->kick(h->watchdog->ctx);
+}
+
+/* 7. Watchdog. */
+static void stage_watchdog(const fw_app_t *app)
+{
+    const hal_watchdog_t *wd = app->hal->watchdog;
+    wd->kick(wd->ctx);
 }
 
 hal_status_t fw_app_step(fw_app_t *app)
@@ -244,173 +449,29 @@ hal_status_t fw_app_step(fw_app_t *app)
     if (!app || !app->initialised) {
         return HAL_E_PARAM;
     }
-    const hal_board_t *h = app->hal;
-    fw_snapshot_t *sn = &app->snap;
-
-    /* 1. Tick. A failing tick source counts as a full deadline miss. */
-    uint32_t missed = 0;
-    if (h->clock->wait_tick(h->clock->ctx, &missed) != HAL_OK) {
-        missed = app->cfg.sup.deadline_miss_max;
-    }
-    uint32_t c0 = h->clock->cycles ? h->clock->cycles(h->clock->ctx) : 0u;
-    sn->overruns += missed;
-    sn->sample_counter++;
-
     ctl_sup_input_t si = {0};
-    si.missed_ticks = missed;
-
-    /* 2. IMU. */
-    hal_imu_sample_t raw;
-    hal_status_t rs = app->eof ? HAL_E_EOF : h->imu->read(h->imu->ctx, &raw);
+    uint32_t c0 = stage_tick(app, &si);
+    fusion_sample_t fs;
+    hal_status_t rs = stage_read_imu(app, &fs, &si);
     if (rs == HAL_E_EOF) {
+        /* a recorded source has ended: stop for good */
         app->eof = 1;
         ctl_sup_force_stop(&app->sup, CTL_STOP_EOF);
         motors_off(app);
-        finish(app, c0);
-        return HAL_E_EOF;
-    }
-    if (rs == HAL_OK) {
-        /* 3. Mounting rotation (skipped for identity: the fusion sees the raw bits). */
-        fusion_sample_t fs;
-        fs.t_us = raw.t_us;
-        fs.mag_valid = (raw.flags & HAL_IMU_MAG_VALID) ? 1u : 0u;
-        if (app->mount_identity) {
-            for (int i = 0; i < 3; i++) {
-                fs.gyr[i] = raw.gyr[i];
-                fs.acc[i] = raw.acc[i];
-                fs.mag[i] = raw.mag[i];
-            }
-        } else {
-            rotate(app->cfg.mount, raw.gyr, fs.gyr);
-            rotate(app->cfg.mount, raw.acc, fs.acc);
-            rotate(app->cfg.mount, raw.mag, fs.mag);
-        }
-        int finite = sample_finite(&raw);
-        /* 4. Fusion (it rejects non-finite and over-range samples itself). */
-        uint32_t ff = fusion_step(&app->fusion, &fs);
-        sn->fusion_flags = ff;
-        fusion_euler_t e;
-        float w[3];
-        fusion_get_euler(&app->fusion, &e);
-        fusion_get_rate(&app->fusion, w);
-        si.sample_nonfinite = (uint8_t)!finite;
-        /* A sensor at full scale (HAL over-range flags) is not a measurement. */
-        int clipped = (raw.flags & (HAL_IMU_GYR_OVERRANGE | HAL_IMU_ACC_OVERRANGE)) != 0u;
-        si.sample_valid = (uint8_t)(finite && !clipped && !(ff & FUSION_FLAG_SAMPLE_REJECTED));
-        if (si.sample_valid) {
-            float p = e.pitch, pr = w[1];
-            if (app->cfg.pitch_source &&
-                app->cfg.pitch_source(app->cfg.pitch_source_ctx, &fs, e.pitch, w[1], &p, &pr) != 0) {
-                p = pr = 0.0f;
-                si.estimate_nonfinite = 1;
-            }
-            app->pitch = p;
-            app->pitch_rate = pr;
-            app->roll = e.roll;
-            app->yaw_rate = w[2];
-            sn->t_us = raw.t_us;
-            sn->roll = e.roll;
-            sn->pitch = p;
-            sn->yaw = e.yaw;
-            sn->pitch_rate = pr;
-            sn->yaw_rate = w[2];
-            fusion_get_quat(&app->fusion, sn->q);
-            fusion_get_bias(&app->fusion, sn->bias);
-            /* earth-vertical specific force (third row of R(q)) minus g: the lift detector */
-            const float *q = sn->q;
-            float r20 = 2.0f * (q[1] * q[3] - q[0] * q[2]);
-            float r21 = 2.0f * (q[2] * q[3] + q[0] * q[1]);
-            float r22 = 1.0f - 2.0f * (q[1] * q[1] + q[2] * q[2]);
-            app->vert_acc = r20 * fs.acc[0] + r21 * fs.acc[1] + r22 * fs.acc[2] - FW_G;
-        }
     } else {
-        sn->fusion_flags = fusion_flags(&app->fusion);
-    }
-    uint32_t ff = sn->fusion_flags;
-    si.fusion_ready = (uint8_t)!(ff & FUSION_FLAG_INITIALISING);
-    si.fusion_fault = (uint8_t)((ff & (FUSION_FLAG_FAULT | FUSION_FLAG_STUCK)) != 0u);
-    si.pitch = app->pitch;
-    si.roll = app->roll;
-    si.vert_acc = si.sample_valid ? app->vert_acc : 0.0f;
-    si.pitch_rate = app->pitch_rate;
-    si.estimate_nonfinite |= (uint8_t)!(((app->yaw_rate - app->yaw_rate) + (app->pitch - app->pitch)) +
-                                             ((app->pitch_rate - app->pitch_rate) + (app->roll - app->roll)) ==
-                                         0.0f);
-
-    /* 5. Safety inputs. */
-    int v = 0;
-    if (h->gpio->read(h->gpio->ctx, HAL_GPIO_MOTOR_FAULT, &v) == HAL_OK) {
-        si.motor_fault = (uint8_t)(v != 0);
-    } else {
-        si.motor_fault = app->cfg.require_fault_line;
-    }
-    v = 0;
-    if (h->gpio->read(h->gpio->ctx, HAL_GPIO_STOP_BUTTON, &v) == HAL_OK) {
-        si.stop_button = (uint8_t)(v != 0);
-    } else {
-        si.stop_button = app->cfg.require_fault_line;
-    }
-    if (h->power && h->power->supply_v) {
-        float volts = 0.0f;
-        if (h->power->supply_v(h->power->ctx, &volts) == HAL_OK) {
-            si.supply_present = 1;
-            si.supply_v = volts;
-        } else if (app->cfg.require_power) {
-            si.supply_present = 1;
-            si.supply_v = -1.0f; /* out of range: counts toward a supply stop */
+        stage_fusion(app, rs == HAL_OK ? &fs : NULL, &si);
+        read_safety_inputs(app, &si);
+        int odo_ok = read_odometry(app);
+        int allowed = ctl_sup_step(&app->sup, &si); /* a stop takes effect in this step */
+        ctl_balance_output_t co = {0};
+        if (allowed) {
+            allowed = stage_control(app, odo_ok, &co);
         }
+        stage_motors(app, allowed, &co);
     }
-    si.ctl_saturated = (uint8_t)((app->ctl_flags & CTL_OUT_SATURATED) != 0u);
-    int odo_ok = read_odometry(app);
-
-    /* 6. Supervisor: a stop takes effect in this step. */
-    int allowed = ctl_sup_step(&app->sup, &si);
-
-    /* 7. Control and motors. */
-    if (allowed) {
-        if (!app->motors_on) {
-            ctl_balance_reset(&app->ctl);
-        }
-        ctl_balance_input_t ci = {app->pitch, app->pitch_rate, app->yaw_rate, app->lean_cmd,
-                                  app->yaw_rate_cmd, {app->odo.wheel_speed[0], app->odo.wheel_speed[1]},
-                                  (uint32_t)odo_ok};
-        ctl_balance_output_t co;
-        app->ctl_flags = ctl_balance_step(&app->ctl, &ci, &co);
-        sn->pitch_setpoint = co.pitch_setpoint;
-        sn->speed_est = co.speed_est;
-        sn->speed_source = (uint8_t)co.speed_source;
-        /* Last stage: a non-finite command never reaches a motor. */
-        if ((app->ctl_flags & CTL_OUT_NONFINITE) || !ctl_finite(co.duty[0]) || !ctl_finite(co.duty[1])) {
-            ctl_sup_force_fault(&app->sup, CTL_STOP_NONFINITE);
-            allowed = 0;
-        } else {
-            if (!app->motors_on) {
-                if (h->gpio->write(h->gpio->ctx, HAL_GPIO_MOTOR_ENABLE, 1) != HAL_OK ||
-                    h->motor->enable(h->motor->ctx, 1) != HAL_OK) {
-                    ctl_sup_force_fault(&app->sup, CTL_STOP_MOTOR_FAULT);
-                    allowed = 0;
-                } else {
-                    app->motors_on = 1;
-                }
-            }
-            if (allowed && h->motor->set(h->motor->ctx, co.duty) != HAL_OK) {
-                ctl_sup_force_fault(&app->sup, CTL_STOP_MOTOR_FAULT);
-                allowed = 0;
-            }
-            if (allowed) {
-                sn->cmd[0] = co.duty[0];
-                sn->cmd[1] = co.duty[1];
-            }
-        }
-    }
-    if (!allowed) {
-        app->ctl_flags = 0;
-        motors_off(app);
-    }
-
-    /* 8. Telemetry hook, watchdog. */
-    finish(app, c0);
-    return HAL_OK;
+    stage_telemetry(app, c0);
+    stage_watchdog(app);
+    return rs == HAL_E_EOF ? HAL_E_EOF : HAL_OK;
 }
 
 void fw_app_command(fw_app_t *app, fw_command_t cmd)
