@@ -3,7 +3,7 @@
 add_library(upright_hal INTERFACE)
 target_include_directories(upright_hal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
-foreach(d icm20948 ${UPRIGHT_TARGET})
+foreach(d icm20948 hall ${UPRIGHT_TARGET})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()
