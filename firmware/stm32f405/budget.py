@@ -9,8 +9,8 @@ the worst-case stack of fw_app_step (on the thread stack): its own frame plus
 the deepest call chain; an indirect call (the HAL callbacks) counts as the
 deepest of every function defined in the HAL backend, IMU driver, telemetry,
 firmware main (a safe upper bound), and the worst-case handler stack: every
-exception level that can nest (SysTick < priority-0 interrupts and faults <
-HardFault < NMI), each a 104-byte FPU exception frame plus its deepest
+exception level that can nest (SysTick < hall EXTI < priority-0 interrupts
+and faults < HardFault < NMI), each a 104-byte FPU exception frame plus its deepest
 handler. Functions without call-graph info (newlib memcpy/strlen) count 0
 bytes and are listed.
 
@@ -213,12 +213,14 @@ def main():
     if hstack_res:
         # The handler stack (MSP): every exception level that can nest, each
         # an exception frame with the FPU context (26 words) plus the deepest
-        # of its handlers: SysTick (priority 4) < the TIM1 break, any other
-        # interrupt and the configurable faults (priority 0) < HardFault < NMI.
+        # of its handlers: SysTick (priority 4) < the hall EXTI handlers (1) <
+        # the TIM1 break, any other interrupt and the configurable faults
+        # (priority 0) < HardFault < NMI.
         def title(name):
             hits = [t for t in frames if t == name or t.endswith(":" + name)]
             return hits[0] if hits else None
         levels = [["SysTick_Handler"],
+                  ["EXTI9_5_IRQHandler", "EXTI15_10_IRQHandler"],   # hall edges, priority 1
                   ["TIM1_BRK_TIM9_IRQHandler", "Default_Handler", "memmanage_handler", "busfault_handler",
                    "usagefault_handler"],
                   ["HardFault_Handler"], ["nmi_handler"]]

@@ -128,11 +128,18 @@ __attribute__((section(".isr_vector"), used)) static const vector_t s_vectors[16
     D,
     D, /* PendSV */
     SysTick_Handler,
-    /* IRQ 0..23 */
-    D8, D8, D8,
+    /* IRQ 0..22 */
+    D8, D8, D, D, D, D, D, D, D,
+    /* IRQ 23: EXTI lines 5-9 (right wheel hall sensors) */
+    EXTI9_5_IRQHandler,
     /* IRQ 24: TIM1 break / TIM9 */
     TIM1_BRK_TIM9_IRQHandler,
-    /* IRQ 25..81 */
-    D8, D8, D8, D8, D8, D8, D8, D,
+    /* IRQ 25..39 */
+    D8, D, D, D, D, D, D, D,
+    /* IRQ 40: EXTI lines 10-15 (left wheel hall sensors) */
+    EXTI15_10_IRQHandler,
+    /* IRQ 41..81 */
+    D8, D8, D8, D8, D8, D,
 };
-_Static_assert(STM32_IRQ_TIM1_BRK_TIM9 == 24u, "vector table layout");
+_Static_assert(STM32_IRQ_TIM1_BRK_TIM9 == 24u && STM32_IRQ_EXTI9_5 == 23u && STM32_IRQ_EXTI15_10 == 40u,
+               "vector table layout");

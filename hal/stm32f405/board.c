@@ -1,6 +1,7 @@
 /*
  * board.c — bring-up order for the reference board (hal_stm32f405.h):
- * motor outputs off first, then clock, time base, tick, bus, CAN.
+ * motor outputs off first, then clock, time base, tick, supply, hall
+ * sensors, bus, CAN.
  */
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
@@ -9,7 +10,7 @@ hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_
                               stm32_board_info_t *info)
 {
     if (!b || !info) return HAL_E_PARAM;
-    stm32_board_info_t inf = { 0u, 0u, 0u, 0u };
+    stm32_board_info_t inf = { 0u, 0u, 0u, 0u, 0u };
     inf.wdg_reset = (uint8_t)stm32_iwdg_caused_reset();
     /* GPIO first so the gate-driver enable is driven low before anything else */
     hal_status_t st = stm32_gpio_init();
@@ -37,9 +38,12 @@ hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_
     b->watchdog = &stm32_hal_watchdog;
     b->power = 0;
     b->imu = 0;
-    b->odometry = 0;                     /* no hall-capture driver yet: not present */
+    b->odometry = 0;                     /* emulation: no pads, so no hall sensors */
 #if !UPRIGHT_EMU
     if (stm32_power_init() == HAL_OK) b->power = &stm32_hal_power;
+    /* present even when a state is invalid now: the reads then say so
+     * (counted by fw_app, which uses its speed model meanwhile) */
+    if (stm32_hall_init(&inf.hall_ok) == HAL_OK) b->odometry = &stm32_hal_odometry;
 #endif
 #if UPRIGHT_EMU
     /* no I2C or CAN model in QEMU 7.2: their waits would only time out */

@@ -21,11 +21,17 @@
  *     can      bxCAN1 on PB8/PB9, 500 kbit/s, accept-all filter, ABOM
  *     watchdog IWDG (LSI 32 kHz), frozen while the core is halted by a debugger
  *     power    supply voltage on ADC1 channel 0 (PA0, 1:21 divider), non-blocking
+ *     odometry the wheels' hall sensors, left PC10-PC12, right PC6-PC8: EXTI
+ *              both edges timestamped by TIM2 (1 us), direction from the
+ *              sequence, speed and ticks by hal/hall/hall_speed.h
+ *              (STM32_HALL_CPR edges/rev); handlers at priority 1 (above
+ *              SysTick, below the TIM1 break); read() masks interrupts only
+ *              for a copy of the estimator
  *   Emulation build: the IMU source and motor sink are ARM semihosting file
  *   I/O (stm32_sh_*, stm32_emu_*); RCC/PLL set-up, GPIO pads, I2C, CAN and IWDG
  *   are not modelled by QEMU 7.2, so the clock is taken as configured,
- *   inputs read deasserted, CAN and the supply monitor are absent (as in
- *   host replay).
+ *   inputs read deasserted, CAN, the supply monitor and the odometry are
+ *   absent (as in host replay).
  *
  * Units: microseconds, Hz, duty -1..1, volts. Every wait is bounded twice:
  * by DWT cycles (emulation: TIM2 instructions) and by an iteration count,
@@ -45,6 +51,16 @@
 #define STM32_DEADTIME_NS 500u
 #define STM32_CAN_BITRATE 500000u
 #define STM32_I2C_HZ 400000u
+/* Hall sensors: edges per wheel revolution (6 per pole pair: a 15-pole-pair
+ * hub motor), and the wheels whose forward is the reverse sequence (bit 0
+ * left, bit 1 right): wire each motor's halls like its leads, so that a
+ * positive duty runs 1-3-2-6-4-5 (or set the bit). */
+#ifndef STM32_HALL_CPR
+#define STM32_HALL_CPR 90u
+#endif
+#ifndef STM32_HALL_REVERSE
+#define STM32_HALL_REVERSE 0u
+#endif
 
 /* Result of stm32_board_init: which parts came up. */
 typedef struct stm32_board_info {
@@ -52,6 +68,8 @@ typedef struct stm32_board_info {
     uint8_t can_ok;       /* bxCAN left initialisation mode */
     uint8_t i2c_ok;       /* I2C1 configured and the bus idle */
     uint8_t wdg_reset;    /* the last reset came from the IWDG */
+    uint8_t hall_ok;      /* both wheels' hall states valid at start-up (0: a sensor
+                           * missing or broken; odometry reads then say HAL_E_RANGE) */
 } stm32_board_info_t;
 
 /* Clock, GPIO, TIM1 (motors disabled), TIM2, DWT, I2C1, CAN1, IWDG handle;
@@ -125,11 +143,15 @@ hal_status_t stm32_motor_init(void);
 hal_status_t stm32_i2c_init(void);
 hal_status_t stm32_can_init(void);
 hal_status_t stm32_power_init(void);
+/* Hall inputs, EXTI and the estimators; *states_ok = both states valid now. */
+hal_status_t stm32_hall_init(uint8_t *states_ok);
 int stm32_iwdg_caused_reset(void);
 /* mode/pull: STM32_GPIO_MODE_* / STM32_GPIO_PULL_*, af 0..15 (stm32f405_regs.h) */
 void stm32_pin_config(volatile void *port, uint32_t pin, uint32_t mode, uint32_t pull, uint32_t af);
 void SysTick_Handler(void);            /* interrupt handlers (startup.c vector table) */
 void TIM1_BRK_TIM9_IRQHandler(void);
+void EXTI9_5_IRQHandler(void);         /* right wheel hall edges */
+void EXTI15_10_IRQHandler(void);       /* left wheel hall edges */
 extern const hal_clock_t stm32_hal_clock;
 extern const hal_gpio_t stm32_hal_gpio;
 extern const hal_motor_t stm32_hal_motor;
@@ -137,5 +159,6 @@ extern const hal_bus_t stm32_hal_i2c_bus;
 extern const hal_can_t stm32_hal_can;
 extern const hal_watchdog_t stm32_hal_watchdog;
 extern const hal_power_t stm32_hal_power;
+extern const hal_odometry_t stm32_hal_odometry;
 
 #endif

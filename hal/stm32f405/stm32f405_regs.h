@@ -15,6 +15,13 @@
 
 #define STM32_REG volatile uint32_t
 
+/* Multi-bit fields are named by their mask in place (as Zephyr's
+ * FIELD_PREP / FIELD_GET); the shift is the mask's lowest set bit, folded
+ * at compile time. */
+#define STM32_FIELD_LSB(mask) ((mask) & (~(mask) + 1u))
+#define STM32_FIELD_PREP(mask, val) (((uint32_t)(val) * STM32_FIELD_LSB(mask)) & (mask))
+#define STM32_FIELD_GET(mask, reg) (((reg) & (mask)) / STM32_FIELD_LSB(mask))
+
 /* Address of a register block. A host unit test (host_tests/qemu/
  * stm32_regs_test.c) builds the drivers with STM32_REGS_HOST_TEST, which
  * maps every block into RAM so register values can be checked. */
@@ -62,6 +69,7 @@ typedef struct {
 #define STM32_RCC_APB1ENR_PWR (1u << 28)
 #define STM32_RCC_APB1RSTR_I2C1 (1u << 21)
 #define STM32_RCC_APB2ENR_TIM1 (1u << 0)
+#define STM32_RCC_APB2ENR_SYSCFG (1u << 14)
 #define STM32_RCC_CSR_LSION (1u << 0)
 #define STM32_RCC_CSR_LSIRDY (1u << 1)
 #define STM32_RCC_CSR_RMVF (1u << 24)
@@ -98,6 +106,24 @@ typedef struct {
 #define STM32_GPIO_PULL_NONE 0u
 #define STM32_GPIO_PULL_UP 1u
 #define STM32_GPIO_PULL_DOWN 2u
+
+/* ---- SYSCFG (RM0090 9.2), 0x4001 3800: EXTI line -> GPIO port ---- */
+typedef struct {
+    STM32_REG MEMRMP, PMC, EXTICR[4], RES0[2], CMPCR;
+} stm32_syscfg_t;
+#define STM32_SYSCFG ((stm32_syscfg_t *)STM32_ADDR(0x40013800u))
+/* EXTI line n's port field: 4 bits in EXTICR[n / 4] (9.2.3..9.2.6) */
+#define STM32_SYSCFG_EXTICR_LINE(n) (0xFu << (((n) & 3u) * 4u))
+#define STM32_SYSCFG_EXTICR_PA 0u
+#define STM32_SYSCFG_EXTICR_PB 1u
+#define STM32_SYSCFG_EXTICR_PC 2u
+
+/* ---- EXTI (RM0090 12.3), 0x4001 3C00: one bit per line in every register ---- */
+typedef struct {
+    STM32_REG IMR, EMR, RTSR, FTSR, SWIER, PR;   /* PR: rc_w1 (write 1 to clear) */
+} stm32_exti_t;
+#define STM32_EXTI ((stm32_exti_t *)STM32_ADDR(0x40013C00u))
+#define STM32_EXTI_LINE(n) (1u << (n))
 
 /* ---- Timers TIM1 (advanced, RM0090 17.4) and TIM2..5 (18.4) ---- */
 typedef struct {
@@ -248,5 +274,8 @@ typedef struct {
 #define STM32_SCB_CFSR (*(STM32_REG *)STM32_ADDR(0xE000ED28u))
 #define STM32_AIRCR_SYSRESETREQ (0x05FA0000u | (1u << 2))
 #define STM32_IRQ_TIM1_BRK_TIM9 24u
+#define STM32_IRQ_EXTI9_5 23u           /* RM0090 table 61 */
+#define STM32_IRQ_EXTI15_10 40u
+#define STM32_NVIC_PRIO(p) ((uint8_t)((p) << 4))  /* 4 priority bits, in the byte's top half */
 
 #endif
