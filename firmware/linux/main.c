@@ -5,7 +5,8 @@
  * loop (hal/linux: SCHED_FIFO + mlockall when permitted, clock_nanosleep
  * absolute deadlines, or the IMU data-ready GPIO edge), with CAN telemetry
  * and commands (firmware/telemetry) on a SocketCAN interface, the GPIO lines
- * through libgpiod v2, the ICM-20948 on i2c-dev and the motors on sysfs PWM
+ * through libgpiod v2 (and, with --hall, the wheels' hall sensors as
+ * odometry), the ICM-20948 on i2c-dev and the motors on sysfs PWM
  * — or, with --sim, the IMU and motors from the vehicle simulation
  * (fw_linux_sim.h) while GPIO and CAN stay real.
  *
@@ -47,6 +48,9 @@ typedef struct fw_linux_opts {
     int drdy;
     uint8_t drdy_falling;
     uint32_t drdy_timeout_ms;
+    int hall[6];              /* --hall: H1 H2 H3 left, H1 H2 H3 right, or -1 */
+    uint32_t hall_cpr;
+    uint8_t hall_reverse[2], hall_pull_up;
     const char *i2c_dev;
     uint16_t i2c_addr;
     const char *pwm_root;
@@ -70,6 +74,8 @@ static hal_linux_can_t can;
 static hal_can_t can_if;
 static hal_linux_gpio_t gpio;
 static hal_gpio_t gpio_if;
+static hal_linux_hall_t hall;
+static hal_odometry_t hall_if;
 static hal_linux_i2c_t i2c;
 static hal_bus_t i2c_bus;
 static icm20948_t icm;
@@ -138,6 +144,10 @@ static void usage(FILE *f)
         "  --drdy OFFSET          IMU data-ready line: its rising edge paces the loop\n"
         "  --drdy-falling         pace on the falling edge instead\n"
         "  --drdy-timeout-ms MS   no edge for this long is a deadline fault (default 3 periods)\n"
+        "  --hall L1,L2,L3,R1,R2,R3  wheel hall sensor lines (H1..H3 left, right) on --gpio-chip: odometry\n"
+        "  --hall-cpr N           hall edges per wheel revolution (default 90)\n"
+        "  --hall-reverse LIST    left,right: wheels whose forward is the sequence 1-5-4-6-2-3\n"
+        "  --hall-pull-up         bias the hall lines up (open-collector sensors)\n"
         "  --i2c DEV              i2c-dev bus of the ICM-20948 (e.g. /dev/i2c-1)\n"
         "  --i2c-addr A           its address (default 0x68)\n"
         "  --pwm-root DIR         sysfs PWM root (default /sys/class/pwm)\n"
@@ -211,6 +221,8 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
     o->can_base = TLM_BASE_ID_DEFAULT;
     for (int i = 0; i < HAL_GPIO_NUM_LINES; i++) o->lines[i] = HAL_LINUX_GPIO_NONE;
     o->drdy = HAL_LINUX_GPIO_NONE;
+    o->hall[0] = HAL_LINUX_GPIO_NONE;
+    o->hall_cpr = 90;
     o->i2c_addr = 0x68;
     o->pwm_root = HAL_LINUX_PWM_ROOT_DEFAULT;
     for (int i = 0; i < 4; i++) o->pwm_ch[i] = i;
@@ -234,6 +246,7 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
         else if (strcmp(a, "--no-mlock") == 0) { o->mlock = 0; takes = 0; }
         else if (strcmp(a, "--drdy-falling") == 0) { o->drdy_falling = 1; takes = 0; }
         else if (strcmp(a, "--quiet") == 0) { o->quiet = 1; takes = 0; }
+        else if (strcmp(a, "--hall-pull-up") == 0) { o->hall_pull_up = 1; takes = 0; }
         if (!takes) continue;
         if (v == NULL) return bad(a, "", "unknown option, or it needs a value (see --help)");
         i++;
@@ -262,6 +275,19 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
         }
         else if (strcmp(a, "--drdy") == 0) { if (parse_long(v, 0, 511, &n)) return bad(a, v, "0..511"); o->drdy = (int)n; }
         else if (strcmp(a, "--drdy-timeout-ms") == 0) { if (parse_long(v, 1, 10000, &n)) return bad(a, v, "1..10000 ms"); o->drdy_timeout_ms = (uint32_t)n; }
+        else if (strcmp(a, "--hall") == 0) { if (parse_list(v, o->hall, 6, 0)) return bad(a, v, "6 offsets L1,L2,L3,R1,R2,R3 (0..511)"); }
+        else if (strcmp(a, "--hall-cpr") == 0) { if (parse_long(v, 1, HALL_SPEED_CPR_MAX, &n)) return bad(a, v, "1..4096"); o->hall_cpr = (uint32_t)n; }
+        else if (strcmp(a, "--hall-reverse") == 0) {
+            char buf[64];
+            if (strlen(v) >= sizeof buf) return bad(a, v, "too long");
+            strcpy(buf, v);
+            char *save = NULL;
+            for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+                if (strcmp(t, "left") == 0) o->hall_reverse[0] = 1;
+                else if (strcmp(t, "right") == 0) o->hall_reverse[1] = 1;
+                else return bad(a, t, "not one of left, right");
+            }
+        }
         else if (strcmp(a, "--i2c") == 0) o->i2c_dev = v;
         else if (strcmp(a, "--i2c-addr") == 0) { if (parse_long(v, 3, 0x77, &n)) return bad(a, v, "0x03..0x77"); o->i2c_addr = (uint16_t)n; }
         else if (strcmp(a, "--pwm-root") == 0) o->pwm_root = v;
@@ -289,6 +315,18 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
     if (o->time_scale != 1.0f && !o->sim) return bad("--time-scale", "", "only with --sim (a real vehicle runs in real time)");
     if (o->time_scale != 1.0f && o->drdy >= 0) return bad("--time-scale", "", "the data-ready edge sets the pace: not with --drdy");
     if (o->drdy >= 0 && o->gpio_chip == NULL) return bad("--drdy", "", "needs --gpio-chip");
+    if (o->hall[0] >= 0) {
+        if (o->gpio_chip == NULL) return bad("--hall", "", "needs --gpio-chip");
+        if (o->sim) return bad("--hall", "", "not with --sim (the simulated vehicle's wheels are not on the lines)");
+        for (int i = 0; i < 6; i++) {
+            int clash = o->hall[i] == o->drdy;
+            for (int j = 0; j < HAL_GPIO_NUM_LINES; j++) clash |= o->hall[i] == o->lines[j];
+            for (int j = 0; j < i; j++) clash |= o->hall[i] == o->hall[j];
+            if (clash) return bad("--hall", "", "a line given twice (or also in --gpio-lines / --drdy)");
+        }
+    } else if (o->hall_reverse[0] || o->hall_reverse[1] || o->hall_pull_up || o->hall_cpr != 90) {
+        return bad("--hall-cpr/--hall-reverse/--hall-pull-up", "", "only with --hall");
+    }
 #ifndef UPRIGHT_LINUX_SIM
     if (o->sim) return bad("--sim", "", "this build has no simulation model (upright_sim_model)");
 #endif
@@ -405,7 +443,20 @@ static int setup(const fw_linux_opts_t *o)
     board.gpio = &gpio_if;
     board.can = canp;
     board.power = NULL;
-    board.odometry = NULL; /* no wheel sensors on this board (hal/linux has no driver) */
+    board.odometry = NULL; /* no wheel sensors unless --hall: the firmware uses its speed model */
+    if (o->hall[0] >= 0) {
+        hal_linux_hall_config_t hc;
+        hal_linux_hall_config_default(&hc);
+        hc.chip = o->gpio_chip;
+        for (int i = 0; i < 6; i++) hc.offset[i / 3][i % 3] = o->hall[i];
+        hc.reverse[0] = o->hall_reverse[0];
+        hc.reverse[1] = o->hall_reverse[1];
+        hc.pull_up = o->hall_pull_up;
+        hc.counts_per_rev = o->hall_cpr;
+        if (hal_linux_hall_open(&hall, &hc) != HAL_OK) return -1;
+        hal_linux_hall_hal(&hall, &hall_if);
+        board.odometry = &hall_if;
+    }
     if (o->sim) {
 #ifdef UPRIGHT_LINUX_SIM
         if (fw_linux_sim_init(&sim, o->rate_hz, o->seed, &rt_clock) != 0) return -1;
@@ -520,6 +571,7 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     if (setup(&o) != 0) {
         if (o.gpio_chip) hal_linux_gpio_close(&gpio);
+        hal_linux_hall_close(&hall);
         return 1;
     }
     /* The arm request goes in once the tick source works (the first
@@ -595,6 +647,7 @@ int main(int argc, char **argv)
     }
 #endif
     if (o.gpio_chip) hal_linux_gpio_close(&gpio);
+    hal_linux_hall_close(&hall);
     if (o.can_if) hal_linux_can_close(&can);
     return st == HAL_OK || st == HAL_E_EOF ? 0 : 1;
 }

@@ -20,8 +20,10 @@
  *          TIMER_ABSTIME deadlines on CLOCK_MONOTONIC, or the data-ready edge;
  *          overrun counting. A software watchdog (POSIX timer) that forces
  *          the motor outputs off and ends the process when not kicked.
- *   Wheel odometry (hal_odometry.h): no driver yet; hal_board_t.odometry
- *          stays NULL (the firmware then uses its speed model).
+ *   Hall   wheel odometry (hall_gpiod.c, hal_odometry.h): 3 hall lines per
+ *          wheel on libgpiod v2, both edges, kernel CLOCK_MONOTONIC
+ *          timestamps; every read drains the pending events without
+ *          blocking and gives speed and ticks from hal/hall/hall_speed.h.
  *
  * Units: time in microseconds (hal clock, wrapping uint32) and nanoseconds
  * (PWM period, edge timestamps); hal_clock_t.cycles counts nanoseconds of
@@ -38,6 +40,7 @@
 
 #include <stdint.h>
 #include "hal.h"
+#include "hall_speed.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -114,6 +117,61 @@ hal_status_t hal_linux_gpio_read(void *ctx, hal_gpio_line_t line, int *value);
 hal_status_t hal_linux_gpio_wait_edge(hal_linux_gpio_t *g, uint32_t timeout_us, uint32_t *n);
 /* Async-signal-safe: drives the motor enable line deasserted with one ioctl. */
 void hal_linux_gpio_force_enable_off(const hal_linux_gpio_t *g);
+
+/* ---- Wheel odometry: hall sensors on libgpiod v2 edge events ----------
+ * Lines are requested as inputs with edge detection on both edges and the
+ * CLOCK_MONOTONIC event clock (the hal clock's time base: t_us =
+ * timestamp_ns / 1000, as hal_linux_now_us). The state of each wheel
+ * starts from the line values read at open and follows the edge events
+ * (a rising edge sets its bit, a falling edge clears it), each fed to
+ * hall_speed_edge with its kernel timestamp. A gap in the events' sequence
+ * numbers (the kernel's buffer overflowed) re-reads the lines and
+ * re-synchronises (an error: HAL_E_RANGE once). read() never blocks: it
+ * drains what is pending (at most HAL_LINUX_HALL_DRAIN_MAX events; the rest
+ * waits for the next read), then evaluates both wheels at the current time.
+ * Polarity needs no setting (inverting all three lines keeps the forward
+ * sequence); the lines may share a chip with hal_linux_gpio (other offsets). */
+
+#define HAL_LINUX_HALL_EVENT_BUF 64
+#define HAL_LINUX_HALL_DRAIN_MAX 1024
+
+typedef struct hal_linux_hall_config {
+    const char *chip;            /* e.g. "/dev/gpiochip0" */
+    int offset[2][3];            /* per wheel (0 left, 1 right) the lines of H1 H2 H3 (state bits 0..2) */
+    uint8_t reverse[2];          /* 1: that wheel's forward is the sequence 1-5-4-6-2-3 */
+    uint8_t pull_up;             /* 1: bias pull-up (open-collector sensors without external pull-ups) */
+    uint32_t counts_per_rev;     /* edges per wheel revolution, 1..HALL_SPEED_CPR_MAX (default 90) */
+    uint32_t window_us, timeout_us; /* hall_speed_config_t (defaults 20 ms, 250 ms) */
+    uint32_t min_edge_us;        /* glitch threshold, 0 = from counts_per_rev (hall_speed_config_t) */
+    const char *consumer;        /* default "upright-hall" */
+} hal_linux_hall_config_t;
+
+typedef struct hal_linux_hall {
+    struct gpiod_chip *chip;
+    struct gpiod_line_request *req;
+    struct gpiod_edge_event_buffer *events;
+    unsigned int offset[6];      /* wheel w line k at [3 w + k] */
+    hall_speed_t est[2];
+    uint8_t state[2];            /* 3-bit state per wheel, as the events left it */
+    uint32_t seen[2];            /* errors reported per wheel */
+    unsigned long next_seqno;    /* expected sequence number of the next event */
+    uint64_t t_open_ns;          /* events before this are in the state read at open */
+    uint32_t last_read_us;
+    uint8_t read_once;
+    uint32_t n_events;           /* edge events applied */
+    uint32_t lost;               /* events the kernel dropped (sequence gaps) */
+    uint32_t drain_capped;       /* reads that left events pending (drain bound reached) */
+    uint32_t counts_per_rev;
+} hal_linux_hall_t;
+
+void hal_linux_hall_config_default(hal_linux_hall_config_t *cfg);
+/* Requests the six lines (HAL_E_PARAM for bad or repeated offsets and
+ * settings, HAL_E_NODEV for a missing chip or lines in use, HAL_E_IO). */
+hal_status_t hal_linux_hall_open(hal_linux_hall_t *h, const hal_linux_hall_config_t *cfg);
+/* Fills a hal_odometry_t (read, counts_per_rev, ctx = h). */
+void hal_linux_hall_hal(hal_linux_hall_t *h, hal_odometry_t *out);
+hal_status_t hal_linux_hall_read(void *ctx, hal_odometry_sample_t *out);
+void hal_linux_hall_close(hal_linux_hall_t *h);
 
 /* ---- I2C: i2c-dev ---------------------------------------------------- */
 

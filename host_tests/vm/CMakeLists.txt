@@ -78,6 +78,16 @@ endif()
 upright_vm_test(vm_smoke guest-smoke.sh TIMEOUT 40 BINS $<TARGET_FILE:vm_selftest>)
 upright_vm_test(vm_hal_linux guest-hal.sh TIMEOUT 60 BINS $<TARGET_FILE:test_hal_linux>)
 
+# Hall-sensor odometry on gpio-sim lines toggled at known rates.
+add_executable(test_hall_linux test_hall_linux.c)
+target_link_libraries(test_hall_linux PRIVATE upright_hal_linux upright_warnings Threads::Threads m)
+target_link_options(test_hall_linux PRIVATE -static)
+if(TARGET upright-linux)
+  upright_vm_test(vm_hall guest-hall.sh TIMEOUT 60 BINS $<TARGET_FILE:test_hall_linux> $<TARGET_FILE:upright-linux>)
+else()
+  upright_vm_test(vm_hall guest-hall.sh TIMEOUT 60 BINS $<TARGET_FILE:test_hall_linux>)
+endif()
+
 # The sysfs PWM backend on a folder needs no kernel: a plain unit test.
 add_test(NAME hal_linux_pwm_folder COMMAND test_hal_linux pwm ${CMAKE_CURRENT_BINARY_DIR}/pwmroot)
 set_tests_properties(hal_linux_pwm_folder PROPERTIES LABELS unit)

@@ -21,6 +21,16 @@ expect 2 "needs --gpio-chip and --i2c" --duration 1
 expect 2 "4 offsets" --sim --gpio-lines 1,2,3
 expect 2 "ID=VALUE" --sim --param 110
 expect 2 "not one of" --sim --gpio-active-low enable,bogus
+expect 2 "6 offsets" --sim --hall 5,6,7
+expect 2 "6 offsets" --sim --hall 5,6,7,8,9,x
+expect 2 "needs --gpio-chip" --sim --hall 5,6,7,8,9,10
+expect 2 "not with --sim" --sim --gpio-chip /dev/x --hall 5,6,7,8,9,10
+expect 2 "given twice" --gpio-chip /dev/x --i2c /dev/y --gpio-lines 0,1,2,3 --hall 3,6,7,8,9,10
+expect 2 "given twice" --gpio-chip /dev/x --i2c /dev/y --hall 5,6,7,8,9,5
+expect 2 "given twice" --gpio-chip /dev/x --i2c /dev/y --drdy 4 --hall 4,6,7,8,9,10
+expect 2 "1..4096" --gpio-chip /dev/x --i2c /dev/y --hall 5,6,7,8,9,10 --hall-cpr 0
+expect 2 "not one of left, right" --gpio-chip /dev/x --i2c /dev/y --hall 5,6,7,8,9,10 --hall-reverse up
+expect 2 "only with --hall" --sim --hall-cpr 100
 expect 1 "refused" --sim --priority 0 --duration 0.1 --param 110=5
 expect 1 "No such file" --sim --priority 0 --gpio-chip /dev/nosuchchip --gpio-lines 0,1,2,3
 # This shared build host stalls processes for > 50 ms at times: tolerant watchdog and deadline.
