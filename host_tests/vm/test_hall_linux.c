@@ -11,17 +11,19 @@
  *   - bad settings, a missing chip, lines in use are refused;
  *   - left forward at 130 edges/s (9.08 rad/s), right backward at 40
  *     edges/s (2.79 rad/s) at once: ticks exact (+156 / -48), no error,
- *     every reading of the right sign, the median within 5 % of the edge
- *     rate (a scale check: the VM's stalls bias it by up to 2 %), and 98 %
- *     of the readings inside the bracket of speeds that the driving
- *     thread's own edge times allow (its clock read before and after each
+ *     every reading of the right sign, the median of the first reading
+ *     after each edge within 25 % of the edge rate the VM achieved (a
+ *     scale check: after a stall the driving thread catches up with edges
+ *     3 ms apart, which biases it by up to ~10 %), and 98 % of the
+ *     readings inside the bracket of speeds that the driving thread's own
+ *     edge times allow (its clock read before and after each
  *     sysfs write: the kernel stamps the edge in between). The VM's timer
  *     jitter makes single periods differ from the nominal rate by up to
  *     +-30 %; the estimator itself is exact to 1 us / span (host_tests/
- *     hall). A reading whose interval count the write times leave open is
- *     not judged;
+ *     hall). A reading during or up to 0.5 ms after a write, or whose
+ *     interval count the write times leave open, is not judged;
  *   - reversal: the left wheel back 39 edges: ticks 117, speed negative;
- *   - stop: bounded by 2 pi / 90 / age, 0 after the 250 ms timeout;
+ *   - stop: 2 pi / 90 / age once the edge is late, 0 after the 250 ms timeout;
  *   - invalid states 7 and 0: HAL_E_RANGE while they last, then OK, ticks kept;
  *   - a glitch pulse (< min_edge_us): HAL_E_RANGE once, ticks kept;
  *   - 1200 edges with no read overflow the kernel's event buffer: the
@@ -180,18 +182,22 @@ static int cmpf(const void *a, const void *b)
  * kernel stamps each edge between the clock before and after its write, so
  * the speed lies between the values of the shortest and the longest spans
  * (and ages) those windows allow: [*lo, *hi] in magnitude. Returns 0 when
- * the reading cannot be judged: too close to an edge, or the number of
+ * the reading cannot be judged: during or just after an edge's write, or the number of
  * intervals in the 20 ms window differs inside those windows. */
-static int reference(int w, uint32_t t_us, double *lo, double *hi)
+static int reference(int w, uint32_t t_us, double *lo, double *hi, long *n_in)
 {
     const double step = TWO_PI / 90.0, window = 20000.0, timeout = 250000.0;
     long n = 0;
     for (long i = 0; i < D.done[w] && i < MAXE; i++) {
-        const uint32_t a = (uint32_t)(D.t0_ns[w][i] / 1000), b = (uint32_t)(D.t1_ns[w][i] / 1000) + 1u;
+        /* the kernel stamps the edge in its hard IRQ and queues the event
+         * from the IRQ thread: a read up to 0.5 ms after the write may not
+         * see it yet (not judged) */
+        const uint32_t a = (uint32_t)(D.t0_ns[w][i] / 1000), b = (uint32_t)(D.t1_ns[w][i] / 1000) + 500u;
         if ((int32_t)(t_us - a) >= 0 && (int32_t)(b - t_us) >= 0) return 0;
         if ((int32_t)(t_us - b) > 0) n = i + 1;
     }
     *lo = *hi = 0.0;
+    *n_in = n;
     if (n < 2) return 1;
     const double t0l = (double)D.t0_ns[w][n - 1] * 1e-3, t1l = (double)D.t1_ns[w][n - 1] * 1e-3;
     const double now = (double)t_us + 4294967296.0 * floor(t1l / 4294967296.0);
@@ -217,18 +223,25 @@ static int reference(int w, uint32_t t_us, double *lo, double *hi)
     return 1;
 }
 
-static void speed_checks(int w, double expect, const char *what)
+static void speed_checks(int w, double nominal, const char *what)
 {
     static float s[MAXS];
-    int wrong = 0, near = 0, compared = 0;
+    int wrong = 0, near = 0, compared = 0, ns = 0;
     double worst = 0.0, width = 0.0;
+    const double sign = nominal > 0 ? 1.0 : -1.0;
+    long n_prev = -1;
     for (int i = 0; i < nsamp; i++) {
-        s[i] = sp[w][i];
-        wrong += expect > 0 ? s[i] <= 0.0f : s[i] >= 0.0f;
         double lo, hi;
-        if (reference(w, st_us[i], &lo, &hi) && hi > 0.0) {
+        long n_in = -1;
+        const int judged = reference(w, st_us[i], &lo, &hi, &n_in);
+        /* one reading per edge, the first after it: a median not weighted by how long an interval lasted */
+        if (judged && n_in != n_prev && n_in >= 3) s[ns++] = sp[w][i];
+        if (judged) n_prev = n_in;
+        /* the opposite sign never; 0 only where the edges allow it (a stall of 250 ms) */
+        wrong += (double)sp[w][i] * sign < 0.0 || (sp[w][i] == 0.0f && judged && hi > 0.0);
+        if (judged && hi > 0.0) {
             /* outside the bracket by more than float rounding: relative miss */
-            const double m = fabs((double)s[i]);
+            const double m = fabs((double)sp[w][i]);
             const double e = m < lo ? (lo - m) / lo : m > hi ? (m - hi) / hi : 0.0;
             compared++;
             near += e <= 1e-4;
@@ -236,16 +249,24 @@ static void speed_checks(int w, double expect, const char *what)
             width += (hi - lo) / hi;
         }
     }
-    qsort(s, (size_t)nsamp, sizeof s[0], cmpf);
-    const double med = nsamp ? (double)s[nsamp / 2] : 0.0;
-    const double lo = nsamp ? (double)s[nsamp / 20] : 0.0, hi = nsamp ? (double)s[nsamp - 1 - nsamp / 20] : 0.0;
-    printf("     %s: %d readings, median %.4f rad/s (expected %.4f, %+.2f %%), 5..95 %% %.4f..%.4f; "
-           "against the logged edge times: %d of %d inside their bracket (mean width %.2f %%), worst miss %.2f %%\n",
-           what, nsamp, med, expect, (med / expect - 1.0) * 100.0, lo, hi, near, compared,
+    qsort(s, (size_t)ns, sizeof s[0], cmpf);
+    const double med = ns ? (double)s[ns / 2] : 0.0;
+    const double lo = ns ? (double)s[ns / 20] : 0.0, hi = ns ? (double)s[ns - 1 - ns / 20] : 0.0;
+    /* the rate the VM achieved: the schedule slips when the host is loaded */
+    const long n = D.done[w] < MAXE ? D.done[w] : MAXE;
+    const double achieved = n > 1 ? sign * TWO_PI / 90.0 * (double)(n - 1) /
+                                        ((double)(D.t1_ns[w][n - 1] - D.t1_ns[w][0]) * 1e-9) : 0.0;
+    printf("     %s: %d readings; first after each of %d edges: median %.4f rad/s (nominal %.4f, achieved %.4f: "
+           "%+.2f %%), 5..95 %% %.4f..%.4f; against the logged edge times: %d of %d inside their bracket "
+           "(mean width %.2f %%), worst miss %.2f %%\n",
+           what, nsamp, ns, med, nominal, achieved, (med / achieved - 1.0) * 100.0, lo, hi, near, compared,
            compared ? width / compared * 100.0 : 0.0, worst * 100.0);
     CHECK(nsamp > 50 && wrong == 0, "%s: every reading has the right sign (%d wrong)", what, wrong);
-    /* the scale (counts/rev, us): the VM's stalls bias the median of 2 ms readings (-1.8 .. +0.3 % seen) */
-    CHECK(fabs(med - expect) <= 0.05 * fabs(expect), "%s: median within 5 %% of the edge rate", what);
+    /* a coarse scale check (a unit mistake is a factor of 2..1000): after
+     * the VM's stalls the schedule catches up with 3 ms edges, which biases
+     * any median by up to ~10 %; the bracket below is the precise check */
+    CHECK(ns > 20 && fabs(med - achieved) <= 0.25 * fabs(achieved),
+          "%s: median (one reading per edge) within 25 %% of the achieved edge rate", what);
     CHECK(compared > nsamp / 2 && near >= 0.98 * compared,
           "%s: 98 %% of the readings inside the bracket of the logged edge times", what);
 }
@@ -343,8 +364,18 @@ int main(int argc, char **argv)
     /* stop */
     usleep(150000);
     st = read_now(&od, &o);
-    CHECK(st == HAL_OK && o.wheel_speed[0] < 0.0f && (double)o.wheel_speed[0] > -step / 0.15 * 1.05,
-          "stopping: |speed| bounded by 2 pi / 90 / age (%.3f rad/s at ~150 ms)", (double)o.wheel_speed[0]);
+    {
+        /* no edge for longer than the last interval: speed = -2 pi / 90 / age,
+         * the age between the clock before and after the last edge's write */
+        const long n = D.done[0] - 1;
+        const double age_max = (double)(uint32_t)(o.t_us - (uint32_t)(D.t0_ns[0][n] / 1000)),
+                     age_min = (double)(uint32_t)(o.t_us - (uint32_t)(D.t1_ns[0][n] / 1000)) - 1.0;
+        const double v = -(double)o.wheel_speed[0];
+        const int ok = age_min >= 250000.0 ? v == 0.0
+                                           : v >= step / (age_max * 1e-6) * 0.9999 && v <= step / (age_min * 1e-6) * 1.0001;
+        CHECK(st == HAL_OK && ok, "stopping: speed %.4f rad/s = -2 pi / 90 / age (age %.1f..%.1f ms)",
+              (double)o.wheel_speed[0], age_min * 1e-3, age_max * 1e-3);
+    }
     usleep(120000);
     st = read_now(&od, &o);
     CHECK(st == HAL_OK && o.wheel_speed[0] == 0.0f && o.wheel_speed[1] == 0.0f, "stopped: 0 after the 250 ms timeout");
