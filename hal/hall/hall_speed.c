@@ -100,9 +100,8 @@ int hall_speed_edge(hall_speed_t *h, uint32_t t_us, uint32_t state)
     return HALL_SPEED_COUNTED;
 }
 
-void hall_speed_resync(hall_speed_t *h, uint32_t t_us, uint32_t state)
+void hall_speed_resync(hall_speed_t *h, uint32_t state)
 {
-    (void)t_us;
     h->errors++;
     h->n = 0u;
     h->have_change = 0u;

@@ -113,7 +113,7 @@ hal_status_t hall_speed_init(hall_speed_t *h, const hall_speed_config_t *c);
 int hall_speed_edge(hall_speed_t *h, uint32_t t_us, uint32_t state);
 /* Position taken from state without a tick (inputs were lost or re-enabled):
  * counted as an error; the run restarts. */
-void hall_speed_resync(hall_speed_t *h, uint32_t t_us, uint32_t state);
+void hall_speed_resync(hall_speed_t *h, uint32_t state);
 /* Ends the run when no edge came for timeout_us before t_now. */
 void hall_speed_expire(hall_speed_t *h, uint32_t t_now);
 /* Speed at t_now [rad/s] and ticks. HAL_OK; HAL_E_RANGE when errors grew

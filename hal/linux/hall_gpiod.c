@@ -210,7 +210,7 @@ hal_status_t hal_linux_hall_read(void *ctx, hal_odometry_sample_t *out)
         if (read_states(h, s) == 0) {
             for (int w = 0; w < 2; w++) {
                 h->state[w] = s[w];
-                hall_speed_resync(&h->est[w], now, s[w]);
+                hall_speed_resync(&h->est[w], s[w]);
             }
         } else {
             st = HAL_E_IO;

@@ -178,7 +178,7 @@ static hal_status_t hall_read(void *ctx, hal_odometry_sample_t *out)
             STM32_EXTI->IMR |= mask;
             s_masked[w] = 0u;
             s_fast[w] = 0u;
-            hall_speed_resync(&s_hall[w], now, wheel_state(w));
+            hall_speed_resync(&s_hall[w], wheel_state(w));
         }
         hall_speed_expire(&s_hall[w], now);
         copy = s_hall[w];

@@ -302,7 +302,7 @@ static void test_invalid(void)
     CHECK(hall_speed_edge(&H, t + 3000u, st_at(i)) == HALL_SPEED_SAME);
     CHECK_EQ(H.errors, 5u);     /* 7, 7 -> 0, the jump, the three steps, the glitch */
     /* resync (a driver lost events) counts as an error */
-    hall_speed_resync(&H, t + 4000u, st_at(i + 1));
+    hall_speed_resync(&H, st_at(i + 1));
     rd(t + 4001u, &s, &ticks);
     CHECK(s == HAL_E_RANGE && ticks == 17u);
     CHECK(hall_speed_edge(&H, t + 9000u, st_at(i + 2)) == HALL_SPEED_COUNTED);
