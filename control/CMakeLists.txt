@@ -1,5 +1,5 @@
 # control/: balance law and safety supervisor (firmware code).
-add_library(upright_control STATIC ctl_balance.c ctl_supervisor.c)
+add_library(upright_control STATIC ctl_balance.c ctl_supervisor.c ctl_settings.c)
 target_include_directories(upright_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(upright_control PRIVATE upright_warnings)
 if(UPRIGHT_TARGET STREQUAL "stm32f405")

@@ -28,125 +28,47 @@ static CTL_SHARED float clamp_abs(float x, float m)
     return x < 0.0f ? -m : m;
 }
 
-int ctl_settings_load(void *obj, size_t size, const void *src, const uint8_t *t, float dt)
+/* Defaults (ctl_balance.h's list): linearised model of the default sim
+ * vehicle (85 kg body, COM 0.92 m above the axle, r = 0.24 m): pitch'' =
+ * 24.6 pitch - 0.143 tau; kp, kd place the pitch poles at ~10 rad/s, zeta
+ * ~0.8. */
+static const ctl_balance_settings_t k_default = {CTL_BALANCE_SETTINGS(CTL_SETTING_DEFAULT)};
+
+/* The range of every field, from the same list. */
+static const ctl_setting_range_t k_range[] = {CTL_BALANCE_SETTINGS(CTL_SETTING_RANGE)};
+static const uint8_t k_is_u32[] = {CTL_BALANCE_SETTINGS(CTL_SETTING_IS_U32)};
+#define N_RANGE (sizeof k_range / sizeof k_range[0])
+_Static_assert(sizeof(ctl_balance_settings_t) == 4u * N_RANGE, "the settings: the listed 4-byte fields, in order");
+_Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
+
+int ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which)
 {
-    const unsigned char *p = src;
-    if (!obj || !p) {
-        return 0;
+    if (!s || !ctl_settings_in_range(s, k_range, k_is_u32, N_RANGE)) {
+        return CTL_E_SETTINGS;
     }
-    const unsigned n = t[CTL_ST_N];
-    const float *bound = &ctl_settings_bound[t[CTL_ST_BOUND]];
-    for (unsigned i = 0; i <= n; i++, p += 4) {
-        float v;
-        uint32_t u;
-        if (i == n) {
-            p = (const unsigned char *)&dt; /* dt last */
-        }
-        memcpy(&u, p, sizeof u);
-        memcpy(&v, p, sizeof v);
-        if (i == t[CTL_ST_INT]) {
-            v = (float)u;
-        }
-        /* NaN fails both comparisons, +-inf one of them (finite bounds) */
-        unsigned r = t[CTL_ST_RANGE + i];
-        if (!(v >= bound[r & 15u] && v <= bound[r >> 4])) {
-            return 0;
-        }
-    }
-    unsigned char *o = obj;
-    const size_t nb = 4u * n;
-    memmove(o, src, nb); /* src may be the object's own settings */
-    memcpy(o + nb, &dt, sizeof dt);
-    memset(o + nb + sizeof dt, 0, size - nb - sizeof dt);
-    return 1;
+    unsigned k = 0;
+#define HOLDS_(name, holds, why) \
+    if (!(holds)) {              \
+        if (which) *which = k;   \
+        return CTL_E_CONSTRAINT; \
+    }                            \
+    k++;
+    CTL_BALANCE_CONSTRAINTS(HOLDS_)
+#undef HOLDS_
+    (void)k;
+    return CTL_OK;
 }
 
-/* Defaults, in field order: linearised model of the default sim vehicle
- * (85 kg body, COM 0.92 m above the axle, r = 0.24 m): pitch'' = 24.6 pitch
- * - 0.143 tau; kp, kd place the pitch poles at ~10 rad/s, zeta ~0.8. */
-static const ctl_balance_settings_t k_default = {
-    .kp = 900.0f,
-    .kd = 115.0f,
-    .kff = 172.0f,
-    .speed_kp = 0.04f,
-    .speed_ki = 0.004f,
-    .trim_max = 0.12f,
-    .lean_max = 0.2f,
-    .yaw_kp = 20.0f,
-    .yaw_ki = 40.0f,
-    .yaw_rate_max = 2.0f,
-    .torque_per_duty = 60.0f,
-    .duty_max = 0.95f,
-    .slew_per_s = 40.0f,
-    .wheel_radius = 0.24f,
-    .mass_eff = 94.0f,
-    .body_j = 95.9f,
-    .body_ml = 78.0f,
-    .speed_leak_s = 10.0f,
-    .speed_max = 12.0f,
-    .speed_model = CTL_SPEED_FORCE,
-    .blend_s = 3.0f,
-    .slope_gain = 1.8f,
-    .slope_deadband = 0.15f,
-    .wheel_speed_ki = 0.02f,
-    .wheel_blend_s = 0.3f,
-};
-
-/* The range bounds of both modules (see ctl_settings_load), each once. */
-const float ctl_settings_bound[CTL_BD_N] = {
-    [CTL_BD_0001] = 0.001f, [CTL_BD_05] = 0.5f,  [CTL_BD_12] = 1.2f,   [CTL_BD_2] = 2.0f,
-    [CTL_BD_5] = 5.0f,      [CTL_BD_20] = 20.0f, [CTL_BD_1000] = 1000.0f,
-    [CTL_BD_0] = 0.0f,      [CTL_BD_001] = 0.01f, [CTL_BD_005] = 0.05f, [CTL_BD_1] = 1.0f,
-    [CTL_BD_10] = 10.0f,    [CTL_BD_00025] = 0.00025f,
-    [CTL_BD_002] = 0.02f,   [CTL_BD_01] = 0.1f,  [CTL_BD_035] = 0.35f, [CTL_BD_3] = 3.0f,
-    [CTL_BD_6] = 6.0f,      [CTL_BD_100] = 100.0f, [CTL_BD_500] = 500.0f, [CTL_BD_2000] = 2000.0f,
-    [CTL_BD_1E4] = 1e4f,    [CTL_BD_1E6] = 1e6f,
-};
-
-/* The settings table (ctl_settings_load): ranges, one byte per field of
- * ctl_balance_settings_t in order (indices into the last 16 bounds). */
-#define W(x) (CTL_BD_##x - CTL_BD_0)
-enum {
-    B0 = W(0), B001 = W(001), B005 = W(005), B1 = W(1), B10 = W(10), B00025 = W(00025), B002 = W(002), B01 = W(01),
-    B035 = W(035), B3 = W(3), B6 = W(6), B100 = W(100), B500 = W(500), B2000 = W(2000), B1E4 = W(1E4), B1E6 = W(1E6)
-};
-#undef W
-_Static_assert(CTL_BD_N - CTL_BD_0 == 16, "the balance law's window: 16 bounds");
-#define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
-#define K_N (sizeof(ctl_balance_settings_t) / 4u)
-static const uint8_t k_table[] = {
-    K_N, 19u /* speed_model */, CTL_BD_0,
-    R(B0, B1E4),    /* kp */
-    R(B0, B2000),   /* kd */
-    R(B0, B1E4),    /* kff */
-    R(B0, B1),      /* speed_kp */
-    R(B0, B1),      /* speed_ki */
-    R(B0, B035),    /* trim_max */
-    R(B0, B035),    /* lean_max */
-    R(B0, B500),    /* yaw_kp */
-    R(B0, B2000),   /* yaw_ki */
-    R(B0, B6),      /* yaw_rate_max */
-    R(B001, B1E4),  /* torque_per_duty */
-    R(B005, B1),    /* duty_max */
-    R(B001, B1E6),  /* slew_per_s */
-    R(B002, B1),    /* wheel_radius */
-    R(B01, B1E4),   /* mass_eff */
-    R(B001, B1E4),  /* body_j */
-    R(B001, B1E4),  /* body_ml */
-    R(B001, B1E4),  /* speed_leak_s */
-    R(B01, B100),   /* speed_max */
-    R(B0, B3),      /* speed_model (uint32_t) */
-    R(B01, B100),   /* blend_s */
-    R(B0, B100),    /* slope_gain */
-    R(B0, B10),     /* slope_deadband */
-    R(B0, B1),      /* wheel_speed_ki */
-    R(B002, B10),   /* wheel_blend_s */
-    R(B00025, B005), /* dt: 1/4000..1/20 s */
-};
-#undef R
-_Static_assert(sizeof k_table == CTL_ST_RANGE + K_N + 1u, "one entry per settings field");
-_Static_assert(offsetof(ctl_balance_settings_t, speed_model) == 19u * 4u, "int_field is speed_model");
-_Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
+int ctl_balance_gains_stable(const ctl_balance_settings_t *s)
+{
+    /* the model of ctl_balance.h: th'' = a th - b tau */
+    const float ml = s->body_ml, je = s->body_j - ml * ml / s->mass_eff;
+    const float a = ml * CTL_G / je, b = (1.0f + ml / (s->mass_eff * s->wheel_radius)) / je;
+    const float wn2 = b * s->kp - a; /* closed-loop natural frequency squared */
+    const float bkd = b * s->kd;     /* = 2 zeta wn */
+    /* wn >= sqrt(a), and zeta >= ZETA_MIN: (b kd)^2 >= 4 ZETA_MIN^2 wn^2; false for NaN */
+    return je > 0.0f && wn2 >= a && bkd > 0.0f && bkd * bkd >= 4.0f * CTL_STABLE_ZETA_MIN * CTL_STABLE_ZETA_MIN * wn2;
+}
 
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
 {
@@ -169,9 +91,18 @@ __attribute__((noinline)) static void second_order(ctl_speed_est_t *x, float t)
  * copied, the coefficients computed from them. */
 static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, size_t zero)
 {
-    /* zeroes the unused coefficients (and, for init, the state: ctl_balance_reset) */
-    if (!ctl_settings_load(c, zero, src, k_table, dt)) {
+    if (!c) {
         return CTL_E_SETTINGS;
+    }
+    int err = ctl_balance_settings_check(src, NULL);
+    if (err != CTL_OK) {
+        return err;
+    }
+    /* the settings (src may be c's own) and dt; the coefficients zeroed
+     * (and, for init, the state: ctl_balance_reset) */
+    err = ctl_settings_load(c, zero, src, sizeof c->s, dt);
+    if (err != CTL_OK) {
+        return err;
     }
     const ctl_balance_settings_t *s = &c->s;
     float leak = 1.0f - dt / s->speed_leak_s;

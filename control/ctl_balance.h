@@ -89,12 +89,15 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "ctl_settings.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
 #define CTL_OK 0
-#define CTL_E_SETTINGS (-1)
+#define CTL_E_SETTINGS (-1)   /* a setting out of its range, or not finite */
+#define CTL_E_CONSTRAINT (-2) /* the ranges hold, a joint constraint does not */
 
 /* Output flags */
 #define CTL_OUT_SATURATED  (1u << 0) /* the balance torque demand exceeded duty_max */
@@ -103,39 +106,54 @@ extern "C" {
 #define CTL_OUT_SLEW       (1u << 3) /* the slew limit acted on a wheel */
 #define CTL_OUT_MEASURED   (1u << 4) /* the speed came from the wheel sensors (CTL_SPEED_WHEELS) */
 
-typedef struct ctl_balance_settings {
-    float kp;              /* N*m/rad (total axle torque), 0..1e4 */
-    float kd;              /* N*m*s/rad, 0..2e3 */
-    float kff;             /* N*m/rad of set-point, 0..1e4 */
-    float speed_kp;        /* rad per m/s, 0..1 */
-    float speed_ki;        /* rad per m, 0..1 */
-    float trim_max;        /* rad, 0..0.35 */
-    float lean_max;        /* |operator lean| clamp, rad, 0..0.35 */
-    float yaw_kp;          /* N*m per wheel per rad/s, 0..500 */
-    float yaw_ki;          /* N*m per wheel per rad (integral of the yaw-rate error), 0..2000 */
-    float yaw_rate_max;    /* |yaw-rate command| clamp, rad/s, 0..6 */
-    float torque_per_duty; /* N*m per wheel at duty 1, > 0 */
-    float duty_max;        /* 0.05..1 */
-    float slew_per_s;      /* max |d duty/dt| per wheel, 1/s, > 0 */
-    float wheel_radius;    /* m, 0.02..1 */
-    float mass_eff;        /* kg: all mass + wheel inertia / r^2 (FORCE model), > 0 */
-    float body_j;          /* kg*m^2: body (frame + rider) inertia about the axle (BODY model), > 0 */
-    float body_ml;         /* kg*m: body mass x COM height above the axle, > 0 */
-    float speed_leak_s;    /* s, leak time constant of the speed estimate, > 0 */
-    float speed_max;       /* m/s, clamp of the speed estimate, > 0 */
-    uint32_t speed_model;  /* CTL_SPEED_FORCE, _BODY, _BLEND or _FORCE_SLOPE */
-    float blend_s;         /* s, BLEND time constant, 0.1..100 */
-    float slope_gain;      /* 1/s^2, FORCE_SLOPE learning gain, 0..100 */
-    float slope_deadband;  /* m/s, FORCE_SLOPE deadband on the BODY-FORCE speed difference, 0..10 */
-    float wheel_speed_ki;  /* rad per m: integral (position-hold) gain with measured wheel speed, 0..1 */
-    float wheel_blend_s;   /* s, time constant of the wheel-speed observer, 0.02..10 */
-} ctl_balance_settings_t;
-
 #define CTL_SPEED_FORCE 0u
 #define CTL_SPEED_BODY 1u
 #define CTL_SPEED_BLEND 2u
 #define CTL_SPEED_FORCE_SLOPE 3u
 #define CTL_SPEED_WHEELS 4u /* measured (in->wheel_valid): never a speed_model setting, only a speed_source */
+
+/* The settings (ctl_settings.h says what each column means). Ids
+ * 100..199; the classes are the firmware's change policy (fw_params.h):
+ * gains and set-point limits LIVE (kp, kd only inside the stable region
+ * below), output limits, the vehicle model and the estimators DISARMED. */
+#define CTL_BALANCE_SETTINGS(X) \
+    X(kp, F32, "N*m/rad", 900.0f, 0.0f, 1e4f, 100, LIVE, "pitch stiffness (total axle torque)") \
+    X(kd, F32, "N*m*s/rad", 115.0f, 0.0f, 2e3f, 101, LIVE, "pitch-rate damping, on the gyro rate") \
+    X(kff, F32, "N*m/rad", 172.0f, 0.0f, 1e4f, 102, LIVE, "axle torque per rad of set-point (holds a steady lean)") \
+    X(speed_kp, F32, "rad/(m/s)", 0.04f, 0.0f, 1.0f, 103, LIVE, "speed loop: set-point trim per m/s") \
+    X(speed_ki, F32, "rad/m", 0.004f, 0.0f, 1.0f, 104, LIVE, "speed loop: trim per m of integrated speed") \
+    X(trim_max, F32, "rad", 0.12f, 0.0f, 0.35f, 105, LIVE, "|speed-loop trim| limit") \
+    X(lean_max, F32, "rad", 0.2f, 0.0f, 0.35f, 106, LIVE, "|operator lean| clamp") \
+    X(yaw_kp, F32, "N*m/(rad/s)", 20.0f, 0.0f, 500.0f, 107, LIVE, "steering: torque per wheel per rad/s of yaw-rate error") \
+    X(yaw_ki, F32, "N*m/rad", 40.0f, 0.0f, 2000.0f, 120, LIVE, "steering: torque per wheel per rad of integrated error") \
+    X(yaw_rate_max, F32, "rad/s", 2.0f, 0.0f, 6.0f, 108, LIVE, "|yaw-rate command| clamp") \
+    X(torque_per_duty, F32, "N*m", 60.0f, 0.01f, 1e4f, 109, DISARMED, "torque per wheel at duty 1") \
+    X(duty_max, F32, "", 0.95f, 0.05f, 1.0f, 110, DISARMED, "|duty| limit per wheel") \
+    X(slew_per_s, F32, "1/s", 40.0f, 0.01f, 1e6f, 111, DISARMED, "max |d duty/dt| per wheel") \
+    X(wheel_radius, F32, "m", 0.24f, 0.02f, 1.0f, 112, DISARMED, "wheel radius") \
+    X(mass_eff, F32, "kg", 94.0f, 0.1f, 1e4f, 113, DISARMED, "all mass + wheel inertia / r^2 (FORCE model)") \
+    X(body_j, F32, "kg*m^2", 95.9f, 0.01f, 1e4f, 117, DISARMED, "body (frame + rider) inertia about the axle") \
+    X(body_ml, F32, "kg*m", 78.0f, 0.01f, 1e4f, 114, DISARMED, "body mass x COM height above the axle") \
+    X(speed_leak_s, F32, "s", 10.0f, 0.01f, 1e4f, 115, DISARMED, "leak time constant of the speed estimate") \
+    X(speed_max, F32, "m/s", 12.0f, 0.1f, 100.0f, 116, DISARMED, "clamp of the speed estimate") \
+    X(speed_model, U32, "", CTL_SPEED_FORCE, 0.0f, 3.0f, 118, DISARMED, "model speed: 0 FORCE, 1 BODY, 2 BLEND, 3 FORCE_SLOPE") \
+    X(blend_s, F32, "s", 3.0f, 0.1f, 100.0f, 119, DISARMED, "BLEND time constant") \
+    X(slope_gain, F32, "1/s^2", 1.8f, 0.0f, 100.0f, 121, DISARMED, "FORCE_SLOPE learning gain") \
+    X(slope_deadband, F32, "m/s", 0.15f, 0.0f, 10.0f, 122, DISARMED, "FORCE_SLOPE deadband on the BODY-FORCE difference") \
+    X(wheel_speed_ki, F32, "rad/m", 0.02f, 0.0f, 1.0f, 123, LIVE, "position-hold gain with measured wheel speed") \
+    X(wheel_blend_s, F32, "s", 0.3f, 0.02f, 10.0f, 124, DISARMED, "time constant of the wheel-speed observer")
+
+/* Joint constraints, checked by ctl_balance_init/_set after the ranges:
+ * C(name, holds, why). */
+#define CTL_BALANCE_CONSTRAINTS(C) \
+    C(body_inertia, s->body_j > s->body_ml * s->body_ml / s->mass_eff, \
+      "the body's inertia about the axle exceeds body_ml^2 / mass_eff (true of any real vehicle: body_j >= m l^2 " \
+      "and mass_eff >= m); otherwise the pitch model below has no physical meaning")
+
+typedef struct ctl_balance_settings {
+    CTL_BALANCE_SETTINGS(CTL_SETTING_FIELD)
+} ctl_balance_settings_t;
+
 
 typedef struct ctl_balance_input {
     float pitch;        /* rad, + = leaning forward */
@@ -200,11 +218,12 @@ typedef struct ctl_balance {
 
 /* Defaults for an adult on a ~90 kg-class vehicle (see the sim model). */
 void ctl_balance_settings_default(ctl_balance_settings_t *s);
-/* CTL_OK, or CTL_E_SETTINGS for an out-of-range or non-finite setting or dt
- * outside 1/4000..1/20 s. Also resets the state. */
+/* CTL_OK; CTL_E_SETTINGS for a setting out of its range (CTL_BALANCE_SETTINGS)
+ * or not finite, or dt outside 1/4000..1/20 s; CTL_E_CONSTRAINT when a joint
+ * constraint (CTL_BALANCE_CONSTRAINTS) fails. Also resets the state. */
 int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt);
-/* Change settings while running, keeping the state: CTL_OK or CTL_E_SETTINGS
- * (then nothing changes). */
+/* Change settings while running, keeping the state: CTL_OK, or the error
+ * of ctl_balance_init (then nothing changes). */
 int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s);
 /* Zero the integrators and the output memory (call when motors get enabled). */
 void ctl_balance_reset(ctl_balance_t *c);
@@ -239,35 +258,35 @@ static inline int ctl_all_finite5(float a, float b, float c, float d, float e)
     return a * z + b * z + c * z + d * z + e * z == 0.0f;
 }
 
-/* The accepted ranges of a module's settings, a struct of n 4-byte fields
- * (float, or the one uint32_t field, compared as (float)value), as one
- * byte table t: t[CTL_ST_N] = n, t[CTL_ST_INT] = the uint32_t field's
- * index, t[CTL_ST_BOUND] = the index in ctl_settings_bound of the module's
- * first bound; then, in field order, field i's range is [bound[r & 15],
- * bound[r >> 4]] with r = t[CTL_ST_RANGE + i] (at most 16 distinct finite
- * bounds per module, from its first); t[CTL_ST_RANGE + n] is the range of
- * dt (1/4000..1/20 s in both modules).
- * Both modules' bounds are one list, ctl_settings_bound[CTL_BD_N], indexed
- * by the names below: the supervisor's table reaches the first 13 (first
- * bound CTL_BD_0001), the balance law's the last 16 (first bound
- * CTL_BD_0); the bounds both use sit in the overlap. */
-enum { CTL_ST_N, CTL_ST_INT, CTL_ST_BOUND, CTL_ST_RANGE };
-enum {
-    CTL_BD_0001, CTL_BD_05, CTL_BD_12, CTL_BD_2, CTL_BD_5, CTL_BD_20, CTL_BD_1000, /* supervisor only */
-    CTL_BD_0, CTL_BD_001, CTL_BD_005, CTL_BD_1, CTL_BD_10, CTL_BD_00025,           /* both */
-    CTL_BD_002, CTL_BD_01, CTL_BD_035, CTL_BD_3, CTL_BD_6, CTL_BD_100, CTL_BD_500, /* balance law only */
-    CTL_BD_2000, CTL_BD_1E4, CTL_BD_1E6, CTL_BD_N
-};
-extern const float ctl_settings_bound[CTL_BD_N];
+/* The settings' range and joint check of ctl_balance_init: CTL_OK,
+ * CTL_E_SETTINGS or CTL_E_CONSTRAINT (then *which, when not NULL, is the
+ * index of the first failing constraint in CTL_BALANCE_CONSTRAINTS). */
+int ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which);
 
-/* Init of a module object that starts with its settings struct followed by
- * float dt: when src is not NULL, every field of the settings at src and
- * dt are inside their ranges (so also finite) and obj is not NULL,
- * copies the settings (src may be obj's own) and dt into obj, zeroes the
- * rest of its first size bytes (size >= the settings + dt: an init zeroes
- * the whole object, a set only the coefficients before the state) and
- * returns 1; else returns 0 and obj is untouched. */
-int ctl_settings_load(void *obj, size_t size, const void *src, const uint8_t *t, float dt);
+/* The stable region of kp and kd.
+ *
+ * Linear model (small angles, no slip; x the axle's position, th the pitch,
+ * tau the total axle torque on the wheels, its reaction -tau on the body;
+ * M = mass_eff, ml = body_ml, J = body_j, r = wheel_radius):
+ *     M x'' + ml th'' = tau / r                  (the whole vehicle: FORCE model)
+ *     J th'' + ml x'' = ml g th - tau            (the body about the axle: BODY model)
+ * Eliminating x'':
+ *     th'' = a th - b tau,  a = ml g / Je,  b = (1 + ml / (M r)) / Je,  Je = J - ml^2 / M
+ * (the defaults: Je = 31.2 kg*m^2, a = 24.5 1/s^2, b = 0.143 1/(N*m*s^2)).
+ * With the PD law tau = kp th + kd th' (set-point 0) the closed loop is
+ *     th'' + b kd th' + (b kp - a) th = 0,
+ * stable exactly when b kp > a and b kd > 0 (Routh-Hurwitz, second order):
+ * kp > a / b = ml g / (1 + ml / (M r)) = 172 N*m/rad with the defaults.
+ * Marginally stable gains let a rider fall slowly, so the firmware asks for
+ * a margin too: a closed-loop natural frequency wn = sqrt(b kp - a) at
+ * least the open-loop divergence rate sqrt(a) (4.95 rad/s: kp >= 2 a / b =
+ * 343), and a damping ratio b kd / (2 wn) >= CTL_STABLE_ZETA_MIN. The
+ * defaults: wn = 10.2 rad/s, zeta = 0.81.
+ * The module itself runs any gains in range (tests use kp = 0); the
+ * firmware refuses gains outside this region at init and on every change
+ * (fw_params.h). 1 inside, 0 outside (or a non-finite setting). */
+#define CTL_STABLE_ZETA_MIN 0.3f
+int ctl_balance_gains_stable(const ctl_balance_settings_t *s);
 
 #ifdef __cplusplus
 }

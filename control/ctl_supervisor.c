@@ -5,72 +5,40 @@
 #include <stddef.h>
 #include <string.h>
 
-/* Defaults, in field order. */
-static const ctl_sup_settings_t k_default = {
-    .tilt_pitch_limit = 0.35f, /* 20 deg */
-    .tilt_roll_limit = 0.52f, /* 30 deg */
-    .tilt_time_s = 0.1f,
-    .arm_pitch_max = 0.087f, /* 5 deg */
-    .arm_rate_max = 0.2f,
-    .arm_time_s = 0.5f,
-    .stale_time_s = 0.02f,
-    .fusion_time_s = 0.0f, /* a fusion fault stops at once */
-    .deadline_miss_max = 3u,
-    .supply_min_v = 30.0f,
-    .supply_max_v = 60.0f,
-    .supply_time_s = 0.05f,
-    .sat_time_s = 0.5f,
-    .lift_acc_th = 2.0f,
-    .lift_time_s = 0.15f,
-    .lift_lp_s = 0.05f,
+/* Defaults and ranges: ctl_supervisor.h's list. */
+static const ctl_sup_settings_t k_default = {CTL_SUP_SETTINGS(CTL_SETTING_DEFAULT)};
+
+static const ctl_setting_range_t k_range[] = {CTL_SUP_SETTINGS(CTL_SETTING_RANGE)};
+static const uint8_t k_is_u32[] = {CTL_SUP_SETTINGS(CTL_SETTING_IS_U32)};
+#define N_RANGE (sizeof k_range / sizeof k_range[0])
+_Static_assert(sizeof(ctl_sup_settings_t) == 4u * N_RANGE, "the settings: the listed 4-byte fields, in order");
+_Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
+
+/* The field of each persistence limit (CTL_SUP_LIM_*, in that order). */
+static const uint8_t k_lim_field[CTL_SUP_NUM_LIM] = {
+    offsetof(ctl_sup_settings_t, tilt_time_s),   offsetof(ctl_sup_settings_t, arm_time_s),
+    offsetof(ctl_sup_settings_t, stale_time_s),  offsetof(ctl_sup_settings_t, fusion_time_s),
+    offsetof(ctl_sup_settings_t, supply_time_s), offsetof(ctl_sup_settings_t, sat_time_s),
+    offsetof(ctl_sup_settings_t, lift_time_s),
 };
 
-/* The settings table (ctl_settings_load, ctl_balance.h): ranges, one byte
- * per field of ctl_sup_settings_t in order (indices into the first 13 of
- * ctl_settings_bound). */
-#define B0 CTL_BD_0
-#define B0001 CTL_BD_0001
-#define B001 CTL_BD_001
-#define B005 CTL_BD_005
-#define B05 CTL_BD_05
-#define B1 CTL_BD_1
-#define B12 CTL_BD_12
-#define B2 CTL_BD_2
-#define B5 CTL_BD_5
-#define B10 CTL_BD_10
-#define B20 CTL_BD_20
-#define B1000 CTL_BD_1000
-#define B00025 CTL_BD_00025
-_Static_assert(CTL_BD_00025 < 16 && CTL_BD_10 < 16, "the supervisor's window");
-#define R(lo, hi) (uint8_t)((lo) | (hi) << 4)
-#define K_N (sizeof(ctl_sup_settings_t) / 4u)
-static const uint8_t k_table[] = {
-    K_N, 8u /* deadline_miss_max */, CTL_BD_0001,
-    R(B005, B12),   /* tilt_pitch_limit */
-    R(B005, B12),   /* tilt_roll_limit */
-    R(B0, B2),      /* tilt_time_s */
-    R(B0, B05),     /* arm_pitch_max */
-    R(B0, B2),      /* arm_rate_max */
-    R(B0, B5),      /* arm_time_s */
-    R(B0001, B1),   /* stale_time_s */
-    R(B0, B1),      /* fusion_time_s */
-    R(B1, B1000),   /* deadline_miss_max (uint32_t) */
-    R(B0, B1000),   /* supply_min_v */
-    R(B0, B1000),   /* supply_max_v */
-    R(B0, B2),      /* supply_time_s */
-    R(B001, B10),   /* sat_time_s */
-    R(B05, B20),    /* lift_acc_th */
-    R(B001, B2),    /* lift_time_s */
-    R(B0, B1),      /* lift_lp_s */
-    R(B00025, B005), /* dt: 1/4000..1/20 s */
-};
-#undef R
-/* the *_time_s fields, in the order of CTL_SUP_LIM_* */
-#define K_TIMES ((1u << 2) | (1u << 5) | (1u << 6) | (1u << 7) | (1u << 11) | (1u << 12) | (1u << 14))
-_Static_assert(sizeof k_table == CTL_ST_RANGE + K_N + 1u, "one entry per settings field");
-_Static_assert(offsetof(ctl_sup_settings_t, deadline_miss_max) == 8u * 4u, "int_field is deadline_miss_max");
-_Static_assert(offsetof(ctl_sup_settings_t, lift_time_s) == 14u * 4u, "K_TIMES");
-_Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
+int ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which)
+{
+    if (!s || !ctl_settings_in_range(s, k_range, k_is_u32, N_RANGE)) {
+        return -1;
+    }
+    unsigned k = 0;
+#define HOLDS_(name, holds, why) \
+    if (!(holds)) {              \
+        if (which) *which = k;   \
+        return -2;               \
+    }                            \
+    k++;
+    CTL_SUP_CONSTRAINTS(HOLDS_)
+#undef HOLDS_
+    (void)k;
+    return 0;
+}
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
 {
@@ -82,19 +50,20 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s)
  * and dt checked and copied, the step limits computed from them. */
 static int setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, float dt, size_t zero)
 {
-    if (!src || src->supply_max_v <= src->supply_min_v || !ctl_settings_load(sup, zero, src, k_table, dt)) {
+    int err = ctl_sup_settings_check(src, NULL);
+    if (err != 0 || !sup) {
+        return err ? err : -1;
+    }
+    if (ctl_settings_load(sup, zero, src, sizeof sup->s, dt) != CTL_OK) {
         return -1;
     }
     const ctl_sup_settings_t *s = &sup->s;
-    /* steps needed for a condition lasting t seconds (at least 1) */
-    uint32_t *lim = sup->lim;
-    for (unsigned i = 0; i < K_N; i++) {
-        if ((K_TIMES >> i) & 1u) {
-            float t;
-            memcpy(&t, (const unsigned char *)s + 4u * i, sizeof t);
-            uint32_t n = (uint32_t)(t / dt + 0.5f); /* t >= 0: rounded, no overflow */
-            *lim++ = n ? n : 1u;
-        }
+    /* steps needed for a condition lasting t seconds (rounded, at least 1) */
+    for (unsigned i = 0; i < CTL_SUP_NUM_LIM; i++) {
+        float t;
+        memcpy(&t, (const unsigned char *)s + k_lim_field[i], sizeof t);
+        uint32_t n = (uint32_t)(t / dt + 0.5f); /* t >= 0: rounded, no overflow */
+        sup->lim[i] = n ? n : 1u;
     }
     sup->k_lift = dt / (s->lift_lp_s + dt);
     return 0;

@@ -26,6 +26,8 @@
 
 #include <stdint.h>
 
+#include "ctl_settings.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -63,23 +65,50 @@ typedef enum ctl_sup_cmd {
     CTL_SUP_CMD_CLEAR_FAULT = 4
 } ctl_sup_cmd_t;
 
+/* The settings (ctl_settings.h says what each column means). Ids
+ * 200..299, all DISARMED in the firmware (fw_params.h): safety limits,
+ * arming limits and timing never change while the motors may run.
+ *
+ * Tighter than "any value the code can run":
+ *   stale_time_s, fusion_time_s <= 0.05 s. While the IMU is frozen or the
+ *     fusion faulted the motors act on an estimate that no longer follows
+ *     the vehicle: open loop. The upright vehicle diverges as e^(sqrt(a) t)
+ *     (ctl_balance.h: sqrt(a) = 4.95 rad/s with the default vehicle), so a
+ *     disturbance grows by 1.28x in 50 ms, but by 143x in 1 s (issue 11:
+ *     stale_time_s = 1 drove the motors 1.2 s on a frozen IMU). 50 ms also
+ *     keeps the tilt added by a 0.2 rad/s drift at 0.01 rad.
+ *   arm_pitch_max <= 0.2 rad (11 deg), arm_rate_max <= 0.5 rad/s,
+ *     arm_time_s >= 0.1 s: arming means "held upright and still"; 0.5 rad
+ *     arms a vehicle lying at 29 deg, and arm_time_s = 0 arms in one sample
+ *     while it swings through upright. */
+#define CTL_SUP_SETTINGS(X) \
+    X(tilt_pitch_limit, F32, "rad", 0.35f, 0.05f, 1.2f, 200, DISARMED, "|pitch| beyond this for tilt_time_s stops (TILT)") \
+    X(tilt_roll_limit, F32, "rad", 0.52f, 0.05f, 1.2f, 201, DISARMED, "|roll| beyond this for tilt_time_s stops; arming needs less") \
+    X(tilt_time_s, F32, "s", 0.1f, 0.0f, 2.0f, 202, DISARMED, "persistence of a tilt before the stop") \
+    X(arm_pitch_max, F32, "rad", 0.087f, 0.0f, 0.2f, 203, DISARMED, "arming needs |pitch| <= this") \
+    X(arm_rate_max, F32, "rad/s", 0.2f, 0.0f, 0.5f, 204, DISARMED, "arming needs |pitch rate| <= this") \
+    X(arm_time_s, F32, "s", 0.5f, 0.1f, 5.0f, 205, DISARMED, "the arming conditions hold this long") \
+    X(stale_time_s, F32, "s", 0.02f, 0.001f, 0.05f, 206, DISARMED, "no valid IMU sample this long stops (IMU_STALE)") \
+    X(fusion_time_s, F32, "s", 0.0f, 0.0f, 0.05f, 207, DISARMED, "a fusion fault persisting this long stops (0: at once)") \
+    X(deadline_miss_max, U32, "ticks", 3u, 1.0f, 1000.0f, 208, DISARMED, "missed ticks in one wait, or late steps in a row, that stop") \
+    X(supply_min_v, F32, "V", 30.0f, 0.0f, 1000.0f, 209, DISARMED, "supply below this for supply_time_s stops") \
+    X(supply_max_v, F32, "V", 60.0f, 0.0f, 1000.0f, 210, DISARMED, "supply above this for supply_time_s stops") \
+    X(supply_time_s, F32, "s", 0.05f, 0.0f, 2.0f, 211, DISARMED, "persistence of a supply fault") \
+    X(sat_time_s, F32, "s", 0.5f, 0.01f, 10.0f, 212, DISARMED, "balance torque saturated this long stops") \
+    X(lift_acc_th, F32, "m/s^2", 2.0f, 0.5f, 20.0f, 213, DISARMED, "|low-passed vertical acceleration| limit (lift)") \
+    X(lift_time_s, F32, "s", 0.15f, 0.01f, 2.0f, 214, DISARMED, "persistence of a lift before the stop") \
+    X(lift_lp_s, F32, "s", 0.05f, 0.0f, 1.0f, 215, DISARMED, "low-pass time constant of the vertical acceleration")
+
+/* Joint constraints, checked by ctl_sup_init/_set after the ranges:
+ * C(name, holds, why). */
+#define CTL_SUP_CONSTRAINTS(C) \
+    C(supply_window, s->supply_min_v < s->supply_max_v, \
+      "an empty supply window stops on every reading") \
+    C(arm_inside_tilt, s->arm_pitch_max < s->tilt_pitch_limit, \
+      "arming at a pitch the tilt check stops at would start the motors into a stop, or balance beyond the limit")
+
 typedef struct ctl_sup_settings {
-    float tilt_pitch_limit;  /* rad, 0.05..1.2 */
-    float tilt_roll_limit;   /* rad, 0.05..1.2 */
-    float tilt_time_s;       /* s, 0..2 */
-    float arm_pitch_max;     /* rad, 0..0.5 */
-    float arm_rate_max;      /* rad/s, 0..2 */
-    float arm_time_s;        /* s, 0..5 */
-    float stale_time_s;      /* s, 0.001..1 */
-    float fusion_time_s;     /* s, fusion fault persisting this long stops, 0..1 */
-    uint32_t deadline_miss_max; /* missed ticks in one wait, or consecutive late steps, 1..1000 */
-    float supply_min_v;      /* V, 0..1000 */
-    float supply_max_v;      /* V, > supply_min_v */
-    float supply_time_s;     /* s, 0..2 */
-    float sat_time_s;        /* s, 0.01..10 */
-    float lift_acc_th;       /* m/s^2, |low-passed vertical acceleration| limit, 0.5..20 */
-    float lift_time_s;       /* s, 0.01..2 */
-    float lift_lp_s;         /* s, low-pass time constant of the vertical acceleration, 0..1 */
+    CTL_SUP_SETTINGS(CTL_SETTING_FIELD)
 } ctl_sup_settings_t;
 
 /* What the firmware observed this step. */
@@ -129,9 +158,15 @@ typedef struct ctl_supervisor {
 } ctl_supervisor_t;
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s);
-/* 0, or -1 for a bad setting or dt. Starts DISARMED. */
+/* The settings' range and joint check of ctl_sup_init: 0; -1 for a setting
+ * out of its range or not finite; -2 when a joint constraint fails (then
+ * *which, when not NULL, is its index in CTL_SUP_CONSTRAINTS). */
+int ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which);
+/* 0, or -1 for a bad setting or dt, -2 for a failed joint constraint.
+ * Starts DISARMED. */
 int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt);
-/* Change settings while running, keeping state and counters: 0 or -1. */
+/* Change settings while running, keeping state and counters: 0, or the
+ * error of ctl_sup_init (then nothing changes). */
 int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s);
 /* Start latched in FAULT with a reason (e.g. CTL_STOP_WATCHDOG at boot). */
 void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason);

@@ -1,11 +1,12 @@
-/* Unit test of the settings tables of control/ (ctl_settings_load): every
- * field of ctl_balance_settings_t and ctl_sup_settings_t accepts exactly the
- * range its header documents (bounds inclusive, one ulp outside rejected,
- * NaN/inf rejected for floats), the defaults are accepted and are exactly
- * the released values, dt is
- * checked, and a rejected init leaves the object untouched. The expected ranges
- * below are copied from the header comments (the specification), not from
- * the tables under test. */
+/* Unit test of the settings of control/ against their schemas
+ * (CTL_BALANCE_SETTINGS, CTL_SUP_SETTINGS), expanded here a second time:
+ * every field's range check accepts both ends, refuses one ulp beyond each
+ * end (an integer: one beyond), NaN and inf; every field is listed once,
+ * ids are unique and inside the module's block; the defaults are the listed
+ * ones and, bit for bit, the released values; the joint constraints refuse
+ * with CTL_E_CONSTRAINT exactly where they end; the stable region of the
+ * gains is the one derived in ctl_balance.h; dt is checked; a rejected init
+ * or set leaves the object untouched. */
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
@@ -19,32 +20,21 @@ static const float DT = 0.002f;
 typedef struct {
     const char *name;
     size_t off;
-    float lo, hi;
+    float def, lo, hi;
+    unsigned id;
     int is_int;
 } range_t;
 
-#define BF(f, lo, hi) {#f, offsetof(ctl_balance_settings_t, f), lo, hi, 0}
-static const range_t k_bal[] = {
-    BF(kp, 0.0f, 1e4f),          BF(kd, 0.0f, 2e3f),          BF(kff, 0.0f, 1e4f),
-    BF(speed_kp, 0.0f, 1.0f),    BF(speed_ki, 0.0f, 1.0f),    BF(trim_max, 0.0f, 0.35f),
-    BF(lean_max, 0.0f, 0.35f),   BF(yaw_kp, 0.0f, 500.0f),    BF(yaw_ki, 0.0f, 2000.0f),
-    BF(yaw_rate_max, 0.0f, 6.0f), BF(torque_per_duty, 0.01f, 1e4f), BF(duty_max, 0.05f, 1.0f),
-    BF(slew_per_s, 0.01f, 1e6f), BF(wheel_radius, 0.02f, 1.0f), BF(mass_eff, 0.1f, 1e4f),
-    BF(body_j, 0.01f, 1e4f),     BF(body_ml, 0.01f, 1e4f),    BF(speed_leak_s, 0.01f, 1e4f),
-    BF(speed_max, 0.1f, 100.0f), BF(blend_s, 0.1f, 100.0f),   BF(slope_gain, 0.0f, 100.0f),
-    BF(slope_deadband, 0.0f, 10.0f), BF(wheel_speed_ki, 0.0f, 1.0f), BF(wheel_blend_s, 0.02f, 10.0f),
-    {"speed_model", offsetof(ctl_balance_settings_t, speed_model), 0.0f, 3.0f, 1},
-};
-#define SF(f, lo, hi) {#f, offsetof(ctl_sup_settings_t, f), lo, hi, 0}
-static const range_t k_sup[] = {
-    SF(tilt_pitch_limit, 0.05f, 1.2f), SF(tilt_roll_limit, 0.05f, 1.2f), SF(tilt_time_s, 0.0f, 2.0f),
-    SF(arm_pitch_max, 0.0f, 0.5f),     SF(arm_rate_max, 0.0f, 2.0f),     SF(arm_time_s, 0.0f, 5.0f),
-    SF(stale_time_s, 0.001f, 1.0f),    SF(fusion_time_s, 0.0f, 1.0f),    SF(supply_time_s, 0.0f, 2.0f),
-    SF(sat_time_s, 0.01f, 10.0f),      SF(lift_acc_th, 0.5f, 20.0f),     SF(lift_time_s, 0.01f, 2.0f),
-    SF(lift_lp_s, 0.0f, 1.0f),
-    /* supply_min_v, supply_max_v: 0..1000 and max > min, below */
-    {"deadline_miss_max", offsetof(ctl_sup_settings_t, deadline_miss_max), 1.0f, 1000.0f, 1},
-};
+#define IS_INT_F32 0
+#define IS_INT_U32 1
+#define BAL_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    {#name, offsetof(ctl_balance_settings_t, name), (float)(def), lo, hi, id, IS_INT_##kind},
+#define SUP_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    {#name, offsetof(ctl_sup_settings_t, name), (float)(def), lo, hi, id, IS_INT_##kind},
+static const range_t k_bal[] = {CTL_BALANCE_SETTINGS(BAL_)};
+static const range_t k_sup[] = {CTL_SUP_SETTINGS(SUP_)};
+#define N_BAL (sizeof k_bal / sizeof k_bal[0])
+#define N_SUP (sizeof k_sup / sizeof k_sup[0])
 
 static void put(void *s, const range_t *r, float v)
 {
@@ -56,16 +46,16 @@ static void put(void *s, const range_t *r, float v)
     }
 }
 
+/* in range: the check passes the ranges (a joint constraint may still fail
+ * at an end of one range: that is a different verdict, tested below) */
 static int bal_ok(const ctl_balance_settings_t *s)
 {
-    ctl_balance_t c;
-    return ctl_balance_init(&c, s, DT) == CTL_OK;
+    return ctl_balance_settings_check(s, NULL) != CTL_E_SETTINGS;
 }
 
 static int sup_ok(const ctl_sup_settings_t *s)
 {
-    ctl_supervisor_t c;
-    return ctl_sup_init(&c, s, DT) == 0;
+    return ctl_sup_settings_check(s, NULL) != -1;
 }
 
 /* lo and hi accepted, one step outside rejected (floats: one ulp; integers: 1) */
@@ -92,13 +82,35 @@ static int sup_ok(const ctl_sup_settings_t *s)
         }                                                                                      \
     } while (0)
 
+/* the rows of one module: every field once (the list covers the struct),
+ * names and ids unique, ids in [id0, id0 + 99], defaults listed and in range */
+static void check_rows(const range_t *r, size_t n, size_t struct_size, const void *def, unsigned id0)
+{
+    CHECK(n * 4u == struct_size);
+    for (size_t i = 0; i < n; i++) {
+        CHECK_MSG(r[i].id >= id0 && r[i].id <= id0 + 99u, "%s: id %u", r[i].name, r[i].id);
+        CHECK_MSG(r[i].lo <= r[i].def && r[i].def <= r[i].hi, "%s: default outside its range", r[i].name);
+        float v;
+        uint32_t u;
+        memcpy(&v, (const unsigned char *)def + r[i].off, sizeof v);
+        memcpy(&u, (const unsigned char *)def + r[i].off, sizeof u);
+        CHECK_MSG(r[i].is_int ? (float)u == r[i].def : memcmp(&v, &r[i].def, sizeof v) == 0, "%s: default", r[i].name);
+        for (size_t j = i + 1; j < n; j++) {
+            CHECK_MSG(r[i].id != r[j].id && strcmp(r[i].name, r[j].name) != 0 && r[i].off != r[j].off, "%s / %s",
+                      r[i].name, r[j].name);
+        }
+    }
+}
+
+static ctl_balance_t fresh_c;
+
 static void test_balance(void)
 {
     ctl_balance_settings_t d;
     ctl_balance_settings_default(&d);
-    CHECK(bal_ok(&d));
-    CHECK(sizeof k_bal / sizeof k_bal[0] * 4u == sizeof d); /* every field listed */
-    for (unsigned i = 0; i < sizeof k_bal / sizeof k_bal[0]; i++) {
+    CHECK(ctl_balance_settings_check(&d, NULL) == CTL_OK);
+    check_rows(k_bal, N_BAL, sizeof d, &d, 100u);
+    for (unsigned i = 0; i < N_BAL; i++) {
         const range_t *r = &k_bal[i];
         CHECK_RANGE(ctl_balance_settings_t, d, r, bal_ok);
     }
@@ -138,6 +150,17 @@ static void test_balance(void)
         CHECK(memcmp(&c, &fresh, offsetof(ctl_balance_t, vint)) == 0 && c.vint == 1.5f);
         CHECK(ctl_balance_set(&c, &c.s) == CTL_OK && memcmp(&c, &fresh, offsetof(ctl_balance_t, vint)) == 0);
     }
+    /* the joint constraint body_inertia: body_j > body_ml^2 / mass_eff */
+    x = d;
+    x.body_ml = 50.0f;
+    x.mass_eff = 100.0f;
+    x.body_j = nextafterf(25.0f, INFINITY);
+    unsigned which = 99u;
+    CHECK(ctl_balance_settings_check(&x, &which) == CTL_OK);
+    x.body_j = 25.0f;
+    CHECK(ctl_balance_settings_check(&x, &which) == CTL_E_CONSTRAINT && which == 0u);
+    CHECK(ctl_balance_init(&fresh_c, &x, DT) == CTL_E_CONSTRAINT);
+    x = d;
     /* a rejected set changes nothing */
     before = c;
     x.wheel_radius = 0.0f;
@@ -149,28 +172,34 @@ static void test_supervisor(void)
 {
     ctl_sup_settings_t d;
     ctl_sup_settings_default(&d);
-    CHECK(sup_ok(&d));
-    for (unsigned i = 0; i < sizeof k_sup / sizeof k_sup[0]; i++) {
+    CHECK(ctl_sup_settings_check(&d, NULL) == 0);
+    check_rows(k_sup, N_SUP, sizeof d, &d, 200u);
+    for (unsigned i = 0; i < N_SUP; i++) {
         const range_t *r = &k_sup[i];
         CHECK_RANGE(ctl_sup_settings_t, d, r, sup_ok);
     }
-    /* supply range: 0 <= min < max <= 1000 */
+    /* joint constraints: supply_window (min < max), arm_inside_tilt (arm_pitch_max < tilt_pitch_limit) */
     ctl_sup_settings_t x = d;
-    x.supply_min_v = 0.0f;
-    x.supply_max_v = 1000.0f;
-    CHECK(sup_ok(&x));
-    x.supply_min_v = -1e-3f;
-    CHECK(!sup_ok(&x));
-    x.supply_min_v = 0.0f;
-    x.supply_max_v = nextafterf(1000.0f, INFINITY);
-    CHECK(!sup_ok(&x));
-    x.supply_max_v = 1000.0f;
-    x.supply_min_v = NAN;
-    CHECK(!sup_ok(&x));
+    unsigned which = 99u;
     x.supply_min_v = 999.0f;
-    CHECK(sup_ok(&x));
+    x.supply_max_v = 1000.0f;
+    CHECK(ctl_sup_settings_check(&x, NULL) == 0);
     x.supply_min_v = 1000.0f; /* empty */
-    CHECK(!sup_ok(&x));
+    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 0u);
+    x.supply_min_v = 1000.0f;
+    x.supply_max_v = 10.0f;
+    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 0u);
+    x = d;
+    x.tilt_pitch_limit = 0.1f;
+    x.arm_pitch_max = nextafterf(0.1f, 0.0f);
+    CHECK(ctl_sup_settings_check(&x, NULL) == 0);
+    x.arm_pitch_max = 0.1f;
+    which = 99u;
+    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 1u);
+    ctl_supervisor_t j;
+    CHECK(ctl_sup_init(&j, &x, DT) == -2);
+    x.arm_pitch_max = NAN; /* a range error before any constraint */
+    CHECK(ctl_sup_settings_check(&x, NULL) == -1);
     /* dt */
     ctl_supervisor_t c;
     CHECK(ctl_sup_init(&c, &d, 1.0f / 4000.0f) == 0 && ctl_sup_init(&c, &d, 1.0f / 20.0f) == 0);
@@ -196,6 +225,43 @@ static void test_supervisor(void)
     x.supply_max_v = x.supply_min_v;
     CHECK(ctl_sup_set(&c, &x) != 0 && memcmp(&c, &before, sizeof c) == 0);
     CHECK(ctl_sup_set(&c, NULL) != 0 && ctl_sup_set(NULL, &d) != 0);
+}
+
+/* The stable region of ctl_balance.h: th'' = a th - b tau with a, b from
+ * the settings, computed here in double from the header's formulas; the
+ * region ends at wn^2 = b kp - a >= a and zeta = b kd / (2 wn) >= 0.3.
+ * The defaults' model is the header's (a = 24.5, b = 0.143: kp > 172 for
+ * bare stability) and they are inside. */
+static void test_stable_region(void)
+{
+    ctl_balance_settings_t d;
+    ctl_balance_settings_default(&d);
+    const double ml = d.body_ml, M = d.mass_eff, J = d.body_j, r = d.wheel_radius;
+    const double je = J - ml * ml / M, a = ml * 9.80665 / je, b = (1.0 + ml / (M * r)) / je;
+    CHECK_MSG(fabs(a - 24.5) < 0.1 && fabs(b - 0.143) < 0.001, "a %g b %g", a, b);
+    CHECK_MSG(fabs(a / b - 172.0) < 1.0, "bare stability needs kp > %g", a / b);
+    CHECK(ctl_balance_gains_stable(&d));
+    ctl_balance_settings_t x = d;
+    const double kp_min = 2.0 * a / b; /* wn^2 >= a */
+    x.kp = (float)(kp_min * 1.001);
+    CHECK(ctl_balance_gains_stable(&x));
+    x.kp = (float)(kp_min * 0.999);
+    CHECK(!ctl_balance_gains_stable(&x));
+    x.kp = 172.5f; /* stable, no margin */
+    CHECK(!ctl_balance_gains_stable(&x));
+    x.kp = 0.0f; /* issue 11: accepted live before */
+    CHECK(!ctl_balance_gains_stable(&x));
+    x = d;
+    const double wn = sqrt(b * d.kp - a), kd_min = 2.0 * 0.3 * wn / b;
+    x.kd = (float)(kd_min * 1.001);
+    CHECK(ctl_balance_gains_stable(&x));
+    x.kd = (float)(kd_min * 0.999);
+    CHECK(!ctl_balance_gains_stable(&x));
+    x.kd = 0.0f;
+    CHECK(!ctl_balance_gains_stable(&x));
+    x = d;
+    x.kp = NAN;
+    CHECK(!ctl_balance_gains_stable(&x));
 }
 
 /* The defaults, bit for bit the float literals of the released values
@@ -231,5 +297,6 @@ int main(void)
     test_defaults();
     test_balance();
     test_supervisor();
+    test_stable_region();
     CHECK_DONE();
 }
