@@ -10,39 +10,28 @@
 #include "fusion_math.h"
 #include "fusion_quat.h"
 
-/* The defaults (fusion.h's list, and use_mag 1, gyr_hold 1, kf_decimation
- * 4), and the float settings' ranges (fusion.h's list) as one byte each: the index of the lower bound in k_lo (low nibble)
- * and of the upper bound in k_hi (high nibble). The two bound lists hold the
- * distinct bounds of fusion.h's list; a bound not in them maps to the NaN
- * after the last entry, so the check then refuses every value of that
- * setting (host_tests/fusion/test_settings fails at once). */
-#define LO_BOUNDS(B, v) \
-    B(v, 0, 0.0f) B(v, 1, 20.0f) B(v, 2, -2.0f) B(v, 3, 1e-3f) B(v, 4, 1e-4f) B(v, 5, -FUSION_PI_F) \
-    B(v, 6, 1e-6f) B(v, 7, 0.1f) B(v, 8, 1.0f) B(v, 9, 1.5f)
-#define HI_BOUNDS(B, v) \
-    B(v, 0, 1.0f) B(v, 1, 2.0f) B(v, 2, 10.0f) B(v, 3, 100.0f) B(v, 4, 4000.0f) B(v, 5, 1e7f) \
-    B(v, 6, 1e4f) B(v, 7, 200.0f) B(v, 8, 0.5f) B(v, 9, FUSION_PI_F) B(v, 10, 60.0f) B(v, 11, 600.0f) \
-    B(v, 12, 1000.0f) B(v, 13, 1e6f)
-#define N_LO 10
-#define N_HI 14
-#define BOUND_(v, i, b) [i] = b,
-#define MATCH_(v, i, b) (v) == (b) ? (i):
-static const float k_lo[N_LO + 1] = {LO_BOUNDS(BOUND_, ~)[N_LO] = __builtin_nanf("")};
-static const float k_hi[N_HI + 1] = {HI_BOUNDS(BOUND_, ~)[N_HI] = __builtin_nanf("")};
-#define DEF_(name, def, lo, hi) .name = def,
-#define DEF3_(name, def, lo, hi) .name = {def, def, def},
-#define COUNT_(name, def, lo, hi) +1
-#define COUNT3_(name, def, lo, hi) +3
-#define RANGE_(name, def, lo, hi) (uint8_t)((LO_BOUNDS(MATCH_, lo) N_LO) | (HI_BOUNDS(MATCH_, hi) N_HI) << 4),
-#define RANGE3_(name, def, lo, hi) RANGE_(name, def, lo, hi) RANGE_(name, def, lo, hi) RANGE_(name, def, lo, hi)
-static const fusion_settings_t k_default = {
-    FUSION_SETTINGS_FLOATS(DEF_, DEF3_).use_mag = 1, .gyr_hold = 1, .kf_decimation = 4};
-static const uint8_t k_range[] = {FUSION_SETTINGS_FLOATS(RANGE_, RANGE3_)};
-#define N_FLOATS (0 FUSION_SETTINGS_FLOATS(COUNT_, COUNT3_))
-_Static_assert(sizeof k_range == N_FLOATS, "one range per float setting");
-_Static_assert(offsetof(fusion_settings_t, use_mag) == N_FLOATS * sizeof(float),
-               "fusion_settings_t: the float settings come first, without padding");
-_Static_assert(N_LO < 16 && N_HI < 16, "a bound index fits a nibble");
+/* The defaults and the ranges: fusion.h's list (and rate_hz, 500 Hz,
+ * 20..4000). A range row covers one field (n = 3 for a per-axis one). */
+#define DEF_F32(def) def
+#define DEF_V3(def) {def, def, def}
+#define DEF_U8(def) def
+#define DEF_(name, kind, unit, def, lo, hi, id, cls, desc) .name = DEF_##kind(def),
+static const fusion_settings_t k_default = {.rate_hz = 500.0f, FUSION_SETTINGS(DEF_)};
+
+typedef struct setting_range {
+    uint16_t offset; /* in fusion_settings_t */
+    uint8_t n;       /* elements: 1, or 3 (V3) */
+    uint8_t is_u8;   /* 1: uint8_t, 0: float */
+    float lo, hi;
+} setting_range_t;
+#define SHAPE_F32 1u, 0u /* n, is_u8 */
+#define SHAPE_V3 3u, 0u
+#define SHAPE_U8 1u, 1u
+#define RANGE_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    {(uint16_t)offsetof(fusion_settings_t, name), SHAPE_##kind, lo, hi},
+static const setting_range_t k_range[] = {
+    {(uint16_t)offsetof(fusion_settings_t, rate_hz), 1u, 0u, 20.0f, 4000.0f},
+    FUSION_SETTINGS(RANGE_)};
 
 void fusion_settings_default(fusion_settings_t *s)
 {
@@ -51,16 +40,26 @@ void fusion_settings_default(fusion_settings_t *s)
 
 int fusion_settings_check(const fusion_settings_t *s)
 {
-    if (!s || s->use_mag > 1u || s->gyr_hold > 1u || (!FUSION_RK4_3POINT && !s->gyr_hold) || s->kf_decimation < 1u ||
-        s->kf_decimation > 16u) {
+    if (!s) {
         return FUSION_E_SETTINGS;
     }
-    for (size_t k = 0; k < N_FLOATS; k++) {
-        float v;
-        memcpy(&v, (const unsigned char *)s + k * sizeof(float), sizeof v);
-        unsigned r = k_range[k];
-        if (!(v >= k_lo[r & 15u] && v <= k_hi[r >> 4])) return FUSION_E_SETTINGS; /* NaN fails */
+    const unsigned char *base = (const unsigned char *)s;
+    for (size_t k = 0; k < sizeof k_range / sizeof k_range[0]; k++) {
+        const setting_range_t *r = &k_range[k];
+        for (unsigned i = 0; i < r->n; i++) {
+            float v;
+            if (r->is_u8) {
+                v = (float)base[r->offset];
+            } else {
+                memcpy(&v, base + r->offset + i * sizeof(float), sizeof v);
+            }
+            if (!(v >= r->lo && v <= r->hi)) return FUSION_E_SETTINGS; /* NaN fails */
+        }
     }
+#define HOLDS_(name, holds, why) \
+    if (!(holds)) return FUSION_E_CONSTRAINT;
+    FUSION_CONSTRAINTS(HOLDS_)
+#undef HOLDS_
     return FUSION_OK;
 }
 
@@ -82,7 +81,8 @@ __attribute__((noinline)) static uint32_t samples(float t_s, float rate_hz)
 
 int fusion_init(fusion_t *f, const fusion_settings_t *s)
 {
-    if (!f || fusion_settings_check(s) != FUSION_OK) return FUSION_E_SETTINGS;
+    int err = fusion_settings_check(s);
+    if (!f || err != FUSION_OK) return f ? err : FUSION_E_SETTINGS;
 
     memset(f, 0, sizeof *f);
     f->s = *s;

@@ -69,9 +69,10 @@ extern "C" {
 #define FUSION_FLAG_GAP            (1u << 6) /* timestamp gap or missing samples before this one */
 #define FUSION_FLAG_STUCK          (1u << 7) /* a sensor repeats bit-identical values for too long */
 
-/* Error codes of fusion_init(). */
-#define FUSION_OK          0
-#define FUSION_E_SETTINGS (-1)
+/* Error codes of fusion_settings_check() and fusion_init(). */
+#define FUSION_OK            0
+#define FUSION_E_SETTINGS   (-1) /* a setting out of its range, or not finite (or a NULL pointer) */
+#define FUSION_E_CONSTRAINT (-2) /* the ranges hold, a joint constraint (FUSION_CONSTRAINTS) does not */
 
 typedef struct fusion_sample {
     uint32_t t_us;     /* sample time, microseconds, wraps (only differences are used) */
@@ -81,14 +82,25 @@ typedef struct fusion_sample {
     uint8_t mag_valid; /* 1 when mag[] holds a measurement */
 } fusion_sample_t;
 
-/* The float settings, in struct order, with their default and accepted
- * range [lo, hi] (NaN is never accepted): X(name, default, lo, hi) is one
- * float, X3 an array of three (per axis, each element checked). This one
- * list declares the fields, fills fusion_settings_default and drives
- * fusion_settings_check. The defaults are one parameter set, tuned on the
- * BROAD DEV trials (README.md, "Fusion accuracy") and kept physically
- * plausible: rest means < 3.4 deg/s and < 0.6 m/s^2 of deviation from the
- * 0.5 s low-pass.
+/* The settings, one line each, in struct order:
+ *
+ *   X(name, kind, unit, default, lo, hi, id, class, "description")
+ *
+ *   kind   F32 (float), V3 (float[3], per axis: each element has the
+ *          default and the range; ids id, id+1, id+2 for _x, _y, _z) or
+ *          U8 (uint8_t, whole numbers)
+ *   lo, hi the accepted range, ends included; NaN and inf never pass
+ *   id     the parameter id of the firmware's table (fw_params.h, ids
+ *          300..399 "fusion."): stable, used by CAN and stored parameters
+ *   class  the firmware's change policy (fw_params.h): DISARMED for all,
+ *          since a change re-initialises the filter
+ *
+ * This one list declares the fields, fills fusion_settings_default, drives
+ * fusion_settings_check and the firmware's parameter table and README
+ * reference. The defaults are one parameter set, tuned on the BROAD DEV
+ * trials (README.md, "Fusion accuracy") and kept physically plausible:
+ * rest means < 3.4 deg/s and < 0.6 m/s^2 of deviation from the 0.5 s
+ * low-pass.
  *
  *   gyr_noise     process noise of the attitude.
  *   drift_*       the drift model, eqs. 17-18: C1, C2 and the time constant
@@ -113,35 +125,47 @@ typedef struct fusion_sample {
  *   *_range       |component| above this => over-range sample.
  *   stuck_time_s  bit-identical samples this long => stuck sensor (the
  *                 magnetometer: 20x as long).
- *   max_gap_periods  a gap longer than this many periods re-initialises. */
-#define FUSION_SETTINGS_FLOATS(X, X3)                                                             \
-    X(rate_hz, 500.0f, 20.0f, 4000.0f)          /* nominal sample rate [Hz] */                 \
-    X(gyr_noise, 0.0036f, 0.0f, 1.0f)           /* gyro white noise [rad/s per sqrt(Hz)] */    \
-    X3(drift_c1, 0.0f, -2.0f, 2.0f)             /* drift model C1 [rad/s] (eq. 17) */           \
-    X3(drift_c2, 0.0f, -2.0f, 2.0f)             /* drift model C2 [rad/s] (eq. 17) */           \
-    X3(drift_tau_s, 30000.0f, 1e-3f, 1e7f)      /* drift model time constant T [s] */           \
-    X(drift_noise, 6.0e-5f, 0.0f, 1.0f)         /* drift random walk [rad/s per sqrt(s)] */     \
-    X(drift_init_sigma, 0.03f, 0.0f, 1.0f)      /* 1-sigma of the drift at start [rad/s] */     \
-    X(drift_max, 0.2f, 0.0f, 2.0f)              /* |drift| clamp [rad/s] */                     \
-    X(acc_sigma, 0.044f, 1e-4f, 10.0f)          /* inclination noise at rest [rad] */           \
-    X(acc_dyn_gain, 0.001f, 0.0f, 1e4f)         /* extra variance per (m/s^2)^2 */              \
-    X(acc_reject, 150.0f, 0.0f, 200.0f)         /* [m/s^2] */                                   \
-    X(acc_tau_s, 2.0f, 0.0f, 100.0f)            /* earth-frame low-pass [s] */                  \
-    X(mag_sigma, 0.45f, 1e-4f, 10.0f)           /* heading noise [rad] */                       \
-    X(mag_norm_tol, 0.4f, 0.0f, 10.0f)          /* fraction of the reference norm */            \
-    X(mag_dip_tol, 3.2f * (FUSION_PI_F / 180.0f), 0.0f, 0.5f) /* [rad] (3.2 deg) */           \
-    X(mag_declination, 0.0f, -FUSION_PI_F, FUSION_PI_F) /* east positive [rad] */               \
-    X(rest_gyr_th, 0.06f, 0.0f, 10.0f)          /* [rad/s] */                                   \
-    X(rest_acc_th, 0.6f, 0.0f, 100.0f)          /* [m/s^2] */                                   \
-    X(rest_time_s, 0.7f, 0.0f, 100.0f)          /* [s] */                                       \
-    X(rest_bias_sigma, 0.02f, 1e-6f, 1.0f)      /* [rad/s] */                                   \
-    X(init_time_s, 0.5f, 0.0f, 60.0f)           /* [s] */                                       \
-    X(init_timeout_s, 3.0f, 0.0f, 600.0f)       /* [s] */                                       \
-    X(gyr_range, 34.9f, 0.1f, 1000.0f)          /* [rad/s] (2000 deg/s) */                      \
-    X(acc_range, 156.9f, 1.0f, 10000.0f)        /* [m/s^2] (16 g) */                            \
-    X(mag_range, 4900.0f, 1.0f, 1e6f)           /* [uT] */                                      \
-    X(stuck_time_s, 0.2f, 0.0f, 60.0f)          /* [s] */                                       \
-    X(max_gap_periods, 50.0f, 1.5f, 1e6f)       /* [periods] */
+ *   max_gap_periods  a gap longer than this many periods re-initialises.
+ *   use_mag, gyr_hold, kf_decimation: see their lines. gyr_hold = 0 needs
+ *                 FUSION_RK4_3POINT (below). */
+#define FUSION_SETTINGS(X) \
+    X(gyr_noise, F32, "rad/s/sqrt(Hz)", 0.0036f, 0.0f, 1.0f, 300, DISARMED, "gyro white noise") \
+    X(drift_c1, V3, "rad/s", 0.0f, -2.0f, 2.0f, 301, DISARMED, "drift model C1 per axis (eq. 17)") \
+    X(drift_c2, V3, "rad/s", 0.0f, -2.0f, 2.0f, 304, DISARMED, "drift model C2 per axis (eq. 17)") \
+    X(drift_tau_s, V3, "s", 30000.0f, 1e-3f, 1e7f, 307, DISARMED, "drift model time constant T per axis") \
+    X(drift_noise, F32, "rad/s/sqrt(s)", 6.0e-5f, 0.0f, 1.0f, 310, DISARMED, "drift random walk") \
+    X(drift_init_sigma, F32, "rad/s", 0.03f, 0.0f, 1.0f, 311, DISARMED, "1-sigma of the drift at start") \
+    X(drift_max, F32, "rad/s", 0.2f, 0.0f, 2.0f, 312, DISARMED, "|drift| clamp") \
+    X(acc_sigma, F32, "rad", 0.044f, 1e-4f, 10.0f, 313, DISARMED, "inclination noise at rest") \
+    X(acc_dyn_gain, F32, "1/(m/s^2)^2", 0.001f, 0.0f, 1e4f, 314, DISARMED, "extra variance per (m/s^2)^2 of | |a| - g |") \
+    X(acc_reject, F32, "m/s^2", 150.0f, 0.0f, 200.0f, 315, DISARMED, "| |a| - g | above this: accelerometer not used") \
+    X(acc_tau_s, F32, "s", 2.0f, 0.0f, 100.0f, 316, DISARMED, "earth-frame low-pass of the specific force") \
+    X(mag_sigma, F32, "rad", 0.45f, 1e-4f, 10.0f, 317, DISARMED, "heading noise") \
+    X(mag_norm_tol, F32, "", 0.4f, 0.0f, 10.0f, 318, DISARMED, "field norm tolerance, fraction of the reference") \
+    X(mag_dip_tol, F32, "rad", 3.2f * (FUSION_PI_F / 180.0f), 0.0f, 0.5f, 319, DISARMED, "dip angle tolerance (3.2 deg)") \
+    X(mag_declination, F32, "rad", 0.0f, -FUSION_PI_F, FUSION_PI_F, 320, DISARMED, "declination, east positive") \
+    X(rest_gyr_th, F32, "rad/s", 0.06f, 0.0f, 10.0f, 321, DISARMED, "rest: gyro deviation threshold") \
+    X(rest_acc_th, F32, "m/s^2", 0.6f, 0.0f, 100.0f, 322, DISARMED, "rest: accelerometer deviation threshold") \
+    X(rest_time_s, F32, "s", 0.7f, 0.0f, 100.0f, 323, DISARMED, "rest after this long (0: never)") \
+    X(rest_bias_sigma, F32, "rad/s", 0.02f, 1e-6f, 1.0f, 324, DISARMED, "noise of the drift observation at rest") \
+    X(init_time_s, F32, "s", 0.5f, 0.0f, 60.0f, 325, DISARMED, "still period that initialises") \
+    X(init_timeout_s, F32, "s", 3.0f, 0.0f, 600.0f, 326, DISARMED, "initialise from the accelerometer alone after this") \
+    X(gyr_range, F32, "rad/s", 34.9f, 0.1f, 1000.0f, 327, DISARMED, "gyro over-range (2000 deg/s)") \
+    X(acc_range, F32, "m/s^2", 156.9f, 1.0f, 10000.0f, 328, DISARMED, "accelerometer over-range (16 g)") \
+    X(mag_range, F32, "uT", 4900.0f, 1.0f, 1e6f, 329, DISARMED, "magnetometer over-range") \
+    X(stuck_time_s, F32, "s", 0.2f, 0.0f, 60.0f, 330, DISARMED, "bit-identical samples this long: stuck sensor") \
+    X(max_gap_periods, F32, "periods", 50.0f, 1.5f, 1e6f, 331, DISARMED, "a longer gap re-initialises") \
+    X(use_mag, U8, "", 1u, 0.0f, 1.0f, 332, DISARMED, "1 = 9D (heading from the magnetometer), 0 = 6D") \
+    X(gyr_hold, U8, "", 1u, (FUSION_RK4_3POINT ? 0.0f : 1.0f), 1.0f, 333, DISARMED, \
+      "1: a gyro sample is the mean rate over its period; 0: instantaneous (3-point RK4)") \
+    X(kf_decimation, U8, "samples", 4u, 1.0f, 16.0f, 334, DISARMED, "Kalman step every this many samples")
+
+/* Joint constraints, checked by fusion_settings_check after the ranges:
+ * C(name, holds, why). */
+#define FUSION_CONSTRAINTS(C) \
+    C(init_before_timeout, s->init_time_s < s->init_timeout_s, \
+      "a still period as long as the timeout can never complete first: the filter would always start from the " \
+      "accelerometer alone, with zero drift")
 
 /* Build option: 1 (default) includes the 3-point RK4 for instantaneous-rate
  * gyro samples (gyr_hold = 0); 0 leaves it out, and fusion_settings_check
@@ -153,22 +177,21 @@ typedef struct fusion_sample {
 #endif
 
 #define FUSION_PI_F 3.14159265358979323846f
-#define FUSION_SETTING_FIELD_(name, def, lo, hi) float name;
-#define FUSION_SETTING_FIELD3_(name, def, lo, hi) float name[3];
+#define FUSION_SETTING_TYPE_F32 float
+#define FUSION_SETTING_TYPE_V3 float
+#define FUSION_SETTING_TYPE_U8 uint8_t
+#define FUSION_SETTING_DIM_F32
+#define FUSION_SETTING_DIM_V3 [3]
+#define FUSION_SETTING_DIM_U8
+#define FUSION_SETTING_FIELD_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    FUSION_SETTING_TYPE_##kind name FUSION_SETTING_DIM_##kind;
 
 typedef struct fusion_settings {
-    FUSION_SETTINGS_FLOATS(FUSION_SETTING_FIELD_, FUSION_SETTING_FIELD3_)
-    uint8_t use_mag;          /* 1 = 9D (heading from magnetometer), 0 = 6D; default 1 */
-    uint8_t gyr_hold;         /* 1: a gyro sample is the mean rate over the period ending at
-                                 its timestamp (MEMS output after on-chip decimation), so the
-                                 rate is constant across the RK4 step; 0: samples are
-                                 instantaneous rates, RK4 uses w(t), the mean of the two
-                                 samples at t+T/2, and w(t+T) (needs FUSION_RK4_3POINT);
-                                 default 1 */
-    /* Kalman filter rate: the covariance update and the corrections run
-     * once every kf_decimation samples (1..16, default 4), their work spread
-     * over the samples of the period; RK4 runs on every sample. */
-    uint8_t kf_decimation;
+    /* The sample rate [Hz], 20..4000, default 500: not in the list above
+     * because it is not a tunable of its own: whoever runs the filter sets
+     * it (the firmware from its loop rate, sys.rate_hz). */
+    float rate_hz;
+    FUSION_SETTINGS(FUSION_SETTING_FIELD_)
 } fusion_settings_t;
 
 typedef struct fusion_euler {
@@ -221,11 +244,13 @@ typedef struct fusion {
 /* Defaults that work on any MEMS gyro at 100..1000 Hz. */
 void fusion_settings_default(fusion_settings_t *s);
 
-/* FUSION_OK when every setting is inside its documented range (NaN never
- * is), FUSION_E_SETTINGS otherwise. */
+/* FUSION_OK when every setting is inside its range (NaN never is) and the
+ * joint constraints hold; FUSION_E_SETTINGS or FUSION_E_CONSTRAINT
+ * otherwise. */
 int fusion_settings_check(const fusion_settings_t *s);
 
-/* Checks the settings and resets the filter to "initialising". */
+/* Checks the settings (the error of fusion_settings_check) and resets the
+ * filter to "initialising". */
 int fusion_init(fusion_t *f, const fusion_settings_t *s);
 
 /* Forget the attitude and start initialising again (settings kept). */

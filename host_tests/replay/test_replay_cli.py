@@ -241,9 +241,9 @@ def case_config():
     body = re.sub(r"/\*.*?\*/", "", body, flags=re.S)
     fields = re.findall(r"\b(?:float|uint8_t|uint16_t|uint32_t|int)\s+([^;]+);", body)
     names = [n.strip().split("[")[0] for decl in fields for n in decl.split(",")]
-    # the float settings are declared by the X-macro list FUSION_SETTINGS_FLOATS
-    xlist = re.search(r"#define FUSION_SETTINGS_FLOATS\(X, X3\)(.*?)\n\n", hdr, re.S).group(1)
-    names += re.findall(r"\bX3?\((\w+),", xlist)
+    # the settings (rate_hz aside) are declared by the X-macro list FUSION_SETTINGS
+    xlist = re.search(r"#define FUSION_SETTINGS\(X\)(.*?)\n\n", hdr, re.S).group(1)
+    names += re.findall(r"\bX\((\w+),", xlist)
     check(len(names) >= 20, f"parsed fusion_settings_t fields: {names}")
     cfg_names = [l.lstrip("# ").split(" =")[0] for l in tmpl.splitlines() if " = " in l]
     for n in names:
