@@ -4,20 +4,20 @@
 #include "fusion_quat.h"
 
 #include <stddef.h>
+#include <string.h>
 
 #define FW_G 9.80665f /* m/s^2 */
 
-static const float k_identity[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
+const float fw_mount_identity[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
 
 void fw_config_default(fw_config_t *c)
 {
-    c->rate_hz = 500.0f;
-    for (int i = 0; i < 9; i++) {
-        c->mount[i] = k_identity[i];
-    }
-    c->watchdog_ms = 50u;
-    c->require_power = 0;
-    c->require_fault_line = 1;
+#define DEF_F32(name, def) c->name = def;
+#define DEF_U32(name, def) c->name = def;
+#define DEF_U8(name, def) c->name = def;
+#define DEF_M33(name, def) memcpy(c->name, def, sizeof c->name);
+#define DEF_(name, kind, unit, def, lo, hi, id, cls, desc) DEF_##kind(name, def)
+    FW_SYS_SETTINGS(DEF_)
     fusion_settings_default(&c->fusion);
     c->fusion.rate_hz = c->rate_hz;
     /* Tuning for a balancing vehicle (closed-loop sim, tools/sim):
@@ -34,29 +34,6 @@ void fw_config_default(fw_config_t *c)
     ctl_sup_settings_default(&c->sup);
     c->pitch_source = NULL;
     c->pitch_source_ctx = NULL;
-    c->odo_rate_max = 80.0f;
-    c->odo_stale_steps = 10u;
-}
-
-/* 1 when m is a proper rotation (orthonormal, det +1) to 1e-3. */
-static int is_rotation(const float m[9])
-{
-    for (int i = 0; i < 9; i++) {
-        if (!ctl_finite(m[i])) {
-            return 0;
-        }
-    }
-    for (int i = 0; i < 3; i++) {
-        for (int j = 0; j < 3; j++) {
-            float d = m[3 * i] * m[3 * j] + m[3 * i + 1] * m[3 * j + 1] + m[3 * i + 2] * m[3 * j + 2];
-            if (ctl_absf(d - (i == j ? 1.0f : 0.0f)) > 1e-3f) {
-                return 0;
-            }
-        }
-    }
-    float det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
-                m[2] * (m[3] * m[7] - m[4] * m[6]);
-    return det > 0.0f;
 }
 
 static void motors_off(fw_app_t *app)
@@ -78,39 +55,28 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
         !hal->watchdog->kick || !hal->gpio || !hal->gpio->write || !hal->gpio->read) {
         return -1;
     }
-    if (!ctl_finite(c->rate_hz) || c->rate_hz < 50.0f || c->rate_hz > 2000.0f) {
+    if (fw_config_check(c) != FW_PARAM_OK) {
         return -2;
-    }
-    if (!is_rotation(c->mount)) {
-        return -3;
-    }
-    if (c->watchdog_ms < 5u || c->watchdog_ms > 10000u) {
-        return -4;
     }
     if (c->require_power && (!hal->power || !hal->power->supply_v)) {
         return -5;
     }
-    if (!ctl_finite(c->odo_rate_max) || c->odo_rate_max < 1.0f || c->odo_rate_max > HAL_ODOMETRY_SPEED_MAX ||
-        c->odo_stale_steps < 1u || c->odo_stale_steps > 1000u ||
-        (hal->odometry && (!hal->odometry->read || hal->odometry->counts_per_rev == 0u))) {
+    if (hal->odometry && (!hal->odometry->read || hal->odometry->counts_per_rev == 0u)) {
         return -9;
     }
     app->cfg = *c;
     app->cfg.fusion.rate_hz = c->rate_hz;
     app->hal = hal;
     app->dt = 1.0f / c->rate_hz;
-    if (fusion_init(&app->fusion, &app->cfg.fusion) != FUSION_OK) {
-        return -6;
-    }
-    if (ctl_balance_init(&app->ctl, &app->cfg.ctl, app->dt) != CTL_OK) {
-        return -7;
-    }
-    if (ctl_sup_init(&app->sup, &app->cfg.sup, app->dt) != 0) {
-        return -8;
+    /* checked above: these succeed */
+    if (fusion_init(&app->fusion, &app->cfg.fusion) != FUSION_OK ||
+        ctl_balance_init(&app->ctl, &app->cfg.ctl, app->dt) != CTL_OK ||
+        ctl_sup_init(&app->sup, &app->cfg.sup, app->dt) != 0) {
+        return -2;
     }
     app->mount_identity = 1;
     for (int i = 0; i < 9; i++) {
-        if (c->mount[i] != k_identity[i]) {
+        if (c->mount[i] != fw_mount_identity[i]) {
             app->mount_identity = 0;
         }
     }

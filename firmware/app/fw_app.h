@@ -88,34 +88,61 @@ typedef struct fw_app fw_app_t;
 typedef int (*fw_pitch_source_fn)(void *ctx, const fusion_sample_t *x, float fused_pitch,
                                   float fused_rate, float *pitch, float *pitch_rate);
 
-/* Configuration. fw_config_default() gives: 500 Hz, identity mounting,
- * 50 ms watchdog, fault/stop lines required, supply optional, the fusion
- * defaults tuned for a balancing vehicle (accelerometer weighted low,
- * in-motion rest detection off; see fw_app.c), ctl_balance and supervisor
- * defaults (ctl_balance.h, ctl_supervisor.h). All tunables are also in the
- * parameter table (fw_params.h). */
+/* The system settings, one line each (the columns are those of
+ * control/ctl_settings.h; kinds F32, U32, U8 and M33 = float[9], a 3x3
+ * matrix row-major, parameters _00.._22 with ids id..id+8). Ids 1..99
+ * "sys."; the classes are the change policy of fw_params.h.
+ *
+ *   rate_hz  BOOT: the loop rate is boot configuration. A target's main
+ *            programs the tick, the IMU's data rate and the telemetry from
+ *            it at start-up; changing it later would change the firmware's
+ *            dt and the fusion's period but none of those (issue 11: 50 Hz
+ *            on a 500 Hz board turned 5.7 deg of pitch into 52.5 deg
+ *            fused), so it is not writable at run time.
+ *   odo_*    wheel odometry (hal_board_t.odometry; ignored when NULL). Read
+ *            every step; a reading is accepted when finite, |wheel_speed| <=
+ *            odo_rate_max and the ticks moved by no more than odo_rate_max
+ *            allows (+2 counts) since the last accepted one (a counter that
+ *            jumps stays refused until that bound, growing with the time
+ *            since, covers the jump). The speed loop uses it while the last
+ *            accepted reading is at most odo_stale_steps steps old (a
+ *            backend that returns HAL_E_AGAIN or repeats the same t_us does
+ *            not refresh it), else the ctl.speed_model estimate (counted in
+ *            odo_fallbacks). */
+#define FW_SYS_SETTINGS(X) \
+    X(rate_hz, F32, "Hz", 500.0f, 50.0f, 2000.0f, 1, BOOT, "loop rate: tick, IMU data rate and telemetry") \
+    X(odo_rate_max, F32, "rad/s", 80.0f, 1.0f, HAL_ODOMETRY_SPEED_MAX, 2, DISARMED, "|wheel speed| above this: reading refused") \
+    X(odo_stale_steps, U32, "steps", 10u, 1.0f, 1000.0f, 3, DISARMED, "a wheel reading is used this many steps at most") \
+    X(watchdog_ms, U32, "ms", 50u, 5.0f, 10000.0f, 4, BOOT, "watchdog timeout") \
+    X(require_power, U8, "", 0u, 0.0f, 1.0f, 5, BOOT, "1: a missing or failed supply reading is a fault") \
+    X(require_fault_line, U8, "", 1u, 0.0f, 1.0f, 6, BOOT, "1: a failed MOTOR_FAULT/STOP_BUTTON read is a fault") \
+    X(mount, M33, "", fw_mount_identity, -1.0f, 1.0f, 10, BOOT, "IMU-to-vehicle rotation, row-major")
+
+extern const float fw_mount_identity[9];
+
+#define FW_SETTING_TYPE_F32 float
+#define FW_SETTING_TYPE_U32 uint32_t
+#define FW_SETTING_TYPE_U8 uint8_t
+#define FW_SETTING_TYPE_M33 float
+#define FW_SETTING_DIM_F32
+#define FW_SETTING_DIM_U32
+#define FW_SETTING_DIM_U8
+#define FW_SETTING_DIM_M33 [9]
+#define FW_SETTING_FIELD_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    FW_SETTING_TYPE_##kind name FW_SETTING_DIM_##kind;
+
+/* Configuration. fw_config_default() gives the defaults of the lists (this
+ * one, fusion.h's, ctl_balance.h's, ctl_supervisor.h's) but the fusion
+ * tuned for a balancing vehicle (accelerometer weighted low, in-motion rest
+ * detection off; see fw_app.c). Every setting is in the parameter table
+ * (fw_params.h), which checks a whole configuration: fw_config_check. */
 struct fw_config {
-    float rate_hz;                 /* step rate [Hz], 50..2000, default 500 */
-    float mount[9];                /* IMU-to-vehicle rotation, row-major; identity default */
-    uint32_t watchdog_ms;          /* watchdog timeout, 5..10000 [ms], default 50 */
-    uint8_t require_power;         /* 1: a missing/failed supply reading is a fault */
-    uint8_t require_fault_line;    /* 1: a failed MOTOR_FAULT/STOP_BUTTON read is a fault (default 1) */
+    FW_SYS_SETTINGS(FW_SETTING_FIELD_)
     fusion_settings_t fusion;      /* rate_hz is overwritten with rate_hz above */
     ctl_balance_settings_t ctl;
     ctl_sup_settings_t sup;
     fw_pitch_source_fn pitch_source; /* NULL = fused (see above) */
     void *pitch_source_ctx;
-    /* Wheel odometry (hal_board_t.odometry; ignored when NULL). Read every
-     * step; a reading is accepted when finite, |wheel_speed| <= odo_rate_max
-     * and the ticks moved by no more than odo_rate_max allows (+2 counts)
-     * since the last accepted one (a counter that jumps stays refused until
-     * that bound, growing with the time since, covers the jump). The speed
-     * loop uses it while the last accepted reading is at most
-     * odo_stale_steps steps old (a backend that returns HAL_E_AGAIN or
-     * repeats the same t_us does not refresh it), else the ctl.speed_model
-     * estimate (counted in odo_fallbacks). */
-    float odo_rate_max;            /* rad/s, 1..HAL_ODOMETRY_SPEED_MAX, default 80 */
-    uint32_t odo_stale_steps;      /* 1..1000, default 10 (20 ms at 500 Hz) */
 };
 
 struct fw_app {
@@ -145,7 +172,11 @@ struct fw_app {
 void fw_app_set_drive(fw_app_t *app, float lean_rad, float yaw_rate_cmd);
 
 void fw_config_default(fw_config_t *c);
-/* 0 on success, negative on bad configuration. Motors stay disabled. */
+/* 0 on success, negative on bad configuration: -1 a missing HAL
+ * interface, -2 a setting out of range or a joint constraint failed
+ * (fw_config_check says which), -5 require_power without a power
+ * interface, -9 an odometry interface without read or counts_per_rev.
+ * Motors stay disabled. */
 int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal);
 /* One fixed-rate step: waits for the tick, reads the IMU, runs everything.
  * Returns HAL_OK, or HAL_E_EOF when a recorded IMU source has ended (the
@@ -156,9 +187,10 @@ hal_status_t fw_app_step(fw_app_t *app);
  * latest in the next step. */
 void fw_app_command(fw_app_t *app, fw_command_t cmd);
 /* Tunable parameters by numeric id (the CAN parameter protocol and the
- * parameter block use the same ids). HAL_E_RANGE when out of range,
- * HAL_E_PARAM for an unknown id. */
-hal_status_t fw_param_set(fw_app_t *app, uint16_t id, float value);
+ * parameter block use the same ids). fw_param_set enforces the change
+ * policy and returns FW_PARAM_OK or why it refused (fw_param_status_t,
+ * fw_params.h); fw_param_get: HAL_OK, or HAL_E_PARAM for an unknown id. */
+int fw_param_set(fw_app_t *app, uint16_t id, float value);
 hal_status_t fw_param_get(const fw_app_t *app, uint16_t id, float *value);
 const fw_snapshot_t *fw_app_snapshot(const fw_app_t *app);
 void fw_app_set_telemetry(fw_app_t *app, fw_telemetry_hook_t hook, void *ctx);

@@ -1,59 +1,54 @@
-/* fw_params.c — the parameter table and fw_param_set/get. See fw_params.h. */
+/* fw_params.c — the parameter table, generated from the modules' settings
+ * lists, and the change policy (fw_param_set). See fw_params.h. */
 #include "fw_params.h"
 #include "fw_app.h"
 
 #include <string.h>
 
-#define F(id, name, unit, lo, hi, member, live) \
-    {id, name, unit, lo, hi, (uint16_t)offsetof(fw_config_t, member), FW_PARAM_F32, live}
-#define U(id, name, unit, lo, hi, member, live) \
-    {id, name, unit, lo, hi, (uint16_t)offsetof(fw_config_t, member), FW_PARAM_U32, live}
+#if FW_PARAM_DOC
+#define DOC_(text) text
+#else
+#define DOC_(text) ""
+#endif
+
+/* ---- the table ----
+ * One adapter per module: a line of its list becomes rows of the table,
+ * named "<module>.<field>", the value at <path> in fw_config_t. Adding a
+ * module (e.g. cal) is one adapter here and one entry in k_params. */
+#define SYS_(name, kind, unit, def, lo, hi, id, cls, desc) ROW_##kind("sys.", name, name, unit, lo, hi, id, cls, desc)
+#define FUSION_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    ROW_##kind("fusion.", name, fusion.name, unit, lo, hi, id, cls, desc)
+#define CTL_(name, kind, unit, def, lo, hi, id, cls, desc) ROW_##kind("ctl.", name, ctl.name, unit, lo, hi, id, cls, desc)
+#define SUP_(name, kind, unit, def, lo, hi, id, cls, desc) ROW_##kind("sup.", name, sup.name, unit, lo, hi, id, cls, desc)
+
+/* The rows of one field by kind: a scalar is one row, a 3-vector three
+ * (_x, _y, _z), a 3x3 matrix nine (_00 .. _22), with consecutive ids. */
+#define ROW_(full_name, path, type, unit, lo, hi, id, cls, desc)                                               \
+    {(uint16_t)(id), (uint16_t)offsetof(fw_config_t, path), type, FW_PARAM_##cls, lo, hi, full_name, unit, \
+     DOC_(desc)},
+#define ROW_F32(pre, name, path, unit, lo, hi, id, cls, desc) ROW_(pre #name, path, FW_PARAM_F32, unit, lo, hi, id, cls, desc)
+#define ROW_U32(pre, name, path, unit, lo, hi, id, cls, desc) ROW_(pre #name, path, FW_PARAM_U32, unit, lo, hi, id, cls, desc)
+#define ROW_U8(pre, name, path, unit, lo, hi, id, cls, desc) ROW_(pre #name, path, FW_PARAM_U8, unit, lo, hi, id, cls, desc)
+#define ROW_V3(pre, name, path, unit, lo, hi, id, cls, desc)                        \
+    ROW_(pre #name "_x", path[0], FW_PARAM_F32, unit, lo, hi, (id) + 0, cls, desc) \
+    ROW_(pre #name "_y", path[1], FW_PARAM_F32, unit, lo, hi, (id) + 1, cls, desc) \
+    ROW_(pre #name "_z", path[2], FW_PARAM_F32, unit, lo, hi, (id) + 2, cls, desc)
+#define ROW_M33(pre, name, path, unit, lo, hi, id, cls, desc)                        \
+    ROW_(pre #name "_00", path[0], FW_PARAM_F32, unit, lo, hi, (id) + 0, cls, desc) \
+    ROW_(pre #name "_01", path[1], FW_PARAM_F32, unit, lo, hi, (id) + 1, cls, desc) \
+    ROW_(pre #name "_02", path[2], FW_PARAM_F32, unit, lo, hi, (id) + 2, cls, desc) \
+    ROW_(pre #name "_10", path[3], FW_PARAM_F32, unit, lo, hi, (id) + 3, cls, desc) \
+    ROW_(pre #name "_11", path[4], FW_PARAM_F32, unit, lo, hi, (id) + 4, cls, desc) \
+    ROW_(pre #name "_12", path[5], FW_PARAM_F32, unit, lo, hi, (id) + 5, cls, desc) \
+    ROW_(pre #name "_20", path[6], FW_PARAM_F32, unit, lo, hi, (id) + 6, cls, desc) \
+    ROW_(pre #name "_21", path[7], FW_PARAM_F32, unit, lo, hi, (id) + 7, cls, desc) \
+    ROW_(pre #name "_22", path[8], FW_PARAM_F32, unit, lo, hi, (id) + 8, cls, desc)
 
 static const fw_param_info_t k_params[] = {
-    F(1, "sys.rate_hz", "Hz", 50.0f, 2000.0f, rate_hz, 0),
-    F(2, "sys.odo_rate_max", "rad/s", 1.0f, 200.0f, odo_rate_max, 1),
-    U(3, "sys.odo_stale_steps", "steps", 1.0f, 1000.0f, odo_stale_steps, 1),
-    F(100, "ctl.kp", "N*m/rad", 0.0f, 1e4f, ctl.kp, 1),
-    F(101, "ctl.kd", "N*m*s/rad", 0.0f, 2e3f, ctl.kd, 1),
-    F(102, "ctl.kff", "N*m/rad", 0.0f, 1e4f, ctl.kff, 1),
-    F(103, "ctl.speed_kp", "rad/(m/s)", 0.0f, 1.0f, ctl.speed_kp, 1),
-    F(104, "ctl.speed_ki", "rad/m", 0.0f, 1.0f, ctl.speed_ki, 1),
-    F(105, "ctl.trim_max", "rad", 0.0f, 0.35f, ctl.trim_max, 1),
-    F(106, "ctl.lean_max", "rad", 0.0f, 0.35f, ctl.lean_max, 1),
-    F(107, "ctl.yaw_kp", "N*m/(rad/s)", 0.0f, 500.0f, ctl.yaw_kp, 1),
-    F(108, "ctl.yaw_rate_max", "rad/s", 0.0f, 6.0f, ctl.yaw_rate_max, 1),
-    F(109, "ctl.torque_per_duty", "N*m", 0.01f, 1e4f, ctl.torque_per_duty, 0),
-    F(110, "ctl.duty_max", "", 0.05f, 1.0f, ctl.duty_max, 1),
-    F(111, "ctl.slew_per_s", "1/s", 0.01f, 1e6f, ctl.slew_per_s, 1),
-    F(112, "ctl.wheel_radius", "m", 0.02f, 1.0f, ctl.wheel_radius, 0),
-    F(113, "ctl.mass_eff", "kg", 0.1f, 1e4f, ctl.mass_eff, 0),
-    F(114, "ctl.body_ml", "kg*m", 0.01f, 1e4f, ctl.body_ml, 0),
-    F(115, "ctl.speed_leak_s", "s", 0.01f, 1e4f, ctl.speed_leak_s, 1),
-    F(116, "ctl.speed_max", "m/s", 0.1f, 100.0f, ctl.speed_max, 1),
-    F(117, "ctl.body_j", "kg*m^2", 0.01f, 1e4f, ctl.body_j, 0),
-    U(118, "ctl.speed_model", "", 0.0f, 3.0f, ctl.speed_model, 0),
-    F(119, "ctl.blend_s", "s", 0.1f, 100.0f, ctl.blend_s, 1),
-    F(120, "ctl.yaw_ki", "N*m/rad", 0.0f, 2000.0f, ctl.yaw_ki, 1),
-    F(121, "ctl.slope_gain", "1/s^2", 0.0f, 100.0f, ctl.slope_gain, 1),
-    F(122, "ctl.slope_deadband", "m/s", 0.0f, 10.0f, ctl.slope_deadband, 1),
-    F(123, "ctl.wheel_speed_ki", "rad/m", 0.0f, 1.0f, ctl.wheel_speed_ki, 1),
-    F(124, "ctl.wheel_blend_s", "s", 0.02f, 10.0f, ctl.wheel_blend_s, 1),
-    F(200, "sup.tilt_pitch_limit", "rad", 0.05f, 1.2f, sup.tilt_pitch_limit, 1),
-    F(201, "sup.tilt_roll_limit", "rad", 0.05f, 1.2f, sup.tilt_roll_limit, 1),
-    F(202, "sup.tilt_time_s", "s", 0.0f, 2.0f, sup.tilt_time_s, 1),
-    F(203, "sup.arm_pitch_max", "rad", 0.0f, 0.5f, sup.arm_pitch_max, 1),
-    F(204, "sup.arm_rate_max", "rad/s", 0.0f, 2.0f, sup.arm_rate_max, 1),
-    F(205, "sup.arm_time_s", "s", 0.0f, 5.0f, sup.arm_time_s, 1),
-    F(206, "sup.stale_time_s", "s", 0.001f, 1.0f, sup.stale_time_s, 1),
-    F(207, "sup.fusion_time_s", "s", 0.0f, 1.0f, sup.fusion_time_s, 1),
-    U(208, "sup.deadline_miss_max", "ticks", 1.0f, 1000.0f, sup.deadline_miss_max, 1),
-    F(209, "sup.supply_min_v", "V", 0.0f, 1000.0f, sup.supply_min_v, 1),
-    F(210, "sup.supply_max_v", "V", 0.0f, 1000.0f, sup.supply_max_v, 1),
-    F(211, "sup.supply_time_s", "s", 0.0f, 2.0f, sup.supply_time_s, 1),
-    F(212, "sup.sat_time_s", "s", 0.01f, 10.0f, sup.sat_time_s, 1),
-    F(213, "sup.lift_acc_th", "m/s^2", 0.5f, 20.0f, sup.lift_acc_th, 1),
-    F(214, "sup.lift_time_s", "s", 0.01f, 2.0f, sup.lift_time_s, 1),
-    F(215, "sup.lift_lp_s", "s", 0.0f, 1.0f, sup.lift_lp_s, 1),
+    FW_SYS_SETTINGS(SYS_)
+    CTL_BALANCE_SETTINGS(CTL_)
+    CTL_SUP_SETTINGS(SUP_)
+    FUSION_SETTINGS(FUSION_)
 };
 
 #define N_PARAMS (sizeof k_params / sizeof k_params[0])
@@ -72,7 +67,24 @@ const fw_param_info_t *fw_param_find(uint16_t id)
     return NULL;
 }
 
-static float read_value(const fw_config_t *c, const fw_param_info_t *p)
+const fw_param_info_t *fw_param_find_name(const char *name)
+{
+    for (size_t i = 0; name && i < N_PARAMS; i++) {
+        if (strcmp(k_params[i].name, name) == 0) {
+            return &k_params[i];
+        }
+    }
+    return NULL;
+}
+
+const char *fw_param_class_name(unsigned cls)
+{
+    return cls == FW_PARAM_LIVE ? "LIVE" : cls == FW_PARAM_DISARMED ? "DISARMED" : cls == FW_PARAM_BOOT ? "BOOT" : NULL;
+}
+
+/* ---- values ---- */
+
+float fw_config_param_get(const fw_config_t *c, const fw_param_info_t *p)
 {
     const unsigned char *base = (const unsigned char *)c + p->offset;
     if (p->type == FW_PARAM_U32) {
@@ -80,75 +92,190 @@ static float read_value(const fw_config_t *c, const fw_param_info_t *p)
         memcpy(&u, base, sizeof u);
         return (float)u;
     }
+    if (p->type == FW_PARAM_U8) {
+        return (float)*base;
+    }
     float f;
     memcpy(&f, base, sizeof f);
     return f;
 }
 
-static void write_value(fw_config_t *c, const fw_param_info_t *p, float v)
+int fw_config_param_set(fw_config_t *c, const fw_param_info_t *p, float v)
 {
+    /* NaN fails the comparisons; the ranges are finite */
+    if (!c || !p || !(v >= p->min && v <= p->max)) {
+        return FW_PARAM_E_RANGE;
+    }
     unsigned char *base = (unsigned char *)c + p->offset;
-    if (p->type == FW_PARAM_U32) {
-        uint32_t u = (uint32_t)(v + 0.5f);
-        memcpy(base, &u, sizeof u);
-    } else {
+    if (p->type == FW_PARAM_F32) {
         memcpy(base, &v, sizeof v);
+        return FW_PARAM_OK;
+    }
+    uint32_t u = (uint32_t)v; /* 0 <= v <= max < 2^24: exact */
+    if ((float)u != v) {
+        return FW_PARAM_E_RANGE; /* an integer parameter takes whole numbers only */
+    }
+    if (p->type == FW_PARAM_U8) {
+        *base = (uint8_t)u;
+    } else {
+        memcpy(base, &u, sizeof u);
+    }
+    return FW_PARAM_OK;
+}
+
+int fw_is_rotation(const float m[9])
+{
+    for (int i = 0; i < 9; i++) {
+        if (!ctl_finite(m[i])) {
+            return 0;
+        }
+    }
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            float d = m[3 * i] * m[3 * j] + m[3 * i + 1] * m[3 * j + 1] + m[3 * i + 2] * m[3 * j + 2];
+            if (ctl_absf(d - (i == j ? 1.0f : 0.0f)) > 1e-3f) {
+                return 0;
+            }
+        }
+    }
+    float det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+                m[2] * (m[3] * m[7] - m[4] * m[6]);
+    return det > 0.0f;
+}
+
+/* ---- joint constraints ----
+ * All of them in one list, in the order of their codes: each module's own
+ * (evaluated here on the module's part of the configuration, as the
+ * module's check does) and then FW_CONSTRAINTS. */
+typedef struct constraint {
+    const char *name, *label, *why;
+} constraint_t;
+#define INFO_(module, name, why) {module "." #name, "Joint." module "." #name, DOC_(why)},
+#define FUSION_INFO_(name, holds, why) INFO_("fusion", name, why)
+#define CTL_INFO_(name, holds, why) INFO_("ctl", name, why)
+#define SUP_INFO_(name, holds, why) INFO_("sup", name, why)
+#define FW_INFO_(name, holds, why) INFO_("fw", name, why)
+static const constraint_t k_constraints[] = {
+    FUSION_CONSTRAINTS(FUSION_INFO_)
+    CTL_BALANCE_CONSTRAINTS(CTL_INFO_)
+    CTL_SUP_CONSTRAINTS(SUP_INFO_)
+    FW_CONSTRAINTS(FW_INFO_)
+};
+#define N_CONSTRAINTS (sizeof k_constraints / sizeof k_constraints[0])
+_Static_assert(FW_PARAM_E_JOINT + N_CONSTRAINTS <= 255u, "a joint code fits ParamStatus (8 bits)");
+
+size_t fw_param_constraint_count(void) { return N_CONSTRAINTS; }
+const char *fw_param_constraint_name(size_t k) { return k < N_CONSTRAINTS ? k_constraints[k].name : NULL; }
+const char *fw_param_constraint_why(size_t k) { return k < N_CONSTRAINTS ? k_constraints[k].why : NULL; }
+
+const char *fw_param_status_name(unsigned code)
+{
+    if (code >= FW_PARAM_E_JOINT) {
+        return code - FW_PARAM_E_JOINT < N_CONSTRAINTS ? k_constraints[code - FW_PARAM_E_JOINT].label : NULL;
+    }
+    switch (code) {
+#define STATUS_CASE_(name, code, label) case code: return label;
+    FW_PARAM_STATUSES(STATUS_CASE_)
+#undef STATUS_CASE_
+    default: return NULL;
     }
 }
 
-hal_status_t fw_param_set(fw_app_t *app, uint16_t id, float value)
+/* The first joint constraint c breaks: its code, or FW_PARAM_OK. The
+ * ranges hold (checked first), so every value is finite. */
+static int joint(const fw_config_t *c)
+{
+    int code = FW_PARAM_E_JOINT;
+#define HOLDS_(name, holds, why) \
+    if (!(holds)) {              \
+        return code;             \
+    }                            \
+    code++;
+    {
+        const fusion_settings_t *s = &c->fusion;
+        FUSION_CONSTRAINTS(HOLDS_)
+    }
+    {
+        const ctl_balance_settings_t *s = &c->ctl;
+        CTL_BALANCE_CONSTRAINTS(HOLDS_)
+    }
+    {
+        const ctl_sup_settings_t *s = &c->sup;
+        CTL_SUP_CONSTRAINTS(HOLDS_)
+    }
+    FW_CONSTRAINTS(HOLDS_)
+#undef HOLDS_
+    return FW_PARAM_OK;
+}
+
+int fw_config_check(const fw_config_t *c)
+{
+    if (!c) {
+        return FW_PARAM_E_RANGE;
+    }
+    for (size_t i = 0; i < N_PARAMS; i++) {
+        float v = fw_config_param_get(c, &k_params[i]);
+        if (!(v >= k_params[i].min && v <= k_params[i].max)) {
+            return FW_PARAM_E_RANGE; /* NaN too */
+        }
+    }
+    int j = joint(c);
+    if (j != FW_PARAM_OK) {
+        return j;
+    }
+    return ctl_balance_gains_stable(&c->ctl) ? FW_PARAM_OK : FW_PARAM_E_UNSTABLE;
+}
+
+/* ---- the policy ---- */
+
+static int within(const fw_param_info_t *p, size_t base, size_t size)
+{
+    return p->offset >= base && p->offset < base + size;
+}
+
+int fw_param_set(fw_app_t *app, uint16_t id, float value)
 {
     const fw_param_info_t *p = fw_param_find(id);
-    if (!app || !p) {
-        return HAL_E_PARAM;
+    if (!p) {
+        return FW_PARAM_E_UNKNOWN;
     }
-    if (!ctl_finite(value) || value < p->min || value > p->max) {
-        return HAL_E_RANGE;
+    if (!app) {
+        return FW_PARAM_E_FAILED;
     }
-    uint32_t st = app->sup.state;
-    int running = st == CTL_SUP_ARMING || st == CTL_SUP_BALANCING;
-    if (!p->live && running) {
-        return HAL_E_AGAIN;
+    if (p->cls == FW_PARAM_BOOT) {
+        return FW_PARAM_E_BOOT;
+    }
+    const uint32_t st = app->sup.state;
+    if (p->cls == FW_PARAM_DISARMED && (st == CTL_SUP_ARMING || st == CTL_SUP_BALANCING)) {
+        return FW_PARAM_E_RUNNING;
     }
     fw_config_t c = app->cfg;
-    write_value(&c, p, value);
-    app->odo_tick_lim = 0u; /* the odometry tick limit depends on the rate and odo_rate_max */
-    if (id == 1u) {
-        /* Rate (only when not running): everything that depends on the
-         * period starts again; small temporaries (this may run on a CAN
-         * handler's stack). */
-        float dt = 1.0f / value;
-        ctl_balance_t ctl;
-        ctl_supervisor_t sup;
-        c.fusion.rate_hz = value;
-        if (ctl_balance_init(&ctl, &c.ctl, dt) != CTL_OK || ctl_sup_init(&sup, &c.sup, dt) != 0) {
-            return HAL_E_RANGE;
-        }
-        if (fusion_init(&app->fusion, &c.fusion) != FUSION_OK) {
-            (void)fusion_init(&app->fusion, &app->cfg.fusion); /* back to the old, valid settings */
-            return HAL_E_RANGE;
-        }
-        sup.state = st; /* keep DISARMED / STOPPED / FAULT and the reason */
-        sup.reason = app->sup.reason;
-        app->cfg = c;
-        app->dt = dt;
-        app->ctl = ctl;
-        app->sup = sup;
-        return HAL_OK;
+    int r = fw_config_param_set(&c, p, value);
+    if (r == FW_PARAM_OK) {
+        r = fw_config_check(&c);
     }
-    if (p->offset >= offsetof(fw_config_t, ctl) &&
-        p->offset < offsetof(fw_config_t, ctl) + sizeof(ctl_balance_settings_t)) {
+    if (r != FW_PARAM_OK) {
+        return r; /* nothing changed */
+    }
+    /* Apply to the module that owns it. The supervisor keeps its state,
+     * reason and counters (ctl_sup_set), the controller its state; the
+     * fusion (DISARMED only) starts again from a still period. */
+    if (within(p, offsetof(fw_config_t, ctl), sizeof c.ctl)) {
         if (ctl_balance_set(&app->ctl, &c.ctl) != CTL_OK) {
-            return HAL_E_RANGE;
+            return FW_PARAM_E_FAILED;
         }
-    } else if (p->offset >= offsetof(fw_config_t, sup) &&
-               p->offset < offsetof(fw_config_t, sup) + sizeof(ctl_sup_settings_t)) {
+    } else if (within(p, offsetof(fw_config_t, sup), sizeof c.sup)) {
         if (ctl_sup_set(&app->sup, &c.sup) != 0) {
-            return HAL_E_RANGE;
+            return FW_PARAM_E_FAILED;
+        }
+    } else if (within(p, offsetof(fw_config_t, fusion), sizeof c.fusion)) {
+        if (fusion_init(&app->fusion, &c.fusion) != FUSION_OK) {
+            return FW_PARAM_E_FAILED; /* checked above: does not happen */
         }
     }
+    app->odo_tick_lim = 0u; /* the odometry tick limit depends on odo_rate_max */
     app->cfg = c;
-    return HAL_OK;
+    return FW_PARAM_OK;
 }
 
 hal_status_t fw_param_get(const fw_app_t *app, uint16_t id, float *value)
@@ -157,6 +284,6 @@ hal_status_t fw_param_get(const fw_app_t *app, uint16_t id, float *value)
     if (!app || !p || !value) {
         return HAL_E_PARAM;
     }
-    *value = read_value(&app->cfg, p);
+    *value = fw_config_param_get(&app->cfg, p);
     return HAL_OK;
 }

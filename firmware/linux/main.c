@@ -31,6 +31,7 @@
 
 #include "ctl_supervisor.h"
 #include "fw_app.h"
+#include "fw_params.h"
 #include "hal_linux.h"
 #include "icm20948.h"
 #include "tlm.h"
@@ -541,17 +542,29 @@ static int setup(const fw_linux_opts_t *o)
     fw_config_default(&cfg);
     cfg.rate_hz = o->rate_hz;
     if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms;
+    /* --param: into the configuration before the start (any class, BOOT too) */
+    for (int i = 0; i < o->n_params; i++) {
+        const fw_param_info_t *p = fw_param_find(o->param_id[i]);
+        int ps = p ? fw_config_param_set(&cfg, p, o->param_val[i]) : FW_PARAM_E_UNKNOWN;
+        if (p && p->offset == offsetof(fw_config_t, rate_hz)) {
+            fprintf(stderr, "upright-linux: --param %u: the rate programs the tick, the IMU and the telemetry: use --rate\n",
+                    o->param_id[i]);
+            return -1;
+        }
+        if (ps != FW_PARAM_OK) {
+            fprintf(stderr, "upright-linux: --param %u=%g refused (%s)\n", o->param_id[i], (double)o->param_val[i],
+                    fw_param_status_name((unsigned)ps));
+            return -1;
+        }
+    }
+    int cs = fw_config_check(&cfg);
+    if (cs != FW_PARAM_OK) {
+        fprintf(stderr, "upright-linux: configuration refused (%s)\n", fw_param_status_name((unsigned)cs));
+        return -1;
+    }
     if (fw_app_init(&app, &cfg, &board) != 0) {
         fprintf(stderr, "upright-linux: fw_app_init refused the configuration\n");
         return -1;
-    }
-    for (int i = 0; i < o->n_params; i++) {
-        hal_status_t ps = fw_param_set(&app, o->param_id[i], o->param_val[i]);
-        if (ps != HAL_OK) {
-            fprintf(stderr, "upright-linux: --param %u=%g refused (%s)\n", o->param_id[i], (double)o->param_val[i],
-                    ps == HAL_E_PARAM ? "unknown id" : ps == HAL_E_RANGE ? "out of range" : "not settable now");
-            return -1;
-        }
     }
     fw_app_set_telemetry(&app, telemetry_hook, &tlm);
     return 0;

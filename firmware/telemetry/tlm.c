@@ -1,7 +1,14 @@
 /* tlm.c — CAN telemetry and commands; see tlm.h and tools/upright.dbc. */
 #include "tlm.h"
+#include "fw_params.h"
 
 #include <string.h>
+
+_Static_assert(TLM_PST_OK == FW_PARAM_OK && TLM_PST_UNKNOWN == FW_PARAM_E_UNKNOWN && TLM_PST_RANGE == FW_PARAM_E_RANGE &&
+                   TLM_PST_MALFORMED == FW_PARAM_E_MALFORMED && TLM_PST_FAILED == FW_PARAM_E_FAILED &&
+                   TLM_PST_BUSY == FW_PARAM_E_RUNNING && TLM_PST_BOOT_ONLY == FW_PARAM_E_BOOT &&
+                   TLM_PST_UNSTABLE == FW_PARAM_E_UNSTABLE && TLM_PST_JOINT == FW_PARAM_E_JOINT,
+               "ParamStatus: the codes of fw_param_status_t");
 
 /* ---------------------------------------------------------------------------
  * The table. Mirrors tools/upright.dbc signal by signal (checked by
@@ -509,21 +516,21 @@ static void handle_param(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_
         return;
     }
     if (!local_param(t, id, set, &v, &status)) {
-        hal_status_t r = HAL_E_PARAM;
+        int r;
         if (set && t->ops.param_set) {
-            r = t->ops.param_set(t->ops.ctx, id, v);
+            r = t->ops.param_set(t->ops.ctx, id, v); /* a ParamStatus */
         } else if (!set && t->ops.param_get) {
-            r = t->ops.param_get(t->ops.ctx, id, &v);
+            hal_status_t g = t->ops.param_get(t->ops.ctx, id, &v);
+            r = g == HAL_OK ? (int)TLM_PST_OK : g == HAL_E_PARAM ? (int)TLM_PST_UNKNOWN : (int)TLM_PST_FAILED;
         } else {
-            r = HAL_E_IO;
+            r = (int)TLM_PST_FAILED;
         }
         /* answer with the value in force */
-        if (r != HAL_E_PARAM && t->ops.param_get) {
+        if (r != (int)TLM_PST_UNKNOWN && t->ops.param_get) {
             float cur;
             if (t->ops.param_get(t->ops.ctx, id, &cur) == HAL_OK) v = cur;
         }
-        status = (r == HAL_OK) ? TLM_PST_OK : (r == HAL_E_PARAM) ? TLM_PST_UNKNOWN
-               : (r == HAL_E_RANGE) ? TLM_PST_RANGE : (r == HAL_E_AGAIN) ? TLM_PST_BUSY : TLM_PST_FAILED;
+        status = (r >= 0 && r <= 255) ? (uint8_t)r : (uint8_t)TLM_PST_FAILED;
     }
     if (status == TLM_PST_OK) t->st.cmds_accepted++;
     else refuse(t, status == TLM_PST_UNKNOWN ? TLM_ERR_UNKNOWN_PARAM

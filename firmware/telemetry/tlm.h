@@ -95,13 +95,18 @@ extern "C" {
 #define TLM_PARAM_OP_GET 1u
 #define TLM_PARAM_OP_SET 2u
 
-/* UPR_ParamResp.ParamStatus */
+/* UPR_ParamResp.ParamStatus: the codes of fw_param_status_t (fw_params.h),
+ * which also says what each means; the value table in the DBC is checked
+ * against fw_param_status_name. */
 #define TLM_PST_OK        0u
 #define TLM_PST_UNKNOWN   1u
 #define TLM_PST_RANGE     2u
 #define TLM_PST_MALFORMED 3u
 #define TLM_PST_FAILED    4u
-#define TLM_PST_BUSY      5u   /* HAL_E_AGAIN: not settable now (e.g. while balancing) */
+#define TLM_PST_BUSY      5u   /* not while ARMING/BALANCING (class DISARMED) */
+#define TLM_PST_BOOT_ONLY 6u   /* class BOOT: start-up only, never over CAN */
+#define TLM_PST_UNSTABLE  7u   /* kp, kd outside the stable region */
+#define TLM_PST_JOINT     16u  /* + k: joint constraint k (fw_param_constraint_name) */
 
 /* UPR_Error.ErrReason */
 #define TLM_ERR_WRONG_LENGTH  1u
@@ -192,7 +197,8 @@ typedef struct tlm_config {
  * refused as TLM_ERR_PARAM_FAILED / ignored for setpoint). */
 typedef struct tlm_ops {
     void (*command)(void *ctx, fw_command_t cmd);
-    hal_status_t (*param_set)(void *ctx, uint16_t id, float value);
+    /* returns the ParamStatus of the answer: TLM_PST_OK or why it refused */
+    int (*param_set)(void *ctx, uint16_t id, float value);
     hal_status_t (*param_get)(void *ctx, uint16_t id, float *value);
     /* Called every step with the drive set-points in force (0 when none or
      * when the command stream is lost): lean [rad], yaw rate [rad/s]. */
@@ -279,7 +285,7 @@ void tlm_set_imu_tap(tlm_t *t, const tlm_imu_tap_t *tap);
 /* Binding to the firmware application (header-only so that tlm.c does not
  * depend on the step's library). */
 static inline void tlm_fw_cmd_(void *ctx, fw_command_t c) { fw_app_command((fw_app_t *)ctx, c); }
-static inline hal_status_t tlm_fw_pset_(void *ctx, uint16_t id, float v) { return fw_param_set((fw_app_t *)ctx, id, v); }
+static inline int tlm_fw_pset_(void *ctx, uint16_t id, float v) { return fw_param_set((fw_app_t *)ctx, id, v); }
 static inline hal_status_t tlm_fw_pget_(void *ctx, uint16_t id, float *v) { return fw_param_get((const fw_app_t *)ctx, id, v); }
 static inline void tlm_fw_drive_(void *ctx, float lean, float yaw) { fw_app_set_drive((fw_app_t *)ctx, lean, yaw); }
 static inline void tlm_ops_for_fw_app(tlm_ops_t *o, fw_app_t *app)

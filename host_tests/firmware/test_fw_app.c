@@ -2,7 +2,7 @@
  * board (tools/sim/sim_board.h): pipeline, every stop reason through the
  * step with motors off in the step of detection, NaN never reaching a
  * motor, EOF, deadline accounting, watchdog, mounting rotation, telemetry
- * hook, parameter table (and its ranges equal to the modules' own). */
+ * hook, parameter table and change policy. */
 #include <math.h>
 #include <string.h>
 
@@ -395,45 +395,262 @@ static void test_hook_and_counters(void)
     CHECK(bd.kicks == 10u);
 }
 
-static void test_params(void)
+/* ---- the parameter table and the change policy (fw_params.h) ---- */
+
+/* the id block and the part of fw_config_t of each module */
+static int module_of(const fw_param_info_t *p, unsigned *id0, size_t *off0, size_t *size)
 {
-    start(0);
-    size_t n = fw_param_count();
-    CHECK(n >= 20u);
+    static const struct {
+        const char *prefix;
+        unsigned id0;
+        size_t off, size;
+    } k_mod[] = {
+        {"sys.", 1u, 0u, offsetof(fw_config_t, fusion)},
+        {"ctl.", 100u, offsetof(fw_config_t, ctl), sizeof(ctl_balance_settings_t)},
+        {"sup.", 200u, offsetof(fw_config_t, sup), sizeof(ctl_sup_settings_t)},
+        {"fusion.", 300u, offsetof(fw_config_t, fusion), sizeof(fusion_settings_t)},
+    };
+    for (int m = 0; m < 4; m++) {
+        if (strncmp(p->name, k_mod[m].prefix, strlen(k_mod[m].prefix)) == 0) {
+            *id0 = k_mod[m].id0;
+            *off0 = k_mod[m].off;
+            *size = k_mod[m].size;
+            return m;
+        }
+    }
+    return -1;
+}
+
+static size_t type_size(const fw_param_info_t *p) { return p->type == FW_PARAM_U8 ? 1u : 4u; }
+
+/* Every row of the table, on a configuration (the boot path) and the
+ * schema's promises: both ends accepted, the next value beyond each end, a
+ * fraction of an integer, NaN and inf refused with nothing changed; every
+ * id and name unique and in its module's block; the rows cover every byte
+ * of the modules' settings structs (fusion.rate_hz aside: sys.rate_hz). */
+static void test_param_table(void)
+{
+    const size_t n = fw_param_count();
+    fw_config_t d;
+    fw_config_default(&d);
+    CHECK(fw_config_check(&d) == FW_PARAM_OK);
+    CHECK(fw_config_check(NULL) == FW_PARAM_E_RANGE);
+    size_t covered[4] = {0, 0, 0, 0};
     for (size_t i = 0; i < n; i++) {
         const fw_param_info_t *p = fw_param_at(i);
-        CHECK(p && p->name && p->unit && p->min <= p->max);
-        CHECK(fw_param_find(p->id) == p);
-        for (size_t j = i + 1; j < n; j++) CHECK(fw_param_at(j)->id != p->id);
-        float v = -1.0f;
-        CHECK(fw_param_get(&app, p->id, &v) == HAL_OK);
-        CHECK_MSG(v >= p->min && v <= p->max, "%s default %g outside [%g, %g]", p->name, (double)v,
+        CHECK(p && p->name && p->unit && p->desc && p->desc[0] && p->min <= p->max);
+        CHECK(fw_param_find(p->id) == p && fw_param_find_name(p->name) == p);
+        CHECK(fw_param_class_name(p->cls) != NULL);
+        for (size_t j = i + 1; j < n; j++) {
+            CHECK_MSG(fw_param_at(j)->id != p->id && strcmp(fw_param_at(j)->name, p->name) != 0 &&
+                          fw_param_at(j)->offset != p->offset,
+                      "%s / %s", p->name, fw_param_at(j)->name);
+        }
+        unsigned id0;
+        size_t off0, size;
+        int m = module_of(p, &id0, &off0, &size);
+        CHECK_MSG(m >= 0 && p->id >= id0 && p->id <= id0 + 98u + (id0 == 1u ? 0u : 1u), "%s: id %u", p->name, p->id);
+        CHECK_MSG(m >= 0 && p->offset >= off0 && p->offset + type_size(p) <= off0 + size, "%s: offset", p->name);
+        if (m >= 0) covered[m] += type_size(p);
+        const float def = fw_config_param_get(&d, p);
+        CHECK_MSG(def >= p->min && def <= p->max, "%s default %g outside [%g, %g]", p->name, (double)def,
                   (double)p->min, (double)p->max);
-        /* setting the current value back is always accepted */
-        CHECK_MSG(fw_param_set(&app, p->id, v) == HAL_OK, "%s", p->name);
-        CHECK(fw_param_set(&app, p->id, p->max + 1.0f + fabsf(p->max)) == HAL_E_RANGE);
-        CHECK(fw_param_set(&app, p->id, NAN) == HAL_E_RANGE);
+        const int is_int = p->type != FW_PARAM_F32;
+        const float ends[2] = {p->min, p->max};
+        const float out[5] = {is_int ? p->min - 1.0f : nextafterf(p->min, -INFINITY),
+                              is_int ? p->max + 1.0f : nextafterf(p->max, INFINITY), NAN, INFINITY, -INFINITY};
+        for (int e = 0; e < 2; e++) {
+            fw_config_t c = d;
+            CHECK_MSG(fw_config_param_set(&c, p, ends[e]) == FW_PARAM_OK && fw_config_param_get(&c, p) == ends[e],
+                      "%s = %g (an end of its range) refused", p->name, (double)ends[e]);
+        }
+        for (int e = 0; e < 5; e++) {
+            fw_config_t c = d;
+            CHECK_MSG(fw_config_param_set(&c, p, out[e]) == FW_PARAM_E_RANGE && memcmp(&c, &d, sizeof c) == 0,
+                      "%s = %.9g (outside its range) accepted", p->name, (double)out[e]);
+        }
+        if (is_int) {
+            fw_config_t c = d;
+            CHECK_MSG(fw_config_param_set(&c, p, p->min + 0.5f) == FW_PARAM_E_RANGE, "%s: a fraction", p->name);
+        }
     }
-    CHECK(fw_param_at(n) == NULL);
-    CHECK(fw_param_set(&app, 9999u, 1.0f) == HAL_E_PARAM);
+    CHECK(fw_param_at(n) == NULL && fw_param_find(9999u) == NULL && fw_param_find_name("ctl.nope") == NULL &&
+          fw_param_find_name(NULL) == NULL);
+    CHECK(covered[1] == sizeof(ctl_balance_settings_t) && covered[2] == sizeof(ctl_sup_settings_t));
+    CHECK(covered[3] == sizeof(fusion_settings_t) - sizeof(float) - 1u); /* rate_hz, one padding byte */
+    CHECK(covered[0] == 4u * 4u + 2u + 9u * 4u);
+    /* the module's own check agrees with the table at both ends (same schema) */
+    fw_config_t c = d;
+    CHECK(fw_config_param_set(&c, fw_param_find_name("sup.stale_time_s"), 0.05f) == FW_PARAM_OK);
+    CHECK(fw_config_check(&c) == FW_PARAM_OK && ctl_sup_settings_check(&c.sup, NULL) == 0);
+    c.sup.stale_time_s = nextafterf(0.05f, 1.0f);
+    CHECK(fw_config_check(&c) == FW_PARAM_E_RANGE && ctl_sup_settings_check(&c.sup, NULL) == -1);
+}
+
+/* The status labels (the DBC's value table) and the constraint names. */
+static void test_param_status_names(void)
+{
+    CHECK(strcmp(fw_param_status_name(FW_PARAM_OK), "Ok") == 0);
+    CHECK(strcmp(fw_param_status_name(FW_PARAM_E_RUNNING), "NotWhileBalancing") == 0);
+    CHECK(strcmp(fw_param_status_name(FW_PARAM_E_BOOT), "BootOnly") == 0);
+    CHECK(strcmp(fw_param_status_name(FW_PARAM_E_UNSTABLE), "UnstableGains") == 0);
+    CHECK(fw_param_status_name(8u) == NULL && fw_param_status_name(255u) == NULL);
+    size_t nc = fw_param_constraint_count();
+    CHECK(nc >= 6u);
+    for (size_t k = 0; k < nc; k++) {
+        const char *name = fw_param_constraint_name(k), *label = fw_param_status_name((unsigned)(FW_PARAM_E_JOINT + k));
+        CHECK(name && label && strncmp(label, "Joint.", 6) == 0 && strcmp(label + 6, name) == 0);
+        CHECK(fw_param_constraint_why(k) && strlen(fw_param_constraint_why(k)) > 20u);
+        for (size_t j = k + 1; j < nc; j++) CHECK(strcmp(name, fw_param_constraint_name(j)) != 0);
+    }
+    CHECK(fw_param_constraint_name(nc) == NULL && fw_param_status_name((unsigned)(FW_PARAM_E_JOINT + nc)) == NULL);
+}
+
+/* code of the joint constraint with this name */
+static int joint_code(const char *name)
+{
+    for (size_t k = 0; k < fw_param_constraint_count(); k++) {
+        if (strcmp(fw_param_constraint_name(k), name) == 0) return (int)(FW_PARAM_E_JOINT + k);
+    }
+    CHECK_MSG(0, "no constraint %s", name);
+    return -1;
+}
+
+static int set_name(const char *name, float v) { return fw_param_set(&app, fw_param_find_name(name)->id, v); }
+
+/* Each joint constraint refuses at init and on a change, naming itself. */
+static void test_param_joint(void)
+{
+    start(0);
+    fw_config_t before = app.cfg;
+    CHECK(set_name("sup.supply_max_v", 10.0f) == joint_code("sup.supply_window"));
+    CHECK(set_name("sup.tilt_pitch_limit", 0.08f) == joint_code("sup.arm_inside_tilt")); /* arm_pitch_max 0.087 */
+    CHECK(set_name("sup.arm_pitch_max", 0.2f) == FW_PARAM_OK && set_name("sup.arm_pitch_max", 0.087f) == FW_PARAM_OK);
+    CHECK(set_name("sup.tilt_pitch_limit", 0.3f) == joint_code("fw.setpoint_inside_tilt")); /* 0.2 + 0.12 */
+    CHECK(set_name("ctl.lean_max", 0.25f) == joint_code("fw.setpoint_inside_tilt"));      /* 0.37 >= 0.35 */
+    CHECK(set_name("ctl.lean_max", 0.22f) == FW_PARAM_OK && set_name("ctl.lean_max", 0.2f) == FW_PARAM_OK);
+    CHECK(set_name("ctl.body_j", 60.0f) == joint_code("ctl.body_inertia")); /* 78^2 / 94 = 64.7 */
+    CHECK(set_name("fusion.init_time_s", 3.0f) == joint_code("fusion.init_before_timeout"));
+    CHECK(memcmp(&app.cfg, &before, sizeof before) == 0);
+    /* at init: BOOT values and the others, into a configuration */
+    fw_config_t c;
+    fw_config_default(&c);
+    c.watchdog_ms = 3u; /* out of range */
+    CHECK(fw_app_init(&app, &c, &bd.board) == -2 && fw_config_check(&c) == FW_PARAM_E_RANGE);
+    fw_config_default(&c);
+    c.rate_hz = 100.0f;
+    c.watchdog_ms = 19u; /* < two periods at 100 Hz */
+    CHECK(fw_config_check(&c) == joint_code("fw.watchdog_period") && fw_app_init(&app, &c, &bd.board) == -2);
+    c.watchdog_ms = 20u;
+    CHECK(fw_config_check(&c) == FW_PARAM_OK);
+    fw_config_default(&c);
+    c.mount[0] = -1.0f; /* a reflection */
+    CHECK(fw_config_check(&c) == joint_code("fw.mount_rotation"));
+    fw_config_default(&c);
+    c.ctl.kp = 100.0f;
+    CHECK(fw_config_check(&c) == FW_PARAM_E_UNSTABLE && fw_app_init(&app, &c, &bd.board) == -2);
+}
+
+/* Issue 11, "Live parameters": while BALANCING, CAN accepted kp = 0,
+ * tilt_pitch_limit = 1.2, stale_time_s = 1, fusion_time_s = 1 and
+ * deadline_miss_max = 1000. Now: gains only inside the stable region,
+ * every DISARMED parameter refused while running, stale and fusion time
+ * bounded to 50 ms even while disarmed; nothing changes on a refusal. */
+static void test_param_policy_live(void)
+{
+    start(1);
+    fw_config_t before = app.cfg;
+    CHECK(set_name("ctl.kp", 0.0f) == FW_PARAM_E_UNSTABLE);
+    CHECK(set_name("ctl.kp", 172.5f) == FW_PARAM_E_UNSTABLE); /* the bare stability limit: no margin */
+    CHECK(set_name("ctl.kd", 0.0f) == FW_PARAM_E_UNSTABLE);
+    CHECK(set_name("sup.tilt_pitch_limit", 1.2f) == FW_PARAM_E_RUNNING);
+    CHECK(set_name("sup.stale_time_s", 1.0f) == FW_PARAM_E_RUNNING);
+    CHECK(set_name("sup.fusion_time_s", 1.0f) == FW_PARAM_E_RUNNING);
+    CHECK(set_name("sup.deadline_miss_max", 1000.0f) == FW_PARAM_E_RUNNING);
+    CHECK(set_name("sup.arm_pitch_max", 0.1f) == FW_PARAM_E_RUNNING);
+    CHECK(memcmp(&app.cfg, &before, sizeof before) == 0);
+    /* every row: LIVE takes its own value back, DISARMED and BOOT refuse it */
+    for (size_t i = 0; i < fw_param_count(); i++) {
+        const fw_param_info_t *p = fw_param_at(i);
+        float v;
+        CHECK(fw_param_get(&app, p->id, &v) == HAL_OK);
+        int want = p->cls == FW_PARAM_LIVE ? FW_PARAM_OK : p->cls == FW_PARAM_DISARMED ? FW_PARAM_E_RUNNING : FW_PARAM_E_BOOT;
+        CHECK_MSG(fw_param_set(&app, p->id, v) == want, "%s (%s) while balancing", p->name, fw_param_class_name(p->cls));
+    }
+    CHECK(set_name("ctl.kp", 1234.0f) == FW_PARAM_OK && app.ctl.s.kp == 1234.0f);
+    CHECK(set_name("ctl.kd", 100.0f) == FW_PARAM_OK && app.ctl.s.kd == 100.0f);
+    CHECK(snap()->sup_state == CTL_SUP_BALANCING);
+    steps(50);
+    CHECK(snap()->sup_state == CTL_SUP_BALANCING);
+    /* disarmed: the timing limits are bounded (50 ms), the arming limits too */
+    fw_app_command(&app, FW_CMD_DISARM);
+    steps(2);
+    CHECK(snap()->sup_state == CTL_SUP_DISARMED);
+    CHECK(set_name("sup.stale_time_s", 1.0f) == FW_PARAM_E_RANGE);
+    CHECK(set_name("sup.fusion_time_s", 1.0f) == FW_PARAM_E_RANGE);
+    CHECK(set_name("sup.arm_pitch_max", 0.5f) == FW_PARAM_E_RANGE);
+    CHECK(set_name("sup.arm_time_s", 0.0f) == FW_PARAM_E_RANGE);
+    CHECK(set_name("sup.stale_time_s", 0.05f) == FW_PARAM_OK && app.sup.s.stale_time_s == 0.05f);
+    CHECK(set_name("sup.deadline_miss_max", 5.0f) == FW_PARAM_OK && app.sup.s.deadline_miss_max == 5u);
+    CHECK(set_name("sup.deadline_miss_max", 5.5f) == FW_PARAM_E_RANGE);
+    CHECK(fw_param_set(&app, 9999u, 1.0f) == FW_PARAM_E_UNKNOWN && fw_param_set(NULL, 100u, 900.0f) == FW_PARAM_E_FAILED);
     float v;
     CHECK(fw_param_get(&app, 9999u, &v) == HAL_E_PARAM);
-    /* kp changes the controller live */
-    CHECK(fw_param_set(&app, 100u, 1234.0f) == HAL_OK);
-    CHECK(fw_param_get(&app, 100u, &v) == HAL_OK && v == 1234.0f);
-    CHECK(app.ctl.s.kp == 1234.0f);
-    /* a combination the module rejects: supply max below min */
-    CHECK(fw_param_set(&app, 210u, 10.0f) == HAL_E_RANGE);
-    CHECK(fw_param_get(&app, 210u, &v) == HAL_OK && v == app.cfg.sup.supply_max_v && v > 10.0f);
-    /* integer parameter */
-    CHECK(fw_param_set(&app, 208u, 5.0f) == HAL_OK && app.sup.s.deadline_miss_max == 5u);
-    /* rate: only when not running; then everything runs at the new rate */
-    CHECK(fw_param_set(&app, 1u, 250.0f) == HAL_OK && app.dt == 1.0f / 250.0f);
+}
+
+/* With the largest stale_time_s the table allows, a frozen IMU (no new
+ * sample) stops the motors within 50 ms (issue 11: 1.2 s at stale_time_s
+ * = 1 before). */
+static void test_param_stale_bound(void)
+{
+    fw_config_t c;
+    fw_config_default(&c);
+    const fw_param_info_t *p = fw_param_find_name("sup.stale_time_s");
+    CHECK(p->max <= 0.05f && fw_config_param_set(&c, p, p->max) == FW_PARAM_OK);
+    sim_board_init(&bd, 1);
+    t_us = 0;
+    CHECK(fw_app_init(&app, &c, &bd.board) == 0);
+    fw_app_command(&app, FW_CMD_ARM_REQUEST);
+    steps(600);
+    CHECK(snap()->sup_state == CTL_SUP_BALANCING && bd.enabled);
+    int k;
+    for (k = 0; k < 1000 && bd.enabled; k++) {
+        bd.imu_fresh = 0;
+        fw_app_step(&app);
+    }
+    CHECK_MSG(k <= (int)(0.05f * c.rate_hz) + 1, "frozen IMU drove the motors %d steps", k);
+    CHECK(snap()->stop_reason == CTL_STOP_IMU_STALE && motors_off());
+}
+
+/* Issue 11, "sys.rate_hz can be changed over CAN": it is BOOT now. No
+ * value is taken at run time, in any state, and a refused (or any other)
+ * change leaves the supervisor's state, stop reason and counters as they
+ * were: a FAULT stays latched with its reason. */
+static void test_param_rate_boot(void)
+{
+    start(0);
+    const uint16_t rate = fw_param_find_name("sys.rate_hz")->id;
+    CHECK(fw_param_set(&app, rate, 500.0f) == FW_PARAM_E_BOOT);
+    CHECK(fw_param_set(&app, rate, 50.0f) == FW_PARAM_E_BOOT);
+    CHECK(app.dt == 1.0f / 500.0f && app.fusion.s.rate_hz == 500.0f && app.cfg.rate_hz == 500.0f);
+    /* a latched fault: the motor-driver line */
     start(1);
-    CHECK(fw_param_set(&app, 1u, 250.0f) == HAL_E_AGAIN);
-    CHECK(fw_param_set(&app, 112u, 0.3f) == HAL_E_AGAIN); /* wheel radius: not live */
-    CHECK(fw_param_set(&app, 101u, 100.0f) == HAL_OK);     /* kd: live */
-    CHECK(snap()->sup_state == CTL_SUP_BALANCING);
+    bd.gpio[HAL_GPIO_MOTOR_FAULT] = 1;
+    steps(2);
+    CHECK(snap()->sup_state == CTL_SUP_FAULT && snap()->stop_reason == CTL_STOP_MOTOR_FAULT);
+    ctl_supervisor_t sup = app.sup;
+    CHECK(fw_param_set(&app, rate, 500.0f) == FW_PARAM_E_BOOT);
+    CHECK(memcmp(&app.sup, &sup, sizeof sup) == 0);
+    /* a change that is taken (DISARMED class, in FAULT) keeps the supervisor too */
+    CHECK(set_name("sup.tilt_time_s", 0.2f) == FW_PARAM_OK && app.sup.s.tilt_time_s == 0.2f);
+    CHECK(app.sup.state == sup.state && app.sup.reason == sup.reason && app.sup.n_tilt == sup.n_tilt &&
+          app.sup.arm_requested == sup.arm_requested);
+    CHECK(set_name("fusion.acc_sigma", 2.0f) == FW_PARAM_OK && app.fusion.s.acc_sigma == 2.0f);
+    CHECK(app.sup.state == CTL_SUP_FAULT && app.sup.reason == CTL_STOP_MOTOR_FAULT);
+    fw_app_command(&app, FW_CMD_CLEAR_FAULT); /* the fault line is still asserted */
+    steps(5);
+    CHECK(snap()->sup_state == CTL_SUP_FAULT && motors_off());
+    bd.gpio[HAL_GPIO_MOTOR_FAULT] = 0;
 }
 
 /* ---- wheel odometry ---- */
@@ -570,81 +787,12 @@ static void test_odometry(void)
     CHECK(!snap()->odo_valid);
     CHECK(bd.nonfinite_duty == 0u && snap()->sup_state == CTL_SUP_BALANCING);
     /* the odometry parameters */
-    CHECK(fw_param_set(&app, 3u, 25.0f) == HAL_OK && app.cfg.odo_stale_steps == 25u);
-    CHECK(fw_param_set(&app, 2u, 0.5f) == HAL_E_RANGE);
-}
-
-/* The published range of every ctl./sup. parameter (fw_params.c) is the
- * range the module itself accepts (ctl_balance.c / ctl_supervisor.c tables):
- * both ends accepted by the module's init, the next float (integer) beyond
- * each end refused. Two tables of one range must not drift apart: a
- * published range wider than the module's would make a CAN set fail, a
- * narrower one would hide a valid setting. */
-static int module_accepts(const fw_config_t *c, int is_ctl)
-{
-    ctl_balance_t ctl;
-    ctl_supervisor_t sup;
-    const float dt = 1.0f / c->rate_hz;
-    return is_ctl ? ctl_balance_init(&ctl, &c->ctl, dt) == CTL_OK : ctl_sup_init(&sup, &c->sup, dt) == 0;
-}
-
-static void put(fw_config_t *c, const fw_param_info_t *p, float v)
-{
-    unsigned char *dst = (unsigned char *)c + p->offset;
-    if (p->type == FW_PARAM_U32) {
-        uint32_t u = (uint32_t)v;
-        memcpy(dst, &u, sizeof u);
-    } else {
-        memcpy(dst, &v, sizeof v);
-    }
-}
-
-static void test_param_ranges_match_modules(void)
-{
-    const size_t ctl0 = offsetof(fw_config_t, ctl), sup0 = offsetof(fw_config_t, sup);
-    const size_t ctl1 = ctl0 + sizeof(ctl_balance_settings_t), sup1 = sup0 + sizeof(ctl_sup_settings_t);
-    size_t checked = 0;
-    for (size_t i = 0; i < fw_param_count(); i++) {
-        const fw_param_info_t *p = fw_param_at(i);
-        int is_ctl = p->offset >= ctl0 && p->offset < ctl1;
-        if (!is_ctl && !(p->offset >= sup0 && p->offset < sup1)) {
-            continue; /* sys.*: checked by fw_param_set itself */
-        }
-        const int is_u32 = p->type == FW_PARAM_U32;
-        const float below = is_u32 ? p->min - 1.0f : nextafterf(p->min, -INFINITY);
-        const float above = is_u32 ? p->max + 1.0f : nextafterf(p->max, INFINITY);
-        /* the supervisor's one cross-field rule, supply_max_v > supply_min_v:
-         * the partner is moved out of the way (to its own other end) */
-        const int is_smax = strcmp(p->name, "sup.supply_max_v") == 0, is_smin = strcmp(p->name, "sup.supply_min_v") == 0;
-        const float ends[2] = {p->min, p->max};
-        for (int e = 0; e < 2; e++) {
-            fw_config_t c;
-            fw_config_default(&c);
-            if (is_smax) c.sup.supply_min_v = 0.0f;
-            if (is_smin) c.sup.supply_max_v = 1000.0f;
-            put(&c, p, ends[e]);
-            int skip = (is_smax && e == 0) || (is_smin && e == 1); /* max = min is never valid */
-            if (!skip) {
-                CHECK_MSG(module_accepts(&c, is_ctl), "%s = %g (published end) refused by the module", p->name,
-                          (double)ends[e]);
-            }
-        }
-        const float out[2] = {below, above};
-        for (int e = 0; e < 2; e++) {
-            if (is_u32 && out[e] < 0.0f) continue; /* an unsigned field has no value below 0 */
-            fw_config_t c;
-            fw_config_default(&c);
-            if (is_smax) c.sup.supply_min_v = 0.0f;
-            if (is_smin) c.sup.supply_max_v = 1000.0f;
-            put(&c, p, out[e]);
-            CHECK_MSG(!module_accepts(&c, is_ctl), "%s = %.9g (outside the published range) accepted by the module",
-                      p->name, (double)out[e]);
-        }
-        checked++;
-    }
-    /* every ctl_balance and ctl_sup settings field is published */
-    CHECK_MSG(checked == sizeof(ctl_balance_settings_t) / 4u + sizeof(ctl_sup_settings_t) / 4u,
-              "%zu ctl./sup. parameters published", checked);
+    /* the odometry parameters: DISARMED (plausibility limits of a safety input) */
+    CHECK(fw_param_set(&app, 3u, 25.0f) == FW_PARAM_E_RUNNING && app.cfg.odo_stale_steps == 10u);
+    fw_app_command(&app, FW_CMD_DISARM);
+    steps(2);
+    CHECK(fw_param_set(&app, 3u, 25.0f) == FW_PARAM_OK && app.cfg.odo_stale_steps == 25u);
+    CHECK(fw_param_set(&app, 2u, 0.5f) == FW_PARAM_E_RANGE);
 }
 
 int main(void)
@@ -656,8 +804,12 @@ int main(void)
     test_eof();
     test_mounting();
     test_hook_and_counters();
-    test_params();
+    test_param_table();
+    test_param_status_names();
+    test_param_joint();
+    test_param_policy_live();
+    test_param_stale_bound();
+    test_param_rate_boot();
     test_odometry();
-    test_param_ranges_match_modules();
     CHECK_DONE();
 }

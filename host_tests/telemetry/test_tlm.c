@@ -55,15 +55,15 @@ typedef struct {
 } mock_app_t;
 
 static void m_cmd(void *ctx, fw_command_t c) { mock_app_t *a = ctx; if (a->ncmd < 64) a->cmds[a->ncmd] = (int)c; a->ncmd++; }
-static hal_status_t m_pset(void *ctx, uint16_t id, float v)
+static int m_pset(void *ctx, uint16_t id, float v)
 {
     mock_app_t *a = ctx;
     a->nset++;
-    if (id == 2u) return HAL_E_IO;
-    if (id != 1u) return HAL_E_PARAM;
-    if (!(v >= 0.0f && v <= 10.0f)) return HAL_E_RANGE;
+    if (id == 2u) return (int)TLM_PST_FAILED;
+    if (id != 1u) return (int)TLM_PST_UNKNOWN;
+    if (!(v >= 0.0f && v <= 10.0f)) return (int)TLM_PST_RANGE;
     a->p1 = v;
-    return HAL_OK;
+    return (int)TLM_PST_OK;
 }
 static hal_status_t m_pget(void *ctx, uint16_t id, float *v)
 {

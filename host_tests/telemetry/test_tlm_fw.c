@@ -120,17 +120,27 @@ int main(void)
     CHECK(st == CTL_SUP_BALANCING || st == CTL_SUP_ARMING);
     CHECK(sig(TLM_OFF_SUPERVISOR, "SupState") == (float)st && sig(TLM_OFF_SUPERVISOR, "MotorsEnabled") == 1.0f);
 
-    /* parameters: ctl.kp = 100 */
+    /* parameters: ctl.kp (100) is live, but only inside the stable region */
     param(TLM_PARAM_OP_SET, 100, 42.5f);
     float v = 0.0f;
-    CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 42.5f);
-    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK && sig(TLM_OFF_PARAM_RESP, "ParamValue") == 42.5f);
-    param(TLM_PARAM_OP_SET, 110, 5.0f);  /* ctl.duty_max 0.05..1: refused */
+    CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 900.0f);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_UNSTABLE && sig(TLM_OFF_PARAM_RESP, "ParamValue") == 900.0f);
+    param(TLM_PARAM_OP_SET, 100, 850.0f);
+    CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 850.0f);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK && sig(TLM_OFF_PARAM_RESP, "ParamValue") == 850.0f);
+    /* this IMU does not move with the motors: without the speed loop the
+     * open-loop torque stays small (it saturated within 1 s with it) */
+    param(TLM_PARAM_OP_SET, 103, 0.0f);
+    param(TLM_PARAM_OP_SET, 104, 0.0f);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK && app.ctl.s.speed_kp == 0.0f);
+    param(TLM_PARAM_OP_SET, 106, 5.0f);  /* ctl.lean_max 0..0.35: refused */
     CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_RANGE);
     CHECK(seen[TLM_OFF_ERROR] >= 1u && sig(TLM_OFF_ERROR, "ErrReason") == (float)TLM_ERR_OUT_OF_RANGE);
-    param(TLM_PARAM_OP_SET, 1, 250.0f);  /* sys.rate_hz: not live while armed */
+    param(TLM_PARAM_OP_SET, 110, 0.5f);  /* ctl.duty_max: DISARMED only */
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_BUSY);
+    param(TLM_PARAM_OP_SET, 1, 250.0f);  /* sys.rate_hz: boot only */
     printf("rate_hz while armed: status %.0f\n", (double)sig(TLM_OFF_PARAM_RESP, "ParamStatus"));
-    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_BUSY || sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_RANGE);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_BOOT_ONLY && app.dt == 1.0f / 500.0f);
     param(TLM_PARAM_OP_GET, 9999, 0.0f);
     CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_UNKNOWN);
 
