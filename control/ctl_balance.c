@@ -46,16 +46,13 @@ int ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which)
     if (!s || !ctl_settings_in_range(s, k_range, k_is_u32, N_RANGE)) {
         return CTL_E_SETTINGS;
     }
-    unsigned k = 0;
-#define HOLDS_(name, holds, why) \
+#define HOLDS_(name, code, holds, why) \
     if (!(holds)) {              \
-        if (which) *which = k;   \
+        if (which) *which = code; \
         return CTL_E_CONSTRAINT; \
-    }                            \
-    k++;
+    }
     CTL_BALANCE_CONSTRAINTS(HOLDS_)
 #undef HOLDS_
-    (void)k;
     return CTL_OK;
 }
 

@@ -144,9 +144,10 @@ extern "C" {
     X(wheel_blend_s, F32, "s", 0.3f, 0.02f, 10.0f, 124, DISARMED, "time constant of the wheel-speed observer")
 
 /* Joint constraints, checked by ctl_balance_init/_set after the ranges:
- * C(name, holds, why). */
+ * C(name, code, holds, why); code: the firmware reports a failure as
+ * ParamStatus 16 + code (fw_params.h; ctl: 20..39, stable). */
 #define CTL_BALANCE_CONSTRAINTS(C) \
-    C(body_inertia, s->body_j > s->body_ml * s->body_ml / s->mass_eff, \
+    C(body_inertia, 20, s->body_j > s->body_ml * s->body_ml / s->mass_eff, \
       "the body's inertia about the axle exceeds body_ml^2 / mass_eff (true of any real vehicle: body_j >= m l^2 " \
       "and mass_eff >= m); otherwise the pitch model below has no physical meaning")
 
@@ -260,7 +261,7 @@ static inline int ctl_all_finite5(float a, float b, float c, float d, float e)
 
 /* The settings' range and joint check of ctl_balance_init: CTL_OK,
  * CTL_E_SETTINGS or CTL_E_CONSTRAINT (then *which, when not NULL, is the
- * index of the first failing constraint in CTL_BALANCE_CONSTRAINTS). */
+ * code of the first failing constraint in CTL_BALANCE_CONSTRAINTS). */
 int ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which);
 
 /* The stable region of kp and kd.

@@ -27,16 +27,13 @@ int ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which)
     if (!s || !ctl_settings_in_range(s, k_range, k_is_u32, N_RANGE)) {
         return -1;
     }
-    unsigned k = 0;
-#define HOLDS_(name, holds, why) \
+#define HOLDS_(name, code, holds, why) \
     if (!(holds)) {              \
-        if (which) *which = k;   \
+        if (which) *which = code; \
         return -2;               \
-    }                            \
-    k++;
+    }
     CTL_SUP_CONSTRAINTS(HOLDS_)
 #undef HOLDS_
-    (void)k;
     return 0;
 }
 

@@ -100,11 +100,12 @@ typedef enum ctl_sup_cmd {
     X(lift_lp_s, F32, "s", 0.05f, 0.0f, 1.0f, 215, DISARMED, "low-pass time constant of the vertical acceleration")
 
 /* Joint constraints, checked by ctl_sup_init/_set after the ranges:
- * C(name, holds, why). */
+ * C(name, code, holds, why); code: the firmware reports a failure as
+ * ParamStatus 16 + code (fw_params.h; sup: 40..59, stable). */
 #define CTL_SUP_CONSTRAINTS(C) \
-    C(supply_window, s->supply_min_v < s->supply_max_v, \
+    C(supply_window, 40, s->supply_min_v < s->supply_max_v, \
       "an empty supply window stops on every reading") \
-    C(arm_inside_tilt, s->arm_pitch_max < s->tilt_pitch_limit, \
+    C(arm_inside_tilt, 41, s->arm_pitch_max < s->tilt_pitch_limit, \
       "arming at a pitch the tilt check stops at would start the motors into a stop, or balance beyond the limit")
 
 typedef struct ctl_sup_settings {
@@ -160,7 +161,7 @@ typedef struct ctl_supervisor {
 void ctl_sup_settings_default(ctl_sup_settings_t *s);
 /* The settings' range and joint check of ctl_sup_init: 0; -1 for a setting
  * out of its range or not finite; -2 when a joint constraint fails (then
- * *which, when not NULL, is its index in CTL_SUP_CONSTRAINTS). */
+ * *which, when not NULL, is its code in CTL_SUP_CONSTRAINTS). */
 int ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which);
 /* 0, or -1 for a bad setting or dt, -2 for a failed joint constraint.
  * Starts DISARMED. */

@@ -161,9 +161,10 @@ typedef struct fusion_sample {
     X(kf_decimation, U8, "samples", 4u, 1.0f, 16.0f, 334, DISARMED, "Kalman step every this many samples")
 
 /* Joint constraints, checked by fusion_settings_check after the ranges:
- * C(name, holds, why). */
+ * C(name, code, holds, why); code: the firmware reports a failure as
+ * ParamStatus 16 + code (fw_params.h; fusion: 60..79, stable). */
 #define FUSION_CONSTRAINTS(C) \
-    C(init_before_timeout, s->init_time_s < s->init_timeout_s, \
+    C(init_before_timeout, 60, s->init_time_s < s->init_timeout_s, \
       "a still period as long as the timeout can never complete first: the filter would always start from the " \
       "accelerometer alone, with zero drift")
 

@@ -147,34 +147,34 @@ int fw_is_rotation(const float m[9])
  * All of them in one list, in the order of their codes: each module's own
  * (evaluated here on the module's part of the configuration, as the
  * module's check does) and then FW_CONSTRAINTS. */
-typedef struct constraint {
-    const char *name, *label, *why;
-} constraint_t;
-#define INFO_(module, name, why) {module "." #name, "Joint." module "." #name, DOC_(why)},
-#define FUSION_INFO_(name, holds, why) INFO_("fusion", name, why)
-#define CTL_INFO_(name, holds, why) INFO_("ctl", name, why)
-#define SUP_INFO_(name, holds, why) INFO_("sup", name, why)
-#define FW_INFO_(name, holds, why) INFO_("fw", name, why)
-static const constraint_t k_constraints[] = {
-    FUSION_CONSTRAINTS(FUSION_INFO_)
+#define INFO_(module, name, code, why) \
+    {(uint8_t)(FW_PARAM_E_JOINT + (code)), module "." #name, "Joint." module "." #name, DOC_(why)},
+#define FUSION_INFO_(name, code, holds, why) INFO_("fusion", name, code, why)
+#define CTL_INFO_(name, code, holds, why) INFO_("ctl", name, code, why)
+#define SUP_INFO_(name, code, holds, why) INFO_("sup", name, code, why)
+#define FW_INFO_(name, code, holds, why) INFO_("fw", name, code, why)
+static const fw_param_constraint_t k_constraints[] = {
+    FW_CONSTRAINTS(FW_INFO_)
     CTL_BALANCE_CONSTRAINTS(CTL_INFO_)
     CTL_SUP_CONSTRAINTS(SUP_INFO_)
-    FW_CONSTRAINTS(FW_INFO_)
+    FUSION_CONSTRAINTS(FUSION_INFO_)
 };
 #define N_CONSTRAINTS (sizeof k_constraints / sizeof k_constraints[0])
-_Static_assert(FW_PARAM_E_JOINT + N_CONSTRAINTS <= 255u, "a joint code fits ParamStatus (8 bits)");
 
 size_t fw_param_constraint_count(void) { return N_CONSTRAINTS; }
-const char *fw_param_constraint_name(size_t k) { return k < N_CONSTRAINTS ? k_constraints[k].name : NULL; }
-const char *fw_param_constraint_why(size_t k) { return k < N_CONSTRAINTS ? k_constraints[k].why : NULL; }
+const fw_param_constraint_t *fw_param_constraint_at(size_t i) { return i < N_CONSTRAINTS ? &k_constraints[i] : NULL; }
 
 const char *fw_param_status_name(unsigned code)
 {
-    if (code >= FW_PARAM_E_JOINT) {
-        return code - FW_PARAM_E_JOINT < N_CONSTRAINTS ? k_constraints[code - FW_PARAM_E_JOINT].label : NULL;
+    for (size_t i = 0; i < N_CONSTRAINTS; i++) {
+        if (k_constraints[i].status == code) {
+            return k_constraints[i].label;
+        }
     }
     switch (code) {
-#define STATUS_CASE_(name, code, label) case code: return label;
+#define STATUS_CASE_(name, code, label) \
+    case code:                          \
+        return label;
     FW_PARAM_STATUSES(STATUS_CASE_)
 #undef STATUS_CASE_
     default: return NULL;
@@ -185,16 +185,11 @@ const char *fw_param_status_name(unsigned code)
  * ranges hold (checked first), so every value is finite. */
 static int joint(const fw_config_t *c)
 {
-    int code = FW_PARAM_E_JOINT;
-#define HOLDS_(name, holds, why) \
-    if (!(holds)) {              \
-        return code;             \
-    }                            \
-    code++;
-    {
-        const fusion_settings_t *s = &c->fusion;
-        FUSION_CONSTRAINTS(HOLDS_)
+#define HOLDS_(name, code, holds, why)                 \
+    if (!(holds)) {                                    \
+        return (int)(FW_PARAM_E_JOINT + (code)); \
     }
+    FW_CONSTRAINTS(HOLDS_)
     {
         const ctl_balance_settings_t *s = &c->ctl;
         CTL_BALANCE_CONSTRAINTS(HOLDS_)
@@ -203,7 +198,10 @@ static int joint(const fw_config_t *c)
         const ctl_sup_settings_t *s = &c->sup;
         CTL_SUP_CONSTRAINTS(HOLDS_)
     }
-    FW_CONSTRAINTS(HOLDS_)
+    {
+        const fusion_settings_t *s = &c->fusion;
+        FUSION_CONSTRAINTS(HOLDS_)
+    }
 #undef HOLDS_
     return FW_PARAM_OK;
 }

@@ -84,14 +84,16 @@ typedef enum fw_param_status { FW_PARAM_STATUSES(FW_PARAM_STATUS_ENUM_) } fw_par
  *   UNSTABLE   kp, kd outside the stable region (ctl_balance_gains_stable)
  *   JOINT + k  joint constraint k fails */
 
-/* The constraints across modules: C(name, holds, why), holds an
- * expression of the configuration c (const fw_config_t *). */
+/* The constraints across modules: C(name, code, holds, why), holds an
+ * expression of the configuration c (const fw_config_t *). A failure is
+ * ParamStatus FW_PARAM_E_JOINT + code; the codes are stable, in blocks:
+ * fw 0..19, ctl 20..39, sup 40..59, fusion 60..79 (cal: 80..99). */
 #define FW_CONSTRAINTS(C) \
-    C(mount_rotation, fw_is_rotation(c->mount), \
+    C(mount_rotation, 0, fw_is_rotation(c->mount), \
       "the mounting must be a proper rotation (orthonormal to 1e-3, det +1): anything else distorts every angle") \
-    C(watchdog_period, (float)c->watchdog_ms * c->rate_hz >= 2000.0f, \
+    C(watchdog_period, 1, (float)c->watchdog_ms * c->rate_hz >= 2000.0f, \
       "the step kicks the watchdog once per period: its timeout must outlast two periods (one late step)") \
-    C(setpoint_inside_tilt, c->ctl.lean_max + c->ctl.trim_max < c->sup.tilt_pitch_limit, \
+    C(setpoint_inside_tilt, 2, c->ctl.lean_max + c->ctl.trim_max < c->sup.tilt_pitch_limit, \
       "the largest set-point the operator and the speed loop command together must stay inside the tilt stop")
 
 /* 1 when m (row-major) is a proper rotation: orthonormal to 1e-3, det > 0. */
@@ -137,12 +139,17 @@ float fw_config_param_get(const fw_config_t *c, const fw_param_info_t *p);
  * its row's range, or NULL), FW_PARAM_E_UNSTABLE, or FW_PARAM_E_JOINT + k. */
 int fw_config_check(const fw_config_t *c);
 
-/* The joint constraints, in the order of their codes: the modules' lists
- * (fusion., ctl., sup.), then FW_CONSTRAINTS (fw.). Name ("sup.arm_inside_tilt")
- * and reason; NULL for k >= count. */
+/* The joint constraints: the modules' lists (fusion., ctl., sup.) and
+ * FW_CONSTRAINTS (fw.). */
+typedef struct fw_param_constraint {
+    uint8_t status;     /* ParamStatus of a failure: FW_PARAM_E_JOINT + code */
+    const char *name;   /* "sup.arm_inside_tilt" */
+    const char *label;  /* "Joint.sup.arm_inside_tilt": the DBC value table */
+    const char *why;    /* one line; "" when FW_PARAM_DOC is 0 */
+} fw_param_constraint_t;
 size_t fw_param_constraint_count(void);
-const char *fw_param_constraint_name(size_t k);
-const char *fw_param_constraint_why(size_t k);
+/* Constraint i (0..count-1), NULL beyond. */
+const fw_param_constraint_t *fw_param_constraint_at(size_t i);
 
 /* Label of a status code as in the DBC's value table ("Joint.<constraint
  * name>" for the joint codes), NULL for a code that is none. */

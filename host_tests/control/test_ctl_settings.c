@@ -158,7 +158,7 @@ static void test_balance(void)
     unsigned which = 99u;
     CHECK(ctl_balance_settings_check(&x, &which) == CTL_OK);
     x.body_j = 25.0f;
-    CHECK(ctl_balance_settings_check(&x, &which) == CTL_E_CONSTRAINT && which == 0u);
+    CHECK(ctl_balance_settings_check(&x, &which) == CTL_E_CONSTRAINT && which == 20u);
     CHECK(ctl_balance_init(&fresh_c, &x, DT) == CTL_E_CONSTRAINT);
     x = d;
     /* a rejected set changes nothing */
@@ -185,17 +185,17 @@ static void test_supervisor(void)
     x.supply_max_v = 1000.0f;
     CHECK(ctl_sup_settings_check(&x, NULL) == 0);
     x.supply_min_v = 1000.0f; /* empty */
-    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 0u);
+    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 40u);
     x.supply_min_v = 1000.0f;
     x.supply_max_v = 10.0f;
-    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 0u);
+    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 40u);
     x = d;
     x.tilt_pitch_limit = 0.1f;
     x.arm_pitch_max = nextafterf(0.1f, 0.0f);
     CHECK(ctl_sup_settings_check(&x, NULL) == 0);
     x.arm_pitch_max = 0.1f;
     which = 99u;
-    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 1u);
+    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 41u);
     ctl_supervisor_t j;
     CHECK(ctl_sup_init(&j, &x, DT) == -2);
     x.arm_pitch_max = NAN; /* a range error before any constraint */

@@ -487,7 +487,8 @@ static void test_param_table(void)
     CHECK(fw_config_check(&c) == FW_PARAM_E_RANGE && ctl_sup_settings_check(&c.sup, NULL) == -1);
 }
 
-/* The status labels (the DBC's value table) and the constraint names. */
+/* The status labels (the DBC's value table) and the constraints: names
+ * and codes unique, codes in their module's block, labels "Joint.<name>". */
 static void test_param_status_names(void)
 {
     CHECK(strcmp(fw_param_status_name(FW_PARAM_OK), "Ok") == 0);
@@ -495,22 +496,36 @@ static void test_param_status_names(void)
     CHECK(strcmp(fw_param_status_name(FW_PARAM_E_BOOT), "BootOnly") == 0);
     CHECK(strcmp(fw_param_status_name(FW_PARAM_E_UNSTABLE), "UnstableGains") == 0);
     CHECK(fw_param_status_name(8u) == NULL && fw_param_status_name(255u) == NULL);
+    static const struct {
+        const char *prefix;
+        unsigned lo;
+    } k_block[] = {{"fw.", 0u}, {"ctl.", 20u}, {"sup.", 40u}, {"fusion.", 60u}};
     size_t nc = fw_param_constraint_count();
-    CHECK(nc >= 6u);
+    CHECK(nc >= 7u);
     for (size_t k = 0; k < nc; k++) {
-        const char *name = fw_param_constraint_name(k), *label = fw_param_status_name((unsigned)(FW_PARAM_E_JOINT + k));
-        CHECK(name && label && strncmp(label, "Joint.", 6) == 0 && strcmp(label + 6, name) == 0);
-        CHECK(fw_param_constraint_why(k) && strlen(fw_param_constraint_why(k)) > 20u);
-        for (size_t j = k + 1; j < nc; j++) CHECK(strcmp(name, fw_param_constraint_name(j)) != 0);
+        const fw_param_constraint_t *c = fw_param_constraint_at(k);
+        CHECK(c && c->name && c->label && c->why && strlen(c->why) > 20u);
+        CHECK(strncmp(c->label, "Joint.", 6) == 0 && strcmp(c->label + 6, c->name) == 0);
+        CHECK(fw_param_status_name(c->status) == c->label);
+        int in_block = 0;
+        for (int b = 0; b < 4; b++) {
+            unsigned code = (unsigned)c->status - FW_PARAM_E_JOINT;
+            in_block |= strncmp(c->name, k_block[b].prefix, strlen(k_block[b].prefix)) == 0 && code >= k_block[b].lo &&
+                        code < k_block[b].lo + 20u;
+        }
+        CHECK_MSG(in_block, "%s: code %u", c->name, (unsigned)c->status);
+        for (size_t j = k + 1; j < nc; j++) {
+            CHECK(strcmp(c->name, fw_param_constraint_at(j)->name) != 0 && c->status != fw_param_constraint_at(j)->status);
+        }
     }
-    CHECK(fw_param_constraint_name(nc) == NULL && fw_param_status_name((unsigned)(FW_PARAM_E_JOINT + nc)) == NULL);
+    CHECK(fw_param_constraint_at(nc) == NULL);
 }
 
 /* code of the joint constraint with this name */
 static int joint_code(const char *name)
 {
     for (size_t k = 0; k < fw_param_constraint_count(); k++) {
-        if (strcmp(fw_param_constraint_name(k), name) == 0) return (int)(FW_PARAM_E_JOINT + k);
+        if (strcmp(fw_param_constraint_at(k)->name, name) == 0) return fw_param_constraint_at(k)->status;
     }
     CHECK_MSG(0, "no constraint %s", name);
     return -1;
@@ -524,7 +539,9 @@ static void test_param_joint(void)
     start(0);
     fw_config_t before = app.cfg;
     CHECK(set_name("sup.supply_max_v", 10.0f) == joint_code("sup.supply_window"));
+    CHECK(set_name("ctl.lean_max", 0.0f) == FW_PARAM_OK && set_name("ctl.trim_max", 0.0f) == FW_PARAM_OK);
     CHECK(set_name("sup.tilt_pitch_limit", 0.08f) == joint_code("sup.arm_inside_tilt")); /* arm_pitch_max 0.087 */
+    CHECK(set_name("ctl.lean_max", 0.2f) == FW_PARAM_OK && set_name("ctl.trim_max", 0.12f) == FW_PARAM_OK);
     CHECK(set_name("sup.arm_pitch_max", 0.2f) == FW_PARAM_OK && set_name("sup.arm_pitch_max", 0.087f) == FW_PARAM_OK);
     CHECK(set_name("sup.tilt_pitch_limit", 0.3f) == joint_code("fw.setpoint_inside_tilt")); /* 0.2 + 0.12 */
     CHECK(set_name("ctl.lean_max", 0.25f) == joint_code("fw.setpoint_inside_tilt"));      /* 0.37 >= 0.35 */
