@@ -238,6 +238,14 @@ def case_encode():
     run([CANMON, "--encode", "UPR_CmdDrive", "LeanSetpoint=0.9"], expect_rc=2)
     run([CANMON, "--encode", "UPR_CmdDrive", "Nope=1"], expect_rc=2)
     run([CANMON, "--encode", "UPR_Nope"], expect_rc=2)
+    # UPR_ParamResp: the status is decoded by name (the DBC value table, fw_params.h)
+    log = os.path.join(WORK, "param_resp.log")
+    with open(log, "w") as f:
+        f.write("(1700000000.000000) can0 109#02CE00050AD7A33C\n")   # set sup.stale_time_s: 5, not while balancing
+        f.write("(1700000000.100000) can0 109#12CB00390AD7A33C\n")   # set sup.arm_pitch_max: joint sup.arm_inside_tilt
+    tot, _ = summary(run([CANMON, "--replay", log]).stdout)
+    check(tot.get("param_resps") == "2" and tot.get("last_param_id") == "203" and tot.get("last_param_status") == "57"
+          and tot.get("last_param_status_name") == "Joint.sup.arm_inside_tilt", f"ParamResp decoded: {tot}")
 
 
 os.makedirs(WORK, exist_ok=True)

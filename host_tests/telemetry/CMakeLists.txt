@@ -1,7 +1,7 @@
 # Telemetry tests: the C table against tools/upright.dbc (canmatrix), and the
 # runtime (scheduler, counters, packing, command decoding, error frames).
 add_executable(tlm_dump tlm_dump.c)
-target_link_libraries(tlm_dump PRIVATE upright_telemetry upright_control upright_warnings)
+target_link_libraries(tlm_dump PRIVATE upright_telemetry upright_app upright_control upright_warnings)
 
 
 add_test(NAME telemetry_dbc_match

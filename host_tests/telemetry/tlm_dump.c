@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "tlm.h"
+#include "fw_params.h"
 #include "ctl_supervisor.h"
 
 static uint32_t rng = 12345u;
@@ -60,9 +61,15 @@ int main(void)
            TLM_ARM_REQUEST, TLM_ARM_DISARM, TLM_ARM_CLEAR);
     printf("  \"UPR_ParamReq.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET);
     printf("  \"UPR_ParamResp.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET);
-    printf("  \"UPR_ParamResp.ParamStatus\": {\"%u\": \"Ok\", \"%u\": \"UnknownParam\", \"%u\": \"OutOfRange\", \"%u\": \"Malformed\","
-           " \"%u\": \"Failed\", \"%u\": \"Busy\"},\n", TLM_PST_OK, TLM_PST_UNKNOWN, TLM_PST_RANGE, TLM_PST_MALFORMED,
-           TLM_PST_FAILED, TLM_PST_BUSY);
+    /* parameter answers: the firmware's statuses and joint constraints (fw_params.h) */
+    printf("  \"UPR_ParamResp.ParamStatus\": {");
+    for (unsigned c = 0, first = 1; c < 256u; c++) {
+        const char *name = fw_param_status_name(c);
+        if (!name) continue;
+        printf("%s\"%u\": \"%s\"", first ? "" : ", ", c, name);
+        first = 0;
+    }
+    printf("},\n");
     printf("  \"UPR_Error.ErrReason\": {\"%u\": \"WrongLength\", \"%u\": \"OutOfRange\", \"%u\": \"UnknownParam\","
            " \"%u\": \"Malformed\", \"%u\": \"UnknownId\", \"%u\": \"ParamFailed\"}\n",
            TLM_ERR_WRONG_LENGTH, TLM_ERR_OUT_OF_RANGE, TLM_ERR_UNKNOWN_PARAM, TLM_ERR_MALFORMED, TLM_ERR_UNKNOWN_ID,

@@ -44,6 +44,7 @@
 
 #include "ctl_supervisor.h"
 #include "tlm.h"
+#include "fw_params.h"
 
 #ifndef SO_RXQ_OVFL
 #define SO_RXQ_OVFL 40
@@ -69,6 +70,8 @@ typedef struct {
     uint64_t frames, ours, foreign, bad, bad_len, bad_unknown, bad_rtr, bad_line, bad_fd;
     uint64_t bus_errors, bus_off, rx_overflow, vehicle_errors;
     uint32_t vehicle_error_count, last_err_reason, last_err_id;
+    uint64_t param_resps;                   /* UPR_ParamResp frames */
+    uint32_t last_param_id, last_param_status;
     uint64_t state_changes, fault_changes, missing_events;
     int have_sup;
     uint32_t sup_state, stop_reason, motors;
@@ -310,6 +313,11 @@ static void on_frame(mon_t *mo, double t, uint32_t canid, uint8_t len, const uin
         mo->last_err_id = (uint32_t)st->val[3];
         mo->vehicle_error_count = (uint32_t)st->val[4];
         st->change_t = t + 2.0;
+    } else if (off == TLM_OFF_PARAM_RESP) {
+        mo->param_resps++;
+        mo->last_param_id = (uint32_t)st->val[2];
+        mo->last_param_status = (uint32_t)st->val[3];
+        st->change_t = t + 2.0;
     }
     csv_row(mo, t, id, st->m);
     if (off == TLM_OFF_IMU_TIME) trace_sample(mo);
@@ -317,6 +325,13 @@ static void on_frame(mon_t *mo, double t, uint32_t canid, uint8_t len, const uin
 }
 
 /* -------------------------------------------------------------- table */
+/* UPR_ParamResp.ParamStatus by name (the DBC's value table) */
+static const char *status_name(uint32_t code)
+{
+    const char *s = code <= 255u ? fw_param_status_name(code) : NULL;
+    return s ? s : "?";
+}
+
 static uint64_t total_lost(const mon_t *mo)
 {
     uint64_t n = 0;
@@ -361,6 +376,10 @@ static void draw_table(mon_t *mo, int first)
                 else if (!flags_shown) flags_shown = 1;
                 continue;
             }
+            if (m[i].offset == TLM_OFF_PARAM_RESP && strcmp(sd->name, "ParamStatus") == 0) { /* why, by name */
+                printf(" %s=%.0f(%s)", sd->name, st->val[k], status_name((uint32_t)st->val[k]));
+                continue;
+            }
             if (!sd->is_float && sd->factor == 1.0f && sd->offset == 0.0f) printf(" %s=%.0f", sd->name, st->val[k]);
             else printf(" %s=%.4g", sd->name, st->val[k]);
         }
@@ -389,6 +408,9 @@ static void summary(const mon_t *mo)
            " state_changes=%" PRIu64 " fault_changes=%" PRIu64 " trace_rows=%" PRIu64 "\n",
            mo->vehicle_errors, mo->vehicle_error_count, mo->last_err_reason, mo->last_err_id, mo->state_changes,
            mo->fault_changes, mo->trace_rows);
+    printf("canmon: param_resps=%" PRIu64 " last_param_id=%u last_param_status=%u last_param_status_name=%s\n",
+           mo->param_resps, mo->last_param_id, mo->last_param_status,
+           mo->param_resps ? status_name(mo->last_param_status) : "-");
     printf("canmon: sup_state=%d sup_state_name=%s stop_reason=%u stop_reason_name=%s motors=%u\n",
            mo->have_sup ? (int)mo->sup_state : -1, mo->have_sup ? ctl_sup_state_name(mo->sup_state) : "-",
            mo->stop_reason, ctl_sup_reason_name(mo->stop_reason), mo->motors);
