@@ -149,7 +149,7 @@ extern "C" {
 #define CTL_BALANCE_CONSTRAINTS(C) \
     C(body_inertia, 20, s->body_j > s->body_ml * s->body_ml / s->mass_eff, \
       "the body's inertia about the axle exceeds body_ml^2 / mass_eff (true of any real vehicle: body_j >= m l^2 " \
-      "and mass_eff >= m); otherwise the pitch model below has no physical meaning")
+      "and mass_eff >= m); otherwise the pitch model of ctl_balance.h has no meaning")
 
 typedef struct ctl_balance_settings {
     CTL_BALANCE_SETTINGS(CTL_SETTING_FIELD)
