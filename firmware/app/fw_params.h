@@ -94,7 +94,10 @@ typedef enum fw_param_status { FW_PARAM_STATUSES(FW_PARAM_STATUS_ENUM_) } fw_par
     C(watchdog_period, 1, (float)c->watchdog_ms * c->rate_hz >= 2000.0f, \
       "the step kicks the watchdog once per period: its timeout must outlast two periods (one late step)") \
     C(setpoint_inside_tilt, 2, c->ctl.lean_max + c->ctl.trim_max < c->sup.tilt_pitch_limit, \
-      "the largest set-point the operator and the speed loop command together must stay inside the tilt stop")
+      "the largest set-point the operator and the speed loop command together must stay inside the tilt stop") \
+    C(stuck_time_bounded, 3, c->fusion.stuck_time_s <= 0.2f, \
+      "a sensor repeating bit-identical values freezes the attitude the motors act on: the fusion must call it " \
+      "stuck within 0.2 s (its default; the filter alone accepts up to 60 s)")
 
 /* 1 when m (row-major) is a proper rotation: orthonormal to 1e-3, det > 0. */
 int fw_is_rotation(const float m[9]);
