@@ -14,7 +14,9 @@
 /* ---- the table ----
  * One adapter per module: a line of its list becomes rows of the table,
  * named "<module>.<field>", the value at <path> in fw_config_t. Adding a
- * module (e.g. cal) is one adapter here and one entry in k_params. */
+ * module (e.g. cal: its list in its header, its struct in fw_config_t) is
+ * here: its adapter and its entry in k_params, and, when it has joint
+ * constraints, their adapter in k_constraints and their block in joint(). */
 #define SYS_(name, kind, unit, def, lo, hi, id, cls, desc) ROW_##kind("sys.", name, name, unit, lo, hi, id, cls, desc)
 #define FUSION_(name, kind, unit, def, lo, hi, id, cls, desc) \
     ROW_##kind("fusion.", name, fusion.name, unit, lo, hi, id, cls, desc)
