@@ -47,9 +47,9 @@ int ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which)
         return CTL_E_SETTINGS;
     }
 #define HOLDS_(name, code, holds, why) \
-    if (!(holds)) {              \
-        if (which) *which = code; \
-        return CTL_E_CONSTRAINT; \
+    if (!(holds)) {                    \
+        if (which) *which = code;      \
+        return CTL_E_CONSTRAINT;       \
     }
     CTL_BALANCE_CONSTRAINTS(HOLDS_)
 #undef HOLDS_

@@ -28,9 +28,9 @@ int ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which)
         return -1;
     }
 #define HOLDS_(name, code, holds, why) \
-    if (!(holds)) {              \
-        if (which) *which = code; \
-        return -2;               \
+    if (!(holds)) {                    \
+        if (which) *which = code;      \
+        return -2;                     \
     }
     CTL_SUP_CONSTRAINTS(HOLDS_)
 #undef HOLDS_

@@ -56,7 +56,7 @@ int fusion_settings_check(const fusion_settings_t *s)
             if (!(v >= r->lo && v <= r->hi)) return FUSION_E_SETTINGS; /* NaN fails */
         }
     }
-#define HOLDS_(name, code, holds, why) \
+#define HOLDS_(name, code, holds, why)        \
     if (!(holds)) return FUSION_E_CONSTRAINT;
     FUSION_CONSTRAINTS(HOLDS_)
 #undef HOLDS_

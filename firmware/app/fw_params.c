@@ -187,8 +187,8 @@ const char *fw_param_status_name(unsigned code)
  * ranges hold (checked first), so every value is finite. */
 static int joint(const fw_config_t *c)
 {
-#define HOLDS_(name, code, holds, why)                 \
-    if (!(holds)) {                                    \
+#define HOLDS_(name, code, holds, why)           \
+    if (!(holds)) {                              \
         return (int)(FW_PARAM_E_JOINT + (code)); \
     }
     FW_CONSTRAINTS(HOLDS_)
