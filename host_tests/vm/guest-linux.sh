@@ -33,13 +33,13 @@ upright-linux --sim --can vcan0 --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --lo
     --duration 20 $VMRT > fw.out 2> fw.err & FW=$!
 if waitfor fw.err BALANCING 60; then ok "upright-linux balancing: $(grep BALANCING fw.err)"; else fail "never balancing"; cat fw.err; fi
 [ "$(cat $GPIO_SIM/sim_gpio0/value)" = 1 ] && ok "motor enable line high while balancing" || fail "enable line not high"
-set_ok=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=110 ParamValue=0.8)
-get=$(upright-canmon --encode UPR_ParamReq ParamOp=1 ParamId=110)
-set_bad=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=110 ParamValue=5)
+set_ok=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=106 ParamValue=0.15)
+get=$(upright-canmon --encode UPR_ParamReq ParamOp=1 ParamId=106)
+set_bad=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=106 ParamValue=5)
 echo "cansend frames from the DBC: set $set_ok, get $get, out-of-range $set_bad"
 # The same frames worked out by hand from tools/upright.dbc (UPR_ParamReq 0x103:
 # ParamOp 0|4, Counter 4|4, ParamId 8|16, ParamValue 32|32 IEEE float, Intel).
-[ "$set_ok" = 103#026E0000CDCC4C3F ] && [ "$get" = 103#016E000000000000 ] && [ "$set_bad" = 103#026E00000000A040 ] \
+[ "$set_ok" = 103#026A00009A99193E ] && [ "$get" = 103#016A000000000000 ] && [ "$set_bad" = 103#026A00000000A040 ] \
     && ok "encoder output = the DBC layout worked out by hand" || fail "encoder output differs from the DBC layout"
 t "cansend"
 cansend vcan0 "$set_ok"; sleep 0.1
@@ -73,9 +73,9 @@ ref=$(kv fw.out tlm_refused)
 [ "$ref" -ge 201 ] && ok "refused frames counted by the firmware: $ref (200 malformed + 1 out of range)" || fail "refused $ref < 201"
 [ "$(cat $GPIO_SIM/sim_gpio0/value)" = 0 ] && ok "motor enable line low after the stop" || fail "enable line still high"
 # Parameter protocol answers (UPR_ParamResp = base + 9 = 0x109): byte0 op|counter<<4, id LE, status, value LE float.
-grep -qiE '109#[0-9A-F]26E0000' candump.log && ok "ParamResp: set ctl.duty_max=0.8 accepted" || fail "no OK answer to the set"
-grep -qiE '109#[0-9A-F]16E0000CDCC4C3F' candump.log && ok "ParamResp: get ctl.duty_max = 0.8 (0x3F4CCCCD)" || fail "get did not return 0.8"
-grep -qiE '109#[0-9A-F]26E0002' candump.log && ok "ParamResp: set 5 refused with status RANGE" || fail "out-of-range set not refused"
+grep -qiE '109#[0-9A-F]26A0000' candump.log && ok "ParamResp: set ctl.lean_max=0.15 (LIVE) accepted while balancing" || fail "no OK answer to the set"
+grep -qiE '109#[0-9A-F]16A00009A99193E' candump.log && ok "ParamResp: get ctl.lean_max = 0.15 (0x3E19999A)" || fail "get did not return 0.15"
+grep -qiE '109#[0-9A-F]26A0002' candump.log && ok "ParamResp: set 5 refused with status RANGE" || fail "out-of-range set not refused"
 [ "$(kv fw.out can_bus_off)" = 1 ] && [ "$(kv fw.out can_error_frames)" -ge 1 ] && ok "bus-off error frame reported by the HAL (bus_off 1, error frames $(kv fw.out can_error_frames))" || fail "bus-off not reported"
 grep -qiE '115#000100' candump.log && ok "candump: UPR_Heartbeat carries firmware 0.1.0 (bytes 00 01 00)" || fail "no heartbeat 0.1.0 in candump"
 grep -qiE '108#01' candump.log && ok "UPR_Error frames with reason wrong-length on the bus" || fail "no UPR_Error wrong-length frame"
