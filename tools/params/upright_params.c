@@ -1,7 +1,9 @@
 /*
  * upright-params — the firmware's parameter table (firmware/app/fw_params.h)
- * as text: the README's parameter reference (Markdown, the default) or one
- * line per parameter (--tsv: id, name, unit, default, min, max, class).
+ * as text: the README's parameter reference (Markdown, the default), one
+ * line per parameter (--tsv: id, name, unit, default, min, max, class), or
+ * the DBC's value table of UPR_ParamResp.ParamStatus (--dbc-values: the
+ * VAL_ line of tools/upright.dbc, which telemetry_dbc_match checks).
  *
  * Everything comes from the table, which is generated from the modules'
  * settings lists, and from fw_config_default (the firmware's defaults).
@@ -126,6 +128,16 @@ static void tsv(const fw_config_t *d)
     }
 }
 
+static void dbc_values(void)
+{
+    printf("VAL_ 265 ParamStatus");
+    for (unsigned c = 0; c < 256u; c++) {
+        const char *n = fw_param_status_name(c);
+        if (n) printf(" %u \"%s\"", c, n);
+    }
+    printf(" ;\n");
+}
+
 int main(int argc, char **argv)
 {
     fw_config_t d;
@@ -134,8 +146,10 @@ int main(int argc, char **argv)
         markdown(&d);
     } else if (argc == 2 && strcmp(argv[1], "--tsv") == 0) {
         tsv(&d);
+    } else if (argc == 2 && strcmp(argv[1], "--dbc-values") == 0) {
+        dbc_values();
     } else {
-        fprintf(stderr, "usage: upright-params [--markdown | --tsv]\n");
+        fprintf(stderr, "usage: upright-params [--markdown | --tsv | --dbc-values]\n");
         return 2;
     }
     return ferror(stdout) ? 1 : 0;
