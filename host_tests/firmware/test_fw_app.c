@@ -665,6 +665,8 @@ static void test_param_rate_boot(void)
     CHECK(app.sup.state == sup.state && app.sup.reason == sup.reason && app.sup.n_tilt == sup.n_tilt &&
           app.sup.arm_requested == sup.arm_requested);
     CHECK(set_name("fusion.acc_sigma", 2.0f) == FW_PARAM_OK && app.fusion.s.acc_sigma == 2.0f);
+    CHECK(fusion_flags(&app.fusion) & FUSION_FLAG_INITIALISING);    /* a fusion change starts it again */
+    CHECK(app.fusion.s.rate_hz == 500.0f && app.cfg.fusion.acc_sigma == 2.0f);
     CHECK(app.sup.state == CTL_SUP_FAULT && app.sup.reason == CTL_STOP_MOTOR_FAULT);
     fw_app_command(&app, FW_CMD_CLEAR_FAULT); /* the fault line is still asserted */
     steps(5);
