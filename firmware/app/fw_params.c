@@ -146,9 +146,10 @@ int fw_is_rotation(const float m[9])
 }
 
 /* ---- joint constraints ----
- * All of them in one list, in the order of their codes: each module's own
+ * All of them in one table: FW_CONSTRAINTS, then each module's own
  * (evaluated here on the module's part of the configuration, as the
- * module's check does) and then FW_CONSTRAINTS. */
+ * module's check does). A code is stable (the wire): 0..99, checked here,
+ * in the module's block (test_fw_app). */
 #define INFO_(module, name, code, why) \
     {(uint8_t)(FW_PARAM_E_JOINT + (code)), module "." #name, "Joint." module "." #name, DOC_(why)},
 #define FUSION_INFO_(name, code, holds, why) INFO_("fusion", name, code, why)
@@ -162,6 +163,11 @@ static const fw_param_constraint_t k_constraints[] = {
     FUSION_CONSTRAINTS(FUSION_INFO_)
 };
 #define N_CONSTRAINTS (sizeof k_constraints / sizeof k_constraints[0])
+#define CODE_FITS_(name, code, holds, why) _Static_assert((code) >= 0 && (code) <= 99, #name ": code 0..99");
+FW_CONSTRAINTS(CODE_FITS_)
+CTL_BALANCE_CONSTRAINTS(CODE_FITS_)
+CTL_SUP_CONSTRAINTS(CODE_FITS_)
+FUSION_CONSTRAINTS(CODE_FITS_)
 
 size_t fw_param_constraint_count(void) { return N_CONSTRAINTS; }
 const fw_param_constraint_t *fw_param_constraint_at(size_t i) { return i < N_CONSTRAINTS ? &k_constraints[i] : NULL; }
