@@ -1,0 +1,56 @@
+/*
+ * paramload.h — the host and Linux side of the parameter file
+ * (firmware/app/fw_paramfile.h): reads a file, parses it and binds
+ *   fusion.<field>[_x|_y|_z]  to fusion_settings_t (the names and units of
+ *                             tools/replay/replay_config.c, the ranges of
+ *                             fusion.h's FUSION_SETTINGS_FLOATS),
+ *   cal.*                     to fusion_cal_t (fusion_cal.h's table),
+ *   sys.* ctl.* sup.*         to fw_config_t (firmware/app/fw_params.c),
+ * each entry checked at its line: known name, the expected unit, the
+ * accepted range, an integer where the field is one. A target left NULL
+ * refuses its module with the reason in refuse_why.
+ *
+ * Nothing is lost on bad input: the entries bind into copies of the
+ * targets, which are written back only when the whole file is good.
+ *
+ * Limits: PARAMLOAD_MAX_BYTES per file (read into a static buffer: not
+ * reentrant). Errors: "FILE:LINE: what" (fw_paramfile.h), or "FILE: what"
+ * for I/O.
+ */
+#ifndef UPRIGHT_PARAMLOAD_H
+#define UPRIGHT_PARAMLOAD_H
+
+#include <stddef.h>
+
+#include "fusion.h"
+#include "fusion_cal.h"
+#include "fw_app.h"
+
+#define PARAMLOAD_MAX_BYTES 65536
+
+#define PARAMLOAD_SET_FUSION 1u /* at least one fusion.* entry */
+#define PARAMLOAD_SET_CAL 2u    /* at least one cal.* entry */
+#define PARAMLOAD_SET_FW 4u     /* at least one sys./ctl./sup. entry */
+#define PARAMLOAD_SET_RATE 8u   /* fusion.rate_hz */
+
+typedef struct paramload {
+    fusion_settings_t *fusion; /* fusion.* (may be &fw->fusion) */
+    fusion_cal_t *cal;         /* cal.* */
+    fw_config_t *fw;           /* sys.* ctl.* sup.* */
+    const char *refuse_why;    /* reason for a module without target, e.g. "not used by upright-sim" */
+    unsigned set;              /* out: PARAMLOAD_SET_* of the last good file (ored over files) */
+    unsigned n_entries;        /* out: entries of the last good file */
+} paramload_t;
+
+/* Loads PATH into the targets. 0, or -1 with the message in err. */
+int paramload_file(paramload_t *pl, const char *path, char *err, size_t err_len);
+
+/* The same for a text in memory, named NAME in messages. */
+int paramload_text(paramload_t *pl, const char *name, const char *text, size_t len, char *err,
+                   size_t err_len);
+
+/* The unit of a fusion.* / cal.* / sys.* ctl.* sup.* parameter name, NULL
+ * when unknown (for writers of parameter files). */
+const char *paramload_unit(const char *name);
+
+#endif
