@@ -6,3 +6,7 @@ add_library(upright_paramload STATIC paramload.c)
 target_include_directories(upright_paramload PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(upright_paramload PUBLIC upright_paramfile upright_replay_config upright_fusion upright_app
   PRIVATE upright_warnings)
+
+add_library(upright_calib STATIC calib_lm.c)
+target_include_directories(upright_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(upright_calib PUBLIC m PRIVATE upright_warnings)
