@@ -6,7 +6,7 @@ target_include_directories(upright_replay_config PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(upright_replay_config PUBLIC upright_fusion PRIVATE upright_warnings)
 
 add_executable(upright-replay upright_replay.c)
-target_link_libraries(upright-replay PRIVATE upright_replay_config upright_fusion upright_hal_host upright_warnings)
+target_link_libraries(upright-replay PRIVATE upright_replay_config upright_paramload upright_fusion upright_hal_host upright_warnings)
 
 add_executable(upright-trace2bin upright_trace2bin.c)
 target_link_libraries(upright-trace2bin PRIVATE upright_hal_host upright_warnings)

@@ -25,6 +25,8 @@
 #include <unistd.h>
 
 #include "fusion.h"
+#include "fusion_cal.h"
+#include "paramload.h"
 #include "replay_config.h"
 #include "trace_bin.h"
 #include "trace_csv.h"
@@ -51,6 +53,9 @@ static void usage(FILE *fp)
           "                 median of the first timestamp differences, else the default)\n"
           "  --config FILE  settings file: 'name = value' lines, '#' comments, names of\n"
           "                 fusion_settings_t, arrays as 'drift_tau_s = a b c'\n"
+          "  --params FILE  parameter file (fw_paramfile.h; repeatable, read in order after\n"
+          "                 --config): fusion.* settings, and the cal.* calibration applied\n"
+          "                 to every sample; sys./ctl./sup. entries are checked, not used\n"
           "  --out-bin FILE also write the results as a hal_trace.h \"UPTO\" binary file\n"
           "                 (what the emulated MCU writes; upright-bin2csv prints it as\n"
           "                 this CSV, byte for byte)\n"
@@ -142,6 +147,8 @@ int main(int argc, char **argv)
     int six_d = 0, quiet = 0, print_cfg = 0;
     double rate = 0.0;
     char msg[2400];
+    const char *params[8];
+    int nparams = 0;
 
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -155,6 +162,12 @@ int main(int argc, char **argv)
             quiet = 1;
         } else if (strcmp(a, "--print-config") == 0) {
             print_cfg = 1;
+        } else if (strcmp(a, "--params") == 0) {
+            if (i + 1 >= argc || nparams == 8) {
+                fprintf(stderr, "upright-replay: --params %s\n", i + 1 >= argc ? "needs a value" : "given more than 8 times");
+                return 2;
+            }
+            params[nparams++] = argv[++i];
         } else if (strcmp(a, "-o") == 0 || strcmp(a, "--rate") == 0 || strcmp(a, "--config") == 0 ||
                    strcmp(a, "--out-bin") == 0) {
             if (i + 1 >= argc) {
@@ -199,6 +212,25 @@ int main(int argc, char **argv)
     unsigned cfg_mask = 0;
     if (cfg_path != NULL && replay_config_load(cfg_path, &s, &cfg_mask, msg, sizeof msg) != 0) {
         fprintf(stderr, "upright-replay: %s\n", msg);
+        return 2;
+    }
+    fusion_cal_t cal;
+    fusion_cal_default(&cal);
+    int have_cal = 0;
+    for (int k = 0; k < nparams; k++) {
+        static fw_config_t unused_fw; /* sys./ctl./sup.: checked, not used by the replay */
+        fw_config_default(&unused_fw);
+        paramload_t pl = {&s, &cal, &unused_fw, NULL, 0, 0};
+        if (paramload_file(&pl, params[k], msg, sizeof msg) != 0) {
+            fprintf(stderr, "upright-replay: %s\n", msg);
+            return 2;
+        }
+        have_cal |= (pl.set & PARAMLOAD_SET_CAL) != 0;
+        cfg_mask |= (pl.set & PARAMLOAD_SET_RATE) ? REPLAY_CONFIG_SET_RATE : 0u;
+    }
+    if (have_cal && fusion_cal_check(&cal) != FUSION_OK) {
+        fprintf(stderr, "upright-replay: %s: the cal.* calibration is outside fusion_cal.h's ranges "
+                        "(matrix determinant)\n", params[nparams - 1]);
         return 2;
     }
     if (print_cfg) {
@@ -308,6 +340,9 @@ int main(int argc, char **argv)
         memcpy(x.acc, h->acc, sizeof x.acc);
         memcpy(x.mag, h->mag, sizeof x.mag);
         x.mag_valid = (h->flags & HAL_IMU_MAG_VALID) ? 1 : 0;
+        if (have_cal) {
+            fusion_cal_apply(&cal, &x);
+        }
         trace_bin_result_t res;
         res.flags = fusion_step(&f, &x);
         res.t_us = x.t_us;
