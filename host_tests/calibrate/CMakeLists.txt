@@ -18,3 +18,20 @@ foreach(c boxbod mgh10 scaled linear rosenbrock bounds nan)
   add_test(NAME calib_lm.${c} COMMAND test_lm ${c})
   set_tests_properties(calib_lm.${c} PROPERTIES LABELS unit TIMEOUT 60)
 endforeach()
+
+add_executable(test_calib test_calib.c)
+target_link_libraries(test_calib PRIVATE upright_calib upright_warnings)
+foreach(c drift_exact drift_noise drift_scaled drift_constant drift_nan allan_white allan_rrw mat3)
+  add_test(NAME calib.${c} COMMAND test_calib ${c})
+  set_tests_properties(calib.${c} PROPERTIES LABELS unit TIMEOUT 60)
+endforeach()
+
+# upright-calibrate / upright-calsynth / upright-replay --params from the command line (label replay).
+set(_bin ${CMAKE_BINARY_DIR}/bin)
+set(_data ${CMAKE_CURRENT_SOURCE_DIR}/../data)
+foreach(c drift_synth static_attitude drift_nan drift_refuse cli imu_synth imu_six imu_refuse broad_excerpt
+          replay_params)
+  add_test(NAME calibrate_cli.${c}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_calibrate_cli.py ${_bin} ${_data} ${_tmp}/cli_${c} ${c})
+  set_tests_properties(calibrate_cli.${c} PROPERTIES LABELS replay TIMEOUT 240)
+endforeach()

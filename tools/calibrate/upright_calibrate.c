@@ -280,7 +280,7 @@ typedef struct block {
 } block_t;
 
 enum { BLK_STILL = 0, BLK_PARTIAL, BLK_GYRO, BLK_ACC, BLK_MAG, BLK_POSE, BLK_STEP, BLK_EDGE, BLK_N };
-static const char *const k_blk_why[BLK_N] = {"still", "partial (gap or end)", "gyro noise above the still level",
+static const char *const k_blk_why[BLK_N] = {"still", "partial or empty (a gap, the end)", "gyro noise above the still level",
                                              "accelerometer direction changes", "magnetometer direction changes",
                                              "attitude differs from the recording's",
                                              "mean rate off its neighbours' (a slow turn)", "next to motion"};
