@@ -9,7 +9,8 @@
  *                    28 h of 10 s blocks): recovered (parameters 1e9 apart)
  *   drift_constant   no settling: not identified, the written model is the
  *                    mean with T = 30000 s; a slow ramp: T at its bound, the
- *                    reason says so
+ *                    reason says so; a rest long after the settling: C1 and
+ *                    C2 not separable, not identified, the mean is C1 + C2
  *   drift_nan        a NaN block mean is refused with the block named
  *   allan_white      white noise: sigma(tau0) = the sample sigma, the ARW =
  *                    sigma / sqrt(rate) within 3 %, the slope -1/2, BI flagged
@@ -139,6 +140,16 @@ static void t_drift_constant(void)
     CHECK_EQ(calib_drift_fit(b, 300, &o, &f, err, sizeof err), 0);
     printf("drift_constant: ramp: identified %d (%s)\n", f.identified, f.why);
     CHECK(!f.identified && (strstr(f.why, "upper bound") != NULL || strstr(f.why, "not determined") != NULL));
+    /* a rest that starts long after the settling (t from 150 s, T = 10 s):
+     * C1 and C2 cannot be told apart, only their sum */
+    for (int i = 0; i < 300; i++) {
+        b[i].a = 150.0 + (double)i;
+        b[i].b = b[i].a + 1.0;
+        b[i].y = calib_drift_block_model(1e-3, 2e-3, 10.0, b[i].a, b[i].b) + 1e-4 * gauss();
+    }
+    CHECK_EQ(calib_drift_fit(b, 300, &o, &f, err, sizeof err), 0);
+    printf("drift_constant: late rest: identified %d (%s); C1 + C2 = %.4e\n", f.identified, f.why, f.use_c2);
+    CHECK(!f.identified && fabs(f.use_c2 - 3e-3) < 3e-5 && f.use_c1 == 0.0);
 }
 
 static void t_drift_nan(void)

@@ -180,6 +180,11 @@ int calib_drift_fit(const calib_block_t *blk, size_t n, const calib_drift_opts_t
     } else if (out->tau <= 1.01 * o->tau_lo) {
         snprintf(buf, sizeof buf, "T runs to its lower bound %.3g s: no settling slower than the blocks", o->tau_lo);
         why = buf;
+    } else if (r.at_bound[0] || r.at_bound[1] || fabs(out->c1) >= 0.999 * o->c_max ||
+               fabs(out->c2) >= 0.999 * o->c_max) {
+        snprintf(buf, sizeof buf, "C1 or C2 runs to its bound %g rad/s: the two are not separable (the settling "
+                 "is not inside the recording)", o->c_max);
+        why = buf;
     } else if (r.singular || !(out->s_tau < 0.5 * out->tau)) {
         snprintf(buf, sizeof buf, "T is not determined (sigma_T %.3g s for T = %.3g s)", out->s_tau, out->tau);
         why = buf;

@@ -22,8 +22,10 @@
  *      sqrt((1 + r1) / (1 - r1)) when the residuals' lag-1 autocorrelation
  *      r1 is positive (an AR(1) correction for noise that is not white at
  *      the block scale, e.g. bias instability: 1.00 +- 0.02 on white noise).
- *   4. The settling counts as identified when the LM converged, T is not at
- *      a bound, sigma_T < T / 2 and |C1| > 3 sigma_C1. Otherwise the model
+ *   4. The settling counts as identified when the LM converged, no
+ *      parameter is at a bound (C1 or C2 at +-c_max means the two are not
+ *      separable: the settling lies before the recording), sigma_T < T / 2
+ *      and |C1| > 3 sigma_C1. Otherwise the model
  *      written ("use_*") is a constant: C1 = 0, C2 = the weighted mean,
  *      T = tau_default (the fusion's default 30000 s), with the reason.
  *
