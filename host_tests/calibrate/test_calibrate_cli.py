@@ -30,6 +30,7 @@ usage: test_calibrate_cli.py BIN_DIR DATA_DIR TMP_DIR CASE
 """
 import math
 import os
+import shutil
 import subprocess
 import sys
 
@@ -212,6 +213,17 @@ def case_cli():
         f.write("t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n")
     rc, out, err = run("upright-calibrate", "drift", os.path.join(TMP, "empty.csv"), "-o", par)
     check(rc == 2 and "empty.csv:2: no data rows" in err and not os.path.exists(par), f"header only: {rc} {err}")
+    # a long, odd output path: the file written still parses (comments wrapped, control bytes as '?')
+    odd = os.path.join(TMP, "d" * 150 + "\x01 x")
+    os.makedirs(odd, exist_ok=True)
+    tr2 = os.path.join(odd, "t\tr.csv")
+    shutil.copy(tr, tr2)
+    p2 = os.path.join(odd, "fit.params")
+    rc, out, err = run("upright-calibrate", "drift", tr2, "-q", "-o", p2, "--block", "0.5")
+    check(rc == 0, f"odd path: {rc} {err}")
+    rc, out, err = run("upright-replay", "--quiet", "--params", p2, tr, "-o", os.path.join(TMP, "r.csv"))
+    check(rc == 0, f"the file written for an odd path parses: {err}")
+    check(all(len(l) <= 201 for l in open(p2, "rb").read().split(b"\n")), "lines <= 200 bytes")
     rc, out, err = run("upright-calibrate", "--help")
     check(rc == 0 and "usage: upright-calibrate drift" in out, "--help")
     rc, out, err = run("upright-calsynth", "still", "--duration", "-5", "-o", par)

@@ -688,9 +688,9 @@ void calib_imu_report(const calib_imu_data_t *d, const calib_imu_opts_t *o, cons
 void calib_imu_comment(const calib_imu_result_t *r, char *buf, size_t n)
 {
     snprintf(buf, n,
-             "# IMU calibration: %d still periods (%.1f s) in %d orientations of %.1f s\n"
-             "# accelerometer: %s; norm residual rms %.5f g, max %.5f g (raw max %.5f g)\n"
-             "# magnetometer: %s%.3f %% norm spread (raw %.2f %%), %d/26 directions, field %.2f uT\n",
+             "IMU calibration: %d still periods (%.1f s) in %d orientations of %.1f s\n"
+             "accelerometer: %s; norm residual rms %.5f g, max %.5f g (raw max %.5f g)\n"
+             "magnetometer: %s%.3f %% norm spread (raw %.2f %%), %d/26 directions, field %.2f uT\n",
              r->n_seg, r->static_time, r->n_orient, r->duration,
              r->misalign ? "offset + symmetric matrix" : "offset + scale", r->acc_rms_g, r->acc_max_g, r->acc_raw_max_g,
              r->have_mag ? "hard + soft iron, " : "not calibrated; ", 100.0 * r->mag_spread, 100.0 * r->mag_raw_spread,

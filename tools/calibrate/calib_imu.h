@@ -99,7 +99,7 @@ int calib_imu_fit(const calib_imu_data_t *d, const calib_imu_opts_t *o, calib_im
 
 /* The human report (segments, orientations, residuals, coverage). */
 void calib_imu_report(const calib_imu_data_t *d, const calib_imu_opts_t *o, const calib_imu_result_t *r, FILE *fp);
-/* '#' comment lines for the parameter file. */
+/* The comment text for the parameter file (lines, without '#'). */
 void calib_imu_comment(const calib_imu_result_t *r, char *buf, size_t n);
 /* DIR/imu_segments.csv and DIR/imu_mag.csv for plot_calibrate.py. 0 or -1. */
 int calib_imu_write_plot_data(const calib_imu_data_t *d, const calib_imu_result_t *r, const char *dir);

@@ -200,6 +200,35 @@ typedef struct pfile {
     int bad;
 } pfile_t;
 
+/* Writes text as '#' comment lines the parser takes back: at most 100
+ * characters each (wrapped at spaces), control bytes as '?'. */
+static void put_comment(FILE *fp, const char *text)
+{
+    const char *s = text;
+    while (*s != '\0') {
+        size_t n = 0, brk = 0;
+        while (s[n] != '\0' && s[n] != '\n' && n < 100) {
+            if (s[n] == ' ') {
+                brk = n;
+            }
+            n++;
+        }
+        if (s[n] != '\0' && s[n] != '\n' && brk > 20) {
+            n = brk; /* wrap at the last space */
+        }
+        fputs("# ", fp);
+        for (size_t i = 0; i < n; i++) {
+            unsigned char c = (unsigned char)s[i];
+            fputc(c < 0x20 || c == 0x7F ? '?' : c, fp);
+        }
+        fputc('\n', fp);
+        s += n;
+        while (*s == ' ' || *s == '\n') {
+            s++;
+        }
+    }
+}
+
 static int pfile_open(pfile_t *p, const char *path, const char *comment)
 {
     memset(p, 0, sizeof p[0]);
@@ -220,7 +249,10 @@ static int pfile_open(pfile_t *p, const char *path, const char *comment)
     if (gmtime_r(&now, &tmv) != NULL) {
         strftime(date, sizeof date, "%Y-%m-%d", &tmv);
     }
-    fprintf(p->fp, "# written by upright-calibrate %s %s\n%s", g_cmdline, date, comment);
+    char first[700];
+    snprintf(first, sizeof first, "written by upright-calibrate %s %s", g_cmdline, date);
+    put_comment(p->fp, first);
+    put_comment(p->fp, comment);
     char h[32];
     fw_paramfile_format_header(h, sizeof h);
     fputs(h, p->fp);
@@ -746,12 +778,12 @@ static int run_drift(const opts_t *o)
         char comment[1600];
         size_t c = 0;
         c += (size_t)snprintf(comment + c, sizeof comment - c,
-                              "# drift model, paper eq. 17, per axis: C1, C2 [rad/s], T [s] +- 1 sigma%s\n",
+                              "drift model, paper eq. 17, per axis: C1, C2 [rad/s], T [s] +- 1 sigma%s\n",
                               o->have_lat ? " (earth rate subtracted)" : " (C2 includes the earth rate's projection)");
         for (int k = 0; k < 3; k++) {
             const calib_drift_fit_t *f = &fit[k];
             c += (size_t)snprintf(comment + c, sizeof comment - c,
-                                  "# %c: C1 %.4e +- %.2e, C2 %.4e +- %.2e, T %.5g +- %.2g, rms %.3e%s%s\n", 'x' + k, f->c1,
+                                  "%c: C1 %.4e +- %.2e, C2 %.4e +- %.2e, T %.5g +- %.2g, rms %.3e%s%s\n", 'x' + k, f->c1,
                                   f->s_c1, f->c2, f->s_c2, f->tau, f->s_tau, f->rms,
                                   f->identified ? "" : "; not identified, written as a constant: ",
                                   f->identified ? "" : f->why);
