@@ -35,3 +35,6 @@ foreach(c drift_synth static_attitude drift_nan drift_refuse cli imu_synth imu_s
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_calibrate_cli.py ${_bin} ${_data} ${_tmp}/cli_${c} ${c})
   set_tests_properties(calibrate_cli.${c} PROPERTIES LABELS replay TIMEOUT 240)
 endforeach()
+add_test(NAME calibrate_cli.sim_params
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_calibrate_cli.py ${_bin} ${_data} ${_tmp}/cli_sim_params sim_params)
+set_tests_properties(calibrate_cli.sim_params PROPERTIES LABELS sim TIMEOUT 240)

@@ -27,6 +27,8 @@ usage: test_calibrate_cli.py BIN_DIR DATA_DIR TMP_DIR CASE
                    no settling in 3 minutes), its gyro bias equal to the figures
                    kept here and within 2 sigma of the full trial's; ARW
   replay_params    upright-replay --params: a bad file names FILE:LINE, exit 2
+  sim_params       upright-sim --params (label sim): the file reaches the
+                   firmware's configuration; a bad file stops before any run
 """
 import math
 import os
@@ -348,6 +350,32 @@ def case_replay_params():
         check(rc == 2 and words in err and not os.path.exists(out), f"{text!r}: exit 2 '{words}', got {rc}: {err}")
     rc, _, err = run("upright-replay", "--params")
     check(rc == 2 and "--params needs a value" in err, "--params without a value")
+
+
+def case_sim_params():
+    sim = os.path.join(BIN, "..", "tools", "sim", "upright-sim")
+    base = ["--scenario", "push", "--source", "fused", "--seeds", "1"]
+
+    def sim_run(*extra):
+        p = subprocess.run([sim] + base + list(extra), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        row = [l for l in p.stdout.decode().splitlines() if l.startswith("push ") and " fused " in l]
+        return p.returncode, row[0].split() if row else None, p.stderr.decode()
+
+    rc0, row0, _ = sim_run()
+    par = os.path.join(TMP, "sim.params")
+    with open(par, "w") as f:
+        f.write("upright-params 1\nctl.kp = 400 N*m/rad\nsup.tilt_time_s = 0.3 s\n")
+    rc1, row1, err = sim_run("--params", par)
+    print(" ".join(row0 or []), "\n", " ".join(row1 or []))
+    check(rc0 == 0 and rc1 == 0 and row0 and row1, f"runs: {rc0} {rc1} {err}")
+    check(row0 != row1, "the parameter file reaches the firmware (ctl.kp changes the push response)")
+    for text, words in [("upright-params 1\ncal.gyr_bias_x = 0.01 rad/s\n", "sim.params:2: cal.gyr_bias_x: cal.*"),
+                        ("upright-params 1\nctl.kp = 4e5 N*m/rad\n", "sim.params:2: ctl.kp: 400000 is outside"),
+                        ("upright-params 1\nfusion.rate_hz = 400 Hz\n", "sys.rate_hz")]:
+        with open(par, "w") as f:
+            f.write(text)
+        rc, row, err = sim_run("--params", par)
+        check(rc == 2 and words in err and row is None, f"{text!r}: exit 2 '{words}' before any run, got {rc}: {err}")
 
 
 if __name__ == "__main__":

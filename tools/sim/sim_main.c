@@ -22,6 +22,7 @@
 
 #include "ctl_supervisor.h"
 #include "fw_app.h"
+#include "paramload.h"
 #include "sim_board.h"
 #include "sim_model.h"
 #include "sim_run.h"
@@ -31,8 +32,22 @@ static void usage(void)
     fprintf(stderr,
             "usage: upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all] [--seed N]\n"
             "                   [--seeds N] [--speed-model 0..3] [--no-odometry] [--duration S]\n"
-            "                   [--csv-dir DIR] [--png DIR] [--list]\n"
+            "                   [--csv-dir DIR] [--png DIR] [--params FILE] [--list]\n"
 "       upright-sim --bench [--steps N]\n");
+}
+
+/* --params FILE: the parameter file (paramload.h) on the firmware's
+ * configuration of every run: fusion.*, sys.*, ctl.*, sup.*. */
+static int apply_params(void *ctx, struct fw_config *cfg)
+{
+    paramload_t pl = {&cfg->fusion, NULL, cfg, "not applied by the firmware yet (fw_config_t has no calibration)",
+                      0, 0};
+    char err[600];
+    if (paramload_file(&pl, (const char *)ctx, err, sizeof err) != 0) {
+        fprintf(stderr, "upright-sim: %s\n", err);
+        return -1;
+    }
+    return 0;
 }
 
 static int find_scenario(const char *s)
@@ -162,6 +177,7 @@ int main(int argc, char **argv)
     int nseeds = 15;
     int speed_model = -1;
     int no_odo = 0;
+    const char *params = NULL;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -193,6 +209,11 @@ int main(int argc, char **argv)
                 fprintf(stderr, "upright-sim: --speed-model 0..3 (ctl_balance.h CTL_SPEED_*)\n");
                 return 2;
             }
+        } else if (!strcmp(a, "--params") && v) {
+            params = argv[++i];
+            static fw_config_t check;
+            fw_config_default(&check);
+            if (apply_params((void *)params, &check) != 0) return 2;
         } else if (!strcmp(a, "--no-odometry")) {
             no_odo = 1;
         } else if (!strcmp(a, "--seeds") && v) {
@@ -231,6 +252,8 @@ int main(int argc, char **argv)
             o.duration_s = duration;
             o.speed_model = speed_model;
             o.no_odometry = no_odo;
+            o.config_hook = params ? apply_params : NULL;
+            o.config_ctx = (void *)params;
             char path[512];
             if (csv_dir) {
                 snprintf(path, sizeof path, "%s/%s_%s.csv", csv_dir, sim_scenario_name(s), sim_source_name(src));
@@ -271,6 +294,8 @@ int main(int argc, char **argv)
                 o.duration_s = duration;
             o.speed_model = speed_model;
             o.no_odometry = no_odo;
+            o.config_hook = params ? apply_params : NULL;
+            o.config_ctx = (void *)params;
                 sim_metrics_t a, b;
                 if (sim_run(s, SIM_SRC_FUSED, &o, &a) == 0 && sim_run(s, SIM_SRC_TRUE, &o, &b) == 0) {
                     f += a.ise;

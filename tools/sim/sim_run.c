@@ -160,6 +160,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         cfg.fusion.drift_tau_s[i] = (float)ip.drift_tau[i];
     }
     if (o->speed_model >= 0) cfg.ctl.speed_model = (uint32_t)o->speed_model;
+    if (o->config_hook != NULL && o->config_hook(o->config_ctx, &cfg) != 0) return -4;
     sim_board_init(&bd, 1);
     if (!o->no_odometry) sim_board_enable_odometry(&bd, o->hall_cpr);
     sim_hall_init(&hall, &rc.veh, o->no_odometry ? 1u : o->hall_cpr, o->hall_noise, o->seed);

@@ -46,6 +46,8 @@
 extern "C" {
 #endif
 
+struct fw_config;
+
 typedef enum sim_source {
     SIM_SRC_FUSED = 0,
     SIM_SRC_TRUE = 1,
@@ -120,6 +122,11 @@ typedef struct sim_options {
     double hall_noise;      /* relative speed error, 1-sigma (default 0.02) */
     int odo_fault;          /* sim_odo_fault_t */
     double odo_fault_s;     /* event clock time the fault starts [s] */
+    /* Applied to the firmware's configuration after its defaults and the
+     * simulated IMU's drift model, before fw_app_init (upright-sim --params:
+     * a parameter file); non-zero fails the run (-4). NULL: none. */
+    int (*config_hook)(void *ctx, struct fw_config *cfg);
+    void *config_ctx;
 } sim_options_t;
 
 void sim_options_default(sim_options_t *o);
