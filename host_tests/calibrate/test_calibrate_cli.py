@@ -226,6 +226,17 @@ def case_cli():
     rc, out, err = run("upright-replay", "--quiet", "--params", p2, tr, "-o", os.path.join(TMP, "r.csv"))
     check(rc == 0, f"the file written for an odd path parses: {err}")
     check(all(len(l) <= 201 for l in open(p2, "rb").read().split(b"\n")), "lines <= 200 bytes")
+    rc, out, err = run("upright-calibrate", "drift", tr, "-o", tr)
+    check(rc == 2 and "refusing to overwrite" in err and os.path.getsize(tr) > 1000, f"-o TRACE: {rc} {err}")
+    stuck = os.path.join(TMP, "stuck.csv")
+    with open(tr) as f, open(stuck, "w") as g:
+        g.write(f.readline())
+        for line in f:
+            c = line.split(",")
+            c[3] = "0.0125"
+            g.write(",".join(c))
+    rc, out, err = run("upright-calibrate", "drift", stuck)
+    check(rc == 3 and "refused: stuck: gyro axis z" in err, f"stuck gyro: {rc} {err}")
     rc, out, err = run("upright-calibrate", "--help")
     check(rc == 0 and "usage: upright-calibrate drift" in out, "--help")
     rc, out, err = run("upright-calsynth", "still", "--duration", "-5", "-o", par)

@@ -28,6 +28,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -175,6 +176,16 @@ static int parse(int argc, char **argv, opts_t *o)
     }
     if (o->trace == NULL) {
         fprintf(stderr, "upright-calibrate: no TRACE given\n");
+        return -1;
+    }
+    struct stat st_in, st_out;
+    if (o->out != NULL && stat(o->trace, &st_in) == 0 && stat(o->out, &st_out) == 0 && st_in.st_dev == st_out.st_dev &&
+        st_in.st_ino == st_out.st_ino) {
+        fprintf(stderr, "upright-calibrate: -o %s is the trace itself: refusing to overwrite it\n", o->out);
+        return -1;
+    }
+    if (o->plot != NULL && mkdir(o->plot, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "upright-calibrate: --plot %s: cannot create the folder: %s\n", o->plot, strerror(errno));
         return -1;
     }
     size_t k = 0;
@@ -498,6 +509,13 @@ static int run_drift(const opts_t *o)
             }
         }
         med_sd[k] = median(tmp, m);
+    }
+    for (int k = 0; k < 3; k++) {
+        if (med_sd[k] == 0.0) {
+            fprintf(stderr, "upright-calibrate: refused: stuck: gyro axis %c repeats one value within the blocks "
+                    "(a dead or saturated sensor?)\n", 'x' + k);
+            return EXIT_REFUSED;
+        }
     }
     long count[BLK_N] = {0};
     for (size_t j = 0; j < nb; j++) {
