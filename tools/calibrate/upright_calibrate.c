@@ -380,9 +380,20 @@ static int load_cal(const opts_t *o, fusion_cal_t *cal, int *have)
     return 0;
 }
 
+#define FINISH(code) \
+    do {                \
+        status = (code); \
+        goto out;       \
+    } while (0)
+
 static int run_drift(const opts_t *o)
 {
     double t_start = now_s();
+    float *gyr = NULL;
+    block_t *blk = NULL;
+    double *dts = NULL, *tmp = NULL;
+    calib_block_t *cb = NULL;
+    int status = 0;
     fusion_cal_t cal;
     int have_cal;
     if (load_cal(o, &cal, &have_cal) != 0) {
@@ -394,12 +405,13 @@ static int run_drift(const opts_t *o)
         return EXIT_INPUT;
     }
     size_t cap_s = 1u << 16, cap_b = 256, nb = 0;
-    float *gyr = malloc(cap_s * 3 * sizeof *gyr);
-    block_t *blk = calloc(cap_b, sizeof *blk);
-    double *dts = malloc(1024 * sizeof *dts);
+    gyr = malloc(cap_s * 3 * sizeof *gyr);
+    blk = calloc(cap_b, sizeof *blk);
+    dts = malloc(1024 * sizeof *dts);
     if (gyr == NULL || blk == NULL || dts == NULL) {
         fprintf(stderr, "upright-calibrate: out of memory\n");
-        return EXIT_WRITE;
+        calib_trace_close(rd);
+        FINISH(EXIT_WRITE);
     }
     size_t ns = 0, ndt = 0;
     double t0 = 0.0, t_prev = 0.0;
@@ -426,7 +438,8 @@ static int run_drift(const opts_t *o)
             float *g2 = realloc(gyr, cap_s * 3 * sizeof *gyr);
             if (g2 == NULL) {
                 fprintf(stderr, "upright-calibrate: out of memory\n");
-                return EXIT_WRITE;
+                calib_trace_close(rd);
+                FINISH(EXIT_WRITE);
             }
             gyr = g2;
         }
@@ -434,13 +447,15 @@ static int run_drift(const opts_t *o)
         size_t j = (size_t)floor((t - t0) / o->block_s);
         if (j > 10000000u) {
             fprintf(stderr, "upright-calibrate: %s: more than 10^7 blocks\n", o->trace);
-            return EXIT_INPUT;
+            calib_trace_close(rd);
+            FINISH(EXIT_INPUT);
         }
         while (j >= cap_b) {
             block_t *b2 = realloc(blk, 2 * cap_b * sizeof *blk);
             if (b2 == NULL) {
                 fprintf(stderr, "upright-calibrate: out of memory\n");
-                return EXIT_WRITE;
+                calib_trace_close(rd);
+                FINISH(EXIT_WRITE);
             }
             memset(b2 + cap_b, 0, cap_b * sizeof *blk);
             blk = b2;
@@ -482,22 +497,26 @@ static int run_drift(const opts_t *o)
     if (rc < 0) {
         fprintf(stderr, "upright-calibrate: %s\n", rd->err);
         calib_trace_close(rd);
-        return EXIT_INPUT;
+        FINISH(EXIT_INPUT);
     }
     int has_mag = rd->has_mag;
     if (calib_trace_close(rd) != 0) {
         fprintf(stderr, "upright-calibrate: %s\n", rd->err);
-        return EXIT_INPUT;
+        FINISH(EXIT_INPUT);
     }
     if (ns < 16 || ndt == 0) {
         fprintf(stderr, "upright-calibrate: refused: too short: %zu samples\n", ns);
-        return EXIT_REFUSED;
+        FINISH(EXIT_REFUSED);
     }
     double dt = median(dts, ndt);
     double duration = t_prev - t0 + dt;
 
     /* still or moving, per block */
-    double *tmp = malloc(nb * sizeof *tmp);
+    tmp = malloc(nb * sizeof *tmp);
+    if (tmp == NULL) {
+        fprintf(stderr, "upright-calibrate: out of memory\n");
+        FINISH(EXIT_WRITE);
+    }
     double med_sd[3] = {0, 0, 0};
     long expect = (long)llround(o->block_s / dt);
     for (int k = 0; k < 3; k++) {
@@ -514,7 +533,7 @@ static int run_drift(const opts_t *o)
         if (med_sd[k] == 0.0) {
             fprintf(stderr, "upright-calibrate: refused: stuck: gyro axis %c repeats one value within the blocks "
                     "(a dead or saturated sensor?)\n", 'x' + k);
-            return EXIT_REFUSED;
+            FINISH(EXIT_REFUSED);
         }
     }
     long count[BLK_N] = {0};
@@ -615,6 +634,7 @@ static int run_drift(const opts_t *o)
         }
     }
     free(tmp);
+    tmp = NULL;
     if (!o->quiet) {
         fprintf(stderr, "upright-calibrate drift: %s: %zu samples, %.1f s at %.4g Hz; %zu blocks of %g s: %zu still",
                 o->trace, ns, duration, 1.0 / dt, nb, o->block_s, nstill);
@@ -633,12 +653,12 @@ static int run_drift(const opts_t *o)
         fprintf(stderr, "upright-calibrate: refused: moving: %ld of %zu blocks are not still (first at t = %.1f s: %s); "
                 "a drift fit needs a still recording (--still-only fits the still blocks)\n",
                 nmov, nb, blk[first_moving].t_first, k_blk_why[blk[first_moving].state]);
-        return EXIT_REFUSED;
+        FINISH(EXIT_REFUSED);
     }
     if ((double)nstill * o->block_s < 20.0) {
         fprintf(stderr, "upright-calibrate: refused: %s: %.1f s of still data; the drift fit needs at least 20 s\n",
                 nstill == 0 && count[BLK_PARTIAL] < (long)nb ? "moving" : "too short", (double)nstill * o->block_s);
-        return EXIT_REFUSED;
+        FINISH(EXIT_REFUSED);
     }
 
     /* the earth rate */
@@ -658,7 +678,7 @@ static int run_drift(const opts_t *o)
         }
         if (!has_mag || nm == 0) {
             fprintf(stderr, "upright-calibrate: --latitude needs magnetometer readings (to find North)\n");
-            return EXIT_INPUT;
+            FINISH(EXIT_INPUT);
         }
         double na = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
         double u[3] = {a[0] / na, a[1] / na, a[2] / na}, mu = m[0] * u[0] + m[1] * u[1] + m[2] * u[2];
@@ -679,7 +699,11 @@ static int run_drift(const opts_t *o)
 
     /* fit per axis */
     double t_fit0 = now_s();
-    calib_block_t *cb = malloc(nstill * sizeof *cb);
+    cb = malloc(nstill * sizeof *cb);
+    if (cb == NULL) {
+        fprintf(stderr, "upright-calibrate: out of memory\n");
+        FINISH(EXIT_WRITE);
+    }
     calib_drift_fit_t fit[3];
     calib_drift_opts_t dop;
     calib_drift_opts_default(&dop, duration);
@@ -698,7 +722,7 @@ static int run_drift(const opts_t *o)
         char err[300];
         if (calib_drift_fit(cb, m, &dop, &fit[k], err, sizeof err) != 0) {
             fprintf(stderr, "upright-calibrate: axis %c: %s\n", 'x' + k, err);
-            return EXIT_INPUT;
+            FINISH(EXIT_INPUT);
         }
     }
     double t_fit1 = now_s();
@@ -791,7 +815,6 @@ static int run_drift(const opts_t *o)
                 t_allan - t_fit1);
     }
 
-    int status = 0;
     if (o->out != NULL) {
         char comment[1600];
         size_t c = 0;
@@ -808,7 +831,7 @@ static int run_drift(const opts_t *o)
         }
         pfile_t pf;
         if (pfile_open(&pf, o->out, comment) != 0) {
-            return EXIT_WRITE;
+            FINISH(EXIT_WRITE);
         }
         static const char *const ax = "xyz";
         for (int k = 0; k < 3; k++) {
@@ -830,7 +853,7 @@ static int run_drift(const opts_t *o)
         FILE *fp = fopen(path, "w");
         if (fp == NULL) {
             fprintf(stderr, "upright-calibrate: %s: cannot create\n", path);
-            return EXIT_WRITE;
+            FINISH(EXIT_WRITE);
         }
         fprintf(fp, "t_s,still,y_x,y_y,y_z,fit_x,fit_y,fit_z,use_x,use_y,use_z\n");
         for (size_t j = 0; j < nb; j++) {
@@ -856,7 +879,7 @@ static int run_drift(const opts_t *o)
             fp = fopen(path, "w");
             if (fp == NULL) {
                 fprintf(stderr, "upright-calibrate: %s: cannot create\n", path);
-                return EXIT_WRITE;
+                FINISH(EXIT_WRITE);
             }
             fprintf(fp, "tau_s,adev_x,adev_y,adev_z,res_x,res_y,res_z\n");
             for (int i = 0; i < al[0].n; i++) {
@@ -872,12 +895,16 @@ static int run_drift(const opts_t *o)
             status = EXIT_WRITE;
         }
     }
+out:
     free(cb);
+    free(tmp);
     free(gyr);
     free(blk);
     free(dts);
     return status;
 }
+
+#undef FINISH
 
 /* ---- imu ---------------------------------------------------------------- */
 
