@@ -448,12 +448,12 @@ static void t_paramload(void)
                        "fusion.drift_c1_x = 1.25e-03 rad/s\n"
                        "fusion.drift_tau_s_z = 250 s\n"
                        "fusion.use_mag = 0\n"
-                       "fusion.kf_decimation = 2\n"
+                       "fusion.kf_decimation = 2 samples\n"
                        "fusion.gyr_noise = 0.004 rad/s/sqrt(Hz)\n"
                        "cal.acc_m_00 = 1.0021\n"
                        "cal.mag_hard_y = -12.5 uT\n"
                        "cal.gyr_bias_z = 0.002 rad/s\n"
-                       "ctl.kp = 40 N*m/rad\n"
+                       "ctl.kp = 950 N*m/rad\n"
                        "sup.deadline_miss_max = 7 ticks\n";
     int rc = paramload_text(&pl, "good", good, strlen(good), err, sizeof err);
     if (rc != 0) {
@@ -463,7 +463,7 @@ static void t_paramload(void)
     CHECK(s.drift_c1[0] == 1.25e-3f && s.drift_c1[1] == s0.drift_c1[1] && s.drift_tau_s[2] == 250.0f);
     CHECK(s.use_mag == 0 && s.kf_decimation == 2 && s.gyr_noise == 0.004f);
     CHECK(cal.acc_m[0] == 1.0021f && cal.mag_hard[1] == -12.5f && cal.gyr_bias[2] == 0.002f);
-    CHECK(fw.ctl.kp == 40.0f && fw.sup.deadline_miss_max == 7u);
+    CHECK(fw.ctl.kp == 950.0f && fw.sup.deadline_miss_max == 7u);
     CHECK_EQ(pl.n_entries, 10);
     CHECK(pl.set == (PARAMLOAD_SET_FUSION | PARAMLOAD_SET_CAL | PARAMLOAD_SET_FW));
     CHECK(strcmp(paramload_unit("fusion.drift_c2_y"), "rad/s") == 0);
@@ -487,9 +487,11 @@ static void t_paramload(void)
         {"fusion.drift_c1_y = 1", "missing unit (expected 'rad/s')"},
         {"fusion.drift_c1_y = 3 rad/s", "outside the accepted range -2 .. 2"},
         {"fusion.drift_tau_s_y = 0 s", "outside the accepted range 0.001 .. 1e+07"},
-        {"fusion.use_mag = 2", "must be 0 or 1"},
-        {"fusion.kf_decimation = 1.5", "must be an integer"},
-        {"fusion.kf_decimation = 17", "outside the accepted range"},
+        {"fusion.use_mag = 2", "2 is outside the accepted range 0 .. 1"},
+        {"fusion.kf_decimation = 1.5 samples", "must be a whole number (1 .. 16)"},
+        {"fusion.kf_decimation = 17 samples", "17 is outside the accepted range 1 .. 16"},
+        {"fusion.kf_decimation = 2", "missing unit (expected 'samples')"},
+        {"fusion.rate_hz = 400 Hz", "not a parameter: the fusion runs at the firmware's sys.rate_hz"},
         {"fusion.use_mag = 1 rad", "dimensionless: no unit expected"},
         {"cal.acc_m_00 = 2.5", "outside the accepted range 0.5 .. 2"},
         {"cal.acc_m_01 = 0.3", "outside the accepted range -0.2 .. 0.2"},
@@ -497,7 +499,7 @@ static void t_paramload(void)
         {"cal.acc_x = 1 m/s^2", "unknown parameter"},
         {"ctl.kp = -1 N*m/rad", "outside the accepted range 0 .. 10000"},
         {"ctl.kp = 1 N*m/deg", "unit 'N*m/deg'"},
-        {"sup.deadline_miss_max = 2.5 ticks", "must be an integer"},
+        {"sup.deadline_miss_max = 2.5 ticks", "must be a whole number (1 .. 1000)"},
         {"ctl.nothing = 1", "unknown parameter"},
         {"motor.kp = 1", "unknown module 'motor'"},
     };
@@ -515,6 +517,22 @@ static void t_paramload(void)
     /* unchanged by the bad files (each also set fusion.drift_c2_x and cal.gyr_bias_x first) */
     CHECK(memcmp(&s1, &s, sizeof s) == 0 && memcmp(&cal1, &cal, sizeof cal) == 0 && memcmp(&fw1, &fw, sizeof fw) == 0);
     CHECK(s.drift_c2[0] == s0.drift_c2[0] && cal.gyr_bias[0] == cal0.gyr_bias[0] && fw.ctl.kp != fw0.ctl.kp);
+
+    /* the whole-file checks: the joint constraints and the calibration's determinants */
+    const char *t5 = "upright-params 1\nctl.kp = 40 N*m/rad\n";
+    CHECK_EQ(paramload_text(&pl, "t5", t5, strlen(t5), err, sizeof err), -1);
+    CHECK(strstr(err, "t5: the configuration after this file fails UnstableGains") != NULL);
+    const char *t6 = "upright-params 1\nfusion.init_time_s = 5 s\nfusion.init_timeout_s = 4 s\n";
+    paramload_t p_fw = {&fw.fusion, NULL, &fw, NULL, 0, 0};
+    CHECK_EQ(paramload_text(&p_fw, "t6", t6, strlen(t6), err, sizeof err), -1);
+    CHECK(strstr(err, "fails Joint.fusion.init_before_timeout") != NULL);
+    paramload_t pf_only = {&s, &cal, NULL, "no", 0, 0};
+    CHECK_EQ(paramload_text(&pf_only, "t6", t6, strlen(t6), err, sizeof err), -1);
+    CHECK(strstr(err, "t6: the fusion settings after this file fail a joint constraint") != NULL);
+    const char *t7 = "upright-params 1\ncal.acc_m_00 = 0.6\ncal.acc_m_11 = 0.6\ncal.acc_m_22 = 0.6\n";
+    CHECK_EQ(paramload_text(&pl, "t7", t7, strlen(t7), err, sizeof err), -1);
+    CHECK(strstr(err, "t7: the cal.* calibration after this file is outside") != NULL);
+    CHECK(memcmp(&s1, &s, sizeof s) == 0 && memcmp(&cal1, &cal, sizeof cal) == 0 && memcmp(&fw1, &fw, sizeof fw) == 0);
 
     /* a module without a target is refused with the tool's reason */
     paramload_t p2 = {&s, NULL, NULL, "not used by this tool", 0, 0};

@@ -9,33 +9,15 @@
 
 #include "fw_paramfile.h"
 #include "fw_params.h"
-#include "replay_config.h"
-
-/* The accepted ranges of the float settings, from fusion.h's one list. */
-typedef struct frange {
-    const char *name;
-    float lo, hi;
-} frange_t;
-
-#define FR_(name, def, lo, hi) {#name, lo, hi},
-static const frange_t k_franges[] = {FUSION_SETTINGS_FLOATS(FR_, FR_)};
-#define N_FRANGES (sizeof k_franges / sizeof k_franges[0])
 
 typedef struct bindctx {
     paramload_t *pl;
-    fusion_settings_t fusion;
+    fw_config_t fw;              /* the copy sys./ctl./sup. (and fusion.* with a fw target) bind into */
+    fw_config_t fusion_only;     /* fusion.* without a fw target: its .fusion is the copy */
     fusion_cal_t cal;
-    fw_config_t fw;
-    fusion_settings_t *fusion_t; /* where fusion.* goes in the copies (NULL: refused) */
+    fw_config_t *fusion_cfg;     /* the fw_config_t whose .fusion takes fusion.* (NULL: refused) */
     unsigned set;
 } bindctx_t;
-
-static const char *module_of(const char *name, size_t *len)
-{
-    const char *dot = strchr(name, '.');
-    *len = dot != NULL ? (size_t)(dot - name) : 0u;
-    return dot != NULL ? dot + 1 : name;
-}
 
 static int refuse(const bindctx_t *b, const char *module, char *why, size_t n)
 {
@@ -44,41 +26,22 @@ static int refuse(const bindctx_t *b, const char *module, char *why, size_t n)
     return FW_PARAMFILE_E_UNKNOWN;
 }
 
-static int bind_fusion(bindctx_t *b, const fw_paramfile_entry_t *e, const char *field, char *why, size_t n)
+/* One row of the firmware's table (fw_params.h) into cfg: unit, range, integer. */
+static int bind_row(fw_config_t *cfg, const fw_param_info_t *p, const fw_paramfile_entry_t *e, char *why, size_t n)
 {
-    const char *unit = replay_config_param_unit(field);
-    if (unit == NULL) {
-        snprintf(why, n, "unknown parameter (fusion.* names are the fusion_settings_t fields of fusion.h, "
-                         "arrays per axis as _x/_y/_z)");
-        return FW_PARAMFILE_E_UNKNOWN;
-    }
-    if (b->pl->fw != NULL && b->fusion_t == &b->fw.fusion && strcmp(field, "rate_hz") == 0) {
-        snprintf(why, n, "the firmware sets the fusion's rate from sys.rate_hz: set that instead");
-        return FW_PARAMFILE_E_BIND;
-    }
-    int rc = fw_paramfile_check_unit(e, unit, why, n);
+    int rc = fw_paramfile_check_unit(e, p->unit, why, n);
     if (rc != 0) {
         return rc;
     }
-    fusion_settings_t t = *b->fusion_t;
-    if (replay_config_set_param(&t, field, e->value) != 0) {
-        snprintf(why, n, "%s", strcmp(field, "kf_decimation") == 0 ? "must be an integer 1..16" : "must be 0 or 1");
-        return FW_PARAMFILE_E_RANGE;
-    }
-    if (fusion_settings_check(&t) != FUSION_OK) {
-        for (size_t i = 0; i < N_FRANGES; i++) {
-            size_t k = strlen(k_franges[i].name);
-            if (strncmp(field, k_franges[i].name, k) == 0 && (field[k] == '\0' || field[k] == '_')) {
-                snprintf(why, n, "%.7g is outside the accepted range %.7g .. %.7g", (double)e->value,
-                         (double)k_franges[i].lo, (double)k_franges[i].hi);
-                return FW_PARAMFILE_E_RANGE;
-            }
+    if (fw_config_param_set(cfg, p, e->value) != FW_PARAM_OK) {
+        if (e->value >= p->min && e->value <= p->max) {
+            snprintf(why, n, "must be a whole number (%.7g .. %.7g)", (double)p->min, (double)p->max);
+        } else {
+            snprintf(why, n, "%.7g is outside the accepted range %.7g .. %.7g", (double)e->value, (double)p->min,
+                     (double)p->max);
         }
-        snprintf(why, n, "%.7g is outside the accepted range (fusion.h)", (double)e->value);
         return FW_PARAMFILE_E_RANGE;
     }
-    *b->fusion_t = t;
-    b->set |= PARAMLOAD_SET_FUSION | (strcmp(field, "rate_hz") == 0 ? PARAMLOAD_SET_RATE : 0u);
     return 0;
 }
 
@@ -104,67 +67,41 @@ static int bind_cal(bindctx_t *b, const fw_paramfile_entry_t *e, char *why, size
     return 0;
 }
 
-static const fw_param_info_t *fw_find(const char *name)
-{
-    for (size_t i = 0; i < fw_param_count(); i++) {
-        const fw_param_info_t *p = fw_param_at(i);
-        if (strcmp(p->name, name) == 0) {
-            return p;
-        }
-    }
-    return NULL;
-}
-
-static int bind_fw(bindctx_t *b, const fw_paramfile_entry_t *e, char *why, size_t n)
-{
-    const fw_param_info_t *p = fw_find(e->name);
-    if (p == NULL) {
-        snprintf(why, n, "unknown parameter (sys.*, ctl.*, sup.* are the rows of firmware/app/fw_params.c)");
-        return FW_PARAMFILE_E_UNKNOWN;
-    }
-    int rc = fw_paramfile_check_unit(e, p->unit, why, n);
-    if (rc != 0) {
-        return rc;
-    }
-    if (!(e->value >= p->min && e->value <= p->max)) {
-        snprintf(why, n, "%.7g is outside the accepted range %.7g .. %.7g", (double)e->value, (double)p->min,
-                 (double)p->max);
-        return FW_PARAMFILE_E_RANGE;
-    }
-    unsigned char *base = (unsigned char *)&b->fw + p->offset;
-    if (p->type == FW_PARAM_U32) {
-        uint32_t u = (uint32_t)e->value;
-        if ((float)u != e->value) {
-            snprintf(why, n, "must be an integer");
-            return FW_PARAMFILE_E_RANGE;
-        }
-        memcpy(base, &u, sizeof u);
-    } else {
-        memcpy(base, &e->value, sizeof e->value);
-    }
-    b->set |= PARAMLOAD_SET_FW;
-    return 0;
-}
-
 static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t n)
 {
     bindctx_t *b = ctx;
-    size_t mlen;
-    const char *field = module_of(e->name, &mlen);
+    const char *dot = strchr(e->name, '.');
     char module[FW_PARAMFILE_NAME_MAX];
+    size_t mlen = dot != NULL ? (size_t)(dot - e->name) : 0u;
     memcpy(module, e->name, mlen);
     module[mlen] = '\0';
-    if (strcmp(module, "fusion") == 0) {
-        return b->fusion_t != NULL ? bind_fusion(b, e, field, why, n) : refuse(b, module, why, n);
-    }
     if (strcmp(module, "cal") == 0) {
         return b->pl->cal != NULL ? bind_cal(b, e, why, n) : refuse(b, module, why, n);
     }
-    if (strcmp(module, "sys") == 0 || strcmp(module, "ctl") == 0 || strcmp(module, "sup") == 0) {
-        return b->pl->fw != NULL ? bind_fw(b, e, why, n) : refuse(b, module, why, n);
+    int is_fusion = strcmp(module, "fusion") == 0;
+    if (!is_fusion && strcmp(module, "sys") != 0 && strcmp(module, "ctl") != 0 && strcmp(module, "sup") != 0) {
+        snprintf(why, n, "unknown module '%s' (known: fusion, cal, sys, ctl, sup)", module);
+        return FW_PARAMFILE_E_UNKNOWN;
     }
-    snprintf(why, n, "unknown module '%s' (known: fusion, cal, sys, ctl, sup)", module);
-    return FW_PARAMFILE_E_UNKNOWN;
+    if (is_fusion ? b->fusion_cfg == NULL : b->pl->fw == NULL) {
+        return refuse(b, module, why, n);
+    }
+    const fw_param_info_t *p = fw_param_find_name(e->name);
+    if (p == NULL) {
+        if (strcmp(e->name, "fusion.rate_hz") == 0) {
+            snprintf(why, n, "not a parameter: the fusion runs at the firmware's sys.rate_hz (the replay: the "
+                             "trace's rate or --rate)");
+        } else {
+            snprintf(why, n, "unknown parameter (the names are the rows of the firmware's table: "
+                             "upright-params lists them)");
+        }
+        return FW_PARAMFILE_E_UNKNOWN;
+    }
+    int rc = bind_row(is_fusion ? b->fusion_cfg : &b->fw, p, e, why, n);
+    if (rc == 0) {
+        b->set |= is_fusion ? PARAMLOAD_SET_FUSION : PARAMLOAD_SET_FW;
+    }
+    return rc;
 }
 
 int paramload_text(paramload_t *pl, const char *name, const char *text, size_t len, char *err,
@@ -182,14 +119,41 @@ int paramload_text(paramload_t *pl, const char *name, const char *text, size_t l
     }
     if (pl->fusion != NULL) {
         if (pl->fw != NULL && pl->fusion == &pl->fw->fusion) {
-            b.fusion_t = &b.fw.fusion;
+            b.fusion_cfg = &b.fw;
         } else {
-            b.fusion = *pl->fusion;
-            b.fusion_t = &b.fusion;
+            fw_config_default(&b.fusion_only);
+            b.fusion_only.fusion = *pl->fusion;
+            b.fusion_cfg = &b.fusion_only;
         }
     }
     if (fw_paramfile_parse(&pf, name, text, len, bind, &b) != FW_PARAMFILE_OK) {
         snprintf(err, err_len, "%s", pf.err);
+        return -1;
+    }
+    /* the joint constraints of the whole result (one line cannot be blamed) */
+    if (pl->fw != NULL) {
+        int st = fw_config_check(&b.fw);
+        if (st != FW_PARAM_OK) {
+            const char *label = fw_param_status_name((unsigned)st);
+            const char *why = "";
+            for (size_t i = 0; i < fw_param_constraint_count(); i++) {
+                if (fw_param_constraint_at(i)->status == st) {
+                    why = fw_param_constraint_at(i)->why;
+                }
+            }
+            snprintf(err, err_len, "%s: the configuration after this file fails %s%s%s", name,
+                     label != NULL ? label : "its check", why[0] ? ": " : "", why);
+            return -1;
+        }
+    }
+    if (b.fusion_cfg == &b.fusion_only && fusion_settings_check(&b.fusion_only.fusion) != FUSION_OK) {
+        snprintf(err, err_len, "%s: the fusion settings after this file fail a joint constraint of fusion.h "
+                 "(FUSION_CONSTRAINTS)", name);
+        return -1;
+    }
+    if (pl->cal != NULL && (b.set & PARAMLOAD_SET_CAL) && fusion_cal_check(&b.cal) != FUSION_OK) {
+        snprintf(err, err_len, "%s: the cal.* calibration after this file is outside fusion_cal.h's ranges "
+                 "(a matrix determinant)", name);
         return -1;
     }
     if (pl->fw != NULL) {
@@ -198,8 +162,8 @@ int paramload_text(paramload_t *pl, const char *name, const char *text, size_t l
     if (pl->cal != NULL) {
         *pl->cal = b.cal;
     }
-    if (b.fusion_t == &b.fusion) {
-        *pl->fusion = b.fusion;
+    if (b.fusion_cfg == &b.fusion_only) {
+        *pl->fusion = b.fusion_only.fusion;
     }
     pl->set |= b.set;
     pl->n_entries = pf.entries;
@@ -230,15 +194,13 @@ int paramload_file(paramload_t *pl, const char *path, char *err, size_t err_len)
 
 const char *paramload_unit(const char *name)
 {
-    size_t mlen;
-    const char *field = module_of(name, &mlen);
-    if (mlen == 6 && strncmp(name, "fusion", 6) == 0) {
-        return replay_config_param_unit(field);
+    if (name == NULL) {
+        return NULL;
     }
-    if (mlen == 3 && strncmp(name, "cal", 3) == 0) {
+    if (strncmp(name, "cal.", 4) == 0) {
         const fusion_cal_param_t *p = fusion_cal_param_find(name);
         return p != NULL ? p->unit : NULL;
     }
-    const fw_param_info_t *p = fw_find(name);
+    const fw_param_info_t *p = fw_param_find_name(name);
     return p != NULL ? p->unit : NULL;
 }

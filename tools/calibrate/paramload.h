@@ -1,21 +1,24 @@
 /*
  * paramload.h — the host and Linux side of the parameter file
  * (firmware/app/fw_paramfile.h): reads a file, parses it and binds
- *   fusion.<field>[_x|_y|_z]  to fusion_settings_t (the names and units of
- *                             tools/replay/replay_config.c, the ranges of
- *                             fusion.h's FUSION_SETTINGS_FLOATS),
- *   cal.*                     to fusion_cal_t (fusion_cal.h's table),
- *   sys.* ctl.* sup.*         to fw_config_t (firmware/app/fw_params.c),
+ *   fusion.* sys.* ctl.* sup.*  through the firmware's parameter table
+ *                               (fw_params.h, generated from the modules'
+ *                               settings lists): into a fusion_settings_t
+ *                               and / or a fw_config_t
+ *   cal.*                       to fusion_cal_t (fusion_cal.h's table)
  * each entry checked at its line: known name, the expected unit, the
- * accepted range, an integer where the field is one. A target left NULL
- * refuses its module with the reason in refuse_why.
+ * accepted range, a whole number where the field is an integer. After the
+ * whole file, the joint constraints (fw_config_check with a fw_config_t
+ * target, else fusion_settings_check) and fusion_cal_check; a failure there
+ * is "FILE: what". A target left NULL refuses its module with the reason in
+ * refuse_why.
  *
  * Nothing is lost on bad input: the entries bind into copies of the
  * targets, which are written back only when the whole file is good.
  *
  * Limits: PARAMLOAD_MAX_BYTES per file (read into a static buffer: not
  * reentrant). Errors: "FILE:LINE: what" (fw_paramfile.h), or "FILE: what"
- * for I/O.
+ * for I/O and the whole-file checks.
  */
 #ifndef UPRIGHT_PARAMLOAD_H
 #define UPRIGHT_PARAMLOAD_H
@@ -31,7 +34,6 @@
 #define PARAMLOAD_SET_FUSION 1u /* at least one fusion.* entry */
 #define PARAMLOAD_SET_CAL 2u    /* at least one cal.* entry */
 #define PARAMLOAD_SET_FW 4u     /* at least one sys./ctl./sup. entry */
-#define PARAMLOAD_SET_RATE 8u   /* fusion.rate_hz */
 
 typedef struct paramload {
     fusion_settings_t *fusion; /* fusion.* (may be &fw->fusion) */
@@ -49,8 +51,8 @@ int paramload_file(paramload_t *pl, const char *path, char *err, size_t err_len)
 int paramload_text(paramload_t *pl, const char *name, const char *text, size_t len, char *err,
                    size_t err_len);
 
-/* The unit of a fusion.* / cal.* / sys.* ctl.* sup.* parameter name, NULL
- * when unknown (for writers of parameter files). */
+/* The unit of a fusion.* / cal.* / sys.* ctl.* sup.* parameter name
+ * ("" when dimensionless), NULL when unknown (for writers of files). */
 const char *paramload_unit(const char *name);
 
 #endif

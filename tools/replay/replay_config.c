@@ -17,42 +17,41 @@ typedef struct field {
     size_t off;
     int type;
     int count;
-    const char *unit; /* SI unit, "" when dimensionless (the parameter file checks it) */
 } field_t;
 
-#define F(name, n, unit) {#name, offsetof(fusion_settings_t, name), T_F32, n, unit}
+#define F(name, n) {#name, offsetof(fusion_settings_t, name), T_F32, n}
 
 static const field_t k_fields[] = {
-    F(rate_hz, 1, "Hz"),
-    {"use_mag", offsetof(fusion_settings_t, use_mag), T_BOOL, 1, ""},
-    {"gyr_hold", offsetof(fusion_settings_t, gyr_hold), T_BOOL, 1, ""},
-    F(gyr_noise, 1, "rad/s/sqrt(Hz)"),
-    F(drift_c1, 3, "rad/s"),
-    F(drift_c2, 3, "rad/s"),
-    F(drift_tau_s, 3, "s"),
-    F(drift_noise, 1, "rad/s/sqrt(s)"),
-    F(drift_init_sigma, 1, "rad/s"),
-    F(drift_max, 1, "rad/s"),
-    F(acc_sigma, 1, "rad"),
-    F(acc_dyn_gain, 1, "1/(m/s^2)^2"),
-    F(acc_reject, 1, "m/s^2"),
-    F(acc_tau_s, 1, "s"),
-    F(mag_sigma, 1, "rad"),
-    F(mag_norm_tol, 1, ""),
-    F(mag_dip_tol, 1, "rad"),
-    F(mag_declination, 1, "rad"),
-    F(rest_gyr_th, 1, "rad/s"),
-    F(rest_acc_th, 1, "m/s^2"),
-    F(rest_time_s, 1, "s"),
-    F(rest_bias_sigma, 1, "rad/s"),
-    {"kf_decimation", offsetof(fusion_settings_t, kf_decimation), T_U8, 1, ""},
-    F(init_time_s, 1, "s"),
-    F(init_timeout_s, 1, "s"),
-    F(gyr_range, 1, "rad/s"),
-    F(acc_range, 1, "m/s^2"),
-    F(mag_range, 1, "uT"),
-    F(stuck_time_s, 1, "s"),
-    F(max_gap_periods, 1, ""),
+    F(rate_hz, 1),
+    {"use_mag", offsetof(fusion_settings_t, use_mag), T_BOOL, 1},
+    {"gyr_hold", offsetof(fusion_settings_t, gyr_hold), T_BOOL, 1},
+    F(gyr_noise, 1),
+    F(drift_c1, 3),
+    F(drift_c2, 3),
+    F(drift_tau_s, 3),
+    F(drift_noise, 1),
+    F(drift_init_sigma, 1),
+    F(drift_max, 1),
+    F(acc_sigma, 1),
+    F(acc_dyn_gain, 1),
+    F(acc_reject, 1),
+    F(acc_tau_s, 1),
+    F(mag_sigma, 1),
+    F(mag_norm_tol, 1),
+    F(mag_dip_tol, 1),
+    F(mag_declination, 1),
+    F(rest_gyr_th, 1),
+    F(rest_acc_th, 1),
+    F(rest_time_s, 1),
+    F(rest_bias_sigma, 1),
+    {"kf_decimation", offsetof(fusion_settings_t, kf_decimation), T_U8, 1},
+    F(init_time_s, 1),
+    F(init_timeout_s, 1),
+    F(gyr_range, 1),
+    F(acc_range, 1),
+    F(mag_range, 1),
+    F(stuck_time_s, 1),
+    F(max_gap_periods, 1),
 };
 
 #define NFIELDS (sizeof k_fields / sizeof k_fields[0])
@@ -203,56 +202,4 @@ void replay_config_print(const fusion_settings_t *s, void *fpv)
         }
         fputc('\n', fp);
     }
-}
-
-/* A parameter-file field name: a scalar field, or an array field with the
- * axis suffix _x/_y/_z. *axis gets 0..2, or -1 for a scalar. */
-static const field_t *find_param(const char *field, int *axis)
-{
-    size_t n = strlen(field);
-    for (size_t i = 0; i < NFIELDS; i++) {
-        const field_t *fd = &k_fields[i];
-        size_t k = strlen(fd->name);
-        if (fd->count == 1 && n == k && memcmp(field, fd->name, k) == 0) {
-            *axis = -1;
-            return fd;
-        }
-        if (fd->count == 3 && n == k + 2 && memcmp(field, fd->name, k) == 0 && field[k] == '_' &&
-            field[k + 1] >= 'x' && field[k + 1] <= 'z') {
-            *axis = field[k + 1] - 'x';
-            return fd;
-        }
-    }
-    return NULL;
-}
-
-const char *replay_config_param_unit(const char *field)
-{
-    int axis;
-    const field_t *fd = field != NULL ? find_param(field, &axis) : NULL;
-    return fd != NULL ? fd->unit : NULL;
-}
-
-int replay_config_set_param(fusion_settings_t *s, const char *field, float value)
-{
-    int axis;
-    const field_t *fd = field != NULL ? find_param(field, &axis) : NULL;
-    if (fd == NULL) {
-        return -1;
-    }
-    unsigned char *base = (unsigned char *)s + fd->off;
-    if (fd->type == T_BOOL) {
-        if (value != 0.0f && value != 1.0f) {
-            return -2;
-        }
-        *base = (unsigned char)(value != 0.0f);
-    } else if (fd->type == T_U8) {
-        if (!(value >= 0.0f && value <= 255.0f) || value != (float)(int)value) {
-            return -2;
-        }
-        *base = (unsigned char)(int)value;
-    } else {
-        memcpy(base + sizeof(float) * (size_t)(axis < 0 ? 0 : axis), &value, sizeof value);
-    }
-    return 0;
 }

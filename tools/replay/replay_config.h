@@ -25,15 +25,6 @@
 int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mask, char *err,
                        size_t err_len);
 
-/* The parameter file (fw_paramfile.h) names these settings "fusion.<field>",
- * array fields per axis "fusion.<field>_x/_y/_z". With the "fusion." prefix
- * removed: the field's SI unit ("" when dimensionless), or NULL for an
- * unknown name; and setting one value: 0, -1 unknown name, -2 a value a
- * boolean (0/1) or integer (0..255) field cannot take. Ranges are checked
- * later by fusion_settings_check / fusion_init. */
-const char *replay_config_param_unit(const char *field);
-int replay_config_set_param(fusion_settings_t *s, const char *field, float value);
-
 /* Writes every field as "name = value" lines (a template config; rate_hz
  * commented out so that a replay still derives the rate from the trace). */
 void replay_config_print(const fusion_settings_t *s, void *fp /* FILE * */);

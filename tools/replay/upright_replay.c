@@ -226,12 +226,6 @@ int main(int argc, char **argv)
             return 2;
         }
         have_cal |= (pl.set & PARAMLOAD_SET_CAL) != 0;
-        cfg_mask |= (pl.set & PARAMLOAD_SET_RATE) ? REPLAY_CONFIG_SET_RATE : 0u;
-    }
-    if (have_cal && fusion_cal_check(&cal) != FUSION_OK) {
-        fprintf(stderr, "upright-replay: %s: the cal.* calibration is outside fusion_cal.h's ranges "
-                        "(matrix determinant)\n", params[nparams - 1]);
-        return 2;
     }
     if (print_cfg) {
         replay_config_print(&s, stdout);
