@@ -53,7 +53,7 @@
  * Firmware-grade: C11, no heap, no stdio, no floating-point arithmetic in
  * the conversions (integers only: the same bits on host and MCU), bounded
  * stack (the conversions use a 384-bit integer, about 200 bytes). All parse
- * state lives in fw_paramfile_t (about 3 KB: static storage).
+ * state lives in fw_paramfile_t (about 2.3 KB: static storage).
  */
 #ifndef UPRIGHT_FW_PARAMFILE_H
 #define UPRIGHT_FW_PARAMFILE_H

@@ -3,7 +3,7 @@
  * calibration fits (drift model eq. 17, accelerometer, magnetometer).
  *
  * Why our own: the problems have 3 to 9 parameters and up to a few
- * thousand residuals; this is ~300 lines with no dependency, its memory is
+ * thousand residuals; this is ~350 lines with no dependency, its memory is
  * bounded by the parameter count (the normal equations are accumulated
  * residual by residual: no N x P Jacobian is stored), and every choice
  * (scaling, bounds, stopping, the uncertainty) is visible here. A Debian
