@@ -323,7 +323,8 @@ typedef struct block {
 } block_t;
 
 enum { BLK_STILL = 0, BLK_PARTIAL, BLK_GYRO, BLK_ACC, BLK_MAG, BLK_POSE, BLK_STEP, BLK_EDGE, BLK_N };
-static const char *const k_blk_why[BLK_N] = {"still", "partial or empty (a gap, the end)", "gyro noise above the still level",
+static const char *const k_blk_why[BLK_N] = {"still", "partial or empty (a gap, the end)",
+                                             "gyro noise above the still level",
                                              "accelerometer direction changes", "magnetometer direction changes",
                                              "attitude differs from the recording's",
                                              "mean rate off its neighbours' (a slow turn)", "next to motion"};
@@ -689,7 +690,8 @@ static int run_drift(const opts_t *o)
             w_b[k] = EARTH_RATE * (cos(lat) * nh[k] / nn + sin(lat) * u[k]);
         }
         if (!o->quiet) {
-            fprintf(stderr, "earth rate: subtracted for latitude %.4g deg (magnetic North): body axes %.3e %.3e %.3e rad/s\n",
+            fprintf(stderr, "earth rate: subtracted for latitude %.4g deg (magnetic North): "
+                            "body axes %.3e %.3e %.3e rad/s\n",
                     o->latitude, w_b[0], w_b[1], w_b[2]);
         }
     } else if (!o->quiet) {
@@ -797,12 +799,14 @@ static int run_drift(const opts_t *o)
             }
             for (int v = 0; v < 2; v++) {
                 const calib_allan_t *A = v ? alr : al;
-                fprintf(stderr, "%s:\n  angle random walk [rad/s/sqrt(Hz)]: %.4e %.4e %.4e (deg/sqrt(h): %.4g %.4g %.4g)%s\n",
+                fprintf(stderr, "%s:\n  angle random walk [rad/s/sqrt(Hz)]: %.4e %.4e %.4e "
+                                "(deg/sqrt(h): %.4g %.4g %.4g)%s\n",
                         v ? "after the drift model" : "as recorded", A[0].arw, A[1].arw, A[2].arw,
                         A[0].arw * 180.0 / PI * 60.0, A[1].arw * 180.0 / PI * 60.0, A[2].arw * 180.0 / PI * 60.0,
                         A[0].arw_fallback || A[1].arw_fallback || A[2].arw_fallback ? " (no -1/2 slope: read at 1 s)"
                                                                                     : "");
-                fprintf(stderr, "  bias instability [rad/s]: %.4e %.4e %.4e at tau %.4g %.4g %.4g s (deg/h: %.4g %.4g %.4g)%s\n",
+                fprintf(stderr, "  bias instability [rad/s]: %.4e %.4e %.4e at tau %.4g %.4g %.4g s "
+                                "(deg/h: %.4g %.4g %.4g)%s\n",
                         A[0].bias_inst, A[1].bias_inst, A[2].bias_inst, A[0].bi_tau, A[1].bi_tau, A[2].bi_tau,
                         A[0].bias_inst * 180.0 / PI * 3600.0, A[1].bias_inst * 180.0 / PI * 3600.0,
                         A[2].bias_inst * 180.0 / PI * 3600.0,

@@ -164,7 +164,8 @@ int main(int argc, char **argv)
             print_cfg = 1;
         } else if (strcmp(a, "--params") == 0) {
             if (i + 1 >= argc || nparams == 8) {
-                fprintf(stderr, "upright-replay: --params %s\n", i + 1 >= argc ? "needs a value" : "given more than 8 times");
+                fprintf(stderr, "upright-replay: --params %s\n",
+                        i + 1 >= argc ? "needs a value" : "given more than 8 times");
                 return 2;
             }
             params[nparams++] = argv[++i];
