@@ -11,6 +11,7 @@
 #include "hal_bus.h"
 #include "hal_can.h"
 #include "hal_clock.h"
+#include "hal_flash.h"
 #include "hal_gpio.h"
 #include "hal_imu.h"
 #include "hal_motor.h"
@@ -28,6 +29,7 @@ typedef struct hal_board {
     const hal_power_t *power;  /* may be NULL */
     const hal_can_t *can;      /* may be NULL */
     const hal_odometry_t *odometry; /* wheel speed sensors; may be NULL (none) */
+    const hal_flash_t *flash;  /* parameter store (firmware/app/fw_store.h); may be NULL (none) */
 } hal_board_t;
 
 #endif
