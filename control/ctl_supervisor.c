@@ -235,6 +235,6 @@ const char *ctl_sup_reason_name(unsigned code)
 {
     static const char *const names[CTL_STOP_NUM_REASONS] = {
         "none", "tilt", "fusion", "imu_stale", "deadline", "motor_fault", "supply",
-        "watchdog", "operator", "nonfinite", "saturation", "disarm", "eof", "lift"};
+        "watchdog", "operator", "nonfinite", "saturation", "disarm", "eof", "lift", "params"};
     return code < (unsigned)CTL_STOP_NUM_REASONS ? names[code] : "?";
 }

@@ -55,7 +55,8 @@ typedef enum ctl_sup_reason {
     CTL_STOP_DISARM = 11,     /* disarm command */
     CTL_STOP_EOF = 12,        /* recorded IMU source ended */
     CTL_STOP_LIFT = 13,       /* vertical acceleration beyond lift_acc_th for lift_time_s: picked up */
-    CTL_STOP_NUM_REASONS = 14
+    CTL_STOP_PARAMS = 14,     /* the stored parameters failed validation (firmware/app/fw_store.h) */
+    CTL_STOP_NUM_REASONS = 15
 } ctl_sup_reason_t;
 
 typedef enum ctl_sup_cmd {

@@ -34,6 +34,16 @@ void fw_config_default(fw_config_t *c)
     ctl_sup_settings_default(&c->sup);
     c->pitch_source = NULL;
     c->pitch_source_ctx = NULL;
+    fusion_cal_default(&c->cal);
+}
+
+/* 1 when k is bit for bit the identity calibration: then it is skipped
+ * (the fusion sees the raw bits, as before calibrations existed). */
+static int cal_is_identity(const fusion_cal_t *k)
+{
+    fusion_cal_t id;
+    fusion_cal_default(&id);
+    return memcmp(k, &id, sizeof id) == 0;
 }
 
 static void motors_off(fw_app_t *app)
@@ -58,6 +68,9 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     if (fw_config_check(c) != FW_PARAM_OK) {
         return -2;
     }
+    if (fusion_cal_check(&c->cal) != FUSION_OK) {
+        return -10;
+    }
     if (c->require_power && (!hal->power || !hal->power->supply_v)) {
         return -5;
     }
@@ -80,6 +93,10 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
             app->mount_identity = 0;
         }
     }
+    app->cal_identity = (uint8_t)cal_is_identity(&c->cal);
+    app->params_invalid = 0;
+    fw_store_status_t no_store = {FW_STORE_NONE, 0xFFu, {FW_STORE_COPY_EMPTY, FW_STORE_COPY_EMPTY}, 0u, 0u};
+    app->store = no_store;
     app->hook = NULL;
     app->hook_ctx = NULL;
     app->lean_cmd = 0.0f;
@@ -206,8 +223,9 @@ static uint32_t stage_tick(fw_app_t *app, ctl_sup_input_t *si)
     return c0;
 }
 
-/* 1. IMU: one raw sample, rotated into the vehicle frame (skipped for the
- * identity mounting: the fusion sees the raw bits). Notes in si whether it
+/* 1. IMU: one raw sample, calibrated (fusion_cal_apply) and rotated into
+ * the vehicle frame (each skipped when it is the identity: the fusion then
+ * sees the raw bits). Notes in si whether it
  * is finite and not clipped (a sensor at full scale is not a measurement). */
 static hal_status_t stage_read_imu(fw_app_t *app, fusion_sample_t *fs, ctl_sup_input_t *si)
 {
@@ -219,16 +237,19 @@ static hal_status_t stage_read_imu(fw_app_t *app, fusion_sample_t *fs, ctl_sup_i
     }
     fs->t_us = raw.t_us;
     fs->mag_valid = (raw.flags & HAL_IMU_MAG_VALID) ? 1u : 0u;
-    if (app->mount_identity) {
-        for (int i = 0; i < 3; i++) {
-            fs->gyr[i] = raw.gyr[i];
-            fs->acc[i] = raw.acc[i];
-            fs->mag[i] = raw.mag[i];
-        }
-    } else {
-        rotate(app->cfg.mount, raw.gyr, fs->gyr);
-        rotate(app->cfg.mount, raw.acc, fs->acc);
-        rotate(app->cfg.mount, raw.mag, fs->mag);
+    for (int i = 0; i < 3; i++) {
+        fs->gyr[i] = raw.gyr[i];
+        fs->acc[i] = raw.acc[i];
+        fs->mag[i] = raw.mag[i];
+    }
+    if (!app->cal_identity) {
+        fusion_cal_apply(&app->cfg.cal, fs);
+    }
+    if (!app->mount_identity) {
+        fusion_sample_t s = *fs;
+        rotate(app->cfg.mount, s.gyr, fs->gyr);
+        rotate(app->cfg.mount, s.acc, fs->acc);
+        rotate(app->cfg.mount, s.mag, fs->mag);
     }
     int finite = sample_finite(&raw);
     int clipped = (raw.flags & (HAL_IMU_GYR_OVERRANGE | HAL_IMU_ACC_OVERRANGE)) != 0u;
@@ -456,7 +477,7 @@ void fw_app_command(fw_app_t *app, fw_command_t cmd)
         ctl_sup_command(&app->sup, CTL_SUP_CMD_DISARM);
         break;
     case FW_CMD_CLEAR_FAULT:
-        if (!app->eof) {
+        if (!app->eof && !app->params_invalid) { /* parameters invalid: cause present until a valid store */
             ctl_sup_command(&app->sup, CTL_SUP_CMD_CLEAR_FAULT);
         }
         break;
@@ -465,6 +486,21 @@ void fw_app_command(fw_app_t *app, fw_command_t cmd)
     }
     app->snap.sup_state = (uint8_t)app->sup.state;
     app->snap.stop_reason = (uint8_t)app->sup.reason;
+}
+
+void fw_app_set_store(fw_app_t *app, const fw_store_status_t *st)
+{
+    if (!app || !app->initialised || !st) {
+        return;
+    }
+    app->store = *st;
+    app->snap.store_status = st->result;
+    app->params_invalid = st->result == FW_STORE_INVALID;
+    if (app->params_invalid) {
+        ctl_sup_force_fault(&app->sup, CTL_STOP_PARAMS);
+        app->snap.sup_state = (uint8_t)app->sup.state;
+        app->snap.stop_reason = (uint8_t)app->sup.reason;
+    }
 }
 
 void fw_app_set_drive(fw_app_t *app, float lean_rad, float yaw_rate_cmd)

@@ -16,9 +16,11 @@
 
 #include <stdint.h>
 #include "fusion.h"
+#include "fusion_cal.h"
 #include "hal.h"
 #include "ctl_balance.h"
 #include "ctl_supervisor.h"
+#include "fw_store.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -55,6 +57,7 @@ typedef struct fw_snapshot {
     uint32_t odo_rejects;     /* odometry reads refused since start: error codes, NaN/inf,
                                * over-range speed, tick jumps beyond odo_rate_max */
     uint32_t odo_fallbacks;   /* times odo_valid went from 1 to 0 (speed model from then on) */
+    uint8_t store_status;     /* fw_store_result_t of the parameters in use (fw_app_set_store) */
 } fw_snapshot_t;
 
 /* Commands from outside (CAN, console, tests). */
@@ -143,6 +146,9 @@ struct fw_config {
     ctl_sup_settings_t sup;
     fw_pitch_source_fn pitch_source; /* NULL = fused (see above) */
     void *pitch_source_ctx;
+    /* IMU calibration (fusion_cal.h), applied to every raw sample before
+     * the mounting rotation; identity default (then skipped: same bits). */
+    fusion_cal_t cal;
 };
 
 struct fw_app {
@@ -164,6 +170,9 @@ struct fw_app {
     uint8_t odo_have;              /* odo holds an accepted reading */
     uint32_t odo_tick_lim;         /* edges per step at odo_rate_max; 0 = to compute */
     uint8_t mount_identity, motors_on, initialised, eof;
+    uint8_t cal_identity;          /* cfg.cal is the identity: not applied */
+    uint8_t params_invalid;        /* the store failed validation: CLEAR refused (fw_app_set_store) */
+    fw_store_status_t store;       /* the parameter store's state (fw_store_save) */
 };
 
 /* Operator drive inputs: lean added to the pitch set-point [rad] (clamped to
@@ -175,13 +184,19 @@ void fw_config_default(fw_config_t *c);
 /* 0 on success, negative on bad configuration: -1 a missing HAL
  * interface, -2 a setting out of range or a joint constraint failed
  * (fw_config_check says which), -5 require_power without a power
- * interface, -9 an odometry interface without read or counts_per_rev.
- * Motors stay disabled. */
+ * interface, -9 an odometry interface without read or counts_per_rev,
+ * -10 a calibration fusion_cal_check refuses. Motors stay disabled. */
 int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal);
 /* One fixed-rate step: waits for the tick, reads the IMU, runs everything.
  * Returns HAL_OK, or HAL_E_EOF when a recorded IMU source has ended (the
  * motors are then disabled). */
 hal_status_t fw_app_step(fw_app_t *app);
+/* The parameter store's verdict on the parameters fw_app_init got
+ * (fw_store_load; st NULL = no store). FW_STORE_INVALID (no copy passed
+ * validation: running on defaults) latches FAULT with CTL_STOP_PARAMS, and
+ * CLEAR is refused until fw_store_save has stored a valid set. Call after
+ * fw_app_init, before the first step. */
+void fw_app_set_store(fw_app_t *app, const fw_store_status_t *st);
 /* Call from the step's own context (between steps), not from an interrupt
  * that can preempt fw_app_step(). An operator stop takes effect at the
  * latest in the next step. */

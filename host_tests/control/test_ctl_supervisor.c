@@ -47,7 +47,7 @@ static void test_codes(void)
           CTL_STOP_DEADLINE == 4 && CTL_STOP_MOTOR_FAULT == 5 && CTL_STOP_SUPPLY == 6 &&
           CTL_STOP_WATCHDOG == 7 && CTL_STOP_OPERATOR == 8 && CTL_STOP_NONFINITE == 9 &&
           CTL_STOP_SATURATION == 10 && CTL_STOP_DISARM == 11 && CTL_STOP_EOF == 12 &&
-          CTL_STOP_LIFT == 13 && CTL_STOP_NUM_REASONS == 14);
+          CTL_STOP_LIFT == 13 && CTL_STOP_PARAMS == 14 && CTL_STOP_NUM_REASONS == 15);
     for (unsigned r = 0; r < (unsigned)CTL_STOP_NUM_REASONS; r++) CHECK(strcmp(ctl_sup_reason_name(r), "?") != 0);
     CHECK(strcmp(ctl_sup_state_name(2), "BALANCING") == 0);
 }

@@ -1,0 +1,281 @@
+/* fw_store.c — the parameter store. See fw_store.h. */
+#include "fw_store.h"
+#include "fw_app.h"
+#include "fw_params.h"
+#include "hal_trace.h" /* hal_trace_crc32: the same IEEE CRC-32 as the trace files */
+
+#include <string.h>
+
+#define ERASED 0xFFFFFFFFu
+
+/* The one block buffer (load, write and its read-back). */
+static uint8_t s_buf[FW_STORE_MAX_BYTES];
+
+static void put32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+static uint32_t get32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+size_t fw_store_encode(const fw_config_t *c, uint32_t seq, uint8_t *buf, size_t cap)
+{
+    size_t n = fw_param_count();
+    if (!c || !buf || n > FW_STORE_MAX_ENTRIES || cap < FW_STORE_BYTES(n)) {
+        return 0;
+    }
+    uint32_t len = FW_STORE_BYTES((uint32_t)n);
+    put32(buf, FW_STORE_MAGIC);
+    put32(buf + 4, FW_STORE_VERSION);
+    put32(buf + 8, len);
+    put32(buf + 12, seq);
+    put32(buf + 16, (uint32_t)n);
+    uint8_t *e = buf + FW_STORE_HEADER_BYTES;
+    for (size_t i = 0; i < n; i++, e += FW_STORE_ENTRY_BYTES) {
+        const fw_param_info_t *p = fw_param_at(i);
+        uint32_t bits;
+        memcpy(&bits, (const uint8_t *)c + p->offset, sizeof bits);
+        e[0] = (uint8_t)p->id;
+        e[1] = (uint8_t)(p->id >> 8);
+        e[2] = p->type;
+        e[3] = 0u;
+        put32(e + 4, bits);
+    }
+    put32(buf + len - 4u, hal_trace_crc32(0, buf, len - 4u));
+    return len;
+}
+
+/* One entry checked against the table: FW_STORE_COPY_VALID and *info, or
+ * what is wrong with it. */
+static fw_store_copy_t check_entry(const uint8_t *e, const fw_param_info_t **info)
+{
+    uint16_t id = (uint16_t)(e[0] | e[1] << 8);
+    const fw_param_info_t *p = fw_param_find(id);
+    if (!p || e[2] != p->type || e[3] != 0u) {
+        return FW_STORE_COPY_BAD_ID;
+    }
+    uint32_t bits = get32(e + 4);
+    float v;
+    if (p->type == FW_PARAM_U32) {
+        v = (float)bits;
+    } else {
+        memcpy(&v, &bits, sizeof v);
+    }
+    if (!(v >= p->min && v <= p->max)) { /* NaN fails; inf is beyond every range */
+        return FW_STORE_COPY_BAD_VALUE;
+    }
+    *info = p;
+    return FW_STORE_COPY_VALID;
+}
+
+fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, uint32_t *seq,
+                                uint32_t *entries)
+{
+    if (!buf || !c || len < FW_STORE_HEADER_BYTES + 4u) {
+        return FW_STORE_COPY_BAD_LENGTH;
+    }
+    uint32_t magic = get32(buf);
+    if (magic == ERASED) {
+        for (size_t i = 4; i < FW_STORE_HEADER_BYTES + 4u; i++) {
+            if (buf[i] != 0xFFu) {
+                return FW_STORE_COPY_TORN;
+            }
+        }
+        return FW_STORE_COPY_EMPTY;
+    }
+    if (magic != FW_STORE_MAGIC) {
+        return FW_STORE_COPY_BAD_MAGIC;
+    }
+    if (get32(buf + 4) != FW_STORE_VERSION) {
+        return FW_STORE_COPY_BAD_VERSION;
+    }
+    uint32_t blen = get32(buf + 8), count = get32(buf + 16);
+    if (count > FW_STORE_MAX_ENTRIES || blen != FW_STORE_BYTES(count) || blen > len) {
+        return FW_STORE_COPY_BAD_LENGTH;
+    }
+    if (hal_trace_crc32(0, buf, blen - 4u) != get32(buf + blen - 4u)) {
+        return FW_STORE_COPY_BAD_CRC;
+    }
+    /* Every entry valid on its own, and no id twice (a later entry would
+     * silently win): checked before anything is applied. */
+    const uint8_t *ent = buf + FW_STORE_HEADER_BYTES;
+    for (uint32_t i = 0; i < count; i++) {
+        const fw_param_info_t *p;
+        fw_store_copy_t r = check_entry(ent + FW_STORE_ENTRY_BYTES * i, &p);
+        if (r != FW_STORE_COPY_VALID) {
+            return r;
+        }
+        for (uint32_t j = 0; j < i; j++) {
+            if (memcmp(ent + FW_STORE_ENTRY_BYTES * j, ent + FW_STORE_ENTRY_BYTES * i, 2) == 0) {
+                return FW_STORE_COPY_BAD_ID;
+            }
+        }
+    }
+    fw_config_t t = *c;
+    for (uint32_t i = 0; i < count; i++) {
+        const fw_param_info_t *p = NULL;
+        const uint8_t *e = ent + FW_STORE_ENTRY_BYTES * i;
+        (void)check_entry(e, &p);
+        uint32_t bits = get32(e + 4);
+        memcpy((uint8_t *)&t + p->offset, &bits, sizeof bits);
+    }
+    t.fusion.rate_hz = t.rate_hz;
+    if (fw_config_check(&t) != 0) {
+        return FW_STORE_COPY_BAD_CONFIG;
+    }
+    *c = t;
+    if (seq) {
+        *seq = get32(buf + 12);
+    }
+    if (entries) {
+        *entries = count;
+    }
+    return FW_STORE_COPY_VALID;
+}
+
+/* Reads slot s whole (up to the buffer) and decodes it over *c. */
+static fw_store_copy_t load_slot(const hal_flash_t *fl, uint32_t s, fw_config_t *c, uint32_t *seq,
+                                 uint32_t *entries)
+{
+    uint32_t n = fl->slot_size < FW_STORE_MAX_BYTES ? fl->slot_size : FW_STORE_MAX_BYTES;
+    if (fl->read(fl->ctx, s, 0, s_buf, n) != HAL_OK) {
+        return FW_STORE_COPY_READ_ERROR;
+    }
+    return fw_store_decode(s_buf, n, c, seq, entries);
+}
+
+static int usable(const hal_flash_t *fl)
+{
+    return fl && fl->erase && fl->program && fl->read && fl->slot_size >= FW_STORE_BYTES(0u) &&
+           fl->slot_size % 4u == 0u;
+}
+
+fw_store_result_t fw_store_load(const hal_flash_t *fl, fw_config_t *c, fw_store_status_t *st)
+{
+    fw_store_status_t z = {FW_STORE_NONE, 0xFFu, {FW_STORE_COPY_EMPTY, FW_STORE_COPY_EMPTY}, 0u, 0u};
+    if (!st || !c) {
+        return FW_STORE_NONE;
+    }
+    *st = z;
+    if (!fl) {
+        return FW_STORE_NONE;
+    }
+    if (!usable(fl)) {
+        st->copy[0] = st->copy[1] = FW_STORE_COPY_READ_ERROR;
+        st->result = FW_STORE_INVALID;
+        return FW_STORE_INVALID;
+    }
+    fw_config_t cand[2] = {*c, *c};
+    uint32_t seq[2] = {0u, 0u}, ent[2] = {0u, 0u};
+    for (uint32_t s = 0; s < HAL_FLASH_SLOTS; s++) {
+        st->copy[s] = (uint8_t)load_slot(fl, s, &cand[s], &seq[s], &ent[s]);
+    }
+    int va = st->copy[0] == FW_STORE_COPY_VALID, vb = st->copy[1] == FW_STORE_COPY_VALID;
+    if (va || vb) {
+        /* both valid: the newer in serial-number order (wraps at 2^32) */
+        uint32_t use = (va && vb) ? ((int32_t)(seq[1] - seq[0]) > 0 ? 1u : 0u) : (vb ? 1u : 0u);
+        uint8_t other = st->copy[1u - use];
+        *c = cand[use];
+        st->source = (uint8_t)use;
+        st->seq = seq[use];
+        st->entries = ent[use];
+        /* an erased copy (first write) or a torn one (an interrupted write,
+         * the copy in use untouched) is the normal A/B life; anything else
+         * failed validation */
+        st->result = (other == FW_STORE_COPY_VALID || other == FW_STORE_COPY_EMPTY ||
+                      other == FW_STORE_COPY_TORN)
+                         ? FW_STORE_OK
+                         : FW_STORE_FALLBACK;
+    } else if (st->copy[0] == FW_STORE_COPY_EMPTY && st->copy[1] == FW_STORE_COPY_EMPTY) {
+        st->result = FW_STORE_EMPTY;
+    } else {
+        st->result = FW_STORE_INVALID;
+    }
+    return (fw_store_result_t)st->result;
+}
+
+hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_store_status_t *st)
+{
+    if (!usable(fl) || !c || !st) {
+        return HAL_E_PARAM;
+    }
+    if (fw_config_check(c) != 0) {
+        return HAL_E_RANGE;
+    }
+    uint32_t slot = st->source == 0u ? 1u : 0u; /* the copy not in use; A when none is */
+    uint32_t seq = st->seq + 1u;
+    size_t len = fw_store_encode(c, seq, s_buf, sizeof s_buf);
+    if (len == 0u || len > fl->slot_size) {
+        return HAL_E_PARAM;
+    }
+    uint32_t crc = get32(s_buf + len - 4u);
+    /* From here the target copy is gone: mark it so until verified. */
+    st->copy[slot] = FW_STORE_COPY_TORN;
+    hal_status_t r = fl->erase(fl->ctx, slot);
+    if (r == HAL_OK) {
+        r = fl->program(fl->ctx, slot, 4u, s_buf + 4, (uint32_t)len - 4u);
+    }
+    if (r == HAL_OK) {
+        r = fl->program(fl->ctx, slot, 0u, s_buf, 4u); /* the magic last: a copy without it is torn */
+    }
+    if (r == HAL_OK && fl->sync) {
+        r = fl->sync(fl->ctx, slot);
+    }
+    if (r != HAL_OK) {
+        return HAL_E_IO;
+    }
+    /* Read back: the copy must validate and be the block written (same
+     * length and CRC: s_buf now holds what was read). */
+    fw_config_t back = *c;
+    uint32_t bseq = 0u, bent = 0u;
+    fw_store_copy_t v = load_slot(fl, slot, &back, &bseq, &bent);
+    st->copy[slot] = (uint8_t)v;
+    if (v != FW_STORE_COPY_VALID || bseq != seq || get32(s_buf + 8) != len || get32(s_buf + len - 4u) != crc) {
+        return HAL_E_IO;
+    }
+    st->source = (uint8_t)slot;
+    st->seq = seq;
+    st->entries = bent;
+    st->result = FW_STORE_OK;
+    return HAL_OK;
+}
+
+hal_status_t fw_store_save(fw_app_t *app)
+{
+    if (!app || !app->initialised || !app->hal) {
+        return HAL_E_PARAM;
+    }
+    if (!app->hal->flash) {
+        return HAL_E_NODEV;
+    }
+    uint32_t st = app->sup.state;
+    if (st == CTL_SUP_ARMING || st == CTL_SUP_BALANCING || app->motors_on) {
+        return HAL_E_AGAIN;
+    }
+    hal_status_t r = fw_store_write(app->hal->flash, &app->cfg, &app->store);
+    app->snap.store_status = app->store.result;
+    if (r == HAL_OK) {
+        app->params_invalid = 0;
+    }
+    return r;
+}
+
+const char *fw_store_copy_name(unsigned code)
+{
+    static const char *const names[FW_STORE_COPY_NUM] = {
+        "valid", "empty", "torn", "bad_magic", "bad_version", "bad_length",
+        "bad_crc", "bad_id", "bad_value", "bad_config", "read_error"};
+    return code < (unsigned)FW_STORE_COPY_NUM ? names[code] : "?";
+}
+
+const char *fw_store_result_name(unsigned code)
+{
+    static const char *const names[] = {"none", "ok", "fallback", "empty", "invalid"};
+    return code < 5u ? names[code] : "?";
+}

@@ -1,0 +1,131 @@
+/*
+ * fw_store.h — the parameter store: the firmware's tunable parameters as a
+ * block in non-volatile memory (hal_flash.h), two copies written in turn.
+ *
+ * Block (little-endian, 32-bit words, what fw_store_encode writes):
+ *   off  0  magic      FW_STORE_MAGIC ("UPPS")
+ *       4  version    FW_STORE_VERSION (layout version)
+ *       8  length     bytes of the whole block, CRC included = 24 + 8*count
+ *      12  seq        sequence number, +1 per write (serial-number order)
+ *      16  count      entries, 0..FW_STORE_MAX_ENTRIES
+ *      20  entries    count x { uint16 id, uint8 type, uint8 0, uint32 value }
+ *                     id and type (fw_param_type_t) as in the parameter
+ *                     table (fw_params.h); value: float or uint32 bits
+ *   len-4  crc        IEEE CRC-32 (hal_trace_crc32) of bytes [0, length-4)
+ * Entries carry the table's values by parameter id, so the block follows
+ * whatever the table holds; an id missing from a block keeps its default.
+ *
+ * A copy is valid when: magic, version and length are right, the CRC
+ * matches, every id is in the table with its type, no id repeats, every
+ * value is finite and inside the table's [min, max], and the whole
+ * configuration then passes fw_config_check (joint constraints). Anything
+ * else names what is wrong (fw_store_copy_t). Loading takes the valid copy
+ * with the newer seq; with none, the caller's defaults stay and
+ * FW_STORE_INVALID says the parameters failed validation (both copies
+ * erased is FW_STORE_EMPTY instead: a board never written runs on the
+ * defaults). fw_app_set_store() turns FW_STORE_INVALID into the stop reason
+ * CTL_STOP_PARAMS that CLEAR cannot remove until a valid set is stored.
+ *
+ * Writing (fw_store_write) goes to the copy that is not the one in use:
+ * erase, program everything but the magic, program the magic, sync, read
+ * back and validate. A power loss at any point leaves the other copy
+ * intact, and the interrupted one is found torn (magic erased, rest not)
+ * or with a bad CRC at the next load. Call only while DISARMED: a sector
+ * erase blocks for up to seconds on the MCU.
+ *
+ * No heap: one static block buffer (fw_store_* is not reentrant).
+ */
+#ifndef UPRIGHT_FW_STORE_H
+#define UPRIGHT_FW_STORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "hal_flash.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct fw_config fw_config_t; /* fw_app.h (which includes this header) */
+typedef struct fw_app fw_app_t;
+
+#define FW_STORE_MAGIC 0x53505055u   /* bytes "UPPS" */
+#define FW_STORE_VERSION 1u
+#define FW_STORE_MAX_ENTRIES 256u
+#define FW_STORE_HEADER_BYTES 20u
+#define FW_STORE_ENTRY_BYTES 8u
+#define FW_STORE_BYTES(n) (FW_STORE_HEADER_BYTES + FW_STORE_ENTRY_BYTES * (n) + 4u)
+#define FW_STORE_MAX_BYTES FW_STORE_BYTES(FW_STORE_MAX_ENTRIES)
+
+/* What one copy holds (fw_store_decode). */
+typedef enum fw_store_copy {
+    FW_STORE_COPY_VALID = 0,
+    FW_STORE_COPY_EMPTY = 1,       /* erased: never written */
+    FW_STORE_COPY_TORN = 2,        /* magic erased but the rest written: interrupted write */
+    FW_STORE_COPY_BAD_MAGIC = 3,
+    FW_STORE_COPY_BAD_VERSION = 4, /* a layout this firmware does not know */
+    FW_STORE_COPY_BAD_LENGTH = 5,  /* length/count inconsistent or beyond the slot */
+    FW_STORE_COPY_BAD_CRC = 6,
+    FW_STORE_COPY_BAD_ID = 7,      /* unknown id, wrong type, repeated id, reserved byte set */
+    FW_STORE_COPY_BAD_VALUE = 8,   /* non-finite or outside the table's range */
+    FW_STORE_COPY_BAD_CONFIG = 9,  /* values in range, but fw_config_check refuses them together */
+    FW_STORE_COPY_READ_ERROR = 10, /* the flash read failed */
+    FW_STORE_COPY_NUM = 11
+} fw_store_copy_t;
+
+/* Where the running parameters came from (fw_snapshot_t.store_status). */
+typedef enum fw_store_result {
+    FW_STORE_NONE = 0,     /* this board has no store (replay, simulation) */
+    FW_STORE_OK = 1,       /* the newer copy is valid (the other valid, empty or torn by its write) */
+    FW_STORE_FALLBACK = 2, /* one copy failed validation: running on the other, valid one */
+    FW_STORE_EMPTY = 3,    /* both copies erased: defaults */
+    FW_STORE_INVALID = 4   /* no valid copy, at least one failed validation: defaults, arming blocked */
+} fw_store_result_t;
+
+typedef struct fw_store_status {
+    uint8_t result;        /* fw_store_result_t */
+    uint8_t source;        /* slot in use: 0 = A, 1 = B, 0xFF = none (defaults) */
+    uint8_t copy[2];       /* fw_store_copy_t of A and B at the last load/write */
+    uint32_t seq;          /* seq of the copy in use (0 with none) */
+    uint32_t entries;      /* entries of the copy in use */
+} fw_store_status_t;
+
+/* The block of c's table values with sequence number seq, into buf.
+ * Returns its length in bytes, or 0 when cap is too small or the table has
+ * more than FW_STORE_MAX_ENTRIES rows. */
+size_t fw_store_encode(const fw_config_t *c, uint32_t seq, uint8_t *buf, size_t cap);
+
+/* Validates the block buf[0..len) (len: bytes available, e.g. the slot)
+ * and applies it over *c (which holds the defaults on entry). On
+ * FW_STORE_COPY_VALID, *c is the result and *seq, *entries are set; on
+ * anything else *c is unchanged. */
+fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, uint32_t *seq,
+                                uint32_t *entries);
+
+/* Reads both copies and applies the newer valid one over *c (holding the
+ * defaults on entry). Fills *st. Returns st->result. fl NULL: FW_STORE_NONE. */
+fw_store_result_t fw_store_load(const hal_flash_t *fl, fw_config_t *c, fw_store_status_t *st);
+
+/* Writes c as the next copy (the slot not in use, seq + 1), verifies it,
+ * and updates *st (result FW_STORE_OK, source, seq). HAL_E_PARAM for a bad
+ * argument or a slot too small, HAL_E_RANGE when c itself fails validation
+ * (nothing is written), HAL_E_IO when erase/program/sync fail or the read
+ * back differs (then *st keeps the copy in use, marked as it now reads). */
+hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_store_status_t *st);
+
+/* The store command (CAN, console): app's running parameters written to
+ * app->hal->flash with fw_store_write, accepted only while the motors are
+ * off and the supervisor is not ARMING/BALANCING (DISARMED, STOPPED or
+ * FAULT: a vehicle held in FAULT by invalid parameters must be able to
+ * store valid ones). HAL_E_AGAIN while armed, HAL_E_NODEV without a store,
+ * else fw_store_write's result. On success the snapshot's store_status is
+ * FW_STORE_OK and a CTL_STOP_PARAMS fault may be cleared (CLEAR). */
+hal_status_t fw_store_save(fw_app_t *app);
+
+const char *fw_store_copy_name(unsigned code);   /* "valid", "empty", "torn", "bad_crc", ... */
+const char *fw_store_result_name(unsigned code); /* "none", "ok", "fallback", "empty", "invalid" */
+
+#ifdef __cplusplus
+}
+#endif
+#endif

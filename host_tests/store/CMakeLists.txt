@@ -1,0 +1,6 @@
+# The parameter store (firmware/app/fw_store.h) on the host's NOR flash in
+# RAM, and the firmware applying what it loads.
+add_executable(test_store test_store.c)
+target_link_libraries(test_store PRIVATE upright_sim upright_app upright_hal_host m)
+add_test(NAME test_store COMMAND test_store)
+set_tests_properties(test_store PROPERTIES LABELS "unit" TIMEOUT 60)
