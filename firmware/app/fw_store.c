@@ -258,7 +258,18 @@ hal_status_t fw_store_save(fw_app_t *app)
     if (st == CTL_SUP_ARMING || st == CTL_SUP_BALANCING || app->motors_on) {
         return HAL_E_AGAIN;
     }
+    /* A sector erase stalls the CPU for up to seconds (the MCU fetches
+     * its code from the flash bank being erased): the watchdog's timeout
+     * is raised for the write and set back after (the motors are off). */
+    const hal_watchdog_t *wd = app->hal->watchdog;
+    if (wd->start) {
+        (void)wd->start(wd->ctx, FW_STORE_WRITE_WATCHDOG_MS);
+    }
     hal_status_t r = fw_store_write(app->hal->flash, &app->cfg, &app->store);
+    if (wd->start && wd->start(wd->ctx, app->cfg.watchdog_ms) != HAL_OK) {
+        ctl_sup_force_fault(&app->sup, CTL_STOP_WATCHDOG);
+    }
+    wd->kick(wd->ctx);
     app->snap.store_status = app->store.result;
     if (r == HAL_OK) {
         app->params_invalid = 0;

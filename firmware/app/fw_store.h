@@ -56,6 +56,10 @@ typedef struct fw_app fw_app_t;
 #define FW_STORE_ENTRY_BYTES 8u
 #define FW_STORE_BYTES(n) (FW_STORE_HEADER_BYTES + FW_STORE_ENTRY_BYTES * (n) + 4u)
 #define FW_STORE_MAX_BYTES FW_STORE_BYTES(FW_STORE_MAX_ENTRIES)
+/* Watchdog timeout during fw_store_save [ms]: an STM32F405 128 KB sector
+ * erase takes 1-2 s at x32 parallelism (datasheet tERASE128KB), bounded
+ * at 4 s by the driver. */
+#define FW_STORE_WRITE_WATCHDOG_MS 8000u
 
 /* What one copy holds (fw_store_decode). */
 typedef enum fw_store_copy {
@@ -117,7 +121,8 @@ hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_stor
  * app->hal->flash with fw_store_write, accepted only while the motors are
  * off and the supervisor is not ARMING/BALANCING (DISARMED, STOPPED or
  * FAULT: a vehicle held in FAULT by invalid parameters must be able to
- * store valid ones). HAL_E_AGAIN while armed, HAL_E_NODEV without a store,
+ * store valid ones). The watchdog runs with FW_STORE_WRITE_WATCHDOG_MS
+ * during the write, cfg.watchdog_ms again after. HAL_E_AGAIN while armed, HAL_E_NODEV without a store,
  * else fw_store_write's result. On success the snapshot's store_status is
  * FW_STORE_OK and a CTL_STOP_PARAMS fault may be cleared (CLEAR). */
 hal_status_t fw_store_save(fw_app_t *app);
