@@ -6,8 +6,13 @@
  * Emulation build. Arguments come from semihosting SYS_GET_CMDLINE
  * (QEMU -semihosting-config arg=...):
  *     upright IN.upti OUT.upto [--rate HZ | --rate-bits 0xXXXXXXXX] [--6d] [--arm]
- *             [--snap-out FILE]
+ *             [--snap-out FILE] [--store]
  *     upright --selftest-fault | --selftest-stack
+ * --store loads the parameter store from flash sectors 10/11 as the board
+ * image does at boot (fw_store_load over the settings below, then
+ * fw_app_set_store) and prints "upright-emu: store RESULT source S seq N
+ * entries E copies A B" (fw_store.h names; S is A, B or -); the QEMU test
+ * places blocks there with -device loader.
  * --arm sends FW_CMD_ARM_REQUEST whenever the supervisor is disarmed, so
  * the balance control runs (and is measured) once the supervisor's own
  * arming conditions hold; --selftest-fault enables the motors and loads
@@ -40,11 +45,14 @@
  *
  * Real board: ICM-20948 on I2C1, motors on TIM1, CAN telemetry and commands
  * (firmware/telemetry, tlm_fw_hook) on bxCAN1; any start-up failure leaves
- * the motors off and blinks the LED (2 clock, 3 IMU, 4 configuration).
+ * the motors off and blinks the LED (2 clock, 3 IMU, 4 configuration). The
+ * parameter store (flash sectors 10/11, firmware/app/fw_store.h) is loaded
+ * before anything else; parameters that fail validation hold FAULT.
  */
 #include <stdint.h>
 #include <string.h>
 #include "fw_app.h"
+#include "fw_store.h"
 #include "fusion.h"
 #include "hal_stm32f405.h"
 #if !UPRIGHT_EMU
@@ -284,9 +292,9 @@ int main(void)
     /* arguments */
     if (stm32_sh_cmdline(s_cmd, sizeof s_cmd - 1u) != 0) fail("no semihosting command line", 2u);
     s_cmd[sizeof s_cmd - 1u] = '\0';
-    const char *argv[8];
+    const char *argv[12];
     int argc = 0;
-    for (char *p = s_cmd; *p && argc < 8;) {
+    for (char *p = s_cmd; *p && argc < 12;) {
         while (*p == ' ') *p++ = '\0';
         if (!*p) break;
         argv[argc++] = p;
@@ -295,7 +303,7 @@ int main(void)
     const char *in = 0, *out = 0;
     float rate = 0.0f;
     uint32_t u = 0u;
-    int six_d = 0, arm = 0;
+    int six_d = 0, arm = 0, store = 0;
     for (int k = 1; k < argc; k++) {
         if ((strcmp(argv[k], "--rate") == 0 || strcmp(argv[k], "--rate-bits") == 0) && k + 1 < argc) {
             const int bits = argv[k][6] == '-';
@@ -310,6 +318,8 @@ int main(void)
             six_d = 1;
         } else if (strcmp(argv[k], "--arm") == 0) {
             arm = 1;
+        } else if (strcmp(argv[k], "--store") == 0) {
+            store = 1;
         } else if (strcmp(argv[k], "--snap-out") == 0 && k + 1 < argc) {
             s_snap.h = stm32_sh_open(argv[++k], STM32_SH_OPEN_W);
             if (s_snap.h < 0) fail("--snap-out: cannot create the file", 1u);
@@ -345,7 +355,23 @@ int main(void)
     if (rate > 0.0f) s_cfg.rate_hz = rate;
     s_cfg.fusion.rate_hz = s_cfg.rate_hz;
     if (six_d) s_cfg.fusion.use_mag = 0u;
+    fw_store_status_t sst;
+    if (store) {
+        (void)fw_store_load(&stm32_hal_flash, &s_cfg, &sst);
+        stm32_sh_puts("upright-emu: store ");
+        stm32_sh_puts(fw_store_result_name(sst.result));
+        stm32_sh_puts(sst.source == 0u ? " source A seq " : sst.source == 1u ? " source B seq " : " source - seq ");
+        put_u32(sst.seq);
+        stm32_sh_puts(" entries ");
+        put_u32(sst.entries);
+        stm32_sh_puts(" copies ");
+        stm32_sh_puts(fw_store_copy_name(sst.copy[0]));
+        stm32_sh_puts(" ");
+        stm32_sh_puts(fw_store_copy_name(sst.copy[1]));
+        stm32_sh_puts("\n");
+    }
     if (fw_app_init(&s_app, &s_cfg, &s_board) != 0) fail("fw_app_init rejected the configuration", 4u);
+    if (store) fw_app_set_store(&s_app, &sst);
     fw_app_set_telemetry(&s_app, result_hook, 0);
     fusion_settings_t fs = s_cfg.fusion;
     if (fusion_init(&s_shadow, &fs) != FUSION_OK) fail("fusion_init rejected the settings", 4u);
@@ -475,6 +501,11 @@ int main(void)
     stm32_board_info_t info;
     const hal_bus_t *bus = 0;
     fw_config_default(&s_cfg);
+    /* The parameter store first (memory-mapped reads, no set-up needed):
+     * the stored rate programs the tick. FW_STORE_INVALID runs on the
+     * defaults, held in FAULT (CTL_STOP_PARAMS) until valid ones are stored. */
+    fw_store_status_t sst;
+    (void)fw_store_load(&stm32_hal_flash, &s_cfg, &sst);
     if (stm32_board_init(&s_board, &bus, (uint32_t)(s_cfg.rate_hz + 0.5f), &info) != HAL_OK) halt_blink(2u);
     icm20948_config_t ic;
     icm20948_config_default(&ic);
@@ -488,6 +519,7 @@ int main(void)
     tlm_imu_tap_init(&s_tap, &s_imu);           /* raw-IMU telemetry sees what the step read */
     s_board.imu = &s_tap.imu;
     if (fw_app_init(&s_app, &s_cfg, &s_board) != 0) halt_blink(4u);
+    fw_app_set_store(&s_app, &sst);
     /* CAN telemetry and commands (tools/upright.dbc); without CAN it only counts */
     tlm_config_t tc;
     tlm_config_default(&tc);

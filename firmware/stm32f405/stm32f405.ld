@@ -5,9 +5,13 @@
  * --print-memory-usage show it; static RAM is .data + .bss (+ this stack). */
 ENTRY(Reset_Handler)
 
+/* Sectors 10 and 11 (0x080C 0000 .. 0x080F FFFF, 2 x 128 KB) hold the
+ * parameter store's copies A and B (hal/stm32f405/flash.c): the image
+ * gets sectors 0..9 (768 KB) and the link fails if it would grow into them. */
 MEMORY
 {
-  FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 1024K
+  FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 768K
+  STORE (r)   : ORIGIN = 0x080C0000, LENGTH = 256K
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
 }
 

@@ -1,7 +1,7 @@
 # STM32F405 HAL backend (hal_stm32f405.h). UPRIGHT_EMU=ON builds the QEMU
 # netduinoplus2 variant: semihosting IMU source / motor sink / result sink.
 option(UPRIGHT_EMU "STM32F405 image for QEMU netduinoplus2 (semihosting I/O)" OFF)
-set(_src clock.c gpio.c motor.c i2c.c can.c iwdg.c power.c hall.c board.c)
+set(_src clock.c gpio.c motor.c i2c.c can.c iwdg.c power.c hall.c board.c flash.c)
 if(UPRIGHT_EMU)
   list(APPEND _src semihost.c)
 endif()

@@ -39,6 +39,7 @@ hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_
     b->power = 0;
     b->imu = 0;
     b->odometry = 0;                     /* emulation: no pads, so no hall sensors */
+    b->flash = &stm32_hal_flash;         /* parameter store, sectors 10/11 (QEMU: read only) */
 #if !UPRIGHT_EMU
     if (stm32_power_init() == HAL_OK) b->power = &stm32_hal_power;
     /* present even when a state is invalid now: the reads then say so

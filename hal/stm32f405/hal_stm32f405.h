@@ -27,6 +27,8 @@
  *              (STM32_HALL_CPR edges/rev); handlers at priority 1 (above
  *              SysTick, below the TIM1 break); read() masks interrupts only
  *              for a copy of the estimator
+ *     flash    parameter store slots A/B in sectors 10/11 (flash.c), the
+ *              first STM32_FLASH_SLOT_BYTES of each 128 KB sector
  *   Emulation build: the IMU source and motor sink are ARM semihosting file
  *   I/O (stm32_sh_*, stm32_emu_*); RCC/PLL set-up, GPIO pads, I2C, CAN and IWDG
  *   are not modelled by QEMU 7.2, so the clock is taken as configured,
@@ -60,6 +62,14 @@
 #endif
 #ifndef STM32_HALL_REVERSE
 #define STM32_HALL_REVERSE 0u
+#endif
+/* Bytes of each store sector used as a hal_flash_t slot (the parameter
+ * block is at most ~2 KB). The register-level host test's RAM stand-ins
+ * for the sectors are 1 KiB. */
+#ifdef STM32_REGS_HOST_TEST
+#define STM32_FLASH_SLOT_BYTES 1024u
+#else
+#define STM32_FLASH_SLOT_BYTES 4096u
 #endif
 
 /* Result of stm32_board_init: which parts came up. */
@@ -160,5 +170,6 @@ extern const hal_can_t stm32_hal_can;
 extern const hal_watchdog_t stm32_hal_watchdog;
 extern const hal_power_t stm32_hal_power;
 extern const hal_odometry_t stm32_hal_odometry;
+extern const hal_flash_t stm32_hal_flash;
 
 #endif

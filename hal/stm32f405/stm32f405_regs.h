@@ -85,6 +85,38 @@ typedef struct {
 #define STM32_FLASH_ACR_PRFTEN (1u << 8)
 #define STM32_FLASH_ACR_ICEN (1u << 9)
 #define STM32_FLASH_ACR_DCEN (1u << 10)
+#define STM32_FLASH_ACR_ICRST (1u << 11)
+#define STM32_FLASH_ACR_DCRST (1u << 12)
+/* FLASH_KEYR unlock sequence (RM0090 3.5.1) */
+#define STM32_FLASH_KEY1 0x45670123u
+#define STM32_FLASH_KEY2 0xCDEF89ABu
+/* FLASH_SR (RM0090 3.9.5): EOP, OPERR and the PG*ERR flags are rc_w1 */
+#define STM32_FLASH_SR_EOP (1u << 0)
+#define STM32_FLASH_SR_OPERR (1u << 1)
+#define STM32_FLASH_SR_WRPERR (1u << 4)
+#define STM32_FLASH_SR_PGAERR (1u << 5)
+#define STM32_FLASH_SR_PGPERR (1u << 6)
+#define STM32_FLASH_SR_PGSERR (1u << 7)
+#define STM32_FLASH_SR_BSY (1u << 16)
+#define STM32_FLASH_SR_ERRORS (STM32_FLASH_SR_OPERR | STM32_FLASH_SR_WRPERR | STM32_FLASH_SR_PGAERR | \
+                               STM32_FLASH_SR_PGPERR | STM32_FLASH_SR_PGSERR)
+/* FLASH_CR (RM0090 3.9.7) */
+#define STM32_FLASH_CR_PG (1u << 0)
+#define STM32_FLASH_CR_SER (1u << 1)
+#define STM32_FLASH_CR_SNB_SHIFT 3u
+#define STM32_FLASH_CR_SNB_MASK (0xFu << 3)
+#define STM32_FLASH_CR_SNB(n) ((uint32_t)(n) << 3)
+#define STM32_FLASH_CR_PSIZE_MASK (3u << 8)
+#define STM32_FLASH_CR_PSIZE_X32 (2u << 8)   /* 32-bit parallelism: VDD 2.7..3.6 V */
+#define STM32_FLASH_CR_STRT (1u << 16)
+#define STM32_FLASH_CR_LOCK (1u << 31)
+/* Main memory sectors 10 and 11 (RM0090 3.3, table 5): 128 KB each, the
+ * parameter store's copies A and B (the linker script keeps the image out) */
+#define STM32_FLASH_SECTOR_A 10u
+#define STM32_FLASH_SECTOR_B 11u
+#define STM32_FLASH_SECTOR_A_ADDR 0x080C0000u
+#define STM32_FLASH_SECTOR_B_ADDR 0x080E0000u
+#define STM32_FLASH_SECTOR_BYTES 0x20000u
 
 /* ---- PWR (RM0090 5.4), 0x4000 7000 ---- */
 typedef struct {

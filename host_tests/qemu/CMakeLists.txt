@@ -20,6 +20,14 @@ target_compile_definitions(stm32_clock_test PRIVATE STM32_REGS_HOST_TEST UPRIGHT
 target_link_libraries(stm32_clock_test PRIVATE upright_hal upright_warnings)
 add_test(NAME stm32_hal_clock COMMAND stm32_clock_test)
 set_tests_properties(stm32_hal_clock PROPERTIES LABELS "unit;stm32" TIMEOUT 30)
+# The flash interface (parameter store sectors) against its register model,
+# with the parameter store written and read back through it.
+add_executable(stm32_flash_test stm32_flash_test.c stm32_test_blocks.c ${_st}/flash.c)
+target_include_directories(stm32_flash_test PRIVATE ${_st})
+target_compile_definitions(stm32_flash_test PRIVATE STM32_REGS_HOST_TEST UPRIGHT_EMU=0)
+target_link_libraries(stm32_flash_test PRIVATE upright_app upright_hal upright_warnings)
+add_test(NAME stm32_hal_flash COMMAND stm32_flash_test)
+set_tests_properties(stm32_hal_flash PROPERTIES LABELS "unit;stm32" TIMEOUT 30)
 
 # Label qemu: the STM32F405 image on QEMU netduinoplus2 against the host.
 # The images are built in build/stm32f405-qemu and build/stm32f405 (the
