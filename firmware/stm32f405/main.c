@@ -6,13 +6,14 @@
  * Emulation build. Arguments come from semihosting SYS_GET_CMDLINE
  * (QEMU -semihosting-config arg=...):
  *     upright IN.upti OUT.upto [--rate HZ | --rate-bits 0xXXXXXXXX] [--6d] [--arm]
- *             [--snap-out FILE] [--store]
+ *             [--snap-out FILE] [--store] [--clear]
  *     upright --selftest-fault | --selftest-stack
  * --store loads the parameter store from flash sectors 10/11 as the board
  * image does at boot (fw_store_load over the settings below, then
  * fw_app_set_store) and prints "upright-emu: store RESULT source S seq N
  * entries E copies A B" (fw_store.h names; S is A, B or -); the QEMU test
- * places blocks there with -device loader.
+ * places blocks there with -device loader. --clear sends FW_CMD_CLEAR_FAULT
+ * whenever the supervisor is in STOPPED or FAULT (an operator insisting).
  * --arm sends FW_CMD_ARM_REQUEST whenever the supervisor is disarmed, so
  * the balance control runs (and is measured) once the supervisor's own
  * arming conditions hold; --selftest-fault enables the motors and loads
@@ -303,7 +304,7 @@ int main(void)
     const char *in = 0, *out = 0;
     float rate = 0.0f;
     uint32_t u = 0u;
-    int six_d = 0, arm = 0, store = 0;
+    int six_d = 0, arm = 0, store = 0, clear = 0;
     for (int k = 1; k < argc; k++) {
         if ((strcmp(argv[k], "--rate") == 0 || strcmp(argv[k], "--rate-bits") == 0) && k + 1 < argc) {
             const int bits = argv[k][6] == '-';
@@ -320,6 +321,8 @@ int main(void)
             arm = 1;
         } else if (strcmp(argv[k], "--store") == 0) {
             store = 1;
+        } else if (strcmp(argv[k], "--clear") == 0) {
+            clear = 1;
         } else if (strcmp(argv[k], "--snap-out") == 0 && k + 1 < argc) {
             s_snap.h = stm32_sh_open(argv[++k], STM32_SH_OPEN_W);
             if (s_snap.h < 0) fail("--snap-out: cannot create the file", 1u);
@@ -340,10 +343,10 @@ int main(void)
         } else if (!out) {
             out = argv[k];
         } else {
-            fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm] [--snap-out F]", 2u);
+            fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm] [--snap-out F] [--store] [--clear]", 2u);
         }
     }
-    if (!in || !out) fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm] [--snap-out F]", 2u);
+    if (!in || !out) fail("usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm] [--snap-out F] [--store] [--clear]", 2u);
 
     uint32_t count = 0u;
     if (stm32_emu_imu_open(in, &s_px.src, &count) != HAL_OK) stm32_sh_exit(2u);
@@ -423,6 +426,9 @@ int main(void)
         if (arm && sn->sup_state == CTL_SUP_DISARMED) {
             fw_app_command(&s_app, FW_CMD_ARM_REQUEST);
             arm_requests++;
+        }
+        if (clear && (sn->sup_state == CTL_SUP_STOPPED || sn->sup_state == CTL_SUP_FAULT)) {
+            fw_app_command(&s_app, FW_CMD_CLEAR_FAULT);
         }
     }
     float duty[2];

@@ -82,6 +82,13 @@ if(TARGET upright-qemu-simtrace)
                        TIMEOUT 60)
 endif()
 add_test(NAME qemu_hardfault_motors_off COMMAND ${_py} ${_t} fault ${_common})
+# The parameter store in flash sectors 10/11 (QEMU -device loader): fallbacks
+# and "never arms on parameters that failed validation" on the emulated MCU.
+if(TARGET upright-store)
+  add_test(NAME qemu_store_fallback COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_store_test.py
+           --root ${PROJECT_SOURCE_DIR} --host-bin $<TARGET_FILE_DIR:upright-store> --emu-build ${_emu})
+  set_tests_properties(qemu_store_fallback PROPERTIES LABELS qemu FIXTURES_REQUIRED qemu_images TIMEOUT 120)
+endif()
 add_test(NAME qemu_budget_image COMMAND ${_py} ${_t} budget ${_common} image)
 # fusion + control <= 8 KB of the real-board image (issue 4).
 add_test(NAME qemu_budget_fusion_control COMMAND ${_py} ${_t} budget ${_common} core)
