@@ -30,12 +30,12 @@ static const tlm_sig_desc_t k_sigs[] = {
     S("LeanSetpoint", 0, 16, 0.0001f, -0.5f, 0.5f, "rad"),
     S("YawRateSetpoint", 16, 16, 0.001f, -4.0f, 4.0f, "rad/s"), CNT(32),
     /* 7 UPR_ParamReq */
-    U("ParamOp", 0, 4, 1.0f, 2.0f, ""), CNT(4), U("ParamId", 8, 16, 0.0f, 65535.0f, ""), F32("ParamValue", 32),
+    U("ParamOp", 0, 4, 1.0f, 3.0f, ""), CNT(4), U("ParamId", 8, 16, 0.0f, 65535.0f, ""), F32("ParamValue", 32),
     /* 11 UPR_Error */
     U("ErrReason", 0, 8, 0.0f, 255.0f, ""), CNT(8), U("OffendingDlc", 12, 4, 0.0f, 15.0f, ""),
     U("OffendingId", 16, 16, 0.0f, 65535.0f, ""), U("ErrorCount", 32, 32, 0.0f, 4294967295.0f, ""),
     /* 16 UPR_ParamResp */
-    U("ParamOp", 0, 4, 1.0f, 2.0f, ""), CNT(4), U("ParamId", 8, 16, 0.0f, 65535.0f, ""),
+    U("ParamOp", 0, 4, 1.0f, 3.0f, ""), CNT(4), U("ParamId", 8, 16, 0.0f, 65535.0f, ""),
     U("ParamStatus", 24, 8, 0.0f, 255.0f, ""), F32("ParamValue", 32),
     /* 21 UPR_Supervisor */
     U("SupState", 0, 8, 0.0f, 255.0f, ""), U("StopReason", 8, 8, 0.0f, 255.0f, ""),
@@ -505,6 +505,15 @@ static void handle_param(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_
     uint16_t id = (uint16_t)tlm_sig_get_raw(tlm_msg_sig(m, 2), f->data);
     float v = tlm_sig_get(tlm_msg_sig(m, 3), f->data);
     uint8_t status = TLM_PST_OK;
+    if (op == TLM_PARAM_OP_STORE && id == TLM_STORE_KEY) {
+        uint32_t seq = 0u;
+        hal_status_t r = t->ops.param_store ? t->ops.param_store(t->ops.ctx, &seq) : HAL_E_IO;
+        status = (r == HAL_OK) ? TLM_PST_OK : (r == HAL_E_AGAIN) ? TLM_PST_BUSY : TLM_PST_FAILED;
+        if (status == TLM_PST_OK) t->st.cmds_accepted++;
+        else refuse(t, TLM_ERR_PARAM_FAILED, f->id, f->len);
+        send_param_resp(t, op, id, status, (float)seq);
+        return;
+    }
     if (op != TLM_PARAM_OP_GET && op != TLM_PARAM_OP_SET) {
         refuse(t, TLM_ERR_MALFORMED, f->id, f->len);
         return; /* no answer: we do not know what was asked */

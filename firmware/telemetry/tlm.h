@@ -94,6 +94,15 @@ extern "C" {
 /* UPR_ParamReq/Resp.ParamOp */
 #define TLM_PARAM_OP_GET 1u
 #define TLM_PARAM_OP_SET 2u
+/* Store the running parameters in the parameter store (fw_store_save):
+ * ParamId must be TLM_STORE_KEY (anything else is refused as malformed),
+ * ParamValue is ignored. Accepted only while the motors are off and the
+ * supervisor is not ARMING/BALANCING (else ParamStatus busy). The answer's
+ * ParamValue is the stored copy's sequence number. The key guards against
+ * an accidental store (a Set frame with a corrupted op), it is no
+ * authentication. */
+#define TLM_PARAM_OP_STORE 3u
+#define TLM_STORE_KEY 0x5354u   /* "ST" */
 
 /* UPR_ParamResp.ParamStatus: the codes of fw_param_status_t (fw_params.h),
  * which also says what each means; the value table in the DBC is checked
@@ -204,6 +213,10 @@ typedef struct tlm_ops {
      * when the command stream is lost): lean [rad], yaw rate [rad/s]. */
     void (*setpoint)(void *ctx, float lean_rad, float yaw_rate_rps);
     void *ctx;
+    /* (last: positional initialisers keep working; NULL = refused)
+     * TLM_PARAM_OP_STORE: HAL_OK and the stored sequence number in *seq,
+     * HAL_E_AGAIN while armed, another code on failure. */
+    hal_status_t (*param_store)(void *ctx, uint32_t *seq);
 } tlm_ops_t;
 
 typedef struct tlm_stats {
@@ -288,12 +301,19 @@ static inline void tlm_fw_cmd_(void *ctx, fw_command_t c) { fw_app_command((fw_a
 static inline int tlm_fw_pset_(void *ctx, uint16_t id, float v) { return fw_param_set((fw_app_t *)ctx, id, v); }
 static inline hal_status_t tlm_fw_pget_(void *ctx, uint16_t id, float *v) { return fw_param_get((const fw_app_t *)ctx, id, v); }
 static inline void tlm_fw_drive_(void *ctx, float lean, float yaw) { fw_app_set_drive((fw_app_t *)ctx, lean, yaw); }
+static inline hal_status_t tlm_fw_store_(void *ctx, uint32_t *seq)
+{
+    hal_status_t r = fw_store_save((fw_app_t *)ctx);
+    *seq = ((fw_app_t *)ctx)->store.seq;
+    return r;
+}
 static inline void tlm_ops_for_fw_app(tlm_ops_t *o, fw_app_t *app)
 {
     o->command = tlm_fw_cmd_;
     o->param_set = tlm_fw_pset_;
     o->param_get = tlm_fw_pget_;
     o->setpoint = tlm_fw_drive_;
+    o->param_store = tlm_fw_store_;
     o->ctx = app;
 }
 

@@ -4,3 +4,9 @@ add_executable(test_store test_store.c)
 target_link_libraries(test_store PRIVATE upright_sim upright_app upright_hal_host m)
 add_test(NAME test_store COMMAND test_store)
 set_tests_properties(test_store PROPERTIES LABELS "unit" TIMEOUT 60)
+
+# The store command over CAN (firmware/telemetry) on the firmware step.
+add_executable(test_store_can test_store_can.c)
+target_link_libraries(test_store_can PRIVATE upright_telemetry upright_app upright_hal_host m)
+add_test(NAME test_store_can COMMAND test_store_can)
+set_tests_properties(test_store_can PROPERTIES LABELS "unit" TIMEOUT 60)

@@ -89,7 +89,7 @@ static void setup(uint32_t rate, uint32_t base)
     tlm_config_default(&c);
     c.rate_hz = rate;
     c.base_id = base;
-    tlm_ops_t ops = { m_cmd, m_pset, m_pget, m_sp, &app };
+    tlm_ops_t ops = { m_cmd, m_pset, m_pget, m_sp, &app, NULL };
     int r = tlm_init(&T, &c, &ops, &can);
     CHECK(r == TLM_OK);
 }

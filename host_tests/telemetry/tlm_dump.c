@@ -59,8 +59,8 @@ int main(void)
     /* telemetry codes (tlm.h) */
     printf("},\n  \"UPR_CmdArm.ArmAction\": {\"%u\": \"ArmRequest\", \"%u\": \"Disarm\", \"%u\": \"ClearFault\"},\n",
            TLM_ARM_REQUEST, TLM_ARM_DISARM, TLM_ARM_CLEAR);
-    printf("  \"UPR_ParamReq.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET);
-    printf("  \"UPR_ParamResp.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET);
+    printf("  \"UPR_ParamReq.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\", \"%u\": \"Store\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET, TLM_PARAM_OP_STORE);
+    printf("  \"UPR_ParamResp.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\", \"%u\": \"Store\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET, TLM_PARAM_OP_STORE);
     /* parameter answers: the firmware's statuses and joint constraints (fw_params.h) */
     printf("  \"UPR_ParamResp.ParamStatus\": {");
     for (unsigned c = 0, first = 1; c < 256u; c++) {
