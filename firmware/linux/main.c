@@ -15,6 +15,14 @@
  * ends with the motors disabled. Exit status: 0 ok, 1 run-time failure
  * (setup of a device), 2 bad command line.
  * Figures at the end on stdout as key=value lines (steps, overruns, CAN...).
+ *
+ * Parameters: the firmware defaults, then with --store PATH the parameter
+ * store in that file (firmware/app/fw_store.h, hal/host/flash_file.h: both
+ * copies in one file, written atomically), loaded and judged as the MCU
+ * does at boot: its rate (sys.rate_hz) replaces --rate, a store that fails
+ * validation runs on the defaults held in FAULT (stop reason params) until
+ * a valid set is stored; the CAN store command (UPR_ParamReq op 3) writes
+ * it. Then --param ID=VALUE as over CAN.
  */
 #define _GNU_SOURCE
 #include <errno.h>
@@ -30,8 +38,10 @@
 #include <unistd.h>
 
 #include "ctl_supervisor.h"
+#include "flash_file.h"
 #include "fw_app.h"
 #include "fw_params.h"
+#include "fw_store.h"
 #include "hal_linux.h"
 #include "icm20948.h"
 #include "tlm.h"
@@ -63,6 +73,7 @@ typedef struct fw_linux_opts {
     uint32_t log_every;
     uint32_t watchdog_ms;
     int quiet;
+    const char *store_path;
     int n_params;
     uint16_t param_id[16];
     float param_val[16];
@@ -88,6 +99,9 @@ static hal_clock_t rt_clock;
 static hal_linux_wdog_t wdog;
 static hal_watchdog_t wdog_if;
 static hal_board_t board;
+static host_flash_file_t store;     /* --store */
+static fw_store_status_t store_st;
+#define FW_LINUX_STORE_SLOT 4096u  /* bytes per copy: the MCU's slot size (upright-store's layouts) */
 #ifdef UPRIGHT_LINUX_SIM
 static fw_linux_sim_t sim;
 #endif
@@ -163,6 +177,8 @@ static void usage(FILE *f)
         "  --log-every N          one row every N steps (default 1)\n"
         "  --watchdog-ms MS       watchdog timeout (default from the firmware configuration)\n"
         "  --param ID=VALUE       set a firmware parameter (fw_params ids, as over CAN) before the start\n"
+        "  --store PATH           parameter store file: loaded at start (its rate replaces --rate), written\n"
+        "                         by the CAN store command; created at the first store when missing\n"
         "  --priority P           SCHED_FIFO priority, 0 = normal scheduling (default 80)\n"
         "  --no-mlock             do not lock memory\n"
         "  --quiet                no progress messages\n");
@@ -298,6 +314,7 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
         else if (strcmp(a, "--seed") == 0) { if (parse_long(v, 0, 0x7fffffff, &n)) return bad(a, v, "0..2^31-1"); o->seed = (uint64_t)n; }
         else if (strcmp(a, "--log") == 0) o->log_path = v;
         else if (strcmp(a, "--log-every") == 0) { if (parse_long(v, 1, 1000000, &n)) return bad(a, v, "1..1000000"); o->log_every = (uint32_t)n; }
+        else if (strcmp(a, "--store") == 0) { if (!*v) return bad(a, v, "needs a file name"); o->store_path = v; }
         else if (strcmp(a, "--watchdog-ms") == 0) { if (parse_long(v, 5, 10000, &n)) return bad(a, v, "5..10000 ms"); o->watchdog_ms = (uint32_t)n; }
         else if (strcmp(a, "--param") == 0) {
             char *e = NULL;
@@ -404,8 +421,27 @@ static void telemetry_hook(void *ctx, const fw_snapshot_t *s)
     atomic_store_explicit(&log_head, head + 1u, memory_order_release);
 }
 
-static int setup(const fw_linux_opts_t *o)
+static int setup(fw_linux_opts_t *o)
 {
+    /* Parameters first: the stored rate paces everything below. */
+    fw_config_default(&cfg);
+    cfg.rate_hz = o->rate_hz;
+    if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms;
+    if (o->store_path) {
+        if (host_flash_file_open(&store, o->store_path, FW_LINUX_STORE_SLOT) != HAL_OK) {
+            fprintf(stderr, "upright-linux: --store: %s\n", store.err);
+            return -1;
+        }
+        fw_store_result_t r = fw_store_load(&store.hal, &cfg, &store_st);
+        if (!o->quiet || r == FW_STORE_INVALID || r == FW_STORE_FALLBACK) {
+            fprintf(stderr, "upright-linux: store %s: %s (copy A %s, copy B %s%s)\n", o->store_path,
+                    fw_store_result_name(r), fw_store_copy_name(store_st.copy[0]), fw_store_copy_name(store_st.copy[1]),
+                    r == FW_STORE_INVALID ? "; running on the defaults, held in FAULT until valid parameters are stored" : "");
+        }
+        if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms; /* the command line over the stored value */
+        o->rate_hz = cfg.rate_hz;
+        board.flash = &store.hal;
+    }
     /* GPIO */
     if (o->gpio_chip) {
         hal_linux_gpio_config_t gc;
@@ -539,9 +575,6 @@ static int setup(const fw_linux_opts_t *o)
         pthread_attr_destroy(&at);
     }
     /* Last: fw_app_init starts the watchdog, the loop must follow at once. */
-    fw_config_default(&cfg);
-    cfg.rate_hz = o->rate_hz;
-    if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms;
     /* --param: into the configuration before the start (any class, BOOT too) */
     for (int i = 0; i < o->n_params; i++) {
         const fw_param_info_t *p = fw_param_find(o->param_id[i]);
@@ -566,6 +599,7 @@ static int setup(const fw_linux_opts_t *o)
         fprintf(stderr, "upright-linux: fw_app_init refused the configuration\n");
         return -1;
     }
+    if (o->store_path) fw_app_set_store(&app, &store_st);
     fw_app_set_telemetry(&app, telemetry_hook, &tlm);
     return 0;
 }

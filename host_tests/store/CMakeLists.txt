@@ -10,3 +10,15 @@ add_executable(test_store_can test_store_can.c)
 target_link_libraries(test_store_can PRIVATE upright_telemetry upright_app upright_hal_host m)
 add_test(NAME test_store_can COMMAND test_store_can)
 set_tests_properties(test_store_can PROPERTIES LABELS "unit" TIMEOUT 60)
+
+# The store as a file (upright-linux --store).
+add_executable(test_store_file test_store_file.c)
+target_link_libraries(test_store_file PRIVATE upright_app upright_hal_host m)
+add_test(NAME test_store_file COMMAND test_store_file)
+set_tests_properties(test_store_file PROPERTIES LABELS "unit" TIMEOUT 60)
+
+# upright-store's command line.
+if(TARGET upright-store)
+  add_test(NAME upright_store_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_store_cli.sh $<TARGET_FILE:upright-store>)
+  set_tests_properties(upright_store_cli PROPERTIES LABELS unit TIMEOUT 30)
+endif()
