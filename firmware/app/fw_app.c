@@ -95,6 +95,7 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     }
     app->cal_identity = (uint8_t)cal_is_identity(&c->cal);
     app->params_invalid = 0;
+    app->store_paused = 0;
     fw_store_status_t no_store = {FW_STORE_NONE, 0xFFu, {FW_STORE_COPY_EMPTY, FW_STORE_COPY_EMPTY}, 0u, 0u};
     app->store = no_store;
     app->hook = NULL;
@@ -219,7 +220,9 @@ static uint32_t stage_tick(fw_app_t *app, ctl_sup_input_t *si)
     uint32_t c0 = clk->cycles ? clk->cycles(clk->ctx) : 0u;
     app->snap.overruns += missed;
     app->snap.sample_counter++;
-    si->missed_ticks = missed;
+    /* a store write (motors off) blocks the loop on purpose: counted, not a deadline fault */
+    si->missed_ticks = app->store_paused ? 0u : missed;
+    app->store_paused = 0;
     return c0;
 }
 

@@ -270,6 +270,7 @@ hal_status_t fw_store_save(fw_app_t *app)
         ctl_sup_force_fault(&app->sup, CTL_STOP_WATCHDOG);
     }
     wd->kick(wd->ctx);
+    app->store_paused = 1;
     app->snap.store_status = app->store.result;
     if (r == HAL_OK) {
         app->params_invalid = 0;

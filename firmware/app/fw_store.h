@@ -122,7 +122,9 @@ hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_stor
  * off and the supervisor is not ARMING/BALANCING (DISARMED, STOPPED or
  * FAULT: a vehicle held in FAULT by invalid parameters must be able to
  * store valid ones). The watchdog runs with FW_STORE_WRITE_WATCHDOG_MS
- * during the write, cfg.watchdog_ms again after. HAL_E_AGAIN while armed, HAL_E_NODEV without a store,
+ * during the write, cfg.watchdog_ms again after; the ticks the write
+ * blocked are counted as overruns but not fed to the supervisor as
+ * deadline misses (the loop stopped on purpose, motors off). HAL_E_AGAIN while armed, HAL_E_NODEV without a store,
  * else fw_store_write's result. On success the snapshot's store_status is
  * FW_STORE_OK and a CTL_STOP_PARAMS fault may be cleared (CLEAR). */
 hal_status_t fw_store_save(fw_app_t *app);

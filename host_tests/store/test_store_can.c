@@ -4,7 +4,9 @@
  * flash and loads back; the next store goes to the other copy with the
  * next sequence number; a wrong key is refused (error frame, nothing
  * written); while balancing the store is refused as busy and nothing is
- * erased; a board without a store answers "failed". */
+ * erased; a board without a store answers "failed"; an erase that blocks
+ * the loop for 1.5 s (as a 128 KB sector does) is counted in the overruns
+ * but faults nothing, and the watchdog ran with the long timeout meanwhile. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -72,6 +74,17 @@ static void param(uint8_t op, uint16_t id, float v)
     memcpy(f.data, d, 8);
     CHECK(hal_host_can_inject(&H.can, &f) == HAL_OK);
     step(2);
+}
+
+/* A flash whose erase takes 1.5 s of the board's time (the MCU stalls). */
+static hal_flash_t slow;
+static uint32_t wd_during_erase;
+static hal_status_t slow_erase(void *ctx, uint32_t slot)
+{
+    (void)ctx;
+    wd_during_erase = (H.watchdog.timeout_us / 1000u);
+    hal_host_clock_advance(&H.clock, 1500000u);
+    return fl.hal.erase(fl.hal.ctx, slot);
 }
 
 static void start(int with_flash)
@@ -157,11 +170,53 @@ static void test_no_store(void)
     CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_FAILED);
 }
 
+static void inject_store(void)
+{
+    hal_can_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = 0x100u + TLM_OFF_PARAM_REQ;
+    f.len = 8;
+    f.data[0] = TLM_PARAM_OP_STORE;
+    f.data[1] = (uint8_t)(TLM_STORE_KEY & 0xFFu);
+    f.data[2] = (uint8_t)(TLM_STORE_KEY >> 8);
+    CHECK(hal_host_can_inject(&H.can, &f) == HAL_OK);
+}
+
+static void test_slow_erase(void)
+{
+    start(1);
+    slow = fl.hal;
+    slow.erase = slow_erase;
+    board.flash = &slow;
+    step(600);
+    CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_DISARMED);
+    uint32_t ov = fw_app_snapshot(&app)->overruns;
+    inject_store();
+    step(1); /* the store runs in this step's telemetry */
+    CHECK(seen[TLM_OFF_PARAM_RESP] > 0 && sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK);
+    CHECK_EQ(wd_during_erase, FW_STORE_WRITE_WATCHDOG_MS);
+    CHECK_EQ(H.watchdog.timeout_us / 1000u, 50u); /* back to cfg.watchdog_ms */
+    CHECK(!H.watchdog.expired);
+    /* an arm request right after: the 1.5 s the store blocked is no deadline cause */
+    fw_app_command(&app, FW_CMD_ARM_REQUEST);
+    step(1);
+    CHECK(fw_app_snapshot(&app)->overruns >= ov + 700u); /* 1.5 s at 500 Hz, counted */
+    CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_ARMING);
+    /* the loop stalling on its own is: the same request is refused */
+    fw_app_command(&app, FW_CMD_DISARM);
+    step(2);
+    hal_host_clock_advance(&H.clock, 1500000u);
+    fw_app_command(&app, FW_CMD_ARM_REQUEST);
+    step(1);
+    CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_DISARMED);
+}
+
 static const struct tcase k_cases[] = {
     {"store_over_can", test_store_over_can},
     {"wrong_key", test_wrong_key},
     {"busy_while_balancing", test_busy_while_balancing},
     {"no_store", test_no_store},
+    {"slow_erase", test_slow_erase},
 };
 
 int main(int argc, char **argv)
