@@ -48,6 +48,27 @@ expect 1 "no such file" show "$T/none.bin"
 cp "$T/s.bin" "$T/bad.bin"
 printf '\001' | dd of="$T/bad.bin" bs=1 seek=40 conv=notrunc 2>/dev/null
 expect 3 "invalid, copy A bad_crc" show "$T/bad.bin"
+# a parameter file: applied, then --set over it; show's output is a parameter file that round-trips
+printf '# test\nupright-params 1\nctl.kp = 177.5 N*m/rad\nsup.deadline_miss_max = 12 ticks\n' > "$T/p.txt"
+expect 0 "seq 1" image --params "$T/p.txt" --set ctl.kd=101 -o "$T/p.bin"
+expect 0 "ctl.kp = 177.5 N" show "$T/p.bin"
+expect 0 "ctl.kd = 101 N" show "$T/p.bin"
+"$B" show "$T/p.bin" > "$T/shown.txt"
+expect 0 "seq 1" image --params "$T/shown.txt" -o "$T/p2.bin"
+"$B" show "$T/p2.bin" | tail -n +2 > "$T/shown2.txt"
+tail -n +2 "$T/shown.txt" | cmp -s - "$T/shown2.txt" || { echo "FAIL show -> image --params -> show differs"; rc=1; }
+printf 'upright-params 1\ncal.gyr_bias_x = 0.01 rad/s\n' > "$T/cal.txt"
+expect 2 "cal.txt:2: cal.gyr_bias_x: not in the vehicle's parameter table" image --params "$T/cal.txt" -o "$T/x"
+printf 'upright-params 1\nctl.kp = 177.5 rad\n' > "$T/unit.txt"
+expect 2 "unit.txt:2: ctl.kp: unit 'rad', expected 'N\*m/rad'" image --params "$T/unit.txt" -o "$T/x"
+printf 'upright-params 1\nsup.supply_min_v = 900 V\n' > "$T/joint.txt"
+expect 2 "refused together" image --params "$T/joint.txt" -o "$T/x"
+printf 'upright-params 1\nctl.kp = 1 N*m/rad\nctl.kp = 2 N*m/rad\n' > "$T/dup.txt"
+expect 2 "dup.txt:3" image --params "$T/dup.txt" -o "$T/x"
+expect 2 "No such file" image --params "$T/none.txt" -o "$T/x"
+expect 2 "control character" image --params "$T/s.bin" -o "$T/x"
+expect 2 "twice" image --params "$T/p.txt" --params "$T/p.txt" -o "$T/x"
+[ -e "$T/x" ] && { echo "FAIL a refused image wrote its output"; rc=1; }
 expect 2 "usage" bogus
 expect 0 "usage" --help
 exit $rc

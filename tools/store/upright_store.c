@@ -3,10 +3,13 @@
  * the host: make one for flashing, the Linux board or the QEMU test, and
  * show what a store holds, judged as the firmware judges it at boot.
  *
- *   upright-store image [--set NAME=VALUE]... [--seq N] [--layout L] -o OUT
+ *   upright-store image [--params FILE] [--set NAME=VALUE]... [--seq N] [--layout L] -o OUT
  *   upright-store show [--layout file|slot] STORE
  *
- * image   the firmware defaults (fw_config_default), each --set applied
+ * image   the firmware defaults (fw_config_default), then the parameter
+ *         file (fw_paramfile.h; only names of the parameter table: the
+ *         block carries table ids, so cal.* or fusion.* names the table does
+ *         not hold are refused at their line), then each --set
  *         (a table parameter by name, e.g. ctl.kp=180: its range and the
  *         joint checks of fw_config_check apply), as one block with
  *         sequence number N (default 1) in copy A; copy B erased.
@@ -36,12 +39,13 @@
 #include "fw_app.h"
 #include "fw_params.h"
 #include "fw_store.h"
+#include "store_params.h"
 
 #define STORE_SLOT 4096u
 #define MCU_SECTOR 0x20000u
 
 static const char *k_usage =
-    "usage: upright-store image [--set NAME=VALUE]... [--seq N] [--layout file|mcu|slot] -o OUT\n"
+    "usage: upright-store image [--params FILE] [--set NAME=VALUE]... [--seq N] [--layout file|mcu|slot] -o OUT\n"
     "       upright-store show [--layout file|slot] STORE\n";
 
 static int fail(int rc, const char *fmt, const char *a, const char *b)
@@ -101,15 +105,31 @@ static int apply_set(fw_config_t *c, const char *arg)
 static uint8_t g_img[MCU_SECTOR + STORE_SLOT];
 static uint8_t g_blk[FW_STORE_MAX_BYTES];
 
+static store_params_t g_sp;
+
 static int cmd_image(int argc, char **argv)
 {
     fw_config_t c;
     fw_config_default(&c);
-    const char *out = NULL, *layout = "file";
+    const char *out = NULL, *layout = "file", *params = NULL;
+    for (int k = 2; k + 1 < argc; k++) { /* the file first, whatever the order: --set overrides it */
+        if (!strcmp(argv[k], "--params")) {
+            if (params) {
+                return fail(2, "--params given twice%s%s", "", "");
+            }
+            params = argv[k + 1];
+            char err[FW_PARAMFILE_ERR_MAX + 1200];
+            g_sp.table_only = 1;
+            if (store_params_file(&g_sp, params, &c, err, sizeof err) != 0) {
+                return fail(2, "%s%s", err, "");
+            }
+        }
+    }
     unsigned long seq = 1;
     for (int k = 2; k < argc; k++) {
         const char *a = argv[k];
-        if (k + 1 >= argc && (!strcmp(a, "--set") || !strcmp(a, "--seq") || !strcmp(a, "--layout") || !strcmp(a, "-o"))) {
+        if (k + 1 >= argc && (!strcmp(a, "--set") || !strcmp(a, "--seq") || !strcmp(a, "--layout") || !strcmp(a, "-o") ||
+                              !strcmp(a, "--params"))) {
             return fail(2, "%s needs a value%s", a, "");
         }
         if (!strcmp(a, "--set")) {
@@ -129,6 +149,8 @@ static int cmd_image(int argc, char **argv)
             if (strcmp(layout, "file") && strcmp(layout, "mcu") && strcmp(layout, "slot")) {
                 return fail(2, "--layout %s: not one of file, mcu, slot%s", layout, "");
             }
+        } else if (!strcmp(a, "--params")) {
+            k++; /* read above */
         } else if (!strcmp(a, "-o")) {
             out = argv[++k];
         } else {

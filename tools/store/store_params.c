@@ -1,0 +1,152 @@
+/* store_params.c — a parameter file bound to fw_config_t. See store_params.h. */
+#define _POSIX_C_SOURCE 200809L
+
+#include "store_params.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "fusion_cal.h"
+#include "fw_params.h"
+#include "replay_config.h"
+
+typedef struct {
+    store_params_t *sp;
+    fw_config_t *c;
+} bind_ctx_t;
+
+const fw_param_info_t *store_params_find(const char *name)
+{
+    for (size_t i = 0; i < fw_param_count(); i++) {
+        const fw_param_info_t *p = fw_param_at(i);
+        if (strcmp(p->name, name) == 0) {
+            return p;
+        }
+    }
+    return NULL;
+}
+
+static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t wl)
+{
+    bind_ctx_t *b = ctx;
+    float v = e->value;
+    const fw_param_info_t *p = store_params_find(e->name);
+    if (p) {
+        int r = fw_paramfile_check_unit(e, p->unit, why, wl);
+        if (r != 0) {
+            return r;
+        }
+        if (!(v >= p->min && v <= p->max)) {
+            snprintf(why, wl, "%g outside %g..%g%s%s", (double)v, (double)p->min, (double)p->max, *p->unit ? " " : "",
+                     p->unit);
+            return FW_PARAMFILE_E_RANGE;
+        }
+        uint8_t *dst = (uint8_t *)b->c + p->offset;
+        if (p->type == FW_PARAM_U32) {
+            if (v != floorf(v)) {
+                snprintf(why, wl, "%g is not a whole number", (double)v);
+                return FW_PARAMFILE_E_RANGE;
+            }
+            uint32_t u = (uint32_t)v;
+            memcpy(dst, &u, sizeof u);
+        } else {
+            memcpy(dst, &v, sizeof v);
+        }
+        store_params_t *sp = b->sp;
+        sp->id[sp->n_table] = p->id;
+        sp->value[sp->n_table] = v;
+        sp->line[sp->n_table] = e->line;
+        sp->n_table++;
+        return 0;
+    }
+    if (b->sp->table_only) {
+        snprintf(why, wl, "not in the vehicle's parameter table (the store and CAN carry only those)");
+        return FW_PARAMFILE_E_UNKNOWN;
+    }
+    if (strncmp(e->name, "cal.", 4) == 0) {
+        const fusion_cal_param_t *cp = fusion_cal_param_find(e->name);
+        if (!cp) {
+            snprintf(why, wl, "unknown parameter");
+            return FW_PARAMFILE_E_UNKNOWN;
+        }
+        int r = fw_paramfile_check_unit(e, cp->unit, why, wl);
+        if (r != 0) {
+            return r;
+        }
+        if (!(v >= cp->lo && v <= cp->hi)) {
+            snprintf(why, wl, "%g outside %g..%g", (double)v, (double)cp->lo, (double)cp->hi);
+            return FW_PARAMFILE_E_RANGE;
+        }
+        *fusion_cal_field(&b->c->cal, cp) = v;
+        return 0;
+    }
+    if (strncmp(e->name, "fusion.", 7) == 0) {
+        const char *field = e->name + 7;
+        if (strcmp(field, "rate_hz") == 0) {
+            snprintf(why, wl, "the firmware's rate is sys.rate_hz");
+            return FW_PARAMFILE_E_UNKNOWN;
+        }
+        const char *unit = replay_config_param_unit(field);
+        if (!unit) {
+            snprintf(why, wl, "unknown parameter");
+            return FW_PARAMFILE_E_UNKNOWN;
+        }
+        int r = fw_paramfile_check_unit(e, unit, why, wl);
+        if (r != 0) {
+            return r;
+        }
+        if (replay_config_set_param(&b->c->fusion, field, v) != 0) {
+            snprintf(why, wl, "%g is not a value this setting takes", (double)v);
+            return FW_PARAMFILE_E_RANGE;
+        }
+        return 0;
+    }
+    snprintf(why, wl, "unknown parameter");
+    return FW_PARAMFILE_E_UNKNOWN;
+}
+
+static char s_text[STORE_PARAMS_MAX_BYTES + 1];
+static fw_paramfile_t s_pf;
+
+int store_params_file(store_params_t *sp, const char *path, fw_config_t *c, char *err, size_t err_len)
+{
+    sp->n = sp->n_table = 0;
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        snprintf(err, err_len, "%s: %s", path, strerror(errno));
+        return -1;
+    }
+    size_t len = fread(s_text, 1, sizeof s_text, f);
+    int rerr = ferror(f);
+    fclose(f);
+    if (rerr) {
+        snprintf(err, err_len, "%s: read error", path);
+        return -1;
+    }
+    if (len > STORE_PARAMS_MAX_BYTES) {
+        snprintf(err, err_len, "%s: longer than %d bytes: not a parameter file", path, STORE_PARAMS_MAX_BYTES);
+        return -1;
+    }
+    fw_config_t scratch = *c;
+    bind_ctx_t b = {sp, &scratch};
+    if (fw_paramfile_parse(&s_pf, path, s_text, len, bind, &b) != FW_PARAMFILE_OK) {
+        snprintf(err, err_len, "%s", s_pf.err);
+        sp->n = sp->n_table = 0;
+        return -1;
+    }
+    scratch.fusion.rate_hz = scratch.rate_hz;
+    int chk = fw_config_check(&scratch);
+    if (chk != 0) {
+        static const char *const what[] = {"", "", "rate", "mounting", "watchdog", "", "fusion settings",
+                                           "control settings", "supervisor settings", "odometry", "calibration"};
+        snprintf(err, err_len, "%s: the parameters are refused together (%s: fw_config_check %d)", path,
+                 -chk >= 0 && -chk <= 10 ? what[-chk] : "?", chk);
+        sp->n = sp->n_table = 0;
+        return -1;
+    }
+    sp->n = s_pf.entries;
+    *c = scratch;
+    return 0;
+}

@@ -1,0 +1,47 @@
+/*
+ * store_params.h — a parameter file (firmware/app/fw_paramfile.h) bound to
+ * the firmware configuration, for upright-store, upright-linux --params
+ * and upright-canmon --upload.
+ *
+ * Names: every name of the parameter table (fw_params.h: sys., ctl., sup.,
+ * and whatever else the table holds) with its unit, range and integer
+ * type; with table_only = 0 also cal.* (fusion_cal.h's table, into
+ * fw_config_t.cal) and fusion.* (tools/replay/replay_config.h, into
+ * fw_config_t.fusion; fusion.rate_hz is refused: the firmware's rate is
+ * sys.rate_hz). table_only = 1 refuses the others by name: the store and
+ * the CAN parameter protocol carry table ids only, and a value that would
+ * be dropped silently is an error.
+ * Each entry is checked at its line (unknown name, unit, range, whole
+ * number), then the whole set by fw_config_check; every error is
+ * "FILE:LINE: what" or "FILE: what". Nothing changes in *c on error.
+ * Limits: STORE_PARAMS_MAX_BYTES per file (static buffer: not reentrant).
+ */
+#ifndef UPRIGHT_STORE_PARAMS_H
+#define UPRIGHT_STORE_PARAMS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "fw_app.h"
+#include "fw_paramfile.h"
+#include "fw_params.h"
+
+#define STORE_PARAMS_MAX_BYTES 65536
+
+typedef struct store_params {
+    int table_only;                          /* in */
+    size_t n;                                /* out: entries bound */
+    size_t n_table;                          /* out: of them, table parameters (id[], value[], line[]) */
+    uint16_t id[FW_PARAMFILE_MAX_ENTRIES];   /* table ids in file order */
+    float value[FW_PARAMFILE_MAX_ENTRIES];
+    uint32_t line[FW_PARAMFILE_MAX_ENTRIES];
+} store_params_t;
+
+/* Binds PATH over *c (which holds the base, e.g. the defaults). 0, or -1
+ * with the message in err. */
+int store_params_file(store_params_t *sp, const char *path, fw_config_t *c, char *err, size_t err_len);
+
+/* The parameter table row of a name, NULL when it is not in the table. */
+const fw_param_info_t *store_params_find(const char *name);
+
+#endif
