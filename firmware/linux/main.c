@@ -16,7 +16,8 @@
  * (setup of a device), 2 bad command line.
  * Figures at the end on stdout as key=value lines (steps, overruns, CAN...).
  *
- * Parameters: the firmware defaults, then with --store PATH the parameter
+ * Parameters: the firmware defaults, then --params FILE (a parameter file,
+ * fw_paramfile.h: table names, cal.* and fusion.*), then with --store PATH the parameter
  * store in that file (firmware/app/fw_store.h, hal/host/flash_file.h: both
  * copies in one file, written atomically), loaded and judged as the MCU
  * does at boot: its rate (sys.rate_hz) replaces --rate, a store that fails
@@ -43,6 +44,7 @@
 #include "fw_params.h"
 #include "fw_store.h"
 #include "hal_linux.h"
+#include "store_params.h"
 #include "icm20948.h"
 #include "tlm.h"
 #ifdef UPRIGHT_LINUX_SIM
@@ -74,6 +76,7 @@ typedef struct fw_linux_opts {
     uint32_t watchdog_ms;
     int quiet;
     const char *store_path;
+    const char *params_path;
     int n_params;
     uint16_t param_id[16];
     float param_val[16];
@@ -177,6 +180,7 @@ static void usage(FILE *f)
         "  --log-every N          one row every N steps (default 1)\n"
         "  --watchdog-ms MS       watchdog timeout (default from the firmware configuration)\n"
         "  --param ID=VALUE       set a firmware parameter (fw_params ids, as over CAN) before the start\n"
+        "  --params FILE          parameter file (upright-params 1: name = value unit) over the defaults\n"
         "  --store PATH           parameter store file: loaded at start (its rate replaces --rate), written\n"
         "                         by the CAN store command; created at the first store when missing\n"
         "  --priority P           SCHED_FIFO priority, 0 = normal scheduling (default 80)\n"
@@ -314,6 +318,7 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
         else if (strcmp(a, "--seed") == 0) { if (parse_long(v, 0, 0x7fffffff, &n)) return bad(a, v, "0..2^31-1"); o->seed = (uint64_t)n; }
         else if (strcmp(a, "--log") == 0) o->log_path = v;
         else if (strcmp(a, "--log-every") == 0) { if (parse_long(v, 1, 1000000, &n)) return bad(a, v, "1..1000000"); o->log_every = (uint32_t)n; }
+        else if (strcmp(a, "--params") == 0) { if (!*v) return bad(a, v, "needs a file name"); o->params_path = v; }
         else if (strcmp(a, "--store") == 0) { if (!*v) return bad(a, v, "needs a file name"); o->store_path = v; }
         else if (strcmp(a, "--watchdog-ms") == 0) { if (parse_long(v, 5, 10000, &n)) return bad(a, v, "5..10000 ms"); o->watchdog_ms = (uint32_t)n; }
         else if (strcmp(a, "--param") == 0) {
@@ -427,6 +432,15 @@ static int setup(fw_linux_opts_t *o)
     fw_config_default(&cfg);
     cfg.rate_hz = o->rate_hz;
     if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms;
+    if (o->params_path) {
+        static store_params_t sp; /* table_only 0: cal.* and fusion.* too */
+        char err[FW_PARAMFILE_ERR_MAX + 1200];
+        if (store_params_file(&sp, o->params_path, &cfg, err, sizeof err) != 0) {
+            fprintf(stderr, "upright-linux: --params: %s\n", err);
+            return -2;
+        }
+        if (!o->quiet) fprintf(stderr, "upright-linux: %s: %zu parameters\n", o->params_path, sp.n);
+    }
     if (o->store_path) {
         if (host_flash_file_open(&store, o->store_path, FW_LINUX_STORE_SLOT) != HAL_OK) {
             fprintf(stderr, "upright-linux: --store: %s\n", store.err);
@@ -616,7 +630,9 @@ int main(int argc, char **argv)
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
-    if (setup(&o) != 0) {
+    int su = setup(&o);
+    if (su == -2) return 2; /* a bad parameter file is bad input */
+    if (su != 0) {
         if (o.gpio_chip) hal_linux_gpio_close(&gpio);
         hal_linux_hall_close(&hall);
         return 1;
