@@ -22,3 +22,10 @@ if(TARGET upright-store)
   add_test(NAME upright_store_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_store_cli.sh $<TARGET_FILE:upright-store>)
   set_tests_properties(upright_store_cli PROPERTIES LABELS unit TIMEOUT 30)
 endif()
+
+# upright-canmon --upload against the firmware's CAN handler (in-memory link).
+add_executable(test_upload test_upload.c ${PROJECT_SOURCE_DIR}/tools/canmon/upload.c)
+target_include_directories(test_upload PRIVATE ${PROJECT_SOURCE_DIR}/tools/canmon)
+target_link_libraries(test_upload PRIVATE upright_store_params upright_telemetry upright_app upright_hal_host m)
+add_test(NAME test_upload COMMAND test_upload)
+set_tests_properties(test_upload PROPERTIES LABELS "unit" TIMEOUT 60)

@@ -7,6 +7,7 @@
  *   upright-canmon --from-csv CSV --to-trace TRACE   CSV -> IMU trace
  *   upright-canmon --encode MSG SIG=VALUE ...        print a cansend frame
  *   upright-canmon IFACE --play LOG [--fast]         send a candump -L log to IFACE
+ *   upright-canmon IFACE --upload PARAMS [--no-store] set each parameter, then store (upload.h)
  *
  * Options: --base-id ID, --csv FILE (decoded signals), --log FILE (raw
  * frames in candump -L format), --to-trace FILE (IMU trace for
@@ -45,6 +46,7 @@
 #include "ctl_supervisor.h"
 #include "tlm.h"
 #include "fw_params.h"
+#include "upload.h"
 
 #ifndef SO_RXQ_OVFL
 #define SO_RXQ_OVFL 40
@@ -855,8 +857,8 @@ int main(int argc, char **argv)
 {
     static mon_t mo;
     const char *iface = NULL, *replay = NULL, *from_csv = NULL, *csv = NULL, *log = NULL, *trace = NULL;
-    const char *play = NULL;
-    int fast = 0;
+    const char *play = NULL, *upload = NULL;
+    int fast = 0, upload_store = 1;
     double duration = 0.0, idle_exit = 0.0;
     int table = -1, quiet = 0;
     mo.base = TLM_BASE_ID_DEFAULT;
@@ -868,6 +870,8 @@ int main(int argc, char **argv)
         else if (strcmp(a, "--from-csv") == 0) from_csv = NEXT();
         else if (strcmp(a, "--play") == 0) play = NEXT();
         else if (strcmp(a, "--fast") == 0) fast = 1;
+        else if (strcmp(a, "--upload") == 0) upload = NEXT();
+        else if (strcmp(a, "--no-store") == 0) upload_store = 0;
         else if (strcmp(a, "--csv") == 0) csv = NEXT();
         else if (strcmp(a, "--log") == 0) log = NEXT();
         else if (strcmp(a, "--to-trace") == 0) trace = NEXT();
@@ -904,6 +908,14 @@ int main(int argc, char **argv)
         else if (!iface) iface = a;
         else die_usage("more than one interface");
 #undef NEXT
+    }
+    if (upload) {
+        if (!iface || play || replay || from_csv) die_usage("--upload needs an interface, and nothing else to do");
+        int s = open_can(iface, 1);
+        if (s < 0) return 1;
+        int rc = canmon_upload_fd(s, mo.base, upload, upload_store, stdout);
+        close(s);
+        return rc;
     }
     if (play) {
         if (!iface) die_usage("--play needs an interface");
