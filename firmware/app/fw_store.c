@@ -8,8 +8,11 @@
 
 #define ERASED 0xFFFFFFFFu
 
-/* The one block buffer (load, write and its read-back). */
+/* The one block buffer (load, write and its read-back), and the scratch
+ * configuration a copy is applied to before it is accepted (static: the
+ * store command runs on the step's stack, fw_store.h). */
 static uint8_t s_buf[FW_STORE_MAX_BYTES];
+static fw_config_t s_cfg;
 
 static void put32(uint8_t *p, uint32_t v)
 {
@@ -117,19 +120,20 @@ fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, 
             }
         }
     }
-    fw_config_t t = *c;
+    fw_config_t *t = &s_cfg;
+    *t = *c;
     for (uint32_t i = 0; i < count; i++) {
         const fw_param_info_t *p = NULL;
         const uint8_t *e = ent + FW_STORE_ENTRY_BYTES * i;
         (void)check_entry(e, &p);
         uint32_t bits = get32(e + 4);
-        memcpy((uint8_t *)&t + p->offset, &bits, sizeof bits);
+        memcpy((uint8_t *)t + p->offset, &bits, sizeof bits);
     }
-    t.fusion.rate_hz = t.rate_hz;
-    if (fw_config_check(&t) != 0) {
+    t->fusion.rate_hz = t->rate_hz;
+    if (fw_config_check(t) != 0) {
         return FW_STORE_COPY_BAD_CONFIG;
     }
-    *c = t;
+    *c = *t;
     if (seq) {
         *seq = get32(buf + 12);
     }
@@ -214,7 +218,6 @@ hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_stor
     if (len == 0u || len > fl->slot_size) {
         return HAL_E_PARAM;
     }
-    uint32_t crc = get32(s_buf + len - 4u);
     /* From here the target copy is gone: mark it so until verified. */
     st->copy[slot] = FW_STORE_COPY_TORN;
     hal_status_t r = fl->erase(fl->ctx, slot);
@@ -230,18 +233,20 @@ hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_stor
     if (r != HAL_OK) {
         return HAL_E_IO;
     }
-    /* Read back: the copy must validate and be the block written (same
-     * length and CRC: s_buf now holds what was read). */
-    fw_config_t back = *c;
-    uint32_t bseq = 0u, bent = 0u;
-    fw_store_copy_t v = load_slot(fl, slot, &back, &bseq, &bent);
-    st->copy[slot] = (uint8_t)v;
-    if (v != FW_STORE_COPY_VALID || bseq != seq || get32(s_buf + 8) != len || get32(s_buf + len - 4u) != crc) {
-        return HAL_E_IO;
+    /* Read back: the copy must be the block written, byte for byte (it was
+     * encoded from a set that passed fw_config_check, so it is valid). */
+    for (uint32_t off = 0; off < len; off += 32u) {
+        uint8_t chunk[32];
+        uint32_t n = (uint32_t)len - off < 32u ? (uint32_t)len - off : 32u;
+        if (fl->read(fl->ctx, slot, off, chunk, n) != HAL_OK || memcmp(chunk, s_buf + off, n) != 0) {
+            st->copy[slot] = FW_STORE_COPY_BAD_CRC;
+            return HAL_E_IO;
+        }
     }
+    st->copy[slot] = FW_STORE_COPY_VALID;
     st->source = (uint8_t)slot;
     st->seq = seq;
-    st->entries = bent;
+    st->entries = (uint32_t)fw_param_count();
     st->result = FW_STORE_OK;
     return HAL_OK;
 }

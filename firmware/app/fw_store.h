@@ -28,12 +28,14 @@
  *
  * Writing (fw_store_write) goes to the copy that is not the one in use:
  * erase, program everything but the magic, program the magic, sync, read
- * back and validate. A power loss at any point leaves the other copy
+ * back and compare byte for byte. A power loss at any point leaves the other copy
  * intact, and the interrupted one is found torn (magic erased, rest not)
  * or with a bad CRC at the next load. Call only while DISARMED: a sector
  * erase blocks for up to seconds on the MCU.
  *
- * No heap: one static block buffer (fw_store_* is not reentrant).
+ * No heap: a static block buffer and scratch configuration (fw_store_* is
+ * not reentrant). Stack: the store command path (fw_store_save, on the
+ * step's stack) needs about 300 B beyond the step's own frames.
  */
 #ifndef UPRIGHT_FW_STORE_H
 #define UPRIGHT_FW_STORE_H
@@ -114,7 +116,8 @@ fw_store_result_t fw_store_load(const hal_flash_t *fl, fw_config_t *c, fw_store_
  * and updates *st (result FW_STORE_OK, source, seq). HAL_E_PARAM for a bad
  * argument or a slot too small, HAL_E_RANGE when c itself fails validation
  * (nothing is written), HAL_E_IO when erase/program/sync fail or the read
- * back differs (then *st keeps the copy in use, marked as it now reads). */
+ * back differs (then *st keeps the copy in use; the target copy is marked
+ * torn, or bad_crc when it reads back different). */
 hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_store_status_t *st);
 
 /* The store command (CAN, console): app's running parameters written to
