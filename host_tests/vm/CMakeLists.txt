@@ -104,6 +104,9 @@ if(TARGET upright-linux AND TARGET upright-canmon AND TARGET vm_compare)
       ${CANDUMP} ${CANSEND} ${CANGEN})
     upright_vm_test(vm_lossless_60s guest-lossless.sh TIMEOUT 60 BINS $<TARGET_FILE:upright-linux>
       $<TARGET_FILE:upright-canmon> $<TARGET_FILE:vm_compare>)
+    # The parameter store over SocketCAN: --store, canmon --upload, restart, corruption.
+    upright_vm_test(vm_store_upload guest-store.sh TIMEOUT 90 BINS $<TARGET_FILE:upright-linux>
+      $<TARGET_FILE:upright-canmon> ${CANDUMP} ${CANSEND})
   else()
     message(WARNING "host_tests/vm: can-utils (candump, cansend, cangen) missing: vm_linux_sim not registered (tools/setup-deps)")
   endif()

@@ -35,5 +35,10 @@ expect 1 "refused" --sim --priority 0 --duration 0.1 --param 110=5
 expect 1 "No such file" --sim --priority 0 --gpio-chip /dev/nosuchchip --gpio-lines 0,1,2,3
 # This shared build host stalls processes for > 50 ms at times: tolerant watchdog and deadline.
 expect 0 "state=BALANCING" --sim --priority 0 --no-mlock --duration 1.5 --quiet --watchdog-ms 2000 --param 208=1000
+expect 2 "needs a value" --sim --store
+expect 1 "not a parameter store" --sim --priority 0 --duration 0.1 --store /etc/passwd
+expect 1 "not a regular file" --sim --priority 0 --duration 0.1 --store /
+expect 2 "No such file" --sim --priority 0 --duration 0.1 --params /nonexistent/params.txt
+expect 2 "not a parameter file" --sim --priority 0 --duration 0.1 --params "$B"
 expect 0 "usage" --help
 exit $rc
