@@ -699,6 +699,7 @@ int main(int argc, char **argv)
     printf("watchdog_max_kick_gap_ms=%.3f\n", (double)wdog.max_gap_ns * 1e-6);
     printf("state=%s\nstop_reason=%s\nmotors_enabled=%u\n", ctl_sup_state_name(s->sup_state),
            ctl_sup_reason_name(s->stop_reason), s->motors_enabled);
+    printf("store=%s\n", fw_store_result_name(s->store_status));
     printf("tlm_rx_errors=%u\ntlm_rx_ignored=%u\n", ts->rx_errors, ts->rx_ignored);
     printf("tlm_tx_frames=%u\ntlm_tx_dropped=%u\ntlm_rx_frames=%u\ntlm_cmds_accepted=%u\ntlm_refused=%u\ntlm_errors_sent=%u\n",
            ts->tx_frames, ts->tx_dropped, ts->rx_frames, ts->cmds_accepted, ts->refused, ts->errors_sent);

@@ -50,6 +50,7 @@ echo "== 3. a corrupted store: defaults, FAULT, never balancing"
 printf '\001' | dd of=st.bin bs=1 seek=40 conv=notrunc 2>/dev/null
 upright-linux --sim --can vcan0 --store st.bin --duration 3 $VMRT > fw3.out 2> fw3.err
 grep -q "store st.bin: invalid (copy A bad_crc" fw3.err && ok "corruption detected" || { fail "corruption not reported"; cat fw3.err; }
-grep -q "state=FAULT" fw3.out && ok "held in FAULT" || { fail "not in FAULT"; cat fw3.out; }
+grep -q "state=FAULT" fw3.out && grep -q "stop_reason=params" fw3.out && grep -q "store=invalid" fw3.out \
+    && ok "held in FAULT, stop reason params, store invalid" || { fail "not in FAULT/params"; cat fw3.out; }
 grep -q BALANCING fw3.err && fail "balanced on invalid parameters" || ok "never balancing"
 exit $rc
