@@ -29,3 +29,11 @@ target_include_directories(test_upload PRIVATE ${PROJECT_SOURCE_DIR}/tools/canmo
 target_link_libraries(test_upload PRIVATE upright_store_params upright_telemetry upright_app upright_hal_host m)
 add_test(NAME test_upload COMMAND test_upload)
 set_tests_properties(test_upload PROPERTIES LABELS "unit" TIMEOUT 60)
+
+# The block parser and the parameter-file binding on mutated input, with
+# their invariants (a seeded campaign; also a libFuzzer entry point).
+add_executable(fuzz_store fuzz_store.c)
+target_compile_definitions(fuzz_store PRIVATE FUZZ_STORE_STANDALONE)
+target_link_libraries(fuzz_store PRIVATE upright_store_params upright_app m)
+add_test(NAME store_parser_mutations COMMAND fuzz_store)
+set_tests_properties(store_parser_mutations PROPERTIES LABELS "unit" TIMEOUT 120)

@@ -129,9 +129,18 @@ int store_params_file(store_params_t *sp, const char *path, fw_config_t *c, char
         snprintf(err, err_len, "%s: longer than %d bytes: not a parameter file", path, STORE_PARAMS_MAX_BYTES);
         return -1;
     }
-    fw_config_t scratch = *c;
+    return store_params_text(sp, path, s_text, len, c, err, err_len);
+}
+
+int store_params_text(store_params_t *sp, const char *name, const char *text, size_t len, fw_config_t *c, char *err,
+                      size_t err_len)
+{
+    const char *path = name;
+    sp->n = sp->n_table = 0;
+    static fw_config_t scratch;
+    scratch = *c;
     bind_ctx_t b = {sp, &scratch};
-    if (fw_paramfile_parse(&s_pf, path, s_text, len, bind, &b) != FW_PARAMFILE_OK) {
+    if (fw_paramfile_parse(&s_pf, path, text, len, bind, &b) != FW_PARAMFILE_OK) {
         snprintf(err, err_len, "%s", s_pf.err);
         sp->n = sp->n_table = 0;
         return -1;

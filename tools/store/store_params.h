@@ -41,6 +41,10 @@ typedef struct store_params {
  * with the message in err. */
 int store_params_file(store_params_t *sp, const char *path, fw_config_t *c, char *err, size_t err_len);
 
+/* The same for a text in memory, named NAME in the messages. */
+int store_params_text(store_params_t *sp, const char *name, const char *text, size_t len, fw_config_t *c, char *err,
+                      size_t err_len);
+
 /* The parameter table row of a name, NULL when it is not in the table. */
 const fw_param_info_t *store_params_find(const char *name);
 
