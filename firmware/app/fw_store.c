@@ -42,8 +42,9 @@ size_t fw_store_encode(const fw_config_t *c, uint32_t seq, uint8_t *buf, size_t 
     uint8_t *e = buf + FW_STORE_HEADER_BYTES;
     for (size_t i = 0; i < n; i++, e += FW_STORE_ENTRY_BYTES) {
         const fw_param_info_t *p = fw_param_at(i);
+        float v = fw_config_param_get(c, p);
         uint32_t bits;
-        memcpy(&bits, (const uint8_t *)c + p->offset, sizeof bits);
+        memcpy(&bits, &v, sizeof bits);
         e[0] = (uint8_t)p->id;
         e[1] = (uint8_t)(p->id >> 8);
         e[2] = p->type;
@@ -54,27 +55,13 @@ size_t fw_store_encode(const fw_config_t *c, uint32_t seq, uint8_t *buf, size_t 
     return len;
 }
 
-/* One entry checked against the table: FW_STORE_COPY_VALID and *info, or
- * what is wrong with it. */
-static fw_store_copy_t check_entry(const uint8_t *e, const fw_param_info_t **info)
+/* One entry's id checked against the table: its row, or NULL for an
+ * unknown id, another type or a reserved byte set. */
+static const fw_param_info_t *entry_row(const uint8_t *e)
 {
     uint16_t id = (uint16_t)(e[0] | e[1] << 8);
     const fw_param_info_t *p = fw_param_find(id);
-    if (!p || e[2] != p->type || e[3] != 0u) {
-        return FW_STORE_COPY_BAD_ID;
-    }
-    uint32_t bits = get32(e + 4);
-    float v;
-    if (p->type == FW_PARAM_U32) {
-        v = (float)bits;
-    } else {
-        memcpy(&v, &bits, sizeof v);
-    }
-    if (!(v >= p->min && v <= p->max)) { /* NaN fails; inf is beyond every range */
-        return FW_STORE_COPY_BAD_VALUE;
-    }
-    *info = p;
-    return FW_STORE_COPY_VALID;
+    return (p && e[2] == p->type && e[3] == 0u) ? p : NULL;
 }
 
 fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, uint32_t *seq,
@@ -105,32 +92,32 @@ fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, 
     if (hal_trace_crc32(0, buf, blen - 4u) != get32(buf + blen - 4u)) {
         return FW_STORE_COPY_BAD_CRC;
     }
-    /* Every entry valid on its own, and no id twice (a later entry would
-     * silently win): checked before anything is applied. */
+    /* Every id known and once only (a later entry would silently win),
+     * every value accepted by its row (finite, in range, a whole number
+     * for an integer), applied to a scratch copy. */
     const uint8_t *ent = buf + FW_STORE_HEADER_BYTES;
-    for (uint32_t i = 0; i < count; i++) {
-        const fw_param_info_t *p;
-        fw_store_copy_t r = check_entry(ent + FW_STORE_ENTRY_BYTES * i, &p);
-        if (r != FW_STORE_COPY_VALID) {
-            return r;
-        }
-        for (uint32_t j = 0; j < i; j++) {
-            if (memcmp(ent + FW_STORE_ENTRY_BYTES * j, ent + FW_STORE_ENTRY_BYTES * i, 2) == 0) {
-                return FW_STORE_COPY_BAD_ID;
-            }
-        }
-    }
     fw_config_t *t = &s_cfg;
     *t = *c;
     for (uint32_t i = 0; i < count; i++) {
-        const fw_param_info_t *p = NULL;
         const uint8_t *e = ent + FW_STORE_ENTRY_BYTES * i;
-        (void)check_entry(e, &p);
+        const fw_param_info_t *p = entry_row(e);
+        if (!p) {
+            return FW_STORE_COPY_BAD_ID;
+        }
+        for (uint32_t j = 0; j < i; j++) {
+            if (memcmp(ent + FW_STORE_ENTRY_BYTES * j, e, 2) == 0) {
+                return FW_STORE_COPY_BAD_ID;
+            }
+        }
         uint32_t bits = get32(e + 4);
-        memcpy((uint8_t *)t + p->offset, &bits, sizeof bits);
+        float v;
+        memcpy(&v, &bits, sizeof v);
+        if (fw_config_param_set(t, p, v) != FW_PARAM_OK) {
+            return FW_STORE_COPY_BAD_VALUE;
+        }
     }
     t->fusion.rate_hz = t->rate_hz;
-    if (fw_config_check(t) != 0) {
+    if (fw_config_check(t) != FW_PARAM_OK || fusion_cal_check(&t->cal) != FUSION_OK) {
         return FW_STORE_COPY_BAD_CONFIG;
     }
     *c = *t;
@@ -209,7 +196,7 @@ hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_stor
     if (!usable(fl) || !c || !st) {
         return HAL_E_PARAM;
     }
-    if (fw_config_check(c) != 0) {
+    if (fw_config_check(c) != FW_PARAM_OK || fusion_cal_check(&c->cal) != FUSION_OK) {
         return HAL_E_RANGE;
     }
     uint32_t slot = st->source == 0u ? 1u : 0u; /* the copy not in use; A when none is */

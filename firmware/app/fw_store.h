@@ -8,17 +8,21 @@
  *       8  length     bytes of the whole block, CRC included = 24 + 8*count
  *      12  seq        sequence number, +1 per write (serial-number order)
  *      16  count      entries, 0..FW_STORE_MAX_ENTRIES
- *      20  entries    count x { uint16 id, uint8 type, uint8 0, uint32 value }
+ *      20  entries    count x { uint16 id, uint8 type, uint8 0, float32 value }
  *                     id and type (fw_param_type_t) as in the parameter
- *                     table (fw_params.h); value: float or uint32 bits
+ *                     table (fw_params.h); the value as float32 bits for
+ *                     every type, as on the CAN wire (integers are whole
+ *                     floats, exact: every integer range is below 2^24)
  *   len-4  crc        IEEE CRC-32 (hal_trace_crc32) of bytes [0, length-4)
  * Entries carry the table's values by parameter id, so the block follows
  * whatever the table holds; an id missing from a block keeps its default.
  *
  * A copy is valid when: magic, version and length are right, the CRC
  * matches, every id is in the table with its type, no id repeats, every
- * value is finite and inside the table's [min, max], and the whole
- * configuration then passes fw_config_check (joint constraints). Anything
+ * value is accepted by its row (fw_config_param_set: finite, inside
+ * [min, max], whole for an integer), and the whole configuration then
+ * passes fw_config_check (ranges, stable gains, joint constraints) and
+ * fusion_cal_check. Anything
  * else names what is wrong (fw_store_copy_t). Loading takes the valid copy
  * with the newer seq; with none, the caller's defaults stay and
  * FW_STORE_INVALID says the parameters failed validation (both copies

@@ -61,7 +61,7 @@ def main():
         if r.returncode != 0:
             fail("upright-trace2bin: " + r.stderr)
         blocks = {}
-        for name, seq, kp in (("a", 1, 180), ("b", 2, 190)):
+        for name, seq, kp in (("a", 1, 910), ("b", 2, 920)):
             path = os.path.join(tmp, name + ".bin")
             r = run([store, "image", "--layout", "slot", "--seq", str(seq), "--set", "ctl.kp=%d" % kp, "-o", path])
             if r.returncode != 0:

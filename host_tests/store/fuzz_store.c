@@ -38,15 +38,7 @@ static int in_ranges(const fw_config_t *c)
 {
     for (size_t i = 0; i < fw_param_count(); i++) {
         const fw_param_info_t *p = fw_param_at(i);
-        const uint8_t *src = (const uint8_t *)c + p->offset;
-        float v;
-        if (p->type == FW_PARAM_U32) {
-            uint32_t u;
-            memcpy(&u, src, 4);
-            v = (float)u;
-        } else {
-            memcpy(&v, src, 4);
-        }
+        float v = fw_config_param_get(c, p);
         if (!(v >= p->min && v <= p->max)) return 0;
     }
     return 1;
@@ -130,7 +122,7 @@ int main(void)
     fw_config_default(&g_def);
     static uint8_t base[FW_STORE_MAX_BYTES + 64], b[FW_STORE_MAX_BYTES + 64];
     fw_config_t c = g_def;
-    c.ctl.kp = 190.0f;
+    c.ctl.kp = 950.0f;
     size_t n = fw_store_encode(&c, 5u, base, sizeof base);
     long valid = 0, refused = 0;
     for (int it = 0; it < 200000; it++) {
@@ -155,7 +147,7 @@ int main(void)
         refused += r != FW_STORE_COPY_VALID;
     }
     /* parameter files: mutations of a valid one */
-    static const char good[] = "# x\nupright-params 1\nctl.kp = 181.5 N*m/rad\nsup.deadline_miss_max = 9 ticks\n"
+    static const char good[] = "# x\nupright-params 1\nctl.kp = 950.5 N*m/rad\nsup.deadline_miss_max = 9 ticks\n"
                                "cal.gyr_bias_x = 0.001 rad/s\nfusion.drift_c1_x = 1e-4 rad/s\n";
     char t[256];
     long fok = 0, fbad = 0;

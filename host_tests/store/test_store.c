@@ -38,7 +38,8 @@ static int same_params(const fw_config_t *a, const fw_config_t *b)
 {
     for (size_t i = 0; i < fw_param_count(); i++) {
         const fw_param_info_t *p = fw_param_at(i);
-        if (memcmp((const uint8_t *)a + p->offset, (const uint8_t *)b + p->offset, 4) != 0) {
+        float x = fw_config_param_get(a, p), y = fw_config_param_get(b, p);
+        if (memcmp(&x, &y, sizeof x) != 0) {
             return 0;
         }
     }
@@ -299,17 +300,25 @@ static void test_bad_blocks(void)
     expect_bad("kp inf", e_kp + 4, 0x7F800000u, 4, FW_STORE_COPY_BAD_VALUE);
     expect_bad("kp above max", e_kp + 4, fbits(nextafterf(kp->max, INFINITY)), 4, FW_STORE_COPY_BAD_VALUE);
     expect_bad("kp below min", e_kp + 4, fbits(-1e-30f), 4, FW_STORE_COPY_BAD_VALUE);
-    expect_bad("u32 above max", e_dl + 4, (uint32_t)dl->max + 1u, 4, FW_STORE_COPY_BAD_VALUE);
-    expect_bad("u32 below min", e_dl + 4, 0u, 4, FW_STORE_COPY_BAD_VALUE);
+    expect_bad("u32 above max", e_dl + 4, fbits(dl->max + 1.0f), 4, FW_STORE_COPY_BAD_VALUE);
+    expect_bad("u32 below min", e_dl + 4, fbits(0.0f), 4, FW_STORE_COPY_BAD_VALUE);
+    expect_bad("u32 not whole", e_dl + 4, fbits(2.5f), 4, FW_STORE_COPY_BAD_VALUE);
     /* each in range, refused together: supply_min_v above supply_max_v */
     expect_bad("joint: supply_min > supply_max", e_smin + 4, fbits(900.0f), 4, FW_STORE_COPY_BAD_CONFIG);
     /* the ends of a range are accepted */
     size_t n = encode(2, 5u);
-    memcpy(g_blk + e_kp + 4, &(uint32_t){fbits(kp->max)}, 4);
+    memcpy(g_blk + e_dl + 4, &(uint32_t){fbits(dl->max)}, 4);
     reseal(g_blk);
     fw_config_t d;
     CHECK_EQ(decode(n, &d), FW_STORE_COPY_VALID);
-    CHECK(d.ctl.kp == kp->max);
+    CHECK(d.sup.deadline_miss_max == (uint32_t)dl->max);
+    n = encode(2, 5u);
+    memcpy(g_blk + e_dl + 4, &(uint32_t){fbits(dl->min)}, 4);
+    reseal(g_blk);
+    CHECK_EQ(decode(n, &d), FW_STORE_COPY_VALID);
+    CHECK(d.sup.deadline_miss_max == (uint32_t)dl->min);
+    /* gains in range but outside the stable region: refused together */
+    expect_bad("joint: unstable kp", e_kp + 4, fbits(100.0f), 4, FW_STORE_COPY_BAD_CONFIG);
     /* a slot shorter than the block it claims */
     n = encode(2, 5u);
     CHECK_EQ(decode(n - 4u, &d), FW_STORE_COPY_BAD_LENGTH);
@@ -464,7 +473,7 @@ static void test_app_calibration(void)
     c.cal.acc_m[4] = NAN;
     sim_board_init(&g_bd, 1);
     CHECK(fw_app_init(&g_app, &c, &g_bd.board) == -10);
-    CHECK(fw_config_check(&c) == -10);
+    CHECK(fusion_cal_check(&c.cal) != FUSION_OK);
 }
 
 static const struct tcase k_cases[] = {

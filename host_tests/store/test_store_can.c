@@ -108,7 +108,7 @@ static void start(int with_flash)
 static void test_store_over_can(void)
 {
     start(1);
-    param(TLM_PARAM_OP_SET, 100, 183.5f); /* ctl.kp */
+    param(TLM_PARAM_OP_SET, 100, 950.5f); /* ctl.kp (inside the stable region) */
     CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK);
     param(TLM_PARAM_OP_STORE, TLM_STORE_KEY, 0.0f);
     CHECK(sig(TLM_OFF_PARAM_RESP, "ParamOp") == (float)TLM_PARAM_OP_STORE);
@@ -118,7 +118,7 @@ static void test_store_over_can(void)
     fw_store_status_t st;
     fw_config_default(&d);
     CHECK_EQ(fw_store_load(&fl.hal, &d, &st), FW_STORE_OK);
-    CHECK(d.ctl.kp == 183.5f && st.source == 0 && st.seq == 1u);
+    CHECK(d.ctl.kp == 950.5f && st.source == 0 && st.seq == 1u);
     /* the next store: copy B, seq 2 */
     param(TLM_PARAM_OP_SET, 101, 99.0f); /* ctl.kd */
     param(TLM_PARAM_OP_STORE, TLM_STORE_KEY, 0.0f);

@@ -13,8 +13,8 @@ expect() { # expect STATUS PATTERN ARGS...
     if [ "$got" = "$want" ] && echo "$out" | grep -q -- "$pat"; then echo "ok   $* -> $got"; else
         echo "FAIL $* -> $got ($out)"; rc=1; fi
 }
-expect 0 "seq 7" image --set ctl.kp=183.25 --set sup.deadline_miss_max=9 --seq 7 -o "$T/s.bin"
-expect 0 "ctl.kp = 183.25 N" show "$T/s.bin"
+expect 0 "seq 7" image --set ctl.kp=950.25 --set sup.deadline_miss_max=9 --seq 7 -o "$T/s.bin"
+expect 0 "ctl.kp = 950.25 N" show "$T/s.bin"
 expect 0 "sup.deadline_miss_max = 9 ticks" show "$T/s.bin"
 expect 0 "ok, copy A valid, copy B empty, in use A seq 7" show "$T/s.bin"
 [ "$(stat -c %s "$T/s.bin")" = 8192 ] || { echo "FAIL file layout size"; rc=1; }
@@ -49,9 +49,9 @@ cp "$T/s.bin" "$T/bad.bin"
 printf '\001' | dd of="$T/bad.bin" bs=1 seek=40 conv=notrunc 2>/dev/null
 expect 3 "invalid, copy A bad_crc" show "$T/bad.bin"
 # a parameter file: applied, then --set over it; show's output is a parameter file that round-trips
-printf '# test\nupright-params 1\nctl.kp = 177.5 N*m/rad\nsup.deadline_miss_max = 12 ticks\n' > "$T/p.txt"
+printf '# test\nupright-params 1\nctl.kp = 947.5 N*m/rad\nsup.deadline_miss_max = 12 ticks\n' > "$T/p.txt"
 expect 0 "seq 1" image --params "$T/p.txt" --set ctl.kd=101 -o "$T/p.bin"
-expect 0 "ctl.kp = 177.5 N" show "$T/p.bin"
+expect 0 "ctl.kp = 947.5 N" show "$T/p.bin"
 expect 0 "ctl.kd = 101 N" show "$T/p.bin"
 "$B" show "$T/p.bin" > "$T/shown.txt"
 expect 0 "seq 1" image --params "$T/shown.txt" -o "$T/p2.bin"
@@ -59,7 +59,7 @@ expect 0 "seq 1" image --params "$T/shown.txt" -o "$T/p2.bin"
 tail -n +2 "$T/shown.txt" | cmp -s - "$T/shown2.txt" || { echo "FAIL show -> image --params -> show differs"; rc=1; }
 printf 'upright-params 1\ncal.gyr_bias_x = 0.01 rad/s\n' > "$T/cal.txt"
 expect 2 "cal.txt:2: cal.gyr_bias_x: not in the vehicle's parameter table" image --params "$T/cal.txt" -o "$T/x"
-printf 'upright-params 1\nctl.kp = 177.5 rad\n' > "$T/unit.txt"
+printf 'upright-params 1\nctl.kp = 947.5 rad\n' > "$T/unit.txt"
 expect 2 "unit.txt:2: ctl.kp: unit 'rad', expected 'N\*m/rad'" image --params "$T/unit.txt" -o "$T/x"
 printf 'upright-params 1\nsup.supply_min_v = 900 V\n' > "$T/joint.txt"
 expect 2 "refused together" image --params "$T/joint.txt" -o "$T/x"

@@ -45,30 +45,30 @@ static void test_file_round_trip(void)
     CHECK_EQ(fw_store_load(&g_ff.hal, &d, &st), FW_STORE_EMPTY);
     CHECK_EQ(count_entries(g_dir), 0);
     fw_config_default(&c);
-    c.ctl.kp = 191.0f;
+    c.ctl.kp = 951.0f;
     CHECK_EQ(fw_store_write(&g_ff.hal, &c, &st), HAL_OK);
     struct stat sb;
     CHECK(stat(path, &sb) == 0 && sb.st_size == 8192);
-    c.ctl.kp = 192.0f;
+    c.ctl.kp = 952.0f;
     CHECK_EQ(fw_store_write(&g_ff.hal, &c, &st), HAL_OK);
     CHECK_EQ(count_entries(g_dir), 1); /* no temporary file left */
     CHECK_EQ(host_flash_file_open(&g_ff, path, 4096u), HAL_OK);
     CHECK(g_ff.existed);
     fw_config_default(&d);
     CHECK_EQ(fw_store_load(&g_ff.hal, &d, &st), FW_STORE_OK);
-    CHECK(d.ctl.kp == 192.0f && st.source == 1 && st.seq == 2u);
+    CHECK(d.ctl.kp == 952.0f && st.source == 1 && st.seq == 2u);
     /* the folder disappears: the write fails, the file's copy stays in use */
     char moved[300];
     snprintf(moved, sizeof moved, "%s.moved", g_dir);
     CHECK(rename(g_dir, moved) == 0);
-    c.ctl.kp = 193.0f;
+    c.ctl.kp = 953.0f;
     CHECK_EQ(fw_store_write(&g_ff.hal, &c, &st), HAL_E_IO);
     CHECK(strstr(g_ff.err, "temporary") != NULL);
     CHECK(rename(moved, g_dir) == 0);
     CHECK_EQ(host_flash_file_open(&g_ff, path, 4096u), HAL_OK);
     fw_config_default(&d);
     CHECK_EQ(fw_store_load(&g_ff.hal, &d, &st), FW_STORE_OK);
-    CHECK(d.ctl.kp == 192.0f);
+    CHECK(d.ctl.kp == 952.0f);
     unlink(path);
 }
 

@@ -103,20 +103,20 @@ static void test_upload_and_store(void)
 {
     start();
     const char *p = write_file("upright_upload_ok.txt",
-                               "upright-params 1\nctl.kp = 181.5 N*m/rad\nctl.kd = 97 N*m*s/rad\n"
+                               "upright-params 1\nctl.kp = 950.5 N*m/rad\nctl.kd = 97 N*m*s/rad\n"
                                "sup.deadline_miss_max = 7 ticks\n");
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 0);
     float v;
-    CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 181.5f);
+    CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 950.5f);
     CHECK(fw_param_get(&app, 208, &v) == HAL_OK && v == 7.0f);
     fw_config_t d;
     fw_store_status_t st;
     fw_config_default(&d);
     CHECK_EQ(fw_store_load(&fl.hal, &d, &st), FW_STORE_OK);
-    CHECK(d.ctl.kp == 181.5f && d.ctl.kd == 97.0f && d.sup.deadline_miss_max == 7u && st.seq == 1u);
+    CHECK(d.ctl.kp == 950.5f && d.ctl.kd == 97.0f && d.sup.deadline_miss_max == 7u && st.seq == 1u);
     CHECK_EQ(n_sent, 4u);
     /* --no-store: set only */
-    p = write_file("upright_upload_ok2.txt", "upright-params 1\nctl.kp = 182 N*m/rad\n");
+    p = write_file("upright_upload_ok2.txt", "upright-params 1\nctl.kp = 951 N*m/rad\n");
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 0, out), 0);
     CHECK_EQ(fl.n_erase, 1u);
     remove(p);
@@ -130,17 +130,17 @@ static void test_refused_while_balancing(void)
     CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_BALANCING);
     /* ctl.torque_per_duty is not live: refused, the upload stops, nothing stored */
     const char *p = write_file("upright_upload_busy.txt",
-                               "upright-params 1\nctl.kp = 181 N*m/rad\nctl.torque_per_duty = 40 N*m\n"
+                               "upright-params 1\nctl.kp = 952 N*m/rad\nctl.torque_per_duty = 40 N*m\n"
                                "ctl.kd = 90 N*m*s/rad\n");
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 1);
     CHECK_EQ(n_sent, 2u); /* kp, then the refused one; not kd, not the store */
     CHECK_EQ(fl.n_erase, 0u);
     /* all live: set, but the store is refused while balancing */
-    p = write_file("upright_upload_busy2.txt", "upright-params 1\nctl.kp = 183 N*m/rad\n");
+    p = write_file("upright_upload_busy2.txt", "upright-params 1\nctl.kp = 953 N*m/rad\n");
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 1);
     CHECK_EQ(fl.n_erase, 0u);
     float v;
-    CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 183.0f);
+    CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 953.0f);
     remove(p);
 }
 
@@ -148,14 +148,14 @@ static void test_no_answer_and_bad_file(void)
 {
     start();
     drop_all = 1;
-    const char *p = write_file("upright_upload_t.txt", "upright-params 1\nctl.kp = 181 N*m/rad\n");
+    const char *p = write_file("upright_upload_t.txt", "upright-params 1\nctl.kp = 952 N*m/rad\n");
     uint32_t t0 = H.clock.now_us;
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 1);
     CHECK(H.clock.now_us - t0 >= UPLOAD_TIMEOUT_MS * 1000u); /* waited its timeout, in the board's time */
     CHECK_EQ(n_sent, 1u);
     drop_all = 0;
     n_sent = 0;
-    p = write_file("upright_upload_bad.txt", "upright-params 1\nctl.kp = 181 N*m/rad\nctl.kp = 1e9 N*m/rad\n");
+    p = write_file("upright_upload_bad.txt", "upright-params 1\nctl.kp = 952 N*m/rad\nctl.kp = 1e9 N*m/rad\n");
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 2);
     p = write_file("upright_upload_bad.txt", "upright-params 1\ncal.acc_m_00 = 1.01\n");
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 2);

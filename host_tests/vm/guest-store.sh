@@ -18,7 +18,7 @@ waitfor() { # waitfor FILE PATTERN TENTHS
 cd /tmp
 # tolerant deadline supervision and watchdog on the TCG VM (as guest-linux.sh)
 VMRT="--param 208=1000 --watchdog-ms 2000"
-printf 'upright-params 1\nctl.kp = 181.5 N*m/rad  # stored\nctl.duty_max = 0.8\n' > params.txt
+printf 'upright-params 1\nctl.kp = 950.5 N*m/rad  # stored\nctl.lean_max = 0.15 rad\n' > params.txt
 
 echo "== 1. disarmed: upload and store"
 upright-linux --sim --no-arm --can vcan0 --store st.bin --duration 6 $VMRT > fw1.out 2> fw1.err & FW=$!
@@ -39,8 +39,8 @@ sleep 0.3
 cansend vcan0 "$(upright-canmon --encode UPR_ParamReq ParamOp=1 ParamId=100)"
 sleep 0.5
 kill $CD
-# UPR_ParamResp 0x109: ParamOp 1 | Counter, ParamId 100, status 0, value 181.5 = 0x43358000 (Intel)
-grep -q "109#.164000000803543" resp.log && ok "ctl.kp answered 181.5 over CAN" || { fail "ctl.kp not 181.5"; cat resp.log; }
+# UPR_ParamResp 0x109: ParamOp 1 | Counter, ParamId 100, status 0, value 950.5 = 0x446DA000 (Intel)
+grep -q "109#.164000000A06D44" resp.log && ok "ctl.kp answered 950.5 over CAN" || { fail "ctl.kp not 950.5"; cat resp.log; }
 upright-canmon vcan0 --upload params.txt > up2.out 2>&1; r=$?
 cat up2.out
 [ $r = 1 ] && grep -q "not stored" up2.out && ok "store refused while balancing (exit 1)" || fail "upload while balancing: exit $r"

@@ -19,13 +19,7 @@ typedef struct {
 
 const fw_param_info_t *store_params_find(const char *name)
 {
-    for (size_t i = 0; i < fw_param_count(); i++) {
-        const fw_param_info_t *p = fw_param_at(i);
-        if (strcmp(p->name, name) == 0) {
-            return p;
-        }
-    }
-    return NULL;
+    return fw_param_find_name(name);
 }
 
 static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t wl)
@@ -43,16 +37,13 @@ static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t wl)
                      p->unit);
             return FW_PARAMFILE_E_RANGE;
         }
-        uint8_t *dst = (uint8_t *)b->c + p->offset;
-        if (p->type == FW_PARAM_U32) {
-            if (v != floorf(v)) {
-                snprintf(why, wl, "%g is not a whole number", (double)v);
-                return FW_PARAMFILE_E_RANGE;
-            }
-            uint32_t u = (uint32_t)v;
-            memcpy(dst, &u, sizeof u);
-        } else {
-            memcpy(dst, &v, sizeof v);
+        if (p->type != FW_PARAM_F32 && v != floorf(v)) {
+            snprintf(why, wl, "%g is not a whole number", (double)v);
+            return FW_PARAMFILE_E_RANGE;
+        }
+        if (fw_config_param_set(b->c, p, v) != FW_PARAM_OK) {
+            snprintf(why, wl, "%g refused", (double)v);
+            return FW_PARAMFILE_E_RANGE;
         }
         store_params_t *sp = b->sp;
         sp->id[sp->n_table] = p->id;
@@ -147,11 +138,10 @@ int store_params_text(store_params_t *sp, const char *name, const char *text, si
     }
     scratch.fusion.rate_hz = scratch.rate_hz;
     int chk = fw_config_check(&scratch);
-    if (chk != 0) {
-        static const char *const what[] = {"", "", "rate", "mounting", "watchdog", "", "fusion settings",
-                                           "control settings", "supervisor settings", "odometry", "calibration"};
-        snprintf(err, err_len, "%s: the parameters are refused together (%s: fw_config_check %d)", path,
-                 -chk >= 0 && -chk <= 10 ? what[-chk] : "?", chk);
+    if (chk != FW_PARAM_OK || fusion_cal_check(&scratch.cal) != FUSION_OK) {
+        const char *why = chk != FW_PARAM_OK ? fw_param_status_name((unsigned)chk) : NULL;
+        snprintf(err, err_len, "%s: the parameters are refused together (%s)", path,
+                 chk != FW_PARAM_OK ? (why ? why : "?") : "calibration: fusion_cal_check");
         sp->n = sp->n_table = 0;
         return -1;
     }

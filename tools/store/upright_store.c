@@ -58,13 +58,13 @@ static int fail(int rc, const char *fmt, const char *a, const char *b)
 
 static const fw_param_info_t *by_name(const char *name, size_t len)
 {
-    for (size_t i = 0; i < fw_param_count(); i++) {
-        const fw_param_info_t *p = fw_param_at(i);
-        if (strlen(p->name) == len && memcmp(p->name, name, len) == 0) {
-            return p;
-        }
+    char n[96];
+    if (len >= sizeof n) {
+        return NULL;
     }
-    return NULL;
+    memcpy(n, name, len);
+    n[len] = '\0';
+    return fw_param_find_name(n);
 }
 
 /* NAME=VALUE into c (range-checked as fw_param_set does). 0 or 2. */
@@ -89,15 +89,11 @@ static int apply_set(fw_config_t *c, const char *arg)
         snprintf(r, sizeof r, " (range %g..%g %s)", (double)p->min, (double)p->max, p->unit);
         return fail(2, "--set %s: out of range%s", arg, r);
     }
-    uint8_t *dst = (uint8_t *)c + p->offset;
-    if (p->type == FW_PARAM_U32) {
-        if (v != floorf(v)) {
-            return fail(2, "--set %s: wants a whole number%s", arg, "");
-        }
-        uint32_t u = (uint32_t)v;
-        memcpy(dst, &u, sizeof u);
-    } else {
-        memcpy(dst, &v, sizeof v);
+    if (p->type != FW_PARAM_F32 && v != floorf(v)) {
+        return fail(2, "--set %s: wants a whole number%s", arg, "");
+    }
+    if (fw_config_param_set(c, p, v) != FW_PARAM_OK) {
+        return fail(2, "--set %s: refused%s", arg, "");
     }
     return 0;
 }
@@ -162,10 +158,9 @@ static int cmd_image(int argc, char **argv)
     }
     c.fusion.rate_hz = c.rate_hz;
     int chk = fw_config_check(&c);
-    if (chk != 0) {
-        char why[32];
-        snprintf(why, sizeof why, "%d", chk);
-        return fail(2, "image: the parameters are refused together (fw_config_check %s)%s", why, "");
+    if (chk != FW_PARAM_OK) {
+        const char *why = fw_param_status_name((unsigned)chk);
+        return fail(2, "image: the parameters are refused together (%s)%s", why ? why : "?", "");
     }
     size_t n = fw_store_encode(&c, (uint32_t)seq, g_blk, sizeof g_blk);
     if (n == 0 || n > STORE_SLOT) {
@@ -241,14 +236,10 @@ static int cmd_show(int argc, char **argv)
     printf("upright-params 1\n");
     for (size_t i = 0; i < fw_param_count(); i++) {
         const fw_param_info_t *p = fw_param_at(i);
-        float v;
-        const uint8_t *src = (const uint8_t *)&c + p->offset;
-        if (p->type == FW_PARAM_U32) {
-            uint32_t u;
-            memcpy(&u, src, sizeof u);
-            printf("%s = %u%s%s\n", p->name, (unsigned)u, *p->unit ? " " : "", p->unit);
+        float v = fw_config_param_get(&c, p);
+        if (p->type != FW_PARAM_F32) {
+            printf("%s = %u%s%s\n", p->name, (unsigned)v, *p->unit ? " " : "", p->unit);
         } else {
-            memcpy(&v, src, sizeof v);
             printf("%s = %.9g%s%s\n", p->name, (double)v, *p->unit ? " " : "", p->unit);
         }
     }
