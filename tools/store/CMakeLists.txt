@@ -3,7 +3,7 @@
 # upright-linux --params and upright-canmon --upload).
 add_library(upright_store_params STATIC store_params.c)
 target_include_directories(upright_store_params PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(upright_store_params PUBLIC upright_app upright_paramfile upright_replay_config PRIVATE upright_warnings m)
+target_link_libraries(upright_store_params PUBLIC upright_app upright_paramfile PRIVATE upright_warnings m)
 
 add_executable(upright-store upright_store.c)
 target_link_libraries(upright-store PRIVATE upright_store_params upright_app upright_hal_host upright_warnings m)

@@ -10,7 +10,6 @@
 
 #include "fusion_cal.h"
 #include "fw_params.h"
-#include "replay_config.h"
 
 typedef struct {
     store_params_t *sp;
@@ -71,27 +70,6 @@ static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t wl)
             return FW_PARAMFILE_E_RANGE;
         }
         *fusion_cal_field(&b->c->cal, cp) = v;
-        return 0;
-    }
-    if (strncmp(e->name, "fusion.", 7) == 0) {
-        const char *field = e->name + 7;
-        if (strcmp(field, "rate_hz") == 0) {
-            snprintf(why, wl, "the firmware's rate is sys.rate_hz");
-            return FW_PARAMFILE_E_UNKNOWN;
-        }
-        const char *unit = replay_config_param_unit(field);
-        if (!unit) {
-            snprintf(why, wl, "unknown parameter");
-            return FW_PARAMFILE_E_UNKNOWN;
-        }
-        int r = fw_paramfile_check_unit(e, unit, why, wl);
-        if (r != 0) {
-            return r;
-        }
-        if (replay_config_set_param(&b->c->fusion, field, v) != 0) {
-            snprintf(why, wl, "%g is not a value this setting takes", (double)v);
-            return FW_PARAMFILE_E_RANGE;
-        }
         return 0;
     }
     snprintf(why, wl, "unknown parameter");

@@ -4,13 +4,12 @@
  * and upright-canmon --upload.
  *
  * Names: every name of the parameter table (fw_params.h: sys., ctl., sup.,
- * and whatever else the table holds) with its unit, range and integer
- * type; with table_only = 0 also cal.* (fusion_cal.h's table, into
- * fw_config_t.cal) and fusion.* (tools/replay/replay_config.h, into
- * fw_config_t.fusion; fusion.rate_hz is refused: the firmware's rate is
- * sys.rate_hz). table_only = 1 refuses the others by name: the store and
- * the CAN parameter protocol carry table ids only, and a value that would
- * be dropped silently is an error.
+ * fusion., and whatever else the table holds) with its unit, range and
+ * integer type; with table_only = 0 also cal.* (fusion_cal.h's table, into
+ * fw_config_t.cal) while the table has no cal. rows. table_only = 1
+ * refuses the others by name: the store and the CAN parameter protocol
+ * carry table ids only, and a value that would be dropped silently is an
+ * error.
  * Each entry is checked at its line (unknown name, unit, range, whole
  * number), then the whole set by fw_config_check; every error is
  * "FILE:LINE: what" or "FILE: what". Nothing changes in *c on error.
