@@ -94,6 +94,7 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
         }
     }
     app->cal_identity = (uint8_t)cal_is_identity(&c->cal);
+    app->raw_identity = (uint8_t)(app->cal_identity & app->mount_identity);
     app->params_invalid = 0;
     app->store_paused = 0;
     fw_store_status_t no_store = {FW_STORE_NONE, 0xFFu, {FW_STORE_COPY_EMPTY, FW_STORE_COPY_EMPTY}, 0u, 0u};
@@ -220,9 +221,12 @@ static uint32_t stage_tick(fw_app_t *app, ctl_sup_input_t *si)
     uint32_t c0 = clk->cycles ? clk->cycles(clk->ctx) : 0u;
     app->snap.overruns += missed;
     app->snap.sample_counter++;
-    /* a store write (motors off) blocks the loop on purpose: counted, not a deadline fault */
-    si->missed_ticks = app->store_paused ? 0u : missed;
-    app->store_paused = 0;
+    si->missed_ticks = missed;
+    if (app->store_paused) {
+        /* a store write (motors off) blocked the loop on purpose: counted, not a deadline fault */
+        si->missed_ticks = 0u;
+        app->store_paused = 0;
+    }
     return c0;
 }
 
@@ -245,14 +249,16 @@ static hal_status_t stage_read_imu(fw_app_t *app, fusion_sample_t *fs, ctl_sup_i
         fs->acc[i] = raw.acc[i];
         fs->mag[i] = raw.mag[i];
     }
-    if (!app->cal_identity) {
-        fusion_cal_apply(&app->cfg.cal, fs);
-    }
-    if (!app->mount_identity) {
-        fusion_sample_t s = *fs;
-        rotate(app->cfg.mount, s.gyr, fs->gyr);
-        rotate(app->cfg.mount, s.acc, fs->acc);
-        rotate(app->cfg.mount, s.mag, fs->mag);
+    if (!app->raw_identity) { /* a calibration or a mounting (each skipped when the identity) */
+        if (!app->cal_identity) {
+            fusion_cal_apply(&app->cfg.cal, fs);
+        }
+        if (!app->mount_identity) {
+            fusion_sample_t s = *fs;
+            rotate(app->cfg.mount, s.gyr, fs->gyr);
+            rotate(app->cfg.mount, s.acc, fs->acc);
+            rotate(app->cfg.mount, s.mag, fs->mag);
+        }
     }
     int finite = sample_finite(&raw);
     int clipped = (raw.flags & (HAL_IMU_GYR_OVERRANGE | HAL_IMU_ACC_OVERRANGE)) != 0u;

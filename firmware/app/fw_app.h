@@ -171,6 +171,7 @@ struct fw_app {
     uint32_t odo_tick_lim;         /* edges per step at odo_rate_max; 0 = to compute */
     uint8_t mount_identity, motors_on, initialised, eof;
     uint8_t cal_identity;          /* cfg.cal is the identity: not applied */
+    uint8_t raw_identity;          /* cal_identity and mount_identity: the sample goes to the fusion as read */
     uint8_t params_invalid;        /* the store failed validation: CLEAR refused (fw_app_set_store) */
     uint8_t store_paused;          /* fw_store_save blocked the loop: the next tick's misses are not a fault */
     fw_store_status_t store;       /* the parameter store's state (fw_store_save) */
