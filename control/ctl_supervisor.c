@@ -19,7 +19,7 @@ static const uint8_t k_lim_field[CTL_SUP_NUM_LIM] = {
     offsetof(ctl_sup_settings_t, tilt_time_s),   offsetof(ctl_sup_settings_t, arm_time_s),
     offsetof(ctl_sup_settings_t, stale_time_s),  offsetof(ctl_sup_settings_t, fusion_time_s),
     offsetof(ctl_sup_settings_t, supply_time_s), offsetof(ctl_sup_settings_t, sat_time_s),
-    offsetof(ctl_sup_settings_t, lift_time_s),
+    offsetof(ctl_sup_settings_t, lift_time_s),   offsetof(ctl_sup_settings_t, arm_timeout_s),
 };
 
 int ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which)
@@ -63,6 +63,7 @@ static int setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, float dt,
         sup->lim[i] = n ? n : 1u;
     }
     sup->k_lift = dt / (s->lift_lp_s + dt);
+    sup->causes |= CTL_SUP_CAUSE_UNKNOWN; /* until the next step looks with these limits */
     return 0;
 }
 
@@ -93,19 +94,54 @@ __attribute__((noinline)) void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup
     sup->arm_requested = 0;
 }
 
-void ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
+static int first_cause(uint32_t c)
+{
+    for (unsigned r = 1u; r < (unsigned)CTL_STOP_NUM_REASONS; r++) {
+        if (c & CTL_SUP_CAUSE(r)) {
+            return (int)r;
+        }
+    }
+    return 0;
+}
+
+/* Why CLEAR is refused now (0: it is not): the stop reason itself while its
+ * own cause is present or the causes are unknown, else the first cause. */
+static int clear_refusal(const ctl_supervisor_t *sup)
+{
+    uint32_t c = sup->causes;
+    if (sup->reason != CTL_STOP_SATURATION) {
+        c &= ~CTL_SUP_CAUSE(CTL_STOP_SATURATION); /* the posture cause counts for saturation only */
+    }
+    if (c & (CTL_SUP_CAUSE(sup->reason) | CTL_SUP_CAUSE_UNKNOWN)) {
+        return sup->reason != CTL_STOP_NONE ? (int)sup->reason : CTL_SUP_E_STATE;
+    }
+    return first_cause(c);
+}
+
+/* The causes ARMING waits for (the vehicle being stood up, the fusion
+ * initialising, the first samples); every other one refuses ARM. */
+#define ARM_WAITS (CTL_SUP_CAUSE(CTL_STOP_TILT) | CTL_SUP_CAUSE(CTL_STOP_FUSION) | \
+                   CTL_SUP_CAUSE(CTL_STOP_IMU_STALE) | CTL_SUP_CAUSE(CTL_STOP_SATURATION) | CTL_SUP_CAUSE_UNKNOWN)
+
+int ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 {
     const uint32_t st = sup->state;
+    int r = 0;
     switch (cmd) {
     case CTL_SUP_CMD_ARM:
-        if (st == CTL_SUP_DISARMED) {
-            sup->arm_requested = 1;
+        if (st != CTL_SUP_DISARMED) {
+            r = CTL_SUP_E_STATE;
+        } else {
+            r = first_cause(sup->causes & ~ARM_WAITS);
+            sup->arm_requested = r == 0;
         }
         break;
     case CTL_SUP_CMD_DISARM:
         if (st == CTL_SUP_ARMING || st == CTL_SUP_BALANCING) {
             sup->state = CTL_SUP_DISARMED;
             sup->reason = CTL_STOP_DISARM;
+        } else if (st != CTL_SUP_DISARMED) {
+            r = CTL_SUP_E_STATE;
         }
         sup->arm_requested = 0;
         break;
@@ -113,19 +149,28 @@ void ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
         ctl_sup_force_stop(sup, CTL_STOP_OPERATOR);
         break;
     case CTL_SUP_CMD_CLEAR_FAULT:
-        if (st >= CTL_SUP_STOPPED && !sup->fault_present) { /* STOPPED or FAULT */
-            sup->state = CTL_SUP_DISARMED;
-            sup->reason = CTL_STOP_NONE;
+        if (st == CTL_SUP_ARMING || st == CTL_SUP_BALANCING) {
+            r = CTL_SUP_E_STATE;
+        } else {
+            r = clear_refusal(sup);
+            if (r == 0) {
+                sup->state = CTL_SUP_DISARMED;
+                sup->reason = CTL_STOP_NONE;
+            }
         }
         break;
+    default:
+        r = CTL_SUP_E_STATE;
+        break;
     }
+    return r;
 }
 
 /* A condition that must persist: its counter counts the steps it held. */
 #define PERSIST(n, cond) ((cond) ? (n) + 1u : 0u)
 
 /* The counters of conditions that must persist, the vertical low-pass and
- * fault_present of this step; returns the hard fault (CTL_STOP_NONE if
+ * the causes present in this step; returns the hard fault (CTL_STOP_NONE if
  * none). Not inlined: the state machine then needs few registers. */
 __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
 {
@@ -169,15 +214,27 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
     } else if (sup->n_supply >= lim[CTL_SUP_LIM_SUPPLY]) {
         fault = CTL_STOP_SUPPLY;
     }
-    sup->fault_present = (uint32_t)((fault != CTL_STOP_NONE) | tilted | (in->stop_button != 0u) | supply_bad |
-                                   (in->fusion_fault != 0u));
+    int lifted = ctl_absf(sup->vert_lp) > s->lift_acc_th;
+    int nonfinite = in->estimate_nonfinite || !est_finite || supply_nonfinite || in->sample_nonfinite || sup->n_bad;
+    int posture = !est_finite || ctl_absf(in->pitch) > s->arm_pitch_max || ctl_absf(in->roll) > s->tilt_roll_limit ||
+                  ctl_absf(in->pitch_rate) > s->arm_rate_max;
+#define C(reason, cond) ((cond) ? CTL_SUP_CAUSE(reason) : 0u)
+    sup->causes = C(CTL_STOP_TILT, tilted) | C(CTL_STOP_FUSION, in->fusion_fault || !in->fusion_ready) |
+                  C(CTL_STOP_IMU_STALE, !in->sample_valid) | C(CTL_STOP_DEADLINE, in->missed_ticks > 0u) |
+                  C(CTL_STOP_MOTOR_FAULT, in->motor_fault) | C(CTL_STOP_SUPPLY, supply_bad) |
+                  C(CTL_STOP_WATCHDOG, in->watchdog_fault) | C(CTL_STOP_OPERATOR, in->stop_button) |
+                  C(CTL_STOP_NONFINITE, nonfinite) | C(CTL_STOP_LIFT, lifted) |
+                  C(CTL_STOP_SATURATION, posture || (in->ctl_saturated && sup->state == CTL_SUP_BALANCING));
+#undef C
+    if (fault == CTL_STOP_NONE && in->watchdog_fault) {
+        fault = CTL_STOP_WATCHDOG;
+    }
 
     return fault;
 }
 
 int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
 {
-    const ctl_sup_settings_t *s = &sup->s;
     const uint32_t *lim = sup->lim;
     const uint32_t hard = sup_conditions(sup, in);
     uint32_t fault = hard;
@@ -204,18 +261,24 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
         } else if (st == CTL_SUP_DISARMED) {
             if (sup->arm_requested) {
                 sup->arm_requested = 0;
-                if (hard == CTL_STOP_NONE) {
+                if ((sup->causes & ~ARM_WAITS) == 0u) {
                     sup->state = CTL_SUP_ARMING;
                     sup->reason = CTL_STOP_NONE;
                     sup->n_arm = 0;
+                    sup->n_arming = 0;
                 }
             }
         } else if (st == CTL_SUP_ARMING) {
-            int ready = in->fusion_ready && !in->fusion_fault && in->sample_valid && ctl_absf(in->pitch) <= s->arm_pitch_max &&
-                        ctl_absf(in->roll) <= s->tilt_roll_limit && ctl_absf(in->pitch_rate) <= s->arm_rate_max;
-            sup->n_arm = PERSIST(sup->n_arm, ready);
+            /* every cause counts (ARM_WAITS included): fusion ready and not
+             * faulted, a valid sample, upright and still, no fault line,
+             * supply, lift, deadline or stop button */
+            sup->n_arm = PERSIST(sup->n_arm, sup->causes == 0u);
+            sup->n_arming++;
             if (sup->n_arm >= lim[CTL_SUP_LIM_ARM]) {
                 sup->state = CTL_SUP_BALANCING; /* n_sat is 0: it only counts while BALANCING */
+            } else if (sup->n_arming >= lim[CTL_SUP_LIM_ARM_TIMEOUT]) {
+                sup->state = CTL_SUP_DISARMED; /* expired: a fresh ARM request is needed */
+                sup->reason = CTL_STOP_ARM_TIMEOUT;
             }
         }
     }
@@ -235,6 +298,6 @@ const char *ctl_sup_reason_name(unsigned code)
 {
     static const char *const names[CTL_STOP_NUM_REASONS] = {
         "none", "tilt", "fusion", "imu_stale", "deadline", "motor_fault", "supply",
-        "watchdog", "operator", "nonfinite", "saturation", "disarm", "eof", "lift"};
+        "watchdog", "operator", "nonfinite", "saturation", "disarm", "eof", "lift", "arm_timeout"};
     return code < (unsigned)CTL_STOP_NUM_REASONS ? names[code] : "?";
 }

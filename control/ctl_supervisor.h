@@ -2,21 +2,71 @@
  * ctl_supervisor.h — the safety state machine around the balance law.
  *
  *   DISARMED --ARM request--> ARMING --preconditions held arm_time_s--> BALANCING
- *   any state --fault--> FAULT (latched)      --operator stop/disarm--> STOPPED
- *   FAULT/STOPPED --CLEAR_FAULT, only when no fault condition is present--> DISARMED
+ *   ARMING --not armed within arm_timeout_s--> DISARMED (reason arm_timeout)
+ *   any state --fault--> FAULT (latched)      --operator stop--> STOPPED
+ *   ARMING/BALANCING --disarm--> DISARMED (reason disarm)
+ *   FAULT/STOPPED --CLEAR_FAULT, only when no cause is present--> DISARMED
  *
  * Motors may be enabled only in BALANCING (ctl_sup_step() returns 1). A stop
  * takes effect in the step it is detected: ctl_sup_step() returns 0 in that
  * same call. It never re-arms by itself: leaving FAULT/STOPPED needs
- * CLEAR_FAULT and then a new ARM request.
+ * CLEAR_FAULT and then a new ARM request, and an ARMING that expires needs a
+ * new ARM request.
+ *
+ * Causes. Every step sets one bit per stop reason whose cause is present
+ * now (ctl_supervisor_t.causes, CTL_SUP_CAUSE(reason)), whatever the state:
+ *   tilt        |pitch| > tilt_pitch_limit or |roll| > tilt_roll_limit
+ *   fusion      not initialised, FAULT/STUCK/re-initialising
+ *   imu_stale   no valid sample this step
+ *   deadline    a missed tick this step
+ *   motor_fault the driver fault line, or a motor/GPIO call failed (input)
+ *   supply      supply reading outside [supply_min_v, supply_max_v]
+ *   watchdog    the watchdog is not running (input watchdog_fault)
+ *   operator    the stop button is pressed
+ *   nonfinite   NaN/inf in the sample, the estimate or the supply reading, or
+ *               a run of non-finite samples not yet ended by a good one
+ *   lift        |low-passed vertical acceleration| > lift_acc_th
+ *   saturation  the vehicle is not upright and still (|pitch| >
+ *               arm_pitch_max, |roll| > tilt_roll_limit or |pitch rate| >
+ *               arm_rate_max): saturation means the law could not hold it,
+ *               so its cause is gone only once it stands upright and still
+ *   disarm, eof, arm_timeout: events with no lasting cause of their own (the
+ *               firmware refuses CLEAR after eof itself: the source is gone)
+ * After ctl_sup_init and every ctl_sup_set the causes are unknown until the
+ * next step (CTL_SUP_CAUSE_UNKNOWN): CLEAR is refused then, so no
+ * re-initialisation or settings change can hide a present cause.
+ *
+ * Commands (ctl_sup_command) answer at once: 0 when done (or, for ARM,
+ * pending for the next step), else why not: a stop reason whose cause is
+ * present, or CTL_SUP_E_STATE when the command does not apply in this state.
+ *   ARM      DISARMED only; refused while a blocking cause (every cause but
+ *            tilt, fusion, imu_stale and saturation, which ARMING waits for)
+ *            is present.
+ *   DISARM   ARMING/BALANCING -> DISARMED; in DISARMED it drops a pending
+ *            ARM; refused in STOPPED/FAULT (use CLEAR).
+ *   STOP     always (operator stop: STOPPED, or FAULT stays FAULT).
+ *   CLEAR    DISARMED/STOPPED/FAULT -> DISARMED, reason none, refused while
+ *            any cause is present (saturation's posture cause counts only
+ *            when the stop reason is saturation) or the causes are unknown;
+ *            the answer names the stop reason itself when its own cause is
+ *            present, else the first present cause.
  *
  * Pick-up: with no wheel-speed feedback, wheels in the air are detected
  * from the lift itself: the low-passed earth-vertical acceleration beyond
  * lift_acc_th for lift_time_s (a carried, tilted vehicle also trips TILT).
  *
- * Arming preconditions (all, continuously for arm_time_s): fusion initialised
- * and not faulted, |pitch| <= arm_pitch_max, |roll| <= tilt_roll_limit,
- * |pitch rate| <= arm_rate_max, and no fault condition present.
+ * Arming preconditions (all, continuously for arm_time_s, within
+ * arm_timeout_s of the request): no cause at all present (see Causes: fusion
+ * initialised and not faulted, a valid sample, upright and still, supply in
+ * range, no lift, no missed tick, driver fault line and stop button
+ * released, watchdog running, everything finite). A hard fault while ARMING
+ * latches FAULT as in BALANCING.
+ *
+ * arm_timeout_s (default 5 s): long enough for the start-up still period
+ * (fusion init_time_s 0.5 s, or its init_timeout_s 3 s fallback) plus
+ * arm_time_s, and for a person to stand the vehicle up and hold it; short
+ * enough that a vehicle left lying after an ARM does not start by itself
+ * when somebody stands it up later (issue 11: 120 s after the request).
  *
  * The numeric codes below are carried by telemetry: never renumber them.
  * Units: rad, rad/s, s, V.
@@ -55,8 +105,15 @@ typedef enum ctl_sup_reason {
     CTL_STOP_DISARM = 11,     /* disarm command */
     CTL_STOP_EOF = 12,        /* recorded IMU source ended */
     CTL_STOP_LIFT = 13,       /* vertical acceleration beyond lift_acc_th for lift_time_s: picked up */
-    CTL_STOP_NUM_REASONS = 14
+    CTL_STOP_ARM_TIMEOUT = 14,/* ARMING did not arm within arm_timeout_s (back to DISARMED) */
+    CTL_STOP_NUM_REASONS = 15
 } ctl_sup_reason_t;
+
+/* ctl_supervisor_t.causes: one bit per reason whose cause is present. */
+#define CTL_SUP_CAUSE(reason) (1u << (unsigned)(reason))
+#define CTL_SUP_CAUSE_UNKNOWN CTL_SUP_CAUSE(CTL_STOP_NONE) /* no step since init/set */
+/* ctl_sup_command answer: the command does not apply in this state. */
+#define CTL_SUP_E_STATE 255
 
 typedef enum ctl_sup_cmd {
     CTL_SUP_CMD_ARM = 1,
@@ -97,7 +154,8 @@ typedef enum ctl_sup_cmd {
     X(sat_time_s, F32, "s", 0.5f, 0.01f, 10.0f, 212, DISARMED, "balance torque saturated this long stops") \
     X(lift_acc_th, F32, "m/s^2", 2.0f, 0.5f, 20.0f, 213, DISARMED, "|low-passed vertical acceleration| limit (lift)") \
     X(lift_time_s, F32, "s", 0.15f, 0.01f, 2.0f, 214, DISARMED, "persistence of a lift before the stop") \
-    X(lift_lp_s, F32, "s", 0.05f, 0.0f, 1.0f, 215, DISARMED, "low-pass time constant of the vertical acceleration")
+    X(lift_lp_s, F32, "s", 0.05f, 0.0f, 1.0f, 215, DISARMED, "low-pass time constant of the vertical acceleration") \
+    X(arm_timeout_s, F32, "s", 5.0f, 1.0f, 10.0f, 216, DISARMED, "ARMING gives up after this long (DISARMED, arm_timeout)")
 
 /* Joint constraints, checked by ctl_sup_init/_set after the ranges:
  * C(name, code, holds, why); code: the firmware reports a failure as
@@ -106,7 +164,9 @@ typedef enum ctl_sup_cmd {
     C(supply_window, 40, s->supply_min_v < s->supply_max_v, \
       "an empty supply window stops on every reading") \
     C(arm_inside_tilt, 41, s->arm_pitch_max < s->tilt_pitch_limit, \
-      "arming at a pitch the tilt check stops at would start the motors into a stop, or balance beyond the limit")
+      "arming at a pitch the tilt check stops at would start the motors into a stop, or balance beyond the limit") \
+    C(arm_timeout_after_arm_time, 42, s->arm_timeout_s >= s->arm_time_s, \
+      "an ARMING that expires before the arming conditions can have held never arms")
 
 typedef struct ctl_sup_settings {
     CTL_SUP_SETTINGS(CTL_SETTING_FIELD)
@@ -123,6 +183,7 @@ typedef struct ctl_sup_input {
     uint8_t supply_present;  /* supply_v holds a reading */
     uint8_t ctl_saturated;   /* balance output saturated */
     uint8_t estimate_nonfinite; /* NaN/inf in the pitch/rate estimate or the command */
+    uint8_t watchdog_fault;  /* the watchdog is not running (it failed to start) */
     uint32_t missed_ticks;   /* from wait_tick */
     float vert_acc;          /* earth-vertical specific force minus g at the IMU [m/s^2] (0 if unknown) */
     float pitch, roll, pitch_rate; /* rad, rad/s */
@@ -138,6 +199,7 @@ enum {
     CTL_SUP_LIM_SUPPLY, /* supply_time_s */
     CTL_SUP_LIM_SAT,    /* sat_time_s */
     CTL_SUP_LIM_LIFT,   /* lift_time_s */
+    CTL_SUP_LIM_ARM_TIMEOUT, /* arm_timeout_s */
     CTL_SUP_NUM_LIM
 };
 
@@ -150,8 +212,9 @@ typedef struct ctl_supervisor {
      * instructions at any offset, so vert_lp comes last). */
     uint32_t state, reason;        /* ctl_sup_state_t, ctl_sup_reason_t */
     uint32_t arm_requested;
-    uint32_t fault_present;        /* a fault condition was present in the last step */
+    uint32_t causes;               /* CTL_SUP_CAUSE bits present in the last step (UNKNOWN before one) */
     uint32_t n_tilt, n_arm, n_stale, n_bad, n_fusion, n_supply, n_sat, n_late, n_lift; /* persistence counters */
+    uint32_t n_arming;             /* steps since ARMING began */
     /* Derived from the settings (recomputed by ctl_sup_set). */
     uint32_t lim[CTL_SUP_NUM_LIM]; /* steps a condition must last, >= 1 */
     float k_lift;                  /* coefficient of the vertical-acceleration low-pass */
@@ -164,16 +227,20 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s);
  * *which, when not NULL, is its code in CTL_SUP_CONSTRAINTS). */
 int ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which);
 /* 0, or -1 for a bad setting or dt, -2 for a failed joint constraint.
- * Starts DISARMED. */
+ * Starts DISARMED, causes unknown. Call it once at start-up: it forgets
+ * everything (ctl_sup_set changes settings and keeps the memory). */
 int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt);
-/* Change settings while running, keeping state and counters: 0, or the
- * error of ctl_sup_init (then nothing changes). */
+/* Change settings while running, keeping state, reason and counters (the
+ * new limits apply from the next step; causes unknown until then): 0, or
+ * the error of ctl_sup_init (then nothing changes). */
 int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s);
 /* Start latched in FAULT with a reason (e.g. CTL_STOP_WATCHDOG at boot). */
 void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason);
 /* Orderly stop (STOPPED) with a reason, from any running state. */
 void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup_reason_t reason);
-void ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd);
+/* 0 when done, else a ctl_sup_reason_t whose cause is present, or
+ * CTL_SUP_E_STATE (see Commands above). */
+int ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd);
 /* One step. Returns 1 when the motors may be driven this step, else 0. */
 int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in);
 ctl_sup_state_t ctl_sup_state(const ctl_supervisor_t *sup);

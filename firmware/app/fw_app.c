@@ -36,13 +36,16 @@ void fw_config_default(fw_config_t *c)
     c->pitch_source_ctx = NULL;
 }
 
+/* Duties 0, PWM and driver enable off. A driver that refuses any of them
+ * is a motor fault cause (motor_io_fail) until all three succeed again. */
 static void motors_off(fw_app_t *app)
 {
     const hal_board_t *h = app->hal;
     static const float zero[2] = {0.0f, 0.0f};
-    (void)h->motor->set(h->motor->ctx, zero);
-    (void)h->motor->enable(h->motor->ctx, 0);
-    (void)h->gpio->write(h->gpio->ctx, HAL_GPIO_MOTOR_ENABLE, 0);
+    int ok = h->motor->set(h->motor->ctx, zero) == HAL_OK;
+    ok &= h->motor->enable(h->motor->ctx, 0) == HAL_OK;
+    ok &= h->gpio->write(h->gpio->ctx, HAL_GPIO_MOTOR_ENABLE, 0) == HAL_OK;
+    app->motor_io_fail = (uint8_t)!ok;
     app->motors_on = 0;
     app->snap.cmd[0] = 0.0f;
     app->snap.cmd[1] = 0.0f;
@@ -98,10 +101,14 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     app->snap.q[0] = 1.0f;
     app->snap.fusion_flags = FUSION_FLAG_INITIALISING;
     motors_off(app);
+    /* A watchdog reset latches FAULT until an operator CLEARs it; a watchdog
+     * that does not start is a cause that stays (CLEAR refused for good). */
+    app->wd_fail = 0;
     if (hal->watchdog->caused_reset && hal->watchdog->caused_reset(hal->watchdog->ctx)) {
         ctl_sup_force_fault(&app->sup, CTL_STOP_WATCHDOG);
     }
     if (hal->watchdog->start && hal->watchdog->start(hal->watchdog->ctx, c->watchdog_ms) != HAL_OK) {
+        app->wd_fail = 1;
         ctl_sup_force_fault(&app->sup, CTL_STOP_WATCHDOG);
     }
     app->snap.sup_state = (uint8_t)app->sup.state;
@@ -312,8 +319,9 @@ static uint8_t read_line(const fw_app_t *app, hal_gpio_line_t line)
 static void read_safety_inputs(const fw_app_t *app, ctl_sup_input_t *si)
 {
     const hal_power_t *pw = app->hal->power;
-    si->motor_fault = read_line(app, HAL_GPIO_MOTOR_FAULT);
+    si->motor_fault = read_line(app, HAL_GPIO_MOTOR_FAULT) | app->motor_io_fail;
     si->stop_button = read_line(app, HAL_GPIO_STOP_BUTTON);
+    si->watchdog_fault = app->wd_fail;
     if (pw && pw->supply_v) {
         float volts = 0.0f;
         if (pw->supply_v(pw->ctx, &volts) == HAL_OK) {
@@ -440,31 +448,33 @@ hal_status_t fw_app_step(fw_app_t *app)
     return rs == HAL_E_EOF ? HAL_E_EOF : HAL_OK;
 }
 
-void fw_app_command(fw_app_t *app, fw_command_t cmd)
+int fw_app_command(fw_app_t *app, fw_command_t cmd)
 {
     if (!app || !app->initialised) {
-        return;
+        return CTL_SUP_E_STATE;
     }
+    int r;
     switch (cmd) {
     case FW_CMD_OPERATOR_STOP:
-        ctl_sup_command(&app->sup, CTL_SUP_CMD_OPERATOR_STOP);
+        r = ctl_sup_command(&app->sup, CTL_SUP_CMD_OPERATOR_STOP);
         break;
     case FW_CMD_ARM_REQUEST:
-        ctl_sup_command(&app->sup, CTL_SUP_CMD_ARM);
+        r = app->eof ? (int)CTL_STOP_EOF : ctl_sup_command(&app->sup, CTL_SUP_CMD_ARM);
         break;
     case FW_CMD_DISARM:
-        ctl_sup_command(&app->sup, CTL_SUP_CMD_DISARM);
+        r = ctl_sup_command(&app->sup, CTL_SUP_CMD_DISARM);
         break;
     case FW_CMD_CLEAR_FAULT:
-        if (!app->eof) {
-            ctl_sup_command(&app->sup, CTL_SUP_CMD_CLEAR_FAULT);
-        }
+        /* the recorded source is gone: that cause never goes */
+        r = app->eof ? (int)CTL_STOP_EOF : ctl_sup_command(&app->sup, CTL_SUP_CMD_CLEAR_FAULT);
         break;
     default:
+        r = CTL_SUP_E_STATE;
         break;
     }
     app->snap.sup_state = (uint8_t)app->sup.state;
     app->snap.stop_reason = (uint8_t)app->sup.reason;
+    return r;
 }
 
 void fw_app_set_drive(fw_app_t *app, float lean_rad, float yaw_rate_cmd)

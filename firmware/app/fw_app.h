@@ -57,12 +57,13 @@ typedef struct fw_snapshot {
     uint32_t odo_fallbacks;   /* times odo_valid went from 1 to 0 (speed model from then on) */
 } fw_snapshot_t;
 
-/* Commands from outside (CAN, console, tests). */
+/* Commands from outside (CAN, console, tests). What each does and when it
+ * is refused: ctl_supervisor.h, "Commands". */
 typedef enum fw_command {
-    FW_CMD_OPERATOR_STOP = 1,
+    FW_CMD_OPERATOR_STOP = 1, /* always accepted */
     FW_CMD_ARM_REQUEST = 2,
     FW_CMD_DISARM = 3,
-    FW_CMD_CLEAR_FAULT = 4   /* leaves STOPPED/FAULT for DISARMED only when safe */
+    FW_CMD_CLEAR_FAULT = 4   /* leaves STOPPED/FAULT for DISARMED only when no cause is present */
 } fw_command_t;
 
 typedef void (*fw_telemetry_hook_t)(void *ctx, const fw_snapshot_t *snap);
@@ -164,6 +165,8 @@ struct fw_app {
     uint8_t odo_have;              /* odo holds an accepted reading */
     uint32_t odo_tick_lim;         /* edges per step at odo_rate_max; 0 = to compute */
     uint8_t mount_identity, motors_on, initialised, eof;
+    uint8_t wd_fail;               /* the watchdog did not start: a WATCHDOG cause for good */
+    uint8_t motor_io_fail;         /* the last motors-off calls failed: a MOTOR_FAULT cause */
 };
 
 /* Operator drive inputs: lean added to the pitch set-point [rad] (clamped to
@@ -184,8 +187,11 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal);
 hal_status_t fw_app_step(fw_app_t *app);
 /* Call from the step's own context (between steps), not from an interrupt
  * that can preempt fw_app_step(). An operator stop takes effect at the
- * latest in the next step. */
-void fw_app_command(fw_app_t *app, fw_command_t cmd);
+ * latest in the next step. Returns 0 when done (ARM: pending for the next
+ * step), else why not: the ctl_sup_reason_t of a cause that is present
+ * (CTL_STOP_EOF once a recorded source has ended), or CTL_SUP_E_STATE when
+ * the command does not apply in this state (or app is not initialised). */
+int fw_app_command(fw_app_t *app, fw_command_t cmd);
 /* Tunable parameters by numeric id (the CAN parameter protocol and the
  * parameter block use the same ids). fw_param_set enforces the change
  * policy and returns FW_PARAM_OK or why it refused (fw_param_status_t,

@@ -281,6 +281,7 @@ static void test_defaults(void)
         .arm_rate_max = 0.20f, .arm_time_s = 0.50f, .stale_time_s = 0.020f, .fusion_time_s = 0.0f,
         .deadline_miss_max = 3u, .supply_min_v = 30.0f, .supply_max_v = 60.0f, .supply_time_s = 0.050f,
         .sat_time_s = 0.50f, .lift_acc_th = 2.0f, .lift_time_s = 0.15f, .lift_lp_s = 0.05f,
+        .arm_timeout_s = 5.0f,
     };
     ctl_balance_settings_t bd;
     ctl_sup_settings_t sd;

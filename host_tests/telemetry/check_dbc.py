@@ -141,7 +141,7 @@ MUTATIONS = [  # (description, regex, replacement) applied once to the DBC text
     ("base id", r'BA_ "UprBaseId" 256;', 'BA_ "UprBaseId" 288;'),
     ("start bit into a neighbour", r"SG_ Counter : 52\|4", "SG_ Counter : 50|4"),
     ("value table", r'3 "STOPPED" 4 "FAULT"', '3 "FAULT" 4 "STOPPED"'),
-    ("value removed", r'12 "eof" 13 "lift" ;', '12 "eof" ;'),
+    ("value removed", r'13 "lift" 14 "arm_timeout" ;', '13 "lift" ;'),
 ]
 
 
