@@ -119,9 +119,11 @@ static int clear_refusal(const ctl_supervisor_t *sup)
 }
 
 /* The causes ARMING waits for (the vehicle being stood up, the fusion
- * initialising, the first samples); every other one refuses ARM. */
+ * initialising, the first samples, a late tick); every other one refuses
+ * ARM. */
 #define ARM_WAITS (CTL_SUP_CAUSE(CTL_STOP_TILT) | CTL_SUP_CAUSE(CTL_STOP_FUSION) | \
-                   CTL_SUP_CAUSE(CTL_STOP_IMU_STALE) | CTL_SUP_CAUSE(CTL_STOP_SATURATION) | CTL_SUP_CAUSE_UNKNOWN)
+                   CTL_SUP_CAUSE(CTL_STOP_IMU_STALE) | CTL_SUP_CAUSE(CTL_STOP_SATURATION) | \
+                   CTL_SUP_CAUSE(CTL_STOP_DEADLINE) | CTL_SUP_CAUSE_UNKNOWN)
 
 int ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 {
@@ -271,8 +273,13 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
         } else if (st == CTL_SUP_ARMING) {
             /* every cause counts (ARM_WAITS included): fusion ready and not
              * faulted, a valid sample, upright and still, no fault line,
-             * supply, lift, deadline or stop button */
-            sup->n_arm = PERSIST(sup->n_arm, sup->causes == 0u);
+             * supply, lift or stop button, and few late ticks */
+            /* late ticks: at most deadline_miss_max in the whole window
+             * (what BALANCING tolerates in a row), else it starts again */
+            uint32_t late = sup->n_arm ? sup->n_arm_late + in->missed_ticks : in->missed_ticks;
+            int ok = (sup->causes & ~CTL_SUP_CAUSE(CTL_STOP_DEADLINE)) == 0u && late <= sup->s.deadline_miss_max;
+            sup->n_arm = PERSIST(sup->n_arm, ok);
+            sup->n_arm_late = ok ? late : 0u;
             sup->n_arming++;
             if (sup->n_arm >= lim[CTL_SUP_LIM_ARM]) {
                 sup->state = CTL_SUP_BALANCING; /* n_sat is 0: it only counts while BALANCING */

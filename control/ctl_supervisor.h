@@ -40,8 +40,8 @@
  * pending for the next step), else why not: a stop reason whose cause is
  * present, or CTL_SUP_E_STATE when the command does not apply in this state.
  *   ARM      DISARMED only; refused while a blocking cause (every cause but
- *            tilt, fusion, imu_stale and saturation, which ARMING waits for)
- *            is present.
+ *            tilt, fusion, imu_stale, deadline and saturation, which ARMING
+ *            waits for) is present.
  *   DISARM   ARMING/BALANCING -> DISARMED; in DISARMED it drops a pending
  *            ARM; refused in STOPPED/FAULT (use CLEAR).
  *   STOP     always (operator stop: STOPPED, or FAULT stays FAULT).
@@ -58,9 +58,10 @@
  * Arming preconditions (all, continuously for arm_time_s, within
  * arm_timeout_s of the request): no cause at all present (see Causes: fusion
  * initialised and not faulted, a valid sample, upright and still, supply in
- * range, no lift, no missed tick, driver fault line and stop button
- * released, watchdog running, everything finite). A hard fault while ARMING
- * latches FAULT as in BALANCING.
+ * range, no lift, driver fault line and stop button released, watchdog
+ * running, everything finite), and at most deadline_miss_max missed ticks
+ * in the whole window (what BALANCING tolerates in a row). A hard fault
+ * while ARMING latches FAULT as in BALANCING.
  *
  * arm_timeout_s (default 5 s): long enough for the start-up still period
  * (fusion init_time_s 0.5 s, or its init_timeout_s 3 s fallback) plus
@@ -215,6 +216,7 @@ typedef struct ctl_supervisor {
     uint32_t causes;               /* CTL_SUP_CAUSE bits present in the last step (UNKNOWN before one) */
     uint32_t n_tilt, n_arm, n_stale, n_bad, n_fusion, n_supply, n_sat, n_late, n_lift; /* persistence counters */
     uint32_t n_arming;             /* steps since ARMING began */
+    uint32_t n_arm_late;           /* ticks missed within the current arming window */
     /* Derived from the settings (recomputed by ctl_sup_set). */
     uint32_t lim[CTL_SUP_NUM_LIM]; /* steps a condition must last, >= 1 */
     float k_lift;                  /* coefficient of the vertical-acceleration low-pass */

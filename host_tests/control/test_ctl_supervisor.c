@@ -83,7 +83,7 @@ static void a_moving(ctl_sup_input_t *in) { in->pitch_rate = 1.0f; }
 static void a_no_sample(ctl_sup_input_t *in) { in->sample_valid = 0; }
 static void a_nan_sample(ctl_sup_input_t *in) { in->sample_valid = 0; in->sample_nonfinite = 1; }
 static void a_supply(ctl_sup_input_t *in) { in->supply_v = 20.0f; }
-static void a_late(ctl_sup_input_t *in) { in->missed_ticks = 1; }
+static void a_late(ctl_sup_input_t *in) { in->missed_ticks = 2; } /* 2 + 2 > deadline_miss_max 3 */
 static void a_lift(ctl_sup_input_t *in) { in->vert_acc = 1000.0f; }
 
 static void test_arming(void)
@@ -113,7 +113,7 @@ static void test_arming(void)
     static const struct { const char *name; mutate_fn f; } cond[] = {
         {"fusion not ready", a_not_ready}, {"fusion fault", a_fusion_fault}, {"not upright", a_tilted},
         {"roll", a_roll}, {"not still", a_moving}, {"no sample", a_no_sample}, {"nan sample", a_nan_sample},
-        {"supply", a_supply}, {"missed tick", a_late}, {"lift", a_lift},
+        {"supply", a_supply}, {"lift", a_lift},
     };
     for (size_t i = 0; i < sizeof cond / sizeof cond[0]; i++) {
         CHECK(ctl_sup_init(&s, &st, DT) == 0);
@@ -131,6 +131,28 @@ static void test_arming(void)
         CHECK_MSG(m >= n_arm - 1 && (cond[i].f == a_lift ? m < 2 * n_arm : m == n_arm - 1),
                   "%s: armed %d steps after the condition ended (arm_time %d)", cond[i].name, m + 1, n_arm);
     }
+
+    /* late ticks: up to deadline_miss_max in the whole window, then it starts again */
+    CHECK(ctl_sup_init(&s, &st, DT) == 0);
+    run(&s, &in, 2);
+    CHECK(ctl_sup_command(&s, CTL_SUP_CMD_ARM) == 0);
+    CHECK(ctl_sup_step(&s, &in) == 0 && ctl_sup_state(&s) == CTL_SUP_ARMING);
+    x = in;
+    a_late(&x);
+    CHECK(ctl_sup_step(&s, &x) == 0);
+    CHECK(run(&s, &in, n_arm - 3) == 0);
+    CHECK(ctl_sup_step(&s, &x) == 0); /* 4 missed ticks in this window */
+    CHECK(run(&s, &in, n_arm - 1) == 0 && ctl_sup_state(&s) == CTL_SUP_ARMING);
+    CHECK(ctl_sup_step(&s, &in) == 1);
+    CHECK(ctl_sup_init(&s, &st, DT) == 0);
+    run(&s, &in, 2);
+    CHECK(ctl_sup_command(&s, CTL_SUP_CMD_ARM) == 0);
+    CHECK(ctl_sup_step(&s, &in) == 0);
+    x.missed_ticks = 1;
+    CHECK(ctl_sup_step(&s, &x) == 0);
+    CHECK(run(&s, &in, n_arm - 3) == 0);
+    CHECK(ctl_sup_step(&s, &x) == 0); /* 2 in this window: tolerated */
+    CHECK(ctl_sup_step(&s, &in) == 1);
 
     /* ARMING expires (issue 11: an ARM at 0.3 rad balanced 120 s later,
      * when the vehicle was set upright, with no new command) */
@@ -158,13 +180,13 @@ static void test_arming(void)
 
     /* ARM refused at once, naming the cause, while a blocking cause is present */
     static const struct { mutate_fn f; ctl_sup_reason_t why; } block[] = {
-        {a_supply, CTL_STOP_SUPPLY}, {a_late, CTL_STOP_DEADLINE}, {a_nan_sample, CTL_STOP_NONFINITE},
+        {a_supply, CTL_STOP_SUPPLY}, {a_nan_sample, CTL_STOP_NONFINITE}, {a_lift, CTL_STOP_LIFT},
     };
     for (size_t i = 0; i < sizeof block / sizeof block[0]; i++) {
         CHECK(ctl_sup_init(&s, &st, DT) == 0);
         x = in;
         block[i].f(&x);
-        run(&s, &x, 1);
+        run(&s, &x, 5);
         CHECK_MSG(ctl_sup_command(&s, CTL_SUP_CMD_ARM) == (int)block[i].why, "block %zu", i);
         CHECK(run(&s, &in, 10) == 0 && ctl_sup_state(&s) == CTL_SUP_DISARMED);
     }
