@@ -674,6 +674,148 @@ static void test_param_rate_boot(void)
     bd.gpio[HAL_GPIO_MOTOR_FAULT] = 0;
 }
 
+/* ---- commands: the faults fw_app forces itself, and parameter writes ---- */
+
+static hal_status_t wd_start_fails(void *ctx, uint32_t ms) { (void)ctx; (void)ms; return HAL_E_IO; }
+static void wd_kick_nop(void *ctx) { (void)ctx; }
+static float pitch_override;
+static int pitch_src(void *ctx, const fusion_sample_t *x, float fp, float fr, float *p, float *pr)
+{
+    (void)ctx; (void)x;
+    *p = fp + pitch_override;
+    *pr = fr;
+    return 0;
+}
+
+/* CLEAR is refused while the cause of a fault fw_app forced is present, and
+ * accepted once it is gone (issue 11: "CLEAR is accepted while its cause
+ * persists ... for the faults that fw_app forces itself"). */
+static void test_forced_fault_clear(void)
+{
+    fw_config_t c;
+    fw_config_default(&c);
+    /* the watchdog does not start: FAULT for good */
+    sim_board_init(&bd, 1);
+    hal_watchdog_t wd = {wd_start_fails, wd_kick_nop, NULL, NULL};
+    hal_board_t b = bd.board;
+    b.watchdog = &wd;
+    CHECK(fw_app_init(&app, &c, &b) == 0);
+    CHECK(snap()->sup_state == CTL_SUP_FAULT && snap()->stop_reason == CTL_STOP_WATCHDOG);
+    for (int k = 0; k < 3; k++) {
+        steps(100);
+        CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == CTL_STOP_WATCHDOG && snap()->sup_state == CTL_SUP_FAULT);
+    }
+    /* a watchdog reset at boot, the watchdog running now: refused before the
+     * first step (nothing observed yet), and while the fusion initialises;
+     * accepted after that */
+    sim_board_init(&bd, 1);
+    t_us = 0;
+    bd.wd_caused_reset = 1;
+    CHECK(fw_app_init(&app, &c, &bd.board) == 0);
+    CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == CTL_STOP_WATCHDOG);
+    steps(1);
+    CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == CTL_STOP_FUSION);
+    steps(300);
+    CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == 0 && snap()->sup_state == CTL_SUP_DISARMED);
+
+    /* the motor driver refuses: while it still refuses the off calls, CLEAR
+     * is refused; once they succeed, accepted */
+    start(1);
+    bd.motor_status = HAL_E_IO;
+    steps(1);
+    CHECK(!bd.enabled && snap()->sup_state == CTL_SUP_FAULT && snap()->stop_reason == CTL_STOP_MOTOR_FAULT);
+    steps(5);
+    CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == CTL_STOP_MOTOR_FAULT && snap()->sup_state == CTL_SUP_FAULT);
+    CHECK(fw_app_command(&app, FW_CMD_ARM_REQUEST) == CTL_SUP_E_STATE);
+    bd.motor_status = HAL_OK;
+    steps(2);
+    CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == 0 && snap()->sup_state == CTL_SUP_DISARMED);
+
+    /* a non-finite command from finite (huge) estimates: the control stage
+     * forces NONFINITE; CLEAR is refused while the estimate stays out of
+     * bounds (tilt), accepted once it is back */
+    fw_config_default(&c);
+    c.pitch_source = pitch_src;
+    sim_board_init(&bd, 1);
+    t_us = 0;
+    pitch_override = 0.0f;
+    CHECK(fw_app_init(&app, &c, &bd.board) == 0);
+    fw_app_command(&app, FW_CMD_ARM_REQUEST);
+    steps(600);
+    CHECK(snap()->sup_state == CTL_SUP_BALANCING);
+    pitch_override = 3e38f;
+    steps(1);
+    CHECK(motors_off() && snap()->sup_state == CTL_SUP_FAULT && snap()->stop_reason == CTL_STOP_NONFINITE);
+    CHECK(bd.nonfinite_duty == 0u);
+    CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == CTL_STOP_TILT);
+    pitch_override = 0.0f;
+    steps(2);
+    CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == 0);
+    CHECK(fw_app_command(&app, FW_CMD_ARM_REQUEST) == 0);
+    steps(300);
+    CHECK(snap()->sup_state == CTL_SUP_BALANCING);
+
+    /* end of the recorded data: CLEAR and ARM refused for good */
+    start(1);
+    bd.imu_status = HAL_E_EOF;
+    CHECK(fw_app_step(&app) == HAL_E_EOF);
+    CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == CTL_STOP_EOF);
+    CHECK(fw_app_command(&app, FW_CMD_ARM_REQUEST) == CTL_STOP_EOF);
+    CHECK(snap()->sup_state == CTL_SUP_STOPPED && snap()->stop_reason == CTL_STOP_EOF);
+    /* commands on an app that is not initialised */
+    fw_app_t none;
+    memset(&none, 0, sizeof none);
+    CHECK(fw_app_command(&none, FW_CMD_OPERATOR_STOP) == CTL_SUP_E_STATE);
+    CHECK(fw_app_command(NULL, FW_CMD_CLEAR_FAULT) == CTL_SUP_E_STATE);
+    CHECK(fw_app_command(&app, (fw_command_t)99) == CTL_SUP_E_STATE);
+}
+
+/* No parameter write loses the supervisor's memory (issue 11: a rate set,
+ * even to the current value, rebuilt the supervisor, and a CLEAR in the
+ * same step left FAULT while the driver fault line was asserted or the
+ * vehicle lay at 0.5 rad). Every parameter is written with its current
+ * value in FAULT with a cause present, then CLEAR in the same step. */
+static void test_param_write_keeps_fault(void)
+{
+    for (int cause = 0; cause < 2; cause++) {
+        size_t n = fw_param_count();
+        for (size_t i = 0; i < n; i++) {
+            const fw_param_info_t *p = fw_param_at(i);
+            start(1);
+            if (cause == 0) {
+                bd.gpio[HAL_GPIO_MOTOR_FAULT] = 1;
+                steps(2);
+            } else {
+                for (int k = 0; k < 400 && snap()->sup_state == CTL_SUP_BALANCING; k++) {
+                    hal_imu_sample_t s = level();
+                    c_tilt(&s, k);
+                    step_with(&s);
+                }
+                /* lying at about 0.5 rad and still */
+                for (int k = 0; k < 10; k++) {
+                    hal_imu_sample_t s = level();
+                    step_with(&s);
+                }
+                CHECK(fabsf(snap()->pitch) > app.cfg.sup.tilt_pitch_limit);
+            }
+            const uint8_t reason = snap()->stop_reason;
+            CHECK(snap()->sup_state == CTL_SUP_FAULT);
+            float v;
+            CHECK(fw_param_get(&app, p->id, &v) == HAL_OK);
+            (void)fw_param_set(&app, p->id, v);
+            int r = fw_app_command(&app, FW_CMD_CLEAR_FAULT);
+            CHECK_MSG(r != 0 && snap()->sup_state == CTL_SUP_FAULT && snap()->stop_reason == reason,
+                      "%s: a write then CLEAR left FAULT (answer %d, state %u)", p->name, r, snap()->sup_state);
+            steps(1);
+            CHECK_MSG(fw_app_command(&app, FW_CMD_CLEAR_FAULT) != 0 && snap()->sup_state == CTL_SUP_FAULT,
+                      "%s: CLEAR accepted with the cause present", p->name);
+            fw_app_command(&app, FW_CMD_ARM_REQUEST);
+            steps(10);
+            CHECK(motors_off());
+        }
+    }
+}
+
 /* ---- wheel odometry ---- */
 
 static double odo_angle[2];
@@ -832,5 +974,7 @@ int main(void)
     test_param_stale_bound();
     test_param_rate_boot();
     test_odometry();
+    test_forced_fault_clear();
+    test_param_write_keeps_fault();
     CHECK_DONE();
 }
