@@ -25,57 +25,59 @@ static const tlm_sig_desc_t k_sigs[] = {
     /* 0 UPR_CmdStop */
     U("StopKey", 0, 8, 165.0f, 165.0f, ""), CNT(8),
     /* 2 UPR_CmdArm */
-    U("ArmAction", 0, 8, 1.0f, 3.0f, ""), CNT(8),
-    /* 4 UPR_CmdDrive */
+    U("ArmAction", 0, 8, 1.0f, 3.0f, ""), CNT(8), U("ArmKey", 16, 8, 0.0f, 255.0f, ""),
+    /* 5 UPR_CmdDrive */
     S("LeanSetpoint", 0, 16, 0.0001f, -0.5f, 0.5f, "rad"),
-    S("YawRateSetpoint", 16, 16, 0.001f, -4.0f, 4.0f, "rad/s"), CNT(32),
-    /* 7 UPR_ParamReq */
-    U("ParamOp", 0, 4, 1.0f, 2.0f, ""), CNT(4), U("ParamId", 8, 16, 0.0f, 65535.0f, ""), F32("ParamValue", 32),
-    /* 11 UPR_Error */
+    S("YawRateSetpoint", 16, 16, 0.001f, -4.0f, 4.0f, "rad/s"), CNT(32), U("DriveKey", 40, 8, 0.0f, 255.0f, ""),
+    /* 9 UPR_ParamReq */
+    U("ParamOp", 0, 4, 1.0f, 2.0f, ""), CNT(4), U("ParamId", 8, 16, 0.0f, 65535.0f, ""),
+    U("ParamKey", 24, 8, 0.0f, 255.0f, ""), F32("ParamValue", 32),
+    /* 14 UPR_Error */
     U("ErrReason", 0, 8, 0.0f, 255.0f, ""), CNT(8), U("OffendingDlc", 12, 4, 0.0f, 15.0f, ""),
-    U("OffendingId", 16, 16, 0.0f, 65535.0f, ""), U("ErrorCount", 32, 32, 0.0f, 4294967295.0f, ""),
-    /* 16 UPR_ParamResp */
+    U("OffendingId", 16, 16, 0.0f, 65535.0f, ""), U("ErrorCount", 32, 24, 0.0f, 16777215.0f, ""),
+    U("ErrDetail", 56, 8, 0.0f, 255.0f, ""),
+    /* 20 UPR_ParamResp */
     U("ParamOp", 0, 4, 1.0f, 2.0f, ""), CNT(4), U("ParamId", 8, 16, 0.0f, 65535.0f, ""),
     U("ParamStatus", 24, 8, 0.0f, 255.0f, ""), F32("ParamValue", 32),
-    /* 21 UPR_Supervisor */
+    /* 25 UPR_Supervisor */
     U("SupState", 0, 8, 0.0f, 255.0f, ""), U("StopReason", 8, 8, 0.0f, 255.0f, ""),
     FLAG("MotorsEnabled", 16), FLAG("CmdStreamLost", 17), CNT(20),
-    /* 26 UPR_Attitude */
+    /* 30 UPR_Attitude */
     S("Pitch", 0, 16, 0.0001f, -3.1416f, 3.1416f, "rad"), S("Roll", 16, 16, 0.0001f, -3.1416f, 3.1416f, "rad"),
     S("Yaw", 32, 16, 0.0001f, -3.1416f, 3.1416f, "rad"), S("PitchRate", 48, 12, 0.005f, -10.24f, 10.235f, "rad/s"),
     CNT(60),
-    /* 31 UPR_Control */
+    /* 35 UPR_Control */
     S("CmdLeft", 0, 16, 0.0001f, -1.0f, 1.0f, ""), S("CmdRight", 16, 16, 0.0001f, -1.0f, 1.0f, ""),
     S("PitchSetpoint", 32, 12, 0.0005f, -1.024f, 1.0235f, "rad"), CNT(44),
     S("SpeedEst", 48, 16, 0.001f, -32.768f, 32.767f, "m/s"),
-    /* 36 UPR_FusionStatus */
+    /* 40 UPR_FusionStatus */
     FLAG("FlagInitialising", 0), FLAG("FlagAccRejected", 1), FLAG("FlagMagRejected", 2),
     FLAG("FlagSampleRejected", 3), FLAG("FlagFault", 4), FLAG("FlagAtRest", 5), FLAG("FlagGap", 6),
     FLAG("FlagStuck", 7), CNT(8),
     S("BiasX", 16, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"), S("BiasY", 32, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
     S("BiasZ", 48, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
-    /* 48 UPR_LoopHealth */
+    /* 52 UPR_LoopHealth */
     U("Overruns", 0, 16, 0.0f, 65535.0f, ""), US("StepTime", 16, 16, 0.1f, 0.0f, 6553.5f, "us"),
     U("SampleCounter", 32, 28, 0.0f, 268435455.0f, ""), CNT(60),
-    /* 52 UPR_Heartbeat */
+    /* 56 UPR_Heartbeat */
     U("FwMajor", 0, 8, 0.0f, 255.0f, ""), U("FwMinor", 8, 8, 0.0f, 255.0f, ""), U("FwPatch", 16, 8, 0.0f, 255.0f, ""),
     CNT(24), US("Uptime", 32, 32, 0.01f, 0.0f, 42949672.95f, "s"),
-    /* 57 UPR_CanHealth */
+    /* 61 UPR_CanHealth */
     U("TxDropped", 0, 16, 0.0f, 65535.0f, ""), U("RxOverflows", 16, 16, 0.0f, 65535.0f, ""),
     U("Tec", 32, 8, 0.0f, 255.0f, ""), U("Rec", 40, 8, 0.0f, 255.0f, ""), FLAG("BusOff", 48),
     FLAG("ErrorPassive", 49), CNT(52), U("ErrorFrames", 56, 8, 0.0f, 255.0f, ""),
-    /* 65 UPR_ImuTime */
+    /* 69 UPR_ImuTime */
     U("TimeUs", 0, 32, 0.0f, 4294967295.0f, "us"), U("Seq", 32, 12, 0.0f, 4095.0f, ""), CNT(44), FLAG("MagValid", 48),
-    /* 69 UPR_ImuGyro */
+    /* 73 UPR_ImuGyro */
     S("GyrX", 0, 16, 0.001f, -32.768f, 32.767f, "rad/s"), S("GyrY", 16, 16, 0.001f, -32.768f, 32.767f, "rad/s"),
     S("GyrZ", 32, 16, 0.001f, -32.768f, 32.767f, "rad/s"), U("Seq", 48, 12, 0.0f, 4095.0f, ""), CNT(60),
-    /* 74 UPR_ImuAcc */
+    /* 78 UPR_ImuAcc */
     S("AccX", 0, 16, 0.005f, -163.84f, 163.835f, "m/s^2"), S("AccY", 16, 16, 0.005f, -163.84f, 163.835f, "m/s^2"),
     S("AccZ", 32, 16, 0.005f, -163.84f, 163.835f, "m/s^2"), U("Seq", 48, 12, 0.0f, 4095.0f, ""), CNT(60),
-    /* 79 UPR_ImuMag */
+    /* 83 UPR_ImuMag */
     S("MagX", 0, 16, 0.02f, -655.36f, 655.34f, "uT"), S("MagY", 16, 16, 0.02f, -655.36f, 655.34f, "uT"),
     S("MagZ", 32, 16, 0.02f, -655.36f, 655.34f, "uT"), U("Seq", 48, 12, 0.0f, 4095.0f, ""), CNT(60),
-    /* 84 */
+    /* 88 */
 };
 
 #define TO TLM_DIR_TO_VEHICLE
@@ -83,22 +85,22 @@ static const tlm_sig_desc_t k_sigs[] = {
 /* name, offset, dlc, dir, send type, default on, cycle ms, first sig, n sigs, counter index */
 static const tlm_msg_desc_t k_msgs[] = {
     { "UPR_CmdStop", TLM_OFF_CMD_STOP, 2, TO, TLM_SEND_EVENT, 1, 0, 0, 2, 1 },
-    { "UPR_CmdArm", TLM_OFF_CMD_ARM, 2, TO, TLM_SEND_EVENT, 1, 0, 2, 2, 1 },
-    { "UPR_CmdDrive", TLM_OFF_CMD_DRIVE, 5, TO, TLM_SEND_CYCLIC, 1, 50, 4, 3, 2 },
-    { "UPR_ParamReq", TLM_OFF_PARAM_REQ, 8, TO, TLM_SEND_EVENT, 1, 0, 7, 4, 1 },
-    { "UPR_Error", TLM_OFF_ERROR, 8, FROM, TLM_SEND_EVENT, 1, 0, 11, 5, 1 },
-    { "UPR_ParamResp", TLM_OFF_PARAM_RESP, 8, FROM, TLM_SEND_EVENT, 1, 0, 16, 5, 1 },
-    { "UPR_Supervisor", TLM_OFF_SUPERVISOR, 3, FROM, TLM_SEND_CYCLIC_ON_CHANGE, 1, 100, 21, 5, 4 },
-    { "UPR_Attitude", TLM_OFF_ATTITUDE, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 26, 5, 4 },
-    { "UPR_Control", TLM_OFF_CONTROL, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 31, 5, 3 },
-    { "UPR_FusionStatus", TLM_OFF_FUSION, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 36, 12, 8 },
-    { "UPR_LoopHealth", TLM_OFF_LOOP, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 48, 4, 3 },
-    { "UPR_Heartbeat", TLM_OFF_HEARTBEAT, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 52, 5, 3 },
-    { "UPR_CanHealth", TLM_OFF_CAN_HEALTH, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 57, 8, 6 },
-    { "UPR_ImuTime", TLM_OFF_IMU_TIME, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 65, 4, 2 },
-    { "UPR_ImuGyro", TLM_OFF_IMU_GYRO, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 69, 5, 4 },
-    { "UPR_ImuAcc", TLM_OFF_IMU_ACC, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 74, 5, 4 },
-    { "UPR_ImuMag", TLM_OFF_IMU_MAG, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 79, 5, 4 },
+    { "UPR_CmdArm", TLM_OFF_CMD_ARM, 3, TO, TLM_SEND_EVENT, 1, 0, 2, 3, 1 },
+    { "UPR_CmdDrive", TLM_OFF_CMD_DRIVE, 6, TO, TLM_SEND_CYCLIC, 1, 50, 5, 4, 2 },
+    { "UPR_ParamReq", TLM_OFF_PARAM_REQ, 8, TO, TLM_SEND_EVENT, 1, 0, 9, 5, 1 },
+    { "UPR_Error", TLM_OFF_ERROR, 8, FROM, TLM_SEND_EVENT, 1, 0, 14, 6, 1 },
+    { "UPR_ParamResp", TLM_OFF_PARAM_RESP, 8, FROM, TLM_SEND_EVENT, 1, 0, 20, 5, 1 },
+    { "UPR_Supervisor", TLM_OFF_SUPERVISOR, 3, FROM, TLM_SEND_CYCLIC_ON_CHANGE, 1, 100, 25, 5, 4 },
+    { "UPR_Attitude", TLM_OFF_ATTITUDE, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 30, 5, 4 },
+    { "UPR_Control", TLM_OFF_CONTROL, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 35, 5, 3 },
+    { "UPR_FusionStatus", TLM_OFF_FUSION, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 40, 12, 8 },
+    { "UPR_LoopHealth", TLM_OFF_LOOP, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 52, 4, 3 },
+    { "UPR_Heartbeat", TLM_OFF_HEARTBEAT, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 56, 5, 3 },
+    { "UPR_CanHealth", TLM_OFF_CAN_HEALTH, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 61, 8, 6 },
+    { "UPR_ImuTime", TLM_OFF_IMU_TIME, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 69, 4, 2 },
+    { "UPR_ImuGyro", TLM_OFF_IMU_GYRO, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 73, 5, 4 },
+    { "UPR_ImuAcc", TLM_OFF_IMU_ACC, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 78, 5, 4 },
+    { "UPR_ImuMag", TLM_OFF_IMU_MAG, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 83, 5, 4 },
 };
 #define N_MSGS (sizeof k_msgs / sizeof k_msgs[0])
 #define N_SIGS (sizeof k_sigs / sizeof k_sigs[0])
@@ -222,6 +224,52 @@ int tlm_sig_put(const tlm_sig_desc_t *s, float phys, uint8_t data[8])
     while (raw < hi && (float)raw * s->factor + s->offset < s->min - tol) raw++;
     tlm_sig_put_raw(s, (uint32_t)(raw & (int64_t)0xFFFFFFFF), data);
     return clamped;
+}
+
+/* ---------------------------------------------------------------------------
+ * Command keys and counters (see tlm.h, "Command keys and counters")
+ * ------------------------------------------------------------------------- */
+/* The byte of the key in a keyed command, -1 for the others. */
+static int key_byte(uint32_t offset)
+{
+    switch (offset) {
+    case TLM_OFF_CMD_ARM: return 2;
+    case TLM_OFF_CMD_DRIVE: return 5;
+    case TLM_OFF_PARAM_REQ: return 3;
+    default: return -1;
+    }
+}
+
+/* CRC-8/SAE-J1850: poly 0x1D, init 0xFF, final xor 0xFF. */
+static uint8_t crc8_j1850(uint8_t crc, uint8_t b)
+{
+    crc ^= b;
+    for (int k = 0; k < 8; k++) crc = (uint8_t)((crc & 0x80u) ? ((uint32_t)crc << 1) ^ 0x1Du : (uint32_t)crc << 1);
+    return crc;
+}
+
+int tlm_cmd_key(const hal_can_frame_t *f, uint32_t base_id, uint8_t *key)
+{
+    if (!f || (f->id & HAL_CAN_EFF) || f->id < base_id || f->id >= base_id + TLM_ID_BLOCK) return -1;
+    const tlm_msg_desc_t *m = tlm_msg_by_offset(f->id - base_id);
+    int kb = key_byte(f->id - base_id);
+    if (!m || kb < 0 || f->len != m->dlc) return -1;
+    uint8_t c = 0xFFu;
+    c = crc8_j1850(c, (uint8_t)(f->id & 0xFFu));
+    c = crc8_j1850(c, (uint8_t)(f->id >> 8));
+    for (int i = 0; i < (int)f->len; i++) {
+        if (i != kb) c = crc8_j1850(c, f->data[i]);
+    }
+    *key = (uint8_t)(c ^ 0xFFu);
+    return 0;
+}
+
+int tlm_cmd_seal(hal_can_frame_t *f, uint32_t base_id)
+{
+    uint8_t k;
+    if (tlm_cmd_key(f, base_id, &k) != 0) return -1;
+    f->data[key_byte(f->id - base_id)] = k;
+    return 0;
 }
 
 /* ---------------------------------------------------------------------------
@@ -437,16 +485,19 @@ static void send_msg(tlm_t *t, uint32_t offset, const fw_snapshot_t *s, const ha
     if (tlm_pack(t, offset, s, imu, t->counter[offset], &f) == 0) send_frame(t, &f);
 }
 
-static void refuse(tlm_t *t, uint8_t reason, uint32_t id, uint8_t dlc)
+static void refuse_why(tlm_t *t, uint8_t reason, uint32_t id, uint8_t dlc, uint8_t detail)
 {
     t->st.refused++;
     if (reason < TLM_ERR_REASONS) t->st.refused_by_reason[reason]++;
     t->err_pending = 1;
     t->err_reason = reason;
+    t->err_detail = detail;
     t->err_dlc = dlc > 15u ? 15u : dlc;
     uint32_t rel = (id >= t->cfg.base_id && id < t->cfg.base_id + TLM_ID_BLOCK) ? id - t->cfg.base_id : id;
     t->err_id = (uint16_t)(rel & 0xFFFFu);
 }
+
+static void refuse(tlm_t *t, uint8_t reason, uint32_t id, uint8_t dlc) { refuse_why(t, reason, id, dlc, 0u); }
 
 static void send_param_resp(tlm_t *t, uint8_t op, uint16_t id, uint8_t status, float value)
 {
@@ -503,7 +554,7 @@ static void handle_param(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_
 {
     uint8_t op = (uint8_t)tlm_sig_get_raw(tlm_msg_sig(m, 0), f->data);
     uint16_t id = (uint16_t)tlm_sig_get_raw(tlm_msg_sig(m, 2), f->data);
-    float v = tlm_sig_get(tlm_msg_sig(m, 3), f->data);
+    float v = tlm_sig_get(tlm_msg_sig(m, 4), f->data);
     uint8_t status = TLM_PST_OK;
     if (op != TLM_PARAM_OP_GET && op != TLM_PARAM_OP_SET) {
         refuse(t, TLM_ERR_MALFORMED, f->id, f->len);
@@ -538,9 +589,36 @@ static void handle_param(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_
     send_param_resp(t, op, id, status, v);
 }
 
-static void do_command(tlm_t *t, fw_command_t c)
+/* 1 when the application took the command; else refused with its answer. */
+static int do_command(tlm_t *t, fw_command_t c, const hal_can_frame_t *f)
 {
-    if (t->ops.command) t->ops.command(t->ops.ctx, c);
+    int r = t->ops.command ? t->ops.command(t->ops.ctx, c) : TLM_CMD_E_NONE;
+    if (r != 0 && f) {
+        refuse_why(t, TLM_ERR_REFUSED, f->id, f->len, (uint8_t)(r > 0 && r < 255 ? r : 255));
+    }
+    return r == 0;
+}
+
+/* Key and counter of a keyed command (Arm, Drive, ParamReq): 1 to act on
+ * it, else refused (BadKey: the reference stays; Replay: ErrDetail is the
+ * last accepted counter). The first frame of each command after start-up
+ * sets the reference. */
+static int fresh(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_t *m, uint32_t off)
+{
+    uint8_t k;
+    if (tlm_cmd_key(f, t->cfg.base_id, &k) != 0 || f->data[key_byte(off)] != k) {
+        refuse(t, TLM_ERR_BAD_KEY, f->id, f->len);
+        return 0;
+    }
+    uint8_t c = (uint8_t)tlm_sig_get_raw(tlm_msg_sig(m, m->counter_sig), f->data);
+    uint8_t ahead = (uint8_t)((c - t->cmd_last[off]) & 0x0Fu);
+    if (t->cmd_have[off] && (ahead == 0u || ahead > TLM_CMD_WINDOW)) {
+        refuse_why(t, TLM_ERR_REPLAY, f->id, f->len, t->cmd_last[off]);
+        return 0;
+    }
+    t->cmd_have[off] = 1;
+    t->cmd_last[off] = c;
+    return 1;
 }
 
 static void handle_frame(tlm_t *t, const hal_can_frame_t *f)
@@ -560,27 +638,32 @@ static void handle_frame(tlm_t *t, const hal_can_frame_t *f)
         t->st.rx_conflict++;
         return;
     }
-    if (f->len != m->dlc) {
+    if (off == TLM_OFF_CMD_STOP) {
+        /* a stop is taken at any length 1..8 (a host that sends only the
+         * key still stops the vehicle); only the key is checked */
+        if (f->len < 1u || f->data[0] != TLM_STOP_KEY) {
+            refuse(t, f->len < 1u ? TLM_ERR_WRONG_LENGTH : TLM_ERR_BAD_KEY, f->id, f->len);
+            return;
+        }
+    } else if (f->len != m->dlc) {
         refuse(t, TLM_ERR_WRONG_LENGTH, f->id, f->len);
         return;
     }
+    if (off != TLM_OFF_CMD_STOP && !fresh(t, f, m, off)) return;
     switch (off) {
     case TLM_OFF_CMD_STOP:
-        if (tlm_sig_get_raw(tlm_msg_sig(m, 0), f->data) != TLM_STOP_KEY) {
-            refuse(t, TLM_ERR_MALFORMED, f->id, f->len);
-            return;
-        }
-        do_command(t, FW_CMD_OPERATOR_STOP);
+        /* never refused for its counter: a repeated stop is still a stop */
+        do_command(t, FW_CMD_OPERATOR_STOP, NULL);
         break;
     case TLM_OFF_CMD_ARM: {
         uint32_t a = tlm_sig_get_raw(tlm_msg_sig(m, 0), f->data);
-        if (a == TLM_ARM_REQUEST) do_command(t, FW_CMD_ARM_REQUEST);
-        else if (a == TLM_ARM_DISARM) do_command(t, FW_CMD_DISARM);
-        else if (a == TLM_ARM_CLEAR) do_command(t, FW_CMD_CLEAR_FAULT);
-        else {
+        fw_command_t c = a == TLM_ARM_REQUEST ? FW_CMD_ARM_REQUEST : a == TLM_ARM_DISARM ? FW_CMD_DISARM
+                       : a == TLM_ARM_CLEAR ? FW_CMD_CLEAR_FAULT : (fw_command_t)0;
+        if (c == (fw_command_t)0) {
             refuse(t, TLM_ERR_OUT_OF_RANGE, f->id, f->len);
             return;
         }
+        if (!do_command(t, c, f)) return;
         break;
     }
     case TLM_OFF_CMD_DRIVE: {
@@ -625,7 +708,7 @@ static void stream_watchdog(tlm_t *t, const fw_snapshot_t *s)
         t->sp_yaw = 0.0f;
         t->st.stream_losses++;
         if (t->cfg.cmd_loss_action == TLM_LOSS_STOP && s->motors_enabled) {
-            do_command(t, FW_CMD_OPERATOR_STOP);
+            (void)do_command(t, FW_CMD_OPERATOR_STOP, NULL);
         }
     }
 }
@@ -641,7 +724,8 @@ static void send_error(tlm_t *t)
     sig_put_r(m, 1, t->counter[TLM_OFF_ERROR], f.data);
     sig_put_r(m, 2, t->err_dlc, f.data);
     sig_put_r(m, 3, t->err_id, f.data);
-    sig_put_r(m, 4, t->st.refused, f.data);
+    sig_put_r(m, 4, t->st.refused, f.data); /* the low 24 bits */
+    sig_put_r(m, 5, t->err_detail, f.data);
     t->err_pending = 0;
     t->st.errors_sent++;
     send_frame(t, &f);

@@ -27,7 +27,45 @@
  *   port's own health (1 Hz), raw IMU (off by default); answers to
  *   parameter requests and error frames on demand.
  *   CAN never arms anything by itself: an arm request is passed to the
- *   application as FW_CMD_ARM_REQUEST, and the supervisor decides.
+ *   application as FW_CMD_ARM_REQUEST, and the supervisor decides; a
+ *   command the application refuses (e.g. CLEAR while a cause is present)
+ *   is answered with UPR_Error, ErrReason Refused, ErrDetail = its answer
+ *   (the stop reason whose cause is present, 255 = not in this state).
+ *
+ * Command keys and counters
+ *   UPR_CmdStop needs StopKey 0xA5 and nothing else: it is accepted at any
+ *   time, at any length 1..8, whatever its counter (a repeated stop is
+ *   still a stop), and no other frame, valid or garbage, changes that.
+ *   Every state-changing command (UPR_CmdArm: arm, disarm, clear;
+ *   UPR_CmdDrive; UPR_ParamReq, get and set) carries
+ *   - a key byte (ArmKey, DriveKey, ParamKey) = CRC-8/SAE-J1850 (poly 0x1D,
+ *     init 0xFF, xor 0xFF) over the 11-bit id (low byte, high byte) and
+ *     the other payload bytes, in the style of the AUTOSAR E2E profile 1
+ *     data-id CRC (tlm_cmd_key / tlm_cmd_seal compute it); a wrong key is
+ *     refused (ErrReason BadKey) and changes nothing;
+ *   - its 4-bit Counter, which must advance: with d = (Counter - last
+ *     accepted) mod 16, d = 1..TLM_CMD_WINDOW (7) is accepted (up to 6
+ *     lost frames), d = 0 (a repeat) and d = 8..15 (up to 8 behind) are
+ *     refused (ErrReason Replay, ErrDetail = the last accepted counter).
+ *     Each command has its own counter.
+ *   Re-synchronising: after a vehicle reset the first well-keyed frame of
+ *   each command is accepted whatever its counter and sets the reference;
+ *   after a host reset, a host whose frame is refused as Replay continues
+ *   from ErrDetail + 1.
+ *   What this is: a guard against accidental and naive injection (a frame
+ *   built by hand or by a tool that does not know the scheme, a frame sent
+ *   to the wrong vehicle's base id, a stuck sender repeating its last
+ *   frame, a log played back in a loop). It is NOT cryptography: the key
+ *   is public (this header), and anybody who can read the bus can compute
+ *   it and continue the counter. What would be: AUTOSAR SecOC-style
+ *   authentication, i.e. a per-vehicle 128-bit secret, a 32-bit freshness
+ *   counter kept across resets (its low bits on the bus, the host
+ *   re-synchronised by an authenticated freshness frame), and a MAC
+ *   (CMAC-AES-128 over id, payload and the full freshness value) truncated
+ *   to 24-32 bits in each command frame (a command would then need CAN FD
+ *   or two frames for ParamReq). It needs key provisioning and storage that
+ *   this firmware does not have; the frame layouts leave room for it in
+ *   UPR_CmdArm and UPR_CmdDrive (DLC up to 8), not in UPR_ParamReq.
  *
  * Identifiers
  *   11-bit ids = base_id + offset (offsets 0x00..0x1F, TLM_OFF_*). base_id
@@ -115,7 +153,13 @@ extern "C" {
 #define TLM_ERR_MALFORMED     4u
 #define TLM_ERR_UNKNOWN_ID    5u
 #define TLM_ERR_PARAM_FAILED  6u
-#define TLM_ERR_REASONS       7u     /* size of tlm_stats_t.refused_by_reason */
+#define TLM_ERR_BAD_KEY       7u     /* wrong key (StopKey, ArmKey, DriveKey, ParamKey) */
+#define TLM_ERR_REPLAY        8u     /* counter repeated or behind; ErrDetail = last accepted counter */
+#define TLM_ERR_REFUSED       9u     /* the application refused; ErrDetail = why (fw_app_command) */
+#define TLM_ERR_REASONS       10u    /* size of tlm_stats_t.refused_by_reason */
+
+#define TLM_CMD_WINDOW 7u            /* counter steps ahead accepted (see "Command keys and counters") */
+#define TLM_CMD_E_NONE 255           /* tlm_ops_t.command is NULL: refused, ErrDetail 255 */
 
 /* Parameters handled by the telemetry itself (all other ids are passed to
  * tlm_ops_t.param_set/get, i.e. fw_param_set/get). Keep application
@@ -194,9 +238,11 @@ typedef struct tlm_config {
 } tlm_config_t;
 
 /* What commands act on. NULL members are allowed (the command is then
- * refused as TLM_ERR_PARAM_FAILED / ignored for setpoint). */
+ * refused as TLM_ERR_REFUSED / TLM_ERR_PARAM_FAILED / ignored for
+ * setpoint). command returns 0 when done, else why not (sent as ErrDetail,
+ * 1..254, anything else as 255). */
 typedef struct tlm_ops {
-    void (*command)(void *ctx, fw_command_t cmd);
+    int (*command)(void *ctx, fw_command_t cmd);
     /* returns the ParamStatus of the answer: TLM_PST_OK or why it refused */
     int (*param_set)(void *ctx, uint16_t id, float value);
     hal_status_t (*param_get)(void *ctx, uint16_t id, float *value);
@@ -237,8 +283,10 @@ typedef struct tlm {
     uint8_t stream_active, stream_lost, latched;
     uint32_t last_drive_step;
     float sp_lean, sp_yaw;
+    /* last accepted counter per command offset, and whether there is one */
+    uint8_t cmd_last[TLM_OFF_ERROR], cmd_have[TLM_OFF_ERROR];
     /* pending error frame */
-    uint8_t err_pending, err_reason, err_dlc;
+    uint8_t err_pending, err_reason, err_dlc, err_detail;
     uint16_t err_id;
     tlm_stats_t st;
 } tlm_t;
@@ -256,6 +304,11 @@ void tlm_step(tlm_t *t, const fw_snapshot_t *snap, const hal_imu_sample_t *imu);
 void tlm_fw_hook(void *ctx, const fw_snapshot_t *snap);
 void tlm_set_imu_source(tlm_t *t, const hal_imu_sample_t *imu);
 const tlm_stats_t *tlm_stats(const tlm_t *t);
+/* The key of a keyed command frame (id in base_id's block, its DLC): 0, or
+ * -1 for a frame that has no key (telemetry, UPR_CmdStop, wrong length).
+ * tlm_cmd_seal writes it into the frame (host tools). */
+int tlm_cmd_key(const hal_can_frame_t *f, uint32_t base_id, uint8_t *key);
+int tlm_cmd_seal(hal_can_frame_t *f, uint32_t base_id);
 /* Set-points currently in force. */
 void tlm_setpoint(const tlm_t *t, float *lean_rad, float *yaw_rate_rps);
 /* Pack one telemetry message (offset TLM_OFF_*) from a snapshot, without
@@ -284,7 +337,7 @@ void tlm_set_imu_tap(tlm_t *t, const tlm_imu_tap_t *tap);
 
 /* Binding to the firmware application (header-only so that tlm.c does not
  * depend on the step's library). */
-static inline void tlm_fw_cmd_(void *ctx, fw_command_t c) { fw_app_command((fw_app_t *)ctx, c); }
+static inline int tlm_fw_cmd_(void *ctx, fw_command_t c) { return fw_app_command((fw_app_t *)ctx, c); }
 static inline int tlm_fw_pset_(void *ctx, uint16_t id, float v) { return fw_param_set((fw_app_t *)ctx, id, v); }
 static inline hal_status_t tlm_fw_pget_(void *ctx, uint16_t id, float *v) { return fw_param_get((const fw_app_t *)ctx, id, v); }
 static inline void tlm_fw_drive_(void *ctx, float lean, float yaw) { fw_app_set_drive((fw_app_t *)ctx, lean, yaw); }

@@ -153,7 +153,7 @@ int main(int argc, char **argv)
             fprintf(lg, "(abc) can0 111#00\n");                      /* bad time */
             logline(tf, "XYZ#00");                                   /* bad id */
             fprintf(lg, "(%.6f) can0 20000040#0000000000000000\n", tf); /* error frame: bus off */
-            snprintf(b, sizeof b, "%03X#E803F4FF00", base + TLM_OFF_CMD_DRIVE); logline(tf, b); /* host command */
+            snprintf(b, sizeof b, "%03X#E803F4FF0000", base + TLM_OFF_CMD_DRIVE); logline(tf, b); /* host command (DLC 6) */
         }
     }
     fclose(lg);

@@ -45,16 +45,43 @@ static void push_rx(fake_can_t *c, uint32_t id, uint8_t len, const uint8_t *d)
     c->rx[c->rx_tail++ % QN] = f;
 }
 
+/* A keyed command as a host sends it: its own counter advanced, the key
+ * sealed (tlm_cmd_seal; the CRC itself is checked in test_keys). */
+static uint8_t host_ctr[8];
+static void push_keyed(fake_can_t *c, uint32_t id, uint8_t len, const uint8_t *d)
+{
+    hal_can_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = id;
+    f.len = len;
+    memcpy(f.data, d, len > 8 ? 8 : len);
+    const tlm_msg_desc_t *m = tlm_msg_by_offset(id % TLM_ID_BLOCK);
+    if (m && m->dir == TLM_DIR_TO_VEHICLE && m->offset != TLM_OFF_CMD_STOP) {
+        uint8_t *ctr = &host_ctr[m->offset];
+        *ctr = (uint8_t)((*ctr + 1u) & 15u);
+        tlm_sig_put_raw(tlm_msg_sig(m, m->counter_sig), *ctr, f.data);
+        (void)tlm_cmd_seal(&f, id & ~(uint32_t)(TLM_ID_BLOCK - 1u));
+    }
+    c->rx[c->rx_tail++ % QN] = f;
+}
+
 /* ---- mock application ---- */
 typedef struct {
     int ncmd, cmds[64];
+    int answer;       /* what command returns */
     float p1;         /* id 1, range 0..10 */
     int nset;
     float lean, yaw;
     int nsetpoint;
 } mock_app_t;
 
-static void m_cmd(void *ctx, fw_command_t c) { mock_app_t *a = ctx; if (a->ncmd < 64) a->cmds[a->ncmd] = (int)c; a->ncmd++; }
+static int m_cmd(void *ctx, fw_command_t c)
+{
+    mock_app_t *a = ctx;
+    if (a->ncmd < 64) a->cmds[a->ncmd] = (int)c;
+    a->ncmd++;
+    return a->answer;
+}
 static int m_pset(void *ctx, uint16_t id, float v)
 {
     mock_app_t *a = ctx;
@@ -84,6 +111,7 @@ static void setup(uint32_t rate, uint32_t base)
 {
     memset(&can_ctx, 0, sizeof can_ctx);
     memset(&app, 0, sizeof app);
+    memset(host_ctr, 0, sizeof host_ctr);
     app.p1 = 3.0f;
     tlm_config_t c;
     tlm_config_default(&c);
@@ -306,33 +334,59 @@ static void test_commands(void)
     uint8_t bad_key[8] = { 0x5A, 0 };
     push_rx(&can_ctx, 0x100, 2, bad_key);
     run(1, &s, NULL);
-    CHECK(app.ncmd == 1 && T.st.refused == 1 && T.st.refused_by_reason[TLM_ERR_MALFORMED] == 1);
+    CHECK(app.ncmd == 1 && T.st.refused == 1 && T.st.refused_by_reason[TLM_ERR_BAD_KEY] == 1);
     const hal_can_frame_t *e = last_off(0x100, TLM_OFF_ERROR);
-    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_MALFORMED && sig(e, "OffendingId") == 0.0f &&
-          sig(e, "OffendingDlc") == 2.0f && sig(e, "ErrorCount") == 1.0f);
+    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_BAD_KEY && sig(e, "OffendingId") == 0.0f &&
+          sig(e, "OffendingDlc") == 2.0f && sig(e, "ErrorCount") == 1.0f && sig(e, "ErrDetail") == 0.0f);
     /* wrong length */
-    push_rx(&can_ctx, 0x100, 1, bad_key);
+    push_rx(&can_ctx, 0x100, 0, bad_key);
     run(1, &s, NULL);
     CHECK(app.ncmd == 1 && T.st.refused_by_reason[TLM_ERR_WRONG_LENGTH] == 1);
     e = last_off(0x100, TLM_OFF_ERROR);
-    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_WRONG_LENGTH && sig(e, "OffendingDlc") == 1.0f && sig(e, "ErrorCount") == 2.0f);
+    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_WRONG_LENGTH && sig(e, "OffendingDlc") == 0.0f && sig(e, "ErrorCount") == 2.0f);
+    /* a stop is a stop at any length 1..8 */
+    uint8_t stop8[8] = { TLM_STOP_KEY, 0x33, 1, 2, 3, 4, 5, 6 };
+    push_rx(&can_ctx, 0x100, 1, stop8);
+    push_rx(&can_ctx, 0x100, 8, stop8);
+    run(1, &s, NULL);
+    CHECK(app.ncmd == 3 && app.cmds[1] == FW_CMD_OPERATOR_STOP && app.cmds[2] == FW_CMD_OPERATOR_STOP);
+    app.ncmd = 1;
 
     /* arm: a request only */
     const char *arm_s[] = { "ArmAction", NULL };
     float a = 1.0f;
-    push_rx(&can_ctx, 0x101, 2, mk(arm_s, &a, TLM_OFF_CMD_ARM));
+    push_keyed(&can_ctx, 0x101, 3, mk(arm_s, &a, TLM_OFF_CMD_ARM));
     run(1, &s, NULL);
     CHECK(app.ncmd == 2 && app.cmds[1] == FW_CMD_ARM_REQUEST);
     a = 3.0f;
-    push_rx(&can_ctx, 0x101, 2, mk(arm_s, &a, TLM_OFF_CMD_ARM));
+    push_keyed(&can_ctx, 0x101, 3, mk(arm_s, &a, TLM_OFF_CMD_ARM));
     a = 2.0f;
-    push_rx(&can_ctx, 0x101, 2, mk(arm_s, &a, TLM_OFF_CMD_ARM));
+    push_keyed(&can_ctx, 0x101, 3, mk(arm_s, &a, TLM_OFF_CMD_ARM));
     run(1, &s, NULL);
     CHECK(app.ncmd == 4 && app.cmds[2] == FW_CMD_CLEAR_FAULT && app.cmds[3] == FW_CMD_DISARM);
-    uint8_t arm_bad[2] = { 7, 0 };
-    push_rx(&can_ctx, 0x101, 2, arm_bad);
+    uint8_t arm_bad[3] = { 7, 0, 0 };
+    push_keyed(&can_ctx, 0x101, 3, arm_bad);
     run(1, &s, NULL);
     CHECK(app.ncmd == 4 && T.st.refused_by_reason[TLM_ERR_OUT_OF_RANGE] == 1);
+    /* the old 2-byte arm frame: wrong length */
+    push_rx(&can_ctx, 0x101, 2, arm_bad);
+    run(1, &s, NULL);
+    CHECK(app.ncmd == 4 && T.st.refused_by_reason[TLM_ERR_WRONG_LENGTH] == 2);
+    /* the application refuses: answered with its reason */
+    app.answer = 13;
+    a = 3.0f;
+    push_keyed(&can_ctx, 0x101, 3, mk(arm_s, &a, TLM_OFF_CMD_ARM));
+    run(1, &s, NULL);
+    e = last_off(0x100, TLM_OFF_ERROR);
+    CHECK(app.ncmd == 5 && T.st.refused_by_reason[TLM_ERR_REFUSED] == 1);
+    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_REFUSED && sig(e, "ErrDetail") == 13.0f && sig(e, "OffendingId") == 1.0f);
+    app.answer = -4; /* anything outside 1..254 is sent as 255 */
+    push_keyed(&can_ctx, 0x101, 3, mk(arm_s, &a, TLM_OFF_CMD_ARM));
+    run(1, &s, NULL);
+    e = last_off(0x100, TLM_OFF_ERROR);
+    CHECK(e && sig(e, "ErrDetail") == 255.0f && T.st.refused_by_reason[TLM_ERR_REFUSED] == 2);
+    app.answer = 0;
+    app.ncmd = 4;
 
     /* unknown id in the command range, conflicting and foreign ids */
     push_rx(&can_ctx, 0x105, 8, bad_key);
@@ -347,7 +401,7 @@ static void test_commands(void)
     /* length > 8 from a broken backend */
     push_rx(&can_ctx, 0x100, 9, bad_key);
     run(1, &s, NULL);
-    CHECK(T.st.refused == refused + 1 && T.st.refused_by_reason[TLM_ERR_WRONG_LENGTH] == 2);
+    CHECK(T.st.refused == refused + 1 && T.st.refused_by_reason[TLM_ERR_WRONG_LENGTH] == 3);
 }
 
 static const hal_can_frame_t *param(uint8_t op, uint16_t id, float v)
@@ -357,7 +411,7 @@ static const hal_can_frame_t *param(uint8_t op, uint16_t id, float v)
     uint32_t n0 = can_ctx.ntx;
     mk(ps, vals, TLM_OFF_PARAM_REQ);
     tlm_sig_put_raw(tlm_msg_sig(tlm_msg_by_offset(TLM_OFF_PARAM_REQ), 0), op, d8); /* unclamped */
-    push_rx(&can_ctx, 0x103, 8, d8);
+    push_keyed(&can_ctx, 0x103, 8, d8);
     fw_snapshot_t s = snap0();
     tlm_step(&T, &s, NULL);
     for (uint32_t i = n0; i < can_ctx.ntx; i++) if (can_ctx.tx[i].id == 0x100 + TLM_OFF_PARAM_RESP) return &can_ctx.tx[i];
@@ -438,7 +492,7 @@ static void drive(float lean, float yaw)
 {
     const char *ds[] = { "LeanSetpoint", "YawRateSetpoint", NULL };
     float v[2] = { lean, yaw };
-    push_rx(&can_ctx, 0x102, 5, mk(ds, v, TLM_OFF_CMD_DRIVE));
+    push_keyed(&can_ctx, 0x102, 6, mk(ds, v, TLM_OFF_CMD_DRIVE));
 }
 
 static void test_stream_loss(uint8_t action)
@@ -468,8 +522,8 @@ static void test_stream_loss(uint8_t action)
     sup = last_off(0x100, TLM_OFF_SUPERVISOR);
     CHECK(sup && sig(sup, "CmdStreamLost") == 0.0f);
     /* out-of-range drive refused, set-point unchanged */
-    uint8_t raw[5] = { 0x70, 0x17, 0, 0, 0 };  /* 6000 * 0.0001 = 0.6 rad > 0.5 */
-    push_rx(&can_ctx, 0x102, 5, raw);
+    uint8_t raw[6] = { 0x70, 0x17, 0, 0, 0, 0 };  /* 6000 * 0.0001 = 0.6 rad > 0.5 */
+    push_keyed(&can_ctx, 0x102, 6, raw);
     run(1, &s, NULL);
     CHECK(fabsf(app.lean - 0.2f) < 1e-4f && T.st.refused_by_reason[TLM_ERR_OUT_OF_RANGE] == 1);
     /* the loss-stop only acts while the motors are enabled */
@@ -536,15 +590,54 @@ static void test_burst_and_txfull(void)
     CHECK(T.st.tx_frames == 10 && T.st.tx_dropped > 200);
 }
 
+/* An independent model of the key and counter rules (tlm.h): a bitwise
+ * CRC-8/SAE-J1850 checked against its published check value, and the
+ * window. */
+static uint8_t ref_crc8(const uint8_t *p, size_t n)
+{
+    uint8_t c = 0xFF;
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        for (int k = 0; k < 8; k++) c = (uint8_t)(c & 0x80 ? (c << 1) ^ 0x1D : c << 1);
+    }
+    return (uint8_t)(c ^ 0xFF);
+}
+static const int key_at[4] = { -1, 2, 5, 3 }; /* the key byte of each command offset */
+static int ref_key_ok(uint32_t id, uint8_t len, const uint8_t *d)
+{
+    uint32_t off = id & 0x1Fu;
+    uint8_t buf[10];
+    size_t n = 0;
+    buf[n++] = (uint8_t)(id & 0xFF);
+    buf[n++] = (uint8_t)(id >> 8);
+    for (int i = 0; i < len; i++) if (i != key_at[off]) buf[n++] = d[i];
+    return d[key_at[off]] == ref_crc8(buf, n);
+}
+typedef struct { uint8_t last[4], have[4]; } ref_fresh_t;
+/* 1 when a well-formed keyed frame is fresh (and then takes its counter) */
+static int ref_fresh(ref_fresh_t *r, uint32_t off, uint8_t ctr)
+{
+    uint8_t d = (uint8_t)((ctr - r->last[off]) & 15u);
+    if (r->have[off] && (d == 0u || d > 7u)) return 0;
+    r->have[off] = 1;
+    r->last[off] = ctr;
+    return 1;
+}
+static uint8_t ctr_of(uint32_t off, const uint8_t *d) { return off == 3u ? (uint8_t)(d[0] >> 4) : (uint8_t)(d[off == 1u ? 1 : 4] & 15u); }
+
 /* Random frames: every frame is accounted for exactly once (accepted,
  * refused, ignored or conflict), and only well-formed command frames reach
- * the application: an arm request only from 0x101, length 2, ArmAction 1. */
+ * the application: an arm request only from 0x101, length 3, ArmAction 1,
+ * the right key and a fresh counter; a stop from 0x100, length 1..8,
+ * StopKey. Half the frames are sealed with the right key. */
 static void test_random_frames(void)
 {
     setup(500, 0x100);
     fw_snapshot_t s = snap0();
     uint32_t rng = 99u;
     int want_arm = 0, want_stop = 0;
+    ref_fresh_t ref;
+    memset(&ref, 0, sizeof ref);
     for (int i = 0; i < 20000; i++) {
         uint8_t d[8];
         for (int b = 0; b < 8; b++) { rng = rng * 1103515245u + 12345u; d[b] = (uint8_t)(rng >> 16); }
@@ -552,27 +645,49 @@ static void test_random_frames(void)
         uint32_t id = 0x0F0u + ((rng >> 16) % 0x50u);     /* around our block */
         if ((rng >> 8) % 7u == 0u) id |= HAL_CAN_EFF;
         uint8_t len = (uint8_t)((rng >> 4) % 10u);         /* 0..9 */
+        if (((rng >> 20) & 3u) == 0u) {                    /* a quarter: commands of the right length */
+            id = 0x100u + ((rng >> 22) % 4u);
+            len = id == 0x100u ? 2u : id == 0x101u ? 3u : id == 0x102u ? 6u : 8u;
+        }
         if (i % 3 == 0) d[0] = (uint8_t)(i % 4);            /* some plausible ArmAction / ParamOp values */
         if (i % 5 == 0) d[0] = TLM_STOP_KEY;
-        if (id == 0x101u && len == 2u && d[0] == 1u) want_arm++;
-        if (id == 0x100u && len == 2u && d[0] == TLM_STOP_KEY) want_stop++;
+        hal_can_frame_t f = { id, len, { 0 } };
+        memcpy(f.data, d, 8);
+        if ((rng >> 25) & 1u) (void)tlm_cmd_seal(&f, 0x100);
+        memcpy(d, f.data, 8);
+        uint32_t off = id - 0x100u;
+        if (id == 0x101u && len == 3u && ref_key_ok(id, len, d) && ref_fresh(&ref, 1u, ctr_of(1u, d)) && d[0] == 1u) want_arm++;
+        else if (id >= 0x102u && id <= 0x103u && len == (off == 2u ? 6u : 8u) && ref_key_ok(id, len, d)) (void)ref_fresh(&ref, off, ctr_of(off, d));
+        else if (id == 0x101u && len == 3u && ref_key_ok(id, len, d)) (void)ref_fresh(&ref, 1u, ctr_of(1u, d));
+        if (id == 0x100u && len >= 1u && len <= 8u && d[0] == TLM_STOP_KEY) want_stop++;
         push_rx(&can_ctx, id, len, d);
         if (i % 8 == 7) run(1, &s, NULL);
         if (can_ctx.ntx > QN - 100) can_ctx.ntx = 0;
     }
     run(10, &s, NULL);
     const tlm_stats_t *st = tlm_stats(&T);
-    printf("random frames: %u read, %u accepted, %u refused, %u ignored, %u conflicts, %d commands (%d arm requests expected)\n",
-           st->rx_frames, st->cmds_accepted, st->refused, st->rx_ignored, st->rx_conflict, app.ncmd, want_arm);
+    printf("random frames: %u read, %u accepted, %u refused (%u bad key, %u replay), %u ignored, %u conflicts, "
+           "%d commands (%d arm requests, %d stops expected)\n",
+           st->rx_frames, st->cmds_accepted, st->refused, st->refused_by_reason[TLM_ERR_BAD_KEY],
+           st->refused_by_reason[TLM_ERR_REPLAY], st->rx_ignored, st->rx_conflict, app.ncmd, want_arm, want_stop);
     CHECK(st->rx_frames == 20000u);
     CHECK(st->rx_frames == st->cmds_accepted + st->refused + st->rx_ignored + st->rx_conflict);
     CHECK(want_arm > 0 && want_stop > 0);
+    CHECK(st->refused_by_reason[TLM_ERR_BAD_KEY] > 0 && st->refused_by_reason[TLM_ERR_REPLAY] > 0);
     CHECK(app.ncmd >= want_arm + want_stop);
 }
 
-static int arm_count;
-static void m_cmd_count(void *ctx, fw_command_t c) { (void)ctx; if (c == FW_CMD_ARM_REQUEST) arm_count++; }
+static int arm_count, stop_count;
+static int m_cmd_count(void *ctx, fw_command_t c)
+{
+    (void)ctx;
+    arm_count += c == FW_CMD_ARM_REQUEST;
+    stop_count += c == FW_CMD_OPERATOR_STOP;
+    return 0;
+}
 
+/* Exactly the valid arm requests reach the application: right id, length,
+ * action, key (half the frames sealed) and a fresh counter, by the model. */
 static void test_only_valid_arm(void)
 {
     setup(500, 0x100);
@@ -581,20 +696,166 @@ static void test_only_valid_arm(void)
     fw_snapshot_t s = snap0();
     uint32_t rng = 7u;
     int want = 0;
+    ref_fresh_t ref;
+    memset(&ref, 0, sizeof ref);
     for (int i = 0; i < 20000; i++) {
         uint8_t d[8];
         for (int b = 0; b < 8; b++) { rng = rng * 1103515245u + 12345u; d[b] = (uint8_t)(rng >> 16); }
         rng = rng * 1103515245u + 12345u;
-        uint32_t id = 0x100u + ((rng >> 16) % 4u);
+        uint32_t id = 0x101u + ((rng >> 16) % 3u);
         uint8_t len = (uint8_t)((rng >> 4) % 9u);
+        if ((rng >> 12) % 4u) len = id == 0x101u ? 3u : id == 0x102u ? 6u : 8u;
         d[0] = (uint8_t)((rng >> 9) % 4u);
-        if (id == 0x101u && len == 2u && d[0] == 1u) want++;
+        if (id == 0x103u) d[0] = (uint8_t)((d[0] & 0xF0u) | 1u); /* parameter gets */
+        hal_can_frame_t f = { id, len, { 0 } };
+        memcpy(f.data, d, 8);
+        if (i % 2 == 0) (void)tlm_cmd_seal(&f, 0x100);
+        memcpy(d, f.data, 8);
+        uint32_t off = id - 0x100u;
+        uint8_t dlc = off == 1u ? 3u : off == 2u ? 6u : 8u;
+        if (len == dlc && ref_key_ok(id, len, d) && ref_fresh(&ref, off, ctr_of(off, d)) && off == 1u && d[0] == 1u) want++;
         push_rx(&can_ctx, id, len, d);
         run(1, &s, NULL);
         if (can_ctx.ntx > QN - 100) can_ctx.ntx = 0;
     }
     printf("arm requests: %d passed on, %d valid frames\n", arm_count, want);
     CHECK(want > 100 && arm_count == want);
+}
+
+/* Keys and counters (issue 11: "ARM and CLEAR need no key", "the rolling
+ * counter is never checked, so replayed frames are accepted"). */
+static void test_keys(void)
+{
+    /* the CRC is CRC-8/SAE-J1850 (check value of "123456789": 0x4B), and
+     * tlm_cmd_key is it over id and payload without the key byte */
+    CHECK(ref_crc8((const uint8_t *)"123456789", 9) == 0x4Bu);
+    uint32_t rng = 3u;
+    int same = 0;
+    for (int i = 0; i < 300; i++) {
+        hal_can_frame_t f;
+        memset(&f, 0, sizeof f);
+        f.id = 0x100u + 1u + (uint32_t)(i % 3);
+        f.len = (uint8_t)(f.id == 0x101u ? 3 : f.id == 0x102u ? 6 : 8);
+        for (int b = 0; b < 8; b++) { rng = rng * 1103515245u + 12345u; f.data[b] = (uint8_t)(rng >> 16); }
+        CHECK(tlm_cmd_seal(&f, 0x100u) == 0);
+        same += ref_key_ok(f.id, f.len, f.data);
+    }
+    CHECK(same == 300);
+    hal_can_frame_t nk = { 0x100u, 2u, { TLM_STOP_KEY } };
+    uint8_t k;
+    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1);            /* stop: no key byte */
+    nk.id = 0x111u; nk.len = 8u;
+    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1);            /* telemetry */
+    nk.id = 0x101u; nk.len = 2u;
+    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1);            /* wrong length */
+    nk.id = 0x121u; nk.len = 3u;
+    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1 && tlm_cmd_key(&nk, 0x120u, &k) == 0);
+
+    setup(500, 0x100);
+    fw_snapshot_t s = snap0();
+    const tlm_msg_desc_t *am = tlm_msg_by_offset(TLM_OFF_CMD_ARM);
+    hal_can_frame_t f = { 0x101u, 3u, { TLM_ARM_CLEAR, 5u, 0 } };
+    /* a wrong key: refused, and it does not take the counter */
+    f.data[2] = 0x00;
+    uint8_t right;
+    CHECK(tlm_cmd_key(&f, 0x100u, &right) == 0);
+    f.data[2] = (uint8_t)(right ^ 0x01u);
+    push_rx(&can_ctx, f.id, f.len, f.data);
+    run(1, &s, NULL);
+    CHECK(app.ncmd == 0 && T.st.refused_by_reason[TLM_ERR_BAD_KEY] == 1 && T.cmd_have[TLM_OFF_CMD_ARM] == 0);
+    /* the first keyed frame after start-up sets the reference (counter 5) */
+    CHECK(tlm_cmd_seal(&f, 0x100u) == 0);
+    push_rx(&can_ctx, f.id, f.len, f.data);
+    run(1, &s, NULL);
+    CHECK(app.ncmd == 1 && app.cmds[0] == FW_CMD_CLEAR_FAULT);
+    /* the same frame again: a replay, refused, ErrDetail the last counter */
+    push_rx(&can_ctx, f.id, f.len, f.data);
+    run(1, &s, NULL);
+    const hal_can_frame_t *e = last_off(0x100, TLM_OFF_ERROR);
+    CHECK(app.ncmd == 1 && T.st.refused_by_reason[TLM_ERR_REPLAY] == 1);
+    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_REPLAY && sig(e, "ErrDetail") == 5.0f && sig(e, "OffendingId") == 1.0f);
+    /* window: 1..7 ahead accepted, 8..15 ahead (= behind) refused */
+    static const struct { uint8_t ctr; int ok; } w[] = {
+        {6, 1}, {14, 0}, {13, 1}, {13, 0}, {12, 0}, {5, 0}, {4, 1}, {11, 1}, {3, 0}, {2, 1},
+    };
+    int n = 1;
+    for (size_t i = 0; i < sizeof w / sizeof w[0]; i++) {
+        tlm_sig_put_raw(tlm_msg_sig(am, am->counter_sig), w[i].ctr, f.data);
+        CHECK(tlm_cmd_seal(&f, 0x100u) == 0);
+        push_rx(&can_ctx, f.id, f.len, f.data);
+        run(1, &s, NULL);
+        n += w[i].ok;
+        if (app.ncmd != n) printf("  counter %u: %s\n", w[i].ctr, w[i].ok ? "refused" : "accepted");
+        CHECK(app.ncmd == n);
+    }
+    /* a frame sealed for another vehicle (base 0x120) sent to us: bad key */
+    hal_can_frame_t o = { 0x121u, 3u, { TLM_ARM_CLEAR, 3u, 0 } };
+    CHECK(tlm_cmd_seal(&o, 0x120u) == 0);
+    push_rx(&can_ctx, 0x101u, 3u, o.data);
+    run(1, &s, NULL);
+    CHECK(app.ncmd == n && T.st.refused_by_reason[TLM_ERR_BAD_KEY] == 2);
+    /* host reset: its counter starts again at 0 (behind): refused, then it
+     * continues from ErrDetail + 1 */
+    tlm_sig_put_raw(tlm_msg_sig(am, am->counter_sig), 0u, f.data);
+    CHECK(tlm_cmd_seal(&f, 0x100u) == 0);
+    push_rx(&can_ctx, f.id, f.len, f.data);
+    run(1, &s, NULL);
+    e = last_off(0x100, TLM_OFF_ERROR);
+    CHECK(app.ncmd == n && e && sig(e, "ErrReason") == (float)TLM_ERR_REPLAY && sig(e, "ErrDetail") == 2.0f);
+    tlm_sig_put_raw(tlm_msg_sig(am, am->counter_sig), (uint32_t)sig(e, "ErrDetail") + 1u, f.data);
+    CHECK(tlm_cmd_seal(&f, 0x100u) == 0);
+    push_rx(&can_ctx, f.id, f.len, f.data);
+    run(1, &s, NULL);
+    CHECK(app.ncmd == n + 1);
+    /* vehicle reset: any counter is taken first, the replay of it is not */
+    setup(500, 0x100);
+    push_rx(&can_ctx, f.id, f.len, f.data);
+    push_rx(&can_ctx, f.id, f.len, f.data);
+    run(1, &s, NULL);
+    CHECK(app.ncmd == 1 && T.st.refused_by_reason[TLM_ERR_REPLAY] == 1);
+    /* counters are per command: a drive frame does not advance the arm's */
+    drive(0.0f, 0.0f);
+    run(1, &s, NULL);
+    CHECK(T.st.refused == 1);
+
+    /* a replayed drive frame neither sets a set-point nor keeps a lost
+     * stream alive */
+    setup(500, 0x100);
+    drive(0.1f, 0.0f);
+    hal_can_frame_t last_drive = can_ctx.rx[(can_ctx.rx_tail - 1u) % QN];
+    run(25, &s, NULL);
+    CHECK(fabsf(app.lean - 0.1f) < 1e-4f);
+    for (int i = 0; i < 20; i++) {
+        push_rx(&can_ctx, last_drive.id, last_drive.len, last_drive.data);
+        run(25, &s, NULL);
+    }
+    CHECK(T.st.stream_losses == 1 && app.lean == 0.0f && T.st.refused_by_reason[TLM_ERR_REPLAY] == 20);
+    /* a replayed parameter set is not applied again */
+    setup(500, 0x100);
+    CHECK(param(TLM_PARAM_OP_SET, 1, 4.0f) != NULL && app.p1 == 4.0f);
+    int nset = app.nset;
+    hal_can_frame_t pset = can_ctx.rx[(can_ctx.rx_tail - 1u) % QN];
+    app.p1 = 3.0f;
+    push_rx(&can_ctx, pset.id, pset.len, pset.data);
+    run(1, &s, NULL);
+    CHECK(app.nset == nset && app.p1 == 3.0f && T.st.refused_by_reason[TLM_ERR_REPLAY] == 1);
+
+    /* garbage never blocks a stop: a step's worth of bad keys, replays and
+     * wrong lengths first, the stop in the same read, the same stop again */
+    setup(500, 0x100);
+    T.ops.command = m_cmd_count;
+    stop_count = 0;
+    uint8_t junk[8] = { 0x00, 0xFF, 0, 0, 0, 0, 0, 0 };
+    push_rx(&can_ctx, 0x100, 2, junk);          /* unkeyed-looking stop */
+    push_rx(&can_ctx, 0x101, 3, junk);          /* bad key */
+    push_rx(&can_ctx, 0x101, 3, f.data);        /* reference */
+    push_rx(&can_ctx, 0x101, 3, f.data);        /* replay */
+    push_rx(&can_ctx, 0x103, 7, junk);          /* wrong length */
+    uint8_t stop[2] = { TLM_STOP_KEY, 0 };
+    push_rx(&can_ctx, 0x100, 2, stop);
+    push_rx(&can_ctx, 0x100, 2, stop);          /* the same stop: still a stop */
+    run(1, &s, NULL);
+    CHECK(stop_count == 2);
 }
 
 int main(void)
@@ -614,6 +875,7 @@ int main(void)
     test_imu_tap_hook();
     test_random_frames();
     test_only_valid_arm();
+    test_keys();
     printf("%s: %d checks, %d failed\n", fails ? "FAIL" : "OK", checks, fails);
     return fails ? 1 : 0;
 }

@@ -47,6 +47,9 @@ static void step(int n)
     }
 }
 
+/* A command as a host sends it: keyed commands with their own advancing
+ * counter and the key (tlm.h, "Command keys and counters"). */
+static uint8_t ctr[8];
 static void inject(uint32_t off, uint8_t len, const uint8_t *d)
 {
     hal_can_frame_t f;
@@ -54,6 +57,12 @@ static void inject(uint32_t off, uint8_t len, const uint8_t *d)
     f.id = 0x100u + off;
     f.len = len;
     memcpy(f.data, d, len);
+    const tlm_msg_desc_t *m = tlm_msg_by_offset(off);
+    if (off != TLM_OFF_CMD_STOP && m && m->dir == TLM_DIR_TO_VEHICLE) {
+        ctr[off] = (uint8_t)((ctr[off] + 1u) & 15u);
+        tlm_sig_put_raw(tlm_msg_sig(m, m->counter_sig), ctr[off], f.data);
+        CHECK(tlm_cmd_seal(&f, 0x100u) == 0);
+    }
     CHECK(hal_host_can_inject(&H.can, &f) == HAL_OK);
 }
 
@@ -91,28 +100,56 @@ int main(void)
     /* tilted 0.3 rad (beyond the arming limit): arm requests over CAN are refused by the supervisor */
     tilt = 0.3f;
     step(2500);
-    const uint8_t arm[2] = { TLM_ARM_REQUEST, 0 };
-    for (int i = 0; i < 10; i++) { inject(TLM_OFF_CMD_ARM, 2, arm); step(100); }
+    const uint8_t arm[3] = { TLM_ARM_REQUEST, 0, 0 };
+    for (int i = 0; i < 10; i++) { inject(TLM_OFF_CMD_ARM, 3, arm); step(100); }
     printf("tilted: state %s, pitch %.3f rad (telemetry %.4f), motors %d\n",
            ctl_sup_state_name(fw_app_snapshot(&app)->sup_state), (double)fw_app_snapshot(&app)->pitch,
            (double)sig(TLM_OFF_ATTITUDE, "Pitch"), H.motor.enabled);
-    CHECK(T.st.cmds_accepted == 10u);
-    /* the request is passed on (ARMING = waiting for the preconditions) but never balances, motors off */
+    /* the first request is taken (ARMING = waiting for the preconditions),
+     * the others refused while ARMING (ErrDetail 255: not in this state) */
+    CHECK(T.st.cmds_accepted == 1u && T.st.refused_by_reason[TLM_ERR_REFUSED] == 9u);
+    CHECK(sig(TLM_OFF_ERROR, "ErrReason") == (float)TLM_ERR_REFUSED && sig(TLM_OFF_ERROR, "ErrDetail") == 255.0f);
+    /* it never balances, motors off; ARMING expires after arm_timeout_s */
     CHECK(fw_app_snapshot(&app)->sup_state != CTL_SUP_BALANCING);
     CHECK(!fw_app_snapshot(&app)->motors_enabled && !H.motor.enabled);
     CHECK(seen[TLM_OFF_ATTITUDE] > 0 && fabsf(fabsf(sig(TLM_OFF_ATTITUDE, "Pitch")) - 0.3f) < 0.02f);
     CHECK(sig(TLM_OFF_SUPERVISOR, "MotorsEnabled") == 0.0f);
+    step((int)(cfg.sup.arm_timeout_s * 500.0f));
+    CHECK(fw_app_snapshot(&app)->sup_state == CTL_SUP_DISARMED && fw_app_snapshot(&app)->stop_reason == CTL_STOP_ARM_TIMEOUT);
+    CHECK(sig(TLM_OFF_SUPERVISOR, "StopReason") == (float)CTL_STOP_ARM_TIMEOUT);
+
+    /* CLEAR over CAN while the driver fault line is asserted: refused,
+     * ErrDetail names the cause; a replay of an accepted frame: refused */
+    CHECK(hal_host_gpio_set_input(&H.gpio, HAL_GPIO_MOTOR_FAULT, 1) == HAL_OK);
+    step(2);
+    inject(TLM_OFF_CMD_ARM, 3, (const uint8_t[3]){ TLM_ARM_CLEAR, 0, 0 });
+    step(2);
+    CHECK(sig(TLM_OFF_ERROR, "ErrReason") == (float)TLM_ERR_REFUSED && sig(TLM_OFF_ERROR, "ErrDetail") == (float)CTL_STOP_MOTOR_FAULT);
+    CHECK(fw_app_snapshot(&app)->stop_reason == CTL_STOP_ARM_TIMEOUT);
+    CHECK(hal_host_gpio_set_input(&H.gpio, HAL_GPIO_MOTOR_FAULT, 0) == HAL_OK);
+    const uint32_t refused = T.st.refused;
+    hal_can_frame_t again;
+    memset(&again, 0, sizeof again);
+    again.id = 0x101u;
+    again.len = 3u;
+    again.data[0] = TLM_ARM_REQUEST;
+    again.data[1] = ctr[TLM_OFF_CMD_ARM]; /* the counter already used */
+    CHECK(tlm_cmd_seal(&again, 0x100u) == 0);
+    CHECK(hal_host_can_inject(&H.can, &again) == HAL_OK);
+    step(2);
+    CHECK(T.st.refused == refused + 1u && sig(TLM_OFF_ERROR, "ErrReason") == (float)TLM_ERR_REPLAY);
+    CHECK(fw_app_snapshot(&app)->sup_state == CTL_SUP_DISARMED);
 
     /* upright: the same request arms */
-    inject(TLM_OFF_CMD_ARM, 2, (const uint8_t[2]){ TLM_ARM_DISARM, 0 });
+    inject(TLM_OFF_CMD_ARM, 3, (const uint8_t[3]){ TLM_ARM_DISARM, 0, 0 });
     step(10);
     tilt = 0.0f;
     for (int i = 0; i < 20 && fabsf(fw_app_snapshot(&app)->pitch) > 0.02f; i++) step(500);
     printf("upright: pitch %.4f after %u steps, state %s\n", (double)fw_app_snapshot(&app)->pitch, k,
            ctl_sup_state_name(fw_app_snapshot(&app)->sup_state));
-    inject(TLM_OFF_CMD_ARM, 2, (const uint8_t[2]){ TLM_ARM_CLEAR, 0 });
+    inject(TLM_OFF_CMD_ARM, 3, (const uint8_t[3]){ TLM_ARM_CLEAR, 0, 0 });
     step(2);
-    inject(TLM_OFF_CMD_ARM, 2, arm);
+    inject(TLM_OFF_CMD_ARM, 3, arm);
     step(1000);
     uint8_t st = fw_app_snapshot(&app)->sup_state;
     printf("upright: state %s, motors %d, telemetry SupState %.0f\n", ctl_sup_state_name(st), H.motor.enabled,
@@ -146,8 +183,8 @@ int main(void)
 
     /* drive set-points reach the step; losing the stream with action "stop" stops */
     param(TLM_PARAM_OP_SET, TLM_PARAM_CMD_LOSS_ACTION, 1.0f);
-    const uint8_t drive[5] = { 0xF4, 0x01, 0, 0, 0 }; /* lean 0.05 rad */
-    for (int i = 0; i < 10; i++) { inject(TLM_OFF_CMD_DRIVE, 5, drive); step(25); }
+    const uint8_t drive[6] = { 0xF4, 0x01, 0, 0, 0, 0 }; /* lean 0.05 rad */
+    for (int i = 0; i < 10; i++) { inject(TLM_OFF_CMD_DRIVE, 6, drive); step(25); }
     printf("drive: app lean %.3f\n", (double)app.lean_cmd);
     CHECK(fabsf(app.lean_cmd - 0.05f) < 1e-3f);
     step(400);  /* > 500 ms without drive frames */
@@ -159,12 +196,12 @@ int main(void)
     CHECK(sig(TLM_OFF_SUPERVISOR, "CmdStreamLost") == 1.0f && sig(TLM_OFF_SUPERVISOR, "StopReason") == (float)CTL_STOP_OPERATOR);
 
     /* re-arm (clear, zero drive frame, arm), then an operator stop over CAN */
-    const uint8_t clear[2] = { TLM_ARM_CLEAR, 0 }, zero[5] = { 0 };
-    inject(TLM_OFF_CMD_ARM, 2, clear);
-    inject(TLM_OFF_CMD_DRIVE, 5, zero);
+    const uint8_t clear[3] = { TLM_ARM_CLEAR, 0, 0 }, zero[6] = { 0 };
+    inject(TLM_OFF_CMD_ARM, 3, clear);
+    inject(TLM_OFF_CMD_DRIVE, 6, zero);
     step(10);
-    inject(TLM_OFF_CMD_ARM, 2, arm);
-    for (int i = 0; i < 40; i++) { inject(TLM_OFF_CMD_DRIVE, 5, zero); step(25); }
+    inject(TLM_OFF_CMD_ARM, 3, arm);
+    for (int i = 0; i < 40; i++) { inject(TLM_OFF_CMD_DRIVE, 6, zero); step(25); }
     CHECK(H.motor.enabled);
     const uint8_t stop[2] = { TLM_STOP_KEY, 0 };
     inject(TLM_OFF_CMD_STOP, 2, stop);

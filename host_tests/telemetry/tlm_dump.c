@@ -71,9 +71,10 @@ int main(void)
     }
     printf("},\n");
     printf("  \"UPR_Error.ErrReason\": {\"%u\": \"WrongLength\", \"%u\": \"OutOfRange\", \"%u\": \"UnknownParam\","
-           " \"%u\": \"Malformed\", \"%u\": \"UnknownId\", \"%u\": \"ParamFailed\"}\n",
+           " \"%u\": \"Malformed\", \"%u\": \"UnknownId\", \"%u\": \"ParamFailed\", \"%u\": \"BadKey\","
+           " \"%u\": \"Replay\", \"%u\": \"Refused\"}\n",
            TLM_ERR_WRONG_LENGTH, TLM_ERR_OUT_OF_RANGE, TLM_ERR_UNKNOWN_PARAM, TLM_ERR_MALFORMED, TLM_ERR_UNKNOWN_ID,
-           TLM_ERR_PARAM_FAILED);
+           TLM_ERR_PARAM_FAILED, TLM_ERR_BAD_KEY, TLM_ERR_REPLAY, TLM_ERR_REFUSED);
     printf(" }\n}\n");
     return 0;
 }

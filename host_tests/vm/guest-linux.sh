@@ -33,22 +33,25 @@ upright-linux --sim --can vcan0 --gpio-chip $GPIO_CHIP --gpio-lines 0,1,2,3 --lo
     --duration 20 $VMRT > fw.out 2> fw.err & FW=$!
 if waitfor fw.err BALANCING 60; then ok "upright-linux balancing: $(grep BALANCING fw.err)"; else fail "never balancing"; cat fw.err; fi
 [ "$(cat $GPIO_SIM/sim_gpio0/value)" = 1 ] && ok "motor enable line high while balancing" || fail "enable line not high"
-set_ok=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=106 ParamValue=0.15)
-get=$(upright-canmon --encode UPR_ParamReq ParamOp=1 ParamId=106)
-set_bad=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=106 ParamValue=5)
+set_ok=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=106 ParamValue=0.15 Counter=1)
+get=$(upright-canmon --encode UPR_ParamReq ParamOp=1 ParamId=106 Counter=2)
+set_bad=$(upright-canmon --encode UPR_ParamReq ParamOp=2 ParamId=106 ParamValue=5 Counter=3)
 echo "cansend frames from the DBC: set $set_ok, get $get, out-of-range $set_bad"
 # The same frames worked out by hand from tools/upright.dbc (UPR_ParamReq 0x103:
-# ParamOp 0|4, Counter 4|4, ParamId 8|16, ParamValue 32|32 IEEE float, Intel).
-[ "$set_ok" = 103#026A00009A99193E ] && [ "$get" = 103#016A000000000000 ] && [ "$set_bad" = 103#026A00000000A040 ] \
+# ParamOp 0|4, Counter 4|4, ParamId 8|16, ParamKey 24|8, ParamValue 32|32 IEEE
+# float, Intel; ParamKey = CRC-8/SAE-J1850 over 03 01 and the other 7 bytes).
+[ "$set_ok" = 103#126A00CF9A99193E ] && [ "$get" = 103#216A004000000000 ] && [ "$set_bad" = 103#326A00B10000A040 ] \
     && ok "encoder output = the DBC layout worked out by hand" || fail "encoder output differs from the DBC layout"
 t "cansend"
 cansend vcan0 "$set_ok"; sleep 0.1
 cansend vcan0 "$get"; sleep 0.1
 cansend vcan0 "$set_bad"; sleep 0.1
-# Burst of malformed frames: operator-stop id with a wrong length (1 byte, DLC 2 expected).
-cangen vcan0 -I 100 -L 1 -D A5 -n 200 -g 0
+cansend vcan0 "$set_ok"; sleep 0.1   # the same frame again: a replay, refused
+# Bursts of malformed frames: operator-stop id with a wrong key, arm requests with a wrong key.
+cangen vcan0 -I 100 -L 2 -D 5A00 -n 200 -g 0
+cangen vcan0 -I 101 -L 3 -D 010100 -n 100 -g 0
 sleep 0.5
-grep -q "step .*STOPPED\|step .*FAULT" fw.err && fail "malformed frames stopped the vehicle" || ok "200 malformed stop frames did not stop it"
+[ "$(grep 'step ' fw.err | tail -n1 | sed 's/.*: //')" = BALANCING ] && ok "300 frames with a wrong key changed nothing: still BALANCING" || fail "malformed frames changed the state: $(grep 'step ' fw.err | tail -n1)"
 # A controller error frame as a CAN driver reports bus-off (CAN_ERR_FLAG | CAN_ERR_BUSOFF).
 cansend vcan0 20000040#0000000000000000
 sleep 0.2
@@ -70,7 +73,7 @@ echo "  ids on the bus (candump):"; sed 's/.* \([0-9A-F]*\)#.*/\1/' candump.log 
 [ "$(kv fw.out state)" = STOPPED ] && [ "$(kv fw.out stop_reason)" = operator ] && ok "operator stop over CAN: state STOPPED, reason operator" || fail "not stopped by the operator command"
 [ "$(kv fw.out sim_max_abs_pitch_deg | cut -d. -f1)" -lt 5 ] && ok "balanced: max |pitch| $(kv fw.out sim_max_abs_pitch_deg) deg" || fail "pitch too large"
 ref=$(kv fw.out tlm_refused)
-[ "$ref" -ge 201 ] && ok "refused frames counted by the firmware: $ref (200 malformed + 1 out of range)" || fail "refused $ref < 201"
+[ "$ref" -ge 302 ] && ok "refused frames counted by the firmware: $ref (300 wrong keys + 1 replay + 1 out of range)" || fail "refused $ref < 302"
 [ "$(cat $GPIO_SIM/sim_gpio0/value)" = 0 ] && ok "motor enable line low after the stop" || fail "enable line still high"
 # Parameter protocol answers (UPR_ParamResp = base + 9 = 0x109): byte0 op|counter<<4, id LE, status, value LE float.
 grep -qiE '109#[0-9A-F]26A0000' candump.log && ok "ParamResp: set ctl.lean_max=0.15 (LIVE) accepted while balancing" || fail "no OK answer to the set"
@@ -78,7 +81,8 @@ grep -qiE '109#[0-9A-F]16A00009A99193E' candump.log && ok "ParamResp: get ctl.le
 grep -qiE '109#[0-9A-F]26A0002' candump.log && ok "ParamResp: set 5 refused with status RANGE" || fail "out-of-range set not refused"
 [ "$(kv fw.out can_bus_off)" = 1 ] && [ "$(kv fw.out can_error_frames)" -ge 1 ] && ok "bus-off error frame reported by the HAL (bus_off 1, error frames $(kv fw.out can_error_frames))" || fail "bus-off not reported"
 grep -qiE '115#000100' candump.log && ok "candump: UPR_Heartbeat carries firmware 0.1.0 (bytes 00 01 00)" || fail "no heartbeat 0.1.0 in candump"
-grep -qiE '108#01' candump.log && ok "UPR_Error frames with reason wrong-length on the bus" || fail "no UPR_Error wrong-length frame"
+grep -qiE '108#07' candump.log && ok "UPR_Error frames with reason BadKey on the bus" || fail "no UPR_Error BadKey frame"
+grep -qiE '108#08[0-9A-F]{2}03' candump.log && ok "UPR_Error Replay for the repeated parameter set (OffendingId 3)" || fail "no UPR_Error Replay frame"
 lost=$(sed -n 's/^canmon: frames=.* lost=\([0-9]*\) .*/\1/p' mon.out)
 [ "$lost" = 0 ] && ok "canmon: no lost frames (counter gaps)" || fail "canmon lost=$lost"
 t "vm_compare"

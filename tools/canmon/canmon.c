@@ -818,6 +818,7 @@ static int run_encode(uint32_t base, int argc, char **argv, int i)
     for (size_t k = 0; k < n; k++) if (strcmp(m[k].name, argv[i]) == 0 || strcmp(m[k].name + 4, argv[i]) == 0) msg = &m[k];
     if (!msg) die_usage("unknown message '%s'", argv[i]);
     uint8_t d[8] = {0};
+    int key_given = 0;
     if (msg->offset == TLM_OFF_CMD_STOP) tlm_sig_put_raw(tlm_msg_sig(msg, 0), TLM_STOP_KEY, d);
     for (i++; i < argc; i++) {
         char *eq = strchr(argv[i], '=');
@@ -833,7 +834,12 @@ static int run_encode(uint32_t base, int argc, char **argv, int i)
             die_usage("%s.%s=%g outside [%g, %g]", msg->name, s->name, v, (double)s->min, (double)s->max);
         }
         (void)tlm_sig_put(s, (float)v, d);
+        key_given |= strstr(s->name, "Key") != NULL;
     }
+    /* keyed commands: the key over id and payload (tlm.h), unless given */
+    hal_can_frame_t kf = { base + msg->offset, msg->dlc, { 0 } };
+    memcpy(kf.data, d, sizeof d);
+    if (!key_given && tlm_cmd_seal(&kf, base) == 0) memcpy(d, kf.data, sizeof d);
     printf("%03X#", base + msg->offset);
     for (uint8_t b = 0; b < msg->dlc; b++) printf("%02X", d[b]);
     printf("\n");
