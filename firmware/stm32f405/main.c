@@ -494,6 +494,11 @@ int main(void)
     tlm_ops_t ops;
     tlm_ops_for_fw_app(&ops, &s_app);
     if (tlm_init(&s_tlm, &tc, &ops, s_board.can) != 0) halt_blink(4u);
+    /* the controller receives the command ids only (the stop in its own FIFO) */
+    uint16_t cmd_ids[TLM_OFF_ERROR];
+    if (s_board.can && stm32_can_set_filter(cmd_ids, (uint32_t)tlm_cmd_ids(tc.base_id, cmd_ids, TLM_OFF_ERROR)) != HAL_OK) {
+        halt_blink(4u);
+    }
     tlm_set_imu_tap(&s_tlm, &s_tap);
     fw_app_set_telemetry(&s_app, tlm_fw_hook, &s_tlm);
     stm32_tick_sync();                 /* start-up time is not a deadline miss */

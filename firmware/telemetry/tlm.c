@@ -264,6 +264,18 @@ int tlm_cmd_key(const hal_can_frame_t *f, uint32_t base_id, uint8_t *key)
     return 0;
 }
 
+size_t tlm_cmd_ids(uint32_t base_id, uint16_t *ids, size_t max)
+{
+    size_t n = 0;
+    if (ids && max > 0u) ids[n++] = (uint16_t)(base_id + TLM_OFF_CMD_STOP);
+    for (size_t i = 0; i < N_MSGS && ids; i++) {
+        if (k_msgs[i].dir == TLM_DIR_TO_VEHICLE && k_msgs[i].offset != TLM_OFF_CMD_STOP && n < max) {
+            ids[n++] = (uint16_t)(base_id + k_msgs[i].offset);
+        }
+    }
+    return n;
+}
+
 int tlm_cmd_seal(hal_can_frame_t *f, uint32_t base_id)
 {
     uint8_t k;

@@ -309,6 +309,10 @@ const tlm_stats_t *tlm_stats(const tlm_t *t);
  * tlm_cmd_seal writes it into the frame (host tools). */
 int tlm_cmd_key(const hal_can_frame_t *f, uint32_t base_id, uint8_t *key);
 int tlm_cmd_seal(hal_can_frame_t *f, uint32_t base_id);
+/* The ids of the command frames the vehicle receives (UPR_CmdStop first,
+ * then the others in table order), at most max: what a CAN controller's
+ * acceptance filter should pass. Returns how many were written. */
+size_t tlm_cmd_ids(uint32_t base_id, uint16_t *ids, size_t max);
 /* Set-points currently in force. */
 void tlm_setpoint(const tlm_t *t, float *lean_rad, float *yaw_rate_rps);
 /* Pack one telemetry message (offset TLM_OFF_*) from a snapshot, without

@@ -18,7 +18,8 @@
  *     gpio     enable PB0, LED PB1, driver nFAULT PC0, stop button PC1
  *     bus      I2C1 on PB6/PB7, 400 kHz, every wait bounded, bus recovery
  *              (9 SCL pulses + STOP + peripheral reset) after a timeout
- *     can      bxCAN1 on PB8/PB9, 500 kbit/s, accept-all filter, ABOM
+ *     can      bxCAN1 on PB8/PB9, 500 kbit/s, ABOM; receives the command ids
+ *              given to stm32_can_set_filter only, drops remote frames
  *     watchdog IWDG (LSI 32 kHz), frozen while the core is halted by a debugger
  *     power    supply voltage on ADC1 channel 0 (PA0, 1:21 divider), non-blocking
  *     odometry the wheels' hall sensors, left PC10-PC12, right PC6-PC8: EXTI
@@ -142,6 +143,12 @@ hal_status_t stm32_gpio_init(void);
 hal_status_t stm32_motor_init(void);
 hal_status_t stm32_i2c_init(void);
 hal_status_t stm32_can_init(void);
+/* Accept only these standard ids (data frames): ids[0] alone in FIFO 0 (read
+ * first: the operator stop), the rest in FIFO 1; n 1..53, ids <= 0x7FF.
+ * Until it is called nothing is received. HAL_E_PARAM for a bad list. */
+hal_status_t stm32_can_set_filter(const uint16_t *ids, uint32_t n);
+/* Remote (RTR) or extended frames received and dropped by recv. */
+uint32_t stm32_can_rx_dropped(void);
 hal_status_t stm32_power_init(void);
 /* Hall inputs, EXTI and the estimators; *states_ok = both states valid now. */
 hal_status_t stm32_hall_init(uint8_t *states_ok);

@@ -215,6 +215,15 @@ typedef struct {
 #define STM32_CAN_TIR_TXRQ (1u << 0)
 #define STM32_CAN_TIR_IDE (1u << 2)
 #define STM32_CAN_FMR_FINIT (1u << 0)
+#define STM32_CAN_RF1R_FMP1_MASK 3u
+#define STM32_CAN_RF1R_FOVR1 (1u << 4)
+#define STM32_CAN_RF1R_RFOM1 (1u << 5)
+#define STM32_CAN_RIR_RTR (1u << 1)        /* remote frame (RIR and TIR) */
+#define STM32_CAN_RIR_IDE STM32_CAN_TIR_IDE
+#define STM32_CAN_FILTER_BANKS_CAN1 14u   /* FMR.CAN2SB at reset: banks 0..13 are CAN1's */
+/* 16-bit filter entry (RM0090 32.7.4, Fig. 342): STID[10:0] RTR IDE EXID[17:15];
+ * RTR = IDE = 0 matches standard data frames only */
+#define STM32_CAN_FILTER16_STD(id) ((uint32_t)((id) & 0x7FFu) << 5)
 
 /* ---- ADC1 (RM0090 13.13), 0x4001 2000; common registers 0x4001 2300 ---- */
 typedef struct {

@@ -179,8 +179,48 @@ static void test_can(void)
     CHECK((btr & (3u << 30)) == 0u);                        /* not loop-back / silent */
     CHECK(c->MCR & STM32_CAN_MCR_ABOM);
     CHECK(!(c->MCR & STM32_CAN_MCR_INRQ));
-    CHECK((c->FA1R & 1u) && (c->FS1R & 1u) && !(c->FM1R & 1u) && c->FB[0].FR2 == 0u);
+    /* issue 11: the filter accepted every id. After init no bank is active
+     * (nothing is received) until the command ids are programmed. */
+    CHECK((c->FA1R & 0x3FFFu) == 0u);
     CHECK(!(c->FMR & STM32_CAN_FMR_FINIT));
+    static const uint16_t ids[4] = { 0x100u, 0x101u, 0x102u, 0x103u };
+    CHECK(stm32_can_set_filter(ids, 4u) == HAL_OK);
+    CHECK(!(c->FMR & STM32_CAN_FMR_FINIT));
+    CHECK((c->FA1R & 0x3FFFu) == 3u);                       /* banks 0 and 1 only */
+    CHECK((c->FM1R & 3u) == 3u && (c->FS1R & 3u) == 0u);      /* identifier list, 16-bit */
+    CHECK((c->FFA1R & 3u) == 2u);                           /* the stop: FIFO 0; the others: FIFO 1 */
+    /* 16-bit entries STID[10:0] RTR IDE EXID[17:15] (RM0090 Fig. 342): RTR = IDE = 0 */
+    CHECK(c->FB[0].FR1 == ((0x100u << 5) | (0x100u << 21)) && c->FB[0].FR2 == c->FB[0].FR1);
+    CHECK(c->FB[1].FR1 == ((0x101u << 5) | (0x102u << 21)) && c->FB[1].FR2 == ((0x103u << 5) | (0x103u << 21)));
+    /* an acceptance model of the programmed banks (list mode, 16-bit): only
+     * the four standard data frames pass, no remote frame, no extended id */
+    int passed = 0, rtr_passed = 0;
+    for (uint32_t id = 0; id <= 0x7FFu; id++) {
+        for (uint32_t rtr = 0; rtr < 2u; rtr++) {
+            const uint32_t entry = (id << 5) | (rtr << 4);
+            int hit = 0;
+            for (uint32_t b = 0; b < 14u; b++) {
+                if (!(c->FA1R & (1u << b))) continue;
+                const uint32_t r[2] = { c->FB[b].FR1, c->FB[b].FR2 };
+                for (uint32_t k = 0; k < 4u; k++) hit |= ((r[k / 2u] >> (16u * (k % 2u))) & 0xFFFFu) == entry;
+            }
+            passed += hit && !rtr;
+            rtr_passed += hit && rtr;
+            if (hit && !rtr) CHECK(id >= 0x100u && id <= 0x103u);
+        }
+    }
+    CHECK(passed == 4 && rtr_passed == 0);
+    /* a longer list: the last id repeated to fill its bank; bad lists refused */
+    static const uint16_t six[6] = { 0x120u, 0x121u, 0x122u, 0x123u, 0x124u, 0x125u };
+    CHECK(stm32_can_set_filter(six, 6u) == HAL_OK);
+    CHECK((c->FA1R & 0x3FFFu) == 7u && (c->FFA1R & 7u) == 6u);
+    CHECK(c->FB[2].FR1 == ((0x125u << 5) | (0x125u << 21)));
+    CHECK(stm32_can_set_filter(ids, 1u) == HAL_OK && (c->FA1R & 0x3FFFu) == 1u && (c->FFA1R & 1u) == 0u);
+    const uint16_t too_big[2] = { 0x100u, 0x800u };
+    uint32_t fa = c->FA1R;
+    CHECK(stm32_can_set_filter(too_big, 2u) == HAL_E_PARAM && c->FA1R == fa);
+    CHECK(stm32_can_set_filter(ids, 0u) == HAL_E_PARAM && stm32_can_set_filter(NULL, 1u) == HAL_E_PARAM);
+    CHECK(stm32_can_set_filter(ids, 54u) == HAL_E_PARAM);
     CHECK(af_of(STM32_GPIOB, 8) == 9u && af_of(STM32_GPIOB, 9) == 9u);
 
     const hal_can_t *h = &stm32_hal_can;
@@ -217,7 +257,25 @@ static void test_can(void)
     c->RF0R = 1u;
     c->RX[0].RIR = (0x1234567u << 3) | STM32_CAN_TIR_IDE;
     c->RX[0].RDTR = 15u;                                    /* DLC > 8 is reported as 8 */
-    CHECK(h->recv(h->ctx, &r) == HAL_OK && r.id == (0x1234567u | HAL_CAN_EFF) && r.len == 8u);
+    CHECK(h->recv(h->ctx, &r) == HAL_E_AGAIN);              /* extended: dropped, not a command */
+    CHECK(c->RF0R & STM32_CAN_RF0R_RFOM0);
+    /* issue 11: remote (RTR) frames were passed on as commands */
+    const uint32_t dropped = stm32_can_rx_dropped();
+    c->RF0R = 1u;
+    c->RX[0].RIR = (0x101u << 21) | STM32_CAN_RIR_RTR;
+    c->RX[0].RDTR = 3u;
+    c->RX[0].RDLR = 0x1A0101u;                              /* even a valid-looking payload */
+    CHECK(h->recv(h->ctx, &r) == HAL_E_AGAIN && stm32_can_rx_dropped() == dropped + 1u);
+    CHECK(c->RF0R & STM32_CAN_RF0R_RFOM0);                  /* its slot released */
+    /* FIFO 1 (the other commands) is read after FIFO 0 */
+    c->RF0R = 0u;
+    c->RF1R = 1u;
+    c->RX[1].RIR = 0x102u << 21;
+    c->RX[1].RDTR = 6u;
+    c->RX[1].RDLR = 0x04030201u;
+    c->RX[1].RDHR = 0x0605u;
+    CHECK(h->recv(h->ctx, &r) == HAL_OK && r.id == 0x102u && r.len == 6u && r.data[5] == 6u);
+    CHECK(c->RF1R & STM32_CAN_RF1R_RFOM1);
 
     c->ESR = STM32_CAN_ESR_BOFF | STM32_CAN_ESR_EPVF | (200u << 16) | (5u << 24) | (3u << 4);
     hal_can_status_t st;
