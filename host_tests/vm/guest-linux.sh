@@ -44,9 +44,9 @@ echo "cansend frames from the DBC: set $set_ok, get $get, out-of-range $set_bad"
     && ok "encoder output = the DBC layout worked out by hand" || fail "encoder output differs from the DBC layout"
 t "cansend"
 cansend vcan0 "$set_ok"; sleep 0.1
+cansend vcan0 "$set_ok"; sleep 0.1   # the same frame again: a replay, refused (canmon: a duplicate, no gap)
 cansend vcan0 "$get"; sleep 0.1
 cansend vcan0 "$set_bad"; sleep 0.1
-cansend vcan0 "$set_ok"; sleep 0.1   # the same frame again: a replay, refused
 # Bursts of malformed frames: operator-stop id with a wrong key, arm requests with a wrong key.
 cangen vcan0 -I 100 -L 2 -D 5A00 -n 200 -g 0
 cangen vcan0 -I 101 -L 3 -D 010100 -n 100 -g 0
