@@ -273,9 +273,9 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
         } else if (st == CTL_SUP_ARMING) {
             /* every cause counts (ARM_WAITS included): fusion ready and not
              * faulted, a valid sample, upright and still, no fault line,
-             * supply, lift or stop button, and few late ticks */
-            /* late ticks: at most deadline_miss_max in the whole window
-             * (what BALANCING tolerates in a row), else it starts again */
+             * supply, lift or stop button; late ticks: at most
+             * deadline_miss_max in the whole window (what BALANCING
+             * tolerates in a row), else the window starts again */
             uint32_t late = sup->n_arm ? sup->n_arm_late + in->missed_ticks : in->missed_ticks;
             int ok = (sup->causes & ~CTL_SUP_CAUSE(CTL_STOP_DEADLINE)) == 0u && late <= sup->s.deadline_miss_max;
             sup->n_arm = PERSIST(sup->n_arm, ok);
