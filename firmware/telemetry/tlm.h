@@ -47,7 +47,9 @@
  *     accepted) mod 16, d = 1..TLM_CMD_WINDOW (7) is accepted (up to 6
  *     lost frames), d = 0 (a repeat) and d = 8..15 (up to 8 behind) are
  *     refused (ErrReason Replay, ErrDetail = the last accepted counter).
- *     Each command has its own counter.
+ *     Each command has its own counter. A new command frame (offsets
+ *     0x04..0x07) needs a key byte and its place in key_byte() (tlm.c);
+ *     until then every frame of it is refused as BadKey.
  *   Re-synchronising: after a vehicle reset the first well-keyed frame of
  *   each command is accepted whatever its counter and sets the reference;
  *   after a host reset, a host whose frame is refused as Replay continues
