@@ -215,6 +215,15 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
         fault = CTL_STOP_IMU_STALE;
     } else if (sup->n_supply >= lim[CTL_SUP_LIM_SUPPLY]) {
         fault = CTL_STOP_SUPPLY;
+    } else if (in->watchdog_fault) {
+        fault = CTL_STOP_WATCHDOG;
+    }
+    if (sup->state == CTL_SUP_BALANCING) {
+        /* not needed while balancing (ARM and CLEAR do not apply): unknown
+         * until a step in another state looks, so a CLEAR right after the
+         * step that stopped is refused */
+        sup->causes = CTL_SUP_CAUSE_UNKNOWN;
+        return fault;
     }
     int lifted = ctl_absf(sup->vert_lp) > s->lift_acc_th;
     int nonfinite = in->estimate_nonfinite || !est_finite || supply_nonfinite || in->sample_nonfinite || sup->n_bad;
@@ -228,10 +237,6 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
                   C(CTL_STOP_NONFINITE, nonfinite) | C(CTL_STOP_LIFT, lifted) |
                   C(CTL_STOP_SATURATION, posture || (in->ctl_saturated && sup->state == CTL_SUP_BALANCING));
 #undef C
-    if (fault == CTL_STOP_NONE && in->watchdog_fault) {
-        fault = CTL_STOP_WATCHDOG;
-    }
-
     return fault;
 }
 

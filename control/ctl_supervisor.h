@@ -14,7 +14,7 @@
  * new ARM request.
  *
  * Causes. Every step sets one bit per stop reason whose cause is present
- * now (ctl_supervisor_t.causes, CTL_SUP_CAUSE(reason)), whatever the state:
+ * now (ctl_supervisor_t.causes, CTL_SUP_CAUSE(reason)):
  *   tilt        |pitch| > tilt_pitch_limit or |roll| > tilt_roll_limit
  *   fusion      not initialised, FAULT/STUCK/re-initialising
  *   imu_stale   no valid sample this step
@@ -34,7 +34,10 @@
  *               firmware refuses CLEAR after eof itself: the source is gone)
  * After ctl_sup_init and every ctl_sup_set the causes are unknown until the
  * next step (CTL_SUP_CAUSE_UNKNOWN): CLEAR is refused then, so no
- * re-initialisation or settings change can hide a present cause.
+ * re-initialisation or settings change can hide a present cause. A step
+ * that begins in BALANCING does not evaluate them (it would cost every
+ * balancing step; nothing reads them there) and leaves them unknown: a
+ * CLEAR is answered from the first step after a stop.
  *
  * Commands (ctl_sup_command) answer at once: 0 when done (or, for ARM,
  * pending for the next step), else why not: a stop reason whose cause is

@@ -493,6 +493,9 @@ static void test_memory_kept(void)
     bad.motor_fault = 1;
     balancing(&s);
     CHECK(ctl_sup_step(&s, &bad) == 0 && ctl_sup_state(&s) == CTL_SUP_FAULT);
+    /* right after the step that stopped (begun in BALANCING): causes unknown */
+    CHECK(ctl_sup_command(&s, CTL_SUP_CMD_CLEAR_FAULT) == CTL_STOP_MOTOR_FAULT);
+    CHECK(ctl_sup_step(&s, &bad) == 0);
     /* the same settings set again, then CLEAR in the same step */
     CHECK(ctl_sup_set(&s, &st) == 0);
     CHECK(ctl_sup_command(&s, CTL_SUP_CMD_CLEAR_FAULT) == CTL_STOP_MOTOR_FAULT);

@@ -747,6 +747,9 @@ static void test_forced_fault_clear(void)
     steps(1);
     CHECK(motors_off() && snap()->sup_state == CTL_SUP_FAULT && snap()->stop_reason == CTL_STOP_NONFINITE);
     CHECK(bd.nonfinite_duty == 0u);
+    /* in the step that stopped the causes are not known yet: refused */
+    CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == CTL_STOP_NONFINITE);
+    steps(1);
     CHECK(fw_app_command(&app, FW_CMD_CLEAR_FAULT) == CTL_STOP_TILT);
     pitch_override = 0.0f;
     steps(2);
