@@ -295,7 +295,7 @@ void tlm_config_default(tlm_config_t *c)
     c->cmd_timeout_ms = 500u;
     c->cmd_loss_action = TLM_LOSS_KEEP_BALANCING;
     c->imu_decim = 0u;
-    c->max_rx_per_step = 8u;
+    c->max_rx_per_step = TLM_RX_PER_STEP_DEFAULT;
 }
 
 static int config_ok(const tlm_config_t *c)

@@ -173,6 +173,12 @@ extern "C" {
 #define TLM_LOSS_KEEP_BALANCING 0u
 #define TLM_LOSS_STOP           1u
 
+/* Frames read per step by default: more than a saturated 500 kbit/s bus
+ * delivers in one 500 Hz step (shortest frame 47 bits: 21.3 frames per 2
+ * ms), so a flood of garbage cannot queue up ahead of a stop. Slower step
+ * rates or faster buses need max_rx_per_step >= bitrate / (47 * rate_hz). */
+#define TLM_RX_PER_STEP_DEFAULT 24u
+
 /* Error codes of tlm_init() */
 #define TLM_OK        0
 #define TLM_E_CONFIG (-1)
@@ -236,7 +242,7 @@ typedef struct tlm_config {
     uint32_t cmd_timeout_ms;  /* 20..10000 */
     uint8_t cmd_loss_action;  /* TLM_LOSS_* */
     uint16_t imu_decim;       /* 0..1000, 0 = raw-IMU frames off */
-    uint8_t max_rx_per_step;  /* frames read per step, 1..64 */
+    uint8_t max_rx_per_step;  /* frames read per step, 1..64, default TLM_RX_PER_STEP_DEFAULT */
 } tlm_config_t;
 
 /* What commands act on. NULL members are allowed (the command is then

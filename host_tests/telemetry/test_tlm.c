@@ -578,9 +578,9 @@ static void test_burst_and_txfull(void)
     fw_snapshot_t s = snap0();
     uint8_t junk[8] = { 1, 2, 3, 4, 5, 6, 7, 8 };
     for (int i = 0; i < 100; i++) push_rx(&can_ctx, 0x100 + (uint32_t)(i % 4), (uint8_t)(i % 2 ? 7 : 1), junk);
-    run(20, &s, NULL);  /* 8 per step */
+    run(20, &s, NULL);  /* TLM_RX_PER_STEP_DEFAULT per step */
     CHECK(T.st.rx_frames == 100 && T.st.refused == 100 && app.ncmd == 0);
-    CHECK(T.st.errors_sent == 13u);  /* coalesced: one per step with refusals */
+    CHECK(T.st.errors_sent == (100u + TLM_RX_PER_STEP_DEFAULT - 1u) / TLM_RX_PER_STEP_DEFAULT); /* one per step with refusals */
     const hal_can_frame_t *e = last_off(0x100, TLM_OFF_ERROR);
     CHECK(e && sig(e, "ErrorCount") == 100.0f);
     /* full transmit queue: dropped frames are counted and show as counter gaps */
@@ -856,6 +856,24 @@ static void test_keys(void)
     push_rx(&can_ctx, 0x100, 2, stop);          /* the same stop: still a stop */
     run(1, &s, NULL);
     CHECK(stop_count == 2);
+
+    /* a flood on the command ids as fast as a 500 kbit/s bus can carry
+     * (21.3 shortest frames per 2 ms step) for 1 s: a stop sent in the
+     * middle of it is acted on within the step it arrives in, or the next */
+    setup(500, 0x100);
+    T.ops.command = m_cmd_count;
+    stop_count = 0;
+    uint32_t got_at = 0;
+    for (uint32_t step = 0; step < 500u; step++) {
+        uint32_t per_step = 21u + (step % 3u == 0u ? 1u : 0u);
+        for (uint32_t i = 0; i < per_step; i++) push_rx(&can_ctx, 0x101u + i % 3u, 0, junk);
+        if (step == 250u) push_rx(&can_ctx, 0x100, 2, stop);
+        run(1, &s, NULL);
+        if (stop_count && !got_at) got_at = step;
+        if (can_ctx.ntx > QN - 100) can_ctx.ntx = 0;
+    }
+    printf("flood: the stop sent at step 250 acted on at step %u\n", got_at);
+    CHECK(stop_count == 1 && got_at >= 250u && got_at <= 251u);
 }
 
 int main(void)
