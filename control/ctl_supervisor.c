@@ -235,7 +235,7 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
                   C(CTL_STOP_MOTOR_FAULT, in->motor_fault) | C(CTL_STOP_SUPPLY, supply_bad) |
                   C(CTL_STOP_WATCHDOG, in->watchdog_fault) | C(CTL_STOP_OPERATOR, in->stop_button) |
                   C(CTL_STOP_NONFINITE, nonfinite) | C(CTL_STOP_LIFT, lifted) |
-                  C(CTL_STOP_SATURATION, posture || (in->ctl_saturated && sup->state == CTL_SUP_BALANCING));
+                  C(CTL_STOP_SATURATION, posture);
 #undef C
     return fault;
 }

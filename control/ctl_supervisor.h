@@ -13,8 +13,9 @@
  * CLEAR_FAULT and then a new ARM request, and an ARMING that expires needs a
  * new ARM request.
  *
- * Causes. Every step sets one bit per stop reason whose cause is present
- * now (ctl_supervisor_t.causes, CTL_SUP_CAUSE(reason)):
+ * Causes. Every step that does not begin in BALANCING sets one bit per
+ * stop reason whose cause is present now (ctl_supervisor_t.causes,
+ * CTL_SUP_CAUSE(reason)):
  *   tilt        |pitch| > tilt_pitch_limit or |roll| > tilt_roll_limit
  *   fusion      not initialised, FAULT/STUCK/re-initialising
  *   imu_stale   no valid sample this step
