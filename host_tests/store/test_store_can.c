@@ -63,6 +63,17 @@ static float sig(uint32_t off, const char *name)
     return NAN;
 }
 
+/* The host's rolling counter (tlm.h: every keyed command advances it). */
+static uint8_t g_cnt;
+
+/* A parameter request as a host tool sends it: counted and keyed. */
+static void seal(hal_can_frame_t *f)
+{
+    g_cnt = (uint8_t)((g_cnt + 1u) & 15u);
+    f->data[0] = (uint8_t)((f->data[0] & 0x0Fu) | (g_cnt << 4));
+    CHECK(tlm_cmd_seal(f, 0x100u) == 0);
+}
+
 static void param(uint8_t op, uint16_t id, float v)
 {
     uint8_t d[8] = {op, (uint8_t)(id & 0xFFu), (uint8_t)(id >> 8), 0};
@@ -72,6 +83,7 @@ static void param(uint8_t op, uint16_t id, float v)
     f.id = 0x100u + TLM_OFF_PARAM_REQ;
     f.len = 8;
     memcpy(f.data, d, 8);
+    seal(&f);
     CHECK(hal_host_can_inject(&H.can, &f) == HAL_OK);
     step(2);
 }
@@ -179,6 +191,7 @@ static void inject_store(void)
     f.data[0] = TLM_PARAM_OP_STORE;
     f.data[1] = (uint8_t)(TLM_STORE_KEY & 0xFFu);
     f.data[2] = (uint8_t)(TLM_STORE_KEY >> 8);
+    seal(&f);
     CHECK(hal_host_can_inject(&H.can, &f) == HAL_OK);
 }
 
@@ -202,13 +215,15 @@ static void test_slow_erase(void)
     step(1);
     CHECK(fw_app_snapshot(&app)->overruns >= ov + 700u); /* 1.5 s at 500 Hz, counted */
     CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_ARMING);
-    /* the loop stalling on its own is: the same request is refused */
+    /* the loop stalling on its own is: a deadline fault, while arming too */
     fw_app_command(&app, FW_CMD_DISARM);
     step(2);
-    hal_host_clock_advance(&H.clock, 1500000u);
     fw_app_command(&app, FW_CMD_ARM_REQUEST);
+    step(3);
+    hal_host_clock_advance(&H.clock, 1500000u);
     step(1);
-    CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_DISARMED);
+    CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_FAULT);
+    CHECK_EQ(fw_app_snapshot(&app)->stop_reason, CTL_STOP_DEADLINE);
 }
 
 static const struct tcase k_cases[] = {

@@ -34,11 +34,14 @@ static int sig_of(const tlm_msg_desc_t *m, const char *name)
     return -1;
 }
 
-/* One request and its answer: 0 answered (status, value out), 1 none in time, -1 link error. */
+/* One keyed request and its answer: 0 answered (status, value out), 1 none
+ * in time, 2 refused as a replay (*status = the vehicle's last accepted
+ * counter: continue from the next one), -1 link error. */
 static int request(const canmon_link_t *l, uint32_t base, uint8_t op, uint16_t id, float v, uint8_t cnt,
                    int timeout_ms, unsigned *status, float *got)
 {
     const tlm_msg_desc_t *rq = tlm_msg_by_offset(TLM_OFF_PARAM_REQ), *rs = tlm_msg_by_offset(TLM_OFF_PARAM_RESP);
+    const tlm_msg_desc_t *er = tlm_msg_by_offset(TLM_OFF_ERROR);
     hal_can_frame_t f;
     memset(&f, 0, sizeof f);
     f.id = base + TLM_OFF_PARAM_REQ;
@@ -47,7 +50,7 @@ static int request(const canmon_link_t *l, uint32_t base, uint8_t op, uint16_t i
     tlm_sig_put_raw(tlm_msg_sig(rq, (size_t)sig_of(rq, "ParamId")), id, f.data);
     tlm_sig_put_raw(tlm_msg_sig(rq, rq->counter_sig), cnt & 15u, f.data);
     (void)tlm_sig_put(tlm_msg_sig(rq, (size_t)sig_of(rq, "ParamValue")), v, f.data);
-    if (l->send(l->ctx, &f) != 0) {
+    if (tlm_cmd_seal(&f, base) != 0 || l->send(l->ctx, &f) != 0) {
         return -1;
     }
     const uint32_t t0 = l->now_ms(l->ctx);
@@ -64,6 +67,12 @@ static int request(const canmon_link_t *l, uint32_t base, uint8_t op, uint16_t i
         if (r == 0) {
             return 1;
         }
+        if (a.id == base + TLM_OFF_ERROR && a.len == er->dlc &&
+            tlm_sig_get_raw(tlm_msg_sig(er, (size_t)sig_of(er, "ErrReason")), a.data) == TLM_ERR_REPLAY &&
+            tlm_sig_get_raw(tlm_msg_sig(er, (size_t)sig_of(er, "OffendingId")), a.data) == TLM_OFF_PARAM_REQ) {
+            *status = tlm_sig_get_raw(tlm_msg_sig(er, (size_t)sig_of(er, "ErrDetail")), a.data);
+            return 2;
+        }
         if (a.id != base + TLM_OFF_PARAM_RESP || a.len != rs->dlc) {
             continue;
         }
@@ -78,6 +87,24 @@ static int request(const canmon_link_t *l, uint32_t base, uint8_t op, uint16_t i
     }
 }
 
+/* request() with the rolling counter: *cnt advances with every frame sent;
+ * a refusal as a replay (the vehicle saw later counters from an earlier
+ * session) re-syncs it to the vehicle's last accepted counter + 1 and sends
+ * once more. */
+static int request_counted(const canmon_link_t *l, uint32_t base, uint8_t op, uint16_t id, float v, uint8_t *cnt,
+                           int timeout_ms, unsigned *status, float *got)
+{
+    int r = request(l, base, op, id, v, (*cnt)++, timeout_ms, status, got);
+    if (r == 2) {
+        *cnt = (uint8_t)((*status + 1u) & 15u);
+        r = request(l, base, op, id, v, (*cnt)++, timeout_ms, status, got);
+        if (r == 2) {
+            r = 1; /* refused twice: treated as no answer */
+        }
+    }
+    return r;
+}
+
 int canmon_upload(const canmon_link_t *l, uint32_t base, const char *path, int store, FILE *out)
 {
     fw_config_t c;
@@ -88,12 +115,13 @@ int canmon_upload(const canmon_link_t *l, uint32_t base, const char *path, int s
         fprintf(stderr, "upright-canmon: --upload: %s\n", err);
         return 2;
     }
-    uint8_t cnt = 0;
+    uint8_t cnt = 1;
     for (size_t i = 0; i < s_sp.n_table; i++) {
         const fw_param_info_t *p = fw_param_find(s_sp.id[i]);
         unsigned st = 0;
         float got = 0.0f;
-        int r = request(l, base, TLM_PARAM_OP_SET, s_sp.id[i], s_sp.value[i], cnt++, UPLOAD_TIMEOUT_MS, &st, &got);
+        int r = request_counted(l, base, TLM_PARAM_OP_SET, s_sp.id[i], s_sp.value[i], &cnt, UPLOAD_TIMEOUT_MS, &st,
+                                &got);
         if (r != 0 || st != TLM_PST_OK || got != s_sp.value[i]) {
             fprintf(stderr, "upright-canmon: --upload: %s:%u: %s = %g: ", path, (unsigned)s_sp.line[i], p->name,
                     (double)s_sp.value[i]);
@@ -118,7 +146,7 @@ int canmon_upload(const canmon_link_t *l, uint32_t base, const char *path, int s
     }
     unsigned st = 0;
     float seq = 0.0f;
-    int r = request(l, base, TLM_PARAM_OP_STORE, TLM_STORE_KEY, 0.0f, cnt, UPLOAD_STORE_TIMEOUT_MS, &st, &seq);
+    int r = request_counted(l, base, TLM_PARAM_OP_STORE, TLM_STORE_KEY, 0.0f, &cnt, UPLOAD_STORE_TIMEOUT_MS, &st, &seq);
     if (r != 0 || st != TLM_PST_OK) {
         fprintf(stderr, "upright-canmon: --upload: %zu parameter(s) set and in force, but not stored: the store command %s%s\n",
                 s_sp.n_table, r < 0 ? "could not be sent" : r > 0 ? "got no answer" : "was refused: ",
