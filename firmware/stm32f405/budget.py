@@ -3,8 +3,9 @@
 size output and GCC's -fcallgraph-info=su call graphs (.ci files).
 
 Prints: flash (whole image: vectors + code + rodata + .data load), static RAM
-(.data + .bss, and with the reserved stacks), fusion + control flash (input
-sections of libupright_fusion.a / libupright_control.a placed in flash),
+(.data + .bss, and with the reserved stacks), the flash of fusion and of
+control (input sections of libupright_fusion.a / libupright_control.a placed
+in flash, each against its own budget, built at plain -Os),
 the worst-case stack of fw_app_step (on the thread stack): its own frame plus
 the deepest call chain; an indirect call (the HAL callbacks) counts as the
 deepest of every function defined in the HAL backend, IMU driver, telemetry,
@@ -15,7 +16,8 @@ handler. Functions without call-graph info (newlib memcpy/strlen) count 0
 bytes and are listed.
 
   budget.py --map X.map --elf X.elf --build BUILD_DIR [--size arm-none-eabi-size]
-            [--report-only] [--check all|image|core] [--flash-max 49152] [--core-max 8192] [--ram-max 16384]
+            [--report-only] [--check all|image|core] [--flash-max 49152] [--fusion-max 7168]
+            [--control-max 3584] [--ram-max 16384]
 Exit 0 when within the budgets (or --report-only), 1 over budget, 2 bad input.
 """
 import argparse
@@ -171,9 +173,12 @@ def main():
     ap.add_argument("--size", default="arm-none-eabi-size")
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--check", choices=["all", "image", "core"], default="all",
-                    help="image: flash, RAM, stack; core: fusion + control flash")
+                    help="image: flash, RAM, stack; core: fusion and control flash")
     ap.add_argument("--flash-max", type=int, default=48 * 1024)
-    ap.add_argument("--core-max", type=int, default=8 * 1024)
+    # Issue 10: at plain -Os (no per-file flags), with room for the odometry
+    # work in the fusion.
+    ap.add_argument("--fusion-max", type=int, default=7 * 1024)
+    ap.add_argument("--control-max", type=int, default=3584)
     ap.add_argument("--ram-max", type=int, default=16 * 1024)
     a = ap.parse_args()
     try:
@@ -187,13 +192,12 @@ def main():
     ram = sz.get(".data", 0) + sz.get(".bss", 0)
     stack_res = sz.get(".stack", 0)      # the thread stack (PSP): the step runs on it
     hstack_res = sz.get(".hstack", 0)    # the handler stack (MSP)
-    core_sum = core["fusion"] + core["control"]
     ok_img, ok_core = True, True
     print("budget: flash %d B (%.1f KB) of %d B max" % (flash, flash / 1024, a.flash_max))
     ok_img &= flash <= a.flash_max
-    print("budget: fusion + control flash %d B (fusion %d, control %d) of %d B max"
-          % (core_sum, core["fusion"], core["control"], a.core_max))
-    ok_core &= 0 < core_sum <= a.core_max
+    for lib, cap in (("fusion", a.fusion_max), ("control", a.control_max)):
+        print("budget: %s flash %d B (%.2f KB) of %d B max" % (lib, core[lib], core[lib] / 1024, cap))
+        ok_core &= 0 < core[lib] <= cap
     print("budget: static RAM %d B (.data %d + .bss %d) of %d B max; + reserved stacks %d + %d (handlers) = %d B"
           % (ram, sz.get(".data", 0), sz.get(".bss", 0), a.ram_max, stack_res, hstack_res,
              ram + stack_res + hstack_res))

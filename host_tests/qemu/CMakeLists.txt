@@ -90,7 +90,7 @@ if(TARGET upright-store)
   set_tests_properties(qemu_store_fallback PROPERTIES LABELS qemu FIXTURES_REQUIRED qemu_images TIMEOUT 120)
 endif()
 add_test(NAME qemu_budget_image COMMAND ${_py} ${_t} budget ${_common} image)
-# fusion + control <= 8 KB of the real-board image (issue 4).
+# fusion <= 7 KB and control <= 3.5 KB of the real-board image, plain -Os (issue 10).
 add_test(NAME qemu_budget_fusion_control COMMAND ${_py} ${_t} budget ${_common} core)
 set_tests_properties(qemu_broad02_9d_bitexact qemu_broad21_9d_bitexact qemu_broad21_6d_bitexact
                      qemu_vehicle_sim_bitexact qemu_corrupt_input_rejected qemu_hardfault_motors_off

@@ -36,7 +36,8 @@ corrupt  an intact UPTI file runs (exit 0); the same file with one flipped
          output file.
 budget   the real-board image (firmware/stm32f405/budget.py): "image" =
          flash <= 48 KB, static RAM <= 16 KB, worst-case step stack within the
-         thread stack, nested handlers within the handler stack; "core" = fusion + control flash <= 8 KB (issue 4).
+         thread stack, nested handlers within the handler stack; "core" = fusion
+         flash <= 7 KB and control flash <= 3.5 KB at plain -Os (issue 10).
 """
 import argparse
 import os
