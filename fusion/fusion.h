@@ -51,6 +51,7 @@
 #include <stdint.h>
 
 #include "fusion_kf.h"
+#include "fusion_quat.h" /* fusion_euler_t */
 
 #ifdef __cplusplus
 extern "C" {
@@ -194,10 +195,6 @@ typedef struct fusion_settings {
     float rate_hz;
     FUSION_SETTINGS(FUSION_SETTING_FIELD_)
 } fusion_settings_t;
-
-typedef struct fusion_euler {
-    float roll, pitch, yaw;   /* rad; roll, yaw in (-pi, pi], pitch in [-pi/2, pi/2] */
-} fusion_euler_t;
 
 /* The filter. Opaque in spirit: read it through the getters below.
  * Integer fields first: on Thumb-2 a word within 124 bytes (a byte within

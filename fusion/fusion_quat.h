@@ -11,11 +11,16 @@
 #ifndef UPRIGHT_FUSION_QUAT_H
 #define UPRIGHT_FUSION_QUAT_H
 
-#include "fusion.h"
+/* A maths header: it includes nothing of the filter (fusion.h includes it). */
 
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* ZYX Euler angles [rad]; roll, yaw in (-pi, pi], pitch in [-pi/2, pi/2]. */
+typedef struct fusion_euler {
+    float roll, pitch, yaw;
+} fusion_euler_t;
 
 /* r = a (x) b; r may be a or b (all inputs are read before r is written). */
 void fusion_quat_mul(const float a[4], const float b[4], float r[4]);
