@@ -1,5 +1,6 @@
 /* ctl_balance.c — see ctl_balance.h. */
 #include "ctl_balance.h"
+#include "ctl_float.h"
 
 #include <stddef.h>
 #include <string.h>

@@ -230,35 +230,6 @@ int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s);
 void ctl_balance_reset(ctl_balance_t *c);
 /* One step. Always fills out; returns out->flags. */
 uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_balance_output_t *out);
-/* 1 when x is neither NaN nor inf (bit test, no libm). */
-static inline int ctl_finite(float x)
-{
-    union {
-        float f;
-        uint32_t u;
-    } v;
-    v.f = x;
-    return (v.u & 0x7F800000u) != 0x7F800000u;
-}
-
-/* |x| (one vabs/andps instruction, never a libm call; NaN stays NaN). */
-static inline float ctl_absf(float x)
-{
-    return __builtin_fabsf(x);
-}
-
-/* 1 when all five are finite: x * -0 is +-0 for a finite x and NaN for
- * NaN/inf, so the sum is +-0 exactly when every one is finite (one multiply-
- * add each, one branch, no libm; the build never contracts or
- * reassociates: -ffp-contract=off, no -ffast-math). Pad with 0 for fewer:
- * a padding term is 0 * -0 = -0, the additive identity, which the compiler
- * drops. */
-static inline int ctl_all_finite5(float a, float b, float c, float d, float e)
-{
-    const float z = -0.0f;
-    return a * z + b * z + c * z + d * z + e * z == 0.0f;
-}
-
 /* The settings' range and joint check of ctl_balance_init: CTL_OK,
  * CTL_E_SETTINGS or CTL_E_CONSTRAINT (then *which, when not NULL, is the
  * code of the first failing constraint in CTL_BALANCE_CONSTRAINTS). */

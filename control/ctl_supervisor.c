@@ -1,6 +1,7 @@
 /* ctl_supervisor.c — see ctl_supervisor.h. */
 #include "ctl_supervisor.h"
-#include "ctl_balance.h" /* ctl_finite, ctl_absf, ctl_all_finite5 */
+#include "ctl_balance.h" /* ctl_settings_load */
+#include "ctl_float.h"
 
 #include <stddef.h>
 #include <string.h>

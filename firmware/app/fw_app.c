@@ -1,5 +1,6 @@
 /* fw_app.c — the fixed-rate firmware step. See fw_app.h. */
 #include "fw_app.h"
+#include "ctl_float.h"
 #include "fw_params.h"
 #include "fusion_quat.h"
 

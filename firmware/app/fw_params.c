@@ -2,6 +2,7 @@
  * lists, and the change policy (fw_param_set). See fw_params.h. */
 #include "fw_params.h"
 #include "fw_app.h"
+#include "ctl_float.h"
 
 #include <string.h>
 

@@ -4,6 +4,7 @@
 
 #include "check.h"
 #include "ctl_balance.h"
+#include "ctl_float.h"
 
 static const float DT = 0.002f;
 
