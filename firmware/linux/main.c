@@ -47,6 +47,7 @@
 #include "store_params.h"
 #include "icm20948.h"
 #include "tlm.h"
+#include "tlm_fw_app.h"
 #ifdef UPRIGHT_LINUX_SIM
 #include "fw_linux_sim.h"
 #endif

@@ -59,6 +59,7 @@
 #if !UPRIGHT_EMU
 #include "icm20948.h"
 #include "tlm.h"
+#include "tlm_fw_app.h"
 #endif
 
 static fw_app_t s_app;

@@ -14,7 +14,7 @@
  *   - decoding of command frames (operator stop, arm/disarm/clear-fault
  *     request, drive set-points, parameter get/set) into calls of tlm_ops_t
  *     (bound to fw_app_command / fw_param_set / fw_param_get /
- *     fw_app_set_drive by tlm_ops_for_fw_app()); every refused frame (wrong length, out of range,
+ *     fw_app_set_drive by tlm_ops_for_fw_app() in tlm_fw_app.h); every refused frame (wrong length, out of range,
  *     malformed, unknown id or parameter) is counted and answered with a
  *     UPR_Error frame;
  *   - the command-stream watchdog: when drive set-points stop arriving for
@@ -96,7 +96,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
-#include "fw_app.h"
+#include "fw_snapshot.h"
 #include "hal.h"
 
 #ifdef __cplusplus
@@ -359,28 +359,6 @@ typedef struct tlm_imu_tap {
 void tlm_imu_tap_init(tlm_imu_tap_t *tap, const hal_imu_t *inner);
 const hal_imu_sample_t *tlm_imu_tap_sample(const tlm_imu_tap_t *tap);
 void tlm_set_imu_tap(tlm_t *t, const tlm_imu_tap_t *tap);
-
-/* Binding to the firmware application (header-only so that tlm.c does not
- * depend on the step's library). */
-static inline int tlm_fw_cmd_(void *ctx, fw_command_t c) { return fw_app_command((fw_app_t *)ctx, c); }
-static inline int tlm_fw_pset_(void *ctx, uint16_t id, float v) { return fw_param_set((fw_app_t *)ctx, id, v); }
-static inline hal_status_t tlm_fw_pget_(void *ctx, uint16_t id, float *v) { return fw_param_get((const fw_app_t *)ctx, id, v); }
-static inline void tlm_fw_drive_(void *ctx, float lean, float yaw) { fw_app_set_drive((fw_app_t *)ctx, lean, yaw); }
-static inline hal_status_t tlm_fw_store_(void *ctx, uint32_t *seq)
-{
-    hal_status_t r = fw_store_save((fw_app_t *)ctx);
-    *seq = ((fw_app_t *)ctx)->store.seq;
-    return r;
-}
-static inline void tlm_ops_for_fw_app(tlm_ops_t *o, fw_app_t *app)
-{
-    o->command = tlm_fw_cmd_;
-    o->param_set = tlm_fw_pset_;
-    o->param_get = tlm_fw_pget_;
-    o->setpoint = tlm_fw_drive_;
-    o->param_store = tlm_fw_store_;
-    o->ctx = app;
-}
 
 #ifdef __cplusplus
 }

@@ -2,7 +2,7 @@
 # CSV -> trace through upright-replay's reader, base id, robustness, encoder;
 # busload and DBC shift scripts.
 add_executable(canmon_gen_log gen_log.c)
-target_link_libraries(canmon_gen_log PRIVATE upright_telemetry upright_warnings m)
+target_link_libraries(canmon_gen_log PRIVATE upright_telemetry upright_fusion upright_warnings m)
 add_executable(canmon_trace_read trace_read.c)
 target_link_libraries(canmon_trace_read PRIVATE upright_hal_host upright_warnings)
 

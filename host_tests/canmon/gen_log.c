@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "fusion.h" /* FUSION_FLAG_* */
 #include "tlm.h"
 
 #define MAXF 256

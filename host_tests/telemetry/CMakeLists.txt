@@ -10,7 +10,7 @@ add_test(NAME telemetry_dbc_match
 set_tests_properties(telemetry_dbc_match PROPERTIES LABELS unit)
 
 add_executable(test_tlm test_tlm.c)
-target_link_libraries(test_tlm PRIVATE upright_telemetry upright_warnings m)
+target_link_libraries(test_tlm PRIVATE upright_telemetry upright_fusion upright_warnings m)
 add_test(NAME telemetry_runtime COMMAND test_tlm)
 set_tests_properties(telemetry_runtime PROPERTIES LABELS unit)
 

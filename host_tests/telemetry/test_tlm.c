@@ -4,6 +4,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include "fusion.h" /* FUSION_FLAG_* */
 #include "tlm.h"
 
 static int fails, checks;

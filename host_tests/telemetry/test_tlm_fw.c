@@ -9,6 +9,7 @@
 #include "fw_app.h"
 #include "hal_host.h"
 #include "tlm.h"
+#include "tlm_fw_app.h"
 
 static int fails, checks;
 #define CHECK(c) do { checks++; if (!(c)) { fails++; printf("FAIL %s:%d: %s\n", __FILE__, __LINE__, #c); } } while (0)
