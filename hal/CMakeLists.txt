@@ -12,3 +12,7 @@ endforeach()
 if(UPRIGHT_TARGET STREQUAL "linux" AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/host/CMakeLists.txt)
   add_subdirectory(host)
 endif()
+# The simulated board (vehicle, IMU, hall sensors): host and Linux builds.
+if(NOT UPRIGHT_TARGET STREQUAL "stm32f405")
+  add_subdirectory(sim)
+endif()

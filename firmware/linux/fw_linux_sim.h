@@ -1,6 +1,6 @@
 /*
  * fw_linux_sim.h — `upright-linux --sim`: the vehicle and IMU simulation
- * (tools/sim, upright_sim_model) behind the HAL, so the real firmware step
+ * (hal/sim, sim_model.h) behind the HAL, so the real firmware step
  * runs on a Linux machine without sensors or motors.
  *
  *   clock  wraps the real loop clock (hal/linux rt loop: deadlines or the

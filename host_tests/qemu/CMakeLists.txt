@@ -43,11 +43,9 @@ if(NOT TARGET upright-replay OR NOT TARGET upright-trace2bin OR NOT TARGET uprig
   return()
 endif()
 
-# closed-loop simulated ride (vehicle + IMU model driving fw_app_step)
-if(TARGET upright_sim)
-  add_executable(upright-qemu-simtrace qemu_simtrace.c)
-  target_link_libraries(upright-qemu-simtrace PRIVATE upright_sim upright_warnings)
-endif()
+# closed-loop simulated ride (the hal/sim vehicle + IMU model driving fw_app_step)
+add_executable(upright-qemu-simtrace qemu_simtrace.c)
+target_link_libraries(upright-qemu-simtrace PRIVATE upright_hal_sim upright_app upright_warnings)
 
 set(_py /usr/bin/python3)
 set(_t ${CMAKE_CURRENT_SOURCE_DIR}/qemu_test.py)

@@ -1,6 +1,6 @@
 # Unit tests of the vehicle + IMU model.
 add_executable(test_sim_model test_sim_model.c)
-target_link_libraries(test_sim_model PRIVATE upright_sim_model m)
+target_link_libraries(test_sim_model PRIVATE upright_hal_sim m)
 add_test(NAME test_sim_model COMMAND test_sim_model)
 set_tests_properties(test_sim_model PROPERTIES LABELS "unit" TIMEOUT 30)
 

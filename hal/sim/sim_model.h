@@ -1,6 +1,7 @@
 /*
  * sim_model.h — vehicle and IMU model for the closed-loop simulation
- * (library upright_sim_model: plain C, double precision, host/Linux code).
+ * (HAL backend hal/sim, library upright_hal_sim: plain C, double precision,
+ * host/Linux code, never on the MCU path).
  *
  * Vehicle: planar two-wheeled inverted pendulum with a rider, plus yaw.
  *   Generalised coordinates: x (travel along the ground, m), theta (body
