@@ -6,7 +6,12 @@ if(NOT CMAKE_CROSSCOMPILING)
 endif()
 
 set(_img upright-stm32f405)
-add_executable(upright_fw main.c startup.c)
+# main.c: the real board's main; emu_main.c: the QEMU harness (UPRIGHT_EMU).
+if(UPRIGHT_EMU)
+  add_executable(upright_fw emu_main.c startup.c)
+else()
+  add_executable(upright_fw main.c startup.c)
+endif()
 set_target_properties(upright_fw PROPERTIES OUTPUT_NAME ${_img} SUFFIX .elf)
 set(_libs upright_app upright_fusion upright_control upright_hal_stm32f405)
 if(NOT UPRIGHT_EMU)
