@@ -190,6 +190,105 @@ static float slew(float target, float prev, float step, uint32_t *flags)
     return target;
 }
 
+/* The wheel-speed measurement of this step: 1 when valid (wheel_valid and
+ * both rates finite), with *ref the measured momentum speed (the
+ * wheel-centre speed, wheel relative to the frame + the frame's rotation,
+ * plus the body's share that the FORCE model integrates), else 0. At a
+ * switch between measured and modelled speed the observer starts from the
+ * measurement and the speed integral is rescaled by the ratio of the
+ * integral gains (bumpless; computed here: switches are rare). */
+static uint32_t speed_measure(ctl_balance_t *c, const ctl_balance_input_t *in, float *ref)
+{
+    const ctl_balance_settings_t *s = &c->s;
+    const float pr = in->pitch_rate;
+    uint32_t meas = in->wheel_valid == 1u && ctl_all_finite5(in->wheel_rate[0], in->wheel_rate[1], 0.0f, 0.0f, 0.0f);
+    *ref = 0.0f;
+    if (meas) {
+        *ref = s->wheel_radius * (0.5f * (in->wheel_rate[0] + in->wheel_rate[1]) + pr) + c->ml_over_meff * pr;
+    }
+    if (meas != c->measured) {
+        if (meas) {
+            c->vint = *ref;
+        }
+        const float ki = meas ? s->wheel_speed_ki : s->speed_ki;
+        const float ki_old = meas ? s->speed_ki : s->wheel_speed_ki;
+        c->speed_int = ki > 0.0f ? c->speed_int * (ki_old / ki) : 0.0f;
+        c->measured = meas;
+    }
+    return meas;
+}
+
+/* Outer speed loop: the pitch set-point lean + trim, trim = -(speed_kp vl +
+ * ki integral) - the lean that cancels the learnt external acceleration,
+ * clamped to trim_max (CTL_OUT_TRIM_LIMIT in *flags). *int_new is the
+ * integral with this step counted: with measured speed it is position and
+ * only counts while the vehicle is parked (no operator lean, slow); riding
+ * it is held (a lean asks for motion, not for the old position). */
+static float speed_loop(const ctl_balance_t *c, float lean, float vl, uint32_t meas, float ki, float *int_new,
+                        uint32_t *flags)
+{
+    const ctl_balance_settings_t *s = &c->s;
+    int count = !meas || ((ctl_absf(lean) <= CTL_LEAN_HOLD) & (ctl_absf(vl) <= CTL_HOLD_SPEED));
+    *int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
+    float trim = -(s->speed_kp * vl + ki * *int_new);
+    trim -= c->k_ext * c->acc_ff;
+    const float trim_l = clamp_abs(trim, s->trim_max);
+    if (trim_l != trim) {
+        *flags = CTL_OUT_TRIM_LIMIT;
+    }
+    return lean + trim_l;
+}
+
+/* Steering: the differential duty per wheel, limited to the headroom left
+ * by the balance duty base (the integral is frozen while limited). */
+static float steer(ctl_balance_t *c, const ctl_balance_input_t *in, float base)
+{
+    const ctl_balance_settings_t *s = &c->s;
+    float yaw_err = clamp_abs(in->yaw_rate_cmd, s->yaw_rate_max) - in->yaw_rate;
+    float yaw_int_new = c->yaw_int + yaw_err * c->dt;
+    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * c->inv_tpd;
+    const float diff_l = clamp_abs(diff, s->duty_max - ctl_absf(base));
+    if (diff_l == diff) {
+        c->yaw_int = yaw_int_new; /* anti-windup: else the old integral stays */
+    }
+    return diff_l;
+}
+
+/* The speed estimator k over this step, with the duties dl, dr applied:
+ * the model acceleration integrated (the FORCE model from the torque, the
+ * BODY model from the pitch), corrected towards the reference (the measured
+ * momentum speed ref, or the BODY speed for BLEND and FORCE_SLOPE) in k's
+ * second-order filter, which learns the external acceleration; then the
+ * BODY integral (see ctl_speed_est_t). v is the speed of this step. */
+static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_balance_input_t *in,
+                         uint32_t meas, float ref, float v, float dl, float dr)
+{
+    const ctl_balance_settings_t *s = &c->s;
+    const float pr = in->pitch_rate;
+    float tau_applied = (dl + dr) * s->torque_per_duty;
+    float acc_body = CTL_G * in->pitch - tau_applied * c->inv_ml;
+    float acc = k->body ? acc_body : tau_applied * c->inv_r_meff;
+    float acc_old = c->acc_ext, acc_new = acc_old;
+    float e = 0.0f; /* speed error towards the reference */
+    if (k->corr) {
+        e = meas ? ref - c->vint : (c->vint_b - c->j_over_ml * pr) - v;
+        acc_new = clamp_abs(acc_old + k->k2 * (e - clamp_abs(e, k->th)) * c->dt, CTL_ACC_EXT_MAX);
+    }
+    /* the feed-forward follows the learnt value while measured, then fades */
+    c->acc_ff = meas ? acc_new : c->acc_ff * c->k_leak;
+    float ext = k->w_old * acc_old + k->w_new * acc_new + k->w_ff * c->acc_ff;
+    c->vint = c->vint * k->leak + (acc + ext + k->k1 * e) * c->dt;
+    c->acc_ext = acc_new;
+    if (meas) {
+        /* the BODY integral follows (bumpless fallback to BODY/BLEND/FORCE_SLOPE) */
+        if (s->speed_model != CTL_SPEED_FORCE) {
+            c->vint_b = c->vint + c->dj * pr;
+        }
+    } else if (s->speed_model >= CTL_SPEED_BLEND) {
+        c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
+    }
+}
+
 uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_balance_output_t *out)
 {
     const ctl_balance_settings_t *s = &c->s;
@@ -203,48 +302,18 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     if (!ctl_all_finite5(in->yaw_rate, in->lean_cmd, in->yaw_rate_cmd, 0.0f, 0.0f)) {
         goto nonfinite;
     }
-
-    /* Measured wheel speed when valid (a non-finite one is not valid). */
-    uint32_t meas = in->wheel_valid == 1u && ctl_all_finite5(in->wheel_rate[0], in->wheel_rate[1], 0.0f, 0.0f, 0.0f);
-    const ctl_speed_est_t *k = meas ? &c->est[1] : &c->est[0]; /* a select, kept in a register (an index is recomputed at each use on the MCU) */
-    float ref = 0.0f; /* measured momentum speed */
+    float ref; /* measured momentum speed */
+    const uint32_t meas = speed_measure(c, in, &ref);
+    const ctl_speed_est_t *k = meas ? &c->est[1] : &c->est[0];
     const float ki = meas ? s->wheel_speed_ki : s->speed_ki; /* the speed loop's integral gain */
-    if (meas) {
-        /* wheel-centre speed: wheel relative to the frame + the frame's rotation;
-         * then the momentum speed the FORCE model integrates */
-        ref = s->wheel_radius * (0.5f * (in->wheel_rate[0] + in->wheel_rate[1]) + pr) + c->ml_over_meff * pr;
-    }
-    if (meas != c->measured) {
-        if (meas) {
-            c->vint = ref; /* the observer starts from the measurement */
-        }
-        /* bumpless switch: the integral term keeps its value (the ratio of
-         * the integral gains, computed here: switches are rare) */
-        const float ki_old = meas ? s->speed_ki : s->wheel_speed_ki;
-        c->speed_int = ki > 0.0f ? c->speed_int * (ki_old / ki) : 0.0f;
-        c->measured = meas;
-    }
     /* Speed (before this step's torque). The loop regulates the momentum
      * speed (vint: the mass-weighted speed of wheels and body, without the
      * backward dip of the wheels when the body tips forward), except for the
      * BODY model which has none. */
     float v = clamp_abs(c->vint - k->kv * pr, s->speed_max);
     float vl = clamp_abs(c->vint - k->kvl * pr, s->speed_max);
-
-    /* Outer speed loop -> set-point trim, with conditional integration. */
-    float lean = clamp_abs(in->lean_cmd, s->lean_max);
-    /* With measured speed the integral is position: it only counts while
-     * the vehicle is parked (no operator lean, slow); riding it is held (a
-     * lean asks for motion, not for the old position). */
-    int count = !meas || ((ctl_absf(lean) <= CTL_LEAN_HOLD) & (ctl_absf(vl) <= CTL_HOLD_SPEED));
-    float int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
-    float trim = -(s->speed_kp * vl + ki * int_new);
-    trim -= c->k_ext * c->acc_ff; /* the lean that cancels the learnt external acceleration */
-    const float trim_l = clamp_abs(trim, s->trim_max);
-    if (trim_l != trim) {
-        flags = CTL_OUT_TRIM_LIMIT;
-    }
-    float sp = lean + trim_l;
+    float int_new;
+    const float sp = speed_loop(c, clamp_abs(in->lean_cmd, s->lean_max), vl, meas, ki, &int_new, &flags);
 
     /* Inner PD on pitch, D from the gyro rate. */
     float tau = s->kp * (in->pitch - sp) + s->kd * pr + s->kff * sp;
@@ -257,16 +326,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     if (!flags) {
         c->speed_int = int_new;
     }
-
-    /* Steering: differential, limited to the headroom left by balance. */
-    float yaw_err = clamp_abs(in->yaw_rate_cmd, s->yaw_rate_max) - in->yaw_rate;
-    float yaw_int_new = c->yaw_int + yaw_err * c->dt;
-    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * c->inv_tpd;
-    const float diff_l = clamp_abs(diff, s->duty_max - ctl_absf(base));
-    if (diff_l == diff) {
-        c->yaw_int = yaw_int_new; /* anti-windup: else the old integral stays */
-    }
-    diff = diff_l;
+    const float diff = steer(c, in, base);
 
     /* Per wheel (left, right): slew limit, then duty_max. Written to the
      * output and duty_prev at once: a non-finite result below zeroes both. */
@@ -283,33 +343,10 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     if (!all_finite8(c->vint, c->vint_b, c->acc_ext, c->acc_ff, c->speed_int, tau, dl, dr)) {
         goto nonfinite;
     }
-
-    /* Integrate the model acceleration with the applied torque. */
-    float tau_applied = (dl + dr) * s->torque_per_duty;
-    float acc_body = CTL_G * in->pitch - tau_applied * c->inv_ml;
-    float acc = k->body ? acc_body : tau_applied * c->inv_r_meff;
-    float acc_old = c->acc_ext, acc_new = acc_old;
-    float e = 0.0f; /* speed error towards the reference */
-    if (k->corr) {
-        /* reference: the measured momentum speed, or the BODY speed (BLEND, FORCE_SLOPE) */
-        e = meas ? ref - c->vint : (c->vint_b - c->j_over_ml * pr) - v;
-        acc_new = clamp_abs(acc_old + k->k2 * (e - clamp_abs(e, k->th)) * c->dt, CTL_ACC_EXT_MAX);
-    }
-    /* the feed-forward follows the learnt value while measured, then fades */
-    c->acc_ff = meas ? acc_new : c->acc_ff * c->k_leak;
-    float ext = k->w_old * acc_old + k->w_new * acc_new + k->w_ff * c->acc_ff;
-    c->vint = c->vint * k->leak + (acc + ext + k->k1 * e) * c->dt;
-    c->acc_ext = acc_new;
+    speed_update(c, k, in, meas, ref, v, dl, dr);
     if (meas) {
         flags |= CTL_OUT_MEASURED;
-        /* the BODY integral follows (bumpless fallback to BODY/BLEND/FORCE_SLOPE) */
-        if (s->speed_model != CTL_SPEED_FORCE) {
-            c->vint_b = c->vint + c->dj * pr;
-        }
-    } else if (s->speed_model >= CTL_SPEED_BLEND) {
-        c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
     }
-
     out->torque = tau;
     out->pitch_setpoint = sp;
     out->speed_est = v;

@@ -4,7 +4,7 @@
  *
  *   upright-qemu-simtrace TRACE.csv SNAP.csv [--seconds S] [--seed N]
  *
- * The project's vehicle + IMU model (tools/sim/sim_model.h) drives the real
+ * The project's vehicle + IMU model (hal/sim/sim_model.h) drives the real
  * fw_app_step() on the host through the in-memory sim_board, with the
  * configuration the emulation image uses (fw_config_default, fusion =
  * fusion_settings_default, 500 Hz) and the same arming policy as its --arm
