@@ -45,6 +45,7 @@ CASES = [
     ("hal/sim/sim_model.c", '#include "hal_host.h"', "layer hal/sim must not include layer hal/host"),
     ("firmware/telemetry/tlm.c", '#include "fw_linux_sim.h"', "layer telemetry must not include layer main/linux"),
     ("control/ctl_balance.c", '#include "fusion.h"', "layer control must not include layer fusion"),
+    ("hal/icm20948/icm20948.c", '#include "hal_stm32f405.h"', "layer driver/icm20948 must not include layer hal/stm32f405"),
     ("hal/hal_imu.h", '#include "fusion_math.h"', "layer hal must not include layer maths"),
     ("fusion/fusion.c", '#include "no_such_header.h"', "which is no file of the tree"),
     ("control/ctl_balance.c", '#include "check.h"', "which is ambiguous"),
