@@ -207,6 +207,62 @@ static hal_status_t setup_mag(icm20948_t *dev)
     return HAL_OK;
 }
 
+/* WHO_AM_I, then a device reset (all registers to defaults, bank 0, sleep)
+ * with a bounded poll, then WHO_AM_I again (a glitching bus shows up
+ * there). */
+static hal_status_t reset_chip(icm20948_t *dev)
+{
+    hal_status_t st;
+    uint8_t v = 0;
+    if ((st = reg_read(dev, 0u, ICM20948_B0_WHO_AM_I, &v, 1u)) != HAL_OK) return st;
+    if (v != ICM20948_WHO_AM_I_VALUE) return HAL_E_NODEV;
+
+    if ((st = reg_write(dev, 0u, ICM20948_B0_PWR_MGMT_1, ICM20948_PWR1_DEVICE_RESET)) != HAL_OK) return st;
+    dev->bank = 0u;
+    dev_delay(dev, RESET_SETTLE_US);
+    uint32_t polls = 0;
+    for (;;) {
+        if ((st = reg_read(dev, 0u, ICM20948_B0_PWR_MGMT_1, &v, 1u)) != HAL_OK) return st;
+        if ((v & ICM20948_PWR1_DEVICE_RESET) == 0u) break;
+        if (++polls >= RESET_POLLS) return HAL_E_TIMEOUT;
+        dev_delay(dev, 1000u);
+    }
+    if ((st = reg_read(dev, 0u, ICM20948_B0_WHO_AM_I, &v, 1u)) != HAL_OK) return st;
+    return v == ICM20948_WHO_AM_I_VALUE ? HAL_OK : HAL_E_NODEV;
+}
+
+/* Wake, auto-select the PLL clock, accel + gyro on, no duty cycling. */
+static hal_status_t wake(icm20948_t *dev)
+{
+    hal_status_t st;
+    if (dev->cfg.spi && (st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, user_ctrl_base(dev))) != HAL_OK) return st;
+    if ((st = reg_write_verify(dev, 0u, ICM20948_B0_PWR_MGMT_1, ICM20948_PWR1_CLKSEL_AUTO)) != HAL_OK) return st;
+    if ((st = reg_write(dev, 0u, ICM20948_B0_PWR_MGMT_2, 0x00u)) != HAL_OK) return st;
+    if ((st = reg_write(dev, 0u, ICM20948_B0_LP_CONFIG, 0x00u)) != HAL_OK) return st;
+    dev_delay(dev, WAKE_SETTLE_US);
+    return HAL_OK;
+}
+
+/* Ranges (full-scale codes gfs, afs), low-pass and data rate (sample-rate
+ * divider div; bank 2), then data-ready: INT1 active high, push-pull, 50 us
+ * pulse; status cleared by reading INT_STATUS_1. */
+static hal_status_t configure(icm20948_t *dev, uint32_t div, int gfs, int afs)
+{
+    const icm20948_config_t *cfg = &dev->cfg;
+    hal_status_t st;
+    if ((st = reg_write(dev, 2u, ICM20948_B2_GYRO_SMPLRT_DIV, (uint8_t)div)) != HAL_OK) return st;
+    if ((st = reg_write_verify(dev, 2u, ICM20948_B2_GYRO_CONFIG_1,
+                               (uint8_t)(((unsigned)cfg->gyro_dlpf << 3) | ((unsigned)gfs << 1) | 1u))) != HAL_OK) return st;
+    if ((st = reg_write(dev, 2u, ICM20948_B2_ACCEL_SMPLRT_DIV_1, (uint8_t)((div >> 8) & 0x0Fu))) != HAL_OK) return st;
+    if ((st = reg_write(dev, 2u, ICM20948_B2_ACCEL_SMPLRT_DIV_2, (uint8_t)(div & 0xFFu))) != HAL_OK) return st;
+    if ((st = reg_write_verify(dev, 2u, ICM20948_B2_ACCEL_CONFIG,
+                               (uint8_t)(((unsigned)cfg->accel_dlpf << 3) | ((unsigned)afs << 1) | 1u))) != HAL_OK) return st;
+    if ((st = reg_write(dev, 2u, ICM20948_B2_ODR_ALIGN_EN, 0x01u)) != HAL_OK) return st;
+
+    if ((st = reg_write(dev, 0u, ICM20948_B0_INT_PIN_CFG, 0x00u)) != HAL_OK) return st;
+    return reg_write_verify(dev, 0u, ICM20948_B0_INT_ENABLE_1, ICM20948_INT1_RAW_DATA_RDY);
+}
+
 hal_status_t icm20948_init(icm20948_t *dev, const hal_bus_t *bus, const icm20948_config_t *cfg,
                            const hal_clock_t *clock)
 {
@@ -232,35 +288,7 @@ hal_status_t icm20948_init(icm20948_t *dev, const hal_bus_t *bus, const icm20948
     dev->smplrt_div = (uint16_t)div; /* 0..224 for odr 5..1125 */
 
     hal_status_t st;
-    uint8_t v = 0;
-
-    /* Identity */
-    if ((st = reg_read(dev, 0u, ICM20948_B0_WHO_AM_I, &v, 1u)) != HAL_OK) return st;
-    if (v != ICM20948_WHO_AM_I_VALUE) return HAL_E_NODEV;
-
-    /* Reset: all registers to defaults, bank 0, sleep. Bounded poll. */
-    if ((st = reg_write(dev, 0u, ICM20948_B0_PWR_MGMT_1, ICM20948_PWR1_DEVICE_RESET)) != HAL_OK) return st;
-    dev->bank = 0u;
-    dev_delay(dev, RESET_SETTLE_US);
-    uint32_t polls = 0;
-    for (;;) {
-        if ((st = reg_read(dev, 0u, ICM20948_B0_PWR_MGMT_1, &v, 1u)) != HAL_OK) return st;
-        if ((v & ICM20948_PWR1_DEVICE_RESET) == 0u) break;
-        if (++polls >= RESET_POLLS) return HAL_E_TIMEOUT;
-        dev_delay(dev, 1000u);
-    }
-    /* Same chip after the reset? (a glitching bus shows up here) */
-    if ((st = reg_read(dev, 0u, ICM20948_B0_WHO_AM_I, &v, 1u)) != HAL_OK) return st;
-    if (v != ICM20948_WHO_AM_I_VALUE) return HAL_E_NODEV;
-
-    if (dev->cfg.spi && (st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, user_ctrl_base(dev))) != HAL_OK) return st;
-
-    /* Wake, auto-select the PLL clock, accel + gyro on. */
-    if ((st = reg_write_verify(dev, 0u, ICM20948_B0_PWR_MGMT_1, ICM20948_PWR1_CLKSEL_AUTO)) != HAL_OK) return st;
-    if ((st = reg_write(dev, 0u, ICM20948_B0_PWR_MGMT_2, 0x00u)) != HAL_OK) return st;
-    if ((st = reg_write(dev, 0u, ICM20948_B0_LP_CONFIG, 0x00u)) != HAL_OK) return st; /* no duty cycling */
-    dev_delay(dev, WAKE_SETTLE_US);
-
+    if ((st = reset_chip(dev)) != HAL_OK || (st = wake(dev)) != HAL_OK) return st;
     /* Magnetometer first, while the dividers still hold their reset value
      * (1.1 kHz): the aux I2C master runs its slave-4 transactions at the
      * sample rate, so a low configured ODR would make each one take up to a
@@ -270,22 +298,7 @@ hal_status_t icm20948_init(icm20948_t *dev, const hal_bus_t *bus, const icm20948
     } else {
         if ((st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, user_ctrl_base(dev))) != HAL_OK) return st;
     }
-
-    /* Ranges, low-pass, data rate (bank 2). */
-    if ((st = reg_write(dev, 2u, ICM20948_B2_GYRO_SMPLRT_DIV, (uint8_t)div)) != HAL_OK) return st;
-    if ((st = reg_write_verify(dev, 2u, ICM20948_B2_GYRO_CONFIG_1,
-                               (uint8_t)(((unsigned)cfg->gyro_dlpf << 3) | ((unsigned)gfs << 1) | 1u))) != HAL_OK) return st;
-    if ((st = reg_write(dev, 2u, ICM20948_B2_ACCEL_SMPLRT_DIV_1, (uint8_t)((div >> 8) & 0x0Fu))) != HAL_OK) return st;
-    if ((st = reg_write(dev, 2u, ICM20948_B2_ACCEL_SMPLRT_DIV_2, (uint8_t)(div & 0xFFu))) != HAL_OK) return st;
-    if ((st = reg_write_verify(dev, 2u, ICM20948_B2_ACCEL_CONFIG,
-                               (uint8_t)(((unsigned)cfg->accel_dlpf << 3) | ((unsigned)afs << 1) | 1u))) != HAL_OK) return st;
-    if ((st = reg_write(dev, 2u, ICM20948_B2_ODR_ALIGN_EN, 0x01u)) != HAL_OK) return st;
-
-    /* Data-ready: INT1 active high, push-pull, 50 us pulse; status cleared by
-     * reading INT_STATUS_1. */
-    if ((st = reg_write(dev, 0u, ICM20948_B0_INT_PIN_CFG, 0x00u)) != HAL_OK) return st;
-    if ((st = reg_write_verify(dev, 0u, ICM20948_B0_INT_ENABLE_1, ICM20948_INT1_RAW_DATA_RDY)) != HAL_OK) return st;
-
+    if ((st = configure(dev, div, gfs, afs)) != HAL_OK) return st;
     /* Leave bank 0 selected: every read after this is one transfer. */
     return select_bank(dev, 0u);
 }
