@@ -34,16 +34,9 @@ static hal_status_t gpio_fail(hal_linux_gpio_t *g, const char *what, hal_status_
     return st;
 }
 
-hal_status_t hal_linux_gpio_open(hal_linux_gpio_t *g, const hal_linux_gpio_config_t *cfg)
+/* Offsets: each at most once, 0..511 or NONE. */
+static hal_status_t check_offsets(const hal_linux_gpio_config_t *cfg)
 {
-    if (g == NULL || cfg == NULL || cfg->chip == NULL) {
-        fprintf(stderr, "hal_linux_gpio_open: bad argument\n");
-        return HAL_E_PARAM;
-    }
-    memset(g, 0, sizeof *g);
-    g->enable_index = -1;
-    g->drdy_offset = HAL_LINUX_GPIO_NONE;
-    /* Offsets: each at most once, non-negative or NONE. */
     int all[HAL_GPIO_NUM_LINES + 1];
     for (int i = 0; i <= HAL_GPIO_NUM_LINES; i++) {
         all[i] = i < HAL_GPIO_NUM_LINES ? cfg->offset[i] : cfg->drdy_offset;
@@ -58,24 +51,15 @@ hal_status_t hal_linux_gpio_open(hal_linux_gpio_t *g, const hal_linux_gpio_confi
             }
         }
     }
-    for (int i = 0; i < HAL_GPIO_NUM_LINES; i++) {
-        g->offset[i] = cfg->offset[i];
-    }
-    g->drdy_offset = cfg->drdy_offset;
+    return HAL_OK;
+}
 
-    g->chip = gpiod_chip_open(cfg->chip);
-    if (g->chip == NULL) {
-        return gpio_fail(g, cfg->chip, errno == ENOENT ? HAL_E_NODEV : HAL_E_IO);
-    }
-    struct gpiod_line_config *lc = gpiod_line_config_new();
-    struct gpiod_line_settings *ls = gpiod_line_settings_new();
-    struct gpiod_request_config *rc = gpiod_request_config_new();
-    hal_status_t st = HAL_OK;
-    if (lc == NULL || ls == NULL || rc == NULL) {
-        st = HAL_E_IO;
-        goto out;
-    }
-    unsigned int n_lines = 0;
+/* The settings of every configured line into lc (outputs start inactive;
+ * the data-ready line with edge detection on the monotonic clock, and its
+ * event buffer); *n_lines counts them. */
+static hal_status_t add_lines(hal_linux_gpio_t *g, const hal_linux_gpio_config_t *cfg, struct gpiod_line_config *lc,
+                              struct gpiod_line_settings *ls, unsigned int *n_lines)
+{
     for (int i = 0; i < HAL_GPIO_NUM_LINES; i++) {
         if (cfg->offset[i] < 0) {
             continue;
@@ -91,10 +75,9 @@ hal_status_t hal_linux_gpio_open(hal_linux_gpio_t *g, const hal_linux_gpio_confi
         unsigned int off = (unsigned int)cfg->offset[i];
         if (gpiod_line_config_add_line_settings(lc, &off, 1, ls) != 0) {
             fprintf(stderr, "hal_linux_gpio_open: line %u (%s): %s\n", off, line_names[i], strerror(errno));
-            st = HAL_E_PARAM;
-            goto out;
+            return HAL_E_PARAM;
         }
-        n_lines++;
+        (*n_lines)++;
     }
     if (cfg->drdy_offset >= 0) {
         gpiod_line_settings_reset(ls);
@@ -103,30 +86,30 @@ hal_status_t hal_linux_gpio_open(hal_linux_gpio_t *g, const hal_linux_gpio_confi
         gpiod_line_settings_set_event_clock(ls, GPIOD_LINE_CLOCK_MONOTONIC);
         unsigned int off = (unsigned int)cfg->drdy_offset;
         if (gpiod_line_config_add_line_settings(lc, &off, 1, ls) != 0) {
-            st = HAL_E_PARAM;
-            goto out;
+            return HAL_E_PARAM;
         }
-        n_lines++;
+        (*n_lines)++;
         g->events = gpiod_edge_event_buffer_new(HAL_LINUX_GPIO_EVENT_BUF);
         if (g->events == NULL) {
-            st = HAL_E_IO;
-            goto out;
+            return HAL_E_IO;
         }
     }
-    if (n_lines == 0) {
-        fprintf(stderr, "hal_linux_gpio_open: no line configured\n");
-        st = HAL_E_PARAM;
-        goto out;
-    }
+    return HAL_OK;
+}
+
+/* Requests the n_lines lines of lc; then the position of the enable line
+ * in the request, for the signal-safe off. */
+static hal_status_t request_lines(hal_linux_gpio_t *g, const hal_linux_gpio_config_t *cfg,
+                                  struct gpiod_line_config *lc, struct gpiod_request_config *rc,
+                                  unsigned int n_lines)
+{
     gpiod_request_config_set_consumer(rc, cfg->consumer ? cfg->consumer : "upright");
     gpiod_request_config_set_event_buffer_size(rc, 64);
     g->req = gpiod_chip_request_lines(g->chip, rc, lc);
     if (g->req == NULL) {
         fprintf(stderr, "hal_linux_gpio_open: requesting %u lines of %s: %s\n", n_lines, cfg->chip, strerror(errno));
-        st = errno == EBUSY ? HAL_E_NODEV : (errno == EINVAL ? HAL_E_PARAM : HAL_E_IO);
-        goto out;
+        return errno == EBUSY ? HAL_E_NODEV : (errno == EINVAL ? HAL_E_PARAM : HAL_E_IO);
     }
-    /* Position of the enable line in the request, for the signal-safe off. */
     if (cfg->offset[HAL_GPIO_MOTOR_ENABLE] >= 0) {
         unsigned int offs[HAL_GPIO_NUM_LINES + 1];
         size_t k = gpiod_line_request_get_requested_offsets(g->req, offs, HAL_GPIO_NUM_LINES + 1);
@@ -136,7 +119,45 @@ hal_status_t hal_linux_gpio_open(hal_linux_gpio_t *g, const hal_linux_gpio_confi
             }
         }
     }
-out:
+    return HAL_OK;
+}
+
+hal_status_t hal_linux_gpio_open(hal_linux_gpio_t *g, const hal_linux_gpio_config_t *cfg)
+{
+    if (g == NULL || cfg == NULL || cfg->chip == NULL) {
+        fprintf(stderr, "hal_linux_gpio_open: bad argument\n");
+        return HAL_E_PARAM;
+    }
+    memset(g, 0, sizeof *g);
+    g->enable_index = -1;
+    g->drdy_offset = HAL_LINUX_GPIO_NONE;
+    if (check_offsets(cfg) != HAL_OK) {
+        return HAL_E_PARAM;
+    }
+    for (int i = 0; i < HAL_GPIO_NUM_LINES; i++) {
+        g->offset[i] = cfg->offset[i];
+    }
+    g->drdy_offset = cfg->drdy_offset;
+
+    g->chip = gpiod_chip_open(cfg->chip);
+    if (g->chip == NULL) {
+        return gpio_fail(g, cfg->chip, errno == ENOENT ? HAL_E_NODEV : HAL_E_IO);
+    }
+    struct gpiod_line_config *lc = gpiod_line_config_new();
+    struct gpiod_line_settings *ls = gpiod_line_settings_new();
+    struct gpiod_request_config *rc = gpiod_request_config_new();
+    hal_status_t st = HAL_E_IO;
+    unsigned int n_lines = 0;
+    if (lc != NULL && ls != NULL && rc != NULL) {
+        st = add_lines(g, cfg, lc, ls, &n_lines);
+    }
+    if (st == HAL_OK && n_lines == 0) {
+        fprintf(stderr, "hal_linux_gpio_open: no line configured\n");
+        st = HAL_E_PARAM;
+    }
+    if (st == HAL_OK) {
+        st = request_lines(g, cfg, lc, rc, n_lines);
+    }
     if (lc) gpiod_line_config_free(lc);
     if (ls) gpiod_line_settings_free(ls);
     if (rc) gpiod_request_config_free(rc);
