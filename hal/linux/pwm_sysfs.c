@@ -61,16 +61,10 @@ static hal_status_t pwm_fail(hal_linux_pwm_t *p, const char *path, hal_status_t 
     return st;
 }
 
-hal_status_t hal_linux_pwm_open(hal_linux_pwm_t *p, const hal_linux_pwm_config_t *cfg)
+/* Channels 0..9999, each at most once. */
+static hal_status_t check_channels(const hal_linux_pwm_config_t *cfg)
 {
-    if (p == NULL || cfg == NULL || cfg->root == NULL || cfg->chip < 0 || cfg->chip > 9999 ||
-        cfg->period_ns < 1000u || cfg->period_ns > 100000000u) {
-        fprintf(stderr, "hal_linux_pwm_open: bad argument (root, chip >= 0, period 1000..100000000 ns)\n");
-        return HAL_E_PARAM;
-    }
-    memset(p, 0, sizeof *p);
     for (int i = 0; i < 4; i++) {
-        p->duty_fd[i] = p->enable_fd[i] = -1;
         if (cfg->channel[i] < 0 || cfg->channel[i] > 9999) {
             fprintf(stderr, "hal_linux_pwm_open: channel %d out of range\n", cfg->channel[i]);
             return HAL_E_PARAM;
@@ -82,9 +76,88 @@ hal_status_t hal_linux_pwm_open(hal_linux_pwm_t *p, const hal_linux_pwm_config_t
             }
         }
     }
+    return HAL_OK;
+}
+
+/* Exports channel i of chipdir when it is not yet, and waits (bounded) for
+ * its enable file to become writable: the kernel creates pwmM/ at once;
+ * udev may still fix permissions. chdir_ is the channel's directory. */
+static hal_status_t export_channel(hal_linux_pwm_t *p, const char *chipdir, const char *chdir_, int channel)
+{
+    struct stat sb;
+    char path[600];
+    if (stat(chdir_, &sb) == 0) {
+        return HAL_OK;
+    }
+    char num[16];
+    snprintf(num, sizeof num, "%d", channel);
+    snprintf(path, sizeof path, "%s/export", chipdir);
+    if (write_str(path, num) != 0) {
+        return pwm_fail(p, path, HAL_E_IO);
+    }
+    int ok = 0;
+    for (int t = 0; t < 100 && !ok; t++) {
+        snprintf(path, sizeof path, "%s/enable", chdir_);
+        ok = access(path, W_OK) == 0;
+        if (!ok) {
+            sleep_ms(10);
+        }
+    }
+    if (!ok) {
+        errno = ETIMEDOUT;
+        return pwm_fail(p, chdir_, HAL_E_TIMEOUT);
+    }
+    return HAL_OK;
+}
+
+/* Channel i: exported, disabled, duty 0, the period, the polarity. */
+static hal_status_t open_channel(hal_linux_pwm_t *p, const hal_linux_pwm_config_t *cfg, const char *chipdir, int i)
+{
+    char chdir_[560], path[600];
+    snprintf(chdir_, sizeof chdir_, "%s/pwm%d", chipdir, cfg->channel[i]);
+    hal_status_t st = export_channel(p, chipdir, chdir_, cfg->channel[i]);
+    if (st != HAL_OK) {
+        return st;
+    }
+    snprintf(path, sizeof path, "%s/enable", chdir_);
+    if ((p->enable_fd[i] = open(path, O_WRONLY | O_CLOEXEC)) < 0 || put_u32(p->enable_fd[i], 0) != 0) {
+        return pwm_fail(p, path, HAL_E_IO);
+    }
+    /* duty must not exceed the period: zero it before changing the period. */
+    snprintf(path, sizeof path, "%s/duty_cycle", chdir_);
+    if ((p->duty_fd[i] = open(path, O_WRONLY | O_CLOEXEC)) < 0 || put_u32(p->duty_fd[i], 0) != 0) {
+        return pwm_fail(p, path, HAL_E_IO);
+    }
+    snprintf(path, sizeof path, "%s/period", chdir_);
+    char num[16];
+    snprintf(num, sizeof num, "%u", cfg->period_ns);
+    if (write_str(path, num) != 0) {
+        return pwm_fail(p, path, HAL_E_IO);
+    }
+    snprintf(path, sizeof path, "%s/polarity", chdir_);
+    if (write_str(path, cfg->inverted ? "inversed" : "normal") != 0 && cfg->inverted) {
+        return pwm_fail(p, path, HAL_E_IO); /* normal polarity may be fixed: fine */
+    }
+    return HAL_OK;
+}
+
+hal_status_t hal_linux_pwm_open(hal_linux_pwm_t *p, const hal_linux_pwm_config_t *cfg)
+{
+    if (p == NULL || cfg == NULL || cfg->root == NULL || cfg->chip < 0 || cfg->chip > 9999 ||
+        cfg->period_ns < 1000u || cfg->period_ns > 100000000u) {
+        fprintf(stderr, "hal_linux_pwm_open: bad argument (root, chip >= 0, period 1000..100000000 ns)\n");
+        return HAL_E_PARAM;
+    }
+    memset(p, 0, sizeof *p);
+    for (int i = 0; i < 4; i++) {
+        p->duty_fd[i] = p->enable_fd[i] = -1;
+    }
+    if (check_channels(cfg) != HAL_OK) {
+        return HAL_E_PARAM;
+    }
     p->period_ns = cfg->period_ns;
     p->gate = cfg->gate;
-    char chipdir[512], path[600];
+    char chipdir[512];
     snprintf(chipdir, sizeof chipdir, "%s/pwmchip%d", cfg->root, cfg->chip);
     struct stat sb;
     if (stat(chipdir, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
@@ -92,47 +165,9 @@ hal_status_t hal_linux_pwm_open(hal_linux_pwm_t *p, const hal_linux_pwm_config_t
         return pwm_fail(p, chipdir, HAL_E_NODEV);
     }
     for (int i = 0; i < 4; i++) {
-        char chdir_[560];
-        snprintf(chdir_, sizeof chdir_, "%s/pwm%d", chipdir, cfg->channel[i]);
-        if (stat(chdir_, &sb) != 0) {
-            char num[16];
-            snprintf(num, sizeof num, "%d", cfg->channel[i]);
-            snprintf(path, sizeof path, "%s/export", chipdir);
-            if (write_str(path, num) != 0) {
-                return pwm_fail(p, path, HAL_E_IO);
-            }
-            /* The kernel creates pwmM/ at once; udev may still fix permissions. */
-            int ok = 0;
-            for (int t = 0; t < 100 && !ok; t++) {
-                snprintf(path, sizeof path, "%s/enable", chdir_);
-                ok = access(path, W_OK) == 0;
-                if (!ok) {
-                    sleep_ms(10);
-                }
-            }
-            if (!ok) {
-                errno = ETIMEDOUT;
-                return pwm_fail(p, chdir_, HAL_E_TIMEOUT);
-            }
-        }
-        snprintf(path, sizeof path, "%s/enable", chdir_);
-        if ((p->enable_fd[i] = open(path, O_WRONLY | O_CLOEXEC)) < 0 || put_u32(p->enable_fd[i], 0) != 0) {
-            return pwm_fail(p, path, HAL_E_IO);
-        }
-        /* duty must not exceed the period: zero it before changing the period. */
-        snprintf(path, sizeof path, "%s/duty_cycle", chdir_);
-        if ((p->duty_fd[i] = open(path, O_WRONLY | O_CLOEXEC)) < 0 || put_u32(p->duty_fd[i], 0) != 0) {
-            return pwm_fail(p, path, HAL_E_IO);
-        }
-        snprintf(path, sizeof path, "%s/period", chdir_);
-        char num[16];
-        snprintf(num, sizeof num, "%u", cfg->period_ns);
-        if (write_str(path, num) != 0) {
-            return pwm_fail(p, path, HAL_E_IO);
-        }
-        snprintf(path, sizeof path, "%s/polarity", chdir_);
-        if (write_str(path, cfg->inverted ? "inversed" : "normal") != 0 && cfg->inverted) {
-            return pwm_fail(p, path, HAL_E_IO); /* normal polarity may be fixed: fine */
+        hal_status_t st = open_channel(p, cfg, chipdir, i);
+        if (st != HAL_OK) {
+            return st;
         }
     }
     if (p->gate) {
