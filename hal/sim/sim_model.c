@@ -77,15 +77,11 @@ static double motor_limit(const sim_params_t *p, double demand, double w)
     return demand > lim ? demand : (lim < 0.0 ? lim : 0.0);
 }
 
-static void deriv(const sim_vehicle_t *v, const sim_inputs_t *in, const double *y, double *dy)
+/* Motor torques: first-order current loop towards the demand limited by
+ * back-EMF at the wheel's speed relative to the frame (dy[6], dy[7]). */
+static void motor_torques(const sim_params_t *p, const sim_inputs_t *in, const double *y, double *dy)
 {
-    const sim_params_t *p = &v->p;
-    double M = p->body_mass, l = p->body_com_h, r = p->wheel_radius, a = p->slope;
-    double meff = p->wheel_mass + p->wheel_inertia / (r * r) + M;
-    double Ja = p->body_inertia + M * l * l;
-    memset(dy, 0, NX * sizeof(double));
-
-    /* Motor torques: first-order current loop towards the limited demand. */
+    double r = p->wheel_radius;
     double wrel[2];
     if (in->lifted) {
         wrel[0] = y[8];
@@ -100,6 +96,35 @@ static void deriv(const sim_vehicle_t *v, const sim_inputs_t *in, const double *
         double target = motor_limit(p, demand, wrel[i]);
         dy[6 + i] = in->enabled ? (target - y[6 + i]) / p->tau_lag_s : 0.0;
     }
+}
+
+/* Lifted by a hand: the body on a stiff spring/damper towards the carrying
+ * tilt, the wheels spinning freely, the lift acceleration on z. */
+static void deriv_lifted(const sim_params_t *p, const sim_inputs_t *in, const double *y, double tl, double tr,
+                         double *dy)
+{
+    double M = p->body_mass, l = p->body_com_h;
+    double Ja = p->body_inertia + M * l * l;
+    double th = y[2];
+    dy[0] = y[1];
+    dy[1] = -10.0 * y[1];
+    dy[2] = y[3];
+    dy[3] = (3000.0 * (in->hand_pitch - th) - 300.0 * y[3] - (tl + tr) + M * p->g * l * sin(th)) / Ja;
+    double jw = 0.5 * p->wheel_inertia;
+    dy[8] = (tl - 0.05 * y[8]) / jw;
+    dy[9] = (tr - 0.05 * y[9]) / jw;
+    dy[10] = y[11];
+    dy[11] = in->lift_acc;
+}
+
+static void deriv(const sim_vehicle_t *v, const sim_inputs_t *in, const double *y, double *dy)
+{
+    const sim_params_t *p = &v->p;
+    double M = p->body_mass, l = p->body_com_h, r = p->wheel_radius, a = p->slope;
+    double meff = p->wheel_mass + p->wheel_inertia / (r * r) + M;
+    double Ja = p->body_inertia + M * l * l;
+    memset(dy, 0, NX * sizeof(double));
+    motor_torques(p, in, y, dy);
     double tl = in->enabled ? y[6] : 0.0, tr = in->enabled ? y[7] : 0.0;
     double tsum = tl + tr;
 
@@ -107,16 +132,7 @@ static void deriv(const sim_vehicle_t *v, const sim_inputs_t *in, const double *
         return; /* held upright by the rider stepping on: nothing moves */
     }
     if (in->lifted) {
-        double th = y[2];
-        dy[0] = y[1];
-        dy[1] = -10.0 * y[1];
-        dy[2] = y[3];
-        dy[3] = (3000.0 * (in->hand_pitch - th) - 300.0 * y[3] - tsum + M * p->g * l * sin(th)) / Ja;
-        double jw = 0.5 * p->wheel_inertia;
-        dy[8] = (tl - 0.05 * y[8]) / jw;
-        dy[9] = (tr - 0.05 * y[9]) / jw;
-        dy[10] = y[11];
-        dy[11] = in->lift_acc;
+        deriv_lifted(p, in, y, tl, tr, dy);
         return;
     }
     if (fabs(y[2]) >= FALL_ANGLE) {
