@@ -289,6 +289,26 @@ static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_b
     }
 }
 
+/* Per wheel (left, right): slew limit, then duty_max. Written to the
+ * output and duty_prev at once: a non-finite result zeroes both later. */
+static void wheel_duties(ctl_balance_t *c, float base, float diff, ctl_balance_output_t *out, uint32_t *flags)
+{
+    const float target[2] = {base - diff, base + diff};
+    for (unsigned i = 0; i < 2u; i++) {
+        c->duty_prev[i] = out->duty[i] = clamp_abs(slew(target[i], c->duty_prev[i], c->slew_step, flags), c->s.duty_max);
+    }
+}
+
+/* A non-finite value was seen: the state reset, a zero output. */
+static uint32_t nonfinite(ctl_balance_t *c, ctl_balance_output_t *out)
+{
+    ctl_balance_reset(c);
+    memset(out, 0, sizeof *out);
+    out->speed_source = c->s.speed_model;
+    out->flags = CTL_OUT_NONFINITE;
+    return CTL_OUT_NONFINITE;
+}
+
 uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_balance_output_t *out)
 {
     const ctl_balance_settings_t *s = &c->s;
@@ -300,7 +320,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * pitch rate makes tau non-finite (kp, kd >= 0: +-inf or NaN), which the
      * last-stage check finds; the state written before it is reset there. */
     if (!ctl_all_finite5(in->yaw_rate, in->lean_cmd, in->yaw_rate_cmd, 0.0f, 0.0f)) {
-        goto nonfinite;
+        return nonfinite(c, out);
     }
     float ref; /* measured momentum speed */
     const uint32_t meas = speed_measure(c, in, &ref);
@@ -326,14 +346,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     if (!flags) {
         c->speed_int = int_new;
     }
-    const float diff = steer(c, in, base);
-
-    /* Per wheel (left, right): slew limit, then duty_max. Written to the
-     * output and duty_prev at once: a non-finite result below zeroes both. */
-    const float target[2] = {base - diff, base + diff};
-    for (unsigned i = 0; i < 2u; i++) {
-        c->duty_prev[i] = out->duty[i] = clamp_abs(slew(target[i], c->duty_prev[i], c->slew_step, &flags), s->duty_max);
-    }
+    wheel_duties(c, base, steer(c, in, base), out, &flags);
     const float dl = out->duty[0], dr = out->duty[1];
 
     /* Last-stage check: nothing non-finite leaves this function. v is
@@ -341,12 +354,10 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * yaw_int is always finite (stored only when diff is not limited, i.e.
      * finite, which needs a finite yaw_int_new). */
     if (!all_finite8(c->vint, c->vint_b, c->acc_ext, c->acc_ff, c->speed_int, tau, dl, dr)) {
-        goto nonfinite;
+        return nonfinite(c, out);
     }
     speed_update(c, k, in, meas, ref, v, dl, dr);
-    if (meas) {
-        flags |= CTL_OUT_MEASURED;
-    }
+    flags |= meas ? CTL_OUT_MEASURED : 0u;
     out->torque = tau;
     out->pitch_setpoint = sp;
     out->speed_est = v;
@@ -354,10 +365,4 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     out->flags = flags;
     return flags;
 
-nonfinite:
-    ctl_balance_reset(c);
-    memset(out, 0, sizeof *out);
-    out->speed_source = s->speed_model;
-    out->flags = CTL_OUT_NONFINITE;
-    return CTL_OUT_NONFINITE;
 }
