@@ -386,6 +386,41 @@ static void sig_put_r(const tlm_msg_desc_t *m, size_t i, uint32_t raw, uint8_t *
 
 static uint32_t sat(uint32_t v, uint32_t max) { return v > max ? max : v; }
 
+/* UPR_CanHealth: the port's own counters (saturated to their signals). */
+static void pack_can_health(const tlm_t *t, const tlm_msg_desc_t *m, uint8_t *d)
+{
+    hal_can_status_t cs;
+    memset(&cs, 0, sizeof cs);
+    if (t->can && t->can->status) (void)t->can->status(t->can->ctx, &cs);
+    sig_put_r(m, 0, sat(t->st.tx_dropped, 0xFFFFu), d);
+    sig_put_r(m, 1, sat(cs.rx_overflows, 0xFFFFu), d);
+    sig_put_r(m, 2, cs.tec, d);
+    sig_put_r(m, 3, cs.rec, d);
+    sig_put_r(m, 4, cs.bus_off ? 1u : 0u, d);
+    sig_put_r(m, 5, cs.error_passive ? 1u : 0u, d);
+    sig_put_r(m, 7, sat(cs.error_frames, 0xFFu), d);
+}
+
+/* The raw-IMU frames: the sample's time (and a new-magnetometer bit), or
+ * one sensor's three axes, each with the 12-bit sample sequence. */
+static void pack_imu(const tlm_t *t, const tlm_msg_desc_t *m, uint32_t offset, const hal_imu_sample_t *imu,
+                     uint8_t *d)
+{
+    uint32_t seq = t->imu_seq & 0xFFFu;
+    if (offset == TLM_OFF_IMU_TIME) {
+        sig_put_r(m, 0, imu->t_us, d);
+        sig_put_r(m, 1, seq, d);
+        sig_put_r(m, 3, (imu->flags & HAL_IMU_MAG_VALID) ? 1u : 0u, d);
+        return;
+    }
+    const float *v = (offset == TLM_OFF_IMU_GYRO) ? imu->gyr
+                   : (offset == TLM_OFF_IMU_ACC) ? imu->acc : imu->mag;
+    sig_put_i(m, 0, v[0], d);
+    sig_put_i(m, 1, v[1], d);
+    sig_put_i(m, 2, v[2], d);
+    sig_put_r(m, 3, seq, d);
+}
+
 int tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s,
              const hal_imu_sample_t *imu, uint8_t counter, hal_can_frame_t *f)
 {
@@ -435,39 +470,16 @@ int tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s,
         sig_put_r(m, 4, (uint32_t)(centi > 0xFFFFFFFFu ? 0xFFFFFFFFu : centi), d);
         break;
     }
-    case TLM_OFF_CAN_HEALTH: {
-        hal_can_status_t cs;
-        memset(&cs, 0, sizeof cs);
-        if (t->can && t->can->status) (void)t->can->status(t->can->ctx, &cs);
-        sig_put_r(m, 0, sat(t->st.tx_dropped, 0xFFFFu), d);
-        sig_put_r(m, 1, sat(cs.rx_overflows, 0xFFFFu), d);
-        sig_put_r(m, 2, cs.tec, d);
-        sig_put_r(m, 3, cs.rec, d);
-        sig_put_r(m, 4, cs.bus_off ? 1u : 0u, d);
-        sig_put_r(m, 5, cs.error_passive ? 1u : 0u, d);
-        sig_put_r(m, 7, sat(cs.error_frames, 0xFFu), d);
+    case TLM_OFF_CAN_HEALTH:
+        pack_can_health(t, m, d);
         break;
-    }
     case TLM_OFF_IMU_TIME:
     case TLM_OFF_IMU_GYRO:
     case TLM_OFF_IMU_ACC:
-    case TLM_OFF_IMU_MAG: {
+    case TLM_OFF_IMU_MAG:
         if (!imu) return -1;
-        uint32_t seq = t->imu_seq & 0xFFFu;
-        if (offset == TLM_OFF_IMU_TIME) {
-            sig_put_r(m, 0, imu->t_us, d);
-            sig_put_r(m, 1, seq, d);
-            sig_put_r(m, 3, (imu->flags & HAL_IMU_MAG_VALID) ? 1u : 0u, d);
-        } else {
-            const float *v = (offset == TLM_OFF_IMU_GYRO) ? imu->gyr
-                           : (offset == TLM_OFF_IMU_ACC) ? imu->acc : imu->mag;
-            sig_put_i(m, 0, v[0], d);
-            sig_put_i(m, 1, v[1], d);
-            sig_put_i(m, 2, v[2], d);
-            sig_put_r(m, 3, seq, d);
-        }
+        pack_imu(t, m, offset, imu, d);
         break;
-    }
     default:
         return -1; /* error / param answers are built by the command path */
     }
@@ -752,50 +764,52 @@ static void send_error(tlm_t *t)
     send_frame(t, &f);
 }
 
-void tlm_step(tlm_t *t, const fw_snapshot_t *s, const hal_imu_sample_t *imu)
+/* Reads and acts on at most max_rx_per_step command frames. */
+static void receive_commands(tlm_t *t)
 {
-    t->st.steps++;
-
-    /* 1. commands in */
-    if (t->can && t->can->recv) {
-        for (uint32_t i = 0; i < t->cfg.max_rx_per_step; i++) {
-            hal_can_frame_t f;
-            hal_status_t r = t->can->recv(t->can->ctx, &f);
-            if (r == HAL_E_AGAIN) break;
-            if (r != HAL_OK) {
-                t->st.rx_errors++;
-                break;
-            }
-            t->st.rx_frames++;
-            if (f.len > 8u) {
-                refuse(t, TLM_ERR_WRONG_LENGTH, f.id, f.len);
-                continue;
-            }
-            handle_frame(t, &f);
+    if (!t->can || !t->can->recv) return;
+    for (uint32_t i = 0; i < t->cfg.max_rx_per_step; i++) {
+        hal_can_frame_t f;
+        hal_status_t r = t->can->recv(t->can->ctx, &f);
+        if (r == HAL_E_AGAIN) break;
+        if (r != HAL_OK) {
+            t->st.rx_errors++;
+            break;
         }
+        t->st.rx_frames++;
+        if (f.len > 8u) {
+            refuse(t, TLM_ERR_WRONG_LENGTH, f.id, f.len);
+            continue;
+        }
+        handle_frame(t, &f);
     }
-    stream_watchdog(t, s);
-    if (t->ops.setpoint) t->ops.setpoint(t->ops.ctx, t->sp_lean, t->sp_yaw);
+}
 
-    /* 2. error answer (coalesced: at most one per step) */
-    if (t->err_pending) send_error(t);
-
-    /* 3. supervisor on change */
+/* The supervisor frame at once when its state, reason, motor enable or the
+ * stream-lost flag changed (the first step only records them); its cycle
+ * restarts then. */
+static void send_supervisor_on_change(tlm_t *t, const fw_snapshot_t *s, const hal_imu_sample_t *imu)
+{
     uint8_t motors = s->motors_enabled ? 1u : 0u;
-    if (!t->sup_sent_valid || s->sup_state != t->sup_state || s->stop_reason != t->sup_reason ||
-        motors != t->sup_motors || t->stream_lost != t->sup_lost) {
-        if (t->sup_sent_valid) {
-            send_msg(t, TLM_OFF_SUPERVISOR, s, imu);
-            t->acc[TLM_OFF_SUPERVISOR] = 0;
-        }
-        t->sup_sent_valid = 1;
-        t->sup_state = s->sup_state;
-        t->sup_reason = s->stop_reason;
-        t->sup_motors = motors;
-        t->sup_lost = t->stream_lost;
+    if (t->sup_sent_valid && s->sup_state == t->sup_state && s->stop_reason == t->sup_reason &&
+        motors == t->sup_motors && t->stream_lost == t->sup_lost) {
+        return;
     }
+    if (t->sup_sent_valid) {
+        send_msg(t, TLM_OFF_SUPERVISOR, s, imu);
+        t->acc[TLM_OFF_SUPERVISOR] = 0;
+    }
+    t->sup_sent_valid = 1;
+    t->sup_state = s->sup_state;
+    t->sup_reason = s->stop_reason;
+    t->sup_motors = motors;
+    t->sup_lost = t->stream_lost;
+}
 
-    /* 4. cyclic telemetry */
+/* Every default-on cyclic frame whose cycle time has passed (an
+ * accumulator per frame, in steps x 1000 / rate). */
+static void send_cyclic(tlm_t *t, const fw_snapshot_t *s, const hal_imu_sample_t *imu)
+{
     for (size_t i = 0; i < N_MSGS; i++) {
         const tlm_msg_desc_t *m = &k_msgs[i];
         if (m->dir != TLM_DIR_FROM_VEHICLE || m->cycle_ms == 0u || !m->default_on) continue;
@@ -807,6 +821,25 @@ void tlm_step(tlm_t *t, const fw_snapshot_t *s, const hal_imu_sample_t *imu)
             send_msg(t, m->offset, s, imu);
         }
     }
+}
+
+void tlm_step(tlm_t *t, const fw_snapshot_t *s, const hal_imu_sample_t *imu)
+{
+    t->st.steps++;
+
+    /* 1. commands in */
+    receive_commands(t);
+    stream_watchdog(t, s);
+    if (t->ops.setpoint) t->ops.setpoint(t->ops.ctx, t->sp_lean, t->sp_yaw);
+
+    /* 2. error answer (coalesced: at most one per step) */
+    if (t->err_pending) send_error(t);
+
+    /* 3. supervisor on change */
+    send_supervisor_on_change(t, s, imu);
+
+    /* 4. cyclic telemetry */
+    send_cyclic(t, s, imu);
 
     /* 5. raw IMU frames (off by default); time frame last */
     if (t->cfg.imu_decim > 0u && imu) {
