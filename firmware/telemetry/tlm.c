@@ -421,6 +421,8 @@ static void pack_imu(const tlm_t *t, const tlm_msg_desc_t *m, uint32_t offset, c
     sig_put_r(m, 3, seq, d);
 }
 
+/* Long function: one case per telemetry frame of tools/upright.dbc, each
+ * its signals in DBC order; the switch is the frame layout at a glance. */
 int tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s,
              const hal_imu_sample_t *imu, uint8_t counter, hal_can_frame_t *f)
 {
