@@ -13,15 +13,6 @@
 
 #include "tcase.h"
 
-#define CHECK_NEAR(a, b, tol)                                                                  \
-    do {                                                                                       \
-        double _a = (double)(a), _b = (double)(b), _t = (double)(tol);                         \
-        if (!(fabs(_a - _b) <= _t)) {                                                          \
-            fprintf(stderr, "%s:%d: %s = %.9g, expected %.9g +- %.3g\n", __FILE__, __LINE__, #a, _a, _b, _t); \
-            g_fail++;                                                                          \
-        }                                                                                      \
-    } while (0)
-
 #define PI_F 3.14159265358979f
 #define G_F 9.80665f
 

@@ -14,20 +14,12 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "../common/tcase.h"
 #include "trace_bin.h"
 #include "trace_csv.h"
 
-static int g_fail = 0;
 static const char *g_dir = ".";
 static trace_csv_t g_r;
-
-#define CHECK(c)                                                                  \
-    do {                                                                          \
-        if (!(c)) {                                                               \
-            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #c); \
-            g_fail++;                                                             \
-        }                                                                         \
-    } while (0)
 
 static const char *tmp_path(const char *name)
 {

@@ -7,8 +7,7 @@
 #include "fusion.h" /* FUSION_FLAG_* */
 #include "tlm.h"
 
-static int fails, checks;
-#define CHECK(c) do { checks++; if (!(c)) { fails++; printf("FAIL %s:%d: %s\n", __FILE__, __LINE__, #c); } } while (0)
+#include "../common/tcase.h"
 
 /* ---- fake CAN port ---- */
 #define QN 4096
@@ -156,7 +155,7 @@ static float sig(const hal_can_frame_t *f, const char *name)
         if (strcmp(tlm_msg_sig(m, i)->name, name) == 0) return tlm_sig_get(tlm_msg_sig(m, i), f->data);
     }
     printf("no signal %s\n", name);
-    fails++;
+    g_fail++;
     return NAN;
 }
 
@@ -895,6 +894,5 @@ int main(void)
     test_random_frames();
     test_only_valid_arm();
     test_keys();
-    printf("%s: %d checks, %d failed\n", fails ? "FAIL" : "OK", checks, fails);
-    return fails ? 1 : 0;
+    return check_report("test_tlm");
 }

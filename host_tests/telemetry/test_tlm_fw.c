@@ -11,8 +11,7 @@
 #include "tlm.h"
 #include "tlm_fw_app.h"
 
-static int fails, checks;
-#define CHECK(c) do { checks++; if (!(c)) { fails++; printf("FAIL %s:%d: %s\n", __FILE__, __LINE__, #c); } } while (0)
+#include "../common/tcase.h"
 
 static hal_host_t H;
 static hal_board_t board;
@@ -211,6 +210,5 @@ int main(void)
     CHECK(fw_app_snapshot(&app)->sup_state == CTL_SUP_STOPPED && !H.motor.enabled);
     CHECK(sig(TLM_OFF_SUPERVISOR, "SupState") == (float)CTL_SUP_STOPPED);
 
-    printf("%s: %d checks, %d failed\n", fails ? "FAIL" : "OK", checks, fails);
-    return fails ? 1 : 0;
+    return check_report("test_tlm_fw");
 }

@@ -32,9 +32,8 @@
 
 #include "hal_linux.h"
 
-static int failures;
-#define CHECK(cond, ...) do { int c_ = (cond); printf(c_ ? "ok   " : "FAIL "); if (!c_) failures++; \
-    printf(__VA_ARGS__); printf("\n"); fflush(stdout); } while (0)
+#define TCASE_LOG /* every check printed: the guest log is the record */
+#include "../common/tcase.h"
 
 static double now_s(void)
 {
@@ -50,7 +49,7 @@ static int can_burst(const char *ifname, long frames)
     CHECK(hal_linux_can_open(&big, ifname, 8 * 1024 * 1024, 0) == HAL_OK, "open receiver with 8 MB buffer (granted %d)", big.rcvbuf);
     /* A receiver with the smallest buffer shows that drops are counted, not hidden. */
     CHECK(hal_linux_can_open(&small, ifname, 1, 0) == HAL_OK, "open receiver with minimal buffer (granted %d)", small.rcvbuf);
-    if (failures) return 1;
+    if (g_fail) return 1;
     hal_can_t h;
     hal_linux_can_hal(&tx, &h);
     hal_can_frame_t f;
@@ -105,7 +104,7 @@ static int can_burst(const char *ifname, long frames)
     hal_linux_can_close(&tx);
     hal_linux_can_close(&big);
     hal_linux_can_close(&small);
-    return failures ? 1 : 0;
+    return g_fail ? 1 : 0;
 }
 
 static void inject_error(int s, canid_t cls, uint8_t d1, uint8_t tec, uint8_t rec)
@@ -150,7 +149,7 @@ static int can_errors(const char *ifname)
     CHECK(st.bus_off == 0 && st.error_passive == 0 && st.error_frames == 3, "controller restart clears bus-off");
     close(s);
     hal_linux_can_close(&c);
-    return failures ? 1 : 0;
+    return g_fail ? 1 : 0;
 }
 
 /* ---- GPIO ------------------------------------------------------------ */
@@ -209,7 +208,7 @@ static int gpio_test(const char *chip)
     sim_pull(3, 1); /* stop button released: active low, line high */
     sim_pull(4, 0);
     CHECK(hal_linux_gpio_open(&g, &cfg) == HAL_OK, "request 5 lines of %s", chip);
-    if (failures) return 1;
+    if (g_fail) return 1;
     hal_gpio_t h;
     hal_linux_gpio_hal(&g, &h);
     CHECK(sim_read(0) == 0, "motor enable starts low");
@@ -239,7 +238,7 @@ static int gpio_test(const char *chip)
     double dt = now_s() - t0;
     CHECK(st == HAL_E_TIMEOUT && n == 0 && dt >= 0.045 && dt < 1.0, "no edge: HAL_E_TIMEOUT after %.1f ms (bound 50 ms)", dt * 1e3);
     hal_linux_gpio_close(&g);
-    return failures ? 1 : 0;
+    return g_fail ? 1 : 0;
 }
 
 /* ---- real-time loop ---------------------------------------------------- */
@@ -317,7 +316,7 @@ static int rt_test(float rate, float seconds, const char *chip)
               (now_s() - t1) * 1e3, rt.drdy_timeout_us);
         hal_linux_gpio_close(&g);
     }
-    return failures ? 1 : 0;
+    return g_fail ? 1 : 0;
 }
 
 static void make_pwm_dir(const char *dir);
@@ -371,7 +370,7 @@ static int wdog_test(const char *chip, const char *pwmdir)
     CHECK(readnum(pwmdir, 0, "enable") == 0 && readnum(pwmdir, 3, "enable") == 0 && readnum(pwmdir, 0, "duty_cycle") == 0 &&
           readnum(pwmdir, 3, "duty_cycle") == 0, "the handler forced every PWM channel to duty 0 and disabled "
           "(the enable line's force-off is checked in the gpio test)");
-    return failures ? 1 : 0;
+    return g_fail ? 1 : 0;
 }
 
 /* ---- I2C ------------------------------------------------------------- */
@@ -384,7 +383,7 @@ static int i2c_test(const char *dev, unsigned addr)
     CHECK(hal_linux_i2c_open(&b, "/dev/i2c-99", 0x68) == HAL_E_NODEV, "missing adapter -> HAL_E_NODEV");
     CHECK(hal_linux_i2c_open(&b, dev, (uint16_t)addr) == HAL_OK, "open %s at 0x%02x (%s)", dev, addr,
           b.smbus_only ? "SMBus I2C-block" : "I2C_RDWR");
-    if (failures) return 1;
+    if (g_fail) return 1;
     hal_linux_i2c_hal(&b, &h);
     uint8_t w[40], r[40];
     for (int i = 0; i < 40; i++) w[i] = (uint8_t)(0x30 + 7 * i);
@@ -401,7 +400,7 @@ static int i2c_test(const char *dev, unsigned addr)
         CHECK(st != HAL_OK && nb.errors == 1, "no device at 0x50: error %d, counted", st);
         hal_linux_i2c_close(&nb);
     }
-    return failures ? 1 : 0;
+    return g_fail ? 1 : 0;
 }
 
 /* ---- PWM on a folder ------------------------------------------------- */
@@ -470,7 +469,7 @@ static int pwm_test(const char *dir)
     cfg.period_ns = 40000;
     cfg.gate = &gate;
     CHECK(hal_linux_pwm_open(&pw, &cfg) == HAL_OK, "open 4 channels under %s", dir);
-    if (failures) return 1;
+    if (g_fail) return 1;
     hal_motor_t m;
     hal_linux_pwm_hal(&pw, &m);
     CHECK(readnum(dir, 0, "period") == 40000 && readnum(dir, 3, "period") == 40000, "period written");
@@ -502,7 +501,7 @@ static int pwm_test(const char *dir)
     CHECK(readnum(dir, 0, "duty_cycle") == 0 && readnum(dir, 0, "enable") == 0 && readnum(dir, 2, "duty_cycle") == 0,
           "signal-safe force-off zeroes duty and disables");
     hal_linux_pwm_close(&pw);
-    return failures ? 1 : 0;
+    return g_fail ? 1 : 0;
 }
 
 int main(int argc, char **argv)
@@ -544,7 +543,7 @@ int main(int argc, char **argv)
         double dt = now_s() - t0;
         CHECK(dt > 0.9 * (double)(n + (long)missed) / (double)cfg.rate_hz && dt < 1.5 * (double)(n + (long)missed) / (double)cfg.rate_hz,
               "loop still paced: %ld ticks + %u missed in %.3f s", n, missed, dt);
-        return failures ? 1 : 0;
+        return g_fail ? 1 : 0;
     }
     if (argc >= 4 && strcmp(argv[1], "i2c") == 0) return i2c_test(argv[2], (unsigned)strtoul(argv[3], NULL, 0));
     if (argc >= 3 && strcmp(argv[1], "pwm") == 0) return pwm_test(argv[2]);

@@ -20,9 +20,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-static int failures;
-#define CHECK(cond, ...) do { if (cond) { printf("ok   "); } else { printf("FAIL "); failures++; } \
-    printf(__VA_ARGS__); printf("\n"); } while (0)
+#define TCASE_LOG /* every check printed: the guest log is the record */
+#include "../common/tcase.h"
 
 static void can_check(const char *ifname)
 {
@@ -73,6 +72,6 @@ int main(int argc, char **argv)
     }
     can_check(argv[1]);
     gpio_check(argv[2]);
-    printf("vm_selftest: %d failure(s)\n", failures);
-    return failures ? 1 : 0;
+    printf("vm_selftest: %d failure(s)\n", g_fail);
+    return g_fail ? 1 : 0;
 }
