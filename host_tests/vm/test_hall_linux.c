@@ -41,9 +41,8 @@
 
 #include "hal_linux.h"
 
-static int failures;
-#define CHECK(cond, ...) do { int c_ = (cond); printf(c_ ? "ok   " : "FAIL "); if (!c_) failures++; \
-    printf(__VA_ARGS__); printf("\n"); fflush(stdout); } while (0)
+#define TCASE_LOG /* every check printed: the guest log is the record */
+#include "../common/tcase.h"
 
 #define TWO_PI 6.283185307179586
 static const uint8_t fwd[6] = { 1, 3, 2, 6, 4, 5 };
@@ -325,7 +324,7 @@ int main(int argc, char **argv)
     cfg_lines(&c, chip);
     c.reverse[1] = 1;      /* the right wheel mounted mirrored */
     CHECK(hal_linux_hall_open(&h, &c) == HAL_OK, "request lines 5-10 of %s", chip);
-    if (failures) return 1;
+    if (g_fail) return 1;
     CHECK(hal_linux_hall_open(&h2, &c) == HAL_E_NODEV, "the same lines again: busy -> HAL_E_NODEV");
     hal_odometry_t od;
     hal_linux_hall_hal(&h, &od);
@@ -437,6 +436,6 @@ int main(int argc, char **argv)
     CHECK(st == HAL_OK, "re-synchronised from the lines: HAL_OK after one report");
     hal_linux_hall_close(&h);
     CHECK(od.read(od.ctx, &o) == HAL_E_NODEV, "closed: HAL_E_NODEV");
-    printf("%s\n", failures ? "test_hall_linux: FAILED" : "test_hall_linux: all passed");
-    return failures ? 1 : 0;
+    printf("%s\n", g_fail ? "test_hall_linux: FAILED" : "test_hall_linux: all passed");
+    return g_fail ? 1 : 0;
 }
