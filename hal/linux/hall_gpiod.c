@@ -37,13 +37,10 @@ static int read_states(hal_linux_hall_t *h, uint8_t st[2])
     return 0;
 }
 
-hal_status_t hal_linux_hall_open(hal_linux_hall_t *h, const hal_linux_hall_config_t *cfg)
+/* The six line offsets (0..511, each once) into h->offset, and one speed
+ * estimator per wheel from the settings. */
+static hal_status_t setup_lines(hal_linux_hall_t *h, const hal_linux_hall_config_t *cfg)
 {
-    if (h == NULL || cfg == NULL || cfg->chip == NULL) {
-        fprintf(stderr, "hal_linux_hall_open: bad argument\n");
-        return HAL_E_PARAM;
-    }
-    memset(h, 0, sizeof *h);
     for (int i = 0; i < 6; i++) {
         const int o = cfg->offset[i / 3][i % 3];
         if (o < 0 || o > 511) {
@@ -74,7 +71,58 @@ hal_status_t hal_linux_hall_open(hal_linux_hall_t *h, const hal_linux_hall_confi
         }
     }
     h->counts_per_rev = cfg->counts_per_rev;
+    return HAL_OK;
+}
 
+/* Requests the six lines as inputs with edge events on both edges
+ * (monotonic clock), then reads their states as the estimators' start. */
+static hal_status_t request_lines(hal_linux_hall_t *h, const hal_linux_hall_config_t *cfg,
+                                  struct gpiod_line_settings *ls, struct gpiod_line_config *lc,
+                                  struct gpiod_request_config *rc)
+{
+    gpiod_line_settings_set_direction(ls, GPIOD_LINE_DIRECTION_INPUT);
+    gpiod_line_settings_set_edge_detection(ls, GPIOD_LINE_EDGE_BOTH);
+    gpiod_line_settings_set_event_clock(ls, GPIOD_LINE_CLOCK_MONOTONIC);
+    if (cfg->pull_up) gpiod_line_settings_set_bias(ls, GPIOD_LINE_BIAS_PULL_UP);
+    if (gpiod_line_config_add_line_settings(lc, h->offset, 6, ls) != 0) {
+        fprintf(stderr, "hal_linux_hall_open: line settings: %s\n", strerror(errno));
+        return HAL_E_PARAM;
+    }
+    gpiod_request_config_set_consumer(rc, cfg->consumer ? cfg->consumer : "upright-hall");
+    gpiod_request_config_set_event_buffer_size(rc, 512);
+    h->events = gpiod_edge_event_buffer_new(HAL_LINUX_HALL_EVENT_BUF);
+    if (h->events == NULL) {
+        return HAL_E_IO;
+    }
+    h->req = gpiod_chip_request_lines(h->chip, rc, lc);
+    if (h->req == NULL) {
+        fprintf(stderr, "hal_linux_hall_open: requesting lines %u,%u,%u,%u,%u,%u of %s: %s\n", h->offset[0],
+                h->offset[1], h->offset[2], h->offset[3], h->offset[4], h->offset[5], cfg->chip, strerror(errno));
+        return errno == EBUSY ? HAL_E_NODEV : (errno == EINVAL ? HAL_E_PARAM : HAL_E_IO);
+    }
+    /* Events before this instant are in the values read next. */
+    h->t_open_ns = (uint64_t)hal_linux_monotonic_ns();
+    if (read_states(h, h->state) != 0) {
+        fprintf(stderr, "hal_linux_hall_open: reading the lines: %s\n", strerror(errno));
+        return HAL_E_IO;
+    }
+    h->next_seqno = 1;
+    const uint32_t t = hal_linux_now_us(NULL);
+    for (int w = 0; w < 2; w++) (void)hall_speed_edge(&h->est[w], t, h->state[w]);
+    return HAL_OK;
+}
+
+hal_status_t hal_linux_hall_open(hal_linux_hall_t *h, const hal_linux_hall_config_t *cfg)
+{
+    if (h == NULL || cfg == NULL || cfg->chip == NULL) {
+        fprintf(stderr, "hal_linux_hall_open: bad argument\n");
+        return HAL_E_PARAM;
+    }
+    memset(h, 0, sizeof *h);
+    hal_status_t st = setup_lines(h, cfg);
+    if (st != HAL_OK) {
+        return st;
+    }
     h->chip = gpiod_chip_open(cfg->chip);
     if (h->chip == NULL) {
         fprintf(stderr, "hal_linux_hall_open: %s: %s\n", cfg->chip, strerror(errno));
@@ -83,45 +131,7 @@ hal_status_t hal_linux_hall_open(hal_linux_hall_t *h, const hal_linux_hall_confi
     struct gpiod_line_settings *ls = gpiod_line_settings_new();
     struct gpiod_line_config *lc = gpiod_line_config_new();
     struct gpiod_request_config *rc = gpiod_request_config_new();
-    hal_status_t st = HAL_OK;
-    if (ls == NULL || lc == NULL || rc == NULL) {
-        st = HAL_E_IO;
-        goto out;
-    }
-    gpiod_line_settings_set_direction(ls, GPIOD_LINE_DIRECTION_INPUT);
-    gpiod_line_settings_set_edge_detection(ls, GPIOD_LINE_EDGE_BOTH);
-    gpiod_line_settings_set_event_clock(ls, GPIOD_LINE_CLOCK_MONOTONIC);
-    if (cfg->pull_up) gpiod_line_settings_set_bias(ls, GPIOD_LINE_BIAS_PULL_UP);
-    if (gpiod_line_config_add_line_settings(lc, h->offset, 6, ls) != 0) {
-        fprintf(stderr, "hal_linux_hall_open: line settings: %s\n", strerror(errno));
-        st = HAL_E_PARAM;
-        goto out;
-    }
-    gpiod_request_config_set_consumer(rc, cfg->consumer ? cfg->consumer : "upright-hall");
-    gpiod_request_config_set_event_buffer_size(rc, 512);
-    h->events = gpiod_edge_event_buffer_new(HAL_LINUX_HALL_EVENT_BUF);
-    if (h->events == NULL) {
-        st = HAL_E_IO;
-        goto out;
-    }
-    h->req = gpiod_chip_request_lines(h->chip, rc, lc);
-    if (h->req == NULL) {
-        fprintf(stderr, "hal_linux_hall_open: requesting lines %u,%u,%u,%u,%u,%u of %s: %s\n", h->offset[0],
-                h->offset[1], h->offset[2], h->offset[3], h->offset[4], h->offset[5], cfg->chip, strerror(errno));
-        st = errno == EBUSY ? HAL_E_NODEV : (errno == EINVAL ? HAL_E_PARAM : HAL_E_IO);
-        goto out;
-    }
-    /* Events before this instant are in the values read next. */
-    h->t_open_ns = (uint64_t)hal_linux_monotonic_ns();
-    if (read_states(h, h->state) != 0) {
-        fprintf(stderr, "hal_linux_hall_open: reading the lines: %s\n", strerror(errno));
-        st = HAL_E_IO;
-        goto out;
-    }
-    h->next_seqno = 1;
-    const uint32_t t = hal_linux_now_us(NULL);
-    for (int w = 0; w < 2; w++) (void)hall_speed_edge(&h->est[w], t, h->state[w]);
-out:
+    st = (ls == NULL || lc == NULL || rc == NULL) ? HAL_E_IO : request_lines(h, cfg, ls, lc, rc);
     if (ls) gpiod_line_settings_free(ls);
     if (lc) gpiod_line_config_free(lc);
     if (rc) gpiod_request_config_free(rc);
