@@ -6,4 +6,6 @@ add_library(upright_telemetry STATIC tlm.c)
 target_include_directories(upright_telemetry PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
   ${PROJECT_SOURCE_DIR}/firmware/app)
-target_link_libraries(upright_telemetry PUBLIC upright_hal PRIVATE upright_warnings)
+# tlm.c checks its ParamStatus codes against fw_params.h (which includes
+# fw_app.h): the fusion and control headers, privately.
+target_link_libraries(upright_telemetry PUBLIC upright_hal PRIVATE upright_fusion upright_control upright_warnings)
