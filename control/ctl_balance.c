@@ -42,7 +42,7 @@ static const uint8_t k_is_u32[] = {CTL_BALANCE_SETTINGS(CTL_SETTING_IS_U32)};
 _Static_assert(sizeof(ctl_balance_settings_t) == 4u * N_RANGE, "the settings: the listed 4-byte fields, in order");
 _Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
 
-int ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which)
+hal_status_t ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which)
 {
     if (!s || !ctl_settings_in_range(s, k_range, k_is_u32, N_RANGE)) {
         return CTL_E_SETTINGS;
@@ -87,12 +87,12 @@ __attribute__((noinline)) static void second_order(ctl_speed_est_t *x, float t)
 /* Init (zero = sizeof *c: the state is zeroed too) or set (zero = the
  * offset of the state, which stays): the settings and dt checked and
  * copied, the coefficients computed from them. */
-static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, size_t zero)
+static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, size_t zero)
 {
     if (!c) {
         return CTL_E_SETTINGS;
     }
-    int err = ctl_balance_settings_check(src, NULL);
+    hal_status_t err = ctl_balance_settings_check(src, NULL);
     if (err != CTL_OK) {
         return err;
     }
@@ -156,12 +156,12 @@ static int setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, 
     return CTL_OK;
 }
 
-int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
+hal_status_t ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
 {
     return setup(c, s, dt, sizeof *c);
 }
 
-int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s)
+hal_status_t ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s)
 {
     /* settings and coefficients; the state stays (nothing changes on an error) */
     return c ? setup(c, s, c->dt, offsetof(ctl_balance_t, vint)) : CTL_E_SETTINGS;

@@ -91,13 +91,16 @@
 
 #include "ctl_settings.h"
 
+#include "hal_status.h" /* the error convention */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#define CTL_OK 0
-#define CTL_E_SETTINGS (-1)   /* a setting out of its range, or not finite */
-#define CTL_E_CONSTRAINT (-2) /* the ranges hold, a joint constraint does not */
+/* Error codes (hal_status.h). */
+#define CTL_OK           HAL_OK
+#define CTL_E_SETTINGS   HAL_E_RANGE      /* a setting out of its range, or not finite */
+#define CTL_E_CONSTRAINT HAL_E_CONSTRAINT /* the ranges hold, a joint constraint does not */
 
 /* Output flags */
 #define CTL_OUT_SATURATED  (1u << 0) /* the balance torque demand exceeded duty_max */
@@ -222,10 +225,10 @@ void ctl_balance_settings_default(ctl_balance_settings_t *s);
 /* CTL_OK; CTL_E_SETTINGS for a setting out of its range (CTL_BALANCE_SETTINGS)
  * or not finite, or dt outside 1/4000..1/20 s; CTL_E_CONSTRAINT when a joint
  * constraint (CTL_BALANCE_CONSTRAINTS) fails. Also resets the state. */
-int ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt);
+hal_status_t ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt);
 /* Change settings while running, keeping the state: CTL_OK, or the error
  * of ctl_balance_init (then nothing changes). */
-int ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s);
+hal_status_t ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s);
 /* Zero the integrators and the output memory (call when motors get enabled). */
 void ctl_balance_reset(ctl_balance_t *c);
 /* One step. Always fills out; returns out->flags. */
@@ -233,7 +236,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 /* The settings' range and joint check of ctl_balance_init: CTL_OK,
  * CTL_E_SETTINGS or CTL_E_CONSTRAINT (then *which, when not NULL, is the
  * code of the first failing constraint in CTL_BALANCE_CONSTRAINTS). */
-int ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which);
+hal_status_t ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which);
 
 /* The stable region of kp and kd.
  *

@@ -25,7 +25,7 @@ int ctl_settings_in_range(const void *s, const ctl_setting_range_t *r, const uin
     return 1;
 }
 
-int ctl_settings_load(void *obj, size_t zero, const void *src, size_t settings_size, float dt)
+hal_status_t ctl_settings_load(void *obj, size_t zero, const void *src, size_t settings_size, float dt)
 {
     if (!(dt >= CTL_DT_MIN && dt <= CTL_DT_MAX)) {
         return CTL_E_SETTINGS; /* NaN too */

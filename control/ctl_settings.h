@@ -29,6 +29,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include "hal_status.h" /* the error convention */
 
 #ifdef __cplusplus
 extern "C" {
@@ -68,7 +69,7 @@ int ctl_settings_in_range(const void *s, const ctl_setting_range_t *r, const uin
  * object, a set only the coefficients before the state). CTL_OK, or
  * CTL_E_SETTINGS when dt is outside [CTL_DT_MIN, CTL_DT_MAX] or NaN (then
  * obj is untouched). The settings are checked before. */
-int ctl_settings_load(void *obj, size_t zero, const void *src, size_t settings_size, float dt);
+hal_status_t ctl_settings_load(void *obj, size_t zero, const void *src, size_t settings_size, float dt);
 
 #ifdef __cplusplus
 }

@@ -23,19 +23,19 @@ static const uint8_t k_lim_field[CTL_SUP_NUM_LIM] = {
     offsetof(ctl_sup_settings_t, lift_time_s),   offsetof(ctl_sup_settings_t, arm_timeout_s),
 };
 
-int ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which)
+hal_status_t ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which)
 {
     if (!s || !ctl_settings_in_range(s, k_range, k_is_u32, N_RANGE)) {
-        return -1;
+        return CTL_E_SETTINGS;
     }
 #define HOLDS_(name, code, holds, why) \
     if (!(holds)) {                    \
         if (which) *which = code;      \
-        return -2;                     \
+        return CTL_E_CONSTRAINT;       \
     }
     CTL_SUP_CONSTRAINTS(HOLDS_)
 #undef HOLDS_
-    return 0;
+    return CTL_OK;
 }
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
@@ -46,14 +46,14 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s)
 /* Init (zero = sizeof *sup: DISARMED, no reason, counters 0) or set (zero
  * = the offset of the state, which stays with the counters): the settings
  * and dt checked and copied, the step limits computed from them. */
-static int setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, float dt, size_t zero)
+static hal_status_t setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, float dt, size_t zero)
 {
-    int err = ctl_sup_settings_check(src, NULL);
-    if (err != 0 || !sup) {
-        return err ? err : -1;
+    hal_status_t err = ctl_sup_settings_check(src, NULL);
+    if (err != CTL_OK || !sup) {
+        return err != CTL_OK ? err : CTL_E_SETTINGS;
     }
     if (ctl_settings_load(sup, zero, src, sizeof sup->s, dt) != CTL_OK) {
-        return -1;
+        return CTL_E_SETTINGS;
     }
     const ctl_sup_settings_t *s = &sup->s;
     /* steps needed for a condition lasting t seconds (rounded, at least 1) */
@@ -68,12 +68,12 @@ static int setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, float dt,
     return 0;
 }
 
-int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
+hal_status_t ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt)
 {
     return setup(sup, s, dt, sizeof *sup);
 }
 
-int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s)
+hal_status_t ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s)
 {
     /* settings and limits; state and counters stay (nothing changes on an error) */
     return sup ? setup(sup, s, sup->dt, offsetof(ctl_supervisor_t, state)) : -1; /* lim, k_lift: all rewritten */

@@ -232,15 +232,15 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s);
 /* The settings' range and joint check of ctl_sup_init: 0; -1 for a setting
  * out of its range or not finite; -2 when a joint constraint fails (then
  * *which, when not NULL, is its code in CTL_SUP_CONSTRAINTS). */
-int ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which);
+hal_status_t ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which);
 /* 0, or -1 for a bad setting or dt, -2 for a failed joint constraint.
  * Starts DISARMED, causes unknown. Call it once at start-up: it forgets
  * everything (ctl_sup_set changes settings and keeps the memory). */
-int ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt);
+hal_status_t ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt);
 /* Change settings while running, keeping state, reason and counters (the
  * new limits apply from the next step; causes unknown until then): 0, or
  * the error of ctl_sup_init (then nothing changes). */
-int ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s);
+hal_status_t ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s);
 /* Start latched in FAULT with a reason (e.g. CTL_STOP_WATCHDOG at boot). */
 void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason);
 /* Orderly stop (STOPPED) with a reason, from any running state. */

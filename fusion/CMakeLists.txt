@@ -1,7 +1,8 @@
 # fusion/: the attitude core. Plain C11, single precision, no heap, no libm.
 add_library(upright_fusion STATIC fusion.c fusion_cal.c fusion_kf.c fusion_math.c fusion_quat.c)
 target_include_directories(upright_fusion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(upright_fusion PRIVATE upright_warnings)
+# upright_hal: hal/hal_status.h, the error convention (nothing else of hal/).
+target_link_libraries(upright_fusion PUBLIC upright_hal PRIVATE upright_warnings)
 if(UPRIGHT_TARGET STREQUAL "stm32f405")
   # The MCU image is built for size (plain -Os, like the rest of the image,
   # no per-file flags): the fusion step stays within its 1500-instruction

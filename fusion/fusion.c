@@ -38,7 +38,7 @@ void fusion_settings_default(fusion_settings_t *s)
     *s = k_default;
 }
 
-int fusion_settings_check(const fusion_settings_t *s)
+hal_status_t fusion_settings_check(const fusion_settings_t *s)
 {
     if (!s) {
         return FUSION_E_SETTINGS;
@@ -79,9 +79,9 @@ __attribute__((noinline)) static uint32_t samples(float t_s, float rate_hz)
     return (uint32_t)(t_s * rate_hz + 0.5f);
 }
 
-int fusion_init(fusion_t *f, const fusion_settings_t *s)
+hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
 {
-    int err = fusion_settings_check(s);
+    hal_status_t err = fusion_settings_check(s);
     if (!f || err != FUSION_OK) return f ? err : FUSION_E_SETTINGS;
 
     memset(f, 0, sizeof *f);

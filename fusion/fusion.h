@@ -51,6 +51,7 @@
 #include <stdint.h>
 
 #include "fusion_kf.h"
+#include "hal_status.h" /* the error convention */
 #include "fusion_quat.h" /* fusion_euler_t */
 
 #ifdef __cplusplus
@@ -71,9 +72,9 @@ extern "C" {
 #define FUSION_FLAG_STUCK          (1u << 7) /* a sensor repeats bit-identical values for too long */
 
 /* Error codes of fusion_settings_check() and fusion_init(). */
-#define FUSION_OK            0
-#define FUSION_E_SETTINGS   (-1) /* a setting out of its range, or not finite (or a NULL pointer) */
-#define FUSION_E_CONSTRAINT (-2) /* the ranges hold, a joint constraint (FUSION_CONSTRAINTS) does not */
+#define FUSION_OK           HAL_OK
+#define FUSION_E_SETTINGS   HAL_E_RANGE      /* a setting out of its range, or not finite (or a NULL pointer) */
+#define FUSION_E_CONSTRAINT HAL_E_CONSTRAINT /* the ranges hold, a joint constraint (FUSION_CONSTRAINTS) does not */
 
 typedef struct fusion_sample {
     uint32_t t_us;     /* sample time, microseconds, wraps (only differences are used) */
@@ -245,11 +246,11 @@ void fusion_settings_default(fusion_settings_t *s);
 /* FUSION_OK when every setting is inside its range (NaN never is) and the
  * joint constraints hold; FUSION_E_SETTINGS or FUSION_E_CONSTRAINT
  * otherwise. */
-int fusion_settings_check(const fusion_settings_t *s);
+hal_status_t fusion_settings_check(const fusion_settings_t *s);
 
 /* Checks the settings (the error of fusion_settings_check) and resets the
  * filter to "initialising". */
-int fusion_init(fusion_t *f, const fusion_settings_t *s);
+hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s);
 
 /* Forget the attitude and start initialising again (settings kept). */
 void fusion_reset(fusion_t *f);

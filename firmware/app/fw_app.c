@@ -62,34 +62,36 @@ static void motors_off(fw_app_t *app)
     app->snap.cmd[1] = 0.0f;
 }
 
-int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
+hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
 {
     if (!app || !c || !hal || !hal->imu || !hal->imu->read || !hal->motor || !hal->motor->set ||
         !hal->motor->enable || !hal->clock || !hal->clock->wait_tick || !hal->watchdog ||
         !hal->watchdog->kick || !hal->gpio || !hal->gpio->write || !hal->gpio->read) {
-        return -1;
+        return HAL_E_PARAM;
     }
-    if (fw_config_check(c) != FW_PARAM_OK) {
-        return -2;
+    const int pst = fw_config_check(c);
+    if (pst != FW_PARAM_OK) {
+        return pst == FW_PARAM_E_RANGE ? HAL_E_RANGE : HAL_E_CONSTRAINT;
     }
     if (fusion_cal_check(&c->cal) != FUSION_OK) {
-        return -10;
+        return HAL_E_RANGE;
     }
     if (c->require_power && (!hal->power || !hal->power->supply_v)) {
-        return -5;
+        return HAL_E_PARAM; /* a supply reading is required, the board has none */
     }
     if (hal->odometry && (!hal->odometry->read || hal->odometry->counts_per_rev == 0u)) {
-        return -9;
+        return HAL_E_PARAM;
     }
     app->cfg = *c;
     app->cfg.fusion.rate_hz = c->rate_hz;
     app->hal = hal;
     app->dt = 1.0f / c->rate_hz;
     /* checked above: these succeed */
-    if (fusion_init(&app->fusion, &app->cfg.fusion) != FUSION_OK ||
-        ctl_balance_init(&app->ctl, &app->cfg.ctl, app->dt) != CTL_OK ||
-        ctl_sup_init(&app->sup, &app->cfg.sup, app->dt) != 0) {
-        return -2;
+    hal_status_t st;
+    if ((st = fusion_init(&app->fusion, &app->cfg.fusion)) != HAL_OK ||
+        (st = ctl_balance_init(&app->ctl, &app->cfg.ctl, app->dt)) != HAL_OK ||
+        (st = ctl_sup_init(&app->sup, &app->cfg.sup, app->dt)) != HAL_OK) {
+        return st;
     }
     app->mount_identity = 1;
     for (int i = 0; i < 9; i++) {
@@ -134,7 +136,7 @@ int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
     app->snap.sup_state = (uint8_t)app->sup.state;
     app->snap.stop_reason = (uint8_t)app->sup.reason;
     app->initialised = 1;
-    return 0;
+    return HAL_OK;
 }
 
 static void rotate(const float m[9], const float v[3], float out[3])

@@ -142,12 +142,13 @@ struct fw_app {
 void fw_app_set_drive(fw_app_t *app, float lean_rad, float yaw_rate_cmd);
 
 void fw_config_default(fw_config_t *c);
-/* 0 on success, negative on bad configuration: -1 a missing HAL
- * interface, -2 a setting out of range or a joint constraint failed
- * (fw_config_check says which), -5 require_power without a power
- * interface, -9 an odometry interface without read or counts_per_rev,
- * -10 a calibration fusion_cal_check refuses. Motors stay disabled. */
-int fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal);
+/* HAL_OK; HAL_E_PARAM for a missing argument or HAL interface (also
+ * require_power without a power interface, an odometry interface without
+ * read or counts_per_rev); HAL_E_RANGE for a setting out of its range or a
+ * calibration fusion_cal_check refuses, or
+ * HAL_E_CONSTRAINT for a failed joint constraint or unstable gains
+ * (fw_config_check says which). Motors stay disabled. */
+hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal);
 /* One fixed-rate step: waits for the tick, reads the IMU, runs everything.
  * Returns HAL_OK, or HAL_E_EOF when a recorded IMU source has ended (the
  * motors are then disabled). */

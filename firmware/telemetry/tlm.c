@@ -321,7 +321,7 @@ static void sched_reset(tlm_t *t)
     }
 }
 
-int tlm_init(tlm_t *t, const tlm_config_t *c, const tlm_ops_t *ops, const hal_can_t *can)
+hal_status_t tlm_init(tlm_t *t, const tlm_config_t *c, const tlm_ops_t *ops, const hal_can_t *can)
 {
     memset(t, 0, sizeof *t);
     if (!c || !config_ok(c)) return TLM_E_CONFIG;
@@ -423,11 +423,11 @@ static void pack_imu(const tlm_t *t, const tlm_msg_desc_t *m, uint32_t offset, c
 
 /* Long function: one case per telemetry frame of tools/upright.dbc, each
  * its signals in DBC order; the switch is the frame layout at a glance. */
-int tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s,
+hal_status_t tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s,
              const hal_imu_sample_t *imu, uint8_t counter, hal_can_frame_t *f)
 {
     const tlm_msg_desc_t *m = tlm_msg_by_offset(offset);
-    if (!m || m->dir != TLM_DIR_FROM_VEHICLE || !s) return -1;
+    if (!m || m->dir != TLM_DIR_FROM_VEHICLE || !s) return HAL_E_PARAM;
     memset(f, 0, sizeof *f);
     f->id = t->cfg.base_id + m->offset;
     f->len = m->dlc;
@@ -479,14 +479,14 @@ int tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s,
     case TLM_OFF_IMU_GYRO:
     case TLM_OFF_IMU_ACC:
     case TLM_OFF_IMU_MAG:
-        if (!imu) return -1;
+        if (!imu) return HAL_E_PARAM;
         pack_imu(t, m, offset, imu, d);
         break;
     default:
-        return -1; /* error / param answers are built by the command path */
+        return HAL_E_PARAM; /* error / param answers are built by the command path */
     }
     sig_put_r(m, m->counter_sig, counter, d);
-    return 0;
+    return HAL_OK;
 }
 
 static void send_frame(tlm_t *t, const hal_can_frame_t *f)
@@ -508,7 +508,7 @@ static void send_frame(tlm_t *t, const hal_can_frame_t *f)
 static void send_msg(tlm_t *t, uint32_t offset, const fw_snapshot_t *s, const hal_imu_sample_t *imu)
 {
     hal_can_frame_t f;
-    if (tlm_pack(t, offset, s, imu, t->counter[offset], &f) == 0) send_frame(t, &f);
+    if (tlm_pack(t, offset, s, imu, t->counter[offset], &f) == HAL_OK) send_frame(t, &f);
 }
 
 static void refuse_why(tlm_t *t, uint8_t reason, uint32_t id, uint8_t dlc, uint8_t detail)

@@ -189,8 +189,8 @@ extern "C" {
 #define TLM_RX_PER_STEP_DEFAULT 24u
 
 /* Error codes of tlm_init() */
-#define TLM_OK        0
-#define TLM_E_CONFIG (-1)
+#define TLM_OK       HAL_OK      /* (hal_status.h) */
+#define TLM_E_CONFIG HAL_E_RANGE /* a configuration value outside its range */
 
 /* ---- Message / signal table (mirrors tools/upright.dbc) ---- */
 #define TLM_SEND_EVENT   0u  /* sent on request only (commands, answers, errors) */
@@ -315,7 +315,7 @@ typedef struct tlm {
 void tlm_config_default(tlm_config_t *c);
 /* TLM_OK, or TLM_E_CONFIG for a bad configuration (then nothing is sent).
  * can may be NULL (nothing is sent or received; tlm_step still counts). */
-int tlm_init(tlm_t *t, const tlm_config_t *c, const tlm_ops_t *ops, const hal_can_t *can);
+hal_status_t tlm_init(tlm_t *t, const tlm_config_t *c, const tlm_ops_t *ops, const hal_can_t *can);
 /* One firmware step: read and act on command frames, run the command-stream
  * watchdog, send the frames due. snap must not be NULL; imu may be NULL (no
  * raw-IMU frames then). */
@@ -338,9 +338,10 @@ size_t tlm_cmd_ids(uint32_t base_id, uint16_t *ids, size_t max);
 void tlm_setpoint(const tlm_t *t, float *lean_rad, float *yaw_rate_rps);
 /* Pack one telemetry message (offset TLM_OFF_*) from a snapshot, without
  * sending it and without touching the counters: counter is put in its
- * Counter signal. Returns 0, or -1 for an offset that is not vehicle
- * telemetry. Used by tests and host tools; tlm_step uses the same code. */
-int tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *snap,
+ * Counter signal. Returns HAL_OK, or HAL_E_PARAM for an offset that is
+ * not vehicle telemetry (or a raw-IMU frame without a sample). Used by
+ * tests and host tools; tlm_step uses the same code. */
+hal_status_t tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *snap,
              const hal_imu_sample_t *imu, uint8_t counter, hal_can_frame_t *f);
 
 /* IMU tap: a hal_imu_t that forwards to another one and keeps a copy of

@@ -55,7 +55,7 @@ static int bal_ok(const ctl_balance_settings_t *s)
 
 static int sup_ok(const ctl_sup_settings_t *s)
 {
-    return ctl_sup_settings_check(s, NULL) != -1;
+    return ctl_sup_settings_check(s, NULL) != CTL_E_SETTINGS;
 }
 
 /* lo and hi accepted, one step outside rejected (floats: one ulp; integers: 1) */
@@ -172,7 +172,7 @@ static void test_supervisor(void)
 {
     ctl_sup_settings_t d;
     ctl_sup_settings_default(&d);
-    CHECK(ctl_sup_settings_check(&d, NULL) == 0);
+    CHECK(ctl_sup_settings_check(&d, NULL) == CTL_OK);
     check_rows(k_sup, N_SUP, sizeof d, &d, 200u);
     for (unsigned i = 0; i < N_SUP; i++) {
         const range_t *r = &k_sup[i];
@@ -183,23 +183,23 @@ static void test_supervisor(void)
     unsigned which = 99u;
     x.supply_min_v = 999.0f;
     x.supply_max_v = 1000.0f;
-    CHECK(ctl_sup_settings_check(&x, NULL) == 0);
+    CHECK(ctl_sup_settings_check(&x, NULL) == CTL_OK);
     x.supply_min_v = 1000.0f; /* empty */
-    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 40u);
+    CHECK(ctl_sup_settings_check(&x, &which) == CTL_E_CONSTRAINT && which == 40u);
     x.supply_min_v = 1000.0f;
     x.supply_max_v = 10.0f;
-    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 40u);
+    CHECK(ctl_sup_settings_check(&x, &which) == CTL_E_CONSTRAINT && which == 40u);
     x = d;
     x.tilt_pitch_limit = 0.1f;
     x.arm_pitch_max = nextafterf(0.1f, 0.0f);
-    CHECK(ctl_sup_settings_check(&x, NULL) == 0);
+    CHECK(ctl_sup_settings_check(&x, NULL) == CTL_OK);
     x.arm_pitch_max = 0.1f;
     which = 99u;
-    CHECK(ctl_sup_settings_check(&x, &which) == -2 && which == 41u);
+    CHECK(ctl_sup_settings_check(&x, &which) == CTL_E_CONSTRAINT && which == 41u);
     ctl_supervisor_t j;
-    CHECK(ctl_sup_init(&j, &x, DT) == -2);
+    CHECK(ctl_sup_init(&j, &x, DT) == CTL_E_CONSTRAINT);
     x.arm_pitch_max = NAN; /* a range error before any constraint */
-    CHECK(ctl_sup_settings_check(&x, NULL) == -1);
+    CHECK(ctl_sup_settings_check(&x, NULL) == CTL_E_SETTINGS);
     /* dt */
     ctl_supervisor_t c;
     CHECK(ctl_sup_init(&c, &d, 1.0f / 4000.0f) == 0 && ctl_sup_init(&c, &d, 1.0f / 20.0f) == 0);

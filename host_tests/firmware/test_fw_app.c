@@ -484,7 +484,7 @@ static void test_param_table(void)
     CHECK(fw_config_param_set(&c, fw_param_find_name("sup.stale_time_s"), 0.05f) == FW_PARAM_OK);
     CHECK(fw_config_check(&c) == FW_PARAM_OK && ctl_sup_settings_check(&c.sup, NULL) == 0);
     c.sup.stale_time_s = nextafterf(0.05f, 1.0f);
-    CHECK(fw_config_check(&c) == FW_PARAM_E_RANGE && ctl_sup_settings_check(&c.sup, NULL) == -1);
+    CHECK(fw_config_check(&c) == FW_PARAM_E_RANGE && ctl_sup_settings_check(&c.sup, NULL) == CTL_E_SETTINGS);
 }
 
 /* The status labels (the DBC's value table) and the constraints: names
@@ -555,11 +555,11 @@ static void test_param_joint(void)
     fw_config_t c;
     fw_config_default(&c);
     c.watchdog_ms = 3u; /* out of range */
-    CHECK(fw_app_init(&app, &c, &bd.board) == -2 && fw_config_check(&c) == FW_PARAM_E_RANGE);
+    CHECK(fw_app_init(&app, &c, &bd.board) == HAL_E_RANGE && fw_config_check(&c) == FW_PARAM_E_RANGE);
     fw_config_default(&c);
     c.rate_hz = 100.0f;
     c.watchdog_ms = 19u; /* < two periods at 100 Hz */
-    CHECK(fw_config_check(&c) == joint_code("fw.watchdog_period") && fw_app_init(&app, &c, &bd.board) == -2);
+    CHECK(fw_config_check(&c) == joint_code("fw.watchdog_period") && fw_app_init(&app, &c, &bd.board) == HAL_E_CONSTRAINT);
     c.watchdog_ms = 20u;
     CHECK(fw_config_check(&c) == FW_PARAM_OK);
     fw_config_default(&c);
@@ -567,7 +567,7 @@ static void test_param_joint(void)
     CHECK(fw_config_check(&c) == joint_code("fw.mount_rotation"));
     fw_config_default(&c);
     c.ctl.kp = 100.0f;
-    CHECK(fw_config_check(&c) == FW_PARAM_E_UNSTABLE && fw_app_init(&app, &c, &bd.board) == -2);
+    CHECK(fw_config_check(&c) == FW_PARAM_E_UNSTABLE && fw_app_init(&app, &c, &bd.board) == HAL_E_CONSTRAINT);
 }
 
 /* Issue 11, "Live parameters": while BALANCING, CAN accepted kp = 0,

@@ -47,6 +47,8 @@ CASES = [
     ("control/ctl_balance.c", '#include "fusion.h"', "layer control must not include layer fusion"),
     ("hal/icm20948/icm20948.c", '#include "hal_stm32f405.h"', "layer driver/icm20948 must not include layer hal/stm32f405"),
     ("hal/hal_imu.h", '#include "fusion_math.h"', "layer hal must not include layer maths"),
+    ("hal/hal_status.h", '#include "hal_bus.h"', "layer status must not include layer hal"),
+    ("fusion/fusion.c", '#include "hal_imu.h"', "layer fusion must not include layer hal"),
     ("fusion/fusion.c", '#include "no_such_header.h"', "which is no file of the tree"),
     ("control/ctl_balance.c", '#include "check.h"', "which is ambiguous"),
 ]

@@ -270,8 +270,8 @@ static void test_pack_roundtrip(void)
     CHECK(sig(&f, "Counter") == 2.0f);
     memset(&fake_status, 0, sizeof fake_status);
     T.st.tx_dropped = 0;
-    CHECK(tlm_pack(&T, TLM_OFF_CMD_STOP, &s, NULL, 0, &f) == -1);  /* not telemetry */
-    CHECK(tlm_pack(&T, TLM_OFF_IMU_GYRO, &s, NULL, 0, &f) == -1);  /* no sample */
+    CHECK(tlm_pack(&T, TLM_OFF_CMD_STOP, &s, NULL, 0, &f) == HAL_E_PARAM);  /* not telemetry */
+    CHECK(tlm_pack(&T, TLM_OFF_IMU_GYRO, &s, NULL, 0, &f) == HAL_E_PARAM);  /* no sample */
     /* saturation and NaN */
     s.pitch = 5.0f; s.roll = NAN; s.cmd[0] = 1.5f; s.overruns = 100000; s.pitch_rate = -50.0f;
     CHECK(tlm_pack(&T, TLM_OFF_ATTITUDE, &s, NULL, 0, &f) == 0);
