@@ -84,6 +84,42 @@ __attribute__((noinline)) static void second_order(ctl_speed_est_t *x, float t)
     x->w_old = 1.0f;
 }
 
+/* The speed estimators' coefficients (see ctl_speed_est_t): [0] the
+ * speed_model, [1] the measured wheel speed: the FORCE model plus the
+ * external acceleration, corrected by the measured momentum speed (second
+ * order, time constant wheel_blend_s). leak: the speed integral's leak per
+ * step. */
+static void setup_estimators(ctl_balance_t *c, float leak)
+{
+    const ctl_balance_settings_t *s = &c->s;
+    for (unsigned i = 0; i < 2u; i++) {
+        ctl_speed_est_t *x = &c->est[i];
+        x->kv = c->ml_over_meff;
+        x->leak = leak;
+    }
+    second_order(&c->est[1], s->wheel_blend_s);
+    ctl_speed_est_t *e = &c->est[0];
+    switch (s->speed_model) {
+    case CTL_SPEED_BODY: /* the body's angular momentum, leaky */
+        e->kv = e->kvl = c->j_over_ml;
+        e->body = 1u;
+        break;
+    case CTL_SPEED_BLEND: /* FORCE corrected towards BODY (second order, blend_s) */
+        second_order(e, s->blend_s);
+        break;
+    case CTL_SPEED_FORCE_SLOPE: /* FORCE + a slope learnt from BODY-FORCE beyond the deadband */
+        e->corr = 1u;
+        e->k2 = s->slope_gain;
+        e->th = s->slope_deadband;
+        e->w_new = 1.0f;
+        break;
+    default: /* FORCE, leaky; after a measured stretch the learnt external
+              * acceleration fades with the leak (here and in the feed-forward) */
+        e->w_ff = 1.0f;
+        break;
+    }
+}
+
 /* Init (zero = sizeof *c: the state is zeroed too) or set (zero = the
  * offset of the state, which stays): the settings and dt checked and
  * copied, the coefficients computed from them. */
@@ -123,36 +159,7 @@ static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, f
         }
     }
 
-    /* The speed estimators (see ctl_speed_est_t): [0] speed_model, [1] the
-     * measured wheel speed: the FORCE model plus the external acceleration,
-     * corrected by the measured momentum speed (second order, time constant
-     * wheel_blend_s). */
-    for (unsigned i = 0; i < 2u; i++) {
-        ctl_speed_est_t *x = &c->est[i];
-        x->kv = c->ml_over_meff;
-        x->leak = leak;
-    }
-    second_order(&c->est[1], s->wheel_blend_s);
-    ctl_speed_est_t *e = &c->est[0];
-    switch (s->speed_model) {
-    case CTL_SPEED_BODY: /* the body's angular momentum, leaky */
-        e->kv = e->kvl = c->j_over_ml;
-        e->body = 1u;
-        break;
-    case CTL_SPEED_BLEND: /* FORCE corrected towards BODY (second order, blend_s) */
-        second_order(e, s->blend_s);
-        break;
-    case CTL_SPEED_FORCE_SLOPE: /* FORCE + a slope learnt from BODY-FORCE beyond the deadband */
-        e->corr = 1u;
-        e->k2 = s->slope_gain;
-        e->th = s->slope_deadband;
-        e->w_new = 1.0f;
-        break;
-    default: /* FORCE, leaky; after a measured stretch the learnt external
-              * acceleration fades with the leak (here and in the feed-forward) */
-        e->w_ff = 1.0f;
-        break;
-    }
+    setup_estimators(c, leak);
     return CTL_OK;
 }
 
