@@ -235,6 +235,8 @@ static int parse_list(const char *s, int *out, int n, int allow_none)
     return tok == NULL ? 0 : -1;
 }
 
+/* Long function: one flat branch per option, in the order of usage(); an
+ * option parser split into pieces is harder to check against --help. */
 static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
 {
     memset(o, 0, sizeof *o);
