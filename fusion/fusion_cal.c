@@ -64,7 +64,7 @@ static float det3(const float m[9])
            m[2] * (m[3] * m[7] - m[4] * m[6]);
 }
 
-int fusion_cal_check(const fusion_cal_t *c)
+hal_status_t fusion_cal_check(const fusion_cal_t *c)
 {
     if (c == NULL) {
         return FUSION_E_SETTINGS;

@@ -68,7 +68,7 @@ void fusion_cal_default(fusion_cal_t *c);
 
 /* FUSION_OK when every element is finite and in its range and the matrix
  * determinants are in theirs, FUSION_E_SETTINGS otherwise. */
-int fusion_cal_check(const fusion_cal_t *c);
+hal_status_t fusion_cal_check(const fusion_cal_t *c);
 
 /* Corrects x in place (the formulas above). */
 void fusion_cal_apply(const fusion_cal_t *c, fusion_sample_t *x);

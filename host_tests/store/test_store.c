@@ -18,16 +18,6 @@
 #include "hal_trace.h"
 #include "sim_board.h"
 
-#define CHECK_MSG(cond, ...)                                                      \
-    do {                                                                          \
-        if (!(cond)) {                                                            \
-            fprintf(stderr, "%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond); \
-            fprintf(stderr, __VA_ARGS__);                                         \
-            fputc('\n', stderr);                                                  \
-            g_fail++;                                                             \
-        }                                                                         \
-    } while (0)
-
 #define SLOT 4096u
 
 static host_flash_t g_fl;
@@ -472,7 +462,7 @@ static void test_app_calibration(void)
     /* a non-finite calibration is refused at init */
     c.cal.acc_m[4] = NAN;
     sim_board_init(&g_bd, 1);
-    CHECK(fw_app_init(&g_app, &c, &g_bd.board) == -10);
+    CHECK(fw_app_init(&g_app, &c, &g_bd.board) == HAL_E_RANGE);
     CHECK(fusion_cal_check(&c.cal) != FUSION_OK);
 }
 

@@ -17,6 +17,7 @@
 #include "fw_store.h"
 #include "hal_host.h"
 #include "tlm.h"
+#include "tlm_fw_app.h"
 
 static hal_host_t H;
 static hal_board_t board;

@@ -16,6 +16,7 @@
 #include "fw_store.h"
 #include "hal_host.h"
 #include "tlm.h"
+#include "tlm_fw_app.h"
 #include "upload.h"
 
 static hal_host_t H;

@@ -1,5 +1,5 @@
 /*
- * store_params.h — a parameter file (firmware/app/fw_paramfile.h) bound to
+ * store_params.h — a parameter file (fw_paramfile.h) bound to
  * the firmware configuration, for upright-store, upright-linux --params
  * and upright-canmon --upload.
  *
