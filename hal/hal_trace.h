@@ -11,9 +11,11 @@
  *     rad/s, float acc[3] m/s^2, float mag[3] uT, uint32 flags (HAL_IMU_*)
  *   result record (52 bytes, magic "UPTO"): uint32 t_us, float q[4],
  *     float roll, pitch, yaw (rad), float bias[3] (rad/s), uint32 flags
- *     (FUSION_FLAG_*)
+ *     (FUSION_FLAG_*), uint32 reserved, always 0 (so the host's and the
+ *     MCU's files are byte-identical)
  * A reader rejects a wrong magic, version, count or CRC before using any
  * record: a corrupted file is an error, never a shorter trace.
+ * Byte order: hal_endian.h.
  */
 #ifndef UPRIGHT_HAL_TRACE_H
 #define UPRIGHT_HAL_TRACE_H

@@ -5,6 +5,8 @@
 
 #include "trace_bin.h"
 
+#include "hal_endian.h"
+
 #include <errno.h>
 #include <stdarg.h>
 #include <string.h>
@@ -21,34 +23,6 @@ static void set_err(trace_bin_t *b, const char *fmt, ...)
     snprintf(b->err, sizeof b->err, "%s: %s", b->path, what);
 }
 
-static void put_u32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
-}
-
-static uint32_t get_u32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
-static void put_f32(uint8_t *p, float f)
-{
-    uint32_t v;
-    memcpy(&v, &f, 4);
-    put_u32(p, v);
-}
-
-static float get_f32(const uint8_t *p)
-{
-    uint32_t v = get_u32(p);
-    float f;
-    memcpy(&f, &v, 4);
-    return f;
-}
-
 static size_t rec_bytes(int kind)
 {
     return kind == TRACE_BIN_KIND_IN ? HAL_TRACE_IN_RECORD_BYTES : HAL_TRACE_OUT_RECORD_BYTES;
@@ -58,9 +32,9 @@ static int write_header(trace_bin_t *b)
 {
     uint8_t h[HAL_TRACE_HEADER_BYTES];
     memcpy(h, b->kind == TRACE_BIN_KIND_IN ? HAL_TRACE_MAGIC_IN : HAL_TRACE_MAGIC_OUT, 4);
-    put_u32(h + 4, HAL_TRACE_VERSION);
-    put_u32(h + 8, b->count);
-    put_u32(h + 12, b->crc);
+    hal_put_le32(h + 4, HAL_TRACE_VERSION);
+    hal_put_le32(h + 8, b->count);
+    hal_put_le32(h + 12, b->crc);
     if (fwrite(h, 1, sizeof h, b->fp) != sizeof h) {
         set_err(b, "write error: %s", strerror(errno));
         return -1;
@@ -112,13 +86,13 @@ int trace_bin_write_in(trace_bin_t *b, const hal_imu_sample_t *x)
         set_err(b, "writing an IMU record into a result file");
         return -1;
     }
-    put_u32(r, x->t_us);
+    hal_put_le32(r, x->t_us);
     for (int k = 0; k < 3; k++) {
-        put_f32(r + 4 + 4 * k, x->gyr[k]);
-        put_f32(r + 16 + 4 * k, x->acc[k]);
-        put_f32(r + 28 + 4 * k, x->mag[k]);
+        hal_put_le_f32(r + 4 + 4 * k, x->gyr[k]);
+        hal_put_le_f32(r + 16 + 4 * k, x->acc[k]);
+        hal_put_le_f32(r + 28 + 4 * k, x->mag[k]);
     }
-    put_u32(r + 40, x->flags);
+    hal_put_le32(r + 40, x->flags);
     return write_rec(b, r, sizeof r);
 }
 
@@ -129,17 +103,18 @@ int trace_bin_write_out(trace_bin_t *b, const trace_bin_result_t *x)
         set_err(b, "writing a result record into an IMU file");
         return -1;
     }
-    put_u32(r, x->t_us);
+    hal_put_le32(r, x->t_us);
     for (int k = 0; k < 4; k++) {
-        put_f32(r + 4 + 4 * k, x->q[k]);
+        hal_put_le_f32(r + 4 + 4 * k, x->q[k]);
     }
-    put_f32(r + 20, x->roll);
-    put_f32(r + 24, x->pitch);
-    put_f32(r + 28, x->yaw);
+    hal_put_le_f32(r + 20, x->roll);
+    hal_put_le_f32(r + 24, x->pitch);
+    hal_put_le_f32(r + 28, x->yaw);
     for (int k = 0; k < 3; k++) {
-        put_f32(r + 32 + 4 * k, x->bias[k]);
+        hal_put_le_f32(r + 32 + 4 * k, x->bias[k]);
     }
-    put_u32(r + 44, x->flags);
+    hal_put_le32(r + 44, x->flags);
+    hal_put_le32(r + 48, 0u); /* reserved: every byte defined, as the MCU writes it */
     return write_rec(b, r, sizeof r);
 }
 
@@ -185,13 +160,13 @@ int trace_bin_open(trace_bin_t *b, const char *path)
         set_err(b, "bad magic (expected \"%s\" or \"%s\")", HAL_TRACE_MAGIC_IN, HAL_TRACE_MAGIC_OUT);
         goto fail;
     }
-    uint32_t version = get_u32(h + 4);
+    uint32_t version = hal_get_le32(h + 4);
     if (version != HAL_TRACE_VERSION) {
         set_err(b, "unsupported version %u (expected %u)", version, HAL_TRACE_VERSION);
         goto fail;
     }
-    b->count = get_u32(h + 8);
-    uint32_t crc_hdr = get_u32(h + 12);
+    b->count = hal_get_le32(h + 8);
+    uint32_t crc_hdr = hal_get_le32(h + 12);
     size_t rb = rec_bytes(b->kind);
     uint64_t expect = (uint64_t)b->count * rb;
     uint64_t got = 0;
@@ -256,13 +231,13 @@ int trace_bin_read_in(trace_bin_t *b, hal_imu_sample_t *x)
     if (rc != 1) {
         return rc;
     }
-    x->t_us = get_u32(r);
+    x->t_us = hal_get_le32(r);
     for (int k = 0; k < 3; k++) {
-        x->gyr[k] = get_f32(r + 4 + 4 * k);
-        x->acc[k] = get_f32(r + 16 + 4 * k);
-        x->mag[k] = get_f32(r + 28 + 4 * k);
+        x->gyr[k] = hal_get_le_f32(r + 4 + 4 * k);
+        x->acc[k] = hal_get_le_f32(r + 16 + 4 * k);
+        x->mag[k] = hal_get_le_f32(r + 28 + 4 * k);
     }
-    x->flags = get_u32(r + 40);
+    x->flags = hal_get_le32(r + 40);
     return 1;
 }
 
@@ -273,17 +248,17 @@ int trace_bin_read_out(trace_bin_t *b, trace_bin_result_t *x)
     if (rc != 1) {
         return rc;
     }
-    x->t_us = get_u32(r);
+    x->t_us = hal_get_le32(r);
     for (int k = 0; k < 4; k++) {
-        x->q[k] = get_f32(r + 4 + 4 * k);
+        x->q[k] = hal_get_le_f32(r + 4 + 4 * k);
     }
-    x->roll = get_f32(r + 20);
-    x->pitch = get_f32(r + 24);
-    x->yaw = get_f32(r + 28);
+    x->roll = hal_get_le_f32(r + 20);
+    x->pitch = hal_get_le_f32(r + 24);
+    x->yaw = hal_get_le_f32(r + 28);
     for (int k = 0; k < 3; k++) {
-        x->bias[k] = get_f32(r + 32 + 4 * k);
+        x->bias[k] = hal_get_le_f32(r + 32 + 4 * k);
     }
-    x->flags = get_u32(r + 44);
+    x->flags = hal_get_le32(r + 44);
     return 1;
 }
 

@@ -5,6 +5,7 @@
  * Trace format: hal_trace.h.
  */
 #include <string.h>
+#include "hal_endian.h"
 #include "hal_stm32f405.h"
 #include "hal_trace.h"
 
@@ -81,34 +82,6 @@ void stm32_sh_exit(uint32_t status)
     for (;;) (void)sh_call(SYS_EXIT_EXTENDED, a);
 }
 
-static uint32_t rd32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
-}
-
-static void wr32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
-}
-
-static float rdf(const uint8_t *p)
-{
-    const uint32_t u = rd32(p);
-    float f;
-    memcpy(&f, &u, sizeof f);
-    return f;
-}
-
-static void wrf(uint8_t *p, float f)
-{
-    uint32_t u;
-    memcpy(&u, &f, sizeof u);
-    wr32(p, u);
-}
-
 /* ---- IMU source ---- */
 #define IN_CHUNK 32u
 static struct {
@@ -144,13 +117,13 @@ static hal_status_t imu_read(void *ctx, hal_imu_sample_t *out)
         s_in.buf_pos = 0u;
     }
     const uint8_t *p = s_in.buf + s_in.buf_pos * HAL_TRACE_IN_RECORD_BYTES;
-    out->t_us = rd32(p);
+    out->t_us = hal_get_le32(p);
     for (int k = 0; k < 3; k++) {
-        out->gyr[k] = rdf(p + 4 + 4 * k);
-        out->acc[k] = rdf(p + 16 + 4 * k);
-        out->mag[k] = rdf(p + 28 + 4 * k);
+        out->gyr[k] = hal_get_le_f32(p + 4 + 4 * k);
+        out->acc[k] = hal_get_le_f32(p + 16 + 4 * k);
+        out->mag[k] = hal_get_le_f32(p + 28 + 4 * k);
     }
-    out->flags = rd32(p + 40);
+    out->flags = hal_get_le32(p + 40);
     s_in.buf_pos++;
     s_in.next++;
     return HAL_OK;
@@ -169,8 +142,8 @@ hal_status_t stm32_emu_imu_open(const char *path, const hal_imu_t **imu, uint32_
     if (len < (int32_t)HAL_TRACE_HEADER_BYTES || stm32_sh_read(s_in.h, hdr, sizeof hdr) != 0)
         return in_fail(path, "truncated header (not a UPTI trace)", HAL_E_RANGE);
     if (memcmp(hdr, HAL_TRACE_MAGIC_IN, 4) != 0) return in_fail(path, "bad magic (expected UPTI)", HAL_E_RANGE);
-    if (rd32(hdr + 4) != HAL_TRACE_VERSION) return in_fail(path, "unsupported trace version", HAL_E_RANGE);
-    const uint32_t cnt = rd32(hdr + 8);
+    if (hal_get_le32(hdr + 4) != HAL_TRACE_VERSION) return in_fail(path, "unsupported trace version", HAL_E_RANGE);
+    const uint32_t cnt = hal_get_le32(hdr + 8);
     if (cnt > 0x00FFFFFFu ||
         (uint32_t)len != HAL_TRACE_HEADER_BYTES + cnt * HAL_TRACE_IN_RECORD_BYTES)
         return in_fail(path, "record count does not match the file length", HAL_E_RANGE);
@@ -184,7 +157,7 @@ hal_status_t stm32_emu_imu_open(const char *path, const hal_imu_t **imu, uint32_
         crc = hal_trace_crc32(crc, s_in.buf, n * HAL_TRACE_IN_RECORD_BYTES);
         done += n;
     }
-    if (crc != rd32(hdr + 12)) return in_fail(path, "CRC mismatch (corrupted trace)", HAL_E_RANGE);
+    if (crc != hal_get_le32(hdr + 12)) return in_fail(path, "CRC mismatch (corrupted trace)", HAL_E_RANGE);
     if (stm32_sh_seek(s_in.h, HAL_TRACE_HEADER_BYTES) != 0) return in_fail(path, "seek failed", HAL_E_IO);
     s_in.count = cnt;
     s_in.next = s_in.buf_n = s_in.buf_pos = 0u;
@@ -272,9 +245,9 @@ static hal_status_t out_header(void)
 {
     uint8_t hdr[HAL_TRACE_HEADER_BYTES];
     memcpy(hdr, HAL_TRACE_MAGIC_OUT, 4);
-    wr32(hdr + 4, HAL_TRACE_VERSION);
-    wr32(hdr + 8, s_out.count);
-    wr32(hdr + 12, s_out.crc);
+    hal_put_le32(hdr + 4, HAL_TRACE_VERSION);
+    hal_put_le32(hdr + 8, s_out.count);
+    hal_put_le32(hdr + 12, s_out.crc);
     return stm32_sh_write(s_out.h, hdr, sizeof hdr) == 0 ? HAL_OK : HAL_E_IO;
 }
 
@@ -296,16 +269,16 @@ hal_status_t stm32_emu_out_write(uint32_t t_us, const float q[4], float roll, fl
 {
     if (!s_out.open) return HAL_E_IO;
     uint8_t *p = s_out.buf + s_out.buf_n * HAL_TRACE_OUT_RECORD_BYTES;
-    wr32(p, t_us);
-    for (int k = 0; k < 4; k++) wrf(p + 4 + 4 * k, q[k]);
-    wrf(p + 20, roll);
-    wrf(p + 24, pitch);
-    wrf(p + 28, yaw);
-    for (int k = 0; k < 3; k++) wrf(p + 32 + 4 * k, bias[k]);
-    wr32(p + 44, flags);
+    hal_put_le32(p, t_us);
+    for (int k = 0; k < 4; k++) hal_put_le_f32(p + 4 + 4 * k, q[k]);
+    hal_put_le_f32(p + 20, roll);
+    hal_put_le_f32(p + 24, pitch);
+    hal_put_le_f32(p + 28, yaw);
+    for (int k = 0; k < 3; k++) hal_put_le_f32(p + 32 + 4 * k, bias[k]);
+    hal_put_le32(p + 44, flags);
     /* hal_trace.h gives 52 bytes for 48 bytes of fields: bytes 48..51 are
      * written as zero (reserved). */
-    wr32(p + 48, 0u);
+    hal_put_le32(p + 48, 0u);
     s_out.count++;
     if (++s_out.buf_n == OUT_CHUNK) return out_flush();
     return HAL_OK;

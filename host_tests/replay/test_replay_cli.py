@@ -358,6 +358,18 @@ def case_progress():
     check(rc == 0 and err == "", f"stderr not a terminal: no progress bar ({err[:100]!r})")
 
 
+def case_bin_reserved():
+    """UPTO records: the reserved word is 0 in every record (as the MCU writes it)."""
+    import struct
+    bo = tmp("res.bin")
+    rc, _, err = run([REPLAY, "--quiet", EXCERPT, "-o", "-", "--out-bin", bo])
+    check(rc == 0, f"--out-bin ({err.strip()})")
+    data = open(bo, "rb").read()
+    n = struct.unpack_from("<I", data, 8)[0]
+    bad = [k for k in range(n) if data[16 + 52 * k + 48:16 + 52 * k + 52] != b"\0\0\0\0"]
+    check(n > 1000 and not bad, f"{len(bad)} of {n} records with reserved bytes != 0")
+
+
 CASES = {k[5:]: v for k, v in dict(globals()).items() if k.startswith("case_")}
 
 if __name__ == "__main__":
