@@ -42,21 +42,21 @@ static int write_header(trace_bin_t *b)
     return 0;
 }
 
-int trace_bin_create(trace_bin_t *b, const char *path, int kind)
+int trace_bin_begin(trace_bin_t *b, FILE *fp, const char *name, int kind)
 {
     memset(b, 0, sizeof *b);
-    snprintf(b->path, sizeof b->path, "%s", path);
+    snprintf(b->path, sizeof b->path, "%s", name != NULL ? name : "(trace)");
     if (kind != TRACE_BIN_KIND_IN && kind != TRACE_BIN_KIND_OUT) {
         set_err(b, "unknown record kind %d", kind);
         return -1;
     }
-    b->kind = kind;
-    b->writing = 1;
-    b->fp = fopen(path, "wb");
-    if (b->fp == NULL) {
-        set_err(b, "cannot create: %s", strerror(errno));
+    if (fp == NULL || fseek(fp, 0, SEEK_SET) != 0) {
+        set_err(b, "a binary trace needs a seekable file (not a pipe or terminal)");
         return -1;
     }
+    b->kind = kind;
+    b->writing = 1;
+    b->fp = fp;
     return write_header(b);
 }
 
@@ -118,33 +118,46 @@ int trace_bin_write_out(trace_bin_t *b, const trace_bin_result_t *x)
     return write_rec(b, r, sizeof r);
 }
 
-int trace_bin_finish(trace_bin_t *b)
+int trace_bin_end(trace_bin_t *b)
 {
-    int rc = 0;
-    if (b->fp == NULL) {
+    if (b->fp == NULL || !b->writing) {
+        set_err(b, "not open for writing");
         return -1;
     }
+    int rc = 0;
     if (fseek(b->fp, 0, SEEK_SET) != 0) {
-        set_err(b, "cannot seek back to the header (not a regular file?): %s", strerror(errno));
+        set_err(b, "cannot seek back to the header: %s", strerror(errno));
         rc = -1;
     } else if (write_header(b) != 0) {
         rc = -1;
-    }
-    if (fclose(b->fp) != 0 && rc == 0) {
+    } else if (fflush(b->fp) != 0 || ferror(b->fp)) {
         set_err(b, "write error: %s", strerror(errno));
         rc = -1;
     }
     b->fp = NULL;
+    b->writing = 0;
     return rc;
 }
 
 int trace_bin_open(trace_bin_t *b, const char *path)
 {
-    memset(b, 0, sizeof *b);
-    snprintf(b->path, sizeof b->path, "%s", path);
-    b->fp = fopen(path, "rb");
-    if (b->fp == NULL) {
+    FILE *fp = fopen(path, "rb");
+    if (fp == NULL) {
+        memset(b, 0, sizeof *b);
+        snprintf(b->path, sizeof b->path, "%s", path);
         set_err(b, "cannot open: %s", strerror(errno));
+        return -1;
+    }
+    return trace_bin_open_fp(b, fp, path);
+}
+
+int trace_bin_open_fp(trace_bin_t *b, FILE *fp, const char *name)
+{
+    memset(b, 0, sizeof *b);
+    snprintf(b->path, sizeof b->path, "%s", name != NULL ? name : "(trace)");
+    b->fp = fp;
+    if (fp == NULL) {
+        set_err(b, "cannot open");
         return -1;
     }
     uint8_t h[HAL_TRACE_HEADER_BYTES];
@@ -264,7 +277,7 @@ int trace_bin_read_out(trace_bin_t *b, trace_bin_result_t *x)
 
 void trace_bin_close(trace_bin_t *b)
 {
-    if (b->fp != NULL) {
+    if (b->fp != NULL && !b->writing) {
         fclose(b->fp);
         b->fp = NULL;
     }

@@ -4,9 +4,14 @@
  * and the one CSV formatting of a result row shared by upright-replay and
  * upright-bin2csv (so both print bit-identical text).
  *
- * Files are little-endian whatever the host; floats are IEEE-754 binary32
- * copied bit for bit. A writer writes a provisional header, the records,
- * then seeks back to fill in count and CRC-32, so it needs a seekable file.
+ * Files are little-endian whatever the host (hal_endian.h); floats are
+ * IEEE-754 binary32 copied bit for bit; the reserved word of a result record
+ * is written as 0, so every byte of a file is defined (the host's and the
+ * emulated MCU's files compare equal byte for byte). A writer writes a
+ * provisional header, the records, then seeks back to fill in count and
+ * CRC-32, so it needs a seekable stream; it writes into a stream the caller
+ * opened (host tools open it with tools/common/out_file.h, which decides
+ * how a path is written safely) and never closes it.
  * A reader checks magic, version, count against the file size and the CRC
  * of all records before handing out the first record: a corrupted file is
  * an error (message "FILE: what is wrong"), never a shorter trace.
@@ -52,18 +57,25 @@ typedef struct trace_bin {
     char err[640];
 } trace_bin_t;
 
-/* Creates PATH for writing records of KIND. 0 or -1 (see trace_bin_error). */
-int trace_bin_create(trace_bin_t *b, const char *path, int kind);
+/* Starts a file of KIND records on FP (at its current position 0, seekable:
+ * a pipe is refused here, not at the end), NAME for messages. 0 or -1 (see
+ * trace_bin_error). */
+int trace_bin_begin(trace_bin_t *b, FILE *fp, const char *name, int kind);
 int trace_bin_write_in(trace_bin_t *b, const hal_imu_sample_t *x);
 int trace_bin_write_out(trace_bin_t *b, const trace_bin_result_t *x);
-/* Fills in the header and closes. 0 or -1. */
-int trace_bin_finish(trace_bin_t *b);
+/* Fills in the header and flushes; FP stays open (the caller closes it).
+ * 0 or -1. */
+int trace_bin_end(trace_bin_t *b);
 
 /* Opens and validates PATH; b->kind tells which records it holds. 0 or -1. */
 int trace_bin_open(trace_bin_t *b, const char *path);
+/* The same on a stream opened by the caller (seekable; e.g. fmemopen), NAME
+ * for messages; trace_bin_close() closes it (an error closes it at once). */
+int trace_bin_open_fp(trace_bin_t *b, FILE *fp, const char *name);
 /* Next record: 1 = read, 0 = end, -1 = error (wrong kind, I/O). */
 int trace_bin_read_in(trace_bin_t *b, hal_imu_sample_t *x);
 int trace_bin_read_out(trace_bin_t *b, trace_bin_result_t *x);
+/* Closes a reader's stream (a writer's stream belongs to the caller). */
 void trace_bin_close(trace_bin_t *b);
 
 const char *trace_bin_error(const trace_bin_t *b);

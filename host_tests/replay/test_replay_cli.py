@@ -83,7 +83,7 @@ def expect_bad(path, n_good, msg_part, lineno):
     rc2, out2, err2 = run([REPLAY, "--quiet", path, "-o", o])
     check(rc2 == 2, f"exit 2 with -o (got {rc2})")
     check(open(o).read() == "previous content\n", "existing output file untouched on error")
-    check(not os.path.exists(o + ".tmp"), "no temporary file left on error")
+    check(not os.path.exists(o + ".tmp") and leftovers(TMP) == [], "no temporary file left on error")
     os.unlink(o)
     rc3, _, _ = run([REPLAY, "--quiet", path, "-o", o])
     check(rc3 == 2 and not os.path.exists(o), "no output file created on error")
@@ -200,7 +200,7 @@ def case_gzip_stdin():
     o = tmp("o.csv")
     rc, out, err = run([REPLAY, "--quiet", EXCERPT, "-o", o])
     check(rc == 0 and out == "" and open(o).read() == ref, "-o FILE holds the output")
-    check(not os.path.exists(o + ".tmp"), "no .tmp left after success")
+    check(not os.path.exists(o + ".tmp") and leftovers(TMP) == [], "no temporary file left after success")
     # truncated gzip: an error, not a shorter trace
     cut = tmp("cut.csv.gz")
     with open(cut, "wb") as f:
@@ -356,6 +356,171 @@ def case_progress():
     check(rc == 0 and err == "", f"short trace (<= 20000 rows): no progress bar ({err[:100]!r})")
     rc, out, err = run([REPLAY, big, "-o", tmp("big.out")])
     check(rc == 0 and err == "", f"stderr not a terminal: no progress bar ({err[:100]!r})")
+
+
+# ---------------------------------------------------------------- outputs
+# What every tool that writes a file does (tools/common/out_file.h): never
+# the input, never a node replaced, temporary files with unique names.
+
+def leftovers(d):
+    return sorted(n for n in os.listdir(d) if ".tmp-" in n)
+
+
+def tool_runs(inp, out):
+    """(name, argv) of every tool writing OUT from INP."""
+    bi = tmp("safety_in.bin")
+    if not os.path.exists(bi):
+        run([T2B, EXCERPT, bi])
+    return [("replay -o", [REPLAY, "--quiet", inp, "-o", out]),
+            ("replay --out-bin", [REPLAY, "--quiet", inp, "-o", "-", "--out-bin", out]),
+            ("trace2bin", [T2B, inp, out]),
+            ("bin2csv", [B2C, bi if out != bi else bi, out])]
+
+
+def case_output_safety():
+    import shutil
+    import signal
+    import stat
+    import time
+    d = tmp("safety")
+    shutil.rmtree(d, ignore_errors=True)
+    os.makedirs(d)
+    src = os.path.join(d, "in.csv")
+    write_raw(os.path.relpath(src, TMP), "\n".join(excerpt_lines(1500)) + "\n")
+    orig = open(src, "rb").read()
+
+    # the input itself, by any name: refused (exit 2), input intact
+    os.link(src, os.path.join(d, "hard.csv"))
+    os.symlink("in.csv", os.path.join(d, "link.csv"))
+    for name in ("in.csv", "./in.csv", "hard.csv", "link.csv", "../" + os.path.basename(d) + "/in.csv"):
+        out = os.path.join(d, name)
+        for what, argv in tool_runs(src, out)[:3]:
+            rc, _, err = run(argv)
+            check(rc == 2 and "input" in err, f"{what} {name}: refused as the input ({rc} {err.strip()})")
+            check(open(src, "rb").read() == orig, f"{what} {name}: input intact")
+    bi = tmp("safety_in.bin")
+    braw = open(bi, "rb").read()
+    rc, _, err = run([B2C, bi, bi])
+    check(rc == 2 and open(bi, "rb").read() == braw, f"bin2csv IN IN refused, input intact ({err.strip()})")
+    # stdout appended to the input: `tool IN >> IN`
+    with open(src, "ab") as f:
+        p = subprocess.run([REPLAY, "--quiet", src], stdout=f, stderr=subprocess.PIPE)
+    check(p.returncode == 2 and open(src, "rb").read() == orig, f"stdout == input refused ({p.stderr.decode().strip()})")
+
+    # an input named OUT.tmp is read, never deleted
+    t = os.path.join(d, "OUT.tmp")
+    shutil.copy(src, t)
+    rc, _, err = run([REPLAY, "--quiet", t, "-o", os.path.join(d, "OUT")])
+    check(rc == 0 and open(t, "rb").read() == orig, f"input OUT.tmp kept ({rc} {err.strip()})")
+    check(os.path.exists(os.path.join(d, "OUT")), "OUT written")
+    ref = replay_rows(src)
+
+    # replacing an existing file keeps its mode; the result is complete
+    o = os.path.join(d, "old.csv")
+    write_raw(os.path.relpath(o, TMP), "old\n")
+    os.chmod(o, 0o640)
+    rc, _, _ = run([REPLAY, "--quiet", src, "-o", o])
+    check(rc == 0 and open(o).read() == ref and stat.S_IMODE(os.stat(o).st_mode) == 0o640,
+          f"existing file replaced, mode kept ({oct(os.stat(o).st_mode)})")
+
+    # a symlink to a file, to nothing: refused, link and target untouched
+    tgt = os.path.join(d, "target.csv")
+    write_raw(os.path.relpath(tgt, TMP), "target\n")
+    os.symlink("target.csv", os.path.join(d, "out_link.csv"))
+    os.symlink("nowhere.csv", os.path.join(d, "dangling.csv"))
+    for name in ("out_link.csv", "dangling.csv"):
+        for what, argv in tool_runs(src, os.path.join(d, name)):
+            rc, _, err = run(argv)
+            check(rc == 2 and "symbolic link" in err, f"{what} -> {name}: refused ({rc} {err.strip()})")
+            check(os.path.islink(os.path.join(d, name)), f"{what}: {name} still a symlink")
+    check(open(tgt).read() == "target\n" and not os.path.exists(os.path.join(d, "nowhere.csv")), "link targets untouched")
+
+    # a directory, two outputs on one file: refused
+    for what, argv in tool_runs(src, d):
+        rc, _, err = run(argv)
+        check(rc == 2 and "directory" in err, f"{what} -> directory refused ({rc} {err.strip()})")
+    rc, _, err = run([REPLAY, "--quiet", src, "-o", os.path.join(d, "same"), "--out-bin", os.path.join(d, "same")])
+    check(rc == 2 and "another output" in err and not os.path.exists(os.path.join(d, "same")), f"-o X --out-bin X ({err.strip()})")
+
+    # a FIFO: written in place (a reader gets the rows), still a FIFO
+    fifo = os.path.join(d, "fifo")
+    os.mkfifo(fifo)
+    got_path = os.path.join(d, "from_fifo.csv")
+    with open(got_path, "wb") as gf:
+        reader = subprocess.Popen(["cat", fifo], stdout=gf)
+        rc, _, err = run([REPLAY, "--quiet", src, "-o", fifo])
+        reader.wait(timeout=60)
+    got = open(got_path).read()
+    check(rc == 0 and got == ref, f"FIFO written in place ({rc} {err.strip()})")
+    check(stat.S_ISFIFO(os.lstat(fifo).st_mode), "FIFO still a FIFO")
+
+    # a character device (/dev/null) and a symlink to standard output
+    # (/dev/stdout): in place. Never the system's own nodes: a regression
+    # run as root would replace them for the whole machine. Root gets a
+    # private null device (mknod 1:3), others /dev/null (not writable for
+    # them anyway); the stdout link is a private one to /proc/self/fd/1,
+    # which is what /dev/stdout is.
+    if os.geteuid() == 0:
+        null = os.path.join(d, "null")
+        os.mknod(null, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+    else:
+        null = "/dev/null"
+    rc, out, err = run([REPLAY, "--quiet", src, "-o", null])
+    check(rc == 0 and out == "" and stat.S_ISCHR(os.lstat(null).st_mode), f"-o {null} ({err.strip()})")
+    stdout_link = os.path.join(d, "stdout")
+    os.symlink("/proc/self/fd/1", stdout_link)
+    rc, out, err = run([REPLAY, "--quiet", src, "-o", stdout_link])
+    check(rc == 0 and out == ref and os.path.islink(stdout_link), f"-o a link to /proc/self/fd/1 on a pipe ({rc} {err.strip()})")
+    so = os.path.join(d, "stdout.csv")
+    with open(so, "w") as f:
+        p = subprocess.run([REPLAY, "--quiet", src, "-o", stdout_link], stdout=f, stderr=subprocess.PIPE)
+    check(p.returncode == 0 and open(so).read() == ref, f"-o the stdout link, redirected to a file ({p.stderr.decode().strip()})")
+    rc, out, err = run([REPLAY, "--quiet", src, "-o", null, "--out-bin", null])
+    check(rc == 2 and "another output" in err, f"two outputs on one device refused ({err.strip()})")
+
+    # a device that fails: written in place, the error reported, the node
+    # kept. As root on our own node (mknod: the /dev/full device, 1:7).
+    if os.geteuid() == 0:
+        full = os.path.join(d, "full")
+        os.mknod(full, 0o666 | stat.S_IFCHR, os.makedev(1, 7))
+        for what, argv in tool_runs(src, full):
+            rc, _, err = run(argv)
+            check(rc == 1 and "No space left" in err, f"{what} -> full device: exit 1 ({rc} {err.strip()})")
+            st = os.lstat(full)
+            check(stat.S_ISCHR(st.st_mode) and st.st_rdev == os.makedev(1, 7), f"{what}: the device node is kept")
+    else:
+        print("not root: the character-device case is covered by /dev/null only")
+
+    # a folder we cannot write: exit 1, nothing left (root may write anyway)
+    ro = os.path.join(d, "ro")
+    os.makedirs(ro)
+    os.chmod(ro, 0o500)
+    rc, _, err = run([REPLAY, "--quiet", src, "-o", os.path.join(ro, "x.csv")])
+    if os.geteuid() != 0:
+        check(rc == 1 and "temporary" in err and os.listdir(ro) == [], f"read-only folder: exit 1 ({err.strip()})")
+    os.chmod(ro, 0o700)
+
+    # stopped by a signal while writing: no temporary file left, the old
+    # output kept. The input is a FIFO we hold open, so the replay is
+    # mid-run when the signal comes (no timing involved).
+    o = os.path.join(d, "sig.csv")
+    write_raw(os.path.relpath(o, TMP), "previous\n")
+    fin = os.path.join(d, "fifo_in")
+    os.mkfifo(fin)
+    p = subprocess.Popen([REPLAY, "--quiet", "--rate", "285.714286", fin, "-o", o], stderr=subprocess.PIPE)
+    with open(fin, "w") as w:
+        w.write("\n".join(excerpt_lines(100)) + "\n")
+        w.flush()
+        deadline = time.monotonic() + 60  # hang guard only
+        while not leftovers(d) and time.monotonic() < deadline and p.poll() is None:
+            time.sleep(0.01)
+        check(len(leftovers(d)) == 1, f"temporary file while running: {leftovers(d)}")
+        p.send_signal(signal.SIGTERM)
+        p.wait(timeout=60)
+    check(p.returncode == -signal.SIGTERM, f"ended by SIGTERM ({p.returncode})")
+    check(open(o).read() == "previous\n", "old output kept after the signal")
+    check(leftovers(d) == [], f"no temporary file left: {leftovers(d)}")
+    check(leftovers(TMP) == [], f"no temporary file left anywhere: {leftovers(TMP)}")
 
 
 def case_bin_reserved():

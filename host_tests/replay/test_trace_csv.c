@@ -320,23 +320,41 @@ static void case_gzip(void)
     trace_csv_close(&rz);
 }
 
+/* Writes records through trace_bin_begin/end into a new file PATH. */
+static FILE *bin_create(trace_bin_t *b, const char *path, int kind)
+{
+    FILE *f = fopen(path, "w+b");
+    if (f == NULL || trace_bin_begin(b, f, path, kind) != 0) {
+        perror(path);
+        exit(1);
+    }
+    return f;
+}
+
+static int bin_finish(trace_bin_t *b, FILE *f)
+{
+    int rc = trace_bin_end(b);
+    return fclose(f) != 0 ? -1 : rc;
+}
+
 static void case_binary(void)
 {
     static trace_bin_t b;
     const char *pi = tmp_path("in.bin");
     const char *po = tmp_path("out.bin");
+    FILE *fo;
     hal_imu_sample_t s[3] = {
         {1, {0.1f, -0.2f, 3e-7f}, {1.0f, 2.0f, 9.81f}, {10.0f, 20.0f, -40.0f}, HAL_IMU_MAG_VALID},
         {4294967295u, {NAN, INFINITY, -0.0f}, {0, 0, 0}, {0, 0, 0}, 0},
         {7, {1, 2, 3}, {4, 5, 6}, {7, 8, 9}, 0xA5A5A5A5u},
     };
-    CHECK(trace_bin_create(&b, pi, TRACE_BIN_KIND_IN) == 0);
+    fo = bin_create(&b, pi, TRACE_BIN_KIND_IN);
     for (int i = 0; i < 3; i++) {
         CHECK(trace_bin_write_in(&b, &s[i]) == 0);
     }
     trace_bin_result_t res = {0};
     CHECK(trace_bin_write_out(&b, &res) == -1); /* wrong kind */
-    CHECK(trace_bin_finish(&b) == 0);
+    CHECK(bin_finish(&b, fo) == 0);
     CHECK(trace_bin_open(&b, pi) == 0);
     CHECK(b.kind == TRACE_BIN_KIND_IN && b.count == 3);
     for (int i = 0; i < 3; i++) {
@@ -363,9 +381,9 @@ static void case_binary(void)
     /* result records */
     trace_bin_result_t r = {123456789u, {1.0f, -0.5f, 0.25f, 1e-8f}, 0.1f, -1.5f, 3.14159f,
                             {1e-4f, -2e-4f, 3e-4f}, 9u};
-    CHECK(trace_bin_create(&b, po, TRACE_BIN_KIND_OUT) == 0);
+    fo = bin_create(&b, po, TRACE_BIN_KIND_OUT);
     CHECK(trace_bin_write_out(&b, &r) == 0);
-    CHECK(trace_bin_finish(&b) == 0);
+    CHECK(bin_finish(&b, fo) == 0);
     CHECK(trace_bin_open(&b, po) == 0);
     CHECK(b.kind == TRACE_BIN_KIND_OUT);
     trace_bin_result_t r2;
@@ -391,6 +409,56 @@ static void case_binary(void)
     fclose(f);
     CHECK(trace_bin_open(&b, tmp_path("short.bin")) == -1);
     CHECK(contains(trace_bin_error(&b), "header says 3 records"));
+
+    /* a pipe cannot take a binary trace (the header is rewritten at the
+     * end): refused at the start, not after the records */
+    int pfd[2];
+    CHECK(pipe(pfd) == 0);
+    FILE *pw = fdopen(pfd[1], "wb");
+    CHECK(trace_bin_begin(&b, pw, "pipe", TRACE_BIN_KIND_IN) == -1);
+    CHECK(contains(trace_bin_error(&b), "seekable"));
+    fclose(pw);
+    close(pfd[0]);
+}
+
+/* Fills the stack below the caller with a pattern, so that bytes a callee
+ * leaves unwritten show up (they are whatever was there). */
+static __attribute__((noinline)) void paint_stack(unsigned char v)
+{
+    volatile unsigned char pad[8192];
+    for (size_t i = 0; i < sizeof pad; i++) {
+        pad[i] = v;
+    }
+}
+
+static __attribute__((noinline)) int write_one_out(trace_bin_t *b, const trace_bin_result_t *r, unsigned char v)
+{
+    paint_stack(v);
+    return trace_bin_write_out(b, r);
+}
+
+/* Every byte of an UPTO file is defined: the reserved word of each record
+ * is 0, as the emulated MCU writes it (semihost.c), so the host's and the
+ * MCU's files are byte-identical. */
+static void case_binary_defined(void)
+{
+    static trace_bin_t b;
+    trace_bin_result_t r = {42u, {1.0f, 0.0f, 0.0f, 0.0f}, 0.1f, 0.2f, 0.3f, {1e-3f, 2e-3f, 3e-3f}, 5u};
+    const char *p = tmp_path("defined.bin");
+    FILE *fo = bin_create(&b, p, TRACE_BIN_KIND_OUT);
+    CHECK(write_one_out(&b, &r, 0xA5) == 0);
+    CHECK(write_one_out(&b, &r, 0x5A) == 0);
+    CHECK(bin_finish(&b, fo) == 0);
+    unsigned char raw[16 + 2 * 52];
+    FILE *f = fopen(p, "rb");
+    CHECK(f != NULL && fread(raw, 1, sizeof raw, f) == sizeof raw && fgetc(f) == EOF);
+    fclose(f);
+    for (int k = 0; k < 2; k++) {
+        const unsigned char *rec = raw + 16 + 52 * k;
+        CHECK(rec[44] == 5 && rec[45] == 0 && rec[46] == 0 && rec[47] == 0); /* flags */
+        CHECK(rec[48] == 0 && rec[49] == 0 && rec[50] == 0 && rec[51] == 0); /* reserved */
+    }
+    CHECK(memcmp(raw + 16, raw + 16 + 52, 52) == 0); /* same record, same bytes */
 }
 
 /* Result CSV formatting: exact t_s, floats that round-trip. */
@@ -437,7 +505,7 @@ int main(int argc, char **argv)
                  {"no_mag", case_no_mag},         {"missing_column", case_missing_column},
                  {"malformed", case_malformed},   {"time", case_time},
                  {"gzip", case_gzip},             {"binary", case_binary},
-                 {"format", case_format}};
+                 {"format", case_format},         {"binary_defined", case_binary_defined}};
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         if (strcmp(cases[i].name, argv[1]) == 0) {
             cases[i].fn();

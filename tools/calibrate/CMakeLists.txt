@@ -17,6 +17,7 @@ target_compile_definitions(upright-calibrate PRIVATE UPRIGHT_CALIBRATE_SRC_DIR="
 target_link_libraries(upright-calibrate PRIVATE upright_calib upright_paramload upright_warnings)
 
 add_executable(upright-calsynth upright_calsynth.c)
-target_link_libraries(upright-calsynth PRIVATE upright_calib upright_paramfile upright_hal_host upright_warnings)
+target_link_libraries(upright-calsynth PRIVATE upright_calib upright_paramfile upright_hal_host upright_tool_common
+  upright_warnings)
 
 set_target_properties(upright-calibrate upright-calsynth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -43,6 +43,7 @@
 #include "calib_mat3.h"
 #include "fw_paramfile.h"
 #include "hal_trace.h"
+#include "out_file.h"
 #include "trace_bin.h"
 
 #define PI 3.14159265358979323846
@@ -267,24 +268,25 @@ typedef struct sink {
     FILE *fp;
     trace_bin_t bin;
     int is_bin;
+    out_file_t of; /* tools/common/out_file.h: how every host tool writes its output */
 } sink_t;
 
 static int sink_open(sink_t *k, const opts_t *o)
 {
     memset(k, 0, sizeof *k);
     k->is_bin = o->bin;
+    if (out_file_open(&k->of, o->out, NULL, 0) != OUT_FILE_OK) {
+        fprintf(stderr, "upright-calsynth: %s\n", out_file_error(&k->of));
+        return -1;
+    }
+    k->fp = k->of.fp;
     if (o->bin) {
-        if (strcmp(o->out, "-") == 0 || trace_bin_create(&k->bin, o->out, TRACE_BIN_KIND_IN) != 0) {
-            fprintf(stderr, "upright-calsynth: %s\n",
-                    strcmp(o->out, "-") == 0 ? "--bin needs a file, not '-'" : trace_bin_error(&k->bin));
+        if (trace_bin_begin(&k->bin, k->fp, o->out, TRACE_BIN_KIND_IN) != 0) {
+            fprintf(stderr, "upright-calsynth: %s\n", trace_bin_error(&k->bin));
+            out_file_abort(&k->of);
             return -1;
         }
         return 0;
-    }
-    k->fp = strcmp(o->out, "-") == 0 ? stdout : fopen(o->out, "w");
-    if (k->fp == NULL) {
-        fprintf(stderr, "upright-calsynth: %s: cannot create\n", o->out);
-        return -1;
     }
     fputs("t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,gt_qw,gt_qx,gt_qy,gt_qz\n", k->fp);
     return 0;
@@ -310,23 +312,16 @@ static void sink_put(sink_t *k, long idx, double rate, const float g[3], const f
 
 static int sink_close(sink_t *k)
 {
-    if (k->is_bin) {
-        if (trace_bin_finish(&k->bin) != 0) {
-            fprintf(stderr, "upright-calsynth: %s\n", trace_bin_error(&k->bin));
-            return -1;
-        }
-        return 0;
+    if (k->is_bin && trace_bin_end(&k->bin) != 0) {
+        fprintf(stderr, "upright-calsynth: %s\n", trace_bin_error(&k->bin));
+        out_file_abort(&k->of);
+        return -1;
     }
-    int bad = ferror(k->fp) != 0;
-    if (k->fp != stdout) {
-        bad |= fclose(k->fp) != 0;
-    } else {
-        bad |= fflush(k->fp) != 0;
+    if (out_file_commit(&k->of) != OUT_FILE_OK) {
+        fprintf(stderr, "upright-calsynth: %s\n", out_file_error(&k->of));
+        return -1;
     }
-    if (bad) {
-        fprintf(stderr, "upright-calsynth: write error\n");
-    }
-    return bad ? -1 : 0;
+    return 0;
 }
 
 static void put_param(FILE *fp, const char *name, double v, const char *unit)

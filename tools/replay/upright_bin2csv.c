@@ -8,77 +8,73 @@
  * two can be compared byte for byte. "UPTI" (IMU samples) becomes a trace
  * CSV (t_s,gyr_x..z,acc_x..z,mag_x..z; nan mag when not valid) that
  * upright-replay reads. The file is validated (magic, version, count, CRC)
- * before anything is written. OUT.csv is written as OUT.csv.tmp and renamed
- * on success. Exit 0, 2 on a bad input file, 1 on write errors.
+ * before anything is written. OUT.csv is written as tools/common/out_file.h
+ * decides (a temporary file renamed on success; a device or FIFO in place;
+ * never the input). Exit 0, 2 on a bad input file or a refused output path,
+ * 1 on write errors.
  */
 #define _POSIX_C_SOURCE 200809L
 
 #include <stdio.h>
 #include <string.h>
-#include <unistd.h>
 
+#include "out_file.h"
 #include "trace_bin.h"
+
+static trace_bin_t g_b;
+static out_file_t g_out;
 
 int main(int argc, char **argv)
 {
     if (argc == 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
         puts("usage: upright-bin2csv IN.bin OUT.csv|-\n"
-             "Converts a hal_trace.h binary file (UPTO results or UPTI IMU samples) to CSV.");
+             "Converts a hal_trace.h binary file (UPTO results or UPTI IMU samples) to CSV.\n"
+             "OUT.csv is written to a temporary file in its folder and renamed on success\n"
+             "(a device or FIFO in place); refused (exit 2): the input itself, a symlink to\n"
+             "a file, a directory.");
         return 0;
     }
     if (argc != 3) {
         fputs("usage: upright-bin2csv IN.bin OUT.csv|-\n", stderr);
         return 2;
     }
-    static trace_bin_t b;
-    if (trace_bin_open(&b, argv[1]) != 0) {
-        fprintf(stderr, "upright-bin2csv: %s\n", trace_bin_error(&b));
+    if (trace_bin_open(&g_b, argv[1]) != 0) {
+        fprintf(stderr, "upright-bin2csv: %s\n", trace_bin_error(&g_b));
         return 2;
     }
-    int to_stdout = strcmp(argv[2], "-") == 0;
-    char tmp[1100];
-    FILE *out = stdout;
-    if (!to_stdout) {
-        snprintf(tmp, sizeof tmp, "%s.tmp", argv[2]);
-        out = fopen(tmp, "w");
-        if (out == NULL) {
-            perror("upright-bin2csv: create");
-            trace_bin_close(&b);
-            return 1;
-        }
+    const char *inputs[1] = {argv[1]};
+    int orc = out_file_open(&g_out, argv[2], inputs, 1);
+    if (orc != OUT_FILE_OK) {
+        fprintf(stderr, "upright-bin2csv: %s\n", out_file_error(&g_out));
+        trace_bin_close(&g_b);
+        return orc == OUT_FILE_REFUSED ? 2 : 1;
     }
+    FILE *out = g_out.fp;
     char line[512];
     int rc;
-    if (b.kind == TRACE_BIN_KIND_OUT) {
+    if (g_b.kind == TRACE_BIN_KIND_OUT) {
         fputs(TRACE_BIN_RESULT_CSV_HEADER, out);
         trace_bin_result_t x;
-        while ((rc = trace_bin_read_out(&b, &x)) == 1) {
+        while ((rc = trace_bin_read_out(&g_b, &x)) == 1) {
             int n = trace_bin_format_result(line, sizeof line, &x);
             fwrite(line, 1, (size_t)n, out);
         }
     } else {
         fputs(TRACE_BIN_INPUT_CSV_HEADER, out);
         hal_imu_sample_t x;
-        while ((rc = trace_bin_read_in(&b, &x)) == 1) {
+        while ((rc = trace_bin_read_in(&g_b, &x)) == 1) {
             int n = trace_bin_format_input(line, sizeof line, &x);
             fwrite(line, 1, (size_t)n, out);
         }
     }
-    trace_bin_close(&b);
-    int werr = ferror(out) || fflush(out) != 0;
-    if (!to_stdout) {
-        werr = fclose(out) != 0 || werr;
+    trace_bin_close(&g_b);
+    if (rc < 0) {
+        fprintf(stderr, "upright-bin2csv: %s\n", trace_bin_error(&g_b));
+        out_file_abort(&g_out);
+        return 2;
     }
-    if (rc < 0 || werr) {
-        fprintf(stderr, "upright-bin2csv: %s\n", rc < 0 ? trace_bin_error(&b) : "write error");
-        if (!to_stdout) {
-            unlink(tmp);
-        }
-        return rc < 0 ? 2 : 1;
-    }
-    if (!to_stdout && rename(tmp, argv[2]) != 0) {
-        perror("upright-bin2csv: rename");
-        unlink(tmp);
+    if (out_file_commit(&g_out) != OUT_FILE_OK) {
+        fprintf(stderr, "upright-bin2csv: %s\n", out_file_error(&g_out));
         return 1;
     }
     return 0;

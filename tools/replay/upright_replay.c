@@ -8,10 +8,12 @@
  *   t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags
  * (format: trace_bin_format_result(), bit-reproducible).
  * Exit status: 0 done; 2 bad input (malformed trace, bad option or
- * configuration), with "FILE:LINE: what is wrong" on stderr; 1 output write
- * failure. With -o FILE the output goes to FILE.tmp and is renamed to FILE
- * only on success (removed on error); on stdout every row written is
- * complete and flushed before exiting on an error.
+ * configuration, an output path that must not be written), with
+ * "FILE:LINE: what is wrong" on stderr; 1 output write failure. Outputs are
+ * written as tools/common/out_file.h decides: a file through a temporary
+ * file renamed on success (removed on error), a device or FIFO in place, an
+ * input never; on stdout every row written is complete and flushed before
+ * exiting on an error.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -27,6 +29,8 @@
 #include "fusion.h"
 #include "fusion_cal.h"
 #include "paramload.h"
+#include "num_parse.h"
+#include "out_file.h"
 #include "replay_config.h"
 #include "trace_bin.h"
 #include "trace_csv.h"
@@ -46,8 +50,12 @@ static void usage(FILE *fp)
           "in any order, and writes one row per sample:\n"
           "  t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags\n"
           "options:\n"
-          "  -o OUT         output file (default '-' = stdout); written as OUT.tmp,\n"
-          "                 renamed on success, removed on error\n"
+          "  -o OUT         output file (default '-' = stdout). A file is written to a\n"
+          "                 temporary OUT.tmp-XXXXXX in its folder and renamed over OUT\n"
+          "                 on success (removed on error, OUT untouched); a device or\n"
+          "                 FIFO (/dev/null, /dev/stdout, a named pipe) is written in\n"
+          "                 place. Refused (exit 2): the input file itself (by inode),\n"
+          "                 a symlink to a file, a directory\n"
           "  --6d           no magnetometer (use_mag = 0); automatic without mag columns\n"
           "  --rate HZ      sample rate (default: config rate_hz, else derived from the\n"
           "                 median of the first timestamp differences, else the default)\n"
@@ -58,7 +66,7 @@ static void usage(FILE *fp)
           "                 to every sample; sys./ctl./sup. entries are checked, not used\n"
           "  --out-bin FILE also write the results as a hal_trace.h \"UPTO\" binary file\n"
           "                 (what the emulated MCU writes; upright-bin2csv prints it as\n"
-          "                 this CSV, byte for byte)\n"
+          "                 this CSV, byte for byte); written like -o, must be seekable\n"
           "  --print-config print the default settings in that format and exit\n"
           "  --quiet        no progress bar, no notes\n"
           "  --help         this text\n"
@@ -68,46 +76,30 @@ static void usage(FILE *fp)
           fp);
 }
 
-static const char *g_tmp_path = NULL;
-static FILE *g_out = NULL;
+static out_file_t g_out;
+static out_file_t g_bin_out;
 static trace_bin_t g_bin;
-static char g_bin_tmp[1100];
-static volatile sig_atomic_t g_bin_open = 0;
+static int g_bin_open = 0;
 
 /* Stops on an input error: keeps the complete rows written so far on
- * stdout, removes a temporary output file. */
+ * stdout, removes temporary output files, leaves existing outputs as they
+ * were. */
 static void fail(int status, const char *msg)
 {
-    if (g_out != NULL) {
-        fflush(g_out);
-        if (g_tmp_path != NULL) {
-            fclose(g_out);
-            unlink(g_tmp_path);
-        }
-        g_out = NULL;
-    }
     if (g_bin_open) {
-        trace_bin_finish(&g_bin);
-        unlink(g_bin_tmp);
         g_bin_open = 0;
+        out_file_abort(&g_bin_out);
     }
+    out_file_abort(&g_out);
     fprintf(stderr, "upright-replay: %s\n", msg);
     trace_csv_close(&g_rd);
     exit(status);
 }
 
 /* Ctrl-C / kill: no temporary file is left behind. */
-static volatile sig_atomic_t g_sig_tmp_set = 0;
-static char g_sig_tmp[1100];
-
 static void on_signal(int sig)
 {
-    if (g_sig_tmp_set) {
-        unlink(g_sig_tmp);
-    }
-    if (g_bin_open) {
-        unlink(g_bin_tmp);
-    }
+    out_file_remove_temps();
     signal(sig, SIG_DFL);
     raise(sig);
 }
@@ -194,10 +186,10 @@ int main(int argc, char **argv)
             if (a[1] == 'o') {
                 out_path = val;
             } else if (strncmp(a, "--rate", 6) == 0) {
-                char *end = NULL;
-                rate = strtod(val, &end);
-                if (end == val || *end != '\0' || !(rate > 0.0) || !isfinite(rate)) {
-                    fprintf(stderr, "upright-replay: --rate: bad value '%s' (Hz, > 0)\n", val);
+                int nrc = num_parse_double(val, 0.0, 1e6, &rate);
+                if (nrc != NUM_OK || !(rate > 0.0)) {
+                    fprintf(stderr, "upright-replay: --rate: bad value '%s' (%s; Hz, > 0, <= 1e6)\n", val,
+                            nrc != NUM_OK ? num_parse_what(nrc) : "out of range");
                     return 2;
                 }
             } else if (strncmp(a, "--out-bin", 9) == 0) {
@@ -280,35 +272,32 @@ int main(int argc, char **argv)
         fail(2, msg);
     }
 
-    char tmp[1100];
-    if (strcmp(out_path, "-") == 0) {
-        g_out = stdout;
-    } else {
-        snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
-        g_out = fopen(tmp, "w");
-        if (g_out == NULL) {
-            snprintf(msg, sizeof msg, "%s: cannot create: %s", tmp, strerror(errno));
-            fprintf(stderr, "upright-replay: %s\n", msg);
-            trace_csv_close(rd);
-            return 1;
-        }
-        g_tmp_path = tmp;
-        memcpy(g_sig_tmp, tmp, sizeof g_sig_tmp);
-        g_sig_tmp_set = 1;
-    }
+    /* every file this run reads: none of them may become an output */
+    const char *inputs[2 + 8];
+    int ninputs = 0;
+    inputs[ninputs++] = in_path;
+    if (cfg_path != NULL) inputs[ninputs++] = cfg_path;
+    for (int k = 0; k < nparams; k++) inputs[ninputs++] = params[k];
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     signal(SIGHUP, on_signal);
-    setvbuf(g_out, g_outbuf, _IOFBF, sizeof g_outbuf);
+    int orc = out_file_open(&g_out, out_path, inputs, ninputs);
+    if (orc != OUT_FILE_OK) {
+        fail(orc == OUT_FILE_REFUSED ? 2 : 1, out_file_error(&g_out));
+    }
+    setvbuf(g_out.fp, g_outbuf, _IOFBF, sizeof g_outbuf);
     if (bin_path != NULL) {
-        snprintf(g_bin_tmp, sizeof g_bin_tmp, "%s.tmp", bin_path);
-        if (trace_bin_create(&g_bin, g_bin_tmp, TRACE_BIN_KIND_OUT) != 0) {
-            snprintf(msg, sizeof msg, "%s", trace_bin_error(&g_bin));
-            fail(1, msg);
+        orc = out_file_open(&g_bin_out, bin_path, inputs, ninputs);
+        if (orc != OUT_FILE_OK) {
+            fail(orc == OUT_FILE_REFUSED ? 2 : 1, out_file_error(&g_bin_out));
         }
         g_bin_open = 1;
+        if (trace_bin_begin(&g_bin, g_bin_out.fp, bin_path, TRACE_BIN_KIND_OUT) != 0) {
+            snprintf(msg, sizeof msg, "%s", trace_bin_error(&g_bin));
+            fail(2, msg);
+        }
     }
-    fputs(TRACE_BIN_RESULT_CSV_HEADER, g_out);
+    fputs(TRACE_BIN_RESULT_CSV_HEADER, g_out.fp);
 
     int progress = !quiet && isatty(2);
     int drawn = 0;
@@ -350,9 +339,8 @@ int main(int argc, char **argv)
         fusion_get_bias(&f, res.bias);
         char line[512];
         int len = trace_bin_format_result(line, sizeof line, &res);
-        if (fwrite(line, 1, (size_t)len, g_out) != (size_t)len) {
-            snprintf(msg, sizeof msg, "%s: write error: %s", g_tmp_path ? g_tmp_path : "<stdout>",
-                     strerror(errno));
+        if (fwrite(line, 1, (size_t)len, g_out.fp) != (size_t)len) {
+            snprintf(msg, sizeof msg, "%s: write error: %s", out_path, strerror(errno));
             fail(1, msg);
         }
         if (g_bin_open && trace_bin_write_out(&g_bin, &res) != 0) {
@@ -380,33 +368,18 @@ int main(int argc, char **argv)
         fail(2, trace_csv_error(rd));
     }
     if (g_bin_open) {
+        if (trace_bin_end(&g_bin) != 0) {
+            snprintf(msg, sizeof msg, "%s", trace_bin_error(&g_bin));
+            fail(1, msg);
+        }
         g_bin_open = 0;
-        if (trace_bin_finish(&g_bin) != 0 || rename(g_bin_tmp, bin_path) != 0) {
-            fprintf(stderr, "upright-replay: %s: write error\n", g_bin_tmp);
-            unlink(g_bin_tmp);
-            if (g_tmp_path != NULL) {
-                fclose(g_out);
-                unlink(tmp);
-            }
-            return 1;
+        if (out_file_commit(&g_bin_out) != OUT_FILE_OK) {
+            snprintf(msg, sizeof msg, "%s", out_file_error(&g_bin_out));
+            fail(1, msg);
         }
     }
-    if (g_tmp_path != NULL) {
-        int bad = ferror(g_out);
-        if (fclose(g_out) != 0 || bad) {
-            g_out = NULL;
-            unlink(tmp);
-            fprintf(stderr, "upright-replay: %s: write error\n", tmp);
-            return 1;
-        }
-        g_out = NULL;
-        if (rename(tmp, out_path) != 0) {
-            fprintf(stderr, "upright-replay: rename %s -> %s: %s\n", tmp, out_path, strerror(errno));
-            unlink(tmp);
-            return 1;
-        }
-    } else if (fflush(stdout) != 0 || ferror(stdout)) {
-        fprintf(stderr, "upright-replay: <stdout>: write error\n");
+    if (out_file_commit(&g_out) != OUT_FILE_OK) {
+        fprintf(stderr, "upright-replay: %s\n", out_file_error(&g_out));
         return 1;
     }
     return 0;
