@@ -2,7 +2,7 @@
 # (hal/linux backend), with --sim from the simulated vehicle (hal/sim).
 find_package(Threads REQUIRED)
 add_executable(upright-linux main.c)
-target_link_libraries(upright-linux PRIVATE upright_app upright_telemetry upright_hal_linux upright_hal_host upright_store_params upright_icm20948
+target_link_libraries(upright-linux PRIVATE upright_app upright_telemetry upright_hal_linux upright_hal_host_core upright_store_params upright_icm20948
   upright_warnings m Threads::Threads)
 if(UPRIGHT_LINUX_STATIC)
   target_link_options(upright-linux PRIVATE -static)

@@ -8,13 +8,11 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
-#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 static const char *const k_gyr[3] = {"gyr_x", "gyr_y", "gyr_z"};
@@ -40,19 +38,106 @@ static void set_err(trace_csv_t *r, unsigned long line, const char *fmt, ...)
 
 int trace_csv_seconds_to_us(double t, uint32_t *us)
 {
-    if (!(t >= 0.0 && t <= 4294.967295)) {
+    if (!(t >= 0.0 && t <= TRACE_CSV_MAX_T_S)) {
         return -1;
     }
-    double x = t * 1e6 + 0.5;
-    if (x >= 4294967295.0) {
-        *us = 4294967295u;
-    } else {
-        *us = (uint32_t)x;
-    }
+    /* t * 1e6 <= 1e15 < 2^53: exact enough, and the cast is defined. */
+    uint64_t x = (uint64_t)(t * 1e6 + 0.5);
+    *us = (uint32_t)(x & 0xFFFFFFFFu);
     return 0;
 }
 
-/* Reads more bytes into buf after the unread part. 1 = got bytes, 0 = EOF,
+/* zlib allocates its inflate state and window from the arena in the
+ * reader: no heap. inflateReset() keeps both, so the arena is used once. */
+static voidpf z_alloc(voidpf opaque, uInt items, uInt size)
+{
+    trace_csv_t *r = opaque;
+    size_t n = ((size_t)items * (size_t)size + 15u) & ~(size_t)15u;
+    if (n > sizeof r->zarena - r->zarena_used) {
+        return Z_NULL;
+    }
+    void *p = (unsigned char *)r->zarena + r->zarena_used;
+    r->zarena_used += n;
+    return p;
+}
+
+static void z_free(voidpf opaque, voidpf p)
+{
+    (void)opaque;
+    (void)p;
+}
+
+/* Reads raw bytes from the source into DST. >0 bytes, 0 = end, -1 = error. */
+static ssize_t read_src(trace_csv_t *r, void *dst, size_t n)
+{
+    for (;;) {
+        ssize_t got = read(r->fd, dst, n);
+        if (got < 0 && errno == EINTR) {
+            continue;
+        }
+        if (got < 0) {
+            set_err(r, 0, "read error: %s", strerror(errno));
+            return -1;
+        }
+        if (got == 0) {
+            r->src_eof = 1;
+        }
+        r->src_pos += (off_t)got;
+        return got;
+    }
+}
+
+/* Inflates more text into buf. 1 = got bytes, 0 = end of the last gzip
+ * member, -1 = error (corrupt, truncated, not gzip after a member). */
+static int fill_gzip(trace_csv_t *r)
+{
+    z_stream *z = &r->zs;
+    for (;;) {
+        if (z->avail_in == 0 && !r->src_eof) {
+            ssize_t n = read_src(r, r->zin, sizeof r->zin);
+            if (n < 0) {
+                return -1;
+            }
+            z->next_in = r->zin;
+            z->avail_in = (uInt)n;
+        }
+        if (r->z_member_end) {
+            if (z->avail_in == 0 && r->src_eof) {
+                return 0;
+            }
+            if (z->avail_in == 0) {
+                continue;
+            }
+            inflateReset(z); /* another gzip member follows (or junk: inflate says so) */
+            r->z_member_end = 0;
+        }
+        size_t space = sizeof r->buf - r->buf_len;
+        z->next_out = (Bytef *)r->buf + r->buf_len;
+        z->avail_out = (uInt)space;
+        int ret = inflate(z, Z_NO_FLUSH);
+        size_t got = space - z->avail_out;
+        r->buf_len += got;
+        if (ret == Z_STREAM_END) {
+            r->z_member_end = 1;
+        } else if (ret == Z_BUF_ERROR || (ret == Z_OK && got == 0 && z->avail_in == 0)) {
+            if (r->src_eof && z->avail_in == 0) {
+                set_err(r, 0, "truncated gzip data (the compressed stream ends early)");
+                return -1;
+            }
+        } else if (ret != Z_OK) {
+            set_err(r, 0, "corrupt gzip data (%s)",
+                    ret == Z_MEM_ERROR ? "zlib needs more memory than the reader's arena"
+                    : z->msg != NULL   ? z->msg
+                                       : "inflate failed");
+            return -1;
+        }
+        if (got > 0) {
+            return 1;
+        }
+    }
+}
+
+/* Reads more text into buf after the unread part. 1 = got bytes, 0 = EOF,
  * -1 = error. */
 static int fill(trace_csv_t *r)
 {
@@ -67,37 +152,20 @@ static int fill(trace_csv_t *r)
     if (r->buf_len >= sizeof r->buf) {
         return 1; /* full; caller handles over-long lines */
     }
-    for (;;) {
-        ssize_t n = read(r->fd, r->buf + r->buf_len, sizeof r->buf - r->buf_len);
+    int f;
+    if (r->is_gzip) {
+        f = fill_gzip(r);
+    } else {
+        ssize_t n = read_src(r, r->buf + r->buf_len, sizeof r->buf - r->buf_len);
         if (n > 0) {
             r->buf_len += (size_t)n;
-            if (!r->is_gzip) {
-                r->src_pos += (off_t)n;
-            }
-            return 1;
         }
-        if (n < 0 && errno == EINTR) {
-            continue;
-        }
-        if (n < 0) {
-            set_err(r, 0, "read error: %s", strerror(errno));
-            return -1;
-        }
-        r->eof = 1;
-        if (r->is_gzip && r->pid_gzip > 0) {
-            int st = 0;
-            pid_t p;
-            do {
-                p = waitpid(r->pid_gzip, &st, 0);
-            } while (p < 0 && errno == EINTR);
-            r->pid_gzip = 0;
-            if (p < 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0) {
-                set_err(r, 0, "gzip -dc failed: corrupt or truncated gzip data (or gzip missing)");
-                return -1;
-            }
-        }
-        return 0;
+        f = n > 0 ? 1 : (int)n;
     }
+    if (f == 0) {
+        r->eof = 1;
+    }
+    return f;
 }
 
 /* Next line into r->line (without the newline / CR). 1 = line, 0 = EOF,
@@ -128,6 +196,12 @@ static int get_line(trace_csv_t *r)
         }
         if (len > TRACE_CSV_MAX_LINE) {
             set_err(r, r->line_no + 1, "line longer than %d bytes", TRACE_CSV_MAX_LINE);
+            return -1;
+        }
+        const char *nul = memchr(start, '\0', len);
+        if (nul != NULL) {
+            set_err(r, r->line_no + 1, "NUL byte at byte %zu of the line (not a text file?)",
+                    (size_t)(nul - start) + 1u);
             return -1;
         }
         memcpy(r->line, start, len);
@@ -184,123 +258,81 @@ static int find_col(const trace_csv_t *r, const char *name)
     return -1;
 }
 
-/* Starts `gzip -dc` reading the source. The bytes already in buf were
- * read from fd: if fd can seek back, gzip reads fd from the start; else a
- * feeder child writes those bytes, then the rest of fd, into gzip's stdin. */
+/* The source starts with the gzip magic: the bytes read so far are
+ * compressed input. */
 static int start_gzip(trace_csv_t *r)
 {
-    int out[2], in[2] = {-1, -1};
-    int seekable = lseek(r->fd, 0, SEEK_SET) == 0;
-    if (pipe(out) != 0 || (!seekable && pipe(in) != 0)) {
-        set_err(r, 0, "pipe: %s", strerror(errno));
+    memcpy(r->zin, r->buf, r->buf_len);
+    memset(&r->zs, 0, sizeof r->zs);
+    r->zs.zalloc = z_alloc;
+    r->zs.zfree = z_free;
+    r->zs.opaque = r;
+    r->zs.next_in = r->zin;
+    r->zs.avail_in = (uInt)r->buf_len;
+    if (inflateInit2(&r->zs, 16 + MAX_WBITS) != Z_OK) { /* 16: gzip wrapper only */
+        set_err(r, 0, "gzip: cannot start zlib's inflate");
         return -1;
     }
-    fflush(NULL);
-    pid_t g = fork();
-    if (g < 0) {
-        set_err(r, 0, "fork: %s", strerror(errno));
-        return -1;
-    }
-    if (g == 0) {
-        int src = seekable ? r->fd : in[0];
-        if (dup2(src, 0) < 0 || dup2(out[1], 1) < 0) {
-            _exit(126);
-        }
-        close(out[0]);
-        close(out[1]);
-        if (!seekable) {
-            close(in[0]);
-            close(in[1]);
-        }
-        if (r->fd > 2) {
-            close(r->fd);
-        }
-        execlp("gzip", "gzip", "-dc", (char *)NULL);
-        _exit(127);
-    }
-    r->pid_gzip = g;
-    if (!seekable) {
-        pid_t f = fork();
-        if (f < 0) {
-            set_err(r, 0, "fork: %s", strerror(errno));
-            return -1;
-        }
-        if (f == 0) {
-            close(out[0]);
-            close(out[1]);
-            close(in[0]);
-            const char *p = r->buf;
-            size_t n = r->buf_len;
-            for (;;) {
-                while (n > 0) {
-                    ssize_t w = write(in[1], p, n);
-                    if (w < 0 && errno == EINTR) {
-                        continue;
-                    }
-                    if (w <= 0) {
-                        _exit(1);
-                    }
-                    p += w;
-                    n -= (size_t)w;
-                }
-                ssize_t m = read(r->fd, r->buf, sizeof r->buf);
-                if (m < 0 && errno == EINTR) {
-                    continue;
-                }
-                if (m <= 0) {
-                    _exit(m < 0 ? 1 : 0);
-                }
-                p = r->buf;
-                n = (size_t)m;
-            }
-        }
-        r->pid_feed = f;
-        close(in[0]);
-        close(in[1]);
-    }
-    close(out[1]);
-    if (!seekable) {
-        if (r->fd > 2) {
-            close(r->fd);
-        }
-        r->src_fd = -1;
-    }
-    r->fd = out[0];
+    r->z_open = 1;
     r->is_gzip = 1;
     r->buf_len = 0;
     r->buf_pos = 0;
     return 0;
 }
 
-int trace_csv_open(trace_csv_t *r, const char *path)
+static void reset(trace_csv_t *r)
 {
     memset(r, 0, sizeof *r);
     r->fd = -1;
-    r->src_fd = -1;
     r->col_t = -1;
+    r->col_wheel_v = -1;
     for (int k = 0; k < 3; k++) {
         r->col_gyr[k] = r->col_acc[k] = r->col_mag[k] = -1;
     }
+    r->sample.wheel_v = NAN;
+}
+
+static int open_header(trace_csv_t *r);
+
+int trace_csv_open(trace_csv_t *r, const char *path)
+{
+    reset(r);
     if (path == NULL) {
         snprintf(r->err, sizeof r->err, "trace_csv_open: no path");
         return TRACE_CSV_ERR;
     }
     int is_stdin = strcmp(path, "-") == 0;
-    const char *shown = is_stdin ? "<stdin>" : path;
-    snprintf(r->path, sizeof r->path, "%s", shown);
+    snprintf(r->path, sizeof r->path, "%s", is_stdin ? "<stdin>" : path);
     if (is_stdin) {
         r->fd = 0;
     } else {
-        r->fd = open(path, O_RDONLY);
+        r->fd = open(path, O_RDONLY | O_CLOEXEC);
         if (r->fd < 0) {
             set_err(r, 0, "cannot open: %s", strerror(errno));
             return TRACE_CSV_ERR;
         }
+        r->owns_fd = 1;
     }
+    return open_header(r);
+}
+
+int trace_csv_open_fd(trace_csv_t *r, int fd, const char *name)
+{
+    reset(r);
+    snprintf(r->path, sizeof r->path, "%s", name != NULL ? name : "<fd>");
+    if (fd < 0) {
+        set_err(r, 0, "cannot open: bad descriptor");
+        return TRACE_CSV_ERR;
+    }
+    r->fd = fd;
+    return open_header(r);
+}
+
+static int open_header(trace_csv_t *r)
+{
     struct stat st;
     if (fstat(r->fd, &st) == 0 && S_ISREG(st.st_mode)) {
         r->src_size = st.st_size;
-        r->src_fd = r->fd;
     }
     /* Sniff the gzip magic. */
     while (r->buf_len < 2 && !r->eof) {
@@ -309,6 +341,7 @@ int trace_csv_open(trace_csv_t *r, const char *path)
         }
     }
     if (r->buf_len >= 2 && (unsigned char)r->buf[0] == 0x1f && (unsigned char)r->buf[1] == 0x8b) {
+        r->eof = 0;
         if (start_gzip(r) != 0) {
             return TRACE_CSV_ERR;
         }
@@ -387,6 +420,7 @@ int trace_csv_open(trace_csv_t *r, const char *path)
         }
     }
     r->has_mag = nm == 3;
+    r->col_wheel_v = find_col(r, "wheel_v");
     return 0;
 }
 
@@ -448,13 +482,13 @@ int trace_csv_next(trace_csv_t *r)
         set_err(r, r->line_no, "wrong field count: %d fields, the header has %d", n, r->ncols);
         return TRACE_CSV_ERR;
     }
-    hal_imu_sample_t *x = &r->sample;
+    hal_imu_sample_t *x = &r->sample.imu;
     double t = 0.0;
     if (parse_num(r, f[r->col_t], r->col_t, 0, NULL, &t) != 0) {
         return TRACE_CSV_ERR;
     }
     if (trace_csv_seconds_to_us(t, &x->t_us) != 0) {
-        set_err(r, r->line_no, "t_s = %.40s out of range (0 .. 4294.967295 s)", trim(f[r->col_t]));
+        set_err(r, r->line_no, "t_s = %.40s out of range (0 .. %.0f s)", trim(f[r->col_t]), TRACE_CSV_MAX_T_S);
         return TRACE_CSV_ERR;
     }
     r->t_s = t;
@@ -479,6 +513,19 @@ int trace_csv_next(trace_csv_t *r)
     } else {
         x->mag[0] = x->mag[1] = x->mag[2] = 0.0f;
     }
+    r->sample.wheel_v = NAN;
+    r->sample.wheel_v_valid = 0;
+    if (r->col_wheel_v >= 0) {
+        char *cell = f[r->col_wheel_v];
+        float v = NAN;
+        if (trim(cell)[0] != '\0' && parse_num(r, cell, r->col_wheel_v, 1, &v, NULL) != 0) {
+            return TRACE_CSV_ERR;
+        }
+        if (isfinite(v)) { /* empty, NaN and inf: no valid measurement */
+            r->sample.wheel_v = v;
+            r->sample.wheel_v_valid = 1;
+        }
+    }
     for (int k = 0; k < r->nextra; k++) {
         int c = r->extra_col[k];
         if (parse_num(r, f[c], c, 0, NULL, &r->extra[k]) != 0) {
@@ -491,7 +538,17 @@ int trace_csv_next(trace_csv_t *r)
 
 const hal_imu_sample_t *trace_csv_sample(const trace_csv_t *r)
 {
+    return &r->sample.imu;
+}
+
+const trace_csv_sample_t *trace_csv_row(const trace_csv_t *r)
+{
     return &r->sample;
+}
+
+int trace_csv_has_wheel_v(const trace_csv_t *r)
+{
+    return r->col_wheel_v >= 0;
 }
 
 double trace_csv_extra(const trace_csv_t *r, int k)
@@ -517,17 +574,7 @@ double trace_csv_progress(const trace_csv_t *r)
     if (r->src_size <= 0) {
         return -1.0;
     }
-    off_t pos = r->src_pos;
-    if (r->is_gzip) {
-        if (r->src_fd < 0) {
-            return -1.0;
-        }
-        pos = lseek(r->src_fd, 0, SEEK_CUR); /* shared with gzip's stdin */
-        if (pos < 0) {
-            return -1.0;
-        }
-    }
-    double p = (double)pos / (double)r->src_size;
+    double p = (double)r->src_pos / (double)r->src_size;
     return p > 1.0 ? 1.0 : p;
 }
 
@@ -538,36 +585,14 @@ const char *trace_csv_error(const trace_csv_t *r)
 
 int trace_csv_close(trace_csv_t *r)
 {
-    int rc = 0;
-    int reached_eof = r->eof;
-    if (r->fd >= 0 && r->fd != 0) {
+    if (r->z_open) {
+        inflateEnd(&r->zs);
+        r->z_open = 0;
+    }
+    if (r->fd >= 0 && r->owns_fd) {
         close(r->fd);
     }
-    if (r->src_fd >= 0 && r->src_fd != r->fd && r->src_fd != 0) {
-        close(r->src_fd);
-    }
     r->fd = -1;
-    r->src_fd = -1;
-    pid_t pids[2] = {r->pid_gzip, r->pid_feed};
-    for (int i = 0; i < 2; i++) {
-        if (pids[i] <= 0) {
-            continue;
-        }
-        if (!reached_eof) {
-            kill(pids[i], SIGTERM); /* stopped early: our own children, don't wait on their input */
-        }
-        int st = 0;
-        pid_t p;
-        do {
-            p = waitpid(pids[i], &st, 0);
-        } while (p < 0 && errno == EINTR);
-        /* A child killed because we stopped early is fine. */
-        if (reached_eof && i == 0 && (p < 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0) &&
-            r->err[0] == '\0') {
-            set_err(r, 0, "gzip -dc failed");
-            rc = TRACE_CSV_ERR;
-        }
-    }
-    r->pid_gzip = r->pid_feed = 0;
-    return rc;
+    r->owns_fd = 0;
+    return 0;
 }

@@ -5,7 +5,8 @@ file(MAKE_DIRECTORY ${_tmp})
 
 add_executable(test_trace_csv test_trace_csv.c)
 target_link_libraries(test_trace_csv PRIVATE upright_hal_host upright_warnings)
-foreach(c parse permuted no_mag missing_column malformed time gzip binary format binary_defined)
+foreach(c parse permuted no_mag missing_column malformed time gzip binary format binary_defined nul wheel_v
+          gzip_zlib long_time)
   file(MAKE_DIRECTORY ${_tmp}/${c})
   add_test(NAME trace_csv.${c} COMMAND test_trace_csv ${c} ${_tmp}/${c})
   set_tests_properties(trace_csv.${c} PROPERTIES LABELS unit TIMEOUT 60)
@@ -15,7 +16,8 @@ endforeach()
 set(_bin ${CMAKE_BINARY_DIR}/bin)
 set(_data ${CMAKE_CURRENT_SOURCE_DIR}/../data)
 foreach(c bad_token field_count missing_column empty_file header_only nan_overrange
-          time_backwards gzip_stdin permuted config binary progress output_safety bin_reserved)
+          time_backwards gzip_stdin permuted config binary progress output_safety nul_byte gzip_no_program
+          long_trace bin_reserved)
   add_test(NAME replay_cli.${c}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_cli.py ${_bin} ${_data} ${_tmp}/cli_${c} ${c})
   set_tests_properties(replay_cli.${c} PROPERTIES LABELS replay TIMEOUT 120 SKIP_RETURN_CODE 77)

@@ -523,6 +523,44 @@ def case_output_safety():
     check(leftovers(TMP) == [], f"no temporary file left anywhere: {leftovers(TMP)}")
 
 
+def case_nul_byte():
+    L = excerpt_lines(3000)
+    data = ("\n".join(L[:2501]) + "\n").encode() + L[2501].encode() + b"\0,1,2\n" + ("\n".join(L[2502:]) + "\n").encode()
+    p = tmp("nul.csv")
+    open(p, "wb").write(data)
+    rc, out, err = run([REPLAY, "--quiet", p])
+    check(rc == 2 and f"{p}:2502: NUL byte" in err, f"NUL in a row: exit 2 at its line ({rc} {err.strip()})")
+    check(len(rows_of(out)) == 2500, "the rows before it are written")
+
+
+def case_gzip_no_program():
+    """.gz is read by zlib inside the tool: no gzip program on PATH needed."""
+    ref = replay_rows(EXCERPT)
+    p = subprocess.run([REPLAY, "--quiet", EXCERPT], capture_output=True, env={"PATH": ""})
+    check(p.returncode == 0 and p.stdout.decode() == ref, f"gz without gzip on PATH ({p.returncode} {p.stderr.decode().strip()})")
+    with open(EXCERPT, "rb") as f:
+        gz = f.read()
+    p = subprocess.run([REPLAY, "--quiet", "-"], input=gz, capture_output=True, env={"PATH": ""})
+    check(p.returncode == 0 and p.stdout.decode() == ref, "gz on stdin without gzip on PATH")
+
+
+def case_long_trace():
+    """A ride longer than 2^32 us (71.6 min) replays: t_us wraps as the IMU
+    clock does, the filter keeps running across the wrap."""
+    L = excerpt_lines(3000)
+    body = []
+    for k, r in enumerate(L[1:]):
+        f = r.split(",")
+        f[0] = "%.6f" % (4290.0 + k / 285.714286)
+        body.append(",".join(f))
+    rows = rows_of(replay_rows(write("long.csv", [L[0]] + body)))
+    check(len(rows) == 3000, f"every row replayed ({len(rows)})")
+    wrap = [i for i in range(1, len(rows)) if float(rows[i][0]) < float(rows[i - 1][0])]
+    check(len(wrap) == 1, f"output t_s wraps once ({wrap[:3]})")
+    after = [int(r[11]) for r in rows[wrap[0]:wrap[0] + 50]] if wrap else [1]
+    check(all(not f & (F_SAMPLE_REJECTED | F_INITIALISING) for f in after), f"no rejection at the wrap ({after[:5]})")
+
+
 def case_bin_reserved():
     """UPTO records: the reserved word is 0 in every record (as the MCU writes it)."""
     import struct

@@ -9,10 +9,15 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <zlib.h>
 
 #include "../common/tcase.h"
 #include "trace_bin.h"
@@ -208,7 +213,7 @@ static void case_malformed(void)
     expect_error("0,0,1 2,0,0,0,9.8\n", "in column 'gyr_y'");
     expect_error("nan,0,0,0,0,0,9.8\n", "bad.csv:2: t_s = nan out of range");
     expect_error("-0.5,0,0,0,0,0,9.8\n", "t_s = -0.5 out of range");
-    expect_error("4295,0,0,0,0,0,9.8\n", "t_s = 4295 out of range");
+    expect_error("1e10,0,0,0,0,0,9.8\n", "t_s = 1e10 out of range");
     expect_error("\n", "bad.csv:2: wrong field count: 1 fields");
     snprintf(b, sizeof b, "%s\n%s", ok, ok);
     expect_error(b, "bad.csv:3: wrong field count");
@@ -246,7 +251,7 @@ static void case_time(void)
     CHECK(trace_csv_seconds_to_us(0.0035, &us) == 0 && us == 3500);
     CHECK(trace_csv_seconds_to_us(186.3325, &us) == 0 && us == 186332500);
     CHECK(trace_csv_seconds_to_us(4294.967295, &us) == 0 && us == 4294967295u);
-    CHECK(trace_csv_seconds_to_us(4294.9672955, &us) == -1);
+    CHECK(trace_csv_seconds_to_us(4294.9672965, &us) == 0 && us == 1); /* 2^32 + 1 us: the clock wraps */
     CHECK(trace_csv_seconds_to_us(-1e-9, &us) == -1);
     CHECK(trace_csv_seconds_to_us(NAN, &us) == -1);
     CHECK(trace_csv_seconds_to_us(INFINITY, &us) == -1);
@@ -491,6 +496,236 @@ static void case_format(void)
                  "t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags\n") == 0);
 }
 
+
+static const char *write_bytes(const char *name, const void *data, size_t n)
+{
+    const char *p = tmp_path(name);
+    FILE *f = fopen(p, "wb");
+    if (f == NULL || fwrite(data, 1, n, f) != n) {
+        perror(p);
+        exit(1);
+    }
+    fclose(f);
+    return p;
+}
+
+/* Reads all rows of a file of N bytes; the final status. */
+static int read_all_bytes(const char *name, const void *data, size_t n, unsigned long *rows)
+{
+    const char *p = write_bytes(name, data, n);
+    *rows = 0;
+    if (trace_csv_open(&g_r, p) != 0) {
+        trace_csv_close(&g_r);
+        return TRACE_CSV_ERR;
+    }
+    int rc;
+    while ((rc = trace_csv_next(&g_r)) == TRACE_CSV_ROW) {
+        (*rows)++;
+    }
+    trace_csv_close(&g_r);
+    return rc;
+}
+
+/* A NUL byte inside a line is an error at its line: the text after it
+ * would otherwise vanish without a word (C strings end there). */
+static void case_nul(void)
+{
+    static const char row_last[] = "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n"
+                                   "0,0,0,0,0,0,9.8\n"
+                                   "0.0035,0,0,0,0,0,9.8\0,5,6\n";
+    unsigned long n;
+    CHECK(read_all_bytes("nul_row.csv", row_last, sizeof row_last - 1, &n) == TRACE_CSV_ERR);
+    CHECK(n == 1);
+    CHECK(contains(trace_csv_error(&g_r), "nul_row.csv:3: NUL byte at byte 21"));
+    static const char hdr[] = "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\0,mag_x,mag_y,mag_z\n"
+                              "0,0,0,0,0,0,9.8,1,2,3\n";
+    CHECK(read_all_bytes("nul_hdr.csv", hdr, sizeof hdr - 1, &n) == TRACE_CSV_ERR);
+    CHECK(contains(trace_csv_error(&g_r), "nul_hdr.csv:1: NUL byte"));
+    static const char lone[] = "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,0,0,0,0,0,9.8\n\0\n";
+    CHECK(read_all_bytes("nul_line.csv", lone, sizeof lone - 1, &n) == TRACE_CSV_ERR);
+    CHECK(contains(trace_csv_error(&g_r), "nul_line.csv:3: NUL byte at byte 1"));
+}
+
+/* The optional wheel_v column [m/s]: valid when finite; empty, NaN, inf
+ * are "no measurement"; a bad token or a missing field is an error. */
+static void case_wheel_v(void)
+{
+    const char *p = write_file("wheel.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,wheel_v\n"
+                                            "0,0,0,0,0,0,9.8,1.5\n"
+                                            "0.002,0,0,0,0,0,9.8,\n"
+                                            "0.004,0,0,0,0,0,9.8, nan \n"
+                                            "0.006,0,0,0,0,0,9.8,inf\n"
+                                            "0.008,0,0,0,0,0,9.8,-0.25\n");
+    CHECK(trace_csv_open(&g_r, p) == 0);
+    CHECK(trace_csv_has_wheel_v(&g_r) == 1);
+    const float want[5] = {1.5f, NAN, NAN, NAN, -0.25f};
+    const int valid[5] = {1, 0, 0, 0, 1};
+    for (int i = 0; i < 5; i++) {
+        CHECK(trace_csv_next(&g_r) == TRACE_CSV_ROW);
+        const trace_csv_sample_t *x = trace_csv_row(&g_r);
+        CHECK(x->wheel_v_valid == valid[i]);
+        CHECK(valid[i] ? x->wheel_v == want[i] : isnan(x->wheel_v));
+        CHECK(&x->imu == trace_csv_sample(&g_r));
+        CHECK(x->imu.t_us == (uint32_t)(2000 * i) && x->imu.acc[2] == 9.8f);
+    }
+    CHECK(trace_csv_next(&g_r) == TRACE_CSV_EOF);
+    trace_csv_close(&g_r);
+    unsigned long n;
+    CHECK(read_all("wheel_bad.csv", "t_s,wheel_v,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,1,0,0,0,0,0,9.8\n"
+                                    "0.002,fast,0,0,0,0,0,9.8\n", &n) == TRACE_CSV_ERR);
+    CHECK(n == 1 && contains(trace_csv_error(&g_r), "wheel_bad.csv:3: bad number 'fast' in column 'wheel_v'"));
+    CHECK(read_all("wheel_short.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,wheel_v\n0,0,0,0,0,0,9.8,1\n"
+                                     "0.002,0,0,0,0,0,9.8\n", &n) == TRACE_CSV_ERR);
+    CHECK(n == 1 && contains(trace_csv_error(&g_r), "wheel_short.csv:3: wrong field count: 7 fields, the header has 8"));
+    /* without the column: never valid */
+    CHECK(trace_csv_open(&g_r, write_file("nowheel.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,0,0,0,0,0,9.8\n")) == 0);
+    CHECK(trace_csv_has_wheel_v(&g_r) == 0);
+    CHECK(trace_csv_next(&g_r) == TRACE_CSV_ROW);
+    CHECK(trace_csv_row(&g_r)->wheel_v_valid == 0 && isnan(trace_csv_row(&g_r)->wheel_v));
+    trace_csv_close(&g_r);
+}
+
+/* gzip bytes of TEXT (one member), written with zlib's own gzip writer. */
+static size_t gz_bytes(const char *text, unsigned char *out, size_t cap)
+{
+    const char *p = tmp_path("gz_tmp.gz");
+    gzFile g = gzopen(p, "wb");
+    CHECK(g != NULL && gzputs(g, text) == (int)strlen(text) && gzclose(g) == Z_OK);
+    FILE *f = fopen(p, "rb");
+    size_t n = f ? fread(out, 1, cap, f) : 0;
+    if (f) {
+        fclose(f);
+    }
+    return n;
+}
+
+/* Reads all rows of an already open g_r; the final status. */
+static int drain(unsigned long *rows)
+{
+    int rc;
+    *rows = 0;
+    while ((rc = trace_csv_next(&g_r)) == TRACE_CSV_ROW) {
+        (*rows)++;
+    }
+    return rc;
+}
+
+/* .gz is inflated in-process by zlib: no gzip program is needed (PATH is
+ * emptied), concatenated members are one stream, corrupt, truncated and
+ * trailing non-gzip data are errors, a pipe works (no seeking). */
+static void case_gzip_zlib(void)
+{
+    setenv("PATH", "", 1); /* no `gzip` to run, and nothing else either */
+    static unsigned char a[4096], b[4096], both[8192], junk[8192];
+    const char *t1 = "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,0,0,0,0,0,9.8\n0.002,0,0,0,0,0,9.8\n";
+    const char *t2 = "0.004,0,0,0,0,0,9.8\n0.006,1,2,3,4,5,6\n";
+    size_t na = gz_bytes(t1, a, sizeof a), nb = gz_bytes(t2, b, sizeof b);
+    CHECK(na > 20 && nb > 20);
+    unsigned long n;
+    CHECK(read_all_bytes("one.csv.gz", a, na, &n) == TRACE_CSV_EOF && n == 2);
+    memcpy(both, a, na);
+    memcpy(both + na, b, nb);
+    CHECK(trace_csv_open(&g_r, write_bytes("two.csv.gz", both, na + nb)) == 0);
+    CHECK(drain(&n) == TRACE_CSV_EOF && n == 4);
+    CHECK(trace_csv_sample(&g_r)->t_us == 6000 && trace_csv_sample(&g_r)->acc[2] == 6.0f);
+    CHECK(trace_csv_progress(&g_r) == 1.0);
+    trace_csv_close(&g_r);
+    /* data after the member that is not gzip */
+    memcpy(junk, a, na);
+    memcpy(junk + na, "hello\n", 6);
+    CHECK(read_all_bytes("junk.csv.gz", junk, na + 6, &n) == TRACE_CSV_ERR);
+    CHECK(contains(trace_csv_error(&g_r), "junk.csv.gz: corrupt gzip data"));
+    /* truncated: every cut is an error, never a shorter trace */
+    for (size_t cut = 2; cut < na; cut += 3) {
+        int rc = read_all_bytes("cut.csv.gz", a, cut, &n);
+        CHECK(rc == TRACE_CSV_ERR);
+        if (rc != TRACE_CSV_ERR) {
+            fprintf(stderr, "  cut at %zu of %zu bytes: rc %d, %lu rows\n", cut, na, rc, n);
+            break;
+        }
+    }
+    /* a flipped bit anywhere after the header: an error, or (a flip in the
+     * deflate stream's unused padding bits) exactly the same rows */
+    CHECK(trace_csv_open(&g_r, write_bytes("good.csv.gz", a, na)) == 0);
+    CHECK(drain(&n) == TRACE_CSV_EOF);
+    hal_imu_sample_t good = *trace_csv_sample(&g_r);
+    trace_csv_close(&g_r);
+    int flips_refused = 0;
+    for (size_t k = 10; k < na; k++) {
+        memcpy(junk, a, na);
+        junk[k] ^= 0x10;
+        int rc = trace_csv_open(&g_r, write_bytes("flip.csv.gz", junk, na));
+        if (rc == 0) {
+            rc = drain(&n);
+        }
+        if (rc == TRACE_CSV_ERR) {
+            flips_refused++;
+        } else if (n != 2 || memcmp(trace_csv_sample(&g_r), &good, sizeof good) != 0) {
+            fprintf(stderr, "  bit flip at byte %zu of %zu gave other data (%lu rows)\n", k, na, n);
+            CHECK(!"a bit flip changed the data silently");
+        }
+        trace_csv_close(&g_r);
+    }
+    CHECK(flips_refused >= (int)(na - 10) - 2);
+    /* the magic alone, and an empty member */
+    CHECK(read_all_bytes("magic.gz", "\x1f\x8b", 2, &n) == TRACE_CSV_ERR);
+    CHECK(contains(trace_csv_error(&g_r), "magic.gz"));
+    size_t ne = gz_bytes("", b, sizeof b);
+    CHECK(read_all_bytes("empty.csv.gz", b, ne, &n) == TRACE_CSV_ERR);
+    CHECK(contains(trace_csv_error(&g_r), "empty.csv.gz:1: empty file"));
+    /* through a pipe (not seekable), one byte at a time from a child */
+    int pfd[2];
+    CHECK(pipe(pfd) == 0);
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid == 0) {
+        close(pfd[0]);
+        for (size_t i = 0; i < na + nb; i++) {
+            if (write(pfd[1], both + i, 1) != 1) {
+                _exit(1);
+            }
+        }
+        _exit(0);
+    }
+    close(pfd[1]);
+    CHECK(trace_csv_open_fd(&g_r, pfd[0], "<pipe>") == 0);
+    CHECK(drain(&n) == TRACE_CSV_EOF && n == 4);
+    CHECK(trace_csv_progress(&g_r) == -1.0);
+    trace_csv_close(&g_r);
+    CHECK(fcntl(pfd[0], F_GETFD) != -1); /* the caller's descriptor stays open */
+    close(pfd[0]);
+    int st = 0;
+    waitpid(pid, &st, 0);
+    CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+}
+
+/* Traces longer than 2^32 us (71.6 min): t_us wraps like the IMU clock,
+ * t_s stays exact. */
+static void case_long_time(void)
+{
+    uint32_t us = 1;
+    CHECK(trace_csv_seconds_to_us(4294.967295, &us) == 0 && us == 4294967295u);
+    CHECK(trace_csv_seconds_to_us(4294.967296, &us) == 0 && us == 0u);
+    CHECK(trace_csv_seconds_to_us(4295.0, &us) == 0 && us == 32704u);
+    CHECK(trace_csv_seconds_to_us(86400.0, &us) == 0 && us == (uint32_t)(86400000000ull % 4294967296ull));
+    CHECK(trace_csv_seconds_to_us(TRACE_CSV_MAX_T_S, &us) == 0);
+    CHECK(trace_csv_seconds_to_us(TRACE_CSV_MAX_T_S * 1.000001, &us) == -1);
+    const char *p = write_file("long.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n"
+                                           "4294.9,0,0,0,0,0,9.8\n4295.0,0,0,0,0,0,9.8\n7200.002,0,0,0,0,0,9.8\n");
+    CHECK(trace_csv_open(&g_r, p) == 0);
+    uint32_t t[3];
+    double ts[3];
+    for (int i = 0; i < 3; i++) {
+        CHECK(trace_csv_next(&g_r) == TRACE_CSV_ROW);
+        t[i] = trace_csv_sample(&g_r)->t_us;
+        ts[i] = g_r.t_s;
+    }
+    CHECK((uint32_t)(t[1] - t[0]) == 100000u); /* across the wrap: one 0.1 s step */
+    CHECK(t[2] == (uint32_t)(7200002000ull % 4294967296ull));
+    CHECK(ts[0] == 4294.9 && ts[2] == 7200.002);
+    trace_csv_close(&g_r);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 3) {
@@ -505,7 +740,9 @@ int main(int argc, char **argv)
                  {"no_mag", case_no_mag},         {"missing_column", case_missing_column},
                  {"malformed", case_malformed},   {"time", case_time},
                  {"gzip", case_gzip},             {"binary", case_binary},
-                 {"format", case_format},         {"binary_defined", case_binary_defined}};
+                 {"format", case_format},         {"binary_defined", case_binary_defined},
+                 {"nul", case_nul},               {"wheel_v", case_wheel_v},
+                 {"gzip_zlib", case_gzip_zlib},   {"long_time", case_long_time}};
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         if (strcmp(cases[i].name, argv[1]) == 0) {
             cases[i].fn();
