@@ -20,6 +20,8 @@ if(NOT _gpiod_v2)
   message(FATAL_ERROR "${GPIOD_INCLUDE_DIR}/gpiod.h is the libgpiod v1 API: libgpiod-dev 2.x is needed (tools/setup-deps)")
 endif()
 
-add_library(upright_hal_linux STATIC can_socket.c gpio_gpiod.c hall_gpiod.c i2c_dev.c pwm_sysfs.c rt_loop.c)
+include(${CMAKE_CURRENT_SOURCE_DIR}/can.cmake)
+add_library(upright_hal_linux STATIC gpio_gpiod.c hall_gpiod.c i2c_dev.c pwm_sysfs.c rt_loop.c)
 target_include_directories(upright_hal_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${GPIOD_INCLUDE_DIR})
-target_link_libraries(upright_hal_linux PUBLIC upright_hal upright_hall_speed ${_gpiod_lib} PRIVATE upright_warnings)
+target_link_libraries(upright_hal_linux PUBLIC upright_hal upright_hal_linux_can upright_hall_speed ${_gpiod_lib}
+  PRIVATE upright_warnings)

@@ -24,7 +24,8 @@
 
 hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvbuf_bytes, int recv_own)
 {
-    if (c == NULL || ifname == NULL || ifname[0] == '\0' || strlen(ifname) >= IFNAMSIZ || rcvbuf_bytes < 0) {
+    if (c == NULL || ifname == NULL || ifname[0] == '\0' || strlen(ifname) >= IFNAMSIZ ||
+        (rcvbuf_bytes < 0 && rcvbuf_bytes != HAL_LINUX_CAN_RCVBUF_KERNEL)) {
         fprintf(stderr, "hal_linux_can_open: bad argument (interface name '%s')\n", ifname ? ifname : "(null)");
         return HAL_E_PARAM;
     }
@@ -46,6 +47,7 @@ hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvb
     int want = rcvbuf_bytes > 0 ? rcvbuf_bytes : HAL_LINUX_CAN_RCVBUF_DEFAULT;
     if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0 ||
         setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0 ||
+        setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &one, sizeof one) != 0 ||
         setsockopt(fd, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &own, sizeof own) != 0) {
         fprintf(stderr, "hal_linux_can_open: setsockopt: %s\n", strerror(errno));
         close(fd);
@@ -53,7 +55,9 @@ hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvb
     }
     /* SO_RCVBUFFORCE ignores rmem_max but needs CAP_NET_ADMIN; SO_RCVBUF is
      * capped at rmem_max. The kernel doubles the value for bookkeeping. */
-    if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0) {
+    if (rcvbuf_bytes == HAL_LINUX_CAN_RCVBUF_KERNEL) {
+        want = 0; /* the kernel's default, as it is */
+    } else if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0) {
         if (setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) != 0) {
             fprintf(stderr, "hal_linux_can_open: SO_RCVBUF: %s\n", strerror(errno));
         }
@@ -165,6 +169,59 @@ static void can_error_frame(hal_linux_can_t *c, const struct can_frame *fr)
 #endif
 }
 
+hal_status_t hal_linux_can_recv_any(hal_linux_can_t *c, hal_linux_can_rx_t *rx)
+{
+    if (c == NULL || rx == NULL || c->fd < 0) {
+        return HAL_E_PARAM;
+    }
+    memset(rx, 0, sizeof *rx);
+    rx->t_us = -1;
+    struct can_frame fr;
+    char cbuf[CMSG_SPACE(sizeof(uint32_t)) + CMSG_SPACE(sizeof(struct timeval))];
+    struct iovec iov = { .iov_base = &fr, .iov_len = sizeof fr };
+    struct msghdr msg;
+    ssize_t n;
+    do {
+        memset(&msg, 0, sizeof msg);
+        msg.msg_iov = &iov;
+        msg.msg_iovlen = 1;
+        msg.msg_control = cbuf;
+        msg.msg_controllen = sizeof cbuf;
+        n = recvmsg(c->fd, &msg, MSG_DONTWAIT);
+    } while (n < 0 && errno == EINTR);
+    if (n < 0) {
+        if (errno == EAGAIN || errno == EWOULDBLOCK) {
+            return HAL_E_AGAIN;
+        }
+        return errno == ENETDOWN ? HAL_E_BUS : HAL_E_IO;
+    }
+    for (struct cmsghdr *cm = CMSG_FIRSTHDR(&msg); cm != NULL; cm = CMSG_NXTHDR(&msg, cm)) {
+        if (cm->cmsg_level != SOL_SOCKET) {
+            continue;
+        }
+        if (cm->cmsg_type == SO_RXQ_OVFL && cm->cmsg_len >= CMSG_LEN(sizeof(uint32_t))) {
+            uint32_t drops;
+            memcpy(&drops, CMSG_DATA(cm), sizeof drops);
+            c->rx_overflows = drops; /* the socket's cumulative drop count */
+        } else if (cm->cmsg_type == SO_TIMESTAMP && cm->cmsg_len >= CMSG_LEN(sizeof(struct timeval))) {
+            struct timeval tv;
+            memcpy(&tv, CMSG_DATA(cm), sizeof tv);
+            rx->t_us = (int64_t)tv.tv_sec * 1000000 + (int64_t)tv.tv_usec;
+        }
+    }
+    if ((size_t)n != sizeof fr || fr.len > 8) {
+        rx->not_classic = 1; /* CAN FD (not enabled) or a short read */
+        return HAL_OK;
+    }
+    if (fr.can_id & CAN_ERR_FLAG) {
+        can_error_frame(c, &fr);
+    }
+    rx->can_id = fr.can_id;
+    rx->len = fr.len;
+    memcpy(rx->data, fr.data, fr.len);
+    return HAL_OK;
+}
+
 hal_status_t hal_linux_can_recv(void *ctx, hal_can_frame_t *f)
 {
     hal_linux_can_t *c = ctx;
@@ -172,47 +229,18 @@ hal_status_t hal_linux_can_recv(void *ctx, hal_can_frame_t *f)
         return HAL_E_PARAM;
     }
     for (int k = 0; k < CAN_RECV_MAX_SKIP; k++) {
-        struct can_frame fr;
-        char cbuf[CMSG_SPACE(sizeof(uint32_t)) + CMSG_SPACE(sizeof(struct timeval))];
-        struct iovec iov = { .iov_base = &fr, .iov_len = sizeof fr };
-        struct msghdr msg;
-        memset(&msg, 0, sizeof msg);
-        msg.msg_iov = &iov;
-        msg.msg_iovlen = 1;
-        msg.msg_control = cbuf;
-        msg.msg_controllen = sizeof cbuf;
-        ssize_t n = recvmsg(c->fd, &msg, MSG_DONTWAIT);
-        if (n < 0) {
-            if (errno == EAGAIN || errno == EWOULDBLOCK) {
-                return HAL_E_AGAIN;
-            }
-            if (errno == EINTR) {
-                continue;
-            }
-            return errno == ENETDOWN ? HAL_E_BUS : HAL_E_IO;
+        hal_linux_can_rx_t rx;
+        hal_status_t st = hal_linux_can_recv_any(c, &rx);
+        if (st != HAL_OK) {
+            return st;
         }
-        for (struct cmsghdr *cm = CMSG_FIRSTHDR(&msg); cm != NULL; cm = CMSG_NXTHDR(&msg, cm)) {
-            if (cm->cmsg_level == SOL_SOCKET && cm->cmsg_type == SO_RXQ_OVFL &&
-                cm->cmsg_len >= CMSG_LEN(sizeof(uint32_t))) {
-                uint32_t drops;
-                memcpy(&drops, CMSG_DATA(cm), sizeof drops);
-                c->rx_overflows = drops; /* the socket's cumulative drop count */
-            }
+        if (rx.not_classic || (rx.can_id & (CAN_ERR_FLAG | CAN_RTR_FLAG))) {
+            continue; /* error frames updated the status; remote frames carry no data for us */
         }
-        if ((size_t)n != sizeof fr) {
-            continue; /* not a classic CAN frame (CAN FD is not enabled): skip */
-        }
-        if (fr.can_id & CAN_ERR_FLAG) {
-            can_error_frame(c, &fr);
-            continue;
-        }
-        if (fr.can_id & CAN_RTR_FLAG) {
-            continue; /* remote frames carry no data for us */
-        }
-        f->id = (fr.can_id & CAN_EFF_FLAG) ? ((fr.can_id & CAN_EFF_MASK) | HAL_CAN_EFF) : (fr.can_id & CAN_SFF_MASK);
-        f->len = fr.len > 8 ? 8 : fr.len;
+        f->id = (rx.can_id & CAN_EFF_FLAG) ? ((rx.can_id & CAN_EFF_MASK) | HAL_CAN_EFF) : (rx.can_id & CAN_SFF_MASK);
+        f->len = rx.len;
         memset(f->data, 0, sizeof f->data);
-        memcpy(f->data, fr.data, f->len);
+        memcpy(f->data, rx.data, f->len);
         c->rx_frames++;
         return HAL_OK;
     }

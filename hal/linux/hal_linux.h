@@ -49,6 +49,7 @@ extern "C" {
 /* ---- CAN: SocketCAN raw socket ---------------------------------------- */
 
 #define HAL_LINUX_CAN_RCVBUF_DEFAULT (4 * 1024 * 1024) /* bytes requested */
+#define HAL_LINUX_CAN_RCVBUF_KERNEL (-1)                /* rcvbuf_bytes: leave the kernel's default */
 
 typedef struct hal_linux_can {
     int fd;
@@ -61,8 +62,10 @@ typedef struct hal_linux_can {
 } hal_linux_can_t;
 
 /* Opens a raw socket bound to ifname (e.g. "can0", "vcan0"), non-blocking,
- * error frames enabled, receive buffer rcvbuf_bytes (0 = default above).
- * recv_own = 1 also receives this socket's own transmissions (tests). */
+ * error frames enabled, kernel receive timestamps on, receive buffer
+ * rcvbuf_bytes (0 = HAL_LINUX_CAN_RCVBUF_DEFAULT, HAL_LINUX_CAN_RCVBUF_KERNEL
+ * = the kernel's own default). recv_own = 1 also receives this socket's own
+ * transmissions (tests). */
 hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvbuf_bytes, int recv_own);
 /* Fills a hal_can_t whose callbacks act on c. */
 void hal_linux_can_hal(hal_linux_can_t *c, hal_can_t *out);
@@ -72,6 +75,21 @@ void hal_linux_can_close(hal_linux_can_t *c);
 hal_status_t hal_linux_can_send(void *ctx, const hal_can_frame_t *f);
 hal_status_t hal_linux_can_recv(void *ctx, hal_can_frame_t *f);
 hal_status_t hal_linux_can_status(void *ctx, hal_can_status_t *st);
+
+/* Every frame as the socket delivers it, for monitors (upright-canmon):
+ * data, remote and error frames alike (error frames also update the status,
+ * as in recv()). can_id keeps the SocketCAN flags of linux/can.h
+ * (CAN_EFF_FLAG, CAN_RTR_FLAG, CAN_ERR_FLAG). */
+typedef struct hal_linux_can_rx {
+    uint32_t can_id;     /* SocketCAN form: id | CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG */
+    uint8_t len;         /* 0..8 */
+    uint8_t data[8];
+    uint8_t not_classic; /* 1: not a classic CAN frame (CAN FD, short read): no id, no data */
+    int64_t t_us;        /* kernel receive time (SO_TIMESTAMP, CLOCK_REALTIME) [us], -1 when none */
+} hal_linux_can_rx_t;
+/* Non-blocking: HAL_OK (one frame in *rx), HAL_E_AGAIN (none waiting),
+ * HAL_E_BUS (interface down), HAL_E_IO. */
+hal_status_t hal_linux_can_recv_any(hal_linux_can_t *c, hal_linux_can_rx_t *rx);
 
 /* ---- GPIO: libgpiod v2 ------------------------------------------------- */
 
