@@ -13,6 +13,17 @@ CASE: decode   values decoded from the log match what was packed; counter
       robust   random bytes, truncated and overlong lines: counted, never a crash
       encode   --encode frames decode with canmatrix (tools/upright.dbc) to the
                values given; out-of-range values refused
+      outputs  an output that is the input log or CSV (by inode) is refused and
+               the input kept; two outputs on one file refused; a failed
+               --from-csv leaves an existing trace as it was
+      nul      a log line split by a NUL byte is one bad line, never a frame
+      numbers  --encode refuses NaN, inf, values that are not binary32 and
+               fractions of counts; --from-csv refuses NaN, negative, huge
+               TimeUs and Seq with FILE:LINE and exit 2 (no float->int cast
+               of them ever happens)
+      clock    --to-trace: an IMU clock that steps back is a discontinuity
+               (warning, counted, trace time stays monotonic), a 2^32 us wrap
+               is not; a 3 h ride keeps a monotonic time and replays
 """
 import contextlib
 import csv
@@ -192,7 +203,7 @@ def case_robust():
         open(bad_csv, "wb").write(content)
         p = subprocess.run([CANMON, "--from-csv", bad_csv, "--to-trace", os.path.join(WORK, "bad_trace.csv")],
                            capture_output=True, text=True, errors="replace")
-        check(p.returncode == 1 and "upright-canmon:" in p.stderr, f"--from-csv on junk: exit {p.returncode} {p.stderr[:200]}")
+        check(p.returncode == 2 and f"{bad_csv}:" in p.stderr, f"--from-csv on junk: exit {p.returncode} {p.stderr[:200]}")
     # a real CSV with a damaged row
     log, _, _ = gen("small", "--seconds", "1")
     good = os.path.join(WORK, "small.csv")
@@ -206,7 +217,8 @@ def case_robust():
     open(bad_csv, "w").write("\n".join(lines) + "\n")
     p = subprocess.run([CANMON, "--from-csv", bad_csv, "--to-trace", os.path.join(WORK, "bad_trace.csv")],
                        capture_output=True, text=True)
-    check(p.returncode == 1 and f":{imu_rows[3] + 1}:" in p.stderr, f"damaged CSV row reported with its line: {p.stderr[:200]}")
+    check(p.returncode == 2 and f"{bad_csv}:{imu_rows[3] + 1}: UPR_ImuGyro.GyrX = '1.5abc': not a number" in p.stderr,
+          f"damaged CSV row reported with its line: {p.stderr[:200]}")
     check(not os.path.exists(os.path.join(WORK, "bad_trace.csv")), "no partial trace left after an error")
     run([CANMON, "--replay", os.path.join(WORK, "does-not-exist.log")], expect_rc=1)
     run([CANMON], expect_rc=2)
@@ -248,8 +260,172 @@ def case_encode():
           and tot.get("last_param_status_name") == "Joint.sup.arm_inside_tilt", f"ParamResp decoded: {tot}")
 
 
+def leftovers():
+    return [n for n in os.listdir(WORK) if ".tmp-" in n]
+
+
+def case_outputs():
+    log, _, _ = gen("out", "--seconds", "1")
+    orig = open(log, "rb").read()
+    hard = os.path.join(WORK, "out_hard.log")
+    if os.path.exists(hard):
+        os.unlink(hard)
+    os.link(log, hard)
+    for opt in ("--csv", "--log", "--to-trace"):
+        for name in (log, os.path.join(WORK, ".", "out.log"), os.path.join(WORK, "out_hard.log")):
+            p = subprocess.run([CANMON, "--replay", log, opt, name], capture_output=True, text=True)
+            check(p.returncode == 2 and "input" in p.stderr, f"--replay X {opt} {name}: refused ({p.returncode} {p.stderr.strip()})")
+            check(open(log, "rb").read() == orig, f"--replay X {opt} {name}: the log is intact")
+    same = os.path.join(WORK, "same.out")
+    p = subprocess.run([CANMON, "--replay", log, "--csv", same, "--log", same], capture_output=True, text=True)
+    check(p.returncode == 2 and "another output" in p.stderr and not os.path.exists(same), f"--csv X --log X refused: {p.stderr.strip()}")
+    log, _, _ = gen("out2", "--seconds", "1")  # a fresh log, whatever happened above
+    good = os.path.join(WORK, "out.csv")
+    run([CANMON, "--replay", log, "--csv", good])
+    p = subprocess.run([CANMON, "--from-csv", good, "--to-trace", good], capture_output=True, text=True)
+    check(p.returncode == 2 and "input" in p.stderr, f"--from-csv X --to-trace X refused: {p.stderr.strip()}")
+    # a failed conversion leaves an existing trace as it was
+    tr = os.path.join(WORK, "keep_trace.csv")
+    open(tr, "w").write("previous\n")
+    bad = os.path.join(WORK, "bad_for_keep.csv")
+    open(bad, "w").write(open(good).read().replace(",UPR_ImuTime,", ",UPR_ImuTime,x", 1))
+    lines = open(good).read().splitlines()
+    k = next(i for i, l in enumerate(lines) if ",UPR_ImuTime," in l)
+    f = lines[k].split(",")
+    f[lines[0].split(",").index("UPR_ImuAcc.AccX")] = "zz"
+    lines[k] = ",".join(f)
+    open(bad, "w").write("\n".join(lines) + "\n")
+    p = subprocess.run([CANMON, "--from-csv", bad, "--to-trace", tr], capture_output=True, text=True)
+    check(p.returncode == 2 and open(tr).read() == "previous\n", f"failed --from-csv: old trace kept ({p.returncode})")
+    check(leftovers() == [], f"no temporary files left: {leftovers()}")
+
+
+def case_nul():
+    path = os.path.join(WORK, "nul.log")
+    good = b"(1700000000.000001) can0 110#0000000000000000\n"
+    with open(path, "wb") as f:
+        for i in range(50):
+            # a valid frame, a NUL, then (after filler that hides it from a
+            # 512-byte fgets) another valid frame: one line, never a frame
+            f.write(good[:-1] + b"\0" + b"x" * 600 + good)
+            f.write(b"(1700000000.000002) can0 111#00\0\n")
+    tot, _ = summary(run([CANMON, "--replay", path]).stdout)
+    check(int(tot["frames"]) == 0, f"no frame from a line with a NUL: frames={tot['frames']}")
+    check(int(tot["bad_line"]) == 100, f"each such line is one bad line: bad_line={tot['bad_line']}")
+
+
+def case_numbers():
+    for args, what in ((["UPR_CmdDrive", "LeanSetpoint=nan"], "not a number"),
+                       (["UPR_CmdDrive", "LeanSetpoint=inf"], "out of range"),
+                       (["UPR_ParamReq", "ParamOp=2", "ParamId=100", "ParamValue=1e300"], "binary32"),
+                       (["UPR_ParamReq", "ParamOp=2", "ParamId=100", "ParamValue=-inf"], "out of range"),
+                       (["UPR_ParamReq", "ParamOp=2", "ParamId=100.5"], "not an integer"),
+                       (["UPR_ParamReq", "ParamId="], "not a number"),
+                       (["UPR_ParamReq", "ParamId= 5"], "not a number")):
+        p = subprocess.run([CANMON, "--encode", *args], capture_output=True, text=True)
+        check(p.returncode == 2 and what in p.stderr and not p.stdout, f"--encode {' '.join(args)}: exit 2 '{what}' ({p.returncode} {p.stderr.splitlines()[:1]})")
+    out = run([CANMON, "--encode", "UPR_ParamReq", "ParamOp=2", "ParamId=65535", "ParamValue=3.4e38"]).stdout.strip()
+    check(out.startswith("103#02FFFF"), f"largest ParamId and a large finite float encode: {out}")
+    for opt, v in (("--duration", "inf"), ("--duration", "nan"), ("--idle-exit", "-1"), ("--rcvbuf", "-5"),
+                   ("--rcvbuf", "1e3"), ("--base-id", ""), ("--base-id", "0x100x")):
+        p = subprocess.run([CANMON, "--replay", "-", opt, v], capture_output=True, text=True, input="")
+        check(p.returncode == 2, f"{opt} '{v}': exit 2 ({p.returncode})")
+    log, _, _ = gen("num", "--seconds", "1")
+    good = os.path.join(WORK, "num.csv")
+    run([CANMON, "--replay", log, "--csv", good])
+    lines = open(good).read().splitlines()
+    hdr = lines[0].split(",")
+    k = [i for i, l in enumerate(lines) if ",UPR_ImuTime," in l][5]
+    for col, val in (("UPR_ImuTime.TimeUs", "nan"), ("UPR_ImuTime.TimeUs", "-5"), ("UPR_ImuTime.TimeUs", "1e20"),
+                     ("UPR_ImuTime.TimeUs", "4294967296"), ("UPR_ImuTime.TimeUs", "12.5"), ("UPR_ImuTime.Seq", "1e10"),
+                     ("UPR_ImuTime.Seq", "4096"), ("UPR_ImuGyro.GyrX", "1e9"), ("UPR_ImuAcc.Seq", "-inf")):
+        L = list(lines)
+        f = L[k].split(",")
+        f[hdr.index(col)] = val
+        L[k] = ",".join(f)
+        bad = os.path.join(WORK, "num_bad.csv")
+        open(bad, "w").write("\n".join(L) + "\n")
+        tr = os.path.join(WORK, "num_trace.csv")
+        p = subprocess.run([CANMON, "--from-csv", bad, "--to-trace", tr], capture_output=True, text=True)
+        check(p.returncode == 2 and f"{bad}:{k + 1}: {col} = '{val}'" in p.stderr and not os.path.exists(tr),
+              f"--from-csv {col}={val}: exit 2 at line {k + 1} ({p.returncode} {p.stderr.strip()[:160]})")
+    # counts are written exactly (a 32-bit TimeUs survives the CSV round trip)
+    L = list(lines)
+    f = L[k].split(",")
+    f[hdr.index("UPR_ImuTime.TimeUs")] = "4294967295"
+    L[k] = ",".join(f)
+    ok = os.path.join(WORK, "num_max.csv")
+    open(ok, "w").write("\n".join(L) + "\n")
+    p = subprocess.run([CANMON, "--from-csv", ok, "--to-trace", os.path.join(WORK, "num_max_trace.csv")], capture_output=True, text=True)
+    check(p.returncode == 0, f"TimeUs 4294967295 accepted ({p.stderr.strip()[:200]})")
+
+
+def imu_csv(path, times, seqs=None):
+    """A minimal canmon CSV with one UPR_ImuTime row per time stamp."""
+    log, _, _ = gen("clk_base", "--seconds", "1")
+    base = os.path.join(WORK, "clk_base.csv")
+    run([CANMON, "--replay", log, "--csv", base])
+    lines = open(base).read().splitlines()
+    hdr = lines[0].split(",")
+    row = next(l for l in lines if ",UPR_ImuTime," in l).split(",")
+    out = [lines[0]]
+    for i, t in enumerate(times):
+        f = list(row)
+        f[hdr.index("UPR_ImuTime.TimeUs")] = str(t)
+        s = str((seqs[i] if seqs else i) % 4096)
+        for m in ("UPR_ImuTime", "UPR_ImuGyro", "UPR_ImuAcc", "UPR_ImuMag"):
+            f[hdr.index(m + ".Seq")] = s
+        out.append(",".join(f))
+    open(path, "w").write("\n".join(out) + "\n")
+
+
+def trace_times(path):
+    return [float(l.split(",")[0]) for l in open(path).read().splitlines()[1:]]
+
+
+def case_clock():
+    dt = 2000
+    # a wrap of the 32-bit clock: no warning, 2 ms steps throughout
+    t0 = (1 << 32) - 5 * dt
+    times = [(t0 + k * dt) % (1 << 32) for k in range(10)]
+    c = os.path.join(WORK, "wrap.csv")
+    imu_csv(c, times)
+    tr = os.path.join(WORK, "wrap_trace.csv")
+    p = run([CANMON, "--from-csv", c, "--to-trace", tr])
+    ts = trace_times(tr)
+    check(all(abs((b - a) - 0.002) < 1e-9 for a, b in zip(ts, ts[1:])), f"wrap: 2 ms steps {ts}")
+    check("warning" not in p.stderr and "trace_discontinuities=0" in p.stdout, f"wrap: no discontinuity ({p.stdout.strip()})")
+    # the clock steps back (IMU reset to 0): one discontinuity, warned,
+    # the trace time goes on by one interval, never back, no 4295 s jump
+    times = [1000000 + k * dt for k in range(6)] + [k * dt for k in range(6)]
+    c = os.path.join(WORK, "back.csv")
+    imu_csv(c, times)
+    tr = os.path.join(WORK, "back_trace.csv")
+    p = run([CANMON, "--from-csv", c, "--to-trace", tr])
+    ts = trace_times(tr)
+    steps = [round(b - a, 6) for a, b in zip(ts, ts[1:])]
+    check(steps == [0.002] * 11, f"reset: monotonic 2 ms steps {steps}")
+    check("stepped back by 1010000 us" in p.stderr and "trace_discontinuities=1" in p.stdout,
+          f"reset warned and counted: {p.stderr.strip()} {p.stdout.strip()}")
+    # a 3-hour ride sampled every 10 s: 2^32 us wraps twice, the trace time
+    # is monotonic past 4295 s and upright-replay's reader takes it
+    n = 3 * 360
+    times = [(k * 10000000) % (1 << 32) for k in range(n)]
+    c = os.path.join(WORK, "long.csv")
+    imu_csv(c, times)
+    tr = os.path.join(WORK, "long_trace.csv")
+    p = run([CANMON, "--from-csv", c, "--to-trace", tr])
+    ts = trace_times(tr)
+    check(len(ts) == n and all(abs((b - a) - 10.0) < 1e-6 for a, b in zip(ts, ts[1:])) and ts[-1] > 10000.0,
+          f"3 h ride: monotonic to {ts[-1] if ts else None} s")
+    check("trace_discontinuities=0" in p.stdout, "3 h ride: no discontinuity")
+    rows = read_trace(tr)
+    check(len(rows) == n and rows[-1][0] == (10000000 * (n - 1)) % (1 << 32), f"trace_csv reads the whole ride ({len(rows)} rows)")
+
+
 os.makedirs(WORK, exist_ok=True)
 {"decode": case_decode, "trace": case_trace, "baseid": case_baseid, "robust": case_robust,
- "encode": case_encode}[CASE]()
+ "encode": case_encode, "outputs": case_outputs, "nul": case_nul, "numbers": case_numbers,
+ "clock": case_clock}[CASE]()
 print(f"{CASE}: {'FAIL' if fails else 'OK'} ({fails} failures)")
 sys.exit(1 if fails else 0)

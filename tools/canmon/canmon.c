@@ -14,43 +14,43 @@
  * upright-replay from the raw-IMU frames), --duration S (live: stop after S
  * seconds), --idle-exit S (live: stop when no frame came for S seconds
  * after the first one), --rcvbuf BYTES (default 8 MB, 0 = kernel default), --table / --no-table, --quiet (no summary).
+ * Output files are written as tools/common/out_file.h decides (a temporary
+ * file renamed at the end, a device or FIFO in place, never the input log
+ * or CSV). Live mode receives through hal/linux/can_socket.c.
  *
  * It counts lost frames (rolling-counter gaps), duplicated counters, bad
  * frames (wrong length, unknown id in the block, RTR, malformed log lines,
  * CAN FD), bus errors (CAN error frames), receive-queue overflows
  * (SO_RXQ_OVFL), vehicle-side refusals (UPR_Error) and stale messages (no
  * update within 3 cycle times). At exit it prints "canmon: key=value" lines
- * (see README.md). Exit status: 0, 1 on I/O errors, 2 on usage errors.
+ * (see README.md). Exit status: 0, 1 on I/O errors, 2 on usage errors and
+ * on malformed input of --from-csv ("FILE:LINE: what is wrong").
  */
 #define _GNU_SOURCE
 #include <errno.h>
+#include <float.h>
 #include <inttypes.h>
 #include <math.h>
-#include <net/if.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/ioctl.h>
-#include <sys/socket.h>
 #include <sys/time.h>
 #include <time.h>
 #include <unistd.h>
 
 #include <linux/can.h>
 #include <linux/can/error.h>
-#include <linux/can/raw.h>
 
 #include "ctl_supervisor.h"
+#include "hal_linux.h"
+#include "num_parse.h"
+#include "out_file.h"
 #include "tlm.h"
 #include "fw_params.h"
 #include "upload.h"
-
-#ifndef SO_RXQ_OVFL
-#define SO_RXQ_OVFL 40
-#endif
 
 #define MAXMSG ((int)TLM_ID_BLOCK)
 #define MAXSIG 16
@@ -84,15 +84,28 @@ typedef struct {
     FILE *csv, *log, *trace;
     const char *ifname;
     /* trace */
-    uint64_t trace_rows, trace_incomplete;
+    uint64_t trace_rows, trace_incomplete, trace_discont;
     int trace_has_prev;
     uint32_t trace_prev_us;
-    uint64_t trace_t_us;
+    uint32_t trace_last_dt_us; /* last forward step of the IMU clock */
+    uint64_t trace_t_us;       /* monotonic, 64-bit: no 71.6 min wall */
     int last_trace_seq;
 } mon_t;
 
+#define TRACE_WARN_MAX 10 /* discontinuity warnings printed; all are counted */
+
 static volatile sig_atomic_t g_stop;
-static void on_signal(int s) { (void)s; g_stop = 1; }
+/* The first signal ends the capture in order (the outputs are committed);
+ * a second one ends the process at once, leaving no temporary file. */
+static void on_signal(int s)
+{
+    if (g_stop) {
+        out_file_remove_temps();
+        signal(s, SIG_DFL);
+        raise(s);
+    }
+    g_stop = 1;
+}
 
 static void die_usage(const char *fmt, ...)
 {
@@ -102,8 +115,7 @@ static void die_usage(const char *fmt, ...)
     vfprintf(stderr, fmt, ap);
     fprintf(stderr, "\nusage: upright-canmon IFACE | --replay LOG | --from-csv CSV | --encode MSG SIG=V...\n"
                     "       [--base-id ID] [--csv FILE] [--log FILE] [--to-trace FILE] [--duration S]\n"
-                    "       [--idle-exit S]"
-                    "       [--table|--no-table] [--quiet]   (see tools/canmon/README.md)\n");
+                    "       [--idle-exit S] [--rcvbuf BYTES] [--table|--no-table] [--quiet]   (--help)\n");
     va_end(ap);
     exit(2);
 }
@@ -142,6 +154,28 @@ static double sig_value(const tlm_sig_desc_t *s, const uint8_t *d)
     return (double)tlm_sig_get_int(s, d) * fac[i] + offs[i];
 }
 
+/* An integer count or id (factor 1, offset 0): printed and parsed exactly. */
+static int sig_is_count(const tlm_sig_desc_t *s)
+{
+    return !s->is_float && s->factor == 1.0f && s->offset == 0.0f;
+}
+
+/* The values a signal can carry: counts exactly (integers of the field
+ * width), scaled signals within [min, max] give or take half a step,
+ * floats finite binary32. Checked before any value is cast to an integer. */
+static int sig_value_ok(const tlm_sig_desc_t *s, double v)
+{
+    if (!isfinite(v)) return 0;
+    if (s->is_float) return fabs(v) <= (double)FLT_MAX;
+    if (sig_is_count(s)) {
+        double lo = s->is_signed ? -ldexp(1.0, s->len - 1) : 0.0;
+        double hi = s->is_signed ? ldexp(1.0, s->len - 1) - 1.0 : ldexp(1.0, s->len) - 1.0;
+        return v >= lo && v <= hi && v == floor(v);
+    }
+    double half = 0.5 * (double)s->factor;
+    return v >= (double)s->min - half && v <= (double)s->max + half;
+}
+
 /* ---------------------------------------------------------------- CSV */
 static void csv_header(mon_t *mo)
 {
@@ -164,8 +198,9 @@ static void csv_row(mon_t *mo, double t, uint32_t id, const tlm_msg_desc_t *cur)
     for (size_t i = 0; i < n; i++) {
         msg_state_t *st = &mo->ms[m[i].offset];
         for (size_t k = 0; k < m[i].n_sigs; k++) {
-            if (st->seen) fprintf(mo->csv, ",%.9g", st->val[k]);
-            else fputc(',', mo->csv);
+            if (!st->seen) fputc(',', mo->csv);
+            else if (sig_is_count(tlm_msg_sig(&m[i], k))) fprintf(mo->csv, ",%.0f", st->val[k]); /* exact, all 32 bits */
+            else fprintf(mo->csv, ",%.9g", st->val[k]);
         }
     }
     fputc('\n', mo->csv);
@@ -199,13 +234,29 @@ static void trace_sample(mon_t *mo)
         mo->trace_incomplete++;
         return;
     }
-    mo->last_trace_seq = (int)seq;
+    mo->last_trace_seq = (int)seq; /* 0..4095: decoded or checked by sig_value_ok */
     uint32_t us = (uint32_t)tm->val[sig_index(tm->m, "TimeUs")];
     if (!mo->trace_has_prev) {
         mo->trace_t_us = 0;
         mo->trace_has_prev = 1;
     } else {
-        mo->trace_t_us += (uint32_t)(us - mo->trace_prev_us); /* unwrap */
+        uint32_t d = us - mo->trace_prev_us; /* modulo 2^32: a wrap is a small forward step */
+        if (d < 0x80000000u) {
+            mo->trace_t_us += d;
+            if (d > 0u) mo->trace_last_dt_us = d;
+        } else {
+            /* The clock went back by 2^32 - d us: an IMU reset or a glitch,
+             * not a wrap. The trace's time stays monotonic: it continues
+             * by the last sample interval. */
+            mo->trace_discont++;
+            if (mo->trace_discont <= TRACE_WARN_MAX) {
+                fprintf(stderr, "upright-canmon: warning: IMU clock stepped back by %u us (%u -> %u) at Seq %d: "
+                                "reset or glitch, trace time continues by %u us%s\n",
+                        0u - d, mo->trace_prev_us, us, (int)seq, mo->trace_last_dt_us,
+                        mo->trace_discont == TRACE_WARN_MAX ? " (further warnings only counted)" : "");
+            }
+            mo->trace_t_us += mo->trace_last_dt_us;
+        }
     }
     mo->trace_prev_us = us;
     int magv = tm->val[sig_index(tm->m, "MagValid")] != 0.0;
@@ -407,9 +458,9 @@ static void summary(const mon_t *mo)
            " bad_fd=%" PRIu64 " duplicates=%" PRIu64 " stale_events=%" PRIu64 " stale_now=%d missing=%" PRIu64 "\n",
            mo->bad_len, mo->bad_unknown, mo->bad_rtr, mo->bad_line, mo->bad_fd, dup, stale, stale_now, mo->missing_events);
     printf("canmon: vehicle_errors=%" PRIu64 " vehicle_error_count=%u last_error_reason=%u last_error_id=%u"
-           " state_changes=%" PRIu64 " fault_changes=%" PRIu64 " trace_rows=%" PRIu64 "\n",
+           " state_changes=%" PRIu64 " fault_changes=%" PRIu64 " trace_rows=%" PRIu64 " trace_discontinuities=%" PRIu64 "\n",
            mo->vehicle_errors, mo->vehicle_error_count, mo->last_err_reason, mo->last_err_id, mo->state_changes,
-           mo->fault_changes, mo->trace_rows);
+           mo->fault_changes, mo->trace_rows, mo->trace_discont);
     printf("canmon: param_resps=%" PRIu64 " last_param_id=%u last_param_status=%u last_param_status_name=%s\n",
            mo->param_resps, mo->last_param_id, mo->last_param_status,
            mo->param_resps ? status_name(mo->last_param_status) : "-");
@@ -493,6 +544,39 @@ static int parse_log_line(const char *line, double *t, uint32_t *canid, uint8_t 
     return 0;
 }
 
+/* One line of F into BUF (without the newline, NUL-terminated), at most
+ * CAP - 1 bytes. LINE_OK, LINE_EOF, LINE_LONG (longer than CAP - 1: the
+ * rest of the line was skipped) or LINE_NUL (a NUL byte in the line: a
+ * NUL-terminated string would show only part of it). *len is the bytes
+ * kept. A last line without a newline is a line. */
+#define LINE_EOF 0
+#define LINE_OK 1
+#define LINE_LONG 2
+#define LINE_NUL 3
+static int read_line(FILE *f, char *buf, size_t cap, size_t *len)
+{
+    size_t n = 0;
+    int c, nul = 0, got = 0;
+    while ((c = getc_unlocked(f)) != EOF) {
+        got = 1;
+        if (c == '\n') break;
+        if (c == '\0') nul = 1;
+        if (n + 1 < cap) buf[n] = (char)c;
+        n++;
+    }
+    if (!got) return LINE_EOF;
+    if (n >= cap) {
+        buf[cap - 1] = '\0';
+        *len = cap - 1;
+        return LINE_LONG;
+    }
+    buf[n] = '\0';
+    *len = n;
+    return nul ? LINE_NUL : LINE_OK;
+}
+
+#define LOG_LINE_MAX 512 /* a candump -L line is at most ~60 bytes */
+
 static int run_replay(mon_t *mo, const char *path, int table)
 {
     FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "r");
@@ -500,39 +584,53 @@ static int run_replay(mon_t *mo, const char *path, int table)
         fprintf(stderr, "upright-canmon: %s: %s\n", path, strerror(errno));
         return 1;
     }
-    char line[512];
-    unsigned long ln = 0;
-    while (!g_stop && fgets(line, sizeof line, f)) {
-        ln++;
-        size_t L = strlen(line);
-        if (L == sizeof line - 1 && line[L - 1] != '\n') { /* overlong: skip the rest */
-            int c;
-            while ((c = fgetc(f)) != EOF && c != '\n') {}
+    char line[LOG_LINE_MAX];
+    size_t len;
+    int lr;
+    while (!g_stop && (lr = read_line(f, line, sizeof line, &len)) != LINE_EOF) {
+        if (lr != LINE_OK) { /* overlong, or split by a NUL: one bad line, never a frame */
             mo->bad++;
             mo->bad_line++;
             continue;
         }
-        if (line[0] == '\n' || line[0] == '#') continue;
+        if (line[0] == '\0' || line[0] == '#') continue;
         double t;
         uint32_t id;
-        uint8_t len, d[8] = {0};
-        int r = parse_log_line(line, &t, &id, &len, d);
+        uint8_t n, d[8] = {0};
+        int r = parse_log_line(line, &t, &id, &n, d);
         if (r == -2) { mo->bad++; mo->bad_fd++; continue; }
         if (r != 0) { mo->bad++; mo->bad_line++; continue; }
-        on_frame(mo, t, id, len, d);
+        on_frame(mo, t, id, n, d);
     }
+    int rc = ferror(f) ? 1 : 0;
+    if (rc) fprintf(stderr, "upright-canmon: %s: read error\n", path);
     if (f != stdin) fclose(f);
     if (table) draw_table(mo, 1);
-    return 0;
+    return rc;
 }
 
 /* --------------------------------------------------------------- live */
 static int g_rcvbuf = 8 * 1024 * 1024; /* --rcvbuf; 0 = kernel default */
-static int open_can(const char *ifname, int quiet_info);
+static hal_linux_can_t g_can;
+
+/* The Linux HAL's SocketCAN socket (hal/linux/can_socket.c): non-blocking,
+ * error frames, SO_RXQ_OVFL, SO_TIMESTAMP, the receive buffer. */
+static int open_can(const char *ifname, int quiet_info)
+{
+    int rcv = g_rcvbuf > 0 ? g_rcvbuf : HAL_LINUX_CAN_RCVBUF_KERNEL;
+    if (hal_linux_can_open(&g_can, ifname, rcv, 0) != HAL_OK) {
+        return -1; /* the HAL said why on stderr */
+    }
+    if (!quiet_info) {
+        fprintf(stderr, "upright-canmon: listening on %s (receive buffer %d bytes)\n", ifname, g_can.rcvbuf);
+    }
+    return 0;
+}
 
 /* Sends the frames of a candump -L log to IFACE, paced by the log's
- * timestamps (or as fast as the socket takes them with fast). Bad lines are
- * skipped and counted. */
+ * timestamps (or as fast as the socket takes them with fast). Bad lines
+ * (malformed, overlong, split by a NUL) and error frames are skipped and
+ * counted. */
 static int run_play(mon_t *mo, const char *ifname, const char *path, int fast)
 {
     FILE *f = fopen(path, "r");
@@ -540,19 +638,20 @@ static int run_play(mon_t *mo, const char *ifname, const char *path, int fast)
         fprintf(stderr, "upright-canmon: %s: %s\n", path, strerror(errno));
         return 1;
     }
-    int s = open_can(ifname, 1);
-    if (s < 0) {
+    if (open_can(ifname, 1) != 0) {
         fclose(f);
         return 1;
     }
-    char line[512];
+    char line[LOG_LINE_MAX];
+    size_t llen;
+    int lr;
     double t_first = -1.0, wall0 = now_s();
     uint64_t sent = 0, failed = 0;
-    while (!g_stop && fgets(line, sizeof line, f)) {
+    while (!g_stop && (lr = read_line(f, line, sizeof line, &llen)) != LINE_EOF) {
         double t;
         uint32_t id;
         uint8_t len, d[8] = {0};
-        int r = parse_log_line(line, &t, &id, &len, d);
+        int r = lr == LINE_OK ? parse_log_line(line, &t, &id, &len, d) : -1;
         if (r != 0 || (id & CAN_ERR_FLAG)) {
             mo->bad++;
             mo->bad_line += (r != 0);
@@ -562,6 +661,7 @@ static int run_play(mon_t *mo, const char *ifname, const char *path, int fast)
         if (!fast) {
             double wait = (t - t_first) - (now_s() - wall0);
             if (wait > 0.0) {
+                if (wait > 3600.0) wait = 3600.0; /* a jump in the log's clock: at most an hour at a time */
                 struct timespec ts = { (time_t)wait, (long)((wait - floor(wait)) * 1e9) };
                 nanosleep(&ts, NULL);
             }
@@ -573,7 +673,7 @@ static int run_play(mon_t *mo, const char *ifname, const char *path, int fast)
         memcpy(cf.data, d, len);
         int tries = 0;
         for (;;) {
-            if (write(s, &cf, sizeof cf) == (ssize_t)sizeof cf) {
+            if (write(g_can.fd, &cf, sizeof cf) == (ssize_t)sizeof cf) {
                 sent++;
                 break;
             }
@@ -586,114 +686,91 @@ static int run_play(mon_t *mo, const char *ifname, const char *path, int fast)
         }
     }
     fclose(f);
-    close(s);
+    hal_linux_can_close(&g_can);
     printf("canmon: played=%" PRIu64 " send_failed=%" PRIu64 " skipped=%" PRIu64 "\n", sent, failed, mo->bad);
     return failed ? 1 : 0;
 }
 
-static int open_can(const char *ifname, int quiet_info)
+/* --upload's link (upload.h) on the HAL's socket: the same receive code as
+ * the live monitor and the firmware. */
+static int hal_link_send(void *ctx, const hal_can_frame_t *f)
 {
-    int s = socket(PF_CAN, SOCK_RAW, CAN_RAW);
-    if (s < 0) {
-        fprintf(stderr, "upright-canmon: CAN socket: %s\n", strerror(errno));
-        return -1;
+    hal_status_t st;
+    int tries = 0;
+    while ((st = hal_linux_can_send(ctx, f)) == HAL_E_AGAIN && ++tries < 1000) {
+        struct timespec ts = { 0, 200000 }; /* queue full: wait for the bus */
+        nanosleep(&ts, NULL);
     }
-    struct ifreq ifr;
-    memset(&ifr, 0, sizeof ifr);
-    if (strlen(ifname) >= sizeof ifr.ifr_name) {
-        fprintf(stderr, "upright-canmon: interface name too long\n");
-        close(s);
-        return -1;
-    }
-    strcpy(ifr.ifr_name, ifname);
-    if (ioctl(s, SIOCGIFINDEX, &ifr) < 0) {
-        fprintf(stderr, "upright-canmon: %s: %s\n", ifname, strerror(errno));
-        close(s);
-        return -1;
-    }
-    can_err_mask_t em = CAN_ERR_MASK;
-    setsockopt(s, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &em, sizeof em);
-    int rcv = g_rcvbuf;
-    if (rcv > 0 && setsockopt(s, SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) < 0) {
-        if (setsockopt(s, SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv) < 0) {
-            fprintf(stderr, "upright-canmon: warning: SO_RCVBUF: %s\n", strerror(errno));
+    return st == HAL_OK ? 0 : -1;
+}
+
+static int64_t mono_ns(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
+}
+
+static uint32_t hal_link_now_ms(void *ctx)
+{
+    (void)ctx;
+    return (uint32_t)(mono_ns() / 1000000);
+}
+
+/* 1 a data frame (extended ids marked as no answer), 0 none within
+ * timeout_ms (error and remote frames are skipped), -1 error. */
+static int hal_link_recv(void *ctx, hal_can_frame_t *f, int timeout_ms)
+{
+    hal_linux_can_t *c = ctx;
+    int64_t end = mono_ns() + (int64_t)(timeout_ms > 0 ? timeout_ms : 0) * 1000000;
+    for (;;) {
+        hal_status_t st = hal_linux_can_recv(c, f);
+        if (st == HAL_OK) {
+            if (f->id & HAL_CAN_EFF) f->id = 0xFFFFFFFFu;
+            return 1;
         }
+        if (st != HAL_E_AGAIN) return -1;
+        int64_t left = end - mono_ns();
+        if (left <= 0) return 0;
+        struct pollfd p = { c->fd, POLLIN, 0 };
+        if (poll(&p, 1, (int)(left / 1000000) + 1) < 0 && errno != EINTR) return -1;
     }
-    int got = 0;
-    socklen_t gl = sizeof got;
-    getsockopt(s, SOL_SOCKET, SO_RCVBUF, &got, &gl);
-    int one = 1;
-    if (setsockopt(s, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) < 0) {
-        fprintf(stderr, "upright-canmon: warning: SO_RXQ_OVFL: %s (overflows not counted)\n", strerror(errno));
-    }
-    setsockopt(s, SOL_SOCKET, SO_TIMESTAMP, &one, sizeof one);
-    struct sockaddr_can addr;
-    memset(&addr, 0, sizeof addr);
-    addr.can_family = AF_CAN;
-    addr.can_ifindex = ifr.ifr_ifindex;
-    if (bind(s, (struct sockaddr *)&addr, sizeof addr) < 0) {
-        fprintf(stderr, "upright-canmon: bind %s: %s\n", ifname, strerror(errno));
-        close(s);
-        return -1;
-    }
-    if (!quiet_info) fprintf(stderr, "upright-canmon: listening on %s (receive buffer %d bytes)\n", ifname, got);
-    return s;
 }
 
 static int run_live(mon_t *mo, const char *ifname, double duration, double idle_exit, int table)
 {
-    int s = open_can(ifname, table);
-    if (s < 0) return 1;
+    if (open_can(ifname, table) != 0) return 1;
     double start = now_s(), last_draw = 0.0, last_rx = start;
     if (table) draw_table(mo, 1);
     while (!g_stop) {
         double t_now = now_s();
         if (duration > 0.0 && t_now - start >= duration) break;
         if (idle_exit > 0.0 && mo->frames > 0 && t_now - last_rx >= idle_exit) break;
-        struct pollfd pfd = { s, POLLIN, 0 };
+        struct pollfd pfd = { g_can.fd, POLLIN, 0 };
         int pr = poll(&pfd, 1, 100);
         if (pr < 0 && errno != EINTR) {
             fprintf(stderr, "upright-canmon: poll: %s\n", strerror(errno));
             break;
         }
         while (pr > 0) {
-            struct can_frame cf;
-            char ctrl[CMSG_SPACE(sizeof(struct timeval)) + CMSG_SPACE(sizeof(uint32_t)) + 64];
-            struct iovec iov = { &cf, sizeof cf };
-            struct msghdr mh;
-            memset(&mh, 0, sizeof mh);
-            mh.msg_iov = &iov;
-            mh.msg_iovlen = 1;
-            mh.msg_control = ctrl;
-            mh.msg_controllen = sizeof ctrl;
-            ssize_t nr = recvmsg(s, &mh, MSG_DONTWAIT);
-            if (nr < 0) {
-                if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
-                    fprintf(stderr, "upright-canmon: read: %s\n", strerror(errno));
-                    g_stop = 1;
-                }
+            hal_linux_can_rx_t rx;
+            hal_status_t st = hal_linux_can_recv_any(&g_can, &rx);
+            if (st == HAL_E_AGAIN) break;
+            if (st != HAL_OK) {
+                fprintf(stderr, "upright-canmon: %s: receive failed (%s)\n", ifname,
+                        st == HAL_E_BUS ? "interface down" : "I/O error");
+                g_stop = 1;
                 break;
             }
-            double t = now_s();
-            for (struct cmsghdr *c = CMSG_FIRSTHDR(&mh); c; c = CMSG_NXTHDR(&mh, c)) {
-                if (c->cmsg_level != SOL_SOCKET) continue;
-                if (c->cmsg_type == SO_TIMESTAMP) {
-                    struct timeval tv;
-                    memcpy(&tv, CMSG_DATA(c), sizeof tv);
-                    t = (double)tv.tv_sec + (double)tv.tv_usec * 1e-6;
-                } else if (c->cmsg_type == SO_RXQ_OVFL) {
-                    uint32_t dropped;
-                    memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
-                    /* the socket's drop counter since it was opened (sk_drops), as of this frame */
-                    mo->rx_overflow = dropped;
-                }
-            }
-            if ((size_t)nr != sizeof cf || cf.can_dlc > 8) { /* CAN FD or short read */
+            /* the socket's drop counter since it was opened (sk_drops), as of this frame */
+            mo->rx_overflow = g_can.rx_overflows;
+            if (rx.not_classic) { /* CAN FD or short read */
                 mo->bad++;
                 mo->bad_fd++;
                 continue;
             }
-            on_frame(mo, t, cf.can_id, cf.can_dlc, cf.data);
+            double t = rx.t_us >= 0 ? (double)rx.t_us * 1e-6 : now_s();
+            on_frame(mo, t, rx.can_id, rx.len, rx.data);
             last_rx = now_s();
         }
         t_now = now_s();
@@ -708,7 +785,7 @@ static int run_live(mon_t *mo, const char *ifname, double duration, double idle_
             last_draw = t_now;
         }
     }
-    close(s);
+    hal_linux_can_close(&g_can);
     return 0;
 }
 
@@ -730,6 +807,10 @@ static int split_csv(char *line, char **f, int max)
     return n;
 }
 
+#define CSV_LINE_MAX 65536
+#define CSV_COLS_MAX 512
+
+/* --from-csv: 0, 1 (cannot read the file) or 2 (malformed: FILE:LINE: what). */
 static int run_from_csv(mon_t *mo, const char *path)
 {
     FILE *f = fopen(path, "r");
@@ -737,18 +818,27 @@ static int run_from_csv(mon_t *mo, const char *path)
         fprintf(stderr, "upright-canmon: %s: %s\n", path, strerror(errno));
         return 1;
     }
-    static char line[65536];
-    static char *fld[512];
+    static char line[CSV_LINE_MAX];
+    static char *fld[CSV_COLS_MAX];
     int col[MAXMSG][MAXSIG];
     int col_msg = -1;
+    int rc = 0;
+    unsigned long ln = 1;
+    size_t len;
     for (int i = 0; i < MAXMSG; i++) for (int k = 0; k < MAXSIG; k++) col[i][k] = -1;
-    if (!fgets(line, sizeof line, f)) {
-        fprintf(stderr, "upright-canmon: %s: empty\n", path);
-        fclose(f);
-        return 1;
+    int lr = read_line(f, line, sizeof line, &len);
+    int nh = lr == LINE_OK ? split_csv(line, fld, CSV_COLS_MAX) : 0;
+    if (lr == LINE_EOF) {
+        fprintf(stderr, "upright-canmon: %s:1: empty file\n", path);
+        rc = 2;
+    } else if (lr != LINE_OK || nh < 0) {
+        fprintf(stderr, "upright-canmon: %s:1: %s\n", path,
+                lr == LINE_LONG ? "header longer than 65535 bytes"
+                : lr == LINE_NUL ? "NUL byte in the header (not a text file?)"
+                                 : "header has more than 512 columns");
+        rc = 2;
     }
-    int nh = split_csv(line, fld, 512);
-    for (int c = 0; c < nh; c++) {
+    for (int c = 0; rc == 0 && c < nh; c++) {
         if (strcmp(fld[c], "msg") == 0) col_msg = c;
         char *dot = strchr(fld[c], '.');
         if (!dot) continue;
@@ -762,53 +852,67 @@ static int run_from_csv(mon_t *mo, const char *path)
         }
     }
     const uint32_t imu[4] = { TLM_OFF_IMU_TIME, TLM_OFF_IMU_GYRO, TLM_OFF_IMU_ACC, TLM_OFF_IMU_MAG };
-    for (int j = 0; j < 4; j++) {
+    for (int j = 0; rc == 0 && j < 4; j++) {
         const tlm_msg_desc_t *m = tlm_msg_by_offset(imu[j]);
         for (size_t k = 0; k < m->n_sigs; k++) {
             if (col[imu[j]][k] < 0) {
-                fprintf(stderr, "upright-canmon: %s: no column %s.%s (not an upright-canmon CSV?)\n", path, m->name,
+                fprintf(stderr, "upright-canmon: %s:1: no column %s.%s (not an upright-canmon CSV?)\n", path, m->name,
                         tlm_msg_sig(m, k)->name);
-                fclose(f);
-                return 1;
+                rc = 2;
+                break;
             }
         }
     }
-    if (col_msg < 0) {
-        fprintf(stderr, "upright-canmon: %s: no column msg\n", path);
-        fclose(f);
-        return 1;
+    if (rc == 0 && col_msg < 0) {
+        fprintf(stderr, "upright-canmon: %s:1: no column msg\n", path);
+        rc = 2;
     }
-    unsigned long ln = 1;
-    while (fgets(line, sizeof line, f)) {
+    while (rc == 0 && (lr = read_line(f, line, sizeof line, &len)) != LINE_EOF) {
         ln++;
-        int n = split_csv(line, fld, 512);
+        if (lr != LINE_OK) {
+            fprintf(stderr, "upright-canmon: %s:%lu: %s\n", path, ln,
+                    lr == LINE_LONG ? "line longer than 65535 bytes" : "NUL byte in the line (not a text file?)");
+            rc = 2;
+            break;
+        }
+        int n = split_csv(line, fld, CSV_COLS_MAX);
         if (n != nh) {
-            fprintf(stderr, "upright-canmon: %s:%lu: %d fields, header has %d\n", path, ln, n, nh);
-            fclose(f);
-            return 1;
+            fprintf(stderr, "upright-canmon: %s:%lu: %d fields, the header has %d\n", path, ln, n, nh);
+            rc = 2;
+            break;
         }
         if (strcmp(fld[col_msg], "UPR_ImuTime") != 0) continue;
         int ok = 1;
-        for (int j = 0; j < 4 && ok; j++) {
+        for (int j = 0; j < 4 && ok && rc == 0; j++) {
             msg_state_t *st = &mo->ms[imu[j]];
             st->seen = 1;
             for (size_t k = 0; k < st->m->n_sigs; k++) {
                 const char *v = fld[col[imu[j]][k]];
-                char *e;
-                if (!*v) { ok = 0; break; }
-                st->val[k] = strtod(v, &e);
-                if (*e) {
-                    fprintf(stderr, "upright-canmon: %s:%lu: bad number '%s'\n", path, ln, v);
-                    fclose(f);
-                    return 1;
+                const tlm_sig_desc_t *sd = tlm_msg_sig(st->m, k);
+                if (!*v) { ok = 0; break; } /* not seen yet: sample incomplete */
+                double x;
+                int nr = num_parse_double(v, -DBL_MAX, DBL_MAX, &x);
+                if (nr != NUM_OK || !sig_value_ok(sd, x)) {
+                    fprintf(stderr, "upright-canmon: %s:%lu: %s.%s = '%.40s': %s\n", path, ln, st->m->name, sd->name, v,
+                            nr != NUM_OK ? num_parse_what(nr)
+                            : sig_is_count(sd) ? "not an integer of the signal's width"
+                                               : "outside the signal's range");
+                    rc = 2;
+                    break;
                 }
+                st->val[k] = x;
             }
         }
+        if (rc != 0) break;
         if (ok) trace_sample(mo);
         else mo->trace_incomplete++;
     }
+    if (rc == 0 && ferror(f)) {
+        fprintf(stderr, "upright-canmon: %s: read error\n", path);
+        rc = 1;
+    }
     fclose(f);
-    return 0;
+    return rc;
 }
 
 /* ------------------------------------------------------------- encode */
@@ -828,14 +932,28 @@ static int run_encode(uint32_t base, int argc, char **argv, int i)
         *eq = '\0';
         int k = sig_index(msg, argv[i]);
         if (k < 0) die_usage("%s has no signal '%s'", msg->name, argv[i]);
-        char *e;
-        double v = strtod(eq + 1, &e);
-        if (*e || e == eq + 1) die_usage("bad value '%s'", eq + 1);
         const tlm_sig_desc_t *s = tlm_msg_sig(msg, (size_t)k);
-        if (!s->is_float && (v < (double)s->min - 1e-9 || v > (double)s->max + 1e-9)) {
-            die_usage("%s.%s=%g outside [%g, %g]", msg->name, s->name, v, (double)s->min, (double)s->max);
+        double v;
+        int nr = num_parse_double(eq + 1, -DBL_MAX, DBL_MAX, &v);
+        if (nr != NUM_OK) die_usage("%s.%s: bad value '%s' (%s)", msg->name, s->name, eq + 1, num_parse_what(nr));
+        if (s->is_float) {
+            if (!sig_value_ok(s, v)) die_usage("%s.%s=%s is not a finite binary32 value", msg->name, s->name, eq + 1);
+            (void)tlm_sig_put(s, (float)v, d);
+        } else if (sig_is_count(s)) {
+            if (!sig_value_ok(s, v)) {
+                die_usage("%s.%s=%s: not an integer in [%g, %g]", msg->name, s->name, eq + 1, (double)s->min,
+                          (double)s->max);
+            }
+            if (v < (double)s->min || v > (double)s->max) {
+                die_usage("%s.%s=%g outside [%g, %g]", msg->name, s->name, v, (double)s->min, (double)s->max);
+            }
+            tlm_sig_put_raw(s, (uint32_t)(int64_t)v, d); /* exact for every width */
+        } else {
+            if (v < (double)s->min - 1e-9 || v > (double)s->max + 1e-9) {
+                die_usage("%s.%s=%g outside [%g, %g]", msg->name, s->name, v, (double)s->min, (double)s->max);
+            }
+            (void)tlm_sig_put(s, (float)v, d);
         }
-        (void)tlm_sig_put(s, (float)v, d);
         key_given |= strstr(s->name, "Key") != NULL;
     }
     /* keyed commands: the key over id and payload (tlm.h), unless given */
@@ -849,19 +967,58 @@ static int run_encode(uint32_t base, int argc, char **argv, int i)
 }
 
 /* --------------------------------------------------------------- main */
-static FILE *open_out(const char *path)
+static const char k_help[] =
+    "usage: upright-canmon IFACE [options]              live monitor on a SocketCAN interface\n"
+    "       upright-canmon --replay LOG|- [options]      a candump -L log, no hardware\n"
+    "       upright-canmon --from-csv CSV --to-trace TRACE\n"
+    "       upright-canmon --encode MSG SIG=VALUE...      print a cansend frame\n"
+    "       upright-canmon IFACE --play LOG [--fast]      send a candump -L log to IFACE\n"
+    "options:\n"
+    "  --base-id ID       telemetry base id (multiple of 0x20, <= 0x7E0; before --encode)\n"
+    "  --csv FILE         decoded signals, one row per frame\n"
+    "  --log FILE         raw frames in candump -L format\n"
+    "  --to-trace FILE    IMU trace for upright-replay from the raw-IMU frames\n"
+    "  --duration S       live: stop after S seconds\n"
+    "  --idle-exit S      live: stop S seconds after the last frame\n"
+    "  --rcvbuf BYTES     live: receive buffer (default 8 MB, 0 = the kernel's default)\n"
+    "  --table/--no-table the live table (default: when stdout is a terminal)\n"
+    "  --quiet            no summary\n"
+    "output files (--csv, --log, --to-trace; '-' = stdout):\n"
+    "  a file is written to FILE.tmp-XXXXXX in its folder and renamed over FILE at\n"
+    "  the end (live capture and --replay: also after Ctrl-C; --from-csv: only on\n"
+    "  success, an error leaves FILE as it was); a device or FIFO (/dev/null,\n"
+    "  /dev/stdout, a named pipe) is written in place. Refused (exit 2): the input\n"
+    "  log or CSV itself (same inode, whatever the name), one file for two outputs,\n"
+    "  a symlink to a file, a directory.\n"
+    "exit status: 0 ok, 1 I/O error, 2 usage error or malformed --from-csv input\n"
+    "(FILE:LINE: what is wrong). See tools/canmon/README.md.\n";
+
+/* Opens an output through out_file.h; exits 2 (refused) or 1 (I/O). */
+static FILE *open_out(out_file_t *o, const char *opt, const char *path, const char *input)
 {
-    FILE *f = fopen(path, "w");
-    if (!f) {
-        fprintf(stderr, "upright-canmon: %s: %s\n", path, strerror(errno));
-        exit(1);
+    const char *inputs[1] = {input};
+    int rc = out_file_open(o, path, inputs, input != NULL ? 1 : 0);
+    if (rc != OUT_FILE_OK) {
+        fprintf(stderr, "upright-canmon: %s %s\n", opt, out_file_error(o));
+        out_file_remove_temps();
+        exit(rc == OUT_FILE_REFUSED ? 2 : 1);
     }
-    return f;
+    return o->fp;
+}
+
+static double opt_seconds(const char *opt, const char *v)
+{
+    double x;
+    int rc = num_parse_double(v, 0.0, 1e9, &x);
+    if (rc != NUM_OK || !(x > 0.0)) die_usage("bad %s '%s' (seconds, > 0, <= 1e9: %s)", opt, v,
+                                              rc != NUM_OK ? num_parse_what(rc) : "out of range");
+    return x;
 }
 
 int main(int argc, char **argv)
 {
     static mon_t mo;
+    static out_file_t out_csv, out_log, out_trace;
     const char *iface = NULL, *replay = NULL, *from_csv = NULL, *csv = NULL, *log = NULL, *trace = NULL;
     const char *play = NULL, *upload = NULL;
     int fast = 0, upload_store = 1;
@@ -881,35 +1038,28 @@ int main(int argc, char **argv)
         else if (strcmp(a, "--csv") == 0) csv = NEXT();
         else if (strcmp(a, "--log") == 0) log = NEXT();
         else if (strcmp(a, "--to-trace") == 0) trace = NEXT();
-        else if (strcmp(a, "--duration") == 0) {
-            char *e;
+        else if (strcmp(a, "--duration") == 0) duration = opt_seconds(a, NEXT());
+        else if (strcmp(a, "--idle-exit") == 0) idle_exit = opt_seconds(a, NEXT());
+        else if (strcmp(a, "--rcvbuf") == 0) {
             const char *v = NEXT();
-            duration = strtod(v, &e);
-            if (*e || !(duration > 0.0)) die_usage("bad --duration '%s'", v);
-        } else if (strcmp(a, "--rcvbuf") == 0) {
-            char *e;
-            const char *v = NEXT();
-            long b = strtol(v, &e, 0);
-            if (*e || b < 0 || b > 256L * 1024 * 1024) die_usage("bad --rcvbuf '%s'", v);
+            uint64_t b;
+            int rc = num_parse_u64(v, 0, 256u * 1024u * 1024u, &b);
+            if (rc != NUM_OK) die_usage("bad --rcvbuf '%s' (bytes, 0..268435456: %s)", v, num_parse_what(rc));
             g_rcvbuf = (int)b;
-        } else if (strcmp(a, "--idle-exit") == 0) {
-            char *e;
-            const char *v = NEXT();
-            idle_exit = strtod(v, &e);
-            if (*e || !(idle_exit > 0.0)) die_usage("bad --idle-exit '%s'", v);
         } else if (strcmp(a, "--base-id") == 0) {
-            char *e;
             const char *v = NEXT();
-            unsigned long b = strtoul(v, &e, 0);
-            if (*e || b > 0x7E0 || b % TLM_ID_BLOCK) die_usage("--base-id must be a multiple of 0x20 up to 0x7E0");
+            uint64_t b;
+            if (num_parse_u64(v, 0, 0x7E0, &b) != NUM_OK || b % TLM_ID_BLOCK) {
+                die_usage("--base-id must be a multiple of 0x20 up to 0x7E0, not '%s'", v);
+            }
             mo.base = (uint32_t)b;
         } else if (strcmp(a, "--table") == 0) table = 1;
         else if (strcmp(a, "--no-table") == 0) table = 0;
         else if (strcmp(a, "--quiet") == 0) quiet = 1;
         else if (strcmp(a, "--encode") == 0) return run_encode(mo.base, argc, argv, i + 1);
         else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
-            printf("see tools/canmon/README.md\n");
-            die_usage("help");
+            fputs(k_help, stdout);
+            return 0;
         } else if (a[0] == '-' && a[1]) die_usage("unknown option '%s'", a);
         else if (!iface) iface = a;
         else die_usage("more than one interface");
@@ -917,10 +1067,10 @@ int main(int argc, char **argv)
     }
     if (upload) {
         if (!iface || play || replay || from_csv) die_usage("--upload needs an interface, and nothing else to do");
-        int s = open_can(iface, 1);
-        if (s < 0) return 1;
-        int rc = canmon_upload_fd(s, mo.base, upload, upload_store, stdout);
-        close(s);
+        if (open_can(iface, 1) != 0) return 1;
+        const canmon_link_t link = {hal_link_send, hal_link_recv, hal_link_now_ms, &g_can};
+        int rc = canmon_upload(&link, mo.base, upload, upload_store, stdout);
+        hal_linux_can_close(&g_can);
         return rc;
     }
     if (play) {
@@ -934,26 +1084,37 @@ int main(int argc, char **argv)
     if (from_csv && !trace) die_usage("--from-csv needs --to-trace FILE");
     for (uint32_t off = 0; off < MAXMSG; off++) mo.ms[off].m = tlm_msg_by_offset(off);
     mo.ifname = iface ? iface : "can0";
-    if (csv) mo.csv = open_out(csv);
-    if (log) mo.log = open_out(log);
-    if (trace) mo.trace = open_out(trace);
-    csv_header(&mo);
-    trace_header(&mo);
+    const char *input = replay ? replay : from_csv;
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
+    signal(SIGHUP, on_signal);
+    if (csv) mo.csv = open_out(&out_csv, "--csv", csv, input);
+    if (log) mo.log = open_out(&out_log, "--log", log, input);
+    if (trace) mo.trace = open_out(&out_trace, "--to-trace", trace, input);
+    csv_header(&mo);
+    trace_header(&mo);
     int rc;
     if (from_csv) rc = run_from_csv(&mo, from_csv);
     else if (replay) rc = run_replay(&mo, replay, table == 1);
     else rc = run_live(&mo, iface, duration, idle_exit, table < 0 ? isatty(1) : table);
     if (table == 1 || (table < 0 && iface && isatty(1))) printf("\n");
-    if (mo.csv && fclose(mo.csv) != 0) rc = 1;
-    if (mo.log && fclose(mo.log) != 0) rc = 1;
-    if (mo.trace && fclose(mo.trace) != 0) rc = 1;
+    /* What was captured live is kept whatever ended the capture; a replay
+     * or a CSV conversion that failed leaves the outputs as they were. */
+    int keep = rc == 0 || iface != NULL;
+    out_file_t *outs[3] = {&out_csv, &out_log, &out_trace};
+    for (int k = 0; k < 3; k++) {
+        if (outs[k]->kind == 0) continue;
+        if (!keep) {
+            out_file_abort(outs[k]);
+        } else if (out_file_commit(outs[k]) != OUT_FILE_OK) {
+            fprintf(stderr, "upright-canmon: %s\n", out_file_error(outs[k]));
+            if (rc == 0) rc = 1;
+        }
+    }
     if (!quiet && !from_csv) summary(&mo);
-    if (from_csv && rc != 0) {
-        remove(trace); /* no partial trace from a bad CSV */
-    } else if (from_csv) {
-        printf("canmon: trace_rows=%" PRIu64 " incomplete=%" PRIu64 "\n", mo.trace_rows, mo.trace_incomplete);
+    if (from_csv && rc == 0) {
+        printf("canmon: trace_rows=%" PRIu64 " incomplete=%" PRIu64 " trace_discontinuities=%" PRIu64 "\n",
+               mo.trace_rows, mo.trace_incomplete, mo.trace_discont);
     }
     return rc;
 }
