@@ -26,3 +26,7 @@ if(VALGRIND_EXE)
   add_test(NAME sim_bench_step_instructions COMMAND upright-sim --bench)
   set_tests_properties(sim_bench_step_instructions PROPERTIES LABELS "bench" TIMEOUT 120)
 endif()
+
+# upright-sim's command line: numbers checked in full (exit 2).
+add_test(NAME sim_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_cli.sh $<TARGET_FILE:upright-sim>)
+set_tests_properties(sim_cli PROPERTIES LABELS "sim" TIMEOUT 60)

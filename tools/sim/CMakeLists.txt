@@ -7,4 +7,4 @@ target_link_libraries(upright_sim PUBLIC upright_hal_sim upright_app upright_hal
 
 add_executable(upright-sim sim_main.c)
 target_compile_definitions(upright-sim PRIVATE UPRIGHT_SIM_SRC_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(upright-sim PRIVATE upright_sim upright_paramload upright_warnings)
+target_link_libraries(upright-sim PRIVATE upright_sim upright_paramload upright_tool_common upright_warnings)

@@ -12,6 +12,8 @@
  *   checked on the ISE pooled over --seeds seeds (default 15) from --seed.
  *   upright-sim --bench [--steps N]   instructions per fw_app_step (callgrind)
  *
+ * Numbers on the command line are checked in full (num_parse.h): a value
+ * that is not a number or is out of range is a usage error.
  * Exit status: 0 when every target holds, 1 when one does not, 2 on usage.
  */
 #include <math.h>
@@ -22,6 +24,7 @@
 
 #include "ctl_supervisor.h"
 #include "fw_app.h"
+#include "num_parse.h"
 #include "paramload.h"
 #include "sim_board.h"
 #include "sim_model.h"
@@ -49,6 +52,33 @@ static int apply_params(void *ctx, struct fw_config *cfg)
     }
     return 0;
 }
+
+/* Number options: usage error (exit 2) with the reason unless V is a whole
+ * number / a finite number in [lo, hi]. */
+static int opt_u64(const char *opt, const char *v, uint64_t lo, uint64_t hi, uint64_t *out)
+{
+    int rc = num_parse_u64(v, lo, hi, out);
+    if (rc != NUM_OK) {
+        fprintf(stderr, "upright-sim: %s '%s': %s (an integer %llu..%llu)\n", opt, v, num_parse_what(rc),
+                (unsigned long long)lo, (unsigned long long)hi);
+        return -1;
+    }
+    return 0;
+}
+
+static int opt_double(const char *opt, const char *v, double lo, double hi, double *out)
+{
+    int rc = num_parse_double(v, lo, hi, out);
+    if (rc != NUM_OK || !(*out > 0.0)) {
+        fprintf(stderr, "upright-sim: %s '%s': %s (seconds, > 0, <= %g)\n", opt, v,
+                rc != NUM_OK ? num_parse_what(rc) : "out of range", hi);
+        return -1;
+    }
+    return 0;
+}
+
+#define SIM_MAX_STEPS 100000000ull /* 55 h at 500 Hz */
+#define SIM_MAX_DURATION_S 1e6      /* 5e8 steps at 500 Hz: fits a long */
 
 static int find_scenario(const char *s)
 {
@@ -194,21 +224,23 @@ int main(int argc, char **argv)
                 return 2;
             }
         } else if (!strcmp(a, "--seed") && v) {
-            seed = strtoull(argv[++i], NULL, 10);
+            if (opt_u64(a, argv[++i], 0, UINT64_MAX, &seed) != 0) return 2;
         } else if (!strcmp(a, "--csv-dir") && v) {
             csv_dir = argv[++i];
         } else if (!strcmp(a, "--png") && v) {
             png_dir = argv[++i];
             csv_dir = png_dir;
         } else if (!strcmp(a, "--steps") && v) {
-            steps = strtol(argv[++i], NULL, 10);
-            if (steps < 100) steps = 100;
+            uint64_t n;
+            if (opt_u64(a, argv[++i], 1, SIM_MAX_STEPS, &n) != 0) return 2;
+            steps = n < 100 ? 100 : (long)n;
         } else if (!strcmp(a, "--speed-model") && v) {
-            speed_model = atoi(argv[++i]);
-            if (speed_model < 0 || speed_model > 3) {
+            uint64_t n;
+            if (opt_u64(a, argv[++i], 0, 3, &n) != 0) {
                 fprintf(stderr, "upright-sim: --speed-model 0..3 (ctl_balance.h CTL_SPEED_*)\n");
                 return 2;
             }
+            speed_model = (int)n;
         } else if (!strcmp(a, "--params") && v) {
             params = argv[++i];
             static fw_config_t check;
@@ -217,14 +249,17 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--no-odometry")) {
             no_odo = 1;
         } else if (!strcmp(a, "--seeds") && v) {
-            nseeds = atoi(argv[++i]);
-            if (nseeds < 1) nseeds = 1;
+            uint64_t n;
+            if (opt_u64(a, argv[++i], 1, 10000, &n) != 0) return 2;
+            nseeds = (int)n;
         } else if (!strcmp(a, "--duration") && v) {
-            duration = strtod(argv[++i], NULL);
+            if (opt_double(a, argv[++i], 0.0, SIM_MAX_DURATION_S, &duration) != 0) return 2;
         } else if (!strcmp(a, "--bench")) {
             do_bench = 1;
         } else if (!strcmp(a, "--bench-inner")) {
-            return bench_inner(v ? strtol(v, NULL, 10) : steps);
+            uint64_t n = (uint64_t)steps;
+            if (v && opt_u64(a, v, 1, SIM_MAX_STEPS, &n) != 0) return 2;
+            return bench_inner((long)n);
         } else if (!strcmp(a, "--list")) {
             for (int s = 0; s < SIM_SC_COUNT; s++) printf("%-14s %s\n", sim_scenario_name(s), sim_scenario_what(s));
             return 0;
