@@ -17,6 +17,8 @@ CASE: decode   values decoded from the log match what was packed; counter
                the input kept; two outputs on one file refused; a failed
                --from-csv leaves an existing trace as it was
       nul      a log line split by a NUL byte is one bad line, never a frame
+      relog    --log writes what candump -L writes: remote frames with their
+               DLC (123#R5), 29-bit and error frames; it replays the same
       numbers  --encode refuses NaN, inf, values that are not binary32 and
                fractions of counts; --from-csv refuses NaN, negative, huge
                TimeUs and Seq with FILE:LINE and exit 2 (no float->int cast
@@ -314,6 +316,17 @@ def case_nul():
     check(int(tot["bad_line"]) == 100, f"each such line is one bad line: bad_line={tot['bad_line']}")
 
 
+def case_relog():
+    src = os.path.join(WORK, "frames.log")
+    lines = ["(1700000000.000001) can0 123#R", "(1700000000.000002) can0 123#R5", "(1700000000.000003) can0 12345678#0102",
+             "(1700000000.000004) can0 20000004#0004000000000000", "(1700000000.000005) can0 7FF#", "(0.500000) can0 000#FF"]
+    open(src, "w").write("\n".join(lines) + "\n")
+    out = os.path.join(WORK, "frames_relog.log")
+    run([CANMON, "--replay", src, "--log", out, "--quiet"])
+    got = open(out).read().splitlines()
+    check(got == lines, f"--log writes the frames as candump -L does: {got}")
+
+
 def case_numbers():
     for args, what in ((["UPR_CmdDrive", "LeanSetpoint=nan"], "not a number"),
                        (["UPR_CmdDrive", "LeanSetpoint=inf"], "out of range"),
@@ -425,7 +438,7 @@ def case_clock():
 
 os.makedirs(WORK, exist_ok=True)
 {"decode": case_decode, "trace": case_trace, "baseid": case_baseid, "robust": case_robust,
- "encode": case_encode, "outputs": case_outputs, "nul": case_nul, "numbers": case_numbers,
+ "encode": case_encode, "outputs": case_outputs, "nul": case_nul, "relog": case_relog, "numbers": case_numbers,
  "clock": case_clock}[CASE]()
 print(f"{CASE}: {'FAIL' if fails else 'OK'} ({fails} failures)")
 sys.exit(1 if fails else 0)

@@ -44,6 +44,7 @@
 #include <linux/can.h>
 #include <linux/can/error.h>
 
+#include "candump.h"
 #include "ctl_supervisor.h"
 #include "hal_linux.h"
 #include "num_parse.h"
@@ -292,17 +293,9 @@ static void check_stale(mon_t *mo, double t)
 static void log_frame(mon_t *mo, double t, uint32_t canid, uint8_t len, const uint8_t *d)
 {
     if (!mo->log) return;
-    long sec = (long)floor(t);
-    long usec = (long)llround((t - (double)sec) * 1e6);
-    if (usec >= 1000000) { sec++; usec -= 1000000; }
-    if (canid & (CAN_EFF_FLAG | CAN_ERR_FLAG)) {
-        fprintf(mo->log, "(%ld.%06ld) %s %08X#", sec, usec, mo->ifname, canid & (CAN_EFF_MASK | CAN_ERR_FLAG));
-    } else {
-        fprintf(mo->log, "(%ld.%06ld) %s %03X#", sec, usec, mo->ifname, canid & CAN_SFF_MASK);
-    }
-    if (canid & CAN_RTR_FLAG) fputc('R', mo->log);
-    else for (uint8_t i = 0; i < len && i < 8; i++) fprintf(mo->log, "%02X", d[i]);
-    fputc('\n', mo->log);
+    char line[128];
+    int n = candump_format_line(line, sizeof line, t, mo->ifname, canid, len, d);
+    if (n > 0) fwrite(line, 1, (size_t)n, mo->log);
 }
 
 /* One frame. canid in SocketCAN form (CAN_EFF_FLAG / CAN_RTR_FLAG / CAN_ERR_FLAG). */
@@ -480,101 +473,6 @@ static void summary(const mon_t *mo)
 }
 
 /* ------------------------------------------------------------- replay */
-static int hexval(int c)
-{
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return -1;
-}
-
-/* "(1700000000.123456) can0 123#DEADBEEF". 0 ok, -1 malformed, -2 CAN FD. */
-static int parse_log_line(const char *line, double *t, uint32_t *canid, uint8_t *len, uint8_t *d)
-{
-    const char *p = line;
-    while (*p == ' ' || *p == '\t') p++;
-    if (*p != '(') return -1;
-    char *end;
-    errno = 0;
-    double ts = strtod(p + 1, &end);
-    if (errno || end == p + 1 || *end != ')' || !(ts >= 0.0) || ts > 1e11) return -1;
-    p = end + 1;
-    if (*p != ' ') return -1;
-    while (*p == ' ') p++;
-    while (*p && *p != ' ') p++; /* interface name */
-    while (*p == ' ') p++;
-    const char *h = strchr(p, '#');
-    if (!h) return -1;
-    size_t nid = (size_t)(h - p);
-    if (nid != 3 && nid != 8) return -1;
-    uint32_t id = 0;
-    for (size_t i = 0; i < nid; i++) {
-        int v = hexval(p[i]);
-        if (v < 0) return -1;
-        id = (id << 4) | (uint32_t)v;
-    }
-    if (nid == 3) {
-        if (id > CAN_SFF_MASK) return -1;
-    } else if (id & CAN_ERR_FLAG) {
-        id = (id & (CAN_ERR_MASK)) | CAN_ERR_FLAG;
-    } else {
-        if (id > CAN_EFF_MASK) return -1;
-        id |= CAN_EFF_FLAG;
-    }
-    p = h + 1;
-    if (*p == '#') return -2; /* CAN FD */
-    uint8_t n = 0;
-    if (*p == 'R' || *p == 'r') {
-        id |= CAN_RTR_FLAG;
-        p++;
-        if (*p >= '0' && *p <= '8') n = (uint8_t)(*p++ - '0');
-    } else {
-        while (hexval(p[0]) >= 0) {
-            if (hexval(p[1]) < 0) return -1;
-            if (n >= 8) return -1;
-            d[n++] = (uint8_t)(hexval(p[0]) * 16 + hexval(p[1]));
-            p += 2;
-        }
-    }
-    while (*p == ' ' || *p == '\r' || *p == '\n' || *p == '\t') p++;
-    if (*p) return -1;
-    *t = ts;
-    *canid = id;
-    *len = n;
-    return 0;
-}
-
-/* One line of F into BUF (without the newline, NUL-terminated), at most
- * CAP - 1 bytes. LINE_OK, LINE_EOF, LINE_LONG (longer than CAP - 1: the
- * rest of the line was skipped) or LINE_NUL (a NUL byte in the line: a
- * NUL-terminated string would show only part of it). *len is the bytes
- * kept. A last line without a newline is a line. */
-#define LINE_EOF 0
-#define LINE_OK 1
-#define LINE_LONG 2
-#define LINE_NUL 3
-static int read_line(FILE *f, char *buf, size_t cap, size_t *len)
-{
-    size_t n = 0;
-    int c, nul = 0, got = 0;
-    while ((c = getc_unlocked(f)) != EOF) {
-        got = 1;
-        if (c == '\n') break;
-        if (c == '\0') nul = 1;
-        if (n + 1 < cap) buf[n] = (char)c;
-        n++;
-    }
-    if (!got) return LINE_EOF;
-    if (n >= cap) {
-        buf[cap - 1] = '\0';
-        *len = cap - 1;
-        return LINE_LONG;
-    }
-    buf[n] = '\0';
-    *len = n;
-    return nul ? LINE_NUL : LINE_OK;
-}
-
 #define LOG_LINE_MAX 512 /* a candump -L line is at most ~60 bytes */
 
 static int run_replay(mon_t *mo, const char *path, int table)
@@ -587,8 +485,8 @@ static int run_replay(mon_t *mo, const char *path, int table)
     char line[LOG_LINE_MAX];
     size_t len;
     int lr;
-    while (!g_stop && (lr = read_line(f, line, sizeof line, &len)) != LINE_EOF) {
-        if (lr != LINE_OK) { /* overlong, or split by a NUL: one bad line, never a frame */
+    while (!g_stop && (lr = candump_read_line(f, line, sizeof line, &len)) != CANDUMP_LINE_EOF) {
+        if (lr != CANDUMP_LINE_OK) { /* overlong, or split by a NUL: one bad line, never a frame */
             mo->bad++;
             mo->bad_line++;
             continue;
@@ -597,7 +495,7 @@ static int run_replay(mon_t *mo, const char *path, int table)
         double t;
         uint32_t id;
         uint8_t n, d[8] = {0};
-        int r = parse_log_line(line, &t, &id, &n, d);
+        int r = candump_parse_line(line, &t, &id, &n, d);
         if (r == -2) { mo->bad++; mo->bad_fd++; continue; }
         if (r != 0) { mo->bad++; mo->bad_line++; continue; }
         on_frame(mo, t, id, n, d);
@@ -647,11 +545,11 @@ static int run_play(mon_t *mo, const char *ifname, const char *path, int fast)
     int lr;
     double t_first = -1.0, wall0 = now_s();
     uint64_t sent = 0, failed = 0;
-    while (!g_stop && (lr = read_line(f, line, sizeof line, &llen)) != LINE_EOF) {
+    while (!g_stop && (lr = candump_read_line(f, line, sizeof line, &llen)) != CANDUMP_LINE_EOF) {
         double t;
         uint32_t id;
         uint8_t len, d[8] = {0};
-        int r = lr == LINE_OK ? parse_log_line(line, &t, &id, &len, d) : -1;
+        int r = lr == CANDUMP_LINE_OK ? candump_parse_line(line, &t, &id, &len, d) : -1;
         if (r != 0 || (id & CAN_ERR_FLAG)) {
             mo->bad++;
             mo->bad_line += (r != 0);
@@ -826,15 +724,15 @@ static int run_from_csv(mon_t *mo, const char *path)
     unsigned long ln = 1;
     size_t len;
     for (int i = 0; i < MAXMSG; i++) for (int k = 0; k < MAXSIG; k++) col[i][k] = -1;
-    int lr = read_line(f, line, sizeof line, &len);
-    int nh = lr == LINE_OK ? split_csv(line, fld, CSV_COLS_MAX) : 0;
-    if (lr == LINE_EOF) {
+    int lr = candump_read_line(f, line, sizeof line, &len);
+    int nh = lr == CANDUMP_LINE_OK ? split_csv(line, fld, CSV_COLS_MAX) : 0;
+    if (lr == CANDUMP_LINE_EOF) {
         fprintf(stderr, "upright-canmon: %s:1: empty file\n", path);
         rc = 2;
-    } else if (lr != LINE_OK || nh < 0) {
+    } else if (lr != CANDUMP_LINE_OK || nh < 0) {
         fprintf(stderr, "upright-canmon: %s:1: %s\n", path,
-                lr == LINE_LONG ? "header longer than 65535 bytes"
-                : lr == LINE_NUL ? "NUL byte in the header (not a text file?)"
+                lr == CANDUMP_LINE_LONG ? "header longer than 65535 bytes"
+                : lr == CANDUMP_LINE_NUL ? "NUL byte in the header (not a text file?)"
                                  : "header has more than 512 columns");
         rc = 2;
     }
@@ -867,11 +765,11 @@ static int run_from_csv(mon_t *mo, const char *path)
         fprintf(stderr, "upright-canmon: %s:1: no column msg\n", path);
         rc = 2;
     }
-    while (rc == 0 && (lr = read_line(f, line, sizeof line, &len)) != LINE_EOF) {
+    while (rc == 0 && (lr = candump_read_line(f, line, sizeof line, &len)) != CANDUMP_LINE_EOF) {
         ln++;
-        if (lr != LINE_OK) {
+        if (lr != CANDUMP_LINE_OK) {
             fprintf(stderr, "upright-canmon: %s:%lu: %s\n", path, ln,
-                    lr == LINE_LONG ? "line longer than 65535 bytes" : "NUL byte in the line (not a text file?)");
+                    lr == CANDUMP_LINE_LONG ? "line longer than 65535 bytes" : "NUL byte in the line (not a text file?)");
             rc = 2;
             break;
         }
