@@ -235,7 +235,7 @@ static float speed_loop(const ctl_balance_t *c, float lean, float vl, uint32_t m
                         uint32_t *flags)
 {
     const ctl_balance_settings_t *s = &c->s;
-    int count = !meas || ((ctl_absf(lean) <= CTL_LEAN_HOLD) & (ctl_absf(vl) <= CTL_HOLD_SPEED));
+    int count = !meas || ((int)(ctl_absf(lean) <= CTL_LEAN_HOLD) & (int)(ctl_absf(vl) <= CTL_HOLD_SPEED));
     *int_new = count ? c->speed_int + vl * c->dt : c->speed_int;
     float trim = -(s->speed_kp * vl + ki * *int_new);
     trim -= c->k_ext * c->acc_ff;

@@ -186,7 +186,7 @@ static int read_odometry(fw_app_t *app)
         }
         float rmax = app->cfg.odo_rate_max;
         /* false for NaN too */
-        int ok = (ctl_absf(o.wheel_speed[0]) <= rmax) & (ctl_absf(o.wheel_speed[1]) <= rmax);
+        int ok = (int)(ctl_absf(o.wheel_speed[0]) <= rmax) & (int)(ctl_absf(o.wheel_speed[1]) <= rmax);
         if (app->odo_have) {
             /* counts the wheels can have turned since the last accepted
              * reading, at most (a counter that jumps stays refused: the

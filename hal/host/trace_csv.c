@@ -554,7 +554,7 @@ int trace_csv_has_wheel_v(const trace_csv_t *r)
 double trace_csv_extra(const trace_csv_t *r, int k)
 {
     if (k < 0 || k >= r->nextra) {
-        return NAN;
+        return (double)NAN;
     }
     return r->extra[k];
 }

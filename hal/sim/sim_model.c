@@ -287,7 +287,7 @@ void sim_imu_sample(sim_imu_t *m, const sim_vehicle_t *v, const sim_inputs_t *in
         for (int i = 0; i < 3; i++) {
             double mm = mb[i] + ip->mag_noise * sim_rand_normal(&m->rng);
             out->mag[i] = quant(mm, ip->mag_lsb, ip->mag_fs, &out->flags, HAL_IMU_MAG_OVERRANGE);
-            m->last_mag[i] = out->mag[i];
+            m->last_mag[i] = (double)out->mag[i];
         }
         out->flags |= HAL_IMU_MAG_VALID;
     } else {

@@ -156,7 +156,7 @@ static void t_drift_nan(void)
 {
     static calib_block_t b[100];
     make_blocks(b, 100, 1.0, 1e-3, 1e-3, 30.0, 1e-4);
-    b[42].y = NAN;
+    b[42].y = (double)NAN;
     calib_drift_opts_t o;
     calib_drift_opts_default(&o, 100.0);
     calib_drift_fit_t f;

@@ -245,7 +245,7 @@ static void t_nan(void)
 {
     static double y[6];
     memcpy(y, k_box_y, sizeof y);
-    y[3] = NAN;
+    y[3] = (double)NAN;
     data_t d = {k_box_x, y, 1.0, 1.0};
     calib_lm_problem_t pb = {2, 6, boxbod, &d, NULL, NULL};
     double p0[2] = {100.0, 0.75};
@@ -254,11 +254,11 @@ static void t_nan(void)
     printf("nan: status %d: %s\n", st, r.msg);
     CHECK_EQ(st, CALIB_LM_E_NONFINITE);
     CHECK(strstr(r.msg, "residual 3 of 6 is not finite") != NULL && strstr(r.msg, "NaN") != NULL);
-    y[3] = INFINITY;
+    y[3] = (double)INFINITY;
     st = calib_lm_solve(&pb, p0, NULL, &r);
     CHECK_EQ(st, CALIB_LM_E_NONFINITE);
     /* a non-finite start point or bound */
-    double pn[2] = {NAN, 0.75};
+    double pn[2] = {(double)NAN, 0.75};
     memcpy(y, k_box_y, sizeof y);
     CHECK_EQ(calib_lm_solve(&pb, pn, NULL, &r), CALIB_LM_E_NONFINITE);
     /* MGH10 from start 1 overflows exp() at some trial points: those steps

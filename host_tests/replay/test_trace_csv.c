@@ -253,8 +253,8 @@ static void case_time(void)
     CHECK(trace_csv_seconds_to_us(4294.967295, &us) == 0 && us == 4294967295u);
     CHECK(trace_csv_seconds_to_us(4294.9672965, &us) == 0 && us == 1); /* 2^32 + 1 us: the clock wraps */
     CHECK(trace_csv_seconds_to_us(-1e-9, &us) == -1);
-    CHECK(trace_csv_seconds_to_us(NAN, &us) == -1);
-    CHECK(trace_csv_seconds_to_us(INFINITY, &us) == -1);
+    CHECK(trace_csv_seconds_to_us((double)NAN, &us) == -1);
+    CHECK(trace_csv_seconds_to_us((double)INFINITY, &us) == -1);
     /* time going backwards is passed on in file order */
     const char *p = write_file("back.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n"
                                            "1,0,0,0,0,0,9.8\n0.5,0,0,0,0,0,9.8\n2,0,0,0,0,0,9.8\n");
@@ -295,7 +295,8 @@ static void case_gzip(void)
             break;
         }
         if (memcmp(trace_csv_sample(&g_r), trace_csv_sample(&rz), sizeof(hal_imu_sample_t)) != 0) {
-            CHECK(!"sample differs");
+            fprintf(stderr, "  sample differs\n");
+            CHECK(0);
             break;
         }
         double pr = trace_csv_progress(&g_r);
@@ -662,7 +663,7 @@ static void case_gzip_zlib(void)
             flips_refused++;
         } else if (n != 2 || memcmp(trace_csv_sample(&g_r), &good, sizeof good) != 0) {
             fprintf(stderr, "  bit flip at byte %zu of %zu gave other data (%lu rows)\n", k, na, n);
-            CHECK(!"a bit flip changed the data silently");
+            CHECK(0); /* a bit flip changed the data silently */
         }
         trace_csv_close(&g_r);
     }

@@ -22,7 +22,7 @@ int calib_allan(const float *x, size_t n, size_t stride, double tau0, calib_alla
      * difference; removing it keeps th small and the sums exact to ~1e-16) */
     double mean = 0.0;
     for (size_t i = 0; i < n; i++) {
-        double v = x[i * stride];
+        double v = (double)x[i * stride];
         if (!isfinite(v)) {
             free(th);
             return -1;

@@ -470,7 +470,7 @@ static int run_drift(const opts_t *o)
             b->t_first = t;
             b->first_idx = (long)ns;
             for (int k = 0; k < 3; k++) {
-                b->g0[k] = x.gyr[k];
+                b->g0[k] = (double)x.gyr[k];
             }
         }
         b->t_last = t;
@@ -977,7 +977,7 @@ static int run_imu(const opts_t *o)
             fputs(line, stdout);
         }
         if (o->out != NULL) {
-            pfile_put(&pf, p->name, v);
+            pfile_put(&pf, p->name, (double)v);
         }
     }
     fflush(stdout);

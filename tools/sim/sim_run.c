@@ -311,8 +311,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             bal_steps++;
             meas_steps += sn->odo_valid ? 1 : 0;
         }
-        if (fabs(bd.duty[0]) > m->max_abs_duty) m->max_abs_duty = fabs(bd.duty[0]);
-        if (fabs(bd.duty[1]) > m->max_abs_duty) m->max_abs_duty = fabs(bd.duty[1]);
+        if (fabs((double)bd.duty[0]) > m->max_abs_duty) m->max_abs_duty = fabs((double)bd.duty[0]);
+        if (fabs((double)bd.duty[1]) > m->max_abs_duty) m->max_abs_duty = fabs((double)bd.duty[1]);
 
         /* Metrics on the true state. */
         double th = rc.veh.s.th;
