@@ -175,7 +175,9 @@ static void usage(FILE *f)
         "  --pwm-period NS        PWM period (default 50000)\n"
         "  --sim                  IMU and motors from the vehicle simulation (GPIO, CAN stay real)\n"
         "  --seed N               simulation seed (default 1)\n"
-        "  --time-scale K         --sim only: run the paced loop K times faster than real time (default 1)\n"
+        "  --time-scale K         --sim only: run the paced loop K times faster than real time (default 1);\n"
+        "                         0 = unpaced: one simulated period per step as fast as the CPU runs,\n"
+        "                         no deadline ever missed (tests independent of the machine's load)\n"
         "  --arm / --no-arm       send an arm request at start (default: --arm with --sim, else --no-arm)\n"
         "  --log FILE             CSV of the firmware's snapshots\n"
         "  --log-every N          one row every N steps (default 1)\n"
@@ -276,7 +278,10 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
         i++;
         if (strcmp(a, "--rate") == 0) { if (parse_float(v, 50.0f, 2000.0f, &o->rate_hz)) return bad(a, v, "50..2000 Hz"); }
         else if (strcmp(a, "--duration") == 0) { if (parse_float(v, 0.0f, 1e6f, &o->duration_s)) return bad(a, v, "0..1e6 s"); }
-        else if (strcmp(a, "--time-scale") == 0) { if (parse_float(v, 0.01f, 100.0f, &o->time_scale)) return bad(a, v, "0.01..100"); }
+        else if (strcmp(a, "--time-scale") == 0) {
+            if (parse_float(v, 0.0f, 100.0f, &o->time_scale) || (o->time_scale > 0.0f && o->time_scale < 0.01f))
+                return bad(a, v, "0 (unpaced) or 0.01..100");
+        }
         else if (strcmp(a, "--can") == 0) o->can_if = v;
         else if (strcmp(a, "--can-base") == 0) {
             if (parse_long(v, 0, 0x7E0, &n) || (n % 0x20) != 0) return bad(a, v, "0..0x7E0, multiple of 0x20");
@@ -429,6 +434,15 @@ static void telemetry_hook(void *ctx, const fw_snapshot_t *s)
     atomic_store_explicit(&log_head, head + 1u, memory_order_release);
 }
 
+/* The tick of --time-scale 0: returns at once and never misses one. */
+static hal_status_t unpaced_wait_tick(void *ctx, uint32_t *missed)
+{
+    hal_linux_rt_t *r = ctx;
+    r->ticks++;
+    if (missed) *missed = 0;
+    return HAL_OK;
+}
+
 static int setup(fw_linux_opts_t *o)
 {
     /* Parameters first: the stored rate paces everything below. */
@@ -485,7 +499,15 @@ static int setup(fw_linux_opts_t *o)
     rc.lock_memory = (uint8_t)o->mlock;
     rc.drdy = o->drdy >= 0 ? &gpio : NULL;
     rc.drdy_timeout_us = o->drdy_timeout_ms * 1000u;
-    if (hal_linux_rt_start(&rt, &rc, &rt_clock) != HAL_OK) return -1;
+    if (o->time_scale == 0.0f) {
+        /* --time-scale 0 (--sim only): no real-time clock, every tick at once */
+        rt_clock.now_us = hal_linux_now_us;
+        rt_clock.wait_tick = unpaced_wait_tick;
+        rt_clock.cycles = hal_linux_cycles;
+        rt_clock.ctx = &rt;
+    } else if (hal_linux_rt_start(&rt, &rc, &rt_clock) != HAL_OK) {
+        return -1;
+    }
     /* CAN */
     const hal_can_t *canp = NULL;
     if (o->can_if) {

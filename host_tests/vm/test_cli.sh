@@ -1,6 +1,11 @@
 #!/bin/sh
 # test_cli.sh — upright-linux refuses bad command lines with exit 2 and a
-# message naming the option (no hardware needed).
+# message naming the option (no hardware needed), and --sim balances.
+# Nothing here depends on how fast the machine runs: the balancing run is
+# unpaced (--time-scale 0: one simulated period per step, no deadline to
+# miss); its watchdog (10 s of wall time between two steps) is only a hang
+# guard. (It used to run 1.5 s against the wall clock and failed on a loaded
+# machine.)
 # usage: test_cli.sh PATH/upright-linux
 B=$1
 rc=0
@@ -16,6 +21,9 @@ expect 2 "unknown option" --sim --bogus 1
 expect 2 "needs a value" --sim --rate
 expect 2 "multiple of 0x20" --sim --can-base 0x101
 expect 2 "only with --sim" --time-scale 2 --gpio-chip /dev/x --i2c /dev/y
+expect 2 "only with --sim" --time-scale 0 --gpio-chip /dev/x --i2c /dev/y
+expect 2 "0 (unpaced) or 0.01..100" --sim --time-scale 0.001
+expect 2 "0 (unpaced) or 0.01..100" --sim --time-scale -1
 expect 2 "needs --gpio-chip" --sim --drdy 4
 expect 2 "needs --gpio-chip and --i2c" --duration 1
 expect 2 "4 offsets" --sim --gpio-lines 1,2,3
@@ -31,10 +39,12 @@ expect 2 "given twice" --gpio-chip /dev/x --i2c /dev/y --drdy 4 --hall 4,6,7,8,9
 expect 2 "1..4096" --gpio-chip /dev/x --i2c /dev/y --hall 5,6,7,8,9,10 --hall-cpr 0
 expect 2 "not one of left, right" --gpio-chip /dev/x --i2c /dev/y --hall 5,6,7,8,9,10 --hall-reverse up
 expect 2 "only with --hall" --sim --hall-cpr 100
-expect 1 "refused" --sim --priority 0 --duration 0.1 --param 110=5
+# (the watchdog starts before --param is applied: 10 s, so a slow machine does not turn the refusal into exit 3)
+expect 1 "refused" --sim --priority 0 --duration 0.1 --param 110=5 --watchdog-ms 10000
 expect 1 "No such file" --sim --priority 0 --gpio-chip /dev/nosuchchip --gpio-lines 0,1,2,3
-# This shared build host stalls processes for > 50 ms at times: tolerant watchdog and deadline.
-expect 0 "state=BALANCING" --sim --priority 0 --no-mlock --duration 1.5 --quiet --watchdog-ms 2000 --param 208=1000
+expect 0 "state=BALANCING" --sim --time-scale 0 --priority 0 --no-mlock --duration 10 --quiet --watchdog-ms 10000
+expect 0 "overruns=0" --sim --time-scale 0 --priority 0 --no-mlock --duration 10 --quiet --watchdog-ms 10000
+expect 0 "sim_fallen=0" --sim --time-scale 0 --priority 0 --no-mlock --duration 10 --quiet --watchdog-ms 10000
 expect 2 "needs a value" --sim --store
 expect 1 "not a parameter store" --sim --priority 0 --duration 0.1 --store /etc/passwd
 expect 1 "not a regular file" --sim --priority 0 --duration 0.1 --store /
