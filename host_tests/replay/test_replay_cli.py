@@ -263,7 +263,9 @@ def case_config():
            ("count.cfg", "drift_c1 = 1 2\n", ":1: drift_c1 takes three values"),
            ("noeq.cfg", "acc_sigma 0.1\n", ":1: expected 'name = value'"),
            ("u8.cfg", "use_mag = 2\n", ":1: use_mag must be 0 or 1"),
-           ("range.cfg", "rate_hz = 1\n", "settings rejected by fusion_init")]
+           ("range.cfg", "rate_hz = 1\n", "settings rejected by fusion_init"),
+           ("nul.cfg", "acc_sigma = 0.1\n# c\nacc_sigma = 5\0 0.2\n", ":3: NUL byte"),
+           ("long.cfg", "# " + "x" * 2000 + "\n", ":1: line too long")]
     for name, text, msg in bad:
         p = write_raw(name, text)
         o = tmp("cfg_out.csv")

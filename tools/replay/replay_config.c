@@ -68,6 +68,24 @@ static char *trim(char *s)
     return s;
 }
 
+/* One line into BUF (newline dropped): 1, 0 at the end, -1 longer than
+ * CAP - 1, -2 holding a NUL byte (fgets would hide what follows it). */
+static int read_line(FILE *fp, char *buf, size_t cap)
+{
+    size_t n = 0;
+    int c, nul = 0, any = 0;
+    while ((c = getc(fp)) != EOF) {
+        any = 1;
+        if (c == '\n') break;
+        if (c == '\0') nul = 1;
+        if (n + 1 < cap) buf[n] = (char)c;
+        n++;
+    }
+    if (!any) return 0;
+    buf[n < cap ? n : cap - 1] = '\0';
+    return n >= cap ? -1 : nul ? -2 : 1;
+}
+
 int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mask, char *err,
                        size_t err_len)
 {
@@ -80,10 +98,12 @@ int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mas
     char buf[1024];
     unsigned long line = 0;
     int rc = 0;
-    while (fgets(buf, sizeof buf, fp) != NULL) {
+    int got;
+    while ((got = read_line(fp, buf, sizeof buf)) != 0) {
         line++;
-        if (strchr(buf, '\n') == NULL && !feof(fp)) {
-            snprintf(err, err_len, "%s:%lu: line too long", path, line);
+        if (got < 0) {
+            snprintf(err, err_len, "%s:%lu: %s", path, line,
+                     got == -1 ? "line too long" : "NUL byte in the line (not a text file?)");
             rc = -1;
             break;
         }
