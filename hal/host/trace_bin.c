@@ -8,6 +8,7 @@
 #include "hal_endian.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdarg.h>
 #include <string.h>
 
@@ -50,8 +51,10 @@ int trace_bin_begin(trace_bin_t *b, FILE *fp, const char *name, int kind)
         set_err(b, "unknown record kind %d", kind);
         return -1;
     }
-    if (fp == NULL || fseek(fp, 0, SEEK_SET) != 0) {
-        set_err(b, "a binary trace needs a seekable file (not a pipe or terminal)");
+    int fl = fp != NULL && fileno(fp) >= 0 ? fcntl(fileno(fp), F_GETFL) : 0;
+    if (fp == NULL || fseek(fp, 0, SEEK_SET) != 0 || (fl >= 0 && (fl & O_APPEND))) {
+        /* the header is rewritten at the end: appending would put it after the records */
+        set_err(b, "a binary trace needs a seekable file, not a pipe, a terminal or an append-only stream");
         return -1;
     }
     b->kind = kind;

@@ -425,6 +425,11 @@ static void case_binary(void)
     CHECK(contains(trace_bin_error(&b), "seekable"));
     fclose(pw);
     close(pfd[0]);
+    /* nor an append-only stream: the header would land after the records */
+    FILE *fa = fopen(tmp_path("append.bin"), "ab");
+    CHECK(fa != NULL && trace_bin_begin(&b, fa, "append.bin", TRACE_BIN_KIND_IN) == -1);
+    CHECK(contains(trace_bin_error(&b), "append-only"));
+    fclose(fa);
 }
 
 /* Fills the stack below the caller with a pattern, so that bytes a callee
