@@ -71,7 +71,7 @@ static uint8_t g_cnt;
 static void seal(hal_can_frame_t *f)
 {
     g_cnt = (uint8_t)((g_cnt + 1u) & 15u);
-    f->data[0] = (uint8_t)((f->data[0] & 0x0Fu) | (g_cnt << 4));
+    f->data[0] = (uint8_t)((f->data[0] & 0x0Fu) | ((unsigned)g_cnt << 4));
     CHECK(tlm_cmd_seal(f, 0x100u) == 0);
 }
 
