@@ -126,7 +126,9 @@ typedef struct fusion_sample {
  *                 (accelerometer only, zero drift).
  *   *_range       |component| above this => over-range sample.
  *   stuck_time_s  bit-identical samples this long => stuck sensor (the
- *                 magnetometer: 20x as long).
+ *                 magnetometer: 20x as long), at least 2 samples; at most
+ *                 0.1 s: a frozen gyro must not steer the attitude longer
+ *                 than the supervisor's stale-IMU limit (20 ms by default).
  *   max_gap_periods  a gap longer than this many periods re-initialises.
  *   use_mag, gyr_hold, kf_decimation: see their lines. gyr_hold = 0 needs
  *                 FUSION_RK4_3POINT (below). */
@@ -155,7 +157,7 @@ typedef struct fusion_sample {
     X(gyr_range, F32, "rad/s", 34.9f, 0.1f, 1000.0f, 327, DISARMED, "gyro over-range (2000 deg/s)") \
     X(acc_range, F32, "m/s^2", 156.9f, 1.0f, 10000.0f, 328, DISARMED, "accelerometer over-range (16 g)") \
     X(mag_range, F32, "uT", 4900.0f, 1.0f, 1e6f, 329, DISARMED, "magnetometer over-range") \
-    X(stuck_time_s, F32, "s", 0.2f, 0.0f, 60.0f, 330, DISARMED, "bit-identical samples this long: stuck sensor") \
+    X(stuck_time_s, F32, "s", 0.02f, 0.0f, 0.1f, 330, DISARMED, "bit-identical samples this long: stuck sensor") \
     X(max_gap_periods, F32, "periods", 50.0f, 1.5f, 1e6f, 331, DISARMED, "a longer gap re-initialises") \
     X(use_mag, U8, "", 1u, 0.0f, 1.0f, 332, DISARMED, "1 = 9D (heading from the magnetometer), 0 = 6D") \
     X(gyr_hold, U8, "", 1u, (FUSION_RK4_3POINT ? 0.0f : 1.0f), 1.0f, 333, DISARMED, \

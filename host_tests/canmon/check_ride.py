@@ -12,6 +12,7 @@ usage: check_ride.py CANMON RIDE_TO_CAN UPRIGHT_REPLAY WORKDIR
 import csv
 import math
 import os
+import random
 import subprocess
 import sys
 
@@ -19,6 +20,7 @@ canmon, ride_to_can, replay, work = sys.argv[1:5]
 os.makedirs(work, exist_ok=True)
 orig = os.path.join(work, "orig.csv")
 rate, secs = 500, 30.0
+rng = random.Random(7)
 with open(orig, "w") as f:
     f.write("t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n")
     yaw = 0.0
@@ -38,7 +40,12 @@ with open(orig, "w") as f:
         mx = ex * math.cos(th) - md * math.sin(th)
         my = ey
         mz = ex * math.sin(th) + md * math.cos(th)
-        f.write(f"{t:.6f},{0.0:.6f},{thd:.6f},{wz:.6f},{ax:.6f},{ay:.6f},{az:.6f},{mx:.4f},{my:.4f},{mz:.4f}\n")
+        # a real IMU's noise (a noise-free trace is a stuck sensor to the fusion)
+        n = [rng.gauss(0.0, 1.0) for _ in range(9)]
+        gx, gy, gz = 0.003 * n[0], thd + 0.003 * n[1], wz + 0.003 * n[2]
+        ax, ay, az = ax + 0.02 * n[3], ay + 0.02 * n[4], az + 0.02 * n[5]
+        mx, my, mz = mx + 0.1 * n[6], my + 0.1 * n[7], mz + 0.1 * n[8]
+        f.write(f"{t:.6f},{gx:.6f},{gy:.6f},{gz:.6f},{ax:.6f},{ay:.6f},{az:.6f},{mx:.4f},{my:.4f},{mz:.4f}\n")
 
 
 def run(args):

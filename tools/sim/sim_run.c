@@ -19,7 +19,7 @@ static const char *const k_what[SIM_SC_COUNT] = {
     "30 N*s push at the hips, 3.0 s",
     "5 deg slope from the start",
     "rough ground: 11-24 Hz vertical vibration (~3 m/s^2) and a restless rider (10 N*m sway)",
-    "NaN (3.0 s), inf (3.5 s), stuck 40 ms (4.0 s), dropout 10 ms (5.0 s), bus timeout (5.5 s)",
+    "NaN (3.0 s), inf (3.5 s), stuck 10 ms (4.0 s), dropout 10 ms (5.0 s), bus timeout (5.5 s)",
     "lifted level at 3.0 s (wheels in the air): must stop",
     "IMU outputs NaN for good from 3.0 s: must stop",
     "lifted by the handle at 3.0 s and tilted to 30 deg: must stop",
@@ -102,7 +102,7 @@ static int fault_at(int sc, double t)
     }
     if (t >= 3.0 && t < 3.006) return F_NAN;   /* 3 samples */
     if (t >= 3.5 && t < 3.502) return F_INF;   /* 1 sample */
-    if (t >= 4.0 && t < 4.040) return F_STUCK; /* 20 samples */
+    if (t >= 4.0 && t < 4.010) return F_STUCK; /* 5 samples (10 ms: shorter than the stuck-sensor limit) */
     if (t >= 5.0 && t < 5.010) return F_DROP;  /* 5 samples */
     if (t >= 5.5 && t < 5.504) return F_BUS;   /* 2 samples */
     return F_NONE;
