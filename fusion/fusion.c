@@ -481,7 +481,20 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
     if (f->has_prev) {
         uint32_t d = x->t_us - f->t_prev_us;
         if (d == 0u || d > 0x80000000u) {
-            time_ok = 0;
+            /* Two samples in a row behind the last accepted one, the second
+             * less than a gap after the first: the IMU's clock restarted (an
+             * IMU reset). Start again from the new clock instead of waiting
+             * for the old one's time to come back. A single sample back in
+             * time (an outlier) is only rejected. */
+            uint32_t db = x->t_us - f->t_back_us;
+            if (d != 0u && f->has_back && db != 0u && db < 0x80000000u && (float)db <= f->gap_max_us) {
+                fusion_reset(f);
+                fl = FUSION_FLAG_INITIALISING | FUSION_FLAG_GAP;
+            } else {
+                time_ok = 0;
+                f->has_back = d != 0u;
+                f->t_back_us = x->t_us;
+            }
         } else if ((float)d > f->gap_max_us) {
             fusion_reset(f);
             fl = FUSION_FLAG_INITIALISING | FUSION_FLAG_GAP;
@@ -514,12 +527,16 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
             f->kf_dt += dt;
             f->kf_rejected_dt += dt;
         }
-        if (time_ok) f->t_prev_us = x->t_us;
+        if (time_ok) {
+            f->t_prev_us = x->t_us;
+            f->has_back = 0;
+        }
         if (f->n_bad > f->max_bad_n) fl |= FUSION_FLAG_FAULT;
         f->flags = fl;
         return fl;
     }
     f->n_bad = 0;
+    f->has_back = 0;
     f->t_prev_us = x->t_us;
     f->n_total++;
 

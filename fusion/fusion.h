@@ -210,6 +210,7 @@ typedef struct fusion {
     /* everything from here up to s is zeroed by fusion_reset */
     uint32_t mag_fresh;      /* raw_mag_last not yet used by an update */
     uint32_t has_prev, initialised;
+    uint32_t has_back, t_back_us; /* the last sample was behind t_prev_us, at t_back_us */
     uint32_t last_flags;     /* latest accelerometer/magnetometer verdicts */
     uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
     uint32_t flags;

@@ -63,5 +63,45 @@ int main()
         }
     }
 
+    // IMU clock restart: after 20 s the timestamps start again from 0 (and,
+    // in a second run, from 0 after an old clock of only 40 ms, a step back
+    // shorter than a gap). The filter starts again from the new clock and
+    // is neither rejecting samples nor in FAULT 0.1 s later.
+    for (long run_ms : {20000L, 40L}) {
+        ImuSim sim;
+        fusion_t f;
+        CHECK(fusion_init(&f, &s) == FUSION_OK);
+        long n0 = run_ms * (long)sim.rate / 1000;
+        for (long k = 0; k < n0; k++) {
+            fusion_sample_t x = sim.sample(k, q, w0);
+            fusion_step(&f, &x);
+        }
+        uint32_t fl = 0;
+        long last_bad = -1;
+        for (long k = 0; k < 1000; k++) {
+            fusion_sample_t x = sim.sample(n0 + k, q, w0);
+            x.t_us = (uint32_t)(k * 2000); // the restarted clock
+            fl = fusion_step(&f, &x);
+            if (fl & (FUSION_FLAG_FAULT | FUSION_FLAG_SAMPLE_REJECTED)) last_bad = k;
+        }
+        std::printf("clock restart after %ld ms: last rejected/FAULT sample %ld after the restart\n", run_ms, last_bad);
+        CHECK_MSG(last_bad < 50, "old clock %ld ms: still rejecting %ld samples after the restart", run_ms, last_bad);
+        CHECK(!(fl & (FUSION_FLAG_FAULT | FUSION_FLAG_INITIALISING)));
+        CHECK(tilt_err_deg(f, roll, pitch) < 0.3);
+    }
+    // A short step back (out-of-order sample) is still only rejected.
+    {
+        ImuSim sim;
+        fusion_t f;
+        CHECK(fusion_init(&f, &s) == FUSION_OK);
+        for (long k = 0; k < 1000; k++) {
+            fusion_sample_t x = sim.sample(k, q, w0);
+            fusion_step(&f, &x);
+        }
+        fusion_sample_t x = sim.sample(990, q, w0);
+        uint32_t fl = fusion_step(&f, &x);
+        CHECK((fl & FUSION_FLAG_SAMPLE_REJECTED) && !(fl & FUSION_FLAG_INITIALISING));
+    }
+
     return check_report("test_recover");
 }
