@@ -388,7 +388,8 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
             float tau = s->drift_tau_s[i];
             a[i] = tau / (tau + T);
             qb[i] = qbT;
-            f->b[i] = a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]); /* C1 + C2: eq. 18 fixed point */
+            /* C1 + C2: eq. 18's fixed point; clamped here too, since C1 + C2 may lie beyond drift_max */
+            f->b[i] = clamp_abs(a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]), s->drift_max);
         }
         /* rejected samples' time counts 100x: as if the gyro were 10x noisier */
         fusion_kf_predict(&f->P, R, T, a, s->gyr_noise * s->gyr_noise * (T + 99.0f * f->kf_rejected_dt), qb);

@@ -103,5 +103,29 @@ int main()
         CHECK((fl & FUSION_FLAG_SAMPLE_REJECTED) && !(fl & FUSION_FLAG_INITIALISING));
     }
 
+    // The drift clamp holds inside every Kalman period: drift_max 0.001,
+    // C1 0.5 and T 0.01 s (all accepted) would put eq. 18's fixed point at
+    // 0.5 rad/s.
+    {
+        fusion_settings_t d = s;
+        d.drift_max = 0.001f;
+        for (int i = 0; i < 3; i++) {
+            d.drift_c1[i] = 0.5f;
+            d.drift_tau_s[i] = 0.01f;
+        }
+        fusion_t f;
+        CHECK(fusion_init(&f, &d) == FUSION_OK);
+        ImuSim sim;
+        double worst = 0;
+        for (long k = 0; k < 3000; k++) {
+            fusion_sample_t x = sim.sample(k, q, Eigen::Vector3d(0.3 * std::sin(k * 0.01), 0.2, -0.1));
+            fusion_step(&f, &x);
+            float b[3];
+            fusion_get_bias(&f, b);
+            for (int i = 0; i < 3; i++) worst = std::fmax(worst, std::fabs(b[i]));
+        }
+        std::printf("drift clamp 0.001: largest |bias| %.6g\n", worst);
+        CHECK(worst <= (double)d.drift_max);
+    }
     return check_report("test_recover");
 }
