@@ -115,36 +115,72 @@ static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float i
     return 1;
 }
 
-/* The two scalar updates (FUSION_SHARED: one copy on the MCU, inlined into
- * both callers on the host). no_tilt: the gain on states 0, 1 is forced to 0
- * and P is updated in the Joseph form P' = (I - K h) P (I - K h)' + K r K'
- * for that gain (optimal u/S on states 2..5, u = P h'). Expanded, it is the
- * optimal update P - u u'/S everywhere except the roll/pitch block
- * P[0:2, 0:2], which is left unchanged. */
-static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, int no_tilt)
+/* The scalar update with some states frozen (FUSION_SHARED: one copy on the
+ * MCU, inlined into its callers on the host): the gain on the frozen states
+ * is forced to 0 and P is updated in the Joseph form
+ * P' = (I - K h) P (I - K h)' + K r K' for that gain (optimal u/S on the free
+ * states, u = P h'). Expanded, with F the frozen and U the free states, it
+ * is P_UU - u_U u_U'/S, P_UF - u_U u_F'/S (both optimal) and P_FF unchanged:
+ * the optimal update P - u u'/S everywhere except the frozen block, which is
+ * left as it was. NO_TILT freezes the roll/pitch block P[0:2, 0:2],
+ * NO_DRIFT the drift block P[3:6, 3:6], both together also the block
+ * between them, P[0:2, 3:6]. */
+static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var,
+                                unsigned frozen)
 {
     float v[6], e;
     if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
-    FUSION_UNROLL
-    for (int k = 2 * no_tilt; k < 6; k++) x[k] += v[k] * e;
-    float a00 = P->p[0], a01 = P->p[1], a11 = P->p[6];
-    downdate(P, v); /* P <- P - K (P h')' = P - v v' */
-    if (no_tilt) {
-        P->p[0] = a00;
-        P->p[1] = a01;
-        P->p[6] = a11;
+    if (!(frozen & FUSION_KF_NO_TILT)) {
+        x[0] += v[0] * e;
+        x[1] += v[1] * e;
+    }
+    x[2] += v[2] * e;
+    if (!(frozen & FUSION_KF_NO_DRIFT)) {
+        FUSION_UNROLL
+        for (int k = 3; k < 6; k++) x[k] += v[k] * e;
+    }
+    float *p = P->p;
+    float a00 = p[0], a01 = p[1], a11 = p[6];
+    if (frozen & FUSION_KF_NO_DRIFT) {
+        /* the drift block C (stored last) and, when the tilt is frozen too,
+         * the tilt-drift block B[0:2, :] (row 0 and row 1 at 3..5, 8..10) */
+        float c[12];
+        FUSION_UNROLL
+        for (int k = 0; k < 6; k++) {
+            c[k] = p[15 + k];
+            c[6 + k] = p[k < 3 ? 3 + k : 5 + k];
+        }
+        downdate(P, v);
+        FUSION_UNROLL
+        for (int k = 0; k < 6; k++) {
+            p[15 + k] = c[k];
+            if (frozen & FUSION_KF_NO_TILT) p[k < 3 ? 3 + k : 5 + k] = c[6 + k];
+        }
+    } else {
+        downdate(P, v); /* P <- P - K (P h')' = P - v v' */
+    }
+    if (frozen & FUSION_KF_NO_TILT) {
+        p[0] = a00;
+        p[1] = a01;
+        p[6] = a11;
     }
     return 1;
 }
 
 int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
 {
-    return update(P, x, j, s, innov, r_var, 0);
+    return update(P, x, j, s, innov, r_var, 0u);
 }
 
 int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
 {
-    return update(P, x, j, s, innov, r_var, 1);
+    return update(P, x, j, s, innov, r_var, FUSION_KF_NO_TILT);
+}
+
+int fusion_kf_update_frozen(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var,
+                            unsigned frozen)
+{
+    return update(P, x, j, s, innov, r_var, frozen);
 }
 
 /* Bounds the diagonal; an upper bound scales row and column i:

@@ -47,6 +47,16 @@ int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, f
  * Joseph form, valid for the suboptimal gain. */
 int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var);
 
+/* The general form: the gain on the states in `frozen` is forced to zero
+ * (Joseph form: the block of P among the frozen states is left unchanged,
+ * the rest is the optimal update). NO_TILT: states 0, 1 (the update never
+ * tilts); NO_DRIFT: states 3..5 (the update never moves the drift
+ * estimate); tested against the Joseph form in full (test_kf). */
+#define FUSION_KF_NO_TILT 1u
+#define FUSION_KF_NO_DRIFT 2u
+int fusion_kf_update_frozen(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var,
+                            unsigned frozen);
+
 /* Bounds the diagonal: attitude variances <= a_max, drift variances <=
  * b_max, every variance >= 1e-12; an upper bound scales the whole row and column (P stays
  * positive semi-definite). Keeps P sane in single precision over hours:

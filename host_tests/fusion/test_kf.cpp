@@ -1,3 +1,4 @@
+#include <cstring>
 // The Kalman filter's block-structured matrix steps against a plain Eigen
 // implementation of the same filter (full 6x6 matrices).
 #include <Eigen/Dense>
@@ -112,6 +113,33 @@ int main()
         // Result stays symmetric positive definite.
         Eigen::SelfAdjointEigenSolver<M6> es(full(Pn));
         CHECK(es.eigenvalues().minCoeff() > -1e-9);
+
+        // No-drift update (while the tilt converges, or the body turns
+        // fast): gain on states 3..5 forced to zero, Joseph form; and both
+        // frozen sets at once (the magnetometer in those cases).
+        for (unsigned fr : {FUSION_KF_NO_DRIFT, FUSION_KF_NO_TILT | FUSION_KF_NO_DRIFT}) {
+            float x3[6] = {0.001f, -0.002f, 0.0005f, 1e-4f, -2e-4f, 3e-5f};
+            V6 Kd = K;
+            if (fr & FUSION_KF_NO_TILT) Kd(0) = Kd(1) = 0;
+            Kd(3) = Kd(4) = Kd(5) = 0;
+            M6 IKHd = M6::Identity() - Kd * H;
+            M6 Pd = IKHd * Pf * IKHd.transpose() + Kd * r * Kd.transpose();
+            V6 x3exp = xe + Kd * (innov - (H * xe)(0, 0));
+            fusion_cov_t Pdn = P;
+            CHECK(fusion_kf_update_frozen(&Pdn, x3, j, s, innov, r, fr) == 1);
+            CHECK_MSG(rel_err(full(Pdn), Pd) < 1e-4, "j %d fr %u err %g", j, fr, rel_err(full(Pdn), Pd));
+            CHECK(x3[3] == 1e-4f && x3[4] == -2e-4f && x3[5] == 3e-5f); // the drift never moves
+            for (int k = 0; k < 3; k++) CHECK_NEAR(x3[k], x3exp(k), 1e-6 + 1e-4 * std::fabs(x3exp(k)));
+            Eigen::SelfAdjointEigenSolver<M6> esd(full(Pdn));
+            CHECK(esd.eigenvalues().minCoeff() > -1e-9);
+        }
+        // frozen = 0 is the plain update, bit for bit
+        float x4[6] = {0.001f, -0.002f, 0.0005f, 1e-4f, -2e-4f, 3e-5f}, x5[6];
+        std::memcpy(x5, x4, sizeof x5);
+        fusion_cov_t Pa = P, Pb = P;
+        fusion_kf_update(&Pa, x4, j, s, innov, r);
+        fusion_kf_update_frozen(&Pb, x5, j, s, innov, r, 0u);
+        CHECK(std::memcmp(&Pa, &Pb, sizeof Pa) == 0 && std::memcmp(x4, x5, sizeof x4) == 0);
     }
     // A non-positive innovation variance is refused, nothing changes.
     fusion_cov_t Z = {};
