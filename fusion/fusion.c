@@ -33,6 +33,10 @@ static const setting_range_t k_range[] = {
     {(uint16_t)offsetof(fusion_settings_t, rate_hz), 1u, 0u, 20.0f, 4000.0f},
     FUSION_SETTINGS(RANGE_)};
 
+#define ODO_TAU_S 0.25f /* the slip observer's pull towards the wheel speed [s] */
+#define CONV_VAR 1.0f   /* [rad^2] added to the tilt (and 9D heading) variance before each update of the
+                           fast-convergence phase: the correction takes the measurement nearly whole */
+
 void fusion_settings_default(fusion_settings_t *s)
 {
     *s = k_default;
@@ -93,14 +97,20 @@ hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->k_rest = f->dt / (0.5f + f->dt);
     f->rest_gyr_th2 = s->rest_gyr_th * s->rest_gyr_th;
     f->rest_acc_th2 = s->rest_acc_th * s->rest_acc_th;
+    f->drift_rate2 = s->drift_rate_max * s->drift_rate_max;
     f->gap_max_us = s->max_gap_periods * (float)f->period_us;
     f->rest_n = samples(s->rest_time_s, s->rate_hz);
+    if (f->rest_n == 0u) f->rest_n = 0xffffffffu; /* never at rest (n_rest stops below) */
     f->init_n = samples(s->init_time_s, s->rate_hz);
     if (f->init_n < 1u) f->init_n = 1u;
-    f->init_timeout_n = samples(s->init_timeout_s, s->rate_hz);
+    f->conv_n_max = samples(s->init_timeout_s, s->rate_hz);
     f->stuck_n = samples(s->stuck_time_s, s->rate_hz);
     if (f->stuck_n < 2u) f->stuck_n = 2u;
     f->max_bad_n = samples(0.05f, s->rate_hz) + 1u;
+    f->k_odo = f->dt / (ODO_TAU_S + f->dt);
+    f->odo_bad_max = samples(0.02f, s->rate_hz) + 1u;
+    f->odo_agree_max = samples(0.3f, s->rate_hz) + 1u;
+    f->odo_resync_max = samples(1.0f, s->rate_hz) + 1u;
     fusion_reset(f);
     return FUSION_OK;
 }
@@ -114,9 +124,16 @@ static void start_init_window(fusion_t *f)
 
 void fusion_reset(fusion_t *f)
 {
-    memset(&f->mag_fresh, 0, offsetof(fusion_t, s) - offsetof(fusion_t, mag_fresh));
+    memset(&f->has_prev, 0, offsetof(fusion_t, s) - offsetof(fusion_t, has_prev));
     f->q[0] = 1.0f;
     f->flags = FUSION_FLAG_INITIALISING;
+}
+
+/* Forgets the tracking state (attitude, covariance, low-passes, verdicts),
+ * keeping the acquisition state (time, rest detection, the still window). */
+static void reset_tracking(fusion_t *f)
+{
+    memset(&f->mag_fresh, 0, offsetof(fusion_t, gyr_prev) - offsetof(fusion_t, mag_fresh));
 }
 
 /* |v|^2: one out-of-line copy on the MCU (flash), inlined on the host. */
@@ -206,9 +223,11 @@ static float mag_heading(const fusion_t *f, const float me[3])
     return h;
 }
 
-/* Attitude from averaged accelerometer (roll, pitch: eqs. 2-3 done right)
- * and, when available, the tilt-compensated magnetometer heading. */
-static void initialise(fusion_t *f, int still)
+/* Attitude from the accelerometer of the still window (still: its mean
+ * over init_time_s; else the first valid sample alone: the start of the
+ * fast-convergence phase): roll, pitch (eqs. 2-3 done right) and, when
+ * available, the tilt-compensated magnetometer heading. */
+__attribute__((noinline)) static void initialise(fusion_t *f, int still)
 {
     const fusion_settings_t *s = &f->s;
     float k = 1.0f / (float)f->n_init, a[3], R[9];
@@ -233,8 +252,10 @@ static void initialise(fusion_t *f, int still)
     fusion_quat_normalise(q);
     f->g_ref = __builtin_fabsf(na - 10.0f) < 5.0f ? na : 9.81f; /* 5 < |a| < 15 (na - 10 is exact there) */
 
-    float va = still ? 0.02f * 0.02f : 0.1f * 0.1f;
-    float var_a[3] = {va, va, 0.1f * 0.1f};
+    /* in motion the start may be off by anything: the fast-convergence
+     * phase takes the first measurements nearly whole */
+    float va = still ? 0.02f * 0.02f : CONV_VAR;
+    float var_a[3] = {va, va, still ? 0.1f * 0.1f : CONV_VAR};
     if (s->use_mag && f->n_init_mag > 0u) {
         /* Heading: the field seen through roll and pitch only (eq. 5 with
          * tilt compensation); the attitude is turned about earth z by the
@@ -249,8 +270,10 @@ static void initialise(fusion_t *f, int still)
             float qz[4] = {sin_small(FUSION_PI_2 - __builtin_fabsf(h)), 0.0f, 0.0f, sin_small(h)};
             fusion_quat_mul(qz, q, q);
             fusion_quat_normalise(q);
-            set_mag_ref(f, me, h2, fusion_sqrtf(n2));
-            f->mag_ref_norm /= (float)f->n_init_mag; /* the mean field's norm */
+            if (still) { /* in motion, the field reference is learnt once the tilt has converged */
+                set_mag_ref(f, me, h2, fusion_sqrtf(n2));
+                f->mag_ref_norm /= (float)f->n_init_mag; /* the mean field's norm */
+            }
         }
     } else {
         var_a[2] = 1e-4f; /* 6D: heading is arbitrary but starts known (0) */
@@ -259,15 +282,16 @@ static void initialise(fusion_t *f, int still)
     float var_b[3] = {sb * sb, sb * sb, sb * sb};
     fusion_cov_init(&f->P, var_a, var_b);
     /* q turns the mean specific force a onto earth z: R a = (0, 0, |a|)
-     * (acc_lp[0], [1] are still 0 from fusion_reset: nothing runs track first) */
+     * (acc_lp[0], [1] are 0: reset_tracking or fusion_reset) */
     f->acc_lp[2] = na;
-    f->initialised = 1;
+    f->initialised = still ? 2u : 1u;
+    f->converging = !still;
+    f->conv_n = 1u;
 }
 
 /* Accumulates the current still period (the rest detector's: it restarts
- * whenever the detector sees motion); initialises when it is long enough,
- * or after the timeout from whatever the last window holds. */
-static void init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
+ * whenever the detector sees motion). 1 when it is long enough. */
+static int init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
 {
     if (f->n_rest == 0u) start_init_window(f);
     FUSION_UNROLL
@@ -278,11 +302,7 @@ static void init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
     }
     f->n_init++;
     if (mag_ok) f->n_init_mag++;
-    if (f->n_init >= f->init_n) {
-        initialise(f, 1);
-    } else if (f->n_total >= f->init_timeout_n) {
-        initialise(f, 0);
-    }
+    return f->n_init >= f->init_n;
 }
 
 /* Rest detection on low-passed raw signals (body frame), from the first
@@ -303,32 +323,58 @@ static void rest_detect(fusion_t *f, const fusion_sample_t *x)
         da += (a - la) * (a - la);
     }
     if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
-        if (f->n_rest < 0xffffffffu) f->n_rest++;
+        if (f->n_rest < 0xfffffffeu) f->n_rest++;
     } else {
         f->n_rest = 0;
     }
 }
 
+/* Which states an update must leave alone: the drift while the tilt is
+ * still converging (a start error is no drift), and while the body turns
+ * faster than drift_rate_max (scale and cross-axis errors of the gyro then
+ * look like drift). */
+static unsigned frozen_states(const fusion_t *f)
+{
+    return (f->converging || dot3(f->w) > f->drift_rate2) ? FUSION_KF_NO_DRIFT : 0u;
+}
+
 /* Accelerometer: roll/pitch correction from the low-passed earth-frame
- * specific force v: its horizontal part is (-dtheta_y, dtheta_x) |v|. */
+ * specific force v, minus the low-passed acceleration the odometry explains
+ * (odo_a): its horizontal part is (-dtheta_y, dtheta_x) |v|. Not used
+ * while the odometry disagrees with the IMU (the acceleration is then
+ * unknown). In the fast-convergence phase the tilt variance is raised
+ * first: the correction takes the measurement nearly whole. */
 static int acc_update(fusion_t *f, float x[6], int rest)
 {
     const fusion_settings_t *s = &f->s;
+    float vo[3];
     const float *v = f->acc_lp;
+    if (f->odo_on) {
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) vo[i] = v[i] - f->odo_a[i];
+        v = vo;
+    }
     float dn = f->acc_dev;
     float n2 = dot3(v);
-    if (!(dn < s->acc_reject) || !(n2 > 0.25f * f->g_ref * f->g_ref)) {
+    if (f->odo_rej || !(dn < s->acc_reject) || !(n2 > 0.25f * f->g_ref * f->g_ref)) {
         return 0;
     }
     float inv = 1.0f / fusion_sqrtf(n2);
     float r = s->acc_sigma * s->acc_sigma * (1.0f + s->acc_dyn_gain * dn * dn);
     if (rest) r *= 0.25f;
-    fusion_kf_update(&f->P, x, 1, -1.0f, v[0] * inv, r);
-    fusion_kf_update(&f->P, x, 0, 1.0f, v[1] * inv, r);
+    unsigned fr = frozen_states(f);
+    if (f->converging) {
+        f->P.p[0] += CONV_VAR; /* P(0,0), P(1,1): adding to the diagonal keeps P positive */
+        f->P.p[6] += CONV_VAR;
+    }
+    fusion_kf_update_frozen(&f->P, x, 1, -1.0f, v[0] * inv, r, fr);
+    fusion_kf_update_frozen(&f->P, x, 0, 1.0f, v[1] * inv, r, fr);
     return 1;
 }
 
-/* Magnetometer: heading only (never tilts), rejected while disturbed. */
+/* Magnetometer: heading only (never tilts), rejected while disturbed. In
+ * the fast-convergence phase there is no field reference yet (it is learnt
+ * once the tilt has converged), and the heading variance is raised first. */
 static int mag_update(fusion_t *f, const float R[9], const float mag[3], float x[6])
 {
     const fusion_settings_t *s = &f->s;
@@ -338,28 +384,57 @@ static int mag_update(fusion_t *f, const float R[9], const float mag[3], float x
     if (!(h2 > 0.01f * n2)) {
         return 0;
     }
-    float nm = fusion_sqrtf(n2);
-    if (!(f->mag_ref_norm > 0.0f)) {
-        /* No reference yet (no field at initialisation): learn it now. */
-        set_mag_ref(f, me, h2, nm);
-        return 0;
-    }
-    /* dip within +-mag_dip_tol of the reference: |sin(d - d_ref)| < sin(tol), cos(d - d_ref) > 0 */
-    float rel = nm - f->mag_ref_norm, tol = s->mag_norm_tol * f->mag_ref_norm, sd, cd;
-    field_dip(me, h2, nm, &sd, &cd);
-    float sdd = sd * f->mag_ref_cd - cd * f->mag_ref_sd, cdd = cd * f->mag_ref_cd + sd * f->mag_ref_sd;
-    if (!(__builtin_fabsf(rel) < tol) || !(__builtin_fabsf(sdd) < f->sin_dip_tol && cdd > 0.0f)) {
-        return 0;
+    if (f->converging) {
+        f->P.p[11] += CONV_VAR; /* P(2,2) */
+    } else {
+        float nm = fusion_sqrtf(n2);
+        if (!(f->mag_ref_norm > 0.0f)) {
+            /* No reference yet (no field at initialisation, or the fast
+             * phase just ended): learn it now. */
+            set_mag_ref(f, me, h2, nm);
+            return 0;
+        }
+        /* dip within +-mag_dip_tol of the reference: |sin(d - d_ref)| < sin(tol), cos(d - d_ref) > 0 */
+        float rel = nm - f->mag_ref_norm, tol = s->mag_norm_tol * f->mag_ref_norm, sd, cd;
+        field_dip(me, h2, nm, &sd, &cd);
+        float sdd = sd * f->mag_ref_cd - cd * f->mag_ref_sd, cdd = cd * f->mag_ref_cd + sd * f->mag_ref_sd;
+        if (!(__builtin_fabsf(rel) < tol) || !(__builtin_fabsf(sdd) < f->sin_dip_tol && cdd > 0.0f)) {
+            return 0;
+        }
     }
     float innov = mag_heading(f, me);
-    fusion_kf_update_no_tilt(&f->P, x, 2, -1.0f, innov, s->mag_sigma * s->mag_sigma);
+    fusion_kf_update_frozen(&f->P, x, 2, -1.0f, innov, s->mag_sigma * s->mag_sigma,
+                            FUSION_KF_NO_TILT | frozen_states(f));
     return 1;
+}
+
+/* v <- v + e x v: v turned with the small correction e (earth frame). */
+static inline void rotate_small(float v[3], const float e[3])
+{
+    float c[3] = {e[1] * v[2] - e[2] * v[1], e[2] * v[0] - e[0] * v[2], e[0] * v[1] - e[1] * v[0]};
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) v[i] += c[i];
 }
 
 /* The latest verdict of an update: flag (..._REJECTED) cleared when used. */
 static void verdict(fusion_t *f, uint32_t flag, int used)
 {
     f->last_flags = used ? f->last_flags & ~flag : f->last_flags | flag;
+}
+
+/* The end of the fast-convergence phase: the tilt has converged. The
+ * attitude-drift covariance built up meanwhile described the start error,
+ * not drift: forgotten, so that later corrections do not read the rest of
+ * that error as drift. The field reference is learnt at the next
+ * magnetometer update, through the converged tilt. */
+__attribute__((noinline)) static void converged(fusion_t *f)
+{
+    f->converging = 0;
+    f->initialised = 2u;
+    for (int i = 0; i < 3; i++) {
+        for (int j = 3; j < 6; j++) fusion_cov_set(&f->P, i, j, 0.0f);
+    }
+    f->mag_ref_norm = 0.0f;
 }
 
 /* The Kalman filter's work, spread over the kf_decimation samples of one
@@ -412,23 +487,110 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
             fusion_kf_update(&f->P, ex, (int)(3u + ax), 1.0f, f->rest_gyr[ax] - f->b[ax],
                              s->rest_bias_sigma * s->rest_bias_sigma);
         }
-        /* Inject; keep the low-passed specific force in the corrected frame. */
+        /* Inject; keep the low-passed specific force (and the odometry's
+         * acceleration, which is subtracted from it) in the corrected frame. */
         fusion_quat_apply_earth_rotation(f->q, ex);
-        float *v = f->acc_lp;
-        float c[3] = {ex[1] * v[2] - ex[2] * v[1], ex[2] * v[0] - ex[0] * v[2], ex[0] * v[1] - ex[1] * v[0]};
+        rotate_small(f->acc_lp, ex);
+        if (f->odo_on) rotate_small(f->odo_a, ex);
         FUSION_UNROLL
-        for (int i = 0; i < 3; i++) {
-            v[i] += c[i];
-            f->b[i] = clamp_abs(f->b[i] + ex[3 + i], s->drift_max);
-        }
+        for (int i = 0; i < 3; i++) f->b[i] = clamp_abs(f->b[i] + ex[3 + i], s->drift_max);
         for (int i = 0; i < 6; i++) ex[i] = 0.0f;
         f->n_kf++;
     }
     f->kf_count = (p + 1u >= n) ? 0u : p + 1u;
 }
 
+/* Wheel odometry, every sample (R: this sample's attitude, ae: its specific
+ * force in the earth frame, k: this sample's low-pass coefficient).
+ * The IMU point's velocity in the earth frame is the axle's, wheel_v along
+ * the heading (the horizontal part of body x), plus the lever arm's,
+ * R (w x r) with r = (0, 0, imu_height) in the body frame. Its derivative is
+ * the whole acceleration the accelerometer sees besides gravity: the axle's
+ * forward acceleration, the centripetal wheel_v x yaw rate in turns, and the
+ * lever-arm terms h (pitch acceleration) and h (pitch rate)^2. It is
+ * differenced and low-passed exactly like the specific force (acc_lp, same
+ * coefficient, same delay), so acc_lp - odo_a is the low-passed gravity.
+ * Slip and lift: an observer integrates the horizontal specific force and is
+ * pulled towards the odometry's velocity over ODO_TAU_S; odometry that runs
+ * away from it by more than odo_tol for 20 ms is rejected (the
+ * observer's velocity replaces it, so odo_a stays consistent) until both
+ * agree within odo_tol / 2 for 0.3 s; every second of rejection the
+ * observer is re-synchronised to the wheels (a steady offset does not
+ * matter: only its derivative is used). Not checked while converging (the
+ * tilt error would look like a slip). Returns the FUSION_FLAG_ODO_* bits. */
+__attribute__((noinline)) static uint32_t odometry(fusion_t *f, const fusion_sample_t *x, const float R[9],
+                                                   const float ae[3], float dt, float k)
+{
+    const float vw = x->wheel_v;
+    float hx = R[0], hy = R[3], n2 = hx * hx + hy * hy;
+    if (!x->wheel_v_valid || !(__builtin_fabsf(vw) <= 100.0f) || !(n2 > 0.01f)) { /* NaN fails */
+        if (!f->odo_on) return 0u; /* (called when valid or on) */
+        /* the part explained so far stays explained */
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) {
+            f->acc_lp[i] -= f->odo_a[i];
+            f->odo_a[i] = 0.0f;
+        }
+        f->odo_on = 0;
+        f->odo_rej = 0;
+        return 0u;
+    }
+    float hn = 1.0f / fusion_sqrtf(n2), h = f->s.imu_height;
+    const float *w = f->w;
+    float hwy = h * w[1], hwx = h * w[0];
+    float u[3] = {vw * hx * hn + (R[0] * hwy - R[1] * hwx), vw * hy * hn + (R[3] * hwy - R[4] * hwx),
+                  R[6] * hwy - R[7] * hwx};
+    float *o = f->odo_u;
+    if (!f->odo_on) { /* odometry (again): start the observer and the difference here */
+        f->odo_on = 1;
+        f->odo_rej = 0;
+        f->odo_bad_n = 0;
+        o[0] = u[0];
+        o[1] = u[1];
+        memcpy(f->odo_v, u, sizeof u);
+    }
+    o[0] += dt * ae[0];
+    o[1] += dt * ae[1];
+    float e0 = u[0] - o[0], e1 = u[1] - o[1], e2 = e0 * e0 + e1 * e1, tol2 = f->s.odo_tol * f->s.odo_tol;
+    if (f->converging) {
+        f->odo_bad_n = 0;
+    } else if (!f->odo_rej) {
+        f->odo_bad_n = e2 > tol2 ? f->odo_bad_n + 1u : 0u;
+        if (f->odo_bad_n >= f->odo_bad_max) {
+            f->odo_rej = 1;
+            f->odo_agree_n = 0;
+            f->odo_rej_n = 0;
+        }
+    } else {
+        f->odo_agree_n = 4.0f * e2 < tol2 ? f->odo_agree_n + 1u : 0u;
+        if (f->odo_agree_n >= f->odo_agree_max) {
+            f->odo_rej = 0;
+            f->odo_bad_n = 0;
+        } else if (++f->odo_rej_n >= f->odo_resync_max) {
+            o[0] = u[0];
+            o[1] = u[1];
+            e0 = e1 = 0.0f;
+            f->odo_rej_n = 0;
+        }
+    }
+    if (f->odo_rej) { /* the observer's velocity stands in for the wheels' */
+        u[0] = o[0];
+        u[1] = o[1];
+    } else {
+        o[0] += f->k_odo * e0;
+        o[1] += f->k_odo * e1;
+    }
+    float inv_dt = 1.0f / dt;
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        f->odo_a[i] += k * ((u[i] - f->odo_v[i]) * inv_dt - f->odo_a[i]);
+        f->odo_v[i] = u[i];
+    }
+    return f->odo_rej ? FUSION_FLAG_ODO_REJECTED : FUSION_FLAG_ODO_USED;
+}
+
 /* One sample once initialised: RK4 propagation, the low-passed specific
- * force, this sample's part of the Kalman period;
+ * force, the odometry, this sample's part of the Kalman period;
  * sets f->flags from fl and the verdicts. */
 static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, int mag_ok)
 {
@@ -451,12 +613,30 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
     fusion_quat_to_matrix(f->q, R);
 
     /* The specific force in the earth frame, low-passed: translational
-     * accelerations average out, gravity stays. */
-    float ae[3];
+     * accelerations average out, gravity stays. In the fast-convergence
+     * phase the low-pass is the running mean of the samples since the start
+     * until that is the slower of the two. */
+    float ae[3], k = f->k_acc;
+    const uint32_t conv = f->converging;
+    if (conv) {
+        float km = 1.0f / (float)(++f->conv_n);
+        if (km > k) k = km;
+    }
     mat_vec(R, x->acc, ae);
     FUSION_UNROLL
-    for (int i = 0; i < 3; i++) f->acc_lp[i] += f->k_acc * (ae[i] - f->acc_lp[i]);
-    int rest = f->rest_n > 0u && f->n_rest >= f->rest_n;
+    for (int i = 0; i < 3; i++) f->acc_lp[i] += k * (ae[i] - f->acc_lp[i]);
+    uint32_t odo = (x->wheel_v_valid | f->odo_on) ? odometry(f, x, R, ae, dt, k) : 0u;
+    /* At rest, the low-passed gyro is the drift: so it must lie within the
+     * rest threshold of the drift estimate (a steady turn is no rest). A
+     * vehicle on its wheels (odometry in use) balances: never at rest, but
+     * its micro-motion passes the rest test. */
+    int rest = f->n_rest >= f->rest_n && !odo;
+    if (rest) {
+        float gd[3];
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) gd[i] = f->rest_gyr[i] - f->b[i];
+        rest = dot3(gd) < f->rest_gyr_th2;
+    }
     /* Largest deviation of |a| from g since the last KF step. */
     float dn = __builtin_fabsf(fusion_sqrtf(dot3(ae)) - f->g_ref);
     if (dn > f->acc_dev) f->acc_dev = dn;
@@ -464,7 +644,15 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
     if (mag_ok) f->mag_fresh = 1; /* raw_mag_last holds it (stuck check) */
     f->kf_dt += dt;
     kf_phase(f, R, rest);
-    f->flags = fl | f->last_flags;
+    fl |= f->last_flags | odo;
+    if (conv) {
+        if (f->conv_n >= f->conv_n_max) {
+            converged(f);
+        } else {
+            fl |= FUSION_FLAG_INITIALISING;
+        }
+    }
+    f->flags = fl;
     if (!mag_ok) f->flags |= FUSION_FLAG_MAG_REJECTED;
     if (rest) f->flags |= FUSION_FLAG_AT_REST;
 }
@@ -472,7 +660,7 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
 uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
 {
     const fusion_settings_t *s = &f->s;
-    uint32_t fl = f->flags & FUSION_FLAG_INITIALISING;
+    uint32_t fl = 0u;
     int ok = within(x->gyr, &s->gyr_range) && within(x->acc, &s->acc_range);
     int mag_ok = s->use_mag && x->mag_valid && within(x->mag, &s->mag_range);
 
@@ -488,9 +676,9 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
              * for the old one's time to come back. A single sample back in
              * time (an outlier) is only rejected. */
             uint32_t db = x->t_us - f->t_back_us;
-            if (d != 0u && f->has_back && db != 0u && db < 0x80000000u && (float)db <= f->gap_max_us) {
+            if (d != 0u && f->n_bad && f->has_back && db != 0u && db < 0x80000000u && (float)db <= f->gap_max_us) {
                 fusion_reset(f);
-                fl = FUSION_FLAG_INITIALISING | FUSION_FLAG_GAP;
+                fl = FUSION_FLAG_GAP;
             } else {
                 time_ok = 0;
                 f->has_back = d != 0u;
@@ -498,7 +686,7 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
             }
         } else if ((float)d > f->gap_max_us) {
             fusion_reset(f);
-            fl = FUSION_FLAG_INITIALISING | FUSION_FLAG_GAP;
+            fl = FUSION_FLAG_GAP;
         } else if (2u * d > 3u * f->period_us) {
             fl |= FUSION_FLAG_GAP;
             dt = (float)d * 1e-6f;
@@ -518,7 +706,7 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
     }
 
     if (!ok || !time_ok) {
-        fl |= FUSION_FLAG_SAMPLE_REJECTED;
+        fl |= FUSION_FLAG_SAMPLE_REJECTED | (f->flags & FUSION_FLAG_INITIALISING);
         f->n_bad++;
         if (time_ok && f->initialised) {
             /* Keep time with the last good rate; never use the bad data.
@@ -536,24 +724,28 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
         f->flags = fl;
         return fl;
     }
-    f->n_bad = 0;
-    f->has_back = 0;
+    f->n_bad = 0; /* (has_back counts only right after a rejected sample) */
     f->t_prev_us = x->t_us;
     f->n_total++;
 
     rest_detect(f, x);
-    if (!f->initialised) {
-        init_step(f, x, mag_ok);
-        if (FUSION_RK4_3POINT) memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
+    if (f->initialised != 2u) { /* not yet, or converging */
+        /* A still period (re-)initialises from its means, whatever the
+         * fast-convergence phase has reached; the first valid sample starts
+         * that phase. */
+        int still = init_step(f, x, mag_ok);
         f->has_prev = 1;
-        if (!f->initialised) {
-            f->flags = fl | FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED | FUSION_FLAG_MAG_REJECTED;
+        if (still || !f->initialised) {
+            if (still) reset_tracking(f);
+            initialise(f, still);
+            if (FUSION_RK4_3POINT) memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
+            f->flags = fl | (still ? 0u : FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED) |
+                       FUSION_FLAG_MAG_REJECTED;
+            if (still) f->flags = fl;
             return f->flags;
         }
-        f->flags = fl & ~FUSION_FLAG_INITIALISING;
-    } else {
-        track(f, x, dt, fl & ~FUSION_FLAG_INITIALISING, mag_ok);
     }
+    track(f, x, dt, fl, mag_ok);
     return f->flags;
 }
 

@@ -10,6 +10,16 @@
  *     rest detection, and a low-pass (acc_tau_s) of the specific force
  *     rotated into the earth frame, in which translational accelerations
  *     average out and gravity stays.
+ *   - Odometry (optional, fusion_sample_t.wheel_v: the axle's forward speed
+ *     over ground): the IMU point's velocity it implies (axle along the
+ *     heading, plus the lever arm imu_height along body z) is differenced
+ *     and low-passed exactly like the specific force, so the vehicle's own
+ *     acceleration (forward, centripetal in turns, the lever-arm terms
+ *     h pitch_acc and h pitch_rate^2) is subtracted before the tilt update
+ *     with the same bandwidth and delay. Slip and lift (wheel speed that
+ *     runs away from the accelerometer's velocity) reject it and suspend
+ *     the accelerometer until both agree again (FUSION_FLAG_ODO_*). A
+ *     balancing vehicle is never at rest while its odometry is used.
  *   - Every kf_decimation samples, the Kalman step: a 6-element error state
  *     (3 attitude errors in the earth frame, 3 gyro drift terms, fusion_kf.h)
  *     is predicted with the drift model of the paper, eq. 18,
@@ -17,15 +27,25 @@
  *     then corrected by the low-passed accelerometer (roll, pitch), the
  *     tilt-compensated magnetometer heading (heading only: its gain on roll
  *     and pitch is zero) and, at rest, the low-passed gyro as a direct
- *     observation of the drift. The accelerometer's noise grows with
- *     | |a| - g |; the magnetometer is rejected while its norm or dip angle
- *     leaves the reference learned at initialisation.
- *   - Initialisation from a still period (init_time_s, still as the rest
- *     detector judges it, rest_gyr_th / rest_acc_th): roll and pitch from
- *     the mean accelerometer, yaw from the tilt-compensated mean field, the
- *     drift from the mean gyro. Without a still period it initialises after
- *     init_timeout_s from the accelerometer alone, with zero drift.
- *
+ *     observation of the drift (at rest: still, and the low-passed gyro
+ *     within rest_gyr_th of the drift estimate, so a steady turn is no
+ *     rest). The accelerometer's noise grows with | |a| - g |; the
+ *     magnetometer is rejected while its norm or dip angle leaves the
+ *     reference learned at initialisation. The drift states learn nothing
+ *     while the body turns faster than drift_rate_max.
+ *   - Start and restart, also in motion: an attitude from the first valid
+ *     sample (tilt from its accelerometer, heading from its field, zero
+ *     drift), then a fast-convergence phase of init_timeout_s: the
+ *     earth-frame low-pass starts as the running mean of the samples, every
+ *     tilt and heading update takes its measurement nearly whole (large
+ *     variance added first), the drift learns nothing, and there is no
+ *     field reference; at its end the attitude-drift covariance is dropped,
+ *     the field reference is learnt through the converged tilt, and
+ *     FUSION_FLAG_INITIALISING clears. A still period of init_time_s
+ *     (rest_gyr_th / rest_acc_th) ends it at once: roll and pitch from the
+ *     mean accelerometer, yaw from the tilt-compensated mean field, the
+ *     drift from the mean gyro, as if the phase had not been.
+
  * Conventions (fixed)
  *   Quaternion: Hamilton, scalar first (w, x, y, z), body-to-earth:
  *   v_earth = q (x) (0, v_body) (x) q*.  Earth frame ENU (x East, y North,
@@ -59,7 +79,11 @@ extern "C" {
 #endif
 
 /* Status flags, returned by fusion_step() and fusion_flags(). */
-#define FUSION_FLAG_INITIALISING   (1u << 0) /* no attitude yet: waiting for a still period */
+/* INITIALISING: not converged yet. The attitude is given from the first
+ * valid sample on, but do not control on it: the supervisor arms only once
+ * this flag has cleared (a still period of init_time_s, or the end of the
+ * fast-convergence phase, init_timeout_s after the first sample). */
+#define FUSION_FLAG_INITIALISING   (1u << 0) /* converging: attitude not yet trustworthy */
 /* ACC/MAG_REJECTED give the latest verdict of the Kalman filter's update of
  * that sensor (once per kf_decimation samples); MAG_REJECTED is also set at
  * once for a sample without a valid magnetometer reading, and always in 6D. */
@@ -70,18 +94,28 @@ extern "C" {
 #define FUSION_FLAG_AT_REST        (1u << 5) /* rest detected: gyro drift observed directly */
 #define FUSION_FLAG_GAP            (1u << 6) /* timestamp gap or missing samples before this one */
 #define FUSION_FLAG_STUCK          (1u << 7) /* a sensor repeats bit-identical values for too long */
+/* Odometry (fusion_sample_t.wheel_v): REJECTED while the wheel speed
+ * disagrees with gyro and accelerometer (slip, wheels off the ground): it is
+ * then not used, and neither is the accelerometer, until they agree again;
+ * USED when this sample's wheel speed compensated the specific force. */
+#define FUSION_FLAG_ODO_REJECTED   (1u << 8) /* wheel speed disagrees with the IMU: not used */
+#define FUSION_FLAG_ODO_USED       (1u << 9) /* wheel speed used for this sample */
 
 /* Error codes of fusion_settings_check() and fusion_init(). */
 #define FUSION_OK           HAL_OK
 #define FUSION_E_SETTINGS   HAL_E_RANGE      /* a setting out of its range, or not finite (or a NULL pointer) */
 #define FUSION_E_CONSTRAINT HAL_E_CONSTRAINT /* the ranges hold, a joint constraint (FUSION_CONSTRAINTS) does not */
 
+/* A zero-initialised sample has no magnetometer and no odometry reading. */
 typedef struct fusion_sample {
     uint32_t t_us;     /* sample time, microseconds, wraps (only differences are used) */
     float gyr[3];      /* rad/s, body frame */
     float acc[3];      /* m/s^2, body frame, specific force */
     float mag[3];      /* uT, body frame; ignored unless mag_valid */
+    float wheel_v;     /* forward speed of the axle over ground, m/s, vehicle x; ignored unless
+                          wheel_v_valid (|wheel_v| > 100 or non-finite: treated as no reading) */
     uint8_t mag_valid; /* 1 when mag[] holds a measurement */
+    uint8_t wheel_v_valid; /* 1 when wheel_v is a measurement */
 } fusion_sample_t;
 
 /* The settings, one line each, in struct order:
@@ -121,9 +155,13 @@ typedef struct fusion_sample {
  *                 the thresholds for rest_time_s (0: never at rest); then
  *                 the low-passed gyro observes the drift with noise
  *                 rest_bias_sigma.
- *   init_*        a still period this long (rest_gyr_th, rest_acc_th)
- *                 initialises; after the timeout it initialises anyway
- *                 (accelerometer only, zero drift).
+ *   init_*        the attitude starts at the first valid sample (tilt from
+ *                 its accelerometer, heading from its magnetometer) and
+ *                 converges; a still period of init_time_s (rest_gyr_th,
+ *                 rest_acc_th) re-initialises from its means (drift from the
+ *                 mean gyro) and ends the convergence at once; otherwise the
+ *                 fast-convergence phase ends init_timeout_s after the
+ *                 first sample (see fusion_step).
  *   *_range       |component| above this => over-range sample.
  *   stuck_time_s  bit-identical samples this long => stuck sensor (the
  *                 magnetometer: 20x as long), at least 2 samples; at most
@@ -131,7 +169,18 @@ typedef struct fusion_sample {
  *                 than the supervisor's stale-IMU limit (20 ms by default).
  *   max_gap_periods  a gap longer than this many periods re-initialises.
  *   use_mag, gyr_hold, kf_decimation: see their lines. gyr_hold = 0 needs
- *                 FUSION_RK4_3POINT (below). */
+ *                 FUSION_RK4_3POINT (below).
+ *   drift_rate_max   above this body rate [rad/s] the drift states learn
+ *                 nothing (a gyro's scale and cross-axis errors look like
+ *                 drift under fast rotation; 1000: always learn).
+ *   imu_height    vehicle geometry: the IMU's height above the axle along
+ *                 body z, for the lever-arm terms of the odometry
+ *                 compensation.
+ *   odo_tol       slip / lift: the wheel speed is rejected when the IMU
+ *                 point's horizontal velocity it predicts and the one the
+ *                 accelerometer integrates (an observer pulled to the wheels
+ *                 over 0.25 s) differ by more, for 20 ms; accepted again
+ *                 after 0.3 s within odo_tol / 2. */
 #define FUSION_SETTINGS(X) \
     X(gyr_noise, F32, "rad/s/sqrt(Hz)", 0.0036f, 0.0f, 1.0f, 300, DISARMED, "gyro white noise") \
     X(drift_c1, V3, "rad/s", 0.0f, -2.0f, 2.0f, 301, DISARMED, "drift model C1 per axis (eq. 17)") \
@@ -153,7 +202,7 @@ typedef struct fusion_sample {
     X(rest_time_s, F32, "s", 0.7f, 0.0f, 100.0f, 323, DISARMED, "rest after this long (0: never)") \
     X(rest_bias_sigma, F32, "rad/s", 0.02f, 1e-6f, 1.0f, 324, DISARMED, "noise of the drift observation at rest") \
     X(init_time_s, F32, "s", 0.5f, 0.0f, 60.0f, 325, DISARMED, "still period that initialises") \
-    X(init_timeout_s, F32, "s", 3.0f, 0.0f, 600.0f, 326, DISARMED, "initialise from the accelerometer alone after this") \
+    X(init_timeout_s, F32, "s", 3.0f, 0.0f, 600.0f, 326, DISARMED, "the fast-convergence phase from the first sample") \
     X(gyr_range, F32, "rad/s", 34.9f, 0.1f, 1000.0f, 327, DISARMED, "gyro over-range (2000 deg/s)") \
     X(acc_range, F32, "m/s^2", 156.9f, 1.0f, 10000.0f, 328, DISARMED, "accelerometer over-range (16 g)") \
     X(mag_range, F32, "uT", 4900.0f, 1.0f, 1e6f, 329, DISARMED, "magnetometer over-range") \
@@ -162,15 +211,21 @@ typedef struct fusion_sample {
     X(use_mag, U8, "", 1u, 0.0f, 1.0f, 332, DISARMED, "1 = 9D (heading from the magnetometer), 0 = 6D") \
     X(gyr_hold, U8, "", 1u, (FUSION_RK4_3POINT ? 0.0f : 1.0f), 1.0f, 333, DISARMED, \
       "1: a gyro sample is the mean rate over its period; 0: instantaneous (3-point RK4)") \
-    X(kf_decimation, U8, "samples", 4u, 1.0f, 16.0f, 334, DISARMED, "Kalman step every this many samples")
+    X(kf_decimation, U8, "samples", 4u, 1.0f, 16.0f, 334, DISARMED, "Kalman step every this many samples") \
+    X(drift_rate_max, F32, "rad/s", 1000.0f, 0.0f, 1000.0f, 335, DISARMED, \
+      "no drift learning above this body rate (1000: always learn)") \
+    /* vehicle settings (issue 12): geometry and odometry */ \
+    X(imu_height, F32, "m", 0.0f, 0.0f, 2.0f, 336, DISARMED, "IMU height above the axle (odometry lever arm)") \
+    X(odo_tol, F32, "m/s", 0.3f, 1e-3f, 10.0f, 337, DISARMED, \
+      "slip / lift: wheel and accelerometer velocities this far apart reject the wheel speed")
 
 /* Joint constraints, checked by fusion_settings_check after the ranges:
  * C(name, code, holds, why); code: the firmware reports a failure as
  * ParamStatus 16 + code (fw_params.h; fusion: 60..79, stable). */
 #define FUSION_CONSTRAINTS(C) \
     C(init_before_timeout, 60, s->init_time_s < s->init_timeout_s, \
-      "a still period as long as the timeout can never complete first: the filter would always start from the " \
-      "accelerometer alone, with zero drift")
+      "a still period as long as the fast-convergence phase can never end it first: the drift would never be " \
+      "measured from a still period at start")
 
 /* Build option: 1 (default) includes the 3-point RK4 for instantaneous-rate
  * gyro samples (gyr_hold = 0); 0 leaves it out, and fusion_settings_check
@@ -206,15 +261,20 @@ typedef struct fusion {
     /* stuck-sensor counts, time and step counts from the settings (kept across fusion_reset) */
     uint32_t n_same_gyr, n_same_acc, n_same_mag;
     uint32_t t_prev_us;
-    uint32_t period_us, rest_n, init_n, init_timeout_n, stuck_n, max_bad_n;
+    uint32_t period_us, rest_n, init_n, conv_n_max, stuck_n, max_bad_n;
+    uint32_t odo_bad_max, odo_agree_max, odo_resync_max; /* slip detection: persistence, agreement, re-sync [samples] */
     /* everything from here up to s is zeroed by fusion_reset */
-    uint32_t mag_fresh;      /* raw_mag_last not yet used by an update */
     uint32_t has_prev, initialised;
-    uint32_t has_back, t_back_us; /* the last sample was behind t_prev_us, at t_back_us */
-    uint32_t last_flags;     /* latest accelerometer/magnetometer verdicts */
+    uint32_t has_back, t_back_us; /* the last sample (if rejected, n_bad > 0) was behind t_prev_us, at t_back_us */
+    uint32_t n_init, n_init_mag, n_total, n_rest, n_bad;
+    /* the tracking state: from here up to gyr_prev also zeroed when a still period initialises */
+    uint32_t mag_fresh;      /* raw_mag_last not yet used by an update */
+    uint32_t last_flags;     /* latest accelerometer/magnetometer/odometry verdicts */
     uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
     uint32_t flags;
-    uint32_t n_init, n_init_mag, n_total, n_rest, n_bad;
+    uint32_t converging, conv_n; /* fast-convergence phase; tracked samples in it */
+    uint32_t odo_on;         /* the last sample's wheel speed was used (odo_* below are live) */
+    uint32_t odo_rej, odo_bad_n, odo_agree_n, odo_rej_n; /* slip detection state, counts */
     float q[4];              /* attitude, body-to-earth */
     float b[3];              /* gyro drift estimate [rad/s] */
     fusion_cov_t P;          /* error covariance */
@@ -223,20 +283,26 @@ typedef struct fusion {
     float kf_dt;             /* time since the last Kalman time update [s] */
     float kf_rejected_dt;    /* the part of kf_dt covered by rejected samples [s] */
     float acc_dev;           /* max | |a| - g | since the last accelerometer update */
-    float gyr_prev[3];       /* previous accepted raw gyro (the 3-point RK4) */
     float acc_lp[3];         /* low-passed specific force, earth frame */
-    float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
     float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
     float mag_ref_norm;      /* learned field norm (0: none yet) */
     float mag_ref_sd, mag_ref_cd; /* sin and cos of the learned dip angle */
+    float odo_u[2];          /* observer: the IMU point's horizontal velocity, earth frame [m/s] */
+    float odo_v[3];          /* the IMU point's velocity of the last sample (odometry or observer) [m/s] */
+    float odo_a[3];          /* its derivative low-passed like acc_lp: subtracted from acc_lp [m/s^2] */
+    /* end of the tracking state */
+    float gyr_prev[3];       /* previous accepted raw gyro (the 3-point RK4) */
+    float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
     float init_sum[3][3];    /* sums over the still window: accelerometer, field, gyro */
     /* zeroed up to here */
     fusion_settings_t s;
     /* derived constants (from settings) */
     float dt;                /* nominal period [s] */
     float k_acc, k_rest;     /* low-pass coefficients */
+    float k_odo;             /* observer gain per sample (dt / 0.25 s) */
     float sin_dip_tol;       /* sin(mag_dip_tol) */
     float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */
+    float drift_rate2;       /* drift_rate_max^2 */
     float gap_max_us;        /* max_gap_periods * period_us */
     /* last samples of the stuck-sensor check (kept across fusion_reset) */
     float raw_gyr_last[3], raw_acc_last[3];

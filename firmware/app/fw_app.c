@@ -254,6 +254,7 @@ static hal_status_t stage_read_imu(fw_app_t *app, fusion_sample_t *fs, ctl_sup_i
     }
     fs->t_us = raw.t_us;
     fs->mag_valid = (raw.flags & HAL_IMU_MAG_VALID) ? 1u : 0u;
+    fs->wheel_v_valid = 0u; /* no odometry in the fusion yet */
     for (int i = 0; i < 3; i++) {
         fs->gyr[i] = raw.gyr[i];
         fs->acc[i] = raw.acc[i];

@@ -436,6 +436,8 @@ static void time_shadow_fusion(emu_run_t *r)
     memcpy(x.acc, s_px.last.acc, sizeof x.acc);
     memcpy(x.mag, s_px.last.mag, sizeof x.mag);
     x.mag_valid = (s_px.last.flags & HAL_IMU_MAG_VALID) ? 1u : 0u;
+    x.wheel_v = 0.0f; /* the emulated board has no wheel sensors */
+    x.wheel_v_valid = 0u;
     const uint32_t ph = s_shadow.initialised ? s_shadow.kf_count : 4u;
     const uint32_t f0 = stm32_cycles();
     (void)fusion_step(&s_shadow, &x);

@@ -52,6 +52,9 @@ static const field_t k_fields[] = {
     F(mag_range, 1),
     F(stuck_time_s, 1),
     F(max_gap_periods, 1),
+    F(drift_rate_max, 1),
+    F(imu_height, 1),
+    F(odo_tol, 1),
 };
 
 #define NFIELDS (sizeof k_fields / sizeof k_fields[0])
