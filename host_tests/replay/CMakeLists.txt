@@ -15,7 +15,7 @@ endforeach()
 set(_bin ${CMAKE_BINARY_DIR}/bin)
 set(_data ${CMAKE_CURRENT_SOURCE_DIR}/../data)
 foreach(c bad_token field_count missing_column empty_file header_only nan_overrange
-          time_backwards gzip_stdin permuted config binary progress)
+          time_backwards gzip_stdin permuted config binary progress vehicle)
   add_test(NAME replay_cli.${c}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_cli.py ${_bin} ${_data} ${_tmp}/cli_${c} ${c})
   set_tests_properties(replay_cli.${c} PROPERTIES LABELS replay TIMEOUT 120 SKIP_RETURN_CODE 77)

@@ -358,6 +358,35 @@ def case_progress():
     check(rc == 0 and err == "", f"stderr not a terminal: no progress bar ({err[:100]!r})")
 
 
+def case_vehicle():
+    """--no-odometry, --mount and --imu-height, and a wheel_v column: an
+    odometry column changes the output (bit 512: used) unless ignored; a
+    NaN wheel_v is no reading; a mount turned 90 deg about z gives the same
+    tilt as the vehicle sees it; bad values are refused with exit 2."""
+    L = excerpt_lines(1500)
+    odo = [L[0] + ",wheel_v"] + [l + (",nan" if i % 50 == 7 else ",0.0") for i, l in enumerate(L[1:])]
+    p_odo = write("odo.csv", odo)
+    ref = rows_of(replay_rows(write("plain.csv", L)))
+    with_odo = rows_of(replay_rows(p_odo))
+    no_odo = rows_of(replay_rows(p_odo, "--no-odometry"))
+    check(no_odo == ref, "--no-odometry: the wheel_v column ignored, output as without it")
+    used = [int(r[11]) & 512 for r in with_odo]
+    check(sum(1 for u in used if u) > 1000, "wheel_v used (flag 512) on most rows")
+    check(all(not (int(with_odo[i][11]) & 512) for i in range(1, 1500) if i % 50 == 7),
+          "a NaN wheel_v is no reading (flag 512 clear)")
+    check(with_odo != ref, "odometry changes the output")
+    # a mount of +90 deg about z: vehicle x = IMU y; the IMU's roll is the vehicle's pitch
+    rot = rows_of(replay_rows(write("plain2.csv", L), "--mount", "0,1,0,-1,0,0,0,0,1"))
+    worst = max(abs(float(a[5]) + float(b[6])) + abs(float(a[6]) - float(b[5]))
+                for a, b in zip(ref[-500:], rot[-500:]))
+    check(worst < 0.05, f"--mount: the vehicle's roll/pitch are the IMU's pitch/-roll (worst {worst:.4f} deg)")
+    for bad in (["--mount", "1,0,0,0,1,0,0,0"], ["--mount", "1,0,0,0,-1,0,0,0,1"], ["--mount", "2,0,0,0,1,0,0,0,1"],
+                ["--mount", "nan,0,0,0,1,0,0,0,1"], ["--imu-height", "-0.1"], ["--imu-height", "3"],
+                ["--imu-height", "x"], ["--mount"]):
+        rc, out, err = run([REPLAY, "--quiet"] + bad + [p_odo])
+        check(rc == 2 and "upright-replay:" in err and out == "", f"{bad} refused with exit 2 ({rc}, {err!r})")
+
+
 CASES = {k[5:]: v for k, v in dict(globals()).items() if k.startswith("case_")}
 
 if __name__ == "__main__":

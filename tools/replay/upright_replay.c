@@ -4,7 +4,11 @@
  *   upright-replay [options] TRACE|- [-o OUT|-]
  *
  * Reads a CSV trace (trace_csv.h: plain or gzip, file or stdin), calls
- * fusion_step() once per row and writes one result row per input row:
+ * fusion_step() once per row and writes one result row per input row
+ * (an optional wheel_v column [m/s] is the vehicle's odometry: a row with a
+ * finite value is a measurement, NaN none; --no-odometry ignores it;
+ * --mount R00,..,R22 rotates every sample from the IMU into the vehicle
+ * frame first, so the output is the vehicle's attitude):
  *   t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags
  * (format: trace_bin_format_result(), bit-reproducible).
  * Exit status: 0 done; 2 bad input (malformed trace, bad option or
@@ -36,6 +40,7 @@
 
 static trace_csv_t g_rd;
 static hal_imu_sample_t g_pre[PRE_ROWS];
+static double g_pre_wv[PRE_ROWS];
 static char g_outbuf[1 << 16];
 
 static void usage(FILE *fp)
@@ -56,6 +61,13 @@ static void usage(FILE *fp)
           "  --params FILE  parameter file (fw_paramfile.h; repeatable, read in order after\n"
           "                 --config): fusion.* settings, and the cal.* calibration applied\n"
           "                 to every sample; sys./ctl./sup. entries are checked, not used\n"
+          "  --no-odometry  ignore a wheel_v column (forward speed of the axle over\n"
+          "                 ground [m/s]; without this option it is used when present)\n"
+          "  --mount R00,R01,R02,R10,R11,R12,R20,R21,R22\n"
+          "                 IMU-to-vehicle rotation (row-major, vehicle x forward, y left,\n"
+          "                 z up): samples are rotated into the vehicle frame, and the\n"
+          "                 output is the vehicle's attitude\n"
+          "  --imu-height M IMU height above the axle [m] (setting imu_height, 0..2)\n"
           "  --out-bin FILE also write the results as a hal_trace.h \"UPTO\" binary file\n"
           "                 (what the emulated MCU writes; upright-bin2csv prints it as\n"
           "                 this CSV, byte for byte)\n"
@@ -63,7 +75,8 @@ static void usage(FILE *fp)
           "  --quiet        no progress bar, no notes\n"
           "  --help         this text\n"
           "flags column: FUSION_FLAG_* bits (1 initialising, 2 acc rejected, 4 mag\n"
-          "rejected, 8 sample rejected, 16 fault, 32 at rest, 64 gap, 128 stuck).\n"
+          "rejected, 8 sample rejected, 16 fault, 32 at rest, 64 gap, 128 stuck,\n"
+          "256 odometry rejected, 512 odometry used).\n"
           "exit status: 0 ok, 2 bad input/options/config (FILE:LINE: message), 1 write error\n",
           fp);
 }
@@ -112,6 +125,49 @@ static void on_signal(int sig)
     raise(sig);
 }
 
+/* --mount: nine comma-separated finite numbers forming a proper rotation
+ * (orthonormal to 1e-3, determinant +1). 0, or -1 with a message. */
+static int parse_mount(const char *v, float mf[9], char *msg, size_t n)
+{
+    const char *p = v;
+    double m[9];
+    for (int i = 0; i < 9; i++) {
+        char *end = NULL;
+        m[i] = strtod(p, &end);
+        if (end == p || !isfinite(m[i]) || (i < 8 ? *end != ',' : *end != '\0')) {
+            snprintf(msg, n, "--mount: bad value '%s' (9 numbers R00,R01,..,R22, comma-separated)", v);
+            return -1;
+        }
+        p = end + 1;
+    }
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            double d = m[3 * i] * m[3 * j] + m[3 * i + 1] * m[3 * j + 1] + m[3 * i + 2] * m[3 * j + 2];
+            if (fabs(d - (i == j ? 1.0 : 0.0)) > 1e-3) {
+                snprintf(msg, n, "--mount: '%s' is not a rotation (rows not orthonormal to 1e-3)", v);
+                return -1;
+            }
+        }
+    }
+    double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+                 m[2] * (m[3] * m[7] - m[4] * m[6]);
+    if (!(det > 0.0)) {
+        snprintf(msg, n, "--mount: '%s' is a reflection (determinant -1), not a rotation", v);
+        return -1;
+    }
+    for (int i = 0; i < 9; i++) {
+        mf[i] = (float)m[i];
+    }
+    return 0;
+}
+
+static void rotate(const float m[9], const float v[3], float o[3])
+{
+    for (int i = 0; i < 3; i++) {
+        o[i] = m[3 * i] * v[0] + m[3 * i + 1] * v[1] + m[3 * i + 2] * v[2];
+    }
+}
+
 static int cmp_u32(const void *a, const void *b)
 {
     uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
@@ -144,8 +200,9 @@ static void draw_progress(unsigned long rows, double frac)
 int main(int argc, char **argv)
 {
     const char *in_path = NULL, *out_path = "-", *cfg_path = NULL, *bin_path = NULL;
-    int six_d = 0, quiet = 0, print_cfg = 0;
-    double rate = 0.0;
+    int six_d = 0, quiet = 0, print_cfg = 0, no_odo = 0, have_mount = 0;
+    double rate = 0.0, imu_height = -1.0;
+    float mount[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
     char msg[2400];
     const char *params[8];
     int nparams = 0;
@@ -169,8 +226,10 @@ int main(int argc, char **argv)
                 return 2;
             }
             params[nparams++] = argv[++i];
+        } else if (strcmp(a, "--no-odometry") == 0) {
+            no_odo = 1;
         } else if (strcmp(a, "-o") == 0 || strcmp(a, "--rate") == 0 || strcmp(a, "--config") == 0 ||
-                   strcmp(a, "--out-bin") == 0) {
+                   strcmp(a, "--out-bin") == 0 || strcmp(a, "--mount") == 0 || strcmp(a, "--imu-height") == 0) {
             if (i + 1 >= argc) {
                 fprintf(stderr, "upright-replay: %s needs a value\n", a);
                 usage(stderr);
@@ -178,7 +237,8 @@ int main(int argc, char **argv)
             }
             val = argv[++i];
         } else if (strncmp(a, "--rate=", 7) == 0 || strncmp(a, "--config=", 9) == 0 ||
-                   strncmp(a, "--out-bin=", 10) == 0) {
+                   strncmp(a, "--out-bin=", 10) == 0 || strncmp(a, "--mount=", 8) == 0 ||
+                   strncmp(a, "--imu-height=", 13) == 0) {
             val = strchr(a, '=') + 1;
         } else if (a[0] == '-' && a[1] != '\0') {
             fprintf(stderr, "upright-replay: unknown option '%s'\n", a);
@@ -202,6 +262,19 @@ int main(int argc, char **argv)
                 }
             } else if (strncmp(a, "--out-bin", 9) == 0) {
                 bin_path = val;
+            } else if (strncmp(a, "--mount", 7) == 0) {
+                if (parse_mount(val, mount, msg, sizeof msg) != 0) {
+                    fprintf(stderr, "upright-replay: %s\n", msg);
+                    return 2;
+                }
+                have_mount = 1;
+            } else if (strncmp(a, "--imu-height", 12) == 0) {
+                char *end = NULL;
+                imu_height = strtod(val, &end);
+                if (end == val || *end != '\0' || !(imu_height >= 0.0 && imu_height <= 2.0)) {
+                    fprintf(stderr, "upright-replay: --imu-height: bad value '%s' (m, 0..2)\n", val);
+                    return 2;
+                }
             } else {
                 cfg_path = val;
             }
@@ -228,6 +301,9 @@ int main(int argc, char **argv)
         }
         have_cal |= (pl.set & PARAMLOAD_SET_CAL) != 0;
     }
+    if (imu_height >= 0.0) {
+        s.imu_height = (float)imu_height;
+    }
     if (print_cfg) {
         replay_config_print(&s, stdout);
         return 0;
@@ -242,9 +318,11 @@ int main(int argc, char **argv)
     if (trace_csv_open(rd, in_path) != 0) {
         fail(2, trace_csv_error(rd));
     }
+    int col_wv = no_odo ? -1 : trace_csv_want(rd, "wheel_v");
     int npre = 0;
     int rc = TRACE_CSV_ROW;
     while (npre < PRE_ROWS && (rc = trace_csv_next(rd)) == TRACE_CSV_ROW) {
+        g_pre_wv[npre] = col_wv >= 0 ? trace_csv_extra(rd, col_wv) : (double)NAN;
         g_pre[npre++] = *trace_csv_sample(rd);
     }
     if (rc == TRACE_CSV_ERR && npre == 0) {
@@ -315,9 +393,12 @@ int main(int argc, char **argv)
     double t_last = -1.0; /* first draw as soon as the trace is known to be long */
     unsigned long rows = 0;
     int pi = 0;
+    int identity = !have_mount;
     for (;;) {
         const hal_imu_sample_t *h;
+        double wv;
         if (pi < npre) {
+            wv = g_pre_wv[pi];
             h = &g_pre[pi++];
         } else {
             if (rc != TRACE_CSV_ROW) {
@@ -328,15 +409,26 @@ int main(int argc, char **argv)
                 break;
             }
             h = trace_csv_sample(rd);
+            wv = col_wv >= 0 ? trace_csv_extra(rd, col_wv) : (double)NAN;
         }
-        fusion_sample_t x;
+        fusion_sample_t x = {0};
         x.t_us = h->t_us;
         memcpy(x.gyr, h->gyr, sizeof x.gyr);
         memcpy(x.acc, h->acc, sizeof x.acc);
         memcpy(x.mag, h->mag, sizeof x.mag);
         x.mag_valid = (h->flags & HAL_IMU_MAG_VALID) ? 1 : 0;
-        if (have_cal) {
+        if (have_cal) { /* in the IMU's frame, then the mounting (as the firmware does) */
             fusion_cal_apply(&cal, &x);
+        }
+        if (!identity) {
+            fusion_sample_t y = x;
+            rotate(mount, y.gyr, x.gyr);
+            rotate(mount, y.acc, x.acc);
+            rotate(mount, y.mag, x.mag);
+        }
+        if (isfinite(wv)) {
+            x.wheel_v = (float)wv;
+            x.wheel_v_valid = 1;
         }
         trace_bin_result_t res;
         res.flags = fusion_step(&f, &x);
