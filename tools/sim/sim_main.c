@@ -5,6 +5,10 @@
  *   upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all]
  *               [--seed N] [--seeds N] [--csv-dir DIR] [--png DIR]
  *               [--duration S] [--speed-model 0..3] [--no-odometry] [--list]
+ *   --trace-dir DIR: also write DIR/SCENARIO.csv, the IMU trace of the
+ *   fused-pitch run with the wheel speed and the truth (sim_run.h,
+ *   trace_path), for upright-replay and upright-eval.
+ *   --lean-deg D: the lean scenario's step size (default 5; 0.5..25).
  *   --no-odometry: the board has no wheel sensors (hal_board_t.odometry
  *   NULL): the speed loop uses the ctl.speed_model estimate. Default: hall
  *   sensors (90 edges/rev), speed loop on the measured wheel speed.
@@ -32,7 +36,8 @@ static void usage(void)
     fprintf(stderr,
             "usage: upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all] [--seed N]\n"
             "                   [--seeds N] [--speed-model 0..3] [--no-odometry] [--duration S]\n"
-            "                   [--csv-dir DIR] [--png DIR] [--params FILE] [--list]\n"
+            "                   [--csv-dir DIR] [--png DIR] [--params FILE] [--trace-dir DIR] [--lean-deg D]\n"
+            "                   [--list]\n"
 "       upright-sim --bench [--steps N]\n");
 }
 
@@ -178,6 +183,8 @@ int main(int argc, char **argv)
     int speed_model = -1;
     int no_odo = 0;
     const char *params = NULL;
+    const char *trace_dir = NULL;
+    double lean_deg = 5.0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -214,6 +221,15 @@ int main(int argc, char **argv)
             static fw_config_t check;
             fw_config_default(&check);
             if (apply_params((void *)params, &check) != 0) return 2;
+        } else if (!strcmp(a, "--trace-dir") && v) {
+            trace_dir = argv[++i];
+        } else if (!strcmp(a, "--lean-deg") && v) {
+            char *end = NULL;
+            lean_deg = strtod(argv[++i], &end);
+            if (end == v || *end != '\0' || !(lean_deg >= 0.5 && lean_deg <= 25.0)) {
+                fprintf(stderr, "upright-sim: --lean-deg: 0.5..25 (degrees), got '%s'\n", v);
+                return 2;
+            }
         } else if (!strcmp(a, "--no-odometry")) {
             no_odo = 1;
         } else if (!strcmp(a, "--seeds") && v) {
@@ -254,10 +270,19 @@ int main(int argc, char **argv)
             o.no_odometry = no_odo;
             o.config_hook = params ? apply_params : NULL;
             o.config_ctx = (void *)params;
-            char path[512];
+            o.lean_deg = lean_deg;
+            char path[512], tpath[512];
             if (csv_dir) {
                 snprintf(path, sizeof path, "%s/%s_%s.csv", csv_dir, sim_scenario_name(s), sim_source_name(src));
                 o.csv_path = path;
+            }
+            if (trace_dir && src == SIM_SRC_FUSED) {
+                int n = snprintf(tpath, sizeof tpath, "%s/%s.csv", trace_dir, sim_scenario_name(s));
+                if (n < 0 || (size_t)n >= sizeof tpath) {
+                    fprintf(stderr, "upright-sim: --trace-dir: path too long\n");
+                    return 2;
+                }
+                o.trace_path = tpath;
             }
             int rc = sim_run(s, (sim_source_t)src, &o, &mm[src]);
             if (rc != 0) {
@@ -296,6 +321,7 @@ int main(int argc, char **argv)
             o.no_odometry = no_odo;
             o.config_hook = params ? apply_params : NULL;
             o.config_ctx = (void *)params;
+            o.lean_deg = lean_deg;
                 sim_metrics_t a, b;
                 if (sim_run(s, SIM_SRC_FUSED, &o, &a) == 0 && sim_run(s, SIM_SRC_TRUE, &o, &b) == 0) {
                     f += a.ise;

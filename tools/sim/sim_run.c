@@ -179,6 +179,17 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
                      "x,v_true,v_est,motors,fused_deg,fusion_flags,odo_valid\n");
     }
 
+    FILE *trace = NULL;
+    if (o->trace_path) {
+        trace = fopen(o->trace_path, "w");
+        if (!trace) {
+            if (csv) fclose(csv);
+            return -3;
+        }
+        fprintf(trace, "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,wheel_v,"
+                       "gt_qw,gt_qx,gt_qy,gt_qz,moving,gt_pitch_deg,gt_v,gt_acc,gt_yaw_rate,lifted\n");
+    }
+
     uint64_t drng = o->seed * 0x2545F4914F6CDD1DULL + 77u; /* disturbances: same for every source */
     double sway = 0.0, a_sway = exp(-dt / 0.3);
     double sway_sigma = sc == SIM_SC_ROUGH ? 10.0 : 5.0;
@@ -279,6 +290,25 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             } else {
                 bd.odo_fresh = 1; /* the frozen driver hands out its last reading again */
             }
+        }
+
+        if (trace) {
+            /* what the firmware measures: the wheel-centre speed r (mean wheel rate + pitch rate) */
+            double wv = NAN;
+            if (!o->no_odometry && bd.odo_status == HAL_OK && bd.odo_fresh) {
+                wv = vp.wheel_radius * (0.5 * ((double)bd.odo.wheel_speed[0] + (double)bd.odo.wheel_speed[1]) +
+                                        (double)smp.gyr[1]);
+            }
+            double nan = NAN, cz = cos(0.5 * rc.veh.s.psi), sz = sin(0.5 * rc.veh.s.psi);
+            double cy = cos(0.5 * rc.veh.s.th), sy = sin(0.5 * rc.veh.s.th);
+            const double *mg = (smp.flags & HAL_IMU_MAG_VALID) ? NULL : &nan;
+            fprintf(trace, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9f,%.9f,%.9f,%.9f,%d,%.6f,%.6f,"
+                           "%.6f,%.6f,%d\n",
+                    (double)t_us * 1e-6, (double)smp.gyr[0], (double)smp.gyr[1], (double)smp.gyr[2],
+                    (double)smp.acc[0], (double)smp.acc[1], (double)smp.acc[2], mg ? *mg : (double)smp.mag[0],
+                    mg ? *mg : (double)smp.mag[1], mg ? *mg : (double)smp.mag[2], wv, cz * cy, -sz * sy, cz * sy,
+                    sz * cy, released && m->t_stop < 0.0, rc.veh.s.th / DEG, rc.veh.s.xd,
+                    in.held ? 0.0 : rc.veh.xdd, rc.veh.s.psid, in.lifted);
         }
 
         /* The real firmware step. */
@@ -404,5 +434,6 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     m->odo_valid_end = sn->odo_valid;
     m->distance_m = released ? fabs(rc.veh.s.x - x_rel) : 0.0;
     if (csv) fclose(csv);
+    if (trace && fclose(trace) != 0) return -3;
     return released ? 0 : -4;
 }

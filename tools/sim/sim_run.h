@@ -127,6 +127,14 @@ typedef struct sim_options {
      * a parameter file); non-zero fails the run (-4). NULL: none. */
     int (*config_hook)(void *ctx, struct fw_config *cfg);
     void *config_ctx;
+    const char *trace_path; /* NULL: none. An IMU trace of the run as upright-replay reads it
+                             * (trace_csv.h), one row per step: t_s, gyr_x..z, acc_x..z, mag_x..z
+                             * (NaN between magnetometer samples), wheel_v [m/s] (what the
+                             * firmware measures, r (mean wheel rate + gyro pitch rate); NaN
+                             * without a usable hall reading or odometry), then the truth for
+                             * scoring only: gt_qw..gt_qz (vehicle attitude, body to ENU),
+                             * moving (1 while balancing), gt_pitch_deg, gt_v [m/s],
+                             * gt_acc [m/s^2] (axle), gt_yaw_rate [rad/s], lifted */
 } sim_options_t;
 
 void sim_options_default(sim_options_t *o);
