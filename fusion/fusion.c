@@ -36,6 +36,7 @@ static const setting_range_t k_range[] = {
 #define ODO_TAU_S 0.25f /* the slip observer's pull towards the wheel speed [s] */
 #define CONV_VAR 1.0f   /* [rad^2] added to the tilt (and 9D heading) variance before each update of the
                            fast-convergence phase: the correction takes the measurement nearly whole */
+#define FAST_HOLD_S 1.0f /* no drift learning for this long after the body turned faster than drift_rate_max */
 
 void fusion_settings_default(fusion_settings_t *s)
 {
@@ -98,6 +99,7 @@ hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->rest_gyr_th2 = s->rest_gyr_th * s->rest_gyr_th;
     f->rest_acc_th2 = s->rest_acc_th * s->rest_acc_th;
     f->drift_rate2 = s->drift_rate_max * s->drift_rate_max;
+    f->fast_hold = (uint32_t)(FAST_HOLD_S * s->rate_hz / (float)s->kf_decimation) + 1u;
     f->gap_max_us = s->max_gap_periods * (float)f->period_us;
     f->rest_n = samples(s->rest_time_s, s->rate_hz);
     if (f->rest_n == 0u) f->rest_n = 0xffffffffu; /* never at rest (n_rest stops below) */
@@ -331,11 +333,13 @@ static void rest_detect(fusion_t *f, const fusion_sample_t *x)
 
 /* Which states an update must leave alone: the drift while the tilt is
  * still converging (a start error is no drift), and while the body turns
- * faster than drift_rate_max (scale and cross-axis errors of the gyro then
- * look like drift). */
-static unsigned frozen_states(const fusion_t *f)
+ * faster than drift_rate_max and FAST_HOLD_S after (scale and cross-axis
+ * errors of the gyro then look like drift, and the low-passed specific
+ * force still holds that motion's accelerations). */
+static unsigned frozen_states(fusion_t *f)
 {
-    return (f->converging || dot3(f->w) > f->drift_rate2) ? FUSION_KF_NO_DRIFT : 0u;
+    if (dot3(f->w) > f->drift_rate2) f->fast_n = f->fast_hold;
+    return (f->converging || f->fast_n) ? FUSION_KF_NO_DRIFT : 0u;
 }
 
 /* Accelerometer: roll/pitch correction from the low-passed earth-frame
@@ -363,6 +367,7 @@ static int acc_update(fusion_t *f, float x[6], int rest)
     float r = s->acc_sigma * s->acc_sigma * (1.0f + s->acc_dyn_gain * dn * dn);
     if (rest) r *= 0.25f;
     unsigned fr = frozen_states(f);
+    if (f->fast_n) f->fast_n--;
     if (f->converging) {
         f->P.p[0] += CONV_VAR; /* P(0,0), P(1,1): adding to the diagonal keeps P positive */
         f->P.p[6] += CONV_VAR;

@@ -170,9 +170,12 @@ typedef struct fusion_sample {
  *   max_gap_periods  a gap longer than this many periods re-initialises.
  *   use_mag, gyr_hold, kf_decimation: see their lines. gyr_hold = 0 needs
  *                 FUSION_RK4_3POINT (below).
- *   drift_rate_max   above this body rate [rad/s] the drift states learn
- *                 nothing (a gyro's scale and cross-axis errors look like
- *                 drift under fast rotation; 1000: always learn).
+ *   drift_rate_max   above this body rate [rad/s], and for 1 s after, the
+ *                 drift states learn nothing: under fast rotation a gyro's
+ *                 scale and cross-axis errors look like drift, and a
+ *                 drift estimate that learns them wanders (BROAD trial 21:
+ *                 to 9.7 mrad/s off the true drift, which 6D turns into
+ *                 heading drift). 1000: always learn.
  *   imu_height    vehicle geometry: the IMU's height above the axle along
  *                 body z, for the lever-arm terms of the odometry
  *                 compensation.
@@ -212,8 +215,8 @@ typedef struct fusion_sample {
     X(gyr_hold, U8, "", 1u, (FUSION_RK4_3POINT ? 0.0f : 1.0f), 1.0f, 333, DISARMED, \
       "1: a gyro sample is the mean rate over its period; 0: instantaneous (3-point RK4)") \
     X(kf_decimation, U8, "samples", 4u, 1.0f, 16.0f, 334, DISARMED, "Kalman step every this many samples") \
-    X(drift_rate_max, F32, "rad/s", 1000.0f, 0.0f, 1000.0f, 335, DISARMED, \
-      "no drift learning above this body rate (1000: always learn)") \
+    X(drift_rate_max, F32, "rad/s", 6.0f, 0.0f, 1000.0f, 335, DISARMED, \
+      "no drift learning above this body rate, and for 1 s after (1000: always learn)") \
     /* vehicle settings (issue 12): geometry and odometry */ \
     X(imu_height, F32, "m", 0.0f, 0.0f, 2.0f, 336, DISARMED, "IMU height above the axle (odometry lever arm)") \
     X(odo_tol, F32, "m/s", 0.3f, 1e-3f, 10.0f, 337, DISARMED, \
@@ -262,6 +265,7 @@ typedef struct fusion {
     uint32_t n_same_gyr, n_same_acc, n_same_mag;
     uint32_t t_prev_us;
     uint32_t period_us, rest_n, init_n, conv_n_max, stuck_n, max_bad_n;
+    uint32_t fast_hold;      /* Kalman periods without drift learning after fast rotation */
     uint32_t odo_bad_max, odo_agree_max, odo_resync_max; /* slip detection: persistence, agreement, re-sync [samples] */
     /* everything from here up to s is zeroed by fusion_reset */
     uint32_t has_prev, initialised;
@@ -273,6 +277,7 @@ typedef struct fusion {
     uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
     uint32_t flags;
     uint32_t converging, conv_n; /* fast-convergence phase; tracked samples in it */
+    uint32_t fast_n;         /* Kalman periods left without drift learning after fast rotation */
     uint32_t odo_on;         /* the last sample's wheel speed was used (odo_* below are live) */
     uint32_t odo_rej, odo_bad_n, odo_agree_n, odo_rej_n; /* slip detection state, counts */
     float q[4];              /* attitude, body-to-earth */
