@@ -496,7 +496,13 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
          * acceleration, which is subtracted from it) in the corrected frame. */
         fusion_quat_apply_earth_rotation(f->q, ex);
         rotate_small(f->acc_lp, ex);
-        if (f->odo_on) rotate_small(f->odo_a, ex);
+        if (f->odo_on) { /* and the odometry's velocities: a correction is no acceleration */
+            rotate_small(f->odo_a, ex);
+            rotate_small(f->odo_v, ex);
+            float *u = f->odo_u, u0 = u[0];
+            u[0] -= ex[2] * u[1];
+            u[1] += ex[2] * u0;
+        }
         FUSION_UNROLL
         for (int i = 0; i < 3; i++) f->b[i] = clamp_abs(f->b[i] + ex[3 + i], s->drift_max);
         for (int i = 0; i < 6; i++) ex[i] = 0.0f;
