@@ -331,6 +331,16 @@ static void rest_detect(fusion_t *f, const fusion_sample_t *x)
     }
 }
 
+/* Drops the attitude-drift covariance (P stays positive semi-definite: the
+ * two diagonal blocks are), so that later corrections do not read the tilt
+ * error built up meanwhile as drift. */
+static void forget_cross(fusion_t *f)
+{
+    for (int i = 0; i < 3; i++) {
+        for (int j = 3; j < 6; j++) fusion_cov_set(&f->P, i, j, 0.0f);
+    }
+}
+
 /* Which states an update must leave alone: the drift while the tilt is
  * still converging (a start error is no drift), and while the body turns
  * faster than drift_rate_max and FAST_HOLD_S after (scale and cross-axis
@@ -429,16 +439,13 @@ static void verdict(fusion_t *f, uint32_t flag, int used)
 
 /* The end of the fast-convergence phase: the tilt has converged. The
  * attitude-drift covariance built up meanwhile described the start error,
- * not drift: forgotten, so that later corrections do not read the rest of
- * that error as drift. The field reference is learnt at the next
+ * not drift: forgotten. The field reference is learnt at the next
  * magnetometer update, through the converged tilt. */
 __attribute__((noinline)) static void converged(fusion_t *f)
 {
     f->converging = 0;
     f->initialised = 2u;
-    for (int i = 0; i < 3; i++) {
-        for (int j = 3; j < 6; j++) fusion_cov_set(&f->P, i, j, 0.0f);
-    }
+    forget_cross(f);
     f->mag_ref_norm = 0.0f;
 }
 
@@ -574,14 +581,20 @@ __attribute__((noinline)) static uint32_t odometry(fusion_t *f, const fusion_sam
         }
     } else {
         f->odo_agree_n = 4.0f * e2 < tol2 ? f->odo_agree_n + 1u : 0u;
-        if (f->odo_agree_n >= f->odo_agree_max) {
-            f->odo_rej = 0;
-            f->odo_bad_n = 0;
-        } else if (++f->odo_rej_n >= f->odo_resync_max) {
-            o[0] = u[0];
-            o[1] = u[1];
-            e0 = e1 = 0.0f;
-            f->odo_rej_n = 0;
+        if (f->odo_agree_n >= f->odo_agree_max || ++f->odo_rej_n >= f->odo_resync_max) {
+            /* the wheels again (they agree), or the observer re-synchronised
+             * to them: the velocity's step between the two is no acceleration */
+            f->odo_v[0] += e0;
+            f->odo_v[1] += e1;
+            if (f->odo_agree_n >= f->odo_agree_max) {
+                f->odo_rej = 0;
+                f->odo_bad_n = 0;
+            } else {
+                o[0] = u[0];
+                o[1] = u[1];
+                e0 = e1 = 0.0f;
+                f->odo_rej_n = 0;
+            }
         }
     }
     if (f->odo_rej) { /* the observer's velocity stands in for the wheels' */

@@ -205,7 +205,7 @@ typedef struct fusion_sample {
     X(rest_time_s, F32, "s", 0.7f, 0.0f, 100.0f, 323, DISARMED, "rest after this long (0: never)") \
     X(rest_bias_sigma, F32, "rad/s", 0.02f, 1e-6f, 1.0f, 324, DISARMED, "noise of the drift observation at rest") \
     X(init_time_s, F32, "s", 0.5f, 0.0f, 60.0f, 325, DISARMED, "still period that initialises") \
-    X(init_timeout_s, F32, "s", 3.0f, 0.0f, 600.0f, 326, DISARMED, "the fast-convergence phase from the first sample") \
+    X(init_timeout_s, F32, "s", 2.0f, 0.0f, 600.0f, 326, DISARMED, "the fast-convergence phase from the first sample") \
     X(gyr_range, F32, "rad/s", 34.9f, 0.1f, 1000.0f, 327, DISARMED, "gyro over-range (2000 deg/s)") \
     X(acc_range, F32, "m/s^2", 156.9f, 1.0f, 10000.0f, 328, DISARMED, "accelerometer over-range (16 g)") \
     X(mag_range, F32, "uT", 4900.0f, 1.0f, 1e6f, 329, DISARMED, "magnetometer over-range") \
