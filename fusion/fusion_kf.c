@@ -42,17 +42,15 @@ void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]
 void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa,
                        const float qb[3])
 {
+    static const uint8_t k_arow[3] = {0, 5, 9}, k_brow[3] = {3, 8, 12}; /* ix(i, i) - i, ix(i, 3) */
     float *p = P->p;
-    float C[9], RC[9], BR[9];
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        FUSION_UNROLL
-        for (int j = 0; j < 3; j++) C[3 * i + j] = p[ix(3 + i, 3 + j)];
-    }
+    /* the drift block in full (stored: 15 16 17 / 18 19 / 20) */
+    const float C[9] = {p[15], p[16], p[17], p[16], p[18], p[19], p[17], p[19], p[20]};
+    float RC[9], BR[9];
     /* RC = R C, BR = B R' (from the old B) */
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        const float *Ri = &R[3 * i], *Bi = &p[ix(i, 3)];
+        const float *Ri = &R[3 * i], *Bi = &p[k_brow[i]];
             FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
             const float *Rj = &R[3 * j];
@@ -63,36 +61,39 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
     float T2 = T * T;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        float *Ai = &p[ix(i, i)] - i, *Bi = &p[ix(i, 3)];
+        float *Ai = &p[k_arow[i]], *Bi = &p[k_brow[i]];
         const float *RCi = &RC[3 * i];
             FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
             /* B' = (B - T R C) D */
             Bi[j] = (Bi[j] - T * RCi[j]) * a[j];
             if (j < i) continue;
-            /* A' = A - T (B R' + R B') + T^2 R C R' + qa I;  C' = D C D + diag(qb) */
+            /* A' = A - T (B R' + R B') + T^2 R C R' + qa I */
             const float *Rj = &R[3 * j];
             float rcr = RCi[0] * Rj[0] + RCi[1] * Rj[1] + RCi[2] * Rj[2];
             float v = Ai[j] - T * (BR[3 * i + j] + BR[3 * j + i]) + T2 * rcr;
-            float c = C[3 * i + j] * (a[i] * a[j]);
-            if (i == j) {
-                v += qa;
-                c += qb[i];
-            }
+            if (i == j) v += qa;
             Ai[j] = v;
-            p[ix(3 + i, 3 + j)] = c;
         }
     }
+    /* C' = D C D + diag(qb) */
+    p[15] = C[0] * (a[0] * a[0]) + qb[0];
+    p[16] = C[1] * (a[0] * a[1]);
+    p[17] = C[2] * (a[0] * a[2]);
+    p[18] = C[4] * (a[1] * a[1]) + qb[1];
+    p[19] = C[5] * (a[1] * a[2]);
+    p[20] = C[8] * (a[2] * a[2]) + qb[2];
 }
 
-/* P <- P - v v' on the stored triangle (row by row, as stored). */
-static void downdate(fusion_cov_t *restrict P, const float *restrict v)
+/* P <- P - v v' on the stored triangle (row by row, as stored), its first
+ * `rows` rows (6: all; 3: all but the drift block, stored last). */
+static void downdate(fusion_cov_t *restrict P, const float *restrict v, int rows)
 {
     float *p = P->p, w[6];
     FUSION_UNROLL
     for (int k = 0; k < 6; k++) w[k] = v[k];
     FUSION_UNROLL
-    for (int r = 0; r < 6; r++) {
+    for (int r = 0; r < rows; r++) {
         FUSION_UNROLL
         for (int c = r; c < 6; c++) *p++ -= w[r] * w[c];
     }
@@ -141,23 +142,23 @@ static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, flo
     }
     float *p = P->p;
     float a00 = p[0], a01 = p[1], a11 = p[6];
-    if (frozen & FUSION_KF_NO_DRIFT) {
-        /* the drift block C (stored last) and, when the tilt is frozen too,
-         * the tilt-drift block B[0:2, :] (row 0 and row 1 at 3..5, 8..10) */
-        float c[12];
+    if ((frozen & (FUSION_KF_NO_TILT | FUSION_KF_NO_DRIFT)) == (FUSION_KF_NO_TILT | FUSION_KF_NO_DRIFT)) {
+        /* both: the tilt-drift block B[0:2, :] too (row 0 and row 1 at 3..5, 8..10) */
+        float b[6];
         FUSION_UNROLL
-        for (int k = 0; k < 6; k++) {
-            c[k] = p[15 + k];
-            c[6 + k] = p[k < 3 ? 3 + k : 5 + k];
+        for (int k = 0; k < 3; k++) {
+            b[k] = p[3 + k];
+            b[3 + k] = p[8 + k];
         }
-        downdate(P, v);
+        downdate(P, v, 3);
         FUSION_UNROLL
-        for (int k = 0; k < 6; k++) {
-            p[15 + k] = c[k];
-            if (frozen & FUSION_KF_NO_TILT) p[k < 3 ? 3 + k : 5 + k] = c[6 + k];
+        for (int k = 0; k < 3; k++) {
+            p[3 + k] = b[k];
+            p[8 + k] = b[3 + k];
         }
     } else {
-        downdate(P, v); /* P <- P - K (P h')' = P - v v' */
+        /* P <- P - K (P h')' = P - v v', but for the drift block when it is frozen */
+        downdate(P, v, (frozen & FUSION_KF_NO_DRIFT) ? 3 : 6);
     }
     if (frozen & FUSION_KF_NO_TILT) {
         p[0] = a00;
