@@ -10,6 +10,16 @@
 #include "fusion_math.h"
 #include "fusion_quat.h"
 
+/* Paths off the common one (initialisation, odometry, the end of the
+ * convergence) stay out
+ * of the hot function on the host (fewer instructions there); the MCU's
+ * size build inlines them (120 B smaller, the same instructions). */
+#if defined(__arm__)
+#define HOST_OUTLINE
+#else
+#define HOST_OUTLINE __attribute__((noinline))
+#endif
+
 /* The defaults and the ranges: fusion.h's list (and rate_hz, 500 Hz,
  * 20..4000). A range row covers one field (n = 3 for a per-axis one). */
 #define DEF_F32(def) def
@@ -109,19 +119,15 @@ hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->stuck_n = samples(s->stuck_time_s, s->rate_hz);
     if (f->stuck_n < 2u) f->stuck_n = 2u;
     f->max_bad_n = samples(0.05f, s->rate_hz) + 1u;
-    f->k_odo = f->dt / (ODO_TAU_S + f->dt);
-    f->odo_bad_max = samples(0.02f, s->rate_hz) + 1u;
-    f->odo_agree_max = samples(0.3f, s->rate_hz) + 1u;
-    f->odo_resync_max = samples(1.0f, s->rate_hz) + 1u;
+    /* the slip check runs once per Kalman period */
+    float kf_rate = s->rate_hz / (float)s->kf_decimation, T = 1.0f / kf_rate;
+    f->k_odo = T / (ODO_TAU_S + T);
+    f->odo_tol2 = s->odo_tol * s->odo_tol;
+    f->odo_bad_max = samples(0.02f, kf_rate) + 1u;
+    f->odo_agree_max = samples(0.3f, kf_rate) + 1u;
+    f->odo_resync_max = samples(1.0f, kf_rate) + 1u;
     fusion_reset(f);
     return FUSION_OK;
-}
-
-static void start_init_window(fusion_t *f)
-{
-    f->n_init = 0;
-    f->n_init_mag = 0;
-    memset(f->init_sum, 0, sizeof f->init_sum);
 }
 
 void fusion_reset(fusion_t *f)
@@ -229,7 +235,7 @@ static float mag_heading(const fusion_t *f, const float me[3])
  * over init_time_s; else the first valid sample alone: the start of the
  * fast-convergence phase): roll, pitch (eqs. 2-3 done right) and, when
  * available, the tilt-compensated magnetometer heading. */
-__attribute__((noinline)) static void initialise(fusion_t *f, int still)
+HOST_OUTLINE static void initialise(fusion_t *f, int still)
 {
     const fusion_settings_t *s = &f->s;
     float k = 1.0f / (float)f->n_init, a[3], R[9];
@@ -291,11 +297,19 @@ __attribute__((noinline)) static void initialise(fusion_t *f, int still)
     f->conv_n = 1u;
 }
 
-/* Accumulates the current still period (the rest detector's: it restarts
- * whenever the detector sees motion). 1 when it is long enough. */
+/* Accumulates the current still period (the rest detector's: it starts
+ * again after the detector sees motion). 1 when it is long enough. */
 static int init_step(fusion_t *f, const fusion_sample_t *x, int mag_ok)
 {
-    if (f->n_rest == 0u) start_init_window(f);
+    /* motion empties the window (once: nothing else to do while moving) */
+    if (f->n_rest == 0u) {
+        if (f->n_init) {
+            f->n_init = 0;
+            f->n_init_mag = 0;
+            memset(f->init_sum, 0, sizeof f->init_sum);
+        }
+        return 0;
+    }
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         f->init_sum[0][i] += x->acc[i];
@@ -353,21 +367,15 @@ static unsigned frozen_states(fusion_t *f)
 }
 
 /* Accelerometer: roll/pitch correction from the low-passed earth-frame
- * specific force v, minus the low-passed acceleration the odometry explains
- * (odo_a): its horizontal part is (-dtheta_y, dtheta_x) |v|. Not used
+ * specific force v (minus the acceleration the odometry explains, see
+ * odometry()): its horizontal part is (-dtheta_y, dtheta_x) |v|. Not used
  * while the odometry disagrees with the IMU (the acceleration is then
  * unknown). In the fast-convergence phase the tilt variance is raised
  * first: the correction takes the measurement nearly whole. */
 static int acc_update(fusion_t *f, float x[6], int rest)
 {
     const fusion_settings_t *s = &f->s;
-    float vo[3];
     const float *v = f->acc_lp;
-    if (f->odo_on) {
-        FUSION_UNROLL
-        for (int i = 0; i < 3; i++) vo[i] = v[i] - f->odo_a[i];
-        v = vo;
-    }
     float dn = f->acc_dev;
     float n2 = dot3(v);
     if (f->odo_rej || !(dn < s->acc_reject) || !(n2 > 0.25f * f->g_ref * f->g_ref)) {
@@ -441,13 +449,15 @@ static void verdict(fusion_t *f, uint32_t flag, int used)
  * attitude-drift covariance built up meanwhile described the start error,
  * not drift: forgotten. The field reference is learnt at the next
  * magnetometer update, through the converged tilt. */
-__attribute__((noinline)) static void converged(fusion_t *f)
+HOST_OUTLINE static void converged(fusion_t *f)
 {
     f->converging = 0;
     f->initialised = 2u;
     forget_cross(f);
     f->mag_ref_norm = 0.0f;
 }
+
+static void odo_check(fusion_t *f);
 
 /* The Kalman filter's work, spread over the kf_decimation samples of one
  * Kalman period so that every sample costs about the same. Four parts, part
@@ -467,17 +477,18 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
     uint32_t n = s->kf_decimation, p = f->kf_count;
     float *ex = f->ex;
     if (p == 0u) {
-        float T = f->kf_dt;
-        float a[3], qb[3];
+        /* the drift model over T (eq. 18 with Ts = T): its factors a_i for
+         * the covariance here (recomputed only when T changes), its mean
+         * with the injection (phase 3) */
+        float T = f->kf_dt, *a = f->a_kf, qb[3];
         float qbT = s->drift_noise * s->drift_noise * T; /* random walk of the drift */
-        FUSION_UNROLL
-        for (int i = 0; i < 3; i++) {
-            float tau = s->drift_tau_s[i];
-            a[i] = tau / (tau + T);
-            qb[i] = qbT;
-            /* C1 + C2: eq. 18's fixed point; clamped here too, since C1 + C2 may lie beyond drift_max */
-            f->b[i] = clamp_abs(a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]), s->drift_max);
+        if (T != f->a_T) {
+            f->a_T = T;
+            FUSION_UNROLL
+            for (int i = 0; i < 3; i++) a[i] = s->drift_tau_s[i] / (s->drift_tau_s[i] + T);
         }
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) qb[i] = qbT;
         /* rejected samples' time counts 100x: as if the gyro were 10x noisier */
         fusion_kf_predict(&f->P, R, T, a, s->gyr_noise * s->gyr_noise * (T + 99.0f * f->kf_rejected_dt), qb);
         f->kf_dt = 0.0f;
@@ -499,19 +510,26 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
             fusion_kf_update(&f->P, ex, (int)(3u + ax), 1.0f, f->rest_gyr[ax] - f->b[ax],
                              s->rest_bias_sigma * s->rest_bias_sigma);
         }
+        if (f->odo_on) odo_check(f);
         /* Inject; keep the low-passed specific force (and the odometry's
          * acceleration, which is subtracted from it) in the corrected frame. */
         fusion_quat_apply_earth_rotation(f->q, ex);
         rotate_small(f->acc_lp, ex);
         if (f->odo_on) { /* and the odometry's velocities: a correction is no acceleration */
-            rotate_small(f->odo_a, ex);
             rotate_small(f->odo_v, ex);
             float *u = f->odo_u, u0 = u[0];
             u[0] -= ex[2] * u[1];
             u[1] += ex[2] * u0;
         }
+        /* the drift: eq. 18's time update towards its fixed point C1 + C2
+         * (factors of this period's time update), the correction, the clamp
+         * (C1 + C2 may lie beyond drift_max) */
+        const float *a = f->a_kf;
         FUSION_UNROLL
-        for (int i = 0; i < 3; i++) f->b[i] = clamp_abs(f->b[i] + ex[3 + i], s->drift_max);
+        for (int i = 0; i < 3; i++) {
+            float m = a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]);
+            f->b[i] = clamp_abs(m + ex[3 + i], s->drift_max);
+        }
         for (int i = 0; i < 6; i++) ex[i] = 0.0f;
         f->n_kf++;
     }
@@ -519,37 +537,32 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
 }
 
 /* Wheel odometry, every sample (R: this sample's attitude, ae: its specific
- * force in the earth frame, k: this sample's low-pass coefficient).
- * The IMU point's velocity in the earth frame is the axle's, wheel_v along
- * the heading (the horizontal part of body x), plus the lever arm's,
- * R (w x r) with r = (0, 0, imu_height) in the body frame. Its derivative is
- * the whole acceleration the accelerometer sees besides gravity: the axle's
- * forward acceleration, the centripetal wheel_v x yaw rate in turns, and the
- * lever-arm terms h (pitch acceleration) and h (pitch rate)^2. It is
- * differenced and low-passed exactly like the specific force (acc_lp, same
- * coefficient, same delay), so acc_lp - odo_a is the low-passed gravity.
- * Slip and lift: an observer integrates the horizontal specific force and is
- * pulled towards the odometry's velocity over ODO_TAU_S; odometry that runs
- * away from it by more than odo_tol for 20 ms is rejected (the
- * observer's velocity replaces it, so odo_a stays consistent) until both
- * agree within odo_tol / 2 for 0.3 s; every second of rejection the
- * observer is re-synchronised to the wheels (a steady offset does not
- * matter: only its derivative is used). Not checked while converging (the
- * tilt error would look like a slip). Returns the FUSION_FLAG_ODO_* bits. */
-__attribute__((noinline)) static uint32_t odometry(fusion_t *f, const fusion_sample_t *x, const float R[9],
-                                                   const float ae[3], float dt, float k)
+ * force in the earth frame): da, the acceleration of the IMU point, earth
+ * frame. The IMU point's velocity is the axle's, wheel_v along the heading
+ * (the horizontal part of body x), plus the lever arm's, R (w x r) with
+ * r = (0, 0, imu_height) in the body frame; its derivative (the difference
+ * of two samples) is the whole acceleration the accelerometer sees besides
+ * gravity: the axle's forward acceleration, the centripetal wheel_v x yaw
+ * rate in turns, and the lever-arm terms h (pitch acceleration) and
+ * h (pitch rate)^2. track() subtracts it from the specific force inside the
+ * earth-frame low-pass: the same coefficient, the same delay, so acc_lp is
+ * the low-passed gravity (and the noise of a differenced speed is low-passed
+ * away). Slip and lift (odo_check, once per Kalman period): an observer
+ * integrates the horizontal specific force and is pulled towards the
+ * wheels' velocity over ODO_TAU_S; wheels that run away from it by more than
+ * odo_tol for 20 ms are rejected (the observer's velocity replaces theirs,
+ * so the difference stays consistent) until both agree within odo_tol / 2
+ * for 0.3 s; every second of rejection the observer is re-synchronised to
+ * the wheels (a steady offset does not matter: only the derivative is used).
+ * Not checked while converging (the tilt error would look like a slip).
+ * Returns the FUSION_FLAG_ODO_* bits (0: no reading, da not written). */
+HOST_OUTLINE static uint32_t odometry(fusion_t *f, const fusion_sample_t *x, const float R[9], const float ae[3],
+                                      float dt, float da[3])
 {
     const float vw = x->wheel_v;
     float hx = R[0], hy = R[3], n2 = hx * hx + hy * hy;
     if (!x->wheel_v_valid || !(__builtin_fabsf(vw) <= 100.0f) || !(n2 > 0.01f)) { /* NaN fails */
-        if (!f->odo_on) return 0u; /* (called when valid or on) */
-        /* the part explained so far stays explained */
-        FUSION_UNROLL
-        for (int i = 0; i < 3; i++) {
-            f->acc_lp[i] -= f->odo_a[i];
-            f->odo_a[i] = 0.0f;
-        }
-        f->odo_on = 0;
+        f->odo_on = 0; /* (what acc_lp holds stays compensated) */
         f->odo_rej = 0;
         return 0u;
     }
@@ -558,18 +571,43 @@ __attribute__((noinline)) static uint32_t odometry(fusion_t *f, const fusion_sam
     float hwy = h * w[1], hwx = h * w[0];
     float u[3] = {vw * hx * hn + (R[0] * hwy - R[1] * hwx), vw * hy * hn + (R[3] * hwy - R[4] * hwx),
                   R[6] * hwy - R[7] * hwx};
-    float *o = f->odo_u;
+    float *o = f->odo_u, *oi = f->odo_i;
     if (!f->odo_on) { /* odometry (again): start the observer and the difference here */
         f->odo_on = 1;
         f->odo_rej = 0;
         f->odo_bad_n = 0;
         o[0] = u[0];
         o[1] = u[1];
+        oi[0] = oi[1] = 0.0f;
         memcpy(f->odo_v, u, sizeof u);
     }
-    o[0] += dt * ae[0];
-    o[1] += dt * ae[1];
-    float e0 = u[0] - o[0], e1 = u[1] - o[1], e2 = e0 * e0 + e1 * e1, tol2 = f->s.odo_tol * f->s.odo_tol;
+    oi[0] += dt * ae[0]; /* the observer's integral of this Kalman period */
+    oi[1] += dt * ae[1];
+    f->odo_w[0] = u[0]; /* the wheels' velocity, for the period's check */
+    f->odo_w[1] = u[1];
+    if (f->odo_rej) { /* the observer's velocity stands in for the wheels' */
+        u[0] = o[0] + oi[0];
+        u[1] = o[1] + oi[1];
+    }
+    float inv_dt = 1.0f / dt;
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        da[i] = (u[i] - f->odo_v[i]) * inv_dt;
+        f->odo_v[i] = u[i];
+    }
+    return f->odo_rej ? FUSION_FLAG_ODO_REJECTED : FUSION_FLAG_ODO_USED;
+}
+
+/* The slip and lift check, once per Kalman period (see odometry()): the
+ * observer takes the period's integral of the horizontal specific force;
+ * the wheels' velocity of the last sample is compared with it. */
+static void odo_check(fusion_t *f)
+{
+    float *o = f->odo_u, *oi = f->odo_i, *uw = f->odo_w;
+    o[0] += oi[0];
+    o[1] += oi[1];
+    oi[0] = oi[1] = 0.0f;
+    float e0 = uw[0] - o[0], e1 = uw[1] - o[1], e2 = e0 * e0 + e1 * e1, tol2 = f->odo_tol2;
     if (f->converging) {
         f->odo_bad_n = 0;
     } else if (!f->odo_rej) {
@@ -590,27 +628,17 @@ __attribute__((noinline)) static uint32_t odometry(fusion_t *f, const fusion_sam
                 f->odo_rej = 0;
                 f->odo_bad_n = 0;
             } else {
-                o[0] = u[0];
-                o[1] = u[1];
+                o[0] = uw[0];
+                o[1] = uw[1];
                 e0 = e1 = 0.0f;
                 f->odo_rej_n = 0;
             }
         }
     }
-    if (f->odo_rej) { /* the observer's velocity stands in for the wheels' */
-        u[0] = o[0];
-        u[1] = o[1];
-    } else {
+    if (!f->odo_rej) {
         o[0] += f->k_odo * e0;
         o[1] += f->k_odo * e1;
     }
-    float inv_dt = 1.0f / dt;
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        f->odo_a[i] += k * ((u[i] - f->odo_v[i]) * inv_dt - f->odo_a[i]);
-        f->odo_v[i] = u[i];
-    }
-    return f->odo_rej ? FUSION_FLAG_ODO_REJECTED : FUSION_FLAG_ODO_USED;
 }
 
 /* One sample once initialised: RK4 propagation, the low-passed specific
@@ -647,9 +675,15 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
         if (km > k) k = km;
     }
     mat_vec(R, x->acc, ae);
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) f->acc_lp[i] += k * (ae[i] - f->acc_lp[i]);
-    uint32_t odo = (x->wheel_v_valid | f->odo_on) ? odometry(f, x, R, ae, dt, k) : 0u;
+    float da[3]; /* the vehicle's own acceleration at the IMU, from the odometry */
+    uint32_t odo = (x->wheel_v_valid | f->odo_on) ? odometry(f, x, R, ae, dt, da) : 0u;
+    if (odo) {
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) f->acc_lp[i] += k * ((ae[i] - da[i]) - f->acc_lp[i]);
+    } else {
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) f->acc_lp[i] += k * (ae[i] - f->acc_lp[i]);
+    }
     /* At rest, the low-passed gyro is the drift: so it must lie within the
      * rest threshold of the drift estimate (a steady turn is no rest). A
      * vehicle on its wheels (odometry in use) balances: never at rest, but

@@ -266,7 +266,7 @@ typedef struct fusion {
     uint32_t t_prev_us;
     uint32_t period_us, rest_n, init_n, conv_n_max, stuck_n, max_bad_n;
     uint32_t fast_hold;      /* Kalman periods without drift learning after fast rotation */
-    uint32_t odo_bad_max, odo_agree_max, odo_resync_max; /* slip detection: persistence, agreement, re-sync [samples] */
+    uint32_t odo_bad_max, odo_agree_max, odo_resync_max; /* slip detection: persistence, agreement, re-sync [Kalman periods] */
     /* everything from here up to s is zeroed by fusion_reset */
     uint32_t has_prev, initialised;
     uint32_t has_back, t_back_us; /* the last sample (if rejected, n_bad > 0) was behind t_prev_us, at t_back_us */
@@ -286,15 +286,17 @@ typedef struct fusion {
     float w[3];              /* drift-corrected rate RK4 used on the last tracked sample [rad/s] */
     float ex[6];             /* pending error-state corrections of this Kalman period */
     float kf_dt;             /* time since the last Kalman time update [s] */
+    float a_kf[3], a_T;      /* the drift model's factors tau / (tau + T) of the last time update, and T */
     float kf_rejected_dt;    /* the part of kf_dt covered by rejected samples [s] */
     float acc_dev;           /* max | |a| - g | since the last accelerometer update */
-    float acc_lp[3];         /* low-passed specific force, earth frame */
+    float acc_lp[3];         /* low-passed specific force, earth frame, minus the odometry's acceleration */
     float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
     float mag_ref_norm;      /* learned field norm (0: none yet) */
     float mag_ref_sd, mag_ref_cd; /* sin and cos of the learned dip angle */
     float odo_u[2];          /* observer: the IMU point's horizontal velocity, earth frame [m/s] */
+    float odo_i[2];          /* its integral of the horizontal specific force in this Kalman period [m/s] */
+    float odo_w[2];          /* the wheels' horizontal velocity of the IMU point, last sample [m/s] */
     float odo_v[3];          /* the IMU point's velocity of the last sample (odometry or observer) [m/s] */
-    float odo_a[3];          /* its derivative low-passed like acc_lp: subtracted from acc_lp [m/s^2] */
     /* end of the tracking state */
     float gyr_prev[3];       /* previous accepted raw gyro (the 3-point RK4) */
     float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
@@ -304,7 +306,8 @@ typedef struct fusion {
     /* derived constants (from settings) */
     float dt;                /* nominal period [s] */
     float k_acc, k_rest;     /* low-pass coefficients */
-    float k_odo;             /* observer gain per sample (dt / 0.25 s) */
+    float k_odo;             /* slip observer's gain per Kalman period (T / (0.25 s + T)) */
+    float odo_tol2;          /* odo_tol^2 */
     float sin_dip_tol;       /* sin(mag_dip_tol) */
     float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */
     float drift_rate2;       /* drift_rate_max^2 */
