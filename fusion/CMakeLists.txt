@@ -18,3 +18,15 @@ if(UPRIGHT_TARGET STREQUAL "stm32f405")
     target_compile_options(upright_fusion PRIVATE ${UPRIGHT_FUSION_OPT})
   endif()
 endif()
+
+# The fusion's own benchmark image for the emulated MCU
+# (tools/bench/m4_fusion_bench.c; tools/bench/qemu-bench runs it): the
+# instructions per fusion_step with odometry, slip rejection and a start in
+# motion, which the firmware image's traces do not exercise.
+if(UPRIGHT_TARGET STREQUAL "stm32f405" AND UPRIGHT_EMU)
+  add_executable(upright-m4-fusion-bench ${PROJECT_SOURCE_DIR}/tools/bench/m4_fusion_bench.c
+                 ${PROJECT_SOURCE_DIR}/firmware/stm32f405/startup.c)
+  set_target_properties(upright-m4-fusion-bench PROPERTIES SUFFIX .elf)
+  target_link_libraries(upright-m4-fusion-bench PRIVATE upright_fusion upright_hal_stm32f405 upright_warnings)
+  target_link_options(upright-m4-fusion-bench PRIVATE -T${PROJECT_SOURCE_DIR}/firmware/stm32f405/stm32f405.ld)
+endif()

@@ -87,10 +87,12 @@ if(TARGET upright-store)
            --root ${PROJECT_SOURCE_DIR} --host-bin $<TARGET_FILE_DIR:upright-store> --emu-build ${_emu})
   set_tests_properties(qemu_store_fallback PROPERTIES LABELS qemu FIXTURES_REQUIRED qemu_images TIMEOUT 120)
 endif()
+# the fusion with odometry on (tools/bench/m4_fusion_bench.c), MCU against host
+add_test(NAME qemu_fusion_odometry_bitexact COMMAND ${_py} ${_t} m4fusion ${_common})
 add_test(NAME qemu_budget_image COMMAND ${_py} ${_t} budget ${_common} image)
 # fusion <= 7 KB and control <= 3.5 KB of the real-board image, plain -Os (issue 10).
 add_test(NAME qemu_budget_fusion_control COMMAND ${_py} ${_t} budget ${_common} core)
 set_tests_properties(qemu_broad02_9d_bitexact qemu_broad21_9d_bitexact qemu_broad21_6d_bitexact
                      qemu_vehicle_sim_bitexact qemu_corrupt_input_rejected qemu_hardfault_motors_off
-                     qemu_budget_image qemu_budget_fusion_control
+                     qemu_budget_image qemu_budget_fusion_control qemu_fusion_odometry_bitexact
                      PROPERTIES LABELS qemu FIXTURES_REQUIRED qemu_images TIMEOUT 60)

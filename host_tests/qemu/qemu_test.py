@@ -70,7 +70,8 @@ def cmd_build(a):
             if r.returncode != 0:
                 print(r.stdout + r.stderr)
                 fail("configure " + build)
-        r = run(["cmake", "--build", build, "-j2", "--target", "upright_fw"])
+        targets = ["upright_fw"] + (["upright-m4-fusion-bench"] if emu == "ON" else [])
+        r = run(["cmake", "--build", build, "-j2", "--target"] + targets)
         print(r.stdout[-3000:] + r.stderr[-3000:])
         if r.returncode != 0 or not os.path.exists(elf_of(build)):
             fail("build " + build)
@@ -78,7 +79,7 @@ def cmd_build(a):
         # the host tools the comparison uses must come from the same sources
         # as the image just built (a no-op right after a normal build)
         r = run(["cmake", "--build", a.host_build, "-j2", "--target", "upright-replay", "upright-trace2bin",
-                 "upright-bin2csv"] + (["upright-qemu-simtrace"] if a.simtrace else []))
+                 "upright-bin2csv", "upright-m4-fusion-bench"] + (["upright-qemu-simtrace"] if a.simtrace else []))
         if r.returncode != 0:
             print(r.stdout[-3000:] + r.stderr[-3000:])
             fail("build the host tools in " + a.host_build)
@@ -246,6 +247,24 @@ def cmd_fault(a):
         print("PASS: %s -> hard fault handler, motors off, status 3" % what)
 
 
+def cmd_m4fusion(a):
+    """The fusion with odometry, slip rejection and a start in motion
+    (tools/bench/m4_fusion_bench.c) on the emulated MCU and on the host: the
+    CRC-32 of every step's attitude, drift and flags must match."""
+    elf = os.path.join(a.emu_build, "fusion/upright-m4-fusion-bench.elf")
+    r = run(["timeout", "60", "qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-monitor", "none",
+             "-serial", "none", "-icount", "shift=0", "-semihosting-config", "enable=on,target=native",
+             "-kernel", elf])
+    mcu = r.stdout + r.stderr
+    print(mcu)
+    h = run([os.path.join(a.host_bin, "upright-m4-fusion-bench")])
+    print(h.stdout + h.stderr)
+    crc = [l for l in mcu.splitlines() if l.startswith("crc ")]
+    if r.returncode != 0 or h.returncode != 0 or not crc or crc[0] != h.stdout.strip():
+        fail("the emulated MCU's fusion output (odometry on) differs from the host's")
+    print("PASS: bit-identical with odometry, slip rejection and a start in motion")
+
+
 def cmd_budget(a):
     b = a.board_build
     what = a.args[0] if a.args else "all"
@@ -262,7 +281,7 @@ def cmd_budget(a):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("mode", choices=["build", "replay", "vehicle", "simloop", "corrupt", "fault",
-                                         "budget"])
+                                         "budget", "m4fusion"])
     ap.add_argument("args", nargs="*")
     ap.add_argument("--root", required=True)
     ap.add_argument("--host-bin")
@@ -273,7 +292,7 @@ def main():
     ap.add_argument("--6d", dest="six_d", action="store_true")
     a = ap.parse_intermixed_args()
     {"build": cmd_build, "replay": cmd_replay, "vehicle": cmd_vehicle, "corrupt": cmd_corrupt, "fault": cmd_fault, "simloop": cmd_simloop,
-     "budget": cmd_budget}[a.mode](a)
+     "budget": cmd_budget, "m4fusion": cmd_m4fusion}[a.mode](a)
 
 
 if __name__ == "__main__":
