@@ -44,6 +44,8 @@ static const setting_range_t k_range[] = {
     FUSION_SETTINGS(RANGE_)};
 
 #define ODO_TAU_S 0.25f /* the slip observer's pull towards the wheel speed [s] */
+#define ODO_STILL_V 0.05f /* [m/s]: a vehicle whose wheels turn faster is not at rest */
+#define CONV_MEAN_MIN_S 0.1f /* the fast phase's running mean starts as a low-pass of this time constant */
 #define CONV_VAR 1.0f   /* [rad^2] added to the tilt (and 9D heading) variance before each update of the
                            fast-convergence phase: the correction takes the measurement nearly whole */
 #define FAST_HOLD_S 1.0f /* no drift learning for this long after the body turned faster than drift_rate_max */
@@ -116,6 +118,7 @@ hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->init_n = samples(s->init_time_s, s->rate_hz);
     if (f->init_n < 1u) f->init_n = 1u;
     f->conv_n_max = samples(s->init_timeout_s, s->rate_hz);
+    f->conv_n_min = samples(CONV_MEAN_MIN_S, s->rate_hz) + 1u;
     f->stuck_n = samples(s->stuck_time_s, s->rate_hz);
     if (f->stuck_n < 2u) f->stuck_n = 2u;
     f->max_bad_n = samples(0.05f, s->rate_hz) + 1u;
@@ -338,7 +341,9 @@ static void rest_detect(fusion_t *f, const fusion_sample_t *x)
         dg += (g - lg) * (g - lg);
         da += (a - la) * (a - la);
     }
-    if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2) {
+    /* wheels that turn are motion too (NaN: no evidence of rest) */
+    int rolling = x->wheel_v_valid && !(__builtin_fabsf(x->wheel_v) <= ODO_STILL_V);
+    if (dg < f->rest_gyr_th2 && da < f->rest_acc_th2 && !rolling) {
         if (f->n_rest < 0xfffffffeu) f->n_rest++;
     } else {
         f->n_rest = 0;
@@ -671,7 +676,10 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
     float ae[3], k = f->k_acc;
     const uint32_t conv = f->converging;
     if (conv) {
-        float km = 1.0f / (float)(++f->conv_n);
+        /* the running mean, but no shorter than CONV_MEAN_MIN_S: a
+         * differenced wheel speed's noise over a few samples is no mean */
+        uint32_t n = ++f->conv_n;
+        float km = 1.0f / (float)(n > f->conv_n_min ? n : f->conv_n_min);
         if (km > k) k = km;
     }
     mat_vec(R, x->acc, ae);
@@ -794,7 +802,14 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
         int still = init_step(f, x, mag_ok);
         f->has_prev = 1;
         if (still || !f->initialised) {
-            if (still) reset_tracking(f);
+            if (still) {
+                reset_tracking(f);
+            } else if (f->n_init == 0u) { /* a moving first sample: the attitude from it alone */
+                memcpy(f->init_sum[0], x->acc, sizeof f->init_sum[0]);
+                memcpy(f->init_sum[1], x->mag, sizeof f->init_sum[1]);
+                f->n_init = 1;
+                f->n_init_mag = (uint32_t)mag_ok;
+            }
             initialise(f, still);
             if (FUSION_RK4_3POINT) memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
             f->flags = fl | (still ? 0u : FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED) |

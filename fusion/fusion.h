@@ -264,7 +264,7 @@ typedef struct fusion {
     /* stuck-sensor counts, time and step counts from the settings (kept across fusion_reset) */
     uint32_t n_same_gyr, n_same_acc, n_same_mag;
     uint32_t t_prev_us;
-    uint32_t period_us, rest_n, init_n, conv_n_max, stuck_n, max_bad_n;
+    uint32_t period_us, rest_n, init_n, conv_n_max, conv_n_min, stuck_n, max_bad_n;
     uint32_t fast_hold;      /* Kalman periods without drift learning after fast rotation */
     uint32_t odo_bad_max, odo_agree_max, odo_resync_max; /* slip detection: persistence, agreement, re-sync [Kalman periods] */
     /* everything from here up to s is zeroed by fusion_reset */
