@@ -187,7 +187,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             return -3;
         }
         fprintf(trace, "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,wheel_v,"
-                       "gt_qw,gt_qx,gt_qy,gt_qz,moving,gt_pitch_deg,gt_v,gt_acc,gt_yaw_rate,lifted\n");
+                       "gt_qw,gt_qx,gt_qy,gt_qz,moving,gt_pitch_deg,gt_v,gt_acc,gt_yaw_rate,lifted,gt_bx,gt_by,gt_bz\n");
     }
 
     uint64_t drng = o->seed * 0x2545F4914F6CDD1DULL + 77u; /* disturbances: same for every source */
@@ -303,12 +303,13 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             double cy = cos(0.5 * rc.veh.s.th), sy = sin(0.5 * rc.veh.s.th);
             const double *mg = (smp.flags & HAL_IMU_MAG_VALID) ? NULL : &nan;
             fprintf(trace, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9f,%.9f,%.9f,%.9f,%d,%.6f,%.6f,"
-                           "%.6f,%.6f,%d\n",
+                           "%.6f,%.6f,%d,%.7f,%.7f,%.7f\n",
                     (double)t_us * 1e-6, (double)smp.gyr[0], (double)smp.gyr[1], (double)smp.gyr[2],
                     (double)smp.acc[0], (double)smp.acc[1], (double)smp.acc[2], mg ? *mg : (double)smp.mag[0],
                     mg ? *mg : (double)smp.mag[1], mg ? *mg : (double)smp.mag[2], wv, cz * cy, -sz * sy, cz * sy,
                     sz * cy, released && m->t_stop < 0.0, rc.veh.s.th / DEG, rc.veh.s.xd,
-                    in.held ? 0.0 : rc.veh.xdd, rc.veh.s.psid, in.lifted);
+                    in.held ? 0.0 : rc.veh.xdd, rc.veh.s.psid, in.lifted, sim_imu_drift(&ip, 0, rc.veh.t),
+                    sim_imu_drift(&ip, 1, rc.veh.t), sim_imu_drift(&ip, 2, rc.veh.t));
         }
 
         /* The real firmware step. */

@@ -134,7 +134,8 @@ typedef struct sim_options {
                              * without a usable hall reading or odometry), then the truth for
                              * scoring only: gt_qw..gt_qz (vehicle attitude, body to ENU),
                              * moving (1 while balancing), gt_pitch_deg, gt_v [m/s],
-                             * gt_acc [m/s^2] (axle), gt_yaw_rate [rad/s], lifted */
+                             * gt_acc [m/s^2] (axle), gt_yaw_rate [rad/s], lifted, gt_bx..gt_bz
+                             * (the gyro's drift, eq. 17 [rad/s]) */
 } sim_options_t;
 
 void sim_options_default(sim_options_t *o);
