@@ -28,6 +28,18 @@ foreach(c rmse_02 rmse_21 golden_02)
   set_tests_properties(replay.${c} PROPERTIES LABELS replay TIMEOUT 120)
 endforeach()
 
+# The vehicle targets (issue 12) on simulated rides, a start in motion, slip
+# and lift (tools/bench/vehicle-bench's traces and scoring, shorter runs).
+if(TARGET upright-sim)
+  foreach(c rides start slip)
+    file(MAKE_DIRECTORY ${_tmp}/vehicle_${c})
+    add_test(NAME replay.vehicle_${c}
+      COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_vehicle.py $<TARGET_FILE:upright-replay>
+              $<TARGET_FILE:upright-sim> ${_tmp}/vehicle_${c} ${c})
+    set_tests_properties(replay.vehicle_${c} PROPERTIES LABELS replay TIMEOUT 120)
+  endforeach()
+endif()
+
 # The BROAD error metric of tools/eval against closed-form cases (label unit).
 add_test(NAME broad_metric COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_broad_metric.py)
 set_tests_properties(broad_metric PROPERTIES LABELS unit TIMEOUT 60)
