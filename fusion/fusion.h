@@ -211,16 +211,16 @@ typedef struct fusion_sample {
     X(mag_range, F32, "uT", 4900.0f, 1.0f, 1e6f, 329, DISARMED, "magnetometer over-range") \
     X(stuck_time_s, F32, "s", 0.02f, 0.0f, 0.1f, 330, DISARMED, "bit-identical samples this long: stuck sensor") \
     X(max_gap_periods, F32, "periods", 50.0f, 1.5f, 1e6f, 331, DISARMED, "a longer gap re-initialises") \
-    X(use_mag, U8, "", 1u, 0.0f, 1.0f, 332, DISARMED, "1 = 9D (heading from the magnetometer), 0 = 6D") \
-    X(gyr_hold, U8, "", 1u, (FUSION_RK4_3POINT ? 0.0f : 1.0f), 1.0f, 333, DISARMED, \
-      "1: a gyro sample is the mean rate over its period; 0: instantaneous (3-point RK4)") \
-    X(kf_decimation, U8, "samples", 4u, 1.0f, 16.0f, 334, DISARMED, "Kalman step every this many samples") \
     X(drift_rate_max, F32, "rad/s", 6.0f, 0.0f, 1000.0f, 335, DISARMED, \
       "no drift learning above this body rate, and for 1 s after (1000: always learn)") \
     /* vehicle settings (issue 12): geometry and odometry */ \
     X(imu_height, F32, "m", 0.0f, 0.0f, 2.0f, 336, DISARMED, "IMU height above the axle (odometry lever arm)") \
     X(odo_tol, F32, "m/s", 0.3f, 1e-3f, 10.0f, 337, DISARMED, \
-      "slip / lift: wheel and accelerometer velocities this far apart reject the wheel speed")
+      "slip / lift: wheel and accelerometer velocities this far apart reject the wheel speed") \
+    X(use_mag, U8, "", 1u, 0.0f, 1.0f, 332, DISARMED, "1 = 9D (heading from the magnetometer), 0 = 6D") \
+    X(gyr_hold, U8, "", 1u, (FUSION_RK4_3POINT ? 0.0f : 1.0f), 1.0f, 333, DISARMED, \
+      "1: a gyro sample is the mean rate over its period; 0: instantaneous (3-point RK4)") \
+    X(kf_decimation, U8, "samples", 4u, 1.0f, 16.0f, 334, DISARMED, "Kalman step every this many samples")
 
 /* Joint constraints, checked by fusion_settings_check after the ranges:
  * C(name, code, holds, why); code: the firmware reports a failure as

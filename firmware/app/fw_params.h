@@ -97,7 +97,7 @@ typedef enum fw_param_status { FW_PARAM_STATUSES(FW_PARAM_STATUS_ENUM_) } fw_par
       "the largest set-point the operator and the speed loop command together must stay inside the tilt stop") \
     C(stuck_time_bounded, 3, c->fusion.stuck_time_s <= 0.2f, \
       "a sensor repeating bit-identical values freezes the attitude the motors act on: the fusion must call it " \
-      "stuck within 0.2 s (its default; the filter alone accepts up to 60 s)")
+      "stuck within 0.2 s (its own range, 0..0.1 s, now ensures it)")
 
 /* 1 when m (row-major) is a proper rotation: orthonormal to 1e-3, det > 0. */
 int fw_is_rotation(const float m[9]);

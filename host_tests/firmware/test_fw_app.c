@@ -548,8 +548,9 @@ static void test_param_joint(void)
     CHECK(set_name("ctl.lean_max", 0.22f) == FW_PARAM_OK && set_name("ctl.lean_max", 0.2f) == FW_PARAM_OK);
     CHECK(set_name("ctl.body_j", 60.0f) == joint_code("ctl.body_inertia")); /* 78^2 / 94 = 64.7 */
     CHECK(set_name("fusion.init_time_s", 3.0f) == joint_code("fusion.init_before_timeout"));
-    CHECK(set_name("fusion.stuck_time_s", 60.0f) == joint_code("fw.stuck_time_bounded")); /* issue 11 */
-    CHECK(set_name("fusion.stuck_time_s", nextafterf(0.2f, 1.0f)) == joint_code("fw.stuck_time_bounded"));
+    /* issue 11: the fusion's own range (0..0.1 s) refuses a long stuck time before the joint constraint */
+    CHECK(set_name("fusion.stuck_time_s", 60.0f) == FW_PARAM_E_RANGE);
+    CHECK(set_name("fusion.stuck_time_s", nextafterf(0.1f, 1.0f)) == FW_PARAM_E_RANGE);
     CHECK(memcmp(&app.cfg, &before, sizeof before) == 0);
     /* at init: BOOT values and the others, into a configuration */
     fw_config_t c;
