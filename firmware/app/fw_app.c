@@ -31,6 +31,9 @@ void fw_config_default(fw_config_t *c)
      *   drift). */
     c->fusion.acc_sigma = 3.0f;
     c->fusion.rest_time_s = 0.0f;
+    /* the reference vehicle's IMU, 0.15 m above the axle (tools/sim's too):
+     * the lever arm of the fusion's odometry compensation */
+    c->fusion.imu_height = 0.15f;
     ctl_balance_settings_default(&c->ctl);
     ctl_sup_settings_default(&c->sup);
     c->pitch_source = NULL;
@@ -254,7 +257,7 @@ static hal_status_t stage_read_imu(fw_app_t *app, fusion_sample_t *fs, ctl_sup_i
     }
     fs->t_us = raw.t_us;
     fs->mag_valid = (raw.flags & HAL_IMU_MAG_VALID) ? 1u : 0u;
-    fs->wheel_v_valid = 0u; /* no odometry in the fusion yet */
+    fs->wheel_v_valid = 0u; /* odometry_to_fusion() fills the wheel speed */
     for (int i = 0; i < 3; i++) {
         fs->gyr[i] = raw.gyr[i];
         fs->acc[i] = raw.acc[i];
@@ -276,6 +279,24 @@ static hal_status_t stage_read_imu(fw_app_t *app, fusion_sample_t *fs, ctl_sup_i
     si->sample_nonfinite = (uint8_t)!finite;
     si->sample_valid = (uint8_t)(finite && !clipped);
     return HAL_OK;
+}
+
+/* The fusion's wheel speed: the axle's speed over ground from the accepted
+ * odometry reading, v = r (mean wheel rate + pitch rate), the expression
+ * the speed loop takes its measured speed from (ctl_balance_step) with the
+ * pitch rate it gets: this sample's drift-corrected gyro pitch rate, what
+ * fusion_get_rate() returns after the step (the drift before it). No
+ * reading the speed loop may use: no odometry for the fusion either. */
+static void odometry_to_fusion(const fw_app_t *app, int odo_ok, fusion_sample_t *fs)
+{
+    if (!odo_ok) {
+        return;
+    }
+    float b[3];
+    fusion_get_bias(&app->fusion, b);
+    const float pr = fs->gyr[1] - b[1];
+    fs->wheel_v = app->cfg.ctl.wheel_radius * (0.5f * (app->odo.wheel_speed[0] + app->odo.wheel_speed[1]) + pr);
+    fs->wheel_v_valid = 1u;
 }
 
 /* The estimate the supervisor and the controller get from an accepted
@@ -467,9 +488,12 @@ hal_status_t fw_app_step(fw_app_t *app)
         ctl_sup_force_stop(&app->sup, CTL_STOP_EOF);
         motors_off(app);
     } else {
+        int odo_ok = read_odometry(app); /* before the fusion: it uses the wheel speed too */
+        if (rs == HAL_OK) {
+            odometry_to_fusion(app, odo_ok, &fs);
+        }
         stage_fusion(app, rs == HAL_OK ? &fs : NULL, &si);
         read_safety_inputs(app, &si);
-        int odo_ok = read_odometry(app);
         int allowed = ctl_sup_step(&app->sup, &si); /* a stop takes effect in this step */
         ctl_balance_output_t co = {0};
         if (allowed) {
