@@ -427,7 +427,9 @@ int main(int argc, char **argv)
             rotate(mount, y.mag, x.mag);
         }
         if (isfinite(wv)) {
-            x.wheel_v = (float)wv;
+            /* beyond float's range the conversion is undefined: the fusion takes
+             * any |wheel_v| > 100 m/s as no reading anyway */
+            x.wheel_v = fabs(wv) <= 1e6 ? (float)wv : (float)copysign(1e6, wv);
             x.wheel_v_valid = 1;
         }
         trace_bin_result_t res;
