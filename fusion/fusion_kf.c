@@ -42,17 +42,15 @@ void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]
 void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa,
                        const float qb[3])
 {
+    static const uint8_t k_arow[3] = {0, 5, 9}, k_brow[3] = {3, 8, 12}; /* ix(i, i) - i, ix(i, 3) */
     float *p = P->p;
-    float C[9], RC[9], BR[9];
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        FUSION_UNROLL
-        for (int j = 0; j < 3; j++) C[3 * i + j] = p[ix(3 + i, 3 + j)];
-    }
+    /* the drift block in full (stored: 15 16 17 / 18 19 / 20) */
+    const float C[9] = {p[15], p[16], p[17], p[16], p[18], p[19], p[17], p[19], p[20]};
+    float RC[9], BR[9];
     /* RC = R C, BR = B R' (from the old B) */
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        const float *Ri = &R[3 * i], *Bi = &p[ix(i, 3)];
+        const float *Ri = &R[3 * i], *Bi = &p[k_brow[i]];
             FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
             const float *Rj = &R[3 * j];
@@ -63,36 +61,39 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
     float T2 = T * T;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        float *Ai = &p[ix(i, i)] - i, *Bi = &p[ix(i, 3)];
+        float *Ai = &p[k_arow[i]], *Bi = &p[k_brow[i]];
         const float *RCi = &RC[3 * i];
             FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
             /* B' = (B - T R C) D */
             Bi[j] = (Bi[j] - T * RCi[j]) * a[j];
             if (j < i) continue;
-            /* A' = A - T (B R' + R B') + T^2 R C R' + qa I;  C' = D C D + diag(qb) */
+            /* A' = A - T (B R' + R B') + T^2 R C R' + qa I */
             const float *Rj = &R[3 * j];
             float rcr = RCi[0] * Rj[0] + RCi[1] * Rj[1] + RCi[2] * Rj[2];
             float v = Ai[j] - T * (BR[3 * i + j] + BR[3 * j + i]) + T2 * rcr;
-            float c = C[3 * i + j] * (a[i] * a[j]);
-            if (i == j) {
-                v += qa;
-                c += qb[i];
-            }
+            if (i == j) v += qa;
             Ai[j] = v;
-            p[ix(3 + i, 3 + j)] = c;
         }
     }
+    /* C' = D C D + diag(qb) */
+    p[15] = C[0] * (a[0] * a[0]) + qb[0];
+    p[16] = C[1] * (a[0] * a[1]);
+    p[17] = C[2] * (a[0] * a[2]);
+    p[18] = C[4] * (a[1] * a[1]) + qb[1];
+    p[19] = C[5] * (a[1] * a[2]);
+    p[20] = C[8] * (a[2] * a[2]) + qb[2];
 }
 
-/* P <- P - v v' on the stored triangle (row by row, as stored). */
-static void downdate(fusion_cov_t *restrict P, const float *restrict v)
+/* P <- P - v v' on the stored triangle (row by row, as stored), its first
+ * `rows` rows (6: all; 3: all but the drift block, stored last). */
+static void downdate(fusion_cov_t *restrict P, const float *restrict v, int rows)
 {
     float *p = P->p, w[6];
     FUSION_UNROLL
     for (int k = 0; k < 6; k++) w[k] = v[k];
     FUSION_UNROLL
-    for (int r = 0; r < 6; r++) {
+    for (int r = 0; r < rows; r++) {
         FUSION_UNROLL
         for (int c = r; c < 6; c++) *p++ -= w[r] * w[c];
     }
@@ -115,36 +116,72 @@ static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float i
     return 1;
 }
 
-/* The two scalar updates (FUSION_SHARED: one copy on the MCU, inlined into
- * both callers on the host). no_tilt: the gain on states 0, 1 is forced to 0
- * and P is updated in the Joseph form P' = (I - K h) P (I - K h)' + K r K'
- * for that gain (optimal u/S on states 2..5, u = P h'). Expanded, it is the
- * optimal update P - u u'/S everywhere except the roll/pitch block
- * P[0:2, 0:2], which is left unchanged. */
-static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, int no_tilt)
+/* The scalar update with some states frozen (FUSION_SHARED: one copy on the
+ * MCU, inlined into its callers on the host): the gain on the frozen states
+ * is forced to 0 and P is updated in the Joseph form
+ * P' = (I - K h) P (I - K h)' + K r K' for that gain (optimal u/S on the free
+ * states, u = P h'). Expanded, with F the frozen and U the free states, it
+ * is P_UU - u_U u_U'/S, P_UF - u_U u_F'/S (both optimal) and P_FF unchanged:
+ * the optimal update P - u u'/S everywhere except the frozen block, which is
+ * left as it was. NO_TILT freezes the roll/pitch block P[0:2, 0:2],
+ * NO_DRIFT the drift block P[3:6, 3:6], both together also the block
+ * between them, P[0:2, 3:6]. */
+static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var,
+                                unsigned frozen)
 {
     float v[6], e;
     if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
-    FUSION_UNROLL
-    for (int k = 2 * no_tilt; k < 6; k++) x[k] += v[k] * e;
-    float a00 = P->p[0], a01 = P->p[1], a11 = P->p[6];
-    downdate(P, v); /* P <- P - K (P h')' = P - v v' */
-    if (no_tilt) {
-        P->p[0] = a00;
-        P->p[1] = a01;
-        P->p[6] = a11;
+    if (!(frozen & FUSION_KF_NO_TILT)) {
+        x[0] += v[0] * e;
+        x[1] += v[1] * e;
+    }
+    x[2] += v[2] * e;
+    if (!(frozen & FUSION_KF_NO_DRIFT)) {
+        FUSION_UNROLL
+        for (int k = 3; k < 6; k++) x[k] += v[k] * e;
+    }
+    float *p = P->p;
+    float a00 = p[0], a01 = p[1], a11 = p[6];
+    if ((frozen & (FUSION_KF_NO_TILT | FUSION_KF_NO_DRIFT)) == (FUSION_KF_NO_TILT | FUSION_KF_NO_DRIFT)) {
+        /* both: the tilt-drift block B[0:2, :] too (row 0 and row 1 at 3..5, 8..10) */
+        float b[6];
+        FUSION_UNROLL
+        for (int k = 0; k < 3; k++) {
+            b[k] = p[3 + k];
+            b[3 + k] = p[8 + k];
+        }
+        downdate(P, v, 3);
+        FUSION_UNROLL
+        for (int k = 0; k < 3; k++) {
+            p[3 + k] = b[k];
+            p[8 + k] = b[3 + k];
+        }
+    } else {
+        /* P <- P - K (P h')' = P - v v', but for the drift block when it is frozen */
+        downdate(P, v, (frozen & FUSION_KF_NO_DRIFT) ? 3 : 6);
+    }
+    if (frozen & FUSION_KF_NO_TILT) {
+        p[0] = a00;
+        p[1] = a01;
+        p[6] = a11;
     }
     return 1;
 }
 
 int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
 {
-    return update(P, x, j, s, innov, r_var, 0);
+    return update(P, x, j, s, innov, r_var, 0u);
 }
 
 int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
 {
-    return update(P, x, j, s, innov, r_var, 1);
+    return update(P, x, j, s, innov, r_var, FUSION_KF_NO_TILT);
+}
+
+int fusion_kf_update_frozen(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var,
+                            unsigned frozen)
+{
+    return update(P, x, j, s, innov, r_var, frozen);
 }
 
 /* Bounds the diagonal; an upper bound scales row and column i:

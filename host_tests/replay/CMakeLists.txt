@@ -17,7 +17,7 @@ set(_bin ${CMAKE_BINARY_DIR}/bin)
 set(_data ${CMAKE_CURRENT_SOURCE_DIR}/../data)
 foreach(c bad_token field_count missing_column empty_file header_only nan_overrange
           time_backwards gzip_stdin permuted config binary progress output_safety nul_byte gzip_no_program
-          long_trace bin_reserved)
+          long_trace bin_reserved vehicle)
   add_test(NAME replay_cli.${c}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_cli.py ${_bin} ${_data} ${_tmp}/cli_${c} ${c})
   set_tests_properties(replay_cli.${c} PROPERTIES LABELS replay TIMEOUT 120 SKIP_RETURN_CODE 77)
@@ -29,6 +29,18 @@ foreach(c rmse_02 rmse_21 golden_02)
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_data.py ${_bin} ${_data} ${c})
   set_tests_properties(replay.${c} PROPERTIES LABELS replay TIMEOUT 120)
 endforeach()
+
+# The vehicle targets (issue 12) on simulated rides, a start in motion, slip
+# and lift (tools/bench/vehicle-bench's traces and scoring, shorter runs).
+if(TARGET upright-sim)
+  foreach(c rides start slip)
+    file(MAKE_DIRECTORY ${_tmp}/vehicle_${c})
+    add_test(NAME replay.vehicle_${c}
+      COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_vehicle.py $<TARGET_FILE:upright-replay>
+              $<TARGET_FILE:upright-sim> ${_tmp}/vehicle_${c} ${c})
+    set_tests_properties(replay.vehicle_${c} PROPERTIES LABELS replay TIMEOUT 120)
+  endforeach()
+endif()
 
 # The BROAD error metric of tools/eval against closed-form cases (label unit).
 add_test(NAME broad_metric COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_broad_metric.py)

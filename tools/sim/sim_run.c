@@ -19,7 +19,7 @@ static const char *const k_what[SIM_SC_COUNT] = {
     "30 N*s push at the hips, 3.0 s",
     "5 deg slope from the start",
     "rough ground: 11-24 Hz vertical vibration (~3 m/s^2) and a restless rider (10 N*m sway)",
-    "NaN (3.0 s), inf (3.5 s), stuck 40 ms (4.0 s), dropout 10 ms (5.0 s), bus timeout (5.5 s)",
+    "NaN (3.0 s), inf (3.5 s), stuck 10 ms (4.0 s), dropout 10 ms (5.0 s), bus timeout (5.5 s)",
     "lifted level at 3.0 s (wheels in the air): must stop",
     "IMU outputs NaN for good from 3.0 s: must stop",
     "lifted by the handle at 3.0 s and tilted to 30 deg: must stop",
@@ -102,7 +102,7 @@ static int fault_at(int sc, double t)
     }
     if (t >= 3.0 && t < 3.006) return F_NAN;   /* 3 samples */
     if (t >= 3.5 && t < 3.502) return F_INF;   /* 1 sample */
-    if (t >= 4.0 && t < 4.040) return F_STUCK; /* 20 samples */
+    if (t >= 4.0 && t < 4.010) return F_STUCK; /* 5 samples (10 ms: shorter than the stuck-sensor limit) */
     if (t >= 5.0 && t < 5.010) return F_DROP;  /* 5 samples */
     if (t >= 5.5 && t < 5.504) return F_BUS;   /* 2 samples */
     return F_NONE;
@@ -177,6 +177,17 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         if (!csv) return -3;
         fprintf(csv, "t,pitch_true_deg,pitch_est_deg,setpoint_deg,lean_deg,duty_l,duty_r,state,reason,"
                      "x,v_true,v_est,motors,fused_deg,fusion_flags,odo_valid\n");
+    }
+
+    FILE *trace = NULL;
+    if (o->trace_path) {
+        trace = fopen(o->trace_path, "w");
+        if (!trace) {
+            if (csv) fclose(csv);
+            return -3;
+        }
+        fprintf(trace, "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,wheel_v,"
+                       "gt_qw,gt_qx,gt_qy,gt_qz,moving,gt_pitch_deg,gt_v,gt_acc,gt_yaw_rate,lifted,gt_bx,gt_by,gt_bz\n");
     }
 
     uint64_t drng = o->seed * 0x2545F4914F6CDD1DULL + 77u; /* disturbances: same for every source */
@@ -279,6 +290,26 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             } else {
                 bd.odo_fresh = 1; /* the frozen driver hands out its last reading again */
             }
+        }
+
+        if (trace) {
+            /* what the firmware measures: the wheel-centre speed r (mean wheel rate + pitch rate) */
+            double wv = NAN;
+            if (!o->no_odometry && bd.odo_status == HAL_OK && bd.odo_fresh) {
+                wv = vp.wheel_radius * (0.5 * ((double)bd.odo.wheel_speed[0] + (double)bd.odo.wheel_speed[1]) +
+                                        (double)smp.gyr[1]);
+            }
+            double nan = NAN, cz = cos(0.5 * rc.veh.s.psi), sz = sin(0.5 * rc.veh.s.psi);
+            double cy = cos(0.5 * rc.veh.s.th), sy = sin(0.5 * rc.veh.s.th);
+            const double *mg = (smp.flags & HAL_IMU_MAG_VALID) ? NULL : &nan;
+            fprintf(trace, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9f,%.9f,%.9f,%.9f,%d,%.6f,%.6f,"
+                           "%.6f,%.6f,%d,%.7f,%.7f,%.7f\n",
+                    (double)t_us * 1e-6, (double)smp.gyr[0], (double)smp.gyr[1], (double)smp.gyr[2],
+                    (double)smp.acc[0], (double)smp.acc[1], (double)smp.acc[2], mg ? *mg : (double)smp.mag[0],
+                    mg ? *mg : (double)smp.mag[1], mg ? *mg : (double)smp.mag[2], wv, cz * cy, -sz * sy, cz * sy,
+                    sz * cy, released && m->t_stop < 0.0, rc.veh.s.th / DEG, rc.veh.s.xd,
+                    in.held ? 0.0 : rc.veh.xdd, rc.veh.s.psid, in.lifted, sim_imu_drift(&ip, 0, rc.veh.t),
+                    sim_imu_drift(&ip, 1, rc.veh.t), sim_imu_drift(&ip, 2, rc.veh.t));
         }
 
         /* The real firmware step. */
@@ -404,5 +435,6 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     m->odo_valid_end = sn->odo_valid;
     m->distance_m = released ? fabs(rc.veh.s.x - x_rel) : 0.0;
     if (csv) fclose(csv);
+    if (trace && fclose(trace) != 0) return -3;
     return released ? 0 : -4;
 }
