@@ -286,6 +286,10 @@ static hal_status_t can_send(void *ctx, const hal_can_frame_t *f)
     if (f == NULL || !frame_ok(f)) {
         return HAL_E_PARAM;
     }
+    if (c->st.bus_off) { /* a bus-off controller sends nothing */
+        c->st.tx_dropped++;
+        return HAL_E_BUS;
+    }
     if (!ring_push(&c->tx, f)) {
         c->st.tx_dropped++;
         return HAL_E_AGAIN;

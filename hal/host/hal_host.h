@@ -41,7 +41,9 @@
  *             (rx_overflows++); the firmware recv()s them. send() refuses
  *             len > 8, an 11-bit id > 0x7FF or a 29-bit id > 0x1FFFFFFF with
  *             HAL_E_PARAM. status() reports the counters and the bus_off /
- *             error_passive / tec / rec fields the test may set.
+ *             error_passive / tec / rec fields the test may set; while
+ *             bus_off is set send() refuses every frame (HAL_E_BUS,
+ *             tx_dropped++), as a bus-off controller does.
  *   Power     (hal_power_t)   supply_v() returns volts set with
  *             hal_host_power_set(); status (default HAL_OK) lets a test make
  *             the measurement fail (e.g. HAL_E_IO).

@@ -233,6 +233,12 @@ static void t_can_params(void)
     CHECK_EQ(st.bus_off, 1);
     CHECK_EQ(st.tec, 255);
     CHECK_EQ(st.tx_dropped, 0);
+    f = frame(0x123, 2, 0);
+    CHECK_EQ(ops.send(ops.ctx, &f), HAL_E_BUS); /* bus-off: nothing goes out */
+    CHECK_EQ(ops.status(ops.ctx, &st), HAL_OK);
+    CHECK_EQ(st.tx_dropped, 1);
+    c.st.bus_off = 0;
+    CHECK_EQ(ops.send(ops.ctx, &f), HAL_OK);
 }
 
 static void t_motor(void)

@@ -8,3 +8,11 @@ target_link_libraries(upright_sim PUBLIC upright_hal_sim upright_app upright_hal
 add_executable(upright-sim sim_main.c)
 target_compile_definitions(upright-sim PRIVATE UPRIGHT_SIM_SRC_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(upright-sim PRIVATE upright_sim upright_paramload upright_tool_common upright_warnings)
+
+# upright-faults: the fault campaign (sim_faults.h), one ctest per scenario
+# (label faults, host_tests/faults).
+add_library(upright_faults STATIC sim_faults.c)
+target_include_directories(upright_faults PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(upright_faults PUBLIC upright_sim upright_telemetry upright_hal_host m PRIVATE upright_warnings)
+add_executable(upright-faults faults_main.c)
+target_link_libraries(upright-faults PRIVATE upright_faults upright_warnings)
