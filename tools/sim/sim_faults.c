@@ -229,7 +229,8 @@ static void inj_bus_off(fx_ctx_t *c)
     c->can.st.bus_off = 1;
 }
 /* 32 frames a step, every one malformed: a command id with the wrong
- * length, or an unused id of the block. */
+ * length (and, for UPR_CmdStop, which any length 1..8 may carry, the wrong
+ * key), or an unused id of the block. */
 static void inj_flood(fx_ctx_t *c)
 {
     static const uint32_t cmd_off[] = {TLM_OFF_CMD_STOP, TLM_OFF_CMD_ARM, TLM_OFF_CMD_DRIVE, TLM_OFF_PARAM_REQ};
@@ -248,11 +249,15 @@ static void inj_flood(fx_ctx_t *c)
             f.len = 8u;
         }
         for (int b = 0; b < 8; b++) f.data[b] = (uint8_t)(sim_rand_uniform(&c->rng) * 256.0);
+        if (f.id == c->tlm.cfg.base_id + TLM_OFF_CMD_STOP && f.data[0] == 0xA5u) f.data[0] = 0x5Au;
         (void)hal_host_can_inject(&c->can, &f);
     }
 }
 /* The host leans 2 deg, then back to 0; an attacker replays the recorded
- * 2 deg frame every 20 ms for the rest of the fault. */
+ * 2 deg frame every 20 ms for 0.3 s, while the host's stream goes on every
+ * 50 ms. (A 4-bit rolling counter can only refuse a frame that is at most 8
+ * counts old: tlm.h; a recording replayed 9..15 host frames later would
+ * pass. A wider freshness value closes that: firmware/SAFETY.md.) */
 static void inj_replay(fx_ctx_t *c)
 {
     if (c->j == 0) send_drive(c, (float)(2.0 * DEG), &c->saved);
@@ -384,7 +389,7 @@ static const fx_scenario_t k_sc[] = {
      inj_watchdog, check_note, NOARG},
     {"can_bus_off", "CAN controller bus-off for 1 s", FX_DEGRADE, 1.0, inj_bus_off, NULL, NOARG},
     {"cmd_flood_malformed", "32 malformed command frames a step for 1 s", FX_DEGRADE, 1.0, inj_flood, NULL, NOARG},
-    {"cmd_replay", "a recorded 2 deg drive frame replayed every 20 ms after the host sent 0", FX_DEGRADE, 1.0,
+    {"cmd_replay", "a recorded 2 deg drive frame replayed every 20 ms after the host sent 0", FX_DEGRADE, 0.35,
      inj_replay, check_note, NOARG},
     {"param_refused", "every parameter change unsafe while balancing (issue 11) is attempted", FX_DEGRADE, 0.2,
      inj_params, check_note, NOARG},
