@@ -18,6 +18,7 @@
 #include "sim_board.h"
 #include "sim_model.h"
 #include "tlm.h"
+#include "tlm_fw_app.h"
 
 static unsigned long g_calls;
 

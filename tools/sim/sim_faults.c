@@ -11,6 +11,7 @@
 #include "sim_board.h"
 #include "sim_model.h"
 #include "tlm.h"
+#include "tlm_fw_app.h"
 
 #define DEG (3.14159265358979323846 / 180.0)
 #define RATE_HZ 500.0
