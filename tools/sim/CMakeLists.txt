@@ -3,7 +3,7 @@
 # model and the simulated board are the HAL backend hal/sim (upright_hal_sim).
 add_library(upright_sim STATIC sim_run.c)
 target_include_directories(upright_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(upright_sim PUBLIC upright_hal_sim upright_app upright_hal m PRIVATE upright_warnings)
+target_link_libraries(upright_sim PUBLIC upright_hal_sim upright_app upright_hal upright_calib m PRIVATE upright_warnings)
 
 add_executable(upright-sim sim_main.c)
 target_compile_definitions(upright-sim PRIVATE UPRIGHT_SIM_SRC_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -10,6 +10,7 @@
 #include "hal_host.h"
 #include "sim_board.h"
 #include "sim_model.h"
+#include "sim_run.h"
 #include "tlm.h"
 #include "tlm_fw_app.h"
 
@@ -445,7 +446,9 @@ static int setup(fx_ctx_t *c, uint64_t seed)
     sim_vehicle_init(&c->veh, &vp);
     sim_imu_init(&c->imu, &c->ip, seed);
     fw_config_default(&c->cfg);
-    /* the firmware as flashed: no parameter from the simulation's truth */
+    /* the firmware as flashed after the user's drift calibration of this
+     * IMU: no parameter from the simulation's truth */
+    if (sim_calibrate_drift(&c->ip, seed, c->cfg.rate_hz, &c->cfg.fusion) != 0) return -4;
     sim_board_init(&c->bd, 1);
     sim_board_enable_odometry(&c->bd, 90u);
     sim_hall_init(&c->hall, &c->veh, 90u, 0.02, seed);

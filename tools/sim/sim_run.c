@@ -3,8 +3,10 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "calib_drift.h"
 #include "fw_app.h"
 #include "sim_board.h"
 
@@ -117,6 +119,73 @@ static double lean_at(int sc, double t, double lean)
     return 0.0;
 }
 
+int sim_calibrate_drift(const sim_imu_params_t *ip, uint64_t seed, float rate_hz, fusion_settings_t *fs)
+{
+    /* the last unit calibrated (the scenarios run the same unit many times) */
+    static sim_imu_params_t last_ip;
+    static uint64_t last_seed;
+    static float last_rate, last_model[3][3];
+    static int have_last;
+    if (have_last && last_seed == seed && last_rate == rate_hz && memcmp(&last_ip, ip, sizeof *ip) == 0) {
+        for (int i = 0; i < 3; i++) {
+            fs->drift_c1[i] = last_model[i][0];
+            fs->drift_c2[i] = last_model[i][1];
+            fs->drift_tau_s[i] = last_model[i][2];
+        }
+        return 0;
+    }
+    enum { N_BLK = 600 }; /* 1 s blocks: 10 minutes */
+    static calib_block_t blk[3][N_BLK];
+    sim_params_t vp;
+    sim_params_default(&vp);
+    static sim_vehicle_t v;
+    static sim_imu_t imu;
+    sim_vehicle_init(&v, &vp);
+    sim_imu_init(&imu, ip, seed * 0x9E3779B97F4A7C15ULL + 0xCA1Bu); /* another recording of the same unit */
+    sim_inputs_t in;
+    memset(&in, 0, sizeof in);
+    in.held = 1; /* on the bench, still and upright, from power-on */
+    const long per = (long)((double)rate_hz + 0.5);
+    const double dt_us = 1e6 / (double)rate_hz;
+    for (int b = 0; b < N_BLK; b++) {
+        double sum[3] = {0.0, 0.0, 0.0};
+        for (long k = 0; k < per; k++) {
+            hal_imu_sample_t smp;
+            v.t = (double)(b * per + k) / (double)rate_hz; /* the model's clock: time since power-on */
+            sim_imu_sample(&imu, &v, &in, (uint32_t)((double)(b * per + k) * dt_us + 0.5), &smp);
+            for (int i = 0; i < 3; i++) sum[i] += (double)smp.gyr[i];
+        }
+        for (int i = 0; i < 3; i++) {
+            blk[i][b].a = (double)b;
+            blk[i][b].b = (double)b + 1.0;
+            blk[i][b].y = sum[i] / (double)per;
+            blk[i][b].n = (double)per;
+        }
+    }
+    calib_drift_opts_t opt;
+    calib_drift_opts_default(&opt, (double)N_BLK);
+    for (int i = 0; i < 3; i++) {
+        calib_drift_fit_t fit;
+        char err[200];
+        if (calib_drift_fit(blk[i], N_BLK, &opt, &fit, err, sizeof err) != 0) {
+            fprintf(stderr, "sim: drift calibration, axis %d: %s\n", i, err);
+            return -1;
+        }
+        fs->drift_c1[i] = last_model[i][0] = (float)fit.use_c1;
+        fs->drift_c2[i] = last_model[i][1] = (float)fit.use_c2;
+        fs->drift_tau_s[i] = last_model[i][2] = (float)fit.use_tau;
+        if (getenv("UPRIGHT_SIM_CAL_VERBOSE")) {
+            fprintf(stderr, "sim: drift %d: C1 %.5f C2 %.5f T %.1f (model %.5f %.5f %.1f)\n", i, fit.use_c1,
+                    fit.use_c2, fit.use_tau, ip->drift_c1[i], ip->drift_c2[i], ip->drift_tau[i]);
+        }
+    }
+    last_ip = *ip;
+    last_seed = seed;
+    last_rate = rate_hz;
+    have_last = 1;
+    return 0;
+}
+
 int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
 {
     if (sc < 0 || sc >= SIM_SC_COUNT || (int)src < 0 || src >= SIM_SRC_COUNT || !o || !m ||
@@ -153,11 +222,10 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
         cfg.pitch_source = pitch_source;
         cfg.pitch_source_ctx = &rc;
     }
-    /* A calibrated unit: the firmware knows this IMU's drift model (eq. 17). */
-    for (int i = 0; i < 3; i++) {
-        cfg.fusion.drift_c1[i] = (float)ip.drift_c1[i];
-        cfg.fusion.drift_c2[i] = (float)ip.drift_c2[i];
-        cfg.fusion.drift_tau_s[i] = (float)ip.drift_tau[i];
+    /* Calibrated as a user would calibrate it: a still recording of this
+     * IMU, the drift model fitted (sim_calibrate_drift). */
+    if (sim_calibrate_drift(&ip, o->seed, cfg.rate_hz, &cfg.fusion) != 0) {
+        return -2;
     }
     if (o->speed_model >= 0) cfg.ctl.speed_model = (uint32_t)o->speed_model;
     if (o->config_hook != NULL && o->config_hook(o->config_ctx, &cfg) != 0) return -4;

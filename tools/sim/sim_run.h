@@ -40,6 +40,7 @@
 #define UPRIGHT_SIM_RUN_H
 
 #include <stdint.h>
+#include "fusion.h"
 #include "sim_model.h"
 
 #ifdef __cplusplus
@@ -143,6 +144,12 @@ const char *sim_scenario_name(int sc);
 const char *sim_scenario_what(int sc);
 const char *sim_source_name(int src);
 int sim_scenario_expect_stop(int sc);
+/* The drift model a user would flash (issue 13): a 10-minute still
+ * recording of this simulated IMU from power-on, at rate_hz, fitted per
+ * axis by upright-calibrate's eq. 17 fit (tools/calibrate/calib_drift.h);
+ * sets fs->drift_c1/c2/tau_s. The firmware in the simulation gets this,
+ * never the model's own drift parameters. 0, or -1 when a fit fails. */
+int sim_calibrate_drift(const sim_imu_params_t *ip, uint64_t seed, float rate_hz, fusion_settings_t *fs);
 /* Runs one scenario; 0 on success, negative on a setup error. */
 int sim_run(int scenario, sim_source_t src, const sim_options_t *o, sim_metrics_t *m);
 

@@ -5,7 +5,8 @@
  *
  * The real fw_app_step() balances the simulated vehicle (sim_model.h) at
  * 500 Hz for H simulated hours (default 24) with the firmware as flashed
- * (no parameter from the simulation's truth). The gyro drifts by eq. 17
+ * after the user's drift calibration (sim_calibrate_drift: a still
+ * recording fitted; no parameter from the simulation's truth). The gyro drifts by eq. 17
  * (the IMU model's C1, C2, T) plus a temperature term: the temperature
  * follows a daily cycle of +-10 K with a slow random walk, at 2e-4 rad/s
  * per K on each axis (a consumer MEMS gyro's bias tempco, ~0.01 deg/s/K).
@@ -28,6 +29,7 @@
 #include "fw_app.h"
 #include "sim_board.h"
 #include "sim_model.h"
+#include "sim_run.h"
 
 #define DEG (3.14159265358979323846 / 180.0)
 #define TWO_PI 6.28318530717958647692
@@ -79,6 +81,11 @@ int main(int argc, char **argv)
     sim_imu_init(&imu, &ip, seed);
     fw_config_t cfg;
     fw_config_default(&cfg);
+    /* the user's drift calibration of this IMU (sim_run.h), nothing from the truth */
+    if (sim_calibrate_drift(&ip, seed, cfg.rate_hz, &cfg.fusion) != 0) {
+        fprintf(stderr, "upright-soak: the drift calibration failed\n");
+        return 2;
+    }
     sim_board_init(&bd, 1);
     sim_board_enable_odometry(&bd, 90u);
     sim_hall_init(&hall, &veh, 90u, 0.02, seed);
