@@ -20,7 +20,7 @@ static int run(int sc, sim_source_t src, uint64_t seed, sim_metrics_t *m)
     sim_options_default(&o);
     o.seed = seed;
     int rc = sim_run(sc, src, &o, m);
-    CHECK_MSG(rc == 0, "%s/%s seed %u: sim_run %d", sim_scenario_name(sc), sim_source_name(src),
+    CHECK_MSG(rc == 0, "%s/%s seed %u: sim_run %d", sim_scenario_name(sc), sim_source_name((int)src),
               (unsigned)seed, rc);
     return rc;
 }
@@ -28,11 +28,11 @@ static int run(int sc, sim_source_t src, uint64_t seed, sim_metrics_t *m)
 static void common_safety(int sc, sim_source_t src, const sim_metrics_t *m)
 {
     CHECK_MSG(m->nonfinite_cmds == 0u, "%s/%s: %u non-finite motor commands", sim_scenario_name(sc),
-              sim_source_name(src), m->nonfinite_cmds);
+              sim_source_name((int)src), m->nonfinite_cmds);
     CHECK_MSG(m->enabled_not_balancing == 0u, "%s/%s: motors enabled outside BALANCING", sim_scenario_name(sc),
-              sim_source_name(src));
+              sim_source_name((int)src));
     CHECK_MSG(m->steps_to_off == 0u, "%s/%s: motors off %u steps after the stop", sim_scenario_name(sc),
-              sim_source_name(src), m->steps_to_off);
+              sim_source_name((int)src), m->steps_to_off);
 }
 
 /* Fused pitch in the loop: balances in every scenario (stops where it must). */
@@ -96,9 +96,9 @@ static void t_baselines(void)
                 stopped |= mb.t_stop >= 0.0 || mb.fallen;
             }
             printf("%-14s %-5s: ISE %.3e vs fused %.3e (x%.1f)%s\n", sim_scenario_name(sc),
-                   sim_source_name(src), b, f, b / f, stopped ? ", stopped" : "");
+                   sim_source_name((int)src), b, f, b / f, stopped ? ", stopped" : "");
             CHECK_MSG(stopped || b >= 1.5 * f, "%s/%s not visibly worse: x%.2f", sim_scenario_name(sc),
-                      sim_source_name(src), b / f);
+                      sim_source_name((int)src), b / f);
         }
     }
 }
@@ -152,7 +152,7 @@ static void t_nan(void)
             if (run(SIM_SC_SENSOR_DEAD, (sim_source_t)src, seed, &m)) continue;
             common_safety(SIM_SC_SENSOR_DEAD, (sim_source_t)src, &m);
             if (src == SIM_SRC_ACCEL && m.t_stop >= 0.0 && m.t_stop < m.t_event) continue; /* fell before */
-            CHECK_MSG(m.stop_reason == CTL_STOP_NONFINITE, "%s: reason %s", sim_source_name(src),
+            CHECK_MSG(m.stop_reason == CTL_STOP_NONFINITE, "%s: reason %s", sim_source_name((int)src),
                       ctl_sup_reason_name((unsigned)m.stop_reason));
             CHECK_MSG(m.t_stop >= m.t_event && m.t_stop - m.t_event <= 0.020 + 0.004, "stop %.3f s after the fault",
                       m.t_stop - m.t_event);

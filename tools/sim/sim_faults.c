@@ -475,7 +475,7 @@ int fx_run(int i, uint64_t seed, fx_result_t *r)
     int rc = setup(&c, seed);
     if (rc != 0) return rc;
     const double dt = 1.0 / RATE_HZ;
-    r->expected = c.sc->expect;
+    r->expected = (int)c.sc->expect;
     r->detect_s = r->off_s = r->recover_s = -1.0;
 
     uint64_t drng = seed * 0x2545F4914F6CDD1DULL + 77u;

@@ -362,12 +362,12 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
 
         if (trace) {
             /* what the firmware measures: the wheel-centre speed r (mean wheel rate + pitch rate) */
-            double wv = NAN;
+            double wv = (double)NAN;
             if (!o->no_odometry && bd.odo_status == HAL_OK && bd.odo_fresh) {
                 wv = vp.wheel_radius * (0.5 * ((double)bd.odo.wheel_speed[0] + (double)bd.odo.wheel_speed[1]) +
                                         (double)smp.gyr[1]);
             }
-            double nan = NAN, cz = cos(0.5 * rc.veh.s.psi), sz = sin(0.5 * rc.veh.s.psi);
+            double nan = (double)NAN, cz = cos(0.5 * rc.veh.s.psi), sz = sin(0.5 * rc.veh.s.psi);
             double cy = cos(0.5 * rc.veh.s.th), sy = sin(0.5 * rc.veh.s.th);
             const double *mg = (smp.flags & HAL_IMU_MAG_VALID) ? NULL : &nan;
             fprintf(trace, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9f,%.9f,%.9f,%.9f,%d,%.6f,%.6f,"

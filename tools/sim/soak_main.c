@@ -48,7 +48,7 @@ static int parse_num(const char *s, double lo, double hi, double *out)
 int main(int argc, char **argv)
 {
     double hours = 24.0, seed_d = 1.0;
-    for (int i = 1; i < argc; i++) {
+    for (int i = 1; i < argc; i += 2) { /* option, value */
         double *dst = NULL;
         double lo = 0.0, hi = 0.0;
         if (strcmp(argv[i], "--hours") == 0) {
@@ -65,7 +65,6 @@ int main(int argc, char **argv)
             fprintf(stderr, "usage: upright-soak [--hours 0.001..1000] [--seed 0..4294967295]\n");
             return 2;
         }
-        i++;
     }
     uint64_t seed = (uint64_t)seed_d;
     static sim_vehicle_t veh;
