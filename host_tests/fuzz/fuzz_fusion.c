@@ -234,9 +234,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         FUZZ_CHECK(isfinite(e.roll) && isfinite(e.pitch) && isfinite(e.yaw));
         FUZZ_CHECK(finite3(b) && within3(b, s->drift_max));
         int bad = !finite3(x.gyr) || !finite3(x.acc) || !within3(x.gyr, s->gyr_range) ||
-                  !within3(x.acc, s->acc_range) || (has_prev_f && (d == 0u || d > 0x80000000u));
+                  !within3(x.acc, s->acc_range) || (has_prev_f && d == 0u);
         if (bad) {
             FUZZ_CHECK(fl & FUSION_FLAG_SAMPLE_REJECTED);
+        } else if (has_prev_f && d > 0x80000000u) {
+            /* time went back: refused, or (the second sample of a new clock:
+             * an IMU reset) the filter starts again on it (fusion.h) */
+            FUZZ_CHECK(fl & (FUSION_FLAG_SAMPLE_REJECTED | FUSION_FLAG_INITIALISING));
         }
         t_prev = x.t_us;
     }
