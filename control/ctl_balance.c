@@ -5,10 +5,10 @@
 #include <stddef.h>
 #include <string.h>
 
-#define CTL_G 9.80665f /* m/s^2 */
-#define CTL_LEAN_HOLD 0.002f /* rad: |operator lean| beyond which the position integral is held */
-#define CTL_HOLD_SPEED 0.2f  /* m/s: |speed| beyond which the position integral is held */
-#define CTL_ACC_EXT_MAX 3.0f /* m/s^2: |learnt external acceleration| limit */
+#define CTL_G           9.80665f /* m/s^2 */
+#define CTL_LEAN_HOLD   0.002f   /* rad: |operator lean| beyond which the position integral is held */
+#define CTL_HOLD_SPEED  0.2f     /* m/s: |speed| beyond which the position integral is held */
+#define CTL_ACC_EXT_MAX 3.0f     /* m/s^2: |learnt external acceleration| limit */
 
 /* A helper of the step: one out-of-line copy on the MCU (flash), inlined
  * on the host (speed: issue 3's x86 step figure). */
@@ -48,9 +48,9 @@ hal_status_t ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigne
         return CTL_E_SETTINGS;
     }
 #define HOLDS_(name, code, holds, why) \
-    if (!(holds)) {                    \
-        if (which) *which = code;      \
-        return CTL_E_CONSTRAINT;       \
+    if (!(holds)) { \
+        if (which) *which = code; \
+        return CTL_E_CONSTRAINT; \
     }
     CTL_BALANCE_CONSTRAINTS(HOLDS_)
 #undef HOLDS_
@@ -267,8 +267,8 @@ static float steer(ctl_balance_t *c, const ctl_balance_input_t *in, float base)
  * momentum speed ref, or the BODY speed for BLEND and FORCE_SLOPE) in k's
  * second-order filter, which learns the external acceleration; then the
  * BODY integral (see ctl_speed_est_t). v is the speed of this step. */
-static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_balance_input_t *in,
-                         uint32_t meas, float ref, float v, float dl, float dr)
+static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_balance_input_t *in, uint32_t meas,
+                         float ref, float v, float dl, float dr)
 {
     const ctl_balance_settings_t *s = &c->s;
     const float pr = in->pitch_rate;
@@ -302,7 +302,8 @@ static void wheel_duties(ctl_balance_t *c, float base, float diff, ctl_balance_o
 {
     const float target[2] = {base - diff, base + diff};
     for (unsigned i = 0; i < 2u; i++) {
-        c->duty_prev[i] = out->duty[i] = clamp_abs(slew(target[i], c->duty_prev[i], c->slew_step, flags), c->s.duty_max);
+        c->duty_prev[i] = out->duty[i] =
+            clamp_abs(slew(target[i], c->duty_prev[i], c->slew_step, flags), c->s.duty_max);
     }
 }
 
@@ -371,5 +372,4 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     out->speed_source = meas ? CTL_SPEED_WHEELS : s->speed_model;
     out->flags = flags;
     return flags;
-
 }

@@ -109,11 +109,11 @@ extern "C" {
 #define CTL_OUT_SLEW       (1u << 3) /* the slew limit acted on a wheel */
 #define CTL_OUT_MEASURED   (1u << 4) /* the speed came from the wheel sensors (CTL_SPEED_WHEELS) */
 
-#define CTL_SPEED_FORCE 0u
-#define CTL_SPEED_BODY 1u
-#define CTL_SPEED_BLEND 2u
+#define CTL_SPEED_FORCE       0u
+#define CTL_SPEED_BODY        1u
+#define CTL_SPEED_BLEND       2u
 #define CTL_SPEED_FORCE_SLOPE 3u
-#define CTL_SPEED_WHEELS 4u /* measured (in->wheel_valid): never a speed_model setting, only a speed_source */
+#define CTL_SPEED_WHEELS      4u /* measured (in->wheel_valid): never a speed_model setting, only a speed_source */
 
 /* The settings (ctl_settings.h says what each column means). Ids
  * 100..199; the classes are the firmware's change policy (fw_params.h):
@@ -127,8 +127,10 @@ extern "C" {
     X(speed_ki, F32, "rad/m", 0.004f, 0.0f, 1.0f, 104, LIVE, "speed loop: trim per m of integrated speed") \
     X(trim_max, F32, "rad", 0.12f, 0.0f, 0.35f, 105, LIVE, "|speed-loop trim| limit") \
     X(lean_max, F32, "rad", 0.2f, 0.0f, 0.35f, 106, LIVE, "|operator lean| clamp") \
-    X(yaw_kp, F32, "N*m/(rad/s)", 20.0f, 0.0f, 500.0f, 107, LIVE, "steering: torque per wheel per rad/s of yaw-rate error") \
-    X(yaw_ki, F32, "N*m/rad", 40.0f, 0.0f, 2000.0f, 120, LIVE, "steering: torque per wheel per rad of integrated error") \
+    X(yaw_kp, F32, "N*m/(rad/s)", 20.0f, 0.0f, 500.0f, 107, LIVE, \
+      "steering: torque per wheel per rad/s of yaw-rate error") \
+    X(yaw_ki, F32, "N*m/rad", 40.0f, 0.0f, 2000.0f, 120, LIVE, \
+      "steering: torque per wheel per rad of integrated error") \
     X(yaw_rate_max, F32, "rad/s", 2.0f, 0.0f, 6.0f, 108, LIVE, "|yaw-rate command| clamp") \
     X(torque_per_duty, F32, "N*m", 60.0f, 0.01f, 1e4f, 109, DISARMED, "torque per wheel at duty 1") \
     X(duty_max, F32, "", 0.95f, 0.05f, 1.0f, 110, DISARMED, "|duty| limit per wheel") \
@@ -139,10 +141,12 @@ extern "C" {
     X(body_ml, F32, "kg*m", 78.0f, 0.01f, 1e4f, 114, DISARMED, "body mass x COM height above the axle") \
     X(speed_leak_s, F32, "s", 10.0f, 0.01f, 1e4f, 115, DISARMED, "leak time constant of the speed estimate") \
     X(speed_max, F32, "m/s", 12.0f, 0.1f, 100.0f, 116, DISARMED, "clamp of the speed estimate") \
-    X(speed_model, U32, "", CTL_SPEED_FORCE, 0.0f, 3.0f, 118, DISARMED, "model speed: 0 FORCE, 1 BODY, 2 BLEND, 3 FORCE_SLOPE") \
+    X(speed_model, U32, "", CTL_SPEED_FORCE, 0.0f, 3.0f, 118, DISARMED, \
+      "model speed: 0 FORCE, 1 BODY, 2 BLEND, 3 FORCE_SLOPE") \
     X(blend_s, F32, "s", 3.0f, 0.1f, 100.0f, 119, DISARMED, "BLEND time constant") \
     X(slope_gain, F32, "1/s^2", 1.8f, 0.0f, 100.0f, 121, DISARMED, "FORCE_SLOPE learning gain") \
-    X(slope_deadband, F32, "m/s", 0.15f, 0.0f, 10.0f, 122, DISARMED, "FORCE_SLOPE deadband on the BODY-FORCE difference") \
+    X(slope_deadband, F32, "m/s", 0.15f, 0.0f, 10.0f, 122, DISARMED, \
+      "FORCE_SLOPE deadband on the BODY-FORCE difference") \
     X(wheel_speed_ki, F32, "rad/m", 0.02f, 0.0f, 1.0f, 123, LIVE, "position-hold gain with measured wheel speed") \
     X(wheel_blend_s, F32, "s", 0.3f, 0.02f, 10.0f, 124, DISARMED, "time constant of the wheel-speed observer")
 
@@ -158,24 +162,23 @@ typedef struct ctl_balance_settings {
     CTL_BALANCE_SETTINGS(CTL_SETTING_FIELD)
 } ctl_balance_settings_t;
 
-
 typedef struct ctl_balance_input {
-    float pitch;        /* rad, + = leaning forward */
-    float pitch_rate;   /* rad/s, drift-corrected gyro */
-    float yaw_rate;     /* rad/s, + = counter-clockwise seen from above */
-    float lean_cmd;     /* operator lean added to the set-point, rad */
-    float yaw_rate_cmd; /* rad/s */
-    float wheel_rate[2]; /* left, right wheel speed relative to the frame, rad/s, + = forward */
+    float pitch;          /* rad, + = leaning forward */
+    float pitch_rate;     /* rad/s, drift-corrected gyro */
+    float yaw_rate;       /* rad/s, + = counter-clockwise seen from above */
+    float lean_cmd;       /* operator lean added to the set-point, rad */
+    float yaw_rate_cmd;   /* rad/s */
+    float wheel_rate[2];  /* left, right wheel speed relative to the frame, rad/s, + = forward */
     uint32_t wheel_valid; /* 1: wheel_rate is a fresh, plausible measurement; 0: use speed_model */
 } ctl_balance_input_t;
 
 typedef struct ctl_balance_output {
-    float duty[2];        /* left, right: -duty_max..duty_max */
-    float torque;         /* total axle torque demanded (before saturation), N*m */
-    float pitch_setpoint; /* rad */
-    float speed_est;      /* m/s: wheel-centre ground speed (measured or model) */
+    float duty[2];         /* left, right: -duty_max..duty_max */
+    float torque;          /* total axle torque demanded (before saturation), N*m */
+    float pitch_setpoint;  /* rad */
+    float speed_est;       /* m/s: wheel-centre ground speed (measured or model) */
     uint32_t speed_source; /* CTL_SPEED_WHEELS when measured, else speed_model */
-    uint32_t flags;       /* CTL_OUT_* */
+    uint32_t flags;        /* CTL_OUT_* */
 } ctl_balance_output_t;
 
 /* Coefficients of one speed estimator (chosen in ctl_balance_init: [0] for
@@ -192,32 +195,32 @@ typedef struct ctl_balance_output {
  *   ext = w_old acc_ext + w_new acc_ext' + w_ff acc_ff (0/1 weights:
  *         which learnt external acceleration enters the model). */
 typedef struct ctl_speed_est {
-    float kv, kvl;   /* m/s per rad/s: pitch-rate terms of v and vl */
-    float leak;      /* vint factor per step (1 - dt / speed_leak_s, or 1) */
-    float k1, k2;    /* 1/s, 1/s^2: correction gains towards the reference */
-    float th;        /* m/s: deadband of the k2 correction */
+    float kv, kvl; /* m/s per rad/s: pitch-rate terms of v and vl */
+    float leak;    /* vint factor per step (1 - dt / speed_leak_s, or 1) */
+    float k1, k2;  /* 1/s, 1/s^2: correction gains towards the reference */
+    float th;      /* m/s: deadband of the k2 correction */
     float w_old, w_new, w_ff;
-    uint32_t body;   /* 1: vint integrates the BODY model's acceleration */
-    uint32_t corr;   /* 1: corrected towards a reference (BLEND, FORCE_SLOPE, measured) */
+    uint32_t body; /* 1: vint integrates the BODY model's acceleration */
+    uint32_t corr; /* 1: corrected towards a reference (BLEND, FORCE_SLOPE, measured) */
 } ctl_speed_est_t;
 
 typedef struct ctl_balance {
     ctl_balance_settings_t s;
-    float dt;            /* s */
+    float dt;               /* s */
     ctl_speed_est_t est[2]; /* [0]: speed_model, [1]: measured wheel speed */
-    float k_ext;         /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
-    float k_leak;        /* 1 - dt / speed_leak_s */
+    float k_ext;            /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
+    float k_leak;           /* 1 - dt / speed_leak_s */
     float j_over_ml, ml_over_meff, dj, inv_r_meff; /* dj = j_over_ml - ml_over_meff */
     float inv_ml, inv_tpd, slew_step; /* 1 / body_ml, 1 / torque_per_duty, slew_per_s * dt: no division in the step */
     /* State, from vint to the end: zeroed by ctl_balance_reset, kept by ctl_balance_set. */
-    float vint;          /* integral of the model acceleration (FORCE or BODY; the observer while measured), m/s */
-    float vint_b;        /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
-    float acc_ext;       /* BLEND, FORCE_SLOPE, measured: learnt external acceleration (slope), m/s^2 */
-    float acc_ff;        /* external acceleration of the feed-forward: acc_ext while measured, then fading, m/s^2 */
-    float speed_int;     /* integral of the speed, m */
-    float yaw_int;       /* integral of the yaw-rate error, rad */
+    float vint;      /* integral of the model acceleration (FORCE or BODY; the observer while measured), m/s */
+    float vint_b;    /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
+    float acc_ext;   /* BLEND, FORCE_SLOPE, measured: learnt external acceleration (slope), m/s^2 */
+    float acc_ff;    /* external acceleration of the feed-forward: acc_ext while measured, then fading, m/s^2 */
+    float speed_int; /* integral of the speed, m */
+    float yaw_int;   /* integral of the yaw-rate error, rad */
     float duty_prev[2];
-    uint32_t measured;   /* 1: the last step used the measured wheel speed */
+    uint32_t measured; /* 1: the last step used the measured wheel speed */
 } ctl_balance_t;
 
 /* Defaults for an adult on a ~90 kg-class vehicle (see the sim model). */

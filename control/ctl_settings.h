@@ -36,9 +36,9 @@ extern "C" {
 #endif
 
 /* What a setting's kind means in the struct. */
-#define CTL_SETTING_TYPE_F32 float
-#define CTL_SETTING_TYPE_U32 uint32_t
-#define CTL_SETTING_FIELD(name, kind, unit, def, lo, hi, id, cls, desc) CTL_SETTING_TYPE_##kind name;
+#define CTL_SETTING_TYPE_F32                                              float
+#define CTL_SETTING_TYPE_U32                                              uint32_t
+#define CTL_SETTING_FIELD(name, kind, unit, def, lo, hi, id, cls, desc)   CTL_SETTING_TYPE_##kind name;
 #define CTL_SETTING_DEFAULT(name, kind, unit, def, lo, hi, id, cls, desc) .name = def,
 
 /* The step period both modules accept [s]: 4000 Hz .. 20 Hz. */
@@ -51,10 +51,10 @@ extern "C" {
 typedef struct ctl_setting_range {
     float lo, hi; /* accepted range, ends included */
 } ctl_setting_range_t;
-#define CTL_SETTING_RANGE(name, kind, unit, def, lo, hi, id, cls, desc) {lo, hi},
+#define CTL_SETTING_RANGE(name, kind, unit, def, lo, hi, id, cls, desc)  {lo, hi},
 /* and which fields are uint32_t (1) rather than float (0), in field order */
-#define CTL_SETTING_IS_U32_F32 0u
-#define CTL_SETTING_IS_U32_U32 1u
+#define CTL_SETTING_IS_U32_F32                                           0u
+#define CTL_SETTING_IS_U32_U32                                           1u
 #define CTL_SETTING_IS_U32(name, kind, unit, def, lo, hi, id, cls, desc) CTL_SETTING_IS_U32_##kind,
 
 /* 1 when each of the n 4-byte fields of the settings at s is inside its

@@ -29,9 +29,9 @@ hal_status_t ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which
         return CTL_E_SETTINGS;
     }
 #define HOLDS_(name, code, holds, why) \
-    if (!(holds)) {                    \
-        if (which) *which = code;      \
-        return CTL_E_CONSTRAINT;       \
+    if (!(holds)) { \
+        if (which) *which = code; \
+        return CTL_E_CONSTRAINT; \
     }
     CTL_SUP_CONSTRAINTS(HOLDS_)
 #undef HOLDS_
@@ -122,9 +122,9 @@ static int clear_refusal(const ctl_supervisor_t *sup)
 /* The causes ARMING waits for (the vehicle being stood up, the fusion
  * initialising, the first samples, a late tick); every other one refuses
  * ARM. */
-#define ARM_WAITS (CTL_SUP_CAUSE(CTL_STOP_TILT) | CTL_SUP_CAUSE(CTL_STOP_FUSION) | \
-                   CTL_SUP_CAUSE(CTL_STOP_IMU_STALE) | CTL_SUP_CAUSE(CTL_STOP_SATURATION) | \
-                   CTL_SUP_CAUSE(CTL_STOP_DEADLINE) | CTL_SUP_CAUSE_UNKNOWN)
+#define ARM_WAITS \
+    (CTL_SUP_CAUSE(CTL_STOP_TILT) | CTL_SUP_CAUSE(CTL_STOP_FUSION) | CTL_SUP_CAUSE(CTL_STOP_IMU_STALE) | \
+     CTL_SUP_CAUSE(CTL_STOP_SATURATION) | CTL_SUP_CAUSE(CTL_STOP_DEADLINE) | CTL_SUP_CAUSE_UNKNOWN)
 
 int ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 {
@@ -235,8 +235,7 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
                   C(CTL_STOP_IMU_STALE, !in->sample_valid) | C(CTL_STOP_DEADLINE, in->missed_ticks > 0u) |
                   C(CTL_STOP_MOTOR_FAULT, in->motor_fault) | C(CTL_STOP_SUPPLY, supply_bad) |
                   C(CTL_STOP_WATCHDOG, in->watchdog_fault) | C(CTL_STOP_OPERATOR, in->stop_button) |
-                  C(CTL_STOP_NONFINITE, nonfinite) | C(CTL_STOP_LIFT, lifted) |
-                  C(CTL_STOP_SATURATION, posture);
+                  C(CTL_STOP_NONFINITE, nonfinite) | C(CTL_STOP_LIFT, lifted) | C(CTL_STOP_SATURATION, posture);
 #undef C
     return fault;
 }
@@ -298,8 +297,14 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
     return sup->state == CTL_SUP_BALANCING;
 }
 
-ctl_sup_state_t ctl_sup_state(const ctl_supervisor_t *sup) { return (ctl_sup_state_t)sup->state; }
-ctl_sup_reason_t ctl_sup_reason(const ctl_supervisor_t *sup) { return (ctl_sup_reason_t)sup->reason; }
+ctl_sup_state_t ctl_sup_state(const ctl_supervisor_t *sup)
+{
+    return (ctl_sup_state_t)sup->state;
+}
+ctl_sup_reason_t ctl_sup_reason(const ctl_supervisor_t *sup)
+{
+    return (ctl_sup_reason_t)sup->reason;
+}
 
 const char *ctl_sup_state_name(unsigned code)
 {
@@ -310,7 +315,7 @@ const char *ctl_sup_state_name(unsigned code)
 const char *ctl_sup_reason_name(unsigned code)
 {
     static const char *const names[CTL_STOP_NUM_REASONS] = {
-        "none", "tilt", "fusion", "imu_stale", "deadline", "motor_fault", "supply",
-        "watchdog", "operator", "nonfinite", "saturation", "disarm", "eof", "lift", "params", "arm_timeout"};
+        "none",     "tilt",      "fusion",     "imu_stale", "deadline", "motor_fault", "supply", "watchdog",
+        "operator", "nonfinite", "saturation", "disarm",    "eof",      "lift",        "params", "arm_timeout"};
     return code < (unsigned)CTL_STOP_NUM_REASONS ? names[code] : "?";
 }

@@ -97,21 +97,21 @@ typedef enum ctl_sup_state {
 
 typedef enum ctl_sup_reason {
     CTL_STOP_NONE = 0,
-    CTL_STOP_TILT = 1,        /* |pitch| or |roll| beyond limit for tilt_time_s */
-    CTL_STOP_FUSION = 2,      /* fusion fault / re-initialising / stuck sensor while armed */
-    CTL_STOP_IMU_STALE = 3,   /* no valid IMU sample for stale_time_s */
-    CTL_STOP_DEADLINE = 4,    /* missed ticks beyond deadline_miss_max */
-    CTL_STOP_MOTOR_FAULT = 5, /* motor-driver fault line, or a motor/GPIO call failed */
-    CTL_STOP_SUPPLY = 6,      /* supply voltage outside [supply_min_v, supply_max_v] for supply_time_s */
-    CTL_STOP_WATCHDOG = 7,    /* the last reset was caused by the watchdog */
-    CTL_STOP_OPERATOR = 8,    /* stop button or operator stop command */
-    CTL_STOP_NONFINITE = 9,   /* NaN/inf in an estimate, a command, a supply reading or IMU samples */
-    CTL_STOP_SATURATION = 10, /* balance torque saturated for sat_time_s (cannot hold; lifted) */
-    CTL_STOP_DISARM = 11,     /* disarm command */
-    CTL_STOP_EOF = 12,        /* recorded IMU source ended */
-    CTL_STOP_LIFT = 13,       /* vertical acceleration beyond lift_acc_th for lift_time_s: picked up */
-    CTL_STOP_PARAMS = 14,     /* the stored parameters failed validation (firmware/app/fw_store.h) */
-    CTL_STOP_ARM_TIMEOUT = 15,/* ARMING did not arm within arm_timeout_s (back to DISARMED) */
+    CTL_STOP_TILT = 1,         /* |pitch| or |roll| beyond limit for tilt_time_s */
+    CTL_STOP_FUSION = 2,       /* fusion fault / re-initialising / stuck sensor while armed */
+    CTL_STOP_IMU_STALE = 3,    /* no valid IMU sample for stale_time_s */
+    CTL_STOP_DEADLINE = 4,     /* missed ticks beyond deadline_miss_max */
+    CTL_STOP_MOTOR_FAULT = 5,  /* motor-driver fault line, or a motor/GPIO call failed */
+    CTL_STOP_SUPPLY = 6,       /* supply voltage outside [supply_min_v, supply_max_v] for supply_time_s */
+    CTL_STOP_WATCHDOG = 7,     /* the last reset was caused by the watchdog */
+    CTL_STOP_OPERATOR = 8,     /* stop button or operator stop command */
+    CTL_STOP_NONFINITE = 9,    /* NaN/inf in an estimate, a command, a supply reading or IMU samples */
+    CTL_STOP_SATURATION = 10,  /* balance torque saturated for sat_time_s (cannot hold; lifted) */
+    CTL_STOP_DISARM = 11,      /* disarm command */
+    CTL_STOP_EOF = 12,         /* recorded IMU source ended */
+    CTL_STOP_LIFT = 13,        /* vertical acceleration beyond lift_acc_th for lift_time_s: picked up */
+    CTL_STOP_PARAMS = 14,      /* the stored parameters failed validation (firmware/app/fw_store.h) */
+    CTL_STOP_ARM_TIMEOUT = 15, /* ARMING did not arm within arm_timeout_s (back to DISARMED) */
     CTL_STOP_NUM_REASONS = 16
 } ctl_sup_reason_t;
 
@@ -119,7 +119,7 @@ typedef enum ctl_sup_reason {
 #define CTL_SUP_CAUSE(reason) (1u << (unsigned)(reason))
 #define CTL_SUP_CAUSE_UNKNOWN CTL_SUP_CAUSE(CTL_STOP_NONE) /* no step since init/set */
 /* ctl_sup_command answer: the command does not apply in this state. */
-#define CTL_SUP_E_STATE 255
+#define CTL_SUP_E_STATE       255
 
 typedef enum ctl_sup_cmd {
     CTL_SUP_CMD_ARM = 1,
@@ -145,15 +145,19 @@ typedef enum ctl_sup_cmd {
  *     arms a vehicle lying at 29 deg, and arm_time_s = 0 arms in one sample
  *     while it swings through upright. */
 #define CTL_SUP_SETTINGS(X) \
-    X(tilt_pitch_limit, F32, "rad", 0.35f, 0.05f, 1.2f, 200, DISARMED, "|pitch| beyond this for tilt_time_s stops (TILT)") \
-    X(tilt_roll_limit, F32, "rad", 0.52f, 0.05f, 1.2f, 201, DISARMED, "|roll| beyond this for tilt_time_s stops; arming needs less") \
+    X(tilt_pitch_limit, F32, "rad", 0.35f, 0.05f, 1.2f, 200, DISARMED, \
+      "|pitch| beyond this for tilt_time_s stops (TILT)") \
+    X(tilt_roll_limit, F32, "rad", 0.52f, 0.05f, 1.2f, 201, DISARMED, \
+      "|roll| beyond this for tilt_time_s stops; arming needs less") \
     X(tilt_time_s, F32, "s", 0.1f, 0.0f, 2.0f, 202, DISARMED, "persistence of a tilt before the stop") \
     X(arm_pitch_max, F32, "rad", 0.087f, 0.0f, 0.2f, 203, DISARMED, "arming needs |pitch| <= this") \
     X(arm_rate_max, F32, "rad/s", 0.2f, 0.0f, 0.5f, 204, DISARMED, "arming needs |pitch rate| <= this") \
     X(arm_time_s, F32, "s", 0.5f, 0.1f, 5.0f, 205, DISARMED, "the arming conditions hold this long") \
     X(stale_time_s, F32, "s", 0.02f, 0.001f, 0.05f, 206, DISARMED, "no valid IMU sample this long stops (IMU_STALE)") \
-    X(fusion_time_s, F32, "s", 0.0f, 0.0f, 0.05f, 207, DISARMED, "a fusion fault persisting this long stops (0: at once)") \
-    X(deadline_miss_max, U32, "ticks", 3u, 1.0f, 1000.0f, 208, DISARMED, "missed ticks in one wait, or late steps in a row, that stop") \
+    X(fusion_time_s, F32, "s", 0.0f, 0.0f, 0.05f, 207, DISARMED, \
+      "a fusion fault persisting this long stops (0: at once)") \
+    X(deadline_miss_max, U32, "ticks", 3u, 1.0f, 1000.0f, 208, DISARMED, \
+      "missed ticks in one wait, or late steps in a row, that stop") \
     X(supply_min_v, F32, "V", 30.0f, 0.0f, 1000.0f, 209, DISARMED, "supply below this for supply_time_s stops") \
     X(supply_max_v, F32, "V", 60.0f, 0.0f, 1000.0f, 210, DISARMED, "supply above this for supply_time_s stops") \
     X(supply_time_s, F32, "s", 0.05f, 0.0f, 2.0f, 211, DISARMED, "persistence of a supply fault") \
@@ -161,14 +165,14 @@ typedef enum ctl_sup_cmd {
     X(lift_acc_th, F32, "m/s^2", 2.0f, 0.5f, 20.0f, 213, DISARMED, "|low-passed vertical acceleration| limit (lift)") \
     X(lift_time_s, F32, "s", 0.15f, 0.01f, 2.0f, 214, DISARMED, "persistence of a lift before the stop") \
     X(lift_lp_s, F32, "s", 0.05f, 0.0f, 1.0f, 215, DISARMED, "low-pass time constant of the vertical acceleration") \
-    X(arm_timeout_s, F32, "s", 5.0f, 1.0f, 10.0f, 216, DISARMED, "ARMING gives up after this long (DISARMED, arm_timeout)")
+    X(arm_timeout_s, F32, "s", 5.0f, 1.0f, 10.0f, 216, DISARMED, \
+      "ARMING gives up after this long (DISARMED, arm_timeout)")
 
 /* Joint constraints, checked by ctl_sup_init/_set after the ranges:
  * C(name, code, holds, why); code: the firmware reports a failure as
  * ParamStatus 16 + code (fw_params.h; sup: 40..59, stable). */
 #define CTL_SUP_CONSTRAINTS(C) \
-    C(supply_window, 40, s->supply_min_v < s->supply_max_v, \
-      "an empty supply window stops on every reading") \
+    C(supply_window, 40, s->supply_min_v < s->supply_max_v, "an empty supply window stops on every reading") \
     C(arm_inside_tilt, 41, s->arm_pitch_max < s->tilt_pitch_limit, \
       "arming at a pitch the tilt check stops at would start the motors into a stop, or balance beyond the limit") \
     C(arm_timeout_after_arm_time, 42, s->arm_timeout_s >= s->arm_time_s, \
@@ -180,31 +184,31 @@ typedef struct ctl_sup_settings {
 
 /* What the firmware observed this step. */
 typedef struct ctl_sup_input {
-    uint8_t fusion_ready;    /* fusion initialised */
-    uint8_t fusion_fault;    /* FAULT / STUCK / re-initialising */
-    uint8_t sample_valid;    /* a new, finite sample was used this step */
-    uint8_t sample_nonfinite;/* the new sample held NaN/inf */
-    uint8_t motor_fault;     /* driver fault line asserted or a motor/GPIO call failed */
-    uint8_t stop_button;     /* operator stop line asserted */
-    uint8_t supply_present;  /* supply_v holds a reading */
-    uint8_t ctl_saturated;   /* balance output saturated */
-    uint8_t estimate_nonfinite; /* NaN/inf in the pitch/rate estimate or the command */
-    uint8_t watchdog_fault;  /* the watchdog is not running (it failed to start) */
-    uint32_t missed_ticks;   /* from wait_tick */
-    float vert_acc;          /* earth-vertical specific force minus g at the IMU [m/s^2] (0 if unknown) */
+    uint8_t fusion_ready;          /* fusion initialised */
+    uint8_t fusion_fault;          /* FAULT / STUCK / re-initialising */
+    uint8_t sample_valid;          /* a new, finite sample was used this step */
+    uint8_t sample_nonfinite;      /* the new sample held NaN/inf */
+    uint8_t motor_fault;           /* driver fault line asserted or a motor/GPIO call failed */
+    uint8_t stop_button;           /* operator stop line asserted */
+    uint8_t supply_present;        /* supply_v holds a reading */
+    uint8_t ctl_saturated;         /* balance output saturated */
+    uint8_t estimate_nonfinite;    /* NaN/inf in the pitch/rate estimate or the command */
+    uint8_t watchdog_fault;        /* the watchdog is not running (it failed to start) */
+    uint32_t missed_ticks;         /* from wait_tick */
+    float vert_acc;                /* earth-vertical specific force minus g at the IMU [m/s^2] (0 if unknown) */
     float pitch, roll, pitch_rate; /* rad, rad/s */
-    float supply_v;          /* V */
+    float supply_v;                /* V */
 } ctl_sup_input_t;
 
 /* Persistence limits in steps (from the *_time_s settings, in field order). */
 enum {
-    CTL_SUP_LIM_TILT,   /* tilt_time_s */
-    CTL_SUP_LIM_ARM,    /* arm_time_s */
-    CTL_SUP_LIM_STALE,  /* stale_time_s */
-    CTL_SUP_LIM_FUSION, /* fusion_time_s */
-    CTL_SUP_LIM_SUPPLY, /* supply_time_s */
-    CTL_SUP_LIM_SAT,    /* sat_time_s */
-    CTL_SUP_LIM_LIFT,   /* lift_time_s */
+    CTL_SUP_LIM_TILT,        /* tilt_time_s */
+    CTL_SUP_LIM_ARM,         /* arm_time_s */
+    CTL_SUP_LIM_STALE,       /* stale_time_s */
+    CTL_SUP_LIM_FUSION,      /* fusion_time_s */
+    CTL_SUP_LIM_SUPPLY,      /* supply_time_s */
+    CTL_SUP_LIM_SAT,         /* sat_time_s */
+    CTL_SUP_LIM_LIFT,        /* lift_time_s */
     CTL_SUP_LIM_ARM_TIMEOUT, /* arm_timeout_s */
     CTL_SUP_NUM_LIM
 };
@@ -216,12 +220,12 @@ typedef struct ctl_supervisor {
      * ctl_sup_set. Integer words within 124 bytes of the object's start:
      * 2-byte loads and stores on Thumb-2 (floats load with 4-byte
      * instructions at any offset, so vert_lp comes last). */
-    uint32_t state, reason;        /* ctl_sup_state_t, ctl_sup_reason_t */
+    uint32_t state, reason; /* ctl_sup_state_t, ctl_sup_reason_t */
     uint32_t arm_requested;
-    uint32_t causes;               /* CTL_SUP_CAUSE bits present in the last step (UNKNOWN before one) */
+    uint32_t causes; /* CTL_SUP_CAUSE bits present in the last step (UNKNOWN before one) */
     uint32_t n_tilt, n_arm, n_stale, n_bad, n_fusion, n_supply, n_sat, n_late, n_lift; /* persistence counters */
-    uint32_t n_arming;             /* steps since ARMING began */
-    uint32_t n_arm_late;           /* ticks missed within the current arming window */
+    uint32_t n_arming;                                                                 /* steps since ARMING began */
+    uint32_t n_arm_late; /* ticks missed within the current arming window */
     /* Derived from the settings (recomputed by ctl_sup_set). */
     uint32_t lim[CTL_SUP_NUM_LIM]; /* steps a condition must last, >= 1 */
     float k_lift;                  /* coefficient of the vertical-acceleration low-pass */

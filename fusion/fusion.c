@@ -23,8 +23,11 @@
 /* The defaults and the ranges: fusion.h's list (and rate_hz, 500 Hz,
  * 20..4000). A range row covers one field (n = 3 for a per-axis one). */
 #define DEF_F32(def) def
-#define DEF_V3(def) {def, def, def}
-#define DEF_U8(def) def
+#define DEF_V3(def) \
+    { \
+        def, def, def \
+    }
+#define DEF_U8(def)                                        def
 #define DEF_(name, kind, unit, def, lo, hi, id, cls, desc) .name = DEF_##kind(def),
 static const fusion_settings_t k_default = {.rate_hz = 500.0f, FUSION_SETTINGS(DEF_)};
 
@@ -35,18 +38,18 @@ typedef struct setting_range {
     float lo, hi;
 } setting_range_t;
 #define SHAPE_F32 1u, 0u /* n, is_u8 */
-#define SHAPE_V3 3u, 0u
-#define SHAPE_U8 1u, 1u
+#define SHAPE_V3  3u, 0u
+#define SHAPE_U8  1u, 1u
 #define RANGE_(name, kind, unit, def, lo, hi, id, cls, desc) \
     {(uint16_t)offsetof(fusion_settings_t, name), SHAPE_##kind, lo, hi},
-static const setting_range_t k_range[] = {
-    {(uint16_t)offsetof(fusion_settings_t, rate_hz), 1u, 0u, 20.0f, 4000.0f},
-    FUSION_SETTINGS(RANGE_)};
+static const setting_range_t k_range[] = {{(uint16_t)offsetof(fusion_settings_t, rate_hz), 1u, 0u, 20.0f, 4000.0f},
+                                          FUSION_SETTINGS(RANGE_)};
 
-#define ODO_TAU_S 0.25f /* the slip observer's pull towards the wheel speed [s] */
-#define ODO_STILL_V 0.05f /* [m/s]: a vehicle whose wheels turn faster is not at rest */
-#define CONV_MEAN_MIN_S 0.1f /* the fast phase's running mean starts as a low-pass of this time constant */
-#define CONV_VAR 1.0f   /* [rad^2] added to the tilt (and 9D heading) variance before each update of the
+#define ODO_TAU_S       0.25f /* the slip observer's pull towards the wheel speed [s] */
+#define ODO_STILL_V     0.05f /* [m/s]: a vehicle whose wheels turn faster is not at rest */
+#define CONV_MEAN_MIN_S 0.1f  /* the fast phase's running mean starts as a low-pass of this time constant */
+#define CONV_VAR \
+    1.0f                 /* [rad^2] added to the tilt (and 9D heading) variance before each update of the
                            fast-convergence phase: the correction takes the measurement nearly whole */
 #define FAST_HOLD_S 1.0f /* no drift learning for this long after the body turned faster than drift_rate_max */
 
@@ -73,7 +76,7 @@ hal_status_t fusion_settings_check(const fusion_settings_t *s)
             if (!(v >= r->lo && v <= r->hi)) return FUSION_E_SETTINGS; /* NaN fails */
         }
     }
-#define HOLDS_(name, code, holds, why)        \
+#define HOLDS_(name, code, holds, why) \
     if (!(holds)) return FUSION_E_CONSTRAINT;
     FUSION_CONSTRAINTS(HOLDS_)
 #undef HOLDS_
@@ -166,7 +169,6 @@ static inline void mat_vec(const float R[9], const float v[3], float o[3])
     o[1] = R[3] * x + R[4] * y + R[5] * z;
     o[2] = R[6] * x + R[7] * y + R[8] * z;
 }
-
 
 /* The bit pattern of a float. */
 static uint32_t bits(const float *x)
@@ -812,8 +814,8 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
             }
             initialise(f, still);
             if (FUSION_RK4_3POINT) memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
-            f->flags = fl | (still ? 0u : FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED) |
-                       FUSION_FLAG_MAG_REJECTED;
+            f->flags =
+                fl | (still ? 0u : FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED) | FUSION_FLAG_MAG_REJECTED;
             if (still) f->flags = fl;
             return f->flags;
         }

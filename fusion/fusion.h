@@ -71,7 +71,7 @@
 #include <stdint.h>
 
 #include "fusion_kf.h"
-#include "hal_status.h" /* the error convention */
+#include "hal_status.h"  /* the error convention */
 #include "fusion_quat.h" /* fusion_euler_t */
 
 #ifdef __cplusplus
@@ -83,23 +83,23 @@ extern "C" {
  * valid sample on, but do not control on it: the supervisor arms only once
  * this flag has cleared (a still period of init_time_s, or the end of the
  * fast-convergence phase, init_timeout_s after the first sample). */
-#define FUSION_FLAG_INITIALISING   (1u << 0) /* converging: attitude not yet trustworthy */
+#define FUSION_FLAG_INITIALISING    (1u << 0) /* converging: attitude not yet trustworthy */
 /* ACC/MAG_REJECTED give the latest verdict of the Kalman filter's update of
  * that sensor (once per kf_decimation samples); MAG_REJECTED is also set at
  * once for a sample without a valid magnetometer reading, and always in 6D. */
-#define FUSION_FLAG_ACC_REJECTED   (1u << 1) /* accelerometer not used (acceleration too large) */
-#define FUSION_FLAG_MAG_REJECTED   (1u << 2) /* magnetometer not used (disturbed / missing / 6D) */
+#define FUSION_FLAG_ACC_REJECTED    (1u << 1) /* accelerometer not used (acceleration too large) */
+#define FUSION_FLAG_MAG_REJECTED    (1u << 2) /* magnetometer not used (disturbed / missing / 6D) */
 #define FUSION_FLAG_SAMPLE_REJECTED (1u << 3) /* whole sample discarded (NaN, inf, over-range, time) */
-#define FUSION_FLAG_FAULT          (1u << 4) /* attitude not trustworthy: do not control on it */
-#define FUSION_FLAG_AT_REST        (1u << 5) /* rest detected: gyro drift observed directly */
-#define FUSION_FLAG_GAP            (1u << 6) /* timestamp gap or missing samples before this one */
-#define FUSION_FLAG_STUCK          (1u << 7) /* a sensor repeats bit-identical values for too long */
+#define FUSION_FLAG_FAULT           (1u << 4) /* attitude not trustworthy: do not control on it */
+#define FUSION_FLAG_AT_REST         (1u << 5) /* rest detected: gyro drift observed directly */
+#define FUSION_FLAG_GAP             (1u << 6) /* timestamp gap or missing samples before this one */
+#define FUSION_FLAG_STUCK           (1u << 7) /* a sensor repeats bit-identical values for too long */
 /* Odometry (fusion_sample_t.wheel_v): REJECTED while the wheel speed
  * disagrees with gyro and accelerometer (slip, wheels off the ground): it is
  * then not used, and neither is the accelerometer, until they agree again;
  * USED when this sample's wheel speed compensated the specific force. */
-#define FUSION_FLAG_ODO_REJECTED   (1u << 8) /* wheel speed disagrees with the IMU: not used */
-#define FUSION_FLAG_ODO_USED       (1u << 9) /* wheel speed used for this sample */
+#define FUSION_FLAG_ODO_REJECTED    (1u << 8) /* wheel speed disagrees with the IMU: not used */
+#define FUSION_FLAG_ODO_USED        (1u << 9) /* wheel speed used for this sample */
 
 /* Error codes of fusion_settings_check() and fusion_init(). */
 #define FUSION_OK           HAL_OK
@@ -108,13 +108,13 @@ extern "C" {
 
 /* A zero-initialised sample has no magnetometer and no odometry reading. */
 typedef struct fusion_sample {
-    uint32_t t_us;     /* sample time, microseconds, wraps (only differences are used) */
-    float gyr[3];      /* rad/s, body frame */
-    float acc[3];      /* m/s^2, body frame, specific force */
-    float mag[3];      /* uT, body frame; ignored unless mag_valid */
-    float wheel_v;     /* forward speed of the axle over ground, m/s, vehicle x; ignored unless
+    uint32_t t_us;         /* sample time, microseconds, wraps (only differences are used) */
+    float gyr[3];          /* rad/s, body frame */
+    float acc[3];          /* m/s^2, body frame, specific force */
+    float mag[3];          /* uT, body frame; ignored unless mag_valid */
+    float wheel_v;         /* forward speed of the axle over ground, m/s, vehicle x; ignored unless
                           wheel_v_valid (|wheel_v| > 100 or non-finite: treated as no reading) */
-    uint8_t mag_valid; /* 1 when mag[] holds a measurement */
+    uint8_t mag_valid;     /* 1 when mag[] holds a measurement */
     uint8_t wheel_v_valid; /* 1 when wheel_v is a measurement */
 } fusion_sample_t;
 
@@ -193,12 +193,14 @@ typedef struct fusion_sample {
     X(drift_init_sigma, F32, "rad/s", 0.03f, 0.0f, 1.0f, 311, DISARMED, "1-sigma of the drift at start") \
     X(drift_max, F32, "rad/s", 0.2f, 0.0f, 2.0f, 312, DISARMED, "|drift| clamp") \
     X(acc_sigma, F32, "rad", 0.044f, 1e-4f, 10.0f, 313, DISARMED, "inclination noise at rest") \
-    X(acc_dyn_gain, F32, "1/(m/s^2)^2", 0.001f, 0.0f, 1e4f, 314, DISARMED, "extra variance per (m/s^2)^2 of | |a| - g |") \
+    X(acc_dyn_gain, F32, "1/(m/s^2)^2", 0.001f, 0.0f, 1e4f, 314, DISARMED, \
+      "extra variance per (m/s^2)^2 of | |a| - g |") \
     X(acc_reject, F32, "m/s^2", 150.0f, 0.0f, 200.0f, 315, DISARMED, "| |a| - g | above this: accelerometer not used") \
     X(acc_tau_s, F32, "s", 2.0f, 0.0f, 100.0f, 316, DISARMED, "earth-frame low-pass of the specific force") \
     X(mag_sigma, F32, "rad", 0.45f, 1e-4f, 10.0f, 317, DISARMED, "heading noise") \
     X(mag_norm_tol, F32, "", 0.4f, 0.0f, 10.0f, 318, DISARMED, "field norm tolerance, fraction of the reference") \
-    X(mag_dip_tol, F32, "rad", 3.2f * (FUSION_PI_F / 180.0f), 0.0f, 0.5f, 319, DISARMED, "dip angle tolerance (3.2 deg)") \
+    X(mag_dip_tol, F32, "rad", 3.2f * (FUSION_PI_F / 180.0f), 0.0f, 0.5f, 319, DISARMED, \
+      "dip angle tolerance (3.2 deg)") \
     X(mag_declination, F32, "rad", 0.0f, -FUSION_PI_F, FUSION_PI_F, 320, DISARMED, "declination, east positive") \
     X(rest_gyr_th, F32, "rad/s", 0.06f, 0.0f, 10.0f, 321, DISARMED, "rest: gyro deviation threshold") \
     X(rest_acc_th, F32, "m/s^2", 0.6f, 0.0f, 100.0f, 322, DISARMED, "rest: accelerometer deviation threshold") \
@@ -239,10 +241,10 @@ typedef struct fusion_sample {
 #define FUSION_RK4_3POINT 1
 #endif
 
-#define FUSION_PI_F 3.14159265358979323846f
+#define FUSION_PI_F             3.14159265358979323846f
 #define FUSION_SETTING_TYPE_F32 float
-#define FUSION_SETTING_TYPE_V3 float
-#define FUSION_SETTING_TYPE_U8 uint8_t
+#define FUSION_SETTING_TYPE_V3  float
+#define FUSION_SETTING_TYPE_U8  uint8_t
 #define FUSION_SETTING_DIM_F32
 #define FUSION_SETTING_DIM_V3 [3]
 #define FUSION_SETTING_DIM_U8
@@ -265,8 +267,9 @@ typedef struct fusion {
     uint32_t n_same_gyr, n_same_acc, n_same_mag;
     uint32_t t_prev_us;
     uint32_t period_us, rest_n, init_n, conv_n_max, conv_n_min, stuck_n, max_bad_n;
-    uint32_t fast_hold;      /* Kalman periods without drift learning after fast rotation */
-    uint32_t odo_bad_max, odo_agree_max, odo_resync_max; /* slip detection: persistence, agreement, re-sync [Kalman periods] */
+    uint32_t fast_hold; /* Kalman periods without drift learning after fast rotation */
+    uint32_t odo_bad_max, odo_agree_max,
+        odo_resync_max; /* slip detection: persistence, agreement, re-sync [Kalman periods] */
     /* everything from here up to s is zeroed by fusion_reset */
     uint32_t has_prev, initialised;
     uint32_t has_back, t_back_us; /* the last sample (if rejected, n_bad > 0) was behind t_prev_us, at t_back_us */
@@ -277,44 +280,44 @@ typedef struct fusion {
     uint32_t n_kf, kf_count; /* Kalman periods done; phase within the period */
     uint32_t flags;
     uint32_t converging, conv_n; /* fast-convergence phase; tracked samples in it */
-    uint32_t fast_n;         /* Kalman periods left without drift learning after fast rotation */
-    uint32_t odo_on;         /* the last sample's wheel speed was used (odo_* below are live) */
+    uint32_t fast_n;             /* Kalman periods left without drift learning after fast rotation */
+    uint32_t odo_on;             /* the last sample's wheel speed was used (odo_* below are live) */
     uint32_t odo_rej, odo_bad_n, odo_agree_n, odo_rej_n; /* slip detection state, counts */
-    float q[4];              /* attitude, body-to-earth */
-    float b[3];              /* gyro drift estimate [rad/s] */
-    fusion_cov_t P;          /* error covariance */
-    float w[3];              /* drift-corrected rate RK4 used on the last tracked sample [rad/s] */
-    float ex[6];             /* pending error-state corrections of this Kalman period */
-    float kf_dt;             /* time since the last Kalman time update [s] */
-    float a_kf[3], a_T;      /* the drift model's factors tau / (tau + T) of the last time update, and T */
-    float kf_rejected_dt;    /* the part of kf_dt covered by rejected samples [s] */
-    float acc_dev;           /* max | |a| - g | since the last accelerometer update */
-    float acc_lp[3];         /* low-passed specific force, earth frame, minus the odometry's acceleration */
-    float g_ref;             /* gravity norm learned at initialisation [m/s^2] */
-    float mag_ref_norm;      /* learned field norm (0: none yet) */
+    float q[4];                                          /* attitude, body-to-earth */
+    float b[3];                                          /* gyro drift estimate [rad/s] */
+    fusion_cov_t P;                                      /* error covariance */
+    float w[3];                   /* drift-corrected rate RK4 used on the last tracked sample [rad/s] */
+    float ex[6];                  /* pending error-state corrections of this Kalman period */
+    float kf_dt;                  /* time since the last Kalman time update [s] */
+    float a_kf[3], a_T;           /* the drift model's factors tau / (tau + T) of the last time update, and T */
+    float kf_rejected_dt;         /* the part of kf_dt covered by rejected samples [s] */
+    float acc_dev;                /* max | |a| - g | since the last accelerometer update */
+    float acc_lp[3];              /* low-passed specific force, earth frame, minus the odometry's acceleration */
+    float g_ref;                  /* gravity norm learned at initialisation [m/s^2] */
+    float mag_ref_norm;           /* learned field norm (0: none yet) */
     float mag_ref_sd, mag_ref_cd; /* sin and cos of the learned dip angle */
-    float odo_u[2];          /* observer: the IMU point's horizontal velocity, earth frame [m/s] */
-    float odo_i[2];          /* its integral of the horizontal specific force in this Kalman period [m/s] */
-    float odo_w[2];          /* the wheels' horizontal velocity of the IMU point, last sample [m/s] */
-    float odo_v[3];          /* the IMU point's velocity of the last sample (odometry or observer) [m/s] */
+    float odo_u[2];               /* observer: the IMU point's horizontal velocity, earth frame [m/s] */
+    float odo_i[2];               /* its integral of the horizontal specific force in this Kalman period [m/s] */
+    float odo_w[2];               /* the wheels' horizontal velocity of the IMU point, last sample [m/s] */
+    float odo_v[3];               /* the IMU point's velocity of the last sample (odometry or observer) [m/s] */
     /* end of the tracking state */
-    float gyr_prev[3];       /* previous accepted raw gyro (the 3-point RK4) */
+    float gyr_prev[3];              /* previous accepted raw gyro (the 3-point RK4) */
     float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
-    float init_sum[3][3];    /* sums over the still window: accelerometer, field, gyro */
+    float init_sum[3][3];           /* sums over the still window: accelerometer, field, gyro */
     /* zeroed up to here */
     fusion_settings_t s;
     /* derived constants (from settings) */
-    float dt;                /* nominal period [s] */
-    float k_acc, k_rest;     /* low-pass coefficients */
-    float k_odo;             /* slip observer's gain per Kalman period (T / (0.25 s + T)) */
-    float odo_tol2;          /* odo_tol^2 */
-    float sin_dip_tol;       /* sin(mag_dip_tol) */
+    float dt;                         /* nominal period [s] */
+    float k_acc, k_rest;              /* low-pass coefficients */
+    float k_odo;                      /* slip observer's gain per Kalman period (T / (0.25 s + T)) */
+    float odo_tol2;                   /* odo_tol^2 */
+    float sin_dip_tol;                /* sin(mag_dip_tol) */
     float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */
-    float drift_rate2;       /* drift_rate_max^2 */
-    float gap_max_us;        /* max_gap_periods * period_us */
+    float drift_rate2;                /* drift_rate_max^2 */
+    float gap_max_us;                 /* max_gap_periods * period_us */
     /* last samples of the stuck-sensor check (kept across fusion_reset) */
     float raw_gyr_last[3], raw_acc_last[3];
-    float raw_mag_last[3];   /* latest valid field sample (also the magnetometer update's) */
+    float raw_mag_last[3]; /* latest valid field sample (also the magnetometer update's) */
 } fusion_t;
 
 /* Defaults that work on any MEMS gyro at 100..1000 Hz. */

@@ -7,25 +7,27 @@
 #include <string.h>
 
 #define CAL_OFF(field, i) ((uint16_t)(offsetof(fusion_cal_t, field) + sizeof(float) * (i)))
-#define VEC(name, field, unit, lim)                                        \
-    {"cal." name "_x", unit, -(lim), (lim), CAL_OFF(field, 0)},            \
-        {"cal." name "_y", unit, -(lim), (lim), CAL_OFF(field, 1)},        \
-        {"cal." name "_z", unit, -(lim), (lim), CAL_OFF(field, 2)}
-#define MEL(name, field, r, c, dlo, dhi, off)                                                 \
-    {"cal." name "_" #r #c, "", (r) == (c) ? (dlo) : -(off), (r) == (c) ? (dhi) : (off),      \
-     CAL_OFF(field, 3 * (r) + (c))}
-#define MAT(name, field, dlo, dhi, off)                                                       \
-    MEL(name, field, 0, 0, dlo, dhi, off), MEL(name, field, 0, 1, dlo, dhi, off),             \
-        MEL(name, field, 0, 2, dlo, dhi, off), MEL(name, field, 1, 0, dlo, dhi, off),         \
-        MEL(name, field, 1, 1, dlo, dhi, off), MEL(name, field, 1, 2, dlo, dhi, off),         \
-        MEL(name, field, 2, 0, dlo, dhi, off), MEL(name, field, 2, 1, dlo, dhi, off),         \
+#define VEC(name, field, unit, lim) \
+    {"cal." name "_x", unit, -(lim), (lim), CAL_OFF(field, 0)}, \
+        {"cal." name "_y", unit, -(lim), (lim), CAL_OFF(field, 1)}, \
+    { \
+        "cal." name "_z", unit, -(lim), (lim), CAL_OFF(field, 2) \
+    }
+#define MEL(name, field, r, c, dlo, dhi, off) \
+    { \
+        "cal." name "_" #r #c, "", (r) == (c) ? (dlo) : -(off), (r) == (c) ? (dhi) : (off), \
+            CAL_OFF(field, 3 * (r) + (c)) \
+    }
+#define MAT(name, field, dlo, dhi, off) \
+    MEL(name, field, 0, 0, dlo, dhi, off), MEL(name, field, 0, 1, dlo, dhi, off), \
+        MEL(name, field, 0, 2, dlo, dhi, off), MEL(name, field, 1, 0, dlo, dhi, off), \
+        MEL(name, field, 1, 1, dlo, dhi, off), MEL(name, field, 1, 2, dlo, dhi, off), \
+        MEL(name, field, 2, 0, dlo, dhi, off), MEL(name, field, 2, 1, dlo, dhi, off), \
         MEL(name, field, 2, 2, dlo, dhi, off)
 
 static const fusion_cal_param_t k_params[FUSION_CAL_PARAMS] = {
-    VEC("gyr_bias", gyr_bias, "rad/s", 0.5f),
-    VEC("acc_offset", acc_offset, "m/s^2", 5.0f),
-    MAT("acc_m", acc_m, 0.5f, 2.0f, 0.2f),
-    VEC("mag_hard", mag_hard, "uT", 2000.0f),
+    VEC("gyr_bias", gyr_bias, "rad/s", 0.5f),    VEC("acc_offset", acc_offset, "m/s^2", 5.0f),
+    MAT("acc_m", acc_m, 0.5f, 2.0f, 0.2f),       VEC("mag_hard", mag_hard, "uT", 2000.0f),
     MAT("mag_soft", mag_soft, 0.2f, 5.0f, 2.0f),
 };
 
@@ -38,7 +40,10 @@ void fusion_cal_default(fusion_cal_t *c)
     }
 }
 
-const fusion_cal_param_t *fusion_cal_param_at(size_t i) { return i < FUSION_CAL_PARAMS ? &k_params[i] : NULL; }
+const fusion_cal_param_t *fusion_cal_param_at(size_t i)
+{
+    return i < FUSION_CAL_PARAMS ? &k_params[i] : NULL;
+}
 
 const fusion_cal_param_t *fusion_cal_param_find(const char *name)
 {
@@ -60,8 +65,7 @@ float *fusion_cal_field(fusion_cal_t *c, const fusion_cal_param_t *p)
 
 static float det3(const float m[9])
 {
-    return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
-           m[2] * (m[3] * m[7] - m[4] * m[6]);
+    return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
 }
 
 hal_status_t fusion_cal_check(const fusion_cal_t *c)

@@ -57,10 +57,10 @@ typedef struct fusion_cal {
 
 /* One calibration parameter: an element of fusion_cal_t. */
 typedef struct fusion_cal_param {
-    const char *name;  /* "cal.gyr_bias_x" */
-    const char *unit;  /* "rad/s", "m/s^2", "uT", "" (dimensionless) */
-    float lo, hi;      /* accepted range of the element */
-    uint16_t offset;   /* byte offset of the float in fusion_cal_t */
+    const char *name; /* "cal.gyr_bias_x" */
+    const char *unit; /* "rad/s", "m/s^2", "uT", "" (dimensionless) */
+    float lo, hi;     /* accepted range of the element */
+    uint16_t offset;  /* byte offset of the float in fusion_cal_t */
 } fusion_cal_param_t;
 
 /* The identity calibration. */
@@ -75,7 +75,7 @@ void fusion_cal_apply(const fusion_cal_t *c, fusion_sample_t *x);
 
 /* The parameter table: FUSION_CAL_PARAMS rows in struct order. */
 #define FUSION_CAL_PARAMS 27
-const fusion_cal_param_t *fusion_cal_param_at(size_t i);      /* NULL beyond */
+const fusion_cal_param_t *fusion_cal_param_at(size_t i);           /* NULL beyond */
 const fusion_cal_param_t *fusion_cal_param_find(const char *name); /* NULL when unknown */
 /* The element a row describes. */
 float *fusion_cal_field(fusion_cal_t *c, const fusion_cal_param_t *p);

@@ -15,8 +15,8 @@
 #include "fusion_math.h"
 
 static const uint8_t k_ix[36] = {
-    0, 1,  2,  3,  4,  5,  /**/ 1, 6,  7,  8,  9,  10, /**/ 2, 7,  11, 12, 13, 14,
-    3, 8,  12, 15, 16, 17, /**/ 4, 9,  13, 16, 18, 19, /**/ 5, 10, 14, 17, 19, 20,
+    0, 1, 2,  3,  4,  5,  /**/ 1, 6, 7,  8,  9,  10, /**/ 2, 7,  11, 12, 13, 14,
+    3, 8, 12, 15, 16, 17, /**/ 4, 9, 13, 16, 18, 19, /**/ 5, 10, 14, 17, 19, 20,
 };
 #define ix(i, j) k_ix[6 * (i) + (j)]
 
@@ -39,8 +39,7 @@ void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]
     }
 }
 
-void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa,
-                       const float qb[3])
+void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa, const float qb[3])
 {
     static const uint8_t k_arow[3] = {0, 5, 9}, k_brow[3] = {3, 8, 12}; /* ix(i, i) - i, ix(i, 3) */
     float *p = P->p;
@@ -51,7 +50,7 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         const float *Ri = &R[3 * i], *Bi = &p[k_brow[i]];
-            FUSION_UNROLL
+        FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
             const float *Rj = &R[3 * j];
             RC[3 * i + j] = Ri[0] * C[j] + Ri[1] * C[3 + j] + Ri[2] * C[6 + j];
@@ -63,7 +62,7 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
     for (int i = 0; i < 3; i++) {
         float *Ai = &p[k_arow[i]], *Bi = &p[k_brow[i]];
         const float *RCi = &RC[3 * i];
-            FUSION_UNROLL
+        FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
             /* B' = (B - T R C) D */
             Bi[j] = (Bi[j] - T * RCi[j]) * a[j];
@@ -101,8 +100,7 @@ static void downdate(fusion_cov_t *restrict P, const float *restrict v, int rows
 
 /* Shared part of the two updates: v = s P[:, j] / sqrt(S) and the
  * normalised innovation; 0 when S <= 0. */
-static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float innov,
-                float r_var, float v[6], float *e)
+static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float innov, float r_var, float v[6], float *e)
 {
     const float *p = P->p;
     const uint8_t *col = &ix(j, 0);
@@ -126,8 +124,7 @@ static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float i
  * left as it was. NO_TILT freezes the roll/pitch block P[0:2, 0:2],
  * NO_DRIFT the drift block P[3:6, 3:6], both together also the block
  * between them, P[0:2, 3:6]. */
-static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var,
-                                unsigned frozen)
+static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, unsigned frozen)
 {
     float v[6], e;
     if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
@@ -178,8 +175,7 @@ int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float 
     return update(P, x, j, s, innov, r_var, FUSION_KF_NO_TILT);
 }
 
-int fusion_kf_update_frozen(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var,
-                            unsigned frozen)
+int fusion_kf_update_frozen(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, unsigned frozen)
 {
     return update(P, x, j, s, innov, r_var, frozen);
 }

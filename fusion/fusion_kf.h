@@ -33,8 +33,7 @@ void fusion_cov_set(fusion_cov_t *P, int i, int j, float v);
 void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]);
 
 /* Time update P <- F P F' + Q (see header comment). */
-void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa,
-                       const float qb[3]);
+void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa, const float qb[3]);
 
 /* Scalar measurement z = s x_j + v, var(v) = r_var, s = +1 or -1, innovation
  * `innov` measured minus predicted at x = 0; x accumulates the updates of
@@ -52,10 +51,9 @@ int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float 
  * the rest is the optimal update). NO_TILT: states 0, 1 (the update never
  * tilts); NO_DRIFT: states 3..5 (the update never moves the drift
  * estimate); tested against the Joseph form in full (test_kf). */
-#define FUSION_KF_NO_TILT 1u
+#define FUSION_KF_NO_TILT  1u
 #define FUSION_KF_NO_DRIFT 2u
-int fusion_kf_update_frozen(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var,
-                            unsigned frozen);
+int fusion_kf_update_frozen(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, unsigned frozen);
 
 /* Bounds the diagonal: attitude variances <= a_max, drift variances <=
  * b_max, every variance >= 1e-12; an upper bound scales the whole row and column (P stays

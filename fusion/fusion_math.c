@@ -1,7 +1,6 @@
 /* fusion_math.c — portable single-precision elementary functions (see header). */
 #include "fusion_math.h"
 
-
 /* atan2 in one pass: the octant by |y| <= |x| (or the swapped ratio), atan
  * of the ratio t in [0, 1] by the Cephes reduction at tan(pi/8) and its odd
  * polynomial, then the octant's symmetries. NaN in gives NaN out (no
@@ -12,14 +11,15 @@ float fusion_atan2f(float y, float x)
     int swap = ay > ax;
     float n = swap ? ax : ay, d = swap ? ay : ax;
     if (d == 0.0f) return n == n ? 0.0f : n; /* both zero, or y NaN with x zero */
-    float t = n / d, base = 0.0f; /* t in [0, 1], or NaN */
-    if (t > 0.4142135623730950f) { /* tan(pi/8) */
+    float t = n / d, base = 0.0f;            /* t in [0, 1], or NaN */
+    if (t > 0.4142135623730950f) {           /* tan(pi/8) */
         base = FUSION_PI_4;
         t = (t - 1.0f) / (t + 1.0f);
     }
     float z = t * t;
-    float r = base + ((((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z
-                       - 3.33329491539e-1f) * z * t + t);
+    float r =
+        base +
+        ((((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z - 3.33329491539e-1f) * z * t + t);
     if (swap) r = FUSION_PI_2 - r;
     if (x < 0.0f) r = FUSION_PI - r;
     return y < 0.0f ? -r : r;
@@ -47,8 +47,10 @@ float fusion_asinf(float x)
     } else {
         z = x * x;
     }
-    r = ((((4.2163199048e-2f * z + 2.4181311049e-2f) * z + 4.5470025998e-2f) * z + 7.4953002686e-2f) * z
-         + 1.6666752422e-1f) * z * x + x;
+    r = ((((4.2163199048e-2f * z + 2.4181311049e-2f) * z + 4.5470025998e-2f) * z + 7.4953002686e-2f) * z +
+         1.6666752422e-1f) *
+            z * x +
+        x;
     if (flag != 0.0f) {
         r = FUSION_PI_2 - (r + r);
     }
@@ -74,8 +76,7 @@ static float sin_poly(float x)
 static float cos_poly(float x)
 {
     float z = x * x;
-    return ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f) * z * z
-           - 0.5f * z + 1.0f;
+    return ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f) * z * z - 0.5f * z + 1.0f;
 }
 
 float fusion_sinf(float x)

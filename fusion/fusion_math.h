@@ -20,10 +20,10 @@
 extern "C" {
 #endif
 
-#define FUSION_PI 3.14159265358979323846f
+#define FUSION_PI   3.14159265358979323846f
 #define FUSION_PI_2 1.57079632679489661923f
 #define FUSION_PI_4 0.785398163397448309616f
-#define FUSION_DEG (FUSION_PI / 180.0f)
+#define FUSION_DEG  (FUSION_PI / 180.0f)
 
 /* Fully unrolls the small fixed-size loops of the hot path (GCC and clang)
  * unless the build optimises for size (-Os) or defines FUSION_NO_UNROLL; a

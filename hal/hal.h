@@ -26,10 +26,10 @@ typedef struct hal_board {
     const hal_clock_t *clock;
     const hal_watchdog_t *watchdog;
     const hal_gpio_t *gpio;
-    const hal_power_t *power;  /* may be NULL */
-    const hal_can_t *can;      /* may be NULL */
+    const hal_power_t *power;       /* may be NULL */
+    const hal_can_t *can;           /* may be NULL */
     const hal_odometry_t *odometry; /* wheel speed sensors; may be NULL (none) */
-    const hal_flash_t *flash;  /* parameter store (firmware/app/fw_store.h); may be NULL (none) */
+    const hal_flash_t *flash;       /* parameter store (firmware/app/fw_store.h); may be NULL (none) */
 } hal_board_t;
 
 #endif

@@ -13,17 +13,17 @@
 #define HAL_CAN_EFF (1u << 31) /* id is a 29-bit extended identifier */
 
 typedef struct hal_can_frame {
-    uint32_t id;     /* 11-bit, or 29-bit with HAL_CAN_EFF */
-    uint8_t len;     /* 0..8 */
+    uint32_t id; /* 11-bit, or 29-bit with HAL_CAN_EFF */
+    uint8_t len; /* 0..8 */
     uint8_t data[8];
 } hal_can_frame_t;
 
 typedef struct hal_can_status {
     uint8_t bus_off, error_passive;
-    uint8_t tec, rec;           /* transmit / receive error counters */
-    uint32_t rx_overflows;      /* frames lost by the receiver */
-    uint32_t tx_dropped;        /* frames not queued (queue full) */
-    uint32_t error_frames;      /* error frames seen */
+    uint8_t tec, rec;      /* transmit / receive error counters */
+    uint32_t rx_overflows; /* frames lost by the receiver */
+    uint32_t tx_dropped;   /* frames not queued (queue full) */
+    uint32_t error_frames; /* error frames seen */
 } hal_can_status_t;
 
 typedef struct hal_can {

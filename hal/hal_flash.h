@@ -25,8 +25,8 @@
 #include <stdint.h>
 #include "hal_status.h"
 
-#define HAL_FLASH_SLOTS 2u            /* A = 0, B = 1 */
-#define HAL_FLASH_SLOT_MAX 131072u    /* bytes */
+#define HAL_FLASH_SLOTS    2u      /* A = 0, B = 1 */
+#define HAL_FLASH_SLOT_MAX 131072u /* bytes */
 
 typedef struct hal_flash {
     hal_status_t (*erase)(void *ctx, uint32_t slot);

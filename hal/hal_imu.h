@@ -13,7 +13,7 @@
 #include <stdint.h>
 #include "hal_status.h"
 
-#define HAL_IMU_MAG_VALID    (1u << 0) /* mag[] is a new measurement */
+#define HAL_IMU_MAG_VALID     (1u << 0) /* mag[] is a new measurement */
 #define HAL_IMU_GYR_OVERRANGE (1u << 1) /* a gyro axis hit full scale */
 #define HAL_IMU_ACC_OVERRANGE (1u << 2)
 #define HAL_IMU_MAG_OVERRANGE (1u << 3)

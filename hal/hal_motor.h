@@ -12,7 +12,7 @@
 #include <stdint.h>
 #include "hal_status.h"
 
-#define HAL_MOTOR_LEFT 0
+#define HAL_MOTOR_LEFT  0
 #define HAL_MOTOR_RIGHT 1
 
 typedef struct hal_motor {

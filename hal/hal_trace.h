@@ -23,12 +23,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define HAL_TRACE_VERSION 1u
-#define HAL_TRACE_HEADER_BYTES 16u
-#define HAL_TRACE_IN_RECORD_BYTES 44u
+#define HAL_TRACE_VERSION          1u
+#define HAL_TRACE_HEADER_BYTES     16u
+#define HAL_TRACE_IN_RECORD_BYTES  44u
 #define HAL_TRACE_OUT_RECORD_BYTES 52u
-#define HAL_TRACE_MAGIC_IN "UPTI"
-#define HAL_TRACE_MAGIC_OUT "UPTO"
+#define HAL_TRACE_MAGIC_IN         "UPTI"
+#define HAL_TRACE_MAGIC_OUT        "UPTO"
 
 /* Incremental IEEE CRC-32: crc = hal_trace_crc32(0, a, n); crc = hal_trace_crc32(crc, b, m); */
 static inline uint32_t hal_trace_crc32(uint32_t crc, const uint8_t *p, size_t n)

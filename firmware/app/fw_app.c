@@ -13,10 +13,10 @@ const float fw_mount_identity[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.
 
 void fw_config_default(fw_config_t *c)
 {
-#define DEF_F32(name, def) c->name = def;
-#define DEF_U32(name, def) c->name = def;
-#define DEF_U8(name, def) c->name = def;
-#define DEF_M33(name, def) memcpy(c->name, def, sizeof c->name);
+#define DEF_F32(name, def)                                 c->name = def;
+#define DEF_U32(name, def)                                 c->name = def;
+#define DEF_U8(name, def)                                  c->name = def;
+#define DEF_M33(name, def)                                 memcpy(c->name, def, sizeof c->name);
 #define DEF_(name, kind, unit, def, lo, hi, id, cls, desc) DEF_##kind(name, def)
     FW_SYS_SETTINGS(DEF_)
     fusion_settings_default(&c->fusion);
@@ -67,9 +67,9 @@ static void motors_off(fw_app_t *app)
 
 hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
 {
-    if (!app || !c || !hal || !hal->imu || !hal->imu->read || !hal->motor || !hal->motor->set ||
-        !hal->motor->enable || !hal->clock || !hal->clock->wait_tick || !hal->watchdog ||
-        !hal->watchdog->kick || !hal->gpio || !hal->gpio->write || !hal->gpio->read) {
+    if (!app || !c || !hal || !hal->imu || !hal->imu->read || !hal->motor || !hal->motor->set || !hal->motor->enable ||
+        !hal->clock || !hal->clock->wait_tick || !hal->watchdog || !hal->watchdog->kick || !hal->gpio ||
+        !hal->gpio->write || !hal->gpio->read) {
         return HAL_E_PARAM;
     }
     const int pst = fw_config_check(c);
@@ -117,7 +117,7 @@ hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t 
     app->eof = 0;
     app->odo_have = 0;
     app->odo_age = 0;
-    app->odo_tick_lim = 0u; /* computed at the first reading */
+    app->odo_tick_lim = 0u;      /* computed at the first reading */
     app->odo.t_us = 0xFFFFFFFFu; /* "the same reading again" needs no odo_have test */
     app->odo.wheel_speed[0] = app->odo.wheel_speed[1] = 0.0f;
     app->odo.ticks[0] = app->odo.ticks[1] = 0u;
@@ -153,8 +153,8 @@ static void rotate(const float m[9], const float v[3], float out[3])
  * every term is finite (no FP contraction or reassociation in this build). */
 static int sample_finite(const hal_imu_sample_t *s)
 {
-    float z = ((s->gyr[0] - s->gyr[0]) + (s->gyr[1] - s->gyr[1])) + ((s->gyr[2] - s->gyr[2]) +
-              (s->acc[0] - s->acc[0])) + ((s->acc[1] - s->acc[1]) + (s->acc[2] - s->acc[2]));
+    float z = ((s->gyr[0] - s->gyr[0]) + (s->gyr[1] - s->gyr[1])) +
+              ((s->gyr[2] - s->gyr[2]) + (s->acc[0] - s->acc[0])) + ((s->acc[1] - s->acc[1]) + (s->acc[2] - s->acc[2]));
     if (s->flags & HAL_IMU_MAG_VALID) {
         z += ((s->mag[0] - s->mag[0]) + (s->mag[1] - s->mag[1])) + (s->mag[2] - s->mag[2]);
     }
@@ -310,8 +310,7 @@ static void take_estimate(fw_app_t *app, const fusion_sample_t *fs, ctl_sup_inpu
     fusion_get_euler(&app->fusion, &e);
     fusion_get_rate(&app->fusion, w);
     float p = e.pitch, pr = w[1];
-    if (app->cfg.pitch_source &&
-        app->cfg.pitch_source(app->cfg.pitch_source_ctx, fs, e.pitch, w[1], &p, &pr) != 0) {
+    if (app->cfg.pitch_source && app->cfg.pitch_source(app->cfg.pitch_source_ctx, fs, e.pitch, w[1], &p, &pr) != 0) {
         p = pr = 0.0f;
         si->estimate_nonfinite = 1;
     }
@@ -339,7 +338,7 @@ static void stage_fusion(fw_app_t *app, const fusion_sample_t *fs, ctl_sup_input
     fw_snapshot_t *sn = &app->snap;
     if (fs) {
         sn->fusion_flags = fusion_step(&app->fusion, fs);
-        si->sample_valid &= (uint8_t)!(sn->fusion_flags & FUSION_FLAG_SAMPLE_REJECTED);
+        si->sample_valid &= (uint8_t) !(sn->fusion_flags & FUSION_FLAG_SAMPLE_REJECTED);
         if (si->sample_valid) {
             take_estimate(app, fs, si);
         }
@@ -347,13 +346,13 @@ static void stage_fusion(fw_app_t *app, const fusion_sample_t *fs, ctl_sup_input
         sn->fusion_flags = fusion_flags(&app->fusion);
     }
     uint32_t ff = sn->fusion_flags;
-    si->fusion_ready = (uint8_t)!(ff & FUSION_FLAG_INITIALISING);
+    si->fusion_ready = (uint8_t) !(ff & FUSION_FLAG_INITIALISING);
     si->fusion_fault = (uint8_t)((ff & (FUSION_FLAG_FAULT | FUSION_FLAG_STUCK)) != 0u);
     si->pitch = app->pitch;
     si->roll = app->roll;
     si->vert_acc = si->sample_valid ? app->vert_acc : 0.0f;
     si->pitch_rate = app->pitch_rate;
-    si->estimate_nonfinite |= (uint8_t)!(((app->yaw_rate - app->yaw_rate) + (app->pitch - app->pitch)) +
+    si->estimate_nonfinite |= (uint8_t) !(((app->yaw_rate - app->yaw_rate) + (app->pitch - app->pitch)) +
                                               ((app->pitch_rate - app->pitch_rate) + (app->roll - app->roll)) ==
                                           0.0f);
 }
@@ -398,8 +397,8 @@ static int stage_control(fw_app_t *app, int odo_ok, ctl_balance_output_t *co)
     if (!app->motors_on) {
         ctl_balance_reset(&app->ctl);
     }
-    ctl_balance_input_t ci = {app->pitch, app->pitch_rate, app->yaw_rate, app->lean_cmd,
-                              app->yaw_rate_cmd, {app->odo.wheel_speed[0], app->odo.wheel_speed[1]},
+    ctl_balance_input_t ci = {app->pitch,      app->pitch_rate,   app->yaw_rate,
+                              app->lean_cmd,   app->yaw_rate_cmd, {app->odo.wheel_speed[0], app->odo.wheel_speed[1]},
                               (uint32_t)odo_ok};
     app->ctl_flags = ctl_balance_step(&app->ctl, &ci, co);
     sn->pitch_setpoint = co->pitch_setpoint;
@@ -525,9 +524,9 @@ int fw_app_command(fw_app_t *app, fw_command_t cmd)
     case FW_CMD_CLEAR_FAULT:
         /* the recorded source is gone, or the stored parameters failed
          * validation (until a valid set is stored): causes CLEAR cannot remove */
-        r = app->eof ? (int)CTL_STOP_EOF
+        r = app->eof              ? (int)CTL_STOP_EOF
             : app->params_invalid ? (int)CTL_STOP_PARAMS
-            : ctl_sup_command(&app->sup, CTL_SUP_CMD_CLEAR_FAULT);
+                                  : ctl_sup_command(&app->sup, CTL_SUP_CMD_CLEAR_FAULT);
         break;
     default:
         r = CTL_SUP_E_STATE;

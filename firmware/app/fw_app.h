@@ -45,8 +45,8 @@ typedef struct fw_app fw_app_t;
  * accelerometer-only) in the loop. It gets the vehicle-frame sample and the
  * fusion's estimate and returns 0, or non-zero for "no estimate" (treated as
  * a non-finite estimate: the supervisor stops). */
-typedef int (*fw_pitch_source_fn)(void *ctx, const fusion_sample_t *x, float fused_pitch,
-                                  float fused_rate, float *pitch, float *pitch_rate);
+typedef int (*fw_pitch_source_fn)(void *ctx, const fusion_sample_t *x, float fused_pitch, float fused_rate,
+                                  float *pitch, float *pitch_rate);
 
 /* The system settings, one line each (the columns are those of
  * control/ctl_settings.h; kinds F32, U32, U8 and M33 = float[9], a 3x3
@@ -71,8 +71,10 @@ typedef int (*fw_pitch_source_fn)(void *ctx, const fusion_sample_t *x, float fus
  *            odo_fallbacks). */
 #define FW_SYS_SETTINGS(X) \
     X(rate_hz, F32, "Hz", 500.0f, 50.0f, 2000.0f, 1, BOOT, "loop rate: tick, IMU data rate and telemetry") \
-    X(odo_rate_max, F32, "rad/s", 80.0f, 1.0f, HAL_ODOMETRY_SPEED_MAX, 2, DISARMED, "|wheel speed| above this: reading refused") \
-    X(odo_stale_steps, U32, "steps", 10u, 1.0f, 1000.0f, 3, DISARMED, "a wheel reading is used this many steps at most") \
+    X(odo_rate_max, F32, "rad/s", 80.0f, 1.0f, HAL_ODOMETRY_SPEED_MAX, 2, DISARMED, \
+      "|wheel speed| above this: reading refused") \
+    X(odo_stale_steps, U32, "steps", 10u, 1.0f, 1000.0f, 3, DISARMED, \
+      "a wheel reading is used this many steps at most") \
     X(watchdog_ms, U32, "ms", 50u, 5.0f, 10000.0f, 4, BOOT, "watchdog timeout") \
     X(require_power, U8, "", 0u, 0.0f, 1.0f, 5, BOOT, "1: a missing or failed supply reading is a fault") \
     X(require_fault_line, U8, "", 1u, 0.0f, 1.0f, 6, BOOT, "1: a failed MOTOR_FAULT/STOP_BUTTON read is a fault") \
@@ -82,7 +84,7 @@ extern const float fw_mount_identity[9];
 
 #define FW_SETTING_TYPE_F32 float
 #define FW_SETTING_TYPE_U32 uint32_t
-#define FW_SETTING_TYPE_U8 uint8_t
+#define FW_SETTING_TYPE_U8  uint8_t
 #define FW_SETTING_TYPE_M33 float
 #define FW_SETTING_DIM_F32
 #define FW_SETTING_DIM_U32
@@ -98,7 +100,7 @@ extern const float fw_mount_identity[9];
  * (fw_params.h), which checks a whole configuration: fw_config_check. */
 struct fw_config {
     FW_SYS_SETTINGS(FW_SETTING_FIELD_)
-    fusion_settings_t fusion;      /* rate_hz is overwritten with rate_hz above */
+    fusion_settings_t fusion; /* rate_hz is overwritten with rate_hz above */
     ctl_balance_settings_t ctl;
     ctl_sup_settings_t sup;
     fw_pitch_source_fn pitch_source; /* NULL = fused (see above) */
@@ -117,23 +119,23 @@ struct fw_app {
     fw_snapshot_t snap;
     fw_telemetry_hook_t hook;
     void *hook_ctx;
-    float lean_cmd, yaw_rate_cmd;  /* operator inputs (fw_app_set_drive) */
+    float lean_cmd, yaw_rate_cmd;            /* operator inputs (fw_app_set_drive) */
     float pitch, roll, pitch_rate, yaw_rate; /* last estimate fed to the controller */
-    float vert_acc;                /* earth-vertical specific force - g [m/s^2] (lift detector) */
+    float vert_acc;                          /* earth-vertical specific force - g [m/s^2] (lift detector) */
     float dt;
-    uint32_t ctl_flags;            /* CTL_OUT_* of the last control step */
-    hal_odometry_sample_t odo;     /* last accepted odometry reading */
-    uint32_t odo_age;              /* steps since odo was accepted */
-    uint8_t odo_have;              /* odo holds an accepted reading */
-    uint32_t odo_tick_lim;         /* edges per step at odo_rate_max; 0 = to compute */
+    uint32_t ctl_flags;        /* CTL_OUT_* of the last control step */
+    hal_odometry_sample_t odo; /* last accepted odometry reading */
+    uint32_t odo_age;          /* steps since odo was accepted */
+    uint8_t odo_have;          /* odo holds an accepted reading */
+    uint32_t odo_tick_lim;     /* edges per step at odo_rate_max; 0 = to compute */
     uint8_t mount_identity, motors_on, initialised, eof;
-    uint8_t cal_identity;          /* cfg.cal is the identity: not applied */
-    uint8_t raw_identity;          /* cal_identity and mount_identity: the sample goes to the fusion as read */
-    uint8_t params_invalid;        /* the store failed validation: CLEAR refused (fw_app_set_store) */
-    uint8_t store_paused;          /* fw_store_save blocked the loop: the next tick's misses are not a fault */
-    fw_store_status_t store;       /* the parameter store's state (fw_store_save) */
-    uint8_t wd_fail;               /* the watchdog did not start: a WATCHDOG cause for good */
-    uint8_t motor_io_fail;         /* the last motors-off calls failed: a MOTOR_FAULT cause */
+    uint8_t cal_identity;    /* cfg.cal is the identity: not applied */
+    uint8_t raw_identity;    /* cal_identity and mount_identity: the sample goes to the fusion as read */
+    uint8_t params_invalid;  /* the store failed validation: CLEAR refused (fw_app_set_store) */
+    uint8_t store_paused;    /* fw_store_save blocked the loop: the next tick's misses are not a fault */
+    fw_store_status_t store; /* the parameter store's state (fw_store_save) */
+    uint8_t wd_fail;         /* the watchdog did not start: a WATCHDOG cause for good */
+    uint8_t motor_io_fail;   /* the last motors-off calls failed: a MOTOR_FAULT cause */
 };
 
 /* Operator drive inputs: lean added to the pitch set-point [rad] (clamped to

@@ -155,9 +155,15 @@ typedef struct dec {
 
 #define DEC_MAX_DIGITS 19
 
-static int is_digit(char c) { return c >= '0' && c <= '9'; }
+static int is_digit(char c)
+{
+    return c >= '0' && c <= '9';
+}
 
-static char lower(char c) { return (c >= 'A' && c <= 'Z') ? (char)(c - 'A' + 'a') : c; }
+static char lower(char c)
+{
+    return (c >= 'A' && c <= 'Z') ? (char)(c - 'A' + 'a') : c;
+}
 
 static int word_is(const char *s, size_t n, const char *w)
 {
@@ -558,8 +564,8 @@ static int name_ok_n(const char *s, size_t n)
 
 static int unit_char(char c)
 {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || is_digit(c) || c == '_' || c == '/' ||
-           c == '*' || c == '^' || c == '(' || c == ')' || c == '.' || c == '%' || c == '+' || c == '-';
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || is_digit(c) || c == '_' || c == '/' || c == '*' ||
+           c == '^' || c == '(' || c == ')' || c == '.' || c == '%' || c == '+' || c == '-';
 }
 
 static int unit_ok_n(const char *s, size_t n)
@@ -575,9 +581,15 @@ static int unit_ok_n(const char *s, size_t n)
     return 1;
 }
 
-int fw_paramfile_name_ok(const char *name) { return name != NULL && name_ok_n(name, strlen(name)); }
+int fw_paramfile_name_ok(const char *name)
+{
+    return name != NULL && name_ok_n(name, strlen(name));
+}
 
-int fw_paramfile_unit_ok(const char *unit) { return unit != NULL && unit_ok_n(unit, strlen(unit)); }
+int fw_paramfile_unit_ok(const char *unit)
+{
+    return unit != NULL && unit_ok_n(unit, strlen(unit));
+}
 
 /* ---- messages (no stdio) ---------------------------------------------- */
 
@@ -665,7 +677,10 @@ static msg_t *fail(pstate_t *st, int code)
     return &st->m;
 }
 
-static int is_ws(char c) { return c == ' ' || c == '\t'; }
+static int is_ws(char c)
+{
+    return c == ' ' || c == '\t';
+}
 
 static size_t skip_ws(const char *s, size_t i, size_t n)
 {
@@ -833,8 +848,8 @@ static int parse_entry(pstate_t *st, const char *s, size_t n)
     return FW_PARAMFILE_OK;
 }
 
-int fw_paramfile_parse(fw_paramfile_t *p, const char *file, const char *text, size_t len,
-                       fw_paramfile_bind_fn bind, void *ctx)
+int fw_paramfile_parse(fw_paramfile_t *p, const char *file, const char *text, size_t len, fw_paramfile_bind_fn bind,
+                       void *ctx)
 {
     if (p == NULL) {
         return FW_PARAMFILE_E_ARGS;

@@ -65,42 +65,42 @@
 extern "C" {
 #endif
 
-#define FW_PARAMFILE_MAGIC "upright-params"
-#define FW_PARAMFILE_VERSION 1
-#define FW_PARAMFILE_LINE_MAX 200    /* bytes per line, without the line end */
-#define FW_PARAMFILE_NAME_MAX 48     /* name buffer, NUL included */
-#define FW_PARAMFILE_UNIT_MAX 32     /* unit buffer, NUL included */
+#define FW_PARAMFILE_MAGIC       "upright-params"
+#define FW_PARAMFILE_VERSION     1
+#define FW_PARAMFILE_LINE_MAX    200 /* bytes per line, without the line end */
+#define FW_PARAMFILE_NAME_MAX    48  /* name buffer, NUL included */
+#define FW_PARAMFILE_UNIT_MAX    32  /* unit buffer, NUL included */
 #define FW_PARAMFILE_MAX_ENTRIES 256 /* parameters per file */
-#define FW_PARAMFILE_ERR_MAX 256     /* message buffer, NUL included */
-#define FW_PARAMFILE_VALUE_MAX 16    /* fw_paramfile_format_value(): longest text + NUL */
+#define FW_PARAMFILE_ERR_MAX     256 /* message buffer, NUL included */
+#define FW_PARAMFILE_VALUE_MAX   16  /* fw_paramfile_format_value(): longest text + NUL */
 
 /* Result codes (fw_paramfile_t.code). The bind callback returns 0 or one of
  * FW_PARAMFILE_E_UNKNOWN .. FW_PARAMFILE_E_BIND. */
-#define FW_PARAMFILE_OK 0
-#define FW_PARAMFILE_E_HEADER (-1)    /* no "upright-params N" header first, or a second one */
-#define FW_PARAMFILE_E_VERSION (-2)   /* a format version this build does not read */
-#define FW_PARAMFILE_E_LONG (-3)      /* line longer than FW_PARAMFILE_LINE_MAX */
-#define FW_PARAMFILE_E_CHAR (-4)      /* NUL byte or other control character */
-#define FW_PARAMFILE_E_NAME (-5)      /* malformed parameter name */
-#define FW_PARAMFILE_E_SYNTAX (-6)    /* no '=' after the name, or no value */
-#define FW_PARAMFILE_E_VALUE (-7)     /* unparsable number */
-#define FW_PARAMFILE_E_NONFINITE (-8) /* nan/inf, or out of the normal float range */
-#define FW_PARAMFILE_E_UNIT (-9)      /* malformed unit */
-#define FW_PARAMFILE_E_JUNK (-10)     /* something after the unit */
-#define FW_PARAMFILE_E_DUPLICATE (-11)
-#define FW_PARAMFILE_E_TOO_MANY (-12) /* more than FW_PARAMFILE_MAX_ENTRIES */
-#define FW_PARAMFILE_E_ARGS (-13)     /* NULL text with len > 0, NULL bind */
-#define FW_PARAMFILE_E_UNKNOWN (-20)  /* bind: no such parameter */
+#define FW_PARAMFILE_OK              0
+#define FW_PARAMFILE_E_HEADER        (-1)  /* no "upright-params N" header first, or a second one */
+#define FW_PARAMFILE_E_VERSION       (-2)  /* a format version this build does not read */
+#define FW_PARAMFILE_E_LONG          (-3)  /* line longer than FW_PARAMFILE_LINE_MAX */
+#define FW_PARAMFILE_E_CHAR          (-4)  /* NUL byte or other control character */
+#define FW_PARAMFILE_E_NAME          (-5)  /* malformed parameter name */
+#define FW_PARAMFILE_E_SYNTAX        (-6)  /* no '=' after the name, or no value */
+#define FW_PARAMFILE_E_VALUE         (-7)  /* unparsable number */
+#define FW_PARAMFILE_E_NONFINITE     (-8)  /* nan/inf, or out of the normal float range */
+#define FW_PARAMFILE_E_UNIT          (-9)  /* malformed unit */
+#define FW_PARAMFILE_E_JUNK          (-10) /* something after the unit */
+#define FW_PARAMFILE_E_DUPLICATE     (-11)
+#define FW_PARAMFILE_E_TOO_MANY      (-12) /* more than FW_PARAMFILE_MAX_ENTRIES */
+#define FW_PARAMFILE_E_ARGS          (-13) /* NULL text with len > 0, NULL bind */
+#define FW_PARAMFILE_E_UNKNOWN       (-20) /* bind: no such parameter */
 #define FW_PARAMFILE_E_UNIT_MISMATCH (-21) /* bind: not the unit the consumer expects */
-#define FW_PARAMFILE_E_RANGE (-22)    /* bind: outside the consumer's range */
-#define FW_PARAMFILE_E_BIND (-23)     /* bind: any other refusal */
+#define FW_PARAMFILE_E_RANGE         (-22) /* bind: outside the consumer's range */
+#define FW_PARAMFILE_E_BIND          (-23) /* bind: any other refusal */
 
 /* One parameter as the bind callback sees it (valid during the call). */
 typedef struct fw_paramfile_entry {
-    const char *name;  /* NUL-terminated, syntax checked */
-    const char *unit;  /* "" when the line has none */
-    float value;       /* finite: 0 or normal */
-    uint32_t line;     /* 1-based line number */
+    const char *name; /* NUL-terminated, syntax checked */
+    const char *unit; /* "" when the line has none */
+    float value;      /* finite: 0 or normal */
+    uint32_t line;    /* 1-based line number */
 } fw_paramfile_entry_t;
 
 /* Binds one entry to the consumer's table: returns 0, or a
@@ -114,10 +114,10 @@ typedef struct fw_paramfile {
     uint32_t seen_off[FW_PARAMFILE_MAX_ENTRIES];
     uint32_t seen_line[FW_PARAMFILE_MAX_ENTRIES];
     uint8_t seen_len[FW_PARAMFILE_MAX_ENTRIES];
-    uint32_t entries;   /* parameters bound */
-    uint32_t version;   /* format version read from the header (0: none yet) */
-    uint32_t err_line;  /* line of the error, 0 when none */
-    int code;           /* FW_PARAMFILE_OK or FW_PARAMFILE_E_* */
+    uint32_t entries;               /* parameters bound */
+    uint32_t version;               /* format version read from the header (0: none yet) */
+    uint32_t err_line;              /* line of the error, 0 when none */
+    int code;                       /* FW_PARAMFILE_OK or FW_PARAMFILE_E_* */
     char err[FW_PARAMFILE_ERR_MAX]; /* "FILE:LINE: what", "" when ok */
 } fw_paramfile_t;
 
@@ -126,8 +126,8 @@ typedef struct fw_paramfile {
  * file order. Returns FW_PARAMFILE_OK or the code of the first error (also
  * in p->code, the message in p->err). An empty text or one with only
  * comments is an error (no header); a header without entries is valid. */
-int fw_paramfile_parse(fw_paramfile_t *p, const char *file, const char *text, size_t len,
-                       fw_paramfile_bind_fn bind, void *ctx);
+int fw_paramfile_parse(fw_paramfile_t *p, const char *file, const char *text, size_t len, fw_paramfile_bind_fn bind,
+                       void *ctx);
 
 /* For bind callbacks: 0 when the entry's unit is the expected one ("" or
  * "1" for a dimensionless parameter, expected ""), else
@@ -147,8 +147,8 @@ int fw_paramfile_unit_ok(const char *unit);
 /* Writer. Each returns the length written (without the NUL), or -1 when
  * the buffer is too small, the value not finite, or name / unit malformed;
  * the buffer always ends with a NUL when n > 0. */
-int fw_paramfile_format_header(char *buf, size_t n);                  /* "upright-params 1\n" */
-int fw_paramfile_format_value(char *buf, size_t n, float v);          /* shortest round trip */
+int fw_paramfile_format_header(char *buf, size_t n);         /* "upright-params 1\n" */
+int fw_paramfile_format_value(char *buf, size_t n, float v); /* shortest round trip */
 int fw_paramfile_format_line(char *buf, size_t n, const char *name, float v,
                              const char *unit); /* "NAME = VALUE UNIT\n" ("NAME = VALUE\n" for "") */
 

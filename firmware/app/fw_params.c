@@ -21,22 +21,26 @@
 #define SYS_(name, kind, unit, def, lo, hi, id, cls, desc) ROW_##kind("sys.", name, name, unit, lo, hi, id, cls, desc)
 #define FUSION_(name, kind, unit, def, lo, hi, id, cls, desc) \
     ROW_##kind("fusion.", name, fusion.name, unit, lo, hi, id, cls, desc)
-#define CTL_(name, kind, unit, def, lo, hi, id, cls, desc) ROW_##kind("ctl.", name, ctl.name, unit, lo, hi, id, cls, desc)
-#define SUP_(name, kind, unit, def, lo, hi, id, cls, desc) ROW_##kind("sup.", name, sup.name, unit, lo, hi, id, cls, desc)
+#define CTL_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    ROW_##kind("ctl.", name, ctl.name, unit, lo, hi, id, cls, desc)
+#define SUP_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    ROW_##kind("sup.", name, sup.name, unit, lo, hi, id, cls, desc)
 
 /* The rows of one field by kind: a scalar is one row, a 3-vector three
  * (_x, _y, _z), a 3x3 matrix nine (_00 .. _22), with consecutive ids. */
-#define ROW_(full_name, path, type, unit, lo, hi, id, cls, desc)                                               \
-    {(uint16_t)(id), (uint16_t)offsetof(fw_config_t, path), type, FW_PARAM_##cls, lo, hi, full_name, unit, \
-     DOC_(desc)},
-#define ROW_F32(pre, name, path, unit, lo, hi, id, cls, desc) ROW_(pre #name, path, FW_PARAM_F32, unit, lo, hi, id, cls, desc)
-#define ROW_U32(pre, name, path, unit, lo, hi, id, cls, desc) ROW_(pre #name, path, FW_PARAM_U32, unit, lo, hi, id, cls, desc)
-#define ROW_U8(pre, name, path, unit, lo, hi, id, cls, desc) ROW_(pre #name, path, FW_PARAM_U8, unit, lo, hi, id, cls, desc)
-#define ROW_V3(pre, name, path, unit, lo, hi, id, cls, desc)                        \
+#define ROW_(full_name, path, type, unit, lo, hi, id, cls, desc) \
+    {(uint16_t)(id), (uint16_t)offsetof(fw_config_t, path), type, FW_PARAM_##cls, lo, hi, full_name, unit, DOC_(desc)},
+#define ROW_F32(pre, name, path, unit, lo, hi, id, cls, desc) \
+    ROW_(pre #name, path, FW_PARAM_F32, unit, lo, hi, id, cls, desc)
+#define ROW_U32(pre, name, path, unit, lo, hi, id, cls, desc) \
+    ROW_(pre #name, path, FW_PARAM_U32, unit, lo, hi, id, cls, desc)
+#define ROW_U8(pre, name, path, unit, lo, hi, id, cls, desc) \
+    ROW_(pre #name, path, FW_PARAM_U8, unit, lo, hi, id, cls, desc)
+#define ROW_V3(pre, name, path, unit, lo, hi, id, cls, desc) \
     ROW_(pre #name "_x", path[0], FW_PARAM_F32, unit, lo, hi, (id) + 0, cls, desc) \
     ROW_(pre #name "_y", path[1], FW_PARAM_F32, unit, lo, hi, (id) + 1, cls, desc) \
     ROW_(pre #name "_z", path[2], FW_PARAM_F32, unit, lo, hi, (id) + 2, cls, desc)
-#define ROW_M33(pre, name, path, unit, lo, hi, id, cls, desc)                        \
+#define ROW_M33(pre, name, path, unit, lo, hi, id, cls, desc) \
     ROW_(pre #name "_00", path[0], FW_PARAM_F32, unit, lo, hi, (id) + 0, cls, desc) \
     ROW_(pre #name "_01", path[1], FW_PARAM_F32, unit, lo, hi, (id) + 1, cls, desc) \
     ROW_(pre #name "_02", path[2], FW_PARAM_F32, unit, lo, hi, (id) + 2, cls, desc) \
@@ -47,18 +51,20 @@
     ROW_(pre #name "_21", path[7], FW_PARAM_F32, unit, lo, hi, (id) + 7, cls, desc) \
     ROW_(pre #name "_22", path[8], FW_PARAM_F32, unit, lo, hi, (id) + 8, cls, desc)
 
-static const fw_param_info_t k_params[] = {
-    FW_SYS_SETTINGS(SYS_)
-    CTL_BALANCE_SETTINGS(CTL_)
-    CTL_SUP_SETTINGS(SUP_)
-    FUSION_SETTINGS(FUSION_)
-};
+static const fw_param_info_t k_params[] = {FW_SYS_SETTINGS(SYS_) CTL_BALANCE_SETTINGS(CTL_) CTL_SUP_SETTINGS(SUP_)
+                                               FUSION_SETTINGS(FUSION_)};
 
 #define N_PARAMS (sizeof k_params / sizeof k_params[0])
 
-size_t fw_param_count(void) { return N_PARAMS; }
+size_t fw_param_count(void)
+{
+    return N_PARAMS;
+}
 
-const fw_param_info_t *fw_param_at(size_t i) { return i < N_PARAMS ? &k_params[i] : NULL; }
+const fw_param_info_t *fw_param_at(size_t i)
+{
+    return i < N_PARAMS ? &k_params[i] : NULL;
+}
 
 const fw_param_info_t *fw_param_find(uint16_t id)
 {
@@ -141,8 +147,8 @@ int fw_is_rotation(const float m[9])
             }
         }
     }
-    float det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
-                m[2] * (m[3] * m[7] - m[4] * m[6]);
+    float det =
+        m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
     return det > 0.0f;
 }
 
@@ -154,24 +160,26 @@ int fw_is_rotation(const float m[9])
 #define INFO_(module, name, code, why) \
     {(uint8_t)(FW_PARAM_E_JOINT + (code)), module "." #name, "Joint." module "." #name, DOC_(why)},
 #define FUSION_INFO_(name, code, holds, why) INFO_("fusion", name, code, why)
-#define CTL_INFO_(name, code, holds, why) INFO_("ctl", name, code, why)
-#define SUP_INFO_(name, code, holds, why) INFO_("sup", name, code, why)
-#define FW_INFO_(name, code, holds, why) INFO_("fw", name, code, why)
-static const fw_param_constraint_t k_constraints[] = {
-    FW_CONSTRAINTS(FW_INFO_)
-    CTL_BALANCE_CONSTRAINTS(CTL_INFO_)
-    CTL_SUP_CONSTRAINTS(SUP_INFO_)
-    FUSION_CONSTRAINTS(FUSION_INFO_)
-};
-#define N_CONSTRAINTS (sizeof k_constraints / sizeof k_constraints[0])
+#define CTL_INFO_(name, code, holds, why)    INFO_("ctl", name, code, why)
+#define SUP_INFO_(name, code, holds, why)    INFO_("sup", name, code, why)
+#define FW_INFO_(name, code, holds, why)     INFO_("fw", name, code, why)
+static const fw_param_constraint_t k_constraints[] = {FW_CONSTRAINTS(FW_INFO_) CTL_BALANCE_CONSTRAINTS(
+    CTL_INFO_) CTL_SUP_CONSTRAINTS(SUP_INFO_) FUSION_CONSTRAINTS(FUSION_INFO_)};
+#define N_CONSTRAINTS                      (sizeof k_constraints / sizeof k_constraints[0])
 #define CODE_FITS_(name, code, holds, why) _Static_assert((code) >= 0 && (code) <= 99, #name ": code 0..99");
 FW_CONSTRAINTS(CODE_FITS_)
 CTL_BALANCE_CONSTRAINTS(CODE_FITS_)
 CTL_SUP_CONSTRAINTS(CODE_FITS_)
 FUSION_CONSTRAINTS(CODE_FITS_)
 
-size_t fw_param_constraint_count(void) { return N_CONSTRAINTS; }
-const fw_param_constraint_t *fw_param_constraint_at(size_t i) { return i < N_CONSTRAINTS ? &k_constraints[i] : NULL; }
+size_t fw_param_constraint_count(void)
+{
+    return N_CONSTRAINTS;
+}
+const fw_param_constraint_t *fw_param_constraint_at(size_t i)
+{
+    return i < N_CONSTRAINTS ? &k_constraints[i] : NULL;
+}
 
 const char *fw_param_status_name(unsigned code)
 {
@@ -182,11 +190,12 @@ const char *fw_param_status_name(unsigned code)
     }
     switch (code) {
 #define STATUS_CASE_(name, code, label) \
-    case code:                          \
+    case code: \
         return label;
-    FW_PARAM_STATUSES(STATUS_CASE_)
+        FW_PARAM_STATUSES(STATUS_CASE_)
 #undef STATUS_CASE_
-    default: return NULL;
+    default:
+        return NULL;
     }
 }
 
@@ -194,8 +203,8 @@ const char *fw_param_status_name(unsigned code)
  * ranges hold (checked first), so every value is finite. */
 static int joint(const fw_config_t *c)
 {
-#define HOLDS_(name, code, holds, why)           \
-    if (!(holds)) {                              \
+#define HOLDS_(name, code, holds, why) \
+    if (!(holds)) { \
         return (int)(FW_PARAM_E_JOINT + (code)); \
     }
     FW_CONSTRAINTS(HOLDS_)

@@ -62,18 +62,20 @@ typedef enum fw_param_class {
 /* Why a change was refused: X(name, code, DBC label). The codes are
  * UPR_ParamResp.ParamStatus (tools/upright.dbc): never renumber them.
  * FW_PARAM_E_JOINT + k: joint constraint k (fw_param_constraint_name). */
-#define FW_PARAM_STATUSES(X)                          \
-    X(FW_PARAM_OK, 0, "Ok")                           \
-    X(FW_PARAM_E_UNKNOWN, 1, "UnknownParam")          \
-    X(FW_PARAM_E_RANGE, 2, "OutOfRange")              \
-    X(FW_PARAM_E_MALFORMED, 3, "Malformed")           \
-    X(FW_PARAM_E_FAILED, 4, "Failed")                 \
-    X(FW_PARAM_E_RUNNING, 5, "NotWhileBalancing")     \
-    X(FW_PARAM_E_BOOT, 6, "BootOnly")                 \
-    X(FW_PARAM_E_UNSTABLE, 7, "UnstableGains")        \
+#define FW_PARAM_STATUSES(X) \
+    X(FW_PARAM_OK, 0, "Ok") \
+    X(FW_PARAM_E_UNKNOWN, 1, "UnknownParam") \
+    X(FW_PARAM_E_RANGE, 2, "OutOfRange") \
+    X(FW_PARAM_E_MALFORMED, 3, "Malformed") \
+    X(FW_PARAM_E_FAILED, 4, "Failed") \
+    X(FW_PARAM_E_RUNNING, 5, "NotWhileBalancing") \
+    X(FW_PARAM_E_BOOT, 6, "BootOnly") \
+    X(FW_PARAM_E_UNSTABLE, 7, "UnstableGains") \
     X(FW_PARAM_E_JOINT, 16, "Joint")
 #define FW_PARAM_STATUS_ENUM_(name, code, label) name = code,
-typedef enum fw_param_status { FW_PARAM_STATUSES(FW_PARAM_STATUS_ENUM_) } fw_param_status_t;
+typedef enum fw_param_status {
+    FW_PARAM_STATUSES(FW_PARAM_STATUS_ENUM_)
+} fw_param_status_t;
 /*   UNKNOWN    no parameter has this id
  *   RANGE      not finite, outside [min, max], or not a whole number for an
  *              integer parameter
@@ -104,13 +106,13 @@ int fw_is_rotation(const float m[9]);
 
 typedef struct fw_param_info {
     uint16_t id;
-    uint16_t offset;   /* byte offset of the value in fw_config_t */
-    uint8_t type;      /* fw_param_type_t */
-    uint8_t cls;       /* fw_param_class_t */
+    uint16_t offset; /* byte offset of the value in fw_config_t */
+    uint8_t type;    /* fw_param_type_t */
+    uint8_t cls;     /* fw_param_class_t */
     float min, max;
-    const char *name;  /* e.g. "ctl.kp" */
-    const char *unit;  /* SI unit, "" when dimensionless */
-    const char *desc;  /* one line; "" in the bare-metal MCU image (FW_PARAM_DOC 0) */
+    const char *name; /* e.g. "ctl.kp" */
+    const char *unit; /* SI unit, "" when dimensionless */
+    const char *desc; /* one line; "" in the bare-metal MCU image (FW_PARAM_DOC 0) */
 } fw_param_info_t;
 
 /* Descriptions and the constraints' reasons are text for tools; the
@@ -145,10 +147,10 @@ int fw_config_check(const fw_config_t *c);
 /* The joint constraints: the modules' lists (fusion., ctl., sup.) and
  * FW_CONSTRAINTS (fw.). */
 typedef struct fw_param_constraint {
-    uint8_t status;     /* ParamStatus of a failure: FW_PARAM_E_JOINT + code */
-    const char *name;   /* "sup.arm_inside_tilt" */
-    const char *label;  /* "Joint.sup.arm_inside_tilt": the DBC value table */
-    const char *why;    /* one line; "" when FW_PARAM_DOC is 0 */
+    uint8_t status;    /* ParamStatus of a failure: FW_PARAM_E_JOINT + code */
+    const char *name;  /* "sup.arm_inside_tilt" */
+    const char *label; /* "Joint.sup.arm_inside_tilt": the DBC value table */
+    const char *why;   /* one line; "" when FW_PARAM_DOC is 0 */
 } fw_param_constraint_t;
 size_t fw_param_constraint_count(void);
 /* Constraint i (0..count-1), NULL beyond. */

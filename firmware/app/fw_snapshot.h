@@ -20,32 +20,32 @@ extern "C" {
 
 /* What the telemetry tap sees after each step (all SI units, radians). */
 typedef struct fw_snapshot {
-    uint32_t t_us;            /* sample time */
-    uint32_t sample_counter;  /* steps run since start */
-    float q[4];               /* fused attitude, vehicle frame */
-    float roll, pitch, yaw;   /* rad */
-    float pitch_rate;         /* drift-corrected, rad/s */
-    float yaw_rate;           /* rad/s */
-    float bias[3];            /* gyro drift estimate, rad/s */
-    uint32_t fusion_flags;    /* FUSION_FLAG_* */
-    float cmd[2];             /* motor duty per wheel, -1..1 (0 when disabled) */
-    float pitch_setpoint;     /* rad */
-    float speed_est;          /* m/s */
-    uint8_t sup_state;        /* supervisor state code */
-    uint8_t stop_reason;      /* supervisor stop reason code */
+    uint32_t t_us;           /* sample time */
+    uint32_t sample_counter; /* steps run since start */
+    float q[4];              /* fused attitude, vehicle frame */
+    float roll, pitch, yaw;  /* rad */
+    float pitch_rate;        /* drift-corrected, rad/s */
+    float yaw_rate;          /* rad/s */
+    float bias[3];           /* gyro drift estimate, rad/s */
+    uint32_t fusion_flags;   /* FUSION_FLAG_* */
+    float cmd[2];            /* motor duty per wheel, -1..1 (0 when disabled) */
+    float pitch_setpoint;    /* rad */
+    float speed_est;         /* m/s */
+    uint8_t sup_state;       /* supervisor state code */
+    uint8_t stop_reason;     /* supervisor stop reason code */
     uint8_t motors_enabled;
-    uint32_t overruns;        /* deadline misses since start */
-    uint32_t step_cycles;     /* last step, hal clock cycles */
+    uint32_t overruns;    /* deadline misses since start */
+    uint32_t step_cycles; /* last step, hal clock cycles */
     uint32_t step_cycles_max;
     /* wheel odometry (hal_odometry.h; all 0 without a sensor) */
-    float wheel_rate[2];      /* last accepted wheel speed rel. to the frame, rad/s */
-    uint8_t odo_valid;        /* 1: a reading is usable this step (accepted, at most odo_stale_steps old):
+    float wheel_rate[2];    /* last accepted wheel speed rel. to the frame, rad/s */
+    uint8_t odo_valid;      /* 1: a reading is usable this step (accepted, at most odo_stale_steps old):
                                * the speed loop uses it when balancing */
-    uint8_t speed_source;     /* CTL_SPEED_* of the last control step (CTL_SPEED_WHEELS = measured) */
-    uint32_t odo_rejects;     /* odometry reads refused since start: error codes, NaN/inf,
+    uint8_t speed_source;   /* CTL_SPEED_* of the last control step (CTL_SPEED_WHEELS = measured) */
+    uint32_t odo_rejects;   /* odometry reads refused since start: error codes, NaN/inf,
                                * over-range speed, tick jumps beyond odo_rate_max */
-    uint32_t odo_fallbacks;   /* times odo_valid went from 1 to 0 (speed model from then on) */
-    uint8_t store_status;     /* fw_store_result_t of the parameters in use (fw_app_set_store) */
+    uint32_t odo_fallbacks; /* times odo_valid went from 1 to 0 (speed model from then on) */
+    uint8_t store_status;   /* fw_store_result_t of the parameters in use (fw_app_set_store) */
 } fw_snapshot_t;
 
 /* Commands from outside (CAN, console, tests). What each does and when it
@@ -54,7 +54,7 @@ typedef enum fw_command {
     FW_CMD_OPERATOR_STOP = 1, /* always accepted */
     FW_CMD_ARM_REQUEST = 2,
     FW_CMD_DISARM = 3,
-    FW_CMD_CLEAR_FAULT = 4   /* leaves STOPPED/FAULT for DISARMED only when no cause is present */
+    FW_CMD_CLEAR_FAULT = 4 /* leaves STOPPED/FAULT for DISARMED only when no cause is present */
 } fw_command_t;
 
 typedef void (*fw_telemetry_hook_t)(void *ctx, const fw_snapshot_t *snap);

@@ -64,8 +64,7 @@ static const fw_param_info_t *entry_row(const uint8_t *e)
     return (p && e[2] == p->type && e[3] == 0u) ? p : NULL;
 }
 
-fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, uint32_t *seq,
-                                uint32_t *entries)
+fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, uint32_t *seq, uint32_t *entries)
 {
     if (!buf || !c || len < FW_STORE_HEADER_BYTES + 4u) {
         return FW_STORE_COPY_BAD_LENGTH;
@@ -131,8 +130,7 @@ fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, 
 }
 
 /* Reads slot s whole (up to the buffer) and decodes it over *c. */
-static fw_store_copy_t load_slot(const hal_flash_t *fl, uint32_t s, fw_config_t *c, uint32_t *seq,
-                                 uint32_t *entries)
+static fw_store_copy_t load_slot(const hal_flash_t *fl, uint32_t s, fw_config_t *c, uint32_t *seq, uint32_t *entries)
 {
     uint32_t n = fl->slot_size < FW_STORE_MAX_BYTES ? fl->slot_size : FW_STORE_MAX_BYTES;
     if (fl->read(fl->ctx, s, 0, s_buf, n) != HAL_OK) {
@@ -179,8 +177,7 @@ fw_store_result_t fw_store_load(const hal_flash_t *fl, fw_config_t *c, fw_store_
         /* an erased copy (first write) or a torn one (an interrupted write,
          * the copy in use untouched) is the normal A/B life; anything else
          * failed validation */
-        st->result = (other == FW_STORE_COPY_VALID || other == FW_STORE_COPY_EMPTY ||
-                      other == FW_STORE_COPY_TORN)
+        st->result = (other == FW_STORE_COPY_VALID || other == FW_STORE_COPY_EMPTY || other == FW_STORE_COPY_TORN)
                          ? FW_STORE_OK
                          : FW_STORE_FALLBACK;
     } else if (st->copy[0] == FW_STORE_COPY_EMPTY && st->copy[1] == FW_STORE_COPY_EMPTY) {
@@ -272,9 +269,9 @@ hal_status_t fw_store_save(fw_app_t *app)
 
 const char *fw_store_copy_name(unsigned code)
 {
-    static const char *const names[FW_STORE_COPY_NUM] = {
-        "valid", "empty", "torn", "bad_magic", "bad_version", "bad_length",
-        "bad_crc", "bad_id", "bad_value", "bad_config", "read_error"};
+    static const char *const names[FW_STORE_COPY_NUM] = {"valid",       "empty",      "torn",      "bad_magic",
+                                                         "bad_version", "bad_length", "bad_crc",   "bad_id",
+                                                         "bad_value",   "bad_config", "read_error"};
     return code < (unsigned)FW_STORE_COPY_NUM ? names[code] : "?";
 }
 

@@ -55,13 +55,13 @@ extern "C" {
 typedef struct fw_config fw_config_t; /* fw_app.h (which includes this header) */
 typedef struct fw_app fw_app_t;
 
-#define FW_STORE_MAGIC 0x53505055u   /* bytes "UPPS" */
-#define FW_STORE_VERSION 1u
-#define FW_STORE_MAX_ENTRIES 256u
-#define FW_STORE_HEADER_BYTES 20u
-#define FW_STORE_ENTRY_BYTES 8u
-#define FW_STORE_BYTES(n) (FW_STORE_HEADER_BYTES + FW_STORE_ENTRY_BYTES * (n) + 4u)
-#define FW_STORE_MAX_BYTES FW_STORE_BYTES(FW_STORE_MAX_ENTRIES)
+#define FW_STORE_MAGIC             0x53505055u /* bytes "UPPS" */
+#define FW_STORE_VERSION           1u
+#define FW_STORE_MAX_ENTRIES       256u
+#define FW_STORE_HEADER_BYTES      20u
+#define FW_STORE_ENTRY_BYTES       8u
+#define FW_STORE_BYTES(n)          (FW_STORE_HEADER_BYTES + FW_STORE_ENTRY_BYTES * (n) + 4u)
+#define FW_STORE_MAX_BYTES         FW_STORE_BYTES(FW_STORE_MAX_ENTRIES)
 /* Watchdog timeout during fw_store_save [ms]: an STM32F405 128 KB sector
  * erase takes 1-2 s at x32 parallelism (datasheet tERASE128KB), bounded
  * at 4 s by the driver. */
@@ -70,8 +70,8 @@ typedef struct fw_app fw_app_t;
 /* What one copy holds (fw_store_decode). */
 typedef enum fw_store_copy {
     FW_STORE_COPY_VALID = 0,
-    FW_STORE_COPY_EMPTY = 1,       /* erased: never written */
-    FW_STORE_COPY_TORN = 2,        /* magic erased but the rest written: interrupted write */
+    FW_STORE_COPY_EMPTY = 1, /* erased: never written */
+    FW_STORE_COPY_TORN = 2,  /* magic erased but the rest written: interrupted write */
     FW_STORE_COPY_BAD_MAGIC = 3,
     FW_STORE_COPY_BAD_VERSION = 4, /* a layout this firmware does not know */
     FW_STORE_COPY_BAD_LENGTH = 5,  /* length/count inconsistent or beyond the slot */
@@ -93,11 +93,11 @@ typedef enum fw_store_result {
 } fw_store_result_t;
 
 typedef struct fw_store_status {
-    uint8_t result;        /* fw_store_result_t */
-    uint8_t source;        /* slot in use: 0 = A, 1 = B, 0xFF = none (defaults) */
-    uint8_t copy[2];       /* fw_store_copy_t of A and B at the last load/write */
-    uint32_t seq;          /* seq of the copy in use (0 with none) */
-    uint32_t entries;      /* entries of the copy in use */
+    uint8_t result;   /* fw_store_result_t */
+    uint8_t source;   /* slot in use: 0 = A, 1 = B, 0xFF = none (defaults) */
+    uint8_t copy[2];  /* fw_store_copy_t of A and B at the last load/write */
+    uint32_t seq;     /* seq of the copy in use (0 with none) */
+    uint32_t entries; /* entries of the copy in use */
 } fw_store_status_t;
 
 /* The block of c's table values with sequence number seq, into buf.
@@ -109,8 +109,7 @@ size_t fw_store_encode(const fw_config_t *c, uint32_t seq, uint8_t *buf, size_t 
  * and applies it over *c (which holds the defaults on entry). On
  * FW_STORE_COPY_VALID, *c is the result and *seq, *entries are set; on
  * anything else *c is unchanged. */
-fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, uint32_t *seq,
-                                uint32_t *entries);
+fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, uint32_t *seq, uint32_t *entries);
 
 /* Reads both copies and applies the newer valid one over *c (holding the
  * defaults on entry). Fills *st. Returns st->result. fl NULL: FW_STORE_NONE. */

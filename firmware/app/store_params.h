@@ -28,10 +28,10 @@
 #define STORE_PARAMS_MAX_BYTES 65536
 
 typedef struct store_params {
-    int table_only;                          /* in */
-    size_t n;                                /* out: entries bound */
-    size_t n_table;                          /* out: of them, table parameters (id[], value[], line[]) */
-    uint16_t id[FW_PARAMFILE_MAX_ENTRIES];   /* table ids in file order */
+    int table_only;                        /* in */
+    size_t n;                              /* out: entries bound */
+    size_t n_table;                        /* out: of them, table parameters (id[], value[], line[]) */
+    uint16_t id[FW_PARAMFILE_MAX_ENTRIES]; /* table ids in file order */
     float value[FW_PARAMFILE_MAX_ENTRIES];
     uint32_t line[FW_PARAMFILE_MAX_ENTRIES];
 } store_params_t;

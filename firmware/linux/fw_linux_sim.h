@@ -27,14 +27,14 @@ typedef struct fw_linux_sim {
     sim_vehicle_t veh;
     sim_imu_t imu;
     sim_inputs_t in;
-    double dt;                /* nominal period [s] */
-    double sway, a_sway;      /* rider sway state */
+    double dt;           /* nominal period [s] */
+    double sway, a_sway; /* rider sway state */
     uint64_t rng;
-    uint32_t t_us;            /* simulated time */
+    uint32_t t_us; /* simulated time */
     uint32_t ticks;
     float duty[2];
     int enabled, fresh, released;
-    const hal_clock_t *real;  /* the real loop clock */
+    const hal_clock_t *real; /* the real loop clock */
     hal_imu_t imu_if;
     hal_motor_t motor_if;
     hal_clock_t clock_if;

@@ -62,7 +62,7 @@ typedef struct fw_linux_opts {
     int drdy;
     uint8_t drdy_falling;
     uint32_t drdy_timeout_ms;
-    int hall[6];              /* --hall: H1 H2 H3 left, H1 H2 H3 right, or -1 */
+    int hall[6]; /* --hall: H1 H2 H3 left, H1 H2 H3 right, or -1 */
     uint32_t hall_cpr;
     uint8_t hall_reverse[2], hall_pull_up;
     const char *i2c_dev;
@@ -103,9 +103,9 @@ static hal_clock_t rt_clock;
 static hal_linux_wdog_t wdog;
 static hal_watchdog_t wdog_if;
 static hal_board_t board;
-static host_flash_file_t store;     /* --store */
+static host_flash_file_t store; /* --store */
 static fw_store_status_t store_st;
-#define FW_LINUX_STORE_SLOT 4096u  /* bytes per copy: the MCU's slot size (upright-store's layouts) */
+#define FW_LINUX_STORE_SLOT 4096u /* bytes per copy: the MCU's slot size (upright-store's layouts) */
 #ifdef UPRIGHT_LINUX_SIM
 static fw_linux_sim_t sim;
 #endif
@@ -151,44 +151,43 @@ static void on_signal(int sig)
 
 static void usage(FILE *f)
 {
-    fprintf(f,
-        "usage: upright-linux [options]\n"
-        "  --rate HZ              step rate (default 500)\n"
-        "  --duration S           run S seconds of loop time, then stop (default: until SIGINT/SIGTERM)\n"
-        "  --can IFNAME           SocketCAN interface for telemetry and commands (e.g. can0, vcan0)\n"
-        "  --can-base ID          telemetry base id (default 0x100, multiple of 0x20)\n"
-        "  --gpio-chip PATH       GPIO character device (e.g. /dev/gpiochip0)\n"
-        "  --gpio-lines E,L,F,S   line offsets: motor enable, LED, motor fault, stop button ('-' = none)\n"
-        "  --gpio-active-low LIST comma list of enable,led,fault,stop that are active low\n"
-        "  --drdy OFFSET          IMU data-ready line: its rising edge paces the loop\n"
-        "  --drdy-falling         pace on the falling edge instead\n"
-        "  --drdy-timeout-ms MS   no edge for this long is a deadline fault (default 3 periods)\n"
-        "  --hall L1,L2,L3,R1,R2,R3  wheel hall sensor lines (H1..H3 left, right) on --gpio-chip: odometry\n"
-        "  --hall-cpr N           hall edges per wheel revolution (default 90)\n"
-        "  --hall-reverse LIST    left,right: wheels whose forward is the sequence 1-5-4-6-2-3\n"
-        "  --hall-pull-up         bias the hall lines up (open-collector sensors)\n"
-        "  --i2c DEV              i2c-dev bus of the ICM-20948 (e.g. /dev/i2c-1)\n"
-        "  --i2c-addr A           its address (default 0x68)\n"
-        "  --pwm-root DIR         sysfs PWM root (default /sys/class/pwm)\n"
-        "  --pwm-chip N           pwmchipN (default 0)\n"
-        "  --pwm-channels A,B,C,D left fwd, left rev, right fwd, right rev (default 0,1,2,3)\n"
-        "  --pwm-period NS        PWM period (default 50000)\n"
-        "  --sim                  IMU and motors from the vehicle simulation (GPIO, CAN stay real)\n"
-        "  --seed N               simulation seed (default 1)\n"
-        "  --time-scale K         --sim only: run the paced loop K times faster than real time (default 1);\n"
-        "                         0 = unpaced: one simulated period per step as fast as the CPU runs,\n"
-        "                         no deadline ever missed (tests independent of the machine's load)\n"
-        "  --arm / --no-arm       send an arm request at start (default: --arm with --sim, else --no-arm)\n"
-        "  --log FILE             CSV of the firmware's snapshots\n"
-        "  --log-every N          one row every N steps (default 1)\n"
-        "  --watchdog-ms MS       watchdog timeout (default from the firmware configuration)\n"
-        "  --param ID=VALUE       set a firmware parameter (fw_params ids, as over CAN) before the start\n"
-        "  --params FILE          parameter file (upright-params 1: name = value unit) over the defaults\n"
-        "  --store PATH           parameter store file: loaded at start (its rate replaces --rate), written\n"
-        "                         by the CAN store command; created at the first store when missing\n"
-        "  --priority P           SCHED_FIFO priority, 0 = normal scheduling (default 80)\n"
-        "  --no-mlock             do not lock memory\n"
-        "  --quiet                no progress messages\n");
+    fprintf(f, "usage: upright-linux [options]\n"
+               "  --rate HZ              step rate (default 500)\n"
+               "  --duration S           run S seconds of loop time, then stop (default: until SIGINT/SIGTERM)\n"
+               "  --can IFNAME           SocketCAN interface for telemetry and commands (e.g. can0, vcan0)\n"
+               "  --can-base ID          telemetry base id (default 0x100, multiple of 0x20)\n"
+               "  --gpio-chip PATH       GPIO character device (e.g. /dev/gpiochip0)\n"
+               "  --gpio-lines E,L,F,S   line offsets: motor enable, LED, motor fault, stop button ('-' = none)\n"
+               "  --gpio-active-low LIST comma list of enable,led,fault,stop that are active low\n"
+               "  --drdy OFFSET          IMU data-ready line: its rising edge paces the loop\n"
+               "  --drdy-falling         pace on the falling edge instead\n"
+               "  --drdy-timeout-ms MS   no edge for this long is a deadline fault (default 3 periods)\n"
+               "  --hall L1,L2,L3,R1,R2,R3  wheel hall sensor lines (H1..H3 left, right) on --gpio-chip: odometry\n"
+               "  --hall-cpr N           hall edges per wheel revolution (default 90)\n"
+               "  --hall-reverse LIST    left,right: wheels whose forward is the sequence 1-5-4-6-2-3\n"
+               "  --hall-pull-up         bias the hall lines up (open-collector sensors)\n"
+               "  --i2c DEV              i2c-dev bus of the ICM-20948 (e.g. /dev/i2c-1)\n"
+               "  --i2c-addr A           its address (default 0x68)\n"
+               "  --pwm-root DIR         sysfs PWM root (default /sys/class/pwm)\n"
+               "  --pwm-chip N           pwmchipN (default 0)\n"
+               "  --pwm-channels A,B,C,D left fwd, left rev, right fwd, right rev (default 0,1,2,3)\n"
+               "  --pwm-period NS        PWM period (default 50000)\n"
+               "  --sim                  IMU and motors from the vehicle simulation (GPIO, CAN stay real)\n"
+               "  --seed N               simulation seed (default 1)\n"
+               "  --time-scale K         --sim only: run the paced loop K times faster than real time (default 1);\n"
+               "                         0 = unpaced: one simulated period per step as fast as the CPU runs,\n"
+               "                         no deadline ever missed (tests independent of the machine's load)\n"
+               "  --arm / --no-arm       send an arm request at start (default: --arm with --sim, else --no-arm)\n"
+               "  --log FILE             CSV of the firmware's snapshots\n"
+               "  --log-every N          one row every N steps (default 1)\n"
+               "  --watchdog-ms MS       watchdog timeout (default from the firmware configuration)\n"
+               "  --param ID=VALUE       set a firmware parameter (fw_params ids, as over CAN) before the start\n"
+               "  --params FILE          parameter file (upright-params 1: name = value unit) over the defaults\n"
+               "  --store PATH           parameter store file: loaded at start (its rate replaces --rate), written\n"
+               "                         by the CAN store command; created at the first store when missing\n"
+               "  --priority P           SCHED_FIFO priority, 0 = normal scheduling (default 80)\n"
+               "  --no-mlock             do not lock memory\n"
+               "  --quiet                no progress messages\n");
 }
 
 static int bad(const char *opt, const char *val, const char *what)
@@ -266,85 +265,137 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             usage(stdout);
             exit(0);
-        } else if (strcmp(a, "--sim") == 0) { o->sim = 1; takes = 0; }
-        else if (strcmp(a, "--arm") == 0) { o->arm = 1; takes = 0; }
-        else if (strcmp(a, "--no-arm") == 0) { o->arm = 0; takes = 0; }
-        else if (strcmp(a, "--no-mlock") == 0) { o->mlock = 0; takes = 0; }
-        else if (strcmp(a, "--drdy-falling") == 0) { o->drdy_falling = 1; takes = 0; }
-        else if (strcmp(a, "--quiet") == 0) { o->quiet = 1; takes = 0; }
-        else if (strcmp(a, "--hall-pull-up") == 0) { o->hall_pull_up = 1; takes = 0; }
+        } else if (strcmp(a, "--sim") == 0) {
+            o->sim = 1;
+            takes = 0;
+        } else if (strcmp(a, "--arm") == 0) {
+            o->arm = 1;
+            takes = 0;
+        } else if (strcmp(a, "--no-arm") == 0) {
+            o->arm = 0;
+            takes = 0;
+        } else if (strcmp(a, "--no-mlock") == 0) {
+            o->mlock = 0;
+            takes = 0;
+        } else if (strcmp(a, "--drdy-falling") == 0) {
+            o->drdy_falling = 1;
+            takes = 0;
+        } else if (strcmp(a, "--quiet") == 0) {
+            o->quiet = 1;
+            takes = 0;
+        } else if (strcmp(a, "--hall-pull-up") == 0) {
+            o->hall_pull_up = 1;
+            takes = 0;
+        }
         if (!takes) continue;
         if (v == NULL) return bad(a, "", "unknown option, or it needs a value (see --help)");
         i++;
-        if (strcmp(a, "--rate") == 0) { if (parse_float(v, 50.0f, 2000.0f, &o->rate_hz)) return bad(a, v, "50..2000 Hz"); }
-        else if (strcmp(a, "--duration") == 0) { if (parse_float(v, 0.0f, 1e6f, &o->duration_s)) return bad(a, v, "0..1e6 s"); }
-        else if (strcmp(a, "--time-scale") == 0) {
+        if (strcmp(a, "--rate") == 0) {
+            if (parse_float(v, 50.0f, 2000.0f, &o->rate_hz)) return bad(a, v, "50..2000 Hz");
+        } else if (strcmp(a, "--duration") == 0) {
+            if (parse_float(v, 0.0f, 1e6f, &o->duration_s)) return bad(a, v, "0..1e6 s");
+        } else if (strcmp(a, "--time-scale") == 0) {
             if (parse_float(v, 0.0f, 100.0f, &o->time_scale) || (o->time_scale > 0.0f && o->time_scale < 0.01f))
                 return bad(a, v, "0 (unpaced) or 0.01..100");
-        }
-        else if (strcmp(a, "--can") == 0) o->can_if = v;
+        } else if (strcmp(a, "--can") == 0)
+            o->can_if = v;
         else if (strcmp(a, "--can-base") == 0) {
             if (parse_long(v, 0, 0x7E0, &n) || (n % 0x20) != 0) return bad(a, v, "0..0x7E0, multiple of 0x20");
             o->can_base = (uint32_t)n;
-        }
-        else if (strcmp(a, "--gpio-chip") == 0) o->gpio_chip = v;
-        else if (strcmp(a, "--gpio-lines") == 0) { if (parse_list(v, o->lines, 4, 1)) return bad(a, v, "4 offsets E,L,F,S (0..511 or -)"); }
-        else if (strcmp(a, "--gpio-active-low") == 0) {
-            static const char *const names[HAL_GPIO_NUM_LINES] = { "enable", "led", "fault", "stop" };
+        } else if (strcmp(a, "--gpio-chip") == 0)
+            o->gpio_chip = v;
+        else if (strcmp(a, "--gpio-lines") == 0) {
+            if (parse_list(v, o->lines, 4, 1)) return bad(a, v, "4 offsets E,L,F,S (0..511 or -)");
+        } else if (strcmp(a, "--gpio-active-low") == 0) {
+            static const char *const names[HAL_GPIO_NUM_LINES] = {"enable", "led", "fault", "stop"};
             char buf[64];
             if (strlen(v) >= sizeof buf) return bad(a, v, "too long");
             strcpy(buf, v);
             char *save = NULL;
             for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
                 int k = -1;
-                for (int j = 0; j < HAL_GPIO_NUM_LINES; j++) if (strcmp(t, names[j]) == 0) k = j;
+                for (int j = 0; j < HAL_GPIO_NUM_LINES; j++)
+                    if (strcmp(t, names[j]) == 0) k = j;
                 if (k < 0) return bad(a, t, "not one of enable, led, fault, stop");
                 o->active_low[k] = 1;
             }
-        }
-        else if (strcmp(a, "--drdy") == 0) { if (parse_long(v, 0, 511, &n)) return bad(a, v, "0..511"); o->drdy = (int)n; }
-        else if (strcmp(a, "--drdy-timeout-ms") == 0) { if (parse_long(v, 1, 10000, &n)) return bad(a, v, "1..10000 ms"); o->drdy_timeout_ms = (uint32_t)n; }
-        else if (strcmp(a, "--hall") == 0) { if (parse_list(v, o->hall, 6, 0)) return bad(a, v, "6 offsets L1,L2,L3,R1,R2,R3 (0..511)"); }
-        else if (strcmp(a, "--hall-cpr") == 0) { if (parse_long(v, 1, HALL_SPEED_CPR_MAX, &n)) return bad(a, v, "1..4096"); o->hall_cpr = (uint32_t)n; }
-        else if (strcmp(a, "--hall-reverse") == 0) {
+        } else if (strcmp(a, "--drdy") == 0) {
+            if (parse_long(v, 0, 511, &n)) return bad(a, v, "0..511");
+            o->drdy = (int)n;
+        } else if (strcmp(a, "--drdy-timeout-ms") == 0) {
+            if (parse_long(v, 1, 10000, &n)) return bad(a, v, "1..10000 ms");
+            o->drdy_timeout_ms = (uint32_t)n;
+        } else if (strcmp(a, "--hall") == 0) {
+            if (parse_list(v, o->hall, 6, 0)) return bad(a, v, "6 offsets L1,L2,L3,R1,R2,R3 (0..511)");
+        } else if (strcmp(a, "--hall-cpr") == 0) {
+            if (parse_long(v, 1, HALL_SPEED_CPR_MAX, &n)) return bad(a, v, "1..4096");
+            o->hall_cpr = (uint32_t)n;
+        } else if (strcmp(a, "--hall-reverse") == 0) {
             char buf[64];
             if (strlen(v) >= sizeof buf) return bad(a, v, "too long");
             strcpy(buf, v);
             char *save = NULL;
             for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
-                if (strcmp(t, "left") == 0) o->hall_reverse[0] = 1;
-                else if (strcmp(t, "right") == 0) o->hall_reverse[1] = 1;
-                else return bad(a, t, "not one of left, right");
+                if (strcmp(t, "left") == 0)
+                    o->hall_reverse[0] = 1;
+                else if (strcmp(t, "right") == 0)
+                    o->hall_reverse[1] = 1;
+                else
+                    return bad(a, t, "not one of left, right");
             }
-        }
-        else if (strcmp(a, "--i2c") == 0) o->i2c_dev = v;
-        else if (strcmp(a, "--i2c-addr") == 0) { if (parse_long(v, 3, 0x77, &n)) return bad(a, v, "0x03..0x77"); o->i2c_addr = (uint16_t)n; }
-        else if (strcmp(a, "--pwm-root") == 0) o->pwm_root = v;
-        else if (strcmp(a, "--pwm-chip") == 0) { if (parse_long(v, 0, 9999, &n)) return bad(a, v, "0..9999"); o->pwm_chip = (int)n; }
-        else if (strcmp(a, "--pwm-channels") == 0) { if (parse_list(v, o->pwm_ch, 4, 0)) return bad(a, v, "4 channel numbers"); }
-        else if (strcmp(a, "--pwm-period") == 0) { if (parse_long(v, 1000, 100000000, &n)) return bad(a, v, "1000..100000000 ns"); o->pwm_period_ns = (uint32_t)n; }
-        else if (strcmp(a, "--seed") == 0) { if (parse_long(v, 0, 0x7fffffff, &n)) return bad(a, v, "0..2^31-1"); o->seed = (uint64_t)n; }
-        else if (strcmp(a, "--log") == 0) o->log_path = v;
-        else if (strcmp(a, "--log-every") == 0) { if (parse_long(v, 1, 1000000, &n)) return bad(a, v, "1..1000000"); o->log_every = (uint32_t)n; }
-        else if (strcmp(a, "--params") == 0) { if (!*v) return bad(a, v, "needs a file name"); o->params_path = v; }
-        else if (strcmp(a, "--store") == 0) { if (!*v) return bad(a, v, "needs a file name"); o->store_path = v; }
-        else if (strcmp(a, "--watchdog-ms") == 0) { if (parse_long(v, 5, 10000, &n)) return bad(a, v, "5..10000 ms"); o->watchdog_ms = (uint32_t)n; }
-        else if (strcmp(a, "--param") == 0) {
+        } else if (strcmp(a, "--i2c") == 0)
+            o->i2c_dev = v;
+        else if (strcmp(a, "--i2c-addr") == 0) {
+            if (parse_long(v, 3, 0x77, &n)) return bad(a, v, "0x03..0x77");
+            o->i2c_addr = (uint16_t)n;
+        } else if (strcmp(a, "--pwm-root") == 0)
+            o->pwm_root = v;
+        else if (strcmp(a, "--pwm-chip") == 0) {
+            if (parse_long(v, 0, 9999, &n)) return bad(a, v, "0..9999");
+            o->pwm_chip = (int)n;
+        } else if (strcmp(a, "--pwm-channels") == 0) {
+            if (parse_list(v, o->pwm_ch, 4, 0)) return bad(a, v, "4 channel numbers");
+        } else if (strcmp(a, "--pwm-period") == 0) {
+            if (parse_long(v, 1000, 100000000, &n)) return bad(a, v, "1000..100000000 ns");
+            o->pwm_period_ns = (uint32_t)n;
+        } else if (strcmp(a, "--seed") == 0) {
+            if (parse_long(v, 0, 0x7fffffff, &n)) return bad(a, v, "0..2^31-1");
+            o->seed = (uint64_t)n;
+        } else if (strcmp(a, "--log") == 0)
+            o->log_path = v;
+        else if (strcmp(a, "--log-every") == 0) {
+            if (parse_long(v, 1, 1000000, &n)) return bad(a, v, "1..1000000");
+            o->log_every = (uint32_t)n;
+        } else if (strcmp(a, "--params") == 0) {
+            if (!*v) return bad(a, v, "needs a file name");
+            o->params_path = v;
+        } else if (strcmp(a, "--store") == 0) {
+            if (!*v) return bad(a, v, "needs a file name");
+            o->store_path = v;
+        } else if (strcmp(a, "--watchdog-ms") == 0) {
+            if (parse_long(v, 5, 10000, &n)) return bad(a, v, "5..10000 ms");
+            o->watchdog_ms = (uint32_t)n;
+        } else if (strcmp(a, "--param") == 0) {
             char *e = NULL;
             long id = strtol(v, &e, 0);
             float pv = 0.0f;
-            if (o->n_params >= 16 || e == v || *e != '=' || id < 0 || id > 0xFFFF || parse_float(e + 1, -1e30f, 1e30f, &pv)) {
+            if (o->n_params >= 16 || e == v || *e != '=' || id < 0 || id > 0xFFFF ||
+                parse_float(e + 1, -1e30f, 1e30f, &pv)) {
                 return bad(a, v, "ID=VALUE (at most 16)");
             }
             o->param_id[o->n_params] = (uint16_t)id;
             o->param_val[o->n_params++] = pv;
-        }
-        else if (strcmp(a, "--priority") == 0) { if (parse_long(v, 0, 99, &n)) return bad(a, v, "0..99"); o->priority = (int)n; }
-        else return bad(a, v, "unknown option (see --help)");
+        } else if (strcmp(a, "--priority") == 0) {
+            if (parse_long(v, 0, 99, &n)) return bad(a, v, "0..99");
+            o->priority = (int)n;
+        } else
+            return bad(a, v, "unknown option (see --help)");
     }
     if (o->arm < 0) o->arm = o->sim;
-    if (o->time_scale != 1.0f && !o->sim) return bad("--time-scale", "", "only with --sim (a real vehicle runs in real time)");
-    if (o->time_scale != 1.0f && o->drdy >= 0) return bad("--time-scale", "", "the data-ready edge sets the pace: not with --drdy");
+    if (o->time_scale != 1.0f && !o->sim)
+        return bad("--time-scale", "", "only with --sim (a real vehicle runs in real time)");
+    if (o->time_scale != 1.0f && o->drdy >= 0)
+        return bad("--time-scale", "", "the data-ready edge sets the pace: not with --drdy");
     if (o->drdy >= 0 && o->gpio_chip == NULL) return bad("--drdy", "", "needs --gpio-chip");
     if (o->hall[0] >= 0) {
         if (o->gpio_chip == NULL) return bad("--hall", "", "needs --gpio-chip");
@@ -369,9 +420,11 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
 
 static void log_header(int with_sim)
 {
-    fprintf(log_file, "t_us,sample_counter,q_w,q_x,q_y,q_z,roll,pitch,yaw,pitch_rate,yaw_rate,bias_x,bias_y,bias_z,"
-                      "fusion_flags,cmd_l,cmd_r,pitch_setpoint,speed_est,sup_state,stop_reason,motors_enabled,"
-                      "overruns,step_cycles,step_cycles_max%s\n", with_sim ? ",true_pitch" : "");
+    fprintf(log_file,
+            "t_us,sample_counter,q_w,q_x,q_y,q_z,roll,pitch,yaw,pitch_rate,yaw_rate,bias_x,bias_y,bias_z,"
+            "fusion_flags,cmd_l,cmd_r,pitch_setpoint,speed_est,sup_state,stop_reason,motors_enabled,"
+            "overruns,step_cycles,step_cycles_max%s\n",
+            with_sim ? ",true_pitch" : "");
 }
 
 static int log_with_sim;
@@ -379,12 +432,14 @@ static int log_with_sim;
 static void log_write_row(const log_entry_t *e)
 {
     const fw_snapshot_t *s = &e->s;
-    fprintf(log_file, "%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.9g,%.9g,%.9g,%.9g,%u,%u,%u,%u,%u,%u",
-            s->t_us, s->sample_counter, (double)s->q[0], (double)s->q[1], (double)s->q[2], (double)s->q[3],
-            (double)s->roll, (double)s->pitch, (double)s->yaw, (double)s->pitch_rate, (double)s->yaw_rate,
-            (double)s->bias[0], (double)s->bias[1], (double)s->bias[2], s->fusion_flags, (double)s->cmd[0],
-            (double)s->cmd[1], (double)s->pitch_setpoint, (double)s->speed_est, s->sup_state, s->stop_reason,
-            s->motors_enabled, s->overruns, s->step_cycles, s->step_cycles_max);
+    fprintf(
+        log_file,
+        "%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.9g,%.9g,%.9g,%.9g,%u,%u,%u,%u,%u,%u",
+        s->t_us, s->sample_counter, (double)s->q[0], (double)s->q[1], (double)s->q[2], (double)s->q[3], (double)s->roll,
+        (double)s->pitch, (double)s->yaw, (double)s->pitch_rate, (double)s->yaw_rate, (double)s->bias[0],
+        (double)s->bias[1], (double)s->bias[2], s->fusion_flags, (double)s->cmd[0], (double)s->cmd[1],
+        (double)s->pitch_setpoint, (double)s->speed_est, s->sup_state, s->stop_reason, s->motors_enabled, s->overruns,
+        s->step_cycles, s->step_cycles_max);
     if (log_with_sim) {
         fprintf(log_file, ",%.9g", (double)e->true_pitch);
     }
@@ -402,7 +457,7 @@ static void *log_writer(void *arg)
             if (atomic_load(&log_stop)) {
                 break;
             }
-            struct timespec ts = { 0, 5000000L };
+            struct timespec ts = {0, 5000000L};
             nanosleep(&ts, NULL);
             continue;
         }
@@ -467,7 +522,8 @@ static int setup(fw_linux_opts_t *o)
         if (!o->quiet || r == FW_STORE_INVALID || r == FW_STORE_FALLBACK) {
             fprintf(stderr, "upright-linux: store %s: %s (copy A %s, copy B %s%s)\n", o->store_path,
                     fw_store_result_name(r), fw_store_copy_name(store_st.copy[0]), fw_store_copy_name(store_st.copy[1]),
-                    r == FW_STORE_INVALID ? "; running on the defaults, held in FAULT until valid parameters are stored" : "");
+                    r == FW_STORE_INVALID ? "; running on the defaults, held in FAULT until valid parameters are stored"
+                                          : "");
         }
         if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms; /* the command line over the stored value */
         o->rate_hz = cfg.rate_hz;
@@ -552,13 +608,16 @@ static int setup(fw_linux_opts_t *o)
         ic.odr_hz = (uint16_t)ceilf(want);
         hal_status_t st = icm20948_init(&icm, &i2c_bus, &ic, &rt_clock);
         if (st != HAL_OK) {
-            fprintf(stderr, "upright-linux: ICM-20948 on %s at 0x%02x: init failed (%d)\n", o->i2c_dev, o->i2c_addr, st);
+            fprintf(stderr, "upright-linux: ICM-20948 on %s at 0x%02x: init failed (%d)\n", o->i2c_dev, o->i2c_addr,
+                    st);
             return -1;
         }
         float odr = icm20948_odr_hz(&icm);
         if (o->drdy >= 0 && fabsf(odr - o->rate_hz) > 0.001f * o->rate_hz) {
-            fprintf(stderr, "upright-linux: --drdy paces the loop at the IMU's %.2f Hz: use --rate %.2f "
-                            "(the ICM-20948 runs at 1125/(1+n) Hz)\n", (double)odr, (double)odr);
+            fprintf(stderr,
+                    "upright-linux: --drdy paces the loop at the IMU's %.2f Hz: use --rate %.2f "
+                    "(the ICM-20948 runs at 1125/(1+n) Hz)\n",
+                    (double)odr, (double)odr);
             return -1;
         }
         icm20948_bind_imu(&icm, &imu_if);
@@ -603,7 +662,7 @@ static int setup(fw_linux_opts_t *o)
         pthread_attr_init(&at);
         pthread_attr_setinheritsched(&at, PTHREAD_EXPLICIT_SCHED);
         pthread_attr_setschedpolicy(&at, SCHED_OTHER);
-        struct sched_param sp0 = { .sched_priority = 0 };
+        struct sched_param sp0 = {.sched_priority = 0};
         pthread_attr_setschedparam(&at, &sp0);
         pthread_attr_setstacksize(&at, 256u * 1024u);
         int e = pthread_create(&log_thread, &at, log_writer, NULL);
@@ -619,7 +678,8 @@ static int setup(fw_linux_opts_t *o)
         const fw_param_info_t *p = fw_param_find(o->param_id[i]);
         int ps = p ? fw_config_param_set(&cfg, p, o->param_val[i]) : FW_PARAM_E_UNKNOWN;
         if (p && p->offset == offsetof(fw_config_t, rate_hz)) {
-            fprintf(stderr, "upright-linux: --param %u: the rate programs the tick, the IMU and the telemetry: use --rate\n",
+            fprintf(stderr,
+                    "upright-linux: --param %u: the rate programs the tick, the IMU and the telemetry: use --rate\n",
                     o->param_id[i]);
             return -1;
         }
@@ -718,21 +778,25 @@ int main(int argc, char **argv)
     hal_can_status_t cs;
     memset(&cs, 0, sizeof cs);
     if (o.can_if) hal_linux_can_status(&can, &cs);
-    printf("steps=%llu\nloop_s=%.3f\nwall_s=%.3f\n", (unsigned long long)steps, (double)steps / (double)o.rate_hz, wall);
-    printf("overruns=%u\nrt_ticks=%u\nsched_fifo=%u\nmlockall=%u\n", s->overruns, rt.ticks, rt.fifo_active, rt.memory_locked);
+    printf("steps=%llu\nloop_s=%.3f\nwall_s=%.3f\n", (unsigned long long)steps, (double)steps / (double)o.rate_hz,
+           wall);
+    printf("overruns=%u\nrt_ticks=%u\nsched_fifo=%u\nmlockall=%u\n", s->overruns, rt.ticks, rt.fifo_active,
+           rt.memory_locked);
     printf("step_ns_last=%u\nstep_ns_max=%u\n", s->step_cycles, s->step_cycles_max);
     printf("watchdog_max_kick_gap_ms=%.3f\n", (double)wdog.max_gap_ns * 1e-6);
     printf("state=%s\nstop_reason=%s\nmotors_enabled=%u\n", ctl_sup_state_name(s->sup_state),
            ctl_sup_reason_name(s->stop_reason), s->motors_enabled);
     printf("store=%s\n", fw_store_result_name(s->store_status));
     printf("tlm_rx_errors=%u\ntlm_rx_ignored=%u\n", ts->rx_errors, ts->rx_ignored);
-    printf("tlm_tx_frames=%u\ntlm_tx_dropped=%u\ntlm_rx_frames=%u\ntlm_cmds_accepted=%u\ntlm_refused=%u\ntlm_errors_sent=%u\n",
+    printf("tlm_tx_frames=%u\ntlm_tx_dropped=%u\ntlm_rx_frames=%u\ntlm_cmds_accepted=%u\ntlm_refused=%u\ntlm_errors_"
+           "sent=%u\n",
            ts->tx_frames, ts->tx_dropped, ts->rx_frames, ts->cmds_accepted, ts->refused, ts->errors_sent);
     printf("can_rx_overflows=%u\ncan_error_frames=%u\ncan_bus_off=%u\n", cs.rx_overflows, cs.error_frames, cs.bus_off);
     printf("log_rows=%u\nlog_dropped=%u\n", log_rows, log_dropped);
 #ifdef UPRIGHT_LINUX_SIM
     if (o.sim) {
-        printf("sim_max_abs_pitch_deg=%.3f\nsim_fallen=%d\n", (double)max_abs_pitch * 57.29578, fw_linux_sim_fallen(&sim));
+        printf("sim_max_abs_pitch_deg=%.3f\nsim_fallen=%d\n", (double)max_abs_pitch * 57.29578,
+               fw_linux_sim_fallen(&sim));
     }
 #endif
     if (o.gpio_chip) hal_linux_gpio_close(&gpio);

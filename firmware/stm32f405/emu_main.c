@@ -57,7 +57,7 @@ static fw_app_t s_app;
 static fw_config_t s_cfg;
 static hal_board_t s_board;
 
-#define HIST_W 50u   /* histogram bucket width [instructions] for the percentiles */
+#define HIST_W 50u /* histogram bucket width [instructions] for the percentiles */
 #define HIST_N 200u
 
 typedef struct {
@@ -129,11 +129,10 @@ static void put_stat(const char *name, const stat_t *s)
 static uint32_t known_loop_counts(void)
 {
     const uint32_t t0 = stm32_cycles();
-    __asm volatile(
-        "movw r0, #1000\n"
-        "1: subs r0, r0, #1\n"
-        "bne 1b\n"
-        ::: "r0", "cc");
+    __asm volatile("movw r0, #1000\n"
+                   "1: subs r0, r0, #1\n"
+                   "bne 1b\n" ::
+                       : "r0", "cc");
     return stm32_cycles() - t0;
 }
 
@@ -156,7 +155,7 @@ static hal_status_t proxy_read(void *ctx, hal_imu_sample_t *out)
     return s_px.st;
 }
 
-static const hal_imu_t s_proxy = { proxy_read, 0 };
+static const hal_imu_t s_proxy = {proxy_read, 0};
 static hal_status_t s_out_st = HAL_OK;
 static uint32_t s_hook_calls;
 
@@ -176,8 +175,7 @@ static void result_hook(void *ctx, const fw_snapshot_t *sn)
     fusion_get_quat(f, q);
     fusion_get_euler(f, &e);
     fusion_get_bias(f, b);
-    const hal_status_t st = stm32_emu_out_write(s_px.last.t_us, q, e.roll, e.pitch, e.yaw, b,
-                                                sn->fusion_flags);
+    const hal_status_t st = stm32_emu_out_write(s_px.last.t_us, q, e.roll, e.pitch, e.yaw, b, sn->fusion_flags);
     if (st != HAL_OK) s_out_st = st;
     s_hook_cyc = stm32_cycles() - t0;
 }
@@ -229,10 +227,14 @@ static int parse_u32(const char *p, uint32_t base, uint32_t *out)
     int n = 0;
     for (; *p; p++, n++) {
         uint32_t d;
-        if (*p >= '0' && *p <= '9') d = (uint32_t)(*p - '0');
-        else if (base == 16u && *p >= 'a' && *p <= 'f') d = (uint32_t)(*p - 'a' + 10);
-        else if (base == 16u && *p >= 'A' && *p <= 'F') d = (uint32_t)(*p - 'A' + 10);
-        else return 0;
+        if (*p >= '0' && *p <= '9')
+            d = (uint32_t)(*p - '0');
+        else if (base == 16u && *p >= 'a' && *p <= 'f')
+            d = (uint32_t)(*p - 'a' + 10);
+        else if (base == 16u && *p >= 'A' && *p <= 'F')
+            d = (uint32_t)(*p - 'A' + 10);
+        else
+            return 0;
         if (v > (0xFFFFFFFFu - d) / base) return 0;
         v = v * base + d;
     }
@@ -276,7 +278,7 @@ static uint32_t stack_used(void)
 /* The command line (parse_args). */
 typedef struct {
     const char *in, *out;
-    float rate;      /* 0: the configuration's default */
+    float rate; /* 0: the configuration's default */
     int six_d, arm, store, clear;
 } emu_args_t;
 
@@ -285,10 +287,11 @@ typedef struct {
     stat_t step, core, fus, snap;
     uint32_t ph_max[5];
     uint32_t armed_steps, arm_requests;
-    uint32_t ovh;    /* cost of reading the counter itself */
+    uint32_t ovh; /* cost of reading the counter itself */
 } emu_run_t;
 
-#define USAGE "usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm] [--snap-out F] [--store] [--clear]"
+#define USAGE \
+    "usage: upright IN.upti OUT.upto [--rate HZ|--rate-bits X] [--6d] [--arm] [--snap-out F] [--store] [--clear]"
 
 /* --rate HZ (whole Hz: exact) or --rate-bits X (the IEEE-754 binary32
  * pattern of the float rate). */
@@ -535,7 +538,7 @@ static void report_figures(const emu_run_t *r, uint32_t loop)
 
 int main(void)
 {
-    static emu_run_t run;   /* the histograms: static, not on the stack */
+    static emu_run_t run; /* the histograms: static, not on the stack */
     emu_args_t args;
     stack_paint();
     stm32_board_info_t info;

@@ -22,7 +22,6 @@ static fw_app_t s_app;
 static fw_config_t s_cfg;
 static hal_board_t s_board;
 
-
 static icm20948_t s_imu_dev;
 static hal_imu_t s_imu;
 static tlm_t s_tlm;
@@ -35,7 +34,7 @@ static tlm_imu_tap_t s_tap;
 static void halt_blink(uint32_t code)
 {
     stm32_motor_kill();
-    for (;;) {                         /* code = number of blinks, then a pause (in 50 ms slices) */
+    for (;;) { /* code = number of blinks, then a pause (in 50 ms slices) */
         for (uint32_t k = 0; k < 2u * code + 4u; k++) {
             stm32_hal_gpio.write(0, HAL_GPIO_LED, k < 2u * code && !(k & 1u));
             for (int n = 0; n < 5; n++) {
@@ -67,7 +66,7 @@ int main(void)
     }
     if (st != HAL_OK) halt_blink(3u);
     icm20948_bind_imu(&s_imu_dev, &s_imu);
-    tlm_imu_tap_init(&s_tap, &s_imu);           /* raw-IMU telemetry sees what the step read */
+    tlm_imu_tap_init(&s_tap, &s_imu); /* raw-IMU telemetry sees what the step read */
     s_board.imu = &s_tap.imu;
     if (fw_app_init(&s_app, &s_cfg, &s_board) != 0) halt_blink(4u);
     fw_app_set_store(&s_app, &sst);
@@ -79,13 +78,14 @@ int main(void)
     if (tlm_init(&s_tlm, &tc, &ops, s_board.can) != 0) halt_blink(4u);
     /* the controller receives the command ids only (the stop in its own FIFO) */
     uint16_t cmd_ids[TLM_OFF_ERROR];
-    if (s_board.can && stm32_can_set_filter(cmd_ids, (uint32_t)tlm_cmd_ids(tc.base_id, cmd_ids, TLM_OFF_ERROR)) != HAL_OK) {
+    if (s_board.can &&
+        stm32_can_set_filter(cmd_ids, (uint32_t)tlm_cmd_ids(tc.base_id, cmd_ids, TLM_OFF_ERROR)) != HAL_OK) {
         halt_blink(4u);
     }
     tlm_set_imu_tap(&s_tlm, &s_tap);
     fw_app_set_telemetry(&s_app, tlm_fw_hook, &s_tlm);
-    stm32_tick_sync();                 /* start-up time is not a deadline miss */
+    stm32_tick_sync(); /* start-up time is not a deadline miss */
     for (;;) {
-        (void)fw_app_step(&s_app);     /* faults are the supervisor's: it disables the motors */
+        (void)fw_app_step(&s_app); /* faults are the supervisor's: it disables the motors */
     }
 }

@@ -64,7 +64,7 @@ static void fault(const char *what)
     stm32_motor_kill();
 #if UPRIGHT_EMU
     int on = 1;
-    float duty[2] = { 1.0f, 1.0f };
+    float duty[2] = {1.0f, 1.0f};
     stm32_emu_motor_state(duty, &on, 0);
     stm32_sh_puts("upright-emu: ");
     stm32_sh_puts(what);
@@ -112,7 +112,7 @@ static void usagefault_handler(void)
     fault("usage fault");
 }
 
-#define D Default_Handler
+#define D  Default_Handler
 #define D8 D, D, D, D, D, D, D, D
 __attribute__((section(".isr_vector"), used)) static const vector_t s_vectors[16 + NUM_IRQ] = {
     (vector_t)(uintptr_t)&_ehstack, /* MSP: the handler stack */
@@ -122,24 +122,47 @@ __attribute__((section(".isr_vector"), used)) static const vector_t s_vectors[16
     memmanage_handler,
     busfault_handler,
     usagefault_handler,
-    D, D, D, D,
+    D,
+    D,
+    D,
+    D,
     D, /* SVCall */
     D, /* debug monitor */
     D,
     D, /* PendSV */
     SysTick_Handler,
     /* IRQ 0..22 */
-    D8, D8, D, D, D, D, D, D, D,
+    D8,
+    D8,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
     /* IRQ 23: EXTI lines 5-9 (right wheel hall sensors) */
     EXTI9_5_IRQHandler,
     /* IRQ 24: TIM1 break / TIM9 */
     TIM1_BRK_TIM9_IRQHandler,
     /* IRQ 25..39 */
-    D8, D, D, D, D, D, D, D,
+    D8,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
     /* IRQ 40: EXTI lines 10-15 (left wheel hall sensors) */
     EXTI15_10_IRQHandler,
     /* IRQ 41..81 */
-    D8, D8, D8, D8, D8, D,
+    D8,
+    D8,
+    D8,
+    D8,
+    D8,
+    D,
 };
 _Static_assert(STM32_IRQ_TIM1_BRK_TIM9 == 24u && STM32_IRQ_EXTI9_5 == 23u && STM32_IRQ_EXTI15_10 == 40u,
                "vector table layout");

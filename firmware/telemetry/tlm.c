@@ -4,21 +4,34 @@
 
 #include <string.h>
 
-_Static_assert(TLM_PST_OK == FW_PARAM_OK && TLM_PST_UNKNOWN == FW_PARAM_E_UNKNOWN && TLM_PST_RANGE == FW_PARAM_E_RANGE &&
-                   TLM_PST_MALFORMED == FW_PARAM_E_MALFORMED && TLM_PST_FAILED == FW_PARAM_E_FAILED &&
-                   TLM_PST_BUSY == FW_PARAM_E_RUNNING && TLM_PST_BOOT_ONLY == FW_PARAM_E_BOOT &&
-                   TLM_PST_UNSTABLE == FW_PARAM_E_UNSTABLE && TLM_PST_JOINT == FW_PARAM_E_JOINT,
+_Static_assert(TLM_PST_OK == FW_PARAM_OK && TLM_PST_UNKNOWN == FW_PARAM_E_UNKNOWN &&
+                   TLM_PST_RANGE == FW_PARAM_E_RANGE && TLM_PST_MALFORMED == FW_PARAM_E_MALFORMED &&
+                   TLM_PST_FAILED == FW_PARAM_E_FAILED && TLM_PST_BUSY == FW_PARAM_E_RUNNING &&
+                   TLM_PST_BOOT_ONLY == FW_PARAM_E_BOOT && TLM_PST_UNSTABLE == FW_PARAM_E_UNSTABLE &&
+                   TLM_PST_JOINT == FW_PARAM_E_JOINT,
                "ParamStatus: the codes of fw_param_status_t");
 
 /* ---------------------------------------------------------------------------
  * The table. Mirrors tools/upright.dbc signal by signal (checked by
  * host_tests/telemetry/check_dbc.py).
  * ------------------------------------------------------------------------- */
-#define U(n, st, ln, mn, mx, unit) { n, st, ln, 0, 0, 1.0f, 0.0f, mn, mx, unit }
-#define S(n, st, ln, fa, mn, mx, unit) { n, st, ln, 1, 0, fa, 0.0f, mn, mx, unit }
-#define US(n, st, ln, fa, mn, mx, unit) { n, st, ln, 0, 0, fa, 0.0f, mn, mx, unit }
-#define F32(n, st) { n, st, 32, 1, 1, 1.0f, 0.0f, -1e30f, 1e30f, "" }
-#define CNT(st) U("Counter", st, 4, 0.0f, 15.0f, "")
+#define U(n, st, ln, mn, mx, unit) \
+    { \
+        n, st, ln, 0, 0, 1.0f, 0.0f, mn, mx, unit \
+    }
+#define S(n, st, ln, fa, mn, mx, unit) \
+    { \
+        n, st, ln, 1, 0, fa, 0.0f, mn, mx, unit \
+    }
+#define US(n, st, ln, fa, mn, mx, unit) \
+    { \
+        n, st, ln, 0, 0, fa, 0.0f, mn, mx, unit \
+    }
+#define F32(n, st) \
+    { \
+        n, st, 32, 1, 1, 1.0f, 0.0f, -1e30f, 1e30f, "" \
+    }
+#define CNT(st)     U("Counter", st, 4, 0.0f, 15.0f, "")
 #define FLAG(n, st) U(n, st, 1, 0.0f, 1.0f, "")
 
 static const tlm_sig_desc_t k_sigs[] = {
@@ -27,8 +40,8 @@ static const tlm_sig_desc_t k_sigs[] = {
     /* 2 UPR_CmdArm */
     U("ArmAction", 0, 8, 1.0f, 3.0f, ""), CNT(8), U("ArmKey", 16, 8, 0.0f, 255.0f, ""),
     /* 5 UPR_CmdDrive */
-    S("LeanSetpoint", 0, 16, 0.0001f, -0.5f, 0.5f, "rad"),
-    S("YawRateSetpoint", 16, 16, 0.001f, -4.0f, 4.0f, "rad/s"), CNT(32), U("DriveKey", 40, 8, 0.0f, 255.0f, ""),
+    S("LeanSetpoint", 0, 16, 0.0001f, -0.5f, 0.5f, "rad"), S("YawRateSetpoint", 16, 16, 0.001f, -4.0f, 4.0f, "rad/s"),
+    CNT(32), U("DriveKey", 40, 8, 0.0f, 255.0f, ""),
     /* 9 UPR_ParamReq */
     U("ParamOp", 0, 4, 1.0f, 3.0f, ""), CNT(4), U("ParamId", 8, 16, 0.0f, 65535.0f, ""),
     U("ParamKey", 24, 8, 0.0f, 255.0f, ""), F32("ParamValue", 32),
@@ -40,8 +53,8 @@ static const tlm_sig_desc_t k_sigs[] = {
     U("ParamOp", 0, 4, 1.0f, 3.0f, ""), CNT(4), U("ParamId", 8, 16, 0.0f, 65535.0f, ""),
     U("ParamStatus", 24, 8, 0.0f, 255.0f, ""), F32("ParamValue", 32),
     /* 25 UPR_Supervisor */
-    U("SupState", 0, 8, 0.0f, 255.0f, ""), U("StopReason", 8, 8, 0.0f, 255.0f, ""),
-    FLAG("MotorsEnabled", 16), FLAG("CmdStreamLost", 17), CNT(20),
+    U("SupState", 0, 8, 0.0f, 255.0f, ""), U("StopReason", 8, 8, 0.0f, 255.0f, ""), FLAG("MotorsEnabled", 16),
+    FLAG("CmdStreamLost", 17), CNT(20),
     /* 30 UPR_Attitude */
     S("Pitch", 0, 16, 0.0001f, -3.1416f, 3.1416f, "rad"), S("Roll", 16, 16, 0.0001f, -3.1416f, 3.1416f, "rad"),
     S("Yaw", 32, 16, 0.0001f, -3.1416f, 3.1416f, "rad"), S("PitchRate", 48, 12, 0.005f, -10.24f, 10.235f, "rad/s"),
@@ -51,10 +64,10 @@ static const tlm_sig_desc_t k_sigs[] = {
     S("PitchSetpoint", 32, 12, 0.0005f, -1.024f, 1.0235f, "rad"), CNT(44),
     S("SpeedEst", 48, 16, 0.001f, -32.768f, 32.767f, "m/s"),
     /* 40 UPR_FusionStatus */
-    FLAG("FlagInitialising", 0), FLAG("FlagAccRejected", 1), FLAG("FlagMagRejected", 2),
-    FLAG("FlagSampleRejected", 3), FLAG("FlagFault", 4), FLAG("FlagAtRest", 5), FLAG("FlagGap", 6),
-    FLAG("FlagStuck", 7), CNT(8),
-    S("BiasX", 16, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"), S("BiasY", 32, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
+    FLAG("FlagInitialising", 0), FLAG("FlagAccRejected", 1), FLAG("FlagMagRejected", 2), FLAG("FlagSampleRejected", 3),
+    FLAG("FlagFault", 4), FLAG("FlagAtRest", 5), FLAG("FlagGap", 6), FLAG("FlagStuck", 7), CNT(8),
+    S("BiasX", 16, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
+    S("BiasY", 32, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
     S("BiasZ", 48, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
     /* 52 UPR_LoopHealth */
     U("Overruns", 0, 16, 0.0f, 65535.0f, ""), US("StepTime", 16, 16, 0.1f, 0.0f, 6553.5f, "us"),
@@ -64,8 +77,8 @@ static const tlm_sig_desc_t k_sigs[] = {
     CNT(24), US("Uptime", 32, 32, 0.01f, 0.0f, 42949672.95f, "s"),
     /* 61 UPR_CanHealth */
     U("TxDropped", 0, 16, 0.0f, 65535.0f, ""), U("RxOverflows", 16, 16, 0.0f, 65535.0f, ""),
-    U("Tec", 32, 8, 0.0f, 255.0f, ""), U("Rec", 40, 8, 0.0f, 255.0f, ""), FLAG("BusOff", 48),
-    FLAG("ErrorPassive", 49), CNT(52), U("ErrorFrames", 56, 8, 0.0f, 255.0f, ""),
+    U("Tec", 32, 8, 0.0f, 255.0f, ""), U("Rec", 40, 8, 0.0f, 255.0f, ""), FLAG("BusOff", 48), FLAG("ErrorPassive", 49),
+    CNT(52), U("ErrorFrames", 56, 8, 0.0f, 255.0f, ""),
     /* 69 UPR_ImuTime */
     U("TimeUs", 0, 32, 0.0f, 4294967295.0f, "us"), U("Seq", 32, 12, 0.0f, 4095.0f, ""), CNT(44), FLAG("MagValid", 48),
     /* 73 UPR_ImuGyro */
@@ -80,27 +93,27 @@ static const tlm_sig_desc_t k_sigs[] = {
     /* 88 */
 };
 
-#define TO TLM_DIR_TO_VEHICLE
+#define TO   TLM_DIR_TO_VEHICLE
 #define FROM TLM_DIR_FROM_VEHICLE
 /* name, offset, dlc, dir, send type, default on, cycle ms, first sig, n sigs, counter index */
 static const tlm_msg_desc_t k_msgs[] = {
-    { "UPR_CmdStop", TLM_OFF_CMD_STOP, 2, TO, TLM_SEND_EVENT, 1, 0, 0, 2, 1 },
-    { "UPR_CmdArm", TLM_OFF_CMD_ARM, 3, TO, TLM_SEND_EVENT, 1, 0, 2, 3, 1 },
-    { "UPR_CmdDrive", TLM_OFF_CMD_DRIVE, 6, TO, TLM_SEND_CYCLIC, 1, 50, 5, 4, 2 },
-    { "UPR_ParamReq", TLM_OFF_PARAM_REQ, 8, TO, TLM_SEND_EVENT, 1, 0, 9, 5, 1 },
-    { "UPR_Error", TLM_OFF_ERROR, 8, FROM, TLM_SEND_EVENT, 1, 0, 14, 6, 1 },
-    { "UPR_ParamResp", TLM_OFF_PARAM_RESP, 8, FROM, TLM_SEND_EVENT, 1, 0, 20, 5, 1 },
-    { "UPR_Supervisor", TLM_OFF_SUPERVISOR, 3, FROM, TLM_SEND_CYCLIC_ON_CHANGE, 1, 100, 25, 5, 4 },
-    { "UPR_Attitude", TLM_OFF_ATTITUDE, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 30, 5, 4 },
-    { "UPR_Control", TLM_OFF_CONTROL, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 35, 5, 3 },
-    { "UPR_FusionStatus", TLM_OFF_FUSION, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 40, 12, 8 },
-    { "UPR_LoopHealth", TLM_OFF_LOOP, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 52, 4, 3 },
-    { "UPR_Heartbeat", TLM_OFF_HEARTBEAT, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 56, 5, 3 },
-    { "UPR_CanHealth", TLM_OFF_CAN_HEALTH, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 61, 8, 6 },
-    { "UPR_ImuTime", TLM_OFF_IMU_TIME, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 69, 4, 2 },
-    { "UPR_ImuGyro", TLM_OFF_IMU_GYRO, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 73, 5, 4 },
-    { "UPR_ImuAcc", TLM_OFF_IMU_ACC, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 78, 5, 4 },
-    { "UPR_ImuMag", TLM_OFF_IMU_MAG, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 83, 5, 4 },
+    {"UPR_CmdStop", TLM_OFF_CMD_STOP, 2, TO, TLM_SEND_EVENT, 1, 0, 0, 2, 1},
+    {"UPR_CmdArm", TLM_OFF_CMD_ARM, 3, TO, TLM_SEND_EVENT, 1, 0, 2, 3, 1},
+    {"UPR_CmdDrive", TLM_OFF_CMD_DRIVE, 6, TO, TLM_SEND_CYCLIC, 1, 50, 5, 4, 2},
+    {"UPR_ParamReq", TLM_OFF_PARAM_REQ, 8, TO, TLM_SEND_EVENT, 1, 0, 9, 5, 1},
+    {"UPR_Error", TLM_OFF_ERROR, 8, FROM, TLM_SEND_EVENT, 1, 0, 14, 6, 1},
+    {"UPR_ParamResp", TLM_OFF_PARAM_RESP, 8, FROM, TLM_SEND_EVENT, 1, 0, 20, 5, 1},
+    {"UPR_Supervisor", TLM_OFF_SUPERVISOR, 3, FROM, TLM_SEND_CYCLIC_ON_CHANGE, 1, 100, 25, 5, 4},
+    {"UPR_Attitude", TLM_OFF_ATTITUDE, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 30, 5, 4},
+    {"UPR_Control", TLM_OFF_CONTROL, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 35, 5, 3},
+    {"UPR_FusionStatus", TLM_OFF_FUSION, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 40, 12, 8},
+    {"UPR_LoopHealth", TLM_OFF_LOOP, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 52, 4, 3},
+    {"UPR_Heartbeat", TLM_OFF_HEARTBEAT, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 56, 5, 3},
+    {"UPR_CanHealth", TLM_OFF_CAN_HEALTH, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 61, 8, 6},
+    {"UPR_ImuTime", TLM_OFF_IMU_TIME, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 69, 4, 2},
+    {"UPR_ImuGyro", TLM_OFF_IMU_GYRO, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 73, 5, 4},
+    {"UPR_ImuAcc", TLM_OFF_IMU_ACC, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 78, 5, 4},
+    {"UPR_ImuMag", TLM_OFF_IMU_MAG, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 83, 5, 4},
 };
 #define N_MSGS (sizeof k_msgs / sizeof k_msgs[0])
 #define N_SIGS (sizeof k_sigs / sizeof k_sigs[0])
@@ -208,17 +221,26 @@ int tlm_sig_put(const tlm_sig_desc_t *s, float phys, uint8_t data[8])
         phys = 0.0f;
         clamped = 1;
     }
-    if (phys < s->min) { phys = s->min; clamped = 1; }
-    if (phys > s->max) { phys = s->max; clamped = 1; }
+    if (phys < s->min) {
+        phys = s->min;
+        clamped = 1;
+    }
+    if (phys > s->max) {
+        phys = s->max;
+        clamped = 1;
+    }
     float rawf = roundf_((phys - s->offset) / s->factor);
     /* the range may not be representable exactly: keep raw within the field
      * and within [min, max] */
     int64_t lo = s->is_signed ? -((int64_t)1 << (s->len - 1u)) : 0;
     int64_t hi = s->is_signed ? (((int64_t)1 << (s->len - 1u)) - 1) : (((int64_t)1 << s->len) - 1);
     int64_t raw;
-    if (rawf <= (float)lo) raw = lo;
-    else if (rawf >= (float)hi) raw = hi;
-    else raw = (int64_t)rawf;
+    if (rawf <= (float)lo)
+        raw = lo;
+    else if (rawf >= (float)hi)
+        raw = hi;
+    else
+        raw = (int64_t)rawf;
     float tol = 0.01f * s->factor;
     while (raw > lo && (float)raw * s->factor + s->offset > s->max + tol) raw--;
     while (raw < hi && (float)raw * s->factor + s->offset < s->min - tol) raw++;
@@ -233,10 +255,14 @@ int tlm_sig_put(const tlm_sig_desc_t *s, float phys, uint8_t data[8])
 static int key_byte(uint32_t offset)
 {
     switch (offset) {
-    case TLM_OFF_CMD_ARM: return 2;
-    case TLM_OFF_CMD_DRIVE: return 5;
-    case TLM_OFF_PARAM_REQ: return 3;
-    default: return -1;
+    case TLM_OFF_CMD_ARM:
+        return 2;
+    case TLM_OFF_CMD_DRIVE:
+        return 5;
+    case TLM_OFF_PARAM_REQ:
+        return 3;
+    default:
+        return -1;
     }
 }
 
@@ -300,11 +326,10 @@ void tlm_config_default(tlm_config_t *c)
 
 static int config_ok(const tlm_config_t *c)
 {
-    return c->base_id <= 0x7E0u && (c->base_id % TLM_ID_BLOCK) == 0u &&
-           c->rate_hz >= 10u && c->rate_hz <= 10000u && c->cycles_per_us >= 1u &&
-           c->cmd_timeout_ms >= 20u && c->cmd_timeout_ms <= 10000u &&
-           c->cmd_loss_action <= TLM_LOSS_STOP && c->imu_decim <= 1000u &&
-           c->max_rx_per_step >= 1u && c->max_rx_per_step <= 64u;
+    return c->base_id <= 0x7E0u && (c->base_id % TLM_ID_BLOCK) == 0u && c->rate_hz >= 10u && c->rate_hz <= 10000u &&
+           c->cycles_per_us >= 1u && c->cmd_timeout_ms >= 20u && c->cmd_timeout_ms <= 10000u &&
+           c->cmd_loss_action <= TLM_LOSS_STOP && c->imu_decim <= 1000u && c->max_rx_per_step >= 1u &&
+           c->max_rx_per_step <= 64u;
 }
 
 static void sched_reset(tlm_t *t)
@@ -352,7 +377,10 @@ void tlm_imu_tap_init(tlm_imu_tap_t *tap, const hal_imu_t *inner)
     tap->imu.ctx = tap;
 }
 
-const hal_imu_sample_t *tlm_imu_tap_sample(const tlm_imu_tap_t *tap) { return &tap->last; }
+const hal_imu_sample_t *tlm_imu_tap_sample(const tlm_imu_tap_t *tap)
+{
+    return &tap->last;
+}
 
 void tlm_set_imu_source(tlm_t *t, const hal_imu_sample_t *imu)
 {
@@ -366,7 +394,10 @@ void tlm_set_imu_tap(tlm_t *t, const tlm_imu_tap_t *tap)
     t->imu_reads = &tap->reads;
     t->imu_reads_seen = tap->reads;
 }
-const tlm_stats_t *tlm_stats(const tlm_t *t) { return &t->st; }
+const tlm_stats_t *tlm_stats(const tlm_t *t)
+{
+    return &t->st;
+}
 
 void tlm_setpoint(const tlm_t *t, float *lean_rad, float *yaw_rate_rps)
 {
@@ -384,7 +415,10 @@ static void sig_put_r(const tlm_msg_desc_t *m, size_t i, uint32_t raw, uint8_t *
     tlm_sig_put_raw(&k_sigs[m->first_sig + i], raw, d);
 }
 
-static uint32_t sat(uint32_t v, uint32_t max) { return v > max ? max : v; }
+static uint32_t sat(uint32_t v, uint32_t max)
+{
+    return v > max ? max : v;
+}
 
 /* UPR_CanHealth: the port's own counters (saturated to their signals). */
 static void pack_can_health(const tlm_t *t, const tlm_msg_desc_t *m, uint8_t *d)
@@ -403,8 +437,7 @@ static void pack_can_health(const tlm_t *t, const tlm_msg_desc_t *m, uint8_t *d)
 
 /* The raw-IMU frames: the sample's time (and a new-magnetometer bit), or
  * one sensor's three axes, each with the 12-bit sample sequence. */
-static void pack_imu(const tlm_t *t, const tlm_msg_desc_t *m, uint32_t offset, const hal_imu_sample_t *imu,
-                     uint8_t *d)
+static void pack_imu(const tlm_t *t, const tlm_msg_desc_t *m, uint32_t offset, const hal_imu_sample_t *imu, uint8_t *d)
 {
     uint32_t seq = t->imu_seq & 0xFFFu;
     if (offset == TLM_OFF_IMU_TIME) {
@@ -413,8 +446,7 @@ static void pack_imu(const tlm_t *t, const tlm_msg_desc_t *m, uint32_t offset, c
         sig_put_r(m, 3, (imu->flags & HAL_IMU_MAG_VALID) ? 1u : 0u, d);
         return;
     }
-    const float *v = (offset == TLM_OFF_IMU_GYRO) ? imu->gyr
-                   : (offset == TLM_OFF_IMU_ACC) ? imu->acc : imu->mag;
+    const float *v = (offset == TLM_OFF_IMU_GYRO) ? imu->gyr : (offset == TLM_OFF_IMU_ACC) ? imu->acc : imu->mag;
     sig_put_i(m, 0, v[0], d);
     sig_put_i(m, 1, v[1], d);
     sig_put_i(m, 2, v[2], d);
@@ -423,8 +455,8 @@ static void pack_imu(const tlm_t *t, const tlm_msg_desc_t *m, uint32_t offset, c
 
 /* Long function: one case per telemetry frame of tools/upright.dbc, each
  * its signals in DBC order; the switch is the frame layout at a glance. */
-hal_status_t tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s,
-             const hal_imu_sample_t *imu, uint8_t counter, hal_can_frame_t *f)
+hal_status_t tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s, const hal_imu_sample_t *imu,
+                      uint8_t counter, hal_can_frame_t *f)
 {
     const tlm_msg_desc_t *m = tlm_msg_by_offset(offset);
     if (!m || m->dir != TLM_DIR_FROM_VEHICLE || !s) return HAL_E_PARAM;
@@ -523,7 +555,10 @@ static void refuse_why(tlm_t *t, uint8_t reason, uint32_t id, uint8_t dlc, uint8
     t->err_id = (uint16_t)(rel & 0xFFFFu);
 }
 
-static void refuse(tlm_t *t, uint8_t reason, uint32_t id, uint8_t dlc) { refuse_why(t, reason, id, dlc, 0u); }
+static void refuse(tlm_t *t, uint8_t reason, uint32_t id, uint8_t dlc)
+{
+    refuse_why(t, reason, id, dlc, 0u);
+}
 
 static void send_param_resp(tlm_t *t, uint8_t op, uint16_t id, uint8_t status, float value)
 {
@@ -540,17 +575,30 @@ static void send_param_resp(tlm_t *t, uint8_t op, uint16_t id, uint8_t status, f
     send_frame(t, &f);
 }
 
-static int is_finite(float v) { return v == v && v <= 3.4e38f && v >= -3.4e38f; }
+static int is_finite(float v)
+{
+    return v == v && v <= 3.4e38f && v >= -3.4e38f;
+}
 
 /* Parameters owned by the telemetry. 1 if the id is ours. */
 static int local_param(tlm_t *t, uint16_t id, int set, float *v, uint8_t *status)
 {
     float lo, hi;
     switch (id) {
-    case TLM_PARAM_IMU_DECIM: lo = 0.0f; hi = 1000.0f; break;
-    case TLM_PARAM_CMD_TIMEOUT_MS: lo = 20.0f; hi = 10000.0f; break;
-    case TLM_PARAM_CMD_LOSS_ACTION: lo = 0.0f; hi = 1.0f; break;
-    default: return 0;
+    case TLM_PARAM_IMU_DECIM:
+        lo = 0.0f;
+        hi = 1000.0f;
+        break;
+    case TLM_PARAM_CMD_TIMEOUT_MS:
+        lo = 20.0f;
+        hi = 10000.0f;
+        break;
+    case TLM_PARAM_CMD_LOSS_ACTION:
+        lo = 0.0f;
+        hi = 1.0f;
+        break;
+    default:
+        return 0;
     }
     if (set) {
         if (*v < lo || *v > hi || *v != (float)(int32_t)*v) {
@@ -570,9 +618,9 @@ static int local_param(tlm_t *t, uint16_t id, int set, float *v, uint8_t *status
     } else {
         *status = TLM_PST_OK;
     }
-    *v = (id == TLM_PARAM_IMU_DECIM) ? (float)t->cfg.imu_decim
-       : (id == TLM_PARAM_CMD_TIMEOUT_MS) ? (float)t->cfg.cmd_timeout_ms
-       : (float)t->cfg.cmd_loss_action;
+    *v = (id == TLM_PARAM_IMU_DECIM)        ? (float)t->cfg.imu_decim
+         : (id == TLM_PARAM_CMD_TIMEOUT_MS) ? (float)t->cfg.cmd_timeout_ms
+                                            : (float)t->cfg.cmd_loss_action;
     return 1;
 }
 
@@ -586,8 +634,10 @@ static void handle_param(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_
         uint32_t seq = 0u;
         hal_status_t r = t->ops.param_store ? t->ops.param_store(t->ops.ctx, &seq) : HAL_E_IO;
         status = (r == HAL_OK) ? TLM_PST_OK : (r == HAL_E_AGAIN) ? TLM_PST_BUSY : TLM_PST_FAILED;
-        if (status == TLM_PST_OK) t->st.cmds_accepted++;
-        else refuse(t, TLM_ERR_PARAM_FAILED, f->id, f->len);
+        if (status == TLM_PST_OK)
+            t->st.cmds_accepted++;
+        else
+            refuse(t, TLM_ERR_PARAM_FAILED, f->id, f->len);
         send_param_resp(t, op, id, status, (float)seq);
         return;
     }
@@ -618,9 +668,14 @@ static void handle_param(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_
         }
         status = (r >= 0 && r <= 255) ? (uint8_t)r : (uint8_t)TLM_PST_FAILED;
     }
-    if (status == TLM_PST_OK) t->st.cmds_accepted++;
-    else refuse(t, status == TLM_PST_UNKNOWN ? TLM_ERR_UNKNOWN_PARAM
-                 : status == TLM_PST_RANGE ? TLM_ERR_OUT_OF_RANGE : TLM_ERR_PARAM_FAILED, f->id, f->len);
+    if (status == TLM_PST_OK)
+        t->st.cmds_accepted++;
+    else
+        refuse(t,
+               status == TLM_PST_UNKNOWN ? TLM_ERR_UNKNOWN_PARAM
+               : status == TLM_PST_RANGE ? TLM_ERR_OUT_OF_RANGE
+                                         : TLM_ERR_PARAM_FAILED,
+               f->id, f->len);
     send_param_resp(t, op, id, status, v);
 }
 
@@ -665,8 +720,10 @@ static void handle_frame(tlm_t *t, const hal_can_frame_t *f)
     uint32_t off = f->id - t->cfg.base_id;
     const tlm_msg_desc_t *m = tlm_msg_by_offset(off);
     if (!m) {
-        if (off < TLM_OFF_ERROR) refuse(t, TLM_ERR_UNKNOWN_ID, f->id, f->len);
-        else t->st.rx_conflict++;
+        if (off < TLM_OFF_ERROR)
+            refuse(t, TLM_ERR_UNKNOWN_ID, f->id, f->len);
+        else
+            t->st.rx_conflict++;
         return;
     }
     if (m->dir != TLM_DIR_TO_VEHICLE) {
@@ -692,8 +749,10 @@ static void handle_frame(tlm_t *t, const hal_can_frame_t *f)
         break;
     case TLM_OFF_CMD_ARM: {
         uint32_t a = tlm_sig_get_raw(tlm_msg_sig(m, 0), f->data);
-        fw_command_t c = a == TLM_ARM_REQUEST ? FW_CMD_ARM_REQUEST : a == TLM_ARM_DISARM ? FW_CMD_DISARM
-                       : a == TLM_ARM_CLEAR ? FW_CMD_CLEAR_FAULT : (fw_command_t)0;
+        fw_command_t c = a == TLM_ARM_REQUEST  ? FW_CMD_ARM_REQUEST
+                         : a == TLM_ARM_DISARM ? FW_CMD_DISARM
+                         : a == TLM_ARM_CLEAR  ? FW_CMD_CLEAR_FAULT
+                                               : (fw_command_t)0;
         if (c == (fw_command_t)0) {
             refuse(t, TLM_ERR_OUT_OF_RANGE, f->id, f->len);
             return;

@@ -105,7 +105,7 @@ extern "C" {
 
 /* ---- Protocol: message offsets from the base id (see tools/upright.dbc) ---- */
 #define TLM_BASE_ID_DEFAULT 0x100u
-#define TLM_ID_BLOCK        0x20u    /* ids per vehicle */
+#define TLM_ID_BLOCK        0x20u /* ids per vehicle */
 #define TLM_OFF_CMD_STOP    0x00u
 #define TLM_OFF_CMD_ARM     0x01u
 #define TLM_OFF_CMD_DRIVE   0x02u
@@ -124,7 +124,7 @@ extern "C" {
 #define TLM_OFF_IMU_ACC     0x1Au
 #define TLM_OFF_IMU_MAG     0x1Bu
 
-#define TLM_STOP_KEY 0xA5u           /* UPR_CmdStop.StopKey */
+#define TLM_STOP_KEY 0xA5u /* UPR_CmdStop.StopKey */
 
 /* UPR_CmdArm.ArmAction */
 #define TLM_ARM_REQUEST 1u
@@ -132,8 +132,8 @@ extern "C" {
 #define TLM_ARM_CLEAR   3u
 
 /* UPR_ParamReq/Resp.ParamOp */
-#define TLM_PARAM_OP_GET 1u
-#define TLM_PARAM_OP_SET 2u
+#define TLM_PARAM_OP_GET   1u
+#define TLM_PARAM_OP_SET   2u
 /* Store the running parameters in the parameter store (fw_store_save):
  * ParamId must be TLM_STORE_KEY (anything else is refused as malformed),
  * ParamValue is ignored. Accepted only while the motors are off and the
@@ -142,7 +142,7 @@ extern "C" {
  * an accidental store (a Set frame with a corrupted op), it is no
  * authentication. */
 #define TLM_PARAM_OP_STORE 3u
-#define TLM_STORE_KEY 0x5354u   /* "ST" */
+#define TLM_STORE_KEY      0x5354u /* "ST" */
 
 /* UPR_ParamResp.ParamStatus: the codes of fw_param_status_t (fw_params.h),
  * which also says what each means; the value table in the DBC is checked
@@ -152,10 +152,10 @@ extern "C" {
 #define TLM_PST_RANGE     2u
 #define TLM_PST_MALFORMED 3u
 #define TLM_PST_FAILED    4u
-#define TLM_PST_BUSY      5u   /* not while ARMING/BALANCING (class DISARMED) */
-#define TLM_PST_BOOT_ONLY 6u   /* class BOOT: start-up only, never over CAN */
-#define TLM_PST_UNSTABLE  7u   /* kp, kd outside the stable region */
-#define TLM_PST_JOINT     16u  /* + k: joint constraint k (fw_param_constraint_name) */
+#define TLM_PST_BUSY      5u  /* not while ARMING/BALANCING (class DISARMED) */
+#define TLM_PST_BOOT_ONLY 6u  /* class BOOT: start-up only, never over CAN */
+#define TLM_PST_UNSTABLE  7u  /* kp, kd outside the stable region */
+#define TLM_PST_JOINT     16u /* + k: joint constraint k (fw_param_constraint_name) */
 
 /* UPR_Error.ErrReason */
 #define TLM_ERR_WRONG_LENGTH  1u
@@ -164,13 +164,13 @@ extern "C" {
 #define TLM_ERR_MALFORMED     4u
 #define TLM_ERR_UNKNOWN_ID    5u
 #define TLM_ERR_PARAM_FAILED  6u
-#define TLM_ERR_BAD_KEY       7u     /* wrong key (StopKey, ArmKey, DriveKey, ParamKey) */
-#define TLM_ERR_REPLAY        8u     /* counter repeated or behind; ErrDetail = last accepted counter */
-#define TLM_ERR_REFUSED       9u     /* the application refused; ErrDetail = why (fw_app_command) */
-#define TLM_ERR_REASONS       10u    /* size of tlm_stats_t.refused_by_reason */
+#define TLM_ERR_BAD_KEY       7u  /* wrong key (StopKey, ArmKey, DriveKey, ParamKey) */
+#define TLM_ERR_REPLAY        8u  /* counter repeated or behind; ErrDetail = last accepted counter */
+#define TLM_ERR_REFUSED       9u  /* the application refused; ErrDetail = why (fw_app_command) */
+#define TLM_ERR_REASONS       10u /* size of tlm_stats_t.refused_by_reason */
 
-#define TLM_CMD_WINDOW 7u            /* counter steps ahead accepted (see "Command keys and counters") */
-#define TLM_CMD_E_NONE 255           /* tlm_ops_t.command is NULL: refused, ErrDetail 255 */
+#define TLM_CMD_WINDOW 7u  /* counter steps ahead accepted (see "Command keys and counters") */
+#define TLM_CMD_E_NONE 255 /* tlm_ops_t.command is NULL: refused, ErrDetail 255 */
 
 /* Parameters handled by the telemetry itself (all other ids are passed to
  * tlm_ops_t.param_set/get, i.e. fw_param_set/get). Keep application
@@ -193,34 +193,34 @@ extern "C" {
 #define TLM_E_CONFIG HAL_E_RANGE /* a configuration value outside its range */
 
 /* ---- Message / signal table (mirrors tools/upright.dbc) ---- */
-#define TLM_SEND_EVENT   0u  /* sent on request only (commands, answers, errors) */
-#define TLM_SEND_CYCLIC  1u
+#define TLM_SEND_EVENT            0u /* sent on request only (commands, answers, errors) */
+#define TLM_SEND_CYCLIC           1u
 #define TLM_SEND_CYCLIC_ON_CHANGE 2u
 
-#define TLM_DIR_TO_VEHICLE   0u  /* sent by the host (commands) */
-#define TLM_DIR_FROM_VEHICLE 1u  /* sent by the vehicle (telemetry) */
+#define TLM_DIR_TO_VEHICLE   0u /* sent by the host (commands) */
+#define TLM_DIR_FROM_VEHICLE 1u /* sent by the vehicle (telemetry) */
 
 typedef struct tlm_sig_desc {
     const char *name;
-    uint8_t start;      /* Intel (little-endian) start bit = LSB position, 0..63 */
-    uint8_t len;        /* bits, 1..32 */
-    uint8_t is_signed;  /* two's complement */
-    uint8_t is_float;   /* IEEE-754 binary32 (len 32, factor 1, offset 0) */
+    uint8_t start;     /* Intel (little-endian) start bit = LSB position, 0..63 */
+    uint8_t len;       /* bits, 1..32 */
+    uint8_t is_signed; /* two's complement */
+    uint8_t is_float;  /* IEEE-754 binary32 (len 32, factor 1, offset 0) */
     float factor, offset;
-    float min, max;     /* physical range */
+    float min, max; /* physical range */
     const char *unit;
 } tlm_sig_desc_t;
 
 typedef struct tlm_msg_desc {
     const char *name;
-    uint8_t offset;     /* id = base + offset */
+    uint8_t offset; /* id = base + offset */
     uint8_t dlc;
-    uint8_t dir;        /* TLM_DIR_* */
-    uint8_t send_type;  /* TLM_SEND_* */
-    uint8_t default_on; /* 0 for the raw-IMU frames */
-    uint16_t cycle_ms;  /* 0 for event messages */
-    uint8_t first_sig, n_sigs;  /* slice of tlm_sigs() */
-    uint8_t counter_sig;        /* index (within the message) of its Counter */
+    uint8_t dir;               /* TLM_DIR_* */
+    uint8_t send_type;         /* TLM_SEND_* */
+    uint8_t default_on;        /* 0 for the raw-IMU frames */
+    uint16_t cycle_ms;         /* 0 for event messages */
+    uint8_t first_sig, n_sigs; /* slice of tlm_sigs() */
+    uint8_t counter_sig;       /* index (within the message) of its Counter */
 } tlm_msg_desc_t;
 
 /* The whole table. */
@@ -245,13 +245,13 @@ float tlm_sig_get(const tlm_sig_desc_t *s, const uint8_t data[8]);
 
 /* ---- Runtime ---- */
 typedef struct tlm_config {
-    uint32_t base_id;         /* 11-bit base, multiple of 0x20, <= 0x7E0 */
-    uint32_t rate_hz;         /* firmware step rate, 10..10000 */
-    uint32_t cycles_per_us;   /* hal clock cycles per microsecond for StepTime, >= 1 */
-    uint32_t cmd_timeout_ms;  /* 20..10000 */
-    uint8_t cmd_loss_action;  /* TLM_LOSS_* */
-    uint16_t imu_decim;       /* 0..1000, 0 = raw-IMU frames off */
-    uint8_t max_rx_per_step;  /* frames read per step, 1..64, default TLM_RX_PER_STEP_DEFAULT */
+    uint32_t base_id;        /* 11-bit base, multiple of 0x20, <= 0x7E0 */
+    uint32_t rate_hz;        /* firmware step rate, 10..10000 */
+    uint32_t cycles_per_us;  /* hal clock cycles per microsecond for StepTime, >= 1 */
+    uint32_t cmd_timeout_ms; /* 20..10000 */
+    uint8_t cmd_loss_action; /* TLM_LOSS_* */
+    uint16_t imu_decim;      /* 0..1000, 0 = raw-IMU frames off */
+    uint8_t max_rx_per_step; /* frames read per step, 1..64, default TLM_RX_PER_STEP_DEFAULT */
 } tlm_config_t;
 
 /* What commands act on. NULL members are allowed (the command is then
@@ -275,17 +275,17 @@ typedef struct tlm_ops {
 
 typedef struct tlm_stats {
     uint32_t steps;
-    uint32_t tx_frames;        /* accepted by hal send */
-    uint32_t tx_dropped;       /* refused by hal send (queue full, bus off) */
-    uint32_t rx_frames;        /* frames read from the port */
-    uint32_t rx_ignored;       /* not ours (other ids, extended) */
-    uint32_t rx_conflict;      /* a vehicle-side id of our block received: another node uses our base */
-    uint32_t rx_errors;        /* hal recv returned an error */
+    uint32_t tx_frames;   /* accepted by hal send */
+    uint32_t tx_dropped;  /* refused by hal send (queue full, bus off) */
+    uint32_t rx_frames;   /* frames read from the port */
+    uint32_t rx_ignored;  /* not ours (other ids, extended) */
+    uint32_t rx_conflict; /* a vehicle-side id of our block received: another node uses our base */
+    uint32_t rx_errors;   /* hal recv returned an error */
     uint32_t cmds_accepted;
-    uint32_t refused;          /* all refused command frames (= UPR_Error.ErrorCount) */
+    uint32_t refused; /* all refused command frames (= UPR_Error.ErrorCount) */
     uint32_t refused_by_reason[TLM_ERR_REASONS];
-    uint32_t errors_sent;      /* UPR_Error frames sent (at most one per step) */
-    uint32_t stream_losses;    /* command-stream timeouts */
+    uint32_t errors_sent;            /* UPR_Error frames sent (at most one per step) */
+    uint32_t stream_losses;          /* command-stream timeouts */
     uint32_t msg_sent[TLM_ID_BLOCK]; /* frames sent per offset */
 } tlm_stats_t;
 
@@ -293,11 +293,11 @@ typedef struct tlm {
     tlm_config_t cfg;
     tlm_ops_t ops;
     const hal_can_t *can;
-    const hal_imu_sample_t *imu_src;  /* optional raw sample for the IMU frames */
-    uint32_t acc[TLM_ID_BLOCK];       /* scheduler accumulators per offset */
-    uint8_t counter[TLM_ID_BLOCK];    /* rolling counters per offset */
+    const hal_imu_sample_t *imu_src; /* optional raw sample for the IMU frames */
+    uint32_t acc[TLM_ID_BLOCK];      /* scheduler accumulators per offset */
+    uint8_t counter[TLM_ID_BLOCK];   /* rolling counters per offset */
     uint32_t imu_step, imu_seq;
-    const uint32_t *imu_reads;        /* set by tlm_set_imu_source with a tap */
+    const uint32_t *imu_reads; /* set by tlm_set_imu_source with a tap */
     uint32_t imu_reads_seen;
     uint8_t sup_sent_valid, sup_state, sup_reason, sup_motors, sup_lost;
     /* command stream */
@@ -341,8 +341,8 @@ void tlm_setpoint(const tlm_t *t, float *lean_rad, float *yaw_rate_rps);
  * Counter signal. Returns HAL_OK, or HAL_E_PARAM for an offset that is
  * not vehicle telemetry (or a raw-IMU frame without a sample). Used by
  * tests and host tools; tlm_step uses the same code. */
-hal_status_t tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *snap,
-             const hal_imu_sample_t *imu, uint8_t counter, hal_can_frame_t *f);
+hal_status_t tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *snap, const hal_imu_sample_t *imu,
+                      uint8_t counter, hal_can_frame_t *f);
 
 /* IMU tap: a hal_imu_t that forwards to another one and keeps a copy of
  * the last sample read, so the raw-IMU frames can carry exactly what the
@@ -352,10 +352,10 @@ hal_status_t tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *snap
  * The copy is only made on HAL_OK; tlm_fw_hook then sends raw-IMU frames
  * only for steps with a new sample (the decimation counts samples). */
 typedef struct tlm_imu_tap {
-    hal_imu_t imu;            /* give this to the firmware */
+    hal_imu_t imu; /* give this to the firmware */
     const hal_imu_t *inner;
     hal_imu_sample_t last;
-    uint32_t reads;           /* successful reads */
+    uint32_t reads; /* successful reads */
 } tlm_imu_tap_t;
 void tlm_imu_tap_init(tlm_imu_tap_t *tap, const hal_imu_t *inner);
 const hal_imu_sample_t *tlm_imu_tap_sample(const tlm_imu_tap_t *tap);

@@ -14,10 +14,22 @@
 extern "C" {
 #endif
 
-static inline int tlm_fw_cmd_(void *ctx, fw_command_t c) { return fw_app_command((fw_app_t *)ctx, c); }
-static inline int tlm_fw_pset_(void *ctx, uint16_t id, float v) { return fw_param_set((fw_app_t *)ctx, id, v); }
-static inline hal_status_t tlm_fw_pget_(void *ctx, uint16_t id, float *v) { return fw_param_get((const fw_app_t *)ctx, id, v); }
-static inline void tlm_fw_drive_(void *ctx, float lean, float yaw) { fw_app_set_drive((fw_app_t *)ctx, lean, yaw); }
+static inline int tlm_fw_cmd_(void *ctx, fw_command_t c)
+{
+    return fw_app_command((fw_app_t *)ctx, c);
+}
+static inline int tlm_fw_pset_(void *ctx, uint16_t id, float v)
+{
+    return fw_param_set((fw_app_t *)ctx, id, v);
+}
+static inline hal_status_t tlm_fw_pget_(void *ctx, uint16_t id, float *v)
+{
+    return fw_param_get((const fw_app_t *)ctx, id, v);
+}
+static inline void tlm_fw_drive_(void *ctx, float lean, float yaw)
+{
+    fw_app_set_drive((fw_app_t *)ctx, lean, yaw);
+}
 static inline hal_status_t tlm_fw_store_(void *ctx, uint32_t *seq)
 {
     hal_status_t r = fw_store_save((fw_app_t *)ctx);

@@ -8,7 +8,7 @@ void hall_speed_config_default(hall_speed_config_t *c)
 {
     c->kind = HALL_SPEED_HALL3;
     c->reverse = 0u;
-    c->counts_per_rev = 90u;   /* 15 pole pairs x 6 hall edges */
+    c->counts_per_rev = 90u; /* 15 pole pairs x 6 hall edges */
     c->window_us = 20000u;
     c->timeout_us = 250000u;
     c->min_edge_us = 0u;
@@ -22,8 +22,8 @@ hal_status_t hall_speed_init(hall_speed_t *h, const hall_speed_config_t *c)
         return HAL_E_PARAM;
     }
     /* forward sequences: hall 1-3-2-6-4-5, quadrature 0-1-3-2 */
-    static const int8_t hall3[8] = { -1, 0, 2, 1, 4, 5, 3, -1 };
-    static const int8_t quad[8] = { 0, 1, 3, 2, -1, -1, -1, -1 };
+    static const int8_t hall3[8] = {-1, 0, 2, 1, 4, 5, 3, -1};
+    static const int8_t quad[8] = {0, 1, 3, 2, -1, -1, -1, -1};
     const int8_t *tab = c->kind == HALL_SPEED_HALL3 ? hall3 : quad;
     for (unsigned i = 0; i < 8u; i++) h->pos_of[i] = tab[i];
     h->n_pos = c->kind == HALL_SPEED_HALL3 ? 6u : 4u;
@@ -65,7 +65,7 @@ int hall_speed_edge(hall_speed_t *h, uint32_t t_us, uint32_t state)
         return HALL_SPEED_ERROR;
     }
     h->last_state = (uint8_t)state;
-    if (h->pos < 0) {                    /* first state, or back from an invalid one */
+    if (h->pos < 0) { /* first state, or back from an invalid one */
         h->pos = (int8_t)p;
         h->invalid = 0u;
         h->n = 0u;
@@ -78,7 +78,7 @@ int hall_speed_edge(hall_speed_t *h, uint32_t t_us, uint32_t state)
     h->pos = (int8_t)p;
     h->t_change = t_us;
     h->have_change = 1u;
-    if (d != 1u && d != h->n_pos - 1u) {  /* more than one step: edges were missed */
+    if (d != 1u && d != h->n_pos - 1u) { /* more than one step: edges were missed */
         h->errors++;
         h->n = 0u;
         return HALL_SPEED_ERROR;
@@ -91,7 +91,7 @@ int hall_speed_edge(hall_speed_t *h, uint32_t t_us, uint32_t state)
         return HALL_SPEED_ERROR;
     }
     if (h->n > 0u && (step != h->dir || (uint32_t)(t_us - h->t_edge[h->head]) >= h->timeout_us)) {
-        h->n = 0u;                       /* reversal, or the first edge after a stop */
+        h->n = 0u; /* reversal, or the first edge after a stop */
     }
     h->dir = step;
     h->head = (uint8_t)((h->head + 1u) & RING_MASK);
@@ -139,7 +139,7 @@ hal_status_t hall_speed_eval(const hall_speed_t *h, uint32_t t_now, uint32_t *er
     if (n >= 2u) {
         const uint32_t t_last = h->t_edge[h->head & RING_MASK];
         uint32_t age = t_now - t_last;
-        if ((int32_t)age < 0) age = 0u;  /* an edge newer than t_now (read raced an edge) */
+        if ((int32_t)age < 0) age = 0u; /* an edge newer than t_now (read raced an edge) */
         if (age < h->timeout_us) {
             /* k intervals: the most, up to one full cycle, that fit in the window (>= 1) */
             const unsigned kmax = n - 1u < h->n_pos ? n - 1u : h->n_pos;
@@ -151,10 +151,9 @@ hal_status_t hall_speed_eval(const hall_speed_t *h, uint32_t t_now, uint32_t *er
                 span = s;
                 k = j;
             }
-            if (span == 0u) span = 1u;   /* two edges in the same microsecond */
+            if (span == 0u) span = 1u; /* two edges in the same microsecond */
             /* a slowing wheel: no edge for longer than the mean interval */
-            v = (float)age * (float)k > (float)span ? h->k_rad_us / (float)age
-                                                    : h->k_rad_us * (float)k / (float)span;
+            v = (float)age * (float)k > (float)span ? h->k_rad_us / (float)age : h->k_rad_us * (float)k / (float)span;
             if (h->dir < 0) v = -v;
         }
     }

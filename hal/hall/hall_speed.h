@@ -62,17 +62,20 @@
 #include "hal_odometry.h"
 #include "hal_status.h"
 
-#define HALL_SPEED_RING 8u           /* edge times kept per wheel (power of two, > n_pos) */
-#define HALL_SPEED_CPR_MAX 4096u     /* counts_per_rev range 1..this */
+#define HALL_SPEED_RING    8u    /* edge times kept per wheel (power of two, > n_pos) */
+#define HALL_SPEED_CPR_MAX 4096u /* counts_per_rev range 1..this */
 
-enum { HALL_SPEED_HALL3 = 0, HALL_SPEED_QUAD = 1 };
+enum {
+    HALL_SPEED_HALL3 = 0,
+    HALL_SPEED_QUAD = 1
+};
 
 /* hall_speed_edge results */
 enum {
-    HALL_SPEED_ERROR = -1,   /* invalid state, illegal jump or glitch (counted in errors) */
-    HALL_SPEED_SAME = 0,     /* no change: ignored */
-    HALL_SPEED_COUNTED = 1,  /* one tick */
-    HALL_SPEED_SYNC = 2      /* first valid state, or back from an invalid one: no tick */
+    HALL_SPEED_ERROR = -1,  /* invalid state, illegal jump or glitch (counted in errors) */
+    HALL_SPEED_SAME = 0,    /* no change: ignored */
+    HALL_SPEED_COUNTED = 1, /* one tick */
+    HALL_SPEED_SYNC = 2     /* first valid state, or back from an invalid one: no tick */
 };
 
 typedef struct hall_speed_config {
@@ -87,22 +90,22 @@ typedef struct hall_speed_config {
 
 typedef struct hall_speed {
     /* set by hall_speed_init */
-    float k_rad_us;          /* 2 pi / counts_per_rev * 1e6: rad per edge, per us */
+    float k_rad_us; /* 2 pi / counts_per_rev * 1e6: rad per edge, per us */
     uint32_t window_us, timeout_us, min_edge_us;
-    int8_t pos_of[8];        /* state -> position in the sequence, -1 invalid */
-    int8_t sign;             /* +1, or -1 reversed */
-    uint8_t n_pos;           /* sequence length: 6 hall, 4 quad */
+    int8_t pos_of[8]; /* state -> position in the sequence, -1 invalid */
+    int8_t sign;      /* +1, or -1 reversed */
+    uint8_t n_pos;    /* sequence length: 6 hall, 4 quad */
     /* written per event */
-    int8_t pos;              /* position 0..n_pos-1; -1: none yet or invalid state */
-    int8_t dir;              /* direction of the current run, +1 / -1 */
-    uint8_t invalid;         /* 1: the newest state is invalid */
-    uint8_t have_change;     /* t_change holds the time of a change */
-    uint8_t n;               /* edge times in the ring for the current run, 0..HALL_SPEED_RING */
-    uint8_t head;            /* ring index of the newest edge time */
-    uint8_t last_state;      /* newest input state */
-    uint32_t t_change;       /* time of the newest change (for the glitch test) */
-    uint32_t ticks;          /* + forward, wrapping */
-    uint32_t errors;         /* errors since init (see above) */
+    int8_t pos;          /* position 0..n_pos-1; -1: none yet or invalid state */
+    int8_t dir;          /* direction of the current run, +1 / -1 */
+    uint8_t invalid;     /* 1: the newest state is invalid */
+    uint8_t have_change; /* t_change holds the time of a change */
+    uint8_t n;           /* edge times in the ring for the current run, 0..HALL_SPEED_RING */
+    uint8_t head;        /* ring index of the newest edge time */
+    uint8_t last_state;  /* newest input state */
+    uint32_t t_change;   /* time of the newest change (for the glitch test) */
+    uint32_t ticks;      /* + forward, wrapping */
+    uint32_t errors;     /* errors since init (see above) */
     uint32_t t_edge[HALL_SPEED_RING];
 } hall_speed_t;
 

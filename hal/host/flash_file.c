@@ -37,7 +37,8 @@ int host_flash_file_write_atomic(const char *path, const void *data, size_t len,
     }
     struct stat sb;
     if (lstat(path, &sb) == 0 && !S_ISREG(sb.st_mode)) {
-        snprintf(err, err_len, "%s: exists and is not a regular file (symlink, device, FIFO or folder): not replaced", path);
+        snprintf(err, err_len, "%s: exists and is not a regular file (symlink, device, FIFO or folder): not replaced",
+                 path);
         return -1;
     }
     snprintf(tmp, sizeof tmp, "%s.XXXXXX", path);

@@ -30,8 +30,8 @@ typedef struct host_flash_file {
     host_flash_t mem;
     char path[HOST_FLASH_FILE_PATH_MAX];
     char err[HOST_FLASH_FILE_PATH_MAX + 128];
-    int existed;            /* the file was there at open */
-    hal_flash_t hal;        /* ops with ctx = this struct */
+    int existed;     /* the file was there at open */
+    hal_flash_t hal; /* ops with ctx = this struct */
 } host_flash_file_t;
 
 hal_status_t host_flash_file_open(host_flash_file_t *f, const char *path, uint32_t slot_size);

@@ -25,11 +25,11 @@
 typedef struct host_flash {
     uint8_t mem[HAL_FLASH_SLOTS][HOST_FLASH_SLOT_MAX];
     uint32_t slot_size;
-    long program_budget;     /* see above; -1 = unlimited */
-    uint8_t powered_off;     /* set when program_budget ran out */
+    long program_budget; /* see above; -1 = unlimited */
+    uint8_t powered_off; /* set when program_budget ran out */
     uint8_t fail_erase;
     uint32_t n_erase, n_program, n_sync; /* calls that succeeded */
-    hal_flash_t hal;         /* ops with ctx = this struct */
+    hal_flash_t hal;                     /* ops with ctx = this struct */
 } host_flash_t;
 
 /* All slots erased, no faults. HAL_E_PARAM for a bad slot_size. */

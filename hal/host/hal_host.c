@@ -427,8 +427,8 @@ void hal_host_imu_push(hal_host_imu_t *s, const hal_imu_sample_t *sample)
 
 /* ---- board ---------------------------------------------------------------- */
 
-hal_status_t hal_host_board(hal_host_t *h, uint32_t start_us, uint32_t period_us, float supply_v,
-                            const hal_imu_t *imu, hal_board_t *board)
+hal_status_t hal_host_board(hal_host_t *h, uint32_t start_us, uint32_t period_us, float supply_v, const hal_imu_t *imu,
+                            hal_board_t *board)
 {
     if (h == NULL || board == NULL) {
         return HAL_E_PARAM;

@@ -73,11 +73,11 @@ extern "C" {
 /* ---- clock ---- */
 typedef struct hal_host_clock {
     uint32_t now_us;
-    uint32_t period_us;      /* tick period, > 0 */
-    uint32_t next_tick_us;   /* next deadline */
-    uint32_t ticks;          /* wait_tick calls */
-    uint32_t missed_total;   /* deadlines passed without a wait_tick */
-    uint32_t cycles;         /* returned by cycles() */
+    uint32_t period_us;    /* tick period, > 0 */
+    uint32_t next_tick_us; /* next deadline */
+    uint32_t ticks;        /* wait_tick calls */
+    uint32_t missed_total; /* deadlines passed without a wait_tick */
+    uint32_t cycles;       /* returned by cycles() */
 } hal_host_clock_t;
 
 /* HAL_E_PARAM when period_us is 0. First deadline: start_us + period_us. */
@@ -86,11 +86,11 @@ void hal_host_clock_advance(hal_host_clock_t *c, uint32_t us);
 
 /* ---- motor ---- */
 typedef struct hal_host_motor {
-    float duty[2];           /* last accepted command, -1..1 */
+    float duty[2]; /* last accepted command, -1..1 */
     int enabled;
     uint32_t set_calls;
-    uint32_t clamped;        /* set() calls that had to clamp */
-    uint32_t rejected;       /* set() calls with NaN/inf (duty forced to 0) */
+    uint32_t clamped;  /* set() calls that had to clamp */
+    uint32_t rejected; /* set() calls with NaN/inf (duty forced to 0) */
     uint32_t enable_calls;
     uint32_t enable_on, enable_off; /* transitions */
 } hal_host_motor_t;
@@ -117,10 +117,10 @@ typedef struct hal_host_watchdog {
     uint32_t timeout_us;
     uint32_t last_kick_us;
     uint32_t kicks;
-    int expired;             /* latched until hal_host_watchdog_reset() */
+    int expired; /* latched until hal_host_watchdog_reset() */
     uint32_t expiries;
     uint32_t expired_at_us;
-    int caused_reset_flag;   /* what caused_reset() returns */
+    int caused_reset_flag; /* what caused_reset() returns */
 } hal_host_watchdog_t;
 
 void hal_host_watchdog_init(hal_host_watchdog_t *w, const hal_host_clock_t *clock, hal_watchdog_t *ops);
@@ -140,7 +140,7 @@ typedef struct hal_host_can_ring {
 
 typedef struct hal_host_can {
     hal_host_can_ring_t tx, rx;
-    hal_can_status_t st;     /* counters; bus_off etc. settable by the test */
+    hal_can_status_t st; /* counters; bus_off etc. settable by the test */
     uint32_t sent, received;
 } hal_host_can_t;
 
@@ -192,8 +192,8 @@ typedef struct hal_host {
 /* Initialise every part (clock from start_us with period_us, supply volts)
  * and fill board. imu NULL: the board uses the built-in push source h->imu
  * (feed it with hal_host_imu_push(&h->imu, ...)). HAL_E_PARAM on bad args. */
-hal_status_t hal_host_board(hal_host_t *h, uint32_t start_us, uint32_t period_us, float supply_v,
-                            const hal_imu_t *imu, hal_board_t *board);
+hal_status_t hal_host_board(hal_host_t *h, uint32_t start_us, uint32_t period_us, float supply_v, const hal_imu_t *imu,
+                            hal_board_t *board);
 
 #ifdef __cplusplus
 }

@@ -9,52 +9,52 @@
 #include <string.h>
 
 /* bank 0 */
-#define B0_WHO_AM_I 0x00u
-#define B0_USER_CTRL 0x03u
-#define B0_LP_CONFIG 0x05u
-#define B0_PWR_MGMT_1 0x06u
+#define B0_WHO_AM_I       0x00u
+#define B0_USER_CTRL      0x03u
+#define B0_LP_CONFIG      0x05u
+#define B0_PWR_MGMT_1     0x06u
 #define B0_I2C_MST_STATUS 0x17u
-#define B0_INT_STATUS_1 0x1Au
-#define B0_ACCEL_XOUT_H 0x2Du
-#define B0_GYRO_XOUT_H 0x33u
-#define B0_TEMP_OUT_H 0x39u
-#define B0_EXT_SENS_00 0x3Bu
-#define B0_EXT_SENS_23 0x52u
+#define B0_INT_STATUS_1   0x1Au
+#define B0_ACCEL_XOUT_H   0x2Du
+#define B0_GYRO_XOUT_H    0x33u
+#define B0_TEMP_OUT_H     0x39u
+#define B0_EXT_SENS_00    0x3Bu
+#define B0_EXT_SENS_23    0x52u
 /* bank 2 */
-#define B2_GYRO_CONFIG_1 0x01u
-#define B2_ACCEL_CONFIG 0x14u
+#define B2_GYRO_CONFIG_1  0x01u
+#define B2_ACCEL_CONFIG   0x14u
 /* bank 3 */
-#define B3_SLV0_ADDR 0x03u
-#define B3_SLV0_REG 0x04u
-#define B3_SLV0_CTRL 0x05u
-#define B3_SLV4_ADDR 0x13u
-#define B3_SLV4_REG 0x14u
-#define B3_SLV4_CTRL 0x15u
-#define B3_SLV4_DO 0x16u
-#define B3_SLV4_DI 0x17u
-#define BANK_SEL 0x7Fu
+#define B3_SLV0_ADDR      0x03u
+#define B3_SLV0_REG       0x04u
+#define B3_SLV0_CTRL      0x05u
+#define B3_SLV4_ADDR      0x13u
+#define B3_SLV4_REG       0x14u
+#define B3_SLV4_CTRL      0x15u
+#define B3_SLV4_DO        0x16u
+#define B3_SLV4_DI        0x17u
+#define BANK_SEL          0x7Fu
 
-#define PWR1_RESET 0x80u
-#define PWR1_SLEEP 0x40u
+#define PWR1_RESET      0x80u
+#define PWR1_SLEEP      0x40u
 #define USER_I2C_MST_EN 0x20u
-#define MST_SLV0_NACK 0x01u
-#define MST_SLV4_NACK 0x10u
-#define MST_SLV4_DONE 0x40u
+#define MST_SLV0_NACK   0x01u
+#define MST_SLV4_NACK   0x10u
+#define MST_SLV4_DONE   0x40u
 
 /* AK09916 */
-#define AK_ADDR 0x0Cu
-#define AK_ST1 0x10u
-#define AK_HXL 0x11u
-#define AK_ST2 0x18u
-#define AK_CNTL2 0x31u
-#define AK_CNTL3 0x32u
-#define AK_DRDY 0x01u
-#define AK_DOR 0x02u
-#define AK_HOFL 0x08u
+#define AK_ADDR    0x0Cu
+#define AK_ST1     0x10u
+#define AK_HXL     0x11u
+#define AK_ST2     0x18u
+#define AK_CNTL2   0x31u
+#define AK_CNTL3   0x32u
+#define AK_DRDY    0x01u
+#define AK_DOR     0x02u
+#define AK_HOFL    0x08u
 #define AK_MAX_RAW 32752
 
 #define RAD2DEG 57.29577951308232f
-#define STD_G 9.80665f
+#define STD_G   9.80665f
 
 static const float k_gyro_lsb_per_dps[4] = {131.0f, 65.5f, 32.8f, 16.4f};
 static const float k_accel_lsb_per_g[4] = {16384.0f, 8192.0f, 4096.0f, 2048.0f};
@@ -129,7 +129,7 @@ static uint8_t ak_read_byte(icm20948_model_t *m, uint8_t r)
 {
     uint8_t v = r < ICM20948_MODEL_AK_REGS ? m->ak[r] : 0u;
     if (r == AK_ST2) {
-        m->ak[AK_ST1] &= (uint8_t)~(AK_DRDY | AK_DOR); /* end of the data read */
+        m->ak[AK_ST1] &= (uint8_t) ~(AK_DRDY | AK_DOR); /* end of the data read */
     }
     return v;
 }
@@ -270,11 +270,16 @@ static void slv4_transaction(icm20948_model_t *m)
 static uint32_t mag_period_us(uint8_t mode)
 {
     switch (mode) {
-    case 0x02u: return 100000u;
-    case 0x04u: return 50000u;
-    case 0x06u: return 20000u;
-    case 0x08u: return 10000u;
-    default: return 0u; /* not continuous */
+    case 0x02u:
+        return 100000u;
+    case 0x04u:
+        return 50000u;
+    case 0x06u:
+        return 20000u;
+    case 0x08u:
+        return 10000u;
+    default:
+        return 0u; /* not continuous */
     }
 }
 

@@ -78,17 +78,17 @@ extern "C" {
 #define ICM20948_MODEL_AK_REGS 0x33u /* AK09916 register space modelled: 0x00..0x32 */
 
 typedef struct icm20948_model {
-    uint8_t regs[4][128];           /* user banks 0..3 */
-    uint8_t bank;                   /* selected user bank */
+    uint8_t regs[4][128]; /* user banks 0..3 */
+    uint8_t bank;         /* selected user bank */
     uint8_t ak[ICM20948_MODEL_AK_REGS];
 
     /* fault injection */
-    uint32_t fault;                 /* ICM20948_MODEL_F_* */
-    uint8_t wrong_id;               /* WHO_AM_I under F_WRONG_ID */
-    uint32_t fail_after;            /* transfers that still succeed under F_FAIL */
-    hal_status_t fail_status;       /* what a failing transfer returns */
-    uint32_t reset_busy_reads;      /* PWR_MGMT_1 reads that still show DEVICE_RESET after a reset */
-    uint32_t aux_latency_us;        /* extra delay_us() time before a slave-4 transaction completes */
+    uint32_t fault;            /* ICM20948_MODEL_F_* */
+    uint8_t wrong_id;          /* WHO_AM_I under F_WRONG_ID */
+    uint32_t fail_after;       /* transfers that still succeed under F_FAIL */
+    hal_status_t fail_status;  /* what a failing transfer returns */
+    uint32_t reset_busy_reads; /* PWR_MGMT_1 reads that still show DEVICE_RESET after a reset */
+    uint32_t aux_latency_us;   /* extra delay_us() time before a slave-4 transaction completes */
     uint32_t reset_busy_left;
 
     /* counters */
@@ -127,9 +127,9 @@ void icm20948_model_set_mag(icm20948_model_t *m, const float mag[3]);
  * at its CNTL2 rate (10/20/50/100 Hz), each through set_mag()/set_imu().
  * Returns the number of accel/gyro samples produced. */
 typedef struct icm20948_model_input {
-    float gyr[3];   /* rad/s */
-    float acc[3];   /* m/s^2 */
-    float mag[3];   /* uT */
+    float gyr[3]; /* rad/s */
+    float acc[3]; /* m/s^2 */
+    float mag[3]; /* uT */
     float temp_c;
 } icm20948_model_input_t;
 uint32_t icm20948_model_run(icm20948_model_t *m, uint32_t dt_us, const icm20948_model_input_t *in);

@@ -296,11 +296,10 @@ const char *trace_bin_error(const trace_bin_t *b)
 int trace_bin_format_result(char *buf, size_t n, const trace_bin_result_t *x)
 {
     int len = snprintf(buf, n, "%u.%06u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u\n",
-                       (unsigned)(x->t_us / 1000000u), (unsigned)(x->t_us % 1000000u),
-                       (double)x->q[0], (double)x->q[1], (double)x->q[2], (double)x->q[3],
-                       (double)(x->roll * RAD2DEG), (double)(x->pitch * RAD2DEG),
-                       (double)(x->yaw * RAD2DEG), (double)x->bias[0], (double)x->bias[1],
-                       (double)x->bias[2], (unsigned)x->flags);
+                       (unsigned)(x->t_us / 1000000u), (unsigned)(x->t_us % 1000000u), (double)x->q[0], (double)x->q[1],
+                       (double)x->q[2], (double)x->q[3], (double)(x->roll * RAD2DEG), (double)(x->pitch * RAD2DEG),
+                       (double)(x->yaw * RAD2DEG), (double)x->bias[0], (double)x->bias[1], (double)x->bias[2],
+                       (unsigned)x->flags);
     return len;
 }
 
@@ -309,13 +308,11 @@ int trace_bin_format_input(char *buf, size_t n, const hal_imu_sample_t *x)
     int mv = (x->flags & HAL_IMU_MAG_VALID) != 0;
     if (mv) {
         return snprintf(buf, n, "%u.%06u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
-                        (unsigned)(x->t_us / 1000000u), (unsigned)(x->t_us % 1000000u),
-                        (double)x->gyr[0], (double)x->gyr[1], (double)x->gyr[2], (double)x->acc[0],
-                        (double)x->acc[1], (double)x->acc[2], (double)x->mag[0], (double)x->mag[1],
-                        (double)x->mag[2]);
+                        (unsigned)(x->t_us / 1000000u), (unsigned)(x->t_us % 1000000u), (double)x->gyr[0],
+                        (double)x->gyr[1], (double)x->gyr[2], (double)x->acc[0], (double)x->acc[1], (double)x->acc[2],
+                        (double)x->mag[0], (double)x->mag[1], (double)x->mag[2]);
     }
-    return snprintf(buf, n, "%u.%06u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,nan,nan,nan\n",
-                    (unsigned)(x->t_us / 1000000u), (unsigned)(x->t_us % 1000000u),
-                    (double)x->gyr[0], (double)x->gyr[1], (double)x->gyr[2], (double)x->acc[0],
-                    (double)x->acc[1], (double)x->acc[2]);
+    return snprintf(buf, n, "%u.%06u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,nan,nan,nan\n", (unsigned)(x->t_us / 1000000u),
+                    (unsigned)(x->t_us % 1000000u), (double)x->gyr[0], (double)x->gyr[1], (double)x->gyr[2],
+                    (double)x->acc[0], (double)x->acc[1], (double)x->acc[2]);
 }

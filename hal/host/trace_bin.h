@@ -34,7 +34,7 @@
 extern "C" {
 #endif
 
-#define TRACE_BIN_KIND_IN 1  /* "UPTI": hal_imu_sample_t records */
+#define TRACE_BIN_KIND_IN  1 /* "UPTI": hal_imu_sample_t records */
 #define TRACE_BIN_KIND_OUT 2 /* "UPTO": trace_bin_result_t records */
 
 /* One fusion result (an "UPTO" record). */
@@ -50,8 +50,8 @@ typedef struct trace_bin {
     FILE *fp;
     int kind;
     int writing;
-    uint32_t count;  /* records in the file (reading) or written so far */
-    uint32_t index;  /* next record to read */
+    uint32_t count; /* records in the file (reading) or written so far */
+    uint32_t index; /* next record to read */
     uint32_t crc;
     char path[256];
     char err[640];
@@ -85,8 +85,7 @@ const char *trace_bin_error(const trace_bin_t *b);
  * t_s is printed from t_us as "%u.%06u" (exact), floats as "%.9g" (each
  * binary32 value round-trips), angles converted to degrees in float,
  * flags in decimal. Returns the length written (< n), newline included. */
-#define TRACE_BIN_RESULT_CSV_HEADER \
-    "t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags\n"
+#define TRACE_BIN_RESULT_CSV_HEADER "t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags\n"
 int trace_bin_format_result(char *buf, size_t n, const trace_bin_result_t *x);
 
 /* The input-trace CSV written by upright-bin2csv for "UPTI" files:

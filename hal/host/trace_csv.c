@@ -19,8 +19,7 @@ static const char *const k_gyr[3] = {"gyr_x", "gyr_y", "gyr_z"};
 static const char *const k_acc[3] = {"acc_x", "acc_y", "acc_z"};
 static const char *const k_mag[3] = {"mag_x", "mag_y", "mag_z"};
 
-static void set_err(trace_csv_t *r, unsigned long line, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
+static void set_err(trace_csv_t *r, unsigned long line, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 
 static void set_err(trace_csv_t *r, unsigned long line, const char *fmt, ...)
 {
@@ -357,8 +356,7 @@ static int open_header(trace_csv_t *r)
         return TRACE_CSV_ERR;
     }
     char *line = r->line;
-    if ((unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB &&
-        (unsigned char)line[2] == 0xBF) {
+    if ((unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB && (unsigned char)line[2] == 0xBF) {
         line += 3; /* UTF-8 byte order mark */
     }
     char *f[TRACE_CSV_MAX_COLS];
@@ -374,8 +372,7 @@ static int open_header(trace_csv_t *r)
             return TRACE_CSV_ERR;
         }
         if (strlen(name) >= TRACE_CSV_NAME_MAX) {
-            set_err(r, 1, "header: column %d name longer than %d characters", i + 1,
-                    TRACE_CSV_NAME_MAX - 1);
+            set_err(r, 1, "header: column %d name longer than %d characters", i + 1, TRACE_CSV_NAME_MAX - 1);
             return TRACE_CSV_ERR;
         }
         r->ncols = i;
@@ -413,8 +410,7 @@ static int open_header(trace_csv_t *r)
     if (nm != 0 && nm != 3) {
         for (int k = 0; k < 3; k++) {
             if (r->col_mag[k] < 0) {
-                set_err(r, 1, "incomplete magnetometer columns: missing '%s' (give all three or none)",
-                        k_mag[k]);
+                set_err(r, 1, "incomplete magnetometer columns: missing '%s' (give all three or none)", k_mag[k]);
                 return TRACE_CSV_ERR;
             }
         }

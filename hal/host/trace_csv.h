@@ -71,19 +71,19 @@
 extern "C" {
 #endif
 
-#define TRACE_CSV_MAX_COLS 64
-#define TRACE_CSV_MAX_LINE 4096
+#define TRACE_CSV_MAX_COLS  64
+#define TRACE_CSV_MAX_LINE  4096
 #define TRACE_CSV_MAX_EXTRA 16
-#define TRACE_CSV_NAME_MAX 48
-#define TRACE_CSV_BUF 65536
-#define TRACE_CSV_ZBUF 65536       /* compressed input buffer */
-#define TRACE_CSV_ZARENA 65536     /* bytes for zlib's inflate state and window */
-#define TRACE_CSV_MAX_T_S 1e9      /* largest t_s [s] (31.7 years) */
+#define TRACE_CSV_NAME_MAX  48
+#define TRACE_CSV_BUF       65536
+#define TRACE_CSV_ZBUF      65536 /* compressed input buffer */
+#define TRACE_CSV_ZARENA    65536 /* bytes for zlib's inflate state and window */
+#define TRACE_CSV_MAX_T_S   1e9   /* largest t_s [s] (31.7 years) */
 
 /* Return codes. */
-#define TRACE_CSV_ROW 1     /* trace_csv_next(): a row was read */
-#define TRACE_CSV_EOF 0     /* trace_csv_next(): no more rows */
-#define TRACE_CSV_ERR (-1)  /* error: see trace_csv_error() */
+#define TRACE_CSV_ROW 1    /* trace_csv_next(): a row was read */
+#define TRACE_CSV_EOF 0    /* trace_csv_next(): no more rows */
+#define TRACE_CSV_ERR (-1) /* error: see trace_csv_error() */
 
 /* One row. */
 typedef struct trace_csv_sample {
@@ -94,15 +94,15 @@ typedef struct trace_csv_sample {
 
 typedef struct trace_csv {
     /* input */
-    int fd;                   /* what we read: the file, stdin, or the caller's descriptor */
-    int owns_fd;              /* 1: trace_csv_close() closes fd */
+    int fd;      /* what we read: the file, stdin, or the caller's descriptor */
+    int owns_fd; /* 1: trace_csv_close() closes fd */
     int is_gzip;
-    int src_eof;              /* read() returned 0 */
-    off_t src_size;           /* size of the source file, 0 when unknown */
-    off_t src_pos;            /* bytes of the source consumed (compressed bytes for gzip) */
-    char buf[TRACE_CSV_BUF];  /* text (inflated when gzip) */
+    int src_eof;             /* read() returned 0 */
+    off_t src_size;          /* size of the source file, 0 when unknown */
+    off_t src_pos;           /* bytes of the source consumed (compressed bytes for gzip) */
+    char buf[TRACE_CSV_BUF]; /* text (inflated when gzip) */
     size_t buf_len, buf_pos;
-    int eof;                  /* no more text */
+    int eof; /* no more text */
 
     /* gzip */
     z_stream zs;
@@ -121,11 +121,11 @@ typedef struct trace_csv {
     int extra_col[TRACE_CSV_MAX_EXTRA];
 
     /* current row */
-    unsigned long line_no;    /* 1 = header */
-    unsigned long rows;       /* rows read so far */
+    unsigned long line_no; /* 1 = header */
+    unsigned long rows;    /* rows read so far */
     char line[TRACE_CSV_MAX_LINE + 2];
     trace_csv_sample_t sample;
-    double t_s;               /* t_s exactly as parsed */
+    double t_s; /* t_s exactly as parsed */
     double extra[TRACE_CSV_MAX_EXTRA];
 
     char err[768];

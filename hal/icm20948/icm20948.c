@@ -7,19 +7,19 @@
 #include <stddef.h>
 #include <string.h>
 
-#define DEG2RAD 0.017453292519943295f
-#define STD_G 9.80665f
-#define MAG_UT_PER_LSB 0.15f
+#define DEG2RAD           0.017453292519943295f
+#define STD_G             9.80665f
+#define MAG_UT_PER_LSB    0.15f
 #define TEMP_LSB_PER_DEGC 333.87f
-#define TEMP_OFFSET_DEGC 21.0f
-#define BASE_ODR_HZ 1125u
+#define TEMP_OFFSET_DEGC  21.0f
+#define BASE_ODR_HZ       1125u
 
-#define RESET_SETTLE_US 10000u  /* wait after DEVICE_RESET before polling */
-#define RESET_POLLS 10u         /* PWR_MGMT_1 polls, 1 ms apart */
-#define WAKE_SETTLE_US 35000u   /* gyro start-up time (datasheet: 35 ms typ) */
-#define AUX_POLLS 10u           /* I2C_MST_STATUS polls for one slave-4 transaction */
-#define AUX_POLL_US 1000u
-#define AK_RESET_US 1000u
+#define RESET_SETTLE_US 10000u /* wait after DEVICE_RESET before polling */
+#define RESET_POLLS     10u    /* PWR_MGMT_1 polls, 1 ms apart */
+#define WAKE_SETTLE_US  35000u /* gyro start-up time (datasheet: 35 ms typ) */
+#define AUX_POLLS       10u    /* I2C_MST_STATUS polls for one slave-4 transaction */
+#define AUX_POLL_US     1000u
+#define AK_RESET_US     1000u
 
 #define BANK_UNKNOWN 0xFFu
 
@@ -146,22 +146,40 @@ void icm20948_config_default(icm20948_config_t *c)
 static int fs_code_gyro(uint16_t dps, float *lsb_per_dps)
 {
     switch (dps) {
-    case 250u: *lsb_per_dps = 131.0f; return 0;
-    case 500u: *lsb_per_dps = 65.5f; return 1;
-    case 1000u: *lsb_per_dps = 32.8f; return 2;
-    case 2000u: *lsb_per_dps = 16.4f; return 3;
-    default: return -1;
+    case 250u:
+        *lsb_per_dps = 131.0f;
+        return 0;
+    case 500u:
+        *lsb_per_dps = 65.5f;
+        return 1;
+    case 1000u:
+        *lsb_per_dps = 32.8f;
+        return 2;
+    case 2000u:
+        *lsb_per_dps = 16.4f;
+        return 3;
+    default:
+        return -1;
     }
 }
 
 static int fs_code_accel(uint8_t g, float *lsb_per_g)
 {
     switch (g) {
-    case 2u: *lsb_per_g = 16384.0f; return 0;
-    case 4u: *lsb_per_g = 8192.0f; return 1;
-    case 8u: *lsb_per_g = 4096.0f; return 2;
-    case 16u: *lsb_per_g = 2048.0f; return 3;
-    default: return -1;
+    case 2u:
+        *lsb_per_g = 16384.0f;
+        return 0;
+    case 4u:
+        *lsb_per_g = 8192.0f;
+        return 1;
+    case 8u:
+        *lsb_per_g = 4096.0f;
+        return 2;
+    case 16u:
+        *lsb_per_g = 2048.0f;
+        return 3;
+    default:
+        return -1;
     }
 }
 
@@ -169,10 +187,15 @@ static hal_status_t setup_mag(icm20948_t *dev)
 {
     hal_status_t st;
     /* I2C master: reset it, enable it, 345.6 kHz, stop between reads. */
-    if ((st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL, (uint8_t)(user_ctrl_base(dev) | ICM20948_USER_CTRL_I2C_MST_RST))) != HAL_OK) return st;
+    if ((st = reg_write(dev, 0u, ICM20948_B0_USER_CTRL,
+                        (uint8_t)(user_ctrl_base(dev) | ICM20948_USER_CTRL_I2C_MST_RST))) != HAL_OK)
+        return st;
     dev_delay(dev, 1000u);
-    if ((st = reg_write_verify(dev, 0u, ICM20948_B0_USER_CTRL, (uint8_t)(user_ctrl_base(dev) | ICM20948_USER_CTRL_I2C_MST_EN))) != HAL_OK) return st;
-    if ((st = reg_write(dev, 3u, ICM20948_B3_I2C_MST_CTRL, (uint8_t)(0x10u | ICM20948_I2C_MST_CLK_345KHZ))) != HAL_OK) return st;
+    if ((st = reg_write_verify(dev, 0u, ICM20948_B0_USER_CTRL,
+                               (uint8_t)(user_ctrl_base(dev) | ICM20948_USER_CTRL_I2C_MST_EN))) != HAL_OK)
+        return st;
+    if ((st = reg_write(dev, 3u, ICM20948_B3_I2C_MST_CTRL, (uint8_t)(0x10u | ICM20948_I2C_MST_CLK_345KHZ))) != HAL_OK)
+        return st;
     if ((st = reg_write(dev, 3u, ICM20948_B3_I2C_SLV0_CTRL, 0x00u)) != HAL_OK) return st;
 
     uint8_t wia2 = 0, mode = 0;
@@ -200,9 +223,13 @@ static hal_status_t setup_mag(icm20948_t *dev)
 
     /* Slave 0 copies ST1..ST2 into EXT_SLV_SENS_DATA_00..08 every sample;
      * reading ST2 releases the AK09916's data lock. */
-    if ((st = reg_write(dev, 3u, ICM20948_B3_I2C_SLV0_ADDR, (uint8_t)(ICM20948_I2C_SLV_RNW | AK09916_I2C_ADDR))) != HAL_OK) return st;
+    if ((st = reg_write(dev, 3u, ICM20948_B3_I2C_SLV0_ADDR, (uint8_t)(ICM20948_I2C_SLV_RNW | AK09916_I2C_ADDR))) !=
+        HAL_OK)
+        return st;
     if ((st = reg_write(dev, 3u, ICM20948_B3_I2C_SLV0_REG, AK09916_ST1)) != HAL_OK) return st;
-    if ((st = reg_write_verify(dev, 3u, ICM20948_B3_I2C_SLV0_CTRL, (uint8_t)(ICM20948_I2C_SLV_EN | AK09916_READ_LEN))) != HAL_OK) return st;
+    if ((st = reg_write_verify(dev, 3u, ICM20948_B3_I2C_SLV0_CTRL,
+                               (uint8_t)(ICM20948_I2C_SLV_EN | AK09916_READ_LEN))) != HAL_OK)
+        return st;
     dev->mag_present = 1u;
     return HAL_OK;
 }
@@ -252,11 +279,13 @@ static hal_status_t configure(icm20948_t *dev, uint32_t div, int gfs, int afs)
     hal_status_t st;
     if ((st = reg_write(dev, 2u, ICM20948_B2_GYRO_SMPLRT_DIV, (uint8_t)div)) != HAL_OK) return st;
     if ((st = reg_write_verify(dev, 2u, ICM20948_B2_GYRO_CONFIG_1,
-                               (uint8_t)(((unsigned)cfg->gyro_dlpf << 3) | ((unsigned)gfs << 1) | 1u))) != HAL_OK) return st;
+                               (uint8_t)(((unsigned)cfg->gyro_dlpf << 3) | ((unsigned)gfs << 1) | 1u))) != HAL_OK)
+        return st;
     if ((st = reg_write(dev, 2u, ICM20948_B2_ACCEL_SMPLRT_DIV_1, (uint8_t)((div >> 8) & 0x0Fu))) != HAL_OK) return st;
     if ((st = reg_write(dev, 2u, ICM20948_B2_ACCEL_SMPLRT_DIV_2, (uint8_t)(div & 0xFFu))) != HAL_OK) return st;
     if ((st = reg_write_verify(dev, 2u, ICM20948_B2_ACCEL_CONFIG,
-                               (uint8_t)(((unsigned)cfg->accel_dlpf << 3) | ((unsigned)afs << 1) | 1u))) != HAL_OK) return st;
+                               (uint8_t)(((unsigned)cfg->accel_dlpf << 3) | ((unsigned)afs << 1) | 1u))) != HAL_OK)
+        return st;
     if ((st = reg_write(dev, 2u, ICM20948_B2_ODR_ALIGN_EN, 0x01u)) != HAL_OK) return st;
 
     if ((st = reg_write(dev, 0u, ICM20948_B0_INT_PIN_CFG, 0x00u)) != HAL_OK) return st;
@@ -272,8 +301,8 @@ hal_status_t icm20948_init(icm20948_t *dev, const hal_bus_t *bus, const icm20948
     float gyr_lsb = 0.0f, acc_lsb = 0.0f;
     int gfs = fs_code_gyro(cfg->gyro_fs_dps, &gyr_lsb);
     int afs = fs_code_accel(cfg->accel_fs_g, &acc_lsb);
-    if (gfs < 0 || afs < 0 || cfg->gyro_dlpf > 7u || cfg->accel_dlpf > 7u ||
-        cfg->odr_hz < 5u || cfg->odr_hz > BASE_ODR_HZ || cfg->timeout_us == 0u || cfg->timeout_us > 100000u) {
+    if (gfs < 0 || afs < 0 || cfg->gyro_dlpf > 7u || cfg->accel_dlpf > 7u || cfg->odr_hz < 5u ||
+        cfg->odr_hz > BASE_ODR_HZ || cfg->timeout_us == 0u || cfg->timeout_us > 100000u) {
         return HAL_E_PARAM;
     }
 

@@ -94,123 +94,123 @@ extern "C" {
 #endif
 
 /* ---- register map (bank in the comment) ---------------------------------- */
-#define ICM20948_REG_BANK_SEL        0x7Fu /* all banks, USER_BANK in bits 5:4 */
+#define ICM20948_REG_BANK_SEL            0x7Fu /* all banks, USER_BANK in bits 5:4 */
 /* bank 0 */
-#define ICM20948_B0_WHO_AM_I         0x00u
-#define ICM20948_B0_USER_CTRL        0x03u
-#define ICM20948_B0_LP_CONFIG        0x05u
-#define ICM20948_B0_PWR_MGMT_1       0x06u
-#define ICM20948_B0_PWR_MGMT_2       0x07u
-#define ICM20948_B0_INT_PIN_CFG      0x0Fu
-#define ICM20948_B0_INT_ENABLE       0x10u
-#define ICM20948_B0_INT_ENABLE_1     0x11u
-#define ICM20948_B0_I2C_MST_STATUS   0x17u
-#define ICM20948_B0_INT_STATUS       0x19u
-#define ICM20948_B0_INT_STATUS_1     0x1Au
-#define ICM20948_B0_ACCEL_XOUT_H     0x2Du
-#define ICM20948_B0_GYRO_XOUT_H      0x33u
-#define ICM20948_B0_TEMP_OUT_H       0x39u
+#define ICM20948_B0_WHO_AM_I             0x00u
+#define ICM20948_B0_USER_CTRL            0x03u
+#define ICM20948_B0_LP_CONFIG            0x05u
+#define ICM20948_B0_PWR_MGMT_1           0x06u
+#define ICM20948_B0_PWR_MGMT_2           0x07u
+#define ICM20948_B0_INT_PIN_CFG          0x0Fu
+#define ICM20948_B0_INT_ENABLE           0x10u
+#define ICM20948_B0_INT_ENABLE_1         0x11u
+#define ICM20948_B0_I2C_MST_STATUS       0x17u
+#define ICM20948_B0_INT_STATUS           0x19u
+#define ICM20948_B0_INT_STATUS_1         0x1Au
+#define ICM20948_B0_ACCEL_XOUT_H         0x2Du
+#define ICM20948_B0_GYRO_XOUT_H          0x33u
+#define ICM20948_B0_TEMP_OUT_H           0x39u
 #define ICM20948_B0_EXT_SLV_SENS_DATA_00 0x3Bu
 /* bank 2 */
-#define ICM20948_B2_GYRO_SMPLRT_DIV  0x00u
-#define ICM20948_B2_GYRO_CONFIG_1    0x01u
-#define ICM20948_B2_ODR_ALIGN_EN     0x09u
-#define ICM20948_B2_ACCEL_SMPLRT_DIV_1 0x10u
-#define ICM20948_B2_ACCEL_SMPLRT_DIV_2 0x11u
-#define ICM20948_B2_ACCEL_CONFIG     0x14u
+#define ICM20948_B2_GYRO_SMPLRT_DIV      0x00u
+#define ICM20948_B2_GYRO_CONFIG_1        0x01u
+#define ICM20948_B2_ODR_ALIGN_EN         0x09u
+#define ICM20948_B2_ACCEL_SMPLRT_DIV_1   0x10u
+#define ICM20948_B2_ACCEL_SMPLRT_DIV_2   0x11u
+#define ICM20948_B2_ACCEL_CONFIG         0x14u
 /* bank 3 */
-#define ICM20948_B3_I2C_MST_ODR_CONFIG 0x00u
-#define ICM20948_B3_I2C_MST_CTRL     0x01u
-#define ICM20948_B3_I2C_MST_DELAY_CTRL 0x02u
-#define ICM20948_B3_I2C_SLV0_ADDR    0x03u
-#define ICM20948_B3_I2C_SLV0_REG     0x04u
-#define ICM20948_B3_I2C_SLV0_CTRL    0x05u
-#define ICM20948_B3_I2C_SLV0_DO      0x06u
-#define ICM20948_B3_I2C_SLV4_ADDR    0x13u
-#define ICM20948_B3_I2C_SLV4_REG     0x14u
-#define ICM20948_B3_I2C_SLV4_CTRL    0x15u
-#define ICM20948_B3_I2C_SLV4_DO      0x16u
-#define ICM20948_B3_I2C_SLV4_DI      0x17u
+#define ICM20948_B3_I2C_MST_ODR_CONFIG   0x00u
+#define ICM20948_B3_I2C_MST_CTRL         0x01u
+#define ICM20948_B3_I2C_MST_DELAY_CTRL   0x02u
+#define ICM20948_B3_I2C_SLV0_ADDR        0x03u
+#define ICM20948_B3_I2C_SLV0_REG         0x04u
+#define ICM20948_B3_I2C_SLV0_CTRL        0x05u
+#define ICM20948_B3_I2C_SLV0_DO          0x06u
+#define ICM20948_B3_I2C_SLV4_ADDR        0x13u
+#define ICM20948_B3_I2C_SLV4_REG         0x14u
+#define ICM20948_B3_I2C_SLV4_CTRL        0x15u
+#define ICM20948_B3_I2C_SLV4_DO          0x16u
+#define ICM20948_B3_I2C_SLV4_DI          0x17u
 
 /* bits */
-#define ICM20948_WHO_AM_I_VALUE      0xEAu
-#define ICM20948_PWR1_DEVICE_RESET   0x80u
-#define ICM20948_PWR1_SLEEP          0x40u
-#define ICM20948_PWR1_CLKSEL_AUTO    0x01u
+#define ICM20948_WHO_AM_I_VALUE        0xEAu
+#define ICM20948_PWR1_DEVICE_RESET     0x80u
+#define ICM20948_PWR1_SLEEP            0x40u
+#define ICM20948_PWR1_CLKSEL_AUTO      0x01u
 #define ICM20948_USER_CTRL_I2C_MST_EN  0x20u
 #define ICM20948_USER_CTRL_I2C_MST_RST 0x02u
 #define ICM20948_USER_CTRL_I2C_IF_DIS  0x10u
-#define ICM20948_INT1_RAW_DATA_RDY   0x01u /* INT_ENABLE_1 / INT_STATUS_1 bit 0 */
-#define ICM20948_I2C_SLV_RNW         0x80u /* SLVx_ADDR bit 7: read */
-#define ICM20948_I2C_SLV_EN          0x80u /* SLVx_CTRL bit 7 */
-#define ICM20948_MST_STATUS_SLV0_NACK 0x01u
-#define ICM20948_MST_STATUS_SLV4_NACK 0x10u
-#define ICM20948_MST_STATUS_SLV4_DONE 0x40u
-#define ICM20948_I2C_MST_CLK_345KHZ  0x07u /* I2C_MST_CTRL clock code 7 (datasheet recommends) */
+#define ICM20948_INT1_RAW_DATA_RDY     0x01u /* INT_ENABLE_1 / INT_STATUS_1 bit 0 */
+#define ICM20948_I2C_SLV_RNW           0x80u /* SLVx_ADDR bit 7: read */
+#define ICM20948_I2C_SLV_EN            0x80u /* SLVx_CTRL bit 7 */
+#define ICM20948_MST_STATUS_SLV0_NACK  0x01u
+#define ICM20948_MST_STATUS_SLV4_NACK  0x10u
+#define ICM20948_MST_STATUS_SLV4_DONE  0x40u
+#define ICM20948_I2C_MST_CLK_345KHZ    0x07u /* I2C_MST_CTRL clock code 7 (datasheet recommends) */
 
 /* AK09916 (on the auxiliary I2C bus) */
-#define AK09916_I2C_ADDR             0x0Cu
-#define AK09916_WIA1                 0x00u /* 0x48 */
-#define AK09916_WIA2                 0x01u /* 0x09 */
-#define AK09916_ST1                  0x10u /* bit0 DRDY, bit1 DOR */
-#define AK09916_HXL                  0x11u /* HXL..HZH little-endian, 0x11..0x16 */
-#define AK09916_TMPS                 0x17u /* dummy */
-#define AK09916_ST2                  0x18u /* bit3 HOFL; reading it ends the data read */
-#define AK09916_CNTL2                0x31u /* mode */
-#define AK09916_CNTL3                0x32u /* bit0 SRST */
-#define AK09916_WIA2_VALUE           0x09u
-#define AK09916_ST1_DRDY             0x01u
-#define AK09916_ST1_DOR              0x02u
-#define AK09916_ST2_HOFL             0x08u
-#define AK09916_CNTL2_CONT_100HZ     0x08u /* continuous measurement mode 4 */
-#define AK09916_CNTL3_SRST           0x01u
-#define AK09916_READ_LEN             9u    /* ST1, HXL..HZH, TMPS, ST2 */
+#define AK09916_I2C_ADDR         0x0Cu
+#define AK09916_WIA1             0x00u /* 0x48 */
+#define AK09916_WIA2             0x01u /* 0x09 */
+#define AK09916_ST1              0x10u /* bit0 DRDY, bit1 DOR */
+#define AK09916_HXL              0x11u /* HXL..HZH little-endian, 0x11..0x16 */
+#define AK09916_TMPS             0x17u /* dummy */
+#define AK09916_ST2              0x18u /* bit3 HOFL; reading it ends the data read */
+#define AK09916_CNTL2            0x31u /* mode */
+#define AK09916_CNTL3            0x32u /* bit0 SRST */
+#define AK09916_WIA2_VALUE       0x09u
+#define AK09916_ST1_DRDY         0x01u
+#define AK09916_ST1_DOR          0x02u
+#define AK09916_ST2_HOFL         0x08u
+#define AK09916_CNTL2_CONT_100HZ 0x08u /* continuous measurement mode 4 */
+#define AK09916_CNTL3_SRST       0x01u
+#define AK09916_READ_LEN         9u /* ST1, HXL..HZH, TMPS, ST2 */
 
 /* The one burst read: ACCEL_XOUT_H .. EXT_SLV_SENS_DATA_08 */
-#define ICM20948_BURST_LEN           (14u + AK09916_READ_LEN)
+#define ICM20948_BURST_LEN (14u + AK09916_READ_LEN)
 
 /* Upper bound on the transfers icm20948_init makes. Worst path (counted):
  * identity 2 + reset 12 (10 polls) + SPI 1 + wake 4 + aux master set-up 6
  * + 4 slave-4 transactions x 18 (10 status polls each) + slave 0 5
  * + bank 2 config 9 + interrupt 4 + bank 0 1 = 116. So init takes at most
  * 116 x timeout_us of bus time plus ~100 ms of delays. */
-#define ICM20948_INIT_MAX_BUS_CALLS  116u
-#define ICM20948_DEFAULT_TIMEOUT_US  1000u
+#define ICM20948_INIT_MAX_BUS_CALLS 116u
+#define ICM20948_DEFAULT_TIMEOUT_US 1000u
 
 typedef struct icm20948_config {
-    uint16_t gyro_fs_dps;  /* 250, 500, 1000, 2000 */
-    uint8_t accel_fs_g;    /* 2, 4, 8, 16 */
-    uint8_t gyro_dlpf;     /* GYRO_DLPFCFG 0..7 */
-    uint8_t accel_dlpf;    /* ACCEL_DLPFCFG 0..7 */
-    uint16_t odr_hz;       /* wanted output data rate, 5..1125 Hz (gyro and accel) */
-    uint8_t use_mag;       /* 1: set up the AK09916 (missing one is not an error) */
-    uint8_t poll_drdy;     /* 1: hal_imu read checks INT_STATUS_1 first (HAL_E_AGAIN if no new data) */
-    uint8_t spi;           /* 1: the bus is SPI (USER_CTRL.I2C_IF_DIS is set and kept); the
+    uint16_t gyro_fs_dps; /* 250, 500, 1000, 2000 */
+    uint8_t accel_fs_g;   /* 2, 4, 8, 16 */
+    uint8_t gyro_dlpf;    /* GYRO_DLPFCFG 0..7 */
+    uint8_t accel_dlpf;   /* ACCEL_DLPFCFG 0..7 */
+    uint16_t odr_hz;      /* wanted output data rate, 5..1125 Hz (gyro and accel) */
+    uint8_t use_mag;      /* 1: set up the AK09916 (missing one is not an error) */
+    uint8_t poll_drdy;    /* 1: hal_imu read checks INT_STATUS_1 first (HAL_E_AGAIN if no new data) */
+    uint8_t spi;          /* 1: the bus is SPI (USER_CTRL.I2C_IF_DIS is set and kept); the
                               bus backend adds the SPI read bit (0x80) to the address itself */
-    uint32_t timeout_us;   /* per bus transfer, 1..100000 */
+    uint32_t timeout_us;  /* per bus transfer, 1..100000 */
 } icm20948_config_t;
 
 typedef struct icm20948_sample {
     int16_t acc_raw[3], gyr_raw[3], temp_raw;
-    int16_t mag_raw[3];     /* AK09916 axes, as read */
-    float gyr[3];           /* rad/s, chip accel/gyro frame */
-    float acc[3];           /* m/s^2 */
-    float mag[3];           /* uT, mapped into the accel/gyro frame; valid with HAL_IMU_MAG_VALID */
+    int16_t mag_raw[3]; /* AK09916 axes, as read */
+    float gyr[3];       /* rad/s, chip accel/gyro frame */
+    float acc[3];       /* m/s^2 */
+    float mag[3];       /* uT, mapped into the accel/gyro frame; valid with HAL_IMU_MAG_VALID */
     float temp_c;
-    uint32_t flags;         /* HAL_IMU_* */
+    uint32_t flags; /* HAL_IMU_* */
 } icm20948_sample_t;
 
 typedef struct icm20948_stats {
-    uint32_t reads;          /* successful burst reads */
-    uint32_t bus_errors;     /* failed transfers seen */
-    uint32_t same_raw_run;   /* consecutive reads with bit-identical accel+gyro+temp bytes (0 = last one changed) */
-    uint32_t same_raw_max;   /* longest such run */
+    uint32_t reads;        /* successful burst reads */
+    uint32_t bus_errors;   /* failed transfers seen */
+    uint32_t same_raw_run; /* consecutive reads with bit-identical accel+gyro+temp bytes (0 = last one changed) */
+    uint32_t same_raw_max; /* longest such run */
     uint32_t gyr_overrange, acc_overrange; /* samples flagged */
-    uint32_t mag_new;        /* magnetometer samples accepted */
-    uint32_t mag_overflows;  /* ST2.HOFL seen */
-    uint32_t mag_overruns;   /* ST1.DOR seen (a mag sample was skipped) */
-    uint32_t mag_stale;      /* reads whose mag block was a stale repeat (magnetometer silent) */
-    uint32_t drdy_not_ready; /* hal_imu reads answered HAL_E_AGAIN */
+    uint32_t mag_new;                      /* magnetometer samples accepted */
+    uint32_t mag_overflows;                /* ST2.HOFL seen */
+    uint32_t mag_overruns;                 /* ST1.DOR seen (a mag sample was skipped) */
+    uint32_t mag_stale;                    /* reads whose mag block was a stale repeat (magnetometer silent) */
+    uint32_t drdy_not_ready;               /* hal_imu reads answered HAL_E_AGAIN */
 } icm20948_stats_t;
 
 typedef struct icm20948 {
@@ -220,7 +220,7 @@ typedef struct icm20948 {
     float gyr_scale;          /* rad/s per LSB */
     float acc_scale;          /* m/s^2 per LSB */
     uint16_t smplrt_div;
-    uint8_t bank;             /* cached REG_BANK_SEL bank, 0xFF = unknown */
+    uint8_t bank; /* cached REG_BANK_SEL bank, 0xFF = unknown */
     uint8_t mag_present;
     uint8_t have_last;
     uint8_t last_raw[14];

@@ -67,8 +67,10 @@ hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvb
         c->rcvbuf = 0;
     }
     if (c->rcvbuf < want) {
-        fprintf(stderr, "hal_linux_can_open: warning: receive buffer %d bytes, %d requested "
-                        "(not root: raise net.core.rmem_max)\n", c->rcvbuf, want);
+        fprintf(stderr,
+                "hal_linux_can_open: warning: receive buffer %d bytes, %d requested "
+                "(not root: raise net.core.rmem_max)\n",
+                c->rcvbuf, want);
     }
     struct sockaddr_can addr;
     memset(&addr, 0, sizeof addr);
@@ -178,7 +180,7 @@ hal_status_t hal_linux_can_recv_any(hal_linux_can_t *c, hal_linux_can_rx_t *rx)
     rx->t_us = -1;
     struct can_frame fr;
     char cbuf[CMSG_SPACE(sizeof(uint32_t)) + CMSG_SPACE(sizeof(struct timeval))];
-    struct iovec iov = { .iov_base = &fr, .iov_len = sizeof fr };
+    struct iovec iov = {.iov_base = &fr, .iov_len = sizeof fr};
     struct msghdr msg;
     ssize_t n;
     do {

@@ -9,7 +9,7 @@
 
 #include "hal_linux.h"
 
-static const char *const line_names[HAL_GPIO_NUM_LINES] = { "motor-enable", "led", "motor-fault", "stop-button" };
+static const char *const line_names[HAL_GPIO_NUM_LINES] = {"motor-enable", "led", "motor-fault", "stop-button"};
 
 static int is_output(int line)
 {
@@ -82,7 +82,8 @@ static hal_status_t add_lines(hal_linux_gpio_t *g, const hal_linux_gpio_config_t
     if (cfg->drdy_offset >= 0) {
         gpiod_line_settings_reset(ls);
         gpiod_line_settings_set_direction(ls, GPIOD_LINE_DIRECTION_INPUT);
-        gpiod_line_settings_set_edge_detection(ls, cfg->drdy_falling ? GPIOD_LINE_EDGE_FALLING : GPIOD_LINE_EDGE_RISING);
+        gpiod_line_settings_set_edge_detection(ls,
+                                               cfg->drdy_falling ? GPIOD_LINE_EDGE_FALLING : GPIOD_LINE_EDGE_RISING);
         gpiod_line_settings_set_event_clock(ls, GPIOD_LINE_CLOCK_MONOTONIC);
         unsigned int off = (unsigned int)cfg->drdy_offset;
         if (gpiod_line_config_add_line_settings(lc, &off, 1, ls) != 0) {
@@ -99,9 +100,8 @@ static hal_status_t add_lines(hal_linux_gpio_t *g, const hal_linux_gpio_config_t
 
 /* Requests the n_lines lines of lc; then the position of the enable line
  * in the request, for the signal-safe off. */
-static hal_status_t request_lines(hal_linux_gpio_t *g, const hal_linux_gpio_config_t *cfg,
-                                  struct gpiod_line_config *lc, struct gpiod_request_config *rc,
-                                  unsigned int n_lines)
+static hal_status_t request_lines(hal_linux_gpio_t *g, const hal_linux_gpio_config_t *cfg, struct gpiod_line_config *lc,
+                                  struct gpiod_request_config *rc, unsigned int n_lines)
 {
     gpiod_request_config_set_consumer(rc, cfg->consumer ? cfg->consumer : "upright");
     gpiod_request_config_set_event_buffer_size(rc, 64);

@@ -49,15 +49,15 @@ extern "C" {
 /* ---- CAN: SocketCAN raw socket ---------------------------------------- */
 
 #define HAL_LINUX_CAN_RCVBUF_DEFAULT (4 * 1024 * 1024) /* bytes requested */
-#define HAL_LINUX_CAN_RCVBUF_KERNEL (-1)                /* rcvbuf_bytes: leave the kernel's default */
+#define HAL_LINUX_CAN_RCVBUF_KERNEL  (-1)              /* rcvbuf_bytes: leave the kernel's default */
 
 typedef struct hal_linux_can {
     int fd;
-    int rcvbuf;               /* receive buffer the kernel granted [bytes] */
-    uint32_t rx_overflows;    /* SO_RXQ_OVFL: frames the kernel dropped for this socket */
-    uint32_t tx_dropped;      /* send() refused: queue full (EAGAIN / ENOBUFS) */
-    uint32_t error_frames;    /* error frames received */
-    uint32_t rx_frames;       /* data frames returned by recv() */
+    int rcvbuf;            /* receive buffer the kernel granted [bytes] */
+    uint32_t rx_overflows; /* SO_RXQ_OVFL: frames the kernel dropped for this socket */
+    uint32_t tx_dropped;   /* send() refused: queue full (EAGAIN / ENOBUFS) */
+    uint32_t error_frames; /* error frames received */
+    uint32_t rx_frames;    /* data frames returned by recv() */
     uint8_t bus_off, error_passive, tec, rec;
 } hal_linux_can_t;
 
@@ -81,8 +81,8 @@ hal_status_t hal_linux_can_status(void *ctx, hal_can_status_t *st);
  * as in recv()). can_id keeps the SocketCAN flags of linux/can.h
  * (CAN_EFF_FLAG, CAN_RTR_FLAG, CAN_ERR_FLAG). */
 typedef struct hal_linux_can_rx {
-    uint32_t can_id;     /* SocketCAN form: id | CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG */
-    uint8_t len;         /* 0..8 */
+    uint32_t can_id; /* SocketCAN form: id | CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG */
+    uint8_t len;     /* 0..8 */
     uint8_t data[8];
     uint8_t not_classic; /* 1: not a classic CAN frame (CAN FD, short read): no id, no data */
     int64_t t_us;        /* kernel receive time (SO_TIMESTAMP, CLOCK_REALTIME) [us], -1 when none */
@@ -96,12 +96,12 @@ hal_status_t hal_linux_can_recv_any(hal_linux_can_t *c, hal_linux_can_rx_t *rx);
 #define HAL_LINUX_GPIO_NONE (-1)
 
 typedef struct hal_linux_gpio_config {
-    const char *chip;                      /* e.g. "/dev/gpiochip0" */
-    int offset[HAL_GPIO_NUM_LINES];        /* line offset per hal_gpio_line_t, or HAL_LINUX_GPIO_NONE */
-    uint8_t active_low[HAL_GPIO_NUM_LINES];/* 1 = electrically low means asserted */
-    int drdy_offset;                       /* IMU data-ready line, or HAL_LINUX_GPIO_NONE */
-    uint8_t drdy_falling;                  /* 1 = falling edge marks a sample, else rising */
-    const char *consumer;                  /* label shown by gpioinfo (default "upright") */
+    const char *chip;                       /* e.g. "/dev/gpiochip0" */
+    int offset[HAL_GPIO_NUM_LINES];         /* line offset per hal_gpio_line_t, or HAL_LINUX_GPIO_NONE */
+    uint8_t active_low[HAL_GPIO_NUM_LINES]; /* 1 = electrically low means asserted */
+    int drdy_offset;                        /* IMU data-ready line, or HAL_LINUX_GPIO_NONE */
+    uint8_t drdy_falling;                   /* 1 = falling edge marks a sample, else rising */
+    const char *consumer;                   /* label shown by gpioinfo (default "upright") */
 } hal_linux_gpio_config_t;
 
 struct gpiod_chip;
@@ -116,10 +116,10 @@ typedef struct hal_linux_gpio {
     struct gpiod_edge_event_buffer *events;
     int offset[HAL_GPIO_NUM_LINES];
     int drdy_offset;
-    int enable_index;        /* index of the enable line in the request (signal-safe off), or -1 */
+    int enable_index; /* index of the enable line in the request (signal-safe off), or -1 */
     uint8_t enable_active_low;
-    uint32_t edges;          /* data-ready edges seen */
-    uint64_t last_edge_ns;   /* CLOCK_MONOTONIC timestamp of the last edge */
+    uint32_t edges;        /* data-ready edges seen */
+    uint64_t last_edge_ns; /* CLOCK_MONOTONIC timestamp of the last edge */
 } hal_linux_gpio_t;
 
 void hal_linux_gpio_config_default(hal_linux_gpio_config_t *cfg);
@@ -154,31 +154,31 @@ void hal_linux_gpio_force_enable_off(const hal_linux_gpio_t *g);
 #define HAL_LINUX_HALL_DRAIN_MAX 1024
 
 typedef struct hal_linux_hall_config {
-    const char *chip;            /* e.g. "/dev/gpiochip0" */
-    int offset[2][3];            /* per wheel (0 left, 1 right) the lines of H1 H2 H3 (state bits 0..2) */
-    uint8_t reverse[2];          /* 1: that wheel's forward is the sequence 1-5-4-6-2-3 */
-    uint8_t pull_up;             /* 1: bias pull-up (open-collector sensors without external pull-ups) */
-    uint32_t counts_per_rev;     /* edges per wheel revolution, 1..HALL_SPEED_CPR_MAX (default 90) */
+    const char *chip;               /* e.g. "/dev/gpiochip0" */
+    int offset[2][3];               /* per wheel (0 left, 1 right) the lines of H1 H2 H3 (state bits 0..2) */
+    uint8_t reverse[2];             /* 1: that wheel's forward is the sequence 1-5-4-6-2-3 */
+    uint8_t pull_up;                /* 1: bias pull-up (open-collector sensors without external pull-ups) */
+    uint32_t counts_per_rev;        /* edges per wheel revolution, 1..HALL_SPEED_CPR_MAX (default 90) */
     uint32_t window_us, timeout_us; /* hall_speed_config_t (defaults 20 ms, 250 ms) */
-    uint32_t min_edge_us;        /* glitch threshold, 0 = from counts_per_rev (hall_speed_config_t) */
-    const char *consumer;        /* default "upright-hall" */
+    uint32_t min_edge_us;           /* glitch threshold, 0 = from counts_per_rev (hall_speed_config_t) */
+    const char *consumer;           /* default "upright-hall" */
 } hal_linux_hall_config_t;
 
 typedef struct hal_linux_hall {
     struct gpiod_chip *chip;
     struct gpiod_line_request *req;
     struct gpiod_edge_event_buffer *events;
-    unsigned int offset[6];      /* wheel w line k at [3 w + k] */
+    unsigned int offset[6]; /* wheel w line k at [3 w + k] */
     hall_speed_t est[2];
-    uint8_t state[2];            /* 3-bit state per wheel, as the events left it */
-    uint32_t seen[2];            /* errors reported per wheel */
-    unsigned long next_seqno;    /* expected sequence number of the next event */
-    uint64_t t_open_ns;          /* events before this are in the state read at open */
+    uint8_t state[2];         /* 3-bit state per wheel, as the events left it */
+    uint32_t seen[2];         /* errors reported per wheel */
+    unsigned long next_seqno; /* expected sequence number of the next event */
+    uint64_t t_open_ns;       /* events before this are in the state read at open */
     uint32_t last_read_us;
     uint8_t read_once;
-    uint32_t n_events;           /* edge events applied */
-    uint32_t lost;               /* events the kernel dropped (sequence gaps) */
-    uint32_t drain_capped;       /* reads that left events pending (drain bound reached) */
+    uint32_t n_events;     /* edge events applied */
+    uint32_t lost;         /* events the kernel dropped (sequence gaps) */
+    uint32_t drain_capped; /* reads that left events pending (drain bound reached) */
     uint32_t counts_per_rev;
 } hal_linux_hall_t;
 
@@ -195,10 +195,10 @@ void hal_linux_hall_close(hal_linux_hall_t *h);
 
 typedef struct hal_linux_i2c {
     int fd;
-    uint16_t addr;          /* 7-bit device address */
-    uint8_t smbus_only;     /* adapter lacks I2C_FUNC_I2C: SMBus I2C-block transfers */
-    uint32_t timeout_us;    /* timeout currently set with I2C_TIMEOUT */
-    uint32_t errors;        /* failed transfers */
+    uint16_t addr;       /* 7-bit device address */
+    uint8_t smbus_only;  /* adapter lacks I2C_FUNC_I2C: SMBus I2C-block transfers */
+    uint32_t timeout_us; /* timeout currently set with I2C_TIMEOUT */
+    uint32_t errors;     /* failed transfers */
 } hal_linux_i2c_t;
 
 /* dev e.g. "/dev/i2c-1"; addr 0x03..0x77. */
@@ -211,18 +211,18 @@ void hal_linux_i2c_close(hal_linux_i2c_t *b);
 #define HAL_LINUX_PWM_ROOT_DEFAULT "/sys/class/pwm"
 
 typedef struct hal_linux_pwm_config {
-    const char *root;          /* folder holding pwmchipN/ (default HAL_LINUX_PWM_ROOT_DEFAULT) */
-    int chip;                  /* N of pwmchipN */
-    int channel[4];            /* left fwd, left rev, right fwd, right rev */
-    uint32_t period_ns;        /* PWM period, 1000..100000000 ns */
-    uint8_t inverted;          /* 1 = polarity "inversed" */
-    const hal_gpio_t *gate;    /* gate-driver enable via HAL_GPIO_MOTOR_ENABLE (may be NULL) */
+    const char *root;       /* folder holding pwmchipN/ (default HAL_LINUX_PWM_ROOT_DEFAULT) */
+    int chip;               /* N of pwmchipN */
+    int channel[4];         /* left fwd, left rev, right fwd, right rev */
+    uint32_t period_ns;     /* PWM period, 1000..100000000 ns */
+    uint8_t inverted;       /* 1 = polarity "inversed" */
+    const hal_gpio_t *gate; /* gate-driver enable via HAL_GPIO_MOTOR_ENABLE (may be NULL) */
 } hal_linux_pwm_config_t;
 
 typedef struct hal_linux_pwm {
     int duty_fd[4], enable_fd[4];
     uint32_t period_ns;
-    uint32_t duty_ns[4];       /* last written */
+    uint32_t duty_ns[4]; /* last written */
     uint8_t enabled;
     const hal_gpio_t *gate;
     uint32_t write_errors;
@@ -242,20 +242,20 @@ void hal_linux_pwm_force_off(const hal_linux_pwm_t *p);
 /* ---- Real-time loop ---------------------------------------------------- */
 
 typedef struct hal_linux_rt_config {
-    float rate_hz;              /* loop rate, 1..10000 Hz */
-    int priority;               /* SCHED_FIFO priority 1..99; 0 = normal scheduling */
-    uint8_t lock_memory;        /* 1 = mlockall(MCL_CURRENT | MCL_FUTURE) */
-    hal_linux_gpio_t *drdy;     /* pace on its data-ready edges (NULL = deadlines) */
-    uint32_t drdy_timeout_us;   /* no edge for this long => HAL_E_TIMEOUT (0 = 3 periods) */
+    float rate_hz;            /* loop rate, 1..10000 Hz */
+    int priority;             /* SCHED_FIFO priority 1..99; 0 = normal scheduling */
+    uint8_t lock_memory;      /* 1 = mlockall(MCL_CURRENT | MCL_FUTURE) */
+    hal_linux_gpio_t *drdy;   /* pace on its data-ready edges (NULL = deadlines) */
+    uint32_t drdy_timeout_us; /* no edge for this long => HAL_E_TIMEOUT (0 = 3 periods) */
 } hal_linux_rt_config_t;
 
 typedef struct hal_linux_rt {
     int64_t period_ns;
-    int64_t next_ns;            /* next absolute deadline, CLOCK_MONOTONIC */
+    int64_t next_ns; /* next absolute deadline, CLOCK_MONOTONIC */
     hal_linux_gpio_t *drdy;
     uint32_t drdy_timeout_us;
-    uint32_t ticks;             /* ticks returned */
-    uint32_t overruns;          /* ticks missed (deadline passed, or several edges at once) */
+    uint32_t ticks;    /* ticks returned */
+    uint32_t overruns; /* ticks missed (deadline passed, or several edges at once) */
     uint8_t fifo_active, memory_locked, started;
 } hal_linux_rt_t;
 
@@ -272,12 +272,12 @@ int64_t hal_linux_monotonic_ns(void);
  * forces the PWM and the gate enable off (async-signal-safe calls only),
  * writes a message to stderr and ends the process with status 3. */
 typedef struct hal_linux_wdog {
-    const hal_linux_pwm_t *pwm;    /* may be NULL */
-    const hal_linux_gpio_t *gpio;  /* may be NULL */
+    const hal_linux_pwm_t *pwm;   /* may be NULL */
+    const hal_linux_gpio_t *gpio; /* may be NULL */
     uint32_t timeout_ms;
     uint8_t started;
-    int64_t last_kick_ns;          /* CLOCK_MONOTONIC of the last kick (or start) */
-    int64_t max_gap_ns;            /* longest time between kicks seen */
+    int64_t last_kick_ns; /* CLOCK_MONOTONIC of the last kick (or start) */
+    int64_t max_gap_ns;   /* longest time between kicks seen */
 } hal_linux_wdog_t;
 
 void hal_linux_wdog_hal(hal_linux_wdog_t *w, const hal_linux_pwm_t *pwm, const hal_linux_gpio_t *gpio,

@@ -65,8 +65,10 @@ static hal_status_t setup_lines(hal_linux_hall_t *h, const hal_linux_hall_config
         hc.min_edge_us = cfg->min_edge_us;
         hc.reverse = cfg->reverse[w];
         if (hall_speed_init(&h->est[w], &hc) != HAL_OK) {
-            fprintf(stderr, "hal_linux_hall_open: settings out of range (counts/rev 1..%u, window 0..200000 us, "
-                            "timeout 1000..2000000 us, min edge 0..100000 us, reverse 0/1)\n", HALL_SPEED_CPR_MAX);
+            fprintf(stderr,
+                    "hal_linux_hall_open: settings out of range (counts/rev 1..%u, window 0..200000 us, "
+                    "timeout 1000..2000000 us, min edge 0..100000 us, reverse 0/1)\n",
+                    HALL_SPEED_CPR_MAX);
             return HAL_E_PARAM;
         }
     }
@@ -172,15 +174,15 @@ static void apply(hal_linux_hall_t *h, struct gpiod_edge_event *ev, int *gap)
     }
     h->next_seqno = seq + 1;
     const uint64_t ts = gpiod_edge_event_get_timestamp_ns(ev);
-    if (ts < h->t_open_ns) return;      /* already in the state read at open */
+    if (ts < h->t_open_ns) return; /* already in the state read at open */
     const unsigned int off = gpiod_edge_event_get_line_offset(ev);
     int i = 0;
     while (i < 6 && h->offset[i] != off) i++;
     if (i == 6) return;
     const int w = i / 3;
     const uint8_t bit = (uint8_t)(1u << (i % 3));
-    h->state[w] = gpiod_edge_event_get_event_type(ev) == GPIOD_EDGE_EVENT_RISING_EDGE
-                      ? (uint8_t)(h->state[w] | bit) : (uint8_t)(h->state[w] & ~bit);
+    h->state[w] = gpiod_edge_event_get_event_type(ev) == GPIOD_EDGE_EVENT_RISING_EDGE ? (uint8_t)(h->state[w] | bit)
+                                                                                      : (uint8_t)(h->state[w] & ~bit);
     (void)hall_speed_edge(&h->est[w], (uint32_t)(ts / 1000u), h->state[w]);
     h->n_events++;
 }

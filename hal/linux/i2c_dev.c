@@ -12,7 +12,7 @@
 
 #include "hal_linux.h"
 
-#define I2C_MAX_XFER 256u    /* bytes per call */
+#define I2C_MAX_XFER    256u /* bytes per call */
 #define I2C_SMBUS_CHUNK 32u  /* I2C_SMBUS_BLOCK_MAX */
 
 static hal_status_t i2c_errno(hal_linux_i2c_t *b, int e)
@@ -106,7 +106,8 @@ static hal_status_t smbus_block(hal_linux_i2c_t *b, uint8_t rw, uint8_t reg, uin
         if (rw == I2C_SMBUS_WRITE) {
             memcpy(&d.block[1], data, n);
         }
-        struct i2c_smbus_ioctl_data args = { .read_write = rw, .command = reg, .size = I2C_SMBUS_I2C_BLOCK_DATA, .data = &d };
+        struct i2c_smbus_ioctl_data args = {
+            .read_write = rw, .command = reg, .size = I2C_SMBUS_I2C_BLOCK_DATA, .data = &d};
         if (ioctl(b->fd, I2C_SMBUS, &args) < 0) {
             return i2c_errno(b, errno);
         }
@@ -135,10 +136,10 @@ static hal_status_t i2c_read(void *ctx, uint8_t reg, uint8_t *data, size_t len, 
         return smbus_block(b, I2C_SMBUS_READ, reg, data, len);
     }
     struct i2c_msg msgs[2] = {
-        { .addr = b->addr, .flags = 0, .len = 1, .buf = &reg },
-        { .addr = b->addr, .flags = I2C_M_RD, .len = (uint16_t)len, .buf = data },
+        {.addr = b->addr, .flags = 0, .len = 1, .buf = &reg},
+        {.addr = b->addr, .flags = I2C_M_RD, .len = (uint16_t)len, .buf = data},
     };
-    struct i2c_rdwr_ioctl_data x = { .msgs = msgs, .nmsgs = 2 };
+    struct i2c_rdwr_ioctl_data x = {.msgs = msgs, .nmsgs = 2};
     if (ioctl(b->fd, I2C_RDWR, &x) != 2) {
         return i2c_errno(b, errno);
     }
@@ -164,8 +165,8 @@ static hal_status_t i2c_write(void *ctx, uint8_t reg, const uint8_t *data, size_
     if (len) {
         memcpy(&buf[1], data, len);
     }
-    struct i2c_msg msg = { .addr = b->addr, .flags = 0, .len = (uint16_t)(len + 1), .buf = buf };
-    struct i2c_rdwr_ioctl_data x = { .msgs = &msg, .nmsgs = 1 };
+    struct i2c_msg msg = {.addr = b->addr, .flags = 0, .len = (uint16_t)(len + 1), .buf = buf};
+    struct i2c_rdwr_ioctl_data x = {.msgs = &msg, .nmsgs = 1};
     if (ioctl(b->fd, I2C_RDWR, &x) != 1) {
         return i2c_errno(b, errno);
     }
@@ -175,7 +176,7 @@ static hal_status_t i2c_write(void *ctx, uint8_t reg, const uint8_t *data, size_
 static void i2c_delay_us(void *ctx, uint32_t us)
 {
     (void)ctx;
-    struct timespec ts = { .tv_sec = (time_t)(us / 1000000u), .tv_nsec = (long)(us % 1000000u) * 1000L };
+    struct timespec ts = {.tv_sec = (time_t)(us / 1000000u), .tv_nsec = (long)(us % 1000000u) * 1000L};
     while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
     }
 }

@@ -50,7 +50,7 @@ static int put_u32(int fd, uint32_t v)
 
 static void sleep_ms(long ms)
 {
-    struct timespec ts = { .tv_sec = 0, .tv_nsec = ms * 1000000L };
+    struct timespec ts = {.tv_sec = 0, .tv_nsec = ms * 1000000L};
     nanosleep(&ts, NULL);
 }
 
@@ -143,8 +143,8 @@ static hal_status_t open_channel(hal_linux_pwm_t *p, const hal_linux_pwm_config_
 
 hal_status_t hal_linux_pwm_open(hal_linux_pwm_t *p, const hal_linux_pwm_config_t *cfg)
 {
-    if (p == NULL || cfg == NULL || cfg->root == NULL || cfg->chip < 0 || cfg->chip > 9999 ||
-        cfg->period_ns < 1000u || cfg->period_ns > 100000000u) {
+    if (p == NULL || cfg == NULL || cfg->root == NULL || cfg->chip < 0 || cfg->chip > 9999 || cfg->period_ns < 1000u ||
+        cfg->period_ns > 100000000u) {
         fprintf(stderr, "hal_linux_pwm_open: bad argument (root, chip >= 0, period 1000..100000000 ns)\n");
         return HAL_E_PARAM;
     }

@@ -58,12 +58,14 @@ hal_status_t hal_linux_rt_start(hal_linux_rt_t *rt, const hal_linux_rt_config_t 
         }
     }
     if (cfg->priority > 0) {
-        struct sched_param sp = { .sched_priority = cfg->priority };
+        struct sched_param sp = {.sched_priority = cfg->priority};
         if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0) {
             rt->fifo_active = 1;
         } else {
-            fprintf(stderr, "hal_linux_rt_start: warning: SCHED_FIFO priority %d: %s: running with normal "
-                            "scheduling, deadlines may be missed\n", cfg->priority, strerror(errno));
+            fprintf(stderr,
+                    "hal_linux_rt_start: warning: SCHED_FIFO priority %d: %s: running with normal "
+                    "scheduling, deadlines may be missed\n",
+                    cfg->priority, strerror(errno));
         }
     }
     out->now_us = hal_linux_now_us;
@@ -113,7 +115,7 @@ hal_status_t hal_linux_rt_wait_tick(void *ctx, uint32_t *missed)
             m = (uint32_t)late;
             rt->next_ns += late * rt->period_ns;
         }
-        struct timespec ts = { .tv_sec = (time_t)(rt->next_ns / NS_PER_S), .tv_nsec = (long)(rt->next_ns % NS_PER_S) };
+        struct timespec ts = {.tv_sec = (time_t)(rt->next_ns / NS_PER_S), .tv_nsec = (long)(rt->next_ns % NS_PER_S)};
         int r;
         int tries = 0;
         do { /* EINTR: retry (the deadline is absolute, so the bound holds) */

@@ -57,7 +57,10 @@ static hal_status_t motor_enable(void *ctx, int on)
     return b->motor_status;
 }
 
-static uint32_t clk_now(void *ctx) { return ((sim_board_t *)ctx)->t_us; }
+static uint32_t clk_now(void *ctx)
+{
+    return ((sim_board_t *)ctx)->t_us;
+}
 
 static hal_status_t clk_wait(void *ctx, uint32_t *missed)
 {
@@ -82,9 +85,15 @@ static hal_status_t wd_start(void *ctx, uint32_t ms)
     return HAL_OK;
 }
 
-static void wd_kick(void *ctx) { ((sim_board_t *)ctx)->kicks++; }
+static void wd_kick(void *ctx)
+{
+    ((sim_board_t *)ctx)->kicks++;
+}
 
-static int wd_caused(void *ctx) { return ((sim_board_t *)ctx)->wd_caused_reset; }
+static int wd_caused(void *ctx)
+{
+    return ((sim_board_t *)ctx)->wd_caused_reset;
+}
 
 static hal_status_t gpio_write(void *ctx, hal_gpio_line_t line, int value)
 {

@@ -23,8 +23,8 @@ extern "C" {
 typedef struct sim_board {
     /* IMU source */
     hal_imu_sample_t sample;
-    int imu_fresh;            /* 1: sample is new (read returns it once) */
-    hal_status_t imu_status;  /* != HAL_OK: read returns this */
+    int imu_fresh;           /* 1: sample is new (read returns it once) */
+    hal_status_t imu_status; /* != HAL_OK: read returns this */
     /* clock */
     uint32_t t_us;
     uint32_t missed_next;

@@ -4,7 +4,7 @@
 #include <math.h>
 #include <string.h>
 
-#define NX 12 /* x xd th thd psi psid tauL tauR wL wR z zd */
+#define NX         12    /* x xd th thd psi psid tauL tauR wL wR z zd */
 #define FALL_ANGLE 1.309 /* 75 deg: the body lies on the ground */
 
 void sim_params_default(sim_params_t *p)
@@ -21,7 +21,7 @@ void sim_params_default(sim_params_t *p)
     p->yaw_inertia = 10.0;
     p->yaw_damping = 15.0;
     p->tau_max = 60.0;
-    p->w0 = 45.0;       /* 10.8 m/s no-load */
+    p->w0 = 45.0; /* 10.8 m/s no-load */
     p->tau_stall = 400.0;
     p->tau_lag_s = 0.002;
     p->push_h = 1.0;
@@ -41,9 +41,12 @@ void sim_imu_params_default(sim_imu_params_t *p)
         p->drift_tau[i] = 40.0;
     }
     /* eq. 17: a warm-up drift C1 (1 - e^-t/T) on top of a constant C2. */
-    p->drift_c1[0] = 0.004;  p->drift_c2[0] = 0.003;
-    p->drift_c1[1] = -0.006; p->drift_c2[1] = 0.005;
-    p->drift_c1[2] = 0.003;  p->drift_c2[2] = -0.004;
+    p->drift_c1[0] = 0.004;
+    p->drift_c2[0] = 0.003;
+    p->drift_c1[1] = -0.006;
+    p->drift_c2[1] = 0.005;
+    p->drift_c1[2] = 0.003;
+    p->drift_c2[2] = -0.004;
     /* Full scale as the fusion's default over-range limits: +-2000 dps, +-16 g. */
     p->gyr_fs = 2000.0 * 0.017453292519943295;
     p->gyr_lsb = p->gyr_fs / 32768.0;
@@ -51,7 +54,7 @@ void sim_imu_params_default(sim_imu_params_t *p)
     p->acc_lsb = p->acc_fs / 32768.0;
     p->mag_fs = 4912.0;
     p->mag_lsb = 0.15;
-    p->mag_earth[0] = 0.0;  /* ENU, mid-latitude Europe */
+    p->mag_earth[0] = 0.0; /* ENU, mid-latitude Europe */
     p->mag_earth[1] = 20.0;
     p->mag_earth[2] = -44.0;
     p->mag_per_nm = 0.05;
@@ -64,7 +67,10 @@ void sim_vehicle_init(sim_vehicle_t *v, const sim_params_t *p)
     v->p = *p;
 }
 
-static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+static double clampd(double x, double lo, double hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
 
 /* Torque the driver can produce for a demand at relative wheel speed w. */
 static double motor_limit(const sim_params_t *p, double demand, double w)
@@ -157,16 +163,25 @@ static void deriv(const sim_vehicle_t *v, const sim_inputs_t *in, const double *
 
 static void pack(const sim_state_t *s, double *y)
 {
-    double t[NX] = {s->x, s->xd, s->th, s->thd, s->psi, s->psid, s->tau[0], s->tau[1],
-                    s->wspin[0], s->wspin[1], s->z, s->zd};
+    double t[NX] = {s->x,      s->xd,     s->th,       s->thd,      s->psi, s->psid,
+                    s->tau[0], s->tau[1], s->wspin[0], s->wspin[1], s->z,   s->zd};
     memcpy(y, t, sizeof t);
 }
 
 static void unpack(const double *y, sim_state_t *s)
 {
-    s->x = y[0]; s->xd = y[1]; s->th = y[2]; s->thd = y[3]; s->psi = y[4]; s->psid = y[5];
-    s->tau[0] = y[6]; s->tau[1] = y[7]; s->wspin[0] = y[8]; s->wspin[1] = y[9];
-    s->z = y[10]; s->zd = y[11];
+    s->x = y[0];
+    s->xd = y[1];
+    s->th = y[2];
+    s->thd = y[3];
+    s->psi = y[4];
+    s->psid = y[5];
+    s->tau[0] = y[6];
+    s->tau[1] = y[7];
+    s->wspin[0] = y[8];
+    s->wspin[1] = y[9];
+    s->z = y[10];
+    s->zd = y[11];
 }
 
 void sim_vehicle_step(sim_vehicle_t *v, const sim_inputs_t *in, double dt)
@@ -239,13 +254,18 @@ void sim_imu_init(sim_imu_t *m, const sim_imu_params_t *p, uint64_t seed)
 
 static float quant(double v, double lsb, double fs, uint32_t *flags, uint32_t flag)
 {
-    if (v >= fs) { v = fs; *flags |= flag; }
-    if (v <= -fs) { v = -fs; *flags |= flag; }
+    if (v >= fs) {
+        v = fs;
+        *flags |= flag;
+    }
+    if (v <= -fs) {
+        v = -fs;
+        *flags |= flag;
+    }
     return (float)(floor(v / lsb + 0.5) * lsb);
 }
 
-void sim_imu_sample(sim_imu_t *m, const sim_vehicle_t *v, const sim_inputs_t *in, uint32_t t_us,
-                    hal_imu_sample_t *out)
+void sim_imu_sample(sim_imu_t *m, const sim_vehicle_t *v, const sim_inputs_t *in, uint32_t t_us, hal_imu_sample_t *out)
 {
     const sim_imu_params_t *ip = &m->p;
     const sim_params_t *p = &v->p;

@@ -71,43 +71,43 @@ typedef struct sim_params {
 } sim_params_t;
 
 typedef struct sim_imu_params {
-    double h_imu;                    /* IMU height above the axle [m] */
-    double gyr_noise, acc_noise;     /* white noise, 1-sigma per sample [rad/s], [m/s^2] */
-    double mag_noise;                /* [uT] */
+    double h_imu;                                  /* IMU height above the axle [m] */
+    double gyr_noise, acc_noise;                   /* white noise, 1-sigma per sample [rad/s], [m/s^2] */
+    double mag_noise;                              /* [uT] */
     double drift_c1[3], drift_c2[3], drift_tau[3]; /* eq. 17 [rad/s], [rad/s], [s] */
-    double gyr_lsb, acc_lsb, mag_lsb; /* quantisation step */
-    double gyr_fs, acc_fs, mag_fs;   /* full scale (saturation) */
-    double mag_earth[3];             /* ENU field [uT] */
-    double mag_per_nm;               /* motor disturbance [uT per N m of motor torque] */
-    int mag_div;                     /* magnetometer every mag_div-th sample */
+    double gyr_lsb, acc_lsb, mag_lsb;              /* quantisation step */
+    double gyr_fs, acc_fs, mag_fs;                 /* full scale (saturation) */
+    double mag_earth[3];                           /* ENU field [uT] */
+    double mag_per_nm;                             /* motor disturbance [uT per N m of motor torque] */
+    int mag_div;                                   /* magnetometer every mag_div-th sample */
 } sim_imu_params_t;
 
 typedef struct sim_state {
     double x, xd, th, thd, psi, psid;
-    double tau[2];       /* actual motor torque per wheel [N m] */
-    double wspin[2];     /* wheel speeds when in the air [rad/s] */
-    double z, zd;        /* lift height [m] */
+    double tau[2];   /* actual motor torque per wheel [N m] */
+    double wspin[2]; /* wheel speeds when in the air [rad/s] */
+    double z, zd;    /* lift height [m] */
 } sim_state_t;
 
 /* External inputs held over one control tick. */
 typedef struct sim_inputs {
-    double duty[2];      /* motor duty (0 when disabled) */
-    int enabled;         /* motor outputs enabled */
-    double f_push;       /* horizontal push at push_h [N] */
-    double tau_rider;    /* rider sway torque on the body [N m] */
-    double z_acc;        /* vertical ground acceleration (vibration) [m/s^2] */
-    int held;            /* 1: body held upright (before release) */
-    int lifted;          /* 1: wheels in the air, held by a hand */
-    double hand_pitch;   /* pitch the hand holds when lifted [rad] */
-    double lift_acc;     /* vertical acceleration of the hand [m/s^2] */
+    double duty[2];    /* motor duty (0 when disabled) */
+    int enabled;       /* motor outputs enabled */
+    double f_push;     /* horizontal push at push_h [N] */
+    double tau_rider;  /* rider sway torque on the body [N m] */
+    double z_acc;      /* vertical ground acceleration (vibration) [m/s^2] */
+    int held;          /* 1: body held upright (before release) */
+    int lifted;        /* 1: wheels in the air, held by a hand */
+    double hand_pitch; /* pitch the hand holds when lifted [rad] */
+    double lift_acc;   /* vertical acceleration of the hand [m/s^2] */
 } sim_inputs_t;
 
 typedef struct sim_vehicle {
     sim_params_t p;
     sim_state_t s;
     double t;
-    double xdd, thdd;    /* last accelerations (for the IMU) */
-    int fallen;          /* body hit the ground (|theta| > 75 deg) */
+    double xdd, thdd; /* last accelerations (for the IMU) */
+    int fallen;       /* body hit the ground (|theta| > 75 deg) */
 } sim_vehicle_t;
 
 typedef struct sim_imu {
@@ -125,21 +125,20 @@ void sim_vehicle_step(sim_vehicle_t *v, const sim_inputs_t *in, double dt);
 
 void sim_imu_init(sim_imu_t *m, const sim_imu_params_t *p, uint64_t seed);
 /* IMU sample of the current vehicle state at time t_us. */
-void sim_imu_sample(sim_imu_t *m, const sim_vehicle_t *v, const sim_inputs_t *in, uint32_t t_us,
-                    hal_imu_sample_t *out);
+void sim_imu_sample(sim_imu_t *m, const sim_vehicle_t *v, const sim_inputs_t *in, uint32_t t_us, hal_imu_sample_t *out);
 /* Gyro drift eq. 17 at time t [s] for axis i. */
 double sim_imu_drift(const sim_imu_params_t *p, int axis, double t);
 
 typedef struct sim_hall {
-    uint32_t cpr;        /* edges per wheel revolution */
-    double noise;        /* relative 1-sigma speed error */
+    uint32_t cpr; /* edges per wheel revolution */
+    double noise; /* relative 1-sigma speed error */
     uint64_t rng;
-    double angle[2];     /* relative wheel angle [rad] */
-    double w_prev[2];    /* relative wheel speed at the start of the tick [rad/s] */
-    long count[2];       /* edges counted (floor of angle / edge spacing) */
-    double t_edge[2];    /* time of the last edge [s] */
-    double period[2];    /* time between the last two edges [s], 0 = none yet */
-    int dir[2];          /* direction of the last edge (+1 / -1) */
+    double angle[2];  /* relative wheel angle [rad] */
+    double w_prev[2]; /* relative wheel speed at the start of the tick [rad/s] */
+    long count[2];    /* edges counted (floor of angle / edge spacing) */
+    double t_edge[2]; /* time of the last edge [s] */
+    double period[2]; /* time between the last two edges [s], 0 = none yet */
+    int dir[2];       /* direction of the last edge (+1 / -1) */
 } sim_hall_t;
 
 /* Relative wheel speeds (wheel against frame, + = forward) [rad/s]. */

@@ -6,20 +6,19 @@
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
 
-hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_t tick_hz,
-                              stm32_board_info_t *info)
+hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_t tick_hz, stm32_board_info_t *info)
 {
     if (!b || !info) return HAL_E_PARAM;
-    stm32_board_info_t inf = { 0u, 0u, 0u, 0u, 0u };
+    stm32_board_info_t inf = {0u, 0u, 0u, 0u, 0u};
     inf.wdg_reset = (uint8_t)stm32_iwdg_caused_reset();
     /* GPIO first so the gate-driver enable is driven low before anything else */
     hal_status_t st = stm32_gpio_init();
     if (st != HAL_OK) return st;
     const int clk = stm32_clock_init();
-    if (clk < 0) return HAL_E_TIMEOUT;   /* PLL never locked: caller keeps motors off */
+    if (clk < 0) return HAL_E_TIMEOUT; /* PLL never locked: caller keeps motors off */
     inf.hse_ok = (uint8_t)(clk == 1);
 #if UPRIGHT_EMU
-    b->motor = 0;                        /* the caller puts the semihosting sink here */
+    b->motor = 0; /* the caller puts the semihosting sink here */
 #else
     st = stm32_motor_init();
     if (st != HAL_OK) return st;
@@ -38,8 +37,8 @@ hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_
     b->watchdog = &stm32_hal_watchdog;
     b->power = 0;
     b->imu = 0;
-    b->odometry = 0;                     /* emulation: no pads, so no hall sensors */
-    b->flash = &stm32_hal_flash;         /* parameter store, sectors 10/11 (QEMU: read only) */
+    b->odometry = 0;             /* emulation: no pads, so no hall sensors */
+    b->flash = &stm32_hal_flash; /* parameter store, sectors 10/11 (QEMU: read only) */
 #if !UPRIGHT_EMU
     if (stm32_power_init() == HAL_OK) b->power = &stm32_hal_power;
     /* present even when a state is invalid now: the reads then say so

@@ -20,7 +20,8 @@
 #define CAN_BS1 11u
 #define CAN_BS2 2u
 _Static_assert(STM32_APB1_HZ / (CAN_BRP * (1u + CAN_BS1 + CAN_BS2)) == STM32_CAN_BITRATE &&
-               STM32_APB1_HZ % (CAN_BRP * (1u + CAN_BS1 + CAN_BS2)) == 0u, "CAN bit rate not exact");
+                   STM32_APB1_HZ % (CAN_BRP * (1u + CAN_BS1 + CAN_BS2)) == 0u,
+               "CAN bit rate not exact");
 _Static_assert(CAN_BS1 >= 1u && CAN_BS1 <= 16u && CAN_BS2 >= 1u && CAN_BS2 <= 8u, "CAN segments");
 
 static uint32_t s_tx_dropped, s_rx_overflows, s_error_frames, s_last_esr, s_rx_dropped;
@@ -32,7 +33,7 @@ hal_status_t stm32_can_init(void)
     (void)STM32_RCC->APB1ENR;
     stm32_pin_config(STM32_GPIOB, 8u, STM32_GPIO_MODE_AF, STM32_GPIO_PULL_UP, 9u);
     stm32_pin_config(STM32_GPIOB, 9u, STM32_GPIO_MODE_AF, STM32_GPIO_PULL_NONE, 9u);
-    c->MCR = STM32_CAN_MCR_INRQ;                      /* leaves sleep, enters init */
+    c->MCR = STM32_CAN_MCR_INRQ; /* leaves sleep, enters init */
     if (!stm32_wait_set(&c->MSR, STM32_CAN_MSR_INAK | STM32_CAN_MSR_SLAK, STM32_CAN_MSR_INAK, 2000u))
         return HAL_E_TIMEOUT;
     c->MCR = STM32_CAN_MCR_INRQ | STM32_CAN_MCR_ABOM | STM32_CAN_MCR_TXFP;
@@ -40,7 +41,7 @@ hal_status_t stm32_can_init(void)
     c->FMR |= STM32_CAN_FMR_FINIT;
     c->FA1R &= ~((1u << STM32_CAN_FILTER_BANKS_CAN1) - 1u); /* no bank active: nothing accepted yet */
     c->FMR &= ~STM32_CAN_FMR_FINIT;
-    c->MCR &= ~STM32_CAN_MCR_INRQ;                    /* needs 11 recessive bits on RX */
+    c->MCR &= ~STM32_CAN_MCR_INRQ; /* needs 11 recessive bits on RX */
     if (!stm32_wait_set(&c->MSR, STM32_CAN_MSR_INAK, 0u, 2000u)) return HAL_E_TIMEOUT;
     return HAL_OK;
 }
@@ -72,8 +73,8 @@ hal_status_t stm32_can_set_filter(const uint16_t *ids, uint32_t n)
         if (b > 0u) fifo1 |= 1u << b;
     }
     if (n == 1u) fifo1 = 0u;
-    c->FM1R = (c->FM1R & ~banks) | m;          /* identifier list */
-    c->FS1R &= ~banks;                         /* 16-bit scale */
+    c->FM1R = (c->FM1R & ~banks) | m; /* identifier list */
+    c->FS1R &= ~banks;                /* 16-bit scale */
     c->FFA1R = (c->FFA1R & ~banks) | fifo1;
     c->FA1R |= m;
     c->FMR &= ~STM32_CAN_FMR_FINIT;
@@ -91,7 +92,10 @@ static hal_status_t can_send(void *ctx, const hal_can_frame_t *f)
     const uint32_t tsr = c->TSR;
     uint32_t mb = 3u;
     for (uint32_t k = 0; k < 3u; k++) {
-        if (tsr & (STM32_CAN_TSR_TME0 << k)) { mb = k; break; }
+        if (tsr & (STM32_CAN_TSR_TME0 << k)) {
+            mb = k;
+            break;
+        }
     }
     if (mb == 3u) {
         s_tx_dropped++;
@@ -99,19 +103,23 @@ static hal_status_t can_send(void *ctx, const hal_can_frame_t *f)
     }
     uint32_t lo = 0u, hi = 0u;
     for (uint32_t k = 0; k < f->len; k++) {
-        if (k < 4u) lo |= (uint32_t)f->data[k] << (8u * k);
-        else hi |= (uint32_t)f->data[k] << (8u * (k - 4u));
+        if (k < 4u)
+            lo |= (uint32_t)f->data[k] << (8u * k);
+        else
+            hi |= (uint32_t)f->data[k] << (8u * (k - 4u));
     }
     c->TX[mb].TDTR = f->len;
     c->TX[mb].TDLR = lo;
     c->TX[mb].TDHR = hi;
-    c->TX[mb].TIR = ext ? ((id << 3) | STM32_CAN_TIR_IDE | STM32_CAN_TIR_TXRQ)
-                        : ((id << 21) | STM32_CAN_TIR_TXRQ);
+    c->TX[mb].TIR = ext ? ((id << 3) | STM32_CAN_TIR_IDE | STM32_CAN_TIR_TXRQ) : ((id << 21) | STM32_CAN_TIR_TXRQ);
     return HAL_OK;
 }
 
 /* FIFO k's status register: RF0R or RF1R (same bit layout). */
-static STM32_REG *rfr(stm32_can_t *c, uint32_t k) { return k ? &c->RF1R : &c->RF0R; }
+static STM32_REG *rfr(stm32_can_t *c, uint32_t k)
+{
+    return k ? &c->RF1R : &c->RF0R;
+}
 
 static hal_status_t can_recv(void *ctx, hal_can_frame_t *f)
 {
@@ -132,7 +140,7 @@ static hal_status_t can_recv(void *ctx, hal_can_frame_t *f)
         }
         const uint32_t rir = c->RX[k].RIR;
         if (rir & (STM32_CAN_RIR_RTR | STM32_CAN_RIR_IDE)) {
-            s_rx_dropped++;                   /* remote or extended: not a command */
+            s_rx_dropped++; /* remote or extended: not a command */
             *r = STM32_CAN_RF0R_RFOM0;
             continue;
         }
@@ -144,13 +152,16 @@ static hal_status_t can_recv(void *ctx, hal_can_frame_t *f)
         for (uint32_t b = 0; b < 8u; b++) {
             f->data[b] = (uint8_t)((b < 4u ? lo >> (8u * b) : hi >> (8u * (b - 4u))) & 0xFFu);
         }
-        *r = STM32_CAN_RF0R_RFOM0;            /* release the FIFO slot */
+        *r = STM32_CAN_RF0R_RFOM0; /* release the FIFO slot */
         return HAL_OK;
     }
     return HAL_E_AGAIN;
 }
 
-uint32_t stm32_can_rx_dropped(void) { return s_rx_dropped; }
+uint32_t stm32_can_rx_dropped(void)
+{
+    return s_rx_dropped;
+}
 
 static hal_status_t can_status(void *ctx, hal_can_status_t *st)
 {
@@ -175,4 +186,4 @@ static hal_status_t can_status(void *ctx, hal_can_status_t *st)
     return HAL_OK;
 }
 
-const hal_can_t stm32_hal_can = { can_send, can_recv, can_status, 0 };
+const hal_can_t stm32_hal_can = {can_send, can_recv, can_status, 0};

@@ -8,21 +8,21 @@
 /* Core instructions; the host unit test (STM32_REGS_HOST_TEST) replaces
  * them with hooks that play the hardware (tick interrupts, RCC flags). */
 #ifdef STM32_REGS_HOST_TEST
-#define IRQ_OFF() ((void)0)
-#define IRQ_ON() ((void)0)
-#define WFI() stm32_test_wfi()
+#define IRQ_OFF()    ((void)0)
+#define IRQ_ON()     ((void)0)
+#define WFI()        stm32_test_wfi()
 #define IRQ_WINDOW() ((void)0)
-#define HW_POLL() stm32_test_hw_poll()
+#define HW_POLL()    stm32_test_hw_poll()
 #else
-#define IRQ_OFF() __asm volatile("cpsid i" ::: "memory")
-#define IRQ_ON() __asm volatile("cpsie i" ::: "memory")
-#define WFI() __asm volatile("wfi" ::: "memory")
-#define IRQ_WINDOW() __asm volatile("cpsie i\n\tisb\n\tcpsid i" ::: "memory")   /* let the ISR run */
-#define HW_POLL() ((void)0)
+#define IRQ_OFF()    __asm volatile("cpsid i" ::: "memory")
+#define IRQ_ON()     __asm volatile("cpsie i" ::: "memory")
+#define WFI()        __asm volatile("wfi" ::: "memory")
+#define IRQ_WINDOW() __asm volatile("cpsie i\n\tisb\n\tcpsid i" ::: "memory") /* let the ISR run */
+#define HW_POLL()    ((void)0)
 #endif
 
-static volatile uint32_t s_ticks;   /* SysTick interrupts since start */
-static uint32_t s_ticks_seen;       /* last tick consumed by wait_tick */
+static volatile uint32_t s_ticks; /* SysTick interrupts since start */
+static uint32_t s_ticks_seen;     /* last tick consumed by wait_tick */
 static uint32_t s_tick_period_cyc;
 
 #if UPRIGHT_EMU
@@ -84,7 +84,7 @@ static void time_base_init(void)
     (void)STM32_RCC->APB1ENR;
     STM32_TIM2->CR1 = 0u;
 #if UPRIGHT_EMU
-    STM32_TIM2->PSC = 0u;                         /* one count per instruction */
+    STM32_TIM2->PSC = 0u; /* one count per instruction */
 #else
     STM32_TIM2->PSC = (2u * STM32_APB1_HZ) / 1000000u - 1u; /* 84 MHz -> 1 MHz */
 #endif
@@ -113,11 +113,11 @@ int stm32_clock_init(void)
     int hse = stm32_wait_set(&STM32_RCC->CR, STM32_RCC_CR_HSERDY, STM32_RCC_CR_HSERDY, 5000u);
     uint32_t pllm, src;
     if (hse) {
-        pllm = 8u;                         /* 8 MHz HSE / 8 = 1 MHz VCO input */
+        pllm = 8u; /* 8 MHz HSE / 8 = 1 MHz VCO input */
         src = STM32_RCC_PLLCFGR_SRC_HSE;
     } else {
         STM32_RCC->CR &= ~STM32_RCC_CR_HSEON;
-        pllm = 16u;                        /* 16 MHz HSI / 16 */
+        pllm = 16u; /* 16 MHz HSI / 16 */
         src = 0u;
     }
     /* VCO 336 MHz, PLLP /2 = 168 MHz SYSCLK, PLLQ /7 = 48 MHz (USB/SDIO).
@@ -125,19 +125,18 @@ int stm32_clock_init(void)
      * cleared and PLLCFGR writes are ignored (RM0090 7.3.1, 7.3.2), e.g.
      * when started by the DFU boot loader's :leave; the PLL kept its old
      * setting and every rate (PWM, tick, 1 MHz time base) was wrong. */
-    STM32_RCC->CFGR &= ~3u;                /* SW = HSI */
+    STM32_RCC->CFGR &= ~3u; /* SW = HSI */
     if (!stm32_wait_set(&STM32_RCC->CFGR, STM32_RCC_CFGR_SWS_MASK, 0u, 1000u)) return -1;
     STM32_RCC->CR &= ~STM32_RCC_CR_PLLON;
     if (!stm32_wait_set(&STM32_RCC->CR, STM32_RCC_CR_PLLRDY, 0u, 1000u)) return -1;
     /* fields PLLM[5:0] PLLN[14:6] PLLP[17:16] PLLSRC[22] PLLQ[27:24]; reserved bits kept */
-    STM32_RCC->PLLCFGR = (STM32_RCC->PLLCFGR & ~0x0F437FFFu) |
-                         pllm | (336u << 6) | (0u << 16) | src | (7u << 24);
+    STM32_RCC->PLLCFGR = (STM32_RCC->PLLCFGR & ~0x0F437FFFu) | pllm | (336u << 6) | (0u << 16) | src | (7u << 24);
     STM32_RCC->CR |= STM32_RCC_CR_PLLON;
     if (!stm32_wait_set(&STM32_RCC->CR, STM32_RCC_CR_PLLRDY, STM32_RCC_CR_PLLRDY, 5000u)) {
-        return -1;                         /* stay on HSI 16 MHz: caller reports it */
+        return -1; /* stay on HSI 16 MHz: caller reports it */
     }
-    STM32_FLASH->ACR = STM32_FLASH_ACR_LATENCY_5WS | STM32_FLASH_ACR_PRFTEN |
-                       STM32_FLASH_ACR_ICEN | STM32_FLASH_ACR_DCEN;
+    STM32_FLASH->ACR =
+        STM32_FLASH_ACR_LATENCY_5WS | STM32_FLASH_ACR_PRFTEN | STM32_FLASH_ACR_ICEN | STM32_FLASH_ACR_DCEN;
     (void)STM32_FLASH->ACR;
     if ((STM32_FLASH->ACR & STM32_FLASH_ACR_LATENCY_MASK) != STM32_FLASH_ACR_LATENCY_5WS) return -1;
     /* bus prescalers first (AHB /1, APB1 /4 = 42 MHz, APB2 /2 = 84 MHz), then the switch */
@@ -161,15 +160,14 @@ hal_status_t stm32_tick_init(uint32_t tick_hz)
 {
     /* SysTick reload is 24 bits: 168 MHz / 2^24 = 10.01 Hz is the slowest */
     if (tick_hz < 11u || tick_hz > 8000u) return HAL_E_PARAM;
-    s_tick_period_cyc = STM32_SYSCLK_HZ / tick_hz;   /* <= 15.3 M < 2^24 */
+    s_tick_period_cyc = STM32_SYSCLK_HZ / tick_hz; /* <= 15.3 M < 2^24 */
     STM32_SYSTICK->CTRL = 0u;
     STM32_SYSTICK->LOAD = s_tick_period_cyc - 1u;
     STM32_SYSTICK->VAL = 0u;
     STM32_SCB_SHPR3 = (STM32_SCB_SHPR3 & 0x00FFFFFFu) | (0x40u << 24); /* SysTick priority 4 */
     s_ticks = 0u;
     s_ticks_seen = 0u;
-    STM32_SYSTICK->CTRL = STM32_SYSTICK_CTRL_ENABLE | STM32_SYSTICK_CTRL_TICKINT |
-                          STM32_SYSTICK_CTRL_CLKSOURCE;
+    STM32_SYSTICK->CTRL = STM32_SYSTICK_CTRL_ENABLE | STM32_SYSTICK_CTRL_TICKINT | STM32_SYSTICK_CTRL_CLKSOURCE;
     return HAL_OK;
 }
 
@@ -224,4 +222,4 @@ static uint32_t clk_cycles(void *ctx)
     return stm32_cycles();
 }
 
-const hal_clock_t stm32_hal_clock = { clk_now_us, clk_wait_tick, clk_cycles, 0 };
+const hal_clock_t stm32_hal_clock = {clk_now_us, clk_wait_tick, clk_cycles, 0};

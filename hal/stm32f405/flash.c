@@ -30,7 +30,7 @@
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
 
-#define ERASE_TIMEOUT_US 4000000u
+#define ERASE_TIMEOUT_US   4000000u
 #define PROGRAM_TIMEOUT_US 1000u
 
 static volatile uint32_t *slot_base(uint32_t slot)
@@ -102,8 +102,7 @@ static hal_status_t fl_erase(void *ctx, uint32_t slot)
     if (st == HAL_OK) {
         const uint32_t snb = slot == 0u ? STM32_FLASH_SECTOR_A : STM32_FLASH_SECTOR_B;
         STM32_FLASH->CR = STM32_FLASH_CR_SER | STM32_FLASH_CR_SNB(snb) | STM32_FLASH_CR_PSIZE_X32;
-        STM32_FLASH->CR = STM32_FLASH_CR_SER | STM32_FLASH_CR_SNB(snb) | STM32_FLASH_CR_PSIZE_X32 |
-                          STM32_FLASH_CR_STRT;
+        STM32_FLASH->CR = STM32_FLASH_CR_SER | STM32_FLASH_CR_SNB(snb) | STM32_FLASH_CR_PSIZE_X32 | STM32_FLASH_CR_STRT;
         st = finish(ERASE_TIMEOUT_US);
     }
     lock();
@@ -145,4 +144,4 @@ static hal_status_t fl_read(void *ctx, uint32_t slot, uint32_t off, void *buf, u
     return HAL_OK;
 }
 
-const hal_flash_t stm32_hal_flash = { fl_erase, fl_program, fl_read, 0, STM32_FLASH_SLOT_BYTES, 0 };
+const hal_flash_t stm32_hal_flash = {fl_erase, fl_program, fl_read, 0, STM32_FLASH_SLOT_BYTES, 0};

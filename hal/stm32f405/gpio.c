@@ -42,9 +42,14 @@ static hal_status_t gpio_write(void *ctx, hal_gpio_line_t line, int value)
     (void)ctx;
     uint32_t pin;
     switch (line) {
-    case HAL_GPIO_MOTOR_ENABLE: pin = 0u; break;
-    case HAL_GPIO_LED: pin = 1u; break;
-    default: return HAL_E_PARAM;       /* inputs and unknown lines */
+    case HAL_GPIO_MOTOR_ENABLE:
+        pin = 0u;
+        break;
+    case HAL_GPIO_LED:
+        pin = 1u;
+        break;
+    default:
+        return HAL_E_PARAM; /* inputs and unknown lines */
     }
 #if UPRIGHT_EMU
     s_out[line] = value ? 1 : 0;
@@ -60,17 +65,30 @@ static hal_status_t gpio_read(void *ctx, hal_gpio_line_t line, int *value)
     switch (line) {
 #if UPRIGHT_EMU
     case HAL_GPIO_MOTOR_ENABLE:
-    case HAL_GPIO_LED: *value = s_out[line]; return HAL_OK;
+    case HAL_GPIO_LED:
+        *value = s_out[line];
+        return HAL_OK;
     case HAL_GPIO_MOTOR_FAULT:
-    case HAL_GPIO_STOP_BUTTON: *value = 0; return HAL_OK;
+    case HAL_GPIO_STOP_BUTTON:
+        *value = 0;
+        return HAL_OK;
 #else
-    case HAL_GPIO_MOTOR_ENABLE: *value = (int)((STM32_GPIOB->ODR >> 0) & 1u); return HAL_OK;
-    case HAL_GPIO_LED: *value = (int)((STM32_GPIOB->ODR >> 1) & 1u); return HAL_OK;
-    case HAL_GPIO_MOTOR_FAULT: *value = (int)(((STM32_GPIOC->IDR >> 0) & 1u) ^ 1u); return HAL_OK;
-    case HAL_GPIO_STOP_BUTTON: *value = (int)(((STM32_GPIOC->IDR >> 1) & 1u) ^ 1u); return HAL_OK;
+    case HAL_GPIO_MOTOR_ENABLE:
+        *value = (int)((STM32_GPIOB->ODR >> 0) & 1u);
+        return HAL_OK;
+    case HAL_GPIO_LED:
+        *value = (int)((STM32_GPIOB->ODR >> 1) & 1u);
+        return HAL_OK;
+    case HAL_GPIO_MOTOR_FAULT:
+        *value = (int)(((STM32_GPIOC->IDR >> 0) & 1u) ^ 1u);
+        return HAL_OK;
+    case HAL_GPIO_STOP_BUTTON:
+        *value = (int)(((STM32_GPIOC->IDR >> 1) & 1u) ^ 1u);
+        return HAL_OK;
 #endif
-    default: return HAL_E_PARAM;
+    default:
+        return HAL_E_PARAM;
     }
 }
 
-const hal_gpio_t stm32_hal_gpio = { gpio_write, gpio_read, 0 };
+const hal_gpio_t stm32_hal_gpio = {gpio_write, gpio_read, 0};

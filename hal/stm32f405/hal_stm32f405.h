@@ -47,13 +47,13 @@
 #include <stdint.h>
 #include "hal.h"
 
-#define STM32_SYSCLK_HZ 168000000u
-#define STM32_APB1_HZ 42000000u
-#define STM32_APB2_HZ 84000000u
-#define STM32_PWM_HZ 20000u
+#define STM32_SYSCLK_HZ   168000000u
+#define STM32_APB1_HZ     42000000u
+#define STM32_APB2_HZ     84000000u
+#define STM32_PWM_HZ      20000u
 #define STM32_DEADTIME_NS 500u
 #define STM32_CAN_BITRATE 500000u
-#define STM32_I2C_HZ 400000u
+#define STM32_I2C_HZ      400000u
 /* Hall sensors: edges per wheel revolution (6 per pole pair: a 15-pole-pair
  * hub motor), and the wheels whose forward is the reverse sequence (bit 0
  * left, bit 1 right): wire each motor's halls like its leads, so that a
@@ -75,11 +75,11 @@
 
 /* Result of stm32_board_init: which parts came up. */
 typedef struct stm32_board_info {
-    uint8_t hse_ok;       /* 1: PLL on HSE, 0: fell back to HSI (clock still 168 MHz) */
-    uint8_t can_ok;       /* bxCAN left initialisation mode */
-    uint8_t i2c_ok;       /* I2C1 configured and the bus idle */
-    uint8_t wdg_reset;    /* the last reset came from the IWDG */
-    uint8_t hall_ok;      /* both wheels' hall states valid at start-up (0: a sensor
+    uint8_t hse_ok;    /* 1: PLL on HSE, 0: fell back to HSI (clock still 168 MHz) */
+    uint8_t can_ok;    /* bxCAN left initialisation mode */
+    uint8_t i2c_ok;    /* I2C1 configured and the bus idle */
+    uint8_t wdg_reset; /* the last reset came from the IWDG */
+    uint8_t hall_ok;   /* both wheels' hall states valid at start-up (0: a sensor
                            * missing or broken; odometry reads then say HAL_E_RANGE) */
 } stm32_board_info_t;
 
@@ -87,8 +87,7 @@ typedef struct stm32_board_info {
  * fills *b (imu left NULL: the caller puts the IMU driver there) and
  * returns the I2C bus for the IMU driver. tick_hz: fixed-rate tick 11..8000
  * (SysTick's 24-bit reload at 168 MHz). */
-hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_t tick_hz,
-                              stm32_board_info_t *info);
+hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_t tick_hz, stm32_board_info_t *info);
 
 /* Motors off in hardware: TIM1 MOE cleared, gate-driver enable low.
  * Safe to call from any fault handler, any state, any time. */
@@ -110,18 +109,18 @@ void stm32_delay_us(uint32_t us);
 hal_status_t stm32_i2c_recover(void);
 
 /* ---- emulation only (UPRIGHT_EMU=1): ARM semihosting ---- */
-#define STM32_SH_OPEN_R 1   /* "rb" */
-#define STM32_SH_OPEN_W 5   /* "wb" */
-#define STM32_SH_OPEN_A 8   /* "a": ":tt" opened so is the host's stderr */
-int32_t stm32_sh_open(const char *name, int32_t mode);  /* handle or -1 */
+#define STM32_SH_OPEN_R 1                              /* "rb" */
+#define STM32_SH_OPEN_W 5                              /* "wb" */
+#define STM32_SH_OPEN_A 8                              /* "a": ":tt" opened so is the host's stderr */
+int32_t stm32_sh_open(const char *name, int32_t mode); /* handle or -1 */
 int32_t stm32_sh_close(int32_t h);
 /* returns the number of bytes NOT transferred (0 = all), -1 on error */
 int32_t stm32_sh_read(int32_t h, void *buf, uint32_t len);
 int32_t stm32_sh_write(int32_t h, const void *buf, uint32_t len);
-int32_t stm32_sh_seek(int32_t h, uint32_t pos);          /* 0 on success */
-int32_t stm32_sh_flen(int32_t h);                        /* length or -1 */
-int32_t stm32_sh_cmdline(char *buf, uint32_t len);       /* 0 on success */
-void stm32_sh_puts(const char *s);                       /* to host stderr */
+int32_t stm32_sh_seek(int32_t h, uint32_t pos);    /* 0 on success */
+int32_t stm32_sh_flen(int32_t h);                  /* length or -1 */
+int32_t stm32_sh_cmdline(char *buf, uint32_t len); /* 0 on success */
+void stm32_sh_puts(const char *s);                 /* to host stderr */
 void stm32_sh_exit(uint32_t status) __attribute__((noreturn));
 
 /* Emulated IMU source: UPTI file (hal_trace.h). open validates magic,
@@ -133,12 +132,12 @@ hal_status_t stm32_emu_imu_open(const char *path, const hal_imu_t **imu, uint32_
  * calls; nothing leaves the MCU (there is no plant in a replay). */
 const hal_motor_t *stm32_emu_motor(void);
 void stm32_emu_motor_state(float duty[2], int *enabled, uint32_t *n_set);
-void stm32_emu_motor_off(void);   /* what stm32_motor_kill does to the sink */
+void stm32_emu_motor_off(void); /* what stm32_motor_kill does to the sink */
 /* Result sink: UPTO file; write() appends one record, close() writes the
  * header with count and CRC. HAL_E_IO on any failure. */
 hal_status_t stm32_emu_out_open(const char *path);
-hal_status_t stm32_emu_out_write(uint32_t t_us, const float q[4], float roll, float pitch,
-                                 float yaw, const float bias[3], uint32_t flags);
+hal_status_t stm32_emu_out_write(uint32_t t_us, const float q[4], float roll, float pitch, float yaw,
+                                 const float bias[3], uint32_t flags);
 hal_status_t stm32_emu_out_close(void);
 
 /* ---- backend-internal (used between the files of hal/stm32f405/) ---- */
@@ -147,7 +146,7 @@ hal_status_t stm32_emu_out_close(void);
 #endif
 /* 1 when (*reg & mask) == want within timeout_us (bounded busy wait). */
 int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us);
-int stm32_clock_init(void);            /* 1 HSE, 0 HSI fallback, -1 PLL failed */
+int stm32_clock_init(void); /* 1 HSE, 0 HSI fallback, -1 PLL failed */
 hal_status_t stm32_tick_init(uint32_t tick_hz);
 hal_status_t stm32_gpio_init(void);
 hal_status_t stm32_motor_init(void);
@@ -165,10 +164,10 @@ hal_status_t stm32_hall_init(uint8_t *states_ok);
 int stm32_iwdg_caused_reset(void);
 /* mode/pull: STM32_GPIO_MODE_* / STM32_GPIO_PULL_*, af 0..15 (stm32f405_regs.h) */
 void stm32_pin_config(volatile void *port, uint32_t pin, uint32_t mode, uint32_t pull, uint32_t af);
-void SysTick_Handler(void);            /* interrupt handlers (startup.c vector table) */
+void SysTick_Handler(void); /* interrupt handlers (startup.c vector table) */
 void TIM1_BRK_TIM9_IRQHandler(void);
-void EXTI9_5_IRQHandler(void);         /* right wheel hall edges */
-void EXTI15_10_IRQHandler(void);       /* left wheel hall edges */
+void EXTI9_5_IRQHandler(void);   /* right wheel hall edges */
+void EXTI15_10_IRQHandler(void); /* left wheel hall edges */
 extern const hal_clock_t stm32_hal_clock;
 extern const hal_gpio_t stm32_hal_gpio;
 extern const hal_motor_t stm32_hal_motor;

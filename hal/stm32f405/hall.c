@@ -39,7 +39,7 @@
 #include "stm32f405_regs.h"
 
 #ifdef STM32_REGS_HOST_TEST
-#define IRQ_SAVE() 0u
+#define IRQ_SAVE()      0u
 #define IRQ_RESTORE(pm) ((void)(pm))
 #else
 static inline uint32_t irq_save(void)
@@ -48,20 +48,20 @@ static inline uint32_t irq_save(void)
     __asm volatile("mrs %0, primask\n\tcpsid i" : "=r"(pm)::"memory");
     return pm;
 }
-#define IRQ_SAVE() irq_save()
+#define IRQ_SAVE()      irq_save()
 #define IRQ_RESTORE(pm) __asm volatile("msr primask, %0" ::"r"(pm) : "memory")
 #endif
 
-#define PIN_LEFT 10u     /* PC10 PC11 PC12 */
-#define PIN_RIGHT 6u     /* PC6 PC7 PC8 */
-#define STORM_RUN 8u     /* handler entries in a row closer than min_edge_us */
+#define PIN_LEFT  10u /* PC10 PC11 PC12 */
+#define PIN_RIGHT 6u  /* PC6 PC7 PC8 */
+#define STORM_RUN 8u  /* handler entries in a row closer than min_edge_us */
 
-static const uint32_t s_shift[2] = { PIN_LEFT, PIN_RIGHT };
+static const uint32_t s_shift[2] = {PIN_LEFT, PIN_RIGHT};
 static hall_speed_t s_hall[2];
-static uint32_t s_t_irq[2];              /* handler: time of its last entry */
-static uint8_t s_fast[2];                /* handler: entries in a row closer than min_edge_us */
-static volatile uint8_t s_masked[2];     /* handler masked the wheel's lines (storm) */
-static uint32_t s_seen[2];               /* read(): errors already reported */
+static uint32_t s_t_irq[2];          /* handler: time of its last entry */
+static uint8_t s_fast[2];            /* handler: entries in a row closer than min_edge_us */
+static volatile uint8_t s_masked[2]; /* handler masked the wheel's lines (storm) */
+static uint32_t s_seen[2];           /* read(): errors already reported */
 static uint32_t s_last_read;
 static uint8_t s_read_once, s_ready;
 
@@ -79,8 +79,8 @@ static void on_edges(unsigned w)
 {
     const uint32_t mask = wheel_mask(w);
     const uint32_t pr = STM32_EXTI->PR & mask;
-    if (!pr) return;                     /* pended before an earlier clear */
-    STM32_EXTI->PR = pr;                 /* rc_w1: only this wheel's lines */
+    if (!pr) return;     /* pended before an earlier clear */
+    STM32_EXTI->PR = pr; /* rc_w1: only this wheel's lines */
     const uint32_t t = STM32_TIM2->CNT;
     const uint32_t state = wheel_state(w);
     if ((uint32_t)(t - s_t_irq[w]) < s_hall[w].min_edge_us) {
@@ -189,4 +189,4 @@ static hal_status_t hall_read(void *ctx, hal_odometry_sample_t *out)
     return st;
 }
 
-const hal_odometry_t stm32_hal_odometry = { hall_read, STM32_HALL_CPR, 0 };
+const hal_odometry_t stm32_hal_odometry = {hall_read, STM32_HALL_CPR, 0};

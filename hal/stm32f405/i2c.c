@@ -7,8 +7,8 @@
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
 
-#define I2C_IMU_ADDR 0x68u   /* ICM-20948 with AD0 low (board.md) */
-#define SR1_ERR (STM32_I2C_SR1_BERR | STM32_I2C_SR1_ARLO | STM32_I2C_SR1_AF | STM32_I2C_SR1_OVR)
+#define I2C_IMU_ADDR 0x68u /* ICM-20948 with AD0 low (board.md) */
+#define SR1_ERR      (STM32_I2C_SR1_BERR | STM32_I2C_SR1_ARLO | STM32_I2C_SR1_AF | STM32_I2C_SR1_OVR)
 
 #if UPRIGHT_EMU
 #define CYC_PER_US 1000u
@@ -23,10 +23,10 @@ typedef struct {
 /* Register access. The host unit test (STM32_REGS_HOST_TEST) routes the
  * I2C1 registers through a bus model that reacts to reads and writes. */
 #ifdef STM32_REGS_HOST_TEST
-#define RD(r) stm32_test_i2c_rd(offsetof(stm32_i2c_t, r))
+#define RD(r)    stm32_test_i2c_rd(offsetof(stm32_i2c_t, r))
 #define WR(r, v) stm32_test_i2c_wr(offsetof(stm32_i2c_t, r), (v))
 #else
-#define RD(r) (STM32_I2C1->r)
+#define RD(r)    (STM32_I2C1->r)
 #define WR(r, v) (STM32_I2C1->r = (v))
 #endif
 #define SET(r, m) WR(r, RD(r) | (m))
@@ -34,34 +34,37 @@ typedef struct {
 
 /* fast mode, DUTY = 0: Thigh = CCR Tpclk, Tlow = 2 CCR Tpclk */
 _Static_assert(STM32_APB1_HZ / (3u * STM32_I2C_HZ) >= 1u &&
-               STM32_APB1_HZ / (3u * (STM32_APB1_HZ / (3u * STM32_I2C_HZ))) <= STM32_I2C_HZ,
+                   STM32_APB1_HZ / (3u * (STM32_APB1_HZ / (3u * STM32_I2C_HZ))) <= STM32_I2C_HZ,
                "I2C clock must not exceed 400 kHz");
 
 /* 1 when (reg & mask) == 0 within timeout_us: deadline plus poll cap */
-#define WAIT_CLEAR(r, mask, timeout_us, ok)                                                     \
-    do {                                                                                        \
-        const uint32_t t0_ = stm32_cycles(), n_ = (timeout_us) * CYC_PER_US;                    \
-        (ok) = 0;                                                                               \
-        for (uint32_t k_ = n_ / 4u + 16u; k_ > 0u; k_--) {                                      \
-            if ((RD(r) & (mask)) == 0u) { (ok) = 1; break; }                                    \
-            if ((uint32_t)(stm32_cycles() - t0_) >= n_) break;                                  \
-        }                                                                                       \
-        if (!(ok)) (ok) = (RD(r) & (mask)) == 0u;                                               \
+#define WAIT_CLEAR(r, mask, timeout_us, ok) \
+    do { \
+        const uint32_t t0_ = stm32_cycles(), n_ = (timeout_us)*CYC_PER_US; \
+        (ok) = 0; \
+        for (uint32_t k_ = n_ / 4u + 16u; k_ > 0u; k_--) { \
+            if ((RD(r) & (mask)) == 0u) { \
+                (ok) = 1; \
+                break; \
+            } \
+            if ((uint32_t)(stm32_cycles() - t0_) >= n_) break; \
+        } \
+        if (!(ok)) (ok) = (RD(r) & (mask)) == 0u; \
     } while (0)
 
 static void i2c_regs_init(void)
 {
     WR(CR1, STM32_I2C_CR1_SWRST);
     WR(CR1, 0u);
-    WR(CR2, STM32_APB1_HZ / 1000000u);                      /* FREQ = 42 */
+    WR(CR2, STM32_APB1_HZ / 1000000u);                                 /* FREQ = 42 */
     WR(CCR, STM32_I2C_CCR_FS | (STM32_APB1_HZ / (3u * STM32_I2C_HZ))); /* Tlow/Thigh = 2 */
-    WR(TRISE, (STM32_APB1_HZ / 1000000u) * 300u / 1000u + 1u); /* 300 ns max rise */
+    WR(TRISE, (STM32_APB1_HZ / 1000000u) * 300u / 1000u + 1u);         /* 300 ns max rise */
     WR(CR1, STM32_I2C_CR1_PE);
 }
 
 static void pins_af(void)
 {
-    STM32_GPIOB->OTYPER |= (1u << 6) | (1u << 7);           /* open drain */
+    STM32_GPIOB->OTYPER |= (1u << 6) | (1u << 7); /* open drain */
     stm32_pin_config(STM32_GPIOB, 6u, STM32_GPIO_MODE_AF, STM32_GPIO_PULL_UP, 4u);
     stm32_pin_config(STM32_GPIOB, 7u, STM32_GPIO_MODE_AF, STM32_GPIO_PULL_UP, 4u);
 }
@@ -70,18 +73,18 @@ hal_status_t stm32_i2c_recover(void)
 {
     stm32_gpio_t *b = STM32_GPIOB;
     WR(CR1, 0u);
-    b->BSRR = (1u << 6) | (1u << 7);                         /* released (open drain) */
+    b->BSRR = (1u << 6) | (1u << 7); /* released (open drain) */
     b->OTYPER |= (1u << 6) | (1u << 7);
     stm32_pin_config(b, 6u, STM32_GPIO_MODE_OUT, STM32_GPIO_PULL_UP, 0u);
     stm32_pin_config(b, 7u, STM32_GPIO_MODE_OUT, STM32_GPIO_PULL_UP, 0u);
-    for (int k = 0; k < 9; k++) {                            /* clock out a stuck slave */
+    for (int k = 0; k < 9; k++) { /* clock out a stuck slave */
         b->BSRR = 1u << (6u + 16u);
         stm32_delay_us(5u);
         b->BSRR = 1u << 6;
         stm32_delay_us(5u);
-        if (b->IDR & (1u << 7)) break;                       /* SDA released */
+        if (b->IDR & (1u << 7)) break; /* SDA released */
     }
-    b->BSRR = 1u << (7u + 16u);                              /* STOP: SDA low -> high, SCL high */
+    b->BSRR = 1u << (7u + 16u); /* STOP: SDA low -> high, SCL high */
     stm32_delay_us(5u);
     b->BSRR = 1u << 7;
     stm32_delay_us(5u);
@@ -102,13 +105,13 @@ hal_status_t stm32_i2c_init(void)
 {
     STM32_RCC->APB1ENR |= STM32_RCC_APB1ENR_I2C1;
     (void)STM32_RCC->APB1ENR;
-    return stm32_i2c_recover();   /* start from a known-idle bus */
+    return stm32_i2c_recover(); /* start from a known-idle bus */
 }
 
 /* Wait for SR1 & flag. HAL_OK, HAL_E_NACK, HAL_E_BUS or HAL_E_TIMEOUT. */
 static hal_status_t wait_sr1(uint32_t flag, const deadline_t *d)
 {
-    for (uint32_t k = d->budget / 4u + 16u; k > 0u; k--) {  /* poll cap: >= 4 cycles each */
+    for (uint32_t k = d->budget / 4u + 16u; k > 0u; k--) { /* poll cap: >= 4 cycles each */
         const uint32_t sr1 = RD(SR1);
         if (sr1 & SR1_ERR) {
             WR(SR1, ~SR1_ERR);
@@ -149,13 +152,13 @@ static hal_status_t i2c_write(void *ctx, uint8_t reg, const uint8_t *data, size_
 {
     (void)ctx;
     if ((!data && len) || timeout_us == 0u || timeout_us > 100000u) return HAL_E_PARAM;
-    const deadline_t d = { stm32_cycles(), timeout_us * CYC_PER_US };
+    const deadline_t d = {stm32_cycles(), timeout_us * CYC_PER_US};
     int idle;
     WAIT_CLEAR(SR2, STM32_I2C_SR2_BUSY, timeout_us, idle);
     if (!idle) return finish(HAL_E_TIMEOUT);
     hal_status_t st = start_addr((uint8_t)(I2C_IMU_ADDR << 1), &d);
     if (st != HAL_OK) return finish(st);
-    (void)RD(SR2);                                  /* clears ADDR */
+    (void)RD(SR2); /* clears ADDR */
     WR(DR, reg);
     for (size_t k = 0; k < len; k++) {
         st = wait_sr1(STM32_I2C_SR1_TXE, &d);
@@ -172,7 +175,7 @@ static hal_status_t i2c_read(void *ctx, uint8_t reg, uint8_t *data, size_t len, 
 {
     (void)ctx;
     if (!data || len == 0u || len > 255u || timeout_us == 0u || timeout_us > 100000u) return HAL_E_PARAM;
-    const deadline_t d = { stm32_cycles(), timeout_us * CYC_PER_US };
+    const deadline_t d = {stm32_cycles(), timeout_us * CYC_PER_US};
     int idle;
     WAIT_CLEAR(SR2, STM32_I2C_SR2_BUSY, timeout_us, idle);
     if (!idle) return finish(HAL_E_TIMEOUT);
@@ -183,8 +186,10 @@ static hal_status_t i2c_read(void *ctx, uint8_t reg, uint8_t *data, size_t len, 
     st = wait_sr1(STM32_I2C_SR1_BTF, &d);
     if (st != HAL_OK) return finish(st);
     /* repeated START, address + read */
-    if (len == 2u) SET(CR1, STM32_I2C_CR1_POS | STM32_I2C_CR1_ACK);
-    else if (len > 2u) SET(CR1, STM32_I2C_CR1_ACK);
+    if (len == 2u)
+        SET(CR1, STM32_I2C_CR1_POS | STM32_I2C_CR1_ACK);
+    else if (len > 2u)
+        SET(CR1, STM32_I2C_CR1_ACK);
     st = start_addr((uint8_t)((I2C_IMU_ADDR << 1) | 1u), &d);
     if (st != HAL_OK) return finish(st);
     if (len == 1u) {
@@ -197,7 +202,7 @@ static hal_status_t i2c_read(void *ctx, uint8_t reg, uint8_t *data, size_t len, 
         return finish(HAL_OK);
     }
     if (len == 2u) {
-        CLR(CR1, STM32_I2C_CR1_ACK);              /* RM0090: ACK low (POS high) before ADDR is cleared */
+        CLR(CR1, STM32_I2C_CR1_ACK); /* RM0090: ACK low (POS high) before ADDR is cleared */
         (void)RD(SR2);
         st = wait_sr1(STM32_I2C_SR1_BTF, &d);
         if (st != HAL_OK) return finish(st);
@@ -213,7 +218,7 @@ static hal_status_t i2c_read(void *ctx, uint8_t reg, uint8_t *data, size_t len, 
         if (st != HAL_OK) return finish(st);
         data[k++] = (uint8_t)RD(DR);
     }
-    st = wait_sr1(STM32_I2C_SR1_BTF, &d);          /* N-2 in DR, N-1 in shift register */
+    st = wait_sr1(STM32_I2C_SR1_BTF, &d); /* N-2 in DR, N-1 in shift register */
     if (st != HAL_OK) return finish(st);
     CLR(CR1, STM32_I2C_CR1_ACK);
     data[k++] = (uint8_t)RD(DR);
@@ -233,4 +238,4 @@ static void i2c_delay_us(void *ctx, uint32_t us)
     stm32_delay_us(us);
 }
 
-const hal_bus_t stm32_hal_i2c_bus = { i2c_read, i2c_write, i2c_delay_us, 0 };
+const hal_bus_t stm32_hal_i2c_bus = {i2c_read, i2c_write, i2c_delay_us, 0};

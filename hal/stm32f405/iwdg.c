@@ -15,7 +15,7 @@ int stm32_iwdg_caused_reset(void)
 {
     if (s_caused < 0) {
         s_caused = (STM32_RCC->CSR & STM32_RCC_CSR_IWDGRSTF) ? 1 : 0;
-        STM32_RCC->CSR |= STM32_RCC_CSR_RMVF;          /* clear the reset flags */
+        STM32_RCC->CSR |= STM32_RCC_CSR_RMVF; /* clear the reset flags */
     }
     return s_caused;
 }
@@ -37,7 +37,7 @@ static hal_status_t iwdg_start(void *ctx, uint32_t timeout_ms)
 #if !UPRIGHT_EMU
     STM32_DBGMCU->APB1_FZ |= STM32_DBGMCU_APB1_FZ_IWDG;
 #endif
-    STM32_IWDG->KR = STM32_IWDG_KEY_START;               /* starts the LSI too */
+    STM32_IWDG->KR = STM32_IWDG_KEY_START; /* starts the LSI too */
     STM32_IWDG->KR = STM32_IWDG_KEY_UNLOCK;
     STM32_IWDG->PR = pr;
     STM32_IWDG->RLR = rl - 1u;
@@ -63,4 +63,4 @@ static int iwdg_caused_reset(void *ctx)
     return stm32_iwdg_caused_reset();
 }
 
-const hal_watchdog_t stm32_hal_watchdog = { iwdg_start, iwdg_kick, iwdg_caused_reset, 0 };
+const hal_watchdog_t stm32_hal_watchdog = {iwdg_start, iwdg_kick, iwdg_caused_reset, 0};

@@ -10,8 +10,8 @@
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
 
-#define VDDA_V 3.3f
-#define DIVIDER 21.0f       /* (200k + 10k) / 10k */
+#define VDDA_V  3.3f
+#define DIVIDER 21.0f /* (200k + 10k) / 10k */
 
 static uint8_t s_started;
 static float s_last_v;
@@ -23,12 +23,12 @@ hal_status_t stm32_power_init(void)
     stm32_pin_config(STM32_GPIOA, 0u, STM32_GPIO_MODE_ANALOG, STM32_GPIO_PULL_NONE, 0u);
     STM32_ADC_CCR = (STM32_ADC_CCR & ~(3u << 16)) | STM32_ADC_CCR_ADCPRE_DIV4;
     stm32_adc_t *a = STM32_ADC1;
-    a->CR1 = 0u;                       /* 12-bit, single channel */
+    a->CR1 = 0u; /* 12-bit, single channel */
     a->CR2 = STM32_ADC_CR2_ADON;
-    a->SMPR2 = (a->SMPR2 & ~7u) | 7u;  /* channel 0: 480 cycles */
-    a->SQR1 = 0u;                      /* one conversion */
-    a->SQR3 = 0u;                      /* channel 0 */
-    stm32_delay_us(3u);                /* ADC stabilisation tSTAB */
+    a->SMPR2 = (a->SMPR2 & ~7u) | 7u; /* channel 0: 480 cycles */
+    a->SQR1 = 0u;                     /* one conversion */
+    a->SQR3 = 0u;                     /* channel 0 */
+    stm32_delay_us(3u);               /* ADC stabilisation tSTAB */
     s_started = 0u;
     return HAL_OK;
 }
@@ -47,12 +47,12 @@ static hal_status_t power_supply_v(void *ctx, float *volts)
         }
     }
     if (a->SR & STM32_ADC_SR_EOC) {
-        const uint32_t raw = a->DR & 0xFFFu;          /* reading DR clears EOC */
+        const uint32_t raw = a->DR & 0xFFFu; /* reading DR clears EOC */
         s_last_v = (float)raw * (VDDA_V * DIVIDER / 4095.0f);
-        a->CR2 |= STM32_ADC_CR2_SWSTART;              /* next one, read by the next step */
+        a->CR2 |= STM32_ADC_CR2_SWSTART; /* next one, read by the next step */
     }
     *volts = s_last_v;
     return HAL_OK;
 }
 
-const hal_power_t stm32_hal_power = { power_supply_v, 0 };
+const hal_power_t stm32_hal_power = {power_supply_v, 0};

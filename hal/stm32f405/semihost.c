@@ -9,14 +9,14 @@
 #include "hal_stm32f405.h"
 #include "hal_trace.h"
 
-#define SYS_OPEN 0x01
-#define SYS_CLOSE 0x02
-#define SYS_WRITE 0x05
-#define SYS_READ 0x06
-#define SYS_SEEK 0x0A
-#define SYS_FLEN 0x0C
-#define SYS_GET_CMDLINE 0x15
-#define SYS_EXIT_EXTENDED 0x20
+#define SYS_OPEN                     0x01
+#define SYS_CLOSE                    0x02
+#define SYS_WRITE                    0x05
+#define SYS_READ                     0x06
+#define SYS_SEEK                     0x0A
+#define SYS_FLEN                     0x0C
+#define SYS_GET_CMDLINE              0x15
+#define SYS_EXIT_EXTENDED            0x20
 #define ADP_STOPPED_APPLICATION_EXIT 0x20026u
 
 static int32_t sh_call(int32_t op, void *arg)
@@ -29,43 +29,43 @@ static int32_t sh_call(int32_t op, void *arg)
 
 int32_t stm32_sh_open(const char *name, int32_t mode)
 {
-    uint32_t a[3] = { (uint32_t)(uintptr_t)name, (uint32_t)mode, (uint32_t)strlen(name) };
+    uint32_t a[3] = {(uint32_t)(uintptr_t)name, (uint32_t)mode, (uint32_t)strlen(name)};
     return sh_call(SYS_OPEN, a);
 }
 
 int32_t stm32_sh_close(int32_t h)
 {
-    uint32_t a[1] = { (uint32_t)h };
+    uint32_t a[1] = {(uint32_t)h};
     return sh_call(SYS_CLOSE, a);
 }
 
 int32_t stm32_sh_read(int32_t h, void *buf, uint32_t len)
 {
-    uint32_t a[3] = { (uint32_t)h, (uint32_t)(uintptr_t)buf, len };
+    uint32_t a[3] = {(uint32_t)h, (uint32_t)(uintptr_t)buf, len};
     return sh_call(SYS_READ, a);
 }
 
 int32_t stm32_sh_write(int32_t h, const void *buf, uint32_t len)
 {
-    uint32_t a[3] = { (uint32_t)h, (uint32_t)(uintptr_t)buf, len };
+    uint32_t a[3] = {(uint32_t)h, (uint32_t)(uintptr_t)buf, len};
     return sh_call(SYS_WRITE, a);
 }
 
 int32_t stm32_sh_seek(int32_t h, uint32_t pos)
 {
-    uint32_t a[2] = { (uint32_t)h, pos };
+    uint32_t a[2] = {(uint32_t)h, pos};
     return sh_call(SYS_SEEK, a);
 }
 
 int32_t stm32_sh_flen(int32_t h)
 {
-    uint32_t a[1] = { (uint32_t)h };
+    uint32_t a[1] = {(uint32_t)h};
     return sh_call(SYS_FLEN, a);
 }
 
 int32_t stm32_sh_cmdline(char *buf, uint32_t len)
 {
-    uint32_t a[2] = { (uint32_t)(uintptr_t)buf, len };
+    uint32_t a[2] = {(uint32_t)(uintptr_t)buf, len};
     return sh_call(SYS_GET_CMDLINE, a);
 }
 
@@ -78,7 +78,7 @@ void stm32_sh_puts(const char *s)
 
 void stm32_sh_exit(uint32_t status)
 {
-    uint32_t a[2] = { ADP_STOPPED_APPLICATION_EXIT, status };
+    uint32_t a[2] = {ADP_STOPPED_APPLICATION_EXIT, status};
     for (;;) (void)sh_call(SYS_EXIT_EXTENDED, a);
 }
 
@@ -129,7 +129,7 @@ static hal_status_t imu_read(void *ctx, hal_imu_sample_t *out)
     return HAL_OK;
 }
 
-static const hal_imu_t s_imu = { imu_read, 0 };
+static const hal_imu_t s_imu = {imu_read, 0};
 
 hal_status_t stm32_emu_imu_open(const char *path, const hal_imu_t **imu, uint32_t *count)
 {
@@ -144,8 +144,7 @@ hal_status_t stm32_emu_imu_open(const char *path, const hal_imu_t **imu, uint32_
     if (memcmp(hdr, HAL_TRACE_MAGIC_IN, 4) != 0) return in_fail(path, "bad magic (expected UPTI)", HAL_E_RANGE);
     if (hal_get_le32(hdr + 4) != HAL_TRACE_VERSION) return in_fail(path, "unsupported trace version", HAL_E_RANGE);
     const uint32_t cnt = hal_get_le32(hdr + 8);
-    if (cnt > 0x00FFFFFFu ||
-        (uint32_t)len != HAL_TRACE_HEADER_BYTES + cnt * HAL_TRACE_IN_RECORD_BYTES)
+    if (cnt > 0x00FFFFFFu || (uint32_t)len != HAL_TRACE_HEADER_BYTES + cnt * HAL_TRACE_IN_RECORD_BYTES)
         return in_fail(path, "record count does not match the file length", HAL_E_RANGE);
     /* whole-file CRC before any record is used */
     uint32_t crc = 0u;
@@ -180,7 +179,7 @@ static hal_status_t mot_set(void *ctx, const float duty[2])
     s_mot.n_set++;
     for (int k = 0; k < 2; k++) {
         float d = duty[k];
-        if (d != d) {                      /* NaN: off, as the real driver does */
+        if (d != d) { /* NaN: off, as the real driver does */
             s_mot.duty[0] = s_mot.duty[1] = 0.0f;
             s_mot.enabled = 0;
             return HAL_E_PARAM;
@@ -200,7 +199,7 @@ static hal_status_t mot_enable(void *ctx, int on)
     return HAL_OK;
 }
 
-static const hal_motor_t s_motor = { mot_set, mot_enable, 0 };
+static const hal_motor_t s_motor = {mot_set, mot_enable, 0};
 
 void stm32_emu_motor_off(void)
 {
@@ -261,11 +260,11 @@ hal_status_t stm32_emu_out_open(const char *path)
         return HAL_E_IO;
     }
     s_out.count = s_out.crc = s_out.buf_n = 0u;
-    return out_header();                   /* placeholder, rewritten by close */
+    return out_header(); /* placeholder, rewritten by close */
 }
 
-hal_status_t stm32_emu_out_write(uint32_t t_us, const float q[4], float roll, float pitch,
-                                 float yaw, const float bias[3], uint32_t flags)
+hal_status_t stm32_emu_out_write(uint32_t t_us, const float q[4], float roll, float pitch, float yaw,
+                                 const float bias[3], uint32_t flags)
 {
     if (!s_out.open) return HAL_E_IO;
     uint8_t *p = s_out.buf + s_out.buf_n * HAL_TRACE_OUT_RECORD_BYTES;

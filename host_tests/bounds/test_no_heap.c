@@ -102,7 +102,7 @@ int main(void)
         sim_board_put_sample(&bd, &s);
         hal_can_frame_t f;
         memset(&f, 0, sizeof f);
-        f.id = tc.base_id + (uint32_t)(k % 8);  /* commands, parameter requests, unused ids */
+        f.id = tc.base_id + (uint32_t)(k % 8); /* commands, parameter requests, unused ids */
         f.len = (uint8_t)(k % 9);
         for (int b = 0; b < 8; b++) f.data[b] = (uint8_t)(k * 31 + b * 7);
         (void)hal_host_can_inject(&can, &f);

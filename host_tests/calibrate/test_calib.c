@@ -38,7 +38,10 @@ static double uni(void)
     g_s ^= g_s << 17;
     return ((double)(g_s >> 11) + 0.5) / 9007199254740992.0;
 }
-static double gauss(void) { return sqrt(-2.0 * log(uni())) * cos(6.283185307179586 * uni()); }
+static double gauss(void)
+{
+    return sqrt(-2.0 * log(uni())) * cos(6.283185307179586 * uni());
+}
 
 /* blocks of width w over [0, n w) of eq. 17 plus noise of block sigma sb */
 static void make_blocks(calib_block_t *b, size_t n, double w, double c1, double c2, double tau, double sb)
@@ -97,7 +100,10 @@ static void t_drift_noise(void)
         for (int s = 0; s < 10; s++) {
             v += (pull[k][s] - m) * (pull[k][s] - m) / 9;
         }
-        printf("drift_noise: %s worst relative error %.3f %%, pulls mean %.2f sd %.2f\n", k == 0 ? "C1" : k == 1 ? "C2" : "T",
+        printf("drift_noise: %s worst relative error %.3f %%, pulls mean %.2f sd %.2f\n",
+               k == 0   ? "C1"
+               : k == 1 ? "C2"
+                        : "T",
                100 * worst[k], m, sqrt(v));
         CHECK(sqrt(v) > 0.5 && sqrt(v) < 1.6);
     }
@@ -274,9 +280,9 @@ static void t_mat3(void)
 
 int main(int argc, char **argv)
 {
-    static const struct tcase cases[] = {
-        {"drift_exact", t_drift_exact},       {"drift_noise", t_drift_noise}, {"drift_scaled", t_drift_scaled},
-        {"drift_constant", t_drift_constant}, {"drift_nan", t_drift_nan},     {"allan_white", t_allan_white},
-        {"allan_rrw", t_allan_rrw},           {"mat3", t_mat3}};
+    static const struct tcase cases[] = {{"drift_exact", t_drift_exact},   {"drift_noise", t_drift_noise},
+                                         {"drift_scaled", t_drift_scaled}, {"drift_constant", t_drift_constant},
+                                         {"drift_nan", t_drift_nan},       {"allan_white", t_allan_white},
+                                         {"allan_rrw", t_allan_rrw},       {"mat3", t_mat3}};
     return tcase_main(cases, sizeof cases / sizeof cases[0], argc, argv);
 }

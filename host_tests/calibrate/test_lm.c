@@ -32,14 +32,14 @@
 #include "../common/tcase.h"
 #include "calib_lm.h"
 
-#define CHECK_REL(a, b, tol)                                                                               \
-    do {                                                                                                   \
-        double _a = (a), _b = (b);                                                                         \
-        if (!(fabs(_a - _b) <= (tol) * fabs(_b))) {                                                        \
+#define CHECK_REL(a, b, tol) \
+    do { \
+        double _a = (a), _b = (b); \
+        if (!(fabs(_a - _b) <= (tol)*fabs(_b))) { \
             fprintf(stderr, "%s:%d: %s = %.12g, expected %.12g (rel tol %g)\n", __FILE__, __LINE__, #a, _a, _b, \
-                    (double)(tol));                                                                        \
-            g_fail++;                                                                                      \
-        }                                                                                                  \
+                    (double)(tol)); \
+            g_fail++; \
+        } \
     } while (0)
 
 typedef struct data {

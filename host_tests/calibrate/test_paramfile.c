@@ -52,7 +52,10 @@ static float from_bits(uint32_t b)
     return f;
 }
 
-static int normal_or_zero(float f) { return f == 0.0f || (isfinite(f) && fabsf(f) >= 1.17549435e-38f); }
+static int normal_or_zero(float f)
+{
+    return f == 0.0f || (isfinite(f) && fabsf(f) >= 1.17549435e-38f);
+}
 
 static void t_values(void)
 {
@@ -102,13 +105,13 @@ static void t_values(void)
         const char *s;
         uint32_t b;
     } k_half[] = {
-        {"16777217", 0x4B800000u},     /* 2^24 + 1: between 2^24 and 2^24 + 2 -> even 2^24 */
-        {"16777219", 0x4B800002u},     /* 2^24 + 3 -> 2^24 + 4 (even) */
+        {"16777217", 0x4B800000u},           /* 2^24 + 1: between 2^24 and 2^24 + 2 -> even 2^24 */
+        {"16777219", 0x4B800002u},           /* 2^24 + 3 -> 2^24 + 4 (even) */
         {"16777217.000000001", 0x4B800001u}, /* just above the tie */
-        {"10000000.5", 0x4B189680u},   /* tie between 10000000 and 10000001 -> even */
-        {"10000001.5", 0x4B189682u},   /* -> 10000002 */
-        {"3.4028235e38", 0x7F7FFFFFu}, /* FLT_MAX */
-        {"1.17549435e-38", 0x00800000u}, /* FLT_MIN */
+        {"10000000.5", 0x4B189680u},         /* tie between 10000000 and 10000001 -> even */
+        {"10000001.5", 0x4B189682u},         /* -> 10000002 */
+        {"3.4028235e38", 0x7F7FFFFFu},       /* FLT_MAX */
+        {"1.17549435e-38", 0x00800000u},     /* FLT_MIN */
         {"-0", 0x80000000u},
         {"0e999999", 0x00000000u},
         {"0.1", 0x3DCCCCCDu},
@@ -126,14 +129,25 @@ static void t_values(void)
         }
         CHECK(rc == 0 && bits(f) == k_half[i].b);
     }
-    static const char *const k_bad[] = {"", "-", ".", "e5", "1e", "1e+", "1.2.3", "0x10", "1,5", "--1", "1f", " 1",
+    static const char *const k_bad[] = {"",
+                                        "-",
+                                        ".",
+                                        "e5",
+                                        "1e",
+                                        "1e+",
+                                        "1.2.3",
+                                        "0x10",
+                                        "1,5",
+                                        "--1",
+                                        "1f",
+                                        " 1",
                                         "12345678901234567891" /* 20 significant digits */};
     for (size_t i = 0; i < sizeof k_bad / sizeof k_bad[0]; i++) {
         float f;
         CHECK_EQ(fw_paramfile_parse_value(k_bad[i], strlen(k_bad[i]), &f), FW_PARAMFILE_E_VALUE);
     }
-    static const char *const k_range[] = {"nan", "NaN", "-inf", "Infinity", "3.4028236e38", "1e39", "1e-39",
-                                          "1.1754942e-38", "-1e-45"};
+    static const char *const k_range[] = {"nan",  "NaN",   "-inf",          "Infinity", "3.4028236e38",
+                                          "1e39", "1e-39", "1.1754942e-38", "-1e-45"};
     for (size_t i = 0; i < sizeof k_range / sizeof k_range[0]; i++) {
         float f;
         CHECK_EQ(fw_paramfile_parse_value(k_range[i], strlen(k_range[i]), &f), FW_PARAMFILE_E_NONFINITE);
@@ -217,10 +231,20 @@ static void t_roundtrip(void)
     static const struct {
         float v;
         const char *s;
-    } k_fmt[] = {{1.25e-3f, "1.25e-03"}, {1.0021f, "1.0021"}, {30000.0f, "30000"}, {0.044f, "0.044"},
-                 {0.01f, "0.01"},        {9999999.0f, "9999999"}, {1e7f, "1e+07"}, {-0.0f, "-0"},
-                 {0.0f, "0"},            {3.4028235e38f, "3.4028235e+38"}, {1.17549435e-38f, "1.1754944e-38"},
-                 {123456792.0f, "1.2345679e+08"}, {0.1f, "0.1"}, {-2.5f, "-2.5"}};
+    } k_fmt[] = {{1.25e-3f, "1.25e-03"},
+                 {1.0021f, "1.0021"},
+                 {30000.0f, "30000"},
+                 {0.044f, "0.044"},
+                 {0.01f, "0.01"},
+                 {9999999.0f, "9999999"},
+                 {1e7f, "1e+07"},
+                 {-0.0f, "-0"},
+                 {0.0f, "0"},
+                 {3.4028235e38f, "3.4028235e+38"},
+                 {1.17549435e-38f, "1.1754944e-38"},
+                 {123456792.0f, "1.2345679e+08"},
+                 {0.1f, "0.1"},
+                 {-2.5f, "-2.5"}};
     for (size_t i = 0; i < sizeof k_fmt / sizeof k_fmt[0]; i++) {
         char buf[FW_PARAMFILE_VALUE_MAX];
         fw_paramfile_format_value(buf, sizeof buf, k_fmt[i].v);
@@ -279,8 +303,9 @@ static void t_file(void)
         CHECK(k > 0);
         len += (size_t)k;
     }
-    len += (size_t)snprintf(text + len, sizeof text - len, "fusion.drift_tau_s_z = 250 s  # trailing comment\r\n"
-                                                           "\t sys.rate_hz\t=\t500\tHz");
+    len += (size_t)snprintf(text + len, sizeof text - len,
+                            "fusion.drift_tau_s_z = 250 s  # trailing comment\r\n"
+                            "\t sys.rate_hz\t=\t500\tHz");
     collect_t c;
     memset(&c, 0, sizeof c);
     c.refuse_at = -1;
@@ -302,7 +327,8 @@ static void t_file(void)
     CHECK(strcmp(c.name[FUSION_CAL_PARAMS], "fusion.drift_tau_s_z") == 0 && c.v[FUSION_CAL_PARAMS] == 250.0f &&
           strcmp(c.unit[FUSION_CAL_PARAMS], "s") == 0);
     CHECK(strcmp(c.name[FUSION_CAL_PARAMS + 1], "sys.rate_hz") == 0 && c.v[FUSION_CAL_PARAMS + 1] == 500.0f &&
-          strcmp(c.unit[FUSION_CAL_PARAMS + 1], "Hz") == 0 && c.line[FUSION_CAL_PARAMS + 1] == 4 + FUSION_CAL_PARAMS + 1);
+          strcmp(c.unit[FUSION_CAL_PARAMS + 1], "Hz") == 0 &&
+          c.line[FUSION_CAL_PARAMS + 1] == 4 + FUSION_CAL_PARAMS + 1);
     /* header only: valid, no entries */
     CHECK_EQ(fw_paramfile_parse(&g_pf, "h", "upright-params 1", 16, collect_bind, &c), 0);
     CHECK_EQ(g_pf.entries, 0);
@@ -344,7 +370,8 @@ static void t_errors(void)
         {"upright-params\n", 0, FW_PARAMFILE_E_HEADER, 1, "malformed header", -1},
         {"upright-params one\n", 0, FW_PARAMFILE_E_HEADER, 1, "malformed header", -1},
         {"upright-params 1 x\n", 0, FW_PARAMFILE_E_HEADER, 1, "malformed header", -1},
-        {"upright-params 1\nupright-params 1\n", 0, FW_PARAMFILE_E_HEADER, 2, "second header (the first is on line 1)", -1},
+        {"upright-params 1\nupright-params 1\n", 0, FW_PARAMFILE_E_HEADER, 2, "second header (the first is on line 1)",
+         -1},
         {"upright-params 1\na.b = 1\na.c = 2\na.b = 3\n", 0, FW_PARAMFILE_E_DUPLICATE, 4,
          "duplicate parameter 'a.b' (first on line 2)", -1},
         {"upright-params 1\na.b = nan\n", 0, FW_PARAMFILE_E_NONFINITE, 2, "'nan' is not a finite number", -1},
@@ -505,7 +532,8 @@ static void t_paramload(void)
     };
     for (size_t i = 0; i < sizeof k_bad / sizeof k_bad[0]; i++) {
         char text[512];
-        int n = snprintf(text, sizeof text, "upright-params 1\nfusion.drift_c2_x = 0.01 rad/s\ncal.gyr_bias_x = 0.01 rad/s\n%s\n",
+        int n = snprintf(text, sizeof text,
+                         "upright-params 1\nfusion.drift_c2_x = 0.01 rad/s\ncal.gyr_bias_x = 0.01 rad/s\n%s\n",
                          k_bad[i].line);
         rc = paramload_text(&pl, "bad", text, (size_t)n, err, sizeof err);
         int ok = rc == -1 && strncmp(err, "bad:4: ", 7) == 0 && strstr(err, k_bad[i].words) != NULL;
@@ -569,8 +597,8 @@ static void t_paramload(void)
 
 int main(int argc, char **argv)
 {
-    static const struct tcase cases[] = {{"values", t_values},   {"roundtrip", t_roundtrip}, {"file", t_file},
-                                         {"errors", t_errors},   {"units", t_units},         {"paramload", t_paramload}};
+    static const struct tcase cases[] = {{"values", t_values}, {"roundtrip", t_roundtrip}, {"file", t_file},
+                                         {"errors", t_errors}, {"units", t_units},         {"paramload", t_paramload}};
     if (argc > 2) {
         g_tmp = argv[2];
     }

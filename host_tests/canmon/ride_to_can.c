@@ -19,22 +19,39 @@ static hal_status_t f_send(void *ctx, const hal_can_frame_t *f)
     fputc('\n', out);
     return HAL_OK;
 }
-static hal_status_t f_recv(void *ctx, hal_can_frame_t *f) { (void)ctx; (void)f; return HAL_E_AGAIN; }
+static hal_status_t f_recv(void *ctx, hal_can_frame_t *f)
+{
+    (void)ctx;
+    (void)f;
+    return HAL_E_AGAIN;
+}
 
 int main(int argc, char **argv)
 {
     static trace_csv_t r;
-    if (argc != 4) { fprintf(stderr, "usage: ride_to_can TRACE.csv OUT.log RATE_HZ\n"); return 2; }
-    if (trace_csv_open(&r, argv[1]) != 0) { fprintf(stderr, "%s\n", trace_csv_error(&r)); return 1; }
+    if (argc != 4) {
+        fprintf(stderr, "usage: ride_to_can TRACE.csv OUT.log RATE_HZ\n");
+        return 2;
+    }
+    if (trace_csv_open(&r, argv[1]) != 0) {
+        fprintf(stderr, "%s\n", trace_csv_error(&r));
+        return 1;
+    }
     out = fopen(argv[2], "w");
-    if (!out) { perror(argv[2]); return 1; }
-    hal_can_t can = { f_send, f_recv, NULL, NULL };
+    if (!out) {
+        perror(argv[2]);
+        return 1;
+    }
+    hal_can_t can = {f_send, f_recv, NULL, NULL};
     tlm_config_t c;
     tlm_config_default(&c);
     c.rate_hz = (uint32_t)atoi(argv[3]);
     c.imu_decim = 1;
     tlm_t t;
-    if (tlm_init(&t, &c, NULL, &can) != TLM_OK) { fprintf(stderr, "bad rate\n"); return 2; }
+    if (tlm_init(&t, &c, NULL, &can) != TLM_OK) {
+        fprintf(stderr, "bad rate\n");
+        return 2;
+    }
     fw_snapshot_t s;
     memset(&s, 0, sizeof s);
     int rc;
@@ -46,7 +63,10 @@ int main(int argc, char **argv)
         s.t_us = x->t_us;
         tlm_step(&t, &s, x);
     }
-    if (rc == TRACE_CSV_ERR) { fprintf(stderr, "%s\n", trace_csv_error(&r)); return 1; }
+    if (rc == TRACE_CSV_ERR) {
+        fprintf(stderr, "%s\n", trace_csv_error(&r));
+        return 1;
+    }
     trace_csv_close(&r);
     fclose(out);
     fprintf(stderr, "ride_to_can: %lu samples, %u frames\n", n, t.st.tx_frames);

@@ -29,61 +29,61 @@
 #include <stdio.h>
 #include <string.h>
 
-static int g_fail;     /* failed checks */
-static long g_checks;  /* checks run */
+static int g_fail;    /* failed checks */
+static long g_checks; /* checks run */
 
 #ifdef TCASE_LOG
-#define CHECK(cond, ...)                          \
-    do {                                          \
-        const int ok_ = (cond) ? 1 : 0;           \
-        g_checks++;                               \
-        g_fail += !ok_;                           \
-        printf(ok_ ? "ok   " : "FAIL ");          \
-        printf(__VA_ARGS__);                      \
-        printf("\n");                             \
-        fflush(stdout);                           \
+#define CHECK(cond, ...) \
+    do { \
+        const int ok_ = (cond) ? 1 : 0; \
+        g_checks++; \
+        g_fail += !ok_; \
+        printf(ok_ ? "ok   " : "FAIL "); \
+        printf(__VA_ARGS__); \
+        printf("\n"); \
+        fflush(stdout); \
     } while (0)
 #else
-#define CHECK(cond)                                                                  \
-    do {                                                                             \
-        g_checks++;                                                                  \
-        if (!(cond)) {                                                               \
+#define CHECK(cond) \
+    do { \
+        g_checks++; \
+        if (!(cond)) { \
             fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
-            g_fail++;                                                                \
-        }                                                                            \
+            g_fail++; \
+        } \
     } while (0)
 #endif
 
-#define CHECK_MSG(cond, ...)                                                             \
-    do {                                                                                 \
-        g_checks++;                                                                      \
-        if (!(cond)) {                                                                   \
-            fprintf(stderr, "%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond);     \
-            fprintf(stderr, __VA_ARGS__);                                                \
-            fputc('\n', stderr);                                                         \
-            g_fail++;                                                                    \
-        }                                                                                \
+#define CHECK_MSG(cond, ...) \
+    do { \
+        g_checks++; \
+        if (!(cond)) { \
+            fprintf(stderr, "%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond); \
+            fprintf(stderr, __VA_ARGS__); \
+            fputc('\n', stderr); \
+            g_fail++; \
+        } \
     } while (0)
 
-#define CHECK_EQ(a, b)                                                                                     \
-    do {                                                                                                   \
-        long long _a = (long long)(a), _b = (long long)(b);                                                \
-        g_checks++;                                                                                        \
-        if (_a != _b) {                                                                                    \
+#define CHECK_EQ(a, b) \
+    do { \
+        long long _a = (long long)(a), _b = (long long)(b); \
+        g_checks++; \
+        if (_a != _b) { \
             fprintf(stderr, "%s:%d: %s = %lld, expected %s = %lld\n", __FILE__, __LINE__, #a, _a, #b, _b); \
-            g_fail++;                                                                                      \
-        }                                                                                                  \
+            g_fail++; \
+        } \
     } while (0)
 
-#define CHECK_NEAR(a, b, tol)                                                                  \
-    do {                                                                                       \
-        double va_ = (double)(a), vb_ = (double)(b);                                           \
-        g_checks++;                                                                            \
-        if (!(fabs(va_ - vb_) <= (double)(tol))) {                                             \
-            fprintf(stderr, "%s:%d: CHECK_NEAR failed: %s = %.9g, %s = %.9g, tol %.3g\n",      \
-                    __FILE__, __LINE__, #a, va_, #b, vb_, (double)(tol));                      \
-            g_fail++;                                                                          \
-        }                                                                                      \
+#define CHECK_NEAR(a, b, tol) \
+    do { \
+        double va_ = (double)(a), vb_ = (double)(b); \
+        g_checks++; \
+        if (!(fabs(va_ - vb_) <= (double)(tol))) { \
+            fprintf(stderr, "%s:%d: CHECK_NEAR failed: %s = %.9g, %s = %.9g, tol %.3g\n", __FILE__, __LINE__, #a, va_, \
+                    #b, vb_, (double)(tol)); \
+            g_fail++; \
+        } \
     } while (0)
 
 static inline int check_report(const char *name)

@@ -20,7 +20,7 @@ static void test_settings(void)
     ctl_balance_t c;
     ctl_balance_settings_default(&s);
     CHECK(ctl_balance_init(&c, &s, DT) == CTL_OK);
-    CHECK(ctl_balance_init(&c, &s, 1.0f) == CTL_E_SETTINGS);      /* dt too long */
+    CHECK(ctl_balance_init(&c, &s, 1.0f) == CTL_E_SETTINGS); /* dt too long */
     CHECK(ctl_balance_init(&c, &s, NAN) == CTL_E_SETTINGS);
     ctl_balance_settings_t b = s;
     b.kp = NAN;
@@ -196,8 +196,11 @@ static void test_nonfinite(void)
     for (int b = 0; b < 3; b++) {
         for (int field = 0; field < 5; field++) {
             ctl_balance_input_t x = inp(0.05f, 0.1f);
-            float *p = field == 0 ? &x.pitch : field == 1 ? &x.pitch_rate : field == 2 ? &x.yaw_rate
-                     : field == 3 ? &x.lean_cmd : &x.yaw_rate_cmd;
+            float *p = field == 0   ? &x.pitch
+                       : field == 1 ? &x.pitch_rate
+                       : field == 2 ? &x.yaw_rate
+                       : field == 3 ? &x.lean_cmd
+                                    : &x.yaw_rate_cmd;
             *p = bad[b];
             uint32_t f = ctl_balance_step(&c, &x, &o);
             CHECK(f & CTL_OUT_NONFINITE);
@@ -315,8 +318,7 @@ static void test_wheel_speed(void)
     f = ctl_balance_step(&c, &in, &o);
     CHECK(!(f & CTL_OUT_MEASURED) && o.speed_source == s.speed_model);
     CHECK_MSG(fabsf(o.speed_est - v1) < 0.01f, "fallback speed %g vs %g", (double)o.speed_est, (double)v1);
-    CHECK_MSG(fabsf(o.pitch_setpoint - sp1) < 1e-3f, "fallback sp %g vs %g", (double)o.pitch_setpoint,
-              (double)sp1);
+    CHECK_MSG(fabsf(o.pitch_setpoint - sp1) < 1e-3f, "fallback sp %g vs %g", (double)o.pitch_setpoint, (double)sp1);
     /* and back */
     in = meas_in(&s, 0.0f, 0.0f, 0.1f);
     sp1 = o.pitch_setpoint;

@@ -59,27 +59,27 @@ static int sup_ok(const ctl_sup_settings_t *s)
 }
 
 /* lo and hi accepted, one step outside rejected (floats: one ulp; integers: 1) */
-#define CHECK_RANGE(T, def, r, ok)                                                             \
-    do {                                                                                       \
-        T x = def;                                                                             \
-        put(&x, r, r->lo);                                                                     \
-        CHECK_MSG(ok(&x), "%s = lo %g rejected", r->name, (double)r->lo);                      \
-        put(&x, r, r->hi);                                                                     \
-        CHECK_MSG(ok(&x), "%s = hi %g rejected", r->name, (double)r->hi);                      \
-        put(&x, r, r->is_int ? r->hi + 1.0f : nextafterf(r->hi, INFINITY));                    \
-        CHECK_MSG(!ok(&x), "%s above hi accepted", r->name);                                   \
-        if (r->is_int ? r->lo >= 1.0f : 1) {                                                   \
-            put(&x, r, r->is_int ? r->lo - 1.0f : nextafterf(r->lo, -INFINITY));               \
-            CHECK_MSG(!ok(&x), "%s below lo accepted", r->name);                               \
-        }                                                                                      \
-        if (!r->is_int) {                                                                      \
-            put(&x, r, NAN);                                                                   \
-            CHECK_MSG(!ok(&x), "%s = NaN accepted", r->name);                                  \
-            put(&x, r, INFINITY);                                                              \
-            CHECK_MSG(!ok(&x), "%s = inf accepted", r->name);                                  \
-            put(&x, r, -INFINITY);                                                             \
-            CHECK_MSG(!ok(&x), "%s = -inf accepted", r->name);                                 \
-        }                                                                                      \
+#define CHECK_RANGE(T, def, r, ok) \
+    do { \
+        T x = def; \
+        put(&x, r, r->lo); \
+        CHECK_MSG(ok(&x), "%s = lo %g rejected", r->name, (double)r->lo); \
+        put(&x, r, r->hi); \
+        CHECK_MSG(ok(&x), "%s = hi %g rejected", r->name, (double)r->hi); \
+        put(&x, r, r->is_int ? r->hi + 1.0f : nextafterf(r->hi, INFINITY)); \
+        CHECK_MSG(!ok(&x), "%s above hi accepted", r->name); \
+        if (r->is_int ? r->lo >= 1.0f : 1) { \
+            put(&x, r, r->is_int ? r->lo - 1.0f : nextafterf(r->lo, -INFINITY)); \
+            CHECK_MSG(!ok(&x), "%s below lo accepted", r->name); \
+        } \
+        if (!r->is_int) { \
+            put(&x, r, NAN); \
+            CHECK_MSG(!ok(&x), "%s = NaN accepted", r->name); \
+            put(&x, r, INFINITY); \
+            CHECK_MSG(!ok(&x), "%s = inf accepted", r->name); \
+            put(&x, r, -INFINITY); \
+            CHECK_MSG(!ok(&x), "%s = -inf accepted", r->name); \
+        } \
     } while (0)
 
 /* the rows of one module: every field once (the list covers the struct),
@@ -269,18 +269,49 @@ static void test_stable_region(void)
 static void test_defaults(void)
 {
     static const ctl_balance_settings_t b = {
-        .kp = 900.0f, .kd = 115.0f, .kff = 172.0f, .speed_kp = 0.04f, .speed_ki = 0.004f,
-        .trim_max = 0.12f, .lean_max = 0.20f, .yaw_kp = 20.0f, .yaw_ki = 40.0f, .yaw_rate_max = 2.0f,
-        .torque_per_duty = 60.0f, .duty_max = 0.95f, .slew_per_s = 40.0f, .wheel_radius = 0.24f,
-        .mass_eff = 94.0f, .body_j = 95.9f, .body_ml = 78.0f, .speed_leak_s = 10.0f, .speed_max = 12.0f,
-        .speed_model = CTL_SPEED_FORCE, .blend_s = 3.0f, .slope_gain = 1.8f, .slope_deadband = 0.15f,
-        .wheel_speed_ki = 0.02f, .wheel_blend_s = 0.3f,
+        .kp = 900.0f,
+        .kd = 115.0f,
+        .kff = 172.0f,
+        .speed_kp = 0.04f,
+        .speed_ki = 0.004f,
+        .trim_max = 0.12f,
+        .lean_max = 0.20f,
+        .yaw_kp = 20.0f,
+        .yaw_ki = 40.0f,
+        .yaw_rate_max = 2.0f,
+        .torque_per_duty = 60.0f,
+        .duty_max = 0.95f,
+        .slew_per_s = 40.0f,
+        .wheel_radius = 0.24f,
+        .mass_eff = 94.0f,
+        .body_j = 95.9f,
+        .body_ml = 78.0f,
+        .speed_leak_s = 10.0f,
+        .speed_max = 12.0f,
+        .speed_model = CTL_SPEED_FORCE,
+        .blend_s = 3.0f,
+        .slope_gain = 1.8f,
+        .slope_deadband = 0.15f,
+        .wheel_speed_ki = 0.02f,
+        .wheel_blend_s = 0.3f,
     };
     static const ctl_sup_settings_t s = {
-        .tilt_pitch_limit = 0.35f, .tilt_roll_limit = 0.52f, .tilt_time_s = 0.10f, .arm_pitch_max = 0.087f,
-        .arm_rate_max = 0.20f, .arm_time_s = 0.50f, .stale_time_s = 0.020f, .fusion_time_s = 0.0f,
-        .deadline_miss_max = 3u, .supply_min_v = 30.0f, .supply_max_v = 60.0f, .supply_time_s = 0.050f,
-        .sat_time_s = 0.50f, .lift_acc_th = 2.0f, .lift_time_s = 0.15f, .lift_lp_s = 0.05f,
+        .tilt_pitch_limit = 0.35f,
+        .tilt_roll_limit = 0.52f,
+        .tilt_time_s = 0.10f,
+        .arm_pitch_max = 0.087f,
+        .arm_rate_max = 0.20f,
+        .arm_time_s = 0.50f,
+        .stale_time_s = 0.020f,
+        .fusion_time_s = 0.0f,
+        .deadline_miss_max = 3u,
+        .supply_min_v = 30.0f,
+        .supply_max_v = 60.0f,
+        .supply_time_s = 0.050f,
+        .sat_time_s = 0.50f,
+        .lift_acc_th = 2.0f,
+        .lift_time_s = 0.15f,
+        .lift_lp_s = 0.05f,
         .arm_timeout_s = 5.0f,
     };
     ctl_balance_settings_t bd;

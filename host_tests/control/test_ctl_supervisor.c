@@ -46,10 +46,9 @@ static void test_codes(void)
     CHECK(CTL_SUP_DISARMED == 0 && CTL_SUP_ARMING == 1 && CTL_SUP_BALANCING == 2 && CTL_SUP_STOPPED == 3 &&
           CTL_SUP_FAULT == 4);
     CHECK(CTL_STOP_NONE == 0 && CTL_STOP_TILT == 1 && CTL_STOP_FUSION == 2 && CTL_STOP_IMU_STALE == 3 &&
-          CTL_STOP_DEADLINE == 4 && CTL_STOP_MOTOR_FAULT == 5 && CTL_STOP_SUPPLY == 6 &&
-          CTL_STOP_WATCHDOG == 7 && CTL_STOP_OPERATOR == 8 && CTL_STOP_NONFINITE == 9 &&
-          CTL_STOP_SATURATION == 10 && CTL_STOP_DISARM == 11 && CTL_STOP_EOF == 12 &&
-          CTL_STOP_LIFT == 13 && CTL_STOP_PARAMS == 14 && CTL_STOP_ARM_TIMEOUT == 15 &&
+          CTL_STOP_DEADLINE == 4 && CTL_STOP_MOTOR_FAULT == 5 && CTL_STOP_SUPPLY == 6 && CTL_STOP_WATCHDOG == 7 &&
+          CTL_STOP_OPERATOR == 8 && CTL_STOP_NONFINITE == 9 && CTL_STOP_SATURATION == 10 && CTL_STOP_DISARM == 11 &&
+          CTL_STOP_EOF == 12 && CTL_STOP_LIFT == 13 && CTL_STOP_PARAMS == 14 && CTL_STOP_ARM_TIMEOUT == 15 &&
           CTL_STOP_NUM_REASONS == 16);
     for (unsigned r = 0; r < (unsigned)CTL_STOP_NUM_REASONS; r++) CHECK(strcmp(ctl_sup_reason_name(r), "?") != 0);
     CHECK(strcmp(ctl_sup_state_name(2), "BALANCING") == 0);
@@ -76,16 +75,47 @@ static void test_settings(void)
 /* One step of a condition interrupts arming: the arm_time_s count starts
  * again (it does not arm n_arm steps after the request). */
 typedef void (*mutate_fn)(ctl_sup_input_t *in);
-static void a_not_ready(ctl_sup_input_t *in) { in->fusion_ready = 0; }
-static void a_fusion_fault(ctl_sup_input_t *in) { in->fusion_fault = 1; }
-static void a_tilted(ctl_sup_input_t *in) { in->pitch = 0.1f; }
-static void a_roll(ctl_sup_input_t *in) { in->roll = 0.6f; }
-static void a_moving(ctl_sup_input_t *in) { in->pitch_rate = 1.0f; }
-static void a_no_sample(ctl_sup_input_t *in) { in->sample_valid = 0; }
-static void a_nan_sample(ctl_sup_input_t *in) { in->sample_valid = 0; in->sample_nonfinite = 1; }
-static void a_supply(ctl_sup_input_t *in) { in->supply_v = 20.0f; }
-static void a_late(ctl_sup_input_t *in) { in->missed_ticks = 2; } /* 2 + 2 > deadline_miss_max 3 */
-static void a_lift(ctl_sup_input_t *in) { in->vert_acc = 1000.0f; }
+static void a_not_ready(ctl_sup_input_t *in)
+{
+    in->fusion_ready = 0;
+}
+static void a_fusion_fault(ctl_sup_input_t *in)
+{
+    in->fusion_fault = 1;
+}
+static void a_tilted(ctl_sup_input_t *in)
+{
+    in->pitch = 0.1f;
+}
+static void a_roll(ctl_sup_input_t *in)
+{
+    in->roll = 0.6f;
+}
+static void a_moving(ctl_sup_input_t *in)
+{
+    in->pitch_rate = 1.0f;
+}
+static void a_no_sample(ctl_sup_input_t *in)
+{
+    in->sample_valid = 0;
+}
+static void a_nan_sample(ctl_sup_input_t *in)
+{
+    in->sample_valid = 0;
+    in->sample_nonfinite = 1;
+}
+static void a_supply(ctl_sup_input_t *in)
+{
+    in->supply_v = 20.0f;
+}
+static void a_late(ctl_sup_input_t *in)
+{
+    in->missed_ticks = 2;
+} /* 2 + 2 > deadline_miss_max 3 */
+static void a_lift(ctl_sup_input_t *in)
+{
+    in->vert_acc = 1000.0f;
+}
 
 static void test_arming(void)
 {
@@ -111,10 +141,19 @@ static void test_arming(void)
     CHECK(ctl_sup_command(&s, CTL_SUP_CMD_ARM) == CTL_SUP_E_STATE);
 
     /* every condition interrupts the arming count */
-    static const struct { const char *name; mutate_fn f; } cond[] = {
-        {"fusion not ready", a_not_ready}, {"fusion fault", a_fusion_fault}, {"not upright", a_tilted},
-        {"roll", a_roll}, {"not still", a_moving}, {"no sample", a_no_sample}, {"nan sample", a_nan_sample},
-        {"supply", a_supply}, {"lift", a_lift},
+    static const struct {
+        const char *name;
+        mutate_fn f;
+    } cond[] = {
+        {"fusion not ready", a_not_ready},
+        {"fusion fault", a_fusion_fault},
+        {"not upright", a_tilted},
+        {"roll", a_roll},
+        {"not still", a_moving},
+        {"no sample", a_no_sample},
+        {"nan sample", a_nan_sample},
+        {"supply", a_supply},
+        {"lift", a_lift},
     };
     for (size_t i = 0; i < sizeof cond / sizeof cond[0]; i++) {
         CHECK(ctl_sup_init(&s, &st, DT) == 0);
@@ -180,8 +219,13 @@ static void test_arming(void)
     CHECK(ctl_sup_init(&s, &b, DT) == 0);
 
     /* ARM refused at once, naming the cause, while a blocking cause is present */
-    static const struct { mutate_fn f; ctl_sup_reason_t why; } block[] = {
-        {a_supply, CTL_STOP_SUPPLY}, {a_nan_sample, CTL_STOP_NONFINITE}, {a_lift, CTL_STOP_LIFT},
+    static const struct {
+        mutate_fn f;
+        ctl_sup_reason_t why;
+    } block[] = {
+        {a_supply, CTL_STOP_SUPPLY},
+        {a_nan_sample, CTL_STOP_NONFINITE},
+        {a_lift, CTL_STOP_LIFT},
     };
     for (size_t i = 0; i < sizeof block / sizeof block[0]; i++) {
         CHECK(ctl_sup_init(&s, &st, DT) == 0);
@@ -222,23 +266,75 @@ static void test_arming(void)
 }
 
 /* Cause -> reason, within the configured time, motors off in that step. */
-static void m_tilt(ctl_sup_input_t *in) { in->pitch = 0.5f; }
-static void m_roll(ctl_sup_input_t *in) { in->roll = -0.7f; }
-static void m_fusion(ctl_sup_input_t *in) { in->fusion_fault = 1; }
-static void m_reinit(ctl_sup_input_t *in) { in->fusion_ready = 0; }
-static void m_stale(ctl_sup_input_t *in) { in->sample_valid = 0; }
-static void m_deadline(ctl_sup_input_t *in) { in->missed_ticks = 3; }
-static void m_late(ctl_sup_input_t *in) { in->missed_ticks = 1; }
-static void m_motor(ctl_sup_input_t *in) { in->motor_fault = 1; }
-static void m_low(ctl_sup_input_t *in) { in->supply_v = 20.0f; }
-static void m_high(ctl_sup_input_t *in) { in->supply_v = 70.0f; }
-static void m_supply_nan(ctl_sup_input_t *in) { in->supply_v = NAN; }
-static void m_button(ctl_sup_input_t *in) { in->stop_button = 1; }
-static void m_est_nan(ctl_sup_input_t *in) { in->pitch = NAN; }
-static void m_est_flag(ctl_sup_input_t *in) { in->estimate_nonfinite = 1; }
-static void m_rate_inf(ctl_sup_input_t *in) { in->pitch_rate = INFINITY; }
-static void m_bad_samples(ctl_sup_input_t *in) { in->sample_valid = 0; in->sample_nonfinite = 1; }
-static void m_sat(ctl_sup_input_t *in) { in->ctl_saturated = 1; }
+static void m_tilt(ctl_sup_input_t *in)
+{
+    in->pitch = 0.5f;
+}
+static void m_roll(ctl_sup_input_t *in)
+{
+    in->roll = -0.7f;
+}
+static void m_fusion(ctl_sup_input_t *in)
+{
+    in->fusion_fault = 1;
+}
+static void m_reinit(ctl_sup_input_t *in)
+{
+    in->fusion_ready = 0;
+}
+static void m_stale(ctl_sup_input_t *in)
+{
+    in->sample_valid = 0;
+}
+static void m_deadline(ctl_sup_input_t *in)
+{
+    in->missed_ticks = 3;
+}
+static void m_late(ctl_sup_input_t *in)
+{
+    in->missed_ticks = 1;
+}
+static void m_motor(ctl_sup_input_t *in)
+{
+    in->motor_fault = 1;
+}
+static void m_low(ctl_sup_input_t *in)
+{
+    in->supply_v = 20.0f;
+}
+static void m_high(ctl_sup_input_t *in)
+{
+    in->supply_v = 70.0f;
+}
+static void m_supply_nan(ctl_sup_input_t *in)
+{
+    in->supply_v = NAN;
+}
+static void m_button(ctl_sup_input_t *in)
+{
+    in->stop_button = 1;
+}
+static void m_est_nan(ctl_sup_input_t *in)
+{
+    in->pitch = NAN;
+}
+static void m_est_flag(ctl_sup_input_t *in)
+{
+    in->estimate_nonfinite = 1;
+}
+static void m_rate_inf(ctl_sup_input_t *in)
+{
+    in->pitch_rate = INFINITY;
+}
+static void m_bad_samples(ctl_sup_input_t *in)
+{
+    in->sample_valid = 0;
+    in->sample_nonfinite = 1;
+}
+static void m_sat(ctl_sup_input_t *in)
+{
+    in->ctl_saturated = 1;
+}
 
 static void test_reasons(void)
 {
@@ -376,23 +472,74 @@ static void test_commands(void)
  * CLEAR is accepted (DISARMED, reason none). Reasons without a lasting cause
  * of their own (disarm, eof at this level, arm_timeout, an operator stop
  * command) are held by another present cause, which CLEAR names. */
-static void c_tilt(ctl_sup_input_t *in) { in->pitch = 0.5f; } /* issue 11: lying at 0.5 rad */
-static void c_fusion(ctl_sup_input_t *in) { in->fusion_fault = 1; }
-static void c_not_ready(ctl_sup_input_t *in) { in->fusion_ready = 0; }
-static void c_stale(ctl_sup_input_t *in) { in->sample_valid = 0; }
-static void c_deadline(ctl_sup_input_t *in) { in->missed_ticks = 3; }
-static void c_late(ctl_sup_input_t *in) { in->missed_ticks = 1; }
-static void c_motor(ctl_sup_input_t *in) { in->motor_fault = 1; }
-static void c_supply(ctl_sup_input_t *in) { in->supply_v = 20.0f; }
-static void c_watchdog(ctl_sup_input_t *in) { in->watchdog_fault = 1; }
-static void c_button(ctl_sup_input_t *in) { in->stop_button = 1; }
-static void c_nan(ctl_sup_input_t *in) { in->pitch = NAN; }
-static void c_sat(ctl_sup_input_t *in) { in->ctl_saturated = 1; }
-static void c_leaning(ctl_sup_input_t *in) { in->pitch = 0.2f; } /* below the tilt limit, not upright */
-static void c_lift(ctl_sup_input_t *in) { in->vert_acc = 10.0f; }
-static void c_none(ctl_sup_input_t *in) { (void)in; }
+static void c_tilt(ctl_sup_input_t *in)
+{
+    in->pitch = 0.5f;
+} /* issue 11: lying at 0.5 rad */
+static void c_fusion(ctl_sup_input_t *in)
+{
+    in->fusion_fault = 1;
+}
+static void c_not_ready(ctl_sup_input_t *in)
+{
+    in->fusion_ready = 0;
+}
+static void c_stale(ctl_sup_input_t *in)
+{
+    in->sample_valid = 0;
+}
+static void c_deadline(ctl_sup_input_t *in)
+{
+    in->missed_ticks = 3;
+}
+static void c_late(ctl_sup_input_t *in)
+{
+    in->missed_ticks = 1;
+}
+static void c_motor(ctl_sup_input_t *in)
+{
+    in->motor_fault = 1;
+}
+static void c_supply(ctl_sup_input_t *in)
+{
+    in->supply_v = 20.0f;
+}
+static void c_watchdog(ctl_sup_input_t *in)
+{
+    in->watchdog_fault = 1;
+}
+static void c_button(ctl_sup_input_t *in)
+{
+    in->stop_button = 1;
+}
+static void c_nan(ctl_sup_input_t *in)
+{
+    in->pitch = NAN;
+}
+static void c_sat(ctl_sup_input_t *in)
+{
+    in->ctl_saturated = 1;
+}
+static void c_leaning(ctl_sup_input_t *in)
+{
+    in->pitch = 0.2f;
+} /* below the tilt limit, not upright */
+static void c_lift(ctl_sup_input_t *in)
+{
+    in->vert_acc = 10.0f;
+}
+static void c_none(ctl_sup_input_t *in)
+{
+    (void)in;
+}
 
-typedef enum { ENTER_CAUSE, ENTER_DISARM, ENTER_STOP_CMD, ENTER_FORCE, ENTER_ARM_TIMEOUT } enter_t;
+typedef enum {
+    ENTER_CAUSE,
+    ENTER_DISARM,
+    ENTER_STOP_CMD,
+    ENTER_FORCE,
+    ENTER_ARM_TIMEOUT
+} enter_t;
 
 static void test_clear_table(void)
 {
@@ -402,8 +549,8 @@ static void test_clear_table(void)
         const char *name;
         ctl_sup_reason_t reason;
         enter_t how;
-        mutate_fn enter;   /* the cause that stops it (ENTER_CAUSE) */
-        mutate_fn present; /* the cause present at CLEAR */
+        mutate_fn enter;        /* the cause that stops it (ENTER_CAUSE) */
+        mutate_fn present;      /* the cause present at CLEAR */
         ctl_sup_reason_t named; /* what the refusal names */
     } t[] = {
         {"tilt", CTL_STOP_TILT, ENTER_CAUSE, c_tilt, c_tilt, CTL_STOP_TILT},

@@ -56,7 +56,10 @@ static int motors_off(void)
     return !bd.enabled && bd.duty[0] == 0.0f && bd.duty[1] == 0.0f && bd.gpio[HAL_GPIO_MOTOR_ENABLE] == 0;
 }
 
-static const fw_snapshot_t *snap(void) { return fw_app_snapshot(&app); }
+static const fw_snapshot_t *snap(void)
+{
+    return fw_app_snapshot(&app);
+}
 
 /* Fresh app, armed and balancing on a level still vehicle. */
 static void start(int balance)
@@ -70,8 +73,8 @@ static void start(int balance)
     if (balance) {
         fw_app_command(&app, FW_CMD_ARM_REQUEST);
         steps(600); /* 0.5 s fusion init + 0.5 s arming */
-        CHECK_MSG(snap()->sup_state == CTL_SUP_BALANCING, "state %u reason %u flags 0x%x",
-                  snap()->sup_state, snap()->stop_reason, snap()->fusion_flags);
+        CHECK_MSG(snap()->sup_state == CTL_SUP_BALANCING, "state %u reason %u flags 0x%x", snap()->sup_state,
+                  snap()->stop_reason, snap()->fusion_flags);
         CHECK(bd.enabled && bd.gpio[HAL_GPIO_MOTOR_ENABLE] == 1 && snap()->motors_enabled);
     }
 }
@@ -149,8 +152,8 @@ static void expect_stop(const expect_t *e, void (*cause)(hal_imu_sample_t *s, in
     }
     CHECK_MSG(k < max_steps, "%s: no stop within %d steps", e->name, max_steps);
     CHECK_MSG(motors_off(), "%s: motors still on in the step of detection", e->name);
-    CHECK_MSG(snap()->sup_state == e->state && snap()->stop_reason == e->reason, "%s: state %u reason %u",
-              e->name, snap()->sup_state, snap()->stop_reason);
+    CHECK_MSG(snap()->sup_state == e->state && snap()->stop_reason == e->reason, "%s: state %u reason %u", e->name,
+              snap()->sup_state, snap()->stop_reason);
     CHECK(!snap()->motors_enabled && snap()->cmd[0] == 0.0f);
     CHECK(bd.nonfinite_duty == 0u);
     /* never re-arms by itself; an ARM request in FAULT/STOPPED is ignored */
@@ -159,13 +162,37 @@ static void expect_stop(const expect_t *e, void (*cause)(hal_imu_sample_t *s, in
     CHECK_MSG(motors_off() && snap()->sup_state == e->state, "%s: re-armed", e->name);
 }
 
-static void c_none(hal_imu_sample_t *s, int k) { (void)s; (void)k; }
-static void c_tilt(hal_imu_sample_t *s, int k) { (void)k; s->gyr[1] = 2.0f; }
-static void c_nan(hal_imu_sample_t *s, int k) { (void)k; s->gyr[0] = NAN; }
-static void c_inf(hal_imu_sample_t *s, int k) { (void)k; s->acc[2] = INFINITY; }
+static void c_none(hal_imu_sample_t *s, int k)
+{
+    (void)s;
+    (void)k;
+}
+static void c_tilt(hal_imu_sample_t *s, int k)
+{
+    (void)k;
+    s->gyr[1] = 2.0f;
+}
+static void c_nan(hal_imu_sample_t *s, int k)
+{
+    (void)k;
+    s->gyr[0] = NAN;
+}
+static void c_inf(hal_imu_sample_t *s, int k)
+{
+    (void)k;
+    s->acc[2] = INFINITY;
+}
 static hal_imu_sample_t stuck_sample;
-static void c_clip(hal_imu_sample_t *s, int k) { (void)k; s->flags |= HAL_IMU_GYR_OVERRANGE; }
-static void c_lift(hal_imu_sample_t *s, int k) { (void)k; s->acc[2] += 4.0f; }
+static void c_clip(hal_imu_sample_t *s, int k)
+{
+    (void)k;
+    s->flags |= HAL_IMU_GYR_OVERRANGE;
+}
+static void c_lift(hal_imu_sample_t *s, int k)
+{
+    (void)k;
+    s->acc[2] += 4.0f;
+}
 static void c_stuck(hal_imu_sample_t *s, int k)
 {
     if (k == 0) stuck_sample = *s;
@@ -421,7 +448,10 @@ static int module_of(const fw_param_info_t *p, unsigned *id0, size_t *off0, size
     return -1;
 }
 
-static size_t type_size(const fw_param_info_t *p) { return p->type == FW_PARAM_U8 ? 1u : 4u; }
+static size_t type_size(const fw_param_info_t *p)
+{
+    return p->type == FW_PARAM_U8 ? 1u : 4u;
+}
 
 /* Every row of the table, on a configuration (the boot path) and the
  * schema's promises: both ends accepted, the next value beyond each end, a
@@ -515,7 +545,8 @@ static void test_param_status_names(void)
         }
         CHECK_MSG(in_block, "%s: code %u", c->name, (unsigned)c->status);
         for (size_t j = k + 1; j < nc; j++) {
-            CHECK(strcmp(c->name, fw_param_constraint_at(j)->name) != 0 && c->status != fw_param_constraint_at(j)->status);
+            CHECK(strcmp(c->name, fw_param_constraint_at(j)->name) != 0 &&
+                  c->status != fw_param_constraint_at(j)->status);
         }
     }
     CHECK(fw_param_constraint_at(nc) == NULL);
@@ -531,7 +562,10 @@ static int joint_code(const char *name)
     return -1;
 }
 
-static int set_name(const char *name, float v) { return fw_param_set(&app, fw_param_find_name(name)->id, v); }
+static int set_name(const char *name, float v)
+{
+    return fw_param_set(&app, fw_param_find_name(name)->id, v);
+}
 
 /* Each joint constraint refuses at init and on a change, naming itself. */
 static void test_param_joint(void)
@@ -544,7 +578,7 @@ static void test_param_joint(void)
     CHECK(set_name("ctl.lean_max", 0.2f) == FW_PARAM_OK && set_name("ctl.trim_max", 0.12f) == FW_PARAM_OK);
     CHECK(set_name("sup.arm_pitch_max", 0.2f) == FW_PARAM_OK && set_name("sup.arm_pitch_max", 0.087f) == FW_PARAM_OK);
     CHECK(set_name("sup.tilt_pitch_limit", 0.3f) == joint_code("fw.setpoint_inside_tilt")); /* 0.2 + 0.12 */
-    CHECK(set_name("ctl.lean_max", 0.25f) == joint_code("fw.setpoint_inside_tilt"));      /* 0.37 >= 0.35 */
+    CHECK(set_name("ctl.lean_max", 0.25f) == joint_code("fw.setpoint_inside_tilt"));        /* 0.37 >= 0.35 */
     CHECK(set_name("ctl.lean_max", 0.22f) == FW_PARAM_OK && set_name("ctl.lean_max", 0.2f) == FW_PARAM_OK);
     CHECK(set_name("ctl.body_j", 60.0f) == joint_code("ctl.body_inertia")); /* 78^2 / 94 = 64.7 */
     CHECK(set_name("fusion.init_time_s", 3.0f) == joint_code("fusion.init_before_timeout"));
@@ -560,7 +594,8 @@ static void test_param_joint(void)
     fw_config_default(&c);
     c.rate_hz = 100.0f;
     c.watchdog_ms = 19u; /* < two periods at 100 Hz */
-    CHECK(fw_config_check(&c) == joint_code("fw.watchdog_period") && fw_app_init(&app, &c, &bd.board) == HAL_E_CONSTRAINT);
+    CHECK(fw_config_check(&c) == joint_code("fw.watchdog_period") &&
+          fw_app_init(&app, &c, &bd.board) == HAL_E_CONSTRAINT);
     c.watchdog_ms = 20u;
     CHECK(fw_config_check(&c) == FW_PARAM_OK);
     fw_config_default(&c);
@@ -594,8 +629,11 @@ static void test_param_policy_live(void)
         const fw_param_info_t *p = fw_param_at(i);
         float v;
         CHECK(fw_param_get(&app, p->id, &v) == HAL_OK);
-        int want = p->cls == FW_PARAM_LIVE ? FW_PARAM_OK : p->cls == FW_PARAM_DISARMED ? FW_PARAM_E_RUNNING : FW_PARAM_E_BOOT;
-        CHECK_MSG(fw_param_set(&app, p->id, v) == want, "%s (%s) while balancing", p->name, fw_param_class_name(p->cls));
+        int want = p->cls == FW_PARAM_LIVE       ? FW_PARAM_OK
+                   : p->cls == FW_PARAM_DISARMED ? FW_PARAM_E_RUNNING
+                                                 : FW_PARAM_E_BOOT;
+        CHECK_MSG(fw_param_set(&app, p->id, v) == want, "%s (%s) while balancing", p->name,
+                  fw_param_class_name(p->cls));
     }
     CHECK(set_name("ctl.kp", 1234.0f) == FW_PARAM_OK && app.ctl.s.kp == 1234.0f);
     CHECK(set_name("ctl.kd", 100.0f) == FW_PARAM_OK && app.ctl.s.kd == 100.0f);
@@ -613,7 +651,8 @@ static void test_param_policy_live(void)
     CHECK(set_name("sup.stale_time_s", 0.05f) == FW_PARAM_OK && app.sup.s.stale_time_s == 0.05f);
     CHECK(set_name("sup.deadline_miss_max", 5.0f) == FW_PARAM_OK && app.sup.s.deadline_miss_max == 5u);
     CHECK(set_name("sup.deadline_miss_max", 5.5f) == FW_PARAM_E_RANGE);
-    CHECK(fw_param_set(&app, 9999u, 1.0f) == FW_PARAM_E_UNKNOWN && fw_param_set(NULL, 100u, 900.0f) == FW_PARAM_E_FAILED);
+    CHECK(fw_param_set(&app, 9999u, 1.0f) == FW_PARAM_E_UNKNOWN &&
+          fw_param_set(NULL, 100u, 900.0f) == FW_PARAM_E_FAILED);
     float v;
     CHECK(fw_param_get(&app, 9999u, &v) == HAL_E_PARAM);
 }
@@ -666,7 +705,7 @@ static void test_param_rate_boot(void)
     CHECK(app.sup.state == sup.state && app.sup.reason == sup.reason && app.sup.n_tilt == sup.n_tilt &&
           app.sup.arm_requested == sup.arm_requested);
     CHECK(set_name("fusion.acc_sigma", 2.0f) == FW_PARAM_OK && app.fusion.s.acc_sigma == 2.0f);
-    CHECK(fusion_flags(&app.fusion) & FUSION_FLAG_INITIALISING);    /* a fusion change starts it again */
+    CHECK(fusion_flags(&app.fusion) & FUSION_FLAG_INITIALISING); /* a fusion change starts it again */
     CHECK(app.fusion.s.rate_hz == 500.0f && app.cfg.fusion.acc_sigma == 2.0f);
     CHECK(app.sup.state == CTL_SUP_FAULT && app.sup.reason == CTL_STOP_MOTOR_FAULT);
     fw_app_command(&app, FW_CMD_CLEAR_FAULT); /* the fault line is still asserted */
@@ -677,12 +716,21 @@ static void test_param_rate_boot(void)
 
 /* ---- commands: the faults fw_app forces itself, and parameter writes ---- */
 
-static hal_status_t wd_start_fails(void *ctx, uint32_t ms) { (void)ctx; (void)ms; return HAL_E_IO; }
-static void wd_kick_nop(void *ctx) { (void)ctx; }
+static hal_status_t wd_start_fails(void *ctx, uint32_t ms)
+{
+    (void)ctx;
+    (void)ms;
+    return HAL_E_IO;
+}
+static void wd_kick_nop(void *ctx)
+{
+    (void)ctx;
+}
 static float pitch_override;
 static int pitch_src(void *ctx, const fusion_sample_t *x, float fp, float fr, float *p, float *pr)
 {
-    (void)ctx; (void)x;
+    (void)ctx;
+    (void)x;
     *p = fp + pitch_override;
     *pr = fr;
     return 0;
@@ -901,8 +949,7 @@ static void test_odometry(void)
     CHECK(bd.odo_reads >= 600u);
     odo_steps(1500, 2.0f); /* 10 observer time constants */
     CHECK(snap()->odo_valid && snap()->speed_source == CTL_SPEED_WHEELS);
-    CHECK_MSG(fabsf(snap()->speed_est - 2.0f * c.ctl.wheel_radius) < 0.05f, "speed %g",
-              (double)snap()->speed_est);
+    CHECK_MSG(fabsf(snap()->speed_est - 2.0f * c.ctl.wheel_radius) < 0.05f, "speed %g", (double)snap()->speed_est);
     CHECK(snap()->wheel_rate[0] == 2.0f && snap()->odo_rejects == 0u && snap()->odo_fallbacks == 0u);
 
     /* each bad reading: refused and counted; the last good one serves for
@@ -934,8 +981,7 @@ static void test_odometry(void)
                 CHECK_MSG(snap()->odo_valid, "kind %d step %u: dropped before the stale limit", kind, (unsigned)k);
             }
         }
-        CHECK_MSG(!snap()->odo_valid && snap()->speed_source == c.ctl.speed_model, "kind %d: still measured",
-                  kind);
+        CHECK_MSG(!snap()->odo_valid && snap()->speed_source == c.ctl.speed_model, "kind %d: still measured", kind);
         CHECK_MSG(snap()->odo_fallbacks == fb0 + 1u, "kind %d: fallbacks %u", kind, (unsigned)snap()->odo_fallbacks);
         if (kind == 4) {
             CHECK(snap()->odo_rejects == rej0); /* stale, not refused */

@@ -30,16 +30,29 @@ struct MotionSim {
     // axle motion along the heading: v(t) = v_amp sin(2 pi v_freq t), and a yaw rate
     double v_amp = 0.0, v_freq = 0.1, yaw_rate = 0.0;
 
-    double theta(double t) const { return amp * std::sin(2 * M_PI * freq * t + phase); }
-    double yaw(double t) const { return yaw0 + yaw_rate * t; }
+    double theta(double t) const
+    {
+        return amp * std::sin(2 * M_PI * freq * t + phase);
+    }
+    double yaw(double t) const
+    {
+        return yaw0 + yaw_rate * t;
+    }
     Eigen::Quaterniond attitude(double t) const
     {
-        return Eigen::AngleAxisd(yaw(t), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(theta(t), Eigen::Vector3d::UnitY());
+        return Eigen::AngleAxisd(yaw(t), Eigen::Vector3d::UnitZ()) *
+               Eigen::AngleAxisd(theta(t), Eigen::Vector3d::UnitY());
     }
-    double wheel_v(double t) const { return v_amp * std::sin(2 * M_PI * v_freq * t); }
+    double wheel_v(double t) const
+    {
+        return v_amp * std::sin(2 * M_PI * v_freq * t);
+    }
 
     // the IMU's offset from the axle/pivot in the earth frame
-    Eigen::Vector3d lever(double t) const { return attitude(t) * Eigen::Vector3d(0, 0, z_imu); }
+    Eigen::Vector3d lever(double t) const
+    {
+        return attitude(t) * Eigen::Vector3d(0, 0, z_imu);
+    }
 
     fusion_sample_t sample(long k)
     {

@@ -42,7 +42,10 @@ static bool storage_ok()
     return true;
 }
 
-static double rel_err(const M6 &a, const M6 &b) { return (a - b).norm() / b.norm(); }
+static double rel_err(const M6 &a, const M6 &b)
+{
+    return (a - b).norm() / b.norm();
+}
 
 int main()
 {

@@ -14,7 +14,9 @@ int main()
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
     for (int i = 0; i < 200000; i++) {
         float y = u(rng) * 100.0f, x = u(rng) * 100.0f;
-        if (i % 3 == 0) { y *= 1e-4f; }
+        if (i % 3 == 0) {
+            y *= 1e-4f;
+        }
         e_atan2 = std::fmax(e_atan2, std::fabs(fusion_atan2f(y, x) - std::atan2((double)y, (double)x)));
         float a = u(rng);
         e_asin = std::fmax(e_asin, std::fabs(fusion_asinf(a) - std::asin((double)a)));
@@ -41,7 +43,8 @@ int main()
     // Every octant boundary and the reduction point tan(pi/8), against double.
     for (int k = -8; k <= 8; k++) {
         double a = k * M_PI / 8;
-        CHECK_NEAR(fusion_atan2f((float)std::sin(a), (float)std::cos(a)), std::atan2((float)std::sin(a), (float)std::cos(a)), 4e-7);
+        CHECK_NEAR(fusion_atan2f((float)std::sin(a), (float)std::cos(a)),
+                   std::atan2((float)std::sin(a), (float)std::cos(a)), 4e-7);
     }
     CHECK_NEAR(fusion_atanf(1e6f), M_PI / 2, 1e-6);
     CHECK_NEAR(fusion_atanf(-0.5f), std::atan(-0.5), 2e-7);

@@ -24,7 +24,8 @@
 #include "imu_sim.h"
 #include "motion_sim.h"
 
-namespace {
+namespace
+{
 
 struct StartResult {
     double t_inc = 0, t_head = 0, worst_b_ratio = 0;
@@ -290,8 +291,8 @@ int main()
             }
             fusion_sample_t x = sim.sample(k, q, w);
             for (int i = 0; i < 3; i++) x.gyr[i] += (float)(0.005 * w[i]); // scale error
-            q = (q * Eigen::Quaterniond(Eigen::AngleAxisd(w.norm() * dt, w.norm() > 0 ? w.normalized()
-                                                                                      : Eigen::Vector3d::UnitX())))
+            q = (q * Eigen::Quaterniond(
+                         Eigen::AngleAxisd(w.norm() * dt, w.norm() > 0 ? w.normalized() : Eigen::Vector3d::UnitX())))
                     .normalized();
             fusion_step(&f, &x);
             float b[3];

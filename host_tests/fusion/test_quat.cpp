@@ -10,7 +10,10 @@ extern "C" {
 using Qd = Eigen::Quaterniond;
 using V3 = Eigen::Vector3d;
 
-static Qd to_eigen(const float q[4]) { return Qd(q[0], q[1], q[2], q[3]); }
+static Qd to_eigen(const float q[4])
+{
+    return Qd(q[0], q[1], q[2], q[3]);
+}
 
 static void random_quat(std::mt19937 &rng, float q[4])
 {
@@ -54,8 +57,8 @@ int main()
         // Euler ZYX round trip and agreement with Rz*Ry*Rx.
         fusion_euler_t e;
         fusion_quat_to_euler(a, &e);
-        Qd ez = Eigen::AngleAxisd(e.yaw, V3::UnitZ()) * Eigen::AngleAxisd(e.pitch, V3::UnitY())
-                * Eigen::AngleAxisd(e.roll, V3::UnitX());
+        Qd ez = Eigen::AngleAxisd(e.yaw, V3::UnitZ()) * Eigen::AngleAxisd(e.pitch, V3::UnitY()) *
+                Eigen::AngleAxisd(e.roll, V3::UnitX());
         CHECK(quat_angle(a, ez) < 2e-5);
         float q2[4];
         fusion_quat_from_euler(&e, q2);

@@ -11,7 +11,10 @@ extern "C" {
 using Qd = Eigen::Quaterniond;
 using V3 = Eigen::Vector3d;
 
-static V3 omega_lin(double t) { return V3(2.0 + 1.5 * t, -1.0 + 2.5 * t, 0.5 - 3.0 * t); }
+static V3 omega_lin(double t)
+{
+    return V3(2.0 + 1.5 * t, -1.0 + 2.5 * t, 0.5 - 3.0 * t);
+}
 
 static Qd deriv(const Qd &q, const V3 &w)
 {
@@ -19,7 +22,10 @@ static Qd deriv(const Qd &q, const V3 &w)
     return Qd(0.5 * p.w(), 0.5 * p.x(), 0.5 * p.y(), 0.5 * p.z());
 }
 
-static Qd axpy(const Qd &q, const Qd &k, double h) { return Qd(q.w() + h * k.w(), q.x() + h * k.x(), q.y() + h * k.y(), q.z() + h * k.z()); }
+static Qd axpy(const Qd &q, const Qd &k, double h)
+{
+    return Qd(q.w() + h * k.w(), q.x() + h * k.x(), q.y() + h * k.y(), q.z() + h * k.z());
+}
 
 // Reference: double-precision RK4 with exact rates and a tiny step.
 static Qd reference(double T, int n)
@@ -30,8 +36,10 @@ static Qd reference(double T, int n)
         double t = i * h;
         Qd k1 = deriv(q, omega_lin(t)), k2 = deriv(axpy(q, k1, h / 2), omega_lin(t + h / 2));
         Qd k3 = deriv(axpy(q, k2, h / 2), omega_lin(t + h / 2)), k4 = deriv(axpy(q, k3, h), omega_lin(t + h));
-        q = Qd(q.w() + h / 6 * (k1.w() + 2 * k2.w() + 2 * k3.w() + k4.w()), q.x() + h / 6 * (k1.x() + 2 * k2.x() + 2 * k3.x() + k4.x()),
-               q.y() + h / 6 * (k1.y() + 2 * k2.y() + 2 * k3.y() + k4.y()), q.z() + h / 6 * (k1.z() + 2 * k2.z() + 2 * k3.z() + k4.z()));
+        q = Qd(q.w() + h / 6 * (k1.w() + 2 * k2.w() + 2 * k3.w() + k4.w()),
+               q.x() + h / 6 * (k1.x() + 2 * k2.x() + 2 * k3.x() + k4.x()),
+               q.y() + h / 6 * (k1.y() + 2 * k2.y() + 2 * k3.y() + k4.y()),
+               q.z() + h / 6 * (k1.z() + 2 * k2.z() + 2 * k3.z() + k4.z()));
         q.normalize();
     }
     return q;
@@ -86,7 +94,8 @@ int main()
         double h = T / n;
         for (int i = 0; i < n; i++) {
             V3 a = omega_lin(i * h), b = omega_lin((i + 1) * h);
-            float w0[3] = {(float)a.x(), (float)a.y(), (float)a.z()}, w1[3] = {(float)b.x(), (float)b.y(), (float)b.z()};
+            float w0[3] = {(float)a.x(), (float)a.y(), (float)a.z()},
+                  w1[3] = {(float)b.x(), (float)b.y(), (float)b.z()};
             fusion_quat_rk4(q, w0, w1, (float)h);
         }
         double e = angle(q, ref);

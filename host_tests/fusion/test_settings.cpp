@@ -19,18 +19,19 @@ extern "C" {
 #include "fusion.h"
 }
 
-namespace {
+namespace
+{
 struct row {
     const char *name;
     size_t offset;
-    unsigned n;  // elements
+    unsigned n; // elements
     bool is_u8;
     float def, lo, hi;
     unsigned id;
 };
 #define SHAPE_F32 1u, false
-#define SHAPE_V3 3u, false
-#define SHAPE_U8 1u, true
+#define SHAPE_V3  3u, false
+#define SHAPE_U8  1u, true
 #define ROW_(name, kind, unit, def, lo, hi, id, cls, desc) \
     {#name, offsetof(fusion_settings_t, name), SHAPE_##kind, (float)(def), lo, hi, id},
 const row k_rows[] = {FUSION_SETTINGS(ROW_)};
@@ -49,7 +50,10 @@ int verdict(const row &r, unsigned i, float v)
     }
     return fusion_settings_check(&s);
 }
-bool in_range(const row &r, unsigned i, float v) { return verdict(r, i, v) != FUSION_E_SETTINGS; }
+bool in_range(const row &r, unsigned i, float v)
+{
+    return verdict(r, i, v) != FUSION_E_SETTINGS;
+}
 
 void test_rows()
 {

@@ -61,7 +61,8 @@ int main()
         }
         std::printf("%s, %dD: initialised after %.2f s; 60 s at rest: filter max |roll/pitch error| = %.3f deg, "
                     "gyro-only = %.2f deg\n",
-                    fitted ? "fitted drift model" : "default settings", use_mag ? 9 : 6, init_done_at / sim.rate, max_err * 180 / M_PI, gyro_err * 180 / M_PI);
+                    fitted ? "fitted drift model" : "default settings", use_mag ? 9 : 6, init_done_at / sim.rate,
+                    max_err * 180 / M_PI, gyro_err * 180 / M_PI);
         CHECK(init_done_at >= 0 && init_done_at < 2 * sim.rate);
         CHECK(max_err * 180 / M_PI < 0.2);
         CHECK(gyro_err * 180 / M_PI > 5.0);

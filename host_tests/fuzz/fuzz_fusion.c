@@ -67,10 +67,18 @@ static float pick(words_t *w, float def, float lo, float hi)
     double fr = (double)(u >> 8) / 16777215.0, dl = (double)lo, dh = (double)hi;
     double v;
     switch ((u >> 1) & 3u) {
-    case 0: v = dl; break;
-    case 1: v = dh; break;
-    case 2: v = dl > 0.0 ? dl * pow(dh / dl, fr) : dl + (dh - dl) * fr; break;
-    default: v = dl + (dh - dl) * fr; break;
+    case 0:
+        v = dl;
+        break;
+    case 1:
+        v = dh;
+        break;
+    case 2:
+        v = dl > 0.0 ? dl * pow(dh / dl, fr) : dl + (dh - dl) * fr;
+        break;
+    default:
+        v = dl + (dh - dl) * fr;
+        break;
     }
     float f = (float)v;
     return f < lo ? lo : f > hi ? hi : f; /* float rounding */
@@ -79,7 +87,7 @@ static float pick(words_t *w, float def, float lo, float hi)
 #define FZ_SET_F32(name, def, lo, hi) fs->name = pick(w, def, lo, hi);
 #define FZ_SET_V3(name, def, lo, hi) \
     for (int k_ = 0; k_ < 3; k_++) fs->name[k_] = pick(w, def, lo, hi);
-#define FZ_SET_U8(name, def, lo, hi) fs->name = (uint8_t)pick(w, (float)(def), lo, hi);
+#define FZ_SET_U8(name, def, lo, hi)                          fs->name = (uint8_t)pick(w, (float)(def), lo, hi);
 #define FZ_SET_(name, kind, unit, def, lo, hi, id, cls, desc) FZ_SET_##kind(name, def, lo, hi)
 
 static void settings_from(words_t *w, fusion_settings_t *fs)

@@ -44,7 +44,7 @@ static fw_app_t app, app0;
 static tlm_t T, T0;
 static uint32_t k, k0;
 static float tilt;
-static int g_late; /* steps in a row with the motors on outside BALANCING */
+static int g_late;                  /* steps in a row with the motors on outside BALANCING */
 static uint8_t g_cnt[TLM_ID_BLOCK]; /* the host's counter per command */
 static int g_ready;
 

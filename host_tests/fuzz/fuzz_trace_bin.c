@@ -93,9 +93,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     trace_bin_close(&g_b);
     size_t rb = g_b.kind == TRACE_BIN_KIND_IN ? HAL_TRACE_IN_RECORD_BYTES : HAL_TRACE_OUT_RECORD_BYTES;
     FUZZ_CHECK(size == HAL_TRACE_HEADER_BYTES + (size_t)n * rb); /* the reader checked the length */
-    FUZZ_CHECK(memcmp(out, in, 12) == 0); /* magic, version, count */
+    FUZZ_CHECK(memcmp(out, in, 12) == 0);                        /* magic, version, count */
     for (uint32_t k = 0; k < n; k++) {
-        const uint8_t *a = in + HAL_TRACE_HEADER_BYTES + (size_t)k * rb, *b = out + HAL_TRACE_HEADER_BYTES + (size_t)k * rb;
+        const uint8_t *a = in + HAL_TRACE_HEADER_BYTES + (size_t)k * rb,
+                      *b = out + HAL_TRACE_HEADER_BYTES + (size_t)k * rb;
         FUZZ_CHECK(memcmp(a, b, g_b.kind == TRACE_BIN_KIND_IN ? rb : 48u) == 0);
         if (g_b.kind == TRACE_BIN_KIND_OUT) {
             FUZZ_CHECK(b[48] == 0 && b[49] == 0 && b[50] == 0 && b[51] == 0);

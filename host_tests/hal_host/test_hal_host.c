@@ -386,11 +386,16 @@ static void t_imu_push(void)
 }
 
 static const struct tcase k_cases[] = {
-    {"clock_ticks", t_clock_ticks}, {"clock_wrap", t_clock_wrap},
-    {"watchdog", t_watchdog},       {"watchdog_wrap", t_watchdog_wrap},
-    {"can_overflow", t_can_overflow}, {"can_params", t_can_params},
-    {"motor", t_motor},             {"gpio", t_gpio},
-    {"power", t_power},             {"board", t_board},
+    {"clock_ticks", t_clock_ticks},
+    {"clock_wrap", t_clock_wrap},
+    {"watchdog", t_watchdog},
+    {"watchdog_wrap", t_watchdog_wrap},
+    {"can_overflow", t_can_overflow},
+    {"can_params", t_can_params},
+    {"motor", t_motor},
+    {"gpio", t_gpio},
+    {"power", t_power},
+    {"board", t_board},
     {"imu_push", t_imu_push},
 };
 

@@ -31,7 +31,7 @@
 
 #define TWO_PI 6.283185307179586
 
-static const uint8_t fwd[6] = { 1, 3, 2, 6, 4, 5 };
+static const uint8_t fwd[6] = {1, 3, 2, 6, 4, 5};
 
 static hall_speed_t H;
 static uint32_t seen;
@@ -81,7 +81,7 @@ static double run_constant(double w, uint32_t cpr, uint32_t window_us, uint32_t 
         const uint32_t tq = (uint32_t)(uint64_t)floor(te);
         CHECK(hall_speed_edge(&H, tq, st_at(dir * i)) == HALL_SPEED_COUNTED);
         if (i < 8) continue;
-        for (int j = 0; j < 4; j++) {   /* reads before the next edge */
+        for (int j = 0; j < 4; j++) { /* reads before the next edge */
             const double tr = te + (double)j / 4.0 * T;
             const uint32_t trq = (uint32_t)(uint64_t)floor(tr);
             if (trq >= (uint32_t)(uint64_t)floor(te + T) && trq != tq) continue;
@@ -98,8 +98,8 @@ static double run_constant(double w, uint32_t cpr, uint32_t window_us, uint32_t 
     CHECK_EQ(bad, 0);
     const double bound = 1.0 / (k_expect * T - 1.0) + 3e-6;
     if (!(worst <= bound)) {
-        fprintf(stderr, "w=%g cpr=%u: worst relative error %.3g > bound %.3g (k=%d, T=%.1f us)\n", w, cpr, worst,
-                bound, k_expect, T);
+        fprintf(stderr, "w=%g cpr=%u: worst relative error %.3g > bound %.3g (k=%d, T=%.1f us)\n", w, cpr, worst, bound,
+                k_expect, T);
     }
     CHECK(worst <= bound);
     return worst;
@@ -108,8 +108,11 @@ static double run_constant(double w, uint32_t cpr, uint32_t window_us, uint32_t 
 static void test_constant(void)
 {
     /* defaults: C = 90, W = 20 ms: k >= 2 from 7.0 rad/s, k = 6 from 20.9 rad/s */
-    struct { double w; int k; } c[] = { { 0.5, 1 }, { 2.0, 1 }, { 6.0, 1 }, { 25.0, 6 }, { 45.0, 6 }, { 150.0, 6 },
-                                        { -0.5, 1 }, { -6.0, 1 }, { -45.0, 6 }, { -150.0, 6 } };
+    struct {
+        double w;
+        int k;
+    } c[] = {{0.5, 1},   {2.0, 1},  {6.0, 1},  {25.0, 6},  {45.0, 6},
+             {150.0, 6}, {-0.5, 1}, {-6.0, 1}, {-45.0, 6}, {-150.0, 6}};
     for (unsigned i = 0; i < sizeof c / sizeof c[0]; i++) {
         const double e = run_constant(c[i].w, 90u, 20000u, 1000u, c[i].k, 400);
         printf("  constant %7.2f rad/s (k=%d): worst relative error %.2e\n", c[i].w, c[i].k, e);
@@ -133,7 +136,7 @@ static void test_wrap(void)
 /* Placement error: edge i at (i + d[i mod 6]) T. */
 static void placement(double w, double *worst)
 {
-    static const double d[6] = { 0.0, 0.05, -0.03, 0.04, -0.05, 0.02 };
+    static const double d[6] = {0.0, 0.05, -0.03, 0.04, -0.05, 0.02};
     setup(90u, 20000u, 250000u, 0);
     const double T = TWO_PI / 90.0 / w * 1e6;
     CHECK(hall_speed_edge(&H, 0u, st_at(0)) == HALL_SPEED_SYNC);
@@ -150,8 +153,8 @@ static void placement(double w, double *worst)
 static void test_placement(void)
 {
     double lo, hi;
-    placement(4.0, &lo);    /* k = 1: single edge periods carry the placement error */
-    placement(30.0, &hi);   /* k = 6: a full electrical cycle, the errors cancel */
+    placement(4.0, &lo);  /* k = 1: single edge periods carry the placement error */
+    placement(30.0, &hi); /* k = 6: a full electrical cycle, the errors cancel */
     printf("  placement error +-5 %%: worst %.2f %% at 4 rad/s, %.4f %% at 30 rad/s\n", lo * 100.0, hi * 100.0);
     CHECK(lo > 0.03);
     const double T = TWO_PI / 90.0 / 30.0 * 1e6;
@@ -161,7 +164,7 @@ static void test_placement(void)
 static void test_reversal(void)
 {
     setup(90u, 20000u, 250000u, 0);
-    const uint32_t T = 10000u;          /* 6.98 rad/s */
+    const uint32_t T = 10000u; /* 6.98 rad/s */
     const double w = TWO_PI / 90.0 / 1e-2;
     uint32_t t = 100u;
     long i = 0;
@@ -177,7 +180,7 @@ static void test_reversal(void)
     int wrong_sign = 0;
     for (uint32_t a = 0; a < T; a += 500u) wrong_sign += rd(t + a, 0, 0) > 0.0;
     CHECK_EQ(wrong_sign, 0);
-    CHECK(rd(t + 10u, 0, 0) == 0.0);   /* one edge of the new run: no period yet */
+    CHECK(rd(t + 10u, 0, 0) == 0.0); /* one edge of the new run: no period yet */
     for (int e = 0; e < 10; e++) {
         t += T;
         CHECK(hall_speed_edge(&H, t, st_at(--i)) == HALL_SPEED_COUNTED);
@@ -242,7 +245,7 @@ static void test_long_stop(void)
     hall_speed_expire(&H, back - 1000u);
     hal_status_t s;
     CHECK(hall_speed_edge(&H, back, st_at(13)) == HALL_SPEED_COUNTED);
-    CHECK(rd(back, &s, 0) == 0.0);   /* not 2 pi / 90 / 3 ms from the edge before the stop */
+    CHECK(rd(back, &s, 0) == 0.0); /* not 2 pi / 90 / 3 ms from the edge before the stop */
     CHECK(s == HAL_OK);
 }
 
@@ -262,13 +265,13 @@ static void test_invalid(void)
     CHECK(s == HAL_E_RANGE && v == 0.0 && ticks == 12u);
     rd(t + 2u, &s, 0);
     CHECK(s == HAL_E_RANGE);
-    CHECK(hall_speed_edge(&H, t += 100u, 0u) == HALL_SPEED_ERROR);     /* 7 -> 0: one more */
+    CHECK(hall_speed_edge(&H, t += 100u, 0u) == HALL_SPEED_ERROR); /* 7 -> 0: one more */
     CHECK_EQ(H.errors, 2u);
-    CHECK(hall_speed_edge(&H, t += 100u, 0u) == HALL_SPEED_ERROR);     /* the same invalid state again */
+    CHECK(hall_speed_edge(&H, t += 100u, 0u) == HALL_SPEED_ERROR); /* the same invalid state again */
     CHECK_EQ(H.errors, 2u);
     CHECK(hall_speed_edge(&H, t += 5000u, st_at(i)) == HALL_SPEED_SYNC);
     rd(t + 1u, &s, &ticks);
-    CHECK(s == HAL_E_RANGE);            /* the 7 -> 0 error, not yet seen */
+    CHECK(s == HAL_E_RANGE); /* the 7 -> 0 error, not yet seen */
     rd(t + 2u, &s, &ticks);
     CHECK(s == HAL_OK && ticks == 12u);
     /* back to counting */
@@ -297,10 +300,10 @@ static void test_invalid(void)
     CHECK(hall_speed_edge(&H, t += 20u, st_at(i)) == HALL_SPEED_ERROR);
     rd(t, &s, &ticks);
     CHECK(s == HAL_E_RANGE && ticks == 17u);
-    CHECK(rd(t + 1u, &s, 0) == 0.0 && s == HAL_OK);    /* the run restarted */
+    CHECK(rd(t + 1u, &s, 0) == 0.0 && s == HAL_OK); /* the run restarted */
     /* duplicates are ignored */
     CHECK(hall_speed_edge(&H, t + 3000u, st_at(i)) == HALL_SPEED_SAME);
-    CHECK_EQ(H.errors, 5u);     /* 7, 7 -> 0, the jump, the three steps, the glitch */
+    CHECK_EQ(H.errors, 5u); /* 7, 7 -> 0, the jump, the three steps, the glitch */
     /* resync (a driver lost events) counts as an error */
     hall_speed_resync(&H, st_at(i + 1));
     rd(t + 4001u, &s, &ticks);
@@ -316,12 +319,12 @@ static void test_invalid(void)
     rd(1u, &s, 0);
     CHECK(s == HAL_E_RANGE);
     rd(2u, &s, 0);
-    CHECK(s == HAL_E_RANGE);            /* and stays reported while it lasts */
+    CHECK(s == HAL_E_RANGE); /* and stays reported while it lasts */
 }
 
 static void test_reverse_setting(void)
 {
-    setup(90u, 20000u, 250000u, 1);     /* 1-5-4-6-2-3 is forward */
+    setup(90u, 20000u, 250000u, 1); /* 1-5-4-6-2-3 is forward */
     uint32_t t = 0u, ticks;
     hall_speed_edge(&H, t, st_at(0));
     for (long i = 1; i <= 20; i++) hall_speed_edge(&H, t += 4000u, st_at(-i));
@@ -341,7 +344,7 @@ static void test_quadrature(void)
     c.counts_per_rev = 400u;
     CHECK(hall_speed_init(&H, &c) == HAL_OK);
     seen = 0;
-    static const uint8_t q[4] = { 0, 1, 3, 2 };
+    static const uint8_t q[4] = {0, 1, 3, 2};
     uint32_t t = 0u, ticks;
     hall_speed_edge(&H, t, q[0]);
     for (int i = 1; i <= 40; i++) CHECK(hall_speed_edge(&H, t += 1000u, q[i % 4]) == HALL_SPEED_COUNTED);
@@ -350,7 +353,7 @@ static void test_quadrature(void)
     double v = rd(t, &s, &ticks);
     CHECK(s == HAL_OK && fabs(v - w) < 1e-3 * w && ticks == 40u);
     CHECK(hall_speed_edge(&H, t += 1000u, q[(40 + 2) % 4]) == HALL_SPEED_ERROR); /* both lines at once */
-    CHECK(hall_speed_edge(&H, t += 1000u, 4u) == HALL_SPEED_ERROR);             /* no such state */
+    CHECK(hall_speed_edge(&H, t += 1000u, 4u) == HALL_SPEED_ERROR);              /* no such state */
     rd(t, &s, &ticks);
     CHECK(s == HAL_E_RANGE && ticks == 40u);
 }
@@ -381,19 +384,36 @@ static void test_settings(void)
     hall_speed_config_default(&c);
     CHECK(hall_speed_init(&H, &c) == HAL_OK);
     CHECK(hall_speed_init(0, &c) == HAL_E_PARAM && hall_speed_init(&H, 0) == HAL_E_PARAM);
-    b = c; b.kind = 2u;                        CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
-    b = c; b.reverse = 2u;                     CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
-    b = c; b.counts_per_rev = 0u;              CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
-    b = c; b.counts_per_rev = HALL_SPEED_CPR_MAX + 1u; CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
-    b = c; b.window_us = 200001u;              CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
-    b = c; b.timeout_us = 999u;                CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
-    b = c; b.timeout_us = 2000001u;            CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
-    b = c; b.min_edge_us = 100001u;            CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
+    b = c;
+    b.kind = 2u;
+    CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
+    b = c;
+    b.reverse = 2u;
+    CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
+    b = c;
+    b.counts_per_rev = 0u;
+    CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
+    b = c;
+    b.counts_per_rev = HALL_SPEED_CPR_MAX + 1u;
+    CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
+    b = c;
+    b.window_us = 200001u;
+    CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
+    b = c;
+    b.timeout_us = 999u;
+    CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
+    b = c;
+    b.timeout_us = 2000001u;
+    CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
+    b = c;
+    b.min_edge_us = 100001u;
+    CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM);
     /* a refused setting leaves a working estimator untouched */
     setup(90u, 20000u, 250000u, 0);
     hall_speed_edge(&H, 0u, 1u);
     hall_speed_edge(&H, 5000u, 3u);
-    b = c; b.counts_per_rev = 0u;
+    b = c;
+    b.counts_per_rev = 0u;
     CHECK(hall_speed_init(&H, &b) == HAL_E_PARAM && H.ticks == 1u);
     /* before any input: speed 0, ticks 0, no error */
     setup(90u, 20000u, 250000u, 0);
@@ -405,10 +425,17 @@ static void test_settings(void)
 int main(int argc, char **argv)
 {
     static const struct tcase cases[] = {
-        { "constant", test_constant }, { "wrap", test_wrap }, { "placement", test_placement },
-        { "reversal", test_reversal }, { "stop", test_stop }, { "long_stop", test_long_stop },
-        { "invalid", test_invalid }, { "reverse_setting", test_reverse_setting },
-        { "quadrature", test_quadrature }, { "over_range", test_over_range }, { "settings", test_settings },
+        {"constant", test_constant},
+        {"wrap", test_wrap},
+        {"placement", test_placement},
+        {"reversal", test_reversal},
+        {"stop", test_stop},
+        {"long_stop", test_long_stop},
+        {"invalid", test_invalid},
+        {"reverse_setting", test_reverse_setting},
+        {"quadrature", test_quadrature},
+        {"over_range", test_over_range},
+        {"settings", test_settings},
     };
     return tcase_main(cases, sizeof cases / sizeof cases[0], argc, argv);
 }

@@ -60,8 +60,8 @@ int main(int argc, char **argv)
     (void)icm20948_read(&dev, &s);
     printf("per sample: %u transfer, %u bytes; I2C 400 kHz ~%.0f us, 1 MHz ~%.0f us "
            "(with data-ready polling: +1 transfer of 1 byte, ~%.0f us at 400 kHz)\n",
-           (unsigned)(m.bus_calls - calls), (unsigned)ICM20948_BURST_LEN,
-           i2c_read_us(ICM20948_BURST_LEN, 400e3), i2c_read_us(ICM20948_BURST_LEN, 1e6), i2c_read_us(1u, 400e3));
+           (unsigned)(m.bus_calls - calls), (unsigned)ICM20948_BURST_LEN, i2c_read_us(ICM20948_BURST_LEN, 400e3),
+           i2c_read_us(ICM20948_BURST_LEN, 1e6), i2c_read_us(1u, 400e3));
 
     const int n = argc > 1 ? atoi(argv[1]) : 2000000; /* small n for callgrind */
     if (n <= 0) {
@@ -83,8 +83,8 @@ int main(int argc, char **argv)
         sink += s.acc[0];
     }
     double t2 = now_s();
-    printf("host: icm20948_read (driver + model) %.1f ns, icm20948_convert %.1f ns (mean of %d)\n",
-           (t1 - t0) / n * 1e9, (t2 - t1) / n * 1e9, n);
+    printf("host: icm20948_read (driver + model) %.1f ns, icm20948_convert %.1f ns (mean of %d)\n", (t1 - t0) / n * 1e9,
+           (t2 - t1) / n * 1e9, n);
     /* free-running chip read by a fixed-rate loop: how many samples get through */
     static const unsigned loops[3] = {250u, 500u, 1000u};
     for (int li = 0; li < 3; li++) {
@@ -98,17 +98,18 @@ int main(int argc, char **argv)
         unsigned produced = 0, got_mag = 0, same = 0;
         const unsigned period = 1000000u / loops[li];
         for (unsigned k = 0; k < loops[li] * 10u; k++) { /* 10 s */
-            in.gyr[0] = 0.01f * (float)(k % 97u);  /* changing input, > 1 LSB per step */
+            in.gyr[0] = 0.01f * (float)(k % 97u);        /* changing input, > 1 LSB per step */
             in.mag[1] = 0.2f * (float)(k % 89u);
             produced += icm20948_model_run(&m, period, &in);
             (void)icm20948_read(&dev, &s);
             got_mag += (s.flags & HAL_IMU_MAG_VALID) != 0;
             same += icm20948_stats(&dev)->same_raw_run > 0;
         }
-        printf("loop %4u Hz, ODR %.1f Hz: %.1f accel/gyro samples/s produced, %.1f mag samples/s reach the loop (of 100), "
-               "%.1f %% of reads repeat the previous sample\n",
-               loops[li], (double)icm20948_odr_hz(&dev), produced / 10.0, got_mag / 10.0,
-               100.0 * same / (loops[li] * 10.0));
+        printf(
+            "loop %4u Hz, ODR %.1f Hz: %.1f accel/gyro samples/s produced, %.1f mag samples/s reach the loop (of 100), "
+            "%.1f %% of reads repeat the previous sample\n",
+            loops[li], (double)icm20948_odr_hz(&dev), produced / 10.0, got_mag / 10.0,
+            100.0 * same / (loops[li] * 10.0));
     }
     printf("ram: icm20948_t %zu B, icm20948_model_t %zu B, hal_host_t %zu B\n", sizeof(icm20948_t),
            sizeof(icm20948_model_t), sizeof(hal_host_t));

@@ -14,7 +14,7 @@
 #include "tcase.h"
 
 #define PI_F 3.14159265358979f
-#define G_F 9.80665f
+#define G_F  9.80665f
 
 static icm20948_model_t g_model;
 static icm20948_t g_dev;
@@ -116,13 +116,27 @@ static void t_bad_config(void)
         fresh();
         c = good;
         switch (k) {
-        case 0: c.gyro_fs_dps = 300; break;
-        case 1: c.accel_fs_g = 3; break;
-        case 2: c.gyro_dlpf = 8; break;
-        case 3: c.accel_dlpf = 9; break;
-        case 4: c.odr_hz = 4; break;
-        case 5: c.odr_hz = 1126; break;
-        default: c.timeout_us = 0; break;
+        case 0:
+            c.gyro_fs_dps = 300;
+            break;
+        case 1:
+            c.accel_fs_g = 3;
+            break;
+        case 2:
+            c.gyro_dlpf = 8;
+            break;
+        case 3:
+            c.accel_dlpf = 9;
+            break;
+        case 4:
+            c.odr_hz = 4;
+            break;
+        case 5:
+            c.odr_hz = 1126;
+            break;
+        default:
+            c.timeout_us = 0;
+            break;
         }
         CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_E_PARAM);
         CHECK_EQ(g_model.bus_calls, 0); /* refused before touching the bus */
@@ -150,7 +164,7 @@ static void t_scaling(void)
             c.accel_fs_g = afs[ai];
             CHECK_EQ(icm20948_init(&g_dev, &g_bus, &c, NULL), HAL_OK);
             const float g_max = 32767.0f / glsb[gi] * (PI_F / 180.0f); /* rad/s */
-            const float a_max = 32767.0f / alsb[ai] * G_F;               /* m/s^2 */
+            const float a_max = 32767.0f / alsb[ai] * G_F;             /* m/s^2 */
             const float g_step = (PI_F / 180.0f) / glsb[gi];
             const float a_step = G_F / alsb[ai];
             for (int k = -20; k <= 20; k++) {
@@ -209,20 +223,30 @@ static void t_convert_raw(void)
     CHECK_EQ(init_default(), HAL_OK); /* +-2000 dps, +-16 g */
     uint8_t raw[ICM20948_BURST_LEN] = {0};
     /* accel x = 2048 (1 g), y = -4096 (-2 g), z = 32767 (saturated) */
-    raw[0] = 0x08; raw[1] = 0x00;
-    raw[2] = 0xF0; raw[3] = 0x00;
-    raw[4] = 0x7F; raw[5] = 0xFF;
+    raw[0] = 0x08;
+    raw[1] = 0x00;
+    raw[2] = 0xF0;
+    raw[3] = 0x00;
+    raw[4] = 0x7F;
+    raw[5] = 0xFF;
     /* gyro x = 164 (10 dps), y = -32768 (saturated), z = -1 */
-    raw[6] = 0x00; raw[7] = 0xA4;
-    raw[8] = 0x80; raw[9] = 0x00;
-    raw[10] = 0xFF; raw[11] = 0xFF;
+    raw[6] = 0x00;
+    raw[7] = 0xA4;
+    raw[8] = 0x80;
+    raw[9] = 0x00;
+    raw[10] = 0xFF;
+    raw[11] = 0xFF;
     /* temp 3339 -> 21 + 10.001 degC */
-    raw[12] = 0x0D; raw[13] = 0x0B;
+    raw[12] = 0x0D;
+    raw[13] = 0x0B;
     /* AK: ST1 DRDY, HX=1000, HY=-2000, HZ=500, TMPS, ST2=0 */
     raw[14] = 0x01;
-    raw[15] = 0xE8; raw[16] = 0x03;
-    raw[17] = 0x30; raw[18] = 0xF8;
-    raw[19] = 0xF4; raw[20] = 0x01;
+    raw[15] = 0xE8;
+    raw[16] = 0x03;
+    raw[17] = 0x30;
+    raw[18] = 0xF8;
+    raw[19] = 0xF4;
+    raw[20] = 0x01;
     icm20948_sample_t s;
     icm20948_convert(&g_dev, raw, &s);
     CHECK_NEAR(s.acc[0], G_F, 1e-4f);
@@ -233,9 +257,9 @@ static void t_convert_raw(void)
     CHECK(s.flags & HAL_IMU_ACC_OVERRANGE);
     CHECK(s.flags & HAL_IMU_GYR_OVERRANGE);
     CHECK(s.flags & HAL_IMU_MAG_VALID);
-    CHECK_NEAR(s.mag[0], 150.0f, 1e-3f);  /* X */
-    CHECK_NEAR(s.mag[1], 300.0f, 1e-3f);  /* -HY */
-    CHECK_NEAR(s.mag[2], -75.0f, 1e-3f);  /* -HZ */
+    CHECK_NEAR(s.mag[0], 150.0f, 1e-3f); /* X */
+    CHECK_NEAR(s.mag[1], 300.0f, 1e-3f); /* -HY */
+    CHECK_NEAR(s.mag[2], -75.0f, 1e-3f); /* -HZ */
     /* HOFL: over-range, not valid */
     raw[22] = 0x08;
     icm20948_convert(&g_dev, raw, &s);
@@ -247,8 +271,10 @@ static void t_convert_raw(void)
     icm20948_convert(&g_dev, raw, &s);
     CHECK(!(s.flags & HAL_IMU_MAG_VALID));
     /* one below full scale is not over-range */
-    raw[4] = 0x7F; raw[5] = 0xFE;
-    raw[8] = 0x80; raw[9] = 0x01;
+    raw[4] = 0x7F;
+    raw[5] = 0xFE;
+    raw[8] = 0x80;
+    raw[9] = 0x01;
     icm20948_convert(&g_dev, raw, &s);
     CHECK(!(s.flags & (HAL_IMU_ACC_OVERRANGE | HAL_IMU_GYR_OVERRANGE)));
 }
@@ -258,7 +284,7 @@ static void t_wrong_whoami(void)
     fresh();
     g_model.fault = ICM20948_MODEL_F_WRONG_ID;
     CHECK_EQ(init_default(), HAL_E_NODEV);
-    CHECK(g_model.bus_calls <= 2u); /* bank select + WHO_AM_I, nothing written after */
+    CHECK(g_model.bus_calls <= 2u);                         /* bank select + WHO_AM_I, nothing written after */
     CHECK_EQ(icm20948_model_peek(&g_model, 0, 0x06), 0x41); /* not reset, not woken */
     /* a few other wrong identities */
     static const uint8_t ids[4] = {0x00, 0xFF, 0xE1, 0xEB};
@@ -286,8 +312,8 @@ static void t_bus_fail_every_step(void)
             g_model.fail_status = codes[ci];
             hal_status_t st = init_default();
             if (st != codes[ci] || g_model.bus_calls != k + 1u) {
-                fprintf(stderr, "fail at transfer %u code %d: init returned %d after %u transfers\n",
-                        (unsigned)k, (int)codes[ci], (int)st, (unsigned)g_model.bus_calls);
+                fprintf(stderr, "fail at transfer %u code %d: init returned %d after %u transfers\n", (unsigned)k,
+                        (int)codes[ci], (int)st, (unsigned)g_model.bus_calls);
                 g_fail++;
             }
             if (codes[ci] == HAL_E_TIMEOUT) {
@@ -715,19 +741,30 @@ static void t_one_burst(void)
 /* ------------------------------------------------------------------------ */
 
 static const struct tcase k_cases[] = {
-    {"probe_config", t_probe_config},   {"config_matrix", t_config_matrix},
-    {"bad_config", t_bad_config},       {"scaling", t_scaling},
-    {"mag_axes", t_mag_axes},           {"convert_raw", t_convert_raw},
-    {"wrong_whoami", t_wrong_whoami},   {"bus_fail_every_step", t_bus_fail_every_step},
-    {"reset_timeout", t_reset_timeout}, {"read_errors", t_read_errors},
-    {"reset_slow", t_reset_slow},       {"aux_hang", t_aux_hang},
+    {"probe_config", t_probe_config},
+    {"config_matrix", t_config_matrix},
+    {"bad_config", t_bad_config},
+    {"scaling", t_scaling},
+    {"mag_axes", t_mag_axes},
+    {"convert_raw", t_convert_raw},
+    {"wrong_whoami", t_wrong_whoami},
+    {"bus_fail_every_step", t_bus_fail_every_step},
+    {"reset_timeout", t_reset_timeout},
+    {"read_errors", t_read_errors},
+    {"reset_slow", t_reset_slow},
+    {"aux_hang", t_aux_hang},
     {"init_worst_case", t_init_worst_case},
-    {"stuck", t_stuck},                 {"saturation", t_saturation},
-    {"mag_overflow", t_mag_overflow},   {"mag_missing", t_mag_missing},
-    {"mag_lost_running", t_mag_lost_running}, {"mag_drdy", t_mag_drdy},
+    {"stuck", t_stuck},
+    {"saturation", t_saturation},
+    {"mag_overflow", t_mag_overflow},
+    {"mag_missing", t_mag_missing},
+    {"mag_lost_running", t_mag_lost_running},
+    {"mag_drdy", t_mag_drdy},
     {"mag_constant_field", t_mag_constant_field},
-    {"data_ready", t_data_ready},       {"hal_imu", t_hal_imu},
-    {"one_burst", t_one_burst},         {"free_run", t_free_run},
+    {"data_ready", t_data_ready},
+    {"hal_imu", t_hal_imu},
+    {"one_burst", t_one_burst},
+    {"free_run", t_free_run},
 };
 
 int main(int argc, char **argv)

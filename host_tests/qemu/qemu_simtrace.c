@@ -100,14 +100,14 @@ int main(int argc, char **argv)
         sim_imu_sample(&imu, &veh, &in, t_us, &s);
         /* what the CSV round trip gives: 9 significant digits are exact for
          * binary32, and t_s -> t_us rounds back to the same microsecond */
-        fprintf(tr, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", t, (double)s.gyr[0], (double)s.gyr[1],
-                (double)s.gyr[2], (double)s.acc[0], (double)s.acc[1], (double)s.acc[2]);
+        fprintf(tr, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", t, (double)s.gyr[0], (double)s.gyr[1], (double)s.gyr[2],
+                (double)s.acc[0], (double)s.acc[1], (double)s.acc[2]);
         if (s.flags & HAL_IMU_MAG_VALID) {
             fprintf(tr, ",%.9g,%.9g,%.9g\n", (double)s.mag[0], (double)s.mag[1], (double)s.mag[2]);
         } else {
             fprintf(tr, ",nan,nan,nan\n");
         }
-        s.flags &= HAL_IMU_MAG_VALID;      /* the CSV carries only this flag */
+        s.flags &= HAL_IMU_MAG_VALID; /* the CSV carries only this flag */
         s.t_us = t_us;
         sim_board_put_sample(&bd, &s);
         fw_app_step(&app);

@@ -26,18 +26,32 @@ void stm32_test_blocks_clear(void);
 
 #define SECTOR_A ((volatile uint32_t *)stm32_test_block(STM32_FLASH_SECTOR_A_ADDR))
 #define SECTOR_B ((volatile uint32_t *)stm32_test_block(STM32_FLASH_SECTOR_B_ADDR))
-#define WORDS (STM32_FLASH_SLOT_BYTES / 4u)
+#define WORDS    (STM32_FLASH_SLOT_BYTES / 4u)
 
-static uint32_t s_err;        /* SR flags the next operations end with */
-static int s_stuck;           /* BSY never clears */
-static int s_keys_ignored;    /* LOCK stays set whatever KEYR gets */
+static uint32_t s_err;     /* SR flags the next operations end with */
+static int s_stuck;        /* BSY never clears */
+static int s_keys_ignored; /* LOCK stays set whatever KEYR gets */
 static uint32_t s_cr_erase, s_cr_prog, s_n_erase, s_n_prog;
 
 /* Stand-ins the HAL's other files would provide. */
-uint32_t stm32_cycles(void) { return 0u; }
-void stm32_delay_us(uint32_t us) { (void)us; }
-uint32_t stm32_test_i2c_rd(size_t off) { (void)off; return 0u; }
-void stm32_test_i2c_wr(size_t off, uint32_t v) { (void)off; (void)v; }
+uint32_t stm32_cycles(void)
+{
+    return 0u;
+}
+void stm32_delay_us(uint32_t us)
+{
+    (void)us;
+}
+uint32_t stm32_test_i2c_rd(size_t off)
+{
+    (void)off;
+    return 0u;
+}
+void stm32_test_i2c_wr(size_t off, uint32_t v)
+{
+    (void)off;
+    (void)v;
+}
 void stm32_test_wfi(void) {}
 void stm32_test_hw_poll(void) {}
 
@@ -54,7 +68,9 @@ int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_
             s_cr_erase = cr;
             s_n_erase++;
             const uint32_t snb = (cr & STM32_FLASH_CR_SNB_MASK) >> STM32_FLASH_CR_SNB_SHIFT;
-            volatile uint32_t *sec = snb == STM32_FLASH_SECTOR_A ? SECTOR_A : snb == STM32_FLASH_SECTOR_B ? SECTOR_B : 0;
+            volatile uint32_t *sec = snb == STM32_FLASH_SECTOR_A   ? SECTOR_A
+                                     : snb == STM32_FLASH_SECTOR_B ? SECTOR_B
+                                                                   : 0;
             if (sec && !s_err) {
                 for (uint32_t i = 0; i < WORDS; i++) sec[i] = 0xFFFFFFFFu;
             }

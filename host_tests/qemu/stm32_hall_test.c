@@ -27,10 +27,10 @@
 
 void stm32_test_blocks_clear(void);
 
-static const uint8_t fwd[6] = { 1, 3, 2, 6, 4, 5 };
-static const uint32_t shift[2] = { 10u, 6u };   /* left PC10-12, right PC6-8 */
+static const uint8_t fwd[6] = {1, 3, 2, 6, 4, 5};
+static const uint32_t shift[2] = {10u, 6u}; /* left PC10-12, right PC6-8 */
 static uint32_t state_now[2];
-static long pos[2];                             /* index into fwd */
+static long pos[2]; /* index into fwd */
 
 static uint32_t st_at(long i)
 {
@@ -93,13 +93,13 @@ static void init_at(uint32_t left, uint32_t right, uint8_t *ok)
 static void test_init(void)
 {
     hal_odometry_sample_t o;
-    CHECK(stm32_hal_odometry.read(0, &o) == HAL_E_NODEV);   /* before init */
+    CHECK(stm32_hal_odometry.read(0, &o) == HAL_E_NODEV); /* before init */
     stm32_test_blocks_clear();
     /* what other drivers own: must stay */
-    STM32_GPIOC->MODER = 0x5u;                /* PC0, PC1 as someone set them */
+    STM32_GPIOC->MODER = 0x5u; /* PC0, PC1 as someone set them */
     STM32_GPIOC->PUPDR = 0x5u;
-    STM32_SYSCFG->EXTICR[1] = 0x11u;          /* lines 4, 5 on port B */
-    STM32_SYSCFG->EXTICR[2] = 0x10u;          /* line 9 on port B */
+    STM32_SYSCFG->EXTICR[1] = 0x11u; /* lines 4, 5 on port B */
+    STM32_SYSCFG->EXTICR[2] = 0x10u; /* line 9 on port B */
     STM32_EXTI->IMR = STM32_EXTI_LINE(0) | STM32_EXTI_LINE(9);
     STM32_EXTI->RTSR = STM32_EXTI_LINE(1);
     STM32_EXTI->EMR = 0xFFFFu;
@@ -130,9 +130,9 @@ static void test_init(void)
     CHECK(STM32_SYSCFG->EXTICR[0] == 0u);
     CHECK(STM32_EXTI->IMR == (lines | STM32_EXTI_LINE(0) | STM32_EXTI_LINE(9)));
     CHECK(STM32_EXTI->RTSR == (lines | STM32_EXTI_LINE(1)) && STM32_EXTI->FTSR == lines);
-    CHECK(STM32_EXTI->EMR == (0xFFFFu & ~lines));            /* interrupts, not events */
-    CHECK(STM32_NVIC_IPR[23] == 0x10u && STM32_NVIC_IPR[40] == 0x10u);  /* priority 1 */
-    CHECK(STM32_NVIC_IPR[24] == 0x00u);                      /* the break's left alone */
+    CHECK(STM32_EXTI->EMR == (0xFFFFu & ~lines));                      /* interrupts, not events */
+    CHECK(STM32_NVIC_IPR[23] == 0x10u && STM32_NVIC_IPR[40] == 0x10u); /* priority 1 */
+    CHECK(STM32_NVIC_IPR[24] == 0x00u);                                /* the break's left alone */
     CHECK(STM32_NVIC_ISER[0] == (1u << 23) && STM32_NVIC_ISER[1] == (1u << 8));
     CHECK(stm32_hal_odometry.counts_per_rev == 90u);
     CHECK(stm32_hal_odometry.read(0, 0) == HAL_E_PARAM);
@@ -140,7 +140,7 @@ static void test_init(void)
     init_at(7u, 1u, &ok);
     CHECK(ok == 0u);
     CHECK(rd(100u, &o) == HAL_E_RANGE);
-    CHECK(rd(200u, &o) == HAL_E_RANGE);      /* for as long as it lasts */
+    CHECK(rd(200u, &o) == HAL_E_RANGE); /* for as long as it lasts */
     init_at(1u, 0u, &ok);
     CHECK(ok == 0u);
 }
@@ -152,7 +152,7 @@ static void test_speed(void)
     hal_odometry_sample_t o;
     CHECK(rd(5u, &o) == HAL_OK);
     CHECK(o.t_us == 5u && o.wheel_speed[0] == 0.0f && o.wheel_speed[1] == 0.0f && o.ticks[0] == 0u && o.ticks[1] == 0u);
-    CHECK(rd(5u, &o) == HAL_E_AGAIN);        /* same microsecond: nothing new */
+    CHECK(rd(5u, &o) == HAL_E_AGAIN); /* same microsecond: nothing new */
     /* left forward at 2000 us per edge (34.9 rad/s), right backward at
      * 9000 us (7.76 rad/s), interleaved in time */
     const double step_rad = 6.283185307179586 / 90.0;
@@ -166,7 +166,7 @@ static void test_speed(void)
             step(1, tr, -1);
             tr += 9000u;
         }
-        const uint32_t tn = (tl < tr ? tl : tr) - 1u;   /* just before the next edge */
+        const uint32_t tn = (tl < tr ? tl : tr) - 1u; /* just before the next edge */
         if (k < 60) continue;
         CHECK(rd(tn, &o) == HAL_OK);
         const double el = fabs((double)o.wheel_speed[0] - step_rad / 2e-3) / (step_rad / 2e-3);
@@ -191,7 +191,7 @@ static void test_speed(void)
     state_now[0] = st_at(pos[0]);
     set_pins();
     /* each handler clears only its own lines */
-    const uint32_t other = 1u << 7;          /* a right-wheel line is pending too */
+    const uint32_t other = 1u << 7; /* a right-wheel line is pending too */
     pos[0]++;
     const uint32_t pr = edge_state(0, tlast + 270000u, st_at(pos[0]), other);
     CHECK(pr == (((st_at(pos[0]) ^ st_at(pos[0] - 1)) & 7u) << 10));
@@ -216,7 +216,7 @@ static void test_wrap(void)
         good &= fabs((double)o.wheel_speed[0] - w) < 1e-5 * w && fabs((double)o.wheel_speed[1] - w) < 1e-5 * w;
     }
     CHECK(good);
-    CHECK(t < 30000u);                        /* the run did cross the wrap */
+    CHECK(t < 30000u); /* the run did cross the wrap */
     CHECK(o.ticks[0] == 30u && o.ticks[1] == 30u);
 }
 
@@ -232,14 +232,14 @@ static void test_invalid(void)
     edge_state(0, t + 100u, 7u, 0u);
     CHECK(rd(t + 200u, &o) == HAL_E_RANGE && o.wheel_speed[0] == 0.0f && o.ticks[0] == 10u);
     CHECK(rd(t + 300u, &o) == HAL_E_RANGE);
-    edge_state(0, t + 400u, st_at(pos[0]), 0u);   /* plugged back */
+    edge_state(0, t + 400u, st_at(pos[0]), 0u); /* plugged back */
     CHECK(rd(t + 500u, &o) == HAL_OK && o.ticks[0] == 10u);
     /* illegal jump: reported once */
     pos[0] += 2;
     edge_state(0, t + 10000u, st_at(pos[0]), 0u);
     CHECK(rd(t + 10100u, &o) == HAL_E_RANGE && o.ticks[0] == 10u);
     CHECK(rd(t + 10200u, &o) == HAL_OK);
-    CHECK(o.wheel_speed[1] == 0.0f && o.ticks[1] == 0u);   /* the other wheel unaffected */
+    CHECK(o.wheel_speed[1] == 0.0f && o.ticks[1] == 0u); /* the other wheel unaffected */
 }
 
 static void test_storm(void)
@@ -253,15 +253,15 @@ static void test_storm(void)
     for (int k = 0; k < 20; k++, t += 5u) {
         if (STM32_EXTI->IMR & left) edge_state(0, t, (k & 1) ? 1u : 3u, 0u);
     }
-    CHECK((STM32_EXTI->IMR & left) == 0u);          /* masked after 8 in a row */
-    CHECK((STM32_EXTI->IMR & right) == right);      /* the other wheel keeps its lines */
+    CHECK((STM32_EXTI->IMR & left) == 0u);     /* masked after 8 in a row */
+    CHECK((STM32_EXTI->IMR & right) == right); /* the other wheel keeps its lines */
     STM32_EXTI->PR = 0u;
     CHECK(rd(t + 1000u, &o) == HAL_E_RANGE);
-    CHECK((STM32_EXTI->IMR & left) == left);         /* read() turned them back on */
-    CHECK(STM32_EXTI->PR == left);                   /* after clearing what was pending */
+    CHECK((STM32_EXTI->IMR & left) == left); /* read() turned them back on */
+    CHECK(STM32_EXTI->PR == left);           /* after clearing what was pending */
     CHECK(rd(t + 2000u, &o) == HAL_OK);
     /* counting again from the state read at the re-enable */
-    CHECK(state_now[0] == 3u);                       /* where the storm left the pins */
+    CHECK(state_now[0] == 3u); /* where the storm left the pins */
     pos[0] = 1;
     for (int k = 0; k < 10; k++) step(0, t + 3000u + (uint32_t)k * 3000u, +1);
     CHECK(rd(t + 31000u, &o) == HAL_OK);
@@ -272,7 +272,7 @@ static void test_storm(void)
     t = 1000u;
     for (int k = 0; k < 20; k++, t += 3000u) {
         step(0, t, +1);
-        STM32_EXTI->PR = 1u << 10;                   /* the same edge seen twice */
+        STM32_EXTI->PR = 1u << 10; /* the same edge seen twice */
         STM32_TIM2->CNT = t + 2u;
         EXTI15_10_IRQHandler();
     }
@@ -283,8 +283,8 @@ static void test_storm(void)
 int main(int argc, char **argv)
 {
     static const struct tcase cases[] = {
-        { "init", test_init }, { "speed", test_speed }, { "wrap", test_wrap },
-        { "invalid", test_invalid }, { "storm", test_storm },
+        {"init", test_init},       {"speed", test_speed}, {"wrap", test_wrap},
+        {"invalid", test_invalid}, {"storm", test_storm},
     };
     return tcase_main(cases, sizeof cases / sizeof cases[0], argc, argv);
 }

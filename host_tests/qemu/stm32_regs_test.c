@@ -47,7 +47,7 @@ uint32_t stm32_cycles(void)
     return s_cyc;
 }
 
-static icm20948_model_t *s_icm;   /* chip model on the bus: delays are its time too */
+static icm20948_model_t *s_icm; /* chip model on the bus: delays are its time too */
 
 void stm32_delay_us(uint32_t us)
 {
@@ -67,7 +67,7 @@ int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_
             STM32_CAN1->MSR = 0u;
         }
     }
-    if (reg == &STM32_IWDG->SR) STM32_IWDG->SR = 0u;     /* PVU/RVU done */
+    if (reg == &STM32_IWDG->SR) STM32_IWDG->SR = 0u; /* PVU/RVU done */
     for (uint32_t k = 0; k < timeout_us * 42u + 16u; k++) {
         s_polls++;
         if ((*reg & mask) == want) return 1;
@@ -75,7 +75,6 @@ int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_
     }
     return (*reg & mask) == want;
 }
-
 
 static uint32_t af_of(stm32_gpio_t *g, uint32_t pin)
 {
@@ -92,18 +91,18 @@ static void test_motor(void)
     regs_reset();
     stm32_tim_t *t = STM32_TIM1;
     CHECK(stm32_motor_init() == HAL_OK);
-    CHECK(t->ARR == 4200u);                                 /* 168 MHz / (2 x 20 kHz) */
+    CHECK(t->ARR == 4200u); /* 168 MHz / (2 x 20 kHz) */
     CHECK((t->CR1 & (3u << 5)) == STM32_TIM_CR1_CMS_CENTER1 && (t->CR1 & STM32_TIM_CR1_CEN));
     const uint32_t dtg = t->BDTR & 0xFFu;
-    CHECK(dtg == 84u);                                      /* DTG[7] = 0: 84 x 5.95 ns */
+    CHECK(dtg == 84u); /* DTG[7] = 0: 84 x 5.95 ns */
     CHECK(fabs((double)dtg * 1e9 / 168e6 - 500.0) < 6.0);
     CHECK(t->BDTR & STM32_TIM_BDTR_BKE);
-    CHECK(!(t->BDTR & STM32_TIM_BDTR_BKP));                 /* break active low */
-    CHECK(!(t->BDTR & STM32_TIM_BDTR_AOE));                 /* only software re-enables */
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_BKP)); /* break active low */
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_AOE)); /* only software re-enables */
     CHECK((t->BDTR & (STM32_TIM_BDTR_OSSI | STM32_TIM_BDTR_OSSR)) == (STM32_TIM_BDTR_OSSI | STM32_TIM_BDTR_OSSR));
-    CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE));                 /* motors start disabled */
-    CHECK(((t->BDTR >> 8) & 3u) == 3u);                     /* LOCK level 3: dead time, break, modes locked */
-    CHECK((t->CR2 & 0x3F00u) == 0u);                        /* OISx = OISxN = 0: idle low */
+    CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE)); /* motors start disabled */
+    CHECK(((t->BDTR >> 8) & 3u) == 3u);     /* LOCK level 3: dead time, break, modes locked */
+    CHECK((t->CR2 & 0x3F00u) == 0u);        /* OISx = OISxN = 0: idle low */
     CHECK(t->CCER == (STM32_TIM_CCER_CC1E | STM32_TIM_CCER_CC1NE | STM32_TIM_CCER_CC2E | STM32_TIM_CCER_CC2NE));
     CHECK(((t->CCMR1 >> 4) & 7u) == 6u && ((t->CCMR1 >> 12) & 7u) == 6u);
     CHECK(t->CCR1 == 2100u && t->CCR2 == 2100u);
@@ -112,33 +111,33 @@ static void test_motor(void)
     CHECK(af_of(STM32_GPIOA, 8) == 1u && af_of(STM32_GPIOA, 9) == 1u && af_of(STM32_GPIOB, 12) == 1u &&
           af_of(STM32_GPIOB, 13) == 1u && af_of(STM32_GPIOB, 14) == 1u);
     CHECK(mode_of(STM32_GPIOA, 8) == 2u && mode_of(STM32_GPIOB, 14) == 2u);
-    CHECK(STM32_GPIOB->BSRR == (1u << 16));                 /* gate-driver enable driven low */
-    CHECK(STM32_DBGMCU->APB2_FZ & 1u);                      /* debugger halt: TIM1 outputs off */
+    CHECK(STM32_GPIOB->BSRR == (1u << 16)); /* gate-driver enable driven low */
+    CHECK(STM32_DBGMCU->APB2_FZ & 1u);      /* debugger halt: TIM1 outputs off */
 
     const hal_motor_t *m = &stm32_hal_motor;
-    float d[2] = { 0.5f, -1.0f };
+    float d[2] = {0.5f, -1.0f};
     CHECK(m->set(m->ctx, d) == HAL_OK);
-    CHECK(t->CCR1 == 2100u && t->CCR2 == 2100u);             /* disabled: 50 % = no torque */
-    STM32_GPIOB->IDR = 0u;                                  /* break input low (asserted) */
+    CHECK(t->CCR1 == 2100u && t->CCR2 == 2100u); /* disabled: 50 % = no torque */
+    STM32_GPIOB->IDR = 0u;                       /* break input low (asserted) */
     CHECK(m->enable(m->ctx, 1) == HAL_E_BUS);
     CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE));
-    STM32_GPIOB->IDR = 1u << 12;                            /* released */
+    STM32_GPIOB->IDR = 1u << 12; /* released */
     CHECK(m->enable(m->ctx, 1) == HAL_OK);
     CHECK(t->BDTR & STM32_TIM_BDTR_MOE);
-    CHECK(STM32_GPIOB->BSRR == 1u);                         /* enable high */
+    CHECK(STM32_GPIOB->BSRR == 1u); /* enable high */
     CHECK(m->set(m->ctx, d) == HAL_OK);
-    CHECK(t->CCR1 == 3150u && t->CCR2 == 0u);               /* (1 + d) / 2 of 4200 */
-    float big[2] = { 3.0f, -7.0f };
+    CHECK(t->CCR1 == 3150u && t->CCR2 == 0u); /* (1 + d) / 2 of 4200 */
+    float big[2] = {3.0f, -7.0f};
     CHECK(m->set(m->ctx, big) == HAL_OK);
-    CHECK(t->CCR1 == 4200u && t->CCR2 == 0u);               /* clamped */
-    float nan2[2] = { NAN, 0.0f };
+    CHECK(t->CCR1 == 4200u && t->CCR2 == 0u); /* clamped */
+    float nan2[2] = {NAN, 0.0f};
     CHECK(m->set(m->ctx, nan2) == HAL_E_PARAM);
     CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE) && t->CCR1 == 2100u && STM32_GPIOB->BSRR == (1u << 16));
     /* a set after the NaN does not bring the drive back */
     CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 2100u);
     CHECK(m->enable(m->ctx, 1) == HAL_OK);
     CHECK(t->DIER & STM32_TIM_DIER_BIE);
-    TIM1_BRK_TIM9_IRQHandler();                             /* hardware break fired */
+    TIM1_BRK_TIM9_IRQHandler(); /* hardware break fired */
     CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE) && STM32_GPIOB->BSRR == (1u << 16));
     /* BIF stays set while BKIN is low (RM0090 17.4.5): the interrupt masks
      * itself, else it would re-enter until the watchdog reset */
@@ -146,17 +145,17 @@ static void test_motor(void)
     /* the caller that still thinks the motors run is told, every time */
     CHECK(m->set(m->ctx, d) == HAL_E_BUS && t->CCR1 == 2100u && !(t->BDTR & STM32_TIM_BDTR_MOE));
     CHECK(m->set(m->ctx, d) == HAL_E_BUS && t->CCR1 == 2100u);
-    CHECK(m->enable(m->ctx, 1) == HAL_OK);                  /* BKIN high again: software re-enables */
+    CHECK(m->enable(m->ctx, 1) == HAL_OK); /* BKIN high again: software re-enables */
     CHECK((t->DIER & STM32_TIM_DIER_BIE) && (t->BDTR & STM32_TIM_BDTR_MOE));
     CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 3150u);
     TIM1_BRK_TIM9_IRQHandler();
-    CHECK(m->enable(m->ctx, 0) == HAL_OK);                  /* acknowledged by disabling */
+    CHECK(m->enable(m->ctx, 0) == HAL_OK); /* acknowledged by disabling */
     CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 2100u);
     t->DIER |= STM32_TIM_DIER_BIE;
-    TIM1_BRK_TIM9_IRQHandler();                             /* a break while disabled is no error */
+    TIM1_BRK_TIM9_IRQHandler(); /* a break while disabled is no error */
     CHECK(m->set(m->ctx, d) == HAL_OK && t->CCR1 == 2100u);
     CHECK(m->enable(m->ctx, 1) == HAL_OK);
-    stm32_motor_kill();                                     /* what every fault handler calls */
+    stm32_motor_kill(); /* what every fault handler calls */
     CHECK(!(t->BDTR & STM32_TIM_BDTR_MOE) && STM32_GPIOB->BSRR == (1u << 16));
     CHECK(m->enable(m->ctx, 1) == HAL_OK);
     CHECK(m->enable(m->ctx, 0) == HAL_OK);
@@ -175,20 +174,20 @@ static void test_can(void)
     CHECK(STM32_APB1_HZ % (brp * (1u + ts1 + ts2)) == 0u);
     CHECK(STM32_APB1_HZ / (brp * (1u + ts1 + ts2)) == 500000u);
     const double sp = (1.0 + ts1) / (1.0 + ts1 + ts2);
-    CHECK(sp > 0.80 && sp < 0.90);                          /* CiA: 87.5 % nominal */
-    CHECK((btr & (3u << 30)) == 0u);                        /* not loop-back / silent */
+    CHECK(sp > 0.80 && sp < 0.90);   /* CiA: 87.5 % nominal */
+    CHECK((btr & (3u << 30)) == 0u); /* not loop-back / silent */
     CHECK(c->MCR & STM32_CAN_MCR_ABOM);
     CHECK(!(c->MCR & STM32_CAN_MCR_INRQ));
     /* issue 11: the filter accepted every id. After init no bank is active
      * (nothing is received) until the command ids are programmed. */
     CHECK((c->FA1R & 0x3FFFu) == 0u);
     CHECK(!(c->FMR & STM32_CAN_FMR_FINIT));
-    static const uint16_t ids[4] = { 0x100u, 0x101u, 0x102u, 0x103u };
+    static const uint16_t ids[4] = {0x100u, 0x101u, 0x102u, 0x103u};
     CHECK(stm32_can_set_filter(ids, 4u) == HAL_OK);
     CHECK(!(c->FMR & STM32_CAN_FMR_FINIT));
-    CHECK((c->FA1R & 0x3FFFu) == 3u);                       /* banks 0 and 1 only */
-    CHECK((c->FM1R & 3u) == 3u && (c->FS1R & 3u) == 0u);      /* identifier list, 16-bit */
-    CHECK((c->FFA1R & 3u) == 2u);                           /* the stop: FIFO 0; the others: FIFO 1 */
+    CHECK((c->FA1R & 0x3FFFu) == 3u);                    /* banks 0 and 1 only */
+    CHECK((c->FM1R & 3u) == 3u && (c->FS1R & 3u) == 0u); /* identifier list, 16-bit */
+    CHECK((c->FFA1R & 3u) == 2u);                        /* the stop: FIFO 0; the others: FIFO 1 */
     /* 16-bit entries STID[10:0] RTR IDE EXID[17:15] (RM0090 Fig. 342): RTR = IDE = 0 */
     CHECK(c->FB[0].FR1 == ((0x100u << 5) | (0x100u << 21)) && c->FB[0].FR2 == c->FB[0].FR1);
     CHECK(c->FB[1].FR1 == ((0x101u << 5) | (0x102u << 21)) && c->FB[1].FR2 == ((0x103u << 5) | (0x103u << 21)));
@@ -201,7 +200,7 @@ static void test_can(void)
             int hit = 0;
             for (uint32_t b = 0; b < 14u; b++) {
                 if (!(c->FA1R & (1u << b))) continue;
-                const uint32_t r[2] = { c->FB[b].FR1, c->FB[b].FR2 };
+                const uint32_t r[2] = {c->FB[b].FR1, c->FB[b].FR2};
                 for (uint32_t k = 0; k < 4u; k++) hit |= ((r[k / 2u] >> (16u * (k % 2u))) & 0xFFFFu) == entry;
             }
             passed += hit && !rtr;
@@ -211,12 +210,12 @@ static void test_can(void)
     }
     CHECK(passed == 4 && rtr_passed == 0);
     /* a longer list: the last id repeated to fill its bank; bad lists refused */
-    static const uint16_t six[6] = { 0x120u, 0x121u, 0x122u, 0x123u, 0x124u, 0x125u };
+    static const uint16_t six[6] = {0x120u, 0x121u, 0x122u, 0x123u, 0x124u, 0x125u};
     CHECK(stm32_can_set_filter(six, 6u) == HAL_OK);
     CHECK((c->FA1R & 0x3FFFu) == 7u && (c->FFA1R & 7u) == 6u);
     CHECK(c->FB[2].FR1 == ((0x125u << 5) | (0x125u << 21)));
     CHECK(stm32_can_set_filter(ids, 1u) == HAL_OK && (c->FA1R & 0x3FFFu) == 1u && (c->FFA1R & 1u) == 0u);
-    const uint16_t too_big[2] = { 0x100u, 0x800u };
+    const uint16_t too_big[2] = {0x100u, 0x800u};
     uint32_t fa = c->FA1R;
     CHECK(stm32_can_set_filter(too_big, 2u) == HAL_E_PARAM && c->FA1R == fa);
     CHECK(stm32_can_set_filter(ids, 0u) == HAL_E_PARAM && stm32_can_set_filter(NULL, 1u) == HAL_E_PARAM);
@@ -224,19 +223,19 @@ static void test_can(void)
     CHECK(af_of(STM32_GPIOB, 8) == 9u && af_of(STM32_GPIOB, 9) == 9u);
 
     const hal_can_t *h = &stm32_hal_can;
-    hal_can_frame_t f = { 0x123u, 3u, { 1, 2, 3, 0, 0, 0, 0, 0 } };
-    c->TSR = STM32_CAN_TSR_TME0 << 1;                       /* only mailbox 1 free */
+    hal_can_frame_t f = {0x123u, 3u, {1, 2, 3, 0, 0, 0, 0, 0}};
+    c->TSR = STM32_CAN_TSR_TME0 << 1; /* only mailbox 1 free */
     CHECK(h->send(h->ctx, &f) == HAL_OK);
-    CHECK(c->TX[1].TIR == ((0x123u << 21) | STM32_CAN_TIR_TXRQ) && c->TX[1].TDTR == 3u &&
-          c->TX[1].TDLR == 0x030201u && c->TX[1].TDHR == 0u);
-    hal_can_frame_t e = { 0x1ABCDEu | HAL_CAN_EFF, 8u, { 1, 2, 3, 4, 5, 6, 7, 8 } };
+    CHECK(c->TX[1].TIR == ((0x123u << 21) | STM32_CAN_TIR_TXRQ) && c->TX[1].TDTR == 3u && c->TX[1].TDLR == 0x030201u &&
+          c->TX[1].TDHR == 0u);
+    hal_can_frame_t e = {0x1ABCDEu | HAL_CAN_EFF, 8u, {1, 2, 3, 4, 5, 6, 7, 8}};
     c->TSR = STM32_CAN_TSR_TME0;
     CHECK(h->send(h->ctx, &e) == HAL_OK);
-    CHECK(c->TX[0].TIR == ((0x1ABCDEu << 3) | STM32_CAN_TIR_IDE | STM32_CAN_TIR_TXRQ) &&
-          c->TX[0].TDLR == 0x04030201u && c->TX[0].TDHR == 0x08070605u);
-    c->TSR = 0u;                                            /* all three busy */
+    CHECK(c->TX[0].TIR == ((0x1ABCDEu << 3) | STM32_CAN_TIR_IDE | STM32_CAN_TIR_TXRQ) && c->TX[0].TDLR == 0x04030201u &&
+          c->TX[0].TDHR == 0x08070605u);
+    c->TSR = 0u; /* all three busy */
     CHECK(h->send(h->ctx, &f) == HAL_E_AGAIN);
-    hal_can_frame_t bad = { 0x800u, 1u, { 0 } };
+    hal_can_frame_t bad = {0x800u, 1u, {0}};
     c->TSR = STM32_CAN_TSR_TME0;
     CHECK(h->send(h->ctx, &bad) == HAL_E_PARAM);
     bad.id = 0x10u;
@@ -253,20 +252,20 @@ static void test_can(void)
     c->RX[0].RDHR = 0u;
     CHECK(h->recv(h->ctx, &r) == HAL_OK);
     CHECK(r.id == 0x456u && r.len == 2u && r.data[0] == 0xAAu && r.data[1] == 0xBBu);
-    CHECK(c->RF0R & STM32_CAN_RF0R_RFOM0);                  /* slot released */
+    CHECK(c->RF0R & STM32_CAN_RF0R_RFOM0); /* slot released */
     c->RF0R = 1u;
     c->RX[0].RIR = (0x1234567u << 3) | STM32_CAN_TIR_IDE;
-    c->RX[0].RDTR = 15u;                                    /* DLC > 8 is reported as 8 */
-    CHECK(h->recv(h->ctx, &r) == HAL_E_AGAIN);              /* extended: dropped, not a command */
+    c->RX[0].RDTR = 15u;                       /* DLC > 8 is reported as 8 */
+    CHECK(h->recv(h->ctx, &r) == HAL_E_AGAIN); /* extended: dropped, not a command */
     CHECK(c->RF0R & STM32_CAN_RF0R_RFOM0);
     /* issue 11: remote (RTR) frames were passed on as commands */
     const uint32_t dropped = stm32_can_rx_dropped();
     c->RF0R = 1u;
     c->RX[0].RIR = (0x101u << 21) | STM32_CAN_RIR_RTR;
     c->RX[0].RDTR = 3u;
-    c->RX[0].RDLR = 0x1A0101u;                              /* even a valid-looking payload */
+    c->RX[0].RDLR = 0x1A0101u; /* even a valid-looking payload */
     CHECK(h->recv(h->ctx, &r) == HAL_E_AGAIN && stm32_can_rx_dropped() == dropped + 1u);
-    CHECK(c->RF0R & STM32_CAN_RF0R_RFOM0);                  /* its slot released */
+    CHECK(c->RF0R & STM32_CAN_RF0R_RFOM0); /* its slot released */
     /* FIFO 1 (the other commands) is read after FIFO 0 */
     c->RF0R = 0u;
     c->RF1R = 1u;
@@ -285,7 +284,7 @@ static void test_can(void)
     CHECK((c->ESR & STM32_CAN_ESR_LEC_MASK) == STM32_CAN_ESR_LEC_MASK);
 
     regs_reset();
-    s_can_leaves_init = 0;                                  /* RX stuck dominant: never leaves init */
+    s_can_leaves_init = 0; /* RX stuck dominant: never leaves init */
     CHECK(stm32_can_init() == HAL_E_TIMEOUT);
     s_can_leaves_init = 1;
 }
@@ -297,8 +296,9 @@ static void test_iwdg(void)
     STM32_RCC->CSR = STM32_RCC_CSR_IWDGRSTF;
     CHECK(w->caused_reset(w->ctx) == 1);
     CHECK(STM32_RCC->CSR & STM32_RCC_CSR_RMVF);
-    static const struct { uint32_t ms, pr, rl; } k[] = {
-        { 50u, 0u, 399u }, { 1000u, 1u, 3999u }, { 32000u, 6u, 3999u }, { 1u, 0u, 7u } };
+    static const struct {
+        uint32_t ms, pr, rl;
+    } k[] = {{50u, 0u, 399u}, {1000u, 1u, 3999u}, {32000u, 6u, 3999u}, {1u, 0u, 7u}};
     for (size_t i = 0; i < sizeof k / sizeof k[0]; i++) {
         CHECK(w->start(w->ctx, k[i].ms) == HAL_OK);
         CHECK(STM32_IWDG->PR == k[i].pr && STM32_IWDG->RLR == k[i].rl);
@@ -320,15 +320,22 @@ static void test_iwdg(void)
  * transmitted bytes -> TXE/BTF, received bytes in DR (RXNE) and the shift
  * register (BTF), STOP ends the slave's transmission. The slave has an
  * auto-incrementing register pointer (first written byte). */
-enum { M_IDLE, M_START, M_TXADDR, M_TX, M_RXADDR, M_RX };
+enum {
+    M_IDLE,
+    M_START,
+    M_TXADDR,
+    M_TX,
+    M_RXADDR,
+    M_RX
+};
 static struct {
     uint32_t r[10];
-    int mode, fail;           /* fail: 0 none, 1 no START ever, 2 NACK, 3 arbitration lost */
+    int mode, fail; /* fail: 0 none, 1 no START ever, 2 NACK, 3 arbitration lost */
     int first_tx, dr_full, sh_full, rx_more;
     uint8_t regs[256], ptr, dr, sh;
     int starts, stops;
     int fetched, nacks, nack_at; /* bytes the slave sent in this read, NACKs the master gave, where */
-    icm20948_model_t *icm;    /* slave: this chip model, or regs[] when NULL */
+    icm20948_model_t *icm;       /* slave: this chip model, or regs[] when NULL */
 } M;
 #define I2C_R(reg) M.r[offsetof(stm32_i2c_t, reg) / 4u]
 
@@ -362,8 +369,8 @@ static void m_rx_flags(void)
 {
     while (M.rx_more && !(M.dr_full && M.sh_full)) {
         const uint8_t b = slave_fetch();
-        const int ack = (M.fetched == 0 && (I2C_R(CR1) & STM32_I2C_CR1_POS)) ? 1
-                                                                              : (I2C_R(CR1) & STM32_I2C_CR1_ACK) != 0u;
+        const int ack =
+            (M.fetched == 0 && (I2C_R(CR1) & STM32_I2C_CR1_POS)) ? 1 : (I2C_R(CR1) & STM32_I2C_CR1_ACK) != 0u;
         M.fetched++;
         if (!ack) {
             M.rx_more = 0;
@@ -416,14 +423,14 @@ uint32_t stm32_test_i2c_rd(size_t off)
 
 void stm32_test_i2c_wr(size_t off, uint32_t v)
 {
-    if (off == offsetof(stm32_i2c_t, SR1)) {        /* rc_w0 */
+    if (off == offsetof(stm32_i2c_t, SR1)) { /* rc_w0 */
         I2C_R(SR1) &= v;
         return;
     }
     M.r[off / 4u] = v;
     if (off == offsetof(stm32_i2c_t, CR1)) {
         if (v & STM32_I2C_CR1_START) {
-            if (M.fail == 1) return;                 /* START never generated */
+            if (M.fail == 1) return; /* START never generated */
             I2C_R(CR1) &= ~STM32_I2C_CR1_START;
             M.starts++;
             M.mode = M_START;
@@ -461,12 +468,12 @@ static void test_i2c(void)
 {
     regs_reset();
     memset(&M, 0, sizeof M);
-    STM32_GPIOB->IDR = 1u << 7;                             /* SDA released */
+    STM32_GPIOB->IDR = 1u << 7; /* SDA released */
     CHECK(stm32_i2c_init() == HAL_OK);
     CHECK(I2C_R(CR2) == 42u);
-    CHECK(I2C_R(CCR) == (STM32_I2C_CCR_FS | 35u));          /* 42 MHz / (3 x 35) = 400 kHz */
+    CHECK(I2C_R(CCR) == (STM32_I2C_CCR_FS | 35u)); /* 42 MHz / (3 x 35) = 400 kHz */
     CHECK(42000000u / (3u * (I2C_R(CCR) & 0xFFFu)) <= 400000u);
-    CHECK(I2C_R(TRISE) == 13u);                             /* 300 ns x 42 MHz + 1 */
+    CHECK(I2C_R(TRISE) == 13u); /* 300 ns x 42 MHz + 1 */
     CHECK(I2C_R(CR1) & STM32_I2C_CR1_PE);
     CHECK(af_of(STM32_GPIOB, 6) == 4u && af_of(STM32_GPIOB, 7) == 4u);
     CHECK((STM32_GPIOB->OTYPER & ((1u << 6) | (1u << 7))) == ((1u << 6) | (1u << 7)));
@@ -478,7 +485,7 @@ static void test_i2c(void)
     CHECK(b->write(b->ctx, 0u, 0, 2u, 1000u) == HAL_E_PARAM);
 
     /* register write: START, address+W, register, data, STOP */
-    const uint8_t w[3] = { 0x11, 0x22, 0x33 };
+    const uint8_t w[3] = {0x11, 0x22, 0x33};
     M.starts = M.stops = 0;
     CHECK(b->write(b->ctx, 0x10u, w, 3u, 1000u) == HAL_OK);
     CHECK(M.regs[0x10] == 0x11 && M.regs[0x11] == 0x22 && M.regs[0x12] == 0x33);
@@ -486,7 +493,7 @@ static void test_i2c(void)
     /* register reads of every length path (1, 2, 3, >3): START, address+W,
      * register, repeated START, address+R, bytes, one STOP */
     for (int i = 0; i < 256; i++) M.regs[i] = (uint8_t)(i * 7 + 3);
-    static const size_t lens[] = { 1, 2, 3, 4, 6, 23 };
+    static const size_t lens[] = {1, 2, 3, 4, 6, 23};
     for (size_t j = 0; j < sizeof lens / sizeof lens[0]; j++) {
         memset(buf, 0, sizeof buf);
         M.starts = M.stops = 0;
@@ -504,20 +511,20 @@ static void test_i2c(void)
     M.fail = 2;
     M.stops = 0;
     CHECK(b->read(b->ctx, 0x00u, buf, 1u, 1000u) == HAL_E_NACK);
-    CHECK(M.stops == 1);                                    /* the bus is released */
+    CHECK(M.stops == 1); /* the bus is released */
     CHECK(b->write(b->ctx, 0x06u, buf, 1u, 1000u) == HAL_E_NACK);
     /* arbitration lost */
     M.fail = 3;
     CHECK(b->write(b->ctx, 0x06u, buf, 1u, 1000u) == HAL_E_BUS);
-    CHECK(I2C_R(CR1) & STM32_I2C_CR1_PE);                   /* recovered and re-initialised */
+    CHECK(I2C_R(CR1) & STM32_I2C_CR1_PE); /* recovered and re-initialised */
     /* nothing ever answers (START never completes): bounded, then recovery */
     M.fail = 1;
     I2C_R(SR1) = 0u;
     const uint32_t t0 = s_cyc;
     CHECK(b->read(b->ctx, 0x2Du, buf, 4u, 1000u) == HAL_E_TIMEOUT);
-    CHECK(s_cyc - t0 < 400000u);                            /* ~1000 us at 168 MHz plus recovery */
+    CHECK(s_cyc - t0 < 400000u); /* ~1000 us at 168 MHz plus recovery */
     CHECK(I2C_R(CCR) == (STM32_I2C_CCR_FS | 35u) && (I2C_R(CR1) & STM32_I2C_CR1_PE));
-    CHECK(af_of(STM32_GPIOB, 6) == 4u && mode_of(STM32_GPIOB, 6) == 2u);  /* pins back on I2C */
+    CHECK(af_of(STM32_GPIOB, 6) == 4u && mode_of(STM32_GPIOB, 6) == 2u); /* pins back on I2C */
     /* and the bus works again afterwards */
     M.fail = 0;
     CHECK(b->read(b->ctx, 0x2Du, buf, 2u, 1000u) == HAL_OK && buf[0] == (uint8_t)(0x2D * 7 + 3));
@@ -541,7 +548,7 @@ static void test_i2c(void)
     icm20948_config_default(&cfg);
     CHECK(icm20948_init(&dev, b, &cfg, 0) == HAL_OK);
     CHECK(icm20948_mag_present(&dev) == 1);
-    const float gyr[3] = { 0.25f, -0.5f, 1.0f }, acc[3] = { 0.5f, -1.0f, 9.81f }, mag[3] = { 20.0f, -5.0f, -40.0f };
+    const float gyr[3] = {0.25f, -0.5f, 1.0f}, acc[3] = {0.5f, -1.0f, 9.81f}, mag[3] = {20.0f, -5.0f, -40.0f};
     icm20948_model_set_mag(&im, mag);
     icm20948_model_set_imu(&im, gyr, acc, 25.0f);
     icm20948_sample_t smp;
@@ -570,10 +577,10 @@ static void test_gpio(void)
     CHECK(g->write(g->ctx, HAL_GPIO_LED, 0) == HAL_OK && STM32_GPIOB->BSRR == (1u << 17));
     CHECK(g->write(g->ctx, HAL_GPIO_MOTOR_FAULT, 1) == HAL_E_PARAM);
     int v = -1;
-    STM32_GPIOC->IDR = 0u;                                  /* both lines pulled low: asserted */
+    STM32_GPIOC->IDR = 0u; /* both lines pulled low: asserted */
     CHECK(g->read(g->ctx, HAL_GPIO_MOTOR_FAULT, &v) == HAL_OK && v == 1);
     CHECK(g->read(g->ctx, HAL_GPIO_STOP_BUTTON, &v) == HAL_OK && v == 1);
-    STM32_GPIOC->IDR = 3u;                                  /* idle high (pull-ups) */
+    STM32_GPIOC->IDR = 3u; /* idle high (pull-ups) */
     CHECK(g->read(g->ctx, HAL_GPIO_MOTOR_FAULT, &v) == HAL_OK && v == 0);
     CHECK(g->read(g->ctx, HAL_GPIO_STOP_BUTTON, &v) == HAL_OK && v == 0);
     CHECK(g->read(g->ctx, HAL_GPIO_NUM_LINES, &v) == HAL_E_PARAM);
@@ -588,14 +595,14 @@ static void test_power(void)
     CHECK((STM32_ADC1->SMPR2 & 7u) == 7u && (STM32_ADC_CCR & (3u << 16)) == STM32_ADC_CCR_ADCPRE_DIV4);
     const hal_power_t *p = &stm32_hal_power;
     float v = -1.0f;
-    STM32_ADC1->SR = 0u;                                    /* conversion never ends */
+    STM32_ADC1->SR = 0u; /* conversion never ends */
     CHECK(p->supply_v(p->ctx, &v) == HAL_E_TIMEOUT);
     STM32_ADC1->SR = STM32_ADC_SR_EOC;
     STM32_ADC1->DR = 2048u;
     CHECK(p->supply_v(p->ctx, &v) == HAL_OK);
     CHECK(fabsf(v - 2048.0f * 3.3f * 21.0f / 4095.0f) < 1e-3f);
-    CHECK(STM32_ADC1->CR2 & STM32_ADC_CR2_SWSTART);         /* next conversion started */
-    STM32_ADC1->SR = 0u;                                    /* not finished yet: last value, no wait */
+    CHECK(STM32_ADC1->CR2 & STM32_ADC_CR2_SWSTART); /* next conversion started */
+    STM32_ADC1->SR = 0u;                            /* not finished yet: last value, no wait */
     STM32_ADC1->DR = 0u;
     const uint32_t polls = s_polls;
     CHECK(p->supply_v(p->ctx, &v) == HAL_OK && v > 34.0f && s_polls == polls);

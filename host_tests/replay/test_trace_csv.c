@@ -119,14 +119,12 @@ static void case_parse(void)
 /* Same data, columns permuted, CRLF line ends, no final newline: same samples. */
 static void case_permuted(void)
 {
-    const char *a = write_file("a.csv",
-                               "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n"
-                               "1.5,0.1,0.2,0.3,1,2,9.8,10,20,-40\n"
-                               "1.5035,-0.1,-0.2,-0.3,-1,-2,-9.8,-10,-20,40\n");
-    const char *b = write_file("b.csv",
-                               "mag_z,extra,acc_z,gyr_y,t_s,acc_x,mag_x,gyr_z,gyr_x,acc_y,mag_y\r\n"
-                               "-40,abc,9.8,0.2,1.5,1,10,0.3,0.1,2,20\r\n"
-                               "40,,-9.8,-0.2,1.5035,-1,-10,-0.3,-0.1,-2,-20");
+    const char *a = write_file("a.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n"
+                                        "1.5,0.1,0.2,0.3,1,2,9.8,10,20,-40\n"
+                                        "1.5035,-0.1,-0.2,-0.3,-1,-2,-9.8,-10,-20,40\n");
+    const char *b = write_file("b.csv", "mag_z,extra,acc_z,gyr_y,t_s,acc_x,mag_x,gyr_z,gyr_x,acc_y,mag_y\r\n"
+                                        "-40,abc,9.8,0.2,1.5,1,10,0.3,0.1,2,20\r\n"
+                                        "40,,-9.8,-0.2,1.5035,-1,-10,-0.3,-0.1,-2,-20");
     static trace_csv_t rb;
     CHECK(trace_csv_open(&g_r, a) == 0);
     CHECK(trace_csv_open(&rb, b) == 0);
@@ -151,8 +149,8 @@ static void case_no_mag(void)
     CHECK(trace_csv_next(&g_r) == TRACE_CSV_ROW);
     CHECK(trace_csv_sample(&g_r)->flags == 0);
     trace_csv_close(&g_r);
-    CHECK(read_all("mag2.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y\n0,0,0,0,0,0,9.8,1,2\n",
-                   &n) == TRACE_CSV_ERR);
+    CHECK(read_all("mag2.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y\n0,0,0,0,0,0,9.8,1,2\n", &n) ==
+          TRACE_CSV_ERR);
     CHECK(contains(trace_csv_error(&g_r), "mag2.csv:1: "));
     CHECK(contains(trace_csv_error(&g_r), "'mag_z'"));
 }
@@ -182,8 +180,7 @@ static void case_missing_column(void)
         CHECK(contains(trace_csv_error(&g_r), "missing.csv:1:"));
     }
     unsigned long n;
-    CHECK(read_all("dup.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,gyr_y\n0,0,0,0,0,0,0,0\n", &n) ==
-          TRACE_CSV_ERR);
+    CHECK(read_all("dup.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,gyr_y\n0,0,0,0,0,0,0,0\n", &n) == TRACE_CSV_ERR);
     CHECK(contains(trace_csv_error(&g_r), "duplicate column 'gyr_y'"));
 }
 
@@ -274,8 +271,8 @@ static void case_gzip(void)
     static char text[1 << 20];
     size_t len = (size_t)snprintf(text, sizeof text, "%s", k_hdr);
     for (int i = 0; i < 20000; i++) {
-        len += (size_t)snprintf(text + len, sizeof text - len, "%.4f,%d.5e-3,-%d,0.1,0.2,0.3,9.%d\n",
-                                i * 0.0035, i, i % 97, i % 10);
+        len += (size_t)snprintf(text + len, sizeof text - len, "%.4f,%d.5e-3,-%d,0.1,0.2,0.3,9.%d\n", i * 0.0035, i,
+                                i % 97, i % 10);
     }
     const char *plain = write_file("big.csv", text);
     char cmd[1200];
@@ -385,8 +382,7 @@ static void case_binary(void)
     CHECK(hal_trace_crc32(0, (const uint8_t *)"123456789", 9) == 0xCBF43926u);
 
     /* result records */
-    trace_bin_result_t r = {123456789u, {1.0f, -0.5f, 0.25f, 1e-8f}, 0.1f, -1.5f, 3.14159f,
-                            {1e-4f, -2e-4f, 3e-4f}, 9u};
+    trace_bin_result_t r = {123456789u, {1.0f, -0.5f, 0.25f, 1e-8f}, 0.1f, -1.5f, 3.14159f, {1e-4f, -2e-4f, 3e-4f}, 9u};
     fo = bin_create(&b, po, TRACE_BIN_KIND_OUT);
     CHECK(trace_bin_write_out(&b, &r) == 0);
     CHECK(bin_finish(&b, fo) == 0);
@@ -398,8 +394,10 @@ static void case_binary(void)
     trace_bin_close(&b);
 
     /* corruptions */
-    struct { int off; const char *msg; } bad[] = {{0, "bad magic"}, {4, "unsupported version"},
-                                                   {8, "records"}, {20, "CRC mismatch"}};
+    struct {
+        int off;
+        const char *msg;
+    } bad[] = {{0, "bad magic"}, {4, "unsupported version"}, {8, "records"}, {20, "CRC mismatch"}};
     for (int i = 0; i < 4; i++) {
         unsigned char c[sizeof raw];
         memcpy(c, raw, sizeof raw);
@@ -475,8 +473,8 @@ static void case_binary_defined(void)
 /* Result CSV formatting: exact t_s, floats that round-trip. */
 static void case_format(void)
 {
-    trace_bin_result_t r = {4294967295u, {0.999999940f, -1e-30f, 0.1f, -0.0f}, 0.5f, -1.0f, 3.0f,
-                            {1e-4f, -2e-4f, 3.33333e-4f}, 137u};
+    trace_bin_result_t r = {4294967295u, {0.999999940f, -1e-30f, 0.1f, -0.0f}, 0.5f, -1.0f,
+                            3.0f,        {1e-4f, -2e-4f, 3.33333e-4f},         137u};
     char line[512];
     int n = trace_bin_format_result(line, sizeof line, &r);
     CHECK(n > 0 && (size_t)n == strlen(line) && line[n - 1] == '\n');
@@ -484,9 +482,16 @@ static void case_format(void)
     CHECK(strstr(line, ",137\n") != NULL);
     /* every float field parses back to the same bits */
     char *p = line;
-    float want[10] = {r.q[0], r.q[1], r.q[2], r.q[3], r.roll * 57.2957795130823208768f,
-                      r.pitch * 57.2957795130823208768f, r.yaw * 57.2957795130823208768f, r.bias[0],
-                      r.bias[1], r.bias[2]};
+    float want[10] = {r.q[0],
+                      r.q[1],
+                      r.q[2],
+                      r.q[3],
+                      r.roll * 57.2957795130823208768f,
+                      r.pitch * 57.2957795130823208768f,
+                      r.yaw * 57.2957795130823208768f,
+                      r.bias[0],
+                      r.bias[1],
+                      r.bias[2]};
     p = strchr(p, ',') + 1;
     for (int i = 0; i < 10; i++) {
         char *end;
@@ -501,7 +506,6 @@ static void case_format(void)
     CHECK(strcmp(TRACE_BIN_RESULT_CSV_HEADER,
                  "t_s,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,bias_x,bias_y,bias_z,flags\n") == 0);
 }
-
 
 static const char *write_bytes(const char *name, const void *data, size_t n)
 {
@@ -577,14 +581,20 @@ static void case_wheel_v(void)
     CHECK(trace_csv_next(&g_r) == TRACE_CSV_EOF);
     trace_csv_close(&g_r);
     unsigned long n;
-    CHECK(read_all("wheel_bad.csv", "t_s,wheel_v,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,1,0,0,0,0,0,9.8\n"
-                                    "0.002,fast,0,0,0,0,0,9.8\n", &n) == TRACE_CSV_ERR);
+    CHECK(read_all("wheel_bad.csv",
+                   "t_s,wheel_v,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,1,0,0,0,0,0,9.8\n"
+                   "0.002,fast,0,0,0,0,0,9.8\n",
+                   &n) == TRACE_CSV_ERR);
     CHECK(n == 1 && contains(trace_csv_error(&g_r), "wheel_bad.csv:3: bad number 'fast' in column 'wheel_v'"));
-    CHECK(read_all("wheel_short.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,wheel_v\n0,0,0,0,0,0,9.8,1\n"
-                                     "0.002,0,0,0,0,0,9.8\n", &n) == TRACE_CSV_ERR);
-    CHECK(n == 1 && contains(trace_csv_error(&g_r), "wheel_short.csv:3: wrong field count: 7 fields, the header has 8"));
+    CHECK(read_all("wheel_short.csv",
+                   "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,wheel_v\n0,0,0,0,0,0,9.8,1\n"
+                   "0.002,0,0,0,0,0,9.8\n",
+                   &n) == TRACE_CSV_ERR);
+    CHECK(n == 1 &&
+          contains(trace_csv_error(&g_r), "wheel_short.csv:3: wrong field count: 7 fields, the header has 8"));
     /* without the column: never valid */
-    CHECK(trace_csv_open(&g_r, write_file("nowheel.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,0,0,0,0,0,9.8\n")) == 0);
+    CHECK(trace_csv_open(&g_r,
+                         write_file("nowheel.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,0,0,0,0,0,9.8\n")) == 0);
     CHECK(trace_csv_has_wheel_v(&g_r) == 0);
     CHECK(trace_csv_next(&g_r) == TRACE_CSV_ROW);
     CHECK(trace_csv_row(&g_r)->wheel_v_valid == 0 && isnan(trace_csv_row(&g_r)->wheel_v));
@@ -742,13 +752,20 @@ int main(int argc, char **argv)
     static const struct {
         const char *name;
         void (*fn)(void);
-    } cases[] = {{"parse", case_parse},           {"permuted", case_permuted},
-                 {"no_mag", case_no_mag},         {"missing_column", case_missing_column},
-                 {"malformed", case_malformed},   {"time", case_time},
-                 {"gzip", case_gzip},             {"binary", case_binary},
-                 {"format", case_format},         {"binary_defined", case_binary_defined},
-                 {"nul", case_nul},               {"wheel_v", case_wheel_v},
-                 {"gzip_zlib", case_gzip_zlib},   {"long_time", case_long_time}};
+    } cases[] = {{"parse", case_parse},
+                 {"permuted", case_permuted},
+                 {"no_mag", case_no_mag},
+                 {"missing_column", case_missing_column},
+                 {"malformed", case_malformed},
+                 {"time", case_time},
+                 {"gzip", case_gzip},
+                 {"binary", case_binary},
+                 {"format", case_format},
+                 {"binary_defined", case_binary_defined},
+                 {"nul", case_nul},
+                 {"wheel_v", case_wheel_v},
+                 {"gzip_zlib", case_gzip_zlib},
+                 {"long_time", case_long_time}};
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         if (strcmp(cases[i].name, argv[1]) == 0) {
             cases[i].fn();

@@ -11,7 +11,7 @@
 #include "ctl_supervisor.h"
 #include "sim_run.h"
 
-#define NSEEDS 3
+#define NSEEDS       3
 #define NSEEDS_RATIO 15 /* ISE of a few 0.1 deg is a noisy statistic: pool many runs */
 
 static int run(int sc, sim_source_t src, uint64_t seed, sim_metrics_t *m)
@@ -20,8 +20,8 @@ static int run(int sc, sim_source_t src, uint64_t seed, sim_metrics_t *m)
     sim_options_default(&o);
     o.seed = seed;
     int rc = sim_run(sc, src, &o, m);
-    CHECK_MSG(rc == 0, "%s/%s seed %u: sim_run %d", sim_scenario_name(sc), sim_source_name((int)src),
-              (unsigned)seed, rc);
+    CHECK_MSG(rc == 0, "%s/%s seed %u: sim_run %d", sim_scenario_name(sc), sim_source_name((int)src), (unsigned)seed,
+              rc);
     return rc;
 }
 
@@ -43,8 +43,8 @@ static void t_balance(void)
             sim_metrics_t m;
             if (run(sc, SIM_SRC_FUSED, seed, &m) != 0) continue;
             common_safety(sc, SIM_SRC_FUSED, &m);
-            printf("%-14s seed %u: max|pitch| %.2f deg, dist %.2f m, stop %s\n", sim_scenario_name(sc),
-                   (unsigned)seed, m.max_pitch_deg, m.distance_m, ctl_sup_reason_name((unsigned)m.stop_reason));
+            printf("%-14s seed %u: max|pitch| %.2f deg, dist %.2f m, stop %s\n", sim_scenario_name(sc), (unsigned)seed,
+                   m.max_pitch_deg, m.distance_m, ctl_sup_reason_name((unsigned)m.stop_reason));
             if (m.expect_stop) {
                 CHECK_MSG(m.t_stop >= 0.0 && m.final_state != CTL_SUP_BALANCING, "%s: did not stop",
                           sim_scenario_name(sc));
@@ -95,8 +95,8 @@ static void t_baselines(void)
                 b += mb.ise;
                 stopped |= mb.t_stop >= 0.0 || mb.fallen;
             }
-            printf("%-14s %-5s: ISE %.3e vs fused %.3e (x%.1f)%s\n", sim_scenario_name(sc),
-                   sim_source_name((int)src), b, f, b / f, stopped ? ", stopped" : "");
+            printf("%-14s %-5s: ISE %.3e vs fused %.3e (x%.1f)%s\n", sim_scenario_name(sc), sim_source_name((int)src),
+                   b, f, b / f, stopped ? ", stopped" : "");
             CHECK_MSG(stopped || b >= 1.5 * f, "%s/%s not visibly worse: x%.2f", sim_scenario_name(sc),
                       sim_source_name((int)src), b / f);
         }
@@ -108,8 +108,8 @@ static void t_lean(void)
     for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
         sim_metrics_t m;
         if (run(SIM_SC_LEAN, SIM_SRC_FUSED, seed, &m)) continue;
-        printf("lean seed %u: settle %.3f s, overshoot %.1f %% (set-point), %.1f %% (commanded lean)\n",
-               (unsigned)seed, m.settle_s, m.overshoot_pct, m.overshoot_cmd_pct);
+        printf("lean seed %u: settle %.3f s, overshoot %.1f %% (set-point), %.1f %% (commanded lean)\n", (unsigned)seed,
+               m.settle_s, m.overshoot_pct, m.overshoot_cmd_pct);
         CHECK_MSG(m.overshoot_cmd_pct >= 0.0 && m.overshoot_cmd_pct <= 30.0, "overshoot beyond the lean %.1f %%",
                   m.overshoot_cmd_pct);
         CHECK_MSG(m.settle_s >= 0.0 && m.settle_s <= 1.0, "settling %.3f s", m.settle_s);
@@ -123,9 +123,8 @@ static void t_push(void)
     for (uint64_t seed = 1; seed <= NSEEDS; seed++) {
         sim_metrics_t m;
         if (run(SIM_SC_PUSH, SIM_SRC_FUSED, seed, &m)) continue;
-        printf("push seed %u: max|pitch| %.2f deg, upright again after %.3f s, dist %.2f m, stop %s\n",
-               (unsigned)seed, m.max_pitch_deg, m.settle_s, m.distance_m,
-               ctl_sup_reason_name((unsigned)m.stop_reason));
+        printf("push seed %u: max|pitch| %.2f deg, upright again after %.3f s, dist %.2f m, stop %s\n", (unsigned)seed,
+               m.max_pitch_deg, m.settle_s, m.distance_m, ctl_sup_reason_name((unsigned)m.stop_reason));
         CHECK(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING);
         CHECK_MSG(m.max_pitch_deg <= 10.0, "max pitch %.2f", m.max_pitch_deg);
         CHECK_MSG(m.settle_s >= 0.0 && m.settle_s <= 1.5, "upright after %.3f s", m.settle_s);
@@ -230,8 +229,7 @@ static void t_slope_odometry(void)
         CHECK_MSG(m.distance_m < 1.0, "odometry: rolled %.3f m", m.distance_m);
         CHECK_MSG(m.final_speed < 0.3, "odometry: final speed %.3f m/s", m.final_speed);
         CHECK_MSG(m.measured_frac > 0.99 && m.odo_valid_end && m.odo_rejects == 0u && m.odo_fallbacks == 0u,
-                  "odometry not used: %.3f, rejects %u, fallbacks %u", m.measured_frac, m.odo_rejects,
-                  m.odo_fallbacks);
+                  "odometry not used: %.3f, rejects %u, fallbacks %u", m.measured_frac, m.odo_rejects, m.odo_fallbacks);
         CHECK_MSG(d.distance_m > 1.0 && d.final_speed > 0.3, "no odometry: %.3f m, %.3f m/s", d.distance_m,
                   d.final_speed);
         CHECK(d.measured_frac == 0.0);
@@ -263,8 +261,8 @@ static void t_odo_fault(void)
                 CHECK_MSG(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING && !m.fallen, "%s/%s: stopped",
                           sim_scenario_name(scs[i]), names[f]);
                 CHECK(m.max_pitch_deg < 10.0);
-                CHECK_MSG(!m.odo_valid_end && m.odo_fallbacks == 1u, "%s: valid at the end %d, fallbacks %u",
-                          names[f], m.odo_valid_end, m.odo_fallbacks);
+                CHECK_MSG(!m.odo_valid_end && m.odo_fallbacks == 1u, "%s: valid at the end %d, fallbacks %u", names[f],
+                          m.odo_valid_end, m.odo_fallbacks);
                 CHECK(m.measured_frac > 0.3 && m.measured_frac < 0.9); /* measured until the fault only */
                 if (f == SIM_ODO_STUCK) {
                     CHECK(m.odo_rejects == 0u); /* stale, not refused */
@@ -329,18 +327,30 @@ static void t_turn(void)
 int main(int argc, char **argv)
 {
     const char *mode = argc > 1 ? argv[1] : "";
-    if (!strcmp(mode, "balance")) t_balance();
-    else if (!strcmp(mode, "ratio")) t_ratio();
-    else if (!strcmp(mode, "baselines")) t_baselines();
-    else if (!strcmp(mode, "lean")) t_lean();
-    else if (!strcmp(mode, "push")) t_push();
-    else if (!strcmp(mode, "nan")) t_nan();
-    else if (!strcmp(mode, "pickup")) t_pickup();
-    else if (!strcmp(mode, "turn")) t_turn();
-    else if (!strcmp(mode, "slope_hold")) t_slope_hold();
-    else if (!strcmp(mode, "slope_odometry")) t_slope_odometry();
-    else if (!strcmp(mode, "odo_fault")) t_odo_fault();
-    else if (!strcmp(mode, "no_odometry")) t_no_odometry();
+    if (!strcmp(mode, "balance"))
+        t_balance();
+    else if (!strcmp(mode, "ratio"))
+        t_ratio();
+    else if (!strcmp(mode, "baselines"))
+        t_baselines();
+    else if (!strcmp(mode, "lean"))
+        t_lean();
+    else if (!strcmp(mode, "push"))
+        t_push();
+    else if (!strcmp(mode, "nan"))
+        t_nan();
+    else if (!strcmp(mode, "pickup"))
+        t_pickup();
+    else if (!strcmp(mode, "turn"))
+        t_turn();
+    else if (!strcmp(mode, "slope_hold"))
+        t_slope_hold();
+    else if (!strcmp(mode, "slope_odometry"))
+        t_slope_odometry();
+    else if (!strcmp(mode, "odo_fault"))
+        t_odo_fault();
+    else if (!strcmp(mode, "no_odometry"))
+        t_no_odometry();
     else {
         fprintf(stderr, "usage: test_sim balance|ratio|baselines|lean|push|nan|pickup|turn|slope_hold|"
                         "slope_odometry|odo_fault|no_odometry\n");

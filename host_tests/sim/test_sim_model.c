@@ -68,8 +68,8 @@ static void test_motor_limits(void)
     in.lifted = 1;
     in.duty[0] = in.duty[1] = 1.0;
     for (int k = 0; k < 5000; k++) sim_vehicle_step(&v, &in, 0.002);
-    CHECK_MSG(v.s.wspin[0] > 0.95 * p.w0 && v.s.wspin[0] <= p.w0 * 1.0001, "wheel %.3f rad/s (w0 %.1f)",
-              v.s.wspin[0], p.w0);
+    CHECK_MSG(v.s.wspin[0] > 0.95 * p.w0 && v.s.wspin[0] <= p.w0 * 1.0001, "wheel %.3f rad/s (w0 %.1f)", v.s.wspin[0],
+              p.w0);
     CHECK(v.s.tau[0] < 0.1 * p.tau_max);
     /* disabled: no torque at all */
     in.enabled = 0;

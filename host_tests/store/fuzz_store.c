@@ -130,13 +130,35 @@ int main(void)
         size_t len = n;
         int k = (int)(rnd() % 6u);
         switch (k) {
-        case 0: b[rnd() % n] ^= (uint8_t)(1u << (rnd() % 8u)); break;                  /* bit flip, CRC not fixed */
-        case 1: b[rnd() % n] = (uint8_t)rnd(); reseal(b, sizeof b); break;               /* any byte, re-sealed */
-        case 2: len = rnd() % (n + 1u); break;                                          /* truncated */
-        case 3: { uint32_t v = rnd() % 300u; memcpy(b + 16, &v, 4); reseal(b, sizeof b); break; } /* count */
-        case 4: { uint32_t v = rnd() % 3000u; memcpy(b + 8, &v, 4); reseal(b, sizeof b); break; } /* length */
-        default: { size_t e = 20u + 8u * (rnd() % ((n - 24u) / 8u)); uint32_t v = rnd();        /* an entry's value */
-                   memcpy(b + e + 4u, &v, 4); reseal(b, sizeof b); break; }
+        case 0:
+            b[rnd() % n] ^= (uint8_t)(1u << (rnd() % 8u));
+            break; /* bit flip, CRC not fixed */
+        case 1:
+            b[rnd() % n] = (uint8_t)rnd();
+            reseal(b, sizeof b);
+            break; /* any byte, re-sealed */
+        case 2:
+            len = rnd() % (n + 1u);
+            break; /* truncated */
+        case 3: {
+            uint32_t v = rnd() % 300u;
+            memcpy(b + 16, &v, 4);
+            reseal(b, sizeof b);
+            break;
+        } /* count */
+        case 4: {
+            uint32_t v = rnd() % 3000u;
+            memcpy(b + 8, &v, 4);
+            reseal(b, sizeof b);
+            break;
+        } /* length */
+        default: {
+            size_t e = 20u + 8u * (rnd() % ((n - 24u) / 8u));
+            uint32_t v = rnd(); /* an entry's value */
+            memcpy(b + e + 4u, &v, 4);
+            reseal(b, sizeof b);
+            break;
+        }
         }
         fw_store_copy_t r;
         static fw_config_t t;
@@ -159,10 +181,22 @@ int main(void)
             uint32_t r = rnd();
             size_t pos = r % len;
             switch ((r >> 16) % 4u) {
-            case 0: t[pos] = (char)(rnd() & 0xFFu); break;
-            case 1: t[pos] = "0123456789.e-+=# \n\t\r"[rnd() % 20u]; break;
-            case 2: len = pos; break;
-            default: if (len < sizeof t - 1u) { memmove(t + pos + 1, t + pos, len - pos); t[pos] = '9'; len++; } break;
+            case 0:
+                t[pos] = (char)(rnd() & 0xFFu);
+                break;
+            case 1:
+                t[pos] = "0123456789.e-+=# \n\t\r"[rnd() % 20u];
+                break;
+            case 2:
+                len = pos;
+                break;
+            default:
+                if (len < sizeof t - 1u) {
+                    memmove(t + pos + 1, t + pos, len - pos);
+                    t[pos] = '9';
+                    len++;
+                }
+                break;
             }
         }
         int ok = one_text((const uint8_t *)t, len, (int)(rnd() & 1u));
@@ -170,7 +204,8 @@ int main(void)
         fbad += !ok;
     }
     printf("fuzz_store: blocks %ld valid / %ld refused; parameter files %ld accepted / %ld refused; "
-           "invariant violations %d\n", valid, refused, fok, fbad, g_bad);
+           "invariant violations %d\n",
+           valid, refused, fok, fbad, g_bad);
     return g_bad ? 1 : 0;
 }
 #endif

@@ -196,7 +196,7 @@ static void test_torn_write(void)
     changed(&c3, 3);
     int ok_old = 0, ok_new = 0, runs = 0;
     for (long budget = 0; budget <= (long)len + 4; budget += 2) {
-        two_copies();                /* B (seq 2) in use: the next write goes to A */
+        two_copies(); /* B (seq 2) in use: the next write goes to A */
         fw_store_status_t st;
         fw_config_default(&d);
         CHECK(fw_store_load(&g_fl.hal, &d, &st) == FW_STORE_OK && st.source == 1);
@@ -215,8 +215,7 @@ static void test_torn_write(void)
              * copy in use is untouched and still loads */
             int a = ld.copy[0];
             ok_old += w == HAL_E_IO && r == FW_STORE_OK && ld.source == 1 && ld.seq == 2u &&
-                      (a == FW_STORE_COPY_TORN || (budget < 4 && a == FW_STORE_COPY_EMPTY)) &&
-                      same_params(&d, &c2);
+                      (a == FW_STORE_COPY_TORN || (budget < 4 && a == FW_STORE_COPY_EMPTY)) && same_params(&d, &c2);
         }
     }
     CHECK_EQ(ok_old + ok_new, runs);
@@ -457,8 +456,7 @@ static void test_app_calibration(void)
     float p_cal = fw_app_snapshot(&g_app)->pitch;
     const float *b = fw_app_snapshot(&g_app)->bias;
     CHECK_MSG(fabsf(p_raw) > 0.09f && fabsf(p_cal) < 0.005f, "pitch raw %g cal %g", (double)p_raw, (double)p_cal);
-    CHECK_MSG(fabsf(b[0]) < 0.003f && fabsf(b[1]) < 0.003f, "bias after calibration %g %g", (double)b[0],
-              (double)b[1]);
+    CHECK_MSG(fabsf(b[0]) < 0.003f && fabsf(b[1]) < 0.003f, "bias after calibration %g %g", (double)b[0], (double)b[1]);
     /* a non-finite calibration is refused at init */
     c.cal.acc_m[4] = NAN;
     sim_board_init(&g_bd, 1);

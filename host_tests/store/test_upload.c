@@ -103,9 +103,9 @@ static const char *write_file(const char *name, const char *text)
 static void test_upload_and_store(void)
 {
     start();
-    const char *p = write_file("upright_upload_ok.txt",
-                               "upright-params 1\nctl.kp = 950.5 N*m/rad\nctl.kd = 97 N*m*s/rad\n"
-                               "sup.deadline_miss_max = 7 ticks\n");
+    const char *p =
+        write_file("upright_upload_ok.txt", "upright-params 1\nctl.kp = 950.5 N*m/rad\nctl.kd = 97 N*m*s/rad\n"
+                                            "sup.deadline_miss_max = 7 ticks\n");
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 0);
     float v;
     CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 950.5f);
@@ -130,9 +130,9 @@ static void test_refused_while_balancing(void)
     for (int i = 0; i < 600; i++) step1();
     CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_BALANCING);
     /* ctl.torque_per_duty is not live: refused, the upload stops, nothing stored */
-    const char *p = write_file("upright_upload_busy.txt",
-                               "upright-params 1\nctl.kp = 952 N*m/rad\nctl.torque_per_duty = 40 N*m\n"
-                               "ctl.kd = 90 N*m*s/rad\n");
+    const char *p =
+        write_file("upright_upload_busy.txt", "upright-params 1\nctl.kp = 952 N*m/rad\nctl.torque_per_duty = 40 N*m\n"
+                                              "ctl.kd = 90 N*m*s/rad\n");
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 1);
     CHECK_EQ(n_sent, 2u); /* kp, then the refused one; not kd, not the store */
     CHECK_EQ(fl.n_erase, 0u);

@@ -9,7 +9,13 @@
 #include "tlm.h"
 
 static unsigned long n_tx;
-static hal_status_t f_send(void *ctx, const hal_can_frame_t *f) { (void)ctx; (void)f; n_tx++; return HAL_OK; }
+static hal_status_t f_send(void *ctx, const hal_can_frame_t *f)
+{
+    (void)ctx;
+    (void)f;
+    n_tx++;
+    return HAL_OK;
+}
 static int rx_per_step;
 static int rx_left;
 static hal_status_t f_recv(void *ctx, hal_can_frame_t *f)
@@ -35,7 +41,7 @@ static double now(void)
 
 static void bench(const char *what, uint16_t imu_decim, int rx)
 {
-    hal_can_t can = { f_send, f_recv, NULL, NULL };
+    hal_can_t can = {f_send, f_recv, NULL, NULL};
     tlm_config_t c;
     tlm_config_default(&c);
     c.imu_decim = imu_decim;
@@ -61,7 +67,8 @@ static void bench(const char *what, uint16_t imu_decim, int rx)
 
 int main(void)
 {
-    printf("bench_tlm: sizeof(tlm_t) = %zu bytes, sizeof(tlm_imu_tap_t) = %zu bytes\n", sizeof(tlm_t), sizeof(tlm_imu_tap_t));
+    printf("bench_tlm: sizeof(tlm_t) = %zu bytes, sizeof(tlm_imu_tap_t) = %zu bytes\n", sizeof(tlm_t),
+           sizeof(tlm_imu_tap_t));
     bench("default telemetry, 500 Hz", 0, 0);
     bench("+ raw IMU every step", 1, 0);
     bench("+ 8 parameter requests per step", 0, 8);

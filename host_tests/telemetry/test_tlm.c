@@ -13,7 +13,7 @@
 #define QN 4096
 typedef struct {
     hal_can_frame_t tx[QN];
-    uint32_t ntx, tx_cap;        /* tx_cap: accept at most this many (0 = QN) */
+    uint32_t ntx, tx_cap; /* tx_cap: accept at most this many (0 = QN) */
     hal_can_frame_t rx[QN];
     uint32_t rx_head, rx_tail;
 } fake_can_t;
@@ -34,7 +34,12 @@ static hal_status_t f_recv(void *ctx, hal_can_frame_t *f)
     return HAL_OK;
 }
 static hal_can_status_t fake_status;
-static hal_status_t f_status(void *ctx, hal_can_status_t *st) { (void)ctx; *st = fake_status; return HAL_OK; }
+static hal_status_t f_status(void *ctx, hal_can_status_t *st)
+{
+    (void)ctx;
+    *st = fake_status;
+    return HAL_OK;
+}
 static void push_rx(fake_can_t *c, uint32_t id, uint8_t len, const uint8_t *d)
 {
     hal_can_frame_t f;
@@ -68,8 +73,8 @@ static void push_keyed(fake_can_t *c, uint32_t id, uint8_t len, const uint8_t *d
 /* ---- mock application ---- */
 typedef struct {
     int ncmd, cmds[64];
-    int answer;       /* what command returns */
-    float p1;         /* id 1, range 0..10 */
+    int answer; /* what command returns */
+    float p1;   /* id 1, range 0..10 */
     int nset;
     float lean, yaw;
     int nsetpoint;
@@ -95,15 +100,24 @@ static int m_pset(void *ctx, uint16_t id, float v)
 static hal_status_t m_pget(void *ctx, uint16_t id, float *v)
 {
     mock_app_t *a = ctx;
-    if (id == 2u) { *v = -1.0f; return HAL_OK; }
+    if (id == 2u) {
+        *v = -1.0f;
+        return HAL_OK;
+    }
     if (id != 1u) return HAL_E_PARAM;
     *v = a->p1;
     return HAL_OK;
 }
-static void m_sp(void *ctx, float lean, float yaw) { mock_app_t *a = ctx; a->lean = lean; a->yaw = yaw; a->nsetpoint++; }
+static void m_sp(void *ctx, float lean, float yaw)
+{
+    mock_app_t *a = ctx;
+    a->lean = lean;
+    a->yaw = yaw;
+    a->nsetpoint++;
+}
 
 static fake_can_t can_ctx;
-static hal_can_t can = { f_send, f_recv, f_status, &can_ctx };
+static hal_can_t can = {f_send, f_recv, f_status, &can_ctx};
 static mock_app_t app;
 static tlm_t T;
 
@@ -117,7 +131,7 @@ static void setup(uint32_t rate, uint32_t base)
     tlm_config_default(&c);
     c.rate_hz = rate;
     c.base_id = base;
-    tlm_ops_t ops = { m_cmd, m_pset, m_pget, m_sp, &app, NULL };
+    tlm_ops_t ops = {m_cmd, m_pset, m_pget, m_sp, &app, NULL};
     int r = tlm_init(&T, &c, &ops, &can);
     CHECK(r == TLM_OK);
 }
@@ -126,12 +140,24 @@ static fw_snapshot_t snap0(void)
 {
     fw_snapshot_t s;
     memset(&s, 0, sizeof s);
-    s.pitch = 0.1f; s.roll = -0.2f; s.yaw = 3.0f; s.pitch_rate = -1.5f;
-    s.cmd[0] = 0.25f; s.cmd[1] = -0.75f; s.pitch_setpoint = 0.02f; s.speed_est = 1.234f;
-    s.bias[0] = 0.001f; s.bias[1] = -0.002f; s.bias[2] = 0.0005f;
+    s.pitch = 0.1f;
+    s.roll = -0.2f;
+    s.yaw = 3.0f;
+    s.pitch_rate = -1.5f;
+    s.cmd[0] = 0.25f;
+    s.cmd[1] = -0.75f;
+    s.pitch_setpoint = 0.02f;
+    s.speed_est = 1.234f;
+    s.bias[0] = 0.001f;
+    s.bias[1] = -0.002f;
+    s.bias[2] = 0.0005f;
     s.fusion_flags = FUSION_FLAG_AT_REST | FUSION_FLAG_MAG_REJECTED;
-    s.sup_state = 2; s.stop_reason = 0; s.motors_enabled = 1;
-    s.overruns = 7; s.step_cycles = 1234; s.sample_counter = 0;
+    s.sup_state = 2;
+    s.stop_reason = 0;
+    s.motors_enabled = 1;
+    s.overruns = 7;
+    s.step_cycles = 1234;
+    s.sample_counter = 0;
     return s;
 }
 
@@ -144,7 +170,8 @@ static uint32_t count_off(uint32_t base, uint32_t off, uint32_t from)
 
 static const hal_can_frame_t *last_off(uint32_t base, uint32_t off)
 {
-    for (uint32_t i = can_ctx.ntx; i-- > 0;) if (can_ctx.tx[i].id == base + off) return &can_ctx.tx[i];
+    for (uint32_t i = can_ctx.ntx; i-- > 0;)
+        if (can_ctx.tx[i].id == base + off) return &can_ctx.tx[i];
     return NULL;
 }
 
@@ -173,12 +200,20 @@ static void test_config(void)
     tlm_t t;
     tlm_config_default(&c);
     CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_OK);
-    c.base_id = 0x101; CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
-    c.base_id = 0x800; CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
-    c.base_id = 0x7E0; CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_OK);
-    c.rate_hz = 5; CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
-    tlm_config_default(&c); c.cmd_timeout_ms = 5; CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
-    tlm_config_default(&c); c.max_rx_per_step = 0; CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
+    c.base_id = 0x101;
+    CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
+    c.base_id = 0x800;
+    CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
+    c.base_id = 0x7E0;
+    CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_OK);
+    c.rate_hz = 5;
+    CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
+    tlm_config_default(&c);
+    c.cmd_timeout_ms = 5;
+    CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
+    tlm_config_default(&c);
+    c.max_rx_per_step = 0;
+    CHECK(tlm_init(&t, &c, NULL, NULL) == TLM_E_CONFIG);
 }
 
 static void test_schedule(uint32_t rate)
@@ -194,7 +229,8 @@ static void test_schedule(uint32_t rate)
     /* 10 s of steps */
     double att_hz = rate >= 100 ? 100.0 : (double)rate;
     uint32_t att = count_off(0x100, TLM_OFF_ATTITUDE, 0);
-    printf("rate %u Hz: attitude %u control %u fusion %u loop %u supervisor %u heartbeat %u frames in 10 s, max %u per step\n",
+    printf("rate %u Hz: attitude %u control %u fusion %u loop %u supervisor %u heartbeat %u frames in 10 s, max %u per "
+           "step\n",
            rate, att, count_off(0x100, TLM_OFF_CONTROL, 0), count_off(0x100, TLM_OFF_FUSION, 0),
            count_off(0x100, TLM_OFF_LOOP, 0), count_off(0x100, TLM_OFF_SUPERVISOR, 0),
            count_off(0x100, TLM_OFF_HEARTBEAT, 0), max_per_step);
@@ -216,7 +252,8 @@ static void test_schedule(uint32_t rate)
         uint32_t off = can_ctx.tx[i].id - 0x100;
         const tlm_msg_desc_t *m = tlm_msg_by_offset(off);
         uint8_t c = (uint8_t)tlm_sig_get_raw(tlm_msg_sig(m, m->counter_sig), can_ctx.tx[i].data);
-        if (!seen[off]) bad += (c != 0);
+        if (!seen[off])
+            bad += (c != 0);
         else {
             bad += (c != ((last[off] + 1) & 15));
             wraps += (c == 0);
@@ -261,19 +298,27 @@ static void test_pack_roundtrip(void)
     CHECK(fabsf(sig(&f, "Uptime") - 123456.0f / 500.0f) < 0.011f);
     CHECK(tlm_pack(&T, TLM_OFF_SUPERVISOR, &s, NULL, 0, &f) == 0);
     CHECK(f.len == 3 && sig(&f, "SupState") == 2.0f && sig(&f, "MotorsEnabled") == 1.0f);
-    fake_status.tec = 97; fake_status.rec = 3; fake_status.bus_off = 1; fake_status.rx_overflows = 70000;
+    fake_status.tec = 97;
+    fake_status.rec = 3;
+    fake_status.bus_off = 1;
+    fake_status.rx_overflows = 70000;
     fake_status.error_frames = 12;
     T.st.tx_dropped = 5;
     CHECK(tlm_pack(&T, TLM_OFF_CAN_HEALTH, &s, NULL, 2, &f) == 0);
-    CHECK(sig(&f, "Tec") == 97.0f && sig(&f, "Rec") == 3.0f && sig(&f, "BusOff") == 1.0f && sig(&f, "ErrorPassive") == 0.0f);
+    CHECK(sig(&f, "Tec") == 97.0f && sig(&f, "Rec") == 3.0f && sig(&f, "BusOff") == 1.0f &&
+          sig(&f, "ErrorPassive") == 0.0f);
     CHECK(sig(&f, "RxOverflows") == 65535.0f && sig(&f, "ErrorFrames") == 12.0f && sig(&f, "TxDropped") == 5.0f);
     CHECK(sig(&f, "Counter") == 2.0f);
     memset(&fake_status, 0, sizeof fake_status);
     T.st.tx_dropped = 0;
-    CHECK(tlm_pack(&T, TLM_OFF_CMD_STOP, &s, NULL, 0, &f) == HAL_E_PARAM);  /* not telemetry */
-    CHECK(tlm_pack(&T, TLM_OFF_IMU_GYRO, &s, NULL, 0, &f) == HAL_E_PARAM);  /* no sample */
+    CHECK(tlm_pack(&T, TLM_OFF_CMD_STOP, &s, NULL, 0, &f) == HAL_E_PARAM); /* not telemetry */
+    CHECK(tlm_pack(&T, TLM_OFF_IMU_GYRO, &s, NULL, 0, &f) == HAL_E_PARAM); /* no sample */
     /* saturation and NaN */
-    s.pitch = 5.0f; s.roll = NAN; s.cmd[0] = 1.5f; s.overruns = 100000; s.pitch_rate = -50.0f;
+    s.pitch = 5.0f;
+    s.roll = NAN;
+    s.cmd[0] = 1.5f;
+    s.overruns = 100000;
+    s.pitch_rate = -50.0f;
     CHECK(tlm_pack(&T, TLM_OFF_ATTITUDE, &s, NULL, 0, &f) == 0);
     CHECK(fabsf(sig(&f, "Pitch") - 3.1416f) < 1e-4f);
     CHECK(sig(&f, "Roll") == 0.0f);
@@ -288,14 +333,17 @@ static void test_pack_roundtrip(void)
     int bad = 0;
     for (size_t i = 0; i < ns; i++) {
         if (sg[i].is_float) continue;
-        float vals[3] = { sg[i].min, sg[i].max, 0.5f * (sg[i].min + sg[i].max) };
+        float vals[3] = {sg[i].min, sg[i].max, 0.5f * (sg[i].min + sg[i].max)};
         for (int k = 0; k < 3; k++) {
             uint8_t d[8];
-            memset(d, 0xFF, sizeof d);   /* neighbours must survive */
+            memset(d, 0xFF, sizeof d); /* neighbours must survive */
             int cl = tlm_sig_put(&sg[i], vals[k], d);
             float back = (float)((double)tlm_sig_get_int(&sg[i], d) * (double)sg[i].factor);
             float tol = 0.5f * sg[i].factor + fabsf(vals[k]) * 1e-6f;
-            if (cl || fabsf(back - vals[k]) > tol) { bad++; printf("  %s: %g -> %g\n", sg[i].name, (double)vals[k], (double)back); }
+            if (cl || fabsf(back - vals[k]) > tol) {
+                bad++;
+                printf("  %s: %g -> %g\n", sg[i].name, (double)vals[k], (double)back);
+            }
             /* bits outside the signal untouched */
             uint8_t d2[8];
             memset(d2, 0xFF, sizeof d2);
@@ -323,7 +371,7 @@ static void test_commands(void)
 {
     setup(500, 0x100);
     fw_snapshot_t s = snap0();
-    const char *stop_s[] = { "StopKey", NULL };
+    const char *stop_s[] = {"StopKey", NULL};
     float key = 165.0f;
     push_rx(&can_ctx, 0x100 + TLM_OFF_CMD_STOP, 2, mk(stop_s, &key, TLM_OFF_CMD_STOP));
     run(1, &s, NULL);
@@ -331,7 +379,7 @@ static void test_commands(void)
     CHECK(T.st.refused == 0 && count_off(0x100, TLM_OFF_ERROR, 0) == 0);
 
     /* wrong key */
-    uint8_t bad_key[8] = { 0x5A, 0 };
+    uint8_t bad_key[8] = {0x5A, 0};
     push_rx(&can_ctx, 0x100, 2, bad_key);
     run(1, &s, NULL);
     CHECK(app.ncmd == 1 && T.st.refused == 1 && T.st.refused_by_reason[TLM_ERR_BAD_KEY] == 1);
@@ -343,9 +391,10 @@ static void test_commands(void)
     run(1, &s, NULL);
     CHECK(app.ncmd == 1 && T.st.refused_by_reason[TLM_ERR_WRONG_LENGTH] == 1);
     e = last_off(0x100, TLM_OFF_ERROR);
-    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_WRONG_LENGTH && sig(e, "OffendingDlc") == 0.0f && sig(e, "ErrorCount") == 2.0f);
+    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_WRONG_LENGTH && sig(e, "OffendingDlc") == 0.0f &&
+          sig(e, "ErrorCount") == 2.0f);
     /* a stop is a stop at any length 1..8 */
-    uint8_t stop8[8] = { TLM_STOP_KEY, 0x33, 1, 2, 3, 4, 5, 6 };
+    uint8_t stop8[8] = {TLM_STOP_KEY, 0x33, 1, 2, 3, 4, 5, 6};
     push_rx(&can_ctx, 0x100, 1, stop8);
     push_rx(&can_ctx, 0x100, 8, stop8);
     run(1, &s, NULL);
@@ -353,7 +402,7 @@ static void test_commands(void)
     app.ncmd = 1;
 
     /* arm: a request only */
-    const char *arm_s[] = { "ArmAction", NULL };
+    const char *arm_s[] = {"ArmAction", NULL};
     float a = 1.0f;
     push_keyed(&can_ctx, 0x101, 3, mk(arm_s, &a, TLM_OFF_CMD_ARM));
     run(1, &s, NULL);
@@ -364,7 +413,7 @@ static void test_commands(void)
     push_keyed(&can_ctx, 0x101, 3, mk(arm_s, &a, TLM_OFF_CMD_ARM));
     run(1, &s, NULL);
     CHECK(app.ncmd == 4 && app.cmds[2] == FW_CMD_CLEAR_FAULT && app.cmds[3] == FW_CMD_DISARM);
-    uint8_t arm_bad[3] = { 7, 0, 0 };
+    uint8_t arm_bad[3] = {7, 0, 0};
     push_keyed(&can_ctx, 0x101, 3, arm_bad);
     run(1, &s, NULL);
     CHECK(app.ncmd == 4 && T.st.refused_by_reason[TLM_ERR_OUT_OF_RANGE] == 1);
@@ -379,7 +428,8 @@ static void test_commands(void)
     run(1, &s, NULL);
     e = last_off(0x100, TLM_OFF_ERROR);
     CHECK(app.ncmd == 5 && T.st.refused_by_reason[TLM_ERR_REFUSED] == 1);
-    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_REFUSED && sig(e, "ErrDetail") == 13.0f && sig(e, "OffendingId") == 1.0f);
+    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_REFUSED && sig(e, "ErrDetail") == 13.0f &&
+          sig(e, "OffendingId") == 1.0f);
     app.answer = -4; /* anything outside 1..254 is sent as 255 */
     push_keyed(&can_ctx, 0x101, 3, mk(arm_s, &a, TLM_OFF_CMD_ARM));
     run(1, &s, NULL);
@@ -406,15 +456,16 @@ static void test_commands(void)
 
 static const hal_can_frame_t *param(uint8_t op, uint16_t id, float v)
 {
-    const char *ps[] = { "ParamOp", "ParamId", "ParamValue", NULL };
-    float vals[3] = { (float)op, (float)id, v };
+    const char *ps[] = {"ParamOp", "ParamId", "ParamValue", NULL};
+    float vals[3] = {(float)op, (float)id, v};
     uint32_t n0 = can_ctx.ntx;
     mk(ps, vals, TLM_OFF_PARAM_REQ);
     tlm_sig_put_raw(tlm_msg_sig(tlm_msg_by_offset(TLM_OFF_PARAM_REQ), 0), op, d8); /* unclamped */
     push_keyed(&can_ctx, 0x103, 8, d8);
     fw_snapshot_t s = snap0();
     tlm_step(&T, &s, NULL);
-    for (uint32_t i = n0; i < can_ctx.ntx; i++) if (can_ctx.tx[i].id == 0x100 + TLM_OFF_PARAM_RESP) return &can_ctx.tx[i];
+    for (uint32_t i = n0; i < can_ctx.ntx; i++)
+        if (can_ctx.tx[i].id == 0x100 + TLM_OFF_PARAM_RESP) return &can_ctx.tx[i];
     return NULL;
 }
 
@@ -422,11 +473,12 @@ static void test_params(void)
 {
     setup(500, 0x100);
     const hal_can_frame_t *r = param(TLM_PARAM_OP_GET, 1, 0.0f);
-    CHECK(r && sig(r, "ParamStatus") == 0.0f && sig(r, "ParamValue") == 3.0f && sig(r, "ParamId") == 1.0f && sig(r, "ParamOp") == 1.0f);
+    CHECK(r && sig(r, "ParamStatus") == 0.0f && sig(r, "ParamValue") == 3.0f && sig(r, "ParamId") == 1.0f &&
+          sig(r, "ParamOp") == 1.0f);
     r = param(TLM_PARAM_OP_SET, 1, 7.25f);
     CHECK(r && sig(r, "ParamStatus") == 0.0f && sig(r, "ParamValue") == 7.25f && app.p1 == 7.25f);
     CHECK(T.st.refused == 0);
-    r = param(TLM_PARAM_OP_SET, 1, 11.0f);  /* out of range: refused, old value answered */
+    r = param(TLM_PARAM_OP_SET, 1, 11.0f); /* out of range: refused, old value answered */
     CHECK(r && sig(r, "ParamStatus") == (float)TLM_PST_RANGE && sig(r, "ParamValue") == 7.25f && app.p1 == 7.25f);
     CHECK(T.st.refused_by_reason[TLM_ERR_OUT_OF_RANGE] == 1);
     const hal_can_frame_t *e = last_off(0x100, TLM_OFF_ERROR);
@@ -440,9 +492,9 @@ static void test_params(void)
     CHECK(r && sig(r, "ParamStatus") == (float)TLM_PST_MALFORMED && app.nset == nset && app.p1 == 7.25f);
     r = param(TLM_PARAM_OP_SET, 1, INFINITY);
     CHECK(r && sig(r, "ParamStatus") == (float)TLM_PST_MALFORMED && app.nset == nset);
-    r = param(3, 1, 1.0f);  /* bad op: refused, no answer */
+    r = param(3, 1, 1.0f); /* bad op: refused, no answer */
     CHECK(r == NULL && T.st.refused_by_reason[TLM_ERR_MALFORMED] == 3);
-    r = param(TLM_PARAM_OP_SET, 2, 1.0f);  /* the application failed */
+    r = param(TLM_PARAM_OP_SET, 2, 1.0f); /* the application failed */
     CHECK(r && sig(r, "ParamStatus") == (float)TLM_PST_FAILED && T.st.refused_by_reason[TLM_ERR_PARAM_FAILED] == 1);
     /* local parameters */
     r = param(TLM_PARAM_OP_SET, TLM_PARAM_CMD_TIMEOUT_MS, 5.0f);
@@ -461,7 +513,8 @@ static void test_imu_frames(void)
 {
     setup(500, 0x100);
     fw_snapshot_t s = snap0();
-    hal_imu_sample_t imu = { 123456789u, { 0.1f, -0.2f, 0.3f }, { 0.5f, -9.81f, 1.0f }, { 20.0f, -30.0f, 40.0f }, HAL_IMU_MAG_VALID };
+    hal_imu_sample_t imu = {
+        123456789u, {0.1f, -0.2f, 0.3f}, {0.5f, -9.81f, 1.0f}, {20.0f, -30.0f, 40.0f}, HAL_IMU_MAG_VALID};
     run(500, &s, &imu);
     CHECK(count_off(0x100, TLM_OFF_IMU_GYRO, 0) == 0u);
     const hal_can_frame_t *r = param(TLM_PARAM_OP_SET, TLM_PARAM_IMU_DECIM, 5.0f);
@@ -474,15 +527,22 @@ static void test_imu_frames(void)
     const hal_can_frame_t *g = NULL, *ac = NULL, *mg = NULL, *tm = NULL;
     for (uint32_t i = n0; i < can_ctx.ntx; i++) {
         uint32_t off = can_ctx.tx[i].id - 0x100;
-        if (off == TLM_OFF_IMU_GYRO) { g = &can_ctx.tx[i]; ac = mg = NULL; }
+        if (off == TLM_OFF_IMU_GYRO) {
+            g = &can_ctx.tx[i];
+            ac = mg = NULL;
+        }
         if (off == TLM_OFF_IMU_ACC) ac = &can_ctx.tx[i];
         if (off == TLM_OFF_IMU_MAG) mg = &can_ctx.tx[i];
-        if (off == TLM_OFF_IMU_TIME) { tm = &can_ctx.tx[i]; CHECK(g && ac && mg); }
+        if (off == TLM_OFF_IMU_TIME) {
+            tm = &can_ctx.tx[i];
+            CHECK(g && ac && mg);
+        }
     }
     CHECK(g && ac && mg && tm);
     if (g && ac && mg && tm) {
         CHECK(sig(g, "Seq") == sig(tm, "Seq") && sig(ac, "Seq") == sig(tm, "Seq") && sig(mg, "Seq") == sig(tm, "Seq"));
-        CHECK(fabsf(sig(g, "GyrY") + 0.2f) <= 0.0005f && fabsf(sig(ac, "AccY") + 9.81f) <= 0.0025f && fabsf(sig(mg, "MagZ") - 40.0f) <= 0.01f);
+        CHECK(fabsf(sig(g, "GyrY") + 0.2f) <= 0.0005f && fabsf(sig(ac, "AccY") + 9.81f) <= 0.0025f &&
+              fabsf(sig(mg, "MagZ") - 40.0f) <= 0.01f);
         CHECK(tlm_sig_get_raw(tlm_msg_sig(tlm_msg_by_offset(TLM_OFF_IMU_TIME), 0), tm->data) == 123456789u);
         CHECK(sig(tm, "MagValid") == 1.0f);
     }
@@ -490,8 +550,8 @@ static void test_imu_frames(void)
 
 static void drive(float lean, float yaw)
 {
-    const char *ds[] = { "LeanSetpoint", "YawRateSetpoint", NULL };
-    float v[2] = { lean, yaw };
+    const char *ds[] = {"LeanSetpoint", "YawRateSetpoint", NULL};
+    float v[2] = {lean, yaw};
     push_keyed(&can_ctx, 0x102, 6, mk(ds, v, TLM_OFF_CMD_DRIVE));
 }
 
@@ -502,27 +562,35 @@ static void test_stream_loss(uint8_t action)
     fw_snapshot_t s = snap0();
     run(10, &s, NULL);
     CHECK(app.lean == 0.0f && app.nsetpoint == 10);
-    for (int k = 0; k < 20; k++) { drive(0.1f, -0.5f); run(25, &s, NULL); }  /* 20 Hz for 1 s */
+    for (int k = 0; k < 20; k++) {
+        drive(0.1f, -0.5f);
+        run(25, &s, NULL);
+    } /* 20 Hz for 1 s */
     CHECK(fabsf(app.lean - 0.1f) < 1e-4f && fabsf(app.yaw + 0.5f) < 1e-3f && T.st.stream_losses == 0);
     uint32_t n0 = can_ctx.ntx;
-    run(220, &s, NULL);  /* 25 + 220 steps = 490 ms since the last frame: still in force */
+    run(220, &s, NULL); /* 25 + 220 steps = 490 ms since the last frame: still in force */
     CHECK(T.st.stream_losses == 0 && fabsf(app.lean - 0.1f) < 1e-4f);
-    run(10, &s, NULL);   /* 510 ms > 500 ms */
+    run(10, &s, NULL); /* 510 ms > 500 ms */
     CHECK(T.st.stream_losses == 1 && app.lean == 0.0f && app.yaw == 0.0f);
     const hal_can_frame_t *sup = last_off(0x100, TLM_OFF_SUPERVISOR);
     CHECK(sup && sig(sup, "CmdStreamLost") == 1.0f && count_off(0x100, TLM_OFF_SUPERVISOR, n0) >= 1u);
-    if (action == TLM_LOSS_STOP) CHECK(app.ncmd == 1 && app.cmds[0] == FW_CMD_OPERATOR_STOP);
-    else CHECK(app.ncmd == 0);  /* keeps balancing */
+    if (action == TLM_LOSS_STOP)
+        CHECK(app.ncmd == 1 && app.cmds[0] == FW_CMD_OPERATOR_STOP);
+    else
+        CHECK(app.ncmd == 0); /* keeps balancing */
     /* set-points latched at 0 until a zero frame */
-    drive(0.2f, 0.0f); run(25, &s, NULL);
+    drive(0.2f, 0.0f);
+    run(25, &s, NULL);
     CHECK(app.lean == 0.0f);
-    drive(0.0f, 0.0f); run(25, &s, NULL);
-    drive(0.2f, 0.0f); run(25, &s, NULL);
+    drive(0.0f, 0.0f);
+    run(25, &s, NULL);
+    drive(0.2f, 0.0f);
+    run(25, &s, NULL);
     CHECK(fabsf(app.lean - 0.2f) < 1e-4f && T.st.stream_losses == 1);
     sup = last_off(0x100, TLM_OFF_SUPERVISOR);
     CHECK(sup && sig(sup, "CmdStreamLost") == 0.0f);
     /* out-of-range drive refused, set-point unchanged */
-    uint8_t raw[6] = { 0x70, 0x17, 0, 0, 0, 0 };  /* 6000 * 0.0001 = 0.6 rad > 0.5 */
+    uint8_t raw[6] = {0x70, 0x17, 0, 0, 0, 0}; /* 6000 * 0.0001 = 0.6 rad > 0.5 */
     push_keyed(&can_ctx, 0x102, 6, raw);
     run(1, &s, NULL);
     CHECK(fabsf(app.lean - 0.2f) < 1e-4f && T.st.refused_by_reason[TLM_ERR_OUT_OF_RANGE] == 1);
@@ -550,7 +618,7 @@ static hal_status_t src_read(void *ctx, hal_imu_sample_t *out)
 static void test_imu_tap_hook(void)
 {
     setup(500, 0x100);
-    hal_imu_t src = { src_read, NULL };
+    hal_imu_t src = {src_read, NULL};
     tlm_imu_tap_t tap;
     tlm_imu_tap_init(&tap, &src);
     tlm_set_imu_tap(&T, &tap);
@@ -558,8 +626,8 @@ static void test_imu_tap_hook(void)
     fw_snapshot_t s = snap0();
     hal_imu_sample_t x;
     for (int i = 0; i < 100; i++) {
-        (void)tap.imu.read(tap.imu.ctx, &x);  /* what the step does */
-        tlm_fw_hook(&T, &s);                    /* then the hook */
+        (void)tap.imu.read(tap.imu.ctx, &x); /* what the step does */
+        tlm_fw_hook(&T, &s);                 /* then the hook */
     }
     CHECK(tap.reads == 50u);
     CHECK(count_off(0x100, TLM_OFF_IMU_TIME, 0) == 50u && count_off(0x100, TLM_OFF_IMU_GYRO, 0) == 50u);
@@ -567,7 +635,7 @@ static void test_imu_tap_hook(void)
     CHECK(tm && tlm_sig_get_raw(tlm_msg_sig(tlm_msg_by_offset(TLM_OFF_IMU_TIME), 0), tm->data) == 100000u);
     CHECK(g && fabsf(sig(g, "GyrZ") - 0.1f) < 0.0006f);
     CHECK(count_off(0x100, TLM_OFF_ATTITUDE, 0) == 20u); /* the hook is a full tlm_step */
-    hal_imu_t none = { NULL, NULL };
+    hal_imu_t none = {NULL, NULL};
     tlm_imu_tap_init(&tap, &none);
     CHECK(tap.imu.read(tap.imu.ctx, &x) == HAL_E_NODEV);
 }
@@ -576,11 +644,12 @@ static void test_burst_and_txfull(void)
 {
     setup(500, 0x100);
     fw_snapshot_t s = snap0();
-    uint8_t junk[8] = { 1, 2, 3, 4, 5, 6, 7, 8 };
+    uint8_t junk[8] = {1, 2, 3, 4, 5, 6, 7, 8};
     for (int i = 0; i < 100; i++) push_rx(&can_ctx, 0x100 + (uint32_t)(i % 4), (uint8_t)(i % 2 ? 7 : 1), junk);
-    run(20, &s, NULL);  /* TLM_RX_PER_STEP_DEFAULT per step */
+    run(20, &s, NULL); /* TLM_RX_PER_STEP_DEFAULT per step */
     CHECK(T.st.rx_frames == 100 && T.st.refused == 100 && app.ncmd == 0);
-    CHECK(T.st.errors_sent == (100u + TLM_RX_PER_STEP_DEFAULT - 1u) / TLM_RX_PER_STEP_DEFAULT); /* one per step with refusals */
+    CHECK(T.st.errors_sent ==
+          (100u + TLM_RX_PER_STEP_DEFAULT - 1u) / TLM_RX_PER_STEP_DEFAULT); /* one per step with refusals */
     const hal_can_frame_t *e = last_off(0x100, TLM_OFF_ERROR);
     CHECK(e && sig(e, "ErrorCount") == 100.0f);
     /* full transmit queue: dropped frames are counted and show as counter gaps */
@@ -602,7 +671,7 @@ static uint8_t ref_crc8(const uint8_t *p, size_t n)
     }
     return (uint8_t)(c ^ 0xFF);
 }
-static const int key_at[4] = { -1, 2, 5, 3 }; /* the key byte of each command offset */
+static const int key_at[4] = {-1, 2, 5, 3}; /* the key byte of each command offset */
 static int ref_key_ok(uint32_t id, uint8_t len, const uint8_t *d)
 {
     uint32_t off = id & 0x1Fu;
@@ -610,10 +679,13 @@ static int ref_key_ok(uint32_t id, uint8_t len, const uint8_t *d)
     size_t n = 0;
     buf[n++] = (uint8_t)(id & 0xFF);
     buf[n++] = (uint8_t)(id >> 8);
-    for (int i = 0; i < len; i++) if (i != key_at[off]) buf[n++] = d[i];
+    for (int i = 0; i < len; i++)
+        if (i != key_at[off]) buf[n++] = d[i];
     return d[key_at[off]] == ref_crc8(buf, n);
 }
-typedef struct { uint8_t last[4], have[4]; } ref_fresh_t;
+typedef struct {
+    uint8_t last[4], have[4];
+} ref_fresh_t;
 /* 1 when a well-formed keyed frame is fresh (and then takes its counter) */
 static int ref_fresh(ref_fresh_t *r, uint32_t off, uint8_t ctr)
 {
@@ -623,7 +695,10 @@ static int ref_fresh(ref_fresh_t *r, uint32_t off, uint8_t ctr)
     r->last[off] = ctr;
     return 1;
 }
-static uint8_t ctr_of(uint32_t off, const uint8_t *d) { return off == 3u ? (uint8_t)(d[0] >> 4) : (uint8_t)(d[off == 1u ? 1 : 4] & 15u); }
+static uint8_t ctr_of(uint32_t off, const uint8_t *d)
+{
+    return off == 3u ? (uint8_t)(d[0] >> 4) : (uint8_t)(d[off == 1u ? 1 : 4] & 15u);
+}
 
 /* Random frames: every frame is accounted for exactly once (accepted,
  * refused, ignored or conflict), and only well-formed command frames reach
@@ -640,25 +715,31 @@ static void test_random_frames(void)
     memset(&ref, 0, sizeof ref);
     for (int i = 0; i < 20000; i++) {
         uint8_t d[8];
-        for (int b = 0; b < 8; b++) { rng = rng * 1103515245u + 12345u; d[b] = (uint8_t)(rng >> 16); }
+        for (int b = 0; b < 8; b++) {
+            rng = rng * 1103515245u + 12345u;
+            d[b] = (uint8_t)(rng >> 16);
+        }
         rng = rng * 1103515245u + 12345u;
-        uint32_t id = 0x0F0u + ((rng >> 16) % 0x50u);     /* around our block */
+        uint32_t id = 0x0F0u + ((rng >> 16) % 0x50u); /* around our block */
         if ((rng >> 8) % 7u == 0u) id |= HAL_CAN_EFF;
-        uint8_t len = (uint8_t)((rng >> 4) % 10u);         /* 0..9 */
-        if (((rng >> 20) & 3u) == 0u) {                    /* a quarter: commands of the right length */
+        uint8_t len = (uint8_t)((rng >> 4) % 10u); /* 0..9 */
+        if (((rng >> 20) & 3u) == 0u) {            /* a quarter: commands of the right length */
             id = 0x100u + ((rng >> 22) % 4u);
             len = id == 0x100u ? 2u : id == 0x101u ? 3u : id == 0x102u ? 6u : 8u;
         }
-        if (i % 3 == 0) d[0] = (uint8_t)(i % 4);            /* some plausible ArmAction / ParamOp values */
+        if (i % 3 == 0) d[0] = (uint8_t)(i % 4); /* some plausible ArmAction / ParamOp values */
         if (i % 5 == 0) d[0] = TLM_STOP_KEY;
-        hal_can_frame_t f = { id, len, { 0 } };
+        hal_can_frame_t f = {id, len, {0}};
         memcpy(f.data, d, 8);
         if ((rng >> 25) & 1u) (void)tlm_cmd_seal(&f, 0x100);
         memcpy(d, f.data, 8);
         uint32_t off = id - 0x100u;
-        if (id == 0x101u && len == 3u && ref_key_ok(id, len, d) && ref_fresh(&ref, 1u, ctr_of(1u, d)) && d[0] == 1u) want_arm++;
-        else if (id >= 0x102u && id <= 0x103u && len == (off == 2u ? 6u : 8u) && ref_key_ok(id, len, d)) (void)ref_fresh(&ref, off, ctr_of(off, d));
-        else if (id == 0x101u && len == 3u && ref_key_ok(id, len, d)) (void)ref_fresh(&ref, 1u, ctr_of(1u, d));
+        if (id == 0x101u && len == 3u && ref_key_ok(id, len, d) && ref_fresh(&ref, 1u, ctr_of(1u, d)) && d[0] == 1u)
+            want_arm++;
+        else if (id >= 0x102u && id <= 0x103u && len == (off == 2u ? 6u : 8u) && ref_key_ok(id, len, d))
+            (void)ref_fresh(&ref, off, ctr_of(off, d));
+        else if (id == 0x101u && len == 3u && ref_key_ok(id, len, d))
+            (void)ref_fresh(&ref, 1u, ctr_of(1u, d));
         if (id == 0x100u && len >= 1u && len <= 8u && d[0] == TLM_STOP_KEY) want_stop++;
         push_rx(&can_ctx, id, len, d);
         if (i % 8 == 7) run(1, &s, NULL);
@@ -700,20 +781,24 @@ static void test_only_valid_arm(void)
     memset(&ref, 0, sizeof ref);
     for (int i = 0; i < 20000; i++) {
         uint8_t d[8];
-        for (int b = 0; b < 8; b++) { rng = rng * 1103515245u + 12345u; d[b] = (uint8_t)(rng >> 16); }
+        for (int b = 0; b < 8; b++) {
+            rng = rng * 1103515245u + 12345u;
+            d[b] = (uint8_t)(rng >> 16);
+        }
         rng = rng * 1103515245u + 12345u;
         uint32_t id = 0x101u + ((rng >> 16) % 3u);
         uint8_t len = (uint8_t)((rng >> 4) % 9u);
         if ((rng >> 12) % 4u) len = id == 0x101u ? 3u : id == 0x102u ? 6u : 8u;
         d[0] = (uint8_t)((rng >> 9) % 4u);
         if (id == 0x103u) d[0] = (uint8_t)((d[0] & 0xF0u) | 1u); /* parameter gets */
-        hal_can_frame_t f = { id, len, { 0 } };
+        hal_can_frame_t f = {id, len, {0}};
         memcpy(f.data, d, 8);
         if (i % 2 == 0) (void)tlm_cmd_seal(&f, 0x100);
         memcpy(d, f.data, 8);
         uint32_t off = id - 0x100u;
         uint8_t dlc = off == 1u ? 3u : off == 2u ? 6u : 8u;
-        if (len == dlc && ref_key_ok(id, len, d) && ref_fresh(&ref, off, ctr_of(off, d)) && off == 1u && d[0] == 1u) want++;
+        if (len == dlc && ref_key_ok(id, len, d) && ref_fresh(&ref, off, ctr_of(off, d)) && off == 1u && d[0] == 1u)
+            want++;
         push_rx(&can_ctx, id, len, d);
         run(1, &s, NULL);
         if (can_ctx.ntx > QN - 100) can_ctx.ntx = 0;
@@ -736,25 +821,31 @@ static void test_keys(void)
         memset(&f, 0, sizeof f);
         f.id = 0x100u + 1u + (uint32_t)(i % 3);
         f.len = (uint8_t)(f.id == 0x101u ? 3 : f.id == 0x102u ? 6 : 8);
-        for (int b = 0; b < 8; b++) { rng = rng * 1103515245u + 12345u; f.data[b] = (uint8_t)(rng >> 16); }
+        for (int b = 0; b < 8; b++) {
+            rng = rng * 1103515245u + 12345u;
+            f.data[b] = (uint8_t)(rng >> 16);
+        }
         CHECK(tlm_cmd_seal(&f, 0x100u) == 0);
         same += ref_key_ok(f.id, f.len, f.data);
     }
     CHECK(same == 300);
-    hal_can_frame_t nk = { 0x100u, 2u, { TLM_STOP_KEY } };
+    hal_can_frame_t nk = {0x100u, 2u, {TLM_STOP_KEY}};
     uint8_t k;
-    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1);            /* stop: no key byte */
-    nk.id = 0x111u; nk.len = 8u;
-    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1);            /* telemetry */
-    nk.id = 0x101u; nk.len = 2u;
-    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1);            /* wrong length */
-    nk.id = 0x121u; nk.len = 3u;
+    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1); /* stop: no key byte */
+    nk.id = 0x111u;
+    nk.len = 8u;
+    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1); /* telemetry */
+    nk.id = 0x101u;
+    nk.len = 2u;
+    CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1); /* wrong length */
+    nk.id = 0x121u;
+    nk.len = 3u;
     CHECK(tlm_cmd_key(&nk, 0x100u, &k) == -1 && tlm_cmd_key(&nk, 0x120u, &k) == 0);
 
     setup(500, 0x100);
     fw_snapshot_t s = snap0();
     const tlm_msg_desc_t *am = tlm_msg_by_offset(TLM_OFF_CMD_ARM);
-    hal_can_frame_t f = { 0x101u, 3u, { TLM_ARM_CLEAR, 5u, 0 } };
+    hal_can_frame_t f = {0x101u, 3u, {TLM_ARM_CLEAR, 5u, 0}};
     /* a wrong key: refused, and it does not take the counter */
     f.data[2] = 0x00;
     uint8_t right;
@@ -773,9 +864,13 @@ static void test_keys(void)
     run(1, &s, NULL);
     const hal_can_frame_t *e = last_off(0x100, TLM_OFF_ERROR);
     CHECK(app.ncmd == 1 && T.st.refused_by_reason[TLM_ERR_REPLAY] == 1);
-    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_REPLAY && sig(e, "ErrDetail") == 5.0f && sig(e, "OffendingId") == 1.0f);
+    CHECK(e && sig(e, "ErrReason") == (float)TLM_ERR_REPLAY && sig(e, "ErrDetail") == 5.0f &&
+          sig(e, "OffendingId") == 1.0f);
     /* window: 1..7 ahead accepted, 8..15 ahead (= behind) refused */
-    static const struct { uint8_t ctr; int ok; } w[] = {
+    static const struct {
+        uint8_t ctr;
+        int ok;
+    } w[] = {
         {6, 1}, {14, 0}, {13, 1}, {13, 0}, {12, 0}, {5, 0}, {4, 1}, {11, 1}, {3, 0}, {2, 1},
     };
     int n = 1;
@@ -789,7 +884,7 @@ static void test_keys(void)
         CHECK(app.ncmd == n);
     }
     /* a frame sealed for another vehicle (base 0x120) sent to us: bad key */
-    hal_can_frame_t o = { 0x121u, 3u, { TLM_ARM_CLEAR, 3u, 0 } };
+    hal_can_frame_t o = {0x121u, 3u, {TLM_ARM_CLEAR, 3u, 0}};
     CHECK(tlm_cmd_seal(&o, 0x120u) == 0);
     push_rx(&can_ctx, 0x101u, 3u, o.data);
     run(1, &s, NULL);
@@ -845,15 +940,15 @@ static void test_keys(void)
     setup(500, 0x100);
     T.ops.command = m_cmd_count;
     stop_count = 0;
-    uint8_t junk[8] = { 0x00, 0xFF, 0, 0, 0, 0, 0, 0 };
-    push_rx(&can_ctx, 0x100, 2, junk);          /* unkeyed-looking stop */
-    push_rx(&can_ctx, 0x101, 3, junk);          /* bad key */
-    push_rx(&can_ctx, 0x101, 3, f.data);        /* reference */
-    push_rx(&can_ctx, 0x101, 3, f.data);        /* replay */
-    push_rx(&can_ctx, 0x103, 7, junk);          /* wrong length */
-    uint8_t stop[2] = { TLM_STOP_KEY, 0 };
+    uint8_t junk[8] = {0x00, 0xFF, 0, 0, 0, 0, 0, 0};
+    push_rx(&can_ctx, 0x100, 2, junk);   /* unkeyed-looking stop */
+    push_rx(&can_ctx, 0x101, 3, junk);   /* bad key */
+    push_rx(&can_ctx, 0x101, 3, f.data); /* reference */
+    push_rx(&can_ctx, 0x101, 3, f.data); /* replay */
+    push_rx(&can_ctx, 0x103, 7, junk);   /* wrong length */
+    uint8_t stop[2] = {TLM_STOP_KEY, 0};
     push_rx(&can_ctx, 0x100, 2, stop);
-    push_rx(&can_ctx, 0x100, 2, stop);          /* the same stop: still a stop */
+    push_rx(&can_ctx, 0x100, 2, stop); /* the same stop: still a stop */
     run(1, &s, NULL);
     CHECK(stop_count == 2);
 

@@ -17,7 +17,7 @@ static hal_host_t H;
 static hal_board_t board;
 static fw_app_t app;
 static tlm_t T;
-static float tilt;          /* pitch of the simulated (motionless) vehicle [rad] */
+static float tilt; /* pitch of the simulated (motionless) vehicle [rad] */
 static uint32_t k;
 static hal_can_frame_t last[TLM_ID_BLOCK];
 static uint32_t seen[TLM_ID_BLOCK];
@@ -42,7 +42,10 @@ static void step(int n)
         hal_can_frame_t f;
         while (hal_host_can_take(&H.can, &f) == HAL_OK) {
             uint32_t off = f.id - 0x100u;
-            if (off < TLM_ID_BLOCK) { last[off] = f; seen[off]++; }
+            if (off < TLM_ID_BLOCK) {
+                last[off] = f;
+                seen[off]++;
+            }
         }
     }
 }
@@ -77,7 +80,7 @@ static float sig(uint32_t off, const char *name)
 
 static void param(uint8_t op, uint16_t id, float v)
 {
-    uint8_t d[8] = { op, (uint8_t)(id & 0xFFu), (uint8_t)(id >> 8), 0 };
+    uint8_t d[8] = {op, (uint8_t)(id & 0xFFu), (uint8_t)(id >> 8), 0};
     memcpy(&d[4], &v, 4);
     inject(TLM_OFF_PARAM_REQ, 8, d);
     step(2);
@@ -100,8 +103,11 @@ int main(void)
     /* tilted 0.3 rad (beyond the arming limit): arm requests over CAN are refused by the supervisor */
     tilt = 0.3f;
     step(2500);
-    const uint8_t arm[3] = { TLM_ARM_REQUEST, 0, 0 };
-    for (int i = 0; i < 10; i++) { inject(TLM_OFF_CMD_ARM, 3, arm); step(100); }
+    const uint8_t arm[3] = {TLM_ARM_REQUEST, 0, 0};
+    for (int i = 0; i < 10; i++) {
+        inject(TLM_OFF_CMD_ARM, 3, arm);
+        step(100);
+    }
     printf("tilted: state %s, pitch %.3f rad (telemetry %.4f), motors %d\n",
            ctl_sup_state_name(fw_app_snapshot(&app)->sup_state), (double)fw_app_snapshot(&app)->pitch,
            (double)sig(TLM_OFF_ATTITUDE, "Pitch"), H.motor.enabled);
@@ -115,16 +121,18 @@ int main(void)
     CHECK(seen[TLM_OFF_ATTITUDE] > 0 && fabsf(fabsf(sig(TLM_OFF_ATTITUDE, "Pitch")) - 0.3f) < 0.02f);
     CHECK(sig(TLM_OFF_SUPERVISOR, "MotorsEnabled") == 0.0f);
     step((int)(cfg.sup.arm_timeout_s * 500.0f));
-    CHECK(fw_app_snapshot(&app)->sup_state == CTL_SUP_DISARMED && fw_app_snapshot(&app)->stop_reason == CTL_STOP_ARM_TIMEOUT);
+    CHECK(fw_app_snapshot(&app)->sup_state == CTL_SUP_DISARMED &&
+          fw_app_snapshot(&app)->stop_reason == CTL_STOP_ARM_TIMEOUT);
     CHECK(sig(TLM_OFF_SUPERVISOR, "StopReason") == (float)CTL_STOP_ARM_TIMEOUT);
 
     /* CLEAR over CAN while the driver fault line is asserted: refused,
      * ErrDetail names the cause; a replay of an accepted frame: refused */
     CHECK(hal_host_gpio_set_input(&H.gpio, HAL_GPIO_MOTOR_FAULT, 1) == HAL_OK);
     step(2);
-    inject(TLM_OFF_CMD_ARM, 3, (const uint8_t[3]){ TLM_ARM_CLEAR, 0, 0 });
+    inject(TLM_OFF_CMD_ARM, 3, (const uint8_t[3]){TLM_ARM_CLEAR, 0, 0});
     step(2);
-    CHECK(sig(TLM_OFF_ERROR, "ErrReason") == (float)TLM_ERR_REFUSED && sig(TLM_OFF_ERROR, "ErrDetail") == (float)CTL_STOP_MOTOR_FAULT);
+    CHECK(sig(TLM_OFF_ERROR, "ErrReason") == (float)TLM_ERR_REFUSED &&
+          sig(TLM_OFF_ERROR, "ErrDetail") == (float)CTL_STOP_MOTOR_FAULT);
     CHECK(fw_app_snapshot(&app)->stop_reason == CTL_STOP_ARM_TIMEOUT);
     CHECK(hal_host_gpio_set_input(&H.gpio, HAL_GPIO_MOTOR_FAULT, 0) == HAL_OK);
     const uint32_t refused = T.st.refused;
@@ -141,13 +149,13 @@ int main(void)
     CHECK(fw_app_snapshot(&app)->sup_state == CTL_SUP_DISARMED);
 
     /* upright: the same request arms */
-    inject(TLM_OFF_CMD_ARM, 3, (const uint8_t[3]){ TLM_ARM_DISARM, 0, 0 });
+    inject(TLM_OFF_CMD_ARM, 3, (const uint8_t[3]){TLM_ARM_DISARM, 0, 0});
     step(10);
     tilt = 0.0f;
     for (int i = 0; i < 20 && fabsf(fw_app_snapshot(&app)->pitch) > 0.02f; i++) step(500);
     printf("upright: pitch %.4f after %u steps, state %s\n", (double)fw_app_snapshot(&app)->pitch, k,
            ctl_sup_state_name(fw_app_snapshot(&app)->sup_state));
-    inject(TLM_OFF_CMD_ARM, 3, (const uint8_t[3]){ TLM_ARM_CLEAR, 0, 0 });
+    inject(TLM_OFF_CMD_ARM, 3, (const uint8_t[3]){TLM_ARM_CLEAR, 0, 0});
     step(2);
     inject(TLM_OFF_CMD_ARM, 3, arm);
     step(1000);
@@ -161,21 +169,23 @@ int main(void)
     param(TLM_PARAM_OP_SET, 100, 42.5f);
     float v = 0.0f;
     CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 900.0f);
-    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_UNSTABLE && sig(TLM_OFF_PARAM_RESP, "ParamValue") == 900.0f);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_UNSTABLE &&
+          sig(TLM_OFF_PARAM_RESP, "ParamValue") == 900.0f);
     param(TLM_PARAM_OP_SET, 100, 850.0f);
     CHECK(fw_param_get(&app, 100, &v) == HAL_OK && v == 850.0f);
-    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK && sig(TLM_OFF_PARAM_RESP, "ParamValue") == 850.0f);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK &&
+          sig(TLM_OFF_PARAM_RESP, "ParamValue") == 850.0f);
     /* this IMU does not move with the motors: without the speed loop the
      * open-loop torque stays small (it saturated within 1 s with it) */
     param(TLM_PARAM_OP_SET, 103, 0.0f);
     param(TLM_PARAM_OP_SET, 104, 0.0f);
     CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK && app.ctl.s.speed_kp == 0.0f);
-    param(TLM_PARAM_OP_SET, 106, 5.0f);  /* ctl.lean_max 0..0.35: refused */
+    param(TLM_PARAM_OP_SET, 106, 5.0f); /* ctl.lean_max 0..0.35: refused */
     CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_RANGE);
     CHECK(seen[TLM_OFF_ERROR] >= 1u && sig(TLM_OFF_ERROR, "ErrReason") == (float)TLM_ERR_OUT_OF_RANGE);
-    param(TLM_PARAM_OP_SET, 110, 0.5f);  /* ctl.duty_max: DISARMED only */
+    param(TLM_PARAM_OP_SET, 110, 0.5f); /* ctl.duty_max: DISARMED only */
     CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_BUSY);
-    param(TLM_PARAM_OP_SET, 1, 250.0f);  /* sys.rate_hz: boot only */
+    param(TLM_PARAM_OP_SET, 1, 250.0f); /* sys.rate_hz: boot only */
     printf("rate_hz while armed: status %.0f\n", (double)sig(TLM_OFF_PARAM_RESP, "ParamStatus"));
     CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_BOOT_ONLY && app.dt == 1.0f / 500.0f);
     param(TLM_PARAM_OP_GET, 9999, 0.0f);
@@ -183,30 +193,38 @@ int main(void)
 
     /* drive set-points reach the step; losing the stream with action "stop" stops */
     param(TLM_PARAM_OP_SET, TLM_PARAM_CMD_LOSS_ACTION, 1.0f);
-    const uint8_t drive[6] = { 0xF4, 0x01, 0, 0, 0, 0 }; /* lean 0.05 rad */
-    for (int i = 0; i < 10; i++) { inject(TLM_OFF_CMD_DRIVE, 6, drive); step(25); }
+    const uint8_t drive[6] = {0xF4, 0x01, 0, 0, 0, 0}; /* lean 0.05 rad */
+    for (int i = 0; i < 10; i++) {
+        inject(TLM_OFF_CMD_DRIVE, 6, drive);
+        step(25);
+    }
     printf("drive: app lean %.3f\n", (double)app.lean_cmd);
     CHECK(fabsf(app.lean_cmd - 0.05f) < 1e-3f);
-    step(400);  /* > 500 ms without drive frames */
+    step(400); /* > 500 ms without drive frames */
     st = fw_app_snapshot(&app)->sup_state;
     printf("stream lost: state %s, reason %s, lean %.3f\n", ctl_sup_state_name(st),
            ctl_sup_reason_name(fw_app_snapshot(&app)->stop_reason), (double)app.lean_cmd);
     CHECK(T.st.stream_losses == 1u && app.lean_cmd == 0.0f);
     CHECK(st == CTL_SUP_STOPPED && fw_app_snapshot(&app)->stop_reason == CTL_STOP_OPERATOR && !H.motor.enabled);
-    CHECK(sig(TLM_OFF_SUPERVISOR, "CmdStreamLost") == 1.0f && sig(TLM_OFF_SUPERVISOR, "StopReason") == (float)CTL_STOP_OPERATOR);
+    CHECK(sig(TLM_OFF_SUPERVISOR, "CmdStreamLost") == 1.0f &&
+          sig(TLM_OFF_SUPERVISOR, "StopReason") == (float)CTL_STOP_OPERATOR);
 
     /* re-arm (clear, zero drive frame, arm), then an operator stop over CAN */
-    const uint8_t clear[3] = { TLM_ARM_CLEAR, 0, 0 }, zero[6] = { 0 };
+    const uint8_t clear[3] = {TLM_ARM_CLEAR, 0, 0}, zero[6] = {0};
     inject(TLM_OFF_CMD_ARM, 3, clear);
     inject(TLM_OFF_CMD_DRIVE, 6, zero);
     step(10);
     inject(TLM_OFF_CMD_ARM, 3, arm);
-    for (int i = 0; i < 40; i++) { inject(TLM_OFF_CMD_DRIVE, 6, zero); step(25); }
+    for (int i = 0; i < 40; i++) {
+        inject(TLM_OFF_CMD_DRIVE, 6, zero);
+        step(25);
+    }
     CHECK(H.motor.enabled);
-    const uint8_t stop[2] = { TLM_STOP_KEY, 0 };
+    const uint8_t stop[2] = {TLM_STOP_KEY, 0};
     inject(TLM_OFF_CMD_STOP, 2, stop);
     step(2);
-    printf("operator stop: state %s, motors %d\n", ctl_sup_state_name(fw_app_snapshot(&app)->sup_state), H.motor.enabled);
+    printf("operator stop: state %s, motors %d\n", ctl_sup_state_name(fw_app_snapshot(&app)->sup_state),
+           H.motor.enabled);
     CHECK(fw_app_snapshot(&app)->sup_state == CTL_SUP_STOPPED && !H.motor.enabled);
     CHECK(sig(TLM_OFF_SUPERVISOR, "SupState") == (float)CTL_SUP_STOPPED);
 

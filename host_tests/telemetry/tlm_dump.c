@@ -23,20 +23,20 @@ int main(void)
     for (size_t i = 0; i < nm; i++) {
         printf("  {\"name\": \"%s\", \"id\": %u, \"offset\": %u, \"dlc\": %u, \"dir\": %u, \"send_type\": %u,"
                " \"default_on\": %u, \"cycle_ms\": %u, \"counter\": \"%s\",\n   \"signals\": [\n",
-               m[i].name, TLM_BASE_ID_DEFAULT + m[i].offset, m[i].offset, m[i].dlc, m[i].dir,
-               m[i].send_type, m[i].default_on, m[i].cycle_ms, tlm_msg_sig(&m[i], m[i].counter_sig)->name);
+               m[i].name, TLM_BASE_ID_DEFAULT + m[i].offset, m[i].offset, m[i].dlc, m[i].dir, m[i].send_type,
+               m[i].default_on, m[i].cycle_ms, tlm_msg_sig(&m[i], m[i].counter_sig)->name);
         uint8_t data[8] = {0};
         double val[64];
         for (size_t k = 0; k < m[i].n_sigs; k++) {
             const tlm_sig_desc_t *s = tlm_msg_sig(&m[i], k);
             printf("    {\"name\": \"%s\", \"start\": %u, \"len\": %u, \"little_endian\": 1, \"signed\": %u,"
-                   " \"float\": %u, \"factor\": %.9g, \"offset\": %.9g, \"min\": %.9g, \"max\": %.9g, \"unit\": \"%s\"}%s\n",
+                   " \"float\": %u, \"factor\": %.9g, \"offset\": %.9g, \"min\": %.9g, \"max\": %.9g, \"unit\": "
+                   "\"%s\"}%s\n",
                    s->name, s->start, s->len, s->is_signed, s->is_float, (double)s->factor, (double)s->offset,
                    (double)s->min, (double)s->max, s->unit, k + 1 < m[i].n_sigs ? "," : "");
             /* test value: random fraction of the range */
             float frac = (float)(next() % 10001u) / 10000.0f;
-            float v = s->is_float ? ((float)(next() % 20001u) - 10000.0f) * 0.125f
-                                  : s->min + (s->max - s->min) * frac;
+            float v = s->is_float ? ((float)(next() % 20001u) - 10000.0f) * 0.125f : s->min + (s->max - s->min) * frac;
             (void)tlm_sig_put(s, v, data);
         }
         for (size_t k = 0; k < m[i].n_sigs; k++) {
@@ -53,14 +53,18 @@ int main(void)
     printf(" ],\n \"value_tables\": {\n");
     /* supervisor codes: from the control module itself */
     printf("  \"UPR_Supervisor.SupState\": {");
-    for (unsigned c = 0; c < 256u && ctl_sup_state_name(c)[0] != '?'; c++) printf("%s\"%u\": \"%s\"", c ? ", " : "", c, ctl_sup_state_name(c));
+    for (unsigned c = 0; c < 256u && ctl_sup_state_name(c)[0] != '?'; c++)
+        printf("%s\"%u\": \"%s\"", c ? ", " : "", c, ctl_sup_state_name(c));
     printf("},\n  \"UPR_Supervisor.StopReason\": {");
-    for (unsigned c = 0; c < (unsigned)CTL_STOP_NUM_REASONS; c++) printf("%s\"%u\": \"%s\"", c ? ", " : "", c, ctl_sup_reason_name(c));
+    for (unsigned c = 0; c < (unsigned)CTL_STOP_NUM_REASONS; c++)
+        printf("%s\"%u\": \"%s\"", c ? ", " : "", c, ctl_sup_reason_name(c));
     /* telemetry codes (tlm.h) */
     printf("},\n  \"UPR_CmdArm.ArmAction\": {\"%u\": \"ArmRequest\", \"%u\": \"Disarm\", \"%u\": \"ClearFault\"},\n",
            TLM_ARM_REQUEST, TLM_ARM_DISARM, TLM_ARM_CLEAR);
-    printf("  \"UPR_ParamReq.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\", \"%u\": \"Store\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET, TLM_PARAM_OP_STORE);
-    printf("  \"UPR_ParamResp.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\", \"%u\": \"Store\"},\n", TLM_PARAM_OP_GET, TLM_PARAM_OP_SET, TLM_PARAM_OP_STORE);
+    printf("  \"UPR_ParamReq.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\", \"%u\": \"Store\"},\n", TLM_PARAM_OP_GET,
+           TLM_PARAM_OP_SET, TLM_PARAM_OP_STORE);
+    printf("  \"UPR_ParamResp.ParamOp\": {\"%u\": \"Get\", \"%u\": \"Set\", \"%u\": \"Store\"},\n", TLM_PARAM_OP_GET,
+           TLM_PARAM_OP_SET, TLM_PARAM_OP_STORE);
     /* parameter answers: the firmware's statuses and joint constraints (fw_params.h) */
     printf("  \"UPR_ParamResp.ParamStatus\": {");
     for (unsigned c = 0, first = 1; c < 256u; c++) {

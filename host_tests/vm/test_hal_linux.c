@@ -46,17 +46,20 @@ static int can_burst(const char *ifname, long frames)
 {
     hal_linux_can_t tx, big, small;
     CHECK(hal_linux_can_open(&tx, ifname, 0, 0) == HAL_OK, "open sender on %s", ifname);
-    CHECK(hal_linux_can_open(&big, ifname, 8 * 1024 * 1024, 0) == HAL_OK, "open receiver with 8 MB buffer (granted %d)", big.rcvbuf);
+    CHECK(hal_linux_can_open(&big, ifname, 8 * 1024 * 1024, 0) == HAL_OK, "open receiver with 8 MB buffer (granted %d)",
+          big.rcvbuf);
     /* A receiver with the smallest buffer shows that drops are counted, not hidden. */
-    CHECK(hal_linux_can_open(&small, ifname, 1, 0) == HAL_OK, "open receiver with minimal buffer (granted %d)", small.rcvbuf);
+    CHECK(hal_linux_can_open(&small, ifname, 1, 0) == HAL_OK, "open receiver with minimal buffer (granted %d)",
+          small.rcvbuf);
     if (g_fail) return 1;
     hal_can_t h;
     hal_linux_can_hal(&tx, &h);
     hal_can_frame_t f;
     memset(&f, 0, sizeof f);
-    CHECK(h.send(h.ctx, &(hal_can_frame_t){ .id = 0x800, .len = 1 }) == HAL_E_PARAM, "11-bit id 0x800 refused");
-    CHECK(h.send(h.ctx, &(hal_can_frame_t){ .id = 0x100, .len = 9 }) == HAL_E_PARAM, "length 9 refused");
-    CHECK(h.send(h.ctx, &(hal_can_frame_t){ .id = HAL_CAN_EFF | 0x20000000u, .len = 0 }) == HAL_E_PARAM, "29-bit id over range refused");
+    CHECK(h.send(h.ctx, &(hal_can_frame_t){.id = 0x800, .len = 1}) == HAL_E_PARAM, "11-bit id 0x800 refused");
+    CHECK(h.send(h.ctx, &(hal_can_frame_t){.id = 0x100, .len = 9}) == HAL_E_PARAM, "length 9 refused");
+    CHECK(h.send(h.ctx, &(hal_can_frame_t){.id = HAL_CAN_EFF | 0x20000000u, .len = 0}) == HAL_E_PARAM,
+          "29-bit id over range refused");
     double t0 = now_s();
     long again = 0;
     for (long i = 0; i < frames; i++) {
@@ -69,7 +72,7 @@ static int can_burst(const char *ifname, long frames)
         int tries = 0;
         while ((st = h.send(h.ctx, &f)) == HAL_E_AGAIN && tries++ < 1000) {
             again++;
-            struct pollfd p = { .fd = tx.fd, .events = POLLOUT };
+            struct pollfd p = {.fd = tx.fd, .events = POLLOUT};
             poll(&p, 1, 10);
         }
         if (st != HAL_OK) {
@@ -78,8 +81,8 @@ static int can_burst(const char *ifname, long frames)
         }
     }
     double t1 = now_s();
-    printf("figure can_burst_send: %ld frames in %.3f s (%.0f frames/s), %ld EAGAIN retries\n",
-           frames, t1 - t0, (double)frames / (t1 - t0), again);
+    printf("figure can_burst_send: %ld frames in %.3f s (%.0f frames/s), %ld EAGAIN retries\n", frames, t1 - t0,
+           (double)frames / (t1 - t0), again);
     /* The whole burst was queued before any read: the buffers take it all. */
     long got = 0, in_order = 1;
     hal_can_frame_t r;
@@ -99,8 +102,8 @@ static int can_burst(const char *ifname, long frames)
     hal_linux_can_status(&small, &st);
     printf("figure can_burst_small_buffer: %ld received, %u dropped (SO_RXQ_OVFL)\n", got_small, st.rx_overflows);
     CHECK(got_small + (long)st.rx_overflows == frames && st.rx_overflows > 0,
-          "minimal buffer: every lost frame is counted (%ld received + %u dropped = %ld sent)",
-          got_small, st.rx_overflows, frames);
+          "minimal buffer: every lost frame is counted (%ld received + %u dropped = %ld sent)", got_small,
+          st.rx_overflows, frames);
     hal_linux_can_close(&tx);
     hal_linux_can_close(&big);
     hal_linux_can_close(&small);
@@ -123,22 +126,25 @@ static int can_errors(const char *ifname)
 {
     hal_linux_can_t c;
     CHECK(hal_linux_can_open(&c, ifname, 0, 0) == HAL_OK, "open %s", ifname);
-    CHECK(hal_linux_can_open(&(hal_linux_can_t){0}, "nosuchcan0", 0, 0) == HAL_E_NODEV, "missing interface -> HAL_E_NODEV");
+    CHECK(hal_linux_can_open(&(hal_linux_can_t){0}, "nosuchcan0", 0, 0) == HAL_E_NODEV,
+          "missing interface -> HAL_E_NODEV");
     CHECK(hal_linux_can_open(&(hal_linux_can_t){0}, "", 0, 0) == HAL_E_PARAM, "empty name -> HAL_E_PARAM");
     /* Error frames as a CAN controller driver sends them, injected on vcan. */
     int s = socket(PF_CAN, SOCK_RAW, CAN_RAW);
-    struct sockaddr_can a = { .can_family = AF_CAN, .can_ifindex = (int)if_nametoindex(ifname) };
+    struct sockaddr_can a = {.can_family = AF_CAN, .can_ifindex = (int)if_nametoindex(ifname)};
     bind(s, (struct sockaddr *)&a, sizeof a);
     hal_can_frame_t f;
     hal_can_status_t st;
     inject_error(s, CAN_ERR_CRTL | CAN_ERR_CNT, CAN_ERR_CRTL_RX_PASSIVE, 97, 131);
-    struct can_frame d = { .can_id = 0x55, .len = 2, .data = { 0xAA, 0xBB } };
+    struct can_frame d = {.can_id = 0x55, .len = 2, .data = {0xAA, 0xBB}};
     if (write(s, &d, sizeof d) != (ssize_t)sizeof d) perror("write");
     hal_status_t r = hal_linux_can_recv(&c, &f);
     hal_linux_can_status(&c, &st);
-    CHECK(r == HAL_OK && f.id == 0x55 && f.len == 2 && f.data[1] == 0xBB, "data frame after an error frame is returned");
+    CHECK(r == HAL_OK && f.id == 0x55 && f.len == 2 && f.data[1] == 0xBB,
+          "data frame after an error frame is returned");
     CHECK(st.error_passive == 1 && st.bus_off == 0 && st.tec == 97 && st.rec == 131 && st.error_frames == 1,
-          "error-passive reported (passive %u, tec %u, rec %u, error frames %u)", st.error_passive, st.tec, st.rec, st.error_frames);
+          "error-passive reported (passive %u, tec %u, rec %u, error frames %u)", st.error_passive, st.tec, st.rec,
+          st.error_frames);
     inject_error(s, CAN_ERR_BUSOFF, 0, 0, 0);
     CHECK(hal_linux_can_recv(&c, &f) == HAL_E_AGAIN, "an error frame alone yields HAL_E_AGAIN");
     hal_linux_can_status(&c, &st);
@@ -158,7 +164,7 @@ static char simdir[256];
 
 static int sim_read(int line)
 {
-    char p[300], b[8] = { 0 };
+    char p[300], b[8] = {0};
     snprintf(p, sizeof p, "%s/sim_gpio%d/value", simdir, line);
     int fd = open(p, O_RDONLY);
     if (fd < 0) return -1;
@@ -172,7 +178,10 @@ static void sim_pull(int line, int up)
     char p[300];
     snprintf(p, sizeof p, "%s/sim_gpio%d/pull", simdir, line);
     int fd = open(p, O_WRONLY);
-    if (fd < 0) { perror(p); return; }
+    if (fd < 0) {
+        perror(p);
+        return;
+    }
     const char *v = up ? "pull-up" : "pull-down";
     if (write(fd, v, strlen(v)) < 0) perror(p);
     close(fd);
@@ -232,11 +241,13 @@ static int gpio_test(const char *chip)
         sim_pull(4, 1);
         sim_pull(4, 0);
     }
-    CHECK(hal_linux_gpio_wait_edge(&g, 100000, &n) == HAL_OK && n == 5, "5 rising edges counted (%u), falling ignored", n);
+    CHECK(hal_linux_gpio_wait_edge(&g, 100000, &n) == HAL_OK && n == 5, "5 rising edges counted (%u), falling ignored",
+          n);
     double t0 = now_s();
     hal_status_t st = hal_linux_gpio_wait_edge(&g, 50000, &n);
     double dt = now_s() - t0;
-    CHECK(st == HAL_E_TIMEOUT && n == 0 && dt >= 0.045 && dt < 1.0, "no edge: HAL_E_TIMEOUT after %.1f ms (bound 50 ms)", dt * 1e3);
+    CHECK(st == HAL_E_TIMEOUT && n == 0 && dt >= 0.045 && dt < 1.0,
+          "no edge: HAL_E_TIMEOUT after %.1f ms (bound 50 ms)", dt * 1e3);
     hal_linux_gpio_close(&g);
     return g_fail ? 1 : 0;
 }
@@ -253,7 +264,7 @@ static void *drive_thread(void *arg)
     int64_t next = hal_linux_monotonic_ns();
     while (drive_run) {
         next += drive_period_us * 1000;
-        struct timespec ts = { .tv_sec = (time_t)(next / 1000000000), .tv_nsec = (long)(next % 1000000000) };
+        struct timespec ts = {.tv_sec = (time_t)(next / 1000000000), .tv_nsec = (long)(next % 1000000000)};
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);
         sim_pull(4, 1);
         drive_edges++;
@@ -279,7 +290,7 @@ static int rt_test(float rate, float seconds, const char *chip)
         gpio_cfg(&gc, chip, 1);
         CHECK(hal_linux_gpio_open(&g, &gc) == HAL_OK, "gpio open");
         cfg.drdy = &g;
-        cfg.priority = 0; /* the driver thread must not be starved on one CPU */
+        cfg.priority = 0;             /* the driver thread must not be starved on one CPU */
         cfg.drdy_timeout_us = 200000; /* the TCG VM stalls for tens of ms at times */
         drive_period_us = (long)(1e6f / rate);
         drive_run = 1;
@@ -298,7 +309,8 @@ static int rt_test(float rate, float seconds, const char *chip)
     double dt = now_s() - t0;
     double steps = (double)rt.ticks + (double)missed_total;
     printf("figure rt_loop: %s, %u ticks + %u missed in %.3f s, mean period %.1f us (nominal %.1f us)\n",
-           chip ? "data-ready paced" : "deadline paced", rt.ticks, missed_total, dt, dt / steps * 1e6, 1e6 / (double)rate);
+           chip ? "data-ready paced" : "deadline paced", rt.ticks, missed_total, dt, dt / steps * 1e6,
+           1e6 / (double)rate);
     CHECK(st == HAL_OK, "every wait_tick returned HAL_OK");
     CHECK(rt.overruns == missed_total, "overruns counted (%u)", rt.overruns);
     CHECK(dt / steps > 0.9 / (double)rate && dt / steps < 1.1 / (double)rate,
@@ -307,13 +319,14 @@ static int rt_test(float rate, float seconds, const char *chip)
         drive_run = 0;
         pthread_join(th, NULL);
         long edges = drive_edges;
-        CHECK(labs(edges - (long)steps) <= 2, "one tick per data-ready edge (%ld edges, %.0f ticks+missed)", edges, steps);
+        CHECK(labs(edges - (long)steps) <= 2, "one tick per data-ready edge (%ld edges, %.0f ticks+missed)", edges,
+              steps);
         uint32_t n;
         hal_linux_gpio_wait_edge(&g, 1000, &n); /* drain */
         double t1 = now_s();
         st = clk.wait_tick(clk.ctx, &m);
-        CHECK(st == HAL_E_TIMEOUT, "without edges wait_tick times out (%.1f ms, bound %u us)",
-              (now_s() - t1) * 1e3, rt.drdy_timeout_us);
+        CHECK(st == HAL_E_TIMEOUT, "without edges wait_tick times out (%.1f ms, bound %u us)", (now_s() - t1) * 1e3,
+              rt.drdy_timeout_us);
         hal_linux_gpio_close(&g);
     }
     return g_fail ? 1 : 0;
@@ -345,17 +358,18 @@ static int wdog_test(const char *chip, const char *pwmdir)
         if (hal_linux_pwm_open(&pw, &pc) != HAL_OK) _exit(14);
         hal_motor_t m;
         hal_linux_pwm_hal(&pw, &m);
-        const float d[2] = { 0.5f, -0.5f };
+        const float d[2] = {0.5f, -0.5f};
         if (m.enable(m.ctx, 1) != HAL_OK || m.set(m.ctx, d) != HAL_OK) _exit(15);
         hal_linux_wdog_hal(&w, &pw, &g, &wd);
         if (wd.start(wd.ctx, 0) != HAL_E_PARAM) _exit(11);
         if (wd.start(wd.ctx, 100) != HAL_OK) _exit(12);
         for (int i = 0; i < 10; i++) { /* kicked: survives 0.5 s */
-            struct timespec ts = { 0, 50000000L };
+            struct timespec ts = {0, 50000000L};
             nanosleep(&ts, NULL);
             wd.kick(wd.ctx);
         }
-        if (sim_read(0) != 1 || readnum(pwmdir, 0, "duty_cycle") != 25000 || readnum(pwmdir, 0, "enable") != 1) _exit(13);
+        if (sim_read(0) != 1 || readnum(pwmdir, 0, "duty_cycle") != 25000 || readnum(pwmdir, 0, "enable") != 1)
+            _exit(13);
         for (;;) { /* the loop stalls: no more kicks */
             pause();
         }
@@ -367,8 +381,9 @@ static int wdog_test(const char *chip, const char *pwmdir)
     CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 3, "stalled loop ended by the watchdog (exit %d)",
           WIFEXITED(status) ? WEXITSTATUS(status) : -1);
     CHECK(dt >= 0.55 && dt < 2.0, "after the last kick + 100 ms (%.3f s in all, 0.5 s of kicks)", dt);
-    CHECK(readnum(pwmdir, 0, "enable") == 0 && readnum(pwmdir, 3, "enable") == 0 && readnum(pwmdir, 0, "duty_cycle") == 0 &&
-          readnum(pwmdir, 3, "duty_cycle") == 0, "the handler forced every PWM channel to duty 0 and disabled "
+    CHECK(readnum(pwmdir, 0, "enable") == 0 && readnum(pwmdir, 3, "enable") == 0 &&
+              readnum(pwmdir, 0, "duty_cycle") == 0 && readnum(pwmdir, 3, "duty_cycle") == 0,
+          "the handler forced every PWM channel to duty 0 and disabled "
           "(the enable line's force-off is checked in the gpio test)");
     return g_fail ? 1 : 0;
 }
@@ -408,12 +423,15 @@ static int i2c_test(const char *dev, unsigned addr)
 static void mkfile(const char *p, const char *v)
 {
     FILE *f = fopen(p, "w");
-    if (f) { fputs(v, f); fclose(f); }
+    if (f) {
+        fputs(v, f);
+        fclose(f);
+    }
 }
 
 static long readnum(const char *dir, int ch, const char *attr)
 {
-    char p[600], b[32] = { 0 };
+    char p[600], b[32] = {0};
     snprintf(p, sizeof p, "%s/pwmchip0/pwm%d/%s", dir, ch, attr);
     FILE *f = fopen(p, "r");
     if (!f) return -1;
@@ -441,8 +459,8 @@ static void make_pwm_dir(const char *dir)
     for (int ch = 0; ch < 4; ch++) {
         snprintf(p, sizeof p, "%s/pwmchip0/pwm%d", dir, ch);
         mkdir(p, 0755);
-        const char *attr[] = { "period", "duty_cycle", "enable", "polarity" };
-        const char *init[] = { "1000", "777", "1", "normal" };
+        const char *attr[] = {"period", "duty_cycle", "enable", "polarity"};
+        const char *init[] = {"1000", "777", "1", "normal"};
         for (int a = 0; a < 4; a++) {
             snprintf(p, sizeof p, "%s/pwmchip0/pwm%d/%s", dir, ch, attr[a]);
             mkfile(p, init[a]);
@@ -455,7 +473,7 @@ static int pwm_test(const char *dir)
     make_pwm_dir(dir);
     hal_linux_pwm_config_t cfg;
     hal_linux_pwm_t pw;
-    hal_gpio_t gate = { .write = fake_gate_write };
+    hal_gpio_t gate = {.write = fake_gate_write};
     hal_linux_pwm_config_default(&cfg);
     cfg.root = dir;
     cfg.channel[1] = 0;
@@ -476,24 +494,27 @@ static int pwm_test(const char *dir)
     CHECK(readnum(dir, 0, "duty_cycle") == 0 && readnum(dir, 2, "enable") == 0 && pwm_gate_value == 0,
           "starts disabled, duty 0, gate off");
     CHECK(readnum(dir, 1, "polarity") == 100, "polarity normal");
-    float d[2] = { 0.5f, -0.25f };
+    float d[2] = {0.5f, -0.25f};
     m.set(m.ctx, d);
     CHECK(readnum(dir, 0, "duty_cycle") == 0, "set while disabled drives nothing");
     CHECK(m.enable(m.ctx, 1) == HAL_OK && readnum(dir, 0, "enable") == 1 && readnum(dir, 3, "enable") == 1 &&
-          pwm_gate_value == 1, "enable: PWM enabled, gate on");
+              pwm_gate_value == 1,
+          "enable: PWM enabled, gate on");
     CHECK(m.set(m.ctx, d) == HAL_OK, "set +0.5 / -0.25");
     CHECK(readnum(dir, 0, "duty_cycle") == 20000 && readnum(dir, 1, "duty_cycle") == 0 &&
-          readnum(dir, 2, "duty_cycle") == 0 && readnum(dir, 3, "duty_cycle") == 10000,
+              readnum(dir, 2, "duty_cycle") == 0 && readnum(dir, 3, "duty_cycle") == 10000,
           "left forward 20000 ns, right reverse 10000 ns");
     d[0] = -3.0f;
     d[1] = 2.0f;
     m.set(m.ctx, d);
     CHECK(readnum(dir, 0, "duty_cycle") == 0 && readnum(dir, 1, "duty_cycle") == 40000 &&
-          readnum(dir, 2, "duty_cycle") == 40000 && readnum(dir, 3, "duty_cycle") == 0, "out of range clamped to full duty");
+              readnum(dir, 2, "duty_cycle") == 40000 && readnum(dir, 3, "duty_cycle") == 0,
+          "out of range clamped to full duty");
     d[0] = 0.0f / 0.0f;
     CHECK(m.set(m.ctx, d) == HAL_E_PARAM && readnum(dir, 1, "duty_cycle") == 0, "NaN refused, that wheel undriven");
     CHECK(m.enable(m.ctx, 0) == HAL_OK && pwm_gate_value == 0 && readnum(dir, 2, "duty_cycle") == 0 &&
-          readnum(dir, 2, "enable") == 0, "disable: gate off, duty 0, PWM disabled");
+              readnum(dir, 2, "enable") == 0,
+          "disable: gate off, duty 0, PWM disabled");
     m.enable(m.ctx, 1);
     d[0] = d[1] = 0.9f;
     m.set(m.ctx, d);
@@ -537,17 +558,23 @@ int main(int argc, char **argv)
         uint32_t m, missed = 0;
         double t0 = now_s();
         for (long i = 0; i < n; i++) {
-            if (clk.wait_tick(clk.ctx, &m) != HAL_OK) { CHECK(0, "wait_tick failed"); break; }
+            if (clk.wait_tick(clk.ctx, &m) != HAL_OK) {
+                CHECK(0, "wait_tick failed");
+                break;
+            }
             missed += m;
         }
         double dt = now_s() - t0;
-        CHECK(dt > 0.9 * (double)(n + (long)missed) / (double)cfg.rate_hz && dt < 1.5 * (double)(n + (long)missed) / (double)cfg.rate_hz,
+        CHECK(dt > 0.9 * (double)(n + (long)missed) / (double)cfg.rate_hz &&
+                  dt < 1.5 * (double)(n + (long)missed) / (double)cfg.rate_hz,
               "loop still paced: %ld ticks + %u missed in %.3f s", n, missed, dt);
         return g_fail ? 1 : 0;
     }
     if (argc >= 4 && strcmp(argv[1], "i2c") == 0) return i2c_test(argv[2], (unsigned)strtoul(argv[3], NULL, 0));
     if (argc >= 3 && strcmp(argv[1], "pwm") == 0) return pwm_test(argv[2]);
-    fprintf(stderr, "usage: %s can-burst IF N | can-errors IF | gpio CHIP SIMDIR | rt RATE SECONDS [CHIP SIMDIR] | "
-                    "i2c DEV ADDR | pwm DIR\n", argv[0]);
+    fprintf(stderr,
+            "usage: %s can-burst IF N | can-errors IF | gpio CHIP SIMDIR | rt RATE SECONDS [CHIP SIMDIR] | "
+            "i2c DEV ADDR | pwm DIR\n",
+            argv[0]);
     return 2;
 }

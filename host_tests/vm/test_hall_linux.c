@@ -45,11 +45,11 @@
 #include "../common/tcase.h"
 
 #define TWO_PI 6.283185307179586
-static const uint8_t fwd[6] = { 1, 3, 2, 6, 4, 5 };
-static const int line0[2] = { 5, 8 };    /* H1 of the left / right wheel */
+static const uint8_t fwd[6] = {1, 3, 2, 6, 4, 5};
+static const int line0[2] = {5, 8}; /* H1 of the left / right wheel */
 static char simdir[256];
 static int pull_fd[16];
-static uint8_t cur[2];                    /* states the lines are at */
+static uint8_t cur[2]; /* states the lines are at */
 
 static void sim_open(void)
 {
@@ -82,13 +82,14 @@ static void set_state(int w, uint8_t s)
 
 static int pos_of(uint8_t s)
 {
-    for (int i = 0; i < 6; i++) if (fwd[i] == s) return i;
+    for (int i = 0; i < 6; i++)
+        if (fwd[i] == s) return i;
     return -1;
 }
 
 static void sleep_until(int64_t t)
 {
-    struct timespec ts = { .tv_sec = (time_t)(t / 1000000000LL), .tv_nsec = (long)(t % 1000000000LL) };
+    struct timespec ts = {.tv_sec = (time_t)(t / 1000000000LL), .tv_nsec = (long)(t % 1000000000LL)};
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) != 0) {
     }
 }
@@ -96,11 +97,11 @@ static void sleep_until(int64_t t)
 /* ---- the driver thread: edges at known rates, and their times ---- */
 #define MAXE 512
 typedef struct {
-    double rate[2];      /* edges/s per wheel (0 = still) */
+    double rate[2]; /* edges/s per wheel (0 = still) */
     int dir[2];
-    long edges[2];       /* to produce */
+    long edges[2]; /* to produce */
     long done[2];
-    int64_t t0_ns[2][MAXE], t1_ns[2][MAXE];   /* clock before / after each edge's write */
+    int64_t t0_ns[2][MAXE], t1_ns[2][MAXE]; /* clock before / after each edge's write */
     volatile int finished;
 } drive_t;
 
@@ -110,7 +111,7 @@ static void *drive(void *arg)
 {
     (void)arg;
     const int64_t t0 = hal_linux_monotonic_ns() + 20000000LL;
-    int64_t next[2], last[2] = { 0, 0 };
+    int64_t next[2], last[2] = {0, 0};
     for (int w = 0; w < 2; w++) next[w] = D.rate[w] > 0 ? t0 : INT64_MAX;
     for (;;) {
         int w = next[0] <= next[1] ? 0 : 1;
@@ -203,14 +204,15 @@ static int reference(int w, uint32_t t_us, double *lo, double *hi, long *n_in)
     const double age_min = now - t1l - 1.0, age_max = now - t0l;
     if (age_min >= timeout || age_max >= timeout) return age_min >= timeout;
     double v[2];
-    for (int e = 0; e < 2; e++) {   /* e = 0: the longest spans, e = 1: the shortest */
+    for (int e = 0; e < 2; e++) { /* e = 0: the longest spans, e = 1: the shortest */
         const double tl = e ? t0l : t1l + 1.0, age = e ? age_min : age_max;
         long k = 1;
         double span = tl - (double)(e ? D.t1_ns[w][n - 2] : D.t0_ns[w][n - 2]) * 1e-3;
         for (long j = 2; j <= 6 && j <= n - 1; j++) {
             const double sj = tl - (double)(e ? D.t1_ns[w][n - 1 - j] : D.t0_ns[w][n - 1 - j]) * 1e-3;
-            const double sk = t1l - (double)D.t0_ns[w][n - 1 - j] * 1e-3, sm = t0l - (double)D.t1_ns[w][n - 1 - j] * 1e-3;
-            if ((sk > window) != (sm > window)) return 0;   /* k not determined */
+            const double sk = t1l - (double)D.t0_ns[w][n - 1 - j] * 1e-3,
+                         sm = t0l - (double)D.t1_ns[w][n - 1 - j] * 1e-3;
+            if ((sk > window) != (sm > window)) return 0; /* k not determined */
             if (sj > window) break;
             span = sj;
             k = j;
@@ -253,8 +255,8 @@ static void speed_checks(int w, double nominal, const char *what)
     const double lo = ns ? (double)s[ns / 20] : 0.0, hi = ns ? (double)s[ns - 1 - ns / 20] : 0.0;
     /* the rate the VM achieved: the schedule slips when the host is loaded */
     const long n = D.done[w] < MAXE ? D.done[w] : MAXE;
-    const double achieved = n > 1 ? sign * TWO_PI / 90.0 * (double)(n - 1) /
-                                        ((double)(D.t1_ns[w][n - 1] - D.t1_ns[w][0]) * 1e-9) : 0.0;
+    const double achieved =
+        n > 1 ? sign * TWO_PI / 90.0 * (double)(n - 1) / ((double)(D.t1_ns[w][n - 1] - D.t1_ns[w][0]) * 1e-9) : 0.0;
     printf("     %s: %d readings; first after each of %d edges: median %.4f rad/s (nominal %.4f, achieved %.4f: "
            "%+.2f %%), 5..95 %% %.4f..%.4f; against the logged edge times: %d of %d inside their bracket "
            "(mean width %.2f %%), worst miss %.2f %%\n",
@@ -277,7 +279,7 @@ static void cfg_lines(hal_linux_hall_config_t *c, const char *chip)
     for (int w = 0; w < 2; w++) {
         for (int k = 0; k < 3; k++) c->offset[w][k] = line0[w] + k;
     }
-    c->min_edge_us = 2000u;   /* the glitch check below; the driving thread keeps edges >= 3 ms apart */
+    c->min_edge_us = 2000u; /* the glitch check below; the driving thread keeps edges >= 3 ms apart */
 }
 
 static hal_status_t read_now(hal_odometry_t *od, hal_odometry_sample_t *o)
@@ -322,7 +324,7 @@ int main(int argc, char **argv)
     c.counts_per_rev = 0;
     CHECK(hal_linux_hall_open(&h, &c) == HAL_E_PARAM, "0 counts/rev -> HAL_E_PARAM");
     cfg_lines(&c, chip);
-    c.reverse[1] = 1;      /* the right wheel mounted mirrored */
+    c.reverse[1] = 1; /* the right wheel mounted mirrored */
     CHECK(hal_linux_hall_open(&h, &c) == HAL_OK, "request lines 5-10 of %s", chip);
     if (g_fail) return 1;
     CHECK(hal_linux_hall_open(&h2, &c) == HAL_E_NODEV, "the same lines again: busy -> HAL_E_NODEV");
@@ -340,8 +342,12 @@ int main(int argc, char **argv)
      * through the reverse sequence (its forward) at 40 edges/s. Rates away
      * from the window's crossovers (2 x 7.7 ms and 25 ms against 20 ms). */
     const double step = TWO_PI / 90.0;
-    D.rate[0] = 130.0; D.dir[0] = +1; D.edges[0] = 156;
-    D.rate[1] = 40.0;  D.dir[1] = -1; D.edges[1] = 48;
+    D.rate[0] = 130.0;
+    D.dir[0] = +1;
+    D.edges[0] = 156;
+    D.rate[1] = 40.0;
+    D.dir[1] = -1;
+    D.edges[1] = 48;
     run_drive(&od, &o);
     printf("     events %u, lost %u, read errors %d\n", h.n_events, h.lost, n_err);
     CHECK((int32_t)o.ticks[0] == 156 && (int32_t)o.ticks[1] == 48,
@@ -352,8 +358,11 @@ int main(int argc, char **argv)
     speed_checks(1, step * 40.0, "right 40 edges/s");
 
     /* reversal: left back 39 edges */
-    D.rate[0] = 130.0; D.dir[0] = -1; D.edges[0] = 39;
-    D.rate[1] = 0.0;   D.edges[1] = 0;
+    D.rate[0] = 130.0;
+    D.dir[0] = -1;
+    D.edges[0] = 39;
+    D.rate[1] = 0.0;
+    D.edges[1] = 0;
     run_drive(&od, &o);
     CHECK((int32_t)o.ticks[0] == 117 && (int32_t)o.ticks[1] == 48, "after the reversal: ticks %d (117), %d (48)",
           (int32_t)o.ticks[0], (int32_t)o.ticks[1]);
@@ -370,8 +379,9 @@ int main(int argc, char **argv)
         const double age_max = (double)(uint32_t)(o.t_us - (uint32_t)(D.t0_ns[0][n] / 1000)),
                      age_min = (double)(uint32_t)(o.t_us - (uint32_t)(D.t1_ns[0][n] / 1000)) - 1.0;
         const double v = -(double)o.wheel_speed[0];
-        const int ok = age_min >= 250000.0 ? v == 0.0
-                                           : v >= step / (age_max * 1e-6) * 0.9999 && v <= step / (age_min * 1e-6) * 1.0001;
+        const int ok = age_min >= 250000.0
+                           ? v == 0.0
+                           : v >= step / (age_max * 1e-6) * 0.9999 && v <= step / (age_min * 1e-6) * 1.0001;
         CHECK(st == HAL_OK && ok, "stopping: speed %.4f rad/s = -2 pi / 90 / age (age %.1f..%.1f ms)",
               (double)o.wheel_speed[0], age_min * 1e-3, age_max * 1e-3);
     }
@@ -383,7 +393,7 @@ int main(int argc, char **argv)
     for (int pass = 0; pass < 2; pass++) {
         const int want_bits = pass == 0 ? 2 : 1;
         uint32_t tk;
-        for (;;) {   /* legal forward steps until the state has want_bits lines high */
+        for (;;) { /* legal forward steps until the state has want_bits lines high */
             int bits = (cur[0] & 1) + ((cur[0] >> 1) & 1) + ((cur[0] >> 2) & 1);
             if (bits == want_bits) break;
             set_state(0, fwd[(pos_of(cur[0]) + 1) % 6]);

@@ -18,7 +18,7 @@
 
 #include "tlm.h"
 
-#define MAXF 256
+#define MAXF    256
 #define MAXROWS 200000
 
 static int split(char *line, char **f)
@@ -26,25 +26,35 @@ static int split(char *line, char **f)
     int n = 0;
     f[n++] = line;
     for (char *p = line; *p && n < MAXF; p++) {
-        if (*p == ',') { *p = '\0'; f[n++] = p + 1; }
-        else if (*p == '\n' || *p == '\r') *p = '\0';
+        if (*p == ',') {
+            *p = '\0';
+            f[n++] = p + 1;
+        } else if (*p == '\n' || *p == '\r')
+            *p = '\0';
     }
     return n;
 }
 
 static int col(char **h, int n, const char *name)
 {
-    for (int i = 0; i < n; i++) if (strcmp(h[i], name) == 0) return i;
+    for (int i = 0; i < n; i++)
+        if (strcmp(h[i], name) == 0) return i;
     fprintf(stderr, "vm_compare: no column '%s'\n", name);
     exit(2);
 }
 
-typedef struct { const char *msg, *sig, *fwcol; } pair_t;
+typedef struct {
+    const char *msg, *sig, *fwcol;
+} pair_t;
 static const pair_t pairs[] = {
-    { "UPR_Attitude", "Pitch", "pitch" }, { "UPR_Attitude", "Roll", "roll" },
-    { "UPR_Attitude", "Yaw", "yaw" }, { "UPR_Attitude", "PitchRate", "pitch_rate" },
-    { "UPR_Control", "CmdLeft", "cmd_l" }, { "UPR_Control", "CmdRight", "cmd_r" },
-    { "UPR_Control", "PitchSetpoint", "pitch_setpoint" }, { "UPR_Control", "SpeedEst", "speed_est" },
+    {"UPR_Attitude", "Pitch", "pitch"},
+    {"UPR_Attitude", "Roll", "roll"},
+    {"UPR_Attitude", "Yaw", "yaw"},
+    {"UPR_Attitude", "PitchRate", "pitch_rate"},
+    {"UPR_Control", "CmdLeft", "cmd_l"},
+    {"UPR_Control", "CmdRight", "cmd_r"},
+    {"UPR_Control", "PitchSetpoint", "pitch_setpoint"},
+    {"UPR_Control", "SpeedEst", "speed_est"},
 };
 #define NP (int)(sizeof pairs / sizeof pairs[0])
 
@@ -76,7 +86,10 @@ int main(int argc, char **argv)
     static char line[65536];
     char *f[MAXF];
     FILE *lf = fopen(argv[2], "r");
-    if (!lf || !fgets(line, sizeof line, lf)) { perror(argv[2]); return 2; }
+    if (!lf || !fgets(line, sizeof line, lf)) {
+        perror(argv[2]);
+        return 2;
+    }
     int nh = split(line, f);
     int fwc[NP];
     for (int p = 0; p < NP; p++) fwc[p] = col(f, nh, pairs[p].fwcol);
@@ -90,7 +103,10 @@ int main(int argc, char **argv)
     fclose(lf);
 
     FILE *cf = fopen(argv[1], "r");
-    if (!cf || !fgets(line, sizeof line, cf)) { perror(argv[1]); return 2; }
+    if (!cf || !fgets(line, sizeof line, cf)) {
+        perror(argv[1]);
+        return 2;
+    }
     nh = split(line, f);
     int cc[NP], msgcol = col(f, nh, "msg");
     const tlm_sig_desc_t *sd[NP];
@@ -100,9 +116,9 @@ int main(int argc, char **argv)
         cc[p] = col(f, nh, name);
         sd[p] = find_sig(pairs[p].msg, pairs[p].sig);
     }
-    const char *msgs[2] = { "UPR_Attitude", "UPR_Control" };
-    long rows[2] = { 0 }, matched[2] = { 0 }, j[2] = { 0 }, gap_sum[2] = { 0 }, lastj[2] = { -1, -1 };
-    double maxerr[2] = { 0 };
+    const char *msgs[2] = {"UPR_Attitude", "UPR_Control"};
+    long rows[2] = {0}, matched[2] = {0}, j[2] = {0}, gap_sum[2] = {0}, lastj[2] = {-1, -1};
+    double maxerr[2] = {0};
     while (fgets(line, sizeof line, cf)) {
         int n = split(line, f);
         if (n < nh) continue;
@@ -124,7 +140,10 @@ int main(int argc, char **argv)
                     if (d > 0.5 * (double)sd[p]->factor * 1.001 + 1e-6) ok = 0;
                     if (d > e) e = d;
                 }
-                if (ok) { found = k; err_found = e; }
+                if (ok) {
+                    found = k;
+                    err_found = e;
+                }
             }
             if (found >= 0) {
                 matched[m]++;

@@ -32,7 +32,7 @@ static int64_t now_ns(void)
 
 static void sleep_until(int64_t t)
 {
-    struct timespec ts = { .tv_sec = (time_t)(t / 1000000000LL), .tv_nsec = (long)(t % 1000000000LL) };
+    struct timespec ts = {.tv_sec = (time_t)(t / 1000000000LL), .tv_nsec = (long)(t % 1000000000LL)};
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);
 }
 
@@ -56,7 +56,7 @@ static void pull(int fd, int up)
 
 static int value(int fd)
 {
-    char b[4] = { 0 };
+    char b[4] = {0};
     return pread(fd, b, 2, 0) > 0 && b[0] == '1';
 }
 
@@ -114,7 +114,8 @@ int main(int argc, char **argv)
     printf("edges=%ld\nrate_hz=%.1f\n", k, rate);
     if (with_fault) {
         printf("enable_seen=%ld\nfault_edge=%ld\nsteps_to_off=%ld\noff_after_us=%.0f\n", enable_seen, fault_edge,
-               off_edge >= 0 ? off_edge - fault_edge : -1L, off_edge >= 0 ? (double)(off_ns - fault_first_edge_ns) / 1e3 : -1.0);
+               off_edge >= 0 ? off_edge - fault_edge : -1L,
+               off_edge >= 0 ? (double)(off_ns - fault_first_edge_ns) / 1e3 : -1.0);
         return (enable_seen >= 0 && off_edge >= 0) ? 0 : 1;
     }
     return 0;

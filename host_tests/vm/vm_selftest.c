@@ -36,9 +36,9 @@ static void can_check(const char *ifname)
     a.can_ifindex = (int)if_nametoindex(ifname);
     CHECK(a.can_ifindex > 0, "interface %s exists", ifname);
     CHECK(bind(s, (struct sockaddr *)&a, sizeof a) == 0, "bind to %s", ifname);
-    struct can_frame tx = { .can_id = 0x123, .len = 3, .data = { 1, 2, 3 } }, rx;
+    struct can_frame tx = {.can_id = 0x123, .len = 3, .data = {1, 2, 3}}, rx;
     CHECK(write(s, &tx, sizeof tx) == (ssize_t)sizeof tx, "send a frame");
-    struct pollfd p = { .fd = s, .events = POLLIN };
+    struct pollfd p = {.fd = s, .events = POLLIN};
     int n = poll(&p, 1, 1000);
     memset(&rx, 0, sizeof rx);
     ssize_t r = n > 0 ? read(s, &rx, sizeof rx) : -1;
@@ -54,13 +54,13 @@ static void gpio_check(const char *chip)
     if (fd < 0) return;
     struct gpiochip_info ci;
     memset(&ci, 0, sizeof ci);
-    CHECK(ioctl(fd, GPIO_GET_CHIPINFO_IOCTL, &ci) == 0 && ci.lines == 16,
-          "chip info: label '%s', %u lines", ci.label, ci.lines);
+    CHECK(ioctl(fd, GPIO_GET_CHIPINFO_IOCTL, &ci) == 0 && ci.lines == 16, "chip info: label '%s', %u lines", ci.label,
+          ci.lines);
     struct gpio_v2_line_info li;
     memset(&li, 0, sizeof li);
     li.offset = 4;
-    CHECK(ioctl(fd, GPIO_V2_GET_LINEINFO_IOCTL, &li) == 0 && strcmp(li.name, "imu_drdy") == 0,
-          "line 4 is named '%s'", li.name);
+    CHECK(ioctl(fd, GPIO_V2_GET_LINEINFO_IOCTL, &li) == 0 && strcmp(li.name, "imu_drdy") == 0, "line 4 is named '%s'",
+          li.name);
     close(fd);
 }
 

@@ -78,7 +78,7 @@ static int ride(uint32_t k, fusion_sample_t *x)
     x->mag[2] = s * mx + c * mz + 0.4f * noise();
     x->mag_valid = (uint8_t)(k % 5u == 0u);
     x->wheel_v = v + (t >= 8.0f && t < 9.0f ? 2.0f * (t - 8.0f < 0.1f ? (t - 8.0f) * 10.0f : 1.0f) : 0.0f);
-    x->wheel_v_valid = (uint8_t)!(t >= 16.0f && t < 17.0f);
+    x->wheel_v_valid = (uint8_t) !(t >= 16.0f && t < 17.0f);
     return 1;
 }
 

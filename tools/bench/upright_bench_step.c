@@ -23,7 +23,7 @@
 #include "fusion.h"
 #include "trace_csv.h"
 
-#define BENCH_MAX_ROWS 400000
+#define BENCH_MAX_ROWS   400000
 #define BENCH_MAX_PASSES 50
 
 static trace_csv_t g_rd;
@@ -71,10 +71,8 @@ int main(int argc, char **argv)
             path = argv[i];
         }
     }
-    if (path == NULL || max_rows < 2 || max_rows > BENCH_MAX_ROWS || passes < 1 ||
-        passes > BENCH_MAX_PASSES) {
-        fputs("usage: upright-bench-step [--6d] [--rows N (2..400000)] [--passes P (1..50)] TRACE\n",
-              stderr);
+    if (path == NULL || max_rows < 2 || max_rows > BENCH_MAX_ROWS || passes < 1 || passes > BENCH_MAX_PASSES) {
+        fputs("usage: upright-bench-step [--6d] [--rows N (2..400000)] [--passes P (1..50)] TRACE\n", stderr);
         return 2;
     }
     if (trace_csv_open(&g_rd, path) != 0) {

@@ -34,7 +34,7 @@ typedef struct calib_allan {
     double adev[CALIB_ALLAN_MAX]; /* rad/s */
     double arw;                   /* rad/s/sqrt(Hz) */
     int arw_points, arw_fallback;
-    double bias_inst, bi_tau;     /* rad/s, s */
+    double bias_inst, bi_tau; /* rad/s, s */
     int bi_at_end;
 } calib_allan_t;
 

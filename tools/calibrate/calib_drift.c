@@ -77,8 +77,8 @@ static double ar1_of(const calib_block_t *blk, size_t n, double nmean, double c1
     return s0 > 0.0 ? s1 / s0 : 0.0;
 }
 
-int calib_drift_fit(const calib_block_t *blk, size_t n, const calib_drift_opts_t *o, calib_drift_fit_t *out,
-                    char *err, size_t err_len)
+int calib_drift_fit(const calib_block_t *blk, size_t n, const calib_drift_opts_t *o, calib_drift_fit_t *out, char *err,
+                    size_t err_len)
 {
     memset(out, 0, sizeof *out);
     if (n < 8) {
@@ -182,8 +182,10 @@ int calib_drift_fit(const calib_block_t *blk, size_t n, const calib_drift_opts_t
         why = buf;
     } else if (r.at_bound[0] || r.at_bound[1] || fabs(out->c1) >= 0.999 * o->c_max ||
                fabs(out->c2) >= 0.999 * o->c_max) {
-        snprintf(buf, sizeof buf, "C1 or C2 runs to its bound %g rad/s: the two are not separable (the settling "
-                 "is not inside the recording)", o->c_max);
+        snprintf(buf, sizeof buf,
+                 "C1 or C2 runs to its bound %g rad/s: the two are not separable (the settling "
+                 "is not inside the recording)",
+                 o->c_max);
         why = buf;
     } else if (r.singular || !(out->s_tau < 0.5 * out->tau)) {
         snprintf(buf, sizeof buf, "T is not determined (sigma_T %.3g s for T = %.3g s)", out->s_tau, out->tau);

@@ -50,25 +50,25 @@ typedef struct calib_drift_opts {
 
 typedef struct calib_drift_fit {
     /* eq. 17 as fitted */
-    double c1, c2, tau;          /* rad/s, rad/s, s */
-    double s_c1, s_c2, s_tau;    /* 1-sigma (after the AR(1) factor) */
-    double rms;                  /* weighted residual rms of the block means [rad/s] */
-    double ar1, inflate;         /* lag-1 autocorrelation of the residuals, sigma factor */
+    double c1, c2, tau;       /* rad/s, rad/s, s */
+    double s_c1, s_c2, s_tau; /* 1-sigma (after the AR(1) factor) */
+    double rms;               /* weighted residual rms of the block means [rad/s] */
+    double ar1, inflate;      /* lag-1 autocorrelation of the residuals, sigma factor */
     int lm_status, iterations;
-    int identified;              /* 1: the settling is resolved; the model below is the fit */
+    int identified; /* 1: the settling is resolved; the model below is the fit */
     /* the model to use (the fit, or the constant model) */
     double use_c1, use_c2, use_tau;
     double use_s_c1, use_s_c2, use_s_tau; /* 0 for a parameter fixed by the constant model */
-    double mean, s_mean;         /* weighted mean of the blocks and its 1-sigma (AR(1)-corrected) */
-    char why[200];               /* "" or why the settling is not identified */
+    double mean, s_mean;                  /* weighted mean of the blocks and its 1-sigma (AR(1)-corrected) */
+    char why[200];                        /* "" or why the settling is not identified */
 } calib_drift_fit_t;
 
 void calib_drift_opts_default(calib_drift_opts_t *o, double duration_s);
 
 /* Fits blk[0..n) (n >= 8, time order). 0, or -1 with a message in err
  * (too few blocks, a non-finite mean, the LM's own error). */
-int calib_drift_fit(const calib_block_t *blk, size_t n, const calib_drift_opts_t *o, calib_drift_fit_t *out,
-                    char *err, size_t err_len);
+int calib_drift_fit(const calib_block_t *blk, size_t n, const calib_drift_opts_t *o, calib_drift_fit_t *out, char *err,
+                    size_t err_len);
 
 /* The block model: the mean of eq. 17 over [a, b]. */
 double calib_drift_block_model(double c1, double c2, double tau, double a, double b);

@@ -11,7 +11,7 @@
 #include "calib_lm.h"
 #include "calib_mat3.h"
 
-#define PI 3.14159265358979323846
+#define PI      3.14159265358979323846
 #define MAG_MAX 20000
 
 void calib_imu_opts_default(calib_imu_opts_t *o)
@@ -88,7 +88,10 @@ static double quantile(double *v, size_t n, double q)
     return v[k];
 }
 
-static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+static double norm3(const double v[3])
+{
+    return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 static double angle_deg(const double a[3], const double b[3])
 {
@@ -605,8 +608,10 @@ int calib_imu_fit(const calib_imu_data_t *d, const calib_imu_opts_t *o, calib_im
         }
     }
     if (!ok) {
-        snprintf(why, why_len, "too little magnetometer coverage: the %zu readings do not outline an ellipsoid "
-                 "(turn the IMU through all directions)", m);
+        snprintf(why, why_len,
+                 "too little magnetometer coverage: the %zu readings do not outline an ellipsoid "
+                 "(turn the IMU through all directions)",
+                 m);
         free(idx);
         return -1;
     }
@@ -626,7 +631,8 @@ int calib_imu_fit(const calib_imu_data_t *d, const calib_imu_opts_t *o, calib_im
     mag_quality(d, idx, m, lr.p, S, r);
     free(idx);
     if (r->mag_min_eig < 0.1 || r->mag_bins < 13) {
-        snprintf(why, why_len, "too little magnetometer coverage: %d of 26 directions, smallest spread eigenvalue "
+        snprintf(why, why_len,
+                 "too little magnetometer coverage: %d of 26 directions, smallest spread eigenvalue "
                  "%.3f (a sphere: 0.333; >= 13 and >= 0.1 needed): turn the IMU through all directions",
                  r->mag_bins, r->mag_min_eig);
         return -1;
@@ -640,7 +646,8 @@ int calib_imu_fit(const calib_imu_data_t *d, const calib_imu_opts_t *o, calib_im
     r->have_mag = 1;
 done:
     if (fusion_cal_check(&r->cal) != FUSION_OK) {
-        snprintf(why, why_len, "the fitted calibration is outside the accepted ranges of fusion_cal.h "
+        snprintf(why, why_len,
+                 "the fitted calibration is outside the accepted ranges of fusion_cal.h "
                  "(a badly distorted sensor or a bad recording)");
         return -1;
     }
@@ -664,20 +671,23 @@ void calib_imu_report(const calib_imu_data_t *d, const calib_imu_opts_t *o, cons
     if (r->n_orient == 0) {
         return;
     }
-    fprintf(fp, "gyro bias [rad/s]: %.6e %.6e %.6e (spread of the still periods %.2e %.2e %.2e; includes the earth "
-                "rate's projection, <= 7.3e-5, averaged over the positions)\n",
+    fprintf(fp,
+            "gyro bias [rad/s]: %.6e %.6e %.6e (spread of the still periods %.2e %.2e %.2e; includes the earth "
+            "rate's projection, <= 7.3e-5, averaged over the positions)\n",
             (double)r->cal.gyr_bias[0], (double)r->cal.gyr_bias[1], (double)r->cal.gyr_bias[2], r->gyr_seg_sd[0],
             r->gyr_seg_sd[1], r->gyr_seg_sd[2]);
     if (r->acc_iter > 0) {
-        fprintf(fp, "accelerometer: %s fitted (LM, %d iterations); norm residual over the still periods: rms %.5f g, "
-                    "max %.5f g (raw: rms %.5f g, max %.5f g)\n",
+        fprintf(fp,
+                "accelerometer: %s fitted (LM, %d iterations); norm residual over the still periods: rms %.5f g, "
+                "max %.5f g (raw: rms %.5f g, max %.5f g)\n",
                 r->misalign ? "offset + symmetric matrix (scale and misalignment)"
                             : "offset + scale (misalignment needs >= 9 orientations)",
                 r->acc_iter, r->acc_rms_g, r->acc_max_g, r->acc_raw_rms_g, r->acc_raw_max_g);
     }
     if (r->have_mag) {
-        fprintf(fp, "magnetometer: hard + soft iron (ellipsoid, LM %d iterations) on %zu readings; field %.3f uT, "
-                    "norm spread %.3f %% (raw %.2f %%); coverage %d of 26 directions, eigenvalue %.3f (sphere 0.333)\n",
+        fprintf(fp,
+                "magnetometer: hard + soft iron (ellipsoid, LM %d iterations) on %zu readings; field %.3f uT, "
+                "norm spread %.3f %% (raw %.2f %%); coverage %d of 26 directions, eigenvalue %.3f (sphere 0.333)\n",
                 r->mag_iter, r->mag_n, r->mag_field, 100.0 * r->mag_spread, 100.0 * r->mag_raw_spread, r->mag_bins,
                 r->mag_min_eig);
     } else if (r->acc_iter > 0) {

@@ -63,7 +63,7 @@ typedef struct calib_imu_opts {
 } calib_imu_opts_t;
 
 typedef struct calib_imu_segment {
-    size_t i0, i1;      /* samples [i0, i1) */
+    size_t i0, i1; /* samples [i0, i1) */
     double acc[3], gyr[3];
     int orient;
 } calib_imu_segment_t;
@@ -73,13 +73,13 @@ typedef struct calib_imu_result {
     double duration, static_time, rate;
     int n_seg, n_orient, misalign;
     calib_imu_segment_t seg[CALIB_IMU_MAX_SEG];
-    double gyr_seg_sd[3];            /* spread of the segment mean rates [rad/s] */
-    double acc_rms_g, acc_max_g;     /* norm residual after calibration [g] */
+    double gyr_seg_sd[3];                /* spread of the segment mean rates [rad/s] */
+    double acc_rms_g, acc_max_g;         /* norm residual after calibration [g] */
     double acc_raw_rms_g, acc_raw_max_g; /* before */
     int acc_iter;
     int have_mag;
     size_t mag_n;
-    double mag_field;                /* mean calibrated |m| [uT] */
+    double mag_field;                  /* mean calibrated |m| [uT] */
     double mag_spread, mag_raw_spread; /* std/mean of |m| after / before */
     double mag_min_eig;
     int mag_bins;

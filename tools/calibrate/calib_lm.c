@@ -19,12 +19,15 @@ void calib_lm_options_default(calib_lm_options_t *o)
     o->mu0 = 1e-3;
 }
 
-int calib_lm_converged(int status) { return status >= CALIB_LM_OK_G && status <= CALIB_LM_OK_ZERO; }
+int calib_lm_converged(int status)
+{
+    return status >= CALIB_LM_OK_G && status <= CALIB_LM_OK_ZERO;
+}
 
 typedef struct normal {
-    double F;         /* sum r^2 */
+    double F;          /* sum r^2 */
     double A[MP * MP]; /* J'J */
-    double g[MP];     /* J'r */
+    double g[MP];      /* J'r */
 } normal_t;
 
 /* Accumulates F, J'J, J'r at p. 0; 1 non-finite (index in *bad); 2 callback error. */
@@ -115,7 +118,10 @@ static void chol_solve(const double *L, int m, double *x)
     }
 }
 
-static double clampd(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
+static double clampd(double v, double lo, double hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
 
 int calib_lm_solve(const calib_lm_problem_t *pb, const double *p0, const calib_lm_options_t *opt,
                    calib_lm_result_t *res)
@@ -154,8 +160,8 @@ int calib_lm_solve(const calib_lm_problem_t *pb, const double *p0, const calib_l
         res->status = rc == 1 ? CALIB_LM_E_NONFINITE : CALIB_LM_E_CALLBACK;
         if (rc == 1) {
             snprintf(res->msg, sizeof res->msg,
-                     "residual %zu of %zu is not finite (%g) at the start point: the input holds NaN or inf",
-                     bad, pb->n, badval);
+                     "residual %zu of %zu is not finite (%g) at the start point: the input holds NaN or inf", bad,
+                     pb->n, badval);
         } else {
             snprintf(res->msg, sizeof res->msg, "the residual callback failed at residual %zu", bad);
         }
@@ -348,7 +354,7 @@ int calib_lm_solve(const calib_lm_problem_t *pb, const double *p0, const calib_l
     }
     static const char *const names[] = {"not converged", "gradient", "step", "reduction", "zero residual"};
     snprintf(res->msg, sizeof res->msg, "%s after %d iterations (%s), rms %.6g%s",
-             calib_lm_converged(status) ? "converged" : "NOT converged", res->iterations, names[status],
-             res->rms, sing ? ", J'J singular: some parameters not identified" : "");
+             calib_lm_converged(status) ? "converged" : "NOT converged", res->iterations, names[status], res->rms,
+             sing ? ", J'J singular: some parameters not identified" : "");
     return status;
 }

@@ -52,43 +52,43 @@
 typedef int (*calib_lm_residual_fn)(void *ctx, const double *p, size_t i, double *r, double *grad);
 
 typedef struct calib_lm_problem {
-    int np;                  /* 1..CALIB_LM_MAX_P */
-    size_t n;                /* residuals, >= np */
+    int np;   /* 1..CALIB_LM_MAX_P */
+    size_t n; /* residuals, >= np */
     calib_lm_residual_fn f;
     void *ctx;
-    const double *lo, *hi;   /* bounds, or NULL for none */
+    const double *lo, *hi; /* bounds, or NULL for none */
 } calib_lm_problem_t;
 
 typedef struct calib_lm_options {
-    int max_iter;   /* default 200 */
-    double ftol;    /* default 1e-15 */
-    double xtol;    /* default 1e-10 */
-    double gtol;    /* default 1e-10 */
-    double mu0;     /* initial damping relative to max diag(J'J), default 1e-3 */
+    int max_iter; /* default 200 */
+    double ftol;  /* default 1e-15 */
+    double xtol;  /* default 1e-10 */
+    double gtol;  /* default 1e-10 */
+    double mu0;   /* initial damping relative to max diag(J'J), default 1e-3 */
 } calib_lm_options_t;
 
-#define CALIB_LM_OK_G 1        /* scaled gradient below gtol */
-#define CALIB_LM_OK_X 2        /* step below xtol */
-#define CALIB_LM_OK_F 3        /* relative reduction below ftol */
-#define CALIB_LM_OK_ZERO 4     /* zero residual */
-#define CALIB_LM_MAXITER 0     /* not converged within max_iter */
-#define CALIB_LM_E_ARGS (-1)
+#define CALIB_LM_OK_G        1 /* scaled gradient below gtol */
+#define CALIB_LM_OK_X        2 /* step below xtol */
+#define CALIB_LM_OK_F        3 /* relative reduction below ftol */
+#define CALIB_LM_OK_ZERO     4 /* zero residual */
+#define CALIB_LM_MAXITER     0 /* not converged within max_iter */
+#define CALIB_LM_E_ARGS      (-1)
 #define CALIB_LM_E_NONFINITE (-2)
-#define CALIB_LM_E_CALLBACK (-3)
-#define CALIB_LM_E_SINGULAR (-4) /* no step could be solved even with large damping */
+#define CALIB_LM_E_CALLBACK  (-3)
+#define CALIB_LM_E_SINGULAR  (-4) /* no step could be solved even with large damping */
 
 typedef struct calib_lm_result {
-    int status;                 /* CALIB_LM_* */
+    int status; /* CALIB_LM_* */
     int iterations, evaluations;
     double p[CALIB_LM_MAX_P];
-    double cost;                /* F at p: sum of squared residuals */
-    double rms;                 /* sqrt(F / n) */
-    double s2;                  /* F / (n - np) */
+    double cost;                                 /* F at p: sum of squared residuals */
+    double rms;                                  /* sqrt(F / n) */
+    double s2;                                   /* F / (n - np) */
     double cov[CALIB_LM_MAX_P * CALIB_LM_MAX_P]; /* s2 (J'J)^-1, row-major np x np */
     double sigma[CALIB_LM_MAX_P];
     int at_bound[CALIB_LM_MAX_P];
-    int singular;               /* J'J singular at p: sigma INFINITY for the unidentified */
-    char msg[200];              /* what happened, for the user */
+    int singular;  /* J'J singular at p: sigma INFINITY for the unidentified */
+    char msg[200]; /* what happened, for the user */
 } calib_lm_result_t;
 
 void calib_lm_options_default(calib_lm_options_t *o);

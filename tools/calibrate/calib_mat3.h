@@ -18,7 +18,7 @@ void m3_sym_eig(const double a[9], double e[3], double V[9]);
 /* Symmetric positive definite a: a^(1/2) (symmetric). -1 when not positive definite. */
 int m3_sym_sqrt(const double a[9], double out[9]);
 
-void q_to_m3(const double q[4], double R[9]);        /* v_earth = R v_body */
+void q_to_m3(const double q[4], double R[9]);                          /* v_earth = R v_body */
 void q_from_euler(double roll, double pitch, double yaw, double q[4]); /* ZYX, rad */
 void q_mul(const double a[4], const double b[4], double out[4]);
 void q_exp(const double axis[3], double angle, double q[4]); /* rotation by angle about the unit axis */

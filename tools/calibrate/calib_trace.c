@@ -96,9 +96,10 @@ int calib_trace_next(calib_trace_t *r)
         const char *bad = !isfinite(r->s.gyr[i]) ? gn[i] : !isfinite(r->s.acc[i]) ? an[i] : NULL;
         if (bad != NULL) {
             calib_trace_where(r, where, sizeof where);
-            snprintf(r->err, sizeof r->err, "%s: %s is %s: calibration needs every sample finite "
-                     "(cut the trace before or after it)", where, bad,
-                     isnan(bad[0] == 'g' ? r->s.gyr[i] : r->s.acc[i]) ? "nan" : "inf");
+            snprintf(r->err, sizeof r->err,
+                     "%s: %s is %s: calibration needs every sample finite "
+                     "(cut the trace before or after it)",
+                     where, bad, isnan(bad[0] == 'g' ? r->s.gyr[i] : r->s.acc[i]) ? "nan" : "inf");
             return -1;
         }
     }

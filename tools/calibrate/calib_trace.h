@@ -23,13 +23,13 @@ typedef struct calib_trace {
     int is_bin;
     trace_csv_t csv;
     trace_bin_t bin;
-    unsigned long index;   /* samples read */
-    double t;              /* seconds of the current sample */
+    unsigned long index; /* samples read */
+    double t;            /* seconds of the current sample */
     double t_prev;
     unsigned long long t_us_acc; /* binary: unwrapped microseconds */
     uint32_t t_us_last;
     int has_mag;
-    hal_imu_sample_t s;    /* current sample (flags: HAL_IMU_MAG_VALID) */
+    hal_imu_sample_t s; /* current sample (flags: HAL_IMU_MAG_VALID) */
     char path[256];
     char err[900];
 } calib_trace_t;

@@ -12,10 +12,10 @@
 
 typedef struct bindctx {
     paramload_t *pl;
-    fw_config_t fw;              /* the copy sys./ctl./sup. (and fusion.* with a fw target) bind into */
-    fw_config_t fusion_only;     /* fusion.* without a fw target: its .fusion is the copy */
+    fw_config_t fw;          /* the copy sys./ctl./sup. (and fusion.* with a fw target) bind into */
+    fw_config_t fusion_only; /* fusion.* without a fw target: its .fusion is the copy */
     fusion_cal_t cal;
-    fw_config_t *fusion_cfg;     /* the fw_config_t whose .fusion takes fusion.* (NULL: refused) */
+    fw_config_t *fusion_cfg; /* the fw_config_t whose .fusion takes fusion.* (NULL: refused) */
     unsigned set;
 } bindctx_t;
 
@@ -49,8 +49,9 @@ static int bind_cal(bindctx_t *b, const fw_paramfile_entry_t *e, char *why, size
 {
     const fusion_cal_param_t *p = fusion_cal_param_find(e->name);
     if (p == NULL) {
-        snprintf(why, n, "unknown parameter (cal.gyr_bias_*, cal.acc_offset_*, cal.acc_m_00..22, "
-                         "cal.mag_hard_*, cal.mag_soft_00..22)");
+        snprintf(why, n,
+                 "unknown parameter (cal.gyr_bias_*, cal.acc_offset_*, cal.acc_m_00..22, "
+                 "cal.mag_hard_*, cal.mag_soft_00..22)");
         return FW_PARAMFILE_E_UNKNOWN;
     }
     int rc = fw_paramfile_check_unit(e, p->unit, why, n);
@@ -89,11 +90,13 @@ static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t n)
     const fw_param_info_t *p = fw_param_find_name(e->name);
     if (p == NULL) {
         if (strcmp(e->name, "fusion.rate_hz") == 0) {
-            snprintf(why, n, "not a parameter: the fusion runs at the firmware's sys.rate_hz (the replay: the "
-                             "trace's rate or --rate)");
+            snprintf(why, n,
+                     "not a parameter: the fusion runs at the firmware's sys.rate_hz (the replay: the "
+                     "trace's rate or --rate)");
         } else {
-            snprintf(why, n, "unknown parameter (the names are the rows of the firmware's table: "
-                             "upright-params lists them)");
+            snprintf(why, n,
+                     "unknown parameter (the names are the rows of the firmware's table: "
+                     "upright-params lists them)");
         }
         return FW_PARAMFILE_E_UNKNOWN;
     }
@@ -104,8 +107,7 @@ static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t n)
     return rc;
 }
 
-int paramload_text(paramload_t *pl, const char *name, const char *text, size_t len, char *err,
-                   size_t err_len)
+int paramload_text(paramload_t *pl, const char *name, const char *text, size_t len, char *err, size_t err_len)
 {
     static bindctx_t b; /* fw_config_t is large: not on the stack */
     static fw_paramfile_t pf;
@@ -147,13 +149,17 @@ int paramload_text(paramload_t *pl, const char *name, const char *text, size_t l
         }
     }
     if (b.fusion_cfg == &b.fusion_only && fusion_settings_check(&b.fusion_only.fusion) != FUSION_OK) {
-        snprintf(err, err_len, "%s: the fusion settings after this file fail a joint constraint of fusion.h "
-                 "(FUSION_CONSTRAINTS)", name);
+        snprintf(err, err_len,
+                 "%s: the fusion settings after this file fail a joint constraint of fusion.h "
+                 "(FUSION_CONSTRAINTS)",
+                 name);
         return -1;
     }
     if (pl->cal != NULL && (b.set & PARAMLOAD_SET_CAL) && fusion_cal_check(&b.cal) != FUSION_OK) {
-        snprintf(err, err_len, "%s: the cal.* calibration after this file is outside fusion_cal.h's ranges "
-                 "(a matrix determinant)", name);
+        snprintf(err, err_len,
+                 "%s: the cal.* calibration after this file is outside fusion_cal.h's ranges "
+                 "(a matrix determinant)",
+                 name);
         return -1;
     }
     if (pl->fw != NULL) {

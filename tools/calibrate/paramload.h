@@ -32,8 +32,8 @@
 #define PARAMLOAD_MAX_BYTES 65536
 
 #define PARAMLOAD_SET_FUSION 1u /* at least one fusion.* entry */
-#define PARAMLOAD_SET_CAL 2u    /* at least one cal.* entry */
-#define PARAMLOAD_SET_FW 4u     /* at least one sys./ctl./sup. entry */
+#define PARAMLOAD_SET_CAL    2u /* at least one cal.* entry */
+#define PARAMLOAD_SET_FW     4u /* at least one sys./ctl./sup. entry */
 
 typedef struct paramload {
     fusion_settings_t *fusion; /* fusion.* (may be &fw->fusion) */
@@ -48,8 +48,7 @@ typedef struct paramload {
 int paramload_file(paramload_t *pl, const char *path, char *err, size_t err_len);
 
 /* The same for a text in memory, named NAME in messages. */
-int paramload_text(paramload_t *pl, const char *name, const char *text, size_t len, char *err,
-                   size_t err_len);
+int paramload_text(paramload_t *pl, const char *name, const char *text, size_t len, char *err, size_t err_len);
 
 /* The unit of a fusion.* / cal.* / sys.* ctl.* sup.* parameter name
  * ("" when dimensionless), NULL when unknown (for writers of files). */

@@ -41,11 +41,11 @@
 #include "fw_paramfile.h"
 #include "paramload.h"
 
-#define EXIT_WRITE 1
-#define EXIT_INPUT 2
+#define EXIT_WRITE   1
+#define EXIT_INPUT   2
 #define EXIT_REFUSED 3
-#define PI 3.14159265358979323846
-#define EARTH_RATE 7.2921150e-5
+#define PI           3.14159265358979323846
+#define EARTH_RATE   7.2921150e-5
 
 typedef struct opts {
     int mode; /* 0 drift, 1 imu */
@@ -300,8 +300,7 @@ static int pfile_close(pfile_t *p)
 static int run_python_plot(const char *dir, const char *what)
 {
     char cmd[2048];
-    snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/plot_calibrate.py' %s '%s'", UPRIGHT_CALIBRATE_SRC_DIR, what,
-             dir);
+    snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/plot_calibrate.py' %s '%s'", UPRIGHT_CALIBRATE_SRC_DIR, what, dir);
     if (system(cmd) != 0) {
         fprintf(stderr, "upright-calibrate: plotting failed: %s\n", cmd);
         return -1;
@@ -322,12 +321,25 @@ typedef struct block {
     int state; /* 0 still, or a BLK_* reason */
 } block_t;
 
-enum { BLK_STILL = 0, BLK_PARTIAL, BLK_GYRO, BLK_ACC, BLK_MAG, BLK_POSE, BLK_STEP, BLK_EDGE, BLK_N };
-static const char *const k_blk_why[BLK_N] = {"still", "partial or empty (a gap, the end)",
+enum {
+    BLK_STILL = 0,
+    BLK_PARTIAL,
+    BLK_GYRO,
+    BLK_ACC,
+    BLK_MAG,
+    BLK_POSE,
+    BLK_STEP,
+    BLK_EDGE,
+    BLK_N
+};
+static const char *const k_blk_why[BLK_N] = {"still",
+                                             "partial or empty (a gap, the end)",
                                              "gyro noise above the still level",
-                                             "accelerometer direction changes", "magnetometer direction changes",
+                                             "accelerometer direction changes",
+                                             "magnetometer direction changes",
                                              "attitude differs from the recording's",
-                                             "mean rate off its neighbours' (a slow turn)", "next to motion"};
+                                             "mean rate off its neighbours' (a slow turn)",
+                                             "next to motion"};
 
 static double angle_deg(const double a[3], const double b[3])
 {
@@ -382,9 +394,9 @@ static int load_cal(const opts_t *o, fusion_cal_t *cal, int *have)
 }
 
 #define FINISH(code) \
-    do {                \
+    do { \
         status = (code); \
-        goto out;       \
+        goto out; \
     } while (0)
 
 static int run_drift(const opts_t *o)
@@ -532,8 +544,10 @@ static int run_drift(const opts_t *o)
     }
     for (int k = 0; k < 3; k++) {
         if (med_sd[k] == 0.0) {
-            fprintf(stderr, "upright-calibrate: refused: stuck: gyro axis %c repeats one value within the blocks "
-                    "(a dead or saturated sensor?)\n", 'x' + k);
+            fprintf(stderr,
+                    "upright-calibrate: refused: stuck: gyro axis %c repeats one value within the blocks "
+                    "(a dead or saturated sensor?)\n",
+                    'x' + k);
             FINISH(EXIT_REFUSED);
         }
     }
@@ -651,7 +665,8 @@ static int run_drift(const opts_t *o)
     }
     if (!o->still_only && first_moving >= 0) {
         long nmov = (long)nb - (long)nstill - count[BLK_PARTIAL];
-        fprintf(stderr, "upright-calibrate: refused: moving: %ld of %zu blocks are not still (first at t = %.1f s: %s); "
+        fprintf(stderr,
+                "upright-calibrate: refused: moving: %ld of %zu blocks are not still (first at t = %.1f s: %s); "
                 "a drift fit needs a still recording (--still-only fits the still blocks)\n",
                 nmov, nb, blk[first_moving].t_first, k_blk_why[blk[first_moving].state]);
         FINISH(EXIT_REFUSED);
@@ -690,8 +705,9 @@ static int run_drift(const opts_t *o)
             w_b[k] = EARTH_RATE * (cos(lat) * nh[k] / nn + sin(lat) * u[k]);
         }
         if (!o->quiet) {
-            fprintf(stderr, "earth rate: subtracted for latitude %.4g deg (magnetic North): "
-                            "body axes %.3e %.3e %.3e rad/s\n",
+            fprintf(stderr,
+                    "earth rate: subtracted for latitude %.4g deg (magnetic North): "
+                    "body axes %.3e %.3e %.3e rad/s\n",
                     o->latitude, w_b[0], w_b[1], w_b[2]);
         }
     } else if (!o->quiet) {
@@ -778,13 +794,14 @@ static int run_drift(const opts_t *o)
                 "T [s]", "+-", "rms", "r1", "");
         for (int k = 0; k < 3; k++) {
             const calib_drift_fit_t *f = &fit[k];
-            fprintf(stderr, "%c    %13.6e %10.3e %13.6e %10.3e %11.5g %10.3g %10.3e %6.3f %s\n", 'x' + k, f->c1, f->s_c1,
-                    f->c2, f->s_c2, f->tau, f->s_tau, f->rms, f->ar1,
+            fprintf(stderr, "%c    %13.6e %10.3e %13.6e %10.3e %11.5g %10.3g %10.3e %6.3f %s\n", 'x' + k, f->c1,
+                    f->s_c1, f->c2, f->s_c2, f->tau, f->s_tau, f->rms, f->ar1,
                     f->identified ? "settling identified" : "constant model written: see below");
         }
         for (int k = 0; k < 3; k++) {
             if (!fit[k].identified) {
-                fprintf(stderr, "  %c: %s; written C1 = 0, C2 = mean %.6e +- %.2e rad/s, T = %g s (the fusion default)\n",
+                fprintf(stderr,
+                        "  %c: %s; written C1 = 0, C2 = mean %.6e +- %.2e rad/s, T = %g s (the fusion default)\n",
                         'x' + k, fit[k].why, fit[k].use_c2, fit[k].use_s_c2, fit[k].use_tau);
             }
         }
@@ -799,14 +816,16 @@ static int run_drift(const opts_t *o)
             }
             for (int v = 0; v < 2; v++) {
                 const calib_allan_t *A = v ? alr : al;
-                fprintf(stderr, "%s:\n  angle random walk [rad/s/sqrt(Hz)]: %.4e %.4e %.4e "
-                                "(deg/sqrt(h): %.4g %.4g %.4g)%s\n",
+                fprintf(stderr,
+                        "%s:\n  angle random walk [rad/s/sqrt(Hz)]: %.4e %.4e %.4e "
+                        "(deg/sqrt(h): %.4g %.4g %.4g)%s\n",
                         v ? "after the drift model" : "as recorded", A[0].arw, A[1].arw, A[2].arw,
                         A[0].arw * 180.0 / PI * 60.0, A[1].arw * 180.0 / PI * 60.0, A[2].arw * 180.0 / PI * 60.0,
                         A[0].arw_fallback || A[1].arw_fallback || A[2].arw_fallback ? " (no -1/2 slope: read at 1 s)"
                                                                                     : "");
-                fprintf(stderr, "  bias instability [rad/s]: %.4e %.4e %.4e at tau %.4g %.4g %.4g s "
-                                "(deg/h: %.4g %.4g %.4g)%s\n",
+                fprintf(stderr,
+                        "  bias instability [rad/s]: %.4e %.4e %.4e at tau %.4g %.4g %.4g s "
+                        "(deg/h: %.4g %.4g %.4g)%s\n",
                         A[0].bias_inst, A[1].bias_inst, A[2].bias_inst, A[0].bi_tau, A[1].bi_tau, A[2].bi_tau,
                         A[0].bias_inst * 180.0 / PI * 3600.0, A[1].bias_inst * 180.0 / PI * 3600.0,
                         A[2].bias_inst * 180.0 / PI * 3600.0,
@@ -827,11 +846,10 @@ static int run_drift(const opts_t *o)
                               o->have_lat ? " (earth rate subtracted)" : " (C2 includes the earth rate's projection)");
         for (int k = 0; k < 3; k++) {
             const calib_drift_fit_t *f = &fit[k];
-            c += (size_t)snprintf(comment + c, sizeof comment - c,
-                                  "%c: C1 %.4e +- %.2e, C2 %.4e +- %.2e, T %.5g +- %.2g, rms %.3e%s%s\n", 'x' + k, f->c1,
-                                  f->s_c1, f->c2, f->s_c2, f->tau, f->s_tau, f->rms,
-                                  f->identified ? "" : "; not identified, written as a constant: ",
-                                  f->identified ? "" : f->why);
+            c += (size_t)snprintf(
+                comment + c, sizeof comment - c, "%c: C1 %.4e +- %.2e, C2 %.4e +- %.2e, T %.5g +- %.2g, rms %.3e%s%s\n",
+                'x' + k, f->c1, f->s_c1, f->c2, f->s_c2, f->tau, f->s_tau, f->rms,
+                f->identified ? "" : "; not identified, written as a constant: ", f->identified ? "" : f->why);
         }
         pfile_t pf;
         if (pfile_open(&pf, o->out, comment) != 0) {

@@ -46,8 +46,8 @@
 #include "out_file.h"
 #include "trace_bin.h"
 
-#define PI 3.14159265358979323846
-#define DEG (PI / 180.0)
+#define PI         3.14159265358979323846
+#define DEG        (PI / 180.0)
 #define EARTH_RATE 7.2921150e-5
 
 /* ---- random numbers: xoshiro256**, normal by Box-Muller --------------- */
@@ -56,7 +56,10 @@ static uint64_t g_s[4];
 static int g_have_spare;
 static double g_spare;
 
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+static uint64_t rotl(uint64_t x, int k)
+{
+    return (x << k) | (x >> (64 - k));
+}
 
 static uint64_t next_u64(void)
 {
@@ -81,7 +84,10 @@ static void seed_rng(uint64_t seed)
     g_have_spare = 0;
 }
 
-static double uniform(void) { return ((double)(next_u64() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
+static double uniform(void)
+{
+    return ((double)(next_u64() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+}
 
 static double gauss(void)
 {
@@ -414,7 +420,7 @@ static void position(int k, double q[4])
 {
     static const double faces[6][2] = {/* roll, pitch [deg] putting +z, -z, +x, -x, +y, -y up */
                                        {0, 0}, {180, 0}, {0, -90}, {0, 90}, {90, 0}, {-90, 0}};
-    static const double edges[12][2] = {{45, 0},   {-45, 0},  {135, 0},  {-135, 0}, {0, 45},    {0, -45},
+    static const double edges[12][2] = {{45, 0},   {-45, 0},   {135, 0}, {-135, 0}, {0, 45},   {0, -45},
                                         {180, 45}, {180, -45}, {90, 45}, {90, -45}, {-90, 45}, {-90, -45}};
     double yaw = 25.0 * (double)k + 10.0;
     if (k < 6) {
@@ -483,8 +489,8 @@ static void emit_imu(sink_t *k, const opts_t *o, const distort_t *d, long *idx, 
 
 /* A rotation from qa to qb over dur seconds, smooth (cosine) angle profile:
  * the body rate is the angle's derivative about the fixed body axis. */
-static void emit_move(sink_t *k, const opts_t *o, const distort_t *d, long *idx, const double qa[4],
-                      const double qb[4], double dur)
+static void emit_move(sink_t *k, const opts_t *o, const distort_t *d, long *idx, const double qa[4], const double qb[4],
+                      double dur)
 {
     double u[3], phi;
     rel_rot(qa, qb, u, &phi);
@@ -525,7 +531,8 @@ static int run_imu(const opts_t *o)
         }
     }
     for (double t = 0.0; t < o->tumble; t += 1.0) { /* random orientations, 1 s apart */
-        double axis[3] = {gauss(), gauss(), gauss()}, nrm = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+        double axis[3] = {gauss(), gauss(), gauss()},
+               nrm = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
         for (int i = 0; i < 3; i++) {
             axis[i] /= nrm;
         }
@@ -560,9 +567,10 @@ static int run_imu(const opts_t *o)
         for (int i = 0; i < 9; i++) {
             Mm[i] /= s;
         }
-        fprintf(fp, "# truth of upright-calsynth imu --positions %d --seed %llu: the calibration that maps the\n"
-                    "# distorted sensors back (acc_m: symmetric factor of K_a^-1; mag_soft: of K_m^-1, det 1)\n"
-                    "# gyro bias without the earth rate (which averages out over opposite positions)\n",
+        fprintf(fp,
+                "# truth of upright-calsynth imu --positions %d --seed %llu: the calibration that maps the\n"
+                "# distorted sensors back (acc_m: symmetric factor of K_a^-1; mag_soft: of K_m^-1, det 1)\n"
+                "# gyro bias without the earth rate (which averages out over opposite positions)\n",
                 o->positions, (unsigned long long)o->seed);
         fputs("upright-params 1\n", fp);
         static const char *const ax[3] = {"x", "y", "z"};

@@ -22,9 +22,9 @@
 #include <stdint.h>
 #include <stdio.h>
 
-#define CANDUMP_OK 0
+#define CANDUMP_OK        0
 #define CANDUMP_MALFORMED (-1)
-#define CANDUMP_FD (-2) /* a CAN FD frame ("##"): not supported */
+#define CANDUMP_FD        (-2) /* a CAN FD frame ("##"): not supported */
 
 #define CANDUMP_T_MAX 1e11 /* largest timestamp [s] */
 
@@ -39,10 +39,10 @@ int candump_format_line(char *buf, size_t n, double t, const char *ifname, uint3
 
 /* One line of F into BUF without the newline, NUL-terminated, at most
  * CAP - 1 bytes kept (*len of them). A last line without a newline counts. */
-#define CANDUMP_LINE_EOF 0
-#define CANDUMP_LINE_OK 1
+#define CANDUMP_LINE_EOF  0
+#define CANDUMP_LINE_OK   1
 #define CANDUMP_LINE_LONG 2 /* longer than CAP - 1: the rest was skipped */
-#define CANDUMP_LINE_NUL 3  /* holds a NUL byte: a C string would show only part of it */
+#define CANDUMP_LINE_NUL  3 /* holds a NUL byte: a C string would show only part of it */
 int candump_read_line(FILE *f, char *buf, size_t cap, size_t *len);
 
 #endif

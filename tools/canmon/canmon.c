@@ -73,7 +73,7 @@ typedef struct {
     uint64_t frames, ours, foreign, bad, bad_len, bad_unknown, bad_rtr, bad_line, bad_fd;
     uint64_t bus_errors, bus_off, rx_overflow, vehicle_errors;
     uint32_t vehicle_error_count, last_err_reason, last_err_id;
-    uint64_t param_resps;                   /* UPR_ParamResp frames */
+    uint64_t param_resps; /* UPR_ParamResp frames */
     uint32_t last_param_id, last_param_status;
     uint64_t state_changes, fault_changes, missing_events;
     int have_sup;
@@ -199,9 +199,12 @@ static void csv_row(mon_t *mo, double t, uint32_t id, const tlm_msg_desc_t *cur)
     for (size_t i = 0; i < n; i++) {
         msg_state_t *st = &mo->ms[m[i].offset];
         for (size_t k = 0; k < m[i].n_sigs; k++) {
-            if (!st->seen) fputc(',', mo->csv);
-            else if (sig_is_count(tlm_msg_sig(&m[i], k))) fprintf(mo->csv, ",%.0f", st->val[k]); /* exact, all 32 bits */
-            else fprintf(mo->csv, ",%.9g", st->val[k]);
+            if (!st->seen)
+                fputc(',', mo->csv);
+            else if (sig_is_count(tlm_msg_sig(&m[i], k)))
+                fprintf(mo->csv, ",%.0f", st->val[k]); /* exact, all 32 bits */
+            else
+                fprintf(mo->csv, ",%.9g", st->val[k]);
         }
     }
     fputc('\n', mo->csv);
@@ -210,7 +213,8 @@ static void csv_row(mon_t *mo, double t, uint32_t id, const tlm_msg_desc_t *cur)
 /* -------------------------------------------------------------- trace */
 static int sig_index(const tlm_msg_desc_t *m, const char *name)
 {
-    for (size_t k = 0; k < m->n_sigs; k++) if (strcmp(tlm_msg_sig(m, k)->name, name) == 0) return (int)k;
+    for (size_t k = 0; k < m->n_sigs; k++)
+        if (strcmp(tlm_msg_sig(m, k)->name, name) == 0) return (int)k;
     return -1;
 }
 
@@ -251,8 +255,9 @@ static void trace_sample(mon_t *mo)
              * by the last sample interval. */
             mo->trace_discont++;
             if (mo->trace_discont <= TRACE_WARN_MAX) {
-                fprintf(stderr, "upright-canmon: warning: IMU clock stepped back by %u us (%u -> %u) at Seq %d: "
-                                "reset or glitch, trace time continues by %u us%s\n",
+                fprintf(stderr,
+                        "upright-canmon: warning: IMU clock stepped back by %u us (%u -> %u) at Seq %d: "
+                        "reset or glitch, trace time continues by %u us%s\n",
                         0u - d, mo->trace_prev_us, us, (int)seq, mo->trace_last_dt_us,
                         mo->trace_discont == TRACE_WARN_MAX ? " (further warnings only counted)" : "");
             }
@@ -265,8 +270,10 @@ static void trace_sample(mon_t *mo)
     for (int k = 0; k < 3; k++) fprintf(mo->trace, ",%.9g", g->val[k]);
     for (int k = 0; k < 3; k++) fprintf(mo->trace, ",%.9g", a->val[k]);
     for (int k = 0; k < 3; k++) {
-        if (magv) fprintf(mo->trace, ",%.9g", mg->val[k]);
-        else fprintf(mo->trace, ",nan");
+        if (magv)
+            fprintf(mo->trace, ",%.9g", mg->val[k]);
+        else
+            fprintf(mo->trace, ",nan");
     }
     fprintf(mo->trace, ",%d\n", (int)seq);
     mo->trace_rows++;
@@ -280,11 +287,15 @@ static void check_stale(mon_t *mo, double t)
         if (!st->m || st->m->cycle_ms == 0u || st->m->dir != TLM_DIR_FROM_VEHICLE) continue;
         double lim = 3.0 * (double)st->m->cycle_ms * 1e-3;
         int stale;
-        if (st->seen) stale = (t - st->last_t) > lim;
-        else stale = st->m->default_on && mo->t0_set && (t - mo->t0) > lim;
+        if (st->seen)
+            stale = (t - st->last_t) > lim;
+        else
+            stale = st->m->default_on && mo->t0_set && (t - mo->t0) > lim;
         if (stale && !st->stale) {
-            if (st->seen) st->stale_events++;
-            else mo->missing_events++;
+            if (st->seen)
+                st->stale_events++;
+            else
+                mo->missing_events++;
         }
         st->stale = stale;
     }
@@ -301,7 +312,10 @@ static void log_frame(mon_t *mo, double t, uint32_t canid, uint8_t len, const ui
 /* One frame. canid in SocketCAN form (CAN_EFF_FLAG / CAN_RTR_FLAG / CAN_ERR_FLAG). */
 static void on_frame(mon_t *mo, double t, uint32_t canid, uint8_t len, const uint8_t *d)
 {
-    if (!mo->t0_set) { mo->t0 = t; mo->t0_set = 1; }
+    if (!mo->t0_set) {
+        mo->t0 = t;
+        mo->t0_set = 1;
+    }
     mo->now = t;
     mo->frames++;
     log_frame(mo, t, canid, len, d);
@@ -320,15 +334,29 @@ static void on_frame(mon_t *mo, double t, uint32_t canid, uint8_t len, const uin
     mo->ours++;
     uint32_t off = id - mo->base;
     msg_state_t *st = &mo->ms[off];
-    if (!st->m) { mo->bad++; mo->bad_unknown++; return; }
-    if (canid & CAN_RTR_FLAG) { mo->bad++; mo->bad_rtr++; return; }
-    if (len != st->m->dlc) { mo->bad++; mo->bad_len++; return; }
+    if (!st->m) {
+        mo->bad++;
+        mo->bad_unknown++;
+        return;
+    }
+    if (canid & CAN_RTR_FLAG) {
+        mo->bad++;
+        mo->bad_rtr++;
+        return;
+    }
+    if (len != st->m->dlc) {
+        mo->bad++;
+        mo->bad_len++;
+        return;
+    }
     for (size_t k = 0; k < st->m->n_sigs && k < MAXSIG; k++) st->val[k] = sig_value(tlm_msg_sig(st->m, k), d);
     uint8_t cnt = (uint8_t)st->val[st->m->counter_sig];
     if (st->seen) {
         uint8_t gap = (uint8_t)((cnt - st->last_cnt - 1u) & 15u);
-        if (gap == 15u) st->dup++;
-        else st->lost += gap;
+        if (gap == 15u)
+            st->dup++;
+        else
+            st->lost += gap;
     } else {
         st->first_t = t;
     }
@@ -392,9 +420,9 @@ static void draw_table(mon_t *mo, int first)
     printf("\033[H");
     printf("upright-canmon %s  base 0x%03X  t=%.1f s  frames %" PRIu64 "  lost %s%" PRIu64 "%s  bad %s%" PRIu64 "%s"
            "  bus errors %s%" PRIu64 "%s  overflows %s%" PRIu64 "%s\033[K\n",
-           mo->ifname, mo->base, mo->t0_set ? mo->now - mo->t0 : 0.0, mo->frames,
-           total_lost(mo) ? RED : "", total_lost(mo), R, mo->bad ? RED : "", mo->bad, R,
-           mo->bus_errors ? RED : "", mo->bus_errors, R, mo->rx_overflow ? RED : "", mo->rx_overflow, R);
+           mo->ifname, mo->base, mo->t0_set ? mo->now - mo->t0 : 0.0, mo->frames, total_lost(mo) ? RED : "",
+           total_lost(mo), R, mo->bad ? RED : "", mo->bad, R, mo->bus_errors ? RED : "", mo->bus_errors, R,
+           mo->rx_overflow ? RED : "", mo->rx_overflow, R);
     const char *hl = (mo->stop_reason || mo->fault) ? RED : "";
     printf("%ssupervisor %s (%u)  stop reason %s (%u)  motors %s  fusion fault %d  state changes %" PRIu64
            "  vehicle refusals %u%s\033[K\n\033[K\n",
@@ -410,24 +438,28 @@ static void draw_table(mon_t *mo, int first)
         double span = st->last_t - st->first_t;
         double hz = (st->frames > 1 && span > 0.0) ? (double)(st->frames - 1) / span : 0.0;
         const char *c = st->stale ? RED : (st->change_t > mo->now) ? YEL : (!st->seen ? DIM : "");
-        printf("%s%-17s 0x%03X %8" PRIu64 " %7.1f %6" PRIu64 " %5s ", c, m[i].name, mo->base + m[i].offset,
-               st->frames, hz, st->lost, st->stale ? "STALE" : (st->seen ? "" : "none"));
+        printf("%s%-17s 0x%03X %8" PRIu64 " %7.1f %6" PRIu64 " %5s ", c, m[i].name, mo->base + m[i].offset, st->frames,
+               hz, st->lost, st->stale ? "STALE" : (st->seen ? "" : "none"));
         int flags_shown = 0;
         for (size_t k = 0; st->seen && k < m[i].n_sigs; k++) {
             const tlm_sig_desc_t *sd = tlm_msg_sig(&m[i], k);
             if (k == m[i].counter_sig) continue;
             if (strncmp(sd->name, "Flag", 4) == 0) { /* fusion flags: list the set ones */
                 if (!flags_shown) printf(" Flags=");
-                if (st->val[k] != 0.0) printf("%s%s", flags_shown == 2 ? "," : "", sd->name + 4), flags_shown = 2;
-                else if (!flags_shown) flags_shown = 1;
+                if (st->val[k] != 0.0)
+                    printf("%s%s", flags_shown == 2 ? "," : "", sd->name + 4), flags_shown = 2;
+                else if (!flags_shown)
+                    flags_shown = 1;
                 continue;
             }
             if (m[i].offset == TLM_OFF_PARAM_RESP && strcmp(sd->name, "ParamStatus") == 0) { /* why, by name */
                 printf(" %s=%.0f(%s)", sd->name, st->val[k], status_name((uint32_t)st->val[k]));
                 continue;
             }
-            if (!sd->is_float && sd->factor == 1.0f && sd->offset == 0.0f) printf(" %s=%.0f", sd->name, st->val[k]);
-            else printf(" %s=%.4g", sd->name, st->val[k]);
+            if (!sd->is_float && sd->factor == 1.0f && sd->offset == 0.0f)
+                printf(" %s=%.0f", sd->name, st->val[k]);
+            else
+                printf(" %s=%.4g", sd->name, st->val[k]);
         }
         printf("%s\033[K\n", R);
     }
@@ -449,9 +481,11 @@ static void summary(const mon_t *mo)
     }
     printf("canmon: bad_length=%" PRIu64 " bad_unknown_id=%" PRIu64 " bad_rtr=%" PRIu64 " bad_line=%" PRIu64
            " bad_fd=%" PRIu64 " duplicates=%" PRIu64 " stale_events=%" PRIu64 " stale_now=%d missing=%" PRIu64 "\n",
-           mo->bad_len, mo->bad_unknown, mo->bad_rtr, mo->bad_line, mo->bad_fd, dup, stale, stale_now, mo->missing_events);
+           mo->bad_len, mo->bad_unknown, mo->bad_rtr, mo->bad_line, mo->bad_fd, dup, stale, stale_now,
+           mo->missing_events);
     printf("canmon: vehicle_errors=%" PRIu64 " vehicle_error_count=%u last_error_reason=%u last_error_id=%u"
-           " state_changes=%" PRIu64 " fault_changes=%" PRIu64 " trace_rows=%" PRIu64 " trace_discontinuities=%" PRIu64 "\n",
+           " state_changes=%" PRIu64 " fault_changes=%" PRIu64 " trace_rows=%" PRIu64 " trace_discontinuities=%" PRIu64
+           "\n",
            mo->vehicle_errors, mo->vehicle_error_count, mo->last_err_reason, mo->last_err_id, mo->state_changes,
            mo->fault_changes, mo->trace_rows, mo->trace_discont);
     printf("canmon: param_resps=%" PRIu64 " last_param_id=%u last_param_status=%u last_param_status_name=%s\n",
@@ -467,7 +501,8 @@ static void summary(const mon_t *mo)
         if (!st->seen) continue;
         double span = st->last_t - st->first_t;
         printf("canmon: msg=%s frames=%" PRIu64 " lost=%" PRIu64 " duplicates=%" PRIu64 " stale_events=%" PRIu64
-               " hz=%.2f\n", m[i].name, st->frames, st->lost, st->dup, st->stale_events,
+               " hz=%.2f\n",
+               m[i].name, st->frames, st->lost, st->dup, st->stale_events,
                (st->frames > 1 && span > 0.0) ? (double)(st->frames - 1) / span : 0.0);
     }
 }
@@ -496,8 +531,16 @@ static int run_replay(mon_t *mo, const char *path, int table)
         uint32_t id;
         uint8_t n, d[8] = {0};
         int r = candump_parse_line(line, &t, &id, &n, d);
-        if (r == -2) { mo->bad++; mo->bad_fd++; continue; }
-        if (r != 0) { mo->bad++; mo->bad_line++; continue; }
+        if (r == -2) {
+            mo->bad++;
+            mo->bad_fd++;
+            continue;
+        }
+        if (r != 0) {
+            mo->bad++;
+            mo->bad_line++;
+            continue;
+        }
         on_frame(mo, t, id, n, d);
     }
     int rc = ferror(f) ? 1 : 0;
@@ -560,7 +603,7 @@ static int run_play(mon_t *mo, const char *ifname, const char *path, int fast)
             double wait = (t - t_first) - (now_s() - wall0);
             if (wait > 0.0) {
                 if (wait > 3600.0) wait = 3600.0; /* a jump in the log's clock: at most an hour at a time */
-                struct timespec ts = { (time_t)wait, (long)((wait - floor(wait)) * 1e9) };
+                struct timespec ts = {(time_t)wait, (long)((wait - floor(wait)) * 1e9)};
                 nanosleep(&ts, NULL);
             }
         }
@@ -579,7 +622,7 @@ static int run_play(mon_t *mo, const char *ifname, const char *path, int fast)
                 failed++;
                 break;
             }
-            struct timespec ts = { 0, 200000 };
+            struct timespec ts = {0, 200000};
             nanosleep(&ts, NULL);
         }
     }
@@ -596,7 +639,7 @@ static int hal_link_send(void *ctx, const hal_can_frame_t *f)
     hal_status_t st;
     int tries = 0;
     while ((st = hal_linux_can_send(ctx, f)) == HAL_E_AGAIN && ++tries < 1000) {
-        struct timespec ts = { 0, 200000 }; /* queue full: wait for the bus */
+        struct timespec ts = {0, 200000}; /* queue full: wait for the bus */
         nanosleep(&ts, NULL);
     }
     return st == HAL_OK ? 0 : -1;
@@ -630,7 +673,7 @@ static int hal_link_recv(void *ctx, hal_can_frame_t *f, int timeout_ms)
         if (st != HAL_E_AGAIN) return -1;
         int64_t left = end - mono_ns();
         if (left <= 0) return 0;
-        struct pollfd p = { c->fd, POLLIN, 0 };
+        struct pollfd p = {c->fd, POLLIN, 0};
         if (poll(&p, 1, (int)(left / 1000000) + 1) < 0 && errno != EINTR) return -1;
     }
 }
@@ -644,7 +687,7 @@ static int run_live(mon_t *mo, const char *ifname, double duration, double idle_
         double t_now = now_s();
         if (duration > 0.0 && t_now - start >= duration) break;
         if (idle_exit > 0.0 && mo->frames > 0 && t_now - last_rx >= idle_exit) break;
-        struct pollfd pfd = { g_can.fd, POLLIN, 0 };
+        struct pollfd pfd = {g_can.fd, POLLIN, 0};
         int pr = poll(&pfd, 1, 100);
         if (pr < 0 && errno != EINTR) {
             fprintf(stderr, "upright-canmon: poll: %s\n", strerror(errno));
@@ -723,7 +766,8 @@ static int run_from_csv(mon_t *mo, const char *path)
     int rc = 0;
     unsigned long ln = 1;
     size_t len;
-    for (int i = 0; i < MAXMSG; i++) for (int k = 0; k < MAXSIG; k++) col[i][k] = -1;
+    for (int i = 0; i < MAXMSG; i++)
+        for (int k = 0; k < MAXSIG; k++) col[i][k] = -1;
     int lr = candump_read_line(f, line, sizeof line, &len);
     int nh = lr == CANDUMP_LINE_OK ? split_csv(line, fld, CSV_COLS_MAX) : 0;
     if (lr == CANDUMP_LINE_EOF) {
@@ -731,9 +775,9 @@ static int run_from_csv(mon_t *mo, const char *path)
         rc = 2;
     } else if (lr != CANDUMP_LINE_OK || nh < 0) {
         fprintf(stderr, "upright-canmon: %s:1: %s\n", path,
-                lr == CANDUMP_LINE_LONG ? "header longer than 65535 bytes"
+                lr == CANDUMP_LINE_LONG  ? "header longer than 65535 bytes"
                 : lr == CANDUMP_LINE_NUL ? "NUL byte in the header (not a text file?)"
-                                 : "header has more than 512 columns");
+                                         : "header has more than 512 columns");
         rc = 2;
     }
     for (int c = 0; rc == 0 && c < nh; c++) {
@@ -749,7 +793,7 @@ static int run_from_csv(mon_t *mo, const char *path)
             if (k >= 0) col[m[i].offset][k] = c;
         }
     }
-    const uint32_t imu[4] = { TLM_OFF_IMU_TIME, TLM_OFF_IMU_GYRO, TLM_OFF_IMU_ACC, TLM_OFF_IMU_MAG };
+    const uint32_t imu[4] = {TLM_OFF_IMU_TIME, TLM_OFF_IMU_GYRO, TLM_OFF_IMU_ACC, TLM_OFF_IMU_MAG};
     for (int j = 0; rc == 0 && j < 4; j++) {
         const tlm_msg_desc_t *m = tlm_msg_by_offset(imu[j]);
         for (size_t k = 0; k < m->n_sigs; k++) {
@@ -769,7 +813,8 @@ static int run_from_csv(mon_t *mo, const char *path)
         ln++;
         if (lr != CANDUMP_LINE_OK) {
             fprintf(stderr, "upright-canmon: %s:%lu: %s\n", path, ln,
-                    lr == CANDUMP_LINE_LONG ? "line longer than 65535 bytes" : "NUL byte in the line (not a text file?)");
+                    lr == CANDUMP_LINE_LONG ? "line longer than 65535 bytes"
+                                            : "NUL byte in the line (not a text file?)");
             rc = 2;
             break;
         }
@@ -787,12 +832,15 @@ static int run_from_csv(mon_t *mo, const char *path)
             for (size_t k = 0; k < st->m->n_sigs; k++) {
                 const char *v = fld[col[imu[j]][k]];
                 const tlm_sig_desc_t *sd = tlm_msg_sig(st->m, k);
-                if (!*v) { ok = 0; break; } /* not seen yet: sample incomplete */
+                if (!*v) {
+                    ok = 0;
+                    break;
+                } /* not seen yet: sample incomplete */
                 double x;
                 int nr = num_parse_double(v, -DBL_MAX, DBL_MAX, &x);
                 if (nr != NUM_OK || !sig_value_ok(sd, x)) {
                     fprintf(stderr, "upright-canmon: %s:%lu: %s.%s = '%.40s': %s\n", path, ln, st->m->name, sd->name, v,
-                            nr != NUM_OK ? num_parse_what(nr)
+                            nr != NUM_OK       ? num_parse_what(nr)
                             : sig_is_count(sd) ? "not an integer of the signal's width"
                                                : "outside the signal's range");
                     rc = 2;
@@ -802,8 +850,10 @@ static int run_from_csv(mon_t *mo, const char *path)
             }
         }
         if (rc != 0) break;
-        if (ok) trace_sample(mo);
-        else mo->trace_incomplete++;
+        if (ok)
+            trace_sample(mo);
+        else
+            mo->trace_incomplete++;
     }
     if (rc == 0 && ferror(f)) {
         fprintf(stderr, "upright-canmon: %s: read error\n", path);
@@ -819,7 +869,8 @@ static int run_encode(uint32_t base, int argc, char **argv, int i)
     if (i >= argc) die_usage("--encode needs a message name");
     size_t n;
     const tlm_msg_desc_t *m = tlm_msgs(&n), *msg = NULL;
-    for (size_t k = 0; k < n; k++) if (strcmp(m[k].name, argv[i]) == 0 || strcmp(m[k].name + 4, argv[i]) == 0) msg = &m[k];
+    for (size_t k = 0; k < n; k++)
+        if (strcmp(m[k].name, argv[i]) == 0 || strcmp(m[k].name + 4, argv[i]) == 0) msg = &m[k];
     if (!msg) die_usage("unknown message '%s'", argv[i]);
     uint8_t d[8] = {0};
     int key_given = 0;
@@ -855,7 +906,7 @@ static int run_encode(uint32_t base, int argc, char **argv, int i)
         key_given |= strstr(s->name, "Key") != NULL;
     }
     /* keyed commands: the key over id and payload (tlm.h), unless given */
-    hal_can_frame_t kf = { base + msg->offset, msg->dlc, { 0 } };
+    hal_can_frame_t kf = {base + msg->offset, msg->dlc, {0}};
     memcpy(kf.data, d, sizeof d);
     if (!key_given && tlm_cmd_seal(&kf, base) == 0) memcpy(d, kf.data, sizeof d);
     printf("%03X#", base + msg->offset);
@@ -908,8 +959,8 @@ static double opt_seconds(const char *opt, const char *v)
 {
     double x;
     int rc = num_parse_double(v, 0.0, 1e9, &x);
-    if (rc != NUM_OK || !(x > 0.0)) die_usage("bad %s '%s' (seconds, > 0, <= 1e9: %s)", opt, v,
-                                              rc != NUM_OK ? num_parse_what(rc) : "out of range");
+    if (rc != NUM_OK || !(x > 0.0))
+        die_usage("bad %s '%s' (seconds, > 0, <= 1e9: %s)", opt, v, rc != NUM_OK ? num_parse_what(rc) : "out of range");
     return x;
 }
 
@@ -927,17 +978,28 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
 #define NEXT() (i + 1 < argc ? argv[++i] : (die_usage("%s needs a value", a), (char *)NULL))
-        if (strcmp(a, "--replay") == 0) replay = NEXT();
-        else if (strcmp(a, "--from-csv") == 0) from_csv = NEXT();
-        else if (strcmp(a, "--play") == 0) play = NEXT();
-        else if (strcmp(a, "--fast") == 0) fast = 1;
-        else if (strcmp(a, "--upload") == 0) upload = NEXT();
-        else if (strcmp(a, "--no-store") == 0) upload_store = 0;
-        else if (strcmp(a, "--csv") == 0) csv = NEXT();
-        else if (strcmp(a, "--log") == 0) log = NEXT();
-        else if (strcmp(a, "--to-trace") == 0) trace = NEXT();
-        else if (strcmp(a, "--duration") == 0) duration = opt_seconds(a, NEXT());
-        else if (strcmp(a, "--idle-exit") == 0) idle_exit = opt_seconds(a, NEXT());
+        if (strcmp(a, "--replay") == 0)
+            replay = NEXT();
+        else if (strcmp(a, "--from-csv") == 0)
+            from_csv = NEXT();
+        else if (strcmp(a, "--play") == 0)
+            play = NEXT();
+        else if (strcmp(a, "--fast") == 0)
+            fast = 1;
+        else if (strcmp(a, "--upload") == 0)
+            upload = NEXT();
+        else if (strcmp(a, "--no-store") == 0)
+            upload_store = 0;
+        else if (strcmp(a, "--csv") == 0)
+            csv = NEXT();
+        else if (strcmp(a, "--log") == 0)
+            log = NEXT();
+        else if (strcmp(a, "--to-trace") == 0)
+            trace = NEXT();
+        else if (strcmp(a, "--duration") == 0)
+            duration = opt_seconds(a, NEXT());
+        else if (strcmp(a, "--idle-exit") == 0)
+            idle_exit = opt_seconds(a, NEXT());
         else if (strcmp(a, "--rcvbuf") == 0) {
             const char *v = NEXT();
             uint64_t b;
@@ -951,16 +1013,23 @@ int main(int argc, char **argv)
                 die_usage("--base-id must be a multiple of 0x20 up to 0x7E0, not '%s'", v);
             }
             mo.base = (uint32_t)b;
-        } else if (strcmp(a, "--table") == 0) table = 1;
-        else if (strcmp(a, "--no-table") == 0) table = 0;
-        else if (strcmp(a, "--quiet") == 0) quiet = 1;
-        else if (strcmp(a, "--encode") == 0) return run_encode(mo.base, argc, argv, i + 1);
+        } else if (strcmp(a, "--table") == 0)
+            table = 1;
+        else if (strcmp(a, "--no-table") == 0)
+            table = 0;
+        else if (strcmp(a, "--quiet") == 0)
+            quiet = 1;
+        else if (strcmp(a, "--encode") == 0)
+            return run_encode(mo.base, argc, argv, i + 1);
         else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
             fputs(k_help, stdout);
             return 0;
-        } else if (a[0] == '-' && a[1]) die_usage("unknown option '%s'", a);
-        else if (!iface) iface = a;
-        else die_usage("more than one interface");
+        } else if (a[0] == '-' && a[1])
+            die_usage("unknown option '%s'", a);
+        else if (!iface)
+            iface = a;
+        else
+            die_usage("more than one interface");
 #undef NEXT
     }
     if (upload) {
@@ -992,9 +1061,12 @@ int main(int argc, char **argv)
     csv_header(&mo);
     trace_header(&mo);
     int rc;
-    if (from_csv) rc = run_from_csv(&mo, from_csv);
-    else if (replay) rc = run_replay(&mo, replay, table == 1);
-    else rc = run_live(&mo, iface, duration, idle_exit, table < 0 ? isatty(1) : table);
+    if (from_csv)
+        rc = run_from_csv(&mo, from_csv);
+    else if (replay)
+        rc = run_replay(&mo, replay, table == 1);
+    else
+        rc = run_live(&mo, iface, duration, idle_exit, table < 0 ? isatty(1) : table);
     if (table == 1 || (table < 0 && iface && isatty(1))) printf("\n");
     /* What was captured live is kept whatever ended the capture; a replay
      * or a CSV conversion that failed leaves the outputs as they were. */

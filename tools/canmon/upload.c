@@ -19,8 +19,9 @@ static store_params_t s_sp;
 
 static const char *status_name(unsigned s)
 {
-    static const char *const n[] = {"ok", "unknown parameter", "out of range", "malformed value", "failed",
-                                    "busy (not while armed / not settable now)"};
+    static const char *const n[] = {"ok",           "unknown parameter",
+                                    "out of range", "malformed value",
+                                    "failed",       "busy (not while armed / not settable now)"};
     return s < 6u ? n[s] : "?";
 }
 
@@ -37,8 +38,8 @@ static int sig_of(const tlm_msg_desc_t *m, const char *name)
 /* One keyed request and its answer: 0 answered (status, value out), 1 none
  * in time, 2 refused as a replay (*status = the vehicle's last accepted
  * counter: continue from the next one), -1 link error. */
-static int request(const canmon_link_t *l, uint32_t base, uint8_t op, uint16_t id, float v, uint8_t cnt,
-                   int timeout_ms, unsigned *status, float *got)
+static int request(const canmon_link_t *l, uint32_t base, uint8_t op, uint16_t id, float v, uint8_t cnt, int timeout_ms,
+                   unsigned *status, float *got)
 {
     const tlm_msg_desc_t *rq = tlm_msg_by_offset(TLM_OFF_PARAM_REQ), *rs = tlm_msg_by_offset(TLM_OFF_PARAM_RESP);
     const tlm_msg_desc_t *er = tlm_msg_by_offset(TLM_OFF_ERROR);
@@ -120,8 +121,8 @@ int canmon_upload(const canmon_link_t *l, uint32_t base, const char *path, int s
         const fw_param_info_t *p = fw_param_find(s_sp.id[i]);
         unsigned st = 0;
         float got = 0.0f;
-        int r = request_counted(l, base, TLM_PARAM_OP_SET, s_sp.id[i], s_sp.value[i], &cnt, UPLOAD_TIMEOUT_MS, &st,
-                                &got);
+        int r =
+            request_counted(l, base, TLM_PARAM_OP_SET, s_sp.id[i], s_sp.value[i], &cnt, UPLOAD_TIMEOUT_MS, &st, &got);
         if (r != 0 || st != TLM_PST_OK || got != s_sp.value[i]) {
             fprintf(stderr, "upright-canmon: --upload: %s:%u: %s = %g: ", path, (unsigned)s_sp.line[i], p->name,
                     (double)s_sp.value[i]);
@@ -148,8 +149,12 @@ int canmon_upload(const canmon_link_t *l, uint32_t base, const char *path, int s
     float seq = 0.0f;
     int r = request_counted(l, base, TLM_PARAM_OP_STORE, TLM_STORE_KEY, 0.0f, &cnt, UPLOAD_STORE_TIMEOUT_MS, &st, &seq);
     if (r != 0 || st != TLM_PST_OK) {
-        fprintf(stderr, "upright-canmon: --upload: %zu parameter(s) set and in force, but not stored: the store command %s%s\n",
-                s_sp.n_table, r < 0 ? "could not be sent" : r > 0 ? "got no answer" : "was refused: ",
+        fprintf(stderr,
+                "upright-canmon: --upload: %zu parameter(s) set and in force, but not stored: the store command %s%s\n",
+                s_sp.n_table,
+                r < 0   ? "could not be sent"
+                : r > 0 ? "got no answer"
+                        : "was refused: ",
                 r == 0 ? status_name(st) : "");
         return 1;
     }

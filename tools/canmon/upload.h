@@ -26,13 +26,13 @@
 
 #include "hal_can.h"
 
-#define UPLOAD_TIMEOUT_MS 500
+#define UPLOAD_TIMEOUT_MS       500
 #define UPLOAD_STORE_TIMEOUT_MS 8000
 
 typedef struct canmon_link {
     int (*send)(void *ctx, const hal_can_frame_t *f);           /* 0 sent, -1 error */
     int (*recv)(void *ctx, hal_can_frame_t *f, int timeout_ms); /* 1 a frame, 0 none in time, -1 error */
-    uint32_t (*now_ms)(void *ctx);                               /* the link's clock (timeouts) */
+    uint32_t (*now_ms)(void *ctx);                              /* the link's clock (timeouts) */
     void *ctx;
 } canmon_link_t;
 

@@ -9,8 +9,8 @@
 
 static int starts_ok(const char *s)
 {
-    return s != NULL && s[0] != '\0' && s[0] != ' ' && s[0] != '\t' && s[0] != '\n' && s[0] != '\r' &&
-           s[0] != '\f' && s[0] != '\v';
+    return s != NULL && s[0] != '\0' && s[0] != ' ' && s[0] != '\t' && s[0] != '\n' && s[0] != '\r' && s[0] != '\f' &&
+           s[0] != '\v';
 }
 
 int num_parse_double(const char *s, double lo, double hi, double *out)

@@ -19,9 +19,9 @@
 
 #include <stdint.h>
 
-#define NUM_OK 0
+#define NUM_OK       0
 #define NUM_E_SYNTAX (-1)
-#define NUM_E_RANGE (-2)
+#define NUM_E_RANGE  (-2)
 
 int num_parse_double(const char *s, double lo, double hi, double *out);
 int num_parse_u64(const char *s, uint64_t lo, uint64_t hi, uint64_t *out);

@@ -210,8 +210,7 @@ int out_file_open(out_file_t *o, const char *path, const char *const *inputs, in
         return OUT_FILE_REFUSED;
     }
     if (strlen(path) >= sizeof o->path) {
-        snprintf(o->err, sizeof o->err, "%.60s...: output path longer than %d bytes", path,
-                 OUT_FILE_PATH_MAX - 1);
+        snprintf(o->err, sizeof o->err, "%.60s...: output path longer than %d bytes", path, OUT_FILE_PATH_MAX - 1);
         return OUT_FILE_REFUSED;
     }
     memcpy(o->path, path, strlen(path) + 1);
@@ -246,13 +245,13 @@ int out_file_open(out_file_t *o, const char *path, const char *const *inputs, in
         rc = fail(o, OUT_FILE_REFUSED, "is a symbolic link to %s: give the path it points to",
                   S_ISREG(st.st_mode) ? "a regular file" : "something that is not a file");
     } else if (S_ISREG(st.st_mode)) {
-        rc = access(path, W_OK) != 0 ? fail(o, OUT_FILE_IO, "not writable: %s", strerror(errno))
-                                     : open_rename(o, &st);
+        rc = access(path, W_OK) != 0 ? fail(o, OUT_FILE_IO, "not writable: %s", strerror(errno)) : open_rename(o, &st);
     } else {
-        rc = fail(o, OUT_FILE_REFUSED, "is %s: refused", S_ISDIR(st.st_mode)   ? "a directory"
-                                                         : S_ISBLK(st.st_mode) ? "a block device"
-                                                         : S_ISSOCK(st.st_mode) ? "a socket"
-                                                                               : "not a regular file");
+        rc = fail(o, OUT_FILE_REFUSED, "is %s: refused",
+                  S_ISDIR(st.st_mode)    ? "a directory"
+                  : S_ISBLK(st.st_mode)  ? "a block device"
+                  : S_ISSOCK(st.st_mode) ? "a socket"
+                                         : "not a regular file");
     }
     if (rc != OUT_FILE_OK) {
         release(o);

@@ -60,12 +60,12 @@
 #define OUT_FILE_PATH_MAX 1024
 #define OUT_FILE_MAX_OPEN 8
 
-#define OUT_FILE_OK 0
-#define OUT_FILE_IO (-1)      /* cannot create / write / rename: exit 1 */
+#define OUT_FILE_OK      0
+#define OUT_FILE_IO      (-1) /* cannot create / write / rename: exit 1 */
 #define OUT_FILE_REFUSED (-2) /* the path names something that must not be written: exit 2 */
 
-#define OUT_FILE_STDOUT 1   /* standard output, in place */
-#define OUT_FILE_RENAME 2   /* temporary file renamed over the path on commit */
+#define OUT_FILE_STDOUT   1 /* standard output, in place */
+#define OUT_FILE_RENAME   2 /* temporary file renamed over the path on commit */
 #define OUT_FILE_IN_PLACE 3 /* character device or FIFO, written in place */
 
 typedef struct out_file {

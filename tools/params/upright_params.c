@@ -50,7 +50,9 @@ static size_t group_len(size_t i)
 {
     const fw_param_info_t *p = fw_param_at(i);
     size_t n = strlen(p->name);
-    size_t len = n > 2 && strcmp(p->name + n - 2, "_x") == 0 ? 3u : n > 3 && strcmp(p->name + n - 3, "_00") == 0 ? 9u : 1u;
+    size_t len = n > 2 && strcmp(p->name + n - 2, "_x") == 0    ? 3u
+                 : n > 3 && strcmp(p->name + n - 3, "_00") == 0 ? 9u
+                                                                : 1u;
     for (size_t k = 1; k < len; k++) {
         const fw_param_info_t *q = fw_param_at(i + k);
         if (!q || q->id != p->id + k || strncmp(q->name, p->name, n - (len == 3u ? 2u : 3u)) != 0) {
@@ -97,7 +99,8 @@ static void markdown(const fw_config_t *d)
         printf(" |\n");
         i += len;
     }
-    printf("\nJoint constraints (checked at start-up and on every change; a failure answers ParamStatus 16 + code):\n\n");
+    printf(
+        "\nJoint constraints (checked at start-up and on every change; a failure answers ParamStatus 16 + code):\n\n");
     printf("| status | constraint | why |\n|---:|---|---|\n");
     for (size_t k = 0; k < fw_param_constraint_count(); k++) {
         const fw_param_constraint_t *c = fw_param_constraint_at(k);

@@ -10,7 +10,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { T_F32, T_BOOL, T_U8 };
+enum {
+    T_F32,
+    T_BOOL,
+    T_U8
+};
 
 typedef struct field {
     const char *name;
@@ -19,7 +23,10 @@ typedef struct field {
     int count;
 } field_t;
 
-#define F(name, n) {#name, offsetof(fusion_settings_t, name), T_F32, n}
+#define F(name, n) \
+    { \
+#name, offsetof(fusion_settings_t, name), T_F32, n \
+    }
 
 static const field_t k_fields[] = {
     F(rate_hz, 1),
@@ -89,8 +96,7 @@ static int read_line(FILE *fp, char *buf, size_t cap)
     return n >= cap ? -1 : nul ? -2 : 1;
 }
 
-int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mask, char *err,
-                       size_t err_len)
+int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mask, char *err, size_t err_len)
 {
     FILE *fp = fopen(path, "r");
     *set_mask = 0;
@@ -160,8 +166,7 @@ int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mas
             }
         }
         if (bad) {
-            snprintf(err, err_len, "%s:%lu: %s: bad value '%.60s' (expected a finite number)", path, line,
-                     name, val);
+            snprintf(err, err_len, "%s:%lu: %s: bad value '%.60s' (expected a finite number)", path, line, name, val);
             rc = -1;
             break;
         }

@@ -22,8 +22,7 @@
 
 /* Applies PATH to *s. 0 on success (*set_mask gets REPLAY_CONFIG_SET_*),
  * -1 with a message in err. */
-int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mask, char *err,
-                       size_t err_len);
+int replay_config_load(const char *path, fusion_settings_t *s, unsigned *set_mask, char *err, size_t err_len);
 
 /* Writes every field as "name = value" lines (a template config; rate_hz
  * commented out so that a replay still derives the rate from the trace). */

@@ -39,7 +39,7 @@
 #include "trace_bin.h"
 #include "trace_csv.h"
 
-#define PRE_ROWS 64 /* rows read ahead to derive the rate */
+#define PRE_ROWS          64 /* rows read ahead to derive the rate */
 #define PROGRESS_MIN_ROWS 20000ul
 
 static trace_csv_t g_rd;
@@ -141,8 +141,8 @@ static int parse_mount(const char *v, float mf[9], char *msg, size_t n)
             }
         }
     }
-    double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
-                 m[2] * (m[3] * m[7] - m[4] * m[6]);
+    double det =
+        m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
     if (!(det > 0.0)) {
         snprintf(msg, n, "--mount: '%s' is a reflection (determinant -1), not a rotation", v);
         return -1;
@@ -339,14 +339,18 @@ int main(int argc, char **argv)
         if (r >= 20.0 && r <= 4000.0) {
             s.rate_hz = (float)r;
         } else if (!quiet) {
-            fprintf(stderr, "upright-replay: note: rate derived from timestamps (%.6g Hz) outside "
-                            "20..4000 Hz, using %.6g Hz (give --rate)\n", r, (double)s.rate_hz);
+            fprintf(stderr,
+                    "upright-replay: note: rate derived from timestamps (%.6g Hz) outside "
+                    "20..4000 Hz, using %.6g Hz (give --rate)\n",
+                    r, (double)s.rate_hz);
         }
     }
     static fusion_t f;
     if (fusion_init(&f, &s) != FUSION_OK) {
-        snprintf(msg, sizeof msg, "%s: settings rejected by fusion_init (rate %.6g Hz; check ranges "
-                 "in fusion.h)", cfg_path != NULL ? cfg_path : "settings", (double)s.rate_hz);
+        snprintf(msg, sizeof msg,
+                 "%s: settings rejected by fusion_init (rate %.6g Hz; check ranges "
+                 "in fusion.h)",
+                 cfg_path != NULL ? cfg_path : "settings", (double)s.rate_hz);
         fail(2, msg);
     }
 

@@ -14,15 +14,16 @@
 #include "tlm.h"
 #include "tlm_fw_app.h"
 
-#define DEG (3.14159265358979323846 / 180.0)
-#define RATE_HZ 500.0
-#define AFTER_S 4.0        /* run on after the fault's end */
-#define UPRIGHT_DEG 15.0   /* a ride-through stays within this true pitch */
-#define RECOVER_DEG 0.5    /* recovered: pitch error back under this */
+#define DEG         (3.14159265358979323846 / 180.0)
+#define RATE_HZ     500.0
+#define AFTER_S     4.0  /* run on after the fault's end */
+#define UPRIGHT_DEG 15.0 /* a ride-through stays within this true pitch */
+#define RECOVER_DEG 0.5  /* recovered: pitch error back under this */
 /* fusion flags that say "I noticed something" (the verdict flags of a
  * normal ride, ACC/MAG_REJECTED, count only when they were clear before) */
-#define DETECT_FLAGS (FUSION_FLAG_SAMPLE_REJECTED | FUSION_FLAG_FAULT | FUSION_FLAG_GAP | FUSION_FLAG_STUCK | \
-                      FUSION_FLAG_ACC_REJECTED | FUSION_FLAG_MAG_REJECTED | FUSION_FLAG_INITIALISING)
+#define DETECT_FLAGS \
+    (FUSION_FLAG_SAMPLE_REJECTED | FUSION_FLAG_FAULT | FUSION_FLAG_GAP | FUSION_FLAG_STUCK | \
+     FUSION_FLAG_ACC_REJECTED | FUSION_FLAG_MAG_REJECTED | FUSION_FLAG_INITIALISING)
 
 typedef struct fx_ctx fx_ctx_t;
 
@@ -49,20 +50,20 @@ struct fx_ctx {
     hal_host_can_t can;
     hal_can_t can_ops;
     sim_inputs_t in;
-    hal_imu_sample_t smp;     /* this step's IMU sample (the injector may change it) */
-    hal_imu_sample_t good;    /* the last sample before the fault */
+    hal_imu_sample_t smp;  /* this step's IMU sample (the injector may change it) */
+    hal_imu_sample_t good; /* the last sample before the fault */
     hal_odometry_sample_t odo;
-    int drop;                 /* 1: no IMU sample this step */
-    uint32_t clock_shift;     /* subtracted from every IMU timestamp (clock restart) */
-    double u;                 /* time into the fault [s] */
-    long j;                   /* steps into the fault */
+    int drop;             /* 1: no IMU sample this step */
+    uint32_t clock_shift; /* subtracted from every IMU timestamp (clock restart) */
+    double u;             /* time into the fault [s] */
+    long j;               /* steps into the fault */
     uint32_t t_us;
     uint64_t rng;
-    int detected;             /* an injector saw the firmware refuse or notice */
+    int detected; /* an injector saw the firmware refuse or notice */
     int check_failed;
     char note[120];
-    uint8_t host_counter;     /* the host's rolling counters (drive, arm) */
-    hal_can_frame_t saved;    /* a recorded frame (replay) */
+    uint8_t host_counter;  /* the host's rolling counters (drive, arm) */
+    hal_can_frame_t saved; /* a recorded frame (replay) */
     double hand0;
 };
 
@@ -266,7 +267,7 @@ static void inj_replay(fx_ctx_t *c)
     if (c->j == 25) send_drive(c, 0.0f, NULL);
     if (c->j > 25 && c->j % 10 == 0) (void)hal_host_can_inject(&c->can, &c->saved);
     if (c->j > 25 && c->j % 25 == 5) send_drive(c, 0.0f, NULL); /* the host's stream goes on */
-    if (c->j > 25 && c->j % 10 == 1) { /* the step before read the replayed frame */
+    if (c->j > 25 && c->j % 10 == 1) {                          /* the step before read the replayed frame */
         float lean = 0.0f, yaw = 0.0f;
         tlm_setpoint(&c->tlm, &lean, &yaw);
         if (fabsf(lean) > 1e-4f && !c->check_failed) {
@@ -348,17 +349,18 @@ static void inj_slip(fx_ctx_t *c)
 
 #define NOARG 0.0
 static const fx_scenario_t k_sc[] = {
-    {"nan_each_axis", "NaN on each of the 9 axes in turn, one sample each", FX_DEGRADE, 0.4, inj_nan_each_axis, NULL, NOARG},
+    {"nan_each_axis", "NaN on each of the 9 axes in turn, one sample each", FX_DEGRADE, 0.4, inj_nan_each_axis, NULL,
+     NOARG},
     {"inf_each_axis", "+-inf on each of the 9 axes in turn", FX_DEGRADE, 0.4, inj_inf_each_axis, NULL, NOARG},
     {"denormal_each_axis", "a denormal (1e-40) on each of the 9 axes in turn (a valid ~0 reading)", FX_RIDE, 0.4,
      inj_value_each_axis, NULL, 1e-40},
     {"huge_each_axis", "1e30 on each of the 9 axes in turn (over-range)", FX_DEGRADE, 0.4, inj_value_each_axis, NULL,
      1e30},
-    {"stuck_gyro", "gyro repeats its last reading bit for bit, fresh timestamps, 1 s", FX_STOP, 1.0, inj_stuck, NULL, 0},
+    {"stuck_gyro", "gyro repeats its last reading bit for bit, fresh timestamps, 1 s", FX_STOP, 1.0, inj_stuck, NULL,
+     0},
     {"stuck_acc", "accelerometer repeats its last reading, 1 s", FX_STOP, 1.0, inj_stuck, NULL, 1},
     {"stuck_mag", "magnetometer repeats its last reading, 5 s (dropped after 20 x stuck_time_s; pitch needs none)",
-     FX_RIDE, 5.0,
-     inj_stuck, NULL, 2},
+     FX_RIDE, 5.0, inj_stuck, NULL, 2},
     {"saturation", "gyro y at full scale with the over-range flag, 5 samples", FX_DEGRADE, 0.010, inj_saturate, NULL,
      NOARG},
     {"spikes", "single-sample 5 rad/s gyro spikes every 0.1 s, alternating sign, 1 s", FX_RIDE, 1.0, inj_spikes, NULL,
@@ -371,8 +373,8 @@ static const fx_scenario_t k_sc[] = {
     {"dup_timestamps", "the IMU repeats one timestamp for 5 samples", FX_DEGRADE, 0.010, inj_dup_time, NULL, NOARG},
     {"out_of_order", "every second timestamp 2 periods behind, 20 ms", FX_DEGRADE, 0.020, inj_out_of_order, NULL,
      NOARG},
-    {"clock_restart", "the IMU's clock restarts near 0 (an IMU reset): the filter starts again, a fusion stop",
-     FX_STOP, 0.002, inj_clock_restart, NULL, NOARG},
+    {"clock_restart", "the IMU's clock restarts near 0 (an IMU reset): the filter starts again, a fusion stop", FX_STOP,
+     0.002, inj_clock_restart, NULL, NOARG},
     {"bus_nack", "IMU reads NACKed, 3 samples", FX_DEGRADE, 0.006, inj_bus, NULL, (double)HAL_E_NACK},
     {"bus_timeout", "IMU reads time out, 3 samples", FX_DEGRADE, 0.006, inj_bus, NULL, (double)HAL_E_TIMEOUT},
     {"wrong_identity", "after a reset the IMU answers with the wrong identity, for good", FX_STOP, 2.0, inj_bus, NULL,
@@ -396,14 +398,23 @@ static const fx_scenario_t k_sc[] = {
     {"param_refused", "every parameter change unsafe while balancing (issue 11) is attempted", FX_DEGRADE, 0.2,
      inj_params, check_note, NOARG},
     {"pickup", "lifted level by the handle: wheels in the air", FX_STOP, 1.0, inj_pickup, NULL, NOARG},
-    {"wheel_slip", "the left wheel spins on ice for 1 s (its sensor reads +30 rad/s)", FX_DEGRADE, 1.0, inj_slip,
-     NULL, NOARG},
+    {"wheel_slip", "the left wheel spins on ice for 1 s (its sensor reads +30 rad/s)", FX_DEGRADE, 1.0, inj_slip, NULL,
+     NOARG},
 };
 #define N_SC ((int)(sizeof k_sc / sizeof k_sc[0]))
 
-int fx_count(void) { return N_SC; }
-const char *fx_name(int i) { return i >= 0 && i < N_SC ? k_sc[i].name : "?"; }
-const char *fx_what(int i) { return i >= 0 && i < N_SC ? k_sc[i].what : "?"; }
+int fx_count(void)
+{
+    return N_SC;
+}
+const char *fx_name(int i)
+{
+    return i >= 0 && i < N_SC ? k_sc[i].name : "?";
+}
+const char *fx_what(int i)
+{
+    return i >= 0 && i < N_SC ? k_sc[i].what : "?";
+}
 int fx_find(const char *name)
 {
     for (int i = 0; i < N_SC; i++) {
@@ -421,9 +432,9 @@ const char *fx_outcome_name(int o)
 
 static int snapshot_finite(const fw_snapshot_t *s)
 {
-    float v[] = {s->q[0], s->q[1], s->q[2], s->q[3], s->roll, s->pitch, s->yaw, s->pitch_rate, s->yaw_rate,
-                 s->bias[0], s->bias[1], s->bias[2], s->cmd[0], s->cmd[1], s->pitch_setpoint, s->speed_est,
-                 s->wheel_rate[0], s->wheel_rate[1]};
+    float v[] = {s->q[0],   s->q[1],       s->q[2],           s->q[3],      s->roll,          s->pitch,
+                 s->yaw,    s->pitch_rate, s->yaw_rate,       s->bias[0],   s->bias[1],       s->bias[2],
+                 s->cmd[0], s->cmd[1],     s->pitch_setpoint, s->speed_est, s->wheel_rate[0], s->wheel_rate[1]};
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
         if (!isfinite(v[i])) return 0;
     }

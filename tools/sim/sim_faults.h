@@ -42,10 +42,14 @@
 extern "C" {
 #endif
 
-typedef enum fx_outcome { FX_RIDE = 0, FX_DEGRADE = 1, FX_STOP = 2 } fx_outcome_t;
+typedef enum fx_outcome {
+    FX_RIDE = 0,
+    FX_DEGRADE = 1,
+    FX_STOP = 2
+} fx_outcome_t;
 
 typedef struct fx_result {
-    int expected, observed;   /* fx_outcome_t */
+    int expected, observed; /* fx_outcome_t */
     int pass;
     double t_fault;           /* fault start [s] (simulation time) */
     double detect_s;          /* after the fault start; -1 never */

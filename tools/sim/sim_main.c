@@ -36,20 +36,19 @@
 
 static void usage(void)
 {
-    fprintf(stderr,
-            "usage: upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all] [--seed N]\n"
-            "                   [--seeds N] [--speed-model 0..3] [--no-odometry] [--duration S]\n"
-            "                   [--csv-dir DIR] [--png DIR] [--params FILE] [--trace-dir DIR] [--lean-deg D]\n"
-            "                   [--list]\n"
-"       upright-sim --bench [--steps N]\n");
+    fprintf(stderr, "usage: upright-sim [--scenario NAME|all] [--source fused|true|gyro|accel|all] [--seed N]\n"
+                    "                   [--seeds N] [--speed-model 0..3] [--no-odometry] [--duration S]\n"
+                    "                   [--csv-dir DIR] [--png DIR] [--params FILE] [--trace-dir DIR] [--lean-deg D]\n"
+                    "                   [--list]\n"
+                    "       upright-sim --bench [--steps N]\n");
 }
 
 /* --params FILE: the parameter file (paramload.h) on the firmware's
  * configuration of every run: fusion.*, sys.*, ctl.*, sup.*. */
 static int apply_params(void *ctx, struct fw_config *cfg)
 {
-    paramload_t pl = {&cfg->fusion, NULL, cfg, "not applied by the firmware yet (fw_config_t has no calibration)",
-                      0, 0};
+    paramload_t pl = {
+        &cfg->fusion, NULL, cfg, "not applied by the firmware yet (fw_config_t has no calibration)", 0, 0};
     char err[600];
     if (paramload_file(&pl, (const char *)ctx, err, sizeof err) != 0) {
         fprintf(stderr, "upright-sim: %s\n", err);
@@ -82,8 +81,8 @@ static int opt_double(const char *opt, const char *v, double lo, double hi, doub
     return 0;
 }
 
-#define SIM_MAX_STEPS 100000000ull /* 55 h at 500 Hz */
-#define SIM_MAX_DURATION_S 1e6      /* 5e8 steps at 500 Hz: fits a long */
+#define SIM_MAX_STEPS      100000000ull /* 55 h at 500 Hz */
+#define SIM_MAX_DURATION_S 1e6          /* 5e8 steps at 500 Hz: fits a long */
 
 static int find_scenario(const char *s)
 {
@@ -134,7 +133,8 @@ static double callgrind_total(const char *self, long steps, int exclude_board)
     snprintf(out, sizeof out, "/tmp/upright-sim-callgrind.%d.%ld.%d.out", (int)getpid(), steps, exclude_board);
     snprintf(cmd, sizeof cmd,
              "valgrind --tool=callgrind --toggle-collect=fw_app_step %s --callgrind-out-file=%s "
-             "'%s' --bench-inner %ld >/dev/null 2>&1", exclude_board ? k_board_toggles : "", out, self, steps);
+             "'%s' --bench-inner %ld >/dev/null 2>&1",
+             exclude_board ? k_board_toggles : "", out, self, steps);
     if (system(cmd) != 0) {
         fprintf(stderr, "upright-sim: valgrind failed (is valgrind installed?): %s\n", cmd);
         return -1.0;
@@ -173,7 +173,8 @@ static int bench(const char *self, long steps)
         if (v[x][0] < 0.0 || v[x][1] < 0.0) return 1;
     }
     printf("bench: fw_app_step, host x86-64, valgrind --tool=callgrind --toggle-collect=fw_app_step, "
-           "%ld steps of the still scenario (fused pitch)\n", steps);
+           "%ld steps of the still scenario (fused pitch)\n",
+           steps);
     double avg[2], bal[2];
     for (int x = 0; x < 2; x++) {
         avg[x] = v[x][1] / (double)steps;
@@ -192,15 +193,18 @@ static int bench(const char *self, long steps)
 
 static void print_header(void)
 {
-    printf("%-14s %-6s %9s %9s %9s %11s %8s %8s %7s %-11s %-9s\n", "scenario", "pitch", "max|p|deg",
-           "settle_s", "oversh_%", "ISE_rad2s", "ISE/true", "dist_m", "vmax", "stop", "state");
+    printf("%-14s %-6s %9s %9s %9s %11s %8s %8s %7s %-11s %-9s\n", "scenario", "pitch", "max|p|deg", "settle_s",
+           "oversh_%", "ISE_rad2s", "ISE/true", "dist_m", "vmax", "stop", "state");
 }
 
 static void fmt_opt(char *buf, size_t n, double v, const char *f)
 {
-    if (v < 0.0) snprintf(buf, n, "-");
-    else if (v >= 1e8) snprintf(buf, n, "never");
-    else snprintf(buf, n, f, v);
+    if (v < 0.0)
+        snprintf(buf, n, "-");
+    else if (v >= 1e8)
+        snprintf(buf, n, "never");
+    else
+        snprintf(buf, n, f, v);
 }
 
 int main(int argc, char **argv)
@@ -323,7 +327,8 @@ int main(int argc, char **argv)
             }
             int rc = sim_run(s, (sim_source_t)src, &o, &mm[src]);
             if (rc != 0) {
-                fprintf(stderr, "upright-sim: %s/%s: run failed (%d)\n", sim_scenario_name(s), sim_source_name(src), rc);
+                fprintf(stderr, "upright-sim: %s/%s: run failed (%d)\n", sim_scenario_name(s), sim_source_name(src),
+                        rc);
                 fails++;
                 continue;
             }
@@ -354,11 +359,11 @@ int main(int argc, char **argv)
                 sim_options_default(&o);
                 o.seed = seed + (uint64_t)k;
                 o.duration_s = duration;
-            o.speed_model = speed_model;
-            o.no_odometry = no_odo;
-            o.config_hook = params ? apply_params : NULL;
-            o.config_ctx = (void *)params;
-            o.lean_deg = lean_deg;
+                o.speed_model = speed_model;
+                o.no_odometry = no_odo;
+                o.config_hook = params ? apply_params : NULL;
+                o.config_ctx = (void *)params;
+                o.lean_deg = lean_deg;
                 sim_metrics_t a, b;
                 if (sim_run(s, SIM_SRC_FUSED, &o, &a) == 0 && sim_run(s, SIM_SRC_TRUE, &o, &b) == 0) {
                     f += a.ise;

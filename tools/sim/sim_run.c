@@ -10,11 +10,11 @@
 #include "fw_app.h"
 #include "sim_board.h"
 
-#define DEG (3.14159265358979323846 / 180.0)
+#define DEG            (3.14159265358979323846 / 180.0)
 #define SETTLE_DWELL_S 0.5 /* settled = inside the band for this long */
 
-static const char *const k_names[SIM_SC_COUNT] = {
-    "still", "lean", "push", "slope", "rough", "sensor_faults", "pickup", "sensor_dead", "pickup_tilt", "turn"};
+static const char *const k_names[SIM_SC_COUNT] = {"still",         "lean",   "push",        "slope",       "rough",
+                                                  "sensor_faults", "pickup", "sensor_dead", "pickup_tilt", "turn"};
 static const char *const k_what[SIM_SC_COUNT] = {
     "rider standing still (sway only)",
     "rider leans +5 deg (2.0 s), 0 (3.5 s), -5 deg (5.0 s), 0 (6.5 s)",
@@ -29,9 +29,18 @@ static const char *const k_what[SIM_SC_COUNT] = {
 static const double k_duration[SIM_SC_COUNT] = {8.0, 8.0, 7.0, 8.0, 8.0, 7.0, 5.0, 5.0, 5.0, 7.0};
 static const char *const k_src[SIM_SRC_COUNT] = {"fused", "true", "gyro", "accel"};
 
-const char *sim_scenario_name(int sc) { return sc >= 0 && sc < SIM_SC_COUNT ? k_names[sc] : "?"; }
-const char *sim_scenario_what(int sc) { return sc >= 0 && sc < SIM_SC_COUNT ? k_what[sc] : "?"; }
-const char *sim_source_name(int src) { return src >= 0 && src < SIM_SRC_COUNT ? k_src[src] : "?"; }
+const char *sim_scenario_name(int sc)
+{
+    return sc >= 0 && sc < SIM_SC_COUNT ? k_names[sc] : "?";
+}
+const char *sim_scenario_what(int sc)
+{
+    return sc >= 0 && sc < SIM_SC_COUNT ? k_what[sc] : "?";
+}
+const char *sim_source_name(int src)
+{
+    return src >= 0 && src < SIM_SRC_COUNT ? k_src[src] : "?";
+}
 int sim_scenario_expect_stop(int sc)
 {
     return sc == SIM_SC_PICKUP || sc == SIM_SC_SENSOR_DEAD || sc == SIM_SC_PICKUP_TILT;
@@ -61,8 +70,8 @@ typedef struct run_ctx {
 } run_ctx_t;
 
 /* Substitute estimators for the comparison (fw_config_t.pitch_source). */
-static int pitch_source(void *ctx, const fusion_sample_t *x, float fused_pitch, float fused_rate,
-                        float *pitch, float *rate)
+static int pitch_source(void *ctx, const fusion_sample_t *x, float fused_pitch, float fused_rate, float *pitch,
+                        float *rate)
 {
     run_ctx_t *c = ctx;
     c->fused_pitch = fused_pitch;
@@ -92,7 +101,14 @@ static int pitch_source(void *ctx, const fusion_sample_t *x, float fused_pitch, 
     }
 }
 
-enum { F_NONE, F_NAN, F_INF, F_STUCK, F_DROP, F_BUS };
+enum {
+    F_NONE,
+    F_NAN,
+    F_INF,
+    F_STUCK,
+    F_DROP,
+    F_BUS
+};
 
 static int fault_at(int sc, double t)
 {
@@ -134,7 +150,9 @@ int sim_calibrate_drift(const sim_imu_params_t *ip, uint64_t seed, float rate_hz
         }
         return 0;
     }
-    enum { N_BLK = 600 }; /* 1 s blocks: 10 minutes */
+    enum {
+        N_BLK = 600
+    }; /* 1 s blocks: 10 minutes */
     static calib_block_t blk[3][N_BLK];
     sim_params_t vp;
     sim_params_default(&vp);
@@ -175,8 +193,8 @@ int sim_calibrate_drift(const sim_imu_params_t *ip, uint64_t seed, float rate_hz
         fs->drift_c2[i] = last_model[i][1] = (float)fit.use_c2;
         fs->drift_tau_s[i] = last_model[i][2] = (float)fit.use_tau;
         if (getenv("UPRIGHT_SIM_CAL_VERBOSE")) {
-            fprintf(stderr, "sim: drift %d: C1 %.5f C2 %.5f T %.1f (model %.5f %.5f %.1f)\n", i, fit.use_c1,
-                    fit.use_c2, fit.use_tau, ip->drift_c1[i], ip->drift_c2[i], ip->drift_tau[i]);
+            fprintf(stderr, "sim: drift %d: C1 %.5f C2 %.5f T %.1f (model %.5f %.5f %.1f)\n", i, fit.use_c1, fit.use_c2,
+                    fit.use_tau, ip->drift_c1[i], ip->drift_c2[i], ip->drift_tau[i]);
         }
     }
     last_ip = *ip;
@@ -188,8 +206,8 @@ int sim_calibrate_drift(const sim_imu_params_t *ip, uint64_t seed, float rate_hz
 
 int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
 {
-    if (sc < 0 || sc >= SIM_SC_COUNT || (int)src < 0 || src >= SIM_SRC_COUNT || !o || !m ||
-        o->odo_fault < 0 || o->odo_fault >= SIM_ODO_COUNT || (!o->no_odometry && o->hall_cpr == 0u)) {
+    if (sc < 0 || sc >= SIM_SC_COUNT || (int)src < 0 || src >= SIM_SRC_COUNT || !o || !m || o->odo_fault < 0 ||
+        o->odo_fault >= SIM_ODO_COUNT || (!o->no_odometry && o->hall_cpr == 0u)) {
         return -1;
     }
     static run_ctx_t rc; /* large: keep off the stack */
@@ -208,8 +226,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     if (sc == SIM_SC_SLOPE) vp.slope = o->slope_deg * DEG;
     /* the pitch that holds the vehicle at a steady speed on this ground: the
      * body balances the axle torque that holds the wheels against the slope */
-    double th_eq = asin((vp.body_mass + vp.wheel_mass) * vp.wheel_radius * sin(vp.slope) /
-                        (vp.body_mass * vp.body_com_h));
+    double th_eq =
+        asin((vp.body_mass + vp.wheel_mass) * vp.wheel_radius * sin(vp.slope) / (vp.body_mass * vp.body_com_h));
     sim_imu_params_t ip;
     sim_imu_params_default(&ip);
     sim_vehicle_init(&rc.veh, &vp);
@@ -254,8 +272,9 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             if (csv) fclose(csv);
             return -3;
         }
-        fprintf(trace, "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,wheel_v,"
-                       "gt_qw,gt_qx,gt_qy,gt_qz,moving,gt_pitch_deg,gt_v,gt_acc,gt_yaw_rate,lifted,gt_bx,gt_by,gt_bz\n");
+        fprintf(trace,
+                "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,wheel_v,"
+                "gt_qw,gt_qx,gt_qy,gt_qz,moving,gt_pitch_deg,gt_v,gt_acc,gt_yaw_rate,lifted,gt_bx,gt_by,gt_bz\n");
     }
 
     uint64_t drng = o->seed * 0x2545F4914F6CDD1DULL + 77u; /* disturbances: same for every source */
@@ -364,20 +383,21 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             /* what the firmware measures: the wheel-centre speed r (mean wheel rate + pitch rate) */
             double wv = (double)NAN;
             if (!o->no_odometry && bd.odo_status == HAL_OK && bd.odo_fresh) {
-                wv = vp.wheel_radius * (0.5 * ((double)bd.odo.wheel_speed[0] + (double)bd.odo.wheel_speed[1]) +
-                                        (double)smp.gyr[1]);
+                wv = vp.wheel_radius *
+                     (0.5 * ((double)bd.odo.wheel_speed[0] + (double)bd.odo.wheel_speed[1]) + (double)smp.gyr[1]);
             }
             double nan = (double)NAN, cz = cos(0.5 * rc.veh.s.psi), sz = sin(0.5 * rc.veh.s.psi);
             double cy = cos(0.5 * rc.veh.s.th), sy = sin(0.5 * rc.veh.s.th);
             const double *mg = (smp.flags & HAL_IMU_MAG_VALID) ? NULL : &nan;
-            fprintf(trace, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9f,%.9f,%.9f,%.9f,%d,%.6f,%.6f,"
-                           "%.6f,%.6f,%d,%.7f,%.7f,%.7f\n",
-                    (double)t_us * 1e-6, (double)smp.gyr[0], (double)smp.gyr[1], (double)smp.gyr[2],
-                    (double)smp.acc[0], (double)smp.acc[1], (double)smp.acc[2], mg ? *mg : (double)smp.mag[0],
+            fprintf(trace,
+                    "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9f,%.9f,%.9f,%.9f,%d,%.6f,%.6f,"
+                    "%.6f,%.6f,%d,%.7f,%.7f,%.7f\n",
+                    (double)t_us * 1e-6, (double)smp.gyr[0], (double)smp.gyr[1], (double)smp.gyr[2], (double)smp.acc[0],
+                    (double)smp.acc[1], (double)smp.acc[2], mg ? *mg : (double)smp.mag[0],
                     mg ? *mg : (double)smp.mag[1], mg ? *mg : (double)smp.mag[2], wv, cz * cy, -sz * sy, cz * sy,
-                    sz * cy, released && m->t_stop < 0.0, rc.veh.s.th / DEG, rc.veh.s.xd,
-                    in.held ? 0.0 : rc.veh.xdd, rc.veh.s.psid, in.lifted, sim_imu_drift(&ip, 0, rc.veh.t),
-                    sim_imu_drift(&ip, 1, rc.veh.t), sim_imu_drift(&ip, 2, rc.veh.t));
+                    sz * cy, released && m->t_stop < 0.0, rc.veh.s.th / DEG, rc.veh.s.xd, in.held ? 0.0 : rc.veh.xdd,
+                    rc.veh.s.psid, in.lifted, sim_imu_drift(&ip, 0, rc.veh.t), sim_imu_drift(&ip, 1, rc.veh.t),
+                    sim_imu_drift(&ip, 2, rc.veh.t));
         }
 
         /* The real firmware step. */
@@ -449,7 +469,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
                     st_in_since = -1.0;
                 } else {
                     if (st_in_since < 0.0) st_in_since = t;
-                    if (st_settle >= 1e9 && t - st_in_since >= SETTLE_DWELL_S - 0.5 * dt) st_settle = st_in_since - step_t;
+                    if (st_settle >= 1e9 && t - st_in_since >= SETTLE_DWELL_S - 0.5 * dt)
+                        st_settle = st_in_since - step_t;
                 }
             }
         }
@@ -464,10 +485,10 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
 
         if (csv) {
             fprintf(csv, "%.4f,%.4f,%.4f,%.4f,%.3f,%.4f,%.4f,%u,%u,%.4f,%.4f,%.4f,%d,%.4f,%u,%u\n", t, th / DEG,
-                    (double)sn->pitch / DEG, (double)sn->pitch_setpoint / DEG, lean / DEG,
-                    (double)bd.duty[0], (double)bd.duty[1], (unsigned)sn->sup_state,
-                    (unsigned)sn->stop_reason, rc.veh.s.x, rc.veh.s.xd, (double)sn->speed_est, bd.enabled,
-                    (double)rc.fused_pitch / DEG, (unsigned)sn->fusion_flags, (unsigned)sn->odo_valid);
+                    (double)sn->pitch / DEG, (double)sn->pitch_setpoint / DEG, lean / DEG, (double)bd.duty[0],
+                    (double)bd.duty[1], (unsigned)sn->sup_state, (unsigned)sn->stop_reason, rc.veh.s.x, rc.veh.s.xd,
+                    (double)sn->speed_est, bd.enabled, (double)rc.fused_pitch / DEG, (unsigned)sn->fusion_flags,
+                    (unsigned)sn->odo_valid);
         }
 
         /* Physics over the tick with what the motors were told. */

@@ -73,56 +73,56 @@ typedef enum sim_scenario_id {
 
 typedef struct sim_metrics {
     double max_pitch_deg;
-    double settle_s;        /* -1 when not applicable; 1e9 when it never settled */
-    double overshoot_pct;   /* -1 when not applicable */
+    double settle_s;          /* -1 when not applicable; 1e9 when it never settled */
+    double overshoot_pct;     /* -1 when not applicable */
     double overshoot_cmd_pct; /* lean steps out of neutral: peak beyond the commanded lean, % of the step; -1 n/a */
     double ise;
     double distance_m;
-    double max_speed;       /* m/s */
-    double t_release;       /* BALANCING began [s], -1 never */
-    double t_stop;          /* motors stopped after balancing [s], -1 never */
-    double t_event;         /* scenario event (push, lift, fault) [s], -1 none */
+    double max_speed; /* m/s */
+    double t_release; /* BALANCING began [s], -1 never */
+    double t_stop;    /* motors stopped after balancing [s], -1 never */
+    double t_event;   /* scenario event (push, lift, fault) [s], -1 none */
     int stop_reason, final_state, fallen;
-    uint32_t nonfinite_cmds;     /* motor set() calls with NaN/inf */
+    uint32_t nonfinite_cmds;        /* motor set() calls with NaN/inf */
     uint32_t enabled_not_balancing; /* steps with motors enabled while the supervisor was not BALANCING */
-    uint32_t steps_to_off;       /* steps from detection (state left BALANCING) to motors disabled */
+    uint32_t steps_to_off;          /* steps from detection (state left BALANCING) to motors disabled */
     double max_abs_duty;
-    double yaw_rate_mean;        /* SIM_SC_TURN: mean yaw rate over the turn's second half [rad/s] */
-    int expect_stop;             /* the scenario must end stopped (pick-up, dead sensor) */
-    double final_speed;          /* |ground speed| at the end [m/s] */
-    double measured_frac;        /* share of the balancing steps with a usable odometry reading (speed loop on it) */
+    double yaw_rate_mean; /* SIM_SC_TURN: mean yaw rate over the turn's second half [rad/s] */
+    int expect_stop;      /* the scenario must end stopped (pick-up, dead sensor) */
+    double final_speed;   /* |ground speed| at the end [m/s] */
+    double measured_frac; /* share of the balancing steps with a usable odometry reading (speed loop on it) */
     uint32_t odo_rejects, odo_fallbacks; /* fw_snapshot_t counters at the end */
-    int odo_valid_end;           /* the last step used the wheel sensors */
+    int odo_valid_end;                   /* the last step used the wheel sensors */
 } sim_metrics_t;
 
 /* Odometry faults (sim_options_t.odo_fault), from odo_fault_s to the end. */
 typedef enum sim_odo_fault {
     SIM_ODO_OK = 0,
-    SIM_ODO_NAN,    /* wheel speeds NaN */
-    SIM_ODO_STUCK,  /* the same reading repeated (frozen driver) */
-    SIM_ODO_RANGE,  /* wheel speed 1e4 rad/s and a tick jump */
-    SIM_ODO_ERROR,  /* read fails (HAL_E_IO) */
+    SIM_ODO_NAN,   /* wheel speeds NaN */
+    SIM_ODO_STUCK, /* the same reading repeated (frozen driver) */
+    SIM_ODO_RANGE, /* wheel speed 1e4 rad/s and a tick jump */
+    SIM_ODO_ERROR, /* read fails (HAL_E_IO) */
     SIM_ODO_COUNT
 } sim_odo_fault_t;
 
 typedef struct sim_options {
     uint64_t seed;
-    const char *csv_path;   /* NULL: no CSV. Columns, one row per step: t [s], pitch_true_deg,
+    const char *csv_path; /* NULL: no CSV. Columns, one row per step: t [s], pitch_true_deg,
                              * pitch_est_deg (what the controller got), setpoint_deg, lean_deg,
                              * duty_l, duty_r, state, reason (codes of ctl_supervisor.h), x [m],
                              * v_true, v_est [m/s], motors (enabled), fused_deg (the fusion's
                              * pitch), fusion_flags (FUSION_FLAG_*), odo_valid
                              * (1: a usable wheel-odometry reading: the speed loop is on it) */
-    double duration_s;      /* 0: the scenario's own */
-    double lean_deg;        /* lean step size (SIM_SC_LEAN) */
-    double push_ns;         /* push impulse [N s] (SIM_SC_PUSH) */
-    double slope_deg;       /* (SIM_SC_SLOPE) */
-    int speed_model;        /* ctl.speed_model for the firmware, -1 = its default */
-    int no_odometry;        /* 1: board.odometry NULL (speed from the model only) */
-    uint32_t hall_cpr;      /* hall edges per wheel revolution (default 90) */
-    double hall_noise;      /* relative speed error, 1-sigma (default 0.02) */
-    int odo_fault;          /* sim_odo_fault_t */
-    double odo_fault_s;     /* event clock time the fault starts [s] */
+    double duration_s;    /* 0: the scenario's own */
+    double lean_deg;      /* lean step size (SIM_SC_LEAN) */
+    double push_ns;       /* push impulse [N s] (SIM_SC_PUSH) */
+    double slope_deg;     /* (SIM_SC_SLOPE) */
+    int speed_model;      /* ctl.speed_model for the firmware, -1 = its default */
+    int no_odometry;      /* 1: board.odometry NULL (speed from the model only) */
+    uint32_t hall_cpr;    /* hall edges per wheel revolution (default 90) */
+    double hall_noise;    /* relative speed error, 1-sigma (default 0.02) */
+    int odo_fault;        /* sim_odo_fault_t */
+    double odo_fault_s;   /* event clock time the fault starts [s] */
     /* Applied to the firmware's configuration after its defaults and the
      * simulated IMU's drift model, before fw_app_init (upright-sim --params:
      * a parameter file); non-zero fails the run (-4). NULL: none. */

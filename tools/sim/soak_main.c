@@ -31,7 +31,7 @@
 #include "sim_model.h"
 #include "sim_run.h"
 
-#define DEG (3.14159265358979323846 / 180.0)
+#define DEG    (3.14159265358979323846 / 180.0)
 #define TWO_PI 6.28318530717958647692
 #define TEMPCO 2e-4 /* rad/s per K */
 
@@ -175,8 +175,8 @@ int main(int argc, char **argv)
     double wall = (double)(clock() - c0) / CLOCKS_PER_SEC;
     double rms = n_err ? sqrt(err2 / (double)n_err) : 0.0;
     int ok = released && stops == 0 && qn_max <= 1e-5 && rms <= 0.3;
-    printf("soak: %.3f simulated h, %ld steps at %.0f Hz, %.1f s CPU (%.2f us/step)\n", (double)k * dt / 3600.0,
-           k, (double)cfg.rate_hz, wall, k ? wall / (double)k * 1e6 : 0.0);
+    printf("soak: %.3f simulated h, %ld steps at %.0f Hz, %.1f s CPU (%.2f us/step)\n", (double)k * dt / 3600.0, k,
+           (double)cfg.rate_hz, wall, k ? wall / (double)k * 1e6 : 0.0);
     printf("soak: max | |q| - 1 | = %.2e (target <= 1e-5)\n", qn_max);
     printf("soak: pitch error RMS %.3f deg, max %.3f deg (target RMS <= 0.3)\n", rms, err_max);
     printf("soak: stops %ld%s (target 0); final reason %u\n", stops, released ? "" : " (never balanced)",

@@ -124,8 +124,8 @@ static int cmd_image(int argc, char **argv)
     unsigned long seq = 1;
     for (int k = 2; k < argc; k++) {
         const char *a = argv[k];
-        if (k + 1 >= argc && (!strcmp(a, "--set") || !strcmp(a, "--seq") || !strcmp(a, "--layout") || !strcmp(a, "-o") ||
-                              !strcmp(a, "--params"))) {
+        if (k + 1 >= argc && (!strcmp(a, "--set") || !strcmp(a, "--seq") || !strcmp(a, "--layout") ||
+                              !strcmp(a, "-o") || !strcmp(a, "--params"))) {
             return fail(2, "%s needs a value%s", a, "");
         }
         if (!strcmp(a, "--set")) {
@@ -166,7 +166,9 @@ static int cmd_image(int argc, char **argv)
     if (n == 0 || n > STORE_SLOT) {
         return fail(2, "image: the block does not fit a slot%s%s", "", "");
     }
-    size_t len = !strcmp(layout, "file") ? 2u * STORE_SLOT : !strcmp(layout, "mcu") ? MCU_SECTOR + STORE_SLOT : STORE_SLOT;
+    size_t len = !strcmp(layout, "file")  ? 2u * STORE_SLOT
+                 : !strcmp(layout, "mcu") ? MCU_SECTOR + STORE_SLOT
+                                          : STORE_SLOT;
     memset(g_img, 0xFF, len);
     memcpy(g_img, g_blk, n);
     char err[1200];
