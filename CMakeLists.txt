@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 cmake_minimum_required(VERSION 3.20)
 project(Upright VERSION 0.1.0 DESCRIPTION "Attitude fusion and balance firmware for two-wheeled self-balancing vehicles" LANGUAGES C)
 

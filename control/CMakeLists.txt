@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # control/: balance law and safety supervisor (firmware code). On the MCU it
 # is built like the rest of the image (plain -Os, no per-file flags).
 add_library(upright_control STATIC ctl_balance.c ctl_supervisor.c ctl_settings.c)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* ctl_balance.c — see ctl_balance.h. */
 #include "ctl_balance.h"
 #include "ctl_float.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * ctl_balance.h — the balance law of a two-wheeled inverted pendulum.
  *

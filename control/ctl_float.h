@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * ctl_float.h — float helpers of the control and firmware layers: finite
  * tests and |x| as bit tests or single instructions (no libm, no errno).

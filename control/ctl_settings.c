@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* ctl_settings.c — the range check and the load of control/'s settings.
  * See ctl_settings.h. */
 #include "ctl_settings.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * ctl_settings.h — how control/'s settings are declared, and their range
  * check.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* ctl_supervisor.c — see ctl_supervisor.h. */
 #include "ctl_supervisor.h"
 #include "ctl_balance.h" /* ctl_settings_load */

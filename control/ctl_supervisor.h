@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * ctl_supervisor.h — the safety state machine around the balance law.
  *

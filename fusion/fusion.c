@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* fusion.c — the fusion step: validation, initialisation, RK4 propagation,
  * Kalman corrections from accelerometer and magnetometer, rest detection.
  * See fusion.h for what it does and the conventions. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fusion_cal.c — IMU calibration apply and its parameter table
  * (fusion_cal.h).

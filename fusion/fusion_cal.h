@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fusion_cal.h — the IMU calibration: gyro bias, accelerometer offset and
  * matrix, magnetometer hard and soft iron, and its per-sample apply.

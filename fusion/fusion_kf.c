@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* fusion_kf.c — covariance steps of the 6-state filter (see header).
  *
  * Storage: the upper triangle, row by row (fusion_kf.h):

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fusion_kf.h — the Kalman filter's matrix steps on a 6-state error vector
  * x = (dtheta_e[3], db[3]): attitude error as a rotation vector in the earth

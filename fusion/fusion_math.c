@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* fusion_math.c — portable single-precision elementary functions (see header). */
 #include "fusion_math.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fusion_math.h — single-precision elementary functions with the same bits on
  * every target.

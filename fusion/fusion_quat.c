@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* fusion_quat.c — quaternion algebra (see header for conventions). */
 #include "fusion_quat.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fusion_quat.h — quaternion algebra, one convention for the whole project.
  *

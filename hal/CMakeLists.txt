@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # hal/: one header per interface (this folder), a folder per backend, and
 # device drivers written against the interfaces.
 add_library(upright_hal INTERFACE)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal.h — everything the firmware step touches, in one struct. A backend
  * (host/, stm32f405/, linux/) fills it at start-up; the firmware never calls

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_bus.h — register access to one device on an I2C or SPI bus.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_can.h — a classic CAN 2.0 port (11- or 29-bit IDs, 0..8 data bytes).
  * send() never blocks: HAL_E_AGAIN when the transmit queue is full.

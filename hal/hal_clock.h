@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_clock.h — monotonic microsecond clock, the fixed-rate tick, and a
  * cycle/instruction counter for profiling.

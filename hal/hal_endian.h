@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_endian.h — the one copy of the little-endian byte-order helpers, for
  * every file format and wire format of the project (hal_trace.h records on

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_flash.h — a small non-volatile region in two slots (copies A and B of
  * the parameter store, firmware/app/fw_store.h).

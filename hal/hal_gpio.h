@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_gpio.h — digital lines around the motor driver and the operator.
  * Lines are logical: 1 = asserted, whatever the electrical polarity (the

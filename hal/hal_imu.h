@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_imu.h — a source of scaled IMU samples, whatever produces them: the
  * ICM-20948 driver on a real bus, a recorded trace (host replay, semihosting

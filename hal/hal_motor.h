@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_motor.h — the two wheel motor outputs (PWM duty, direction, enable).
  *

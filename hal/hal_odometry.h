@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_odometry.h — wheel odometry: the motors' hall sensors or encoders.
  *

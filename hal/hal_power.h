@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_power.h — supply voltage monitoring (battery / motor bus).
  */

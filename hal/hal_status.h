@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_status.h — the one error convention of the firmware: fusion/,
  * control/, hal/ and firmware/.

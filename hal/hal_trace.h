@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_trace.h — binary trace records exchanged between the host tools and
  * a target without a file system parser (the emulated MCU reads IMU samples

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_watchdog.h — the independent watchdog. Once started it cannot be
  * stopped; if kick() is not called within timeout_ms the MCU resets (and the

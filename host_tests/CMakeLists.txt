@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Host tests, one folder per module. Each folder's CMakeLists.txt adds its
 # tests with ctest labels (unit, replay, sim, qemu, vm).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # firmware/app: the fixed-rate step (library upright_app), used by every
 # target's main, upright-sim, upright-replay and the Linux build.
 add_library(upright_app STATIC fw_app.c fw_params.c fw_store.c)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* fw_app.c — the fixed-rate firmware step. See fw_app.h. */
 #include "fw_app.h"
 #include "ctl_float.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fw_app.h — the firmware application: one fixed-rate step.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fw_paramfile.c — the parameter file parser and writer (fw_paramfile.h).
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fw_paramfile.h — the parameter FILE: text, versioned, with units. A
  * generic parser (name, value, unit tuples handed to the consumer's bind

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* fw_params.c — the parameter table, generated from the modules' settings
  * lists, and the change policy (fw_param_set). See fw_params.h. */
 #include "fw_params.h"

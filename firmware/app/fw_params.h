@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fw_params.h — the firmware's parameter table and its change policy.
  *

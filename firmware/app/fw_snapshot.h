@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fw_snapshot.h — what the firmware step shows its taps, and the commands
  * it takes: the data contract between firmware/app (the step) and

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* fw_store.c — the parameter store. See fw_store.h. */
 #include "fw_store.h"
 #include "fw_app.h"

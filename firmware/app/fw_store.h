@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fw_store.h — the parameter store: the firmware's tunable parameters as a
  * block in non-volatile memory (hal_flash.h), two copies written in turn.

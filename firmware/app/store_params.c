@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* store_params.c — a parameter file bound to fw_config_t. See store_params.h. */
 #define _POSIX_C_SOURCE 200809L
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * store_params.h — a parameter file (fw_paramfile.h) bound to
  * the firmware configuration, for upright-store, upright-linux --params

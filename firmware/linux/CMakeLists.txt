@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # firmware/linux: upright-linux, the firmware on an embedded Linux board
 # (hal/linux backend), with --sim from the simulated vehicle (hal/sim).
 find_package(Threads REQUIRED)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* fw_linux_sim.c — see fw_linux_sim.h. */
 #include "fw_linux_sim.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fw_linux_sim.h — `upright-linux --sim`: the vehicle and IMU simulation
  * (hal/sim, sim_model.h) behind the HAL, so the real firmware step

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * main.c — upright-linux: the Upright firmware on an embedded Linux board.
  *

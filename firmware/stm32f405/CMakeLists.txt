@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # STM32F405 image: upright-stm32f405.elf (+ .bin .hex .map), the size print,
 # budget check, and the flash / debug targets (OpenOCD + ST-Link).
 # UPRIGHT_EMU=ON (preset stm32f405-qemu): same image for QEMU netduinoplus2.

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """budget.py - memory budget of the STM32F405 image, from its map file, the
 size output and GCC's -fcallgraph-info=su call graphs (.ci files).
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * emu_main.c — the QEMU harness: the STM32F405 image's main in the
  * emulation build (UPRIGHT_EMU=1, preset stm32f405-qemu; CMake builds this

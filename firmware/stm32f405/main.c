@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * main.c — the STM32F405 image's main on the real board: board bring-up,
  * then fw_app_step() at the fixed rate, forever. The emulation build

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * startup.c — reset handler and vector table of the STM32F405 image
  * (RM0090 table 61: 16 core exceptions + 82 interrupts).

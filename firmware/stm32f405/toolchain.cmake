@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # toolchain.cmake — cross toolchain for the STM32F405 image (Cortex-M4F,
 # single-precision FPU, hard-float ABI), Debian's gcc-arm-none-eabi + newlib.
 # Used by the presets stm32f405 (real board) and stm32f405-qemu (emulation).

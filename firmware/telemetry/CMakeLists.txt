@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # upright_telemetry: CAN telemetry + commands (tlm.h), protocol in tools/upright.dbc.
 # Firmware code: upright_warnings, no heap, single precision.
 add_library(upright_telemetry STATIC tlm.c)

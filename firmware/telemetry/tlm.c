@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* tlm.c — CAN telemetry and commands; see tlm.h and tools/upright.dbc. */
 #include "tlm.h"
 #include "fw_params.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * tlm.h — CAN telemetry and commands of the Upright firmware (module tlm_).
  *

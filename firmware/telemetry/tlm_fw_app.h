@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * tlm_fw_app.h — binds the telemetry's command callbacks (tlm_ops_t, tlm.h)
  * to the firmware step (fw_app.h): the glue a target's main uses.

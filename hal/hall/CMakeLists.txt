@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Wheel speed and ticks from hall / A-B encoder edges (hall_speed.h): the
 # target-independent part of the odometry drivers of hal/stm32f405 and
 # hal/linux. Built for every target.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* hall_speed.c — edge decoding and speed estimate (see hall_speed.h). */
 #include "hall_speed.h"
 

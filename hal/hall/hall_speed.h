@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hall_speed.h — wheel speed and tick count from hall-sensor (or A/B
  * encoder) edges: the target-independent part of the odometry drivers

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Host backend: virtual clock, recorded-trace and simulated IMU sources,
 # in-memory motor/GPIO/CAN/watchdog, flash, and the ICM-20948 register model
 # (upright_hal_host_core); upright_hal_host adds the trace files

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* flash_file.c — the parameter store as a file. See flash_file.h. */
 #define _POSIX_C_SOURCE 200809L
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * flash_file.h — the parameter store as a file (the Linux board and the
  * host tools): hal_flash_t over host_flash_t (flash_ram.h: the same NOR

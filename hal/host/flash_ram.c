@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* flash_ram.c — NOR flash in RAM for the host. See flash_ram.h. */
 #include "flash_ram.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * flash_ram.h — the host's hal_flash_t (hal_flash.h): two slots of NOR
  * flash in RAM, with the NOR rules enforced (erase to 0xFF, program whole

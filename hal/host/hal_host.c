@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_host.c — host HAL backend (virtual clock, recording motor, GPIO,
  * watchdog model, in-memory CAN, power). See hal_host.h.

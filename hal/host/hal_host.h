@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_host.h — the host HAL backend: in-memory models of every HAL interface
  * for replay, simulation and tests. No hardware, no OS calls, no heap, no

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * icm20948_model.c — register-level ICM-20948 + AK09916 model (host only).
  * See icm20948_model.h. Register addresses are written out here on purpose

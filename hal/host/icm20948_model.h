@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * icm20948_model.h — register-level model of the TDK ICM-20948 and its
  * AK09916 magnetometer, host only. It implements hal_bus_t, so the real

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * trace_bin.c — binary trace files of hal_trace.h (see trace_bin.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * trace_bin.h — host-only reader/writer of the binary trace files of
  * hal_trace.h ("UPTI" IMU input records, "UPTO" fusion result records),

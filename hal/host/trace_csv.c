@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * trace_csv.c — host-only CSV trace reader (see trace_csv.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * trace_csv.h — host-only reader of recorded IMU traces in CSV form.
  *

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ICM-20948 (+ AK09916) IMU driver on the hal_bus_t register interface.
 # Built for every target: it only needs a bus backend.
 add_library(upright_icm20948 STATIC icm20948.c)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * icm20948.c — ICM-20948 + AK09916 driver on hal_bus_t. See icm20948.h for
  * the contract, units and the datasheet references used for the register map.

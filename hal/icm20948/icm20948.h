@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * icm20948.h — TDK InvenSense ICM-20948 9-axis IMU driver (gyroscope,
  * accelerometer, and the AK09916 magnetometer behind the ICM's auxiliary

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # hal/linux: the embedded-Linux backend (SocketCAN, libgpiod v2, i2c-dev,
 # sysfs PWM, real-time loop). Library upright_hal_linux.
 # UPRIGHT_LINUX_STATIC=ON links libgpiod statically (the VM tests' guest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The SocketCAN part of hal/linux as its own library, upright_hal_linux_can
 # (can_socket.c; no libgpiod), so that host tools use the same receive code
 # as the firmware: included by hal/linux/CMakeLists.txt and by

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* can_socket.c — hal_can_t on a SocketCAN raw socket (see hal_linux.h). */
 #define _GNU_SOURCE
 #include <errno.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* gpio_gpiod.c — hal_gpio_t and the data-ready edge on libgpiod v2 (see hal_linux.h). */
 #define _GNU_SOURCE
 #include <errno.h>

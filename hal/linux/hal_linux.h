@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_linux.h — the embedded-Linux HAL backend: fills the hal_*_t
  * interfaces of hal.h with real kernel interfaces.

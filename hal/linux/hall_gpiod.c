@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* hall_gpiod.c — wheel hall sensors on libgpiod v2 edge events (see hal_linux.h). */
 #define _GNU_SOURCE
 #include <errno.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* i2c_dev.c — hal_bus_t on i2c-dev (see hal_linux.h). */
 #define _GNU_SOURCE
 #include <errno.h>

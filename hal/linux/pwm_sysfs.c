@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* pwm_sysfs.c — hal_motor_t on the sysfs PWM class + gate enable line (see hal_linux.h). */
 #define _GNU_SOURCE
 #include <errno.h>

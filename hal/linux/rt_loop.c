@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* rt_loop.c — the fixed-rate loop clock and a software watchdog (see hal_linux.h). */
 #define _GNU_SOURCE
 #include <errno.h>

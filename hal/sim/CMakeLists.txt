@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # hal/sim: the simulated board (host and Linux builds), library upright_hal_sim.
 #   sim_model.h: the vehicle (two-wheeled inverted pendulum with a rider),
 #     its IMU and its hall sensors (plain C, double precision: host code,

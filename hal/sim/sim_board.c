@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* sim_board.c — see sim_board.h. */
 #include "sim_board.h"
 

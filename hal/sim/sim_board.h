@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * sim_board.h — an in-memory hal_board_t for the simulation and the
  * firmware tests: the caller puts the next IMU sample (or an error) in,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* sim_model.c — vehicle dynamics and IMU model. See sim_model.h. */
 #include "sim_model.h"
 

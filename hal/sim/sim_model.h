@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * sim_model.h — vehicle and IMU model for the closed-loop simulation
  * (HAL backend hal/sim, library upright_hal_sim: plain C, double precision,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # STM32F405 HAL backend (hal_stm32f405.h). UPRIGHT_EMU=ON builds the QEMU
 # netduinoplus2 variant: semihosting IMU source / motor sink / result sink.
 option(UPRIGHT_EMU "STM32F405 image for QEMU netduinoplus2 (semihosting I/O)" OFF)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * board.c — bring-up order for the reference board (hal_stm32f405.h):
  * motor outputs off first, then clock, time base, tick, supply, hall

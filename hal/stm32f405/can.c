@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * can.c — bxCAN1 (PB8 RX, PB9 TX, AF9), 500 kbit/s, classic CAN 2.0
  * (RM0090 32). APB1 42 MHz / BRP 6 = 7 MHz, 14 tq per bit: sync 1 + BS1 11

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * clock.c — STM32F405 clock tree (168 MHz), time base and fixed-rate tick.
  * See hal_stm32f405.h. RM0090 sections 6 (RCC), 3.5 (flash wait states).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * flash.c — the parameter store's two slots (hal_flash.h) in main-memory
  * sectors 10 (copy A, 0x080C 0000) and 11 (copy B, 0x080E 0000), 128 KB

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * gpio.c — enable/fault/stop/LED lines of the reference wiring (board.md).
  * Logical 1 = asserted. Electrical: enable PB0 and LED PB1 active high

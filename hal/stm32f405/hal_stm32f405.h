@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hal_stm32f405.h — the STM32F405 backend of the HAL (real board, and the
  * QEMU netduinoplus2 emulation build when compiled with UPRIGHT_EMU=1).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * hall.c — the wheels' hall sensors (hal_odometry.h) on EXTI edges
  * timestamped by TIM2, the free-running 1 MHz counter that is also the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * i2c.c — I2C1 master (PB6 SCL, PB7 SDA, AF4), 400 kHz fast mode, polled,
  * register read/write for hal_bus_t (RM0090 27.3.3 master sequences).

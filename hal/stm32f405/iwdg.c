@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * iwdg.c — independent watchdog on the LSI (~32 kHz, RM0090 21). Timeout
  * 1..32000 ms; the prescaler is the smallest that fits a 12-bit reload.

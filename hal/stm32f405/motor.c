@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * motor.c — TIM1 complementary PWM for the two wheel H-bridges (RM0090 17).
  *

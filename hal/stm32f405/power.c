@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * power.c — battery / motor-bus voltage on ADC1 channel 0 (PA0) through the
  * board's 200k / 10k divider (board.md): V = raw / 4095 * 3.3 V * 21.

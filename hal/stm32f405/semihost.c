@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * semihost.c — emulation only (UPRIGHT_EMU=1): ARM semihosting calls (raw
  * "bkpt 0xAB", ARM IHI 0042 / QEMU arm-compat-semi), the UPTI IMU source,

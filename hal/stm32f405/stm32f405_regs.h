@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * stm32f405_regs.h — the STM32F405 and Cortex-M4 registers this firmware
  * uses, and nothing else, written from RM0090 rev 19 (STM32F405/415 reference

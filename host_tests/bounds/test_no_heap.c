@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_no_heap.c — the firmware allocates nothing from the heap: not at
  * start-up, not in the step. malloc, calloc, realloc, aligned_alloc and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Calibration tests: the parameter file (format, exact number conversion,
 # every error, the consumers' binding), the Levenberg-Marquardt solver on
 # known problems (label unit); upright-calibrate on synthetic and real data

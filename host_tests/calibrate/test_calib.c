@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_calib.c — the fits behind upright-calibrate (tools/calibrate):
  *   drift_exact      eq. 17 block means without noise: C1, C2, T to 1e-6

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """upright-calibrate and upright-calsynth from the command line (label replay).
 
 usage: test_calibrate_cli.py BIN_DIR DATA_DIR TMP_DIR CASE

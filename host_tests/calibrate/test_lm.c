@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_lm.c — the Levenberg–Marquardt solver (tools/calibrate/calib_lm.h)
  * on problems with known answers:

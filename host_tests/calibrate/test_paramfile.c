@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_paramfile.c — the parameter file format (firmware/app/fw_paramfile.h):
  *   values      the exact decimal -> binary32 conversion against glibc's

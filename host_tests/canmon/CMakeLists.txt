@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # upright-canmon tests (label unit): replay path on generated candump logs,
 # CSV -> trace through upright-replay's reader, base id, robustness, encoder;
 # busload and DBC shift scripts.

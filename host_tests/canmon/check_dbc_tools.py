@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Tests of tools/canmon/upright-busload and upright-dbc-shift.
 
 usage: check_dbc_tools.py TOOLS_DIR busload|shift

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Host tests of upright-canmon's replay path on generated candump logs.
 
 usage: check_replay.py CANMON GEN_LOG TRACE_READ WORKDIR CASE

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """A ride recorded over CAN replays through the core.
 
 Synthesises a 500 Hz IMU trace of a rocking, turning vehicle, sends it

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* gen_log — writes a candump -L log of a synthetic ride packed by
  * upright_telemetry (tlm_step on a fake CAN port), with known defects:
  * dropped frames (counter gaps), a 1 s outage of one message (stale),

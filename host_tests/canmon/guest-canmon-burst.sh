@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # guest-canmon-burst.sh — runs inside the VM (busybox sh), see vm-canmon-burst.
 set -u
 cd /test

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* ride_to_can — sends an IMU trace (CSV, read with hal/host/trace_csv.h)
  * through upright_telemetry's raw-IMU frames, one sample per step
  * (TLM_PARAM_IMU_DECIM = 1), and writes the frames as a candump -L log:

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* trace_read — reads a trace with upright-replay's reader (hal/host/trace_csv.h)
  * and prints every row as the reader parsed it: t_us gyr[3] acc[3] mag[3] mag_valid. */
 #include <stdio.h>

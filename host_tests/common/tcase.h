@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * tcase.h — the one test harness of the C and C++ host tests.
  *

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Unit tests of control/ (balance law, supervisor, settings tables).
 foreach(t test_ctl_balance test_ctl_supervisor test_ctl_settings)
   add_executable(${t} ${t}.c)

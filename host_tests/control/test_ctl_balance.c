@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Unit tests of the balance law (control/ctl_balance.h). */
 #include <math.h>
 #include <string.h>

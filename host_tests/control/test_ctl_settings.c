@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Unit test of the settings of control/ against their schemas
  * (CTL_BALANCE_SETTINGS, CTL_SUP_SETTINGS), expanded here a second time:
  * every field's range check accepts both ends, refuses one ulp beyond each

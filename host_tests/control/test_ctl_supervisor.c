@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Unit tests of the supervisor (control/ctl_supervisor.h): every stop
  * reason from its cause, motors off in the step of detection, arming
  * preconditions and expiry, no re-arming by itself, CLEAR refused while a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The fault campaign (tools/sim/sim_faults.h): one ctest per scenario, label
 # faults. Each fails when its scenario fails (upright-faults exit status).
 set(_faults

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Unit tests of the firmware step on the in-memory board (hal/sim).
 add_executable(test_fw_app test_fw_app.c)
 target_link_libraries(test_fw_app PRIVATE upright_hal_sim upright_app m)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Unit tests of the firmware step (firmware/app/fw_app.h) on the in-memory
  * board (tools/sim/sim_board.h): pipeline, every stop reason through the
  * step with motors off in the step of detection, NaN never reaching a

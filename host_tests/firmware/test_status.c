@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_status.c — the one error convention (hal/hal_status.h): every init
  * of the firmware paths answers HAL_OK for its defaults and the documented

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Fusion core tests: math against Eigen / double libm, RK4 order, the Kalman
 # filter's matrix steps against a plain Eigen filter, the paper's static
 # claims, robustness to bad input, and the settings' defaults and ranges.

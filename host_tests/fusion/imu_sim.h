@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // imu_sim.h — a small IMU model for the fusion tests: a body at a fixed or
 // slowly moving attitude, gravity and the earth field seen in the body
 // frame, white noise, and the paper's gyro drift model (eq. 17).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // motion_sim.h — a body in motion for the fusion tests: a pendulum swinging
 // about a horizontal pivot axis (the body's y axis) at a fixed heading, with
 // the IMU at z_imu along body z from the pivot (negative: hanging below it;

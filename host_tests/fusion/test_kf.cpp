@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include <cstring>
 // The Kalman filter's block-structured matrix steps against a plain Eigen
 // implementation of the same filter (full 6x6 matrices).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // fusion_math: the portable float functions against double-precision libm.
 #include <cmath>
 #include <random>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // The fusion in motion (issue 12), on exact simulated kinematics
 // (motion_sim.h), each target on a short run:
 // - start in motion: a pendulum swinging +-60 deg at 0.5..1 Hz from the

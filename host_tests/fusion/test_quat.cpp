@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // fusion_quat: products, rotations, matrices and Euler angles against Eigen.
 #include <Eigen/Geometry>
 #include <random>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // The fusion's robustness findings of issue 11, each as it was found:
 // - a stuck sensor (bit-identical values with fresh timestamps) is a FAULT
 //   within stuck_time_s (default 20 ms, at most 0.1 s: the settings check

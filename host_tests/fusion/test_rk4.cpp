@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // RK4 propagation (eqs. 7-12 done right): the error against the exact
 // solution falls as h^4 when the step h halves, for a constant rate and for
 // a rate that varies linearly in time about a moving axis (non-commuting).

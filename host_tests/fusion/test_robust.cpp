@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // Bad input never reaches the state: NaN, inf, over-range, time going
 // backwards, gaps, stuck sensors, disturbed magnetometer; and the filter
 // recovers by itself afterwards.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // fusion_settings_default / fusion_settings_check against the schema in
 // fusion.h (FUSION_SETTINGS), expanded here a second time: every setting
 // (each element of the per-axis ones) has exactly its listed default; its

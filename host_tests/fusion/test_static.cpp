@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // The paper's static claims (Figs. 4, 5): at rest for 60 s with a drifting,
 // noisy gyro, gyro-only integration drifts by degrees, while the filter
 // holds pitch and roll within 0.2 deg. Two cases: the default settings on a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # host_tests/fuzz: libFuzzer targets, ctest label fuzz. Built only with
 # UPRIGHT_FUZZ=ON, which the preset host-fuzz sets: clang, the whole build
 # with ASan + UBSan (float-cast-overflow included, no recovery) and

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fuzz_candump — libFuzzer target: the candump -L log parser of
  * upright-canmon (tools/canmon/candump.h), with its bounded line reader.

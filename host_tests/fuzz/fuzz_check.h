@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fuzz_check.h — the invariant check of the fuzz targets: a broken
  * invariant prints what and where, then abort()s, which libFuzzer records

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fuzz_fusion — libFuzzer target: fusion_step() fed raw float bits.
  *

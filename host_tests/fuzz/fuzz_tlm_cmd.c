@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fuzz_tlm_cmd — libFuzzer target: the CAN command path, frame in to motor
  * out: hal_host CAN -> tlm (firmware/telemetry/tlm.c, tlm_fw_hook) -> the real

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fuzz_trace_bin — libFuzzer target: the binary trace reader and writer
  * (hal/host/trace_bin.h, format hal/hal_trace.h).

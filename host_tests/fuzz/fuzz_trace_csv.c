@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fuzz_trace_csv — libFuzzer target: the CSV trace reader (hal/host/
  * trace_csv.h), plain and gzip.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Host HAL backend: clock, watchdog, CAN, motor, GPIO, power.
 add_executable(test_hal_host test_hal_host.c)
 target_link_libraries(test_hal_host PRIVATE upright_hal_host upright_warnings)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_hal_host.c — the host HAL backend (hal/host/hal_host.h): virtual
  * clock and tick, watchdog expiry, CAN rings and overflow counting, motor,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The shared hall / encoder speed estimator (hal/hall/hall_speed.h).
 add_executable(test_hall_speed test_hall_speed.c)
 target_link_libraries(test_hall_speed PRIVATE upright_hall_speed upright_warnings m)

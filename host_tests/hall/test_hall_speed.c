@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_hall_speed.c — the shared hall / encoder speed estimator
  * (hal/hall/hall_speed.h) on synthetic edge streams with known speeds.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ICM-20948 driver against the register-level model (hal/host/icm20948_model).
 add_executable(test_icm20948 test_icm20948.c)
 target_link_libraries(test_icm20948 PRIVATE upright_icm20948 upright_hal_host upright_warnings m)

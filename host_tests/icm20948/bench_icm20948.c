@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * bench_icm20948.c — figures for the ICM-20948 driver (not a test: prints
  * numbers, asserts nothing). Run: build/<dir>/host_tests/icm20948/bench_icm20948

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_icm20948.c — the ICM-20948 driver (hal/icm20948) against the
  * register-level model (hal/host/icm20948_model). One ctest per case:

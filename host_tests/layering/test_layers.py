@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """test_layers.py - the include graph of the tree follows the layer order
 (tools/layers), and tools/layers finds each kind of upward include.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The README's parameter reference is the generator's output
 # (tools/params): the check, and a self-test that the check sees a changed
 # cell, a missing row and an extra row.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Register-level host test of the STM32F405 HAL backend (label unit): the
 # drivers QEMU does not model, built with their register blocks in RAM.
 set(_st ${PROJECT_SOURCE_DIR}/hal/stm32f405)

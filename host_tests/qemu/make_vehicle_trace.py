@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """make_vehicle_trace.py - a simulated two-wheeled vehicle IMU trace (CSV in
 the BROAD column format: t_s, gyr_x..z rad/s, acc_x..z m/s^2, mag_x..z uT,
 mag = nan where the magnetometer has no new sample).

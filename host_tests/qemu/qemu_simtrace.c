@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * qemu_simtrace.c — upright-qemu-simtrace: a closed-loop simulated ride
  * for the emulated-MCU tests.

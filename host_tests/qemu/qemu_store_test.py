@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """qemu_store_test.py - the parameter store on the emulated STM32F405 (label qemu).
 
   qemu_store_test.py --root R --host-bin B --emu-build D

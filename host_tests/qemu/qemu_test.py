@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """qemu_test.py - the ctest cases of label `qemu` (host_tests/qemu/CMakeLists.txt).
 
   qemu_test.py build   --root R --emu-build D --board-build D [--host-build D [--simtrace]]

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * stm32_clock_test.c — host unit test of hal/stm32f405/clock.c at the
  * register level (QEMU models no RCC, and the real-board clock code never

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * stm32_flash_test.c — host unit test of hal/stm32f405/flash.c (the
  * parameter store's sectors) at the register level, with the register

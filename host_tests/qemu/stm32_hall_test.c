@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * stm32_hall_test.c — host unit test of the STM32F405 hall-sensor driver
  * (hal/stm32f405/hall.c) at the register level: the driver is compiled with

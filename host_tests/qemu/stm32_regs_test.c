@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * stm32_regs_test.c — host unit test of the STM32F405 HAL backend at the
  * register level (the parts QEMU does not model: TIM1 PWM/dead time/break,

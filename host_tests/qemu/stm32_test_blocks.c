@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* stm32_test_blocks.c — RAM stand-ins for the STM32F405 register blocks in
  * the host tests of hal/stm32f405 (STM32_REGS_HOST_TEST): each peripheral
  * base address gets 1 KiB of zeroed RAM on first use. */

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Replay tests: the trace reader and binary trace files (label unit), the
 # upright-replay command line and the real-data BROAD excerpts (label replay).
 set(_tmp ${CMAKE_CURRENT_BINARY_DIR}/tmp)

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Unit test of the BROAD error metric in tools/eval/broadeval.py (label unit).
 
 Checks the error decomposition on rotations whose errors are known in closed

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Command-line tests of upright-replay, upright-trace2bin and upright-bin2csv.
 
 usage: test_replay_cli.py BIN_DIR DATA_DIR TMP_DIR CASE

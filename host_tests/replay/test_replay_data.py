@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Real-data replay tests on the committed BROAD excerpts (label replay).
 
 usage: test_replay_data.py BIN_DIR DATA_DIR CASE

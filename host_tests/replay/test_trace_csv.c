@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_trace_csv.c — unit tests of the host trace reader (trace_csv.h) and
  * the binary trace files (trace_bin.h).

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Replay tests of the vehicle targets (issue 12) on shorter runs than
 tools/bench/vehicle-bench, with its code (the same traces and scoring):
 

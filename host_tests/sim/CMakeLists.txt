@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Unit tests of the vehicle + IMU model.
 add_executable(test_sim_model test_sim_model.c)
 target_link_libraries(test_sim_model PRIVATE upright_hal_sim m)

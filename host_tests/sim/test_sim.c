@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Closed-loop simulation tests (label sim): the real fw_app_step on the
  * simulated vehicle (tools/sim). Usage: test_sim MODE, MODE one of
  * balance, ratio, baselines, lean, push, nan, pickup, turn, slope_hold,

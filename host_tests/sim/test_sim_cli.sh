@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # test_sim_cli.sh — upright-sim checks its numbers in full: a value that is
 # not a number or out of range is refused (exit 2, the option named), never
 # read as 0 or cast out of range (issue 11: --seed abc ran with seed 0,

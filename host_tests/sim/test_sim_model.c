@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Unit tests of the vehicle + IMU model (tools/sim/sim_model.h): the
  * open-loop instability matches the linearised pendulum, RK4 converges,
  * slope/motor limits, the IMU at rest and the eq. 17 drift. */

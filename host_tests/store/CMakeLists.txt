@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The parameter store (firmware/app/fw_store.h) on the host's NOR flash in
 # RAM, and the firmware applying what it loads.
 add_executable(test_store test_store.c)

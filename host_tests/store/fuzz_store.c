@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * fuzz_store.c — the parameter block parser (fw_store_decode) and the
  * parameter file binding (store_params_text over fw_paramfile) on hostile

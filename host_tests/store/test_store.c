@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Unit tests of the parameter store (firmware/app/fw_store.h) on the host's
  * NOR flash in RAM (hal/host/flash_ram.h): round trip, A/B alternation and
  * sequence order, and every corruption detected with the fallback taken

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* test_store_can — the store command over CAN (UPR_ParamReq, ParamOp 3 =
  * Store with ParamId = TLM_STORE_KEY) on the real firmware step, host HAL
  * and the RAM flash: a parameter set over CAN then stored reaches the

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # test_store_cli.sh — upright-store: a block made with --set shows back the
 # same values; bad arguments and dangerous outputs are refused with exit 2/1
 # and a message naming the problem; nothing is written on a refusal.

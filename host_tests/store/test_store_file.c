@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* test_store_file — the parameter store as a file (hal/host/flash_file.h,
  * upright-linux --store): a missing file is an empty store and appears at
  * the first write with both copies (2 x 4096 bytes); writes alternate the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* test_upload — upright-canmon --upload (tools/canmon/upload.h) against the
  * real firmware step and CAN handler (host HAL, RAM flash), through an
  * in-memory link whose clock is the board's virtual clock: a parameter file

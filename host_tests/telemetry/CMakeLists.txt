@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Telemetry tests: the C table against tools/upright.dbc (canmatrix), and the
 # runtime (scheduler, counters, packing, command decoding, error frames).
 add_executable(tlm_dump tlm_dump.c)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* bench_tlm — figures for upright_telemetry (a benchmark, not a test):
  * time per tlm_step on this host with the default telemetry, with raw-IMU
  * frames at every step, and with 8 command frames per step to decode;

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Checks the C telemetry table (tlm_dump JSON) against tools/upright.dbc.
 
 The DBC is parsed independently with canmatrix. Every message id, name, dlc,

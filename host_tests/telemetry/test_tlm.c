@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* test_tlm — runtime tests of upright_telemetry: rate scheduling, rolling
  * counters and their wrap, packing round trips, command decoding, refused
  * frames counted and answered, parameters, command-stream loss. */

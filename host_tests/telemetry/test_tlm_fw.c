@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* test_tlm_fw — telemetry on the real firmware step (upright_app on the host
  * HAL backend, CAN through hal_host_can_t): commands over CAN only request,
  * the supervisor decides; operator stop; parameters set and refused;

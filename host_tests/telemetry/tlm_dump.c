@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* tlm_dump — prints the C telemetry table of upright_telemetry as JSON, and
  * one test frame per message packed by the C code (every signal set to a
  * pseudo-random value inside its range), for check_dbc.py to compare with

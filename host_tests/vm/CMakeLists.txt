@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # host_tests/vm: real-kernel tests (ctest label vm). Each test boots the
 # Debian kernel under qemu-system-x86_64 (TCG) with an initramfs holding
 # statically linked test binaries (tools/vm/), runs them against real

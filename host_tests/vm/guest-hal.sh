@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # guest-hal.sh — runs inside the VM: the hal/linux backend against the real
 # kernel (SocketCAN on vcan0, gpio-sim through libgpiod v2, i2c-stub through
 # i2c-dev, the real-time loop on deadlines and on data-ready edges).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # guest-hall.sh — runs inside the VM: the hall-sensor odometry (hal/linux/
 # hall_gpiod.c) on gpio-sim lines 5-10, driven at known edge rates.
 set -u

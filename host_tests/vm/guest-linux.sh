@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # guest-linux.sh — runs inside the VM: upright-linux --sim (the real
 # firmware step, simulated vehicle) with telemetry on vcan0, decoded live by
 # upright-canmon and recorded by candump; commands sent with cansend (frames

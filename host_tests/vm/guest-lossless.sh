@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # guest-lossless.sh — runs inside the VM: 60 s of loop time of
 # upright-linux --sim at full telemetry rate on vcan0, monitored live by
 # upright-canmon; zero lost frames (rolling-counter gaps), no receive

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # guest-smoke.sh — runs inside the VM (busybox sh): the VM's own facilities.
 set -u
 rc=0

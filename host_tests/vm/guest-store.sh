@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # guest-store.sh — runs inside the VM: the parameter store end to end over
 # SocketCAN. upright-linux --sim --store (a missing file: empty store) on
 # vcan0, disarmed; upright-canmon --upload sets a parameter file and stores

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # test_cli.sh — upright-linux refuses bad command lines with exit 2 and a
 # message naming the option (no hardware needed), and --sim balances.
 # Nothing here depends on how fast the machine runs: the balancing run is

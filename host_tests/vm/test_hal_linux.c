@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_hal_linux.c — tests of the Linux HAL backend (hal/linux/) against
  * real kernel interfaces. Runs inside the test VM (vcan0, gpio-sim,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * test_hall_linux.c — the Linux hall-sensor odometry (hal/linux/
  * hall_gpiod.c) against the real kernel's GPIO character device, inside the

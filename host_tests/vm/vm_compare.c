@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * vm_compare.c — checks that what upright-canmon decoded from the bus is
  * what the firmware logged (upright-linux --log): for every UPR_Attitude

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * vm_drdy_drive.c — drives the IMU data-ready line of the gpio-sim chip
  * (inside the test VM) like a sensor would, and optionally raises the

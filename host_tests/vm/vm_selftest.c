@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * vm_selftest.c — the first binary run inside the test VM: proves the VM
  * gives what the real-kernel tests need, with plain syscalls (no project

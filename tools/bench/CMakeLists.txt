@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Benchmark (not a test): upright-bench-step (C, ns per fusion_step) and the
 # upright-bench driver script (BROAD RMSE over ../shared/broad, ns and
 # callgrind instructions per step, PASS/FAIL against the issue's targets).

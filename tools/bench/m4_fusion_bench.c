@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * m4_fusion_bench.c — instructions per fusion_step on the Cortex-M4F with
  * the vehicle features on (odometry, slip rejection, start in motion), and

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-bench-step — host time per fusion_step() call.
  *

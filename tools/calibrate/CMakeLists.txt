@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # tools/calibrate: upright-calibrate (drift model by Levenberg-Marquardt,
 # Allan deviation, IMU calibration), upright-calsynth (synthetic traces for
 # tests and the benchmark), and upright_paramload (the parameter file for

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_allan.c — overlapping Allan deviation, ARW and bias instability
  * (calib_allan.h).

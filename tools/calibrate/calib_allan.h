@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_allan.h — overlapping Allan deviation of a uniformly sampled rate
  * signal, and the two figures a gyro datasheet states.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_drift.c — eq. 17 fit of one gyro axis (calib_drift.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_drift.h — fits the paper's gyro drift model, eq. 17,
  *     eps(t) = C1 (1 - exp(-t / T)) + C2,

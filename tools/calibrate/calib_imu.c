@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_imu.c — static positions, gyro bias, accelerometer and magnetometer
  * calibration (calib_imu.h).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_imu.h — the IMU calibration from a static multi-position recording
  * (upright-calibrate imu): gyro bias, accelerometer offset and matrix,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_lm.c — Levenberg–Marquardt with scaling, box bounds and the
  * Jacobian-based covariance (calib_lm.h).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_lm.h — a small Levenberg–Marquardt least-squares solver for the
  * calibration fits (drift model eq. 17, accelerometer, magnetometer).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_mat3.c — small 3x3 / quaternion helpers (calib_mat3.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_mat3.h — 3x3 matrices (row-major double[9]), vectors and unit
  * quaternions (w, x, y, z; Hamilton, body-to-earth) for the calibration

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_trace.c — CSV or UPTI binary traces for upright-calibrate
  * (calib_trace.h).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * calib_trace.h — reads a recorded trace for upright-calibrate: the replay
  * CSV format (hal/host/trace_csv.h: plain, .gz or "-") or, recognised by its

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * paramload.c — parameter file binding for the host tools (paramload.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * paramload.h — the host and Linux side of the parameter file
  * (firmware/app/fw_paramfile.h): reads a file, parses it and binds

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Plots of upright-calibrate (called by it with --plot DIR).
 
 usage: plot_calibrate.py drift|imu DIR

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-calibrate — fits the gyro drift model (paper eq. 17) and the IMU
  * calibration from recorded traces, and writes them as a parameter file.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-calsynth — synthetic IMU traces for the calibration tests and the
  * benchmark, in the replay CSV format (or "UPTI" binary with --bin), with

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # upright-canmon: SocketCAN monitor / candump-log replay / CSV -> trace / frame encoder
 # for the telemetry in tools/upright.dbc. upright-busload and upright-dbc-shift are
 # Python scripts next to it (run from the source tree).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * candump.c — the candump -L log format (see candump.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * candump.h — the candump -L log format of can-utils, as upright-canmon
  * reads (--replay, --play) and writes (--log) it.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-canmon — SocketCAN monitor for the Upright telemetry
  * (protocol: tools/upright.dbc, decoded with the upright_telemetry table).

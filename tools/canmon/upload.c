@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* upload.c — upright-canmon --upload. See upload.h. */
 #define _GNU_SOURCE
 #include "upload.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upload.h — upright-canmon --upload: a parameter file sent to the vehicle
  * over the CAN parameter protocol (tools/upright.dbc, UPR_ParamReq/Resp),

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Helpers every host tool shares: out_file.h (writing an output file without
 # losing data) and num_parse.h (numbers checked in full). Library
 # upright_tool_common.

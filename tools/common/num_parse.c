@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * num_parse.c — full-string number parsing (see num_parse.h).
  */

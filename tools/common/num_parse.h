@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * num_parse.h — numbers from command lines and text files, checked in full.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * out_file.c — writing an output file without losing data (see out_file.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * out_file.h — how every host tool writes an output file without losing
  * data (upright-replay, upright-trace2bin, upright-bin2csv, upright-canmon).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Python evaluation tools (need /usr/bin/python3 with numpy, matplotlib):
 # copied into ${CMAKE_BINARY_DIR}/bin next to upright-replay, which they find
 # there. They also run from the source tree (they then look for

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """broadeval — shared code of upright-eval, upright-plot and upright-bench.
 
 Loads trace CSVs (plain or .gz), runs the built upright-replay, and computes

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # upright-params: prints the firmware's parameter table (fw_params.h) as the
 # README's parameter reference; readme_section.py checks (ctest) or updates
 # the README's generated section from it.

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The README's parameter reference is generated: the text between the
 markers below must be exactly what `upright-params` prints.
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-params — the firmware's parameter table (firmware/app/fw_params.h)
  * as text: the README's parameter reference (Markdown, the default), one

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Host replay tools: upright-replay (CSV trace -> fusion results CSV),
 # upright-trace2bin / upright-bin2csv (hal_trace.h binary files <-> CSV).
 # Built into ${CMAKE_BINARY_DIR}/bin.

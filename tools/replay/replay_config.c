@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * replay_config.c — fusion settings file reader (see replay_config.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * replay_config.h — reads a fusion settings file for the host tools.
  *

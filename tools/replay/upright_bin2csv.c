@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-bin2csv — converts a hal_trace.h binary file back to CSV.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-replay — runs the fusion core over a recorded IMU trace.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-trace2bin — converts an IMU trace CSV (trace_csv.h: plain or gz,
  * '-' = stdin) into the binary "UPTI" IMU record file of hal_trace.h that

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # tools/sim: upright-sim, the closed-loop simulation: the scenarios, the
 # runner and metrics (upright_sim) and the CLI. The vehicle, IMU and hall
 # model and the simulated board are the HAL backend hal/sim (upright_hal_sim).

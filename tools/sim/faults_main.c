@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * faults_main.c — upright-faults: the fault campaign (sim_faults.h).
  *

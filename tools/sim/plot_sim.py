@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """plot_sim.py DIR — renders the CSV files upright-sim wrote (--csv-dir/--png DIR)
 into one PNG per scenario: DIR/<scenario>.png with pitch (true pitch for every
 pitch source in the loop, the firmware's estimate and set-point), the motor

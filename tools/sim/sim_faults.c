@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* sim_faults.c — the fault campaign. See sim_faults.h. */
 #include "sim_faults.h"
 

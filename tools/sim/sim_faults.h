@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * sim_faults.h — the fault campaign: one fault at a time injected into the
  * closed-loop simulation while the vehicle balances, and what the firmware

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-sim — closed-loop simulation of the balancing vehicle driving the
  * real firmware step. See sim_run.h for the scenarios and metrics.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* sim_run.c — closed-loop scenarios and metrics. See sim_run.h. */
 #include "sim_run.h"
 

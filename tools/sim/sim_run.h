@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * sim_run.h — closed-loop scenarios: the vehicle + IMU model (sim_model.h)
  * driving the real fw_app_step() through sim_board, with per-scenario

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * soak_main.c — upright-soak: a long closed-loop ride (a benchmark).
  *

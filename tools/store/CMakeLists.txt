@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # upright-store: parameter store blocks (firmware/app/fw_store.h) on the host.
 # store_params (a parameter file bound to fw_config_t) is in firmware/app:
 # upright-linux --params uses it too, and firmware includes nothing of tools/.

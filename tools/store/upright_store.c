@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * upright-store — the parameter store's block (firmware/app/fw_store.h) on
  * the host: make one for flashing, the Linux board or the QEMU test, and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # tools/vm/common.sh — shared settings of the VM scripts (sourced, not run).
 #
 # UPRIGHT_VM_CACHE  cache of downloaded/extracted Debian packages, the built
