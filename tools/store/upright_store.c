@@ -38,6 +38,7 @@
 
 #include "flash_file.h"
 #include "fw_app.h"
+#include "fw_paramfile.h"
 #include "fw_params.h"
 #include "fw_store.h"
 #include "store_params.h"
@@ -116,7 +117,6 @@ static int cmd_image(int argc, char **argv)
             }
             params = argv[k + 1];
             char err[FW_PARAMFILE_ERR_MAX + 1200];
-            g_sp.table_only = 1;
             if (store_params_file(&g_sp, params, &c, err, sizeof err) != 0) {
                 return fail(2, "%s%s", err, "");
             }
@@ -243,7 +243,12 @@ static int cmd_show(int argc, char **argv)
         if (p->type != FW_PARAM_F32) {
             printf("%s = %u%s%s\n", p->name, (unsigned)v, *p->unit ? " " : "", p->unit);
         } else {
-            printf("%s = %.9g%s%s\n", p->name, (double)v, *p->unit ? " " : "", p->unit);
+            char line[FW_PARAMFILE_LINE_MAX + 2];
+            if (fw_paramfile_format_line(line, sizeof line, p->name, v, p->unit) > 0) {
+                fputs(line, stdout); /* the shortest decimal of the same bits */
+            } else {
+                printf("%s = %.9g%s%s\n", p->name, (double)v, *p->unit ? " " : "", p->unit);
+            }
         }
     }
     return (r == FW_STORE_OK || r == FW_STORE_FALLBACK) ? 0 : 3;
