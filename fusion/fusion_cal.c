@@ -1,90 +1,69 @@
 /* SPDX-License-Identifier: Apache-2.0 */
 /*
- * fusion_cal.c — IMU calibration apply and its parameter table
- * (fusion_cal.h).
+ * fusion_cal.c — IMU calibration: its defaults and range check from
+ * FUSION_CAL_SETTINGS, and the per-sample apply (fusion_cal.h). The names,
+ * units and descriptions live in the firmware's parameter table
+ * (fw_params.c), as for the other modules' lists.
  */
 #include "fusion_cal.h"
 
+#include <stddef.h>
 #include <string.h>
 
-#define CAL_OFF(field, i) ((uint16_t)(offsetof(fusion_cal_t, field) + sizeof(float) * (i)))
-#define VEC(name, field, unit, lim) \
-    {"cal." name "_x", unit, -(lim), (lim), CAL_OFF(field, 0)}, \
-        {"cal." name "_y", unit, -(lim), (lim), CAL_OFF(field, 1)}, \
-    { \
-        "cal." name "_z", unit, -(lim), (lim), CAL_OFF(field, 2) \
-    }
-#define MEL(name, field, r, c, dlo, dhi, off) \
-    { \
-        "cal." name "_" #r #c, "", (r) == (c) ? (dlo) : -(off), (r) == (c) ? (dhi) : (off), \
-            CAL_OFF(field, 3 * (r) + (c)) \
-    }
-#define MAT(name, field, dlo, dhi, off) \
-    MEL(name, field, 0, 0, dlo, dhi, off), MEL(name, field, 0, 1, dlo, dhi, off), \
-        MEL(name, field, 0, 2, dlo, dhi, off), MEL(name, field, 1, 0, dlo, dhi, off), \
-        MEL(name, field, 1, 1, dlo, dhi, off), MEL(name, field, 1, 2, dlo, dhi, off), \
-        MEL(name, field, 2, 0, dlo, dhi, off), MEL(name, field, 2, 1, dlo, dhi, off), \
-        MEL(name, field, 2, 2, dlo, dhi, off)
+/* The defaults: each line sets its elements (designated initializers). */
+#define DEF_V3(name, def)       .name[0] = def, .name[1] = def, .name[2] = def,
+#define DEF_M33_DIAG(name, def) .name[0] = def, .name[4] = def, .name[8] = def,
+#define DEF_M33_OFF(name, def) \
+    .name[1] = def, .name[2] = def, .name[3] = def, .name[5] = def, .name[6] = def, .name[7] = def,
+#define DEF_(name, kind, unit, def, lo, hi, id, cls, desc) DEF_##kind(name, def)
+static const fusion_cal_t k_default = {FUSION_CAL_SETTINGS(DEF_)};
 
-static const fusion_cal_param_t k_params[FUSION_CAL_PARAMS] = {
-    VEC("gyr_bias", gyr_bias, "rad/s", 0.5f),    VEC("acc_offset", acc_offset, "m/s^2", 5.0f),
-    MAT("acc_m", acc_m, 0.5f, 2.0f, 0.2f),       VEC("mag_hard", mag_hard, "uT", 2000.0f),
-    MAT("mag_soft", mag_soft, 0.2f, 5.0f, 2.0f),
-};
+/* The ranges: one row per line, its elements as a mask over the field's
+ * floats (bit i: element i, row-major for a matrix). */
+typedef struct cal_range {
+    uint16_t offset; /* in fusion_cal_t */
+    uint16_t mask;
+    float lo, hi;
+} cal_range_t;
+#define MASK_V3       0x007u
+#define MASK_M33_DIAG 0x111u /* elements 0, 4, 8 */
+#define MASK_M33_OFF  0x0EEu /* 1, 2, 3, 5, 6, 7 */
+#define RANGE_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    {(uint16_t)offsetof(fusion_cal_t, name), MASK_##kind, lo, hi},
+static const cal_range_t k_range[] = {FUSION_CAL_SETTINGS(RANGE_)};
 
 void fusion_cal_default(fusion_cal_t *c)
 {
-    memset(c, 0, sizeof *c);
-    for (int i = 0; i < 3; i++) {
-        c->acc_m[4 * i] = 1.0f;
-        c->mag_soft[4 * i] = 1.0f;
-    }
+    *c = k_default;
 }
 
-const fusion_cal_param_t *fusion_cal_param_at(size_t i)
+int fusion_cal_is_identity(const fusion_cal_t *c)
 {
-    return i < FUSION_CAL_PARAMS ? &k_params[i] : NULL;
+    return memcmp(c, &k_default, sizeof k_default) == 0;
 }
 
-const fusion_cal_param_t *fusion_cal_param_find(const char *name)
+hal_status_t fusion_cal_check(const fusion_cal_t *s)
 {
-    if (name == NULL) {
-        return NULL;
-    }
-    for (size_t i = 0; i < FUSION_CAL_PARAMS; i++) {
-        if (strcmp(k_params[i].name, name) == 0) {
-            return &k_params[i];
-        }
-    }
-    return NULL;
-}
-
-float *fusion_cal_field(fusion_cal_t *c, const fusion_cal_param_t *p)
-{
-    return (float *)(void *)((unsigned char *)c + p->offset);
-}
-
-static float det3(const float m[9])
-{
-    return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
-}
-
-hal_status_t fusion_cal_check(const fusion_cal_t *c)
-{
-    if (c == NULL) {
+    if (s == NULL) {
         return FUSION_E_SETTINGS;
     }
-    fusion_cal_t t = *c;
-    for (size_t i = 0; i < FUSION_CAL_PARAMS; i++) {
-        float v = *fusion_cal_field(&t, &k_params[i]);
-        if (!(v >= k_params[i].lo && v <= k_params[i].hi)) { /* also false for NaN */
-            return FUSION_E_SETTINGS;
+    const unsigned char *base = (const unsigned char *)s;
+    for (size_t k = 0; k < sizeof k_range / sizeof k_range[0]; k++) {
+        const cal_range_t *r = &k_range[k];
+        for (unsigned i = 0; (r->mask >> i) != 0u; i++) { /* up to the field's last element */
+            float v;
+            memcpy(&v, base + r->offset + i * sizeof(float), sizeof v);
+            if (((r->mask >> i) & 1u) && !(v >= r->lo && v <= r->hi)) { /* NaN fails */
+                return FUSION_E_SETTINGS;
+            }
         }
     }
-    float da = det3(c->acc_m), dm = det3(c->mag_soft);
-    if (!(da >= 0.5f && da <= 2.0f) || !(dm >= 0.05f && dm <= 20.0f)) {
-        return FUSION_E_SETTINGS;
+#define HOLDS_(name, code, holds, why) \
+    if (!(holds)) { \
+        return FUSION_E_CONSTRAINT; \
     }
+    FUSION_CAL_CONSTRAINTS(HOLDS_)
+#undef HOLDS_
     return FUSION_OK;
 }
 

@@ -15,19 +15,20 @@
  *   sphere. The gyro bias is the constant part measured at calibration;
  *   the fusion's drift states (eq. 18) track what remains.
  *
- * Units and ranges (fusion_cal_check; NaN and inf never accepted)
- *   gyr_bias    rad/s  |x| <= 0.5        (a MEMS zero-rate offset is a few deg/s)
- *   acc_offset  m/s^2  |x| <= 5
- *   acc_m       1      diagonal 0.5 .. 2, off-diagonal |x| <= 0.2, det 0.5 .. 2
- *   mag_hard    uT     |x| <= 2000
- *   mag_soft    1      diagonal 0.2 .. 5, off-diagonal |x| <= 2, det 0.05 .. 20
- *   The default (fusion_cal_default) is the identity: zero bias and offsets,
- *   unit matrices.
+ * Settings: FUSION_CAL_SETTINGS below, one line per field, as the other
+ * modules' lists (fusion.h's FUSION_SETTINGS): name, kind, unit, default,
+ * lo, hi, parameter id, change class, description. Kinds: V3 a 3-vector
+ * (rows _x/_y/_z); a 3x3 matrix is two lines of the same field and id
+ * base, M33_DIAG its diagonal (_00, _11, _22) and M33_OFF the six others,
+ * each with its own range; element (r, c) has id base + 3r + c. From the
+ * list come fusion_cal_t, the defaults (the identity: zero bias and
+ * offsets, unit matrices), fusion_cal_check's ranges and the firmware's
+ * parameter table rows "cal.<field>..." (fw_params.h, ids 400..499, all
+ * DISARMED). NaN and inf are never in range.
  *
- * Parameter names (the parameter file, fw_paramfile.h): cal.gyr_bias_x/_y/_z,
- * cal.acc_offset_*, cal.acc_m_00 .. _22, cal.mag_hard_*, cal.mag_soft_00 ..
- * _22, with the units above ("" for the dimensionless matrices);
- * fusion_cal_param_*() is that table (name, unit, range, field).
+ * Joint constraints (FUSION_CAL_CONSTRAINTS, checked after the ranges by
+ * fusion_cal_check and the firmware's fw_config_check): the two matrices
+ * well conditioned (their determinants).
  *
  * Non-finite input stays non-finite (the fusion rejects the sample); a
  * non-finite axis spreads to the whole corrected vector of a matrix.
@@ -39,7 +40,6 @@
 #ifndef UPRIGHT_FUSION_CAL_H
 #define UPRIGHT_FUSION_CAL_H
 
-#include <stddef.h>
 #include <stdint.h>
 
 #include "fusion.h"
@@ -48,38 +48,58 @@
 extern "C" {
 #endif
 
+/* X(name, kind, unit, default, lo, hi, id, class, description) */
+#define FUSION_CAL_SETTINGS(X) \
+    X(gyr_bias, V3, "rad/s", 0.0f, -0.5f, 0.5f, 400, DISARMED, \
+      "gyro zero-rate offset, subtracted (a MEMS offset is a few deg/s)") \
+    X(acc_offset, V3, "m/s^2", 0.0f, -5.0f, 5.0f, 403, DISARMED, "accelerometer offset, subtracted before acc_m") \
+    X(acc_m, M33_DIAG, "", 1.0f, 0.5f, 2.0f, 406, DISARMED, "accelerometer scale: the diagonal of acc_m") \
+    X(acc_m, M33_OFF, "", 0.0f, -0.2f, 0.2f, 406, DISARMED, \
+      "accelerometer misalignment: acc_m off the diagonal (row-major)") \
+    X(mag_hard, V3, "uT", 0.0f, -2000.0f, 2000.0f, 415, DISARMED, "magnetometer hard iron, subtracted") \
+    X(mag_soft, M33_DIAG, "", 1.0f, 0.2f, 5.0f, 418, DISARMED, "magnetometer soft iron: the diagonal of mag_soft") \
+    X(mag_soft, M33_OFF, "", 0.0f, -2.0f, 2.0f, 418, DISARMED, "magnetometer soft iron off the diagonal (row-major)")
+
+/* The determinant of a row-major 3x3 matrix. */
+static inline float fusion_cal_det3(const float m[9])
+{
+    return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
+}
+
+/* Joint constraints: C(name, code, holds, why), holds an expression of
+ * s (const fusion_cal_t *); code: the firmware reports a failure as
+ * ParamStatus 16 + code (fw_params.h; cal: 80..99, stable). */
+#define FUSION_CAL_CONSTRAINTS(C) \
+    C(acc_m_conditioned, 80, fusion_cal_det3(s->acc_m) >= 0.5f && fusion_cal_det3(s->acc_m) <= 2.0f, \
+      "det acc_m within 0.5 .. 2: a near-singular matrix would amplify noise on one axis or fold one axis onto " \
+      "another; a real accelerometer's scale is within a few percent of 1") \
+    C(mag_soft_conditioned, 81, fusion_cal_det3(s->mag_soft) >= 0.05f && fusion_cal_det3(s->mag_soft) <= 20.0f, \
+      "det mag_soft within 0.05 .. 20: a near-singular soft-iron matrix flattens the field onto a plane and the " \
+      "heading follows noise (upright-calibrate fits det 1)")
+
+#define FUSION_CAL_FIELD_V3(name)                                       float name[3];
+#define FUSION_CAL_FIELD_M33_DIAG(name)                                 float name[9]; /* row-major */
+#define FUSION_CAL_FIELD_M33_OFF(name)                                  /* the same array as its M33_DIAG line */
+#define FUSION_CAL_FIELD_(name, kind, unit, def, lo, hi, id, cls, desc) FUSION_CAL_FIELD_##kind(name)
+
 typedef struct fusion_cal {
-    float gyr_bias[3];   /* rad/s */
-    float acc_offset[3]; /* m/s^2 */
-    float acc_m[9];      /* 1, row-major */
-    float mag_hard[3];   /* uT */
-    float mag_soft[9];   /* 1, row-major */
+    FUSION_CAL_SETTINGS(FUSION_CAL_FIELD_)
 } fusion_cal_t;
 
-/* One calibration parameter: an element of fusion_cal_t. */
-typedef struct fusion_cal_param {
-    const char *name; /* "cal.gyr_bias_x" */
-    const char *unit; /* "rad/s", "m/s^2", "uT", "" (dimensionless) */
-    float lo, hi;     /* accepted range of the element */
-    uint16_t offset;  /* byte offset of the float in fusion_cal_t */
-} fusion_cal_param_t;
-
-/* The identity calibration. */
+/* The identity calibration (the list's defaults). */
 void fusion_cal_default(fusion_cal_t *c);
 
-/* FUSION_OK when every element is finite and in its range and the matrix
- * determinants are in theirs, FUSION_E_SETTINGS otherwise. */
+/* 1 when c is bit for bit the identity calibration (then the firmware
+ * skips it: the fusion sees the raw bits, as before calibrations). */
+int fusion_cal_is_identity(const fusion_cal_t *c);
+
+/* FUSION_OK when every element is inside its range (NaN never is) and the
+ * joint constraints hold; FUSION_E_SETTINGS or FUSION_E_CONSTRAINT
+ * otherwise (FUSION_E_SETTINGS for NULL). */
 hal_status_t fusion_cal_check(const fusion_cal_t *c);
 
 /* Corrects x in place (the formulas above). */
 void fusion_cal_apply(const fusion_cal_t *c, fusion_sample_t *x);
-
-/* The parameter table: FUSION_CAL_PARAMS rows in struct order. */
-#define FUSION_CAL_PARAMS 27
-const fusion_cal_param_t *fusion_cal_param_at(size_t i);           /* NULL beyond */
-const fusion_cal_param_t *fusion_cal_param_find(const char *name); /* NULL when unknown */
-/* The element a row describes. */
-float *fusion_cal_field(fusion_cal_t *c, const fusion_cal_param_t *p);
 
 #ifdef __cplusplus
 }

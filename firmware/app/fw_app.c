@@ -42,15 +42,6 @@ void fw_config_default(fw_config_t *c)
     fusion_cal_default(&c->cal);
 }
 
-/* 1 when k is bit for bit the identity calibration: then it is skipped
- * (the fusion sees the raw bits, as before calibrations existed). */
-static int cal_is_identity(const fusion_cal_t *k)
-{
-    fusion_cal_t id;
-    fusion_cal_default(&id);
-    return memcmp(k, &id, sizeof id) == 0;
-}
-
 /* Duties 0, PWM and driver enable off. A driver that refuses any of them
  * is a motor fault cause (motor_io_fail) until all three succeed again. */
 static void motors_off(fw_app_t *app)
@@ -77,9 +68,6 @@ hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t 
     if (pst != FW_PARAM_OK) {
         return pst == FW_PARAM_E_RANGE ? HAL_E_RANGE : HAL_E_CONSTRAINT;
     }
-    if (fusion_cal_check(&c->cal) != FUSION_OK) {
-        return HAL_E_RANGE;
-    }
     if (c->require_power && (!hal->power || !hal->power->supply_v)) {
         return HAL_E_PARAM; /* a supply reading is required, the board has none */
     }
@@ -103,7 +91,7 @@ hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t 
             app->mount_identity = 0;
         }
     }
-    app->cal_identity = (uint8_t)cal_is_identity(&c->cal);
+    app->cal_identity = (uint8_t)fusion_cal_is_identity(&c->cal); /* then skipped: the raw bits */
     app->raw_identity = (uint8_t)(app->cal_identity & app->mount_identity);
     app->params_invalid = 0;
     app->store_paused = 0;

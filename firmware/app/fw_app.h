@@ -106,8 +106,9 @@ struct fw_config {
     ctl_sup_settings_t sup;
     fw_pitch_source_fn pitch_source; /* NULL = fused (see above) */
     void *pitch_source_ctx;
-    /* IMU calibration (fusion_cal.h), applied to every raw sample before
-     * the mounting rotation; identity default (then skipped: same bits). */
+    /* IMU calibration (fusion_cal.h, the table's cal.* rows), applied to
+     * every raw sample before the mounting rotation; identity default
+     * (then skipped: same bits). */
     fusion_cal_t cal;
 };
 
@@ -147,8 +148,8 @@ void fw_app_set_drive(fw_app_t *app, float lean_rad, float yaw_rate_cmd);
 void fw_config_default(fw_config_t *c);
 /* HAL_OK; HAL_E_PARAM for a missing argument or HAL interface (also
  * require_power without a power interface, an odometry interface without
- * read or counts_per_rev); HAL_E_RANGE for a setting out of its range or a
- * calibration fusion_cal_check refuses, or
+ * read or counts_per_rev); HAL_E_RANGE for a setting (the calibration's
+ * included) out of its range, or
  * HAL_E_CONSTRAINT for a failed joint constraint or unstable gains
  * (fw_config_check says which). Motors stay disabled. */
 hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal);

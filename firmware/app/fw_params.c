@@ -16,9 +16,9 @@
 /* ---- the table ----
  * One adapter per module: a line of its list becomes rows of the table,
  * named "<module>.<field>", the value at <path> in fw_config_t. Adding a
- * module (e.g. cal: its list in its header, its struct in fw_config_t) is
- * here: its adapter and its entry in k_params, and, when it has joint
- * constraints, their adapter in k_constraints and their block in joint(). */
+ * module (its list in its header, its struct in fw_config_t) is here: its
+ * adapter and its entry in k_params, and, when it has joint constraints,
+ * their adapter in k_constraints and their block in joint(). */
 #define SYS_(name, kind, unit, def, lo, hi, id, cls, desc) ROW_##kind("sys.", name, name, unit, lo, hi, id, cls, desc)
 #define FUSION_(name, kind, unit, def, lo, hi, id, cls, desc) \
     ROW_##kind("fusion.", name, fusion.name, unit, lo, hi, id, cls, desc)
@@ -26,9 +26,13 @@
     ROW_##kind("ctl.", name, ctl.name, unit, lo, hi, id, cls, desc)
 #define SUP_(name, kind, unit, def, lo, hi, id, cls, desc) \
     ROW_##kind("sup.", name, sup.name, unit, lo, hi, id, cls, desc)
+#define CAL_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    ROW_##kind("cal.", name, cal.name, unit, lo, hi, id, cls, desc)
 
 /* The rows of one field by kind: a scalar is one row, a 3-vector three
- * (_x, _y, _z), a 3x3 matrix nine (_00 .. _22), with consecutive ids. */
+ * (_x, _y, _z), a 3x3 matrix nine (_00 .. _22), with consecutive ids; a
+ * matrix given as two lines (fusion_cal.h) has its diagonal in M33_DIAG
+ * and the rest in M33_OFF, element (r, c) at id + 3r + c either way. */
 #define ROW_(full_name, path, type, unit, lo, hi, id, cls, desc) \
     {(uint16_t)(id), (uint16_t)offsetof(fw_config_t, path), type, FW_PARAM_##cls, lo, hi, full_name, unit, DOC_(desc)},
 #define ROW_F32(pre, name, path, unit, lo, hi, id, cls, desc) \
@@ -51,9 +55,20 @@
     ROW_(pre #name "_20", path[6], FW_PARAM_F32, unit, lo, hi, (id) + 6, cls, desc) \
     ROW_(pre #name "_21", path[7], FW_PARAM_F32, unit, lo, hi, (id) + 7, cls, desc) \
     ROW_(pre #name "_22", path[8], FW_PARAM_F32, unit, lo, hi, (id) + 8, cls, desc)
+#define ROW_M33_DIAG(pre, name, path, unit, lo, hi, id, cls, desc) \
+    ROW_(pre #name "_00", path[0], FW_PARAM_F32, unit, lo, hi, (id) + 0, cls, desc) \
+    ROW_(pre #name "_11", path[4], FW_PARAM_F32, unit, lo, hi, (id) + 4, cls, desc) \
+    ROW_(pre #name "_22", path[8], FW_PARAM_F32, unit, lo, hi, (id) + 8, cls, desc)
+#define ROW_M33_OFF(pre, name, path, unit, lo, hi, id, cls, desc) \
+    ROW_(pre #name "_01", path[1], FW_PARAM_F32, unit, lo, hi, (id) + 1, cls, desc) \
+    ROW_(pre #name "_02", path[2], FW_PARAM_F32, unit, lo, hi, (id) + 2, cls, desc) \
+    ROW_(pre #name "_10", path[3], FW_PARAM_F32, unit, lo, hi, (id) + 3, cls, desc) \
+    ROW_(pre #name "_12", path[5], FW_PARAM_F32, unit, lo, hi, (id) + 5, cls, desc) \
+    ROW_(pre #name "_20", path[6], FW_PARAM_F32, unit, lo, hi, (id) + 6, cls, desc) \
+    ROW_(pre #name "_21", path[7], FW_PARAM_F32, unit, lo, hi, (id) + 7, cls, desc)
 
 static const fw_param_info_t k_params[] = {FW_SYS_SETTINGS(SYS_) CTL_BALANCE_SETTINGS(CTL_) CTL_SUP_SETTINGS(SUP_)
-                                               FUSION_SETTINGS(FUSION_)};
+                                               FUSION_SETTINGS(FUSION_) FUSION_CAL_SETTINGS(CAL_)};
 
 #define N_PARAMS (sizeof k_params / sizeof k_params[0])
 
@@ -164,14 +179,16 @@ int fw_is_rotation(const float m[9])
 #define CTL_INFO_(name, code, holds, why)    INFO_("ctl", name, code, why)
 #define SUP_INFO_(name, code, holds, why)    INFO_("sup", name, code, why)
 #define FW_INFO_(name, code, holds, why)     INFO_("fw", name, code, why)
+#define CAL_INFO_(name, code, holds, why)    INFO_("cal", name, code, why)
 static const fw_param_constraint_t k_constraints[] = {FW_CONSTRAINTS(FW_INFO_) CTL_BALANCE_CONSTRAINTS(
-    CTL_INFO_) CTL_SUP_CONSTRAINTS(SUP_INFO_) FUSION_CONSTRAINTS(FUSION_INFO_)};
+    CTL_INFO_) CTL_SUP_CONSTRAINTS(SUP_INFO_) FUSION_CONSTRAINTS(FUSION_INFO_) FUSION_CAL_CONSTRAINTS(CAL_INFO_)};
 #define N_CONSTRAINTS                      (sizeof k_constraints / sizeof k_constraints[0])
 #define CODE_FITS_(name, code, holds, why) _Static_assert((code) >= 0 && (code) <= 99, #name ": code 0..99");
 FW_CONSTRAINTS(CODE_FITS_)
 CTL_BALANCE_CONSTRAINTS(CODE_FITS_)
 CTL_SUP_CONSTRAINTS(CODE_FITS_)
 FUSION_CONSTRAINTS(CODE_FITS_)
+FUSION_CAL_CONSTRAINTS(CODE_FITS_)
 
 size_t fw_param_constraint_count(void)
 {
@@ -220,6 +237,10 @@ static int joint(const fw_config_t *c)
     {
         const fusion_settings_t *s = &c->fusion;
         FUSION_CONSTRAINTS(HOLDS_)
+    }
+    {
+        const fusion_cal_t *s = &c->cal;
+        FUSION_CAL_CONSTRAINTS(HOLDS_)
     }
 #undef HOLDS_
     return FW_PARAM_OK;
@@ -276,7 +297,8 @@ int fw_param_set(fw_app_t *app, uint16_t id, float value)
     }
     /* Apply to the module that owns it. The supervisor keeps its state,
      * reason and counters (ctl_sup_set), the controller its state; the
-     * fusion (DISARMED only) starts again from a still period. */
+     * fusion (DISARMED only) starts again from a still period, also after
+     * a calibration change (what it learned came through the old one). */
     if (within(p, offsetof(fw_config_t, ctl), sizeof c.ctl)) {
         if (ctl_balance_set(&app->ctl, &c.ctl) != CTL_OK) {
             return FW_PARAM_E_FAILED;
@@ -285,10 +307,13 @@ int fw_param_set(fw_app_t *app, uint16_t id, float value)
         if (ctl_sup_set(&app->sup, &c.sup) != 0) {
             return FW_PARAM_E_FAILED;
         }
-    } else if (within(p, offsetof(fw_config_t, fusion), sizeof c.fusion)) {
+    } else if (within(p, offsetof(fw_config_t, fusion), sizeof c.fusion) ||
+               within(p, offsetof(fw_config_t, cal), sizeof c.cal)) {
         if (fusion_init(&app->fusion, &c.fusion) != FUSION_OK) {
             return FW_PARAM_E_FAILED; /* checked above: does not happen */
         }
+        app->cal_identity = (uint8_t)fusion_cal_is_identity(&c.cal);
+        app->raw_identity = (uint8_t)(app->cal_identity & app->mount_identity);
     }
     app->odo_tick_lim = 0u; /* the odometry tick limit depends on odo_rate_max */
     app->cfg = c;

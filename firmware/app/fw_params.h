@@ -4,10 +4,11 @@
  *
  * The table is generated from the modules' settings lists: FW_SYS_SETTINGS
  * (fw_app.h, "sys.", ids 1..99), CTL_BALANCE_SETTINGS (ctl_balance.h,
- * "ctl.", 100..199), CTL_SUP_SETTINGS (ctl_supervisor.h, "sup.", 200..299)
- * and FUSION_SETTINGS (fusion.h, "fusion.", 300..399). One row per scalar:
- * a 3-vector is three rows name_x/_y/_z, a 3x3 matrix nine rows
- * name_00.._22, with consecutive ids. A row has a numeric id (stable: the
+ * "ctl.", 100..199), CTL_SUP_SETTINGS (ctl_supervisor.h, "sup.", 200..299),
+ * FUSION_SETTINGS (fusion.h, "fusion.", 300..399) and FUSION_CAL_SETTINGS
+ * (fusion_cal.h, the IMU calibration, "cal.", 400..499). One row per
+ * scalar: a 3-vector is three rows name_x/_y/_z, a 3x3 matrix nine rows
+ * name_00.._22, element (r, c) at id + 3r + c. A row has a numeric id (stable: the
  * CAN parameter protocol and the stored parameters use it), name, SI unit,
  * range [min, max] (both ends included), where the value lives in
  * fw_config_t, its type and its change class. Values are float on the
@@ -20,8 +21,9 @@
  *   DISARMED  only while the motors are off and cannot start by themselves:
  *             supervisor state DISARMED, STOPPED or FAULT (never ARMING or
  *             BALANCING). Safety limits, arming limits, timing, output
- *             limits, the vehicle model, the estimators and the fusion (a
- *             fusion change re-initialises the filter).
+ *             limits, the vehicle model, the estimators, the fusion and the
+ *             calibration (a fusion or calibration change re-initialises
+ *             the filter).
  *   BOOT      only at start-up, into a fw_config_t before fw_app_init (the
  *             stored parameters, a parameter file, a main's options):
  *             sys.rate_hz, the watchdog, the mounting, the required
@@ -31,7 +33,8 @@
  *
  * Joint constraints: every change, and fw_app_init, checks the whole
  * configuration (fw_config_check): the ranges, each module's constraints
- * (FUSION_CONSTRAINTS, CTL_BALANCE_CONSTRAINTS, CTL_SUP_CONSTRAINTS), the
+ * (FUSION_CONSTRAINTS, FUSION_CAL_CONSTRAINTS, CTL_BALANCE_CONSTRAINTS,
+ * CTL_SUP_CONSTRAINTS), the
  * stable region of the balance gains and the constraints across modules
  * (FW_CONSTRAINTS below). A refused change changes nothing and says why
  * (fw_param_status_t, which is UPR_ParamResp.ParamStatus on the wire).
@@ -90,7 +93,7 @@ typedef enum fw_param_status {
 /* The constraints across modules: C(name, code, holds, why), holds an
  * expression of the configuration c (const fw_config_t *). A failure is
  * ParamStatus FW_PARAM_E_JOINT + code; the codes are stable, in blocks:
- * fw 0..19, ctl 20..39, sup 40..59, fusion 60..79 (cal: 80..99). */
+ * fw 0..19, ctl 20..39, sup 40..59, fusion 60..79, cal 80..99. */
 #define FW_CONSTRAINTS(C) \
     C(mount_rotation, 0, fw_is_rotation(c->mount), \
       "the mounting must be a proper rotation (orthonormal to 1e-3, det +1): anything else distorts every angle") \
@@ -145,7 +148,7 @@ float fw_config_param_get(const fw_config_t *c, const fw_param_info_t *p);
  * its row's range, or NULL), FW_PARAM_E_UNSTABLE, or FW_PARAM_E_JOINT + k. */
 int fw_config_check(const fw_config_t *c);
 
-/* The joint constraints: the modules' lists (fusion., ctl., sup.) and
+/* The joint constraints: the modules' lists (fusion., cal., ctl., sup.) and
  * FW_CONSTRAINTS (fw.). */
 typedef struct fw_param_constraint {
     uint8_t status;    /* ParamStatus of a failure: FW_PARAM_E_JOINT + code */

@@ -65,11 +65,10 @@ static const fw_param_info_t *entry_row(const uint8_t *e)
     return (p && e[2] == p->type && e[3] == 0u) ? p : NULL;
 }
 
-fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, uint32_t *seq, uint32_t *entries)
+/* The header of buf[0..len): FW_STORE_COPY_VALID with its entry count,
+ * or what is wrong with it (the CRC included). */
+static fw_store_copy_t decode_header(const uint8_t *buf, size_t len, uint32_t *count)
 {
-    if (!buf || !c || len < FW_STORE_HEADER_BYTES + 4u) {
-        return FW_STORE_COPY_BAD_LENGTH;
-    }
     uint32_t magic = get32(buf);
     if (magic == ERASED) {
         for (size_t i = 4; i < FW_STORE_HEADER_BYTES + 4u; i++) {
@@ -85,19 +84,22 @@ fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, 
     if (get32(buf + 4) != FW_STORE_VERSION) {
         return FW_STORE_COPY_BAD_VERSION;
     }
-    uint32_t blen = get32(buf + 8), count = get32(buf + 16);
-    if (count > FW_STORE_MAX_ENTRIES || blen != FW_STORE_BYTES(count) || blen > len) {
+    uint32_t blen = get32(buf + 8);
+    *count = get32(buf + 16);
+    if (*count > FW_STORE_MAX_ENTRIES || blen != FW_STORE_BYTES(*count) || blen > len) {
         return FW_STORE_COPY_BAD_LENGTH;
     }
     if (hal_trace_crc32(0, buf, blen - 4u) != get32(buf + blen - 4u)) {
         return FW_STORE_COPY_BAD_CRC;
     }
-    /* Every id known and once only (a later entry would silently win),
-     * every value accepted by its row (finite, in range, a whole number
-     * for an integer), applied to a scratch copy. */
-    const uint8_t *ent = buf + FW_STORE_HEADER_BYTES;
-    fw_config_t *t = &s_cfg;
-    *t = *c;
+    return FW_STORE_COPY_VALID;
+}
+
+/* The entries into *t: every id known and once only (a later entry would
+ * silently win), every value accepted by its row (finite, in range, a
+ * whole number for an integer). */
+static fw_store_copy_t apply_entries(const uint8_t *ent, uint32_t count, fw_config_t *t)
+{
     for (uint32_t i = 0; i < count; i++) {
         const uint8_t *e = ent + FW_STORE_ENTRY_BYTES * i;
         const fw_param_info_t *p = entry_row(e);
@@ -116,8 +118,28 @@ fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, 
             return FW_STORE_COPY_BAD_VALUE;
         }
     }
+    return FW_STORE_COPY_VALID;
+}
+
+fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, uint32_t *seq, uint32_t *entries)
+{
+    if (!buf || !c || len < FW_STORE_HEADER_BYTES + 4u) {
+        return FW_STORE_COPY_BAD_LENGTH;
+    }
+    uint32_t count = 0;
+    fw_store_copy_t r = decode_header(buf, len, &count);
+    if (r != FW_STORE_COPY_VALID) {
+        return r;
+    }
+    /* applied to a scratch copy, taken only when the whole set is valid */
+    fw_config_t *t = &s_cfg;
+    *t = *c;
+    r = apply_entries(buf + FW_STORE_HEADER_BYTES, count, t);
+    if (r != FW_STORE_COPY_VALID) {
+        return r;
+    }
     t->fusion.rate_hz = t->rate_hz;
-    if (fw_config_check(t) != FW_PARAM_OK || fusion_cal_check(&t->cal) != FUSION_OK) {
+    if (fw_config_check(t) != FW_PARAM_OK) {
         return FW_STORE_COPY_BAD_CONFIG;
     }
     *c = *t;
@@ -194,7 +216,7 @@ hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_stor
     if (!usable(fl) || !c || !st) {
         return HAL_E_PARAM;
     }
-    if (fw_config_check(c) != FW_PARAM_OK || fusion_cal_check(&c->cal) != FUSION_OK) {
+    if (fw_config_check(c) != FW_PARAM_OK) {
         return HAL_E_RANGE;
     }
     uint32_t slot = st->source == 0u ? 1u : 0u; /* the copy not in use; A when none is */

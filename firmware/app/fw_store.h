@@ -22,9 +22,9 @@
  * matches, every id is in the table with its type, no id repeats, every
  * value is accepted by its row (fw_config_param_set: finite, inside
  * [min, max], whole for an integer), and the whole configuration then
- * passes fw_config_check (ranges, stable gains, joint constraints) and
- * fusion_cal_check. Anything
- * else names what is wrong (fw_store_copy_t). Loading takes the valid copy
+ * passes fw_config_check (ranges, stable gains, joint constraints; the
+ * calibration's cal.* rows included). Anything else names what is wrong
+ * (fw_store_copy_t). Loading takes the valid copy
  * with the newer seq; with none, the caller's defaults stay and
  * FW_STORE_INVALID says the parameters failed validation (both copies
  * erased is FW_STORE_EMPTY instead: a board never written runs on the

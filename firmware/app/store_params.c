@@ -9,7 +9,6 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "fusion_cal.h"
 #include "fw_params.h"
 
 typedef struct {
@@ -27,54 +26,33 @@ static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t wl)
     bind_ctx_t *b = ctx;
     float v = e->value;
     const fw_param_info_t *p = store_params_find(e->name);
-    if (p) {
-        int r = fw_paramfile_check_unit(e, p->unit, why, wl);
-        if (r != 0) {
-            return r;
-        }
-        if (!(v >= p->min && v <= p->max)) {
-            snprintf(why, wl, "%g outside %g..%g%s%s", (double)v, (double)p->min, (double)p->max, *p->unit ? " " : "",
-                     p->unit);
-            return FW_PARAMFILE_E_RANGE;
-        }
-        if (p->type != FW_PARAM_F32 && v != floorf(v)) {
-            snprintf(why, wl, "%g is not a whole number", (double)v);
-            return FW_PARAMFILE_E_RANGE;
-        }
-        if (fw_config_param_set(b->c, p, v) != FW_PARAM_OK) {
-            snprintf(why, wl, "%g refused", (double)v);
-            return FW_PARAMFILE_E_RANGE;
-        }
-        store_params_t *sp = b->sp;
-        sp->id[sp->n_table] = p->id;
-        sp->value[sp->n_table] = v;
-        sp->line[sp->n_table] = e->line;
-        sp->n_table++;
-        return 0;
-    }
-    if (b->sp->table_only) {
-        snprintf(why, wl, "not in the vehicle's parameter table (the store and CAN carry only those)");
+    if (!p) {
+        snprintf(why, wl, "not in the vehicle's parameter table (upright-params lists it)");
         return FW_PARAMFILE_E_UNKNOWN;
     }
-    if (strncmp(e->name, "cal.", 4) == 0) {
-        const fusion_cal_param_t *cp = fusion_cal_param_find(e->name);
-        if (!cp) {
-            snprintf(why, wl, "unknown parameter");
-            return FW_PARAMFILE_E_UNKNOWN;
-        }
-        int r = fw_paramfile_check_unit(e, cp->unit, why, wl);
-        if (r != 0) {
-            return r;
-        }
-        if (!(v >= cp->lo && v <= cp->hi)) {
-            snprintf(why, wl, "%g outside %g..%g", (double)v, (double)cp->lo, (double)cp->hi);
-            return FW_PARAMFILE_E_RANGE;
-        }
-        *fusion_cal_field(&b->c->cal, cp) = v;
-        return 0;
+    int r = fw_paramfile_check_unit(e, p->unit, why, wl);
+    if (r != 0) {
+        return r;
     }
-    snprintf(why, wl, "unknown parameter");
-    return FW_PARAMFILE_E_UNKNOWN;
+    if (!(v >= p->min && v <= p->max)) {
+        snprintf(why, wl, "%g outside %g..%g%s%s", (double)v, (double)p->min, (double)p->max, *p->unit ? " " : "",
+                 p->unit);
+        return FW_PARAMFILE_E_RANGE;
+    }
+    if (p->type != FW_PARAM_F32 && v != floorf(v)) {
+        snprintf(why, wl, "%g is not a whole number", (double)v);
+        return FW_PARAMFILE_E_RANGE;
+    }
+    if (fw_config_param_set(b->c, p, v) != FW_PARAM_OK) {
+        snprintf(why, wl, "%g refused", (double)v);
+        return FW_PARAMFILE_E_RANGE;
+    }
+    store_params_t *sp = b->sp;
+    sp->id[sp->n_table] = p->id;
+    sp->value[sp->n_table] = v;
+    sp->line[sp->n_table] = e->line;
+    sp->n_table++;
+    return 0;
 }
 
 static char s_text[STORE_PARAMS_MAX_BYTES + 1];
@@ -117,10 +95,9 @@ int store_params_text(store_params_t *sp, const char *name, const char *text, si
     }
     scratch.fusion.rate_hz = scratch.rate_hz;
     int chk = fw_config_check(&scratch);
-    if (chk != FW_PARAM_OK || fusion_cal_check(&scratch.cal) != FUSION_OK) {
-        const char *why = chk != FW_PARAM_OK ? fw_param_status_name((unsigned)chk) : NULL;
-        snprintf(err, err_len, "%s: the parameters are refused together (%s)", path,
-                 chk != FW_PARAM_OK ? (why ? why : "?") : "calibration: fusion_cal_check");
+    if (chk != FW_PARAM_OK) {
+        const char *why = fw_param_status_name((unsigned)chk);
+        snprintf(err, err_len, "%s: the parameters are refused together (%s)", path, why ? why : "?");
         sp->n = sp->n_table = 0;
         return -1;
     }

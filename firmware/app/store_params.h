@@ -5,12 +5,9 @@
  * and upright-canmon --upload.
  *
  * Names: every name of the parameter table (fw_params.h: sys., ctl., sup.,
- * fusion., and whatever else the table holds) with its unit, range and
- * integer type; with table_only = 0 also cal.* (fusion_cal.h's table, into
- * fw_config_t.cal) while the table has no cal. rows. table_only = 1
- * refuses the others by name: the store and the CAN parameter protocol
- * carry table ids only, and a value that would be dropped silently is an
- * error.
+ * fusion., cal., and whatever else the table holds) with its unit, range
+ * and integer type; any other name is refused at its line (the store and
+ * the CAN parameter protocol carry table ids only).
  * Each entry is checked at its line (unknown name, unit, range, whole
  * number), then the whole set by fw_config_check; every error is
  * "FILE:LINE: what" or "FILE: what". Nothing changes in *c on error.
@@ -29,7 +26,6 @@
 #define STORE_PARAMS_MAX_BYTES 65536
 
 typedef struct store_params {
-    int table_only;                        /* in */
     size_t n;                              /* out: entries bound */
     size_t n_table;                        /* out: of them, table parameters (id[], value[], line[]) */
     uint16_t id[FW_PARAMFILE_MAX_ENTRIES]; /* table ids in file order */

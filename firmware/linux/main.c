@@ -506,7 +506,7 @@ static int setup(fw_linux_opts_t *o)
     cfg.rate_hz = o->rate_hz;
     if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms;
     if (o->params_path) {
-        static store_params_t sp; /* table_only 0: cal.* and fusion.* too */
+        static store_params_t sp;
         char err[FW_PARAMFILE_ERR_MAX + 1200];
         if (store_params_file(&sp, o->params_path, &cfg, err, sizeof err) != 0) {
             fprintf(stderr, "upright-linux: --params: %s\n", err);

@@ -352,7 +352,8 @@ def case_replay_params():
         ("upright-params 1\nfusion.acc_sigma = 0.1 rad\nfusion.acc_sigma = 0.2 rad\n", "p.params:3: duplicate"),
         ("upright-params 2\n", "p.params:1: format version '2'"),
         ("upright-params 1\nctl.kp = -5 N*m/rad\n", "p.params:2: ctl.kp: -5 is outside the accepted range"),
-        ("upright-params 1\ncal.acc_m_00 = 0.6\ncal.acc_m_11 = 0.6\ncal.acc_m_22 = 0.6\n", "determinant"),
+        ("upright-params 1\ncal.acc_m_00 = 0.6\ncal.acc_m_11 = 0.6\ncal.acc_m_22 = 0.6\n",
+         "Joint.cal.acc_m_conditioned: det acc_m"),
     ]:
         p = os.path.join(TMP, "p.params")
         with open(p, "w") as f:
@@ -381,7 +382,17 @@ def case_sim_params():
     print(" ".join(row0 or []), "\n", " ".join(row1 or []))
     check(rc0 == 0 and rc1 == 0 and row0 and row1, f"runs: {rc0} {rc1} {err}")
     check(row0 != row1, "the parameter file reaches the firmware (ctl.kp changes the push response)")
-    for text, words in [("upright-params 1\ncal.gyr_bias_x = 0.01 rad/s\n", "sim.params:2: cal.gyr_bias_x: cal.*"),
+    # the calibration reaches the simulated firmware: an accelerometer offset
+    # its IMU does not have tilts the fused attitude, and so the push
+    # response (the fused/true ISE ratio may then miss its target: exit 1)
+    with open(par, "w") as f:
+        f.write("upright-params 1\ncal.acc_offset_x = 0.1 m/s^2\ncal.gyr_bias_y = 0.002 rad/s\n")
+    rc2, row2, err = sim_run("--params", par)
+    print(" ".join(row2 or []))
+    check(rc2 in (0, 1) and row2 and row2 != row0, f"cal.* reaches the firmware: {rc2} {err}")
+    for text, words in [("upright-params 1\ncal.acc_m_00 = 2.5\n", "sim.params:2: cal.acc_m_00: 2.5 is outside"),
+                        ("upright-params 1\ncal.acc_m_00 = 0.6\ncal.acc_m_11 = 0.6\ncal.acc_m_22 = 0.6\n",
+                         "Joint.cal.acc_m_conditioned"),
                         ("upright-params 1\nctl.kp = 4e5 N*m/rad\n", "sim.params:2: ctl.kp: 400000 is outside"),
                         ("upright-params 1\nfusion.rate_hz = 400 Hz\n", "sys.rate_hz")]:
         with open(par, "w") as f:

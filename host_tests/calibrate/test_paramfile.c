@@ -26,6 +26,7 @@
 
 #include "../common/tcase.h"
 #include "fw_paramfile.h"
+#include "fw_params.h"
 #include "paramload.h"
 
 static const char *g_tmp = "/tmp";
@@ -296,9 +297,18 @@ static void t_file(void)
     size_t len = 0;
     len += (size_t)snprintf(text + len, sizeof text - len, "# written by the test\n\n");
     len += (size_t)fw_paramfile_format_header(text + len, sizeof text - len);
-    float vals[FUSION_CAL_PARAMS];
-    for (size_t i = 0; i < FUSION_CAL_PARAMS; i++) {
-        const fusion_cal_param_t *p = fusion_cal_param_at(i);
+    /* the cal.* rows of the firmware's table: 3 vectors and 2 matrices */
+    const fw_param_info_t *rows[64];
+    size_t n_cal = 0;
+    for (size_t i = 0; i < fw_param_count() && n_cal < 64; i++) {
+        if (strncmp(fw_param_at(i)->name, "cal.", 4) == 0) {
+            rows[n_cal++] = fw_param_at(i);
+        }
+    }
+    CHECK_EQ(n_cal, 3 * 3 + 2 * 9);
+    float vals[64];
+    for (size_t i = 0; i < n_cal; i++) {
+        const fw_param_info_t *p = rows[i];
         vals[i] = from_bits((uint32_t)(rnd() & 0x3FFFFFFFu) | 0x30000000u) * (i % 2 ? -1.0f : 1.0f);
         int k = fw_paramfile_format_line(text + len, sizeof text - len, p->name, vals[i], p->unit);
         CHECK(k > 0);
@@ -315,21 +325,20 @@ static void t_file(void)
         fprintf(stderr, "%s\n", g_pf.err);
     }
     CHECK_EQ(rc, 0);
-    CHECK_EQ(c.n, FUSION_CAL_PARAMS + 2);
-    CHECK_EQ(g_pf.entries, FUSION_CAL_PARAMS + 2);
+    CHECK_EQ(c.n, n_cal + 2);
+    CHECK_EQ(g_pf.entries, n_cal + 2);
     CHECK_EQ(g_pf.version, 1);
-    for (size_t i = 0; i < FUSION_CAL_PARAMS && (int)i < c.n; i++) {
-        const fusion_cal_param_t *p = fusion_cal_param_at(i);
+    for (size_t i = 0; i < n_cal && (int)i < c.n; i++) {
+        const fw_param_info_t *p = rows[i];
         CHECK(strcmp(c.name[i], p->name) == 0);
         CHECK(strcmp(c.unit[i], p->unit) == 0);
         CHECK_EQ(bits(c.v[i]), bits(vals[i]));
         CHECK_EQ(c.line[i], 4 + i);
     }
-    CHECK(strcmp(c.name[FUSION_CAL_PARAMS], "fusion.drift_tau_s_z") == 0 && c.v[FUSION_CAL_PARAMS] == 250.0f &&
-          strcmp(c.unit[FUSION_CAL_PARAMS], "s") == 0);
-    CHECK(strcmp(c.name[FUSION_CAL_PARAMS + 1], "sys.rate_hz") == 0 && c.v[FUSION_CAL_PARAMS + 1] == 500.0f &&
-          strcmp(c.unit[FUSION_CAL_PARAMS + 1], "Hz") == 0 &&
-          c.line[FUSION_CAL_PARAMS + 1] == 4 + FUSION_CAL_PARAMS + 1);
+    CHECK(strcmp(c.name[n_cal], "fusion.drift_tau_s_z") == 0 && c.v[n_cal] == 250.0f &&
+          strcmp(c.unit[n_cal], "s") == 0);
+    CHECK(strcmp(c.name[n_cal + 1], "sys.rate_hz") == 0 && c.v[n_cal + 1] == 500.0f &&
+          strcmp(c.unit[n_cal + 1], "Hz") == 0 && c.line[n_cal + 1] == 4 + n_cal + 1);
     /* header only: valid, no entries */
     CHECK_EQ(fw_paramfile_parse(&g_pf, "h", "upright-params 1", 16, collect_bind, &c), 0);
     CHECK_EQ(g_pf.entries, 0);
@@ -560,7 +569,8 @@ static void t_paramload(void)
     CHECK(strstr(err, "t6: the fusion settings after this file fail a joint constraint") != NULL);
     const char *t7 = "upright-params 1\ncal.acc_m_00 = 0.6\ncal.acc_m_11 = 0.6\ncal.acc_m_22 = 0.6\n";
     CHECK_EQ(paramload_text(&pl, "t7", t7, strlen(t7), err, sizeof err), -1);
-    CHECK(strstr(err, "t7: the cal.* calibration after this file is outside") != NULL);
+    CHECK(strstr(err, "t7: the cal.* calibration after this file fails Joint.cal.acc_m_conditioned: det acc_m") !=
+          NULL);
     CHECK(memcmp(&s1, &s, sizeof s) == 0 && memcmp(&cal1, &cal, sizeof cal) == 0 && memcmp(&fw1, &fw, sizeof fw) == 0);
 
     /* a module without a target is refused with the tool's reason */

@@ -437,8 +437,9 @@ static int module_of(const fw_param_info_t *p, unsigned *id0, size_t *off0, size
         {"ctl.", 100u, offsetof(fw_config_t, ctl), sizeof(ctl_balance_settings_t)},
         {"sup.", 200u, offsetof(fw_config_t, sup), sizeof(ctl_sup_settings_t)},
         {"fusion.", 300u, offsetof(fw_config_t, fusion), sizeof(fusion_settings_t)},
+        {"cal.", 400u, offsetof(fw_config_t, cal), sizeof(fusion_cal_t)},
     };
-    for (int m = 0; m < 4; m++) {
+    for (int m = 0; m < 5; m++) {
         if (strncmp(p->name, k_mod[m].prefix, strlen(k_mod[m].prefix)) == 0) {
             *id0 = k_mod[m].id0;
             *off0 = k_mod[m].off;
@@ -466,7 +467,7 @@ static void test_param_table(void)
     fw_config_default(&d);
     CHECK(fw_config_check(&d) == FW_PARAM_OK);
     CHECK(fw_config_check(NULL) == FW_PARAM_E_RANGE);
-    size_t covered[4] = {0, 0, 0, 0};
+    size_t covered[5] = {0, 0, 0, 0, 0};
     for (size_t i = 0; i < n; i++) {
         const fw_param_info_t *p = fw_param_at(i);
         CHECK(p && p->name && p->unit && p->desc && p->desc[0] && p->min <= p->max);
@@ -510,12 +511,33 @@ static void test_param_table(void)
     CHECK(covered[1] == sizeof(ctl_balance_settings_t) && covered[2] == sizeof(ctl_sup_settings_t));
     CHECK(covered[3] == sizeof(fusion_settings_t) - sizeof(float) - 1u); /* rate_hz, one padding byte */
     CHECK(covered[0] == 4u * 4u + 2u + 9u * 4u);
+    CHECK(covered[4] == sizeof(fusion_cal_t)); /* every calibration element is a row */
     /* the module's own check agrees with the table at both ends (same schema) */
     fw_config_t c = d;
     CHECK(fw_config_param_set(&c, fw_param_find_name("sup.stale_time_s"), 0.05f) == FW_PARAM_OK);
     CHECK(fw_config_check(&c) == FW_PARAM_OK && ctl_sup_settings_check(&c.sup, NULL) == 0);
     c.sup.stale_time_s = nextafterf(0.05f, 1.0f);
     CHECK(fw_config_check(&c) == FW_PARAM_E_RANGE && ctl_sup_settings_check(&c.sup, NULL) == CTL_E_SETTINGS);
+    /* the calibration: the table and fusion_cal_check agree on the
+     * diagonal / off-diagonal ranges and the determinant constraint */
+    c = d;
+    CHECK(fw_config_param_set(&c, fw_param_find_name("cal.acc_m_11"), 2.0f) == FW_PARAM_OK);
+    CHECK(fw_config_check(&c) == FW_PARAM_OK && fusion_cal_check(&c.cal) == FUSION_OK);
+    CHECK(fw_config_param_set(&c, fw_param_find_name("cal.acc_m_11"), 0.3f) == FW_PARAM_E_RANGE);
+    CHECK(fw_config_param_set(&c, fw_param_find_name("cal.acc_m_12"), 0.3f) == FW_PARAM_E_RANGE);
+    CHECK(fw_config_param_set(&c, fw_param_find_name("cal.acc_m_12"), 0.2f) == FW_PARAM_OK);
+    c.cal.acc_m[4] = nextafterf(2.0f, 3.0f);
+    CHECK(fw_config_check(&c) == FW_PARAM_E_RANGE && fusion_cal_check(&c.cal) == FUSION_E_SETTINGS);
+    c = d;
+    c.cal.acc_m[0] = c.cal.acc_m[4] = c.cal.acc_m[8] = 0.7f; /* each in range, det 0.343 */
+    CHECK(fw_config_check(&c) == FW_PARAM_E_JOINT + 80 && fusion_cal_check(&c.cal) == FUSION_E_CONSTRAINT);
+    CHECK(strcmp(fw_param_status_name((unsigned)fw_config_check(&c)), "Joint.cal.acc_m_conditioned") == 0);
+    c = d;
+    c.cal.mag_soft[0] = c.cal.mag_soft[4] = c.cal.mag_soft[8] = 0.3f; /* det 0.027 */
+    CHECK(fw_config_check(&c) == FW_PARAM_E_JOINT + 81 && fusion_cal_check(&c.cal) == FUSION_E_CONSTRAINT);
+    c.cal.mag_soft[8] = 5.0f; /* det 0.45 */
+    CHECK(fw_config_check(&c) == FW_PARAM_OK && fusion_cal_check(&c.cal) == FUSION_OK);
+    CHECK(fusion_cal_check(NULL) == FUSION_E_SETTINGS);
 }
 
 /* The status labels (the DBC's value table) and the constraints: names
@@ -530,7 +552,7 @@ static void test_param_status_names(void)
     static const struct {
         const char *prefix;
         unsigned lo;
-    } k_block[] = {{"fw.", 0u}, {"ctl.", 20u}, {"sup.", 40u}, {"fusion.", 60u}};
+    } k_block[] = {{"fw.", 0u}, {"ctl.", 20u}, {"sup.", 40u}, {"fusion.", 60u}, {"cal.", 80u}};
     size_t nc = fw_param_constraint_count();
     CHECK(nc >= 7u);
     for (size_t k = 0; k < nc; k++) {
@@ -539,7 +561,7 @@ static void test_param_status_names(void)
         CHECK(strncmp(c->label, "Joint.", 6) == 0 && strcmp(c->label + 6, c->name) == 0);
         CHECK(fw_param_status_name(c->status) == c->label);
         int in_block = 0;
-        for (int b = 0; b < 4; b++) {
+        for (int b = 0; b < 5; b++) {
             unsigned code = (unsigned)c->status - FW_PARAM_E_JOINT;
             in_block |= strncmp(c->name, k_block[b].prefix, strlen(k_block[b].prefix)) == 0 && code >= k_block[b].lo &&
                         code < k_block[b].lo + 20u;

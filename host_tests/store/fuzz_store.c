@@ -65,12 +65,11 @@ static void one_block(const uint8_t *d, size_t n)
 
 static store_params_t g_sp;
 
-static int one_text(const uint8_t *d, size_t n, int table_only)
+static int one_text(const uint8_t *d, size_t n)
 {
     static fw_config_t c;
     c = g_def;
     char err[2048];
-    g_sp.table_only = table_only;
     int r = store_params_text(&g_sp, "fuzz", (const char *)d, n, &c, err, sizeof err);
     if (r == 0) {
         if (fw_config_check(&c) != 0) violation("an accepted file fails fw_config_check");
@@ -93,7 +92,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (data[0] & 1u) {
         one_block(data + 1, size - 1);
     } else {
-        (void)one_text(data + 1, size - 1, (data[0] >> 1) & 1u);
+        (void)one_text(data + 1, size - 1);
     }
     return 0;
 }
@@ -200,7 +199,7 @@ int main(void)
                 break;
             }
         }
-        int ok = one_text((const uint8_t *)t, len, (int)(rnd() & 1u));
+        int ok = one_text((const uint8_t *)t, len);
         fok += ok;
         fbad += !ok;
     }

@@ -7,7 +7,8 @@
  * written); while balancing the store is refused as busy and nothing is
  * erased; a board without a store answers "failed"; an erase that blocks
  * the loop for 1.5 s (as a 128 KB sector does) is counted in the overruns
- * but faults nothing, and the watchdog ran with the long timeout meanwhile. */
+ * but faults nothing, and the watchdog ran with the long timeout meanwhile;
+ * the calibration (cal.*) is set, refused and stored like any parameter. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -15,6 +16,7 @@
 #include "ctl_supervisor.h"
 #include "flash_ram.h"
 #include "fw_app.h"
+#include "fw_params.h"
 #include "fw_store.h"
 #include "hal_host.h"
 #include "tlm.h"
@@ -177,6 +179,51 @@ static void test_busy_while_balancing(void)
     CHECK_EQ(fl.n_erase, 1u);
 }
 
+/* The calibration over CAN: cal.* rows (ids 400..) set while disarmed
+ * (applied, the fusion started again), stored and loaded back; a matrix
+ * whose determinant leaves its range refused with the constraint's
+ * ParamStatus; any cal.* write while balancing refused as
+ * NotWhileBalancing with the error frame, nothing changed. */
+static void test_cal_over_can(void)
+{
+    start(1);
+    step(300);
+    CHECK(app.cal_identity == 1u && app.fusion.initialised != 0u);
+    uint32_t err0 = seen[TLM_OFF_ERROR];
+    param(TLM_PARAM_OP_SET, 400, 0.01f); /* cal.gyr_bias_x */
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamValue") == 0.01f);
+    CHECK(app.cfg.cal.gyr_bias[0] == 0.01f && app.cal_identity == 0u && app.raw_identity == 0u);
+    CHECK(app.fusion.n_total <= 2u);    /* started again: what it learned came through the old calibration */
+    param(TLM_PARAM_OP_SET, 406, 0.5f); /* cal.acc_m_00: det 0.5, at its end */
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK);
+    param(TLM_PARAM_OP_SET, 410, 0.9f); /* cal.acc_m_11: in range, det 0.45 */
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)(TLM_PST_JOINT + 80u));
+    CHECK(strcmp(fw_param_status_name(TLM_PST_JOINT + 80u), "Joint.cal.acc_m_conditioned") == 0);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamValue") == 1.0f && app.cfg.cal.acc_m[4] == 1.0f);
+    CHECK(seen[TLM_OFF_ERROR] == err0 + 1u && sig(TLM_OFF_ERROR, "ErrReason") == (float)TLM_ERR_PARAM_FAILED);
+    param(TLM_PARAM_OP_SET, 406, 1.0f);
+    param(TLM_PARAM_OP_STORE, TLM_STORE_KEY, 0.0f);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_OK);
+    fw_config_t d;
+    fw_store_status_t st;
+    fw_config_default(&d);
+    CHECK_EQ(fw_store_load(&fl.hal, &d, &st), FW_STORE_OK);
+    CHECK(d.cal.gyr_bias[0] == 0.01f && d.cal.acc_m[0] == 1.0f && st.entries == fw_param_count());
+    /* balancing: refused, the reason on the wire, nothing changed */
+    step(300);
+    fw_app_command(&app, FW_CMD_ARM_REQUEST);
+    step(600);
+    CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_BALANCING);
+    err0 = seen[TLM_OFF_ERROR];
+    param(TLM_PARAM_OP_SET, 401, 0.02f); /* cal.gyr_bias_y */
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamStatus") == (float)TLM_PST_BUSY);
+    CHECK(strcmp(fw_param_status_name(TLM_PST_BUSY), "NotWhileBalancing") == 0);
+    CHECK(sig(TLM_OFF_PARAM_RESP, "ParamValue") == 0.0f && app.cfg.cal.gyr_bias[1] == 0.0f);
+    CHECK(seen[TLM_OFF_ERROR] == err0 + 1u && sig(TLM_OFF_ERROR, "ErrReason") == (float)TLM_ERR_PARAM_FAILED);
+    CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_BALANCING);
+}
+
 static void test_no_store(void)
 {
     start(0);
@@ -232,6 +279,7 @@ static const struct tcase k_cases[] = {
     {"store_over_can", test_store_over_can},
     {"wrong_key", test_wrong_key},
     {"busy_while_balancing", test_busy_while_balancing},
+    {"cal_over_can", test_cal_over_can},
     {"no_store", test_no_store},
     {"slow_erase", test_slow_erase},
 };

@@ -58,8 +58,16 @@ expect 0 "ctl.kd = 101 N" show "$T/p.bin"
 expect 0 "seq 1" image --params "$T/shown.txt" -o "$T/p2.bin"
 "$B" show "$T/p2.bin" | tail -n +2 > "$T/shown2.txt"
 tail -n +2 "$T/shown.txt" | cmp -s - "$T/shown2.txt" || { echo "FAIL show -> image --params -> show differs"; rc=1; }
-printf 'upright-params 1\ncal.gyr_bias_x = 0.01 rad/s\n' > "$T/cal.txt"
-expect 2 "cal.txt:2: cal.gyr_bias_x: not in the vehicle's parameter table" image --params "$T/cal.txt" -o "$T/x"
+# the calibration is in the table: stored and shown like any parameter; its
+# joint constraint (a matrix's determinant) refuses the file, an unknown cal. name its line
+printf 'upright-params 1\ncal.gyr_bias_x = 0.01 rad/s\ncal.mag_soft_21 = -0.125\n' > "$T/cal.txt"
+expect 0 "seq 1" image --params "$T/cal.txt" -o "$T/cal.bin"
+expect 0 "cal.gyr_bias_x = 0.01 rad/s" show "$T/cal.bin"
+expect 0 "cal.mag_soft_21 = -0.125" show "$T/cal.bin"
+printf 'upright-params 1\ncal.acc_m_00 = 0.6\ncal.acc_m_11 = 0.6\ncal.acc_m_22 = 0.6\n' > "$T/caldet.txt"
+expect 2 "refused together (Joint.cal.acc_m_conditioned)" image --params "$T/caldet.txt" -o "$T/x"
+printf 'upright-params 1\ncal.acc_x = 0.01 m/s^2\n' > "$T/calx.txt"
+expect 2 "calx.txt:2: cal.acc_x: not in the vehicle's parameter table" image --params "$T/calx.txt" -o "$T/x"
 printf 'upright-params 1\nctl.kp = 947.5 rad\n' > "$T/unit.txt"
 expect 2 "unit.txt:2: ctl.kp: unit 'rad', expected 'N\*m/rad'" image --params "$T/unit.txt" -o "$T/x"
 printf 'upright-params 1\nsup.supply_min_v = 900 V\n' > "$T/joint.txt"

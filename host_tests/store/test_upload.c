@@ -5,7 +5,10 @@
  * is set and stored (values in force and in the flash); a parameter the
  * vehicle refuses (not while balancing) stops the upload before the store
  * command, nothing stored; the store refused while balancing is reported;
- * no answer times out (virtual time); a bad file sends nothing. */
+ * no answer times out (virtual time); a bad file sends nothing; a
+ * calibration (cal.*) is set and stored, its matrix finished in a second
+ * pass when an element alone would break the determinant constraint, and
+ * refused while balancing. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -124,6 +127,44 @@ static void test_upload_and_store(void)
     remove(p);
 }
 
+/* A calibration file: every cal.* set and stored; a matrix whose
+ * determinant passes out of its range on the way (0.5 x 1 x 1, then 0.5 x
+ * 0.5: 0.25 < 0.5) is finished by the second pass (2 last: 0.5 x 0.5 x 2). */
+static void test_upload_calibration(void)
+{
+    start();
+    const char *p =
+        write_file("upright_upload_cal.txt", "upright-params 1\ncal.gyr_bias_z = -0.0125 rad/s\ncal.acc_m_00 = 0.5\n"
+                                             "cal.acc_m_11 = 0.5\ncal.acc_m_22 = 2\ncal.mag_hard_y = 12.5 uT\n");
+    CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 0);
+    CHECK_EQ(n_sent, 7u); /* 5 sets, acc_m_11 again, the store */
+    CHECK(app.cfg.cal.gyr_bias[2] == -0.0125f && app.cfg.cal.acc_m[0] == 0.5f && app.cfg.cal.acc_m[4] == 0.5f &&
+          app.cfg.cal.acc_m[8] == 2.0f && app.cfg.cal.mag_hard[1] == 12.5f);
+    fw_config_t d;
+    fw_store_status_t st;
+    fw_config_default(&d);
+    CHECK_EQ(fw_store_load(&fl.hal, &d, &st), FW_STORE_OK);
+    CHECK(memcmp(&d.cal, &app.cfg.cal, sizeof d.cal) == 0);
+    remove(p);
+}
+
+/* A calibration while balancing: its first line is refused (class
+ * DISARMED), the upload stops before the store. */
+static void test_calibration_refused_while_balancing(void)
+{
+    start();
+    fw_app_command(&app, FW_CMD_ARM_REQUEST);
+    for (int i = 0; i < 600; i++) step1();
+    CHECK_EQ(fw_app_snapshot(&app)->sup_state, CTL_SUP_BALANCING);
+    const char *p = write_file("upright_upload_calb.txt", "upright-params 1\ncal.gyr_bias_x = 0.01 rad/s\n"
+                                                          "cal.gyr_bias_y = 0.01 rad/s\n");
+    CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 1);
+    CHECK_EQ(n_sent, 1u);
+    CHECK_EQ(fl.n_erase, 0u);
+    CHECK(app.cfg.cal.gyr_bias[0] == 0.0f && app.cal_identity == 1u);
+    remove(p);
+}
+
 static void test_refused_while_balancing(void)
 {
     start();
@@ -159,7 +200,10 @@ static void test_no_answer_and_bad_file(void)
     n_sent = 0;
     p = write_file("upright_upload_bad.txt", "upright-params 1\nctl.kp = 952 N*m/rad\nctl.kp = 1e9 N*m/rad\n");
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 2);
-    p = write_file("upright_upload_bad.txt", "upright-params 1\ncal.acc_m_00 = 1.01\n");
+    p = write_file("upright_upload_bad.txt", "upright-params 1\ncal.acc_m_00 = 3\n"); /* range 0.5 .. 2 */
+    CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 2);
+    p = write_file("upright_upload_bad.txt", "upright-params 1\ncal.acc_m_00 = 0.6\ncal.acc_m_11 = 0.6\n"
+                                             "cal.acc_m_22 = 0.6\n"); /* det 0.216 */
     CHECK_EQ(canmon_upload(&g_link, 0x100u, p, 1, out), 2);
     CHECK_EQ(canmon_upload(&g_link, 0x100u, "/nonexistent/params.txt", 1, out), 2);
     CHECK_EQ(n_sent, 0u);
@@ -169,6 +213,8 @@ static void test_no_answer_and_bad_file(void)
 static const struct tcase k_cases[] = {
     {"upload_and_store", test_upload_and_store},
     {"refused_while_balancing", test_refused_while_balancing},
+    {"upload_calibration", test_upload_calibration},
+    {"calibration_refused_while_balancing", test_calibration_refused_while_balancing},
     {"no_answer_and_bad_file", test_no_answer_and_bad_file},
 };
 

@@ -13,10 +13,11 @@
 
 typedef struct bindctx {
     paramload_t *pl;
-    fw_config_t fw;          /* the copy sys./ctl./sup. (and fusion.* with a fw target) bind into */
+    fw_config_t fw;          /* the copy sys./ctl./sup. (and fusion.*, cal.* with a fw target) bind into */
     fw_config_t fusion_only; /* fusion.* without a fw target: its .fusion is the copy */
-    fusion_cal_t cal;
+    fw_config_t cal_only;    /* cal.* without a fw target: its .cal is the copy */
     fw_config_t *fusion_cfg; /* the fw_config_t whose .fusion takes fusion.* (NULL: refused) */
+    fw_config_t *cal_cfg;    /* the fw_config_t whose .cal takes cal.* (NULL: refused) */
     unsigned set;
 } bindctx_t;
 
@@ -46,26 +47,23 @@ static int bind_row(fw_config_t *cfg, const fw_param_info_t *p, const fw_paramfi
     return 0;
 }
 
-static int bind_cal(bindctx_t *b, const fw_paramfile_entry_t *e, char *why, size_t n)
+/* The module of a name ("cal" of "cal.acc_m_00"): where it binds and the
+ * PARAMLOAD_SET_* bit; NULL cfg when this tool takes no such module. -1
+ * for a module the firmware does not know. */
+static int module_of(bindctx_t *b, const char *module, fw_config_t **cfg, unsigned *bit)
 {
-    const fusion_cal_param_t *p = fusion_cal_param_find(e->name);
-    if (p == NULL) {
-        snprintf(why, n,
-                 "unknown parameter (cal.gyr_bias_*, cal.acc_offset_*, cal.acc_m_00..22, "
-                 "cal.mag_hard_*, cal.mag_soft_00..22)");
-        return FW_PARAMFILE_E_UNKNOWN;
+    if (strcmp(module, "fusion") == 0) {
+        *cfg = b->fusion_cfg;
+        *bit = PARAMLOAD_SET_FUSION;
+    } else if (strcmp(module, "cal") == 0) {
+        *cfg = b->cal_cfg;
+        *bit = PARAMLOAD_SET_CAL;
+    } else if (strcmp(module, "sys") == 0 || strcmp(module, "ctl") == 0 || strcmp(module, "sup") == 0) {
+        *cfg = b->pl->fw != NULL ? &b->fw : NULL;
+        *bit = PARAMLOAD_SET_FW;
+    } else {
+        return -1;
     }
-    int rc = fw_paramfile_check_unit(e, p->unit, why, n);
-    if (rc != 0) {
-        return rc;
-    }
-    if (!(e->value >= p->lo && e->value <= p->hi)) {
-        snprintf(why, n, "%.7g is outside the accepted range %.7g .. %.7g", (double)e->value, (double)p->lo,
-                 (double)p->hi);
-        return FW_PARAMFILE_E_RANGE;
-    }
-    *fusion_cal_field(&b->cal, p) = e->value;
-    b->set |= PARAMLOAD_SET_CAL;
     return 0;
 }
 
@@ -77,15 +75,13 @@ static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t n)
     size_t mlen = dot != NULL ? (size_t)(dot - e->name) : 0u;
     memcpy(module, e->name, mlen);
     module[mlen] = '\0';
-    if (strcmp(module, "cal") == 0) {
-        return b->pl->cal != NULL ? bind_cal(b, e, why, n) : refuse(b, module, why, n);
-    }
-    int is_fusion = strcmp(module, "fusion") == 0;
-    if (!is_fusion && strcmp(module, "sys") != 0 && strcmp(module, "ctl") != 0 && strcmp(module, "sup") != 0) {
+    fw_config_t *cfg = NULL;
+    unsigned bit = 0;
+    if (module_of(b, module, &cfg, &bit) != 0) {
         snprintf(why, n, "unknown module '%s' (known: fusion, cal, sys, ctl, sup)", module);
         return FW_PARAMFILE_E_UNKNOWN;
     }
-    if (is_fusion ? b->fusion_cfg == NULL : b->pl->fw == NULL) {
+    if (cfg == NULL) {
         return refuse(b, module, why, n);
     }
     const fw_param_info_t *p = fw_param_find_name(e->name);
@@ -101,11 +97,81 @@ static int bind(void *ctx, const fw_paramfile_entry_t *e, char *why, size_t n)
         }
         return FW_PARAMFILE_E_UNKNOWN;
     }
-    int rc = bind_row(is_fusion ? b->fusion_cfg : &b->fw, p, e, why, n);
+    int rc = bind_row(cfg, p, e, why, n);
     if (rc == 0) {
-        b->set |= is_fusion ? PARAMLOAD_SET_FUSION : PARAMLOAD_SET_FW;
+        b->set |= bit;
     }
     return rc;
+}
+
+/* The reason of a joint constraint's status ("" when none). */
+static const char *why_of(int st)
+{
+    for (size_t i = 0; i < fw_param_constraint_count(); i++) {
+        if (fw_param_constraint_at(i)->status == st) {
+            return fw_param_constraint_at(i)->why;
+        }
+    }
+    return "";
+}
+
+/* Where fusion.* and cal.* bind: into the fw copy when the target is the
+ * fw target's own, else into a default configuration holding the target. */
+static void targets(bindctx_t *b, paramload_t *pl)
+{
+    if (pl->fw != NULL) {
+        b->fw = *pl->fw;
+    }
+    if (pl->fusion != NULL) {
+        if (pl->fw != NULL && pl->fusion == &pl->fw->fusion) {
+            b->fusion_cfg = &b->fw;
+        } else {
+            fw_config_default(&b->fusion_only);
+            b->fusion_only.fusion = *pl->fusion;
+            b->fusion_cfg = &b->fusion_only;
+        }
+    }
+    if (pl->cal != NULL) {
+        if (pl->fw != NULL && pl->cal == &pl->fw->cal) {
+            b->cal_cfg = &b->fw;
+        } else {
+            fw_config_default(&b->cal_only);
+            b->cal_only.cal = *pl->cal;
+            b->cal_cfg = &b->cal_only;
+        }
+    }
+}
+
+/* The joint constraints of the whole result (one line cannot be blamed):
+ * 0, or -1 with the message. */
+static int check_whole(const bindctx_t *b, const paramload_t *pl, const char *name, char *err, size_t err_len)
+{
+    if (pl->fw != NULL) {
+        int st = fw_config_check(&b->fw);
+        if (st != FW_PARAM_OK) {
+            const char *label = fw_param_status_name((unsigned)st), *why = why_of(st);
+            snprintf(err, err_len, "%s: the configuration after this file fails %s%s%s", name,
+                     label != NULL ? label : "its check", why[0] ? ": " : "", why);
+            return -1;
+        }
+    }
+    if (b->fusion_cfg == &b->fusion_only && fusion_settings_check(&b->fusion_only.fusion) != FUSION_OK) {
+        snprintf(err, err_len,
+                 "%s: the fusion settings after this file fail a joint constraint of fusion.h "
+                 "(FUSION_CONSTRAINTS)",
+                 name);
+        return -1;
+    }
+    if (b->cal_cfg == &b->cal_only && (b->set & PARAMLOAD_SET_CAL)) {
+        int st = fw_config_check(&b->cal_only); /* the defaults hold: a failure is the calibration's */
+        if (st != FW_PARAM_OK) {
+            const char *label = fw_param_status_name((unsigned)st), *why = why_of(st);
+            snprintf(err, err_len, "%s: the cal.* calibration after this file fails %s%s%s", name,
+                     label != NULL ? label : "its check", why[0] ? ": " : "", why);
+            return -1;
+        }
+    }
+    return 0;
 }
 
 int paramload_text(paramload_t *pl, const char *name, const char *text, size_t len, char *err, size_t err_len)
@@ -114,60 +180,19 @@ int paramload_text(paramload_t *pl, const char *name, const char *text, size_t l
     static fw_paramfile_t pf;
     memset(&b, 0, sizeof b);
     b.pl = pl;
-    if (pl->fw != NULL) {
-        b.fw = *pl->fw;
-    }
-    if (pl->cal != NULL) {
-        b.cal = *pl->cal;
-    }
-    if (pl->fusion != NULL) {
-        if (pl->fw != NULL && pl->fusion == &pl->fw->fusion) {
-            b.fusion_cfg = &b.fw;
-        } else {
-            fw_config_default(&b.fusion_only);
-            b.fusion_only.fusion = *pl->fusion;
-            b.fusion_cfg = &b.fusion_only;
-        }
-    }
+    targets(&b, pl);
     if (fw_paramfile_parse(&pf, name, text, len, bind, &b) != FW_PARAMFILE_OK) {
         snprintf(err, err_len, "%s", pf.err);
         return -1;
     }
-    /* the joint constraints of the whole result (one line cannot be blamed) */
-    if (pl->fw != NULL) {
-        int st = fw_config_check(&b.fw);
-        if (st != FW_PARAM_OK) {
-            const char *label = fw_param_status_name((unsigned)st);
-            const char *why = "";
-            for (size_t i = 0; i < fw_param_constraint_count(); i++) {
-                if (fw_param_constraint_at(i)->status == st) {
-                    why = fw_param_constraint_at(i)->why;
-                }
-            }
-            snprintf(err, err_len, "%s: the configuration after this file fails %s%s%s", name,
-                     label != NULL ? label : "its check", why[0] ? ": " : "", why);
-            return -1;
-        }
-    }
-    if (b.fusion_cfg == &b.fusion_only && fusion_settings_check(&b.fusion_only.fusion) != FUSION_OK) {
-        snprintf(err, err_len,
-                 "%s: the fusion settings after this file fail a joint constraint of fusion.h "
-                 "(FUSION_CONSTRAINTS)",
-                 name);
-        return -1;
-    }
-    if (pl->cal != NULL && (b.set & PARAMLOAD_SET_CAL) && fusion_cal_check(&b.cal) != FUSION_OK) {
-        snprintf(err, err_len,
-                 "%s: the cal.* calibration after this file is outside fusion_cal.h's ranges "
-                 "(a matrix determinant)",
-                 name);
+    if (check_whole(&b, pl, name, err, err_len) != 0) {
         return -1;
     }
     if (pl->fw != NULL) {
         *pl->fw = b.fw;
     }
-    if (pl->cal != NULL) {
-        *pl->cal = b.cal;
+    if (b.cal_cfg == &b.cal_only) {
+        *pl->cal = b.cal_only.cal;
     }
     if (b.fusion_cfg == &b.fusion_only) {
         *pl->fusion = b.fusion_only.fusion;
@@ -201,13 +226,6 @@ int paramload_file(paramload_t *pl, const char *path, char *err, size_t err_len)
 
 const char *paramload_unit(const char *name)
 {
-    if (name == NULL) {
-        return NULL;
-    }
-    if (strncmp(name, "cal.", 4) == 0) {
-        const fusion_cal_param_t *p = fusion_cal_param_find(name);
-        return p != NULL ? p->unit : NULL;
-    }
     const fw_param_info_t *p = fw_param_find_name(name);
     return p != NULL ? p->unit : NULL;
 }

@@ -2,17 +2,18 @@
 /*
  * paramload.h — the host and Linux side of the parameter file
  * (firmware/app/fw_paramfile.h): reads a file, parses it and binds
- *   fusion.* sys.* ctl.* sup.*  through the firmware's parameter table
- *                               (fw_params.h, generated from the modules'
- *                               settings lists): into a fusion_settings_t
- *                               and / or a fw_config_t
- *   cal.*                       to fusion_cal_t (fusion_cal.h's table)
+ *   fusion.* cal.* sys.* ctl.* sup.*  through the firmware's parameter
+ *                               table (fw_params.h, generated from the
+ *                               modules' settings lists): into a
+ *                               fusion_settings_t, a fusion_cal_t and / or
+ *                               a fw_config_t
  * each entry checked at its line: known name, the expected unit, the
  * accepted range, a whole number where the field is an integer. After the
  * whole file, the joint constraints (fw_config_check with a fw_config_t
- * target, else fusion_settings_check) and fusion_cal_check; a failure there
- * is "FILE: what". A target left NULL refuses its module with the reason in
- * refuse_why.
+ * target, else fusion_settings_check; the calibration's
+ * FUSION_CAL_CONSTRAINTS); a failure there is "FILE: what" naming the
+ * constraint. A target left NULL refuses its module with the reason in
+ * refuse_why. fusion / cal may point into fw (&fw->fusion, &fw->cal).
  *
  * Nothing is lost on bad input: the entries bind into copies of the
  * targets, which are written back only when the whole file is good.
@@ -38,7 +39,7 @@
 
 typedef struct paramload {
     fusion_settings_t *fusion; /* fusion.* (may be &fw->fusion) */
-    fusion_cal_t *cal;         /* cal.* */
+    fusion_cal_t *cal;         /* cal.* (may be &fw->cal) */
     fw_config_t *fw;           /* sys.* ctl.* sup.* */
     const char *refuse_why;    /* reason for a module without target, e.g. "not used by upright-sim" */
     unsigned set;              /* out: PARAMLOAD_SET_* of the last good file (ored over files) */

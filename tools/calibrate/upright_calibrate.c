@@ -40,6 +40,7 @@
 #include "calib_trace.h"
 #include "fusion_cal.h"
 #include "fw_paramfile.h"
+#include "fw_params.h"
 #include "paramload.h"
 
 #define EXIT_WRITE   1
@@ -985,12 +986,17 @@ static int run_imu(const opts_t *o)
         calib_imu_free(&d);
         return EXIT_WRITE;
     }
-    for (size_t i = 0; i < FUSION_CAL_PARAMS; i++) {
-        const fusion_cal_param_t *p = fusion_cal_param_at(i);
-        if (!res.have_mag && strncmp(p->name, "cal.mag_", 8) == 0) {
+    /* the cal.* rows of the firmware's table (fw_params.h: ids 400..499,
+     * element order of fusion_cal_t) */
+    static fw_config_t cfg;
+    fw_config_default(&cfg);
+    cfg.cal = res.cal;
+    for (uint16_t id = 400; id < 500; id++) {
+        const fw_param_info_t *p = fw_param_find(id);
+        if (p == NULL || (!res.have_mag && strncmp(p->name, "cal.mag_", 8) == 0)) {
             continue;
         }
-        float v = *fusion_cal_field(&res.cal, p);
+        float v = fw_config_param_get(&cfg, p);
         char line[200];
         if (fw_paramfile_format_line(line, sizeof line, p->name, v, p->unit) > 0) {
             fputs(line, stdout);

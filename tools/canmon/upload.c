@@ -18,12 +18,11 @@
 
 static store_params_t s_sp;
 
+/* The vehicle's reason, as the DBC's value table names it (fw_params.h). */
 static const char *status_name(unsigned s)
 {
-    static const char *const n[] = {"ok",           "unknown parameter",
-                                    "out of range", "malformed value",
-                                    "failed",       "busy (not while armed / not settable now)"};
-    return s < 6u ? n[s] : "?";
+    const char *n = fw_param_status_name(s);
+    return n ? n : "?";
 }
 
 static int sig_of(const tlm_msg_desc_t *m, const char *name)
@@ -107,40 +106,87 @@ static int request_counted(const canmon_link_t *l, uint32_t base, uint8_t op, ui
     return r;
 }
 
+/* Sets parameter i of the file: 0 accepted with the value sent, 1 refused
+ * by a joint constraint (the order may matter: retried), -1 failed (the
+ * reason on stderr). */
+static int set_one(const canmon_link_t *l, uint32_t base, const char *path, size_t i, uint8_t *cnt, FILE *out,
+                   int last_try)
+{
+    const fw_param_info_t *p = fw_param_find(s_sp.id[i]);
+    unsigned st = 0;
+    float got = 0.0f;
+    int r = request_counted(l, base, TLM_PARAM_OP_SET, s_sp.id[i], s_sp.value[i], cnt, UPLOAD_TIMEOUT_MS, &st, &got);
+    if (r == 0 && st == TLM_PST_OK && got == s_sp.value[i]) {
+        fprintf(out, "upload: %s = %g ok\n", p->name, (double)got);
+        return 0;
+    }
+    if (r == 0 && st >= TLM_PST_JOINT && !last_try) {
+        return 1;
+    }
+    fprintf(stderr, "upright-canmon: --upload: %s:%u: %s = %g: ", path, (unsigned)s_sp.line[i], p->name,
+            (double)s_sp.value[i]);
+    if (r < 0) {
+        fprintf(stderr, "CAN send/receive failed: %s\n", strerror(errno));
+    } else if (r > 0) {
+        fprintf(stderr, "no answer within %d ms\n", UPLOAD_TIMEOUT_MS);
+    } else if (st != TLM_PST_OK) {
+        fprintf(stderr, "refused by the vehicle (ParamStatus %u %s; value in force %g)\n", st, status_name(st),
+                (double)got);
+    } else {
+        fprintf(stderr, "the vehicle answered %g\n", (double)got);
+    }
+    return -1;
+}
+
+/* Every parameter of the file, in file order. One refused by a joint
+ * constraint (e.g. a calibration matrix whose determinant is out of range
+ * until its other elements are set) is tried again after the others, pass
+ * after pass while a pass sets at least one; in the last pass its refusal
+ * is final. 0 all set, else the count set before the failure + 1. */
+static size_t set_all(const canmon_link_t *l, uint32_t base, const char *path, uint8_t *cnt, FILE *out, int *failed)
+{
+    static uint8_t pending[FW_PARAMFILE_MAX_ENTRIES];
+    size_t left = s_sp.n_table, done = 0;
+    memset(pending, 1, sizeof pending);
+    *failed = 0;
+    for (int last = 0; left > 0;) {
+        size_t before = left;
+        for (size_t i = 0; i < s_sp.n_table; i++) {
+            if (!pending[i]) {
+                continue;
+            }
+            int r = set_one(l, base, path, i, cnt, out, last);
+            if (r < 0) {
+                *failed = 1;
+                return done;
+            }
+            if (r == 0) {
+                pending[i] = 0;
+                left--;
+                done++;
+            }
+        }
+        last = left == before; /* no progress: one more pass where a refusal is final */
+    }
+    return done;
+}
+
 int canmon_upload(const canmon_link_t *l, uint32_t base, const char *path, int store, FILE *out)
 {
     fw_config_t c;
     fw_config_default(&c);
     char err[FW_PARAMFILE_ERR_MAX + 1200];
-    s_sp.table_only = 1;
     if (store_params_file(&s_sp, path, &c, err, sizeof err) != 0) {
         fprintf(stderr, "upright-canmon: --upload: %s\n", err);
         return 2;
     }
     uint8_t cnt = 1;
-    for (size_t i = 0; i < s_sp.n_table; i++) {
-        const fw_param_info_t *p = fw_param_find(s_sp.id[i]);
-        unsigned st = 0;
-        float got = 0.0f;
-        int r =
-            request_counted(l, base, TLM_PARAM_OP_SET, s_sp.id[i], s_sp.value[i], &cnt, UPLOAD_TIMEOUT_MS, &st, &got);
-        if (r != 0 || st != TLM_PST_OK || got != s_sp.value[i]) {
-            fprintf(stderr, "upright-canmon: --upload: %s:%u: %s = %g: ", path, (unsigned)s_sp.line[i], p->name,
-                    (double)s_sp.value[i]);
-            if (r < 0) {
-                fprintf(stderr, "CAN send/receive failed: %s\n", strerror(errno));
-            } else if (r > 0) {
-                fprintf(stderr, "no answer within %d ms\n", UPLOAD_TIMEOUT_MS);
-            } else if (st != TLM_PST_OK) {
-                fprintf(stderr, "refused by the vehicle (%s; value in force %g)\n", status_name(st), (double)got);
-            } else {
-                fprintf(stderr, "the vehicle answered %g\n", (double)got);
-            }
-            fprintf(stderr, "upright-canmon: --upload: stopped after %zu of %zu parameters; nothing stored\n", i,
-                    s_sp.n_table);
-            return 1;
-        }
-        fprintf(out, "upload: %s = %g ok\n", p->name, (double)got);
+    int failed = 0;
+    size_t done = set_all(l, base, path, &cnt, out, &failed);
+    if (failed) {
+        fprintf(stderr, "upright-canmon: --upload: stopped after %zu of %zu parameters; nothing stored\n", done,
+                s_sp.n_table);
+        return 1;
     }
     if (!store) {
         fprintf(out, "upload: %zu parameter(s) set (not stored)\n", s_sp.n_table);

@@ -9,8 +9,12 @@
  * set against the defaults with fw_config_check): nothing is sent from a
  * bad file. Then, in file order, one ParamReq Set per parameter, and its
  * ParamResp must come within UPLOAD_TIMEOUT_MS with status ok and the value
- * sent (the value in force). The first refusal or missing answer stops the
- * upload before the store command: the vehicle keeps running with what was
+ * sent (the value in force). A parameter refused by a joint constraint
+ * (ParamStatus 16 + k: e.g. a calibration matrix's determinant, out of range
+ * until its other elements are set) is sent again after the others, pass
+ * after pass while a pass sets one. Any other refusal, a joint refusal that
+ * no order resolves, or a missing answer stops the upload before the store
+ * command, with the vehicle's reason (the DBC's ParamStatus label): the vehicle keeps running with what was
  * already set, and the store is unchanged (a restart drops it). Last, the
  * store command (ParamOp 3, key TLM_STORE_KEY), whose answer must come
  * within UPLOAD_STORE_TIMEOUT_MS (a flash sector erase takes 1-2 s) with

@@ -46,21 +46,60 @@ static void print_cell(const char *s)
     }
 }
 
-/* rows of one setting: a vector (_x, _y, _z) or a matrix (_00 .. _22) */
+/* The stem of a row's name: "cal.acc_m" of "cal.acc_m_01", the whole
+ * name for a scalar; its length. */
+static size_t stem_len(const char *name)
+{
+    size_t n = strlen(name);
+    if (n > 2 && name[n - 2] == '_' && strchr("xyz", name[n - 1]) != NULL) return n - 2u;
+    if (n > 3 && name[n - 3] == '_' && strchr("012", name[n - 2]) != NULL && strchr("012", name[n - 1]) != NULL)
+        return n - 3u;
+    return n;
+}
+
+/* Rows of one line of a settings list: a vector (_x, _y, _z), a matrix
+ * (_00 .. _22) or a part of one (fusion_cal.h's M33_DIAG / M33_OFF): the
+ * rows that follow with the same stem, range, class and description. */
 static size_t group_len(size_t i)
 {
     const fw_param_info_t *p = fw_param_at(i);
-    size_t n = strlen(p->name);
-    size_t len = n > 2 && strcmp(p->name + n - 2, "_x") == 0    ? 3u
-                 : n > 3 && strcmp(p->name + n - 3, "_00") == 0 ? 9u
-                                                                : 1u;
-    for (size_t k = 1; k < len; k++) {
-        const fw_param_info_t *q = fw_param_at(i + k);
-        if (!q || q->id != p->id + k || strncmp(q->name, p->name, n - (len == 3u ? 2u : 3u)) != 0) {
-            return 1u;
-        }
+    size_t n = stem_len(p->name), len = 1;
+    if (n == strlen(p->name)) return 1u;
+    for (const fw_param_info_t *q; (q = fw_param_at(i + len)) != NULL; len++) {
+        if (stem_len(q->name) != n || strncmp(q->name, p->name, n) != 0 || q->min != p->min || q->max != p->max ||
+            q->cls != p->cls || strcmp(q->desc, p->desc) != 0)
+            break;
     }
     return len;
+}
+
+/* The id and name cells of rows i .. i+len-1: "301–303 | `fusion.drift_c1_x/y/z`" for consecutive ids
+ * and a whole vector or matrix, else the ids and suffixes listed ("406, 410, 414 | `cal.acc_m_00/11/22`";
+ * "407–409, 411–413 | `cal.acc_m_01/02/10/12/20/21`"). */
+static void print_ids_names(size_t i, size_t len)
+{
+    const fw_param_info_t *p = fw_param_at(i), *last = fw_param_at(i + len - 1u);
+    size_t n = stem_len(p->name);
+    if (len == 1u) {
+        printf("| %u | `%s` |", p->id, p->name);
+        return;
+    }
+    int whole = (len == 3u || len == 9u) && last->id == p->id + len - 1u;
+    if (whole) {
+        printf("| %u–%u | `%.*s%s` |", p->id, last->id, (int)(n + 1u), p->name, len == 3u ? "x/y/z" : "00.._22");
+        return;
+    }
+    printf("| "); /* runs of consecutive ids as a–b */
+    for (size_t k = 0; k < len;) {
+        size_t e = k;
+        while (e + 1u < len && fw_param_at(i + e + 1u)->id == fw_param_at(i + e)->id + 1u) e++;
+        printf("%s%u", k ? ", " : "", fw_param_at(i + k)->id);
+        if (e > k) printf("–%u", fw_param_at(i + e)->id);
+        k = e + 1u;
+    }
+    printf(" | `%.*s", (int)(n + 1u), p->name);
+    for (size_t k = 0; k < len; k++) printf("%s%s", k ? "/" : "", fw_param_at(i + k)->name + n + 1u);
+    printf("` |");
 }
 
 static void markdown(const fw_config_t *d)
@@ -70,26 +109,19 @@ static void markdown(const fw_config_t *d)
     for (size_t i = 0; i < fw_param_count();) {
         const fw_param_info_t *p = fw_param_at(i);
         size_t len = group_len(i);
-        const fw_param_info_t *last = fw_param_at(i + len - 1u);
-        if (len == 1u) {
-            printf("| %u | `%s` |", p->id, p->name);
-        } else {
-            size_t n = strlen(p->name);
-            printf("| %u–%u | `%.*s%s` |", p->id, last->id, (int)(n - (len == 3u ? 1u : 2u)), p->name,
-                   len == 3u ? "x/y/z" : "00.._22");
-        }
+        print_ids_names(i, len);
         printf(" ");
         print_cell(p->unit[0] ? p->unit : "–");
         printf(" | ");
+        int same = 1; /* equal elements: one value (not for a whole matrix, which prints as rows) */
+        for (size_t j = 1; j < len; j++) {
+            same &= fw_config_param_get(d, fw_param_at(i + j)) == fw_config_param_get(d, p);
+        }
         for (size_t k = 0; k < len; k++) {
             const fw_param_info_t *q = fw_param_at(i + k);
             if (k) printf(len == 9u && k % 3u == 0u ? "; " : " ");
             print_value(q, fw_config_param_get(d, q));
-            int same = 1; /* a vector with equal elements: one value */
-            for (size_t j = 1; len == 3u && j < len; j++) {
-                same &= fw_config_param_get(d, fw_param_at(i + j)) == fw_config_param_get(d, p);
-            }
-            if (len == 3u && same) break;
+            if (len != 9u && same) break;
         }
         printf(" | ");
         print_value(p, p->min);

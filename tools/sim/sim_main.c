@@ -45,11 +45,10 @@ static void usage(void)
 }
 
 /* --params FILE: the parameter file (paramload.h) on the firmware's
- * configuration of every run: fusion.*, sys.*, ctl.*, sup.*. */
+ * configuration of every run: fusion.*, cal.*, sys.*, ctl.*, sup.*. */
 static int apply_params(void *ctx, struct fw_config *cfg)
 {
-    paramload_t pl = {
-        &cfg->fusion, NULL, cfg, "not applied by the firmware yet (fw_config_t has no calibration)", 0, 0};
+    paramload_t pl = {&cfg->fusion, &cfg->cal, cfg, NULL, 0, 0};
     char err[600];
     if (paramload_file(&pl, (const char *)ctx, err, sizeof err) != 0) {
         fprintf(stderr, "upright-sim: %s\n", err);
