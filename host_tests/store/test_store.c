@@ -7,7 +7,8 @@
  * a joint constraint), then the firmware side: invalid parameters hold
  * FAULT (CTL_STOP_PARAMS) that CLEAR cannot remove until a valid set is
  * stored, the store command refused while balancing, and the calibration
- * applied to every sample. */
+ * applied to every sample, carried by the block and refused like any
+ * parameter. */
 #include <math.h>
 #include <string.h>
 
@@ -263,6 +264,13 @@ static size_t entry_of(uint16_t id)
     return 0;
 }
 
+static uint32_t get_version(const uint8_t *b)
+{
+    uint32_t v;
+    memcpy(&v, b + 4, 4);
+    return v;
+}
+
 static uint32_t fbits(float f)
 {
     uint32_t u;
@@ -465,6 +473,94 @@ static void test_app_calibration(void)
     CHECK(fusion_cal_check(&c.cal) != FUSION_OK);
 }
 
+/* A calibration that is not the identity, every element in range. */
+static void some_calibration(fusion_cal_t *k)
+{
+    fusion_cal_default(k);
+    for (int i = 0; i < 3; i++) {
+        k->gyr_bias[i] = 0.004f * (float)(i + 1);
+        k->acc_offset[i] = -0.05f * (float)(i + 1);
+        k->mag_hard[i] = 11.5f * (float)(i + 1);
+        k->acc_m[4 * i] = 1.0f + 0.01f * (float)i;
+        k->mag_soft[4 * i] = 0.9f + 0.1f * (float)i;
+    }
+    k->acc_m[1] = k->acc_m[3] = 0.004f;
+    k->mag_soft[5] = k->mag_soft[7] = -0.03f;
+}
+
+/* The calibration in the block: its 27 cal.* rows round-trip bit for bit
+ * and survive a write and a load; a block without them (as written before
+ * the table had cal.* rows) loads with the identity calibration, the
+ * layout unchanged (version 1); a cal.* value out of range or a matrix
+ * that fails its determinant is refused and the other copy taken; the
+ * calibration loaded from the store is the one the vehicle applies. */
+static void test_calibration_block(void)
+{
+    fw_config_t c, d;
+    fw_config_default(&c);
+    some_calibration(&c.cal);
+    CHECK(fw_config_check(&c) == FW_PARAM_OK);
+    size_t n = fw_store_encode(&c, 9u, g_blk, sizeof g_blk);
+    CHECK(n == FW_STORE_BYTES(fw_param_count()));
+    CHECK_EQ(decode(n, &d), FW_STORE_COPY_VALID);
+    CHECK(memcmp(&d.cal, &c.cal, sizeof c.cal) == 0);
+    /* the block of the table without cal.* rows: the rest as before */
+    static uint8_t old[FW_STORE_MAX_BYTES];
+    uint32_t kept = 0;
+    memcpy(old, g_blk, FW_STORE_HEADER_BYTES);
+    for (size_t i = 0; i < fw_param_count(); i++) {
+        const uint8_t *e = g_blk + FW_STORE_HEADER_BYTES + FW_STORE_ENTRY_BYTES * i;
+        if (strncmp(fw_param_find((uint16_t)(e[0] | e[1] << 8))->name, "cal.", 4) != 0) {
+            memcpy(old + FW_STORE_HEADER_BYTES + FW_STORE_ENTRY_BYTES * kept++, e, FW_STORE_ENTRY_BYTES);
+        }
+    }
+    CHECK_EQ(kept + 27u, fw_param_count());
+    uint32_t len = (uint32_t)FW_STORE_BYTES(kept);
+    memcpy(old + 8, &len, 4);
+    memcpy(old + 16, &kept, 4);
+    reseal(old);
+    CHECK_EQ(get_version(old), 1u);
+    memcpy(g_blk, old, len);
+    CHECK_EQ(decode(len, &d), FW_STORE_COPY_VALID);
+    CHECK(fusion_cal_is_identity(&d.cal));
+    /* refused: a bias beyond its range, a matrix each element in range
+     * but its determinant not (0.7^3 = 0.343 < 0.5) */
+    size_t e_b = entry_of(400), e_m[3] = {entry_of(406), entry_of(410), entry_of(414)};
+    CHECK(e_b != 0 && e_m[0] != 0 && e_m[1] != 0 && e_m[2] != 0);
+    n = fw_store_encode(&c, 9u, g_blk, sizeof g_blk);
+    memcpy(g_blk + e_b + 4, &(uint32_t){fbits(0.6f)}, 4);
+    reseal(g_blk);
+    CHECK_EQ(decode(n, &d), FW_STORE_COPY_BAD_VALUE);
+    n = fw_store_encode(&c, 9u, g_blk, sizeof g_blk);
+    for (int i = 0; i < 3; i++) {
+        memcpy(g_blk + e_m[i] + 4, &(uint32_t){fbits(0.7f)}, 4);
+    }
+    reseal(g_blk);
+    CHECK_EQ(decode(n, &d), FW_STORE_COPY_BAD_CONFIG);
+    /* in flash: copy A the calibration, copy B newer with the bad
+     * determinant: fallback to A, whose calibration the vehicle applies */
+    fresh_flash();
+    fw_store_status_t st = {FW_STORE_EMPTY, 0xFF, {1, 1}, 0, 0};
+    fw_config_default(&c);
+    c.cal.acc_offset[0] = 1.0f;
+    for (int i = 0; i < 3; i++) {
+        c.cal.gyr_bias[i] = 0.01f;
+    }
+    CHECK(fw_store_write(&g_fl.hal, &c, &st) == HAL_OK);
+    memcpy(g_fl.mem[1], g_blk, n);
+    uint32_t seq2 = 2u;
+    memcpy(g_fl.mem[1] + 12, &seq2, 4);
+    reseal(g_fl.mem[1]);
+    fw_config_default(&d);
+    CHECK_EQ(fw_store_load(&g_fl.hal, &d, &st), FW_STORE_FALLBACK);
+    CHECK(st.source == 0 && st.copy[1] == FW_STORE_COPY_BAD_CONFIG && memcmp(&d.cal, &c.cal, sizeof c.cal) == 0);
+    static const float off[3] = {1.0f, 0.0f, 0.0f};
+    app_start(&d, 1);
+    app_steps(1000, off, 0.01f);
+    CHECK_MSG(fabsf(fw_app_snapshot(&g_app)->pitch) < 0.005f, "pitch %g with the stored calibration",
+              (double)fw_app_snapshot(&g_app)->pitch);
+}
+
 static const struct tcase k_cases[] = {
     {"round_trip", test_round_trip},
     {"ab_alternation", test_ab_alternation},
@@ -473,6 +569,7 @@ static const struct tcase k_cases[] = {
     {"bad_blocks", test_bad_blocks},
     {"app_invalid_params", test_app_invalid_params},
     {"app_calibration", test_app_calibration},
+    {"calibration_block", test_calibration_block},
 };
 
 int main(int argc, char **argv)
