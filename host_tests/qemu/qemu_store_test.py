@@ -10,8 +10,9 @@ corrupted here), and the emulation image (--store) loads them as the board
 image does at boot. Its semihosted line "upright-emu: store RESULT source S
 seq N entries E copies A B" must name the right copy for each case: the
 newer valid copy; a bit flip, a torn write (magic erased), a wrong layout
-version and an out-of-range value (CRC re-sealed) each detected and the
-other copy taken; both copies bad -> defaults, FW_STORE_INVALID. With both
+version and an out-of-range value (CRC re-sealed; a ctl.kp and a cal.*
+one) each detected and the other copy taken; a stored calibration (cal.*)
+changes the ride's output (it is applied); both copies bad -> defaults, FW_STORE_INVALID. With both
 bad, the vehicle (a simulated ride, --arm --clear: an operator asking to
 arm and to clear faults all along) must never enable the motors and end in
 FAULT with stop reason 14 (params); with a valid copy the same ride arms.
@@ -62,9 +63,12 @@ def main():
         if r.returncode != 0:
             fail("upright-trace2bin: " + r.stderr)
         blocks = {}
-        for name, seq, kp in (("a", 1, 910), ("b", 2, 920)):
+        # "c": copy A's parameters and a calibration (cal.* rows of the table)
+        cal = ["--set", "cal.gyr_bias_y=0.004", "--set", "cal.acc_offset_x=0.05", "--set", "cal.acc_m_11=1.02"]
+        for name, seq, kp, extra in (("a", 1, 910, []), ("b", 2, 920, []), ("c", 1, 910, cal)):
             path = os.path.join(tmp, name + ".bin")
-            r = run([store, "image", "--layout", "slot", "--seq", str(seq), "--set", "ctl.kp=%d" % kp, "-o", path])
+            r = run([store, "image", "--layout", "slot", "--seq", str(seq), "--set", "ctl.kp=%d" % kp] + extra +
+                    ["-o", path])
             if r.returncode != 0:
                 fail("upright-store image: " + r.stdout + r.stderr)
             blocks[name] = bytearray(open(path, "rb").read())
@@ -87,6 +91,14 @@ def main():
             if struct.unpack_from("<H", rng, off)[0] == 100:
                 struct.pack_into("<f", rng, off + 4, 1e9)
         reseal(rng)
+        # the calibration out of range (cal.gyr_bias_x, id 400: |x| <= 0.5 rad/s), CRC re-sealed
+        badcal = bytearray(B)
+        for i in range(count):
+            off = 20 + 8 * i
+            if struct.unpack_from("<H", badcal, off)[0] == 400:
+                struct.pack_into("<f", badcal, off + 4, 0.75)
+        reseal(badcal)
+        C = blocks["c"]
         bad_a = bytearray(A)
         bad_a[60] ^= 0x80
         cases = [
@@ -96,11 +108,14 @@ def main():
             ("B torn write", A, torn, "ok source A seq 1", "valid torn"),
             ("B wrong version", A, ver, "fallback source A seq 1", "valid bad_version"),
             ("B out-of-range kp", A, rng, "fallback source A seq 1", "valid bad_value"),
+            ("A calibrated", C, erased, "ok source A seq 1", "valid empty"),
+            ("B out-of-range cal", C, badcal, "fallback source A seq 1", "valid bad_value"),
             ("both bad", bad_a, ver, "invalid source - seq 0", "bad_crc bad_version"),
             ("both erased", erased, erased, "empty source - seq 0", "empty empty"),
         ]
         ok = 0
         armed = {}
+        outs = {}
         for name, sa, sb, want, copies in cases:
             fa, fb = os.path.join(tmp, "slot_a.bin"), os.path.join(tmp, "slot_b.bin")
             open(fa, "wb").write(bytes(sa))
@@ -124,6 +139,7 @@ def main():
             if m.group(1) != want or m.group(2) != copies:
                 fail("%s: got '%s', expected '%s / %s'" % (name, got, want, copies))
             armed[name] = (int(en.group(1)), int(fin.group(1)), int(fin.group(2)))
+            outs[name] = open(out, "rb").read()
             ok += 1
         n_bad, st_bad, why_bad = armed["both bad"]
         if n_bad != 0 or st_bad != 4 or why_bad != 14:
@@ -131,8 +147,15 @@ def main():
                  % armed["both bad"])
         if armed["B bit flip"][0] == 0 or armed["both erased"][0] == 0:
             fail("with a valid copy (or a never-written store) the same ride must arm")
+        # the stored calibration is applied on the MCU: the same ride with the same
+        # parameters but the calibration gives another output; the fallback from a bad
+        # calibration runs on copy A's (the calibrated one) exactly
+        if outs["A calibrated"] == outs["A only"]:
+            fail("the stored calibration changed nothing in the emulated image's output")
+        if outs["B out-of-range cal"] != outs["A calibrated"]:
+            fail("the fallback from an out-of-range calibration did not run on copy A")
     print("PASS: %d store cases on the emulated MCU; both copies bad never arms (FAULT, reason params); "
-          "a valid or empty store arms" % ok)
+          "a valid or empty store arms; the stored calibration is applied, a bad one falls back" % ok)
 
 
 if __name__ == "__main__":
