@@ -115,6 +115,10 @@ endif()
 
 # upright-linux's command line (no hardware: --sim without GPIO/CAN).
 if(TARGET upright-linux)
-  add_test(NAME upright_linux_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:upright-linux>)
+  set(_store_bin)
+  if(TARGET upright-store)
+    set(_store_bin $<TARGET_FILE:upright-store>)
+  endif()
+  add_test(NAME upright_linux_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:upright-linux> ${_store_bin})
   set_tests_properties(upright_linux_cli PROPERTIES LABELS unit TIMEOUT 30)
 endif()

@@ -7,8 +7,9 @@
 # miss); its watchdog (10 s of wall time between two steps) is only a hang
 # guard. (It used to run 1.5 s against the wall clock and failed on a loaded
 # machine.)
-# usage: test_cli.sh PATH/upright-linux
+# usage: test_cli.sh PATH/upright-linux [PATH/upright-store]
 B=$1
+S=${2:-}
 rc=0
 expect() { # expect STATUS PATTERN ARGS...
     want=$1; pat=$2; shift 2
@@ -51,5 +52,33 @@ expect 1 "not a parameter store" --sim --priority 0 --duration 0.1 --store /etc/
 expect 1 "not a regular file" --sim --priority 0 --duration 0.1 --store /
 expect 2 "No such file" --sim --priority 0 --duration 0.1 --params /nonexistent/params.txt
 expect 2 "not a parameter file" --sim --priority 0 --duration 0.1 --params "$B"
+# The calibration (cal.* rows of the parameter table) from a parameter file
+# and from the store: a 0.1 m/s^2 accelerometer offset the simulated IMU does
+# not have tilts the attitude the vehicle balances on by atan(0.1/9.81) =
+# 0.58 deg; the uncalibrated run stays within 0.1 deg.
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+RUN="--sim --time-scale 0 --priority 0 --no-mlock --duration 2 --watchdog-ms 10000"
+tilt() { "$B" $RUN "$@" 2>&1 | sed -n 's/^sim_max_abs_pitch_deg=//p'; }
+printf 'upright-params 1\ncal.acc_offset_x = 0.1 m/s^2\n' > "$T/cal.txt"
+expect 0 "cal.txt: 1 parameters" $RUN --params "$T/cal.txt"
+printf 'upright-params 1\ncal.acc_m_00 = 0.6\ncal.acc_m_11 = 0.6\ncal.acc_m_22 = 0.6\n' > "$T/caldet.txt"
+expect 2 "refused together (Joint.cal.acc_m_conditioned)" $RUN --params "$T/caldet.txt"
+printf 'upright-params 1\ncal.acc_m_01 = 0.3\n' > "$T/calrange.txt"
+expect 2 "calrange.txt:2: cal.acc_m_01: 0.3 outside -0.2..0.2" $RUN --params "$T/calrange.txt"
+t0=$(tilt); t1=$(tilt --params "$T/cal.txt")
+if [ -n "$S" ]; then
+    "$S" image --params "$T/cal.txt" -o "$T/store.bin" > /dev/null || { echo "FAIL upright-store image"; rc=1; }
+    expect 0 "store .*store.bin: ok (copy A valid" $RUN --store "$T/store.bin"
+    t2=$(tilt --store "$T/store.bin")
+else
+    t2=$t1
+fi
+if awk -v a="$t0" -v b="$t1" -v c="$t2" 'BEGIN { exit !(a != "" && a < 0.1 && b > 0.4 && b < 0.8 && c == b) }'; then
+    echo "ok   calibration applied: max |pitch| $t0 deg uncalibrated, $t1 from --params, $t2 from --store"
+else
+    echo "FAIL calibration: max |pitch| $t0 deg uncalibrated, $t1 from --params, $t2 from --store (want < 0.1, 0.4..0.8, the same)"
+    rc=1
+fi
 expect 0 "usage" --help
 exit $rc
