@@ -180,25 +180,15 @@ static int word_is(const char *s, size_t n, const char *w)
     return 1;
 }
 
-/* Syntax of a decimal number: the whole of s[0..n). */
-static int dec_scan(const char *s, size_t n, dec_t *d)
+/* The digits of a decimal from s[*i] (with at most one '.'): into d->m
+ * (at most DEC_MAX_DIGITS significant digits) and *e10 (the power of ten
+ * of its last digit); *i after them. */
+static int dec_mantissa(const char *s, size_t n, size_t *i, dec_t *d, long *e10)
 {
-    size_t i = 0;
-    d->neg = 0;
-    d->m = 0;
-    d->e10 = 0;
-    if (i < n && (s[i] == '+' || s[i] == '-')) {
-        d->neg = s[i] == '-';
-        i++;
-    }
-    if (word_is(s + i, n - i, "nan") || word_is(s + i, n - i, "inf") || word_is(s + i, n - i, "infinity")) {
-        return FW_PARAMFILE_E_NONFINITE;
-    }
     int ndig = 0, nsig = 0, frac = 0;
     long pending = 0; /* zeros after the last non-zero significant digit */
-    long e10 = 0;
-    for (; i < n; i++) {
-        char c = s[i];
+    for (; *i < n; (*i)++) {
+        char c = s[*i];
         if (c == '.' && !frac) {
             frac = 1;
             continue;
@@ -208,7 +198,7 @@ static int dec_scan(const char *s, size_t n, dec_t *d)
         }
         ndig++;
         if (frac) {
-            e10--;
+            (*e10)--;
         }
         if (c == '0') {
             if (nsig > 0) {
@@ -226,29 +216,56 @@ static int dec_scan(const char *s, size_t n, dec_t *d)
         d->m = d->m * 10u + (uint64_t)(c - '0');
         nsig++;
     }
-    if (ndig == 0) {
+    *e10 += pending;
+    return ndig == 0 ? FW_PARAMFILE_E_VALUE : FW_PARAMFILE_OK;
+}
+
+/* An exponent part "e[+-]digits" at s[*i], if any, added to *e10 (its
+ * magnitude saturating at 100000); *i after it. */
+static int dec_exponent(const char *s, size_t n, size_t *i, long *e10)
+{
+    if (*i >= n || (s[*i] != 'e' && s[*i] != 'E')) {
+        return FW_PARAMFILE_OK;
+    }
+    (*i)++;
+    int eneg = 0;
+    if (*i < n && (s[*i] == '+' || s[*i] == '-')) {
+        eneg = s[*i] == '-';
+        (*i)++;
+    }
+    if (*i >= n || !is_digit(s[*i])) {
         return FW_PARAMFILE_E_VALUE;
     }
-    e10 += pending;
-    if (i < n && (s[i] == 'e' || s[i] == 'E')) {
-        i++;
-        int eneg = 0;
-        if (i < n && (s[i] == '+' || s[i] == '-')) {
-            eneg = s[i] == '-';
-            i++;
+    long x = 0;
+    for (; *i < n && is_digit(s[*i]); (*i)++) {
+        if (x < 100000) {
+            x = x * 10 + (s[*i] - '0');
         }
-        if (i >= n || !is_digit(s[i])) {
-            return FW_PARAMFILE_E_VALUE;
-        }
-        long x = 0;
-        for (; i < n && is_digit(s[i]); i++) {
-            if (x < 100000) {
-                x = x * 10 + (s[i] - '0');
-            }
-        }
-        e10 += eneg ? -x : x;
     }
-    if (i != n) {
+    *e10 += eneg ? -x : x;
+    return FW_PARAMFILE_OK;
+}
+
+/* Syntax of a decimal number: the whole of s[0..n). */
+static int dec_scan(const char *s, size_t n, dec_t *d)
+{
+    size_t i = 0;
+    d->neg = 0;
+    d->m = 0;
+    d->e10 = 0;
+    if (i < n && (s[i] == '+' || s[i] == '-')) {
+        d->neg = s[i] == '-';
+        i++;
+    }
+    if (word_is(s + i, n - i, "nan") || word_is(s + i, n - i, "inf") || word_is(s + i, n - i, "infinity")) {
+        return FW_PARAMFILE_E_NONFINITE;
+    }
+    long e10 = 0;
+    int r = dec_mantissa(s, n, &i, d, &e10);
+    if (r == FW_PARAMFILE_OK) {
+        r = dec_exponent(s, n, &i, &e10);
+    }
+    if (r != FW_PARAMFILE_OK || i != n) {
         return FW_PARAMFILE_E_VALUE;
     }
     if (e10 > 200000) {
@@ -421,6 +438,119 @@ static void f32_digits(uint32_t bits, char *digits, int *nd, int *x10)
     *x10 = k - 1 + dexp;
 }
 
+/* The first p digits of the exact digit string dig[0..nd) rounded half
+ * to even, into cand[0..p); *cx: the exponent of its first digit (one more
+ * when 99.. rounds to 100..). */
+static void round_digits(const char *dig, int nd, int p, char *cand, int *cx)
+{
+    int q = p < nd ? p : nd;
+    memcpy(cand, dig, (size_t)q);
+    for (int i = q; i < p; i++) {
+        cand[i] = '0';
+    }
+    if (p >= nd) {
+        return;
+    }
+    int up = 0;
+    if (dig[p] > '5') {
+        up = 1;
+    } else if (dig[p] == '5') {
+        int rest = 0;
+        for (int i = p + 1; i < nd; i++) {
+            rest |= dig[i] != '0';
+        }
+        up = rest || ((cand[p - 1] - '0') & 1);
+    }
+    if (up) {
+        int i = p - 1;
+        while (i >= 0 && cand[i] == '9') {
+            cand[i--] = '0';
+        }
+        if (i >= 0) {
+            cand[i]++;
+        } else {
+            cand[0] = '1'; /* 99.. -> 100.. : one more decimal place */
+            (*cx)++;
+        }
+    }
+}
+
+/* The shortest digit string (1 to 9 digits) that reads back (dec_to_bits)
+ * as the positive normal float of bits: best[0..*bp) without trailing
+ * zeros, *bx the exponent of its first digit. -1 when there is none (not
+ * reached for normal floats). */
+static int shortest_digits(uint32_t bits, char *best, int *bp, int *bx)
+{
+    char dig[128];
+    int nd, x10;
+    f32_digits(bits, dig, &nd, &x10);
+    for (int p = 1; p <= 9; p++) {
+        int cx = x10;
+        round_digits(dig, nd, p, best, &cx);
+        dec_t d;
+        d.neg = 0;
+        d.m = 0;
+        for (int i = 0; i < p; i++) {
+            d.m = d.m * 10u + (uint64_t)(best[i] - '0');
+        }
+        d.e10 = cx - (p - 1);
+        uint32_t back;
+        if (dec_to_bits(&d, &back) == FW_PARAMFILE_OK && back == (bits & 0x7FFFFFFFu)) {
+            *bp = p;
+            *bx = cx;
+            while (*bp > 1 && best[*bp - 1] == '0') {
+                (*bp)--;
+            }
+            return 0;
+        }
+    }
+    return -1;
+}
+
+/* best[0..bp) with first-digit exponent bx as text into out: positional
+ * for 1e-2 <= |v| < 1e7 ("0.0125", "1250000", "2.5"), else with an
+ * exponent ("1.25e-05", "3e+07"). Returns the length. */
+static size_t put_digits(char *out, const char *best, int bp, int bx)
+{
+    size_t len = 0;
+    if (bx >= -2 && bx < 7) {
+        if (bx < 0) {
+            out[len++] = '0';
+            out[len++] = '.';
+            for (int i = 0; i < -bx - 1; i++) {
+                out[len++] = '0';
+            }
+            for (int i = 0; i < bp; i++) {
+                out[len++] = best[i];
+            }
+            return len;
+        }
+        for (int i = 0; i <= bx; i++) {
+            out[len++] = i < bp ? best[i] : '0';
+        }
+        if (bp > bx + 1) {
+            out[len++] = '.';
+            for (int i = bx + 1; i < bp; i++) {
+                out[len++] = best[i];
+            }
+        }
+        return len;
+    }
+    out[len++] = best[0];
+    if (bp > 1) {
+        out[len++] = '.';
+        for (int i = 1; i < bp; i++) {
+            out[len++] = best[i];
+        }
+    }
+    out[len++] = 'e';
+    out[len++] = bx < 0 ? '-' : '+';
+    int ax = bx < 0 ? -bx : bx;
+    out[len++] = (char)('0' + ax / 10);
+    out[len++] = (char)('0' + ax % 10);
+    return len;
+}
+
 int fw_paramfile_format_value(char *buf, size_t n, float v)
 {
     if (buf == NULL || n == 0u) {
@@ -440,100 +570,12 @@ int fw_paramfile_format_value(char *buf, size_t n, float v)
         if (ex == 0xFFu || ex == 0u) {
             return -1; /* nan, inf, subnormal: the parser refuses them */
         }
-        char dig[128];
-        int nd, x10;
-        f32_digits(bits, dig, &nd, &x10);
         char best[10];
-        int bp = 0, bx = x10;
-        for (int p = 1; p <= 9; p++) {
-            char cand[10];
-            int cx = x10;
-            int q = p < nd ? p : nd;
-            memcpy(cand, dig, (size_t)q);
-            for (int i = q; i < p; i++) {
-                cand[i] = '0';
-            }
-            if (p < nd) {
-                /* round half to even on the exact digit string */
-                int up = 0;
-                if (dig[p] > '5') {
-                    up = 1;
-                } else if (dig[p] == '5') {
-                    int rest = 0;
-                    for (int i = p + 1; i < nd; i++) {
-                        rest |= dig[i] != '0';
-                    }
-                    up = rest || ((cand[p - 1] - '0') & 1);
-                }
-                if (up) {
-                    int i = p - 1;
-                    while (i >= 0 && cand[i] == '9') {
-                        cand[i--] = '0';
-                    }
-                    if (i >= 0) {
-                        cand[i]++;
-                    } else {
-                        cand[0] = '1'; /* 99.. -> 100.. : one more decimal place */
-                        cx++;
-                    }
-                }
-            }
-            dec_t d;
-            d.neg = (bits & 0x80000000u) != 0u;
-            d.m = 0;
-            for (int i = 0; i < p; i++) {
-                d.m = d.m * 10u + (uint64_t)(cand[i] - '0');
-            }
-            d.e10 = cx - (p - 1);
-            uint32_t back;
-            if (dec_to_bits(&d, &back) == FW_PARAMFILE_OK && back == bits) {
-                memcpy(best, cand, (size_t)p);
-                bp = p;
-                bx = cx;
-                break;
-            }
+        int bp = 0, bx = 0;
+        if (shortest_digits(bits, best, &bp, &bx) != 0) {
+            return -1;
         }
-        if (bp == 0) {
-            return -1; /* not reached for normal floats */
-        }
-        while (bp > 1 && best[bp - 1] == '0') {
-            bp--;
-        }
-        if (bx >= -2 && bx < 7) {
-            if (bx < 0) {
-                out[len++] = '0';
-                out[len++] = '.';
-                for (int i = 0; i < -bx - 1; i++) {
-                    out[len++] = '0';
-                }
-                for (int i = 0; i < bp; i++) {
-                    out[len++] = best[i];
-                }
-            } else {
-                for (int i = 0; i <= bx; i++) {
-                    out[len++] = i < bp ? best[i] : '0';
-                }
-                if (bp > bx + 1) {
-                    out[len++] = '.';
-                    for (int i = bx + 1; i < bp; i++) {
-                        out[len++] = best[i];
-                    }
-                }
-            }
-        } else {
-            out[len++] = best[0];
-            if (bp > 1) {
-                out[len++] = '.';
-                for (int i = 1; i < bp; i++) {
-                    out[len++] = best[i];
-                }
-            }
-            out[len++] = 'e';
-            out[len++] = bx < 0 ? '-' : '+';
-            int ax = bx < 0 ? -bx : bx;
-            out[len++] = (char)('0' + ax / 10);
-            out[len++] = (char)('0' + ax % 10);
-        }
+        len += put_digits(out + len, best, bp, bx);
     }
     if (len + 1u > n) {
         return -1;
@@ -738,81 +780,107 @@ static int parse_header(pstate_t *st, const char *s, size_t n)
     return FW_PARAMFILE_OK;
 }
 
-static int parse_entry(pstate_t *st, const char *s, size_t n)
+/* The spans of one entry line s[0..n): name [n0, n1), value [v0, v1),
+ * unit [u0, u1). */
+typedef struct spans {
+    size_t n0, n1, v0, v1, u0, u1;
+} spans_t;
+
+/* The name: not a second header, present, well formed. */
+static int entry_name(pstate_t *st, const char *s, size_t n, spans_t *t)
 {
-    fw_paramfile_t *p = st->p;
-    size_t n0 = 0, n1 = token_end(s, 0, n, 1);
+    t->n0 = 0;
+    t->n1 = token_end(s, 0, n, 1);
     size_t magic_len = sizeof FW_PARAMFILE_MAGIC - 1u;
-    if (n1 == magic_len && memcmp(s, FW_PARAMFILE_MAGIC, magic_len) == 0) {
+    if (t->n1 == magic_len && memcmp(s, FW_PARAMFILE_MAGIC, magic_len) == 0) {
         msg_t *m = fail(st, FW_PARAMFILE_E_HEADER);
         m_str(m, "a second header (the first is on line ");
         m_u32(m, st->header_line);
         m_char(m, ')');
-        return p->code;
+        return st->p->code;
     }
-    if (n1 == n0) {
+    if (t->n1 == t->n0) {
         m_str(fail(st, FW_PARAMFILE_E_NAME), "missing parameter name before '='");
-        return p->code;
+        return st->p->code;
     }
-    if (!name_ok_n(s + n0, n1 - n0)) {
+    if (!name_ok_n(s + t->n0, t->n1 - t->n0)) {
         msg_t *m = fail(st, FW_PARAMFILE_E_NAME);
         m_str(m, "malformed parameter name ");
-        m_quote(m, s + n0, n1 - n0);
-        m_str(m, n1 - n0 >= FW_PARAMFILE_NAME_MAX ? " (longer than 47 characters)"
-                                                  : " (expected module.field: a-z, 0-9, '_', one '.')");
-        return p->code;
+        m_quote(m, s + t->n0, t->n1 - t->n0);
+        m_str(m, t->n1 - t->n0 >= FW_PARAMFILE_NAME_MAX ? " (longer than 47 characters)"
+                                                        : " (expected module.field: a-z, 0-9, '_', one '.')");
+        return st->p->code;
     }
-    size_t i = skip_ws(s, n1, n);
+    return FW_PARAMFILE_OK;
+}
+
+/* '=' and the value after the name. */
+static int entry_value(pstate_t *st, const char *s, size_t n, spans_t *t, float *value)
+{
+    size_t i = skip_ws(s, t->n1, n);
     if (i >= n || s[i] != '=') {
         msg_t *m = fail(st, FW_PARAMFILE_E_SYNTAX);
         m_str(m, "expected '=' after ");
-        m_quote(m, s + n0, n1 - n0);
-        return p->code;
+        m_quote(m, s + t->n0, t->n1 - t->n0);
+        return st->p->code;
     }
-    size_t v0 = skip_ws(s, i + 1u, n), v1 = token_end(s, v0, n, 0);
-    if (v1 == v0) {
+    t->v0 = skip_ws(s, i + 1u, n);
+    t->v1 = token_end(s, t->v0, n, 0);
+    if (t->v1 == t->v0) {
         msg_t *m = fail(st, FW_PARAMFILE_E_SYNTAX);
-        m_quote(m, s + n0, n1 - n0);
+        m_quote(m, s + t->n0, t->n1 - t->n0);
         m_str(m, ": missing value after '='");
-        return p->code;
+        return st->p->code;
     }
-    float value = 0.0f;
-    int rc = fw_paramfile_parse_value(s + v0, v1 - v0, &value);
+    int rc = fw_paramfile_parse_value(s + t->v0, t->v1 - t->v0, value);
     if (rc != FW_PARAMFILE_OK) {
         msg_t *m = fail(st, rc);
-        m_quote(m, s + n0, n1 - n0);
+        m_quote(m, s + t->n0, t->n1 - t->n0);
         m_str(m, ": ");
-        m_quote(m, s + v0, v1 - v0);
+        m_quote(m, s + t->v0, t->v1 - t->v0);
         m_str(m, rc == FW_PARAMFILE_E_NONFINITE
                      ? " is not a finite number in range (0, or 1.2e-38 to 3.4e38 in magnitude)"
                      : " is not a number (decimal, at most 19 significant digits)");
-        return p->code;
+        return st->p->code;
     }
-    size_t u0 = skip_ws(s, v1, n), u1 = token_end(s, u0, n, 0);
-    if (!unit_ok_n(s + u0, u1 - u0)) {
+    return FW_PARAMFILE_OK;
+}
+
+/* The unit (may be empty) after the value, and nothing after it. */
+static int entry_unit(pstate_t *st, const char *s, size_t n, spans_t *t)
+{
+    t->u0 = skip_ws(s, t->v1, n);
+    t->u1 = token_end(s, t->u0, n, 0);
+    if (!unit_ok_n(s + t->u0, t->u1 - t->u0)) {
         msg_t *m = fail(st, FW_PARAMFILE_E_UNIT);
-        m_quote(m, s + n0, n1 - n0);
+        m_quote(m, s + t->n0, t->n1 - t->n0);
         m_str(m, ": malformed unit ");
-        m_quote(m, s + u0, u1 - u0);
+        m_quote(m, s + t->u0, t->u1 - t->u0);
         m_str(m, " (letters, digits and _ / * ^ ( ) . % + -, at most 31)");
-        return p->code;
+        return st->p->code;
     }
-    size_t j = skip_ws(s, u1, n);
+    size_t j = skip_ws(s, t->u1, n);
     if (j != n) {
         msg_t *m = fail(st, FW_PARAMFILE_E_JUNK);
-        m_quote(m, s + n0, n1 - n0);
+        m_quote(m, s + t->n0, t->n1 - t->n0);
         m_str(m, ": unexpected ");
         m_quote(m, s + j, n - j);
         m_str(m, " after the unit");
-        return p->code;
+        return st->p->code;
     }
-    size_t nlen = n1 - n0;
-    uint32_t off = (uint32_t)((s + n0) - st->text);
+    return FW_PARAMFILE_OK;
+}
+
+/* A name seen before in this file, or one entry too many. */
+static int entry_new(pstate_t *st, const char *s, const spans_t *t)
+{
+    fw_paramfile_t *p = st->p;
+    size_t nlen = t->n1 - t->n0;
     for (uint32_t k = 0; k < p->entries; k++) {
-        if (p->seen_len[k] == nlen && memcmp(st->text + p->seen_off[k], s + n0, nlen) == 0) {
+        if (p->seen_len[k] == nlen && memcmp(st->text + p->seen_off[k], s + t->n0, nlen) == 0) {
             msg_t *m = fail(st, FW_PARAMFILE_E_DUPLICATE);
             m_str(m, "duplicate parameter ");
-            m_quote(m, s + n0, nlen);
+            m_quote(m, s + t->n0, nlen);
             m_str(m, " (first on line ");
             m_u32(m, p->seen_line[k]);
             m_char(m, ')');
@@ -823,14 +891,22 @@ static int parse_entry(pstate_t *st, const char *s, size_t n)
         m_str(fail(st, FW_PARAMFILE_E_TOO_MANY), "more than 256 parameters");
         return p->code;
     }
+    return FW_PARAMFILE_OK;
+}
+
+/* Hands the entry to the caller's bind and records its name. */
+static int entry_bind(pstate_t *st, const char *s, const spans_t *t, float value)
+{
+    fw_paramfile_t *p = st->p;
+    size_t nlen = t->n1 - t->n0;
     char name[FW_PARAMFILE_NAME_MAX], unit[FW_PARAMFILE_UNIT_MAX], why[128];
-    memcpy(name, s + n0, nlen);
+    memcpy(name, s + t->n0, nlen);
     name[nlen] = '\0';
-    memcpy(unit, s + u0, u1 - u0);
-    unit[u1 - u0] = '\0';
+    memcpy(unit, s + t->u0, t->u1 - t->u0);
+    unit[t->u1 - t->u0] = '\0';
     fw_paramfile_entry_t e = {name, unit, value, st->line};
     why[0] = '\0';
-    rc = st->bind(st->ctx, &e, why, sizeof why);
+    int rc = st->bind(st->ctx, &e, why, sizeof why);
     if (rc != 0) {
         if (rc > FW_PARAMFILE_E_UNKNOWN || rc < FW_PARAMFILE_E_BIND) {
             rc = FW_PARAMFILE_E_BIND;
@@ -842,11 +918,78 @@ static int parse_entry(pstate_t *st, const char *s, size_t n)
         m_str(m, why[0] != '\0' ? why : "refused");
         return p->code;
     }
-    p->seen_off[p->entries] = off;
+    p->seen_off[p->entries] = (uint32_t)((s + t->n0) - st->text);
     p->seen_len[p->entries] = (uint8_t)nlen;
     p->seen_line[p->entries] = st->line;
     p->entries++;
     return FW_PARAMFILE_OK;
+}
+
+/* One "name = value [unit]" line s[0..n) (comment and blanks trimmed). */
+static int parse_entry(pstate_t *st, const char *s, size_t n)
+{
+    spans_t t = {0, 0, 0, 0, 0, 0};
+    float value = 0.0f;
+    int rc = entry_name(st, s, n, &t);
+    if (rc == FW_PARAMFILE_OK) {
+        rc = entry_value(st, s, n, &t, &value);
+    }
+    if (rc == FW_PARAMFILE_OK) {
+        rc = entry_unit(st, s, n, &t);
+    }
+    if (rc == FW_PARAMFILE_OK) {
+        rc = entry_new(st, s, &t);
+    }
+    if (rc == FW_PARAMFILE_OK) {
+        rc = entry_bind(st, s, &t, value);
+    }
+    return rc;
+}
+
+/* Line s[0..n) (its line end removed): not too long, no NUL or control
+ * byte but tab. */
+static int line_ok(pstate_t *st, const char *s, size_t n)
+{
+    if (n > FW_PARAMFILE_LINE_MAX) {
+        m_str(fail(st, FW_PARAMFILE_E_LONG), "line longer than 200 bytes");
+        return st->p->code;
+    }
+    for (size_t i = 0; i < n; i++) {
+        unsigned char c = (unsigned char)s[i];
+        if (c == 0u || (c < 0x20u && c != '\t') || c == 0x7Fu) {
+            msg_t *m = fail(st, FW_PARAMFILE_E_CHAR);
+            m_str(m, c == 0u ? "NUL byte" : "control character ");
+            if (c != 0u) {
+                m_hex8(m, c);
+            }
+            m_str(m, " in column ");
+            m_u32(m, (uint32_t)(i + 1u));
+            return st->p->code;
+        }
+    }
+    return FW_PARAMFILE_OK;
+}
+
+/* One line s[0..n): checked, its comment and blanks trimmed, then the
+ * header (the first content) or an entry. */
+static int parse_line(pstate_t *st, const char *s, size_t n)
+{
+    int rc = line_ok(st, s, n);
+    if (rc != FW_PARAMFILE_OK) {
+        return rc;
+    }
+    size_t cend = 0;
+    while (cend < n && s[cend] != '#') {
+        cend++;
+    }
+    size_t a = skip_ws(s, 0, cend), b = cend;
+    while (b > a && is_ws(s[b - 1u])) {
+        b--;
+    }
+    if (b == a) {
+        return FW_PARAMFILE_OK; /* blank or comment only */
+    }
+    return st->p->version == 0u ? parse_header(st, s + a, b - a) : parse_entry(st, s + a, b - a);
 }
 
 int fw_paramfile_parse(fw_paramfile_t *p, const char *file, const char *text, size_t len, fw_paramfile_bind_fn bind,
@@ -871,50 +1014,18 @@ int fw_paramfile_parse(fw_paramfile_t *p, const char *file, const char *text, si
         m_str(fail(&st, FW_PARAMFILE_E_ARGS), "bad arguments");
         return p->code;
     }
-    size_t pos = 0;
-    while (pos < len) {
+    for (size_t pos = 0; pos < len;) {
         st.line++;
-        size_t start = pos, end = pos;
+        size_t end = pos;
         while (end < len && text[end] != '\n') {
             end++;
         }
-        size_t next = end < len ? end + 1u : end;
-        size_t lend = end;
-        if (lend > start && text[lend - 1u] == '\r') {
-            lend--;
+        size_t lend = end > pos && text[end - 1u] == '\r' ? end - 1u : end;
+        int rc = parse_line(&st, text + pos, lend - pos);
+        if (rc != FW_PARAMFILE_OK) {
+            return rc;
         }
-        if (lend - start > FW_PARAMFILE_LINE_MAX) {
-            m_str(fail(&st, FW_PARAMFILE_E_LONG), "line longer than 200 bytes");
-            return p->code;
-        }
-        for (size_t i = start; i < lend; i++) {
-            unsigned char c = (unsigned char)text[i];
-            if (c == 0u || (c < 0x20u && c != '\t') || c == 0x7Fu) {
-                msg_t *m = fail(&st, FW_PARAMFILE_E_CHAR);
-                m_str(m, c == 0u ? "NUL byte" : "control character ");
-                if (c != 0u) {
-                    m_hex8(m, c);
-                }
-                m_str(m, " in column ");
-                m_u32(m, (uint32_t)(i - start + 1u));
-                return p->code;
-            }
-        }
-        size_t cend = start;
-        while (cend < lend && text[cend] != '#') {
-            cend++;
-        }
-        size_t a = skip_ws(text, start, cend), b = cend;
-        while (b > a && is_ws(text[b - 1u])) {
-            b--;
-        }
-        if (b > a) {
-            int rc = p->version == 0u ? parse_header(&st, text + a, b - a) : parse_entry(&st, text + a, b - a);
-            if (rc != FW_PARAMFILE_OK) {
-                return rc;
-            }
-        }
-        pos = next;
+        pos = end < len ? end + 1u : end;
     }
     if (p->version == 0u) {
         if (st.line == 0u) {
