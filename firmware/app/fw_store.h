@@ -17,6 +17,9 @@
  *   len-4  crc        IEEE CRC-32 (hal_trace_crc32) of bytes [0, length-4)
  * Entries carry the table's values by parameter id, so the block follows
  * whatever the table holds; an id missing from a block keeps its default.
+ * FW_STORE_VERSION changes with this layout, not with the table: rows
+ * added later (the calibration's cal.* rows) are new ids in the same
+ * layout, and a block written before them loads with their defaults.
  *
  * A copy is valid when: magic, version and length are right, the CRC
  * matches, every id is in the table with its type, no id repeats, every
