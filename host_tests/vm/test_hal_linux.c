@@ -314,8 +314,14 @@ static int rt_test(float rate, float seconds, const char *chip)
            1e6 / (double)rate);
     CHECK(st == HAL_OK, "every wait_tick returned HAL_OK");
     CHECK(rt.overruns == missed_total, "overruns counted (%u)", rt.overruns);
-    CHECK(dt / steps > 0.9 / (double)rate && dt / steps < 1.1 / (double)rate,
-          "mean tick period within 10%% of nominal");
+    /* Deadline paced: the timer counts every expiration, the missed ones
+     * included, so the mean period holds however loaded the machine is.
+     * Data-ready paced: the period is the edges' (a thread of this test that
+     * sleeps between them and runs late on a loaded machine), so what must
+     * hold is one tick per edge, below, not the nominal period. */
+    if (!chip)
+        CHECK(dt / steps > 0.9 / (double)rate && dt / steps < 1.1 / (double)rate,
+              "mean tick period within 10%% of nominal");
     if (chip) {
         drive_run = 0;
         pthread_join(th, NULL);
