@@ -32,19 +32,32 @@
 #define DEF_(name, kind, unit, def, lo, hi, id, cls, desc) .name = DEF_##kind(def),
 static const fusion_settings_t k_default = {.rate_hz = 500.0f, FUSION_SETTINGS(DEF_)};
 
+/* The ranges, in struct order: one {lo, hi} row per float (three for a
+ * per-axis setting), rate_hz first, then one per uint8_t setting. */
 typedef struct setting_range {
-    uint16_t offset; /* in fusion_settings_t */
-    uint8_t n;       /* elements: 1, or 3 (V3) */
-    uint8_t is_u8;   /* 1: uint8_t, 0: float */
     float lo, hi;
 } setting_range_t;
-#define SHAPE_F32 1u, 0u /* n, is_u8 */
-#define SHAPE_V3  3u, 0u
-#define SHAPE_U8  1u, 1u
-#define RANGE_(name, kind, unit, def, lo, hi, id, cls, desc) \
-    {(uint16_t)offsetof(fusion_settings_t, name), SHAPE_##kind, lo, hi},
-static const setting_range_t k_range[] = {{(uint16_t)offsetof(fusion_settings_t, rate_hz), 1u, 0u, 20.0f, 4000.0f},
-                                          FUSION_SETTINGS(RANGE_)};
+#define RANGE_F32(lo, hi) {lo, hi},
+#define RANGE_V3(lo, hi)  {lo, hi}, {lo, hi}, {lo, hi},
+#define RANGE_U8(lo, hi)
+#define FLOAT_RANGE_(name, kind, unit, def, lo, hi, id, cls, desc) RANGE_##kind(lo, hi)
+#define BYTE_RANGE_F32(lo, hi)
+#define BYTE_RANGE_V3(lo, hi)
+#define BYTE_RANGE_U8(lo, hi)                                     {lo, hi},
+#define BYTE_RANGE_(name, kind, unit, def, lo, hi, id, cls, desc) BYTE_RANGE_##kind(lo, hi)
+static const setting_range_t k_float_range[] = {{20.0f, 4000.0f}, FUSION_SETTINGS(FLOAT_RANGE_)};
+static const setting_range_t k_byte_range[] = {FUSION_SETTINGS(BYTE_RANGE_)};
+#define N_FLOATS         (sizeof k_float_range / sizeof k_float_range[0])
+#define N_BYTES          (sizeof k_byte_range / sizeof k_byte_range[0])
+/* each float of the list before its uint8_t settings (and the floats fill
+ * their part: no padding there), the uint8_t ones packed at the end */
+#define LAYOUT_F32(name) offsetof(fusion_settings_t, name) < 4u * N_FLOATS
+#define LAYOUT_V3        LAYOUT_F32
+#define LAYOUT_U8(name)  offsetof(fusion_settings_t, name) >= 4u * N_FLOATS
+#define LAYOUT_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    _Static_assert(LAYOUT_##kind(name), "fusion_settings_t: the floats, then the uint8_t settings");
+FUSION_SETTINGS(LAYOUT_)
+_Static_assert(sizeof(fusion_settings_t) < 4u * N_FLOATS + N_BYTES + 4u, "fusion_settings_t: nothing else");
 
 #define ODO_TAU_S       0.25f /* the slip observer's pull towards the wheel speed [s] */
 #define ODO_STILL_V     0.05f /* [m/s]: a vehicle whose wheels turn faster is not at rest */
@@ -65,17 +78,17 @@ hal_status_t fusion_settings_check(const fusion_settings_t *s)
         return FUSION_E_SETTINGS;
     }
     const unsigned char *base = (const unsigned char *)s;
-    for (size_t k = 0; k < sizeof k_range / sizeof k_range[0]; k++) {
-        const setting_range_t *r = &k_range[k];
-        for (unsigned i = 0; i < r->n; i++) {
-            float v;
-            if (r->is_u8) {
-                v = (float)base[r->offset];
-            } else {
-                memcpy(&v, base + r->offset + i * sizeof(float), sizeof v);
-            }
-            if (!(v >= r->lo && v <= r->hi)) return FUSION_E_SETTINGS; /* NaN fails */
+    for (size_t k = 0; k < N_FLOATS + N_BYTES; k++) {
+        const setting_range_t *r;
+        float v;
+        if (k < N_FLOATS) {
+            r = &k_float_range[k];
+            memcpy(&v, base + 4u * k, sizeof v);
+        } else {
+            r = &k_byte_range[k - N_FLOATS];
+            v = (float)base[3u * N_FLOATS + k]; /* at 4 N_FLOATS + (k - N_FLOATS) */
         }
+        if (!(v >= r->lo && v <= r->hi)) return FUSION_E_SETTINGS; /* NaN fails */
     }
 #define HOLDS_(name, code, holds, why) \
     if (!(holds)) return FUSION_E_CONSTRAINT;
@@ -244,7 +257,7 @@ static float mag_heading(const fusion_t *f, const float me[3])
 HOST_OUTLINE static void initialise(fusion_t *f, int still)
 {
     const fusion_settings_t *s = &f->s;
-    float k = 1.0f / (float)f->n_init, a[3], R[9];
+    float k = 1.0f / (float)f->n_init, a[3];
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         float g = f->init_sum[2][i] * k;
@@ -276,8 +289,7 @@ HOST_OUTLINE static void initialise(fusion_t *f, int still)
          * heading error it shows, so that the field's horizontal part points
          * to magnetic North rotated by the declination. */
         float me[3]; /* the field's sum in the earth frame: only its direction counts here */
-        fusion_quat_to_matrix(q, R);
-        mat_vec(R, f->init_sum[1], me);
+        fusion_quat_rotate(q, f->init_sum[1], me);
         float h2, n2 = field_norms(me, &h2);
         if (n2 > 0.0f && h2 > 0.01f * n2) {
             float h = -0.5f * mag_heading(f, me); /* |h| <= pi/2: cos h = sin(pi/2 - |h|) */
@@ -576,26 +588,26 @@ HOST_OUTLINE static uint32_t odometry(fusion_t *f, const fusion_sample_t *x, con
     }
     float hn = 1.0f / fusion_sqrtf(n2), h = f->s.imu_height;
     const float *w = f->w;
-    float hwy = h * w[1], hwx = h * w[0];
-    float u[3] = {vw * hx * hn + (R[0] * hwy - R[1] * hwx), vw * hy * hn + (R[3] * hwy - R[4] * hwx),
-                  R[6] * hwy - R[7] * hwx};
+    float hwy = h * w[1], hwx = h * w[0], u[3];
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        u[i] = R[3 * i] * hwy - R[3 * i + 1] * hwx; /* the lever arm's, R (w x r) */
+        if (i < 2) u[i] += vw * R[3 * i] * hn;      /* plus wheel_v along the heading (hx, hy) hn */
+    }
     float *o = f->odo_u, *oi = f->odo_i;
     if (!f->odo_on) { /* odometry (again): start the observer and the difference here */
         f->odo_on = 1;
         f->odo_rej = 0;
         f->odo_bad_n = 0;
-        o[0] = u[0];
-        o[1] = u[1];
+        memcpy(o, u, 2 * sizeof(float));
         oi[0] = oi[1] = 0.0f;
         memcpy(f->odo_v, u, sizeof u);
     }
-    oi[0] += dt * ae[0]; /* the observer's integral of this Kalman period */
-    oi[1] += dt * ae[1];
-    f->odo_w[0] = u[0]; /* the wheels' velocity, for the period's check */
-    f->odo_w[1] = u[1];
-    if (f->odo_rej) { /* the observer's velocity stands in for the wheels' */
-        u[0] = o[0] + oi[0];
-        u[1] = o[1] + oi[1];
+    FUSION_UNROLL
+    for (int i = 0; i < 2; i++) {
+        oi[i] += dt * ae[i];                 /* the observer's integral of this Kalman period */
+        f->odo_w[i] = u[i];                  /* the wheels' velocity, for the period's check */
+        if (f->odo_rej) u[i] = o[i] + oi[i]; /* the observer's velocity stands in for the wheels' */
     }
     float inv_dt = 1.0f / dt;
     FUSION_UNROLL
@@ -686,15 +698,12 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
         if (km > k) k = km;
     }
     mat_vec(R, x->acc, ae);
-    float da[3]; /* the vehicle's own acceleration at the IMU, from the odometry */
+    /* the vehicle's own acceleration at the IMU, from the odometry (none:
+     * 0, and ae - 0 has the bits of ae) */
+    float da[3] = {0.0f, 0.0f, 0.0f};
     uint32_t odo = (x->wheel_v_valid | f->odo_on) ? odometry(f, x, R, ae, dt, da) : 0u;
-    if (odo) {
-        FUSION_UNROLL
-        for (int i = 0; i < 3; i++) f->acc_lp[i] += k * ((ae[i] - da[i]) - f->acc_lp[i]);
-    } else {
-        FUSION_UNROLL
-        for (int i = 0; i < 3; i++) f->acc_lp[i] += k * (ae[i] - f->acc_lp[i]);
-    }
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) f->acc_lp[i] += k * ((ae[i] - da[i]) - f->acc_lp[i]);
     /* At rest, the low-passed gyro is the drift: so it must lie within the
      * rest threshold of the drift estimate (a steady turn is no rest). A
      * vehicle on its wheels (odometry in use) balances: never at rest, but
