@@ -71,6 +71,11 @@ void fusion_quat_to_euler(const float q[4], fusion_euler_t *e)
 {
     float R[9];
     fusion_quat_to_matrix(q, R);
+    fusion_matrix_to_euler(R, e);
+}
+
+void fusion_matrix_to_euler(const float R[9], fusion_euler_t *e)
+{
     float c = fusion_sqrtf(R[7] * R[7] + R[8] * R[8]); /* |cos(pitch)| */
     e->pitch = fusion_atan2f(-R[6], c);
     if (c > 1e-5f) {

@@ -35,6 +35,9 @@ void fusion_quat_to_matrix(const float q[4], float R[9]);
 /* ZYX Euler angles; finite and continuous away from +-90 deg pitch, and at
  * +-90 deg roll is set to 0 with the whole rotation about z put into yaw. */
 void fusion_quat_to_euler(const float q[4], fusion_euler_t *e);
+/* The same from R = fusion_quat_to_matrix(q) (the same bits): for a caller
+ * that needs R too. */
+void fusion_matrix_to_euler(const float R[9], fusion_euler_t *e);
 /* Inverse of the above (eq. 6 with the components in the order of eq. 13). */
 void fusion_quat_from_euler(const fusion_euler_t *e, float q[4]);
 /* Left-multiplies q by the small rotation exp(theta/2) with theta a rotation

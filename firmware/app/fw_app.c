@@ -295,8 +295,10 @@ static void take_estimate(fw_app_t *app, const fusion_sample_t *fs, ctl_sup_inpu
 {
     fw_snapshot_t *sn = &app->snap;
     fusion_euler_t e;
-    float w[3];
-    fusion_get_euler(&app->fusion, &e);
+    float w[3], R[9]; /* the attitude as a matrix: the angles and the vertical from one */
+    fusion_get_quat(&app->fusion, sn->q);
+    fusion_quat_to_matrix(sn->q, R);
+    fusion_matrix_to_euler(R, &e);
     fusion_get_rate(&app->fusion, w);
     float p = e.pitch, pr = w[1];
     if (app->cfg.pitch_source && app->cfg.pitch_source(app->cfg.pitch_source_ctx, fs, e.pitch, w[1], &p, &pr) != 0) {
@@ -313,11 +315,9 @@ static void take_estimate(fw_app_t *app, const fusion_sample_t *fs, ctl_sup_inpu
     sn->yaw = e.yaw;
     sn->pitch_rate = pr;
     sn->yaw_rate = w[2];
-    fusion_get_quat(&app->fusion, sn->q);
     fusion_get_bias(&app->fusion, sn->bias);
-    float up[3];
-    fusion_quat_rotate(sn->q, fs->acc, up);
-    app->vert_acc = up[2] - FW_G;
+    /* the earth-vertical specific force: the z row of R (fusion_quat_rotate's bits) */
+    app->vert_acc = (R[6] * fs->acc[0] + R[7] * fs->acc[1] + R[8] * fs->acc[2]) - FW_G;
 }
 
 /* 2. Fusion (it rejects non-finite and over-range samples itself), then the
