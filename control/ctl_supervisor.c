@@ -173,6 +173,25 @@ int ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 /* A condition that must persist: its counter counts the steps it held. */
 #define PERSIST(n, cond) ((cond) ? (n) + 1u : 0u)
 
+/* The causes present in this step (ctl_supervisor.h, Causes), from the
+ * conditions sup_conditions found; only a step outside BALANCING needs them. */
+static uint32_t present_causes(const ctl_supervisor_t *sup, const ctl_sup_input_t *in, int est_finite, int tilted,
+                               int supply_bad, int hard_nonfinite)
+{
+    const ctl_sup_settings_t *s = &sup->s;
+    int lifted = ctl_absf(sup->vert_lp) > s->lift_acc_th;
+    int nonfinite = hard_nonfinite || in->sample_nonfinite || sup->n_bad;
+    int posture = !est_finite || ctl_absf(in->pitch) > s->arm_pitch_max || ctl_absf(in->roll) > s->tilt_roll_limit ||
+                  ctl_absf(in->pitch_rate) > s->arm_rate_max;
+#define C(reason, cond) ((cond) ? CTL_SUP_CAUSE(reason) : 0u)
+    return C(CTL_STOP_TILT, tilted) | C(CTL_STOP_FUSION, in->fusion_fault || !in->fusion_ready) |
+           C(CTL_STOP_IMU_STALE, !in->sample_valid) | C(CTL_STOP_DEADLINE, in->missed_ticks > 0u) |
+           C(CTL_STOP_MOTOR_FAULT, in->motor_fault) | C(CTL_STOP_SUPPLY, supply_bad) |
+           C(CTL_STOP_WATCHDOG, in->watchdog_fault) | C(CTL_STOP_OPERATOR, in->stop_button) |
+           C(CTL_STOP_NONFINITE, nonfinite) | C(CTL_STOP_LIFT, lifted) | C(CTL_STOP_SATURATION, posture);
+#undef C
+}
+
 /* The counters of conditions that must persist, the vertical low-pass and
  * the causes present in this step; returns the hard fault (CTL_STOP_NONE if
  * none). Not inlined: the state machine then needs few registers. */
@@ -206,8 +225,9 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
     sup->n_lift = PERSIST(sup->n_lift, ctl_absf(sup->vert_lp) > s->lift_acc_th);
 
     /* Hard faults, most specific first. */
+    const int hard_nonfinite = in->estimate_nonfinite || !est_finite || supply_nonfinite;
     uint32_t fault = CTL_STOP_NONE;
-    if (in->estimate_nonfinite || !est_finite || supply_nonfinite || sup->n_bad >= lim[CTL_SUP_LIM_STALE]) {
+    if (hard_nonfinite || sup->n_bad >= lim[CTL_SUP_LIM_STALE]) {
         fault = CTL_STOP_NONFINITE;
     } else if (in->motor_fault) {
         fault = CTL_STOP_MOTOR_FAULT;
@@ -220,24 +240,12 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
     } else if (in->watchdog_fault) {
         fault = CTL_STOP_WATCHDOG;
     }
-    if (sup->state == CTL_SUP_BALANCING) {
-        /* not needed while balancing (ARM and CLEAR do not apply): unknown
-         * until a step in another state looks, so a CLEAR right after the
-         * step that stopped is refused */
-        sup->causes = CTL_SUP_CAUSE_UNKNOWN;
-        return fault;
-    }
-    int lifted = ctl_absf(sup->vert_lp) > s->lift_acc_th;
-    int nonfinite = in->estimate_nonfinite || !est_finite || supply_nonfinite || in->sample_nonfinite || sup->n_bad;
-    int posture = !est_finite || ctl_absf(in->pitch) > s->arm_pitch_max || ctl_absf(in->roll) > s->tilt_roll_limit ||
-                  ctl_absf(in->pitch_rate) > s->arm_rate_max;
-#define C(reason, cond) ((cond) ? CTL_SUP_CAUSE(reason) : 0u)
-    sup->causes = C(CTL_STOP_TILT, tilted) | C(CTL_STOP_FUSION, in->fusion_fault || !in->fusion_ready) |
-                  C(CTL_STOP_IMU_STALE, !in->sample_valid) | C(CTL_STOP_DEADLINE, in->missed_ticks > 0u) |
-                  C(CTL_STOP_MOTOR_FAULT, in->motor_fault) | C(CTL_STOP_SUPPLY, supply_bad) |
-                  C(CTL_STOP_WATCHDOG, in->watchdog_fault) | C(CTL_STOP_OPERATOR, in->stop_button) |
-                  C(CTL_STOP_NONFINITE, nonfinite) | C(CTL_STOP_LIFT, lifted) | C(CTL_STOP_SATURATION, posture);
-#undef C
+    /* not needed while balancing (ARM and CLEAR do not apply): unknown until
+     * a step in another state looks, so a CLEAR right after the step that
+     * stopped is refused */
+    sup->causes = sup->state == CTL_SUP_BALANCING
+                      ? CTL_SUP_CAUSE_UNKNOWN
+                      : present_causes(sup, in, est_finite, tilted, supply_bad, hard_nonfinite);
     return fault;
 }
 

@@ -11,10 +11,10 @@
 #include "fusion_math.h"
 #include "fusion_quat.h"
 
-/* Paths off the common one (initialisation, odometry, the end of the
- * convergence) stay out
- * of the hot function on the host (fewer instructions there); the MCU's
- * size build inlines them (120 B smaller, the same instructions). */
+/* Paths off the common one (initialisation, the end of the convergence)
+ * stay out of the hot function on the host (fewer instructions there); the
+ * MCU's size build inlines them (smaller, the same instructions). The
+ * odometry runs on every sample of a vehicle: inlined on both. */
 #if defined(__arm__)
 #define HOST_OUTLINE
 #else
@@ -250,6 +250,30 @@ static float mag_heading(const fusion_t *f, const float me[3])
     return h;
 }
 
+/* The start heading (in initialise): the field of the still window seen
+ * through roll and pitch only (eq. 5 with tilt compensation); the attitude
+ * is turned about earth z by the heading error it shows, so that the
+ * field's horizontal part points to magnetic North rotated by the
+ * declination. */
+static void initial_heading(fusion_t *f, int still)
+{
+    float *q = f->q;
+    float me[3], R[9]; /* the field's sum in the earth frame: only its direction counts here */
+    fusion_quat_to_matrix(q, R);
+    mat_vec(R, f->init_sum[1], me);
+    float h2, n2 = field_norms(me, &h2);
+    if (n2 > 0.0f && h2 > 0.01f * n2) {
+        float h = -0.5f * mag_heading(f, me); /* |h| <= pi/2: cos h = sin(pi/2 - |h|) */
+        float qz[4] = {sin_small(FUSION_PI_2 - __builtin_fabsf(h)), 0.0f, 0.0f, sin_small(h)};
+        fusion_quat_mul(qz, q, q);
+        fusion_quat_normalise(q);
+        if (still) { /* in motion, the field reference is learnt once the tilt has converged */
+            set_mag_ref(f, me, h2, fusion_sqrtf(n2));
+            f->mag_ref_norm /= (float)f->n_init_mag; /* the mean field's norm */
+        }
+    }
+}
+
 /* Attitude from the accelerometer of the still window (still: its mean
  * over init_time_s; else the first valid sample alone: the start of the
  * fast-convergence phase): roll, pitch (eqs. 2-3 done right) and, when
@@ -284,23 +308,7 @@ HOST_OUTLINE static void initialise(fusion_t *f, int still)
     float va = still ? 0.02f * 0.02f : CONV_VAR;
     float var_a[3] = {va, va, still ? 0.1f * 0.1f : CONV_VAR};
     if (s->use_mag && f->n_init_mag > 0u) {
-        /* Heading: the field seen through roll and pitch only (eq. 5 with
-         * tilt compensation); the attitude is turned about earth z by the
-         * heading error it shows, so that the field's horizontal part points
-         * to magnetic North rotated by the declination. */
-        float me[3]; /* the field's sum in the earth frame: only its direction counts here */
-        fusion_quat_rotate(q, f->init_sum[1], me);
-        float h2, n2 = field_norms(me, &h2);
-        if (n2 > 0.0f && h2 > 0.01f * n2) {
-            float h = -0.5f * mag_heading(f, me); /* |h| <= pi/2: cos h = sin(pi/2 - |h|) */
-            float qz[4] = {sin_small(FUSION_PI_2 - __builtin_fabsf(h)), 0.0f, 0.0f, sin_small(h)};
-            fusion_quat_mul(qz, q, q);
-            fusion_quat_normalise(q);
-            if (still) { /* in motion, the field reference is learnt once the tilt has converged */
-                set_mag_ref(f, me, h2, fusion_sqrtf(n2));
-                f->mag_ref_norm /= (float)f->n_init_mag; /* the mean field's norm */
-            }
-        }
+        initial_heading(f, still);
     } else {
         var_a[2] = 1e-4f; /* 6D: heading is arbitrary but starts known (0) */
     }
@@ -479,6 +487,58 @@ HOST_OUTLINE static void converged(fusion_t *f)
 
 static void odo_check(fusion_t *f);
 
+/* Part 0 of the Kalman period: the time update over the elapsed time T
+ * with the drift model (eq. 18 with Ts = T): its factors a_i for the
+ * covariance here (recomputed only when T changes), its mean with the
+ * injection. */
+static void time_update(fusion_t *f, const float R[9])
+{
+    const fusion_settings_t *s = &f->s;
+    float T = f->kf_dt, *a = f->a_kf, qb[3];
+    float qbT = s->drift_noise * s->drift_noise * T; /* random walk of the drift */
+    if (T != f->a_T) {
+        f->a_T = T;
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) a[i] = s->drift_tau_s[i] / (s->drift_tau_s[i] + T);
+    }
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) qb[i] = qbT;
+    /* rejected samples' time counts 100x: as if the gyro were 10x noisier */
+    fusion_kf_predict(&f->P, R, T, a, s->gyr_noise * s->gyr_noise * (T + 99.0f * f->kf_rejected_dt), qb);
+    f->kf_dt = 0.0f;
+    f->kf_rejected_dt = 0.0f;
+}
+
+/* The end of the Kalman period: the error state f->ex injected into the
+ * nominal state, then zeroed. The low-passed specific force (and the
+ * odometry's acceleration, which is subtracted from it) is kept in the
+ * corrected frame, and so are the odometry's velocities: a correction is
+ * no acceleration. */
+static void inject(fusion_t *f)
+{
+    const fusion_settings_t *s = &f->s;
+    float *ex = f->ex;
+    fusion_quat_apply_earth_rotation(f->q, ex);
+    rotate_small(f->acc_lp, ex);
+    if (f->odo_on) {
+        rotate_small(f->odo_v, ex);
+        float *u = f->odo_u, u0 = u[0];
+        u[0] -= ex[2] * u[1];
+        u[1] += ex[2] * u0;
+    }
+    /* the drift: eq. 18's time update towards its fixed point C1 + C2
+     * (factors of this period's time update), the correction, the clamp
+     * (C1 + C2 may lie beyond drift_max) */
+    const float *a = f->a_kf;
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        float m = a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]);
+        f->b[i] = clamp_abs(m + ex[3 + i], s->drift_max);
+    }
+    for (int i = 0; i < 6; i++) ex[i] = 0.0f;
+    f->n_kf++;
+}
+
 /* The Kalman filter's work, spread over the kf_decimation samples of one
  * Kalman period so that every sample costs about the same. Four parts, part
  * i done at phase floor(i N / 4) of the period (N = kf_decimation):
@@ -496,24 +556,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
     const fusion_settings_t *s = &f->s;
     uint32_t n = s->kf_decimation, p = f->kf_count;
     float *ex = f->ex;
-    if (p == 0u) {
-        /* the drift model over T (eq. 18 with Ts = T): its factors a_i for
-         * the covariance here (recomputed only when T changes), its mean
-         * with the injection (phase 3) */
-        float T = f->kf_dt, *a = f->a_kf, qb[3];
-        float qbT = s->drift_noise * s->drift_noise * T; /* random walk of the drift */
-        if (T != f->a_T) {
-            f->a_T = T;
-            FUSION_UNROLL
-            for (int i = 0; i < 3; i++) a[i] = s->drift_tau_s[i] / (s->drift_tau_s[i] + T);
-        }
-        FUSION_UNROLL
-        for (int i = 0; i < 3; i++) qb[i] = qbT;
-        /* rejected samples' time counts 100x: as if the gyro were 10x noisier */
-        fusion_kf_predict(&f->P, R, T, a, s->gyr_noise * s->gyr_noise * (T + 99.0f * f->kf_rejected_dt), qb);
-        f->kf_dt = 0.0f;
-        f->kf_rejected_dt = 0.0f;
-    }
+    if (p == 0u) time_update(f, R);
     if (p == n / 4u) {
         verdict(f, FUSION_FLAG_ACC_REJECTED, acc_update(f, ex, rest));
         f->acc_dev = 0.0f;
@@ -531,27 +574,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
                              s->rest_bias_sigma * s->rest_bias_sigma);
         }
         if (f->odo_on) odo_check(f);
-        /* Inject; keep the low-passed specific force (and the odometry's
-         * acceleration, which is subtracted from it) in the corrected frame. */
-        fusion_quat_apply_earth_rotation(f->q, ex);
-        rotate_small(f->acc_lp, ex);
-        if (f->odo_on) { /* and the odometry's velocities: a correction is no acceleration */
-            rotate_small(f->odo_v, ex);
-            float *u = f->odo_u, u0 = u[0];
-            u[0] -= ex[2] * u[1];
-            u[1] += ex[2] * u0;
-        }
-        /* the drift: eq. 18's time update towards its fixed point C1 + C2
-         * (factors of this period's time update), the correction, the clamp
-         * (C1 + C2 may lie beyond drift_max) */
-        const float *a = f->a_kf;
-        FUSION_UNROLL
-        for (int i = 0; i < 3; i++) {
-            float m = a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]);
-            f->b[i] = clamp_abs(m + ex[3 + i], s->drift_max);
-        }
-        for (int i = 0; i < 6; i++) ex[i] = 0.0f;
-        f->n_kf++;
+        inject(f);
     }
     f->kf_count = (p + 1u >= n) ? 0u : p + 1u;
 }
@@ -576,8 +599,8 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
  * the wheels (a steady offset does not matter: only the derivative is used).
  * Not checked while converging (the tilt error would look like a slip).
  * Returns the FUSION_FLAG_ODO_* bits (0: no reading, da not written). */
-HOST_OUTLINE static uint32_t odometry(fusion_t *f, const fusion_sample_t *x, const float R[9], const float ae[3],
-                                      float dt, float da[3])
+static uint32_t odometry(fusion_t *f, const fusion_sample_t *x, const float R[9], const float ae[3], float dt,
+                         float da[3])
 {
     const float vw = x->wheel_v;
     float hx = R[0], hy = R[3], n2 = hx * hx + hy * hy;
@@ -661,36 +684,34 @@ static void odo_check(fusion_t *f)
     }
 }
 
-/* One sample once initialised: RK4 propagation, the low-passed specific
- * force, the odometry, this sample's part of the Kalman period;
- * sets f->flags from fl and the verdicts. */
-static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, int mag_ok)
+/* RK4 propagation with the drift-corrected rates (f->w: this sample's,
+ * also the published rate). */
+static void propagate(fusion_t *f, const fusion_sample_t *x, float dt)
 {
-    const fusion_settings_t *s = &f->s;
-    /* RK4 propagation with the drift-corrected rates (f->w: this sample's,
-     * also the published rate). */
-    float w0[3], *w1 = f->w;
+    float *w1 = f->w;
     FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        w0[i] = f->gyr_prev[i] - f->b[i];
-        w1[i] = x->gyr[i] - f->b[i];
-        if (FUSION_RK4_3POINT) f->gyr_prev[i] = x->gyr[i];
-    }
-    if (FUSION_RK4_3POINT && !s->gyr_hold) {
+    for (int i = 0; i < 3; i++) w1[i] = x->gyr[i] - f->b[i];
+    if (FUSION_RK4_3POINT && !f->s.gyr_hold) { /* w0: the previous sample's rate */
+        float w0[3];
+        FUSION_UNROLL
+        for (int i = 0; i < 3; i++) w0[i] = f->gyr_prev[i] - f->b[i];
         fusion_quat_rk4(f->q, w0, w1, dt);
     } else {
         fusion_quat_rk4_const(f->q, w1, dt);
     }
-    float R[9];
-    fusion_quat_to_matrix(f->q, R);
+    if (FUSION_RK4_3POINT) memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
+}
 
-    /* The specific force in the earth frame, low-passed: translational
-     * accelerations average out, gravity stays. In the fast-convergence
-     * phase the low-pass is the running mean of the samples since the start
-     * until that is the slower of the two. */
+/* The specific force in the earth frame (R: this sample's attitude),
+ * low-passed: translational accelerations average out, gravity stays. In
+ * the fast-convergence phase the low-pass is the running mean of the
+ * samples since the start until that is the slower of the two. Also the
+ * largest deviation of |a| from g since the last Kalman step. Returns the
+ * odometry's FUSION_FLAG_ODO_* bits. */
+static uint32_t specific_force(fusion_t *f, const fusion_sample_t *x, const float R[9], float dt)
+{
     float ae[3], k = f->k_acc;
-    const uint32_t conv = f->converging;
-    if (conv) {
+    if (f->converging) {
         /* the running mean, but no shorter than CONV_MEAN_MIN_S: a
          * differenced wheel speed's noise over a few samples is no mean */
         uint32_t n = ++f->conv_n;
@@ -704,21 +725,35 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
     uint32_t odo = (x->wheel_v_valid | f->odo_on) ? odometry(f, x, R, ae, dt, da) : 0u;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) f->acc_lp[i] += k * ((ae[i] - da[i]) - f->acc_lp[i]);
-    /* At rest, the low-passed gyro is the drift: so it must lie within the
-     * rest threshold of the drift estimate (a steady turn is no rest). A
-     * vehicle on its wheels (odometry in use) balances: never at rest, but
-     * its micro-motion passes the rest test. */
-    int rest = f->n_rest >= f->rest_n && !odo;
-    if (rest) {
-        float gd[3];
-        FUSION_UNROLL
-        for (int i = 0; i < 3; i++) gd[i] = f->rest_gyr[i] - f->b[i];
-        rest = dot3(gd) < f->rest_gyr_th2;
-    }
-    /* Largest deviation of |a| from g since the last KF step. */
     float dn = __builtin_fabsf(fusion_sqrtf(dot3(ae)) - f->g_ref);
     if (dn > f->acc_dev) f->acc_dev = dn;
+    return odo;
+}
 
+/* At rest, the low-passed gyro is the drift: so it must lie within the
+ * rest threshold of the drift estimate (a steady turn is no rest). A
+ * vehicle on its wheels (odometry in use) balances: never at rest, but its
+ * micro-motion passes the rest test. */
+static int at_rest(const fusion_t *f, uint32_t odo)
+{
+    if (!(f->n_rest >= f->rest_n && !odo)) return 0;
+    float gd[3];
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) gd[i] = f->rest_gyr[i] - f->b[i];
+    return dot3(gd) < f->rest_gyr_th2;
+}
+
+/* One sample once initialised: RK4 propagation, the low-passed specific
+ * force, the odometry, this sample's part of the Kalman period;
+ * sets f->flags from fl and the verdicts. */
+static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, int mag_ok)
+{
+    const uint32_t conv = f->converging;
+    propagate(f, x, dt);
+    float R[9];
+    fusion_quat_to_matrix(f->q, R);
+    uint32_t odo = specific_force(f, x, R, dt);
+    int rest = at_rest(f, odo);
     if (mag_ok) f->mag_fresh = 1; /* raw_mag_last holds it (stuck check) */
     f->kf_dt += dt;
     kf_phase(f, R, rest);
@@ -735,41 +770,93 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
     if (rest) f->flags |= FUSION_FLAG_AT_REST;
 }
 
+/* Time: duplicates and time going backwards refused (0), gaps flagged
+ * (FUSION_FLAG_GAP in *fl; a long one resets the filter, a short one is
+ * the elapsed time *dt). */
+static int check_time(fusion_t *f, const fusion_sample_t *x, float *dt, uint32_t *fl)
+{
+    if (!f->has_prev) return 1;
+    uint32_t d = x->t_us - f->t_prev_us;
+    if (d == 0u || d > 0x80000000u) {
+        /* Two samples in a row behind the last accepted one, the second
+         * less than a gap after the first: the IMU's clock restarted (an
+         * IMU reset). Start again from the new clock instead of waiting
+         * for the old one's time to come back. A single sample back in
+         * time (an outlier) is only rejected. */
+        uint32_t db = x->t_us - f->t_back_us;
+        if (d != 0u && f->n_bad && f->has_back && db != 0u && db < 0x80000000u && (float)db <= f->gap_max_us) {
+            fusion_reset(f);
+            *fl = FUSION_FLAG_GAP;
+            return 1;
+        }
+        f->has_back = d != 0u;
+        f->t_back_us = x->t_us;
+        return 0;
+    }
+    if ((float)d > f->gap_max_us) {
+        fusion_reset(f);
+        *fl = FUSION_FLAG_GAP;
+    } else if (2u * d > 3u * f->period_us) {
+        *fl |= FUSION_FLAG_GAP;
+        *dt = (float)d * 1e-6f;
+    }
+    return 1;
+}
+
+/* A rejected sample (bad data, or time_ok 0: its time): counted (a run of
+ * them is a FAULT); its flags. */
+static uint32_t reject(fusion_t *f, const fusion_sample_t *x, uint32_t fl, int time_ok, float dt)
+{
+    fl |= FUSION_FLAG_SAMPLE_REJECTED | (f->flags & FUSION_FLAG_INITIALISING);
+    f->n_bad++;
+    if (time_ok) {
+        if (f->initialised) {
+            /* Keep time with the last good rate; never use the bad data.
+             * The covariance grows as if the gyro were 10x noisier (at the
+             * next Kalman time update, which covers this period too). */
+            fusion_quat_rk4_const(f->q, f->w, dt);
+            f->kf_dt += dt;
+            f->kf_rejected_dt += dt;
+        }
+        f->t_prev_us = x->t_us;
+        f->has_back = 0;
+    }
+    if (f->n_bad > f->max_bad_n) fl |= FUSION_FLAG_FAULT;
+    f->flags = fl;
+    return fl;
+}
+
+/* Not yet initialised, or converging: a still period (re-)initialises from
+ * its means, whatever the fast-convergence phase has reached; the first
+ * valid sample starts that phase. 1 when this sample did (f->flags set). */
+static int start(fusion_t *f, const fusion_sample_t *x, uint32_t fl, int mag_ok)
+{
+    int still = init_step(f, x, mag_ok);
+    f->has_prev = 1;
+    if (!still && f->initialised) return 0;
+    if (still) {
+        reset_tracking(f);
+    } else if (f->n_init == 0u) { /* a moving first sample: the attitude from it alone */
+        memcpy(f->init_sum[0], x->acc, sizeof f->init_sum[0]);
+        memcpy(f->init_sum[1], x->mag, sizeof f->init_sum[1]);
+        f->n_init = 1;
+        f->n_init_mag = (uint32_t)mag_ok;
+    }
+    initialise(f, still);
+    if (FUSION_RK4_3POINT) memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
+    f->flags = fl | (still ? 0u : FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED) | FUSION_FLAG_MAG_REJECTED;
+    if (still) f->flags = fl;
+    return 1;
+}
+
 uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
 {
     const fusion_settings_t *s = &f->s;
     uint32_t fl = 0u;
     int ok = within(x->gyr, &s->gyr_range) && within(x->acc, &s->acc_range);
     int mag_ok = s->use_mag && x->mag_valid && within(x->mag, &s->mag_range);
-
-    /* Time: reject duplicates and time going backwards; flag gaps. */
     float dt = f->dt;
-    int time_ok = 1;
-    if (f->has_prev) {
-        uint32_t d = x->t_us - f->t_prev_us;
-        if (d == 0u || d > 0x80000000u) {
-            /* Two samples in a row behind the last accepted one, the second
-             * less than a gap after the first: the IMU's clock restarted (an
-             * IMU reset). Start again from the new clock instead of waiting
-             * for the old one's time to come back. A single sample back in
-             * time (an outlier) is only rejected. */
-            uint32_t db = x->t_us - f->t_back_us;
-            if (d != 0u && f->n_bad && f->has_back && db != 0u && db < 0x80000000u && (float)db <= f->gap_max_us) {
-                fusion_reset(f);
-                fl = FUSION_FLAG_GAP;
-            } else {
-                time_ok = 0;
-                f->has_back = d != 0u;
-                f->t_back_us = x->t_us;
-            }
-        } else if ((float)d > f->gap_max_us) {
-            fusion_reset(f);
-            fl = FUSION_FLAG_GAP;
-        } else if (2u * d > 3u * f->period_us) {
-            fl |= FUSION_FLAG_GAP;
-            dt = (float)d * 1e-6f;
-        }
-    }
+    int time_ok = check_time(f, x, &dt, &fl);
 
     /* Stuck sensors: bit-identical vectors for stuck_time. */
     f->n_same_gyr = same_count(f->n_same_gyr, f->raw_gyr_last, x->gyr);
@@ -783,53 +870,13 @@ uint32_t fusion_step(fusion_t *f, const fusion_sample_t *x)
         if (f->n_same_mag >= 20u * f->stuck_n) mag_ok = 0;
     }
 
-    if (!ok || !time_ok) {
-        fl |= FUSION_FLAG_SAMPLE_REJECTED | (f->flags & FUSION_FLAG_INITIALISING);
-        f->n_bad++;
-        if (time_ok && f->initialised) {
-            /* Keep time with the last good rate; never use the bad data.
-             * The covariance grows as if the gyro were 10x noisier (at the
-             * next Kalman time update, which covers this period too). */
-            fusion_quat_rk4_const(f->q, f->w, dt);
-            f->kf_dt += dt;
-            f->kf_rejected_dt += dt;
-        }
-        if (time_ok) {
-            f->t_prev_us = x->t_us;
-            f->has_back = 0;
-        }
-        if (f->n_bad > f->max_bad_n) fl |= FUSION_FLAG_FAULT;
-        f->flags = fl;
-        return fl;
-    }
+    if (!ok || !time_ok) return reject(f, x, fl, time_ok, dt);
     f->n_bad = 0; /* (has_back counts only right after a rejected sample) */
     f->t_prev_us = x->t_us;
     f->n_total++;
 
     rest_detect(f, x);
-    if (f->initialised != 2u) { /* not yet, or converging */
-        /* A still period (re-)initialises from its means, whatever the
-         * fast-convergence phase has reached; the first valid sample starts
-         * that phase. */
-        int still = init_step(f, x, mag_ok);
-        f->has_prev = 1;
-        if (still || !f->initialised) {
-            if (still) {
-                reset_tracking(f);
-            } else if (f->n_init == 0u) { /* a moving first sample: the attitude from it alone */
-                memcpy(f->init_sum[0], x->acc, sizeof f->init_sum[0]);
-                memcpy(f->init_sum[1], x->mag, sizeof f->init_sum[1]);
-                f->n_init = 1;
-                f->n_init_mag = (uint32_t)mag_ok;
-            }
-            initialise(f, still);
-            if (FUSION_RK4_3POINT) memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
-            f->flags =
-                fl | (still ? 0u : FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED) | FUSION_FLAG_MAG_REJECTED;
-            if (still) f->flags = fl;
-            return f->flags;
-        }
-    }
+    if (f->initialised != 2u && start(f, x, fl, mag_ok)) return f->flags;
     track(f, x, dt, fl, mag_ok);
     return f->flags;
 }
