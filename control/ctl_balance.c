@@ -38,14 +38,18 @@ static const ctl_balance_settings_t k_default = {CTL_BALANCE_SETTINGS(CTL_SETTIN
 
 /* The range of every field, from the same list. */
 static const ctl_setting_range_t k_range[] = {CTL_BALANCE_SETTINGS(CTL_SETTING_RANGE)};
-static const uint8_t k_is_u32[] = {CTL_BALANCE_SETTINGS(CTL_SETTING_IS_U32)};
+enum {
+    CTL_BALANCE_SETTINGS(CTL_SETTING_INDEX) N_FIELDS
+};
+static const uint32_t k_u32_fields = 0u CTL_BALANCE_SETTINGS(CTL_SETTING_U32_BIT);
 #define N_RANGE (sizeof k_range / sizeof k_range[0])
+_Static_assert(N_FIELDS <= 32, "one bit of k_u32_fields per field");
 _Static_assert(sizeof(ctl_balance_settings_t) == 4u * N_RANGE, "the settings: the listed 4-byte fields, in order");
 _Static_assert(offsetof(ctl_balance_t, dt) == sizeof(ctl_balance_settings_t), "ctl_settings_load: settings, then dt");
 
 hal_status_t ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigned *which)
 {
-    if (!s || !ctl_settings_in_range(s, k_range, k_is_u32, N_RANGE)) {
+    if (!s || !ctl_settings_in_range(s, k_range, k_u32_fields, N_RANGE)) {
         return CTL_E_SETTINGS;
     }
 #define HOLDS_(name, code, holds, why) \

@@ -7,12 +7,12 @@
 
 #include "ctl_balance.h" /* CTL_OK, CTL_E_SETTINGS */
 
-int ctl_settings_in_range(const void *s, const ctl_setting_range_t *r, const uint8_t *is_u32, size_t n)
+int ctl_settings_in_range(const void *s, const ctl_setting_range_t *r, uint32_t u32_fields, size_t n)
 {
     const unsigned char *p = s;
     for (size_t i = 0; i < n; i++, p += 4) {
         float v;
-        if (is_u32[i]) {
+        if ((u32_fields >> i) & 1u) {
             uint32_t u;
             memcpy(&u, p, sizeof u);
             v = (float)u; /* the bounds of a U32 setting are far below 2^24: exact */

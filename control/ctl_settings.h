@@ -52,16 +52,19 @@ extern "C" {
 typedef struct ctl_setting_range {
     float lo, hi; /* accepted range, ends included */
 } ctl_setting_range_t;
-#define CTL_SETTING_RANGE(name, kind, unit, def, lo, hi, id, cls, desc)  {lo, hi},
-/* and which fields are uint32_t (1) rather than float (0), in field order */
-#define CTL_SETTING_IS_U32_F32                                           0u
-#define CTL_SETTING_IS_U32_U32                                           1u
-#define CTL_SETTING_IS_U32(name, kind, unit, def, lo, hi, id, cls, desc) CTL_SETTING_IS_U32_##kind,
+#define CTL_SETTING_RANGE(name, kind, unit, def, lo, hi, id, cls, desc)   {lo, hi},
+/* Which fields are uint32_t rather than float: a bit mask, bit i for the
+ * i-th line of the list (CTL_SETTING_INDEX numbers the lines, in a
+ * module's own enum: CTL_FIELD_<name>). */
+#define CTL_SETTING_INDEX(name, kind, unit, def, lo, hi, id, cls, desc)   CTL_FIELD_##name,
+#define CTL_SETTING_U32_BIT_F32(name)                                     0u
+#define CTL_SETTING_U32_BIT_U32(name)                                     (1u << CTL_FIELD_##name)
+#define CTL_SETTING_U32_BIT(name, kind, unit, def, lo, hi, id, cls, desc) | CTL_SETTING_U32_BIT_##kind(name)
 
-/* 1 when each of the n 4-byte fields of the settings at s is inside its
- * range r[i] (so a float is also finite; a uint32_t field when is_u32[i]),
- * else 0. */
-int ctl_settings_in_range(const void *s, const ctl_setting_range_t *r, const uint8_t *is_u32, size_t n);
+/* 1 when each of the n 4-byte fields of the settings at s (n <= 32) is
+ * inside its range r[i] (so a float is also finite; a uint32_t field when
+ * bit i of u32_fields is set), else 0. */
+int ctl_settings_in_range(const void *s, const ctl_setting_range_t *r, uint32_t u32_fields, size_t n);
 
 /* The first steps of a module's init or set, for an object that starts
  * with its settings struct (settings_size bytes) followed by float dt:

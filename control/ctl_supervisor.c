@@ -11,8 +11,12 @@
 static const ctl_sup_settings_t k_default = {CTL_SUP_SETTINGS(CTL_SETTING_DEFAULT)};
 
 static const ctl_setting_range_t k_range[] = {CTL_SUP_SETTINGS(CTL_SETTING_RANGE)};
-static const uint8_t k_is_u32[] = {CTL_SUP_SETTINGS(CTL_SETTING_IS_U32)};
+enum {
+    CTL_SUP_SETTINGS(CTL_SETTING_INDEX) N_FIELDS
+};
+static const uint32_t k_u32_fields = 0u CTL_SUP_SETTINGS(CTL_SETTING_U32_BIT);
 #define N_RANGE (sizeof k_range / sizeof k_range[0])
+_Static_assert(N_FIELDS <= 32, "one bit of k_u32_fields per field");
 _Static_assert(sizeof(ctl_sup_settings_t) == 4u * N_RANGE, "the settings: the listed 4-byte fields, in order");
 _Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
 
@@ -26,7 +30,7 @@ static const uint8_t k_lim_field[CTL_SUP_NUM_LIM] = {
 
 hal_status_t ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which)
 {
-    if (!s || !ctl_settings_in_range(s, k_range, k_is_u32, N_RANGE)) {
+    if (!s || !ctl_settings_in_range(s, k_range, k_u32_fields, N_RANGE)) {
         return CTL_E_SETTINGS;
     }
 #define HOLDS_(name, code, holds, why) \
@@ -96,14 +100,12 @@ __attribute__((noinline)) void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup
     sup->arm_requested = 0;
 }
 
+/* The lowest stop reason whose cause bit is set in c (bit 0, UNKNOWN, is
+ * none; causes only ever hold bits below CTL_STOP_NUM_REASONS), 0 if none. */
 static int first_cause(uint32_t c)
 {
-    for (unsigned r = 1u; r < (unsigned)CTL_STOP_NUM_REASONS; r++) {
-        if (c & CTL_SUP_CAUSE(r)) {
-            return (int)r;
-        }
-    }
-    return 0;
+    c &= ~CTL_SUP_CAUSE_UNKNOWN;
+    return c ? __builtin_ctz(c) : 0;
 }
 
 /* Why CLEAR is refused now (0: it is not): the stop reason itself while its
