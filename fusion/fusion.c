@@ -305,16 +305,20 @@ HOST_OUTLINE static void initialise(fusion_t *f, int still)
 
     /* in motion the start may be off by anything: the fast-convergence
      * phase takes the first measurements nearly whole */
-    float va = still ? 0.02f * 0.02f : CONV_VAR;
-    float var_a[3] = {va, va, still ? 0.1f * 0.1f : CONV_VAR};
+    float va = still ? 0.02f * 0.02f : CONV_VAR, vh = still ? 0.1f * 0.1f : CONV_VAR;
     if (s->use_mag && f->n_init_mag > 0u) {
         initial_heading(f, still);
     } else {
-        var_a[2] = 1e-4f; /* 6D: heading is arbitrary but starts known (0) */
+        vh = 1e-4f; /* 6D: heading is arbitrary but starts known (0) */
     }
     float sb = still ? s->drift_init_sigma * 0.25f : s->drift_init_sigma;
-    float var_b[3] = {sb * sb, sb * sb, sb * sb};
-    fusion_cov_init(&f->P, var_a, var_b);
+    /* the covariance: diagonal (P is zero here: fusion_reset or
+     * reset_tracking) */
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) {
+        fusion_cov_set(&f->P, i, i, i < 2 ? va : vh);
+        fusion_cov_set(&f->P, 3 + i, 3 + i, sb * sb);
+    }
     /* q turns the mean specific force a onto earth z: R a = (0, 0, |a|)
      * (acc_lp[0], [1] are 0: reset_tracking or fusion_reset) */
     f->acc_lp[2] = na;

@@ -129,10 +129,10 @@ static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, flo
     float *p = P->p;
     FUSION_UNROLL
     for (int r = 0; r < 6; r++) {
-        const unsigned mr = (m >> r) & 1u ? m : 0u;
+        const unsigned mr = (m >> r) & 1u ? m : 0u; /* the columns this row keeps */
         FUSION_UNROLL
         for (int c = r; c < 6; c++, p++) {
-            if (!((mr >> c) & 1u)) *p -= v[r] * v[c];
+            if (!mr || !((mr >> c) & 1u)) *p -= v[r] * v[c];
         }
     }
     return 1;
