@@ -615,26 +615,26 @@ static uint32_t odometry(fusion_t *f, const fusion_sample_t *x, const float R[9]
     }
     float hn = 1.0f / fusion_sqrtf(n2), h = f->s.imu_height;
     const float *w = f->w;
-    float hwy = h * w[1], hwx = h * w[0], u[3];
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        u[i] = R[3 * i] * hwy - R[3 * i + 1] * hwx; /* the lever arm's, R (w x r) */
-        if (i < 2) u[i] += vw * R[3 * i] * hn;      /* plus wheel_v along the heading (hx, hy) hn */
-    }
+    float hwy = h * w[1], hwx = h * w[0];
+    float u[3] = {vw * hx * hn + (R[0] * hwy - R[1] * hwx), vw * hy * hn + (R[3] * hwy - R[4] * hwx),
+                  R[6] * hwy - R[7] * hwx};
     float *o = f->odo_u, *oi = f->odo_i;
     if (!f->odo_on) { /* odometry (again): start the observer and the difference here */
         f->odo_on = 1;
         f->odo_rej = 0;
         f->odo_bad_n = 0;
-        memcpy(o, u, 2 * sizeof(float));
+        o[0] = u[0];
+        o[1] = u[1];
         oi[0] = oi[1] = 0.0f;
         memcpy(f->odo_v, u, sizeof u);
     }
-    FUSION_UNROLL
-    for (int i = 0; i < 2; i++) {
-        oi[i] += dt * ae[i];                 /* the observer's integral of this Kalman period */
-        f->odo_w[i] = u[i];                  /* the wheels' velocity, for the period's check */
-        if (f->odo_rej) u[i] = o[i] + oi[i]; /* the observer's velocity stands in for the wheels' */
+    oi[0] += dt * ae[0]; /* the observer's integral of this Kalman period */
+    oi[1] += dt * ae[1];
+    f->odo_w[0] = u[0]; /* the wheels' velocity, for the period's check */
+    f->odo_w[1] = u[1];
+    if (f->odo_rej) { /* the observer's velocity stands in for the wheels' */
+        u[0] = o[0] + oi[0];
+        u[1] = o[1] + oi[1];
     }
     float inv_dt = 1.0f / dt;
     FUSION_UNROLL

@@ -77,14 +77,25 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
         }
     }
     /* C' = D C D + diag(qb) */
+    p[15] = C[0] * (a[0] * a[0]) + qb[0];
+    p[16] = C[1] * (a[0] * a[1]);
+    p[17] = C[2] * (a[0] * a[2]);
+    p[18] = C[4] * (a[1] * a[1]) + qb[1];
+    p[19] = C[5] * (a[1] * a[2]);
+    p[20] = C[8] * (a[2] * a[2]) + qb[2];
+}
+
+/* P <- P - v v' on the stored triangle (row by row, as stored), its first
+ * `rows` rows (6: all; 3: all but the drift block, stored last). */
+static void downdate(fusion_cov_t *restrict P, const float *restrict v, int rows)
+{
+    float *p = P->p, w[6];
     FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
+    for (int k = 0; k < 6; k++) w[k] = v[k];
+    FUSION_UNROLL
+    for (int r = 0; r < rows; r++) {
         FUSION_UNROLL
-        for (int j = i; j < 3; j++) {
-            float v = C[3 * i + j] * (a[i] * a[j]);
-            if (i == j) v += qb[i];
-            p[ix(3 + i, 3 + j)] = v;
-        }
+        for (int c = r; c < 6; c++) *p++ -= w[r] * w[c];
     }
 }
 
@@ -118,22 +129,39 @@ static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, flo
 {
     float v[6], e;
     if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
-    /* the frozen states, one bit each (state 2, the heading, never is) */
-    const unsigned m = ((frozen & FUSION_KF_NO_TILT) ? 0x03u : 0u) | ((frozen & FUSION_KF_NO_DRIFT) ? 0x38u : 0u);
-    FUSION_UNROLL
-    for (int k = 0; k < 6; k++) {
-        if (!((m >> k) & 1u)) x[k] += v[k] * e;
+    if (!(frozen & FUSION_KF_NO_TILT)) {
+        x[0] += v[0] * e;
+        x[1] += v[1] * e;
     }
-    /* P <- P - K (P h')' = P - v v' on the stored triangle (row by row, as
-     * stored), but for the elements between two frozen states */
-    float *p = P->p;
-    FUSION_UNROLL
-    for (int r = 0; r < 6; r++) {
-        const unsigned mr = (m >> r) & 1u ? m : 0u; /* the columns this row keeps */
+    x[2] += v[2] * e;
+    if (!(frozen & FUSION_KF_NO_DRIFT)) {
         FUSION_UNROLL
-        for (int c = r; c < 6; c++, p++) {
-            if (!mr || !((mr >> c) & 1u)) *p -= v[r] * v[c];
+        for (int k = 3; k < 6; k++) x[k] += v[k] * e;
+    }
+    float *p = P->p;
+    float a00 = p[0], a01 = p[1], a11 = p[6];
+    if ((frozen & (FUSION_KF_NO_TILT | FUSION_KF_NO_DRIFT)) == (FUSION_KF_NO_TILT | FUSION_KF_NO_DRIFT)) {
+        /* both: the tilt-drift block B[0:2, :] too (row 0 and row 1 at 3..5, 8..10) */
+        float b[6];
+        FUSION_UNROLL
+        for (int k = 0; k < 3; k++) {
+            b[k] = p[3 + k];
+            b[3 + k] = p[8 + k];
         }
+        downdate(P, v, 3);
+        FUSION_UNROLL
+        for (int k = 0; k < 3; k++) {
+            p[3 + k] = b[k];
+            p[8 + k] = b[3 + k];
+        }
+    } else {
+        /* P <- P - K (P h')' = P - v v', but for the drift block when it is frozen */
+        downdate(P, v, (frozen & FUSION_KF_NO_DRIFT) ? 3 : 6);
+    }
+    if (frozen & FUSION_KF_NO_TILT) {
+        p[0] = a00;
+        p[1] = a01;
+        p[6] = a11;
     }
     return 1;
 }
