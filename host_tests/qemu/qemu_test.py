@@ -271,12 +271,11 @@ def cmd_budget(a):
     what = a.args[0] if a.args else "all"
     extra = ["--check", what]
     if what == "core":
-        # Regression guards at the measured size (fusion 8728 B, control 3976 B
-        # at plain -Os, 2026-12-21, the IMU calibration's names still in
-        # fusion_cal) plus room for one small change. Issue 10's targets,
-        # fusion <= 7168 B and control <= 3584 B, are NOT met: the image build
-        # prints them (budget.py's defaults) as over budget.
-        extra += ["--fusion-max", "8960", "--control-max", "4096"]
+        # Regression guards at the measured size (fusion 7662 B, control 3976 B
+        # at plain -Os, 2026-12-21) plus room for one small change. Issue 10's
+        # targets, fusion <= 7168 B and control <= 3584 B, are NOT met: the
+        # image build prints them (budget.py's defaults) as over budget.
+        extra += ["--fusion-max", "7936", "--control-max", "4096"]
     r = run(["/usr/bin/python3", os.path.join(a.root, "firmware/stm32f405/budget.py"),
              "--map", os.path.join(b, "firmware/stm32f405/upright-stm32f405.map"),
              "--elf", elf_of(b), "--build", b] + extra)
