@@ -193,8 +193,8 @@ static int bench(const char *self, long steps)
 
 static void print_header(void)
 {
-    printf("%-14s %-6s %9s %9s %9s %11s %8s %8s %7s %-11s %-9s\n", "scenario", "pitch", "max|p|deg", "settle_s",
-           "oversh_%", "ISE_rad2s", "ISE/true", "dist_m", "vmax", "stop", "state");
+    printf("%-14s %-6s %9s %9s %9s %11s %8s %8s %7s %8s %8s %-11s %-9s\n", "scenario", "pitch", "max|p|deg", "settle_s",
+           "oversh_%", "ISE_rad2s", "ISE/true", "dist_m", "vmax", "perr_rms", "perr_max", "stop", "state");
 }
 
 static void fmt_opt(char *buf, size_t n, double v, const char *f)
@@ -345,9 +345,10 @@ int main(int argc, char **argv)
             } else {
                 snprintf(ratio, sizeof ratio, "-");
             }
-            printf("%-14s %-6s %9.2f %9s %9s %11.3e %8s %8.2f %7.2f %-11s %-9s\n", sim_scenario_name(s),
+            printf("%-14s %-6s %9.2f %9s %9s %11.3e %8s %8.2f %7.2f %8.3f %8.3f %-11s %-9s\n", sim_scenario_name(s),
                    sim_source_name(src), m->max_pitch_deg, st, ov, m->ise, ratio, m->distance_m, m->max_speed,
-                   ctl_sup_reason_name((unsigned)m->stop_reason), ctl_sup_state_name((unsigned)m->final_state));
+                   m->pitch_err_rms_deg, m->pitch_err_max_deg, ctl_sup_reason_name((unsigned)m->stop_reason),
+                   ctl_sup_state_name((unsigned)m->final_state));
         }
         /* ISE ratio pooled over seeds seed..seed+nseeds-1 (one seed's ISE of
          * a few 0.1 deg is a noisy statistic). */

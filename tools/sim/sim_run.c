@@ -302,8 +302,8 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     double worst_settle = -1.0, worst_over = -1.0, st_over_cmd = 0.0, worst_over_cmd = -1.0;
     int step_from_neutral = 0;
     double push_last_out = -1.0;
-    double yaw_sum = 0.0;
-    long yaw_n = 0;
+    double yaw_sum = 0.0, err2 = 0.0;
+    long yaw_n = 0, err_n = 0;
     if (sc == SIM_SC_PUSH || sc == SIM_SC_PICKUP || sc == SIM_SC_PICKUP_TILT || sc == SIM_SC_SENSOR_DEAD ||
         sc == SIM_SC_SENSOR_FAULTS) {
         m->t_event = 3.0 + shift;
@@ -442,6 +442,12 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
             m->ise += e * e * dt;
             if (fabs(th) / DEG > m->max_pitch_deg) m->max_pitch_deg = fabs(th) / DEG;
             if (fabs(rc.veh.s.xd) > m->max_speed) m->max_speed = fabs(rc.veh.s.xd);
+            fusion_euler_t eu;
+            fusion_quat_to_euler(sn->q, &eu); /* the fusion's attitude (vehicle frame) */
+            double pe = fabs((double)eu.pitch - th) / DEG;
+            err2 += pe * pe;
+            err_n++;
+            if (pe > m->pitch_err_max_deg) m->pitch_err_max_deg = pe;
         }
         if (sc == SIM_SC_LEAN) {
             if (lean != lean_prev) {
@@ -513,6 +519,7 @@ int sim_run(int sc, sim_source_t src, const sim_options_t *o, sim_metrics_t *m)
     }
     if (off_pending) m->steps_to_off = 1000000u;
     if (yaw_n > 0) m->yaw_rate_mean = yaw_sum / (double)yaw_n;
+    m->pitch_err_rms_deg = err_n > 0 ? sqrt(err2 / (double)err_n) : 0.0;
     const fw_snapshot_t *sn = fw_app_snapshot(&app);
     m->stop_reason = sn->stop_reason;
     m->final_state = sn->sup_state;

@@ -30,7 +30,9 @@
  *   out of neutral (on the way back the speed loop brakes by leaning back,
  *   on purpose); worst of the steps) and the push (time from the push until |pitch|
  *   stays within 1 deg to the end); distance = |x_end -
- *   x_release| [m]; stop reason/state codes (ctl_supervisor.h).
+ *   x_release| [m]; stop reason/state codes (ctl_supervisor.h); the
+ *   fused pitch error: the fusion's pitch minus the true pitch, RMS and max
+ *   [deg] (the estimate, not the control).
  *
  * Wheel odometry: by default the board has hall sensors (sim_hall_t in
  * sim_model.h, 90 edges/rev, 2 % speed error) and the firmware's speed
@@ -94,6 +96,10 @@ typedef struct sim_metrics {
     double measured_frac; /* share of the balancing steps with a usable odometry reading (speed loop on it) */
     uint32_t odo_rejects, odo_fallbacks; /* fw_snapshot_t counters at the end */
     int odo_valid_end;                   /* the last step used the wheel sensors */
+    /* The estimate's error over the evaluation window: the fusion's own pitch
+     * (its quaternion, whatever pitch source the controller gets) minus the
+     * true pitch, RMS and largest |error| [deg]. */
+    double pitch_err_rms_deg, pitch_err_max_deg;
 } sim_metrics_t;
 
 /* Odometry faults (sim_options_t.odo_fault), from odo_fault_s to the end. */
