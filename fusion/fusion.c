@@ -286,7 +286,7 @@ HOST_OUTLINE static void initialise(fusion_t *f, int still)
     for (int i = 0; i < 3; i++) {
         float g = f->init_sum[2][i] * k;
         a[i] = f->init_sum[0][i] * k;
-        f->b[i] = still ? clamp_abs(g, s->drift_max) : 0.0f;
+        f->b[i] = f->drift_m[i] = still ? clamp_abs(g, s->drift_max) : 0.0f;
     }
     /* Roll and pitch: the shortest rotation taking the measured up
      * direction u = a / |a| to earth z, q ~ (1 + u_z, u_y, -u_x, 0) (eqs. 2-3
@@ -507,8 +507,11 @@ static void time_update(fusion_t *f, const float R[9])
     }
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) qb[i] = qbT;
-    /* rejected samples' time counts 100x: as if the gyro were 10x noisier */
-    fusion_kf_predict(&f->P, R, T, a, s->gyr_noise * s->gyr_noise * (T + 99.0f * f->kf_rejected_dt), qb);
+    /* rejected samples' time counts 100x: as if the gyro were 10x noisier;
+     * the drift's covariance is the estimate's offset from the model's
+     * mean: a random walk (factors 1; a_i move the mean, in inject) */
+    static const float k_walk[3] = {1.0f, 1.0f, 1.0f};
+    fusion_kf_predict(&f->P, R, T, k_walk, s->gyr_noise * s->gyr_noise * (T + 99.0f * f->kf_rejected_dt), qb);
     f->kf_dt = 0.0f;
     f->kf_rejected_dt = 0.0f;
 }
@@ -530,14 +533,18 @@ static void inject(fusion_t *f)
         u[0] -= ex[2] * u[1];
         u[1] += ex[2] * u0;
     }
-    /* the drift: eq. 18's time update towards its fixed point C1 + C2
-     * (factors of this period's time update), the correction, the clamp
-     * (C1 + C2 may lie beyond drift_max) */
+    /* the drift: the model's mean takes eq. 18's time update towards its
+     * fixed point C1 + C2 (factors of this period's time update); the
+     * estimate follows the mean's change and keeps its offset from it (what
+     * the corrections taught it, e.g. a temperature drift the model does not
+     * know: eq. 18 on the estimate itself pulled that back to C1 + C2 within
+     * T), then the correction, the clamp (C1 + C2 may lie beyond drift_max) */
     const float *a = f->a_kf;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        float m = a[i] * f->b[i] + (1.0f - a[i]) * (s->drift_c1[i] + s->drift_c2[i]);
-        f->b[i] = clamp_abs(m + ex[3 + i], s->drift_max);
+        float dm = (1.0f - a[i]) * ((s->drift_c1[i] + s->drift_c2[i]) - f->drift_m[i]);
+        f->drift_m[i] += dm;
+        f->b[i] = clamp_abs(f->b[i] + dm + ex[3 + i], s->drift_max);
     }
     for (int i = 0; i < 6; i++) ex[i] = 0.0f;
     f->n_kf++;

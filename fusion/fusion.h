@@ -25,7 +25,8 @@
  *     (3 attitude errors in the earth frame, 3 gyro drift terms, fusion_kf.h)
  *     is predicted with the drift model of the paper, eq. 18,
  *         eps(k+1) = T/(T+Ts) eps(k) + Ts/(T+Ts) (C1 + C2)   per axis,
- *     then corrected by the low-passed accelerometer (roll, pitch), the
+ *     for the model's mean (the estimate takes the mean's change and keeps
+ *     its learnt offset from it, a random walk), then corrected by the low-passed accelerometer (roll, pitch), the
  *     tilt-compensated magnetometer heading (heading only: its gain on roll
  *     and pitch is zero) and, at rest, the low-passed gyro as a direct
  *     observation of the drift (at rest: still, and the low-passed gyro
@@ -142,7 +143,11 @@ typedef struct fusion_sample {
  *   gyr_noise     process noise of the attitude.
  *   drift_*       the drift model, eqs. 17-18: C1, C2 and the time constant
  *                 T per axis; its random-walk intensity, start-up 1-sigma
- *                 and clamp.
+ *                 and clamp. Eq. 18 moves the model's mean; the estimate
+ *                 follows the mean's change and keeps its own offset from it,
+ *                 a random walk of intensity drift_noise (what the
+ *                 corrections learn, e.g. a temperature drift, is not pulled
+ *                 back to C1 + C2).
  *   acc_*         accelerometer measurement: acc_dyn_gain is the extra
  *                 variance per (m/s^2)^2 of | |a| - g | (largest since the
  *                 last Kalman step); above acc_reject it is not used;
@@ -286,6 +291,7 @@ typedef struct fusion {
     uint32_t odo_rej, odo_bad_n, odo_agree_n, odo_rej_n; /* slip detection state, counts */
     float q[4];                                          /* attitude, body-to-earth */
     float b[3];                                          /* gyro drift estimate [rad/s] */
+    float drift_m[3];                                    /* the drift model's mean (eq. 18) [rad/s] */
     fusion_cov_t P;                                      /* error covariance */
     float w[3];                   /* drift-corrected rate RK4 used on the last tracked sample [rad/s] */
     float ex[6];                  /* pending error-state corrections of this Kalman period */
