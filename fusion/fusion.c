@@ -61,6 +61,7 @@ _Static_assert(sizeof(fusion_settings_t) < 4u * N_FLOATS + N_BYTES + 4u, "fusion
 
 #define ODO_TAU_S       0.25f /* the slip observer's pull towards the wheel speed [s] */
 #define ODO_STILL_V     0.05f /* [m/s]: a vehicle whose wheels turn faster is not at rest */
+#define ACC_RES_TAU_S   0.5f  /* the running mean square acc_res (acc_res_gain) [s] */
 #define CONV_MEAN_MIN_S 0.1f  /* the fast phase's running mean starts as a low-pass of this time constant */
 #define CONV_VAR \
     1.0f                 /* [rad^2] added to the tilt (and 9D heading) variance before each update of the
@@ -142,6 +143,8 @@ hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
     /* the slip check runs once per Kalman period */
     float kf_rate = s->rate_hz / (float)s->kf_decimation, T = 1.0f / kf_rate;
     f->k_odo = T / (ODO_TAU_S + T);
+    f->k_res = T / (ACC_RES_TAU_S + T);
+    f->k_res_s = f->dt / (ACC_RES_TAU_S + f->dt);
     f->odo_tol2 = s->odo_tol * s->odo_tol;
     f->odo_bad_max = samples(0.02f, kf_rate) + 1u;
     f->odo_agree_max = samples(0.3f, kf_rate) + 1u;
@@ -414,7 +417,7 @@ static int acc_update(fusion_t *f, float x[6], int rest)
         return 0;
     }
     float inv = 1.0f / fusion_sqrtf(n2);
-    float r = s->acc_sigma * s->acc_sigma * (1.0f + s->acc_dyn_gain * dn * dn);
+    float r = s->acc_sigma * s->acc_sigma * (1.0f + s->acc_dyn_gain * dn * dn) + s->acc_res_gain * f->acc_res;
     if (rest) r *= 0.25f;
     unsigned fr = frozen_states(f);
     if (f->fast_n) f->fast_n--;
@@ -662,6 +665,13 @@ static void odo_check(fusion_t *f)
     o[1] += oi[1];
     oi[0] = oi[1] = 0.0f;
     float e0 = uw[0] - o[0], e1 = uw[1] - o[1], e2 = e0 * e0 + e1 * e1, tol2 = f->odo_tol2;
+    /* acc_res: the disagreement's part that changes within 0.5 s, over
+     * the pull time (a steady tilt error offsets it; it must not raise the
+     * accelerometer's noise that corrects it) */
+    float *em = f->odo_em, h0 = e0 - em[0], h1 = e1 - em[1], kr = f->k_res;
+    em[0] += kr * h0;
+    em[1] += kr * h1;
+    f->acc_res += kr * ((h0 * h0 + h1 * h1) * (1.0f / (ODO_TAU_S * ODO_TAU_S)) - f->acc_res);
     if (f->converging) {
         f->odo_bad_n = 0;
     } else if (!f->odo_rej) {
@@ -734,8 +744,16 @@ static uint32_t specific_force(fusion_t *f, const fusion_sample_t *x, const floa
      * 0, and ae - 0 has the bits of ae) */
     float da[3] = {0.0f, 0.0f, 0.0f};
     uint32_t odo = (x->wheel_v_valid | f->odo_on) ? odometry(f, x, R, ae, dt, da) : 0u;
+    /* the low-pass; without odometry in use, acc_res, the running mean
+     * square of the horizontal part of what it smooths away: the
+     * acceleration nothing explains (with odometry: odo_check) */
+    float dv[3];
     FUSION_UNROLL
-    for (int i = 0; i < 3; i++) f->acc_lp[i] += k * ((ae[i] - da[i]) - f->acc_lp[i]);
+    for (int i = 0; i < 3; i++) {
+        dv[i] = (ae[i] - da[i]) - f->acc_lp[i];
+        f->acc_lp[i] += k * dv[i];
+    }
+    if (!f->odo_on) f->acc_res += f->k_res_s * ((dv[0] * dv[0] + dv[1] * dv[1]) - f->acc_res);
     float dn = __builtin_fabsf(fusion_sqrtf(dot3(ae)) - f->g_ref);
     if (dn > f->acc_dev) f->acc_dev = dn;
     return odo;

@@ -31,7 +31,8 @@
  *     and pitch is zero) and, at rest, the low-passed gyro as a direct
  *     observation of the drift (at rest: still, and the low-passed gyro
  *     within rest_gyr_th of the drift estimate, so a steady turn is no
- *     rest). The accelerometer's noise grows with | |a| - g |; the
+ *     rest). The accelerometer's noise grows with | |a| - g | and with the
+ *     recent unexplained acceleration (acc_res_gain); the
  *     magnetometer is rejected while its norm or dip angle leaves the
  *     reference learned at initialisation. The drift states learn nothing
  *     while the body turns faster than drift_rate_max.
@@ -150,9 +151,21 @@ typedef struct fusion_sample {
  *                 back to C1 + C2).
  *   acc_*         accelerometer measurement: acc_dyn_gain is the extra
  *                 variance per (m/s^2)^2 of | |a| - g | (largest since the
- *                 last Kalman step); above acc_reject it is not used;
- *                 acc_tau_s the low-pass of the specific force in the earth
- *                 frame (0: none).
+ *                 last Kalman step); acc_res_gain the extra variance per
+ *                 (m/s^2)^2 of acc_res, the running mean square (over
+ *                 0.5 s) of the horizontal acceleration that nothing
+ *                 explains and that tilts the low-pass: with odometry in use,
+ *                 the slip observer's disagreement (wheels minus integrated
+ *                 specific force, m/s) over its 0.25 s pull, per Kalman
+ *                 period; without, the earth-frame specific force's
+ *                 horizontal deviation from its low-pass, per sample (0: off,
+ *                 the default; the firmware's vehicle configuration sets
+ *                 it). The variance is
+ *                     acc_sigma^2 (1 + acc_dyn_gain dev^2) + acc_res_gain acc_res,
+ *                 never below acc_sigma^2 (acc_res is a low-pass of squares
+ *                 of finite, validated values: >= 0 and finite). Above
+ *                 acc_reject the accelerometer is not used; acc_tau_s the
+ *                 low-pass of the specific force in the earth frame (0: none).
  *   mag_*         magnetometer: heading noise; rejected when |m| leaves the
  *                 reference by mag_norm_tol (fraction) or the dip angle by
  *                 mag_dip_tol; mag_declination east positive (yaw is then to
@@ -201,6 +214,8 @@ typedef struct fusion_sample {
     X(acc_sigma, F32, "rad", 0.044f, 1e-4f, 10.0f, 313, DISARMED, "inclination noise at rest") \
     X(acc_dyn_gain, F32, "1/(m/s^2)^2", 0.001f, 0.0f, 1e4f, 314, DISARMED, \
       "extra variance per (m/s^2)^2 of | |a| - g |") \
+    X(acc_res_gain, F32, "rad^2/(m/s^2)^2", 0.0f, 0.0f, 1e4f, 338, DISARMED, \
+      "extra variance per (m/s^2)^2 of the unexplained horizontal acceleration's mean square") \
     X(acc_reject, F32, "m/s^2", 150.0f, 0.0f, 200.0f, 315, DISARMED, "| |a| - g | above this: accelerometer not used") \
     X(acc_tau_s, F32, "s", 2.0f, 0.0f, 100.0f, 316, DISARMED, "earth-frame low-pass of the specific force") \
     X(mag_sigma, F32, "rad", 0.45f, 1e-4f, 10.0f, 317, DISARMED, "heading noise") \
@@ -299,6 +314,7 @@ typedef struct fusion {
     float a_kf[3], a_T;           /* the drift model's factors tau / (tau + T) of the last time update, and T */
     float kf_rejected_dt;         /* the part of kf_dt covered by rejected samples [s] */
     float acc_dev;                /* max | |a| - g | since the last accelerometer update */
+    float acc_res;                /* mean square of the unexplained acceleration (acc_res_gain) [(m/s^2)^2] */
     float acc_lp[3];              /* low-passed specific force, earth frame, minus the odometry's acceleration */
     float g_ref;                  /* gravity norm learned at initialisation [m/s^2] */
     float mag_ref_norm;           /* learned field norm (0: none yet) */
@@ -307,6 +323,7 @@ typedef struct fusion {
     float odo_i[2];               /* its integral of the horizontal specific force in this Kalman period [m/s] */
     float odo_w[2];               /* the wheels' horizontal velocity of the IMU point, last sample [m/s] */
     float odo_v[3];               /* the IMU point's velocity of the last sample (odometry or observer) [m/s] */
+    float odo_em[2];              /* the wheels' disagreement with the observer, low-passed over 0.5 s [m/s] */
     /* end of the tracking state */
     float gyr_prev[3];              /* previous accepted raw gyro (the 3-point RK4) */
     float rest_gyr[3], rest_acc[3]; /* low-passed raw gyro / acc, body frame */
@@ -317,6 +334,7 @@ typedef struct fusion {
     float dt;                         /* nominal period [s] */
     float k_acc, k_rest;              /* low-pass coefficients */
     float k_odo;                      /* slip observer's gain per Kalman period (T / (0.25 s + T)) */
+    float k_res, k_res_s;             /* acc_res low-pass per Kalman period and per sample (0.5 s) */
     float odo_tol2;                   /* odo_tol^2 */
     float sin_dip_tol;                /* sin(mag_dip_tol) */
     float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */

@@ -23,14 +23,17 @@ void fw_config_default(fw_config_t *c)
     fusion_settings_default(&c->fusion);
     c->fusion.rate_hz = c->rate_hz;
     /* Tuning for a balancing vehicle (closed-loop sim, tools/sim):
-     * - the vehicle accelerates for seconds at a time, and every such
-     *   acceleration tilts the apparent vertical: the accelerometer must
-     *   count little against the (drift-modelled) gyro;
+     * - the vehicle accelerates for seconds at a time, and what the wheel
+     *   speed does not explain of it tilts the apparent vertical: the
+     *   accelerometer's noise follows that residual (acc_res_gain; without
+     *   wheel sensors the whole acceleration is residual), from the
+     *   fusion's acc_sigma up: it counts fully when nothing is unexplained
+     *   and the drift model is corrected all the time;
      * - a balancing vehicle is never at rest, yet its micro-motion passes
      *   the rest test, and the rest update then kicks pitch by ~0.8 deg:
      *   rest detection off (the start-up still period still measures the
      *   drift). */
-    c->fusion.acc_sigma = 3.0f;
+    c->fusion.acc_res_gain = 100.0f;
     c->fusion.rest_time_s = 0.0f;
     /* the reference vehicle's IMU, 0.15 m above the axle (tools/sim's too):
      * the lever arm of the fusion's odometry compensation */

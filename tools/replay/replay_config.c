@@ -42,6 +42,7 @@ static const field_t k_fields[] = {
     F(drift_max, 1),
     F(acc_sigma, 1),
     F(acc_dyn_gain, 1),
+    F(acc_res_gain, 1),
     F(acc_reject, 1),
     F(acc_tau_s, 1),
     F(mag_sigma, 1),
