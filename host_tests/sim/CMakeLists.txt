@@ -8,7 +8,7 @@ set_tests_properties(test_sim_model PROPERTIES LABELS "unit" TIMEOUT 30)
 # Closed-loop simulation tests: the real firmware step on the simulated vehicle.
 add_executable(test_sim test_sim.c)
 target_link_libraries(test_sim PRIVATE upright_sim m)
-foreach(mode balance ratio baselines lean push nan pickup turn slope_hold slope_odometry odo_fault no_odometry)
+foreach(mode balance ratio baselines lean push nan pickup turn slope_hold slope_odometry odo_fault no_odometry pitch_error)
   add_test(NAME sim_${mode} COMMAND test_sim ${mode})
   set_tests_properties(sim_${mode} PROPERTIES LABELS "sim" TIMEOUT 60)
 endforeach()

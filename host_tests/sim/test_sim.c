@@ -2,7 +2,7 @@
 /* Closed-loop simulation tests (label sim): the real fw_app_step on the
  * simulated vehicle (tools/sim). Usage: test_sim MODE, MODE one of
  * balance, ratio, baselines, lean, push, nan, pickup, turn, slope_hold,
- * slope_odometry, odo_fault, no_odometry. Seeds 1..3. The board has wheel
+ * slope_odometry, odo_fault, no_odometry, pitch_error. Seeds 1..3. The board has wheel
  * odometry (hall sensors) unless a test says no_odometry. */
 #include <math.h>
 #include <stdio.h>
@@ -325,6 +325,40 @@ static void t_turn(void)
     }
 }
 
+/* Issue 12's closed-loop target, the README's claim: over 120 s with the
+ * fused pitch in the loop, the fusion's pitch error (minus the true pitch)
+ * is <= 0.3 deg RMS and <= 1 deg at most in every balancing scenario
+ * (seeds 1, 2; the firmware calibrated from a simulated still recording,
+ * nothing from the truth). */
+#define PERR_RMS_MAX_DEG 0.3
+#define PERR_MAX_DEG     1.0
+static void t_pitch_error(void)
+{
+    for (uint64_t seed = 1; seed <= 2; seed++) {
+        for (int sc = 0; sc < SIM_SC_COUNT; sc++) {
+            if (sim_scenario_expect_stop(sc)) continue;
+            sim_options_t o;
+            sim_options_default(&o);
+            o.seed = seed;
+            o.duration_s = 120.0;
+            sim_metrics_t m;
+            int rc = sim_run(sc, SIM_SRC_FUSED, &o, &m);
+            CHECK_MSG(rc == 0, "%s seed %u: sim_run %d", sim_scenario_name(sc), (unsigned)seed, rc);
+            if (rc != 0) continue;
+            printf("%-14s seed %u, 120 s: pitch error RMS %.3f deg, max %.3f deg\n", sim_scenario_name(sc),
+                   (unsigned)seed, m.pitch_err_rms_deg, m.pitch_err_max_deg);
+            CHECK_MSG(m.t_stop < 0.0 && m.final_state == CTL_SUP_BALANCING, "%s: stopped (%s)", sim_scenario_name(sc),
+                      ctl_sup_reason_name((unsigned)m.stop_reason));
+            /* measured (an estimate is never exact) and consistent */
+            CHECK(m.pitch_err_rms_deg > 0.0 && m.pitch_err_rms_deg <= m.pitch_err_max_deg);
+            CHECK_MSG(m.pitch_err_rms_deg <= PERR_RMS_MAX_DEG, "%s seed %u: pitch error RMS %.3f deg > %.1f",
+                      sim_scenario_name(sc), (unsigned)seed, m.pitch_err_rms_deg, PERR_RMS_MAX_DEG);
+            CHECK_MSG(m.pitch_err_max_deg <= PERR_MAX_DEG, "%s seed %u: pitch error max %.3f deg > %.1f",
+                      sim_scenario_name(sc), (unsigned)seed, m.pitch_err_max_deg, PERR_MAX_DEG);
+        }
+    }
+}
+
 int main(int argc, char **argv)
 {
     const char *mode = argc > 1 ? argv[1] : "";
@@ -352,9 +386,11 @@ int main(int argc, char **argv)
         t_odo_fault();
     else if (!strcmp(mode, "no_odometry"))
         t_no_odometry();
+    else if (!strcmp(mode, "pitch_error"))
+        t_pitch_error();
     else {
         fprintf(stderr, "usage: test_sim balance|ratio|baselines|lean|push|nan|pickup|turn|slope_hold|"
-                        "slope_odometry|odo_fault|no_odometry\n");
+                        "slope_odometry|odo_fault|no_odometry|pitch_error\n");
         return 2;
     }
     CHECK_DONE();
