@@ -4,7 +4,7 @@
  *
  * Input: byte 0 picks the settings and the start:
  *   bits 0..1  settings: 0 the defaults (9D), 1 the defaults in 6D, 2 the
- *              firmware's (fw_config_default: acc_sigma 3, no rest
+ *              firmware's (fw_config_default: acc_res_gain 100, no rest
  *              detection), 3 the defaults with gyr_hold = 0 (3-point RK4)
  *   bit 2      start from a filter initialised on 2 s of still data (a
  *              snapshot taken once), else from fusion_init
