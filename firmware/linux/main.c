@@ -499,9 +499,11 @@ static hal_status_t unpaced_wait_tick(void *ctx, uint32_t *missed)
     return HAL_OK;
 }
 
-static int setup(fw_linux_opts_t *o)
+/* The configuration: the firmware defaults, the command line's rate and
+ * watchdog, --params FILE, then --store PATH (its rate replaces --rate).
+ * -2 on a bad parameter file (bad input), -1 on a store that cannot open. */
+static int setup_parameters(fw_linux_opts_t *o)
 {
-    /* Parameters first: the stored rate paces everything below. */
     fw_config_default(&cfg);
     cfg.rate_hz = o->rate_hz;
     if (o->watchdog_ms) cfg.watchdog_ms = o->watchdog_ms;
@@ -530,25 +532,36 @@ static int setup(fw_linux_opts_t *o)
         o->rate_hz = cfg.rate_hz;
         board.flash = &store.hal;
     }
-    /* GPIO */
-    if (o->gpio_chip) {
-        hal_linux_gpio_config_t gc;
-        hal_linux_gpio_config_default(&gc);
-        gc.chip = o->gpio_chip;
-        for (int i = 0; i < HAL_GPIO_NUM_LINES; i++) {
-            gc.offset[i] = o->lines[i];
-            gc.active_low[i] = o->active_low[i];
-        }
-        gc.drdy_offset = o->drdy;
-        gc.drdy_falling = o->drdy_falling;
-        if (hal_linux_gpio_open(&gpio, &gc) != HAL_OK) return -1;
-        hal_linux_gpio_hal(&gpio, &gpio_if);
-    } else {
+    return 0;
+}
+
+/* The GPIO lines: libgpiod on --gpio-chip, else the in-memory stand-in. */
+static int setup_gpio(const fw_linux_opts_t *o)
+{
+    if (o->gpio_chip == NULL) {
         gpio_if.write = mem_gpio_write;
         gpio_if.read = mem_gpio_read;
         gpio_if.ctx = NULL;
+        return 0;
     }
-    /* Loop clock */
+    hal_linux_gpio_config_t gc;
+    hal_linux_gpio_config_default(&gc);
+    gc.chip = o->gpio_chip;
+    for (int i = 0; i < HAL_GPIO_NUM_LINES; i++) {
+        gc.offset[i] = o->lines[i];
+        gc.active_low[i] = o->active_low[i];
+    }
+    gc.drdy_offset = o->drdy;
+    gc.drdy_falling = o->drdy_falling;
+    if (hal_linux_gpio_open(&gpio, &gc) != HAL_OK) return -1;
+    hal_linux_gpio_hal(&gpio, &gpio_if);
+    return 0;
+}
+
+/* The loop clock: the real-time loop (deadlines or data-ready edges), or
+ * with --time-scale 0 (--sim only) no real-time clock, every tick at once. */
+static int setup_loop_clock(const fw_linux_opts_t *o)
+{
     hal_linux_rt_config_t rc;
     hal_linux_rt_config_default(&rc);
     rc.rate_hz = o->rate_hz * o->time_scale;
@@ -557,87 +570,127 @@ static int setup(fw_linux_opts_t *o)
     rc.drdy = o->drdy >= 0 ? &gpio : NULL;
     rc.drdy_timeout_us = o->drdy_timeout_ms * 1000u;
     if (o->time_scale == 0.0f) {
-        /* --time-scale 0 (--sim only): no real-time clock, every tick at once */
         rt_clock.now_us = hal_linux_now_us;
         rt_clock.wait_tick = unpaced_wait_tick;
         rt_clock.cycles = hal_linux_cycles;
         rt_clock.ctx = &rt;
-    } else if (hal_linux_rt_start(&rt, &rc, &rt_clock) != HAL_OK) {
+        return 0;
+    }
+    return hal_linux_rt_start(&rt, &rc, &rt_clock) == HAL_OK ? 0 : -1;
+}
+
+/* SocketCAN on --can; *canp stays NULL without it. */
+static int setup_can(const fw_linux_opts_t *o, const hal_can_t **canp)
+{
+    *canp = NULL;
+    if (o->can_if == NULL) return 0;
+    if (hal_linux_can_open(&can, o->can_if, 0, 0) != HAL_OK) return -1;
+    hal_linux_can_hal(&can, &can_if);
+    *canp = &can_if;
+    return 0;
+}
+
+/* --hall: the wheels' hall sensors as the board's odometry. */
+static int setup_hall(const fw_linux_opts_t *o)
+{
+    hal_linux_hall_config_t hc;
+    hal_linux_hall_config_default(&hc);
+    hc.chip = o->gpio_chip;
+    for (int i = 0; i < 6; i++) hc.offset[i / 3][i % 3] = o->hall[i];
+    hc.reverse[0] = o->hall_reverse[0];
+    hc.reverse[1] = o->hall_reverse[1];
+    hc.pull_up = o->hall_pull_up;
+    hc.counts_per_rev = o->hall_cpr;
+    if (hal_linux_hall_open(&hall, &hc) != HAL_OK) return -1;
+    hal_linux_hall_hal(&hall, &hall_if);
+    board.odometry = &hall_if;
+    return 0;
+}
+
+/* --sim: the simulated vehicle's IMU, motors and clock on the board. */
+static int setup_sim(const fw_linux_opts_t *o)
+{
+#ifdef UPRIGHT_LINUX_SIM
+    if (fw_linux_sim_init(&sim, o->rate_hz, o->seed, &rt_clock) != 0) return -1;
+    board.imu = &sim.imu_if;
+    board.motor = &sim.motor_if;
+    board.clock = &sim.clock_if;
+    log_with_sim = 1;
+#else
+    (void)o; /* parse_args refuses --sim in this build */
+#endif
+    return 0;
+}
+
+/* The ICM-20948 on i2c-dev, its output data rate from the step rate. */
+static int setup_imu(const fw_linux_opts_t *o)
+{
+    if (hal_linux_i2c_open(&i2c, o->i2c_dev, o->i2c_addr) != HAL_OK) return -1;
+    hal_linux_i2c_hal(&i2c, &i2c_bus);
+    icm20948_config_t ic;
+    icm20948_config_default(&ic);
+    /* Output data rate at least the step rate; paced by its data-ready
+     * pin, exactly the step rate (1125/(1+n) Hz). */
+    float want = o->rate_hz > 1125.0f ? 1125.0f : o->rate_hz;
+    ic.odr_hz = (uint16_t)ceilf(want);
+    hal_status_t st = icm20948_init(&icm, &i2c_bus, &ic, &rt_clock);
+    if (st != HAL_OK) {
+        fprintf(stderr, "upright-linux: ICM-20948 on %s at 0x%02x: init failed (%d)\n", o->i2c_dev, o->i2c_addr, st);
         return -1;
     }
-    /* CAN */
-    const hal_can_t *canp = NULL;
-    if (o->can_if) {
-        if (hal_linux_can_open(&can, o->can_if, 0, 0) != HAL_OK) return -1;
-        hal_linux_can_hal(&can, &can_if);
-        canp = &can_if;
+    float odr = icm20948_odr_hz(&icm);
+    if (o->drdy >= 0 && fabsf(odr - o->rate_hz) > 0.001f * o->rate_hz) {
+        fprintf(stderr,
+                "upright-linux: --drdy paces the loop at the IMU's %.2f Hz: use --rate %.2f "
+                "(the ICM-20948 runs at 1125/(1+n) Hz)\n",
+                (double)odr, (double)odr);
+        return -1;
     }
-    /* IMU and motors */
+    icm20948_bind_imu(&icm, &imu_if);
+    board.imu = &imu_if;
+    return 0;
+}
+
+/* The motors on sysfs PWM, gated by the enable line. */
+static int setup_motors(const fw_linux_opts_t *o)
+{
+    hal_linux_pwm_config_t pc;
+    hal_linux_pwm_config_default(&pc);
+    pc.root = o->pwm_root;
+    pc.chip = o->pwm_chip;
+    for (int i = 0; i < 4; i++) pc.channel[i] = o->pwm_ch[i];
+    pc.period_ns = o->pwm_period_ns;
+    pc.gate = &gpio_if;
+    if (hal_linux_pwm_open(&pwm, &pc) != HAL_OK) return -1;
+    hal_linux_pwm_hal(&pwm, &motor_if);
+    board.motor = &motor_if;
+    board.clock = &rt_clock;
+    return 0;
+}
+
+/* The board: GPIO, CAN, odometry, then the IMU and motors (simulated or
+ * real) and the watchdog. *canp: the CAN interface or NULL. */
+static int setup_board(const fw_linux_opts_t *o, const hal_can_t **canp)
+{
+    if (setup_gpio(o) != 0 || setup_loop_clock(o) != 0 || setup_can(o, canp) != 0) return -1;
     board.gpio = &gpio_if;
-    board.can = canp;
+    board.can = *canp;
     board.power = NULL;
     board.odometry = NULL; /* no wheel sensors unless --hall: the firmware uses its speed model */
-    if (o->hall[0] >= 0) {
-        hal_linux_hall_config_t hc;
-        hal_linux_hall_config_default(&hc);
-        hc.chip = o->gpio_chip;
-        for (int i = 0; i < 6; i++) hc.offset[i / 3][i % 3] = o->hall[i];
-        hc.reverse[0] = o->hall_reverse[0];
-        hc.reverse[1] = o->hall_reverse[1];
-        hc.pull_up = o->hall_pull_up;
-        hc.counts_per_rev = o->hall_cpr;
-        if (hal_linux_hall_open(&hall, &hc) != HAL_OK) return -1;
-        hal_linux_hall_hal(&hall, &hall_if);
-        board.odometry = &hall_if;
-    }
+    if (o->hall[0] >= 0 && setup_hall(o) != 0) return -1;
     if (o->sim) {
-#ifdef UPRIGHT_LINUX_SIM
-        if (fw_linux_sim_init(&sim, o->rate_hz, o->seed, &rt_clock) != 0) return -1;
-        board.imu = &sim.imu_if;
-        board.motor = &sim.motor_if;
-        board.clock = &sim.clock_if;
-        log_with_sim = 1;
-#endif
-    } else {
-        if (hal_linux_i2c_open(&i2c, o->i2c_dev, o->i2c_addr) != HAL_OK) return -1;
-        hal_linux_i2c_hal(&i2c, &i2c_bus);
-        icm20948_config_t ic;
-        icm20948_config_default(&ic);
-        /* Output data rate at least the step rate; paced by its data-ready
-         * pin, exactly the step rate (1125/(1+n) Hz). */
-        float want = o->rate_hz > 1125.0f ? 1125.0f : o->rate_hz;
-        ic.odr_hz = (uint16_t)ceilf(want);
-        hal_status_t st = icm20948_init(&icm, &i2c_bus, &ic, &rt_clock);
-        if (st != HAL_OK) {
-            fprintf(stderr, "upright-linux: ICM-20948 on %s at 0x%02x: init failed (%d)\n", o->i2c_dev, o->i2c_addr,
-                    st);
-            return -1;
-        }
-        float odr = icm20948_odr_hz(&icm);
-        if (o->drdy >= 0 && fabsf(odr - o->rate_hz) > 0.001f * o->rate_hz) {
-            fprintf(stderr,
-                    "upright-linux: --drdy paces the loop at the IMU's %.2f Hz: use --rate %.2f "
-                    "(the ICM-20948 runs at 1125/(1+n) Hz)\n",
-                    (double)odr, (double)odr);
-            return -1;
-        }
-        icm20948_bind_imu(&icm, &imu_if);
-        hal_linux_pwm_config_t pc;
-        hal_linux_pwm_config_default(&pc);
-        pc.root = o->pwm_root;
-        pc.chip = o->pwm_chip;
-        for (int i = 0; i < 4; i++) pc.channel[i] = o->pwm_ch[i];
-        pc.period_ns = o->pwm_period_ns;
-        pc.gate = &gpio_if;
-        if (hal_linux_pwm_open(&pwm, &pc) != HAL_OK) return -1;
-        hal_linux_pwm_hal(&pwm, &motor_if);
-        board.imu = &imu_if;
-        board.motor = &motor_if;
-        board.clock = &rt_clock;
+        if (setup_sim(o) != 0) return -1;
+    } else if (setup_imu(o) != 0 || setup_motors(o) != 0) {
+        return -1;
     }
     hal_linux_wdog_hal(&wdog, o->sim ? NULL : &pwm, o->gpio_chip ? &gpio : NULL, &wdog_if);
     board.watchdog = &wdog_if;
+    return 0;
+}
 
+/* CAN telemetry and commands bound to the step. */
+static int setup_telemetry(const fw_linux_opts_t *o, const hal_can_t *canp)
+{
     tlm_config_t tc;
     tlm_config_default(&tc);
     tc.base_id = o->can_base;
@@ -649,32 +702,41 @@ static int setup(fw_linux_opts_t *o)
         fprintf(stderr, "upright-linux: telemetry configuration refused\n");
         return -1;
     }
-    if (o->log_path) {
-        log_file = fopen(o->log_path, "w");
-        if (log_file == NULL) {
-            fprintf(stderr, "upright-linux: --log %s: %s\n", o->log_path, strerror(errno));
-            return -1;
-        }
-        setvbuf(log_file, log_buf, _IOFBF, sizeof log_buf);
-        log_every = o->log_every;
-        log_header(o->sim);
-        /* Before mlockall's real-time loop starts: the writer runs at normal priority. */
-        pthread_attr_t at;
-        pthread_attr_init(&at);
-        pthread_attr_setinheritsched(&at, PTHREAD_EXPLICIT_SCHED);
-        pthread_attr_setschedpolicy(&at, SCHED_OTHER);
-        struct sched_param sp0 = {.sched_priority = 0};
-        pthread_attr_setschedparam(&at, &sp0);
-        pthread_attr_setstacksize(&at, 256u * 1024u);
-        int e = pthread_create(&log_thread, &at, log_writer, NULL);
-        if (e != 0) {
-            fprintf(stderr, "upright-linux: cannot start the log writer: %s\n", strerror(e));
-            return -1;
-        }
-        pthread_attr_destroy(&at);
+    return 0;
+}
+
+/* --log: the CSV file and its writer thread, started before mlockall's
+ * real-time loop: the writer runs at normal priority. */
+static int setup_log(const fw_linux_opts_t *o)
+{
+    log_file = fopen(o->log_path, "w");
+    if (log_file == NULL) {
+        fprintf(stderr, "upright-linux: --log %s: %s\n", o->log_path, strerror(errno));
+        return -1;
     }
-    /* Last: fw_app_init starts the watchdog, the loop must follow at once. */
-    /* --param: into the configuration before the start (any class, BOOT too) */
+    setvbuf(log_file, log_buf, _IOFBF, sizeof log_buf);
+    log_every = o->log_every;
+    log_header(o->sim);
+    pthread_attr_t at;
+    pthread_attr_init(&at);
+    pthread_attr_setinheritsched(&at, PTHREAD_EXPLICIT_SCHED);
+    pthread_attr_setschedpolicy(&at, SCHED_OTHER);
+    struct sched_param sp0 = {.sched_priority = 0};
+    pthread_attr_setschedparam(&at, &sp0);
+    pthread_attr_setstacksize(&at, 256u * 1024u);
+    int e = pthread_create(&log_thread, &at, log_writer, NULL);
+    if (e != 0) {
+        fprintf(stderr, "upright-linux: cannot start the log writer: %s\n", strerror(e));
+        return -1;
+    }
+    pthread_attr_destroy(&at);
+    return 0;
+}
+
+/* --param: into the configuration before the start (any class, BOOT too;
+ * not the rate, which programs the tick, the IMU and the telemetry). */
+static int apply_param_options(const fw_linux_opts_t *o)
+{
     for (int i = 0; i < o->n_params; i++) {
         const fw_param_info_t *p = fw_param_find(o->param_id[i]);
         int ps = p ? fw_config_param_set(&cfg, p, o->param_val[i]) : FW_PARAM_E_UNKNOWN;
@@ -690,6 +752,12 @@ static int setup(fw_linux_opts_t *o)
             return -1;
         }
     }
+    return 0;
+}
+
+/* The step itself: fw_app_init starts the watchdog, the loop must follow at once. */
+static int start_app(const fw_linux_opts_t *o)
+{
     int cs = fw_config_check(&cfg);
     if (cs != FW_PARAM_OK) {
         fprintf(stderr, "upright-linux: configuration refused (%s)\n", fw_param_status_name((unsigned)cs));
@@ -704,83 +772,112 @@ static int setup(fw_linux_opts_t *o)
     return 0;
 }
 
-int main(int argc, char **argv)
+/* 0 ready to run; -2 bad input (parameter file); -1 a device or the
+ * configuration failed. The parameters come first: the stored rate paces
+ * everything after them; the step starts last. */
+static int setup(fw_linux_opts_t *o)
 {
-    fw_linux_opts_t o;
-    if (parse_args(argc, argv, &o) != 0) {
-        return 2;
-    }
+    int p = setup_parameters(o);
+    if (p != 0) return p;
+    const hal_can_t *canp = NULL;
+    if (setup_board(o, &canp) != 0 || setup_telemetry(o, canp) != 0) return -1;
+    if (o->log_path && setup_log(o) != 0) return -1;
+    if (apply_param_options(o) != 0 || start_app(o) != 0) return -1;
+    return 0;
+}
+
+static void install_signals(void)
+{
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
-    int su = setup(&o);
-    if (su == -2) return 2; /* a bad parameter file is bad input */
-    if (su != 0) {
-        if (o.gpio_chip) hal_linux_gpio_close(&gpio);
-        hal_linux_hall_close(&hall);
-        return 1;
-    }
-    /* The arm request goes in once the tick source works (the first
-     * data-ready edge may come later than the start). */
-    int arm_pending = o.arm;
-    uint64_t steps_max = o.duration_s > 0.0f ? (uint64_t)(o.duration_s * o.rate_hz + 0.5f) : UINT64_MAX;
-    if (!o.quiet) {
-        fprintf(stderr, "upright-linux: %s, %.0f Hz%s, SCHED_FIFO %s, mlockall %s, CAN %s, paced by %s\n",
-                o.sim ? "simulated vehicle" : "hardware", (double)o.rate_hz,
-                o.time_scale != 1.0f ? " (time-scaled)" : "", rt.fifo_active ? "on" : "off",
-                rt.memory_locked ? "on" : "off", o.can_if ? o.can_if : "off",
-                o.drdy >= 0 ? "data-ready edges" : "absolute deadlines");
-    }
-    int64_t t0 = hal_linux_monotonic_ns();
-    uint64_t steps = 0;
-    float max_abs_pitch = 0.0f;
+}
+
+/* What the run loop measured, for the report. */
+typedef struct fw_linux_run {
+    uint64_t steps;
+    float max_abs_pitch; /* --sim: the true pitch's largest |value| while balancing [rad] */
+    hal_status_t st;     /* the last step's status */
+    double wall_s;
+} fw_linux_run_t;
+
+static void announce(const fw_linux_opts_t *o)
+{
+    fprintf(stderr, "upright-linux: %s, %.0f Hz%s, SCHED_FIFO %s, mlockall %s, CAN %s, paced by %s\n",
+            o->sim ? "simulated vehicle" : "hardware", (double)o->rate_hz,
+            o->time_scale != 1.0f ? " (time-scaled)" : "", rt.fifo_active ? "on" : "off",
+            rt.memory_locked ? "on" : "off", o->can_if ? o->can_if : "off",
+            o->drdy >= 0 ? "data-ready edges" : "absolute deadlines");
+}
+
+/* One fw_app_step per tick until a signal, --duration or a failed step;
+ * the arm request goes in once the tick source works (the first data-ready
+ * edge may come later than the start). */
+static void run_loop(const fw_linux_opts_t *o, fw_linux_run_t *run)
+{
+    int arm_pending = o->arm;
+    uint64_t steps_max = o->duration_s > 0.0f ? (uint64_t)(o->duration_s * o->rate_hz + 0.5f) : UINT64_MAX;
     uint8_t last_state = 0xFF, last_reason = 0xFF;
-    hal_status_t st = HAL_OK;
-    while (!stop_requested && steps < steps_max) {
-        st = fw_app_step(&app);
-        steps++;
+    run->steps = 0;
+    run->max_abs_pitch = 0.0f;
+    run->st = HAL_OK;
+    while (!stop_requested && run->steps < steps_max) {
+        run->st = fw_app_step(&app);
+        run->steps++;
         if (arm_pending && rt.ticks > 0) {
             fw_app_command(&app, FW_CMD_ARM_REQUEST);
             arm_pending = 0;
         }
         const fw_snapshot_t *s = fw_app_snapshot(&app);
 #ifdef UPRIGHT_LINUX_SIM
-        if (o.sim) {
+        if (o->sim) {
             fw_linux_sim_after_step(&sim, s->sup_state);
             float p = fabsf(fw_linux_sim_pitch(&sim));
-            if (s->sup_state == CTL_SUP_BALANCING && p > max_abs_pitch) max_abs_pitch = p;
+            if (s->sup_state == CTL_SUP_BALANCING && p > run->max_abs_pitch) run->max_abs_pitch = p;
         }
 #endif
-        if (!o.quiet && (s->sup_state != last_state || s->stop_reason != last_reason)) {
+        if (!o->quiet && (s->sup_state != last_state || s->stop_reason != last_reason)) {
             fprintf(stderr, "upright-linux: step %u: %s%s%s\n", s->sample_counter, ctl_sup_state_name(s->sup_state),
                     s->stop_reason ? ", " : "", s->stop_reason ? ctl_sup_reason_name(s->stop_reason) : "");
             last_state = s->sup_state;
             last_reason = s->stop_reason;
         }
-        if (st != HAL_OK) {
+        if (run->st != HAL_OK) {
             break;
         }
     }
-    /* Motors off whatever ended the loop. */
+}
+
+/* Motors off whatever ended the loop, then the log writer drains. */
+static void stop_outputs(void)
+{
     board.motor->enable(board.motor->ctx, 0);
     board.gpio->write(board.gpio->ctx, HAL_GPIO_MOTOR_ENABLE, 0);
     hal_linux_wdog_shutdown(&wdog);
-    double wall = (double)(hal_linux_monotonic_ns() - t0) * 1e-9;
+}
+
+static void stop_log(void)
+{
     if (log_file) {
         atomic_store(&log_stop, 1);
         pthread_join(log_thread, NULL);
         fclose(log_file);
     }
+}
+
+/* The figures on stdout, one key=value per line. */
+static void report(const fw_linux_opts_t *o, const fw_linux_run_t *run)
+{
     const fw_snapshot_t *s = fw_app_snapshot(&app);
     const tlm_stats_t *ts = tlm_stats(&tlm);
     hal_can_status_t cs;
     memset(&cs, 0, sizeof cs);
-    if (o.can_if) hal_linux_can_status(&can, &cs);
-    printf("steps=%llu\nloop_s=%.3f\nwall_s=%.3f\n", (unsigned long long)steps, (double)steps / (double)o.rate_hz,
-           wall);
+    if (o->can_if) hal_linux_can_status(&can, &cs);
+    printf("steps=%llu\nloop_s=%.3f\nwall_s=%.3f\n", (unsigned long long)run->steps,
+           (double)run->steps / (double)o->rate_hz, run->wall_s);
     printf("overruns=%u\nrt_ticks=%u\nsched_fifo=%u\nmlockall=%u\n", s->overruns, rt.ticks, rt.fifo_active,
            rt.memory_locked);
     printf("step_ns_last=%u\nstep_ns_max=%u\n", s->step_cycles, s->step_cycles_max);
@@ -795,13 +892,37 @@ int main(int argc, char **argv)
     printf("can_rx_overflows=%u\ncan_error_frames=%u\ncan_bus_off=%u\n", cs.rx_overflows, cs.error_frames, cs.bus_off);
     printf("log_rows=%u\nlog_dropped=%u\n", log_rows, log_dropped);
 #ifdef UPRIGHT_LINUX_SIM
-    if (o.sim) {
-        printf("sim_max_abs_pitch_deg=%.3f\nsim_fallen=%d\n", (double)max_abs_pitch * 57.29578,
+    if (o->sim) {
+        printf("sim_max_abs_pitch_deg=%.3f\nsim_fallen=%d\n", (double)run->max_abs_pitch * 57.29578,
                fw_linux_sim_fallen(&sim));
     }
 #endif
+}
+
+int main(int argc, char **argv)
+{
+    fw_linux_opts_t o;
+    if (parse_args(argc, argv, &o) != 0) {
+        return 2;
+    }
+    install_signals();
+    int su = setup(&o);
+    if (su == -2) return 2; /* a bad parameter file is bad input */
+    if (su != 0) {
+        if (o.gpio_chip) hal_linux_gpio_close(&gpio);
+        hal_linux_hall_close(&hall);
+        return 1;
+    }
+    if (!o.quiet) announce(&o);
+    fw_linux_run_t run;
+    int64_t t0 = hal_linux_monotonic_ns();
+    run_loop(&o, &run);
+    stop_outputs();
+    run.wall_s = (double)(hal_linux_monotonic_ns() - t0) * 1e-9;
+    stop_log();
+    report(&o, &run);
     if (o.gpio_chip) hal_linux_gpio_close(&gpio);
     hal_linux_hall_close(&hall);
     if (o.can_if) hal_linux_can_close(&can);
-    return st == HAL_OK || st == HAL_E_EOF ? 0 : 1;
+    return run.st == HAL_OK || run.st == HAL_E_EOF ? 0 : 1;
 }
