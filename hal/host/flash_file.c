@@ -117,6 +117,55 @@ static hal_status_t ff_sync(void *ctx, uint32_t slot)
     return HAL_OK;
 }
 
+/* Reads exactly N bytes of FD into DST: 0, or -1 on an error or early end. */
+static int read_all(int fd, uint8_t *dst, size_t n)
+{
+    size_t got = 0;
+    while (got < n) {
+        ssize_t r = read(fd, dst + got, n - got);
+        if (r < 0 && errno == EINTR) {
+            continue;
+        }
+        if (r <= 0) {
+            return -1;
+        }
+        got += (size_t)r;
+    }
+    return 0;
+}
+
+/* An existing store file (SB its lstat): a regular file of both slots'
+ * size, read into the memory copy. */
+static hal_status_t load_file(host_flash_file_t *f, const struct stat *sb, uint32_t slot_size)
+{
+    const char *path = f->path;
+    const off_t want = (off_t)HAL_FLASH_SLOTS * slot_size;
+    if (!S_ISREG(sb->st_mode)) {
+        snprintf(f->err, sizeof f->err, "%s: not a regular file (symlink, device, FIFO or folder)", path);
+        return HAL_E_PARAM;
+    }
+    if (sb->st_size != want) {
+        snprintf(f->err, sizeof f->err, "%s: not a parameter store (%lld bytes, a store has %lld)", path,
+                 (long long)sb->st_size, (long long)want);
+        return HAL_E_PARAM;
+    }
+    int fd = open(path, O_RDONLY | O_NOFOLLOW);
+    if (fd < 0) {
+        snprintf(f->err, sizeof f->err, "%s: %s", path, strerror(errno));
+        return HAL_E_IO;
+    }
+    for (uint32_t s = 0; s < HAL_FLASH_SLOTS; s++) {
+        if (read_all(fd, f->mem.mem[s], slot_size) != 0) {
+            snprintf(f->err, sizeof f->err, "%s: read failed", path);
+            close(fd);
+            return HAL_E_IO;
+        }
+    }
+    close(fd);
+    f->existed = 1;
+    return HAL_OK;
+}
+
 hal_status_t host_flash_file_open(host_flash_file_t *f, const char *path, uint32_t slot_size)
 {
     if (!f) {
@@ -139,38 +188,10 @@ hal_status_t host_flash_file_open(host_flash_file_t *f, const char *path, uint32
             return HAL_E_IO;
         }
     } else {
-        const off_t want = (off_t)HAL_FLASH_SLOTS * slot_size;
-        if (!S_ISREG(sb.st_mode)) {
-            snprintf(f->err, sizeof f->err, "%s: not a regular file (symlink, device, FIFO or folder)", path);
-            return HAL_E_PARAM;
+        hal_status_t st = load_file(f, &sb, slot_size);
+        if (st != HAL_OK) {
+            return st;
         }
-        if (sb.st_size != want) {
-            snprintf(f->err, sizeof f->err, "%s: not a parameter store (%lld bytes, a store has %lld)", path,
-                     (long long)sb.st_size, (long long)want);
-            return HAL_E_PARAM;
-        }
-        int fd = open(path, O_RDONLY | O_NOFOLLOW);
-        if (fd < 0) {
-            snprintf(f->err, sizeof f->err, "%s: %s", path, strerror(errno));
-            return HAL_E_IO;
-        }
-        for (uint32_t s = 0; s < HAL_FLASH_SLOTS; s++) {
-            size_t got = 0;
-            while (got < slot_size) {
-                ssize_t r = read(fd, f->mem.mem[s] + got, slot_size - got);
-                if (r < 0 && errno == EINTR) {
-                    continue;
-                }
-                if (r <= 0) {
-                    snprintf(f->err, sizeof f->err, "%s: read failed", path);
-                    close(fd);
-                    return HAL_E_IO;
-                }
-                got += (size_t)r;
-            }
-        }
-        close(fd);
-        f->existed = 1;
     }
     f->hal.erase = ff_erase;
     f->hal.program = ff_program;

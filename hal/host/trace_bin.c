@@ -155,19 +155,14 @@ int trace_bin_open(trace_bin_t *b, const char *path)
     return trace_bin_open_fp(b, fp, path);
 }
 
-int trace_bin_open_fp(trace_bin_t *b, FILE *fp, const char *name)
+/* The header: magic (the kind), version, record count; *crc_hdr the
+ * records' CRC it holds. */
+static int read_header(trace_bin_t *b, uint32_t *crc_hdr)
 {
-    memset(b, 0, sizeof *b);
-    snprintf(b->path, sizeof b->path, "%s", name != NULL ? name : "(trace)");
-    b->fp = fp;
-    if (fp == NULL) {
-        set_err(b, "cannot open");
-        return -1;
-    }
     uint8_t h[HAL_TRACE_HEADER_BYTES];
     if (fread(h, 1, sizeof h, b->fp) != sizeof h) {
         set_err(b, "shorter than the %u-byte header", HAL_TRACE_HEADER_BYTES);
-        goto fail;
+        return -1;
     }
     if (memcmp(h, HAL_TRACE_MAGIC_IN, 4) == 0) {
         b->kind = TRACE_BIN_KIND_IN;
@@ -175,17 +170,23 @@ int trace_bin_open_fp(trace_bin_t *b, FILE *fp, const char *name)
         b->kind = TRACE_BIN_KIND_OUT;
     } else {
         set_err(b, "bad magic (expected \"%s\" or \"%s\")", HAL_TRACE_MAGIC_IN, HAL_TRACE_MAGIC_OUT);
-        goto fail;
+        return -1;
     }
     uint32_t version = hal_get_le32(h + 4);
     if (version != HAL_TRACE_VERSION) {
         set_err(b, "unsupported version %u (expected %u)", version, HAL_TRACE_VERSION);
-        goto fail;
+        return -1;
     }
     b->count = hal_get_le32(h + 8);
-    uint32_t crc_hdr = hal_get_le32(h + 12);
-    size_t rb = rec_bytes(b->kind);
-    uint64_t expect = (uint64_t)b->count * rb;
+    *crc_hdr = hal_get_le32(h + 12);
+    return 0;
+}
+
+/* Every record byte after the header: exactly count records whose CRC is
+ * CRC_HDR; then back to the first record. */
+static int check_records(trace_bin_t *b, uint32_t crc_hdr)
+{
+    uint64_t expect = (uint64_t)b->count * rec_bytes(b->kind);
     uint64_t got = 0;
     uint32_t crc = 0;
     uint8_t chunk[4096];
@@ -196,26 +197,40 @@ int trace_bin_open_fp(trace_bin_t *b, FILE *fp, const char *name)
     }
     if (ferror(b->fp)) {
         set_err(b, "read error: %s", strerror(errno));
-        goto fail;
+        return -1;
     }
     if (got != expect) {
         set_err(b, "header says %u records (%llu bytes) but the file has %llu record bytes", b->count,
                 (unsigned long long)expect, (unsigned long long)got);
-        goto fail;
+        return -1;
     }
     if (crc != crc_hdr) {
         set_err(b, "CRC mismatch (header 0x%08x, records 0x%08x): corrupted", crc_hdr, crc);
-        goto fail;
+        return -1;
     }
     if (fseek(b->fp, (long)HAL_TRACE_HEADER_BYTES, SEEK_SET) != 0) {
         set_err(b, "cannot seek: %s", strerror(errno));
-        goto fail;
+        return -1;
     }
     return 0;
-fail:
-    fclose(b->fp);
-    b->fp = NULL;
-    return -1;
+}
+
+int trace_bin_open_fp(trace_bin_t *b, FILE *fp, const char *name)
+{
+    memset(b, 0, sizeof *b);
+    snprintf(b->path, sizeof b->path, "%s", name != NULL ? name : "(trace)");
+    b->fp = fp;
+    if (fp == NULL) {
+        set_err(b, "cannot open");
+        return -1;
+    }
+    uint32_t crc_hdr = 0;
+    if (read_header(b, &crc_hdr) != 0 || check_records(b, crc_hdr) != 0) {
+        fclose(b->fp);
+        b->fp = NULL;
+        return -1;
+    }
+    return 0;
 }
 
 static int read_rec(trace_bin_t *b, int kind, uint8_t *r)

@@ -328,33 +328,39 @@ int trace_csv_open_fd(trace_csv_t *r, int fd, const char *name)
     return open_header(r);
 }
 
-static int open_header(trace_csv_t *r)
+/* The file's size when it is one, then the gzip magic: a compressed source
+ * goes through zlib from the first byte. */
+static int sniff_source(trace_csv_t *r)
 {
     struct stat st;
     if (fstat(r->fd, &st) == 0 && S_ISREG(st.st_mode)) {
         r->src_size = st.st_size;
     }
-    /* Sniff the gzip magic. */
     while (r->buf_len < 2 && !r->eof) {
         if (fill(r) < 0) {
-            return TRACE_CSV_ERR;
+            return -1;
         }
     }
     if (r->buf_len >= 2 && (unsigned char)r->buf[0] == 0x1f && (unsigned char)r->buf[1] == 0x8b) {
         r->eof = 0;
         if (start_gzip(r) != 0) {
-            return TRACE_CSV_ERR;
+            return -1;
         }
     }
+    return 0;
+}
 
-    /* Header. */
+/* Line 1: the column names (a UTF-8 byte order mark skipped), each
+ * non-empty, short enough and given once. */
+static int read_column_names(trace_csv_t *r)
+{
     int g = get_line(r);
     if (g < 0) {
-        return TRACE_CSV_ERR;
+        return -1;
     }
     if (g == 0) {
         set_err(r, 1, "empty file: no header line");
-        return TRACE_CSV_ERR;
+        return -1;
     }
     char *line = r->line;
     if ((unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB && (unsigned char)line[2] == 0xBF) {
@@ -364,60 +370,74 @@ static int open_header(trace_csv_t *r)
     int n = split(line, f, TRACE_CSV_MAX_COLS);
     if (n > TRACE_CSV_MAX_COLS) {
         set_err(r, 1, "header has %d columns, at most %d supported", n, TRACE_CSV_MAX_COLS);
-        return TRACE_CSV_ERR;
+        return -1;
     }
     for (int i = 0; i < n; i++) {
         char *name = trim(f[i]);
         if (name[0] == '\0') {
             set_err(r, 1, "header: column %d has an empty name", i + 1);
-            return TRACE_CSV_ERR;
+            return -1;
         }
         if (strlen(name) >= TRACE_CSV_NAME_MAX) {
             set_err(r, 1, "header: column %d name longer than %d characters", i + 1, TRACE_CSV_NAME_MAX - 1);
-            return TRACE_CSV_ERR;
+            return -1;
         }
         r->ncols = i;
         if (find_col(r, name) >= 0) {
             set_err(r, 1, "header: duplicate column '%s'", name);
-            return TRACE_CSV_ERR;
+            return -1;
         }
         snprintf(r->names[i], TRACE_CSV_NAME_MAX, "%s", name);
     }
     r->ncols = n;
+    return 0;
+}
+
+/* The three columns NAMES[0..2], each required: 0, or -1 naming the first missing. */
+static int find_required3(trace_csv_t *r, const char *const names[3], int col[3])
+{
+    for (int k = 0; k < 3; k++) {
+        col[k] = find_col(r, names[k]);
+        if (col[k] < 0) {
+            set_err(r, 1, "missing required column '%s'", names[k]);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* t_s, gyr_*, acc_* are required; mag_* all three or none; wheel_v optional. */
+static int find_columns(trace_csv_t *r)
+{
     r->col_t = find_col(r, "t_s");
     if (r->col_t < 0) {
         set_err(r, 1, "missing required column 't_s'");
-        return TRACE_CSV_ERR;
+        return -1;
     }
-    for (int k = 0; k < 3; k++) {
-        r->col_gyr[k] = find_col(r, k_gyr[k]);
-        if (r->col_gyr[k] < 0) {
-            set_err(r, 1, "missing required column '%s'", k_gyr[k]);
-            return TRACE_CSV_ERR;
-        }
-    }
-    for (int k = 0; k < 3; k++) {
-        r->col_acc[k] = find_col(r, k_acc[k]);
-        if (r->col_acc[k] < 0) {
-            set_err(r, 1, "missing required column '%s'", k_acc[k]);
-            return TRACE_CSV_ERR;
-        }
+    if (find_required3(r, k_gyr, r->col_gyr) != 0 || find_required3(r, k_acc, r->col_acc) != 0) {
+        return -1;
     }
     int nm = 0;
     for (int k = 0; k < 3; k++) {
         r->col_mag[k] = find_col(r, k_mag[k]);
         nm += r->col_mag[k] >= 0;
     }
-    if (nm != 0 && nm != 3) {
-        for (int k = 0; k < 3; k++) {
-            if (r->col_mag[k] < 0) {
-                set_err(r, 1, "incomplete magnetometer columns: missing '%s' (give all three or none)", k_mag[k]);
-                return TRACE_CSV_ERR;
-            }
+    for (int k = 0; k < 3 && nm != 0 && nm != 3; k++) {
+        if (r->col_mag[k] < 0) {
+            set_err(r, 1, "incomplete magnetometer columns: missing '%s' (give all three or none)", k_mag[k]);
+            return -1;
         }
     }
     r->has_mag = nm == 3;
     r->col_wheel_v = find_col(r, "wheel_v");
+    return 0;
+}
+
+static int open_header(trace_csv_t *r)
+{
+    if (sniff_source(r) != 0 || read_column_names(r) != 0 || find_columns(r) != 0) {
+        return TRACE_CSV_ERR;
+    }
     return 0;
 }
 
@@ -457,6 +477,82 @@ static int parse_num(trace_csv_t *r, char *field, int col, int as_float, float *
     return 0;
 }
 
+/* t_s: seconds, 0 .. TRACE_CSV_MAX_T_S, into the sample's microseconds. */
+static int parse_time(trace_csv_t *r, char **f)
+{
+    double t = 0.0;
+    if (parse_num(r, f[r->col_t], r->col_t, 0, NULL, &t) != 0) {
+        return -1;
+    }
+    if (trace_csv_seconds_to_us(t, &r->sample.imu.t_us) != 0) {
+        set_err(r, r->line_no, "t_s = %.40s out of range (0 .. %.0f s)", trim(f[r->col_t]), TRACE_CSV_MAX_T_S);
+        return -1;
+    }
+    r->t_s = t;
+    return 0;
+}
+
+/* Gyro and accelerometer, then the magnetometer: valid when all three of
+ * its cells are numbers (NaN: no reading), zero without its columns. */
+static int parse_imu(trace_csv_t *r, char **f)
+{
+    hal_imu_sample_t *x = &r->sample.imu;
+    for (int k = 0; k < 3; k++) {
+        if (parse_num(r, f[r->col_gyr[k]], r->col_gyr[k], 1, &x->gyr[k], NULL) != 0 ||
+            parse_num(r, f[r->col_acc[k]], r->col_acc[k], 1, &x->acc[k], NULL) != 0) {
+            return -1;
+        }
+    }
+    x->flags = 0;
+    if (!r->has_mag) {
+        x->mag[0] = x->mag[1] = x->mag[2] = 0.0f;
+        return 0;
+    }
+    int ok = 1;
+    for (int k = 0; k < 3; k++) {
+        if (parse_num(r, f[r->col_mag[k]], r->col_mag[k], 1, &x->mag[k], NULL) != 0) {
+            return -1;
+        }
+        ok = ok && !isnan(x->mag[k]);
+    }
+    if (ok) {
+        x->flags |= HAL_IMU_MAG_VALID;
+    }
+    return 0;
+}
+
+/* wheel_v: a finite number is a measurement; empty, NaN and inf are none. */
+static int parse_wheel_v(trace_csv_t *r, char **f)
+{
+    r->sample.wheel_v = NAN;
+    r->sample.wheel_v_valid = 0;
+    if (r->col_wheel_v < 0) {
+        return 0;
+    }
+    char *cell = f[r->col_wheel_v];
+    float v = NAN;
+    if (trim(cell)[0] != '\0' && parse_num(r, cell, r->col_wheel_v, 1, &v, NULL) != 0) {
+        return -1;
+    }
+    if (isfinite(v)) {
+        r->sample.wheel_v = v;
+        r->sample.wheel_v_valid = 1;
+    }
+    return 0;
+}
+
+/* The columns asked for with trace_csv_want, as doubles. */
+static int parse_extra(trace_csv_t *r, char **f)
+{
+    for (int k = 0; k < r->nextra; k++) {
+        int c = r->extra_col[k];
+        if (parse_num(r, f[c], c, 0, NULL, &r->extra[k]) != 0) {
+            return -1;
+        }
+    }
+    return 0;
+}
+
 int trace_csv_next(trace_csv_t *r)
 {
     if (r->err[0] != '\0') {
@@ -479,55 +575,8 @@ int trace_csv_next(trace_csv_t *r)
         set_err(r, r->line_no, "wrong field count: %d fields, the header has %d", n, r->ncols);
         return TRACE_CSV_ERR;
     }
-    hal_imu_sample_t *x = &r->sample.imu;
-    double t = 0.0;
-    if (parse_num(r, f[r->col_t], r->col_t, 0, NULL, &t) != 0) {
+    if (parse_time(r, f) != 0 || parse_imu(r, f) != 0 || parse_wheel_v(r, f) != 0 || parse_extra(r, f) != 0) {
         return TRACE_CSV_ERR;
-    }
-    if (trace_csv_seconds_to_us(t, &x->t_us) != 0) {
-        set_err(r, r->line_no, "t_s = %.40s out of range (0 .. %.0f s)", trim(f[r->col_t]), TRACE_CSV_MAX_T_S);
-        return TRACE_CSV_ERR;
-    }
-    r->t_s = t;
-    for (int k = 0; k < 3; k++) {
-        if (parse_num(r, f[r->col_gyr[k]], r->col_gyr[k], 1, &x->gyr[k], NULL) != 0 ||
-            parse_num(r, f[r->col_acc[k]], r->col_acc[k], 1, &x->acc[k], NULL) != 0) {
-            return TRACE_CSV_ERR;
-        }
-    }
-    x->flags = 0;
-    if (r->has_mag) {
-        int ok = 1;
-        for (int k = 0; k < 3; k++) {
-            if (parse_num(r, f[r->col_mag[k]], r->col_mag[k], 1, &x->mag[k], NULL) != 0) {
-                return TRACE_CSV_ERR;
-            }
-            ok = ok && !isnan(x->mag[k]);
-        }
-        if (ok) {
-            x->flags |= HAL_IMU_MAG_VALID;
-        }
-    } else {
-        x->mag[0] = x->mag[1] = x->mag[2] = 0.0f;
-    }
-    r->sample.wheel_v = NAN;
-    r->sample.wheel_v_valid = 0;
-    if (r->col_wheel_v >= 0) {
-        char *cell = f[r->col_wheel_v];
-        float v = NAN;
-        if (trim(cell)[0] != '\0' && parse_num(r, cell, r->col_wheel_v, 1, &v, NULL) != 0) {
-            return TRACE_CSV_ERR;
-        }
-        if (isfinite(v)) { /* empty, NaN and inf: no valid measurement */
-            r->sample.wheel_v = v;
-            r->sample.wheel_v_valid = 1;
-        }
-    }
-    for (int k = 0; k < r->nextra; k++) {
-        int c = r->extra_col[k];
-        if (parse_num(r, f[c], c, 0, NULL, &r->extra[k]) != 0) {
-            return TRACE_CSV_ERR;
-        }
     }
     r->rows++;
     return TRACE_CSV_ROW;
