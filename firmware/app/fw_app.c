@@ -60,13 +60,18 @@ static void motors_off(fw_app_t *app)
     app->snap.cmd[1] = 0.0f;
 }
 
-hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
+/* 1 when the board has every interface the step calls unconditionally. */
+static int board_complete(const hal_board_t *hal)
 {
-    if (!app || !c || !hal || !hal->imu || !hal->imu->read || !hal->motor || !hal->motor->set || !hal->motor->enable ||
-        !hal->clock || !hal->clock->wait_tick || !hal->watchdog || !hal->watchdog->kick || !hal->gpio ||
-        !hal->gpio->write || !hal->gpio->read) {
-        return HAL_E_PARAM;
-    }
+    return hal->imu && hal->imu->read && hal->motor && hal->motor->set && hal->motor->enable && hal->clock &&
+           hal->clock->wait_tick && hal->watchdog && hal->watchdog->kick && hal->gpio && hal->gpio->write &&
+           hal->gpio->read;
+}
+
+/* The configuration's ranges and joint constraints, the calibration, and
+ * what it needs of the board (a supply reading, a usable odometry). */
+static hal_status_t check_config(const fw_config_t *c, const hal_board_t *hal)
+{
     const int pst = fw_config_check(c);
     if (pst != FW_PARAM_OK) {
         return pst == FW_PARAM_E_RANGE ? HAL_E_RANGE : HAL_E_CONSTRAINT;
@@ -77,17 +82,12 @@ hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t 
     if (hal->odometry && (!hal->odometry->read || hal->odometry->counts_per_rev == 0u)) {
         return HAL_E_PARAM;
     }
-    app->cfg = *c;
-    app->cfg.fusion.rate_hz = c->rate_hz;
-    app->hal = hal;
-    app->dt = 1.0f / c->rate_hz;
-    /* checked above: these succeed */
-    hal_status_t st;
-    if ((st = fusion_init(&app->fusion, &app->cfg.fusion)) != HAL_OK ||
-        (st = ctl_balance_init(&app->ctl, &app->cfg.ctl, app->dt)) != HAL_OK ||
-        (st = ctl_sup_init(&app->sup, &app->cfg.sup, app->dt)) != HAL_OK) {
-        return st;
-    }
+    return HAL_OK;
+}
+
+/* Which input transforms are the identity, bit for bit (then skipped). */
+static void find_identities(fw_app_t *app, const fw_config_t *c)
+{
     app->mount_identity = 1;
     for (int i = 0; i < 9; i++) {
         if (c->mount[i] != fw_mount_identity[i]) {
@@ -96,6 +96,12 @@ hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t 
     }
     app->cal_identity = (uint8_t)fusion_cal_is_identity(&c->cal); /* then skipped: the raw bits */
     app->raw_identity = (uint8_t)(app->cal_identity & app->mount_identity);
+}
+
+/* The step's own state as at power-on: no store, no hook, no commands, no
+ * odometry reading yet, an initialising snapshot. */
+static void reset_step_state(fw_app_t *app)
+{
     app->params_invalid = 0;
     app->store_paused = 0;
     fw_store_status_t no_store = {FW_STORE_NONE, 0xFFu, {FW_STORE_COPY_EMPTY, FW_STORE_COPY_EMPTY}, 0u, 0u};
@@ -117,17 +123,46 @@ hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t 
     app->snap = zero_snap;
     app->snap.q[0] = 1.0f;
     app->snap.fusion_flags = FUSION_FLAG_INITIALISING;
-    motors_off(app);
-    /* A watchdog reset latches FAULT until an operator CLEARs it; a watchdog
-     * that does not start is a cause that stays (CLEAR refused for good). */
+}
+
+/* A watchdog reset latches FAULT until an operator CLEARs it; a watchdog
+ * that does not start is a cause that stays (CLEAR refused for good). */
+static void start_watchdog(fw_app_t *app, uint32_t timeout_ms)
+{
+    const hal_watchdog_t *wd = app->hal->watchdog;
     app->wd_fail = 0;
-    if (hal->watchdog->caused_reset && hal->watchdog->caused_reset(hal->watchdog->ctx)) {
+    if (wd->caused_reset && wd->caused_reset(wd->ctx)) {
         ctl_sup_force_fault(&app->sup, CTL_STOP_WATCHDOG);
     }
-    if (hal->watchdog->start && hal->watchdog->start(hal->watchdog->ctx, c->watchdog_ms) != HAL_OK) {
+    if (wd->start && wd->start(wd->ctx, timeout_ms) != HAL_OK) {
         app->wd_fail = 1;
         ctl_sup_force_fault(&app->sup, CTL_STOP_WATCHDOG);
     }
+}
+
+hal_status_t fw_app_init(fw_app_t *app, const fw_config_t *c, const hal_board_t *hal)
+{
+    if (!app || !c || !hal || !board_complete(hal)) {
+        return HAL_E_PARAM;
+    }
+    hal_status_t st = check_config(c, hal);
+    if (st != HAL_OK) {
+        return st;
+    }
+    app->cfg = *c;
+    app->cfg.fusion.rate_hz = c->rate_hz;
+    app->hal = hal;
+    app->dt = 1.0f / c->rate_hz;
+    /* checked above: these succeed */
+    if ((st = fusion_init(&app->fusion, &app->cfg.fusion)) != HAL_OK ||
+        (st = ctl_balance_init(&app->ctl, &app->cfg.ctl, app->dt)) != HAL_OK ||
+        (st = ctl_sup_init(&app->sup, &app->cfg.sup, app->dt)) != HAL_OK) {
+        return st;
+    }
+    find_identities(app, c);
+    reset_step_state(app);
+    motors_off(app);
+    start_watchdog(app, c->watchdog_ms);
     app->snap.sup_state = (uint8_t)app->sup.state;
     app->snap.stop_reason = (uint8_t)app->sup.reason;
     app->initialised = 1;

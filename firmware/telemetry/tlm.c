@@ -712,84 +712,114 @@ static int fresh(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_t *m, ui
     return 1;
 }
 
-static void handle_frame(tlm_t *t, const hal_can_frame_t *f)
+/* The to-vehicle message a frame addresses, *off its offset from the base
+ * id; NULL when it is none (counted: ignored, conflict or unknown id). */
+static const tlm_msg_desc_t *frame_msg(tlm_t *t, const hal_can_frame_t *f, uint32_t *off)
 {
     if ((f->id & HAL_CAN_EFF) || f->id < t->cfg.base_id || f->id >= t->cfg.base_id + TLM_ID_BLOCK) {
         t->st.rx_ignored++;
-        return;
+        return NULL;
     }
-    uint32_t off = f->id - t->cfg.base_id;
-    const tlm_msg_desc_t *m = tlm_msg_by_offset(off);
+    *off = f->id - t->cfg.base_id;
+    const tlm_msg_desc_t *m = tlm_msg_by_offset(*off);
     if (!m) {
-        if (off < TLM_OFF_ERROR)
+        if (*off < TLM_OFF_ERROR)
             refuse(t, TLM_ERR_UNKNOWN_ID, f->id, f->len);
         else
             t->st.rx_conflict++;
-        return;
+        return NULL;
     }
     if (m->dir != TLM_DIR_TO_VEHICLE) {
         t->st.rx_conflict++;
-        return;
+        return NULL;
     }
+    return m;
+}
+
+/* 1 when the frame has its message's length, key and a fresh counter;
+ * else refused. */
+static int frame_valid(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_t *m, uint32_t off)
+{
     if (off == TLM_OFF_CMD_STOP) {
         /* a stop is taken at any length 1..8 (a host that sends only the
-         * key still stops the vehicle); only the key is checked */
+         * key still stops the vehicle); only the key is checked, never its
+         * counter: a repeated stop is still a stop */
         if (f->len < 1u || f->data[0] != TLM_STOP_KEY) {
             refuse(t, f->len < 1u ? TLM_ERR_WRONG_LENGTH : TLM_ERR_BAD_KEY, f->id, f->len);
-            return;
+            return 0;
         }
-    } else if (f->len != m->dlc) {
-        refuse(t, TLM_ERR_WRONG_LENGTH, f->id, f->len);
-        return;
+        return 1;
     }
-    if (off != TLM_OFF_CMD_STOP && !fresh(t, f, m, off)) return;
+    if (f->len != m->dlc) {
+        refuse(t, TLM_ERR_WRONG_LENGTH, f->id, f->len);
+        return 0;
+    }
+    return fresh(t, f, m, off);
+}
+
+/* UPR_CmdArm: request, disarm or clear. 1 when the application took it. */
+static int handle_arm(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_t *m)
+{
+    uint32_t a = tlm_sig_get_raw(tlm_msg_sig(m, 0), f->data);
+    fw_command_t c = a == TLM_ARM_REQUEST  ? FW_CMD_ARM_REQUEST
+                     : a == TLM_ARM_DISARM ? FW_CMD_DISARM
+                     : a == TLM_ARM_CLEAR  ? FW_CMD_CLEAR_FAULT
+                                           : (fw_command_t)0;
+    if (c == (fw_command_t)0) {
+        refuse(t, TLM_ERR_OUT_OF_RANGE, f->id, f->len);
+        return 0;
+    }
+    return do_command(t, c, f);
+}
+
+/* UPR_CmdDrive: the set-points, within their signals' ranges. After a lost
+ * stream only a zero frame re-synchronises (a valid frame, accepted, but
+ * the set-points stay 0). 1 when accepted. */
+static int handle_drive(tlm_t *t, const hal_can_frame_t *f, const tlm_msg_desc_t *m)
+{
+    const tlm_sig_desc_t *ss = tlm_msg_sig(m, 0), *sy = tlm_msg_sig(m, 1);
+    float sp = tlm_sig_get(ss, f->data), yr = tlm_sig_get(sy, f->data);
+    if (sp < ss->min || sp > ss->max || yr < sy->min || yr > sy->max) {
+        refuse(t, TLM_ERR_OUT_OF_RANGE, f->id, f->len);
+        return 0;
+    }
+    t->stream_active = 1;
+    t->last_drive_step = t->st.steps;
+    if (t->latched) {
+        if (tlm_sig_get_raw(ss, f->data) != 0u || tlm_sig_get_raw(sy, f->data) != 0u) {
+            return 1;
+        }
+        t->latched = 0;
+        t->stream_lost = 0;
+    }
+    t->sp_lean = sp;
+    t->sp_yaw = yr;
+    return 1;
+}
+
+static void handle_frame(tlm_t *t, const hal_can_frame_t *f)
+{
+    uint32_t off = 0;
+    const tlm_msg_desc_t *m = frame_msg(t, f, &off);
+    if (!m || !frame_valid(t, f, m, off)) return;
+    int accepted = 1;
     switch (off) {
     case TLM_OFF_CMD_STOP:
-        /* never refused for its counter: a repeated stop is still a stop */
         do_command(t, FW_CMD_OPERATOR_STOP, NULL);
         break;
-    case TLM_OFF_CMD_ARM: {
-        uint32_t a = tlm_sig_get_raw(tlm_msg_sig(m, 0), f->data);
-        fw_command_t c = a == TLM_ARM_REQUEST  ? FW_CMD_ARM_REQUEST
-                         : a == TLM_ARM_DISARM ? FW_CMD_DISARM
-                         : a == TLM_ARM_CLEAR  ? FW_CMD_CLEAR_FAULT
-                                               : (fw_command_t)0;
-        if (c == (fw_command_t)0) {
-            refuse(t, TLM_ERR_OUT_OF_RANGE, f->id, f->len);
-            return;
-        }
-        if (!do_command(t, c, f)) return;
+    case TLM_OFF_CMD_ARM:
+        accepted = handle_arm(t, f, m);
         break;
-    }
-    case TLM_OFF_CMD_DRIVE: {
-        const tlm_sig_desc_t *ss = tlm_msg_sig(m, 0), *sy = tlm_msg_sig(m, 1);
-        float sp = tlm_sig_get(ss, f->data), yr = tlm_sig_get(sy, f->data);
-        if (sp < ss->min || sp > ss->max || yr < sy->min || yr > sy->max) {
-            refuse(t, TLM_ERR_OUT_OF_RANGE, f->id, f->len);
-            return;
-        }
-        t->stream_active = 1;
-        t->last_drive_step = t->st.steps;
-        if (t->latched) {
-            /* after a loss, only a zero frame re-synchronises */
-            if (tlm_sig_get_raw(ss, f->data) != 0u || tlm_sig_get_raw(sy, f->data) != 0u) {
-                t->st.cmds_accepted++; /* a valid frame, but set-points stay 0 */
-                return;
-            }
-            t->latched = 0;
-            t->stream_lost = 0;
-        }
-        t->sp_lean = sp;
-        t->sp_yaw = yr;
+    case TLM_OFF_CMD_DRIVE:
+        accepted = handle_drive(t, f, m);
         break;
-    }
     case TLM_OFF_PARAM_REQ:
-        handle_param(t, f, m);
+        handle_param(t, f, m); /* counts and answers itself */
         return;
     default:
         break;
     }
-    t->st.cmds_accepted++;
+    if (accepted) t->st.cmds_accepted++;
 }
 
 static void stream_watchdog(tlm_t *t, const fw_snapshot_t *s)
