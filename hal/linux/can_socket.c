@@ -23,6 +23,31 @@
 /* Bounded work per recv(): error frames are consumed, at most this many. */
 #define CAN_RECV_MAX_SKIP 64
 
+/* The receive buffer: SO_RCVBUFFORCE ignores rmem_max but needs
+ * CAP_NET_ADMIN; SO_RCVBUF is capped at rmem_max. The kernel doubles the
+ * value for bookkeeping. c->rcvbuf: what the socket has. */
+static void set_rcvbuf(hal_linux_can_t *c, int fd, int rcvbuf_bytes)
+{
+    int want = rcvbuf_bytes > 0 ? rcvbuf_bytes : HAL_LINUX_CAN_RCVBUF_DEFAULT;
+    if (rcvbuf_bytes == HAL_LINUX_CAN_RCVBUF_KERNEL) {
+        want = 0; /* the kernel's default, as it is */
+    } else if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0) {
+        if (setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) != 0) {
+            fprintf(stderr, "hal_linux_can_open: SO_RCVBUF: %s\n", strerror(errno));
+        }
+    }
+    socklen_t sl = sizeof c->rcvbuf;
+    if (getsockopt(fd, SOL_SOCKET, SO_RCVBUF, &c->rcvbuf, &sl) != 0) {
+        c->rcvbuf = 0;
+    }
+    if (c->rcvbuf < want) {
+        fprintf(stderr,
+                "hal_linux_can_open: warning: receive buffer %d bytes, %d requested "
+                "(not root: raise net.core.rmem_max)\n",
+                c->rcvbuf, want);
+    }
+}
+
 hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvbuf_bytes, int recv_own)
 {
     if (c == NULL || ifname == NULL || ifname[0] == '\0' || strlen(ifname) >= IFNAMSIZ ||
@@ -45,7 +70,6 @@ hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvb
     can_err_mask_t err_mask = CAN_ERR_MASK; /* every error class */
     int one = 1;
     int own = recv_own ? 1 : 0;
-    int want = rcvbuf_bytes > 0 ? rcvbuf_bytes : HAL_LINUX_CAN_RCVBUF_DEFAULT;
     if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0 ||
         setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0 ||
         setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &one, sizeof one) != 0 ||
@@ -54,25 +78,7 @@ hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvb
         close(fd);
         return HAL_E_IO;
     }
-    /* SO_RCVBUFFORCE ignores rmem_max but needs CAP_NET_ADMIN; SO_RCVBUF is
-     * capped at rmem_max. The kernel doubles the value for bookkeeping. */
-    if (rcvbuf_bytes == HAL_LINUX_CAN_RCVBUF_KERNEL) {
-        want = 0; /* the kernel's default, as it is */
-    } else if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0) {
-        if (setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) != 0) {
-            fprintf(stderr, "hal_linux_can_open: SO_RCVBUF: %s\n", strerror(errno));
-        }
-    }
-    socklen_t sl = sizeof c->rcvbuf;
-    if (getsockopt(fd, SOL_SOCKET, SO_RCVBUF, &c->rcvbuf, &sl) != 0) {
-        c->rcvbuf = 0;
-    }
-    if (c->rcvbuf < want) {
-        fprintf(stderr,
-                "hal_linux_can_open: warning: receive buffer %d bytes, %d requested "
-                "(not root: raise net.core.rmem_max)\n",
-                c->rcvbuf, want);
-    }
+    set_rcvbuf(c, fd, rcvbuf_bytes);
     struct sockaddr_can addr;
     memset(&addr, 0, sizeof addr);
     addr.can_family = AF_CAN;
