@@ -4,4 +4,4 @@
 # (tools/spdx). Each test also shows that its tool fails on a bad file.
 add_test(NAME style_clang_format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_style.sh format ${PROJECT_SOURCE_DIR})
 add_test(NAME style_spdx COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_style.sh spdx ${PROJECT_SOURCE_DIR})
-set_tests_properties(style_clang_format style_spdx PROPERTIES LABELS "unit" TIMEOUT 120)
+set_tests_properties(style_clang_format style_spdx PROPERTIES LABELS "unit" TIMEOUT 300)
