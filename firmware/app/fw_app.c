@@ -68,8 +68,9 @@ static int board_complete(const hal_board_t *hal)
            hal->gpio->read;
 }
 
-/* The configuration's ranges and joint constraints, the calibration, and
- * what it needs of the board (a supply reading, a usable odometry). */
+/* The configuration: its ranges and joint constraints (fw_config_check:
+ * the calibration's too), and what it needs of the board (a supply reading,
+ * a usable odometry). */
 static hal_status_t check_config(const fw_config_t *c, const hal_board_t *hal)
 {
     const int pst = fw_config_check(c);
