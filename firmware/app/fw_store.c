@@ -3,7 +3,8 @@
 #include "fw_store.h"
 #include "fw_app.h"
 #include "fw_params.h"
-#include "hal_trace.h" /* hal_trace_crc32: the same IEEE CRC-32 as the trace files */
+#include "hal_endian.h" /* the little-endian words of the block */
+#include "hal_trace.h"  /* hal_trace_crc32: the same IEEE CRC-32 as the trace files */
 
 #include <string.h>
 
@@ -15,19 +16,6 @@
 static uint8_t s_buf[FW_STORE_MAX_BYTES];
 static fw_config_t s_cfg;
 
-static void put32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
-}
-
-static uint32_t get32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
 size_t fw_store_encode(const fw_config_t *c, uint32_t seq, uint8_t *buf, size_t cap)
 {
     size_t n = fw_param_count();
@@ -35,11 +23,11 @@ size_t fw_store_encode(const fw_config_t *c, uint32_t seq, uint8_t *buf, size_t 
         return 0;
     }
     uint32_t len = FW_STORE_BYTES((uint32_t)n);
-    put32(buf, FW_STORE_MAGIC);
-    put32(buf + 4, FW_STORE_VERSION);
-    put32(buf + 8, len);
-    put32(buf + 12, seq);
-    put32(buf + 16, (uint32_t)n);
+    hal_put_le32(buf, FW_STORE_MAGIC);
+    hal_put_le32(buf + 4, FW_STORE_VERSION);
+    hal_put_le32(buf + 8, len);
+    hal_put_le32(buf + 12, seq);
+    hal_put_le32(buf + 16, (uint32_t)n);
     uint8_t *e = buf + FW_STORE_HEADER_BYTES;
     for (size_t i = 0; i < n; i++, e += FW_STORE_ENTRY_BYTES) {
         const fw_param_info_t *p = fw_param_at(i);
@@ -50,9 +38,9 @@ size_t fw_store_encode(const fw_config_t *c, uint32_t seq, uint8_t *buf, size_t 
         e[1] = (uint8_t)(p->id >> 8);
         e[2] = p->type;
         e[3] = 0u;
-        put32(e + 4, bits);
+        hal_put_le32(e + 4, bits);
     }
-    put32(buf + len - 4u, hal_trace_crc32(0, buf, len - 4u));
+    hal_put_le32(buf + len - 4u, hal_trace_crc32(0, buf, len - 4u));
     return len;
 }
 
@@ -69,7 +57,7 @@ static const fw_param_info_t *entry_row(const uint8_t *e)
  * or what is wrong with it (the CRC included). */
 static fw_store_copy_t decode_header(const uint8_t *buf, size_t len, uint32_t *count)
 {
-    uint32_t magic = get32(buf);
+    uint32_t magic = hal_get_le32(buf);
     if (magic == ERASED) {
         for (size_t i = 4; i < FW_STORE_HEADER_BYTES + 4u; i++) {
             if (buf[i] != 0xFFu) {
@@ -81,15 +69,15 @@ static fw_store_copy_t decode_header(const uint8_t *buf, size_t len, uint32_t *c
     if (magic != FW_STORE_MAGIC) {
         return FW_STORE_COPY_BAD_MAGIC;
     }
-    if (get32(buf + 4) != FW_STORE_VERSION) {
+    if (hal_get_le32(buf + 4) != FW_STORE_VERSION) {
         return FW_STORE_COPY_BAD_VERSION;
     }
-    uint32_t blen = get32(buf + 8);
-    *count = get32(buf + 16);
+    uint32_t blen = hal_get_le32(buf + 8);
+    *count = hal_get_le32(buf + 16);
     if (*count > FW_STORE_MAX_ENTRIES || blen != FW_STORE_BYTES(*count) || blen > len) {
         return FW_STORE_COPY_BAD_LENGTH;
     }
-    if (hal_trace_crc32(0, buf, blen - 4u) != get32(buf + blen - 4u)) {
+    if (hal_trace_crc32(0, buf, blen - 4u) != hal_get_le32(buf + blen - 4u)) {
         return FW_STORE_COPY_BAD_CRC;
     }
     return FW_STORE_COPY_VALID;
@@ -111,7 +99,7 @@ static fw_store_copy_t apply_entries(const uint8_t *ent, uint32_t count, fw_conf
                 return FW_STORE_COPY_BAD_ID;
             }
         }
-        uint32_t bits = get32(e + 4);
+        uint32_t bits = hal_get_le32(e + 4);
         float v;
         memcpy(&v, &bits, sizeof v);
         if (fw_config_param_set(t, p, v) != FW_PARAM_OK) {
@@ -144,7 +132,7 @@ fw_store_copy_t fw_store_decode(const uint8_t *buf, size_t len, fw_config_t *c, 
     }
     *c = *t;
     if (seq) {
-        *seq = get32(buf + 12);
+        *seq = hal_get_le32(buf + 12);
     }
     if (entries) {
         *entries = count;
