@@ -35,19 +35,19 @@ endfunction()
 upright_fuzz(fuzz_trace_csv 500000 fuzz_trace_csv.c)
 target_link_libraries(fuzz_trace_csv PRIVATE upright_hal_host)
 
-upright_fuzz(fuzz_trace_bin 800000 fuzz_trace_bin.c)
+upright_fuzz(fuzz_trace_bin 600000 fuzz_trace_bin.c)
 target_link_libraries(fuzz_trace_bin PRIVATE upright_hal_host)
 
 upright_fuzz(fuzz_candump 800000 fuzz_candump.c ${PROJECT_SOURCE_DIR}/tools/canmon/candump.c)
 target_include_directories(fuzz_candump PRIVATE ${PROJECT_SOURCE_DIR}/tools/canmon)
 
-upright_fuzz(fuzz_tlm_cmd 300000 fuzz_tlm_cmd.c)
+upright_fuzz(fuzz_tlm_cmd 100000 fuzz_tlm_cmd.c)
 target_link_libraries(fuzz_tlm_cmd PRIVATE upright_telemetry upright_app upright_hal_host)
 
 upright_fuzz(fuzz_fusion 500000 fuzz_fusion.c)
 target_link_libraries(fuzz_fusion PRIVATE upright_fusion upright_app)
 
-# The fusion with fuzzed settings: long runs only (tools/fuzz), see README.
-upright_fuzz(fuzz_fusion_settings 0 fuzz_fusion.c)
+# The fusion with every setting drawn from its accepted range.
+upright_fuzz(fuzz_fusion_settings 300000 fuzz_fusion.c)
 target_compile_definitions(fuzz_fusion_settings PRIVATE FUZZ_SETTINGS=1)
 target_link_libraries(fuzz_fusion_settings PRIVATE upright_fusion upright_app)

@@ -14,16 +14,21 @@
  *   pick the accepted range's low end, its high end, a log-uniform or a
  *   uniform value in it (fusion.h's [lo, hi]), the high 24 bits placing it;
  *   settings a joint constraint refuses are skipped.
- * Then 42-byte samples: byte 0 = how to read the rest: bit 0 time is the
+ * Then 46-byte samples: byte 0 = how to read the rest: bit 0 time is the
  *   previous + the next 2 bytes (else the 4 bytes raw), bit 1 the floats
  *   are small perturbations (int8 steps) of a still sample (else raw
- *   binary32 bits: NaN, inf, denormals, huge), bit 2 mag_valid.
+ *   binary32 bits: NaN, inf, denormals, huge), bit 2 mag_valid, bit 3
+ *   wheel_v_valid; bytes 41..44 the wheel speed (raw bits, or byte 41 as
+ *   int8 steps of 0.1 m/s).
  * Invariants after every step (abort on failure):
  *   - the quaternion is finite and | |q| - 1 | <= 1e-5;
  *   - roll, pitch, yaw finite; |bias| <= drift_max on each axis;
  *   - bad input is flagged: a non-finite or over-range gyro/accelerometer
  *     component, or a timestamp equal to the previous one, sets
- *     SAMPLE_REJECTED; a rejected sample leaves the attitude finite.
+ *     SAMPLE_REJECTED; a timestamp behind the previous one sets
+ *     SAMPLE_REJECTED, or GAP when it is the fusion's IMU-clock restart
+ *     (the second sample in a row behind); a rejected
+ *     sample leaves the attitude finite.
  */
 #include <math.h>
 #include <stddef.h>
@@ -34,7 +39,7 @@
 #include "fusion.h"
 #include "fw_app.h"
 
-#define SAMPLE_BYTES 42u
+#define SAMPLE_BYTES 46u
 
 #ifdef FUZZ_SETTINGS
 /* Settings from the input: one 4-byte word per setting value, in
@@ -118,6 +123,8 @@ static void still_sample(fusion_sample_t *x, uint32_t t, uint32_t k)
         x->mag[i] = k_still_mag[i] + 10.0f * n;
     }
     x->mag_valid = 1;
+    x->wheel_v = 0.0f;
+    x->wheel_v_valid = 0;
 }
 
 static void setup(void)
@@ -217,6 +224,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 x.acc[i] += 0.1f * (float)(int8_t)r[8 + i];
                 x.mag[i] += 0.5f * (float)(int8_t)r[11 + i];
             }
+            x.wheel_v = 0.1f * (float)(int8_t)r[41];
         } else {
             x.t_us = t;
             for (int i = 0; i < 3; i++) {
@@ -224,8 +232,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 x.acc[i] = get_f32(r + 17 + 4 * i);
                 x.mag[i] = get_f32(r + 29 + 4 * i);
             }
+            x.wheel_v = get_f32(r + 41);
         }
         x.mag_valid = (uint8_t)((r[0] >> 2) & 1u);
+        x.wheel_v_valid = (uint8_t)((r[0] >> 3) & 1u);
         /* what the fusion takes as the previous time (public fields, read only) */
         int has_prev_f = g_f.has_prev != 0;
         uint32_t d = x.t_us - g_f.t_prev_us;
@@ -242,14 +252,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         FUZZ_CHECK(fabs(nq - 1.0) <= 1e-5);
         FUZZ_CHECK(isfinite(e.roll) && isfinite(e.pitch) && isfinite(e.yaw));
         FUZZ_CHECK(finite3(b) && within3(b, s->drift_max));
-        int bad = !finite3(x.gyr) || !finite3(x.acc) || !within3(x.gyr, s->gyr_range) ||
-                  !within3(x.acc, s->acc_range) || (has_prev_f && d == 0u);
-        if (bad) {
-            FUZZ_CHECK(fl & FUSION_FLAG_SAMPLE_REJECTED);
-        } else if (has_prev_f && d > 0x80000000u) {
-            /* time went back: refused, or (the second sample of a new clock:
-             * an IMU reset) the filter starts again on it (fusion.h) */
-            FUZZ_CHECK(fl & (FUSION_FLAG_SAMPLE_REJECTED | FUSION_FLAG_INITIALISING));
+        /* a non-finite or over-range gyro/accelerometer, or a timestamp equal
+         * to the previous one, is always rejected; a timestamp behind the
+         * previous one is rejected or, the second time in a row (an IMU
+         * clock restart), restarts the filter (GAP) */
+        int bad_value = !finite3(x.gyr) || !finite3(x.acc) || !within3(x.gyr, s->gyr_range) ||
+                        !within3(x.acc, s->acc_range) || (has_prev_f && d == 0u);
+        int back = has_prev_f && d > 0x80000000u;
+        int rejected = (fl & FUSION_FLAG_SAMPLE_REJECTED) != 0;
+        if ((bad_value && !rejected) || (back && !rejected && !(fl & FUSION_FLAG_GAP))) {
+            fprintf(stderr, "sample %zu: t_us %u (previous %u, had one %d), gyr %a %a %a, acc %a %a %a, flags 0x%x\n",
+                    k / SAMPLE_BYTES, (unsigned)x.t_us, (unsigned)(x.t_us - d), has_prev_f, (double)x.gyr[0],
+                    (double)x.gyr[1], (double)x.gyr[2], (double)x.acc[0], (double)x.acc[1], (double)x.acc[2],
+                    (unsigned)fl);
+            FUZZ_CHECK(!bad_value || rejected);
+            FUZZ_CHECK(!back || rejected || (fl & FUSION_FLAG_GAP));
         }
         t_prev = x.t_us;
     }
