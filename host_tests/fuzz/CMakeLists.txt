@@ -3,8 +3,9 @@
 # UPRIGHT_FUZZ=ON, which the preset host-fuzz sets: clang, the whole build
 # with ASan + UBSan (float-cast-overflow included, no recovery) and
 # coverage instrumentation (-fsanitize=fuzzer-no-link); the targets link
-# libFuzzer. Each ctest runs one target for a fixed number of inputs from
-# its seed corpus (corpus/<target>/), -max_total_time as a hang guard only;
+# libFuzzer. Each ctest runs one target for FUZZ_SECONDS (60: issue 11's
+# "at least 60 s in CI") from its seed corpus (corpus/<target>/) and fails
+# only on a finding, never on the number of inputs (run-fuzz prints it);
 # tools/fuzz does the long runs. See README.md in this folder.
 option(UPRIGHT_FUZZ "Build the libFuzzer targets (clang; preset host-fuzz)" OFF)
 if(NOT UPRIGHT_FUZZ)
@@ -17,37 +18,49 @@ endif()
 set(_corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 add_custom_target(fuzz)
 
-# upright_fuzz(NAME RUNS SOURCES...): the target, and its ctest of RUNS
-# inputs (chosen for about 30-60 s on the CI machine's 2 cores).
-function(upright_fuzz name runs)
+set(FUZZ_SECONDS 60 CACHE STRING "seconds of each fuzz target's ctest (label fuzz)")
+if(NOT FUZZ_SECONDS MATCHES "^[1-9][0-9]*$")
+  message(FATAL_ERROR "FUZZ_SECONDS must be a positive whole number of seconds, not '${FUZZ_SECONDS}'")
+endif()
+
+# upright_fuzz(NAME IN_CTEST SOURCES...): the target, and (IN_CTEST 1) its
+# ctest of FUZZ_SECONDS.
+function(upright_fuzz name in_ctest)
   add_executable(${name} ${ARGN})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_libraries(${name} PRIVATE upright_warnings m)
   add_dependencies(fuzz ${name})
-  if(runs GREATER 0)
+  if(in_ctest)
     add_test(NAME ${name}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-fuzz $<TARGET_FILE:${name}> ${_corpus}/${name}
-              ${CMAKE_CURRENT_BINARY_DIR}/work/${name} ${runs})
-    set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT 150)
+              ${CMAKE_CURRENT_BINARY_DIR}/work/${name} ${FUZZ_SECONDS})
+    math(EXPR _limit "${FUZZ_SECONDS} + 90")
+    set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT ${_limit})
   endif()
 endfunction()
 
-upright_fuzz(fuzz_trace_csv 500000 fuzz_trace_csv.c)
+upright_fuzz(fuzz_trace_csv 1 fuzz_trace_csv.c)
 target_link_libraries(fuzz_trace_csv PRIVATE upright_hal_host)
 
-upright_fuzz(fuzz_trace_bin 600000 fuzz_trace_bin.c)
+upright_fuzz(fuzz_trace_bin 1 fuzz_trace_bin.c)
 target_link_libraries(fuzz_trace_bin PRIVATE upright_hal_host)
 
-upright_fuzz(fuzz_candump 800000 fuzz_candump.c ${PROJECT_SOURCE_DIR}/tools/canmon/candump.c)
+upright_fuzz(fuzz_candump 1 fuzz_candump.c ${PROJECT_SOURCE_DIR}/tools/canmon/candump.c)
 target_include_directories(fuzz_candump PRIVATE ${PROJECT_SOURCE_DIR}/tools/canmon)
 
-upright_fuzz(fuzz_tlm_cmd 100000 fuzz_tlm_cmd.c)
+upright_fuzz(fuzz_tlm_cmd 1 fuzz_tlm_cmd.c)
 target_link_libraries(fuzz_tlm_cmd PRIVATE upright_telemetry upright_app upright_hal_host)
 
-upright_fuzz(fuzz_fusion 500000 fuzz_fusion.c)
+upright_fuzz(fuzz_fusion 1 fuzz_fusion.c)
 target_link_libraries(fuzz_fusion PRIVATE upright_fusion upright_app)
 
 # The fusion with every setting drawn from its accepted range.
-upright_fuzz(fuzz_fusion_settings 300000 fuzz_fusion.c)
+upright_fuzz(fuzz_fusion_settings 1 fuzz_fusion.c)
 target_compile_definitions(fuzz_fusion_settings PRIVATE FUZZ_SETTINGS=1)
 target_link_libraries(fuzz_fusion_settings PRIVATE upright_fusion upright_app)
+
+upright_fuzz(fuzz_paramfile 1 fuzz_paramfile.c)
+target_link_libraries(fuzz_paramfile PRIVATE upright_store_params)
+
+upright_fuzz(fuzz_param_store 1 fuzz_param_store.c)
+target_link_libraries(fuzz_param_store PRIVATE upright_app upright_hal_host)
