@@ -702,6 +702,12 @@ static int setup_telemetry(const fw_linux_opts_t *o, const hal_can_t *canp)
         fprintf(stderr, "upright-linux: telemetry configuration refused\n");
         return -1;
     }
+    /* the socket receives the command ids only, as the STM32's list filter */
+    uint16_t cmd_ids[TLM_OFF_ERROR];
+    if (canp &&
+        hal_linux_can_set_filter(&can, cmd_ids, (uint32_t)tlm_cmd_ids(tc.base_id, cmd_ids, TLM_OFF_ERROR)) != HAL_OK) {
+        return -1;
+    }
     return 0;
 }
 

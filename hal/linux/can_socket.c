@@ -8,6 +8,7 @@
 #include <linux/can/raw.h>
 #include <linux/sock_diag.h>
 #include <net/if.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -89,6 +90,47 @@ hal_status_t hal_linux_can_open(hal_linux_can_t *c, const char *ifname, int rcvb
         return HAL_E_IO;
     }
     c->fd = fd;
+    return HAL_OK;
+}
+
+_Static_assert(sizeof(hal_linux_can_filter_t) == sizeof(struct can_filter) &&
+                   offsetof(hal_linux_can_filter_t, can_mask) == offsetof(struct can_filter, can_mask),
+               "hal_linux_can_filter_t is struct can_filter");
+
+int hal_linux_can_filter_table(const uint16_t *ids, uint32_t n, hal_linux_can_filter_t *out, uint32_t max)
+{
+    if (n > HAL_LINUX_CAN_FILTER_MAX || n > max || (n > 0u && (ids == NULL || out == NULL))) {
+        return -1;
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        if (ids[i] > CAN_SFF_MASK) {
+            return -1;
+        }
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        out[i].can_id = ids[i];
+        out[i].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+    }
+    return (int)n;
+}
+
+hal_status_t hal_linux_can_set_filter(hal_linux_can_t *c, const uint16_t *ids, uint32_t n)
+{
+    struct can_filter f[HAL_LINUX_CAN_FILTER_MAX];
+    hal_linux_can_filter_t t[HAL_LINUX_CAN_FILTER_MAX];
+    if (c == NULL || c->fd < 0 || hal_linux_can_filter_table(ids, n, t, HAL_LINUX_CAN_FILTER_MAX) < 0) {
+        fprintf(stderr, "hal_linux_can_set_filter: bad argument (%u ids)\n", (unsigned)n);
+        return HAL_E_PARAM;
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        f[i].can_id = t[i].can_id;
+        f[i].can_mask = t[i].can_mask;
+    }
+    /* optlen 0: no filter entry, nothing passes (linux/can/raw.c) */
+    if (setsockopt(c->fd, SOL_CAN_RAW, CAN_RAW_FILTER, n > 0u ? f : NULL, (socklen_t)(n * sizeof f[0])) != 0) {
+        fprintf(stderr, "hal_linux_can_set_filter: CAN_RAW_FILTER: %s\n", strerror(errno));
+        return HAL_E_IO;
+    }
     return HAL_OK;
 }
 

@@ -77,6 +77,26 @@ hal_status_t hal_linux_can_send(void *ctx, const hal_can_frame_t *f);
 hal_status_t hal_linux_can_recv(void *ctx, hal_can_frame_t *f);
 hal_status_t hal_linux_can_status(void *ctx, hal_can_status_t *st);
 
+/* Acceptance filter (CAN_RAW_FILTER), the one list of ids the STM32's
+ * bxCAN list filter takes too (stm32_can_set_filter, from tlm_cmd_ids):
+ * after it, recv() and recv_any() see only 11-bit data frames whose id is
+ * one of ids[0..n); remote (RTR) frames and 29-bit frames with the same
+ * number are dropped by the kernel. Error frames still update the status
+ * (CAN_RAW_ERR_FILTER is separate). n = 0 passes no data frame. HAL_E_PARAM
+ * (filter unchanged) for n > HAL_LINUX_CAN_FILTER_MAX, ids NULL with n > 0,
+ * or an id above 0x7FF; HAL_E_IO when the socket refuses it. Without a call
+ * every frame passes (monitors). */
+#define HAL_LINUX_CAN_FILTER_MAX 32u
+typedef struct hal_linux_can_filter {
+    uint32_t can_id, can_mask; /* struct can_filter (linux/can.h), field for field */
+} hal_linux_can_filter_t;
+hal_status_t hal_linux_can_set_filter(hal_linux_can_t *c, const uint16_t *ids, uint32_t n);
+/* The table set_filter programs: out[i] = {ids[i], CAN_SFF_MASK |
+ * CAN_EFF_FLAG | CAN_RTR_FLAG} (the id and both flags must match: a
+ * standard data frame). Returns n, or -1 for the arguments set_filter
+ * refuses (or max < n). */
+int hal_linux_can_filter_table(const uint16_t *ids, uint32_t n, hal_linux_can_filter_t *out, uint32_t max);
+
 /* Every frame as the socket delivers it, for monitors (upright-canmon):
  * data, remote and error frames alike (error frames also update the status,
  * as in recv()). can_id keeps the SocketCAN flags of linux/can.h

@@ -92,6 +92,9 @@ endif()
 # The sysfs PWM backend on a folder needs no kernel: a plain unit test.
 add_test(NAME hal_linux_pwm_folder COMMAND test_hal_linux pwm ${CMAKE_CURRENT_BINARY_DIR}/pwmroot)
 set_tests_properties(hal_linux_pwm_folder PROPERTIES LABELS unit)
+# The SocketCAN acceptance filter's table (the socket itself: vm_hal_linux).
+add_test(NAME hal_linux_can_filter_table COMMAND test_hal_linux can-filter-table)
+set_tests_properties(hal_linux_can_filter_table PROPERTIES LABELS unit)
 
 # upright-linux --sim in the VM with upright-canmon, candump/cansend/cangen
 # and gpio-sim (needs H3's step + simulation and H5's telemetry + monitor).

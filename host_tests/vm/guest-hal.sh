@@ -7,6 +7,7 @@ rc=0
 run() { echo "== test_hal_linux $*"; test_hal_linux "$@" || rc=1; }
 run can-burst vcan0 5000
 run can-errors vcan0
+run can-filter vcan0
 run gpio $GPIO_CHIP $GPIO_SIM
 i2c=""
 for d in /sys/class/i2c-dev/*; do

@@ -6,6 +6,8 @@
  *
  * usage: test_hal_linux can-burst IFNAME FRAMES
  *        test_hal_linux can-errors IFNAME
+ *        test_hal_linux can-filter IFNAME   (CAN_RAW_FILTER: command ids only, no RTR, no 29-bit)
+ *        test_hal_linux can-filter-table   (the filter table; runs anywhere)
  *        test_hal_linux gpio /dev/gpiochipN SIM_SYSFS_DIR
  *        test_hal_linux rt RATE_HZ SECONDS [/dev/gpiochipN SIM_SYSFS_DIR]   (deadlines, or data-ready edges)
  *        test_hal_linux rt-nopriv RATE_HZ SECONDS   (as uid 65534: SCHED_FIFO refused, loop still runs)
@@ -154,6 +156,70 @@ static int can_errors(const char *ifname)
     hal_linux_can_recv(&c, &f);
     hal_linux_can_status(&c, &st);
     CHECK(st.bus_off == 0 && st.error_passive == 0 && st.error_frames == 3, "controller restart clears bus-off");
+    close(s);
+    hal_linux_can_close(&c);
+    return g_fail ? 1 : 0;
+}
+
+/* The acceptance filter's table, without a kernel. */
+static int can_filter_table(void)
+{
+    const uint16_t ids[3] = {0x120, 0x125, 0x7FF};
+    hal_linux_can_filter_t t[HAL_LINUX_CAN_FILTER_MAX];
+    CHECK(hal_linux_can_filter_table(ids, 3, t, HAL_LINUX_CAN_FILTER_MAX) == 3, "3 ids -> 3 entries");
+    for (int i = 0; i < 3; i++) {
+        CHECK(t[i].can_id == ids[i] && t[i].can_mask == (CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG),
+              "entry %d: id 0x%x, mask 0x%x: the id, and standard data frames only", i, t[i].can_id, t[i].can_mask);
+        /* what the kernel computes (linux/can/raw.c): (id & mask) == (can_id & mask) */
+        uint32_t rtr = ids[i] | CAN_RTR_FLAG, eff = ids[i] | CAN_EFF_FLAG, other = (ids[i] ^ 1u) & CAN_SFF_MASK;
+        CHECK((ids[i] & t[i].can_mask) == (t[i].can_id & t[i].can_mask), "entry %d passes its data frame", i);
+        CHECK((rtr & t[i].can_mask) != (t[i].can_id & t[i].can_mask) &&
+                  (eff & t[i].can_mask) != (t[i].can_id & t[i].can_mask) &&
+                  (other & t[i].can_mask) != (t[i].can_id & t[i].can_mask),
+              "entry %d drops its RTR frame, the 29-bit frame of the same number and id ^ 1", i);
+    }
+    const uint16_t bad[1] = {0x800};
+    CHECK(hal_linux_can_filter_table(bad, 1, t, HAL_LINUX_CAN_FILTER_MAX) == -1, "id 0x800 refused");
+    CHECK(hal_linux_can_filter_table(ids, HAL_LINUX_CAN_FILTER_MAX + 1u, t, HAL_LINUX_CAN_FILTER_MAX + 1u) == -1,
+          "more than HAL_LINUX_CAN_FILTER_MAX ids refused");
+    CHECK(hal_linux_can_filter_table(ids, 3, t, 2) == -1, "a table too small refused");
+    CHECK(hal_linux_can_filter_table(NULL, 1, t, 4) == -1, "NULL ids refused");
+    CHECK(hal_linux_can_filter_table(NULL, 0, t, 4) == 0, "no ids: an empty table");
+    hal_linux_can_t closed = {.fd = -1};
+    CHECK(hal_linux_can_set_filter(&closed, ids, 3) == HAL_E_PARAM, "set_filter on a closed socket: HAL_E_PARAM");
+    return g_fail ? 1 : 0;
+}
+
+/* The filter on a real socket: only the command ids' data frames arrive. */
+static int can_filter(const char *ifname)
+{
+    hal_linux_can_t c;
+    CHECK(hal_linux_can_open(&c, ifname, 0, 0) == HAL_OK, "open %s", ifname);
+    const uint16_t ids[2] = {0x120, 0x125};
+    CHECK(hal_linux_can_set_filter(&c, ids, 2) == HAL_OK, "CAN_RAW_FILTER set (2 ids)");
+    const uint16_t bad[1] = {0x800};
+    CHECK(hal_linux_can_set_filter(&c, bad, 1) == HAL_E_PARAM, "id 0x800 refused, the filter unchanged");
+    int s = socket(PF_CAN, SOCK_RAW, CAN_RAW);
+    struct sockaddr_can a = {.can_family = AF_CAN, .can_ifindex = (int)if_nametoindex(ifname)};
+    CHECK(s >= 0 && bind(s, (struct sockaddr *)&a, sizeof a) == 0, "sender socket");
+    const canid_t sent[] = {0x121, 0x120 | CAN_RTR_FLAG, 0x120 | CAN_EFF_FLAG, 0x000, 0x120, 0x7FF, 0x125, 0x124};
+    for (size_t i = 0; i < sizeof sent / sizeof sent[0]; i++) {
+        struct can_frame d = {.can_id = sent[i], .len = 1, .data = {(uint8_t)i}};
+        if (write(s, &d, sizeof d) != (ssize_t)sizeof d) perror("write");
+    }
+    inject_error(s, CAN_ERR_BUSOFF, 0, 0, 0);
+    hal_can_frame_t f;
+    CHECK(hal_linux_can_recv(&c, &f) == HAL_OK && f.id == 0x120 && f.data[0] == 4, "0x120's data frame arrives");
+    CHECK(hal_linux_can_recv(&c, &f) == HAL_OK && f.id == 0x125 && f.data[0] == 6,
+          "then 0x125's (0x121, 0x120 RTR, 29-bit 0x120, 0x000, 0x7FF, 0x124 dropped)");
+    CHECK(hal_linux_can_recv(&c, &f) == HAL_E_AGAIN, "nothing else");
+    hal_can_status_t st;
+    hal_linux_can_status(&c, &st);
+    CHECK(st.bus_off == 1 && st.error_frames == 1, "error frames still reach the status (bus-off)");
+    CHECK(hal_linux_can_set_filter(&c, NULL, 0) == HAL_OK, "an empty filter");
+    struct can_frame d = {.can_id = 0x120, .len = 0};
+    if (write(s, &d, sizeof d) != (ssize_t)sizeof d) perror("write");
+    CHECK(hal_linux_can_recv(&c, &f) == HAL_E_AGAIN, "passes no data frame");
     close(s);
     hal_linux_can_close(&c);
     return g_fail ? 1 : 0;
@@ -537,6 +603,8 @@ int main(int argc, char **argv)
     setvbuf(stdout, NULL, _IOLBF, 0);
     if (argc >= 4 && strcmp(argv[1], "can-burst") == 0) return can_burst(argv[2], atol(argv[3]));
     if (argc >= 3 && strcmp(argv[1], "can-errors") == 0) return can_errors(argv[2]);
+    if (argc >= 3 && strcmp(argv[1], "can-filter") == 0) return can_filter(argv[2]);
+    if (argc >= 2 && strcmp(argv[1], "can-filter-table") == 0) return can_filter_table();
     if (argc >= 4 && strcmp(argv[1], "gpio") == 0) {
         snprintf(simdir, sizeof simdir, "%s", argv[3]);
         return gpio_test(argv[2]);
@@ -580,7 +648,8 @@ int main(int argc, char **argv)
     if (argc >= 4 && strcmp(argv[1], "i2c") == 0) return i2c_test(argv[2], (unsigned)strtoul(argv[3], NULL, 0));
     if (argc >= 3 && strcmp(argv[1], "pwm") == 0) return pwm_test(argv[2]);
     fprintf(stderr,
-            "usage: %s can-burst IF N | can-errors IF | gpio CHIP SIMDIR | rt RATE SECONDS [CHIP SIMDIR] | "
+            "usage: %s can-burst IF N | can-errors IF | can-filter IF | can-filter-table | gpio CHIP SIMDIR | rt RATE "
+            "SECONDS [CHIP SIMDIR] | "
             "i2c DEV ADDR | pwm DIR\n",
             argv[0]);
     return 2;
