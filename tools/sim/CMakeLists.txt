@@ -16,7 +16,7 @@ add_library(upright_faults STATIC sim_faults.c)
 target_include_directories(upright_faults PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(upright_faults PUBLIC upright_sim upright_telemetry upright_hal_host m PRIVATE upright_warnings)
 add_executable(upright-faults faults_main.c)
-target_link_libraries(upright-faults PRIVATE upright_faults upright_warnings)
+target_link_libraries(upright-faults PRIVATE upright_faults upright_tool_common upright_warnings)
 
 # upright-soak: the soak benchmark (24 simulated hours by default).
 add_executable(upright-soak soak_main.c)

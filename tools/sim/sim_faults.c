@@ -477,6 +477,15 @@ static int setup(fx_ctx_t *c, uint64_t seed)
     return 0;
 }
 
+static fx_imu_tap_fn s_tap;
+static void *s_tap_ctx;
+
+void fx_set_imu_tap(fx_imu_tap_fn fn, void *ctx)
+{
+    s_tap = fn;
+    s_tap_ctx = ctx;
+}
+
 int fx_run(int i, uint64_t seed, fx_result_t *r)
 {
     if (i < 0 || i >= N_SC || !r) return -1;
@@ -530,6 +539,7 @@ int fx_run(int i, uint64_t seed, fx_result_t *r)
             c.bd.imu_fresh = 0;
         } else {
             sim_board_put_sample(&c.bd, &c.smp);
+            if (s_tap && c.bd.imu_status == HAL_OK) s_tap(s_tap_ctx, &c.smp);
         }
         sim_board_put_odometry(&c.bd, &c.odo);
 

@@ -39,6 +39,8 @@
 
 #include <stdint.h>
 
+#include "hal_imu.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -75,6 +77,13 @@ const char *fx_outcome_name(int o);
 /* Runs scenario i with the given seed (fault moment, noise). 0 when it ran
  * (r->pass says whether it passed), negative on a setup error. */
 int fx_run(int i, uint64_t seed, fx_result_t *r);
+
+/* Every IMU sample the firmware is given, in step order, during the runs
+ * that follow (a failed read or a dropped sample gives none): upright-faults
+ * --trace-dir records them for the emulated MCU. fn NULL: no tap (the
+ * default). */
+typedef void (*fx_imu_tap_fn)(void *ctx, const hal_imu_sample_t *s);
+void fx_set_imu_tap(fx_imu_tap_fn fn, void *ctx);
 
 #ifdef __cplusplus
 }
