@@ -18,3 +18,7 @@ string(REPLACE ";" " " _names "${_faults}")
 add_test(NAME faults_list_complete COMMAND sh -c
   "test \"$(\"$0\" --list | cut -d' ' -f1 | tr '\\n' ' ')\" = \"$1 \"" $<TARGET_FILE:upright-faults> "${_names}")
 set_tests_properties(faults_list_complete PROPERTIES LABELS "faults" TIMEOUT 30)
+# upright-faults --trace-dir (tools/bench/qemu-faults-bench's input).
+add_test(NAME faults_trace_dir COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_trace_dir.sh $<TARGET_FILE:upright-faults>
+                                       $<TARGET_FILE:upright-bin2csv>)
+set_tests_properties(faults_trace_dir PROPERTIES LABELS "faults" TIMEOUT 60)
