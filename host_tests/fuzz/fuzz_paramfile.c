@@ -6,7 +6,7 @@
  * --params and canmon --upload read).
  *
  * Input: byte 0 says how to read the rest:
- *   bit 0      store_params with table_only (the store's and CAN's rule);
+ *   bit 0      unused (was store_params' table_only; every name is a table row now);
  *   bit 1      the rest is one VALUE (fw_paramfile_parse_value), not a file;
  *   bit 2      with bit 1: the rest's first 4 bytes are a float's raw bits
  *              for the writer (fw_paramfile_format_value).
@@ -19,7 +19,8 @@
  *            p.entries is the number of entries, and the entries formatted
  *            back (fw_paramfile_format_header/_line) parse to the same
  *            names, units and value bits (the writer's round trip);
- *   binding  store_params_text over the defaults: on success the set
+ *   binding  store_params_text over the defaults (every name a table row,
+ *            cal.* included): on success the set
  *            passes fw_config_check and fusion_cal_check (the schema) and
  *            every table entry reads back from the configuration with its
  *            bits; the set encoded as a store block (fw_store_encode)
@@ -145,12 +146,11 @@ static void round_trip(void)
 }
 
 /* The file bound to the configuration over the defaults. */
-static void binding(const char *text, size_t len, int table_only)
+static void binding(const char *text, size_t len)
 {
     char err[512];
     memcpy(&g_c, &g_def, sizeof g_c);
     memset(&g_sp, 0, sizeof g_sp);
-    g_sp.table_only = table_only;
     int rc = store_params_text(&g_sp, "f.params", text, len, &g_c, err, sizeof err);
     if (rc != 0) {
         FUZZ_CHECK(rc == -1 && strncmp(err, "f.params:", 9) == 0);
@@ -158,7 +158,7 @@ static void binding(const char *text, size_t len, int table_only)
         return;
     }
     FUZZ_CHECK(fw_config_check(&g_c) == FW_PARAM_OK && fusion_cal_check(&g_c.cal) == FUSION_OK);
-    FUZZ_CHECK(g_sp.n_table <= g_sp.n && (!table_only || g_sp.n_table == g_sp.n));
+    FUZZ_CHECK(g_sp.n_table == g_sp.n); /* every name the binding takes is a table row */
     for (size_t i = 0; i < g_sp.n_table; i++) {
         const fw_param_info_t *p = fw_param_find(g_sp.id[i]);
         FUZZ_CHECK(p != NULL);
@@ -245,6 +245,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (parse(&g_a, g_text, n) == FW_PARAMFILE_OK) {
         round_trip();
     }
-    binding(g_text, n, mode & 1u);
+    binding(g_text, n);
     return 0;
 }
