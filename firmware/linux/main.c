@@ -220,8 +220,9 @@ static int parse_float(const char *s, float lo, float hi, float *out)
 static int parse_list(const char *s, int *out, int n, int allow_none)
 {
     char buf[128];
-    if (strlen(s) >= sizeof buf) return -1;
-    strcpy(buf, s);
+    const size_t len = strlen(s);
+    if (len >= sizeof buf) return -1;
+    memcpy(buf, s, len + 1u);
     char *save = NULL, *tok = strtok_r(buf, ",", &save);
     for (int i = 0; i < n; i++, tok = strtok_r(NULL, ",", &save)) {
         long v;
@@ -310,8 +311,9 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
         } else if (strcmp(a, "--gpio-active-low") == 0) {
             static const char *const names[HAL_GPIO_NUM_LINES] = {"enable", "led", "fault", "stop"};
             char buf[64];
-            if (strlen(v) >= sizeof buf) return bad(a, v, "too long");
-            strcpy(buf, v);
+            const size_t len = strlen(v);
+            if (len >= sizeof buf) return bad(a, v, "too long");
+            memcpy(buf, v, len + 1u);
             char *save = NULL;
             for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
                 int k = -1;
@@ -333,8 +335,9 @@ static int parse_args(int argc, char **argv, fw_linux_opts_t *o)
             o->hall_cpr = (uint32_t)n;
         } else if (strcmp(a, "--hall-reverse") == 0) {
             char buf[64];
-            if (strlen(v) >= sizeof buf) return bad(a, v, "too long");
-            strcpy(buf, v);
+            const size_t len = strlen(v);
+            if (len >= sizeof buf) return bad(a, v, "too long");
+            memcpy(buf, v, len + 1u);
             char *save = NULL;
             for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
                 if (strcmp(t, "left") == 0)
@@ -720,7 +723,7 @@ static int setup_log(const fw_linux_opts_t *o)
         fprintf(stderr, "upright-linux: --log %s: %s\n", o->log_path, strerror(errno));
         return -1;
     }
-    setvbuf(log_file, log_buf, _IOFBF, sizeof log_buf);
+    (void)setvbuf(log_file, log_buf, _IOFBF, sizeof log_buf); /* only the buffering changes if it fails */
     log_every = o->log_every;
     log_header(o->sim);
     pthread_attr_t at;
@@ -729,7 +732,7 @@ static int setup_log(const fw_linux_opts_t *o)
     pthread_attr_setschedpolicy(&at, SCHED_OTHER);
     struct sched_param sp0 = {.sched_priority = 0};
     pthread_attr_setschedparam(&at, &sp0);
-    pthread_attr_setstacksize(&at, 256u * 1024u);
+    pthread_attr_setstacksize(&at, (size_t)256u * 1024u);
     int e = pthread_create(&log_thread, &at, log_writer, NULL);
     if (e != 0) {
         fprintf(stderr, "upright-linux: cannot start the log writer: %s\n", strerror(e));
@@ -834,7 +837,7 @@ static void run_loop(const fw_linux_opts_t *o, fw_linux_run_t *run)
         run->st = fw_app_step(&app);
         run->steps++;
         if (arm_pending && rt.ticks > 0) {
-            fw_app_command(&app, FW_CMD_ARM_REQUEST);
+            (void)fw_app_command(&app, FW_CMD_ARM_REQUEST); /* a refusal shows in the state printed below */
             arm_pending = 0;
         }
         const fw_snapshot_t *s = fw_app_snapshot(&app);
@@ -865,13 +868,19 @@ static void stop_outputs(void)
     hal_linux_wdog_shutdown(&wdog);
 }
 
-static void stop_log(void)
+/* 0, or -1 when a write of the log failed (disk full, I/O error): such an
+ * error is sticky in the stream, so ferror and fclose see every lost row. */
+static int stop_log(const fw_linux_opts_t *o)
 {
-    if (log_file) {
-        atomic_store(&log_stop, 1);
-        pthread_join(log_thread, NULL);
-        fclose(log_file);
+    if (!log_file) return 0;
+    atomic_store(&log_stop, 1);
+    pthread_join(log_thread, NULL);
+    const int log_bad = ferror(log_file);
+    if ((fclose(log_file) != 0) || (log_bad != 0)) {
+        fprintf(stderr, "upright-linux: --log %s: write failed: the log is incomplete\n", o->log_path);
+        return -1;
     }
+    return 0;
 }
 
 /* The figures on stdout, one key=value per line. */
@@ -925,10 +934,10 @@ int main(int argc, char **argv)
     run_loop(&o, &run);
     stop_outputs();
     run.wall_s = (double)(hal_linux_monotonic_ns() - t0) * 1e-9;
-    stop_log();
+    const int log_failed = stop_log(&o) != 0;
     report(&o, &run);
     if (o.gpio_chip) hal_linux_gpio_close(&gpio);
     hal_linux_hall_close(&hall);
     if (o.can_if) hal_linux_can_close(&can);
-    return run.st == HAL_OK || run.st == HAL_E_EOF ? 0 : 1;
+    return (run.st == HAL_OK || run.st == HAL_E_EOF) && !log_failed ? 0 : 1;
 }

@@ -80,5 +80,9 @@ else
     echo "FAIL calibration: max |pitch| $t0 deg uncalibrated, $t1 from --params, $t2 from --store (want < 0.1, 0.4..0.8, the same)"
     rc=1
 fi
+# a log that cannot be written (disk full) is an error, not a silent exit 0 (found by tools/analyse: cert-err33-c)
+if [ -w /dev/full ]; then
+    expect 1 "write failed" --sim --time-scale 0 --priority 0 --no-mlock --duration 1 --quiet --watchdog-ms 10000 --log /dev/full
+fi
 expect 0 "usage" --help
 exit $rc
