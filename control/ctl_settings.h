@@ -40,6 +40,7 @@ extern "C" {
 #define CTL_SETTING_TYPE_F32                                              float
 #define CTL_SETTING_TYPE_U32                                              uint32_t
 #define CTL_SETTING_FIELD(name, kind, unit, def, lo, hi, id, cls, desc)   CTL_SETTING_TYPE_##kind name;
+/* NOLINTNEXTLINE(bugprone-macro-parentheses): def may be a braced list, name is a member designator */
 #define CTL_SETTING_DEFAULT(name, kind, unit, def, lo, hi, id, cls, desc) .name = def,
 
 /* The step period both modules accept [s]: 4000 Hz .. 20 Hz. */

@@ -469,7 +469,7 @@ static int mag_update(fusion_t *f, const float R[9], const float mag[3], float x
 /* v <- v + e x v: v turned with the small correction e (earth frame). */
 static inline void rotate_small(float v[3], const float e[3])
 {
-    float c[3] = {e[1] * v[2] - e[2] * v[1], e[2] * v[0] - e[0] * v[2], e[0] * v[1] - e[1] * v[0]};
+    const float c[3] = {e[1] * v[2] - e[2] * v[1], e[2] * v[0] - e[0] * v[2], e[0] * v[1] - e[1] * v[0]};
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) v[i] += c[i];
 }

@@ -125,7 +125,7 @@ void fusion_quat_rk4(float q[4], const float w0[3], const float w1[3], float T)
     float s = T / 6.0f;
     FUSION_UNROLL
     for (int i = 0; i < 4; i++) q[i] += s * (k1[i] + 2.0f * (k2[i] + k3[i]) + k4[i]);
-    fusion_quat_normalise(q);
+    (void)fusion_quat_normalise(q); /* a degenerate q becomes identity (fusion_quat.h) */
 }
 
 /* q <- dq (x) q (left) or q (x) dq with dq = exp(v) for the half-angle
@@ -133,12 +133,12 @@ void fusion_quat_rk4(float q[4], const float w0[3], const float w1[3], float T)
  * t2 = |v|^2; renormalised. */
 static void rotate_small(float q[4], const float u[3], float k, int left)
 {
-    float v[3] = {u[0] * k, u[1] * k, u[2] * k};
+    const float v[3] = {u[0] * k, u[1] * k, u[2] * k};
     float t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     float c = 1.0f - t2 * (1.0f / 6.0f);
     float dq[4] = {1.0f - 0.5f * t2 + t2 * t2 * (1.0f / 24.0f), c * v[0], c * v[1], c * v[2]};
     fusion_quat_mul(left ? dq : q, left ? q : dq, q);
-    fusion_quat_normalise(q);
+    (void)fusion_quat_normalise(q); /* a product of unit quaternions: never degenerate */
 }
 
 void fusion_quat_rk4_const(float q[4], const float w[3], float T)

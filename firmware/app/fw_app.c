@@ -241,7 +241,7 @@ static int read_odometry(fw_app_t *app)
     }
 done:;
     int valid = app->odo_have && app->odo_age <= app->cfg.odo_stale_steps;
-    app->snap.odo_fallbacks += (uint32_t)(app->snap.odo_valid & !valid);
+    app->snap.odo_fallbacks += (uint32_t)((app->snap.odo_valid != 0u) && !valid);
     app->snap.odo_valid = (uint8_t)valid;
     return valid;
 }

@@ -33,6 +33,8 @@
  * (_x, _y, _z), a 3x3 matrix nine (_00 .. _22), with consecutive ids; a
  * matrix given as two lines (fusion_cal.h) has its diagonal in M33_DIAG
  * and the rest in M33_OFF, element (r, c) at id + 3r + c either way. */
+/* NOLINTBEGIN(bugprone-macro-parentheses): pre is a string literal that is
+ * concatenated and path a member designator for offsetof; parentheses break both */
 #define ROW_(full_name, path, type, unit, lo, hi, id, cls, desc) \
     {(uint16_t)(id), (uint16_t)offsetof(fw_config_t, path), type, FW_PARAM_##cls, lo, hi, full_name, unit, DOC_(desc)},
 #define ROW_F32(pre, name, path, unit, lo, hi, id, cls, desc) \
@@ -66,6 +68,7 @@
     ROW_(pre #name "_12", path[5], FW_PARAM_F32, unit, lo, hi, (id) + 5, cls, desc) \
     ROW_(pre #name "_20", path[6], FW_PARAM_F32, unit, lo, hi, (id) + 6, cls, desc) \
     ROW_(pre #name "_21", path[7], FW_PARAM_F32, unit, lo, hi, (id) + 7, cls, desc)
+/* NOLINTEND(bugprone-macro-parentheses) */
 
 static const fw_param_info_t k_params[] = {FW_SYS_SETTINGS(SYS_) CTL_BALANCE_SETTINGS(CTL_) CTL_SUP_SETTINGS(SUP_)
                                                FUSION_SETTINGS(FUSION_) FUSION_CAL_SETTINGS(CAL_)};

@@ -76,6 +76,7 @@ typedef enum fw_param_class {
     X(FW_PARAM_E_BOOT, 6, "BootOnly") \
     X(FW_PARAM_E_UNSTABLE, 7, "UnstableGains") \
     X(FW_PARAM_E_JOINT, 16, "Joint")
+/* NOLINTNEXTLINE(bugprone-macro-parentheses): name is the enumerator being declared */
 #define FW_PARAM_STATUS_ENUM_(name, code, label) name = code,
 typedef enum fw_param_status {
     FW_PARAM_STATUSES(FW_PARAM_STATUS_ENUM_)

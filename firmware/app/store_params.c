@@ -68,7 +68,7 @@ int store_params_file(store_params_t *sp, const char *path, fw_config_t *c, char
     }
     size_t len = fread(s_text, 1, sizeof s_text, f);
     int rerr = ferror(f);
-    fclose(f);
+    (void)fclose(f); /* read only: nothing to lose */
     if (rerr) {
         snprintf(err, err_len, "%s: read error", path);
         return -1;

@@ -143,7 +143,6 @@ static struct {
     hal_imu_sample_t last;
     hal_status_t st;
     uint32_t read_cyc;
-    uint32_t overhead;
 } s_px;
 
 static hal_status_t proxy_read(void *ctx, hal_imu_sample_t *out)
@@ -473,12 +472,12 @@ static void run_steps(const emu_args_t *a, emu_run_t *r)
         /* --arm: an operator asking to arm whenever the supervisor is disarmed;
          * it arms only when its own conditions hold, so control runs too */
         if (a->arm && sn->sup_state == CTL_SUP_DISARMED) {
-            fw_app_command(&s_app, FW_CMD_ARM_REQUEST);
+            (void)fw_app_command(&s_app, FW_CMD_ARM_REQUEST); /* refused while its conditions fail: asked again */
             r->arm_requests++;
         }
         /* --clear: an operator insisting on CLEAR while stopped or faulted */
         if (a->clear && (sn->sup_state == CTL_SUP_STOPPED || sn->sup_state == CTL_SUP_FAULT)) {
-            fw_app_command(&s_app, FW_CMD_CLEAR_FAULT);
+            (void)fw_app_command(&s_app, FW_CMD_CLEAR_FAULT); /* refused while a cause persists */
         }
     }
 }

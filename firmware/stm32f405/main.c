@@ -11,6 +11,7 @@
  * parameter store (flash sectors 10/11, firmware/app/fw_store.h) is loaded
  * before anything else; parameters that fail validation hold FAULT.
  */
+#include <stddef.h>
 #include <stdint.h>
 #include "fw_app.h"
 #include "fw_store.h"
@@ -50,7 +51,7 @@ static void halt_blink(uint32_t code)
 int main(void)
 {
     stm32_board_info_t info;
-    const hal_bus_t *bus = 0;
+    const hal_bus_t *bus = NULL;
     fw_config_default(&s_cfg);
     /* The parameter store first (memory-mapped reads, no set-up needed):
      * the stored rate programs the tick. FW_STORE_INVALID runs on the

@@ -245,7 +245,7 @@ int tlm_sig_put(const tlm_sig_desc_t *s, float phys, uint8_t data[8])
     float tol = 0.01f * s->factor;
     while (raw > lo && (float)raw * s->factor + s->offset > s->max + tol) raw--;
     while (raw < hi && (float)raw * s->factor + s->offset < s->min - tol) raw++;
-    tlm_sig_put_raw(s, (uint32_t)(raw & (int64_t)0xFFFFFFFF), data);
+    tlm_sig_put_raw(s, (uint32_t)(raw & (int64_t)0xFFFFFFFFu), data);
     return clamped;
 }
 
@@ -805,7 +805,7 @@ static void handle_frame(tlm_t *t, const hal_can_frame_t *f)
     int accepted = 1;
     switch (off) {
     case TLM_OFF_CMD_STOP:
-        do_command(t, FW_CMD_OPERATOR_STOP, NULL);
+        (void)do_command(t, FW_CMD_OPERATOR_STOP, NULL); /* a stop is never refused */
         break;
     case TLM_OFF_CMD_ARM:
         accepted = handle_arm(t, f, m);

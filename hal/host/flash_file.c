@@ -108,7 +108,7 @@ static hal_status_t ff_sync(void *ctx, uint32_t slot)
     static uint8_t img[HAL_FLASH_SLOTS * HOST_FLASH_SLOT_MAX];
     uint32_t n = f->mem.slot_size;
     for (uint32_t s = 0; s < HAL_FLASH_SLOTS; s++) {
-        memcpy(img + s * n, f->mem.mem[s], n);
+        memcpy(img + (size_t)s * n, f->mem.mem[s], n);
     }
     if (host_flash_file_write_atomic(f->path, img, (size_t)HAL_FLASH_SLOTS * n, f->err, sizeof f->err) != 0) {
         return HAL_E_IO;
@@ -180,7 +180,7 @@ hal_status_t host_flash_file_open(host_flash_file_t *f, const char *path, uint32
         snprintf(f->err, sizeof f->err, "%s: bad slot size %u", path, (unsigned)slot_size);
         return HAL_E_PARAM;
     }
-    strcpy(f->path, path);
+    memcpy(f->path, path, strlen(path) + 1u); /* its length is checked above */
     struct stat sb;
     if (lstat(path, &sb) != 0) {
         if (errno != ENOENT) {

@@ -33,6 +33,7 @@ static size_t rec_bytes(int kind)
 static int write_header(trace_bin_t *b)
 {
     uint8_t h[HAL_TRACE_HEADER_BYTES];
+    /* NOLINTNEXTLINE(bugprone-not-null-terminated-result): the magic is 4 bytes with no terminator */
     memcpy(h, b->kind == TRACE_BIN_KIND_IN ? HAL_TRACE_MAGIC_IN : HAL_TRACE_MAGIC_OUT, 4);
     hal_put_le32(h + 4, HAL_TRACE_VERSION);
     hal_put_le32(h + 8, b->count);
@@ -91,7 +92,7 @@ int trace_bin_write_in(trace_bin_t *b, const hal_imu_sample_t *x)
         return -1;
     }
     hal_put_le32(r, x->t_us);
-    for (int k = 0; k < 3; k++) {
+    for (size_t k = 0; k < 3; k++) {
         hal_put_le_f32(r + 4 + 4 * k, x->gyr[k]);
         hal_put_le_f32(r + 16 + 4 * k, x->acc[k]);
         hal_put_le_f32(r + 28 + 4 * k, x->mag[k]);
@@ -108,13 +109,13 @@ int trace_bin_write_out(trace_bin_t *b, const trace_bin_result_t *x)
         return -1;
     }
     hal_put_le32(r, x->t_us);
-    for (int k = 0; k < 4; k++) {
+    for (size_t k = 0; k < 4; k++) {
         hal_put_le_f32(r + 4 + 4 * k, x->q[k]);
     }
     hal_put_le_f32(r + 20, x->roll);
     hal_put_le_f32(r + 24, x->pitch);
     hal_put_le_f32(r + 28, x->yaw);
-    for (int k = 0; k < 3; k++) {
+    for (size_t k = 0; k < 3; k++) {
         hal_put_le_f32(r + 32 + 4 * k, x->bias[k]);
     }
     hal_put_le32(r + 44, x->flags);
@@ -264,7 +265,7 @@ int trace_bin_read_in(trace_bin_t *b, hal_imu_sample_t *x)
         return rc;
     }
     x->t_us = hal_get_le32(r);
-    for (int k = 0; k < 3; k++) {
+    for (size_t k = 0; k < 3; k++) {
         x->gyr[k] = hal_get_le_f32(r + 4 + 4 * k);
         x->acc[k] = hal_get_le_f32(r + 16 + 4 * k);
         x->mag[k] = hal_get_le_f32(r + 28 + 4 * k);
@@ -281,13 +282,13 @@ int trace_bin_read_out(trace_bin_t *b, trace_bin_result_t *x)
         return rc;
     }
     x->t_us = hal_get_le32(r);
-    for (int k = 0; k < 4; k++) {
+    for (size_t k = 0; k < 4; k++) {
         x->q[k] = hal_get_le_f32(r + 4 + 4 * k);
     }
     x->roll = hal_get_le_f32(r + 20);
     x->pitch = hal_get_le_f32(r + 24);
     x->yaw = hal_get_le_f32(r + 28);
-    for (int k = 0; k < 3; k++) {
+    for (size_t k = 0; k < 3; k++) {
         x->bias[k] = hal_get_le_f32(r + 32 + 4 * k);
     }
     x->flags = hal_get_le32(r + 44);
@@ -297,7 +298,7 @@ int trace_bin_read_out(trace_bin_t *b, trace_bin_result_t *x)
 void trace_bin_close(trace_bin_t *b)
 {
     if (b->fp != NULL && !b->writing) {
-        fclose(b->fp);
+        (void)fclose(b->fp); /* read only: nothing to lose */
         b->fp = NULL;
     }
 }

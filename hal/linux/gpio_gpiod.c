@@ -281,7 +281,7 @@ void hal_linux_gpio_force_enable_off(const hal_linux_gpio_t *g)
     }
     struct gpio_v2_line_values v;
     memset(&v, 0, sizeof v);
-    v.mask = 1ull << g->enable_index;
+    v.mask = 1ULL << g->enable_index;
     v.bits = 0; /* logical inactive: the kernel applies active-low */
     (void)ioctl(gpiod_line_request_get_fd(g->req), GPIO_V2_LINE_SET_VALUES_IOCTL, &v);
 }

@@ -84,7 +84,7 @@ hal_status_t hal_linux_i2c_open(hal_linux_i2c_t *b, const char *dev, uint16_t ad
             return errno == EBUSY ? HAL_E_NODEV : HAL_E_IO;
         }
     }
-    (void)ioctl(b->fd, I2C_RETRIES, 0ul); /* no endless retries: the caller decides */
+    (void)ioctl(b->fd, I2C_RETRIES, 0UL); /* no endless retries: the caller decides */
     i2c_set_timeout(b, 10000);
     return HAL_OK;
 }

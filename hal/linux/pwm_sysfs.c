@@ -222,8 +222,8 @@ hal_status_t hal_linux_pwm_set(void *ctx, const float duty[2])
         if (ns > p->period_ns) {
             ns = p->period_ns;
         }
-        want[2 * w] = d > 0.0f ? ns : 0u;     /* forward channel */
-        want[2 * w + 1] = d < 0.0f ? ns : 0u; /* reverse channel */
+        want[(size_t)w * 2u] = d > 0.0f ? ns : 0u;      /* forward channel */
+        want[(size_t)w * 2u + 1u] = d < 0.0f ? ns : 0u; /* reverse channel */
     }
     /* Lower the falling channel before raising the other: never both driven. */
     for (int pass = 0; pass < 2; pass++) {

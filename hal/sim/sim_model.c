@@ -280,7 +280,7 @@ void sim_imu_sample(sim_imu_t *m, const sim_vehicle_t *v, const sim_inputs_t *in
     double az = xdd * sin(p->slope) + zacc + h * (-thdd * sn - thd * thd * c);
     double ay = (s->xd + h * thd * c) * s->psid;
     double fx = ax, fy = ay, fz = az + p->g;
-    double f[3] = {c * fx - sn * fz, fy, sn * fx + c * fz};
+    const double f[3] = {c * fx - sn * fz, fy, sn * fx + c * fz};
     double w[3] = {-sn * s->psid, thd, c * s->psid};
     if (in->lifted) {
         w[1] = thd;

@@ -4,6 +4,7 @@
  * motor outputs off first, then clock, time base, tick, supply, hall
  * sensors, bus, CAN.
  */
+#include <stddef.h>
 #include "hal_stm32f405.h"
 #include "stm32f405_regs.h"
 
@@ -36,9 +37,9 @@ hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_
     b->clock = &stm32_hal_clock;
     b->gpio = &stm32_hal_gpio;
     b->watchdog = &stm32_hal_watchdog;
-    b->power = 0;
-    b->imu = 0;
-    b->odometry = 0;             /* emulation: no pads, so no hall sensors */
+    b->power = NULL;
+    b->imu = NULL;
+    b->odometry = NULL;          /* emulation: no pads, so no hall sensors */
     b->flash = &stm32_hal_flash; /* parameter store, sectors 10/11 (QEMU: read only) */
 #if !UPRIGHT_EMU
     if (stm32_power_init() == HAL_OK) b->power = &stm32_hal_power;
@@ -48,13 +49,13 @@ hal_status_t stm32_board_init(hal_board_t *b, const hal_bus_t **imu_bus, uint32_
 #endif
 #if UPRIGHT_EMU
     /* no I2C or CAN model in QEMU 7.2: their waits would only time out */
-    b->can = 0;
-    if (imu_bus) *imu_bus = 0;
+    b->can = NULL;
+    if (imu_bus) *imu_bus = NULL;
 #else
     inf.i2c_ok = (uint8_t)(stm32_i2c_init() == HAL_OK);
     if (imu_bus) *imu_bus = &stm32_hal_i2c_bus;
     inf.can_ok = (uint8_t)(stm32_can_init() == HAL_OK);
-    b->can = inf.can_ok ? &stm32_hal_can : 0;
+    b->can = inf.can_ok ? &stm32_hal_can : NULL;
 #endif
     *info = inf;
     return HAL_OK;

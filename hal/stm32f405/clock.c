@@ -61,7 +61,7 @@ void stm32_delay_us(uint32_t us)
     }
 }
 
-int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us)
+int stm32_wait_set(const volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us)
 {
     if (timeout_us > 1000000u) timeout_us = 1000000u;
     const uint32_t t0 = stm32_cycles();

@@ -146,7 +146,7 @@ hal_status_t stm32_emu_out_close(void);
 #define UPRIGHT_EMU 0
 #endif
 /* 1 when (*reg & mask) == want within timeout_us (bounded busy wait). */
-int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us);
+int stm32_wait_set(const volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us);
 int stm32_clock_init(void); /* 1 HSE, 0 HSI fallback, -1 PLL failed */
 hal_status_t stm32_tick_init(uint32_t tick_hz);
 hal_status_t stm32_gpio_init(void);

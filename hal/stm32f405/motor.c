@@ -97,6 +97,7 @@ static uint32_t duty_to_ccr(float d)
 {
     if (d > 1.0f) d = 1.0f;
     if (d < -1.0f) d = -1.0f;
+    /* NOLINTNEXTLINE(bugprone-integer-division): PWM_ARR is the timer's integer reload count by design */
     return (uint32_t)((1.0f + d) * 0.5f * (float)PWM_ARR + 0.5f);
 }
 

@@ -139,7 +139,7 @@ hal_status_t stm32_emu_imu_open(const char *path, const hal_imu_t **imu, uint32_
     if (s_in.h < 0) return in_fail(path, "cannot open input", HAL_E_IO);
     s_in.open = 1u;
     const int32_t len = stm32_sh_flen(s_in.h);
-    uint8_t hdr[HAL_TRACE_HEADER_BYTES];
+    uint8_t hdr[HAL_TRACE_HEADER_BYTES] = {0}; /* the debugger fills it (the analyser cannot see that) */
     if (len < (int32_t)HAL_TRACE_HEADER_BYTES || stm32_sh_read(s_in.h, hdr, sizeof hdr) != 0)
         return in_fail(path, "truncated header (not a UPTI trace)", HAL_E_RANGE);
     if (memcmp(hdr, HAL_TRACE_MAGIC_IN, 4) != 0) return in_fail(path, "bad magic (expected UPTI)", HAL_E_RANGE);

@@ -56,7 +56,7 @@ void stm32_test_i2c_wr(size_t off, uint32_t v)
 void stm32_test_wfi(void) {}
 void stm32_test_hw_poll(void) {}
 
-int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us)
+int stm32_wait_set(const volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us)
 {
     (void)timeout_us;
     if (reg == &STM32_FLASH->CR && mask == STM32_FLASH_CR_LOCK) {

@@ -58,7 +58,7 @@ void stm32_delay_us(uint32_t us)
 
 static int s_can_leaves_init = 1;
 
-int stm32_wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us)
+int stm32_wait_set(const volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_us)
 {
     /* bxCAN: INAK follows INRQ (when the bus lets it) */
     if (reg == &STM32_CAN1->MSR) {
