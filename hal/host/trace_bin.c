@@ -227,7 +227,7 @@ int trace_bin_open_fp(trace_bin_t *b, FILE *fp, const char *name)
     }
     uint32_t crc_hdr = 0;
     if (read_header(b, &crc_hdr) != 0 || check_records(b, crc_hdr) != 0) {
-        fclose(b->fp);
+        (void)fclose(b->fp); /* read only, and the read already failed: its error is the one reported */
         b->fp = NULL;
         return -1;
     }
