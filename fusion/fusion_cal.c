@@ -11,11 +11,13 @@
 #include <string.h>
 
 /* The defaults: each line sets its elements (designated initializers). */
+/* NOLINTBEGIN(bugprone-macro-parentheses): name is a member designator, def an initializer */
 #define DEF_V3(name, def)       .name[0] = def, .name[1] = def, .name[2] = def,
 #define DEF_M33_DIAG(name, def) .name[0] = def, .name[4] = def, .name[8] = def,
 #define DEF_M33_OFF(name, def) \
     .name[1] = def, .name[2] = def, .name[3] = def, .name[5] = def, .name[6] = def, .name[7] = def,
 #define DEF_(name, kind, unit, def, lo, hi, id, cls, desc) DEF_##kind(name, def)
+/* NOLINTEND(bugprone-macro-parentheses) */
 static const fusion_cal_t k_default = {FUSION_CAL_SETTINGS(DEF_)};
 
 /* The ranges: one row per line, its elements as a mask over the field's
@@ -39,6 +41,8 @@ void fusion_cal_default(fusion_cal_t *c)
 
 int fusion_cal_is_identity(const fusion_cal_t *c)
 {
+    /* bit identity is the test (-0 and NaN payloads count), not equal values */
+    /* NOLINTNEXTLINE(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c) */
     return memcmp(c, &k_default, sizeof k_default) == 0;
 }
 
