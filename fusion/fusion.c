@@ -87,6 +87,7 @@ hal_status_t fusion_settings_check(const fusion_settings_t *s)
             memcpy(&v, base + 4u * k, sizeof v);
         } else {
             r = &k_byte_range[k - N_FLOATS];
+            /* NOLINTNEXTLINE(bugprone-integer-division): N_FLOATS is a count (sizeof / sizeof), the index an integer */
             v = (float)base[3u * N_FLOATS + k]; /* at 4 N_FLOATS + (k - N_FLOATS) */
         }
         if (!(v >= r->lo && v <= r->hi)) return FUSION_E_SETTINGS; /* NaN fails */
