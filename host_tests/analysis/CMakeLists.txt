@@ -2,7 +2,7 @@
 # Static analysis (tools/analyse: cppcheck + its MISRA C:2012 addon, clang-tidy).
 # analysis_planted (unit, seconds): the tool fails on a file with planted
 # defects, names each one, and applies the deviation list, so a clean run
-# means something. analysis_tree (label analysis, 3 to 7 min on 2 shared cores):
+# means something. analysis_tree (label analysis, 1 to 7 min on 2 shared cores):
 # the firmware paths have no unjustified finding. tools/check runs the tree as
 # its own step, so the host test preset leaves the label out.
 add_test(NAME analysis_planted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_analysis.sh planted ${PROJECT_SOURCE_DIR})
