@@ -12,6 +12,9 @@ format)
   printf 'int  f( int x ){return x+1;}\n' > "$tmp/bad.c"
   cp "$root/.clang-format" "$tmp/.clang-format"
   "$root/tools/format-check" "$tmp/bad.c" >/dev/null && fail "format-check passed an unformatted file"
+  printf '#!/bin/sh\nexit  0\n' > "$tmp/script.sh" && cp "$tmp/script.sh" "$tmp/script.orig"
+  "$root/tools/format-check" --fix "$tmp/script.sh" 2>/dev/null; [ $? = 2 ] || fail "format-check took a shell script"
+  cmp -s "$tmp/script.sh" "$tmp/script.orig" || fail "format-check --fix rewrote a shell script"
   "$root/tools/format-check" || fail "the tree is not clang-formatted (tools/format-check --fix)"
   ;;
 spdx)
