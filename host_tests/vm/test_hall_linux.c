@@ -13,7 +13,7 @@
  *   - left forward at 130 edges/s (9.08 rad/s), right backward at 40
  *     edges/s (2.79 rad/s) at once: ticks exact (+156 / -48), no error,
  *     every reading of the right sign, the median of the first reading
- *     after each edge within 25 % of the edge rate the VM achieved (a
+ *     after each edge within a factor 1.5 of the edge rate the VM achieved (a
  *     scale check: after a stall the driving thread catches up with edges
  *     3 ms apart, which biases it by up to ~10 %), and 98 % of the
  *     readings inside the bracket of speeds that the driving thread's own
@@ -266,9 +266,11 @@ static void speed_checks(int w, double nominal, const char *what)
     CHECK(nsamp > 50 && wrong == 0, "%s: every reading has the right sign (%d wrong)", what, wrong);
     /* a coarse scale check (a unit mistake is a factor of 2..1000): after
      * the VM's stalls the schedule catches up with 3 ms edges, which biases
-     * any median by up to ~10 %; the bracket below is the precise check */
-    CHECK(ns > 20 && fabs(med - achieved) <= 0.25 * fabs(achieved),
-          "%s: median (one reading per edge) within 25 %% of the achieved edge rate", what);
+     * any median (by up to ~10 % on an idle host, beyond 25 % once at load
+     * 12): within a factor of 1.5 either way here; the bracket below, from
+     * the logged edge times, is the precise check and holds under any load */
+    CHECK(ns > 20 && fabs(med) >= fabs(achieved) / 1.5 && fabs(med) <= 1.5 * fabs(achieved),
+          "%s: median (one reading per edge) within a factor 1.5 of the achieved edge rate", what);
     CHECK(compared > nsamp / 2 && near >= 0.98 * compared,
           "%s: 98 %% of the readings inside the bracket of the logged edge times", what);
 }
