@@ -516,8 +516,14 @@ hal_status_t fw_app_step(fw_app_t *app)
         motors_off(app);
     } else {
         int odo_ok = read_odometry(app); /* before the fusion: it uses the wheel speed too */
+        app->snap.wheel_v = 0.0f;
+        app->snap.wheel_v_valid = 0u;
         if (rs == HAL_OK) {
             odometry_to_fusion(app, odo_ok, &fs);
+            if (fs.wheel_v_valid) {
+                app->snap.wheel_v = fs.wheel_v; /* the telemetry's WheelV (UPR_ImuTime) */
+                app->snap.wheel_v_valid = 1u;
+            }
         }
         stage_fusion(app, rs == HAL_OK ? &fs : NULL, &si);
         read_safety_inputs(app, &si);

@@ -46,6 +46,9 @@ typedef struct fw_snapshot {
     uint32_t odo_rejects;   /* odometry reads refused since start: error codes, NaN/inf,
                                * over-range speed, tick jumps beyond odo_rate_max */
     uint32_t odo_fallbacks; /* times odo_valid went from 1 to 0 (speed model from then on) */
+    float wheel_v;          /* the fusion's wheel speed of this step's sample: the axle's forward speed
+                             * over ground, m/s (fusion_sample_t.wheel_v; 0 when wheel_v_valid is 0) */
+    uint8_t wheel_v_valid;  /* 1: this step's sample gave the fusion a wheel speed */
     uint8_t store_status;   /* fw_store_result_t of the parameters in use (fw_app_set_store) */
 } fw_snapshot_t;
 

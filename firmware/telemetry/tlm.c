@@ -67,31 +67,32 @@ static const tlm_sig_desc_t k_sigs[] = {
     /* 40 UPR_FusionStatus */
     FLAG("FlagInitialising", 0), FLAG("FlagAccRejected", 1), FLAG("FlagMagRejected", 2), FLAG("FlagSampleRejected", 3),
     FLAG("FlagFault", 4), FLAG("FlagAtRest", 5), FLAG("FlagGap", 6), FLAG("FlagStuck", 7), CNT(8),
-    S("BiasX", 16, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
+    FLAG("FlagOdoRejected", 12), FLAG("FlagOdoUsed", 13), S("BiasX", 16, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
     S("BiasY", 32, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
     S("BiasZ", 48, 16, 0.00001f, -0.32768f, 0.32767f, "rad/s"),
-    /* 52 UPR_LoopHealth */
+    /* 54 UPR_LoopHealth */
     U("Overruns", 0, 16, 0.0f, 65535.0f, ""), US("StepTime", 16, 16, 0.1f, 0.0f, 6553.5f, "us"),
     U("SampleCounter", 32, 28, 0.0f, 268435455.0f, ""), CNT(60),
-    /* 56 UPR_Heartbeat */
+    /* 58 UPR_Heartbeat */
     U("FwMajor", 0, 8, 0.0f, 255.0f, ""), U("FwMinor", 8, 8, 0.0f, 255.0f, ""), U("FwPatch", 16, 8, 0.0f, 255.0f, ""),
     CNT(24), US("Uptime", 32, 32, 0.01f, 0.0f, 42949672.95f, "s"),
-    /* 61 UPR_CanHealth */
+    /* 63 UPR_CanHealth */
     U("TxDropped", 0, 16, 0.0f, 65535.0f, ""), U("RxOverflows", 16, 16, 0.0f, 65535.0f, ""),
     U("Tec", 32, 8, 0.0f, 255.0f, ""), U("Rec", 40, 8, 0.0f, 255.0f, ""), FLAG("BusOff", 48), FLAG("ErrorPassive", 49),
     CNT(52), U("ErrorFrames", 56, 8, 0.0f, 255.0f, ""),
-    /* 69 UPR_ImuTime */
+    /* 71 UPR_ImuTime */
     U("TimeUs", 0, 32, 0.0f, 4294967295.0f, "us"), U("Seq", 32, 12, 0.0f, 4095.0f, ""), CNT(44), FLAG("MagValid", 48),
-    /* 73 UPR_ImuGyro */
+    S("WheelV", 49, 14, 0.002f, -16.384f, 16.382f, "m/s"), FLAG("WheelVValid", 63),
+    /* 77 UPR_ImuGyro */
     S("GyrX", 0, 16, 0.001f, -32.768f, 32.767f, "rad/s"), S("GyrY", 16, 16, 0.001f, -32.768f, 32.767f, "rad/s"),
     S("GyrZ", 32, 16, 0.001f, -32.768f, 32.767f, "rad/s"), U("Seq", 48, 12, 0.0f, 4095.0f, ""), CNT(60),
-    /* 78 UPR_ImuAcc */
+    /* 82 UPR_ImuAcc */
     S("AccX", 0, 16, 0.005f, -163.84f, 163.835f, "m/s^2"), S("AccY", 16, 16, 0.005f, -163.84f, 163.835f, "m/s^2"),
     S("AccZ", 32, 16, 0.005f, -163.84f, 163.835f, "m/s^2"), U("Seq", 48, 12, 0.0f, 4095.0f, ""), CNT(60),
-    /* 83 UPR_ImuMag */
+    /* 87 UPR_ImuMag */
     S("MagX", 0, 16, 0.02f, -655.36f, 655.34f, "uT"), S("MagY", 16, 16, 0.02f, -655.36f, 655.34f, "uT"),
     S("MagZ", 32, 16, 0.02f, -655.36f, 655.34f, "uT"), U("Seq", 48, 12, 0.0f, 4095.0f, ""), CNT(60),
-    /* 88 */
+    /* 92 */
 };
 
 #define TO   TLM_DIR_TO_VEHICLE
@@ -107,14 +108,14 @@ static const tlm_msg_desc_t k_msgs[] = {
     {"UPR_Supervisor", TLM_OFF_SUPERVISOR, 3, FROM, TLM_SEND_CYCLIC_ON_CHANGE, 1, 100, 25, 5, 4},
     {"UPR_Attitude", TLM_OFF_ATTITUDE, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 30, 5, 4},
     {"UPR_Control", TLM_OFF_CONTROL, 8, FROM, TLM_SEND_CYCLIC, 1, 10, 35, 5, 3},
-    {"UPR_FusionStatus", TLM_OFF_FUSION, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 40, 12, 8},
-    {"UPR_LoopHealth", TLM_OFF_LOOP, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 52, 4, 3},
-    {"UPR_Heartbeat", TLM_OFF_HEARTBEAT, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 56, 5, 3},
-    {"UPR_CanHealth", TLM_OFF_CAN_HEALTH, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 61, 8, 6},
-    {"UPR_ImuTime", TLM_OFF_IMU_TIME, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 69, 4, 2},
-    {"UPR_ImuGyro", TLM_OFF_IMU_GYRO, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 73, 5, 4},
-    {"UPR_ImuAcc", TLM_OFF_IMU_ACC, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 78, 5, 4},
-    {"UPR_ImuMag", TLM_OFF_IMU_MAG, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 83, 5, 4},
+    {"UPR_FusionStatus", TLM_OFF_FUSION, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 40, 14, 8},
+    {"UPR_LoopHealth", TLM_OFF_LOOP, 8, FROM, TLM_SEND_CYCLIC, 1, 100, 54, 4, 3},
+    {"UPR_Heartbeat", TLM_OFF_HEARTBEAT, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 58, 5, 3},
+    {"UPR_CanHealth", TLM_OFF_CAN_HEALTH, 8, FROM, TLM_SEND_CYCLIC, 1, 1000, 63, 8, 6},
+    {"UPR_ImuTime", TLM_OFF_IMU_TIME, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 71, 6, 2},
+    {"UPR_ImuGyro", TLM_OFF_IMU_GYRO, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 77, 5, 4},
+    {"UPR_ImuAcc", TLM_OFF_IMU_ACC, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 82, 5, 4},
+    {"UPR_ImuMag", TLM_OFF_IMU_MAG, 8, FROM, TLM_SEND_CYCLIC, 0, 10, 87, 5, 4},
 };
 #define N_MSGS (sizeof k_msgs / sizeof k_msgs[0])
 #define N_SIGS (sizeof k_sigs / sizeof k_sigs[0])
@@ -436,15 +437,21 @@ static void pack_can_health(const tlm_t *t, const tlm_msg_desc_t *m, uint8_t *d)
     sig_put_r(m, 7, sat(cs.error_frames, 0xFFu), d);
 }
 
-/* The raw-IMU frames: the sample's time (and a new-magnetometer bit), or
- * one sensor's three axes, each with the 12-bit sample sequence. */
-static void pack_imu(const tlm_t *t, const tlm_msg_desc_t *m, uint32_t offset, const hal_imu_sample_t *imu, uint8_t *d)
+/* The raw-IMU frames: the sample's time (with a new-magnetometer bit and
+ * the wheel speed the fusion got with it), or one sensor's three axes, each
+ * with the 12-bit sample sequence. */
+static void pack_imu(const tlm_t *t, const tlm_msg_desc_t *m, uint32_t offset, const fw_snapshot_t *s,
+                     const hal_imu_sample_t *imu, uint8_t *d)
 {
     uint32_t seq = t->imu_seq & 0xFFFu;
     if (offset == TLM_OFF_IMU_TIME) {
         sig_put_r(m, 0, imu->t_us, d);
         sig_put_r(m, 1, seq, d);
         sig_put_r(m, 3, (imu->flags & HAL_IMU_MAG_VALID) ? 1u : 0u, d);
+        if (s->wheel_v_valid) {
+            sig_put_i(m, 4, s->wheel_v, d); /* limited to the signal's range */
+            sig_put_r(m, 5, 1u, d);
+        }
         return;
     }
     const float *v = (offset == TLM_OFF_IMU_GYRO) ? imu->gyr : (offset == TLM_OFF_IMU_ACC) ? imu->acc : imu->mag;
@@ -486,9 +493,11 @@ hal_status_t tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s, c
         break;
     case TLM_OFF_FUSION:
         for (uint32_t b = 0; b < 8u; b++) sig_put_r(m, b, (s->fusion_flags >> b) & 1u, d);
-        sig_put_i(m, 9, s->bias[0], d);
-        sig_put_i(m, 10, s->bias[1], d);
-        sig_put_i(m, 11, s->bias[2], d);
+        sig_put_r(m, 9, (s->fusion_flags & FUSION_FLAG_ODO_REJECTED) ? 1u : 0u, d);
+        sig_put_r(m, 10, (s->fusion_flags & FUSION_FLAG_ODO_USED) ? 1u : 0u, d);
+        sig_put_i(m, 11, s->bias[0], d);
+        sig_put_i(m, 12, s->bias[1], d);
+        sig_put_i(m, 13, s->bias[2], d);
         break;
     case TLM_OFF_LOOP: {
         uint32_t tenth_us = (uint32_t)(((uint64_t)s->step_cycles * 10u) / t->cfg.cycles_per_us);
@@ -513,7 +522,7 @@ hal_status_t tlm_pack(const tlm_t *t, uint32_t offset, const fw_snapshot_t *s, c
     case TLM_OFF_IMU_ACC:
     case TLM_OFF_IMU_MAG:
         if (!imu) return HAL_E_PARAM;
-        pack_imu(t, m, offset, imu, d);
+        pack_imu(t, m, offset, s, imu, d);
         break;
     default:
         return HAL_E_PARAM; /* error / param answers are built by the command path */

@@ -7,7 +7,7 @@ target_link_libraries(canmon_gen_log PRIVATE upright_telemetry upright_fusion up
 add_executable(canmon_trace_read trace_read.c)
 target_link_libraries(canmon_trace_read PRIVATE upright_hal_host upright_warnings)
 
-foreach(c decode trace baseid robust encode outputs nul relog numbers clock)
+foreach(c decode trace baseid robust encode outputs nul relog numbers clock wheel)
   add_test(NAME canmon_replay_${c}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_replay.py $<TARGET_FILE:upright-canmon>
             $<TARGET_FILE:canmon_gen_log> $<TARGET_FILE:canmon_trace_read> ${CMAKE_CURRENT_BINARY_DIR}/work_${c} ${c})

@@ -437,9 +437,36 @@ def case_clock():
     check(len(rows) == n and rows[-1][0] == (10000000 * (n - 1)) % (1 << 32), f"trace_csv reads the whole ride ({len(rows)} rows)")
 
 
+def case_wheel():
+    """--to-trace keeps the wheel speed the fusion got (UPR_ImuTime WheelV /
+    WheelVValid, issue 12) as the trace's wheel_v column, nan without one."""
+    c = os.path.join(WORK, "wheel.csv")
+    imu_csv(c, [1000 + 2000 * k for k in range(6)])
+    lines = open(c).read().splitlines()
+    hdr = lines[0].split(",")
+    iv, ivalid = hdr.index("UPR_ImuTime.WheelV"), hdr.index("UPR_ImuTime.WheelVValid")
+    speeds = [1.5, -0.25, 3.0, None, None, 0.0]
+    for k, v in enumerate(speeds):
+        f = lines[1 + k].split(",")
+        f[iv], f[ivalid] = ("0", "0") if v is None else (repr(v), "1")
+        lines[1 + k] = ",".join(f)
+    open(c, "w").write("\n".join(lines) + "\n")
+    tr = os.path.join(WORK, "wheel_trace.csv")
+    run([CANMON, "--from-csv", c, "--to-trace", tr])
+    t = open(tr).read().splitlines()
+    th = t[0].split(",")
+    check("wheel_v" in th, f"trace header has wheel_v: {t[0]}")
+    if "wheel_v" in th:
+        got = [r.split(",")[th.index("wheel_v")] for r in t[1:]]
+        ok = len(got) == len(speeds) and all(
+            (g == "nan") if v is None else (g != "nan" and abs(float(g) - v) <= 0.0011) for g, v in zip(got, speeds))
+        check(ok, f"wheel_v per row {got} for {speeds}")
+    check(len(read_trace(tr)) == len(speeds), "upright-replay's reader takes the trace with wheel_v")
+
+
 os.makedirs(WORK, exist_ok=True)
 {"decode": case_decode, "trace": case_trace, "baseid": case_baseid, "robust": case_robust,
  "encode": case_encode, "outputs": case_outputs, "nul": case_nul, "relog": case_relog, "numbers": case_numbers,
- "clock": case_clock}[CASE]()
+ "clock": case_clock, "wheel": case_wheel}[CASE]()
 print(f"{CASE}: {'FAIL' if fails else 'OK'} ({fails} failures)")
 sys.exit(1 if fails else 0)

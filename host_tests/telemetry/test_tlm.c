@@ -312,6 +312,27 @@ static void test_pack_roundtrip(void)
     CHECK(sig(&f, "Counter") == 2.0f);
     memset(&fake_status, 0, sizeof fake_status);
     T.st.tx_dropped = 0;
+    /* odometry (issue 12): the fusion's odometry flags, and the wheel speed it
+     * got with the sample in the time frame (0 and not valid without one) */
+    s.fusion_flags = FUSION_FLAG_ODO_REJECTED;
+    CHECK(tlm_pack(&T, TLM_OFF_FUSION, &s, NULL, 0, &f) == 0);
+    CHECK(sig(&f, "FlagOdoRejected") == 1.0f && sig(&f, "FlagOdoUsed") == 0.0f && sig(&f, "FlagStuck") == 0.0f);
+    s.fusion_flags = FUSION_FLAG_ODO_USED;
+    CHECK(tlm_pack(&T, TLM_OFF_FUSION, &s, NULL, 0, &f) == 0);
+    CHECK(sig(&f, "FlagOdoRejected") == 0.0f && sig(&f, "FlagOdoUsed") == 1.0f);
+    hal_imu_sample_t imu0 = {1000u, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 9.8f}, {0.0f, 0.0f, 0.0f}, 0u};
+    s.wheel_v = -2.345f;
+    s.wheel_v_valid = 1u;
+    CHECK(tlm_pack(&T, TLM_OFF_IMU_TIME, &s, &imu0, 0, &f) == 0);
+    CHECK(fabsf(sig(&f, "WheelV") + 2.345f) <= 0.0015f && sig(&f, "WheelVValid") == 1.0f &&
+          sig(&f, "MagValid") == 0.0f);
+    s.wheel_v = 40.0f; /* beyond the signal: limited, still valid */
+    CHECK(tlm_pack(&T, TLM_OFF_IMU_TIME, &s, &imu0, 0, &f) == 0);
+    CHECK(fabsf(sig(&f, "WheelV") - 16.382f) <= 0.0015f && sig(&f, "WheelVValid") == 1.0f);
+    s.wheel_v_valid = 0u;
+    CHECK(tlm_pack(&T, TLM_OFF_IMU_TIME, &s, &imu0, 0, &f) == 0);
+    CHECK(sig(&f, "WheelV") == 0.0f && sig(&f, "WheelVValid") == 0.0f);
+    s.fusion_flags = 0u;
     CHECK(tlm_pack(&T, TLM_OFF_CMD_STOP, &s, NULL, 0, &f) == HAL_E_PARAM); /* not telemetry */
     CHECK(tlm_pack(&T, TLM_OFF_IMU_GYRO, &s, NULL, 0, &f) == HAL_E_PARAM); /* no sample */
     /* saturation and NaN */

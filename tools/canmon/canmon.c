@@ -221,7 +221,7 @@ static int sig_index(const tlm_msg_desc_t *m, const char *name)
 
 static void trace_header(mon_t *mo)
 {
-    if (mo->trace) fprintf(mo->trace, "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,seq\n");
+    if (mo->trace) fprintf(mo->trace, "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,wheel_v,seq\n");
 }
 
 /* Called when an UPR_ImuTime frame has been decoded into mo->ms. Emits one
@@ -276,6 +276,11 @@ static void trace_sample(mon_t *mo)
         else
             fprintf(mo->trace, ",nan");
     }
+    /* the wheel speed the fusion got with this sample (nan: none) */
+    if (tm->val[sig_index(tm->m, "WheelVValid")] != 0.0)
+        fprintf(mo->trace, ",%.9g", tm->val[sig_index(tm->m, "WheelV")]);
+    else
+        fprintf(mo->trace, ",nan");
     fprintf(mo->trace, ",%d\n", (int)seq);
     mo->trace_rows++;
 }
