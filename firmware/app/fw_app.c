@@ -520,8 +520,10 @@ hal_status_t fw_app_step(fw_app_t *app)
         app->snap.wheel_v_valid = 0u;
         if (rs == HAL_OK) {
             odometry_to_fusion(app, odo_ok, &fs);
-            if (fs.wheel_v_valid) {
-                app->snap.wheel_v = fs.wheel_v; /* the telemetry's WheelV (UPR_ImuTime) */
+            /* the telemetry's WheelV (UPR_ImuTime): a non-finite speed (a NaN
+             * gyro in its pitch-rate term) is no reading for the fusion either */
+            if (fs.wheel_v_valid && fs.wheel_v - fs.wheel_v == 0.0f) {
+                app->snap.wheel_v = fs.wheel_v;
                 app->snap.wheel_v_valid = 1u;
             }
         }

@@ -965,7 +965,8 @@ static void test_odometry(void)
     /* without a sensor: the model, nothing counted */
     start(1);
     steps(100);
-    CHECK(!snap()->odo_valid && snap()->speed_source == c.ctl.speed_model && snap()->odo_rejects == 0u);
+    CHECK(!snap()->odo_valid && snap()->speed_source == c.ctl.speed_model && snap()->odo_rejects == 0u &&
+          !snap()->wheel_v_valid);
 
     /* good readings: measured, speed = r * w (pitch rate ~0) */
     start_odo();
@@ -974,6 +975,9 @@ static void test_odometry(void)
     CHECK(snap()->odo_valid && snap()->speed_source == CTL_SPEED_WHEELS);
     CHECK_MSG(fabsf(snap()->speed_est - 2.0f * c.ctl.wheel_radius) < 0.05f, "speed %g", (double)snap()->speed_est);
     CHECK(snap()->wheel_rate[0] == 2.0f && snap()->odo_rejects == 0u && snap()->odo_fallbacks == 0u);
+    /* the fusion's wheel speed, as the telemetry sends it: r (w + pitch rate) */
+    CHECK_MSG(snap()->wheel_v_valid && fabsf(snap()->wheel_v - 2.0f * c.ctl.wheel_radius) < 0.05f, "wheel_v %g",
+              (double)snap()->wheel_v);
 
     /* each bad reading: refused and counted; the last good one serves for
      * `stale` steps, then the model; good readings bring it back */
