@@ -504,6 +504,11 @@ static void test_param_table(void)
         if (is_int) {
             fw_config_t c = d;
             CHECK_MSG(fw_config_param_set(&c, p, p->min + 0.5f) == FW_PARAM_E_RANGE, "%s: a fraction", p->name);
+            if (p->min == 0.0f) { /* -0 is the whole number 0 (found by fuzz_param_store) */
+                CHECK_MSG(fw_config_param_set(&c, p, -0.0f) == FW_PARAM_OK && fw_config_param_get(&c, p) == 0.0f &&
+                              !signbit(fw_config_param_get(&c, p)),
+                          "%s = -0", p->name);
+            }
         }
     }
     CHECK(fw_param_at(n) == NULL && fw_param_find(9999u) == NULL && fw_param_find_name("ctl.nope") == NULL &&

@@ -22,8 +22,8 @@
  *            length whose CRC (computed here, bitwise) matches; then the
  *            set passes fw_config_check and fusion_cal_check, seq and
  *            entries are the block's, each entry's value is in the
- *            configuration with its bits, the other rows keep the
- *            defaults, and encoding the result decodes to the same
+ *            configuration with its bits (an integer row: its number,
+ *            so -0 reads back as 0), the other rows keep the defaults, and encoding the result decodes to the same
  *            values; EMPTY exactly for an all-0xFF header; anything else
  *            leaves the configuration byte for byte unchanged;
  *   load     each copy's verdict is decode's (READ_ERROR for a failed
@@ -42,6 +42,7 @@
 #include "flash_ram.h"
 #include "fusion_cal.h"
 #include "fuzz_check.h"
+#include "fuzz_param.h"
 #include "fw_app.h"
 #include "fw_params.h"
 #include "fw_store.h"
@@ -141,7 +142,7 @@ static fw_store_copy_t check_decode(const uint8_t *m, uint32_t s, uint32_t *seq_
                 want = le32(e + 4);
             }
         }
-        FUZZ_CHECK(f2u(fw_config_param_get(&g_c[s], p)) == want);
+        FUZZ_CHECK(fuzz_param_reads_back(p, fw_config_param_get(&g_c[s], p), want));
     }
     static uint8_t blk[FW_STORE_MAX_BYTES];
     size_t n = fw_store_encode(&g_c[s], seq, blk, sizeof blk);

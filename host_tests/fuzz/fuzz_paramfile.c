@@ -23,7 +23,7 @@
  *            cal.* included): on success the set
  *            passes fw_config_check and fusion_cal_check (the schema) and
  *            every table entry reads back from the configuration with its
- *            bits; the set encoded as a store block (fw_store_encode)
+ *            bits (an integer row: its number, so -0 is 0); the set encoded as a store block (fw_store_encode)
  *            decodes to the same values; on failure the configuration is
  *            byte for byte unchanged and the message names the file;
  *   value    an accepted VALUE has the bits glibc's strtof (correctly
@@ -40,6 +40,7 @@
 
 #include "fusion_cal.h"
 #include "fuzz_check.h"
+#include "fuzz_param.h"
 #include "fw_app.h"
 #include "fw_paramfile.h"
 #include "fw_params.h"
@@ -162,7 +163,7 @@ static void binding(const char *text, size_t len)
     for (size_t i = 0; i < g_sp.n_table; i++) {
         const fw_param_info_t *p = fw_param_find(g_sp.id[i]);
         FUZZ_CHECK(p != NULL);
-        FUZZ_CHECK(f2u(fw_config_param_get(&g_c, p)) == f2u(g_sp.value[i]));
+        FUZZ_CHECK(fuzz_param_reads_back(p, fw_config_param_get(&g_c, p), f2u(g_sp.value[i])));
     }
     /* the same set through the store's block */
     size_t bl = fw_store_encode(&g_c, 7u, g_blk, sizeof g_blk);
