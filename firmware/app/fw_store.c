@@ -88,17 +88,19 @@ static fw_store_copy_t decode_header(const uint8_t *buf, size_t len, uint32_t *c
  * whole number for an integer). */
 static fw_store_copy_t apply_entries(const uint8_t *ent, uint32_t count, fw_config_t *t)
 {
+    uint32_t seen[(FW_STORE_MAX_ENTRIES + 31u) / 32u] = {0}; /* one bit per table row */
     for (uint32_t i = 0; i < count; i++) {
         const uint8_t *e = ent + FW_STORE_ENTRY_BYTES * i;
         const fw_param_info_t *p = entry_row(e);
         if (!p) {
             return FW_STORE_COPY_BAD_ID;
         }
-        for (uint32_t j = 0; j < i; j++) {
-            if (memcmp(ent + FW_STORE_ENTRY_BYTES * j, e, 2) == 0) {
-                return FW_STORE_COPY_BAD_ID;
-            }
+        size_t row = (size_t)(p - fw_param_at(0));
+        uint32_t bit = 1u << (row % 32u);
+        if (row >= FW_STORE_MAX_ENTRIES || (seen[row / 32u] & bit)) {
+            return FW_STORE_COPY_BAD_ID;
         }
+        seen[row / 32u] |= bit;
         uint32_t bits = hal_get_le32(e + 4);
         float v;
         memcpy(&v, &bits, sizeof v);
