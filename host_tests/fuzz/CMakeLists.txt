@@ -24,16 +24,21 @@ if(NOT FUZZ_SECONDS MATCHES "^[1-9][0-9]*$")
 endif()
 
 # upright_fuzz(NAME IN_CTEST SOURCES...): the target, and (IN_CTEST 1) its
-# ctest of FUZZ_SECONDS.
+# ctest of FUZZ_SECONDS. The inputs are at most 16384 bytes, or
+# FUZZ_MAX_LEN_<NAME> (tools/fuzz's max_len_of says the same).
 function(upright_fuzz name in_ctest)
   add_executable(${name} ${ARGN})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_libraries(${name} PRIVATE upright_warnings m)
   add_dependencies(fuzz ${name})
   if(in_ctest)
+    set(_max_len 16384)
+    if(DEFINED FUZZ_MAX_LEN_${name})
+      set(_max_len ${FUZZ_MAX_LEN_${name}})
+    endif()
     add_test(NAME ${name}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-fuzz $<TARGET_FILE:${name}> ${_corpus}/${name}
-              ${CMAKE_CURRENT_BINARY_DIR}/work/${name} ${FUZZ_SECONDS})
+              ${CMAKE_CURRENT_BINARY_DIR}/work/${name} ${FUZZ_SECONDS} ${_max_len})
     math(EXPR _limit "${FUZZ_SECONDS} + 90")
     set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT ${_limit})
   endif()
@@ -48,6 +53,9 @@ target_link_libraries(fuzz_trace_bin PRIVATE upright_hal_host)
 upright_fuzz(fuzz_candump 1 fuzz_candump.c ${PROJECT_SOURCE_DIR}/tools/canmon/candump.c)
 target_include_directories(fuzz_candump PRIVATE ${PROJECT_SOURCE_DIR}/tools/canmon)
 
+# 1 + 256 records of 11 bytes: up to 2048 steps (4 s) per input, each from
+# a start state, so the rate stays near 2000 inputs/s as inputs grow.
+set(FUZZ_MAX_LEN_fuzz_tlm_cmd 2817)
 upright_fuzz(fuzz_tlm_cmd 1 fuzz_tlm_cmd.c)
 target_link_libraries(fuzz_tlm_cmd PRIVATE upright_telemetry upright_app upright_hal_host)
 

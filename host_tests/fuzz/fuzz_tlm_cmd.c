@@ -6,8 +6,9 @@
  * (hal/host) whose IMU sees a motionless, upright vehicle.
  *
  * Set-up once: the board, fw_app_init, tlm_init, 3 s of still samples (the
- * fusion initialises). Each input starts from that state (a copy of it) and
- * is a list of 11-byte records:
+ * fusion initialises): start 0, DISARMED; then a keyed ARM and the arming
+ * time: start 1, BALANCING. Each input's byte 0 picks the start (bit 0),
+ * which it runs from (a copy of it), then is a list of 11-byte records:
  *   byte 0   the frame's id: bits 0..4 the offset in the vehicle's block of
  *            0x20, bit 5 an extended id, bit 6 an id outside the block,
  *            bit 7 "as a host tool sends it": the message's own length, its
@@ -39,14 +40,25 @@
 #include "tlm.h"
 #include "tlm_fw_app.h"
 
-static hal_host_t H, H0;
+/* The state a run starts from: every object the step touches lives at a
+ * fixed address, so a copy restores it exactly. */
+typedef struct start {
+    hal_host_t h;
+    fw_app_t app;
+    tlm_t t;
+    uint32_t k;
+    uint8_t cnt[TLM_ID_BLOCK];
+} start_t;
+
+static hal_host_t H;
 static hal_board_t board;
-static fw_app_t app, app0;
-static tlm_t T, T0;
-static uint32_t k, k0;
+static fw_app_t app;
+static tlm_t T;
+static uint32_t k;
 static float tilt;
 static int g_late;                  /* steps in a row with the motors on outside BALANCING */
 static uint8_t g_cnt[TLM_ID_BLOCK]; /* the host's counter per command */
+static start_t g_start[2];          /* DISARMED, BALANCING */
 static int g_ready;
 
 static void push_imu(void)
@@ -83,6 +95,54 @@ static void step_checked(void)
     }
 }
 
+/* One 11-byte record: its frame into the vehicle's CAN, then its steps. */
+static void run_record(const uint8_t *r, size_t index)
+{
+    hal_can_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = TLM_BASE_ID_DEFAULT + (r[0] & 0x1Fu) + ((r[0] & 0x40u) ? TLM_ID_BLOCK : 0u);
+    if (r[0] & 0x20u) {
+        f.id |= HAL_CAN_EFF;
+    }
+    f.len = (uint8_t)((r[1] & 15u) > 8u ? 8u : (r[1] & 15u));
+    memcpy(f.data, r + 2, 8);
+    const tlm_msg_desc_t *m = tlm_msg_by_offset(r[0] & 0x1Fu);
+    if ((r[0] & 0x80u) && !(r[0] & 0x60u) && m != NULL && m->dir == TLM_DIR_TO_VEHICLE) {
+        uint32_t off = r[0] & 0x1Fu;
+        f.len = m->dlc;
+        memset(f.data + f.len, 0, sizeof f.data - f.len);
+        g_cnt[off] = (uint8_t)((g_cnt[off] + 1u) & 15u);
+        tlm_sig_put_raw(tlm_msg_sig(m, m->counter_sig), g_cnt[off], f.data);
+        (void)tlm_cmd_seal(&f, TLM_BASE_ID_DEFAULT); /* -1 for the stop: it has no key */
+    }
+    (void)hal_host_can_inject(&H.can, &f);
+    if (index % 4u == 3u) {
+        tilt = (float)(int8_t)r[10] * (3.14159265f / 180.0f);
+    }
+    int n = 1 + (r[10] & 7);
+    for (int s = 0; s < n; s++) {
+        step_checked();
+    }
+}
+
+static void save(start_t *st)
+{
+    st->h = H;
+    st->app = app;
+    st->t = T;
+    st->k = k;
+    memcpy(st->cnt, g_cnt, sizeof st->cnt);
+}
+
+static void restore(const start_t *st)
+{
+    H = st->h;
+    app = st->app;
+    T = st->t;
+    k = st->k;
+    memcpy(g_cnt, st->cnt, sizeof g_cnt);
+}
+
 static void setup(void)
 {
     static fw_config_t cfg;
@@ -100,12 +160,16 @@ static void setup(void)
         step_checked();
     }
     FUZZ_CHECK(!(fw_app_snapshot(&app)->fusion_flags & 1u)); /* initialised */
-    /* every object the step touches lives at a fixed address: a copy
-     * restores the state exactly */
-    H0 = H;
-    app0 = app;
-    T0 = T;
-    k0 = k;
+    FUZZ_CHECK(fw_app_snapshot(&app)->sup_state == CTL_SUP_DISARMED);
+    save(&g_start[0]);
+    /* a keyed ARM request as a host tool sends it, then the arming time */
+    const uint8_t arm[11] = {0x80u | TLM_OFF_CMD_ARM, 8u, TLM_ARM_REQUEST, 0, 0, 0, 0, 0, 0, 0, 7u};
+    run_record(arm, 0);
+    for (int i = 0; i < 500 && fw_app_snapshot(&app)->sup_state != CTL_SUP_BALANCING; i++) {
+        step_checked();
+    }
+    FUZZ_CHECK(fw_app_snapshot(&app)->sup_state == CTL_SUP_BALANCING && H.motor.enabled);
+    save(&g_start[1]);
     g_ready = 1;
 }
 
@@ -116,40 +180,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!g_ready) {
         setup();
     }
-    H = H0;
-    app = app0;
-    T = T0;
-    k = k0;
+    if (size < 1) {
+        return 0;
+    }
+    restore(&g_start[data[0] & 1u]);
     tilt = 0.0f;
     g_late = 0;
-    memset(g_cnt, 0, sizeof g_cnt);
-    for (size_t i = 0; i + 11u <= size; i += 11u) {
-        const uint8_t *r = data + i;
-        hal_can_frame_t f;
-        memset(&f, 0, sizeof f);
-        f.id = TLM_BASE_ID_DEFAULT + (r[0] & 0x1Fu) + ((r[0] & 0x40u) ? TLM_ID_BLOCK : 0u);
-        if (r[0] & 0x20u) {
-            f.id |= HAL_CAN_EFF;
-        }
-        f.len = (uint8_t)((r[1] & 15u) > 8u ? 8u : (r[1] & 15u));
-        memcpy(f.data, r + 2, 8);
-        const tlm_msg_desc_t *m = tlm_msg_by_offset(r[0] & 0x1Fu);
-        if ((r[0] & 0x80u) && !(r[0] & 0x60u) && m != NULL && m->dir == TLM_DIR_TO_VEHICLE) {
-            uint32_t off = r[0] & 0x1Fu;
-            f.len = m->dlc;
-            memset(f.data + f.len, 0, sizeof f.data - f.len);
-            g_cnt[off] = (uint8_t)((g_cnt[off] + 1u) & 15u);
-            tlm_sig_put_raw(tlm_msg_sig(m, m->counter_sig), g_cnt[off], f.data);
-            (void)tlm_cmd_seal(&f, TLM_BASE_ID_DEFAULT); /* -1 for the stop: it has no key */
-        }
-        (void)hal_host_can_inject(&H.can, &f);
-        if ((i / 11u) % 4u == 3u) {
-            tilt = (float)(int8_t)r[10] * (3.14159265f / 180.0f);
-        }
-        int n = 1 + (r[10] & 7);
-        for (int s = 0; s < n; s++) {
-            step_checked();
-        }
+    for (size_t i = 1; i + 11u <= size; i += 11u) {
+        run_record(data + i, (i - 1u) / 11u);
     }
     return 0;
 }
