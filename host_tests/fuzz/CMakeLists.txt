@@ -15,6 +15,20 @@ if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "UPRIGHT_FUZZ needs clang's libFuzzer: use the host-fuzz preset")
 endif()
 
+# The numeric libraries and the telemetry packer without comparison
+# tracing (-fsanitize-coverage=trace-cmp, which -fsanitize=fuzzer-no-link
+# turns on): their integer compares are loop bounds and flags that guide no
+# mutation, and tracing them took most of the time of the targets that run
+# the fusion. Measured side by side, 20-30 s from the seeds on a loaded
+# machine: fuzz_tlm_cmd 1121 -> 1925 inputs/s (cov 625 -> 636), fuzz_fusion
+# 1857 -> 3788 (cov 324 both), fuzz_fusion_settings 390 -> 1075 (cov 360 ->
+# 361; those two against a build with no tracing at all). Edge coverage,
+# ASan and UBSan stay on everywhere; the parsers, the
+# store and the command handling (fw_app, fw_params) keep the tracing.
+foreach(_lib upright_fusion upright_control upright_telemetry)
+  target_compile_options(${_lib} PRIVATE -fno-sanitize-coverage=trace-cmp)
+endforeach()
+
 set(_corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 add_custom_target(fuzz)
 
