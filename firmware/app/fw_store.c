@@ -201,6 +201,19 @@ fw_store_result_t fw_store_load(const hal_flash_t *fl, fw_config_t *c, fw_store_
     return (fw_store_result_t)st->result;
 }
 
+/* The slot a write goes to: the copy not in use. With none in use, a copy
+ * whose read failed may be valid with any seq, and would then win a later
+ * load over the seq this write gives: that copy is the one to overwrite.
+ * HAL_FLASH_SLOTS (no slot) when neither copy could be read. */
+static uint32_t write_slot(const fw_store_status_t *st)
+{
+    if (st->source < HAL_FLASH_SLOTS) {
+        return 1u - st->source;
+    }
+    int ea = st->copy[0] == FW_STORE_COPY_READ_ERROR, eb = st->copy[1] == FW_STORE_COPY_READ_ERROR;
+    return (ea && eb) ? HAL_FLASH_SLOTS : (eb ? 1u : 0u);
+}
+
 hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_store_status_t *st)
 {
     if (!usable(fl) || !c || !st) {
@@ -209,7 +222,10 @@ hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_stor
     if (fw_config_check(c) != FW_PARAM_OK) {
         return HAL_E_RANGE;
     }
-    uint32_t slot = st->source == 0u ? 1u : 0u; /* the copy not in use; A when none is */
+    uint32_t slot = write_slot(st);
+    if (slot >= HAL_FLASH_SLOTS) {
+        return HAL_E_IO;
+    }
     uint32_t seq = st->seq + 1u;
     size_t len = fw_store_encode(c, seq, s_buf, sizeof s_buf);
     if (len == 0u || len > fl->slot_size) {

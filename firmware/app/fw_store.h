@@ -34,8 +34,10 @@
  * defaults). fw_app_set_store() turns FW_STORE_INVALID into the stop reason
  * CTL_STOP_PARAMS that CLEAR cannot remove until a valid set is stored.
  *
- * Writing (fw_store_write) goes to the copy that is not the one in use:
- * erase, program everything but the magic, program the magic, sync, read
+ * Writing (fw_store_write) goes to the copy that is not the one in use
+ * (with none in use: one that could not be read, which might otherwise
+ * hold a higher seq and win the next load; none when neither could be
+ * read, so the write is refused): erase, program everything but the magic, program the magic, sync, read
  * back and compare byte for byte. A power loss at any point leaves the other copy
  * intact, and the interrupted one is found torn (magic erased, rest not)
  * or with a bad CRC at the next load. Call only while DISARMED: a sector
@@ -122,7 +124,8 @@ fw_store_result_t fw_store_load(const hal_flash_t *fl, fw_config_t *c, fw_store_
 /* Writes c as the next copy (the slot not in use, seq + 1), verifies it,
  * and updates *st (result FW_STORE_OK, source, seq). HAL_E_PARAM for a bad
  * argument or a slot too small, HAL_E_RANGE when c itself fails validation
- * (nothing is written), HAL_E_IO when erase/program/sync fail or the read
+ * (nothing is written), HAL_E_IO when neither copy could be read at the
+ * load (nothing is written), when erase/program/sync fail or the read
  * back differs (then *st keeps the copy in use; the target copy is marked
  * torn, or bad_crc when it reads back different). */
 hal_status_t fw_store_write(const hal_flash_t *fl, const fw_config_t *c, fw_store_status_t *st);

@@ -15,24 +15,28 @@
  *          fits the slot), so the checks behind the CRC are reached;
  *   bit 2  the flash read of this slot fails.
  * A slot is erased (0xFF) beyond the bytes given. Bit 6: the write after
- * the load loses power after (byte 1 * 4) bytes programmed. Bit 7, or a
- * failed read: no write.
+ * the load loses power after (byte 1 * 4) bytes programmed. Bit 7: no
+ * write.
  * Invariants (abort on failure):
  *   decode   VALID only for a block with the right magic, version and
  *            length whose CRC (computed here, bitwise) matches; then the
  *            set passes fw_config_check and fusion_cal_check, seq and
  *            entries are the block's, each entry's value is in the
  *            configuration with its bits (an integer row: its number,
- *            so -0 reads back as 0), the other rows keep the defaults, and encoding the result decodes to the same
- *            values; EMPTY exactly for an all-0xFF header; anything else
- *            leaves the configuration byte for byte unchanged;
+ *            so -0 reads back as 0), the other rows keep the defaults,
+ *            and encoding the result decodes to the same values; EMPTY
+ *            exactly for an all-0xFF header; anything else leaves the
+ *            configuration byte for byte unchanged;
  *   load     each copy's verdict is decode's (READ_ERROR for a failed
  *            read); the configuration is the valid copy with the newer
  *            seq (serial-number order, A on a tie), else the defaults;
  *            result OK / FALLBACK / EMPTY / INVALID as fw_store.h says;
- *   write    (the loaded set) succeeds and a new load takes the slot not
- *            in use before, with seq + 1 and the same values, the other
- *            copy as it was (OK, or FALLBACK beside an invalid one); a cut
+ *   write    (the loaded set; a failed read was transient) succeeds and a
+ *            new load takes the slot not in use before (with none in use,
+ *            the one whose read failed), with seq + 1 and the same values,
+ *            the other copy as it was (OK, or FALLBACK beside an invalid
+ *            one); with both reads failed it is refused (HAL_E_IO) and the
+ *            flash is unchanged; a cut
  *            write (power loss) fails with HAL_E_IO and a new load gives the
  *            copy that was in use before (or, with none, no valid copy).
  */
@@ -225,18 +229,33 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                                                                                             : FW_STORE_INVALID));
         FUZZ_CHECK(memcmp(&g_load, &g_def, sizeof g_load) == 0);
     }
-    if ((flags & 0x80u) || g_read_fail[0] || g_read_fail[1]) {
-        return 0; /* (a slot that could not be read may hold a newer copy) */
+    if (flags & 0x80u) {
+        return 0;
     }
 
-    /* a write of the loaded set, whole or cut by a power loss */
+    /* a write of the loaded set, whole or cut by a power loss; a failed read
+     * was transient (the slot reads again) */
+    int failed_a = g_read_fail[0], failed_b = g_read_fail[1];
+    g_read_fail[0] = g_read_fail[1] = 0;
+    if (failed_a && failed_b) { /* refused: either copy might win a later load */
+        static uint8_t mem0[2][SLOT];
+        memcpy(mem0[0], g_fl.mem[0], SLOT);
+        memcpy(mem0[1], g_fl.mem[1], SLOT);
+        FUZZ_CHECK(fw_store_write(&g_fl.hal, &g_load, &st) == HAL_E_IO);
+        FUZZ_CHECK(memcmp(mem0[0], g_fl.mem[0], SLOT) == 0 && memcmp(mem0[1], g_fl.mem[1], SLOT) == 0);
+        return 0;
+    }
     fw_store_status_t before = st;
     int cut = (flags & 0x40u) != 0;
     if (cut) {
         g_fl.program_budget = 4L * (long)data[1];
     }
     hal_status_t w = fw_store_write(&g_fl.hal, &g_load, &st);
-    uint32_t target = before.source == 0u ? 1u : 0u;
+    /* the copy not in use; with none, the one that could not be read */
+    uint32_t target = before.source < 2u ? 1u - before.source : (failed_b ? 1u : 0u);
+    if (failed_a || failed_b) {
+        FUZZ_CHECK(target == (failed_a ? 0u : 1u)); /* a copy that could not be read is the one overwritten */
+    }
     if (cut && w != HAL_OK) {
         FUZZ_CHECK(w == HAL_E_IO);
         host_flash_power_on(&g_fl);

@@ -2,7 +2,8 @@
 /* Unit tests of the parameter store (firmware/app/fw_store.h) on the host's
  * NOR flash in RAM (hal/host/flash_ram.h): round trip, A/B alternation and
  * sequence order, and every corruption detected with the fallback taken
- * (every single-bit flip, a torn write at every word, wrong version,
+ * (every single-bit flip, a torn write at every word, a write after a
+ * failed read, wrong version,
  * lengths, unknown / repeated / mistyped ids, out-of-range and NaN values,
  * a joint constraint), then the firmware side: invalid parameters hold
  * FAULT (CTL_STOP_PARAMS) that CLEAR cannot remove until a valid set is
@@ -232,6 +233,62 @@ static void test_torn_write(void)
     CHECK_EQ(st.source, 1);
     fw_config_default(&d);
     CHECK(fw_store_load(&g_fl.hal, &d, &st) == FW_STORE_OK && same_params(&d, &c2));
+}
+
+/* The RAM flash's read, failing for the slots in g_read_fail. */
+static uint8_t g_read_fail[2];
+static hal_status_t (*g_read_ram)(void *, uint32_t, uint32_t, void *, uint32_t);
+static hal_status_t read_maybe_fail(void *ctx, uint32_t slot, uint32_t off, void *buf, uint32_t len)
+{
+    return (slot < 2u && g_read_fail[slot]) ? HAL_E_IO : g_read_ram(ctx, slot, off, buf, len);
+}
+
+/* A load whose reads of the slots in fail_a/fail_b fail (a transient bus
+ * error), the reads working again for the write that follows. */
+static void load_with_read_errors(int fail_a, int fail_b, fw_store_status_t *st)
+{
+    fw_config_t d;
+    g_read_ram = g_fl.hal.read;
+    g_fl.hal.read = read_maybe_fail;
+    g_read_fail[0] = (uint8_t)fail_a;
+    g_read_fail[1] = (uint8_t)fail_b;
+    fw_config_default(&d);
+    (void)fw_store_load(&g_fl.hal, &d, st);
+    g_read_fail[0] = g_read_fail[1] = 0;
+    g_fl.hal.read = g_read_ram;
+}
+
+/* A write after a load that could not read a copy: with no copy in use it
+ * overwrites the unreadable one (which may hold a higher seq than the 1
+ * this write gives, and would then win the next load); with neither copy
+ * readable it is refused and the flash is unchanged. */
+static void test_write_after_read_error(void)
+{
+    fw_config_t c3, d;
+    changed(&c3, 3);
+    for (uint32_t bad = 0; bad < 2u; bad++) {
+        fresh_flash();
+        size_t n = encode(2, 7u); /* a valid copy, seq 7, in the slot whose read will fail */
+        memcpy(g_fl.mem[bad], g_blk, n);
+        memset(g_fl.mem[1u - bad], 0x5A, 64); /* the other copy invalid */
+        fw_store_status_t st;
+        load_with_read_errors(bad == 0u, bad == 1u, &st);
+        CHECK(st.result == FW_STORE_INVALID && st.source == 0xFFu && st.copy[bad] == FW_STORE_COPY_READ_ERROR);
+        CHECK_EQ(fw_store_write(&g_fl.hal, &c3, &st), HAL_OK);
+        CHECK_EQ(st.source, bad);
+        fw_config_default(&d);
+        CHECK(fw_store_load(&g_fl.hal, &d, &st) == FW_STORE_FALLBACK && st.source == bad && st.seq == 1u);
+        CHECK_MSG(same_params(&d, &c3), "slot %u: a later load took the copy written before", (unsigned)bad);
+    }
+    two_copies();
+    static uint8_t before[2][SLOT];
+    memcpy(before[0], g_fl.mem[0], SLOT);
+    memcpy(before[1], g_fl.mem[1], SLOT);
+    fw_store_status_t st;
+    load_with_read_errors(1, 1, &st);
+    CHECK(st.result == FW_STORE_INVALID && st.source == 0xFFu);
+    CHECK_EQ(fw_store_write(&g_fl.hal, &c3, &st), HAL_E_IO);
+    CHECK(memcmp(before[0], g_fl.mem[0], SLOT) == 0 && memcmp(before[1], g_fl.mem[1], SLOT) == 0);
 }
 
 /* Edits one field of a sealed copy of encode(2) and expects code. */
@@ -566,6 +623,7 @@ static const struct tcase k_cases[] = {
     {"ab_alternation", test_ab_alternation},
     {"bit_flips", test_bit_flips},
     {"torn_write", test_torn_write},
+    {"write_after_read_error", test_write_after_read_error},
     {"bad_blocks", test_bad_blocks},
     {"app_invalid_params", test_app_invalid_params},
     {"app_calibration", test_app_calibration},
