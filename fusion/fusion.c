@@ -502,20 +502,17 @@ static void odo_check(fusion_t *f);
 static void time_update(fusion_t *f, const float R[9])
 {
     const fusion_settings_t *s = &f->s;
-    float T = f->kf_dt, *a = f->a_kf, qb[3];
-    float qbT = s->drift_noise * s->drift_noise * T; /* random walk of the drift */
+    float T = f->kf_dt, *a = f->a_kf;
     if (T != f->a_T) {
         f->a_T = T;
         FUSION_UNROLL
         for (int i = 0; i < 3; i++) a[i] = s->drift_tau_s[i] / (s->drift_tau_s[i] + T);
     }
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) qb[i] = qbT;
     /* rejected samples' time counts 100x: as if the gyro were 10x noisier;
      * the drift's covariance is the estimate's offset from the model's
-     * mean: a random walk (factors 1; a_i move the mean, in inject) */
-    static const float k_walk[3] = {1.0f, 1.0f, 1.0f};
-    fusion_kf_predict(&f->P, R, T, k_walk, s->gyr_noise * s->gyr_noise * (T + 99.0f * f->kf_rejected_dt), qb);
+     * mean: a random walk (fusion_kf.h; a_i move the mean, in inject) */
+    fusion_kf_predict(&f->P, R, T, s->gyr_noise * s->gyr_noise * (T + 99.0f * f->kf_rejected_dt),
+                      s->drift_noise * s->drift_noise * T);
     f->kf_dt = 0.0f;
     f->kf_rejected_dt = 0.0f;
 }

@@ -40,7 +40,7 @@ void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]
     }
 }
 
-void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa, const float qb[3])
+void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, float qb)
 {
     static const uint8_t k_arow[3] = {0, 5, 9}, k_brow[3] = {3, 8, 12}; /* ix(i, i) - i, ix(i, 3) */
     float *p = P->p;
@@ -65,8 +65,8 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
         const float *RCi = &RC[3 * i];
         FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
-            /* B' = (B - T R C) D */
-            Bi[j] = (Bi[j] - T * RCi[j]) * a[j];
+            /* B' = B - T R C */
+            Bi[j] = Bi[j] - T * RCi[j];
             if (j < i) continue;
             /* A' = A - T (B R' + R B') + T^2 R C R' + qa I */
             const float *Rj = &R[3 * j];
@@ -76,13 +76,10 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a
             Ai[j] = v;
         }
     }
-    /* C' = D C D + diag(qb) */
-    p[15] = C[0] * (a[0] * a[0]) + qb[0];
-    p[16] = C[1] * (a[0] * a[1]);
-    p[17] = C[2] * (a[0] * a[2]);
-    p[18] = C[4] * (a[1] * a[1]) + qb[1];
-    p[19] = C[5] * (a[1] * a[2]);
-    p[20] = C[8] * (a[2] * a[2]) + qb[2];
+    /* C' = C + qb I */
+    p[15] += qb;
+    p[18] += qb;
+    p[20] += qb;
 }
 
 /* P <- P - v v' on the stored triangle (row by row, as stored), its first

@@ -8,10 +8,12 @@
  * triangle is stored (21 floats, packed row by row). Blocks: A = P[0:3,0:3] attitude,
  * B = P[0:3,3:6] attitude-drift, C = P[3:6,3:6] drift. The state transition
  * over one period T is
- *     F = [ I  -T R ]      R = body-to-earth rotation,
- *         [ 0   D   ]      D = diag(a_i), a_i = tau_i / (tau_i + T) (eq. 18)
- * so  P' = F P F' + diag(qa, qa, qa, qb_0, qb_1, qb_2); the code works on the
- * blocks and never multiplies the identity or the zero block.
+ *     F = [ I  -T R ]      R = body-to-earth rotation
+ *         [ 0   I   ]
+ * (the drift error is a random walk: the drift model's factors of eq. 18
+ * move the drift's mean, fusion.c, not its error), so
+ * P' = F P F' + diag(qa, qa, qa, qb, qb, qb); the code works on the blocks
+ * and never multiplies the identity or the zero block.
  * Measurements are scalar and pick one state with a sign: z = s x_j + v, so
  * H P H' = P_jj and P H' = s P[:, j] need no multiplication at all.
  */
@@ -34,7 +36,7 @@ void fusion_cov_set(fusion_cov_t *P, int i, int j, float v);
 void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]);
 
 /* Time update P <- F P F' + Q (see header comment). */
-void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, const float a[3], float qa, const float qb[3]);
+void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, float qb);
 
 /* Scalar measurement z = s x_j + v, var(v) = r_var, s = +1 or -1, innovation
  * `innov` measured minus predicted at x = 0; x accumulates the updates of

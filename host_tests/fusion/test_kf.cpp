@@ -67,21 +67,19 @@ int main()
         fusion_quat_normalise(q);
         float R[9];
         fusion_quat_to_matrix(q, R);
-        float T = 0.002f, a[3] = {0.999f, 0.998f, 0.9995f}, qa = 1e-7f, qb[3] = {1e-9f, 2e-9f, 3e-9f};
+        float T = 0.002f, qa = 1e-7f, qb = 2e-9f;
 
-        // Predict: P' = F P F' + Q
+        // Predict: P' = F P F' + Q (the drift error a random walk)
         M6 F = M6::Identity();
-        for (int i = 0; i < 3; i++) {
+        for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++) F(i, 3 + j) = -(double)T * R[3 * i + j];
-            F(3 + i, 3 + i) = a[i];
-        }
         M6 Q = M6::Zero();
         for (int i = 0; i < 3; i++) {
             Q(i, i) = qa;
-            Q(3 + i, 3 + i) = qb[i];
+            Q(3 + i, 3 + i) = qb;
         }
         M6 expect = F * Pf * F.transpose() + Q;
-        fusion_kf_predict(&P, R, T, a, qa, qb);
+        fusion_kf_predict(&P, R, T, qa, qb);
         CHECK(rel_err(full(P), expect) < 1e-5);
 
         // Scalar update z = s x_j + v against the textbook update.
