@@ -309,20 +309,23 @@ HOST_OUTLINE static void initialise(fusion_t *f, int still)
 
     /* in motion the start may be off by anything: the fast-convergence
      * phase takes the first measurements nearly whole */
-    float va = still ? 0.02f * 0.02f : CONV_VAR, vh = still ? 0.1f * 0.1f : CONV_VAR;
+    float va = CONV_VAR, vh = CONV_VAR, sb = s->drift_init_sigma;
+    if (still) {
+        va = 0.02f * 0.02f;
+        vh = 0.1f * 0.1f;
+        sb *= 0.25f;
+    }
     if (s->use_mag && f->n_init_mag > 0u) {
         initial_heading(f, still);
     } else {
         vh = 1e-4f; /* 6D: heading is arbitrary but starts known (0) */
     }
-    float sb = still ? s->drift_init_sigma * 0.25f : s->drift_init_sigma;
     /* the covariance: diagonal (P is zero here: fusion_reset or
-     * reset_tracking) */
-    FUSION_UNROLL
-    for (int i = 0; i < 3; i++) {
-        fusion_cov_set(&f->P, i, i, i < 2 ? va : vh);
-        fusion_cov_set(&f->P, 3 + i, 3 + i, sb * sb);
-    }
+     * reset_tracking), P(0,0), P(1,1), P(2,2), then the drift's */
+    float *p = f->P.p;
+    p[0] = p[6] = va;
+    p[11] = vh;
+    p[15] = p[18] = p[20] = sb * sb;
     /* q turns the mean specific force a onto earth z: R a = (0, 0, |a|)
      * (acc_lp[0], [1] are 0: reset_tracking or fusion_reset) */
     f->acc_lp[2] = na;
@@ -386,9 +389,8 @@ static void rest_detect(fusion_t *f, const fusion_sample_t *x)
  * error built up meanwhile as drift. */
 static void forget_cross(fusion_t *f)
 {
-    for (int i = 0; i < 3; i++) {
-        for (int j = 3; j < 6; j++) fusion_cov_set(&f->P, i, j, 0.0f);
-    }
+    float *p = f->P.p; /* P[0:3, 3:6], rows 0, 1, 2 stored at 3..5, 8..10, 12..14 (fusion_kf.c) */
+    for (int j = 0; j < 3; j++) p[3 + j] = p[8 + j] = p[12 + j] = 0.0f;
 }
 
 /* Which states an update must leave alone: the drift while the tilt is
