@@ -180,14 +180,6 @@ static float clamp_abs(float x, float m)
     return x > m ? m : (x < -m ? -m : x);
 }
 
-static inline void mat_vec(const float R[9], const float v[3], float o[3])
-{
-    const float x = v[0], y = v[1], z = v[2]; /* loaded once (o could alias v, for all the compiler knows) */
-    o[0] = R[0] * x + R[1] * y + R[2] * z;
-    o[1] = R[3] * x + R[4] * y + R[5] * z;
-    o[2] = R[6] * x + R[7] * y + R[8] * z;
-}
-
 /* The bit pattern of a float. */
 static uint32_t bits(const float *x)
 {
@@ -264,7 +256,7 @@ static void initial_heading(fusion_t *f, int still)
     float *q = f->q;
     float me[3], R[9]; /* the field's sum in the earth frame: only its direction counts here */
     fusion_quat_to_matrix(q, R);
-    mat_vec(R, f->init_sum[1], me);
+    fusion_mat_vec(R, f->init_sum[1], me);
     float h2, n2 = field_norms(me, &h2);
     if (n2 > 0.0f && h2 > 0.01f * n2) {
         float h = -0.5f * mag_heading(f, me); /* |h| <= pi/2: cos h = sin(pi/2 - |h|) */
@@ -440,7 +432,7 @@ static int mag_update(fusion_t *f, const float R[9], const float mag[3], float x
 {
     const fusion_settings_t *s = &f->s;
     float me[3];
-    mat_vec(R, mag, me);
+    fusion_mat_vec(R, mag, me);
     float h2, n2 = field_norms(me, &h2);
     if (!(h2 > 0.01f * n2)) {
         return 0;
@@ -739,7 +731,7 @@ static uint32_t specific_force(fusion_t *f, const fusion_sample_t *x, const floa
         float km = 1.0f / (float)(n > f->conv_n_min ? n : f->conv_n_min);
         if (km > k) k = km;
     }
-    mat_vec(R, x->acc, ae);
+    fusion_mat_vec(R, x->acc, ae);
     /* the vehicle's own acceleration at the IMU, from the odometry (none:
      * 0, and ae - 0 has the bits of ae) */
     float da[3] = {0.0f, 0.0f, 0.0f};

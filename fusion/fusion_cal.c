@@ -10,6 +10,8 @@
 #include <stddef.h>
 #include <string.h>
 
+#include "fusion_quat.h"
+
 /* The defaults: each line sets its elements (designated initializers). */
 /* NOLINTBEGIN(bugprone-macro-parentheses): name is a member designator, def an initializer */
 #define DEF_V3(name, def)       .name[0] = def, .name[1] = def, .name[2] = def,
@@ -71,12 +73,11 @@ hal_status_t fusion_cal_check(const fusion_cal_t *s)
     return FUSION_OK;
 }
 
+/* v <- m (v - off) */
 static void affine(const float m[9], const float off[3], float v[3])
 {
-    float d0 = v[0] - off[0], d1 = v[1] - off[1], d2 = v[2] - off[2];
-    v[0] = m[0] * d0 + m[1] * d1 + m[2] * d2;
-    v[1] = m[3] * d0 + m[4] * d1 + m[5] * d2;
-    v[2] = m[6] * d0 + m[7] * d1 + m[8] * d2;
+    const float d[3] = {v[0] - off[0], v[1] - off[1], v[2] - off[2]};
+    fusion_mat_vec(m, d, v);
 }
 
 void fusion_cal_apply(const fusion_cal_t *c, fusion_sample_t *x)

@@ -30,6 +30,8 @@ void fusion_quat_conj(const float q[4], float r[4]);
 int fusion_quat_normalise(float q[4]);
 /* v_out = q (x) v (x) q*  (body -> earth for an attitude q) */
 void fusion_quat_rotate(const float q[4], const float v[3], float out[3]);
+/* o = R v for a row-major 3x3 R (o may be v: v is read first). */
+void fusion_mat_vec(const float R[9], const float v[3], float o[3]);
 /* R(q), body to earth, row-major; q must be unit. */
 void fusion_quat_to_matrix(const float q[4], float R[9]);
 /* ZYX Euler angles; finite and continuous away from +-90 deg pitch, and at

@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: Apache-2.0 */
 // fusion_quat: products, rotations, matrices and Euler angles against Eigen.
+#include <cstring>
 #include <Eigen/Geometry>
 #include <random>
 
@@ -54,6 +55,10 @@ int main()
         fusion_quat_to_matrix(a, R);
         Eigen::Matrix3d ER = to_eigen(a).toRotationMatrix();
         for (int i = 0; i < 9; i++) CHECK_NEAR(R[i], ER(i / 3, i % 3), 1e-6);
+        // R v in place (o may be v): the bits of the rotation above
+        float w[3] = {v[0], v[1], v[2]};
+        fusion_mat_vec(R, w, w);
+        CHECK(std::memcmp(w, o, sizeof w) == 0);
 
         // Euler ZYX round trip and agreement with Rz*Ry*Rx.
         fusion_euler_t e;
