@@ -865,8 +865,7 @@ static int start(fusion_t *f, const fusion_sample_t *x, uint32_t fl, int mag_ok)
     }
     initialise(f, still);
     if (FUSION_RK4_3POINT) memcpy(f->gyr_prev, x->gyr, sizeof f->gyr_prev);
-    f->flags = fl | (still ? 0u : FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED) | FUSION_FLAG_MAG_REJECTED;
-    if (still) f->flags = fl;
+    f->flags = still ? fl : fl | FUSION_FLAG_INITIALISING | FUSION_FLAG_ACC_REJECTED | FUSION_FLAG_MAG_REJECTED;
     return 1;
 }
 
