@@ -420,8 +420,8 @@ static int acc_update(fusion_t *f, float x[6], int rest)
         f->P.p[0] += CONV_VAR; /* P(0,0), P(1,1): adding to the diagonal keeps P positive */
         f->P.p[6] += CONV_VAR;
     }
-    fusion_kf_update_frozen(&f->P, x, 1, -1.0f, v[0] * inv, r, fr);
-    fusion_kf_update_frozen(&f->P, x, 0, 1.0f, v[1] * inv, r, fr);
+    fusion_kf_update(&f->P, x, 1, -1.0f, v[0] * inv, r, fr);
+    fusion_kf_update(&f->P, x, 0, 1.0f, v[1] * inv, r, fr);
     return 1;
 }
 
@@ -456,8 +456,7 @@ static int mag_update(fusion_t *f, const float R[9], const float mag[3], float x
         }
     }
     float innov = mag_heading(f, me);
-    fusion_kf_update_frozen(&f->P, x, 2, -1.0f, innov, s->mag_sigma * s->mag_sigma,
-                            FUSION_KF_NO_TILT | frozen_states(f));
+    fusion_kf_update(&f->P, x, 2, -1.0f, innov, s->mag_sigma * s->mag_sigma, FUSION_KF_NO_TILT | frozen_states(f));
     return 1;
 }
 
@@ -577,7 +576,7 @@ static void kf_phase(fusion_t *f, const float R[9], int rest)
             /* At rest the low-passed gyro is the drift: one axis per period. */
             uint32_t ax = f->n_kf % 3u;
             fusion_kf_update(&f->P, ex, (int)(3u + ax), 1.0f, f->rest_gyr[ax] - f->b[ax],
-                             s->rest_bias_sigma * s->rest_bias_sigma);
+                             s->rest_bias_sigma * s->rest_bias_sigma, 0u);
         }
         if (f->odo_on) odo_check(f);
         inject(f);

@@ -112,8 +112,7 @@ static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float i
     return 1;
 }
 
-/* The scalar update with some states frozen (FUSION_SHARED: one copy on the
- * MCU, inlined into its callers on the host): the gain on the frozen states
+/* The scalar update with some states frozen: the gain on the frozen states
  * is forced to 0 and P is updated in the Joseph form
  * P' = (I - K h) P (I - K h)' + K r K' for that gain (optimal u/S on the free
  * states, u = P h'). Expanded, with F the frozen and U the free states, it
@@ -122,7 +121,7 @@ static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float i
  * left as it was. NO_TILT freezes the roll/pitch block P[0:2, 0:2],
  * NO_DRIFT the drift block P[3:6, 3:6], both together also the block
  * between them, P[0:2, 3:6]. */
-static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, unsigned frozen)
+int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, unsigned frozen)
 {
     float v[6], e;
     if (!gain(P, x, j, s, innov, r_var, v, &e)) return 0;
@@ -161,21 +160,6 @@ static FUSION_SHARED int update(fusion_cov_t *P, float x[6], int j, float s, flo
         p[6] = a11;
     }
     return 1;
-}
-
-int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
-{
-    return update(P, x, j, s, innov, r_var, 0u);
-}
-
-int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var)
-{
-    return update(P, x, j, s, innov, r_var, FUSION_KF_NO_TILT);
-}
-
-int fusion_kf_update_frozen(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, unsigned frozen)
-{
-    return update(P, x, j, s, innov, r_var, frozen);
 }
 
 /* Bounds the diagonal; an upper bound scales row and column i:

@@ -41,22 +41,15 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, flo
 /* Scalar measurement z = s x_j + v, var(v) = r_var, s = +1 or -1, innovation
  * `innov` measured minus predicted at x = 0; x accumulates the updates of
  * one step (sequential processing). Updates x (6) and P. Returns 0 when
- * skipped because the innovation variance was not positive. */
-int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var);
-
-/* Same, but the gain on the first two states (roll/pitch attitude errors) is
- * forced to zero, so this measurement can never tilt; P is updated with the
- * Joseph form, valid for the suboptimal gain. */
-int fusion_kf_update_no_tilt(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var);
-
-/* The general form: the gain on the states in `frozen` is forced to zero
- * (Joseph form: the block of P among the frozen states is left unchanged,
- * the rest is the optimal update). NO_TILT: states 0, 1 (the update never
- * tilts); NO_DRIFT: states 3..5 (the update never moves the drift
+ * skipped because the innovation variance was not positive.
+ * The gain on the states in `frozen` is forced to zero (Joseph form: the
+ * block of P among the frozen states is left unchanged, the rest is the
+ * optimal update; 0: the plain update). NO_TILT: states 0, 1 (the update
+ * never tilts); NO_DRIFT: states 3..5 (the update never moves the drift
  * estimate); tested against the Joseph form in full (test_kf). */
 #define FUSION_KF_NO_TILT  1u
 #define FUSION_KF_NO_DRIFT 2u
-int fusion_kf_update_frozen(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, unsigned frozen);
+int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, unsigned frozen);
 
 /* Bounds the diagonal: attitude variances <= a_max, drift variances <=
  * b_max, every variance >= 1e-12; an upper bound scales the whole row and column (P stays

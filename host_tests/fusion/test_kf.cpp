@@ -96,7 +96,7 @@ int main()
         V6 xexp = xe + K * (innov - (H * xe)(0, 0));
         M6 Pexp = (M6::Identity() - K * H) * Pf;
         fusion_cov_t Pu = P;
-        CHECK(fusion_kf_update(&Pu, x, j, s, innov, r) == 1);
+        CHECK(fusion_kf_update(&Pu, x, j, s, innov, r, 0u) == 1);
         CHECK(rel_err(full(Pu), Pexp) < 1e-4);
         for (int k = 0; k < 6; k++) CHECK_NEAR(x[k], xexp(k), 1e-6 + 1e-4 * std::fabs(xexp(k)));
 
@@ -108,7 +108,7 @@ int main()
         M6 Pj = IKH * Pf * IKH.transpose() + Km * r * Km.transpose();
         V6 x2exp = xe + Km * (innov - (H * xe)(0, 0));
         fusion_cov_t Pn = P;
-        CHECK(fusion_kf_update_no_tilt(&Pn, x2, j, s, innov, r) == 1);
+        CHECK(fusion_kf_update(&Pn, x2, j, s, innov, r, FUSION_KF_NO_TILT) == 1);
         CHECK(rel_err(full(Pn), Pj) < 1e-4);
         CHECK(x2[0] == 0.001f && x2[1] == -0.002f); // never tilts
         for (int k = 2; k < 6; k++) CHECK_NEAR(x2[k], x2exp(k), 1e-6 + 1e-4 * std::fabs(x2exp(k)));
@@ -128,25 +128,18 @@ int main()
             M6 Pd = IKHd * Pf * IKHd.transpose() + Kd * r * Kd.transpose();
             V6 x3exp = xe + Kd * (innov - (H * xe)(0, 0));
             fusion_cov_t Pdn = P;
-            CHECK(fusion_kf_update_frozen(&Pdn, x3, j, s, innov, r, fr) == 1);
+            CHECK(fusion_kf_update(&Pdn, x3, j, s, innov, r, fr) == 1);
             CHECK_MSG(rel_err(full(Pdn), Pd) < 1e-4, "j %d fr %u err %g", j, fr, rel_err(full(Pdn), Pd));
             CHECK(x3[3] == 1e-4f && x3[4] == -2e-4f && x3[5] == 3e-5f); // the drift never moves
             for (int k = 0; k < 3; k++) CHECK_NEAR(x3[k], x3exp(k), 1e-6 + 1e-4 * std::fabs(x3exp(k)));
             Eigen::SelfAdjointEigenSolver<M6> esd(full(Pdn));
             CHECK(esd.eigenvalues().minCoeff() > -1e-9);
         }
-        // frozen = 0 is the plain update, bit for bit
-        float x4[6] = {0.001f, -0.002f, 0.0005f, 1e-4f, -2e-4f, 3e-5f}, x5[6];
-        std::memcpy(x5, x4, sizeof x5);
-        fusion_cov_t Pa = P, Pb = P;
-        fusion_kf_update(&Pa, x4, j, s, innov, r);
-        fusion_kf_update_frozen(&Pb, x5, j, s, innov, r, 0u);
-        CHECK(std::memcmp(&Pa, &Pb, sizeof Pa) == 0 && std::memcmp(x4, x5, sizeof x4) == 0);
     }
     // A non-positive innovation variance is refused, nothing changes.
     fusion_cov_t Z = {};
     float xz[6] = {0};
-    CHECK(fusion_kf_update(&Z, xz, 0, 1.0f, 1.0f, 0.0f) == 0);
+    CHECK(fusion_kf_update(&Z, xz, 0, 1.0f, 1.0f, 0.0f, 0u) == 0);
     CHECK(xz[0] == 0.0f);
     // Limits scale a row and column: still positive semi-definite.
     M6 L = M6::Random();
