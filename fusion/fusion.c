@@ -258,7 +258,7 @@ static void initial_heading(fusion_t *f, int still)
     fusion_quat_to_matrix(q, R);
     fusion_mat_vec(R, f->init_sum[1], me);
     float h2, n2 = field_norms(me, &h2);
-    if (n2 > 0.0f && h2 > 0.01f * n2) {
+    if (h2 > 0.01f * n2) { /* (h2 <= n2: so n2 > 0) */
         float h = -0.5f * mag_heading(f, me); /* |h| <= pi/2: cos h = sin(pi/2 - |h|) */
         float qz[4] = {sin_small(FUSION_PI_2 - __builtin_fabsf(h)), 0.0f, 0.0f, sin_small(h)};
         fusion_quat_mul(qz, q, q);
