@@ -76,15 +76,13 @@ hal_status_t fusion_cal_check(const fusion_cal_t *s)
 /* v <- m (v - off) */
 static void affine(const float m[9], const float off[3], float v[3])
 {
-    const float d[3] = {v[0] - off[0], v[1] - off[1], v[2] - off[2]};
-    fusion_mat_vec(m, d, v);
+    for (int i = 0; i < 3; i++) v[i] -= off[i];
+    fusion_mat_vec(m, v, v);
 }
 
 void fusion_cal_apply(const fusion_cal_t *c, fusion_sample_t *x)
 {
-    x->gyr[0] -= c->gyr_bias[0];
-    x->gyr[1] -= c->gyr_bias[1];
-    x->gyr[2] -= c->gyr_bias[2];
+    for (int i = 0; i < 3; i++) x->gyr[i] -= c->gyr_bias[i];
     affine(c->acc_m, c->acc_offset, x->acc);
     if (x->mag_valid) {
         affine(c->mag_soft, c->mag_hard, x->mag);
