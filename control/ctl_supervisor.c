@@ -178,10 +178,9 @@ int ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 /* The causes present in this step (ctl_supervisor.h, Causes), from the
  * conditions sup_conditions found; only a step outside BALANCING needs them. */
 static uint32_t present_causes(const ctl_supervisor_t *sup, const ctl_sup_input_t *in, int est_finite, int tilted,
-                               int supply_bad, int hard_nonfinite)
+                               int supply_bad, int hard_nonfinite, int lifted)
 {
     const ctl_sup_settings_t *s = &sup->s;
-    int lifted = ctl_absf(sup->vert_lp) > s->lift_acc_th;
     int nonfinite = hard_nonfinite || in->sample_nonfinite || sup->n_bad;
     int posture = !est_finite || ctl_absf(in->pitch) > s->arm_pitch_max || ctl_absf(in->roll) > s->tilt_roll_limit ||
                   ctl_absf(in->pitch_rate) > s->arm_rate_max;
@@ -224,7 +223,8 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
     if (ctl_finite(in->vert_acc)) {
         sup->vert_lp += sup->k_lift * (in->vert_acc - sup->vert_lp);
     }
-    sup->n_lift = PERSIST(sup->n_lift, ctl_absf(sup->vert_lp) > s->lift_acc_th);
+    const int lifted = ctl_absf(sup->vert_lp) > s->lift_acc_th;
+    sup->n_lift = PERSIST(sup->n_lift, lifted);
 
     /* Hard faults, most specific first. */
     const int hard_nonfinite = in->estimate_nonfinite || !est_finite || supply_nonfinite;
@@ -247,7 +247,7 @@ __attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, 
      * stopped is refused */
     sup->causes = sup->state == CTL_SUP_BALANCING
                       ? CTL_SUP_CAUSE_UNKNOWN
-                      : present_causes(sup, in, est_finite, tilted, supply_bad, hard_nonfinite);
+                      : present_causes(sup, in, est_finite, tilted, supply_bad, hard_nonfinite, lifted);
     return fault;
 }
 
