@@ -11,16 +11,6 @@
 #include "fusion_math.h"
 #include "fusion_quat.h"
 
-/* Paths off the common one (initialisation, the end of the convergence)
- * stay out of the hot function on the host (fewer instructions there); the
- * MCU's size build inlines them (smaller, the same instructions). The
- * odometry runs on every sample of a vehicle: inlined on both. */
-#if defined(__arm__)
-#define HOST_OUTLINE
-#else
-#define HOST_OUTLINE __attribute__((noinline))
-#endif
-
 /* The defaults and the ranges: fusion.h's list (and rate_hz, 500 Hz,
  * 20..4000). A range row covers one field (n = 3 for a per-axis one). */
 #define DEF_F32(def) def
@@ -258,7 +248,7 @@ static void initial_heading(fusion_t *f, int still)
     fusion_quat_to_matrix(q, R);
     fusion_mat_vec(R, f->init_sum[1], me);
     float h2, n2 = field_norms(me, &h2);
-    if (h2 > 0.01f * n2) { /* (h2 <= n2: so n2 > 0) */
+    if (h2 > 0.01f * n2) {                    /* (h2 <= n2: so n2 > 0) */
         float h = -0.5f * mag_heading(f, me); /* |h| <= pi/2: cos h = sin(pi/2 - |h|) */
         float qz[4] = {sin_small(FUSION_PI_2 - __builtin_fabsf(h)), 0.0f, 0.0f, sin_small(h)};
         fusion_quat_mul(qz, q, q);
@@ -274,7 +264,7 @@ static void initial_heading(fusion_t *f, int still)
  * over init_time_s; else the first valid sample alone: the start of the
  * fast-convergence phase): roll, pitch (eqs. 2-3 done right) and, when
  * available, the tilt-compensated magnetometer heading. */
-HOST_OUTLINE static void initialise(fusion_t *f, int still)
+static void initialise(fusion_t *f, int still)
 {
     const fusion_settings_t *s = &f->s;
     float k = 1.0f / (float)f->n_init, a[3];
@@ -478,7 +468,7 @@ static void verdict(fusion_t *f, uint32_t flag, int used)
  * attitude-drift covariance built up meanwhile described the start error,
  * not drift: forgotten. The field reference is learnt at the next
  * magnetometer update, through the converged tilt. */
-HOST_OUTLINE static void converged(fusion_t *f)
+static void converged(fusion_t *f)
 {
     f->converging = 0;
     f->initialised = 2u;
