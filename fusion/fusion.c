@@ -158,8 +158,8 @@ static void reset_tracking(fusion_t *f)
     memset(&f->mag_fresh, 0, offsetof(fusion_t, gyr_prev) - offsetof(fusion_t, mag_fresh));
 }
 
-/* |v|^2: one out-of-line copy on the MCU (flash), inlined on the host. */
-static FUSION_SHARED float dot3(const float v[3])
+/* |v|^2 */
+static float dot3(const float v[3])
 {
     return v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
 }

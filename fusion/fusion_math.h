@@ -37,14 +37,6 @@ extern "C" {
 #define FUSION_UNROLL
 #endif
 
-/* A small helper called from several places: one out-of-line copy on the
- * MCU (flash), inlined on the host (speed). */
-#if defined(__arm__)
-#define FUSION_SHARED __attribute__((noinline))
-#else
-#define FUSION_SHARED inline
-#endif
-
 /* Correctly rounded everywhere: one vsqrt.f32 / sqrtss with -fno-math-errno. */
 static inline float fusion_sqrtf(float x)
 {
