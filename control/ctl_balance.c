@@ -11,18 +11,9 @@
 #define CTL_HOLD_SPEED  0.2f     /* m/s: |speed| beyond which the position integral is held */
 #define CTL_ACC_EXT_MAX 3.0f     /* m/s^2: |learnt external acceleration| limit */
 
-/* A helper of the step: one out-of-line copy on the MCU (flash), inlined
- * on the host (speed: issue 3's x86 step figure). */
-#if defined(__arm__)
-#define CTL_SHARED __attribute__((noinline))
-#else
-#define CTL_SHARED inline
-#endif
-
-/* x limited to [-m, m] (m >= 0); NaN stays NaN. One copy for the ten
- * limits of the step (CTL_SHARED); a result != x tells that x was limited
- * (or is NaN: then the step ends non-finite anyway). */
-static CTL_SHARED float clamp_abs(float x, float m)
+/* x limited to [-m, m] (m >= 0); NaN stays NaN. A result != x tells that
+ * x was limited (or is NaN: then the step ends non-finite anyway). */
+static float clamp_abs(float x, float m)
 {
     if (!(ctl_absf(x) > m)) {
         return x; /* inside, or NaN */
