@@ -91,7 +91,7 @@ endif()
 # the fusion with odometry on (tools/bench/m4_fusion_bench.c), MCU against host
 add_test(NAME qemu_fusion_odometry_bitexact COMMAND ${_py} ${_t} m4fusion ${_common})
 add_test(NAME qemu_budget_image COMMAND ${_py} ${_t} budget ${_common} image)
-# fusion <= 7 KB and control <= 3.5 KB of the real-board image, plain -Os (issue 10).
+# fusion and control flash of the real-board image at plain -Os within budget.py's guards (issue 10).
 add_test(NAME qemu_budget_fusion_control COMMAND ${_py} ${_t} budget ${_common} core)
 set_tests_properties(qemu_broad02_9d_bitexact qemu_broad21_9d_bitexact qemu_broad21_6d_bitexact
                      qemu_vehicle_sim_bitexact qemu_corrupt_input_rejected qemu_hardfault_motors_off

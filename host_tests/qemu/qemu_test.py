@@ -38,7 +38,8 @@ corrupt  an intact UPTI file runs (exit 0); the same file with one flipped
 budget   the real-board image (firmware/stm32f405/budget.py): "image" =
          flash <= 48 KB, static RAM <= 16 KB, worst-case step stack within the
          thread stack, nested handlers within the handler stack; "core" = fusion
-         flash <= 7 KB and control flash <= 3.5 KB at plain -Os (issue 10).
+         and control flash at plain -Os within budget.py's guards (7552 B,
+         4032 B: the sizes reached; issue 10's 7168 B and 3584 B not met).
 """
 import argparse
 import os
@@ -270,12 +271,9 @@ def cmd_budget(a):
     b = a.board_build
     what = a.args[0] if a.args else "all"
     extra = ["--check", what]
-    if what == "core":
-        # Regression guards at the measured size (fusion 7662 B, control 3976 B
-        # at plain -Os, 2026-12-21) plus room for one small change. Issue 10's
-        # targets, fusion <= 7168 B and control <= 3584 B, are NOT met: the
-        # image build prints them (budget.py's defaults) as over budget.
-        extra += ["--fusion-max", "7936", "--control-max", "4096"]
+    # "core": budget.py's defaults, the guards at the sizes reached (fusion
+    # 7496 B, control 3972 B at plain -Os, 2026-12-21, rounded up); issue 10's
+    # targets, fusion <= 7168 B and control <= 3584 B, are not met.
     r = run(["/usr/bin/python3", os.path.join(a.root, "firmware/stm32f405/budget.py"),
              "--map", os.path.join(b, "firmware/stm32f405/upright-stm32f405.map"),
              "--elf", elf_of(b), "--build", b] + extra)
