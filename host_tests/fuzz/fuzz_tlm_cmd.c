@@ -21,6 +21,8 @@
  *   byte 10  steps to run after it (1 + its low 3 bits); every fourth
  *            record also sets the tilt of the still vehicle to byte 10
  *            (degrees, signed), so arming and stopping paths are reached.
+ * Inputs are at most 1 + 256 records (FUZZ_MAX_LEN_fuzz_tlm_cmd, 2817 B):
+ * up to 4 s of steps each.
  * Invariants after every step (abort on failure): no non-finite duty, none
  * clamped by the motor driver (|duty| <= 1 from the control), the motors on
  * only while the supervisor is BALANCING, or for the one step after a
