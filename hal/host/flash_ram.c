@@ -60,6 +60,9 @@ static hal_status_t ram_read(void *ctx, uint32_t slot, uint32_t off, void *buf, 
     if (!buf || !range_ok(f, slot, off, len)) {
         return HAL_E_PARAM;
     }
+    if (f->fail_read[slot]) {
+        return HAL_E_IO;
+    }
     memcpy(buf, f->mem[slot] + off, len);
     return HAL_OK;
 }

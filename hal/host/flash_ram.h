@@ -11,6 +11,8 @@
  *                   (the power is gone) until host_flash_power_on().
  *                   This is the torn write.
  *   fail_erase      1: erase() fails with HAL_E_IO and changes nothing.
+ *   fail_read[s]    1: read() of slot s fails with HAL_E_IO (a bus error;
+ *                   clear it to make the error transient).
  *   mem[][]         the caller may flip bits directly (bit rot).
  *
  * slot_size: a multiple of 4, 4..HOST_FLASH_SLOT_MAX bytes. No heap, no OS.
@@ -29,6 +31,7 @@ typedef struct host_flash {
     long program_budget; /* see above; -1 = unlimited */
     uint8_t powered_off; /* set when program_budget ran out */
     uint8_t fail_erase;
+    uint8_t fail_read[HAL_FLASH_SLOTS];
     uint32_t n_erase, n_program, n_sync; /* calls that succeeded */
     hal_flash_t hal;                     /* ops with ctx = this struct */
 } host_flash_t;

@@ -13,7 +13,7 @@
  *          a short input is a valid block with a few fields changed;
  *   bit 1  the CRC word is made right after that (when the length field
  *          fits the slot), so the checks behind the CRC are reached;
- *   bit 2  the flash read of this slot fails.
+ *   bit 2  the flash read of this slot fails (flash_ram.h fail_read).
  * A slot is erased (0xFF) beyond the bytes given. Bit 6: the write after
  * the load loses power after (byte 1 * 4) bytes programmed. Bit 7: no
  * write.
@@ -59,7 +59,6 @@ static host_flash_t g_fl;
 static fw_config_t g_def, g_c[2], g_load, g_again;
 static uint8_t g_defblk[FW_STORE_MAX_BYTES];
 static size_t g_deflen;
-static uint8_t g_read_fail[2];
 static int g_ready;
 
 static uint32_t le32(const uint8_t *p)
@@ -92,16 +91,6 @@ static uint32_t f2u(float v)
     uint32_t u;
     memcpy(&u, &v, sizeof u);
     return u;
-}
-
-/* hal_flash_t.read of the RAM flash, failing for the slots the input says. */
-static hal_status_t (*g_read_ram)(void *, uint32_t, uint32_t, void *, uint32_t);
-static hal_status_t read_maybe_fail(void *ctx, uint32_t slot, uint32_t off, void *buf, uint32_t len)
-{
-    if (slot < 2u && g_read_fail[slot]) {
-        return HAL_E_IO;
-    }
-    return g_read_ram(ctx, slot, off, buf, len);
 }
 
 static void same_values(const fw_config_t *a, const fw_config_t *b)
@@ -187,8 +176,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
 
     FUZZ_CHECK(host_flash_init(&g_fl, SLOT) == HAL_OK);
-    g_read_ram = g_fl.hal.read;
-    g_fl.hal.read = read_maybe_fail;
     fw_store_copy_t want[2];
     uint32_t seq[2];
     for (uint32_t s = 0; s < 2u; s++) {
@@ -206,8 +193,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if ((f & 2u) && blen >= 4u && blen <= SLOT) {
             put_le32(m + blen - 4u, crc32_bitwise(m, blen - 4u));
         }
-        g_read_fail[s] = (f & 4u) != 0;
-        want[s] = g_read_fail[s] ? FW_STORE_COPY_READ_ERROR : check_decode(m, s, &seq[s]);
+        g_fl.fail_read[s] = (f & 4u) != 0;
+        want[s] = g_fl.fail_read[s] ? FW_STORE_COPY_READ_ERROR : check_decode(m, s, &seq[s]);
     }
 
     /* the load: the newer valid copy, else the defaults */
@@ -235,8 +222,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     /* a write of the loaded set, whole or cut by a power loss; a failed read
      * was transient (the slot reads again) */
-    int failed_a = g_read_fail[0], failed_b = g_read_fail[1];
-    g_read_fail[0] = g_read_fail[1] = 0;
+    int failed_a = g_fl.fail_read[0], failed_b = g_fl.fail_read[1];
+    g_fl.fail_read[0] = g_fl.fail_read[1] = 0;
     if (failed_a && failed_b) { /* refused: either copy might win a later load */
         static uint8_t mem0[2][SLOT];
         memcpy(mem0[0], g_fl.mem[0], SLOT);

@@ -235,27 +235,16 @@ static void test_torn_write(void)
     CHECK(fw_store_load(&g_fl.hal, &d, &st) == FW_STORE_OK && same_params(&d, &c2));
 }
 
-/* The RAM flash's read, failing for the slots in g_read_fail. */
-static uint8_t g_read_fail[2];
-static hal_status_t (*g_read_ram)(void *, uint32_t, uint32_t, void *, uint32_t);
-static hal_status_t read_maybe_fail(void *ctx, uint32_t slot, uint32_t off, void *buf, uint32_t len)
-{
-    return (slot < 2u && g_read_fail[slot]) ? HAL_E_IO : g_read_ram(ctx, slot, off, buf, len);
-}
-
 /* A load whose reads of the slots in fail_a/fail_b fail (a transient bus
  * error), the reads working again for the write that follows. */
 static void load_with_read_errors(int fail_a, int fail_b, fw_store_status_t *st)
 {
     fw_config_t d;
-    g_read_ram = g_fl.hal.read;
-    g_fl.hal.read = read_maybe_fail;
-    g_read_fail[0] = (uint8_t)fail_a;
-    g_read_fail[1] = (uint8_t)fail_b;
+    g_fl.fail_read[0] = (uint8_t)fail_a;
+    g_fl.fail_read[1] = (uint8_t)fail_b;
     fw_config_default(&d);
     (void)fw_store_load(&g_fl.hal, &d, st);
-    g_read_fail[0] = g_read_fail[1] = 0;
-    g_fl.hal.read = g_read_ram;
+    g_fl.fail_read[0] = g_fl.fail_read[1] = 0;
 }
 
 /* A write after a load that could not read a copy: with no copy in use it
