@@ -12,16 +12,6 @@
 
 #include "fusion_quat.h"
 
-/* The defaults: each line sets its elements (designated initializers). */
-/* NOLINTBEGIN(bugprone-macro-parentheses): name is a member designator, def an initializer */
-#define DEF_V3(name, def)       .name[0] = def, .name[1] = def, .name[2] = def,
-#define DEF_M33_DIAG(name, def) .name[0] = def, .name[4] = def, .name[8] = def,
-#define DEF_M33_OFF(name, def) \
-    .name[1] = def, .name[2] = def, .name[3] = def, .name[5] = def, .name[6] = def, .name[7] = def,
-#define DEF_(name, kind, unit, def, lo, hi, id, cls, desc) DEF_##kind(name, def)
-/* NOLINTEND(bugprone-macro-parentheses) */
-static const fusion_cal_t k_default = {FUSION_CAL_SETTINGS(DEF_)};
-
 /* The ranges: one row per line, its elements as a mask over the field's
  * floats (bit i: element i, row-major for a matrix). */
 typedef struct cal_range {
@@ -36,16 +26,32 @@ typedef struct cal_range {
     {(uint16_t)offsetof(fusion_cal_t, name), MASK_##kind, lo, hi},
 static const cal_range_t k_range[] = {FUSION_CAL_SETTINGS(RANGE_)};
 
+/* The defaults, from the list: the identity is mostly zeros (the memset:
+ * +0.0f), then each line with a non-zero default sets its elements (the
+ * test on def is a constant: only the unit diagonals are left). Built, not
+ * stored: a stored copy was a 108-byte table of 25 zeros and 6 ones. */
+/* NOLINTBEGIN(bugprone-macro-parentheses): name is a member, def an initializer */
+#define SET_V3(name, def)       c->name[0] = c->name[1] = c->name[2] = (def);
+#define SET_M33_DIAG(name, def) c->name[0] = c->name[4] = c->name[8] = (def);
+#define SET_M33_OFF(name, def)  c->name[1] = c->name[2] = c->name[3] = c->name[5] = c->name[6] = c->name[7] = (def);
+#define SET_(name, kind, unit, def, lo, hi, id, cls, desc) \
+    if ((def) != 0.0f) { \
+        SET_##kind(name, def) \
+    }
+/* NOLINTEND(bugprone-macro-parentheses) */
 void fusion_cal_default(fusion_cal_t *c)
 {
-    *c = k_default;
+    memset(c, 0, sizeof *c);
+    FUSION_CAL_SETTINGS(SET_)
 }
 
 int fusion_cal_is_identity(const fusion_cal_t *c)
 {
+    fusion_cal_t id;
+    fusion_cal_default(&id);
     /* bit identity is the test (-0 and NaN payloads count), not equal values */
     /* NOLINTNEXTLINE(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c) */
-    return memcmp(c, &k_default, sizeof k_default) == 0;
+    return memcmp(c, &id, sizeof id) == 0;
 }
 
 hal_status_t fusion_cal_check(const fusion_cal_t *s)
