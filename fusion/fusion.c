@@ -22,23 +22,44 @@
 #define DEF_(name, kind, unit, def, lo, hi, id, cls, desc) .name = DEF_##kind(def),
 static const fusion_settings_t k_default = {.rate_hz = 500.0f, FUSION_SETTINGS(DEF_)};
 
-/* The ranges, in struct order: one {lo, hi} row per float (three for a
- * per-axis setting), rate_hz first, then one per uint8_t setting. */
+/* The ranges: one {lo, hi} row per setting, in struct order (rate_hz
+ * first, then the list: its floats, then its uint8_t settings). The row of
+ * a per-axis setting covers its three elements: bit r of AXES_ROWS is set
+ * for such a row r. */
 typedef struct setting_range {
     float lo, hi;
 } setting_range_t;
-#define RANGE_F32(lo, hi) {lo, hi},
-#define RANGE_V3(lo, hi)  {lo, hi}, {lo, hi}, {lo, hi},
-#define RANGE_U8(lo, hi)
-#define FLOAT_RANGE_(name, kind, unit, def, lo, hi, id, cls, desc) RANGE_##kind(lo, hi)
-#define BYTE_RANGE_F32(lo, hi)
-#define BYTE_RANGE_V3(lo, hi)
-#define BYTE_RANGE_U8(lo, hi)                                     {lo, hi},
-#define BYTE_RANGE_(name, kind, unit, def, lo, hi, id, cls, desc) BYTE_RANGE_##kind(lo, hi)
-static const setting_range_t k_float_range[] = {{20.0f, 4000.0f}, FUSION_SETTINGS(FLOAT_RANGE_)};
-static const setting_range_t k_byte_range[] = {FUSION_SETTINGS(BYTE_RANGE_)};
-#define N_FLOATS         (sizeof k_float_range / sizeof k_float_range[0])
-#define N_BYTES          (sizeof k_byte_range / sizeof k_byte_range[0])
+#define RANGE_(name, kind, unit, def, lo, hi, id, cls, desc) {lo, hi},
+static const setting_range_t k_range[] = {{20.0f, 4000.0f}, FUSION_SETTINGS(RANGE_)};
+#define ROW_(name, kind, unit, def, lo, hi, id, cls, desc) ROW_##name,
+enum setting_row {
+    ROW_rate_hz,
+    FUSION_SETTINGS(ROW_) N_ROWS
+};
+#define AXES_F32(name)
+#define AXES_V3(name) | (1u << ROW_##name)
+#define AXES_U8(name)
+#define AXES_(name, kind, unit, def, lo, hi, id, cls, desc) AXES_##kind(name)
+#define AXES_ROWS                                           (0u FUSION_SETTINGS(AXES_))
+#define AXES_FIT_F32(name)
+#define AXES_FIT_V3(name) _Static_assert(ROW_##name < 32, "AXES_ROWS: a bit per row");
+#define AXES_FIT_U8(name)
+#define AXES_FIT_(name, kind, unit, def, lo, hi, id, cls, desc) AXES_FIT_##kind(name)
+FUSION_SETTINGS(AXES_FIT_)
+/* the float elements (rate_hz and the list's) and the uint8_t settings */
+#define FLOATS_F32                                            +1
+#define FLOATS_V3                                             +3
+#define FLOATS_U8                                             +0
+#define FLOATS_(name, kind, unit, def, lo, hi, id, cls, desc) FLOATS_##kind
+#define BYTES_F32                                             +0
+#define BYTES_V3                                              +0
+#define BYTES_U8                                              +1
+#define BYTES_(name, kind, unit, def, lo, hi, id, cls, desc)  BYTES_##kind
+enum {
+    N_FLOATS = 1 FUSION_SETTINGS(FLOATS_),
+    N_BYTES = 0 FUSION_SETTINGS(BYTES_)
+};
+_Static_assert(sizeof k_range / sizeof k_range[0] == N_ROWS, "k_range: a row per setting");
 /* each float of the list before its uint8_t settings (and the floats fill
  * their part: no padding there), the uint8_t ones packed at the end */
 #define LAYOUT_F32(name) offsetof(fusion_settings_t, name) < 4u * N_FLOATS
@@ -68,19 +89,18 @@ hal_status_t fusion_settings_check(const fusion_settings_t *s)
     if (!s) {
         return FUSION_E_SETTINGS;
     }
-    const unsigned char *base = (const unsigned char *)s;
-    for (size_t k = 0; k < N_FLOATS + N_BYTES; k++) {
-        const setting_range_t *r;
-        float v;
-        if (k < N_FLOATS) {
-            r = &k_float_range[k];
-            memcpy(&v, base + 4u * k, sizeof v);
-        } else {
-            r = &k_byte_range[k - N_FLOATS];
-            /* NOLINTNEXTLINE(bugprone-integer-division): N_FLOATS is a count (sizeof / sizeof), the index an integer */
-            v = (float)base[3u * N_FLOATS + k]; /* at 4 N_FLOATS + (k - N_FLOATS) */
+    const unsigned char *p = (const unsigned char *)s; /* the next element */
+    for (uint32_t r = 0; r < N_ROWS; r++) {
+        for (uint32_t n = (AXES_ROWS >> r) & 1u ? 3u : 1u; n > 0u; n--) {
+            float v;
+            if (r < N_ROWS - N_BYTES) { /* a float's row */
+                memcpy(&v, p, sizeof v);
+                p += sizeof v;
+            } else {
+                v = (float)*p++;
+            }
+            if (!(v >= k_range[r].lo && v <= k_range[r].hi)) return FUSION_E_SETTINGS; /* NaN fails */
         }
-        if (!(v >= r->lo && v <= r->hi)) return FUSION_E_SETTINGS; /* NaN fails */
     }
 #define HOLDS_(name, code, holds, why) \
     if (!(holds)) return FUSION_E_CONSTRAINT;
