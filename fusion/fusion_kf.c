@@ -14,6 +14,7 @@
 #include <stdint.h>
 
 #include "fusion_math.h"
+#include "fusion_quat.h" /* fusion_mat_vec */
 
 static const uint8_t k_ix[36] = {
     0, 1, 2,  3,  4,  5,  /**/ 1, 6, 7,  8,  9,  10, /**/ 2, 7,  11, 12, 13, 14,
@@ -46,32 +47,26 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, flo
     float *p = P->p;
     /* the drift block in full (stored: 15 16 17 / 18 19 / 20) */
     const float C[9] = {p[15], p[16], p[17], p[16], p[18], p[19], p[17], p[19], p[20]};
-    float RC[9], BR[9];
-    /* RC = R C, BR = B R' (from the old B) */
+    float RC[9], BR[9], RCR[9];
+    /* row by row: RC = R C (row i: C R_i, C symmetric), BR = B R' (R B_i,
+     * from the old B), RCR = R C R' (R (RC)_i) */
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        const float *Ri = &R[3 * i], *Bi = &p[k_brow[i]];
-        FUSION_UNROLL
-        for (int j = 0; j < 3; j++) {
-            const float *Rj = &R[3 * j];
-            RC[3 * i + j] = Ri[0] * C[j] + Ri[1] * C[3 + j] + Ri[2] * C[6 + j];
-            BR[3 * i + j] = Bi[0] * Rj[0] + Bi[1] * Rj[1] + Bi[2] * Rj[2];
-        }
+        fusion_mat_vec(C, &R[3 * i], &RC[3 * i]);
+        fusion_mat_vec(R, &p[k_brow[i]], &BR[3 * i]);
+        fusion_mat_vec(R, &RC[3 * i], &RCR[3 * i]);
     }
     float T2 = T * T;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         float *Ai = &p[k_arow[i]], *Bi = &p[k_brow[i]];
-        const float *RCi = &RC[3 * i];
         FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
             /* B' = B - T R C */
-            Bi[j] = Bi[j] - T * RCi[j];
+            Bi[j] = Bi[j] - T * RC[3 * i + j];
             if (j < i) continue;
             /* A' = A - T (B R' + R B') + T^2 R C R' + qa I */
-            const float *Rj = &R[3 * j];
-            float rcr = RCi[0] * Rj[0] + RCi[1] * Rj[1] + RCi[2] * Rj[2];
-            float v = Ai[j] - T * (BR[3 * i + j] + BR[3 * j + i]) + T2 * rcr;
+            float v = Ai[j] - T * (BR[3 * i + j] + BR[3 * j + i]) + T2 * RCR[3 * i + j];
             if (i == j) v += qa;
             Ai[j] = v;
         }
