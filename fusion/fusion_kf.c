@@ -115,7 +115,7 @@ static int gain(const fusion_cov_t *P, const float x[6], int j, float s, float i
  * the optimal update P - u u'/S everywhere except the frozen block, which is
  * left as it was. NO_TILT freezes the roll/pitch block P[0:2, 0:2],
  * NO_DRIFT the drift block P[3:6, 3:6], both together also the block
- * between them, P[0:2, 3:6]. */
+ * between them, P[0:2, 3:6]: then only state 2's row and column change. */
 int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, float r_var, unsigned frozen)
 {
     float v[6], e;
@@ -130,25 +130,16 @@ int fusion_kf_update(fusion_cov_t *P, float x[6], int j, float s, float innov, f
         for (int k = 3; k < 6; k++) x[k] += v[k] * e;
     }
     float *p = P->p;
-    float a00 = p[0], a01 = p[1], a11 = p[6];
     if ((frozen & (FUSION_KF_NO_TILT | FUSION_KF_NO_DRIFT)) == (FUSION_KF_NO_TILT | FUSION_KF_NO_DRIFT)) {
-        /* both: the tilt-drift block B[0:2, :] too (row 0 and row 1 at 3..5, 8..10) */
-        float b[6];
+        /* both: state 2 alone is free, so only its row and column change */
+        const uint8_t *col = &ix(2, 0);
         FUSION_UNROLL
-        for (int k = 0; k < 3; k++) {
-            b[k] = p[3 + k];
-            b[3 + k] = p[8 + k];
-        }
-        downdate(P, v, 3);
-        FUSION_UNROLL
-        for (int k = 0; k < 3; k++) {
-            p[3 + k] = b[k];
-            p[8 + k] = b[3 + k];
-        }
-    } else {
-        /* P <- P - K (P h')' = P - v v', but for the drift block when it is frozen */
-        downdate(P, v, (frozen & FUSION_KF_NO_DRIFT) ? 3 : 6);
+        for (int k = 0; k < 6; k++) p[col[k]] -= v[2] * v[k];
+        return 1;
     }
+    float a00 = p[0], a01 = p[1], a11 = p[6];
+    /* P <- P - K (P h')' = P - v v', but for the drift block when it is frozen */
+    downdate(P, v, (frozen & FUSION_KF_NO_DRIFT) ? 3 : 6);
     if (frozen & FUSION_KF_NO_TILT) {
         p[0] = a00;
         p[1] = a01;
