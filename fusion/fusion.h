@@ -289,8 +289,6 @@ typedef struct fusion {
     uint32_t t_prev_us;
     uint32_t period_us, rest_n, init_n, conv_n_max, conv_n_min, stuck_n, max_bad_n;
     uint32_t fast_hold; /* Kalman periods without drift learning after fast rotation */
-    uint32_t odo_bad_max, odo_agree_max,
-        odo_resync_max; /* slip detection: persistence, agreement, re-sync [Kalman periods] */
     /* everything from here up to s is zeroed by fusion_reset */
     uint32_t has_prev, initialised;
     uint32_t has_back, t_back_us; /* the last sample (if rejected, n_bad > 0) was behind t_prev_us, at t_back_us */
@@ -340,6 +338,9 @@ typedef struct fusion {
     float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */
     float drift_rate2;                /* drift_rate_max^2 */
     float gap_max_us;                 /* max_gap_periods * period_us */
+    /* slip detection: persistence, agreement, re-sync [Kalman periods]
+     * (here, not with the counts above: so the slip state lies within 124 B) */
+    uint32_t odo_bad_max, odo_agree_max, odo_resync_max;
     /* last samples of the stuck-sensor check (kept across fusion_reset) */
     float raw_gyr_last[3], raw_acc_last[3];
     float raw_mag_last[3]; /* latest valid field sample (also the magnetometer update's) */
