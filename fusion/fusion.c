@@ -795,9 +795,9 @@ static void track(fusion_t *f, const fusion_sample_t *x, float dt, uint32_t fl, 
             fl |= FUSION_FLAG_INITIALISING;
         }
     }
+    if (!mag_ok) fl |= FUSION_FLAG_MAG_REJECTED;
+    if (rest) fl |= FUSION_FLAG_AT_REST;
     f->flags = fl;
-    if (!mag_ok) f->flags |= FUSION_FLAG_MAG_REJECTED;
-    if (rest) f->flags |= FUSION_FLAG_AT_REST;
 }
 
 /* Time: duplicates and time going backwards refused (0), gaps flagged
