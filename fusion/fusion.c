@@ -620,8 +620,8 @@ static uint32_t odometry(fusion_t *f, const fusion_sample_t *x, const float R[9]
     const float vw = x->wheel_v;
     float hx = R[0], hy = R[3], n2 = hx * hx + hy * hy;
     if (!x->wheel_v_valid || !(__builtin_fabsf(vw) <= 100.0f) || !(n2 > 0.01f)) { /* NaN fails */
-        f->odo_on = 0; /* (what acc_lp holds stays compensated) */
-        f->odo_rej = 0;
+        f->odo_on = 0;  /* (what acc_lp holds stays compensated) */
+        f->odo_rej = 0; /* (odo_rej is 0 whenever odo_on is 0) */
         return 0u;
     }
     float hn = 1.0f / fusion_sqrtf(n2), h = f->s.imu_height;
@@ -632,7 +632,6 @@ static uint32_t odometry(fusion_t *f, const fusion_sample_t *x, const float R[9]
     float *o = f->odo_u, *oi = f->odo_i;
     if (!f->odo_on) { /* odometry (again): start the observer and the difference here */
         f->odo_on = 1;
-        f->odo_rej = 0;
         f->odo_bad_n = 0;
         o[0] = u[0];
         o[1] = u[1];
@@ -684,18 +683,18 @@ static void odo_check(fusion_t *f)
         }
     } else {
         f->odo_agree_n = 4.0f * e2 < tol2 ? f->odo_agree_n + 1u : 0u;
-        if (f->odo_agree_n >= f->odo_agree_max || ++f->odo_rej_n >= f->odo_resync_max) {
+        const int agree = f->odo_agree_n >= f->odo_agree_max;
+        if (agree || ++f->odo_rej_n >= f->odo_resync_max) {
             /* the wheels again (they agree), or the observer re-synchronised
              * to them: the velocity's step between the two is no acceleration */
             f->odo_v[0] += e0;
             f->odo_v[1] += e1;
-            if (f->odo_agree_n >= f->odo_agree_max) {
+            if (agree) {
                 f->odo_rej = 0;
                 f->odo_bad_n = 0;
-            } else {
+            } else { /* still rejected: the observer is not pulled below */
                 o[0] = uw[0];
                 o[1] = uw[1];
-                e0 = e1 = 0.0f;
                 f->odo_rej_n = 0;
             }
         }
