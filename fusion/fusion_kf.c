@@ -55,6 +55,7 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, flo
         fusion_mat_vec(C, &R[3 * i], &RC[3 * i]);
         fusion_mat_vec(R, &p[k_brow[i]], &BR[3 * i]);
         fusion_mat_vec(R, &RC[3 * i], &RCR[3 * i]);
+        p[ix(3 + i, 3 + i)] += qb; /* C' = C + qb I (the products read the copy C) */
     }
     float T2 = T * T;
     FUSION_UNROLL
@@ -71,10 +72,6 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, flo
             Ai[j] = v;
         }
     }
-    /* C' = C + qb I */
-    p[15] += qb;
-    p[18] += qb;
-    p[20] += qb;
 }
 
 /* P <- P - v v' on the stored triangle (row by row, as stored), its first
