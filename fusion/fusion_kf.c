@@ -47,14 +47,13 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, flo
     float *p = P->p;
     /* the drift block in full (stored: 15 16 17 / 18 19 / 20) */
     const float C[9] = {p[15], p[16], p[17], p[16], p[18], p[19], p[17], p[19], p[20]};
-    float RC[9], BR[9], RCR[9];
+    float RC[9], BR[9];
     /* row by row: RC = R C (row i: C R_i, C symmetric), BR = B R' (R B_i,
-     * from the old B), RCR = R C R' (R (RC)_i) */
+     * from the old B) */
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         fusion_mat_vec(C, &R[3 * i], &RC[3 * i]);
         fusion_mat_vec(R, &p[k_brow[i]], &BR[3 * i]);
-        fusion_mat_vec(R, &RC[3 * i], &RCR[3 * i]);
         p[ix(3 + i, 3 + i)] += qb; /* C' = C + qb I (the products read the copy C) */
     }
     float T2 = T * T;
@@ -67,7 +66,9 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, flo
             Bi[j] = Bi[j] - T * RC[3 * i + j];
             if (j < i) continue;
             /* A' = A - T (B R' + R B') + T^2 R C R' + qa I */
-            float v = Ai[j] - T * (BR[3 * i + j] + BR[3 * j + i]) + T2 * RCR[3 * i + j];
+            const float *RCi = &RC[3 * i], *Rj = &R[3 * j];
+            float rcr = RCi[0] * Rj[0] + RCi[1] * Rj[1] + RCi[2] * Rj[2]; /* (R C R')_ij */
+            float v = Ai[j] - T * (BR[3 * i + j] + BR[3 * j + i]) + T2 * rcr;
             if (i == j) v += qa;
             Ai[j] = v;
         }
