@@ -60,9 +60,8 @@ void fusion_quat_to_matrix(const float q[4], float R[9])
 void fusion_mat_vec(const float R[9], const float v[3], float o[3])
 {
     const float x = v[0], y = v[1], z = v[2];
-    o[0] = R[0] * x + R[1] * y + R[2] * z;
-    o[1] = R[3] * x + R[4] * y + R[5] * z;
-    o[2] = R[6] * x + R[7] * y + R[8] * z;
+    FUSION_UNROLL
+    for (int i = 0; i < 3; i++) o[i] = R[3 * i] * x + R[3 * i + 1] * y + R[3 * i + 2] * z;
 }
 
 void fusion_quat_rotate(const float q[4], const float v[3], float out[3])
