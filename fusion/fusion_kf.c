@@ -79,13 +79,11 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, flo
  * `rows` rows (6: all; 3: all but the drift block, stored last). */
 static void downdate(fusion_cov_t *restrict P, const float *restrict v, int rows)
 {
-    float *p = P->p, w[6];
-    FUSION_UNROLL
-    for (int k = 0; k < 6; k++) w[k] = v[k];
+    float *p = P->p;
     FUSION_UNROLL
     for (int r = 0; r < rows; r++) {
         FUSION_UNROLL
-        for (int c = r; c < 6; c++) *p++ -= w[r] * w[c];
+        for (int c = r; c < 6; c++) *p++ -= v[r] * v[c];
     }
 }
 
