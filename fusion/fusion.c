@@ -139,7 +139,6 @@ hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->k_rest = f->dt / (0.5f + f->dt);
     f->rest_gyr_th2 = s->rest_gyr_th * s->rest_gyr_th;
     f->rest_acc_th2 = s->rest_acc_th * s->rest_acc_th;
-    f->drift_rate2 = s->drift_rate_max * s->drift_rate_max;
     f->fast_hold = (uint32_t)(FAST_HOLD_S * s->rate_hz / (float)s->kf_decimation) + 1u;
     f->gap_max_us = s->max_gap_periods * (float)f->period_us;
     f->rest_n = samples(s->rest_time_s, s->rate_hz);
@@ -156,7 +155,6 @@ hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->k_odo = T / (ODO_TAU_S + T);
     f->k_res = T / (ACC_RES_TAU_S + T);
     f->k_res_s = f->dt / (ACC_RES_TAU_S + f->dt);
-    f->odo_tol2 = s->odo_tol * s->odo_tol;
     f->odo_bad_max = samples(0.02f, kf_rate) + 1u;
     f->odo_agree_max = samples(0.3f, kf_rate) + 1u;
     f->odo_resync_max = samples(1.0f, kf_rate) + 1u;
@@ -402,7 +400,7 @@ static void forget_cross(fusion_t *f)
  * force still holds that motion's accelerations). */
 static unsigned frozen_states(fusion_t *f)
 {
-    if (dot3(f->w) > f->drift_rate2) f->fast_n = f->fast_hold;
+    if (dot3(f->w) > f->s.drift_rate_max * f->s.drift_rate_max) f->fast_n = f->fast_hold;
     return (f->converging || f->fast_n) ? FUSION_KF_NO_DRIFT : 0u;
 }
 
@@ -664,7 +662,7 @@ static void odo_check(fusion_t *f)
     o[0] += oi[0];
     o[1] += oi[1];
     oi[0] = oi[1] = 0.0f;
-    float e0 = uw[0] - o[0], e1 = uw[1] - o[1], e2 = e0 * e0 + e1 * e1, tol2 = f->odo_tol2;
+    float e0 = uw[0] - o[0], e1 = uw[1] - o[1], e2 = e0 * e0 + e1 * e1, tol2 = f->s.odo_tol * f->s.odo_tol;
     /* acc_res: the disagreement's part that changes within 0.5 s, over
      * the pull time (a steady tilt error offsets it; it must not raise the
      * accelerometer's noise that corrects it) */

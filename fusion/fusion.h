@@ -333,10 +333,8 @@ typedef struct fusion {
     float k_acc, k_rest;              /* low-pass coefficients */
     float k_odo;                      /* slip observer's gain per Kalman period (T / (0.25 s + T)) */
     float k_res, k_res_s;             /* acc_res low-pass per Kalman period and per sample (0.5 s) */
-    float odo_tol2;                   /* odo_tol^2 */
     float sin_dip_tol;                /* sin(mag_dip_tol) */
     float rest_gyr_th2, rest_acc_th2; /* squared rest thresholds (per-sample test) */
-    float drift_rate2;                /* drift_rate_max^2 */
     float gap_max_us;                 /* max_gap_periods * period_us */
     /* slip detection: persistence, agreement, re-sync [Kalman periods]
      * (here, not with the counts above: so the slip state lies within 124 B) */
