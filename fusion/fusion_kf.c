@@ -43,7 +43,6 @@ void fusion_cov_init(fusion_cov_t *P, const float var_a[3], const float var_b[3]
 
 void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, float qb)
 {
-    static const uint8_t k_arow[3] = {0, 5, 9}, k_brow[3] = {3, 8, 12}; /* ix(i, i) - i, ix(i, 3) */
     float *p = P->p;
     /* the drift block in full (stored: 15 16 17 / 18 19 / 20) */
     const float C[9] = {p[15], p[16], p[17], p[16], p[18], p[19], p[17], p[19], p[20]};
@@ -53,13 +52,14 @@ void fusion_kf_predict(fusion_cov_t *P, const float R[9], float T, float qa, flo
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
         fusion_mat_vec(C, &R[3 * i], &RC[3 * i]);
-        fusion_mat_vec(R, &p[k_brow[i]], &BR[3 * i]);
+        fusion_mat_vec(R, &p[ix(i, 3)], &BR[3 * i]);
         p[ix(3 + i, 3 + i)] += qb; /* C' = C + qb I (the products read the copy C) */
     }
     float T2 = T * T;
     FUSION_UNROLL
     for (int i = 0; i < 3; i++) {
-        float *Ai = &p[k_arow[i]], *Bi = &p[k_brow[i]];
+        /* rows i of A (Ai[j] for j >= i: stored from (i, i) on) and of B */
+        float *Ai = &p[ix(i, i) - i], *Bi = &p[ix(i, 3)];
         FUSION_UNROLL
         for (int j = 0; j < 3; j++) {
             /* B' = B - T R C */
