@@ -90,8 +90,9 @@ hal_status_t fusion_settings_check(const fusion_settings_t *s)
         return FUSION_E_SETTINGS;
     }
     const unsigned char *p = (const unsigned char *)s; /* the next element */
-    for (uint32_t r = 0; r < N_ROWS; r++) {
-        for (uint32_t n = (AXES_ROWS >> r) & 1u ? 3u : 1u; n > 0u; n--) {
+    uint32_t axes = AXES_ROWS;                         /* bit 0: this row's */
+    for (uint32_t r = 0; r < N_ROWS; r++, axes >>= 1) {
+        for (uint32_t n = (axes & 1u) ? 3u : 1u; n > 0u; n--) {
             float v;
             if (r < N_ROWS - N_BYTES) { /* a float's row */
                 memcpy(&v, p, sizeof v);
