@@ -47,6 +47,7 @@ enum setting_row {
 #define AXES_FIT_(name, kind, unit, def, lo, hi, id, cls, desc) AXES_FIT_##kind(name)
 FUSION_SETTINGS(AXES_FIT_)
 /* the float elements (rate_hz and the list's) and the uint8_t settings */
+/* NOLINTBEGIN(bugprone-macro-parentheses): each is one "+ n" term of a sum */
 #define FLOATS_F32                                            +1
 #define FLOATS_V3                                             +3
 #define FLOATS_U8                                             +0
@@ -55,6 +56,7 @@ FUSION_SETTINGS(AXES_FIT_)
 #define BYTES_V3                                              +0
 #define BYTES_U8                                              +1
 #define BYTES_(name, kind, unit, def, lo, hi, id, cls, desc)  BYTES_##kind
+/* NOLINTEND(bugprone-macro-parentheses) */
 enum {
     N_FLOATS = 1 FUSION_SETTINGS(FLOATS_),
     N_BYTES = 0 FUSION_SETTINGS(BYTES_)
