@@ -80,8 +80,9 @@ hal_status_t ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, fl
 
 hal_status_t ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s)
 {
-    /* settings and limits; state and counters stay (nothing changes on an error) */
-    return sup ? setup(sup, s, sup->dt, offsetof(ctl_supervisor_t, state)) : -1; /* lim, k_lift: all rewritten */
+    /* settings and limits (lim, k_lift: all rewritten); state and counters
+     * stay; nothing changes on an error */
+    return sup ? setup(sup, s, sup->dt, offsetof(ctl_supervisor_t, state)) : CTL_E_SETTINGS;
 }
 
 __attribute__((noinline)) void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason)

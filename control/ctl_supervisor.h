@@ -234,11 +234,13 @@ typedef struct ctl_supervisor {
 } ctl_supervisor_t;
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s);
-/* The settings' range and joint check of ctl_sup_init: 0; -1 for a setting
- * out of its range or not finite; -2 when a joint constraint fails (then
- * *which, when not NULL, is its code in CTL_SUP_CONSTRAINTS). */
+/* The settings' range and joint check of ctl_sup_init: CTL_OK;
+ * CTL_E_SETTINGS for a setting out of its range or not finite, or s NULL;
+ * CTL_E_CONSTRAINT when a joint constraint fails (then *which, when not
+ * NULL, is its code in CTL_SUP_CONSTRAINTS). */
 hal_status_t ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which);
-/* 0, or -1 for a bad setting or dt, -2 for a failed joint constraint.
+/* CTL_OK; CTL_E_SETTINGS for a bad setting or dt or a NULL pointer;
+ * CTL_E_CONSTRAINT for a failed joint constraint (ctl_balance.h's codes).
  * Starts DISARMED, causes unknown. Call it once at start-up: it forgets
  * everything (ctl_sup_set changes settings and keeps the memory). */
 hal_status_t ctl_sup_init(ctl_supervisor_t *sup, const ctl_sup_settings_t *s, float dt);

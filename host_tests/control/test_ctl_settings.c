@@ -225,7 +225,7 @@ static void test_supervisor(void)
     CHECK(ctl_sup_set(&c, &c.s) == 0 && memcmp(&c, &before, sizeof c) == 0);
     x.supply_max_v = x.supply_min_v;
     CHECK(ctl_sup_set(&c, &x) != 0 && memcmp(&c, &before, sizeof c) == 0);
-    CHECK(ctl_sup_set(&c, NULL) != 0 && ctl_sup_set(NULL, &d) != 0);
+    CHECK(ctl_sup_set(&c, NULL) == CTL_E_SETTINGS && ctl_sup_set(NULL, &d) == CTL_E_SETTINGS);
 }
 
 /* The stable region of ctl_balance.h: th'' = a th - b tau with a, b from
