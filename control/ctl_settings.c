@@ -32,8 +32,8 @@ hal_status_t ctl_settings_load(void *obj, size_t zero, const void *src, size_t s
         return CTL_E_SETTINGS; /* NaN too */
     }
     unsigned char *o = obj;
+    memcpy(o + settings_size, &dt, sizeof dt); /* beside the settings: src cannot overlap it */
     memmove(o, src, settings_size);
-    memcpy(o + settings_size, &dt, sizeof dt);
     memset(o + settings_size + sizeof dt, 0, zero - settings_size - sizeof dt);
     return CTL_OK;
 }
