@@ -20,13 +20,20 @@ _Static_assert(N_FIELDS <= 32, "one bit of k_u32_fields per field");
 _Static_assert(sizeof(ctl_sup_settings_t) == 4u * N_RANGE, "the settings: the listed 4-byte fields, in order");
 _Static_assert(offsetof(ctl_supervisor_t, dt) == sizeof(ctl_sup_settings_t), "ctl_settings_load: settings, then dt");
 
-/* The field of each persistence limit (CTL_SUP_LIM_*, in that order). */
+/* The time setting of each slot of lim[] (CTL_SUP_LIM_*); 0 for none (offset
+ * 0 is tilt_pitch_limit, no time): such a condition stops at once, lim 1. */
 static const uint8_t k_lim_field[CTL_SUP_NUM_LIM] = {
-    offsetof(ctl_sup_settings_t, tilt_time_s),   offsetof(ctl_sup_settings_t, arm_time_s),
-    offsetof(ctl_sup_settings_t, stale_time_s),  offsetof(ctl_sup_settings_t, fusion_time_s),
-    offsetof(ctl_sup_settings_t, supply_time_s), offsetof(ctl_sup_settings_t, sat_time_s),
-    offsetof(ctl_sup_settings_t, lift_time_s),   offsetof(ctl_sup_settings_t, arm_timeout_s),
+    [CTL_SUP_LIM_ARM] = offsetof(ctl_sup_settings_t, arm_time_s),
+    [CTL_SUP_LIM_TILT] = offsetof(ctl_sup_settings_t, tilt_time_s),
+    [CTL_SUP_LIM_FUSION] = offsetof(ctl_sup_settings_t, fusion_time_s),
+    [CTL_SUP_LIM_STALE] = offsetof(ctl_sup_settings_t, stale_time_s),
+    [CTL_SUP_LIM_SUPPLY] = offsetof(ctl_sup_settings_t, supply_time_s),
+    [CTL_SUP_LIM_NONFINITE] = offsetof(ctl_sup_settings_t, stale_time_s),
+    [CTL_SUP_LIM_SAT] = offsetof(ctl_sup_settings_t, sat_time_s),
+    [CTL_SUP_LIM_LIFT] = offsetof(ctl_sup_settings_t, lift_time_s),
+    [CTL_SUP_LIM_ARM_TIMEOUT] = offsetof(ctl_sup_settings_t, arm_timeout_s),
 };
+_Static_assert(offsetof(ctl_sup_settings_t, tilt_pitch_limit) == 0, "k_lim_field: 0 is no time setting");
 
 hal_status_t ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which)
 {
@@ -63,11 +70,14 @@ static hal_status_t setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, 
     const ctl_sup_settings_t *s = &sup->s;
     /* steps needed for a condition lasting t seconds (rounded, at least 1) */
     for (unsigned i = 0; i < CTL_SUP_NUM_LIM; i++) {
-        float t;
-        memcpy(&t, (const unsigned char *)s + k_lim_field[i], sizeof t);
+        float t = 0.0f;
+        if (k_lim_field[i]) {
+            memcpy(&t, (const unsigned char *)s + k_lim_field[i], sizeof t);
+        }
         uint32_t n = (uint32_t)(t / dt + 0.5f); /* t >= 0: rounded, no overflow */
         sup->lim[i] = n ? n : 1u;
     }
+    sup->lim[CTL_SUP_LIM_DEADLINE] = s->deadline_miss_max;
     sup->k_lift = dt / (s->lift_lp_s + dt);
     sup->causes |= CTL_SUP_CAUSE_UNKNOWN; /* until the next step looks with these limits */
     return 0;
@@ -173,137 +183,137 @@ int ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
     return r;
 }
 
-/* A condition that must persist: its counter counts the steps it held. */
-#define PERSIST(n, cond) ((cond) ? (n) + 1u : 0u)
+/* CTL_SUP_CAUSE(reason) when cond holds, else 0. */
+#define BIT(reason, cond) ((cond) ? CTL_SUP_CAUSE(reason) : 0u)
 
-/* The causes present in this step (ctl_supervisor.h, Causes), from the
- * conditions sup_conditions found; only a step outside BALANCING needs them. */
-static uint32_t present_causes(const ctl_supervisor_t *sup, const ctl_sup_input_t *in, int est_finite, int tilted,
-                               int supply_bad, int hard_nonfinite, int lifted)
+/* The causes that are what their counters count (not: nonfinite,
+ * saturation; see CTL_SUP_LIM_*). */
+#define CAUSE_COUNTED \
+    (CTL_SUP_CAUSE(CTL_STOP_TILT) | CTL_SUP_CAUSE(CTL_STOP_FUSION) | CTL_SUP_CAUSE(CTL_STOP_IMU_STALE) | \
+     CTL_SUP_CAUSE(CTL_STOP_DEADLINE) | CTL_SUP_CAUSE(CTL_STOP_MOTOR_FAULT) | CTL_SUP_CAUSE(CTL_STOP_SUPPLY) | \
+     CTL_SUP_CAUSE(CTL_STOP_WATCHDOG) | CTL_SUP_CAUSE(CTL_STOP_OPERATOR) | CTL_SUP_CAUSE(CTL_STOP_LIFT))
+
+/* The faults, each a counted condition, in the order they win when several
+ * are due in one step: the hard faults (they also stop ARMING), then those
+ * that only stop a running vehicle. */
+static const uint8_t k_faults[] = {
+    /* hard */
+    CTL_STOP_NONFINITE,
+    CTL_STOP_MOTOR_FAULT,
+    CTL_STOP_DEADLINE,
+    CTL_STOP_IMU_STALE,
+    CTL_STOP_SUPPLY,
+    CTL_STOP_WATCHDOG,
+    /* a running vehicle only */
+    CTL_STOP_TILT,
+    CTL_STOP_FUSION,
+    CTL_STOP_SATURATION,
+    CTL_STOP_LIFT,
+};
+#define N_HARD_FAULTS 6u
+
+/* One pass over this step's conditions, one bit per stop reason: the
+ * vertical low-pass and the counters of k_faults updated, the causes
+ * present stored (ctl_supervisor.h, Causes). Returns the first of the first
+ * n_faults of k_faults that is due (its counter at its limit, or a
+ * condition that stops at once), else CTL_STOP_NONE. */
+static uint32_t sup_conditions(ctl_supervisor_t *sup, const ctl_sup_input_t *in, unsigned n_faults)
 {
     const ctl_sup_settings_t *s = &sup->s;
-    int nonfinite = hard_nonfinite || in->sample_nonfinite || sup->n_bad;
-    int posture = !est_finite || ctl_absf(in->pitch) > s->arm_pitch_max || ctl_absf(in->roll) > s->tilt_roll_limit ||
-                  ctl_absf(in->pitch_rate) > s->arm_rate_max;
-#define C(reason, cond) ((cond) ? CTL_SUP_CAUSE(reason) : 0u)
-    return C(CTL_STOP_TILT, tilted) | C(CTL_STOP_FUSION, in->fusion_fault || !in->fusion_ready) |
-           C(CTL_STOP_IMU_STALE, !in->sample_valid) | C(CTL_STOP_DEADLINE, in->missed_ticks > 0u) |
-           C(CTL_STOP_MOTOR_FAULT, in->motor_fault) | C(CTL_STOP_SUPPLY, supply_bad) |
-           C(CTL_STOP_WATCHDOG, in->watchdog_fault) | C(CTL_STOP_OPERATOR, in->stop_button) |
-           C(CTL_STOP_NONFINITE, nonfinite) | C(CTL_STOP_LIFT, lifted) | C(CTL_STOP_SATURATION, posture);
-#undef C
-}
-
-/* The counters of conditions that must persist, the vertical low-pass and
- * the causes present in this step; returns the hard fault (CTL_STOP_NONE if
- * none). Not inlined: the state machine then needs few registers. */
-__attribute__((noinline)) static uint32_t sup_conditions(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
-{
-    const ctl_sup_settings_t *s = &sup->s;
-    const uint32_t *lim = sup->lim;
-
-    /* Counters of conditions that must persist. */
-    int est_finite = ctl_all_finite5(in->pitch, in->roll, in->pitch_rate, 0.0f, 0.0f);
-    int tilted = est_finite && (ctl_absf(in->pitch) > s->tilt_pitch_limit || ctl_absf(in->roll) > s->tilt_roll_limit);
-    sup->n_tilt = PERSIST(sup->n_tilt, tilted);
-    sup->n_stale = PERSIST(sup->n_stale, !in->sample_valid);
-    if (in->sample_nonfinite) {
-        sup->n_bad++;
-    } else if (in->sample_valid) {
-        sup->n_bad = 0;
-    }
-    sup->n_fusion = PERSIST(sup->n_fusion, in->fusion_fault);
-    sup->n_late = PERSIST(sup->n_late, in->missed_ticks > 0u);
+    const uint32_t st = sup->state;
+    const int est_finite = ctl_all_finite5(in->pitch, in->roll, in->pitch_rate, 0.0f, 0.0f);
     int supply_bad = 0, supply_nonfinite = 0;
     if (in->supply_present) {
         supply_nonfinite = !ctl_finite(in->supply_v);
         supply_bad = !supply_nonfinite && (in->supply_v < s->supply_min_v || in->supply_v > s->supply_max_v);
     }
-    sup->n_supply = PERSIST(sup->n_supply, supply_bad);
-    sup->n_sat = PERSIST(sup->n_sat, in->ctl_saturated && sup->state == CTL_SUP_BALANCING);
     if (ctl_finite(in->vert_acc)) {
         sup->vert_lp += sup->k_lift * (in->vert_acc - sup->vert_lp);
     }
-    const int lifted = ctl_absf(sup->vert_lp) > s->lift_acc_th;
-    sup->n_lift = PERSIST(sup->n_lift, lifted);
-
-    /* Hard faults, most specific first. */
-    const int hard_nonfinite = in->estimate_nonfinite || !est_finite || supply_nonfinite;
+    const int hard_nonfinite = (in->estimate_nonfinite != 0) | (!est_finite) | supply_nonfinite;
+    const int rolled = ctl_absf(in->roll) > s->tilt_roll_limit;
+    /* what each counter counts (CTL_SUP_LIM_*) */
+    const uint32_t counted =
+        BIT(CTL_STOP_TILT, est_finite && (ctl_absf(in->pitch) > s->tilt_pitch_limit || rolled)) |
+        BIT(CTL_STOP_FUSION, in->fusion_fault || !in->fusion_ready) | BIT(CTL_STOP_IMU_STALE, !in->sample_valid) |
+        BIT(CTL_STOP_DEADLINE, in->missed_ticks > 0u) | BIT(CTL_STOP_MOTOR_FAULT, in->motor_fault) |
+        BIT(CTL_STOP_SUPPLY, supply_bad) | BIT(CTL_STOP_WATCHDOG, in->watchdog_fault) |
+        BIT(CTL_STOP_OPERATOR, in->stop_button) | BIT(CTL_STOP_NONFINITE, in->sample_nonfinite) |
+        BIT(CTL_STOP_SATURATION, in->ctl_saturated && st == CTL_SUP_BALANCING) |
+        BIT(CTL_STOP_LIFT, ctl_absf(sup->vert_lp) > s->lift_acc_th);
+    /* a counter not held starts again; a missing sample holds the count of
+     * non-finite ones, a valid one ends it */
+    const uint32_t held = counted | BIT(CTL_STOP_NONFINITE, !in->sample_valid);
+    /* due whatever their counters */
+    const uint32_t at_once = BIT(CTL_STOP_NONFINITE, hard_nonfinite) |
+                             BIT(CTL_STOP_DEADLINE, in->missed_ticks >= s->deadline_miss_max) |
+                             BIT(CTL_STOP_FUSION, !in->fusion_ready);
     uint32_t fault = CTL_STOP_NONE;
-    if (hard_nonfinite || sup->n_bad >= lim[CTL_SUP_LIM_STALE]) {
-        fault = CTL_STOP_NONFINITE;
-    } else if (in->motor_fault) {
-        fault = CTL_STOP_MOTOR_FAULT;
-    } else if (in->missed_ticks >= s->deadline_miss_max || sup->n_late >= s->deadline_miss_max) {
-        fault = CTL_STOP_DEADLINE;
-    } else if (sup->n_stale >= lim[CTL_SUP_LIM_STALE]) {
-        fault = CTL_STOP_IMU_STALE;
-    } else if (sup->n_supply >= lim[CTL_SUP_LIM_SUPPLY]) {
-        fault = CTL_STOP_SUPPLY;
-    } else if (in->watchdog_fault) {
-        fault = CTL_STOP_WATCHDOG;
+    for (unsigned i = 0; i < sizeof k_faults; i++) {
+        const unsigned r = k_faults[i];
+        const uint32_t n = (held >> r) & 1u ? sup->n[r] + ((counted >> r) & 1u) : 0u;
+        sup->n[r] = n;
+        if ((n >= sup->lim[r] || ((at_once >> r) & 1u)) && i < n_faults && fault == CTL_STOP_NONE) {
+            fault = r;
+        }
     }
-    /* not needed while balancing (ARM and CLEAR do not apply): unknown until
-     * a step in another state looks, so a CLEAR right after the step that
-     * stopped is refused */
-    sup->causes = sup->state == CTL_SUP_BALANCING
-                      ? CTL_SUP_CAUSE_UNKNOWN
-                      : present_causes(sup, in, est_finite, tilted, supply_bad, hard_nonfinite, lifted);
+    /* not evaluated while balancing (ARM and CLEAR do not apply): unknown
+     * until a step in another state looks, so a CLEAR right after the step
+     * that stopped is refused */
+    uint32_t causes = CTL_SUP_CAUSE_UNKNOWN;
+    if (st != CTL_SUP_BALANCING) {
+        /* saturation's cause: not upright and still */
+        const int posture = (!est_finite) | (ctl_absf(in->pitch) > s->arm_pitch_max) | rolled |
+                            (ctl_absf(in->pitch_rate) > s->arm_rate_max);
+        const int nonfinite = hard_nonfinite | (sup->n[CTL_STOP_NONFINITE] != 0u);
+        causes = (counted & CAUSE_COUNTED) | BIT(CTL_STOP_NONFINITE, nonfinite) | BIT(CTL_STOP_SATURATION, posture);
+    }
+    sup->causes = causes;
     return fault;
 }
 
 int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
 {
-    const uint32_t *lim = sup->lim;
-    const uint32_t hard = sup_conditions(sup, in);
-    uint32_t fault = hard;
-    uint32_t st = sup->state;
-    if (st <= CTL_SUP_BALANCING) { /* STOPPED, FAULT are latched */
-        if (st == CTL_SUP_DISARMED) {
-            fault = CTL_STOP_NONE;
-        } else if (st == CTL_SUP_BALANCING && fault == CTL_STOP_NONE) {
-            /* conditions that only stop a running vehicle */
-            if (sup->n_tilt >= lim[CTL_SUP_LIM_TILT]) {
-                fault = CTL_STOP_TILT;
-            } else if (sup->n_fusion >= lim[CTL_SUP_LIM_FUSION] || !in->fusion_ready) {
-                fault = CTL_STOP_FUSION;
-            } else if (sup->n_sat >= lim[CTL_SUP_LIM_SAT]) {
-                fault = CTL_STOP_SATURATION;
-            } else if (sup->n_lift >= lim[CTL_SUP_LIM_LIFT]) {
-                fault = CTL_STOP_LIFT;
+    const uint32_t st = sup->state;
+    /* the faults that stop: DISARMED none, ARMING the hard ones, BALANCING all */
+    const unsigned n_faults = st == CTL_SUP_ARMING      ? N_HARD_FAULTS
+                              : st == CTL_SUP_BALANCING ? (unsigned)sizeof k_faults
+                                                        : 0u;
+    const uint32_t fault = sup_conditions(sup, in, n_faults);
+    if (st > CTL_SUP_BALANCING) {
+        return 0; /* STOPPED, FAULT are latched */
+    }
+    if (fault != CTL_STOP_NONE) {
+        ctl_sup_force_fault(sup, (ctl_sup_reason_t)fault);
+    } else if (in->stop_button) {
+        ctl_sup_force_stop(sup, CTL_STOP_OPERATOR);
+    } else if (st == CTL_SUP_DISARMED) {
+        if (sup->arm_requested) {
+            sup->arm_requested = 0;
+            if ((sup->causes & ~ARM_WAITS) == 0u) {
+                sup->state = CTL_SUP_ARMING;
+                sup->reason = CTL_STOP_NONE;
+                sup->n[CTL_SUP_LIM_ARM] = 0;
+                sup->n[CTL_SUP_LIM_ARM_TIMEOUT] = 0;
             }
         }
-        if (fault != CTL_STOP_NONE) {
-            ctl_sup_force_fault(sup, (ctl_sup_reason_t)fault);
-        } else if (in->stop_button) {
-            ctl_sup_force_stop(sup, CTL_STOP_OPERATOR);
-        } else if (st == CTL_SUP_DISARMED) {
-            if (sup->arm_requested) {
-                sup->arm_requested = 0;
-                if ((sup->causes & ~ARM_WAITS) == 0u) {
-                    sup->state = CTL_SUP_ARMING;
-                    sup->reason = CTL_STOP_NONE;
-                    sup->n_arm = 0;
-                    sup->n_arming = 0;
-                }
-            }
-        } else if (st == CTL_SUP_ARMING) {
-            /* every cause counts (ARM_WAITS included): fusion ready and not
-             * faulted, a valid sample, upright and still, no fault line,
-             * supply, lift or stop button; late ticks: at most
-             * deadline_miss_max in the whole window (what BALANCING
-             * tolerates in a row), else the window starts again */
-            uint32_t late = sup->n_arm ? sup->n_arm_late + in->missed_ticks : in->missed_ticks;
-            int ok = (sup->causes & ~CTL_SUP_CAUSE(CTL_STOP_DEADLINE)) == 0u && late <= sup->s.deadline_miss_max;
-            sup->n_arm = PERSIST(sup->n_arm, ok);
-            sup->n_arm_late = ok ? late : 0u;
-            sup->n_arming++;
-            if (sup->n_arm >= lim[CTL_SUP_LIM_ARM]) {
-                sup->state = CTL_SUP_BALANCING; /* n_sat is 0: it only counts while BALANCING */
-            } else if (sup->n_arming >= lim[CTL_SUP_LIM_ARM_TIMEOUT]) {
-                sup->state = CTL_SUP_DISARMED; /* expired: a fresh ARM request is needed */
-                sup->reason = CTL_STOP_ARM_TIMEOUT;
-            }
+    } else if (st == CTL_SUP_ARMING) {
+        /* every cause counts (ARM_WAITS included): fusion ready and not
+         * faulted, a valid sample, upright and still, no fault line,
+         * supply, lift or stop button; late ticks: at most
+         * deadline_miss_max in the whole window (what BALANCING
+         * tolerates in a row), else the window starts again */
+        uint32_t n_arm = sup->n[CTL_SUP_LIM_ARM];
+        const uint32_t late = n_arm ? sup->n_arm_late + in->missed_ticks : in->missed_ticks;
+        const int ok = (sup->causes & ~CTL_SUP_CAUSE(CTL_STOP_DEADLINE)) == 0u && late <= sup->s.deadline_miss_max;
+        n_arm = ok ? n_arm + 1u : 0u;
+        sup->n[CTL_SUP_LIM_ARM] = n_arm;
+        sup->n_arm_late = ok ? late : 0u;
+        if (n_arm >= sup->lim[CTL_SUP_LIM_ARM]) {
+            sup->state = CTL_SUP_BALANCING; /* n[SAT] is 0: it only counts while BALANCING */
+        } else if (++sup->n[CTL_SUP_LIM_ARM_TIMEOUT] >= sup->lim[CTL_SUP_LIM_ARM_TIMEOUT]) {
+            sup->state = CTL_SUP_DISARMED; /* expired: a fresh ARM request is needed */
+            sup->reason = CTL_STOP_ARM_TIMEOUT;
         }
     }
     return sup->state == CTL_SUP_BALANCING;

@@ -201,32 +201,39 @@ typedef struct ctl_sup_input {
     float supply_v;                /* V */
 } ctl_sup_input_t;
 
-/* Persistence limits in steps (from the *_time_s settings, in field order). */
+/* The persistence counters and their limits, one slot per stop reason
+ * (ctl_supervisor_t.n, .lim): n[r] counts the steps in a row that the
+ * condition of reason r held, and r stops once n[r] >= lim[r] (some stop at
+ * once besides, as noted). The condition is r's cause (see Causes), except
+ * for nonfinite (non-finite samples: a valid sample ends the run, a missing
+ * one does not), saturation (saturated steps in BALANCING) and arm_timeout
+ * (steps in ARMING). Slot 0 (no reason) is the arming window: steps the
+ * arming preconditions held. The slots of operator, disarm, eof and params
+ * count nothing. */
 enum {
-    CTL_SUP_LIM_TILT,        /* tilt_time_s */
-    CTL_SUP_LIM_ARM,         /* arm_time_s */
-    CTL_SUP_LIM_STALE,       /* stale_time_s */
-    CTL_SUP_LIM_FUSION,      /* fusion_time_s */
-    CTL_SUP_LIM_SUPPLY,      /* supply_time_s */
-    CTL_SUP_LIM_SAT,         /* sat_time_s */
-    CTL_SUP_LIM_LIFT,        /* lift_time_s */
-    CTL_SUP_LIM_ARM_TIMEOUT, /* arm_timeout_s */
-    CTL_SUP_NUM_LIM
+    CTL_SUP_LIM_ARM = CTL_STOP_NONE,                /* arm_time_s */
+    CTL_SUP_LIM_TILT = CTL_STOP_TILT,               /* tilt_time_s */
+    CTL_SUP_LIM_FUSION = CTL_STOP_FUSION,           /* fusion_time_s; not initialised: at once */
+    CTL_SUP_LIM_STALE = CTL_STOP_IMU_STALE,         /* stale_time_s */
+    CTL_SUP_LIM_DEADLINE = CTL_STOP_DEADLINE,       /* deadline_miss_max; as many missed in one wait: at once */
+    CTL_SUP_LIM_SUPPLY = CTL_STOP_SUPPLY,           /* supply_time_s */
+    CTL_SUP_LIM_NONFINITE = CTL_STOP_NONFINITE,     /* stale_time_s; in the estimate or supply: at once */
+    CTL_SUP_LIM_SAT = CTL_STOP_SATURATION,          /* sat_time_s */
+    CTL_SUP_LIM_LIFT = CTL_STOP_LIFT,               /* lift_time_s */
+    CTL_SUP_LIM_ARM_TIMEOUT = CTL_STOP_ARM_TIMEOUT, /* arm_timeout_s */
+    CTL_SUP_NUM_LIM = CTL_STOP_NUM_REASONS          /* the other slots: 1 (motor_fault, watchdog: at once) */
 };
 
 typedef struct ctl_supervisor {
     ctl_sup_settings_t s;
     float dt;
-    /* State (state .. n_lift, and vert_lp): zeroed by ctl_sup_init, kept by
-     * ctl_sup_set. Integer words within 124 bytes of the object's start:
-     * 2-byte loads and stores on Thumb-2 (floats load with 4-byte
-     * instructions at any offset, so vert_lp comes last). */
+    /* State (state .. n, and vert_lp): zeroed by ctl_sup_init, kept by
+     * ctl_sup_set. */
     uint32_t state, reason; /* ctl_sup_state_t, ctl_sup_reason_t */
     uint32_t arm_requested;
-    uint32_t causes; /* CTL_SUP_CAUSE bits present in the last step (UNKNOWN before one) */
-    uint32_t n_tilt, n_arm, n_stale, n_bad, n_fusion, n_supply, n_sat, n_late, n_lift; /* persistence counters */
-    uint32_t n_arming;                                                                 /* steps since ARMING began */
-    uint32_t n_arm_late; /* ticks missed within the current arming window */
+    uint32_t causes;             /* CTL_SUP_CAUSE bits present in the last step (UNKNOWN before one) */
+    uint32_t n_arm_late;         /* ticks missed within the current arming window */
+    uint32_t n[CTL_SUP_NUM_LIM]; /* persistence counters, steps (CTL_SUP_LIM_*) */
     /* Derived from the settings (recomputed by ctl_sup_set). */
     uint32_t lim[CTL_SUP_NUM_LIM]; /* steps a condition must last, >= 1 */
     float k_lift;                  /* coefficient of the vertical-acceleration low-pass */

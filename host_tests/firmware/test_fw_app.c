@@ -730,8 +730,8 @@ static void test_param_rate_boot(void)
     CHECK(memcmp(&app.sup, &sup, sizeof sup) == 0);
     /* a change that is taken (DISARMED class, in FAULT) keeps the supervisor too */
     CHECK(set_name("sup.tilt_time_s", 0.2f) == FW_PARAM_OK && app.sup.s.tilt_time_s == 0.2f);
-    CHECK(app.sup.state == sup.state && app.sup.reason == sup.reason && app.sup.n_tilt == sup.n_tilt &&
-          app.sup.arm_requested == sup.arm_requested);
+    CHECK(app.sup.state == sup.state && app.sup.reason == sup.reason &&
+          app.sup.n[CTL_SUP_LIM_TILT] == sup.n[CTL_SUP_LIM_TILT] && app.sup.arm_requested == sup.arm_requested);
     CHECK(set_name("fusion.acc_sigma", 2.0f) == FW_PARAM_OK && app.fusion.s.acc_sigma == 2.0f);
     CHECK(fusion_flags(&app.fusion) & FUSION_FLAG_INITIALISING); /* a fusion change starts it again */
     CHECK(app.fusion.s.rate_hz == 500.0f && app.cfg.fusion.acc_sigma == 2.0f);
