@@ -295,6 +295,7 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
                 sup->reason = CTL_STOP_NONE;
                 sup->n[CTL_SUP_LIM_ARM] = 0;
                 sup->n[CTL_SUP_LIM_ARM_TIMEOUT] = 0;
+                sup->n_arm_late = 0;
             }
         }
     } else if (st == CTL_SUP_ARMING) {
@@ -303,10 +304,9 @@ int ctl_sup_step(ctl_supervisor_t *sup, const ctl_sup_input_t *in)
          * supply, lift or stop button; late ticks: at most
          * deadline_miss_max in the whole window (what BALANCING
          * tolerates in a row), else the window starts again */
-        uint32_t n_arm = sup->n[CTL_SUP_LIM_ARM];
-        const uint32_t late = n_arm ? sup->n_arm_late + in->missed_ticks : in->missed_ticks;
+        const uint32_t late = sup->n_arm_late + in->missed_ticks;
         const int ok = (sup->causes & ~CTL_SUP_CAUSE(CTL_STOP_DEADLINE)) == 0u && late <= sup->s.deadline_miss_max;
-        n_arm = ok ? n_arm + 1u : 0u;
+        const uint32_t n_arm = ok ? sup->n[CTL_SUP_LIM_ARM] + 1u : 0u;
         sup->n[CTL_SUP_LIM_ARM] = n_arm;
         sup->n_arm_late = ok ? late : 0u;
         if (n_arm >= sup->lim[CTL_SUP_LIM_ARM]) {

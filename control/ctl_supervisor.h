@@ -232,7 +232,7 @@ typedef struct ctl_supervisor {
     uint32_t state, reason; /* ctl_sup_state_t, ctl_sup_reason_t */
     uint32_t arm_requested;
     uint32_t causes;             /* CTL_SUP_CAUSE bits present in the last step (UNKNOWN before one) */
-    uint32_t n_arm_late;         /* ticks missed within the current arming window */
+    uint32_t n_arm_late;         /* ticks missed within the arming window (0 when it starts) */
     uint32_t n[CTL_SUP_NUM_LIM]; /* persistence counters, steps (CTL_SUP_LIM_*) */
     /* Derived from the settings (recomputed by ctl_sup_set). */
     uint32_t lim[CTL_SUP_NUM_LIM]; /* steps a condition must last, >= 1 */
