@@ -40,14 +40,16 @@ hal_status_t ctl_sup_settings_check(const ctl_sup_settings_t *s, unsigned *which
     if (!s || !ctl_settings_in_range(s, k_range, k_u32_fields, N_RANGE)) {
         return CTL_E_SETTINGS;
     }
-#define HOLDS_(name, code, holds, why) \
-    if (!(holds)) { \
-        if (which) *which = code; \
-        return CTL_E_CONSTRAINT; \
+    unsigned failed = 0; /* the code of the first joint constraint that fails */
+#define FIRST_FAILED_(name, code, holds, why) \
+    if (!failed && !(holds)) failed = code;
+    CTL_SUP_CONSTRAINTS(FIRST_FAILED_)
+#undef FIRST_FAILED_
+    if (!failed) {
+        return CTL_OK;
     }
-    CTL_SUP_CONSTRAINTS(HOLDS_)
-#undef HOLDS_
-    return CTL_OK;
+    if (which) *which = failed;
+    return CTL_E_CONSTRAINT;
 }
 
 void ctl_sup_settings_default(ctl_sup_settings_t *s)
@@ -61,11 +63,11 @@ void ctl_sup_settings_default(ctl_sup_settings_t *s)
 static hal_status_t setup(ctl_supervisor_t *sup, const ctl_sup_settings_t *src, float dt, size_t zero)
 {
     hal_status_t err = ctl_sup_settings_check(src, NULL);
-    if (err != CTL_OK || !sup) {
-        return err != CTL_OK ? err : CTL_E_SETTINGS;
+    if (err == CTL_OK) {
+        err = sup ? ctl_settings_load(sup, zero, src, sizeof sup->s, dt) : CTL_E_SETTINGS;
     }
-    if (ctl_settings_load(sup, zero, src, sizeof sup->s, dt) != CTL_OK) {
-        return CTL_E_SETTINGS;
+    if (err != CTL_OK) {
+        return err;
     }
     const ctl_sup_settings_t *s = &sup->s;
     /* steps needed for a condition lasting t seconds (rounded, at least 1) */
@@ -154,11 +156,11 @@ int ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
         }
         break;
     case CTL_SUP_CMD_DISARM:
-        if (st == CTL_SUP_ARMING || st == CTL_SUP_BALANCING) {
+        if (st > CTL_SUP_BALANCING) {
+            r = CTL_SUP_E_STATE; /* STOPPED, FAULT: CLEAR */
+        } else if (st != CTL_SUP_DISARMED) {
             sup->state = CTL_SUP_DISARMED;
             sup->reason = CTL_STOP_DISARM;
-        } else if (st != CTL_SUP_DISARMED) {
-            r = CTL_SUP_E_STATE;
         }
         sup->arm_requested = 0;
         break;
