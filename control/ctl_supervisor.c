@@ -251,11 +251,12 @@ static uint32_t sup_conditions(ctl_supervisor_t *sup, const ctl_sup_input_t *in,
                              BIT(CTL_STOP_DEADLINE, in->missed_ticks >= s->deadline_miss_max) |
                              BIT(CTL_STOP_FUSION, !in->fusion_ready);
     uint32_t fault = CTL_STOP_NONE;
-    for (unsigned i = 0; i < sizeof k_faults; i++) {
+    for (unsigned k = 0; k < sizeof k_faults; k++) { /* from the last: the first due is the one left */
+        const unsigned i = sizeof k_faults - 1u - k;
         const unsigned r = k_faults[i];
         const uint32_t n = (held >> r) & 1u ? sup->n[r] + ((counted >> r) & 1u) : 0u;
         sup->n[r] = n;
-        if ((n >= sup->lim[r] || ((at_once >> r) & 1u)) && i < n_faults && fault == CTL_STOP_NONE) {
+        if ((n >= sup->lim[r] || ((at_once >> r) & 1u)) && i < n_faults) {
             fault = r;
         }
     }
