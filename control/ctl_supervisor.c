@@ -188,12 +188,9 @@ int ctl_sup_command(ctl_supervisor_t *sup, ctl_sup_cmd_t cmd)
 /* CTL_SUP_CAUSE(reason) when cond holds, else 0. */
 #define BIT(reason, cond) ((cond) ? CTL_SUP_CAUSE(reason) : 0u)
 
-/* The causes that are what their counters count (not: nonfinite,
- * saturation; see CTL_SUP_LIM_*). */
-#define CAUSE_COUNTED \
-    (CTL_SUP_CAUSE(CTL_STOP_TILT) | CTL_SUP_CAUSE(CTL_STOP_FUSION) | CTL_SUP_CAUSE(CTL_STOP_IMU_STALE) | \
-     CTL_SUP_CAUSE(CTL_STOP_DEADLINE) | CTL_SUP_CAUSE(CTL_STOP_MOTOR_FAULT) | CTL_SUP_CAUSE(CTL_STOP_SUPPLY) | \
-     CTL_SUP_CAUSE(CTL_STOP_WATCHDOG) | CTL_SUP_CAUSE(CTL_STOP_OPERATOR) | CTL_SUP_CAUSE(CTL_STOP_LIFT))
+/* The reasons whose counters count something other than their cause (see
+ * CTL_SUP_LIM_*): sup_conditions finds those causes on their own. */
+#define COUNTED_NOT_CAUSE (CTL_SUP_CAUSE(CTL_STOP_NONFINITE) | CTL_SUP_CAUSE(CTL_STOP_SATURATION))
 
 /* The faults, each a counted condition, in the order they win when several
  * are due in one step: the hard faults (they also stop ARMING), then those
@@ -269,7 +266,8 @@ static uint32_t sup_conditions(ctl_supervisor_t *sup, const ctl_sup_input_t *in,
         const int posture = (!est_finite) | (ctl_absf(in->pitch) > s->arm_pitch_max) | rolled |
                             (ctl_absf(in->pitch_rate) > s->arm_rate_max);
         const int nonfinite = hard_nonfinite | (sup->n[CTL_STOP_NONFINITE] != 0u);
-        causes = (counted & CAUSE_COUNTED) | BIT(CTL_STOP_NONFINITE, nonfinite) | BIT(CTL_STOP_SATURATION, posture);
+        causes =
+            (counted & ~COUNTED_NOT_CAUSE) | BIT(CTL_STOP_NONFINITE, nonfinite) | BIT(CTL_STOP_SATURATION, posture);
     }
     sup->causes = causes;
     return fault;
