@@ -296,10 +296,10 @@ static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_b
  * output and duty_prev at once: a non-finite result zeroes both later. */
 static void wheel_duties(ctl_balance_t *c, float base, float diff, ctl_balance_output_t *out, uint32_t *flags)
 {
-    const float target[2] = {base - diff, base + diff};
     for (unsigned i = 0; i < 2u; i++) {
+        diff = -diff; /* left base - diff, right base + diff */
         c->duty_prev[i] = out->duty[i] =
-            clamp_abs(slew(target[i], c->duty_prev[i], c->slew_step, flags), c->s.duty_max);
+            clamp_abs(slew(base + diff, c->duty_prev[i], c->slew_step, flags), c->s.duty_max);
     }
 }
 
