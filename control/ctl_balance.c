@@ -213,9 +213,8 @@ static uint32_t speed_measure(ctl_balance_t *c, const ctl_balance_input_t *in, f
         if (meas) {
             c->vint = *ref;
         }
-        const float ki = meas ? s->wheel_speed_ki : s->speed_ki;
-        const float ki_old = meas ? s->speed_ki : s->wheel_speed_ki;
-        c->speed_int = ki > 0.0f ? c->speed_int * (ki_old / ki) : 0.0f;
+        const float ki[2] = {s->speed_ki, s->wheel_speed_ki}; /* modelled, measured speed */
+        c->speed_int = ki[meas] > 0.0f ? c->speed_int * (ki[!meas] / ki[meas]) : 0.0f;
         c->measured = meas;
     }
     return meas;
