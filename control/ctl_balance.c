@@ -73,7 +73,6 @@ void ctl_balance_settings_default(ctl_balance_settings_t *s)
  * (gains 2/t, 1/t^2), learning the external acceleration; no leak. */
 __attribute__((noinline)) static void second_order(ctl_speed_est_t *x, float t)
 {
-    x->corr = 1u;
     x->leak = 1.0f;
     x->k1 = 2.0f / t;
     x->k2 = 1.0f / (t * t);
@@ -104,7 +103,6 @@ static void setup_estimators(ctl_balance_t *c, float leak)
         second_order(e, s->blend_s);
         break;
     case CTL_SPEED_FORCE_SLOPE: /* FORCE + a slope learnt from BODY-FORCE beyond the deadband */
-        e->corr = 1u;
         e->k2 = s->slope_gain;
         e->th = s->slope_deadband;
         e->w_new = 1.0f;
@@ -270,12 +268,10 @@ static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_b
     float tau_applied = (dl + dr) * s->torque_per_duty;
     float acc_body = CTL_G * in->pitch - tau_applied * c->inv_ml;
     float acc = k->body ? acc_body : tau_applied * c->inv_r_meff;
-    float acc_old = c->acc_ext, acc_new = acc_old;
-    float e = 0.0f; /* speed error towards the reference */
-    if (k->corr) {
-        e = meas ? ref - c->vint : (c->vint_b - c->j_over_ml * pr) - v;
-        acc_new = clamp_abs(acc_old + k->k2 * (e - clamp_abs(e, k->th)) * c->dt, CTL_ACC_EXT_MAX);
-    }
+    const float acc_old = c->acc_ext;
+    /* speed error towards the reference (without one k1 = k2 = 0: acc_old stays) */
+    const float e = meas ? ref - c->vint : (c->vint_b - c->j_over_ml * pr) - v;
+    const float acc_new = clamp_abs(acc_old + k->k2 * (e - clamp_abs(e, k->th)) * c->dt, CTL_ACC_EXT_MAX);
     /* the feed-forward follows the learnt value while measured, then fades */
     c->acc_ff = meas ? acc_new : c->acc_ff * c->k_leak;
     float ext = k->w_old * acc_old + k->w_new * acc_new + k->w_ff * c->acc_ff;

@@ -185,10 +185,10 @@ typedef struct ctl_balance_output {
 /* Coefficients of one speed estimator (chosen in ctl_balance_init: [0] for
  * speed_model, [1] for the measured wheel speed). Every estimator is an
  * integrator vint driven by the force acceleration tau / (r mass_eff) (BODY:
- * the body's, g pitch - tau / body_ml), optionally (corr) corrected towards
- * a reference speed (BLEND, FORCE_SLOPE: the BODY speed vint_b - (body_j /
- * body_ml) pitch_rate against v; measured: the wheels' momentum speed
- * against vint) with the error e:
+ * the body's, g pitch - tau / body_ml), corrected towards a reference
+ * speed with the error e (BLEND, FORCE_SLOPE: the BODY speed vint_b -
+ * (body_j / body_ml) pitch_rate against v; measured: the wheels' momentum
+ * speed against vint; FORCE and BODY have k1 = k2 = 0, no correction):
  *   v   = vint - kv pitch_rate        (reported speed)
  *   vl  = vint - kvl pitch_rate       (the speed the loop regulates)
  *   acc_ext' = acc_ext + k2 deadband(e, th) dt, |acc_ext'| <= 3 m/s^2
@@ -202,7 +202,6 @@ typedef struct ctl_speed_est {
     float th;      /* m/s: deadband of the k2 correction */
     float w_old, w_new, w_ff;
     uint32_t body; /* 1: vint integrates the BODY model's acceleration */
-    uint32_t corr; /* 1: corrected towards a reference (BLEND, FORCE_SLOPE, measured) */
 } ctl_speed_est_t;
 
 typedef struct ctl_balance {
