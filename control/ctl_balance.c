@@ -139,9 +139,6 @@ static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, f
     c->ml_over_meff = s->body_ml / s->mass_eff;
     c->dj = c->j_over_ml - c->ml_over_meff;
     c->inv_r_meff = 1.0f / (s->wheel_radius * s->mass_eff);
-    c->inv_ml = 1.0f / s->body_ml;
-    c->inv_tpd = 1.0f / s->torque_per_duty;
-    c->slew_step = s->slew_per_s * dt;
     /* Set-point that holds the vehicle against an external acceleration a
      * (slope, steady push), from the steady state of the PD law and the
      * body's balance (tau = kp (p - sp) + kff sp, body_ml g p = tau, tau =
@@ -246,7 +243,7 @@ static float steer(ctl_balance_t *c, const ctl_balance_input_t *in, float base)
     const ctl_balance_settings_t *s = &c->s;
     float yaw_err = clamp_abs(in->yaw_rate_cmd, s->yaw_rate_max) - in->yaw_rate;
     float yaw_int_new = c->yaw_int + yaw_err * c->dt;
-    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * c->inv_tpd;
+    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * (1.0f / s->torque_per_duty);
     const float diff_l = clamp_abs(diff, s->duty_max - ctl_absf(base));
     if (diff_l == diff) {
         c->yaw_int = yaw_int_new; /* anti-windup: else the old integral stays */
@@ -266,7 +263,7 @@ static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_b
     const ctl_balance_settings_t *s = &c->s;
     const float pr = in->pitch_rate;
     float tau_applied = (dl + dr) * s->torque_per_duty;
-    float acc_body = CTL_G * in->pitch - tau_applied * c->inv_ml;
+    float acc_body = CTL_G * in->pitch - tau_applied * (1.0f / s->body_ml);
     float acc = k->body ? acc_body : tau_applied * c->inv_r_meff;
     const float acc_old = c->acc_ext;
     /* speed error towards the reference (without one k1 = k2 = 0: acc_old stays) */
@@ -294,7 +291,7 @@ static void wheel_duties(ctl_balance_t *c, float base, float diff, ctl_balance_o
     for (unsigned i = 0; i < 2u; i++) {
         diff = -diff; /* left base - diff, right base + diff */
         c->duty_prev[i] = out->duty[i] =
-            clamp_abs(slew(base + diff, c->duty_prev[i], c->slew_step, flags), c->s.duty_max);
+            clamp_abs(slew(base + diff, c->duty_prev[i], c->s.slew_per_s * c->dt, flags), c->s.duty_max);
     }
 }
 
@@ -336,7 +333,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Inner PD on pitch, D from the gyro rate. */
     float tau = s->kp * (in->pitch - sp) + s->kd * pr + s->kff * sp;
-    const float base_d = 0.5f * tau * c->inv_tpd; /* duty per wheel */
+    const float base_d = 0.5f * tau * (1.0f / s->torque_per_duty); /* duty per wheel */
     const float base = clamp_abs(base_d, s->duty_max);
     if (base != base_d) {
         flags |= CTL_OUT_SATURATED;

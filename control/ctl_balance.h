@@ -211,7 +211,6 @@ typedef struct ctl_balance {
     float k_ext;            /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
     float k_leak;           /* 1 - dt / speed_leak_s */
     float j_over_ml, ml_over_meff, dj, inv_r_meff; /* dj = j_over_ml - ml_over_meff */
-    float inv_ml, inv_tpd, slew_step; /* 1 / body_ml, 1 / torque_per_duty, slew_per_s * dt: no division in the step */
     /* State, from vint to the end: zeroed by ctl_balance_reset, kept by ctl_balance_set. */
     float vint;      /* integral of the model acceleration (FORCE or BODY; the observer while measured), m/s */
     float vint_b;    /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
