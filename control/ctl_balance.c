@@ -116,12 +116,10 @@ static void setup_estimators(ctl_balance_t *c, float leak)
 
 /* Init (zero = sizeof *c: the state is zeroed too) or set (zero = the
  * offset of the state, which stays): the settings and dt checked and
- * copied, the coefficients computed from them. */
+ * copied, the coefficients computed from them (c is not NULL: init and set
+ * check it). */
 static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, float dt, size_t zero)
 {
-    if (!c) {
-        return CTL_E_SETTINGS;
-    }
     hal_status_t err = ctl_balance_settings_check(src, NULL);
     if (err != CTL_OK) {
         return err;
@@ -156,7 +154,7 @@ static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, f
 
 hal_status_t ctl_balance_init(ctl_balance_t *c, const ctl_balance_settings_t *s, float dt)
 {
-    return setup(c, s, dt, sizeof *c);
+    return c ? setup(c, s, dt, sizeof *c) : CTL_E_SETTINGS;
 }
 
 hal_status_t ctl_balance_set(ctl_balance_t *c, const ctl_balance_settings_t *s)
