@@ -241,7 +241,7 @@ static float steer(ctl_balance_t *c, const ctl_balance_input_t *in, float base)
     const ctl_balance_settings_t *s = &c->s;
     float yaw_err = clamp_abs(in->yaw_rate_cmd, s->yaw_rate_max) - in->yaw_rate;
     float yaw_int_new = c->yaw_int + yaw_err * c->dt;
-    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) * (1.0f / s->torque_per_duty);
+    float diff = (s->yaw_kp * yaw_err + s->yaw_ki * yaw_int_new) / s->torque_per_duty;
     const float diff_l = clamp_abs(diff, s->duty_max - ctl_absf(base));
     if (diff_l == diff) {
         c->yaw_int = yaw_int_new; /* anti-windup: else the old integral stays */
@@ -261,7 +261,7 @@ static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_b
     const ctl_balance_settings_t *s = &c->s;
     const float pr = in->pitch_rate;
     float tau_applied = (dl + dr) * s->torque_per_duty;
-    float acc_body = CTL_G * in->pitch - tau_applied * (1.0f / s->body_ml);
+    float acc_body = CTL_G * in->pitch - tau_applied / s->body_ml;
     float acc = k->body ? acc_body : tau_applied * c->inv_r_meff;
     const float acc_old = c->acc_ext;
     /* speed error towards the reference (without one k1 = k2 = 0: acc_old stays) */
@@ -331,7 +331,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
 
     /* Inner PD on pitch, D from the gyro rate. */
     float tau = s->kp * (in->pitch - sp) + s->kd * pr + s->kff * sp;
-    const float base_d = 0.5f * tau * (1.0f / s->torque_per_duty); /* duty per wheel */
+    const float base_d = 0.5f * tau / s->torque_per_duty; /* duty per wheel */
     const float base = clamp_abs(base_d, s->duty_max);
     if (base != base_d) {
         flags |= CTL_OUT_SATURATED;
