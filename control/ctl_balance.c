@@ -105,7 +105,7 @@ static void setup_estimators(ctl_balance_t *c, float leak)
     case CTL_SPEED_FORCE_SLOPE: /* FORCE + a slope learnt from BODY-FORCE beyond the deadband */
         e->k2 = s->slope_gain;
         e->th = s->slope_deadband;
-        e->w_new = 1.0f;
+        e->w_old = 1.0f;
         break;
     default: /* FORCE, leaky; after a measured stretch the learnt external
               * acceleration fades with the leak (here and in the feed-forward) */
@@ -269,7 +269,7 @@ static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_b
     const float acc_new = clamp_abs(acc_old + k->k2 * (e - clamp_abs(e, k->th)) * c->dt, CTL_ACC_EXT_MAX);
     /* the feed-forward follows the learnt value while measured, then fades */
     c->acc_ff = meas ? acc_new : c->acc_ff * c->k_leak;
-    float ext = k->w_old * acc_old + k->w_new * acc_new + k->w_ff * c->acc_ff;
+    float ext = k->w_old * acc_old + k->w_ff * c->acc_ff;
     c->vint = c->vint * k->leak + (acc + ext + k->k1 * e) * c->dt;
     c->acc_ext = acc_new;
     if (meas) {
