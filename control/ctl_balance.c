@@ -96,7 +96,7 @@ static void setup_estimators(ctl_balance_t *c, float leak)
     ctl_speed_est_t *e = &c->est[0];
     switch (s->speed_model) {
     case CTL_SPEED_BODY: /* the body's angular momentum, leaky */
-        e->kv = e->kvl = c->j_over_ml;
+        e->kv = c->j_over_ml;
         e->body = 1u;
         break;
     case CTL_SPEED_BLEND: /* FORCE corrected towards BODY (second order, blend_s) */
@@ -325,7 +325,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * backward dip of the wheels when the body tips forward), except for the
      * BODY model which has none. */
     float v = clamp_abs(c->vint - k->kv * pr, s->speed_max);
-    float vl = clamp_abs(c->vint - k->kvl * pr, s->speed_max);
+    float vl = k->body ? v : clamp_abs(c->vint, s->speed_max);
     float int_new;
     const float sp = speed_loop(c, clamp_abs(in->lean_cmd, s->lean_max), vl, meas, ki, &int_new, &flags);
 

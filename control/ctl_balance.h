@@ -190,7 +190,7 @@ typedef struct ctl_balance_output {
  * (body_j / body_ml) pitch_rate against v; measured: the wheels' momentum
  * speed against vint; FORCE and BODY have k1 = k2 = 0, no correction):
  *   v   = vint - kv pitch_rate        (reported speed)
- *   vl  = vint - kvl pitch_rate       (the speed the loop regulates)
+ *   vl  = vint (BODY: v)              (the speed the loop regulates)
  *   acc_ext' = acc_ext + k2 deadband(e, th) dt, |acc_ext'| <= 3 m/s^2
  *   vint    <- leak vint + (acc + ext + k1 e) dt
  *   ext = w_old acc_ext + w_ff acc_ff (0/1 weights: the learnt external
@@ -198,10 +198,10 @@ typedef struct ctl_balance_output {
  *         measured, the fading one of the feed-forward for FORCE, none for
  *         BODY). */
 typedef struct ctl_speed_est {
-    float kv, kvl; /* m/s per rad/s: pitch-rate terms of v and vl */
-    float leak;    /* vint factor per step (1 - dt / speed_leak_s, or 1) */
-    float k1, k2;  /* 1/s, 1/s^2: correction gains towards the reference */
-    float th;      /* m/s: deadband of the k2 correction */
+    float kv;     /* m/s per rad/s: pitch-rate term of v */
+    float leak;   /* vint factor per step (1 - dt / speed_leak_s, or 1) */
+    float k1, k2; /* 1/s, 1/s^2: correction gains towards the reference */
+    float th;     /* m/s: deadband of the k2 correction */
     float w_old, w_ff;
     uint32_t body; /* 1: vint integrates the BODY model's acceleration */
 } ctl_speed_est_t;
