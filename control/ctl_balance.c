@@ -55,13 +55,15 @@ hal_status_t ctl_balance_settings_check(const ctl_balance_settings_t *s, unsigne
 
 int ctl_balance_gains_stable(const ctl_balance_settings_t *s)
 {
-    /* the model of ctl_balance.h: th'' = a th - b tau */
+    /* the model of ctl_balance.h, th'' = a th - b tau, and the conditions
+     * below multiplied by Je > 0: aj = a Je, bj = b Je */
     const float ml = s->body_ml, je = s->body_j - ml * ml / s->mass_eff;
-    const float a = ml * CTL_G / je, b = (1.0f + ml / (s->mass_eff * s->wheel_radius)) / je;
-    const float wn2 = b * s->kp - a; /* closed-loop natural frequency squared */
-    const float bkd = b * s->kd;     /* = 2 zeta wn */
+    const float aj = ml * CTL_G, bj = 1.0f + ml / (s->mass_eff * s->wheel_radius);
+    const float wn2j = bj * s->kp - aj; /* closed-loop natural frequency squared, times Je */
+    const float bkdj = bj * s->kd;      /* = 2 zeta wn Je */
     /* wn >= sqrt(a), and zeta >= ZETA_MIN: (b kd)^2 >= 4 ZETA_MIN^2 wn^2; false for NaN */
-    return je > 0.0f && wn2 >= a && bkd > 0.0f && bkd * bkd >= 4.0f * CTL_STABLE_ZETA_MIN * CTL_STABLE_ZETA_MIN * wn2;
+    return je > 0.0f && wn2j >= aj && bkdj > 0.0f &&
+           bkdj * bkdj >= 4.0f * CTL_STABLE_ZETA_MIN * CTL_STABLE_ZETA_MIN * wn2j * je;
 }
 
 void ctl_balance_settings_default(ctl_balance_settings_t *s)
