@@ -170,11 +170,12 @@ void ctl_balance_reset(ctl_balance_t *c)
     memset(&c->vint, 0, sizeof *c - offsetof(ctl_balance_t, vint));
 }
 
-/* ctl_all_finite5 for eight values: one sum, one branch. */
-static inline int all_finite8(float a, float b, float c, float d, float e, float f, float g, float h)
+/* ctl_all_finite5 for eleven values: one sum, one branch. */
+static inline int all_finite11(float a, float b, float c, float d, float e, float f, float g, float h, float i, float j,
+                               float k)
 {
     const float z = -0.0f;
-    return a * z + b * z + c * z + d * z + e * z + f * z + g * z + h * z == 0.0f;
+    return a * z + b * z + c * z + d * z + e * z + f * z + g * z + h * z + i * z + j * z + k * z == 0.0f;
 }
 
 /* target, or prev moved by at most step towards it (flags CTL_OUT_SLEW). */
@@ -311,13 +312,6 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     const float pr = in->pitch_rate;
     uint32_t flags = 0;
 
-    /* Non-finite inputs: the commands and the yaw rate here (the limits
-     * below would turn +-inf into finite values); a non-finite pitch or
-     * pitch rate makes tau non-finite (kp, kd >= 0: +-inf or NaN), which the
-     * last-stage check finds; the state written before it is reset there. */
-    if (!ctl_all_finite5(in->yaw_rate, in->lean_cmd, in->yaw_rate_cmd, 0.0f, 0.0f)) {
-        return nonfinite(c, out);
-    }
     float ref; /* measured momentum speed */
     const uint32_t meas = speed_measure(c, in, &ref);
     const ctl_speed_est_t *k = meas ? &c->est[1] : &c->est[0];
@@ -345,11 +339,15 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     wheel_duties(c, base, steer(c, in, base), out, &flags);
     const float dl = out->duty[0], dr = out->duty[1];
 
-    /* Last-stage check: nothing non-finite leaves this function. v is
-     * finite when vint is (the clamp limits +-inf, kv pr cannot be NaN);
-     * yaw_int is always finite (stored only when diff is not limited, i.e.
-     * finite, which needs a finite yaw_int_new). */
-    if (!all_finite8(c->vint, c->vint_b, c->acc_ext, c->acc_ff, c->speed_int, tau, dl, dr)) {
+    /* Last-stage check: nothing non-finite leaves this function; the state
+     * written before it is reset. The commands and the yaw rate are checked
+     * as they came in (the limits above turn +-inf into finite values); a
+     * non-finite pitch or pitch rate makes tau non-finite (kp, kd >= 0: +-inf
+     * or NaN). v is finite when vint is (the clamp limits +-inf, kv pr
+     * cannot be NaN); yaw_int is always finite (stored only when diff is not
+     * limited, i.e. finite, which needs a finite yaw_int_new). */
+    if (!all_finite11(c->vint, c->vint_b, c->acc_ext, c->acc_ff, c->speed_int, tau, dl, dr, in->yaw_rate, in->lean_cmd,
+                      in->yaw_rate_cmd)) {
         return nonfinite(c, out);
     }
     speed_update(c, k, in, meas, ref, v, dl, dr);
