@@ -200,7 +200,8 @@ static uint32_t speed_measure(ctl_balance_t *c, const ctl_balance_input_t *in, f
 {
     const ctl_balance_settings_t *s = &c->s;
     const float pr = in->pitch_rate;
-    uint32_t meas = in->wheel_valid == 1u && ctl_all_finite5(in->wheel_rate[0], in->wheel_rate[1], 0.0f, 0.0f, 0.0f);
+    uint32_t meas =
+        (uint32_t)((in->wheel_valid == 1u) & ctl_all_finite5(in->wheel_rate[0], in->wheel_rate[1], 0.0f, 0.0f, 0.0f));
     *ref = 0.0f;
     if (meas) {
         *ref = s->wheel_radius * (0.5f * (in->wheel_rate[0] + in->wheel_rate[1]) + pr) + c->ml_over_meff * pr;
