@@ -138,7 +138,7 @@ static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, f
     c->j_over_ml = s->body_j / s->body_ml;
     c->ml_over_meff = s->body_ml / s->mass_eff;
     c->dj = c->j_over_ml - c->ml_over_meff;
-    c->inv_r_meff = 1.0f / (s->wheel_radius * s->mass_eff);
+    c->r_meff = s->wheel_radius * s->mass_eff;
     /* Set-point that holds the vehicle against an external acceleration a
      * (slope, steady push), from the steady state of the PD law and the
      * body's balance (tau = kp (p - sp) + kff sp, body_ml g p = tau, tau =
@@ -266,7 +266,7 @@ static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_b
     const float pr = in->pitch_rate;
     float tau_applied = (dl + dr) * s->torque_per_duty;
     float acc_body = CTL_G * in->pitch - tau_applied / s->body_ml;
-    float acc = k->body ? acc_body : tau_applied * c->inv_r_meff;
+    float acc = k->body ? acc_body : tau_applied / c->r_meff;
     const float acc_old = c->acc_ext;
     /* speed error towards the reference (without one k1 = k2 = 0: acc_old stays) */
     const float e = meas ? ref - c->vint : (c->vint_b - c->j_over_ml * pr) - v;

@@ -212,7 +212,7 @@ typedef struct ctl_balance {
     ctl_speed_est_t est[2]; /* [0]: speed_model, [1]: measured wheel speed */
     float k_ext;            /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
     float k_leak;           /* 1 - dt / speed_leak_s */
-    float j_over_ml, ml_over_meff, dj, inv_r_meff; /* dj = j_over_ml - ml_over_meff */
+    float j_over_ml, ml_over_meff, dj, r_meff; /* dj = j_over_ml - ml_over_meff, r_meff = wheel_radius * mass_eff */
     /* State, from vint to the end: zeroed by ctl_balance_reset, kept by ctl_balance_set. */
     float vint;      /* integral of the model acceleration (FORCE or BODY; the observer while measured), m/s */
     float vint_b;    /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
