@@ -203,7 +203,7 @@ typedef struct ctl_speed_est {
     float k1, k2; /* 1/s, 1/s^2: correction gains towards the reference */
     float th;     /* m/s: deadband of the k2 correction */
     float w_old, w_ff;
-    uint32_t body; /* 1: vint integrates the BODY model's acceleration */
+    uint32_t body; /* 1: vint integrates the BODY model's acceleration, the loop regulates v */
 } ctl_speed_est_t;
 
 typedef struct ctl_balance {
