@@ -71,51 +71,6 @@ void ctl_balance_settings_default(ctl_balance_settings_t *s)
     memcpy(s, &k_default, sizeof k_default); /* a tail call */
 }
 
-/* x corrected in a second-order complementary filter with time constant t
- * (gains 2/t, 1/t^2), learning the external acceleration; no leak. */
-__attribute__((noinline)) static void second_order(ctl_speed_est_t *x, float t)
-{
-    x->leak = 1.0f;
-    x->k1 = 2.0f / t;
-    x->k2 = 1.0f / (t * t);
-    x->w_old = 1.0f;
-}
-
-/* The speed estimators' coefficients (see ctl_speed_est_t): [0] the
- * speed_model, [1] the measured wheel speed: the FORCE model plus the
- * external acceleration, corrected by the measured momentum speed (second
- * order, time constant wheel_blend_s). leak: the speed integral's leak per
- * step. */
-static void setup_estimators(ctl_balance_t *c, float leak)
-{
-    const ctl_balance_settings_t *s = &c->s;
-    for (unsigned i = 0; i < 2u; i++) {
-        ctl_speed_est_t *x = &c->est[i];
-        x->kv = c->ml_over_meff;
-        x->leak = leak;
-    }
-    second_order(&c->est[1], s->wheel_blend_s);
-    ctl_speed_est_t *e = &c->est[0];
-    switch (s->speed_model) {
-    case CTL_SPEED_BODY: /* the body's angular momentum, leaky */
-        e->kv = c->j_over_ml;
-        e->body = 1u;
-        break;
-    case CTL_SPEED_BLEND: /* FORCE corrected towards BODY (second order, blend_s) */
-        second_order(e, s->blend_s);
-        break;
-    case CTL_SPEED_FORCE_SLOPE: /* FORCE + a slope learnt from BODY-FORCE beyond the deadband */
-        e->k2 = s->slope_gain;
-        e->th = s->slope_deadband;
-        e->w_old = 1.0f;
-        break;
-    default: /* FORCE, leaky; after a measured stretch the learnt external
-              * acceleration fades with the leak (here and in the feed-forward) */
-        e->w_ff = 1.0f;
-        break;
-    }
-}
-
 /* Init (zero = sizeof *c: the state is zeroed too) or set (zero = the
  * offset of the state, which stays): the settings and dt checked and
  * copied, the coefficients computed from them (c is not NULL: init and set
@@ -133,8 +88,7 @@ static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, f
         return err;
     }
     const ctl_balance_settings_t *s = &c->s;
-    float leak = 1.0f - dt / s->speed_leak_s;
-    c->k_leak = leak;
+    c->k_leak = 1.0f - dt / s->speed_leak_s;
     c->j_over_ml = s->body_j / s->body_ml;
     c->ml_over_meff = s->body_ml / s->mass_eff;
     c->dj = c->j_over_ml - c->ml_over_meff;
@@ -149,8 +103,6 @@ static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, f
             c->k_ext = k; /* else it stays 0 */
         }
     }
-
-    setup_estimators(c, leak);
     return CTL_OK;
 }
 
@@ -253,28 +205,56 @@ static float steer(ctl_balance_t *c, const ctl_balance_input_t *in, float base)
     return diff_l;
 }
 
-/* The speed estimator k over this step, with the duties dl, dr applied:
- * the model acceleration integrated (the FORCE model from the torque, the
- * BODY model from the pitch), corrected towards the reference (the measured
- * momentum speed ref, or the BODY speed for BLEND and FORCE_SLOPE) in k's
- * second-order filter, which learns the external acceleration; then the
- * BODY integral (see ctl_speed_est_t). v is the speed of this step. */
-static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_balance_input_t *in, uint32_t meas,
-                         float ref, float v, float dl, float dr)
+/* The speed estimator m (speed_model, or CTL_SPEED_WHEELS while measured)
+ * over this step, with the duties dl, dr applied: the model acceleration
+ * integrated (the FORCE model from the torque, the BODY model from the
+ * pitch), corrected towards a reference speed with the error e (measured:
+ * the momentum speed ref against vint; BLEND, FORCE_SLOPE: the BODY speed
+ * against v, the speed of this step), learning the external acceleration
+ * acc_ext (|acc_ext| <= 3 m/s^2); then the BODY integral. */
+static void speed_update(ctl_balance_t *c, uint32_t m, const ctl_balance_input_t *in, float ref, float v, float dl,
+                         float dr)
 {
     const ctl_balance_settings_t *s = &c->s;
-    const float pr = in->pitch_rate;
-    float tau_applied = (dl + dr) * s->torque_per_duty;
-    float acc_body = CTL_G * in->pitch - tau_applied / s->body_ml;
-    float acc = k->body ? acc_body : tau_applied / c->r_meff;
+    const float pr = in->pitch_rate, dt = c->dt;
+    const uint32_t meas = m == CTL_SPEED_WHEELS;
+    const float tau_applied = (dl + dr) * s->torque_per_duty;
+    const float acc_body = CTL_G * in->pitch - tau_applied / s->body_ml;
+    const float body_speed = c->vint_b - c->j_over_ml * pr;
     const float acc_old = c->acc_ext;
-    /* speed error towards the reference (without one k1 = k2 = 0: acc_old stays) */
-    const float e = meas ? ref - c->vint : (c->vint_b - c->j_over_ml * pr) - v;
-    const float acc_new = clamp_abs(acc_old + k->k2 * (e - clamp_abs(e, k->th)) * c->dt, CTL_ACC_EXT_MAX);
+    float acc = tau_applied / c->r_meff; /* the FORCE model's */
+    float acc_new = acc_old, ext = 0.0f, corr = 0.0f, leak = c->k_leak;
     /* the feed-forward follows the learnt value while measured, then fades */
-    c->acc_ff = meas ? acc_new : c->acc_ff * c->k_leak;
-    float ext = k->w_old * acc_old + k->w_ff * c->acc_ff;
-    c->vint = c->vint * k->leak + (acc + ext + k->k1 * e) * c->dt;
+    const float acc_ff = c->acc_ff * c->k_leak;
+    switch (m) {
+    case CTL_SPEED_BODY: /* the body's angular momentum, leaky */
+        acc = acc_body;
+        break;
+    case CTL_SPEED_FORCE_SLOPE: { /* FORCE + a slope learnt from BODY-FORCE beyond the deadband, leaky */
+        const float e = body_speed - v;
+        acc_new = clamp_abs(acc_old + s->slope_gain * (e - clamp_abs(e, s->slope_deadband)) * dt, CTL_ACC_EXT_MAX);
+        ext = acc_old;
+        break;
+    }
+    case CTL_SPEED_BLEND:    /* FORCE corrected towards BODY */
+    case CTL_SPEED_WHEELS: { /* FORCE corrected towards the measurement */
+        /* second-order complementary filter, time constant t (gains 2/t,
+         * 1/t^2), learning the external acceleration; no leak */
+        const float t = meas ? s->wheel_blend_s : s->blend_s;
+        const float e = meas ? ref - c->vint : body_speed - v;
+        acc_new = clamp_abs(acc_old + 1.0f / (t * t) * e * dt, CTL_ACC_EXT_MAX);
+        ext = acc_old;
+        corr = 2.0f / t * e;
+        leak = 1.0f;
+        break;
+    }
+    default: /* FORCE, leaky; after a measured stretch the learnt external
+              * acceleration fades with the leak (here and in the feed-forward) */
+        ext = acc_ff;
+        break;
+    }
+    c->acc_ff = meas ? acc_new : acc_ff;
+    c->vint = c->vint * leak + (acc + ext + corr) * dt;
     c->acc_ext = acc_new;
     if (meas) {
         /* the BODY integral follows (bumpless fallback to BODY/BLEND/FORCE_SLOPE) */
@@ -282,7 +262,7 @@ static void speed_update(ctl_balance_t *c, const ctl_speed_est_t *k, const ctl_b
             c->vint_b = c->vint + c->dj * pr;
         }
     } else if (s->speed_model >= CTL_SPEED_BLEND) {
-        c->vint_b = c->vint_b * c->k_leak + acc_body * c->dt;
+        c->vint_b = c->vint_b * c->k_leak + acc_body * dt;
     }
 }
 
@@ -312,17 +292,17 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
     const ctl_balance_settings_t *s = &c->s;
     const float pr = in->pitch_rate;
     uint32_t flags = 0;
-
     float ref; /* measured momentum speed */
     const uint32_t meas = speed_measure(c, in, &ref);
-    const ctl_speed_est_t *k = meas ? &c->est[1] : &c->est[0];
-    const float ki = meas ? s->wheel_speed_ki : s->speed_ki; /* the speed loop's integral gain */
+    const uint32_t m = meas ? CTL_SPEED_WHEELS : s->speed_model; /* the speed estimator */
+    const float ki = meas ? s->wheel_speed_ki : s->speed_ki;     /* the speed loop's integral gain */
     /* Speed (before this step's torque). The loop regulates the momentum
      * speed (vint: the mass-weighted speed of wheels and body, without the
      * backward dip of the wheels when the body tips forward), except for the
      * BODY model which has none. */
-    float v = clamp_abs(c->vint - k->kv * pr, s->speed_max);
-    float vl = k->body ? v : clamp_abs(c->vint, s->speed_max);
+    const uint32_t body = m == CTL_SPEED_BODY;
+    float v = clamp_abs(c->vint - (body ? c->j_over_ml : c->ml_over_meff) * pr, s->speed_max);
+    float vl = body ? v : clamp_abs(c->vint, s->speed_max);
     float int_new;
     const float sp = speed_loop(c, clamp_abs(in->lean_cmd, s->lean_max), vl, meas, ki, &int_new, &flags);
 
@@ -344,19 +324,19 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * written before it is reset. The commands and the yaw rate are checked
      * as they came in (the limits above turn +-inf into finite values); a
      * non-finite pitch or pitch rate makes tau non-finite (kp, kd >= 0: +-inf
-     * or NaN). v is finite when vint is (the clamp limits +-inf, kv pr
-     * cannot be NaN); yaw_int is always finite (stored only when diff is not
+     * or NaN). v is finite when vint is (the clamp limits +-inf, the
+     * pitch-rate term cannot be NaN); yaw_int is always finite (stored only when diff is not
      * limited, i.e. finite, which needs a finite yaw_int_new). */
     if (!all_finite11(c->vint, c->vint_b, c->acc_ext, c->acc_ff, c->speed_int, tau, dl, dr, in->yaw_rate, in->lean_cmd,
                       in->yaw_rate_cmd)) {
         return nonfinite(c, out);
     }
-    speed_update(c, k, in, meas, ref, v, dl, dr);
+    speed_update(c, m, in, ref, v, dl, dr);
     flags |= meas ? CTL_OUT_MEASURED : 0u;
     out->torque = tau;
     out->pitch_setpoint = sp;
     out->speed_est = v;
-    out->speed_source = meas ? CTL_SPEED_WHEELS : s->speed_model;
+    out->speed_source = m;
     out->flags = flags;
     return flags;
 }

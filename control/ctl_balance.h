@@ -182,36 +182,11 @@ typedef struct ctl_balance_output {
     uint32_t flags;        /* CTL_OUT_* */
 } ctl_balance_output_t;
 
-/* Coefficients of one speed estimator (chosen in ctl_balance_init: [0] for
- * speed_model, [1] for the measured wheel speed). Every estimator is an
- * integrator vint driven by the force acceleration tau / (r mass_eff) (BODY:
- * the body's, g pitch - tau / body_ml), corrected towards a reference
- * speed with the error e (BLEND, FORCE_SLOPE: the BODY speed vint_b -
- * (body_j / body_ml) pitch_rate against v; measured: the wheels' momentum
- * speed against vint; FORCE and BODY have k1 = k2 = 0, no correction):
- *   v   = vint - kv pitch_rate        (reported speed)
- *   vl  = vint (BODY: v)              (the speed the loop regulates)
- *   acc_ext' = acc_ext + k2 deadband(e, th) dt, |acc_ext'| <= 3 m/s^2
- *   vint    <- leak vint + (acc + ext + k1 e) dt
- *   ext = w_old acc_ext + w_ff acc_ff (0/1 weights: the learnt external
- *         acceleration before this step's update for BLEND, FORCE_SLOPE and
- *         measured, the fading one of the feed-forward for FORCE, none for
- *         BODY). */
-typedef struct ctl_speed_est {
-    float kv;     /* m/s per rad/s: pitch-rate term of v */
-    float leak;   /* vint factor per step (1 - dt / speed_leak_s, or 1) */
-    float k1, k2; /* 1/s, 1/s^2: correction gains towards the reference */
-    float th;     /* m/s: deadband of the k2 correction */
-    float w_old, w_ff;
-    uint32_t body; /* 1: vint integrates the BODY model's acceleration, the loop regulates v */
-} ctl_speed_est_t;
-
 typedef struct ctl_balance {
     ctl_balance_settings_t s;
-    float dt;               /* s */
-    ctl_speed_est_t est[2]; /* [0]: speed_model, [1]: measured wheel speed */
-    float k_ext;            /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
-    float k_leak;           /* 1 - dt / speed_leak_s */
+    float dt;     /* s */
+    float k_ext;  /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
+    float k_leak; /* 1 - dt / speed_leak_s */
     float j_over_ml, ml_over_meff, dj, r_meff; /* dj = j_over_ml - ml_over_meff, r_meff = wheel_radius * mass_eff */
     /* State, from vint to the end: zeroed by ctl_balance_reset, kept by ctl_balance_set. */
     float vint;      /* integral of the model acceleration (FORCE or BODY; the observer while measured), m/s */
