@@ -302,7 +302,7 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * BODY model which has none. */
     const uint32_t body = m == CTL_SPEED_BODY;
     float v = clamp_abs(c->vint - (body ? c->j_over_ml : c->ml_over_meff) * pr, s->speed_max);
-    float vl = body ? v : clamp_abs(c->vint, s->speed_max);
+    float vl = clamp_abs(body ? v : c->vint, s->speed_max);
     float int_new;
     const float sp = speed_loop(c, clamp_abs(in->lean_cmd, s->lean_max), vl, meas, ki, &int_new, &flags);
 
