@@ -91,7 +91,6 @@ static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, f
     c->k_leak = 1.0f - dt / s->speed_leak_s;
     c->j_over_ml = s->body_j / s->body_ml;
     c->ml_over_meff = s->body_ml / s->mass_eff;
-    c->dj = c->j_over_ml - c->ml_over_meff;
     c->r_meff = s->wheel_radius * s->mass_eff;
     /* Set-point that holds the vehicle against an external acceleration a
      * (slope, steady push), from the steady state of the PD law and the
@@ -259,7 +258,7 @@ static void speed_update(ctl_balance_t *c, uint32_t m, const ctl_balance_input_t
     if (meas) {
         /* the BODY integral follows (bumpless fallback to BODY/BLEND/FORCE_SLOPE) */
         if (s->speed_model != CTL_SPEED_FORCE) {
-            c->vint_b = c->vint + c->dj * pr;
+            c->vint_b = c->vint + (c->j_over_ml - c->ml_over_meff) * pr;
         }
     } else if (s->speed_model >= CTL_SPEED_BLEND) {
         c->vint_b = c->vint_b * c->k_leak + acc_body * dt;

@@ -187,7 +187,7 @@ typedef struct ctl_balance {
     float dt;     /* s */
     float k_ext;  /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
     float k_leak; /* 1 - dt / speed_leak_s */
-    float j_over_ml, ml_over_meff, dj, r_meff; /* dj = j_over_ml - ml_over_meff, r_meff = wheel_radius * mass_eff */
+    float j_over_ml, ml_over_meff, r_meff; /* body_j / body_ml, body_ml / mass_eff, wheel_radius * mass_eff */
     /* State, from vint to the end: zeroed by ctl_balance_reset, kept by ctl_balance_set. */
     float vint;      /* integral of the model acceleration (FORCE or BODY; the observer while measured), m/s */
     float vint_b;    /* BLEND, FORCE_SLOPE: the BODY integral, m/s */
