@@ -141,9 +141,10 @@ static float slew(float target, float prev, float step, uint32_t *flags)
 }
 
 /* The wheel-speed measurement of this step: 1 when valid (wheel_valid and
- * both rates finite), with *ref the measured momentum speed (the
+ * both rates finite), else 0; *ref is the measured momentum speed (the
  * wheel-centre speed, wheel relative to the frame + the frame's rotation,
- * plus the body's share that the FORCE model integrates), else 0. At a
+ * plus the body's share that the FORCE model integrates), used only when
+ * valid (not finite when a rate is not). At a
  * switch between measured and modelled speed the observer starts from the
  * measurement and the speed integral is rescaled by the ratio of the
  * integral gains (bumpless; computed here: switches are rare). */
@@ -153,10 +154,7 @@ static uint32_t speed_measure(ctl_balance_t *c, const ctl_balance_input_t *in, f
     const float pr = in->pitch_rate;
     uint32_t meas =
         (uint32_t)((in->wheel_valid == 1u) & ctl_all_finite5(in->wheel_rate[0], in->wheel_rate[1], 0.0f, 0.0f, 0.0f));
-    *ref = 0.0f;
-    if (meas) {
-        *ref = s->wheel_radius * (0.5f * (in->wheel_rate[0] + in->wheel_rate[1]) + pr) + c->ml_over_meff * pr;
-    }
+    *ref = s->wheel_radius * (0.5f * (in->wheel_rate[0] + in->wheel_rate[1]) + pr) + c->ml_over_meff * pr;
     if (meas != c->measured) {
         if (meas) {
             c->vint = *ref;
