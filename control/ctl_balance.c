@@ -88,7 +88,6 @@ static hal_status_t setup(ctl_balance_t *c, const ctl_balance_settings_t *src, f
         return err;
     }
     const ctl_balance_settings_t *s = &c->s;
-    c->k_leak = 1.0f - dt / s->speed_leak_s;
     c->j_over_ml = s->body_j / s->body_ml;
     c->ml_over_meff = s->body_ml / s->mass_eff;
     c->r_meff = s->wheel_radius * s->mass_eff;
@@ -219,10 +218,11 @@ static void speed_update(ctl_balance_t *c, uint32_t m, const ctl_balance_input_t
     const float acc_body = CTL_G * in->pitch - tau_applied / s->body_ml;
     const float body_speed = c->vint_b - c->j_over_ml * pr;
     const float acc_old = c->acc_ext;
-    float acc = tau_applied / c->r_meff; /* the FORCE model's */
-    float acc_new = acc_old, ext = 0.0f, corr = 0.0f, leak = c->k_leak;
+    float acc = tau_applied / c->r_meff;              /* the FORCE model's */
+    const float k_leak = 1.0f - dt / s->speed_leak_s; /* the leak per step */
+    float acc_new = acc_old, ext = 0.0f, corr = 0.0f, leak = k_leak;
     /* the feed-forward follows the learnt value while measured, then fades */
-    const float acc_ff = c->acc_ff * c->k_leak;
+    const float acc_ff = c->acc_ff * k_leak;
     switch (m) {
     case CTL_SPEED_BODY: /* the body's angular momentum, leaky */
         acc = acc_body;
@@ -259,7 +259,7 @@ static void speed_update(ctl_balance_t *c, uint32_t m, const ctl_balance_input_t
             c->vint_b = c->vint + (c->j_over_ml - c->ml_over_meff) * pr;
         }
     } else if (s->speed_model >= CTL_SPEED_BLEND) {
-        c->vint_b = c->vint_b * c->k_leak + acc_body * dt;
+        c->vint_b = c->vint_b * k_leak + acc_body * dt;
     }
 }
 

@@ -184,9 +184,8 @@ typedef struct ctl_balance_output {
 
 typedef struct ctl_balance {
     ctl_balance_settings_t s;
-    float dt;     /* s */
-    float k_ext;  /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
-    float k_leak; /* 1 - dt / speed_leak_s */
+    float dt;    /* s */
+    float k_ext; /* rad per m/s^2: set-point per learnt external acceleration (measured speed) */
     float j_over_ml, ml_over_meff, r_meff; /* body_j / body_ml, body_ml / mass_eff, wheel_radius * mass_eff */
     /* State, from vint to the end: zeroed by ctl_balance_reset, kept by ctl_balance_set. */
     float vint;      /* integral of the model acceleration (FORCE or BODY; the observer while measured), m/s */
