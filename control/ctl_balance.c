@@ -227,22 +227,26 @@ static void speed_update(ctl_balance_t *c, uint32_t m, const ctl_balance_input_t
     case CTL_SPEED_BODY: /* the body's angular momentum, leaky */
         acc = acc_body;
         break;
-    case CTL_SPEED_FORCE_SLOPE: { /* FORCE + a slope learnt from BODY-FORCE beyond the deadband, leaky */
-        const float e = body_speed - v;
-        acc_new = clamp_abs(acc_old + s->slope_gain * (e - clamp_abs(e, s->slope_deadband)) * dt, CTL_ACC_EXT_MAX);
-        ext = acc_old;
-        break;
-    }
-    case CTL_SPEED_BLEND:    /* FORCE corrected towards BODY */
-    case CTL_SPEED_WHEELS: { /* FORCE corrected towards the measurement */
-        /* second-order complementary filter, time constant t (gains 2/t,
-         * 1/t^2), learning the external acceleration; no leak */
-        const float t = meas ? s->wheel_blend_s : s->blend_s;
+    case CTL_SPEED_FORCE_SLOPE: /* FORCE + a slope learnt from BODY-FORCE beyond the deadband, leaky */
+    case CTL_SPEED_BLEND:       /* FORCE corrected towards BODY */
+    case CTL_SPEED_WHEELS: {    /* FORCE corrected towards the measurement */
+        /* the speed error towards the reference; acc_ext learns k2 d */
         const float e = meas ? ref - c->vint : body_speed - v;
-        acc_new = clamp_abs(acc_old + 1.0f / (t * t) * e * dt, CTL_ACC_EXT_MAX);
+        float k2, d;
+        if (m == CTL_SPEED_FORCE_SLOPE) {
+            k2 = s->slope_gain;
+            d = e - clamp_abs(e, s->slope_deadband);
+        } else {
+            /* second-order complementary filter, time constant t (gains
+             * 2/t, 1/t^2); no leak */
+            const float t = meas ? s->wheel_blend_s : s->blend_s;
+            k2 = 1.0f / (t * t);
+            d = e;
+            corr = 2.0f / t * e;
+            leak = 1.0f;
+        }
+        acc_new = clamp_abs(acc_old + k2 * d * dt, CTL_ACC_EXT_MAX);
         ext = acc_old;
-        corr = 2.0f / t * e;
-        leak = 1.0f;
         break;
     }
     default: /* FORCE, leaky; after a measured stretch the learnt external
