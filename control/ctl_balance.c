@@ -326,8 +326,9 @@ uint32_t ctl_balance_step(ctl_balance_t *c, const ctl_balance_input_t *in, ctl_b
      * as they came in (the limits above turn +-inf into finite values); a
      * non-finite pitch or pitch rate makes tau non-finite (kp, kd >= 0: +-inf
      * or NaN). v is finite when vint is (the clamp limits +-inf, the
-     * pitch-rate term cannot be NaN); yaw_int is always finite (stored only when diff is not
-     * limited, i.e. finite, which needs a finite yaw_int_new). */
+     * pitch-rate term cannot be NaN); yaw_int is always finite (stored only
+     * when diff is not limited, i.e. finite, which needs a finite
+     * yaw_int_new). */
     if (!all_finite11(c->vint, c->vint_b, c->acc_ext, c->acc_ff, c->speed_int, tau, dl, dr, in->yaw_rate, in->lean_cmd,
                       in->yaw_rate_cmd)) {
         return nonfinite(c, out);
