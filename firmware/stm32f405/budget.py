@@ -17,8 +17,8 @@ handler. Functions without call-graph info (newlib memcpy/strlen) count 0
 bytes and are listed.
 
   budget.py --map X.map --elf X.elf --build BUILD_DIR [--size arm-none-eabi-size]
-            [--report-only] [--check all|image|core] [--flash-max 49152] [--fusion-max 7552]
-            [--control-max 4032] [--ram-max 16384]
+            [--report-only] [--check all|image|core] [--flash-max 49152] [--fusion-max 7168]
+            [--control-max 3584] [--ram-max 16384]
 Exit 0 when within the budgets (or --report-only), 1 over budget, 2 bad input.
 """
 import argparse
@@ -176,11 +176,10 @@ def main():
     ap.add_argument("--check", choices=["all", "image", "core"], default="all",
                     help="image: flash, RAM, stack; core: fusion and control flash")
     ap.add_argument("--flash-max", type=int, default=48 * 1024)
-    # At plain -Os (no per-file flags): the sizes reached, fusion 7496 B and
-    # control 3972 B (2026-12-21), rounded up. Issue 10's targets, fusion
-    # <= 7168 B and control <= 3584 B, are not met (README, Speed and size).
-    ap.add_argument("--fusion-max", type=int, default=7552)
-    ap.add_argument("--control-max", type=int, default=4032)
+    # Issue 10's budgets at plain -Os (no per-file flags): fusion 7 KB (its
+    # odometry, slip detection and the IMU calibration included), control 3.5 KB.
+    ap.add_argument("--fusion-max", type=int, default=7168)
+    ap.add_argument("--control-max", type=int, default=3584)
     ap.add_argument("--ram-max", type=int, default=16 * 1024)
     a = ap.parse_args()
     try:

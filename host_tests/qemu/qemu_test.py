@@ -38,8 +38,8 @@ corrupt  an intact UPTI file runs (exit 0); the same file with one flipped
 budget   the real-board image (firmware/stm32f405/budget.py): "image" =
          flash <= 48 KB, static RAM <= 16 KB, worst-case step stack within the
          thread stack, nested handlers within the handler stack; "core" = fusion
-         and control flash at plain -Os within budget.py's guards (7552 B,
-         4032 B: the sizes reached; issue 10's 7168 B and 3584 B not met).
+         and control flash at plain -Os within budget.py's defaults, issue
+         10's budgets: fusion <= 7168 B, control <= 3584 B.
 """
 import argparse
 import os
