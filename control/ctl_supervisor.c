@@ -97,14 +97,14 @@ hal_status_t ctl_sup_set(ctl_supervisor_t *sup, const ctl_sup_settings_t *s)
     return sup ? setup(sup, s, sup->dt, offsetof(ctl_supervisor_t, state)) : CTL_E_SETTINGS;
 }
 
-__attribute__((noinline)) void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
+void ctl_sup_force_fault(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
 {
     sup->state = CTL_SUP_FAULT;
     sup->reason = (uint32_t)reason;
     sup->arm_requested = 0;
 }
 
-__attribute__((noinline)) void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
+void ctl_sup_force_stop(ctl_supervisor_t *sup, ctl_sup_reason_t reason)
 {
     if (sup->state != CTL_SUP_FAULT) {
         sup->state = CTL_SUP_STOPPED;
