@@ -123,11 +123,6 @@ static float sin_small(float x)
     return x * s;
 }
 
-__attribute__((noinline)) static uint32_t samples(float t_s, float rate_hz)
-{
-    return (uint32_t)(t_s * rate_hz + 0.5f);
-}
-
 hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
 {
     hal_status_t err = fusion_settings_check(s);
@@ -135,6 +130,22 @@ hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
 
     memset(f, 0, sizeof *f);
     f->s = *s;
+    /* the counts of samples (and of Kalman periods: the slip check runs
+     * once per Kalman period) */
+    float kf_rate = s->rate_hz / (float)s->kf_decimation;
+    f->rest_n = fusion_count(s->rest_time_s, s->rate_hz);
+    if (f->rest_n == 0u) f->rest_n = 0xffffffffu; /* never at rest (n_rest stops below) */
+    f->init_n = fusion_count(s->init_time_s, s->rate_hz);
+    if (f->init_n < 1u) f->init_n = 1u;
+    f->conv_n_max = fusion_count(s->init_timeout_s, s->rate_hz);
+    f->conv_n_min = fusion_count(CONV_MEAN_MIN_S, s->rate_hz) + 1u;
+    f->stuck_n = fusion_count(s->stuck_time_s, s->rate_hz);
+    if (f->stuck_n < 2u) f->stuck_n = 2u;
+    f->max_bad_n = fusion_count(0.05f, s->rate_hz) + 1u;
+    f->odo_bad_max = fusion_count(0.02f, kf_rate) + 1u;
+    f->odo_agree_max = fusion_count(0.3f, kf_rate) + 1u;
+    f->odo_resync_max = fusion_count(1.0f, kf_rate) + 1u;
+    /* the coefficients */
     f->dt = 1.0f / s->rate_hz;
     f->period_us = (uint32_t)(1e6f / s->rate_hz + 0.5f);
     f->k_acc = f->dt / (s->acc_tau_s + f->dt); /* exactly 1 for acc_tau_s = 0 */
@@ -144,23 +155,10 @@ hal_status_t fusion_init(fusion_t *f, const fusion_settings_t *s)
     f->rest_acc_th2 = s->rest_acc_th * s->rest_acc_th;
     f->fast_hold = (uint32_t)(FAST_HOLD_S * s->rate_hz / (float)s->kf_decimation) + 1u;
     f->gap_max_us = s->max_gap_periods * (float)f->period_us;
-    f->rest_n = samples(s->rest_time_s, s->rate_hz);
-    if (f->rest_n == 0u) f->rest_n = 0xffffffffu; /* never at rest (n_rest stops below) */
-    f->init_n = samples(s->init_time_s, s->rate_hz);
-    if (f->init_n < 1u) f->init_n = 1u;
-    f->conv_n_max = samples(s->init_timeout_s, s->rate_hz);
-    f->conv_n_min = samples(CONV_MEAN_MIN_S, s->rate_hz) + 1u;
-    f->stuck_n = samples(s->stuck_time_s, s->rate_hz);
-    if (f->stuck_n < 2u) f->stuck_n = 2u;
-    f->max_bad_n = samples(0.05f, s->rate_hz) + 1u;
-    /* the slip check runs once per Kalman period */
-    float kf_rate = s->rate_hz / (float)s->kf_decimation, T = 1.0f / kf_rate;
+    float T = 1.0f / kf_rate;
     f->k_odo = T / (ODO_TAU_S + T);
     f->k_res = T / (ACC_RES_TAU_S + T);
     f->k_res_s = f->dt / (ACC_RES_TAU_S + f->dt);
-    f->odo_bad_max = samples(0.02f, kf_rate) + 1u;
-    f->odo_agree_max = samples(0.3f, kf_rate) + 1u;
-    f->odo_resync_max = samples(1.0f, kf_rate) + 1u;
     fusion_reset(f);
     return FUSION_OK;
 }

@@ -111,3 +111,8 @@ float fusion_cosf(float x)
     float v = (j == 2) ? sin_poly(r) : cos_poly(r);
     return sign * v;
 }
+
+uint32_t fusion_count(float t_s, float rate_hz)
+{
+    return (uint32_t)(t_s * rate_hz + 0.5f);
+}

@@ -17,6 +17,8 @@
 #ifndef UPRIGHT_FUSION_MATH_H
 #define UPRIGHT_FUSION_MATH_H
 
+#include <stdint.h>
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -47,6 +49,9 @@ float fusion_atan2f(float y, float x);
 float fusion_asinf(float x);
 float fusion_sinf(float x);
 float fusion_cosf(float x);
+/* A duration t_s [s] counted in samples of rate_hz [Hz]: the whole number
+ * nearest to t_s * rate_hz (halves up), for 0 <= t_s * rate_hz < 2^32 - 1. */
+uint32_t fusion_count(float t_s, float rate_hz);
 /* 1 when x is neither NaN nor infinite (x - x is 0 only for finite x). */
 static inline int fusion_isfinitef(float x)
 {

@@ -54,5 +54,16 @@ int main()
     CHECK(std::isnan(fusion_asinf(NAN)));
     CHECK(!fusion_isfinitef(NAN) && !fusion_isfinitef(INFINITY) && fusion_isfinitef(3.0f));
     CHECK(fusion_sqrtf(2.0f) == std::sqrt(2.0f));
+    // fusion_count: the nearest whole number of t * rate, halves up
+    CHECK(fusion_count(0.0f, 500.0f) == 0u && fusion_count(0.5f, 500.0f) == 250u);
+    CHECK(fusion_count(0.001f, 500.0f) == 1u);   // 0.5 samples: up
+    CHECK(fusion_count(0.0009f, 500.0f) == 0u);  // 0.45
+    CHECK(fusion_count(0.02f, 125.0f) == 3u);    // 2.5: up
+    CHECK(fusion_count(1.0f, 4000.0f) == 4000u); // exact
+    for (int i = 0; i < 100000; i++) {
+        float t = (u(rng) + 1.0f) * 300.0f, r = (u(rng) + 1.0f) * 2000.0f;
+        float p = t * r; // the product the function rounds (float, as on the MCU)
+        CHECK_MSG(fusion_count(t, r) == (uint32_t)std::floor((double)p + 0.5), "t %g rate %g", (double)t, (double)r);
+    }
     return check_report("test_math");
 }
