@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include "check.h"
+#include "range_ends.h"
 
 extern "C" {
 #include "fusion_cal.h"
@@ -65,14 +66,7 @@ void test_default()
             float v = *elem(&d, r, i);
             CHECK_MSG(std::memcmp(&v, &r.def, sizeof v) == 0, "%s[%u] default %.9g, listed %.9g", r.name, i, (double)v,
                       (double)r.def);
-            CHECK_MSG(in_range(r, i, r.lo), "%s[%u]: lower end %.9g refused", r.name, i, (double)r.lo);
-            CHECK_MSG(in_range(r, i, r.hi), "%s[%u]: upper end %.9g refused", r.name, i, (double)r.hi);
-            CHECK_MSG(!in_range(r, i, std::nextafter(r.lo, -INFINITY)), "%s[%u]: below %.9g accepted", r.name, i,
-                      (double)r.lo);
-            CHECK_MSG(!in_range(r, i, std::nextafter(r.hi, INFINITY)), "%s[%u]: above %.9g accepted", r.name, i,
-                      (double)r.hi);
-            CHECK_MSG(!in_range(r, i, NAN) && !in_range(r, i, INFINITY) && !in_range(r, i, -INFINITY),
-                      "%s[%u]: non-finite accepted", r.name, i);
+            check_range_ends([&](float x) { return in_range(r, i, x); }, r.name, i, r.lo, r.hi);
             // one element off the identity, however little: not the identity
             const float off[3] = {-r.def, std::nextafter(r.def, INFINITY), NAN};
             for (float o : off) {
